@@ -1,0 +1,80 @@
+"""Settings read from the environment (prefix ``AGENTICSWARM_``), one cached instance.
+
+Everything an operator may tune lives here: solver limits and weights, grid and
+safety margins, backends, data directory. Algorithms receive the values they need
+as arguments; only services and the CLI read settings.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Service configuration; every field can be set as ``AGENTICSWARM_<NAME>``."""
+
+    model_config = SettingsConfigDict(env_prefix="AGENTICSWARM_", extra="ignore")
+
+    # --- service ---------------------------------------------------------
+    host: str = "127.0.0.1"
+    port: int = 8000
+    data_dir: Path = Path("./data")
+    log_level: str = "INFO"
+
+    # --- occupancy grid and safety --------------------------------------
+    uav_radius_m: float = Field(0.3, ge=0, description="Largest UAV radius [m], part of obstacle inflation.")
+    safety_margin_m: float = Field(0.3, ge=0, description="Extra clearance around obstacles [m].")
+    planning_cell_m: float = Field(
+        0.5, gt=0, description="Target cell size of the planning grid [m]; never finer than the image."
+    )
+    max_planning_cells: int = Field(
+        90_000, gt=0, description="Upper bound on planning-grid cells; the cell grows to respect it."
+    )
+    uncertain_cost: float = Field(
+        1.0, ge=0, description="Extra relative cost of flying over uncertain cells (1.0 = twice as expensive)."
+    )
+    default_standoff_m: float = Field(
+        2.0, ge=0, description="Approach radius [m] for targets that are obstacles, when a task gives none."
+    )
+    start_snap_m: float = Field(
+        1.5, ge=0, description="A UAV or home inside an inflated obstacle is snapped to free space within this [m]."
+    )
+
+    # --- allocation (paper eq. J) ---------------------------------------
+    weight_makespan: float = Field(1.0, ge=0, description="w_m: cost per second of makespan.")
+    weight_route: float = Field(1.0, ge=0, description="w_r: cost per metre flown.")
+    weight_reassign: float = Field(500.0, ge=0, description="w_a: cost per task moved to another UAV on replanning.")
+    weight_unsatisfied: float = Field(1.0, ge=0, description="w_u: scales the drop penalties below.")
+    penalty_required: int = Field(10_000_000, gt=0, description="Drop penalty of a required task.")
+    penalty_optional_base: int = Field(2_000, gt=0, description="Drop penalty of an optional task, before priority.")
+    penalty_optional_per_priority: int = Field(1_000, ge=0, description="Added drop penalty per priority level.")
+    max_route_duration_s: float = Field(3_600.0, gt=0, description="Longest route any UAV may fly [s].")
+    makespan_span_cost_max_tasks: int = Field(
+        150,
+        ge=0,
+        description="Up to this many tasks makespan is a global span cost; above it a tightened cap (search stalls).",
+    )
+    solver_time_limit_s: float = Field(2.0, gt=0, description="Wall-time limit of one allocation [s].")
+    solver_metaheuristic: Literal["guided_local_search", "greedy_descent", "simulated_annealing", "tabu_search"] = (
+        "guided_local_search"
+    )
+    solver_deterministic: bool = Field(
+        False,
+        description="Stop at the first local optimum (greedy descent) so equal inputs give equal plans.",
+    )
+
+    # --- routes ----------------------------------------------------------
+    deconfliction: Literal["none", "altitude_layers", "separation_check"] = "none"
+    altitude_layer_spacing_m: float = Field(2.0, gt=0)
+    min_separation_m: float = Field(2.0, gt=0, description="Horizontal separation the separation check enforces [m].")
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    """The process-wide settings, read once from the environment."""
+    return Settings()

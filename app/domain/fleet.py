@@ -1,0 +1,106 @@
+"""The UAV team: per-vehicle state x_i = (p_i, b_i, C_i, s_i) of paper eq. (2), plus the physical
+parameters the energy and time models need."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+Point2 = tuple[float, float]
+
+
+class UAVState(StrEnum):
+    operational = "operational"
+    failed = "failed"
+
+
+class UAV(BaseModel):
+    """One vehicle. Positions are map-frame metres [m]; battery a fraction in [0, 1]."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    id: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")
+    capabilities: list[str] = Field(default_factory=list)
+    position: Point2
+    home: Point2 | None = None
+    battery: float = Field(1.0, description="State of charge, fraction of a full battery.")
+    speed_mps: float = Field(3.0, gt=0, le=100, description="Cruise speed [m/s].")
+    energy_per_m: float = Field(0.002, gt=0, le=1, description="Battery fraction spent per metre flown.")
+    altitude_m: float = Field(10.0, ge=0, le=500, description="Cruise altitude above the map [m].")
+    payload_kg: float = Field(0.0, ge=0, description="Largest payload it can carry [kg].")
+    reserve: float | None = Field(None, description="Protected return reserve; overrides the fleet's reserve.")
+    state: UAVState = UAVState.operational
+
+    @field_validator("battery")
+    @classmethod
+    def _battery_in_range(cls, value: float) -> float:
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"battery must be a fraction in [0, 1], got {value}")
+        return value
+
+    @field_validator("reserve")
+    @classmethod
+    def _reserve_in_range(cls, value: float | None) -> float | None:
+        if value is not None and not 0.0 <= value < 1.0:
+            raise ValueError(f"reserve must be a fraction in [0, 1), got {value}")
+        return value
+
+    @field_validator("capabilities")
+    @classmethod
+    def _normalise_capabilities(cls, value: list[str]) -> list[str]:
+        return sorted({c.strip().lower() for c in value if c.strip()})
+
+    @model_validator(mode="after")
+    def _home_defaults_to_start(self) -> "UAV":
+        if self.home is None:
+            self.home = self.position
+        return self
+
+    @property
+    def operational(self) -> bool:
+        return self.state == UAVState.operational
+
+    @property
+    def home_point(self) -> Point2:
+        assert self.home is not None
+        return self.home
+
+
+class Fleet(BaseModel):
+    """The team and its shared protected reserve E^res (paper eq. 6)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    reserve: float = Field(0.2, description="Protected return reserve, battery fraction.")
+    uavs: list[UAV] = Field(min_length=1)
+
+    @field_validator("reserve")
+    @classmethod
+    def _reserve_in_range(cls, value: float) -> float:
+        if not 0.0 <= value < 1.0:
+            raise ValueError(f"reserve must be a fraction in [0, 1), got {value}")
+        return value
+
+    @model_validator(mode="after")
+    def _unique_ids(self) -> "Fleet":
+        seen: set[str] = set()
+        for uav in self.uavs:
+            if uav.id in seen:
+                raise ValueError(f"UAV id {uav.id!r} appears twice")
+            seen.add(uav.id)
+        return self
+
+    def reserve_of(self, uav: UAV) -> float:
+        """Reserve that UAV must still hold when it lands at home."""
+        return self.reserve if uav.reserve is None else uav.reserve
+
+    def get(self, uav_id: str) -> UAV:
+        for uav in self.uavs:
+            if uav.id == uav_id:
+                return uav
+        raise KeyError(uav_id)
+
+    @property
+    def ids(self) -> list[str]:
+        return [u.id for u in self.uavs]

@@ -1,0 +1,1 @@
+"""Fleet backends: the protocol the emulator and MAVSDK share, and their implementations."""

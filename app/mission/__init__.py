@@ -1,0 +1,1 @@
+"""Mission understanding: interpreters (rules, LLM), capability inference, grounding, mission graph."""

@@ -1,0 +1,62 @@
+"""Capability inference (verb + object -> required capabilities) and per-kind service defaults.
+
+One table, in one place; ``extra`` rules from configuration are consulted first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from app.domain.tasks import TaskKind
+from app.perception.ontology import normalise_label
+
+#: (kind, object class or "*") -> capabilities. Specific rows win over "*" rows.
+CAPABILITY_TABLE: dict[tuple[str, str], tuple[str, ...]] = {
+    ("visit", "*"): ("camera",),
+    ("visit", "person"): ("camera", "indicator"),
+    ("inspect", "*"): ("camera",),
+    ("inspect", "rack"): ("camera",),
+    ("inspect", "debris"): ("scanner",),
+    ("photograph", "*"): ("camera",),
+    ("scan", "*"): ("scanner",),
+    ("patrol", "*"): ("camera",),
+    ("clean", "*"): ("cleaning_kit",),
+    ("pickup", "*"): ("payload",),
+    ("deliver", "*"): ("payload",),
+    ("suppress", "*"): ("water_tank",),
+    ("collect_water", "*"): ("water_tank",),
+}
+
+#: kind -> (service time [s], service energy [battery fraction])
+KIND_DEFAULTS: dict[str, tuple[float, float]] = {
+    "visit": (2.0, 0.002),
+    "inspect": (4.0, 0.004),
+    "photograph": (3.0, 0.003),
+    "scan": (3.0, 0.003),
+    "patrol": (2.0, 0.002),
+    "clean": (8.0, 0.01),
+    "pickup": (4.0, 0.004),
+    "deliver": (4.0, 0.004),
+    "suppress": (6.0, 0.01),
+    "collect_water": (5.0, 0.006),
+}
+
+
+def infer_capabilities(
+    kind: TaskKind | str,
+    target_class: str | None,
+    extra: Mapping[tuple[str, str], Sequence[str]] | None = None,
+) -> list[str]:
+    """Capabilities a task of ``kind`` on ``target_class`` needs."""
+    kind = str(kind)
+    cls = normalise_label(target_class) if target_class else "*"
+    for table in (extra or {}, CAPABILITY_TABLE):
+        for key in ((kind, cls), (kind, "*")):
+            if key in table:
+                return sorted(set(table[key]))
+    return []
+
+
+def service_defaults(kind: TaskKind | str) -> tuple[float, float]:
+    """(service time [s], service energy) for a kind when the mission gives none."""
+    return KIND_DEFAULTS.get(str(kind), (2.0, 0.002))

@@ -1,0 +1,1 @@
+"""Semantic perception: image -> semantic map, ontology, and the conversion Phi to the occupancy grid."""

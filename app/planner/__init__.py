@@ -1,0 +1,1 @@
+"""Planning core: grid, shortest paths, energy, feasibility, OR-Tools allocation, routes, validator."""

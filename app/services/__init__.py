@@ -1,0 +1,1 @@
+"""Mission lifecycle services: the pipeline end to end, scenario loading, execution supervision."""

@@ -1,0 +1,1 @@
+"""Mission persistence: the repository protocol and its SQLite implementation."""
