@@ -45,6 +45,14 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     handlers["plan"] = _cmd_plan
 
     # --- further subcommands register here (one block each) -------------
+    p = sub.add_parser("eval-perception", help="run perception on scenario directories with truth.json, print Table I")
+    p.add_argument("dirs", nargs="+", help="scenario directories (scenario.json, image.png, truth.json)")
+    p.add_argument("--backend", choices=["classical", "sam3", "gdino_sam2"], help="overrides the setting")
+    p.add_argument("--json", action="store_true", help="per-scene scores and the macro average as JSON")
+    handlers["eval-perception"] = lambda a: __import__("app.perception.report", fromlist=["main_eval"]).main_eval(
+        a.dirs, backend=a.backend, as_json=a.json
+    )
+
     return parser, handlers
 
 

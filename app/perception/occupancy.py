@@ -2,7 +2,8 @@
 
 Each object's mask (polygon, RLE or, failing both, its box) is painted with its
 planning semantics; overlaps keep the most severe code. Classes the mission says to
-avoid become no-fly. The result is at image resolution (one cell per pixel); inflation
+avoid become no-fly. Objects added by targeted grounding (``attributes["targeted"]``)
+serve the mission only: they do not change the trusted navigation grid (paper §III-B). The result is at image resolution (one cell per pixel); inflation
 and coarsening happen in the planner.
 """
 
@@ -81,6 +82,8 @@ def semantic_to_grid(
     avoid = list(avoid)
     cells = np.zeros(shape, dtype=np.uint8)
     for obj in semantic_map.objects:
+        if obj.attributes.get("targeted") is True:
+            continue
         code = PLANNING_CODE[planning_semantics(obj, avoid)]
         if code == 0:
             continue

@@ -60,17 +60,48 @@ SYNONYMS: dict[str, str] = {
     "helipad": "landing_pad", "landing pad": "landing_pad", "home pad": "landing_pad",
     "barn": "shed", "hut": "shed",
     "drone": "uav", "multirotor": "uav", "quadcopter": "uav",
+    # wider coverage for model and annotator vocabularies
+    "lorry": "vehicle", "pickup": "vehicle", "jeep": "vehicle", "tractor": "vehicle", "motorcycle": "vehicle",
+    "fire truck": "vehicle", "fire engine": "vehicle", "ambulance": "vehicle", "boat": "vehicle",
+    "excavator": "vehicle", "trailer": "vehicle", "burning car": "vehicle", "burning vehicle": "vehicle",
+    "persons": "person", "child": "person", "firefighter": "person", "injured person": "person",
+    "debris pile": "debris", "rubble pile": "debris", "concrete debris": "debris", "fallen debris": "debris",
+    "broken concrete": "debris", "building debris": "debris", "scrap": "debris",
+    "collapsed structure": "damaged_structure", "destroyed building": "damaged_structure",
+    "collapsed wall": "damaged_structure", "damaged roof": "damaged_structure", "damaged wall": "damaged_structure",
+    "smoke plume": "smoke", "plume": "smoke", "haze": "smoke",
+    "fire zone": "fire", "burning area": "fire", "burning vegetation": "fire",
+    "building roof": "roof", "roof top": "roof",
+    "solar": "solar_panel", "solar module": "solar_panel", "photovoltaic panel": "solar_panel",
+    "rack row": "rack", "shelves": "rack", "storage shelf": "rack",
+    "pallet": "box", "cardboard box": "box", "carton": "box", "supply box": "box", "crates": "box",
+    "conifer": "tree", "palm": "tree", "tree canopy": "tree", "canopy": "tree",
+    "grassland": "grass", "lawn": "grass", "meadow": "grass", "orchard": "vegetation", "forest": "vegetation",
+    "woods": "vegetation", "scrub": "vegetation", "garden": "vegetation",
+    "wheat field": "crop_field", "corn field": "crop_field", "cornfield": "crop_field", "crop row": "crop_field",
+    "crop rows": "crop_field", "farm field": "crop_field", "plantation": "crop_field",
+    "sidewalk": "road", "pavement": "road", "lane": "road", "highway": "road", "track": "road", "dirt road": "road",
+    "canal": "water", "stream": "water", "creek": "water", "water tank": "tank", "water body": "water",
+    "car park": "parking_lot", "parking": "parking_lot", "parking area": "parking_lot",
+    "landing zone": "landing_pad", "launch pad": "landing_pad", "base": "landing_pad",
+    "shipping container": "container", "silo": "tank",
+    "ground": "soil", "dirt": "soil", "bare soil": "soil", "sand": "soil",
+    "indoor floor": "floor", "concrete floor": "floor",
+    "partition": "wall", "barrier": "fence",
 }
 
 
 def normalise_label(label: str) -> str:
     """Map a free-form label to an ontology class; unknown labels come back cleaned, unchanged."""
-    key = re.sub(r"[\s\-]+", " ", label.strip().lower())
-    key = re.sub(r"_\d+$", "", key)  # "tree_3" -> "tree"
+    key = re.sub(r"[\s\-]+", " ", label.strip().lower().strip(".,;:"))
+    key = re.sub(r"[_ ]\d+$", "", key)  # "tree_3", "tree 3" -> "tree"
+    key = re.sub(r"^(a|an|the) ", "", key).replace("_", " ").strip()
     if key.replace(" ", "_") in CLASS_PLANNING:
         return key.replace(" ", "_")
     if key in SYNONYMS:
         return SYNONYMS[key]
+    if key.endswith("es") and key[:-2].replace(" ", "_") in CLASS_PLANNING:
+        return key[:-2].replace(" ", "_")
     if key.endswith("es") and key[:-2] in SYNONYMS:
         return SYNONYMS[key[:-2]]
     if key.endswith("s"):
@@ -79,6 +110,11 @@ def normalise_label(label: str) -> str:
             return singular.replace(" ", "_")
         if singular in SYNONYMS:
             return SYNONYMS[singular]
+    if " " in key:
+        # "red car", "burning vehicles", "small white building": the head noun decides.
+        head = normalise_label(key.rsplit(" ", 1)[1])
+        if head in CLASS_PLANNING:
+            return head
     return key.replace(" ", "_")
 
 
