@@ -73,6 +73,25 @@ class Settings(BaseSettings):
     altitude_layer_spacing_m: float = Field(2.0, gt=0)
     min_separation_m: float = Field(2.0, gt=0, description="Horizontal separation the separation check enforces [m].")
 
+    # --- perception --------------------------------------------------------
+    perception_backend: Literal["classical", "sam3", "gdino_sam2"] = Field(
+        "classical", description="classical = embedded CPU segmenter; sam3 / gdino_sam2 need the [models] extra."
+    )
+    perception_model_dir: Path | None = Field(
+        None,
+        description="Local weights: a Sam3Model directory for sam3; for gdino_sam2 a directory with "
+        "grounding_dino/ and sam2/ inside. Never downloaded: loading is local-files only.",
+    )
+    perception_device: str = Field("auto", description="auto (cuda when present), cpu, cuda, cuda:1, ...")
+    perception_score_threshold: float = Field(0.4, ge=0, le=1, description="Minimum instance score kept.")
+    perception_mask_threshold: float = Field(0.5, ge=0, le=1, description="Mask probability threshold (models).")
+    perception_find_threshold: float = Field(
+        0.25, ge=0, le=1, description="Score threshold of targeted grounding (lower than the generic pass)."
+    )
+    perception_max_side_px: int = Field(
+        1024, ge=64, description="The classical segmenter works at most at this image side [px]; masks come back full size."
+    )
+
 
 @lru_cache(maxsize=1)
 def get_settings() -> Settings:
