@@ -33,7 +33,7 @@ class Settings(BaseSettings):
         0.5, gt=0, description="Target cell size of the planning grid [m]; never finer than the image."
     )
     max_planning_cells: int = Field(
-        90_000, gt=0, description="Upper bound on planning-grid cells; the cell grows to respect it."
+        40_000, gt=0, description="Upper bound on planning-grid cells; the cell grows to respect it."
     )
     uncertain_cost: float = Field(
         1.0, ge=0, description="Extra relative cost of flying over uncertain cells (1.0 = twice as expensive)."
@@ -46,7 +46,7 @@ class Settings(BaseSettings):
     )
 
     # --- allocation (paper eq. J) ---------------------------------------
-    weight_makespan: float = Field(1.0, ge=0, description="w_m: cost per second of makespan.")
+    weight_makespan: float = Field(5.0, ge=0, description="w_m: cost per second of makespan (in metres-equivalent).")
     weight_route: float = Field(1.0, ge=0, description="w_r: cost per metre flown.")
     weight_reassign: float = Field(500.0, ge=0, description="w_a: cost per task moved to another UAV on replanning.")
     weight_unsatisfied: float = Field(1.0, ge=0, description="w_u: scales the drop penalties below.")

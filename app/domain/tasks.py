@@ -41,6 +41,9 @@ class TaskTarget(BaseModel):
     object_id: str | None = None
     patch_id: str | None = None
     position: Point2
+    extent_m: float = Field(
+        0.0, ge=0, description="Half-diagonal of the target's footprint [m]; the approach radius is extent + standoff."
+    )
 
 
 class Task(BaseModel):

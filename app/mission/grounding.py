@@ -44,6 +44,7 @@ class _Target:
     object_id: str | None
     patch_id: str | None
     label: str | None
+    extent_m: float = 0.0
 
 
 def object_position(obj: SemanticObject, meters_per_pixel: float) -> tuple[float, float]:
@@ -104,7 +105,9 @@ def _targets(
                 region_patches(obj, shape=shape, meters_per_pixel=mpp, patch_size_m=spec.patch_size_m or DEFAULT_PATCH_M)
             )
         else:
-            targets.append(_Target(obj.id, object_position(obj, mpp), obj.id, None, label))
+            x0, y0, x1, y1 = obj.bbox
+            extent = 0.5 * math.hypot(x1 - x0, y1 - y0) * mpp
+            targets.append(_Target(obj.id, object_position(obj, mpp), obj.id, None, label, extent))
     if spec.count is not None and len(targets) > spec.count:
         operational = [u.position for u in fleet.uavs if u.operational] or [u.position for u in fleet.uavs]
         cx = sum(p[0] for p in operational) / len(operational)
@@ -175,7 +178,8 @@ def ground_mission(
                     id=leaf,
                     parent=item.id,
                     kind=item.kind,
-                    target=TaskTarget(object_id=target.object_id, patch_id=target.patch_id, position=target.position),
+                    target=TaskTarget(object_id=target.object_id, patch_id=target.patch_id, position=target.position,
+                                      extent_m=round(target.extent_m, 3)),
                     capabilities=caps,
                     priority=item.priority,
                     required=item.required,

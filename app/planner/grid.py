@@ -99,48 +99,42 @@ class OccupancyGrid:
         return OccupancyGrid(pooled, self.resolution_m * factor)
 
     def segment_free(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
-        """True when the straight segment a-b [m] crosses only passable cells (supercover traversal)."""
-        return not any(self.cells[cell] > UNCERTAIN for cell in self.segment_cells(a, b))
+        """True when the straight segment a-b [m] touches only passable cells."""
+        rows, cols = self.segment_cells(a, b)
+        return bool(np.all(self.cells[rows, cols] <= UNCERTAIN))
 
-    def segment_cost(self, a: tuple[float, float], b: tuple[float, float]) -> float:
-        """Fraction of the segment's cells that are uncertain (0 when all free)."""
-        cells = self.segment_cells(a, b)
-        return sum(1 for c in cells if self.cells[c] == UNCERTAIN) / max(len(cells), 1)
+    def segment_cells(self, a: tuple[float, float], b: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of every cell the segment a-b touches (its supercover).
 
-    def segment_cells(self, a: tuple[float, float], b: tuple[float, float]) -> list[tuple[int, int]]:
-        """Every cell the segment a-b touches (Amanatides-Woo traversal, corners count both sides)."""
+        The segment is cut at every grid line it crosses; each piece's midpoint names one
+        cell. Where it passes exactly through a grid corner, all four cells around the
+        corner count, so a path never squeezes diagonally between two blocked cells.
+        """
         res = self.resolution_m
-        x0, y0 = a[0] / res, a[1] / res
-        x1, y1 = b[0] / res, b[1] / res
-        rows, cols = self.shape
-        col, row = int(math.floor(x0)), int(math.floor(y0))
+        x0, y0, x1, y1 = a[0] / res, a[1] / res, b[0] / res, b[1] / res
         dx, dy = x1 - x0, y1 - y0
-        step_c = 1 if dx > 0 else -1
-        step_r = 1 if dy > 0 else -1
-        t_delta_c = abs(1.0 / dx) if dx != 0 else math.inf
-        t_delta_r = abs(1.0 / dy) if dy != 0 else math.inf
-        t_max_c = ((col + (step_c > 0)) - x0) / dx if dx != 0 else math.inf
-        t_max_r = ((row + (step_r > 0)) - y0) / dy if dy != 0 else math.inf
-        cells: list[tuple[int, int]] = []
-
-        def add(r: int, c: int) -> None:
-            cells.append((min(max(r, 0), rows - 1), min(max(c, 0), cols - 1)))
-
-        add(row, col)
-        while t_max_c <= 1.0 or t_max_r <= 1.0:
-            if abs(t_max_c - t_max_r) < 1e-12:
-                # Passing exactly through a corner: both side neighbours are touched.
-                add(row, col + step_c)
-                add(row + step_r, col)
-                col += step_c
-                row += step_r
-                t_max_c += t_delta_c
-                t_max_r += t_delta_r
-            elif t_max_c < t_max_r:
-                col += step_c
-                t_max_c += t_delta_c
-            else:
-                row += step_r
-                t_max_r += t_delta_r
-            add(row, col)
-        return cells
+        ts = [np.array([0.0, 1.0])]
+        tx = ty = np.empty(0)
+        if dx != 0.0:
+            xs = np.arange(math.floor(min(x0, x1)) + 1, math.ceil(max(x0, x1)))
+            tx = (xs - x0) / dx
+            ts.append(tx)
+        if dy != 0.0:
+            ys = np.arange(math.floor(min(y0, y1)) + 1, math.ceil(max(y0, y1)))
+            ty = (ys - y0) / dy
+            ts.append(ty)
+        t = np.unique(np.concatenate(ts))
+        mid = np.concatenate(([0.0], (t[:-1] + t[1:]) / 2.0, [1.0]))
+        px, py = x0 + mid * dx, y0 + mid * dy
+        col_parts, row_parts = [np.floor(px)], [np.floor(py)]
+        if tx.size and ty.size:
+            corners = tx[np.isclose(tx[:, None], ty[None, :], atol=1e-9).any(axis=1)]
+            if corners.size:
+                cx, cy = np.round(x0 + corners * dx), np.round(y0 + corners * dy)
+                for ox, oy in ((-1, -1), (-1, 0), (0, -1), (0, 0)):
+                    col_parts.append(cx + ox)
+                    row_parts.append(cy + oy)
+        n_rows, n_cols = self.shape
+        cols = np.clip(np.concatenate(col_parts), 0, n_cols - 1).astype(np.int64)
+        rows = np.clip(np.concatenate(row_parts), 0, n_rows - 1).astype(np.int64)
+        return rows, cols

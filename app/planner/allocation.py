@@ -1,0 +1,210 @@
+"""Constrained allocation with OR-Tools routing (paper §III-F, eq. 10).
+
+Each operational UAV starts where it is and ends at its own home. Dimensions:
+energy (per-UAV transit, capacity battery − reserve, the leg home included, so every
+whole route keeps its reserve), time (service times, waiting allowed, maximum route
+duration, makespan) and, when replanning, reassignments. Disjunction penalties make
+required work strongly preferred and drop optional work first, priority-weighted.
+Integer units: centimetres, deciseconds, micro-battery.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+from app.domain.checks import coupled_pairs, precedence_edges
+from app.planner.feasibility import Feasibility
+from app.planner.problem import PlannerConfig
+
+CM = 100.0  # cost/distance units per metre
+DS = 10.0  # time units per second
+MICRO = 1_000_000.0  # energy units per battery fraction
+BIG = 10**12  # arc value between anchors with no path (never taken: eligibility forbids it)
+
+METAHEURISTICS = {
+    "guided_local_search": routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH,
+    "greedy_descent": routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT,
+    "simulated_annealing": routing_enums_pb2.LocalSearchMetaheuristic.SIMULATED_ANNEALING,
+    "tabu_search": routing_enums_pb2.LocalSearchMetaheuristic.TABU_SEARCH,
+}
+
+
+@dataclass
+class Allocation:
+    routes: dict[str, list[str]]  # UAV id -> ordered task ids (operational UAVs only)
+    dropped: list[str]  # plannable tasks the solver left out
+    objective: float  # solver objective in metres-equivalent
+    status: str
+    solve_s: float
+    build_s: float
+
+
+def drop_penalty(task_required: bool, priority: int, config: PlannerConfig) -> int:
+    """Cost units the objective pays for leaving a task undone (w_u · C_unsat share)."""
+    if task_required:
+        base = config.penalty_required
+    else:
+        base = config.penalty_optional_base + config.penalty_optional_per_priority * priority
+    return max(int(round(base * config.weight_unsatisfied * CM)), 1)
+
+
+def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
+    """Solve the routing model over the plannable tasks of ``feas``."""
+    t0 = time.perf_counter()
+    problem = feas.problem
+    vehicles = [u for u in problem.fleet.uavs if u.operational and feas.start[u.id] is not None and feas.home[u.id] is not None]
+    task_ids = feas.plannable
+    if not vehicles or not task_ids:
+        return Allocation({u.id: [] for u in vehicles}, list(task_ids), 0.0, "empty", 0.0, 0.0)
+    tasks = [problem.task(t) for t in task_ids]
+    n_tasks, n_veh = len(tasks), len(vehicles)
+    keys = [("task", t) for t in task_ids] + [("start", u.id) for u in vehicles] + [("home", u.id) for u in vehicles]
+    n = len(keys)
+    manager = pywrapcp.RoutingIndexManager(n, n_veh, list(range(n_tasks, n_tasks + n_veh)),
+                                           list(range(n_tasks + n_veh, n)))
+    routing = pywrapcp.RoutingModel(manager)
+
+    # Distances [m] between every pair of nodes; start->start and home->anything are never used.
+    dist = [[0.0] * n for _ in range(n)]
+    for i, a in enumerate(keys):
+        if a[0] == "home":
+            continue
+        for j, b in enumerate(keys):
+            if i == j or b[0] == "start":
+                continue
+            dist[i][j] = feas.distance(a, b)
+
+    def matrix(values: list[list[float]], scale: float) -> list[list[int]]:
+        return [[int(round(v * scale)) if math.isfinite(v) else BIG for v in row] for row in values]
+
+    service_time = [t.service_time_s for t in tasks] + [0.0] * (2 * n_veh)
+    cost_cb = routing.RegisterTransitMatrix(matrix(dist, CM * config.weight_route))
+    routing.SetArcCostEvaluatorOfAllVehicles(cost_cb)
+
+    # Vehicles with equal speed and energy rate share their time and energy matrices.
+    classes: dict[tuple[float, float], tuple[int, int]] = {}
+    energy_cbs, time_cbs = [], []
+    for uav in vehicles:
+        key = (uav.speed_mps, uav.energy_per_m)
+        if key not in classes:
+            model = problem.energy_model
+            service_energy = [model.task_energy(uav, t) for t in tasks] + [0.0] * (2 * n_veh)
+            e = [[model.travel_energy(uav, d) + service_energy[i] if math.isfinite(d) else math.inf
+                  for d in row] for i, row in enumerate(dist)]
+            tm = [[model.travel_time(uav, d) + service_time[i] if math.isfinite(d) else math.inf
+                   for d in row] for i, row in enumerate(dist)]
+            classes[key] = (routing.RegisterTransitMatrix(matrix(e, MICRO)), routing.RegisterTransitMatrix(matrix(tm, DS)))
+        energy_cbs.append(classes[key][0])
+        time_cbs.append(classes[key][1])
+
+    capacities = [max(int(math.floor((u.battery - problem.fleet.reserve_of(u)) * MICRO)), 0) for u in vehicles]
+    routing.AddDimensionWithVehicleTransitAndCapacity(energy_cbs, 0, capacities, True, "energy")
+    horizon = int(config.max_route_duration_s * DS)
+    routing.AddDimensionWithVehicleTransitAndCapacity(time_cbs, horizon, [horizon] * n_veh, True, "time")
+    time_dim = routing.GetDimensionOrDie("time")
+    for v in range(n_veh):
+        routing.SetVehicleUsedWhenEmpty(True, v)  # an idle airborne UAV still flies home
+    # Makespan as a global span cost stalls local search from ~200 tasks (notes/ORTOOLS.md); above
+    # the threshold the maximum route duration alone bounds it.
+    if n_tasks <= config.makespan_span_cost_max_tasks and config.weight_makespan > 0:
+        time_dim.SetGlobalSpanCostCoefficient(max(int(round(config.weight_makespan * CM / DS)), 1))
+
+    index_of = {t: manager.NodeToIndex(i) for i, t in enumerate(task_ids)}
+    vehicle_of = {u.id: v for v, u in enumerate(vehicles)}
+    penalties = {t.id: drop_penalty(t.required, t.priority, config) for t in tasks}
+    edges = [] if config.ignore_capabilities else [
+        e for e in precedence_edges(problem.tasks) if e[0] in index_of and e[1] in index_of
+    ]
+    # A predecessor also carries its successors' penalties: dropping it costs their work too.
+    boosted = dict(penalties)
+    for before, after in edges:
+        boosted[before] += penalties[after]
+    for t in tasks:
+        idx = index_of[t.id]
+        routing.AddDisjunction([idx], boosted[t.id])
+        ineligible = [v for v, u in enumerate(vehicles) if not feas.feasible(u.id, t.id)]
+        if ineligible:
+            routing.VehicleVar(idx).RemoveValues(ineligible)
+    if not config.ignore_capabilities:
+        for first, second in coupled_pairs(problem.tasks):
+            if first in index_of and second in index_of:
+                routing.AddPickupAndDelivery(index_of[first], index_of[second])
+        for before, after in edges:
+            offset = int(round(problem.task(before).service_time_s * DS))
+            time_dim.AddNodePrecedence(index_of[before], index_of[after], offset)
+
+    if problem.previous_assignment and config.weight_reassign > 0:
+        for v, uav in enumerate(vehicles):
+            moved = [0] * n
+            for i, t in enumerate(task_ids):
+                prev = problem.previous_assignment.get(t)
+                moved[i] = 1 if prev is not None and prev != uav.id else 0
+            cb = routing.RegisterUnaryTransitVector(moved)
+            routing.AddDimension(cb, 0, n_tasks + 1, True, f"reassign_{v}")
+            routing.GetDimensionOrDie(f"reassign_{v}").SetSpanCostCoefficientForVehicle(
+                max(int(round(config.weight_reassign * CM)), 1), v)
+
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION
+    params.local_search_metaheuristic = (
+        routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT if config.deterministic
+        else METAHEURISTICS[config.metaheuristic]
+    )
+    params.time_limit.FromMilliseconds(max(int(config.time_limit_s * 1000), 10))
+    build_s = time.perf_counter() - t0
+
+    initial = None
+    if problem.initial_routes:
+        initial = _warm_start(routing, params, problem.initial_routes, vehicles, index_of, feas)
+    t1 = time.perf_counter()
+    solution = (routing.SolveFromAssignmentWithParameters(initial, params) if initial is not None
+                else routing.SolveWithParameters(params))
+    if solution is None and initial is not None:
+        solution = routing.SolveWithParameters(params)
+    solve_s = time.perf_counter() - t1
+    status = {0: "not_solved", 1: "success", 2: "fail", 3: "timeout", 4: "invalid", 7: "optimal"}.get(
+        routing.status(), str(routing.status()))
+    if solution is None:
+        return Allocation({u.id: [] for u in vehicles}, list(task_ids), math.inf, status, solve_s, build_s)
+
+    routes: dict[str, list[str]] = {}
+    planned: set[str] = set()
+    for v, uav in enumerate(vehicles):
+        order = []
+        index = routing.Start(v)
+        while not routing.IsEnd(index):
+            node = manager.IndexToNode(index)
+            if node < n_tasks:
+                order.append(task_ids[node])
+            index = solution.Value(routing.NextVar(index))
+        routes[uav.id] = order
+        planned.update(order)
+    dropped = [t for t in task_ids if t not in planned]
+    return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s)
+
+
+def _warm_start(routing, params, initial_routes, vehicles, index_of, feas):
+    """Previous routes as a first solution, repaired to what is still plannable and eligible."""
+    lists = []
+    for uav in vehicles:
+        kept = [t for t in initial_routes.get(uav.id, []) if t in index_of and feas.feasible(uav.id, t)]
+        lists.append([index_of[t] for t in kept])
+    routing.CloseModelWithParameters(params)
+    assignment = routing.ReadAssignmentFromRoutes(lists, True)
+    if assignment is None:
+        # Pairs split by the repair break pickup-delivery: keep only complete couplings.
+        pairs = coupled_pairs(feas.problem.tasks)
+        for k, uav in enumerate(vehicles):
+            route = [t for t in initial_routes.get(uav.id, []) if t in index_of and feas.feasible(uav.id, t)]
+            keep = set(route)
+            for a, b in pairs:
+                if (a in keep) != (b in keep):
+                    keep.discard(a)
+                    keep.discard(b)
+            lists[k] = [index_of[t] for t in route if t in keep]
+        assignment = routing.ReadAssignmentFromRoutes(lists, True)
+    return assignment

@@ -1,0 +1,263 @@
+"""Feasibility f_ij = e_cap · e_path · e_energy (paper eq. 8), with a reason for every zero.
+
+Anchors tie map points to planning-grid cells: a UAV start or home inside an inflated
+obstacle snaps to nearby free space; a task whose target is an obstacle is served from
+an approach point, the nearest passable cell within its standoff distance that lies in
+free space connected to a UAV.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from app.domain.checks import coupled_pairs, precedence_edges
+from app.domain.plan import DeferReason
+from app.domain.tasks import Task
+from app.planner.grid import OccupancyGrid
+from app.planner.paths import PathMatrix, batched_paths
+from app.planner.problem import PlannerConfig, PlanningProblem
+
+#: how far a UAV-task pair got before failing; the furthest stage names a task's reason
+STAGES = {
+    "uav_failed": 0, "no_capability": 0, "payload": 0, "not_allowed": 0,
+    "start_blocked": 1, "home_blocked": 1, "no_approach": 1, "no_path": 1,
+    "insufficient_energy": 2, "pair_energy": 2, "over_time_limit": 3,
+}
+STAGE_REASON = {0: DeferReason.no_capable_uav, 1: DeferReason.unreachable,
+                2: DeferReason.insufficient_energy, 3: DeferReason.over_time_limit}
+
+
+@dataclass(frozen=True)
+class Anchor:
+    point: tuple[float, float]  # where the UAV actually is / serves [m]
+    cell: int  # flat index on the planning grid
+    offset_m: float  # straight leg between point and cell centre [m]
+
+
+def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def _flat(grid: OccupancyGrid, cell: tuple[int, int]) -> int:
+    return cell[0] * grid.shape[1] + cell[1]
+
+
+def snap_anchor(problem: PlanningProblem, point: tuple[float, float], radius_m: float) -> Anchor | None:
+    """Anchor for a UAV start or home: its own cell if passable, else the nearest passable cell
+    within ``radius_m`` reachable by a straight leg that crosses no (uninflated) obstacle."""
+    grid = problem.grid
+    cell = grid.cell_of(point)
+    if grid.passable[cell]:
+        return Anchor(point, _flat(grid, cell), _dist(point, grid.center_of(cell)))
+    for cand in _cells_within(grid, point, radius_m):
+        centre = grid.center_of(cand)
+        if problem.raw.segment_free(point, centre):
+            return Anchor(point, _flat(grid, cand), _dist(point, centre))
+    return None
+
+
+def _cells_within(grid: OccupancyGrid, point: tuple[float, float], radius_m: float) -> list[tuple[int, int]]:
+    """Passable cells whose centres lie within ``radius_m`` of ``point``, nearest first."""
+    res = grid.resolution_m
+    r0, c0 = grid.cell_of(point)
+    span = int(math.ceil(radius_m / res)) + 1
+    rows, cols = grid.shape
+    rr, cc = np.mgrid[max(r0 - span, 0) : min(r0 + span + 1, rows), max(c0 - span, 0) : min(c0 + span + 1, cols)]
+    d = np.hypot((cc + 0.5) * res - point[0], (rr + 0.5) * res - point[1])
+    ok = (d <= radius_m + 1e-9) & grid.passable[rr, cc]
+    order = np.lexsort((cc[ok], rr[ok], d[ok]))
+    return [(int(rr[ok][i]), int(cc[ok][i])) for i in order]
+
+
+def approach_anchor(
+    problem: PlanningProblem, task: Task, components: set[int], labels: np.ndarray, config: PlannerConfig
+) -> Anchor | None:
+    """Where a task is served: the target itself when its cell is passable, else the nearest
+    passable cell within the target's extent plus standoff lying in a UAV-connected component."""
+    grid = problem.grid
+    point = task.target.position
+    cell = grid.cell_of(point)
+    if grid.passable[cell] and labels[cell] in components:
+        return Anchor(point, _flat(grid, cell), _dist(point, grid.center_of(cell)))
+    standoff = task.standoff_m if task.standoff_m is not None else config.default_standoff_m
+    for cand in _cells_within(grid, point, max(task.target.extent_m + standoff, 0.5 * grid.resolution_m)):
+        if labels[cand] in components:
+            centre = grid.center_of(cand)
+            return Anchor(centre, _flat(grid, cand), 0.0)
+    return None
+
+
+@dataclass
+class Feasibility:
+    """Feasibility of every UAV-task pair, the distances behind it and a reason for every zero."""
+
+    problem: PlanningProblem
+    config: PlannerConfig
+    start: dict[str, Anchor | None]
+    home: dict[str, Anchor | None]
+    service: dict[str, Anchor | None]
+    paths: PathMatrix | None
+    source_row: dict[tuple[str, str], int]
+    target_col: dict[tuple[str, str], int]
+    pair_reason: dict[tuple[str, str], str | None] = field(default_factory=dict)
+    deferred: dict[str, tuple[DeferReason, str]] = field(default_factory=dict)
+
+    def distance(self, a: tuple[str, str], b: tuple[str, str]) -> float:
+        """Planned length [m] between two anchors ``("start"|"task"|"home", id)``; inf if no path."""
+        anchor_a, anchor_b = self._anchor(a), self._anchor(b)
+        if anchor_a is None or anchor_b is None:
+            return math.inf
+        if self.config.straight_line_costs:
+            return _dist(anchor_a.point, anchor_b.point)
+        if anchor_a.cell == anchor_b.cell:
+            return _dist(anchor_a.point, anchor_b.point)
+        if a in self.source_row and b in self.target_col:
+            cost = self.paths.cost[self.source_row[a], self.target_col[b]]  # type: ignore[union-attr]
+        else:
+            cost = self.paths.cost[self.source_row[b], self.target_col[a]]  # type: ignore[union-attr]
+        return anchor_a.offset_m + float(cost) + anchor_b.offset_m
+
+    def _anchor(self, key: tuple[str, str]) -> Anchor | None:
+        kind, ident = key
+        return {"start": self.start, "home": self.home, "task": self.service}[kind].get(ident)
+
+    def feasible(self, uav_id: str, task_id: str) -> bool:
+        return self.pair_reason.get((uav_id, task_id), "unknown") is None
+
+    def feasible_uavs(self, task_id: str) -> list[str]:
+        return [u.id for u in self.problem.fleet.uavs if self.feasible(u.id, task_id)]
+
+    @property
+    def plannable(self) -> list[str]:
+        """Tasks at least one UAV may fly."""
+        return [t.id for t in self.problem.tasks if t.id not in self.deferred]
+
+
+def analyse(problem: PlanningProblem, config: PlannerConfig) -> Feasibility:
+    """Anchors, batched paths and the pairwise feasibility table of the whole problem."""
+    grid = problem.grid
+    fleet = problem.fleet
+    active = [u for u in fleet.uavs if u.operational]
+    start = {u.id: snap_anchor(problem, u.position, config.start_snap_m) for u in fleet.uavs}
+    home = {u.id: snap_anchor(problem, u.home_point, config.start_snap_m) for u in fleet.uavs}
+    labels, _ = ndimage.label(grid.passable)  # 4-connectivity: diagonals need both sides free anyway
+    flat_labels = labels.ravel()
+    components = {int(flat_labels[a.cell]) for a in start.values() if a is not None} - {0}
+    service = {t.id: approach_anchor(problem, t, components, labels, config) for t in problem.tasks}
+
+    source_keys = [("task", t) for t, a in service.items() if a is not None]
+    source_keys += [("start", u.id) for u in active if start[u.id] is not None]
+    target_keys = [("task", t) for t, a in service.items() if a is not None]
+    target_keys += [("home", u.id) for u in active if home[u.id] is not None]
+    anchors = {**{("task", k): v for k, v in service.items()}, **{("start", k): v for k, v in start.items()},
+               **{("home", k): v for k, v in home.items()}}
+    paths = None
+    if source_keys and target_keys and not config.straight_line_costs:
+        paths = batched_paths(
+            grid,
+            np.array([anchors[k].cell for k in source_keys]),  # type: ignore[union-attr]
+            np.array([anchors[k].cell for k in target_keys]),  # type: ignore[union-attr]
+            config.uncertain_cost,
+        )
+    feas = Feasibility(
+        problem, config, start, home, service, paths,
+        {k: i for i, k in enumerate(source_keys)}, {k: i for i, k in enumerate(target_keys)},
+    )
+    _pairwise(feas)
+    _couplings(feas)
+    _propagate(feas)
+    return feas
+
+
+def _pair_check(feas: Feasibility, uav_id: str, task: Task) -> str | None:
+    problem, config = feas.problem, feas.config
+    uav = problem.fleet.get(uav_id)
+    model = problem.energy_model
+    if not uav.operational:
+        return "uav_failed"
+    if not config.ignore_capabilities:
+        if not set(task.capabilities) <= set(uav.capabilities):
+            return "no_capability"
+        if task.payload_kg > uav.payload_kg + 1e-9:
+            return "payload"
+    if task.uavs is not None and uav_id not in task.uavs:
+        return "not_allowed"
+    if feas.start[uav_id] is None:
+        return "start_blocked"
+    if feas.home[uav_id] is None:
+        return "home_blocked"
+    if feas.service[task.id] is None:
+        return "no_approach"
+    out = feas.distance(("start", uav_id), ("task", task.id))
+    back = feas.distance(("task", task.id), ("home", uav_id))
+    if not (math.isfinite(out) and math.isfinite(back)):
+        return "no_path"
+    left = uav.battery - (model.travel_energy(uav, out) + model.task_energy(uav, task) + model.travel_energy(uav, back))
+    if left < problem.fleet.reserve_of(uav) - 1e-12:
+        return "insufficient_energy"
+    duration = model.travel_time(uav, out) + task.service_time_s + model.travel_time(uav, back)
+    if duration > config.max_route_duration_s:
+        return "over_time_limit"
+    return None
+
+
+def _pairwise(feas: Feasibility) -> None:
+    for task in feas.problem.tasks:
+        for uav in feas.problem.fleet.uavs:
+            feas.pair_reason[(uav.id, task.id)] = _pair_check(feas, uav.id, task)
+
+
+def _couplings(feas: Feasibility) -> None:
+    """A coupled pair is feasible for a UAV only if it can fly both, in order, and get home."""
+    problem = feas.problem
+    model = problem.energy_model
+    for first, second in coupled_pairs(problem.tasks):
+        t1, t2 = problem.task(first), problem.task(second)
+        for uav in problem.fleet.uavs:
+            if not (feas.feasible(uav.id, first) and feas.feasible(uav.id, second)):
+                for tid in (first, second):
+                    if feas.pair_reason[(uav.id, tid)] is None:
+                        feas.pair_reason[(uav.id, tid)] = "pair_partner"
+                continue
+            legs = (feas.distance(("start", uav.id), ("task", first)) + feas.distance(("task", first), ("task", second))
+                    + feas.distance(("task", second), ("home", uav.id)))
+            spend = model.travel_energy(uav, legs) + model.task_energy(uav, t1) + model.task_energy(uav, t2)
+            if uav.battery - spend < problem.fleet.reserve_of(uav) - 1e-12:
+                feas.pair_reason[(uav.id, first)] = feas.pair_reason[(uav.id, second)] = "pair_energy"
+
+
+def _reason_for(feas: Feasibility, task_id: str) -> tuple[DeferReason, str]:
+    reasons = {u.id: feas.pair_reason[(u.id, task_id)] for u in feas.problem.fleet.uavs if u.operational}
+    if not reasons:
+        return DeferReason.no_capable_uav, "no operational UAV"
+    if all(r == "pair_partner" for r in reasons.values()):
+        return DeferReason.dependency_unmet, "no UAV can fly its coupled partner task"
+    stage = max(STAGES.get(r or "", 0) for r in reasons.values())
+    detail = ", ".join(f"{u}: {r}" for u, r in sorted(reasons.items()))
+    return STAGE_REASON[stage], detail
+
+
+def _propagate(feas: Feasibility) -> None:
+    """Defer tasks no UAV can fly, then their dependants and coupled partners, to a fixpoint."""
+    problem = feas.problem
+    for task in problem.tasks:
+        if not feas.feasible_uavs(task.id):
+            feas.deferred[task.id] = _reason_for(feas, task.id)
+    edges = precedence_edges(problem.tasks)
+    pairs = coupled_pairs(problem.tasks)
+    changed = True
+    while changed:
+        changed = False
+        for before, after in edges:
+            if before in feas.deferred and after not in feas.deferred:
+                feas.deferred[after] = (DeferReason.dependency_unmet, f"needs {before}, which cannot be flown")
+                changed = True
+        for a, b in pairs:
+            for x, y in ((a, b), (b, a)):
+                if x in feas.deferred and y not in feas.deferred:
+                    feas.deferred[y] = (DeferReason.dependency_unmet, f"coupled to {x}, which cannot be flown")
+                    changed = True

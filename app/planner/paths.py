@@ -1,0 +1,149 @@
+"""Shortest paths on the planning grid: single-query A* and a batched distance/path matrix.
+
+Moves are 8-connected without corner cutting (a diagonal needs both orthogonal
+neighbours passable). A move costs its length [m] times the mean of the two cells'
+multipliers: 1 on free cells, ``1 + uncertain_cost`` on uncertain ones. Because the
+multipliers are >= 1, path cost is an upper bound on path length, which keeps energy
+estimates made from it on the safe side.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from app.planner.grid import UNCERTAIN, OccupancyGrid
+
+SQRT2 = math.sqrt(2.0)
+#: (d_row, d_col, length in cells) of the 8 moves
+MOTIONS = ((0, 1, 1.0), (1, 0, 1.0), (0, -1, 1.0), (-1, 0, 1.0), (1, 1, SQRT2), (1, -1, SQRT2), (-1, 1, SQRT2), (-1, -1, SQRT2))
+#: sources per Dijkstra call; bounds the float64 distance block held at once
+SOURCE_CHUNK = 64
+
+
+def cell_multipliers(grid: OccupancyGrid, uncertain_cost: float) -> np.ndarray:
+    return np.where(grid.cells == UNCERTAIN, 1.0 + uncertain_cost, 1.0)
+
+
+def grid_graph(grid: OccupancyGrid, uncertain_cost: float) -> csr_matrix:
+    """Sparse symmetric adjacency [m] of passable cells (flat index ``row * cols + col``)."""
+    rows, cols = grid.shape
+    passable = grid.passable
+    mult = cell_multipliers(grid, uncertain_cost)
+    index = np.arange(rows * cols).reshape(rows, cols)
+    heads, tails, weights = [], [], []
+
+    def add(a: tuple[slice, slice], b: tuple[slice, slice], ok: np.ndarray, length: float) -> None:
+        src, dst = index[a][ok], index[b][ok]
+        w = grid.resolution_m * length * 0.5 * (mult[a][ok] + mult[b][ok])
+        heads.extend((src, dst))
+        tails.extend((dst, src))
+        weights.extend((w, w))
+
+    a, b = (slice(None), slice(0, -1)), (slice(None), slice(1, None))
+    add(a, b, passable[a] & passable[b], 1.0)
+    a, b = (slice(0, -1), slice(None)), (slice(1, None), slice(None))
+    add(a, b, passable[a] & passable[b], 1.0)
+    # down-right: (r, c) -> (r+1, c+1) needs (r, c+1) and (r+1, c)
+    a, b = (slice(0, -1), slice(0, -1)), (slice(1, None), slice(1, None))
+    ok = passable[a] & passable[b] & passable[0:-1, 1:] & passable[1:, 0:-1]
+    add(a, b, ok, SQRT2)
+    # down-left: (r, c) -> (r+1, c-1) needs (r, c-1) and (r+1, c)
+    a, b = (slice(0, -1), slice(1, None)), (slice(1, None), slice(0, -1))
+    ok = passable[a] & passable[b] & passable[0:-1, 0:-1] & passable[1:, 1:]
+    add(a, b, ok, SQRT2)
+    n = rows * cols
+    if not heads:
+        return csr_matrix((n, n))
+    return csr_matrix((np.concatenate(weights), (np.concatenate(heads), np.concatenate(tails))), shape=(n, n))
+
+
+def astar(
+    grid: OccupancyGrid, start: tuple[int, int], goal: tuple[int, int], uncertain_cost: float = 1.0
+) -> tuple[float, list[tuple[int, int]]] | None:
+    """Cheapest path between two cells (octile heuristic); ``(cost [m], cells)`` or None if unreachable."""
+    passable = grid.passable
+    rows, cols = grid.shape
+    if not (passable[start] and passable[goal]):
+        return None
+    mult = cell_multipliers(grid, uncertain_cost)
+    res = grid.resolution_m
+
+    def heuristic(cell: tuple[int, int]) -> float:
+        dr, dc = abs(cell[0] - goal[0]), abs(cell[1] - goal[1])
+        return res * (max(dr, dc) + (SQRT2 - 1.0) * min(dr, dc))
+
+    best = {start: 0.0}
+    parent: dict[tuple[int, int], tuple[int, int]] = {}
+    open_heap = [(heuristic(start), 0.0, start)]
+    closed: set[tuple[int, int]] = set()
+    while open_heap:
+        _, cost, cell = heapq.heappop(open_heap)
+        if cell in closed:
+            continue
+        if cell == goal:
+            path = [cell]
+            while path[-1] in parent:
+                path.append(parent[path[-1]])
+            return cost, path[::-1]
+        closed.add(cell)
+        r, c = cell
+        for dr, dc, length in MOTIONS:
+            nr, nc = r + dr, c + dc
+            if not (0 <= nr < rows and 0 <= nc < cols) or not passable[nr, nc]:
+                continue
+            if dr and dc and not (passable[r, nc] and passable[nr, c]):
+                continue  # no corner cutting
+            new_cost = cost + res * length * 0.5 * (mult[r, c] + mult[nr, nc])
+            if new_cost < best.get((nr, nc), math.inf):
+                best[(nr, nc)] = new_cost
+                parent[(nr, nc)] = cell
+                heapq.heappush(open_heap, (new_cost + heuristic((nr, nc)), new_cost, (nr, nc)))
+    return None
+
+
+@dataclass
+class PathMatrix:
+    """Costs [m] from every source cell to every target cell, and the paths behind them."""
+
+    grid: OccupancyGrid
+    sources: np.ndarray  # flat cell indices, shape (S,)
+    targets: np.ndarray  # flat cell indices, shape (T,)
+    cost: np.ndarray  # (S, T) float64, inf where unreachable
+    predecessors: np.ndarray  # (S, cells) int32, -9999 where none
+
+    def cells_path(self, source_row: int, target_cell: int) -> list[int]:
+        """Flat cells from source ``source_row`` to ``target_cell`` (inclusive); empty if unreachable."""
+        start = int(self.sources[source_row])
+        pred = self.predecessors[source_row]
+        path = [int(target_cell)]
+        while path[-1] != start:
+            prev = int(pred[path[-1]])
+            if prev < 0:
+                return []
+            path.append(prev)
+        return path[::-1]
+
+
+def batched_paths(
+    grid: OccupancyGrid, sources: np.ndarray, targets: np.ndarray, uncertain_cost: float = 1.0
+) -> PathMatrix:
+    """One Dijkstra sweep per distinct source cell over the grid graph."""
+    sources = np.asarray(sources, dtype=np.int64)
+    targets = np.asarray(targets, dtype=np.int64)
+    graph = grid_graph(grid, uncertain_cost)
+    unique, inverse = np.unique(sources, return_inverse=True)
+    n_cells = grid.cells.size
+    cost_u = np.empty((unique.size, targets.size))
+    pred_u = np.empty((unique.size, n_cells), dtype=np.int32)
+    for lo in range(0, unique.size, SOURCE_CHUNK):
+        chunk = unique[lo : lo + SOURCE_CHUNK]
+        dist, pred = dijkstra(graph, directed=True, indices=chunk, return_predecessors=True)
+        cost_u[lo : lo + chunk.size] = dist[:, targets]
+        pred_u[lo : lo + chunk.size] = pred
+    return PathMatrix(grid, sources, targets, cost_u[inverse], pred_u[inverse])

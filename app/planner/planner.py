@@ -1,0 +1,150 @@
+"""The planning pipeline: feasibility -> allocation -> repair -> expansion -> deferred reasons.
+
+``plan_mission`` never raises for an infeasible instance: it returns the maximum feasible
+partial plan with a reason for every task left out. The caller validates the plan
+independently (``validator.validate_plan``) before returning or installing it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from app.domain.checks import coupled_pairs, precedence_edges
+from app.domain.plan import Deferred, DeferReason, Plan
+from app.planner.allocation import Allocation, allocate
+from app.planner.deconfliction import deconflict
+from app.planner.feasibility import Feasibility, analyse
+from app.planner.problem import PlannerConfig, PlanningProblem
+from app.planner.routes import expand_routes
+
+
+@dataclass
+class PlanOutcome:
+    plan: Plan
+    feasibility: Feasibility
+    allocation: Allocation
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def repair_dependencies(problem: PlanningProblem, routes: dict[str, list[str]]) -> dict[str, str]:
+    """Remove planned tasks whose predecessor is neither completed nor planned (the solver's
+    precedence is vacuous when a node is dropped), and halves of split couplings, to a fixpoint.
+    Returns removed task -> the task it needed."""
+    removed: dict[str, str] = {}
+    edges = precedence_edges(problem.tasks)
+    pairs = coupled_pairs(problem.tasks)
+    while True:
+        planned = {t for order in routes.values() for t in order}
+        drop: dict[str, str] = {}
+        for before, after in edges:
+            if after in planned and before not in planned and before not in problem.completed:
+                drop.setdefault(after, before)
+        for a, b in pairs:
+            for x, y in ((a, b), (b, a)):
+                if x in planned and y not in planned and y not in problem.completed:
+                    drop.setdefault(x, y)
+        if not drop:
+            return removed
+        removed.update(drop)
+        for uav_id in routes:
+            routes[uav_id] = [t for t in routes[uav_id] if t not in drop]
+
+
+def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str) -> tuple[DeferReason, str]:
+    """Why a plannable task is not in any route, from the routes' remaining budgets."""
+    problem = feas.problem
+    task = problem.task(task_id)
+    if not task.required:
+        return DeferReason.dropped_optional, "optional work dropped to keep required work and budgets"
+    model = problem.energy_model
+    energy_blocked = time_blocked = 0
+    candidates = feas.feasible_uavs(task_id)
+    for uav_id in candidates:
+        uav = problem.fleet.get(uav_id)
+        keys = [("start", uav_id), *(("task", t) for t in routes.get(uav_id, [])), ("home", uav_id)]
+        legs = [feas.distance(a, b) for a, b in zip(keys, keys[1:])]
+        length = sum(legs)
+        best_extra = min(
+            feas.distance(a, ("task", task_id)) + feas.distance(("task", task_id), b) - legs[k]
+            for k, (a, b) in enumerate(zip(keys, keys[1:]))
+        )
+        spent = model.travel_energy(uav, length + best_extra) + model.task_energy(uav, task) + sum(
+            model.task_energy(uav, problem.task(t)) for t in routes.get(uav_id, []))
+        duration = model.travel_time(uav, length + best_extra) + task.service_time_s + sum(
+            problem.task(t).service_time_s for t in routes.get(uav_id, []))
+        if uav.battery - spent < problem.fleet.reserve_of(uav):
+            energy_blocked += 1
+        elif duration > feas.config.max_route_duration_s:
+            time_blocked += 1
+    if candidates and energy_blocked == len(candidates):
+        return DeferReason.insufficient_energy, "no capable UAV has the energy left for it on top of its route"
+    if candidates and energy_blocked + time_blocked == len(candidates):
+        return DeferReason.over_time_limit, "every capable UAV would exceed the maximum route duration"
+    return DeferReason.over_time_limit, "the solver's time limit ended before it was placed; raise AGENTICSWARM_SOLVER_TIME_LIMIT_S"
+
+
+def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome:
+    """Plan every task that can be flown; defer the rest with reasons."""
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    feas = analyse(problem, config)
+    timings["feasibility_s"] = time.perf_counter() - t0
+
+    allocation = allocate(feas, config)
+    timings["allocation_build_s"] = allocation.build_s
+    timings["allocation_solve_s"] = allocation.solve_s
+    routes = {u: list(order) for u, order in allocation.routes.items()}
+    removed = repair_dependencies(problem, routes) if not config.ignore_capabilities else {}
+
+    t1 = time.perf_counter()
+    expanded = expand_routes(feas, routes, start_s=problem.mission_time_s)
+    warnings: list[str] = []
+    if config.deconfliction != "none":
+        expanded, warnings = deconflict(expanded, problem.fleet, config)
+    timings["expansion_s"] = time.perf_counter() - t1
+
+    deferred = [Deferred(task=t, reason=r, detail=d) for t, (r, d) in feas.deferred.items()]
+    planned = {t for order in routes.values() for t in order}
+    for task_id in feas.plannable:
+        if task_id in planned:
+            continue
+        if task_id in removed:
+            deferred.append(Deferred(task=task_id, reason=DeferReason.dependency_unmet,
+                                     detail=f"needs {removed[task_id]}, which was not planned"))
+        else:
+            reason, detail = dropped_reason(feas, routes, task_id)
+            deferred.append(Deferred(task=task_id, reason=reason, detail=detail))
+    order = {t.id: k for k, t in enumerate(problem.tasks)}
+    deferred.sort(key=lambda d: order.get(d.task, math.inf))
+
+    makespan = max((r.start_s + r.duration_s for r in expanded), default=problem.mission_time_s)
+    moved = sum(1 for t, u in problem.previous_assignment.items() if t in planned and allocation_uav(routes, t) != u)
+    unsat = sum(
+        (config.penalty_required if problem.task(d.task).required
+         else config.penalty_optional_base + config.penalty_optional_per_priority * problem.task(d.task).priority)
+        for d in deferred if d.reason not in (DeferReason.unreachable, DeferReason.no_capable_uav)
+    )
+    terms = {
+        "makespan_s": round(makespan - problem.mission_time_s, 3),
+        "route_m": round(sum(r.distance_m for r in expanded), 3),
+        "reassignments": float(moved),
+        "unsatisfied_penalty": float(unsat),
+    }
+    objective = (config.weight_makespan * terms["makespan_s"] + config.weight_route * terms["route_m"]
+                 + config.weight_reassign * moved + config.weight_unsatisfied * unsat)
+    timings["planning_s"] = time.perf_counter() - t0
+    plan = Plan(
+        routes=expanded, deferred=deferred, makespan_s=round(makespan, 3), objective=round(objective, 3),
+        objective_terms=terms, timings={k: round(v, 4) for k, v in timings.items()}, warnings=warnings,
+        solver_status=allocation.status,
+    )
+    return PlanOutcome(plan, feas, allocation, timings)
+
+
+def allocation_uav(routes: dict[str, list[str]], task_id: str) -> str | None:
+    for uav_id, order in routes.items():
+        if task_id in order:
+            return uav_id
+    return None

@@ -1,0 +1,68 @@
+"""The planning problem: everything allocation needs, and the planner's tunables."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from app.domain.fleet import Fleet
+from app.domain.tasks import Task
+from app.planner.energy import EnergyModel, LinearEnergyModel
+from app.planner.grid import OccupancyGrid
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Planner tunables (filled from Settings by the services layer). Units in brackets."""
+
+    uncertain_cost: float = 1.0
+    default_standoff_m: float = 2.0
+    start_snap_m: float = 1.5
+    weight_makespan: float = 5.0  # metres-equivalent per second of makespan
+    weight_route: float = 1.0  # per metre
+    weight_reassign: float = 500.0  # metres-equivalent per moved task
+    weight_unsatisfied: float = 1.0
+    penalty_required: float = 10_000_000  # metres-equivalent
+    penalty_optional_base: float = 2_000
+    penalty_optional_per_priority: float = 1_000
+    max_route_duration_s: float = 3_600.0
+    makespan_span_cost_max_tasks: int = 150
+    time_limit_s: float = 2.0
+    metaheuristic: str = "guided_local_search"
+    deterministic: bool = False
+    deconfliction: str = "none"  # none | altitude_layers | separation_check
+    altitude_layer_spacing_m: float = 2.0
+    min_separation_m: float = 2.0
+    straight_line_costs: bool = False  # ablation: allocate on Euclidean distances
+    ignore_capabilities: bool = False  # ablation: no capability / dependency reasoning
+
+
+@dataclass
+class PlanningProblem:
+    """Fleet, leaf tasks and the grids they are planned on.
+
+    ``grid`` is the coarse inflated planning grid that paths are searched on; ``fine`` the
+    inflated grid at image resolution that routes must be free on; ``raw`` the uninflated
+    image-resolution grid (only the first leg out of, and the last into, an inflated start
+    or home may touch inflation, never an obstacle).
+    """
+
+    fleet: Fleet
+    tasks: list[Task]
+    grid: OccupancyGrid
+    fine: OccupancyGrid
+    raw: OccupancyGrid
+    completed: set[str] = field(default_factory=set)
+    previous_assignment: dict[str, str] = field(default_factory=dict)
+    initial_routes: dict[str, list[str]] = field(default_factory=dict)
+    mission_time_s: float = 0.0
+    energy_model: EnergyModel = field(default_factory=LinearEnergyModel)
+
+    def task(self, task_id: str) -> Task:
+        return self._by_id()[task_id]
+
+    def _by_id(self) -> dict[str, Task]:
+        cache = getattr(self, "_task_index", None)
+        if cache is None or len(cache) != len(self.tasks):
+            cache = {t.id: t for t in self.tasks}
+            object.__setattr__(self, "_task_index", cache)
+        return cache

@@ -1,0 +1,143 @@
+"""Route expansion: grid paths per leg, collision-safe smoothing, schedule with waits, altitude.
+
+Smoothing is greedy line-of-sight shortcutting on the inflated image-resolution grid.
+A start or home that sits inside the inflation margin keeps its original escape leg
+(checked against the uninflated grid when it was anchored). The schedule is recomputed
+from the smoothed lengths; a task waits until every predecessor on any UAV has ended.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from app.domain.checks import precedence_edges
+from app.domain.plan import Route, ScheduleEntry
+from app.planner.feasibility import Feasibility
+from app.planner.grid import OccupancyGrid
+
+Point = tuple[float, float]
+
+
+def leg_points(feas: Feasibility, a: tuple[str, str], b: tuple[str, str]) -> list[Point]:
+    """Polyline [m] of the planned leg between two anchors, before smoothing."""
+    anchor_a, anchor_b = feas._anchor(a), feas._anchor(b)
+    assert anchor_a is not None and anchor_b is not None
+    if feas.config.straight_line_costs or anchor_a.cell == anchor_b.cell or feas.paths is None:
+        return _dedupe([anchor_a.point, anchor_b.point])
+    paths = feas.paths
+    if a in feas.source_row:
+        cells = paths.cells_path(feas.source_row[a], anchor_b.cell)
+    else:
+        cells = paths.cells_path(feas.source_row[b], anchor_a.cell)[::-1]
+    cols = feas.problem.grid.shape[1]
+    centres = [feas.problem.grid.center_of(divmod(c, cols)) for c in cells]
+    return _dedupe([anchor_a.point, *centres, anchor_b.point])
+
+
+def _dedupe(points: Sequence[Point]) -> list[Point]:
+    out: list[Point] = []
+    for p in points:
+        if not out or math.hypot(p[0] - out[-1][0], p[1] - out[-1][1]) > 1e-9:
+            out.append((float(p[0]), float(p[1])))
+    return out if len(out) > 1 else out * 2 if out else out
+
+
+def smooth(points: Sequence[Point], fine: OccupancyGrid) -> list[Point]:
+    """Greedy line-of-sight shortcutting: from each kept point jump to the furthest point still
+    in sight on ``fine``. Segments that already existed are always allowed (they were checked
+    when planned), so smoothing can only remove corners, never add collisions."""
+    pts = list(points)
+    if len(pts) <= 2:
+        return pts
+    out = [pts[0]]
+    i = 0
+    while i < len(pts) - 1:
+        j = i + 1
+        # Endpoints inside the inflation margin keep their escape leg.
+        if fine.code_at(pts[i]) <= 1:
+            while j + 1 < len(pts) and fine.code_at(pts[j + 1]) <= 1 and fine.segment_free(pts[i], pts[j + 1]):
+                j += 1
+        out.append(pts[j])
+        i = j
+    return out
+
+
+def polyline_length(points: Sequence[Point]) -> float:
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:]))
+
+
+def expand_routes(feas: Feasibility, routes: dict[str, list[str]], *, start_s: float = 0.0) -> list[Route]:
+    """Waypoints, distances, energy and a precedence-consistent schedule for every route."""
+    problem = feas.problem
+    model = problem.energy_model
+    legs: dict[str, list[list[Point]]] = {}
+    for uav_id, order in routes.items():
+        keys = [("start", uav_id), *(("task", t) for t in order), ("home", uav_id)]
+        legs[uav_id] = [smooth(leg_points(feas, a, b), problem.fine) for a, b in zip(keys, keys[1:])]
+
+    schedule = compute_schedule(feas, routes, legs, start_s=start_s)
+    out: list[Route] = []
+    for uav_id, order in routes.items():
+        uav = problem.fleet.get(uav_id)
+        waypoints: list[Point] = [legs[uav_id][0][0]]
+        task_wp: dict[str, int] = {}
+        for k, leg in enumerate(legs[uav_id]):
+            waypoints.extend(leg[1:])
+            if k < len(order):
+                task_wp[order[k]] = len(waypoints) - 1
+        distance = sum(polyline_length(leg) for leg in legs[uav_id])
+        energy = model.travel_energy(uav, distance) + sum(model.task_energy(uav, problem.task(t)) for t in order)
+        last_leg = legs[uav_id][-1]
+        end_s = (schedule[order[-1]].end_s if order else start_s) + model.travel_time(uav, polyline_length(last_leg))
+        home = uav.home_point
+        out.append(Route(
+            uav=uav_id,
+            tasks=list(order),
+            schedule=[schedule[t] for t in order],
+            waypoints=[(x, y, uav.altitude_m) for x, y in waypoints],
+            task_waypoints=task_wp,
+            distance_m=round(distance, 3),
+            energy=round(energy, 6),
+            battery_at_home=round(uav.battery - energy, 6),
+            duration_s=round(end_s - start_s, 3),
+            ends_at_home=math.hypot(waypoints[-1][0] - home[0], waypoints[-1][1] - home[1]) < 1e-6,
+            start_s=start_s,
+        ))
+    return out
+
+
+def compute_schedule(
+    feas: Feasibility, routes: dict[str, list[str]], legs: dict[str, list[list[Point]]], *, start_s: float
+) -> dict[str, ScheduleEntry]:
+    """Arrival, start and end [s, mission time] of every planned task; a task starts when its UAV
+    has arrived and every planned predecessor has ended (fixpoint over routes)."""
+    problem = feas.problem
+    model = problem.energy_model
+    planned = {t for order in routes.values() for t in order}
+    preds: dict[str, list[str]] = {}
+    for before, after in precedence_edges(problem.tasks):
+        if before in planned and after in planned:
+            preds.setdefault(after, []).append(before)
+    end: dict[str, float] = {}
+    entries: dict[str, ScheduleEntry] = {}
+    for _ in range(len(planned) + 2):
+        changed = False
+        for uav_id, order in routes.items():
+            uav = problem.fleet.get(uav_id)
+            clock = start_s
+            for k, task_id in enumerate(order):
+                arrival = clock + model.travel_time(uav, polyline_length(legs[uav_id][k]))
+                start = max([arrival, *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, []))])
+                if not math.isfinite(start):
+                    start = arrival  # predecessor not reached yet in this sweep
+                finish = start + problem.task(task_id).service_time_s
+                if end.get(task_id) != finish:
+                    changed = True
+                end[task_id] = finish
+                entries[task_id] = ScheduleEntry(task=task_id, arrival_s=round(arrival, 3), start_s=round(start, 3),
+                                                 end_s=round(finish, 3))
+                clock = finish
+        if not changed:
+            return entries
+    raise RuntimeError("precedence across routes does not settle: cyclic wait between UAVs")

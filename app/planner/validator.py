@@ -1,0 +1,175 @@
+"""An independent plan validator: re-derives safety from the plan, the fleet, the tasks and the
+grids, sharing no bookkeeping with the allocator.
+
+Checks: every segment obstacle-free on the inflated grid (escape legs from a start or
+home inside the margin on the uninflated grid), capabilities and payload, energy with the
+reserve over the whole route, precedence by time, couplings (same UAV, in order), failed
+UAVs idle, each task at most once and actually visited, routes end at home, route
+duration within its limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.domain.checks import coupled_pairs
+from app.domain.fleet import Fleet
+from app.domain.plan import Plan
+from app.domain.tasks import Task
+from app.planner.energy import EnergyModel, LinearEnergyModel
+from app.planner.grid import UNCERTAIN, OccupancyGrid
+
+TOLERANCE_M = 1e-3
+TIME_EPS = 1e-3
+
+
+@dataclass(frozen=True)
+class Violation:
+    kind: str  # collision | capability | payload | energy | precedence | coupling | failed_uav | ...
+    uav: str | None
+    task: str | None
+    detail: str
+
+    def __str__(self) -> str:
+        who = "/".join(x for x in (self.uav, self.task) if x)
+        return f"{self.kind} [{who}]: {self.detail}"
+
+
+def _sampled_blocked(grid: OccupancyGrid, a: Sequence[float], b: Sequence[float]) -> bool:
+    """Dense sampling (a quarter cell apart) of the segment against blocked cells."""
+    length = math.hypot(b[0] - a[0], b[1] - a[1])
+    n = max(int(math.ceil(length / (grid.resolution_m * 0.25))), 1) + 1
+    t = np.linspace(0.0, 1.0, n)
+    xs = a[0] + t * (b[0] - a[0])
+    ys = a[1] + t * (b[1] - a[1])
+    rows, cols = grid.shape
+    c = np.clip(np.floor(xs / grid.resolution_m).astype(int), 0, cols - 1)
+    r = np.clip(np.floor(ys / grid.resolution_m).astype(int), 0, rows - 1)
+    outside = (xs < 0) | (ys < 0) | (xs > cols * grid.resolution_m) | (ys > rows * grid.resolution_m)
+    return bool(np.any(grid.cells[r, c] > UNCERTAIN) or np.any(outside))
+
+
+def validate_plan(
+    plan: Plan,
+    *,
+    fleet: Fleet,
+    tasks: Iterable[Task],
+    fine: OccupancyGrid,
+    raw: OccupancyGrid,
+    completed: Iterable[str] = (),
+    completed_end_s: dict[str, float] | None = None,
+    max_route_duration_s: float | None = None,
+    energy_model: EnergyModel | None = None,
+    check_capabilities: bool = True,
+    default_standoff_m: float = 2.0,
+) -> list[Violation]:
+    """Every violation of the plan; an empty list means the plan is safe to fly."""
+    model = energy_model or LinearEnergyModel()
+    tasks = list(tasks)
+    by_id = {t.id: t for t in tasks}
+    done = set(completed)
+    done_end = completed_end_s or {}
+    out: list[Violation] = []
+    where: dict[str, tuple[str, int]] = {}
+    end_of: dict[str, float] = {}
+    start_of: dict[str, float] = {}
+    for route in plan.routes:
+        uav = _uav(fleet, route.uav)
+        if uav is None:
+            out.append(Violation("unknown_uav", route.uav, None, "route for a UAV not in the fleet"))
+            continue
+        if not uav.operational and route.tasks:
+            out.append(Violation("failed_uav", uav.id, None, f"failed UAV has {len(route.tasks)} tasks"))
+        wps = route.waypoints
+        if not wps:
+            out.append(Violation("empty_route", uav.id, None, "route has no waypoints"))
+            continue
+        if math.dist(wps[0][:2], uav.position) > TOLERANCE_M:
+            out.append(Violation("start", uav.id, None, f"route starts at {wps[0][:2]}, UAV is at {uav.position}"))
+        if math.dist(wps[-1][:2], uav.home_point) > TOLERANCE_M:
+            out.append(Violation("not_home", uav.id, None, f"route ends at {wps[-1][:2]}, home is {uav.home_point}"))
+        for k, (a, b) in enumerate(zip(wps, wps[1:])):
+            grid = fine
+            if (k == 0 and fine.code_at(a[:2]) > UNCERTAIN) or (k == len(wps) - 2 and fine.code_at(b[:2]) > UNCERTAIN):
+                grid = raw  # escape leg out of / into a start or home inside the margin
+            if _sampled_blocked(grid, a, b):
+                out.append(Violation("collision", uav.id, None, f"segment {k} {a[:2]} -> {b[:2]} crosses an obstacle"))
+        distance = sum(math.dist(a[:2], b[:2]) for a, b in zip(wps, wps[1:]))
+        spent = model.travel_energy(uav, distance)
+        for k, task_id in enumerate(route.tasks):
+            task = by_id.get(task_id)
+            if task is None:
+                out.append(Violation("unknown_task", uav.id, task_id, "task not in the mission"))
+                continue
+            if task_id in where:
+                out.append(Violation("duplicate", uav.id, task_id, f"also on {where[task_id][0]}"))
+            if task_id in done:
+                out.append(Violation("repeated_work", uav.id, task_id, "task is already completed"))
+            where[task_id] = (uav.id, k)
+            spent += model.task_energy(uav, task)
+            if check_capabilities and not set(task.capabilities) <= set(uav.capabilities):
+                missing = sorted(set(task.capabilities) - set(uav.capabilities))
+                out.append(Violation("capability", uav.id, task_id, f"UAV lacks {missing}"))
+            if check_capabilities and task.payload_kg > uav.payload_kg + 1e-9:
+                out.append(Violation("payload", uav.id, task_id, f"needs {task.payload_kg} kg, carries {uav.payload_kg}"))
+            if task.uavs is not None and uav.id not in task.uavs:
+                out.append(Violation("not_allowed", uav.id, task_id, f"only {task.uavs} may fly it"))
+            wp = route.task_waypoints.get(task_id)
+            reach = task.target.extent_m + (task.standoff_m if task.standoff_m is not None else default_standoff_m)
+            if wp is None or wp >= len(wps):
+                out.append(Violation("not_visited", uav.id, task_id, "no waypoint serves the task"))
+            elif math.dist(wps[wp][:2], task.target.position) > reach + TOLERANCE_M:
+                out.append(Violation("not_visited", uav.id, task_id,
+                                     f"served {math.dist(wps[wp][:2], task.target.position):.2f} m from its target"))
+        for entry in route.schedule:
+            start_of[entry.task] = entry.start_s
+            end_of[entry.task] = entry.end_s
+            if entry.start_s + TIME_EPS < entry.arrival_s or entry.end_s + TIME_EPS < entry.start_s:
+                out.append(Violation("schedule", uav.id, entry.task, "starts before arrival or ends before start"))
+        if [e.task for e in route.schedule] != route.tasks:
+            out.append(Violation("schedule", uav.id, None, "schedule order differs from task order"))
+        reserve = fleet.reserve_of(uav)
+        if uav.battery - spent < reserve - 1e-9:
+            out.append(Violation("energy", uav.id, None,
+                                 f"lands with {uav.battery - spent:.4f}, reserve is {reserve:.4f}"))
+        if max_route_duration_s is not None and route.duration_s > max_route_duration_s + TIME_EPS:
+            out.append(Violation("duration", uav.id, None, f"{route.duration_s:.1f} s > {max_route_duration_s:.1f} s"))
+
+    for task_id, (uav_id, _) in where.items():
+        task = by_id.get(task_id)
+        if task is None:
+            continue
+        for pred in task.after:
+            if pred in done:
+                if done_end.get(pred, -math.inf) > start_of.get(task_id, math.inf) + TIME_EPS:
+                    out.append(Violation("precedence", uav_id, task_id, f"starts before completed {pred} ended"))
+                continue
+            if pred not in where:
+                out.append(Violation("precedence", uav_id, task_id, f"predecessor {pred} is neither done nor planned"))
+            elif end_of.get(pred, math.inf) > start_of.get(task_id, -math.inf) + TIME_EPS:
+                out.append(Violation("precedence", uav_id, task_id, f"starts before {pred} ends"))
+    for first, second in coupled_pairs(tasks):
+        a, b = where.get(first), where.get(second)
+        if a is None and b is None:
+            continue
+        if first in done and b is not None:
+            continue  # first half already flown (its UAV carries the payload)
+        if a is None or b is None:
+            missing = first if a is None else second
+            out.append(Violation("coupling", (a or b)[0], missing, f"coupled pair {first}/{second} is split"))
+        elif a[0] != b[0]:
+            out.append(Violation("coupling", a[0], second, f"{first} on {a[0]} but {second} on {b[0]}"))
+        elif a[1] > b[1]:
+            out.append(Violation("coupling", a[0], second, f"{second} is flown before {first}"))
+    return out
+
+
+def _uav(fleet: Fleet, uav_id: str):
+    try:
+        return fleet.get(uav_id)
+    except KeyError:
+        return None

@@ -1,0 +1,215 @@
+"""The planning pipeline end to end (paper Algorithm 1, lines 1-11):
+semantic map -> Phi -> inflated grids -> grounding -> feasibility -> allocation -> routes -> validation."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from app.config import Settings, get_settings
+from app.domain.checks import check_positions, check_tasks
+from app.domain.fleet import Fleet
+from app.domain.mission import MissionSpec
+from app.domain.plan import Plan
+from app.domain.semantic import SemanticMap
+from app.domain.tasks import Task
+from app.errors import InputError, PlanningError
+from app.mission.grounding import ground_mission
+from app.perception.occupancy import semantic_to_grid
+from app.planner.grid import OccupancyGrid
+from app.planner.planner import PlanOutcome, plan_mission
+from app.planner.problem import PlannerConfig, PlanningProblem
+from app.planner.validator import Violation, validate_plan
+from app.services.scenarios import LoadedScenario, load_scenario
+
+
+def planner_config(settings: Settings, **overrides: Any) -> PlannerConfig:
+    """The planner's tunables from settings."""
+    values = dict(
+        uncertain_cost=settings.uncertain_cost,
+        default_standoff_m=settings.default_standoff_m,
+        start_snap_m=settings.start_snap_m,
+        weight_makespan=settings.weight_makespan,
+        weight_route=settings.weight_route,
+        weight_reassign=settings.weight_reassign,
+        weight_unsatisfied=settings.weight_unsatisfied,
+        penalty_required=settings.penalty_required,
+        penalty_optional_base=settings.penalty_optional_base,
+        penalty_optional_per_priority=settings.penalty_optional_per_priority,
+        max_route_duration_s=settings.max_route_duration_s,
+        makespan_span_cost_max_tasks=settings.makespan_span_cost_max_tasks,
+        time_limit_s=settings.solver_time_limit_s,
+        metaheuristic=settings.solver_metaheuristic,
+        deterministic=settings.solver_deterministic,
+        deconfliction=settings.deconfliction,
+        altitude_layer_spacing_m=settings.altitude_layer_spacing_m,
+        min_separation_m=settings.min_separation_m,
+    )
+    values.update(overrides)
+    return PlannerConfig(**values)
+
+
+@dataclass
+class Grids:
+    raw: OccupancyGrid  # Phi at image resolution, uninflated
+    fine: OccupancyGrid  # inflated, image resolution: routes must be free here
+    planning: OccupancyGrid  # coarse max-pool of ``fine``: paths are searched here
+
+
+def build_grids(raw: OccupancyGrid, settings: Settings) -> Grids:
+    """Inflate by UAV radius + safety margin, then coarsen to the planning cell size."""
+    fine = raw.inflated(settings.uav_radius_m + settings.safety_margin_m)
+    factor = max(int(round(settings.planning_cell_m / raw.resolution_m)), 1)
+    while (math.ceil(raw.shape[0] / factor) * math.ceil(raw.shape[1] / factor)) > settings.max_planning_cells:
+        factor += 1
+    return Grids(raw, fine, fine.coarsened(factor))
+
+
+@dataclass
+class PlannedMission:
+    """What ``plan`` produces: the grounded mission, its grids and its validated plan."""
+
+    name: str
+    semantic_map: SemanticMap
+    mission: MissionSpec
+    tasks: list[Task]
+    fleet: Fleet
+    grids: Grids
+    plan: Plan
+    outcome: PlanOutcome
+    violations: list[Violation]
+    meters_per_pixel: float
+    timings: dict[str, float] = field(default_factory=dict)
+    missing: list[tuple[str, str]] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "semantic_map": self.semantic_map.model_dump(mode="json", exclude={"objects": {"__all__": {"mask_rle"}}}),
+            "mission": self.mission.model_dump(mode="json"),
+            "tasks": [t.model_dump(mode="json") for t in self.tasks],
+            "fleet": self.fleet.model_dump(mode="json"),
+            "plan": self.plan.model_dump(mode="json"),
+            "occupancy": {
+                "resolution_m": self.grids.fine.resolution_m,
+                "shape": list(self.grids.fine.shape),
+                "planning_resolution_m": self.grids.planning.resolution_m,
+            },
+            "grounding": {"missing": [{"task": t, "entity": e} for t, e in self.missing]},
+            "validation": {"violations": [str(v) for v in self.violations]},
+            "timings": {k: round(v, 4) for k, v in self.timings.items()},
+        }
+
+
+def plan_tasks(
+    *,
+    name: str,
+    fleet: Fleet,
+    tasks: list[Task],
+    grids: Grids,
+    settings: Settings,
+    completed: set[str] | None = None,
+    previous_assignment: dict[str, str] | None = None,
+    initial_routes: dict[str, list[str]] | None = None,
+    mission_time_s: float = 0.0,
+    config_overrides: dict[str, Any] | None = None,
+) -> tuple[PlanOutcome, list[Violation]]:
+    """Check inputs, plan, validate independently. Raises PlanningError if the plan is unsafe."""
+    check_positions(fleet, tasks, grids.raw.size_m)
+    check_tasks(fleet, tasks, completed=sorted(completed or ()))
+    config = planner_config(settings, **(config_overrides or {}))
+    problem = PlanningProblem(
+        fleet=fleet, tasks=tasks, grid=grids.planning, fine=grids.fine, raw=grids.raw,
+        completed=set(completed or ()), previous_assignment=dict(previous_assignment or {}),
+        initial_routes=dict(initial_routes or {}), mission_time_s=mission_time_s,
+    )
+    outcome = plan_mission(problem, config)
+    violations = validate_plan(
+        outcome.plan, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw, completed=problem.completed,
+        max_route_duration_s=config.max_route_duration_s, default_standoff_m=config.default_standoff_m,
+        check_capabilities=not config.ignore_capabilities,
+    )
+    return outcome, violations
+
+
+def plan_scenario(directory: str | Path, *, settings: Settings | None = None) -> PlannedMission:
+    """Plan a scenario directory from its semantic.json and structured tasks."""
+    settings = settings or get_settings()
+    t0 = time.perf_counter()
+    loaded = load_scenario(directory)
+    semantic_map = scene_semantic_map(loaded)
+    spec = scene_mission(loaded)
+    return plan_semantic(
+        name=loaded.scenario.name, semantic_map=semantic_map, spec=spec, fleet=loaded.scenario.fleet,
+        shape=loaded.grid_shape, meters_per_pixel=loaded.scenario.meters_per_pixel, settings=settings,
+        started=t0,
+    )
+
+
+def scene_semantic_map(loaded: LoadedScenario) -> SemanticMap:
+    if loaded.semantic_map is None:
+        raise InputError("no semantic.json (perception from image.png alone is not wired in yet)",
+                         where=str(loaded.directory))
+    return loaded.semantic_map
+
+
+def scene_mission(loaded: LoadedScenario) -> MissionSpec:
+    scenario = loaded.scenario
+    if scenario.tasks is None:
+        raise InputError("scenario.json has no structured 'tasks'", where=str(loaded.directory / "scenario.json"))
+    return MissionSpec(tasks=scenario.tasks, avoid=scenario.avoid, return_home=scenario.return_home)
+
+
+def plan_semantic(
+    *,
+    name: str,
+    semantic_map: SemanticMap,
+    spec: MissionSpec,
+    fleet: Fleet,
+    shape: tuple[int, int],
+    meters_per_pixel: float,
+    settings: Settings,
+    started: float | None = None,
+) -> PlannedMission:
+    """Phi, grounding, planning and validation for a ready semantic map."""
+    t0 = started if started is not None else time.perf_counter()
+    t_grid = time.perf_counter()
+    raw = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel, avoid=spec.avoid)
+    grids = build_grids(raw, settings)
+    timings = {"occupancy_s": time.perf_counter() - t_grid}
+    t_ground = time.perf_counter()
+    grounded = ground_mission(spec, semantic_map, fleet=fleet, shape=shape, meters_per_pixel=meters_per_pixel)
+    timings["grounding_s"] = time.perf_counter() - t_ground
+    outcome, violations = plan_tasks(name=name, fleet=fleet, tasks=grounded.tasks, grids=grids, settings=settings)
+    if violations:
+        raise PlanningError("the planned routes failed validation and were not returned: "
+                            + "; ".join(str(v) for v in violations[:5]))
+    timings.update(outcome.timings)
+    timings["total_s"] = time.perf_counter() - t0
+    outcome.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
+    return PlannedMission(
+        name=name, semantic_map=semantic_map, mission=spec, tasks=grounded.tasks, fleet=fleet, grids=grids,
+        plan=outcome.plan, outcome=outcome, violations=violations, meters_per_pixel=meters_per_pixel,
+        timings=timings, missing=grounded.missing,
+    )
+
+
+def occupancy_png(grid: OccupancyGrid) -> np.ndarray:
+    """DESIGN.md's occupancy image: 0 free, 128 uncertain, 255 occupied or no-fly."""
+    lut = np.array([0, 128, 255, 255], dtype=np.uint8)
+    return lut[grid.cells]
+
+
+def write_plan_outputs(mission: PlannedMission, out: Path) -> None:
+    """OUT/plan.json, OUT/semantic.json and OUT/occupancy.png (DESIGN.md)."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "plan.json").write_text(json.dumps(mission.to_json(), indent=2))
+    (out / "semantic.json").write_text(json.dumps(mission.semantic_map.model_dump(mode="json"), indent=2))
+    cv2.imwrite(str(out / "occupancy.png"), occupancy_png(mission.grids.fine))
