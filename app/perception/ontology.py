@@ -88,6 +88,28 @@ SYNONYMS: dict[str, str] = {
     "ground": "soil", "dirt": "soil", "bare soil": "soil", "sand": "soil",
     "indoor floor": "floor", "concrete floor": "floor",
     "partition": "wall", "barrier": "fence",
+    # --- mission language (issue 5): plurals the suffix rules miss, phrasings operators use ---
+    "boxes": "box", "packages": "box", "parcels": "box", "batteries": "box", "pallets": "box", "men": "person",
+    "women": "person", "children": "person", "survivors": "person", "victims": "person", "casualties": "person",
+    "humans": "person", "individuals": "person", "civilian": "person", "civilians": "person", "patient": "person",
+    "patients": "person", "resident": "person", "residents": "person", "storage shelves": "rack",
+    "shelving unit": "rack", "storage racks": "rack", "damaged structure": "damaged_structure",
+    "damaged structures": "damaged_structure", "damaged buildings": "damaged_structure",
+    "collapsed buildings": "damaged_structure", "ruins": "damaged_structure", "damaged houses": "damaged_structure",
+    "collapsed structures": "damaged_structure", "structures": "building", "houses": "building", "homes": "building",
+    "offices": "building", "warehouses": "building", "dwelling": "building", "dwellings": "building",
+    "rooftops": "roof", "roofs": "roof", "pv": "solar_panel", "pv array": "solar_panel", "solar row": "solar_panel",
+    "photovoltaic": "solar_panel", "cropland": "crop_field", "crop field": "crop_field", "paddock": "crop_field",
+    "crop fields": "crop_field", "greenery": "vegetation", "bushes": "vegetation", "shrubs": "vegetation",
+    "hedges": "vegetation", "undergrowth": "vegetation", "shrubbery": "vegetation", "brush": "vegetation",
+    "ponds": "water", "lakes": "water", "rivers": "water", "water source": "water", "waterbody": "water",
+    "fires": "fire", "blazes": "fire", "hotspot": "fire", "hotspots": "fire", "plumes": "smoke",
+    "smoke cloud": "smoke", "smoke plumes": "smoke", "wreck": "debris", "autos": "vehicle", "parked car": "vehicle",
+    "lorries": "vehicle", "parked cars": "vehicle", "pedestrians": "person", "workers": "person", "roadway": "road",
+    "overpass": "bridge", "footbridge": "bridge", "flyover": "bridge", "viaduct": "bridge",
+    "loading bay": "loading_dock", "dock": "loading_dock", "loading area": "loading_dock",
+    "loading zone": "loading_dock", "support column": "pillar", "workbench": "table", "bench": "table",
+    "benches": "table",
 }
 
 
