@@ -1,0 +1,79 @@
+"""Which targets a UAV can physically reach: Phi, inflation, flood fill from the homes.
+
+Used by the build (to check each scene's declared unreachable objects) and by the tests. A
+target counts as reachable when some free cell of the homes' connected component lies within
+its approach radius (the task's standoff for obstacle targets, one cell otherwise).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+from scipy import ndimage
+
+from app.domain.fleet import Fleet
+from app.domain.semantic import SemanticMap
+from app.domain.tasks import Task
+from app.perception.occupancy import semantic_to_grid
+from app.planner.grid import OccupancyGrid
+
+INFLATION_M = 0.6  # uav_radius_m + safety_margin_m of the default settings
+DEFAULT_STANDOFF_M = 2.0
+
+
+def reachable_cells(grid: OccupancyGrid, starts: Iterable[tuple[float, float]], snap_m: float = 1.5) -> np.ndarray:
+    """Boolean mask of passable cells 4-connected to any start [m] (a start inside an obstacle snaps
+    to the nearest passable cell within ``snap_m``)."""
+    passable = grid.passable
+    labels, _ = ndimage.label(passable)
+    keep: set[int] = set()
+    for point in starts:
+        r, c = grid.cell_of(point)
+        if labels[r, c]:
+            keep.add(int(labels[r, c]))
+            continue
+        k = int(math.ceil(snap_m / grid.resolution_m))
+        window = labels[max(r - k, 0) : r + k + 1, max(c - k, 0) : c + k + 1]
+        keep.update(int(v) for v in np.unique(window) if v)
+    return np.isin(labels, sorted(keep)) if keep else np.zeros_like(passable)
+
+
+def planning_grid(semantic_map: SemanticMap, shape: tuple[int, int], mpp: float, avoid: Sequence[str] = (),
+                  inflation_m: float = INFLATION_M, coarsen_to_m: float | None = None) -> OccupancyGrid:
+    """Phi + inflation, optionally max-pooled to about ``coarsen_to_m`` cells (as a planner would)."""
+    grid = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=mpp, avoid=avoid).inflated(inflation_m)
+    if coarsen_to_m:
+        grid = grid.coarsened(max(int(round(coarsen_to_m / mpp)), 1))
+    return grid
+
+
+def target_reachable(task: Task, grid: OccupancyGrid, reach: np.ndarray, obstacle: bool) -> bool:
+    """True when a reachable cell lies within the task's approach radius of its target."""
+    radius = (task.standoff_m if task.standoff_m is not None else DEFAULT_STANDOFF_M) if obstacle else 0.0
+    radius = max(radius, grid.resolution_m)
+    x, y = task.target.position
+    res = grid.resolution_m
+    r0, c0 = grid.cell_of((x - radius, y - radius))
+    r1, c1 = grid.cell_of((x + radius, y + radius))
+    rr, cc = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+    near = np.hypot((cc + 0.5) * res - x, (rr + 0.5) * res - y) <= radius
+    return bool((reach[r0 : r1 + 1, c0 : c1 + 1] & near).any())
+
+
+def unreachable_tasks(tasks: Sequence[Task], semantic_map: SemanticMap, fleet: Fleet, shape: tuple[int, int],
+                      mpp: float, avoid: Sequence[str] = (), coarsen_to_m: float | None = None) -> list[str]:
+    """Ids of the tasks whose target no UAV home connects to on the inflated grid."""
+    from app.perception.occupancy import planning_semantics
+
+    grid = planning_grid(semantic_map, shape, mpp, avoid, coarsen_to_m=coarsen_to_m)
+    reach = reachable_cells(grid, [u.home_point for u in fleet.uavs])
+    out = []
+    for task in tasks:
+        obj = semantic_map.get(task.target.object_id) if task.target.object_id else None
+        obstacle = obj is not None and task.target.patch_id is None and planning_semantics(obj, avoid).value in (
+            "occupied", "no_fly")
+        if not target_reachable(task, grid, reach, obstacle):
+            out.append(task.id)
+    return out
