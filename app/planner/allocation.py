@@ -138,15 +138,19 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
             time_dim.AddNodePrecedence(index_of[before], index_of[after], offset)
 
     if problem.previous_assignment and config.weight_reassign > 0:
-        for v, uav in enumerate(vehicles):
+        # One unary dimension with a per-vehicle transit: 1 at tasks another UAV held before.
+        # (Separate per-vehicle dimensions with SetSpanCostCoefficientForVehicle lost the cost
+        # for vehicles other than the first in OR-Tools 9.15.)
+        moved_cbs = []
+        for uav in vehicles:
             moved = [0] * n
             for i, t in enumerate(task_ids):
                 prev = problem.previous_assignment.get(t)
                 moved[i] = 1 if prev is not None and prev != uav.id else 0
-            cb = routing.RegisterUnaryTransitVector(moved)
-            routing.AddDimension(cb, 0, n_tasks + 1, True, f"reassign_{v}")
-            routing.GetDimensionOrDie(f"reassign_{v}").SetSpanCostCoefficientForVehicle(
-                max(int(round(config.weight_reassign * CM)), 1), v)
+            moved_cbs.append(routing.RegisterUnaryTransitVector(moved))
+        routing.AddDimensionWithVehicleTransits(moved_cbs, 0, n_tasks + 1, True, "reassign")
+        routing.GetDimensionOrDie("reassign").SetSpanCostCoefficientForAllVehicles(
+            max(int(round(config.weight_reassign * CM)), 1))
 
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION

@@ -1,0 +1,61 @@
+"""`agenticswarm plan DIR --out OUT` writes DESIGN.md's outputs; bad input is one line, exit 2."""
+
+import json
+
+import cv2
+import numpy as np
+
+from app.cli import main
+from tests.factories import MPP, SHAPE, yard_fleet, yard_map, yard_spec
+
+
+def _write_yard(directory):
+    directory.mkdir()
+    scenario = {
+        "name": "yard", "meters_per_pixel": MPP, "instruction": "Visit every person and return home.",
+        "fleet": yard_fleet().model_dump(mode="json"),
+        "tasks": [t.model_dump(mode="json", exclude_none=True) for t in yard_spec().tasks],
+    }
+    (directory / "scenario.json").write_text(json.dumps(scenario))
+    (directory / "semantic.json").write_text(yard_map().model_dump_json())
+    cv2.imwrite(str(directory / "image.png"), np.zeros((SHAPE[0], SHAPE[1], 3), np.uint8))
+    return directory
+
+
+def test_plan_writes_plan_semantic_and_occupancy(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("AGENTICSWARM_SOLVER_DETERMINISTIC", "true")
+    monkeypatch.setenv("AGENTICSWARM_SOLVER_TIME_LIMIT_S", "1")
+    from app.config import get_settings
+
+    get_settings.cache_clear()
+    scene = _write_yard(tmp_path / "yard")
+    out = tmp_path / "out"
+    assert main(["plan", str(scene), "--out", str(out)]) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert {"semantic_map", "tasks", "plan", "occupancy", "timings"} <= plan.keys()
+    assert plan["plan"]["routes"] and plan["validation"]["violations"] == []
+    for route in plan["plan"]["routes"]:
+        assert {"uav", "tasks", "schedule", "waypoints", "distance_m", "energy", "duration_s", "ends_at_home"} <= route.keys()
+    reasons = {d["task"]: d["reason"] for d in plan["plan"]["deferred"]}
+    assert reasons["visit_people.person_4"] == "unreachable"
+    occupancy = cv2.imread(str(out / "occupancy.png"), cv2.IMREAD_UNCHANGED)
+    assert occupancy.shape == SHAPE and set(np.unique(occupancy)) <= {0, 128, 255}
+    assert plan["occupancy"]["resolution_m"] == MPP
+    assert "planned" in capsys.readouterr().out
+    get_settings.cache_clear()
+
+
+def test_plan_rejects_a_bad_fleet_with_one_line(tmp_path, capsys):
+    scene = _write_yard(tmp_path / "bad")
+    data = json.loads((scene / "scenario.json").read_text())
+    data["fleet"]["uavs"][1]["battery"] = 1.7
+    (scene / "scenario.json").write_text(json.dumps(data))
+    assert main(["plan", str(scene)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "fleet.uavs.1.battery" in err and "battery must be a fraction" in err
+
+
+def test_plan_reports_a_missing_directory(tmp_path, capsys):
+    assert main(["plan", str(tmp_path / "nowhere")]) == 2
+    assert "no scenario.json" in capsys.readouterr().err
