@@ -34,6 +34,31 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from app.services.pipeline import plan_scenario, write_plan_outputs
+
+    root = next((p for p in (Path.cwd() / "scenarios", Path(__file__).resolve().parent.parent / "scenarios")
+                 if p.is_dir()), Path.cwd() / "scenarios")
+    scene = root / args.scenario
+    if not (scene / "scenario.json").is_file():
+        available = sorted(p.name for p in root.iterdir() if (p / "scenario.json").is_file()) if root.is_dir() else []
+        raise AgenticSwarmError(f"no built-in scenario {args.scenario!r}; available: {', '.join(available) or 'none'}")
+    mission = plan_scenario(scene)
+    plan = mission.plan
+    print(f"scenario {mission.name}: {len(mission.tasks)} tasks, {len(mission.fleet.uavs)} UAVs, "
+          f"planned in {plan.timings.get('total_s', 0.0):.2f} s")
+    for route in plan.routes:
+        print(f"  {route.uav:<14} {len(route.tasks):>3} tasks  {route.distance_m:8.1f} m  {route.duration_s:7.1f} s  "
+              f"battery at home {route.battery_at_home:.3f}")
+    for item in plan.deferred:
+        print(f"  deferred {item.task}: {item.reason.value} ({item.detail})")
+    print(f"makespan {plan.makespan_s:.1f} s, validator: {len(mission.violations)} violations")
+    if args.out:
+        write_plan_outputs(mission, Path(args.out))
+        print(f"wrote {Path(args.out) / 'plan.json'}, semantic.json, occupancy.png")
+    return 0
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     parser = argparse.ArgumentParser(prog="agenticswarm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -43,6 +68,11 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p.add_argument("scenario", help="scenario directory (scenario.json, image.png, optional semantic.json)")
     p.add_argument("--out", help="output directory; without it the planned mission is printed as JSON")
     handlers["plan"] = _cmd_plan
+
+    p = sub.add_parser("demo", help="plan a built-in scenario on the embedded defaults and print the plan")
+    p.add_argument("scenario", nargs="?", default="warehouse", help="built-in scenario name (default: warehouse)")
+    p.add_argument("--out", help="also write plan.json, semantic.json, occupancy.png here")
+    handlers["demo"] = _cmd_demo
 
     # --- further subcommands register here (one block each) -------------
     p = sub.add_parser("eval-perception", help="run perception on scenario directories with truth.json, print Table I")
