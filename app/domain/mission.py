@@ -23,7 +23,14 @@ class TaskSpec(BaseModel):
     target_class: str | None = Field(None, description="Ontology class; expands to every matching object.")
     object_ids: list[str] | None = Field(None, description="Explicit semantic-map objects.")
     position: Point2 | None = Field(None, description="An explicit point [m] when no object is meant.")
-    qualifiers: list[str] = Field(default_factory=list, description="e.g. reachable, damaged, near:pond.")
+    qualifiers: list[str] = Field(
+        default_factory=list,
+        description=(
+            "Filters on the matches: 'reachable' (keeps all; the planner defers the unreachable with a reason), "
+            "'damaged' (damaged_structure, or objects whose attributes say damaged), 'near:<class>', "
+            "'on:<class>', 'in:<class>' (spatial relation to an anchor class), other words match object attributes."
+        ),
+    )
     count: int | None = Field(None, ge=1, description="Keep only this many matches (nearest to the fleet).")
     capabilities: list[str] | None = Field(None, description="Required capabilities; None = inferred.")
     priority: int = Field(0, ge=0, le=10)
@@ -38,6 +45,10 @@ class TaskSpec(BaseModel):
     payload_kg: float = Field(0.0, ge=0)
     uavs: list[str] | None = None
     patch_size_m: float | None = Field(None, gt=0, le=500, description="Side of recon patches for area tasks [m].")
+    item: str | None = Field(
+        None, max_length=96, description="What is carried or imaged ('medical supplies', 'number plate'); informative."
+    )
+    source: str | None = Field(None, max_length=400, description="The words of the instruction this item came from.")
 
     @field_validator("capabilities")
     @classmethod

@@ -1,0 +1,276 @@
+"""The vocabulary of mission language the rules interpreter understands, as data.
+
+Verbs and their synonyms map to task kinds; capability words map to UAV capabilities;
+connectors map to ordering relations. Multi-word entries are tuples of words. Adding a
+phrase here is all it takes to teach the interpreter a new way of saying something.
+"""
+
+from __future__ import annotations
+
+from app.domain.tasks import TaskKind
+
+K = TaskKind
+
+#: base verb phrase -> task kind (inflections are generated; irregular forms are listed)
+VERBS: dict[str, TaskKind] = {
+    # visit
+    "visit": K.visit, "check on": K.visit, "fly to": K.visit, "go to": K.visit, "head to": K.visit,
+    "travel to": K.visit, "reach": K.visit, "approach": K.visit, "attend to": K.visit, "assist": K.visit,
+    "locate": K.visit, "find": K.visit, "drop by": K.visit, "stop by": K.visit, "fly over to": K.visit,
+    "go and see": K.visit, "check up on": K.visit, "look in on": K.visit, "mark": K.visit,
+    # inspect
+    "inspect": K.inspect, "check": K.inspect, "examine": K.inspect, "assess": K.inspect, "evaluate": K.inspect,
+    "look at": K.inspect, "look over": K.inspect, "take a look at": K.inspect, "have a look at": K.inspect,
+    "investigate": K.inspect, "audit": K.inspect, "review": K.inspect, "check out": K.inspect,
+    # photograph
+    "photograph": K.photograph, "image": K.photograph, "take pictures of": K.photograph,
+    "take photos of": K.photograph, "take photographs of": K.photograph, "take images of": K.photograph,
+    "take a picture of": K.photograph, "take a photo of": K.photograph, "snap": K.photograph,
+    "capture images of": K.photograph, "film": K.photograph, "picture": K.photograph, "shoot": K.photograph,
+    # scan
+    "scan": K.scan, "survey": K.scan, "reconnoitre": K.scan, "reconnoiter": K.scan, "search": K.scan,
+    "search for": K.scan, "look for": K.scan, "map": K.scan, "sweep": K.scan, "fly over": K.scan, "overfly": K.scan, "cover": K.scan,
+    "explore": K.scan, "scout": K.scan, "recon": K.scan, "hunt for": K.scan, "comb": K.scan,
+    # patrol
+    "patrol": K.patrol, "monitor": K.patrol, "guard": K.patrol, "circle": K.patrol, "watch": K.patrol,
+    "keep watch over": K.patrol, "keep an eye on": K.patrol, "observe": K.patrol,
+    # clean
+    "clean": K.clean, "wash": K.clean, "wipe": K.clean, "dust": K.clean, "scrub": K.clean, "clean up": K.clean,
+    # pickup
+    "pick up": K.pickup, "collect": K.pickup, "fetch": K.pickup, "grab": K.pickup, "retrieve": K.pickup,
+    "get": K.pickup, "lift": K.pickup, "load": K.pickup, "pick": K.pickup,
+    # deliver
+    "deliver": K.deliver, "drop off": K.deliver, "bring": K.deliver, "transfer": K.deliver, "carry": K.deliver,
+    "transport": K.deliver, "take": K.deliver, "drop": K.deliver, "supply": K.deliver, "give": K.deliver,
+    "hand": K.deliver, "distribute": K.deliver, "ferry": K.deliver, "move": K.deliver, "airdrop": K.deliver,
+    "send": K.deliver, "provide": K.deliver, "drop supplies to": K.deliver,
+    # suppress
+    "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "fight": K.suppress,
+    "douse": K.suppress, "quench": K.suppress, "spray": K.suppress, "tackle": K.suppress, "combat": K.suppress,
+    # collect water
+    "refill": K.collect_water, "collect water": K.collect_water, "fill up": K.collect_water,
+    "get water": K.collect_water, "draw water": K.collect_water, "load water": K.collect_water,
+    "fetch water": K.collect_water, "scoop water": K.collect_water, "take on water": K.collect_water,
+    "gather water": K.collect_water, "pick up water": K.collect_water, "refill water": K.collect_water,
+    "refill the water tank": K.collect_water, "refill the water tanks": K.collect_water,
+    "refill water tanks": K.collect_water, "fill the water tanks": K.collect_water,
+    "fill the tanks": K.collect_water, "fill up with water": K.collect_water, "refill with water": K.collect_water,
+    "refill their tanks": K.collect_water, "refill its tank": K.collect_water, "tank up": K.collect_water,
+    "take water": K.collect_water, "draw water from": K.collect_water, "collect some water": K.collect_water,
+}
+
+IRREGULAR: dict[str, tuple[str, ...]] = {
+    "bring": ("brought",), "take": ("took", "taken"), "fight": ("fought",), "give": ("gave", "given"),
+    "get": ("got", "gotten"), "find": ("found",), "send": ("sent",), "shoot": ("shot",), "put": ("put",),
+    "go": ("went", "gone"), "hold": ("held",),
+}
+
+#: a light verb ("acquire", "carry out") + optional modifiers + one of these nouns acts as a verb
+NOMINALS: dict[str, TaskKind] = {
+    "imagery": K.photograph, "images": K.photograph, "image": K.photograph, "pictures": K.photograph,
+    "picture": K.photograph, "photos": K.photograph, "photo": K.photograph, "photographs": K.photograph,
+    "photography": K.photograph, "footage": K.photograph, "video": K.photograph, "shots": K.photograph,
+    "snapshots": K.photograph, "photograph": K.photograph,
+    "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect,
+    "assessment": K.inspect, "examination": K.inspect,
+    "survey": K.scan, "scan": K.scan, "scans": K.scan, "sweep": K.scan, "search": K.scan,
+    "reconnaissance": K.scan, "recon": K.scan, "coverage": K.scan, "mapping": K.scan,
+    "patrol": K.patrol, "patrols": K.patrol, "visit": K.visit, "visits": K.visit,
+    "delivery": K.deliver, "deliveries": K.deliver, "transfer": K.deliver, "drop": K.deliver,
+    "pickup": K.pickup, "pick-up": K.pickup, "cleaning": K.clean, "clean": K.clean, "wash": K.clean,
+}
+LIGHT_VERBS = (
+    "acquire", "capture", "take", "get", "collect", "gather", "obtain", "grab", "record", "conduct", "perform",
+    "carry out", "do", "make", "run", "complete", "undertake", "execute", "provide", "fly", "produce", "shoot",
+    "deliver", "ensure",
+)
+
+#: nominal modifiers allowed between a light verb and its noun ("number-plate imagery")
+NOMINAL_MODIFIERS_MAX = 4
+
+#: word -> capabilities it names in a UAV phrase ("the camera-and-indicator UAVs")
+CAPABILITY_WORDS: dict[str, tuple[str, ...]] = {
+    "camera": ("camera",), "cameras": ("camera",), "imaging": ("camera",), "photo": ("camera",),
+    "inspection": ("camera",), "inspector": ("camera",), "photography": ("camera",), "vision": ("camera",),
+    "indicator": ("indicator",), "indicators": ("indicator",), "marker": ("indicator",), "beacon": ("indicator",),
+    "led": ("indicator",), "signalling": ("indicator",), "signaling": ("indicator",),
+    "scanner": ("scanner",), "scanning": ("scanner",), "lidar": ("scanner",), "survey": ("scanner",),
+    "heavy": ("payload",), "heavy-lift": ("payload",), "payload": ("payload",), "cargo": ("payload",),
+    "delivery": ("payload",), "carrier": ("payload",), "lift": ("payload",), "gripper": ("payload",),
+    "water": ("water_tank",), "tank": ("water_tank",), "water-tank": ("water_tank",), "firefighting": ("water_tank",),
+    "fire-fighting": ("water_tank",), "firefighter": ("water_tank",), "sprayer": ("water_tank",),
+    "fire": ("water_tank",), "fighting": ("water_tank",), "bomber": ("water_tank",),
+    "cleaning": ("cleaning_kit",), "cleaner": ("cleaning_kit",), "washing": ("cleaning_kit",),
+    "thermal": ("thermal_camera",), "infrared": ("thermal_camera",), "ir": ("thermal_camera",),
+}
+#: words allowed in a UAV phrase that name no capability
+UAV_PHRASE_NEUTRAL = frozenset({
+    "the", "our", "a", "an", "all", "any", "available", "capable", "equipped", "small", "big", "large", "light",
+    "and", ",", "spare", "free", "idle", "other", "two", "both", "each", "every", "some", "of",
+    "remaining", "suitable", "appropriate", "right", "dedicated", "kit", "kits", "lifting", "fitted",
+})
+UAV_NOUNS = frozenset({
+    "uav", "uavs", "drone", "drones", "quadcopter", "quadcopters", "copter", "copters", "multirotor",
+    "multirotors", "aircraft", "robot", "robots", "quads", "quad", "uas", "vehicles-in-the-air",
+})
+UAV_PHRASE_LEAD = frozenset({"with", "using", "use", "by", "via", "have", "send", "let", "assign", "task",
+                             "deploy", "dispatch", "get", "employ", "utilise", "utilize", "on"})
+UAV_PHRASE_TAIL = (("should",), ("must",), ("will",), ("shall",), ("can",), ("need", "to"), ("needs", "to"),
+                   ("has", "to"), ("have", "to"), ("to",), ("only",))
+
+#: connector phrase -> relation of the next unit to the previous group
+SEQ, REV, AND = "seq", "rev", "and"
+CONNECTORS: dict[tuple[str, ...], str] = {
+    ("then",): SEQ, ("and", "then"): SEQ, ("after", "that"): SEQ, ("afterwards",): SEQ, ("afterward",): SEQ,
+    ("next",): SEQ, ("followed", "by"): SEQ, ("subsequently",): SEQ, ("finally",): SEQ, ("lastly",): SEQ,
+    ("before",): SEQ, ("and", "finally"): SEQ, ("and", "lastly"): SEQ, ("and", "afterwards"): SEQ,
+    ("once", "done"): SEQ, ("when", "done"): SEQ, ("when", "finished"): SEQ, ("once", "finished"): SEQ,
+    ("and", "after", "that"): SEQ, ("then", "also"): SEQ, ("prior", "to"): SEQ, ("and", "only", "then"): SEQ,
+    ("only", "then"): SEQ, ("after", "which"): SEQ, ("before", "you"): SEQ, ("and", "next"): SEQ,
+    ("after",): REV, ("once",): REV, ("when",): REV, ("having",): REV, ("after", "you"): REV,
+    ("once", "you", "have"): REV, ("after", "you", "have"): REV, ("but", "first"): REV, ("but", "before", "that"): REV,
+    ("before", "that"): REV, ("first",): AND,
+    ("and",): AND, (",",): AND, ("also",): AND, ("as", "well", "as"): AND, ("plus",): AND, ("and", "also"): AND,
+    ("while",): AND, ("but",): AND, ("along", "with"): AND, ("together", "with"): AND, ("in", "addition"): AND,
+    ("additionally",): AND, ("meanwhile",): AND, ("and", "please"): AND, ("or",): AND,
+}
+
+#: phrases dropped wherever they appear (politeness, subjects, modal verbs)
+FILLERS: tuple[tuple[str, ...], ...] = tuple(tuple(f.split()) for f in (
+    "please", "kindly", "could you", "can you", "would you", "will you", "could you please", "i need you to",
+    "i want you to", "i would like you to", "i'd like you to", "id like you to", "we need to", "we need you to",
+    "we want to", "you should", "you must", "you need to", "the swarm should", "the team should", "the swarm must",
+    "the fleet should", "the swarm", "the fleet", "the team", "let's", "lets", "go and", "go ahead and", "make sure to",
+    "make sure you", "be sure to", "thanks", "thank you", "thx", "ok", "okay", "alright", "hey", "hi", "team",
+    "now", "then please", "also please", "should", "must", "need to", "needs to", "have to", "has to",
+    "i'd like", "we'd like", "the mission is to", "your mission is to", "mission:", "task:", "your task is to",
+    "try to", "attempt to", "proceed to", "be able to", "and please", "everyone", "guys", "folks",
+    "we also need to", "also need to", "it is necessary to", "remember to", "don't forget to", "do not forget to",
+    "independently", "separately", "individually", "each of", "one by one", "as well", "too",
+))
+
+#: adjectives that say an object is on the map, and carry no filter
+MAP_ADJECTIVES = frozenset({
+    "grounded", "detected", "identified", "visible", "known", "mapped", "found", "observed", "located",
+    "spotted", "listed", "marked", "recognised", "recognized", "individual", "different", "various", "separate",
+    "distinct", "existing", "present", "current", "respective", "relevant", "other", "remaining", "given",
+})
+#: adjectives that are filters and become qualifiers
+QUALIFIER_WORDS: dict[str, str] = {
+    "reachable": "reachable", "accessible": "reachable", "reachable,": "reachable",
+    "damaged": "damaged", "collapsed": "damaged", "destroyed": "damaged", "broken": "damaged",
+    "burning": "burning", "injured": "injured", "stranded": "stranded", "trapped": "trapped",
+    "parked": "parked", "dirty": "dirty", "dusty": "dirty", "nearest": "nearest", "closest": "nearest",
+    "nearby": "nearest",
+}
+#: (adjective, class) -> class it turns into
+QUALIFIED_CLASSES: dict[tuple[str, str], str] = {
+    ("damaged", "building"): "damaged_structure", ("damaged", "roof"): "damaged_structure",
+    ("damaged", "structure"): "damaged_structure",
+}
+#: preposition -> spatial relation of a qualifier ("near:water")
+SPATIAL: dict[tuple[str, ...], str] = {
+    ("near",): "near", ("by",): "near", ("next", "to"): "near", ("close", "to"): "near", ("beside",): "near",
+    ("around",): "near", ("at",): "near", ("from",): "near", ("nearest", "to"): "near", ("closest", "to"): "near",
+    ("adjacent", "to"): "near", ("alongside",): "near", ("by", "the", "side", "of"): "near", ("along",): "near",
+    ("on",): "on", ("on", "top", "of"): "on", ("atop",): "on", ("over",): "on", ("across",): "on",
+    ("in",): "in", ("inside",): "in", ("within",): "in", ("in", "the", "middle", "of"): "in",
+}
+
+#: object determiners and quantifiers; value is the count they imply (None: all, 0: singular cue)
+DETERMINERS: dict[str, int | None] = {
+    "the": 0, "a": 1, "an": 1, "all": None, "every": None, "each": None, "any": None, "some": None,
+    "our": 0, "those": None, "these": None, "its": 0, "their": 0, "this": 0, "that": 0, "of": None,
+    "single": 1, "one": 1, "both": 2,
+}
+NUMBER_WORDS: dict[str, int] = {
+    "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8, "nine": 9, "ten": 10,
+    "eleven": 11, "twelve": 12, "thirteen": 13, "fourteen": 14, "fifteen": 15, "sixteen": 16, "seventeen": 17,
+    "eighteen": 18, "nineteen": 19, "twenty": 20, "thirty": 30, "forty": 40, "fifty": 50, "both": 2,
+    "couple": 2, "pair": 2, "dozen": 12, "single": 1,
+}
+#: words that refer back to the object of the previous clause
+PRONOUNS = frozenset({"it", "them", "they", "these", "those", "that", "this", "one", "ones", "the same"})
+
+#: nouns that are not countable (a singular "the" does not mean one)
+MASS_NOUNS = frozenset({
+    "debris", "rubble", "wreckage", "vegetation", "water", "smoke", "fire", "crop_field", "grass", "soil",
+    "floor", "road", "equipment", "supplies", "area", "terrain", "ground", "parking_lot", "forest", "woodland",
+})
+
+#: priority phrases -> priority level
+PRIORITY: dict[tuple[str, ...], int] = {
+    tuple(p.split()): v for p, v in {
+        "urgent": 8, "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "with high priority": 8,
+        "high priority": 8, "high-priority": 8, "top priority": 9, "as a priority": 7, "as a matter of priority": 7,
+        "critical": 8, "critically": 8, "with priority": 7, "priority": 7, "first": 5, "first of all": 5,
+        "before anything else": 6, "right away": 8, "quickly": 3, "most importantly": 7, "importantly": 5,
+        "with low priority": 1, "low priority": 1, "low-priority": 1, "last": 0, "at the end": 0,
+        "high": 8, "emergency": 8,
+    }.items()
+}
+#: optionality phrases -> required flag
+OPTIONAL: dict[tuple[str, ...], bool] = {
+    tuple(p.split()): v for p, v in {
+        "if possible": False, "if you can": False, "where possible": False, "when possible": False,
+        "if time permits": False, "time permitting": False, "optionally": False, "optional": False,
+        "if there is time": False, "if there's time": False, "if energy allows": False, "if battery allows": False,
+        "if feasible": False, "where feasible": False, "if you have time": False, "(optional)": False,
+        "is optional": False, "this is optional": False, "not required": False, "nice to have": False,
+        "mandatory": True, "required": True, "without fail": True, "no matter what": True, "is required": True,
+        "this is required": True, "is mandatory": True,
+    }.items()
+}
+#: "in order" phrases: chain the units of the sentence
+IN_ORDER = tuple(tuple(p.split()) for p in (
+    "in order", "in this order", "in that order", "in sequence", "sequentially", "one after another",
+    "one after the other", "in the order given", "in the given order", "in the order listed",
+))
+#: manner adverbs that change nothing the planner uses
+MANNER = frozenset({
+    "carefully", "thoroughly", "closely", "safely", "again", "fully", "completely", "properly", "efficiently",
+    "quickly", "gently", "systematically", "entirely", "precisely", "promptly", "swiftly",
+})
+ORDERED_ADJECTIVES = frozenset({"ordered", "sequential", "coupled", "paired", "linked"})
+
+AVOID_VERBS = tuple(tuple(p.split()) for p in (
+    "avoid", "avoiding", "avoids", "stay away from", "staying away from", "keep away from", "keeping away from",
+    "keep clear of", "keeping clear of", "steer clear of", "stay clear of", "stay out of", "keep out of",
+    "do not fly over", "don't fly over", "dont fly over", "do not fly through", "don't fly through",
+    "do not fly into", "don't fly into", "do not fly near", "don't fly near", "never fly over", "never fly through",
+    "without flying over", "without flying through", "without entering", "do not enter", "don't enter",
+    "never enter", "fly around", "flying around", "route around", "go around", "bypass", "circumvent",
+    "keep a safe distance from", "keep your distance from", "no flying over", "no flying through",
+    "treat as no-fly", "treat as no fly", "stay well away from", "keep well away from", "steering clear of",
+))
+RETURN_PHRASES = tuple(tuple(p.split()) for p in (
+    "return home", "return to base", "return to the base", "return to home", "return to their homes",
+    "return to their home", "return to launch", "return to the launch point", "return to the start",
+    "return to the landing pads", "return to the landing pad", "return to their landing pads", "return",
+    "come back", "come back home", "come home", "go home", "go back home", "go back to base", "go back",
+    "fly back", "fly home", "fly back home", "fly back to base", "head home", "head back", "head back home",
+    "head back to base", "rtb", "land at home", "land at base", "land back at base", "get back home",
+    "get back to base", "return safely", "return home safely", "back to base", "back home", "returning home",
+    "returning to base", "end at home", "finish at home", "end at base", "return to their start positions",
+    "return to the home positions", "return to their home positions", "return to your homes", "all return home",
+    "come back to base", "come back to the base", "head back to the base", "fly home afterwards", "rth",
+    "return home afterwards", "return to base afterwards", "land", "land safely", "and land",
+))
+NO_RETURN_PHRASES = tuple(tuple(p.split()) for p in (
+    "do not return", "don't return", "dont return", "no need to return", "do not return home", "don't return home",
+    "stay on station", "stay airborne", "no return", "without returning",
+))
+STANDOFF_WORDS = frozenset({"standoff", "stand-off", "distance", "afar", "away"})
+LENGTH_UNITS = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0, "ft": 0.3048, "feet": 0.3048}
+
+#: words that introduce the target of a delivery, and of other verbs that take a destination
+DESTINATION_PREPS = frozenset({"to", "onto", "into", "towards", "toward"})
+OBJECT_PREPS = frozenset({"of", "for", "on", "over", "to", "at", "across", "around", "along", "in"})
+
+AVOID_VERBS = AVOID_VERBS + tuple(tuple(p.split()) for p in (
+    "avoid flying over", "avoid flying through", "avoid flying near", "avoid flying into", "avoid entering",
+    "avoid the area around", "avoid going near", "avoid going through", "stay clear from",
+))
+
+#: words that can never be an object's name
+CONNECTOR_WORDS = frozenset(w for phrase in CONNECTORS for w in phrase) | {"to", "from", "with", "should", "must"}

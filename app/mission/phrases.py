@@ -1,0 +1,331 @@
+"""Noun phrases of mission language: targets with counts and qualifiers, UAV phrases, standoffs.
+
+Pure functions over token lists (lower-case words). Each parser consumes what it
+understands and reports the rest as :class:`Unparsed`, so nothing is dropped silently.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from app.mission import lexicon as lx
+from app.perception.ontology import normalise_label
+
+#: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
+MEASURE_WORDS = frozenset({
+    "row", "rows", "array", "arrays", "strip", "strips", "unit", "units", "area", "areas", "zone", "zones",
+    "section", "sections", "patch", "patches", "line", "lines", "block", "blocks", "plot", "plots", "part", "parts",
+    "region", "regions", "site", "sites", "location", "locations", "spot", "spots", "cluster", "clusters",
+    "group", "groups", "target", "targets", "object", "objects", "instances", "instance", "plume", "plumes",
+    "contents", "content", "top", "tops", "surface", "surfaces",
+})
+IRREGULAR_PLURALS = frozenset({"people", "men", "women", "children", "shelves", "casualties", "batteries"})
+NOT_PLURAL = frozenset({"debris", "bus", "gas", "species", "series", "grass", "glass", "campus", "status", "access"})
+RELATIVE_STARTS = frozenset({"that", "which", "who", "where", "if", "when"})
+RELATIVE_WORDS = frozenset({"are", "is", "were", "was", "still", "currently", "be", "can", "we", "you", "been", "get"})
+REACH_WORDS = frozenset({"reached", "reach", "reachable", "accessible", "accessed", "possible"})
+
+
+class Unparsed(Exception):
+    """Tokens [start, end) of the phrase handed in could not be understood."""
+
+    def __init__(self, start: int, end: int, why: str = "") -> None:
+        super().__init__(why)
+        self.start, self.end, self.why = start, end, why
+
+
+@dataclass
+class NounPhrase:
+    cls: str | None  # normalised ontology class, or an open class the map may still hold
+    raw: str  # the head as written, singular, underscored
+    count: int | None = None
+    qualifiers: list[str] = field(default_factory=list)
+    plural: bool = False
+    pronoun: bool = False
+    known: bool = True
+    purpose: str | None = None  # "search the field for survivors" -> "survivors"
+
+
+def match_phrase(words: Sequence[str], i: int, phrases, max_len: int = 6) -> int:
+    """Length of the longest phrase (tuple of words) in ``phrases`` starting at ``i``; 0 if none."""
+    for n in range(min(max_len, len(words) - i), 0, -1):
+        if tuple(words[i : i + n]) in phrases:
+            return n
+    return 0
+
+
+def is_plural(word: str) -> bool:
+    if word in IRREGULAR_PLURALS:
+        return True
+    return word.endswith("s") and not word.endswith("ss") and word not in NOT_PLURAL and len(word) > 3
+
+
+def _number(word: str) -> int | None:
+    if word.isdigit():
+        return int(word)
+    return lx.NUMBER_WORDS.get(word)
+
+
+def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset: int = 0) -> NounPhrase:
+    """Parse ``[det|count|adjective]* head [spatial|relative|for ...]*``; raise :class:`Unparsed` otherwise."""
+    i, n = 0, len(words)
+    count: int | None = None
+    every = definite = indefinite = nearest = False
+    qualifiers: list[str] = []
+    while i < n:
+        w = words[i]
+        if tuple(words[i : i + 3]) in {("a", "couple", "of"), ("a", "pair", "of")}:
+            count, i = 2, i + 3
+        elif tuple(words[i : i + 2]) in {("up", "to"), ("at", "most"), ("no", "more")} or w in {"than", "of"}:
+            i += 2 if w in {"up", "at", "no"} else 1
+        elif w == "a" and i + 1 < n and words[i + 1] == "dozen":
+            count, i = 12, i + 2
+        elif _number(w) is not None and (w not in lx.DETERMINERS or w in {"both"} or (w == "one" and i + 1 < n)):
+            count, i = _number(w), i + 1
+        elif w in lx.DETERMINERS:
+            value = lx.DETERMINERS[w]
+            every |= value is None
+            definite |= value == 0
+            indefinite |= value == 1
+            if value == 2:
+                count = 2
+            i += 1
+        elif w in ("nearest", "closest", "nearby"):
+            nearest, i = True, i + 1
+        elif w in lx.MAP_ADJECTIVES or w in lx.MANNER:
+            i += 1
+        else:
+            break
+    # the core runs to the first post-modifier
+    j = i
+    while j < n and not lx_spatial(words, j) and words[j] not in RELATIVE_STARTS and words[j] != "for":
+        j += 1
+    core = list(words[i:j])
+    np = _head(core, known, offset + i)
+    np.qualifiers = [*qualifiers, *np.qualifiers]
+    if np.pronoun:
+        pass
+    elif count is None and not every and not np.plural and np.cls not in lx.MASS_NOUNS and (
+        definite or indefinite or nearest
+    ):
+        count = 1
+    np.count = count
+    if not np.known and not (every or definite or indefinite or nearest or count or np.plural):
+        raise Unparsed(offset, offset + n, "not an object I know")
+    _post_modifiers(words, j, np, known, offset)
+    if np.cls is None and not np.pronoun:
+        raise Unparsed(offset, offset + n, "no object")
+    return np
+
+
+def lx_spatial(words: Sequence[str], j: int) -> int:
+    return match_phrase(words, j, lx.SPATIAL, 4)
+
+
+def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> NounPhrase:
+    if not core:
+        raise Unparsed(offset, offset, "no object")
+    if len(core) == 1 and core[0] in lx.PRONOUNS or tuple(core) == ("the", "same"):
+        return NounPhrase(cls=None, raw=core[0], pronoun=True)
+    body = core
+    if len(body) > 1 and body[-1] in MEASURE_WORDS and known(" ".join(body)) is None:
+        plural = is_plural(body[-1])
+        body = body[:-1]
+    else:
+        plural = None
+    for start in range(len(body)):
+        phrase = " ".join(body[start:])
+        cls = known(phrase)
+        if cls is None:
+            continue
+        leading = body[:start]
+        qualifiers = []
+        for k, adj in enumerate(leading):
+            if (adj, cls) in lx.QUALIFIED_CLASSES or (lx.QUALIFIER_WORDS.get(adj), cls) in lx.QUALIFIED_CLASSES:
+                cls = lx.QUALIFIED_CLASSES.get((adj, cls)) or lx.QUALIFIED_CLASSES[(lx.QUALIFIER_WORDS[adj], cls)]
+            elif adj in lx.QUALIFIER_WORDS:
+                qualifiers.append(lx.QUALIFIER_WORDS[adj])
+            elif adj in lx.MAP_ADJECTIVES or adj in lx.MANNER:
+                continue
+            elif adj.isalpha():
+                qualifiers.append(adj)  # an attribute filter ("red cars"); grounding reports it if unknown
+            else:
+                raise Unparsed(offset + k, offset + k + 1, "unexpected word")
+        head_word = body[-1]
+        return NounPhrase(
+            cls=cls, raw=phrase.replace(" ", "_"), qualifiers=[q for q in qualifiers if q != "nearest"],
+            plural=is_plural(head_word) if plural is None else plural,
+        )
+    # an open class: the map may hold it under that name, or targeted grounding may find it
+    if all(w.isalpha() and w not in lx.CONNECTOR_WORDS for w in body) and len(body) <= 3:
+        qualifiers = [lx.QUALIFIER_WORDS[w] for w in body[:-1] if w in lx.QUALIFIER_WORDS]
+        rest = [w for w in body if w not in lx.QUALIFIER_WORDS]
+        if rest:
+            if is_plural(rest[-1]) and rest[-1] not in IRREGULAR_PLURALS:
+                last = rest[-1]
+                last = last[:-3] + "y" if last.endswith("ies") else last[:-2] if last.endswith(
+                    ("ses", "xes", "ches", "shes")) else last[:-1]
+                rest = [*rest[:-1], last]
+                plural = True if plural is None else plural
+            phrase = " ".join(rest)
+            return NounPhrase(
+                cls=normalise_label(phrase), raw=phrase.replace(" ", "_"), qualifiers=qualifiers,
+                plural=is_plural(rest[-1]) if plural is None else plural, known=False,
+            )
+    raise Unparsed(offset, offset + len(core), "not an object I know")
+
+
+def _post_modifiers(
+    words: Sequence[str], j: int, np: NounPhrase, known: Callable[[str], str | None], offset: int
+) -> None:
+    n = len(words)
+    while j < n:
+        span = lx_spatial(words, j)
+        if span:
+            relation = lx.SPATIAL[tuple(words[j : j + span])]
+            k = j + span
+            while k < n and not lx_spatial(words, k) and words[k] not in RELATIVE_STARTS:
+                k += 1
+            anchor = parse_np(words[j + span : k], known, offset=offset + j + span)
+            if anchor.cls is None:
+                raise Unparsed(offset + j, offset + k, "no anchor object")
+            if relation == "on" and anchor.cls == "fire":
+                np.qualifiers.append("burning")
+            else:
+                np.qualifiers.append(f"{relation}:{anchor.cls}")
+            j = k
+        elif words[j] in RELATIVE_STARTS:
+            k = j + 1
+            while k < n and words[k] in RELATIVE_WORDS:
+                k += 1
+            if k < n and words[k] in REACH_WORDS:
+                np.qualifiers.append("reachable")
+                k += 1
+            elif k < n and words[k] in lx.QUALIFIER_WORDS:
+                np.qualifiers.append(lx.QUALIFIER_WORDS[words[k]])
+                k += 1
+            elif k < n and tuple(words[k : k + 2]) == ("on", "fire"):
+                np.qualifiers.append("burning")
+                k += 2
+            else:
+                raise Unparsed(offset + j, offset + min(k + 1, n), "a condition I do not know")
+            j = k
+        elif words[j] == "for" and j + 1 < n:
+            np.purpose = " ".join(words[j + 1 :])
+            j = n
+        else:
+            raise Unparsed(offset + j, offset + n, "unexpected words after the object")
+    np.qualifiers = list(dict.fromkeys(np.qualifiers))
+
+
+@dataclass
+class UAVPhrase:
+    """'with the two camera-and-indicator UAVs', 'the heavy UAV should', 'BigDrone_1'."""
+
+    capabilities: list[str]
+    uavs: list[str]
+    subject: bool  # it names who does the *next* clause
+    text: str
+
+
+def find_uav_phrases(words: list[str], originals: list[str]) -> list[tuple[int, int, UAVPhrase]]:
+    """Spans [start, end) of UAV phrases, left to right, non-overlapping."""
+    spans: list[tuple[int, int, UAVPhrase]] = []
+    j = 0
+    while j < len(words):
+        w = words[j]
+        named = _uav_id(originals[j])
+        if w not in lx.UAV_NOUNS and not named:
+            j += 1
+            continue
+        caps: list[str] = []
+        uavs = [originals[j]] if named else []
+        start = j
+        k = j - 1
+        while k >= 0 and (words[k] in lx.CAPABILITY_WORDS or words[k] in lx.UAV_PHRASE_NEUTRAL or _number(words[k])
+                          or _uav_id(originals[k])):
+            k -= 1
+        start = k + 1
+        while start < j and words[start] in {"and", ","}:
+            start += 1
+        if spans and start < spans[-1][1]:
+            start = spans[-1][1]
+        for m in range(start, j):
+            caps.extend(lx.CAPABILITY_WORDS.get(words[m], ()))
+            if _uav_id(originals[m]):
+                uavs.append(originals[m])
+        lead = start > 0 and words[start - 1] in lx.UAV_PHRASE_LEAD
+        if lead:
+            start -= 1
+        end = j + 1
+        # forward: "drones equipped with cameras", "UAVs carrying water tanks"
+        fw = match_phrase(words, end, {("with",), ("equipped", "with"), ("fitted", "with"), ("carrying",),
+                                       ("that", "have"), ("having",), ("that", "carry"), ("which", "have")}, 3)
+        if fw:
+            m = end + fw
+            got = []
+            while m < len(words) and (words[m] in lx.CAPABILITY_WORDS or words[m] in {"and", ",", "a", "an", "kit",
+                                                                                     "kits", "the"}):
+                got.extend(lx.CAPABILITY_WORDS.get(words[m], ()))
+                m += 1
+            if got:
+                caps.extend(got)
+                end = m
+        tail = match_phrase(words, end, set(lx.UAV_PHRASE_TAIL), 2)
+        subject = (not lead and start == 0) or tail > 0 or (lead and words[start] in {
+            "have", "send", "let", "assign", "task", "deploy", "dispatch", "get", "use", "employ", "utilise", "utilize"})
+        if lead and words[start] in {"with", "using", "by", "via", "on"} and tail and words[end] == "to":
+            subject = False  # "with the heavy UAV to the office": a destination follows, not a clause
+            tail = 0
+        end += tail
+        spans.append((start, end, UAVPhrase(sorted(set(caps)), uavs, subject, " ".join(originals[start:end]))))
+        j = end
+    return spans
+
+
+def _uav_id(original: str) -> bool:
+    """A fleet id as written in missions: BigDrone_3, SmallDrone_2, UAV_1, uav-4."""
+    low = original.lower()
+    return any(low.startswith(p) for p in ("bigdrone", "smalldrone", "drone_", "uav_", "uav-")) and any(
+        c.isdigit() for c in low
+    )
+
+
+STANDOFF_FILLER = frozenset({
+    "from", "at", "with", "keeping", "keep", "maintain", "maintaining", "a", "an", "of", "the", "safe", "small",
+    "standoff", "stand", "off", "distance", "away", "afar", "least", "position", "point", "range", "some", "short",
+})
+
+
+def find_standoff(words: Sequence[str], default_m: float) -> tuple[int, int, float] | None:
+    """A standoff phrase ('from a standoff distance', 'from 3 m away', 'at a 2 m standoff'): (start, end, metres)."""
+    for k, w in enumerate(words):
+        if w not in lx.STANDOFF_WORDS:
+            continue
+        start = end = k
+        while start > 0 and (words[start - 1] in STANDOFF_FILLER or words[start - 1] in lx.LENGTH_UNITS
+                             or _is_float(words[start - 1])):
+            start -= 1
+        while end + 1 < len(words) and (words[end + 1] in STANDOFF_FILLER or words[end + 1] in lx.LENGTH_UNITS
+                                        or _is_float(words[end + 1])):
+            end += 1
+        span = words[start : end + 1]
+        if w in {"away", "distance"} and not any(_is_float(x) for x in span) and not {"standoff", "afar", "from"} & set(
+            span
+        ):
+            continue
+        metres = default_m
+        for a, b in zip(span, [*span[1:], ""]):
+            if _is_float(a):
+                metres = float(a) * lx.LENGTH_UNITS.get(b, 1.0)
+        return start, end + 1, metres
+    return None
+
+
+def _is_float(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
