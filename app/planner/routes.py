@@ -47,7 +47,7 @@ def smooth(points: Sequence[Point], fine: OccupancyGrid) -> list[Point]:
     """Greedy line-of-sight shortcutting: from each kept point jump to the furthest point still
     in sight on ``fine``. Segments that already existed are always allowed (they were checked
     when planned), so smoothing can only remove corners, never add collisions."""
-    pts = list(points)
+    pts = _turning_points(points)
     if len(pts) <= 2:
         return pts
     out = [pts[0]]
@@ -60,6 +60,20 @@ def smooth(points: Sequence[Point], fine: OccupancyGrid) -> list[Point]:
                 j += 1
         out.append(pts[j])
         i = j
+    return out
+
+
+def _turning_points(points: Sequence[Point]) -> list[Point]:
+    """Drop interior points that lie on a straight run (grid paths are mostly such runs)."""
+    pts = list(points)
+    if len(pts) <= 2:
+        return pts
+    out = [pts[0]]
+    for prev, cur, nxt in zip(pts, pts[1:], pts[2:]):
+        cross = (cur[0] - prev[0]) * (nxt[1] - cur[1]) - (cur[1] - prev[1]) * (nxt[0] - cur[0])
+        if abs(cross) > 1e-9:
+            out.append(cur)
+    out.append(pts[-1])
     return out
 
 
