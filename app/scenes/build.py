@@ -39,7 +39,7 @@ from app.domain.semantic import SemanticMap
 from app.mission.grounding import ground_mission
 from app.scenes.layouts import SCENE_NAMES
 from app.scenes.layouts.common import SceneDef
-from app.scenes.reach import unreachable_tasks
+from app.scenes.reach import PLANNING_CELL_M, unreachable_tasks
 from app.scenes.renderer import render, semantic_from_truth
 
 SCENARIOS_DIR = Path(__file__).resolve().parents[2] / "scenarios"
@@ -87,10 +87,15 @@ def expected_json(defn: SceneDef, scenario: dict[str, Any], semantic: dict[str, 
             per_task.update({k: len(v) for k, v in grounded.leaves.items()})
     all_tasks = initial.tasks + inserted_tasks
     blocked = unreachable_tasks(all_tasks, smap, model.fleet, shape, mpp, model.avoid)
+    coarse = unreachable_tasks(all_tasks, smap, model.fleet, shape, mpp, model.avoid, coarsen_to_m=PLANNING_CELL_M)
+    if coarse != blocked:
+        raise ValueError(f"{defn.layout.name}: reachability differs on the {PLANNING_CELL_M} m planning grid: "
+                         f"{sorted(set(coarse) ^ set(blocked))} (widen the passages)")
     blocked_objects = sorted({t.target.object_id for t in all_tasks if t.id in blocked and t.target.object_id})
-    if blocked_objects != sorted(defn.unreachable):
+    pointless = [t.id for t in all_tasks if t.id in blocked and not t.target.object_id]
+    if pointless or blocked_objects != sorted(defn.unreachable):
         raise ValueError(f"{defn.layout.name}: unreachable objects are {blocked_objects}, "
-                         f"the layout declares {sorted(defn.unreachable)}")
+                         f"the layout declares {sorted(defn.unreachable)}; unreachable points {pointless}")
     failed = sorted({e.uav for e in model.events if e.type == "uav_failure"})
     return {
         "name": defn.layout.name,

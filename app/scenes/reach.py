@@ -1,8 +1,8 @@
 """Which targets a UAV can physically reach: Phi, inflation, flood fill from the homes.
 
 Used by the build (to check each scene's declared unreachable objects) and by the tests. A
-target counts as reachable when some free cell of the homes' connected component lies within
-its approach radius (the task's standoff for obstacle targets, one cell otherwise).
+target counts as reachable when its cell, or some cell within its extent plus standoff, lies in
+a home's connected component.
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ from app.planner.grid import OccupancyGrid
 
 INFLATION_M = 0.6  # uav_radius_m + safety_margin_m of the default settings
 DEFAULT_STANDOFF_M = 2.0
+PLANNING_CELL_M = 0.5  # planning_cell_m of the default settings
+MAX_PLANNING_CELLS = 90_000
 
 
 def reachable_cells(grid: OccupancyGrid, starts: Iterable[tuple[float, float]], snap_m: float = 1.5) -> np.ndarray:
@@ -41,19 +43,27 @@ def reachable_cells(grid: OccupancyGrid, starts: Iterable[tuple[float, float]], 
 
 
 def planning_grid(semantic_map: SemanticMap, shape: tuple[int, int], mpp: float, avoid: Sequence[str] = (),
-                  inflation_m: float = INFLATION_M, coarsen_to_m: float | None = None) -> OccupancyGrid:
-    """Phi + inflation, optionally max-pooled to about ``coarsen_to_m`` cells (as a planner would)."""
+                  inflation_m: float = INFLATION_M, coarsen_to_m: float | None = None,
+                  max_cells: int = MAX_PLANNING_CELLS) -> OccupancyGrid:
+    """Phi + inflation, optionally max-pooled to about ``coarsen_to_m`` cells, growing the cell
+    until at most ``max_cells`` remain (as the planning pipeline does)."""
     grid = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=mpp, avoid=avoid).inflated(inflation_m)
     if coarsen_to_m:
-        grid = grid.coarsened(max(int(round(coarsen_to_m / mpp)), 1))
+        factor = max(int(round(coarsen_to_m / mpp)), 1)
+        while math.ceil(shape[0] / factor) * math.ceil(shape[1] / factor) > max_cells:
+            factor += 1
+        grid = grid.coarsened(factor)
     return grid
 
 
-def target_reachable(task: Task, grid: OccupancyGrid, reach: np.ndarray, obstacle: bool) -> bool:
-    """True when a reachable cell lies within the task's approach radius of its target."""
-    radius = (task.standoff_m if task.standoff_m is not None else DEFAULT_STANDOFF_M) if obstacle else 0.0
-    radius = max(radius, grid.resolution_m)
+def target_reachable(task: Task, grid: OccupancyGrid, reach: np.ndarray) -> bool:
+    """True when the target's cell, or a cell within its extent plus standoff, is reachable
+    (the approach rule of DESIGN.md: obstacles are served from the nearest reachable free cell)."""
     x, y = task.target.position
+    if reach[grid.cell_of((x, y))]:
+        return True
+    standoff = task.standoff_m if task.standoff_m is not None else DEFAULT_STANDOFF_M
+    radius = max(task.target.extent_m + standoff, grid.resolution_m)
     res = grid.resolution_m
     r0, c0 = grid.cell_of((x - radius, y - radius))
     r1, c1 = grid.cell_of((x + radius, y + radius))
@@ -63,17 +73,9 @@ def target_reachable(task: Task, grid: OccupancyGrid, reach: np.ndarray, obstacl
 
 
 def unreachable_tasks(tasks: Sequence[Task], semantic_map: SemanticMap, fleet: Fleet, shape: tuple[int, int],
-                      mpp: float, avoid: Sequence[str] = (), coarsen_to_m: float | None = None) -> list[str]:
+                      mpp: float, avoid: Sequence[str] = (), coarsen_to_m: float | None = None,
+                      max_cells: int = MAX_PLANNING_CELLS) -> list[str]:
     """Ids of the tasks whose target no UAV home connects to on the inflated grid."""
-    from app.perception.occupancy import planning_semantics
-
-    grid = planning_grid(semantic_map, shape, mpp, avoid, coarsen_to_m=coarsen_to_m)
+    grid = planning_grid(semantic_map, shape, mpp, avoid, coarsen_to_m=coarsen_to_m, max_cells=max_cells)
     reach = reachable_cells(grid, [u.home_point for u in fleet.uavs])
-    out = []
-    for task in tasks:
-        obj = semantic_map.get(task.target.object_id) if task.target.object_id else None
-        obstacle = obj is not None and task.target.patch_id is None and planning_semantics(obj, avoid).value in (
-            "occupied", "no_fly")
-        if not target_reachable(task, grid, reach, obstacle):
-            out.append(task.id)
-    return out
+    return [task.id for task in tasks if not target_reachable(task, grid, reach)]

@@ -23,7 +23,7 @@ def _walls(layout: Layout) -> None:
     for k, (a, b) in enumerate(segments, start=1):
         layout.add(Item(f"wall_{k}", "wall", wall_segment(a, b, WALL), 6.0))
     # storage cage: a closed fence around the last rack
-    cage = [((31.0, 17.5), (39.85, 17.5)), ((31.0, 17.5), (31.0, 29.85))]
+    cage = [((30.5, 17.0), (39.85, 17.0)), ((30.5, 17.0), (30.5, 29.85))]
     for k, (a, b) in enumerate(cage, start=1):
         layout.add(Item(f"cage_fence_{k}", "fence", wall_segment(a, b, 0.15), 2.5, color=(0.55, 0.57, 0.6)))
 
@@ -52,15 +52,15 @@ def scene() -> SceneDef:
     fleet = {
         "reserve": 0.2,
         "uavs": [
-            uav("BigDrone_1", ["camera", "payload"], homes["BigDrone_1"], battery=0.9, speed=2.0,
-                energy_per_m=0.006, altitude=3.0, payload_kg=2.0),
-            uav("SmallDrone_1", ["camera"], homes["SmallDrone_1"], battery=0.85, speed=2.5,
-                energy_per_m=0.007, altitude=3.0),
+            uav("BigDrone_1", ["camera", "payload"], homes["BigDrone_1"], battery=1.0, speed=2.0,
+                energy_per_m=0.0055, altitude=3.0, payload_kg=2.0),
+            uav("SmallDrone_1", ["camera"], homes["SmallDrone_1"], battery=0.9, speed=2.5,
+                energy_per_m=0.0055, altitude=3.0),
             uav("SmallDrone_2", ["camera"], homes["SmallDrone_2"], battery=0.8, speed=2.5,
-                energy_per_m=0.007, altitude=3.0),
+                energy_per_m=0.0055, altitude=3.0),
         ],
     }
-    tasks = [{"id": "inspect_racks", "kind": "inspect", "target_class": "rack", "standoff_m": 2.5}]
+    tasks = [{"id": "inspect_racks", "kind": "inspect", "target_class": "rack", "standoff_m": 1.5}]
     events = [{
         "t": 8.0, "type": "task_insert",
         "instruction": "Pick up the box at the loading dock and deliver it to the office.",
