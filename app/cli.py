@@ -75,6 +75,14 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     handlers["demo"] = _cmd_demo
 
     # --- further subcommands register here (one block each) -------------
+    p = sub.add_parser("run", help="plan a scenario, fly it on the emulator with its events, print the report")
+    p.add_argument("scenarios", nargs="+", metavar="DIR", help="scenario directory (several with --ablation-table)")
+    p.add_argument("--json", action="store_true", help="the report (or every table row) as JSON")
+    p.add_argument("--ablate", choices=["capability", "path", "residual"], help="run an ablated variant (§V-D)")
+    p.add_argument("--ablation-table", action="store_true", help="full system and every ablation on each DIR")
+    p.add_argument("--speedup", type=float, help="simulated s per wall s (0 = as fast as possible)")
+    handlers["run"] = lambda a: __import__("app.services.scenario_run", fromlist=["main_run"]).main_run(a)
+
     p = sub.add_parser("eval-perception", help="run perception on scenario directories with truth.json, print Table I")
     p.add_argument("dirs", nargs="+", help="scenario directories (scenario.json, image.png, truth.json)")
     p.add_argument("--backend", choices=["classical", "sam3", "gdino_sam2"], help="overrides the setting")

@@ -73,6 +73,19 @@ class Settings(BaseSettings):
     altitude_layer_spacing_m: float = Field(2.0, gt=0)
     min_separation_m: float = Field(2.0, gt=0, description="Horizontal separation the separation check enforces [m].")
 
+    # --- execution ---------------------------------------------------------
+    emulator_step_s: float = Field(0.25, gt=0, description="Emulator time step [s]; motion inside a step is exact.")
+    emulator_speedup: float = Field(
+        0.0, ge=0, description="Simulated seconds per wall second; 0 runs as fast as possible."
+    )
+    telemetry_period_s: float = Field(1.0, gt=0, description="Telemetry sample period [s, mission time].")
+    execution_chunk_s: float = Field(5.0, gt=0, description="Mission time the supervisor lets pass between live-event checks [s].")
+    replan_time_limit_s: float = Field(0.2, gt=0, description="Wall-time limit of one residual allocation [s].")
+    replan_metaheuristic: Literal["guided_local_search", "greedy_descent", "simulated_annealing", "tabu_search"] = (
+        "greedy_descent"
+    )
+    max_mission_time_s: float = Field(7_200.0, gt=0, description="A run stops at this mission time [s].")
+
     # --- perception --------------------------------------------------------
     perception_backend: Literal["classical", "sam3", "gdino_sam2"] = Field(
         "classical", description="classical = embedded CPU segmenter; sam3 / gdino_sam2 need the [models] extra."

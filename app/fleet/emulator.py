@@ -1,0 +1,251 @@
+"""The mission emulator: a real fleet backend with time-stepped kinematics and a battery model.
+
+Each vehicle flies its uploaded waypoints in straight segments at its cruise speed, spends
+travel energy from the energy model per metre flown, waits at a task until its scheduled
+start, then serves it for its service time spending the task's energy. Motion inside a step
+is integrated exactly, so task times do not depend on the step; the step only sets how often
+the clock yields (and, in real-time mode, sleeps). ``speedup = 0`` runs as fast as possible
+(tests, benchmarks); ``speedup = 20`` flies 20 simulated seconds per wall second (demos).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from app.domain.execution import (
+    FleetMessage, RouteUpload, TaskEvent, TaskEventKind, TaskItem, Telemetry, VehicleMode,
+)
+from app.domain.fleet import UAV, Fleet, Point2
+from app.errors import FleetError, NotFoundError
+from app.fleet.backend import Listener
+from app.planner.energy import EnergyModel, LinearEnergyModel
+
+HOME_TOLERANCE_M = 1e-3
+MOVING = (VehicleMode.flying, VehicleMode.serving, VehicleMode.waiting)
+
+
+@dataclass
+class _Vehicle:
+    uav: UAV
+    position: Point2
+    battery: float
+    mode: VehicleMode = VehicleMode.landed
+    waypoints: list[Point2] = field(default_factory=list)
+    reached: int = 0  # index of the last waypoint reached
+    items: list[TaskItem] = field(default_factory=list)  # still to serve, in route order
+    current: TaskItem | None = None
+    service_left_s: float = 0.0
+    odometer_m: float = 0.0
+
+
+class MissionEmulator:
+    """In-process fleet backend (see :class:`app.fleet.backend.FleetBackend`)."""
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        *,
+        energy_model: EnergyModel | None = None,
+        step_s: float = 0.25,
+        telemetry_period_s: float = 1.0,
+        speedup: float = 0.0,
+        start_s: float = 0.0,
+    ) -> None:
+        if step_s <= 0 or speedup < 0:
+            raise FleetError(f"emulator needs step_s > 0 and speedup >= 0, got {step_s}, {speedup}")
+        self._model = energy_model or LinearEnergyModel()
+        self._step_s = step_s
+        self._telemetry_period_s = telemetry_period_s
+        self._speedup = speedup
+        self._t = start_s
+        self._next_telemetry = start_s
+        self._running = False
+        self._listeners: list[Listener] = []
+        self._vehicles = {
+            u.id: _Vehicle(u, u.position, u.battery, VehicleMode.landed if u.operational else VehicleMode.failed)
+            for u in fleet.uavs
+        }
+
+    # --- FleetBackend ------------------------------------------------------------------------
+
+    @property
+    def now_s(self) -> float:
+        return self._t
+
+    async def upload(self, route: RouteUpload) -> None:
+        v = self._vehicle(route.uav)
+        if v.mode == VehicleMode.failed:
+            raise FleetError(f"UAV {route.uav!r} has failed and cannot take a route")
+        if len(route.waypoints) < 1:
+            raise FleetError(f"route for {route.uav!r} has no waypoints")
+        # The route was planned from a snapshot; fly from where the vehicle really is.
+        v.waypoints = [v.position, *((w[0], w[1]) for w in route.waypoints[1:])]
+        v.reached = 0
+        v.items = sorted(route.items, key=lambda item: item.waypoint)
+        v.current = None
+        v.service_left_s = 0.0
+        if self._running:
+            v.mode = VehicleMode.flying
+
+    async def start(self) -> None:
+        self._running = True
+        for v in self._vehicles.values():
+            if v.mode != VehicleMode.failed and v.waypoints:
+                v.mode = VehicleMode.flying
+
+    async def hold(self, uav_id: str) -> None:
+        v = self._vehicle(uav_id)
+        if v.mode in MOVING:
+            v.mode = VehicleMode.holding
+        v.waypoints, v.items, v.current = [v.position], [], None
+
+    async def return_home(self, uav_id: str) -> None:
+        v = self._vehicle(uav_id)
+        await self.upload(RouteUpload(uav_id, ((*v.position, 0.0), (*v.uav.home_point, 0.0))))
+        v.mode = VehicleMode.flying
+
+    async def advance(self, until_s: float) -> float:
+        wall0, sim0 = time.perf_counter(), self._t
+        ticks = 0
+        while self._t < until_s - 1e-9:
+            if not self._running or not any(v.mode in MOVING for v in self._vehicles.values()):
+                if self._speedup > 0:
+                    await asyncio.sleep((until_s - self._t) / self._speedup)
+                self._t = until_s
+                self._publish_telemetry(force=True)
+                break
+            dt = min(self._step_s, until_s - self._t)
+            for v in self._vehicles.values():
+                self._step(v, self._t, dt)
+            self._t += dt
+            self._publish_telemetry()
+            ticks += 1
+            if self._speedup > 0:
+                lag = (self._t - sim0) / self._speedup - (time.perf_counter() - wall0)
+                await asyncio.sleep(max(lag, 0.0))
+            elif ticks % 200 == 0:
+                await asyncio.sleep(0)  # let live events in
+        return self._t
+
+    def subscribe(self, listener: Listener) -> Callable[[], None]:
+        self._listeners.append(listener)
+        return lambda: self._listeners.remove(listener) if listener in self._listeners else None
+
+    def snapshot(self) -> dict[str, Telemetry]:
+        return {uid: self._telemetry(v) for uid, v in self._vehicles.items()}
+
+    # --- FaultInjection ----------------------------------------------------------------------
+
+    def inject_failure(self, uav_id: str) -> None:
+        v = self._vehicle(uav_id)
+        self._fail(v, self._t)
+
+    def set_battery(self, uav_id: str, battery: float) -> None:
+        self._vehicle(uav_id).battery = min(max(battery, 0.0), 1.0)
+
+    def restore(self, uav_id: str, battery: float | None = None) -> None:
+        v = self._vehicle(uav_id)
+        if battery is not None:
+            v.battery = battery
+        if v.mode == VehicleMode.failed:
+            v.mode = VehicleMode.landed
+            v.waypoints, v.items, v.current = [v.position], [], None
+
+    # --- kinematics --------------------------------------------------------------------------
+
+    def _step(self, v: _Vehicle, now: float, dt: float) -> None:
+        """Fly, wait and serve for ``dt`` seconds of mission time starting at ``now``."""
+        left = dt
+        while left > 1e-12 and v.mode in MOVING:
+            if v.current is not None:
+                item = v.current
+                if v.mode == VehicleMode.waiting:
+                    wait = item.not_before_s - now
+                    if wait > 1e-9:
+                        use = min(wait, left)
+                        now, left = now + use, left - use
+                        continue
+                    v.mode = VehicleMode.serving
+                    v.service_left_s = item.service_s
+                    self._emit(TaskEvent(TaskEventKind.started, v.uav.id, now, item.task, v.position, v.battery))
+                use = min(v.service_left_s, left)
+                share = use / item.service_s if item.service_s > 0 else 1.0
+                v.battery -= item.energy * share
+                v.service_left_s -= use
+                now, left = now + use, left - use
+                if v.service_left_s <= 1e-9:
+                    v.current = None
+                    v.mode = VehicleMode.flying
+                    self._emit(TaskEvent(TaskEventKind.done, v.uav.id, now, item.task, v.position, v.battery))
+                if self._depleted(v, now):
+                    return
+                continue
+            if v.items and v.items[0].waypoint <= v.reached:
+                v.current = v.items.pop(0)
+                v.mode = VehicleMode.waiting
+                continue
+            if v.reached < len(v.waypoints) - 1:
+                target = v.waypoints[v.reached + 1]
+                gap = math.dist(v.position, target)
+                reach = v.uav.speed_mps * left
+                if reach >= gap:
+                    moved, v.position, v.reached = gap, target, v.reached + 1
+                    used = self._model.travel_time(v.uav, gap)
+                else:
+                    f = reach / gap
+                    v.position = (v.position[0] + f * (target[0] - v.position[0]),
+                                  v.position[1] + f * (target[1] - v.position[1]))
+                    moved, used = reach, left
+                v.odometer_m += moved
+                v.battery -= self._model.travel_energy(v.uav, moved)
+                now, left = now + used, left - used
+                if self._depleted(v, now):
+                    return
+                continue
+            # end of route
+            if math.dist(v.position, v.uav.home_point) <= HOME_TOLERANCE_M:
+                v.mode = VehicleMode.landed
+                self._emit(TaskEvent(TaskEventKind.landed, v.uav.id, now, None, v.position, v.battery))
+            else:
+                v.mode = VehicleMode.holding
+            return
+
+    def _depleted(self, v: _Vehicle, now: float) -> bool:
+        if v.battery > 0.0:
+            return False
+        v.battery = 0.0
+        self._fail(v, now)
+        return True
+
+    def _fail(self, v: _Vehicle, now: float) -> None:
+        if v.mode == VehicleMode.failed:
+            return
+        v.mode = VehicleMode.failed
+        v.waypoints, v.items, v.current = [v.position], [], None
+        self._emit(TaskEvent(TaskEventKind.failed, v.uav.id, now, None, v.position, v.battery))
+
+    # --- publishing --------------------------------------------------------------------------
+
+    def _telemetry(self, v: _Vehicle) -> Telemetry:
+        return Telemetry(v.uav.id, self._t, v.position, round(v.battery, 9), v.mode, v.odometer_m)
+
+    def _publish_telemetry(self, force: bool = False) -> None:
+        if not force and self._t + 1e-9 < self._next_telemetry:
+            return
+        self._next_telemetry = self._t + self._telemetry_period_s
+        for v in self._vehicles.values():
+            self._emit(self._telemetry(v))
+
+    def _emit(self, message: FleetMessage) -> None:
+        for listener in list(self._listeners):
+            listener(message)
+
+    def _vehicle(self, uav_id: str) -> _Vehicle:
+        try:
+            return self._vehicles[uav_id]
+        except KeyError:
+            raise NotFoundError(f"unknown UAV {uav_id!r} (fleet has {sorted(self._vehicles)})") from None

@@ -1,0 +1,139 @@
+"""Residual mission construction (paper §III-G, eqs. 16-18): S_t = {T^R_t, U_t, P^C_t, M_nav}.
+
+``residual_mission`` turns the execution state into the inputs of an ordinary planning call:
+T^R = T \\ (T^C ∪ T^X), UAVs starting where they are with the battery they have, completed
+work kept as ``completed`` (so precedence on it is satisfied), relations pruned of cancelled
+work, a delivery whose pickup is done pinned to the UAV carrying the payload, recalled UAVs
+given no work, and the installed plan as reassignment reference and warm start.
+Pure: no I/O, no clock.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from app.domain.checks import coupled_pairs
+from app.domain.execution import ExecutionState, TaskStatus
+from app.domain.fleet import Fleet, UAVState
+from app.domain.tasks import Task
+from app.planner.feasibility import analyse
+from app.planner.grid import OccupancyGrid
+from app.planner.problem import PlannerConfig, PlanningProblem
+
+#: battery margin [fraction] under which the exact path home is checked before replanning
+HOME_CHECK_MARGIN = 0.1
+
+
+@dataclass
+class ResidualMission:
+    fleet: Fleet  # U_t: current positions, batteries, states (reserves lowered for emergency returns)
+    tasks: list[Task]  # T^R, relations rewritten for the residual problem
+    completed: set[str]  # T^C as the planner sees it (empty when progress is forgotten)
+    previous_assignment: dict[str, str]
+    initial_routes: dict[str, list[str]]
+    mission_time_s: float
+    notes: list[str] = field(default_factory=list)
+
+
+def residual_mission(
+    *,
+    tasks: list[Task],
+    fleet: Fleet,
+    state: ExecutionState,
+    forget_progress: bool = False,
+    home_energy: dict[str, float] | None = None,
+) -> ResidualMission:
+    """The residual planning inputs at ``state.t``.
+
+    ``forget_progress`` is the §V-D ablation: completed tasks are planned again from scratch
+    (no reassignment reference, no warm start). ``home_energy`` (UAV -> battery fraction its
+    shortest path home costs) lets a UAV that cannot keep its reserve return on it instead of
+    making the whole residual problem infeasible.
+    """
+    notes: list[str] = []
+    done = set() if forget_progress else state.completed
+    cancelled = state.cancelled
+    residual_ids = [t.id for t in tasks if t.id not in done and t.id not in cancelled]
+    keep = set(residual_ids)
+    carrier = {} if forget_progress else {
+        second: uav.id for uav in state.uavs.values() for second in _deliveries(tasks, uav.carrying)
+    }
+
+    uavs = []
+    for uav in fleet.uavs:
+        now = state.uavs[uav.id]
+        update: dict = {"position": now.position, "battery": min(max(now.battery, 0.0), 1.0),
+                        "state": UAVState.operational if now.operational else UAVState.failed}
+        if now.operational and home_energy is not None and uav.id in home_energy:
+            need = home_energy[uav.id]
+            reserve = fleet.reserve_of(uav)
+            if now.battery - need < reserve:
+                if now.battery < need:
+                    update["state"] = UAVState.failed
+                    notes.append(f"{uav.id} cannot reach home ({now.battery:.3f} < {need:.3f}): lands where it is")
+                else:
+                    update["reserve"] = max(now.battery - need - 1e-6, 0.0)
+                    notes.append(f"{uav.id} returns home on its reserve ({now.battery:.3f} left, home costs {need:.3f})")
+        uavs.append(uav.model_copy(update=update))
+    residual_fleet = fleet.model_copy(update={"uavs": uavs})
+    available = [u.id for u in uavs if u.operational and not state.uavs[u.id].recalled]
+
+    out: list[Task] = []
+    for task in tasks:
+        if task.id not in keep:
+            continue
+        update = {"after": [p for p in task.after if p in keep or p in done]}
+        allowed = task.uavs
+        if task.pair is not None and task.pair not in keep:
+            update["pair"] = None  # the other half is done (or cancelled): this one stands alone
+        if task.id in carrier:
+            allowed = [carrier[task.id]]
+            if state.uavs[carrier[task.id]].recalled or not state.uavs[carrier[task.id]].operational:
+                notes.append(f"{task.id}: its payload is on {carrier[task.id]}, which cannot fly it")
+        unavailable = [u for u in (allowed or fleet.ids) if u not in available]
+        if unavailable:
+            allowed = [u for u in (allowed or fleet.ids) if u in available]
+            if not allowed:
+                allowed = [carrier.get(task.id) or unavailable[0]]  # keeps the task; feasibility defers it
+        update["uavs"] = allowed
+        out.append(task.model_copy(update=update))
+
+    previous: dict[str, str] = {}
+    initial: dict[str, list[str]] = {}
+    if not forget_progress:
+        previous = {t: u for t, u in state.assignment.items() if t in keep}
+        for uav_id in available:
+            initial[uav_id] = [t for t in state.unfinished_of(uav_id) if t in keep]
+    return ResidualMission(residual_fleet, out, set(done), previous, initial, state.t, notes)
+
+
+def _deliveries(tasks: list[Task], pickups: list[str]) -> list[str]:
+    """Second halves of the couplings whose first half is in ``pickups``."""
+    firsts = set(pickups)
+    return [second for first, second in coupled_pairs(tasks) if first in firsts]
+
+
+def home_leg_energy(
+    fleet: Fleet, *, grid: OccupancyGrid, fine: OccupancyGrid, raw: OccupancyGrid, config: PlannerConfig,
+) -> dict[str, float]:
+    """Battery fraction of the shortest path home, for operational UAVs low enough for it to
+    matter (battery within ``HOME_CHECK_MARGIN`` plus three times the straight line of their reserve)."""
+    low = [u for u in fleet.uavs if u.operational and u.battery - fleet.reserve_of(u)
+           < HOME_CHECK_MARGIN + 3 * u.energy_per_m * math.dist(u.position, u.home_point)]
+    if not low:
+        return {}
+    sub = fleet.model_copy(update={"uavs": low})
+    problem = PlanningProblem(fleet=sub, tasks=[], grid=grid, fine=fine, raw=raw)
+    feas = analyse(problem, config)
+    model = problem.energy_model
+    out = {}
+    for uav in low:
+        d = feas.distance(("start", uav.id), ("home", uav.id))
+        out[uav.id] = model.travel_energy(uav, d) if math.isfinite(d) else math.inf
+    return out
+
+
+def affected_tasks(state: ExecutionState, uav_id: str) -> list[str]:
+    """Unfinished work assigned to ``uav_id``: what a failure or battery event on it puts at risk."""
+    return [t for t in state.unfinished_of(uav_id) if state.status.get(t) in (TaskStatus.pending, TaskStatus.active)]
