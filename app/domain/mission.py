@@ -45,6 +45,10 @@ class TaskSpec(BaseModel):
     payload_kg: float = Field(0.0, ge=0)
     uavs: list[str] | None = None
     patch_size_m: float | None = Field(None, gt=0, le=500, description="Side of recon patches for area tasks [m].")
+    name: str | None = Field(
+        None, max_length=96,
+        description="The object as named ('battery', 'office'); grounding prefers objects whose id or label carries it.",
+    )
     item: str | None = Field(
         None, max_length=96, description="What is carried or imaged ('medical supplies', 'number plate'); informative."
     )

@@ -3,13 +3,16 @@
 A class reference expands to one leaf per matching object; an area task on a region
 (crop field, vegetation) decomposes into stable square patches whose ids depend only on
 the object and the patch grid, so they survive replanning. Couplings pair leaves one to
-one (a single first leaf is replicated per second leaf: one water collection per fire).
+one (a single first leaf is replicated per second leaf: one water collection per fire; with several
+sources, each second leaf gets its nearest). Names and qualifiers narrow the matches (selection.py);
+an entity the map lacks is reported in ``missing`` and, when a ``find_entity`` hook is given, looked
+for by targeted grounding first. Standoff tasks get an approach hint toward the fleet.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,12 +23,17 @@ from app.domain.semantic import SemanticMap, SemanticObject
 from app.domain.tasks import Task, TaskKind, TaskTarget
 from app.errors import GroundingError
 from app.mission.capabilities import infer_capabilities, service_defaults
+from app.mission.selection import select
 from app.perception.ontology import Planning, normalise_label, planning_of
 from app.perception.occupancy import object_mask
 
 AREA_KINDS = frozenset({TaskKind.scan, TaskKind.patrol})
 DEFAULT_PATCH_M = 10.0
 MIN_PATCH_COVER = 0.2
+DEFAULT_NEAR_M = 10.0
+
+#: targeted grounding: a label -> objects perception found for it (the perception protocol's call)
+FindEntity = Callable[[str], Sequence[SemanticObject]]
 
 
 @dataclass
@@ -35,6 +43,12 @@ class GroundingResult:
     leaves: dict[str, list[str]] = field(default_factory=dict)
     #: entities the map lacks: (spec id, what was asked)
     missing: list[tuple[str, str]] = field(default_factory=list)
+    #: objects targeted grounding found and added (not in the semantic map handed in)
+    discovered: list[SemanticObject] = field(default_factory=list)
+    #: leaf id -> a point [m] at the task's standoff from its target, toward the fleet (a hint for the planner)
+    standoff_hints: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: what grounding decided that a person may want to know (filters it could not apply, ...)
+    notes: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -77,28 +91,30 @@ def region_patches(
     return patches
 
 
-def _matching_objects(spec: TaskSpec, semantic_map: SemanticMap) -> list[SemanticObject]:
-    if spec.object_ids is not None:
-        found = []
-        for oid in spec.object_ids:
-            obj = semantic_map.get(oid)
-            if obj is None:
-                raise GroundingError(f"object {oid!r} is not in the semantic map", where=f"tasks[{spec.id}].object_ids")
-            found.append(obj)
-        return found
-    if spec.target_class is None:
-        return []
-    wanted = normalise_label(spec.target_class)
-    return [o for o in semantic_map.objects if normalise_label(o.label) == wanted]
+def _check_object_ids(spec: TaskSpec, semantic_map: SemanticMap) -> None:
+    for oid in spec.object_ids or ():
+        if semantic_map.get(oid) is None:
+            raise GroundingError(f"object {oid!r} is not in the semantic map", where=f"tasks[{spec.id}].object_ids")
+
+
+def _fleet_centre(fleet: Fleet) -> tuple[float, float]:
+    operational = [u.position for u in fleet.uavs if u.operational] or [u.position for u in fleet.uavs]
+    return (sum(p[0] for p in operational) / len(operational), sum(p[1] for p in operational) / len(operational))
 
 
 def _targets(
-    spec: TaskSpec, semantic_map: SemanticMap, shape: tuple[int, int], mpp: float, fleet: Fleet
+    spec: TaskSpec, semantic_map: SemanticMap, shape: tuple[int, int], mpp: float, fleet: Fleet,
+    near_m: float = DEFAULT_NEAR_M, notes: list[str] | None = None,
 ) -> list[_Target]:
     if spec.position is not None and spec.target_class is None and spec.object_ids is None:
         return [_Target("point", (float(spec.position[0]), float(spec.position[1])), None, None, None)]
+    _check_object_ids(spec, semantic_map)
+    chosen = select(spec, semantic_map, meters_per_pixel=mpp, near_m=near_m,
+                    position_of=lambda o: object_position(o, mpp))
+    if notes is not None:
+        notes.extend(chosen.notes)
     targets: list[_Target] = []
-    for obj in _matching_objects(spec, semantic_map):
+    for obj in chosen.objects:
         label = normalise_label(obj.label)
         if spec.kind in AREA_KINDS and planning_of(label) == Planning.free:
             targets.extend(
@@ -109,12 +125,37 @@ def _targets(
             extent = 0.5 * math.hypot(x1 - x0, y1 - y0) * mpp
             targets.append(_Target(obj.id, object_position(obj, mpp), obj.id, None, label, extent))
     if spec.count is not None and len(targets) > spec.count:
-        operational = [u.position for u in fleet.uavs if u.operational] or [u.position for u in fleet.uavs]
-        cx = sum(p[0] for p in operational) / len(operational)
-        cy = sum(p[1] for p in operational) / len(operational)
-        targets.sort(key=lambda t: (math.hypot(t.position[0] - cx, t.position[1] - cy), t.key))
+        if chosen.anchor_distance:  # "the box at the loading dock": nearest to the anchor
+            targets.sort(key=lambda t: (chosen.anchor_distance.get(t.object_id or "", math.inf), t.key))
+        else:
+            cx, cy = _fleet_centre(fleet)
+            targets.sort(key=lambda t: (math.hypot(t.position[0] - cx, t.position[1] - cy), t.key))
         targets = targets[: spec.count]
     return targets
+
+
+def _couple(first: list[_Target], second: list[_Target]) -> tuple[list[_Target], list[_Target]]:
+    """Targets of a pair's two items, one to one: a single side is replicated; otherwise each second
+    target meets its nearest first target (one water source per fire, the closest)."""
+    if len(first) == len(second) or not first or not second:
+        return first, second
+    if len(first) == 1:
+        return [first[0]] * len(second), second
+    if len(second) == 1:
+        return first, [second[0]] * len(first)
+
+    def nearest(t: _Target) -> _Target:
+        return min(first, key=lambda f: (math.hypot(f.position[0] - t.position[0], f.position[1] - t.position[1]), f.key))
+
+    return [nearest(t) for t in second], second
+
+
+def _standoff_hint(target: _Target, standoff_m: float, toward: tuple[float, float]) -> tuple[float, float]:
+    """A point at extent + standoff from the target, on the side facing ``toward`` [m]."""
+    dx, dy = toward[0] - target.position[0], toward[1] - target.position[1]
+    norm = math.hypot(dx, dy) or 1.0
+    reach = target.extent_m + standoff_m
+    return (round(target.position[0] + dx / norm * reach, 3), round(target.position[1] + dy / norm * reach, 3))
 
 
 def ground_mission(
@@ -125,45 +166,71 @@ def ground_mission(
     shape: tuple[int, int],
     meters_per_pixel: float,
     existing_ids: Sequence[str] = (),
+    find_entity: FindEntity | None = None,
+    near_m: float = DEFAULT_NEAR_M,
+    capability_table: Mapping[tuple[str, str], Sequence[str]] | None = None,
 ) -> GroundingResult:
-    """Expand every spec item into leaf tasks; relations are mapped leaf to leaf."""
+    """Expand every spec item into leaf tasks; relations are mapped leaf to leaf.
+
+    ``find_entity(label)`` is targeted grounding: asked for each entity the map lacks, its objects
+    join the map for this mission (``discovered``). ``near_m`` [m] bounds 'near:' qualifiers.
+    """
     spec_ids = {s.id for s in spec.tasks}
     for item in spec.tasks:
         for ref in [*item.after, *([item.pair_with] if item.pair_with else [])]:
             if ref not in spec_ids and ref not in existing_ids:
                 raise GroundingError(f"refers to unknown mission task {ref!r}", where=f"tasks[{item.id}]")
 
-    targets = {s.id: _targets(s, semantic_map, shape, meters_per_pixel, fleet) for s in spec.tasks}
     result = GroundingResult(tasks=[])
-    for item in spec.tasks:
-        if not targets[item.id]:
-            what = item.target_class or ",".join(item.object_ids or []) or "a position"
-            result.missing.append((item.id, what))
+    working = semantic_map
 
-    # A first-of-pair item with one target is replicated once per second-item target.
-    firsts = {s.pair_with: s.id for s in spec.tasks if s.pair_with}
-    for first_id, second_id in firsts.items():
-        if first_id not in targets:
+    def targets_of(item: TaskSpec) -> list[_Target]:
+        return _targets(item, working, shape, meters_per_pixel, fleet, near_m, result.notes)
+
+    targets = {s.id: targets_of(s) for s in spec.tasks}
+    if find_entity is not None:
+        for item in spec.tasks:
+            if targets[item.id] or item.object_ids is not None or item.target_class is None:
+                continue
+            known = {o.id for o in working.objects}
+            found = [o for o in find_entity(item.name or item.target_class) if o.id not in known]
+            if found:
+                result.discovered.extend(found)
+                working = working.model_copy(update={"objects": [*working.objects, *found]})
+                targets[item.id] = targets_of(item)
+    for item in spec.tasks:
+        what = item.target_class or ",".join(item.object_ids or []) or "a position"
+        if not targets[item.id]:
+            result.missing.append((item.id, item.name or what))
+        elif item.count is not None and len({t.object_id for t in targets[item.id]}) < item.count:
+            found = len({t.object_id for t in targets[item.id]})
+            result.missing.append((item.id, f"{item.count - found} more {item.name or what} ({item.count} asked)"))
+
+    # Pairs one to one: a single side is replicated; unequal sides meet their nearest.
+    seconds = [s for s in spec.tasks if s.pair_with and s.pair_with in targets]
+    unpaired: set[str] = set()
+    for item in seconds:
+        first, second = targets[item.pair_with], targets[item.id]
+        if second and not first:
+            result.notes.append(f"{item.id}: its pair {item.pair_with!r} has no target, so it is not grounded")
+            result.missing.append((item.id, f"a target for {item.pair_with!r}"))
+            unpaired.add(item.id)
             continue
-        first, second = targets[first_id], targets[second_id]
-        if len(first) == 1 and len(second) > 1:
-            targets[first_id] = [first[0]] * len(second)
-        elif len(first) != len(second):
-            raise GroundingError(
-                f"cannot couple {len(first)} targets of {first_id!r} one to one with {len(second)} of {second_id!r}",
-                where=f"tasks[{second_id}].pair_with",
-            )
+        targets[item.pair_with], targets[item.id] = _couple(first, second)
+    for item_id in unpaired:
+        targets[item_id] = []
 
     def leaf_id(item_id: str, index: int, target: _Target) -> str:
-        replicated = item_id in firsts and len({t.key for t in targets[item_id]}) < len(targets[item_id])
+        replicated = len({t.key for t in targets[item_id]}) < len(targets[item_id])
         return f"{item_id}.{index}" if replicated or target.key == "point" else f"{item_id}.{target.key}"
 
     for item in spec.tasks:
         result.leaves[item.id] = [leaf_id(item.id, k, t) for k, t in enumerate(targets[item.id])]
 
+    centre = _fleet_centre(fleet)
     for item in spec.tasks:
         time_s, energy = service_defaults(item.kind)
-        paired_first = item.pair_with
+        paired_first = item.pair_with if item.pair_with in result.leaves else None
         for k, target in enumerate(targets[item.id]):
             leaf = result.leaves[item.id][k]
             after: list[str] = []
@@ -171,8 +238,10 @@ def ground_mission(
                 after.extend(result.leaves.get(ref, [ref]))
             caps = item.capabilities
             if caps is None:
-                caps = infer_capabilities(item.kind, target.label or item.target_class)
+                caps = infer_capabilities(item.kind, target.label or item.target_class, capability_table)
             pair = result.leaves[paired_first][k] if paired_first else None
+            if item.standoff_m is not None and target.key != "point":
+                result.standoff_hints[leaf] = _standoff_hint(target, item.standoff_m, centre)
             result.tasks.append(
                 Task(
                     id=leaf,

@@ -206,7 +206,7 @@ PRIORITY: dict[tuple[str, ...], int] = {
         "critical": 8, "critically": 8, "with priority": 7, "priority": 7, "first": 5, "first of all": 5,
         "before anything else": 6, "right away": 8, "quickly": 3, "most importantly": 7, "importantly": 5,
         "with low priority": 1, "low priority": 1, "low-priority": 1, "last": 0, "at the end": 0,
-        "high": 8, "emergency": 8,
+        "high": 8, "emergency": 9, "sos": 10, "mayday": 10, "alert": 8,
     }.items()
 }
 #: optionality phrases -> required flag

@@ -45,6 +45,7 @@ class NounPhrase:
     pronoun: bool = False
     known: bool = True
     purpose: str | None = None  # "search the field for survivors" -> "survivors"
+    position: tuple[float, float] | None = None  # an explicit map point [m]
 
 
 def match_phrase(words: Sequence[str], i: int, phrases, max_len: int = 6) -> int:
@@ -53,6 +54,17 @@ def match_phrase(words: Sequence[str], i: int, phrases, max_len: int = 6) -> int
         if tuple(words[i : i + n]) in phrases:
             return n
     return 0
+
+
+def singular(word: str) -> str:
+    """'racks' -> 'rack', 'batteries' -> 'battery', 'boxes' -> 'box'; irregular plurals stay."""
+    if not is_plural(word) or word in IRREGULAR_PLURALS:
+        return word
+    if word.endswith("ies"):
+        return word[:-3] + "y"
+    if word.endswith(("ses", "xes", "ches", "shes", "zes")):
+        return word[:-2]
+    return word[:-1]
 
 
 def is_plural(word: str) -> bool:
@@ -128,12 +140,12 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
         raise Unparsed(offset, offset, "no object")
     if len(core) == 1 and core[0] in lx.PRONOUNS or tuple(core) == ("the", "same"):
         return NounPhrase(cls=None, raw=core[0], pronoun=True)
-    body = core
-    if len(body) > 1 and body[-1] in MEASURE_WORDS and known(" ".join(body)) is None:
+    body, plural = core, None
+    if len(body) > 1 and body[-1] in MEASURE_WORDS and known(" ".join(body)) is None and any(
+        known(" ".join(body[s:-1])) for s in range(len(body) - 1)
+    ):
         plural = is_plural(body[-1])
         body = body[:-1]
-    else:
-        plural = None
     for start in range(len(body)):
         phrase = " ".join(body[start:])
         cls = known(phrase)
@@ -163,10 +175,7 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
         rest = [w for w in body if w not in lx.QUALIFIER_WORDS]
         if rest:
             if is_plural(rest[-1]) and rest[-1] not in IRREGULAR_PLURALS:
-                last = rest[-1]
-                last = last[:-3] + "y" if last.endswith("ies") else last[:-2] if last.endswith(
-                    ("ses", "xes", "ches", "shes")) else last[:-1]
-                rest = [*rest[:-1], last]
+                rest = [*rest[:-1], singular(rest[-1])]
                 plural = True if plural is None else plural
             phrase = " ".join(rest)
             return NounPhrase(
@@ -193,7 +202,8 @@ def _post_modifiers(
             if relation == "on" and anchor.cls == "fire":
                 np.qualifiers.append("burning")
             else:
-                np.qualifiers.append(f"{relation}:{anchor.cls}")
+                words = anchor.raw.split("_")
+                np.qualifiers.append(f"{relation}:{'_'.join([*words[:-1], singular(words[-1])])}")
             j = k
         elif words[j] in RELATIVE_STARTS:
             k = j + 1

@@ -20,12 +20,20 @@ from app.errors import GroundingError
 from app.mission import lexicon as lx
 from app.mission.capabilities import infer_capabilities
 from app.mission.phrases import (
-    MEASURE_WORDS, NounPhrase, UAVPhrase, Unparsed, find_standoff, find_uav_phrases, match_phrase, parse_np,
+    IRREGULAR_PLURALS, MEASURE_WORDS, NounPhrase, UAVPhrase, Unparsed, find_standoff, find_uav_phrases, match_phrase, parse_np, singular,
 )
 from app.perception.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 
-TOKEN_RE = re.compile(r"[A-Za-z][A-Za-z0-9_']*|\d+(?:\.\d+)?|[,;.!?:()]")
+_NUM = r"-?\d+(?:\.\d+)?"
+POSITION_RE = re.compile(
+    rf"(?:\b(?:position|point|coordinates?|location|waypoint)\s*)?\(\s*(?P<x1>{_NUM})\s*(?:m\s*)?,\s*(?P<y1>{_NUM})"
+    rf"\s*(?:m\s*)?\)|\b(?:position|point|coordinates?|waypoint)\s+(?P<x2>{_NUM})\s*(?:m\s*)?,\s*(?P<y2>{_NUM})(?:\s*m\b)?"
+    r"|(?P<word>[A-Za-z][A-Za-z0-9_']*|\d+(?:\.\d+)?|[,;.!?:()])",
+    re.IGNORECASE,
+)
+POSITION_TOKEN = "\x00pos"
 SENTENCE_END = frozenset({".", ";", "!", "?"})
+POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 UAV_TOKEN = "\x00uav"
 #: the kinds whose leaves open a same-UAV pair, and the kind they pair with
 PAIRS = {TaskKind.suppress: TaskKind.collect_water, TaskKind.deliver: TaskKind.pickup}
@@ -42,6 +50,7 @@ class Tok:
     word: str
     orig: str
     uav: UAVPhrase | None = None
+    position: tuple[float, float] | None = None
 
 
 @dataclass
@@ -143,11 +152,16 @@ def _correct(word: str, extra: frozenset[str]) -> str:
 
 
 def tokenize(text: str, extra_vocabulary: frozenset[str] = frozenset()) -> list[Tok]:
+    """Words (typos corrected), punctuation, and explicit map points '(146, 106)' as one token each."""
     toks = []
-    for m in TOKEN_RE.finditer(text):
-        orig = m.group(0)
+    for m in POSITION_RE.finditer(text):
+        if m.group("word") is None:
+            x, y = (m.group("x1"), m.group("y1")) if m.group("x1") else (m.group("x2"), m.group("y2"))
+            toks.append(Tok(POSITION_TOKEN, m.group(0).strip(), position=(float(x), float(y))))
+            continue
+        orig = m.group("word")
         word = orig.lower().replace("\u2019", "'")
-        if word in {"(", ")", ":"}:
+        if word in {"(", ")"}:
             word = ","
         toks.append(Tok(_correct(word, extra_vocabulary), orig))
     return toks
@@ -207,6 +221,12 @@ class _Parse:
         return GroundingError(f"could not understand {quote!r}{reason} in {self.text.strip()!r}", where="instruction")
 
     def np(self, toks: Sequence[Tok]) -> NounPhrase:
+        points = [t for t in toks if t.word == POSITION_TOKEN]
+        if points:
+            rest = [t for t in toks if t.word != POSITION_TOKEN and t.word not in POSITION_WORDS]
+            if rest or len(points) > 1:
+                raise self.fail(toks, "one map point [m], as '(x, y)'")
+            return NounPhrase(cls=None, raw="position", position=points[0].position)
         try:
             return parse_np([t.word for t in toks], self.known)
         except Unparsed as exc:
@@ -259,6 +279,25 @@ class _Parse:
 
     # -- one sentence
     def _sentence(self, toks: list[Tok]) -> list[tuple[str, list[int], bool]]:
+        heading_priority = 0
+        if any(t.word == ":" for t in toks):
+            cut = next(k for k, t in enumerate(toks) if t.word == ":")
+            head = [t.word for t in toks[:cut]]
+            if not any(self._match_unit(head, k) for k in range(len(head))):
+                levels = [v for k in range(len(head)) for n in (1, 2, 3)
+                          if (v := lx.PRIORITY.get(tuple(head[k : k + n]))) is not None]
+                if not levels and head not in (["mission"], ["task"], ["tasks"], ["objective"], ["goal"], []):
+                    raise self.fail(toks[:cut], "a heading that is not a priority")
+                heading_priority = max(levels, default=0)  # "SOS at the east gate: ..." -> the place is a label
+                toks = toks[cut + 1 :]
+            toks = [Tok(",", t.orig) if t.word == ":" else t for t in toks]
+        first_draft = len(self.drafts)
+        entries = self._units(toks)
+        for d in self.drafts[first_draft:]:
+            d.priority = max(d.priority, heading_priority)
+        return entries
+
+    def _units(self, toks: list[Tok]) -> list[tuple[str, list[int], bool]]:
         words = [t.word for t in toks]
         units: list[Unit] = []
         i = 0
@@ -564,7 +603,13 @@ class _Parse:
     # -- relations
     def _relations(self, entries: list[tuple[str, list[int], bool]]) -> None:
         groups: list[list[int]] = []
+        previous_ids: list[int] = []
         for relation, ids, _sentence_start in entries:
+            if len(ids) == 1 and len(previous_ids) == 1:
+                a, b = self.drafts[previous_ids[0]].kind, self.drafts[ids[0]].kind
+                if PAIRS.get(b) == a or PAIRS.get(a) == b:
+                    relation = lx.AND  # "pick up X and then deliver it": the pair orders them, nothing else
+            previous_ids = ids
             if not groups or relation == lx.AND:
                 if not groups:
                     groups.append([])
@@ -631,6 +676,7 @@ class _Parse:
         used: dict[str, int] = {}
         for d in self.drafts:
             cls = d.np.cls if d.np is not None else None
+            cls = "position" if d.np is not None and d.np.position is not None else cls
             base = f"{d.kind.value}_{cls}" if cls and cls != "water" or d.kind != TaskKind.collect_water else "collect_water"
             base = re.sub(r"[^A-Za-z0-9_.\-]+", "_", base)[:80]
             used[base] = used.get(base, 0) + 1
@@ -641,15 +687,19 @@ class _Parse:
         tasks = []
         for d in self.drafts:
             np = d.np
-            cls = None
+            cls = name = None
+            position = np.position if np is not None else None
             if np is not None and np.cls is not None:
-                cls = np.raw if np.raw in self.scene_raw and np.raw != np.cls else np.cls
+                cls = np.cls
+                words = np.raw.split("_")
+                raw = "_".join([*words[:-1], singular(words[-1])])
+                name = raw if normalise_label(raw) != raw and raw not in IRREGULAR_PLURALS else None
             caps = set(infer_capabilities(d.kind, np.cls if np else None, self.owner.capability_table)) | d.capabilities
             tasks.append(TaskSpec(
-                id=d.id, kind=d.kind, target_class=cls, qualifiers=list(np.qualifiers) if np else [],
+                id=d.id, kind=d.kind, target_class=cls, position=position, qualifiers=list(np.qualifiers) if np else [],
                 count=np.count if np else None, capabilities=sorted(caps), priority=d.priority, required=d.required,
                 after=sorted(self.drafts[a].id for a in d.after), pair_with=self.drafts[d.pair_with].id
                 if d.pair_with is not None else None, standoff_m=d.standoff_m, uavs=d.uavs or None,
-                item=d.item, source=d.text[:400] or None,
+                item=d.item, name=name, source=d.text[:400] or None,
             ))
         return MissionSpec(tasks=tasks, avoid=list(dict.fromkeys(self.avoid)), return_home=self.return_home)

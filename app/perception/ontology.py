@@ -89,6 +89,9 @@ SYNONYMS: dict[str, str] = {
     "indoor floor": "floor", "concrete floor": "floor",
     "partition": "wall", "barrier": "fence",
     # --- mission language (issue 5): plurals the suffix rules miss, phrasings operators use ---
+    "medical supplies": "box", "medical supply": "box", "medical kit": "box", "medical kits": "box",
+    "medkit": "box", "medkits": "box", "first aid kit": "box", "first aid kits": "box", "aid kit": "box",
+    "aid kits": "box", "supplies": "box", "supply": "box", "med kit": "box", "medicine": "box",
     "boxes": "box", "packages": "box", "parcels": "box", "batteries": "box", "pallets": "box", "men": "person",
     "women": "person", "children": "person", "survivors": "person", "victims": "person", "casualties": "person",
     "humans": "person", "individuals": "person", "civilian": "person", "civilians": "person", "patient": "person",
