@@ -31,7 +31,7 @@ def scene() -> SceneDef:
     fleet = {"reserve": 0.2, "uavs": [
         uav("DeliveryDrone_1", ["camera", "payload"], homes["DeliveryDrone_1"], battery=1.0, speed=0.8,
             energy_per_m=0.02, altitude=1.5, payload_kg=0.5),
-        uav("ScanDrone_1", ["scanner"], homes["ScanDrone_1"], battery=0.95, speed=0.8, energy_per_m=0.022,
+        uav("ScanDrone_1", ["scanner"], homes["ScanDrone_1"], battery=1.0, speed=0.8, energy_per_m=0.02,
             altitude=1.5),
         uav("PhotoDrone_1", ["camera"], homes["PhotoDrone_1"], battery=0.9, speed=0.8, energy_per_m=0.022,
             altitude=1.5),
