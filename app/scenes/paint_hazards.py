@@ -78,7 +78,7 @@ def paint_smoke(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys, pad_px=soft * 3)
     if crop is None:
         return
-    density = np.clip(0.55 + 0.3 * fractal_noise(cv.rng, crop.shape, max(cv.px(4.0), 4.0), 4), 0, 1)
+    density = np.clip(0.8 + 0.3 * fractal_noise(cv.rng, crop.shape, max(cv.px(4.0), 4.0), 4), 0, 1)
     crop.mask = cv2.GaussianBlur(crop.mask, (0, 0), soft) * density * float(item.attributes.get("opacity", 0.75))
     colour = jitter(cv.rng, item.color or cv.style.palette["smoke"], 0.05)
     cv.blend(crop, colour_field(colour, 0.08 * fractal_noise(cv.rng, crop.shape, max(cv.px(1.5), 2.0), 3), 1.0))

@@ -34,7 +34,7 @@ def scene() -> SceneDef:
     for k, (x, y, r) in enumerate(FIRES, start=1):
         layout.add(Item(f"fire_{k}", "fire", blob(x, y, r, 70 + k, 0.3)))
         layout.add(Item(f"smoke_{k}", "smoke", blob(x + 9.0, y - 2.0, 4.5, 80 + k, 0.3, stretch=1.8, angle_deg=-10),
-                        attributes={"opacity": 0.7}))
+                        attributes={"opacity": 0.9}))
     for k, (x, y) in enumerate([(10, 10), (70, 20), (110, 10), (145, 5), (5, 50), (145, 45), (50, 105), (100, 80),
                                 (8, 75), (65, 80), (145, 75)], start=1):
         layout.add(Item(f"tree_{k}", "tree", blob(x, y, float(rng.uniform(2.0, 3.5)), 900 + k), 7.0))
