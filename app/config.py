@@ -11,7 +11,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 
@@ -25,6 +25,24 @@ class Settings(BaseSettings):
     port: int = 8000
     data_dir: Path = Path("./data")
     log_level: str = "INFO"
+    log_json: bool = Field(True, description="One JSON object per log line (false: plain text for a terminal).")
+    max_upload_bytes: int = Field(
+        25 * 1024 * 1024, gt=0, description="Largest request body (image upload, base64 image, semantic map) [bytes]."
+    )
+    max_image_pixels: int = Field(40_000_000, gt=0, description="Largest decoded image (width x height) [px].")
+    cors_origins: list[str] = Field(
+        default_factory=list, description='Browser origins allowed to call the API, e.g. ["http://localhost:5173"].'
+    )
+    max_concurrent_plans: int = Field(2, ge=1, description="Plans (and perception runs) computed at once, off the loop.")
+    stream_telemetry_hz: float = Field(
+        5.0, gt=0, le=100, description="Most telemetry frames per second a WebSocket subscriber receives."
+    )
+    stream_queue_size: int = Field(
+        256, ge=8, description="Messages queued for one WebSocket subscriber; a client this far behind is disconnected."
+    )
+    resume_interrupted: bool = Field(
+        False, description="On start, resume emulated missions a restart interrupted (else they are marked interrupted)."
+    )
 
     # --- occupancy grid and safety --------------------------------------
     uav_radius_m: float = Field(0.3, ge=0, description="Largest UAV radius [m], part of obstacle inflation.")
@@ -104,6 +122,29 @@ class Settings(BaseSettings):
     perception_max_side_px: int = Field(
         1024, ge=64, description="The classical segmenter works at most at this image side [px]; masks come back full size."
     )
+
+    # --- mission interpreter ---------------------------------------------
+    interpreter_backend: Literal["rules", "llm"] = Field(
+        "rules", description="rules = embedded deterministic parser; llm = an OpenAI-compatible chat endpoint."
+    )
+    llm_base_url: str = Field(
+        "http://127.0.0.1:8080/v1", description="OpenAI-compatible API root (OpenAI, vLLM, Ollama, llama.cpp server)."
+    )
+    llm_model: str = Field("gpt-4o-mini", description="Model name sent with each request.")
+    llm_api_key: SecretStr | None = Field(None, description="Bearer key; None for local servers that need none.")
+    llm_timeout_s: float = Field(60.0, gt=0, description="Timeout of one HTTP request [s].")
+    llm_max_retries: int = Field(
+        2, ge=0, le=10, description="Extra attempts after an invalid answer (the error is fed back) or a failed call."
+    )
+    llm_structured_output: bool = Field(
+        True, description="Ask for response_format json_schema; falls back to JSON in text when the server refuses."
+    )
+    llm_temperature: float = Field(0.0, ge=0, le=2)
+    llm_max_tokens: int = Field(2048, gt=0, description="Completion token budget of one call.")
+    capability_table_path: Path | None = Field(
+        None, description="JSON file of extra (kind, target) -> capabilities rules, consulted before the built-in table."
+    )
+    grounding_near_m: float = Field(10.0, gt=0, description="'near the pond' keeps objects within this of it [m].")
 
 
 @lru_cache(maxsize=1)

@@ -1,13 +1,20 @@
 """Capability inference (verb + object -> required capabilities) and per-kind service defaults.
 
-One table, in one place; ``extra`` rules from configuration are consulted first.
+One table, in one place; ``extra`` rules from configuration are consulted first. A JSON file
+(``AGENTICSWARM_CAPABILITY_TABLE_PATH``) adds or overrides rows::
+
+    {"rules": [{"kind": "inspect", "target": "solar_panel", "capabilities": ["thermal_camera"]},
+               {"kind": "photograph", "target": "*", "capabilities": ["camera"]}]}
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 from app.domain.tasks import TaskKind
+from app.errors import InputError
 from app.perception.ontology import normalise_label
 
 #: (kind, object class or "*") -> capabilities. Specific rows win over "*" rows.
@@ -17,6 +24,12 @@ CAPABILITY_TABLE: dict[tuple[str, str], tuple[str, ...]] = {
     ("inspect", "*"): ("camera",),
     ("inspect", "rack"): ("camera",),
     ("inspect", "debris"): ("scanner",),
+    ("inspect", "damaged_structure"): ("camera",),
+    ("visit", "survivor"): ("camera", "indicator"),
+    ("photograph", "vehicle"): ("camera",),  # number-plate imagery
+    ("photograph", "roof"): ("camera",),
+    ("scan", "person"): ("camera",),  # searching for people is looking, not lidar
+    ("patrol", "road"): ("camera",),
     ("photograph", "*"): ("camera",),
     ("scan", "*"): ("scanner",),
     ("patrol", "*"): ("camera",),
@@ -60,3 +73,22 @@ def infer_capabilities(
 def service_defaults(kind: TaskKind | str) -> tuple[float, float]:
     """(service time [s], service energy) for a kind when the mission gives none."""
     return KIND_DEFAULTS.get(str(kind), (2.0, 0.002))
+
+
+def load_capability_table(path: str | Path) -> dict[tuple[str, str], tuple[str, ...]]:
+    """Rows of a capability-table JSON file (see the module docstring); raises :class:`InputError`."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+        rows = data["rules"] if isinstance(data, dict) else data
+        table = {}
+        for k, row in enumerate(rows):
+            kind = str(TaskKind(row["kind"]))
+            target = "*" if row.get("target", "*") == "*" else normalise_label(row["target"])
+            caps = row["capabilities"]
+            if not isinstance(caps, list) or not all(isinstance(c, str) for c in caps):
+                raise InputError("capabilities must be a list of names", where=f"{path}: rules[{k}]")
+            table[(kind, target)] = tuple(sorted({c.strip().lower() for c in caps}))
+        return table
+    except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"unreadable capability table: {exc}", where=str(path)) from None
