@@ -22,9 +22,10 @@ MEASURE_WORDS = frozenset({
 })
 IRREGULAR_PLURALS = frozenset({"people", "men", "women", "children", "shelves", "casualties", "batteries"})
 NOT_PLURAL = frozenset({"debris", "bus", "gas", "species", "series", "grass", "glass", "campus", "status", "access"})
-RELATIVE_STARTS = frozenset({"that", "which", "who", "where", "if", "when"})
-RELATIVE_WORDS = frozenset({"are", "is", "were", "was", "still", "currently", "be", "can", "we", "you", "been", "get"})
-REACH_WORDS = frozenset({"reached", "reach", "reachable", "accessible", "accessed", "possible"})
+RELATIVE_STARTS = frozenset({"that", "which", "who", "where", "if", "when", "you", "we", "they"})
+RELATIVE_WORDS = frozenset({"are", "is", "were", "was", "still", "currently", "be", "can", "could", "we", "you", "been",
+                            "get", "they", "safely", "actually"})
+REACH_WORDS = frozenset({"reached", "reach", "reachable", "accessible", "accessed", "access", "possible"})
 
 
 class Unparsed(Exception):

@@ -311,8 +311,10 @@ class _Parse:
         if not units:
             raise self.fail(toks, "no task verb")
         lead = toks[: units[0].start]
+        self._carry = []
         lead_relation, lead_uavs = self._connector(lead, leading=True)
         units[0].uav.extend(lead_uavs)
+        units[0].body = list(self._carry)
         for k, unit in enumerate(units):
             body = toks[unit.end : units[k + 1].start if k + 1 < len(units) else len(toks)]
             body, relation, subject, carry = self._strip_trailing(body)
@@ -374,7 +376,8 @@ class _Parse:
                     break
         forms = verb_forms()
         n = match_phrase(words, i, forms, 5)
-        if n and not nounish:
+        relative = prev in ("can", "could") and i >= 2 and words[i - 2] in ("you", "we", "they")  # "racks you can reach"
+        if n and not nounish and not relative:
             kind, form = forms[tuple(words[i : i + n])]
             allowed = (
                 form in ("base", "ing")
@@ -401,6 +404,9 @@ class _Parse:
                 i += n
             elif words[i] in {"to", "be", "is", "are", "who"} or words[i] in lx.MANNER:
                 i += 1
+            elif n := (match_phrase(words, i, lx.PRIORITY, 6) or match_phrase(words, i, lx.OPTIONAL, 6)):
+                self._carry.extend(toks[i : i + n])  # "Urgently visit ...": the next unit's modifier
+                i += n
             else:
                 raise self.fail(toks[i:], "not a task")
         return relation, uavs
@@ -438,7 +444,9 @@ class _Parse:
 
     # -- one unit -> drafts
     def _unit(self, unit: Unit) -> tuple[list[tuple[str, list[int]]], bool]:
-        body = list(unit.body)
+        # separable particles: "drop it off", "pick them up", "put it out"
+        body = [t for k, t in enumerate(unit.body)
+                if not (t.word in {"off", "up", "out"} and k and unit.body[k - 1].word in lx.PRONOUNS)]
         used = [False] * len(body)
         words = [t.word for t in body]
         priority, required, standoff, in_order = 0, True, None, False
@@ -602,7 +610,9 @@ class _Parse:
 
     # -- relations
     def _relations(self, entries: list[tuple[str, list[int], bool]]) -> None:
-        groups: list[list[int]] = []
+        """Precedence from connectors: 'then'/'before' start a group after the current one, 'after'
+        one before it; 'and' joins the current group and inherits its constraints."""
+        groups: list[dict[str, list[int]]] = []  # members, preds (ids before), succs (ids after)
         previous_ids: list[int] = []
         for relation, ids, _sentence_start in entries:
             if len(ids) == 1 and len(previous_ids) == 1:
@@ -610,16 +620,20 @@ class _Parse:
                 if PAIRS.get(b) == a or PAIRS.get(a) == b:
                     relation = lx.AND  # "pick up X and then deliver it": the pair orders them, nothing else
             previous_ids = ids
-            if not groups or relation == lx.AND:
-                if not groups:
-                    groups.append([])
-                groups[-1].extend(ids)
-                continue
-            previous = groups[-1]
-            groups.append(list(ids))
-            for later, earlier in ((ids, previous),) if relation == lx.SEQ else ((previous, ids),):
-                for d in later:
-                    self.drafts[d].after.update(earlier)
+            if groups and relation != lx.AND:
+                last = groups[-1]
+                if relation == lx.SEQ:
+                    groups.append({"members": [], "preds": list(last["members"]), "succs": []})
+                else:
+                    groups.append({"members": [], "preds": [], "succs": list(last["members"])})
+            elif not groups:
+                groups.append({"members": [], "preds": [], "succs": []})
+            group = groups[-1]
+            for d in ids:
+                group["members"].append(d)
+                self.drafts[d].after.update(group["preds"])
+                for later in group["succs"]:
+                    self.drafts[later].after.add(d)
 
     def _pairs(self) -> None:
         drafts = self.drafts
