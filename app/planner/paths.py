@@ -9,6 +9,7 @@ estimates made from it on the safe side.
 
 from __future__ import annotations
 
+import hashlib
 import heapq
 import math
 from dataclasses import dataclass
@@ -133,17 +134,45 @@ class PathMatrix:
 def batched_paths(
     grid: OccupancyGrid, sources: np.ndarray, targets: np.ndarray, uncertain_cost: float = 1.0
 ) -> PathMatrix:
-    """One Dijkstra sweep per distinct source cell over the grid graph."""
+    """One Dijkstra sweep per distinct source cell over the grid graph.
+
+    Sweeps are memoised on the grid (keyed by its cells' digest and the uncertain cost): residual
+    replanning asks again for the same task sources, and only new UAV starts need a sweep."""
     sources = np.asarray(sources, dtype=np.int64)
     targets = np.asarray(targets, dtype=np.int64)
-    graph = grid_graph(grid, uncertain_cost)
     unique, inverse = np.unique(sources, return_inverse=True)
     n_cells = grid.cells.size
+    cache = _sweep_cache(grid, uncertain_cost)
+    missing = np.array([c for c in unique.tolist() if c not in cache], dtype=np.int64)
+    if missing.size:
+        graph = cache.get("graph")
+        if graph is None:
+            graph = cache["graph"] = grid_graph(grid, uncertain_cost)
+        for lo in range(0, missing.size, SOURCE_CHUNK):
+            chunk = missing[lo : lo + SOURCE_CHUNK]
+            dist, pred = dijkstra(graph, directed=True, indices=chunk, return_predecessors=True)
+            for k, cell in enumerate(chunk.tolist()):
+                cache[cell] = (dist[k], pred[k].astype(np.int32))
+        while len(cache) > SWEEP_CACHE_SOURCES + 1:
+            cache.pop(next(k for k in cache if k != "graph"))
     cost_u = np.empty((unique.size, targets.size))
     pred_u = np.empty((unique.size, n_cells), dtype=np.int32)
-    for lo in range(0, unique.size, SOURCE_CHUNK):
-        chunk = unique[lo : lo + SOURCE_CHUNK]
-        dist, pred = dijkstra(graph, directed=True, indices=chunk, return_predecessors=True)
-        cost_u[lo : lo + chunk.size] = dist[:, targets]
-        pred_u[lo : lo + chunk.size] = pred
+    for k, cell in enumerate(unique.tolist()):
+        dist, pred = cache[cell]
+        cost_u[k] = dist[targets]
+        pred_u[k] = pred
     return PathMatrix(grid, sources, targets, cost_u[inverse], pred_u[inverse])
+
+
+#: single-source sweeps kept per grid (each holds a distance and a predecessor row)
+SWEEP_CACHE_SOURCES = 512
+
+
+def _sweep_cache(grid: OccupancyGrid, uncertain_cost: float) -> dict:
+    """source cell -> (distance row, predecessor row), plus the grid graph under \"graph\"."""
+    key = (hashlib.blake2b(grid.cells.tobytes(), digest_size=16).digest(), grid.resolution_m, uncertain_cost)
+    store = grid.__dict__.get("_sweeps")
+    if store is None or store[0] != key:
+        store = (key, {})
+        object.__setattr__(grid, "_sweeps", store)  # the grid is frozen; the cache is not part of its value
+    return store[1]

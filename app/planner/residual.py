@@ -23,6 +23,11 @@ from app.planner.problem import PlannerConfig, PlanningProblem
 
 #: battery margin [fraction] under which the exact path home is checked before replanning
 HOME_CHECK_MARGIN = 0.1
+#: warm-start trimming: straight-line detour factor and battery margin [fraction]
+WARM_START_DETOUR = 1.3
+WARM_START_MARGIN = 0.02
+#: battery [fraction] left above the path home when a UAV returns on its reserve (integer rounding)
+HOME_RESERVE_SLACK = 1e-3
 
 
 @dataclass
@@ -73,7 +78,7 @@ def residual_mission(
                     update["state"] = UAVState.failed
                     notes.append(f"{uav.id} cannot reach home ({now.battery:.3f} < {need:.3f}): lands where it is")
                 else:
-                    update["reserve"] = max(now.battery - need - 1e-6, 0.0)
+                    update["reserve"] = max(now.battery - need - HOME_RESERVE_SLACK, 0.0)
                     notes.append(f"{uav.id} returns home on its reserve ({now.battery:.3f} left, home costs {need:.3f})")
         uavs.append(uav.model_copy(update=update))
     residual_fleet = fleet.model_copy(update={"uavs": uavs})
@@ -102,10 +107,32 @@ def residual_mission(
     previous: dict[str, str] = {}
     initial: dict[str, list[str]] = {}
     if not forget_progress:
-        previous = {t: u for t, u in state.assignment.items() if t in keep}
-        for uav_id in available:
-            initial[uav_id] = [t for t in state.unfinished_of(uav_id) if t in keep]
+        # work of a failed or recalled UAV must move anyway: no penalty reference for it
+        previous = {t: u for t, u in state.assignment.items() if t in keep and u in available}
+        by_id = {t.id: t for t in out}
+        for uav in uavs:
+            if uav.id in available:
+                route = [by_id[t] for t in state.unfinished_of(uav.id) if t in keep]
+                initial[uav.id] = [t.id for t in _energy_prefix(uav, residual_fleet.reserve_of(uav), route)]
     return ResidualMission(residual_fleet, out, set(done), previous, initial, state.t, notes)
+
+
+def _energy_prefix(uav, reserve: float, route: list[Task]) -> list[Task]:
+    """The longest prefix of ``route`` a UAV can still fly and get home from with its reserve, on a
+    conservative estimate (straight lines times ``WARM_START_DETOUR``, plus ``WARM_START_MARGIN``).
+    A warm start the solver cannot read back costs it its whole first-solution phase."""
+    budget = uav.battery - reserve - WARM_START_MARGIN
+    spent, here, keep = 0.0, uav.position, 0
+    for k, task in enumerate(route):
+        spent += uav.energy_per_m * WARM_START_DETOUR * math.dist(here, task.target.position) + task.service_energy
+        here = task.target.position
+        if spent + uav.energy_per_m * WARM_START_DETOUR * math.dist(here, uav.home_point) > budget:
+            break
+        keep = k + 1
+    prefix = route[:keep]
+    # a coupling cut in half cannot be read back as a solution: keep both halves or neither
+    ids = {t.id for t in prefix}
+    return [t for t in prefix if t.pair is None or t.pair in ids or t.pair not in {r.id for r in route}]
 
 
 def _deliveries(tasks: list[Task], pickups: list[str]) -> list[str]:

@@ -88,11 +88,15 @@ class ExecutionSupervisor:
 
     # --- plans -----------------------------------------------------------------------------
 
-    async def install(self, plan: Plan, *, fleet: Fleet, tasks: list[Task]) -> None:
-        """Upload every route; statuses and the state's route views follow the plan."""
+    async def install(self, plan: Plan, *, fleet: Fleet, tasks: list[Task], violations: list | None = None) -> None:
+        """Upload every route; statuses and the state's route views follow the plan. ``violations``
+        are the plan's from a full validation; without them the plan is validated here."""
         by_id = {t.id: t for t in tasks}
         self._plans += 1
-        self._count_plan_violations(plan, fleet=fleet, tasks=tasks)
+        if violations is None:
+            violations = self._plan_violations(plan, fleet=fleet, tasks=tasks)
+        for v in violations:
+            self.record.violation(v.kind, v.uav, v.task if v.kind != "collision" else f"plan{self._plans}", v.detail)
         for route in plan.routes:
             uav = fleet.get(route.uav)
             items = tuple(
@@ -115,13 +119,12 @@ class ExecutionSupervisor:
         self.state.assignment = plan.assignment()
         self.plan = plan
 
-    def _count_plan_violations(self, plan: Plan, *, fleet: Fleet, tasks: list[Task]) -> None:
+    def _plan_violations(self, plan: Plan, *, fleet: Fleet, tasks: list[Task]) -> list:
         completed = set() if self.ablation == "residual" else self.state.completed
-        for v in validate_plan(plan, fleet=fleet, tasks=tasks, fine=self.ctx.grids.fine, raw=self.ctx.grids.raw,
-                               completed=completed, completed_end_s=self.state.done_at,
-                               max_route_duration_s=self.settings.max_route_duration_s,
-                               default_standoff_m=self.settings.default_standoff_m):
-            self.record.violation(v.kind, v.uav, v.task if v.kind != "collision" else f"plan{self._plans}", v.detail)
+        return validate_plan(plan, fleet=fleet, tasks=tasks, fine=self.ctx.grids.fine, raw=self.ctx.grids.raw,
+                             completed=completed, completed_end_s=self.state.done_at,
+                             max_route_duration_s=self.settings.max_route_duration_s,
+                             default_standoff_m=self.settings.default_standoff_m)
 
     async def replan(self, reason: str) -> bool:
         """Residual replanning from the current state; installs the plan only if it validates."""
@@ -142,7 +145,9 @@ class ExecutionSupervisor:
         if violations and self.gated:
             self.record.rejected.append(f"t={self.state.t:.1f}s {reason}: " + "; ".join(str(v) for v in violations[:3]))
             return False
-        await self.install(outcome.plan, fleet=res.fleet, tasks=res.tasks)
+        # plan_tasks validated with every check unless capabilities are ablated: count those, don't redo them
+        await self.install(outcome.plan, fleet=res.fleet, tasks=res.tasks,
+                           violations=None if self.ablation == "capability" else violations)
         return True
 
     def _current_fleet(self) -> Fleet:
