@@ -48,7 +48,7 @@ class Settings(BaseSettings):
     uav_radius_m: float = Field(0.3, ge=0, description="Largest UAV radius [m], part of obstacle inflation.")
     safety_margin_m: float = Field(0.3, ge=0, description="Extra clearance around obstacles [m].")
     planning_cell_m: float = Field(
-        0.5, gt=0, description="Target cell size of the planning grid [m]; never finer than the image."
+        0.05, gt=0, description="Finest planning-grid cell [m]; coarsened further to stay within max_planning_cells."
     )
     max_planning_cells: int = Field(
         40_000, gt=0, description="Upper bound on planning-grid cells; the cell grows to respect it."
@@ -64,7 +64,10 @@ class Settings(BaseSettings):
     )
 
     # --- allocation (paper eq. J) ---------------------------------------
-    weight_makespan: float = Field(5.0, ge=0, description="w_m: cost per second of makespan (in metres-equivalent).")
+    weight_makespan: float = Field(20.0, ge=0, description="w_m: cost per second of makespan (in metres-equivalent).")
+    balance_routes: bool = Field(
+        True, description="Add squared route durations to the makespan term so work spreads over the whole fleet."
+    )
     weight_route: float = Field(1.0, ge=0, description="w_r: cost per metre flown.")
     weight_reassign: float = Field(500.0, ge=0, description="w_a: cost per task moved to another UAV on replanning.")
     weight_unsatisfied: float = Field(1.0, ge=0, description="w_u: scales the drop penalties below.")
@@ -78,6 +81,9 @@ class Settings(BaseSettings):
         description="Up to this many tasks makespan is a global span cost; above it a tightened cap (search stalls).",
     )
     solver_time_limit_s: float = Field(2.0, gt=0, description="Wall-time limit of one allocation [s].")
+    solver_time_per_task_s: float = Field(
+        0.01, ge=0, description="Small problems stop earlier: limit = min(solver_time_limit_s, 0.1 + this x tasks)."
+    )
     solver_metaheuristic: Literal["guided_local_search", "greedy_descent", "simulated_annealing", "tabu_search"] = (
         "guided_local_search"
     )

@@ -14,6 +14,7 @@ import math
 import time
 from dataclasses import dataclass
 
+import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from app.domain.checks import coupled_pairs, precedence_edges
@@ -69,35 +70,31 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     routing = pywrapcp.RoutingModel(manager)
 
     # Distances [m] between every pair of nodes; start->start and home->anything are never used.
-    dist = [[0.0] * n for _ in range(n)]
-    for i, a in enumerate(keys):
-        if a[0] == "home":
-            continue
-        for j, b in enumerate(keys):
-            if i == j or b[0] == "start":
-                continue
-            dist[i][j] = feas.distance(a, b)
+    dist = feas.distance_matrix(keys)
+    dist[:, n_tasks : n_tasks + n_veh] = 0.0  # into a start node: never taken
+    dist[n_tasks + n_veh :, :] = 0.0  # out of an end node: never taken
 
-    def matrix(values: list[list[float]], scale: float) -> list[list[int]]:
-        return [[int(round(v * scale)) if math.isfinite(v) else BIG for v in row] for row in values]
+    def matrix(values: np.ndarray, scale: float) -> list[list[int]]:
+        scaled = np.where(np.isfinite(values), np.round(values * scale), BIG)
+        return np.minimum(scaled, BIG).astype(np.int64).tolist()
 
-    service_time = [t.service_time_s for t in tasks] + [0.0] * (2 * n_veh)
+    service_time = np.array([t.service_time_s for t in tasks] + [0.0] * (2 * n_veh))
     cost_cb = routing.RegisterTransitMatrix(matrix(dist, CM * config.weight_route))
     routing.SetArcCostEvaluatorOfAllVehicles(cost_cb)
 
-    # Vehicles with equal speed and energy rate share their time and energy matrices.
+    # Vehicles with equal speed and energy rate share their time and energy matrices
+    # (the energy model is applied to whole arrays: a linear model broadcasts).
     classes: dict[tuple[float, float], tuple[int, int]] = {}
     energy_cbs, time_cbs = [], []
     for uav in vehicles:
         key = (uav.speed_mps, uav.energy_per_m)
         if key not in classes:
             model = problem.energy_model
-            service_energy = [model.task_energy(uav, t) for t in tasks] + [0.0] * (2 * n_veh)
-            e = [[model.travel_energy(uav, d) + service_energy[i] if math.isfinite(d) else math.inf
-                  for d in row] for i, row in enumerate(dist)]
-            tm = [[model.travel_time(uav, d) + service_time[i] if math.isfinite(d) else math.inf
-                   for d in row] for i, row in enumerate(dist)]
-            classes[key] = (routing.RegisterTransitMatrix(matrix(e, MICRO)), routing.RegisterTransitMatrix(matrix(tm, DS)))
+            service_energy = np.array([model.task_energy(uav, t) for t in tasks] + [0.0] * (2 * n_veh))
+            energy = model.travel_energy(uav, dist) + service_energy[:, None]
+            duration = model.travel_time(uav, dist) + service_time[:, None]
+            classes[key] = (routing.RegisterTransitMatrix(matrix(energy, MICRO)),
+                            routing.RegisterTransitMatrix(matrix(duration, DS)))
         energy_cbs.append(classes[key][0])
         time_cbs.append(classes[key][1])
 
@@ -112,6 +109,12 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     # the threshold the maximum route duration alone bounds it.
     if n_tasks <= config.makespan_span_cost_max_tasks and config.weight_makespan > 0:
         time_dim.SetGlobalSpanCostCoefficient(max(int(round(config.weight_makespan * CM / DS)), 1))
+        if config.balance_routes:
+            # The max alone leaves a plateau (shortening one of several equally long routes does
+            # not lower it), so search stops with idle UAVs; a small sum of squared spans
+            # [ds^2] gives every route its own gradient and spreads the work.
+            for v in range(n_veh):
+                time_dim.SetQuadraticCostSoftSpanUpperBoundForVehicle(pywrapcp.BoundCost(0, 1), v)
 
     index_of = {t: manager.NodeToIndex(i) for i, t in enumerate(task_ids)}
     vehicle_of = {u.id: v for v, u in enumerate(vehicles)}
@@ -158,7 +161,8 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT if config.deterministic
         else METAHEURISTICS[config.metaheuristic]
     )
-    params.time_limit.FromMilliseconds(max(int(config.time_limit_s * 1000), 10))
+    limit_s = min(config.time_limit_s, 0.1 + config.time_per_task_s * n_tasks) if config.time_per_task_s else config.time_limit_s
+    params.time_limit.FromMilliseconds(max(int(limit_s * 1000), 10))
     build_s = time.perf_counter() - t0
 
     initial = None

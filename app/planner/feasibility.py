@@ -121,6 +121,32 @@ class Feasibility:
             cost = self.paths.cost[self.source_row[b], self.target_col[a]]  # type: ignore[union-attr]
         return anchor_a.offset_m + float(cost) + anchor_b.offset_m
 
+    def distance_matrix(self, keys: list[tuple[str, str]]) -> np.ndarray:
+        """``distance`` for every ordered pair of ``keys`` at once, as an (n, n) array [m]."""
+        n = len(keys)
+        anchors = [self._anchor(k) for k in keys]
+        present = np.array([a is not None for a in anchors])
+        xy = np.array([a.point if a is not None else (np.nan, np.nan) for a in anchors], dtype=float).reshape(n, 2)
+        euclid = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+        if self.config.straight_line_costs or self.paths is None:
+            out = euclid
+        else:
+            src = np.array([self.source_row.get(k, -1) for k in keys])
+            tgt = np.array([self.target_col.get(k, -1) for k in keys])
+            valid = (src >= 0)[:, None] & (tgt >= 0)[None, :]
+            grid_cost = np.full((n, n), np.inf)
+            rows, cols = np.nonzero(valid)
+            grid_cost[rows, cols] = self.paths.cost[src[rows], tgt[cols]]
+            grid_cost = np.where(valid, grid_cost, grid_cost.T)  # symmetric graph: use b -> a
+            offsets = np.array([a.offset_m if a is not None else 0.0 for a in anchors])
+            out = offsets[:, None] + grid_cost + offsets[None, :]
+            cells = np.array([a.cell if a is not None else -1 for a in anchors])
+            same = cells[:, None] == cells[None, :]
+            out = np.where(same, euclid, out)
+        out = np.where(present[:, None] & present[None, :], out, np.inf)
+        np.fill_diagonal(out, 0.0)
+        return out
+
     def _anchor(self, key: tuple[str, str]) -> Anchor | None:
         kind, ident = key
         return {"start": self.start, "home": self.home, "task": self.service}[kind].get(ident)

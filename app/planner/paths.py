@@ -153,14 +153,15 @@ def batched_paths(
             dist, pred = dijkstra(graph, directed=True, indices=chunk, return_predecessors=True)
             for k, cell in enumerate(chunk.tolist()):
                 cache[cell] = (dist[k], pred[k].astype(np.int32))
-        while len(cache) > SWEEP_CACHE_SOURCES + 1:
-            cache.pop(next(k for k in cache if k != "graph"))
     cost_u = np.empty((unique.size, targets.size))
     pred_u = np.empty((unique.size, n_cells), dtype=np.int32)
     for k, cell in enumerate(unique.tolist()):
         dist, pred = cache[cell]
         cost_u[k] = dist[targets]
         pred_u[k] = pred
+    # Evict oldest sweeps only after this call has read its own (a call may need more than the cap).
+    while len(cache) > SWEEP_CACHE_SOURCES + 1:
+        cache.pop(next(k for k in cache if k != "graph"))
     return PathMatrix(grid, sources, targets, cost_u[inverse], pred_u[inverse])
 
 

@@ -17,7 +17,8 @@ class PlannerConfig:
     uncertain_cost: float = 1.0
     default_standoff_m: float = 2.0
     start_snap_m: float = 1.5
-    weight_makespan: float = 5.0  # metres-equivalent per second of makespan
+    weight_makespan: float = 20.0  # metres-equivalent per second of makespan
+    balance_routes: bool = True  # squared route spans as well: use the whole fleet
     weight_route: float = 1.0  # per metre
     weight_reassign: float = 500.0  # metres-equivalent per moved task
     weight_unsatisfied: float = 1.0
@@ -27,6 +28,7 @@ class PlannerConfig:
     max_route_duration_s: float = 3_600.0
     makespan_span_cost_max_tasks: int = 150
     time_limit_s: float = 2.0
+    time_per_task_s: float = 0.01  # effective limit: min(time_limit_s, 0.1 + this x tasks)
     metaheuristic: str = "guided_local_search"
     deterministic: bool = False
     deconfliction: str = "none"  # none | altitude_layers | separation_check
