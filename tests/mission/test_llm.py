@@ -1,0 +1,156 @@
+"""The LLM interpreter against a local OpenAI-compatible server started here (127.0.0.1 only):
+good, malformed, truncated and schema-violating answers, refusal of response_format, timeouts."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterator
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+import pytest
+
+from app.config import Settings
+from app.errors import GroundingError
+from app.mission import build_interpreter
+from app.mission.llm import LLMInterpreter, validate_answer
+
+GOOD = {"tasks": [
+    {"id": "collect_water", "kind": "collect_water", "target_class": "water"},
+    {"id": "suppress_fire", "kind": "suppress", "target_class": "fire", "pair_with": "collect_water"},
+], "avoid": ["smoke"], "return_home": True}
+
+
+class FakeServer:
+    """Answers /v1/chat/completions from a script: each item is (status, body | callable, delay_s)."""
+
+    def __init__(self) -> None:
+        self.script: list[tuple[int, object, float]] = []
+        self.requests: list[dict] = []
+        server = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, *args):  # keep test output quiet
+                pass
+
+            def do_POST(self):
+                body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
+                server.requests.append({"path": self.path, "body": body, "auth": self.headers.get("Authorization")})
+                status, answer, delay = server.script.pop(0) if server.script else (500, "script exhausted", 0)
+                time.sleep(delay)
+                payload = answer(body) if callable(answer) else answer
+                raw = payload if isinstance(payload, str) else json.dumps(payload)
+                try:
+                    self.send_response(status)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(raw.encode())))
+                    self.end_headers()
+                    self.wfile.write(raw.encode())
+                except (BrokenPipeError, ConnectionResetError):
+                    pass
+
+        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/v1"
+        self.thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)
+        self.thread.start()
+
+    def close(self) -> None:
+        self.httpd.shutdown()
+        self.httpd.server_close()
+
+
+def chat(content: str, finish: str = "stop", prompt: int = 120, completion: int = 40) -> dict:
+    return {"choices": [{"message": {"role": "assistant", "content": content}, "finish_reason": finish}],
+            "usage": {"prompt_tokens": prompt, "completion_tokens": completion, "total_tokens": prompt + completion}}
+
+
+@pytest.fixture
+def server() -> Iterator[FakeServer]:
+    fake = FakeServer()
+    yield fake
+    fake.close()
+
+
+def interpreter(server: FakeServer, **kw) -> LLMInterpreter:
+    return LLMInterpreter(base_url=server.url, model="test-model", api_key="k", timeout_s=kw.pop("timeout_s", 5.0),
+                          max_retries=kw.pop("max_retries", 2), **kw)
+
+
+def test_structured_answer_is_validated_and_accounted(server):
+    server.script = [(200, chat(json.dumps(GOOD)), 0)]
+    llm = interpreter(server)
+    spec = llm.interpret("Collect water before suppressing the fires; avoid smoke.", scene_classes=["fire", "water"])
+    assert [t.id for t in spec.tasks] == ["collect_water", "suppress_fire"] and spec.avoid == ["smoke"]
+    assert spec.tasks[1].capabilities == ["water_tank"]  # inferred when the model leaves them out
+    request = server.requests[0]
+    assert request["path"] == "/v1/chat/completions" and request["auth"] == "Bearer k"
+    assert request["body"]["response_format"]["type"] == "json_schema"
+    assert "fire, water" in request["body"]["messages"][0]["content"]
+    usage = llm.usage()
+    assert (usage["calls"], usage["total_tokens"]) == (1, 160) and usage["latency_s"] > 0
+
+
+@pytest.mark.parametrize("bad, error_word", [
+    ("{\"tasks\": [ {\"id\": \"a\", ", "JSON"),  # malformed
+    (json.dumps({"tasks": [{"id": "a", "kind": "dance", "target_class": "fire"}]}), "kind"),  # schema violation
+    (json.dumps({"tasks": [{"id": "a", "kind": "visit", "target_class": "person", "after": ["zzz"]}]}), "zzz"),
+    (json.dumps({"tasks": [{"id": "a", "kind": "visit"}]}), "target"),
+    ("I am sorry, I cannot help with that.", "no JSON"),
+])
+def test_invalid_answers_are_fed_back_and_retried(server, bad, error_word):
+    server.script = [(200, chat(bad), 0), (200, chat(json.dumps(GOOD)), 0)]
+    llm = interpreter(server)
+    spec = llm.interpret("Collect water before suppressing the fires.")
+    assert len(spec.tasks) == 2
+    feedback = server.requests[1]["body"]["messages"]
+    assert feedback[-2] == {"role": "assistant", "content": bad}
+    assert error_word.lower() in feedback[-1]["content"].lower()
+    assert [c.outcome for c in llm.calls] == ["invalid_answer", "ok"]
+
+
+def test_truncated_answer_is_retried(server):
+    server.script = [(200, chat(json.dumps(GOOD)[:40], finish="length"), 0), (200, chat(json.dumps(GOOD)), 0)]
+    llm = interpreter(server)
+    llm.interpret("Collect water before suppressing the fires.")
+    assert [c.outcome for c in llm.calls] == ["truncated", "ok"]
+    assert "cut off" in server.requests[1]["body"]["messages"][-1]["content"]
+
+
+def test_server_without_response_format_gets_json_in_text(server):
+    fenced = "Here you go:\n```json\n" + json.dumps(GOOD) + "\n```"
+    server.script = [(400, {"error": {"message": "response_format not supported"}}, 0), (200, chat(fenced), 0)]
+    llm = interpreter(server)
+    assert len(llm.interpret("Collect water before suppressing the fires.").tasks) == 2
+    assert "response_format" not in server.requests[1]["body"]
+    assert [c.structured for c in llm.calls] == [True, False]
+
+
+def test_server_errors_and_timeouts_are_retried_then_reported(server):
+    server.script = [(500, {"error": "busy"}, 0), (200, chat(json.dumps(GOOD)), 0.6)]
+    llm = interpreter(server, timeout_s=0.3, max_retries=1)
+    with pytest.raises(GroundingError) as err:
+        llm.interpret("Collect water before suppressing the fires.")
+    assert "2 attempts" in str(err.value)
+    assert [c.outcome for c in llm.calls] == ["http_500", "timeout"]
+
+
+def test_retries_are_bounded(server):
+    server.script = [(200, chat("nope"), 0)] * 5
+    llm = interpreter(server, max_retries=2)
+    with pytest.raises(GroundingError):
+        llm.interpret("Collect water.")
+    assert len(server.requests) == 3
+
+
+def test_settings_select_the_llm_backend(server):
+    server.script = [(200, chat(json.dumps(GOOD)), 0)]
+    settings = Settings(interpreter_backend="llm", llm_base_url=server.url, llm_model="m", llm_timeout_s=5)
+    llm = build_interpreter(settings)
+    assert isinstance(llm, LLMInterpreter) and len(llm.interpret("x").tasks) == 2
+    assert server.requests[0]["auth"] is None  # no key configured
+
+
+def test_validate_answer_accepts_prose_around_json():
+    spec = validate_answer("Sure! " + json.dumps(GOOD) + " Let me know.")
+    assert spec.tasks[1].pair_with == "collect_water"
