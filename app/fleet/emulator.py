@@ -40,6 +40,7 @@ class _Vehicle:
     current: TaskItem | None = None
     service_left_s: float = 0.0
     odometer_m: float = 0.0
+    battery_out: bool = False
 
 
 class MissionEmulator:
@@ -127,8 +128,8 @@ class MissionEmulator:
             if self._speedup > 0:
                 lag = (self._t - sim0) / self._speedup - (time.perf_counter() - wall0)
                 await asyncio.sleep(max(lag, 0.0))
-            elif ticks % 200 == 0:
-                await asyncio.sleep(0)  # let live events in
+            else:
+                await asyncio.sleep(0)  # let live events (and other missions) in
         return self._t
 
     def subscribe(self, listener: Listener) -> Callable[[], None]:
@@ -151,6 +152,7 @@ class MissionEmulator:
         v = self._vehicle(uav_id)
         if battery is not None:
             v.battery = battery
+        v.battery_out = False
         if v.mode == VehicleMode.failed:
             v.mode = VehicleMode.landed
             v.waypoints, v.items, v.current = [v.position], [], None
@@ -192,6 +194,11 @@ class MissionEmulator:
                 target = v.waypoints[v.reached + 1]
                 gap = math.dist(v.position, target)
                 reach = v.uav.speed_mps * left
+                cost = self._model.travel_energy(v.uav, min(reach, gap))
+                if cost > v.battery and cost > 0:  # the battery runs out on this stretch (energy ~ distance)
+                    reach = min(reach, gap) * v.battery / cost * (1 - 1e-12)
+                    left = min(left, self._model.travel_time(v.uav, reach))
+                    v.battery_out = True
                 if reach >= gap:
                     moved, v.position, v.reached = gap, target, v.reached + 1
                     used = self._model.travel_time(v.uav, gap)
@@ -215,7 +222,7 @@ class MissionEmulator:
             return
 
     def _depleted(self, v: _Vehicle, now: float) -> bool:
-        if v.battery > 0.0:
+        if v.battery > 1e-9 and not v.battery_out:
             return False
         v.battery = 0.0
         self._fail(v, now)

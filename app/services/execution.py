@@ -25,6 +25,7 @@ from app.domain.fleet import Fleet
 from app.domain.plan import Plan
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
+from app.errors import AgenticSwarmError
 from app.fleet.backend import FaultInjection, FleetBackend
 from app.planner.energy import EnergyModel, LinearEnergyModel
 from app.planner.residual import affected_tasks, home_leg_energy, residual_mission
@@ -84,6 +85,7 @@ class ExecutionSupervisor:
         self._first_of = {b: a for a, b in coupled_pairs(context.tasks)}
         self._live: asyncio.Queue[CheckedEvent] = asyncio.Queue()
         self._plans = 0
+        self._on_reserve: set[str] = set()  # UAVs an event left unable to keep their reserve
         backend.subscribe(self._on_message)
 
     # --- plans -----------------------------------------------------------------------------
@@ -136,12 +138,18 @@ class ExecutionSupervisor:
         res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
                                forget_progress=forget, home_energy=home)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
+        self._on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
+                            and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
         overrides = {**self.overrides, "metaheuristic": self.settings.replan_metaheuristic,
                      "time_limit_s": self.settings.replan_time_limit_s}
-        outcome, violations = plan_tasks(
-            name=self.ctx.name, fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, settings=self.settings,
-            completed=res.completed, previous_assignment=res.previous_assignment,
-            initial_routes=res.initial_routes, mission_time_s=res.mission_time_s, config_overrides=overrides)
+        try:
+            outcome, violations = plan_tasks(
+                name=self.ctx.name, fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, settings=self.settings,
+                completed=res.completed, previous_assignment=res.previous_assignment,
+                initial_routes=res.initial_routes, mission_time_s=res.mission_time_s, config_overrides=overrides)
+        except (RuntimeError, AgenticSwarmError) as exc:  # e.g. cyclic waits once dependencies are ablated
+            self.record.rejected.append(f"t={self.state.t:.1f}s {reason}: no plan ({exc})")
+            return False
         if violations and self.gated:
             self.record.rejected.append(f"t={self.state.t:.1f}s {reason}: " + "; ".join(str(v) for v in violations[:3]))
             return False
@@ -179,6 +187,7 @@ class ExecutionSupervisor:
         if event.type == "uav_failure":
             faults.inject_failure(uav.id) if faults else await backend.hold(uav.id)
             uav.operational, uav.route, uav.active_task = False, [], None
+            self._payload_lost(uav)
         elif event.type == "battery_update":
             if faults:
                 faults.set_battery(uav.id, event.battery)
@@ -261,10 +270,23 @@ class ExecutionSupervisor:
             self.record.landings[message.uav] = message.t
             uav = self.ctx.fleet.get(message.uav)
             if (message.battery or 0.0) < self.ctx.fleet.reserve_of(uav) - 1e-6:
-                self.record.violation("energy", message.uav, None, f"landed with {message.battery:.4f}")
+                if message.uav in self._on_reserve:  # the event left no way to keep it: not a planning fault
+                    self.record.notes.append(f"{message.uav} landed on its reserve ({message.battery:.3f})")
+                else:
+                    self.record.violation("energy", message.uav, None, f"landed with {message.battery:.4f}")
         elif message.kind == TaskEventKind.failed:
             view.operational = False
+            self._payload_lost(view)
             self.record.notes.append(f"t={message.t:.1f}s {message.uav} dropped out (battery {message.battery:.3f})")
+
+    def _payload_lost(self, uav: UAVExecution) -> None:
+        """A pickup's effect is the payload on board: if its carrier goes down, the pickup is undone."""
+        for pickup in uav.carrying:
+            self.state.status[pickup] = TaskStatus.pending
+            self.state.done_by.pop(pickup, None)
+            self.state.done_at.pop(pickup, None)
+            self.record.notes.append(f"t={self.state.t:.1f}s payload of {pickup} lost with {uav.id}: pickup re-queued")
+        uav.carrying = []
 
     def _done(self, uav_id: str, task_id: str, t: float) -> None:
         state, view, task = self.state, self.state.uavs[uav_id], self._by_id[task_id]

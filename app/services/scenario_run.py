@@ -42,8 +42,11 @@ async def execute_scenario(
     grounded = ground_mission(spec, semantic_map, fleet=scenario.fleet, shape=loaded.grid_shape,
                               meters_per_pixel=scenario.meters_per_pixel)
     overrides = dict(ABLATION_OVERRIDES.get(ablation or "", {}))
-    outcome, violations = plan_tasks(name=scenario.name, fleet=scenario.fleet, tasks=grounded.tasks, grids=grids,
-                                     settings=settings, config_overrides=overrides)
+    try:
+        outcome, violations = plan_tasks(name=scenario.name, fleet=scenario.fleet, tasks=grounded.tasks, grids=grids,
+                                         settings=settings, config_overrides=overrides)
+    except RuntimeError as exc:  # an ablated planner can produce unschedulable routes
+        raise PlanningError(f"no executable plan: {exc}") from None
     gated = ablation not in ("capability", "path")
     if violations and gated:
         raise PlanningError("the planned routes failed validation: " + "; ".join(str(v) for v in violations[:5]))
