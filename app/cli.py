@@ -75,6 +75,11 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     handlers["demo"] = _cmd_demo
 
     # --- further subcommands register here (one block each) -------------
+    p = sub.add_parser("serve", help="run the HTTP API (FastAPI + uvicorn; OpenAPI at /docs)")
+    p.add_argument("--host", help="bind address (default: AGENTICSWARM_HOST, 127.0.0.1)")
+    p.add_argument("--port", type=int, help="port (default: AGENTICSWARM_PORT, 8000)")
+    handlers["serve"] = lambda a: __import__("app.main", fromlist=["main_serve"]).main_serve(a)
+
     p = sub.add_parser("run", help="plan a scenario, fly it on the emulator with its events, print the report")
     p.add_argument("scenarios", nargs="+", metavar="DIR", help="scenario directory (several with --ablation-table)")
     p.add_argument("--json", action="store_true", help="the report (or every table row) as JSON")

@@ -1,0 +1,209 @@
+"""The FastAPI app factory: settings, lifespan (store, backends, mission service), routers,
+the one error handler that maps app.errors families to HTTP, request-size limit, CORS, JSON logs."""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+import time
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.middleware.cors import CORSMiddleware
+from fastapi.openapi.utils import get_openapi
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.config import Settings, get_settings
+from app.errors import AgenticSwarmError, InputError
+from app.routers import execution, exports, health, missions, stream
+from app.routers.schemas import MissionCreate
+from app.services.mission_inputs import build_backends
+from app.services.missions import MissionService
+from app.storage.files import MissionFiles
+from app.storage.sqlite import open_repository
+
+log = logging.getLogger("agenticswarm.http")
+
+
+class PayloadTooLarge(InputError):
+    status_code = 413
+
+
+# --- logging ---------------------------------------------------------------------------------
+
+_STANDARD = set(logging.makeLogRecord({}).__dict__) | {"message", "asctime"}
+
+
+class JsonFormatter(logging.Formatter):
+    """One JSON object per line: time, level, logger, message and any ``extra=`` fields."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        entry: dict[str, Any] = {"ts": round(record.created, 3), "level": record.levelname, "logger": record.name,
+                                 "msg": record.getMessage()}
+        entry.update({k: v for k, v in record.__dict__.items() if k not in _STANDARD})
+        if record.exc_info:
+            entry["exc"] = self.formatException(record.exc_info)
+        return json.dumps(entry, default=str)
+
+
+def configure_logging(settings: Settings) -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(JsonFormatter() if settings.log_json else logging.Formatter(
+        "%(asctime)s %(levelname)s %(name)s %(message)s"))
+    root = logging.getLogger("agenticswarm")
+    root.handlers[:] = [handler]
+    root.setLevel(settings.log_level.upper())
+    root.propagate = False
+
+
+# --- request size ----------------------------------------------------------------------------
+
+
+class BodyLimit:
+    """Refuse request bodies over ``limit`` bytes: by Content-Length up front, else while streaming."""
+
+    def __init__(self, app: ASGIApp, limit: int) -> None:
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        declared = dict(scope.get("headers") or ()).get(b"content-length")
+        if declared is not None and declared.isdigit() and int(declared) > self.limit:
+            await _too_large(self.limit)(scope, receive, send)
+            return
+        seen = 0
+
+        async def counted() -> Message:
+            nonlocal seen
+            message = await receive()
+            seen += len(message.get("body", b""))
+            if seen > self.limit:
+                raise PayloadTooLarge(_too_large_text(self.limit), where="body")
+            return message
+
+        await self.app(scope, counted, send)
+
+
+def _too_large_text(limit: int) -> str:
+    return (f"request body over the upload limit of {limit} bytes: send a smaller image "
+            "(or raise AGENTICSWARM_MAX_UPLOAD_BYTES)")
+
+
+def _too_large(limit: int) -> JSONResponse:
+    return JSONResponse({"detail": _too_large_text(limit), "where": "body", "error": "PayloadTooLarge"}, 413)
+
+
+# --- errors ----------------------------------------------------------------------------------
+
+
+def _error(status: int, detail: str, *, where: str | None, family: str) -> JSONResponse:
+    return JSONResponse({"detail": detail, "where": where, "error": family}, status_code=status)
+
+
+async def domain_error(request: Request, exc: AgenticSwarmError) -> JSONResponse:
+    if exc.status_code >= 500:
+        log.error("request failed", extra={"path": request.url.path, "error": str(exc)})
+    return _error(exc.status_code, exc.message, where=exc.where, family=type(exc).__name__)
+
+
+async def validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    parts = []
+    for item in exc.errors():
+        loc = ".".join(str(p) for p in item.get("loc", ()) if p not in ("body",)) or "body"
+        parts.append(f"{loc}: {item.get('msg', 'invalid')}")
+    first = exc.errors()[0].get("loc", ()) if exc.errors() else ()
+    where = ".".join(str(p) for p in first if p != "body") or "body"
+    return _error(422, "; ".join(parts), where=where, family="InputError")
+
+
+async def http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    return _error(exc.status_code, str(exc.detail), where=None, family="HTTPError")
+
+
+async def unexpected_error(request: Request, exc: Exception) -> JSONResponse:
+    log.exception("unhandled error", extra={"path": request.url.path})
+    return _error(500, "internal error (logged); please report it with the request that caused it",
+                  where=None, family="InternalError")
+
+
+# --- app -------------------------------------------------------------------------------------
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """A new app; its lifespan opens the store in ``settings.data_dir`` and builds the backends."""
+    settings = settings or get_settings()
+    configure_logging(settings)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        settings.data_dir.mkdir(parents=True, exist_ok=True)
+        store = open_repository(settings.data_dir)
+        service = MissionService(store=store, files=MissionFiles(settings.data_dir), settings=settings,
+                                 backends=build_backends(settings))
+        interrupted = service.recover_after_restart()
+        app.state.missions, app.state.settings = service, settings
+        log.info("service started", extra={"data_dir": str(settings.data_dir), "interrupted": interrupted})
+        try:
+            yield
+        finally:
+            await service.shutdown()
+            store.close()
+            log.info("service stopped")
+
+    app = FastAPI(
+        title="AgenticSwarm", version="0.1.0", lifespan=lifespan,
+        description="Plans and flies missions for heterogeneous UAV teams: post a scene, a mission and a fleet; "
+        "fly it on the emulator; inject events; stream telemetry; export QGroundControl plans and GeoJSON.",
+    )
+    app.state.settings = settings
+    app.add_exception_handler(AgenticSwarmError, domain_error)
+    app.add_exception_handler(RequestValidationError, validation_error)
+    app.add_exception_handler(StarletteHTTPException, http_error)
+    app.add_exception_handler(Exception, unexpected_error)
+    if settings.cors_origins:
+        app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"],
+                           allow_headers=["*"])
+    app.add_middleware(BodyLimit, limit=settings.max_upload_bytes)
+    for module in (health, missions, execution, stream, exports):
+        app.include_router(module.router)
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            schema = get_openapi(title=app.title, version=app.version, description=app.description,
+                                 routes=app.routes)
+            components = schema.setdefault("components", {}).setdefault("schemas", {})
+            body = MissionCreate.model_json_schema(ref_template="#/components/schemas/{model}")
+            for name, definition in body.pop("$defs", {}).items():
+                components.setdefault(name, definition)
+            components["MissionCreate"] = body
+            app.openapi_schema = schema
+        return app.openapi_schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
+    return app
+
+
+def serve(host: str | None = None, port: int | None = None) -> int:
+    """``agenticswarm serve``: uvicorn on the settings' host and port (flags override them)."""
+    import uvicorn
+
+    settings = get_settings()
+    uvicorn.run(create_app(settings), host=host or settings.host, port=port or settings.port,
+                log_level=settings.log_level.lower(), access_log=False)
+    return 0
+
+
+def main_serve(args: Any) -> int:
+    """CLI handler of ``agenticswarm serve``."""
+    return serve(args.host, args.port)
+
+
+__all__ = ["create_app", "serve", "main_serve", "time"]

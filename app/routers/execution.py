@@ -1,0 +1,43 @@
+"""``/missions/{id}/execution``, ``/events`` and ``/report``: fly a mission, change it while it flies, read the figures."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Body
+
+from app.domain.events import Event
+from app.routers.deps import MissionId, ServiceDep
+from app.routers.examples import EVENT_EXAMPLES
+from app.routers.schemas import ERROR_RESPONSES, EventRead, ExecutionCreate, MissionSummaryRead, ReportRead
+
+router = APIRouter(prefix="/missions/{mission_id}", tags=["execution"], responses=ERROR_RESPONSES)
+
+
+@router.post("/execution", status_code=202, response_model=MissionSummaryRead,
+             summary="Start flying a planned mission (planned -> executing)")
+async def start_execution(
+    mission_id: MissionId, service: ServiceDep,
+    body: ExecutionCreate = Body(default_factory=ExecutionCreate, openapi_examples={
+        "demo": {"summary": "emulator, 20x real time", "value": {"backend": "emulator", "speedup": 20}},
+        "fast": {"summary": "as fast as possible", "value": {"backend": "emulator", "speedup": 0}}}),
+) -> MissionSummaryRead:
+    return MissionSummaryRead.of(await service.start_execution(mission_id, backend=body.backend, speedup=body.speedup))
+
+
+@router.post("/events", response_model=EventRead, summary="Apply one runtime event now and replan",
+             description="Validated against the running mission first (a rejected event changes nothing). With a "
+             "`client_id` the event is applied at most once: a repeat returns the stored outcome with "
+             "`duplicate: true`.")
+async def post_event(mission_id: MissionId, service: ServiceDep,
+                     event: Event = Body(openapi_examples=EVENT_EXAMPLES)) -> EventRead:
+    record, duplicate = await service.post_event(mission_id, event)
+    return EventRead.of(record, duplicate)
+
+
+@router.get("/events", response_model=list[EventRead], summary="Events applied over HTTP, in order")
+async def list_events(mission_id: MissionId, service: ServiceDep) -> list[EventRead]:
+    return [EventRead.of(e) for e in service.events(mission_id)]
+
+
+@router.get("/report", response_model=ReportRead, summary="Run figures (paper Table III)")
+async def read_report(mission_id: MissionId, service: ServiceDep) -> ReportRead:
+    return ReportRead.model_validate(await service.report(mission_id))

@@ -1,0 +1,117 @@
+"""``/missions``: create (multipart or JSON), list, read, pictures, abort."""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import json
+from typing import Any
+
+from fastapi import APIRouter, Query, Request, Response
+from pydantic import BaseModel, ValidationError
+from starlette.datastructures import UploadFile
+
+from app.domain.fleet import Fleet
+from app.errors import InputError
+from app.routers.deps import MissionId, ServiceDep, SettingsDep
+from app.routers.examples import MISSION_CREATE_EXAMPLES, MULTIPART_SCHEMA
+from app.routers.schemas import ERROR_RESPONSES, MissionCreate, MissionRead, MissionSummaryRead, SceneCreate
+from app.services.missions import NewMission
+from app.services.scenarios import format_validation_error
+from app.storage.repository import MissionStatus
+
+router = APIRouter(prefix="/missions", tags=["missions"], responses=ERROR_RESPONSES)
+
+
+def _validate(model: type[BaseModel], raw: str | bytes, field: str) -> Any:
+    try:
+        return model.model_validate_json(raw)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(exc, prefix=field if field != "body" else ""),
+                         where=field) from None
+
+
+async def _parse_create(request: Request, max_bytes: int) -> NewMission:
+    """multipart (image + instruction + fleet JSON + optional scene JSON) or a JSON MissionCreate."""
+    content_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if content_type == "application/json":
+        body = _validate(MissionCreate, await request.body(), "body")
+        image = None
+        if body.image_base64 is not None:
+            try:
+                image = base64.b64decode(body.image_base64, validate=True)
+            except (binascii.Error, ValueError):
+                raise InputError("image_base64 is not valid base64 (standard alphabet, padded)",
+                                 where="image_base64") from None
+        return body.to_new_mission(fleet=body.fleet, instruction=body.instruction, image=image)
+    if content_type == "multipart/form-data":
+        form = await request.form(max_files=1, max_fields=8, max_part_size=max_bytes)
+        unknown = sorted(set(form.keys()) - {"image", "instruction", "fleet", "scene"})
+        if unknown:
+            raise InputError(f"unknown form fields {unknown}: send image, instruction, fleet and optional scene",
+                             where="form")
+        upload, fleet_text, scene_text = form.get("image"), form.get("fleet"), form.get("scene")
+        if fleet_text is None or isinstance(fleet_text, UploadFile):
+            raise InputError("the 'fleet' form field (JSON text) is required", where="fleet")
+        if upload is not None and not isinstance(upload, UploadFile):
+            raise InputError("'image' must be a file part (curl -F image=@scene.png)", where="image")
+        instruction = form.get("instruction")
+        if isinstance(instruction, UploadFile):
+            raise InputError("'instruction' must be text, not a file", where="instruction")
+        fleet = _validate(Fleet, fleet_text, "fleet")
+        scene = _validate(SceneCreate, scene_text, "scene") if isinstance(scene_text, str) else SceneCreate()
+        image = await upload.read() if upload is not None else None
+        return scene.to_new_mission(fleet=fleet, instruction=instruction, image=image or None)
+    raise InputError(f"unsupported content type {content_type or 'none'!r}: send multipart/form-data or "
+                     "application/json", where="content-type")
+
+
+@router.post(
+    "", status_code=201, response_model=MissionRead, summary="Plan a new mission",
+    description="Multipart (`image` file, `instruction`, `fleet` JSON, optional `scene` JSON) or a JSON body with "
+    "`image_base64` or a ready `semantic_map`. Returns the planned mission; nothing is stored if it cannot be planned.",
+    openapi_extra={"requestBody": {"required": True, "content": {
+        "application/json": {"schema": {"$ref": "#/components/schemas/MissionCreate"},
+                             "examples": MISSION_CREATE_EXAMPLES},
+        "multipart/form-data": {"schema": MULTIPART_SCHEMA}}}},
+)
+async def create_mission(request: Request, service: ServiceDep, settings: SettingsDep) -> MissionRead:
+    new = await _parse_create(request, settings.max_upload_bytes)
+    record = await service.create(new)
+    return MissionRead.of_record(record, None)
+
+
+@router.get("", response_model=list[MissionSummaryRead], summary="List missions, newest first")
+async def list_missions(
+    service: ServiceDep,
+    limit: int = Query(100, ge=1, le=1000),
+    offset: int = Query(0, ge=0, le=1_000_000),
+    status: MissionStatus | None = None,
+) -> list[MissionSummaryRead]:
+    return [MissionSummaryRead.of(s) for s in service.list(limit=limit, offset=offset, status=status)]
+
+
+@router.get("/{mission_id}", response_model=MissionRead, summary="Semantic map, tasks, graph, plan and status")
+async def read_mission(mission_id: MissionId, service: ServiceDep) -> MissionRead:
+    record = service.get(mission_id)
+    return MissionRead.of_record(record, service.live(mission_id))
+
+
+PNG = {200: {"content": {"image/png": {}}, "description": "PNG image"}}
+
+
+@router.get("/{mission_id}/occupancy.png", response_class=Response, responses=PNG,
+            summary="Inflated planning grid: 0 free, 128 uncertain, 255 occupied or no-fly")
+async def occupancy_image(mission_id: MissionId, service: ServiceDep) -> Response:
+    return Response(service.image(mission_id, "occupancy"), media_type="image/png")
+
+
+@router.get("/{mission_id}/overlay.png", response_class=Response, responses=PNG,
+            summary="The scene with objects, targets and the current routes")
+async def overlay_image(mission_id: MissionId, service: ServiceDep) -> Response:
+    return Response(service.image(mission_id, "overlay"), media_type="image/png")
+
+
+@router.post("/{mission_id}/abort", response_model=MissionSummaryRead, summary="Abort (planned, executing, interrupted)")
+async def abort_mission(mission_id: MissionId, service: ServiceDep) -> MissionSummaryRead:
+    return MissionSummaryRead.of(await service.abort(mission_id))

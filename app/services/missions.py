@@ -1,0 +1,350 @@
+"""The mission lifecycle behind the HTTP API: plan a new mission, store it, fly it, take events, report.
+
+Lifecycle (a state machine, :data:`app.storage.repository.TRANSITIONS`): planned -> executing ->
+completed | aborted; a restart turns executing into interrupted. Planning and perception run in
+worker threads (bounded by ``max_concurrent_plans``); each execution runs on its own thread
+(:mod:`app.services.mission_runs`). Every input is checked before anything is stored, so a
+rejected request changes nothing.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import uuid
+from dataclasses import dataclass, field
+from typing import Any
+
+import anyio
+import cv2
+
+from app.config import Settings
+from app.domain.events import EVENT_ADAPTER, Event
+from app.domain.fleet import Fleet
+from app.domain.mission import MissionSpec
+from app.domain.plan import Plan
+from app.domain.scenario import GeoReference
+from app.domain.semantic import SemanticMap
+from app.domain.tasks import Task
+from app.errors import ConflictError, InputError, NotFoundError
+from app.perception.occupancy import semantic_to_grid
+from app.services.broadcast import MissionChannel, Subscriber
+from app.services.execution import MissionContext
+from app.services.mission_inputs import Backends, decode_image, mission_graph, overlay_png
+from app.services.mission_runs import MissionRun, build_backend
+from app.services.pipeline import build_grids, occupancy_png, plan_semantic
+from app.storage.files import MissionFiles
+from app.storage.repository import EventRecord, MissionRecord, MissionRepository, MissionStatus, MissionSummary
+
+log = logging.getLogger("agenticswarm.missions")
+EXECUTABLE = frozenset({MissionStatus.planned, MissionStatus.interrupted})
+
+
+@dataclass
+class NewMission:
+    """What ``POST /missions`` carries once parsed (the router converts its schema into this)."""
+
+    fleet: Fleet
+    name: str = "mission"
+    meters_per_pixel: float | None = None
+    georef: GeoReference | None = None
+    instruction: str | None = None
+    spec: MissionSpec | None = None  # structured tasks; skips the interpreter
+    avoid: list[str] = field(default_factory=list)
+    return_home: bool = True
+    semantic_map: SemanticMap | None = None  # ready map; skips perception
+    image: bytes | None = None
+    image_size: tuple[int, int] | None = None  # (width, height) when no image is sent
+    scene_profile: str | None = None
+    events: list[Event] = field(default_factory=list)  # scheduled (mission time t) during execution
+
+
+class MissionService:
+    """One per app (built in the lifespan); routers call exactly one method per request."""
+
+    def __init__(self, *, store: MissionRepository, files: MissionFiles, settings: Settings, backends: Backends) -> None:
+        self.store = store
+        self.files = files
+        self.settings = settings
+        self.backends = backends
+        self.runs: dict[str, MissionRun] = {}
+        self.channels: dict[str, MissionChannel] = {}
+        self._limiter = anyio.CapacityLimiter(settings.max_concurrent_plans)
+
+    # --- create / read ---------------------------------------------------------------------
+
+    async def create(self, new: NewMission) -> MissionRecord:
+        """Perceive (if needed), interpret (if needed), plan, validate; store only a valid mission."""
+        mission_id = f"m-{uuid.uuid4().hex[:12]}"
+        record, image_name, occupancy = await anyio.to_thread.run_sync(self._plan, mission_id, new,
+                                                                       limiter=self._limiter)
+        try:
+            if new.image is not None:
+                self.files.write(mission_id, image_name, new.image)
+            self.files.write(mission_id, "occupancy.png", occupancy)
+            self.store.add(record)
+        except BaseException:
+            self.files.remove_mission(mission_id)
+            raise
+        log.info("mission planned", extra={"mission_id": mission_id, "tasks": len(record.planned["tasks"]),
+                                           "planning_s": record.planned["timings"].get("total_s")})
+        return record
+
+    def _plan(self, mission_id: str, new: NewMission) -> tuple[MissionRecord, str, bytes]:
+        image, image_name = decode_image(new.image, max_pixels=self.settings.max_image_pixels)
+        semantic_map = new.semantic_map
+        if image is not None:
+            shape = (int(image.shape[0]), int(image.shape[1]))
+        elif new.image_size is not None:
+            shape = (int(new.image_size[1]), int(new.image_size[0]))
+        elif semantic_map is not None and semantic_map.image_size is not None:
+            shape = (int(semantic_map.image_size[1]), int(semantic_map.image_size[0]))
+        else:
+            raise InputError("the scene's size is unknown: send an image, or semantic_map.image_size / image_size "
+                             "as [width, height] pixels", where="semantic_map.image_size")
+        mpp = new.meters_per_pixel or (semantic_map.meters_per_pixel if semantic_map else None)
+        if mpp is None:
+            raise InputError("meters_per_pixel is required (the scene's ground resolution [m/px])",
+                             where="meters_per_pixel")
+        spec = self._spec(new, semantic_map)
+        if semantic_map is None:
+            semantic_map = self.backends.perceive(image, meters_per_pixel=mpp, instruction=new.instruction,
+                                                  scene_profile=new.scene_profile, spec=spec)
+        if spec is None:
+            spec = self.backends.interpret(new.instruction or "", semantic_map=semantic_map,
+                                           avoid=new.avoid, return_home=new.return_home)
+        planned = plan_semantic(name=new.name, semantic_map=semantic_map, spec=spec, fleet=new.fleet, shape=shape,
+                                meters_per_pixel=mpp, settings=self.settings)
+        document = planned.to_json()
+        document["graph"] = mission_graph(planned)
+        ok, png = cv2.imencode(".png", occupancy_png(planned.grids.fine))
+        now = time.time()
+        inputs = {
+            "fleet": new.fleet.model_dump(mode="json"),
+            "meters_per_pixel": mpp,
+            "shape": list(shape),
+            "georef": new.georef.model_dump(mode="json") if new.georef else None,
+            "instruction": new.instruction,
+            "spec": spec.model_dump(mode="json"),
+            "semantic_map": semantic_map.model_dump(mode="json"),
+            "scene_profile": new.scene_profile,
+            "image": image_name if new.image is not None else None,
+            "events": [e.model_dump(mode="json", exclude_none=True) for e in new.events],
+        }
+        record = MissionRecord(id=mission_id, name=new.name, status=MissionStatus.planned, created_at=now,
+                               updated_at=now, inputs=inputs, planned=document)
+        return record, image_name, png.tobytes()
+
+    def _spec(self, new: NewMission, semantic_map: SemanticMap | None) -> MissionSpec | None:
+        if new.spec is not None:
+            return new.spec
+        if not (new.instruction or "").strip():
+            raise InputError("the mission is missing: send an 'instruction' (plain language) or structured 'tasks'",
+                             where="instruction")
+        return None  # interpreted once the semantic map is known
+
+    def get(self, mission_id: str) -> MissionRecord:
+        return self.store.get(mission_id)
+
+    def list(self, *, limit: int, offset: int, status: MissionStatus | None) -> list[MissionSummary]:
+        return self.store.list(limit=limit, offset=offset, status=status)
+
+    def live(self, mission_id: str) -> dict[str, Any] | None:
+        """Execution state of a mission: live if it is flying, else the last saved snapshot."""
+        run = self.runs.get(mission_id)
+        if run is not None and not run.finished.is_set():
+            return run.snapshot()
+        execution = self.store.get(mission_id).execution
+        return execution.get("snapshot") if execution else None
+
+    def image(self, mission_id: str, kind: str) -> bytes:
+        """``occupancy`` (stored at planning) or ``overlay`` (scene, objects and current routes)."""
+        record = self.store.get(mission_id)
+        if kind == "occupancy":
+            return self.files.read(mission_id, "occupancy.png")
+        name = record.inputs.get("image")
+        background = self.files.read(mission_id, name) if name else None
+        return overlay_png(record, background)
+
+    # --- execution -------------------------------------------------------------------------
+
+    async def start_execution(self, mission_id: str, *, backend: str, speedup: float) -> MissionRecord:
+        """planned -> executing; the mission flies on ``backend`` at ``speedup`` (0 = as fast as possible)."""
+        record = self.store.get(mission_id)
+        if record.status not in EXECUTABLE:
+            raise ConflictError(f"mission {mission_id!r} is {record.status.value}; only a planned mission can be "
+                                "executed (POST a new mission to fly it again)", where="mission.status")
+        if record.status == MissionStatus.interrupted:
+            raise ConflictError(
+                f"mission {mission_id!r} was interrupted by a restart at mission time "
+                f"{(record.execution or {}).get('snapshot', {}).get('t', 0.0)} s; its saved progress and partial "
+                "report stay readable, but resuming a flight is not supported: POST the mission again",
+                where="mission.status")
+        context, plan = await anyio.to_thread.run_sync(self._context, record, limiter=self._limiter)
+        fleet_backend = build_backend(backend, context, settings=self.settings, speedup=speedup)
+        channel = self.channel(mission_id)
+        events = [EVENT_ADAPTER.validate_python(e) for e in record.inputs.get("events", [])]
+        run = MissionRun(mission_id=mission_id, context=context, plan=plan, backend=fleet_backend,
+                         settings=self.settings, channel=channel, events=events,
+                         on_progress=lambda s, r, p: self._save_progress(mission_id, s, r, p),
+                         on_finish=lambda report, error: self._finished_from_thread(mission_id, report, error))
+        record = self.store.set_status(mission_id, MissionStatus.executing, expected=EXECUTABLE,
+                                       detail=f"flying on the {backend} at speedup {speedup:g}")
+        self.store.save_execution(mission_id, {"backend": backend, "speedup": speedup, "started_at": time.time(),
+                                               "snapshot": run.snapshot()})
+        self.runs[mission_id] = run
+        channel.publish({"type": "status", "status": "executing", "backend": backend, "speedup": speedup})
+        run.start()
+        log.info("mission executing", extra={"mission_id": mission_id, "backend": backend, "speedup": speedup})
+        return record
+
+    def _context(self, record: MissionRecord) -> tuple[MissionContext, Plan]:
+        inputs = record.inputs
+        semantic_map = SemanticMap.model_validate(inputs["semantic_map"])
+        spec = MissionSpec.model_validate(inputs["spec"])
+        shape = tuple(inputs["shape"])
+        raw = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=inputs["meters_per_pixel"],
+                               avoid=spec.avoid)
+        context = MissionContext(
+            name=record.name, semantic_map=semantic_map, shape=shape, meters_per_pixel=inputs["meters_per_pixel"],
+            grids=build_grids(raw, self.settings), fleet=Fleet.model_validate(inputs["fleet"]),
+            tasks=[Task.model_validate(t) for t in record.planned["tasks"]])
+        return context, Plan.model_validate(record.planned["plan"])
+
+    def _save_progress(self, mission_id: str, state: dict, report: dict, plan: Plan | None) -> None:
+        """Runs on the mission's thread: the store is thread-safe."""
+        record = self.store.get(mission_id)
+        execution = {**(record.execution or {}), "snapshot": {"t": state["t"], "state": state}}
+        self.store.save_execution(mission_id, execution, report)
+        run = self.runs.get(mission_id)
+        if plan is not None and run is not None:
+            planned = dict(record.planned)
+            planned["plan"] = plan.model_dump(mode="json")
+            planned["tasks"] = [t.model_dump(mode="json") for t in run.context.tasks]
+            self.store.save_planned(mission_id, planned)
+
+    def _finished_from_thread(self, mission_id: str, report: dict | None, error: str | None) -> None:
+        run = self.runs.get(mission_id)
+        if run is not None:
+            run._to_server(self._finished, mission_id, report, error)  # noqa: SLF001 - same package
+
+    def _finished(self, mission_id: str, report: dict | None, error: str | None) -> None:
+        status = MissionStatus.completed if error is None else MissionStatus.aborted
+        detail = "every UAV is down" if error is None else error
+        try:
+            if report is not None:
+                self.store.save_execution(mission_id, report=report)
+            self.store.set_status(mission_id, status, detail=detail, expected=frozenset({MissionStatus.executing}))
+        except ConflictError:
+            pass  # already aborted or interrupted
+        channel = self.channels.get(mission_id)
+        if channel is not None:
+            channel.finish({"type": status.value, "detail": detail, "report": report})
+        log.info("mission finished", extra={"mission_id": mission_id, "status": status.value})
+
+    async def abort(self, mission_id: str) -> MissionRecord:
+        """planned | executing | interrupted -> aborted; a flying mission stops where it is."""
+        record = self.store.set_status(mission_id, MissionStatus.aborted, detail="aborted on request")
+        run = self.runs.get(mission_id)
+        if run is not None:
+            run.abort()
+        return record
+
+    # --- events and report -----------------------------------------------------------------
+
+    async def post_event(self, mission_id: str, event: Event) -> tuple[EventRecord, bool]:
+        """Apply one runtime event now (at most once per ``client_id``); returns it and whether it is a repeat."""
+        record = self.store.get(mission_id)
+        if event.client_id is not None:
+            seen = self.store.find_event(mission_id, event.client_id)
+            if seen is not None:
+                return seen, True
+        run = self.runs.get(mission_id)
+        if record.status != MissionStatus.executing or run is None or run.finished.is_set():
+            raise ConflictError(f"mission {mission_id!r} is {record.status.value}; events apply to an executing "
+                                f"mission (POST /missions/{mission_id}/execution first)", where="mission.status")
+        outcome = await run.apply_event(event.model_copy(update={"t": None}))
+        stored = self.store.add_event(EventRecord(mission_id=mission_id, seq=0,
+                                                  event=event.model_dump(mode="json", exclude_none=True),
+                                                  outcome=outcome, client_id=event.client_id))
+        return stored, False
+
+    def events(self, mission_id: str) -> list[EventRecord]:
+        self.store.get(mission_id)
+        return self.store.events(mission_id)
+
+    async def report(self, mission_id: str) -> dict[str, Any]:
+        """The run's figures: final when completed, live while executing, partial when interrupted."""
+        record = self.store.get(mission_id)
+        run = self.runs.get(mission_id)
+        if record.status == MissionStatus.executing and run is not None and not run.finished.is_set():
+            return {"status": record.status.value, "final": False, **(await run.report())}
+        if record.report is None:
+            raise NotFoundError(f"mission {mission_id!r} is {record.status.value} and has no report yet "
+                                f"(POST /missions/{mission_id}/execution flies it)", where="report")
+        return {"status": record.status.value, "final": record.status == MissionStatus.completed, **record.report}
+
+    # --- stream ----------------------------------------------------------------------------
+
+    def channel(self, mission_id: str) -> MissionChannel:
+        channel = self.channels.get(mission_id)
+        if channel is None or channel.finished:
+            channel = MissionChannel(queue_size=self.settings.stream_queue_size,
+                                     telemetry_hz=self.settings.stream_telemetry_hz,
+                                     snapshot=lambda: self._stream_state(mission_id))
+            self.channels[mission_id] = channel
+        return channel
+
+    def subscribe(self, mission_id: str) -> tuple[MissionChannel, Subscriber]:
+        """A stream subscriber: the current state first; a mission that is over ends right after it."""
+        record = self.store.get(mission_id)
+        channel = self.channel(mission_id)
+        sub = channel.subscribe()
+        if record.status in (MissionStatus.completed, MissionStatus.aborted, MissionStatus.interrupted):
+            if mission_id not in self.runs or self.runs[mission_id].finished.is_set():
+                sub.queue.put_nowait({"type": "end"})
+        return channel, sub
+
+    def health(self) -> dict[str, Any]:
+        ok = self.store.ping()
+        return {"status": "ok" if ok else "degraded", "store": ok,
+                "missions_executing": sum(not r.finished.is_set() for r in self.runs.values()),
+                "perception": "ready" if self.backends.perception is not None else self.backends.perception_error,
+                "interpreter": "ready" if self.backends.interpreter is not None else self.backends.interpreter_error}
+
+    def _stream_state(self, mission_id: str) -> dict[str, Any]:
+        record = self.store.get(mission_id)
+        return {"mission_id": mission_id, "status": record.status.value, "status_detail": record.status_detail,
+                "plan": record.planned["plan"], "live": self.live(mission_id),
+                "events": [e.outcome for e in self.store.events(mission_id)]}
+
+    # --- service lifetime ------------------------------------------------------------------
+
+    def recover_after_restart(self) -> list[str]:
+        """Missions that were executing when the service stopped are marked interrupted (never lost)."""
+        marked = []
+        for summary in self.store.list(limit=1_000_000, status=MissionStatus.executing):
+            t = ((self.store.get(summary.id).execution or {}).get("snapshot") or {}).get("t", 0.0)
+            self.store.set_status(summary.id, MissionStatus.interrupted,
+                                  detail=f"the service restarted while this mission was executing (last saved at "
+                                         f"mission time {t} s); progress and partial report are kept")
+            marked.append(summary.id)
+        if marked:
+            log.warning("missions interrupted by a restart", extra={"missions": marked})
+        return marked
+
+    async def shutdown(self) -> None:
+        """Stop every run; a mission still flying is marked interrupted with its last progress saved."""
+        for mission_id, run in self.runs.items():
+            if not run.finished.is_set():
+                try:
+                    self.store.set_status(mission_id, MissionStatus.interrupted, detail="the service stopped while "
+                                          "this mission was executing; progress and partial report are kept",
+                                          expected=frozenset({MissionStatus.executing}))
+                except ConflictError:
+                    pass
+                run.abort()
+        for run in self.runs.values():
+            await anyio.to_thread.run_sync(run.thread.join, 5.0)
+
+

@@ -1,0 +1,69 @@
+"""API fixtures: an app on a temporary data directory, driven through httpx + ASGITransport."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import AsyncIterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from app.config import Settings
+from app.main import create_app
+from app.routers.examples import YARD_FLEET, YARD_MAP, YARD_TASKS
+
+
+@pytest.fixture
+def anyio_backend() -> str:
+    return "asyncio"
+
+
+def service_settings(data_dir: Path, **overrides) -> Settings:
+    """Fast, deterministic settings for API tests (short solver limits, small upload limit)."""
+    values = dict(data_dir=data_dir, solver_time_limit_s=0.3, replan_time_limit_s=0.2, solver_deterministic=True,
+                  max_upload_bytes=2_000_000, log_json=True, log_level="WARNING")
+    values.update(overrides)
+    return Settings(**values)
+
+
+def yard_body(**changes) -> dict:
+    """The /docs example: a 60 m x 40 m yard, one building, two people, two camera UAVs."""
+    body = {"name": "yard", "meters_per_pixel": 0.2, "fleet": copy.deepcopy(YARD_FLEET),
+            "semantic_map": copy.deepcopy(YARD_MAP), "tasks": copy.deepcopy(YARD_TASKS),
+            "georef": {"lat": 47.3977, "lon": 8.5456, "alt_m": 488.0, "heading_deg": 0}}
+    body.update(changes)
+    return body
+
+
+class Service:
+    """An app whose lifespan is running, with a client bound to it."""
+
+    def __init__(self, app, client: httpx.AsyncClient) -> None:
+        self.app, self.client = app, client
+
+
+async def start(settings: Settings) -> tuple:
+    app = create_app(settings)
+    lifespan = app.router.lifespan_context(app)
+    await lifespan.__aenter__()
+    client = httpx.AsyncClient(transport=httpx.ASGITransport(app=app), base_url="http://test", timeout=30)
+    return app, lifespan, client
+
+
+@pytest.fixture
+async def api(tmp_path: Path) -> AsyncIterator[httpx.AsyncClient]:
+    app, lifespan, client = await start(service_settings(tmp_path / "data"))
+    try:
+        yield client
+    finally:
+        await client.aclose()
+        await lifespan.__aexit__(None, None, None)
+
+
+@pytest.fixture
+async def planned(api: httpx.AsyncClient) -> dict:
+    """A planned yard mission (POST /missions response)."""
+    response = await api.post("/missions", json=yard_body())
+    assert response.status_code == 201, response.text
+    return response.json()

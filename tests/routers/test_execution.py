@@ -1,0 +1,77 @@
+"""Execution, events and report over HTTP: the lifecycle, idempotent events, 409s and 4xx that change nothing."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+pytestmark = pytest.mark.anyio
+
+
+async def wait_status(api, mission_id: str, *statuses: str, timeout_s: float = 30.0) -> dict:
+    for _ in range(int(timeout_s / 0.05)):
+        mission = (await api.get(f"/missions/{mission_id}")).json()
+        if mission["status"] in statuses:
+            return mission
+        await asyncio.sleep(0.05)
+    raise AssertionError(f"mission stayed {mission['status']}")
+
+
+async def test_execute_event_report(api, planned):
+    mid = planned["id"]
+    assert (await api.post(f"/missions/{mid}/events", json={"type": "uav_failure", "uav": "Cam_1"})).status_code == 409
+    response = await api.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 5})
+    assert response.status_code == 202 and response.json()["status"] == "executing"
+    again = await api.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 5})
+    assert again.status_code == 409 and "executing" in again.json()["detail"]
+
+    bad = [({"type": "uav_failure", "uav": "Ghost"}, 404), ({"type": "teleport", "uav": "Cam_1"}, 422),
+           ({"type": "battery_update", "uav": "Cam_1", "battery": 3}, 422), ({"type": "task_cancel", "task": "x"}, 404)]
+    for event, status in bad:
+        response = await api.post(f"/missions/{mid}/events", json=event)
+        assert response.status_code == status, (event, response.text)
+    assert (await api.get(f"/missions/{mid}/events")).json() == []
+
+    event = {"type": "uav_failure", "uav": "Cam_1", "client_id": "op-1"}
+    first = await api.post(f"/missions/{mid}/events", json=event)
+    assert first.status_code == 200, first.text
+    outcome = first.json()["outcome"]
+    assert outcome["installed"] is True and "Cam_1" not in outcome["routes"]
+    repeat = (await api.post(f"/missions/{mid}/events", json=event)).json()
+    assert repeat["duplicate"] is True and repeat["seq"] == first.json()["seq"]
+    assert len((await api.get(f"/missions/{mid}/events")).json()) == 1
+
+    live = (await api.get(f"/missions/{mid}/report")).json()
+    assert live["status"] == "executing" and live["final"] is False
+
+    done = await wait_status(api, mid, "completed")
+    report = (await api.get(f"/missions/{mid}/report")).json()
+    assert report["final"] is True and report["runtime_events"] == 1
+    assert report["tasks_completed"] == report["tasks_total"] == 2
+    assert report["operational_uavs_home"] == report["operational_uavs"] == 1
+    assert done["execution"]["live"]["state"]["status"]
+    assert (await api.post(f"/missions/{mid}/execution", json={})).status_code == 409
+    assert (await api.post(f"/missions/{mid}/abort")).status_code == 409
+
+
+async def test_abort_while_flying(api, planned):
+    mid = planned["id"]
+    assert (await api.post(f"/missions/{mid}/execution", json={"speedup": 1})).status_code == 202
+    response = await api.post(f"/missions/{mid}/abort")
+    assert response.status_code == 200 and response.json()["status"] == "aborted"
+    await asyncio.sleep(0.3)
+    assert (await api.get(f"/missions/{mid}")).json()["status"] == "aborted"
+
+
+async def test_report_before_execution_and_bad_execution_body(api, planned):
+    mid = planned["id"]
+    assert (await api.get(f"/missions/{mid}/report")).status_code == 404
+    for body in ({"backend": "px4"}, {"speedup": -1}, {"speedup": "fast"}):
+        response = await api.post(f"/missions/{mid}/execution", json=body)
+        assert response.status_code == 422, body
+    mavsdk = await api.post(f"/missions/{mid}/execution", json={"backend": "mavsdk"})
+    assert mavsdk.status_code in (202, 502)
+    if mavsdk.status_code == 502:
+        assert "emulator" in mavsdk.json()["detail"]
+        assert (await api.get(f"/missions/{mid}")).json()["status"] == "planned"
