@@ -1,0 +1,144 @@
+"""The embedded default backend: a classical CPU segmenter for top-down scenes (no model weights).
+
+Pipeline: (1) per-pixel features in metres (:mod:`app.perception.features`: colour spaces,
+ExG/ExR, scene-relative brightness, texture, context); (2) a small pixel classifier trained on
+the project's renders under random styles (:mod:`app.perception.training`, committed as a
+few-kB ``.npz``); (3) class probabilities restricted to the open inventory, a safety bias
+towards obstacle classes, and a per-pixel decision; (4) per-class connected components,
+cleaned morphologically, as instances with a mean-probability score; (5) the semantic audit.
+Large images are processed at ``max_side_px`` and masks are scaled back to full size.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from app.domain.semantic import SemanticMap, SemanticObject
+from app.errors import PerceptionError
+from app.perception.audit import AuditConfig, audit
+from app.perception.features import pixel_features
+from app.perception.instances import Instance, to_semantic_map
+from app.perception.mlp import PixelMLP
+from app.perception.ontology import Planning, normalise_label, planning_of
+
+WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
+#: multiplier on obstacle-class probabilities: a missed obstacle is an unsafe route, a spurious one a detour
+OBSTACLE_BIAS = 1.3
+#: opening radius [m] that removes speckle before components are taken
+SPECKLE_M = 0.05
+
+
+class ClassicalSegmenter:
+    """Pixel classifier + connected components + audit; deterministic, CPU only."""
+
+    name = "classical"
+
+    def __init__(
+        self,
+        *,
+        score_threshold: float = 0.4,
+        find_threshold: float = 0.25,
+        max_side_px: int = 1024,
+        weights: Path = WEIGHTS,
+        obstacle_bias: float = OBSTACLE_BIAS,
+    ) -> None:
+        if not weights.is_file():
+            raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m app.perception.training)")
+        self.model = PixelMLP.load(weights)
+        self.score_threshold = score_threshold
+        self.find_threshold = find_threshold
+        self.max_side_px = max_side_px
+        self.obstacle_bias = obstacle_bias
+
+    # --- stages -----------------------------------------------------------
+    def _working(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float, float]:
+        """(working image, its m/px, full/working scale)."""
+        rows, cols = image_rgb.shape[:2]
+        factor = max(rows, cols) / self.max_side_px
+        if factor <= 1:
+            return image_rgb, meters_per_pixel, 1.0
+        size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
+        small = cv2.resize(image_rgb, size, interpolation=cv2.INTER_AREA)
+        return small, meters_per_pixel * cols / size[0], cols / size[0]
+
+    def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None):
+        """(rows, cols, K) class probabilities on the working image, out-of-inventory classes removed."""
+        feats = pixel_features(image_rgb, meters_per_pixel)
+        rows, cols, n = feats.shape
+        probs = self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1)
+        allowed = np.ones(len(self.model.classes), bool)
+        if classes is not None:
+            wanted = {normalise_label(c) for c in classes}
+            allowed = np.array([k == 0 or c in wanted for k, c in enumerate(self.model.classes)])
+        gain = np.array([
+            0.0 if not ok else (self.obstacle_bias if k and planning_of(c) in (Planning.occupied, Planning.no_fly)
+                                else 1.0)
+            for k, (c, ok) in enumerate(zip(self.model.classes, allowed))
+        ], np.float32)
+        probs *= gain
+        probs /= probs.sum(axis=2, keepdims=True) + 1e-9
+        return probs
+
+    def _components(self, mask: np.ndarray, prob: np.ndarray, label: str, scale: float, full_shape) -> list[Instance]:
+        count, comp, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+        out = []
+        rows, cols = full_shape
+        for c in range(1, count):
+            x, y, w, h, area = stats[c]
+            if area < 4:
+                continue
+            local = comp[y : y + h, x : x + w] == c
+            score = float(prob[y : y + h, x : x + w][local].mean())
+            if scale != 1.0:
+                x0, y0 = int(round(x * scale)), int(round(y * scale))
+                x1, y1 = min(int(round((x + w) * scale)), cols), min(int(round((y + h) * scale)), rows)
+                local = cv2.resize(local.astype(np.uint8), (x1 - x0, y1 - y0), interpolation=cv2.INTER_NEAREST) > 0
+                if not local.any():
+                    continue
+                out.append(Instance(label, local, x0, y0, score, source=self.name))
+            else:
+                out.append(Instance(label, local, int(x), int(y), score, source=self.name))
+        return out
+
+    def instances(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None) -> list[Instance]:
+        """Raw instances (before the audit) of every class in ``classes`` (None = all the model knows)."""
+        work, mpp, scale = self._working(image_rgb, meters_per_pixel)
+        probs = self.probabilities(work, mpp, classes)
+        decision = probs.argmax(axis=2)
+        radius = int(round(SPECKLE_M / mpp))
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2) if radius else None
+        out: list[Instance] = []
+        for k, label in enumerate(self.model.classes):
+            if k == 0:
+                continue
+            mask = (decision == k).astype(np.uint8)
+            if not mask.any():
+                continue
+            if kernel is not None:
+                mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+            out += self._components(mask, probs[..., k], label, scale, image_rgb.shape[:2])
+        return out
+
+    # --- Protocol ---------------------------------------------------------
+    def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
+        raw = self.instances(image_rgb, meters_per_pixel, classes)
+        kept = audit(raw, meters_per_pixel=meters_per_pixel, classes=classes,
+                     config=AuditConfig(min_score=self.score_threshold))
+        return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
+
+    def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:
+        label = normalise_label(label)
+        if label not in self.model.classes:
+            return []
+        work, mpp, scale = self._working(image_rgb, meters_per_pixel)
+        k = self.model.classes.index(label)
+        prob = self.probabilities(work, mpp, None)[..., k]
+        raw = self._components(prob > self.find_threshold, prob, label, scale, image_rgb.shape[:2])
+        kept = audit(raw, meters_per_pixel=meters_per_pixel,
+                     config=AuditConfig(min_score=self.find_threshold, min_area_scale=0.5))
+        return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel,
+                               id_prefix="").objects

@@ -1,0 +1,102 @@
+"""A small multilayer perceptron in numpy: the pixel classifier of the classical segmenter.
+
+Trained offline on the project's renders (:mod:`app.perception.training`), committed as a
+few-kB ``.npz``; inference is two matrix products per pixel batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class PixelMLP:
+    """Standardised features -> ReLU hidden layers -> softmax over ``classes``."""
+
+    classes: list[str]
+    mean: np.ndarray
+    scale: np.ndarray
+    weights: list[np.ndarray]
+    biases: list[np.ndarray]
+
+    def logits(self, features: np.ndarray) -> np.ndarray:
+        """(N, F) -> (N, K) logits."""
+        h = (features - self.mean) / self.scale
+        for k, (w, b) in enumerate(zip(self.weights, self.biases)):
+            h = h @ w + b
+            if k < len(self.weights) - 1:
+                np.maximum(h, 0, out=h)
+        return h
+
+    def probabilities(self, features: np.ndarray, *, batch: int = 262_144) -> np.ndarray:
+        out = np.empty((features.shape[0], len(self.classes)), np.float32)
+        for s in range(0, features.shape[0], batch):
+            z = self.logits(features[s : s + batch])
+            z -= z.max(axis=1, keepdims=True)
+            e = np.exp(z)
+            out[s : s + batch] = e / e.sum(axis=1, keepdims=True)
+        return out
+
+    def save(self, path: Path) -> None:
+        arrays = {f"w{k}": w for k, w in enumerate(self.weights)} | {f"b{k}": b for k, b in enumerate(self.biases)}
+        np.savez_compressed(path, classes=np.array(self.classes), mean=self.mean, scale=self.scale,
+                            layers=np.array(len(self.weights)), **arrays)
+
+    @classmethod
+    def load(cls, path: Path) -> "PixelMLP":
+        with np.load(path) as data:
+            n = int(data["layers"])
+            return cls([str(c) for c in data["classes"]], data["mean"].astype(np.float32),
+                       data["scale"].astype(np.float32),
+                       [data[f"w{k}"].astype(np.float32) for k in range(n)],
+                       [data[f"b{k}"].astype(np.float32) for k in range(n)])
+
+
+def train_mlp(
+    x: np.ndarray, y: np.ndarray, classes: list[str], *, hidden: tuple[int, ...] = (48, 48), epochs: int = 25,
+    batch: int = 1024, lr: float = 3e-3, weight_decay: float = 1e-5, class_weight: np.ndarray | None = None,
+    seed: int = 0,
+) -> PixelMLP:
+    """Adam on softmax cross-entropy; ``class_weight`` (K,) rebalances rare classes."""
+    rng = np.random.default_rng(seed)
+    mean = x.mean(axis=0)
+    scale = x.std(axis=0) + 1e-6
+    xs = ((x - mean) / scale).astype(np.float32)
+    sizes = [x.shape[1], *hidden, len(classes)]
+    weights = [rng.normal(0, np.sqrt(2 / a), (a, b)).astype(np.float32) for a, b in zip(sizes[:-1], sizes[1:])]
+    biases = [np.zeros(b, np.float32) for b in sizes[1:]]
+    params = weights + biases
+    m = [np.zeros_like(p) for p in params]
+    v = [np.zeros_like(p) for p in params]
+    cw = np.ones(len(classes), np.float32) if class_weight is None else class_weight.astype(np.float32)
+    t = 0
+    for epoch in range(epochs):
+        order = rng.permutation(len(xs))
+        rate = lr * (0.5 * (1 + np.cos(np.pi * epoch / epochs)))
+        for s in range(0, len(order), batch):
+            idx = order[s : s + batch]
+            acts = [xs[idx]]
+            for k, (w, b) in enumerate(zip(weights, biases)):
+                z = acts[-1] @ w + b
+                acts.append(np.maximum(z, 0) if k < len(weights) - 1 else z)
+            z = acts[-1] - acts[-1].max(axis=1, keepdims=True)
+            p = np.exp(z)
+            p /= p.sum(axis=1, keepdims=True)
+            sample_w = cw[y[idx]]
+            p[np.arange(len(idx)), y[idx]] -= 1
+            grad = p * (sample_w / sample_w.sum())[:, None]
+            grads_w, grads_b = [], []
+            for k in range(len(weights) - 1, -1, -1):
+                grads_w.insert(0, acts[k].T @ grad + weight_decay * weights[k])
+                grads_b.insert(0, grad.sum(axis=0))
+                if k:
+                    grad = (grad @ weights[k].T) * (acts[k] > 0)
+            t += 1
+            for i, (p_, g_) in enumerate(zip(params, grads_w + grads_b)):
+                m[i] = 0.9 * m[i] + 0.1 * g_
+                v[i] = 0.999 * v[i] + 0.001 * g_ * g_
+                p_ -= rate * (m[i] / (1 - 0.9**t)) / (np.sqrt(v[i] / (1 - 0.999**t)) + 1e-8)
+    return PixelMLP(list(classes), mean.astype(np.float32), scale.astype(np.float32), weights, biases)

@@ -1,0 +1,119 @@
+"""Offline training of the classical segmenter's pixel classifier on the project's renders.
+
+``python -m app.perception.training`` renders every built-in layout under randomly drawn
+styles (palette, sun, exposure, texture scale, noise, blur, ground resolution) with the scene
+renderer's public API, samples labelled pixels from the truth polygons and fits the
+:class:`~app.perception.mlp.PixelMLP` committed in ``data/pixel_mlp.npz``. Training styles use
+seeds from :data:`TRAIN_SEEDS`; held-out evaluation renders use :data:`HELDOUT_SEEDS`, never
+seen here. Not imported by the service.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from app.perception.features import pixel_features
+from app.perception.mlp import train_mlp
+from app.perception.ontology import normalise_label
+
+WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
+BACKGROUND = "background"
+TRAIN_SEEDS = range(1000, 1012)
+HELDOUT_SEEDS = range(9000, 9003)
+
+
+def scene_layouts() -> list:
+    from app.scenes.layouts import SCENE_NAMES
+
+    layouts = []
+    for name in SCENE_NAMES:
+        try:
+            layouts.append(importlib.import_module(f"app.scenes.layouts.{name}").scene())
+        except ModuleNotFoundError:
+            continue  # a layout not written yet
+    return layouts
+
+
+def render_variant(defn, seed: int | None):
+    """(image, truth) of a scene definition: its committed look (seed None) or a random style."""
+    from app.scenes import random_style, render
+
+    layout = defn.layout
+    if seed is None:
+        return render(layout, None, getattr(defn, "seed", 0))
+    rng = np.random.default_rng(seed)
+    mpp = layout.meters_per_pixel * float(rng.uniform(0.7, 1.5))
+    return render(layout, random_style(rng, indoor=layout.indoor, meters_per_pixel=mpp), seed)
+
+
+def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.ndarray:
+    """Class index per pixel from truth polygons; large regions first so objects on them win."""
+    out = np.zeros(shape, np.int32)
+    objs = sorted(truth["objects"], key=lambda o: -(o["bbox"][2] - o["bbox"][0]) * (o["bbox"][3] - o["bbox"][1]))
+    for obj in objs:
+        pts = np.round(np.asarray(obj["polygon"], np.float64) * 8).astype(np.int32)
+        mask = np.zeros(shape, np.uint8)
+        cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=3)
+        out[mask.astype(bool)] = classes.index(normalise_label(obj["label"]))
+    return out
+
+
+def sample(features: np.ndarray, labels: np.ndarray, rng: np.random.Generator, per_class: int):
+    xs, ys = [], []
+    flat_f = features.reshape(-1, features.shape[-1])
+    flat_l = labels.ravel()
+    for k in np.unique(flat_l):
+        idx = np.flatnonzero(flat_l == k)
+        take = rng.choice(idx, size=min(per_class * (2 if k == 0 else 1), idx.size), replace=False)
+        xs.append(flat_f[take])
+        ys.append(flat_l[take])
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def build_dataset(seeds, *, per_class: int = 2500, include_committed: bool = True):
+    layouts = scene_layouts()
+    classes = [BACKGROUND]
+    renders = []
+    for defn in layouts:
+        for seed in ([None] if include_committed else []) + list(seeds):
+            image, truth = render_variant(defn, seed)
+            renders.append((image, truth))
+            for o in truth["objects"]:
+                label = normalise_label(o["label"])
+                if label not in classes:
+                    classes.append(label)
+    rng = np.random.default_rng(0)
+    xs, ys = [], []
+    for image, truth in renders:
+        feats = pixel_features(image, truth["meters_per_pixel"])
+        labels = label_map(truth, image.shape[:2], classes)
+        x, y = sample(feats, labels, rng, per_class)
+        xs.append(x)
+        ys.append(y)
+    return np.concatenate(xs), np.concatenate(ys), classes
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=WEIGHTS)
+    parser.add_argument("--epochs", type=int, default=20)
+    args = parser.parse_args(argv)
+    x, y, classes = build_dataset(TRAIN_SEEDS)
+    counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
+    weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
+    model = train_mlp(x, y, classes, epochs=args.epochs, class_weight=weight / weight.mean())
+    pred = model.logits(x).argmax(axis=1)
+    print(f"{len(x)} pixels, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    model.save(args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
