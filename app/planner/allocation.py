@@ -18,6 +18,7 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from app.domain.checks import coupled_pairs, precedence_edges
+from app.planner import warmstart
 from app.planner.feasibility import Feasibility
 from app.planner.problem import PlannerConfig
 
@@ -25,6 +26,10 @@ CM = 100.0  # cost/distance units per metre
 DS = 10.0  # time units per second
 MICRO = 1_000_000.0  # energy units per battery fraction
 BIG = 10**12  # arc value between anchors with no path (never taken: eligibility forbids it)
+
+#: RoutingModel.status() codes
+STATUS = {0: "not_solved", 1: "success", 2: "partial_success", 3: "fail", 4: "fail_timeout", 5: "invalid",
+          6: "infeasible", 7: "optimal"}
 
 METAHEURISTICS = {
     "guided_local_search": routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH,
@@ -42,6 +47,7 @@ class Allocation:
     status: str
     solve_s: float
     build_s: float
+    warm_start: str = "none"
 
 
 def drop_penalty(task_required: bool, priority: int, config: PlannerConfig) -> int:
@@ -165,17 +171,26 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     params.time_limit.FromMilliseconds(max(int(limit_s * 1000), 10))
     build_s = time.perf_counter() - t0
 
+    t1 = time.perf_counter()
     initial = None
+    warm = "none"
     if problem.initial_routes:
         initial = _warm_start(routing, params, problem.initial_routes, vehicles, index_of, feas)
-    t1 = time.perf_counter()
+        warm = "previous_plan" if initial is not None else "previous_plan_rejected"
+    elif config.pyvrp_min_tasks and n_tasks >= config.pyvrp_min_tasks and warmstart.available():
+        t_pv = time.perf_counter()
+        free = [t for t in warmstart.free_tasks(feas) if t in index_of]
+        seeded = warmstart.pyvrp_routes(feas, vehicles, free, penalties, limit_s * config.pyvrp_share)
+        initial = _warm_start(routing, params, seeded, vehicles, index_of, feas)
+        warm = "pyvrp" if initial is not None else "pyvrp_rejected"
+        remaining = max(limit_s - (time.perf_counter() - t_pv), 0.05)
+        params.time_limit.FromMilliseconds(int(remaining * 1000))
     solution = (routing.SolveFromAssignmentWithParameters(initial, params) if initial is not None
                 else routing.SolveWithParameters(params))
     if solution is None and initial is not None:
         solution = routing.SolveWithParameters(params)
     solve_s = time.perf_counter() - t1
-    status = {0: "not_solved", 1: "success", 2: "fail", 3: "timeout", 4: "invalid", 7: "optimal"}.get(
-        routing.status(), str(routing.status()))
+    status = STATUS.get(routing.status(), str(routing.status()))
     if solution is None:
         return Allocation({u.id: [] for u in vehicles}, list(task_ids), math.inf, status, solve_s, build_s)
 
@@ -192,7 +207,7 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         routes[uav.id] = order
         planned.update(order)
     dropped = [t for t in task_ids if t not in planned]
-    return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s)
+    return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm)
 
 
 def _warm_start(routing, params, initial_routes, vehicles, index_of, feas):

@@ -130,7 +130,9 @@ def compute_schedule(
     model = problem.energy_model
     planned = {t for order in routes.values() for t in order}
     preds: dict[str, list[str]] = {}
-    for before, after in precedence_edges(problem.tasks):
+    # Without dependency reasoning (ablation) nobody waits: the validator counts what breaks.
+    edges = [] if feas.config.ignore_capabilities else precedence_edges(problem.tasks)
+    for before, after in edges:
         if before in planned and after in planned:
             preds.setdefault(after, []).append(before)
     end: dict[str, float] = {}

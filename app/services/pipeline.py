@@ -49,6 +49,8 @@ def planner_config(settings: Settings, **overrides: Any) -> PlannerConfig:
         time_limit_s=settings.solver_time_limit_s,
         time_per_task_s=settings.solver_time_per_task_s,
         metaheuristic=settings.solver_metaheuristic,
+        pyvrp_min_tasks=settings.solver_pyvrp_min_tasks,
+        pyvrp_share=settings.solver_pyvrp_share,
         deterministic=settings.solver_deterministic,
         deconfliction=settings.deconfliction,
         altitude_layer_spacing_m=settings.altitude_layer_spacing_m,
