@@ -80,6 +80,12 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p.add_argument("--port", type=int, help="port (default: AGENTICSWARM_PORT, 8000)")
     handlers["serve"] = lambda a: __import__("app.main", fromlist=["main_serve"]).main_serve(a)
 
+    p = sub.add_parser("export", help="plan a scenario and export it: QGroundControl .plan per UAV, or GeoJSON")
+    p.add_argument("scenario", metavar="DIR", help="scenario directory (scenario.json with georef)")
+    p.add_argument("--format", choices=["qgc", "geojson"], required=True)
+    p.add_argument("--out", required=True, help="output directory (<uav>.plan files or <name>.geojson)")
+    handlers["export"] = lambda a: __import__("app.services.exports", fromlist=["main_export"]).main_export(a)
+
     p = sub.add_parser("run", help="plan a scenario, fly it on the emulator with its events, print the report")
     p.add_argument("scenarios", nargs="+", metavar="DIR", help="scenario directory (several with --ablation-table)")
     p.add_argument("--json", action="store_true", help="the report (or every table row) as JSON")

@@ -1,5 +1,27 @@
-"""``/missions/{id}/export``: QGroundControl plans and GeoJSON (filled in by the exports service)."""
+"""``/missions/{id}/export``: a UAV's route as a QGroundControl ``.plan``, the whole plan as GeoJSON."""
 
-from fastapi import APIRouter
+from __future__ import annotations
 
-router = APIRouter(prefix="/missions/{mission_id}/export", tags=["exports"])
+from typing import Annotated
+
+from fastapi import APIRouter, Path
+from fastapi.responses import JSONResponse
+
+from app.routers.deps import MissionId, ServiceDep
+from app.routers.schemas import ERROR_RESPONSES
+
+router = APIRouter(prefix="/missions/{mission_id}/export", tags=["exports"], responses=ERROR_RESPONSES)
+UavId = Annotated[str, Path(max_length=64, description="UAV id of a route in the plan.", examples=["Cam_1"])]
+
+
+@router.get("/qgc/{uav}", summary="One UAV's route as a QGroundControl .plan file",
+            responses={200: {"content": {"application/json": {}}, "description": "QGroundControl plan"}})
+async def export_qgc(mission_id: MissionId, uav: UavId, service: ServiceDep) -> JSONResponse:
+    plan = service.export(mission_id, "qgc", uav=uav)
+    return JSONResponse(plan, headers={"content-disposition": f'attachment; filename="{mission_id}-{uav}.plan"'})
+
+
+@router.get("/geojson", summary="Routes, targets, deferred tasks and no-fly zones as GeoJSON",
+            responses={200: {"content": {"application/geo+json": {}}, "description": "FeatureCollection"}})
+async def export_geojson(mission_id: MissionId, service: ServiceDep) -> JSONResponse:
+    return JSONResponse(service.export(mission_id, "geojson"), media_type="application/geo+json")

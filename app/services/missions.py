@@ -28,6 +28,7 @@ from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import ConflictError, InputError, NotFoundError
 from app.perception.occupancy import semantic_to_grid
+from app.services import exports
 from app.services.broadcast import MissionChannel, Subscriber
 from app.services.execution import MissionContext
 from app.services.mission_inputs import Backends, decode_image, mission_graph, overlay_png
@@ -165,6 +166,13 @@ class MissionService:
         name = record.inputs.get("image")
         background = self.files.read(mission_id, name) if name else None
         return overlay_png(record, background)
+
+    def export(self, mission_id: str, fmt: str, *, uav: str | None = None) -> dict[str, Any]:
+        """The current plan as a QGroundControl plan of ``uav`` (``qgc``) or as GeoJSON (``geojson``)."""
+        record = self.store.get(mission_id)
+        if fmt == "qgc":
+            return exports.qgc_plan(record.planned, record.inputs, uav or "")
+        return exports.geojson(record.planned, record.inputs)
 
     # --- execution -------------------------------------------------------------------------
 
