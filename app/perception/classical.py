@@ -11,6 +11,7 @@ Large images are processed at ``max_side_px`` and masks are scaled back to full 
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -26,10 +27,31 @@ from app.perception.mlp import PixelMLP
 from app.perception.ontology import Planning, normalise_label, planning_of
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
+CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
+#: an instance smaller than this share of its class's smallest training footprint is a fragment
+MIN_AREA_SHARE = 0.25
+#: probability smoothing [m] before the per-pixel decision (spatial regularisation)
+SMOOTH_M = 0.1
+#: thin structures split into straight runs at least this long [m]
+LINEAR_CLASSES = {"wall": 0.8, "fence": 0.8}
 #: multiplier on obstacle-class probabilities: a missed obstacle is an unsafe route, a spurious one a detour
 OBSTACLE_BIAS = 1.3
 #: opening radius [m] that removes speckle before components are taken
 SPECKLE_M = 0.05
+
+
+def split_linear(mask: np.ndarray, length_px: int) -> list[np.ndarray]:
+    """Horizontal and vertical runs of a thin-structure mask (a wall network becomes its segments);
+    what neither opening keeps (short stubs, diagonal pieces) stays as a third part."""
+    if length_px < 3:
+        return [mask]
+    horizontal = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((1, length_px), np.uint8))
+    vertical = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((length_px, 1), np.uint8))
+    vertical[horizontal > 0] = 0 if vertical.sum() > 0 else vertical[horizontal > 0]
+    rest = mask.copy()
+    rest[(horizontal > 0) | (vertical > 0)] = 0
+    rest = cv2.morphologyEx(rest, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    return [horizontal, vertical, rest]
 
 
 class ClassicalSegmenter:
@@ -49,6 +71,8 @@ class ClassicalSegmenter:
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m app.perception.training)")
         self.model = PixelMLP.load(weights)
+        stats = json.loads(CLASS_STATS.read_text()) if CLASS_STATS.is_file() else {}
+        self.min_area_m2 = {c: MIN_AREA_SHARE * v["min_area_m2"] for c, v in stats.items()}
         self.score_threshold = score_threshold
         self.find_threshold = find_threshold
         self.max_side_px = max_side_px
@@ -80,6 +104,9 @@ class ClassicalSegmenter:
             for k, (c, ok) in enumerate(zip(self.model.classes, allowed))
         ], np.float32)
         probs *= gain
+        sigma = SMOOTH_M / meters_per_pixel
+        if sigma >= 0.5:
+            probs = cv2.GaussianBlur(probs, (0, 0), sigma)
         probs /= probs.sum(axis=2, keepdims=True) + 1e-9
         return probs
 
@@ -109,8 +136,6 @@ class ClassicalSegmenter:
         work, mpp, scale = self._working(image_rgb, meters_per_pixel)
         probs = self.probabilities(work, mpp, classes)
         decision = probs.argmax(axis=2)
-        radius = int(round(SPECKLE_M / mpp))
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2) if radius else None
         out: list[Instance] = []
         for k, label in enumerate(self.model.classes):
             if k == 0:
@@ -118,9 +143,21 @@ class ClassicalSegmenter:
             mask = (decision == k).astype(np.uint8)
             if not mask.any():
                 continue
-            if kernel is not None:
+            # opening scaled to the class's size: removes shadow-edge slivers thinner than the class can be
+            radius_m = SPECKLE_M if label in LINEAR_CLASSES else min(max(
+                0.2 * float(np.sqrt(self.min_area_m2.get(label, 0.0) / MIN_AREA_SHARE)), SPECKLE_M), 0.25)
+            radius = int(round(radius_m / mpp))
+            if radius:
+                kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
                 mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
-            out += self._components(mask, probs[..., k], label, scale, image_rgb.shape[:2])
+            if label in LINEAR_CLASSES:
+                parts = split_linear(mask, int(round(LINEAR_CLASSES[label] / mpp)))
+            else:
+                parts = [mask]
+            min_px = self.min_area_m2.get(label, 0.0) / mpp**2
+            for part in parts:
+                found = self._components(part, probs[..., k], label, scale, image_rgb.shape[:2])
+                out += [i for i in found if i.area >= min_px * scale**2]
         return out
 
     # --- Protocol ---------------------------------------------------------

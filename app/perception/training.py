@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 from pathlib import Path
 
 import cv2
@@ -22,6 +23,7 @@ from app.perception.mlp import train_mlp
 from app.perception.ontology import normalise_label
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
+CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
 BACKGROUND = "background"
 TRAIN_SEEDS = range(1000, 1012)
 HELDOUT_SEEDS = range(9000, 9003)
@@ -98,11 +100,29 @@ def build_dataset(seeds, *, per_class: int = 2500, include_committed: bool = Tru
     return np.concatenate(xs), np.concatenate(ys), classes
 
 
+def class_stats() -> dict[str, dict[str, float]]:
+    """Smallest and median footprint [m^2] per class over the built-in layouts' truth."""
+    areas: dict[str, list[float]] = {}
+    for defn in scene_layouts():
+        for item in defn.layout.items:
+            if not item.in_truth:
+                continue
+            pts = np.asarray(item.polygon, np.float64)
+            area = 0.5 * abs(np.dot(pts[:, 0], np.roll(pts[:, 1], 1)) - np.dot(pts[:, 1], np.roll(pts[:, 0], 1)))
+            areas.setdefault(normalise_label(item.label), []).append(float(area))
+    return {k: {"min_area_m2": round(min(v), 4), "median_area_m2": round(float(np.median(v)), 4)}
+            for k, v in sorted(areas.items())}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=WEIGHTS)
     parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
     args = parser.parse_args(argv)
+    CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
+    if args.stats_only:
+        return 0
     x, y, classes = build_dataset(TRAIN_SEEDS)
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
     weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
