@@ -223,7 +223,7 @@ class MissionRun:
                              "telemetry": [telemetry_json(s) for s in self.backend.snapshot().values()]}
         records = sup.record.events
         for record in records[self._published_events:]:
-            self._to_server(self.channel.publish, {"type": "event", **record})
+            self._to_server(self.channel.publish, {"type": "event", "event": record})
         self._published_events = len(records)
         if sup.plan is not None and sup.plan is not self._published_plan:
             self._published_plan = sup.plan

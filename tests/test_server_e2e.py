@@ -1,0 +1,100 @@
+"""The whole flow against a real server: `agenticswarm serve` on a free loopback port, HTTP with httpx,
+the stream over a real WebSocket (websockets), a failure injected with an HTTP POST, the report."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.routers.conftest import yard_body
+
+websockets = pytest.importorskip("websockets")
+pytestmark = [pytest.mark.anyio, pytest.mark.slow]
+
+
+@pytest.fixture
+def anyio_backend() -> str:
+    return "asyncio"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def server(tmp_path: Path):
+    port = free_port()
+    env = {**os.environ, "AGENTICSWARM_DATA_DIR": str(tmp_path / "data"), "AGENTICSWARM_SOLVER_TIME_LIMIT_S": "0.3",
+           "AGENTICSWARM_REPLAN_TIME_LIMIT_S": "0.2", "AGENTICSWARM_LOG_LEVEL": "WARNING"}
+    process = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
+                               env=env, cwd=Path(__file__).resolve().parent.parent, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE)
+    base = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
+                break
+        except httpx.TransportError:
+            time.sleep(0.1)
+        assert process.poll() is None, process.stderr.read().decode()
+    else:
+        process.kill()
+        raise AssertionError("the server did not come up")
+    yield base
+    process.terminate()
+    try:
+        process.wait(10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+
+
+async def test_post_execute_stream_fail_report(server):
+    async with httpx.AsyncClient(base_url=server, timeout=30) as http:
+        mission = (await http.post("/missions", json=yard_body())).json()
+        mid = mission["id"]
+        ws_url = server.replace("http", "ws") + f"/missions/{mid}/stream"
+        async with websockets.connect(ws_url) as ws:
+            first = json.loads(await asyncio.wait_for(ws.recv(), 10))
+            assert first["type"] == "state" and first["status"] == "planned"
+            assert (await http.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 10})
+                    ).status_code == 202
+            failure = await http.post(f"/missions/{mid}/events",
+                                      json={"type": "uav_failure", "uav": "Cam_1", "client_id": "e2e-1"})
+            assert failure.status_code == 200, failure.text
+            assert failure.json()["outcome"]["installed"] is True
+            seen: dict[str, list] = {}
+            while True:
+                message = json.loads(await asyncio.wait_for(ws.recv(), 30))
+                seen.setdefault(message["type"], []).append(message)
+                if message["type"] in ("completed", "aborted"):
+                    break
+            with pytest.raises(websockets.ConnectionClosedOK):
+                await asyncio.wait_for(ws.recv(), 10)
+        assert "completed" in seen, list(seen)
+        assert seen["telemetry"] and {"uav", "position", "battery", "mode"} <= set(seen["telemetry"][0]["uavs"][0])
+        assert any(m["kind"] == "done" for m in seen["task"])
+        assert seen["event"][0]["event"]["type"] == "uav_failure" and seen["plan"]
+        report = (await http.get(f"/missions/{mid}/report")).json()
+        assert report["status"] == "completed" and report["runtime_events"] == 1
+        assert report["tasks_completed"] == report["tasks_total"] and report["affected_tasks_recovered"] >= 1
+
+        async with websockets.connect(ws_url) as late:  # a late subscriber gets the final state, then the end
+            state = json.loads(await asyncio.wait_for(late.recv(), 10))
+            assert state["type"] == "state" and state["status"] == "completed"
+            with pytest.raises(websockets.ConnectionClosedOK):
+                await asyncio.wait_for(late.recv(), 10)
+        with pytest.raises(websockets.InvalidStatus):  # unknown mission: refused before the handshake completes
+            async with websockets.connect(server.replace("http", "ws") + "/missions/nope/stream"):
+                pass
