@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import cv2
+from pydantic import ValidationError
 
 from app.config import get_settings
 from app.domain.scenario import Scenario
@@ -30,7 +31,10 @@ def evaluate_directory(directory: Path, backend: PerceptionBackend) -> tuple[Sce
     image_path = next((directory / n for n in IMAGE_NAMES if (directory / n).is_file()), None)
     if not spec_path.is_file() or not truth_path.is_file() or image_path is None:
         raise InputError("needs scenario.json, image.png and truth.json", where=str(directory))
-    scenario = Scenario.model_validate_json(spec_path.read_text())
+    try:
+        scenario = Scenario.model_validate_json(spec_path.read_text())
+    except ValidationError as exc:
+        raise InputError(f"invalid scenario.json: {exc.errors()[0]['msg']}", where=str(spec_path)) from None
     bgr = cv2.imread(str(image_path), cv2.IMREAD_COLOR)
     if bgr is None:
         raise InputError("not a readable PNG or JPEG image", where=str(image_path))

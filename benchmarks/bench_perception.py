@@ -1,0 +1,85 @@
+"""Perception benchmark: speed and peak memory at 1000x1000, and Table I on held-out renders.
+
+    python benchmarks/bench_perception.py speed [--runs 5]     # median wall time, peak RSS
+    python benchmarks/bench_perception.py heldout [--seeds 9000 9001 9002]
+
+Held-out renders draw every built-in layout under random styles (palette, sun, exposure,
+texture scale, noise, blur, ground resolution 0.7-1.5x) from seeds the classifier never saw
+in training (app.perception.training.HELDOUT_SEEDS); they are scored exactly like the
+committed scenes. Not part of the test run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from app.config import Settings  # noqa: E402
+from app.perception.evaluation import format_table, score_scene, truth_map  # noqa: E402
+from app.perception.factory import build_perception  # noqa: E402
+from app.perception.scene import perceive_scene  # noqa: E402
+from app.perception.training import HELDOUT_SEEDS, render_variant, scene_layouts  # noqa: E402
+
+
+def speed(runs: int) -> None:
+    backend = build_perception(Settings())
+    image = cv2.cvtColor(cv2.imread(str(ROOT / "scenarios" / "small_city" / "image.png")), cv2.COLOR_BGR2RGB)
+    image = cv2.resize(image, (1000, 1000), interpolation=cv2.INTER_AREA)
+    mpp = 0.25 * 1120 / 1000
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        smap = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile="small city")
+        times.append(time.perf_counter() - start)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"1000x1000, {runs} runs: median {statistics.median(times):.2f} s (min {min(times):.2f}, "
+          f"max {max(times):.2f}), {len(smap.objects)} objects, peak RSS {peak_mb:.0f} MB")
+
+
+def heldout(seeds: list[int]) -> None:
+    backend = build_perception(Settings())
+    scores = []
+    for defn in scene_layouts():
+        for seed in seeds:
+            image, truth = render_variant(defn, seed)
+            mpp = truth["meters_per_pixel"]
+            targets = [t["target_class"] for t in defn.tasks or [] if isinstance(t, dict) and t.get("target_class")]
+            pred = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile=defn.scene_profile,
+                                  instruction=defn.instruction, targets=targets)
+            shape = image.shape[:2]
+            ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
+            scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp,
+                                      name=f"{defn.layout.name[:10]}@{seed}"))
+    print(f"Table I: held-out renders ({len(scores)} = {len(scores) // max(len(seeds), 1)} layouts x "
+          f"{len(seeds)} styles), macro-averaged")
+    print(format_table(scores, title="macro"))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="what", required=True)
+    p = sub.add_parser("speed")
+    p.add_argument("--runs", type=int, default=5)
+    p = sub.add_parser("heldout")
+    p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS))
+    args = parser.parse_args()
+    if args.what == "speed":
+        speed(args.runs)
+    else:
+        heldout(args.seeds)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
