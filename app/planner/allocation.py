@@ -20,6 +20,7 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 from app.domain.checks import coupled_pairs, precedence_edges
 from app.planner import warmstart
 from app.planner.feasibility import Feasibility
+from app.planner.insertion import insert_missing
 from app.planner.problem import PlannerConfig
 
 CM = 100.0  # cost/distance units per metre
@@ -175,13 +176,14 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     initial = None
     warm = "none"
     if problem.initial_routes:
-        initial = _warm_start(routing, params, problem.initial_routes, vehicles, index_of, feas)
+        initial = _warm_start(routing, params, problem.initial_routes, vehicles, index_of, feas,
+                              config.max_route_duration_s)
         warm = "previous_plan" if initial is not None else "previous_plan_rejected"
     elif config.pyvrp_min_tasks and n_tasks >= config.pyvrp_min_tasks and warmstart.available():
         t_pv = time.perf_counter()
         free = [t for t in warmstart.free_tasks(feas) if t in index_of]
         seeded = warmstart.pyvrp_routes(feas, vehicles, free, penalties, limit_s * config.pyvrp_share)
-        initial = _warm_start(routing, params, seeded, vehicles, index_of, feas)
+        initial = _warm_start(routing, params, seeded, vehicles, index_of, feas, config.max_route_duration_s)
         warm = "pyvrp" if initial is not None else "pyvrp_rejected"
         remaining = max(limit_s - (time.perf_counter() - t_pv), 0.05)
         params.time_limit.FromMilliseconds(int(remaining * 1000))
@@ -210,24 +212,23 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm)
 
 
-def _warm_start(routing, params, initial_routes, vehicles, index_of, feas):
-    """Previous routes as a first solution, repaired to what is still plannable and eligible."""
-    lists = []
+def _warm_start(routing, params, initial_routes, vehicles, index_of, feas, max_route_duration_s):
+    """Previous routes as a first solution: repaired to what is still plannable and eligible,
+    then completed by cheapest insertion of the plannable tasks they lack."""
+    pairs = coupled_pairs(feas.problem.tasks)
+    kept: dict[str, list[str]] = {}
     for uav in vehicles:
-        kept = [t for t in initial_routes.get(uav.id, []) if t in index_of and feas.feasible(uav.id, t)]
-        lists.append([index_of[t] for t in kept])
+        route = [t for t in initial_routes.get(uav.id, []) if t in index_of and feas.feasible(uav.id, t)]
+        keep = set(route)
+        for a, b in pairs:
+            if (a in keep) != (b in keep):  # a split coupling breaks pickup-delivery
+                keep.discard(a)
+                keep.discard(b)
+        kept[uav.id] = [t for t in route if t in keep]
+    completed = insert_missing(feas, kept, list(index_of), max_route_duration_s)
     routing.CloseModelWithParameters(params)
-    assignment = routing.ReadAssignmentFromRoutes(lists, True)
-    if assignment is None:
-        # Pairs split by the repair break pickup-delivery: keep only complete couplings.
-        pairs = coupled_pairs(feas.problem.tasks)
-        for k, uav in enumerate(vehicles):
-            route = [t for t in initial_routes.get(uav.id, []) if t in index_of and feas.feasible(uav.id, t)]
-            keep = set(route)
-            for a, b in pairs:
-                if (a in keep) != (b in keep):
-                    keep.discard(a)
-                    keep.discard(b)
-            lists[k] = [index_of[t] for t in route if t in keep]
-        assignment = routing.ReadAssignmentFromRoutes(lists, True)
-    return assignment
+    for candidate in (completed, kept):
+        assignment = routing.ReadAssignmentFromRoutes([[index_of[t] for t in candidate[u.id]] for u in vehicles], True)
+        if assignment is not None:
+            return assignment
+    return None

@@ -137,9 +137,16 @@ class ExecutionSupervisor:
                                raw=self.ctx.grids.raw, config=config)
         res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
                                forget_progress=forget, home_energy=home)
-        self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
         self._on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
                             and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
+        homebound = [self.state.uavs[u] for u in self._on_reserve | {u for u, v in self.state.uavs.items() if v.recalled}]
+        if not forget and any(v.carrying for v in homebound):
+            # A UAV flying home on its reserve takes its payload with it: the pickup must be flown again.
+            for view in homebound:
+                self._payload_lost(view, how="returns home with")
+            res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
+                                   forget_progress=forget, home_energy=home)
+        self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
         overrides = {**self.overrides, "metaheuristic": self.settings.replan_metaheuristic,
                      "time_limit_s": self.settings.replan_time_limit_s}
         try:
@@ -279,13 +286,14 @@ class ExecutionSupervisor:
             self._payload_lost(view)
             self.record.notes.append(f"t={message.t:.1f}s {message.uav} dropped out (battery {message.battery:.3f})")
 
-    def _payload_lost(self, uav: UAVExecution) -> None:
-        """A pickup's effect is the payload on board: if its carrier goes down, the pickup is undone."""
+    def _payload_lost(self, uav: UAVExecution, how: str = "lost with") -> None:
+        """A pickup's effect is the payload on board: if its carrier goes down (or heads home with it),
+        the pickup is undone."""
         for pickup in uav.carrying:
             self.state.status[pickup] = TaskStatus.pending
             self.state.done_by.pop(pickup, None)
             self.state.done_at.pop(pickup, None)
-            self.record.notes.append(f"t={self.state.t:.1f}s payload of {pickup} lost with {uav.id}: pickup re-queued")
+            self.record.notes.append(f"t={self.state.t:.1f}s payload of {pickup} {how} {uav.id}: pickup re-queued")
         uav.carrying = []
 
     def _done(self, uav_id: str, task_id: str, t: float) -> None:

@@ -41,7 +41,7 @@ def scene() -> SceneDef:
             "SmallDrone_2": ["camera", "scanner"]}
     fleet = {"reserve": 0.2, "uavs": [
         uav(n, caps[n], homes[n], battery=1.0 if n.startswith("Big") else 0.9,
-            speed=6.0 if n.startswith("Big") else 8.0, energy_per_m=0.0014 if n.startswith("Big") else 0.0017,
+            speed=6.0 if n.startswith("Big") else 8.0, energy_per_m=0.0009 if n.startswith("Big") else 0.0011,
             altitude=15.0, payload_kg=3.0 if n == "BigDrone_1" else 0.0)
         for n in names]}
     tasks = [

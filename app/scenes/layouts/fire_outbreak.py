@@ -51,7 +51,7 @@ def scene() -> SceneDef:
             "BigDrone_3": ["camera", "payload"]}
     fleet = {"reserve": 0.2, "uavs": [
         uav(n, caps.get(n, ["camera", "payload"]), homes[n], battery=1.0 if n.startswith("Big") else 0.9,
-            speed=6.0 if n.startswith("Big") else 8.0, energy_per_m=0.0016 if n.startswith("Big") else 0.0019,
+            speed=6.0 if n.startswith("Big") else 8.0, energy_per_m=0.0012 if n.startswith("Big") else 0.0014,
             altitude=20.0, payload_kg=5.0 if n.startswith("Big") else 1.5)
         for n in names]}
     tasks = [

@@ -1,0 +1,89 @@
+"""Cheapest feasible insertion, to complete a warm start before local search.
+
+A residual warm start holds the previous routes; work orphaned by a failed or recalled
+UAV is not in them, and greedy descent under a short limit often leaves it out. Inserting
+it first (each task, or coupled pair as one block, where it adds least distance while the
+route keeps its energy reserve and duration limit) hands the solver a complete solution
+to improve. Precedence timing is left to the solver's own check of the result.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.domain.checks import coupled_pairs, precedence_edges
+from app.planner.feasibility import Feasibility
+
+
+def insert_missing(
+    feas: Feasibility, routes: dict[str, list[str]], candidates: list[str], max_route_duration_s: float
+) -> dict[str, list[str]]:
+    """``routes`` with as many ``candidates`` inserted as fit; the input is not modified."""
+    problem = feas.problem
+    model = problem.energy_model
+    routes = {u: list(order) for u, order in routes.items()}
+    planned = {t for order in routes.values() for t in order}
+    vehicles = [problem.fleet.get(u) for u in routes]
+    task_ids = [t.id for t in problem.tasks]
+    keys = [("task", t) for t in task_ids] + [("start", u.id) for u in vehicles] + [("home", u.id) for u in vehicles]
+    pos = {k: i for i, k in enumerate(keys)}
+    dist = feas.distance_matrix(keys)
+    first_of = {b: a for a, b in coupled_pairs(problem.tasks)}
+    second_of = {a: b for a, b in coupled_pairs(problem.tasks)}
+    preds: dict[str, set[str]] = {}
+    for before, after in precedence_edges(problem.tasks):
+        preds.setdefault(after, set()).add(before)
+
+    def route_nodes(uav_id: str) -> list[int]:
+        return [pos[("start", uav_id)], *(pos[("task", t)] for t in routes[uav_id]), pos[("home", uav_id)]]
+
+    def route_cost(uav_id: str, nodes: list[int]) -> tuple[float, float, float]:
+        uav = problem.fleet.get(uav_id)
+        length = float(sum(dist[a, b] for a, b in zip(nodes, nodes[1:])))
+        tasks = [problem.task(t) for t in routes[uav_id]]
+        energy = model.travel_energy(uav, length) + sum(model.task_energy(uav, t) for t in tasks)
+        duration = model.travel_time(uav, length) + sum(t.service_time_s for t in tasks)
+        return length, energy, duration
+
+    order = sorted(
+        (t for t in candidates if t not in planned and t not in first_of),
+        key=lambda t: (not problem.task(t).required, -problem.task(t).priority, t),
+    )
+    for task_id in order:
+        block = [task_id] + ([second_of[task_id]] if task_id in second_of else [])
+        if any(b in planned for b in block):
+            continue
+        if any(p not in planned and p not in problem.completed and p not in block for b in block for p in preds.get(b, ())):
+            continue
+        block_tasks = [problem.task(b) for b in block]
+        block_nodes = [pos[("task", b)] for b in block]
+        inner = float(sum(dist[a, b] for a, b in zip(block_nodes, block_nodes[1:])))
+        best: tuple[float, str, int] | None = None
+        for uav in vehicles:
+            if not all(feas.feasible(uav.id, b) for b in block):
+                continue
+            nodes = route_nodes(uav.id)
+            length, energy, duration = route_cost(uav.id, nodes)
+            budget = uav.battery - problem.fleet.reserve_of(uav)
+            service_e = sum(model.task_energy(uav, t) for t in block_tasks)
+            service_t = sum(t.service_time_s for t in block_tasks)
+            legs = np.array([dist[a, b] for a, b in zip(nodes, nodes[1:])])
+            into = np.array([dist[a, block_nodes[0]] for a in nodes[:-1]])
+            out = np.array([dist[block_nodes[-1], b] for b in nodes[1:]])
+            delta = into + inner + out - legs
+            for k in np.argsort(delta, kind="stable"):
+                extra = float(delta[k])
+                if not np.isfinite(extra):
+                    break
+                if energy + model.travel_energy(uav, extra) + service_e > budget + 1e-12:
+                    break  # sorted by added length: later positions cost more energy
+                if duration + model.travel_time(uav, extra) + service_t > max_route_duration_s:
+                    break
+                if best is None or extra < best[0]:
+                    best = (extra, uav.id, int(k))
+                break
+        if best is not None:
+            _, uav_id, k = best
+            routes[uav_id][k:k] = block
+            planned.update(block)
+    return routes
