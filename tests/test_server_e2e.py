@@ -5,17 +5,12 @@ from __future__ import annotations
 
 import asyncio
 import json
-import os
-import socket
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import httpx
 import pytest
 
-from tests.routers.conftest import yard_body
+from tests.routers.conftest import running_server, yard_body
 
 websockets = pytest.importorskip("websockets")
 pytestmark = [pytest.mark.anyio, pytest.mark.slow]
@@ -26,38 +21,10 @@ def anyio_backend() -> str:
     return "asyncio"
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def server(tmp_path: Path):
-    port = free_port()
-    env = {**os.environ, "AGENTICSWARM_DATA_DIR": str(tmp_path / "data"), "AGENTICSWARM_SOLVER_TIME_LIMIT_S": "0.3",
-           "AGENTICSWARM_REPLAN_TIME_LIMIT_S": "0.2", "AGENTICSWARM_LOG_LEVEL": "WARNING"}
-    process = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
-                               env=env, cwd=Path(__file__).resolve().parent.parent, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE)
-    base = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
-                break
-        except httpx.TransportError:
-            time.sleep(0.1)
-        assert process.poll() is None, process.stderr.read().decode()
-    else:
-        process.kill()
-        raise AssertionError("the server did not come up")
-    yield base
-    process.terminate()
-    try:
-        process.wait(10)
-    except subprocess.TimeoutExpired:
-        process.kill()
+    with running_server(tmp_path / "data") as base:
+        yield base
 
 
 async def test_post_execute_stream_fail_report(server):

@@ -21,9 +21,9 @@ async def wait_status(api, mission_id: str, *statuses: str, timeout_s: float = 3
 async def test_execute_event_report(api, planned):
     mid = planned["id"]
     assert (await api.post(f"/missions/{mid}/events", json={"type": "uav_failure", "uav": "Cam_1"})).status_code == 409
-    response = await api.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 5})
+    response = await api.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 20})
     assert response.status_code == 202 and response.json()["status"] == "executing"
-    again = await api.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 5})
+    again = await api.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 20})
     assert again.status_code == 409 and "executing" in again.json()["detail"]
 
     bad = [({"type": "uav_failure", "uav": "Ghost"}, 404), ({"type": "teleport", "uav": "Cam_1"}, 422),

@@ -1,0 +1,47 @@
+"""Fuzzing the OpenAPI schema (schemathesis strategies driven by hypothesis): whatever the schema admits
+is never a 500. Bounded: 15 examples per operation (~200 requests), against a real server so
+lifespan and middleware are the production ones.
+
+(schemathesis' own pytest plugin is not used: ``from_fixture`` breaks on pytest 9.)
+"""
+
+from __future__ import annotations
+
+import pytest
+
+schemathesis = pytest.importorskip("schemathesis")
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+
+import httpx  # noqa: E402
+
+from tests.routers.conftest import running_server, yard_body  # noqa: E402
+
+pytestmark = pytest.mark.slow
+EXAMPLES_PER_OPERATION = 15
+
+
+def test_no_operation_answers_500(tmp_path):
+    failures: list[str] = []
+    calls = 0
+    with running_server(tmp_path / "data") as base:
+        # Half the cases that name a mission get a real one, so execution and events are fuzzed past the 404.
+        real_id = httpx.post(f"{base}/missions", json=yard_body(), timeout=30).json()["id"]
+        schema = schemathesis.openapi.from_url(f"{base}/openapi.json")
+        operations = [result.ok() for result in schema.get_all_operations()]
+        assert len(operations) >= 10
+        for operation in operations:
+
+            @given(case=operation.as_strategy())
+            @settings(max_examples=EXAMPLES_PER_OPERATION, deadline=None, derandomize=True, database=None,
+                      suppress_health_check=list(HealthCheck))
+            def fuzz(case) -> None:
+                nonlocal calls
+                calls += 1
+                if case.path_parameters and "mission_id" in case.path_parameters and calls % 2:
+                    case.path_parameters["mission_id"] = real_id
+                response = case.call(base_url=base, timeout=30)
+                if response.status_code >= 500:
+                    failures.append(f"{case.method} {case.formatted_path}: {response.status_code} {response.text[:300]}")
+
+            fuzz()
+    assert calls >= 100 and not failures, "\n".join(failures[:10])
