@@ -18,5 +18,7 @@ RUN pip install .
 USER swarm
 VOLUME ["/data"]
 EXPOSE 8000
-# The HTTP service (`agenticswarm serve`, GET /healthz) is issue 7; until it lands the image plans the demo.
-CMD ["agenticswarm", "demo", "warehouse"]
+# The health check uses the Python already in the image (slim has no curl).
+HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
+    CMD ["python", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:' + os.environ.get('AGENTICSWARM_PORT', '8000') + '/healthz', timeout=4)"]
+CMD ["agenticswarm", "serve"]
