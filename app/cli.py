@@ -26,7 +26,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         plan = mission.plan
         print(
             f"planned {sum(len(r.tasks) for r in plan.routes)} of {len(mission.tasks)} tasks on "
-            f"{len(plan.routes)} UAVs, {len(plan.deferred)} deferred, makespan {plan.makespan_s:.1f} s "
+            f"{sum(1 for r in plan.routes if r.tasks)} UAVs, {len(plan.deferred)} deferred, makespan {plan.makespan_s:.1f} s "
             f"-> {Path(args.out) / 'plan.json'}"
         )
     else:

@@ -101,6 +101,11 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
     t1 = time.perf_counter()
     expanded = expand_routes(feas, routes, start_s=problem.mission_time_s)
     warnings: list[str] = []
+    for uav in problem.fleet.uavs:
+        if uav.operational and uav.id not in routes:
+            where = "start" if feas.start[uav.id] is None else "home"
+            warnings.append(f"{uav.id}: its {where} is inside an obstacle with no free space within "
+                            f"{config.start_snap_m:g} m; it gets no route and should hold or be moved by hand")
     if config.deconfliction != "none":
         expanded, warnings = deconflict(expanded, problem.fleet, config)
     timings["expansion_s"] = time.perf_counter() - t1

@@ -21,6 +21,7 @@ from app.domain.plan import Plan
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import InputError, PlanningError
+from app.mission.graph import build_mission_graph
 from app.mission.grounding import ground_mission
 from app.perception.occupancy import semantic_to_grid
 from app.planner.grid import OccupancyGrid
@@ -92,6 +93,8 @@ class PlannedMission:
     meters_per_pixel: float
     timings: dict[str, float] = field(default_factory=dict)
     missing: list[tuple[str, str]] = field(default_factory=list)
+    graph: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -106,7 +109,8 @@ class PlannedMission:
                 "shape": list(self.grids.fine.shape),
                 "planning_resolution_m": self.grids.planning.resolution_m,
             },
-            "grounding": {"missing": [{"task": t, "entity": e} for t, e in self.missing]},
+            "graph": self.graph,
+            "grounding": {"missing": [{"task": t, "entity": e} for t, e in self.missing], "notes": self.notes},
             "validation": {"violations": [str(v) for v in self.violations]},
             "timings": {k: round(v, 4) for k, v in self.timings.items()},
         }
@@ -144,31 +148,109 @@ def plan_tasks(
 
 
 def plan_scenario(directory: str | Path, *, settings: Settings | None = None) -> PlannedMission:
-    """Plan a scenario directory from its semantic.json and structured tasks."""
+    """Plan a scenario directory: its semantic.json (or perception of image.png), its structured
+    tasks (or the interpretation of its instruction)."""
     settings = settings or get_settings()
     t0 = time.perf_counter()
     loaded = load_scenario(directory)
-    semantic_map = scene_semantic_map(loaded)
-    spec = scene_mission(loaded)
-    return plan_semantic(
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    semantic_map = scene_semantic_map(loaded, settings)
+    timings["perception_s"] = time.perf_counter() - t
+    t = time.perf_counter()
+    spec = scene_mission(loaded, settings, semantic_map)
+    timings["interpretation_s"] = time.perf_counter() - t
+    mission = plan_semantic(
         name=loaded.scenario.name, semantic_map=semantic_map, spec=spec, fleet=loaded.scenario.fleet,
         shape=loaded.grid_shape, meters_per_pixel=loaded.scenario.meters_per_pixel, settings=settings,
-        started=t0,
+        started=t0, find_entity=targeted_finder(loaded, settings),
+    )
+    mission.timings.update(timings)
+    mission.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
+    return mission
+
+
+_BACKENDS: dict[tuple, Any] = {}
+
+
+def perception_backend(settings: Settings):
+    """The configured perception backend, built once per backend configuration (models load lazily)."""
+    from app.perception.factory import build_perception
+
+    key = tuple(sorted((k, str(v)) for k, v in settings.model_dump().items() if k.startswith("perception_")))
+    if key not in _BACKENDS:
+        _BACKENDS[key] = build_perception(settings)
+    return _BACKENDS[key]
+
+
+def perceive_image(
+    image_rgb: np.ndarray,
+    *,
+    meters_per_pixel: float,
+    settings: Settings,
+    scene_profile: str | None = None,
+    instruction: str | None = None,
+    targets: list[str] | None = None,
+) -> SemanticMap:
+    """Perception of one observation: open inventory, generic pass, audit, targeted grounding."""
+    from app.perception.scene import perceive_scene
+
+    return perceive_scene(perception_backend(settings), image_rgb, meters_per_pixel=meters_per_pixel,
+                          scene_profile=scene_profile, instruction=instruction, targets=targets or [])
+
+
+def interpret_instruction(
+    text: str, *, settings: Settings, semantic_map: SemanticMap | None = None, existing_ids: list[str] | None = None
+) -> MissionSpec:
+    """The mission spec of an instruction, with the scene's labels as context."""
+    from app.mission.interpreter import interpret
+
+    classes = sorted({o.label for o in semantic_map.objects}) if semantic_map is not None else None
+    return interpret(text, settings=settings, scene_classes=classes, existing_ids=existing_ids or [])
+
+
+def scene_semantic_map(loaded: LoadedScenario, settings: Settings | None = None) -> SemanticMap:
+    """semantic.json when the scenario has one, else perception of its image."""
+    if loaded.semantic_map is not None:
+        return loaded.semantic_map
+    if loaded.image_path is None:
+        raise InputError("needs semantic.json or an image.png to perceive", where=str(loaded.directory))
+    scenario = loaded.scenario
+    return perceive_image(
+        loaded.load_image(), meters_per_pixel=scenario.meters_per_pixel, settings=settings or get_settings(),
+        scene_profile=scenario.scene_profile, instruction=scenario.instruction,
+        targets=[t.target_class for t in scenario.tasks or [] if t.target_class],
     )
 
 
-def scene_semantic_map(loaded: LoadedScenario) -> SemanticMap:
-    if loaded.semantic_map is None:
-        raise InputError("no semantic.json (perception from image.png alone is not wired in yet)",
-                         where=str(loaded.directory))
-    return loaded.semantic_map
-
-
-def scene_mission(loaded: LoadedScenario) -> MissionSpec:
+def scene_mission(
+    loaded: LoadedScenario, settings: Settings | None = None, semantic_map: SemanticMap | None = None
+) -> MissionSpec:
+    """The structured tasks of scenario.json when present, else the interpretation of its instruction."""
     scenario = loaded.scenario
-    if scenario.tasks is None:
-        raise InputError("scenario.json has no structured 'tasks'", where=str(loaded.directory / "scenario.json"))
-    return MissionSpec(tasks=scenario.tasks, avoid=scenario.avoid, return_home=scenario.return_home)
+    if scenario.tasks is not None:
+        return MissionSpec(tasks=scenario.tasks, avoid=scenario.avoid, return_home=scenario.return_home)
+    if not scenario.instruction:
+        raise InputError("scenario.json needs structured 'tasks' or an 'instruction'",
+                         where=str(loaded.directory / "scenario.json"))
+    spec = interpret_instruction(scenario.instruction, settings=settings or get_settings(), semantic_map=semantic_map)
+    avoid = list(dict.fromkeys([*spec.avoid, *scenario.avoid]))
+    return spec.model_copy(update={"avoid": avoid})
+
+
+def targeted_finder(loaded: LoadedScenario, settings: Settings):
+    """Targeted grounding on the scenario's image for entities the semantic map lacks (None without an image)."""
+    if loaded.image_path is None:
+        return None
+    image: list[np.ndarray] = []
+    mpp = loaded.scenario.meters_per_pixel
+
+    def find(label: str):
+        if not image:
+            image.append(loaded.load_image())
+        return perception_backend(settings).find(image[0], label, meters_per_pixel=mpp)
+
+    return find
 
 
 def plan_semantic(
@@ -181,6 +263,7 @@ def plan_semantic(
     meters_per_pixel: float,
     settings: Settings,
     started: float | None = None,
+    find_entity: Any = None,
 ) -> PlannedMission:
     """Phi, grounding, planning and validation for a ready semantic map."""
     t0 = started if started is not None else time.perf_counter()
@@ -189,7 +272,8 @@ def plan_semantic(
     grids = build_grids(raw, settings)
     timings = {"occupancy_s": time.perf_counter() - t_grid}
     t_ground = time.perf_counter()
-    grounded = ground_mission(spec, semantic_map, fleet=fleet, shape=shape, meters_per_pixel=meters_per_pixel)
+    grounded = ground_mission(spec, semantic_map, fleet=fleet, shape=shape, meters_per_pixel=meters_per_pixel,
+                              find_entity=find_entity, near_m=settings.grounding_near_m)
     timings["grounding_s"] = time.perf_counter() - t_ground
     outcome, violations = plan_tasks(name=name, fleet=fleet, tasks=grounded.tasks, grids=grids, settings=settings)
     if violations:
@@ -198,10 +282,15 @@ def plan_semantic(
     timings.update(outcome.timings)
     timings["total_s"] = time.perf_counter() - t0
     outcome.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
+    if grounded.discovered:
+        semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *grounded.discovered]})
+    feas = outcome.feasibility
+    graph = build_mission_graph(grounded.tasks, fleet, semantic_map=semantic_map,
+                                feasibility=dict(feas.pair_reason))
     return PlannedMission(
         name=name, semantic_map=semantic_map, mission=spec, tasks=grounded.tasks, fleet=fleet, grids=grids,
         plan=outcome.plan, outcome=outcome, violations=violations, meters_per_pixel=meters_per_pixel,
-        timings=timings, missing=grounded.missing,
+        timings=timings, missing=grounded.missing, graph=graph.to_json(), notes=grounded.notes,
     )
 
 

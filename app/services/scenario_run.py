@@ -34,8 +34,8 @@ async def execute_scenario(
         raise InputError(f"unknown ablation {ablation!r} (choose from {sorted(ABLATION_OVERRIDES)})")
     loaded = load_scenario(directory)
     scenario = loaded.scenario
-    semantic_map = scene_semantic_map(loaded)
-    spec = scene_mission(loaded)
+    semantic_map = scene_semantic_map(loaded, settings)
+    spec = scene_mission(loaded, settings, semantic_map)
     raw = semantic_to_grid(semantic_map, shape=loaded.grid_shape, meters_per_pixel=scenario.meters_per_pixel,
                            avoid=spec.avoid)
     grids = build_grids(raw, settings)

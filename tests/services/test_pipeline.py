@@ -1,0 +1,56 @@
+"""The scenario front end: semantic.json or perception, structured tasks or the instruction."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from app.errors import InputError
+from app.services.pipeline import plan_scenario
+from tests.factories import settings
+
+SCENES = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _copy(name: str, tmp_path: Path, *, keep_semantic: bool, keep_tasks: bool) -> Path:
+    out = tmp_path / name
+    out.mkdir()
+    shutil.copy(SCENES / name / "image.png", out / "image.png")
+    if keep_semantic:
+        shutil.copy(SCENES / name / "semantic.json", out / "semantic.json")
+    scenario = json.loads((SCENES / name / "scenario.json").read_text())
+    if not keep_tasks:
+        scenario.pop("tasks", None)
+    (out / "scenario.json").write_text(json.dumps(scenario))
+    return out
+
+
+def test_instruction_alone_grounds_like_the_structured_tasks(tmp_path):
+    structured = plan_scenario(SCENES / "warehouse", settings=settings())
+    worded = plan_scenario(_copy("warehouse", tmp_path, keep_semantic=True, keep_tasks=False), settings=settings())
+    key = lambda m: sorted((t.kind, t.target.object_id, tuple(t.capabilities)) for t in m.tasks)  # noqa: E731
+    assert key(worded) == key(structured)
+    assert worded.violations == []
+    graph = worded.to_json()["graph"]
+    assert {"nodes", "edges"} <= graph.keys() and graph["nodes"]
+
+
+def test_image_and_words_alone_run_perception_interpretation_and_plan_safely(tmp_path):
+    mission = plan_scenario(_copy("indoor_arena", tmp_path, keep_semantic=False, keep_tasks=False), settings=settings())
+    assert mission.semantic_map.objects
+    assert all(o.source != "truth" for o in mission.semantic_map.objects)
+    assert "perception_s" in mission.plan.timings
+    assert mission.violations == []
+    planned = {t for r in mission.plan.routes for t in r.tasks}
+    deferred = {d.task for d in mission.plan.deferred}
+    assert planned | deferred == {t.id for t in mission.tasks}
+
+
+def test_scenario_without_tasks_or_instruction_is_an_input_error(tmp_path):
+    scene = _copy("warehouse", tmp_path, keep_semantic=True, keep_tasks=False)
+    data = json.loads((scene / "scenario.json").read_text())
+    data.pop("instruction")
+    (scene / "scenario.json").write_text(json.dumps(data))
+    with pytest.raises(InputError, match="needs structured 'tasks' or an 'instruction'"):
+        plan_scenario(scene, settings=settings())
