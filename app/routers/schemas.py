@@ -97,6 +97,7 @@ class MissionRead(MissionSummaryRead):
     georef: GeoReference | None = None
     instruction: str | None = None
     semantic_map: SemanticMap
+    fleet: Fleet
     mission: MissionSpec
     tasks: list[Task]
     graph: MissionGraph
@@ -120,7 +121,7 @@ class MissionRead(MissionSummaryRead):
         return cls(
             **MissionSummaryRead.of(record).model_dump(), meters_per_pixel=inputs["meters_per_pixel"],
             image_size=(cols, rows), georef=inputs.get("georef"), instruction=inputs.get("instruction"),
-            semantic_map=planned["semantic_map"], mission=planned["mission"], tasks=planned["tasks"],
+            semantic_map=planned["semantic_map"], fleet=planned["fleet"], mission=planned["mission"], tasks=planned["tasks"],
             graph=planned["graph"], plan=planned["plan"], occupancy=planned["occupancy"],
             grounding=planned["grounding"], validation=planned["validation"], timings=planned["timings"],
             execution=execution,

@@ -106,6 +106,7 @@ class MissionRun:
         self._state_cache: dict[str, Any] = {"t": 0.0, "state": state_to_json(self.supervisor.state), "telemetry": []}
         self._task: asyncio.Task | None = None
         self._run_done = False
+        self.wall_s: float | None = None  # wall time of the whole run [s], once it is over
         self.finished = threading.Event()
         self.thread = threading.Thread(target=self._thread_main, name=f"mission-{mission_id}", daemon=True)
         backend.subscribe(self._on_fleet_message)
@@ -182,6 +183,7 @@ class MissionRun:
         ticker = asyncio.create_task(self._progress_ticker())
         report: dict[str, Any] | None = None
         error: str | None = None
+        started = time.perf_counter()
         try:
             result = await self.supervisor.run(self.plan, fleet=self.context.fleet, tasks=list(self.context.tasks),
                                                events=self._events)
@@ -194,6 +196,7 @@ class MissionRun:
             log.exception("mission run crashed", extra={"mission_id": self.mission_id})
             error = f"execution failed: {type(exc).__name__}: {exc}"
         finally:
+            self.wall_s = time.perf_counter() - started
             self._run_done = True
             ticker.cancel()
             self._progress()

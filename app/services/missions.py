@@ -239,9 +239,11 @@ class MissionService:
     def _finished(self, mission_id: str, report: dict | None, error: str | None) -> None:
         status = MissionStatus.completed if error is None else MissionStatus.aborted
         detail = "every UAV is down" if error is None else error
+        run = self.runs.get(mission_id)
         try:
-            if report is not None:
-                self.store.save_execution(mission_id, report=report)
+            execution = dict(self.store.get(mission_id).execution or {})
+            execution.update(finished_at=time.time(), run_wall_s=round(run.wall_s, 4) if run and run.wall_s else None)
+            self.store.save_execution(mission_id, execution, report)
             self.store.set_status(mission_id, status, detail=detail, expected=frozenset({MissionStatus.executing}))
         except ConflictError:
             pass  # already aborted or interrupted
