@@ -37,7 +37,7 @@ class PayloadTooLarge(InputError):
 
 # --- logging ---------------------------------------------------------------------------------
 
-_STANDARD = set(logging.makeLogRecord({}).__dict__) | {"message", "asctime"}
+_STANDARD = set(logging.makeLogRecord({}).__dict__) | {"message", "asctime", "color_message"}
 
 
 class JsonFormatter(logging.Formatter):
@@ -99,6 +99,31 @@ def _too_large_text(limit: int) -> str:
 
 def _too_large(limit: int) -> JSONResponse:
     return JSONResponse({"detail": _too_large_text(limit), "where": "body", "error": "PayloadTooLarge"}, 413)
+
+
+class AccessLog:
+    """One structured log line per HTTP request: method, path, status, duration."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        t0, status = time.perf_counter(), 500
+
+        async def tap(message: Message) -> None:
+            nonlocal status
+            if message["type"] == "http.response.start":
+                status = message["status"]
+            await send(message)
+
+        try:
+            await self.app(scope, receive, tap)
+        finally:
+            log.info("request", extra={"method": scope["method"], "path": scope["path"], "status": status,
+                                       "duration_ms": round(1000 * (time.perf_counter() - t0), 1)})
 
 
 # --- errors ----------------------------------------------------------------------------------
@@ -172,6 +197,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"],
                            allow_headers=["*"])
     app.add_middleware(BodyLimit, limit=settings.max_upload_bytes)
+    app.add_middleware(AccessLog)
     for module in (health, missions, execution, stream, exports):
         app.include_router(module.router)
 
@@ -196,8 +222,15 @@ def serve(host: str | None = None, port: int | None = None) -> int:
     import uvicorn
 
     settings = get_settings()
+    # uvicorn's own lines go through the same JSON formatter; requests are logged by AccessLog.
+    log_config = {"version": 1, "disable_existing_loggers": False,
+                  "formatters": {"json": {"()": JsonFormatter} if settings.log_json else {"format": "%(message)s"}},
+                  "handlers": {"default": {"class": "logging.StreamHandler", "formatter": "json",
+                                           "stream": "ext://sys.stderr"}},
+                  "loggers": {"uvicorn": {"handlers": ["default"], "level": settings.log_level.upper()},
+                              "uvicorn.error": {"level": settings.log_level.upper()}}}
     uvicorn.run(create_app(settings), host=host or settings.host, port=port or settings.port,
-                log_level=settings.log_level.lower(), access_log=False)
+                log_level=settings.log_level.lower(), access_log=False, log_config=log_config)
     return 0
 
 
@@ -206,4 +239,4 @@ def main_serve(args: Any) -> int:
     return serve(args.host, args.port)
 
 
-__all__ = ["create_app", "serve", "main_serve", "time"]
+__all__ = ["create_app", "serve", "main_serve"]

@@ -13,7 +13,7 @@ import numpy as np
 from app.config import Settings
 from app.domain.mission import MissionSpec
 from app.domain.semantic import SemanticMap
-from app.errors import InputError
+from app.errors import AgenticSwarmError, InputError, PerceptionError
 from app.services.pipeline import PlannedMission
 from app.storage.repository import MissionRecord
 
@@ -41,8 +41,16 @@ class Backends:
         from app.perception.scene import perceive_scene
 
         targets = [t.target_class for t in (spec.tasks if spec else []) if t.target_class]
-        return perceive_scene(self.perception, image, meters_per_pixel=meters_per_pixel,
-                              scene_profile=scene_profile, instruction=instruction, targets=targets)
+        try:
+            return perceive_scene(self.perception, image, meters_per_pixel=meters_per_pixel,
+                                  scene_profile=scene_profile, instruction=instruction, targets=targets)
+        except AgenticSwarmError:
+            raise
+        except Exception as exc:  # a backend defect must not look like a bad request, nor be an opaque 500
+            log.exception("perception backend failed")
+            raise PerceptionError(f"the perception backend ({getattr(self.perception, 'name', '?')}) failed on this "
+                                  f"image ({type(exc).__name__}; logged): send a ready 'semantic_map' instead",
+                                  where="image") from None
 
     def interpret(self, instruction: str, *, semantic_map: SemanticMap, avoid: list[str],
                   return_home: bool) -> MissionSpec:

@@ -92,8 +92,11 @@ class MissionService:
         return record
 
     def _plan(self, mission_id: str, new: NewMission) -> tuple[MissionRecord, str, bytes]:
-        image, image_name = decode_image(new.image, max_pixels=self.settings.max_image_pixels)
         semantic_map = new.semantic_map
+        if new.image is None and semantic_map is None:
+            raise InputError("no scene: send an 'image' (multipart file or image_base64) or a ready 'semantic_map'",
+                             where="image")
+        image, image_name = decode_image(new.image, max_pixels=self.settings.max_image_pixels)
         if image is not None:
             shape = (int(image.shape[0]), int(image.shape[1]))
         elif new.image_size is not None:

@@ -75,3 +75,18 @@ async def test_report_before_execution_and_bad_execution_body(api, planned):
     if mavsdk.status_code == 502:
         assert "emulator" in mavsdk.json()["detail"]
         assert (await api.get(f"/missions/{mid}")).json()["status"] == "planned"
+
+
+async def test_many_missions_at_once(api):
+    """Property: concurrent POSTs all plan (off the event loop) and several missions fly side by side."""
+    from tests.routers.conftest import yard_body
+
+    responses = await asyncio.gather(*(api.post("/missions", json=yard_body(name=f"m{i}")) for i in range(4)))
+    assert [r.status_code for r in responses] == [201] * 4
+    ids = [r.json()["id"] for r in responses]
+    health = asyncio.create_task(api.get("/healthz"))  # the loop stays responsive while they fly
+    started = await asyncio.gather(*(api.post(f"/missions/{i}/execution", json={"speedup": 0}) for i in ids[:3]))
+    assert [r.status_code for r in started] == [202] * 3 and (await health).status_code == 200
+    for mission_id in ids[:3]:
+        assert (await wait_status(api, mission_id, "completed"))["status"] == "completed"
+    assert (await api.get(f"/missions/{ids[3]}")).json()["status"] == "planned"
