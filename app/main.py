@@ -175,6 +175,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                                  backends=build_backends(settings))
         interrupted = service.recover_after_restart()
         app.state.missions, app.state.settings = service, settings
+        if settings.resume_interrupted:
+            interrupted = await service.resume_interrupted()
         log.info("service started", extra={"data_dir": str(settings.data_dir), "interrupted": interrupted})
         try:
             yield

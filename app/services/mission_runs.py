@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 from app.config import Settings
 from app.domain.events import Event
 from app.domain.execution import ExecutionState, FleetMessage, TaskEvent, Telemetry
+from app.domain.fleet import Fleet
 from app.domain.plan import Plan
 from app.errors import AgenticSwarmError, ConflictError, FleetError
 from app.fleet.emulator import MissionEmulator
@@ -57,17 +58,17 @@ def task_event_json(event: TaskEvent) -> dict[str, Any]:
             "battery": None if event.battery is None else round(event.battery, 4)}
 
 
-def build_backend(name: str, context: MissionContext, *, settings: Settings, speedup: float, start_s: float = 0.0):
-    """The fleet backend ``name`` names; only the emulator is embedded."""
+def build_backend(name: str, fleet: Fleet, *, settings: Settings, speedup: float, start_s: float = 0.0):
+    """The fleet backend ``name`` names, its vehicles as ``fleet`` says; only the emulator is embedded."""
     if name == "emulator":
-        return MissionEmulator(context.fleet, step_s=settings.emulator_step_s,
+        return MissionEmulator(fleet, step_s=settings.emulator_step_s,
                                telemetry_period_s=settings.telemetry_period_s, speedup=speedup, start_s=start_s)
     try:
         from app.fleet.mavsdk_backend import build_mavsdk_backend  # type: ignore[import-not-found]
     except ImportError:
         raise FleetError("the mavsdk backend is not installed in this service; use \"backend\": \"emulator\"",
                          where="execution.backend") from None
-    return build_mavsdk_backend(context, settings=settings)  # pragma: no cover - needs SITL
+    return build_mavsdk_backend(fleet, settings=settings)  # pragma: no cover - needs SITL
 
 
 class MissionRun:
@@ -85,6 +86,7 @@ class MissionRun:
         on_progress: Callable[[dict[str, Any], dict[str, Any], Plan | None], None],
         on_finish: Callable[[dict[str, Any] | None, str | None], None],
         events: list[Event] | None = None,
+        resumed: Any = None,
     ) -> None:
         self.mission_id = mission_id
         self.context = context
@@ -92,6 +94,11 @@ class MissionRun:
         self.backend = backend
         self.channel = channel
         self.supervisor = ExecutionSupervisor(context, backend, settings=settings)
+        self._run_fleet, self._run_tasks = context.fleet, list(context.tasks)
+        if resumed is not None:  # a :class:`app.services.mission_resume.Resumption`: continue from S_t
+            self.supervisor.state = resumed.state
+            self.supervisor.record.notes.append(f"resumed after a restart at mission time {resumed.state.t:.1f} s")
+            self._run_fleet, self._run_tasks = resumed.fleet, list(resumed.tasks)
         self._events = list(events or [])
         self._on_progress = on_progress
         self._on_finish = on_finish
@@ -185,7 +192,7 @@ class MissionRun:
         error: str | None = None
         started = time.perf_counter()
         try:
-            result = await self.supervisor.run(self.plan, fleet=self.context.fleet, tasks=list(self.context.tasks),
+            result = await self.supervisor.run(self.plan, fleet=self._run_fleet, tasks=self._run_tasks,
                                                events=self._events)
             report = result.model_dump(mode="json")
         except asyncio.CancelledError:
@@ -215,8 +222,9 @@ class MissionRun:
     def _progress(self) -> None:
         try:
             sup = self.supervisor
+            report = sup.report().model_dump(mode="json")  # report() refreshes S_t from the backend first
             self._publish_changes()
-            self._on_progress(state_to_json(sup.state), sup.report().model_dump(mode="json"), sup.plan)
+            self._on_progress(state_to_json(sup.state), report, sup.plan)
         except Exception:  # noqa: BLE001 - progress is best effort; the run goes on
             log.exception("saving mission progress failed", extra={"mission_id": self.mission_id})
 

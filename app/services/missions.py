@@ -26,9 +26,9 @@ from app.domain.plan import Plan
 from app.domain.scenario import GeoReference
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
-from app.errors import ConflictError, InputError, NotFoundError
+from app.errors import AgenticSwarmError, ConflictError, InputError, NotFoundError
 from app.perception.occupancy import semantic_to_grid
-from app.services import exports
+from app.services import exports, mission_resume
 from app.services.broadcast import MissionChannel, Subscriber
 from app.services.execution import MissionContext
 from app.services.mission_inputs import Backends, decode_image, mission_graph, overlay_png
@@ -183,25 +183,30 @@ class MissionService:
         """planned -> executing; the mission flies on ``backend`` at ``speedup`` (0 = as fast as possible)."""
         record = self.store.get(mission_id)
         if record.status not in EXECUTABLE:
-            raise ConflictError(f"mission {mission_id!r} is {record.status.value}; only a planned mission can be "
-                                "executed (POST a new mission to fly it again)", where="mission.status")
-        if record.status == MissionStatus.interrupted:
-            raise ConflictError(
-                f"mission {mission_id!r} was interrupted by a restart at mission time "
-                f"{(record.execution or {}).get('snapshot', {}).get('t', 0.0)} s; its saved progress and partial "
-                "report stay readable, but resuming a flight is not supported: POST the mission again",
-                where="mission.status")
+            raise ConflictError(f"mission {mission_id!r} is {record.status.value}; only a planned (or interrupted) "
+                                "mission can be executed (POST a new mission to fly it again)", where="mission.status")
         context, plan = await anyio.to_thread.run_sync(self._context, record, limiter=self._limiter)
-        fleet_backend = build_backend(backend, context, settings=self.settings, speedup=speedup)
-        channel = self.channel(mission_id)
+        vehicles, start_s, resumed = context.fleet, 0.0, None
         events = [EVENT_ADAPTER.validate_python(e) for e in record.inputs.get("events", [])]
+        if record.status == MissionStatus.interrupted:
+            if backend != "emulator":
+                raise ConflictError("only emulated missions resume after a restart; real vehicles must be "
+                                    "re-planned from their actual state: POST a new mission", where="execution.backend")
+            snapshot = (record.execution or {}).get("snapshot")
+            resumed = await anyio.to_thread.run_sync(
+                lambda: mission_resume.resume(context, snapshot, settings=self.settings), limiter=self._limiter)
+            plan, vehicles, start_s = resumed.plan, resumed.vehicles, resumed.state.t
+            events = [e for e in events if (e.t or 0.0) > start_s]  # earlier ones were applied before the restart
+        fleet_backend = build_backend(backend, vehicles, settings=self.settings, speedup=speedup, start_s=start_s)
+        channel = self.channel(mission_id)
         run = MissionRun(mission_id=mission_id, context=context, plan=plan, backend=fleet_backend,
-                         settings=self.settings, channel=channel, events=events,
+                         settings=self.settings, channel=channel, events=events, resumed=resumed,
                          on_progress=lambda s, r, p: self._save_progress(mission_id, s, r, p),
                          on_finish=lambda report, error: self._finished_from_thread(mission_id, report, error))
         record = self.store.set_status(mission_id, MissionStatus.executing, expected=EXECUTABLE,
                                        detail=f"flying on the {backend} at speedup {speedup:g}")
         self.store.save_execution(mission_id, {"backend": backend, "speedup": speedup, "started_at": time.time(),
+                                               "resumed_from_s": start_s if resumed else None,
                                                "snapshot": run.snapshot()})
         self.runs[mission_id] = run
         channel.publish({"type": "status", "status": "executing", "backend": backend, "speedup": speedup})
@@ -345,6 +350,20 @@ class MissionService:
         if marked:
             log.warning("missions interrupted by a restart", extra={"missions": marked})
         return marked
+
+    async def resume_interrupted(self) -> list[str]:
+        """``resume_interrupted`` setting: fly every interrupted emulated mission on from its last snapshot."""
+        resumed = []
+        for summary in self.store.list(limit=1_000_000, status=MissionStatus.interrupted):
+            execution = self.store.get(summary.id).execution or {}
+            if execution.get("backend", "emulator") != "emulator":
+                continue
+            try:
+                await self.start_execution(summary.id, backend="emulator", speedup=execution.get("speedup", 0.0))
+                resumed.append(summary.id)
+            except AgenticSwarmError as exc:
+                log.warning("could not resume mission", extra={"mission_id": summary.id, "reason": str(exc)})
+        return resumed
 
     async def shutdown(self) -> None:
         """Stop every run; a mission still flying is marked interrupted with its last progress saved."""

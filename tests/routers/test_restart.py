@@ -1,4 +1,5 @@
-"""After a restart every mission is still there; one that was flying is marked interrupted, never lost."""
+"""After a restart every mission is still there; one that was flying is marked interrupted, never lost,
+and an emulated one resumes from its last saved state (on request, or at start with resume_interrupted)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pytest
 from app.storage.repository import MissionStatus
 from app.storage.sqlite import open_repository
 from tests.routers.conftest import service_settings, start, yard_body
+from tests.routers.test_execution import wait_status
 
 pytestmark = pytest.mark.anyio
 
@@ -33,9 +35,17 @@ async def test_restart_keeps_missions_and_marks_flying_ones_interrupted(tmp_path
         assert again["plan"]["routes"] and again["execution"]["live"]["t"] > 0
         report = (await client.get(f"/missions/{flying['id']}/report")).json()
         assert report["status"] == "interrupted" and report["final"] is False
-        refused = await client.post(f"/missions/{flying['id']}/execution", json={})
-        assert refused.status_code == 409 and "interrupted" in refused.json()["detail"]
-        assert (await client.post(f"/missions/{kept['id']}/execution", json={"speedup": 0})).status_code == 202
+        assert (await client.post(f"/missions/{flying['id']}/execution", json={"backend": "mavsdk"})
+                ).status_code == 409  # only emulated missions resume
+        saved_t = again["execution"]["live"]["t"]
+        resumed = await client.post(f"/missions/{flying['id']}/execution", json={"speedup": 0})
+        assert resumed.status_code == 202, resumed.text
+        done = await wait_status(client, flying["id"], "completed")
+        assert done["execution"]["resumed_from_s"] == pytest.approx(saved_t)
+        report = (await client.get(f"/missions/{flying['id']}/report")).json()
+        assert report["tasks_completed"] == report["tasks_total"] and report["repeated_work"] == 0
+        assert any("resumed" in note for note in report["notes"])
+        assert report["operational_uavs_home"] == report["operational_uavs"]
     finally:
         await client.aclose()
         await lifespan.__aexit__(None, None, None)
@@ -54,6 +64,24 @@ async def test_a_crash_while_executing_is_recovered_as_interrupted(tmp_path):
     app, lifespan, client = await start(settings)
     try:
         assert (await client.get(f"/missions/{mission['id']}")).json()["status"] == "interrupted"
+    finally:
+        await client.aclose()
+        await lifespan.__aexit__(None, None, None)
+
+
+async def test_resume_interrupted_setting_flies_them_on_at_start(tmp_path):
+    settings = service_settings(tmp_path / "data")
+    app, lifespan, client = await start(settings)
+    mission = (await client.post("/missions", json=yard_body())).json()
+    assert (await client.post(f"/missions/{mission['id']}/execution", json={"speedup": 1})).status_code == 202
+    await asyncio.sleep(1.2)
+    await client.aclose()
+    await lifespan.__aexit__(None, None, None)
+
+    app, lifespan, client = await start(service_settings(tmp_path / "data", resume_interrupted=True))
+    try:
+        assert (await client.get(f"/missions/{mission['id']}")).json()["status"] == "executing"
+        assert (await client.post(f"/missions/{mission['id']}/abort")).status_code == 200
     finally:
         await client.aclose()
         await lifespan.__aexit__(None, None, None)
