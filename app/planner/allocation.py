@@ -185,16 +185,17 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         seeded = warmstart.pyvrp_routes(feas, vehicles, free, penalties, limit_s * config.pyvrp_share)
         initial = _warm_start(routing, params, seeded, vehicles, index_of, feas, config.max_route_duration_s)
         warm = "pyvrp" if initial is not None else "pyvrp_rejected"
-        remaining = max(limit_s - (time.perf_counter() - t_pv), 0.05)
+        # PyVRP can overrun its share on large instances; local search still gets a fifth
+        remaining = max(limit_s - (time.perf_counter() - t_pv), 0.2 * limit_s)
         params.time_limit.FromMilliseconds(int(remaining * 1000))
     solution = (routing.SolveFromAssignmentWithParameters(initial, params) if initial is not None
                 else routing.SolveWithParameters(params))
     if solution is None and initial is not None:
-        solution = routing.SolveWithParameters(params)
+        solution = initial  # the search ran out of time before improving it; the start is valid
     solve_s = time.perf_counter() - t1
     status = STATUS.get(routing.status(), str(routing.status()))
     if solution is None:
-        return Allocation({u.id: [] for u in vehicles}, list(task_ids), math.inf, status, solve_s, build_s)
+        return Allocation({u.id: [] for u in vehicles}, list(task_ids), math.inf, status, solve_s, build_s, warm)
 
     routes: dict[str, list[str]] = {}
     planned: set[str] = set()
@@ -225,9 +226,10 @@ def _warm_start(routing, params, initial_routes, vehicles, index_of, feas, max_r
                 keep.discard(a)
                 keep.discard(b)
         kept[uav.id] = [t for t in route if t in keep]
-    completed = insert_missing(feas, kept, list(index_of), max_route_duration_s)
+    free = insert_missing(feas, kept, list(index_of), max_route_duration_s)
+    full = insert_missing(feas, free, list(index_of), max_route_duration_s, with_precedence=True)
     routing.CloseModelWithParameters(params)
-    for candidate in (completed, kept):
+    for candidate in (full, free, kept):
         assignment = routing.ReadAssignmentFromRoutes([[index_of[t] for t in candidate[u.id]] for u in vehicles], True)
         if assignment is not None:
             return assignment

@@ -17,6 +17,7 @@ from app.planner.feasibility import Feasibility
 
 CM = 100
 BIG = 10**9
+ENERGY_MARGIN = 0.002  # battery fraction
 
 
 def available() -> bool:
@@ -72,7 +73,9 @@ def pyvrp_routes(
             np.fill_diagonal(d_int, 0)
             profiles[key] = len(matrices)
             matrices.append(np.minimum(d_int, BIG))
-        budget = (uav.battery - problem.fleet.reserve_of(uav)) / uav.energy_per_m
+        # a small margin: OR-Tools rounds each arc's energy, and a route packed to the exact limit
+        # would not read back as a solution
+        budget = (uav.battery - problem.fleet.reserve_of(uav) - ENERGY_MARGIN) / uav.energy_per_m
         vehicle_types.append(pyvrp.VehicleType(
             num_available=1, start_depot=v, end_depot=n_veh + v, max_distance=max(int(budget * CM), 0),
             profile=profiles[key], name=uav.id))
