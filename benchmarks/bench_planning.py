@@ -117,7 +117,7 @@ def main() -> None:
         n_uav, n_task, limit, seed = int(args.child[0]), int(args.child[1]), float(args.child[2]), int(args.child[3])
         print(json.dumps(run_one(n_uav, n_task, limit, seed)))
         return
-    default_limits = {100: 0.6, 200: 4.0, 1000: 12.0}
+    default_limits = {100: 0.6, 200: 3.0, 1000: 3.0}
     rows = []
     for size in args.sizes:
         n_uav, n_task = (int(x) for x in size.split("x"))
