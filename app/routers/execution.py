@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 from fastapi import APIRouter, Body
 
 from app.domain.events import Event
@@ -28,7 +30,7 @@ async def start_execution(
              "`client_id` the event is applied at most once: a repeat returns the stored outcome with "
              "`duplicate: true`.")
 async def post_event(mission_id: MissionId, service: ServiceDep,
-                     event: Event = Body(openapi_examples=EVENT_EXAMPLES)) -> EventRead:
+                     event: Annotated[Event, Body(openapi_examples=EVENT_EXAMPLES)]) -> EventRead:
     record, duplicate = await service.post_event(mission_id, event)
     return EventRead.of(record, duplicate)
 

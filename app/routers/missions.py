@@ -31,6 +31,16 @@ def _validate(model: type[BaseModel], raw: str | bytes, field: str) -> Any:
                          where=field) from None
 
 
+async def _text(value: str | UploadFile | None, field: str) -> str | None:
+    """A form field as text, whether sent as a value (-F f=...) or as a file part (-F f=@file.json)."""
+    if value is None or isinstance(value, str):
+        return value
+    try:
+        return (await value.read()).decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"'{field}' is not UTF-8 text", where=field) from None
+
+
 async def _parse_create(request: Request, max_bytes: int) -> NewMission:
     """multipart (image + instruction + fleet JSON + optional scene JSON) or a JSON MissionCreate."""
     content_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
@@ -45,21 +55,21 @@ async def _parse_create(request: Request, max_bytes: int) -> NewMission:
                                  where="image_base64") from None
         return body.to_new_mission(fleet=body.fleet, instruction=body.instruction, image=image)
     if content_type == "multipart/form-data":
-        form = await request.form(max_files=1, max_fields=8, max_part_size=max_bytes)
+        form = await request.form(max_files=4, max_fields=8, max_part_size=max_bytes)
         unknown = sorted(set(form.keys()) - {"image", "instruction", "fleet", "scene"})
         if unknown:
             raise InputError(f"unknown form fields {unknown}: send image, instruction, fleet and optional scene",
                              where="form")
-        upload, fleet_text, scene_text = form.get("image"), form.get("fleet"), form.get("scene")
-        if fleet_text is None or isinstance(fleet_text, UploadFile):
-            raise InputError("the 'fleet' form field (JSON text) is required", where="fleet")
+        upload = form.get("image")
         if upload is not None and not isinstance(upload, UploadFile):
             raise InputError("'image' must be a file part (curl -F image=@scene.png)", where="image")
-        instruction = form.get("instruction")
-        if isinstance(instruction, UploadFile):
-            raise InputError("'instruction' must be text, not a file", where="instruction")
+        fleet_text = await _text(form.get("fleet"), "fleet")
+        if fleet_text is None:
+            raise InputError("the 'fleet' form field (JSON text or a JSON file part) is required", where="fleet")
+        scene_text = await _text(form.get("scene"), "scene")
+        instruction = await _text(form.get("instruction"), "instruction")
         fleet = _validate(Fleet, fleet_text, "fleet")
-        scene = _validate(SceneCreate, scene_text, "scene") if isinstance(scene_text, str) else SceneCreate()
+        scene = _validate(SceneCreate, scene_text, "scene") if scene_text is not None else SceneCreate()
         image = await upload.read() if upload is not None else None
         return scene.to_new_mission(fleet=fleet, instruction=instruction, image=image or None)
     raise InputError(f"unsupported content type {content_type or 'none'!r}: send multipart/form-data or "

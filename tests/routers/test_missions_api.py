@@ -45,8 +45,9 @@ async def test_instruction_text_is_interpreted(api):
 async def test_multipart_with_image_and_scene(api):
     body = yard_body()
     scene = {k: body[k] for k in ("name", "meters_per_pixel", "semantic_map", "tasks", "georef")}
-    response = await api.post("/missions", files={"image": ("yard.png", png_bytes(), "image/png")},
-                              data={"fleet": json.dumps(body["fleet"]), "scene": json.dumps(scene)})
+    response = await api.post("/missions", files={"image": ("yard.png", png_bytes(), "image/png"),
+                                                  "scene": ("scene.json", json.dumps(scene), "application/json")},
+                              data={"fleet": json.dumps(body["fleet"])})  # a JSON field as text or as a file part
     assert response.status_code == 201, response.text
     mission_id = response.json()["id"]
     overlay = await api.get(f"/missions/{mission_id}/overlay.png")
