@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import base64
 import binascii
-import json
 from typing import Any
 
 from fastapi import APIRouter, Query, Request, Response
@@ -16,9 +15,8 @@ from app.errors import InputError
 from app.routers.deps import MissionId, ServiceDep, SettingsDep
 from app.routers.examples import MISSION_CREATE_EXAMPLES, MULTIPART_SCHEMA
 from app.routers.schemas import ERROR_RESPONSES, MissionCreate, MissionRead, MissionSummaryRead, SceneCreate
-from app.services.missions import NewMission
+from app.services.missions import MissionStatus, NewMission
 from app.services.scenarios import format_validation_error
-from app.storage.repository import MissionStatus
 
 router = APIRouter(prefix="/missions", tags=["missions"], responses=ERROR_RESPONSES)
 

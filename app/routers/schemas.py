@@ -19,8 +19,7 @@ from app.domain.scenario import GeoReference
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.services.execution_report import ExecutionReport
-from app.services.missions import NewMission
-from app.storage.repository import EventRecord, MissionRecord, MissionStatus, MissionSummary
+from app.services.missions import EventRecord, MissionRecord, MissionStatus, MissionSummary, NewMission
 
 # --- requests ---------------------------------------------------------------------------------
 

@@ -12,52 +12,25 @@ from __future__ import annotations
 import logging
 import time
 import uuid
-from dataclasses import dataclass, field
 from typing import Any
 
 import anyio
-import cv2
 
 from app.config import Settings
 from app.domain.events import EVENT_ADAPTER, Event
-from app.domain.fleet import Fleet
-from app.domain.mission import MissionSpec
 from app.domain.plan import Plan
-from app.domain.scenario import GeoReference
-from app.domain.semantic import SemanticMap
-from app.domain.tasks import Task
-from app.errors import AgenticSwarmError, ConflictError, InputError, NotFoundError
-from app.perception.occupancy import semantic_to_grid
+from app.errors import AgenticSwarmError, ConflictError, NotFoundError
 from app.services import exports, mission_resume
 from app.services.broadcast import MissionChannel, Subscriber
-from app.services.execution import MissionContext
-from app.services.mission_inputs import Backends, decode_image, mission_graph, overlay_png
+from app.services.mission_inputs import Backends, NewMission, execution_context, overlay_png, plan_new_mission
 from app.services.mission_runs import MissionRun, build_backend
-from app.services.pipeline import build_grids, occupancy_png, plan_semantic
 from app.storage.files import MissionFiles
 from app.storage.repository import EventRecord, MissionRecord, MissionRepository, MissionStatus, MissionSummary
 
+__all__ = ["EventRecord", "MissionRecord", "MissionService", "MissionStatus", "MissionSummary", "NewMission"]
+
 log = logging.getLogger("agenticswarm.missions")
 EXECUTABLE = frozenset({MissionStatus.planned, MissionStatus.interrupted})
-
-
-@dataclass
-class NewMission:
-    """What ``POST /missions`` carries once parsed (the router converts its schema into this)."""
-
-    fleet: Fleet
-    name: str = "mission"
-    meters_per_pixel: float | None = None
-    georef: GeoReference | None = None
-    instruction: str | None = None
-    spec: MissionSpec | None = None  # structured tasks; skips the interpreter
-    avoid: list[str] = field(default_factory=list)
-    return_home: bool = True
-    semantic_map: SemanticMap | None = None  # ready map; skips perception
-    image: bytes | None = None
-    image_size: tuple[int, int] | None = None  # (width, height) when no image is sent
-    scene_profile: str | None = None
-    events: list[Event] = field(default_factory=list)  # scheduled (mission time t) during execution
 
 
 class MissionService:
@@ -77,8 +50,9 @@ class MissionService:
     async def create(self, new: NewMission) -> MissionRecord:
         """Perceive (if needed), interpret (if needed), plan, validate; store only a valid mission."""
         mission_id = f"m-{uuid.uuid4().hex[:12]}"
-        record, image_name, occupancy = await anyio.to_thread.run_sync(self._plan, mission_id, new,
-                                                                       limiter=self._limiter)
+        record, image_name, occupancy = await anyio.to_thread.run_sync(
+            lambda: plan_new_mission(mission_id, new, settings=self.settings, backends=self.backends),
+            limiter=self._limiter)
         try:
             if new.image is not None:
                 self.files.write(mission_id, image_name, new.image)
@@ -90,62 +64,6 @@ class MissionService:
         log.info("mission planned", extra={"mission_id": mission_id, "tasks": len(record.planned["tasks"]),
                                            "planning_s": record.planned["timings"].get("total_s")})
         return record
-
-    def _plan(self, mission_id: str, new: NewMission) -> tuple[MissionRecord, str, bytes]:
-        semantic_map = new.semantic_map
-        if new.image is None and semantic_map is None:
-            raise InputError("no scene: send an 'image' (multipart file or image_base64) or a ready 'semantic_map'",
-                             where="image")
-        image, image_name = decode_image(new.image, max_pixels=self.settings.max_image_pixels)
-        if image is not None:
-            shape = (int(image.shape[0]), int(image.shape[1]))
-        elif new.image_size is not None:
-            shape = (int(new.image_size[1]), int(new.image_size[0]))
-        elif semantic_map is not None and semantic_map.image_size is not None:
-            shape = (int(semantic_map.image_size[1]), int(semantic_map.image_size[0]))
-        else:
-            raise InputError("the scene's size is unknown: send an image, or semantic_map.image_size / image_size "
-                             "as [width, height] pixels", where="semantic_map.image_size")
-        mpp = new.meters_per_pixel or (semantic_map.meters_per_pixel if semantic_map else None)
-        if mpp is None:
-            raise InputError("meters_per_pixel is required (the scene's ground resolution [m/px])",
-                             where="meters_per_pixel")
-        spec = self._spec(new, semantic_map)
-        if semantic_map is None:
-            semantic_map = self.backends.perceive(image, meters_per_pixel=mpp, instruction=new.instruction,
-                                                  scene_profile=new.scene_profile, spec=spec)
-        if spec is None:
-            spec = self.backends.interpret(new.instruction or "", semantic_map=semantic_map,
-                                           avoid=new.avoid, return_home=new.return_home)
-        planned = plan_semantic(name=new.name, semantic_map=semantic_map, spec=spec, fleet=new.fleet, shape=shape,
-                                meters_per_pixel=mpp, settings=self.settings)
-        document = planned.to_json()
-        document["graph"] = mission_graph(planned)
-        ok, png = cv2.imencode(".png", occupancy_png(planned.grids.fine))
-        now = time.time()
-        inputs = {
-            "fleet": new.fleet.model_dump(mode="json"),
-            "meters_per_pixel": mpp,
-            "shape": list(shape),
-            "georef": new.georef.model_dump(mode="json") if new.georef else None,
-            "instruction": new.instruction,
-            "spec": spec.model_dump(mode="json"),
-            "semantic_map": semantic_map.model_dump(mode="json"),
-            "scene_profile": new.scene_profile,
-            "image": image_name if new.image is not None else None,
-            "events": [e.model_dump(mode="json", exclude_none=True) for e in new.events],
-        }
-        record = MissionRecord(id=mission_id, name=new.name, status=MissionStatus.planned, created_at=now,
-                               updated_at=now, inputs=inputs, planned=document)
-        return record, image_name, png.tobytes()
-
-    def _spec(self, new: NewMission, semantic_map: SemanticMap | None) -> MissionSpec | None:
-        if new.spec is not None:
-            return new.spec
-        if not (new.instruction or "").strip():
-            raise InputError("the mission is missing: send an 'instruction' (plain language) or structured 'tasks'",
-                             where="instruction")
-        return None  # interpreted once the semantic map is known
 
     def get(self, mission_id: str) -> MissionRecord:
         return self.store.get(mission_id)
@@ -185,7 +103,8 @@ class MissionService:
         if record.status not in EXECUTABLE:
             raise ConflictError(f"mission {mission_id!r} is {record.status.value}; only a planned (or interrupted) "
                                 "mission can be executed (POST a new mission to fly it again)", where="mission.status")
-        context, plan = await anyio.to_thread.run_sync(self._context, record, limiter=self._limiter)
+        context, plan = await anyio.to_thread.run_sync(
+            lambda: execution_context(record, settings=self.settings), limiter=self._limiter)
         vehicles, start_s, resumed = context.fleet, 0.0, None
         events = [EVENT_ADAPTER.validate_python(e) for e in record.inputs.get("events", [])]
         if record.status == MissionStatus.interrupted:
@@ -213,19 +132,6 @@ class MissionService:
         run.start()
         log.info("mission executing", extra={"mission_id": mission_id, "backend": backend, "speedup": speedup})
         return record
-
-    def _context(self, record: MissionRecord) -> tuple[MissionContext, Plan]:
-        inputs = record.inputs
-        semantic_map = SemanticMap.model_validate(inputs["semantic_map"])
-        spec = MissionSpec.model_validate(inputs["spec"])
-        shape = tuple(inputs["shape"])
-        raw = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=inputs["meters_per_pixel"],
-                               avoid=spec.avoid)
-        context = MissionContext(
-            name=record.name, semantic_map=semantic_map, shape=shape, meters_per_pixel=inputs["meters_per_pixel"],
-            grids=build_grids(raw, self.settings), fleet=Fleet.model_validate(inputs["fleet"]),
-            tasks=[Task.model_validate(t) for t in record.planned["tasks"]])
-        return context, Plan.model_validate(record.planned["plan"])
 
     def _save_progress(self, mission_id: str, state: dict, report: dict, plan: Plan | None) -> None:
         """Runs on the mission's thread: the store is thread-safe."""

@@ -46,6 +46,7 @@ async def test_restart_keeps_missions_and_marks_flying_ones_interrupted(tmp_path
         assert report["tasks_completed"] == report["tasks_total"] and report["repeated_work"] == 0
         assert any("resumed" in note for note in report["notes"])
         assert report["operational_uavs_home"] == report["operational_uavs"]
+        assert (await client.post(f"/missions/{kept['id']}/execution", json={"speedup": 0})).status_code == 202
     finally:
         await client.aclose()
         await lifespan.__aexit__(None, None, None)
