@@ -2,11 +2,15 @@
 
     python benchmarks/bench_perception.py speed [--runs 5]     # median wall time, peak RSS
     python benchmarks/bench_perception.py heldout [--seeds 9000 9001 9002]
+    python benchmarks/bench_perception.py layouts [--seeds 9100 ... 9105]   # held-out random layouts
 
 Held-out renders draw every built-in layout under random styles (palette, sun, exposure,
 texture scale, noise, blur, ground resolution 0.7-1.5x) from seeds the classifier never saw
 in training (app.perception.training.HELDOUT_SEEDS); they are scored exactly like the
-committed scenes. Not part of the test run.
+committed scenes. Held-out layouts are random arrangements (app.scenes.random_layout) under
+random styles from app.perception.training.HELDOUT_LAYOUT_SEEDS (training draws its random
+layouts from other seeds); even seeds are outdoor, odd indoor, and the inventory is open
+(no scene profile). Not part of the test run.
 """
 
 from __future__ import annotations
@@ -29,7 +33,13 @@ from app.config import Settings  # noqa: E402
 from app.perception.evaluation import format_table, score_scene, truth_map  # noqa: E402
 from app.perception.factory import build_perception  # noqa: E402
 from app.perception.scene import perceive_scene  # noqa: E402
-from app.perception.training import HELDOUT_SEEDS, render_variant, scene_layouts  # noqa: E402
+from app.perception.training import (  # noqa: E402
+    HELDOUT_LAYOUT_SEEDS,
+    HELDOUT_SEEDS,
+    random_variant,
+    render_variant,
+    scene_layouts,
+)
 
 
 def speed(runs: int) -> None:
@@ -66,6 +76,21 @@ def heldout(seeds: list[int]) -> None:
     print(format_table(scores, title="macro"))
 
 
+def layouts(seeds: list[int]) -> None:
+    backend = build_perception(Settings())
+    scores = []
+    for seed in seeds:
+        image, truth = random_variant(seed)
+        mpp = truth["meters_per_pixel"]
+        pred = perceive_scene(backend, image, meters_per_pixel=mpp)
+        shape = image.shape[:2]
+        ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
+        kind = "indoor" if seed % 2 else "outdoor"
+        scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp, name=f"{kind}@{seed}"))
+    print(f"Table I: held-out random layouts ({len(scores)} scenes, random styles), macro-averaged")
+    print(format_table(scores, title="macro"))
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="what", required=True)
@@ -73,9 +98,13 @@ def main() -> int:
     p.add_argument("--runs", type=int, default=5)
     p = sub.add_parser("heldout")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS))
+    p = sub.add_parser("layouts")
+    p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_LAYOUT_SEEDS))
     args = parser.parse_args()
     if args.what == "speed":
         speed(args.runs)
+    elif args.what == "layouts":
+        layouts(args.seeds)
     else:
         heldout(args.seeds)
     return 0

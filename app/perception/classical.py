@@ -38,6 +38,21 @@ LINEAR_CLASSES = {"wall": 0.8, "fence": 0.8}
 OBSTACLE_BIAS = 1.3
 #: opening radius [m] that removes speckle before components are taken
 SPECKLE_M = 0.05
+#: obstacle pixels (summed obstacle-class probability above this) that no kept instance covers
+#: become one ``obstacle`` object: Phi keeps them occupied whatever their class was
+LEFTOVER_THRESHOLD = 0.5
+#: a leftover blob smaller than this is noise [m^2]; its opening radius [m]
+LEFTOVER_MIN_M2 = 0.15
+LEFTOVER_OPEN_M = 0.1
+LEFTOVER_LABEL = "obstacle"
+
+
+def fill_holes(mask: np.ndarray) -> np.ndarray:
+    """The mask with enclosed holes filled (chimneys, skylights, dark roof details)."""
+    padded = np.pad(mask.astype(np.uint8), 1)
+    flood = padded.copy()
+    cv2.floodFill(flood, None, (0, 0), 1)
+    return (padded | (1 - flood))[1:-1, 1:-1].astype(mask.dtype)
 
 
 def split_linear(mask: np.ndarray, length_px: int) -> list[np.ndarray]:
@@ -89,6 +104,39 @@ class ClassicalSegmenter:
         small = cv2.resize(image_rgb, size, interpolation=cv2.INTER_AREA)
         return small, meters_per_pixel * cols / size[0], cols / size[0]
 
+    def _obstacle_index(self, classes: Sequence[str] | None) -> np.ndarray:
+        wanted = None if classes is None else {normalise_label(c) for c in classes}
+        return np.array([k > 0 and planning_of(c) in (Planning.occupied, Planning.no_fly)
+                         and (wanted is None or c in wanted) for k, c in enumerate(self.model.classes)])
+
+    def leftover(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
+                 scale: float, full_shape: tuple[int, int]) -> list[Instance]:
+        """One ``obstacle`` instance of the confident obstacle pixels no kept obstacle instance covers
+        (fragments the per-class decision split or dropped); empty when there are none."""
+        rows, cols = full_shape
+        mask = (obstacle_prob > LEFTOVER_THRESHOLD).astype(np.uint8)
+        if scale != 1.0:
+            mask = cv2.resize(mask, (cols, rows), interpolation=cv2.INTER_NEAREST)
+        for inst in kept:
+            if planning_of(inst.label) in (Planning.occupied, Planning.no_fly):
+                x0, y0, x1, y1 = inst.bbox
+                mask[y0:y1, x0:x1][inst.mask] = 0
+        radius = int(round(LEFTOVER_OPEN_M / meters_per_pixel))
+        if radius:
+            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+        count, comp, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * meters_per_pixel**2 < LEFTOVER_MIN_M2)
+        keep = np.ones(count, bool)
+        keep[0] = False
+        keep[small] = False
+        mask = keep[comp]
+        if not mask.any():
+            return []
+        inst = Instance.from_full_mask(LEFTOVER_LABEL, mask, LEFTOVER_THRESHOLD, source=self.name)
+        inst.attributes["leftover"] = True
+        return [inst]
+
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None):
         """(rows, cols, K) class probabilities on the working image, out-of-inventory classes removed."""
         feats = pixel_features(image_rgb, meters_per_pixel)
@@ -119,6 +167,8 @@ class ClassicalSegmenter:
             if area < 4:
                 continue
             local = comp[y : y + h, x : x + w] == c
+            if label not in LINEAR_CLASSES:
+                local = fill_holes(local)
             score = float(prob[y : y + h, x : x + w][local].mean())
             if scale != 1.0:
                 x0, y0 = int(round(x * scale)), int(round(y * scale))
@@ -131,10 +181,12 @@ class ClassicalSegmenter:
                 out.append(Instance(label, local, int(x), int(y), score, source=self.name))
         return out
 
-    def instances(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None) -> list[Instance]:
+    def instances(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None,
+                  probs: np.ndarray | None = None) -> list[Instance]:
         """Raw instances (before the audit) of every class in ``classes`` (None = all the model knows)."""
         work, mpp, scale = self._working(image_rgb, meters_per_pixel)
-        probs = self.probabilities(work, mpp, classes)
+        if probs is None:
+            probs = self.probabilities(work, mpp, classes)
         decision = probs.argmax(axis=2)
         out: list[Instance] = []
         for k, label in enumerate(self.model.classes):
@@ -162,9 +214,13 @@ class ClassicalSegmenter:
 
     # --- Protocol ---------------------------------------------------------
     def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
-        raw = self.instances(image_rgb, meters_per_pixel, classes)
+        work, mpp, scale = self._working(image_rgb, meters_per_pixel)
+        probs = self.probabilities(work, mpp, classes)
+        raw = self.instances(image_rgb, meters_per_pixel, classes, probs)
         kept = audit(raw, meters_per_pixel=meters_per_pixel, classes=classes,
                      config=AuditConfig(min_score=self.score_threshold))
+        obstacle_prob = probs[..., self._obstacle_index(classes)].sum(axis=2)
+        kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2])
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:

@@ -12,14 +12,16 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-#: window sizes [m]: fine texture, object scale, context
-SCALES_M = (0.15, 0.6, 2.0)
+#: window sizes [m]: fine texture, object scale, context, wide context
+SCALES_M = (0.15, 0.6, 2.0, 6.0)
 
 FEATURE_NAMES = (
     "r", "g", "b", "L", "A", "B", "sat", "val", "hue_cos", "hue_sin", "exg", "exr",
     "L_rel", "dA", "dB", "dist_bg",
     "std_fine", "std_obj", "grad_fine", "grad_obj",
     "L_ctx", "A_ctx", "B_ctx", "L_minus_ctx", "sat_obj", "edge_density",
+    "L_ratio_ctx", "chroma_minus_ctx", "blue_red_minus_ctx", "std_ctx", "grad_ctx", "exg_ctx", "L_wide",
+    "dist_bg_obj",
 )
 
 
@@ -57,11 +59,19 @@ def pixel_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
     gy = cv2.Sobel(L, cv2.CV_32F, 0, 1, ksize=3)
     grad = np.sqrt(gx * gx + gy * gy)
     edges = (grad > 0.08).astype(np.float32)
+    # shadows darken a surface but keep its chromaticity (slightly bluer): ratios against the context
+    L_ctx = _box(L, px[2])
+    r_ctx, g_ctx = _box(r, px[2]), _box(g, px[2])
+    blue_red = b - r
+    exg = 2 * g - r - b
     feats = [
-        r, g, b, L, A, B, sat, val, np.cos(hue) * sat, np.sin(hue) * sat, 2 * g - r - b, 1.4 * r - g,
+        r, g, b, L, A, B, sat, val, np.cos(hue) * sat, np.sin(hue) * sat, exg, 1.4 * r - g,
         L / med_L, dA, dB, dist_bg,
         std_fine * 5, std_obj * 5, _box(grad, px[0]), _box(grad, px[1]),
-        _box(L, px[2]) / med_L, _box(dA, px[2]), _box(dB, px[2]), (L - _box(L, px[2])) / med_L,
+        L_ctx / med_L, _box(dA, px[2]), _box(dB, px[2]), (L - _box(L, px[2])) / med_L,
         _box(sat, px[1]), _box(edges, px[1]),
+        L / (L_ctx + 0.02), np.sqrt((r - r_ctx) ** 2 + (g - g_ctx) ** 2) * 5, (blue_red - _box(blue_red, px[2])) * 5,
+        np.sqrt(np.maximum(_box(L * L, px[2]) - L_ctx**2, 0)) * 5, _box(grad, px[2]), _box(exg, px[2]),
+        _box(L, px[3]) / med_L, _box(dist_bg, px[1]),
     ]
     return np.stack(feats, axis=-1).astype(np.float32)

@@ -20,13 +20,19 @@ import numpy as np
 
 from app.perception.features import pixel_features
 from app.perception.mlp import train_mlp
-from app.perception.ontology import normalise_label
+from app.perception.ontology import Planning, normalise_label, planning_of
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
 CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
 BACKGROUND = "background"
 TRAIN_SEEDS = range(1000, 1012)
 HELDOUT_SEEDS = range(9000, 9003)
+#: random layouts (new arrangements, sizes, counts) under random styles, for training only
+TRAIN_LAYOUT_SEEDS = range(2000, 2048)
+#: random layouts for the held-out benchmark: never drawn in training
+HELDOUT_LAYOUT_SEEDS = range(9100, 9106)
+#: background pixels closer than this to an obstacle are sampled as extra hard negatives (shadows, edges) [m]
+HARD_NEGATIVE_RING_M = 3.0
 
 
 def scene_layouts() -> list:
@@ -53,6 +59,17 @@ def render_variant(defn, seed: int | None):
     return render(layout, random_style(rng, indoor=layout.indoor, meters_per_pixel=mpp), seed)
 
 
+def random_variant(seed: int):
+    """(image, truth) of a random layout under a random style; even seeds outdoor, odd indoor."""
+    from app.scenes import random_style, render
+    from app.scenes.random_layout import random_layout
+
+    rng = np.random.default_rng(seed)
+    indoor = bool(seed % 2)
+    layout = random_layout(rng, indoor=indoor, objects=int(rng.integers(20, 45)))
+    return render(layout, random_style(rng, indoor=indoor, meters_per_pixel=layout.meters_per_pixel), seed)
+
+
 def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.ndarray:
     """Class index per pixel from truth polygons; large regions first so objects on them win."""
     out = np.zeros(shape, np.int32)
@@ -65,36 +82,55 @@ def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.nda
     return out
 
 
-def sample(features: np.ndarray, labels: np.ndarray, rng: np.random.Generator, per_class: int):
+def hard_negative_mask(labels: np.ndarray, classes: list[str], ring_px: float) -> np.ndarray:
+    """Background pixels within ``ring_px`` of an obstacle: where shadows and soft edges fall."""
+    obstacle = np.array([k > 0 and planning_of(c) in (Planning.occupied, Planning.no_fly)
+                         for k, c in enumerate(classes)])
+    occupied = obstacle[labels].astype(np.uint8)
+    radius = max(int(round(ring_px)), 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    return (cv2.dilate(occupied, kernel) > 0) & (labels == 0)
+
+
+def sample(features: np.ndarray, labels: np.ndarray, rng: np.random.Generator, per_class: int,
+           hard: np.ndarray | None = None):
+    """Up to ``per_class`` pixels per class, twice that of background, plus as many hard negatives."""
     xs, ys = [], []
     flat_f = features.reshape(-1, features.shape[-1])
     flat_l = labels.ravel()
-    for k in np.unique(flat_l):
-        idx = np.flatnonzero(flat_l == k)
+    pools = [np.flatnonzero(flat_l == k) for k in np.unique(flat_l)]
+    if hard is not None and hard.any():
+        pools.append(np.flatnonzero(hard.ravel()))
+    for idx in pools:
+        k = flat_l[idx[0]]
         take = rng.choice(idx, size=min(per_class * (2 if k == 0 else 1), idx.size), replace=False)
         xs.append(flat_f[take])
         ys.append(flat_l[take])
     return np.concatenate(xs), np.concatenate(ys)
 
 
-def build_dataset(seeds, *, per_class: int = 2500, include_committed: bool = True):
+def build_dataset(seeds, *, layout_seeds=(), per_class: int = 1500, include_committed: bool = True):
+    """Pixels of the built-in layouts (committed look + ``seeds`` styles) and of random layouts."""
     layouts = scene_layouts()
     classes = [BACKGROUND]
     renders = []
     for defn in layouts:
         for seed in ([None] if include_committed else []) + list(seeds):
-            image, truth = render_variant(defn, seed)
-            renders.append((image, truth))
-            for o in truth["objects"]:
-                label = normalise_label(o["label"])
-                if label not in classes:
-                    classes.append(label)
+            renders.append(render_variant(defn, seed))
+    renders += [random_variant(seed) for seed in layout_seeds]
+    for _, truth in renders:
+        for o in truth["objects"]:
+            label = normalise_label(o["label"])
+            if label not in classes:
+                classes.append(label)
     rng = np.random.default_rng(0)
     xs, ys = [], []
     for image, truth in renders:
-        feats = pixel_features(image, truth["meters_per_pixel"])
+        mpp = truth["meters_per_pixel"]
+        feats = pixel_features(image, mpp)
         labels = label_map(truth, image.shape[:2], classes)
-        x, y = sample(feats, labels, rng, per_class)
+        hard = hard_negative_mask(labels, classes, HARD_NEGATIVE_RING_M / mpp)
+        x, y = sample(feats, labels, rng, per_class, hard)
         xs.append(x)
         ys.append(y)
     return np.concatenate(xs), np.concatenate(ys), classes
@@ -117,13 +153,13 @@ def class_stats() -> dict[str, dict[str, float]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=WEIGHTS)
-    parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--epochs", type=int, default=16)
     parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
     args = parser.parse_args(argv)
     CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
     if args.stats_only:
         return 0
-    x, y, classes = build_dataset(TRAIN_SEEDS)
+    x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS)
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
     weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
     model = train_mlp(x, y, classes, epochs=args.epochs, class_weight=weight / weight.mean())
