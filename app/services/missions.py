@@ -160,11 +160,13 @@ class MissionService:
             self.store.save_execution(mission_id, execution, report)
             self.store.set_status(mission_id, status, detail=detail, expected=frozenset({MissionStatus.executing}))
         except ConflictError:
-            pass  # already aborted or interrupted
-        channel = self.channels.get(mission_id)
+            pass  # already aborted or interrupted: that status stands
+        final = self.store.get(mission_id)
+        self.runs.pop(mission_id, None)  # a finished run keeps nothing in memory: the store has it all
+        channel = self.channels.pop(mission_id, None)
         if channel is not None:
-            channel.finish({"type": status.value, "detail": detail, "report": report})
-        log.info("mission finished", extra={"mission_id": mission_id, "status": status.value})
+            channel.finish({"type": final.status.value, "detail": final.status_detail, "report": report})
+        log.info("mission finished", extra={"mission_id": mission_id, "status": final.status.value})
 
     async def abort(self, mission_id: str) -> MissionRecord:
         """planned | executing | interrupted -> aborted; a flying mission stops where it is."""
@@ -273,7 +275,8 @@ class MissionService:
 
     async def shutdown(self) -> None:
         """Stop every run; a mission still flying is marked interrupted with its last progress saved."""
-        for mission_id, run in self.runs.items():
+        runs = list(self.runs.items())
+        for mission_id, run in runs:
             if not run.finished.is_set():
                 try:
                     self.store.set_status(mission_id, MissionStatus.interrupted, detail="the service stopped while "
@@ -282,7 +285,7 @@ class MissionService:
                 except ConflictError:
                     pass
                 run.abort()
-        for run in self.runs.values():
+        for _, run in runs:
             await anyio.to_thread.run_sync(run.thread.join, 5.0)
 
 
