@@ -9,6 +9,7 @@ rejected request changes nothing.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import time
 import uuid
@@ -44,6 +45,7 @@ class MissionService:
         self.runs: dict[str, MissionRun] = {}
         self.channels: dict[str, MissionChannel] = {}
         self._limiter = anyio.CapacityLimiter(settings.max_concurrent_plans)
+        self._event_locks: dict[str, asyncio.Lock] = {}
 
     # --- create / read ---------------------------------------------------------------------
 
@@ -163,6 +165,7 @@ class MissionService:
             pass  # already aborted or interrupted: that status stands
         final = self.store.get(mission_id)
         self.runs.pop(mission_id, None)  # a finished run keeps nothing in memory: the store has it all
+        self._event_locks.pop(mission_id, None)
         channel = self.channels.pop(mission_id, None)
         if channel is not None:
             channel.finish({"type": final.status.value, "detail": final.status_detail, "report": report})
@@ -180,6 +183,11 @@ class MissionService:
 
     async def post_event(self, mission_id: str, event: Event) -> tuple[EventRecord, bool]:
         """Apply one runtime event now (at most once per ``client_id``); returns it and whether it is a repeat."""
+        # One event at a time per mission: a repeated client_id racing its first copy is still applied once.
+        async with self._event_locks.setdefault(mission_id, asyncio.Lock()):
+            return await self._post_event(mission_id, event)
+
+    async def _post_event(self, mission_id: str, event: Event) -> tuple[EventRecord, bool]:
         record = self.store.get(mission_id)
         if event.client_id is not None:
             seen = self.store.find_event(mission_id, event.client_id)

@@ -40,14 +40,17 @@ async def test_execute_event_report(api, planned):
     assert outcome["installed"] is True and "Cam_1" not in outcome["routes"]
     repeat = (await api.post(f"/missions/{mid}/events", json=event)).json()
     assert repeat["duplicate"] is True and repeat["seq"] == first.json()["seq"]
-    assert len((await api.get(f"/missions/{mid}/events")).json()) == 1
+    battery = {"type": "battery_update", "uav": "Cam_2", "battery": 0.8, "client_id": "op-2"}
+    racing = await asyncio.gather(*(api.post(f"/missions/{mid}/events", json=battery) for _ in range(3)))
+    assert sorted(r.json()["duplicate"] for r in racing) == [False, True, True]  # at most once, even racing
+    assert len((await api.get(f"/missions/{mid}/events")).json()) == 2
 
     live = (await api.get(f"/missions/{mid}/report")).json()
     assert live["status"] == "executing" and live["final"] is False
 
     done = await wait_status(api, mid, "completed")
     report = (await api.get(f"/missions/{mid}/report")).json()
-    assert report["final"] is True and report["runtime_events"] == 1
+    assert report["final"] is True and report["runtime_events"] == 2
     assert report["tasks_completed"] == report["tasks_total"] == 2
     assert report["operational_uavs_home"] == report["operational_uavs"] == 1
     assert done["execution"]["live"]["state"]["status"]
