@@ -146,7 +146,16 @@ FILLERS: tuple[tuple[str, ...], ...] = tuple(tuple(f.split()) for f in (
     "i'd like", "we'd like", "the mission is to", "your mission is to", "mission:", "task:", "your task is to",
     "try to", "attempt to", "proceed to", "be able to", "and please", "everyone", "guys", "folks",
     "we also need to", "also need to", "it is necessary to", "remember to", "don't forget to", "do not forget to",
-    "independently", "separately", "individually", "each of", "one by one", "as well", "too",
+    "independently", "separately", "individually", "each of", "one by one", "as well", "too", "pls", "plz", "possibly",
+    "if you could", "if you would", "i'd appreciate it if you could", "i would appreciate it if you could",
+    "would it be possible to", "is it possible to", "would you be so kind as to", "would you mind",
+))
+#: modal verbs that open a polite request at the start of a clause ("Could the team please ...")
+POLITE_MODALS = frozenset({"could", "would", "can", "will", "may", "might", "shall"})
+#: what may follow such a modal before the task verb ("Could you ...", "May I ask you to ...")
+POLITE_SUBJECTS: tuple[tuple[str, ...], ...] = tuple(tuple(f.split()) for f in (
+    "you", "you all", "you guys", "we", "i ask you to", "i ask the team to", "i get you to", "we get you to",
+    "you possibly", "you please", "we please", "u", "ya", "y'all",
 ))
 
 #: adjectives that say an object is on the map, and carry no filter

@@ -20,6 +20,13 @@ MEASURE_WORDS = frozenset({
     "group", "groups", "target", "targets", "object", "objects", "instances", "instance", "plume", "plumes",
     "contents", "content", "top", "tops", "surface", "surfaces",
 })
+#: collective nouns before "of" that name a class ("every row of solar panels", "a stack of boxes"):
+#: the class is the target, the collective word drops; "pair" still counts two
+PARTITIVE_WORDS = MEASURE_WORDS | frozenset({
+    "stack", "stacks", "pile", "piles", "heap", "heaps", "pair", "pairs", "set", "sets", "bunch", "bunches",
+    "batch", "batches", "collection", "collections", "bank", "banks", "crowd", "crowds", "cluster", "clusters",
+    "range", "ranges", "string", "strings", "column", "columns", "fleet", "series", "tier", "tiers", "bay", "bays",
+})
 IRREGULAR_PLURALS = frozenset({"people", "men", "women", "children", "shelves", "casualties", "batteries"})
 NOT_PLURAL = frozenset({"debris", "bus", "gas", "species", "series", "grass", "glass", "campus", "status", "access"})
 RELATIVE_STARTS = frozenset({"that", "which", "who", "where", "if", "when", "you", "we", "they"})
@@ -106,6 +113,11 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
             i += 1
         elif w in ("nearest", "closest", "nearby"):
             nearest, i = True, i + 1
+        elif w in PARTITIVE_WORDS and i + 2 < n and words[i + 1] == "of":
+            if w == "pair" and count is None:
+                count = 2
+            every |= is_plural(w)  # "the rows of panels": every one of them
+            i += 2
         elif w in lx.MAP_ADJECTIVES or w in lx.MANNER:
             i += 1
         else:
@@ -115,6 +127,16 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
     while j < n and not lx_spatial(words, j) and words[j] not in RELATIVE_STARTS and words[j] != "for":
         j += 1
     core = list(words[i:j])
+    for p in range(len(core) - 2):  # "every reachable row of (the) solar panels": the collective word drops
+        if core[p] in PARTITIVE_WORDS and core[p + 1] == "of":
+            every |= is_plural(core[p])
+            count = 2 if core[p] == "pair" and count is None else count
+            tail = p + 2
+            while tail < len(core) - 1 and (core[tail] in lx.DETERMINERS or _number(core[tail]) is not None):
+                count = _number(core[tail]) if _number(core[tail]) is not None and core[tail] != "of" else count
+                tail += 1
+            core = [*core[:p], *core[tail:]]
+            break
     np = _head(core, known, offset + i)
     np.qualifiers = [*qualifiers, *np.qualifiers]
     if np.pronoun:

@@ -128,8 +128,8 @@ def _base_vocabulary() -> frozenset[str]:
     phrases = [*lx.VERBS, *lx.NOMINALS, *lx.LIGHT_VERBS, *lx.CAPABILITY_WORDS, *lx.UAV_NOUNS, *lx.MAP_ADJECTIVES,
                *lx.QUALIFIER_WORDS, *lx.DETERMINERS, *lx.NUMBER_WORDS, *lx.PRONOUNS, *lx.MASS_NOUNS, *lx.MANNER,
                *lx.STANDOFF_WORDS, *lx.LENGTH_UNITS, *MEASURE_WORDS, *lx.UAV_PHRASE_NEUTRAL, *lx.UAV_PHRASE_LEAD,
-               *lx.ORDERED_ADJECTIVES]
-    for group in (lx.CONNECTORS, lx.FILLERS, lx.SPATIAL, lx.PRIORITY, lx.OPTIONAL, lx.IN_ORDER, lx.AVOID_VERBS,
+               *lx.ORDERED_ADJECTIVES, *lx.POLITE_MODALS]
+    for group in (lx.CONNECTORS, lx.FILLERS, lx.POLITE_SUBJECTS, lx.SPATIAL, lx.PRIORITY, lx.OPTIONAL, lx.IN_ORDER, lx.AVOID_VERBS,
                   lx.RETURN_PHRASES, lx.NO_RETURN_PHRASES, verb_forms()):
         phrases.extend(" ".join(p) for p in group)
     for name in [*CLASS_PLANNING, *SYNONYMS]:
@@ -253,6 +253,7 @@ class _Parse:
                 raise self.fail(toks or [Tok(self.text, self.text)], "no task in it")
         self._relations(entries)
         self._pairs()
+        self._order_around_pairs()
         return self._spec()
 
     def _fold_uav_phrases(self, toks: list[Tok]) -> list[Tok]:
@@ -269,7 +270,12 @@ class _Parse:
         words = [t.word for t in toks]
         out, i = [], 0
         while i < len(toks):
-            n = match_phrase(words, i, set(lx.FILLERS), 6)
+            n = match_phrase(words, i, set(lx.FILLERS), 8)
+            if not n and words[i] in lx.POLITE_MODALS and (not out or out[-1].word in SENTENCE_END | {",", ":"}):
+                # a clause opening with a modal is a polite request: "Could the team please inspect ..."
+                i += 1
+                i += match_phrase(words, i, set(lx.POLITE_SUBJECTS), 5)
+                continue
             if n and not (words[i] == "first" and i + 1 < len(words) and words[i + 1] in {",", "then"}):
                 i += n
             else:
@@ -677,6 +683,19 @@ class _Parse:
             first = drafts[d.pair_with]
             d.after.discard(d.pair_with)
             first.after.discard(k)
+
+    def _order_around_pairs(self) -> None:
+        """A pair is one coupled job: what follows its second half follows its first too ("transfer the crate
+        ..., then photograph the racks"), and what precedes its first half precedes its second."""
+        drafts = self.drafts
+        for k, second in enumerate(drafts):
+            if second.pair_with is None:
+                continue
+            first_id, first = second.pair_with, drafts[second.pair_with]
+            for j, other in enumerate(drafts):
+                if k in other.after and j != first_id and j not in first.after:
+                    other.after.add(first_id)
+            second.after |= {j for j in first.after if j != k and k not in drafts[j].after}
 
     def _pickable(self, np: NounPhrase) -> bool:
         if np.cls is None:
