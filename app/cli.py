@@ -59,6 +59,25 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+BENCHMARKS = ("planning", "pyvrp", "replanning", "perception", "api")
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import subprocess
+
+    root = next((p for p in (Path.cwd() / "benchmarks", Path(__file__).resolve().parent.parent / "benchmarks")
+                 if p.is_dir()), None)
+    if root is None:
+        raise AgenticSwarmError("no benchmarks/ directory here: run from a checkout of the repository")
+    names = BENCHMARKS if args.name == "all" else (args.name,)
+    status = 0
+    for name in names:
+        script = root / f"bench_{name}.py"
+        print(f"== {name}: {script}", flush=True)
+        status = subprocess.call([sys.executable, str(script), *args.extra]) or status
+    return status
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     parser = argparse.ArgumentParser(prog="agenticswarm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -101,6 +120,11 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     handlers["eval-perception"] = lambda a: __import__("app.perception.report", fromlist=["main_eval"]).main_eval(
         a.dirs, backend=a.backend, as_json=a.json
     )
+
+    p = sub.add_parser("bench", help="run a benchmark from benchmarks/ (extra arguments go to it)")
+    p.add_argument("name", choices=[*BENCHMARKS, "all"], help="which benchmark")
+    p.add_argument("extra", nargs=argparse.REMAINDER, help="arguments for the benchmark script, e.g. --repeats 3")
+    handlers["bench"] = _cmd_bench
 
     return parser, handlers
 

@@ -59,3 +59,8 @@ def test_plan_rejects_a_bad_fleet_with_one_line(tmp_path, capsys):
 def test_plan_reports_a_missing_directory(tmp_path, capsys):
     assert main(["plan", str(tmp_path / "nowhere")]) == 2
     assert "no scenario.json" in capsys.readouterr().err
+
+
+def test_bench_runs_a_benchmark_script_with_its_arguments(capsys):
+    assert main(["bench", "planning", "--sizes", "2x10", "--repeats", "1"]) == 0
+    assert "== planning" in capsys.readouterr().out
