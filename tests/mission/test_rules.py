@@ -14,9 +14,12 @@ from tests.mission.structure import load_cases, problems
 
 RULES = RulesInterpreter()
 DEV = load_cases("paraphrases_dev.json")
+#: the first held-out set, less the three items studied and moved to dev (all 11 left passed when they moved)
 HELD_OUT = load_cases("paraphrases_heldout.json")
-#: held-out score when the set was frozen; a regression below it fails, an improvement is welcome
-HELD_OUT_FLOOR = 11
+#: the second held-out set, frozen before its first run (commit 7cf4345)
+HELD_OUT_V2 = load_cases("paraphrases_heldout_v2.json")
+#: held-out scores when each set was frozen; a regression below one fails, an improvement is welcome
+HELD_OUT_FLOORS = {"paraphrases_heldout.json": (HELD_OUT, 11), "paraphrases_heldout_v2.json": (HELD_OUT_V2, 19)}
 
 
 @pytest.mark.parametrize("case", DEV, ids=[c["text"][:60] for c in DEV])
@@ -25,15 +28,17 @@ def test_dev_paraphrases_give_the_expected_structure(case):
     assert problems(RULES.interpret(case["text"]), case) == []
 
 
-def test_held_out_paraphrases_score():
-    """The held-out set is scored, not tuned on: it may only get better."""
+@pytest.mark.parametrize("name", sorted(HELD_OUT_FLOORS))
+def test_held_out_paraphrases_score(name):
+    """Each held-out set is scored, not tuned on: it may only get better."""
+    cases, floor = HELD_OUT_FLOORS[name]
     passed = 0
-    for case in HELD_OUT:
+    for case in cases:
         try:
             passed += not problems(RULES.interpret(case["text"]), case)
         except GroundingError:
             pass
-    assert passed >= HELD_OUT_FLOOR, f"held-out {passed}/{len(HELD_OUT)}"
+    assert passed >= floor, f"{name}: {passed}/{len(cases)}"
 
 
 @pytest.mark.parametrize("text, quoted", [
@@ -90,7 +95,7 @@ def test_entry_points_and_schema():
 
 def test_latency_is_well_under_50_ms():
     """Median over every paraphrase, repeated (the typo corrector is cached after the first sight of a word)."""
-    texts = [c["text"] for c in DEV + HELD_OUT]
+    texts = [c["text"] for c in DEV + HELD_OUT + HELD_OUT_V2]
     timings = []
     for _ in range(3):
         for text in texts:
