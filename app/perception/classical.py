@@ -40,11 +40,21 @@ OBSTACLE_BIAS = 1.3
 SPECKLE_M = 0.05
 #: obstacle pixels (summed obstacle-class probability above this) that no kept instance covers
 #: become one ``obstacle`` object: Phi keeps them occupied whatever their class was
-LEFTOVER_THRESHOLD = 0.5
+LEFTOVER_THRESHOLD = 0.45
 #: a leftover blob smaller than this is noise [m^2]; its opening radius [m]
 LEFTOVER_MIN_M2 = 0.15
 LEFTOVER_OPEN_M = 0.1
 LEFTOVER_LABEL = "obstacle"
+#: a vegetation region smaller than this is an isolated canopy: a tree, occupied [m^2]
+TREE_MAX_M2 = 60.0
+
+
+def relabel_small_vegetation(inst: Instance, meters_per_pixel: float) -> Instance:
+    """Shape prior: vegetation is a large region; a compact blob of tree size is a tree (safe side)."""
+    if inst.label == "vegetation" and inst.area * meters_per_pixel**2 < TREE_MAX_M2:
+        inst.label = "tree"
+        inst.attributes["relabelled_from"] = "vegetation"
+    return inst
 
 
 def fill_holes(mask: np.ndarray) -> np.ndarray:
@@ -137,11 +147,19 @@ class ClassicalSegmenter:
         inst.attributes["leftover"] = True
         return [inst]
 
-    def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None):
-        """(rows, cols, K) class probabilities on the working image, out-of-inventory classes removed."""
+    def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None,
+                      *, with_obstacle: bool = False):
+        """(rows, cols, K) class probabilities on the working image, out-of-inventory classes removed;
+        with ``with_obstacle`` also the (rows, cols) summed probability of every obstacle class, inventory
+        or not (an obstacle the inventory did not expect is still an obstacle for Phi)."""
         feats = pixel_features(image_rgb, meters_per_pixel)
         rows, cols, n = feats.shape
         probs = self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1)
+        del feats
+        sigma = SMOOTH_M / meters_per_pixel
+        if sigma >= 0.5:
+            probs = cv2.GaussianBlur(probs, (0, 0), sigma)
+        obstacle = probs[..., self._obstacle_index(None)].sum(axis=2) if with_obstacle else None
         allowed = np.ones(len(self.model.classes), bool)
         if classes is not None:
             wanted = {normalise_label(c) for c in classes}
@@ -152,11 +170,8 @@ class ClassicalSegmenter:
             for k, (c, ok) in enumerate(zip(self.model.classes, allowed))
         ], np.float32)
         probs *= gain
-        sigma = SMOOTH_M / meters_per_pixel
-        if sigma >= 0.5:
-            probs = cv2.GaussianBlur(probs, (0, 0), sigma)
         probs /= probs.sum(axis=2, keepdims=True) + 1e-9
-        return probs
+        return (probs, obstacle) if with_obstacle else probs
 
     def _components(self, mask: np.ndarray, prob: np.ndarray, label: str, scale: float, full_shape) -> list[Instance]:
         count, comp, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
@@ -215,11 +230,11 @@ class ClassicalSegmenter:
     # --- Protocol ---------------------------------------------------------
     def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
         work, mpp, scale = self._working(image_rgb, meters_per_pixel)
-        probs = self.probabilities(work, mpp, classes)
+        probs, obstacle_prob = self.probabilities(work, mpp, classes, with_obstacle=True)
         raw = self.instances(image_rgb, meters_per_pixel, classes, probs)
         kept = audit(raw, meters_per_pixel=meters_per_pixel, classes=classes,
                      config=AuditConfig(min_score=self.score_threshold))
-        obstacle_prob = probs[..., self._obstacle_index(classes)].sum(axis=2)
+        kept = [relabel_small_vegetation(i, meters_per_pixel) for i in kept]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2])
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
