@@ -74,4 +74,7 @@ def pixel_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
         np.sqrt(np.maximum(_box(L * L, px[2]) - L_ctx**2, 0)) * 5, _box(grad, px[2]), _box(exg, px[2]),
         _box(L, px[3]) / med_L, _box(dist_bg, px[1]),
     ]
-    return np.stack(feats, axis=-1).astype(np.float32)
+    out = np.empty((*L.shape, len(feats)), np.float32)
+    for k, f in enumerate(feats):
+        out[..., k] = f
+    return out

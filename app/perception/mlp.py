@@ -31,13 +31,23 @@ class PixelMLP:
                 np.maximum(h, 0, out=h)
         return h
 
-    def probabilities(self, features: np.ndarray, *, batch: int = 262_144) -> np.ndarray:
+    def probabilities(self, features: np.ndarray, *, batch: int = 131_072) -> np.ndarray:
+        """(N, F) -> (N, K) softmax; the standardisation is folded into the first layer (one pass less)."""
+        w0 = (self.weights[0] / self.scale[:, None]).astype(np.float32)
+        b0 = (self.biases[0] - (self.mean / self.scale) @ self.weights[0]).astype(np.float32)
+        layers = [(w0, b0), *zip(self.weights[1:], self.biases[1:])]
         out = np.empty((features.shape[0], len(self.classes)), np.float32)
         for s in range(0, features.shape[0], batch):
-            z = self.logits(features[s : s + batch])
-            z -= z.max(axis=1, keepdims=True)
-            e = np.exp(z)
-            out[s : s + batch] = e / e.sum(axis=1, keepdims=True)
+            h = features[s : s + batch]
+            for k, (w, b) in enumerate(layers):
+                h = h @ w
+                h += b
+                if k < len(layers) - 1:
+                    np.maximum(h, 0, out=h)
+            h -= h.max(axis=1, keepdims=True)
+            np.exp(h, out=h)
+            h /= h.sum(axis=1, keepdims=True)
+            out[s : s + batch] = h
         return out
 
     def save(self, path: Path) -> None:
