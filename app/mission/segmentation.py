@@ -1,0 +1,216 @@
+"""Sentence segmentation: UAV phrases folded, fillers and polite openers dropped, sentences, and
+units (one task verb each, with the words it governs and its connector to the previous unit).
+
+Pure functions over tokens; what they cannot place is raised through the ``fail`` callback,
+which quotes the tokens (:class:`app.errors.GroundingError`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from app.domain.tasks import TaskKind
+from app.errors import GroundingError
+from app.mission import lexicon as lx
+from app.mission.phrases import UAVPhrase, find_uav_phrases, match_phrase
+from app.mission.tokens import SENTENCE_END, UAV_TOKEN, Tok, verb_forms
+
+Fail = Callable[[Sequence[Tok], str], GroundingError]
+
+
+@dataclass
+class Unit:
+    """One verb of the instruction and the words it governs."""
+
+    type: str  # task | avoid | return | no_return
+    kind: TaskKind | None
+    start: int
+    end: int
+    item: list[str] = field(default_factory=list)  # nominal modifiers: "number plate" imagery
+    body: list[Tok] = field(default_factory=list)
+    relation: str = lx.AND  # to the previous unit
+    uav: list[UAVPhrase] = field(default_factory=list)
+
+
+def fold_uav_phrases(toks: list[Tok]) -> list[Tok]:
+    """Each UAV phrase ('with the two camera-and-indicator UAVs') becomes one token carrying it."""
+    spans = find_uav_phrases([t.word for t in toks], [t.orig for t in toks])
+    out, i = [], 0
+    for start, end, phrase in spans:
+        out.extend(toks[i:start])
+        out.append(Tok(UAV_TOKEN, phrase.text, phrase))
+        i = end
+    out.extend(toks[i:])
+    return out
+
+
+def drop_fillers(toks: list[Tok]) -> list[Tok]:
+    """Politeness, subjects and modal verbs go ('please', 'could the team', 'we need to')."""
+    words = [t.word for t in toks]
+    out, i = [], 0
+    while i < len(toks):
+        n = match_phrase(words, i, set(lx.FILLERS), 8)
+        if not n and words[i] in lx.POLITE_MODALS and (not out or out[-1].word in SENTENCE_END | {",", ":"}):
+            # a clause opening with a modal is a polite request: "Could the team please inspect ..."
+            i += 1
+            i += match_phrase(words, i, set(lx.POLITE_SUBJECTS), 5)
+            continue
+        if n and not (words[i] == "first" and i + 1 < len(words) and words[i + 1] in {",", "then"}):
+            i += n
+        else:
+            out.append(toks[i])
+            i += 1
+    return out
+
+
+def split_sentences(toks: list[Tok]) -> list[list[Tok]]:
+    """Non-empty token runs between sentence ends ('.', ';', '!', '?')."""
+    sentences: list[list[Tok]] = [[]]
+    for t in toks:
+        if t.word in SENTENCE_END:
+            sentences.append([])
+        else:
+            sentences[-1].append(t)
+    return [s for s in sentences if s]
+
+
+def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
+    """The units of one sentence, each with its body, connector and UAV phrases; and the relation the
+    sentence's opening words give its first unit."""
+    words = [t.word for t in toks]
+    units: list[Unit] = []
+    i = 0
+    while i < len(toks):
+        unit = match_unit(words, i)
+        if unit:
+            units.append(unit)
+            i = unit.end
+        else:
+            i += 1
+    if not units:
+        raise fail(toks, "no task verb")
+    lead = toks[: units[0].start]
+    lead_relation, lead_uavs, lead_carry = connector(lead, fail)
+    units[0].uav.extend(lead_uavs)
+    units[0].body = list(lead_carry)
+    for k, unit in enumerate(units):
+        body = toks[unit.end : units[k + 1].start if k + 1 < len(units) else len(toks)]
+        body, relation, subject, carry = strip_trailing(body)
+        unit.body = [*unit.body, *body]
+        if k + 1 < len(units):
+            units[k + 1].relation = relation
+            units[k + 1].uav.extend(subject)
+            units[k + 1].body = carry
+        elif subject:
+            raise fail([t for t in toks if t.word == UAV_TOKEN][-1:], "no task for these UAVs")
+    # "After collecting water, suppress ..." / "Before suppressing ..., collect water"
+    opening = tuple(t.word for t in lead if t.word != ",")
+    if len(units) > 1 and units[1].relation == lx.AND:
+        if opening[:1] in {("after",), ("once",), ("when",), ("having",)}:
+            units[1].relation = lx.SEQ
+        elif opening[:1] == ("before",):
+            units[1].relation = lx.REV
+    if opening[:1] in {("after",), ("once",), ("when",), ("having",), ("before",)}:
+        lead_relation = lx.AND
+    return units, lead_relation
+
+
+def match_unit(words: list[str], i: int) -> Unit | None:
+    """The unit whose verb (or light verb + nominal, avoid / return phrase) starts at ``i``, if any."""
+    prev = words[i - 1] if i else None
+    nounish = prev in lx.DETERMINERS or prev in lx.NUMBER_WORDS or (prev or "").isdigit() or (
+        prev in lx.QUALIFIER_WORDS or prev in lx.MAP_ADJECTIVES
+    )
+    for phrases, kind in ((lx.NO_RETURN_PHRASES, "no_return"), (lx.AVOID_VERBS, "avoid"),
+                          (lx.RETURN_PHRASES, "return")):
+        n = match_phrase(words, i, set(phrases), 8)
+        if n and not nounish:
+            return Unit(kind, None, i, i + n)
+    # light verb + modifiers + nominal: "acquire number-plate imagery", "perform an ordered payload transfer"
+    n_light = match_phrase(words, i, {tuple(v.split()) for v in lx.LIGHT_VERBS}, 2)
+    elliptic = prev in (None, ",", "and", "then", "also", "plus") and words[i] not in lx.DETERMINERS
+    if (n_light or elliptic) and not nounish:
+        first = i + n_light
+        for k in range(first, min(first + lx.NOMINAL_MODIFIERS_MAX + 1, len(words))):
+            w = words[k]
+            if w in lx.NOMINALS:
+                nxt = words[k + 1] if k + 1 < len(words) else None
+                if (n_light and nxt in (None, ",", "of", "for", "on", "over", "at", "to", "from", "in", "and",
+                                        "with", "across", "along", UAV_TOKEN))or nxt in ("of", "for"):
+                    mods = [m for m in words[first:k] if m not in lx.DETERMINERS]
+                    if n_light or mods:
+                        return Unit("task", lx.NOMINALS[w], i, k + 1, item=mods)
+            if w in {",", "and", UAV_TOKEN} or (k > first and (w in lx.CONNECTOR_WORDS)):
+                break
+            if k > first and match_phrase(words, k, verb_forms(), 5):
+                break
+    forms = verb_forms()
+    n = match_phrase(words, i, forms, 5)
+    relative = prev in ("can", "could") and i >= 2 and words[i - 2] in ("you", "we", "they")  # "racks you can reach"
+    if n and not nounish and not relative:
+        kind, form = forms[tuple(words[i : i + n])]
+        allowed = (
+            form in ("base", "ing")
+            or (form == "s" and prev in (UAV_TOKEN, "it", "one", "each", "who", "that"))
+            or (form == "ed" and prev in ("be", "been", "is", "are", "being", "get", "gets", "were", "was"))
+        )
+        if allowed:
+            return Unit("task", kind, i, i + n)
+    return None
+
+def connector(toks: Sequence[Tok], fail: Fail) -> tuple[str, list[UAVPhrase], list[Tok]]:
+    """Relation named by the words before a sentence's first unit, any UAV subject among them, and
+    modifiers they carry into that unit ("Urgently visit ...")."""
+    words = [t.word for t in toks]
+    relation, uavs, carry, i = lx.AND, [], [], 0
+    while i < len(words):
+        if words[i] == UAV_TOKEN:
+            uavs.append(toks[i].uav)
+            i += 1
+            continue
+        n = match_phrase(words, i, lx.CONNECTORS, 4)
+        if n:
+            rel = lx.CONNECTORS[tuple(words[i : i + n])]
+            relation = rel if rel != lx.AND else relation
+            i += n
+        elif words[i] in {"to", "be", "is", "are", "who"} or words[i] in lx.MANNER:
+            i += 1
+        elif n := (match_phrase(words, i, lx.PRIORITY, 6) or match_phrase(words, i, lx.OPTIONAL, 6)):
+            carry.extend(toks[i : i + n])  # "Urgently visit ...": the next unit's modifier
+            i += n
+        else:
+            raise fail(toks[i:], "not a task")
+    return relation, uavs, carry
+
+def strip_trailing(body: list[Tok]) -> tuple[list[Tok], str, list[UAVPhrase], list[Tok]]:
+    """Split a unit's body from what follows it: the connector, a subject UAV phrase, and modifiers
+    of the next unit ('..., and if possible take pictures of ...')."""
+    relation, subject = lx.AND, []
+    end, pending, carry = len(body), 0, []
+    while end > 0:
+        w = body[end - 1].word
+        if w == UAV_TOKEN and body[end - 1].uav.subject:
+            subject.insert(0, body[end - 1].uav)
+            end -= 1
+            continue
+        if w in {"to", "be", "is", "are"} and end < len(body):
+            end -= 1
+            continue
+        for n in range(min(6, end), 0, -1):
+            phrase = tuple(t.word for t in body[end - n : end])
+            if phrase in lx.CONNECTORS and phrase != ("first",):
+                rel = lx.CONNECTORS[phrase]
+                relation = rel if relation == lx.AND else relation
+                carry = body[end : end + pending] + carry
+                end, pending = end - n, 0
+                break
+            if phrase in lx.OPTIONAL or (phrase in lx.PRIORITY and phrase != ("first",)):
+                end -= n
+                pending += n
+                break
+        else:
+            break
+    end += pending  # modifiers not introduced by a connector stay with this unit
+    return body[:end], relation, subject, carry
+

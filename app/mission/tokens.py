@@ -1,0 +1,120 @@
+"""Tokens of mission language: words (typos corrected against the interpreter's vocabulary),
+punctuation, and explicit map points '(146, 106)' as one token each; the verb-form table.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+
+from app.domain.tasks import TaskKind
+from app.mission import lexicon as lx
+from app.mission.phrases import MEASURE_WORDS, UAVPhrase
+from app.perception.ontology import CLASS_PLANNING, SYNONYMS
+
+_NUM = r"-?\d+(?:\.\d+)?"
+POSITION_RE = re.compile(
+    rf"(?:\b(?:position|point|coordinates?|location|waypoint)\s*)?\(\s*(?P<x1>{_NUM})\s*(?:m\s*)?,\s*(?P<y1>{_NUM})"
+    rf"\s*(?:m\s*)?\)|\b(?:position|point|coordinates?|waypoint)\s+(?P<x2>{_NUM})\s*(?:m\s*)?,\s*(?P<y2>{_NUM})(?:\s*m\b)?"
+    r"|(?P<word>[A-Za-z][A-Za-z0-9_']*|\d+(?:\.\d+)?|[,;.!?:()])",
+    re.IGNORECASE,
+)
+POSITION_TOKEN = "\x00pos"
+UAV_TOKEN = "\x00uav"
+SENTENCE_END = frozenset({".", ";", "!", "?"})
+EXTRA_VOCABULARY = (
+    "is are be been being it them their with to from of for up off out into onto what medical supplies aid kit "
+    "food number plate plates imagery rescue emergency first every all each the and then before after water "
+    "drone drones uav uavs home base"
+)
+
+
+@dataclass
+class Tok:
+    """A lower-case word (corrected) and its original spelling; a folded UAV phrase or map point [m]."""
+
+    word: str
+    orig: str
+    uav: UAVPhrase | None = None
+    position: tuple[float, float] | None = None
+
+
+def _inflections(verb: str) -> dict[str, str]:
+    """form -> word for a base verb ('scan' -> scans, scanning, scanned)."""
+    forms = {"base": verb}
+    double = len(verb) <= 4 and re.search(r"[^aeiou][aeiou][bcdfgklmnprstvz]$", verb) is not None
+    stem = verb + verb[-1] if double else verb
+    if verb.endswith("e") and not verb.endswith("ee"):
+        forms["ing"], forms["ed"] = verb[:-1] + "ing", verb + "d"
+    elif verb.endswith("y") and verb[-2:-1] not in "aeiou":
+        forms["ing"], forms["ed"] = verb + "ing", verb[:-1] + "ied"
+    else:
+        forms["ing"], forms["ed"] = stem + "ing", stem + "ed"
+    if verb.endswith(("s", "sh", "ch", "x", "z")):
+        forms["s"] = verb + "es"
+    elif verb.endswith("y") and verb[-2:-1] not in "aeiou":
+        forms["s"] = verb[:-1] + "ies"
+    else:
+        forms["s"] = verb + "s"
+    return forms
+
+
+@lru_cache(maxsize=1)
+def verb_forms() -> dict[tuple[str, ...], tuple[TaskKind, str]]:
+    table: dict[tuple[str, ...], tuple[TaskKind, str]] = {}
+    for phrase, kind in lx.VERBS.items():
+        head, *rest = phrase.split()
+        variants = [(w, f) for f, w in _inflections(head).items()]
+        variants += [(w, "ed") for w in lx.IRREGULAR.get(head, ())]
+        if head == "patrol":
+            variants += [("patrolling", "ing"), ("patrolled", "ed")]
+        for word, form in variants:
+            table.setdefault((word, *rest), (kind, form))
+    return table
+
+
+@lru_cache(maxsize=1)
+def base_vocabulary() -> frozenset[str]:
+    words: set[str] = set(EXTRA_VOCABULARY.split())
+    phrases = [*lx.VERBS, *lx.NOMINALS, *lx.LIGHT_VERBS, *lx.CAPABILITY_WORDS, *lx.UAV_NOUNS, *lx.MAP_ADJECTIVES,
+               *lx.QUALIFIER_WORDS, *lx.DETERMINERS, *lx.NUMBER_WORDS, *lx.PRONOUNS, *lx.MASS_NOUNS, *lx.MANNER,
+               *lx.STANDOFF_WORDS, *lx.LENGTH_UNITS, *MEASURE_WORDS, *lx.UAV_PHRASE_NEUTRAL, *lx.UAV_PHRASE_LEAD,
+               *lx.ORDERED_ADJECTIVES, *lx.POLITE_MODALS]
+    for group in (lx.CONNECTORS, lx.FILLERS, lx.POLITE_SUBJECTS, lx.SPATIAL, lx.PRIORITY, lx.OPTIONAL, lx.IN_ORDER, lx.AVOID_VERBS,
+                  lx.RETURN_PHRASES, lx.NO_RETURN_PHRASES, verb_forms()):
+        phrases.extend(" ".join(p) for p in group)
+    for name in [*CLASS_PLANNING, *SYNONYMS]:
+        phrases.append(name.replace("_", " "))
+        phrases.append(name.replace("_", " ") + "s")
+    for phrase in phrases:
+        words.update(re.findall(r"[a-z']+", phrase.lower()))
+    return frozenset(words)
+
+
+@lru_cache(maxsize=4096)
+def _correct(word: str, extra: frozenset[str]) -> str:
+    """The vocabulary word a misspelt word most likely meant; the word itself when none is close."""
+    vocabulary = base_vocabulary() | extra
+    if len(word) < 4 or not word.isalpha() or word in vocabulary:
+        return word
+    candidates = [w for w in vocabulary if abs(len(w) - len(word)) <= 2 and w[:1] == word[:1]]
+    close = difflib.get_close_matches(word, candidates, n=1, cutoff=0.8)
+    return close[0] if close else word
+
+
+def tokenize(text: str, extra_vocabulary: frozenset[str] = frozenset()) -> list[Tok]:
+    """Words (typos corrected), punctuation, and explicit map points '(146, 106)' as one token each."""
+    toks = []
+    for m in POSITION_RE.finditer(text):
+        if m.group("word") is None:
+            x, y = (m.group("x1"), m.group("y1")) if m.group("x1") else (m.group("x2"), m.group("y2"))
+            toks.append(Tok(POSITION_TOKEN, m.group(0).strip(), position=(float(x), float(y))))
+            continue
+        orig = m.group("word")
+        word = orig.lower().replace("\u2019", "'")
+        if word in {"(", ")"}:
+            word = ","
+        toks.append(Tok(_correct(word, extra_vocabulary), orig))
+    return toks
