@@ -106,4 +106,5 @@ def test_latency_is_well_under_50_ms():
                 pass
             timings.append(time.perf_counter() - start)
     assert statistics.median(timings) < 0.05
+    assert statistics.quantiles(timings, n=20)[-1] < 0.05  # p95
     assert max(timings) < 0.25
