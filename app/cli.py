@@ -56,7 +56,18 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     if args.out:
         write_plan_outputs(mission, Path(args.out))
         print(f"wrote {Path(args.out) / 'plan.json'}, semantic.json, occupancy.png")
+    if not args.plan_only:
+        from app.services.scenario_run import format_report, run_scenario
+
+        print(f"\nflying it on the emulator with its {len(mission_events(scene))} runtime events:")
+        print(format_report(run_scenario(scene)))
     return 0
+
+
+def mission_events(scene: Path) -> list:
+    from app.services.scenarios import load_scenario
+
+    return load_scenario(scene).scenario.events
 
 
 BENCHMARKS = ("planning", "pyvrp", "replanning", "perception", "api")
@@ -88,9 +99,10 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p.add_argument("--out", help="output directory; without it the planned mission is printed as JSON")
     handlers["plan"] = _cmd_plan
 
-    p = sub.add_parser("demo", help="plan a built-in scenario on the embedded defaults and print the plan")
+    p = sub.add_parser("demo", help="plan a built-in scenario on the embedded defaults, fly it with its events, report")
     p.add_argument("scenario", nargs="?", default="warehouse", help="built-in scenario name (default: warehouse)")
     p.add_argument("--out", help="also write plan.json, semantic.json, occupancy.png here")
+    p.add_argument("--plan-only", action="store_true", help="plan, but do not fly it on the emulator")
     handlers["demo"] = _cmd_demo
 
     # --- further subcommands register here (one block each) -------------

@@ -64,3 +64,14 @@ def test_plan_reports_a_missing_directory(tmp_path, capsys):
 def test_bench_runs_a_benchmark_script_with_its_arguments(capsys):
     assert main(["bench", "planning", "--sizes", "2x10", "--repeats", "1"]) == 0
     assert "== planning" in capsys.readouterr().out
+
+
+def test_demo_plans_and_flies_a_built_in_scene(capsys):
+    assert main(["demo", "indoor_arena"]) == 0
+    out = capsys.readouterr().out
+    assert "validator: 0 violations" in out and "indoor_arena (full)" in out and "tasks              6/6" in out
+
+
+def test_demo_names_the_built_in_scenes_when_asked_for_another(capsys):
+    assert main(["demo", "atlantis"]) == 2
+    assert "available: agriculture" in capsys.readouterr().err
