@@ -27,6 +27,7 @@ CM = 100.0  # cost/distance units per metre
 DS = 10.0  # time units per second
 MICRO = 1_000_000.0  # energy units per battery fraction
 BIG = 10**12  # arc value between anchors with no path (never taken: eligibility forbids it)
+SHIFT_SLACK = 1.6  # PyVRP seed: route duration cap = this x the balanced-makespan estimate
 
 #: RoutingModel.status() codes
 STATUS = {0: "not_solved", 1: "success", 2: "partial_success", 3: "fail", 4: "fail_timeout", 5: "invalid",
@@ -113,8 +114,14 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     for v in range(n_veh):
         routing.SetVehicleUsedWhenEmpty(True, v)  # an idle airborne UAV still flies home
     # Makespan as a global span cost stalls local search from ~200 tasks (notes/ORTOOLS.md); above
-    # the threshold the maximum route duration alone bounds it.
-    if n_tasks <= config.makespan_span_cost_max_tasks and config.weight_makespan > 0:
+    # the threshold every route gets a soft cap at a balanced-makespan estimate instead: linear
+    # per route, cheap for search, and still pulling the longest routes in.
+    if n_tasks > config.makespan_span_cost_max_tasks and config.weight_makespan > 0:
+        cap = int(round(balanced_makespan_s(dist, tasks, vehicles, feas) * DS))
+        for v in range(n_veh):
+            time_dim.SetSoftSpanUpperBoundForVehicle(
+                pywrapcp.BoundCost(cap, max(int(round(config.weight_makespan * CM / DS)), 1)), v)
+    elif config.weight_makespan > 0:
         time_dim.SetGlobalSpanCostCoefficient(max(int(round(config.weight_makespan * CM / DS)), 1))
         if config.balance_routes:
             # The max alone leaves a plateau (shortening one of several equally long routes does
@@ -182,7 +189,8 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     elif config.pyvrp_min_tasks and n_tasks >= config.pyvrp_min_tasks and warmstart.available():
         t_pv = time.perf_counter()
         free = [t for t in warmstart.free_tasks(feas) if t in index_of]
-        seeded = warmstart.pyvrp_routes(feas, vehicles, free, penalties, limit_s * config.pyvrp_share)
+        shift = balanced_makespan_s(dist, tasks, vehicles, feas) * SHIFT_SLACK if config.weight_makespan > 0 else None
+        seeded = warmstart.pyvrp_routes(feas, vehicles, free, penalties, limit_s * config.pyvrp_share, shift_s=shift)
         initial = _warm_start(routing, params, seeded, vehicles, index_of, feas, config.max_route_duration_s)
         warm = "pyvrp" if initial is not None else "pyvrp_rejected"
         # PyVRP can overrun its share on large instances; local search still gets a fifth
@@ -211,6 +219,28 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         planned.update(order)
     dropped = [t for t in task_ids if t not in planned]
     return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm)
+
+
+def balanced_makespan_s(dist: np.ndarray, tasks: list, vehicles: list, feas: Feasibility) -> float:
+    """A makespan the fleet could reach if the work split evenly [s]: every task's service time
+    plus the flight to its nearest other task, shared by all UAVs, but never below the longest
+    single out-and-back trip any task needs. A soft cap, so an estimate is enough."""
+    n_tasks = len(tasks)
+    speed = float(np.mean([u.speed_mps for u in vehicles]))
+    between = dist[:n_tasks, :n_tasks].copy()
+    np.fill_diagonal(between, np.inf)
+    nearest = np.where(np.isfinite(between.min(axis=1)), between.min(axis=1), 0.0) if n_tasks > 1 else np.zeros(n_tasks)
+    work = float(np.sum(nearest)) / speed + sum(t.service_time_s for t in tasks)
+    trips = []
+    for i, task in enumerate(tasks):
+        best = math.inf
+        for v, uav in enumerate(vehicles):
+            if feas.feasible(uav.id, task.id):
+                out, back = dist[n_tasks + v, i], dist[i, n_tasks + len(vehicles) + v]
+                best = min(best, (out + back) / uav.speed_mps + task.service_time_s)
+        if math.isfinite(best):
+            trips.append(best)
+    return max(work / max(len(vehicles), 1), max(trips, default=0.0))
 
 
 def _warm_start(routing, params, initial_routes, vehicles, index_of, feas, max_route_duration_s):

@@ -16,6 +16,7 @@ from app.domain.checks import coupled_pairs, precedence_edges
 from app.planner.feasibility import Feasibility
 
 CM = 100
+DS = 10
 BIG = 10**9
 ENERGY_MARGIN = 0.002  # battery fraction
 
@@ -37,9 +38,16 @@ def free_tasks(feas: Feasibility) -> list[str]:
 
 
 def pyvrp_routes(
-    feas: Feasibility, vehicles: list, task_ids: list[str], penalties: dict[str, int], seconds: float, seed: int = 1
+    feas: Feasibility,
+    vehicles: list,
+    task_ids: list[str],
+    penalties: dict[str, int],
+    seconds: float,
+    seed: int = 1,
+    shift_s: float | None = None,
 ) -> dict[str, list[str]]:
-    """Routes for ``vehicles`` over ``task_ids`` from PyVRP within ``seconds``.
+    """Routes for ``vehicles`` over ``task_ids`` from PyVRP within ``seconds``; ``shift_s`` caps
+    every route's duration (PyVRP itself ignores makespan: without a cap it loads a few UAVs).
 
     ``penalties`` are drop penalties in OR-Tools cost units (centimetres); required tasks
     stay optional here so an over-full instance still returns a solution."""
@@ -57,12 +65,14 @@ def pyvrp_routes(
     clients = [pyvrp.Client(location=n_dep + k, required=False, prize=int(penalties[t])) for k, t in enumerate(task_ids)]
     depots = [pyvrp.Depot(location=i) for i in range(n_dep)]
     service = np.array([problem.energy_model.task_energy(vehicles[0], problem.task(t)) for t in task_ids])
+    service_s = np.array([problem.task(t).service_time_s for t in task_ids])
     profiles: dict[tuple, int] = {}
     matrices: list[np.ndarray] = []
+    durations: list[np.ndarray] = []
     vehicle_types = []
     for v, uav in enumerate(vehicles):
         eligible = np.array([feas.feasible(uav.id, t) for t in task_ids], dtype=bool)
-        key = (uav.energy_per_m, eligible.tobytes())
+        key = (uav.energy_per_m, uav.speed_mps, eligible.tobytes())
         if key not in profiles:
             d = dist.copy()
             d[n_dep:, :] += (service / uav.energy_per_m)[:, None]
@@ -73,13 +83,17 @@ def pyvrp_routes(
             np.fill_diagonal(d_int, 0)
             profiles[key] = len(matrices)
             matrices.append(np.minimum(d_int, BIG))
+            t = dist / uav.speed_mps
+            t[n_dep:, :] += service_s[:, None]
+            t_int = np.where(np.isfinite(t), np.round(t * DS), BIG).astype(np.int64)
+            np.fill_diagonal(t_int, 0)
+            durations.append(np.minimum(t_int, BIG))
         # a small margin: OR-Tools rounds each arc's energy, and a route packed to the exact limit
         # would not read back as a solution
         budget = (uav.battery - problem.fleet.reserve_of(uav) - ENERGY_MARGIN) / uav.energy_per_m
         vehicle_types.append(pyvrp.VehicleType(
             num_available=1, start_depot=v, end_depot=n_veh + v, max_distance=max(int(budget * CM), 0),
-            profile=profiles[key], name=uav.id))
-    durations = [np.zeros_like(m) for m in matrices]
+            shift_duration=int(shift_s * DS) if shift_s else BIG, profile=profiles[key], name=uav.id))
     data = pyvrp.ProblemData(locations, clients, depots, vehicle_types, matrices, durations)
     result = pyvrp.solve(data, stop=MaxRuntime(max(seconds, 0.05)), seed=seed, display=False)
     routes: dict[str, list[str]] = {u.id: [] for u in vehicles}
