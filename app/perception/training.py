@@ -25,10 +25,10 @@ from app.perception.ontology import Planning, normalise_label, planning_of
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
 CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
 BACKGROUND = "background"
-TRAIN_SEEDS = range(1000, 1012)
+TRAIN_SEEDS = range(1000, 1024)
 HELDOUT_SEEDS = range(9000, 9003)
 #: random layouts (new arrangements, sizes, counts) under random styles, for training only
-TRAIN_LAYOUT_SEEDS = range(2000, 2048)
+TRAIN_LAYOUT_SEEDS = range(2000, 2080)
 #: random layouts for the held-out benchmark: never drawn in training
 HELDOUT_LAYOUT_SEEDS = range(9100, 9106)
 #: background pixels closer than this to an obstacle are sampled as extra hard negatives (shadows, edges) [m]
@@ -109,7 +109,7 @@ def sample(features: np.ndarray, labels: np.ndarray, rng: np.random.Generator, p
     return np.concatenate(xs), np.concatenate(ys)
 
 
-def build_dataset(seeds, *, layout_seeds=(), per_class: int = 1500, include_committed: bool = True):
+def build_dataset(seeds, *, layout_seeds=(), per_class: int = 1000, include_committed: bool = True):
     """Pixels of the built-in layouts (committed look + ``seeds`` styles) and of random layouts."""
     layouts = scene_layouts()
     classes = [BACKGROUND]
@@ -153,7 +153,7 @@ def class_stats() -> dict[str, dict[str, float]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=WEIGHTS)
-    parser.add_argument("--epochs", type=int, default=16)
+    parser.add_argument("--epochs", type=int, default=12)
     parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
     args = parser.parse_args(argv)
     CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
@@ -162,7 +162,8 @@ def main(argv: list[str] | None = None) -> int:
     x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS)
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
     weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
-    model = train_mlp(x, y, classes, epochs=args.epochs, class_weight=weight / weight.mean())
+    model = train_mlp(x, y, classes, hidden=(64, 48), epochs=args.epochs, batch=2048, lr=4e-3,
+                      class_weight=weight / weight.mean())
     pred = model.logits(x).argmax(axis=1)
     print(f"{len(x)} pixels, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
