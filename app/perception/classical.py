@@ -40,7 +40,7 @@ OBSTACLE_BIAS = 1.3
 SPECKLE_M = 0.05
 #: obstacle pixels (summed obstacle-class probability above this) that no kept instance covers
 #: become one ``obstacle`` object: Phi keeps them occupied whatever their class was
-LEFTOVER_THRESHOLD = 0.45
+LEFTOVER_THRESHOLD = 0.4
 #: a leftover blob smaller than this is noise [m^2]; its opening radius [m]
 LEFTOVER_MIN_M2 = 0.15
 LEFTOVER_OPEN_M = 0.1
