@@ -5,7 +5,10 @@ ExG/ExR, scene-relative brightness, texture, context); (2) a small pixel classif
 the project's renders under random styles (:mod:`app.perception.training`, committed as a
 few-kB ``.npz``); (3) class probabilities restricted to the open inventory, a safety bias
 towards obstacle classes, and a per-pixel decision; (4) per-class connected components,
-cleaned morphologically, as instances with a mean-probability score; (5) the semantic audit.
+cleaned morphologically (holes filled), as instances with a mean-probability score; (5) the
+semantic audit and shape priors (a small vegetation blob is a tree); (6) a leftover ``obstacle``
+object for the confident obstacle pixels (summed over every obstacle class, in the inventory or
+not) that no kept instance covers, so a dropped fragment is never left free for the planner.
 Large images are processed at ``max_side_px`` and masks are scaled back to full size.
 """
 

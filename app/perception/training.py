@@ -1,11 +1,13 @@
 """Offline training of the classical segmenter's pixel classifier on the project's renders.
 
 ``python -m app.perception.training`` renders every built-in layout under randomly drawn
-styles (palette, sun, exposure, texture scale, noise, blur, ground resolution) with the scene
-renderer's public API, samples labelled pixels from the truth polygons and fits the
+styles (palette, sun, exposure, texture scale, noise, blur, ground resolution) and random
+layouts (:data:`TRAIN_LAYOUT_SEEDS`) with the scene renderer's public API, samples labelled
+pixels from the truth polygons (plus background pixels near obstacles, where shadows fall, as
+hard negatives) and fits the
 :class:`~app.perception.mlp.PixelMLP` committed in ``data/pixel_mlp.npz``. Training styles use
 seeds from :data:`TRAIN_SEEDS`; held-out evaluation renders use :data:`HELDOUT_SEEDS`, never
-seen here. Not imported by the service.
+seen here, nor the held-out random layouts :data:`HELDOUT_LAYOUT_SEEDS`. Not imported by the service.
 """
 
 from __future__ import annotations
