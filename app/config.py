@@ -90,7 +90,7 @@ class Settings(BaseSettings):
     solver_pyvrp_min_tasks: int = Field(
         300, ge=0, description="From this many tasks PyVRP builds the first solution OR-Tools improves (0 = never)."
     )
-    solver_pyvrp_share: float = Field(0.4, gt=0, lt=1, description="Share of the time limit PyVRP may use.")
+    solver_pyvrp_share: float = Field(0.7, gt=0, lt=1, description="Share of the time limit PyVRP may use.")
     solver_deterministic: bool = Field(
         False,
         description="Stop at the first local optimum (greedy descent) so equal inputs give equal plans.",

@@ -31,7 +31,7 @@ class PlannerConfig:
     time_per_task_s: float = 0.01  # effective limit: min(time_limit_s, 0.1 + this x tasks)
     metaheuristic: str = "guided_local_search"
     pyvrp_min_tasks: int = 300  # from this size PyVRP seeds the search (0 = never)
-    pyvrp_share: float = 0.4  # share of the time limit PyVRP may use
+    pyvrp_share: float = 0.7  # share of the time limit PyVRP may use
     deterministic: bool = False
     deconfliction: str = "none"  # none | altitude_layers | separation_check
     altitude_layer_spacing_m: float = 2.0

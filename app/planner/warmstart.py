@@ -62,7 +62,8 @@ def pyvrp_routes(
     points = [feas.start[u.id].point for u in vehicles] + [feas.home[u.id].point for u in vehicles]
     points += [feas.service[t].point for t in task_ids]
     locations = [pyvrp.Location(x=int(p[0] * CM), y=int(p[1] * CM)) for p in points]
-    clients = [pyvrp.Client(location=n_dep + k, required=False, prize=int(penalties[t])) for k, t in enumerate(task_ids)]
+    clients = [pyvrp.Client(location=n_dep + k, required=problem.task(t).required,
+                            prize=0 if problem.task(t).required else int(penalties[t])) for k, t in enumerate(task_ids)]
     depots = [pyvrp.Depot(location=i) for i in range(n_dep)]
     service = np.array([problem.energy_model.task_energy(vehicles[0], problem.task(t)) for t in task_ids])
     service_s = np.array([problem.task(t).service_time_s for t in task_ids])
