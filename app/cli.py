@@ -35,39 +35,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from app.services.pipeline import plan_scenario, write_plan_outputs
+    from app.demo import run_demo
 
-    root = next((p for p in (Path.cwd() / "scenarios", Path(__file__).resolve().parent.parent / "scenarios")
-                 if p.is_dir()), Path.cwd() / "scenarios")
-    scene = root / args.scenario
-    if not (scene / "scenario.json").is_file():
-        available = sorted(p.name for p in root.iterdir() if (p / "scenario.json").is_file()) if root.is_dir() else []
-        raise AgenticSwarmError(f"no built-in scenario {args.scenario!r}; available: {', '.join(available) or 'none'}")
-    mission = plan_scenario(scene)
-    plan = mission.plan
-    print(f"scenario {mission.name}: {len(mission.tasks)} tasks, {len(mission.fleet.uavs)} UAVs, "
-          f"planned in {plan.timings.get('total_s', 0.0):.2f} s")
-    for route in plan.routes:
-        print(f"  {route.uav:<14} {len(route.tasks):>3} tasks  {route.distance_m:8.1f} m  {route.duration_s:7.1f} s  "
-              f"battery at home {route.battery_at_home:.3f}")
-    for item in plan.deferred:
-        print(f"  deferred {item.task}: {item.reason.value} ({item.detail})")
-    print(f"makespan {plan.makespan_s:.1f} s, validator: {len(mission.violations)} violations")
-    if args.out:
-        write_plan_outputs(mission, Path(args.out))
-        print(f"wrote {Path(args.out) / 'plan.json'}, semantic.json, occupancy.png")
-    if not args.plan_only:
-        from app.services.scenario_run import format_report, run_scenario
-
-        print(f"\nflying it on the emulator with its {len(mission_events(scene))} runtime events:")
-        print(format_report(run_scenario(scene)))
-    return 0
-
-
-def mission_events(scene: Path) -> list:
-    from app.services.scenarios import load_scenario
-
-    return load_scenario(scene).scenario.events
+    return run_demo(args.scenario, speedup=args.speedup, keep_serving=args.keep_serving)
 
 
 BENCHMARKS = ("planning", "pyvrp", "replanning", "perception", "api")
@@ -99,10 +69,10 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p.add_argument("--out", help="output directory; without it the planned mission is printed as JSON")
     handlers["plan"] = _cmd_plan
 
-    p = sub.add_parser("demo", help="plan a built-in scenario on the embedded defaults, fly it with its events, report")
+    p = sub.add_parser("demo", help="start the service, post a built-in scene, fly it with its events, print the report")
     p.add_argument("scenario", nargs="?", default="warehouse", help="built-in scenario name (default: warehouse)")
-    p.add_argument("--out", help="also write plan.json, semantic.json, occupancy.png here")
-    p.add_argument("--plan-only", action="store_true", help="plan, but do not fly it on the emulator")
+    p.add_argument("--speedup", type=float, default=50.0, help="simulated seconds per wall second (default 50)")
+    p.add_argument("--keep-serving", action="store_true", help="leave the service running afterwards")
     handlers["demo"] = _cmd_demo
 
     # --- further subcommands register here (one block each) -------------

@@ -66,10 +66,14 @@ def test_bench_runs_a_benchmark_script_with_its_arguments(capsys):
     assert "== planning" in capsys.readouterr().out
 
 
-def test_demo_plans_and_flies_a_built_in_scene(capsys):
-    assert main(["demo", "indoor_arena"]) == 0
+def test_demo_starts_the_service_and_flies_a_built_in_scene_end_to_end(capsys):
+    """The README's demo: the real service on a loopback port, POST, emulator, live events, report."""
+    assert main(["demo", "indoor_arena", "--speedup", "100"]) == 0
     out = capsys.readouterr().out
-    assert "validator: 0 violations" in out and "indoor_arena (full)" in out and "tasks              6/6" in out
+    assert "service up at http://127.0.0.1:" in out
+    assert "injected uav_failure PhotoDrone_1: replanned in" in out
+    assert "tasks completed            6/6" in out and "constraint violations      0" in out
+    assert "operational UAVs home      2/2" in out
 
 
 def test_demo_names_the_built_in_scenes_when_asked_for_another(capsys):

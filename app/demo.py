@@ -1,0 +1,152 @@
+"""``agenticswarm demo``: the whole product once, end to end, as a user would drive it.
+
+Starts the HTTP service on a free loopback port, posts a built-in scene (image, the
+instruction in words, the fleet, the ready semantic map), flies it on the emulator while
+watching the WebSocket stream, injects the scenario's runtime events over HTTP at their
+mission times, prints the report and stops the service (or leaves it running).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+
+from app.errors import AgenticSwarmError
+from app.services.scenarios import LoadedScenario, load_scenario
+
+REPORT_FIELDS = (
+    ("tasks completed", lambda r: f"{r['tasks_completed']}/{r['tasks_total']}"),
+    ("runtime events", lambda r: str(r["runtime_events"])),
+    ("affected tasks recovered", lambda r: f"{r['affected_tasks_recovered']}/{r['affected_tasks']}"),
+    ("inserted tasks completed", lambda r: f"{r['inserted_tasks_completed']}/{r['inserted_tasks']}"),
+    ("mission time", lambda r: f"{r['mission_time_s']:.1f} s"),
+    ("operational UAVs home", lambda r: f"{r['operational_uavs_home']}/{r['operational_uavs']}"),
+    ("repeated work", lambda r: str(r["repeated_work"])),
+    ("constraint violations", lambda r: str(r["constraint_violations"])),
+    ("replan latency", lambda r: ", ".join(f"{x:.3f} s" for x in r["replan_latency_s"]) or "-"),
+)
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _start_server(port: int, data_dir: Path) -> subprocess.Popen:
+    env = {**os.environ, "AGENTICSWARM_DATA_DIR": str(data_dir), "AGENTICSWARM_LOG_LEVEL": "WARNING"}
+    process = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
+                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    base = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
+                return process
+        except httpx.TransportError:
+            time.sleep(0.1)
+        if process.poll() is not None:
+            raise AgenticSwarmError("the service did not start: " + (process.stderr.read().decode()[-500:]))
+        if time.monotonic() > deadline:
+            process.terminate()
+            raise AgenticSwarmError("the service did not answer /healthz within 60 s")
+
+
+def _mission_request(loaded: LoadedScenario) -> tuple[dict, dict]:
+    scenario = loaded.scenario
+    if loaded.image_path is None or not scenario.instruction:
+        raise AgenticSwarmError(f"scenario {scenario.name!r} needs image.png and an instruction for the demo")
+    scene = {"name": scenario.name, "meters_per_pixel": scenario.meters_per_pixel}
+    if scenario.georef is not None:
+        scene["georef"] = scenario.georef.model_dump(mode="json")
+    if loaded.semantic_map is not None:
+        scene["semantic_map"] = loaded.semantic_map.model_dump(mode="json")
+    data = {"instruction": scenario.instruction, "fleet": scenario.fleet.model_dump_json(),
+            "scene": json.dumps(scene)}
+    files = {"image": (loaded.image_path.name, loaded.image_path.read_bytes(), "image/png")}
+    return data, files
+
+
+async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: float, out) -> dict:
+    import websockets
+
+    events = sorted(loaded.scenario.events, key=lambda e: e.t or 0.0)
+    async with httpx.AsyncClient(base_url=base, timeout=60) as http:
+        ws_url = base.replace("http", "ws") + f"/missions/{mission_id}/stream"
+        async with websockets.connect(ws_url, max_size=None) as ws:
+            await ws.recv()  # the current state comes first
+            started = time.monotonic()
+            reply = await http.post(f"/missions/{mission_id}/execution", json={"backend": "emulator", "speedup": speedup})
+            reply.raise_for_status()
+            print(f"flying on the emulator at {speedup:g}x; {len(events)} runtime events to inject", file=out)
+            while True:
+                mission_t = (time.monotonic() - started) * speedup
+                while events and (events[0].t or 0.0) <= mission_t:
+                    event = events.pop(0).model_dump(mode="json", exclude_none=True, exclude={"t"})
+                    answer = await http.post(f"/missions/{mission_id}/events", json=event)
+                    outcome = answer.json().get("outcome", {}) if answer.status_code == 200 else {}
+                    print(f"  t={mission_t:6.1f}s injected {event['type']} {event.get('uav', '')}".rstrip()
+                          + (f": replanned in {outcome['latency_s']:.3f} s" if outcome.get("installed") else
+                             f": {answer.status_code} {answer.text[:200]}"), file=out)
+                try:
+                    raw = await asyncio.wait_for(ws.recv(), 0.05)
+                except asyncio.TimeoutError:
+                    continue
+                message = json.loads(raw)
+                if message["type"] == "task" and message["kind"] == "done":
+                    print(f"  t={message['t']:6.1f}s {message['uav']} done {message['task']}", file=out)
+                elif message["type"] in ("completed", "aborted", "end"):
+                    break
+        report = await http.get(f"/missions/{mission_id}/report")
+        report.raise_for_status()
+        return report.json()
+
+
+def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, out=sys.stdout) -> int:
+    """Drive one built-in scene through the real service; returns a process exit status."""
+    root = next((p for p in (Path.cwd() / "scenarios", Path(__file__).resolve().parent.parent / "scenarios")
+                 if p.is_dir()), Path.cwd() / "scenarios")
+    if not (root / name / "scenario.json").is_file():
+        available = sorted(p.name for p in root.iterdir() if (p / "scenario.json").is_file()) if root.is_dir() else []
+        raise AgenticSwarmError(f"no built-in scenario {name!r}; available: {', '.join(available) or 'none'}")
+    loaded = load_scenario(root / name)
+    data_dir = Path(tempfile.mkdtemp(prefix="agenticswarm-demo-"))
+    port = _free_port()
+    base = f"http://127.0.0.1:{port}"
+    process = _start_server(port, data_dir)
+    try:
+        print(f"service up at {base} (OpenAPI at {base}/docs), data in {data_dir}", file=out)
+        data, files = _mission_request(loaded)
+        print(f"POST /missions: {loaded.scenario.name}: {loaded.scenario.instruction!r}", file=out)
+        reply = httpx.post(f"{base}/missions", data=data, files=files, timeout=120)
+        if reply.status_code != 201:
+            raise AgenticSwarmError(f"POST /missions answered {reply.status_code}: {reply.text[:300]}")
+        mission = reply.json()
+        plan = mission["plan"]
+        print(f"planned {sum(len(r['tasks']) for r in plan['routes'])} of {len(mission['tasks'])} tasks on "
+              f"{sum(1 for r in plan['routes'] if r['tasks'])} UAVs, makespan {plan['makespan_s']:.1f} s", file=out)
+        for item in plan["deferred"]:
+            print(f"  deferred {item['task']}: {item['reason']}", file=out)
+        report = asyncio.run(_fly(base, mission["id"], loaded, speedup, out))
+        print(f"GET /missions/{mission['id']}/report:", file=out)
+        for label, fmt in REPORT_FIELDS:
+            print(f"  {label:<26} {fmt(report)}", file=out)
+        if keep_serving:
+            print(f"the service keeps running at {base}; Ctrl-C stops it", file=out)
+            process.wait()
+        return 0 if report.get("constraint_violations", 1) == 0 else 1
+    finally:
+        process.terminate()
+        try:
+            process.wait(10)
+        except subprocess.TimeoutExpired:
+            process.kill()
