@@ -28,6 +28,7 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import Planning, normalise_label, planning_of
+from app.perception.regions import CLUTTER, FRAGMENT, REGION_WEIGHTS, RegionClassifier, region_features
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
 CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
@@ -48,6 +49,10 @@ LEFTOVER_THRESHOLD = 0.4
 LEFTOVER_MIN_M2 = 0.15
 LEFTOVER_OPEN_M = 0.1
 LEFTOVER_LABEL = "obstacle"
+#: a candidate the region classifier calls clutter with at least this probability is dropped even when
+#: it is an obstacle; below it an obstacle candidate rejected as clutter or fragment stays occupied
+#: (folded into the leftover obstacle): a missed obstacle is an unsafe route
+REGION_DROP_CONFIDENCE = 0.6
 #: a vegetation region smaller than this is an isolated canopy: a tree, occupied [m^2]
 TREE_MAX_M2 = 60.0
 
@@ -95,6 +100,7 @@ class ClassicalSegmenter:
         max_side_px: int = 1024,
         weights: Path = WEIGHTS,
         obstacle_bias: float = OBSTACLE_BIAS,
+        region_weights: Path | None = REGION_WEIGHTS,
     ) -> None:
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m app.perception.training)")
@@ -105,6 +111,8 @@ class ClassicalSegmenter:
         self.find_threshold = find_threshold
         self.max_side_px = max_side_px
         self.obstacle_bias = obstacle_bias
+        self.regions = RegionClassifier(region_weights) if region_weights is not None and region_weights.is_file() \
+            else None
 
     # --- stages -----------------------------------------------------------
     def _working(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float, float]:
@@ -123,9 +131,9 @@ class ClassicalSegmenter:
                          and (wanted is None or c in wanted) for k, c in enumerate(self.model.classes)])
 
     def leftover(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
-                 scale: float, full_shape: tuple[int, int]) -> list[Instance]:
-        """One ``obstacle`` instance of the confident obstacle pixels no kept obstacle instance covers
-        (fragments the per-class decision split or dropped); empty when there are none."""
+                 scale: float, full_shape: tuple[int, int], folded: Sequence[Instance] = ()) -> list[Instance]:
+        """One ``obstacle`` instance of the confident obstacle pixels (and of the ``folded`` rejected
+        obstacle candidates) no kept obstacle instance covers; empty when there are none."""
         rows, cols = full_shape
         mask = (obstacle_prob > LEFTOVER_THRESHOLD).astype(np.uint8)
         if scale != 1.0:
@@ -144,6 +152,10 @@ class ClassicalSegmenter:
         keep[0] = False
         keep[small] = False
         mask = keep[comp]
+        # rejected obstacle candidates stay occupied as they are (no opening: walls are thin)
+        for inst in folded:
+            x0, y0, x1, y1 = inst.bbox
+            mask[y0:y1, x0:x1] |= inst.mask
         if not mask.any():
             return []
         inst = Instance.from_full_mask(LEFTOVER_LABEL, mask, LEFTOVER_THRESHOLD, source=self.name)
@@ -151,14 +163,15 @@ class ClassicalSegmenter:
         return [inst]
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None,
-                      *, with_obstacle: bool = False):
+                      *, with_obstacle: bool = False, with_features: bool = False):
         """(rows, cols, K) class probabilities on the working image, out-of-inventory classes removed;
         with ``with_obstacle`` also the (rows, cols) summed probability of every obstacle class, inventory
         or not (an obstacle the inventory did not expect is still an obstacle for Phi)."""
         feats = pixel_features(image_rgb, meters_per_pixel)
         rows, cols, n = feats.shape
         probs = self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1)
-        del feats
+        if not with_features:
+            del feats
         sigma = SMOOTH_M / meters_per_pixel
         if sigma >= 0.5:
             probs = cv2.GaussianBlur(probs, (0, 0), sigma)
@@ -174,6 +187,8 @@ class ClassicalSegmenter:
         ], np.float32)
         probs *= gain
         probs /= probs.sum(axis=2, keepdims=True) + 1e-9
+        if with_features:
+            return probs, obstacle, feats
         return (probs, obstacle) if with_obstacle else probs
 
     def _components(self, mask: np.ndarray, prob: np.ndarray, label: str, scale: float, full_shape) -> list[Instance]:
@@ -230,15 +245,51 @@ class ClassicalSegmenter:
                 out += [i for i in found if i.area >= min_px * scale**2]
         return out
 
-    # --- Protocol ---------------------------------------------------------
-    def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
+    def candidates(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None):
+        """(audited candidates, working features, probabilities, obstacle probability, working m/px, scale)."""
         work, mpp, scale = self._working(image_rgb, meters_per_pixel)
-        probs, obstacle_prob = self.probabilities(work, mpp, classes, with_obstacle=True)
+        probs, obstacle_prob, feats = self.probabilities(work, mpp, classes, with_obstacle=True, with_features=True)
         raw = self.instances(image_rgb, meters_per_pixel, classes, probs)
         kept = audit(raw, meters_per_pixel=meters_per_pixel, classes=classes,
                      config=AuditConfig(min_score=self.score_threshold))
         kept = [relabel_small_vegetation(i, meters_per_pixel) for i in kept]
-        kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2])
+        return kept, feats, probs, obstacle_prob, mpp, scale
+
+    def classify_regions(self, kept: Sequence[Instance], feats: np.ndarray, probs: np.ndarray,
+                         classes: Sequence[str] | None, *, meters_per_pixel: float, scale: float):
+        """(relabelled candidates, rejected obstacle candidates to keep occupied) by the region classifier."""
+        if self.regions is None or not kept:
+            return list(kept), []
+        pixel_classes = self.model.classes[1:]
+        x = np.stack([region_features(i, feats, probs[..., 1:], pixel_classes, meters_per_pixel=meters_per_pixel,
+                                      scale=scale) for i in kept])
+        p = self.regions.probabilities(x)
+        wanted = None if classes is None else {normalise_label(c) for c in classes}
+        allowed = np.array([c in (FRAGMENT, CLUTTER) or wanted is None or c in wanted or c == "tree"
+                            for c in self.regions.classes])
+        p = np.where(allowed, p, 0.0)
+        clutter = self.regions.classes.index(CLUTTER)
+        out, folded = [], []
+        for inst, row in zip(kept, p):
+            best = self.regions.classes[int(row.argmax())]
+            obstacle = planning_of(inst.label) in (Planning.occupied, Planning.no_fly)
+            if best in (FRAGMENT, CLUTTER):
+                if obstacle and not (best == CLUTTER and row[clutter] >= REGION_DROP_CONFIDENCE):
+                    folded.append(inst)
+                continue
+            if best != inst.label:
+                inst.attributes["relabelled_from"] = inst.label
+                inst.label = best
+            inst.score = float(0.5 * inst.score + 0.5 * row.max() / (row.sum() + 1e-9))
+            out.append(inst)
+        return out, folded
+
+    # --- Protocol ---------------------------------------------------------
+    def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
+        kept, feats, probs, obstacle_prob, mpp, scale = self.candidates(image_rgb, meters_per_pixel, classes)
+        kept, folded = self.classify_regions(kept, feats, probs, classes, meters_per_pixel=mpp, scale=scale)
+        del feats
+        kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:

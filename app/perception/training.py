@@ -33,6 +33,10 @@ HELDOUT_SEEDS = range(9000, 9003)
 TRAIN_LAYOUT_SEEDS = range(2000, 2080)
 #: random layouts for the held-out benchmark: never drawn in training
 HELDOUT_LAYOUT_SEEDS = range(9100, 9106)
+#: styles / random layouts for the region classifier: fresh renders (not the pixel MLP's, whose
+#: probabilities on its own training pixels are overconfident), never held-out seeds
+REGION_TRAIN_SEEDS = range(3000, 3010)
+REGION_TRAIN_LAYOUT_SEEDS = range(4000, 4060)
 #: background pixels closer than this to an obstacle are sampled as extra hard negatives (shadows, edges) [m]
 HARD_NEGATIVE_RING_M = 3.0
 
@@ -152,14 +156,103 @@ def class_stats() -> dict[str, dict[str, float]]:
             for k, v in sorted(areas.items())}
 
 
+def candidate_labels(cands, truth: dict, shape: tuple[int, int]) -> list[str]:
+    """What each candidate really is: the class of the reference it matches one to one (class-agnostic,
+    box IoU >= 0.5), else a fragment (mostly on reference obstacle cells) or clutter."""
+    from app.perception.evaluation import envelope, match, truth_map
+    from app.perception.instances import to_semantic_map
+    from app.perception.regions import CLUTTER, FRAGMENT
+
+    mpp = truth["meters_per_pixel"]
+    ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
+    pred = to_semantic_map(cands, shape=shape, meters_per_pixel=mpp)
+    # to_semantic_map sorts; keep the candidates' own order
+    order = sorted(range(len(cands)), key=lambda i: (cands[i].label, cands[i].y0, cands[i].x0))
+    boxes = np.array([o.bbox for o in pred.objects], np.float64).reshape(-1, 4)
+    t_boxes = np.array([o.bbox for o in ref.objects], np.float64).reshape(-1, 4)
+    t_labels = [o.label for o in ref.objects]
+    pairs = match(boxes, [o.label for o in pred.objects], t_boxes, t_labels, class_aware=False)
+    env = envelope(ref, shape=shape, meters_per_pixel=mpp)
+    labels = [""] * len(cands)
+    matched = dict(pairs)
+    for k, i in enumerate(order):
+        if k in matched:
+            labels[i] = t_labels[matched[k]]
+        else:
+            inst = cands[i]
+            x0, y0, x1, y1 = inst.bbox
+            share = env[y0:y1, x0:x1][inst.mask].mean()
+            labels[i] = FRAGMENT if share >= 0.5 else CLUTTER
+    return labels
+
+
+def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+    """(features, labels, classes) of every audited candidate of the classical segmenter on fresh renders."""
+    from app.perception.classical import ClassicalSegmenter
+    from app.perception.inventory import open_inventory
+    from app.perception.regions import CLUTTER, FRAGMENT, region_features
+
+    seg = ClassicalSegmenter(region_weights=None)
+    pixel_classes = seg.model.classes[1:]
+    classes = [*pixel_classes, FRAGMENT, CLUTTER]
+    jobs = [(defn, s) for defn in scene_layouts() for s in seeds] + [(None, s) for s in layout_seeds]
+    xs, ys = [], []
+    for defn, seed in jobs:
+        if defn is None:
+            image, truth = random_variant(seed)
+            inventory = open_inventory()
+        else:
+            image, truth = render_variant(defn, seed)
+            targets = [t["target_class"] for t in defn.tasks or [] if isinstance(t, dict) and t.get("target_class")]
+            inventory = open_inventory(scene_profile=defn.scene_profile, instruction=defn.instruction,
+                                       targets=[normalise_label(t) for t in targets])
+        mpp = truth["meters_per_pixel"]
+        cands, feats, probs, _, wmpp, scale = seg.candidates(image, mpp, inventory)
+        if not cands:
+            continue
+        for inst, label in zip(cands, candidate_labels(cands, truth, image.shape[:2])):
+            xs.append(region_features(inst, feats, probs[..., 1:], pixel_classes, meters_per_pixel=wmpp,
+                                      scale=scale))
+            ys.append(classes.index(label) if label in classes else classes.index(FRAGMENT))
+    return np.stack(xs), np.array(ys), classes
+
+
+def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None) -> None:
+    """Fit and save the region classifier (``cache``: reuse / write the candidate features there)."""
+    from app.perception.regions import REGION_WEIGHTS
+
+    if cache is not None and cache.is_file():
+        with np.load(cache) as data:
+            x, y, classes = data["x"], data["y"], [str(c) for c in data["classes"]]
+    else:
+        x, y, classes = build_region_dataset()
+        if cache is not None:
+            np.savez_compressed(cache, x=x, y=y, classes=np.array(classes))
+    counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
+    weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
+    model = train_mlp(x, y, classes, hidden=(64,), epochs=epochs, batch=256, lr=3e-3, weight_decay=1e-4,
+                      class_weight=weight / weight.mean())
+    pred = model.logits(x).argmax(axis=1)
+    print(f"{len(x)} candidates, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
+    model.save(out if out is not None else REGION_WEIGHTS)
+    print(f"wrote {out}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=WEIGHTS)
     parser.add_argument("--epochs", type=int, default=12)
     parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
+    parser.add_argument("--regions-only", action="store_true", help="retrain the region classifier only")
+    parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
     args = parser.parse_args(argv)
     CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
     if args.stats_only:
+        return 0
+    from app.perception.regions import REGION_WEIGHTS
+
+    if args.regions_only:
+        train_regions(REGION_WEIGHTS, cache=args.region_cache)
         return 0
     x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS)
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
@@ -171,6 +264,8 @@ def main(argv: list[str] | None = None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     model.save(args.out)
     print(f"wrote {args.out}")
+    # the region classifier learns from the candidates of the new pixel model
+    train_regions(REGION_WEIGHTS, cache=args.region_cache)
     return 0
 
 
