@@ -132,6 +132,8 @@ def validate_plan(
                 out.append(Violation("schedule", uav.id, entry.task, "starts before arrival or ends before start"))
         if [e.task for e in route.schedule] != route.tasks:
             out.append(Violation("schedule", uav.id, None, "schedule order differs from task order"))
+        else:
+            out.extend(_timing(route, uav, model, by_id))
         reserve = fleet.reserve_of(uav)
         if uav.battery - spent < reserve - 1e-9:
             out.append(Violation("energy", uav.id, None,
@@ -165,6 +167,29 @@ def validate_plan(
             out.append(Violation("coupling", a[0], second, f"{first} on {a[0]} but {second} on {b[0]}"))
         elif a[1] > b[1]:
             out.append(Violation("coupling", a[0], second, f"{second} is flown before {first}"))
+    return out
+
+
+def _timing(route, uav, model: EnergyModel, by_id: dict[str, Task]) -> list[Violation]:
+    """Arrivals no earlier than the UAV can fly there, and service times served in full: times are
+    what precedence is checked on, so they must be physically possible."""
+    out: list[Violation] = []
+    wps = route.waypoints
+    clock, at = route.start_s, 0
+    for entry in route.schedule:
+        idx = route.task_waypoints.get(entry.task)
+        task = by_id.get(entry.task)
+        if idx is None or task is None or idx < at:
+            continue
+        flown = sum(math.dist(a[:2], b[:2]) for a, b in zip(wps[at:idx], wps[at + 1 : idx + 1]))
+        earliest = clock + model.travel_time(uav, flown)
+        if entry.arrival_s + TIME_EPS < earliest:
+            out.append(Violation("schedule", uav.id, entry.task,
+                                 f"arrives at {entry.arrival_s:.2f} s, cannot be there before {earliest:.2f} s"))
+        if entry.end_s - entry.start_s + TIME_EPS < task.service_time_s:
+            out.append(Violation("schedule", uav.id, entry.task,
+                                 f"served {entry.end_s - entry.start_s:.2f} s of {task.service_time_s:.2f} s"))
+        clock, at = max(entry.end_s, earliest), idx
     return out
 
 

@@ -163,3 +163,22 @@ def test_deconfliction_modes_keep_plans_valid(mode):
         assert len(set(alts.values())) == len(alts)
     assert mission.violations == []
     assert all(math.isfinite(r.duration_s) for r in mission.plan.routes)
+
+
+def test_validator_catches_a_schedule_faster_than_the_uav_can_fly():
+    s = settings()
+    grids = open_grids(s=s)
+    fleet = Fleet(uavs=[UAV(id="A", position=(2, 2), speed_mps=2.0)])
+    tasks = [point_task("far", 30, 30, service_time_s=3.0)]
+    outcome, violations = _plan(fleet, tasks, s=s, grids=grids)
+    assert violations == []
+    hasty = outcome.plan.model_copy(deep=True)
+    entry = hasty.routes[0].schedule[0]
+    entry.arrival_s = entry.start_s = 1.0
+    entry.end_s = 4.0
+    details = [v.detail for v in validate_plan(hasty, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw)]
+    assert any("cannot be there before" in d for d in details)
+    short = outcome.plan.model_copy(deep=True)
+    short.routes[0].schedule[0].end_s = short.routes[0].schedule[0].start_s + 1.0
+    details = [v.detail for v in validate_plan(short, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw)]
+    assert any("served 1.00 s of 3.00 s" in d for d in details)
