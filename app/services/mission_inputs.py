@@ -23,53 +23,12 @@ from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import AgenticSwarmError, InputError, PerceptionError
 from app.perception.occupancy import semantic_to_grid
+from app.services.backends import Backends, build_backends  # noqa: F401  (re-exported)
 from app.services.execution import MissionContext
 from app.services.pipeline import PlannedMission, build_grids, occupancy_png, plan_semantic
 from app.storage.repository import MissionRecord, MissionStatus
 
 log = logging.getLogger("agenticswarm.missions")
-
-
-@dataclass
-class Backends:
-    """The swappable stages a new mission may need, built once in the app's lifespan.
-    A stage that cannot be built is None and ``*_error`` says why (shown in the 422)."""
-
-    perception: Any = None
-    perception_error: str = ""
-    interpreter: Any = None
-    interpreter_error: str = ""
-
-    def perceive(self, image: np.ndarray | None, *, meters_per_pixel: float, instruction: str | None,
-                 scene_profile: str | None, spec: MissionSpec | None) -> SemanticMap:
-        if image is None:
-            raise InputError("no scene: send an 'image' (multipart file or image_base64) or a ready 'semantic_map'",
-                             where="image")
-        if self.perception is None:
-            raise InputError(f"perception is not available in this service ({self.perception_error}); "
-                             "send a ready 'semantic_map' with the image", where="image")
-        from app.perception.scene import perceive_scene
-
-        targets = [t.target_class for t in (spec.tasks if spec else []) if t.target_class]
-        try:
-            return perceive_scene(self.perception, image, meters_per_pixel=meters_per_pixel,
-                                  scene_profile=scene_profile, instruction=instruction, targets=targets)
-        except AgenticSwarmError:
-            raise
-        except Exception as exc:  # a backend defect must not look like a bad request, nor be an opaque 500
-            log.exception("perception backend failed")
-            raise PerceptionError(f"the perception backend ({getattr(self.perception, 'name', '?')}) failed on this "
-                                  f"image ({type(exc).__name__}; logged): send a ready 'semantic_map' instead",
-                                  where="image") from None
-
-    def interpret(self, instruction: str, *, semantic_map: SemanticMap, avoid: list[str],
-                  return_home: bool) -> MissionSpec:
-        if self.interpreter is None:
-            raise InputError(f"the mission interpreter is not available ({self.interpreter_error}); "
-                             "send the mission as structured 'tasks'", where="instruction")
-        spec = self.interpreter.interpret(instruction, scene_classes=sorted({o.label for o in semantic_map.objects}))
-        extra = [a for a in avoid if a not in spec.avoid]
-        return spec.model_copy(update={"avoid": [*spec.avoid, *extra], "return_home": spec.return_home and return_home})
 
 
 @dataclass
@@ -164,31 +123,6 @@ def execution_context(record: MissionRecord, *, settings: Settings) -> tuple[Mis
         grids=build_grids(raw, settings), fleet=Fleet.model_validate(inputs["fleet"]),
         tasks=[Task.model_validate(t) for t in record.planned["tasks"]])
     return context, Plan.model_validate(record.planned["plan"])
-
-
-def build_backends(settings: Settings) -> Backends:
-    """Perception and interpreter from settings; a missing stage is reported, not fatal."""
-    backends = Backends()
-    try:
-        from app.perception.factory import build_perception
-
-        backends.perception = build_perception(settings)
-    except Exception as exc:  # noqa: BLE001 - the service still plans from ready semantic maps
-        backends.perception_error = f"{type(exc).__name__}: {exc}"
-        log.warning("perception unavailable", extra={"reason": backends.perception_error})
-    try:
-        from app.mission import build_interpreter  # type: ignore[attr-defined]
-
-        backends.interpreter = build_interpreter(settings)
-    except Exception as exc:  # noqa: BLE001
-        try:
-            from app.mission.rules import RulesInterpreter
-
-            backends.interpreter = RulesInterpreter(default_standoff_m=settings.default_standoff_m)
-        except Exception:  # noqa: BLE001
-            backends.interpreter_error = f"{type(exc).__name__}: {exc}"
-            log.warning("interpreter unavailable", extra={"reason": backends.interpreter_error})
-    return backends
 
 
 def decode_image(data: bytes | None, *, max_pixels: int) -> tuple[np.ndarray | None, str]:

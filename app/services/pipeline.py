@@ -28,6 +28,7 @@ from app.planner.grid import OccupancyGrid
 from app.planner.planner import PlanOutcome, plan_mission
 from app.planner.problem import PlannerConfig, PlanningProblem
 from app.planner.validator import Violation, validate_plan
+from app.services.backends import backends_for
 from app.services.scenarios import LoadedScenario, load_scenario
 
 
@@ -170,45 +171,6 @@ def plan_scenario(directory: str | Path, *, settings: Settings | None = None) ->
     return mission
 
 
-_BACKENDS: dict[tuple, Any] = {}
-
-
-def perception_backend(settings: Settings):
-    """The configured perception backend, built once per backend configuration (models load lazily)."""
-    from app.perception.factory import build_perception
-
-    key = tuple(sorted((k, str(v)) for k, v in settings.model_dump().items() if k.startswith("perception_")))
-    if key not in _BACKENDS:
-        _BACKENDS[key] = build_perception(settings)
-    return _BACKENDS[key]
-
-
-def perceive_image(
-    image_rgb: np.ndarray,
-    *,
-    meters_per_pixel: float,
-    settings: Settings,
-    scene_profile: str | None = None,
-    instruction: str | None = None,
-    targets: list[str] | None = None,
-) -> SemanticMap:
-    """Perception of one observation: open inventory, generic pass, audit, targeted grounding."""
-    from app.perception.scene import perceive_scene
-
-    return perceive_scene(perception_backend(settings), image_rgb, meters_per_pixel=meters_per_pixel,
-                          scene_profile=scene_profile, instruction=instruction, targets=targets or [])
-
-
-def interpret_instruction(
-    text: str, *, settings: Settings, semantic_map: SemanticMap | None = None, existing_ids: list[str] | None = None
-) -> MissionSpec:
-    """The mission spec of an instruction, with the scene's labels as context."""
-    from app.mission.interpreter import interpret
-
-    classes = sorted({o.label for o in semantic_map.objects}) if semantic_map is not None else None
-    return interpret(text, settings=settings, scene_classes=classes, existing_ids=existing_ids or [])
-
-
 def scene_semantic_map(loaded: LoadedScenario, settings: Settings | None = None) -> SemanticMap:
     """semantic.json when the scenario has one, else perception of its image."""
     if loaded.semantic_map is not None:
@@ -216,10 +178,10 @@ def scene_semantic_map(loaded: LoadedScenario, settings: Settings | None = None)
     if loaded.image_path is None:
         raise InputError("needs semantic.json or an image.png to perceive", where=str(loaded.directory))
     scenario = loaded.scenario
-    return perceive_image(
-        loaded.load_image(), meters_per_pixel=scenario.meters_per_pixel, settings=settings or get_settings(),
-        scene_profile=scenario.scene_profile, instruction=scenario.instruction,
-        targets=[t.target_class for t in scenario.tasks or [] if t.target_class],
+    spec = MissionSpec(tasks=scenario.tasks) if scenario.tasks else None
+    return backends_for(settings or get_settings()).perceive(
+        loaded.load_image(), meters_per_pixel=scenario.meters_per_pixel, instruction=scenario.instruction,
+        scene_profile=scenario.scene_profile, spec=spec,
     )
 
 
@@ -233,9 +195,10 @@ def scene_mission(
     if not scenario.instruction:
         raise InputError("scenario.json needs structured 'tasks' or an 'instruction'",
                          where=str(loaded.directory / "scenario.json"))
-    spec = interpret_instruction(scenario.instruction, settings=settings or get_settings(), semantic_map=semantic_map)
-    avoid = list(dict.fromkeys([*spec.avoid, *scenario.avoid]))
-    return spec.model_copy(update={"avoid": avoid})
+    return backends_for(settings or get_settings()).interpret(
+        scenario.instruction, semantic_map=semantic_map or SemanticMap(), avoid=scenario.avoid,
+        return_home=scenario.return_home,
+    )
 
 
 def targeted_finder(loaded: LoadedScenario, settings: Settings):
@@ -248,7 +211,7 @@ def targeted_finder(loaded: LoadedScenario, settings: Settings):
     def find(label: str):
         if not image:
             image.append(loaded.load_image())
-        return perception_backend(settings).find(image[0], label, meters_per_pixel=mpp)
+        return backends_for(settings).find(image[0], label, meters_per_pixel=mpp)
 
     return find
 
