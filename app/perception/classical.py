@@ -53,6 +53,12 @@ LEFTOVER_LABEL = "obstacle"
 #: it is an obstacle; below it an obstacle candidate rejected as clutter or fragment stays occupied
 #: (folded into the leftover obstacle): a missed obstacle is an unsafe route
 REGION_DROP_CONFIDENCE = 0.6
+#: a candidate is rejected when fragment + clutter reach this probability
+REGION_REJECT = 0.5
+#: a road network splits into its straight strips at least this long [m] (references are single roads)
+ROAD_STRIP_M = 15.0
+#: ... when the strips cover at least this share of the network
+ROAD_STRIP_COVER = 0.8
 #: a vegetation region smaller than this is an isolated canopy: a tree, occupied [m^2]
 TREE_MAX_M2 = 60.0
 
@@ -63,6 +69,31 @@ def relabel_small_vegetation(inst: Instance, meters_per_pixel: float) -> Instanc
         inst.label = "tree"
         inst.attributes["relabelled_from"] = "vegetation"
     return inst
+
+
+def split_road_network(inst: Instance, meters_per_pixel: float) -> list[Instance]:
+    """A road network as its horizontal and vertical strips (which may share crossings: roads are free,
+    the overlap costs nothing); the network itself when straight strips do not explain it."""
+    length = int(round(ROAD_STRIP_M / meters_per_pixel))
+    mask = inst.mask.astype(np.uint8)
+    if inst.label != "road" or length < 3 or min(mask.shape) < 1:
+        return [inst]
+    parts = [cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones(shape, np.uint8))
+             for shape in ((1, length), (length, 1))]
+    covered = (parts[0] | parts[1]) > 0
+    if covered.sum() < ROAD_STRIP_COVER * mask.sum():
+        return [inst]
+    out = []
+    for part in parts:
+        count, comp, stats, _ = cv2.connectedComponentsWithStats(part, connectivity=4)
+        for c in range(1, count):
+            x, y, w, h, area = stats[c]
+            if area * meters_per_pixel**2 < 4.0:
+                continue
+            local = comp[y : y + h, x : x + w] == c
+            out.append(Instance("road", local, inst.x0 + int(x), inst.y0 + int(y), inst.score, inst.source,
+                                {**inst.attributes, "strip": True}))
+    return out or [inst]
 
 
 def fill_holes(mask: np.ndarray) -> np.ndarray:
@@ -111,6 +142,7 @@ class ClassicalSegmenter:
         self.find_threshold = find_threshold
         self.max_side_px = max_side_px
         self.obstacle_bias = obstacle_bias
+        self.region_reject, self.region_drop = REGION_REJECT, REGION_DROP_CONFIDENCE
         self.regions = RegionClassifier(region_weights) if region_weights is not None and region_weights.is_file() \
             else None
 
@@ -253,34 +285,40 @@ class ClassicalSegmenter:
         kept = audit(raw, meters_per_pixel=meters_per_pixel, classes=classes,
                      config=AuditConfig(min_score=self.score_threshold))
         kept = [relabel_small_vegetation(i, meters_per_pixel) for i in kept]
+        kept = [part for inst in kept for part in split_road_network(inst, meters_per_pixel)]
         return kept, feats, probs, obstacle_prob, mpp, scale
 
     def classify_regions(self, kept: Sequence[Instance], feats: np.ndarray, probs: np.ndarray,
-                         classes: Sequence[str] | None, *, meters_per_pixel: float, scale: float):
-        """(relabelled candidates, rejected obstacle candidates to keep occupied) by the region classifier."""
+                         classes: Sequence[str] | None, *, meters_per_pixel: float, scale: float,
+                         features: np.ndarray | None = None):
+        """(relabelled candidates, rejected obstacle candidates to keep occupied) by the region classifier;
+        ``features`` are the candidates' region features when already computed."""
         if self.regions is None or not kept:
             return list(kept), []
         pixel_classes = self.model.classes[1:]
-        x = np.stack([region_features(i, feats, probs[..., 1:], pixel_classes, meters_per_pixel=meters_per_pixel,
+        x = features if features is not None else np.stack([region_features(i, feats, probs[..., 1:], pixel_classes, meters_per_pixel=meters_per_pixel,
                                       scale=scale) for i in kept])
         p = self.regions.probabilities(x)
         wanted = None if classes is None else {normalise_label(c) for c in classes}
         allowed = np.array([c in (FRAGMENT, CLUTTER) or wanted is None or c in wanted or c == "tree"
                             for c in self.regions.classes])
         p = np.where(allowed, p, 0.0)
-        clutter = self.regions.classes.index(CLUTTER)
+        clutter, fragment = self.regions.classes.index(CLUTTER), self.regions.classes.index(FRAGMENT)
+        real = np.ones(len(self.regions.classes), bool)
+        real[[clutter, fragment]] = False
         out, folded = [], []
         for inst, row in zip(kept, p):
-            best = self.regions.classes[int(row.argmax())]
+            row = row / (row.sum() + 1e-9)
+            best = self.regions.classes[int(np.where(real, row, -1).argmax())]
             obstacle = planning_of(inst.label) in (Planning.occupied, Planning.no_fly)
-            if best in (FRAGMENT, CLUTTER):
-                if obstacle and not (best == CLUTTER and row[clutter] >= REGION_DROP_CONFIDENCE):
+            if row[clutter] + row[fragment] >= self.region_reject:
+                if obstacle and row[clutter] < self.region_drop:
                     folded.append(inst)
                 continue
             if best != inst.label:
                 inst.attributes["relabelled_from"] = inst.label
                 inst.label = best
-            inst.score = float(0.5 * inst.score + 0.5 * row.max() / (row.sum() + 1e-9))
+            inst.score = float(0.5 * inst.score + 0.5 * (1 - row[clutter] - row[fragment]))
             out.append(inst)
         return out, folded
 

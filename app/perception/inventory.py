@@ -4,7 +4,7 @@ The paper's VLM proposes an open semantic inventory guided by the scene profile.
 inventory is the union of a profile prior (keywords of ``Scenario.scene_profile`` mapped to
 the classes such scenes hold), the nouns the mission names (instruction text and structured
 task targets, normalised to the ontology) and the classes Phi must always see to keep the
-grid safe. It is a prior, not a closed vocabulary: an unknown profile falls back to every class.
+grid safe, and the fleet's own UAVs and landing pads. It is a prior, not a closed vocabulary: an unknown profile falls back to every class.
 """
 
 from __future__ import annotations
@@ -34,6 +34,9 @@ PROFILE_PRIORS: dict[str, tuple[str, ...]] = {
 
 #: classes always looked for: missing them would put obstacles or hazards on free cells
 SAFETY_CLASSES: tuple[str, ...] = ("building", "tree", "vehicle", "person", "fire", "smoke", "debris")
+
+#: classes of the mission's own fleet, in view wherever it operates: the UAVs stand on their pads
+FLEET_CLASSES: tuple[str, ...] = ("landing_pad", "uav")
 
 _WORD = re.compile(r"[a-z][a-z\-]*")
 
@@ -74,4 +77,5 @@ def open_inventory(
     if not matched:
         add(list(CLASS_PLANNING))
     add(SAFETY_CLASSES)
+    add(FLEET_CLASSES)
     return classes
