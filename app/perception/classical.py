@@ -28,7 +28,14 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import Planning, normalise_label, planning_of
-from app.perception.regions import CLUTTER, FRAGMENT, REGION_WEIGHTS, RegionClassifier, region_features
+from app.perception.regions import (
+    CLUTTER,
+    FRAGMENT,
+    LEFTOVER_WEIGHTS,
+    REGION_WEIGHTS,
+    RegionClassifier,
+    region_features,
+)
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
 CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
@@ -49,6 +56,9 @@ LEFTOVER_THRESHOLD = 0.4
 LEFTOVER_MIN_M2 = 0.15
 LEFTOVER_OPEN_M = 0.1
 LEFTOVER_LABEL = "obstacle"
+#: a leftover blob stays occupied unless the leftover classifier gives it less than this obstacle
+#: probability (shadows, road and shore edges); low: a missed obstacle is an unsafe route
+LEFTOVER_KEEP = 0.05
 #: a candidate the region classifier calls clutter with at least this probability is dropped even when
 #: it is an obstacle; below it an obstacle candidate rejected as clutter or fragment stays occupied
 #: (folded into the leftover obstacle): a missed obstacle is an unsafe route
@@ -132,6 +142,7 @@ class ClassicalSegmenter:
         weights: Path = WEIGHTS,
         obstacle_bias: float = OBSTACLE_BIAS,
         region_weights: Path | None = REGION_WEIGHTS,
+        leftover_weights: Path | None = LEFTOVER_WEIGHTS,
     ) -> None:
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m app.perception.training)")
@@ -142,6 +153,9 @@ class ClassicalSegmenter:
         self.find_threshold = find_threshold
         self.max_side_px = max_side_px
         self.obstacle_bias = obstacle_bias
+        self.leftover_model = RegionClassifier(leftover_weights) \
+            if leftover_weights is not None and leftover_weights.is_file() else None
+        self.leftover_keep = LEFTOVER_KEEP
         self.region_reject, self.region_drop = REGION_REJECT, REGION_DROP_CONFIDENCE
         self.regions = RegionClassifier(region_weights) if region_weights is not None and region_weights.is_file() \
             else None
@@ -163,9 +177,34 @@ class ClassicalSegmenter:
                          and (wanted is None or c in wanted) for k, c in enumerate(self.model.classes)])
 
     def leftover(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
-                 scale: float, full_shape: tuple[int, int], folded: Sequence[Instance] = ()) -> list[Instance]:
+                 scale: float, full_shape: tuple[int, int], folded: Sequence[Instance] = (), *,
+                 feats: np.ndarray | None = None, probs: np.ndarray | None = None,
+                 work_mpp: float | None = None) -> list[Instance]:
         """One ``obstacle`` instance of the confident obstacle pixels (and of the ``folded`` rejected
-        obstacle candidates) no kept obstacle instance covers; empty when there are none."""
+        obstacle candidates) no kept obstacle instance covers; empty when there are none. With the
+        working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle."""
+        comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape)
+        if self.leftover_model is not None and feats is not None and probs is not None:
+            blobs = self.leftover_blobs(comp, stats, keep)
+            if blobs:
+                p = self.leftover_obstacle_probability(blobs, feats, probs, work_mpp, scale)
+                for (c, _), prob in zip(blobs, p):
+                    keep[c] = prob >= self.leftover_keep
+        mask = keep[comp]
+        # rejected obstacle candidates stay occupied as they are (no opening: walls are thin)
+        for inst in folded:
+            x0, y0, x1, y1 = inst.bbox
+            mask[y0:y1, x0:x1] |= inst.mask
+        if not mask.any():
+            return []
+        inst = Instance.from_full_mask(LEFTOVER_LABEL, mask, LEFTOVER_THRESHOLD, source=self.name)
+        inst.attributes["leftover"] = True
+        return [inst]
+
+    def leftover_components(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
+                            scale: float, full_shape: tuple[int, int]):
+        """(labels, stats, keep) of the full-size connected components of confident obstacle pixels no
+        kept obstacle instance covers, opened; ``keep`` is False for the background and small blobs."""
         rows, cols = full_shape
         mask = (obstacle_prob > LEFTOVER_THRESHOLD).astype(np.uint8)
         if scale != 1.0:
@@ -183,16 +222,23 @@ class ClassicalSegmenter:
         keep = np.ones(count, bool)
         keep[0] = False
         keep[small] = False
-        mask = keep[comp]
-        # rejected obstacle candidates stay occupied as they are (no opening: walls are thin)
-        for inst in folded:
-            x0, y0, x1, y1 = inst.bbox
-            mask[y0:y1, x0:x1] |= inst.mask
-        if not mask.any():
-            return []
-        inst = Instance.from_full_mask(LEFTOVER_LABEL, mask, LEFTOVER_THRESHOLD, source=self.name)
-        inst.attributes["leftover"] = True
-        return [inst]
+        return comp, stats, keep
+
+    @staticmethod
+    def leftover_blobs(comp: np.ndarray, stats: np.ndarray, keep: np.ndarray) -> list[tuple[int, Instance]]:
+        """(component index, instance) of each kept leftover component."""
+        out = []
+        for c in np.flatnonzero(keep):
+            x, y, w, h, _ = stats[c]
+            out.append((int(c), Instance(LEFTOVER_LABEL, comp[y : y + h, x : x + w] == c, int(x), int(y),
+                                         LEFTOVER_THRESHOLD)))
+        return out
+
+    def leftover_obstacle_probability(self, blobs, feats, probs, work_mpp, scale) -> np.ndarray:
+        """Probability that each leftover blob is a real obstacle (the leftover classifier)."""
+        x = np.stack([region_features(inst, feats, probs[..., 1:], self.model.classes[1:],
+                                      meters_per_pixel=work_mpp, scale=scale) for _, inst in blobs])
+        return self.leftover_model.probabilities(x)[:, self.leftover_model.classes.index(LEFTOVER_LABEL)]
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None,
                       *, with_obstacle: bool = False, with_features: bool = False):
@@ -326,8 +372,8 @@ class ClassicalSegmenter:
     def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
         kept, feats, probs, obstacle_prob, mpp, scale = self.candidates(image_rgb, meters_per_pixel, classes)
         kept, folded = self.classify_regions(kept, feats, probs, classes, meters_per_pixel=mpp, scale=scale)
-        del feats
-        kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded)
+        kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
+                              feats=feats, probs=probs, work_mpp=mpp)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:

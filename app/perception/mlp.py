@@ -68,9 +68,10 @@ class PixelMLP:
 def train_mlp(
     x: np.ndarray, y: np.ndarray, classes: list[str], *, hidden: tuple[int, ...] = (48, 48), epochs: int = 25,
     batch: int = 1024, lr: float = 3e-3, weight_decay: float = 1e-5, class_weight: np.ndarray | None = None,
-    seed: int = 0,
+    seed: int = 0, sample_weight: np.ndarray | None = None,
 ) -> PixelMLP:
-    """Adam on softmax cross-entropy; ``class_weight`` (K,) rebalances rare classes."""
+    """Adam on softmax cross-entropy; ``class_weight`` (K,) rebalances rare classes, ``sample_weight``
+    (N,) weighs single samples (a cost-sensitive decision)."""
     rng = np.random.default_rng(seed)
     mean = x.mean(axis=0)
     scale = x.std(axis=0) + 1e-6
@@ -95,7 +96,7 @@ def train_mlp(
             z = acts[-1] - acts[-1].max(axis=1, keepdims=True)
             p = np.exp(z)
             p /= p.sum(axis=1, keepdims=True)
-            sample_w = cw[y[idx]]
+            sample_w = cw[y[idx]] if sample_weight is None else cw[y[idx]] * sample_weight[idx]
             p[np.arange(len(idx)), y[idx]] -= 1
             grad = p * (sample_w / sample_w.sum())[:, None]
             grads_w, grads_b = [], []

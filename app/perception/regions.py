@@ -23,6 +23,9 @@ from app.perception.instances import Instance
 from app.perception.mlp import PixelMLP
 
 REGION_WEIGHTS = Path(__file__).with_name("data") / "region_mlp.npz"
+#: the leftover classifier: is a blob of confident obstacle pixels no instance explains a real obstacle?
+LEFTOVER_WEIGHTS = Path(__file__).with_name("data") / "leftover_mlp.npz"
+LEFTOVER_CLASSES = ["_free", "obstacle"]
 FRAGMENT = "_fragment"
 CLUTTER = "_clutter"
 #: context ring width [m] around a candidate

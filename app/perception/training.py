@@ -186,26 +186,33 @@ def candidate_labels(cands, truth: dict, shape: tuple[int, int]) -> list[str]:
     return labels
 
 
+def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+    """(image, truth, inventory) of the region classifiers' training renders, the inventory as the
+    benchmark builds it."""
+    from app.perception.inventory import open_inventory
+
+    jobs = [(defn, s) for defn in scene_layouts() for s in seeds] + [(None, s) for s in layout_seeds]
+    for defn, seed in jobs:
+        if defn is None:
+            image, truth = random_variant(seed)
+            yield image, truth, open_inventory()
+        else:
+            image, truth = render_variant(defn, seed)
+            targets = [t["target_class"] for t in defn.tasks or [] if isinstance(t, dict) and t.get("target_class")]
+            yield image, truth, open_inventory(scene_profile=defn.scene_profile, instruction=defn.instruction,
+                                               targets=[normalise_label(t) for t in targets])
+
+
 def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
     """(features, labels, classes) of every audited candidate of the classical segmenter on fresh renders."""
     from app.perception.classical import ClassicalSegmenter
-    from app.perception.inventory import open_inventory
     from app.perception.regions import CLUTTER, FRAGMENT, region_features
 
     seg = ClassicalSegmenter(region_weights=None)
     pixel_classes = seg.model.classes[1:]
     classes = [*pixel_classes, FRAGMENT, CLUTTER]
-    jobs = [(defn, s) for defn in scene_layouts() for s in seeds] + [(None, s) for s in layout_seeds]
     xs, ys = [], []
-    for defn, seed in jobs:
-        if defn is None:
-            image, truth = random_variant(seed)
-            inventory = open_inventory()
-        else:
-            image, truth = render_variant(defn, seed)
-            targets = [t["target_class"] for t in defn.tasks or [] if isinstance(t, dict) and t.get("target_class")]
-            inventory = open_inventory(scene_profile=defn.scene_profile, instruction=defn.instruction,
-                                       targets=[normalise_label(t) for t in targets])
+    for image, truth, inventory in region_renders(seeds, layout_seeds):
         mpp = truth["meters_per_pixel"]
         cands, feats, probs, _, wmpp, scale = seg.candidates(image, mpp, inventory)
         if not cands:
@@ -215,6 +222,66 @@ def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAY
                                       scale=scale))
             ys.append(classes.index(label) if label in classes else classes.index(FRAGMENT))
     return np.stack(xs), np.array(ys), classes
+
+
+#: a missed obstacle pixel costs this many spurious ones (false-free before occupancy IoU)
+LEFTOVER_MISS_COST = 10.0
+
+
+def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+    """(features, obstacle pixels, free pixels) of the leftover blobs (after the region classifier),
+    counted against the reference's obstacle cells."""
+    from app.perception.classical import ClassicalSegmenter
+    from app.perception.evaluation import envelope, truth_map
+    from app.perception.regions import LEFTOVER_CLASSES, region_features
+
+    seg = ClassicalSegmenter(leftover_weights=None)
+    xs, obstacle_px, free_px = [], [], []
+    for image, truth, inventory in region_renders(seeds, layout_seeds):
+        mpp = truth["meters_per_pixel"]
+        shape = image.shape[:2]
+        cands, feats, probs, obstacle_prob, wmpp, scale = seg.candidates(image, mpp, inventory)
+        kept, _ = seg.classify_regions(cands, feats, probs, inventory, meters_per_pixel=wmpp, scale=scale)
+        comp, stats, keep = seg.leftover_components(obstacle_prob, kept, mpp, scale, shape)
+        blobs = seg.leftover_blobs(comp, stats, keep)
+        if not blobs:
+            continue
+        env = envelope(truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp),
+                       shape=shape, meters_per_pixel=mpp)
+        for _, inst in blobs:
+            x0, y0, x1, y1 = inst.bbox
+            xs.append(region_features(inst, feats, probs[..., 1:], seg.model.classes[1:], meters_per_pixel=wmpp,
+                                      scale=scale))
+            on = int(env[y0:y1, x0:x1][inst.mask].sum())
+            obstacle_px.append(on)
+            free_px.append(inst.area - on)
+    return np.stack(xs), np.array(obstacle_px), np.array(free_px)
+
+
+def train_leftover(out: Path, *, epochs: int = 60, cache: Path | None = None) -> None:
+    """Fit and save the leftover classifier (``cache`` as in :func:`train_regions`): cost-sensitive, a
+    blob is an obstacle when dropping it would cost more (missed obstacle pixels x
+    :data:`LEFTOVER_MISS_COST`) than keeping it (spurious pixels), weighted by that cost difference."""
+    from app.perception.regions import LEFTOVER_CLASSES
+
+    if cache is not None and cache.is_file():
+        with np.load(cache) as data:
+            x, on, off = data["x"], data["on"], data["off"]
+    else:
+        x, on, off = build_leftover_dataset()
+        if cache is not None:
+            np.savez_compressed(cache, x=x, on=on, off=off)
+    miss, spurious = LEFTOVER_MISS_COST * on.astype(np.float64), off.astype(np.float64)
+    y = (miss >= spurious).astype(np.int64)
+    cost = np.abs(miss - spurious) + 1.0
+    cost = np.minimum(cost, np.quantile(cost, 0.99))
+    counts = np.bincount(y, minlength=2)
+    model = train_mlp(x, y, list(LEFTOVER_CLASSES), hidden=(32,), epochs=epochs, batch=256, lr=3e-3,
+                      weight_decay=1e-4, sample_weight=(cost / cost.mean()).astype(np.float32))
+    pred = model.logits(x).argmax(axis=1)
+    print(f"{len(x)} leftover blobs ({int(counts[1])} obstacles), training accuracy {np.mean(pred == y):.3f}")
+    model.save(out)
+    print(f"wrote {out}")
 
 
 def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None) -> None:
@@ -244,15 +311,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--epochs", type=int, default=12)
     parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
     parser.add_argument("--regions-only", action="store_true", help="retrain the region classifier only")
+    parser.add_argument("--leftover-only", action="store_true", help="retrain the leftover classifier only")
     parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
+    parser.add_argument("--leftover-cache", type=Path, default=None, help="leftover blob features cache (.npz)")
     args = parser.parse_args(argv)
     CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
     if args.stats_only:
         return 0
-    from app.perception.regions import REGION_WEIGHTS
+    from app.perception.regions import LEFTOVER_WEIGHTS, REGION_WEIGHTS
 
     if args.regions_only:
         train_regions(REGION_WEIGHTS, cache=args.region_cache)
+        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
+        return 0
+    if args.leftover_only:
+        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
         return 0
     x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS)
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
@@ -266,6 +339,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wrote {args.out}")
     # the region classifier learns from the candidates of the new pixel model
     train_regions(REGION_WEIGHTS, cache=args.region_cache)
+    train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
     return 0
 
 

@@ -8,7 +8,15 @@ import pytest
 
 from app.perception.classical import ClassicalSegmenter
 from app.perception.instances import Instance
-from app.perception.regions import CLUTTER, FRAGMENT, REGION_WEIGHTS, RegionClassifier, geometry, region_features
+from app.perception.regions import (
+    CLUTTER,
+    FRAGMENT,
+    LEFTOVER_CLASSES,
+    REGION_WEIGHTS,
+    RegionClassifier,
+    geometry,
+    region_features,
+)
 from app.perception.training import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEEDS, REGION_TRAIN_LAYOUT_SEEDS, REGION_TRAIN_SEEDS
 
 needs_weights = pytest.mark.skipif(not REGION_WEIGHTS.is_file(), reason="region classifier not trained")
@@ -57,3 +65,18 @@ def test_unconfident_rejection_of_an_obstacle_keeps_it_occupied(monkeypatch):
     assert kept == [] and folded == [wall]
     left = seg.leftover(np.zeros((40, 40), np.float32), kept, 0.05, 1.0, (40, 40), folded)
     assert len(left) == 1 and left[0].area >= 40
+
+
+@needs_weights
+def test_leftover_classifier_drops_only_blobs_it_rejects(monkeypatch):
+    """Two leftover blobs; the classifier calls the first free (dropped), the second an obstacle."""
+    seg = ClassicalSegmenter()
+    assert seg.leftover_model is not None and seg.leftover_model.classes == LEFTOVER_CLASSES
+    monkeypatch.setattr(seg, "leftover_obstacle_probability", lambda blobs, *a: np.array([0.0, 0.9])[: len(blobs)])
+    k = len(seg.model.classes)
+    prob = np.zeros((60, 60), np.float32)
+    prob[5:20, 5:20] = 0.9
+    prob[35:55, 35:55] = 0.9
+    feats, probs = np.zeros((60, 60, 34), np.float32), np.full((60, 60, k), 1.0 / k, np.float32)
+    out = seg.leftover(prob, [], 0.05, 1.0, (60, 60), feats=feats, probs=probs, work_mpp=0.05)
+    assert len(out) == 1 and out[0].bbox[0] >= 30
