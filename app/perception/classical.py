@@ -34,7 +34,9 @@ from app.perception.regions import (
     LEFTOVER_WEIGHTS,
     REGION_WEIGHTS,
     RegionClassifier,
+    piece_features,
     region_features,
+    tile_pieces,
 )
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
@@ -58,7 +60,7 @@ LEFTOVER_OPEN_M = 0.1
 LEFTOVER_LABEL = "obstacle"
 #: a leftover blob stays occupied unless the leftover classifier gives it less than this obstacle
 #: probability (shadows, road and shore edges); low: a missed obstacle is an unsafe route
-LEFTOVER_KEEP = 0.05
+LEFTOVER_KEEP = 0.15
 #: a candidate the region classifier calls clutter with at least this probability is dropped even when
 #: it is an obstacle; below it an obstacle candidate rejected as clutter or fragment stays occupied
 #: (folded into the leftover obstacle): a missed obstacle is an unsafe route
@@ -185,12 +187,11 @@ class ClassicalSegmenter:
         working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle."""
         comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape)
         if self.leftover_model is not None and feats is not None and probs is not None:
-            blobs = self.leftover_blobs(comp, stats, keep)
-            if blobs:
-                p = self.leftover_obstacle_probability(blobs, feats, probs, work_mpp, scale)
-                for (c, _), prob in zip(blobs, p):
-                    keep[c] = prob >= self.leftover_keep
-        mask = keep[comp]
+            pieces, count = tile_pieces(comp, keep, meters_per_pixel)
+            p = self.piece_obstacle_probability(pieces, count, comp, feats, probs, work_mpp) if count else []
+            mask = np.concatenate([[False], np.asarray(p) >= self.leftover_keep])[pieces]
+        else:
+            mask = keep[comp]
         # rejected obstacle candidates stay occupied as they are (no opening: walls are thin)
         for inst in folded:
             x0, y0, x1, y1 = inst.bbox
@@ -224,21 +225,20 @@ class ClassicalSegmenter:
         keep[small] = False
         return comp, stats, keep
 
-    @staticmethod
-    def leftover_blobs(comp: np.ndarray, stats: np.ndarray, keep: np.ndarray) -> list[tuple[int, Instance]]:
-        """(component index, instance) of each kept leftover component."""
-        out = []
-        for c in np.flatnonzero(keep):
-            x, y, w, h, _ = stats[c]
-            out.append((int(c), Instance(LEFTOVER_LABEL, comp[y : y + h, x : x + w] == c, int(x), int(y),
-                                         LEFTOVER_THRESHOLD)))
-        return out
-
-    def leftover_obstacle_probability(self, blobs, feats, probs, work_mpp, scale) -> np.ndarray:
-        """Probability that each leftover blob is a real obstacle (the leftover classifier)."""
-        x = np.stack([region_features(inst, feats, probs[..., 1:], self.model.classes[1:],
-                                      meters_per_pixel=work_mpp, scale=scale) for _, inst in blobs])
+    def piece_obstacle_probability(self, pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.ndarray,
+                                   probs: np.ndarray, work_mpp: float) -> np.ndarray:
+        """Probability that each leftover piece (full-size labels 1..count) is a real obstacle."""
+        x = self.piece_inputs(pieces, count, comp, feats, probs, work_mpp)
         return self.leftover_model.probabilities(x)[:, self.leftover_model.classes.index(LEFTOVER_LABEL)]
+
+    @staticmethod
+    def piece_inputs(pieces, count, comp, feats, probs, work_mpp) -> np.ndarray:
+        """Leftover classifier inputs of the pieces, computed on the working image."""
+        rows, cols = feats.shape[:2]
+        if pieces.shape != (rows, cols):
+            pieces = cv2.resize(pieces, (cols, rows), interpolation=cv2.INTER_NEAREST)
+            comp = cv2.resize(comp.astype(np.int32), (cols, rows), interpolation=cv2.INTER_NEAREST)
+        return piece_features(pieces, count, comp, feats, probs[..., 1:], meters_per_pixel=work_mpp)
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float, classes: Sequence[str] | None,
                       *, with_obstacle: bool = False, with_features: bool = False):

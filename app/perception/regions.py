@@ -104,3 +104,80 @@ class RegionClassifier:
 
     def probabilities(self, x: np.ndarray) -> np.ndarray:
         return self.model.probabilities(x.astype(np.float32)) if len(x) else np.zeros((0, len(self.classes)))
+
+
+#: leftover blobs are judged in square tiles of this side [m] (at least :data:`TILE_MIN_PX`): a shadow
+#: and the pillar that casts it are one blob, but mostly different tiles
+TILE_M = 1.0
+TILE_MIN_PX = 4
+
+
+def tile_pieces(comp: np.ndarray, keep: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, int]:
+    """(piece label image, count): each kept component cut along a square grid; 0 = no piece."""
+    tile = max(int(round(TILE_M / meters_per_pixel)), TILE_MIN_PX)
+    rows, cols = comp.shape
+    inside = keep[comp]
+    ys, xs = np.nonzero(inside)
+    pieces = np.zeros(comp.shape, np.int32)
+    if ys.size == 0:
+        return pieces, 0
+    tiles_across = (cols + tile - 1) // tile
+    key = comp[ys, xs].astype(np.int64) * ((rows // tile + 1) * tiles_across) + (ys // tile) * tiles_across + xs // tile
+    _, inverse = np.unique(key, return_inverse=True)
+    pieces[ys, xs] = inverse.ravel() + 1
+    return pieces, int(inverse.max()) + 1
+
+
+def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.ndarray, probs: np.ndarray,
+                   *, meters_per_pixel: float) -> np.ndarray:
+    """(count, D) features of the pieces, all at once on the working image: size and shape of the
+    piece and of its blob, mean and spread of the pixel features and mean class probabilities
+    inside, and their difference to a context ring around the blob."""
+    flat = pieces.ravel()
+    idx = np.flatnonzero(flat)
+    lab = flat[idx] - 1
+    n = np.maximum(np.bincount(lab, minlength=count), 1).astype(np.float64)
+    values = np.concatenate([feats.reshape(-1, feats.shape[-1])[idx], probs.reshape(-1, probs.shape[-1])[idx]], 1)
+
+    def per_piece(v: np.ndarray, labels: np.ndarray, norm: np.ndarray) -> np.ndarray:
+        """Per-label sums of the rows of ``v`` (sorted segments, one reduceat), divided by ``norm``."""
+        out = np.zeros((count, v.shape[1]))
+        if len(labels):
+            order = np.argsort(labels, kind="stable")
+            sorted_labels = labels[order]
+            starts = np.flatnonzero(np.r_[True, sorted_labels[1:] != sorted_labels[:-1]])
+            out[sorted_labels[starts]] = np.add.reduceat(v[order].astype(np.float64), starts, axis=0)
+        return out / norm[:, None]
+
+    mean = per_piece(values, lab, n)
+    std = np.sqrt(np.maximum(per_piece(values.astype(np.float64) ** 2, lab, n) - mean**2, 0))
+    n_px = np.bincount(lab, minlength=count).astype(np.float64)
+    # context ring: pixels just outside the leftover, given to the largest neighbouring piece label
+    ring_px = max(int(round(RING_M / meters_per_pixel)), 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ring_px + 1,) * 2)
+    near = cv2.dilate(pieces.astype(np.float32), kernel).astype(np.int64).ravel()
+    ring_idx = np.flatnonzero((near > 0) & (flat == 0))
+    ring_lab = near[ring_idx] - 1
+    ring_n = np.bincount(ring_lab, minlength=count).astype(np.float64)
+    ring_values = np.concatenate([feats.reshape(-1, feats.shape[-1])[ring_idx],
+                                  probs.reshape(-1, probs.shape[-1])[ring_idx]], 1)
+    ring = per_piece(ring_values, ring_lab, np.maximum(ring_n, 1))
+    ring = np.where(ring_n[:, None] > 0, ring, mean)
+    # geometry of the piece (box of its pixels) and of its blob
+    ys, xs = np.divmod(idx, pieces.shape[1])
+    y0 = np.full(count, 1 << 30)
+    y1 = np.zeros(count, np.int64)
+    x0, x1 = y0.copy(), y1.copy()
+    np.minimum.at(y0, lab, ys)
+    np.maximum.at(y1, lab, ys)
+    np.minimum.at(x0, lab, xs)
+    np.maximum.at(x1, lab, xs)
+    h, w = np.maximum(y1 - y0 + 1, 1).astype(np.float64), np.maximum(x1 - x0 + 1, 1).astype(np.float64)
+    blob_of = np.rint(np.bincount(lab, weights=comp.ravel()[idx], minlength=count) / n).astype(np.int64)
+    blob_area = np.bincount(comp.ravel())[blob_of].astype(np.float64)
+    geometry_ = np.stack([
+        np.log(n * meters_per_pixel**2), np.log(np.maximum(h, w) * meters_per_pixel),
+        np.minimum(h, w) / np.maximum(h, w), n_px / (h * w), np.log(blob_area * meters_per_pixel**2 + 1e-3),
+        np.log(n / np.maximum(blob_area, 1)),
+    ], 1)
+    return np.concatenate([geometry_, mean, std, ring - mean], 1).astype(np.float32)

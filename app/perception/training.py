@@ -233,7 +233,7 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
     counted against the reference's obstacle cells."""
     from app.perception.classical import ClassicalSegmenter
     from app.perception.evaluation import envelope, truth_map
-    from app.perception.regions import LEFTOVER_CLASSES, region_features
+    from app.perception.regions import tile_pieces
 
     seg = ClassicalSegmenter(leftover_weights=None)
     xs, obstacle_px, free_px = [], [], []
@@ -243,22 +243,21 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
         cands, feats, probs, obstacle_prob, wmpp, scale = seg.candidates(image, mpp, inventory)
         kept, _ = seg.classify_regions(cands, feats, probs, inventory, meters_per_pixel=wmpp, scale=scale)
         comp, stats, keep = seg.leftover_components(obstacle_prob, kept, mpp, scale, shape)
-        blobs = seg.leftover_blobs(comp, stats, keep)
-        if not blobs:
+        pieces, count = tile_pieces(comp, keep, mpp)
+        if not count:
             continue
         env = envelope(truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp),
                        shape=shape, meters_per_pixel=mpp)
-        for _, inst in blobs:
-            x0, y0, x1, y1 = inst.bbox
-            xs.append(region_features(inst, feats, probs[..., 1:], seg.model.classes[1:], meters_per_pixel=wmpp,
-                                      scale=scale))
-            on = int(env[y0:y1, x0:x1][inst.mask].sum())
-            obstacle_px.append(on)
-            free_px.append(inst.area - on)
-    return np.stack(xs), np.array(obstacle_px), np.array(free_px)
+        xs.append(seg.piece_inputs(pieces, count, comp, feats, probs, wmpp))
+        flat = pieces.ravel()
+        idx = np.flatnonzero(flat)
+        on = np.bincount(flat[idx] - 1, weights=env.ravel()[idx], minlength=count)
+        obstacle_px.append(on)
+        free_px.append(np.bincount(flat[idx] - 1, minlength=count) - on)
+    return np.concatenate(xs), np.concatenate(obstacle_px), np.concatenate(free_px)
 
 
-def train_leftover(out: Path, *, epochs: int = 60, cache: Path | None = None) -> None:
+def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None) -> None:
     """Fit and save the leftover classifier (``cache`` as in :func:`train_regions`): cost-sensitive, a
     blob is an obstacle when dropping it would cost more (missed obstacle pixels x
     :data:`LEFTOVER_MISS_COST`) than keeping it (spurious pixels), weighted by that cost difference."""
@@ -271,15 +270,17 @@ def train_leftover(out: Path, *, epochs: int = 60, cache: Path | None = None) ->
         x, on, off = build_leftover_dataset()
         if cache is not None:
             np.savez_compressed(cache, x=x, on=on, off=off)
+    finite = np.isfinite(x).all(axis=1)
+    x, on, off = x[finite], on[finite], off[finite]
     miss, spurious = LEFTOVER_MISS_COST * on.astype(np.float64), off.astype(np.float64)
     y = (miss >= spurious).astype(np.int64)
     cost = np.abs(miss - spurious) + 1.0
     cost = np.minimum(cost, np.quantile(cost, 0.99))
     counts = np.bincount(y, minlength=2)
-    model = train_mlp(x, y, list(LEFTOVER_CLASSES), hidden=(32,), epochs=epochs, batch=256, lr=3e-3,
+    model = train_mlp(x, y, list(LEFTOVER_CLASSES), hidden=(32,), epochs=epochs, batch=1024, lr=3e-3,
                       weight_decay=1e-4, sample_weight=(cost / cost.mean()).astype(np.float32))
     pred = model.logits(x).argmax(axis=1)
-    print(f"{len(x)} leftover blobs ({int(counts[1])} obstacles), training accuracy {np.mean(pred == y):.3f}")
+    print(f"{len(x)} leftover pieces ({int(counts[1])} obstacles), training accuracy {np.mean(pred == y):.3f}")
     model.save(out)
     print(f"wrote {out}")
 

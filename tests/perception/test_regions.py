@@ -72,7 +72,12 @@ def test_leftover_classifier_drops_only_blobs_it_rejects(monkeypatch):
     """Two leftover blobs; the classifier calls the first free (dropped), the second an obstacle."""
     seg = ClassicalSegmenter()
     assert seg.leftover_model is not None and seg.leftover_model.classes == LEFTOVER_CLASSES
-    monkeypatch.setattr(seg, "leftover_obstacle_probability", lambda blobs, *a: np.array([0.0, 0.9])[: len(blobs)])
+
+    def by_column(pieces, count, *args):
+        cols = np.array([np.nonzero(pieces == k + 1)[1].mean() for k in range(count)])
+        return np.where(cols < 30, 0.0, 0.9)
+
+    monkeypatch.setattr(seg, "piece_obstacle_probability", by_column)
     k = len(seg.model.classes)
     prob = np.zeros((60, 60), np.float32)
     prob[5:20, 5:20] = 0.9
