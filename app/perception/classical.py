@@ -382,9 +382,13 @@ class ClassicalSegmenter:
             return []
         work, mpp, scale = self._working(image_rgb, meters_per_pixel)
         k = self.model.classes.index(label)
-        prob = self.probabilities(work, mpp, None)[..., k]
+        probs, _, feats = self.probabilities(work, mpp, None, with_obstacle=True, with_features=True)
+        prob = probs[..., k]
         raw = self._components(prob > self.find_threshold, prob, label, scale, image_rgb.shape[:2])
         kept = audit(raw, meters_per_pixel=meters_per_pixel,
                      config=AuditConfig(min_score=self.find_threshold, min_area_scale=0.5))
+        # the region classifier confirms each find; a rejected one is dropped (targeted finds never
+        # reach the navigation grid, so nothing is left free by dropping them)
+        kept, _ = self.classify_regions(kept, feats, probs, [label], meters_per_pixel=mpp, scale=scale)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel,
                                id_prefix="").objects
