@@ -28,6 +28,7 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import Planning, normalise_label, planning_of
+from app.perception.shapes import RECTANGULAR_CLASSES, complete_rectangle
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
@@ -372,6 +373,9 @@ class ClassicalSegmenter:
     def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
         kept, feats, probs, obstacle_prob, mpp, scale = self.candidates(image_rgb, meters_per_pixel, classes)
         kept, folded = self.classify_regions(kept, feats, probs, classes, meters_per_pixel=mpp, scale=scale)
+        if any(inst.label in RECTANGULAR_CLASSES for inst in kept):
+            lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)  # full size, as the masks
+            kept = [complete_rectangle(inst, lab) for inst in kept]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
                               feats=feats, probs=probs, work_mpp=mpp)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
