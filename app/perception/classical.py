@@ -1,14 +1,19 @@
-"""The embedded default backend: a classical CPU segmenter for top-down scenes (no model weights).
+"""The embedded default backend: a classical CPU segmenter for top-down scenes (no downloaded weights).
 
 Pipeline: (1) per-pixel features in metres (:mod:`app.perception.features`: colour spaces,
 ExG/ExR, scene-relative brightness, texture, context); (2) a small pixel classifier trained on
 the project's renders under random styles (:mod:`app.perception.training`, committed as a
 few-kB ``.npz``); (3) class probabilities restricted to the open inventory, a safety bias
 towards obstacle classes, and a per-pixel decision; (4) per-class connected components,
-cleaned morphologically (holes filled), as instances with a mean-probability score; (5) the
-semantic audit and shape priors (a small vegetation blob is a tree); (6) a leftover ``obstacle``
-object for the confident obstacle pixels (summed over every obstacle class, in the inventory or
-not) that no kept instance covers, so a dropped fragment is never left free for the planner.
+cleaned morphologically (holes filled), as candidate instances; (5) the semantic audit, shape
+priors (a small vegetation blob is a tree) and road networks split into single roads;
+(6) region-level classification (:mod:`app.perception.regions`): a committed MLP on each whole
+candidate relabels it or rejects it as a fragment or clutter (an obstacle rejected without
+confidence stays occupied); (7) gable roofs completed to their rectangle
+(:mod:`app.perception.shapes`); (8) a leftover ``obstacle`` object for the confident obstacle
+pixels (summed over every obstacle class, in the inventory or not) that no kept instance covers,
+judged in 1 m tiles by a cost-sensitive committed classifier that drops shadows and edge lines,
+so a dropped fragment is never left free for the planner.
 Large images are processed at ``max_side_px`` and masks are scaled back to full size.
 """
 
