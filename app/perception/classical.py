@@ -32,7 +32,7 @@ from app.perception.audit import AuditConfig, audit
 from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
-from app.perception.ontology import Planning, normalise_label, planning_of
+from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
 from app.perception.shapes import RECTANGULAR_CLASSES, complete_rectangle
 from app.perception.regions import (
     CLUTTER,
@@ -71,8 +71,10 @@ LEFTOVER_KEEP = 0.15
 #: it is an obstacle; below it an obstacle candidate rejected as clutter or fragment stays occupied
 #: (folded into the leftover obstacle): a missed obstacle is an unsafe route
 REGION_DROP_CONFIDENCE = 0.6
-#: a candidate is rejected when fragment + clutter reach this probability
+#: a candidate is rejected when fragment + clutter reach this probability; a mission-critical one
+#: (person, vehicle, debris, ...) only at the higher bar: missing it costs more than a false alarm
 REGION_REJECT = 0.5
+REGION_REJECT_CRITICAL = 0.9
 #: a road network splits into its straight strips at least this long [m] (references are single roads)
 ROAD_STRIP_M = 15.0
 #: ... when the strips cover at least this share of the network
@@ -165,6 +167,7 @@ class ClassicalSegmenter:
             if leftover_weights is not None and leftover_weights.is_file() else None
         self.leftover_keep = LEFTOVER_KEEP
         self.region_reject, self.region_drop = REGION_REJECT, REGION_DROP_CONFIDENCE
+        self.region_reject_critical = REGION_REJECT_CRITICAL
         self.regions = RegionClassifier(region_weights) if region_weights is not None and region_weights.is_file() \
             else None
 
@@ -363,7 +366,8 @@ class ClassicalSegmenter:
             row = row / (row.sum() + 1e-9)
             best = self.regions.classes[int(np.where(real, row, -1).argmax())]
             obstacle = planning_of(inst.label) in (Planning.occupied, Planning.no_fly)
-            if row[clutter] + row[fragment] >= self.region_reject:
+            bar = self.region_reject_critical if best in MISSION_CRITICAL else self.region_reject
+            if row[clutter] + row[fragment] >= bar:
                 if obstacle and row[clutter] < self.region_drop:
                     folded.append(inst)
                 continue
