@@ -33,7 +33,13 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
-from app.perception.shapes import RECTANGULAR_CLASSES, complete_rectangle
+from app.perception.shapes import (
+    COLLINEAR_CLASSES,
+    RECTANGULAR_CLASSES,
+    complete_rectangle,
+    join_collinear,
+    trim_thin,
+)
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
@@ -341,6 +347,10 @@ class ClassicalSegmenter:
                      config=AuditConfig(min_score=self.score_threshold))
         kept = [relabel_small_vegetation(i, meters_per_pixel) for i in kept]
         kept = [part for inst in kept for part in split_road_network(inst, meters_per_pixel)]
+        kept = join_collinear(kept, meters_per_pixel)
+        if any(inst.label in COLLINEAR_CLASSES for inst in kept):
+            lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
+            kept = [trim_thin(inst, lab) for inst in kept]
         return kept, feats, probs, obstacle_prob, mpp, scale
 
     def classify_regions(self, kept: Sequence[Instance], feats: np.ndarray, probs: np.ndarray,

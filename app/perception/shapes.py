@@ -12,7 +12,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from app.perception.instances import Instance
+from app.perception.instances import Instance, union
 
 #: classes completed to their rectangle
 RECTANGULAR_CLASSES = frozenset({"building", "shed", "roof", "damaged_structure"})
@@ -63,3 +63,81 @@ def complete_rectangle(inst: Instance, lab: np.ndarray) -> Instance:
     mask = grown[gy0 : int(ys.max()) + 1, gx0 : int(xs.max()) + 1]
     return Instance(inst.label, mask, cx0 + gx0, cy0 + gy0, inst.score, inst.source,
                     {**inst.attributes, "completed": True})
+
+
+#: thin-structure classes whose collinear runs join across small gaps (junctions, shadow breaks)
+COLLINEAR_CLASSES = frozenset({"wall", "fence"})
+#: largest gap joined [m]: a junction or a broken pixel run, not a doorway
+COLLINEAR_GAP_M = 0.4
+
+
+def join_collinear(instances: list[Instance], meters_per_pixel: float) -> list[Instance]:
+    """Runs of a thin-structure class on one line (overlapping across their width) and at most
+    :data:`COLLINEAR_GAP_M` apart along it become one instance; other instances pass unchanged."""
+    gap = max(int(round(COLLINEAR_GAP_M / meters_per_pixel)), 1)
+    out = [i for i in instances if i.label not in COLLINEAR_CLASSES]
+    runs = [i for i in instances if i.label in COLLINEAR_CLASSES]
+    for horizontal in (True, False):
+        group = [i for i in runs if (i.mask.shape[1] >= i.mask.shape[0]) == horizontal]
+        # along = the run's axis, across = its width
+        def span(i: Instance):
+            x0, y0, x1, y1 = i.bbox
+            return ((x0, x1), (y0, y1)) if horizontal else ((y0, y1), (x0, x1))
+        group.sort(key=lambda i: span(i)[0][0])
+        merged: list[Instance] = []
+        for inst in group:
+            (a0, a1), (c0, c1) = span(inst)
+            for k, other in enumerate(merged):
+                (b0, b1), (d0, d1) = span(other)
+                shared = min(c1, d1) - max(c0, d0)
+                if other.label == inst.label and shared >= 0.5 * min(c1 - c0, d1 - d0) and a0 - b1 <= gap \
+                        and b0 - a1 <= gap:
+                    merged[k] = union(other, inst, score=max(other.score, inst.score))
+                    break
+            else:
+                merged.append(inst)
+        out += merged
+    return out
+
+
+def trim_thin(inst: Instance, lab: np.ndarray) -> Instance:
+    """A thin-structure run cut across its width to the band that stands out from the surface on
+    either side (the wall's top, not its soft edge or the strip of shadow next to it); ``lab`` is
+    the full image in CIELAB."""
+    if inst.label not in COLLINEAR_CLASSES:
+        return inst
+    rows, cols = lab.shape[:2]
+    x0, y0, x1, y1 = inst.bbox
+    horizontal = (x1 - x0) >= (y1 - y0)
+    width = (y1 - y0) if horizontal else (x1 - x0)
+    if width < 4:
+        return inst
+    lightness = lab[..., 0]
+    if horizontal:
+        profile = np.array([lightness[y, x0:x1][inst.mask[y - y0]].mean() if inst.mask[y - y0].any() else np.nan
+                            for y in range(y0, y1)])
+        outside = [lightness[y, x0:x1].mean() for y in (y0 - 1, y1) if 0 <= y < rows]
+    else:
+        profile = np.array([lightness[y0:y1, x][inst.mask[:, x - x0]].mean() if inst.mask[:, x - x0].any()
+                            else np.nan for x in range(x0, x1)])
+        outside = [lightness[y0:y1, x].mean() for x in (x0 - 1, x1) if 0 <= x < cols]
+    if not outside or np.isnan(profile).all():
+        return inst
+    contrast = np.nan_to_num(np.abs(profile - np.mean(outside)))
+    peak = int(contrast.argmax())
+    if contrast[peak] < 5.0:
+        return inst
+    keep = contrast >= 0.5 * contrast[peak]
+    lo, hi = peak, peak
+    while lo > 0 and keep[lo - 1]:
+        lo -= 1
+    while hi < len(keep) - 1 and keep[hi + 1]:
+        hi += 1
+    if hi - lo + 1 >= width:
+        return inst
+    mask = inst.mask[lo : hi + 1] if horizontal else inst.mask[:, lo : hi + 1]
+    if not mask.any():
+        return inst
+    nx0, ny0 = (x0, y0 + lo) if horizontal else (x0 + lo, y0)
+    return Instance(inst.label, np.ascontiguousarray(mask), nx0, ny0, inst.score, inst.source,
+                    {**inst.attributes, "trimmed": True})

@@ -30,3 +30,23 @@ def test_building_on_grass_stays_as_it_is():
     image[45:60, 30:70] = (200, 200, 204)
     lit = Instance("building", np.ones((15, 40), bool), 30, 45, 0.9)
     assert complete_rectangle(lit, _lab(image)) is lit
+
+
+def test_wall_runs_join_across_a_junction_gap_but_not_a_doorway():
+    from app.perception.shapes import join_collinear
+
+    left = Instance("wall", np.ones((6, 100), bool), 0, 10, 0.8)
+    right = Instance("wall", np.ones((6, 100), bool), 104, 10, 0.8)  # 4 px = 0.16 m apart
+    far = Instance("wall", np.ones((6, 100), bool), 230, 10, 0.8)  # 26 px = 1 m: a doorway
+    out = join_collinear([left, right, far], 0.04)
+    assert sorted(i.bbox for i in out) == [(0, 10, 204, 16), (230, 10, 330, 16)]
+
+
+def test_wall_trimmed_to_the_band_that_stands_out():
+    """A 6 px bright wall on a floor; the candidate also holds 4 px of the floor below it."""
+    from app.perception.shapes import trim_thin
+
+    image = np.full((40, 120, 3), 120, np.uint8)
+    image[10:16, 10:110] = 200
+    inst = Instance("wall", np.ones((10, 100), bool), 10, 10, 0.8)
+    assert trim_thin(inst, _lab(image)).bbox == (10, 10, 110, 16)
