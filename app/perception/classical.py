@@ -35,9 +35,11 @@ from app.perception.mlp import PixelMLP
 from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
 from app.perception.shapes import (
     COLLINEAR_CLASSES,
+    COMPACT_CLASSES,
     RECTANGULAR_CLASSES,
     complete_rectangle,
     join_collinear,
+    trim_compact,
     trim_thin,
 )
 from app.perception.regions import (
@@ -348,9 +350,9 @@ class ClassicalSegmenter:
         kept = [relabel_small_vegetation(i, meters_per_pixel) for i in kept]
         kept = [part for inst in kept for part in split_road_network(inst, meters_per_pixel)]
         kept = join_collinear(kept, meters_per_pixel)
-        if any(inst.label in COLLINEAR_CLASSES for inst in kept):
+        if any(inst.label in COLLINEAR_CLASSES | COMPACT_CLASSES for inst in kept):
             lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
-            kept = [trim_thin(inst, lab) for inst in kept]
+            kept = [trim_compact(trim_thin(inst, lab), lab) for inst in kept]
         return kept, feats, probs, obstacle_prob, mpp, scale
 
     def classify_regions(self, kept: Sequence[Instance], feats: np.ndarray, probs: np.ndarray,

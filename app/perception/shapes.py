@@ -141,3 +141,39 @@ def trim_thin(inst: Instance, lab: np.ndarray) -> Instance:
     nx0, ny0 = (x0, y0 + lo) if horizontal else (x0 + lo, y0)
     return Instance(inst.label, np.ascontiguousarray(mask), nx0, ny0, inst.score, inst.source,
                     {**inst.attributes, "trimmed": True})
+
+
+#: small compact obstacles whose candidate often holds their cast shadow too
+COMPACT_CLASSES = frozenset({"pillar"})
+
+
+def trim_compact(inst: Instance, lab: np.ndarray) -> Instance:
+    """A compact obstacle cut to the connected part that stands out from the surrounding floor with
+    the sign of its strongest contrast (a lit pillar top, not the dark shadow beside it); ``lab``
+    is the full image in CIELAB."""
+    if inst.label not in COMPACT_CLASSES or inst.area < 16:
+        return inst
+    rows, cols = lab.shape[:2]
+    x0, y0, x1, y1 = inst.bbox
+    cx0, cy0, cx1, cy1 = max(x0 - 3, 0), max(y0 - 3, 0), min(x1 + 3, cols), min(y1 + 3, rows)
+    mask = np.zeros((cy1 - cy0, cx1 - cx0), np.uint8)
+    mask[y0 - cy0 : y1 - cy0, x0 - cx0 : x1 - cx0] = inst.mask
+    ring = (cv2.dilate(mask, np.ones((5, 5), np.uint8)) > 0) & (mask == 0)
+    if not ring.any():
+        return inst
+    lightness = lab[cy0:cy1, cx0:cx1, 0]
+    contrast = (lightness - float(np.median(lightness[ring]))) * (mask > 0)
+    peak = np.unravel_index(int(np.abs(contrast).argmax()), contrast.shape)
+    sign = 1.0 if contrast[peak] > 0 else -1.0
+    if abs(contrast[peak]) < 8.0:
+        return inst
+    strong = ((contrast * sign >= 0.5 * abs(contrast[peak])) & (mask > 0)).astype(np.uint8)
+    _, comp = cv2.connectedComponents(strong, connectivity=8)
+    part = comp == comp[peak]
+    if part.sum() < 0.15 * inst.area or part.sum() > 0.9 * inst.area:
+        return inst
+    ys, xs = np.nonzero(part)
+    px0, py0 = int(xs.min()), int(ys.min())
+    crop = part[py0 : int(ys.max()) + 1, px0 : int(xs.max()) + 1]
+    return Instance(inst.label, crop, cx0 + px0, cy0 + py0, inst.score, inst.source,
+                    {**inst.attributes, "trimmed": True})

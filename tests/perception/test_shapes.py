@@ -50,3 +50,14 @@ def test_wall_trimmed_to_the_band_that_stands_out():
     image[10:16, 10:110] = 200
     inst = Instance("wall", np.ones((10, 100), bool), 10, 10, 0.8)
     assert trim_thin(inst, _lab(image)).bbox == (10, 10, 110, 16)
+
+
+def test_pillar_trimmed_to_its_lit_top_without_its_shadow():
+    """A 10x10 px light pillar top and a 10x20 px shadow beside it, one candidate."""
+    from app.perception.shapes import trim_compact
+
+    image = np.full((60, 60, 3), 130, np.uint8)
+    image[20:30, 20:30] = 210
+    image[20:30, 30:50] = 70
+    inst = Instance("pillar", np.ones((10, 30), bool), 20, 20, 0.8)
+    assert trim_compact(inst, _lab(image)).bbox == (20, 20, 30, 30)
