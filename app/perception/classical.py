@@ -33,6 +33,7 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
+from app.perception.shadows import shadow_mask
 from app.perception.shapes import (
     COLLINEAR_CLASSES,
     COMPACT_CLASSES,
@@ -198,11 +199,13 @@ class ClassicalSegmenter:
     def leftover(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
                  scale: float, full_shape: tuple[int, int], folded: Sequence[Instance] = (), *,
                  feats: np.ndarray | None = None, probs: np.ndarray | None = None,
-                 work_mpp: float | None = None) -> list[Instance]:
+                 work_mpp: float | None = None, shadow: np.ndarray | None = None) -> list[Instance]:
         """One ``obstacle`` instance of the confident obstacle pixels (and of the ``folded`` rejected
         obstacle candidates) no kept obstacle instance covers; empty when there are none. With the
-        working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle."""
-        comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape)
+        working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle;
+        pixels of the full-size ``shadow`` mask (cast shadows) are no leftover."""
+        comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape,
+                                                     shadow=shadow)
         if self.leftover_model is not None and feats is not None and probs is not None:
             pieces, count = tile_pieces(comp, keep, meters_per_pixel)
             p = self.piece_obstacle_probability(pieces, count, comp, feats, probs, work_mpp) if count else []
@@ -220,9 +223,10 @@ class ClassicalSegmenter:
         return [inst]
 
     def leftover_components(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
-                            scale: float, full_shape: tuple[int, int]):
+                            scale: float, full_shape: tuple[int, int], *, shadow: np.ndarray | None = None):
         """(labels, stats, keep) of the full-size connected components of confident obstacle pixels no
-        kept obstacle instance covers, opened; ``keep`` is False for the background and small blobs."""
+        kept obstacle instance covers and no ``shadow`` pixel, opened; ``keep`` is False for the background
+        and small blobs."""
         rows, cols = full_shape
         mask = (obstacle_prob > LEFTOVER_THRESHOLD).astype(np.uint8)
         if scale != 1.0:
@@ -231,6 +235,8 @@ class ClassicalSegmenter:
             if planning_of(inst.label) in (Planning.occupied, Planning.no_fly):
                 x0, y0, x1, y1 = inst.bbox
                 mask[y0:y1, x0:x1][inst.mask] = 0
+        if shadow is not None:
+            mask[shadow] = 0
         radius = int(round(LEFTOVER_OPEN_M / meters_per_pixel))
         if radius:
             kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
@@ -397,8 +403,9 @@ class ClassicalSegmenter:
         if any(inst.label in RECTANGULAR_CLASSES for inst in kept):
             lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)  # full size, as the masks
             kept = [complete_rectangle(inst, lab) for inst in kept]
+        lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
-                              feats=feats, probs=probs, work_mpp=mpp)
+                              feats=feats, probs=probs, work_mpp=mpp, shadow=shadow_mask(lab, meters_per_pixel))
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:

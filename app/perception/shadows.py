@@ -1,0 +1,65 @@
+"""Cast-shadow detection for top-down scenes: smooth pixels darker than the local floor with the floor's
+chromaticity (a shadow dims the floor, it does not change its colour or add texture)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+#: the local floor is the median over this window [m]; wider than a wall or pillar shadow band
+FLOOR_WINDOW_M = 2.0
+#: the floor is estimated at about this resolution [m/px] (median filtering at full size is slow)
+FLOOR_RESOLUTION_M = 0.04
+#: a shadow keeps this range of the floor's lightness
+SHADOW_RATIO = (0.45, 0.9)
+#: ... its chromaticity within this CIELAB distance of the dimmed floor's
+SHADOW_CHROMA = 5.0
+#: ... and is smooth: lightness standard deviation below this over TEXTURE_M [m]
+SHADOW_TEXTURE = 3.0
+TEXTURE_M = 0.06
+#: a shadow region is closed over this radius [m] (sensor noise leaves pinholes)
+SHADOW_CLOSE_M = 0.04
+#: ... and grown by this margin [m]: its penumbra is textured by the edge and fails the smoothness test
+SHADOW_MARGIN_M = 0.12
+#: a penumbra pixel is below this share of the floor's lightness, within this chromaticity distance
+PENUMBRA_RATIO = 0.95
+PENUMBRA_CHROMA = 8.0
+
+
+def _median(channel: np.ndarray, ksize: int) -> np.ndarray:
+    """Median filter of a float channel in [0, 255] (uint8 supports any odd kernel)."""
+    return cv2.medianBlur(np.clip(channel, 0, 255).astype(np.uint8), ksize).astype(np.float32)
+
+
+def shadow_mask(lab: np.ndarray, meters_per_pixel: float, *, margin_m: float = SHADOW_MARGIN_M) -> np.ndarray:
+    """Boolean (rows, cols) cast-shadow mask of a CIELAB float image (L in [0, 100]), grown by ``margin_m`` [m]."""
+    rows, cols = lab.shape[:2]
+    factor = max(1, int(round(FLOOR_RESOLUTION_M / meters_per_pixel)))
+    small = cv2.resize(lab, (max(cols // factor, 1), max(rows // factor, 1)), interpolation=cv2.INTER_AREA)
+    ksize = min(int(round(FLOOR_WINDOW_M / (meters_per_pixel * factor))) | 1, 255)
+    if ksize < 3:
+        return np.zeros((rows, cols), bool)
+    floor = np.stack([_median(small[..., 0] * 2.55, ksize) / 2.55,
+                      _median(small[..., 1] + 128, ksize) - 128,
+                      _median(small[..., 2] + 128, ksize) - 128], axis=-1)
+    floor = cv2.resize(floor, (cols, rows), interpolation=cv2.INTER_LINEAR)
+    lightness = lab[..., 0]
+    sigma = max(1.0, TEXTURE_M / meters_per_pixel)
+    mean = cv2.GaussianBlur(lightness, (0, 0), sigma)
+    spread = np.sqrt(np.maximum(cv2.GaussianBlur(lightness * lightness, (0, 0), sigma) - mean * mean, 0))
+    ratio = lightness / (floor[..., 0] + 1e-3)
+    chroma = np.hypot(lab[..., 1] - floor[..., 1] * ratio, lab[..., 2] - floor[..., 2] * ratio)
+    mask = ((ratio > SHADOW_RATIO[0]) & (ratio < SHADOW_RATIO[1]) & (chroma < SHADOW_CHROMA)
+            & (spread < SHADOW_TEXTURE)).astype(np.uint8)
+    radius = int(round(SHADOW_CLOSE_M / meters_per_pixel))
+    if radius:
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel)
+    radius = int(round(margin_m / meters_per_pixel))
+    if radius:
+        # the margin only takes penumbra pixels: dimmer than the floor, of its colour (texture aside),
+        # so a lit obstacle edge beside its shadow stays
+        penumbra = (ratio < PENUMBRA_RATIO) & (chroma < PENUMBRA_CHROMA)
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+        mask = np.where(penumbra, cv2.dilate(mask, kernel), mask)
+    return mask > 0
