@@ -88,6 +88,10 @@ REGION_REJECT_CRITICAL = 0.9
 ROAD_STRIP_M = 15.0
 #: ... when the strips cover at least this share of the network
 ROAD_STRIP_COVER = 0.8
+#: candidates of these classes are dropped when at least SHADOW_SHARE of them is cast shadow
+#: (:mod:`app.perception.shadows`; real debris measured <= 0.37 on the built-in scenes)
+SHADOW_CHECKED_CLASSES = frozenset({"debris"})
+SHADOW_SHARE = 0.45
 #: a vegetation region smaller than this is an isolated canopy: a tree, occupied [m^2]
 TREE_MAX_M2 = 60.0
 
@@ -396,6 +400,15 @@ class ClassicalSegmenter:
             out.append(inst)
         return out, folded
 
+    @staticmethod
+    def is_shadow(inst: Instance, shadow: np.ndarray) -> bool:
+        """An irregular obstacle candidate (debris) that is mostly cast shadow in the full-size ``shadow``
+        mask: a pillar's or wall's shadow, not an object."""
+        if inst.label not in SHADOW_CHECKED_CLASSES:
+            return False
+        x0, y0, x1, y1 = inst.bbox
+        return float(shadow[y0:y1, x0:x1][inst.mask].mean()) >= SHADOW_SHARE
+
     # --- Protocol ---------------------------------------------------------
     def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
         kept, feats, probs, obstacle_prob, mpp, scale = self.candidates(image_rgb, meters_per_pixel, classes)
@@ -404,8 +417,10 @@ class ClassicalSegmenter:
             lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)  # full size, as the masks
             kept = [complete_rectangle(inst, lab) for inst in kept]
         lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
+        shadow = shadow_mask(lab, meters_per_pixel)
+        kept = [inst for inst in kept if not self.is_shadow(inst, shadow)]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
-                              feats=feats, probs=probs, work_mpp=mpp, shadow=shadow_mask(lab, meters_per_pixel))
+                              feats=feats, probs=probs, work_mpp=mpp, shadow=shadow)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:

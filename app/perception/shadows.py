@@ -24,6 +24,37 @@ SHADOW_MARGIN_M = 0.12
 #: a penumbra pixel is below this share of the floor's lightness, within this chromaticity distance
 PENUMBRA_RATIO = 0.95
 PENUMBRA_CHROMA = 8.0
+#: bare floor this close to a shadow [m] is no leftover obstacle either
+SHADOW_REACH_M = 0.3
+#: bare floor is within this share of the local floor's lightness
+FLOOR_RATIO = 0.1
+#: an object is cut to what is neither shadow nor bare floor, unless that leaves less than this share of it
+TRIM_KEEP_SHARE = 0.3
+
+
+def shadow_side(shadow: np.ndarray, core: np.ndarray, floor: np.ndarray, meters_per_pixel: float) -> np.ndarray:
+    """The ``shadow`` (with penumbra) and the bare ``floor`` within :data:`SHADOW_REACH_M` of the shadow
+    ``core`` (where smoothed obstacle probabilities spill past a shadow's edge)."""
+    radius = int(round(SHADOW_REACH_M / meters_per_pixel))
+    if not radius:
+        return shadow
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    return shadow | (floor & (cv2.dilate(core.astype(np.uint8), kernel) > 0))
+
+
+def trim_to_object(mask: np.ndarray, background: np.ndarray, meters_per_pixel: float) -> np.ndarray | None:
+    """``mask`` without its ``background`` pixels (shadow, bare floor), opened and holes filled; None when
+    less than :data:`TRIM_KEEP_SHARE` of it is left (the whole candidate was a shadow)."""
+    part = (mask & ~background).astype(np.uint8)
+    radius = max(int(round(SHADOW_CLOSE_M / meters_per_pixel)), 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    part = cv2.morphologyEx(cv2.morphologyEx(part, cv2.MORPH_CLOSE, kernel), cv2.MORPH_OPEN, kernel) & mask
+    if part.sum() < TRIM_KEEP_SHARE * mask.sum():
+        return None
+    padded = np.pad(part, 1)
+    flood = padded.copy()
+    cv2.floodFill(flood, None, (0, 0), 1)
+    return ((padded | (1 - flood))[1:-1, 1:-1] > 0) & mask
 
 
 def _median(channel: np.ndarray, ksize: int) -> np.ndarray:
@@ -33,12 +64,19 @@ def _median(channel: np.ndarray, ksize: int) -> np.ndarray:
 
 def shadow_mask(lab: np.ndarray, meters_per_pixel: float, *, margin_m: float = SHADOW_MARGIN_M) -> np.ndarray:
     """Boolean (rows, cols) cast-shadow mask of a CIELAB float image (L in [0, 100]), grown by ``margin_m`` [m]."""
+    return background_masks(lab, meters_per_pixel, margin_m=margin_m)[0]
+
+
+def background_masks(lab: np.ndarray, meters_per_pixel: float, *,
+                     margin_m: float = SHADOW_MARGIN_M) -> tuple[np.ndarray, np.ndarray]:
+    """(cast shadow grown by ``margin_m`` [m], bare floor) boolean masks of a CIELAB float image: bare floor
+    is smooth and of the local floor's lightness and colour."""
     rows, cols = lab.shape[:2]
     factor = max(1, int(round(FLOOR_RESOLUTION_M / meters_per_pixel)))
     small = cv2.resize(lab, (max(cols // factor, 1), max(rows // factor, 1)), interpolation=cv2.INTER_AREA)
     ksize = min(int(round(FLOOR_WINDOW_M / (meters_per_pixel * factor))) | 1, 255)
     if ksize < 3:
-        return np.zeros((rows, cols), bool)
+        return np.zeros((rows, cols), bool), np.zeros((rows, cols), bool)
     floor = np.stack([_median(small[..., 0] * 2.55, ksize) / 2.55,
                       _median(small[..., 1] + 128, ksize) - 128,
                       _median(small[..., 2] + 128, ksize) - 128], axis=-1)
@@ -62,4 +100,5 @@ def shadow_mask(lab: np.ndarray, meters_per_pixel: float, *, margin_m: float = S
         penumbra = (ratio < PENUMBRA_RATIO) & (chroma < PENUMBRA_CHROMA)
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
         mask = np.where(penumbra, cv2.dilate(mask, kernel), mask)
-    return mask > 0
+    floor_like = (np.abs(ratio - 1) < FLOOR_RATIO) & (chroma < SHADOW_CHROMA) & (spread < SHADOW_TEXTURE)
+    return mask > 0, floor_like

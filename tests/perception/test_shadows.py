@@ -27,3 +27,17 @@ def test_dimmed_floor_band_is_shadow_textured_and_coloured_patches_are_not():
 def test_uniform_floor_has_no_shadow():
     image = np.full((120, 120, 3), (150, 150, 150), np.float32)
     assert not shadow_mask(_lab(image), MPP).any()
+
+
+def test_debris_candidate_mostly_in_shadow_is_dropped():
+    from app.perception.classical import ClassicalSegmenter
+    from app.perception.instances import Instance
+
+    shadow = np.zeros((50, 50), bool)
+    shadow[10:30, 10:30] = True
+    in_shadow = Instance("debris", np.ones((20, 20), bool), 10, 10, 0.9)
+    beside = Instance("debris", np.ones((20, 20), bool), 25, 25, 0.9)
+    pillar = Instance("pillar", np.ones((20, 20), bool), 10, 10, 0.9)
+    assert ClassicalSegmenter.is_shadow(in_shadow, shadow)
+    assert not ClassicalSegmenter.is_shadow(beside, shadow)
+    assert not ClassicalSegmenter.is_shadow(pillar, shadow)
