@@ -96,6 +96,10 @@ SHADOW_SHARE = 0.45
 TREE_MAX_M2 = 60.0
 
 
+def _disk(radius: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+
+
 def relabel_small_vegetation(inst: Instance, meters_per_pixel: float) -> Instance:
     """Shape prior: vegetation is a large region; a compact blob of tree size is a tree (safe side)."""
     if inst.label == "vegetation" and inst.area * meters_per_pixel**2 < TREE_MAX_M2:
@@ -241,10 +245,9 @@ class ClassicalSegmenter:
                 mask[y0:y1, x0:x1][inst.mask] = 0
         if shadow is not None:
             mask[shadow] = 0
-        radius = int(round(LEFTOVER_OPEN_M / meters_per_pixel))
+        radius = int(LEFTOVER_OPEN_M / meters_per_pixel)  # rounded down: coarse images keep one-pixel detail
         if radius:
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _disk(radius))
         count, comp, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * meters_per_pixel**2 < LEFTOVER_MIN_M2)
         keep = np.ones(count, bool)
