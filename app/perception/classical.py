@@ -33,7 +33,7 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
-from app.perception.shadows import shadow_mask
+from app.perception.shadows import background_masks, trim_halo
 from app.perception.shapes import (
     COLLINEAR_CLASSES,
     COMPACT_CLASSES,
@@ -420,8 +420,9 @@ class ClassicalSegmenter:
             lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)  # full size, as the masks
             kept = [complete_rectangle(inst, lab) for inst in kept]
         lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
-        shadow = shadow_mask(lab, meters_per_pixel)
-        kept = [inst for inst in kept if not self.is_shadow(inst, shadow)]
+        shadow, floor = background_masks(lab, meters_per_pixel)
+        kept = [trim_halo(inst, floor, meters_per_pixel) if inst.label in SHADOW_CHECKED_CLASSES else inst
+                for inst in kept if not self.is_shadow(inst, shadow)]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
                               feats=feats, probs=probs, work_mpp=mpp, shadow=shadow)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)

@@ -6,6 +6,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from app.perception.instances import Instance
+
 #: the local floor is the median over this window [m]; wider than a wall or pillar shadow band
 FLOOR_WINDOW_M = 2.0
 #: the floor is estimated at about this resolution [m/px] (median filtering at full size is slow)
@@ -28,8 +30,8 @@ PENUMBRA_CHROMA = 8.0
 SHADOW_REACH_M = 0.3
 #: bare floor is within this share of the local floor's lightness
 FLOOR_RATIO = 0.1
-#: an object is cut to what is neither shadow nor bare floor, unless that leaves less than this share of it
-TRIM_KEEP_SHARE = 0.3
+#: width of an irregular object's outer ring whose bare-floor pixels are trimmed [m]
+HALO_M = 0.15
 
 
 def shadow_side(shadow: np.ndarray, core: np.ndarray, floor: np.ndarray, meters_per_pixel: float) -> np.ndarray:
@@ -40,21 +42,6 @@ def shadow_side(shadow: np.ndarray, core: np.ndarray, floor: np.ndarray, meters_
         return shadow
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
     return shadow | (floor & (cv2.dilate(core.astype(np.uint8), kernel) > 0))
-
-
-def trim_to_object(mask: np.ndarray, background: np.ndarray, meters_per_pixel: float) -> np.ndarray | None:
-    """``mask`` without its ``background`` pixels (shadow, bare floor), opened and holes filled; None when
-    less than :data:`TRIM_KEEP_SHARE` of it is left (the whole candidate was a shadow)."""
-    part = (mask & ~background).astype(np.uint8)
-    radius = max(int(round(SHADOW_CLOSE_M / meters_per_pixel)), 1)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-    part = cv2.morphologyEx(cv2.morphologyEx(part, cv2.MORPH_CLOSE, kernel), cv2.MORPH_OPEN, kernel) & mask
-    if part.sum() < TRIM_KEEP_SHARE * mask.sum():
-        return None
-    padded = np.pad(part, 1)
-    flood = padded.copy()
-    cv2.floodFill(flood, None, (0, 0), 1)
-    return ((padded | (1 - flood))[1:-1, 1:-1] > 0) & mask
 
 
 def _median(channel: np.ndarray, ksize: int) -> np.ndarray:
@@ -102,3 +89,27 @@ def background_masks(lab: np.ndarray, meters_per_pixel: float, *,
         mask = np.where(penumbra, cv2.dilate(mask, kernel), mask)
     floor_like = (np.abs(ratio - 1) < FLOOR_RATIO) & (chroma < SHADOW_CHROMA) & (spread < SHADOW_TEXTURE)
     return mask > 0, floor_like
+
+
+def trim_halo(inst: Instance, floor: np.ndarray, meters_per_pixel: float) -> Instance:
+    """``inst`` without the bare-``floor`` pixels of its outer :data:`HALO_M` [m] ring (where smoothed
+    probabilities spill past an irregular object's edge); unchanged when that would leave it empty."""
+    x0, y0, x1, y1 = inst.bbox
+    radius = int(round(HALO_M / meters_per_pixel))
+    if not radius:
+        return inst
+    mask = np.pad(inst.mask.astype(np.uint8), 1)
+    ring = (mask > 0) & (cv2.erode(mask, _disk(radius)) == 0)
+    part = ((mask > 0) & ~(np.pad(floor[y0:y1, x0:x1], 1) & ring)).astype(np.uint8)
+    part = cv2.morphologyEx(part, cv2.MORPH_OPEN, _disk(max(int(round(SHADOW_CLOSE_M / meters_per_pixel)), 1)))
+    part = part[1:-1, 1:-1] > 0
+    if not part.any():
+        return inst
+    ys, xs = np.nonzero(part)
+    crop = part[ys.min() : ys.max() + 1, xs.min() : xs.max() + 1]
+    return Instance(inst.label, crop, x0 + int(xs.min()), y0 + int(ys.min()), inst.score, inst.source,
+                    {**inst.attributes, "halo_trimmed": True})
+
+
+def _disk(radius: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
