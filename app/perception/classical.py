@@ -404,6 +404,13 @@ class ClassicalSegmenter:
         return out, folded
 
     @staticmethod
+    def has_halo(inst: Instance) -> bool:
+        """An obstacle whose smoothed mask may spill onto the floor and has no shape prior of its own
+        (walls, pillars and rectangles are trimmed by :mod:`app.perception.shapes`)."""
+        return planning_of(inst.label) in (Planning.occupied, Planning.no_fly) and inst.label not in (
+            COLLINEAR_CLASSES | COMPACT_CLASSES | RECTANGULAR_CLASSES)
+
+    @staticmethod
     def is_shadow(inst: Instance, shadow: np.ndarray) -> bool:
         """An irregular obstacle candidate (debris) that is mostly cast shadow in the full-size ``shadow``
         mask: a pillar's or wall's shadow, not an object."""
@@ -421,7 +428,7 @@ class ClassicalSegmenter:
             kept = [complete_rectangle(inst, lab) for inst in kept]
         lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
         shadow, floor = background_masks(lab, meters_per_pixel)
-        kept = [trim_halo(inst, floor, meters_per_pixel) if inst.label in SHADOW_CHECKED_CLASSES else inst
+        kept = [trim_halo(inst, floor, meters_per_pixel) if self.has_halo(inst) else inst
                 for inst in kept if not self.is_shadow(inst, shadow)]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
                               feats=feats, probs=probs, work_mpp=mpp, shadow=shadow)
