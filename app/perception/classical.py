@@ -88,12 +88,20 @@ REGION_REJECT_CRITICAL = 0.9
 ROAD_STRIP_M = 15.0
 #: ... when the strips cover at least this share of the network
 ROAD_STRIP_COVER = 0.8
+#: the leftover's bare-floor rims are trimmed within this distance of a cast shadow [m]
+SHADOW_REACH_M = 0.3
+#: ... over this outer ring [m] (narrower than a wall's half width: leftover wall pixels look like floor)
+LEFTOVER_HALO_M = 0.08
 #: candidates of these classes are dropped when at least SHADOW_SHARE of them is cast shadow
 #: (:mod:`app.perception.shadows`; real debris measured <= 0.37 on the built-in scenes)
 SHADOW_CHECKED_CLASSES = frozenset({"debris"})
 SHADOW_SHARE = 0.45
 #: a vegetation region smaller than this is an isolated canopy: a tree, occupied [m^2]
 TREE_MAX_M2 = 60.0
+
+
+def _disk(radius: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
 
 
 def _disk(radius: int) -> np.ndarray:
@@ -207,11 +215,13 @@ class ClassicalSegmenter:
     def leftover(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
                  scale: float, full_shape: tuple[int, int], folded: Sequence[Instance] = (), *,
                  feats: np.ndarray | None = None, probs: np.ndarray | None = None,
-                 work_mpp: float | None = None, shadow: np.ndarray | None = None) -> list[Instance]:
+                 work_mpp: float | None = None, shadow: np.ndarray | None = None,
+                 floor: np.ndarray | None = None) -> list[Instance]:
         """One ``obstacle`` instance of the confident obstacle pixels (and of the ``folded`` rejected
         obstacle candidates) no kept obstacle instance covers; empty when there are none. With the
         working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle;
-        pixels of the full-size ``shadow`` mask (cast shadows) are no leftover."""
+        pixels of the full-size ``shadow`` mask (cast shadows) are no leftover, nor the bare ``floor`` pixels
+        of a blob's outer ring."""
         comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape,
                                                      shadow=shadow)
         if self.leftover_model is not None and feats is not None and probs is not None:
@@ -220,6 +230,12 @@ class ClassicalSegmenter:
             mask = np.concatenate([[False], np.asarray(p) >= self.leftover_keep])[pieces]
         else:
             mask = keep[comp]
+        if floor is not None and mask.any():
+            blobs = Instance.from_full_mask(LEFTOVER_LABEL, mask, LEFTOVER_THRESHOLD)
+            blobs = trim_halo(blobs, floor, meters_per_pixel, halo_m=LEFTOVER_HALO_M, round_down=True)
+            mask = np.zeros_like(mask)
+            x0, y0, x1, y1 = blobs.bbox
+            mask[y0:y1, x0:x1] = blobs.mask
         # rejected obstacle candidates stay occupied as they are (no opening: walls are thin)
         for inst in folded:
             x0, y0, x1, y1 = inst.bbox
@@ -431,7 +447,8 @@ class ClassicalSegmenter:
         kept = [trim_halo(inst, floor, meters_per_pixel) if self.has_halo(inst) else inst
                 for inst in kept if not self.is_shadow(inst, shadow)]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
-                              feats=feats, probs=probs, work_mpp=mpp, shadow=shadow)
+                              feats=feats, probs=probs, work_mpp=mpp, shadow=shadow,
+                              floor=floor & cv2.dilate(shadow.astype(np.uint8), _disk(int(SHADOW_REACH_M / meters_per_pixel))) > 0)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:

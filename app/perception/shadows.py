@@ -91,11 +91,13 @@ def background_masks(lab: np.ndarray, meters_per_pixel: float, *,
     return mask > 0, floor_like
 
 
-def trim_halo(inst: Instance, floor: np.ndarray, meters_per_pixel: float) -> Instance:
-    """``inst`` without the bare-``floor`` pixels of its outer :data:`HALO_M` [m] ring (where smoothed
+def trim_halo(inst: Instance, floor: np.ndarray, meters_per_pixel: float, *, halo_m: float = HALO_M,
+              round_down: bool = False) -> Instance:
+    """``inst`` without the bare-``floor`` pixels of its outer ``halo_m`` [m] ring (where smoothed
     probabilities spill past an irregular object's edge); unchanged when that would leave it empty."""
     x0, y0, x1, y1 = inst.bbox
-    radius = int(round(HALO_M / meters_per_pixel))
+    # ``round_down``: a coarse image keeps its one-pixel rims
+    radius = int(halo_m / meters_per_pixel) if round_down else int(round(halo_m / meters_per_pixel))
     if not radius:
         return inst
     mask = np.pad(inst.mask.astype(np.uint8), 1)
