@@ -33,7 +33,6 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
-from app.perception.shadows import background_masks, trim_halo
 from app.perception.shapes import (
     COLLINEAR_CLASSES,
     COMPACT_CLASSES,
@@ -88,24 +87,8 @@ REGION_REJECT_CRITICAL = 0.9
 ROAD_STRIP_M = 15.0
 #: ... when the strips cover at least this share of the network
 ROAD_STRIP_COVER = 0.8
-#: the leftover's bare-floor rims are trimmed within this distance of a cast shadow [m]
-SHADOW_REACH_M = 0.3
-#: ... over this outer ring [m] (narrower than a wall's half width: leftover wall pixels look like floor)
-LEFTOVER_HALO_M = 0.08
-#: candidates of these classes are dropped when at least SHADOW_SHARE of them is cast shadow
-#: (:mod:`app.perception.shadows`; real debris measured <= 0.37 on the built-in scenes)
-SHADOW_CHECKED_CLASSES = frozenset({"debris"})
-SHADOW_SHARE = 0.45
 #: a vegetation region smaller than this is an isolated canopy: a tree, occupied [m^2]
 TREE_MAX_M2 = 60.0
-
-
-def _disk(radius: int) -> np.ndarray:
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-
-
-def _disk(radius: int) -> np.ndarray:
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
 
 
 def relabel_small_vegetation(inst: Instance, meters_per_pixel: float) -> Instance:
@@ -215,27 +198,17 @@ class ClassicalSegmenter:
     def leftover(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
                  scale: float, full_shape: tuple[int, int], folded: Sequence[Instance] = (), *,
                  feats: np.ndarray | None = None, probs: np.ndarray | None = None,
-                 work_mpp: float | None = None, shadow: np.ndarray | None = None,
-                 floor: np.ndarray | None = None) -> list[Instance]:
+                 work_mpp: float | None = None) -> list[Instance]:
         """One ``obstacle`` instance of the confident obstacle pixels (and of the ``folded`` rejected
         obstacle candidates) no kept obstacle instance covers; empty when there are none. With the
-        working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle;
-        pixels of the full-size ``shadow`` mask (cast shadows) are no leftover, nor the bare ``floor`` pixels
-        of a blob's outer ring."""
-        comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape,
-                                                     shadow=shadow)
+        working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle."""
+        comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape)
         if self.leftover_model is not None and feats is not None and probs is not None:
             pieces, count = tile_pieces(comp, keep, meters_per_pixel)
             p = self.piece_obstacle_probability(pieces, count, comp, feats, probs, work_mpp) if count else []
             mask = np.concatenate([[False], np.asarray(p) >= self.leftover_keep])[pieces]
         else:
             mask = keep[comp]
-        if floor is not None and mask.any():
-            blobs = Instance.from_full_mask(LEFTOVER_LABEL, mask, LEFTOVER_THRESHOLD)
-            blobs = trim_halo(blobs, floor, meters_per_pixel, halo_m=LEFTOVER_HALO_M, round_down=True)
-            mask = np.zeros_like(mask)
-            x0, y0, x1, y1 = blobs.bbox
-            mask[y0:y1, x0:x1] = blobs.mask
         # rejected obstacle candidates stay occupied as they are (no opening: walls are thin)
         for inst in folded:
             x0, y0, x1, y1 = inst.bbox
@@ -247,10 +220,9 @@ class ClassicalSegmenter:
         return [inst]
 
     def leftover_components(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
-                            scale: float, full_shape: tuple[int, int], *, shadow: np.ndarray | None = None):
+                            scale: float, full_shape: tuple[int, int]):
         """(labels, stats, keep) of the full-size connected components of confident obstacle pixels no
-        kept obstacle instance covers and no ``shadow`` pixel, opened; ``keep`` is False for the background
-        and small blobs."""
+        kept obstacle instance covers, opened; ``keep`` is False for the background and small blobs."""
         rows, cols = full_shape
         mask = (obstacle_prob > LEFTOVER_THRESHOLD).astype(np.uint8)
         if scale != 1.0:
@@ -259,11 +231,10 @@ class ClassicalSegmenter:
             if planning_of(inst.label) in (Planning.occupied, Planning.no_fly):
                 x0, y0, x1, y1 = inst.bbox
                 mask[y0:y1, x0:x1][inst.mask] = 0
-        if shadow is not None:
-            mask[shadow] = 0
-        radius = int(LEFTOVER_OPEN_M / meters_per_pixel)  # rounded down: coarse images keep one-pixel detail
+        radius = int(round(LEFTOVER_OPEN_M / meters_per_pixel))
         if radius:
-            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _disk(radius))
+            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
         count, comp, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * meters_per_pixel**2 < LEFTOVER_MIN_M2)
         keep = np.ones(count, bool)
@@ -419,22 +390,6 @@ class ClassicalSegmenter:
             out.append(inst)
         return out, folded
 
-    @staticmethod
-    def has_halo(inst: Instance) -> bool:
-        """An obstacle whose smoothed mask may spill onto the floor and has no shape prior of its own
-        (walls, pillars and rectangles are trimmed by :mod:`app.perception.shapes`)."""
-        return planning_of(inst.label) in (Planning.occupied, Planning.no_fly) and inst.label not in (
-            COLLINEAR_CLASSES | COMPACT_CLASSES | RECTANGULAR_CLASSES)
-
-    @staticmethod
-    def is_shadow(inst: Instance, shadow: np.ndarray) -> bool:
-        """An irregular obstacle candidate (debris) that is mostly cast shadow in the full-size ``shadow``
-        mask: a pillar's or wall's shadow, not an object."""
-        if inst.label not in SHADOW_CHECKED_CLASSES:
-            return False
-        x0, y0, x1, y1 = inst.bbox
-        return float(shadow[y0:y1, x0:x1][inst.mask].mean()) >= SHADOW_SHARE
-
     # --- Protocol ---------------------------------------------------------
     def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
         kept, feats, probs, obstacle_prob, mpp, scale = self.candidates(image_rgb, meters_per_pixel, classes)
@@ -442,13 +397,8 @@ class ClassicalSegmenter:
         if any(inst.label in RECTANGULAR_CLASSES for inst in kept):
             lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)  # full size, as the masks
             kept = [complete_rectangle(inst, lab) for inst in kept]
-        lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
-        shadow, floor = background_masks(lab, meters_per_pixel)
-        kept = [trim_halo(inst, floor, meters_per_pixel) if self.has_halo(inst) else inst
-                for inst in kept if not self.is_shadow(inst, shadow)]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
-                              feats=feats, probs=probs, work_mpp=mpp, shadow=shadow,
-                              floor=floor & cv2.dilate(shadow.astype(np.uint8), _disk(int(SHADOW_REACH_M / meters_per_pixel))) > 0)
+                              feats=feats, probs=probs, work_mpp=mpp)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:
