@@ -42,10 +42,13 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def _start_server(port: int, data_dir: Path) -> subprocess.Popen:
-    env = {**os.environ, "AGENTICSWARM_DATA_DIR": str(data_dir), "AGENTICSWARM_LOG_LEVEL": "WARNING"}
+def start_server(
+    port: int, data_dir: Path, *, env: dict[str, str] | None = None, cwd: Path | None = None
+) -> subprocess.Popen:
+    """``agenticswarm serve`` in a subprocess on loopback ``port``, returned once /healthz answers."""
+    env = {**os.environ, "AGENTICSWARM_DATA_DIR": str(data_dir), "AGENTICSWARM_LOG_LEVEL": "WARNING", **(env or {})}
     process = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
-                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                               env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     base = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 60
     while True:
@@ -111,8 +114,9 @@ async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: floa
         return report.json()
 
 
-def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, out=sys.stdout) -> int:
+def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, out=None) -> int:
     """Drive one built-in scene through the real service; returns a process exit status."""
+    out = out or sys.stdout  # looked up per call: a default bound at import would miss redirection
     root = next((p for p in (Path.cwd() / "scenarios", Path(__file__).resolve().parent.parent / "scenarios")
                  if p.is_dir()), Path.cwd() / "scenarios")
     if not (root / name / "scenario.json").is_file():
@@ -122,7 +126,7 @@ def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, ou
     data_dir = Path(tempfile.mkdtemp(prefix="agenticswarm-demo-"))
     port = _free_port()
     base = f"http://127.0.0.1:{port}"
-    process = _start_server(port, data_dir)
+    process = start_server(port, data_dir)
     try:
         print(f"service up at {base} (OpenAPI at {base}/docs), data in {data_dir}", file=out)
         data, files = _mission_request(loaded)

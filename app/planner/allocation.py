@@ -131,7 +131,6 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
                 time_dim.SetQuadraticCostSoftSpanUpperBoundForVehicle(pywrapcp.BoundCost(0, 1), v)
 
     index_of = {t: manager.NodeToIndex(i) for i, t in enumerate(task_ids)}
-    vehicle_of = {u.id: v for v, u in enumerate(vehicles)}
     penalties = {t.id: drop_penalty(t.required, t.priority, config) for t in tasks}
     edges = [] if config.ignore_capabilities else [
         e for e in precedence_edges(problem.tasks) if e[0] in index_of and e[1] in index_of

@@ -125,7 +125,8 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
     deferred.sort(key=lambda d: order.get(d.task, math.inf))
 
     makespan = max((r.start_s + r.duration_s for r in expanded), default=problem.mission_time_s)
-    moved = sum(1 for t, u in problem.previous_assignment.items() if t in planned and allocation_uav(routes, t) != u)
+    owner = {t: u for u, order in routes.items() for t in order}
+    moved = sum(1 for t, u in problem.previous_assignment.items() if t in owner and owner[t] != u)
     unsat = sum(
         (config.penalty_required if problem.task(d.task).required
          else config.penalty_optional_base + config.penalty_optional_per_priority * problem.task(d.task).priority)
@@ -146,10 +147,3 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
         solver_status=allocation.status,
     )
     return PlanOutcome(plan, feas, allocation, timings)
-
-
-def allocation_uav(routes: dict[str, list[str]], task_id: str) -> str | None:
-    for uav_id, order in routes.items():
-        if task_id in order:
-            return uav_id
-    return None

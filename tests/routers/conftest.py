@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import copy
-import os
 import socket
 import subprocess
-import sys
-import time
 from collections.abc import AsyncIterator, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -16,6 +13,7 @@ import httpx
 import pytest
 
 from app.config import Settings
+from app.demo import start_server
 from app.main import create_app
 from app.routers.examples import YARD_FLEET, YARD_MAP, YARD_TASKS
 
@@ -85,24 +83,11 @@ def free_port() -> int:
 def running_server(data_dir: Path, **env: str) -> Iterator[str]:
     """``agenticswarm serve`` in a subprocess on a free loopback port; yields its base URL."""
     port = free_port()
-    env = {**os.environ, "AGENTICSWARM_DATA_DIR": str(data_dir), "AGENTICSWARM_SOLVER_TIME_LIMIT_S": "0.3",
-           "AGENTICSWARM_REPLAN_TIME_LIMIT_S": "0.2", "AGENTICSWARM_LOG_LEVEL": "WARNING", **env}
-    process = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
-                               env=env, cwd=Path(__file__).resolve().parents[2], stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE)
+    process = start_server(port, data_dir, cwd=Path(__file__).resolve().parents[2],
+                           env={"AGENTICSWARM_SOLVER_TIME_LIMIT_S": "0.3", "AGENTICSWARM_REPLAN_TIME_LIMIT_S": "0.2",
+                                **env})
     base = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                time.sleep(0.1)
-            if process.poll() is not None:
-                raise AssertionError(process.stderr.read().decode())
-            if time.monotonic() > deadline:
-                raise AssertionError("the server did not come up in 30 s")
         yield base
     finally:
         process.terminate()
