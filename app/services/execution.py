@@ -2,7 +2,9 @@
 take runtime events, rebuild the residual mission, replan and install only validated plans.
 
 One supervisor per mission run. It owns the execution state S_t, listens to the backend's
-task events, and reports the run's metrics (:mod:`app.services.execution_report`).
+task events, and reports the run's metrics (:mod:`app.services.execution_report`). Hooks for its
+owner: ``on_plan_installed`` hears of every installed plan; :meth:`ExecutionSupervisor.restore_state`
+starts it from a saved S_t.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from __future__ import annotations
 import asyncio
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -25,7 +27,7 @@ from app.domain.fleet import Fleet
 from app.domain.plan import Plan
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
-from app.errors import AgenticSwarmError
+from app.errors import AgenticSwarmError, ConflictError
 from app.fleet.backend import FaultInjection, FleetBackend
 from app.planner.energy import EnergyModel, LinearEnergyModel
 from app.planner.residual import affected_tasks, home_leg_energy, residual_mission
@@ -40,6 +42,7 @@ ABLATION_OVERRIDES: dict[str, dict[str, Any]] = {
     "path": {"straight_line_costs": True},
     "residual": {},
 }
+PlanInstalled = Callable[[Plan, ExecutionState], None]
 
 
 @dataclass
@@ -60,6 +63,9 @@ class MissionContext:
 
 
 class ExecutionSupervisor:
+    """Flies one mission run; ``on_plan_installed(plan, state)`` is called, on the supervisor's own
+    loop, each time a plan is installed (the initial one and every accepted replan)."""
+
     def __init__(
         self,
         context: MissionContext,
@@ -68,6 +74,7 @@ class ExecutionSupervisor:
         settings: Settings,
         ablation: Ablation | None = None,
         energy_model: EnergyModel | None = None,
+        on_plan_installed: PlanInstalled | None = None,
     ) -> None:
         self.ctx = context
         self.backend = backend
@@ -81,12 +88,25 @@ class ExecutionSupervisor:
         }, status={t.id: TaskStatus.pending for t in context.tasks})
         self.record = RunRecorder()
         self.plan: Plan | None = None
+        self.on_plan_installed = on_plan_installed
         self._by_id = {t.id: t for t in context.tasks}
         self._first_of = {b: a for a, b in coupled_pairs(context.tasks)}
         self._live: asyncio.Queue[CheckedEvent] = asyncio.Queue()
         self._plans = 0
         self._on_reserve: set[str] = set()  # UAVs an event left unable to keep their reserve
         backend.subscribe(self._on_message)
+
+    def restore_state(self, state: ExecutionState, *, reason: str = "a restart") -> None:
+        """Continue from a saved S_t (done work stays done, positions and batteries as saved) instead of
+        the fleet's initial state. Call it before the first plan is installed; its UAVs must be the fleet's."""
+        if self.plan is not None:
+            raise ConflictError("the execution state can only be restored before the first plan is installed",
+                                where="execution.state")
+        if set(state.uavs) != set(self.state.uavs):
+            raise ConflictError(f"the saved execution state has UAVs {sorted(state.uavs)}, the mission's fleet "
+                                f"{sorted(self.state.uavs)}", where="execution.state")
+        self.state = state
+        self.record.notes.append(f"resumed after {reason} at mission time {state.t:.1f} s")
 
     # --- plans -----------------------------------------------------------------------------
 
@@ -120,6 +140,8 @@ class ExecutionSupervisor:
                 self.state.status[task_id] = TaskStatus.pending
         self.state.assignment = plan.assignment()
         self.plan = plan
+        if self.on_plan_installed is not None:
+            self.on_plan_installed(plan, self.state)
 
     def _plan_violations(self, plan: Plan, *, fleet: Fleet, tasks: list[Task]) -> list:
         completed = set() if self.ablation == "residual" else self.state.completed

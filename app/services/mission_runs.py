@@ -93,11 +93,11 @@ class MissionRun:
         self.plan = plan
         self.backend = backend
         self.channel = channel
-        self.supervisor = ExecutionSupervisor(context, backend, settings=settings)
+        self.supervisor = ExecutionSupervisor(context, backend, settings=settings,
+                                              on_plan_installed=self._on_plan_installed)
         self._run_fleet, self._run_tasks = context.fleet, list(context.tasks)
         if resumed is not None:  # a :class:`app.services.mission_resume.Resumption`: continue from S_t
-            self.supervisor.state = resumed.state
-            self.supervisor.record.notes.append(f"resumed after a restart at mission time {resumed.state.t:.1f} s")
+            self.supervisor.restore_state(resumed.state)
             self._run_fleet, self._run_tasks = resumed.fleet, list(resumed.tasks)
         self._events = list(events or [])
         self._on_progress = on_progress
@@ -108,7 +108,7 @@ class MissionRun:
         self._latest: dict[str, dict[str, Any]] = {}
         self._latest_lock = threading.Lock()
         self._delivery_pending = False
-        self._published_plan: Plan | None = None
+        self._unpublished_plan: Plan | None = None  # installed since the last tick
         self._published_events = 0
         self._state_cache: dict[str, Any] = {"t": 0.0, "state": state_to_json(self.supervisor.state), "telemetry": []}
         self._task: asyncio.Task | None = None
@@ -228,6 +228,11 @@ class MissionRun:
         except Exception:  # noqa: BLE001 - progress is best effort; the run goes on
             log.exception("saving mission progress failed", extra={"mission_id": self.mission_id})
 
+    def _on_plan_installed(self, plan: Plan, state: ExecutionState) -> None:
+        """Supervisor hook (run's loop). The plan goes out with the next tick, after the record of the
+        event that caused it; a plan replaced within one tick is never sent."""
+        self._unpublished_plan = plan
+
     def _publish_changes(self) -> None:
         sup = self.supervisor
         self._state_cache = {"t": round(self.backend.now_s, 3), "state": state_to_json(sup.state),
@@ -236,10 +241,10 @@ class MissionRun:
         for record in records[self._published_events:]:
             self._to_server(self.channel.publish, {"type": "event", "event": record})
         self._published_events = len(records)
-        if sup.plan is not None and sup.plan is not self._published_plan:
-            self._published_plan = sup.plan
+        plan, self._unpublished_plan = self._unpublished_plan, None
+        if plan is not None:
             self._to_server(self.channel.publish, {"type": "plan", "t": round(self.backend.now_s, 3),
-                                                   "plan": sup.plan.model_dump(mode="json"),
+                                                   "plan": plan.model_dump(mode="json"),
                                                    "status": {k: v.value for k, v in sup.state.status.items()}})
 
     def _on_fleet_message(self, message: FleetMessage) -> None:

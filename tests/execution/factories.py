@@ -42,8 +42,9 @@ def run_settings():
     return settings(solver_time_limit_s=0.5, replan_time_limit_s=0.2)
 
 
-def make_run(events=(), *, ablation=None, tasks=None):
-    """(supervisor, coroutine running the mission) on the field instance."""
+def make_run(events=(), *, ablation=None, tasks=None, **supervisor_options):
+    """(supervisor, coroutine running the mission) on the field instance; ``supervisor_options``
+    go to :class:`ExecutionSupervisor` (e.g. ``on_plan_installed``)."""
     s = run_settings()
     fleet, tasks = field_fleet(), tasks or field_tasks()
     grids = open_grids(s=s)
@@ -53,7 +54,7 @@ def make_run(events=(), *, ablation=None, tasks=None):
     assert not violations or ablation
     ctx = MissionContext(name="field", semantic_map=SemanticMap(image_size=(80, 80), meters_per_pixel=0.5, objects=[]),
                          shape=(80, 80), meters_per_pixel=0.5, grids=grids, fleet=fleet, tasks=list(tasks))
-    supervisor = ExecutionSupervisor(ctx, MissionEmulator(fleet), settings=s, ablation=ablation)
+    supervisor = ExecutionSupervisor(ctx, MissionEmulator(fleet), settings=s, ablation=ablation, **supervisor_options)
     return supervisor, supervisor.run(outcome.plan, fleet=fleet, tasks=list(tasks), events=list(events))
 
 
