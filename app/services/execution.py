@@ -1,10 +1,10 @@
 """The execution supervisor (paper Algorithm 1, lines 12-20): fly the plan on a fleet backend,
 take runtime events, rebuild the residual mission, replan and install only validated plans.
 
-One supervisor per mission run. It owns the execution state S_t, listens to the backend's
-task events, and reports the run's metrics (:mod:`app.services.execution_report`). Hooks for its
-owner: ``on_plan_installed`` hears of every installed plan; :meth:`ExecutionSupervisor.restore_state`
-starts it from a saved S_t.
+One supervisor per mission run. It owns the execution state S_t, kept in step with the backend's
+task events by :mod:`app.services.execution_trace`, and reports the run's metrics
+(:mod:`app.services.execution_report`). Hooks for its owner: ``on_plan_installed`` hears of every
+installed plan; :meth:`ExecutionSupervisor.restore_state` starts it from a saved S_t.
 """
 
 from __future__ import annotations
@@ -17,10 +17,13 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from app.config import Settings
-from app.domain.checks import coupled_pairs
 from app.domain.events import Event
 from app.domain.execution import (
-    ExecutionState, FleetMessage, RouteUpload, TaskEvent, TaskEventKind, TaskItem, TaskStatus, UAVExecution,
+    ExecutionState,
+    RouteUpload,
+    TaskItem,
+    TaskStatus,
+    UAVExecution,
     VehicleMode,
 )
 from app.domain.fleet import Fleet
@@ -32,8 +35,9 @@ from app.fleet.backend import FaultInjection, FleetBackend
 from app.planner.energy import EnergyModel, LinearEnergyModel
 from app.planner.residual import affected_tasks, home_leg_energy, residual_mission
 from app.planner.validator import validate_plan
-from app.services.execution_report import HOME_TOLERANCE_M, ExecutionReport, RunRecorder, latency_summary
-from app.services.pipeline import Grids, planner_config, plan_tasks
+from app.services.execution_report import ExecutionReport, RunRecorder, build_report
+from app.services.execution_trace import ExecutionTrace
+from app.services.pipeline import Grids, plan_tasks, planner_config
 from app.services.runtime_events import CheckedEvent, check_event, event_summary
 
 Ablation = Literal["capability", "path", "residual"]
@@ -83,18 +87,21 @@ class ExecutionSupervisor:
         self.model = energy_model or LinearEnergyModel()
         self.overrides = dict(ABLATION_OVERRIDES.get(ablation or "", {}))
         self.gated = ablation not in ("capability", "path")  # ablated reasoning has no validator to stop it
-        self.state = ExecutionState(uavs={
+        self.record = RunRecorder()
+        initial = ExecutionState(uavs={
             u.id: UAVExecution(u.id, u.position, u.battery, operational=u.operational) for u in context.fleet.uavs
         }, status={t.id: TaskStatus.pending for t in context.tasks})
-        self.record = RunRecorder()
+        self.trace = ExecutionTrace(fleet=context.fleet, tasks=context.tasks, state=initial, record=self.record)
         self.plan: Plan | None = None
         self.on_plan_installed = on_plan_installed
-        self._by_id = {t.id: t for t in context.tasks}
-        self._first_of = {b: a for a, b in coupled_pairs(context.tasks)}
         self._live: asyncio.Queue[CheckedEvent] = asyncio.Queue()
         self._plans = 0
-        self._on_reserve: set[str] = set()  # UAVs an event left unable to keep their reserve
-        backend.subscribe(self._on_message)
+        backend.subscribe(self.trace.on_message)
+
+    @property
+    def state(self) -> ExecutionState:
+        """S_t: read it freely; replace it only through :meth:`restore_state`."""
+        return self.trace.state
 
     def restore_state(self, state: ExecutionState, *, reason: str = "a restart") -> None:
         """Continue from a saved S_t (done work stays done, positions and batteries as saved) instead of
@@ -102,10 +109,10 @@ class ExecutionSupervisor:
         if self.plan is not None:
             raise ConflictError("the execution state can only be restored before the first plan is installed",
                                 where="execution.state")
-        if set(state.uavs) != set(self.state.uavs):
+        if set(state.uavs) != set(self.trace.state.uavs):
             raise ConflictError(f"the saved execution state has UAVs {sorted(state.uavs)}, the mission's fleet "
-                                f"{sorted(self.state.uavs)}", where="execution.state")
-        self.state = state
+                                f"{sorted(self.trace.state.uavs)}", where="execution.state")
+        self.trace.state = state
         self.record.notes.append(f"resumed after {reason} at mission time {state.t:.1f} s")
 
     # --- plans -----------------------------------------------------------------------------
@@ -159,13 +166,14 @@ class ExecutionSupervisor:
                                raw=self.ctx.grids.raw, config=config)
         res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
                                forget_progress=forget, home_energy=home)
-        self._on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
-                            and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
-        homebound = [self.state.uavs[u] for u in self._on_reserve | {u for u, v in self.state.uavs.items() if v.recalled}]
+        self.trace.on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
+                                 and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
+        recalled = {u for u, v in self.state.uavs.items() if v.recalled}
+        homebound = [self.state.uavs[u] for u in self.trace.on_reserve | recalled]
         if not forget and any(v.carrying for v in homebound):
             # A UAV flying home on its reserve takes its payload with it: the pickup must be flown again.
             for view in homebound:
-                self._payload_lost(view, how="returns home with")
+                self.trace.payload_lost(view, how="returns home with")
             res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
                                    forget_progress=forget, home_energy=home)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
@@ -216,7 +224,7 @@ class ExecutionSupervisor:
         if event.type == "uav_failure":
             faults.inject_failure(uav.id) if faults else await backend.hold(uav.id)
             uav.operational, uav.route, uav.active_task = False, [], None
-            self._payload_lost(uav)
+            self.trace.payload_lost(uav)
         elif event.type == "battery_update":
             if faults:
                 faults.set_battery(uav.id, event.battery)
@@ -234,8 +242,7 @@ class ExecutionSupervisor:
                 state.status[task_id] = TaskStatus.cancelled
         elif event.type == "task_insert":
             self.ctx.tasks.extend(checked.new_tasks)
-            self._by_id.update({t.id: t for t in checked.new_tasks})
-            self._first_of = {b: a for a, b in coupled_pairs(self.ctx.tasks)}
+            self.trace.index_tasks(self.ctx.tasks)
             for t in checked.new_tasks:
                 state.status[t.id] = TaskStatus.pending
             self.record.disruptions.append(state.t)
@@ -285,103 +292,9 @@ class ExecutionSupervisor:
             if tel.mode == VehicleMode.failed:
                 view.operational = False
 
-    def _on_message(self, message: FleetMessage) -> None:
-        if not isinstance(message, TaskEvent):
-            return
-        view = self.state.uavs[message.uav]
-        if message.kind == TaskEventKind.started and message.task:
-            self._check_service(message.uav, message.task, message.t)
-            self.state.status[message.task] = TaskStatus.active
-            view.active_task = message.task
-        elif message.kind == TaskEventKind.done and message.task:
-            self._done(message.uav, message.task, message.t)
-        elif message.kind == TaskEventKind.landed:
-            self.record.landings[message.uav] = message.t
-            uav = self.ctx.fleet.get(message.uav)
-            if (message.battery or 0.0) < self.ctx.fleet.reserve_of(uav) - 1e-6:
-                if message.uav in self._on_reserve:  # the event left no way to keep it: not a planning fault
-                    self.record.notes.append(f"{message.uav} landed on its reserve ({message.battery:.3f})")
-                else:
-                    self.record.violation("energy", message.uav, None, f"landed with {message.battery:.4f}")
-        elif message.kind == TaskEventKind.failed:
-            view.operational = False
-            self._payload_lost(view)
-            self.record.notes.append(f"t={message.t:.1f}s {message.uav} dropped out (battery {message.battery:.3f})")
-
-    def _payload_lost(self, uav: UAVExecution, how: str = "lost with") -> None:
-        """A pickup's effect is the payload on board: if its carrier goes down (or heads home with it),
-        the pickup is undone."""
-        for pickup in uav.carrying:
-            self.state.status[pickup] = TaskStatus.pending
-            self.state.done_by.pop(pickup, None)
-            self.state.done_at.pop(pickup, None)
-            self.record.notes.append(f"t={self.state.t:.1f}s payload of {pickup} {how} {uav.id}: pickup re-queued")
-        uav.carrying = []
-
-    def _done(self, uav_id: str, task_id: str, t: float) -> None:
-        state, view, task = self.state, self.state.uavs[uav_id], self._by_id[task_id]
-        if state.status.get(task_id) == TaskStatus.done or task_id in state.done_by:
-            self.record.repeats += 1
-        state.status[task_id] = TaskStatus.done
-        state.done_by.setdefault(task_id, uav_id)
-        state.done_at[task_id] = t
-        self.record.services.append((task_id, uav_id, t))
-        if task.target.patch_id:
-            state.completed_patches.add(task.target.patch_id)
-        elif task.target.object_id:
-            state.completed_targets.add(task.target.object_id)
-        view.active_task = None
-        view.route = [x for x in view.route if x != task_id]
-        if task_id in self._first_of:
-            view.carrying = [x for x in view.carrying if x != self._first_of[task_id]]
-        elif any(a == task_id for a in self._first_of.values()):
-            view.carrying.append(task_id)
-
-    def _check_service(self, uav_id: str, task_id: str, t: float) -> None:
-        """Trace checks at the start of a service: capability, payload, precedence, coupling."""
-        task, uav = self._by_id[task_id], self.ctx.fleet.get(uav_id)
-        missing = sorted(set(task.capabilities) - set(uav.capabilities))
-        if missing:
-            self.record.violation("capability", uav_id, task_id, f"served without {missing}")
-        if task.payload_kg > uav.payload_kg + 1e-9:
-            self.record.violation("payload", uav_id, task_id, f"needs {task.payload_kg} kg")
-        for pred in task.after:
-            if self.state.status.get(pred) == TaskStatus.cancelled:
-                continue
-            if self.state.done_at.get(pred, math.inf) > t + 1e-3:
-                self.record.violation("precedence", uav_id, task_id, f"started before {pred} ended")
-        first = self._first_of.get(task_id)
-        if first and self.state.status.get(first) != TaskStatus.cancelled:
-            if self.state.done_by.get(first) != uav_id or first not in self.state.uavs[uav_id].carrying:
-                self.record.violation("coupling", uav_id, task_id, f"{first} was not flown by this UAV first")
-
     # --- report ----------------------------------------------------------------------------
 
     def report(self) -> ExecutionReport:
         self._refresh()
-        state, rec = self.state, self.record
-        live = [t for t in self.ctx.tasks if state.status[t.id] != TaskStatus.cancelled]
-        done = {t.id for t in live if state.status[t.id] == TaskStatus.done}
-        inserted = [t.id for t in live if t.inserted]
-        deferred = {d.task: d.reason.value for d in (self.plan.deferred if self.plan else [])}
-        operational = [u for u in state.uavs.values() if u.operational]
-        home = [u for u in operational if u.mode == VehicleMode.landed
-                and math.dist(u.position, self.ctx.fleet.get(u.id).home_point) <= HOME_TOLERANCE_M]
-        ends = [t for _, _, t in rec.services] + [rec.landings[u.id] for u in operational if u.id in rec.landings]
-        median, worst = latency_summary(rec.latencies)
-        return ExecutionReport(
-            name=self.ctx.name, variant=self.ablation or "full",
-            tasks_completed=len(done), tasks_total=len(live),
-            tasks_cancelled=len(self.ctx.tasks) - len(live), runtime_events=len(rec.events),
-            affected_tasks_recovered=len(rec.affected & done), affected_tasks=len(rec.affected),
-            inserted_tasks_completed=len(set(inserted) & done), inserted_tasks=len(inserted),
-            mission_time_s=round(max(ends, default=0.0), 3),
-            operational_uavs_home=len(home), operational_uavs=len(operational),
-            repeated_work=rec.repeats, repeated_work_pct=round(100.0 * rec.repeats / max(len(done), 1), 1),
-            distance_m=round(sum(u.odometer_m for u in state.uavs.values()), 3),
-            recovery_time_s=rec.recovery_time(), constraint_violations=len(rec.violations),
-            replan_latency_s=rec.latencies, replan_latency_median_s=median, replan_latency_max_s=worst,
-            replans_rejected=rec.rejected,
-            unfinished={t.id: deferred.get(t.id, state.status[t.id].value) for t in live if t.id not in done},
-            violations=sorted(rec.violations.values()), notes=rec.notes, events=rec.events,
-        )
+        return build_report(name=self.ctx.name, variant=self.ablation or "full", tasks=self.ctx.tasks,
+                            fleet=self.ctx.fleet, state=self.state, record=self.record, plan=self.plan)

@@ -21,6 +21,11 @@ from typing import Any
 
 from pydantic import BaseModel, Field
 
+from app.domain.execution import ExecutionState, TaskStatus, VehicleMode
+from app.domain.fleet import Fleet
+from app.domain.plan import Plan
+from app.domain.tasks import Task
+
 HOME_TOLERANCE_M = 0.5
 
 
@@ -84,6 +89,39 @@ def latency_summary(latencies: list[float]) -> tuple[float | None, float | None]
     if not latencies:
         return None, None
     return round(statistics.median(latencies), 4), round(max(latencies), 4)
+
+
+def build_report(
+    *, name: str, variant: str, tasks: list[Task], fleet: Fleet, state: ExecutionState, record: RunRecorder,
+    plan: Plan | None,
+) -> ExecutionReport:
+    """The run's figures from S_t, what was recorded and the installed ``plan`` (for deferral reasons)."""
+    rec = record
+    live = [t for t in tasks if state.status[t.id] != TaskStatus.cancelled]
+    done = {t.id for t in live if state.status[t.id] == TaskStatus.done}
+    inserted = [t.id for t in live if t.inserted]
+    deferred = {d.task: d.reason.value for d in (plan.deferred if plan else [])}
+    operational = [u for u in state.uavs.values() if u.operational]
+    home = [u for u in operational if u.mode == VehicleMode.landed
+            and math.dist(u.position, fleet.get(u.id).home_point) <= HOME_TOLERANCE_M]
+    ends = [t for _, _, t in rec.services] + [rec.landings[u.id] for u in operational if u.id in rec.landings]
+    median, worst = latency_summary(rec.latencies)
+    return ExecutionReport(
+        name=name, variant=variant,
+        tasks_completed=len(done), tasks_total=len(live),
+        tasks_cancelled=len(tasks) - len(live), runtime_events=len(rec.events),
+        affected_tasks_recovered=len(rec.affected & done), affected_tasks=len(rec.affected),
+        inserted_tasks_completed=len(set(inserted) & done), inserted_tasks=len(inserted),
+        mission_time_s=round(max(ends, default=0.0), 3),
+        operational_uavs_home=len(home), operational_uavs=len(operational),
+        repeated_work=rec.repeats, repeated_work_pct=round(100.0 * rec.repeats / max(len(done), 1), 1),
+        distance_m=round(sum(u.odometer_m for u in state.uavs.values()), 3),
+        recovery_time_s=rec.recovery_time(), constraint_violations=len(rec.violations),
+        replan_latency_s=rec.latencies, replan_latency_median_s=median, replan_latency_max_s=worst,
+        replans_rejected=rec.rejected,
+        unfinished={t.id: deferred.get(t.id, state.status[t.id].value) for t in live if t.id not in done},
+        violations=sorted(rec.violations.values()), notes=rec.notes, events=rec.events,
+    )
 
 
 def distance_to(a: tuple[float, float], b: tuple[float, float]) -> float:
