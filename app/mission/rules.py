@@ -1,8 +1,9 @@
 """The embedded mission interpreter: deterministic rules over the lexicon, no model, no network.
 
 Text -> tokens (:mod:`.tokens`) -> sentences and units, one verb each (:mod:`.segmentation`) ->
-drafted tasks with capabilities, counts, qualifiers and priorities (here) -> precedence and same-UAV
-pairs (:mod:`.relations`) -> :class:`MissionSpec`. Every token must be accounted for; what is left
+each unit's modifiers and object phrases (:mod:`.modifiers`) -> drafted tasks with capabilities,
+counts, qualifiers and priorities (here) -> precedence and same-UAV pairs (:mod:`.relations`) ->
+:class:`MissionSpec`. Every token must be accounted for; what is left
 raises :class:`GroundingError` quoting it.
 """
 
@@ -16,12 +17,11 @@ from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon as lx
 from app.mission.capabilities import infer_capabilities
+from app.mission.modifiers import object_segments, read_modifiers
 from app.mission.phrases import (
     IRREGULAR_PLURALS,
     NounPhrase,
     Unparsed,
-    find_standoff,
-    match_phrase,
     parse_np,
     singular,
 )
@@ -39,11 +39,10 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
-from app.mission.tokens import POSITION_TOKEN, UAV_TOKEN, Tok, tokenize
+from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 from app.perception.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
-MODIFIER_CAPABILITIES = {"thermal": "thermal_camera", "infrared": "thermal_camera", "lidar": "scanner"}
 
 
 class RulesInterpreter:
@@ -109,7 +108,6 @@ class _Parse:
             bad = toks[exc.start : max(exc.end, exc.start + 1)] or toks
             raise self.fail(bad, exc.why) from None
 
-
     # -- pipeline
     def run(self) -> MissionSpec:
         toks = drop_fillers(fold_uav_phrases(tokenize(self.text, self.extra_vocab)))
@@ -164,49 +162,9 @@ class _Parse:
         # separable particles: "drop it off", "pick them up", "put it out"
         body = [t for k, t in enumerate(unit.body)
                 if not (t.word in {"off", "up", "out"} and k and unit.body[k - 1].word in lx.PRONOUNS)]
-        used = [False] * len(body)
-        words = [t.word for t in body]
-        priority, required, standoff, in_order = 0, True, None, False
-        caps: set[str] = set()
-        uavs: list[str] = []
-        for phrase in unit.uav:
-            caps.update(phrase.capabilities)
-            uavs.extend(phrase.uavs)
-        for k, t in enumerate(body):
-            if t.word == UAV_TOKEN:
-                caps.update(t.uav.capabilities)
-                uavs.extend(t.uav.uavs)
-                used[k] = True
-        found = find_standoff(words, self.owner.default_standoff_m)
-        if found:
-            a, b, standoff = found
-            used[a:b] = [True] * (b - a)
-        k = 0
-        while k < len(words):
-            if used[k]:
-                k += 1
-                continue
-            for table in (lx.PRIORITY, lx.OPTIONAL):
-                n = match_phrase(words, k, table, 6)
-                if n and not any(used[k : k + n]):
-                    value = table[tuple(words[k : k + n])]
-                    if table is lx.PRIORITY:
-                        priority = max(priority, value)
-                    else:
-                        required = value
-                    used[k : k + n] = [True] * n
-                    break
-            else:
-                n = match_phrase(words, k, set(lx.IN_ORDER), 6)
-                if n:
-                    in_order = True
-                    used[k : k + n] = [True] * n
-                elif words[k] in lx.MANNER or words[k] in lx.ORDERED_ADJECTIVES:
-                    used[k] = True
-            k += 1
-        rest = [t for t, u in zip(body, used) if not u]
-        base = dict(priority=priority, required=required, standoff_m=standoff)
-
+        mods = read_modifiers(unit, body, self.owner.default_standoff_m)
+        rest, caps, uavs, in_order = mods.rest, mods.capabilities, mods.uavs, mods.in_order
+        base = dict(priority=mods.priority, required=mods.required, standoff_m=mods.standoff_m)
         if unit.type == "return":
             if rest:
                 raise self.fail(rest, "after 'return home'")
@@ -216,7 +174,7 @@ class _Parse:
             if rest and [t.word for t in rest] not in (["home"], ["to", "base"]):
                 raise self.fail(rest)
             return [], in_order
-        segments = self._segments(rest)
+        segments = object_segments(rest)
         if unit.type == "avoid":
             for _, seg in segments:
                 np = self.np(seg)
@@ -227,7 +185,6 @@ class _Parse:
 
         assert unit.kind is not None
         item = " ".join(w for w in unit.item if w not in lx.ORDERED_ADJECTIVES) or None
-        caps |= {MODIFIER_CAPABILITIES[w] for w in unit.item if w in MODIFIER_CAPABILITIES}
         text = " ".join(t.orig for t in body)
         made: list[tuple[str, list[int]]] = []
 
@@ -263,30 +220,6 @@ class _Parse:
                 np = earlier[-1]
             add(unit.kind, np, relation)
         return made, in_order
-
-    def _segments(self, toks: list[Tok]) -> list[tuple[str, list[Tok]]]:
-        """Split a body into object phrases at connectors ('the crop field and vegetation')."""
-        segments: list[tuple[str, list[Tok]]] = []
-        words = [t.word for t in toks]
-        relation, current, i = lx.AND, [], 0
-        while i < len(toks):
-            n = match_phrase(words, i, lx.CONNECTORS, 4)
-            if n and words[i : i + n] != ["first"] and current:
-                segments.append((relation, current))
-                rel = lx.CONNECTORS[tuple(words[i : i + n])]
-                relation, current = rel, []
-                i += n
-                continue
-            if n and not current:
-                rel = lx.CONNECTORS[tuple(words[i : i + n])]
-                relation = rel if rel != lx.AND else relation
-                i += n
-                continue
-            current.append(toks[i])
-            i += 1
-        if current:
-            segments.append((relation, current))
-        return segments
 
     def _deliveries(self, segments, add) -> None:
         """deliver/bring/transfer X [from Z] to Y: the target is Y; X is the item (picked up first if on the map)."""
