@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy import ndimage
@@ -107,22 +108,26 @@ class Feasibility:
     deferred: dict[str, tuple[DeferReason, str]] = field(default_factory=dict)
 
     def distance(self, a: tuple[str, str], b: tuple[str, str]) -> float:
-        """Planned length [m] between two anchors ``("start"|"task"|"home", id)``; inf if no path."""
-        anchor_a, anchor_b = self._anchor(a), self._anchor(b)
-        if anchor_a is None or anchor_b is None:
-            return math.inf
-        if self.config.straight_line_costs:
-            return _dist(anchor_a.point, anchor_b.point)
-        if anchor_a.cell == anchor_b.cell:
-            return _dist(anchor_a.point, anchor_b.point)
-        if a in self.source_row and b in self.target_col:
-            cost = self.paths.cost[self.source_row[a], self.target_col[b]]  # type: ignore[union-attr]
-        else:
-            cost = self.paths.cost[self.source_row[b], self.target_col[a]]  # type: ignore[union-attr]
-        return anchor_a.offset_m + float(cost) + anchor_b.offset_m
+        """Planned length [m] between two anchors ``("start"|"task"|"home", id)``; inf if no path.
+        An entry of :meth:`distance_matrix` over every anchor, so the two never disagree."""
+        index, matrix = self._anchor_distances
+        i, j = index.get(a), index.get(b)
+        return math.inf if i is None or j is None else float(matrix[i, j])
+
+    @cached_property
+    def _anchor_distances(self) -> tuple[dict[tuple[str, str], int], np.ndarray]:
+        """:meth:`distance_matrix` of every anchor that exists, computed on the first scalar query
+        (anchors and paths are fixed once :func:`analyse` has built them)."""
+        keys = [(kind, ident) for kind, anchors in (("start", self.start), ("home", self.home), ("task", self.service))
+                for ident, anchor in anchors.items() if anchor is not None]
+        return {k: i for i, k in enumerate(keys)}, self.distance_matrix(keys)
 
     def distance_matrix(self, keys: list[tuple[str, str]]) -> np.ndarray:
-        """``distance`` for every ordered pair of ``keys`` at once, as an (n, n) array [m]."""
+        """Planned length [m] for every ordered pair of ``keys`` at once, as an (n, n) array: inf where
+        an anchor is missing or no path joins them, 0 on the diagonal. The one place the anchor rule
+        lives: legs within one cell (or every leg, with straight-line costs) are straight; others are
+        the offsets to the cell centres plus the grid path, looked up a -> b or, on the symmetric
+        graph, b -> a."""
         n = len(keys)
         anchors = [self._anchor(k) for k in keys]
         present = np.array([a is not None for a in anchors])

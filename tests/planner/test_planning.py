@@ -1,11 +1,14 @@
 """Feasibility reasons, allocation constraints and the validator on the yard scene and open fields."""
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
-from app.domain.fleet import UAV, Fleet
+from app.domain.fleet import UAV, Fleet, UAVState
 from app.domain.plan import DeferReason
+from app.planner.feasibility import analyse
 from app.planner.validator import validate_plan
 from app.services.pipeline import plan_semantic, plan_tasks
 from tests.factories import MPP, SHAPE, open_grids, point_task, settings, yard_fleet, yard_map, yard_spec
@@ -152,6 +155,29 @@ def test_smoothed_routes_are_shorter_than_grid_paths_and_still_free():
         keys = [("start", route.uav), *(("task", t) for t in route.tasks), ("home", route.uav)]
         planned = sum(feas.distance(a, b) for a, b in zip(keys, keys[1:]))
         assert route.distance_m <= planned + 1e-6
+
+
+@pytest.mark.parametrize("straight_line", [False, True])
+def test_scalar_distance_is_the_distance_matrix_entry(straight_line):
+    """Property: ``distance(a, b)`` is exactly ``distance_matrix(keys)[i, j]`` for every ordered pair
+    of distinct keys, with grid or straight-line costs: anchors without an approach (the enclosed
+    person), a failed UAV's start (no path source), an unknown task; and 0 from an anchor to itself."""
+    fleet = yard_fleet()
+    fleet = fleet.model_copy(update={"uavs": [fleet.uavs[0].model_copy(update={"state": UAVState.failed}), *fleet.uavs[1:]]})
+    mission = plan_semantic(name="yard", semantic_map=yard_map(), spec=yard_spec(), fleet=fleet,
+                            shape=SHAPE, meters_per_pixel=MPP, settings=settings())
+    planned = mission.outcome.feasibility
+    feas = analyse(planned.problem, dataclasses.replace(planned.config, straight_line_costs=straight_line))
+    keys = [(kind, u.id) for u in fleet.uavs for kind in ("start", "home")]
+    keys += [("task", t.id) for t in feas.problem.tasks] + [("task", "no_such_task")]
+    assert any(feas._anchor(k) is None for k in keys[:-1])  # a missing anchor is among them
+    matrix = feas.distance_matrix(keys)
+    scalar = np.array([[feas.distance(a, b) for b in keys] for a in keys])
+    off_diagonal = ~np.eye(len(keys), dtype=bool)
+    assert np.array_equal(scalar[off_diagonal], matrix[off_diagonal])
+    assert np.isfinite(scalar[off_diagonal]).any() and np.isinf(scalar[-1, :-1]).all()
+    present = [i for i, k in enumerate(keys) if feas._anchor(k) is not None]
+    assert (scalar[present, present] == 0.0).all()
 
 
 @pytest.mark.parametrize("mode", ["altitude_layers", "separation_check"])
