@@ -36,7 +36,8 @@ REPORT_FIELDS = (
 )
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A loopback TCP port free right now (the OS picks it)."""
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         return sock.getsockname()[1]
@@ -124,7 +125,7 @@ def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, ou
         raise AgenticSwarmError(f"no built-in scenario {name!r}; available: {', '.join(available) or 'none'}")
     loaded = load_scenario(root / name)
     data_dir = Path(tempfile.mkdtemp(prefix="agenticswarm-demo-"))
-    port = _free_port()
+    port = free_port()
     base = f"http://127.0.0.1:{port}"
     process = start_server(port, data_dir)
     try:

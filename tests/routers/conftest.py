@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import socket
 import subprocess
 from collections.abc import AsyncIterator, Iterator
 from contextlib import contextmanager
@@ -13,7 +12,7 @@ import httpx
 import pytest
 
 from app.config import Settings
-from app.demo import start_server
+from app.demo import free_port, start_server
 from app.main import create_app
 from app.routers.examples import YARD_FLEET, YARD_MAP, YARD_TASKS
 
@@ -71,12 +70,6 @@ async def planned(api: httpx.AsyncClient) -> dict:
     response = await api.post("/missions", json=yard_body())
     assert response.status_code == 201, response.text
     return response.json()
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @contextmanager
