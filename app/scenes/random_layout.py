@@ -5,11 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.scenes.layout import Item, Layout, blob, box, circle, rect
+from app.scenes.layout import Item, Layout, Polygon, blob, box, circle, hull, rect
 
 OUTDOOR = ("building", "tree", "vehicle", "person", "solar_panel", "debris", "damaged_structure", "fire", "smoke",
            "water", "crop_field", "vegetation", "road", "landing_pad", "box")
 INDOOR = ("wall", "rack", "box", "pillar", "table", "debris", "person", "uav", "landing_pad")
+
+
+def _pile(item_id: str, parts: list[Polygon]) -> Item:
+    """A debris pile: the fragments drawn, its footprint their hull (as in the committed scenes), so the
+    reference never claims bare floor between scattered fragments that nothing in the image shows."""
+    return Item(item_id, "debris", hull([p for part in parts for p in part]), 0.6, parts=parts)
 
 
 def _item(rng: np.random.Generator, label: str, k: int, x: float, y: float, scale: float) -> Item:
@@ -23,9 +29,8 @@ def _item(rng: np.random.Generator, label: str, k: int, x: float, y: float, scal
         "vehicle": lambda: Item(f"{label}_{k}", label, rect(x, y, 4.6 * scale, 1.9 * scale, a), 1.6),
         "person": lambda: Item(f"{label}_{k}", label, rect(x, y, 1.7 * scale, 0.5 * scale, a), 0.0, "lying"),
         "solar_panel": lambda: Item(f"{label}_{k}", label, rect(x, y, 12 * scale, 2.4 * scale, a), 1.3),
-        "debris": lambda: Item(f"{label}_{k}", label, blob(x, y, 1.2 * scale, s, 0.4), 0.6,
-                               parts=[blob(x + dx, y + dy, 0.5 * scale, s + j) for j, (dx, dy) in
-                                      enumerate(rng.uniform(-0.7, 0.7, (5, 2)) * scale)]),
+        "debris": lambda: _pile(f"{label}_{k}", [blob(x + dx, y + dy, 0.5 * scale, s + j) for j, (dx, dy) in
+                                                 enumerate(rng.uniform(-0.7, 0.7, (5, 2)) * scale)]),
         "fire": lambda: Item(f"{label}_{k}", label, blob(x, y, float(rng.uniform(1.5, 3.5)) * scale, s, 0.3)),
         "smoke": lambda: Item(f"{label}_{k}", label, blob(x, y, 5 * scale, s, 0.3, stretch=1.8, angle_deg=a)),
         "water": lambda: Item(f"{label}_{k}", label, blob(x, y, float(rng.uniform(5, 10)) * scale, s, 0.2)),
