@@ -13,7 +13,8 @@ confidence stays occupied); (7) gable roofs completed to their rectangle
 (:mod:`app.perception.shapes`); (8) a leftover ``obstacle`` object for the confident obstacle
 pixels (summed over every obstacle class, in the inventory or not) that no kept instance covers,
 judged in 1 m tiles by a cost-sensitive committed classifier that drops shadows and edge lines,
-so a dropped fragment is never left free for the planner.
+so a dropped fragment is never left free for the planner; (9) obstacle boundaries snapped to the
+image's edges within a narrow band, debris piles filled to their hull (:mod:`app.perception.boundaries`).
 Large images are processed at ``max_side_px`` and masks are scaled back to full size.
 """
 
@@ -29,6 +30,7 @@ import numpy as np
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.errors import PerceptionError
 from app.perception.audit import AuditConfig, audit
+from app.perception.boundaries import refine_boundaries
 from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
@@ -399,6 +401,7 @@ class ClassicalSegmenter:
             kept = [complete_rectangle(inst, lab) for inst in kept]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
                               feats=feats, probs=probs, work_mpp=mpp)
+        kept = refine_boundaries(kept, image_rgb, meters_per_pixel)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:

@@ -1,0 +1,275 @@
+"""Boundary refinement of obstacle masks: snap them to the image's edges within a narrow band.
+
+The pixel classifier decides from windows of fixed size in metres and its probabilities are
+smoothed, so an obstacle's mask spills past the object onto the floor around it (a halo of
+0.1-0.3 m: at indoor resolutions 5-15 pixels all round). That halo is most of the occupancy
+envelope's spurious area. Here each obstacle mask is re-segmented with GrabCut (OpenCV's
+colour-model graph cut), initialised from the mask itself: its core (the mask eroded by the band)
+is certain foreground, the rest of the mask probable foreground, a ring of the same width outside
+it probable background and everything beyond certain background. So a boundary moves by at most
+:data:`BAND_M`, outward as well as inward.
+
+Safety guard: a pixel leaves a mask only when it also looks like the non-obstacle surface around
+it (CIELAB distance to the local mean of the pixels no obstacle covers at most
+:data:`MAX_DELTA_E`). An obstacle pixel of any other colour stays occupied, whatever the colour
+models say; the floor-coloured rim of a floor-coloured object is what the guard cannot keep.
+
+Debris is not snapped: a pile is fragments of any colour, and its reference footprint is the
+fragments' outline, so its mask becomes its convex hull instead (:func:`pile_hull`). Solar panels
+(cells with gaps) and fences (thin lines) keep their masks.
+
+A scattered mask (the leftover ``obstacle``: hundreds of blobs over the whole image) learns its
+colour models once and is cut in small crops, clusters of nearby parts and tiles of sparse ones,
+with those models frozen; large crops are cut at a reduced scale. About 0.5 s per 1000x1000 image.
+
+Measured, built-in scenes / held-out styles / held-out layouts (``bench_perception.py``), before ->
+after: occupancy IoU 69.8 -> 75.7 / 62.8 -> 68.2 / 65.0 -> 68.9, false-free 4.7 -> 4.7 /
+9.8 -> 9.3 / 11.0 -> 10.1. Snapping debris as well gained 0.7 IoU for 0.8 more false-free.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+from app.perception.instances import Instance
+from app.perception.ontology import Planning, planning_of
+
+#: the most a boundary moves, in or out [m]
+BAND_M = 0.15
+#: a pixel may leave a mask only within this CIELAB distance of the local non-obstacle surface
+MAX_DELTA_E = 20.0
+#: window of the local non-obstacle surface colour [m]
+SURFACE_M = 1.0
+#: the colour models of a snap learn from this much image around the mask [m]
+CONTEXT_M = 1.0
+#: a crop larger than this [pixels] is cut at a reduced scale (GrabCut costs ~1 us per pixel)
+MAX_CUT_PX = 120_000
+#: parts of a scattered mask closer than this [pixels] share one crop (a cut has ~1 ms of overhead)
+CLUSTER_GAP_PX = 5
+#: a part whose box is more than this many times its area is cut in tiles of TILE_PX
+SPARSE_BOX = 8
+TILE_PX = 64
+#: GrabCut iterations (colour-model re-estimation and graph cut)
+ITERATIONS = 1
+#: a snap that keeps less than this share of the mask is distrusted (the mask is kept as it was)
+MIN_KEPT = 0.3
+#: classes whose masks are not snapped: internal structure (panel cells, thin lines) the colour
+#: models would cut apart
+UNSNAPPED = frozenset({"solar_panel", "fence"})
+#: classes whose footprint is the outline of their fragments
+PILES = frozenset({"debris"})
+
+
+def is_obstacle(label: str) -> bool:
+    return planning_of(label) in (Planning.occupied, Planning.no_fly)
+
+
+def surface_like(lab: np.ndarray, obstacle: np.ndarray, meters_per_pixel: float) -> np.ndarray:
+    """Boolean map: the pixel's colour is within :data:`MAX_DELTA_E` of the local mean colour of the
+    pixels no obstacle covers (False where too few such pixels are near)."""
+    free = (~obstacle).astype(np.float32)
+    k = max(int(round(SURFACE_M / meters_per_pixel)), 3) | 1
+    support = cv2.blur(free, (k, k))
+    mean = cv2.blur(lab * free[..., None], (k, k)) / np.maximum(support, 1e-6)[..., None]
+    distance = np.sqrt(((lab - mean) ** 2).sum(axis=2))
+    return (distance <= MAX_DELTA_E) & (support > 0.02)
+
+
+def clusters(inst: Instance, gap_px: int) -> list[Instance]:
+    """The instance's mask as groups of its connected parts that lie within ``gap_px`` of each other
+    (a scattered leftover becomes many small crops instead of one image-sized one)."""
+    mask = inst.mask.astype(np.uint8)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * gap_px + 1,) * 2)
+    count, groups, stats, _ = cv2.connectedComponentsWithStats(cv2.dilate(mask, kernel), connectivity=8)
+    if count <= 2:
+        return [inst]
+    out = []
+    for g in range(1, count):
+        x, y, w, h = (int(v) for v in stats[g, :4])
+        part = (groups[y : y + h, x : x + w] == g) & inst.mask[y : y + h, x : x + w]
+        if part.any():
+            rows, cols = np.flatnonzero(part.any(axis=1)), np.flatnonzero(part.any(axis=0))
+            r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+            out.append(Instance(inst.label, part[r0:r1, c0:c1], inst.x0 + x + int(c0), inst.y0 + y + int(r0),
+                                inst.score, inst.source, inst.attributes))
+    return out
+
+
+def tiles(inst: Instance, tile_px: int) -> list[Instance]:
+    """A sparse part (a long chain of thin pieces: its box mostly empty) cut along a square grid of
+    ``tile_px``, so each crop stays small; a compact part is returned whole."""
+    rows, cols = inst.mask.shape
+    if rows * cols <= max(SPARSE_BOX * inst.area, tile_px * tile_px):
+        return [inst]
+    out = []
+    for r in range(0, rows, tile_px):
+        for c in range(0, cols, tile_px):
+            piece = inst.mask[r : r + tile_px, c : c + tile_px]
+            if piece.any():
+                ys, xs = np.flatnonzero(piece.any(axis=1)), np.flatnonzero(piece.any(axis=0))
+                out.append(Instance(inst.label, piece[ys[0] : ys[-1] + 1, xs[0] : xs[-1] + 1],
+                                    inst.x0 + c + int(xs[0]), inst.y0 + r + int(ys[0]), inst.score, inst.source,
+                                    inst.attributes))
+    return out
+
+
+def band_labels(mask: np.ndarray, band_px: int) -> np.ndarray:
+    """GrabCut's initial labels from a mask: certain core, probable mask, probable ring, certain rest."""
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1,) * 2)
+    labels = np.full(mask.shape, cv2.GC_BGD, np.uint8)
+    labels[cv2.dilate(mask, kernel) > 0] = cv2.GC_PR_BGD
+    labels[mask > 0] = cv2.GC_PR_FGD
+    labels[cv2.erode(mask, kernel) > 0] = cv2.GC_FGD
+    return labels
+
+
+def learn_models(image_bgr: np.ndarray, inst: Instance, band_px: int, context_px: int):
+    """(background, foreground) GrabCut colour models of the instance against ``context_px`` of image
+    around it, learnt at a reduced scale when large; None when they cannot be learnt."""
+    crop, mask, _ = padded_crop(image_bgr, inst, max(3 * band_px + 2, context_px))
+    rows, cols = mask.shape
+    factor = max(1.0, float(np.sqrt(rows * cols / MAX_CUT_PX)))
+    if factor > 1.0:
+        size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
+        crop = cv2.resize(crop, size, interpolation=cv2.INTER_AREA)
+        mask = (cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_AREA) >= 0.5).astype(np.uint8)
+    labels = band_labels(mask, max(int(round(band_px / factor)), 1))
+    models = np.zeros((1, 65)), np.zeros((1, 65))
+    try:
+        cv2.grabCut(crop, labels, None, models[0], models[1], 0, cv2.GC_INIT_WITH_MASK)
+    except cv2.error:
+        return None
+    return models
+
+
+def padded_crop(image_bgr: np.ndarray, inst: Instance, pad: int):
+    """(image crop, instance mask on it, (x0, y0) of the crop) of the instance's box grown by ``pad``."""
+    rows, cols = image_bgr.shape[:2]
+    x0, y0, x1, y1 = inst.bbox
+    cx0, cy0, cx1, cy1 = max(x0 - pad, 0), max(y0 - pad, 0), min(x1 + pad, cols), min(y1 + pad, rows)
+    mask = np.zeros((cy1 - cy0, cx1 - cx0), np.uint8)
+    mask[y0 - cy0 : y1 - cy0, x0 - cx0 : x1 - cx0] = inst.mask
+    return np.ascontiguousarray(image_bgr[cy0:cy1, cx0:cx1]), mask, (cx0, cy0)
+
+
+def cut(crop_bgr: np.ndarray, mask: np.ndarray, band_px: int, *, reduce: bool = True,
+        models=None, fixed: np.ndarray | None = None) -> np.ndarray | None:
+    """GrabCut foreground of a crop initialised from ``mask`` (None when it cannot run); crops larger
+    than :data:`MAX_CUT_PX` are cut at a reduced scale and the result scaled back (the band is
+    several pixels wide there, a pixel of rounding does not matter)."""
+    rows, cols = mask.shape
+    factor = max(1.0, float(np.sqrt(rows * cols / MAX_CUT_PX)))
+    if reduce and factor > 1.0 and band_px / factor >= 1.0:
+        size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
+        small = cv2.resize(crop_bgr, size, interpolation=cv2.INTER_AREA)
+        small_mask = (cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_AREA) >= 0.5).astype(np.uint8)
+        fg = cut(small, small_mask, max(int(round(band_px / factor)), 1), reduce=False) if small_mask.any() else None
+        if fg is None:
+            return None
+        return cv2.resize(fg.astype(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST) > 0
+    labels = band_labels(mask, band_px)
+    if fixed is not None:
+        labels[fixed] = cv2.GC_FGD  # the rest of the instance, cut in crops of its own
+    if models is not None:
+        try:  # colour models learnt beforehand: one graph cut with them frozen
+            cv2.grabCut(crop_bgr, labels, None, models[0].copy(), models[1].copy(), 1, cv2.GC_EVAL_FREEZE_MODEL)
+        except cv2.error:
+            return None
+        return (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
+    if not (labels == cv2.GC_BGD).any():
+        return None  # no certain background in reach: nothing to learn the surface from
+    try:
+        cv2.grabCut(crop_bgr, labels, None, np.zeros((1, 65)), np.zeros((1, 65)), ITERATIONS, cv2.GC_INIT_WITH_MASK)
+    except cv2.error:
+        return None  # a degenerate colour model (too few distinct pixels)
+    return (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
+
+
+def snap(inst: Instance, image_bgr: np.ndarray, removable: np.ndarray, band_px: int, context_px: int = 0,
+         models=None, whole: np.ndarray | None = None) -> Instance:
+    """The instance with its boundary re-segmented by GrabCut within ``band_px`` of where it was;
+    only ``removable`` pixels may leave the mask; colour models see ``context_px`` around it, or are
+    the given ``models``. ``whole`` (full image) is the mask this instance is a piece of: the other
+    pieces stay foreground."""
+    crop, mask, (cx0, cy0) = padded_crop(image_bgr, inst, max(3 * band_px + 2, 0 if models else context_px))
+    fixed = None
+    if whole is not None:
+        fixed = whole[cy0 : cy0 + mask.shape[0], cx0 : cx0 + mask.shape[1]] & (mask == 0)
+    new = cut(crop, mask, band_px, models=models, fixed=fixed)
+    if new is None:
+        return inst
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1,) * 2)
+    core, reach = cv2.erode(mask, kernel) > 0, cv2.dilate(mask, kernel) > 0
+    rows, cols = mask.shape
+    new = (new & reach) | core | ((mask > 0) & ~removable[cy0 : cy0 + rows, cx0 : cx0 + cols])
+    if new.sum() < MIN_KEPT * inst.area:
+        return inst
+    full_rows, full_cols = np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0))
+    r0, r1, c0, c1 = full_rows[0], full_rows[-1] + 1, full_cols[0], full_cols[-1] + 1
+    return Instance(inst.label, np.ascontiguousarray(new[r0:r1, c0:c1]), cx0 + int(c0), cy0 + int(r0), inst.score,
+                    inst.source, {**inst.attributes, "snapped": True})
+
+
+def pile_hull(inst: Instance) -> Instance:
+    """A pile's mask filled to the convex hull of its fragments."""
+    points = cv2.findNonZero(inst.mask.astype(np.uint8))
+    if points is None or len(points) < 3:
+        return inst
+    filled = inst.mask.astype(np.uint8).copy()
+    cv2.fillPoly(filled, [cv2.convexHull(points)], 1)
+    return Instance(inst.label, filled.astype(bool), inst.x0, inst.y0, inst.score, inst.source,
+                    {**inst.attributes, "hull": True})
+
+
+def refine_boundaries(instances: Sequence[Instance], image_rgb: np.ndarray, meters_per_pixel: float) -> list[Instance]:
+    """Obstacle instances snapped to the image's edges (piles filled to their hull); others unchanged.
+    Masks are at full image resolution, as ``image_rgb``."""
+    obstacles = [k for k, inst in enumerate(instances) if is_obstacle(inst.label)]
+    if not obstacles:
+        return list(instances)
+    shape = image_rgb.shape[:2]
+    envelope = np.zeros(shape, bool)
+    for k in obstacles:
+        x0, y0, x1, y1 = instances[k].bbox
+        envelope[y0:y1, x0:x1] |= instances[k].mask
+    lab = cv2.cvtColor(image_rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
+    removable = surface_like(lab, envelope, meters_per_pixel)
+    image_bgr = np.ascontiguousarray(image_rgb[..., ::-1])
+    band_px = max(int(round(BAND_M / meters_per_pixel)), 1)
+    context_px = int(round(CONTEXT_M / meters_per_pixel))
+    gap_px = max(3 * band_px + 2, CLUSTER_GAP_PX)
+    out = list(instances)
+    for k in obstacles:
+        inst = instances[k]
+        if inst.label in PILES:
+            out[k] = pile_hull(inst)
+        elif inst.label not in UNSNAPPED:
+            parts = clusters(inst, gap_px)
+            if len(parts) == 1:
+                out[k] = snap(inst, image_bgr, removable, band_px, context_px)
+                continue
+            # scattered parts (the leftover): colour models learnt once over the whole instance, each
+            # part cut with them frozen in a crop of its own
+            models = learn_models(image_bgr, inst, band_px, context_px)
+            if models is not None:
+                whole = inst.full_mask(shape)
+                pieces = [piece for part in parts for piece in tiles(part, TILE_PX)]
+                out[k] = merge(inst, [snap(piece, image_bgr, removable, band_px, models=models, whole=whole)
+                                      for piece in pieces])
+    return out
+
+
+def merge(inst: Instance, parts: Sequence[Instance]) -> Instance:
+    """One instance (label, score and attributes of ``inst``) covering the parts' masks."""
+    x0, y0 = min(p.x0 for p in parts), min(p.y0 for p in parts)
+    x1, y1 = max(p.bbox[2] for p in parts), max(p.bbox[3] for p in parts)
+    mask = np.zeros((y1 - y0, x1 - x0), bool)
+    for p in parts:
+        px0, py0, px1, py1 = p.bbox
+        mask[py0 - y0 : py1 - y0, px0 - x0 : px1 - x0] |= p.mask
+    snapped = any(p.attributes.get("snapped") for p in parts)
+    return Instance(inst.label, mask, x0, y0, inst.score, inst.source,
+                    {**inst.attributes, "snapped": True} if snapped else inst.attributes)
