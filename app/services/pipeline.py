@@ -160,6 +160,18 @@ def plan_scenario(directory: str | Path, *, settings: Settings | None = None) ->
     timings["perception_s"] = time.perf_counter() - t
     t = time.perf_counter()
     spec = scene_mission(loaded, settings, semantic_map)
+    notes = []
+    unknown = sorted({oid for task in spec.tasks for oid in task.object_ids or []}
+                     - {obj.id for obj in semantic_map.objects})
+    if loaded.semantic_map is None and unknown and loaded.scenario.instruction:
+        # the structured tasks name objects of a semantic map this scenario does not ship; the map
+        # was perceived from the image, so the mission is grounded from its instruction instead
+        scenario = loaded.scenario
+        spec = backends_for(settings).interpret(scenario.instruction, semantic_map=semantic_map,
+                                                avoid=scenario.avoid, return_home=scenario.return_home)
+        notes.append(f"no semantic.json: the structured tasks name objects the perceived map does not have "
+                     f"({', '.join(unknown[:5])}{', ...' if len(unknown) > 5 else ''}); the instruction was "
+                     f"grounded on the perceived map instead")
     timings["interpretation_s"] = time.perf_counter() - t
     mission = plan_semantic(
         name=loaded.scenario.name, semantic_map=semantic_map, spec=spec, fleet=loaded.scenario.fleet,
@@ -168,6 +180,8 @@ def plan_scenario(directory: str | Path, *, settings: Settings | None = None) ->
     )
     mission.timings.update(timings)
     mission.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
+    mission.notes[:0] = notes
+    mission.plan.warnings[:0] = notes
     return mission
 
 

@@ -54,3 +54,14 @@ def test_scenario_without_tasks_or_instruction_is_an_input_error(tmp_path):
     (scene / "scenario.json").write_text(json.dumps(data))
     with pytest.raises(InputError, match="needs structured 'tasks' or an 'instruction'"):
         plan_scenario(scene, settings=settings())
+
+
+def test_structured_tasks_naming_objects_of_a_missing_map_fall_back_to_the_instruction(tmp_path):
+    """indoor_arena's tasks bind 'battery_box' and 'drop_zone', ids only its semantic.json has: from the
+    image alone the instruction is grounded on the perceived map, and the plan says so."""
+    mission = plan_scenario(_copy("indoor_arena", tmp_path, keep_semantic=False, keep_tasks=True), settings=settings())
+    assert mission.violations == [] and mission.tasks
+    assert any("battery_box" in w and "instruction" in w for w in mission.plan.warnings)
+    assert mission.notes and mission.notes[0] == mission.plan.warnings[0]
+    perceived = {o.id for o in mission.semantic_map.objects}
+    assert all(t.target.object_id is None or t.target.object_id in perceived for t in mission.tasks)
