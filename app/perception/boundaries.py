@@ -61,6 +61,9 @@ MIN_KEPT = 0.3
 UNSNAPPED = frozenset({"solar_panel", "fence"})
 #: classes whose footprint is the outline of their fragments
 PILES = frozenset({"debris"})
+#: classes whose edge cannot be seen, grown by a margin [m] instead of snapped: a plume thins out
+#: to nothing (its faint fringe is still smoke, and it drifts)
+MARGINS_M = {"smoke": 0.5}
 
 
 def is_obstacle(label: str) -> bool:
@@ -213,6 +216,19 @@ def snap(inst: Instance, image_bgr: np.ndarray, removable: np.ndarray, band_px: 
                     inst.source, {**inst.attributes, "snapped": True})
 
 
+def grow(inst: Instance, margin_m: float, meters_per_pixel: float, shape: tuple[int, int]) -> Instance:
+    """The instance's mask dilated by ``margin_m`` (a disc), clipped to the image of ``shape``."""
+    margin_px = max(int(round(margin_m / meters_per_pixel)), 1)
+    rows, cols = shape
+    x0, y0, x1, y1 = inst.bbox
+    cx0, cy0, cx1, cy1 = max(x0 - margin_px, 0), max(y0 - margin_px, 0), min(x1 + margin_px, cols), min(y1 + margin_px, rows)
+    mask = np.zeros((cy1 - cy0, cx1 - cx0), np.uint8)
+    mask[y0 - cy0 : y1 - cy0, x0 - cx0 : x1 - cx0] = inst.mask
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * margin_px + 1,) * 2)
+    return Instance(inst.label, cv2.dilate(mask, kernel) > 0, cx0, cy0, inst.score, inst.source,
+                    {**inst.attributes, "margin_m": margin_m})
+
+
 def pile_hull(inst: Instance) -> Instance:
     """A pile's mask filled to the convex hull of its fragments."""
     points = cv2.findNonZero(inst.mask.astype(np.uint8))
@@ -246,6 +262,8 @@ def refine_boundaries(instances: Sequence[Instance], image_rgb: np.ndarray, mete
         inst = instances[k]
         if inst.label in PILES:
             out[k] = pile_hull(inst)
+        elif inst.label in MARGINS_M:
+            out[k] = grow(inst, MARGINS_M[inst.label], meters_per_pixel, shape)
         elif inst.label not in UNSNAPPED:
             parts = clusters(inst, gap_px)
             if len(parts) == 1:

@@ -97,3 +97,15 @@ def test_scattered_leftover_is_cut_piecewise_and_keeps_its_obstacles():
     mask = snapped.full_mask(image.shape[:2])
     assert mask[truth].all()
     assert _iou(mask, truth) > 0.9 > _iou(haloed, truth)
+
+
+def test_smoke_grows_by_its_margin_and_stays_on_the_image():
+    from app.perception.boundaries import MARGINS_M
+
+    image = _floor()
+    plume = Instance("smoke", np.ones((40, 40), bool), 0, 80, 0.6)  # against the left border
+    (grown,) = refine_boundaries([plume], image, MPP)
+    margin = int(round(MARGINS_M["smoke"] / MPP))
+    assert grown.bbox == (0, 80 - margin, 40 + margin, 120 + margin)
+    assert grown.full_mask(image.shape[:2])[80:120, 0:40].all()
+    assert grown.attributes["margin_m"] == MARGINS_M["smoke"]
