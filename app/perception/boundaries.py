@@ -133,12 +133,7 @@ def learn_models(image_bgr: np.ndarray, inst: Instance, band_px: int, context_px
     """(background, foreground) GrabCut colour models of the instance against ``context_px`` of image
     around it, learnt at a reduced scale when large; None when they cannot be learnt."""
     crop, mask, _ = padded_crop(image_bgr, inst, max(3 * band_px + 2, context_px))
-    rows, cols = mask.shape
-    factor = max(1.0, float(np.sqrt(rows * cols / MAX_CUT_PX)))
-    if factor > 1.0:
-        size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
-        crop = cv2.resize(crop, size, interpolation=cv2.INTER_AREA)
-        mask = (cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_AREA) >= 0.5).astype(np.uint8)
+    crop, mask, factor = reduced(crop, mask)
     labels = band_labels(mask, max(int(round(band_px / factor)), 1))
     models = np.zeros((1, 65)), np.zeros((1, 65))
     try:
@@ -148,14 +143,33 @@ def learn_models(image_bgr: np.ndarray, inst: Instance, band_px: int, context_px
     return models
 
 
-def padded_crop(image_bgr: np.ndarray, inst: Instance, pad: int):
-    """(image crop, instance mask on it, (x0, y0) of the crop) of the instance's box grown by ``pad``."""
-    rows, cols = image_bgr.shape[:2]
+def reduced(crop_bgr: np.ndarray, mask: np.ndarray):
+    """(crop, mask, factor): scaled down by ``factor`` so that the crop has at most :data:`MAX_CUT_PX`
+    pixels (factor 1: unchanged)."""
+    rows, cols = mask.shape
+    factor = max(1.0, float(np.sqrt(rows * cols / MAX_CUT_PX)))
+    if factor == 1.0:
+        return crop_bgr, mask, factor
+    size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
+    small_mask = cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_AREA) >= 0.5
+    return cv2.resize(crop_bgr, size, interpolation=cv2.INTER_AREA), small_mask.astype(np.uint8), factor
+
+
+def padded_mask(inst: Instance, pad: int, shape: tuple[int, int]):
+    """(uint8 mask, (x0, y0)) of the instance on its box grown by ``pad``, clipped to an image of ``shape``."""
+    rows, cols = shape
     x0, y0, x1, y1 = inst.bbox
     cx0, cy0, cx1, cy1 = max(x0 - pad, 0), max(y0 - pad, 0), min(x1 + pad, cols), min(y1 + pad, rows)
     mask = np.zeros((cy1 - cy0, cx1 - cx0), np.uint8)
     mask[y0 - cy0 : y1 - cy0, x0 - cx0 : x1 - cx0] = inst.mask
-    return np.ascontiguousarray(image_bgr[cy0:cy1, cx0:cx1]), mask, (cx0, cy0)
+    return mask, (cx0, cy0)
+
+
+def padded_crop(image_bgr: np.ndarray, inst: Instance, pad: int):
+    """(image crop, instance mask on it, (x0, y0) of the crop) of the instance's box grown by ``pad``."""
+    mask, (cx0, cy0) = padded_mask(inst, pad, image_bgr.shape[:2])
+    crop = image_bgr[cy0 : cy0 + mask.shape[0], cx0 : cx0 + mask.shape[1]]
+    return np.ascontiguousarray(crop), mask, (cx0, cy0)
 
 
 def cut(crop_bgr: np.ndarray, mask: np.ndarray, band_px: int, *, reduce: bool = True,
@@ -164,15 +178,13 @@ def cut(crop_bgr: np.ndarray, mask: np.ndarray, band_px: int, *, reduce: bool = 
     than :data:`MAX_CUT_PX` are cut at a reduced scale and the result scaled back (the band is
     several pixels wide there, a pixel of rounding does not matter)."""
     rows, cols = mask.shape
-    factor = max(1.0, float(np.sqrt(rows * cols / MAX_CUT_PX)))
-    if reduce and factor > 1.0 and band_px / factor >= 1.0:
-        size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
-        small = cv2.resize(crop_bgr, size, interpolation=cv2.INTER_AREA)
-        small_mask = (cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_AREA) >= 0.5).astype(np.uint8)
-        fg = cut(small, small_mask, max(int(round(band_px / factor)), 1), reduce=False) if small_mask.any() else None
-        if fg is None:
-            return None
-        return cv2.resize(fg.astype(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST) > 0
+    if reduce and rows * cols > MAX_CUT_PX and band_px >= np.sqrt(rows * cols / MAX_CUT_PX):
+        small, small_mask, factor = reduced(crop_bgr, mask)
+        if fixed is not None:
+            fixed = cv2.resize(fixed.astype(np.uint8), small_mask.shape[::-1], interpolation=cv2.INTER_NEAREST) > 0
+        fg = cut(small, small_mask, max(int(round(band_px / factor)), 1), reduce=False, models=models, fixed=fixed) \
+            if small_mask.any() else None
+        return None if fg is None else cv2.resize(fg.astype(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST) > 0
     labels = band_labels(mask, band_px)
     if fixed is not None:
         labels[fixed] = cv2.GC_FGD  # the rest of the instance, cut in crops of its own
@@ -219,11 +231,7 @@ def snap(inst: Instance, image_bgr: np.ndarray, removable: np.ndarray, band_px: 
 def grow(inst: Instance, margin_m: float, meters_per_pixel: float, shape: tuple[int, int]) -> Instance:
     """The instance's mask dilated by ``margin_m`` (a disc), clipped to the image of ``shape``."""
     margin_px = max(int(round(margin_m / meters_per_pixel)), 1)
-    rows, cols = shape
-    x0, y0, x1, y1 = inst.bbox
-    cx0, cy0, cx1, cy1 = max(x0 - margin_px, 0), max(y0 - margin_px, 0), min(x1 + margin_px, cols), min(y1 + margin_px, rows)
-    mask = np.zeros((cy1 - cy0, cx1 - cx0), np.uint8)
-    mask[y0 - cy0 : y1 - cy0, x0 - cx0 : x1 - cx0] = inst.mask
+    mask, (cx0, cy0) = padded_mask(inst, margin_px, shape)
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * margin_px + 1,) * 2)
     return Instance(inst.label, cv2.dilate(mask, kernel) > 0, cx0, cy0, inst.score, inst.source,
                     {**inst.attributes, "margin_m": margin_m})

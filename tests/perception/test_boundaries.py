@@ -109,3 +109,18 @@ def test_smoke_grows_by_its_margin_and_stays_on_the_image():
     assert grown.bbox == (0, 80 - margin, 40 + margin, 120 + margin)
     assert grown.full_mask(image.shape[:2])[80:120, 0:40].all()
     assert grown.attributes["margin_m"] == MARGINS_M["smoke"]
+
+
+def test_a_large_mask_is_cut_at_a_reduced_scale_with_the_same_result():
+    """A 480x480 px table (its crop over MAX_CUT_PX): the halo still comes off, every table pixel stays."""
+    from app.perception.boundaries import MAX_CUT_PX
+
+    image = _floor(600, 600)
+    image[60:540, 60:540] = (120, 70, 40)
+    truth = np.zeros(image.shape[:2], bool)
+    truth[60:540, 60:540] = True
+    haloed = _haloed(60, 60, 540, 540, halo=6)
+    assert haloed.mask.size > MAX_CUT_PX
+    (snapped,) = refine_boundaries([haloed], image, MPP)
+    mask = snapped.full_mask(image.shape[:2])
+    assert mask[truth].all() and _iou(mask, truth) > 0.98
