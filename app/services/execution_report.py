@@ -122,7 +122,3 @@ def build_report(
         unfinished={t.id: deferred.get(t.id, state.status[t.id].value) for t in live if t.id not in done},
         violations=sorted(rec.violations.values()), notes=rec.notes, events=rec.events,
     )
-
-
-def distance_to(a: tuple[float, float], b: tuple[float, float]) -> float:
-    return math.dist(a, b)
