@@ -11,9 +11,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from app.mission import lexicon as lx
-from app.mission.phrases import find_standoff, match_phrase
+from app.mission.phrases import match_phrase
 from app.mission.segmentation import Unit
 from app.mission.tokens import UAV_TOKEN, Tok
+from app.mission.uav_phrases import find_standoff
 
 #: sensor words on a task's item ("thermal imagery") and the capability each needs
 MODIFIER_CAPABILITIES = {"thermal": "thermal_camera", "infrared": "thermal_camera", "lidar": "scanner"}

@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon as lx
-from app.mission.phrases import UAVPhrase, find_uav_phrases, match_phrase
+from app.mission.phrases import match_phrase
 from app.mission.tokens import SENTENCE_END, UAV_TOKEN, Tok, verb_forms
+from app.mission.uav_phrases import UAVPhrase, find_uav_phrases
 
 Fail = Callable[[Sequence[Tok], str], GroundingError]
 

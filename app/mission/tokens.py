@@ -11,7 +11,8 @@ from functools import lru_cache
 
 from app.domain.tasks import TaskKind
 from app.mission import lexicon as lx
-from app.mission.phrases import MEASURE_WORDS, UAVPhrase
+from app.mission.phrases import MEASURE_WORDS
+from app.mission.uav_phrases import UAVPhrase
 from app.perception.ontology import CLASS_PLANNING, SYNONYMS
 
 _NUM = r"-?\d+(?:\.\d+)?"
