@@ -103,7 +103,7 @@ async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: floa
                              f": {answer.status_code} {answer.text[:200]}"), file=out)
                 try:
                     raw = await asyncio.wait_for(ws.recv(), 0.05)
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     continue
                 message = json.loads(raw)
                 if message["type"] == "task" and message["kind"] == "done":

@@ -241,4 +241,4 @@ def main_serve(args: Any) -> int:
     return serve(args.host, args.port)
 
 
-__all__ = ["create_app", "serve", "main_serve"]
+__all__ = ["create_app", "main_serve", "serve"]

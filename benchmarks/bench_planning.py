@@ -22,10 +22,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from app.config import Settings  # noqa: E402
-from app.domain.fleet import UAV, Fleet  # noqa: E402
-from app.domain.tasks import Task, TaskTarget  # noqa: E402
-from app.planner.grid import OCCUPIED, OccupancyGrid  # noqa: E402
+from app.config import Settings
+from app.domain.fleet import UAV, Fleet
+from app.domain.tasks import Task, TaskTarget
+from app.planner.grid import OCCUPIED, OccupancyGrid
 
 PIXELS = 1000
 MPP = 0.1  # 100 m x 100 m

@@ -15,20 +15,20 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_planning import scene  # noqa: E402
+from bench_planning import scene
 
-from app.config import Settings  # noqa: E402
-from app.planner.allocation import allocate, drop_penalty  # noqa: E402
-from app.planner.feasibility import analyse  # noqa: E402
-from app.planner.problem import PlanningProblem  # noqa: E402
-from app.services.pipeline import build_grids, planner_config  # noqa: E402
+from app.config import Settings
+from app.planner.allocation import allocate, drop_penalty
+from app.planner.feasibility import analyse
+from app.planner.problem import PlanningProblem
+from app.services.pipeline import build_grids, planner_config
 
 CM = 100
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
@@ -39,7 +39,7 @@ class TaskInsert(_EventBase):
     tasks: list[TaskSpec] | None = None
 
     @model_validator(mode="after")
-    def _needs_content(self) -> "TaskInsert":
+    def _needs_content(self) -> TaskInsert:
         if not self.instruction and not self.tasks:
             raise ValueError("task_insert needs an 'instruction' or structured 'tasks'")
         return self
@@ -56,7 +56,7 @@ class ReturnHome(_EventBase):
 
 
 Event = Annotated[
-    Union[UAVFailure, BatteryUpdate, UAVRestore, TaskInsert, TaskCancel, ReturnHome],
+    UAVFailure | BatteryUpdate | UAVRestore | TaskInsert | TaskCancel | ReturnHome,
     Field(discriminator="type"),
 ]
 EVENT_ADAPTER: TypeAdapter[Event] = TypeAdapter(Event)

@@ -52,7 +52,7 @@ class UAV(BaseModel):
         return sorted({c.strip().lower() for c in value if c.strip()})
 
     @model_validator(mode="after")
-    def _home_defaults_to_start(self) -> "UAV":
+    def _home_defaults_to_start(self) -> UAV:
         if self.home is None:
             self.home = self.position
         return self
@@ -83,7 +83,7 @@ class Fleet(BaseModel):
         return value
 
     @model_validator(mode="after")
-    def _unique_ids(self) -> "Fleet":
+    def _unique_ids(self) -> Fleet:
         seen: set[str] = set()
         for uav in self.uavs:
             if uav.id in seen:

@@ -68,7 +68,7 @@ class SemanticMap(BaseModel):
     objects: list[SemanticObject] = Field(default_factory=list)
 
     @model_validator(mode="after")
-    def _unique_ids(self) -> "SemanticMap":
+    def _unique_ids(self) -> SemanticMap:
         seen: set[str] = set()
         for obj in self.objects:
             if obj.id in seen:

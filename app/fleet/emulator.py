@@ -16,9 +16,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from app.domain.execution import (
-    FleetMessage, RouteUpload, TaskEvent, TaskEventKind, TaskItem, Telemetry, VehicleMode,
-)
+from app.domain.execution import FleetMessage, RouteUpload, TaskEvent, TaskEventKind, TaskItem, Telemetry, VehicleMode
 from app.domain.fleet import UAV, Fleet, Point2
 from app.errors import FleetError, NotFoundError
 from app.fleet.backend import Listener

@@ -24,8 +24,8 @@ from app.domain.tasks import Task, TaskKind, TaskTarget
 from app.errors import GroundingError
 from app.mission.capabilities import infer_capabilities, service_defaults
 from app.mission.selection import select
-from app.perception.ontology import Planning, normalise_label, planning_of
 from app.perception.occupancy import object_mask
+from app.perception.ontology import Planning, normalise_label, planning_of
 
 AREA_KINDS = frozenset({TaskKind.scan, TaskKind.patrol})
 DEFAULT_PATCH_M = 10.0

@@ -160,7 +160,7 @@ class LLMInterpreter:
         self.calls: list[LLMCall] = []
 
     @classmethod
-    def from_settings(cls, settings: Settings, **overrides: Any) -> "LLMInterpreter":
+    def from_settings(cls, settings: Settings, **overrides: Any) -> LLMInterpreter:
         key = settings.llm_api_key.get_secret_value() if settings.llm_api_key else None
         options = dict(
             base_url=settings.llm_base_url, model=settings.llm_model, api_key=key, timeout_s=settings.llm_timeout_s,

@@ -71,7 +71,7 @@ class OccupancyGrid:
         """Boolean mask of cells a UAV may enter."""
         return self.cells <= UNCERTAIN
 
-    def inflated(self, radius_m: float) -> "OccupancyGrid":
+    def inflated(self, radius_m: float) -> OccupancyGrid:
         """Grow every non-free code by a disk of ``radius_m`` [m] (maximum filter)."""
         radius_cells = int(math.ceil(radius_m / self.resolution_m - 1e-9))
         if radius_cells <= 0:
@@ -86,7 +86,7 @@ class OccupancyGrid:
         grown = cv2.dilate(self.cells, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
         return OccupancyGrid(grown, self.resolution_m)
 
-    def coarsened(self, factor: int) -> "OccupancyGrid":
+    def coarsened(self, factor: int) -> OccupancyGrid:
         """Max-pool by ``factor``: a coarse cell takes its worst fine cell, so a path that is free on the
         coarse grid is free on the fine grid. Partial edge blocks count as they are."""
         if factor <= 1:

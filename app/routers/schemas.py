@@ -78,7 +78,7 @@ class MissionSummaryRead(BaseModel):
     updated_at: float
 
     @classmethod
-    def of(cls, item: MissionSummary | MissionRecord) -> "MissionSummaryRead":
+    def of(cls, item: MissionSummary | MissionRecord) -> MissionSummaryRead:
         return cls(id=item.id, name=item.name, status=item.status, status_detail=item.status_detail,
                    created_at=item.created_at, updated_at=item.updated_at)
 
@@ -109,7 +109,7 @@ class MissionRead(MissionSummaryRead):
     links: dict[str, str]
 
     @classmethod
-    def of_record(cls, record: MissionRecord, live: dict[str, Any] | None) -> "MissionRead":
+    def of_record(cls, record: MissionRecord, live: dict[str, Any] | None) -> MissionRead:
         planned, inputs = record.planned, record.inputs
         base = f"/missions/{record.id}"
         execution = None
@@ -142,7 +142,7 @@ class EventRead(BaseModel):
     outcome: dict[str, Any]
 
     @classmethod
-    def of(cls, record: EventRecord, duplicate: bool = False) -> "EventRead":
+    def of(cls, record: EventRecord, duplicate: bool = False) -> EventRead:
         return cls(mission_id=record.mission_id, seq=record.seq, client_id=record.client_id, duplicate=duplicate,
                    event=record.event, outcome=record.outcome)
 

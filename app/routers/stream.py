@@ -58,7 +58,7 @@ async def mission_stream(websocket: WebSocket, mission_id: MissionId) -> None:
             if sub.dropped:
                 await websocket.close(code=TOO_SLOW, reason="client too slow: stopped reading the stream")
                 return
-    except (TimeoutError, asyncio.TimeoutError):
+    except TimeoutError:
         with contextlib.suppress(Exception):
             await websocket.close(code=TOO_SLOW, reason="client too slow: a send did not complete in time")
     except (WebSocketDisconnect, RuntimeError):

@@ -4,14 +4,12 @@ with limits, planning a new mission, the mission graph, the execution context an
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Any
 
 import cv2
 import numpy as np
-
-import time
-from dataclasses import field
 
 from app.config import Settings
 from app.domain.events import Event
@@ -21,7 +19,7 @@ from app.domain.plan import Plan
 from app.domain.scenario import GeoReference
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
-from app.errors import AgenticSwarmError, InputError, PerceptionError
+from app.errors import InputError
 from app.perception.occupancy import semantic_to_grid
 from app.services.backends import Backends, build_backends  # noqa: F401  (re-exported)
 from app.services.execution import MissionContext
@@ -175,7 +173,7 @@ def overlay_png(record: MissionRecord, background: bytes | None) -> bytes:
     for obj in record.planned["semantic_map"]["objects"]:
         x0, y0, x1, y1 = (int(round(v)) for v in obj["bbox"])
         cv2.rectangle(canvas, (x0, y0), (x1, y1), (90, 90, 90), scale)
-    to_px = lambda p: (int(round(p[0] / mpp)), int(round(p[1] / mpp)))  # noqa: E731
+    to_px = lambda p: (int(round(p[0] / mpp)), int(round(p[1] / mpp)))
     for i, route in enumerate(record.planned["plan"]["routes"]):
         r, g, b = ROUTE_COLOURS[i % len(ROUTE_COLOURS)]
         points = np.array([to_px(w) for w in route["waypoints"]], np.int32)

@@ -199,7 +199,7 @@ class MissionRun:
             error = "aborted on request"
         except AgenticSwarmError as exc:
             error = str(exc)
-        except Exception as exc:  # noqa: BLE001 - a crashed run must end as aborted, never silently
+        except Exception as exc:  # a crashed run must end as aborted, never silently
             log.exception("mission run crashed", extra={"mission_id": self.mission_id})
             error = f"execution failed: {type(exc).__name__}: {exc}"
         finally:
@@ -225,7 +225,7 @@ class MissionRun:
             report = sup.report().model_dump(mode="json")  # report() refreshes S_t from the backend first
             self._publish_changes()
             self._on_progress(state_to_json(sup.state), report, sup.plan)
-        except Exception:  # noqa: BLE001 - progress is best effort; the run goes on
+        except Exception:  # progress is best effort; the run goes on
             log.exception("saving mission progress failed", extra={"mission_id": self.mission_id})
 
     def _on_plan_installed(self, plan: Plan, state: ExecutionState) -> None:
@@ -272,4 +272,4 @@ class MissionRun:
             pass
 
 
-__all__ = ["MissionRun", "build_backend", "state_to_json", "event_summary"]
+__all__ = ["MissionRun", "build_backend", "event_summary", "state_to_json"]

@@ -150,7 +150,7 @@ class MissionService:
     def _finished_from_thread(self, mission_id: str, report: dict | None, error: str | None) -> None:
         run = self.runs.get(mission_id)
         if run is not None:
-            run._to_server(self._finished, mission_id, report, error)  # noqa: SLF001 - same package
+            run._to_server(self._finished, mission_id, report, error)  # private, but the same package
 
     def _finished(self, mission_id: str, report: dict | None, error: str | None) -> None:
         status = MissionStatus.completed if error is None else MissionStatus.aborted

@@ -106,7 +106,7 @@ def format_table(reports: list[ExecutionReport]) -> str:
     header = ["scenario", "variant", *(c for c, _ in TABLE_COLUMNS)]
     rows = [[r.name, r.variant, *(f(r) for _, f in TABLE_COLUMNS)] for r in reports]
     widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
-    line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths))  # noqa: E731
+    line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths))
     return "\n".join([line(header), line(["-" * w for w in widths]), *(line(r) for r in rows)])
 
 

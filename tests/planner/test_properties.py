@@ -2,7 +2,9 @@
 task is either planned exactly once or deferred with a reason."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings as hsettings, strategies as st
+from hypothesis import HealthCheck, given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 
 from app.domain.fleet import UAV, Fleet
 from app.domain.tasks import Task, TaskTarget

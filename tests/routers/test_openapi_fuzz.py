@@ -10,11 +10,10 @@ from __future__ import annotations
 import pytest
 
 schemathesis = pytest.importorskip("schemathesis")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+import httpx
+from hypothesis import HealthCheck, given, settings
 
-import httpx  # noqa: E402
-
-from tests.routers.conftest import running_server, yard_body  # noqa: E402
+from tests.routers.conftest import running_server, yard_body
 
 pytestmark = pytest.mark.slow
 EXAMPLES_PER_OPERATION = 15

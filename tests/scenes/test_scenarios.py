@@ -4,7 +4,7 @@ agrees with grounding and with a flood fill of the inflated grid."""
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -21,7 +21,7 @@ from app.services.scenarios import load_scenario
 FILES = ("scenario.json", "image.png", "truth.json", "semantic.json", "expected.json")
 
 
-@lru_cache(maxsize=None)
+@cache
 def fresh(name: str) -> dict[str, bytes]:
     return build_files(name)
 

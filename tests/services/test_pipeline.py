@@ -29,7 +29,7 @@ def _copy(name: str, tmp_path: Path, *, keep_semantic: bool, keep_tasks: bool) -
 def test_instruction_alone_grounds_like_the_structured_tasks(tmp_path):
     structured = plan_scenario(SCENES / "warehouse", settings=settings())
     worded = plan_scenario(_copy("warehouse", tmp_path, keep_semantic=True, keep_tasks=False), settings=settings())
-    key = lambda m: sorted((t.kind, t.target.object_id, tuple(t.capabilities)) for t in m.tasks)  # noqa: E731
+    key = lambda m: sorted((t.kind, t.target.object_id, tuple(t.capabilities)) for t in m.tasks)
     assert key(worded) == key(structured)
     assert worded.violations == []
     graph = worded.to_json()["graph"]
