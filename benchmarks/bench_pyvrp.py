@@ -143,7 +143,7 @@ def main() -> None:
     args = parser.parse_args()
     for size in args.sizes:
         n_uav, n_task = (int(x) for x in size.split("x"))
-        problem, feas, config = subproblem(n_uav, n_task)
+        _problem, feas, config = subproblem(n_uav, n_task)
         base = base_matrix(feas)
         for limit in args.limits:
             cfg = planner_config(Settings(solver_time_limit_s=limit), weight_makespan=0.0)

@@ -94,7 +94,7 @@ def insert_missing(
                 continue
 
             nodes = route_nodes(uav.id)
-            length, energy, duration = route_cost(uav.id, nodes)
+            _length, energy, duration = route_cost(uav.id, nodes)
             budget = uav.battery - problem.fleet.reserve_of(uav) - ENERGY_MARGIN  # arc energies round in the solver
             service_e = sum(model.task_energy(uav, t) for t in block_tasks)
             service_t = sum(t.service_time_s for t in block_tasks)

@@ -81,7 +81,7 @@ def plan_new_mission(mission_id: str, new: NewMission, *, settings: Settings, ba
                             meters_per_pixel=mpp, settings=settings)
     document = planned.to_json()
     document["graph"] = mission_graph(planned)
-    ok, png = cv2.imencode(".png", occupancy_png(planned.grids.fine))
+    _, png = cv2.imencode(".png", occupancy_png(planned.grids.fine))
     now = time.time()
     inputs = {
         "fleet": new.fleet.model_dump(mode="json"),
@@ -183,5 +183,5 @@ def overlay_png(record: MissionRecord, background: bytes | None) -> bytes:
             cv2.circle(canvas, tuple(int(v) for v in points[0]), 4 * scale, (b, g, r), -1)
     for task in record.planned["tasks"]:
         cv2.drawMarker(canvas, to_px(task["target"]["position"]), (0, 0, 255), cv2.MARKER_CROSS, 8 * scale, scale)
-    ok, png = cv2.imencode(".png", canvas)
+    _, png = cv2.imencode(".png", canvas)
     return png.tobytes()

@@ -44,7 +44,7 @@ def test_uav_failure_recovers_its_work():
 
 def test_battery_update_keeps_the_reserve():
     """A sagging battery sheds work rather than breaking the reserve."""
-    sup, report = run_mission([ev(type="battery_update", uav="B", battery=0.3, t=2.0)])
+    _sup, report = run_mission([ev(type="battery_update", uav="B", battery=0.3, t=2.0)])
     assert report.affected_tasks_recovered == report.affected_tasks
     assert report.tasks_completed == report.tasks_total
     assert_clean(report)

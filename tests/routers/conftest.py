@@ -56,7 +56,7 @@ async def start(settings: Settings) -> tuple:
 
 @pytest.fixture
 async def api(tmp_path: Path) -> AsyncIterator[httpx.AsyncClient]:
-    app, lifespan, client = await start(service_settings(tmp_path / "data"))
+    _app, lifespan, client = await start(service_settings(tmp_path / "data"))
     try:
         yield client
     finally:

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.anyio
 
 async def test_restart_keeps_missions_and_marks_flying_ones_interrupted(tmp_path):
     settings = service_settings(tmp_path / "data")
-    app, lifespan, client = await start(settings)
+    _app, lifespan, client = await start(settings)
     kept = (await client.post("/missions", json=yard_body(name="kept"))).json()
     flying = (await client.post("/missions", json=yard_body(name="flying"))).json()
     assert (await client.post(f"/missions/{flying['id']}/execution", json={"speedup": 1})).status_code == 202
@@ -25,7 +25,7 @@ async def test_restart_keeps_missions_and_marks_flying_ones_interrupted(tmp_path
     await client.aclose()
     await lifespan.__aexit__(None, None, None)
 
-    app, lifespan, client = await start(settings)
+    _app, lifespan, client = await start(settings)
     try:
         listed = {m["name"]: m for m in (await client.get("/missions")).json()}
         assert set(listed) == {"kept", "flying"}
@@ -54,7 +54,7 @@ async def test_restart_keeps_missions_and_marks_flying_ones_interrupted(tmp_path
 
 async def test_a_crash_while_executing_is_recovered_as_interrupted(tmp_path):
     settings = service_settings(tmp_path / "data")
-    app, lifespan, client = await start(settings)
+    _app, lifespan, client = await start(settings)
     mission = (await client.post("/missions", json=yard_body())).json()
     await client.aclose()
     await lifespan.__aexit__(None, None, None)
@@ -62,7 +62,7 @@ async def test_a_crash_while_executing_is_recovered_as_interrupted(tmp_path):
     store.set_status(mission["id"], MissionStatus.executing)
     store.close()
 
-    app, lifespan, client = await start(settings)
+    _app, lifespan, client = await start(settings)
     try:
         assert (await client.get(f"/missions/{mission['id']}")).json()["status"] == "interrupted"
     finally:
@@ -72,14 +72,14 @@ async def test_a_crash_while_executing_is_recovered_as_interrupted(tmp_path):
 
 async def test_resume_interrupted_setting_flies_them_on_at_start(tmp_path):
     settings = service_settings(tmp_path / "data")
-    app, lifespan, client = await start(settings)
+    _app, lifespan, client = await start(settings)
     mission = (await client.post("/missions", json=yard_body())).json()
     assert (await client.post(f"/missions/{mission['id']}/execution", json={"speedup": 1})).status_code == 202
     await asyncio.sleep(1.2)
     await client.aclose()
     await lifespan.__aexit__(None, None, None)
 
-    app, lifespan, client = await start(service_settings(tmp_path / "data", resume_interrupted=True))
+    _app, lifespan, client = await start(service_settings(tmp_path / "data", resume_interrupted=True))
     try:
         assert (await client.get(f"/missions/{mission['id']}")).json()["status"] == "executing"
         assert (await client.post(f"/missions/{mission['id']}/abort")).status_code == 200
