@@ -33,8 +33,12 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def largest_scene() -> Path:
     scenes = [p for p in (ROOT / "scenarios").iterdir() if (p / "semantic.json").is_file()]
-    return max(scenes, key=lambda p: (lambda s: s["image_size"][0] * s["image_size"][1])(
-        json.loads((p / "semantic.json").read_text())))
+
+    def pixels(scene: Path) -> int:
+        size = json.loads((scene / "semantic.json").read_text())["image_size"]
+        return size[0] * size[1]
+
+    return max(scenes, key=pixels)
 
 
 def mission_body(scene: Path) -> dict:

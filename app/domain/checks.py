@@ -112,10 +112,10 @@ def _check_acyclic(tasks: Sequence[Task], pairs: Sequence[tuple[str, str]]) -> N
     for before, after in precedence_edges(tasks, pairs):
         successors[before].append(after)
     state: dict[str, int] = {}  # 1 = on stack, 2 = done
-    for root in successors:
+    for root, children in successors.items():
         if root in state:
             continue
-        stack = [(root, iter(successors[root]))]
+        stack = [(root, iter(children))]
         path = [root]
         state[root] = 1
         while stack:

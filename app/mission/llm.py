@@ -62,15 +62,15 @@ def system_prompt(scene_classes: Collection[str] | None, existing_ids: Sequence[
         "Only semantic structure: never assign UAVs, never plan routes. Answer with one JSON object only.",
         f"Task kinds: {', '.join(k.value for k in TaskKind)}.",
         f"Capabilities: {', '.join(capabilities)} (use only what the task needs).",
-        "One task per verb and object class. target_class is an ontology class (person, vehicle, building, roof, "
-        "rack, solar_panel, crop_field, vegetation, water, fire, smoke, debris, damaged_structure, bridge, box, "
-        "table, landing_pad, loading_dock, shed, ...); name keeps the operator's word when it is more specific "
-        "('battery', 'office', 'pond'). count only when a number is said; qualifiers such as reachable, damaged, "
-        "near:<class>, on:<class>, in:<class>.",
-        "Relations: 'after' lists task ids that must finish first (then, before, after). pair_with couples a "
-        "delivery to its pickup, and a fire suppression to its water collection (the same UAV, that one first).",
-        "priority 0-10 (urgent ~8), required false for 'if possible' / optional. avoid lists classes to fly around. "
-        "return_home false only when the operator says not to return. position [x, y] metres for an explicit point.",
+        ("One task per verb and object class. target_class is an ontology class (person, vehicle, building, roof, "
+         "rack, solar_panel, crop_field, vegetation, water, fire, smoke, debris, damaged_structure, bridge, box, "
+         "table, landing_pad, loading_dock, shed, ...); name keeps the operator's word when it is more specific "
+         "('battery', 'office', 'pond'). count only when a number is said; qualifiers such as reachable, damaged, "
+         "near:<class>, on:<class>, in:<class>."),
+        ("Relations: 'after' lists task ids that must finish first (then, before, after). pair_with couples a "
+         "delivery to its pickup, and a fire suppression to its water collection (the same UAV, that one first)."),
+        ("priority 0-10 (urgent ~8), required false for 'if possible' / optional. avoid lists classes to fly around. "
+         "return_home false only when the operator says not to return. position [x, y] metres for an explicit point."),
         f"Example: {EXAMPLE_INSTRUCTION!r} -> {json.dumps(EXAMPLE_ANSWER)}",
     ]
     if scene_classes:

@@ -114,9 +114,8 @@ class _Parse:
         entries: list[tuple[str, list[int], bool]] = []  # (relation to previous, draft indices, sentence start)
         for sentence in split_sentences(toks):
             entries.extend(self._sentence(sentence))
-        if not self.drafts and self.text.strip():
-            if not self.avoid and self.return_home is True and not entries:
-                raise self.fail(toks or [Tok(self.text, self.text)], "no task in it")
+        if not self.drafts and self.text.strip() and not self.avoid and self.return_home is True and not entries:
+            raise self.fail(toks or [Tok(self.text, self.text)], "no task in it")
         order_by_connectors(self.drafts, entries)
         pair_up(self.drafts, self._pickable)
         order_around_pairs(self.drafts)

@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 from app.domain.checks import coupled_pairs, precedence_edges
-from app.domain.plan import Deferred, DeferReason, Plan
+from app.domain.plan import DeferReason, Deferred, Plan
 from app.planner.allocation import Allocation, allocate
 from app.planner.deconfliction import deconflict
 from app.planner.feasibility import Feasibility, analyse
@@ -48,8 +48,8 @@ def repair_dependencies(problem: PlanningProblem, routes: dict[str, list[str]]) 
         if not drop:
             return removed
         removed.update(drop)
-        for uav_id in routes:
-            routes[uav_id] = [t for t in routes[uav_id] if t not in drop]
+        for uav_id, route in routes.items():
+            routes[uav_id] = [t for t in route if t not in drop]
 
 
 def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str) -> tuple[DeferReason, str]:

@@ -234,9 +234,9 @@ class MissionService:
         record = self.store.get(mission_id)
         channel = self.channel(mission_id)
         sub = channel.subscribe()
-        if record.status in (MissionStatus.completed, MissionStatus.aborted, MissionStatus.interrupted):
-            if mission_id not in self.runs or self.runs[mission_id].finished.is_set():
-                sub.queue.put_nowait({"type": "end"})
+        over = record.status in (MissionStatus.completed, MissionStatus.aborted, MissionStatus.interrupted)
+        if over and (mission_id not in self.runs or self.runs[mission_id].finished.is_set()):
+            sub.queue.put_nowait({"type": "end"})
         return channel, sub
 
     def health(self) -> dict[str, Any]:
