@@ -16,11 +16,9 @@ layouts from other seeds); even seeds are outdoor, odd indoor, and the inventory
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -29,11 +27,11 @@ import cv2
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from app.config import Settings  # noqa: E402
-from app.perception.evaluation import format_table, score_scene, truth_map  # noqa: E402
-from app.perception.factory import build_perception  # noqa: E402
-from app.perception.scene import perceive_scene  # noqa: E402
-from app.perception.training import (  # noqa: E402
+from app.config import Settings
+from app.perception.evaluation import format_table, score_scene, truth_map
+from app.perception.factory import build_perception
+from app.perception.scene import perceive_scene
+from app.perception.training import (
     HELDOUT_LAYOUT_SEEDS,
     HELDOUT_SEEDS,
     random_variant,

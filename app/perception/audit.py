@@ -79,7 +79,7 @@ def merge_fragments(instances: Sequence[Instance], *, meters_per_pixel: float) -
         grown = [_dilated(g, radius) for g in group]
         parent = list(range(len(group)))
 
-        def find(i: int) -> int:
+        def find(i: int, parent: list[int] = parent) -> int:  # this group's union-find
             while parent[i] != i:
                 parent[i] = parent[parent[i]]
                 i = parent[i]

@@ -35,15 +35,6 @@ from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
-from app.perception.shapes import (
-    COLLINEAR_CLASSES,
-    COMPACT_CLASSES,
-    RECTANGULAR_CLASSES,
-    complete_rectangle,
-    join_collinear,
-    trim_compact,
-    trim_thin,
-)
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
@@ -53,6 +44,15 @@ from app.perception.regions import (
     piece_features,
     region_features,
     tile_pieces,
+)
+from app.perception.shapes import (
+    COLLINEAR_CLASSES,
+    COMPACT_CLASSES,
+    RECTANGULAR_CLASSES,
+    complete_rectangle,
+    join_collinear,
+    trim_compact,
+    trim_thin,
 )
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
@@ -204,7 +204,7 @@ class ClassicalSegmenter:
         """One ``obstacle`` instance of the confident obstacle pixels (and of the ``folded`` rejected
         obstacle candidates) no kept obstacle instance covers; empty when there are none. With the
         working ``feats`` / ``probs`` the leftover classifier drops blobs it recognises as no obstacle."""
-        comp, stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape)
+        comp, _stats, keep = self.leftover_components(obstacle_prob, kept, meters_per_pixel, scale, full_shape)
         if self.leftover_model is not None and feats is not None and probs is not None:
             pieces, count = tile_pieces(comp, keep, meters_per_pixel)
             p = self.piece_obstacle_probability(pieces, count, comp, feats, probs, work_mpp) if count else []

@@ -34,7 +34,7 @@ def phrase_spans(offsets: list[tuple[int, int]], phrases: Sequence[str], text: s
         start = begin + len(phrase)
     owner = []
     for a, b in offsets:
-        hit = [k for k, (p0, p1) in enumerate(bounds) if b > a and a >= p0 and b <= p1]
+        hit = [k for k, (p0, p1) in enumerate(bounds) if b > a >= p0 and b <= p1]
         owner.append(hit[0] if hit else -1)
     return owner
 

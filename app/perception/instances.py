@@ -30,7 +30,7 @@ class Instance:
     attributes: dict[str, str | float | bool] = field(default_factory=dict)
 
     @classmethod
-    def from_full_mask(cls, label: str, mask: np.ndarray, score: float, **kwargs) -> "Instance":
+    def from_full_mask(cls, label: str, mask: np.ndarray, score: float, **kwargs) -> Instance:
         """Crop a full-image boolean mask to its bounding box (the mask must not be empty)."""
         rows = np.flatnonzero(mask.any(axis=1))
         cols = np.flatnonzero(mask.any(axis=0))

@@ -56,7 +56,7 @@ class PixelMLP:
                             layers=np.array(len(self.weights)), **arrays)
 
     @classmethod
-    def load(cls, path: Path) -> "PixelMLP":
+    def load(cls, path: Path) -> PixelMLP:
         with np.load(path) as data:
             n = int(data["layers"])
             return cls([str(c) for c in data["classes"]], data["mean"].astype(np.float32),

@@ -44,7 +44,7 @@ def complete_rectangle(inst: Instance, lab: np.ndarray) -> Instance:
     same = (chroma < CHROMA_TOLERANCE) & (crop[..., 0] > mean[0] - DARKER_BY) & (crop[..., 0] < mean[0] + 15)
     same = cv2.morphologyEx((same | (seed > 0)).astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     same |= seed
-    count, comp = cv2.connectedComponents(same, connectivity=4)
+    _count, comp = cv2.connectedComponents(same, connectivity=4)
     labels = np.unique(comp[seed > 0])
     labels = labels[labels > 0]
     if labels.size == 0:
@@ -80,7 +80,7 @@ def join_collinear(instances: list[Instance], meters_per_pixel: float) -> list[I
     for horizontal in (True, False):
         group = [i for i in runs if (i.mask.shape[1] >= i.mask.shape[0]) == horizontal]
         # along = the run's axis, across = its width
-        def span(i: Instance):
+        def span(i: Instance, horizontal: bool = horizontal):
             x0, y0, x1, y1 = i.bbox
             return ((x0, x1), (y0, y1)) if horizontal else ((y0, y1), (x0, x1))
         group.sort(key=lambda i: span(i)[0][0])

@@ -242,7 +242,7 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
         shape = image.shape[:2]
         cands, feats, probs, obstacle_prob, wmpp, scale = seg.candidates(image, mpp, inventory)
         kept, _ = seg.classify_regions(cands, feats, probs, inventory, meters_per_pixel=wmpp, scale=scale)
-        comp, stats, keep = seg.leftover_components(obstacle_prob, kept, mpp, scale, shape)
+        comp, _stats, keep = seg.leftover_components(obstacle_prob, kept, mpp, scale, shape)
         pieces, count = tile_pieces(comp, keep, mpp)
         if not count:
             continue

@@ -8,4 +8,4 @@ from app.scenes.layout import Item, Layout
 from app.scenes.renderer import render
 from app.scenes.style import Style, random_style
 
-__all__ = ["Item", "Layout", "Style", "render", "random_style"]
+__all__ = ["Item", "Layout", "Style", "random_style", "render"]

@@ -65,7 +65,7 @@ def paint_tree(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    (cx, cy), length, width, _ = local_axes(polys[0])
+    (cx, cy), length, _width, _ = local_axes(polys[0])
     colour = _pick(cv, item, [cv.style.palette["tree"]])
     rr, cc = np.mgrid[crop.r0 : crop.r1, crop.c0 : crop.c1].astype(np.float32)
     dx, dy = (cc - cx) / max(length / 2, 1), (rr - cy) / max(length / 2, 1)
@@ -181,9 +181,9 @@ def paint_box(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    centre, length, width, angle = local_axes(polys[0])
+    centre, _length, width, angle = local_axes(polys[0])
     colour = _pick(cv, item, [cv.style.palette["box"]])
-    along, across = axis_coords(crop, centre, angle)
+    _along, across = axis_coords(crop, centre, angle)
     img = colour_field(colour, 0.04 * speckle(cv.rng, crop.shape), 1.0)
     img[np.abs(across) < max(width * 0.08, 0.6)] *= 0.8
     cv.blend(crop, np.clip(img, 0, 1))
@@ -230,7 +230,7 @@ def paint_uav(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    centre, length, width, angle = local_axes(polys[0])
+    centre, length, _width, angle = local_axes(polys[0])
     along, across = axis_coords(crop, centre, angle + 45)
     img = np.broadcast_to(np.asarray(cv.image[crop.r0 : crop.r1, crop.c0 : crop.c1]), (*crop.shape, 3)).copy()
     arm = ((np.abs(along) < max(length * 0.06, 1.0)) | (np.abs(across) < max(length * 0.06, 1.0))) & (
@@ -250,7 +250,7 @@ def paint_container(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    centre, length, width, angle = local_axes(polys[0])
+    centre, _length, _width, angle = local_axes(polys[0])
     along, _ = axis_coords(crop, centre, angle)
     colour = _pick(cv, item, [(0.65, 0.2, 0.15), (0.15, 0.35, 0.55), (0.25, 0.45, 0.25), (0.75, 0.55, 0.2)])
     ridges = 1 + 0.08 * np.sin(2 * math.pi * along / max(cv.px(0.3), 2.0))

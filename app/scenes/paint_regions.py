@@ -54,7 +54,7 @@ def paint_road(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    centre, length, width, angle = local_axes(polys[0])
+    centre, _length, width, angle = local_axes(polys[0])
     cv.blend(crop, material("asphalt", crop.shape, cv.rng, cv.style, cv.mpp))
     along, across = axis_coords(crop, centre, angle)
     line = cv.px(0.15) + 0.6
@@ -74,7 +74,7 @@ def paint_bridge(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    centre, length, width, angle = local_axes(polys[0])
+    centre, _length, width, angle = local_axes(polys[0])
     cv.blend(crop, material("concrete", crop.shape, cv.rng, cv.style, cv.mpp) * 0.95)
     along, across = axis_coords(crop, centre, angle)
     rail = np.abs(np.abs(across) - (width / 2 - cv.px(0.25))) < max(cv.px(0.2), 0.8)
@@ -92,7 +92,7 @@ def paint_landing_pad(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    centre, length, width, angle = local_axes(polys[0])
+    centre, _length, width, angle = local_axes(polys[0])
     cv.blend(crop, colour_field((0.30, 0.31, 0.33), 0.05 * speckle(cv.rng, crop.shape), 1.0))
     along, across = axis_coords(crop, centre, angle)
     r = np.hypot(along, across)
@@ -112,7 +112,7 @@ def paint_parking_lot(cv: Canvas, item: Item, polys: list[np.ndarray]) -> None:
     crop = cv.crop(polys)
     if crop is None:
         return
-    centre, length, width, angle = local_axes(polys[0])
+    centre, _length, width, angle = local_axes(polys[0])
     cv.blend(crop, material("asphalt", crop.shape, cv.rng, cv.style, cv.mpp) * 1.08)
     along, across = axis_coords(crop, centre, angle)
     stall = (np.abs(along) % max(cv.px(2.6), 3) < max(cv.px(0.12), 0.7)) & (np.abs(np.abs(across) - width / 4)

@@ -58,7 +58,7 @@ def material(name: str, shape: tuple[int, int], rng: np.random.Generator, style:
     """Texture of a ground material over ``shape`` (rows, cols); feature sizes are physical [m]."""
     pal = style.palette
     k = style.texture_contrast
-    px = lambda metres: max(metres * style.texture_scale / mpp, 1.0)  # noqa: E731
+    px = lambda metres: max(metres * style.texture_scale / mpp, 1.0)
     if name == "grass":
         low = fractal_noise(rng, shape, px(12.0))
         mid = fractal_noise(rng, shape, px(2.5), octaves=3)

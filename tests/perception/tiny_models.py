@@ -34,8 +34,12 @@ def save_tiny_sam3(path: Path) -> None:
     import torch
     from transformers import Sam3Config, Sam3Model
     from transformers.models.sam3.configuration_sam3 import (
-        Sam3DETRDecoderConfig, Sam3DETREncoderConfig, Sam3GeometryEncoderConfig, Sam3MaskDecoderConfig,
-        Sam3VisionConfig, Sam3ViTConfig,
+        Sam3DETRDecoderConfig,
+        Sam3DETREncoderConfig,
+        Sam3GeometryEncoderConfig,
+        Sam3MaskDecoderConfig,
+        Sam3VisionConfig,
+        Sam3ViTConfig,
     )
 
     torch.manual_seed(0)
@@ -64,7 +68,10 @@ def save_tiny_gdino_sam2(root: Path) -> None:
     import torch
     from transformers import GroundingDinoConfig, GroundingDinoForObjectDetection, Sam2Config, Sam2Model, SwinConfig
     from transformers.models.sam2.configuration_sam2 import (
-        Sam2HieraDetConfig, Sam2MaskDecoderConfig, Sam2PromptEncoderConfig, Sam2VisionConfig,
+        Sam2HieraDetConfig,
+        Sam2MaskDecoderConfig,
+        Sam2PromptEncoderConfig,
+        Sam2VisionConfig,
     )
 
     torch.manual_seed(0)
