@@ -65,6 +65,15 @@ def start_server(
             raise AgenticSwarmError("the service did not answer /healthz within 60 s")
 
 
+def stop_server(process: subprocess.Popen, *, grace_s: float = 10.0) -> None:
+    """Stop a :func:`start_server` process: terminate, and kill it if it has not exited after ``grace_s``."""
+    process.terminate()
+    try:
+        process.wait(grace_s)
+    except subprocess.TimeoutExpired:
+        process.kill()
+
+
 def _mission_request(loaded: LoadedScenario) -> tuple[dict, dict]:
     scenario = loaded.scenario
     if loaded.image_path is None or not scenario.instruction:
@@ -150,8 +159,4 @@ def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, ou
             process.wait()
         return 0 if report.get("constraint_violations", 1) == 0 else 1
     finally:
-        process.terminate()
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:
-            process.kill()
+        stop_server(process)

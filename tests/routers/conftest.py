@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import subprocess
 from collections.abc import AsyncIterator, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,7 +11,7 @@ import httpx
 import pytest
 
 from app.config import Settings
-from app.demo import free_port, start_server
+from app.demo import free_port, start_server, stop_server
 from app.main import create_app
 from app.routers.examples import YARD_FLEET, YARD_MAP, YARD_TASKS
 
@@ -83,8 +82,4 @@ def running_server(data_dir: Path, **env: str) -> Iterator[str]:
     try:
         yield base
     finally:
-        process.terminate()
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:
-            process.kill()
+        stop_server(process)
