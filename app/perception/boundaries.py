@@ -35,7 +35,7 @@ import cv2
 import numpy as np
 
 from app.perception.instances import Instance
-from app.perception.ontology import Planning, planning_of
+from app.perception.ontology import is_obstacle
 
 #: the most a boundary moves, in or out [m]
 BAND_M = 0.15
@@ -64,10 +64,6 @@ PILES = frozenset({"debris"})
 #: classes whose edge cannot be seen, grown by a margin [m] instead of snapped: a plume thins out
 #: to nothing (its faint fringe is still smoke, and it drifts)
 MARGINS_M = {"smoke": 0.5}
-
-
-def is_obstacle(label: str) -> bool:
-    return planning_of(label) in (Planning.occupied, Planning.no_fly)
 
 
 def surface_like(lab: np.ndarray, obstacle: np.ndarray, meters_per_pixel: float) -> np.ndarray:

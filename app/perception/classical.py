@@ -34,7 +34,7 @@ from app.perception.boundaries import refine_boundaries
 from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
-from app.perception.ontology import MISSION_CRITICAL, Planning, normalise_label, planning_of
+from app.perception.ontology import MISSION_CRITICAL, is_obstacle, normalise_label
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
@@ -194,7 +194,7 @@ class ClassicalSegmenter:
 
     def _obstacle_index(self, classes: Sequence[str] | None) -> np.ndarray:
         wanted = None if classes is None else {normalise_label(c) for c in classes}
-        return np.array([k > 0 and planning_of(c) in (Planning.occupied, Planning.no_fly)
+        return np.array([k > 0 and is_obstacle(c)
                          and (wanted is None or c in wanted) for k, c in enumerate(self.model.classes)])
 
     def leftover(self, obstacle_prob: np.ndarray, kept: Sequence[Instance], meters_per_pixel: float,
@@ -230,7 +230,7 @@ class ClassicalSegmenter:
         if scale != 1.0:
             mask = cv2.resize(mask, (cols, rows), interpolation=cv2.INTER_NEAREST)
         for inst in kept:
-            if planning_of(inst.label) in (Planning.occupied, Planning.no_fly):
+            if is_obstacle(inst.label):
                 x0, y0, x1, y1 = inst.bbox
                 mask[y0:y1, x0:x1][inst.mask] = 0
         radius = int(round(LEFTOVER_OPEN_M / meters_per_pixel))
@@ -278,7 +278,7 @@ class ClassicalSegmenter:
             wanted = {normalise_label(c) for c in classes}
             allowed = np.array([k == 0 or c in wanted for k, c in enumerate(self.model.classes)])
         gain = np.array([
-            0.0 if not ok else (self.obstacle_bias if k and planning_of(c) in (Planning.occupied, Planning.no_fly)
+            0.0 if not ok else (self.obstacle_bias if k and is_obstacle(c)
                                 else 1.0)
             for k, (c, ok) in enumerate(zip(self.model.classes, allowed))
         ], np.float32)
@@ -379,7 +379,7 @@ class ClassicalSegmenter:
         for inst, row in zip(kept, p):
             row = row / (row.sum() + 1e-9)
             best = self.regions.classes[int(np.where(real, row, -1).argmax())]
-            obstacle = planning_of(inst.label) in (Planning.occupied, Planning.no_fly)
+            obstacle = is_obstacle(inst.label)
             bar = self.region_reject_critical if best in MISSION_CRITICAL else self.region_reject
             if row[clutter] + row[fragment] >= bar:
                 if obstacle and row[clutter] < self.region_drop:

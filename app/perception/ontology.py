@@ -146,3 +146,8 @@ def normalise_label(label: str) -> str:
 def planning_of(label: str) -> Planning:
     """Planning semantics of a label; unknown classes are treated as occupied (the safe choice)."""
     return CLASS_PLANNING.get(normalise_label(label), Planning.occupied)
+
+
+def is_obstacle(label: str) -> bool:
+    """True for the classes Phi makes occupied or no-fly (unknown classes included)."""
+    return planning_of(label) in (Planning.occupied, Planning.no_fly)

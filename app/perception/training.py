@@ -22,7 +22,7 @@ import numpy as np
 
 from app.perception.features import pixel_features
 from app.perception.mlp import train_mlp
-from app.perception.ontology import Planning, normalise_label, planning_of
+from app.perception.ontology import is_obstacle, normalise_label
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
 CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
@@ -90,7 +90,7 @@ def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.nda
 
 def hard_negative_mask(labels: np.ndarray, classes: list[str], ring_px: float) -> np.ndarray:
     """Background pixels within ``ring_px`` of an obstacle: where shadows and soft edges fall."""
-    obstacle = np.array([k > 0 and planning_of(c) in (Planning.occupied, Planning.no_fly)
+    obstacle = np.array([k > 0 and is_obstacle(c)
                          for k, c in enumerate(classes)])
     occupied = obstacle[labels].astype(np.uint8)
     radius = max(int(round(ring_px)), 1)
