@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -42,23 +43,50 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return run_demo(args.scenario, speedup=args.speedup, keep_serving=args.keep_serving)
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from app.main import main_serve
+
+    return main_serve(args)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from app.services.exports import main_export
+
+    return main_export(args)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from app.services.scenario_run import main_run
+
+    return main_run(args)
+
+
 BENCHMARKS = ("planning", "pyvrp", "replanning", "perception", "api")
 
 
-def _cmd_bench(args: argparse.Namespace) -> int:
-    import subprocess
+def _checkout_root() -> Path:
+    """The repository checkout holding the offline tools (benchmarks/, tools/): the cwd or the package's parent."""
+    for root in (Path.cwd(), Path(__file__).resolve().parent.parent):
+        if (root / "benchmarks").is_dir() and (root / "tools").is_dir():
+            return root
+    raise AgenticSwarmError("no benchmarks/ and tools/ here: run from a checkout of the repository")
 
-    root = next((p for p in (Path.cwd() / "benchmarks", Path(__file__).resolve().parent.parent / "benchmarks")
-                 if p.is_dir()), None)
-    if root is None:
-        raise AgenticSwarmError("no benchmarks/ directory here: run from a checkout of the repository")
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    root = _checkout_root()
     names = BENCHMARKS if args.name == "all" else (args.name,)
     status = 0
     for name in names:
-        script = root / f"bench_{name}.py"
+        script = root / "benchmarks" / f"bench_{name}.py"
         print(f"== {name}: {script}", flush=True)
         status = subprocess.call([sys.executable, str(script), *args.extra]) or status
     return status
+
+
+def _cmd_eval_perception(args: argparse.Namespace) -> int:
+    """Table I is offline tooling (tools/perception/report.py), run from the checkout like a benchmark."""
+    extra = [*(["--backend", args.backend] if args.backend else []), *(["--json"] if args.json else [])]
+    return subprocess.call([sys.executable, "-m", "tools.perception.report", *args.dirs, *extra], cwd=_checkout_root())
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
@@ -81,13 +109,13 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p = sub.add_parser("serve", help="run the HTTP API (FastAPI + uvicorn; OpenAPI at /docs)")
     p.add_argument("--host", help="bind address (default: AGENTICSWARM_HOST, 127.0.0.1)")
     p.add_argument("--port", type=int, help="port (default: AGENTICSWARM_PORT, 8000)")
-    handlers["serve"] = lambda a: __import__("app.main", fromlist=["main_serve"]).main_serve(a)
+    handlers["serve"] = _cmd_serve
 
     p = sub.add_parser("export", help="plan a scenario and export it: QGroundControl .plan per UAV, or GeoJSON")
     p.add_argument("scenario", metavar="DIR", help="scenario directory (scenario.json with georef)")
     p.add_argument("--format", choices=["qgc", "geojson"], required=True)
     p.add_argument("--out", required=True, help="output directory (<uav>.plan files or <name>.geojson)")
-    handlers["export"] = lambda a: __import__("app.services.exports", fromlist=["main_export"]).main_export(a)
+    handlers["export"] = _cmd_export
 
     p = sub.add_parser("run", help="plan a scenario, fly it on the emulator with its events, print the report")
     p.add_argument("scenarios", nargs="+", metavar="DIR", help="scenario directory (several with --ablation-table)")
@@ -95,15 +123,13 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p.add_argument("--ablate", choices=["capability", "path", "residual"], help="run an ablated variant (§V-D)")
     p.add_argument("--ablation-table", action="store_true", help="full system and every ablation on each DIR")
     p.add_argument("--speedup", type=float, help="simulated s per wall s (0 = as fast as possible)")
-    handlers["run"] = lambda a: __import__("app.services.scenario_run", fromlist=["main_run"]).main_run(a)
+    handlers["run"] = _cmd_run
 
     p = sub.add_parser("eval-perception", help="run perception on scenario directories with truth.json, print Table I")
     p.add_argument("dirs", nargs="+", help="scenario directories (scenario.json, image.png, truth.json)")
     p.add_argument("--backend", choices=["classical", "sam3", "gdino_sam2"], help="overrides the setting")
     p.add_argument("--json", action="store_true", help="per-scene scores and the macro average as JSON")
-    handlers["eval-perception"] = lambda a: __import__("app.perception.report", fromlist=["main_eval"]).main_eval(
-        a.dirs, backend=a.backend, as_json=a.json
-    )
+    handlers["eval-perception"] = _cmd_eval_perception
 
     p = sub.add_parser("bench", help="run a benchmark from benchmarks/ (extra arguments go to it)")
     p.add_argument("name", choices=[*BENCHMARKS, "all"], help="which benchmark")

@@ -7,6 +7,8 @@ Services raise these; the HTTP layer maps families to status codes in one place.
 
 from __future__ import annotations
 
+from pydantic import ValidationError
+
 
 class AgenticSwarmError(Exception):
     """Root of every error the service raises on purpose."""
@@ -68,3 +70,13 @@ class StorageError(AgenticSwarmError):
     """The mission store could not read or write."""
 
     status_code = 500
+
+
+def format_validation_error(error: ValidationError, prefix: str = "") -> str:
+    """One line per problem, each naming the field path: ``fleet.uavs.2.battery: ...``."""
+    parts = []
+    for item in error.errors():
+        loc = ".".join(str(p) for p in item["loc"] if p not in ("function-after",))
+        where = f"{prefix}{'.' if prefix and loc else ''}{loc}"
+        parts.append(f"{where}: {item['msg']}" if where else item["msg"])
+    return "; ".join(parts)

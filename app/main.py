@@ -23,7 +23,7 @@ from app.config import Settings, get_settings
 from app.errors import AgenticSwarmError, InputError
 from app.routers import execution, exports, health, missions, stream
 from app.routers.schemas import MissionCreate
-from app.services.mission_inputs import build_backends
+from app.services.backends import build_backends
 from app.services.missions import MissionService
 from app.storage.files import MissionFiles
 from app.storage.sqlite import open_repository

@@ -6,9 +6,9 @@
 
 Held-out renders draw every built-in layout under random styles (palette, sun, exposure,
 texture scale, noise, blur, ground resolution 0.7-1.5x) from seeds the classifier never saw
-in training (app.perception.training.HELDOUT_SEEDS); they are scored exactly like the
-committed scenes. Held-out layouts are random arrangements (app.scenes.random_layout) under
-random styles from app.perception.training.HELDOUT_LAYOUT_SEEDS (training draws its random
+in training (tools.perception.training.HELDOUT_SEEDS); they are scored exactly like the
+committed scenes. Held-out layouts are random arrangements (tools.scenes.random_layout) under
+random styles from tools.perception.training.HELDOUT_LAYOUT_SEEDS (training draws its random
 layouts from other seeds); even seeds are outdoor, odd indoor, and the inventory is open
 (no scene profile). Not part of the test run.
 """
@@ -31,7 +31,7 @@ from app.config import Settings
 from app.perception.evaluation import format_table, score_scene, truth_map
 from app.perception.factory import build_perception
 from app.perception.scene import perceive_scene
-from app.perception.training import (
+from tools.perception.training import (
     HELDOUT_LAYOUT_SEEDS,
     HELDOUT_SEEDS,
     random_variant,

@@ -24,8 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from app.config import Settings
 from app.domain.fleet import UAV, Fleet
+from app.domain.grid import OCCUPIED, OccupancyGrid
 from app.domain.tasks import Task, TaskTarget
-from app.planner.grid import OCCUPIED, OccupancyGrid
 
 PIXELS = 1000
 MPP = 0.1  # 100 m x 100 m

@@ -6,11 +6,12 @@ import numpy as np
 
 from app.config import Settings
 from app.domain.fleet import UAV, Fleet
+from app.domain.grid import OCCUPIED, OccupancyGrid
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.domain.tasks import Task, TaskTarget
-from app.planner.grid import OCCUPIED, OccupancyGrid
-from app.services.pipeline import Grids, build_grids
+from app.planner.session import Grids
+from app.services.pipeline import build_grids
 
 MPP = 0.2
 SHAPE = (200, 300)  # rows, cols: a 60 m x 40 m yard

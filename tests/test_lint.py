@@ -10,6 +10,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_ruff_finds_nothing():
-    result = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "app", "tests", "benchmarks"],
+    result = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "app", "tests", "benchmarks", "tools"],
                             cwd=ROOT, capture_output=True, text=True, check=False)
     assert result.returncode == 0, result.stdout + result.stderr

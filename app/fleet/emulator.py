@@ -16,11 +16,11 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from app.domain.energy import EnergyModel, LinearEnergyModel
 from app.domain.execution import FleetMessage, RouteUpload, TaskEvent, TaskEventKind, TaskItem, Telemetry, VehicleMode
 from app.domain.fleet import UAV, Fleet, Point2
 from app.errors import FleetError, NotFoundError
 from app.fleet.backend import Listener
-from app.planner.energy import EnergyModel, LinearEnergyModel
 
 HOME_TOLERANCE_M = 1e-3
 MOVING = (VehicleMode.flying, VehicleMode.serving, VehicleMode.waiting)

@@ -13,9 +13,9 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from app.domain.ontology import normalise_label
 from app.domain.tasks import TaskKind
 from app.errors import InputError
-from app.perception.ontology import normalise_label
 
 #: (kind, object class or "*") -> capabilities. Specific rows win over "*" rows.
 CAPABILITY_TABLE: dict[tuple[str, str], tuple[str, ...]] = {

@@ -18,14 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.domain.fleet import Fleet
+from app.domain.masks import object_mask
 from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.ontology import Planning, normalise_label, planning_of
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.domain.tasks import Task, TaskKind, TaskTarget
 from app.errors import GroundingError
 from app.mission.capabilities import infer_capabilities, service_defaults
 from app.mission.selection import select
-from app.perception.occupancy import object_mask
-from app.perception.ontology import Planning, normalise_label, planning_of
 
 AREA_KINDS = frozenset({TaskKind.scan, TaskKind.patrol})
 DEFAULT_PATCH_M = 10.0

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Collection, Sequence
 from typing import Any, Protocol, runtime_checkable
 
-from app.config import Settings, get_settings
+from app.config import Settings
 from app.domain.mission import MissionSpec
 from app.mission.capabilities import load_capability_table
 
@@ -32,9 +32,8 @@ def mission_schema() -> dict[str, Any]:
     return MissionSpec.model_json_schema()
 
 
-def build_interpreter(settings: Settings | None = None) -> MissionInterpreter:
+def build_interpreter(settings: Settings) -> MissionInterpreter:
     """The interpreter the settings select (``interpreter_backend``), with the capability table they name."""
-    settings = settings or get_settings()
     table = load_capability_table(settings.capability_table_path) if settings.capability_table_path else None
     if settings.interpreter_backend == "llm":
         from app.mission.llm import LLMInterpreter
@@ -48,7 +47,7 @@ def build_interpreter(settings: Settings | None = None) -> MissionInterpreter:
 def interpret(
     text: str,
     *,
-    settings: Settings | None = None,
+    settings: Settings,
     scene_classes: Collection[str] | None = None,
     existing_ids: Sequence[str] = (),
 ) -> MissionSpec:

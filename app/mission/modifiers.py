@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from app.mission import lexicon as lx
+from app.mission import lexicon
 from app.mission.phrases import match_phrase
 from app.mission.segmentation import Unit
 from app.mission.tokens import UAV_TOKEN, Tok
@@ -55,22 +55,22 @@ def read_modifiers(unit: Unit, body: Sequence[Tok], default_standoff_m: float) -
         if used[k]:
             k += 1
             continue
-        for table in (lx.PRIORITY, lx.OPTIONAL):
+        for table in (lexicon.PRIORITY, lexicon.OPTIONAL):
             n = match_phrase(words, k, table, 6)
             if n and not any(used[k : k + n]):
                 value = table[tuple(words[k : k + n])]
-                if table is lx.PRIORITY:
+                if table is lexicon.PRIORITY:
                     priority = max(priority, value)
                 else:
                     required = value
                 used[k : k + n] = [True] * n
                 break
         else:
-            n = match_phrase(words, k, set(lx.IN_ORDER), 6)
+            n = match_phrase(words, k, set(lexicon.IN_ORDER), 6)
             if n:
                 in_order = True
                 used[k : k + n] = [True] * n
-            elif words[k] in lx.MANNER or words[k] in lx.ORDERED_ADJECTIVES:
+            elif words[k] in lexicon.MANNER or words[k] in lexicon.ORDERED_ADJECTIVES:
                 used[k] = True
         k += 1
     caps |= {MODIFIER_CAPABILITIES[w] for w in unit.item if w in MODIFIER_CAPABILITIES}
@@ -84,18 +84,18 @@ def object_segments(toks: Sequence[Tok]) -> list[tuple[str, list[Tok]]]:
     its relation to the one before."""
     segments: list[tuple[str, list[Tok]]] = []
     words = [t.word for t in toks]
-    relation, current, i = lx.AND, [], 0
+    relation, current, i = lexicon.AND, [], 0
     while i < len(toks):
-        n = match_phrase(words, i, lx.CONNECTORS, 4)
+        n = match_phrase(words, i, lexicon.CONNECTORS, 4)
         if n and words[i : i + n] != ["first"] and current:
             segments.append((relation, current))
-            rel = lx.CONNECTORS[tuple(words[i : i + n])]
+            rel = lexicon.CONNECTORS[tuple(words[i : i + n])]
             relation, current = rel, []
             i += n
             continue
         if n and not current:
-            rel = lx.CONNECTORS[tuple(words[i : i + n])]
-            relation = rel if rel != lx.AND else relation
+            rel = lexicon.CONNECTORS[tuple(words[i : i + n])]
+            relation = rel if rel != lexicon.AND else relation
             i += n
             continue
         current.append(toks[i])

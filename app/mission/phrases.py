@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from app.mission import lexicon as lx
-from app.perception.ontology import normalise_label
+from app.domain.ontology import normalise_label
+from app.mission import lexicon
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -86,7 +86,7 @@ def word_number(word: str) -> int | None:
     """The integer a word spells ('3', 'three', 'dozen'), or None."""
     if word.isdigit():
         return int(word)
-    return lx.NUMBER_WORDS.get(word)
+    return lexicon.NUMBER_WORDS.get(word)
 
 
 def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset: int = 0) -> NounPhrase:
@@ -103,10 +103,10 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
             i += 2 if w in {"up", "at", "no"} else 1
         elif w == "a" and i + 1 < n and words[i + 1] == "dozen":
             count, i = 12, i + 2
-        elif word_number(w) is not None and (w not in lx.DETERMINERS or w in {"both"} or (w == "one" and i + 1 < n)):
+        elif word_number(w) is not None and (w not in lexicon.DETERMINERS or w in {"both"} or (w == "one" and i + 1 < n)):
             count, i = word_number(w), i + 1
-        elif w in lx.DETERMINERS:
-            value = lx.DETERMINERS[w]
+        elif w in lexicon.DETERMINERS:
+            value = lexicon.DETERMINERS[w]
             every |= value is None
             definite |= value == 0
             indefinite |= value == 1
@@ -120,7 +120,7 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
                 count = 2
             every |= is_plural(w)  # "the rows of panels": every one of them
             i += 2
-        elif w in lx.MAP_ADJECTIVES or w in lx.MANNER:
+        elif w in lexicon.MAP_ADJECTIVES or w in lexicon.MANNER:
             i += 1
         else:
             break
@@ -134,36 +134,36 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
             every |= is_plural(core[p])
             count = 2 if core[p] == "pair" and count is None else count
             tail = p + 2
-            while tail < len(core) - 1 and (core[tail] in lx.DETERMINERS or word_number(core[tail]) is not None):
+            while tail < len(core) - 1 and (core[tail] in lexicon.DETERMINERS or word_number(core[tail]) is not None):
                 count = word_number(core[tail]) if word_number(core[tail]) is not None and core[tail] != "of" else count
                 tail += 1
             core = [*core[:p], *core[tail:]]
             break
-    np = _head(core, known, offset + i)
-    np.qualifiers = [*qualifiers, *np.qualifiers]
-    if np.pronoun:
+    phrase = _head(core, known, offset + i)
+    phrase.qualifiers = [*qualifiers, *phrase.qualifiers]
+    if phrase.pronoun:
         pass
-    elif count is None and not every and not np.plural and np.cls not in lx.MASS_NOUNS and (
+    elif count is None and not every and not phrase.plural and phrase.cls not in lexicon.MASS_NOUNS and (
         definite or indefinite or nearest
     ):
         count = 1
-    np.count = count
-    if not np.known and not (every or definite or indefinite or nearest or count or np.plural):
+    phrase.count = count
+    if not phrase.known and not (every or definite or indefinite or nearest or count or phrase.plural):
         raise Unparsed(offset, offset + n, "not an object I know")
-    _post_modifiers(words, j, np, known, offset)
-    if np.cls is None and not np.pronoun:
+    _post_modifiers(words, j, phrase, known, offset)
+    if phrase.cls is None and not phrase.pronoun:
         raise Unparsed(offset, offset + n, "no object")
-    return np
+    return phrase
 
 
 def lx_spatial(words: Sequence[str], j: int) -> int:
-    return match_phrase(words, j, lx.SPATIAL, 4)
+    return match_phrase(words, j, lexicon.SPATIAL, 4)
 
 
 def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> NounPhrase:
     if not core:
         raise Unparsed(offset, offset, "no object")
-    if len(core) == 1 and core[0] in lx.PRONOUNS or tuple(core) == ("the", "same"):
+    if len(core) == 1 and core[0] in lexicon.PRONOUNS or tuple(core) == ("the", "same"):
         return NounPhrase(cls=None, raw=core[0], pronoun=True)
     body, plural = core, None
     if len(body) > 1 and body[-1] in MEASURE_WORDS and known(" ".join(body)) is None and any(
@@ -179,11 +179,11 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
         leading = body[:start]
         qualifiers = []
         for k, adj in enumerate(leading):
-            if (adj, cls) in lx.QUALIFIED_CLASSES or (lx.QUALIFIER_WORDS.get(adj), cls) in lx.QUALIFIED_CLASSES:
-                cls = lx.QUALIFIED_CLASSES.get((adj, cls)) or lx.QUALIFIED_CLASSES[(lx.QUALIFIER_WORDS[adj], cls)]
-            elif adj in lx.QUALIFIER_WORDS:
-                qualifiers.append(lx.QUALIFIER_WORDS[adj])
-            elif adj in lx.MAP_ADJECTIVES or adj in lx.MANNER:
+            if (adj, cls) in lexicon.QUALIFIED_CLASSES or (lexicon.QUALIFIER_WORDS.get(adj), cls) in lexicon.QUALIFIED_CLASSES:
+                cls = lexicon.QUALIFIED_CLASSES.get((adj, cls)) or lexicon.QUALIFIED_CLASSES[(lexicon.QUALIFIER_WORDS[adj], cls)]
+            elif adj in lexicon.QUALIFIER_WORDS:
+                qualifiers.append(lexicon.QUALIFIER_WORDS[adj])
+            elif adj in lexicon.MAP_ADJECTIVES or adj in lexicon.MANNER:
                 continue
             elif adj.isalpha():
                 qualifiers.append(adj)  # an attribute filter ("red cars"); grounding reports it if unknown
@@ -195,9 +195,9 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
             plural=is_plural(head_word) if plural is None else plural,
         )
     # an open class: the map may hold it under that name, or targeted grounding may find it
-    if all(w.isalpha() and w not in lx.CONNECTOR_WORDS for w in body) and len(body) <= 3:
-        qualifiers = [lx.QUALIFIER_WORDS[w] for w in body[:-1] if w in lx.QUALIFIER_WORDS]
-        rest = [w for w in body if w not in lx.QUALIFIER_WORDS]
+    if all(w.isalpha() and w not in lexicon.CONNECTOR_WORDS for w in body) and len(body) <= 3:
+        qualifiers = [lexicon.QUALIFIER_WORDS[w] for w in body[:-1] if w in lexicon.QUALIFIER_WORDS]
+        rest = [w for w in body if w not in lexicon.QUALIFIER_WORDS]
         if rest:
             if is_plural(rest[-1]) and rest[-1] not in IRREGULAR_PLURALS:
                 rest = [*rest[:-1], singular(rest[-1])]
@@ -211,13 +211,13 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
 
 
 def _post_modifiers(
-    words: Sequence[str], j: int, np: NounPhrase, known: Callable[[str], str | None], offset: int
+    words: Sequence[str], j: int, phrase: NounPhrase, known: Callable[[str], str | None], offset: int
 ) -> None:
     n = len(words)
     while j < n:
         span = lx_spatial(words, j)
         if span:
-            relation = lx.SPATIAL[tuple(words[j : j + span])]
+            relation = lexicon.SPATIAL[tuple(words[j : j + span])]
             k = j + span
             while k < n and not lx_spatial(words, k) and words[k] not in RELATIVE_STARTS:
                 k += 1
@@ -225,30 +225,30 @@ def _post_modifiers(
             if anchor.cls is None:
                 raise Unparsed(offset + j, offset + k, "no anchor object")
             if relation == "on" and anchor.cls == "fire":
-                np.qualifiers.append("burning")
+                phrase.qualifiers.append("burning")
             else:
                 words = anchor.raw.split("_")
-                np.qualifiers.append(f"{relation}:{'_'.join([*words[:-1], singular(words[-1])])}")
+                phrase.qualifiers.append(f"{relation}:{'_'.join([*words[:-1], singular(words[-1])])}")
             j = k
         elif words[j] in RELATIVE_STARTS:
             k = j + 1
             while k < n and words[k] in RELATIVE_WORDS:
                 k += 1
             if k < n and words[k] in REACH_WORDS:
-                np.qualifiers.append("reachable")
+                phrase.qualifiers.append("reachable")
                 k += 1
-            elif k < n and words[k] in lx.QUALIFIER_WORDS:
-                np.qualifiers.append(lx.QUALIFIER_WORDS[words[k]])
+            elif k < n and words[k] in lexicon.QUALIFIER_WORDS:
+                phrase.qualifiers.append(lexicon.QUALIFIER_WORDS[words[k]])
                 k += 1
             elif k < n and tuple(words[k : k + 2]) == ("on", "fire"):
-                np.qualifiers.append("burning")
+                phrase.qualifiers.append("burning")
                 k += 2
             else:
                 raise Unparsed(offset + j, offset + min(k + 1, n), "a condition I do not know")
             j = k
         elif words[j] == "for" and j + 1 < n:
-            np.purpose = " ".join(words[j + 1 :])
+            phrase.purpose = " ".join(words[j + 1 :])
             j = n
         else:
             raise Unparsed(offset + j, offset + n, "unexpected words after the object")
-    np.qualifiers = list(dict.fromkeys(np.qualifiers))
+    phrase.qualifiers = list(dict.fromkeys(phrase.qualifiers))

@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from app.domain.tasks import TaskKind
-from app.mission import lexicon as lx
+from app.mission import lexicon
 from app.mission.phrases import NounPhrase
 
 #: the kinds whose leaves open a same-UAV pair, and the kind they pair with
@@ -20,10 +20,10 @@ class Draft:
     """A task as the parse drafts it; ``after`` and ``pair_with`` index other drafts."""
 
     kind: TaskKind
-    np: NounPhrase | None
+    phrase: NounPhrase | None
     unit: int
     item: str | None = None
-    source_np: NounPhrase | None = None  # where a delivered item is picked up from
+    source_phrase: NounPhrase | None = None  # where a delivered item is picked up from
     capabilities: set[str] = field(default_factory=set)
     uavs: list[str] = field(default_factory=list)
     priority: int = 0
@@ -45,11 +45,11 @@ def order_by_connectors(drafts: list[Draft], entries: list[tuple[str, list[int],
         if len(ids) == 1 and len(previous_ids) == 1:
             a, b = drafts[previous_ids[0]].kind, drafts[ids[0]].kind
             if PAIRS.get(b) == a or PAIRS.get(a) == b:
-                relation = lx.AND  # "pick up X and then deliver it": the pair orders them, nothing else
+                relation = lexicon.AND  # "pick up X and then deliver it": the pair orders them, nothing else
         previous_ids = ids
-        if groups and relation != lx.AND:
+        if groups and relation != lexicon.AND:
             last = groups[-1]
-            if relation == lx.SEQ:
+            if relation == lexicon.SEQ:
                 groups.append({"members": [], "preds": list(last["members"]), "succs": []})
             else:
                 groups.append({"members": [], "preds": [], "succs": list(last["members"])})
@@ -77,24 +77,24 @@ def pair_up(drafts: list[Draft], pickable: Callable[[NounPhrase], bool]) -> None
             if candidates:
                 mine = min(candidates, key=lambda j: abs(j - k))
             elif item_np is not None and not item_np.pronoun and pickable(item_np):
-                np = NounPhrase(cls=item_np.cls, raw=item_np.raw, count=item_np.count,
+                phrase = NounPhrase(cls=item_np.cls, raw=item_np.raw, count=item_np.count,
                                 qualifiers=list(item_np.qualifiers))
-                if d.source_np is not None and d.source_np.cls:
-                    np.qualifiers.append(f"near:{d.source_np.cls}")
-                drafts.append(Draft(kind=TaskKind.pickup, np=np, unit=d.unit, capabilities=set(d.capabilities),
+                if d.source_phrase is not None and d.source_phrase.cls:
+                    phrase.qualifiers.append(f"near:{d.source_phrase.cls}")
+                drafts.append(Draft(kind=TaskKind.pickup, phrase=phrase, unit=d.unit, capabilities=set(d.capabilities),
                                     uavs=list(d.uavs), priority=d.priority, required=d.required, text=d.text,
                                     after=set(d.after)))
                 mine = len(drafts) - 1
-            elif d.source_np is not None and d.source_np.cls:
-                drafts.append(Draft(kind=TaskKind.pickup, np=d.source_np, unit=d.unit, item=d.item,
+            elif d.source_phrase is not None and d.source_phrase.cls:
+                drafts.append(Draft(kind=TaskKind.pickup, phrase=d.source_phrase, unit=d.unit, item=d.item,
                                     capabilities=set(d.capabilities), uavs=list(d.uavs), priority=d.priority,
                                     required=d.required, text=d.text, after=set(d.after)))
                 mine = len(drafts) - 1
             if mine is None:
                 continue
             d.pair_with = mine
-            if d.item is None and drafts[mine].np is not None:
-                d.item = drafts[mine].np.raw.replace("_", " ")
+            if d.item is None and drafts[mine].phrase is not None:
+                d.item = drafts[mine].phrase.raw.replace("_", " ")
         else:
             candidates = [j for j, o in enumerate(drafts) if o.kind == first_kind
                           and not any(x.pair_with == j for x in drafts)]

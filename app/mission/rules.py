@@ -13,9 +13,10 @@ import re
 from collections.abc import Collection, Mapping, Sequence
 
 from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
-from app.mission import lexicon as lx
+from app.mission import lexicon
 from app.mission.capabilities import infer_capabilities
 from app.mission.modifiers import object_segments, read_modifiers
 from app.mission.phrases import (
@@ -40,7 +41,6 @@ from app.mission.segmentation import (
     split_units,
 )
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
-from app.perception.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
@@ -61,10 +61,10 @@ class RulesInterpreter:
         self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
     ) -> MissionSpec:
         """Mission spec of an instruction; raises :class:`GroundingError` quoting any part it cannot parse."""
-        return _Parse(self, text, scene_classes, existing_ids).run()
+        return _InstructionReader(self, text, scene_classes, existing_ids).run()
 
 
-class _Parse:
+class _InstructionReader:
     def __init__(self, owner: RulesInterpreter, text: str, scene_classes, existing_ids) -> None:
         self.owner, self.text = owner, text
         raw = {re.sub(r"[\s\-]+", "_", c.strip().lower()) for c in (scene_classes or ())}
@@ -95,7 +95,7 @@ class _Parse:
         reason = f" ({why})" if why else ""
         return GroundingError(f"could not understand {quote!r}{reason} in {self.text.strip()!r}", where="instruction")
 
-    def np(self, toks: Sequence[Tok]) -> NounPhrase:
+    def phrase(self, toks: Sequence[Tok]) -> NounPhrase:
         points = [t for t in toks if t.word == POSITION_TOKEN]
         if points:
             rest = [t for t in toks if t.word != POSITION_TOKEN and t.word not in POSITION_WORDS]
@@ -129,7 +129,7 @@ class _Parse:
             head = [t.word for t in toks[:cut]]
             if not any(match_unit(head, k) for k in range(len(head))):
                 levels = [v for k in range(len(head)) for n in (1, 2, 3)
-                          if (v := lx.PRIORITY.get(tuple(head[k : k + n]))) is not None]
+                          if (v := lexicon.PRIORITY.get(tuple(head[k : k + n]))) is not None]
                 if not levels and head not in (["mission"], ["task"], ["tasks"], ["objective"], ["goal"], []):
                     raise self.fail(toks[:cut], "a heading that is not a priority")
                 heading_priority = max(levels, default=0)  # "SOS at the east gate: ..." -> the place is a label
@@ -153,14 +153,14 @@ class _Parse:
             for m, (rel, ids) in enumerate(made):
                 entries.append((relation if m == 0 else rel, ids, k == 0 and m == 0))
         if ordered:
-            entries = [(lx.SEQ if k else rel, ids, start) for k, (rel, ids, start) in enumerate(entries)]
+            entries = [(lexicon.SEQ if k else rel, ids, start) for k, (rel, ids, start) in enumerate(entries)]
         return entries
 
     # -- one unit -> drafts
     def _unit(self, unit: Unit) -> tuple[list[tuple[str, list[int]]], bool]:
         # separable particles: "drop it off", "pick them up", "put it out"
         body = [t for k, t in enumerate(unit.body)
-                if not (t.word in {"off", "up", "out"} and k and unit.body[k - 1].word in lx.PRONOUNS)]
+                if not (t.word in {"off", "up", "out"} and k and unit.body[k - 1].word in lexicon.PRONOUNS)]
         mods = read_modifiers(unit, body, self.owner.default_standoff_m)
         rest, caps, uavs, in_order = mods.rest, mods.capabilities, mods.uavs, mods.in_order
         base = dict(priority=mods.priority, required=mods.required, standoff_m=mods.standoff_m)
@@ -176,19 +176,19 @@ class _Parse:
         segments = object_segments(rest)
         if unit.type == "avoid":
             for _, seg in segments:
-                np = self.np(seg)
-                if np.cls is None:
+                phrase = self.phrase(seg)
+                if phrase.cls is None:
                     raise self.fail(seg, "nothing to avoid")
-                self.avoid.append(np.cls)
+                self.avoid.append(phrase.cls)
             return [], in_order
 
         assert unit.kind is not None
-        item = " ".join(w for w in unit.item if w not in lx.ORDERED_ADJECTIVES) or None
+        item = " ".join(w for w in unit.item if w not in lexicon.ORDERED_ADJECTIVES) or None
         text = " ".join(t.orig for t in body)
         made: list[tuple[str, list[int]]] = []
 
-        def add(kind: TaskKind, np: NounPhrase | None, relation: str, **extra) -> int:
-            draft = Draft(kind=kind, np=np, unit=id(unit), capabilities=set(caps), uavs=list(uavs), text=text,
+        def add(kind: TaskKind, phrase: NounPhrase | None, relation: str, **extra) -> int:
+            draft = Draft(kind=kind, phrase=phrase, unit=id(unit), capabilities=set(caps), uavs=list(uavs), text=text,
                           item=extra.pop("item", item), **base, **extra)
             self.drafts.append(draft)
             made.append((relation, [len(self.drafts) - 1]))
@@ -196,11 +196,11 @@ class _Parse:
 
         if unit.kind == TaskKind.collect_water:
             if not segments:
-                add(unit.kind, NounPhrase(cls="water", raw="water"), lx.AND)
+                add(unit.kind, NounPhrase(cls="water", raw="water"), lexicon.AND)
             for relation, seg in segments:
                 if seg and seg[0].word in {"from", "at", "in", "out"}:
                     seg = seg[2:] if seg[0].word == "out" else seg[1:]
-                add(unit.kind, self.np(seg), relation)
+                add(unit.kind, self.phrase(seg), relation)
             return made, in_order
         if not segments:
             raise self.fail(unit.body or [Tok(unit.kind.value, " ".join(unit.item) or unit.kind.value)],
@@ -209,15 +209,15 @@ class _Parse:
             self._deliveries(segments, add)
             return made, in_order
         for relation, seg in segments:
-            if seg and seg[0].word in lx.OBJECT_PREPS and len(seg) > 1:
+            if seg and seg[0].word in lexicon.OBJECT_PREPS and len(seg) > 1:
                 seg = seg[1:]
-            np = self.np(seg)
-            if np.pronoun:
-                earlier = [d.np for d in self.drafts if d.np is not None and d.np.cls]
+            phrase = self.phrase(seg)
+            if phrase.pronoun:
+                earlier = [d.phrase for d in self.drafts if d.phrase is not None and d.phrase.cls]
                 if not earlier:
                     raise self.fail(seg, "refers to nothing before it")
-                np = earlier[-1]
-            add(unit.kind, np, relation)
+                phrase = earlier[-1]
+            add(unit.kind, phrase, relation)
         return made, in_order
 
     def _deliveries(self, segments, add) -> None:
@@ -227,7 +227,7 @@ class _Parse:
         last_item_text: str | None = None
         for relation, seg in segments:
             words = [t.word for t in seg]
-            cut = next((k for k, w in enumerate(words) if w in lx.DESTINATION_PREPS), None)
+            cut = next((k for k, w in enumerate(words) if w in lexicon.DESTINATION_PREPS), None)
             if cut is None and "with" in words:  # supply the people with medical supplies
                 w = words.index("with")
                 dest_toks, item_toks = seg[:w], seg[w + 1 :]
@@ -241,37 +241,37 @@ class _Parse:
             item_words = [t.word for t in item_toks]
             if "from" in item_words:
                 f = item_words.index("from")
-                source = self.np(item_toks[f + 1 :])
+                source = self.phrase(item_toks[f + 1 :])
                 item_toks = item_toks[:f]
             if item_toks:
-                item_np = self.np(item_toks)
-                last_item_text = " ".join(t.word for t in item_toks if t.word not in lx.DETERMINERS)
+                item_np = self.phrase(item_toks)
+                last_item_text = " ".join(t.word for t in item_toks if t.word not in lexicon.DETERMINERS)
             if not dest_toks:
                 raise self.fail(seg, "deliver where? say 'to ...'")
-            dest = self.np(dest_toks)
+            dest = self.phrase(dest_toks)
             item = None if item_np is None or item_np.pronoun else (item_np.raw.replace("_", " ") if item_np.known
                                                                       else last_item_text)
-            add(TaskKind.deliver, dest, relation, item=item, source_np=source if item_np is None or item_np.pronoun
+            add(TaskKind.deliver, dest, relation, item=item, source_phrase=source if item_np is None or item_np.pronoun
                 else None)
             draft = self.drafts[-1]
-            draft.source_np = source
+            draft.source_phrase = source
             draft.np_item = item_np
 
     # -- relations
 
-    def _pickable(self, np: NounPhrase) -> bool:
-        if np.cls is None:
+    def _pickable(self, phrase: NounPhrase) -> bool:
+        if phrase.cls is None:
             return False
         if self.scene is not None:
-            return np.cls in self.scene
-        return np.cls in {"box"}
+            return phrase.cls in self.scene
+        return phrase.cls in {"box"}
 
     # -- output
     def _spec(self) -> MissionSpec:
         used: dict[str, int] = {}
         for d in self.drafts:
-            cls = d.np.cls if d.np is not None else None
-            cls = "position" if d.np is not None and d.np.position is not None else cls
+            cls = d.phrase.cls if d.phrase is not None else None
+            cls = "position" if d.phrase is not None and d.phrase.position is not None else cls
             base = f"{d.kind.value}_{cls}" if cls and cls != "water" or d.kind != TaskKind.collect_water else "collect_water"
             base = re.sub(r"[^A-Za-z0-9_.\-]+", "_", base)[:80]
             used[base] = used.get(base, 0) + 1
@@ -281,18 +281,18 @@ class _Parse:
                 d.id = f"{base}_{used[base]}"
         tasks = []
         for d in self.drafts:
-            np = d.np
+            phrase = d.phrase
             cls = name = None
-            position = np.position if np is not None else None
-            if np is not None and np.cls is not None:
-                cls = np.cls
-                words = np.raw.split("_")
+            position = phrase.position if phrase is not None else None
+            if phrase is not None and phrase.cls is not None:
+                cls = phrase.cls
+                words = phrase.raw.split("_")
                 raw = "_".join([*words[:-1], singular(words[-1])])
                 name = raw if normalise_label(raw) != raw and raw not in IRREGULAR_PLURALS else None
-            caps = set(infer_capabilities(d.kind, np.cls if np else None, self.owner.capability_table)) | d.capabilities
+            caps = set(infer_capabilities(d.kind, phrase.cls if phrase else None, self.owner.capability_table)) | d.capabilities
             tasks.append(TaskSpec(
-                id=d.id, kind=d.kind, target_class=cls, position=position, qualifiers=list(np.qualifiers) if np else [],
-                count=np.count if np else None, capabilities=sorted(caps), priority=d.priority, required=d.required,
+                id=d.id, kind=d.kind, target_class=cls, position=position, qualifiers=list(phrase.qualifiers) if phrase else [],
+                count=phrase.count if phrase else None, capabilities=sorted(caps), priority=d.priority, required=d.required,
                 after=sorted(self.drafts[a].id for a in d.after), pair_with=self.drafts[d.pair_with].id
                 if d.pair_with is not None else None, standoff_m=d.standoff_m, uavs=d.uavs or None,
                 item=d.item, name=name, source=d.text[:400] or None,

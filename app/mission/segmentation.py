@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
-from app.mission import lexicon as lx
+from app.mission import lexicon
 from app.mission.phrases import match_phrase
 from app.mission.tokens import SENTENCE_END, UAV_TOKEN, Tok, verb_forms
 from app.mission.uav_phrases import UAVPhrase, find_uav_phrases
@@ -30,7 +30,7 @@ class Unit:
     end: int
     item: list[str] = field(default_factory=list)  # nominal modifiers: "number plate" imagery
     body: list[Tok] = field(default_factory=list)
-    relation: str = lx.AND  # to the previous unit
+    relation: str = lexicon.AND  # to the previous unit
     uav: list[UAVPhrase] = field(default_factory=list)
 
 
@@ -51,11 +51,11 @@ def drop_fillers(toks: list[Tok]) -> list[Tok]:
     words = [t.word for t in toks]
     out, i = [], 0
     while i < len(toks):
-        n = match_phrase(words, i, set(lx.FILLERS), 8)
-        if not n and words[i] in lx.POLITE_MODALS and (not out or out[-1].word in SENTENCE_END | {",", ":"}):
+        n = match_phrase(words, i, set(lexicon.FILLERS), 8)
+        if not n and words[i] in lexicon.POLITE_MODALS and (not out or out[-1].word in SENTENCE_END | {",", ":"}):
             # a clause opening with a modal is a polite request: "Could the team please inspect ..."
             i += 1
-            i += match_phrase(words, i, set(lx.POLITE_SUBJECTS), 5)
+            i += match_phrase(words, i, set(lexicon.POLITE_SUBJECTS), 5)
             continue
         if n and not (words[i] == "first" and i + 1 < len(words) and words[i + 1] in {",", "then"}):
             i += n
@@ -107,42 +107,42 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
             raise fail([t for t in toks if t.word == UAV_TOKEN][-1:], "no task for these UAVs")
     # "After collecting water, suppress ..." / "Before suppressing ..., collect water"
     opening = tuple(t.word for t in lead if t.word != ",")
-    if len(units) > 1 and units[1].relation == lx.AND:
+    if len(units) > 1 and units[1].relation == lexicon.AND:
         if opening[:1] in {("after",), ("once",), ("when",), ("having",)}:
-            units[1].relation = lx.SEQ
+            units[1].relation = lexicon.SEQ
         elif opening[:1] == ("before",):
-            units[1].relation = lx.REV
+            units[1].relation = lexicon.REV
     if opening[:1] in {("after",), ("once",), ("when",), ("having",), ("before",)}:
-        lead_relation = lx.AND
+        lead_relation = lexicon.AND
     return units, lead_relation
 
 
 def match_unit(words: list[str], i: int) -> Unit | None:
     """The unit whose verb (or light verb + nominal, avoid / return phrase) starts at ``i``, if any."""
     prev = words[i - 1] if i else None
-    nounish = prev in lx.DETERMINERS or prev in lx.NUMBER_WORDS or (prev or "").isdigit() or (
-        prev in lx.QUALIFIER_WORDS or prev in lx.MAP_ADJECTIVES
+    nounish = prev in lexicon.DETERMINERS or prev in lexicon.NUMBER_WORDS or (prev or "").isdigit() or (
+        prev in lexicon.QUALIFIER_WORDS or prev in lexicon.MAP_ADJECTIVES
     )
-    for phrases, kind in ((lx.NO_RETURN_PHRASES, "no_return"), (lx.AVOID_VERBS, "avoid"),
-                          (lx.RETURN_PHRASES, "return")):
+    for phrases, kind in ((lexicon.NO_RETURN_PHRASES, "no_return"), (lexicon.AVOID_VERBS, "avoid"),
+                          (lexicon.RETURN_PHRASES, "return")):
         n = match_phrase(words, i, set(phrases), 8)
         if n and not nounish:
             return Unit(kind, None, i, i + n)
     # light verb + modifiers + nominal: "acquire number-plate imagery", "perform an ordered payload transfer"
-    n_light = match_phrase(words, i, {tuple(v.split()) for v in lx.LIGHT_VERBS}, 2)
-    elliptic = prev in (None, ",", "and", "then", "also", "plus") and words[i] not in lx.DETERMINERS
+    n_light = match_phrase(words, i, {tuple(v.split()) for v in lexicon.LIGHT_VERBS}, 2)
+    elliptic = prev in (None, ",", "and", "then", "also", "plus") and words[i] not in lexicon.DETERMINERS
     if (n_light or elliptic) and not nounish:
         first = i + n_light
-        for k in range(first, min(first + lx.NOMINAL_MODIFIERS_MAX + 1, len(words))):
+        for k in range(first, min(first + lexicon.NOMINAL_MODIFIERS_MAX + 1, len(words))):
             w = words[k]
-            if w in lx.NOMINALS:
+            if w in lexicon.NOMINALS:
                 nxt = words[k + 1] if k + 1 < len(words) else None
                 if (n_light and nxt in (None, ",", "of", "for", "on", "over", "at", "to", "from", "in", "and",
                                         "with", "across", "along", UAV_TOKEN))or nxt in ("of", "for"):
-                    mods = [m for m in words[first:k] if m not in lx.DETERMINERS]
+                    mods = [m for m in words[first:k] if m not in lexicon.DETERMINERS]
                     if n_light or mods:
-                        return Unit("task", lx.NOMINALS[w], i, k + 1, item=mods)
-            if w in {",", "and", UAV_TOKEN} or (k > first and (w in lx.CONNECTOR_WORDS)):
+                        return Unit("task", lexicon.NOMINALS[w], i, k + 1, item=mods)
+            if w in {",", "and", UAV_TOKEN} or (k > first and (w in lexicon.CONNECTOR_WORDS)):
                 break
             if k > first and match_phrase(words, k, verb_forms(), 5):
                 break
@@ -164,20 +164,20 @@ def connector(toks: Sequence[Tok], fail: Fail) -> tuple[str, list[UAVPhrase], li
     """Relation named by the words before a sentence's first unit, any UAV subject among them, and
     modifiers they carry into that unit ("Urgently visit ...")."""
     words = [t.word for t in toks]
-    relation, uavs, carry, i = lx.AND, [], [], 0
+    relation, uavs, carry, i = lexicon.AND, [], [], 0
     while i < len(words):
         if words[i] == UAV_TOKEN:
             uavs.append(toks[i].uav)
             i += 1
             continue
-        n = match_phrase(words, i, lx.CONNECTORS, 4)
+        n = match_phrase(words, i, lexicon.CONNECTORS, 4)
         if n:
-            rel = lx.CONNECTORS[tuple(words[i : i + n])]
-            relation = rel if rel != lx.AND else relation
+            rel = lexicon.CONNECTORS[tuple(words[i : i + n])]
+            relation = rel if rel != lexicon.AND else relation
             i += n
-        elif words[i] in {"to", "be", "is", "are", "who"} or words[i] in lx.MANNER:
+        elif words[i] in {"to", "be", "is", "are", "who"} or words[i] in lexicon.MANNER:
             i += 1
-        elif n := (match_phrase(words, i, lx.PRIORITY, 6) or match_phrase(words, i, lx.OPTIONAL, 6)):
+        elif n := (match_phrase(words, i, lexicon.PRIORITY, 6) or match_phrase(words, i, lexicon.OPTIONAL, 6)):
             carry.extend(toks[i : i + n])  # "Urgently visit ...": the next unit's modifier
             i += n
         else:
@@ -187,7 +187,7 @@ def connector(toks: Sequence[Tok], fail: Fail) -> tuple[str, list[UAVPhrase], li
 def strip_trailing(body: list[Tok]) -> tuple[list[Tok], str, list[UAVPhrase], list[Tok]]:
     """Split a unit's body from what follows it: the connector, a subject UAV phrase, and modifiers
     of the next unit ('..., and if possible take pictures of ...')."""
-    relation, subject = lx.AND, []
+    relation, subject = lexicon.AND, []
     end, pending, carry = len(body), 0, []
     while end > 0:
         w = body[end - 1].word
@@ -200,13 +200,13 @@ def strip_trailing(body: list[Tok]) -> tuple[list[Tok], str, list[UAVPhrase], li
             continue
         for n in range(min(6, end), 0, -1):
             phrase = tuple(t.word for t in body[end - n : end])
-            if phrase in lx.CONNECTORS and phrase != ("first",):
-                rel = lx.CONNECTORS[phrase]
-                relation = rel if relation == lx.AND else relation
+            if phrase in lexicon.CONNECTORS and phrase != ("first",):
+                rel = lexicon.CONNECTORS[phrase]
+                relation = rel if relation == lexicon.AND else relation
                 carry = body[end : end + pending] + carry
                 end, pending = end - n, 0
                 break
-            if phrase in lx.OPTIONAL or (phrase in lx.PRIORITY and phrase != ("first",)):
+            if phrase in lexicon.OPTIONAL or (phrase in lexicon.PRIORITY and phrase != ("first",)):
                 end -= n
                 pending += n
                 break

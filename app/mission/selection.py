@@ -16,8 +16,8 @@ import cv2
 import numpy as np
 
 from app.domain.mission import TaskSpec
+from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
-from app.perception.ontology import normalise_label
 
 #: qualifiers that change nothing here: the planner defers unreachable targets with a reason
 NO_OP_QUALIFIERS = frozenset({"reachable", "nearest"})

@@ -9,11 +9,11 @@ import re
 from dataclasses import dataclass
 from functools import lru_cache
 
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
-from app.mission import lexicon as lx
+from app.mission import lexicon
 from app.mission.phrases import MEASURE_WORDS
 from app.mission.uav_phrases import UAVPhrase
-from app.perception.ontology import CLASS_PLANNING, SYNONYMS
 
 _NUM = r"-?\d+(?:\.\d+)?"
 POSITION_RE = re.compile(
@@ -65,10 +65,10 @@ def _inflections(verb: str) -> dict[str, str]:
 @lru_cache(maxsize=1)
 def verb_forms() -> dict[tuple[str, ...], tuple[TaskKind, str]]:
     table: dict[tuple[str, ...], tuple[TaskKind, str]] = {}
-    for phrase, kind in lx.VERBS.items():
+    for phrase, kind in lexicon.VERBS.items():
         head, *rest = phrase.split()
         variants = [(w, f) for f, w in _inflections(head).items()]
-        variants += [(w, "ed") for w in lx.IRREGULAR.get(head, ())]
+        variants += [(w, "ed") for w in lexicon.IRREGULAR.get(head, ())]
         if head == "patrol":
             variants += [("patrolling", "ing"), ("patrolled", "ed")]
         for word, form in variants:
@@ -79,12 +79,12 @@ def verb_forms() -> dict[tuple[str, ...], tuple[TaskKind, str]]:
 @lru_cache(maxsize=1)
 def base_vocabulary() -> frozenset[str]:
     words: set[str] = set(EXTRA_VOCABULARY.split())
-    phrases = [*lx.VERBS, *lx.NOMINALS, *lx.LIGHT_VERBS, *lx.CAPABILITY_WORDS, *lx.UAV_NOUNS, *lx.MAP_ADJECTIVES,
-               *lx.QUALIFIER_WORDS, *lx.DETERMINERS, *lx.NUMBER_WORDS, *lx.PRONOUNS, *lx.MASS_NOUNS, *lx.MANNER,
-               *lx.STANDOFF_WORDS, *lx.LENGTH_UNITS, *MEASURE_WORDS, *lx.UAV_PHRASE_NEUTRAL, *lx.UAV_PHRASE_LEAD,
-               *lx.ORDERED_ADJECTIVES, *lx.POLITE_MODALS]
-    for group in (lx.CONNECTORS, lx.FILLERS, lx.POLITE_SUBJECTS, lx.SPATIAL, lx.PRIORITY, lx.OPTIONAL, lx.IN_ORDER, lx.AVOID_VERBS,
-                  lx.RETURN_PHRASES, lx.NO_RETURN_PHRASES, verb_forms()):
+    phrases = [*lexicon.VERBS, *lexicon.NOMINALS, *lexicon.LIGHT_VERBS, *lexicon.CAPABILITY_WORDS, *lexicon.UAV_NOUNS, *lexicon.MAP_ADJECTIVES,
+               *lexicon.QUALIFIER_WORDS, *lexicon.DETERMINERS, *lexicon.NUMBER_WORDS, *lexicon.PRONOUNS, *lexicon.MASS_NOUNS, *lexicon.MANNER,
+               *lexicon.STANDOFF_WORDS, *lexicon.LENGTH_UNITS, *MEASURE_WORDS, *lexicon.UAV_PHRASE_NEUTRAL, *lexicon.UAV_PHRASE_LEAD,
+               *lexicon.ORDERED_ADJECTIVES, *lexicon.POLITE_MODALS]
+    for group in (lexicon.CONNECTORS, lexicon.FILLERS, lexicon.POLITE_SUBJECTS, lexicon.SPATIAL, lexicon.PRIORITY, lexicon.OPTIONAL, lexicon.IN_ORDER, lexicon.AVOID_VERBS,
+                  lexicon.RETURN_PHRASES, lexicon.NO_RETURN_PHRASES, verb_forms()):
         phrases.extend(" ".join(p) for p in group)
     for name in [*CLASS_PLANNING, *SYNONYMS]:
         phrases.append(name.replace("_", " "))

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from app.mission import lexicon as lx
+from app.mission import lexicon
 from app.mission.phrases import match_phrase, word_number
 
 
@@ -30,14 +30,14 @@ def find_uav_phrases(words: list[str], originals: list[str]) -> list[tuple[int, 
     while j < len(words):
         w = words[j]
         named = _uav_id(originals[j])
-        if w not in lx.UAV_NOUNS and not named:
+        if w not in lexicon.UAV_NOUNS and not named:
             j += 1
             continue
         caps: list[str] = []
         uavs = [originals[j]] if named else []
         start = j
         k = j - 1
-        while k >= 0 and (words[k] in lx.CAPABILITY_WORDS or words[k] in lx.UAV_PHRASE_NEUTRAL or word_number(words[k])
+        while k >= 0 and (words[k] in lexicon.CAPABILITY_WORDS or words[k] in lexicon.UAV_PHRASE_NEUTRAL or word_number(words[k])
                           or _uav_id(originals[k])):
             k -= 1
         start = k + 1
@@ -46,10 +46,10 @@ def find_uav_phrases(words: list[str], originals: list[str]) -> list[tuple[int, 
         if spans and start < spans[-1][1]:
             start = spans[-1][1]
         for m in range(start, j):
-            caps.extend(lx.CAPABILITY_WORDS.get(words[m], ()))
+            caps.extend(lexicon.CAPABILITY_WORDS.get(words[m], ()))
             if _uav_id(originals[m]):
                 uavs.append(originals[m])
-        lead = start > 0 and words[start - 1] in lx.UAV_PHRASE_LEAD
+        lead = start > 0 and words[start - 1] in lexicon.UAV_PHRASE_LEAD
         if lead:
             start -= 1
         end = j + 1
@@ -59,14 +59,14 @@ def find_uav_phrases(words: list[str], originals: list[str]) -> list[tuple[int, 
         if fw:
             m = end + fw
             got = []
-            while m < len(words) and (words[m] in lx.CAPABILITY_WORDS or words[m] in {"and", ",", "a", "an", "kit",
+            while m < len(words) and (words[m] in lexicon.CAPABILITY_WORDS or words[m] in {"and", ",", "a", "an", "kit",
                                                                                      "kits", "the"}):
-                got.extend(lx.CAPABILITY_WORDS.get(words[m], ()))
+                got.extend(lexicon.CAPABILITY_WORDS.get(words[m], ()))
                 m += 1
             if got:
                 caps.extend(got)
                 end = m
-        tail = match_phrase(words, end, set(lx.UAV_PHRASE_TAIL), 2)
+        tail = match_phrase(words, end, set(lexicon.UAV_PHRASE_TAIL), 2)
         subject = (not lead and start == 0) or tail > 0 or (lead and words[start] in {
             "have", "send", "let", "assign", "task", "deploy", "dispatch", "get", "use", "employ", "utilise", "utilize"})
         if lead and words[start] in {"with", "using", "by", "via", "on"} and tail and words[end] == "to":
@@ -95,13 +95,13 @@ STANDOFF_FILLER = frozenset({
 def find_standoff(words: Sequence[str], default_m: float) -> tuple[int, int, float] | None:
     """A standoff phrase ('from a standoff distance', 'from 3 m away', 'at a 2 m standoff'): (start, end, metres)."""
     for k, w in enumerate(words):
-        if w not in lx.STANDOFF_WORDS:
+        if w not in lexicon.STANDOFF_WORDS:
             continue
         start = end = k
-        while start > 0 and (words[start - 1] in STANDOFF_FILLER or words[start - 1] in lx.LENGTH_UNITS
+        while start > 0 and (words[start - 1] in STANDOFF_FILLER or words[start - 1] in lexicon.LENGTH_UNITS
                              or _is_float(words[start - 1])):
             start -= 1
-        while end + 1 < len(words) and (words[end + 1] in STANDOFF_FILLER or words[end + 1] in lx.LENGTH_UNITS
+        while end + 1 < len(words) and (words[end + 1] in STANDOFF_FILLER or words[end + 1] in lexicon.LENGTH_UNITS
                                         or _is_float(words[end + 1])):
             end += 1
         span = words[start : end + 1]
@@ -112,7 +112,7 @@ def find_standoff(words: Sequence[str], default_m: float) -> tuple[int, int, flo
         metres = default_m
         for a, b in zip(span, [*span[1:], ""]):
             if _is_float(a):
-                metres = float(a) * lx.LENGTH_UNITS.get(b, 1.0)
+                metres = float(a) * lexicon.LENGTH_UNITS.get(b, 1.0)
         return start, end + 1, metres
     return None
 

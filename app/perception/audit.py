@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from app.domain.ontology import CLASS_PLANNING, Planning, normalise_label
 from app.perception.instances import Instance, overlap, union
-from app.perception.ontology import CLASS_PLANNING, Planning, normalise_label
 
 #: classes that are regions rather than countable objects: they may contain other objects
 REGION_CLASSES = frozenset(c for c, p in CLASS_PLANNING.items() if p is Planning.free) | {"smoke"}

@@ -34,8 +34,8 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from app.domain.ontology import is_obstacle
 from app.perception.instances import Instance
-from app.perception.ontology import is_obstacle
 
 #: the most a boundary moves, in or out [m]
 BAND_M = 0.15

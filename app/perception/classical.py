@@ -2,7 +2,7 @@
 
 Pipeline: (1) per-pixel features in metres (:mod:`app.perception.features`: colour spaces,
 ExG/ExR, scene-relative brightness, texture, context); (2) a small pixel classifier trained on
-the project's renders under random styles (:mod:`app.perception.training`, committed as a
+the project's renders under random styles (:mod:`tools.perception.training`, committed as a
 few-kB ``.npz``); (3) class probabilities restricted to the open inventory, a safety bias
 towards obstacle classes, and a per-pixel decision; (4) per-class connected components,
 cleaned morphologically (holes filled), as candidate instances; (5) the semantic audit, shape
@@ -27,6 +27,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.domain.ontology import MISSION_CRITICAL, is_obstacle, normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.errors import PerceptionError
 from app.perception.audit import AuditConfig, audit
@@ -34,7 +35,6 @@ from app.perception.boundaries import refine_boundaries
 from app.perception.features import pixel_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
-from app.perception.ontology import MISSION_CRITICAL, is_obstacle, normalise_label
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
@@ -165,7 +165,7 @@ class ClassicalSegmenter:
         leftover_weights: Path | None = LEFTOVER_WEIGHTS,
     ) -> None:
         if not weights.is_file():
-            raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m app.perception.training)")
+            raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m tools.perception.training)")
         self.model = PixelMLP.load(weights)
         stats = json.loads(CLASS_STATS.read_text()) if CLASS_STATS.is_file() else {}
         self.min_area_m2 = {c: MIN_AREA_SHARE * v["min_area_m2"] for c, v in stats.items()}

@@ -20,10 +20,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from app.domain.grid import OCCUPIED
+from app.domain.ontology import MISSION_CRITICAL, normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.occupancy import semantic_to_grid
-from app.perception.ontology import MISSION_CRITICAL, normalise_label
-from app.planner.grid import OCCUPIED
 
 IOU_THRESHOLD = 0.5
 _INFEASIBLE = 1e6

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.domain.ontology import normalise_label
 from app.domain.semantic import MaskRLE, SemanticMap, SemanticObject
-from app.perception.ontology import normalise_label
 
 
 @dataclass

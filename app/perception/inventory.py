@@ -12,7 +12,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 
-from app.perception.ontology import CLASS_PLANNING, normalise_label
+from app.domain.ontology import CLASS_PLANNING, normalise_label
 
 #: profile keyword -> classes such scenes usually hold
 PROFILE_PRIORS: dict[str, tuple[str, ...]] = {

@@ -1,6 +1,6 @@
 """A small multilayer perceptron in numpy: the pixel classifier of the classical segmenter.
 
-Trained offline on the project's renders (:mod:`app.perception.training`), committed as a
+Trained offline on the project's renders (:mod:`tools.perception.training`), committed as a
 few-kB ``.npz``; inference is two matrix products per pixel batch.
 """
 

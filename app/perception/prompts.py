@@ -12,9 +12,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.domain.ontology import normalise_label
 from app.errors import PerceptionError
 from app.perception.instances import Instance
-from app.perception.ontology import normalise_label
 
 #: ontology class -> the noun phrase a promptable model understands best
 PHRASES: dict[str, str] = {

@@ -5,7 +5,7 @@ visible at the level of the region (a lane mark is a thin bright stripe on a roa
 pad fragment is a ring piece, a duplicate vehicle is half a car). Each audited candidate gets
 a feature vector (:func:`region_features`: size and shape in metres, mean pixel features and
 mean class probabilities inside the mask and in a context ring around it, the pixel label) and
-a small committed classifier (:data:`REGION_WEIGHTS`, trained by :mod:`app.perception.training`
+a small committed classifier (:data:`REGION_WEIGHTS`, trained by :mod:`tools.perception.training`
 on renders whose truth says what each candidate really is) gives its class or one of two
 rejection classes: :data:`FRAGMENT` (pixels on a real obstacle, but not one whole object) and
 :data:`CLUTTER` (no object there at all).

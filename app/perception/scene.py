@@ -13,10 +13,10 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from app.domain.ontology import CLASS_PLANNING, normalise_label
 from app.domain.semantic import SemanticMap
 from app.errors import PerceptionError
 from app.perception.inventory import mission_nouns, open_inventory
-from app.perception.ontology import CLASS_PLANNING, normalise_label
 from app.perception.protocol import PerceptionBackend
 
 TARGETED = "targeted"

@@ -16,9 +16,9 @@ import numpy as np
 from scipy import ndimage
 
 from app.domain.checks import coupled_pairs, precedence_edges
+from app.domain.grid import OccupancyGrid
 from app.domain.plan import DeferReason
 from app.domain.tasks import Task
-from app.planner.grid import OccupancyGrid
 from app.planner.paths import PathMatrix, batched_paths
 from app.planner.problem import PlannerConfig, PlanningProblem
 

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from app.planner.grid import UNCERTAIN, OccupancyGrid
+from app.domain.grid import UNCERTAIN, OccupancyGrid
 
 SQRT2 = math.sqrt(2.0)
 #: (d_row, d_col, length in cells) of the 8 moves

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from app.domain.energy import EnergyModel, LinearEnergyModel
 from app.domain.fleet import Fleet
+from app.domain.grid import OccupancyGrid
 from app.domain.tasks import Task
-from app.planner.energy import EnergyModel, LinearEnergyModel
-from app.planner.grid import OccupancyGrid
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 from app.domain.checks import coupled_pairs
 from app.domain.execution import ExecutionState, TaskStatus
 from app.domain.fleet import Fleet, UAVState
+from app.domain.grid import OccupancyGrid
 from app.domain.tasks import Task
 from app.planner.feasibility import analyse
-from app.planner.grid import OccupancyGrid
 from app.planner.problem import PlannerConfig, PlanningProblem
 
 #: battery margin [fraction] under which the exact path home is checked before replanning

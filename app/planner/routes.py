@@ -12,9 +12,9 @@ import math
 from collections.abc import Sequence
 
 from app.domain.checks import precedence_edges
+from app.domain.grid import OccupancyGrid
 from app.domain.plan import Route, ScheduleEntry
 from app.planner.feasibility import Feasibility
-from app.planner.grid import OccupancyGrid
 
 Point = tuple[float, float]
 

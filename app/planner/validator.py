@@ -17,11 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.domain.checks import coupled_pairs
+from app.domain.energy import EnergyModel, LinearEnergyModel
 from app.domain.fleet import Fleet
+from app.domain.grid import UNCERTAIN, OccupancyGrid
 from app.domain.plan import Plan
 from app.domain.tasks import Task
-from app.planner.energy import EnergyModel, LinearEnergyModel
-from app.planner.grid import UNCERTAIN, OccupancyGrid
 
 TOLERANCE_M = 1e-3
 TIME_EPS = 1e-3

@@ -11,12 +11,11 @@ from pydantic import BaseModel, ValidationError
 from starlette.datastructures import UploadFile
 
 from app.domain.fleet import Fleet
-from app.errors import InputError
+from app.errors import InputError, format_validation_error
 from app.routers.deps import MissionId, ServiceDep, SettingsDep
 from app.routers.examples import MISSION_CREATE_EXAMPLES, MULTIPART_SCHEMA
 from app.routers.schemas import ERROR_RESPONSES, MissionCreate, MissionRead, MissionSummaryRead, SceneCreate
 from app.services.missions import MissionStatus, NewMission
-from app.services.scenarios import format_validation_error
 
 router = APIRouter(prefix="/missions", tags=["missions"], responses=ERROR_RESPONSES)
 

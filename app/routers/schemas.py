@@ -18,7 +18,7 @@ from app.domain.plan import Plan
 from app.domain.scenario import GeoReference
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
-from app.services.execution_report import ExecutionReport
+from app.execution.report import ExecutionReport
 from app.services.missions import EventRecord, MissionRecord, MissionStatus, MissionSummary, NewMission
 
 # --- requests ---------------------------------------------------------------------------------

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -17,6 +16,8 @@ from app.config import Settings
 from app.domain.mission import MissionSpec
 from app.domain.semantic import SemanticMap
 from app.errors import AgenticSwarmError, InputError, PerceptionError
+from app.mission.interpreter import MissionInterpreter
+from app.perception.protocol import PerceptionBackend
 
 log = logging.getLogger("agenticswarm.missions")
 
@@ -26,9 +27,9 @@ class Backends:
     """The swappable stages a new mission may need, built once in the app's lifespan.
     A stage that cannot be built is None and ``*_error`` says why (shown in the 422)."""
 
-    perception: Any = None
+    perception: PerceptionBackend | None = None
     perception_error: str = ""
-    interpreter: Any = None
+    interpreter: MissionInterpreter | None = None
     interpreter_error: str = ""
 
     def perceive(self, image: np.ndarray | None, *, meters_per_pixel: float, instruction: str | None,

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.domain.ontology import Planning, planning_of
 from app.domain.scenario import GeoReference
 from app.errors import InputError, NotFoundError
 from app.fleet.georef import map_to_geodetic
-from app.perception.ontology import Planning, planning_of
 
 # MAVLink commands and frames QGroundControl plan items use
 NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF = 16, 21, 22

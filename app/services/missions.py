@@ -3,7 +3,7 @@
 Lifecycle (a state machine, :data:`app.storage.repository.TRANSITIONS`): planned -> executing ->
 completed | aborted; a restart turns executing into interrupted. Planning and perception run in
 worker threads (bounded by ``max_concurrent_plans``); each execution runs on its own thread
-(:mod:`app.services.mission_runs`). Every input is checked before anything is stored, so a
+(:mod:`app.execution.runs`). Every input is checked before anything is stored, so a
 rejected request changes nothing.
 """
 
@@ -21,10 +21,13 @@ from app.config import Settings
 from app.domain.events import EVENT_ADAPTER, Event
 from app.domain.plan import Plan
 from app.errors import AgenticSwarmError, ConflictError, NotFoundError
-from app.services import exports, mission_resume
-from app.services.broadcast import MissionChannel, Subscriber
-from app.services.mission_inputs import Backends, NewMission, execution_context, overlay_png, plan_new_mission
-from app.services.mission_runs import MissionRun, build_backend
+from app.execution import resume as mission_resume
+from app.execution.broadcast import MissionChannel, Subscriber
+from app.execution.runs import MissionRun, build_backend
+from app.services import exports
+from app.services.backends import Backends
+from app.services.images import overlay_png
+from app.services.mission_inputs import NewMission, execution_context, plan_new_mission
 from app.storage.files import MissionFiles
 from app.storage.repository import EventRecord, MissionRecord, MissionRepository, MissionStatus, MissionSummary
 
@@ -106,7 +109,7 @@ class MissionService:
             raise ConflictError(f"mission {mission_id!r} is {record.status.value}; only a planned (or interrupted) "
                                 "mission can be executed (POST a new mission to fly it again)", where="mission.status")
         context, plan = await anyio.to_thread.run_sync(
-            lambda: execution_context(record, settings=self.settings), limiter=self._limiter)
+            lambda: execution_context(record, settings=self.settings, interpreter=self.backends.interpreter), limiter=self._limiter)
         vehicles, start_s, resumed = context.fleet, 0.0, None
         events = [EVENT_ADAPTER.validate_python(e) for e in record.inputs.get("events", [])]
         if record.status == MissionStatus.interrupted:

@@ -4,7 +4,6 @@ semantic map -> Phi -> inflated grids -> grounding -> feasibility -> allocation 
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,8 +13,8 @@ import cv2
 import numpy as np
 
 from app.config import Settings, get_settings
-from app.domain.checks import check_positions, check_tasks
 from app.domain.fleet import Fleet
+from app.domain.grid import OccupancyGrid
 from app.domain.mission import MissionSpec
 from app.domain.plan import Plan
 from app.domain.semantic import SemanticMap
@@ -24,10 +23,10 @@ from app.errors import InputError, PlanningError
 from app.mission.graph import build_mission_graph
 from app.mission.grounding import ground_mission
 from app.perception.occupancy import semantic_to_grid
-from app.planner.grid import OccupancyGrid
-from app.planner.planner import PlanOutcome, plan_mission
-from app.planner.problem import PlannerConfig, PlanningProblem
-from app.planner.validator import Violation, validate_plan
+from app.planner.planner import PlanOutcome
+from app.planner.problem import PlannerConfig
+from app.planner.session import Grids, inflate_and_coarsen, plan_and_validate
+from app.planner.validator import Violation
 from app.services.backends import backends_for
 from app.services.scenarios import LoadedScenario, load_scenario
 
@@ -62,20 +61,10 @@ def planner_config(settings: Settings, **overrides: Any) -> PlannerConfig:
     return PlannerConfig(**values)
 
 
-@dataclass
-class Grids:
-    raw: OccupancyGrid  # Phi at image resolution, uninflated
-    fine: OccupancyGrid  # inflated, image resolution: routes must be free here
-    planning: OccupancyGrid  # coarse max-pool of ``fine``: paths are searched here
-
-
 def build_grids(raw: OccupancyGrid, settings: Settings) -> Grids:
     """Inflate by UAV radius + safety margin, then coarsen to the planning cell size."""
-    fine = raw.inflated(settings.uav_radius_m + settings.safety_margin_m)
-    factor = max(int(round(settings.planning_cell_m / raw.resolution_m)), 1)
-    while (math.ceil(raw.shape[0] / factor) * math.ceil(raw.shape[1] / factor)) > settings.max_planning_cells:
-        factor += 1
-    return Grids(raw, fine, fine.coarsened(factor))
+    return inflate_and_coarsen(raw, clearance_m=settings.uav_radius_m + settings.safety_margin_m,
+                               cell_m=settings.planning_cell_m, max_cells=settings.max_planning_cells)
 
 
 @dataclass
@@ -130,22 +119,12 @@ def plan_tasks(
     mission_time_s: float = 0.0,
     config_overrides: dict[str, Any] | None = None,
 ) -> tuple[PlanOutcome, list[Violation]]:
-    """Check inputs, plan, validate independently. Raises PlanningError if the plan is unsafe."""
-    check_positions(fleet, tasks, grids.raw.size_m)
-    check_tasks(fleet, tasks, completed=sorted(completed or ()))
-    config = planner_config(settings, **(config_overrides or {}))
-    problem = PlanningProblem(
-        fleet=fleet, tasks=tasks, grid=grids.planning, fine=grids.fine, raw=grids.raw,
-        completed=set(completed or ()), previous_assignment=dict(previous_assignment or {}),
-        initial_routes=dict(initial_routes or {}), mission_time_s=mission_time_s,
+    """Check inputs, plan with the settings' planner configuration (plus overrides), validate independently."""
+    return plan_and_validate(
+        fleet=fleet, tasks=tasks, grids=grids, config=planner_config(settings, **(config_overrides or {})),
+        completed=completed, previous_assignment=previous_assignment, initial_routes=initial_routes,
+        mission_time_s=mission_time_s,
     )
-    outcome = plan_mission(problem, config)
-    violations = validate_plan(
-        outcome.plan, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw, completed=problem.completed,
-        max_route_duration_s=config.max_route_duration_s, default_standoff_m=config.default_standoff_m,
-        check_capabilities=not config.ignore_capabilities,
-    )
-    return outcome, violations
 
 
 def plan_scenario(directory: str | Path, *, settings: Settings | None = None) -> PlannedMission:

@@ -13,12 +13,13 @@ from typing import Any
 
 from app.config import Settings, get_settings
 from app.errors import InputError, PlanningError
+from app.execution.report import ExecutionReport
+from app.execution.supervisor import ABLATION_OVERRIDES, Ablation, ExecutionSupervisor, MissionContext
 from app.fleet.emulator import MissionEmulator
 from app.mission.grounding import ground_mission
 from app.perception.occupancy import semantic_to_grid
-from app.services.execution import ABLATION_OVERRIDES, Ablation, ExecutionSupervisor, MissionContext
-from app.services.execution_report import ExecutionReport
-from app.services.pipeline import build_grids, plan_tasks, scene_mission, scene_semantic_map
+from app.services.backends import backends_for
+from app.services.pipeline import build_grids, plan_tasks, planner_config, scene_mission, scene_semantic_map
 from app.services.scenarios import load_scenario
 
 VARIANTS: tuple[str | None, ...] = (None, "capability", "path", "residual")
@@ -52,7 +53,8 @@ async def execute_scenario(
         raise PlanningError("the planned routes failed validation: " + "; ".join(str(v) for v in violations[:5]))
     context = MissionContext(name=scenario.name, semantic_map=semantic_map, shape=loaded.grid_shape,
                              meters_per_pixel=scenario.meters_per_pixel, grids=grids, fleet=scenario.fleet,
-                             tasks=list(grounded.tasks))
+                             tasks=list(grounded.tasks), planner=planner_config(settings),
+                             interpreter=backends_for(settings).interpreter)
     backend = MissionEmulator(scenario.fleet, step_s=settings.emulator_step_s,
                               telemetry_period_s=settings.telemetry_period_s,
                               speedup=settings.emulator_speedup if speedup is None else speedup)

@@ -13,7 +13,7 @@ from pydantic import ValidationError
 
 from app.domain.scenario import Scenario
 from app.domain.semantic import SemanticMap
-from app.errors import InputError
+from app.errors import InputError, format_validation_error
 
 IMAGE_NAMES = ("image.png", "image.jpg", "image.jpeg")
 
@@ -49,16 +49,6 @@ def read_image(path: Path) -> np.ndarray:
     if image is None:
         raise InputError("not a readable PNG or JPEG image", where=str(path))
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
-
-
-def format_validation_error(error: ValidationError, prefix: str = "") -> str:
-    """One line per problem, each naming the field path: ``fleet.uavs.2.battery: ...``."""
-    parts = []
-    for item in error.errors():
-        loc = ".".join(str(p) for p in item["loc"] if p not in ("function-after",))
-        where = f"{prefix}{'.' if prefix and loc else ''}{loc}"
-        parts.append(f"{where}: {item['msg']}" if where else item["msg"])
-    return "; ".join(parts)
 
 
 def _read_json(path: Path) -> Any:

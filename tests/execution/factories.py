@@ -8,9 +8,10 @@ import asyncio
 from app.domain.fleet import UAV, Fleet
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task, TaskTarget
+from app.execution.supervisor import ExecutionSupervisor, MissionContext
 from app.fleet.emulator import MissionEmulator
-from app.services.execution import ExecutionSupervisor, MissionContext
-from app.services.pipeline import plan_tasks
+from app.mission.rules import RulesInterpreter
+from app.services.pipeline import plan_tasks, planner_config
 from tests.factories import open_grids, settings
 
 
@@ -42,8 +43,8 @@ def run_settings():
     return settings(solver_time_limit_s=0.5, replan_time_limit_s=0.2)
 
 
-def make_run(events=(), *, ablation=None, tasks=None, **supervisor_options):
-    """(supervisor, coroutine running the mission) on the field instance; ``supervisor_options``
+def make_supervisor(*, ablation=None, tasks=None, **supervisor_options):
+    """(supervisor, its initial plan, fleet, tasks) on the field instance, nothing flown yet; ``supervisor_options``
     go to :class:`ExecutionSupervisor` (e.g. ``on_plan_installed``)."""
     s = run_settings()
     fleet, tasks = field_fleet(), tasks or field_tasks()
@@ -53,9 +54,16 @@ def make_run(events=(), *, ablation=None, tasks=None, **supervisor_options):
                                      config_overrides=overrides)
     assert not violations or ablation
     ctx = MissionContext(name="field", semantic_map=SemanticMap(image_size=(80, 80), meters_per_pixel=0.5, objects=[]),
-                         shape=(80, 80), meters_per_pixel=0.5, grids=grids, fleet=fleet, tasks=list(tasks))
+                         shape=(80, 80), meters_per_pixel=0.5, grids=grids, fleet=fleet, tasks=list(tasks),
+                         planner=planner_config(s), interpreter=RulesInterpreter())
     supervisor = ExecutionSupervisor(ctx, MissionEmulator(fleet), settings=s, ablation=ablation, **supervisor_options)
-    return supervisor, supervisor.run(outcome.plan, fleet=fleet, tasks=list(tasks), events=list(events))
+    return supervisor, outcome.plan, fleet, list(tasks)
+
+
+def make_run(events=(), *, ablation=None, tasks=None, **supervisor_options):
+    """(supervisor, coroutine running the mission) on the field instance (see :func:`make_supervisor`)."""
+    supervisor, plan, fleet, tasks = make_supervisor(ablation=ablation, tasks=tasks, **supervisor_options)
+    return supervisor, supervisor.run(plan, fleet=fleet, tasks=tasks, events=list(events))
 
 
 def run_mission(events=(), **kw):

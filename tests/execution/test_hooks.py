@@ -11,10 +11,10 @@ import pytest
 from app.domain.events import EVENT_ADAPTER
 from app.domain.execution import TaskStatus
 from app.errors import ConflictError
+from app.execution.resume import resume
+from app.execution.runs import state_to_json
+from app.execution.supervisor import ExecutionSupervisor
 from app.fleet.emulator import MissionEmulator
-from app.services.execution import ExecutionSupervisor
-from app.services.mission_resume import resume
-from app.services.mission_runs import state_to_json
 from tests.execution.factories import make_run, run_mission, run_settings
 
 

@@ -10,7 +10,7 @@ import pytest
 from app.domain.events import EVENT_ADAPTER
 from app.domain.execution import TaskStatus
 from app.errors import ConflictError, GroundingError, NotFoundError
-from tests.execution.factories import make_run, point, run_mission
+from tests.execution.factories import make_run, make_supervisor, point, run_mission
 
 
 def ev(**kw):
@@ -96,7 +96,7 @@ def test_delivery_stays_with_the_uav_carrying_the_payload():
 ])
 def test_bad_events_leave_the_mission_untouched(event, error):
     """Validation happens before any change: same statuses, same task list."""
-    sup, _ = make_run()
+    sup, *_ = make_supervisor()
     before = (dict(sup.state.status), len(sup.ctx.tasks))
     with pytest.raises(error):
         sup.check(ev(**event))
@@ -104,7 +104,7 @@ def test_bad_events_leave_the_mission_untouched(event, error):
 
 
 def test_text_insert_without_a_match_is_a_grounding_error():
-    sup, _ = make_run()
+    sup, *_ = make_supervisor()
     with pytest.raises(GroundingError):
         sup.check(ev(type="task_insert", instruction="Photograph the purple giraffe."))
 

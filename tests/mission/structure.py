@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from app.domain.mission import MissionSpec, TaskSpec
-from app.perception.ontology import normalise_label
+from app.domain.ontology import normalise_label
 
 DATA = Path(__file__).parent / "data"
 OPTIONAL_FIELDS = {"count": "count", "priority": "priority", "required": "required", "standoff_m": "standoff_m"}

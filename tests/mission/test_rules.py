@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from app.config import Settings
 from app.errors import GroundingError
 from app.mission import build_interpreter, interpret, mission_schema
 from app.mission.rules import RulesInterpreter
@@ -87,8 +88,8 @@ def test_scene_names_survive_for_grounding():
 
 
 def test_entry_points_and_schema():
-    assert interpret("Scan the crop field.").tasks[0].capabilities == ["scanner"]
-    assert hasattr(build_interpreter(), "interpret")
+    assert interpret("Scan the crop field.", settings=Settings()).tasks[0].capabilities == ["scanner"]
+    assert hasattr(build_interpreter(Settings()), "interpret")
     schema = mission_schema()
     assert "tasks" in schema["properties"] and "TaskSpec" in schema["$defs"]
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.domain.masks import object_mask
 from app.perception.audit import audit, merge_fragments
 from app.perception.instances import Instance, to_semantic_map
-from app.perception.occupancy import object_mask
 
 MPP = 0.1
 

@@ -73,7 +73,8 @@ def test_targeted_find_returns_only_the_label(backend, warehouse):
 
 
 @needs_scene
-def test_eval_perception_prints_table_one(capsys):
+def test_eval_perception_prints_table_one(capfd):
+    """The command runs the offline report (tools/) in a child process: read the process's own output."""
     assert cli_main(["eval-perception", str(SCENE)]) == 0
-    out = capsys.readouterr().out
+    out = capfd.readouterr().out
     assert "Table I" in out and "Critical recall (%)" in out and "warehouse" in out

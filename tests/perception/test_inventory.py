@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from app.domain.ontology import CLASS_PLANNING, normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.inventory import mission_nouns, open_inventory
 from app.perception.occupancy import semantic_to_grid
-from app.perception.ontology import CLASS_PLANNING, normalise_label
 from app.perception.scene import perceive_scene
 
 

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 from app.config import Settings
+from app.domain.masks import object_mask
 from app.domain.semantic import SemanticMap
 from app.errors import PerceptionError
 from app.perception.factory import build_perception
-from app.perception.occupancy import object_mask, semantic_to_grid
+from app.perception.occupancy import semantic_to_grid
 from app.perception.prompts import to_instances
 from app.perception.protocol import PerceptionBackend
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.domain.ontology import Planning, planning_of
 from app.perception.classical import (
     LEFTOVER_LABEL,
     ClassicalSegmenter,
@@ -13,7 +14,6 @@ from app.perception.classical import (
 )
 from app.perception.instances import Instance
 from app.perception.mlp import PixelMLP, train_mlp
-from app.perception.ontology import Planning, planning_of
 
 MPP = 0.1
 

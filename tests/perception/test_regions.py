@@ -17,7 +17,7 @@ from app.perception.regions import (
     geometry,
     region_features,
 )
-from app.perception.training import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEEDS, REGION_TRAIN_LAYOUT_SEEDS, REGION_TRAIN_SEEDS
+from tools.perception.training import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEEDS, REGION_TRAIN_LAYOUT_SEEDS, REGION_TRAIN_SEEDS
 
 needs_weights = pytest.mark.skipif(not REGION_WEIGHTS.is_file(), reason="region classifier not trained")
 

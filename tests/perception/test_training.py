@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from app.perception.training import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEEDS, TRAIN_LAYOUT_SEEDS, TRAIN_SEEDS
+from tools.perception.training import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEEDS, TRAIN_LAYOUT_SEEDS, TRAIN_SEEDS
 
 
 def test_held_out_seeds_are_never_trained_on():

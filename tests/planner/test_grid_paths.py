@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from app.planner.grid import FREE, NO_FLY, OCCUPIED, UNCERTAIN, OccupancyGrid
+from app.domain.grid import FREE, NO_FLY, OCCUPIED, UNCERTAIN, OccupancyGrid
 from app.planner.paths import astar, batched_paths
 from tests.factories import corridor_grid
 

@@ -7,8 +7,8 @@ from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
 from app.domain.fleet import UAV, Fleet
+from app.domain.grid import OCCUPIED, UNCERTAIN, OccupancyGrid
 from app.domain.tasks import Task, TaskTarget
-from app.planner.grid import OCCUPIED, UNCERTAIN, OccupancyGrid
 from app.services.pipeline import build_grids, plan_tasks
 from tests.factories import settings
 

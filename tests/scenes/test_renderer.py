@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from app.domain.semantic import SemanticMap
-from app.scenes.layout import Item, Layout, box, rect
-from app.scenes.random_layout import random_layout
-from app.scenes.renderer import render, semantic_from_truth
-from app.scenes.style import random_style
+from tools.scenes.layout import Item, Layout, box, rect
+from tools.scenes.random_layout import random_layout
+from tools.scenes.renderer import render, semantic_from_truth
+from tools.scenes.style import random_style
 
 
 def tiny() -> Layout:

@@ -6,17 +6,18 @@ from __future__ import annotations
 import json
 from functools import cache
 
+import cv2
 import numpy as np
 import pytest
 
 from app.domain.mission import MissionSpec
+from app.domain.ontology import CLASS_PLANNING
 from app.mission.grounding import ground_mission
 from app.perception.occupancy import planning_semantics
-from app.perception.ontology import CLASS_PLANNING
-from app.scenes.build import SCENARIOS_DIR, build_files
-from app.scenes.layouts import SCENE_NAMES
-from app.scenes.reach import PLANNING_CELL_M, unreachable_tasks
 from app.services.scenarios import load_scenario
+from tools.scenes.build import SCENARIOS_DIR, build_files
+from tools.scenes.layouts import SCENE_NAMES
+from tools.scenes.reach import PLANNING_CELL_M, unreachable_tasks
 
 FILES = ("scenario.json", "image.png", "truth.json", "semantic.json", "expected.json")
 
@@ -44,11 +45,29 @@ def grounded(name: str):
     return loaded, initial, inserted
 
 
+#: The renderer's float maths is not bit-exact across CPUs (numpy's SIMD kernels differ between machines):
+#: a handful of pixels may round to the neighbouring 8-bit level. More than this is a stale image.
+IMAGE_LEVEL_TOLERANCE, IMAGE_PIXEL_SHARE = 1, 1e-4
+
+
+def same_image(committed: bytes, fresh_png: bytes) -> bool:
+    a = cv2.imdecode(np.frombuffer(committed, np.uint8), cv2.IMREAD_UNCHANGED).astype(np.int16)
+    b = cv2.imdecode(np.frombuffer(fresh_png, np.uint8), cv2.IMREAD_UNCHANGED).astype(np.int16)
+    if a.shape != b.shape:
+        return False
+    diff = np.abs(a - b).max(axis=-1)
+    return int(diff.max()) <= IMAGE_LEVEL_TOLERANCE and (diff > 0).mean() <= IMAGE_PIXEL_SHARE
+
+
 @pytest.mark.parametrize("name", SCENE_NAMES)
 def test_rebuild_is_byte_identical(name: str) -> None:
-    """Re-rendering a scene reproduces every committed file byte for byte."""
+    """Re-rendering a scene reproduces every committed file byte for byte (the image up to CPU rounding)."""
     for filename, data in fresh(name).items():
-        assert (SCENARIOS_DIR / name / filename).read_bytes() == data, f"{name}/{filename} is stale"
+        committed = (SCENARIOS_DIR / name / filename).read_bytes()
+        if filename == "image.png" and committed != data:
+            assert same_image(committed, data), f"{name}/{filename} is stale"
+            continue
+        assert committed == data, f"{name}/{filename} is stale"
 
 
 @pytest.mark.parametrize("name", SCENE_NAMES)

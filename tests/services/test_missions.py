@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from app.errors import InputError
-from app.services.broadcast import MissionChannel
-from app.services.mission_inputs import decode_image
+from app.execution.broadcast import MissionChannel
+from app.services.images import decode_image
 
 pytestmark = pytest.mark.anyio
 

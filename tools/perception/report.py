@@ -6,7 +6,9 @@ point is to see the scene), so it needs nothing above the perception layer.
 
 from __future__ import annotations
 
+import argparse
 import json
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -14,9 +16,9 @@ from pathlib import Path
 import cv2
 from pydantic import ValidationError
 
-from app.config import get_settings
+from app.config import Settings, get_settings
 from app.domain.scenario import Scenario
-from app.errors import InputError
+from app.errors import AgenticSwarmError, InputError
 from app.perception.evaluation import SceneScores, format_table, score_scene, scores_json, truth_map
 from app.perception.factory import build_perception
 from app.perception.protocol import PerceptionBackend
@@ -52,9 +54,9 @@ def evaluate_directory(directory: Path, backend: PerceptionBackend) -> tuple[Sce
     return score_scene(prediction, truth, shape=shape, meters_per_pixel=mpp, name=scenario.name), elapsed
 
 
-def main_eval(dirs: Sequence[str], *, backend: str | None = None, as_json: bool = False) -> int:
+def main_eval(dirs: Sequence[str], *, settings: Settings, backend: str | None = None, as_json: bool = False) -> int:
     """Print Table I (or JSON) for the directories; 0 on success."""
-    perception = build_perception(get_settings(), backend=backend)
+    perception = build_perception(settings, backend=backend)
     scores, times = [], []
     for d in dirs:
         s, t = evaluate_directory(Path(d), perception)
@@ -67,3 +69,21 @@ def main_eval(dirs: Sequence[str], *, backend: str | None = None, as_json: bool 
         print(format_table(scores))
         print("perception time [s]: " + ", ".join(f"{s.name} {t:.2f}" for s, t in zip(scores, times)))
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m tools.perception.report DIR... [--backend B] [--json]`` (``agenticswarm eval-perception``)."""
+    parser = argparse.ArgumentParser(prog="agenticswarm eval-perception", description=main_eval.__doc__)
+    parser.add_argument("dirs", nargs="+", help="scenario directories (scenario.json, image.png, truth.json)")
+    parser.add_argument("--backend", choices=["classical", "sam3", "gdino_sam2"], help="overrides the setting")
+    parser.add_argument("--json", action="store_true", help="per-scene scores and the macro average as JSON")
+    args = parser.parse_args(argv)
+    try:
+        return main_eval(args.dirs, settings=get_settings(), backend=args.backend, as_json=args.json)
+    except AgenticSwarmError as exc:
+        print(f"agenticswarm eval-perception: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

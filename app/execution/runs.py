@@ -24,10 +24,10 @@ from app.domain.execution import ExecutionState, FleetMessage, TaskEvent, Teleme
 from app.domain.fleet import Fleet
 from app.domain.plan import Plan
 from app.errors import AgenticSwarmError, ConflictError, FleetError
+from app.execution.broadcast import MissionChannel
+from app.execution.runtime_events import event_summary
+from app.execution.supervisor import ExecutionSupervisor, MissionContext
 from app.fleet.emulator import MissionEmulator
-from app.services.broadcast import MissionChannel
-from app.services.execution import ExecutionSupervisor, MissionContext
-from app.services.runtime_events import event_summary
 
 log = logging.getLogger("agenticswarm.runs")
 T = TypeVar("T")
@@ -96,7 +96,7 @@ class MissionRun:
         self.supervisor = ExecutionSupervisor(context, backend, settings=settings,
                                               on_plan_installed=self._on_plan_installed)
         self._run_fleet, self._run_tasks = context.fleet, list(context.tasks)
-        if resumed is not None:  # a :class:`app.services.mission_resume.Resumption`: continue from S_t
+        if resumed is not None:  # a :class:`app.execution.resume.Resumption`: continue from S_t
             self.supervisor.restore_state(resumed.state)
             self._run_fleet, self._run_tasks = resumed.fleet, list(resumed.tasks)
         self._events = list(events or [])

@@ -7,8 +7,8 @@ collision-free route; the other four are reachable around desks and scattered de
 
 from __future__ import annotations
 
-from app.scenes.layout import Item, Layout, blob, box, hull, rect, wall_segment
-from app.scenes.layouts.common import SceneDef, home_pads, uav
+from tools.scenes.layout import Item, Layout, blob, box, hull, rect, wall_segment
+from tools.scenes.layouts.common import SceneDef, home_pads, uav
 
 W, H = 24.0, 16.0
 T = 0.25  # wall thickness [m]

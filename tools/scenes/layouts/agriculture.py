@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.scenes.layout import Item, Layout, blob, box, rect
-from app.scenes.layouts.common import SceneDef, home_pads, uav
+from tools.scenes.layout import Item, Layout, blob, box, rect
+from tools.scenes.layouts.common import SceneDef, home_pads, uav
 
 
 def scene() -> SceneDef:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from app.scenes.style import Style
+from tools.scenes.style import Style
 
 
 @dataclass

@@ -7,7 +7,6 @@ applying the event needs (the grounded leaves of a task insert, the leaves a can
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,6 +19,7 @@ from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import ConflictError, GroundingError, InputError, NotFoundError
 from app.mission.grounding import ground_mission
+from app.mission.interpreter import MissionInterpreter
 
 
 @dataclass
@@ -29,14 +29,14 @@ class CheckedEvent:
     cancel: list[str] = field(default_factory=list)  # task_cancel: leaves to cancel (pairs included)
 
 
-def interpret_insert(instruction: str, *, semantic_map: SemanticMap, existing_ids: list[str]) -> list[TaskSpec]:
-    """Mission-spec items of an inserted instruction, through the embedded interpreter when present."""
-    try:
-        rules = importlib.import_module("app.mission.rules")
-    except ImportError:
-        raise GroundingError("no mission interpreter is installed: send the insert as structured 'tasks'",
-                             where="event.instruction") from None
-    spec = rules.RulesInterpreter().interpret(
+def interpret_insert(
+    instruction: str, *, interpreter: MissionInterpreter | None, semantic_map: SemanticMap, existing_ids: list[str]
+) -> list[TaskSpec]:
+    """Mission-spec items of an inserted instruction, read by the mission's configured interpreter."""
+    if interpreter is None:
+        raise GroundingError("this mission has no interpreter configured: send the insert as structured 'tasks'",
+                             where="event.task_insert.instruction")
+    spec = interpreter.interpret(
         instruction, scene_classes=sorted({o.label for o in semantic_map.objects}), existing_ids=existing_ids)
     return list(spec.tasks)
 
@@ -50,6 +50,7 @@ def check_event(
     semantic_map: SemanticMap,
     shape: tuple[int, int],
     meters_per_pixel: float,
+    interpreter: MissionInterpreter | None = None,
 ) -> CheckedEvent:
     """Validate ``event`` against the mission as it is now (nothing is changed)."""
     uav_id = getattr(event, "uav", None)
@@ -66,7 +67,7 @@ def check_event(
     if isinstance(event, TaskInsert):
         return CheckedEvent(event, new_tasks=_ground_insert(
             event, fleet=fleet, tasks=tasks, state=state, semantic_map=semantic_map, shape=shape,
-            meters_per_pixel=meters_per_pixel))
+            meters_per_pixel=meters_per_pixel, interpreter=interpreter))
     return CheckedEvent(event)
 
 
@@ -89,10 +90,12 @@ def _cancel_targets(task_id: str, tasks: list[Task], state: ExecutionState) -> l
     return out
 
 
-def _ground_insert(event: TaskInsert, *, fleet, tasks, state, semantic_map, shape, meters_per_pixel) -> list[Task]:
+def _ground_insert(
+    event: TaskInsert, *, fleet, tasks, state, semantic_map, shape, meters_per_pixel, interpreter
+) -> list[Task]:
     existing = [t.id for t in tasks] + sorted({t.parent for t in tasks if t.parent})
     specs = event.tasks if event.tasks else interpret_insert(
-        event.instruction or "", semantic_map=semantic_map, existing_ids=existing)
+        event.instruction or "", interpreter=interpreter, semantic_map=semantic_map, existing_ids=existing)
     clash = [s.id for s in specs if s.id in existing]
     if clash:
         raise InputError(f"inserted task ids {clash} already exist in the mission", where="event.task_insert.tasks")

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.scenes.layout import Item, Layout, blob, box, rect
-from app.scenes.layouts.common import SceneDef, home_pads, uav
+from tools.scenes.layout import Item, Layout, blob, box, rect
+from tools.scenes.layouts.common import SceneDef, home_pads, uav
 
 FIRES = [(95.0, 28.0, 2.5), (118.0, 72.0, 3.0), (62.0, 60.0, 2.2)]
 PEOPLE = [(40, 30), (55, 12), (75, 40), (100, 50), (128, 18), (140, 55), (88, 100), (60, 92), (110, 95),

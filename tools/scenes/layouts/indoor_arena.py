@@ -7,8 +7,8 @@ UAV fails after take-off and its task must move to the remaining camera UAV.
 
 from __future__ import annotations
 
-from app.scenes.layout import Item, Layout, blob, box, rect
-from app.scenes.layouts.common import SceneDef, home_pads, uav
+from tools.scenes.layout import Item, Layout, blob, box, rect
+from tools.scenes.layouts.common import SceneDef, home_pads, uav
 
 W, H = 16.0, 10.0
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.scenes.layout import Item, Layout, Polygon, blob, box, circle, hull, rect
+from tools.scenes.layout import Item, Layout, Polygon, blob, box, circle, hull, rect
 
 OUTDOOR = ("building", "tree", "vehicle", "person", "solar_panel", "debris", "damaged_structure", "fire", "smoke",
            "water", "crop_field", "vegetation", "road", "landing_pad", "box")

@@ -1,6 +1,6 @@
 """Offline training of the classical segmenter's pixel classifier on the project's renders.
 
-``python -m app.perception.training`` renders every built-in layout under randomly drawn
+``python -m tools.perception.training`` renders every built-in layout under randomly drawn
 styles (palette, sun, exposure, texture scale, noise, blur, ground resolution) and random
 layouts (:data:`TRAIN_LAYOUT_SEEDS`) with the scene renderer's public API, samples labelled
 pixels from the truth polygons (plus background pixels near obstacles, where shadows fall, as
@@ -20,12 +20,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.domain.ontology import is_obstacle, normalise_label
+
+# the committed weights live in the service package, which loads them; training writes them there
+from app.perception.classical import CLASS_STATS, WEIGHTS
 from app.perception.features import pixel_features
 from app.perception.mlp import train_mlp
-from app.perception.ontology import is_obstacle, normalise_label
 
-WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
-CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
 BACKGROUND = "background"
 TRAIN_SEEDS = range(1000, 1024)
 HELDOUT_SEEDS = range(9000, 9003)
@@ -42,12 +43,12 @@ HARD_NEGATIVE_RING_M = 3.0
 
 
 def scene_layouts() -> list:
-    from app.scenes.layouts import SCENE_NAMES
+    from tools.scenes.layouts import SCENE_NAMES
 
     layouts = []
     for name in SCENE_NAMES:
         try:
-            layouts.append(importlib.import_module(f"app.scenes.layouts.{name}").scene())
+            layouts.append(importlib.import_module(f"tools.scenes.layouts.{name}").scene())
         except ModuleNotFoundError:
             continue  # a layout not written yet
     return layouts
@@ -55,7 +56,7 @@ def scene_layouts() -> list:
 
 def render_variant(defn, seed: int | None):
     """(image, truth) of a scene definition: its committed look (seed None) or a random style."""
-    from app.scenes import random_style, render
+    from tools.scenes import random_style, render
 
     layout = defn.layout
     if seed is None:
@@ -67,8 +68,8 @@ def render_variant(defn, seed: int | None):
 
 def random_variant(seed: int):
     """(image, truth) of a random layout under a random style; even seeds outdoor, odd indoor."""
-    from app.scenes import random_style, render
-    from app.scenes.random_layout import random_layout
+    from tools.scenes import random_style, render
+    from tools.scenes.random_layout import random_layout
 
     rng = np.random.default_rng(seed)
     indoor = bool(seed % 2)

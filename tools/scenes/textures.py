@@ -11,7 +11,7 @@ import math
 import cv2
 import numpy as np
 
-from app.scenes.style import RGB, Style
+from tools.scenes.style import RGB, Style
 
 
 def fractal_noise(rng: np.random.Generator, shape: tuple[int, int], scale_px: float, octaves: int = 4,

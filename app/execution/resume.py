@@ -8,7 +8,7 @@ cancelled work stays done; a service that was running restarts. At most the last
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from app.config import Settings
@@ -17,9 +17,9 @@ from app.domain.fleet import Fleet, UAVState
 from app.domain.plan import Plan
 from app.domain.tasks import Task
 from app.errors import ConflictError, PlanningError
+from app.execution.supervisor import MissionContext
 from app.planner.residual import residual_mission
-from app.services.execution import MissionContext
-from app.services.pipeline import plan_tasks
+from app.planner.session import plan_and_validate
 
 
 @dataclass
@@ -32,7 +32,7 @@ class Resumption:
 
 
 def state_from_json(data: dict[str, Any]) -> ExecutionState:
-    """Inverse of :func:`app.services.mission_runs.state_to_json`; an active service becomes pending."""
+    """Inverse of :func:`app.execution.runs.state_to_json`; an active service becomes pending."""
     uavs = {}
     for uid, u in data["uavs"].items():
         mode = VehicleMode(u["mode"])
@@ -61,11 +61,12 @@ def resume(context: MissionContext, snapshot: dict[str, Any] | None, *, settings
                              "state": UAVState.operational if state.uavs[u.id].operational else UAVState.failed})
         for u in context.fleet.uavs]})
     res = residual_mission(tasks=context.tasks, fleet=context.fleet, state=state)
-    outcome, violations = plan_tasks(
-        name=context.name, fleet=res.fleet, tasks=res.tasks, grids=context.grids, settings=settings,
-        completed=res.completed, previous_assignment=res.previous_assignment, initial_routes=res.initial_routes,
-        mission_time_s=res.mission_time_s,
-        config_overrides={"metaheuristic": settings.replan_metaheuristic, "time_limit_s": settings.replan_time_limit_s})
+    config = replace(context.planner, metaheuristic=settings.replan_metaheuristic,
+                     time_limit_s=settings.replan_time_limit_s)
+    outcome, violations = plan_and_validate(
+        fleet=res.fleet, tasks=res.tasks, grids=context.grids, config=config, completed=res.completed,
+        previous_assignment=res.previous_assignment, initial_routes=res.initial_routes,
+        mission_time_s=res.mission_time_s)
     if violations:
         raise PlanningError("the residual plan to resume from failed validation: "
                             + "; ".join(str(v) for v in violations[:3]))

@@ -1,6 +1,6 @@
-"""Build the committed scenario directories: ``python -m app.scenes build [--check] [NAME...]``.
+"""Build the committed scenario directories: ``python -m tools.scenes build [--check] [NAME...]``.
 
-For each scene module in ``app.scenes.layouts`` this renders ``image.png`` and ``truth.json``,
+For each scene module in ``tools.scenes.layouts`` this renders ``image.png`` and ``truth.json``,
 derives ``semantic.json``, writes ``scenario.json`` (instruction, structured tasks, fleet,
 events) and ``expected.json``. ``--check`` writes nothing and fails when a committed file
 differs from a fresh build.
@@ -37,17 +37,17 @@ from app.domain.mission import MissionSpec
 from app.domain.scenario import Scenario
 from app.domain.semantic import SemanticMap
 from app.mission.grounding import ground_mission
-from app.scenes.layouts import SCENE_NAMES
-from app.scenes.layouts.common import SceneDef
-from app.scenes.reach import PLANNING_CELL_M, unreachable_tasks
-from app.scenes.renderer import render, semantic_from_truth
+from tools.scenes.layouts import SCENE_NAMES
+from tools.scenes.layouts.common import SceneDef
+from tools.scenes.reach import PLANNING_CELL_M, unreachable_tasks
+from tools.scenes.renderer import render, semantic_from_truth
 
 SCENARIOS_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 PNG_PARAMS = [cv2.IMWRITE_PNG_COMPRESSION, 6]
 
 
 def load_scene(name: str) -> SceneDef:
-    return importlib.import_module(f"app.scenes.layouts.{name}").scene()
+    return importlib.import_module(f"tools.scenes.layouts.{name}").scene()
 
 
 def scenario_json(defn: SceneDef) -> dict[str, Any]:
@@ -142,7 +142,7 @@ def build_files(name: str) -> dict[str, bytes]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m app.scenes", description="build the committed scenarios")
+    parser = argparse.ArgumentParser(prog="python -m tools.scenes", description="build the committed scenarios")
     sub = parser.add_subparsers(dest="command", required=True)
     b = sub.add_parser("build", help="render and write scenarios/<name>/")
     b.add_argument("--check", action="store_true", help="compare with the committed files; write nothing")
@@ -167,6 +167,6 @@ def main(argv: list[str] | None = None) -> int:
             (directory / filename).write_bytes(data)
         print(f"wrote {directory} ({len(files['image.png']) / 1e6:.1f} MB image)")
     if stale:
-        print("stale: " + ", ".join(stale) + " (rebuild with: python -m app.scenes build)", file=sys.stderr)
+        print("stale: " + ", ".join(stale) + " (rebuild with: python -m tools.scenes build)", file=sys.stderr)
         return 1
     return 0

@@ -2,8 +2,8 @@
 take runtime events, rebuild the residual mission, replan and install only validated plans.
 
 One supervisor per mission run. It owns the execution state S_t, kept in step with the backend's
-task events by :mod:`app.services.execution_trace`, and reports the run's metrics
-(:mod:`app.services.execution_report`). Hooks for its owner: ``on_plan_installed`` hears of every
+task events by :mod:`app.execution.trace`, and reports the run's metrics
+(:mod:`app.execution.report`). Hooks for its owner: ``on_plan_installed`` hears of every
 installed plan; :meth:`ExecutionSupervisor.restore_state` starts it from a saved S_t.
 """
 
@@ -13,10 +13,11 @@ import asyncio
 import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from app.config import Settings
+from app.domain.energy import EnergyModel, LinearEnergyModel
 from app.domain.events import Event
 from app.domain.execution import (
     ExecutionState,
@@ -31,14 +32,15 @@ from app.domain.plan import Plan
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import AgenticSwarmError, ConflictError
+from app.execution.report import ExecutionReport, RunRecorder, build_report
+from app.execution.runtime_events import CheckedEvent, check_event, event_summary
+from app.execution.trace import ExecutionTrace
 from app.fleet.backend import FaultInjection, FleetBackend
-from app.planner.energy import EnergyModel, LinearEnergyModel
+from app.mission.interpreter import MissionInterpreter
+from app.planner.problem import PlannerConfig
 from app.planner.residual import affected_tasks, home_leg_energy, residual_mission
+from app.planner.session import Grids, plan_and_validate
 from app.planner.validator import validate_plan
-from app.services.execution_report import ExecutionReport, RunRecorder, build_report
-from app.services.execution_trace import ExecutionTrace
-from app.services.pipeline import Grids, plan_tasks, planner_config
-from app.services.runtime_events import CheckedEvent, check_event, event_summary
 
 Ablation = Literal["capability", "path", "residual"]
 ABLATION_OVERRIDES: dict[str, dict[str, Any]] = {
@@ -60,7 +62,9 @@ class MissionContext:
     grids: Grids
     fleet: Fleet
     tasks: list[Task]
+    planner: PlannerConfig  # built from settings at the composition root
     events: list[Event] = field(default_factory=list)
+    interpreter: MissionInterpreter | None = None  # reads the words of a live task_insert
 
     def task(self, task_id: str) -> Task:
         return next(t for t in self.tasks if t.id == task_id)
@@ -160,7 +164,7 @@ class ExecutionSupervisor:
     async def replan(self, reason: str) -> bool:
         """Residual replanning from the current state; installs the plan only if it validates."""
         self._refresh()
-        config = planner_config(self.settings, **self.overrides)
+        config = replace(self.ctx.planner, **self.overrides)
         forget = self.ablation == "residual"
         home = home_leg_energy(self._current_fleet(), grid=self.ctx.grids.planning, fine=self.ctx.grids.fine,
                                raw=self.ctx.grids.raw, config=config)
@@ -177,13 +181,13 @@ class ExecutionSupervisor:
             res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
                                    forget_progress=forget, home_energy=home)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
-        overrides = {**self.overrides, "metaheuristic": self.settings.replan_metaheuristic,
+        overrides = {"metaheuristic": self.settings.replan_metaheuristic,
                      "time_limit_s": self.settings.replan_time_limit_s}
         try:
-            outcome, violations = plan_tasks(
-                name=self.ctx.name, fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, settings=self.settings,
+            outcome, violations = plan_and_validate(
+                fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, config=replace(config, **overrides),
                 completed=res.completed, previous_assignment=res.previous_assignment,
-                initial_routes=res.initial_routes, mission_time_s=res.mission_time_s, config_overrides=overrides)
+                initial_routes=res.initial_routes, mission_time_s=res.mission_time_s)
         except (RuntimeError, AgenticSwarmError) as exc:  # e.g. cyclic waits once dependencies are ablated
             self.record.rejected.append(f"t={self.state.t:.1f}s {reason}: no plan ({exc})")
             return False
@@ -207,7 +211,7 @@ class ExecutionSupervisor:
         self._refresh()
         return check_event(event, fleet=self.ctx.fleet, tasks=self.ctx.tasks, state=self.state,
                            semantic_map=self.ctx.semantic_map, shape=self.ctx.shape,
-                           meters_per_pixel=self.ctx.meters_per_pixel)
+                           meters_per_pixel=self.ctx.meters_per_pixel, interpreter=self.ctx.interpreter)
 
     async def inject(self, event: Event) -> None:
         """A live event: validated now (raises, mission untouched), applied at the next step."""

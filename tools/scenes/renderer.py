@@ -12,14 +12,14 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
-from app.perception.ontology import normalise_label, planning_of
-from app.scenes import paint_hazards as hz
-from app.scenes import paint_objects as ob
-from app.scenes import paint_regions as rg
-from app.scenes.canvas import Canvas, to_px
-from app.scenes.layout import Item, Layout, centroid
-from app.scenes.style import Style, default_style
-from app.scenes.textures import material
+from app.domain.ontology import normalise_label, planning_of
+from tools.scenes import paint_hazards as hz
+from tools.scenes import paint_objects as ob
+from tools.scenes import paint_regions as rg
+from tools.scenes.canvas import Canvas, to_px
+from tools.scenes.layout import Item, Layout, centroid
+from tools.scenes.style import Style, default_style
+from tools.scenes.textures import material
 
 Painter = Callable[[Canvas, Item, list[np.ndarray]], None]
 
@@ -82,18 +82,18 @@ def render(layout: Layout, style: Style | None = None, seed: int = 0) -> tuple[n
     mpp = style.meters_per_pixel or layout.meters_per_pixel
     width, height = layout.image_size(mpp)
     rng = np.random.default_rng(seed)
-    cv = Canvas(np.zeros((height, width, 3), np.float32), mpp, style, rng)
-    cv.image[...] = material(layout.ground, (height, width), rng, style, mpp)
+    canvas = Canvas(np.zeros((height, width, 3), np.float32), mpp, style, rng)
+    canvas.image[...] = material(layout.ground, (height, width), rng, style, mpp)
     for name, poly in layout.patches:
-        rg.paint_ground_patch(cv, name, [to_px(poly, mpp)])
+        rg.paint_ground_patch(canvas, name, [to_px(poly, mpp)])
     order = sorted(range(len(layout.items)),
                    key=lambda i: (PAINTERS.get(normalise_label(layout.items[i].label), (None, 5))[1], i))
     for index in order:
         item = layout.items[index]
         label = normalise_label(item.label) if item.label != "floor_marking" else item.label
         painter = PAINTERS.get(label, (ob.paint_container, 5))[0]
-        painter(cv, item, item_polygons(item, mpp))
-    image = _sensor(cv.image, style, rng)
+        painter(canvas, item, item_polygons(item, mpp))
+    image = _sensor(canvas.image, style, rng)
     truth = {
         "image_size": [width, height],
         "meters_per_pixel": mpp,

@@ -14,10 +14,10 @@ import numpy as np
 from scipy import ndimage
 
 from app.domain.fleet import Fleet
+from app.domain.grid import OccupancyGrid
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.perception.occupancy import semantic_to_grid
-from app.planner.grid import OccupancyGrid
 
 INFLATION_M = 0.6  # uav_radius_m + safety_margin_m of the default settings
 DEFAULT_STANDOFF_M = 2.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.scenes.layout import Item, Layout, circle, rect
+from tools.scenes.layout import Item, Layout, circle, rect
 
 
 @dataclass

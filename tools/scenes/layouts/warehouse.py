@@ -8,8 +8,8 @@ heavy UAV carries payload.
 
 from __future__ import annotations
 
-from app.scenes.layout import Item, Layout, box, rect, wall_segment
-from app.scenes.layouts.common import SceneDef, home_pads, uav
+from tools.scenes.layout import Item, Layout, box, rect, wall_segment
+from tools.scenes.layouts.common import SceneDef, home_pads, uav
 
 W, H = 40.0, 30.0
 WALL = 0.3

@@ -2,7 +2,7 @@
 against the mission's constraints as it is flown (capability, payload, precedence, coupling,
 landing on the reserve).
 
-The execution supervisor (:mod:`app.services.execution`) owns one :class:`ExecutionTrace` and
+The execution supervisor (:mod:`app.execution.supervisor`) owns one :class:`ExecutionTrace` and
 subscribes it to the backend; planning and events read and change S_t through it.
 """
 
@@ -22,7 +22,7 @@ from app.domain.execution import (
 )
 from app.domain.fleet import Fleet
 from app.domain.tasks import Task
-from app.services.execution_report import RunRecorder
+from app.execution.report import RunRecorder
 
 
 class ExecutionTrace:

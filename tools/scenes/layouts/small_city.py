@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.scenes.layout import Item, Layout, blob, box, rect, wall_segment
-from app.scenes.layouts.common import SceneDef, home_pads, uav
+from tools.scenes.layout import Item, Layout, blob, box, rect, wall_segment
+from tools.scenes.layouts.common import SceneDef, home_pads, uav
 
 W, H = 280.0, 220.0
 RIVER_X = (150.0, 166.0)

@@ -1,0 +1,7 @@
+"""``python -m tools.scenes build [--check] [NAME...]``."""
+
+import sys
+
+from tools.scenes.build import main
+
+sys.exit(main())
