@@ -4,6 +4,7 @@ parameters the energy and time models need."""
 from __future__ import annotations
 
 from enum import StrEnum
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -31,6 +32,24 @@ class UAV(BaseModel):
     payload_kg: float = Field(0.0, ge=0, description="Largest payload it can carry [kg].")
     reserve: float | None = Field(None, description="Protected return reserve; overrides the fleet's reserve.")
     state: UAVState = UAVState.operational
+    # Flight model (app/domain/flight.py): unset fields take the multirotor defaults of flight.MULTIROTOR.
+    firmware: Literal["px4", "ardupilot"] = Field("px4", description="Autopilot flavour its missions are written for.")
+    vehicle_type: Literal["quadrotor", "hexarotor", "octorotor", "coaxial"] = "quadrotor"
+    climb_mps: float | None = Field(None, gt=0, le=20, description="Take-off climb rate [m/s].")
+    descent_mps: float | None = Field(None, gt=0, le=20, description="Descent rate above land_slow_alt_m [m/s].")
+    land_mps: float | None = Field(None, gt=0, le=10, description="Final landing descent rate [m/s].")
+    land_slow_alt_m: float | None = Field(None, ge=0, le=100, description="Height of the slow final descent [m].")
+    accel_mps2: float | None = Field(None, gt=0, le=50, description="Horizontal acceleration limit [m/s^2].")
+    jerk_mps3: float | None = Field(None, gt=0, le=100, description="Horizontal jerk limit [m/s^3].")
+    vertical_accel_mps2: float | None = Field(None, gt=0, le=50, description="Vertical acceleration limit [m/s^2].")
+    acceptance_m: float | None = Field(None, gt=0, le=50, description="Acceptance radius of pass-through waypoints [m].")
+    takeoff_extra_s: float | None = Field(None, ge=0, le=60, description="Arming to lift-off [s].")
+    landing_extra_s: float | None = Field(None, ge=0, le=60, description="Touch-down to disarm [s].")
+    hover_energy_per_s: float | None = Field(
+        None, ge=0, le=1, description="Battery fraction per second hovering, climbing or descending; "
+        "unset = 0 (the paper's normalised energy: metres flown and service only).")
+    climb_energy_per_m: float | None = Field(
+        None, ge=0, le=1, description="Battery fraction per metre climbed, on top of hover; unset = 0.")
 
     @field_validator("battery")
     @classmethod

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from app.config import Settings
-from app.domain.energy import EnergyModel, LinearEnergyModel
+from app.domain.energy import EnergyModel, default_energy_model
 from app.domain.events import Event
 from app.domain.execution import (
     ExecutionState,
@@ -88,7 +88,7 @@ class ExecutionSupervisor:
         self.backend = backend
         self.settings = settings
         self.ablation = ablation
-        self.model = energy_model or LinearEnergyModel()
+        self.model = energy_model or default_energy_model()
         self.overrides = dict(ABLATION_OVERRIDES.get(ablation or "", {}))
         self.gated = ablation not in ("capability", "path")  # ablated reasoning has no validator to stop it
         self.record = RunRecorder()

@@ -1,10 +1,12 @@
 """The mission emulator: a real fleet backend with time-stepped kinematics and a battery model.
 
-Each vehicle flies its uploaded waypoints in straight segments at its cruise speed, spends
-travel energy from the energy model per metre flown, waits at a task until its scheduled
-start, then serves it for its service time spending the task's energy. Motion inside a step
-is integrated exactly, so task times do not depend on the step; the step only sets how often
-the clock yields (and, in real-time mode, sleeps). ``speedup = 0`` runs as fast as possible
+Each vehicle flies the flight model of :mod:`app.domain.flight` (the one the planner schedules
+with): it takes off when it starts from the ground, flies its uploaded waypoints leg by leg from
+stop to stop (every task waypoint is a stop) with the model's speed profile and corner speeds,
+spends energy per metre flown and per second hovered, waits at a task until its scheduled start,
+serves it for its service time spending the task's energy, and lands at home. Motion inside a step
+is evaluated from the profile, so task times do not depend on the step; the step only sets how
+often the clock yields (and, in real-time mode, sleeps). ``speedup = 0`` runs as fast as possible
 (tests, benchmarks); ``speedup = 20`` flies 20 simulated seconds per wall second (demos).
 """
 
@@ -16,7 +18,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from app.domain.energy import EnergyModel, LinearEnergyModel
+from app.domain import flight
+from app.domain.energy import EnergyModel, default_energy_model, starts_airborne
 from app.domain.execution import FleetMessage, RouteUpload, TaskEvent, TaskEventKind, TaskItem, Telemetry, VehicleMode
 from app.domain.fleet import UAV, Fleet, Point2
 from app.errors import FleetError, NotFoundError
@@ -39,6 +42,13 @@ class _Vehicle:
     service_left_s: float = 0.0
     odometer_m: float = 0.0
     battery_out: bool = False
+    airborne: bool = False
+    phase: str | None = None  # "takeoff" | "land" while one runs
+    phase_left_s: float = 0.0
+    phase_rate: float = 0.0  # battery fraction per second of the vertical phase
+    leg: list[flight.Move] | None = None  # speed profile from the last stop to the next
+    leg_index: int = 0  # move of ``leg`` being flown (joins waypoints reached and reached + 1)
+    move_s: float = 0.0  # time into that move [s]
 
 
 class MissionEmulator:
@@ -56,7 +66,7 @@ class MissionEmulator:
     ) -> None:
         if step_s <= 0 or speedup < 0:
             raise FleetError(f"emulator needs step_s > 0 and speedup >= 0, got {step_s}, {speedup}")
-        self._model = energy_model or LinearEnergyModel()
+        self._model = energy_model or default_energy_model()
         self._step_s = step_s
         self._telemetry_period_s = telemetry_period_s
         self._speedup = speedup
@@ -64,8 +74,10 @@ class MissionEmulator:
         self._next_telemetry = start_s
         self._running = False
         self._listeners: list[Listener] = []
+        # Resumed mid-mission (start_s > 0) away from home, a vehicle is in the air (as the planner assumes).
         self._vehicles = {
-            u.id: _Vehicle(u, u.position, u.battery, VehicleMode.landed if u.operational else VehicleMode.failed)
+            u.id: _Vehicle(u, u.position, u.battery, VehicleMode.landed if u.operational else VehicleMode.failed,
+                           airborne=starts_airborne(u, start_s))
             for u in fleet.uavs
         }
 
@@ -87,25 +99,37 @@ class MissionEmulator:
         v.items = sorted(route.items, key=lambda item: item.waypoint)
         v.current = None
         v.service_left_s = 0.0
+        v.leg = None
+        if v.phase == "land":  # a new route while landing: climb back into the mission
+            v.phase = None
         if self._running:
-            v.mode = VehicleMode.flying
+            self._begin(v)
 
     async def start(self) -> None:
         self._running = True
         for v in self._vehicles.values():
             if v.mode != VehicleMode.failed and v.waypoints:
-                v.mode = VehicleMode.flying
+                self._begin(v)
+
+    def _begin(self, v: _Vehicle) -> None:
+        """Fly the uploaded route; from the ground that starts with a take-off (unless there is nothing to fly)."""
+        v.mode = VehicleMode.flying
+        moves = v.items or flight.path_length(v.waypoints) > HOME_TOLERANCE_M
+        if not v.airborne and v.phase is None and moves:
+            profile = self._model.profile(v.uav)
+            v.phase, v.phase_left_s = "takeoff", flight.takeoff_time(profile)
+            v.phase_rate = flight.takeoff_energy(profile) / v.phase_left_s if v.phase_left_s > 0 else 0.0
 
     async def hold(self, uav_id: str) -> None:
         v = self._vehicle(uav_id)
         if v.mode in MOVING:
             v.mode = VehicleMode.holding
-        v.waypoints, v.items, v.current = [v.position], [], None
+        v.waypoints, v.items, v.current, v.leg = [v.position], [], None, None
 
     async def return_home(self, uav_id: str) -> None:
         v = self._vehicle(uav_id)
         await self.upload(RouteUpload(uav_id, ((*v.position, 0.0), (*v.uav.home_point, 0.0))))
-        v.mode = VehicleMode.flying
+        self._begin(v)
 
     async def advance(self, until_s: float) -> float:
         wall0, sim0 = time.perf_counter(), self._t
@@ -153,21 +177,42 @@ class MissionEmulator:
         v.battery_out = False
         if v.mode == VehicleMode.failed:
             v.mode = VehicleMode.landed
-            v.waypoints, v.items, v.current = [v.position], [], None
+            v.waypoints, v.items, v.current, v.leg = [v.position], [], None, None
+            v.airborne, v.phase = False, None
 
     # --- kinematics --------------------------------------------------------------------------
 
     def _step(self, v: _Vehicle, now: float, dt: float) -> None:
         """Fly, wait and serve for ``dt`` seconds of mission time starting at ``now``."""
+        profile = self._model.profile(v.uav)
         left = dt
         while left > 1e-12 and v.mode in MOVING:
+            if v.phase is not None:  # take-off or landing: hover-rate energy, position fixed
+                use = self._affordable(v, min(v.phase_left_s, left), v.phase_rate)
+                v.battery -= v.phase_rate * use
+                v.phase_left_s -= use
+                now, left = now + use, left - use
+                if self._depleted(v, now):
+                    return
+                if v.phase_left_s <= 1e-9:
+                    landing, v.phase = v.phase == "land", None
+                    v.airborne = not landing
+                    if landing:
+                        v.mode = VehicleMode.landed
+                        self._emit(TaskEvent(TaskEventKind.landed, v.uav.id, now, None, v.position, v.battery))
+                        return
+                continue
             if v.current is not None:
                 item = v.current
                 if v.mode == VehicleMode.waiting:
                     wait = item.not_before_s - now
                     if wait > 1e-9:
-                        use = min(wait, left)
+                        rate = profile.hover_energy_per_s
+                        use = self._affordable(v, min(wait, left), rate)
+                        v.battery -= rate * use
                         now, left = now + use, left - use
+                        if self._depleted(v, now):
+                            return
                         continue
                     v.mode = VehicleMode.serving
                     v.service_left_s = item.service_s
@@ -187,37 +232,54 @@ class MissionEmulator:
             if v.items and v.items[0].waypoint <= v.reached:
                 v.current = v.items.pop(0)
                 v.mode = VehicleMode.waiting
+                v.leg = None  # a task waypoint is a stop: the next leg starts from rest
                 continue
             if v.reached < len(v.waypoints) - 1:
-                target = v.waypoints[v.reached + 1]
-                gap = math.dist(v.position, target)
-                reach = v.uav.speed_mps * left
-                cost = self._model.travel_energy(v.uav, min(reach, gap))
-                if cost > v.battery and cost > 0:  # the battery runs out on this stretch (energy ~ distance)
-                    reach = min(reach, gap) * v.battery / cost * (1 - 1e-12)
-                    left = min(left, self._model.travel_time(v.uav, reach))
-                    v.battery_out = True
-                if reach >= gap:
-                    moved, v.position, v.reached = gap, target, v.reached + 1
-                    used = self._model.travel_time(v.uav, gap)
+                if v.leg is None:
+                    stop = min((it.waypoint for it in v.items if it.waypoint > v.reached), default=len(v.waypoints) - 1)
+                    v.leg, v.leg_index, v.move_s = flight.leg_moves(profile, v.waypoints[v.reached : stop + 1]), 0, 0.0
+                move = v.leg[v.leg_index]
+                start, target = v.waypoints[v.reached], v.waypoints[v.reached + 1]
+                use = min(move.duration - v.move_s, left)
+                s0, s1 = move.distance_at(v.move_s), move.distance_at(v.move_s + use)
+                cost = self._model.travel_energy(v.uav, s1 - s0)
+                if cost > v.battery and cost > 0:  # the battery runs out on this stretch
+                    use, v.battery_out = use * v.battery / cost * (1 - 1e-12), True
+                    s1 = move.distance_at(v.move_s + use)
+                    cost = self._model.travel_energy(v.uav, s1 - s0)
+                v.move_s += use
+                if v.move_s >= move.duration - 1e-12 and not v.battery_out:
+                    v.position, v.reached = target, v.reached + 1
+                    v.leg_index, v.move_s = v.leg_index + 1, 0.0
+                    if v.leg_index >= len(v.leg):
+                        v.leg = None
                 else:
-                    f = reach / gap
-                    v.position = (v.position[0] + f * (target[0] - v.position[0]),
-                                  v.position[1] + f * (target[1] - v.position[1]))
-                    moved, used = reach, left
-                v.odometer_m += moved
-                v.battery -= self._model.travel_energy(v.uav, moved)
-                now, left = now + used, left - used
+                    f = s1 / move.length if move.length > 0 else 1.0
+                    v.position = (start[0] + f * (target[0] - start[0]), start[1] + f * (target[1] - start[1]))
+                v.odometer_m += s1 - s0
+                v.battery -= cost
+                now, left = now + use, left - use
                 if self._depleted(v, now):
                     return
                 continue
             # end of route
             if math.dist(v.position, v.uav.home_point) <= HOME_TOLERANCE_M:
+                if v.airborne:
+                    v.phase, v.phase_left_s = "land", flight.landing_time(profile)
+                    v.phase_rate = flight.landing_energy(profile) / v.phase_left_s if v.phase_left_s > 0 else 0.0
+                    continue
                 v.mode = VehicleMode.landed
                 self._emit(TaskEvent(TaskEventKind.landed, v.uav.id, now, None, v.position, v.battery))
             else:
                 v.mode = VehicleMode.holding
             return
+
+    def _affordable(self, v: _Vehicle, use: float, rate: float) -> float:
+        """``use`` [s], or the part of it the battery lasts at ``rate`` [fraction/s] (then it runs out)."""
+        if rate * use > v.battery and rate > 0:
+            v.battery_out = True
+            return v.battery / rate * (1 - 1e-12)
+        return use
 
     def _depleted(self, v: _Vehicle, now: float) -> bool:
         if v.battery > 1e-9 and not v.battery_out:
@@ -230,7 +292,7 @@ class MissionEmulator:
         if v.mode == VehicleMode.failed:
             return
         v.mode = VehicleMode.failed
-        v.waypoints, v.items, v.current = [v.position], [], None
+        v.waypoints, v.items, v.current, v.leg, v.phase = [v.position], [], None, None, None
         self._emit(TaskEvent(TaskEventKind.failed, v.uav.id, now, None, v.position, v.battery))
 
     # --- publishing --------------------------------------------------------------------------

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from app.domain.energy import EnergyModel, LinearEnergyModel
+from app.domain.energy import EnergyModel, default_energy_model, route_overhead, starts_airborne
 from app.domain.fleet import Fleet
 from app.domain.grid import OccupancyGrid
 from app.domain.tasks import Task
@@ -59,7 +59,7 @@ class PlanningProblem:
     previous_assignment: dict[str, str] = field(default_factory=dict)
     initial_routes: dict[str, list[str]] = field(default_factory=dict)
     mission_time_s: float = 0.0
-    energy_model: EnergyModel = field(default_factory=LinearEnergyModel)
+    energy_model: EnergyModel = field(default_factory=default_energy_model)
 
     def task(self, task_id: str) -> Task:
         return self._by_id()[task_id]
@@ -70,3 +70,14 @@ class PlanningProblem:
             cache = {t.id: t for t in self.tasks}
             object.__setattr__(self, "_task_index", cache)
         return cache
+
+
+def with_route_overheads(fleet: Fleet, model: EnergyModel, *, mission_time_s: float) -> Fleet:
+    """The fleet as allocation sees it: each UAV's reserve raised by its route's fixed cost (take-off
+    unless airborne, landing), so every budget ``battery - reserve`` in feasibility, allocation, seeding
+    and insertion leaves room for them. Validation uses the real fleet and the whole timeline."""
+    uavs = []
+    for uav in fleet.uavs:
+        fixed = route_overhead(model, uav, airborne=starts_airborne(uav, mission_time_s))[1]
+        uavs.append(uav.model_copy(update={"reserve": min(fleet.reserve_of(uav) + fixed, 0.999999)}))
+    return fleet.model_copy(update={"uavs": uavs})

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 
 from app.domain.checks import coupled_pairs
+from app.domain.energy import route_overhead
 from app.domain.execution import ExecutionState, TaskStatus
 from app.domain.fleet import Fleet, UAVState
 from app.domain.grid import OccupancyGrid
@@ -157,7 +158,8 @@ def home_leg_energy(
     out = {}
     for uav in low:
         d = feas.distance(("start", uav.id), ("home", uav.id))
-        out[uav.id] = model.travel_energy(uav, d) if math.isfinite(d) else math.inf
+        landing = route_overhead(model, uav, airborne=True)[1]  # the way home ends with a landing
+        out[uav.id] = model.travel_energy(uav, d) + landing if math.isfinite(d) else math.inf
     return out
 
 

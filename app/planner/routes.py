@@ -3,7 +3,8 @@
 Smoothing is greedy line-of-sight shortcutting on the inflated image-resolution grid.
 A start or home that sits inside the inflation margin keeps its original escape leg
 (checked against the uninflated grid when it was anchored). The schedule is recomputed
-from the smoothed lengths; a task waits until every predecessor on any UAV has ended.
+from the smoothed legs with the flight model (:mod:`app.domain.flight`: take-off, stop-to-stop legs with
+corner speeds, landing); a task waits until every predecessor on any UAV has ended, hovering.
 """
 
 from __future__ import annotations
@@ -11,7 +12,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from app.domain import flight
 from app.domain.checks import precedence_edges
+from app.domain.energy import route_overhead, starts_airborne
 from app.domain.grid import OccupancyGrid
 from app.domain.plan import Route, ScheduleEntry
 from app.planner.feasibility import Feasibility
@@ -94,17 +97,26 @@ def expand_routes(feas: Feasibility, routes: dict[str, list[str]], *, start_s: f
     out: list[Route] = []
     for uav_id, order in routes.items():
         uav = problem.fleet.get(uav_id)
+        profile = model.profile(uav)
         waypoints: list[Point] = [legs[uav_id][0][0]]
         task_wp: dict[str, int] = {}
         for k, leg in enumerate(legs[uav_id]):
             waypoints.extend(leg[1:])
             if k < len(order):
                 task_wp[order[k]] = len(waypoints) - 1
-        distance = sum(polyline_length(leg) for leg in legs[uav_id])
-        energy = model.travel_energy(uav, distance) + sum(model.task_energy(uav, problem.task(t)) for t in order)
-        last_leg = legs[uav_id][-1]
-        end_s = (schedule[order[-1]].end_s if order else start_s) + model.travel_time(uav, polyline_length(last_leg))
         home = uav.home_point
+        lands = math.hypot(waypoints[-1][0] - home[0], waypoints[-1][1] - home[1]) < 1e-6
+        distance = sum(polyline_length(leg) for leg in legs[uav_id])
+        waits = sum(schedule[t].start_s - schedule[t].arrival_s for t in order)
+        landing_s = route_overhead(model, uav, airborne=True, lands=lands)[0]
+        energy = (model.travel_energy(uav, distance) + sum(model.task_energy(uav, problem.task(t)) for t in order)
+                  + route_overhead(model, uav, airborne=starts_airborne(uav, start_s), lands=lands)[1]
+                  + flight.hover_energy(profile, waits))
+        last_leg = legs[uav_id][-1]
+        depart = schedule[order[-1]].end_s if order else start_s + _takeoff_s(model, uav, start_s)
+        end_s = depart + flight.leg_time(profile, last_leg) + landing_s
+        if not order and distance < 1e-6 and not starts_airborne(uav, start_s):
+            energy, end_s = 0.0, start_s  # idle at home: it stays on the ground
         out.append(Route(
             uav=uav_id,
             tasks=list(order),
@@ -115,7 +127,7 @@ def expand_routes(feas: Feasibility, routes: dict[str, list[str]], *, start_s: f
             energy=round(energy, 6),
             battery_at_home=round(uav.battery - energy, 6),
             duration_s=round(end_s - start_s, 3),
-            ends_at_home=math.hypot(waypoints[-1][0] - home[0], waypoints[-1][1] - home[1]) < 1e-6,
+            ends_at_home=lands,
             start_s=start_s,
         ))
     return out
@@ -141,9 +153,10 @@ def compute_schedule(
         changed = False
         for uav_id, order in routes.items():
             uav = problem.fleet.get(uav_id)
-            clock = start_s
+            profile = model.profile(uav)
+            clock = start_s + _takeoff_s(model, uav, start_s)
             for k, task_id in enumerate(order):
-                arrival = clock + model.travel_time(uav, polyline_length(legs[uav_id][k]))
+                arrival = clock + flight.leg_time(profile, legs[uav_id][k])
                 start = max([arrival, *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, []))])
                 if not math.isfinite(start):
                     start = arrival  # predecessor not reached yet in this sweep
@@ -157,3 +170,8 @@ def compute_schedule(
         if not changed:
             return entries
     raise RuntimeError("precedence across routes does not settle: cyclic wait between UAVs")
+
+
+def _takeoff_s(model, uav, start_s: float) -> float:
+    """Take-off time [s] of a route starting at ``start_s`` (none when it starts in the air)."""
+    return 0.0 if starts_airborne(uav, start_s) else flight.takeoff_time(model.profile(uav))

@@ -10,11 +10,12 @@ import math
 from dataclasses import dataclass
 
 from app.domain.checks import check_positions, check_tasks
+from app.domain.energy import default_energy_model
 from app.domain.fleet import Fleet
 from app.domain.grid import OccupancyGrid
 from app.domain.tasks import Task
 from app.planner.planner import PlanOutcome, plan_mission
-from app.planner.problem import PlannerConfig, PlanningProblem
+from app.planner.problem import PlannerConfig, PlanningProblem, with_route_overheads
 from app.planner.validator import Violation, validate_plan
 
 
@@ -49,15 +50,16 @@ def plan_and_validate(
     """Check inputs (raises InputError), plan, and validate the plan independently of the allocator."""
     check_positions(fleet, tasks, grids.raw.size_m)
     check_tasks(fleet, tasks, completed=sorted(completed or ()))
+    model = default_energy_model()
     problem = PlanningProblem(
-        fleet=fleet, tasks=tasks, grid=grids.planning, fine=grids.fine, raw=grids.raw,
+        fleet=with_route_overheads(fleet, model, mission_time_s=mission_time_s), tasks=tasks, grid=grids.planning, fine=grids.fine, raw=grids.raw,
         completed=set(completed or ()), previous_assignment=dict(previous_assignment or {}),
-        initial_routes=dict(initial_routes or {}), mission_time_s=mission_time_s,
+        initial_routes=dict(initial_routes or {}), mission_time_s=mission_time_s, energy_model=model,
     )
     outcome = plan_mission(problem, config)
     violations = validate_plan(
         outcome.plan, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw, completed=problem.completed,
         max_route_duration_s=config.max_route_duration_s, default_standoff_m=config.default_standoff_m,
-        check_capabilities=not config.ignore_capabilities,
+        check_capabilities=not config.ignore_capabilities, energy_model=model,
     )
     return outcome, violations

@@ -3,9 +3,10 @@ grids, sharing no bookkeeping with the allocator.
 
 Checks: every segment obstacle-free on the inflated grid (escape legs from a start or
 home inside the margin on the uninflated grid), capabilities and payload, energy with the
-reserve over the whole route, precedence by time, couplings (same UAV, in order), failed
-UAVs idle, each task at most once and actually visited, routes end at home, route
-duration within its limit.
+reserve over the whole flight-model timeline (take-off, legs, hover while waiting, landing),
+precedence by time, arrivals and route durations the vehicle can fly (app.domain.flight),
+couplings (same UAV, in order), failed UAVs idle, each task at most once and actually
+visited, routes end at home, route duration within its limit.
 """
 
 from __future__ import annotations
@@ -16,8 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.domain import flight
 from app.domain.checks import coupled_pairs
-from app.domain.energy import EnergyModel, LinearEnergyModel
+from app.domain.energy import EnergyModel, default_energy_model, route_overhead, starts_airborne
 from app.domain.fleet import Fleet
 from app.domain.grid import UNCERTAIN, OccupancyGrid
 from app.domain.plan import Plan
@@ -68,7 +70,7 @@ def validate_plan(
     default_standoff_m: float = 2.0,
 ) -> list[Violation]:
     """Every violation of the plan; an empty list means the plan is safe to fly."""
-    model = energy_model or LinearEnergyModel()
+    model = energy_model or default_energy_model()
     tasks = list(tasks)
     by_id = {t.id: t for t in tasks}
     done = set(completed)
@@ -99,7 +101,13 @@ def validate_plan(
             if _sampled_blocked(grid, a, b):
                 out.append(Violation("collision", uav.id, None, f"segment {k} {a[:2]} -> {b[:2]} crosses an obstacle"))
         distance = sum(math.dist(a[:2], b[:2]) for a, b in zip(wps, wps[1:]))
-        spent = model.travel_energy(uav, distance)
+        lands = math.dist(wps[-1][:2], uav.home_point) <= TOLERANCE_M
+        flies = bool(route.tasks) or distance > TOLERANCE_M or starts_airborne(uav, route.start_s)
+        airborne = starts_airborne(uav, route.start_s)
+        waits = sum(max(e.start_s - e.arrival_s, 0.0) for e in route.schedule)
+        spent = model.travel_energy(uav, distance) + flight.hover_energy(model.profile(uav), waits)
+        if flies:
+            spent += route_overhead(model, uav, airborne=airborne, lands=lands)[1]
         for k, task_id in enumerate(route.tasks):
             task = by_id.get(task_id)
             if task is None:
@@ -133,7 +141,7 @@ def validate_plan(
         if [e.task for e in route.schedule] != route.tasks:
             out.append(Violation("schedule", uav.id, None, "schedule order differs from task order"))
         else:
-            out.extend(_timing(route, uav, model, by_id))
+            out.extend(_timing(route, uav, model, by_id, airborne=airborne, lands=lands, flies=flies))
         reserve = fleet.reserve_of(uav)
         if uav.battery - spent < reserve - 1e-9:
             out.append(Violation("energy", uav.id, None,
@@ -170,19 +178,21 @@ def validate_plan(
     return out
 
 
-def _timing(route, uav, model: EnergyModel, by_id: dict[str, Task]) -> list[Violation]:
-    """Arrivals no earlier than the UAV can fly there, and service times served in full: times are
-    what precedence is checked on, so they must be physically possible."""
+def _timing(route, uav, model: EnergyModel, by_id: dict[str, Task], *, airborne: bool, lands: bool,
+            flies: bool) -> list[Violation]:
+    """Arrivals no earlier than the UAV can fly there (take-off, then stop-to-stop legs of the flight
+    model), service times served in full, and a route duration that covers the way home and the
+    landing: times are what precedence is checked on, so they must be physically possible."""
     out: list[Violation] = []
     wps = route.waypoints
-    clock, at = route.start_s, 0
+    profile = model.profile(uav)
+    clock, at = route.start_s + (0.0 if airborne or not flies else flight.takeoff_time(profile)), 0
     for entry in route.schedule:
         idx = route.task_waypoints.get(entry.task)
         task = by_id.get(entry.task)
         if idx is None or task is None or idx < at:
             continue
-        flown = sum(math.dist(a[:2], b[:2]) for a, b in zip(wps[at:idx], wps[at + 1 : idx + 1]))
-        earliest = clock + model.travel_time(uav, flown)
+        earliest = clock + flight.leg_time(profile, wps[at : idx + 1])
         if entry.arrival_s + TIME_EPS < earliest:
             out.append(Violation("schedule", uav.id, entry.task,
                                  f"arrives at {entry.arrival_s:.2f} s, cannot be there before {earliest:.2f} s"))
@@ -190,6 +200,11 @@ def _timing(route, uav, model: EnergyModel, by_id: dict[str, Task]) -> list[Viol
             out.append(Violation("schedule", uav.id, entry.task,
                                  f"served {entry.end_s - entry.start_s:.2f} s of {task.service_time_s:.2f} s"))
         clock, at = max(entry.end_s, earliest), idx
+    if flies:
+        end = clock + flight.leg_time(profile, wps[at:]) + (flight.landing_time(profile) if lands else 0.0)
+        if route.start_s + route.duration_s + 10 * TIME_EPS < end:
+            out.append(Violation("schedule", uav.id, None, f"route ends at {route.start_s + route.duration_s:.2f} s, "
+                                 f"cannot be done before {end:.2f} s"))
     return out
 
 

@@ -15,7 +15,7 @@ from app.execution.resume import resume
 from app.execution.runs import state_to_json
 from app.execution.supervisor import ExecutionSupervisor
 from app.fleet.emulator import MissionEmulator
-from tests.execution.factories import make_run, run_mission, run_settings
+from tests.execution.factories import make_run, make_supervisor, run_mission, run_settings
 
 
 def test_plan_installed_hook_hears_the_initial_plan_and_each_replan():
@@ -45,7 +45,10 @@ def test_restored_state_is_where_the_run_continues():
         task.cancel()
         return sup, snapshot
 
-    first, snapshot = asyncio.run(fly_until(12.0))  # pick.1 done, its delivery still on board
+    _, plan, _, _ = make_supervisor()
+    when = {e.task: e for r in plan.routes for e in r.schedule}
+    cut = (when["pick.1"].end_s + when["drop.1"].start_s) / 2  # pick.1 done, its delivery still on board
+    first, snapshot = asyncio.run(fly_until(cut))
     done_before = {t for t, status in snapshot["state"]["status"].items() if status == "done"}
     assert "pick.1" in done_before and "drop.1" not in done_before
 
@@ -64,7 +67,7 @@ def test_restored_state_is_where_the_run_continues():
     assert all(sup.state.status[t] == TaskStatus.done for t in done_before)
     assert sup.state.done_by["drop.1"] == sup.state.done_by["pick.1"]  # the payload stayed on board
     assert report.tasks_completed == report.tasks_total == len(context.tasks)
-    assert resumed_at >= 12.0 and min(end for _, _, end in sup.record.services) >= resumed_at
+    assert resumed_at >= cut and min(end for _, _, end in sup.record.services) >= resumed_at
     assert any(n.startswith("resumed after a restart at mission time") for n in report.notes)
 
 

@@ -124,7 +124,7 @@ def test_live_injection():
 
 def test_without_residual_replanning_work_is_repeated():
     """§V-D: forgetting progress redoes completed tasks."""
-    _, report = run_mission([ev(type="uav_failure", uav="A", t=12.0)], ablation="residual")
+    _, report = run_mission([ev(type="uav_failure", uav="A", t=22.0)], ablation="residual")  # after take-off and a task
     assert report.repeated_work > 0
 
 

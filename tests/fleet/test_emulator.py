@@ -1,4 +1,5 @@
-"""The mission emulator as a fleet backend: kinematics, battery, service, events, faults."""
+"""The mission emulator as a fleet backend: kinematics, battery, service, events, faults. Exact figures
+use the paper's linear model (instant acceleration, no take-off); test_flight_model.py covers the flight model."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import asyncio
 
 import pytest
 
+from app.domain.energy import LinearEnergyModel
 from app.domain.execution import RouteUpload, TaskEvent, TaskEventKind, TaskItem, VehicleMode
 from app.domain.fleet import UAV, Fleet
 from app.errors import FleetError, NotFoundError
@@ -28,14 +30,14 @@ def run(coro):
 
 
 def test_is_a_fleet_backend():
-    emu = MissionEmulator(one_uav())
+    emu = MissionEmulator(one_uav(), energy_model=LinearEnergyModel())
     assert isinstance(emu, FleetBackend) and isinstance(emu, FaultInjection)
 
 
 @pytest.mark.parametrize("step_s", [0.1, 0.25, 1.0, 7.0])
 def test_times_and_battery_do_not_depend_on_the_step(step_s):
     """Exact integration inside a step: service at 5 s..8 s, landing at 13 s, 20 m flown."""
-    emu = MissionEmulator(one_uav(), step_s=step_s)
+    emu = MissionEmulator(one_uav(), energy_model=LinearEnergyModel(), step_s=step_s)
     events: list[TaskEvent] = []
     emu.subscribe(lambda m: events.append(m) if isinstance(m, TaskEvent) else None)
 
@@ -54,7 +56,7 @@ def test_times_and_battery_do_not_depend_on_the_step(step_s):
 
 
 def test_waits_for_scheduled_start():
-    emu = MissionEmulator(one_uav())
+    emu = MissionEmulator(one_uav(), energy_model=LinearEnergyModel())
     events = []
     emu.subscribe(lambda m: events.append(m) if isinstance(m, TaskEvent) else None)
 
@@ -67,7 +69,7 @@ def test_waits_for_scheduled_start():
 
 
 def test_failure_stops_the_vehicle_and_is_published():
-    emu = MissionEmulator(one_uav())
+    emu = MissionEmulator(one_uav(), energy_model=LinearEnergyModel())
     events = []
     emu.subscribe(lambda m: events.append(m) if isinstance(m, TaskEvent) else None)
 
@@ -86,7 +88,7 @@ def test_failure_stops_the_vehicle_and_is_published():
 
 
 def test_depleted_battery_is_a_failure():
-    emu = MissionEmulator(one_uav())
+    emu = MissionEmulator(one_uav(), energy_model=LinearEnergyModel())
     emu.set_battery("A", 0.05)  # 5 m of flight
 
     async def go():
@@ -100,12 +102,12 @@ def test_depleted_battery_is_a_failure():
 
 def test_unknown_uav_is_not_found():
     with pytest.raises(NotFoundError, match="unknown UAV 'Z'"):
-        run(MissionEmulator(one_uav()).hold("Z"))
+        run(MissionEmulator(one_uav(), energy_model=LinearEnergyModel()).hold("Z"))
 
 
 def test_real_time_mode_paces_the_clock():
     import time
-    emu = MissionEmulator(one_uav(), speedup=50.0)
+    emu = MissionEmulator(one_uav(), energy_model=LinearEnergyModel(), speedup=50.0)
 
     async def go():
         await emu.upload(square_route())
