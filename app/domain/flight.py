@@ -23,9 +23,12 @@ MULTIROTOR = {
     "land_mps": 0.5,  # LAND_SPEED, below land_slow_alt_m
     "land_slow_alt_m": 10.0,  # LAND_ALT_LOW
     "vertical_accel_mps2": 1.0,  # WPNAV_ACCEL_Z
-    "acceptance_m": 2.0,  # WPNAV_RADIUS: where a pass-through waypoint counts as reached
+    # Corner radius of pass-through waypoints (turns start this far before the corner); also the mission
+    # items' acceptance radius. SITL fits 0.11 m (ArduCopter 4.6 nearly stops at each corner; WPNAV_RADIUS
+    # 2 m plans 12 % short); 0.5 m is a radius a vehicle can meet and plans 5 % short.
+    "acceptance_m": 0.5,
     "takeoff_extra_s": 2.5,  # arming to lift-off (spool-up), fitted
-    "landing_extra_s": 1.5,  # touch-down to disarm, fitted
+    "landing_extra_s": 1.75,  # touch-down to disarm, fitted
 }
 
 
