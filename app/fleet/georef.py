@@ -2,17 +2,28 @@
 
 Map frame (DESIGN.md): metres from the image's top-left corner, +x along columns, +y down the
 rows. ``heading_deg`` is the bearing of the image's "up" direction, clockwise from true north, so
-heading 0 means +x east and +y south. Positions are projected on the local tangent plane at the
-origin (equirectangular), which is accurate to centimetres over the few kilometres a scene spans.
+heading 0 means +x east and +y south. East/north are coordinates of the azimuthal equidistant
+projection of the WGS84 ellipsoid centred on the image origin (PROJ ``aeqd`` through pyproj): the
+tangent plane at the origin with distances and bearings from it exact, so a point 5 km out is placed
+to well under a centimetre (tests/fleet/test_georef.py checks it against geodesics). Altitudes pass
+through: AMSL = the origin's ``alt_m`` + height above the map.
 """
 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
+
+from pyproj import Transformer
 
 from app.domain.scenario import GeoReference
 
-EARTH_RADIUS_M = 6_378_137.0  # WGS84 equatorial radius [m]
+
+@lru_cache(maxsize=64)
+def _tangent_plane(lat: float, lon: float) -> Transformer:
+    """(lon, lat) [deg] -> (east, north) [m] on the plane tangent at (lat, lon)."""
+    local = f"+proj=aeqd +lat_0={lat!r} +lon_0={lon!r} +x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs"
+    return Transformer.from_crs("EPSG:4326", local, always_xy=True)
 
 
 def map_to_east_north(x: float, y: float, heading_deg: float) -> tuple[float, float]:
@@ -30,17 +41,13 @@ def east_north_to_map(east: float, north: float, heading_deg: float) -> tuple[fl
 def map_to_geodetic(point: tuple[float, ...], ref: GeoReference) -> tuple[float, float, float]:
     """(lat [deg], lon [deg], alt AMSL [m]) of a map point (x, y[, z]) [m]; z is height above the map."""
     east, north = map_to_east_north(point[0], point[1], ref.heading_deg)
-    lat0 = math.radians(ref.lat)
-    lat = ref.lat + math.degrees(north / EARTH_RADIUS_M)
-    lon = ref.lon + math.degrees(east / (EARTH_RADIUS_M * math.cos(lat0)))
+    lon, lat = _tangent_plane(ref.lat, ref.lon).transform(east, north, direction="INVERSE")
     z = point[2] if len(point) > 2 else 0.0
     return lat, lon, ref.alt_m + z
 
 
 def geodetic_to_map(lat: float, lon: float, ref: GeoReference, alt_m: float | None = None) -> tuple[float, float, float]:
     """Map point (x, y, z) [m] of a WGS84 position; z is height above the map (0 without ``alt_m``)."""
-    lat0 = math.radians(ref.lat)
-    north = math.radians(lat - ref.lat) * EARTH_RADIUS_M
-    east = math.radians(lon - ref.lon) * EARTH_RADIUS_M * math.cos(lat0)
+    east, north = _tangent_plane(ref.lat, ref.lon).transform(lon, lat)
     x, y = east_north_to_map(east, north, ref.heading_deg)
     return x, y, (alt_m - ref.alt_m) if alt_m is not None else 0.0
