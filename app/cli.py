@@ -61,7 +61,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return main_run(args)
 
 
-BENCHMARKS = ("planning", "pyvrp", "replanning", "perception", "api")
+BENCHMARKS = ("planning", "pyvrp", "replanning", "perception", "api", "flight")
 
 
 def _checkout_root() -> Path:
@@ -111,10 +111,14 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p.add_argument("--port", type=int, help="port (default: AGENTICSWARM_PORT, 8000)")
     handlers["serve"] = _cmd_serve
 
-    p = sub.add_parser("export", help="plan a scenario and export it: QGroundControl .plan per UAV, or GeoJSON")
-    p.add_argument("scenario", metavar="DIR", help="scenario directory (scenario.json with georef)")
+    p = sub.add_parser("export", help="export a stored plan: QGroundControl .plan per UAV, or GeoJSON (never re-plans)")
+    p.add_argument("source", nargs="?", metavar="PLAN",
+                   help="plan.json, or the directory `agenticswarm plan DIR --out OUT` wrote it to (same as --plan)")
+    p.add_argument("--plan", help="plan.json written by `agenticswarm plan DIR --out OUT` (needs the scene's georef)")
     p.add_argument("--format", choices=["qgc", "geojson"], required=True)
     p.add_argument("--out", required=True, help="output directory (<uav>.plan files or <name>.geojson)")
+    p.add_argument("--firmware", choices=["px4", "ardupilot"],
+                   help="autopilot flavour of the .plan files (default: each fleet entry's firmware, else px4)")
     handlers["export"] = _cmd_export
 
     p = sub.add_parser("run", help="plan a scenario, fly it on the emulator with its events, print the report")

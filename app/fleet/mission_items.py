@@ -1,18 +1,24 @@
 """A route in MAVLink mission items (MISSION_ITEM_INT fields), PX4 and ArduPilot flavours; pure functions.
 
 Layout: [home placeholder (ArduPilot only: item 0 is home and never flown)], NAV_TAKEOFF to the cruise
-altitude (not when the vehicle is already flying), DO_CHANGE_SPEED to the UAV's cruise speed, one
-NAV_WAYPOINT per route waypoint at the cruise altitude with hold time = the service time of the tasks
-served there (plus any wait for a scheduled start), then NAV_LAND at home (or NAV_RETURN_TO_LAUNCH)
-when the route ends at home. Altitudes are relative to home [m]; speeds [m/s]; times [s].
+altitude (not when the vehicle is already flying), DO_CHANGE_SPEED to the UAV's cruise speed (and again
+wherever a segment's speed differs), one NAV_WAYPOINT per route waypoint at the cruise altitude with hold
+time = the service time of the tasks served there (plus any wait for a scheduled start, with arrivals
+from the flight model of app.domain.flight when a profile is given) and an acceptance radius: tight at
+the task waypoints (the service point must be reached), the model's corner radius at pass-through
+corners; then NAV_LAND at home (or NAV_RETURN_TO_LAUNCH) when the route ends at home. Both PX4 and
+ArduPilot accept every item (NaN = "keep current", e.g. yaw). Altitudes are relative to home [m];
+speeds [m/s]; times [s].
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from app.domain import flight
 from app.domain.execution import RouteUpload
 from app.domain.fleet import Point2
 from app.domain.scenario import GeoReference
@@ -59,14 +65,20 @@ class MissionLayout:
     lands: bool
 
 
-def hold_times(route: RouteUpload, *, speed_mps: float, start_s: float, climb_s: float = 0.0) -> list[float]:
+def hold_times(route: RouteUpload, *, speed_mps: float, start_s: float, climb_s: float = 0.0,
+               profile: flight.FlightProfile | None = None) -> list[float]:
     """Hold [s] at each route waypoint: the services there, plus the wait until a task's scheduled start
-    when the vehicle would arrive early (arrival estimated at cruise speed from mission time ``start_s``)."""
+    when the vehicle would arrive early (arrival from mission time ``start_s`` + ``climb_s``: with the
+    flight model's stop-to-stop legs when ``profile`` is given, else at cruise speed)."""
     holds = [0.0] * len(route.waypoints)
-    arrival, clock = [0.0] * len(route.waypoints), start_s + climb_s
+    stops = {item.waypoint for item in route.items}
+    arrival, clock, last_stop = [0.0] * len(route.waypoints), start_s + climb_s, 0
     for i, wp in enumerate(route.waypoints):
-        if i:
+        if i and profile is None:
             clock += math.dist(route.waypoints[i - 1][:2], wp[:2]) / speed_mps
+        elif i and i in stops:
+            clock += flight.leg_time(profile, route.waypoints[last_stop : i + 1])
+            last_stop = i
         arrival[i] = clock
         for item in sorted((it for it in route.items if it.waypoint == i), key=lambda it: it.not_before_s):
             wait = max(item.not_before_s - clock, 0.0)
@@ -87,9 +99,14 @@ def route_items(
     start_s: float = 0.0,
     acceptance_m: float = 0.3,
     ending: Ending = "land",
+    profile: flight.FlightProfile | None = None,
+    segment_speeds_mps: Sequence[float] | None = None,
 ) -> MissionLayout:
     """Mission items of ``route`` (map frame, through ``georef``) for a vehicle at ``altitude_m`` [m above
-    home] flying ``speed_mps`` [m/s]; ``airborne`` skips the take-off (a replan in flight)."""
+    home] flying ``speed_mps`` [m/s]; ``airborne`` skips the take-off (a replan in flight). ``acceptance_m``
+    is the radius at task waypoints; with a flight ``profile`` the pass-through waypoints get its corner
+    radius and holds follow its timeline. ``segment_speeds_mps[i]`` is the speed from waypoint i to i + 1
+    (default: ``speed_mps`` throughout); a DO_CHANGE_SPEED goes in wherever it changes."""
     if not route.waypoints:
         raise ValueError(f"route for {route.uav!r} has no waypoints")
     items: list[RawItem] = []
@@ -113,11 +130,19 @@ def route_items(
     climb_s = 0.0
     if not airborne:
         add(FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_TAKEOFF, 0, 0, 0, nan, route.waypoints[0], cruise(route.waypoints[0]))
-        climb_s = cruise(route.waypoints[0]) / 2.0
-    add(FRAME_MISSION, DO_CHANGE_SPEED, SPEED_TYPE_GROUND, speed_mps, -1, 0, None, 0.0)
-    holds = hold_times(route, speed_mps=speed_mps, start_s=start_s, climb_s=climb_s)
-    waypoint_seq = tuple(add(FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, round(hold, 3), acceptance_m, 0, nan, wp,
-                             cruise(wp)) for wp, hold in zip(route.waypoints, holds))
+        climb_s = flight.takeoff_time(profile) if profile is not None else cruise(route.waypoints[0]) / 2.0
+    speeds = list(segment_speeds_mps or [speed_mps] * max(len(route.waypoints) - 1, 1))
+    add(FRAME_MISSION, DO_CHANGE_SPEED, SPEED_TYPE_GROUND, speeds[0], -1, 0, None, 0.0)
+    holds = hold_times(route, speed_mps=speed_mps, start_s=start_s, climb_s=climb_s, profile=profile)
+    stops = {item.waypoint for item in route.items}
+    corner_m = profile.acceptance_m if profile is not None else acceptance_m
+    seqs: list[int] = []
+    for i, (wp, hold) in enumerate(zip(route.waypoints, holds)):
+        radius = acceptance_m if (i in stops or i == len(route.waypoints) - 1) else corner_m
+        seqs.append(add(FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, round(hold, 3), radius, 0, nan, wp, cruise(wp)))
+        if 0 < i + 1 < len(route.waypoints) and i < len(speeds) and i > 0 and speeds[i] != speeds[i - 1]:
+            add(FRAME_MISSION, DO_CHANGE_SPEED, SPEED_TYPE_GROUND, speeds[i], -1, 0, None, 0.0)
+    waypoint_seq = tuple(seqs)
     lands = math.dist(route.waypoints[-1][:2], home) <= HOME_MATCH_M
     if lands and ending == "rtl":
         add(FRAME_MISSION, NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, None, 0.0)

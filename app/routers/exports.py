@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
-from fastapi import APIRouter, Path
+from fastapi import APIRouter, Path, Query
 from fastapi.responses import JSONResponse
 
 from app.routers.deps import MissionId, ServiceDep
@@ -16,8 +16,12 @@ UavId = Annotated[str, Path(max_length=64, description="UAV id of a route in the
 
 @router.get("/qgc/{uav}", summary="One UAV's route as a QGroundControl .plan file",
             responses={200: {"content": {"application/json": {}}, "description": "QGroundControl plan"}})
-async def export_qgc(mission_id: MissionId, uav: UavId, service: ServiceDep) -> JSONResponse:
-    plan = service.export(mission_id, "qgc", uav=uav)
+async def export_qgc(
+    mission_id: MissionId, uav: UavId, service: ServiceDep,
+    firmware: Annotated[Literal["px4", "ardupilot"] | None, Query(
+        description="Autopilot flavour (QGC firmwareType 12 / 3); default: the fleet entry's firmware.")] = None,
+) -> JSONResponse:
+    plan = service.export(mission_id, "qgc", uav=uav, firmware=firmware)
     return JSONResponse(plan, headers={"content-disposition": f'attachment; filename="{mission_id}-{uav}.plan"'})
 
 

@@ -93,11 +93,11 @@ class MissionService:
         background = self.files.read(mission_id, name) if name else None
         return overlay_png(record, background)
 
-    def export(self, mission_id: str, fmt: str, *, uav: str | None = None) -> dict[str, Any]:
-        """The current plan as a QGroundControl plan of ``uav`` (``qgc``) or as GeoJSON (``geojson``)."""
+    def export(self, mission_id: str, fmt: str, *, uav: str | None = None, firmware: str | None = None) -> dict[str, Any]:
+        """The stored plan as a QGroundControl plan of ``uav`` (``qgc``, PX4 or ArduPilot flavour) or as GeoJSON."""
         record = self.store.get(mission_id)
         if fmt == "qgc":
-            return exports.qgc_plan(record.planned, record.inputs, uav or "")
+            return exports.qgc_plan(record.planned, record.inputs, uav or "", firmware=firmware)
         return exports.geojson(record.planned, record.inputs)
 
     # --- execution -------------------------------------------------------------------------

@@ -17,6 +17,7 @@ from app.domain.fleet import Fleet
 from app.domain.grid import OccupancyGrid
 from app.domain.mission import MissionSpec
 from app.domain.plan import Plan
+from app.domain.scenario import GeoReference
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import InputError, PlanningError
@@ -85,6 +86,7 @@ class PlannedMission:
     missing: list[tuple[str, str]] = field(default_factory=list)
     graph: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    georef: GeoReference | None = None  # the scene's geodetic pose: exports read it from plan.json
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -103,6 +105,9 @@ class PlannedMission:
             "grounding": {"missing": [{"task": t, "entity": e} for t, e in self.missing], "notes": self.notes},
             "validation": {"violations": [str(v) for v in self.violations]},
             "timings": {k: round(v, 4) for k, v in self.timings.items()},
+            # what exports need besides the plan (agenticswarm export --plan plan.json): never a re-plan
+            "inputs": {"georef": self.georef.model_dump(mode="json") if self.georef else None,
+                       "meters_per_pixel": self.meters_per_pixel},
         }
 
 
@@ -158,6 +163,7 @@ def plan_scenario(directory: str | Path, *, settings: Settings | None = None) ->
         started=t0, find_entity=targeted_finder(loaded, settings),
     )
     mission.timings.update(timings)
+    mission.georef = loaded.scenario.georef
     mission.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
     mission.notes[:0] = notes
     mission.plan.warnings[:0] = notes

@@ -75,3 +75,35 @@ def test_an_early_arrival_waits_for_the_scheduled_start(not_before_s, hold_s):
     """Arrival at t1 is at 15 s (30 m at 2 m/s): the hold is the service plus the wait until the start."""
     route = RouteUpload("A", ROUTE.waypoints, (TaskItem("t1", 1, 5.0, 0.01, not_before_s=not_before_s),))
     assert hold_times(route, speed_mps=2.0, start_s=0.0)[1] == pytest.approx(hold_s)
+
+
+def test_with_the_flight_model_holds_reproduce_the_planned_waits():
+    """Arrivals follow the flight model (take-off, stop-to-stop legs): a task scheduled later than the
+    model's arrival holds for the difference plus its service."""
+    from app.domain import flight
+    from app.domain.energy import FlightEnergyModel
+    from app.domain.fleet import UAV
+
+    profile = FlightEnergyModel().profile(UAV(id="A", position=(0, 0), speed_mps=2.0, altitude_m=4.0))
+    arrive = flight.takeoff_time(profile) + flight.leg_time(profile, ROUTE.waypoints[:2])
+    route = RouteUpload("A", ROUTE.waypoints, (TaskItem("t1", 1, 5.0, 0.01, not_before_s=arrive + 7.0),))
+    out = route_items(route, georef=GEOREF, home=(0.0, 0.0), speed_mps=2.0, altitude_m=4.0, profile=profile)
+    assert out.items[out.waypoint_seq[1]].param1 == pytest.approx(12.0, abs=1e-3)
+
+
+def test_acceptance_is_tight_at_tasks_and_the_corner_radius_elsewhere():
+    from app.domain.energy import FlightEnergyModel
+    from app.domain.fleet import UAV
+
+    profile = FlightEnergyModel().profile(UAV(id="A", position=(0, 0), speed_mps=2.0, acceptance_m=3.0))
+    route = RouteUpload("A", ((0, 0, 0), (10, 0, 0), (10, 10, 0), (0, 0, 0)), (TaskItem("t1", 2, 1.0, 0.0),))
+    out = route_items(route, georef=GEOREF, home=(0.0, 0.0), speed_mps=2.0, altitude_m=4.0, profile=profile,
+                      acceptance_m=0.3)
+    assert [out.items[s].param2 for s in out.waypoint_seq] == [3.0, 3.0, 0.3, 0.3]
+
+
+def test_a_speed_change_goes_in_wherever_the_segment_speed_changes():
+    out = layout(segment_speeds_mps=[2.0, 5.0, 5.0])
+    speeds = [(k, i.param2) for k, i in enumerate(out.items) if i.command == DO_CHANGE_SPEED]
+    assert [v for _, v in speeds] == [2.0, 5.0]
+    assert speeds[1][0] == out.waypoint_seq[1] + 1  # right after waypoint 1, before the segment it governs

@@ -17,11 +17,21 @@ async def test_qgc_plan_per_uav(api, planned):
     assert plan["fileType"] == "Plan" and plan["mission"]["version"] == 2
     items = plan["mission"]["items"]
     assert items[0]["command"] == 22 and items[-1]["command"] == 21  # take off ... land at home
-    assert len(items) == len(route["waypoints"])
+    assert items[1]["command"] == 178 and items[1]["params"][1] > 0  # the planned speed reaches the vehicle
+    assert [i["command"] for i in items].count(16) == len(route["waypoints"])
+    assert plan["mission"]["firmwareType"] == 12
     home = plan["mission"]["plannedHomePosition"]
     assert home[0] < 47.3977 and home[1] > 8.5456  # the start is south-east of the image origin
-    holds = [item["params"][0] for item in items if item["params"][0] > 0]
+    holds = [item["params"][0] for item in items if item["command"] == 16 and item["params"][0] > 0]
     assert len(holds) == len(route["tasks"])  # each task waypoint holds for its service time
+
+
+async def test_qgc_plan_in_the_ardupilot_flavour(api, planned):
+    route = next(r for r in planned["plan"]["routes"] if r["tasks"])
+    response = await api.get(f"/missions/{planned['id']}/export/qgc/{route['uav']}", params={"firmware": "ardupilot"})
+    assert response.status_code == 200 and response.json()["mission"]["firmwareType"] == 3
+    bad = await api.get(f"/missions/{planned['id']}/export/qgc/{route['uav']}", params={"firmware": "inav"})
+    assert bad.status_code == 422
 
 
 async def test_geojson_has_routes_targets_deferred_and_no_fly(api):
