@@ -81,12 +81,39 @@ def ramp_distance(v0: float, v1: float, accel: float, jerk: float) -> float:
 
 
 def _solve(f, lo: float, hi: float, target: float) -> float:
-    """Largest x in [lo, hi] with f(x) <= target, f increasing (bisection)."""
+    """Largest x in [lo, hi] with f(x) <= target, f increasing (bisection to ~1e-9 of the range)."""
     if f(hi) <= target:
         return hi
-    for _ in range(60):
+    for _ in range(26):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if f(mid) <= target else (lo, mid)
+    return lo
+
+
+def _ramp_slope(v0: float, v1: float, accel: float, jerk: float) -> float:
+    """d ramp_distance(v0, v1) / d v1 for v1 >= v0."""
+    dv = v1 - v0
+    if dv <= 0:
+        return 0.0 if math.isinf(jerk) else math.inf
+    t = ramp_time(dv, accel, jerk)
+    slope = 1 / accel if math.isinf(jerk) or dv >= accel * accel / jerk else 1 / math.sqrt(jerk * dv)
+    return t / 2 + (v0 + v1) / 2 * slope
+
+
+def _peak(need, v_in: float, v_out: float, lo: float, hi: float, length: float, accel: float, jerk: float) -> float:
+    """The peak speed p in [lo, hi] with need(p) = length (need increasing): Newton's method kept inside
+    a shrinking bracket, bisection where a step would leave it."""
+    p = 0.5 * (lo + hi)
+    for _ in range(40):
+        f = need(p) - length
+        if abs(f) < 1e-9:
+            return p
+        lo, hi = (p, hi) if f < 0 else (lo, p)
+        slope = _ramp_slope(v_in, p, accel, jerk) + _ramp_slope(v_out, p, accel, jerk)
+        step = p - f / slope if 0 < slope < math.inf else math.nan
+        p = step if lo < step < hi else 0.5 * (lo + hi)
+        if hi - lo < 1e-12:
+            break
     return lo
 
 
@@ -136,15 +163,37 @@ def straight_move(length: float, v_in: float, v_out: float, vmax: float, accel: 
     def need(peak: float) -> float:
         return ramp_distance(v_in, peak, accel, jerk) + ramp_distance(peak, v_out, accel, jerk)
 
-    peak = _solve(need, base, vmax, length)
+    if v_in == v_out:  # symmetric (every stop-to-stop leg): half the length up, half down, in closed form
+        peak = reachable_speed(length / 2, v_in, vmax, accel, jerk)
+    elif need(vmax) <= length:
+        peak = vmax
+    else:
+        peak = _peak(need, v_in, v_out, base, vmax, length, accel, jerk)
     t_up, t_down = ramp_time(peak - v_in, accel, jerk), ramp_time(peak - v_out, accel, jerk)
     cruise = max(length - need(peak), 0.0) / peak if peak > 0 else 0.0
     return Move(length, v_in, peak, v_out, t_up, cruise, t_down)
 
 
 def reachable_speed(length: float, v0: float, vmax: float, accel: float, jerk: float) -> float:
-    """Highest speed [m/s] reachable (or that can still be shed) from ``v0`` within ``length`` [m]."""
-    return _solve(lambda v: ramp_distance(v0, v, accel, jerk), v0, vmax, length)
+    """Highest speed [m/s] reachable (or that can still be shed) from ``v0`` within ``length`` [m]: the
+    closed-form inverse of :func:`ramp_distance` (a quadratic above the jerk knee, a cubic below)."""
+    if length <= 0 or v0 >= vmax:
+        return min(v0, vmax)
+    if math.isinf(accel):
+        return vmax
+    if math.isinf(jerk):
+        return min(math.sqrt(v0 * v0 + 2 * accel * length), vmax)
+    knee = accel * accel / jerk  # speed change from which the ramp reaches the acceleration limit
+    if length >= (v0 + knee / 2) * 2 * accel / jerk:
+        a, b, c = 1 / (2 * accel), v0 / accel + accel / (2 * jerk), v0 * accel / jerk - length
+        dv = (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+    else:  # s^3 + 2 v0 s - length sqrt(jerk) = 0 with s = sqrt(dv): one real root (Cardano)
+        p, q = 2 * v0, -length * math.sqrt(jerk)
+        root = math.sqrt(q * q / 4 + p ** 3 / 27)
+        s = math.copysign(abs(-q / 2 + root) ** (1 / 3), -q / 2 + root) + math.copysign(
+            abs(-q / 2 - root) ** (1 / 3), -q / 2 - root)
+        dv = s * s
+    return min(v0 + dv, vmax)
 
 
 def rest_to_rest_time(length, vmax: float, accel: float, jerk: float):

@@ -149,14 +149,15 @@ def compute_schedule(
             preds.setdefault(after, []).append(before)
     end: dict[str, float] = {}
     entries: dict[str, ScheduleEntry] = {}
+    leg_s = {u: [flight.leg_time(model.profile(problem.fleet.get(u)), leg) for leg in legs[u][: len(order)]]
+             for u, order in routes.items()}
     for _ in range(len(planned) + 2):
         changed = False
         for uav_id, order in routes.items():
             uav = problem.fleet.get(uav_id)
-            profile = model.profile(uav)
             clock = start_s + _takeoff_s(model, uav, start_s)
             for k, task_id in enumerate(order):
-                arrival = clock + flight.leg_time(profile, legs[uav_id][k])
+                arrival = clock + leg_s[uav_id][k]
                 start = max([arrival, *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, []))])
                 if not math.isfinite(start):
                     start = arrival  # predecessor not reached yet in this sweep

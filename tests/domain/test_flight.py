@@ -81,3 +81,33 @@ def test_old_fleet_entries_stay_valid():
     uav = UAV.model_validate({"id": "A", "position": [1, 2], "speed_mps": 5})
     p = FlightEnergyModel().profile(uav)
     assert p.climb_mps == flight.MULTIROTOR["climb_mps"] and uav.firmware == "px4"
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_closed_form_reachable_speed_inverts_the_ramp(seed):
+    """reachable_speed (quadratic / Cardano) gives the speed whose ramp covers exactly the length, or vmax."""
+    rng = np.random.default_rng(seed)
+    for _ in range(500):
+        length, v0, vmax = rng.uniform(0, 60), rng.uniform(0, 10), rng.uniform(1, 15)
+        accel, jerk = rng.uniform(0.3, 5), rng.uniform(0.2, 5)
+        v = flight.reachable_speed(length, v0, vmax, accel, jerk)
+        if v0 < v < vmax:
+            assert flight.ramp_distance(v0, v, accel, jerk) == pytest.approx(length, abs=1e-7)
+        elif v == vmax and v0 < vmax:
+            assert flight.ramp_distance(v0, vmax, accel, jerk) <= length + 1e-9
+
+
+def test_moves_between_corner_speeds_cover_their_length():
+    rng = np.random.default_rng(7)
+    for _ in range(500):
+        length, vmax, accel, jerk = rng.uniform(0.1, 60), rng.uniform(3, 12), rng.uniform(0.3, 5), rng.uniform(0.2, 5)
+        v_in = flight.reachable_speed(length, 0.0, vmax, accel, jerk) * rng.uniform(0, 1)
+        v_out = min(rng.uniform(0, vmax), flight.reachable_speed(length, v_in, vmax, accel, jerk))
+        move = flight.straight_move(length, v_in, v_out, vmax, accel, jerk)
+        covered = (flight.ramp_distance(v_in, move.v_peak, accel, jerk) + move.v_peak * move.t_cruise
+                   + flight.ramp_distance(move.v_peak, v_out, accel, jerk))
+        if covered > length + 1e-6:  # v_in cannot be shed to v_out here: leg_moves' backward pass prevents it
+            assert flight.ramp_distance(v_out, v_in, accel, jerk) > length
+            continue
+        assert covered == pytest.approx(length, abs=1e-6)
+        assert move.v_peak <= vmax + 1e-9 and move.duration > 0
