@@ -80,16 +80,6 @@ def ramp_distance(v0: float, v1: float, accel: float, jerk: float) -> float:
     return 0.5 * (v0 + v1) * ramp_time(v1 - v0, accel, jerk)
 
 
-def _solve(f, lo: float, hi: float, target: float) -> float:
-    """Largest x in [lo, hi] with f(x) <= target, f increasing (bisection to ~1e-9 of the range)."""
-    if f(hi) <= target:
-        return hi
-    for _ in range(26):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(mid) <= target else (lo, mid)
-    return lo
-
-
 def _ramp_slope(v0: float, v1: float, accel: float, jerk: float) -> float:
     """d ramp_distance(v0, v1) / d v1 for v1 >= v0."""
     dv = v1 - v0

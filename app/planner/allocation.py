@@ -92,10 +92,10 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
 
     # Vehicles with equal speed and energy rate share their time and energy matrices
     # (the energy model is applied to whole arrays: a linear model broadcasts).
-    classes: dict[tuple[float, float], tuple[int, int]] = {}
+    classes: dict[tuple, tuple[int, int]] = {}
     energy_cbs, time_cbs = [], []
     for uav in vehicles:
-        key = (uav.speed_mps, uav.energy_per_m)
+        key = (uav.speed_mps, uav.energy_per_m, problem.energy_model.profile(uav))  # flight model: per-UAV kinematics
         if key not in classes:
             model = problem.energy_model
             service_energy = np.array([model.task_energy(uav, t) for t in tasks] + [0.0] * (2 * n_veh))
