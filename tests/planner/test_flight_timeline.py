@@ -24,7 +24,8 @@ MPP = 0.5
 
 
 def random_scene(seed: int):
-    """A 60 m x 60 m field with a few random buildings, 2-3 UAVs with random flight settings, 6-10 targets."""
+    """A 60 m x 60 m field with a few random buildings, 2-3 UAVs with random flight settings, 6-10 targets,
+    one of which waits for a long task on another UAV (so that UAV hovers until it is done)."""
     rng = np.random.default_rng(seed)
     cells = np.zeros((120, 120), dtype=np.uint8)
     for _ in range(5):
@@ -32,16 +33,19 @@ def random_scene(seed: int):
         cells[r : r + rng.integers(6, 20), c : c + rng.integers(6, 20)] = OCCUPIED
     cells[:12, :] = 0  # homes along the top edge stay free
     grids = build_grids(OccupancyGrid(cells, MPP), settings())
-    uavs = [UAV(id=f"U{k}", capabilities=["camera"], position=(5.0 + 4 * k, 3.0), speed_mps=float(rng.uniform(3, 10)),
+    uavs = [UAV(id=f"U{k}", capabilities=["camera", f"only{k}"], position=(5.0 + 4 * k, 3.0), speed_mps=float(rng.uniform(3, 10)),
                 energy_per_m=0.0005, altitude_m=float(rng.uniform(8, 40)), accel_mps2=float(rng.uniform(1, 4)),
                 jerk_mps3=float(rng.uniform(0.5, 3)), acceptance_m=float(rng.uniform(0.2, 3)),
                 hover_energy_per_s=0.0004)
             for k in range(int(rng.integers(2, 4)))]
     free = np.argwhere(grids.fine.cells[24:, :] == 0)
     picks = free[rng.choice(len(free), int(rng.integers(6, 11)), replace=False)]
-    tasks = [Task(id=f"look.{k}", parent="look", kind="inspect", capabilities=["camera"],
+    # look.0 is long and only U0 can fly it; look.2 waits for it and only U1 can fly that: U1 hovers
+    special = {0: (["only0"], 25.0, []), 2: (["only1"], 2.0, ["look.0"])}
+    tasks = [Task(id=f"look.{k}", parent="look", kind="inspect", capabilities=special.get(k, (["camera"],))[0],
                   target=TaskTarget(position=((c + 0.5) * MPP, (r + 24 + 0.5) * MPP)),
-                  service_time_s=float(rng.uniform(0, 5)), service_energy=0.01) for k, (r, c) in enumerate(picks)]
+                  service_time_s=special[k][1] if k in special else float(rng.uniform(0, 5)), service_energy=0.01,
+                  after=special[k][2] if k in special else []) for k, (r, c) in enumerate(picks)]
     return Fleet(reserve=0.2, uavs=uavs), tasks, grids
 
 
@@ -65,14 +69,15 @@ def emulate(plan, fleet: Fleet, tasks: list[Task]) -> dict[tuple[str, str | None
     return events
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_emulator_flies_the_planned_timeline_within_one_percent(seed):
+def planned_and_flown_agree(seed: int) -> float:
+    """Plan a random scene, fly it on the emulator, assert the timelines agree; returns the planned waits [s]."""
     fleet, tasks, grids = random_scene(seed)
     outcome, violations = plan_tasks(name="random", fleet=fleet, tasks=tasks, grids=grids,
                                      settings=settings(solver_time_limit_s=0.3))
     assert not violations
     plan = outcome.plan
     assert any(len(r.waypoints) > len(r.tasks) + 2 for r in plan.routes), "no route turns a corner"
+    waits = sum(e.start_s - e.arrival_s for r in plan.routes for e in r.schedule)
     flown = emulate(plan, fleet, tasks)
     snapshot = flown.pop("battery")
     for r in plan.routes:
@@ -82,6 +87,18 @@ def test_emulator_flies_the_planned_timeline_within_one_percent(seed):
         if r.tasks:
             assert flown[("landed", r.uav)] == pytest.approx(r.start_s + r.duration_s, rel=0.01)
             assert snapshot[r.uav].battery == pytest.approx(r.battery_at_home, abs=1e-6)
+    return waits
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_emulator_flies_the_planned_timeline_within_one_percent(seed):
+    planned_and_flown_agree(seed)
+
+
+def test_the_agreement_covers_hovering_waits():
+    """Some random scenes make a UAV wait for a predecessor elsewhere: the waits agree as well."""
+    waits = [planned_and_flown_agree(seed) for seed in range(6, 12)]
+    assert sum(w > 0.5 for w in waits) >= 1, waits
 
 
 def test_validator_checks_the_reserve_on_the_flown_timeline():
