@@ -111,3 +111,19 @@ def test_moves_between_corner_speeds_cover_their_length():
             continue
         assert covered == pytest.approx(length, abs=1e-6)
         assert move.v_peak <= vmax + 1e-9 and move.duration > 0
+
+
+def test_the_reference_route_is_planned_within_10_percent_of_the_sitl_flight():
+    """Issue 17's SmallDrone_1 route (benchmarks/data): take-off to disarm flown in 199.5 s on ArduCopter 4.6.2
+    SITL; the flight model with its defaults plans it within 10 % (benchmarks/bench_flight.py prints -4.5 %)."""
+    import json
+    from pathlib import Path
+
+    data = json.loads((Path(__file__).resolve().parents[2] / "benchmarks/data/small_city_smalldrone1.json").read_text())
+    route, flown = data["route"], data["flown"]
+    p = FlightEnergyModel().profile(UAV.model_validate(data["uav"]))
+    wps, stops = route["waypoints"], sorted(route["task_waypoints"].values())
+    cuts = [0, *stops, len(wps) - 1]
+    planned = (flight.takeoff_time(p) + sum(flight.leg_time(p, wps[a : b + 1]) for a, b in zip(cuts, cuts[1:]))
+               + 3.0 * len(stops) + flight.landing_time(p))
+    assert planned == pytest.approx(flown["takeoff_s"] + flown["route_s"] + flown["landing_s"], rel=0.10)
