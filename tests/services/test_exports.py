@@ -181,3 +181,16 @@ def test_the_loader_rules_catch_what_qgroundcontrol_refuses(stored, tmp_path):
         plan = json.loads(json.dumps(good))
         mutate(plan)
         assert plan_problems(plan), mutate
+
+
+def test_the_endpoint_refuses_a_plan_for_an_idle_uav(stored):
+    """GET /missions/{id}/export/qgc/{uav} for a UAV with no work: 404 with the reason, not a take-off-and-land file."""
+    from app.errors import NotFoundError
+    from app.services.exports import load_stored_plan, qgc_plan
+
+    planned, inputs = load_stored_plan(str(stored))
+    route = planned["plan"]["routes"][0]
+    home = next(u for u in planned["fleet"]["uavs"] if u["id"] == route["uav"])["home"]
+    route.update(tasks=[], schedule=[], task_waypoints={}, waypoints=[[*home, 3.0], [*home, 3.0]], distance_m=0.0)
+    with pytest.raises(NotFoundError, match="no work"):
+        qgc_plan(planned, inputs, route["uav"])
