@@ -1,0 +1,190 @@
+"""Mission-language benchmark: the frozen bank (benchmarks/language/) through the default interpreter.
+
+Exact-structure score per split (CONVENTIONS.md: anchors normalised, optional keys compared only when the
+case gives them), per domain and style, the failures (dev only), tracebacks (must be 0), p50/p95 latency
+per instruction; then unreadable.json: each must raise an error that names its bad words.
+
+    python -m app.cli bench language [--split dev|test] [--quiet]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+import traceback
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run as a script from the checkout: its `app` package
+    sys.path.insert(0, str(ROOT))
+
+from app.config import Settings  # noqa: E402
+from app.domain.mission import MissionSpec, TaskSpec  # noqa: E402
+from app.domain.ontology import normalise_label  # noqa: E402
+from app.errors import GroundingError, InputError  # noqa: E402
+from app.mission import build_interpreter  # noqa: E402
+from app.mission.capabilities import infer_capabilities  # noqa: E402
+
+BANK = ROOT / "benchmarks" / "language"
+OPTIONAL_FIELDS = ("count", "priority", "required", "standoff_m")
+
+
+def task_key(task: TaskSpec) -> str:
+    if task.target_class is not None:
+        return f"{task.kind.value}:{normalise_label(task.target_class)}"
+    if task.position is not None:
+        return f"{task.kind.value}:position"
+    return f"{task.kind.value}:{','.join(task.object_ids or [])}"
+
+
+def normalise_qualifier(q: str) -> str:
+    """'near:pond' == 'near:water': the anchor of a spatial qualifier is compared as its ontology class."""
+    rel, sep, anchor = q.partition(":")
+    if sep and rel in {"in", "near", "on"}:
+        return f"{rel}:{normalise_label(anchor)}"
+    return q.strip().lower()
+
+
+def problems(spec: MissionSpec, case: dict[str, Any]) -> list[str]:
+    """What differs between ``spec`` and the case's expected structure under CONVENTIONS.md (empty: exact)."""
+    found: list[str] = []
+    keys = {t.id: task_key(t) for t in spec.tasks}
+    by_key = {task_key(t): t for t in spec.tasks}
+    if len(by_key) != len(spec.tasks):
+        found.append(f"two tasks with the same kind and class: {sorted(keys.values())}")
+    expected = {t["task"]: t for t in case["tasks"]}
+    if set(by_key) != set(expected):
+        found.append(f"tasks {sorted(by_key)} != expected {sorted(expected)}")
+    for key, want in expected.items():
+        got = by_key.get(key)
+        if got is None:
+            continue
+        caps = got.capabilities if got.capabilities is not None else infer_capabilities(got.kind, got.target_class)
+        if sorted(caps) != sorted(want.get("caps", [])):
+            found.append(f"{key}: caps {sorted(caps)} != {sorted(want.get('caps', []))}")
+        after = sorted(keys.get(a, a) for a in got.after)
+        if after != sorted(want.get("after", [])):
+            found.append(f"{key}: after {after} != {sorted(want.get('after', []))}")
+        pair = keys.get(got.pair_with) if got.pair_with else None
+        if pair != want.get("pair"):
+            found.append(f"{key}: pair {pair} != {want.get('pair')}")
+        if "qualifiers" in want:
+            mine = sorted({normalise_qualifier(q) for q in got.qualifiers})
+            theirs = sorted({normalise_qualifier(q) for q in want["qualifiers"]})
+            if mine != theirs:
+                found.append(f"{key}: qualifiers {mine} != {theirs}")
+        for name in OPTIONAL_FIELDS:
+            if name in want and getattr(got, name) != want[name]:
+                found.append(f"{key}: {name} {getattr(got, name)} != {want[name]}")
+    avoid = sorted({normalise_label(a) for a in spec.avoid})
+    if avoid != sorted({normalise_label(a) for a in case.get("avoid", [])}):
+        found.append(f"avoid {avoid} != {sorted(case.get('avoid', []))}")
+    if spec.return_home != case.get("home", True):
+        found.append(f"home {spec.return_home} != {case.get('home', True)}")
+    return found
+
+
+def _percentile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))] if ordered else 0.0
+
+
+def score_bank(interpreter, cases: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per case: exact or its problems, an error, or a traceback; latency of each interpretation [s]."""
+    results, latencies = [], []
+    for case in cases:
+        start = time.perf_counter()
+        try:
+            spec = interpreter.interpret(case["text"])
+            outcome, detail = "ok", problems(spec, case)
+            if detail:
+                outcome = "wrong"
+        except (GroundingError, InputError) as exc:
+            outcome, detail = "error", [str(exc)]
+        except Exception:  # noqa: BLE001 - a traceback is what this benchmark counts
+            outcome, detail = "traceback", [traceback.format_exc(limit=3)]
+        latencies.append(time.perf_counter() - start)
+        results.append({"case": case, "outcome": outcome, "detail": detail})
+    return {"results": results, "latencies": latencies}
+
+
+def score_unreadable(interpreter, cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each unreadable case: did it raise a domain error, and which of its bad words does the message miss."""
+    out = []
+    for case in cases:
+        try:
+            spec = interpreter.interpret(case["text"])
+            out.append({"case": case, "outcome": "accepted", "missing": case["bad_words"],
+                        "detail": sorted(task_key(t) for t in spec.tasks)})
+            continue
+        except (GroundingError, InputError) as exc:
+            message = str(exc).lower()
+        except Exception:  # noqa: BLE001
+            out.append({"case": case, "outcome": "traceback", "missing": case["bad_words"],
+                        "detail": traceback.format_exc(limit=3)})
+            continue
+        missing = [w for w in case["bad_words"] if w.lower() not in message]
+        out.append({"case": case, "outcome": "named" if not missing else "error", "missing": missing,
+                    "detail": message})
+    return out
+
+
+def _breakdown(results: list[dict[str, Any]], field: str) -> str:
+    groups: dict[str, list[bool]] = defaultdict(list)
+    for r in results:
+        groups[r["case"][field]].append(r["outcome"] == "ok")
+    return "  ".join(f"{name} {sum(v)}/{len(v)}" for name, v in sorted(groups.items()))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--split", choices=("dev", "test"), default="dev")
+    parser.add_argument("--quiet", action="store_true", help="no failure list")
+    parser.add_argument("--json", help="write the per-case outcomes here")
+    args = parser.parse_args(argv)
+    interpreter = build_interpreter(Settings())
+    cases = json.loads((BANK / f"bank_{args.split}.json").read_text())["cases"]
+    scored = score_bank(interpreter, cases)
+    results, latencies = scored["results"], scored["latencies"]
+    counts = {k: sum(r["outcome"] == k for r in results) for k in ("ok", "wrong", "error", "traceback")}
+    n = len(results)
+    print(f"language bank, split {args.split}, backend {Settings().interpreter_backend}: "
+          f"{counts['ok']}/{n} exact ({100 * counts['ok'] / n:.1f} %), wrong {counts['wrong']}, "
+          f"errors {counts['error']}, tracebacks {counts['traceback']}")
+    print(f"latency per instruction: p50 {1000 * statistics.median(latencies):.1f} ms, "
+          f"p95 {1000 * _percentile(latencies, 0.95):.1f} ms, max {1000 * max(latencies):.1f} ms")
+    print(f"by style:  {_breakdown(results, 'style')}")
+    print(f"by domain: {_breakdown(results, 'domain')}")
+    if args.split == "dev" and not args.quiet:
+        print("\nfailures:")
+        for r in results:
+            if r["outcome"] != "ok":
+                print(f"- {r['case']['id']} [{r['outcome']}] {r['case']['text']}")
+                for line in r["detail"]:
+                    print(f"    {line.strip()}")
+    elif args.split == "test":
+        print("(test split: failures are not listed, so that nobody tunes on them)")
+    unreadable = score_unreadable(interpreter, json.loads((BANK / "unreadable.json").read_text())["cases"])
+    named = sum(u["outcome"] == "named" for u in unreadable)
+    refused = sum(u["outcome"] in ("named", "error") for u in unreadable)
+    crashes = sum(u["outcome"] == "traceback" for u in unreadable)
+    print(f"\nunreadable: {refused}/{len(unreadable)} refused with a domain error, {named}/{len(unreadable)} "
+          f"name every bad word, tracebacks {crashes}")
+    if not args.quiet:
+        for u in unreadable:
+            if u["outcome"] != "named":
+                print(f"- {u['case']['id']} [{u['outcome']}] {u['case']['text']}  missing {u['missing']}: "
+                      f"{str(u['detail'])[:160]}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(
+            [{"id": r["case"]["id"], "outcome": r["outcome"]} for r in results], indent=1))
+    return 1 if counts["traceback"] or crashes else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
