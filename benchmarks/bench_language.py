@@ -23,20 +23,22 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script from the checkout: its `app` package
     sys.path.insert(0, str(ROOT))
 
-from app.config import Settings  # noqa: E402
-from app.domain.mission import MissionSpec, TaskSpec  # noqa: E402
-from app.domain.ontology import normalise_label  # noqa: E402
-from app.errors import GroundingError, InputError  # noqa: E402
-from app.mission import build_interpreter  # noqa: E402
-from app.mission.capabilities import infer_capabilities  # noqa: E402
+from app.config import Settings
+from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.ontology import normalise_label
+from app.errors import GroundingError, InputError
+from app.mission import build_interpreter
+from app.mission.capabilities import infer_capabilities
 
 BANK = ROOT / "benchmarks" / "language"
 OPTIONAL_FIELDS = ("count", "priority", "required", "standoff_m")
 
 
 def task_key(task: TaskSpec) -> str:
+    """``kind:class`` with the class as the interpreter wrote it (CONVENTIONS.md names classes exactly:
+    ``inspect:valve_house`` is not ``inspect:building``); only anchors and avoid zones are normalised."""
     if task.target_class is not None:
-        return f"{task.kind.value}:{normalise_label(task.target_class)}"
+        return f"{task.kind.value}:{task.target_class.strip().lower().replace(' ', '_')}"
     if task.position is not None:
         return f"{task.kind.value}:position"
     return f"{task.kind.value}:{','.join(task.object_ids or [])}"

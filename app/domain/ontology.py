@@ -21,13 +21,13 @@ class Planning(StrEnum):
 CLASS_PLANNING: dict[str, Planning] = {
     **{c: Planning.occupied for c in (
         "building", "roof", "wall", "pillar", "rack", "table", "tree", "solar_panel",
-        "vehicle", "debris", "damaged_structure", "shed", "fence", "container", "tank",
+        "vehicle", "debris", "damaged_structure", "shed", "fence", "container", "tank", "boat",
     )},
     **{c: Planning.no_fly for c in ("fire", "smoke")},
     **{c: Planning.uncertain for c in ("person", "box", "animal", "uav")},
     **{c: Planning.free for c in (
         "road", "water", "crop_field", "vegetation", "bridge", "landing_pad", "floor",
-        "parking_lot", "grass", "soil", "helipad", "loading_dock",
+        "parking_lot", "grass", "soil", "helipad", "loading_dock", "pier",
     )},
 }
 
@@ -62,7 +62,7 @@ SYNONYMS: dict[str, str] = {
     "drone": "uav", "multirotor": "uav", "quadcopter": "uav",
     # wider coverage for model and annotator vocabularies
     "lorry": "vehicle", "pickup": "vehicle", "jeep": "vehicle", "tractor": "vehicle", "motorcycle": "vehicle",
-    "fire truck": "vehicle", "fire engine": "vehicle", "ambulance": "vehicle", "boat": "vehicle",
+    "fire truck": "vehicle", "fire engine": "vehicle", "ambulance": "vehicle",
     "excavator": "vehicle", "trailer": "vehicle", "burning car": "vehicle", "burning vehicle": "vehicle",
     "persons": "person", "child": "person", "firefighter": "person", "injured person": "person",
     "debris pile": "debris", "rubble pile": "debris", "concrete debris": "debris", "fallen debris": "debris",
@@ -79,12 +79,12 @@ SYNONYMS: dict[str, str] = {
     "grassland": "grass", "lawn": "grass", "meadow": "grass", "orchard": "vegetation", "forest": "vegetation",
     "woods": "vegetation", "scrub": "vegetation", "garden": "vegetation",
     "wheat field": "crop_field", "corn field": "crop_field", "cornfield": "crop_field", "crop row": "crop_field",
-    "crop rows": "crop_field", "farm field": "crop_field", "plantation": "crop_field",
+    "crop rows": "crop_field", "farm field": "crop_field", "plantation": "vegetation",
     "sidewalk": "road", "pavement": "road", "lane": "road", "highway": "road", "track": "road", "dirt road": "road",
     "canal": "water", "stream": "water", "creek": "water", "water tank": "tank", "water body": "water",
     "car park": "parking_lot", "parking": "parking_lot", "parking area": "parking_lot",
     "landing zone": "landing_pad", "launch pad": "landing_pad", "base": "landing_pad",
-    "shipping container": "container", "silo": "tank",
+    "shipping container": "container",
     "ground": "soil", "dirt": "soil", "bare soil": "soil", "sand": "soil",
     "indoor floor": "floor", "concrete floor": "floor",
     "partition": "wall", "barrier": "fence",
@@ -113,6 +113,43 @@ SYNONYMS: dict[str, str] = {
     "loading bay": "loading_dock", "dock": "loading_dock", "loading area": "loading_dock",
     "loading zone": "loading_dock", "support column": "pillar", "workbench": "table", "bench": "table",
     "benches": "table",
+    # --- hyponyms operators use (issue 12; benchmarks/language/CONVENTIONS.md) ---
+    **{w: "person" for w in (
+        "hiker", "cyclist", "swimmer", "climber", "kayaker", "paddleboarder", "student", "steward", "passenger",
+        "technician", "engineer", "foreman", "medic", "crew", "picker", "spectator", "teenager", "kid", "suspect",
+        "burglar", "fisherman", "fishermen", "orienteer", "walker", "dog walker", "sailor", "adult", "family",
+        "ppl", "anyone", "someone", "anybody", "somebody", "male", "female", "boy", "girl", "lad", "runner",
+        "surfer", "rider", "driver", "diver", "motorist", "crowd", "visitor", "officer", "responder",
+        "rescuer", "ranger", "farmer", "pilot", "casualty", "evacuee", "occupant", "intruder", "trespasser",
+        "shopper", "resident", "tourist", "skier", "camper", "attendee", "protester", "marcher", "staff",
+    )},
+    **{w: "boat" for w in (
+        "ship", "yacht", "kayak", "ferry", "dinghy", "canoe", "lifeboat", "vessel", "trawler", "tug", "tugboat",
+        "barge", "container ship", "fishing boat", "sailboat", "speedboat", "jet ski", "dredger", "tanker ship",
+    )},
+    **{w: "pier" for w in ("quay", "jetty", "wharf", "quayside", "pontoon", "landing stage", "mooring")},
+    **{w: "vegetation" for w in (
+        "vineyard", "vine", "vines", "wood", "woodland", "copse", "hedgerow", "thicket", "grove", "olive grove",
+        "pine plantation", "treeline", "tree line", "scrubland", "heath", "moor", "moorland",
+    )},
+    **{w: "crop_field" for w in ("wheat", "corn", "maize", "barley", "paddocks", "crop", "arable field", "rice field")},
+    **{w: "water" for w in ("sea", "harbour", "harbor", "bay water", "estuary", "lagoon", "sea surface", "ocean",
+                             "quarry lake", "irrigation pond", "dam water", "floodwater", "flood water")},
+    **{w: "animal" for w in (
+        "dog", "cattle", "herd", "deer", "seal", "cow", "sheep", "horse", "bird", "livestock", "goat", "pig",
+        "dairy herd", "stray dog", "calf", "fox", "wildlife",
+    )},
+    **{w: "vehicle" for w in ("taxi", "motorbike", "dump truck", "haul truck", "coach", "minibus", "limo",
+                               "car transporter", "tanker", "digger", "bulldozer", "quad bike")},
+    **{w: "building" for w in (
+        "school", "hospital", "shop", "mall", "library", "church", "chapel", "farmhouse", "cabin",
+        "residence hall", "bungalow", "factory", "hangar", "hotel", "apartment", "cottage", "store",
+        "supermarket", "station building", "clinic", "museum", "gym", "stadium building", "terminal",
+    )},
+    "oak": "tree", "pine": "tree", "birch": "tree", "willow": "tree", "fencing": "fence", "fence line": "fence",
+    "racking": "rack", "motorway": "road", "avenue": "road", "boulevard": "road", "carriageway": "road",
+    "parking garage": "parking_lot", "lot": "parking_lot", "kit": "box", "sample": "box", "toolbox": "box",
+    "first-aid kit": "box", "bag": "box",
 }
 
 

@@ -26,6 +26,8 @@ from app.mission.phrases import (
     parse_np,
     singular,
 )
+from app.mission.reader import Reading
+from app.mission.reader import read as read_tolerantly
 from app.mission.relations import (
     Draft,
     order_around_pairs,
@@ -60,8 +62,38 @@ class RulesInterpreter:
     def interpret(
         self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
     ) -> MissionSpec:
-        """Mission spec of an instruction; raises :class:`GroundingError` quoting any part it cannot parse."""
-        return _InstructionReader(self, text, scene_classes, existing_ids).run()
+        """Mission spec of an instruction; raises :class:`GroundingError` quoting the words when no task in it
+        can be identified."""
+        return self.read(text, scene_classes=scene_classes, existing_ids=existing_ids).spec
+
+    def read(
+        self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
+    ) -> Reading:
+        """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
+        accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
+        reporting them as ignored."""
+        try:
+            spec = _InstructionReader(self, text, scene_classes, existing_ids).run()
+        except GroundingError as strict:
+            try:
+                reading = read_tolerantly(text, existing_ids=existing_ids)
+            except GroundingError:
+                raise strict from None
+            reading.warnings.insert(0, f"read tolerantly: {strict.message}")
+            return reading
+        except (IndexError, KeyError, ValueError, AttributeError, TypeError):  # a strict-grammar bug never escapes
+            return read_tolerantly(text, existing_ids=existing_ids)
+        glued = {t.target_class for t in spec.tasks if t.target_class and t.target_class not in CLASS_PLANNING
+                 and not (scene_classes and t.target_class in {normalise_label(c) for c in scene_classes})}
+        if glued:  # an open class the strict grammar glued from stray words ("racks_apart")? ask the tolerant reader
+            try:
+                tolerant = read_tolerantly(text, existing_ids=existing_ids)
+            except GroundingError:
+                return Reading(spec, [])
+            if glued - {t.target_class for t in tolerant.spec.tasks}:
+                tolerant.warnings.insert(0, f"read tolerantly: open classes {sorted(glued)} looked glued from words")
+                return tolerant
+        return Reading(spec, [])
 
 
 class _InstructionReader:

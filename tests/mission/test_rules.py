@@ -45,15 +45,24 @@ def test_held_out_paraphrases_score(name):
 @pytest.mark.parametrize("text, quoted", [
     ("Sing a song about the fires.", "Sing a song about the fires"),
     ("Inspect the racks and dance.", "dance"),
-    ("Inspect the racks with the purple drones.", "purple"),
     ("Patrol.", "patrol"),
-    ("Visit the people that are asleep.", "that are asleep"),
 ])
 def test_what_it_cannot_parse_is_quoted(text, quoted):
-    """Nothing is dropped silently: the error names the words it could not place."""
+    """A task whose action or object cannot be identified is an error that names the words."""
     with pytest.raises(GroundingError) as err:
         RULES.interpret(text)
     assert quoted.lower() in str(err.value).lower()
+
+
+@pytest.mark.parametrize("text, task, quoted", [
+    ("Inspect the racks with the purple drones.", "inspect_rack", "purple"),
+    ("Visit the people that are asleep.", "visit_person", "that are asleep"),
+])
+def test_words_that_only_qualify_are_kept_or_named_in_warnings(text, task, quoted):
+    """Issue 12: an adjunct never makes the mission fail; what is not kept is named in the warnings."""
+    reading = RULES.read(text)
+    assert [t.id for t in reading.spec.tasks] == [task]
+    assert any(quoted in w.lower() for w in reading.warnings)
 
 
 def test_counts_quantifiers_and_singulars():
