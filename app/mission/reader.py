@@ -144,6 +144,7 @@ class TolerantReader:
         self.existing_ids = set(existing_ids)
         self.unreadable: list[str] = []
         self.sentence_no = 0
+        self.vague: list[str] = []
 
     # ---------------------------------------------------------------- words
     def words_of(self, sentence: str) -> list[str]:
@@ -231,10 +232,9 @@ class TolerantReader:
                 i += 1
                 continue
             if tuple(w[i : i + 2]) == ("each", "one") and (i + 2 >= end or w[i + 2] not in {"of"}):
-                np = NP(cls=self.referent("each one"), pronoun="each one", end=i + 2)
-                if post:
-                    self._post(w, np, i + 2, end)
-                return np
+                return NP(cls=self.referent("each one"), pronoun="each one", end=i + 2)
+            if tuple(w[i : i + 3]) in {("each", "of", "them"), ("all", "of", "them"), ("both", "of", "them")}:
+                return NP(cls=self.referent("each of them"), pronoun="each of them", end=i + 3)
             if tuple(w[i : i + 3]) == ("half", "a", "dozen"):
                 count, i = 6, i + 3
             elif tuple(w[i : i + 2]) == ("a", "dozen"):
@@ -311,7 +311,11 @@ class TolerantReader:
             owner = self.np(w, j + 1, end, post=post)
             if owner is not None and owner.cls:
                 return owner
-        if content and content[-1] in V.MEASURE_HEADS and len(content) > 1 and self.resolve(content[:-1])[1]:
+        numbered = j < end and w[j].isdigit()
+        if content and content[-1] in V.MEASURE_HEADS and len(content) > 1 and (
+                numbered or self.resolve(content[:-1])[1]):
+            content = content[:-1]
+        if len(content) > 1 and singular(content[-1]) in GENERIC_HEADS:
             content = content[:-1]
         if not content:
             return None
@@ -414,7 +418,7 @@ class TolerantReader:
                     j += n
                     continue
                 if sub.cls and sub.cls not in V.NON_ANCHORS and not sub.pronoun and sub.words and (
-                        sub.words[-1] not in V.NON_ANCHORS):
+                        sub.words[-1] not in V.NON_ANCHORS or sub.known):
                     rel = V.SPATIAL[" ".join(w[j : j + n])]
                     if x not in {"nearest", "closest"}:
                         np.qualifiers.append(f"{rel}:{sub.raw or sub.cls}")
@@ -441,7 +445,7 @@ class TolerantReader:
         t = self.t
         x = w[j]
         return (x in STOP or x in {"and", "then", "or"} or self._trigger_at(w, j) or self.noun_trigger(w, j)
-                or bool(_match(w, j, t["subord"], 3) and x not in {"as", "so"}) or bool(_match(w, j, t["avoid"], 5))
+                or bool(_match(w, j, t["subord"], 3) and x != "as") or bool(_match(w, j, t["avoid"], 5))
                 or bool(_match(w, j, t["seq"], 3)) or bool(_match(w, j, t["optional"], 4))
                 or bool(_match(w, j, t["priority"], 4)) or x in {"except", "apart", "excluding"})
 
@@ -513,7 +517,7 @@ def _run(self: TolerantReader) -> Reading:
         if made:
             prev = made
         self.note_mentions(w)
-    if not self.tasks:
+    if not self.tasks or self.vague:
         raise GroundingError(
             f"could not understand {self.text.strip()!r}: no task whose action and object I can identify"
             + (f" (unclear: {'; '.join(repr(u) for u in self.unreadable)})" if self.unreadable else ""),
@@ -588,12 +592,25 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         i += m
     elliptic = seq_lead
     last_connector = None
-    fresh = True
+    fresh = clause_open = True
+    clause_start = i
     while i < n:
         x = w[i]
+        if clause_open:
+            clause_start, clause_open = i, False
+        if x in V.INSTRUMENTS and not self._verb(w, i)[0]:
+            i += 1  # "IR inspection", "thermal imaging of": the task noun or verb that follows
+            continue
+        m_not = _match(w, i, NOT_TASKS, 4)
+        if m_not:
+            j = self._skip_phrase(w, i + m_not, n)
+            self.unreadable.append(" ".join(w[i:j]))
+            self.vague.append(" ".join(w[i:j]))
+            i = j
+            continue
         if consumed[i]:
             i += 1
-            fresh = True
+            fresh = clause_open = True
             continue
         n_exc = _match(w, i, t["exceptions"], 3)
         if n_exc and w[i] != "but" and self.tasks and groups[-1]:
@@ -608,15 +625,15 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         if x in {",", ":"} or x in {"and", "or", "but", "also", "plus", "please", "too"}:
             last_connector = x if x != "," or last_connector is None else last_connector
             i += 1
-            fresh = True
+            fresh = clause_open = True
             continue
         m = _match(w, i, t["seq"], 4)
-        if m:
+        if m and not (w[i] == "next" and i + 1 < n and w[i + 1] in {"door", "to"}):
             if groups[-1]:
                 groups.append([])
             elliptic = True
             i += m
-            fresh = True
+            fresh = clause_open = True
             continue
         if tuple(w[i : i + 3]) in {("in", "this", "order"), ("in", "that", "order"), ("in", "that", "sequence"),
                                    ("in", "this", "sequence"), ("in", "sequence",)} or tuple(w[i : i + 2]) == (
@@ -629,7 +646,7 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         m = _match(w, i, t["avoid"], 7)
         if m:
             i = self.avoid_clause(w, i + m, n)
-            fresh = True
+            fresh = clause_open = True
             continue
         m = _match(w, i, t["no_return"], 4)
         if m and not (negated and w[i] in {"land", "hover", "hold", "stay", "touch", "park"}):
@@ -641,14 +658,14 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
                     not holds_a_thing):
                 self.home = False
             i = self._skip_clause(w, j, n)
-            fresh = True
+            fresh = clause_open = True
             continue
         m = _match(w, i, t["ret"], 4)
         if m and not (w[i] in {"home", "return"} and i > 0 and w[i - 1] in V.NOUN_CONTEXT):
             if negated:
                 self.home = False
             i = self._skip_clause(w, i + m, n)
-            fresh = True
+            fresh = clause_open = True
             continue
         m = _match(w, i, t["subord"], 4)
         if m and not (w[i] in {"after", "before"} and i + 1 < n and w[i + 1] in {"that", "this", "which"}):
@@ -683,7 +700,7 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
             elif clause:
                 self.warnings.append(f"ignored {' '.join(w[i:k])!r}")
             i = k
-            fresh = True
+            fresh = clause_open = True
             continue
         m = _match(w, i, t["motion"], 6)
         if m and not self._verb(w, i)[0] or (m and w[i] in {"fly", "head", "go", "pop", "use", "using", "do"}):
@@ -696,7 +713,7 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
                 while j < n and w[j] not in STOP and w[j] not in {"and", "then"} and not self._verb(w, j)[0]:
                     j += 1
             i = j
-            fresh = True
+            fresh = clause_open = True
             continue
         m, kind = self._verb(w, i)
         if m and (tuple(w[i : i + m]) in t["past"] or not (fresh or w[i - 1] in VERB_LEAD or w[i - 1].endswith("ly")
@@ -712,7 +729,7 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
             np = self.np(w, i, n)
             if np is not None and np.cls and not any(q in V.TASK_NOUNS for q in w[i : np.end]):
                 kind, m = self.tasks[-1].kind, 0
-                ids = self.make(kind, [np], s, len(groups) - 1, i)
+                ids = self.make(kind, [np], s, len(groups) - 1, clause_start)
                 self._place(ids, groups, pending_after, pending_before, seq_lead and len(groups) == 1, prev)
                 i = max(np.end, i + 1)
                 elliptic = False
@@ -720,9 +737,9 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         if m or noun_kind is not None:
             start = i
             if m:
-                ids, i = self.task(kind, w, i, i + m, n, s, len(groups) - 1)
+                ids, i = self.task(kind, w, clause_start, i + m, n, s, len(groups) - 1)
             else:
-                ids, i = self.noun_task(noun_kind, w, i, n, s, len(groups) - 1)
+                ids, i = self.noun_task(noun_kind, w, i, n, s, len(groups) - 1, clause_start)
             self._place(ids, groups, pending_after, pending_before, seq_lead and len(groups) == 1, prev)
             if not ids and m:
                 quote = " ".join(w[start:i]) or x
@@ -769,8 +786,14 @@ TolerantReader.sentence = _sentence
 PLURALIA = frozenset({"fireworks", "roadworks", "works", "premises", "headquarters", "barracks", "stairs", "news"})
 PART_WORDS = frozenset({"blade", "edge", "leading", "plate", "tyre", "tire", "exterior", "surface", "crack",
                         "window", "facade"})
-ONE_WORD = {"turbine": "wind_turbine", "turbines": "wind_turbine", "wtg": "wind_turbine", "wtgs": "wind_turbine"}
+GENERIC_HEADS = frozenset({"system", "installation", "exterior", "assembly", "structure", "label", "interior"})
+ONE_WORD = {"westbound": "road", "eastbound": "road", "northbound": "road", "southbound": "road","turbine": "wind_turbine", "turbines": "wind_turbine", "wtg": "wind_turbine", "wtgs": "wind_turbine"}
 CLAUSE_BREAK = {"then", "and"}
+#: phrases with a task verb that name no task ("take care of the problem"): the error quotes them
+NOT_TASKS = frozenset(tuple(p.split()) for p in (
+    "take care of", "deal with", "sort it out", "sort out", "sort things out", "make it happen", "look after",
+    "do your thing", "do the usual", "do the thing", "do whatever",
+))
 
 
 def _skip_clause(self: TolerantReader, w, j, n):
@@ -814,7 +837,6 @@ def _avoid_clause(self: TolerantReader, w, j, n):
 
 
 def _references(self: TolerantReader, marker, clause, groups, prev, s):
-    current = [k for g in groups for k in g]
     if DONE_WORDS & set(clause) or clause in ([], ["that"], ["this"]):
         return list(groups[-1]) if groups[-1] else list(prev)
     kinds: tuple = ()
@@ -828,7 +850,7 @@ def _references(self: TolerantReader, marker, clause, groups, prev, s):
             break
     if not kinds:
         return []
-    hits = [k for k, task in enumerate(self.tasks) if task.kind in kinds and k not in current[-1:]]
+    hits = [k for k, task in enumerate(self.tasks) if task.kind in kinds]
     if not hits:
         return []
     last_sentence = max(self.tasks[k].sentence for k in hits)
@@ -922,20 +944,30 @@ def _owner(self: TolerantReader, np: NP) -> NP:
     return np
 
 
-def _noun_task(self: TolerantReader, kind, w, i, n, s, g):
+def _noun_task(self: TolerantReader, kind, w, i, n, s, g, start):
     nxt = w[i + 1] if i + 1 < n else None
-    if nxt in {"of", "over", "along", "on", "across", "around", "for", ","}:
+    a = i
+    while a > 0 and w[a - 1] not in STOP and w[a - 1] not in {"and", "then"} and w[a - 1] not in V.INSTRUMENTS:
+        a -= 1
+    before = self.np(w, a, i, post=False) if a < i and not any(x in V.TASK_NOUNS for x in w[a:i]) else None
+    if nxt in {"of", "over", "along", "on", "across", "around", "for"} or (nxt == "," and before is None):
         objs, j = self._objects(w, i + 2, n)
+        if kind == K.scan and nxt == "," and objs:  # "Thermal search, rail yard, one suspect"
+            k = j
+            while k + 1 < n and w[k] == ",":
+                more = self.np(w, k + 1, n)
+                if more is None:
+                    break
+                if more.cls == "person":
+                    place = objs[0]
+                    objs = [NP(cls="person", count=more.count, qualifiers=[f"in:{place.raw or place.cls}"])]
+                k = max(more.end, k + 1)
+            j = k
         if objs:
-            return self._make(kind, objs, s, g, i), j
+            return self._make(kind, objs, s, g, start), j
         return [], i + 1
-    if nxt is None or nxt in STOP:
-        a = i
-        while a > 0 and w[a - 1] not in STOP and w[a - 1] not in {"and", "then"} and w[a - 1] not in V.INSTRUMENTS:
-            a -= 1
-        np = self.np(w, a, i) if a < i else None
-        if np is not None and np.cls:
-            return self._make(kind, [np], s, g, a), i + 1
+    if before is not None and before.cls and (nxt is None or nxt in STOP):
+        return self._make(kind, [before], s, g, start), i + 1
     return [], i + 1
 
 

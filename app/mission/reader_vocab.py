@@ -99,7 +99,7 @@ REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
 
 OPTIONAL_PHRASES = ("if possible", "if you can", "time permitting", "if there is time", "if there's time",
                     "if time permits", "optionally", "optional", "if you have time", "if there is enough battery",
-                    "if battery allows", "ideally", "if you get the chance", "if you have the chance")
+                    "if battery allows", "if you get the chance", "if you have the chance")
 PRIORITY_PHRASES: dict[str, int] = {
     "top priority": 9, "highest priority": 9, "as a priority": 7, "as a matter of priority": 7, "urgent": 8,
     "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "critical": 8, "high priority": 8,
