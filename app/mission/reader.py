@@ -160,8 +160,8 @@ class TolerantReader:
         if not words:
             return None, False
         sing = [*words[:-1], words[-1] if words[-1] in PLURALIA else singular(words[-1])]
-        if len(sing) == 1 and sing[0] in ONE_WORD:
-            return ONE_WORD[sing[0]], True
+        if sing[-1] in ONE_WORD:
+            return ONE_WORD[sing[-1]], True
         for n in (3, 2):
             if len(sing) >= n:
                 tail = " ".join(sing[-n:])
@@ -323,7 +323,7 @@ class TolerantReader:
         cls, known = self.resolve(content)
         if cls is None:
             return None
-        if cls in V.MEASURE_HEADS or singular(content[-1]) in {"row", "block", "section", "bay", "line"}:
+        if cls in V.MEASURE_HEADS or singular(content[-1]) in {"row", "block", "section", "bay"}:
             ctx = [c for c, _ in reversed(self.mentions) if c not in {"person"}]
             cls = ctx[0] if ctx else cls
         if "damaged" in qualifiers and cls == "building":
@@ -422,6 +422,9 @@ class TolerantReader:
                     rel = V.SPATIAL[" ".join(w[j : j + n])]
                     if x not in {"nearest", "closest"}:
                         np.qualifiers.append(f"{rel}:{sub.raw or sub.cls}")
+                if any(q.startswith("index:") for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
+                        ("in:", "on:", "near:")) and np.qualifiers[-1].endswith(sub.raw or "\0"):
+                    np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not
                 np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
                 j = max(sub.end, j + n)
                 continue
@@ -598,7 +601,7 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         x = w[i]
         if clause_open:
             clause_start, clause_open = i, False
-        if x in V.INSTRUMENTS and not self._verb(w, i)[0]:
+        if x in V.INSTRUMENTS and not self._verb(w, i)[0] and not self.noun_trigger(w, i):
             i += 1  # "IR inspection", "thermal imaging of": the task noun or verb that follows
             continue
         m_not = _match(w, i, NOT_TASKS, 4)
@@ -719,6 +722,8 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         if m and (tuple(w[i : i + m]) in t["past"] or not (fresh or w[i - 1] in VERB_LEAD or w[i - 1].endswith("ly")
                                                              or w[i - 1] in V.INSTRUMENTS)):
             m = 0
+        if m and self.noun_trigger(w, i) and i + 1 < n and w[i + 1] in {",", "of"}:
+            m = 0  # "Lidar map, flooded farmland": the task noun
         if m and x in V.INSTRUMENTS and any(self.noun_trigger(w, q) for q in range(i + 1, min(n, i + 3))):
             m = 0  # "lidar scan of ...": the instrument of the task noun
         noun_kind = None
@@ -786,7 +791,7 @@ TolerantReader.sentence = _sentence
 PLURALIA = frozenset({"fireworks", "roadworks", "works", "premises", "headquarters", "barracks", "stairs", "news"})
 PART_WORDS = frozenset({"blade", "edge", "leading", "plate", "tyre", "tire", "exterior", "surface", "crack",
                         "window", "facade"})
-GENERIC_HEADS = frozenset({"system", "installation", "exterior", "assembly", "structure", "label", "interior"})
+GENERIC_HEADS = frozenset({"system", "installation", "exterior", "assembly", "label", "interior"})
 ONE_WORD = {"westbound": "road", "eastbound": "road", "northbound": "road", "southbound": "road","turbine": "wind_turbine", "turbines": "wind_turbine", "wtg": "wind_turbine", "wtgs": "wind_turbine"}
 CLAUSE_BREAK = {"then", "and"}
 #: phrases with a task verb that name no task ("take care of the problem"): the error quotes them
