@@ -3,11 +3,52 @@ parameters the energy and time models need."""
 
 from __future__ import annotations
 
+import difflib
+import re
 from enum import StrEnum
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Point2 = tuple[float, float]
+
+#: the capability names tasks ask for (DESIGN.md; benchmarks/language/CONVENTIONS.md)
+CAPABILITIES = frozenset({"camera", "thermal_camera", "scanner", "indicator", "payload", "water_tank", "cleaning_kit"})
+#: what fleets call them -> the one name tasks ask for; the only capability vocabulary table
+CAPABILITY_ALIASES: dict[str, str] = {
+    **{w: "payload" for w in (
+        "medical_kit", "medkit", "first_aid_kit", "winch", "gripper", "cargo_hook", "hook", "cargo_bay", "cargo",
+        "payload_bay", "claw", "grabber", "delivery", "delivery_box", "release", "payload_release", "drop_mechanism",
+        "heavy_lift", "lift", "carrier", "parcel_box")},
+    **{w: "thermal_camera" for w in (
+        "thermal", "ir", "ir_camera", "infrared", "infrared_camera", "flir", "thermal_imager", "thermal_sensor",
+        "thermal_imaging", "heat_camera")},
+    **{w: "water_tank" for w in (
+        "sprayer", "bucket", "water", "tank", "water_bucket", "spray", "fire_suppression", "firefighting",
+        "extinguisher", "hose", "water_cannon")},
+    **{w: "scanner" for w in ("lidar", "laser_scanner", "multispectral", "multispectral_camera", "ndvi", "scanning",
+                               "3d_scanner", "survey")},
+    **{w: "camera" for w in ("rgb", "rgb_camera", "eo", "eo_camera", "zoom", "zoom_camera", "zoom_lens", "video",
+                              "optical", "visual", "photo", "imaging", "gimbal_camera", "cam")},
+    **{w: "indicator" for w in ("led", "light", "beacon", "marker", "spotlight", "strobe", "signal_light", "laser_pointer")},
+    **{w: "cleaning_kit" for w in ("cleaner", "cleaning", "brush", "washer", "washing", "cleaning_brush", "wiper")},
+}
+
+
+def normalise_capability(name: str) -> str:
+    """The task-side name of a capability as a fleet writes it ('Medical kit' -> 'payload'); unknown names
+    come back cleaned (lower case, snake_case), unchanged otherwise."""
+    key = re.sub(r"[\s\-]+", "_", name.strip().lower())
+    return CAPABILITY_ALIASES.get(key, key)
+
+
+def capability_warning(name: str) -> str | None:
+    """None for a known capability; else a sentence naming it, with a 'did you mean' when one is close."""
+    key = normalise_capability(name)
+    if key in CAPABILITIES:
+        return None
+    close = difflib.get_close_matches(key, sorted(CAPABILITIES | set(CAPABILITY_ALIASES)), n=1, cutoff=0.6)
+    hint = f" (did you mean {normalise_capability(close[0])!r}?)" if close else ""
+    return f"unknown capability {name!r}: no task asks for it{hint}"
 
 
 class UAVState(StrEnum):
@@ -49,7 +90,11 @@ class UAV(BaseModel):
     @field_validator("capabilities")
     @classmethod
     def _normalise_capabilities(cls, value: list[str]) -> list[str]:
-        return sorted({c.strip().lower() for c in value if c.strip()})
+        return sorted({normalise_capability(c) for c in value if c.strip()})
+
+    def capability_warnings(self) -> list[str]:
+        """One sentence per capability no task asks for ('camra'): kept, so nothing is silent."""
+        return [f"UAV {self.id!r}: {w}" for c in self.capabilities if (w := capability_warning(c))]
 
     @model_validator(mode="after")
     def _home_defaults_to_start(self) -> UAV:
@@ -90,6 +135,10 @@ class Fleet(BaseModel):
                 raise ValueError(f"UAV id {uav.id!r} appears twice")
             seen.add(uav.id)
         return self
+
+    def capability_warnings(self) -> list[str]:
+        """Capabilities no task asks for ('camra'), each named with a 'did you mean': for the plan's warnings."""
+        return [w for uav in self.uavs for w in uav.capability_warnings()]
 
     def reserve_of(self, uav: UAV) -> float:
         """Reserve that UAV must still hold when it lands at home."""

@@ -23,16 +23,7 @@ from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS
 from app.mission.phrases import singular
 from app.mission.tokens import _correct
-
-
-@lru_cache(maxsize=1)
-def _english() -> frozenset[str]:
-    """An English word list (pyspellchecker's, offline): a word it knows is never 'corrected'."""
-    try:
-        from spellchecker import SpellChecker
-    except ImportError:  # pragma: no cover - the dependency is in the default install
-        return frozenset()
-    return frozenset(SpellChecker(distance=1).word_frequency.dictionary)
+from app.mission.tokens import english_words as _english
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -122,6 +113,7 @@ class Task:
     required: bool = True
     standoff: float | None = None
     after: set[int] = field(default_factory=set)
+    ref_after: set[int] = field(default_factory=set)  # "once the fire is out": that task only, not its pair
     pair: int | None = None
 
 
@@ -699,7 +691,7 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
                         pending_after.extend(refs)
                     else:
                         for g in groups[-1]:
-                            self.tasks[g].after.update(refs)
+                            self.tasks[g].ref_after.update(refs)
             elif clause:
                 self.warnings.append(f"ignored {' '.join(w[i:k])!r}")
             i = k
@@ -870,7 +862,7 @@ def _place(self: TolerantReader, ids, groups, pending_after, pending_before, seq
             task.after.update(groups[g - 1])
         elif seq_lead:
             task.after.update(prev)
-        task.after.update(pending_after)
+        task.ref_after.update(pending_after)
     for r in pending_before:
         self.tasks[r].after.update(ids)
     groups[-1].extend(ids)
@@ -1091,6 +1083,7 @@ def _spec(self: TolerantReader) -> MissionSpec:
             keep = tasks[first[key]]
             alias[k] = first[key]
             keep.after |= task.after
+            keep.ref_after |= task.ref_after
             keep.priority = max(keep.priority, task.priority)
             keep.required = keep.required and task.required
             keep.standoff = keep.standoff if keep.standoff is not None else task.standoff
@@ -1124,9 +1117,11 @@ def _spec(self: TolerantReader) -> MissionSpec:
         for a in list(task.after):
             if tasks[a].pair is not None and tasks[a].pair != k:
                 task.after.add(tasks[a].pair)
-        for j in live:
-            if tasks[j].pair == k and j != k:
-                pass
+    for k in live:
+        task = tasks[k]
+        task.after |= {alias.get(a, a) for a in task.ref_after} - {k}
+        if task.pair is not None:
+            task.after.discard(task.pair)
     ids: dict[int, str] = {}
     used: set[str] = set(self.existing_ids)
     for k in live:

@@ -44,6 +44,11 @@ from app.mission.segmentation import (
 )
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
+#: "search the park for her": a search for people (CONVENTIONS.md: scan:person, the place a qualifier)
+_SEEKS_PEOPLE = re.compile(
+    r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(the\s+|any\s+|a\s+|\w+\s+)?"
+    r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
+    r"walkers?|climbers?|sailors?|workers?|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
 
@@ -85,13 +90,18 @@ class RulesInterpreter:
             return read_tolerantly(text, existing_ids=existing_ids)
         glued = {t.target_class for t in spec.tasks if t.target_class and t.target_class not in CLASS_PLANNING
                  and not (scene_classes and t.target_class in {normalise_label(c) for c in scene_classes})}
-        if glued:  # an open class the strict grammar glued from stray words ("racks_apart")? ask the tolerant reader
+        targetless = any(t.target_class is None and t.position is None and not t.object_ids for t in spec.tasks)
+        sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
+        if glued or targetless or sought:
+            # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
+            # for people as a search of the place: the tolerant reader is asked, and wins when it disagrees
             try:
                 tolerant = read_tolerantly(text, existing_ids=existing_ids)
             except GroundingError:
                 return Reading(spec, [])
-            if glued - {t.target_class for t in tolerant.spec.tasks}:
-                tolerant.warnings.insert(0, f"read tolerantly: open classes {sorted(glued)} looked glued from words")
+            mine = {t.target_class for t in tolerant.spec.tasks}
+            if (glued - mine) or targetless or (sought and "person" in mine):
+                tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
         return Reading(spec, [])
 

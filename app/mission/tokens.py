@@ -94,11 +94,22 @@ def base_vocabulary() -> frozenset[str]:
     return frozenset(words)
 
 
+@lru_cache(maxsize=1)
+def english_words() -> frozenset[str]:
+    """An English word list (pyspellchecker's, offline): a word it knows is never 'corrected'."""
+    try:
+        from spellchecker import SpellChecker
+    except ImportError:  # pragma: no cover - the dependency is in the default install
+        return frozenset()
+    return frozenset(SpellChecker(distance=1).word_frequency.dictionary)
+
+
 @lru_cache(maxsize=4096)
 def _correct(word: str, extra: frozenset[str]) -> str:
-    """The vocabulary word a misspelt word most likely meant; the word itself when none is close."""
+    """The vocabulary word a misspelt word most likely meant; the word itself when none is close
+    or when it is an English word ('silo' is not a misspelt 'solo')."""
     vocabulary = base_vocabulary() | extra
-    if len(word) < 4 or not word.isalpha() or word in vocabulary:
+    if len(word) < 4 or not word.isalpha() or word in vocabulary or word in english_words():
         return word
     candidates = [w for w in vocabulary if abs(len(w) - len(word)) <= 2 and w[:1] == word[:1]]
     close = difflib.get_close_matches(word, candidates, n=1, cutoff=0.8)
