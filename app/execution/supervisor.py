@@ -271,7 +271,13 @@ class ExecutionSupervisor:
                 await self.apply(self._live.get_nowait())
             now = self.backend.now_s
             if scheduled and (scheduled[0].t or 0.0) <= now + 1e-9:
-                await self.apply(self.check(scheduled.pop(0)))
+                event = scheduled.pop(0)
+                try:
+                    checked = self.check(event)
+                except AgenticSwarmError as exc:  # e.g. a task_insert whose words cannot be read: that event only
+                    self.reject(event, exc)
+                    continue
+                await self.apply(checked)
                 continue
             self._refresh()
             if not scheduled and self._quiescent():
@@ -282,6 +288,12 @@ class ExecutionSupervisor:
             target = min(scheduled[0].t if scheduled else math.inf, now + chunk)
             await self.backend.advance(target)
         return self.report()
+
+    def reject(self, event: Event, error: AgenticSwarmError) -> None:
+        """A scheduled event that cannot be applied is rejected as that event; the mission flies on."""
+        self.record.events.append({**event_summary(event), "applied_at_s": round(self.state.t, 3),
+                                   "installed": False, "rejected": str(error)})
+        self.record.notes.append(f"t={self.state.t:.1f}s {event.type} rejected: {error}")
 
     def _quiescent(self) -> bool:
         return all(not u.operational or u.mode in (VehicleMode.landed, VehicleMode.holding, VehicleMode.failed)

@@ -512,6 +512,12 @@ def _run(self: TolerantReader) -> Reading:
         if made:
             prev = made
         self.note_mentions(w)
+    if self.tasks and self.vague:
+        err = GroundingError(
+            f"could not understand {'; '.join(repr(v) for v in self.vague)} (no action I know) in {self.text.strip()!r}; "
+            f"the rest reads as {sorted(f'{t.kind.value}:{t.np.cls}' for t in self.tasks)}", where="instruction")
+        err.partial = True
+        raise err
     if not self.tasks or self.vague:
         raise GroundingError(
             f"could not understand {self.text.strip()!r}: no task whose action and object I can identify"
@@ -538,6 +544,7 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
             k + 1 >= len(rest) or rest[k + 1] in STOP))) or self.noun_trigger(rest, k) for k in range(len(rest)))
         w = rest if has_trigger else [*head, ",", *rest]
     self.sentence_no = s
+    before_effect = (list(self.avoid), self.home)
     n = len(w)
     consumed = [False] * n
     marks: list[tuple[int, str, object]] = []  # (position, what, value)
@@ -759,6 +766,12 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         i = j
         last_connector = None
     made = [k for g in groups for k in g]
+    effect = (self.avoid, self.home)
+    if not made and effect == before_effect:
+        lead = [x for x in w if x not in V.FILLER_WORDS and x not in {",", "and", "then"}]
+        if len(lead) >= 2 and lead[1] in IMPERATIVE_OBJECT and lead[0] not in self.t["vocab"] and lead[0].isalpha() and (
+                lead[0] not in IGNORABLE_VERBS and lead[0] not in SYNONYMS and lead[0] not in _english()):
+            self.vague.append(" ".join(lead))  # "Frobnicate every glorp": an order whose action is unknown
     for pos, what, value in marks:
         targets = self._targets(pos, made, what, prev)
         for k in targets:
@@ -786,6 +799,9 @@ PART_WORDS = frozenset({"blade", "edge", "leading", "plate", "tyre", "tire", "ex
 GENERIC_HEADS = frozenset({"system", "installation", "exterior", "assembly", "label", "interior"})
 ONE_WORD = {"westbound": "road", "eastbound": "road", "northbound": "road", "southbound": "road","turbine": "wind_turbine", "turbines": "wind_turbine", "wtg": "wind_turbine", "wtgs": "wind_turbine"}
 CLAUSE_BREAK = {"then", "and"}
+#: a sentence opening "<unknown word> the|every|all ..." is an order whose action is unknown
+IMPERATIVE_OBJECT = frozenset({"the", "a", "an", "every", "all", "each", "some", "any", "those", "these", "my", "our",
+                               "both", "everything", "it", "them"})
 #: phrases with a task verb that name no task ("take care of the problem"): the error quotes them
 NOT_TASKS = frozenset(tuple(p.split()) for p in (
     "take care of", "deal with", "sort it out", "sort out", "sort things out", "make it happen", "look after",

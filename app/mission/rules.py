@@ -82,8 +82,9 @@ class RulesInterpreter:
         except GroundingError as strict:
             try:
                 reading = read_tolerantly(text, existing_ids=existing_ids)
-            except GroundingError:
-                raise strict from None
+            except GroundingError as tolerant:
+                # the tolerant reader's error names the one phrase it could not read, when it read the rest
+                raise (tolerant if getattr(tolerant, "partial", False) else strict) from None
             reading.warnings.insert(0, f"read tolerantly: {strict.message}")
             return reading
         except (IndexError, KeyError, ValueError, AttributeError, TypeError):  # a strict-grammar bug never escapes

@@ -116,7 +116,10 @@ def format_report(report: ExecutionReport) -> str:
     lines = [f"{report.name} ({report.variant})"]
     for column, f in TABLE_COLUMNS:
         lines.append(f"  {column:<18} {f(report)}")
-    for title, items in (("rejected replans", report.replans_rejected), ("unfinished", [
+    rejected_events = [f"{e.get('type', 'event')} at t={e.get('applied_at_s', 0)}s: {e['rejected']}"
+                       for e in report.events if e.get("rejected")]
+    for title, items in (("rejected events", rejected_events), ("rejected replans", report.replans_rejected),
+                         ("unfinished", [
             f"{t}: {why}" for t, why in report.unfinished.items()]), ("violations", report.violations),
             ("notes", report.notes)):
         if items:

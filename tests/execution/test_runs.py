@@ -109,6 +109,15 @@ def test_text_insert_without_a_match_is_a_grounding_error():
         sup.check(ev(type="task_insert", instruction="Photograph the purple giraffe."))
 
 
+def test_an_unreadable_scheduled_insert_is_rejected_and_the_mission_flies_on():
+    """Issue 12: a task_insert whose words cannot be read is rejected as that event; the rest completes."""
+    _sup, report = run_mission([ev(type="task_insert", t=2.0, instruction="Frobnicate every glorp.")])
+    assert report.tasks_completed == report.tasks_total == 7
+    (event,) = report.events
+    assert event["installed"] is False and "glorp" in event["rejected"]
+    assert any("task_insert rejected" in n for n in report.notes)
+
+
 def test_live_injection():
     async def go():
         sup, coro = make_run()
