@@ -137,6 +137,8 @@ class TolerantReader:
         self.unreadable: list[str] = []
         self.sentence_no = 0
         self.vague: list[str] = []
+        self.carried_priority: list[int] = []
+        self.carried = 0
 
     # ---------------------------------------------------------------- words
     def words_of(self, sentence: str) -> list[str]:
@@ -324,6 +326,10 @@ class TolerantReader:
         np = NP(cls=cls, words=content, count=count, qualifiers=qualifiers, known=known,
                 raw="_".join([*kept[:-1], singular(kept[-1])]), possessive=possessive)
         j = self._index(w, j, end, np)
+        if singular(content[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"} and j + 1 < end and w[j] == "of":
+            owner = self.np(w, j + 1, end, post=False)  # "rows 3 to 8 of the orchard"
+            if owner is not None and owner.cls:
+                np.cls, np.raw, np.known, j = owner.cls, owner.raw, owner.known, owner.end
         np.end = j
         if post:
             self._post(w, np, j, end)
@@ -772,8 +778,14 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         if len(lead) >= 2 and lead[1] in IMPERATIVE_OBJECT and lead[0] not in self.t["vocab"] and lead[0].isalpha() and (
                 lead[0] not in IGNORABLE_VERBS and lead[0] not in SYNONYMS and lead[0] not in _english()):
             self.vague.append(" ".join(lead))  # "Frobnicate every glorp": an order whose action is unknown
+    if made and self.carried:
+        for k in made:
+            self.tasks[k].priority = max(self.tasks[k].priority, self.carried)
+        self.carried = 0
     for pos, what, value in marks:
         targets = self._targets(pos, made, what, prev)
+        if what == "priority" and self.carried_priority:
+            self.carried, self.carried_priority = max(self.carried, int(value)), []
         for k in targets:
             task = self.tasks[k]
             if what == "priority":
@@ -1058,6 +1070,8 @@ def _pickup(self: TolerantReader, w, vstart, i, n, s, g):
 
 def _targets(self: TolerantReader, pos, made, what, prev):
     if not made:
+        if what == "priority" and not prev:
+            self.carried_priority.append(pos)  # "Urgent: a cyclist has crashed. Find him ...": the next tasks
         return [] if what == "optional" else list(prev)
     starts = sorted({self.tasks[k].start for k in made})
     if what == "optional":

@@ -182,7 +182,8 @@ SPATIAL = {"in": "in", "inside": "in", "within": "in", "on": "on", "atop": "on",
 #: anchors that only say where in a place, never a qualifier ("on the west side", "in sector 7")
 NON_ANCHORS = frozenset({"side", "edge", "end", "sector", "level", "zone", "block", "part", "area", "corner",
                          "row", "bay", "lot", "plot", "grid", "square", "time", "night", "day", "morning",
-                         "evening", "afternoon", "completion", "way", "moment", "minute", "battery", "standoff"})
+                         "evening", "afternoon", "completion", "way", "moment", "minute", "battery", "standoff",
+                         "trouble", "distress", "danger", "difficulty", "difficulties", "general", "particular"})
 PRONOUNS_PERSON = frozenset({"him", "her", "them", "they", "each one", "everyone", "each of them", "all of them"})
 PRONOUNS_THING = frozenset({"it", "its", "this", "that", "those", "these", "them", "one", "ones", "both", "there"})
 FILLER_WORDS = frozenset(["please", "kindly", "could", "would", "can", "will", "you", "we", "i", "us", "me", "our", "hey", "hi", "hello", "hiya", "morning", "evening", "afternoon", "good", "thanks", "thank", "cheers", "thx", "pls", "plz", "sorry", "ok", "okay", "alright", "team", "folks", "guys", "all", "everyone", "just", "quickly", "also", "too", "really", "mind", "possibly", "maybe", "perhaps", "would", "like", "want", "need", "needs", "should", "must", "shall", "might", "may", "lads", "again", "quick", "favour"])

@@ -333,6 +333,8 @@ class _InstructionReader:
                 raw = "_".join([*words[:-1], singular(words[-1])])
                 name = raw if normalise_label(raw) != raw and raw not in IRREGULAR_PLURALS else None
             caps = set(infer_capabilities(d.kind, phrase.cls if phrase else None, self.owner.capability_table)) | d.capabilities
+            if "thermal_camera" in d.capabilities and "camera" not in d.capabilities:
+                caps.discard("camera")  # CONVENTIONS.md: a thermal instrument replaces the camera
             tasks.append(TaskSpec(
                 id=d.id, kind=d.kind, target_class=cls, position=position, qualifiers=list(phrase.qualifiers) if phrase else [],
                 count=phrase.count if phrase else None, capabilities=sorted(caps), priority=d.priority, required=d.required,
