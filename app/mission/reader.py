@@ -284,13 +284,18 @@ class TolerantReader:
             if x == "of" and content and content[-1] in {*V.TASK_NOUNS, "picture"}:
                 content = []
                 j += 1
+                while j < end and w[j] in DETS:
+                    j += 1
                 continue
             if x == "of" and content:  # "rows of panels", "the blades of turbine 3": the measured thing names it
                 content = []
                 j += 1
+                while j < end and w[j] in DETS:
+                    j += 1
                 continue
             if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and x not in CLASS_PLANNING and (
-                    j + 1 >= end or w[j + 1] in V.PREPOSITIONS or w[j + 1] in STOP or w[j + 1] in {"to", "and", "the"}):
+                    x.endswith("ed") or j + 1 >= end or w[j + 1] in V.PREPOSITIONS or w[j + 1] in STOP
+                    or w[j + 1] in {"to", "and", "the"}):
                 break
             if content and self._trigger_at(w, j) and j + 1 < end and (w[j + 1] in NOUNISH_NEXT or w[j + 1].isdigit()):
                 break
@@ -423,7 +428,9 @@ class TolerantReader:
                 if any(q.startswith("index:") for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
                         ("in:", "on:", "near:")) and np.qualifiers[-1].endswith(sub.raw or "\0"):
                     np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not
-                np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
+                if sub.words and (singular(sub.words[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"}
+                                  or sub.cls == np.cls):
+                    np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
                 j = max(sub.end, j + n)
                 continue
             if x in V.PREPOSITIONS:
@@ -737,7 +744,8 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
         if not m and noun_kind is None and elliptic and groups and self.tasks and (
                 self.tasks[-1].kind not in (K.deliver, K.pickup)):
             np = self.np(w, i, n)
-            if np is not None and np.cls and not any(q in V.TASK_NOUNS for q in w[i : np.end]):
+            verb_like = np is not None and len(np.words) == 1 and not np.known and i + 1 < n and w[i + 1] in NOUNISH_NEXT
+            if np is not None and np.cls and not verb_like and not any(q in V.TASK_NOUNS for q in w[i : np.end]):
                 kind, m = self.tasks[-1].kind, 0
                 ids = self.make(kind, [np], s, len(groups) - 1, clause_start)
                 self._place(ids, groups, pending_after, pending_before, seq_lead and len(groups) == 1, prev)
@@ -1012,7 +1020,7 @@ def _deliver(self: TolerantReader, w, vstart, i, n, s, g):
     comma = _first(w, {","}, i, d if d is not None else ce)
     with_ = _first(w, {"with", "at", "on", "onto", "beside", "near"}, i, ce) if d is None else None
     limit = min(x for x in (f, d, comma, with_, ce) if x is not None)
-    item = self.np(w, i, limit) if i < limit else None
+    item = self.np(w, i, limit, post=False) if i < limit else None
     dest = None
     if item is not None and (item.cls == "person" or item.pronoun in V.PRONOUNS_PERSON) and item.end < limit:
         second = self.np(w, item.end, limit)

@@ -59,7 +59,8 @@ TASK_NOUNS: dict[str, TaskKind] = {
     "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect, "visual": K.inspect,
     "assessment": K.inspect, "examination": K.inspect,
     "survey": K.scan, "scan": K.scan, "sweep": K.scan, "search": K.scan, "mapping": K.scan, "map": K.scan,
-    "run": K.scan, "recon": K.scan, "reconnaissance": K.scan,
+    "run": K.scan, "recon": K.scan, "reconnaissance": K.scan, "orthomosaic": K.scan, "mosaic": K.scan,
+    "photogrammetry": K.scan, "thermography": K.inspect, "flyover": K.scan, "overflight": K.scan,
     "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol,
     "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup,
 }
