@@ -239,6 +239,8 @@ class TolerantReader:
                        "our", "your", "my", "few", "several", "more", "other", "further", "possible", "potential"}:
                 every |= x in {"all", "every", "each", "any"}
                 i += 1
+            elif x == "both" and (i + 1 >= end or w[i + 1] in STOP | V.PREPOSITIONS | {"and", "then"}):
+                return NP(cls=self.referent("them"), pronoun="both", count=2, end=i + 1)
             elif x == "both":
                 count, i = 2, i + 1
             elif (x.isdigit() or x in NUMBER_WORDS) and x not in {"one", "single"} and i + 1 < end and (

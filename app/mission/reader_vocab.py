@@ -17,6 +17,8 @@ TASK_VERBS: dict[str, TaskKind] = {
     "have a close look at": K.inspect, "take a close look at": K.inspect, "have a closer look at": K.inspect,
     "look over": K.inspect, "investigate": K.inspect, "read": K.inspect, "audit": K.inspect, "check out": K.inspect,
     "have a look over": K.inspect, "look": K.inspect,
+    **{f"{verb} a {adj}look {prep}": K.inspect for verb in ("take", "have", "get") for adj in (
+        "", "quick ", "close ", "closer ", "good ", "careful ", "proper ", "detailed ") for prep in ("at", "over")},
     "photograph": K.photograph, "photo": K.photograph, "film": K.photograph, "image": K.photograph,
     "take pictures of": K.photograph, "take photos of": K.photograph, "take a photo of": K.photograph,
     "take a picture of": K.photograph, "take photographs of": K.photograph, "take images of": K.photograph,

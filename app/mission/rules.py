@@ -49,6 +49,7 @@ _SEEKS_PEOPLE = re.compile(
     r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(the\s+|any\s+|a\s+|\w+\s+)?"
     r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
     r"walkers?|climbers?|sailors?|workers?|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
+_UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
 
@@ -92,6 +93,9 @@ class RulesInterpreter:
         glued = {t.target_class for t in spec.tasks if t.target_class and t.target_class not in CLASS_PLANNING
                  and not (scene_classes and t.target_class in {normalise_label(c) for c in scene_classes})}
         targetless = any(t.target_class is None and t.position is None and not t.object_ids for t in spec.tasks)
+        keys = [(t.kind, t.target_class) for t in spec.tasks if t.target_class]
+        targetless |= len(keys) != len(set(keys)) or any(  # two tasks of one kind and class; 'near:metre'
+            q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
         sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
         if glued or targetless or sought:
             # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
