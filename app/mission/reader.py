@@ -65,8 +65,17 @@ def _tables():
                 spatial={tuple(p.split()): v for p, v in V.SPATIAL.items()}, vocab=frozenset(vocab))
 
 
+_FIRST_WORDS: dict[int, tuple[frozenset[str], int]] = {}
+
+
 def _match(words: list[str], i: int, phrases, longest: int = 7) -> int:
-    for n in range(min(longest, len(words) - i), 0, -1):
+    """Length of the longest phrase (tuple of words) of ``phrases`` starting at ``i``; 0 if none."""
+    index = _FIRST_WORDS.get(id(phrases))
+    if index is None:
+        index = _FIRST_WORDS[id(phrases)] = (frozenset(p[0] for p in phrases), max(map(len, phrases), default=0))
+    if i >= len(words) or words[i] not in index[0]:
+        return 0
+    for n in range(min(longest, index[1], len(words) - i), 0, -1):
         if tuple(words[i : i + n]) in phrases:
             return n
     return 0

@@ -108,9 +108,9 @@ def english_words() -> frozenset[str]:
 def _correct(word: str, extra: frozenset[str]) -> str:
     """The vocabulary word a misspelt word most likely meant; the word itself when none is close
     or when it is an English word ('silo' is not a misspelt 'solo')."""
-    vocabulary = base_vocabulary() | extra
-    if len(word) < 4 or not word.isalpha() or word in vocabulary or word in english_words():
+    if len(word) < 4 or not word.isalpha() or word in extra or word in base_vocabulary() or word in english_words():
         return word
+    vocabulary = base_vocabulary() | extra
     candidates = [w for w in vocabulary if abs(len(w) - len(word)) <= 2 and w[:1] == word[:1]]
     close = difflib.get_close_matches(word, candidates, n=1, cutoff=0.8)
     return close[0] if close else word
