@@ -286,7 +286,7 @@ class TolerantReader:
                                    "before", "after", "because", "please", "percent", "is", "are", "was", "were",
                                    "has", "have", "will", "can", "could", "should", "would", "not", "do",
                                    "too", "there", "here", "though", "the", "a", "an", "also", "as",
-                                   "all", "every", "each", "any"}:
+                                   "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt"}:
                 break
             if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
                                                                       or content[-1] in {"bottle", "pair"})) and (
@@ -747,6 +747,8 @@ def _sentence(self: TolerantReader, w: list[str], s: int, prev: list[int]) -> li
             m = 0
         if m and self.noun_trigger(w, i) and i + 1 < n and w[i + 1] in {",", "of"}:
             m = 0  # "Lidar map, flooded farmland": the task noun
+        if m and x in V.TASK_NOUNS and i + 1 < n and self.noun_trigger(w, i + 1):
+            m = 0  # "Photo survey, substation yard": the last task noun decides
         if m and x in V.INSTRUMENTS and any(self.noun_trigger(w, q) for q in range(i + 1, min(n, i + 3))):
             m = 0  # "lidar scan of ...": the instrument of the task noun
         noun_kind = None
@@ -974,6 +976,9 @@ def _task(self: TolerantReader, kind, w, vstart, i, n, s, g):
         return self._make(kind, [NP(cls="water")], s, g, vstart), j
     while i < n and w[i] in {"up", "out", "off", "down", "around", "round"}:
         i += 1
+    if i < n and w[i] == "for" and kind in (K.scan, K.inspect, K.patrol):  # "scan for survivors in the underpass"
+        i += 1
+        kind = K.scan
     objs, j = self._objects(w, i, n)
     objs = [self._owner(o) for o in objs]
     if not objs:

@@ -63,7 +63,7 @@ TASK_NOUNS: dict[str, TaskKind] = {
     "survey": K.scan, "scan": K.scan, "sweep": K.scan, "search": K.scan, "mapping": K.scan, "map": K.scan,
     "run": K.scan, "recon": K.scan, "reconnaissance": K.scan, "orthomosaic": K.scan, "mosaic": K.scan,
     "photogrammetry": K.scan, "thermography": K.inspect, "flyover": K.scan, "overflight": K.scan,
-    "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol,
+    "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol, "isr": K.patrol, "surveillance": K.patrol,
     "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup,
 }
 #: a task noun right after these words is a noun phrase head, not a task ("the survey markers")
