@@ -1,0 +1,540 @@
+"""Noun phrases of the tolerant reader (:mod:`.reader`): words (typos corrected, English words kept),
+classes (hyponyms, compounds, measure and part words), counts, qualifiers (places, exceptions, ranges,
+relative clauses), pronouns; the word tables it shares with :mod:`.reader_tasks`.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import ClassVar
+
+from app.domain.mission import MissionSpec
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.tasks import TaskKind
+from app.mission import reader_vocab as V
+from app.mission.lexicon import NUMBER_WORDS
+from app.mission.phrases import singular
+from app.mission.tokens import _correct
+from app.mission.tokens import english_words as _english
+
+K = TaskKind
+WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
+SENTENCE_END = {".", ";", "!", "?"}
+STOP = {",", ":"} | SENTENCE_END
+
+
+def _inflect(verb: str) -> set[str]:
+    forms = {verb, verb + "s", verb + "es", verb + "ed", verb + "d", verb + "ing", verb + verb[-1] + "ing",
+             verb + verb[-1] + "ed"}
+    if verb.endswith("e"):
+        forms |= {verb[:-1] + "ing"}
+    if verb.endswith("y"):
+        forms |= {verb[:-1] + "ies", verb[:-1] + "ied"}
+    return forms | set(V.IRREGULAR_PAST.get(verb, ()))
+
+
+@lru_cache(maxsize=1)
+def _tables():
+    verbs: dict[tuple[str, ...], TaskKind] = {}
+    past: set[tuple[str, ...]] = set()
+    for phrase, kind in V.TASK_VERBS.items():
+        head, *rest = phrase.split()
+        for form in _inflect(head):
+            verbs.setdefault((form, *rest), kind)
+            past_form = form.endswith(("ed", "s")) or form in V.IRREGULAR_PAST.get(head, ())
+            if past_form and form != head and not form.endswith("ing"):
+                past.add((form, *rest))
+    def tup(xs):
+        return {tuple(x.split()) for x in xs}
+    vocab = {w for p in [*V.TASK_VERBS, *V.TASK_NOUNS, *V.INSTRUMENTS, *V.COMPOUNDS, *V.AVOID_PHRASES,
+                         *V.NO_RETURN_PHRASES, *V.RETURN_PHRASES, *V.OPTIONAL_PHRASES, *V.PRIORITY_PHRASES,
+                         *SYNONYMS, *CLASS_PLANNING, "station", "metres", "meters", "camera", "missing"]
+             for w in re.findall(r"[a-z]+", p.replace("_", " "))}
+    return dict(verbs=verbs, past=frozenset(past), no_return=tup(V.NO_RETURN_PHRASES), ret=tup(V.RETURN_PHRASES),
+                avoid=tup(V.AVOID_PHRASES), motion=tup(V.MOTION_PHRASES), subord=tup(V.SUBORDINATORS),
+                seq_open=tup(V.SEQUENCE_OPENERS), seq=tup(V.SEQUENCE_CONNECTORS), optional=tup(V.OPTIONAL_PHRASES),
+                priority={tuple(p.split()): v for p, v in V.PRIORITY_PHRASES.items()}, exceptions=tup(V.EXCEPTIONS),
+                spatial={tuple(p.split()): v for p, v in V.SPATIAL.items()}, vocab=frozenset(vocab))
+
+
+_FIRST_WORDS: dict[int, tuple[frozenset[str], int]] = {}
+
+
+def _match(words: list[str], i: int, phrases, longest: int = 7) -> int:
+    """Length of the longest phrase (tuple of words) of ``phrases`` starting at ``i``; 0 if none."""
+    index = _FIRST_WORDS.get(id(phrases))
+    if index is None:
+        index = _FIRST_WORDS[id(phrases)] = (frozenset(p[0] for p in phrases), max(map(len, phrases), default=0))
+    if i >= len(words) or words[i] not in index[0]:
+        return 0
+    for n in range(min(longest, index[1], len(words) - i), 0, -1):
+        if tuple(words[i : i + n]) in phrases:
+            return n
+    return 0
+
+
+def _prepare(text: str) -> str:
+    t = text.replace("\u2019", "'").replace("\u2013", "-").replace("\u2014", ", ")
+    t = re.sub(r"\b(it|there|that|what|who|here|where|he|she)'s\b", r"\1 is", t, flags=re.IGNORECASE)
+    t = re.sub(r"\bcan't\b", "can not", t, flags=re.IGNORECASE)
+    t = re.sub(r"\bwon't\b", "will not", t, flags=re.IGNORECASE)
+    t = re.sub(r"n't\b", " not", t, flags=re.IGNORECASE)
+    t = re.sub(r"'(s|re|ve|ll|d|m)\b", "", t, flags=re.IGNORECASE).replace("'", " ")
+    t = re.sub(r"(\d)\s*(?:-|through|thru)\s*(\d)", r"\1 to \2", t)
+    t = re.sub(r"(\d+(?:\.\d+)?)\s*(m|cm|km|ft)\b", r"\1 \2", t)
+    t = re.sub(r"(\d)\s*%", r"\1 percent", t)
+    t = re.sub(r"\bbroken-down\b", "broken", t, flags=re.IGNORECASE)
+    t = re.sub(r"(?<=[A-Za-z])[-/](?=[A-Za-z])", " ", t)
+    return t
+
+
+@dataclass
+class NP:
+    cls: str | None
+    words: list[str] = field(default_factory=list)
+    count: int | None = None
+    qualifiers: list[str] = field(default_factory=list)
+    person_for: NP | None = None  # "search the park for her": who is looked for
+    pronoun: str | None = None
+    known: bool = True
+    end: int = 0
+    raw: str = ""
+    possessive: bool = False
+
+
+@dataclass
+class Task:
+    kind: TaskKind
+    np: NP
+    sentence: int
+    group: int
+    start: int
+    caps: set[str] | None = None
+    priority: int = 0
+    required: bool = True
+    standoff: float | None = None
+    after: set[int] = field(default_factory=set)
+    ref_after: set[int] = field(default_factory=set)  # "once the fire is out": that task only, not its pair
+    pair: int | None = None
+
+
+class Reading:
+    """The spec a tolerant read produced, and what it ignored or doubted (warnings)."""
+
+    def __init__(self, spec: MissionSpec, warnings: list[str]) -> None:
+        self.spec, self.warnings = spec, warnings
+
+
+NOUNISH_NEXT = frozenset({"the", "a", "an", "all", "every", "each", "any", "some", "both", "his", "her", "their",
+                          "its", "our", "it", "them"})
+
+
+DEFAULT_CAPS = {K.visit: {"camera"}, K.inspect: {"camera"}, K.photograph: {"camera"}, K.scan: {"scanner"},
+                K.patrol: {"camera"}, K.clean: {"cleaning_kit"}, K.pickup: {"payload"}, K.deliver: {"payload"},
+                K.suppress: {"water_tank"}, K.collect_water: {"water_tank"}}
+#: unknown verbs of a clause that only add to a task ("... and flash the indicator"): ignored, with a warning
+IGNORABLE_VERBS = frozenset(["flash", "report", "shut", "alert", "notify", "tell", "send", "stream", "relay", "count", "confirm", "identify", "note", "log", "let", "keep", "stay", "remain", "wait", "fly", "head", "go", "come", "use", "make", "pop", "hover", "beep", "light", "signal", "show", "track", "follow", "give", "plan", "tag", "share", "upload", "print", "film", "pass"])
+STANDOFF_NEXT = {"standoff", "stand", "distance", "away", "off", "from", "clear"}
+STANDOFF_PREV = {"from", "standoff", "least", "about", "approximately", "around", "roughly", "keep", "keeping",
+                 "maintain", "safe", "of", "within"}
+NOT_STANDOFF = {"agl", "altitude", "clearance", "s", "per", "gsd", "high", "above", "below", "height", "up", "amsl",
+                "asl", "ceiling", "max", "under", "wide", "long", "deep", "radius", "grid", "spacing", "overlap"}
+UNITS = {"m": 1.0, "metre": 1.0, "metres": 1.0, "meter": 1.0, "meters": 1.0, "ft": 0.3048, "feet": 0.3048,
+         "foot": 0.3048}
+#: words after which a task verb is a verb, not part of a noun phrase or a report ("the gate guard says")
+VERB_LEAD = frozenset({"and", "then", "also", "to", "please", "you", "just", "mind", "first", "next", "finally",
+                       "afterwards", "now", "not", "or", "plus", "can", "could", "would", "will", "help", "let", "us",
+                       "we", "i", "go", "come", "but", "again", "must", "should", "need", "want",
+                       "like", "ideally", "possibly", "kindly", "quickly", "carefully", "slowly", "someone",
+                       "somebody", "one", "drones", "uavs", "team", "too", "later", "them", "it"})
+CLAUSE_SUBJECTS = {"you", "we", "they", "he", "she", "it", "have", "has", "had", "is", "are", "been", "be", "to",
+                   "will", "can", "i", "drones", "uavs", "team"}
+DONE_WORDS = {"done", "finished", "complete", "completed", "through"}
+
+
+PLURALIA = frozenset({"fireworks", "roadworks", "works", "premises", "headquarters", "barracks", "stairs", "news"})
+PART_WORDS = frozenset({"blade", "edge", "leading", "plate", "tyre", "tire", "exterior", "surface", "crack",
+                        "window", "facade"})
+GENERIC_HEADS = frozenset({"system", "installation", "exterior", "assembly", "label", "interior"})
+ONE_WORD = {"westbound": "road", "eastbound": "road", "northbound": "road", "southbound": "road","turbine": "wind_turbine", "turbines": "wind_turbine", "wtg": "wind_turbine", "wtgs": "wind_turbine"}
+CLAUSE_BREAK = {"then", "and"}
+#: a sentence opening "<unknown word> the|every|all ..." is an order whose action is unknown
+IMPERATIVE_OBJECT = frozenset({"the", "a", "an", "every", "all", "each", "some", "any", "those", "these", "my", "our",
+                               "both", "everything", "it", "them"})
+#: phrases with a task verb that name no task ("take care of the problem"): the error quotes them
+NOT_TASKS = frozenset(tuple(p.split()) for p in (
+    "take care of", "deal with", "sort it out", "sort out", "sort things out", "make it happen", "look after",
+    "do your thing", "do the usual", "do the thing", "do whatever",
+))
+
+
+
+DETS = {"the", "a", "an", "all", "every", "each", "any", "some", "both", "those", "these", "our", "their"}
+
+
+def _first(w, words, lo, hi):
+    for k in range(lo, hi):
+        if w[k] in words:
+            return k
+    return None
+
+
+class PhraseReader:
+    """Words, noun phrases and their post-modifiers, pronouns; the state one reading accumulates."""
+
+    def __init__(self, text: str, existing_ids=()) -> None:
+        self.text = text
+        self.t = _tables()
+        self.tasks: list[Task] = []
+        self.avoid: list[str] = []
+        self.home = True
+        self.warnings: list[str] = []
+        self.mentions: list[tuple[str, bool]] = []  # (class, plural) in reading order
+        self.existing_ids = set(existing_ids)
+        self.unreadable: list[str] = []
+        self.sentence_no = 0
+        self.vague: list[str] = []
+        self.carried_priority: list[int] = []
+        self.carried = 0
+
+    # ---------------------------------------------------------------- words
+    def words_of(self, sentence: str) -> list[str]:
+        out = []
+        for w in WORD_RE.findall(sentence.lower()):
+            known = w in self.t["vocab"] or w in _english() or not w.isalpha() or len(w) < 4
+            out.append(w if known else _correct(w, self.t["vocab"]))
+        return out
+
+    def resolve(self, content: list[str]) -> tuple[str | None, bool]:
+        """Class of a noun phrase's content words: (class, known to the ontology)."""
+        words = [w for w in content if w not in V.DROP_MODIFIERS and not w.isdigit()] or list(content[-1:])
+        if not words:
+            return None, False
+        sing = [*words[:-1], words[-1] if words[-1] in PLURALIA else singular(words[-1])]
+        if sing[-1] in ONE_WORD:
+            return ONE_WORD[sing[-1]], True
+        for n in (3, 2):
+            if len(sing) >= n:
+                tail = " ".join(sing[-n:])
+                if tail in V.COMPOUNDS:
+                    return V.COMPOUNDS[tail], True
+                raw = " ".join(words[-n:])
+                if raw in V.COMPOUNDS:
+                    return V.COMPOUNDS[raw], True
+        for s in range(len(sing)):
+            for phrase in (" ".join(sing[s:]), " ".join(words[s:])):
+                if phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS:
+                    return normalise_label(phrase), True
+        keep = [w for w in sing if w.isalpha()][-3:]
+        if not keep or any(w in V.PREPOSITIONS or w in {"and", "or", "then", "you", "we", "it"} for w in keep):
+            return None, False
+        return "_".join(keep), False
+
+    def referent(self, pronoun: str) -> str | None:
+        person = pronoun in {"him", "her", "them", "they", "each one", "each of them", "all of them", "everyone"}
+        mentioned = {c for c, _ in self.mentions} | {t.np.cls for t in self.tasks}
+        if (pronoun in {"him", "her", "each one", "each of them", "all of them", "everyone"} or (
+                pronoun in {"them", "they"} and "person" in mentioned)) and (
+                "person" in mentioned or pronoun in {"him", "her"}):
+            return "person"
+        if pronoun in {"it", "its", "this", "that", "one"}:
+            if self.tasks and self.tasks[-1].np.cls != "person" and self.tasks[-1].sentence >= self.sentence_no - 1:
+                return self.tasks[-1].np.cls
+            solid = [c for c, _ in reversed(self.mentions) if c != "person" and CLASS_PLANNING.get(c) != "free"]
+            if solid:
+                return solid[0]
+        for cls, plural in reversed(self.mentions):
+            if pronoun in {"him", "her"} and cls == "person":
+                return cls
+            if pronoun in {"them", "they", "each of them", "all of them", "each one", "everyone"} and (
+                    cls == "person" or plural):
+                return cls
+            if pronoun in {"it", "its", "this", "that", "one"} and cls != "person":
+                return cls
+        return "person" if person else None
+
+    def note_mentions(self, words: list[str]) -> None:
+        for i, w in enumerate(words):
+            for n in (2, 1):
+                phrase = " ".join(words[i : i + n])
+                if i + n <= len(words) and (phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS
+                                            or singular(phrase) in SYNONYMS):
+                    self.mentions.append((normalise_label(phrase), words[i + n - 1].endswith("s")))
+                    break
+
+    # ---------------------------------------------------------------- noun phrases
+    def np(self, w: list[str], i: int, end: int, post: bool = True) -> NP | None:
+        """The noun phrase at ``i`` (up to ``end``) with its post-modifiers; None when there is none."""
+        count = None
+        every = False
+        possessive = False
+        while i < end:
+            x = w[i]
+            if x in {"his", "her", "its", "their"} and i + 1 < end and w[i + 1] not in STOP | V.PREPOSITIONS | {
+                    "and", "then", "too", "there"}:
+                k = i + 1
+                while k < end and w[k] not in STOP and w[k] not in V.PREPOSITIONS and w[k] not in {"and", "then"}:
+                    k += 1
+                if singular(w[k - 1]) in PART_WORDS | {"position", "location", "spot", "number", "plate"}:
+                    cls = self.referent(x)
+                    np = NP(cls=cls, pronoun=x, end=k)
+                    return np
+                possessive = True
+                i += 1
+                continue
+            if tuple(w[i : i + 2]) == ("each", "one") and (i + 2 >= end or w[i + 2] not in {"of"}):
+                return NP(cls=self.referent("each one"), pronoun="each one", end=i + 2)
+            if tuple(w[i : i + 3]) in {("each", "of", "them"), ("all", "of", "them"), ("both", "of", "them")}:
+                return NP(cls=self.referent("each of them"), pronoun="each of them", end=i + 3)
+            if tuple(w[i : i + 3]) == ("half", "a", "dozen"):
+                count, i = 6, i + 3
+            elif tuple(w[i : i + 2]) == ("a", "dozen"):
+                count, i = 12, i + 2
+            elif tuple(w[i : i + 3]) in {("a", "couple", "of"), ("a", "pair", "of")}:
+                count, i = 2, i + 3
+            elif x in {"the", "a", "an", "all", "every", "each", "any", "some", "of", "these", "those", "this",
+                       "our", "your", "my", "few", "several", "more", "other", "further", "possible", "potential"}:
+                every |= x in {"all", "every", "each", "any"}
+                i += 1
+            elif x == "both" and (i + 1 >= end or w[i + 1] in STOP | V.PREPOSITIONS | {"and", "then"}):
+                return NP(cls=self.referent("them"), pronoun="both", count=2, end=i + 1)
+            elif x == "both":
+                count, i = 2, i + 1
+            elif (x.isdigit() or x in NUMBER_WORDS) and x not in {"one", "single"} and i + 1 < end and (
+                    w[i + 1] not in STOP and w[i + 1] not in {"to", "and", "percent", "m", "metres", "meters"}):
+                count, i = (int(x) if x.isdigit() else NUMBER_WORDS[x]), i + 1
+            elif x in {"one", "single"} and i + 1 < end and w[i + 1] == "of":
+                i += 2
+            else:
+                break
+        if i >= end or w[i] in STOP:
+            return None
+        # pronouns
+        two = " ".join(w[i : i + 3]) if " ".join(w[i : i + 3]) in {"each of them", "all of them"} else None
+        pro = two or (w[i] if w[i] in V.PRONOUNS_PERSON | V.PRONOUNS_THING | {"anything", "everything"} else None)
+        if pro in {"one", "ones"} and i + 1 < end and w[i + 1] not in STOP | V.PREPOSITIONS:
+            pro = None
+        if pro:
+            if pro in {"anything", "everything"}:
+                return NP(cls=None, pronoun=pro, end=i + 1)
+            cls = self.referent(pro)
+            j = i + len(pro.split())
+            np = NP(cls=cls, pronoun=pro, count=count, end=j)
+            if pro in {"its", "their", "her", "his"}:
+                np.end = self._skip_content(w, j, end)
+            if post:
+                self._post(w, np, np.end, end)
+            return np
+        j = i
+        content: list[str] = []
+        while j < end:
+            x = w[j]
+            if x in STOP or x in {"and", "or", "then", "but", "nor", "that", "which", "who", "where", "you", "we",
+                                   "they", "i", "if", "so", "to", "while", "until", "till", "once", "when",
+                                   "before", "after", "because", "please", "percent", "is", "are", "was", "were",
+                                   "has", "have", "will", "can", "could", "should", "would", "not", "do",
+                                   "too", "there", "here", "though", "the", "a", "an", "also", "as",
+                                   "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt"}:
+                break
+            if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
+                                                                      or content[-1] in {"bottle", "pair"})) and (
+                    not (x in {"up", "down", "off"} and not content)):
+                break
+            if x == "of" and content and content[-1] in {*V.TASK_NOUNS, "picture"}:
+                content = []
+                j += 1
+                while j < end and w[j] in DETS:
+                    j += 1
+                continue
+            if x == "of" and content:  # "rows of panels", "the blades of turbine 3": the measured thing names it
+                content = []
+                j += 1
+                while j < end and w[j] in DETS:
+                    j += 1
+                continue
+            if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and x not in CLASS_PLANNING and (
+                    x.endswith("ed") or j + 1 >= end or w[j + 1] in V.PREPOSITIONS or w[j + 1] in STOP
+                    or w[j + 1] in {"to", "and", "the"}):
+                break
+            if content and self._trigger_at(w, j) and j + 1 < end and (w[j + 1] in NOUNISH_NEXT or w[j + 1].isdigit()):
+                break
+            if x.isdigit() or (len(x) == 1 and x.isalpha() and content):
+                break
+            if x in {"nearest", "closest"}:
+                break
+            content.append(x)
+            j += 1
+        if content and singular(content[-1]) in PART_WORDS | {"crack", "damage", "leak"} and j < end and w[j] in {
+                "on", "in", "of", "at"}:
+            owner = self.np(w, j + 1, end, post=post)
+            if owner is not None and owner.cls:
+                return owner
+        numbered = j < end and w[j].isdigit()
+        if content and content[-1] in V.MEASURE_HEADS and len(content) > 1 and (
+                numbered or self.resolve(content[:-1])[1]):
+            content = content[:-1]
+        if len(content) > 1 and singular(content[-1]) in GENERIC_HEADS:
+            content = content[:-1]
+        if not content:
+            return None
+        qualifiers = [self.QUAL[x] for x in content if x in self.QUAL]
+        cls, known = self.resolve(content)
+        if cls is None:
+            return None
+        if cls in V.MEASURE_HEADS or singular(content[-1]) in {"row", "block", "section", "bay"}:
+            ctx = [c for c, _ in reversed(self.mentions) if c not in {"person"}]
+            cls = ctx[0] if ctx else cls
+        if "damaged" in qualifiers and cls == "building":
+            cls, qualifiers = "damaged_structure", [q for q in qualifiers if q != "damaged"]
+        kept = [x for x in content if x not in V.DROP_MODIFIERS] or content[-1:]
+        np = NP(cls=cls, words=content, count=count, qualifiers=qualifiers, known=known,
+                raw="_".join([*kept[:-1], singular(kept[-1])]), possessive=possessive)
+        j = self._index(w, j, end, np)
+        if singular(content[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"} and j + 1 < end and w[j] == "of":
+            owner = self.np(w, j + 1, end, post=False)  # "rows 3 to 8 of the orchard"
+            if owner is not None and owner.cls:
+                np.cls, np.raw, np.known, j = owner.cls, owner.raw, owner.known, owner.end
+        np.end = j
+        if post:
+            self._post(w, np, j, end)
+        self.mentions.append((cls, content[-1].endswith("s")))
+        return np
+
+    QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
+            "broken": "damaged", "destroyed": "damaged", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
+            "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
+
+    def _skip_content(self, w, j, end):
+        while j < end and w[j] not in STOP and w[j] not in V.PREPOSITIONS and w[j] not in {"and", "then", "or"}:
+            j += 1
+        return j
+
+    def _index(self, w, j, end, np: NP) -> int:
+        if j < end and w[j].isdigit():
+            a = w[j]
+            if j + 2 < end and w[j + 1] == "to" and w[j + 2].isdigit():
+                np.qualifiers.append(f"index:{a}-{w[j + 2]}")
+                j += 3
+            elif j + 2 < end and w[j + 1] == "and" and w[j + 2].isdigit():
+                j += 3
+            else:
+                np.qualifiers.append(f"index:{a}")
+                j += 1
+            np.count = None
+        while j < end and len(w[j]) == 1 and w[j].isalpha() or (j + 1 < end and w[j] == "and" and len(w[j + 1]) == 1
+                                                                 and w[j + 1].isalpha()):
+            j += 1
+        return j
+
+    def _post(self, w: list[str], np: NP, j: int, end: int) -> None:
+        """Post-modifiers: places (qualifiers), exceptions, ranges, relative clauses, 'for <people>'."""
+        while j < end:
+            x = w[j]
+            if self.boundary(w, j) and x not in {"except", "apart", "excluding"}:
+                break
+            n = _match(w, j, self.t["exceptions"], 3)
+            if n:
+                k = j + n
+                adj = []
+                while k < end and w[k] not in STOP and w[k] not in {"one", "ones", "and", "then"}:
+                    if w[k] not in {"the", "a", "an", "those", "that"}:
+                        adj.append(w[k])
+                    k += 1
+                if k < end and w[k] in {"one", "ones"}:
+                    k += 1
+                if adj:
+                    np.qualifiers.append(f"not:{adj[-1] if len(adj) == 1 else '_'.join(adj)}")
+                j = k
+                continue
+            if x in {"you", "we", "that", "which", "who", "they"}:  # relative clause
+                k = j
+                while k < end and w[k] not in STOP and w[k] not in {"and", "then"}:
+                    k += 1
+                clause = w[j:k]
+                if {"reach", "access", "reachable", "accessible"} & set(clause) and "not" not in clause:
+                    np.qualifiers.append("reachable")
+                elif clause[:1] == ["who"] or clause[:1] == ["that"]:
+                    for q in clause:
+                        if q in self.QUAL:
+                            np.qualifiers.append(self.QUAL[q])
+                j = k
+                continue
+            if x in self.QUAL:
+                np.qualifiers.append(self.QUAL[x])
+                j += 1
+                continue
+            if x == "for":
+                sub = self.np(w, j + 1, end) if j + 1 < end and w[j + 1] not in {"as"} else None
+                if sub is not None and sub.cls == "person" and not np.possessive:
+                    np.person_for = sub
+                    j = sub.end
+                    continue
+                j = self._skip_phrase(w, j + 1, end)
+                while j + 1 < end and w[j] == "and" and not self._trigger_at(w, j + 1) and w[j + 1] not in V.NOUN_CONTEXT:
+                    j = self._skip_phrase(w, j + 1, end)
+                continue
+            n = _match(w, j, self.t["spatial"], 3)
+            if n:
+                sub = self.np(w, j + n, end, post=False)
+                if sub is None:
+                    j += n
+                    continue
+                if sub.cls and sub.cls not in V.NON_ANCHORS and not sub.pronoun and sub.words and (
+                        sub.words[-1] not in V.NON_ANCHORS or sub.known):
+                    rel = V.SPATIAL[" ".join(w[j : j + n])]
+                    if x not in {"nearest", "closest"}:
+                        np.qualifiers.append(f"{rel}:{sub.raw or sub.cls}")
+                if any(q.startswith("index:") for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
+                        ("in:", "on:", "near:")) and np.qualifiers[-1].endswith(sub.raw or "\0"):
+                    np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not
+                if sub.words and (singular(sub.words[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"}
+                                  or sub.cls == np.cls):
+                    np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
+                j = max(sub.end, j + n)
+                continue
+            if x in V.PREPOSITIONS:
+                sub = self.np(w, j + 1, end, post=False)
+                j = sub.end if sub is not None and sub.end > j + 1 else j + 1
+                continue
+            j += 1
+            if x.endswith("ing"):
+                continue
+        np.end = j
+        np.qualifiers = list(dict.fromkeys(np.qualifiers))
+
+    def _skip_phrase(self, w, j, end) -> int:
+        while j < end and not self.boundary(w, j):
+            j += 1
+        return j
+
+    def boundary(self, w, j) -> bool:
+        """Where a clause ends: punctuation, connectors, another task, a home/avoid/time phrase."""
+        t = self.t
+        x = w[j]
+        return (x in STOP or x in {"and", "then", "or"} or self._trigger_at(w, j) or self.noun_trigger(w, j)
+                or bool(_match(w, j, t["subord"], 3) and x != "as") or bool(_match(w, j, t["avoid"], 5))
+                or bool(_match(w, j, t["seq"], 3)) or bool(_match(w, j, t["optional"], 4))
+                or bool(_match(w, j, t["priority"], 4)) or x in {"except", "apart", "excluding"})
+
+    def noun_trigger(self, w, j) -> bool:
+        x = w[j]
+        if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS):
+            return False
+        nxt = w[j + 1] if j + 1 < len(w) else None
+        return nxt in {"of", "over", "along", "on", "across", "around", ","} or nxt is None
+
+    # ---------------------------------------------------------------- triggers
+    def _trigger_at(self, w: list[str], i: int) -> bool:
+        return bool(self._verb(w, i)[0])
+
+    def _verb(self, w: list[str], i: int) -> tuple[int, TaskKind | None]:
+        if i and w[i - 1] in V.NOUN_CONTEXT:
+            return 0, None
+        n = _match(w, i, self.t["verbs"])
+        if n:
+            if w[i] == "fly" and n == 1:
+                return 0, None
+            return n, self.t["verbs"][tuple(w[i : i + n])]
+        return 0, None

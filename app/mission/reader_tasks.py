@@ -1,0 +1,284 @@
+"""Tasks of the tolerant reader (:mod:`.reader`): a trigger's objects, deliveries and pickups, task nouns,
+avoid clauses, references of time clauses ("once you find her"), the order groups give, adjunct targets.
+"""
+
+from __future__ import annotations
+
+from app.domain.tasks import TaskKind
+from app.mission import reader_vocab as V
+from app.mission.reader_phrases import (
+    CLAUSE_BREAK,
+    DETS,
+    DONE_WORDS,
+    NOUNISH_NEXT,
+    NP,
+    SENTENCE_END,
+    STOP,
+    PhraseReader,
+    Task,
+    _first,
+    _match,
+)
+
+K = TaskKind
+
+
+class TaskReader(PhraseReader):
+    """What one task trigger makes, and where adjuncts attach."""
+
+    def _skip_clause(self, w, j, n):
+        while j < n and w[j] not in STOP and w[j] not in CLAUSE_BREAK:
+            j += 1
+        return j
+
+    def _clause_end(self, w, i, n):
+        t = self.t
+        k = i
+        while k < n:
+            if w[k] in SENTENCE_END or _match(w, k, t["seq"], 4) and w[k] != "next":
+                break
+            if w[k] in {"and", ",", "then", "but"} and k + 1 < n:
+                q = k + 1
+                while q < n and w[q] in {"also", "please", "then", ","}:
+                    q += 1
+                if q < n and (self._verb(w, q)[0] or _match(w, q, t["avoid"], 6) or _match(w, q, t["ret"], 3)
+                              or _match(w, q, t["no_return"], 3) or _match(w, q, t["subord"], 3)
+                              or _match(w, q, t["optional"], 4) or _match(w, q, t["priority"], 4)):
+                    break
+            k += 1
+        return k
+
+    def avoid_clause(self, w, j, n):
+        while j < n:
+            while j < n and w[j] in {"the", "a", "an", ",", "and", "or", "any"}:
+                j += 1
+            np = self.np(w, j, n)
+            if np is None:
+                break
+            if np.cls:
+                self.avoid.append(np.cls)
+            j = max(np.end, j + 1)
+            if not (j < n and w[j] in {"and", "or", ","} and j + 1 < n and not self._verb(w, j + 1)[0]
+                    and not _match(w, j + 1, self.t["ret"], 3) and not _match(w, j + 1, self.t["no_return"], 3)):
+                break
+        return self._skip_clause(w, j, n)
+
+    def references(self, marker, clause, groups, prev, s):
+        if DONE_WORDS & set(clause) or clause in ([], ["that"], ["this"]):
+            return list(groups[-1]) if groups[-1] else list(prev)
+        kinds: tuple = ()
+        for k, x in enumerate(clause):
+            if x in V.REFERENCE_VERBS:
+                kinds = V.REFERENCE_VERBS[x]
+                break
+            m, kind = self._verb(clause, k)
+            if m and not (k and clause[k - 1] in {"the", "a"}):
+                kinds = (kind,)
+                break
+        if not kinds:
+            return []
+        hits = [k for k, task in enumerate(self.tasks) if task.kind in kinds]
+        if not hits:
+            return []
+        last_sentence = max(self.tasks[k].sentence for k in hits)
+        return [k for k in hits if self.tasks[k].sentence == last_sentence]
+
+    def _place(self, ids, groups, pending_after, pending_before, seq_lead, prev):
+        g = len(groups) - 1
+        for k in ids:
+            task = self.tasks[k]
+            if g > 0 and g not in self.unordered:
+                task.after.update(groups[g - 1])
+            elif seq_lead:
+                task.after.update(prev)
+            task.ref_after.update(pending_after)
+        for r in pending_before:
+            self.tasks[r].after.update(ids)
+        groups[-1].extend(ids)
+
+    def make(self, kind, objs, s, g, start) -> list[int]:
+        ids = []
+        for np in objs:
+            if np.cls is None:
+                continue
+            if np.person_for is not None and kind in (K.scan, K.inspect, K.patrol, K.visit, K.photograph):
+                who = np.person_for
+                quals = list(who.qualifiers)
+                if np.cls != "person" and not np.pronoun:
+                    quals.append(f"in:{np.raw or np.cls}")
+                np = NP(cls="person", count=who.count, qualifiers=quals)
+                kind = K.scan if kind != K.visit else kind
+            self.tasks.append(Task(kind=kind, np=np, sentence=s, group=g, start=start))
+            ids.append(len(self.tasks) - 1)
+        return ids
+
+    def _objects(self, w, i, n) -> tuple[list[NP], int]:
+        t = self.t
+        np = self.np(w, i, n)
+        if np is None:
+            return [], i
+        objs, j = [np], np.end
+        first_det = i < n and w[i] in DETS
+        while j + 1 < n and (w[j] in {"and", "or"} or (w[j] == "," and w[j + 1] in DETS)):
+            k = j + 1
+            if (self._verb(w, k)[0] or _match(w, k, t["avoid"], 6) or _match(w, k, t["ret"], 3)
+                    or _match(w, k, t["no_return"], 3) or _match(w, k, t["subord"], 3) or _match(w, k, t["seq"], 3)
+                    or _match(w, k, t["optional"], 4) or _match(w, k, t["priority"], 4) or _match(w, k, t["motion"], 4)
+                    or w[k] in V.INSTRUMENTS or w[k] in V.FILLER_WORDS):
+                break
+            nxt = self.np(w, k, n)
+            if nxt is None or nxt.cls is None:
+                break
+            if not nxt.known and first_det and w[k] not in DETS:
+                break
+            if nxt.end < n and w[nxt.end] in NOUNISH_NEXT:
+                break
+            objs.append(nxt)
+            j = nxt.end
+        return objs, j
+
+    def task(self, kind, w, vstart, i, n, s, g):
+        if kind == K.deliver:
+            return self.deliver(w, vstart, i, n, s, g)
+        if kind == K.pickup:
+            return self.pickup(w, vstart, i, n, s, g)
+        if kind == K.collect_water:
+            j = i
+            if j < n and w[j] in {"at", "from", "in", "up", "out"}:
+                np = self.np(w, j + 1, n)
+                j = np.end if np is not None else j + 1
+            return self.make(kind, [NP(cls="water")], s, g, vstart), j
+        while i < n and w[i] in {"up", "out", "off", "down", "around", "round"}:
+            i += 1
+        if i < n and w[i] == "for" and kind in (K.scan, K.inspect, K.patrol):  # "scan for survivors in the underpass"
+            i += 1
+            kind = K.scan
+        objs, j = self._objects(w, i, n)
+        objs = [o for o in objs]
+        if not objs:
+            return [], max(j, i)
+        ids = self.make(kind, objs, s, g, vstart)
+        if kind == K.suppress and "water" in w[i:j] and not any(x.kind == K.collect_water for x in self.tasks):
+            ids = self.make(K.collect_water, [NP(cls="water")], s, g, vstart) + ids
+        return ids, j
+
+    def noun_task(self, kind, w, i, n, s, g, start):
+        nxt = w[i + 1] if i + 1 < n else None
+        a = i
+        while a > 0 and w[a - 1] not in STOP and w[a - 1] not in {"and", "then"} and w[a - 1] not in V.INSTRUMENTS:
+            a -= 1
+        before = self.np(w, a, i, post=False) if a < i and not any(x in V.TASK_NOUNS for x in w[a:i]) else None
+        if nxt in {"of", "over", "along", "on", "across", "around", "for"} or (nxt == "," and before is None):
+            objs, j = self._objects(w, i + 2, n)
+            if kind == K.scan and nxt == "," and objs:  # "Thermal search, rail yard, one suspect"
+                k = j
+                while k + 1 < n and w[k] == ",":
+                    more = self.np(w, k + 1, n)
+                    if more is None:
+                        break
+                    if more.cls == "person":
+                        place = objs[0]
+                        objs = [NP(cls="person", count=more.count, qualifiers=[f"in:{place.raw or place.cls}"])]
+                    k = max(more.end, k + 1)
+                j = k
+            if objs:
+                return self.make(kind, objs, s, g, start), j
+            return [], i + 1
+        if before is not None and before.cls and (nxt is None or nxt in STOP):
+            return self.make(kind, [before], s, g, start), i + 1
+        return [], i + 1
+
+    def deliver(self, w, vstart, i, n, s, g):
+        while i < n and w[i] in {"off", "down", "up", "back", "over"}:
+            i += 1
+        ce = self._clause_end(w, i, n)
+        d = _first(w, {"to", "onto", "into", "towards", "toward"}, i, ce)
+        f = _first(w, {"from"}, i, d if d is not None else ce)
+        comma = _first(w, {","}, i, d if d is not None else ce)
+        with_ = _first(w, {"with", "at", "on", "onto", "beside", "near"}, i, ce) if d is None else None
+        limit = min(x for x in (f, d, comma, with_, ce) if x is not None)
+        item = self.np(w, i, limit, post=False) if i < limit else None
+        dest = None
+        if item is not None and (item.cls == "person" or item.pronoun in V.PRONOUNS_PERSON) and item.end < limit:
+            second = self.np(w, item.end, limit)
+            if second is not None:
+                dest, item = item, second
+        source = None
+        if f is not None:
+            source = self.np(w, f + 1, d if d is not None and d > f else ce)
+        elif comma is not None and d is not None and comma < d:
+            source = self.np(w, comma + 1, d)
+        if dest is None and d is not None:
+            dest = self.np(w, d + 1, ce)
+            if dest is not None and dest.cls in {"base", "home", None}:
+                dest = None
+        elif dest is None and with_ is not None:
+            dest = self.np(w, with_ + 1, ce)
+        if dest is None or dest.cls is None:
+            return [], ce
+        dest = NP(cls=dest.cls, count=dest.count, qualifiers=dest.qualifiers) if dest.pronoun else dest
+        ids: list[int] = []
+        pickup = None
+        if source is not None and source.cls:
+            pickup = self.make(K.pickup, [NP(cls="box", count=item.count if item else None)], s, g, vstart)[0]
+            ids.append(pickup)
+        else:
+            paired = {x.pair for x in self.tasks if x.pair is not None}
+            free = [k for k, x in enumerate(self.tasks) if x.kind == K.pickup and k not in paired]
+            pickup = free[-1] if free else None
+        ids += self.make(K.deliver, [dest], s, g, vstart)
+        self.tasks[ids[-1]].pair = pickup
+        return ids, ce
+
+    def pickup(self, w, vstart, i, n, s, g):
+        while i < n and w[i] in {"up", "off"}:
+            i += 1
+        ce = self._clause_end(w, i, n)
+        d = _first(w, {"to", "onto", "into"}, i, ce)
+        f = _first(w, {"from", "at"}, i, d if d is not None else ce)
+        comma = _first(w, {","}, i, d if d is not None else ce)
+        limit = min(x for x in (f, d, comma, ce) if x is not None)
+        item = self.np(w, i, limit) if i < limit else None
+        if item is None or item.cls is None:
+            return [], ce
+        if item.cls == "water":
+            return self.make(K.collect_water, [NP(cls="water")], s, g, vstart), ce
+        ids = self.make(K.pickup, [NP(cls="box", count=item.count)], s, g, vstart)
+        if d is not None:
+            dest = self.np(w, d + 1, ce)
+            if dest is not None and dest.cls:
+                ids += self.make(K.deliver, [dest], s, g, vstart)
+                self.tasks[ids[-1]].pair = ids[0]
+        return ids, ce
+
+    def _targets(self, pos, made, what, prev):
+        if not made:
+            if what == "priority" and not prev:
+                self.carried_priority.append(pos)  # "Urgent: a cyclist has crashed. Find him ...": the next tasks
+            return [] if what == "optional" else list(prev)
+        starts = sorted({self.tasks[k].start for k in made})
+        if what == "optional":
+            later = [x for x in starts if x > pos]
+            chosen = later[0] if later else starts[-1]
+        else:
+            before = [x for x in starts if x <= pos]
+            chosen = before[-1] if before else starts[0]
+        return [k for k in made if self.tasks[k].start == chosen]
+
+    def _instruments(self, w, made, prev):
+        p = 0
+        while p < len(w):
+            x = w[p]
+            key = x if x in V.INSTRUMENTS else (x[:-1] if x.endswith("s") and x[:-1] in V.INSTRUMENTS else None)
+            if key is None or (key == "camera" and p and w[p - 1] in {"thermal", "multispectral"}):
+                p += 1
+                continue
+            cap = V.INSTRUMENTS[key]
+            for k in self._targets(p, made, "instrument", prev):
+                task = self.tasks[k]
+                if task.kind in V.SENSING_KINDS:
+                    task.caps = (task.caps or set()) | {cap}
+            p += 1
+            while p < len(w) and (w[p] in V.INSTRUMENTS or w[p] in {"cameras", "camera", "lens", "sensor", "sensors",
+                                                                     "payload", "scanner", "imaging"}):
+                p += 1
