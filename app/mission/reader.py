@@ -233,6 +233,8 @@ class TolerantReader(TaskReader):
                     k + 1 < n and (w[k + 1] in V.FILLER_WORDS or w[k + 1] in V.TASK_NOUNS))
                 leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task)
                 refs = self.references(w[i], clause, groups, prev, s)
+                if not refs and w[i] in {"once", "after", "before", "when"}:
+                    refs = self.clause_tasks(w, i + m, k, s, len(groups) - 1)  # "once you have mapped the vineyard"
                 if refs:
                     if w[i] == "before":
                         if leading:

@@ -83,6 +83,16 @@ class TaskReader(PhraseReader):
         last_sentence = max(self.tasks[k].sentence for k in hits)
         return [k for k in hits if self.tasks[k].sentence == last_sentence]
 
+    def clause_tasks(self, w, a, b, s, g) -> list[int]:
+        """Tasks a time clause names that no earlier task is ("once you have mapped the vineyard, ..."):
+        drafted from the clause's own verb and object, so the main clause can be ordered after them."""
+        for q in range(a, b):
+            m, kind = self._verb(w, q)
+            if m and kind not in (K.pickup, K.deliver) and not (q > a and w[q - 1] in {"the", "a"}):
+                ids, _end = self.task(kind, w[:b], q, q + m, b, s, g)
+                return ids
+        return []
+
     def _place(self, ids, groups, pending_after, pending_before, seq_lead, prev):
         g = len(groups) - 1
         for k in ids:

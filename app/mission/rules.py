@@ -94,6 +94,7 @@ class RulesInterpreter:
                  and not (scene_classes and t.target_class in {normalise_label(c) for c in scene_classes})}
         targetless = any(t.target_class is None and t.position is None and not t.object_ids for t in spec.tasks)
         keys = [(t.kind, t.target_class) for t in spec.tasks if t.target_class]
+        targetless |= any(t.kind == TaskKind.collect_water and t.target_class not in (None, "water") for t in spec.tasks)
         targetless |= len(keys) != len(set(keys)) or any(  # two tasks of one kind and class; 'near:metre'
             q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
         sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
