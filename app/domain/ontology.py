@@ -121,7 +121,7 @@ SYNONYMS: dict[str, str] = {
         "ppl", "anyone", "someone", "anybody", "somebody", "male", "female", "boy", "girl", "lad", "runner",
         "surfer", "rider", "driver", "diver", "motorist", "crowd", "visitor", "officer", "responder",
         "rescuer", "ranger", "farmer", "pilot", "casualty", "evacuee", "occupant", "intruder", "trespasser",
-        "shopper", "resident", "tourist", "skier", "camper", "attendee", "scout", "canoeist", "jogger", "angler", "lifeguard", "ranger", "paramedic", "firefighters", "protester", "marcher", "staff",
+        "shopper", "resident", "tourist", "skier", "camper", "attendee", "scout", "canoeist", "jogger", "angler", "lifeguard", "paramedic", "marshal", "steward", "volunteer", "protester", "marcher", "staff",
     )},
     **{w: "boat" for w in (
         "ship", "yacht", "kayak", "ferry", "dinghy", "canoe", "lifeboat", "vessel", "trawler", "tug", "tugboat",

@@ -209,7 +209,7 @@ class PhraseReader:
 
     def resolve(self, content: list[str]) -> tuple[str | None, bool]:
         """Class of a noun phrase's content words: (class, known to the ontology)."""
-        words = [w for w in content if w not in V.DROP_MODIFIERS and not w.isdigit()] or list(content[-1:])
+        words = [w for w in content[:-1] if w not in V.DROP_MODIFIERS and not w.isdigit()] + list(content[-1:])
         if not words:
             return None, False
         sing = [*words[:-1], words[-1] if words[-1] in PLURALIA else singular(words[-1])]
@@ -336,7 +336,8 @@ class PhraseReader:
                                    "before", "after", "because", "please", "percent", "is", "are", "was", "were",
                                    "has", "have", "will", "can", "could", "should", "would", "not", "do",
                                    "too", "there", "here", "though", "the", "a", "an", "also", "as",
-                                   "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt"}:
+                                   "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt",
+                                   "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again"}:
                 break
             if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
                                                                       or content[-1] in {"bottle", "pair"})) and (

@@ -58,8 +58,12 @@ class TaskReader(PhraseReader):
             if np.cls:
                 self.avoid.append(np.cls)
             j = max(np.end, j + 1)
-            if not (j < n and w[j] in {"and", "or", ","} and j + 1 < n and not self._verb(w, j + 1)[0]
-                    and not _match(w, j + 1, self.t["ret"], 3) and not _match(w, j + 1, self.t["no_return"], 3)):
+            q = j
+            while q < n and w[q] in {"and", "or", ",", "please", "also", "then"}:
+                q += 1
+            if not (q > j and q < n and not self._verb(w, q)[0] and not _match(w, q, self.t["ret"], 3)
+                    and not _match(w, q, self.t["no_return"], 3) and not _match(w, q, self.t["avoid"], 5)
+                    and "then" not in w[j:q]):
                 break
         return self._skip_clause(w, j, n)
 

@@ -46,9 +46,9 @@ from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
 #: "search the park for her": a search for people (CONVENTIONS.md: scan:person, the place a qualifier)
 _SEEKS_PEOPLE = re.compile(
-    r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(the\s+|any\s+|a\s+|\w+\s+)?"
+    r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(\w+\s+){0,3}?"
     r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
-    r"walkers?|climbers?|sailors?|workers?|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
+    r"walkers?|climbers?|sailors?|workers?|child|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
 _UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
