@@ -63,7 +63,7 @@ class TolerantReader(TaskReader):
             made = self.sentence(w, s, prev)
             if made:
                 prev = made
-            self.note_mentions(w)
+            self.note_mentions(w, parse=not made)
         if self.tasks and self.vague:
             err = GroundingError(
                 f"could not understand {'; '.join(repr(v) for v in self.vague)} (no action I know) in {self.text.strip()!r}; "

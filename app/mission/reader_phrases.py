@@ -255,7 +255,15 @@ class PhraseReader:
                 return cls
         return "person" if person else None
 
-    def note_mentions(self, words: list[str]) -> None:
+    def note_mentions(self, words: list[str], parse: bool = False) -> None:
+        """Classes named in ``words``, for pronouns later; ``parse``: also the open classes of noun phrases
+        after an article ("We lost contact with the weather buoy. Find it ...")."""
+        if parse:
+            for i, w in enumerate(words):
+                if w in {"the", "a", "an"}:
+                    np = self.np(words, i, len(words), post=False)
+                    if np is not None and np.cls and not np.known:
+                        self.mentions.append((np.cls, np.words[-1].endswith("s")))
         for i, w in enumerate(words):
             for n in (2, 1):
                 phrase = " ".join(words[i : i + n])
@@ -384,7 +392,8 @@ class PhraseReader:
         cls, known = self.resolve(content)
         if cls is None:
             return None
-        if cls in V.MEASURE_HEADS or singular(content[-1]) in {"row", "block", "section", "bay"}:
+        if cls in {"row", "block", "section", "bay", "array", "strip"} or singular(content[-1]) in {
+                "row", "block", "section", "bay"}:
             ctx = [c for c, _ in reversed(self.mentions) if c not in {"person"}]
             cls = ctx[0] if ctx else cls
         if "damaged" in qualifiers and cls == "building":
@@ -404,7 +413,7 @@ class PhraseReader:
         return np
 
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
-            "broken": "damaged", "destroyed": "damaged", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
+            "broken": "damaged", "destroyed": "damaged", "cracked": "damaged", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
 
     def _skip_content(self, w, j, end):

@@ -155,7 +155,8 @@ MEASURE_HEADS = frozenset({"row", "rows", "block", "blocks", "section", "section
                            "contents", "face", "facade", "windows"})
 #: two-word names whose head would otherwise map to another class ("valve house" is not a building)
 COMPOUNDS = {
-    "valve house": "valve_house", "marker post": "marker_post", "ferry lane": "ferry_lane", "fire door": "fire_door",
+    "valve house": "valve_house", "marker post": "marker_post", "lamp post": "lamp_post", "sign post": "sign_post",
+    "gate post": "gate_post", "lamppost": "lamp_post", "fence post": "fence_post", "ferry lane": "ferry_lane", "fire door": "fire_door",
     "pump house": "pump_house", "boiler house": "boiler_house", "power line": "power_line", "lifeguard hut":
     "lifeguard_hut", "site office": "site_office", "guard house": "guard_house", "control building": "building",
     "weather station": "weather_station", "lifeguard tower": "lifeguard_tower", "bell tower": "bell_tower",
