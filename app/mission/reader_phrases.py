@@ -135,7 +135,12 @@ DEFAULT_CAPS = {K.visit: {"camera"}, K.inspect: {"camera"}, K.photograph: {"came
                 K.patrol: {"camera"}, K.clean: {"cleaning_kit"}, K.pickup: {"payload"}, K.deliver: {"payload"},
                 K.suppress: {"water_tank"}, K.collect_water: {"water_tank"}}
 #: unknown verbs of a clause that only add to a task ("... and flash the indicator"): ignored, with a warning
-IGNORABLE_VERBS = frozenset(["flash", "report", "shut", "alert", "notify", "tell", "send", "stream", "relay", "count", "confirm", "identify", "note", "log", "let", "keep", "stay", "remain", "wait", "fly", "head", "go", "come", "use", "make", "pop", "hover", "beep", "light", "signal", "show", "track", "follow", "give", "plan", "tag", "share", "upload", "print", "film", "pass"])
+_IGNORABLE_VERBS_WORDS = """
+flash report shut alert notify tell send stream relay count confirm identify note log let keep stay remain
+wait fly head go come use make pop hover beep light signal show track follow give plan tag share upload
+print film pass
+"""
+IGNORABLE_VERBS = frozenset(_IGNORABLE_VERBS_WORDS.split())
 STANDOFF_NEXT = {"standoff", "stand", "distance", "away", "off", "from", "clear"}
 STANDOFF_PREV = {"from", "standoff", "least", "about", "approximately", "around", "roughly", "keep", "keeping",
                  "maintain", "safe", "of", "within"}

@@ -145,7 +145,18 @@ EXCEPTIONS = ("except for", "except", "apart from", "but not", "but", "bar", "ot
               "aside from", "not including")
 
 #: modifiers a class name drops (adjectives, directions, materials): "the old chapel" is a chapel
-DROP_MODIFIERS = frozenset(["main", "north", "south", "east", "west", "northern", "southern", "eastern", "western", "upper", "lower", "inner", "outer", "far", "near", "old", "new", "oldest", "newest", "big", "small", "large", "little", "tall", "tallest", "short", "temporary", "burnt", "burned", "flooded", "submerged", "fallen", "abandoned", "gravel", "ore", "aggregate", "active", "whole", "entire", "spare", "nearby", "local", "central", "first", "second", "third", "last", "top", "bottom", "front", "back", "left", "right", "overhead", "aerial", "high", "low", "quick", "close", "careful", "few", "several", "some", "many", "various", "other", "remaining", "rogue", "stray", "missing", "lost", "overdue", "injured", "stranded", "trapped", "parked", "dirty", "dusty", "damaged", "collapsed", "broken", "destroyed", "burning", "reachable", "accessible", "individual", "separate", "different", "current", "existing", "visible", "suspicious", "dark", "black", "white", "red", "blue", "green", "yellow", "orange", "grey", "gray", "brown", "pink", "purple", "silver", "golden", "ground", "underground", "indoor", "outdoor", "public", "private", "wooden", "metal", "concrete", "steel?", "tiny", "huge", "giant", "nearest", "closest", "adjacent", "surrounding", "entire"]) - {"steel?"}
+_DROP_MODIFIERS_WORDS = """
+main north south east west northern southern eastern western upper lower inner outer far near old new oldest
+newest big small large little tall tallest short temporary burnt burned flooded submerged fallen abandoned
+gravel ore aggregate active whole entire spare nearby local central first second third last top bottom front
+back left right overhead aerial high low quick close careful few several some many various other remaining
+rogue stray missing lost overdue injured stranded trapped parked dirty dusty damaged collapsed broken
+destroyed burning reachable accessible individual separate different current existing visible suspicious
+dark black white red blue green yellow orange grey gray brown pink purple silver golden ground underground
+indoor outdoor public private wooden metal concrete tiny huge giant nearest closest adjacent surrounding
+cracked
+"""
+DROP_MODIFIERS = frozenset(_DROP_MODIFIERS_WORDS.split())
 #: measure / part words: a phrase headed by them names the class of what they measure or belong to
 MEASURE_HEADS = frozenset({"row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
                            "arrays", "strip", "strips", "line", "lines", "area", "areas", "zone", "zones", "part",
@@ -190,4 +201,9 @@ NON_ANCHORS = frozenset({"side", "edge", "end", "sector", "level", "zone", "bloc
                          "trouble", "distress", "danger", "difficulty", "difficulties", "general", "particular"})
 PRONOUNS_PERSON = frozenset({"him", "her", "them", "they", "each one", "everyone", "each of them", "all of them"})
 PRONOUNS_THING = frozenset({"it", "its", "this", "that", "those", "these", "them", "one", "ones", "both", "there"})
-FILLER_WORDS = frozenset(["please", "kindly", "could", "would", "can", "will", "you", "we", "i", "us", "me", "our", "hey", "hi", "hello", "hiya", "morning", "evening", "afternoon", "good", "thanks", "thank", "cheers", "thx", "pls", "plz", "sorry", "ok", "okay", "alright", "team", "folks", "guys", "all", "everyone", "just", "quickly", "also", "too", "really", "mind", "possibly", "maybe", "perhaps", "would", "like", "want", "need", "needs", "should", "must", "shall", "might", "may", "lads", "again", "quick", "favour"])
+_FILLER_WORDS_WORDS = """
+please kindly could would can will you we i us me our hey hi hello hiya morning evening afternoon good
+thanks thank cheers thx pls plz sorry ok okay alright team folks guys all everyone just quickly also too
+really mind possibly maybe perhaps like want need needs should must shall might may lads again quick favour
+"""
+FILLER_WORDS = frozenset(_FILLER_WORDS_WORDS.split())
