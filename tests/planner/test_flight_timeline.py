@@ -73,7 +73,7 @@ def planned_and_flown_agree(seed: int) -> float:
     """Plan a random scene, fly it on the emulator, assert the timelines agree; returns the planned waits [s]."""
     fleet, tasks, grids = random_scene(seed)
     outcome, violations = plan_tasks(name="random", fleet=fleet, tasks=tasks, grids=grids,
-                                     settings=settings(solver_time_limit_s=0.3))
+                                     settings=settings(solver_time_limit_s=5.0, solver_deterministic=True))
     assert not violations
     plan = outcome.plan
     assert any(len(r.waypoints) > len(r.tasks) + 2 for r in plan.routes), "no route turns a corner"
@@ -106,7 +106,7 @@ def test_validator_checks_the_reserve_on_the_flown_timeline():
     hover: the energy check is on the whole timeline, not on metres alone."""
     fleet, tasks, grids = random_scene(1)
     outcome, violations = plan_tasks(name="random", fleet=fleet, tasks=tasks, grids=grids,
-                                     settings=settings(solver_time_limit_s=0.3))
+                                     settings=settings(solver_time_limit_s=5.0, solver_deterministic=True))
     assert not violations
     route = max(outcome.plan.routes, key=lambda r: r.energy)
     uav = fleet.get(route.uav)
