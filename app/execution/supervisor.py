@@ -38,7 +38,7 @@ from app.execution.trace import ExecutionTrace
 from app.fleet.backend import FaultInjection, FleetBackend
 from app.mission.interpreter import MissionInterpreter
 from app.planner.problem import PlannerConfig
-from app.planner.residual import affected_tasks, home_leg_energy, residual_mission
+from app.planner.residual import InService, affected_tasks, home_leg_energy, residual_mission
 from app.planner.session import Grids, plan_and_validate
 from app.planner.validator import validate_plan
 
@@ -100,6 +100,7 @@ class ExecutionSupervisor:
         self.on_plan_installed = on_plan_installed
         self._live: asyncio.Queue[CheckedEvent] = asyncio.Queue()
         self._plans = 0
+        self._services: dict[tuple[str, str], tuple[float, float]] = {}  # (UAV, task) -> uploaded service [s], energy
         backend.subscribe(self.trace.on_message)
 
     @property
@@ -121,10 +122,13 @@ class ExecutionSupervisor:
 
     # --- plans -----------------------------------------------------------------------------
 
-    async def install(self, plan: Plan, *, fleet: Fleet, tasks: list[Task], violations: list | None = None) -> None:
+    async def install(self, plan: Plan, *, fleet: Fleet, tasks: list[Task], violations: list | None = None,
+                      committed: Iterable[InService] = ()) -> None:
         """Upload every route; statuses and the state's route views follow the plan. ``violations``
-        are the plan's from a full validation; without them the plan is validated here."""
+        are the plan's from a full validation; without them the plan is validated here. A
+        ``committed`` service is finished first: its remainder heads its UAV's new route."""
         by_id = {t.id: t for t in tasks}
+        finishing = {c.uav: c for c in committed}
         self._plans += 1
         if violations is None:
             violations = self._plan_violations(plan, fleet=fleet, tasks=tasks)
@@ -137,12 +141,24 @@ class ExecutionSupervisor:
                          energy=self.model.task_energy(uav, by_id[e.task]), not_before_s=e.start_s)
                 for e in route.schedule
             )
-            await self.backend.upload(RouteUpload(route.uav, tuple(route.waypoints), items))
+            self._services.update({(route.uav, i.task): (i.service_s, i.energy) for i in items})
             view = self.state.uavs[route.uav]
             view.route, view.active_task = list(route.tasks), None
+            if (c := finishing.get(route.uav)) is not None:
+                left_s = max(c.end_s - self.state.t, 0.0)
+                items = (TaskItem(task=c.task, waypoint=0, service_s=left_s, energy=c.energy_left,
+                                  not_before_s=self.state.t), *items)
+                view.active_task = c.task
+            await self.backend.upload(RouteUpload(route.uav, tuple(route.waypoints), items))
+        for uav_id, view in self.state.uavs.items():
+            if view.operational and plan.route_of(uav_id) is None and self._plans > 1:
+                # no route in the new plan (e.g. it cannot reach home): the old one must not go on
+                await self.backend.hold(uav_id)
+                view.route, view.active_task = [], None
+        finishing_tasks = {c.task for c in finishing.values() if plan.route_of(c.uav) is not None}
         for task_id, status in self.state.status.items():
-            if status == TaskStatus.active:
-                self.state.status[task_id] = TaskStatus.pending  # service restarts on the new route
+            if status == TaskStatus.active and task_id not in finishing_tasks:
+                self.state.status[task_id] = TaskStatus.pending  # interrupted: served again from the start
         for d in plan.deferred:
             if self.state.status.get(d.task) == TaskStatus.pending:
                 self.state.status[d.task] = TaskStatus.deferred
@@ -168,8 +184,9 @@ class ExecutionSupervisor:
         forget = self.ablation == "residual"
         home = home_leg_energy(self._current_fleet(), grid=self.ctx.grids.planning, fine=self.ctx.grids.fine,
                                raw=self.ctx.grids.raw, config=config)
+        committed = [] if forget else self._in_service(home)
         res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                               forget_progress=forget, home_energy=home)
+                               forget_progress=forget, home_energy=home, in_service=committed)
         self.trace.on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
                                  and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
         recalled = {u for u, v in self.state.uavs.items() if v.recalled}
@@ -179,7 +196,7 @@ class ExecutionSupervisor:
             for view in homebound:
                 self.trace.payload_lost(view, how="returns home with")
             res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                                   forget_progress=forget, home_energy=home)
+                                   forget_progress=forget, home_energy=home, in_service=committed)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
         overrides = {"metaheuristic": self.settings.replan_metaheuristic,
                      "time_limit_s": self.settings.replan_time_limit_s}
@@ -187,7 +204,8 @@ class ExecutionSupervisor:
             outcome, violations = plan_and_validate(
                 fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, config=replace(config, **overrides),
                 completed=res.completed, previous_assignment=res.previous_assignment,
-                initial_routes=res.initial_routes, mission_time_s=res.mission_time_s)
+                initial_routes=res.initial_routes, mission_time_s=res.mission_time_s,
+                ready_s=res.ready_s, release_s=res.release_s)
         except (RuntimeError, AgenticSwarmError) as exc:  # e.g. cyclic waits once dependencies are ablated
             self.record.rejected.append(f"t={self.state.t:.1f}s {reason}: no plan ({exc})")
             return False
@@ -196,8 +214,27 @@ class ExecutionSupervisor:
             return False
         # plan_tasks validated with every check unless capabilities are ablated: count those, don't redo them
         await self.install(outcome.plan, fleet=res.fleet, tasks=res.tasks,
-                           violations=None if self.ablation == "capability" else violations)
+                           violations=None if self.ablation == "capability" else violations,
+                           committed=[c for c in committed if c.task in res.release_s])
         return True
+
+    def _in_service(self, home_energy: dict[str, float]) -> list[InService]:
+        """Services running now that the UAV can afford to finish and still fly home: a replan lets
+        them end rather than starting them again (one timeline, no silent repeated work)."""
+        out = []
+        for uav_id, view in self.state.uavs.items():
+            task, started = view.active_task, self.trace.started_at.get(view.active_task or "")
+            service = self._services.get((uav_id, task or ""))
+            if not view.operational or view.mode != VehicleMode.serving or started is None or service is None:
+                continue
+            service_s, energy = service
+            left_s = max(started + service_s - self.state.t, 0.0)
+            energy_left = energy * left_s / service_s if service_s > 0 else 0.0
+            if view.battery - energy_left < home_energy.get(uav_id, 0.0):
+                self.record.notes.append(f"t={self.state.t:.1f}s {uav_id} cannot afford to finish {task}: abandoned")
+                continue
+            out.append(InService(task=task, uav=uav_id, end_s=self.state.t + left_s, energy_left=energy_left))
+        return out
 
     def _current_fleet(self) -> Fleet:
         uavs = [u.model_copy(update={"position": self.state.uavs[u.id].position,
@@ -226,6 +263,7 @@ class ExecutionSupervisor:
             self.record.affected.update(affected_tasks(state, uav.id))
             self.record.disruptions.append(state.t)
         if event.type == "uav_failure":
+            self.trace.service_lost(uav.id)
             faults.inject_failure(uav.id) if faults else await backend.hold(uav.id)
             uav.operational, uav.route, uav.active_task = False, [], None
             self.trace.payload_lost(uav)

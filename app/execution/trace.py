@@ -33,6 +33,7 @@ class ExecutionTrace:
         self.state = state
         self.record = record
         self.on_reserve: set[str] = set()  # UAVs an event left unable to keep their reserve
+        self.started_at: dict[str, float] = {}  # task -> start of its service in progress [s]
         self._by_id: dict[str, Task] = {}
         self._first_of: dict[str, str] = {}  # second task of a coupled pair -> its first
         self.index_tasks(tasks)
@@ -49,6 +50,11 @@ class ExecutionTrace:
             return
         view = self.state.uavs[message.uav]
         if message.kind == TaskEventKind.started and message.task:
+            if message.task in self.started_at:
+                # a service interrupted by a replan, not by a failure, started again: repeated work
+                self.record.repeats += 1
+                self.record.notes.append(f"t={message.t:.1f}s {message.task} restarted on {message.uav}: counted as repeated work")
+            self.started_at[message.task] = message.t
             self._check_service(message.uav, message.task, message.t)
             self.state.status[message.task] = TaskStatus.active
             view.active_task = message.task
@@ -63,9 +69,14 @@ class ExecutionTrace:
                 else:
                     self.record.violation("energy", message.uav, None, f"landed with {message.battery:.4f}")
         elif message.kind == TaskEventKind.failed:
+            self.service_lost(message.uav)
             view.operational = False
             self.payload_lost(view)
             self.record.notes.append(f"t={message.t:.1f}s {message.uav} dropped out (battery {message.battery:.3f})")
+
+    def service_lost(self, uav_id: str) -> None:
+        """A UAV that goes down loses the service it was in: flying it again later is not repeated work."""
+        self.started_at = {t: s for t, s in self.started_at.items() if self.state.uavs[uav_id].active_task != t}
 
     def payload_lost(self, uav: UAVExecution, how: str = "lost with") -> None:
         """A pickup's effect is the payload on board: if its carrier goes down (or heads home with it),
@@ -84,6 +95,7 @@ class ExecutionTrace:
         state.status[task_id] = TaskStatus.done
         state.done_by.setdefault(task_id, uav_id)
         state.done_at[task_id] = t
+        self.started_at.pop(task_id, None)
         self.record.services.append((task_id, uav_id, t))
         if task.target.patch_id:
             state.completed_patches.add(task.target.patch_id)

@@ -81,13 +81,19 @@ class MissionEmulator:
             raise FleetError(f"UAV {route.uav!r} has failed and cannot take a route")
         if len(route.waypoints) < 1:
             raise FleetError(f"route for {route.uav!r} has no waypoints")
+        serving = v.current if v.mode == VehicleMode.serving else None
         # The route was planned from a snapshot; fly from where the vehicle really is.
         v.waypoints = [v.position, *((w[0], w[1]) for w in route.waypoints[1:])]
         v.reached = 0
         v.items = sorted(route.items, key=lambda item: item.waypoint)
         v.current = None
         v.service_left_s = 0.0
-        if self._running:
+        if serving is not None and v.items and v.items[0].task == serving.task and v.items[0].waypoint == 0:
+            # The new route opens with the rest of the service in progress: go on serving, don't restart it.
+            v.current = v.items.pop(0)
+            v.service_left_s = v.current.service_s
+            v.mode = VehicleMode.serving
+        elif self._running:
             v.mode = VehicleMode.flying
 
     async def start(self) -> None:

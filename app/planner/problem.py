@@ -59,6 +59,10 @@ class PlanningProblem:
     previous_assignment: dict[str, str] = field(default_factory=dict)
     initial_routes: dict[str, list[str]] = field(default_factory=dict)
     mission_time_s: float = 0.0
+    # Residual replanning: a UAV finishing a service is free from ready_s[uav]; a committed task
+    # (completed for planning) ends at release_s[task], so its successors wait for it [s, mission time].
+    ready_s: dict[str, float] = field(default_factory=dict)
+    release_s: dict[str, float] = field(default_factory=dict)
     energy_model: EnergyModel = field(default_factory=LinearEnergyModel)
 
     def task(self, task_id: str) -> Task:

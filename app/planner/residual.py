@@ -5,12 +5,18 @@ T^R = T \\ (T^C ∪ T^X), UAVs starting where they are with the battery they hav
 work kept as ``completed`` (so precedence on it is satisfied), relations pruned of cancelled
 work, a delivery whose pickup is done pinned to the UAV carrying the payload, recalled UAVs
 given no work, and the installed plan as reassignment reference and warm start.
+
+A service running when the replan lands is not restarted: it is committed. The task counts as
+completed at the time its service will end (``release_s``), its UAV is busy until then
+(``ready_s``) and starts the residual problem with the service's remaining energy spent. The
+schedule and the validator then see the timeline the vehicle will fly.
 Pure: no I/O, no clock.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from app.domain.checks import coupled_pairs
@@ -39,6 +45,19 @@ class ResidualMission:
     initial_routes: dict[str, list[str]]
     mission_time_s: float
     notes: list[str] = field(default_factory=list)
+    ready_s: dict[str, float] = field(default_factory=dict)  # UAV -> end of the service it is finishing [s]
+    release_s: dict[str, float] = field(default_factory=dict)  # committed task -> end of its service [s]
+
+
+@dataclass(frozen=True)
+class InService:
+    """A service running at replan time: ``uav`` serves ``task`` until ``end_s`` (mission time),
+    spending ``energy_left`` (battery fraction) more."""
+
+    task: str
+    uav: str
+    end_s: float
+    energy_left: float
 
 
 def residual_mission(
@@ -48,38 +67,46 @@ def residual_mission(
     state: ExecutionState,
     forget_progress: bool = False,
     home_energy: dict[str, float] | None = None,
+    in_service: Iterable[InService] = (),
 ) -> ResidualMission:
     """The residual planning inputs at ``state.t``.
 
     ``forget_progress`` is the §V-D ablation: completed tasks are planned again from scratch
     (no reassignment reference, no warm start). ``home_energy`` (UAV -> battery fraction its
     shortest path home costs) lets a UAV that cannot keep its reserve return on it instead of
-    making the whole residual problem infeasible.
+    making the whole residual problem infeasible. ``in_service`` are the services to finish
+    before the new routes start (ignored when progress is forgotten).
     """
     notes: list[str] = []
     done = set() if forget_progress else state.completed
+    committed = {} if forget_progress else {s.task: s for s in in_service}
+    done |= set(committed)
     cancelled = state.cancelled
     residual_ids = [t.id for t in tasks if t.id not in done and t.id not in cancelled]
     keep = set(residual_ids)
     carrier = {} if forget_progress else {
         second: uav.id for uav in state.uavs.values() for second in _deliveries(tasks, uav.carrying)
     }
+    for s in committed.values():
+        carrier.update({second: s.uav for second in _deliveries(tasks, [s.task])})
+    busy = {s.uav: s for s in committed.values()}
 
     uavs = []
     for uav in fleet.uavs:
         now = state.uavs[uav.id]
-        update: dict = {"position": now.position, "battery": min(max(now.battery, 0.0), 1.0),
+        battery = now.battery - (busy[uav.id].energy_left if uav.id in busy else 0.0)
+        update: dict = {"position": now.position, "battery": min(max(battery, 0.0), 1.0),
                         "state": UAVState.operational if now.operational else UAVState.failed}
         if now.operational and home_energy is not None and uav.id in home_energy:
             need = home_energy[uav.id]
             reserve = fleet.reserve_of(uav)
-            if now.battery - need < reserve:
-                if now.battery < need:
+            if battery - need < reserve:
+                if battery < need:
                     update["state"] = UAVState.failed
-                    notes.append(f"{uav.id} cannot reach home ({now.battery:.3f} < {need:.3f}): lands where it is")
+                    notes.append(f"{uav.id} cannot reach home ({battery:.3f} < {need:.3f}): lands where it is")
                 else:
-                    update["reserve"] = max(now.battery - need - HOME_RESERVE_SLACK, 0.0)
-                    notes.append(f"{uav.id} returns home on its reserve ({now.battery:.3f} left, home costs {need:.3f})")
+                    update["reserve"] = max(battery - need - HOME_RESERVE_SLACK, 0.0)
+                    notes.append(f"{uav.id} returns home on its reserve ({battery:.3f} left, home costs {need:.3f})")
         uavs.append(uav.model_copy(update=update))
     residual_fleet = fleet.model_copy(update={"uavs": uavs})
     available = [u.id for u in uavs if u.operational and not state.uavs[u.id].recalled]
@@ -114,7 +141,9 @@ def residual_mission(
             if uav.id in available:
                 route = [by_id[t] for t in state.unfinished_of(uav.id) if t in keep]
                 initial[uav.id] = [t.id for t in _energy_prefix(uav, residual_fleet.reserve_of(uav), route)]
-    return ResidualMission(residual_fleet, out, set(done), previous, initial, state.t, notes)
+    return ResidualMission(residual_fleet, out, set(done), previous, initial, state.t, notes,
+                           ready_s={s.uav: s.end_s for s in committed.values()},
+                           release_s={s.task: s.end_s for s in committed.values()})
 
 
 def _energy_prefix(uav, reserve: float, route: list[Task]) -> list[Task]:

@@ -3,7 +3,8 @@
 Smoothing is greedy line-of-sight shortcutting on the inflated image-resolution grid.
 A start or home that sits inside the inflation margin keeps its original escape leg
 (checked against the uninflated grid when it was anchored). The schedule is recomputed
-from the smoothed lengths; a task waits until every predecessor on any UAV has ended.
+from the smoothed lengths; a task waits until every predecessor on any UAV has ended, and a
+UAV finishing a service at replan time starts its route when that service ends.
 """
 
 from __future__ import annotations
@@ -103,7 +104,8 @@ def expand_routes(feas: Feasibility, routes: dict[str, list[str]], *, start_s: f
         distance = sum(polyline_length(leg) for leg in legs[uav_id])
         energy = model.travel_energy(uav, distance) + sum(model.task_energy(uav, problem.task(t)) for t in order)
         last_leg = legs[uav_id][-1]
-        end_s = (schedule[order[-1]].end_s if order else start_s) + model.travel_time(uav, polyline_length(last_leg))
+        begin_s = problem.ready_s.get(uav_id, start_s)
+        end_s = (schedule[order[-1]].end_s if order else begin_s) + model.travel_time(uav, polyline_length(last_leg))
         home = uav.home_point
         out.append(Route(
             uav=uav_id,
@@ -114,9 +116,9 @@ def expand_routes(feas: Feasibility, routes: dict[str, list[str]], *, start_s: f
             distance_m=round(distance, 3),
             energy=round(energy, 6),
             battery_at_home=round(uav.battery - energy, 6),
-            duration_s=round(end_s - start_s, 3),
+            duration_s=round(end_s - begin_s, 3),
             ends_at_home=math.hypot(waypoints[-1][0] - home[0], waypoints[-1][1] - home[1]) < 1e-6,
-            start_s=start_s,
+            start_s=begin_s,
         ))
     return out
 
@@ -125,7 +127,7 @@ def compute_schedule(
     feas: Feasibility, routes: dict[str, list[str]], legs: dict[str, list[list[Point]]], *, start_s: float
 ) -> dict[str, ScheduleEntry]:
     """Arrival, start and end [s, mission time] of every planned task; a task starts when its UAV
-    has arrived and every planned predecessor has ended (fixpoint over routes)."""
+    has arrived and every planned or committed predecessor has ended (fixpoint over routes)."""
     problem = feas.problem
     model = problem.energy_model
     planned = {t for order in routes.values() for t in order}
@@ -135,16 +137,18 @@ def compute_schedule(
     for before, after in edges:
         if before in planned and after in planned:
             preds.setdefault(after, []).append(before)
+    released = {t: [problem.release_s[p] for p in problem.task(t).after if p in problem.release_s] for t in planned}
     end: dict[str, float] = {}
     entries: dict[str, ScheduleEntry] = {}
     for _ in range(len(planned) + 2):
         changed = False
         for uav_id, order in routes.items():
             uav = problem.fleet.get(uav_id)
-            clock = start_s
+            clock = problem.ready_s.get(uav_id, start_s)
             for k, task_id in enumerate(order):
                 arrival = clock + model.travel_time(uav, polyline_length(legs[uav_id][k]))
-                start = max([arrival, *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, []))])
+                start = max([arrival, *released[task_id],
+                             *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, []))])
                 if not math.isfinite(start):
                     start = arrival  # predecessor not reached yet in this sweep
                 finish = start + problem.task(task_id).service_time_s

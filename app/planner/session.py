@@ -45,19 +45,25 @@ def plan_and_validate(
     previous_assignment: dict[str, str] | None = None,
     initial_routes: dict[str, list[str]] | None = None,
     mission_time_s: float = 0.0,
+    ready_s: dict[str, float] | None = None,
+    release_s: dict[str, float] | None = None,
 ) -> tuple[PlanOutcome, list[Violation]]:
-    """Check inputs (raises InputError), plan, and validate the plan independently of the allocator."""
+    """Check inputs (raises InputError), plan, and validate the plan independently of the allocator.
+
+    ``ready_s`` / ``release_s`` carry the services a replan lets finish (see
+    :func:`app.planner.residual.residual_mission`); the validator checks the routes against them."""
     check_positions(fleet, tasks, grids.raw.size_m)
     check_tasks(fleet, tasks, completed=sorted(completed or ()))
     problem = PlanningProblem(
         fleet=fleet, tasks=tasks, grid=grids.planning, fine=grids.fine, raw=grids.raw,
         completed=set(completed or ()), previous_assignment=dict(previous_assignment or {}),
         initial_routes=dict(initial_routes or {}), mission_time_s=mission_time_s,
+        ready_s=dict(ready_s or {}), release_s=dict(release_s or {}),
     )
     outcome = plan_mission(problem, config)
     violations = validate_plan(
         outcome.plan, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw, completed=problem.completed,
-        max_route_duration_s=config.max_route_duration_s, default_standoff_m=config.default_standoff_m,
+        completed_end_s=problem.release_s, ready_s=problem.ready_s, max_route_duration_s=config.max_route_duration_s, default_standoff_m=config.default_standoff_m,
         check_capabilities=not config.ignore_capabilities,
     )
     return outcome, violations

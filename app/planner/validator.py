@@ -5,7 +5,9 @@ Checks: every segment obstacle-free on the inflated grid (escape legs from a sta
 home inside the margin on the uninflated grid), capabilities and payload, energy with the
 reserve over the whole route, precedence by time, couplings (same UAV, in order), failed
 UAVs idle, each task at most once and actually visited, routes end at home, route
-duration within its limit.
+duration within its limit. On a replan the timeline is the one the fleet flies: a UAV
+finishing a service starts its route no earlier than that service ends (``ready_s``), and
+work after a completed or still-running task starts no earlier than it ends (``completed_end_s``).
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ def validate_plan(
     raw: OccupancyGrid,
     completed: Iterable[str] = (),
     completed_end_s: dict[str, float] | None = None,
+    ready_s: dict[str, float] | None = None,
     max_route_duration_s: float | None = None,
     energy_model: EnergyModel | None = None,
     check_capabilities: bool = True,
@@ -84,6 +87,10 @@ def validate_plan(
             continue
         if not uav.operational and route.tasks:
             out.append(Violation("failed_uav", uav.id, None, f"failed UAV has {len(route.tasks)} tasks"))
+        busy_until = (ready_s or {}).get(uav.id)
+        if busy_until is not None and route.start_s + TIME_EPS < busy_until:
+            out.append(Violation("schedule", uav.id, None,
+                                 f"route starts at {route.start_s:.2f} s, its service in progress ends at {busy_until:.2f} s"))
         wps = route.waypoints
         if not wps:
             out.append(Violation("empty_route", uav.id, None, "route has no waypoints"))
