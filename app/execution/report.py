@@ -3,7 +3,9 @@
 Definitions:
 - affected task: unfinished work assigned to a UAV when a failure or battery event hit it;
   recovered when it is eventually completed (by any UAV).
-- repeated_work: services of a task that was already completed (only the no-residual ablation does this).
+- repeated_work: services of a task that was already completed (the no-residual ablation does this), of a
+  pickup flown again because its payload was lost with its carrier, and services a replan interrupted
+  and started again (the supervisor lets services in progress finish, so the full system does not).
 - recovery_time_s: per disruptive event, the time from the event to the end of the last task service
   after it; the figure is the mean over events.
 - constraint_violations: distinct violations of installed plans (independent validator, full checks)

@@ -150,11 +150,16 @@ class ExecutionSupervisor:
                                   not_before_s=self.state.t), *items)
                 view.active_task = c.task
             await self.backend.upload(RouteUpload(route.uav, tuple(route.waypoints), items))
-        for uav_id, view in self.state.uavs.items():
-            if view.operational and plan.route_of(uav_id) is None and self._plans > 1:
-                # no route in the new plan (e.g. it cannot reach home): the old one must not go on
-                await self.backend.hold(uav_id)
+        for uav in fleet.uavs:
+            view = self.state.uavs[uav.id]
+            if view.operational and plan.route_of(uav.id) is None and self._plans > 1:
+                # no route in the new plan: the old one must not go on
+                self.trace.service_lost(uav.id)
+                await self.backend.hold(uav.id)
                 view.route, view.active_task = [], None
+                if not uav.operational:  # the residual mission found it cannot reach home: a forced landing
+                    view.operational = False
+                    self.record.notes.append(f"t={self.state.t:.1f}s {uav.id} lands where it is: out of the mission")
         finishing_tasks = {c.task for c in finishing.values() if plan.route_of(c.uav) is not None}
         for task_id, status in self.state.status.items():
             if status == TaskStatus.active and task_id not in finishing_tasks:
@@ -338,5 +343,6 @@ class ExecutionSupervisor:
 
     def report(self) -> ExecutionReport:
         self._refresh()
+        self.trace.flush()
         return build_report(name=self.ctx.name, variant=self.ablation or "full", tasks=self.ctx.tasks,
                             fleet=self.ctx.fleet, state=self.state, record=self.record, plan=self.plan)

@@ -8,7 +8,6 @@ subscribes it to the backend; planning and events read and change S_t through it
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 
 from app.domain.checks import coupled_pairs
@@ -24,6 +23,8 @@ from app.domain.fleet import Fleet
 from app.domain.tasks import Task
 from app.execution.report import RunRecorder
 
+TIME_EPS = 1e-3  # [s] the schedule's resolution
+
 
 class ExecutionTrace:
     """Keeps S_t in step with the backend's task events and records what the flown trace violates."""
@@ -34,6 +35,8 @@ class ExecutionTrace:
         self.record = record
         self.on_reserve: set[str] = set()  # UAVs an event left unable to keep their reserve
         self.started_at: dict[str, float] = {}  # task -> start of its service in progress [s]
+        self._awaiting: list[tuple[str, str, str, float]] = []  # (predecessor, UAV, task, start) not yet ended
+        self.redo: set[str] = set()  # pickups done once whose payload was lost: flying them again is repeated work
         self._by_id: dict[str, Task] = {}
         self._first_of: dict[str, str] = {}  # second task of a coupled pair -> its first
         self.index_tasks(tasks)
@@ -82,6 +85,7 @@ class ExecutionTrace:
         """A pickup's effect is the payload on board: if its carrier goes down (or heads home with it),
         the pickup is undone."""
         for pickup in uav.carrying:
+            self.redo.add(pickup)
             self.state.status[pickup] = TaskStatus.pending
             self.state.done_by.pop(pickup, None)
             self.state.done_at.pop(pickup, None)
@@ -90,12 +94,14 @@ class ExecutionTrace:
 
     def _done(self, uav_id: str, task_id: str, t: float) -> None:
         state, view, task = self.state, self.state.uavs[uav_id], self._by_id[task_id]
-        if state.status.get(task_id) == TaskStatus.done or task_id in state.done_by:
+        if state.status.get(task_id) == TaskStatus.done or task_id in state.done_by or task_id in self.redo:
             self.record.repeats += 1
+            self.redo.discard(task_id)
         state.status[task_id] = TaskStatus.done
         state.done_by.setdefault(task_id, uav_id)
         state.done_at[task_id] = t
         self.started_at.pop(task_id, None)
+        self._settle(task_id, t)
         self.record.services.append((task_id, uav_id, t))
         if task.target.patch_id:
             state.completed_patches.add(task.target.patch_id)
@@ -108,6 +114,19 @@ class ExecutionTrace:
         elif any(a == task_id for a in self._first_of.values()):
             view.carrying.append(task_id)
 
+    def _settle(self, pred: str, end: float | None) -> None:
+        """Precedence checks waiting on ``pred``: met if it ended no later than the successor started."""
+        waiting = [w for w in self._awaiting if w[0] == pred]
+        self._awaiting = [w for w in self._awaiting if w[0] != pred]
+        for _, uav_id, task_id, start in waiting:
+            if end is None or end > start + TIME_EPS:
+                self.record.violation("precedence", uav_id, task_id, f"started before {pred} ended")
+
+    def flush(self) -> None:
+        """End of the run: a successor whose predecessor never ended started too early."""
+        for pred in {w[0] for w in self._awaiting}:
+            self._settle(pred, None)
+
     def _check_service(self, uav_id: str, task_id: str, t: float) -> None:
         """Trace checks at the start of a service: capability, payload, precedence, coupling."""
         task, uav = self._by_id[task_id], self.fleet.get(uav_id)
@@ -119,7 +138,10 @@ class ExecutionTrace:
         for pred in task.after:
             if self.state.status.get(pred) == TaskStatus.cancelled:
                 continue
-            if self.state.done_at.get(pred, math.inf) > t + 1e-3:
+            if pred not in self.state.done_at:
+                # its end may be reported later in the same instant (vehicles report one after another)
+                self._awaiting.append((pred, uav_id, task_id, t))
+            elif self.state.done_at[pred] > t + TIME_EPS:
                 self.record.violation("precedence", uav_id, task_id, f"started before {pred} ended")
         first = self._first_of.get(task_id)
         if first and self.state.status.get(first) != TaskStatus.cancelled and (

@@ -151,13 +151,21 @@ def compute_schedule(
                              *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, []))])
                 if not math.isfinite(start):
                     start = arrival  # predecessor not reached yet in this sweep
-                finish = start + problem.task(task_id).service_time_s
+                start = _ms_up(start)  # the executor waits for start_s: never before it can really begin
+                finish = _ms_up(start + problem.task(task_id).service_time_s)
                 if end.get(task_id) != finish:
                     changed = True
                 end[task_id] = finish
-                entries[task_id] = ScheduleEntry(task=task_id, arrival_s=round(arrival, 3), start_s=round(start, 3),
-                                                 end_s=round(finish, 3))
+                entries[task_id] = ScheduleEntry(task=task_id, arrival_s=round(arrival, 3), start_s=start,
+                                                 end_s=finish)
                 clock = finish
         if not changed:
             return entries
     raise RuntimeError("precedence across routes does not settle: cyclic wait between UAVs")
+
+
+def _ms_up(t: float) -> float:
+    """``t`` [s] rounded up to the millisecond the schedule is written in: a task's start and end are
+    then never earlier than the flight reaches them, so a successor waiting for a rounded end never
+    starts before its predecessor has really ended."""
+    return math.ceil(t * 1000.0 - 1e-6) / 1000.0
