@@ -61,7 +61,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return main_run(args)
 
 
-BENCHMARKS = ("planning", "pyvrp", "replanning", "perception", "api")
+BENCHMARKS = ("planning", "pyvrp", "replanning", "robustness", "perception", "api")
 
 
 def _checkout_root() -> Path:

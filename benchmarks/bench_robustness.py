@@ -114,10 +114,10 @@ def highway_scene(settings: Settings) -> Scene:
     ]
     semantic_map = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=mpp, objects=objects)
     fleet = Fleet(reserve=0.2, uavs=[
-        UAV(id="Tanker_1", capabilities=["camera", "water_tank"], position=(4, 4), speed_mps=3.0, energy_per_m=0.003),
-        UAV(id="Tanker_2", capabilities=["camera", "water_tank"], position=(8, 4), speed_mps=3.0, energy_per_m=0.003),
         UAV(id="Scout_1", capabilities=["camera"], position=(12, 4), speed_mps=4.0, energy_per_m=0.002),
         UAV(id="Scout_2", capabilities=["camera"], position=(16, 4), speed_mps=4.0, energy_per_m=0.002),
+        UAV(id="Tanker_1", capabilities=["water_tank"], position=(4, 4), speed_mps=3.0, energy_per_m=0.003),
+        UAV(id="Tanker_2", capabilities=["water_tank"], position=(8, 4), speed_mps=3.0, energy_per_m=0.003),
     ])
     spec = MissionSpec(tasks=[
         TaskSpec(id="collect_water", kind="collect_water", object_ids=["pond"], priority=8),
