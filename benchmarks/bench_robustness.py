@@ -21,6 +21,7 @@ import random
 import statistics
 import sys
 import time
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -311,7 +312,8 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
         "seed": seed, "scene": scene.name, "events": [e.type for e in events],
         "refused": len(getattr(supervisor, "refused", [])), "violations": len(report.violations) + len(audit_violations),
         "repeated": report.repeated_work, "unreported_repeats": max(audit_repeats - report.repeated_work, 0),
-        "unfinished_no_reason": len(not_derived), "deferred": sorted(set(report.unfinished.values())),
+        "unfinished_no_reason": len(not_derived), "deferred": sorted(report.unfinished.values()),
+        "tasks": report.tasks_total, "done": report.tasks_completed,
         "not_home": not_home, "latencies": report.replan_latency_s, "rejected": len(report.replans_rejected),
         "wall_s": round(time.perf_counter() - t0, 3), "problems": problems,
     }
@@ -326,6 +328,8 @@ def summarise(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "constraint_violations": sum(r["violations"] for r in rows),
         "repeated_work": sum(r["repeated"] for r in rows),
         "unreported_repeated_work": sum(r["unreported_repeats"] for r in rows),
+        "tasks_done": f"{sum(r['done'] for r in rows)}/{sum(r['tasks'] for r in rows)} (cancelled excluded)",
+        "unfinished_by_derived_reason": dict(sorted(Counter(x for r in rows for x in r["deferred"]).items())),
         "unfinished_without_derived_reason": sum(r["unfinished_no_reason"] for r in rows),
         "uavs_not_home": sum(r["not_home"] for r in rows),
         "replans_rejected": sum(r["rejected"] for r in rows),

@@ -142,7 +142,7 @@ def audit_run(
     for first, second in coupled_pairs(tasks):
         if first in cancelled:
             continue
-        for s in (x for x in done if x.task == second):
+        for s in (x for x in audit.services if x.task == second):
             mine = [x.end for x in done if x.task == first and x.uav == s.uav and x.end <= s.start + TIME_EPS]
             if not mine:
                 audit.add("coupling", f"{s.uav}/{second}", f"{first} was not served by {s.uav} before it")
