@@ -301,9 +301,12 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
     problems = [*report.violations, *audit_violations]
     if audit_repeats > report.repeated_work:
         problems.append(f"unreported repeated work: audit {audit_repeats}, report {report.repeated_work}")
+    # a service may start again only after the replan said it had to be abandoned (its UAV could not
+    # finish it and still get home); any other restart is the silent restart of the issue
     restarts = sum("counted as repeated work" in n for n in report.notes)
-    if restarts:
-        problems.append(f"{restarts} service(s) restarted by a replan")
+    abandoned = sum("cannot afford to finish" in n for n in report.notes)
+    if restarts > abandoned:
+        problems.append(f"{restarts - abandoned} service(s) restarted by a replan")
     problems += [f"unfinished {t}: {why} (no derived deferral)" for t, why in not_derived.items()]
     not_home = report.operational_uavs - report.operational_uavs_home
     if not_home:
@@ -312,6 +315,7 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
         "seed": seed, "scene": scene.name, "events": [e.type for e in events],
         "refused": len(getattr(supervisor, "refused", [])), "violations": len(report.violations) + len(audit_violations),
         "repeated": report.repeated_work, "unreported_repeats": max(audit_repeats - report.repeated_work, 0),
+        "abandoned": abandoned,
         "unfinished_no_reason": len(not_derived), "deferred": sorted(report.unfinished.values()),
         "tasks": report.tasks_total, "done": report.tasks_completed,
         "not_home": not_home, "latencies": report.replan_latency_s, "rejected": len(report.replans_rejected),
@@ -328,6 +332,7 @@ def summarise(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "constraint_violations": sum(r["violations"] for r in rows),
         "repeated_work": sum(r["repeated"] for r in rows),
         "unreported_repeated_work": sum(r["unreported_repeats"] for r in rows),
+        "services_abandoned": sum(r["abandoned"] for r in rows),
         "tasks_done": f"{sum(r['done'] for r in rows)}/{sum(r['tasks'] for r in rows)} (cancelled excluded)",
         "unfinished_by_derived_reason": dict(sorted(Counter(x for r in rows for x in r["deferred"]).items())),
         "unfinished_without_derived_reason": sum(r["unfinished_no_reason"] for r in rows),

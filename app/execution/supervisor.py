@@ -153,8 +153,8 @@ class ExecutionSupervisor:
         for uav in fleet.uavs:
             view = self.state.uavs[uav.id]
             if view.operational and plan.route_of(uav.id) is None and self._plans > 1:
-                # no route in the new plan: the old one must not go on
-                self.trace.service_lost(uav.id)
+                # no route in the new plan: the old one must not go on (a service it drops here and
+                # that is flown again later counts as repeated work)
                 await self.backend.hold(uav.id)
                 view.route, view.active_task = [], None
                 if not uav.operational:  # the residual mission found it cannot reach home: a forced landing
