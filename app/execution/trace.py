@@ -1,6 +1,7 @@
 """S_t as the fleet reports it: services started and done, landings and drop-outs, each checked
 against the mission's constraints as it is flown (capability, payload, precedence, coupling,
-landing on the reserve).
+landing on the reserve). Precedence is judged by times, whatever order the vehicles report in;
+a service started again after a replan interrupted it is repeated work.
 
 The execution supervisor (:mod:`app.execution.supervisor`) owns one :class:`ExecutionTrace` and
 subscribes it to the backend; planning and events read and change S_t through it.

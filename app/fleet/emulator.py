@@ -6,6 +6,9 @@ start, then serves it for its service time spending the task's energy. Motion in
 is integrated exactly, so task times do not depend on the step; the step only sets how often
 the clock yields (and, in real-time mode, sleeps). ``speedup = 0`` runs as fast as possible
 (tests, benchmarks); ``speedup = 20`` flies 20 simulated seconds per wall second (demos).
+Waits are on the clock (the schedule's start times), not on other vehicles' reports. A route
+uploaded while a service runs replaces it, unless its first item is that service at waypoint 0:
+then the service goes on for the item's (remaining) time, without a second ``started``.
 """
 
 from __future__ import annotations
