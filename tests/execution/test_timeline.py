@@ -119,3 +119,18 @@ def test_emulator_continues_the_service_a_new_route_opens_with():
     asyncio.run(scenario())
     kinds = [(m.kind, m.task, round(m.t, 3)) for m in seen if m.task]
     assert kinds == [(TaskEventKind.started, "t", 2.0), (TaskEventKind.done, "t", 6.0)]
+
+
+def test_uav_that_cannot_reach_home_stops_flying_its_old_route():
+    """A battery drop below the cost of the way home: the residual mission lands the UAV where it is.
+    Before, no route was uploaded for it: it flew on with its old tasks until its battery ran dry."""
+    from tests.execution.factories import run_mission
+
+    sup, report = run_mission([ev(type="battery_update", uav="A", battery=0.01, t=3.0)])
+    late = [t for t, u in sup.state.done_by.items() if u == "A" and sup.state.done_at[t] > 3.0]
+    assert late == []
+    assert not sup.state.uavs["A"].operational
+    assert any("A lands where it is" in n for n in report.notes)
+    assert not any("dropped out" in n for n in report.notes)
+    assert report.operational_uavs == report.operational_uavs_home == 2
+    assert report.tasks_completed == report.tasks_total
