@@ -11,8 +11,19 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, SecretStr
+from pydantic import BaseModel, ConfigDict, Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class ConfiguredKey(BaseModel):
+    """An API key configured in settings: only the SHA-256 of the token is kept (never the token)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(min_length=1, max_length=64, description="Principal: recorded in the audit log and as owner.")
+    role: Literal["viewer", "operator", "admin"]
+    sha256: str = Field(pattern=r"^[0-9a-fA-F]{64}$", description="Hex SHA-256 of the token.")
+    own_missions: bool = Field(False, description="Only missions this principal created are visible to the key.")
 
 
 class Settings(BaseSettings):
@@ -42,6 +53,46 @@ class Settings(BaseSettings):
     )
     resume_interrupted: bool = Field(
         False, description="On start, resume emulated missions a restart interrupted (else they are marked interrupted)."
+    )
+
+    # --- security and bounds (issue 16) ----------------------------------
+    # Who may call the service, and how much work one request may cause. Every limit an operator may
+    # tune is here; the service answers a 4xx naming the setting when a request exceeds it.
+    api_keys: list[ConfiguredKey] = Field(
+        default_factory=list,
+        description='Keys from the environment, JSON: [{"name": "ci", "role": "operator", "sha256": "<hex of '
+        'sha256(token)>", "own_missions": false}]; `agenticswarm keys create` stores keys in the data directory.',
+    )
+    max_fleet_uavs: int = Field(64, ge=1, description="UAVs in one fleet.")
+    max_map_objects: int = Field(2_000, ge=1, description="Objects in one semantic map.")
+    max_polygon_points: int = Field(4_096, ge=3, description="Vertices of one object polygon.")
+    max_leaf_tasks: int = Field(300, ge=1, description="Leaf tasks of one mission after grounding (or one insert).")
+    max_instruction_chars: int = Field(
+        4_000, ge=1, description="Characters of a mission instruction, in every input path (JSON, multipart, events)."
+    )
+    planning_deadline_s: float = Field(
+        60.0, gt=0, description="Wall-clock limit of one planning request [s]; past it the request is a 503 and "
+        "the work is told to stop (its result is discarded)."
+    )
+    max_queued_plans: int = Field(
+        4, ge=0, description="Planning requests that may wait for a slot; one more is a 429 with Retry-After."
+    )
+    max_concurrent_executions: int = Field(
+        2, ge=1, description="Execution starts (context rebuild, resume) computed at once, on their own pool."
+    )
+    max_concurrent_renders: int = Field(2, ge=1, description="overlay.png renders at once, off the event loop.")
+    stream_max_per_mission: int = Field(32, ge=1, description="WebSocket subscribers of one mission.")
+    stream_max_per_key: int = Field(16, ge=1, description="WebSocket subscribers of one API key (or anonymous).")
+    stream_ping_interval_s: float = Field(
+        20.0, gt=0, description="WebSocket ping period [s]; a client that answers no ping within "
+        "stream_ping_timeout_s is closed (a client that stops reading stops answering)."
+    )
+    stream_ping_timeout_s: float = Field(20.0, gt=0, description="Wait for a WebSocket pong [s].")
+    shutdown_grace_s: float = Field(
+        10.0, gt=0, description="SIGTERM: requests still open after this are cancelled, flying missions interrupted [s]."
+    )
+    audit_max_rows: int = Field(
+        200_000, ge=1_000, description="Audit log rows kept in the store; the oldest are pruned beyond this."
     )
 
     # --- occupancy grid and safety --------------------------------------

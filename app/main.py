@@ -1,12 +1,16 @@
-"""The FastAPI app factory: settings, lifespan (store, backends, mission service), routers,
-the one error handler that maps app.errors families to HTTP, request-size limit, CORS, JSON logs."""
+"""The FastAPI app factory: settings, lifespan (store, backends, mission service, access control), routers,
+the one error handler that maps app.errors families to HTTP, request-size limit, browser safety
+(content types, Origin), the audit trail, CORS, JSON logs; and ``serve`` (secure by default: without
+an API key it binds loopback only)."""
 
 from __future__ import annotations
 
 import json
 import logging
+import re
 import sys
 import time
+import uuid
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
@@ -21,11 +25,13 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings
 from app.errors import AgenticSwarmError, InputError
-from app.routers import execution, exports, health, missions, stream
+from app.routers import admin, execution, exports, health, missions, stream
 from app.routers.schemas import MissionCreate
+from app.services.auth import AccessControl, Principal, is_loopback, origin_allowed
 from app.services.backends import build_backends
 from app.services.missions import MissionService
 from app.storage.files import MissionFiles
+from app.storage.security import AuditRecord, open_security_store
 from app.storage.sqlite import open_repository
 
 log = logging.getLogger("agenticswarm.http")
@@ -101,8 +107,52 @@ def _too_large(limit: int) -> JSONResponse:
     return JSONResponse({"detail": _too_large_text(limit), "where": "body", "error": "PayloadTooLarge"}, 413)
 
 
-class AccessLog:
-    """One structured log line per HTTP request: method, path, status, duration."""
+# --- browser safety, audit trail, access log -------------------------------------------------
+
+STATE_CHANGING = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+BODY_TYPES = frozenset({"application/json", "multipart/form-data"})
+_REQUEST_ID = re.compile(r"^[A-Za-z0-9._\-]{1,64}$")
+_MISSION_PATH = re.compile(r"^/missions/([^/]{1,64})")
+
+
+def _header(scope: Scope, name: bytes) -> str | None:
+    for key, value in scope.get("headers") or ():
+        if key == name:
+            return value.decode("latin-1")
+    return None
+
+
+class BrowserGuard:
+    """What a web page can make a browser send without a CORS preflight ("simple" requests: text/plain or
+    form bodies, or no body) never reaches a state-changing route: POST/PUT/PATCH need application/json
+    or multipart/form-data (else 415), and a browser ``Origin`` other than the service's own or one of
+    CORS_ORIGINS is a 403."""
+
+    def __init__(self, app: ASGIApp, allowed_origins: list[str]) -> None:
+        self.app, self.allowed = app, allowed_origins
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope["method"] not in STATE_CHANGING:
+            await self.app(scope, receive, send)
+            return
+        origin = _header(scope, b"origin")
+        if not origin_allowed(origin, allowed=self.allowed, host=_header(scope, b"host")):
+            await _error(403, f"origin {origin!r} may not change anything here (AGENTICSWARM_CORS_ORIGINS)",
+                         where="origin", family="ForbiddenError")(scope, receive, send)
+            return
+        content_type = (_header(scope, b"content-type") or "").split(";")[0].strip().lower()
+        if scope["method"] != "DELETE" and content_type not in BODY_TYPES:
+            await _error(415, f"content type {content_type or 'none'!r} is not accepted: send "
+                         "'Content-Type: application/json' (or multipart/form-data to POST /missions), "
+                         "even with an empty body", where="content-type", family="InputError")(scope, receive, send)
+            return
+        await self.app(scope, receive, send)
+
+
+class AuditTrail:
+    """Gives every HTTP request an id (``X-Request-ID``, the client's if it is sane), logs one structured line
+    per request (who, from where, what, status, duration) and stores every state-changing one in the
+    audit log, whatever its outcome (401s and 429s included)."""
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
@@ -111,32 +161,59 @@ class AccessLog:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        offered = _header(scope, b"x-request-id")
+        request_id = offered if offered and _REQUEST_ID.match(offered) else uuid.uuid4().hex
+        scope.setdefault("state", {})["request_id"] = request_id
         t0, status = time.perf_counter(), 500
 
         async def tap(message: Message) -> None:
             nonlocal status
             if message["type"] == "http.response.start":
                 status = message["status"]
+                message = {**message, "headers": [*message.get("headers", []),
+                                                  (b"x-request-id", request_id.encode())]}
             await send(message)
 
         try:
             await self.app(scope, receive, tap)
         finally:
-            log.info("request", extra={"method": scope["method"], "path": scope["path"], "status": status,
-                                       "duration_ms": round(1000 * (time.perf_counter() - t0), 1)})
+            self._record(scope, request_id, status, round(1000 * (time.perf_counter() - t0), 1))
+
+    @staticmethod
+    def _record(scope: Scope, request_id: str, status: int, duration_ms: float) -> None:
+        principal: Principal | None = scope.get("state", {}).get("principal")
+        client = scope.get("client")
+        client_host = f"{client[0]}:{client[1]}" if client else None
+        who = principal.name if principal is not None else None
+        log.info("request", extra={"method": scope["method"], "path": scope["path"], "status": status,
+                                   "duration_ms": duration_ms, "request_id": request_id, "principal": who,
+                                   "client": client_host})
+        if scope["method"] not in STATE_CHANGING:
+            return
+        match = _MISSION_PATH.match(scope["path"])
+        try:
+            scope["app"].state.access.record(AuditRecord(
+                at=time.time(), request_id=request_id, principal=who,
+                key_id=principal.key_id if principal is not None else None, client=client_host,
+                method=scope["method"], path=scope["path"][:300], mission_id=match.group(1) if match else None,
+                status=status, duration_ms=duration_ms))
+        except Exception:
+            log.exception("audit write failed", extra={"request_id": request_id})
 
 
 # --- errors ----------------------------------------------------------------------------------
 
 
-def _error(status: int, detail: str, *, where: str | None, family: str) -> JSONResponse:
-    return JSONResponse({"detail": detail, "where": where, "error": family}, status_code=status)
+def _error(status: int, detail: str, *, where: str | None, family: str,
+           headers: dict[str, str] | None = None) -> JSONResponse:
+    return JSONResponse({"detail": detail, "where": where, "error": family}, status_code=status, headers=headers)
 
 
 async def domain_error(request: Request, exc: AgenticSwarmError) -> JSONResponse:
     if exc.status_code >= 500:
         log.error("request failed", extra={"path": request.url.path, "error": str(exc)})
-    return _error(exc.status_code, exc.message, where=exc.where, family=type(exc).__name__)
+    return _error(exc.status_code, exc.message, where=exc.where, family=type(exc).__name__,
+                  headers=getattr(exc, "headers", None))
 
 
 async def validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -171,18 +248,24 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
         store = open_repository(settings.data_dir)
+        security = open_security_store(settings.data_dir, audit_max_rows=settings.audit_max_rows)
+        access = AccessControl(store=security, configured=settings.api_keys)
         service = MissionService(store=store, files=MissionFiles(settings.data_dir), settings=settings,
                                  backends=build_backends(settings))
         interrupted = service.recover_after_restart()
-        app.state.missions, app.state.settings = service, settings
+        app.state.missions, app.state.settings, app.state.access = service, settings, access
+        if not access.enabled:
+            log.warning("no API key configured: authentication is OFF and only loopback clients are served; "
+                        "make one with `agenticswarm keys create --role admin --name NAME`")
         if settings.resume_interrupted:
             interrupted = await service.resume_interrupted()
         log.info("service started", extra={"data_dir": str(settings.data_dir), "interrupted": interrupted})
         try:
             yield
         finally:
-            await service.shutdown()
+            await service.shutdown(grace_s=settings.shutdown_grace_s)
             store.close()
+            security.close()
             log.info("service stopped")
 
     app = FastAPI(
@@ -195,12 +278,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, validation_error)
     app.add_exception_handler(StarletteHTTPException, http_error)
     app.add_exception_handler(Exception, unexpected_error)
+    app.add_middleware(BodyLimit, limit=settings.max_upload_bytes)
+    app.add_middleware(BrowserGuard, allowed_origins=settings.cors_origins)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"],
-                           allow_headers=["*"])
-    app.add_middleware(BodyLimit, limit=settings.max_upload_bytes)
-    app.add_middleware(AccessLog)
-    for module in (health, missions, execution, stream, exports):
+                           allow_headers=["*"], expose_headers=["Retry-After", "X-Request-ID"])
+    app.add_middleware(AuditTrail)
+    for module in (health, missions, execution, stream, exports, admin):
         app.include_router(module.router)
 
     def openapi() -> dict[str, Any]:
@@ -219,11 +303,28 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
+def auth_configured(settings: Settings) -> bool:
+    """Whether any API key exists (configured in settings or stored in the data directory)."""
+    if settings.api_keys:
+        return True
+    store = open_security_store(settings.data_dir)
+    try:
+        return store.active_keys() > 0
+    finally:
+        store.close()
+
+
 def serve(host: str | None = None, port: int | None = None) -> int:
-    """``agenticswarm serve``: uvicorn on the settings' host and port (flags override them)."""
+    """``agenticswarm serve``: uvicorn on the settings' host and port (flags override them). Without an API
+    key it binds loopback only and refuses any other address."""
     import uvicorn
 
     settings = get_settings()
+    host = host or settings.host
+    if not is_loopback(host) and not auth_configured(settings):
+        print(f"agenticswarm serve: refusing to listen on {host} without an API key: run `agenticswarm keys create "
+              "--role admin --name NAME` (or set AGENTICSWARM_API_KEYS), or bind 127.0.0.1", file=sys.stderr)
+        return 2
     # uvicorn's own lines go through the same JSON formatter; requests are logged by AccessLog.
     log_config = {"version": 1, "disable_existing_loggers": False,
                   "formatters": {"json": {"()": JsonFormatter} if settings.log_json else {"format": "%(message)s"}},
@@ -231,8 +332,13 @@ def serve(host: str | None = None, port: int | None = None) -> int:
                                            "stream": "ext://sys.stderr"}},
                   "loggers": {"uvicorn": {"handlers": ["default"], "level": settings.log_level.upper()},
                               "uvicorn.error": {"level": settings.log_level.upper()}}}
-    uvicorn.run(create_app(settings), host=host or settings.host, port=port or settings.port,
-                log_level=settings.log_level.lower(), access_log=False, log_config=log_config)
+    # SIGTERM: open requests get shutdown_grace_s, then are cancelled; WebSocket clients that answer no
+    # ping (they stopped reading) are closed; a client message larger than 64 KiB closes its stream.
+    uvicorn.run(create_app(settings), host=host, port=port or settings.port,
+                log_level=settings.log_level.lower(), access_log=False, log_config=log_config,
+                timeout_graceful_shutdown=max(1, round(settings.shutdown_grace_s)),
+                ws_ping_interval=settings.stream_ping_interval_s, ws_ping_timeout=settings.stream_ping_timeout_s,
+                ws_max_size=65_536)
     return 0
 
 

@@ -4,6 +4,9 @@ Each subscriber owns a bounded queue. Publishing never waits: a subscriber whose
 is dropped (its socket is closed by the stream router) instead of being buffered forever.
 Telemetry is coalesced: the newest sample per UAV is kept and flushed at most
 ``telemetry_hz`` times a second, so a fast emulator cannot flood slow networks.
+
+Subscribers are capped per mission (``max_subscribers``) and per API key (a :class:`StreamQuota` shared by
+every channel); a subscription over either cap is refused with :class:`StreamLimitError`.
 """
 
 from __future__ import annotations
@@ -14,7 +17,39 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.errors import AgenticSwarmError
+
 Message = dict[str, Any]
+
+
+class StreamLimitError(AgenticSwarmError):
+    """Too many live streams for this mission or this key."""
+
+    status_code = 429
+
+
+class StreamQuota:
+    """Live subscriptions per key (API key id, or the anonymous caller), across all missions."""
+
+    def __init__(self, per_key: int) -> None:
+        self.per_key = per_key
+        self._open: dict[str, int] = {}
+
+    def acquire(self, key: str) -> None:
+        if self._open.get(key, 0) >= self.per_key:
+            raise StreamLimitError(f"this key already has {self.per_key} open streams "
+                                   "(AGENTICSWARM_STREAM_MAX_PER_KEY); close one first", where="stream")
+        self._open[key] = self._open.get(key, 0) + 1
+
+    def release(self, key: str) -> None:
+        left = self._open.get(key, 0) - 1
+        if left > 0:
+            self._open[key] = left
+        else:
+            self._open.pop(key, None)
+
+    def open_streams(self, key: str) -> int:
+        return self._open.get(key, 0)
 
 
 @dataclass(eq=False)
@@ -22,13 +57,17 @@ class Subscriber:
     queue: asyncio.Queue[Message]
     dropped: bool = False  # fell behind; the socket must be closed
     closed: asyncio.Event = field(default_factory=asyncio.Event)
+    key: str | None = None  # whose quota it counts against (released once, on unsubscribe)
 
 
 class MissionChannel:
     """Live messages of one mission. Must be used from the event loop that owns it."""
 
-    def __init__(self, *, queue_size: int, telemetry_hz: float, snapshot: Callable[[], Message]) -> None:
+    def __init__(self, *, queue_size: int, telemetry_hz: float, snapshot: Callable[[], Message],
+                 max_subscribers: int = 1_000_000, quota: StreamQuota | None = None) -> None:
         self._queue_size = queue_size
+        self._max_subscribers = max_subscribers
+        self._quota = quota
         self._period = 1.0 / telemetry_hz
         self._snapshot = snapshot
         self._subscribers: set[Subscriber] = set()
@@ -41,15 +80,31 @@ class MissionChannel:
     def subscribers(self) -> int:
         return len(self._subscribers)
 
-    def subscribe(self) -> Subscriber:
-        """A new subscriber whose queue starts with the current state (late joiners catch up)."""
-        sub = Subscriber(asyncio.Queue(self._queue_size))
-        sub.queue.put_nowait({"type": "state", **self._snapshot()})
+    def subscribe(self, key: str | None = None) -> Subscriber:
+        """A new subscriber whose queue starts with the current state (late joiners catch up); refused
+        (StreamLimitError) over the per-mission or the per-key cap."""
+        if len(self._subscribers) >= self._max_subscribers:
+            raise StreamLimitError(f"this mission already has {self._max_subscribers} open streams "
+                                   "(AGENTICSWARM_STREAM_MAX_PER_MISSION)", where="stream")
+        if self._quota is not None and key is not None:
+            self._quota.acquire(key)
+        sub = Subscriber(asyncio.Queue(self._queue_size), key=key if self._quota is not None else None)
+        try:
+            sub.queue.put_nowait({"type": "state", **self._snapshot()})
+        except BaseException:
+            self._release(sub)
+            raise
         self._subscribers.add(sub)
         return sub
 
+    def _release(self, sub: Subscriber) -> None:
+        if sub.key is not None and self._quota is not None:
+            self._quota.release(sub.key)
+            sub.key = None
+
     def unsubscribe(self, sub: Subscriber) -> None:
         self._subscribers.discard(sub)
+        self._release(sub)
         sub.closed.set()
 
     def publish(self, message: Message) -> None:

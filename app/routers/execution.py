@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Body
 
 from app.domain.events import Event
-from app.routers.deps import MissionId, ServiceDep
+from app.routers.deps import MissionId, Operator, ServiceDep, Viewer
 from app.routers.examples import EVENT_EXAMPLES
 from app.routers.schemas import ERROR_RESPONSES, EventRead, ExecutionCreate, MissionSummaryRead, ReportRead
 
@@ -17,7 +17,7 @@ router = APIRouter(prefix="/missions/{mission_id}", tags=["execution"], response
 @router.post("/execution", status_code=202, response_model=MissionSummaryRead,
              summary="Start flying a planned mission (planned -> executing)")
 async def start_execution(
-    mission_id: MissionId, service: ServiceDep,
+    mission_id: MissionId, service: ServiceDep, _: Operator,
     body: ExecutionCreate = Body(default_factory=ExecutionCreate, openapi_examples={
         "demo": {"summary": "emulator, 20x real time", "value": {"backend": "emulator", "speedup": 20}},
         "fast": {"summary": "as fast as possible", "value": {"backend": "emulator", "speedup": 0}}}),
@@ -29,17 +29,18 @@ async def start_execution(
              description="Validated against the running mission first (a rejected event changes nothing). With a "
              "`client_id` the event is applied at most once: a repeat returns the stored outcome with "
              "`duplicate: true`.")
-async def post_event(mission_id: MissionId, service: ServiceDep,
+async def post_event(mission_id: MissionId, service: ServiceDep, principal: Operator,
                      event: Annotated[Event, Body(openapi_examples=EVENT_EXAMPLES)]) -> EventRead:
-    record, duplicate = await service.post_event(mission_id, event)
+    record, duplicate = await service.post_event(mission_id, event,
+                                                 principal=None if principal.anonymous else principal.name)
     return EventRead.of(record, duplicate)
 
 
-@router.get("/events", response_model=list[EventRead], summary="Events applied over HTTP, in order")
-async def list_events(mission_id: MissionId, service: ServiceDep) -> list[EventRead]:
+@router.get("/events", response_model=list[EventRead], summary="Events applied over HTTP, in order, with who posted each")
+async def list_events(mission_id: MissionId, service: ServiceDep, _: Viewer) -> list[EventRead]:
     return [EventRead.of(e) for e in service.events(mission_id)]
 
 
 @router.get("/report", response_model=ReportRead, summary="Run figures (paper Table III)")
-async def read_report(mission_id: MissionId, service: ServiceDep) -> ReportRead:
+async def read_report(mission_id: MissionId, service: ServiceDep, _: Viewer) -> ReportRead:
     return ReportRead.model_validate(await service.report(mission_id))

@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Path
 from fastapi.responses import JSONResponse
 
-from app.routers.deps import MissionId, ServiceDep
+from app.routers.deps import MissionId, ServiceDep, Viewer
 from app.routers.schemas import ERROR_RESPONSES
 
 router = APIRouter(prefix="/missions/{mission_id}/export", tags=["exports"], responses=ERROR_RESPONSES)
@@ -16,12 +16,12 @@ UavId = Annotated[str, Path(max_length=64, description="UAV id of a route in the
 
 @router.get("/qgc/{uav}", summary="One UAV's route as a QGroundControl .plan file",
             responses={200: {"content": {"application/json": {}}, "description": "QGroundControl plan"}})
-async def export_qgc(mission_id: MissionId, uav: UavId, service: ServiceDep) -> JSONResponse:
+async def export_qgc(mission_id: MissionId, uav: UavId, service: ServiceDep, _: Viewer) -> JSONResponse:
     plan = service.export(mission_id, "qgc", uav=uav)
     return JSONResponse(plan, headers={"content-disposition": f'attachment; filename="{mission_id}-{uav}.plan"'})
 
 
 @router.get("/geojson", summary="Routes, targets, deferred tasks and no-fly zones as GeoJSON",
             responses={200: {"content": {"application/geo+json": {}}, "description": "FeatureCollection"}})
-async def export_geojson(mission_id: MissionId, service: ServiceDep) -> JSONResponse:
+async def export_geojson(mission_id: MissionId, service: ServiceDep, _: Viewer) -> JSONResponse:
     return JSONResponse(service.export(mission_id, "geojson"), media_type="application/geo+json")

@@ -12,7 +12,7 @@ from starlette.datastructures import UploadFile
 
 from app.domain.fleet import Fleet
 from app.errors import InputError, format_validation_error
-from app.routers.deps import MissionId, ServiceDep, SettingsDep
+from app.routers.deps import MissionId, Operator, ServiceDep, SettingsDep, Viewer
 from app.routers.examples import MISSION_CREATE_EXAMPLES, MULTIPART_SCHEMA
 from app.routers.schemas import ERROR_RESPONSES, MissionCreate, MissionRead, MissionSummaryRead, SceneCreate
 from app.services.missions import MissionStatus, NewMission
@@ -82,24 +82,26 @@ async def _parse_create(request: Request, max_bytes: int) -> NewMission:
                              "examples": MISSION_CREATE_EXAMPLES},
         "multipart/form-data": {"schema": MULTIPART_SCHEMA}}}},
 )
-async def create_mission(request: Request, service: ServiceDep, settings: SettingsDep) -> MissionRead:
+async def create_mission(request: Request, service: ServiceDep, settings: SettingsDep,
+                         principal: Operator) -> MissionRead:
     new = await _parse_create(request, settings.max_upload_bytes)
-    record = await service.create(new)
+    record = await service.create(new, owner=None if principal.anonymous else principal.name)
     return MissionRead.of_record(record, None)
 
 
 @router.get("", response_model=list[MissionSummaryRead], summary="List missions, newest first")
 async def list_missions(
-    service: ServiceDep,
+    service: ServiceDep, principal: Viewer,
     limit: int = Query(100, ge=1, le=1000),
     offset: int = Query(0, ge=0, le=1_000_000),
     status: MissionStatus | None = None,
 ) -> list[MissionSummaryRead]:
-    return [MissionSummaryRead.of(s) for s in service.list(limit=limit, offset=offset, status=status)]
+    return [MissionSummaryRead.of(s) for s in service.list(limit=limit, offset=offset, status=status,
+                                                           owner=principal.owner_filter)]
 
 
 @router.get("/{mission_id}", response_model=MissionRead, summary="Semantic map, tasks, graph, plan and status")
-async def read_mission(mission_id: MissionId, service: ServiceDep) -> MissionRead:
+async def read_mission(mission_id: MissionId, service: ServiceDep, _: Viewer) -> MissionRead:
     record = service.get(mission_id)
     return MissionRead.of_record(record, service.live(mission_id))
 
@@ -109,16 +111,16 @@ PNG = {200: {"content": {"image/png": {}}, "description": "PNG image"}}
 
 @router.get("/{mission_id}/occupancy.png", response_class=Response, responses=PNG,
             summary="Inflated planning grid: 0 free, 128 uncertain, 255 occupied or no-fly")
-async def occupancy_image(mission_id: MissionId, service: ServiceDep) -> Response:
-    return Response(service.image(mission_id, "occupancy"), media_type="image/png")
+async def occupancy_image(mission_id: MissionId, service: ServiceDep, _: Viewer) -> Response:
+    return Response(await service.image(mission_id, "occupancy"), media_type="image/png")
 
 
 @router.get("/{mission_id}/overlay.png", response_class=Response, responses=PNG,
             summary="The scene with objects, targets and the current routes")
-async def overlay_image(mission_id: MissionId, service: ServiceDep) -> Response:
-    return Response(service.image(mission_id, "overlay"), media_type="image/png")
+async def overlay_image(mission_id: MissionId, service: ServiceDep, _: Viewer) -> Response:
+    return Response(await service.image(mission_id, "overlay"), media_type="image/png")
 
 
 @router.post("/{mission_id}/abort", response_model=MissionSummaryRead, summary="Abort (planned, executing, interrupted)")
-async def abort_mission(mission_id: MissionId, service: ServiceDep) -> MissionSummaryRead:
+async def abort_mission(mission_id: MissionId, service: ServiceDep, _: Operator) -> MissionSummaryRead:
     return MissionSummaryRead.of(await service.abort(mission_id))

@@ -54,7 +54,8 @@ class MissionCreate(SceneCreate):
     """JSON body of ``POST /missions``: a fleet, a mission (instruction or tasks) and a scene
     (``semantic_map`` and/or ``image_base64``)."""
 
-    instruction: str | None = Field(None, max_length=4000, description="The mission in plain language.")
+    instruction: str | None = Field(None, description="The mission in plain language "
+                                    "(at most AGENTICSWARM_MAX_INSTRUCTION_CHARS characters).")
     fleet: Fleet
     image_base64: str | None = Field(None, description="PNG or JPEG, base64 (standard alphabet).")
 
@@ -76,11 +77,12 @@ class MissionSummaryRead(BaseModel):
     status_detail: str = ""
     created_at: float = Field(description="Unix time [s].")
     updated_at: float
+    owner: str | None = Field(None, description="The principal (API key name) that created it.")
 
     @classmethod
     def of(cls, item: MissionSummary | MissionRecord) -> MissionSummaryRead:
         return cls(id=item.id, name=item.name, status=item.status, status_detail=item.status_detail,
-                   created_at=item.created_at, updated_at=item.updated_at)
+                   created_at=item.created_at, updated_at=item.updated_at, owner=item.owner)
 
 
 class MissionGraph(BaseModel):
@@ -137,13 +139,16 @@ class EventRead(BaseModel):
     mission_id: str
     seq: int
     client_id: str | None = None
+    principal: str | None = Field(None, description="Who posted it (API key name); null when auth is off.")
+    created_at: float = Field(0.0, description="Unix time [s] it was applied.")
     duplicate: bool = Field(False, description="True when this client_id was already applied: nothing changed.")
     event: dict[str, Any]
     outcome: dict[str, Any]
 
     @classmethod
     def of(cls, record: EventRecord, duplicate: bool = False) -> EventRead:
-        return cls(mission_id=record.mission_id, seq=record.seq, client_id=record.client_id, duplicate=duplicate,
+        return cls(mission_id=record.mission_id, seq=record.seq, client_id=record.client_id,
+                   principal=record.principal, created_at=record.created_at, duplicate=duplicate,
                    event=record.event, outcome=record.outcome)
 
 
@@ -159,16 +164,74 @@ class ErrorRead(BaseModel):
 
 
 class Health(BaseModel):
+    """Open to anyone (liveness): nothing here names a mission, a key, a path or an error text."""
+
     status: Literal["ok", "degraded"]
     version: str
     store: bool
-    missions_executing: int
-    perception: str
-    interpreter: str
+    perception: Literal["ready", "unavailable"]
+    interpreter: Literal["ready", "unavailable"]
 
 
 ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorRead, "description": text}
-    for code, text in ((404, "Unknown mission id"), (409, "Illegal in the mission's current state"),
-                       (413, "Request body over the upload limit"), (422, "Invalid input (message names the field)"))
+    for code, text in ((401, "No API key, or one that is not valid"), (403, "The key's role does not allow this"),
+                       (404, "Unknown mission id"), (409, "Illegal in the mission's current state"),
+                       (413, "Request body over the upload limit"),
+                       (415, "State-changing requests take application/json (or multipart/form-data)"),
+                       (422, "Invalid input (message names the field)"),
+                       (429, "Busy: retry after Retry-After seconds"), (503, "Over the planning deadline"))
 }
+
+
+# --- admin: keys, audit, settings -------------------------------------------------------------
+
+
+class KeyCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.@\-]+$",
+                      description="Principal; reuse a name to rotate its key (then revoke the old one).")
+    role: Literal["viewer", "operator", "admin"]
+    own_missions: bool = Field(False, description="The key sees only missions its principal created.")
+
+
+class KeyRead(BaseModel):
+    id: str
+    name: str
+    role: str
+    own_missions: bool
+    created_at: float
+    created_by: str | None = None
+    revoked_at: float | None = None
+
+    @classmethod
+    def of(cls, key: Any) -> KeyRead:
+        return cls(id=key.id, name=key.name, role=key.role, own_missions=key.own_missions, created_at=key.created_at,
+                   created_by=key.created_by, revoked_at=key.revoked_at)
+
+
+class KeyCreated(KeyRead):
+    token: str = Field(description="The secret, shown this once: send it as 'Authorization: Bearer <token>'.")
+
+
+class AuditRead(BaseModel):
+    """One state-changing request: who, when, from where, what, and how it ended."""
+
+    seq: int
+    at: float = Field(description="Unix time [s].")
+    request_id: str
+    principal: str | None
+    key_id: str | None
+    client: str | None
+    method: str
+    path: str
+    mission_id: str | None
+    status: int
+    duration_ms: float | None = None
+
+    @classmethod
+    def of(cls, entry: Any) -> AuditRead:
+        return cls(seq=entry.seq, at=entry.at, request_id=entry.request_id, principal=entry.principal,
+                   key_id=entry.key_id, client=entry.client, method=entry.method, path=entry.path,
+                   mission_id=entry.mission_id, status=entry.status, duration_ms=entry.duration_ms)

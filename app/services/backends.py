@@ -15,7 +15,7 @@ import numpy as np
 from app.config import Settings
 from app.domain.mission import MissionSpec
 from app.domain.semantic import SemanticMap
-from app.errors import AgenticSwarmError, InputError, PerceptionError
+from app.errors import AgenticSwarmError, GroundingError, InputError, PerceptionError
 from app.mission.interpreter import MissionInterpreter
 from app.perception.protocol import PerceptionBackend
 
@@ -59,7 +59,22 @@ class Backends:
         if self.interpreter is None:
             raise InputError(f"the mission interpreter is not available ({self.interpreter_error}); "
                              "send the mission as structured 'tasks'", where="instruction")
-        spec = self.interpreter.interpret(instruction, scene_classes=sorted({o.label for o in semantic_map.objects}))
+        try:
+            spec = self.interpreter.interpret(instruction,
+                                              scene_classes=sorted({o.label for o in semantic_map.objects}))
+        except AgenticSwarmError as exc:
+            if exc.where != "interpreter":  # about the instruction itself: the caller can act on it
+                raise
+            # An upstream (LLM endpoint) failure: its body may carry the provider's internals or the key's
+            # account details. Logged here in full, answered with a generic message.
+            log.error("interpreter backend failed", extra={"reason": exc.message})
+            raise GroundingError("the mission interpreter's language model could not be used (details logged on "
+                                 "the server); retry later or send the mission as structured 'tasks'",
+                                 where="interpreter") from None
+        except Exception as exc:  # a backend defect must not leak its message either
+            log.exception("interpreter backend failed")
+            raise GroundingError(f"the mission interpreter failed ({type(exc).__name__}; logged on the server); "
+                                 "send the mission as structured 'tasks'", where="interpreter") from None
         extra = [a for a in avoid if a not in spec.avoid]
         return spec.model_copy(update={"avoid": [*spec.avoid, *extra], "return_home": spec.return_home and return_home})
 

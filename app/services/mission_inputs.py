@@ -22,8 +22,9 @@ from app.errors import InputError
 from app.execution.supervisor import MissionContext
 from app.mission.interpreter import MissionInterpreter
 from app.perception.occupancy import semantic_to_grid
+from app.services.admission import Deadline
 from app.services.backends import Backends
-from app.services.images import decode_image
+from app.services.images import check_image_header, decode_image
 from app.services.pipeline import PlannedMission, build_grids, occupancy_png, plan_semantic, planner_config
 from app.storage.repository import MissionRecord, MissionStatus
 
@@ -49,15 +50,102 @@ class NewMission:
     events: list[Event] = field(default_factory=list)  # scheduled (mission time t) during execution
 
 
-def plan_new_mission(mission_id: str, new: NewMission, *, settings: Settings, backends: Backends
-                     ) -> tuple[MissionRecord, str, bytes]:
+def _over(what: str, count: int, limit: int, setting: str, where: str) -> InputError:
+    return InputError(f"{what}: {count}, more than {limit} ({setting})", where=where)
+
+
+def check_declared_size(size: tuple[int, int] | None, *, max_pixels: int, where: str) -> None:
+    """A [width, height] a request declares: both positive, their product within the pixel limit."""
+    if size is None:
+        return
+    width, height = int(size[0]), int(size[1])
+    if width < 1 or height < 1:
+        raise InputError(f"{where} must be [width, height] with both at least 1 pixel, got {[width, height]}",
+                         where=where)
+    if width * height > max_pixels:
+        raise _over(f"{where} {width}x{height} pixels", width * height, max_pixels, "AGENTICSWARM_MAX_IMAGE_PIXELS",
+                    where)
+
+
+def check_semantic_map(semantic_map: SemanticMap | None, *, settings: Settings, where: str = "semantic_map") -> None:
+    if semantic_map is None:
+        return
+    check_declared_size(semantic_map.image_size, max_pixels=settings.max_image_pixels, where=f"{where}.image_size")
+    if len(semantic_map.objects) > settings.max_map_objects:
+        raise _over("objects in the semantic map", len(semantic_map.objects), settings.max_map_objects,
+                    "AGENTICSWARM_MAX_MAP_OBJECTS", f"{where}.objects")
+    for i, obj in enumerate(semantic_map.objects):
+        if obj.polygon is not None and len(obj.polygon) > settings.max_polygon_points:
+            raise _over(f"vertices in the polygon of {obj.id!r}", len(obj.polygon), settings.max_polygon_points,
+                        "AGENTICSWARM_MAX_POLYGON_POINTS", f"{where}.objects.{i}.polygon")
+        if obj.mask_rle is not None:
+            height, width = obj.mask_rle.size
+            check_declared_size((width, height), max_pixels=settings.max_image_pixels,
+                                where=f"{where}.objects.{i}.mask_rle.size")
+
+
+def check_instruction(text: str | None, *, settings: Settings, where: str = "instruction") -> None:
+    if text is not None and len(text) > settings.max_instruction_chars:
+        raise _over("characters in the instruction", len(text), settings.max_instruction_chars,
+                    "AGENTICSWARM_MAX_INSTRUCTION_CHARS", where)
+
+
+def check_event(event: Event, *, settings: Settings, where: str = "event") -> None:
+    """The bounds an event can exceed: a task_insert's instruction and its structured tasks."""
+    check_instruction(getattr(event, "instruction", None), settings=settings, where=f"{where}.instruction")
+    tasks = getattr(event, "tasks", None) or []
+    if len(tasks) > settings.max_leaf_tasks:
+        raise _over("tasks in the insert", len(tasks), settings.max_leaf_tasks, "AGENTICSWARM_MAX_LEAF_TASKS",
+                    f"{where}.tasks")
+
+
+def check_bounds(new: NewMission, *, settings: Settings) -> None:
+    """Every size limit a new mission can exceed, checked before it takes a planning slot (cheap: counts and
+    headers only). Raises InputError naming the input and the setting."""
+    if len(new.fleet.uavs) > settings.max_fleet_uavs:
+        raise _over("UAVs in the fleet", len(new.fleet.uavs), settings.max_fleet_uavs, "AGENTICSWARM_MAX_FLEET_UAVS",
+                    "fleet.uavs")
+    check_instruction(new.instruction, settings=settings)
+    if new.spec is not None and len(new.spec.tasks) > settings.max_leaf_tasks:
+        raise _over("tasks in the mission", len(new.spec.tasks), settings.max_leaf_tasks,
+                    "AGENTICSWARM_MAX_LEAF_TASKS", "tasks")
+    check_declared_size(new.image_size, max_pixels=settings.max_image_pixels, where="image_size")
+    check_semantic_map(new.semantic_map, settings=settings)
+    if new.image is not None:
+        check_image_header(new.image, max_pixels=settings.max_image_pixels)
+    if len(new.events) > settings.max_leaf_tasks:
+        raise _over("scheduled events", len(new.events), settings.max_leaf_tasks, "AGENTICSWARM_MAX_LEAF_TASKS",
+                    "events")
+    for i, event in enumerate(new.events):
+        check_event(event, settings=settings, where=f"events.{i}")
+
+
+def check_leaf_tasks(spec: MissionSpec, semantic_map: SemanticMap, *, fleet: Fleet, shape: tuple[int, int],
+                     meters_per_pixel: float, settings: Settings) -> None:
+    """Ground the mission once to count its leaf tasks before paths and allocation are computed for them
+    (grounding is cheap next to A* over every UAV-task pair; one instruction can expand into thousands)."""
+    from app.mission.grounding import ground_mission
+
+    grounded = ground_mission(spec, semantic_map, fleet=fleet, shape=shape, meters_per_pixel=meters_per_pixel,
+                              near_m=settings.grounding_near_m)
+    if len(grounded.tasks) > settings.max_leaf_tasks:
+        raise _over("leaf tasks after grounding the mission on the map", len(grounded.tasks),
+                    settings.max_leaf_tasks, "AGENTICSWARM_MAX_LEAF_TASKS", "tasks")
+
+
+def plan_new_mission(mission_id: str, new: NewMission, *, settings: Settings, backends: Backends,
+                     deadline: Deadline | None = None) -> tuple[MissionRecord, str, bytes]:
     """Decode, perceive and interpret as needed, plan and validate: the record to store, the image file name
-    and the occupancy PNG. Raises an app error (nothing is stored) when the inputs cannot be planned."""
+    and the occupancy PNG. Raises an app error (nothing is stored) when the inputs cannot be planned, and
+    stops between stages once ``deadline`` has passed."""
+    check = deadline.check if deadline is not None else (lambda stage="": None)
+    check_bounds(new, settings=settings)
     semantic_map = new.semantic_map
     if new.image is None and semantic_map is None:
         raise InputError("no scene: send an 'image' (multipart file or image_base64) or a ready 'semantic_map'",
                          where="image")
     image, image_name = decode_image(new.image, max_pixels=settings.max_image_pixels)
+    check("decoding")
     if image is not None:
         shape = (int(image.shape[0]), int(image.shape[1]))
     elif new.image_size is not None:
@@ -74,12 +162,18 @@ def plan_new_mission(mission_id: str, new: NewMission, *, settings: Settings, ba
     spec = _spec(new)
     if semantic_map is None:
         semantic_map = backends.perceive(image, meters_per_pixel=mpp, instruction=new.instruction,
-                                              scene_profile=new.scene_profile, spec=spec)
+                                         scene_profile=new.scene_profile, spec=spec)
+        check_semantic_map(semantic_map, settings=settings, where="perception")
+        check("perception")
     if spec is None:
         spec = backends.interpret(new.instruction or "", semantic_map=semantic_map,
-                                       avoid=new.avoid, return_home=new.return_home)
+                                  avoid=new.avoid, return_home=new.return_home)
+        check("interpretation")
+    check_leaf_tasks(spec, semantic_map, fleet=new.fleet, shape=shape, meters_per_pixel=mpp, settings=settings)
+    check("grounding")
     planned = plan_semantic(name=new.name, semantic_map=semantic_map, spec=spec, fleet=new.fleet, shape=shape,
                             meters_per_pixel=mpp, settings=settings)
+    check("planning")
     document = planned.to_json()
     document["graph"] = mission_graph(planned)
     _, png = cv2.imencode(".png", occupancy_png(planned.grids.fine))

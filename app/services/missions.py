@@ -1,10 +1,11 @@
 """The mission lifecycle behind the HTTP API: plan a new mission, store it, fly it, take events, report.
 
 Lifecycle (a state machine, :data:`app.storage.repository.TRANSITIONS`): planned -> executing ->
-completed | aborted; a restart turns executing into interrupted. Planning and perception run in
-worker threads (bounded by ``max_concurrent_plans``); each execution runs on its own thread
-(:mod:`app.execution.runs`). Every input is checked before anything is stored, so a
-rejected request changes nothing.
+completed | aborted; a restart turns executing into interrupted. Planning and perception run on a
+worker pool (``max_concurrent_plans`` threads, ``max_queued_plans`` waiting, a deadline per request:
+:mod:`app.services.admission`); execution starts and overlay renders have pools of their own, so a slow
+plan never blocks them. Each execution runs on its own thread (:mod:`app.execution.runs`). Every input
+is checked (bounds first) before anything is stored, so a rejected request changes nothing.
 """
 
 from __future__ import annotations
@@ -15,19 +16,18 @@ import time
 import uuid
 from typing import Any
 
-import anyio
-
 from app.config import Settings
 from app.domain.events import EVENT_ADAPTER, Event
 from app.domain.plan import Plan
 from app.errors import AgenticSwarmError, ConflictError, NotFoundError
 from app.execution import resume as mission_resume
-from app.execution.broadcast import MissionChannel, Subscriber
+from app.execution.broadcast import MissionChannel, StreamQuota, Subscriber
 from app.execution.runs import MissionRun, build_backend
 from app.services import exports
+from app.services.admission import WorkPool
 from app.services.backends import Backends
 from app.services.images import overlay_png
-from app.services.mission_inputs import NewMission, execution_context, plan_new_mission
+from app.services.mission_inputs import NewMission, check_bounds, check_event, execution_context, plan_new_mission
 from app.storage.files import MissionFiles
 from app.storage.repository import EventRecord, MissionRecord, MissionRepository, MissionStatus, MissionSummary
 
@@ -47,17 +47,28 @@ class MissionService:
         self.backends = backends
         self.runs: dict[str, MissionRun] = {}
         self.channels: dict[str, MissionChannel] = {}
-        self._limiter = anyio.CapacityLimiter(settings.max_concurrent_plans)
+        self.planning = WorkPool("planning", workers=settings.max_concurrent_plans, queue=settings.max_queued_plans,
+                                 deadline_s=settings.planning_deadline_s, setting="AGENTICSWARM_PLANNING_DEADLINE_S")
+        self.execution = WorkPool("execution", workers=settings.max_concurrent_executions,
+                                  queue=4 * settings.max_concurrent_executions, deadline_s=settings.planning_deadline_s,
+                                  setting="AGENTICSWARM_PLANNING_DEADLINE_S")
+        self.rendering = WorkPool("rendering", workers=settings.max_concurrent_renders,
+                                  queue=4 * settings.max_concurrent_renders, deadline_s=settings.planning_deadline_s,
+                                  setting="AGENTICSWARM_PLANNING_DEADLINE_S")
+        self.stream_quota = StreamQuota(settings.stream_max_per_key)
         self._event_locks: dict[str, asyncio.Lock] = {}
 
     # --- create / read ---------------------------------------------------------------------
 
-    async def create(self, new: NewMission) -> MissionRecord:
-        """Perceive (if needed), interpret (if needed), plan, validate; store only a valid mission."""
+    async def create(self, new: NewMission, *, owner: str | None = None) -> MissionRecord:
+        """Check the bounds, then perceive (if needed), interpret (if needed), plan, validate within the planning
+        deadline; store only a valid mission, owned by ``owner`` (the principal that created it)."""
+        check_bounds(new, settings=self.settings)  # before queueing: an oversized request never takes a slot
         mission_id = f"m-{uuid.uuid4().hex[:12]}"
-        record, image_name, occupancy = await anyio.to_thread.run_sync(
-            lambda: plan_new_mission(mission_id, new, settings=self.settings, backends=self.backends),
-            limiter=self._limiter)
+        record, image_name, occupancy = await self.planning.run(
+            lambda deadline: plan_new_mission(mission_id, new, settings=self.settings, backends=self.backends,
+                                              deadline=deadline))
+        record.owner = owner
         try:
             if new.image is not None:
                 self.files.write(mission_id, image_name, new.image)
@@ -73,8 +84,13 @@ class MissionService:
     def get(self, mission_id: str) -> MissionRecord:
         return self.store.get(mission_id)
 
-    def list(self, *, limit: int, offset: int, status: MissionStatus | None) -> list[MissionSummary]:
-        return self.store.list(limit=limit, offset=offset, status=status)
+    def list(self, *, limit: int, offset: int, status: MissionStatus | None,
+             owner: str | None = None) -> list[MissionSummary]:
+        return self.store.list(limit=limit, offset=offset, status=status, owner=owner)
+
+    def owner_of(self, mission_id: str) -> str | None:
+        """The principal that created the mission (NotFoundError for an unknown id)."""
+        return self.store.get(mission_id).owner
 
     def live(self, mission_id: str) -> dict[str, Any] | None:
         """Execution state of a mission: live if it is flying, else the last saved snapshot."""
@@ -84,14 +100,18 @@ class MissionService:
         execution = self.store.get(mission_id).execution
         return execution.get("snapshot") if execution else None
 
-    def image(self, mission_id: str, kind: str) -> bytes:
-        """``occupancy`` (stored at planning) or ``overlay`` (scene, objects and current routes)."""
+    async def image(self, mission_id: str, kind: str) -> bytes:
+        """``occupancy`` (stored at planning) or ``overlay`` (scene, objects and current routes), rendered on
+        the rendering pool: a large scene never stalls the event loop."""
         record = self.store.get(mission_id)
         if kind == "occupancy":
             return self.files.read(mission_id, "occupancy.png")
         name = record.inputs.get("image")
-        background = self.files.read(mission_id, name) if name else None
-        return overlay_png(record, background)
+
+        def render(_deadline: object) -> bytes:
+            return overlay_png(record, self.files.read(mission_id, name) if name else None)
+
+        return await self.rendering.run(render)
 
     def export(self, mission_id: str, fmt: str, *, uav: str | None = None) -> dict[str, Any]:
         """The current plan as a QGroundControl plan of ``uav`` (``qgc``) or as GeoJSON (``geojson``)."""
@@ -108,8 +128,8 @@ class MissionService:
         if record.status not in EXECUTABLE:
             raise ConflictError(f"mission {mission_id!r} is {record.status.value}; only a planned (or interrupted) "
                                 "mission can be executed (POST a new mission to fly it again)", where="mission.status")
-        context, plan = await anyio.to_thread.run_sync(
-            lambda: execution_context(record, settings=self.settings, interpreter=self.backends.interpreter), limiter=self._limiter)
+        context, plan = await self.execution.run(
+            lambda _deadline: execution_context(record, settings=self.settings, interpreter=self.backends.interpreter))
         vehicles, start_s, resumed = context.fleet, 0.0, None
         events = [EVENT_ADAPTER.validate_python(e) for e in record.inputs.get("events", [])]
         if record.status == MissionStatus.interrupted:
@@ -117,8 +137,8 @@ class MissionService:
                 raise ConflictError("only emulated missions resume after a restart; real vehicles must be "
                                     "re-planned from their actual state: POST a new mission", where="execution.backend")
             snapshot = (record.execution or {}).get("snapshot")
-            resumed = await anyio.to_thread.run_sync(
-                lambda: mission_resume.resume(context, snapshot, settings=self.settings), limiter=self._limiter)
+            resumed = await self.execution.run(
+                lambda _deadline: mission_resume.resume(context, snapshot, settings=self.settings))
             plan, vehicles, start_s = resumed.plan, resumed.vehicles, resumed.state.t
             events = [e for e in events if (e.t or 0.0) > start_s]  # earlier ones were applied before the restart
         fleet_backend = build_backend(backend, vehicles, settings=self.settings, speedup=speedup, start_s=start_s)
@@ -184,13 +204,19 @@ class MissionService:
 
     # --- events and report -----------------------------------------------------------------
 
-    async def post_event(self, mission_id: str, event: Event) -> tuple[EventRecord, bool]:
-        """Apply one runtime event now (at most once per ``client_id``); returns it and whether it is a repeat."""
+    async def post_event(self, mission_id: str, event: Event, *, principal: str | None = None
+                         ) -> tuple[EventRecord, bool]:
+        """Apply one runtime event now (at most once per ``client_id``); returns it and whether it is a repeat.
+        ``principal`` (who posted it) is stored with it."""
+        check_event(event, settings=self.settings)
+        if mission_id not in self.runs:  # a lock only for a mission that is flying: random ids allocate nothing
+            return await self._post_event(mission_id, event, principal)  # 404, 409 or a stored duplicate
         # One event at a time per mission: a repeated client_id racing its first copy is still applied once.
         async with self._event_locks.setdefault(mission_id, asyncio.Lock()):
-            return await self._post_event(mission_id, event)
+            return await self._post_event(mission_id, event, principal)
 
-    async def _post_event(self, mission_id: str, event: Event) -> tuple[EventRecord, bool]:
+    async def _post_event(self, mission_id: str, event: Event, principal: str | None
+                          ) -> tuple[EventRecord, bool]:
         record = self.store.get(mission_id)
         if event.client_id is not None:
             seen = self.store.find_event(mission_id, event.client_id)
@@ -203,7 +229,8 @@ class MissionService:
         outcome = await run.apply_event(event.model_copy(update={"t": None}))
         stored = self.store.add_event(EventRecord(mission_id=mission_id, seq=0,
                                                   event=event.model_dump(mode="json", exclude_none=True),
-                                                  outcome=outcome, client_id=event.client_id))
+                                                  outcome=outcome, client_id=event.client_id,
+                                                  principal=principal))
         return stored, False
 
     def events(self, mission_id: str) -> list[EventRecord]:
@@ -228,15 +255,17 @@ class MissionService:
         if channel is None or channel.finished:
             channel = MissionChannel(queue_size=self.settings.stream_queue_size,
                                      telemetry_hz=self.settings.stream_telemetry_hz,
-                                     snapshot=lambda: self._stream_state(mission_id))
+                                     snapshot=lambda: self._stream_state(mission_id),
+                                     max_subscribers=self.settings.stream_max_per_mission, quota=self.stream_quota)
             self.channels[mission_id] = channel
         return channel
 
-    def subscribe(self, mission_id: str) -> tuple[MissionChannel, Subscriber]:
-        """A stream subscriber: the current state first; a mission that is over ends right after it."""
+    def subscribe(self, mission_id: str, *, key: str | None = None) -> tuple[MissionChannel, Subscriber]:
+        """A stream subscriber (counted against ``key``'s stream quota): the current state first; a mission
+        that is over ends right after it."""
         record = self.store.get(mission_id)
         channel = self.channel(mission_id)
-        sub = channel.subscribe()
+        sub = channel.subscribe(key)
         over = record.status in (MissionStatus.completed, MissionStatus.aborted, MissionStatus.interrupted)
         if over and (mission_id not in self.runs or self.runs[mission_id].finished.is_set()):
             sub.queue.put_nowait({"type": "end"})
@@ -245,9 +274,8 @@ class MissionService:
     def health(self) -> dict[str, Any]:
         ok = self.store.ping()
         return {"status": "ok" if ok else "degraded", "store": ok,
-                "missions_executing": sum(not r.finished.is_set() for r in self.runs.values()),
-                "perception": "ready" if self.backends.perception is not None else self.backends.perception_error,
-                "interpreter": "ready" if self.backends.interpreter is not None else self.backends.interpreter_error}
+                "perception": "ready" if self.backends.perception is not None else "unavailable",
+                "interpreter": "ready" if self.backends.interpreter is not None else "unavailable"}
 
     def _stream_state(self, mission_id: str) -> dict[str, Any]:
         record = self.store.get(mission_id)
@@ -284,8 +312,11 @@ class MissionService:
                 log.warning("could not resume mission", extra={"mission_id": summary.id, "reason": str(exc)})
         return resumed
 
-    async def shutdown(self) -> None:
-        """Stop every run; a mission still flying is marked interrupted with its last progress saved."""
+    async def shutdown(self, *, grace_s: float = 10.0) -> None:
+        """Stop every run; a mission still flying is marked interrupted with its last progress saved. Waits at
+        most ``grace_s`` in all for the run threads; planning work still running is told to stop."""
+        for pool in (self.planning, self.execution, self.rendering):
+            pool.shutdown()
         runs = list(self.runs.items())
         for mission_id, run in runs:
             if not run.finished.is_set():
@@ -296,7 +327,12 @@ class MissionService:
                 except ConflictError:
                     pass
                 run.abort()
+        ends = time.monotonic() + grace_s
         for _, run in runs:
-            await anyio.to_thread.run_sync(run.thread.join, 5.0)
+            left = ends - time.monotonic()
+            if left <= 0:
+                log.warning("shutdown grace over: mission threads still running", extra={"missions": len(runs)})
+                break
+            await asyncio.to_thread(run.thread.join, left)
 
 

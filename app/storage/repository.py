@@ -47,6 +47,7 @@ class MissionRecord:
     status_detail: str = ""
     execution: dict[str, Any] | None = None  # backend, speedup, latest state snapshot
     report: dict[str, Any] | None = None
+    owner: str | None = None  # the principal (API key name) that created it; None when auth is off
 
 
 @dataclass
@@ -57,6 +58,7 @@ class MissionSummary:
     created_at: float
     updated_at: float
     status_detail: str = ""
+    owner: str | None = None
 
 
 @dataclass
@@ -69,6 +71,7 @@ class EventRecord:
     outcome: dict[str, Any] = field(default_factory=dict)
     client_id: str | None = None
     created_at: float = 0.0
+    principal: str | None = None  # who posted it (API key name); None when auth is off
 
 
 @runtime_checkable
@@ -82,8 +85,9 @@ class MissionRepository(Protocol):
 
     def get(self, mission_id: str) -> MissionRecord: ...
 
-    def list(self, *, limit: int = 100, offset: int = 0, status: MissionStatus | None = None) -> list[MissionSummary]:
-        """Newest first."""
+    def list(self, *, limit: int = 100, offset: int = 0, status: MissionStatus | None = None,
+             owner: str | None = None) -> list[MissionSummary]:
+        """Newest first (only ``owner``'s missions when given)."""
         ...
 
     def set_status(

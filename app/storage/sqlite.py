@@ -28,7 +28,8 @@ CREATE TABLE IF NOT EXISTS missions (
     inputs TEXT NOT NULL,
     planned TEXT NOT NULL,
     execution TEXT,
-    report TEXT
+    report TEXT,
+    owner TEXT
 );
 CREATE INDEX IF NOT EXISTS missions_created ON missions (created_at DESC);
 CREATE TABLE IF NOT EXISTS events (
@@ -38,10 +39,27 @@ CREATE TABLE IF NOT EXISTS events (
     event TEXT NOT NULL,
     outcome TEXT NOT NULL,
     created_at REAL NOT NULL,
+    principal TEXT,
     PRIMARY KEY (mission_id, seq)
 );
 CREATE UNIQUE INDEX IF NOT EXISTS events_client ON events (mission_id, client_id) WHERE client_id IS NOT NULL;
 """
+
+
+#: columns added after the first release: (table, column, type); added in place to an older file
+ADDED_COLUMNS = (("missions", "owner", "TEXT"), ("events", "principal", "TEXT"))
+_MISSION_COLUMNS = "id, name, status, status_detail, created_at, updated_at, inputs, planned, execution, report, owner"
+_EVENT_COLUMNS = "mission_id, seq, event, outcome, client_id, created_at, principal"
+
+
+def _migrate(db: sqlite3.Connection) -> None:
+    for table, column, kind in ADDED_COLUMNS:
+        if column not in {row[1] for row in db.execute(f"PRAGMA table_info({table})")}:
+            db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {kind}")
+
+
+def _event(row: tuple) -> EventRecord:
+    return EventRecord(row[0], row[1], _load(row[2]), _load(row[3]), row[4], row[5], row[6])
 
 
 def _dump(value: Any) -> str | None:
@@ -64,6 +82,7 @@ class SQLiteMissionRepository:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
             self._db.executescript(SCHEMA)
+            _migrate(self._db)
         except sqlite3.Error as exc:
             raise StorageError(f"cannot open the mission store {self.path}: {exc}") from None
         self._lock = threading.Lock()
@@ -80,16 +99,15 @@ class SQLiteMissionRepository:
 
     @staticmethod
     def _record(row: sqlite3.Row | tuple) -> MissionRecord:
-        (mid, name, status, detail, created, updated, inputs, planned, execution, report) = row
+        (mid, name, status, detail, created, updated, inputs, planned, execution, report, owner) = row
         return MissionRecord(
             id=mid, name=name, status=MissionStatus(status), status_detail=detail, created_at=created,
             updated_at=updated, inputs=_load(inputs), planned=_load(planned), execution=_load(execution),
-            report=_load(report),
+            report=_load(report), owner=owner,
         )
 
     def _get_row(self, mission_id: str) -> tuple:
-        row = self._run("SELECT id, name, status, status_detail, created_at, updated_at, inputs, planned, "
-                        "execution, report FROM missions WHERE id = ?", (mission_id,)).fetchone()
+        row = self._run(f"SELECT {_MISSION_COLUMNS} FROM missions WHERE id = ?", (mission_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"no mission {mission_id!r} (GET /missions lists them)", where="mission_id")
         return row
@@ -100,10 +118,10 @@ class SQLiteMissionRepository:
         with self._lock:
             try:
                 self._run(
-                    "INSERT INTO missions VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    f"INSERT INTO missions ({_MISSION_COLUMNS}) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (record.id, record.name, record.status.value, record.status_detail, record.created_at,
                      record.updated_at, _dump(record.inputs), _dump(record.planned), _dump(record.execution),
-                     _dump(record.report)),
+                     _dump(record.report), record.owner),
                 )
             except sqlite3.IntegrityError:
                 raise ConflictError(f"mission {record.id!r} already exists") from None
@@ -112,13 +130,16 @@ class SQLiteMissionRepository:
         with self._lock:
             return self._record(self._get_row(mission_id))
 
-    def list(self, *, limit: int = 100, offset: int = 0, status: MissionStatus | None = None) -> list[MissionSummary]:
-        where, params = ("WHERE status = ?", (status.value,)) if status else ("", ())
+    def list(self, *, limit: int = 100, offset: int = 0, status: MissionStatus | None = None,
+             owner: str | None = None) -> list[MissionSummary]:
+        clauses = [(c, v) for c, v in (("status = ?", status.value if status else None), ("owner = ?", owner))
+                   if v is not None]
+        where = ("WHERE " + " AND ".join(c for c, _ in clauses)) if clauses else ""
         with self._lock:
             rows = self._run(
-                f"SELECT id, name, status, created_at, updated_at, status_detail FROM missions {where} "
-                "ORDER BY created_at DESC, id LIMIT ? OFFSET ?", (*params, limit, offset)).fetchall()
-        return [MissionSummary(r[0], r[1], MissionStatus(r[2]), r[3], r[4], r[5]) for r in rows]
+                f"SELECT id, name, status, created_at, updated_at, status_detail, owner FROM missions {where} "
+                "ORDER BY created_at DESC, id LIMIT ? OFFSET ?", (*(v for _, v in clauses), limit, offset)).fetchall()
+        return [MissionSummary(r[0], r[1], MissionStatus(r[2]), r[3], r[4], r[5], r[6]) for r in rows]
 
     def set_status(
         self, mission_id: str, status: MissionStatus, *, detail: str = "", expected: frozenset[MissionStatus] | None = None
@@ -168,19 +189,21 @@ class SQLiteMissionRepository:
                 seq = self._run("SELECT COALESCE(MAX(seq), 0) + 1 FROM events WHERE mission_id = ?",
                                 (record.mission_id,)).fetchone()[0]
                 created = record.created_at or time.time()
-                self._run("INSERT INTO events VALUES (?, ?, ?, ?, ?, ?)",
+                self._run("INSERT INTO events (mission_id, seq, client_id, event, outcome, created_at, principal) "
+                          "VALUES (?, ?, ?, ?, ?, ?, ?)",
                           (record.mission_id, seq, record.client_id, _dump(record.event), _dump(record.outcome),
-                           created))
+                           created, record.principal))
                 self._run("COMMIT")
             except BaseException:
                 self._run("ROLLBACK")
                 raise
-            return EventRecord(record.mission_id, seq, record.event, record.outcome, record.client_id, created)
+            return EventRecord(record.mission_id, seq, record.event, record.outcome, record.client_id, created,
+                               record.principal)
 
     def _find_event(self, mission_id: str, client_id: str) -> EventRecord | None:
-        row = self._run("SELECT mission_id, seq, event, outcome, client_id, created_at FROM events "
-                        "WHERE mission_id = ? AND client_id = ?", (mission_id, client_id)).fetchone()
-        return None if row is None else EventRecord(row[0], row[1], _load(row[2]), _load(row[3]), row[4], row[5])
+        row = self._run(f"SELECT {_EVENT_COLUMNS} FROM events WHERE mission_id = ? AND client_id = ?",
+                        (mission_id, client_id)).fetchone()
+        return None if row is None else _event(row)
 
     def find_event(self, mission_id: str, client_id: str) -> EventRecord | None:
         with self._lock:
@@ -188,9 +211,9 @@ class SQLiteMissionRepository:
 
     def events(self, mission_id: str) -> list[EventRecord]:
         with self._lock:
-            rows = self._run("SELECT mission_id, seq, event, outcome, client_id, created_at FROM events "
-                             "WHERE mission_id = ? ORDER BY seq", (mission_id,)).fetchall()
-        return [EventRecord(r[0], r[1], _load(r[2]), _load(r[3]), r[4], r[5]) for r in rows]
+            rows = self._run(f"SELECT {_EVENT_COLUMNS} FROM events WHERE mission_id = ? ORDER BY seq",
+                             (mission_id,)).fetchall()
+        return [_event(r) for r in rows]
 
     def ping(self) -> bool:
         with self._lock:

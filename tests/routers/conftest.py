@@ -1,8 +1,10 @@
-"""API fixtures: an app on a temporary data directory, driven through httpx + ASGITransport."""
+"""API fixtures: an app on a temporary data directory, driven through httpx + ASGITransport, with
+authentication on: one configured key per role (``TOKENS``); the ``api`` client sends the operator's."""
 
 from __future__ import annotations
 
 import copy
+import json
 from collections.abc import AsyncIterator, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -14,6 +16,16 @@ from app.config import Settings
 from app.demo import free_port, start_server, stop_server
 from app.main import create_app
 from app.routers.examples import YARD_FLEET, YARD_MAP, YARD_TASKS
+from app.services.auth import sha256_hex
+
+#: a fixed token per role (test-only secrets); settings keep only their SHA-256
+TOKENS = {role: f"as_cfg_test-{role}-token-0123456789abcdef" for role in ("viewer", "operator", "admin")}
+API_KEYS = [{"name": f"test-{role}", "role": role, "sha256": sha256_hex(token)} for role, token in TOKENS.items()]
+
+
+def auth(role: str = "operator") -> dict[str, str]:
+    """Request headers carrying ``role``'s key."""
+    return {"Authorization": f"Bearer {TOKENS[role]}"}
 
 
 @pytest.fixture
@@ -24,7 +36,7 @@ def anyio_backend() -> str:
 def service_settings(data_dir: Path, **overrides) -> Settings:
     """Fast, deterministic settings for API tests (short solver limits, small upload limit)."""
     values = dict(data_dir=data_dir, solver_time_limit_s=0.3, replan_time_limit_s=0.2, solver_deterministic=True,
-                  max_upload_bytes=2_000_000, log_json=True, log_level="WARNING")
+                  max_upload_bytes=2_000_000, log_json=True, log_level="WARNING", api_keys=API_KEYS)
     values.update(overrides)
     return Settings(**values)
 
@@ -45,11 +57,13 @@ class Service:
         self.app, self.client = app, client
 
 
-async def start(settings: Settings) -> tuple:
+async def start(settings: Settings, role: str | None = "operator") -> tuple:
+    """A started app and a client sending ``role``'s key (None: no key)."""
     app = create_app(settings)
     lifespan = app.router.lifespan_context(app)
     await lifespan.__aenter__()
-    client = httpx.AsyncClient(transport=httpx.ASGITransport(app=app), base_url="http://test", timeout=30)
+    client = httpx.AsyncClient(transport=httpx.ASGITransport(app=app), base_url="http://test", timeout=30,
+                               headers=auth(role) if role else None)
     return app, lifespan, client
 
 
@@ -73,11 +87,12 @@ async def planned(api: httpx.AsyncClient) -> dict:
 
 @contextmanager
 def running_server(data_dir: Path, **env: str) -> Iterator[str]:
-    """``agenticswarm serve`` in a subprocess on a free loopback port; yields its base URL."""
+    """``agenticswarm serve`` in a subprocess on a free loopback port, with the test keys; yields its base URL
+    (send ``auth(role)`` headers)."""
     port = free_port()
     process = start_server(port, data_dir, cwd=Path(__file__).resolve().parents[2],
                            env={"AGENTICSWARM_SOLVER_TIME_LIMIT_S": "0.3", "AGENTICSWARM_REPLAN_TIME_LIMIT_S": "0.2",
-                                **env})
+                                "AGENTICSWARM_API_KEYS": json.dumps(API_KEYS), **env})
     base = f"http://127.0.0.1:{port}"
     try:
         yield base

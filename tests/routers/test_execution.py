@@ -55,13 +55,13 @@ async def test_execute_event_report(api, planned):
     assert report["operational_uavs_home"] == report["operational_uavs"] == 1
     assert done["execution"]["live"]["state"]["status"]
     assert (await api.post(f"/missions/{mid}/execution", json={})).status_code == 409
-    assert (await api.post(f"/missions/{mid}/abort")).status_code == 409
+    assert (await api.post(f"/missions/{mid}/abort", json={})).status_code == 409
 
 
 async def test_abort_while_flying(api, planned):
     mid = planned["id"]
     assert (await api.post(f"/missions/{mid}/execution", json={"speedup": 1})).status_code == 202
-    response = await api.post(f"/missions/{mid}/abort")
+    response = await api.post(f"/missions/{mid}/abort", json={})
     assert response.status_code == 200 and response.json()["status"] == "aborted"
     await asyncio.sleep(0.3)
     assert (await api.get(f"/missions/{mid}")).json()["status"] == "aborted"

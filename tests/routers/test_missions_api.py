@@ -100,7 +100,7 @@ async def test_corrupt_png_and_wrong_content_type(api):
                               data={"fleet": fleet})
     assert response.status_code == 422 and "decoded" in response.json()["detail"]
     response = await api.post("/missions", content=b"hello", headers={"content-type": "text/plain"})
-    assert response.status_code == 422 and "content type" in response.json()["detail"]
+    assert response.status_code == 415 and "content type" in response.json()["detail"]  # issue 16: not 422
     response = await api.post("/missions", files={"image": ("x.png", png_bytes(), "image/png")},
                               data={"fleet": "{not json"})
     assert response.status_code == 422 and response.json()["where"] == "fleet"

@@ -82,7 +82,7 @@ async def test_resume_interrupted_setting_flies_them_on_at_start(tmp_path):
     _app, lifespan, client = await start(service_settings(tmp_path / "data", resume_interrupted=True))
     try:
         assert (await client.get(f"/missions/{mission['id']}")).json()["status"] == "executing"
-        assert (await client.post(f"/missions/{mission['id']}/abort")).status_code == 200
+        assert (await client.post(f"/missions/{mission['id']}/abort", json={})).status_code == 200
     finally:
         await client.aclose()
         await lifespan.__aexit__(None, None, None)
