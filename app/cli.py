@@ -1,4 +1,4 @@
-"""The ``agenticswarm`` command line: serve | plan | run | bench | eval-perception.
+"""The ``agenticswarm`` command line: serve | keys | plan | run | bench | eval-perception.
 
 Each subcommand is a small function that parses its arguments, calls one service and
 prints; bad input exits non-zero with a one-line reason (never a traceback).
@@ -47,6 +47,39 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     from app.main import main_serve
 
     return main_serve(args)
+
+
+def _cmd_keys(args: argparse.Namespace) -> int:
+    """``keys create | list | revoke``: API keys in the data directory's store (the token is printed once)."""
+    from app.config import get_settings
+    from app.services.auth import AccessControl, Role, make_configured_key
+    from app.storage.security import open_security_store
+
+    if args.action == "create" and args.settings:  # for AGENTICSWARM_API_KEYS: nothing is stored
+        entry, token = make_configured_key(name=args.name, role=Role(args.role), own_missions=args.own_missions)
+        print(token)
+        print(f"AGENTICSWARM_API_KEYS entry: {entry.model_dump_json()}", file=sys.stderr)
+        return 0
+    settings = get_settings()
+    store = open_security_store(settings.data_dir)
+    try:
+        access = AccessControl(store=store, configured=settings.api_keys)
+        if args.action == "create":
+            key, token = access.create(name=args.name, role=Role(args.role), own_missions=args.own_missions,
+                                       created_by="cli")
+            print(token)
+            print(f"key {key.id} for {key.name!r} ({key.role}{', own missions only' if key.own_missions else ''}) "
+                  f"stored in {settings.data_dir}; the token above is shown only this once", file=sys.stderr)
+        elif args.action == "list":
+            for key in access.list_keys():
+                state = "revoked" if key.revoked_at else "active"
+                print(f"{key.id}  {key.name:<20} {key.role:<8} {state}{'  own-missions' if key.own_missions else ''}")
+        else:
+            key = access.revoke(args.key_id)
+            print(f"revoked key {key.id} of {key.name!r}")
+    finally:
+        store.close()
+    return 0
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -110,6 +143,19 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     p.add_argument("--host", help="bind address (default: AGENTICSWARM_HOST, 127.0.0.1)")
     p.add_argument("--port", type=int, help="port (default: AGENTICSWARM_PORT, 8000)")
     handlers["serve"] = _cmd_serve
+
+    p = sub.add_parser("keys", help="API keys: create (prints the token once), list, revoke")
+    keys = p.add_subparsers(dest="action", required=True)
+    k = keys.add_parser("create", help="make a key in the data directory's store and print its token once")
+    k.add_argument("--name", required=True, help="principal (reuse a name to rotate, then revoke the old key)")
+    k.add_argument("--role", required=True, choices=["viewer", "operator", "admin"])
+    k.add_argument("--own-missions", action="store_true", help="the key sees only missions its principal created")
+    k.add_argument("--settings", action="store_true",
+                   help="store nothing: print the token and its AGENTICSWARM_API_KEYS entry instead")
+    keys.add_parser("list", help="stored keys (never their tokens)")
+    k = keys.add_parser("revoke", help="revoke a stored key at once")
+    k.add_argument("key_id")
+    handlers["keys"] = _cmd_keys
 
     p = sub.add_parser("export", help="plan a scenario and export it: QGroundControl .plan per UAV, or GeoJSON")
     p.add_argument("scenario", metavar="DIR", help="scenario directory (scenario.json with georef)")

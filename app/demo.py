@@ -1,9 +1,9 @@
 """``agenticswarm demo``: the whole product once, end to end, as a user would drive it.
 
-Starts the HTTP service on a free loopback port, posts a built-in scene (image, the
-instruction in words, the fleet, the ready semantic map), flies it on the emulator while
-watching the WebSocket stream, injects the scenario's runtime events over HTTP at their
-mission times, prints the report and stops the service (or leaves it running).
+Makes an operator API key for its run, starts the HTTP service on a free loopback port, posts a
+built-in scene (image, the instruction in words, the fleet, the ready semantic map), flies it on
+the emulator while watching the WebSocket stream, injects the scenario's runtime events over HTTP at
+their mission times, prints the report and stops the service (or leaves it running).
 """
 
 from __future__ import annotations
@@ -89,13 +89,27 @@ def _mission_request(loaded: LoadedScenario) -> tuple[dict, dict]:
     return data, files
 
 
-async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: float, out) -> dict:
+def demo_key(data_dir: Path) -> str:
+    """An operator key stored in ``data_dir`` for one demo run; returns its token."""
+    from app.services.auth import AccessControl, Role
+    from app.storage.security import open_security_store
+
+    store = open_security_store(data_dir)
+    try:
+        _, token = AccessControl(store=store, configured=[]).create(
+            name="demo", role=Role.operator, created_by="agenticswarm demo")
+    finally:
+        store.close()
+    return token
+
+
+async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: float, out, headers: dict) -> dict:
     import websockets
 
     events = sorted(loaded.scenario.events, key=lambda e: e.t or 0.0)
-    async with httpx.AsyncClient(base_url=base, timeout=60) as http:
+    async with httpx.AsyncClient(base_url=base, timeout=60, headers=headers) as http:
         ws_url = base.replace("http", "ws") + f"/missions/{mission_id}/stream"
-        async with websockets.connect(ws_url, max_size=None) as ws:
+        async with websockets.connect(ws_url, max_size=None, additional_headers=headers) as ws:
             await ws.recv()  # the current state comes first
             started = time.monotonic()
             reply = await http.post(f"/missions/{mission_id}/execution", json={"backend": "emulator", "speedup": speedup})
@@ -136,12 +150,16 @@ def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, ou
     data_dir = Path(tempfile.mkdtemp(prefix="agenticswarm-demo-"))
     port = free_port()
     base = f"http://127.0.0.1:{port}"
+    data_dir.mkdir(parents=True, exist_ok=True)
+    token = demo_key(data_dir)
+    headers = {"Authorization": f"Bearer {token}"}
     process = start_server(port, data_dir)
     try:
         print(f"service up at {base} (OpenAPI at {base}/docs), data in {data_dir}", file=out)
+        print(f"operator key for this run: export AGENTICSWARM_TOKEN={token}", file=out)
         data, files = _mission_request(loaded)
         print(f"POST /missions: {loaded.scenario.name}: {loaded.scenario.instruction!r}", file=out)
-        reply = httpx.post(f"{base}/missions", data=data, files=files, timeout=120)
+        reply = httpx.post(f"{base}/missions", data=data, files=files, timeout=120, headers=headers)
         if reply.status_code != 201:
             raise AgenticSwarmError(f"POST /missions answered {reply.status_code}: {reply.text[:300]}")
         mission = reply.json()
@@ -150,7 +168,7 @@ def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, ou
               f"{sum(1 for r in plan['routes'] if r['tasks'])} UAVs, makespan {plan['makespan_s']:.1f} s", file=out)
         for item in plan["deferred"]:
             print(f"  deferred {item['task']}: {item['reason']}", file=out)
-        report = asyncio.run(_fly(base, mission["id"], loaded, speedup, out))
+        report = asyncio.run(_fly(base, mission["id"], loaded, speedup, out, headers))
         print(f"GET /missions/{mission['id']}/report:", file=out)
         for label, fmt in REPORT_FIELDS:
             print(f"  {label:<26} {fmt(report)}", file=out)
