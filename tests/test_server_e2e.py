@@ -10,7 +10,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.routers.conftest import running_server, yard_body
+from tests.routers.conftest import auth, running_server, yard_body
 
 websockets = pytest.importorskip("websockets")
 pytestmark = [pytest.mark.anyio, pytest.mark.slow]
@@ -28,11 +28,11 @@ def server(tmp_path: Path):
 
 
 async def test_post_execute_stream_fail_report(server):
-    async with httpx.AsyncClient(base_url=server, timeout=30) as http:
+    async with httpx.AsyncClient(base_url=server, timeout=30, headers=auth("operator")) as http:
         mission = (await http.post("/missions", json=yard_body())).json()
         mid = mission["id"]
         ws_url = server.replace("http", "ws") + f"/missions/{mid}/stream"
-        async with websockets.connect(ws_url) as ws:
+        async with websockets.connect(ws_url, additional_headers=auth("viewer")) as ws:
             first = json.loads(await asyncio.wait_for(ws.recv(), 10))
             assert first["type"] == "state" and first["status"] == "planned"
             assert (await http.post(f"/missions/{mid}/execution", json={"backend": "emulator", "speedup": 10})
@@ -57,11 +57,12 @@ async def test_post_execute_stream_fail_report(server):
         assert report["status"] == "completed" and report["runtime_events"] == 1
         assert report["tasks_completed"] == report["tasks_total"] and report["affected_tasks_recovered"] >= 1
 
-        async with websockets.connect(ws_url) as late:  # a late subscriber gets the final state, then the end
+        async with websockets.connect(ws_url, additional_headers=auth("viewer")) as late:  # a late subscriber gets the final state, then the end
             state = json.loads(await asyncio.wait_for(late.recv(), 10))
             assert state["type"] == "state" and state["status"] == "completed"
             with pytest.raises(websockets.ConnectionClosedOK):
                 await asyncio.wait_for(late.recv(), 10)
         with pytest.raises(websockets.InvalidStatus):  # unknown mission: refused before the handshake completes
-            async with websockets.connect(server.replace("http", "ws") + "/missions/nope/stream"):
+            async with websockets.connect(server.replace("http", "ws") + "/missions/nope/stream",
+                                          additional_headers=auth("viewer")):
                 pass

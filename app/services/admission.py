@@ -105,8 +105,11 @@ class WorkPool:
 
         future = self._executor.submit(call)
         future.add_done_callback(release)
+        wrapped = asyncio.wrap_future(future)
+        # abandoned work still ends with a result or an error nobody awaits: consume it quietly
+        wrapped.add_done_callback(lambda done: done.cancelled() or done.exception())
         try:
-            return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(future)), deadline.seconds)
+            return await asyncio.wait_for(asyncio.shield(wrapped), deadline.seconds)
         except TimeoutError:
             deadline.cancel()
             future.cancel()
