@@ -2,30 +2,45 @@
 
 from __future__ import annotations
 
+import asyncio
 import base64
 import binascii
+import json
 from typing import Any
 
 from fastapi import APIRouter, Query, Request, Response
 from pydantic import BaseModel, ValidationError
 from starlette.datastructures import UploadFile
 
+from app.config import Settings
 from app.domain.fleet import Fleet
 from app.errors import InputError, format_validation_error
 from app.routers.deps import MissionId, Operator, ServiceDep, SettingsDep, Viewer
 from app.routers.examples import MISSION_CREATE_EXAMPLES, MULTIPART_SCHEMA
 from app.routers.schemas import ERROR_RESPONSES, MissionCreate, MissionRead, MissionSummaryRead, SceneCreate
+from app.services.mission_inputs import check_document
 from app.services.missions import MissionStatus, NewMission
 
 router = APIRouter(prefix="/missions", tags=["missions"], responses=ERROR_RESPONSES)
 
 
-def _validate(model: type[BaseModel], raw: str | bytes, field: str) -> Any:
+def _validate_sync(model: type[BaseModel], raw: str | bytes, field: str, settings: Settings) -> Any:
     try:
-        return model.model_validate_json(raw)
+        document = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{'' if field == 'body' else field + ': '}invalid JSON ({exc})", where=field) from None
+    check_document(document if field != "fleet" else {"fleet": document}, settings=settings,
+                   where="body" if field == "fleet" else field)
+    try:
+        return model.model_validate(document)
     except ValidationError as exc:
         raise InputError(format_validation_error(exc, prefix=field if field != "body" else ""),
                          where=field) from None
+
+
+async def _validate(model: type[BaseModel], raw: str | bytes, field: str, settings: Settings) -> Any:
+    """Parse and validate off the event loop (a large body takes a while), count limits before validation."""
+    return await asyncio.to_thread(_validate_sync, model, raw, field, settings)
 
 
 async def _text(value: str | UploadFile | None, field: str) -> str | None:
@@ -38,11 +53,11 @@ async def _text(value: str | UploadFile | None, field: str) -> str | None:
         raise InputError(f"'{field}' is not UTF-8 text", where=field) from None
 
 
-async def _parse_create(request: Request, max_bytes: int) -> NewMission:
+async def _parse_create(request: Request, settings: Settings) -> NewMission:
     """multipart (image + instruction + fleet JSON + optional scene JSON) or a JSON MissionCreate."""
     content_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
     if content_type == "application/json":
-        body = _validate(MissionCreate, await request.body(), "body")
+        body = await _validate(MissionCreate, await request.body(), "body", settings)
         image = None
         if body.image_base64 is not None:
             try:
@@ -52,7 +67,7 @@ async def _parse_create(request: Request, max_bytes: int) -> NewMission:
                                  where="image_base64") from None
         return body.to_new_mission(fleet=body.fleet, instruction=body.instruction, image=image)
     if content_type == "multipart/form-data":
-        form = await request.form(max_files=4, max_fields=8, max_part_size=max_bytes)
+        form = await request.form(max_files=4, max_fields=8, max_part_size=settings.max_upload_bytes)
         unknown = sorted(set(form.keys()) - {"image", "instruction", "fleet", "scene"})
         if unknown:
             raise InputError(f"unknown form fields {unknown}: send image, instruction, fleet and optional scene",
@@ -65,8 +80,8 @@ async def _parse_create(request: Request, max_bytes: int) -> NewMission:
             raise InputError("the 'fleet' form field (JSON text or a JSON file part) is required", where="fleet")
         scene_text = await _text(form.get("scene"), "scene")
         instruction = await _text(form.get("instruction"), "instruction")
-        fleet = _validate(Fleet, fleet_text, "fleet")
-        scene = _validate(SceneCreate, scene_text, "scene") if scene_text is not None else SceneCreate()
+        fleet = await _validate(Fleet, fleet_text, "fleet", settings)
+        scene = await _validate(SceneCreate, scene_text, "scene", settings) if scene_text is not None else SceneCreate()
         image = await upload.read() if upload is not None else None
         return scene.to_new_mission(fleet=fleet, instruction=instruction, image=image or None)
     raise InputError(f"unsupported content type {content_type or 'none'!r}: send multipart/form-data or "
@@ -84,7 +99,7 @@ async def _parse_create(request: Request, max_bytes: int) -> NewMission:
 )
 async def create_mission(request: Request, service: ServiceDep, settings: SettingsDep,
                          principal: Operator) -> MissionRead:
-    new = await _parse_create(request, settings.max_upload_bytes)
+    new = await _parse_create(request, settings)
     record = await service.create(new, owner=None if principal.anonymous else principal.name)
     return MissionRead.of_record(record, None)
 

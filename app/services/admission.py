@@ -10,7 +10,9 @@ pool and the queue stays honest.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -20,6 +22,7 @@ from typing import TypeVar
 from app.errors import AgenticSwarmError
 
 T = TypeVar("T")
+WORKER_NICE = 10
 
 
 class Busy(AgenticSwarmError):
@@ -63,12 +66,20 @@ class Deadline:
                                    f"({self.setting})", where="deadline")
 
 
+def _lower_priority() -> None:
+    """Worker threads run at a lower CPU priority than the event loop's thread (Linux: per-thread nice), so
+    on a busy machine the loop answers /healthz and streams before the planners get the core."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), WORKER_NICE)
+
+
 class WorkPool:
     """``workers`` threads and up to ``queue`` waiting requests; anything beyond is refused at once."""
 
     def __init__(self, name: str, *, workers: int, queue: int, deadline_s: float, setting: str) -> None:
         self.name, self.workers, self.queue, self.deadline_s, self.setting = name, workers, queue, deadline_s, setting
-        self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"agenticswarm-{name}")
+        self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"agenticswarm-{name}",
+                                            initializer=_lower_priority)
         self._in_flight = 0  # queued + running (running includes abandoned work that has not stopped yet)
         self._lock = threading.Lock()
         self._mean_s = 1.0

@@ -99,6 +99,28 @@ def check_event(event: Event, *, settings: Settings, where: str = "event") -> No
                     f"{where}.tasks")
 
 
+def check_document(document: Any, *, settings: Settings, where: str = "body") -> None:
+    """The count limits, on the parsed JSON of a request *before* model validation (validating 10,000 UAVs
+    alone takes half a second): a fleet, a scene or a whole MissionCreate body."""
+    if not isinstance(document, dict):
+        return
+    prefix = "" if where == "body" else f"{where}."
+    limits = (("uavs", "UAVs in the fleet", settings.max_fleet_uavs, "AGENTICSWARM_MAX_FLEET_UAVS"),
+              ("tasks", "tasks in the mission", settings.max_leaf_tasks, "AGENTICSWARM_MAX_LEAF_TASKS"),
+              ("events", "scheduled events", settings.max_leaf_tasks, "AGENTICSWARM_MAX_LEAF_TASKS"))
+    for key, what, limit, setting in limits:
+        for holder, path in ((document, key), (document.get("fleet"), f"fleet.{key}")):
+            items = holder.get(key) if isinstance(holder, dict) else None
+            if isinstance(items, list) and len(items) > limit:
+                raise _over(what, len(items), limit, setting, prefix + path)
+    objects = document.get("semantic_map", {}).get("objects") if isinstance(document.get("semantic_map"), dict) else None
+    if isinstance(objects, list) and len(objects) > settings.max_map_objects:
+        raise _over("objects in the semantic map", len(objects), settings.max_map_objects,
+                    "AGENTICSWARM_MAX_MAP_OBJECTS", f"{prefix}semantic_map.objects")
+    if isinstance(document.get("instruction"), str):
+        check_instruction(document["instruction"], settings=settings, where=prefix + "instruction")
+
+
 def check_bounds(new: NewMission, *, settings: Settings) -> None:
     """Every size limit a new mission can exceed, checked before it takes a planning slot (cheap: counts and
     headers only). Raises InputError naming the input and the setting."""
