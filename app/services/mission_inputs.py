@@ -117,6 +117,11 @@ def check_document(document: Any, *, settings: Settings, where: str = "body") ->
     if isinstance(objects, list) and len(objects) > settings.max_map_objects:
         raise _over("objects in the semantic map", len(objects), settings.max_map_objects,
                     "AGENTICSWARM_MAX_MAP_OBJECTS", f"{prefix}semantic_map.objects")
+    for i, obj in enumerate(objects if isinstance(objects, list) else []):
+        polygon = obj.get("polygon") if isinstance(obj, dict) else None
+        if isinstance(polygon, list) and len(polygon) > settings.max_polygon_points:
+            raise _over("vertices in a polygon", len(polygon), settings.max_polygon_points,
+                        "AGENTICSWARM_MAX_POLYGON_POINTS", f"{prefix}semantic_map.objects.{i}.polygon")
     if isinstance(document.get("instruction"), str):
         check_instruction(document["instruction"], settings=settings, where=prefix + "instruction")
 

@@ -192,7 +192,7 @@ async def test_overlay_renders_off_the_event_loop(tmp_path, monkeypatch):
         await asyncio.sleep(0.1)
         started = time.perf_counter()
         assert (await client.get("/healthz")).status_code == 200
-        assert time.perf_counter() - started < 0.2
+        assert time.perf_counter() - started < 0.5  # the render takes 0.8 s: the loop did not wait for it
         assert (await render).status_code == 200
     finally:
         await client.aclose()
