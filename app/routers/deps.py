@@ -7,13 +7,16 @@ in the OpenAPI schema); the role a route needs is the security scope of its depe
 
 from __future__ import annotations
 
-from typing import Annotated
+import asyncio
+import contextlib
+from collections.abc import Coroutine
+from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Path, Request, Security
 from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer, SecurityScopes
 
 from app.config import Settings
-from app.errors import NotFoundError
+from app.errors import AgenticSwarmError, NotFoundError
 from app.services.auth import AccessControl, Principal, Role
 from app.services.missions import MissionService
 
@@ -53,6 +56,35 @@ def current_principal(
             and not principal.may_see(request.app.state.missions.owner_of(mission_id))):
         raise NotFoundError(f"no mission {mission_id!r} (GET /missions lists them)", where="mission_id")
     return principal
+
+
+T = TypeVar("T")
+DISCONNECT_POLL_S = 0.25
+
+
+class ClientGone(AgenticSwarmError):
+    """The client hung up while its request was being worked on (logged and audited as 499)."""
+
+    status_code = 499
+
+
+async def until_disconnected(request: Request, work: Coroutine[Any, Any, T]) -> T:
+    """Await ``work``, cancelling it when the client hangs up (a plan nobody waits for is told to stop)."""
+    task = asyncio.ensure_future(work)
+    try:
+        while True:
+            done, _ = await asyncio.wait({task}, timeout=DISCONNECT_POLL_S)
+            if done:
+                return task.result()
+            if await request.is_disconnected():
+                task.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await task
+                raise ClientGone("the client disconnected before the answer; the work was stopped",
+                                 where="connection")
+    finally:
+        if not task.done():
+            task.cancel()
 
 
 ServiceDep = Annotated[MissionService, Depends(get_service)]

@@ -15,7 +15,7 @@ from starlette.datastructures import UploadFile
 from app.config import Settings
 from app.domain.fleet import Fleet
 from app.errors import InputError, format_validation_error
-from app.routers.deps import MissionId, Operator, ServiceDep, SettingsDep, Viewer
+from app.routers.deps import MissionId, Operator, ServiceDep, SettingsDep, Viewer, until_disconnected
 from app.routers.examples import MISSION_CREATE_EXAMPLES, MULTIPART_SCHEMA
 from app.routers.schemas import ERROR_RESPONSES, MissionCreate, MissionRead, MissionSummaryRead, SceneCreate
 from app.services.mission_inputs import check_document
@@ -100,7 +100,8 @@ async def _parse_create(request: Request, settings: Settings) -> NewMission:
 async def create_mission(request: Request, service: ServiceDep, settings: SettingsDep,
                          principal: Operator) -> MissionRead:
     new = await _parse_create(request, settings)
-    record = await service.create(new, owner=None if principal.anonymous else principal.name)
+    record = await until_disconnected(request, service.create(new, owner=None if principal.anonymous
+                                                              else principal.name))
     return MissionRead.of_record(record, None)
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import base64
+import contextlib
 import json
 import threading
 import time
@@ -212,6 +213,37 @@ async def test_upstream_errors_are_logged_and_answered_generically(tmp_path, cap
         response = await client.post("/missions", json=by_instruction())
         assert response.status_code == 422 and "logged" in response.json()["detail"]
         assert "SECRET" not in response.text and "acme" not in response.text
+    finally:
+        await client.aclose()
+        await lifespan.__aexit__(None, None, None)
+
+
+async def test_a_client_that_hangs_up_stops_its_plan(tmp_path, monkeypatch):
+    """The planning work of a request whose client disconnected stops at its next stage and frees its slot."""
+    from app.services import mission_inputs
+
+    planned = []
+    monkeypatch.setattr(mission_inputs, "plan_semantic", lambda **kwargs: planned.append(kwargs))
+    app, lifespan, client = await start(service_settings(tmp_path / "data"))
+    service = app.state.missions
+    slow = service.backends.interpreter = SlowInterpreter(service.backends.interpreter, 1.0)
+    try:
+        request = asyncio.create_task(client.post("/missions", json=by_instruction()))
+        for _ in range(250):
+            if service.planning.in_flight == 1:
+                break
+            await asyncio.sleep(0.02)
+        assert service.planning.in_flight == 1 and not slow.finished.is_set()
+        request.cancel()  # httpx over ASGI: the app now sees http.disconnect
+        with contextlib.suppress(asyncio.CancelledError):
+            await request
+        await asyncio.to_thread(slow.finished.wait, 5)
+        for _ in range(100):
+            if service.planning.in_flight == 0:
+                break
+            await asyncio.sleep(0.02)
+        assert service.planning.in_flight == 0 and (await client.get("/missions")).json() == []
+        assert planned == []  # stopped after interpretation: paths and allocation were never computed
     finally:
         await client.aclose()
         await lifespan.__aexit__(None, None, None)
