@@ -35,10 +35,14 @@ class StreamQuota:
         self.per_key = per_key
         self._open: dict[str, int] = {}
 
-    def acquire(self, key: str) -> None:
+    def check(self, key: str) -> None:
+        """Raise StreamLimitError when ``key`` is at its cap (cheap: before anything is loaded for it)."""
         if self._open.get(key, 0) >= self.per_key:
             raise StreamLimitError(f"this key already has {self.per_key} open streams "
                                    "(AGENTICSWARM_STREAM_MAX_PER_KEY); close one first", where="stream")
+
+    def acquire(self, key: str) -> None:
+        self.check(key)
         self._open[key] = self._open.get(key, 0) + 1
 
     def release(self, key: str) -> None:

@@ -21,15 +21,15 @@ from app.services.auth import AccessControl, Principal, Role
 from app.services.missions import MissionService
 
 
-def get_service(request: Request) -> MissionService:
+async def get_service(request: Request) -> MissionService:
     return request.app.state.missions
 
 
-def get_access(request: Request) -> AccessControl:
+async def get_access(request: Request) -> AccessControl:
     return request.app.state.access
 
 
-def get_settings_dep(request: Request) -> Settings:
+async def get_settings_dep(request: Request) -> Settings:
     return request.app.state.settings
 
 
@@ -39,7 +39,7 @@ bearer_token = HTTPBearer(auto_error=False, scheme_name="Bearer",
                           description="The same API key token as `Authorization: Bearer <token>`.")
 
 
-def current_principal(
+async def current_principal(
     request: Request, scopes: SecurityScopes,
     api_key: Annotated[str | None, Depends(api_key_header)],
     bearer: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_token)],

@@ -263,6 +263,8 @@ class MissionService:
     def subscribe(self, mission_id: str, *, key: str | None = None) -> tuple[MissionChannel, Subscriber]:
         """A stream subscriber (counted against ``key``'s stream quota): the current state first; a mission
         that is over ends right after it."""
+        if key is not None:
+            self.stream_quota.check(key)  # a key at its cap is refused before the mission is even loaded
         record = self.store.get(mission_id)
         channel = self.channel(mission_id)
         sub = channel.subscribe(key)
