@@ -97,10 +97,15 @@ def encoded(spec: dict) -> dict:
     return spec
 
 
+def request_id(name: str) -> str:
+    return "bad-" + "".join(c if c.isalnum() else "-" for c in name)[:50]
+
+
 async def send_bad(http: httpx.AsyncClient, name: str, spec: dict, tokens: dict) -> dict:
     spec = dict(spec)
     repeat, role, anonymous = spec.pop("repeat", 1), spec.pop("role", "operator"), spec.pop("anonymous", False)
-    headers = {**({} if anonymous else {"Authorization": f"Bearer {tokens[role]}"}), **spec.pop("headers", {})}
+    headers = {**({} if anonymous else {"Authorization": f"Bearer {tokens[role]}"}), **spec.pop("headers", {}),
+               "X-Request-ID": request_id(name)}
     started = time.perf_counter()
     statuses = []
     for i in range(repeat):
@@ -150,7 +155,7 @@ def rss_kb(pid: int, field: str) -> int:
 
 
 async def main_async(args: argparse.Namespace) -> dict:
-    keys = {role: make_configured_key(name=f"bench-{role}", role=Role(role)) for role in ("viewer", "operator")}
+    keys = {role: make_configured_key(name=f"bench-{role}", role=Role(role)) for role in ("viewer", "operator", "admin")}
     tokens = {role: token for role, (_, token) in keys.items()}
     env = {"AGENTICSWARM_API_KEYS": json.dumps([entry.model_dump() for entry, _ in keys.values()]),
            "AGENTICSWARM_SOLVER_TIME_LIMIT_S": "0.5"}
@@ -191,10 +196,17 @@ async def main_async(args: argparse.Namespace) -> dict:
                 wall_s = time.perf_counter() - started
                 done.set()
                 prober.join(15)
+                audit = (await http.get("/admin/audit?limit=1000",
+                                        headers={"Authorization": f"Bearer {tokens['admin']}"})).json()
         finally:
             vm_hwm = rss_kb(process.pid, "VmHWM")
             stop_server(process)
     bad = results[:len(bad_inputs(""))]
+    server_ms: dict[str, list[float]] = {}
+    for row in audit:
+        server_ms.setdefault(row["request_id"], []).append(row["duration_ms"])
+    for item in bad:  # time inside the server (the audit log's duration) beside the client's wall time
+        item["server_ms"] = round(max(server_ms.get(request_id(item["input"]), [0.0])), 1)
     normal = results[len(bad):len(bad) + args.normal]
     overlays = results[len(bad) + args.normal:-1]
     latencies = sorted(health)
@@ -228,7 +240,8 @@ def main() -> None:
         print(json.dumps(result, indent=2))
         return
     for item in result["bad_inputs"]:
-        print(f"{'ok ' if item['ok'] else 'BAD'} {item['input']:<46} {item['status']} {item['latency_s']:.3f} s")
+        print(f"{'ok ' if item['ok'] else 'BAD'} {item['input']:<46} {item['status']} {item['latency_s']:.3f} s "
+              f"(in the server {item['server_ms']:.0f} ms)")
     n = result["normal_missions"]
     print(f"normal missions: {n['planned']}/{n['sent']} planned ({n['answered_429_then_retried']} retried after 429),"
           f" p50 {n['latency_p50_s']} s, max {n['latency_max_s']} s; overlay.png {result['overlay_png']}")
