@@ -159,8 +159,13 @@ class AccessControl:
 
     # --- audit log -------------------------------------------------------------------------
 
-    def record(self, entry: AuditRecord) -> None:
-        self.store.add_audit(entry)
+    def record(self, *, request_id: str, principal: Principal | None, client: str | None, method: str, path: str,
+               mission_id: str | None, status: int, duration_ms: float) -> None:
+        """One audit row: who (principal and key), when, from where, what and how it ended."""
+        self.store.add_audit(AuditRecord(
+            at=time.time(), request_id=request_id, principal=principal.name if principal is not None else None,
+            key_id=principal.key_id if principal is not None else None, client=client, method=method,
+            path=path[:300], mission_id=mission_id, status=status, duration_ms=duration_ms))
 
     def audit(self, *, limit: int, offset: int, mission_id: str | None = None,
               principal: str | None = None) -> list[AuditRecord]:
