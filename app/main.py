@@ -229,7 +229,7 @@ def serve(host: str | None = None, port: int | None = None) -> int:
         print(f"agenticswarm serve: refusing to listen on {host} without an API key: run `agenticswarm keys create "
               "--role admin --name NAME` (or set AGENTICSWARM_API_KEYS), or bind 127.0.0.1", file=sys.stderr)
         return 2
-    # uvicorn's own lines go through the same JSON formatter; requests are logged by AccessLog.
+    # uvicorn's own lines go through the same JSON formatter; requests are logged by AuditTrail (app.routers.middleware).
     log_config = {"version": 1, "disable_existing_loggers": False,
                   "formatters": {"json": {"()": JsonFormatter} if settings.log_json else {"format": "%(message)s"}},
                   "handlers": {"default": {"class": "logging.StreamHandler", "formatter": "json",
