@@ -48,7 +48,8 @@ async def current_principal(
     missions sees any other mission as unknown (404)."""
     access: AccessControl = request.app.state.access
     token = api_key or (bearer.credentials if bearer is not None else None)
-    principal = access.authenticate(token, client_host=request.client.host if request.client else None)
+    principal = access.authenticate(token, client_host=request.client.host if request.client else None,
+                                    host_header=request.headers.get("host"))
     request.state.principal = principal  # the audit log records who, even when the role is refused
     principal.require(max((Role(s) for s in scopes.scopes), key=lambda r: r.rank, default=Role.viewer))
     mission_id = request.path_params.get("mission_id")

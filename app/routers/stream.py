@@ -32,7 +32,7 @@ def _principal(websocket: WebSocket) -> Principal:
     token = stream_token(query=websocket.query_params.get("token"), subprotocols=websocket.scope.get("subprotocols", []),
                          authorization=headers.get("authorization"), api_key=headers.get("x-api-key"))
     client = websocket.client.host if websocket.client else None
-    return access.authenticate(token, client_host=client).require(Role.viewer)
+    return access.authenticate(token, client_host=client, host_header=headers.get("host")).require(Role.viewer)
 
 
 async def _refuse(websocket: WebSocket, code: int, reason: str) -> None:

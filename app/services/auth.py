@@ -82,6 +82,13 @@ def sha256_hex(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _hostname(host_header: str) -> str:
+    """``127.0.0.1:8000`` -> ``127.0.0.1``; ``[::1]:8000`` -> ``::1``."""
+    if host_header.startswith("["):
+        return host_header[1:].split("]", 1)[0]
+    return host_header.rsplit(":", 1)[0] if host_header.count(":") == 1 else host_header
+
+
 def is_loopback(host: str | None) -> bool:
     if not host or host == "localhost":
         return host == "localhost"
@@ -103,12 +110,18 @@ class AccessControl:
         """Authentication is on once any key exists (configured, or active in the store)."""
         return bool(self.configured) or self.store.active_keys() > 0
 
-    def authenticate(self, token: str | None, *, client_host: str | None) -> Principal:
+    def authenticate(self, token: str | None, *, client_host: str | None, host_header: str | None = None
+                     ) -> Principal:
         """The principal of ``token``; raises AuthError (401) when it is missing or matches no active key."""
         if not self.enabled:
             if not is_loopback(client_host):  # defence in depth: serve() already binds loopback only
                 raise AuthError("authentication is off (no API key configured), so only loopback clients are "
                                 "served: configure a key (agenticswarm keys create)", where="authorization")
+            if host_header is not None and not is_loopback(_hostname(host_header)):
+                # DNS rebinding: a page from evil.example resolving to 127.0.0.1 is "same origin" to the browser
+                raise AuthError(f"authentication is off, so only requests addressed to a loopback host are served "
+                                f"(Host {host_header[:60]!r}): use 127.0.0.1 or localhost, or configure a key",
+                                where="host")
             return Principal(ANONYMOUS, Role.admin, anonymous=True)
         if not token:
             raise AuthError("send an API key: 'Authorization: Bearer <token>' or 'X-API-Key: <token>'",

@@ -139,10 +139,13 @@ async def test_simple_cross_site_requests_change_nothing(api, planned):
 
 async def test_without_keys_only_loopback_clients_are_served(tmp_path):
     app, lifespan, client = await start(service_settings(tmp_path / "data", api_keys=[]), role=None)
+    client.base_url = "http://127.0.0.1:8000"
     try:
         assert (await client.post("/missions", json=yard_body())).status_code == 201  # loopback: anonymous admin
+        rebound = await client.get("/missions", headers={"Host": "evil.example:8000"})  # DNS rebinding
+        assert rebound.status_code == 401 and "Host" in rebound.json()["detail"]
         remote = httpx.AsyncClient(transport=httpx.ASGITransport(app=app, client=("203.0.113.7", 5000)),
-                                   base_url="http://test")
+                                   base_url="http://127.0.0.1:8000")
         response = await remote.get("/missions")
         assert response.status_code == 401 and "loopback" in response.json()["detail"]
         await remote.aclose()
