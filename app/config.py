@@ -132,6 +132,15 @@ class Settings(BaseSettings):
     perception_max_side_px: int = Field(
         1024, ge=64, description="The classical segmenter works at most at this image side [px]; masks come back full size."
     )
+    perception_domain: Literal["auto", "render", "photo"] = Field(
+        "auto", description="Which pixel model of the classical segmenter reads an image: auto = the gate decides "
+        "(the project's renders -> render model, photographs and other styles -> photo model learned from real "
+        "imagery), render or photo force one."
+    )
+    perception_max_full_side_px: int = Field(
+        2048, ge=256, description="Images longer than this [px] are perceived on a downsampled copy (memory stays "
+        "bounded whatever the size); the plan says so in its warnings."
+    )
 
     # --- mission interpreter ---------------------------------------------
     interpreter_backend: Literal["rules", "llm"] = Field(

@@ -3,6 +3,8 @@
     python benchmarks/bench_perception.py speed [--runs 5]     # median wall time, peak RSS
     python benchmarks/bench_perception.py heldout [--seeds 9000 9001 9002]
     python benchmarks/bench_perception.py layouts [--seeds 9100 ... 9105]   # held-out random layouts
+    python benchmarks/bench_perception.py real [--part test|dev]   # real Dubai / NEON, independent renderer
+    python benchmarks/bench_perception.py speed --size 6000   # a 6000x6000 photograph (reduced, bounded memory)
 
 Held-out renders draw every built-in layout under random styles (palette, sun, exposure,
 texture scale, noise, blur, ground resolution 0.7-1.5x) from seeds the classifier never saw
@@ -40,18 +42,26 @@ from app.perception.training import (
 )
 
 
-def speed(runs: int) -> None:
+def speed(runs: int, size: int = 1000, photo: bool = False) -> None:
+    """Median time and peak RSS of one perception at ``size`` x ``size``: the committed small city (render
+    path) or, with ``photo``, a real Dubai tile (photo path) when ../shared/data/real is there."""
     backend = build_perception(Settings())
-    image = cv2.cvtColor(cv2.imread(str(ROOT / "scenarios" / "small_city" / "image.png")), cv2.COLOR_BGR2RGB)
-    image = cv2.resize(image, (1000, 1000), interpolation=cv2.INTER_AREA)
-    mpp = 0.25 * 1120 / 1000
+    source = ROOT / "scenarios" / "small_city" / "image.png"
+    mpp = 0.25 * 1120 / size
+    if photo:
+        from app.perception.realdata import real_root
+
+        source = real_root() / "dubai" / "tile4" / "images" / "image_part_001.jpg"
+        mpp = 1.0 * 1099 / size
+    image = cv2.cvtColor(cv2.imread(str(source)), cv2.COLOR_BGR2RGB)
+    image = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA if size <= 1100 else cv2.INTER_LINEAR)
     times = []
     for _ in range(runs):
         start = time.perf_counter()
         smap = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile="small city")
         times.append(time.perf_counter() - start)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"1000x1000, {runs} runs: median {statistics.median(times):.2f} s (min {min(times):.2f}, "
+    print(f"{size}x{size} ({'photo' if photo else 'render'}), {runs} runs: median {statistics.median(times):.2f} s (min {min(times):.2f}, "
           f"max {max(times):.2f}), {len(smap.objects)} objects, peak RSS {peak_mb:.0f} MB")
 
 
@@ -94,13 +104,21 @@ def main() -> int:
     sub = parser.add_subparsers(dest="what", required=True)
     p = sub.add_parser("speed")
     p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--size", type=int, default=1000)
+    p.add_argument("--photo", action="store_true", help="a real photograph (photo path) instead of a render")
+    p = sub.add_parser("real", add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
     p = sub.add_parser("heldout")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS))
     p = sub.add_parser("layouts")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_LAYOUT_SEEDS))
     args = parser.parse_args()
     if args.what == "speed":
-        speed(args.runs)
+        speed(args.runs, args.size, args.photo)
+    elif args.what == "real":
+        from bench_perception_real import main as real_main
+
+        return real_main(args.rest)
     elif args.what == "layouts":
         layouts(args.seeds)
     else:

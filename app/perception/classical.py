@@ -15,7 +15,13 @@ pixels (summed over every obstacle class, in the inventory or not) that no kept 
 judged in 1 m tiles by a cost-sensitive committed classifier that drops shadows and edge lines,
 so a dropped fragment is never left free for the planner; (9) obstacle boundaries snapped to the
 image's edges within a narrow band, debris piles filled to their hull (:mod:`app.perception.boundaries`).
-Large images are processed at ``max_side_px`` and masks are scaled back to full size.
+Large images are processed at ``max_side_px`` and masks are scaled back to full size; images longer
+than ``max_full_side_px`` are perceived on a reduced copy altogether (:mod:`app.perception.reduction`).
+
+Photographs and images from other renderers (issue 13): the gate (:mod:`app.perception.gate`) sends
+every image that does not look like one of the project's renders to the photo path
+(:mod:`app.perception.photo`), a calibrated model learned from real imagery whose unsure cells are
+uncertain, never free. ``domain`` forces one path ("render" or "photo"); "auto" lets the gate choose.
 """
 
 from __future__ import annotations
@@ -32,9 +38,12 @@ from app.errors import PerceptionError
 from app.perception.audit import AuditConfig, audit
 from app.perception.boundaries import refine_boundaries
 from app.perception.features import pixel_features
+from app.perception.gate import Gate
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.ontology import MISSION_CRITICAL, is_obstacle, normalise_label
+from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
+from app.perception.reduction import reduce_image, restore_map
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
@@ -163,6 +172,8 @@ class ClassicalSegmenter:
         obstacle_bias: float = OBSTACLE_BIAS,
         region_weights: Path | None = REGION_WEIGHTS,
         leftover_weights: Path | None = LEFTOVER_WEIGHTS,
+        domain: str = "auto",
+        max_full_side_px: int = 2048,
     ) -> None:
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m app.perception.training)")
@@ -180,6 +191,18 @@ class ClassicalSegmenter:
         self.region_reject_critical = REGION_REJECT_CRITICAL
         self.regions = RegionClassifier(region_weights) if region_weights is not None and region_weights.is_file() \
             else None
+        if domain not in ("auto", "render", "photo"):
+            raise PerceptionError(f"unknown perception domain {domain!r}: use auto, render or photo")
+        self.domain = domain
+        self.max_full_side_px = max_full_side_px
+        self.gate = Gate() if domain == "auto" else None
+        self.photo = PhotoSegmenter() if domain != "render" and PHOTO_WEIGHTS.is_file() else None
+
+    def uses_photo_path(self, image_rgb: np.ndarray) -> bool:
+        """True when the photo model reads this image (forced, or the gate does not see a render)."""
+        if self.photo is None or self.domain == "render":
+            return False
+        return self.domain == "photo" or not self.gate.is_render(image_rgb)
 
     # --- stages -----------------------------------------------------------
     def _working(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float, float]:
@@ -394,6 +417,17 @@ class ClassicalSegmenter:
 
     # --- Protocol ---------------------------------------------------------
     def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
+        small, mpp, factor = reduce_image(image_rgb, meters_per_pixel, self.max_full_side_px)
+        if factor > 1:
+            smap = self.perceive(small, meters_per_pixel=mpp, classes=classes)
+            return restore_map(smap, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel, factor=factor,
+                               reduced_mpp=mpp)
+        if self.uses_photo_path(image_rgb):
+            return self.photo.perceive(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+        return self.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+
+    def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
+        """The render path: the pipeline of the module docstring."""
         kept, feats, probs, obstacle_prob, mpp, scale = self.candidates(image_rgb, meters_per_pixel, classes)
         kept, folded = self.classify_regions(kept, feats, probs, classes, meters_per_pixel=mpp, scale=scale)
         if any(inst.label in RECTANGULAR_CLASSES for inst in kept):
@@ -405,6 +439,14 @@ class ClassicalSegmenter:
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:
+        small, mpp, factor = reduce_image(image_rgb, meters_per_pixel, self.max_full_side_px)
+        if factor > 1:
+            found = SemanticMap(image_size=(small.shape[1], small.shape[0]), meters_per_pixel=mpp,
+                                objects=self.find(small, label, meters_per_pixel=mpp))
+            return restore_map(found, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel, factor=factor,
+                               reduced_mpp=mpp).objects
+        if self.uses_photo_path(image_rgb):
+            return self.photo.find(image_rgb, label, meters_per_pixel=meters_per_pixel)
         label = normalise_label(label)
         if label not in self.model.classes:
             return []

@@ -17,6 +17,8 @@ def build_perception(settings: Settings, *, backend: str | None = None) -> Perce
             score_threshold=settings.perception_score_threshold,
             find_threshold=settings.perception_find_threshold,
             max_side_px=settings.perception_max_side_px,
+            domain=settings.perception_domain,
+            max_full_side_px=settings.perception_max_full_side_px,
         )
     if name in ("sam3", "gdino_sam2"):
         if settings.perception_model_dir is None:

@@ -78,3 +78,60 @@ def pixel_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
     for k, f in enumerate(feats):
         out[..., k] = f
     return out
+
+
+#: window sizes [m] of the photograph cues: local contrast, shadow neighbourhood, structure
+PHOTO_SCALES_M = (1.5, 5.0, 12.0)
+
+PHOTO_FEATURE_NAMES = (*FEATURE_NAMES,
+    "L_norm_obj", "L_norm_wide", "dark", "dark_obj", "dark_wide", "near_shadow", "coherence_obj",
+    "coherence_wide", "exg_wide", "std_wide", "green_dark_edge",
+    "r_grey_world", "g_grey_world", "b_grey_world", "L_robust_z", "exg_robust_z",
+)
+
+
+def photo_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
+    """(rows, cols, F) features for photographs and unfamiliar renderers: :func:`pixel_features` plus
+    cues that survive a change of camera and style, all over windows in metres: brightness under local
+    contrast normalisation, cast-shadow evidence (a dark, slightly blue patch; its density around a
+    pixel and whether one lies next to it: an elevated object casts one), the coherence of gradient
+    orientation (rectilinear roofs and linear roads are coherent, canopy and lawn are not) and wide
+    context of greenness and texture (canopy against lawn)."""
+    base = pixel_features(image_rgb, meters_per_pixel)
+    rgb = image_rgb.astype(np.float32) / 255.0
+    L = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)[..., 0] / 100.0
+    px = [s / meters_per_pixel for s in PHOTO_SCALES_M]
+    extra = []
+    for size in px[:2]:
+        mean = _box(L, size)
+        std = np.sqrt(np.maximum(_box(L * L, size) - mean**2, 0))
+        extra.append((L - mean) / (std + 0.03))
+    # shadow: darker than the wide surroundings (a soft score, not a threshold), chroma kept
+    wide = _box(L, px[2]) + 1e-3
+    dark = np.clip((0.75 * wide - L) / wide, 0, 1)
+    radius = max(int(round(2.0 / meters_per_pixel)), 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    extra += [dark, _box(dark, px[0]), _box(dark, px[1]), cv2.dilate(dark, kernel)]
+    gx = cv2.Sobel(L, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(L, cv2.CV_32F, 0, 1, ksize=3)
+    for size in px[:2]:
+        jxx, jyy, jxy = _box(gx * gx, size), _box(gy * gy, size), _box(gx * gy, size)
+        extra.append(np.sqrt((jxx - jyy) ** 2 + 4 * jxy**2) / (jxx + jyy + 1e-4))
+    exg = base[..., FEATURE_NAMES.index("exg")]
+    mean_w = _box(L, px[1])
+    extra += [_box(exg, px[2]), np.sqrt(np.maximum(_box(L * L, px[1]) - mean_w**2, 0)) * 5,
+              _box(np.clip(exg, 0, None) * (dark > 0.2), px[0]) * 5]
+    # colour constancy: grey-world chromaticity and image-robust z-scores (camera / season / tile changes)
+    step = max(1, int(np.sqrt(L.size / 40_000)))
+    grey = rgb / (rgb[::step, ::step].reshape(-1, 3).mean(axis=0) + 1e-3)
+    grey = grey / (grey.sum(axis=2, keepdims=True) + 1e-3)
+    extra += [grey[..., 0], grey[..., 1], grey[..., 2]]
+    for f in (L, exg):
+        lo, mid, hi = np.percentile(f[::step, ::step], (25, 50, 75))
+        extra.append((f - mid) / (hi - lo + 0.02))
+    out = np.empty((*L.shape, base.shape[2] + len(extra)), np.float32)
+    out[..., : base.shape[2]] = base
+    del base
+    for k, f in enumerate(extra):
+        out[..., len(FEATURE_NAMES) + k] = f
+    return out

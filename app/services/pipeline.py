@@ -24,6 +24,7 @@ from app.errors import InputError, PlanningError
 from app.mission.graph import build_mission_graph
 from app.mission.grounding import ground_mission
 from app.perception.occupancy import semantic_to_grid
+from app.perception.reduction import reduction_warning
 from app.planner.grid import OccupancyGrid
 from app.planner.planner import PlanOutcome, plan_mission
 from app.planner.problem import PlannerConfig, PlanningProblem
@@ -256,6 +257,9 @@ def plan_semantic(
     if violations:
         raise PlanningError("the planned routes failed validation and were not returned: "
                             + "; ".join(str(v) for v in violations[:5]))
+    reduced = reduction_warning(semantic_map)
+    if reduced:  # the image was perceived downsampled to bound memory (issue 13)
+        outcome.plan.warnings.insert(0, reduced)
     timings.update(outcome.timings)
     timings["total_s"] = time.perf_counter() - t0
     outcome.plan.timings.update({k: round(v, 4) for k, v in timings.items()})

@@ -1,0 +1,151 @@
+"""The photograph path of the classical backend: a calibrated pixel classifier over coarse land cover
+(open, building, road, water, vegetation, tree, small obstacle) learned from real imagery and renders
+(:mod:`app.perception.photo_training`), turned into a semantic map with safety when unsure.
+
+Per pixel, the obstacle probability is the sum over building, tree and small obstacle. At least
+:data:`OCCUPIED_AT` is occupied; from :data:`UNCERTAIN_AT` up, or an occupied blob too small to be an
+object, the cell is *uncertain* (flown at a cost), never free. Occupied blobs become building / tree /
+obstacle objects by their summed class probability; confident road, water and vegetation become free
+objects. Probabilities are temperature-calibrated on the split's dev parts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from app.domain.semantic import SemanticMap, SemanticObject
+from app.perception.features import PHOTO_FEATURE_NAMES, photo_features
+from app.perception.instances import Instance, to_semantic_map
+from app.perception.mlp import PixelMLP
+from app.perception.ontology import normalise_label
+
+PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
+#: summed obstacle probability from which a cell is occupied / uncertain
+OCCUPIED_AT = 0.5
+UNCERTAIN_AT = 0.2
+#: an occupied blob smaller than this (or than 4 px) is no object of its own: it joins one ``obstacle``
+#: object of the small occupied blobs, which stays occupied [m^2]
+MIN_OBJECT_M2 = 2.0
+#: a free region (road, water, vegetation) smaller than this (or than 16 px) is not reported [m^2]
+MIN_REGION_M2 = 100.0
+#: probability smoothing [m]
+SMOOTH_M = 0.3
+OCCUPIED_CLASSES = ("building", "tree", "obstacle")
+FREE_CLASSES = ("road", "water", "vegetation")
+#: ontology label -> photo class for targeted finds
+FIND_CLASS = {"building": "building", "roof": "building", "shed": "building", "tree": "tree", "road": "road",
+              "water": "water", "vegetation": "vegetation", "grass": "vegetation", "vehicle": "obstacle",
+              "debris": "obstacle"}
+UNCERTAIN_LABEL = "obstacle"
+
+
+class PhotoSegmenter:
+    """Calibrated photo pixel model + thresholds; deterministic, CPU only."""
+
+    name = "classical"
+
+    def __init__(self, weights: Path = PHOTO_WEIGHTS, *, work_side: int = 768, occupied_at: float = OCCUPIED_AT,
+                 uncertain_at: float = UNCERTAIN_AT) -> None:
+        self.model = PixelMLP.load(weights)
+        self.work_side = work_side
+        self.occupied_at, self.uncertain_at = occupied_at, uncertain_at
+
+    def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float):
+        """((rows, cols, K) calibrated probabilities on the working image, working m/px, full/working scale)."""
+        rows, cols = image_rgb.shape[:2]
+        factor = max(rows, cols) / self.work_side
+        work, mpp, scale = image_rgb, meters_per_pixel, 1.0
+        if factor > 1:
+            size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
+            work = cv2.resize(image_rgb, size, interpolation=cv2.INTER_AREA)
+            mpp, scale = meters_per_pixel * cols / size[0], cols / size[0]
+        feats = photo_features(work, mpp)
+        r, c, n = feats.shape
+        assert n == len(PHOTO_FEATURE_NAMES)
+        probs = self.model.probabilities(feats.reshape(-1, n)).reshape(r, c, -1)
+        del feats
+        sigma = SMOOTH_M / mpp
+        if sigma >= 0.5:
+            probs = cv2.GaussianBlur(probs, (0, 0), sigma)
+        return probs, mpp, scale
+
+    def _index(self, names: Sequence[str]) -> list[int]:
+        return [self.model.classes.index(c) for c in names]
+
+    def instances(self, image_rgb: np.ndarray, meters_per_pixel: float) -> list[Instance]:
+        probs, mpp, _ = self.probabilities(image_rgb, meters_per_pixel)
+        shape = image_rgb.shape[:2]
+        occ_idx = self._index(OCCUPIED_CLASSES)
+        p_occ = probs[..., occ_idx].sum(axis=2)
+        occupied = (p_occ >= self.occupied_at).astype(np.uint8)
+        uncertain = (p_occ >= self.uncertain_at) & ~occupied.astype(bool)
+        out: list[Instance] = []
+        count, comp, stats, _ = cv2.connectedComponentsWithStats(occupied, connectivity=8)
+        min_px = max(MIN_OBJECT_M2 / mpp**2, 4)
+        occ_probs = probs[..., occ_idx]
+        small = np.zeros(count, bool)
+        small[1:] = stats[1:, cv2.CC_STAT_AREA] < min_px
+        if small.any():
+            inst = self._full(UNCERTAIN_LABEL, small[comp], 0, 0, 0.5, mpp, shape, probs.shape[:2])
+            inst.attributes["small_blobs"] = True
+            out.append(inst)
+        for c in np.flatnonzero(~small)[1:]:
+            x, y, w, h, area = stats[c]
+            local = comp[y : y + h, x : x + w] == c
+            share = occ_probs[y : y + h, x : x + w][local].mean(axis=0)
+            label = OCCUPIED_CLASSES[int(share.argmax())]
+            out.append(self._full(label, local, x, y, float(share.sum()), mpp, shape, probs.shape[:2]))
+        best = probs.argmax(axis=2)
+        free_ok = ~(occupied.astype(bool) | uncertain)
+        for name in FREE_CLASSES:
+            mask = ((best == self.model.classes.index(name)) & free_ok).astype(np.uint8)
+            count, comp, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+            for c in range(1, count):
+                x, y, w, h, area = stats[c]
+                if area * mpp**2 < MIN_REGION_M2 or area < 16:
+                    continue
+                local = comp[y : y + h, x : x + w] == c
+                score = float(probs[y : y + h, x : x + w, self.model.classes.index(name)][local].mean())
+                out.append(self._full(name, local, x, y, score, mpp, shape, probs.shape[:2]))
+        if uncertain.any():
+            inst = self._full(UNCERTAIN_LABEL, uncertain, 0, 0, 0.5, mpp, shape, probs.shape[:2])
+            inst.attributes.update({"uncertain": True, "planning": "uncertain"})
+            out.append(inst)
+        return out
+
+    def _full(self, label, local, x, y, score, mpp, shape, work_shape) -> Instance:
+        """An instance at full resolution from a working-resolution crop at (x, y)."""
+        rows, cols = shape
+        sy, sx = rows / work_shape[0], cols / work_shape[1]
+        if sy == 1 and sx == 1:
+            return Instance(label, local, int(x), int(y), score, attributes={"photo": True})
+        h, w = local.shape
+        x0, y0 = int(round(x * sx)), int(round(y * sy))
+        x1, y1 = min(int(round((x + w) * sx)), cols), min(int(round((y + h) * sy)), rows)
+        crop = cv2.resize(local.astype(np.uint8), (max(x1 - x0, 1), max(y1 - y0, 1)),
+                          interpolation=cv2.INTER_NEAREST).astype(bool)
+        return Instance(label, crop, x0, y0, score, attributes={"photo": True})
+
+    def perceive(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
+        kept = [i for i in self.instances(image_rgb, meters_per_pixel) if i.mask.any()]
+        smap = to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
+        return smap.model_copy(update={"objects": [with_planning(o) for o in smap.objects]})
+
+    def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:
+        name = FIND_CLASS.get(normalise_label(label))
+        if name is None:
+            return []
+        kept = [i for i in self.instances(image_rgb, meters_per_pixel) if i.label == name]
+        for inst in kept:
+            inst.label = normalise_label(label)
+        return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel).objects
+
+
+def with_planning(obj: SemanticObject) -> SemanticObject:
+    """The object with its ``planning`` attribute as the planning override (the uncertain region)."""
+    planning = obj.attributes.get("planning")
+    return obj.model_copy(update={"planning": planning}) if isinstance(planning, str) else obj

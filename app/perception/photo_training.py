@@ -1,0 +1,264 @@
+"""Offline training of the photograph model (issue 13): a pixel classifier over coarse land-cover classes
+learned from real imagery (the split's train parts) and from outdoor renders under training styles,
+calibrated by temperature on the split's dev parts, and the render / photograph gate.
+
+``python -m app.perception.photo_training`` writes ``data/photo_mlp.npz`` and ``data/photo_gate.npz``.
+
+Label mapping, stated plainly:
+- Dubai: building -> building, road -> road, water -> water, land -> open; **vegetation -> vegetation**
+  although it holds lawn and trees alike (the masks do not separate them). The photo model therefore
+  learns "vegetation" as *green cover that may hold trees*; the segmenter plans it uncertain (flown at a
+  cost) unless the tree probability, learned from NEON crowns and rendered trees only, settles it.
+- NEON: the ellipse inscribed in each crown box -> tree; the rest of the tile (sand, grass, shadows,
+  the corners of crown boxes) -> open. Pixels in a crown box but outside its ellipse are not sampled.
+- Renders (outdoor layouts, :data:`app.perception.training.TRAIN_SEEDS` styles and
+  ``TRAIN_LAYOUT_SEEDS`` random layouts only): ontology classes folded as :data:`RENDER_FOLD`.
+Never reads the split's test parts nor the independent renderer. Not imported by the service.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from app.perception.features import photo_features
+from app.perception.gate import gate_features
+from app.perception.mlp import PixelMLP, train_mlp
+from app.perception.ontology import normalise_label
+from app.perception.realdata import DUBAI_CLASSES, crown_mask, dubai_tiles, neon_tiles
+
+PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
+GATE_WEIGHTS = Path(__file__).with_name("data") / "photo_gate.npz"
+PHOTO_CLASSES = ("open", "building", "road", "water", "vegetation", "tree", "obstacle")
+DUBAI_FOLD = {"building": "building", "land": "open", "road": "road", "vegetation": "vegetation", "water": "water"}
+RENDER_FOLD = {
+    **{c: "building" for c in ("building", "roof", "shed", "damaged_structure", "container", "tank",
+                               "solar_panel", "wall", "fence", "pillar", "rack", "table")},
+    **{c: "obstacle" for c in ("vehicle", "debris", "person", "box", "animal", "uav", "fire", "smoke")},
+    **{c: "road" for c in ("road", "parking_lot", "bridge", "landing_pad", "helipad", "loading_dock")},
+    **{c: "vegetation" for c in ("vegetation", "grass", "crop_field")},
+    "tree": "tree", "water": "water", "soil": "open", "floor": "open",
+}
+#: the working image side [px] at which the photo model sees an image (as the segmenter does)
+WORK_SIDE = 768
+
+
+def working(image: np.ndarray, mpp: float, side: int = WORK_SIDE) -> tuple[np.ndarray, float, float]:
+    """(image at most ``side`` px on its long side, its m/px, full/working scale)."""
+    rows, cols = image.shape[:2]
+    factor = max(rows, cols) / side
+    if factor <= 1:
+        return image, mpp, 1.0
+    size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
+    return cv2.resize(image, size, interpolation=cv2.INTER_AREA), mpp * cols / size[0], cols / size[0]
+
+
+def resize_labels(labels: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    return cv2.resize(labels, (shape[1], shape[0]), interpolation=cv2.INTER_NEAREST)
+
+
+def jitter(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Camera / season change: per-channel gain and a gamma (colour constancy is learned, not assumed)."""
+    gain = rng.uniform(0.85, 1.15, 3) * rng.uniform(0.8, 1.2)
+    out = (image.astype(np.float32) / 255.0 * gain) ** rng.uniform(0.8, 1.25)
+    return np.clip(out * 255, 0, 255).astype(np.uint8)
+
+
+def real_examples(part: str, rng: np.random.Generator, *, scales=(1.0,), augment: bool = True):
+    """(image, m/px, label map over PHOTO_CLASSES with -1 = not sampled) of the split's real ``part``."""
+    for tile in dubai_tiles(part):
+        fold = np.array([-1] + [PHOTO_CLASSES.index(DUBAI_FOLD[c]) for c in DUBAI_CLASSES[1:]])
+        labels = fold[tile.labels].astype(np.int16)
+        for s in scales:
+            yield scaled(tile.image, tile.meters_per_pixel, labels, s, rng, augment)
+    for tile in neon_tiles(part):
+        shape = tile.image.shape[:2]
+        labels = np.zeros(shape, np.int16)
+        boxes = np.zeros(shape, bool)
+        for x0, y0, x1, y1 in tile.crowns.astype(int):
+            boxes[y0:y1, x0:x1] = True
+        labels[boxes] = -1
+        labels[crown_mask(tile.crowns, shape)] = PHOTO_CLASSES.index("tree")
+        for s in (*scales, 0.5, 0.25):
+            yield scaled(tile.image, tile.meters_per_pixel, labels, s, rng, augment)
+
+
+def scaled(image, mpp, labels, s, rng, augment):
+    if s != 1.0:
+        size = (max(int(image.shape[1] * s), 8), max(int(image.shape[0] * s), 8))
+        image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+        labels = cv2.resize(labels, size, interpolation=cv2.INTER_NEAREST)
+        mpp = mpp / s
+    return (jitter(image, rng) if augment else image), mpp, labels
+
+
+def render_examples(n_styles: int = 6, n_layouts: int = 16):
+    """Outdoor renders under training styles and training random layouts, labels folded."""
+    from app.perception.training import (
+        TRAIN_LAYOUT_SEEDS,
+        TRAIN_SEEDS,
+        label_map,
+        random_variant,
+        render_variant,
+        scene_layouts,
+    )
+
+    renders = [render_variant(d, s) for d in scene_layouts() if not d.layout.indoor for s in TRAIN_SEEDS[:n_styles]]
+    renders += [random_variant(s) for s in TRAIN_LAYOUT_SEEDS[: 2 * n_layouts : 2]]  # even seeds: outdoor
+    for image, truth in renders:
+        classes = ["background"] + sorted({normalise_label(o["label"]) for o in truth["objects"]})
+        labels = label_map(truth, image.shape[:2], classes)
+        fold = np.array([PHOTO_CLASSES.index(RENDER_FOLD.get(c, "open")) if k else 0 for k, c in enumerate(classes)])
+        yield image, truth["meters_per_pixel"], fold[labels].astype(np.int16)
+
+
+def sample_pixels(examples, rng: np.random.Generator, per_class: int):
+    xs, ys = [], []
+    for image, mpp, labels in examples:
+        work, wmpp, _ = working(image, mpp)
+        lab = resize_labels(labels, work.shape[:2]).ravel()
+        feats = photo_features(work, wmpp)
+        feats = feats.reshape(-1, feats.shape[-1])
+        for k in np.unique(lab):
+            if k < 0:
+                continue
+            idx = np.flatnonzero(lab == k)
+            take = rng.choice(idx, size=min(per_class, idx.size), replace=False)
+            xs.append(feats[take])
+            ys.append(lab[take])
+    return np.concatenate(xs), np.concatenate(ys).astype(np.int64)
+
+
+def fold_temperature(model: PixelMLP, temperature: float) -> PixelMLP:
+    """The model with its logits divided by ``temperature`` (folded into the last layer)."""
+    model.weights[-1] = (model.weights[-1] / temperature).astype(np.float32)
+    model.biases[-1] = (model.biases[-1] / temperature).astype(np.float32)
+    return model
+
+
+def fit_temperature(logits: np.ndarray, y: np.ndarray) -> float:
+    """The temperature minimising the negative log-likelihood on held-back pixels (grid search)."""
+    best, best_t = np.inf, 1.0
+    for t in np.exp(np.linspace(np.log(0.3), np.log(5.0), 60)):
+        z = logits / t
+        z = z - z.max(axis=1, keepdims=True)
+        nll = -np.mean(z[np.arange(len(y)), y] - np.log(np.exp(z).sum(axis=1)))
+        if nll < best:
+            best, best_t = nll, float(t)
+    return best_t
+
+
+def expected_calibration_error(probs: np.ndarray, y: np.ndarray, bins: int = 10) -> float:
+    """ECE of the top-class probability (equal-width bins)."""
+    conf = probs.max(axis=1)
+    correct = probs.argmax(axis=1) == y
+    edges = np.linspace(0, 1, bins + 1)
+    ece = 0.0
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = (conf > lo) & (conf <= hi)
+        if sel.any():
+            ece += sel.mean() * abs(correct[sel].mean() - conf[sel].mean())
+    return float(ece)
+
+
+def obstacle_reliability(probs: np.ndarray, y: np.ndarray, bins=(0, 0.1, 0.2, 0.35, 0.5, 0.7, 0.9, 1.0)) -> list:
+    """(bin, pixels, mean predicted obstacle probability, observed obstacle share) of the occupied decision."""
+    occ = [PHOTO_CLASSES.index(c) for c in ("building", "tree", "obstacle")]
+    p = probs[:, occ].sum(axis=1)
+    truth = np.isin(y, occ)
+    rows = []
+    for lo, hi in zip(bins[:-1], bins[1:]):
+        sel = (p >= lo) & (p < hi if hi < 1 else p <= hi)
+        if sel.any():
+            rows.append((f"{lo:.2f}-{hi:.2f}", int(sel.sum()), float(p[sel].mean()), float(truth[sel].mean())))
+    return rows
+
+
+def train_gate(rng: np.random.Generator) -> PixelMLP:
+    """Logistic gate (render = 0, photograph = 1) on global image statistics."""
+    from app.perception.training import TRAIN_LAYOUT_SEEDS, TRAIN_SEEDS, random_variant, render_variant, scene_layouts
+
+    xs, ys = [], []
+    for defn in scene_layouts():
+        for seed in [None, *TRAIN_SEEDS[:8]]:
+            image, _truth = render_variant(defn, seed)
+            xs.append(gate_features(image))
+            ys.append(0)
+    for seed in TRAIN_LAYOUT_SEEDS[:24]:
+        image, _ = random_variant(seed)
+        xs.append(gate_features(image))
+        ys.append(0)
+    for image, _mpp, _ in real_examples("train", rng, scales=(1.0, 0.5)):
+        for _ in range(3):  # crops: a photo comes at any size
+            r, c = image.shape[:2]
+            h, w = int(r * rng.uniform(0.4, 1.0)), int(c * rng.uniform(0.4, 1.0))
+            y0, x0 = rng.integers(0, r - h + 1), rng.integers(0, c - w + 1)
+            xs.append(gate_features(image[y0 : y0 + h, x0 : x0 + w]))
+            ys.append(1)
+    x, y = np.stack(xs), np.array(ys)
+    counts = np.bincount(y, minlength=2).astype(np.float64)
+    weight = counts.sum() / counts
+    model = train_mlp(x, y, ["render", "photo"], hidden=(8,), epochs=300, batch=64, lr=3e-3, weight_decay=1e-3,
+                      class_weight=weight / weight.mean())
+    acc = np.mean(model.logits(x).argmax(axis=1) == y)
+    print(f"gate: {len(y)} images ({int(counts[0])} renders, {int(counts[1])} photos), training accuracy {acc:.3f}")
+    return model
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--epochs", type=int, default=15)
+    parser.add_argument("--per-class", type=int, default=1500)
+    parser.add_argument("--gate-only", action="store_true")
+    parser.add_argument("--skip-gate", action="store_true")
+    parser.add_argument("--cache", type=Path, default=None, help="sampled pixel features cache (.npz)")
+    parser.add_argument("--hidden", type=int, nargs="+", default=[64, 48])
+    parser.add_argument("--render-share", type=float, default=1 / 3, help="render pixels per class vs real")
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(0)
+    if not args.skip_gate:
+        gate = train_gate(rng)
+        gate.save(GATE_WEIGHTS)
+    if args.gate_only:
+        return 0
+    if args.cache is not None and args.cache.is_file():
+        with np.load(args.cache) as data:
+            x, y, xr, yr, xd, yd = (data[k] for k in ("x", "y", "xr", "yr", "xd", "yd"))
+    else:
+        x, y = sample_pixels(real_examples("train", rng, scales=(1.0, 0.5)), rng, args.per_class)
+        xr, yr = sample_pixels(render_examples(), rng, args.per_class // 3)
+        xd, yd = sample_pixels(real_examples("dev", rng, augment=False), rng, args.per_class)
+        if args.cache is not None:
+            np.savez(args.cache, x=x, y=y, xr=xr, yr=yr, xd=xd, yd=yd)
+    keep = rng.random(len(yr)) < min(args.render_share * 3, 1.0)
+    xr, yr = xr[keep], yr[keep]
+    print(f"{len(y)} real pixels, {len(yr)} render pixels")
+    x, y = np.concatenate([x, xr]), np.concatenate([y, yr])
+    counts = np.bincount(y, minlength=len(PHOTO_CLASSES)).astype(np.float64)
+    weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
+    model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=tuple(args.hidden), epochs=args.epochs, batch=1024, lr=3e-3,
+                      weight_decay=1e-5, class_weight=weight / weight.mean())
+    print(f"training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
+    logits = model.logits(xd)
+    temperature = fit_temperature(logits, yd)
+    before = model.probabilities(xd)
+    model = fold_temperature(model, temperature)
+    after = model.probabilities(xd)
+    print(f"dev pixels {len(yd)}: accuracy {np.mean(after.argmax(axis=1) == yd):.3f}; temperature {temperature:.2f}; "
+          f"ECE {expected_calibration_error(before, yd):.3f} -> {expected_calibration_error(after, yd):.3f}")
+    pred = after.argmax(axis=1)
+    for k, name in enumerate(PHOTO_CLASSES):
+        if (yd == k).any():
+            print(f"  dev {name}: recall {np.mean(pred[yd == k] == k):.2f} ({int((yd == k).sum())} px)")
+    for row in obstacle_reliability(after, yd):
+        print("  obstacle probability {}: {} px, predicted {:.2f}, observed {:.2f}".format(*row))
+    model.save(PHOTO_WEIGHTS)
+    print(f"wrote {PHOTO_WEIGHTS}, {GATE_WEIGHTS}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

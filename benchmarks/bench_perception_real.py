@@ -1,0 +1,167 @@
+"""Table I columns on imagery the project did not draw (issue 13): real Dubai tiles, NEON held-out crowns,
+and the independent renderer.
+
+    python benchmarks/bench_perception_real.py [--part test|dev] [--altrender DIR] [--skip-altrender]
+    python -m app.cli bench perception real          # the same, through bench_perception.py
+
+The split is app/perception/data/real_split.json (fixed before tuning): ``--part test`` (default)
+scores Dubai tile 7 and the NEON tiles reserved for evaluation; ``--part dev`` the development
+parts. Dubai is read at 1.0 m/px (its GSD is not published), NEON at 0.1 m/px. The independent
+renderer's scenes (``DIR/*/image.png`` + ``truth.json`` + ``scenario.json``) are scored like Table I;
+they are never used in training. Not part of the test run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np
+
+from app.config import Settings
+from app.perception.evaluation import format_table, macro_average, score_scene, truth_map
+from app.perception.factory import build_perception
+from app.perception.realdata import DUBAI_CLASSES, dubai_tiles, neon_tiles, read_rgb, score_dubai, score_neon
+from app.perception.scene import perceive_scene
+
+ALTRENDER_OUT = Path("/work/staging/altrender/out")
+
+
+def pct(v: float) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:.1f}"
+
+
+def dubai(backend, part: str) -> dict[str, float]:
+    rows, t0 = [], time.perf_counter()
+    for tile in dubai_tiles(part):
+        pred = perceive_scene(backend, tile.image, meters_per_pixel=tile.meters_per_pixel,
+                              scene_profile="outdoor satellite image")
+        rows.append(score_dubai(pred, tile))
+    out = {
+        "images": len(rows),
+        # pixel-pooled over the images (an image without buildings does not weigh in)
+        "building_occupied": sum(r["building_occupied"] * r["n_building"] for r in rows if r["n_building"])
+        / max(sum(r["n_building"] for r in rows), 1),
+        "open_flyable": sum(r["open_flyable"] * r["n_open"] for r in rows if r["n_open"])
+        / max(sum(r["n_open"] for r in rows), 1),
+        "seconds": time.perf_counter() - t0,
+    }
+    for name in DUBAI_CLASSES[1:]:
+        union = sum(r[f"union_{name}"] for r in rows)
+        out[f"iou_{name}"] = sum(r[f"inter_{name}"] for r in rows) / union if union else float("nan")
+    return out
+
+
+def neon(backend, part: str) -> dict[str, float]:
+    rows, names = [], []
+    for tile in neon_tiles(part):
+        pred = perceive_scene(backend, tile.image, meters_per_pixel=tile.meters_per_pixel,
+                              scene_profile="outdoor aerial forest")
+        rows.append(score_neon(pred, tile))
+        names.append(tile.name)
+    n = sum(r["n_crowns"] for r in rows)
+    return {
+        "tiles": names,
+        "crowns": n,
+        "centres_occupied": sum(r["centres_occupied"] * r["n_crowns"] for r in rows) / max(n, 1),
+        "centres_in_tree": sum(r["centres_in_tree"] * r["n_crowns"] for r in rows) / max(n, 1),
+        "occupied_share": float(np.mean([r["occupied_share"] for r in rows])),
+        "crown_share": float(np.mean([r["crown_share"] for r in rows])),
+        "per_tile": rows,
+    }
+
+
+def altrender(backend, out_dir: Path) -> dict | None:
+    scenes = sorted(p.parent for p in out_dir.glob("*/truth.json"))
+    if not scenes:
+        return None
+    scores, extra = [], []
+    for scene in scenes:
+        meta = json.loads((scene / "scenario.json").read_text()) if (scene / "scenario.json").is_file() else {}
+        truth = json.loads((scene / "truth.json").read_text())
+        image = read_rgb(scene / "image.png")
+        mpp = float(truth.get("meters_per_pixel") or meta.get("meters_per_pixel"))
+        pred = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile=meta.get("scene_profile"),
+                              instruction=meta.get("instruction"))
+        shape = image.shape[:2]
+        ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
+        scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp, name=scene.name[:14]))
+        extra.append(road_and_pads(pred, truth, shape, mpp, meta))
+    return {"scores": scores, "extra": extra}
+
+
+def road_and_pads(pred, truth: dict, shape, mpp: float, meta: dict) -> dict:
+    """Share of reference road pixels Phi(prediction) leaves flyable; whether every home pad is flyable."""
+    from app.perception.occupancy import object_mask, semantic_to_grid
+    from app.planner.grid import OCCUPIED
+
+    cells = semantic_to_grid(pred, shape=shape, meters_per_pixel=mpp).cells
+    ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
+    road = np.zeros(shape, bool)
+    pads = []
+    for obj in ref.objects:
+        if obj.label in ("road", "parking_lot"):
+            road |= object_mask(obj, shape)
+        if obj.label == "landing_pad":
+            pads.append(object_mask(obj, shape))
+    homes = [u.get("home") or u.get("position") for u in meta.get("fleet", {}).get("uavs", [])]
+    home_ok = []
+    for home in homes:
+        if home:
+            col, row = int(home[0] / mpp), int(home[1] / mpp)
+            if 0 <= row < shape[0] and 0 <= col < shape[1]:
+                home_ok.append(bool(cells[row, col] < OCCUPIED))
+    for pad in pads:
+        home_ok.append(bool((cells[pad] < OCCUPIED).mean() >= 0.9))
+    return {"road_flyable": float((cells[road] < OCCUPIED).mean()) if road.any() else float("nan"),
+            "homes_flyable": home_ok}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--part", choices=("test", "dev"), default="test")
+    parser.add_argument("--altrender", type=Path, default=ALTRENDER_OUT)
+    parser.add_argument("--skip-altrender", action="store_true")
+    parser.add_argument("--skip-neon", action="store_true")
+    parser.add_argument("--skip-dubai", action="store_true")
+    args = parser.parse_args(argv)
+    backend = build_perception(Settings())
+    print(f"Table I, imagery the project did not draw ({args.part} split, app/perception/data/real_split.json)")
+    if not args.skip_dubai:
+        d = dubai(backend, args.part)
+        print(f"Dubai {args.part} ({d['images']} images, 1.0 m/px): building pixels occupied "
+              f"{pct(d['building_occupied'])} %, road+land flyable {pct(d['open_flyable'])} %, IoU "
+              + ", ".join(f"{n} {pct(d[f'iou_{n}'])}" for n in DUBAI_CLASSES[1:]) + f"  [{d['seconds']:.0f} s]")
+    if not args.skip_neon:
+        n = neon(backend, args.part)
+        print(f"NEON {args.part} ({', '.join(n['tiles'])}; {n['crowns']} crowns, 0.1 m/px): crown centres occupied "
+              f"{pct(n['centres_occupied'])} %, inside a tree/vegetation object {pct(n['centres_in_tree'])} %, "
+              f"tile occupied {pct(n['occupied_share'])} % vs crowns {pct(n['crown_share'])} %")
+        for name, r in zip(n["tiles"], n["per_tile"]):
+            print(f"  {name}: centres occupied {pct(r['centres_occupied'])} %, in tree {pct(r['centres_in_tree'])} %, "
+                  f"occupied {pct(r['occupied_share'])} % vs crowns {pct(r['crown_share'])} %")
+    if not args.skip_altrender:
+        a = altrender(backend, args.altrender)
+        if a is None:
+            print(f"independent renderer: no scenes in {args.altrender}")
+        else:
+            print(f"independent renderer ({args.altrender}, {len(a['scores'])} scenes; evaluation only)")
+            print(format_table(a["scores"], title="macro"))
+            roads = [e["road_flyable"] for e in a["extra"] if not math.isnan(e["road_flyable"])]
+            homes = [h for e in a["extra"] for h in e["homes_flyable"]]
+            m = macro_average(a["scores"])
+            print(f"mean F1 {pct(m['f1'])} %, false-free {pct(m['false_free'])} %, road pixels flyable "
+                  f"{pct(float(np.mean(roads)) if roads else float('nan'))} %, home pads flyable "
+                  f"{sum(homes)}/{len(homes)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

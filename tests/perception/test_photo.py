@@ -1,0 +1,98 @@
+"""Perception on imagery the project did not draw (issue 13): the render / photo gate, the photo path's
+safety rule, big-image reduction, and one real Dubai tile end to end.
+
+The real tile comes from ``../shared/data/real`` beside the checkout (skipped when absent). Quality
+floors are loose regression guards; the measured figures are in ``benchmarks/bench_perception_real.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from app.config import Settings
+from app.domain.semantic import SemanticMap, SemanticObject
+from app.perception.factory import build_perception
+from app.perception.gate import Gate
+from app.perception.occupancy import semantic_to_grid
+from app.perception.photo import PhotoSegmenter
+from app.perception.realdata import dubai_labels, read_rgb, real_root
+from app.perception.reduction import REDUCED_ATTRIBUTE, reduction_warning, restore_map
+from app.perception.scene import perceive_scene
+from app.planner.grid import OCCUPIED
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+REAL_TILE = real_root() / "dubai" / "tile1"
+needs_real = pytest.mark.skipif(not (REAL_TILE / "images" / "image_part_001.jpg").is_file(),
+                                reason="real imagery (../shared/data/real) not beside this checkout")
+
+
+@pytest.fixture(scope="module")
+def backend():
+    return build_perception(Settings())
+
+
+@pytest.mark.parametrize("name", ["small_city", "warehouse"])
+def test_gate_reads_the_committed_renders_as_renders(name):
+    """The project's own scenes keep the render path (Table I unchanged by the photo model)."""
+    path = SCENARIOS / name / "image.png"
+    if not path.is_file():
+        pytest.skip("scenario not built")
+    assert Gate().is_render(read_rgb(path))
+
+
+def test_photo_path_never_leaves_an_unsure_cell_free():
+    """Every cell whose obstacle probability reaches the uncertain bar is uncertain or occupied after Phi."""
+    seg = PhotoSegmenter()
+    rng = np.random.default_rng(3)
+    image = cv2.GaussianBlur((rng.random((120, 160, 3)) * 255).astype(np.uint8), (0, 0), 2)
+    probs, _, _ = seg.probabilities(image, 0.5)
+    p_occ = probs[..., [seg.model.classes.index(c) for c in ("building", "tree", "obstacle")]].sum(axis=2)
+    smap = seg.perceive(image, meters_per_pixel=0.5, classes=[])
+    cells = semantic_to_grid(smap, shape=image.shape[:2], meters_per_pixel=0.5).cells
+    assert (cells[p_occ >= seg.uncertain_at] > 0).all()
+
+
+def test_restored_map_is_in_the_full_frame_and_warns():
+    """A map perceived on a half-size copy comes back with full-size boxes, paints full-size cells, and
+    says so in a warning."""
+    mask = np.zeros((50, 40), bool)
+    mask[10:20, 5:15] = True
+    from app.perception.occupancy import encode_rle
+
+    small = SemanticMap(image_size=(40, 50), meters_per_pixel=2.0, objects=[
+        SemanticObject(id="building_1", label="building", bbox=(5, 10, 15, 20), mask_rle=encode_rle(mask))])
+    full = restore_map(small, shape=(100, 80), meters_per_pixel=1.0, factor=2.0, reduced_mpp=2.0)
+    assert full.objects[0].bbox == (10, 20, 30, 40)
+    assert full.objects[0].attributes[REDUCED_ATTRIBUTE] == 2.0
+    cells = semantic_to_grid(full, shape=(100, 80), meters_per_pixel=1.0).cells
+    assert (cells[20:40, 10:30] >= OCCUPIED).all() and (cells >= OCCUPIED).sum() == 400
+    assert "downsampled" in reduction_warning(full)
+
+
+def test_big_image_is_perceived_reduced(backend):
+    """An image longer than the full-side limit is perceived on a reduced copy (bounded memory)."""
+    seg = build_perception(Settings(perception_max_full_side_px=256))
+    image = np.full((600, 500, 3), 120, np.uint8)
+    image[100:300, 100:300] = (200, 60, 60)
+    smap = seg.perceive(image, meters_per_pixel=0.5, classes=["building"])
+    assert smap.image_size == (500, 600)
+    assert all(o.attributes.get(REDUCED_ATTRIBUTE) for o in smap.objects)
+
+
+@needs_real
+def test_real_dubai_tile_end_to_end(backend):
+    """A real satellite photograph goes to the photo path; most building pixels end occupied, most road
+    and bare land stays flyable."""
+    image = read_rgb(REAL_TILE / "images" / "image_part_001.jpg")
+    labels = dubai_labels(read_rgb(REAL_TILE / "masks" / "image_part_001.png"))
+    assert backend.uses_photo_path(image)
+    smap = perceive_scene(backend, image, meters_per_pixel=1.0, scene_profile="outdoor satellite image")
+    assert smap.objects and all(o.attributes.get("photo") for o in smap.objects)
+    cells = semantic_to_grid(smap, shape=image.shape[:2], meters_per_pixel=1.0).cells
+    occupied = cells >= OCCUPIED
+    assert occupied[labels == 1].mean() >= 0.6
+    assert (~occupied)[np.isin(labels, (2, 3))].mean() >= 0.6
