@@ -99,8 +99,9 @@ def altrender(backend, out_dir: Path) -> dict | None:
 
 def road_and_pads(pred, truth: dict, shape, mpp: float, meta: dict) -> dict:
     """Share of reference road pixels Phi(prediction) leaves flyable; whether every home pad is flyable."""
-    from app.perception.occupancy import object_mask, semantic_to_grid
-    from app.planner.grid import OCCUPIED
+    from app.domain.masks import object_mask
+from app.perception.occupancy import semantic_to_grid
+    from app.domain.grid import OCCUPIED
 
     cells = semantic_to_grid(pred, shape=shape, meters_per_pixel=mpp).cells
     ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)

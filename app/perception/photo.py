@@ -1,6 +1,6 @@
 """The photograph path of the classical backend: a calibrated pixel classifier over coarse land cover
 (open, building, road, water, vegetation, tree, small obstacle) learned from real imagery and renders
-(:mod:`app.perception.photo_training`), turned into a semantic map with safety when unsure.
+(:mod:`tools.perception.photo_training`), turned into a semantic map with safety when unsure.
 
 Per pixel, the obstacle probability is the sum over building, tree and small obstacle. At least
 :data:`OCCUPIED_AT` is occupied; from :data:`UNCERTAIN_AT` up, or an occupied blob too small to be an
@@ -17,11 +17,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.features import PHOTO_FEATURE_NAMES, photo_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
-from app.perception.ontology import normalise_label
 
 PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
 #: summed obstacle probability from which a cell is occupied / uncertain

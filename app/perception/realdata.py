@@ -20,10 +20,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.domain.grid import OCCUPIED
+from app.domain.masks import object_mask
+from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap
-from app.perception.occupancy import object_mask, semantic_to_grid
-from app.perception.ontology import normalise_label
-from app.planner.grid import OCCUPIED
+from app.perception.occupancy import semantic_to_grid
 
 SPLIT = Path(__file__).with_name("data") / "real_split.json"
 #: the Dubai land-cover classes, in the order of their index in a label map (0 = ignore)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from app.config import Settings
+from app.domain.grid import OCCUPIED
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.factory import build_perception
 from app.perception.gate import Gate
@@ -22,7 +23,6 @@ from app.perception.photo import PhotoSegmenter
 from app.perception.realdata import dubai_labels, read_rgb, real_root
 from app.perception.reduction import REDUCED_ATTRIBUTE, reduction_warning, restore_map
 from app.perception.scene import perceive_scene
-from app.planner.grid import OCCUPIED
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 REAL_TILE = real_root() / "dubai" / "tile1"
@@ -61,7 +61,7 @@ def test_restored_map_is_in_the_full_frame_and_warns():
     says so in a warning."""
     mask = np.zeros((50, 40), bool)
     mask[10:20, 5:15] = True
-    from app.perception.occupancy import encode_rle
+    from app.domain.masks import encode_rle
 
     small = SemanticMap(image_size=(40, 50), meters_per_pixel=2.0, objects=[
         SemanticObject(id="building_1", label="building", bbox=(5, 10, 15, 20), mask_rle=encode_rle(mask))])
