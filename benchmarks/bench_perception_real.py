@@ -23,6 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import cv2
 import numpy as np
 
 from app.config import Settings
@@ -78,6 +79,32 @@ def neon(backend, part: str) -> dict[str, float]:
     }
 
 
+def calibration(part: str, per_class: int = 3000) -> dict:
+    """Calibration of the photo model's obstacle probability on the split's ``part`` (pixels sampled per
+    class as in training): ECE of the top class, and a reliability table of P(building | tree | obstacle)."""
+    from app.perception.photo import PhotoSegmenter
+    from tools.perception.photo_training import (
+        expected_calibration_error,
+        obstacle_reliability,
+        real_examples,
+    )
+
+    seg = PhotoSegmenter()
+    rng = np.random.default_rng(1)
+    ps, ys = [], []
+    for image, mpp, labels in real_examples(part, rng, augment=False):
+        probs, _, _ = seg.probabilities(image, mpp)
+        lab = cv2.resize(labels, (probs.shape[1], probs.shape[0]), interpolation=cv2.INTER_NEAREST).ravel()
+        flat = probs.reshape(-1, probs.shape[-1])
+        for k in np.unique(lab[lab >= 0]):
+            idx = np.flatnonzero(lab == k)
+            take = rng.choice(idx, size=min(per_class, idx.size), replace=False)
+            ps.append(flat[take])
+            ys.append(lab[take])
+    p, y = np.concatenate(ps), np.concatenate(ys)
+    return {"pixels": len(y), "ece": expected_calibration_error(p, y), "reliability": obstacle_reliability(p, y)}
+
+
 def altrender(backend, out_dir: Path) -> dict | None:
     scenes = sorted(p.parent for p in out_dir.glob("*/truth.json"))
     if not scenes:
@@ -99,9 +126,9 @@ def altrender(backend, out_dir: Path) -> dict | None:
 
 def road_and_pads(pred, truth: dict, shape, mpp: float, meta: dict) -> dict:
     """Share of reference road pixels Phi(prediction) leaves flyable; whether every home pad is flyable."""
-    from app.domain.masks import object_mask
-from app.perception.occupancy import semantic_to_grid
     from app.domain.grid import OCCUPIED
+    from app.domain.masks import object_mask
+    from app.perception.occupancy import semantic_to_grid
 
     cells = semantic_to_grid(pred, shape=shape, meters_per_pixel=mpp).cells
     ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
@@ -132,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-altrender", action="store_true")
     parser.add_argument("--skip-neon", action="store_true")
     parser.add_argument("--skip-dubai", action="store_true")
+    parser.add_argument("--skip-calibration", action="store_true")
     args = parser.parse_args(argv)
     backend = build_perception(Settings())
     print(f"Table I, imagery the project did not draw ({args.part} split, app/perception/data/real_split.json)")
@@ -148,6 +176,12 @@ def main(argv: list[str] | None = None) -> int:
         for name, r in zip(n["tiles"], n["per_tile"]):
             print(f"  {name}: centres occupied {pct(r['centres_occupied'])} %, in tree {pct(r['centres_in_tree'])} %, "
                   f"occupied {pct(r['occupied_share'])} % vs crowns {pct(r['crown_share'])} %")
+    if not args.skip_calibration:
+        c = calibration(args.part)
+        print(f"calibration of the photo model ({args.part}: {c['pixels']} pixels, balanced per class, Dubai + NEON): "
+              f"ECE {100 * c['ece']:.1f} %; obstacle probability bin: pixels, mean predicted, observed obstacle share")
+        for row in c["reliability"]:
+            print("  {}: {:>6} px  predicted {:.2f}  observed {:.2f}".format(*row))
     if not args.skip_altrender:
         a = altrender(backend, args.altrender)
         if a is None:

@@ -24,9 +24,13 @@ from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 
 PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
+#: the second stage: class probabilities of the first averaged over neighbourhoods in metres
+CONTEXT_WEIGHTS = Path(__file__).with_name("data") / "photo_context_mlp.npz"
+#: neighbourhoods [m] of the second stage (a built-up block, a crown, a street)
+CONTEXT_SCALES_M = (3.0, 10.0, 30.0)
 #: summed obstacle probability from which a cell is occupied / uncertain
 OCCUPIED_AT = 0.5
-UNCERTAIN_AT = 0.2
+UNCERTAIN_AT = 0.25
 #: an occupied blob smaller than this (or than 4 px) is no object of its own: it joins one ``obstacle``
 #: object of the small occupied blobs, which stays occupied [m^2]
 MIN_OBJECT_M2 = 2.0
@@ -51,6 +55,8 @@ class PhotoSegmenter:
     def __init__(self, weights: Path = PHOTO_WEIGHTS, *, work_side: int = 768, occupied_at: float = OCCUPIED_AT,
                  uncertain_at: float = UNCERTAIN_AT) -> None:
         self.model = PixelMLP.load(weights)
+        context = weights.with_name(CONTEXT_WEIGHTS.name)
+        self.context = PixelMLP.load(context) if context.is_file() else None
         self.work_side = work_side
         self.occupied_at, self.uncertain_at = occupied_at, uncertain_at
 
@@ -68,6 +74,9 @@ class PhotoSegmenter:
         assert n == len(PHOTO_FEATURE_NAMES)
         probs = self.model.probabilities(feats.reshape(-1, n)).reshape(r, c, -1)
         del feats
+        if self.context is not None:
+            ctx = context_features(probs, mpp)
+            probs = self.context.probabilities(ctx.reshape(r * c, -1)).reshape(r, c, -1)
         sigma = SMOOTH_M / mpp
         if sigma >= 0.5:
             probs = cv2.GaussianBlur(probs, (0, 0), sigma)
@@ -143,6 +152,22 @@ class PhotoSegmenter:
         for inst in kept:
             inst.label = normalise_label(label)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel).objects
+
+
+def context_features(probs: np.ndarray, meters_per_pixel: float) -> np.ndarray:
+    """(rows, cols, K * (1 + scales) + 1) second-stage inputs: the first stage's class probabilities, their
+    means over :data:`CONTEXT_SCALES_M` and the largest obstacle probability within 3 m (a built-up block
+    is occupied as a whole; a crown is a blob, a lawn is not)."""
+    rows, cols, k = probs.shape
+    out = np.empty((rows, cols, k * (1 + len(CONTEXT_SCALES_M)) + 1), np.float32)
+    out[..., :k] = probs
+    for j, size in enumerate(CONTEXT_SCALES_M):
+        w = max(int(round(size / meters_per_pixel)), 1) | 1
+        out[..., k * (j + 1) : k * (j + 2)] = cv2.blur(probs, (w, w), borderType=cv2.BORDER_REFLECT)
+    occ = probs[..., 1] + probs[..., 5] + probs[..., 6]  # building, tree, obstacle (photo_training.PHOTO_CLASSES)
+    radius = max(int(round(3.0 / meters_per_pixel)), 1)
+    out[..., -1] = cv2.dilate(occ, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2))
+    return out
 
 
 def with_planning(obj: SemanticObject) -> SemanticObject:

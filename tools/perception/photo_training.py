@@ -28,7 +28,7 @@ from app.domain.ontology import normalise_label
 from app.perception.features import photo_features
 from app.perception.gate import GATE_WEIGHTS, gate_features
 from app.perception.mlp import PixelMLP, train_mlp
-from app.perception.photo import PHOTO_WEIGHTS
+from app.perception.photo import CONTEXT_WEIGHTS, PHOTO_WEIGHTS, PhotoSegmenter, context_features
 from app.perception.realdata import DUBAI_CLASSES, crown_mask, dubai_tiles, neon_tiles
 
 PHOTO_CLASSES = ("open", "building", "road", "water", "vegetation", "tree", "obstacle")
@@ -131,6 +131,60 @@ def sample_pixels(examples, rng: np.random.Generator, per_class: int):
     return np.concatenate(xs), np.concatenate(ys).astype(np.int64)
 
 
+def sample_context(examples, seg: PhotoSegmenter, rng: np.random.Generator, per_class: int):
+    """Second-stage inputs (first-stage probabilities in context) of pixels sampled per class."""
+    xs, ys = [], []
+    for image, mpp, labels in examples:
+        probs, wmpp, _ = seg.probabilities(image, mpp)
+        lab = resize_labels(labels, probs.shape[:2]).ravel()
+        feats = context_features(probs, wmpp)
+        feats = feats.reshape(-1, feats.shape[-1])
+        for k in np.unique(lab):
+            if k < 0:
+                continue
+            idx = np.flatnonzero(lab == k)
+            take = rng.choice(idx, size=min(per_class, idx.size), replace=False)
+            xs.append(feats[take])
+            ys.append(lab[take])
+    return np.concatenate(xs), np.concatenate(ys).astype(np.int64)
+
+
+def train_context(args, rng: np.random.Generator) -> None:
+    """Fit, calibrate (dev temperature) and save the second stage over the first stage's probabilities."""
+    seg = PhotoSegmenter()
+    seg.context = None  # the first stage alone
+    x, y = sample_context(real_examples("train", rng, scales=(1.0, 0.5)), seg, rng, args.per_class)
+    xr, yr = sample_context(render_examples(n_styles=3, n_layouts=8), seg, rng, args.per_class // 3)
+    x, y = np.concatenate([x, xr]), np.concatenate([y, yr])
+    counts = np.bincount(y, minlength=len(PHOTO_CLASSES)).astype(np.float64)
+    weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
+    model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=(32,), epochs=args.epochs, batch=1024, lr=3e-3,
+                      weight_decay=1e-5, class_weight=weight / weight.mean())
+    print(f"context stage: {len(y)} pixels, training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
+    xd, yd = sample_context(real_examples("dev", rng, augment=False), seg, rng, args.per_class)
+    report(model, xd, yd)
+    model.save(CONTEXT_WEIGHTS)
+    print(f"wrote {CONTEXT_WEIGHTS}")
+
+
+def report(model: PixelMLP, xd: np.ndarray, yd: np.ndarray) -> PixelMLP:
+    """Fold the dev temperature into ``model`` and print dev accuracy, ECE and obstacle reliability."""
+    logits = model.logits(xd)
+    temperature = fit_temperature(logits, yd)
+    before = model.probabilities(xd)
+    model = fold_temperature(model, temperature)
+    after = model.probabilities(xd)
+    print(f"dev pixels {len(yd)}: accuracy {np.mean(after.argmax(axis=1) == yd):.3f}; temperature {temperature:.2f}; "
+          f"ECE {expected_calibration_error(before, yd):.3f} -> {expected_calibration_error(after, yd):.3f}")
+    pred = after.argmax(axis=1)
+    for k, name in enumerate(PHOTO_CLASSES):
+        if (yd == k).any():
+            print(f"  dev {name}: recall {np.mean(pred[yd == k] == k):.2f} ({int((yd == k).sum())} px)")
+    for row in obstacle_reliability(after, yd):
+        print("  obstacle probability {}: {} px, predicted {:.2f}, observed {:.2f}".format(*row))
+    return model
+
+
 def fold_temperature(model: PixelMLP, temperature: float) -> PixelMLP:
     """The model with its logits divided by ``temperature`` (folded into the last layer)."""
     model.weights[-1] = (model.weights[-1] / temperature).astype(np.float32)
@@ -213,6 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--per-class", type=int, default=1500)
     parser.add_argument("--gate-only", action="store_true")
     parser.add_argument("--skip-gate", action="store_true")
+    parser.add_argument("--context-only", action="store_true", help="retrain the second stage only")
     parser.add_argument("--cache", type=Path, default=None, help="sampled pixel features cache (.npz)")
     parser.add_argument("--hidden", type=int, nargs="+", default=[64, 48])
     parser.add_argument("--render-share", type=float, default=1 / 3, help="render pixels per class vs real")
@@ -222,6 +277,9 @@ def main(argv: list[str] | None = None) -> int:
         gate = train_gate(rng)
         gate.save(GATE_WEIGHTS)
     if args.gate_only:
+        return 0
+    if args.context_only:
+        train_context(args, rng)
         return 0
     if args.cache is not None and args.cache.is_file():
         with np.load(args.cache) as data:
@@ -241,21 +299,10 @@ def main(argv: list[str] | None = None) -> int:
     model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=tuple(args.hidden), epochs=args.epochs, batch=1024, lr=3e-3,
                       weight_decay=1e-5, class_weight=weight / weight.mean())
     print(f"training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
-    logits = model.logits(xd)
-    temperature = fit_temperature(logits, yd)
-    before = model.probabilities(xd)
-    model = fold_temperature(model, temperature)
-    after = model.probabilities(xd)
-    print(f"dev pixels {len(yd)}: accuracy {np.mean(after.argmax(axis=1) == yd):.3f}; temperature {temperature:.2f}; "
-          f"ECE {expected_calibration_error(before, yd):.3f} -> {expected_calibration_error(after, yd):.3f}")
-    pred = after.argmax(axis=1)
-    for k, name in enumerate(PHOTO_CLASSES):
-        if (yd == k).any():
-            print(f"  dev {name}: recall {np.mean(pred[yd == k] == k):.2f} ({int((yd == k).sum())} px)")
-    for row in obstacle_reliability(after, yd):
-        print("  obstacle probability {}: {} px, predicted {:.2f}, observed {:.2f}".format(*row))
+    model = report(model, xd, yd)
     model.save(PHOTO_WEIGHTS)
     print(f"wrote {PHOTO_WEIGHTS}, {GATE_WEIGHTS}")
+    train_context(args, rng)
     return 0
 
 
