@@ -138,7 +138,7 @@ class Settings(BaseSettings):
         "imagery), render or photo force one."
     )
     perception_max_full_side_px: int = Field(
-        2048, ge=256, description="Images longer than this [px] are perceived on a downsampled copy (memory stays "
+        1536, ge=256, description="Images longer than this [px] are perceived on a downsampled copy (memory stays "
         "bounded whatever the size); the plan says so in its warnings."
     )
 

@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 import cv2
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -54,7 +55,13 @@ def speed(runs: int, size: int = 1000, photo: bool = False) -> None:
         source = real_root() / "dubai" / "tile4" / "images" / "image_part_001.jpg"
         mpp = 1.0 * 1099 / size
     image = cv2.cvtColor(cv2.imread(str(source)), cv2.COLOR_BGR2RGB)
-    image = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA if size <= 1100 else cv2.INTER_LINEAR)
+    if size > max(image.shape[:2]):
+        # a big photograph with native detail: the image mirrored into a mosaic, not upsampled
+        reps = (-(-size // image.shape[0]), -(-size // image.shape[1]), 1)
+        image = np.ascontiguousarray(np.tile(image, reps)[:size, :size])
+        mpp = 1.0 if photo else 0.25
+    else:
+        image = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA)
     times = []
     for _ in range(runs):
         start = time.perf_counter()

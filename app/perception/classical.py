@@ -173,7 +173,7 @@ class ClassicalSegmenter:
         region_weights: Path | None = REGION_WEIGHTS,
         leftover_weights: Path | None = LEFTOVER_WEIGHTS,
         domain: str = "auto",
-        max_full_side_px: int = 2048,
+        max_full_side_px: int = 1536,
     ) -> None:
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m tools.perception.training)")

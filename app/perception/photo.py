@@ -11,6 +11,7 @@ objects. Probabilities are temperature-calibrated on the split's dev parts.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -59,9 +60,21 @@ class PhotoSegmenter:
         self.context = PixelMLP.load(context) if context.is_file() else None
         self.work_side = work_side
         self.occupied_at, self.uncertain_at = occupied_at, uncertain_at
+        self._last = None
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float):
-        """((rows, cols, K) calibrated probabilities on the working image, working m/px, full/working scale)."""
+        """((rows, cols, K) calibrated probabilities on the working image, working m/px, full/working scale);
+        the last image's are kept, so the targeted finds after the generic pass cost nothing more."""
+        key = (image_rgb.shape, float(meters_per_pixel),
+               hashlib.blake2b(np.ascontiguousarray(image_rgb).data, digest_size=16).digest())
+        cached = self._last
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        result = self._probabilities(image_rgb, meters_per_pixel)
+        self._last = (key, result)
+        return result
+
+    def _probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float):
         rows, cols = image_rgb.shape[:2]
         factor = max(rows, cols) / self.work_side
         work, mpp, scale = image_rgb, meters_per_pixel, 1.0
