@@ -2,13 +2,15 @@
 and the independent renderer.
 
     python benchmarks/bench_perception_real.py [--part test|dev] [--altrender DIR] [--skip-altrender]
+    AGENTICSWARM_PERCEPTION_DOMAIN=render python benchmarks/bench_perception_real.py   # the render path only
     python -m app.cli bench perception real          # the same, through bench_perception.py
 
 The split is app/perception/data/real_split.json (fixed before tuning): ``--part test`` (default)
 scores Dubai tile 7 and the NEON tiles reserved for evaluation; ``--part dev`` the development
 parts. Dubai is read at 1.0 m/px (its GSD is not published), NEON at 0.1 m/px. The independent
 renderer's scenes (``DIR/*/image.png`` + ``truth.json`` + ``scenario.json``) are scored like Table I;
-they are never used in training. Not part of the test run.
+they are never used in training; without ``--altrender`` tools/altrender draws them with the split's
+seed (7). Not part of the test run.
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ from app.perception.factory import build_perception
 from app.perception.realdata import DUBAI_CLASSES, dubai_tiles, neon_tiles, read_rgb, score_dubai, score_neon
 from app.perception.scene import perceive_scene
 
-ALTRENDER_OUT = Path("/work/staging/altrender/out")
+#: without --altrender, the independent renderer in tools/altrender draws its scenes with the split's seed
+ALTRENDER_OUT: Path | None = None
 
 
 def pct(v: float) -> str:
@@ -103,6 +106,17 @@ def calibration(part: str, per_class: int = 3000) -> dict:
             ys.append(lab[take])
     p, y = np.concatenate(ps), np.concatenate(ys)
     return {"pixels": len(y), "ece": expected_calibration_error(p, y), "reliability": obstacle_reliability(p, y)}
+
+
+def render_altrender(seed: int) -> Path:
+    """The independent renderer's scenes for ``seed`` in a temporary directory (tools/altrender)."""
+    import subprocess
+    import tempfile
+
+    out = Path(tempfile.mkdtemp(prefix="altrender_"))
+    subprocess.run([sys.executable, "-m", "tools.altrender", "--out", str(out), "--scene", "all", "--seed", str(seed)],
+                   cwd=ROOT, check=True, capture_output=True)
+    return out
 
 
 def altrender(backend, out_dir: Path) -> dict | None:
@@ -183,6 +197,10 @@ def main(argv: list[str] | None = None) -> int:
         for row in c["reliability"]:
             print("  {}: {:>6} px  predicted {:.2f}  observed {:.2f}".format(*row))
     if not args.skip_altrender:
+        if args.altrender is None:
+            from app.perception.realdata import split
+
+            args.altrender = render_altrender(int(split()["altrender"]["test_seed"]))
         a = altrender(backend, args.altrender)
         if a is None:
             print(f"independent renderer: no scenes in {args.altrender}")
