@@ -113,19 +113,20 @@ def main() -> int:
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--size", type=int, default=1000)
     p.add_argument("--photo", action="store_true", help="a real photograph (photo path) instead of a render")
-    p = sub.add_parser("real", add_help=False)
-    p.add_argument("rest", nargs=argparse.REMAINDER)
+    sub.add_parser("real", add_help=False, help="bench_perception_real.py: real imagery, independent renderer")
     p = sub.add_parser("heldout")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS))
     p = sub.add_parser("layouts")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_LAYOUT_SEEDS))
-    args = parser.parse_args()
+    args, rest = parser.parse_known_args()
+    if rest and args.what != "real":
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
     if args.what == "speed":
         speed(args.runs, args.size, args.photo)
     elif args.what == "real":
         from bench_perception_real import main as real_main
 
-        return real_main(args.rest)
+        return real_main(rest)
     elif args.what == "layouts":
         layouts(args.seeds)
     else:
