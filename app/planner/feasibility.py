@@ -2,8 +2,8 @@
 
 Anchors tie map points to planning-grid cells: a UAV start or home inside an inflated
 obstacle snaps to nearby free space; a task whose target is an obstacle is served from
-an approach point, the nearest passable cell within its standoff distance that lies in
-free space connected to a UAV.
+an approach point within its extent plus standoff in free space connected to a UAV, found on
+the fine grid when the planning grid has none (app/planner/approach.py).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from scipy import ndimage
 from app.domain.checks import coupled_pairs, precedence_edges
 from app.domain.plan import DeferReason
 from app.domain.tasks import Task
-from app.planner.grid import OccupancyGrid
+from app.planner.approach import Anchor, approach_anchor, cells_within, flat
 from app.planner.paths import PathMatrix, batched_paths
 from app.planner.problem import PlannerConfig, PlanningProblem
 
@@ -32,64 +32,25 @@ STAGE_REASON = {0: DeferReason.no_capable_uav, 1: DeferReason.unreachable,
                 2: DeferReason.insufficient_energy, 3: DeferReason.over_time_limit}
 
 
-@dataclass(frozen=True)
-class Anchor:
-    point: tuple[float, float]  # where the UAV actually is / serves [m]
-    cell: int  # flat index on the planning grid
-    offset_m: float  # straight leg between point and cell centre [m]
-
-
-def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
-    return math.hypot(a[0] - b[0], a[1] - b[1])
-
-
-def _flat(grid: OccupancyGrid, cell: tuple[int, int]) -> int:
-    return cell[0] * grid.shape[1] + cell[1]
-
-
 def snap_anchor(problem: PlanningProblem, point: tuple[float, float], radius_m: float) -> Anchor | None:
     """Anchor for a UAV start or home: its own cell if passable, else the nearest passable cell
     within ``radius_m`` reachable by a straight leg that crosses no (uninflated) obstacle."""
     grid = problem.grid
     cell = grid.cell_of(point)
     if grid.passable[cell]:
-        return Anchor(point, _flat(grid, cell), _dist(point, grid.center_of(cell)))
-    for cand in _cells_within(grid, point, radius_m):
+        return Anchor(point, flat(grid, cell), math.dist(point, grid.center_of(cell)))
+    for cand in cells_within(grid, point, radius_m):
         centre = grid.center_of(cand)
         if problem.raw.segment_free(point, centre):
-            return Anchor(point, _flat(grid, cand), _dist(point, centre))
+            return Anchor(point, flat(grid, cand), math.dist(point, centre))
     return None
 
 
-def _cells_within(grid: OccupancyGrid, point: tuple[float, float], radius_m: float) -> list[tuple[int, int]]:
-    """Passable cells whose centres lie within ``radius_m`` of ``point``, nearest first."""
-    res = grid.resolution_m
-    r0, c0 = grid.cell_of(point)
-    span = int(math.ceil(radius_m / res)) + 1
-    rows, cols = grid.shape
-    rr, cc = np.mgrid[max(r0 - span, 0) : min(r0 + span + 1, rows), max(c0 - span, 0) : min(c0 + span + 1, cols)]
-    d = np.hypot((cc + 0.5) * res - point[0], (rr + 0.5) * res - point[1])
-    ok = (d <= radius_m + 1e-9) & grid.passable[rr, cc]
-    order = np.lexsort((cc[ok], rr[ok], d[ok]))
-    return [(int(rr[ok][i]), int(cc[ok][i])) for i in order]
-
-
-def approach_anchor(
-    problem: PlanningProblem, task: Task, components: set[int], labels: np.ndarray, config: PlannerConfig
-) -> Anchor | None:
-    """Where a task is served: the target itself when its cell is passable, else the nearest
-    passable cell within the target's extent plus standoff lying in a UAV-connected component."""
-    grid = problem.grid
-    point = task.target.position
-    cell = grid.cell_of(point)
-    if grid.passable[cell] and labels[cell] in components:
-        return Anchor(point, _flat(grid, cell), _dist(point, grid.center_of(cell)))
+def task_anchor(problem: PlanningProblem, task: Task, reachable: np.ndarray, config: PlannerConfig) -> Anchor | None:
+    """Where a task is served (:func:`app.planner.approach.approach_anchor`) within its extent plus standoff."""
     standoff = task.standoff_m if task.standoff_m is not None else config.default_standoff_m
-    for cand in _cells_within(grid, point, max(task.target.extent_m + standoff, 0.5 * grid.resolution_m)):
-        if labels[cand] in components:
-            centre = grid.center_of(cand)
-            return Anchor(centre, _flat(grid, cand), 0.0)
-    return None
+    return approach_anchor(problem.grid, problem.fine, task.target.position, task.target.extent_m + standoff,
+                           reachable, config.uncertain_cost)
 
 
 @dataclass
@@ -125,8 +86,8 @@ class Feasibility:
     def distance_matrix(self, keys: list[tuple[str, str]]) -> np.ndarray:
         """Planned length [m] for every ordered pair of ``keys`` at once, as an (n, n) array: inf where
         an anchor is missing or no path joins them, 0 on the diagonal. The one place the anchor rule
-        lives: legs within one cell (or every leg, with straight-line costs) are straight; others are
-        the offsets to the cell centres plus the grid path, looked up a -> b or, on the symmetric
+        lives: legs within one cell (or every leg, with straight-line costs) are straight unless an
+        anchor has a fine-grid lead; others are the offsets (leads) to the cell centres plus the grid path, looked up a -> b or, on the symmetric
         graph, b -> a."""
         n = len(keys)
         anchors = [self._anchor(k) for k in keys]
@@ -146,7 +107,9 @@ class Feasibility:
             offsets = np.array([a.offset_m if a is not None else 0.0 for a in anchors])
             out = offsets[:, None] + grid_cost + offsets[None, :]
             cells = np.array([a.cell if a is not None else -1 for a in anchors])
-            same = cells[:, None] == cells[None, :]
+            # within one passable cell a straight leg is free; a fine-grid lead goes via the cell centre
+            straight = np.array([a is not None and not a.lead for a in anchors])
+            same = (cells[:, None] == cells[None, :]) & straight[:, None] & straight[None, :]
             out = np.where(same, euclid, out)
         out = np.where(present[:, None] & present[None, :], out, np.inf)
         np.fill_diagonal(out, 0.0)
@@ -178,7 +141,8 @@ def analyse(problem: PlanningProblem, config: PlannerConfig) -> Feasibility:
     labels, _ = ndimage.label(grid.passable)  # 4-connectivity: diagonals need both sides free anyway
     flat_labels = labels.ravel()
     components = {int(flat_labels[a.cell]) for a in start.values() if a is not None} - {0}
-    service = {t.id: approach_anchor(problem, t, components, labels, config) for t in problem.tasks}
+    reachable = np.isin(labels, sorted(components))
+    service = {t.id: task_anchor(problem, t, reachable, config) for t in problem.tasks}
 
     source_keys = [("task", t) for t, a in service.items() if a is not None]
     source_keys += [("start", u.id) for u in active if start[u.id] is not None]

@@ -20,19 +20,26 @@ Point = tuple[float, float]
 
 
 def leg_points(feas: Feasibility, a: tuple[str, str], b: tuple[str, str]) -> list[Point]:
-    """Polyline [m] of the planned leg between two anchors, before smoothing."""
+    """Polyline [m] of the planned leg between two anchors, before smoothing: lead out of ``a`` to its
+    cell centre, the grid path, the lead from ``b``'s cell centre into ``b`` (as ``distance_matrix`` costs it)."""
     anchor_a, anchor_b = feas._anchor(a), feas._anchor(b)
     assert anchor_a is not None and anchor_b is not None
-    if feas.config.straight_line_costs or anchor_a.cell == anchor_b.cell or feas.paths is None:
+    if feas.config.straight_line_costs or feas.paths is None:
         return _dedupe([anchor_a.point, anchor_b.point])
-    paths = feas.paths
-    if a in feas.source_row:
-        cells = paths.cells_path(feas.source_row[a], anchor_b.cell)
+    if anchor_a.cell == anchor_b.cell and not (anchor_a.lead or anchor_b.lead):
+        return _dedupe([anchor_a.point, anchor_b.point])
+    grid = feas.problem.grid
+    cols = grid.shape[1]
+    if anchor_a.cell == anchor_b.cell:
+        cells = [anchor_a.cell]
+    elif a in feas.source_row:
+        cells = feas.paths.cells_path(feas.source_row[a], anchor_b.cell)
     else:
-        cells = paths.cells_path(feas.source_row[b], anchor_a.cell)[::-1]
-    cols = feas.problem.grid.shape[1]
-    centres = [feas.problem.grid.center_of(divmod(c, cols)) for c in cells]
-    return _dedupe([anchor_a.point, *centres, anchor_b.point])
+        cells = feas.paths.cells_path(feas.source_row[b], anchor_a.cell)[::-1]
+    centres = [grid.center_of(divmod(c, cols)) for c in cells]
+    lead_a = anchor_a.lead_points(centres[0])
+    lead_b = anchor_b.lead_points(centres[-1])[::-1]
+    return _dedupe([*lead_a, *centres, *lead_b])
 
 
 def _dedupe(points: Sequence[Point]) -> list[Point]:
