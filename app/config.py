@@ -80,7 +80,22 @@ class Settings(BaseSettings):
         ge=0,
         description="Up to this many tasks makespan is a global span cost; above it a tightened cap (search stalls).",
     )
-    solver_time_limit_s: float = Field(2.0, gt=0, description="Wall-time limit of one allocation [s].")
+    solver_stop: Literal["count", "time"] = Field(
+        "count",
+        description="What ends a search: count = solution and iteration limits below (same inputs, same plan); "
+        "time = solver_time_limit_s (results vary between runs).",
+    )
+    solver_solution_limit: int = Field(400, ge=1, description="OR-Tools solutions per search (solver_stop=count).")
+    solver_pyvrp_iterations: int = Field(
+        120, ge=1, description="PyVRP iterations per home group (solver_stop=count); each makespan-cap step gets half."
+    )
+    solver_safety_time_limit_s: float = Field(
+        60.0, gt=0, description="Wall-time net behind the counts [s]; a search it ends defers work over_time_limit."
+    )
+    solver_group_tasks: int = Field(
+        150, ge=10, description="Large instances: tasks per group of nearby UAV homes routed together by PyVRP."
+    )
+    solver_time_limit_s: float = Field(2.0, gt=0, description="Wall-time limit of one allocation [s] (solver_stop=time).")
     solver_time_per_task_s: float = Field(
         0.01, ge=0, description="Small problems stop earlier: limit = min(solver_time_limit_s, 0.1 + this x tasks)."
     )
@@ -88,7 +103,10 @@ class Settings(BaseSettings):
         "guided_local_search"
     )
     solver_pyvrp_min_tasks: int = Field(
-        300, ge=0, description="From this many tasks PyVRP builds the first solution OR-Tools improves (0 = never)."
+        150,
+        ge=0,
+        description="From this many tasks (and above makespan_span_cost_max_tasks) PyVRP routes the free tasks by home "
+        "group under a tightened makespan cap, and OR-Tools completes them (0 = never).",
     )
     solver_pyvrp_share: float = Field(0.7, gt=0, lt=1, description="Share of the time limit PyVRP may use.")
     solver_deterministic: bool = Field(

@@ -18,7 +18,7 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from app.domain.checks import coupled_pairs, precedence_edges
-from app.planner import warmstart
+from app.planner import decompose, warmstart
 from app.planner.feasibility import Feasibility
 from app.planner.insertion import insert_missing
 from app.planner.problem import PlannerConfig
@@ -27,7 +27,6 @@ CM = 100.0  # cost/distance units per metre
 DS = 10.0  # time units per second
 MICRO = 1_000_000.0  # energy units per battery fraction
 BIG = 10**12  # arc value between anchors with no path (never taken: eligibility forbids it)
-SHIFT_SLACK = 1.6  # PyVRP seed: route duration cap = this x the balanced-makespan estimate
 
 #: RoutingModel.status() codes
 STATUS = {0: "not_solved", 1: "success", 2: "partial_success", 3: "fail", 4: "fail_timeout", 5: "invalid",
@@ -50,6 +49,7 @@ class Allocation:
     solve_s: float
     build_s: float
     warm_start: str = "none"
+    timed_out: bool = False  # the wall-time limit, not a count or a local optimum, ended the search
 
 
 def drop_penalty(task_required: bool, priority: int, config: PlannerConfig) -> int:
@@ -114,14 +114,12 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     for v in range(n_veh):
         routing.SetVehicleUsedWhenEmpty(True, v)  # an idle airborne UAV still flies home
     # Makespan as a global span cost stalls local search from ~200 tasks (notes/ORTOOLS.md); above
-    # the threshold every route gets a soft cap at a balanced-makespan estimate instead: linear
-    # per route, cheap for search, and still pulling the longest routes in.
-    if n_tasks > config.makespan_span_cost_max_tasks and config.weight_makespan > 0:
-        cap = int(round(balanced_makespan_s(dist, tasks, vehicles, feas) * DS))
-        for v in range(n_veh):
-            time_dim.SetSoftSpanUpperBoundForVehicle(
-                pywrapcp.BoundCost(cap, max(int(round(config.weight_makespan * CM / DS)), 1)), v)
-    elif config.weight_makespan > 0:
+    # the threshold it is a cap on every route's duration, tightened step by step on the PyVRP
+    # seed (decompose.py) and kept as a hard bound here.
+    # (a residual replan starts from the previous routes, so the span cost's slow first solution
+    # does not arise there and it keeps the makespan term at every size)
+    large = n_tasks > config.makespan_span_cost_max_tasks and not problem.initial_routes
+    if not large and config.weight_makespan > 0:
         time_dim.SetGlobalSpanCostCoefficient(max(int(round(config.weight_makespan * CM / DS)), 1))
         if config.balance_routes:
             # The max alone leaves a plateau (shortening one of several equally long routes does
@@ -174,35 +172,52 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT if config.deterministic
         else METAHEURISTICS[config.metaheuristic]
     )
-    limit_s = min(config.time_limit_s, 0.1 + config.time_per_task_s * n_tasks) if config.time_per_task_s else config.time_limit_s
+    limit_s = search_limit_s(config, n_tasks)
+    if config.stop == "count":
+        params.solution_limit = config.solution_limit  # deterministic: the wall limit is only a safety net
     params.time_limit.FromMilliseconds(max(int(limit_s * 1000), 10))
     build_s = time.perf_counter() - t0
 
     t1 = time.perf_counter()
     initial = None
     warm = "none"
+    seed_timed_out = False
     if problem.initial_routes:
         initial = _warm_start(routing, params, problem.initial_routes, vehicles, index_of, feas,
                               config.max_route_duration_s)
         warm = "previous_plan" if initial is not None else "previous_plan_rejected"
-    elif config.pyvrp_min_tasks and n_tasks >= config.pyvrp_min_tasks and warmstart.available():
-        t_pv = time.perf_counter()
+    elif large and config.pyvrp_min_tasks and n_tasks >= config.pyvrp_min_tasks and warmstart.available():
         free = [t for t in warmstart.free_tasks(feas) if t in index_of]
-        shift = balanced_makespan_s(dist, tasks, vehicles, feas) * SHIFT_SLACK if config.weight_makespan > 0 else None
-        seeded = warmstart.pyvrp_routes(feas, vehicles, free, penalties, limit_s * config.pyvrp_share, shift_s=shift)
-        initial = _warm_start(routing, params, seeded, vehicles, index_of, feas, config.max_route_duration_s)
+        iterations = config.pyvrp_iterations if config.stop == "count" else 10**9
+        seed = decompose.decomposed_routes(
+            feas, vehicles, free, penalties, weight_makespan=config.weight_makespan, group_tasks=config.group_tasks,
+            iterations=iterations, cap_iterations=max(iterations // 2, 1),
+            seconds=limit_s * config.pyvrp_share)
+        seed_timed_out = seed.timed_out
+        if config.weight_makespan > 0 and seed.makespan_s > 0:
+            # the chosen cap bounds every route; related tasks inserted later get one more step of room
+            cap = int(math.ceil(seed.makespan_s * (1 + warmstart.CAP_STEP) * DS))
+            for v in range(n_veh):
+                time_dim.CumulVar(routing.End(v)).SetMax(min(cap, horizon))
+        initial = _warm_start(routing, params, seed.routes, vehicles, index_of, feas, config.max_route_duration_s)
         warm = "pyvrp" if initial is not None else "pyvrp_rejected"
-        # PyVRP can overrun its share on large instances; local search still gets a fifth
-        remaining = max(limit_s - (time.perf_counter() - t_pv), 0.2 * limit_s)
+        params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT
+        remaining = max(limit_s - (time.perf_counter() - t1), 0.2 * limit_s)
         params.time_limit.FromMilliseconds(int(remaining * 1000))
+    search_limit = params.time_limit.ToMilliseconds() / 1000.0
+    t_search = time.perf_counter()
     solution = (routing.SolveFromAssignmentWithParameters(initial, params) if initial is not None
                 else routing.SolveWithParameters(params))
+    search_s = time.perf_counter() - t_search
     if solution is None and initial is not None:
         solution = initial  # the search ran out of time before improving it; the start is valid
     solve_s = time.perf_counter() - t1
     status = STATUS.get(routing.status(), str(routing.status()))
+    # derived, not assumed: the wall limit ended the search only if it ran (almost) to the limit
+    timed_out = seed_timed_out or search_s >= 0.97 * search_limit
     if solution is None:
-        return Allocation({u.id: [] for u in vehicles}, list(task_ids), math.inf, status, solve_s, build_s, warm)
+        return Allocation({u.id: [] for u in vehicles}, list(task_ids), math.inf, status, solve_s, build_s, warm,
+                          timed_out)
 
     routes: dict[str, list[str]] = {}
     planned: set[str] = set()
@@ -217,29 +232,17 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         routes[uav.id] = order
         planned.update(order)
     dropped = [t for t in task_ids if t not in planned]
-    return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm)
+    return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm, timed_out)
 
 
-def balanced_makespan_s(dist: np.ndarray, tasks: list, vehicles: list, feas: Feasibility) -> float:
-    """A makespan the fleet could reach if the work split evenly [s]: every task's service time
-    plus the flight to its nearest other task, shared by all UAVs, but never below the longest
-    single out-and-back trip any task needs. A soft cap, so an estimate is enough."""
-    n_tasks = len(tasks)
-    speed = float(np.mean([u.speed_mps for u in vehicles]))
-    between = dist[:n_tasks, :n_tasks].copy()
-    np.fill_diagonal(between, np.inf)
-    nearest = np.where(np.isfinite(between.min(axis=1)), between.min(axis=1), 0.0) if n_tasks > 1 else np.zeros(n_tasks)
-    work = float(np.sum(nearest)) / speed + sum(t.service_time_s for t in tasks)
-    trips = []
-    for i, task in enumerate(tasks):
-        best = math.inf
-        for v, uav in enumerate(vehicles):
-            if feas.feasible(uav.id, task.id):
-                out, back = dist[n_tasks + v, i], dist[i, n_tasks + len(vehicles) + v]
-                best = min(best, (out + back) / uav.speed_mps + task.service_time_s)
-        if math.isfinite(best):
-            trips.append(best)
-    return max(work / max(len(vehicles), 1), max(trips, default=0.0))
+def search_limit_s(config: PlannerConfig, n_tasks: int) -> float:
+    """Wall-time limit of one allocation [s]: the setting (smaller problems stop earlier) when wall
+    time is the stopping rule, else the safety net behind the solution and iteration counts."""
+    if config.stop == "count":
+        return config.safety_time_limit_s
+    if config.time_per_task_s:
+        return min(config.time_limit_s, 0.1 + config.time_per_task_s * n_tasks)
+    return config.time_limit_s
 
 
 def _warm_start(routing, params, initial_routes, vehicles, index_of, feas, max_route_duration_s):

@@ -16,6 +16,7 @@ from app.domain.plan import DeferReason, Deferred, Plan
 from app.planner.allocation import Allocation, allocate
 from app.planner.deconfliction import deconflict
 from app.planner.feasibility import Feasibility, analyse
+from app.planner.insertion import insert_missing
 from app.planner.problem import PlannerConfig, PlanningProblem
 from app.planner.routes import expand_routes
 
@@ -52,8 +53,10 @@ def repair_dependencies(problem: PlanningProblem, routes: dict[str, list[str]]) 
             routes[uav_id] = [t for t in route if t not in drop]
 
 
-def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str) -> tuple[DeferReason, str]:
-    """Why a plannable task is not in any route, from the routes' remaining budgets."""
+def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str,
+                   timed_out: bool) -> tuple[DeferReason, str]:
+    """Why a plannable task is not in any route, from the routes' remaining budgets and whether the
+    wall-time limit ended the search."""
     problem = feas.problem
     task = problem.task(task_id)
     if not task.required:
@@ -82,7 +85,14 @@ def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str
         return DeferReason.insufficient_energy, "no capable UAV has the energy left for it on top of its route"
     if candidates and energy_blocked + time_blocked == len(candidates):
         return DeferReason.over_time_limit, "every capable UAV would exceed the maximum route duration"
-    return DeferReason.over_time_limit, "the solver's time limit ended before it was placed; raise AGENTICSWARM_SOLVER_TIME_LIMIT_S"
+    if timed_out:
+        return DeferReason.over_time_limit, ("the solver's time limit ended before it was placed; raise "
+                                             "AGENTICSWARM_SOLVER_SAFETY_TIME_LIMIT_S (or the limit of AGENTICSWARM_SOLVER_STOP=time)")
+    # the search finished and cheapest insertion found no place: for a task in a relation the
+    # positions its predecessors or partner allow are full; otherwise it misses the energy margin
+    if task.after or task.pair or any(task_id in t.after or t.pair == task_id for t in problem.tasks):
+        return DeferReason.dependency_unmet, "no route has room for it where its predecessors or partner allow"
+    return DeferReason.insufficient_energy, "no capable UAV keeps its reserve with it on top of its route"
 
 
 def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome:
@@ -97,6 +107,14 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
     timings["allocation_solve_s"] = allocation.solve_s
     routes = {u: list(order) for u, order in allocation.routes.items()}
     removed = repair_dependencies(problem, routes) if not config.ignore_capabilities else {}
+    # whatever still fits goes in by cheapest insertion, so a task left out is blocked by energy or
+    # duration on every capable UAV (a derived reason), not by where the search happened to stop
+    planned = {t for order in routes.values() for t in order}
+    missing = [t for t in feas.plannable if t not in planned and t not in removed]
+    if missing and routes:
+        routes = insert_missing(feas, routes, missing, config.max_route_duration_s,
+                                with_precedence=not config.ignore_capabilities)
+        removed.update(repair_dependencies(problem, routes) if not config.ignore_capabilities else {})
 
     t1 = time.perf_counter()
     expanded = expand_routes(feas, routes, start_s=problem.mission_time_s)
@@ -119,7 +137,7 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
             deferred.append(Deferred(task=task_id, reason=DeferReason.dependency_unmet,
                                      detail=f"needs {removed[task_id]}, which was not planned"))
         else:
-            reason, detail = dropped_reason(feas, routes, task_id)
+            reason, detail = dropped_reason(feas, routes, task_id, allocation.timed_out)
             deferred.append(Deferred(task=task_id, reason=reason, detail=detail))
     order = {t.id: k for k, t in enumerate(problem.tasks)}
     deferred.sort(key=lambda d: order.get(d.task, math.inf))

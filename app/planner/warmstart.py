@@ -1,14 +1,22 @@
-"""A first solution from PyVRP for large instances (issue 2: routing quality).
+"""PyVRP for the capacitated core, and makespan as a route-duration cap tightened step by step.
 
 PyVRP's hybrid genetic search beats OR-Tools' local search by 15-80 % on large
 prize-collecting instances (benchmarks/bench_pyvrp.py), but models neither cross-UAV
-precedence, pickup-and-delivery nor makespan. It therefore only *starts* the search: it
-routes the tasks without such relations under the same distances, eligibility and energy
-budgets (service energy folded into the leg out, budget battery − reserve as a maximum
-distance), and OR-Tools completes and improves that solution under the full model.
+precedence, pickup-and-delivery nor makespan. It routes the tasks without such relations
+under the same distances, eligibility and energy budgets (service energy folded into the
+leg out, budget battery − reserve as a maximum distance). Makespan enters as a cap on every
+route's duration: solve without a cap, then tighten it below the last makespan while the
+objective route + w_m · makespan improves and no task is lost (``capped_routes``). OR-Tools
+then completes that solution with the related tasks and checks it under the full model.
+
+Every solve stops after an iteration count (deterministic for a seed) or, as a safety net,
+a wall time; ``timed_out`` says which.
 """
 
 from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -18,7 +26,9 @@ from app.planner.feasibility import Feasibility
 CM = 100
 DS = 10
 BIG = 10**9
-ENERGY_MARGIN = 0.002  # battery fraction
+ENERGY_MARGIN = 0.002  # battery fraction: OR-Tools rounds each arc's energy; a route packed to the limit would not read back
+CAP_STEP = 0.12  # each cap is this much below the last makespan
+MAX_CAP_STEPS = 6
 
 
 def available() -> bool:
@@ -37,69 +47,124 @@ def free_tasks(feas: Feasibility) -> list[str]:
     return [t for t in feas.plannable if t not in related]
 
 
-def pyvrp_routes(
-    feas: Feasibility,
-    vehicles: list,
-    task_ids: list[str],
-    penalties: dict[str, int],
-    seconds: float,
-    seed: int = 1,
-    shift_s: float | None = None,
-) -> dict[str, list[str]]:
-    """Routes for ``vehicles`` over ``task_ids`` from PyVRP within ``seconds``; ``shift_s`` caps
-    every route's duration (PyVRP itself ignores makespan: without a cap it loads a few UAVs).
+@dataclass
+class SeedResult:
+    routes: dict[str, list[str]]
+    route_m: float
+    makespan_s: float
+    iterations: int = 0
+    timed_out: bool = False
+    steps: list[tuple[float | None, float, float, int]] = field(default_factory=list)  # (cap, route, makespan, placed)
 
-    ``penalties`` are drop penalties in OR-Tools cost units (centimetres); required tasks
-    stay optional here so an over-full instance still returns a solution."""
-    import pyvrp
-    from pyvrp.stop import MaxRuntime
 
-    problem = feas.problem
-    n_veh = len(vehicles)
-    keys = [("start", u.id) for u in vehicles] + [("home", u.id) for u in vehicles] + [("task", t) for t in task_ids]
-    dist = feas.distance_matrix(keys)
-    n_dep = 2 * n_veh
-    points = [feas.start[u.id].point for u in vehicles] + [feas.home[u.id].point for u in vehicles]
-    points += [feas.service[t].point for t in task_ids]
-    locations = [pyvrp.Location(x=int(p[0] * CM), y=int(p[1] * CM)) for p in points]
-    clients = [pyvrp.Client(location=n_dep + k, required=problem.task(t).required,
-                            prize=0 if problem.task(t).required else int(penalties[t])) for k, t in enumerate(task_ids)]
-    depots = [pyvrp.Depot(location=i) for i in range(n_dep)]
-    service = np.array([problem.energy_model.task_energy(vehicles[0], problem.task(t)) for t in task_ids])
-    service_s = np.array([problem.task(t).service_time_s for t in task_ids])
-    profiles: dict[tuple, int] = {}
-    matrices: list[np.ndarray] = []
-    durations: list[np.ndarray] = []
-    vehicle_types = []
-    for v, uav in enumerate(vehicles):
-        eligible = np.array([feas.feasible(uav.id, t) for t in task_ids], dtype=bool)
-        key = (uav.energy_per_m, uav.speed_mps, eligible.tobytes())
-        if key not in profiles:
-            d = dist.copy()
-            d[n_dep:, :] += (service / uav.energy_per_m)[:, None]
-            d_int = np.where(np.isfinite(d), np.round(d * CM), BIG).astype(np.int64)
-            blocked = np.concatenate([np.zeros(n_dep, dtype=bool), ~eligible])
-            d_int[blocked, :] = BIG
-            d_int[:, blocked] = BIG
-            np.fill_diagonal(d_int, 0)
-            profiles[key] = len(matrices)
-            matrices.append(np.minimum(d_int, BIG))
-            t = dist / uav.speed_mps
-            t[n_dep:, :] += service_s[:, None]
-            t_int = np.where(np.isfinite(t), np.round(t * DS), BIG).astype(np.int64)
-            np.fill_diagonal(t_int, 0)
-            durations.append(np.minimum(t_int, BIG))
-        # a small margin: OR-Tools rounds each arc's energy, and a route packed to the exact limit
-        # would not read back as a solution
-        budget = (uav.battery - problem.fleet.reserve_of(uav) - ENERGY_MARGIN) / uav.energy_per_m
-        vehicle_types.append(pyvrp.VehicleType(
-            num_available=1, start_depot=v, end_depot=n_veh + v, max_distance=max(int(budget * CM), 0),
-            shift_duration=int(shift_s * DS) if shift_s else BIG, profile=profiles[key], name=uav.id))
-    data = pyvrp.ProblemData(locations, clients, depots, vehicle_types, matrices, durations)
-    result = pyvrp.solve(data, stop=MaxRuntime(max(seconds, 0.05)), seed=seed, display=False)
-    routes: dict[str, list[str]] = {u.id: [] for u in vehicles}
+class PyvrpModel:
+    """The PyVRP instance of ``task_ids`` on ``vehicles``, built once and re-solved under several caps."""
+
+    def __init__(self, feas: Feasibility, vehicles: list, task_ids: list[str], penalties: dict[str, int]):
+        import pyvrp
+
+        problem = feas.problem
+        self.vehicles, self.task_ids = vehicles, task_ids
+        n_veh = len(vehicles)
+        keys = [("start", u.id) for u in vehicles] + [("home", u.id) for u in vehicles] + [("task", t) for t in task_ids]
+        self.dist = feas.distance_matrix(keys)
+        self.n_dep = n_dep = 2 * n_veh
+        points = [feas.start[u.id].point for u in vehicles] + [feas.home[u.id].point for u in vehicles]
+        points += [feas.service[t].point for t in task_ids]
+        locations = [pyvrp.Location(x=int(p[0] * CM), y=int(p[1] * CM)) for p in points]
+        # required work stays optional here with its (large) drop penalty as prize: an over-full
+        # instance still returns a solution, and a drop is the solver's choice, never a failure
+        clients = [pyvrp.Client(location=n_dep + k, required=False, prize=int(penalties[t])) for k, t in enumerate(task_ids)]
+        depots = [pyvrp.Depot(location=i) for i in range(n_dep)]
+        self.service_s = np.array([problem.task(t).service_time_s for t in task_ids])
+        profiles: dict[tuple, int] = {}
+        matrices, durations, self.vehicle_types, self.speed = [], [], [], []
+        for v, uav in enumerate(vehicles):
+            service = np.array([problem.energy_model.task_energy(uav, problem.task(t)) for t in task_ids])
+            eligible = np.array([feas.feasible(uav.id, t) for t in task_ids], dtype=bool)
+            key = (uav.energy_per_m, uav.speed_mps, eligible.tobytes(), service.tobytes())
+            if key not in profiles:
+                d = self.dist.copy()
+                d[n_dep:, :] += (service / uav.energy_per_m)[:, None]
+                d_int = np.where(np.isfinite(d), np.round(d * CM), BIG).astype(np.int64)
+                blocked = np.concatenate([np.zeros(n_dep, dtype=bool), ~eligible])
+                d_int[blocked, :] = BIG
+                d_int[:, blocked] = BIG
+                np.fill_diagonal(d_int, 0)
+                profiles[key] = len(matrices)
+                matrices.append(np.minimum(d_int, BIG))
+                t = self.dist / uav.speed_mps
+                t[n_dep:, :] += self.service_s[:, None]
+                t_int = np.where(np.isfinite(t), np.round(t * DS), BIG).astype(np.int64)
+                np.fill_diagonal(t_int, 0)
+                durations.append(np.minimum(t_int, BIG))
+            budget = (uav.battery - problem.fleet.reserve_of(uav) - ENERGY_MARGIN) / uav.energy_per_m
+            self.vehicle_types.append(pyvrp.VehicleType(
+                num_available=1, start_depot=v, end_depot=n_veh + v, max_distance=max(int(budget * CM), 0),
+                profile=profiles[key], name=uav.id))
+            self.speed.append(uav.speed_mps)
+        self.data = pyvrp.ProblemData(locations, clients, depots, self.vehicle_types, matrices, durations)
+
+    def solve(self, *, iterations: int, seconds: float, seed: int, shift_s: float | None = None, initial=None):
+        """(PyVRP result, timed_out) under a cap ``shift_s`` on every route's duration [s]."""
+        import pyvrp
+        from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+
+        data = self.data
+        if shift_s is not None:
+            data = data.replace(vehicle_types=[vt.replace(shift_duration=int(shift_s * DS)) for vt in self.vehicle_types])
+        stop = MultipleCriteria([MaxIterations(max(iterations, 1)), MaxRuntime(max(seconds, 0.05))])
+        if initial is not None:
+            initial = pyvrp.Solution(data, [pyvrp.Route(data, r, v) for v, r in enumerate(initial) if r])
+        result = pyvrp.solve(data, stop=stop, seed=seed, display=False, collect_stats=False, initial_solution=initial)
+        return result, result.num_iterations < iterations
+
+    def measure(self, solution) -> tuple[dict[str, list[str]], list[list[int]], float, float]:
+        """(routes by UAV, node routes, route length [m], makespan [s]) of a PyVRP solution."""
+        routes: dict[str, list[str]] = {u.id: [] for u in self.vehicles}
+        nodes: list[list[int]] = [[] for _ in self.vehicles]
+        length = makespan = 0.0
+        for route in solution.routes():
+            v = route.vehicle_type()
+            clients = [self.n_dep + a.idx for a in route if a.is_client()]
+            routes[self.vehicles[v].id] = [self.task_ids[c - self.n_dep] for c in clients]
+            nodes[v] = [c - self.n_dep for c in clients]  # client indices, as pyvrp.Route takes them
+            path = [v, *clients, len(self.vehicles) + v]
+            metres = float(sum(self.dist[a, b] for a, b in zip(path, path[1:])))
+            length += metres
+            makespan = max(makespan, metres / self.speed[v] + float(self.service_s[[c - self.n_dep for c in clients]].sum()))
+        return routes, [nodes[v] for v in range(len(self.vehicles))], length, makespan
+
+
+def capped_routes(model: PyvrpModel, *, weight_makespan: float, iterations: int, seconds: float, seed: int = 1,
+                  cap_steps: int = MAX_CAP_STEPS) -> SeedResult:
+    """Route-minimal routes, then caps tightened ``CAP_STEP`` below each accepted makespan while
+    route [m] + ``weight_makespan`` · makespan [s] improves without placing fewer tasks. Each solve
+    gets ``iterations``; ``seconds`` bounds the whole call."""
+    deadline = time.perf_counter() + seconds
+    result, timed_out = model.solve(iterations=iterations, seconds=seconds, seed=seed)
     if not result.best.is_feasible():
-        return routes
-    for route in result.best.routes():
-        routes[vehicles[route.vehicle_type()].id] = [task_ids[a.idx] for a in route if a.is_client()]
-    return routes
+        return SeedResult({u.id: [] for u in model.vehicles}, 0.0, 0.0, result.num_iterations, timed_out)
+    routes, nodes, length, makespan = model.measure(result.best)
+    placed = sum(len(r) for r in routes.values())
+    best = SeedResult(routes, length, makespan, result.num_iterations, timed_out, [(None, length, makespan, placed)])
+    if weight_makespan <= 0:
+        return best
+    for _ in range(cap_steps):
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            best.timed_out = True
+            break
+        cap = best.makespan_s * (1 - CAP_STEP)
+        result, timed_out = model.solve(iterations=iterations, seconds=left, seed=seed, shift_s=cap, initial=nodes)
+        best.iterations += result.num_iterations
+        best.timed_out |= timed_out
+        if not result.best.is_feasible():
+            break
+        cand_routes, cand_nodes, cand_len, cand_mk = model.measure(result.best)
+        cand_placed = sum(len(r) for r in cand_routes.values())
+        best.steps.append((cap, cand_len, cand_mk, cand_placed))
+        if cand_placed < placed or cand_len + weight_makespan * cand_mk >= best.route_m + weight_makespan * best.makespan_s:
+            break
+        best.routes, best.route_m, best.makespan_s, nodes = cand_routes, cand_len, cand_mk, cand_nodes
+    return best
