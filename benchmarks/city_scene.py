@@ -13,8 +13,8 @@ import cv2
 import numpy as np
 
 from app.domain.fleet import UAV, Fleet
+from app.domain.grid import OCCUPIED, OccupancyGrid
 from app.domain.tasks import Task, TaskTarget
-from app.planner.grid import OCCUPIED, OccupancyGrid
 
 PIXELS = 1000
 MPP = 0.5

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from app.planner.grid import OccupancyGrid
+from app.domain.grid import OccupancyGrid
 from app.planner.paths import grid_graph
 
 Point = tuple[float, float]

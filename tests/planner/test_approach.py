@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 from app.domain.fleet import UAV, Fleet
+from app.domain.grid import OCCUPIED, OccupancyGrid
 from app.domain.tasks import Task, TaskTarget
 from app.planner.feasibility import analyse
-from app.planner.grid import OCCUPIED, OccupancyGrid
 from app.planner.problem import PlanningProblem
 from app.services.pipeline import build_grids, plan_tasks, planner_config
 from tests.factories import settings
