@@ -85,9 +85,10 @@ class Settings(BaseSettings):
         description="What ends a search: count = solution and iteration limits below (same inputs, same plan); "
         "time = solver_time_limit_s (results vary between runs).",
     )
-    solver_solution_limit: int = Field(400, ge=1, description="OR-Tools solutions per search (solver_stop=count).")
+    solver_solution_limit: int = Field(50, ge=1, description="OR-Tools solutions per search (solver_stop=count).")
     solver_pyvrp_iterations: int = Field(
-        120, ge=1, description="PyVRP iterations per home group (solver_stop=count); each makespan-cap step gets half."
+        120, ge=1, description="PyVRP iterations per home group (solver_stop=count): the first solve and the last at the chosen "
+        "makespan cap get this many, each cap step in between a quarter."
     )
     solver_safety_time_limit_s: float = Field(
         60.0, gt=0, description="Wall-time net behind the counts [s]; a search it ends defers work over_time_limit."
@@ -103,10 +104,10 @@ class Settings(BaseSettings):
         "guided_local_search"
     )
     solver_pyvrp_min_tasks: int = Field(
-        150,
+        1,
         ge=0,
-        description="From this many tasks (and above makespan_span_cost_max_tasks) PyVRP routes the free tasks by home "
-        "group under a tightened makespan cap, and OR-Tools completes them (0 = never).",
+        description="From this many tasks PyVRP routes the free tasks by home group under a makespan cap tightened "
+        "step by step, and OR-Tools completes them under the full model (0 = never: OR-Tools with a makespan span cost).",
     )
     solver_pyvrp_share: float = Field(0.7, gt=0, lt=1, description="Share of the time limit PyVRP may use.")
     solver_deterministic: bool = Field(

@@ -1,26 +1,39 @@
-"""Planning-core benchmark on synthetic 1000x1000-pixel scenes (issue 2 targets).
+"""Planning-core benchmark (issue 14 targets): ``agenticswarm bench planning``.
 
-Each size runs in its own subprocess so peak memory (ru_maxrss) is per size. Reports the
-median of ``--repeats`` runs: path matrix, allocation, expansion, total, planned/required
-counts, and the ratio of one A* per pair (sampled, extrapolated) to the batched matrix.
+Scenes: ``city`` (default) is the issue-14 scene (benchmarks/city_scene.py: vehicles to
+photograph among 60 buildings, 1000x1000 px at 0.5 m/px, camera UAVs along the top edge);
+``mixed`` the older 100 m scene with a mixed fleet, pickup-delivery pairs and precedence.
+Each run is a subprocess, so peak memory (ru_maxrss) is per run; the table shows medians
+of ``--repeats`` runs (plans are deterministic, so only timings and memory vary).
 
-    python benchmarks/bench_planning.py [--sizes 8x100 10x200 30x1000] [--repeats 3] [--reference-s 30]
+Columns: placed / placeable (tasks some UAV can fly alone), deferred by reason, route on the
+planning metric against two PyVRP references given the same wall time as the allocation
+(free: route only, no cap; capped: every route within our makespan), time to the first
+complete plan (grids + feasibility + allocation + expansion + validation), peak RSS,
+makespan and UAVs used.
+
+    python benchmarks/bench_planning.py [--sizes 8x100 10x200 20x500 30x1000] [--repeats 3] [--scene city]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import resource
 import statistics
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from city_scene import city_scene
 
 from app.config import Settings
 from app.domain.fleet import UAV, Fleet
@@ -66,80 +79,120 @@ def scene(n_uav: int, n_task: int, seed: int = 0):
     return raw, fleet, tasks
 
 
-def run_one(n_uav: int, n_task: int, time_limit: float, seed: int) -> dict:
-    from app.planner.paths import astar
-    from app.services.pipeline import build_grids, plan_tasks
+def reference_routes(feas, vehicles, task_ids, penalties, seconds: float, shift_s: float | None) -> tuple[float, float, int]:
+    """(route [m], makespan [s], placed) of PyVRP on the whole instance within ``seconds``."""
+    from app.planner.warmstart import PyvrpModel
 
-    raw, fleet, tasks = scene(n_uav, n_task, seed)
-    settings = Settings(solver_time_limit_s=time_limit)
+    model = PyvrpModel(feas, vehicles, task_ids, penalties)
+    result, _ = model.solve(iterations=10**9, seconds=seconds, seed=1, shift_s=shift_s)
+    if not result.best.is_feasible():
+        return math.nan, math.nan, 0
+    routes, _, length, makespan = model.measure(result.best)
+    return length, makespan, sum(len(r) for r in routes.values())
+
+
+def planned_length(feas, routes: dict[str, list[str]]) -> tuple[float, float]:
+    """(route length [m], makespan [s]) on the planning metric (grid paths before smoothing), as PyVRP sees it."""
+    total = makespan = 0.0
+    for uav_id, order in routes.items():
+        keys = [("start", uav_id), *(("task", t) for t in order), ("home", uav_id)]
+        length = sum(feas.distance(a, b) for a, b in zip(keys, keys[1:]))
+        uav = feas.problem.fleet.get(uav_id)
+        makespan = max(makespan, length / uav.speed_mps + sum(feas.problem.task(t).service_time_s for t in order))
+        total += length
+    return total, makespan
+
+
+def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool) -> dict:
+    from app.planner.allocation import drop_penalty
+    from app.planner.warmstart import free_tasks
+    from app.services.pipeline import build_grids, plan_tasks, planner_config
+
+    raw, fleet, tasks = (city_scene if scene_name == "city" else scene)(n_uav, n_task, seed)
+    settings = Settings()
     t0 = time.perf_counter()
     grids = build_grids(raw, settings)
-    grid_s = time.perf_counter() - t0
     outcome, violations = plan_tasks(name="bench", fleet=fleet, tasks=tasks, grids=grids, settings=settings)
-    total = time.perf_counter() - t0
-    feas = outcome.feasibility
-    # A* per pair, sampled: the allocator needs (sources x targets) pairs.
-    pairs = len(feas.source_row) * len(feas.target_col)
-    rng = np.random.default_rng(1)
-    sample = 40
-    cells = [a.cell for a in feas.service.values() if a is not None]
-    cols = grids.planning.shape[1]
-    t1 = time.perf_counter()
-    for _ in range(sample):
-        a, b = rng.choice(cells, 2)
-        astar(grids.planning, divmod(int(a), cols), divmod(int(b), cols), settings.uncertain_cost)
-    astar_per_pair = (time.perf_counter() - t1) / sample
-    plan = outcome.plan
-    planned = {t for r in plan.routes for t in r.tasks}
-    plannable_required = [t for t in feas.plannable if feas.problem.task(t).required]
-    return {
-        "uavs": n_uav, "tasks": n_task, "grid_cells": int(grids.planning.cells.size),
-        "grid_s": grid_s, "feasibility_s": outcome.timings["feasibility_s"],
-        "build_s": outcome.allocation.build_s, "solve_s": outcome.allocation.solve_s,
-        "expansion_s": outcome.timings["expansion_s"], "total_s": total,
-        "planned": len(planned), "required_plannable": len(plannable_required),
-        "required_planned": sum(1 for t in plannable_required if t in planned),
-        "objective": outcome.allocation.objective, "violations": len(violations),
-        "astar_all_pairs_est_s": astar_per_pair * pairs, "pairs": pairs,
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    plan_s = time.perf_counter() - t0
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    feas, plan, alloc = outcome.feasibility, outcome.plan, outcome.allocation
+    placed = {t for r in plan.routes for t in r.tasks}
+    routes = {r.uav: r.tasks for r in plan.routes}
+    row = {
+        "uavs": n_uav, "tasks": len(tasks), "placeable": len(feas.plannable), "placed": len(placed),
+        "deferred": dict(Counter(str(d.reason) for d in plan.deferred)),
+        "route_m": planned_length(feas, routes)[0], "flown_m": plan.objective_terms["route_m"],
+        "makespan_s": plan.makespan_s - 0.0, "uavs_used": sum(1 for r in plan.routes if r.tasks),
+        "plan_s": plan_s, "feasibility_s": outcome.timings["feasibility_s"],
+        "allocation_s": alloc.build_s + alloc.solve_s, "seed_s": alloc.seed_s, "peak_rss_mb": rss_mb,
+        "violations": len(violations), "timed_out": alloc.timed_out, "cap_steps": len(alloc.seed_steps),
     }
+    if reference:
+        config = planner_config(settings)
+        vehicles = [u for u in fleet.uavs if u.operational]
+        free = free_tasks(feas)
+        penalties = {t: drop_penalty(feas.problem.task(t).required, feas.problem.task(t).priority, config) for t in free}
+        seconds = max(row["allocation_s"], 0.1)
+        row["ref_free_m"], row["ref_free_makespan_s"], row["ref_free_placed"] = reference_routes(
+            feas, vehicles, free, penalties, seconds, None)
+        row["ref_capped_m"], _, row["ref_capped_placed"] = reference_routes(
+            feas, vehicles, free, penalties, seconds, planned_length(feas, routes)[1])
+        row["ref_tasks"] = len(free)
+    return row
+
+
+def _median(runs: list[dict], key: str) -> float:
+    values = [r[key] for r in runs if key in r and not (isinstance(r[key], float) and math.isnan(r[key]))]
+    return statistics.median(values) if values else math.nan
+
+
+def table(rows: list[dict]) -> str:
+    head = ("| UAVs / tasks | placed / placeable | deferred by reason | route m | vs PyVRP free | vs PyVRP capped "
+            "| first complete plan s | peak RSS MB | makespan s | UAVs used |")
+    lines = [head, "|" + "---|" * 10]
+    for r in rows:
+        free = 100 * (r["route_m"] / r["ref_free_m"] - 1) if r.get("ref_free_m") else math.nan
+        capped = 100 * (r["route_m"] / r["ref_capped_m"] - 1) if r.get("ref_capped_m") else math.nan
+        deferred = ", ".join(f"{k} {v}" for k, v in sorted(r["deferred"].items())) or "none"
+        lines.append(
+            f"| {r['uavs']} / {r['tasks']} | {r['placed']} / {r['placeable']} ({100 * r['placed'] / max(r['placeable'], 1):.1f} %) "
+            f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {r['plan_s']:.1f} "
+            f"| {r['peak_rss_mb']:.0f} | {r['makespan_s']:.1f} | {r['uavs_used']} / {r['uavs']} |")
+    return "\n".join(lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--sizes", nargs="*", default=["8x100", "10x200", "30x1000"])
+    parser.add_argument("--sizes", nargs="*", default=["8x100", "10x200", "20x500", "30x1000"])
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--time-limit", type=float, default=None, help="solver limit; default by size")
-    parser.add_argument("--reference-s", type=float, default=0.0, help="also solve 8x100 with this limit")
-    parser.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    parser.add_argument("--scene", choices=["city", "mixed"], default="city")
+    parser.add_argument("--no-reference", action="store_true", help="skip the PyVRP references")
+    parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        n_uav, n_task, limit, seed = int(args.child[0]), int(args.child[1]), float(args.child[2]), int(args.child[3])
-        print(json.dumps(run_one(n_uav, n_task, limit, seed)))
+        n_uav, n_task, seed = (int(x) for x in args.child)
+        print(json.dumps(run_one(n_uav, n_task, seed, args.scene, not args.no_reference)))
         return
-    default_limits = {100: 0.6, 200: 3.0, 1000: 3.0}
     rows = []
     for size in args.sizes:
         n_uav, n_task = (int(x) for x in size.split("x"))
-        limit = args.time_limit or default_limits.get(n_task, 5.0)
         runs = []
-        for rep in range(args.repeats):
-            out = subprocess.run([sys.executable, __file__, "--child", str(n_uav), str(n_task), str(limit), "0"],
-                                 capture_output=True, text=True, check=True)
+        for _ in range(args.repeats):
+            cmd = [sys.executable, __file__, "--scene", args.scene, "--child", str(n_uav), str(n_task), "0"]
+            if args.no_reference:
+                cmd.append("--no-reference")
+            out = subprocess.run(cmd, capture_output=True, text=True, check=True)
             runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
-        med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if isinstance(runs[0][k], (int, float))}
-        med["matrix_speedup"] = med["astar_all_pairs_est_s"] / max(med["feasibility_s"], 1e-9)
-        med["time_limit_s"] = limit
-        rows.append(med)
-        print(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in med.items()}))
-    if args.reference_s:
-        out = subprocess.run([sys.executable, __file__, "--child", "8", "100", str(args.reference_s), "0"],
-                             capture_output=True, text=True, check=True)
-        ref = json.loads(out.stdout.strip().splitlines()[-1])
-        base = next((r for r in rows if r["tasks"] == 100), None)
-        if base:
-            print(json.dumps({"reference_objective_30s": ref["objective"], "objective_1s_median": base["objective"],
-                              "gap_pct": 100 * (base["objective"] - ref["objective"]) / ref["objective"]}))
+        row = {k: _median(runs, k) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+               for k, v in runs[0].items()}
+        row["repeats"] = len(runs)
+        row["plan_s_runs"] = [round(r["plan_s"], 2) for r in runs]
+        rows.append(row)
+        print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}), flush=True)
+    print()
+    print(f"scene {args.scene}, medians of {args.repeats} run(s); route on the planning metric (grid paths); "
+          "PyVRP references get the allocation's wall time")
+    print(table(rows))
 
 
 if __name__ == "__main__":

@@ -50,6 +50,8 @@ class Allocation:
     build_s: float
     warm_start: str = "none"
     timed_out: bool = False  # the wall-time limit, not a count or a local optimum, ended the search
+    seed_s: float = 0.0  # PyVRP (decompose.py) part of solve_s
+    seed_steps: tuple = ()  # (cap [s] or None, route [m], makespan [s], placed) of each cap step
 
 
 def drop_penalty(task_required: bool, priority: int, config: PlannerConfig) -> int:
@@ -113,13 +115,15 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     time_dim = routing.GetDimensionOrDie("time")
     for v in range(n_veh):
         routing.SetVehicleUsedWhenEmpty(True, v)  # an idle airborne UAV still flies home
-    # Makespan as a global span cost stalls local search from ~200 tasks (notes/ORTOOLS.md); above
-    # the threshold it is a cap on every route's duration, tightened step by step on the PyVRP
-    # seed (decompose.py) and kept as a hard bound here.
-    # (a residual replan starts from the previous routes, so the span cost's slow first solution
-    # does not arise there and it keeps the makespan term at every size)
-    large = n_tasks > config.makespan_span_cost_max_tasks and not problem.initial_routes
-    if not large and config.weight_makespan > 0:
+    # Makespan as a global span cost stalls local search from ~200 tasks (notes/ORTOOLS.md), and
+    # even at 100 tasks greedy descent under it takes seconds: with a PyVRP seed it is a cap on
+    # every route's duration instead, tightened step by step (decompose.py) and kept as a hard
+    # bound here, and the search only polishes route length. A replan keeps the span cost (up to
+    # the threshold).
+    # a replan (previous routes or owners) stays with OR-Tools: PyVRP knows no reassignment cost
+    seeded = bool(config.pyvrp_min_tasks and n_tasks >= config.pyvrp_min_tasks and not problem.initial_routes
+                  and not problem.previous_assignment and warmstart.available() and warmstart.free_tasks(feas))
+    if not seeded and n_tasks <= config.makespan_span_cost_max_tasks and config.weight_makespan > 0:
         time_dim.SetGlobalSpanCostCoefficient(max(int(round(config.weight_makespan * CM / DS)), 1))
         if config.balance_routes:
             # The max alone leaves a plateau (shortening one of several equally long routes does
@@ -182,21 +186,24 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     initial = None
     warm = "none"
     seed_timed_out = False
+    seed_s, seed_steps = 0.0, ()
     if problem.initial_routes:
         initial = _warm_start(routing, params, problem.initial_routes, vehicles, index_of, feas,
                               config.max_route_duration_s)
         warm = "previous_plan" if initial is not None else "previous_plan_rejected"
-    elif large and config.pyvrp_min_tasks and n_tasks >= config.pyvrp_min_tasks and warmstart.available():
+    elif seeded:
         free = [t for t in warmstart.free_tasks(feas) if t in index_of]
         iterations = config.pyvrp_iterations if config.stop == "count" else 10**9
         seed = decompose.decomposed_routes(
             feas, vehicles, free, penalties, weight_makespan=config.weight_makespan, group_tasks=config.group_tasks,
-            iterations=iterations, cap_iterations=max(iterations // 2, 1),
+            iterations=iterations, cap_iterations=max(iterations // 4, 1), polish_iterations=iterations,
             seconds=limit_s * config.pyvrp_share)
         seed_timed_out = seed.timed_out
+        seed_s, seed_steps = time.perf_counter() - t1, tuple(seed.steps)
         if config.weight_makespan > 0 and seed.makespan_s > 0:
             # the chosen cap bounds every route; related tasks inserted later get one more step of room
-            cap = int(math.ceil(seed.makespan_s * (1 + warmstart.CAP_STEP) * DS))
+            room = 1 + warmstart.CAP_STEP if len(free) < n_tasks else 1.0
+            cap = int(math.ceil(seed.makespan_s * room * DS)) + 1
             for v in range(n_veh):
                 time_dim.CumulVar(routing.End(v)).SetMax(min(cap, horizon))
         initial = _warm_start(routing, params, seed.routes, vehicles, index_of, feas, config.max_route_duration_s)
@@ -217,7 +224,7 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     timed_out = seed_timed_out or search_s >= 0.97 * search_limit
     if solution is None:
         return Allocation({u.id: [] for u in vehicles}, list(task_ids), math.inf, status, solve_s, build_s, warm,
-                          timed_out)
+                          timed_out, seed_s, seed_steps)
 
     routes: dict[str, list[str]] = {}
     planned: set[str] = set()
@@ -232,7 +239,8 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         routes[uav.id] = order
         planned.update(order)
     dropped = [t for t in task_ids if t not in planned]
-    return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm, timed_out)
+    return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm, timed_out,
+                      seed_s, seed_steps)
 
 
 def search_limit_s(config: PlannerConfig, n_tasks: int) -> float:

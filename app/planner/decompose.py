@@ -6,7 +6,8 @@ are spread out is split into groups of nearby homes, each task goes to the group
 it most cheaply (balanced by the groups' sizes), and every group is a small, independent
 problem. A fleet at one depot stays one group. Makespan is then a cap on every route's
 duration, lowered ``CAP_STEP`` below the makespan at a time while route + w_m · makespan
-improves and no task is lost; only groups whose routes exceed the cap are solved again.
+improves and no task is lost; only groups whose routes exceed the cap are solved again, and
+a last, longer solve per group at the chosen cap shortens the routes.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from app.planner.feasibility import Feasibility
 from app.planner.warmstart import CAP_STEP, MAX_CAP_STEPS, PyvrpModel, SeedResult
 
 BALANCE_SLACK = 1.15  # a group takes at most this times its fleet share of the tasks
+CAP_PATIENCE = 1  # tighter caps tried after one that did not pay
 
 
 def home_groups(vehicles: list, n_groups: int) -> list[list[int]]:
@@ -74,7 +76,7 @@ def assign_tasks(feas: Feasibility, vehicles: list, groups: list[list[int]], tas
 
 def decomposed_routes(feas: Feasibility, vehicles: list, task_ids: list[str], penalties: dict[str, int], *,
                       weight_makespan: float, group_tasks: int, iterations: int, seconds: float,
-                      cap_iterations: int | None = None, seed: int = 1) -> SeedResult:
+                      cap_iterations: int | None = None, polish_iterations: int = 0, seed: int = 1) -> SeedResult:
     """Routes for ``task_ids`` on ``vehicles``: groups by home, PyVRP per group, one makespan cap over all."""
     deadline = time.perf_counter() + seconds
     first_round = time.perf_counter() + seconds / 2  # under a wall-time rule the cap steps get the other half
@@ -107,13 +109,16 @@ def decomposed_routes(feas: Feasibility, vehicles: list, task_ids: list[str], pe
 
     routes, length, makespan, placed = merged()
     total.steps.append((None, length, makespan, placed))
+    best_parts, best_cost = parts, length + weight_makespan * makespan
+    current = makespan
+    misses = 0
     for _ in range(MAX_CAP_STEPS if weight_makespan > 0 else 0):
         if time.perf_counter() >= deadline:
             total.timed_out = True
             break
-        cap = makespan * (1 - CAP_STEP)
+        cap = current * (1 - CAP_STEP)
         trial = list(parts)
-        feasible = True
+        lost = False
         over = [k for k, (model, part, _) in enumerate(parts) if model is not None and part.makespan_s > cap]
         for n_done, k in enumerate(over):
             model, part, nodes = parts[k]
@@ -122,24 +127,43 @@ def decomposed_routes(feas: Feasibility, vehicles: list, task_ids: list[str], pe
                                             shift_s=cap, initial=nodes)
             total.iterations += result.num_iterations
             total.timed_out |= timed_out
-            if not result.best.is_feasible():
-                feasible = False
-                break
             new = SeedResult({}, 0.0, 0.0)
-            new.routes, new_nodes, new.route_m, new.makespan_s = model.measure(result.best)
-            if sum(map(len, new.routes.values())) < sum(map(len, part.routes.values())):
-                feasible = False
+            if result.best.is_feasible():
+                new.routes, new_nodes, new.route_m, new.makespan_s = model.measure(result.best)
+            if not result.best.is_feasible() or sum(map(len, new.routes.values())) < sum(map(len, part.routes.values())):
+                lost = True  # the cap costs work: no tighter cap is worth it
                 break
             trial[k] = (model, new, new_nodes)
-        if not feasible:
+        if lost:
             break
-        previous = parts
         parts = trial
-        t_routes, t_len, t_mk, t_placed = merged()
+        _, t_len, t_mk, t_placed = merged()
         total.steps.append((cap, t_len, t_mk, t_placed))
-        if t_len + weight_makespan * t_mk >= length + weight_makespan * makespan:
-            parts = previous
-            break
-        routes, length, makespan, placed = t_routes, t_len, t_mk, t_placed
+        current = t_mk
+        if t_len + weight_makespan * t_mk < best_cost:
+            best_parts, best_cost, misses = parts, t_len + weight_makespan * t_mk, 0
+        else:
+            misses += 1  # route length jumps as groups re-balance: one more step may still pay
+            if misses > CAP_PATIENCE:
+                break
+    parts = best_parts
+    routes, length, makespan, placed = merged()
+    if polish_iterations and len(total.steps) > 1 and time.perf_counter() < deadline:
+        # the steps only found the cap; a longer solve at it shortens the routes that need it
+        cap = makespan
+        for k, (model, part, nodes) in enumerate(parts):
+            if model is None or time.perf_counter() >= deadline:
+                continue
+            result, timed_out = model.solve(iterations=polish_iterations, seconds=deadline - time.perf_counter(),
+                                            seed=seed, shift_s=cap, initial=nodes)
+            total.iterations += result.num_iterations
+            total.timed_out |= timed_out
+            if result.best.is_feasible():
+                new = SeedResult({}, 0.0, 0.0)
+                new.routes, new_nodes, new.route_m, new.makespan_s = model.measure(result.best)
+                if sum(map(len, new.routes.values())) >= sum(map(len, part.routes.values())) and new.route_m < part.route_m:
+                    parts[k] = (model, new, new_nodes)
+        routes, length, makespan, placed = merged()
+        total.steps.append((cap, length, makespan, placed))
     total.routes, total.route_m, total.makespan_s = routes, length, makespan
     return total

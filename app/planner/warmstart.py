@@ -6,7 +6,7 @@ precedence, pickup-and-delivery nor makespan. It routes the tasks without such r
 under the same distances, eligibility and energy budgets (service energy folded into the
 leg out, budget battery − reserve as a maximum distance). Makespan enters as a cap on every
 route's duration: solve without a cap, then tighten it below the last makespan while the
-objective route + w_m · makespan improves and no task is lost (``capped_routes``). OR-Tools
+objective route + w_m · makespan improves and no task is lost (decompose.py). OR-Tools
 then completes that solution with the related tasks and checks it under the full model.
 
 Every solve stops after an iteration count (deterministic for a seed) or, as a safety net,
@@ -15,7 +15,6 @@ a wall time; ``timed_out`` says which.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +27,7 @@ DS = 10
 BIG = 10**9
 ENERGY_MARGIN = 0.002  # battery fraction: OR-Tools rounds each arc's energy; a route packed to the limit would not read back
 CAP_STEP = 0.12  # each cap is this much below the last makespan
-MAX_CAP_STEPS = 6
+MAX_CAP_STEPS = 8
 
 
 def available() -> bool:
@@ -134,37 +133,3 @@ class PyvrpModel:
             length += metres
             makespan = max(makespan, metres / self.speed[v] + float(self.service_s[[c - self.n_dep for c in clients]].sum()))
         return routes, [nodes[v] for v in range(len(self.vehicles))], length, makespan
-
-
-def capped_routes(model: PyvrpModel, *, weight_makespan: float, iterations: int, seconds: float, seed: int = 1,
-                  cap_steps: int = MAX_CAP_STEPS) -> SeedResult:
-    """Route-minimal routes, then caps tightened ``CAP_STEP`` below each accepted makespan while
-    route [m] + ``weight_makespan`` · makespan [s] improves without placing fewer tasks. Each solve
-    gets ``iterations``; ``seconds`` bounds the whole call."""
-    deadline = time.perf_counter() + seconds
-    result, timed_out = model.solve(iterations=iterations, seconds=seconds, seed=seed)
-    if not result.best.is_feasible():
-        return SeedResult({u.id: [] for u in model.vehicles}, 0.0, 0.0, result.num_iterations, timed_out)
-    routes, nodes, length, makespan = model.measure(result.best)
-    placed = sum(len(r) for r in routes.values())
-    best = SeedResult(routes, length, makespan, result.num_iterations, timed_out, [(None, length, makespan, placed)])
-    if weight_makespan <= 0:
-        return best
-    for _ in range(cap_steps):
-        left = deadline - time.perf_counter()
-        if left <= 0:
-            best.timed_out = True
-            break
-        cap = best.makespan_s * (1 - CAP_STEP)
-        result, timed_out = model.solve(iterations=iterations, seconds=left, seed=seed, shift_s=cap, initial=nodes)
-        best.iterations += result.num_iterations
-        best.timed_out |= timed_out
-        if not result.best.is_feasible():
-            break
-        cand_routes, cand_nodes, cand_len, cand_mk = model.measure(result.best)
-        cand_placed = sum(len(r) for r in cand_routes.values())
-        best.steps.append((cap, cand_len, cand_mk, cand_placed))
-        if cand_placed < placed or cand_len + weight_makespan * cand_mk >= best.route_m + weight_makespan * best.makespan_s:
-            break
-        best.routes, best.route_m, best.makespan_s, nodes = cand_routes, cand_len, cand_mk, cand_nodes
-    return best
