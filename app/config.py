@@ -85,13 +85,13 @@ class Settings(BaseSettings):
         description="What ends a search: count = solution and iteration limits below (same inputs, same plan); "
         "time = solver_time_limit_s (results vary between runs).",
     )
-    solver_solution_limit: int = Field(50, ge=1, description="OR-Tools solutions per search (solver_stop=count).")
+    solver_solution_limit: int = Field(25, ge=1, description="OR-Tools solutions per search (solver_stop=count).")
     solver_pyvrp_iterations: int = Field(
-        120, ge=1, description="PyVRP iterations per home group (solver_stop=count): the first solve and the last at the chosen "
+        60, ge=1, description="PyVRP iterations per home group (solver_stop=count): the first solve and the last at the chosen "
         "makespan cap get this many, each cap step in between a quarter."
     )
     solver_safety_time_limit_s: float = Field(
-        60.0, gt=0, description="Wall-time net behind the counts [s]; a search it ends defers work over_time_limit."
+        120.0, gt=0, description="Wall-time net behind the counts [s]; a search it ends defers work over_time_limit."
     )
     solver_group_tasks: int = Field(
         150, ge=10, description="Large instances: tasks per group of nearby UAV homes routed together by PyVRP."

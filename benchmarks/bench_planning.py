@@ -9,7 +9,8 @@ of ``--repeats`` runs (plans are deterministic, so only timings and memory vary)
 Columns: placed / placeable (tasks some UAV can fly alone), deferred by reason, route on the
 planning metric against two PyVRP references given the same wall time as the allocation
 (free: route only, no cap; capped: every route within our makespan), time to the first
-complete plan (grids + feasibility + allocation + expansion + validation), peak RSS,
+complete plan (grids + feasibility + allocation + expansion + validation; wall time and, since
+the machine may be shared, the CPU time the plan itself used), peak RSS,
 makespan and UAVs used.
 
     python benchmarks/bench_planning.py [--sizes 8x100 10x200 20x500 30x1000] [--repeats 3] [--scene city]
@@ -110,10 +111,14 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
 
     raw, fleet, tasks = (city_scene if scene_name == "city" else scene)(n_uav, n_task, seed)
     settings = Settings()
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    cpu0 = usage.ru_utime + usage.ru_stime
     t0 = time.perf_counter()
     grids = build_grids(raw, settings)
     outcome, violations = plan_tasks(name="bench", fleet=fleet, tasks=tasks, grids=grids, settings=settings)
     plan_s = time.perf_counter() - t0
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    cpu_s = usage.ru_utime + usage.ru_stime - cpu0  # on a shared machine: what the plan itself cost
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     feas, plan, alloc = outcome.feasibility, outcome.plan, outcome.allocation
     placed = {t for r in plan.routes for t in r.tasks}
@@ -123,7 +128,7 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
         "deferred": dict(Counter(str(d.reason) for d in plan.deferred)),
         "route_m": planned_length(feas, routes)[0], "flown_m": plan.objective_terms["route_m"],
         "makespan_s": plan.makespan_s - 0.0, "uavs_used": sum(1 for r in plan.routes if r.tasks),
-        "plan_s": plan_s, "feasibility_s": outcome.timings["feasibility_s"],
+        "plan_s": plan_s, "plan_cpu_s": cpu_s, "feasibility_s": outcome.timings["feasibility_s"],
         "allocation_s": alloc.build_s + alloc.solve_s, "seed_s": alloc.seed_s, "peak_rss_mb": rss_mb,
         "violations": len(violations), "timed_out": alloc.timed_out, "cap_steps": len(alloc.seed_steps),
     }
@@ -148,7 +153,7 @@ def _median(runs: list[dict], key: str) -> float:
 
 def table(rows: list[dict]) -> str:
     head = ("| UAVs / tasks | placed / placeable | deferred by reason | route m | vs PyVRP free | vs PyVRP capped "
-            "| first complete plan s | peak RSS MB | makespan s | UAVs used |")
+            "| first complete plan s (CPU s) | peak RSS MB | makespan s | UAVs used |")
     lines = [head, "|" + "---|" * 10]
     for r in rows:
         free = 100 * (r["route_m"] / r["ref_free_m"] - 1) if r.get("ref_free_m") else math.nan
@@ -156,7 +161,7 @@ def table(rows: list[dict]) -> str:
         deferred = ", ".join(f"{k} {v}" for k, v in sorted(r["deferred"].items())) or "none"
         lines.append(
             f"| {r['uavs']} / {r['tasks']} | {r['placed']} / {r['placeable']} ({100 * r['placed'] / max(r['placeable'], 1):.1f} %) "
-            f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {r['plan_s']:.1f} "
+            f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {r['plan_s']:.1f} ({r['plan_cpu_s']:.1f}) "
             f"| {r['peak_rss_mb']:.0f} | {r['makespan_s']:.1f} | {r['uavs_used']} / {r['uavs']} |")
     return "\n".join(lines)
 

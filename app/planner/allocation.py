@@ -201,11 +201,14 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
         seed_timed_out = seed.timed_out
         seed_s, seed_steps = time.perf_counter() - t1, tuple(seed.steps)
         if config.weight_makespan > 0 and seed.makespan_s > 0:
-            # the chosen cap bounds every route; related tasks inserted later get one more step of room
-            room = 1 + warmstart.CAP_STEP if len(free) < n_tasks else 1.0
-            cap = int(math.ceil(seed.makespan_s * room * DS)) + 1
+            # the chosen cap: a soft bound at w_m per second over it on each route (over-counting the
+            # makespan, so never cheaper than it) lets the polish trade a little makespan for route
+            # the seed's few iterations left; one cap step above it is a hard bound
+            cap = int(math.ceil(seed.makespan_s * DS)) + 1
             for v in range(n_veh):
-                time_dim.CumulVar(routing.End(v)).SetMax(min(cap, horizon))
+                time_dim.SetSoftSpanUpperBoundForVehicle(
+                    pywrapcp.BoundCost(cap, max(int(round(config.weight_makespan * CM / DS)), 1)), v)
+                time_dim.CumulVar(routing.End(v)).SetMax(min(int(cap * (1 + warmstart.CAP_STEP)), horizon))
         initial = _warm_start(routing, params, seed.routes, vehicles, index_of, feas, config.max_route_duration_s)
         warm = "pyvrp" if initial is not None else "pyvrp_rejected"
         params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT

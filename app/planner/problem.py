@@ -28,9 +28,9 @@ class PlannerConfig:
     max_route_duration_s: float = 3_600.0
     makespan_span_cost_max_tasks: int = 150
     stop: str = "count"  # count: solution / iteration limits (reproducible); time: the wall-time limit
-    solution_limit: int = 50  # OR-Tools solutions per search (stop = count)
-    pyvrp_iterations: int = 120  # PyVRP iterations per home group (stop = count; cap steps get half)
-    safety_time_limit_s: float = 60.0  # wall-time net behind the counts [s]
+    solution_limit: int = 25  # OR-Tools solutions per search (stop = count)
+    pyvrp_iterations: int = 60  # PyVRP iterations per home group (stop = count; cap steps get a quarter)
+    safety_time_limit_s: float = 120.0  # wall-time net behind the counts [s]
     time_limit_s: float = 2.0  # stop = time
     time_per_task_s: float = 0.01  # stop = time: effective limit min(time_limit_s, 0.1 + this x tasks)
     metaheuristic: str = "guided_local_search"
