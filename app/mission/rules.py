@@ -26,6 +26,8 @@ from app.mission.phrases import (
     parse_np,
     singular,
 )
+from app.mission.reader import Reading
+from app.mission.reader import read as read_tolerantly
 from app.mission.relations import (
     Draft,
     order_around_pairs,
@@ -42,6 +44,12 @@ from app.mission.segmentation import (
 )
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
+#: "search the park for her": a search for people (CONVENTIONS.md: scan:person, the place a qualifier)
+_SEEKS_PEOPLE = re.compile(
+    r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(\w+\s+){0,3}?"
+    r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
+    r"walkers?|climbers?|sailors?|workers?|child|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
+_UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
 
@@ -60,8 +68,48 @@ class RulesInterpreter:
     def interpret(
         self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
     ) -> MissionSpec:
-        """Mission spec of an instruction; raises :class:`GroundingError` quoting any part it cannot parse."""
-        return _InstructionReader(self, text, scene_classes, existing_ids).run()
+        """Mission spec of an instruction; raises :class:`GroundingError` quoting the words when no task in it
+        can be identified."""
+        return self.read(text, scene_classes=scene_classes, existing_ids=existing_ids).spec
+
+    def read(
+        self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
+    ) -> Reading:
+        """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
+        accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
+        reporting them as ignored."""
+        try:
+            spec = _InstructionReader(self, text, scene_classes, existing_ids).run()
+        except GroundingError as strict:
+            try:
+                reading = read_tolerantly(text, existing_ids=existing_ids)
+            except GroundingError as tolerant:
+                # the tolerant reader's error names the one phrase it could not read, when it read the rest
+                raise (tolerant if getattr(tolerant, "partial", False) else strict) from None
+            reading.warnings.insert(0, f"read tolerantly: {strict.message}")
+            return reading
+        except (IndexError, KeyError, ValueError, AttributeError, TypeError):  # a strict-grammar bug never escapes
+            return read_tolerantly(text, existing_ids=existing_ids)
+        glued = {t.target_class for t in spec.tasks if t.target_class and t.target_class not in CLASS_PLANNING
+                 and not (scene_classes and t.target_class in {normalise_label(c) for c in scene_classes})}
+        targetless = any(t.target_class is None and t.position is None and not t.object_ids for t in spec.tasks)
+        keys = [(t.kind, t.target_class) for t in spec.tasks if t.target_class]
+        targetless |= any(t.kind == TaskKind.collect_water and t.target_class not in (None, "water") for t in spec.tasks)
+        targetless |= len(keys) != len(set(keys)) or any(  # two tasks of one kind and class; 'near:metre'
+            q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
+        sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
+        if glued or targetless or sought:
+            # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
+            # for people as a search of the place: the tolerant reader is asked, and wins when it disagrees
+            try:
+                tolerant = read_tolerantly(text, existing_ids=existing_ids)
+            except GroundingError:
+                return Reading(spec, [])
+            mine = {t.target_class for t in tolerant.spec.tasks}
+            if (glued - mine) or targetless or (sought and "person" in mine):
+                tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
+                return tolerant
+        return Reading(spec, [])
 
 
 class _InstructionReader:
@@ -290,6 +338,8 @@ class _InstructionReader:
                 raw = "_".join([*words[:-1], singular(words[-1])])
                 name = raw if normalise_label(raw) != raw and raw not in IRREGULAR_PLURALS else None
             caps = set(infer_capabilities(d.kind, phrase.cls if phrase else None, self.owner.capability_table)) | d.capabilities
+            if "thermal_camera" in d.capabilities and "camera" not in d.capabilities:
+                caps.discard("camera")  # CONVENTIONS.md: a thermal instrument replaces the camera
             tasks.append(TaskSpec(
                 id=d.id, kind=d.kind, target_class=cls, position=position, qualifiers=list(phrase.qualifiers) if phrase else [],
                 count=phrase.count if phrase else None, capabilities=sorted(caps), priority=d.priority, required=d.required,

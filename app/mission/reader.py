@@ -1,0 +1,435 @@
+"""The tolerant reader: instructions as operators write them (greetings, reasons, adjuncts) -> mission spec.
+
+It finds task triggers (verbs, task nouns), reads each one's object phrase and keeps what qualifies
+it (instrument -> capability, place -> qualifier, distance -> standoff [m], exceptions, ranges,
+priority, optional); time, purpose and relative clauses only order or are ignored, and what it
+ignored is reported as warnings. Only an instruction with no task whose action and object it can
+identify is an error, quoting the words. The strict rules (:mod:`.rules`) run first; this reads
+what they refuse.
+"""
+
+from __future__ import annotations
+
+import re
+
+from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
+from app.domain.tasks import TaskKind
+from app.errors import GroundingError
+from app.mission import reader_vocab as V
+from app.mission.reader_phrases import (
+    CLAUSE_SUBJECTS,
+    DEFAULT_CAPS,
+    IGNORABLE_VERBS,
+    IMPERATIVE_OBJECT,
+    NOT_STANDOFF,
+    NOT_TASKS,
+    NOUNISH_NEXT,
+    NP,
+    SENTENCE_END,
+    STANDOFF_NEXT,
+    STANDOFF_PREV,
+    STOP,
+    UNITS,
+    VERB_LEAD,
+    Reading,
+    _english,
+    _match,
+    _prepare,
+)
+from app.mission.reader_tasks import TaskReader
+
+K = TaskKind
+
+
+class TolerantReader(TaskReader):
+    """One reading of one instruction (see the module docstring)."""
+
+    def run(self) -> Reading:
+        prepared = _prepare(self.text)
+        words = self.words_of(prepared)
+        sentences, cur = [], []
+        for x in words:
+            if x in SENTENCE_END:
+                if cur:
+                    sentences.append(cur)
+                cur = []
+            else:
+                cur.append(x)
+        if cur:
+            sentences.append(cur)
+        prev: list[int] = []
+        for s, w in enumerate(sentences):
+            made = self.sentence(w, s, prev)
+            if made:
+                prev = made
+            self.note_mentions(w, parse=not made)
+        if self.tasks and self.vague:
+            err = GroundingError(
+                f"could not understand {'; '.join(repr(v) for v in self.vague)} (no action I know) in {self.text.strip()!r}; "
+                f"the rest reads as {sorted(f'{t.kind.value}:{t.np.cls}' for t in self.tasks)}", where="instruction")
+            err.partial = True
+            raise err
+        if not self.tasks or self.vague:
+            raise GroundingError(
+                f"could not understand {self.text.strip()!r}: no task whose action and object I can identify"
+                + (f" (unclear: {'; '.join(repr(u) for u in self.unreadable)})" if self.unreadable else ""),
+                where="instruction")
+        self.warnings.extend(f"ignored {u!r}" for u in dict.fromkeys(self.unreadable))
+        return Reading(self.spec(), self.warnings)
+
+    def sentence(self, w: list[str], s: int, prev: list[int]) -> list[int]:
+        t = self.t
+        heading_optional = heading_priority = 0
+        if ":" in w:
+            c = w.index(":")
+            head, rest = w[:c], w[c + 1 :]
+            if any(_match(head, k, t["optional"], 5) for k in range(len(head))):
+                heading_optional = 1
+            heading_priority = max((t["priority"][tuple(head[k : k + n])] for k in range(len(head)) for n in (1, 2, 3)
+                                    if tuple(head[k : k + n]) in t["priority"]), default=0)
+            has_trigger = any((self._verb(rest, k)[0] and not (rest[k] in V.INSTRUMENTS and (
+                k + 1 >= len(rest) or rest[k + 1] in STOP))) or self.noun_trigger(rest, k) for k in range(len(rest)))
+            w = rest if has_trigger else [*head, ",", *rest]
+        self.sentence_no = s
+        before_effect = (list(self.avoid), self.home)
+        n = len(w)
+        consumed = [False] * n
+        marks: list[tuple[int, str, object]] = []  # (position, what, value)
+        has_seq = any(_match(w, k, t["seq"], 4) for k in range(n))
+        for k in range(n):
+            if consumed[k]:
+                continue
+            m = _match(w, k, t["priority"], 5)
+            if m and not (w[k : k + m] == ["first", "of", "all"] and has_seq):
+                marks.append((k, "priority", t["priority"][tuple(w[k : k + m])]))
+                consumed[k : k + m] = [True] * m
+                continue
+            m = _match(w, k, t["optional"], 5)
+            if m:
+                marks.append((k, "optional", False))
+                consumed[k : k + m] = [True] * m
+                continue
+            x = w[k]
+            if re.fullmatch(r"\d+(\.\d+)?", x) and k + 1 < n and w[k + 1] in UNITS:
+                nxt = w[k + 2] if k + 2 < n else ""
+                before = w[max(0, k - 3) : k]
+                if nxt in NOT_STANDOFF or (before and before[-1] in NOT_STANDOFF):
+                    consumed[k : k + 3] = [True] * min(3, n - k)
+                    continue
+                if nxt in STANDOFF_NEXT or (before and before[-1] in STANDOFF_PREV) or "distance" in before or (
+                        "standoff" in before):
+                    marks.append((k, "standoff", float(x) * UNITS[w[k + 1]]))
+                    a = k
+                    while a > 0 and w[a - 1] in STANDOFF_PREV | {"a", "at", "distance", "of", "keep"}:
+                        a -= 1
+                    b = k + 2
+                    while b < n and w[b] in {"standoff", "stand", "distance", "away", "off"}:
+                        b += 1
+                    consumed[a:b] = [True] * (b - a)
+            elif x in {"standoff", "distance"} and not any(mk[1] == "standoff" for mk in marks):
+                pass
+        groups: list[list[int]] = [[]]
+        self.unordered = set()
+        pending_after: list[int] = []
+        pending_before: list[int] = []
+        i = 0
+        while i < n and (w[i] in V.FILLER_WORDS or w[i] == ","):
+            i += 1
+        m = _match(w, i, t["seq_open"], 5)
+        seq_lead = bool(m)
+        if m:
+            i += m
+        elliptic = seq_lead
+        last_connector = None
+        fresh = clause_open = True
+        clause_start = i
+        while i < n:
+            x = w[i]
+            if clause_open:
+                clause_start, clause_open = i, False
+            if x in V.INSTRUMENTS and not self._verb(w, i)[0] and not self.noun_trigger(w, i):
+                i += 1  # "IR inspection", "thermal imaging of": the task noun or verb that follows
+                continue
+            m_not = _match(w, i, NOT_TASKS, 4)
+            if m_not:
+                j = self._skip_phrase(w, i + m_not, n)
+                self.unreadable.append(" ".join(w[i:j]))
+                self.vague.append(" ".join(w[i:j]))
+                i = j
+                continue
+            if consumed[i]:
+                i += 1
+                fresh = clause_open = True
+                continue
+            n_exc = _match(w, i, t["exceptions"], 3)
+            if n_exc and w[i] != "but" and self.tasks and groups[-1]:
+                probe = NP(cls=None)
+                self._post(w, probe, i, n)
+                self.tasks[groups[-1][-1]].np.qualifiers.extend(q for q in probe.qualifiers if q.startswith("not:"))
+                i = max(probe.end, i + 1)
+                continue
+            if x == "," and len(groups) > 1 and groups[-1] and i + 1 < n and self._verb(w, i + 1)[0]:
+                groups.append([])  # "A and then B, C": the 'then' binds B only
+                self.unordered.add(len(groups) - 1)
+            if x in {",", ":"} or x in {"and", "or", "but", "also", "plus", "please", "too"}:
+                last_connector = x if x != "," or last_connector is None else last_connector
+                i += 1
+                fresh = clause_open = True
+                continue
+            m = _match(w, i, t["seq"], 4)
+            if m and not (w[i] == "next" and i + 1 < n and w[i + 1] in {"door", "to"}):
+                if groups[-1]:
+                    groups.append([])
+                elliptic = True
+                i += m
+                fresh = clause_open = True
+                continue
+            if tuple(w[i : i + 3]) in {("in", "this", "order"), ("in", "that", "order"), ("in", "that", "sequence"),
+                                       ("in", "this", "sequence"), ("in", "sequence",)} or tuple(w[i : i + 2]) == (
+                                           "in", "sequence"):
+                flat = [k for g in groups for k in g]
+                groups = [[k] for k in flat] + [[]]
+                i += 3
+                continue
+            negated = i >= 1 and w[i - 1] == "not" or (i >= 2 and w[i - 2] == "not")
+            m = _match(w, i, t["avoid"], 7)
+            if m:
+                i = self.avoid_clause(w, i + m, n)
+                fresh = clause_open = True
+                continue
+            m = _match(w, i, t["no_return"], 4)
+            if m and not (negated and w[i] in {"land", "hover", "hold", "stay", "touch", "park"}):
+                j = i + m
+                rest = w[j : j + 3]
+                homeish = any(h in rest for h in ("home", "base", "launch", "start", "takeoff"))
+                holds_a_thing = w[i] == "hold" and j < n and w[j] in {"the", "a"} and "position" not in w[j : j + 3]
+                if (not homeish or w[i] in {"stay", "hold", "hover", "remain", "loiter"} or "not" in w[i : i + m]) and (
+                        not holds_a_thing):
+                    self.home = False
+                i = self._skip_clause(w, j, n)
+                fresh = clause_open = True
+                continue
+            m = _match(w, i, t["ret"], 4)
+            if m and not (w[i] in {"home", "return"} and i > 0 and w[i - 1] in V.NOUN_CONTEXT):
+                if negated:
+                    self.home = False
+                i = self._skip_clause(w, i + m, n)
+                fresh = clause_open = True
+                continue
+            m = _match(w, i, t["subord"], 4)
+            if m and not (w[i] in {"after", "before"} and i + 1 < n and w[i + 1] in {"that", "this", "which"}):
+                k = i + m
+                while k < n and w[k] != ",":
+                    if k > i + m and (w[k] == "and" and k + 1 < n and (self._verb(w, k + 1)[0]
+                                                                     or _match(w, k + 1, t["avoid"], 6))):
+                        break
+                    if k > i + m and (w[k] in {"please", "could", "can", "would"} or (
+                            self._verb(w, k)[0] and w[k - 1] not in CLAUSE_SUBJECTS)):
+                        break
+                    k += 1
+                clause = w[i + m : k]
+                follows_task = any(self._verb(w, q)[0] for q in range(k + 1, min(n, k + 4))) or (
+                    k + 1 < n and (w[k + 1] in V.FILLER_WORDS or w[k + 1] in V.TASK_NOUNS))
+                leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task)
+                refs = self.references(w[i], clause, groups, prev, s)
+                if not refs and w[i] in {"once", "after", "before", "when"}:
+                    refs = self.clause_tasks(w, i + m, k, s, len(groups) - 1)  # "once you have mapped the vineyard"
+                if refs:
+                    if w[i] == "before":
+                        if leading:
+                            pending_before.extend(refs)
+                        else:
+                            for r in refs:
+                                self.tasks[r].after.update(groups[-1])
+                    elif w[i] in {"once", "when", "after", "as soon as", "whenever"} or w[i : i + m] == [
+                            "as", "soon", "as"]:
+                        if leading:
+                            pending_after.extend(refs)
+                        else:
+                            for g in groups[-1]:
+                                self.tasks[g].ref_after.update(refs)
+                elif clause:
+                    self.warnings.append(f"ignored {' '.join(w[i:k])!r}")
+                i = k
+                fresh = clause_open = True
+                continue
+            m = _match(w, i, t["motion"], 6)
+            if m and not self._verb(w, i)[0] or (m and w[i] in {"fly", "head", "go", "pop", "use", "using", "do"}):
+                j = i + m
+                if w[i] in {"use", "using"}:
+                    j = self._skip_phrase(w, j, n)
+                    if j < n and w[j] == "to":
+                        j += 1
+                else:
+                    while j < n and w[j] not in STOP and w[j] not in {"and", "then"} and not self._verb(w, j)[0]:
+                        j += 1
+                i = j
+                fresh = clause_open = True
+                continue
+            m, kind = self._verb(w, i)
+            if m and (tuple(w[i : i + m]) in t["past"] or not (fresh or w[i - 1] in VERB_LEAD or w[i - 1].endswith("ly")
+                                                                 or w[i - 1] in V.INSTRUMENTS)):
+                m = 0
+            if m and self.noun_trigger(w, i) and i + 1 < n and w[i + 1] in {",", "of"}:
+                m = 0  # "Lidar map, flooded farmland": the task noun
+            if m and x in V.TASK_NOUNS and i + 1 < n and self.noun_trigger(w, i + 1):
+                m = 0  # "Photo survey, substation yard": the last task noun decides
+            if m and x in V.INSTRUMENTS and any(self.noun_trigger(w, q) for q in range(i + 1, min(n, i + 3))):
+                m = 0  # "lidar scan of ...": the instrument of the task noun
+            noun_kind = None
+            if not m and self.noun_trigger(w, i):
+                noun_kind = V.TASK_NOUNS[x]
+            if not m and noun_kind is None and elliptic and groups and self.tasks and (
+                    self.tasks[-1].kind not in (K.deliver, K.pickup)):
+                np = self.np(w, i, n)
+                verb_like = np is not None and len(np.words) == 1 and not np.known and i + 1 < n and w[i + 1] in NOUNISH_NEXT
+                if np is not None and np.cls and not verb_like and not any(q in V.TASK_NOUNS for q in w[i : np.end]):
+                    kind, m = self.tasks[-1].kind, 0
+                    ids = self.make(kind, [np], s, len(groups) - 1, clause_start)
+                    self._place(ids, groups, pending_after, pending_before, seq_lead and len(groups) == 1, prev)
+                    i = max(np.end, i + 1)
+                    elliptic = False
+                    continue
+            if m or noun_kind is not None:
+                start = i
+                if m:
+                    ids, i = self.task(kind, w, clause_start, i + m, n, s, len(groups) - 1)
+                else:
+                    ids, i = self.noun_task(noun_kind, w, i, n, s, len(groups) - 1, clause_start)
+                self._place(ids, groups, pending_after, pending_before, seq_lead and len(groups) == 1, prev)
+                if not ids and m:
+                    quote = " ".join(w[start:i]) or x
+                    self.unreadable.append(quote)
+                elliptic = False
+                last_connector = None
+                fresh = False
+                continue
+            # a word no rule claims: an unknown verb opening a clause is unreadable, the rest only warned about
+            fresh = False
+            j = self._skip_phrase(w, i + 1, n)
+            span = " ".join(w[i:j])
+            if x not in V.FILLER_WORDS and x not in self.t["vocab"] and x not in IGNORABLE_VERBS and (
+                    last_connector == "and" and j > i and (j == n or w[j] in STOP)) and self.tasks and x.isalpha() and (
+                    x not in SYNONYMS and x.replace("_", " ") not in CLASS_PLANNING):
+                raise GroundingError(f"could not understand {span!r} (not a task I know) in {self.text.strip()!r}",
+                                     where="instruction")
+            if span and x not in V.FILLER_WORDS:
+                self.unreadable.append(span)
+            i = j
+            last_connector = None
+        made = [k for g in groups for k in g]
+        effect = (self.avoid, self.home)
+        if not made and effect == before_effect:
+            lead = [x for x in w if x not in V.FILLER_WORDS and x not in {",", "and", "then"}]
+            if len(lead) >= 2 and lead[1] in IMPERATIVE_OBJECT and lead[0] not in self.t["vocab"] and lead[0].isalpha() and (
+                    lead[0] not in IGNORABLE_VERBS and lead[0] not in SYNONYMS and lead[0] not in _english()):
+                self.vague.append(" ".join(lead))  # "Frobnicate every glorp": an order whose action is unknown
+        if made and self.carried:
+            for k in made:
+                self.tasks[k].priority = max(self.tasks[k].priority, self.carried)
+            self.carried = 0
+        for pos, what, value in marks:
+            targets = self._targets(pos, made, what, prev)
+            if what == "priority" and self.carried_priority:
+                self.carried, self.carried_priority = max(self.carried, int(value)), []
+            for k in targets:
+                task = self.tasks[k]
+                if what == "priority":
+                    task.priority = max(task.priority, int(value))
+                elif what == "optional":
+                    task.required = False
+                elif what == "standoff" and task.standoff is None:
+                    task.standoff = float(value)
+        self._instruments(w, made, prev)
+        for k in made:
+            self.tasks[k].priority = max(self.tasks[k].priority, heading_priority)
+            if heading_optional:
+                self.tasks[k].required = False
+        return made
+
+    def spec(self) -> MissionSpec:
+        tasks = self.tasks
+        # one task per kind and class: later mentions merge into the first
+        first: dict[tuple, int] = {}
+        alias: dict[int, int] = {}
+        for k, task in enumerate(tasks):
+            key = (task.kind, task.np.cls)
+            if key in first:
+                keep = tasks[first[key]]
+                alias[k] = first[key]
+                keep.after |= task.after
+                keep.ref_after |= task.ref_after
+                keep.priority = max(keep.priority, task.priority)
+                keep.required = keep.required and task.required
+                keep.standoff = keep.standoff if keep.standoff is not None else task.standoff
+                keep.caps = keep.caps or task.caps
+                keep.pair = keep.pair if keep.pair is not None else task.pair
+                if keep.np.count is None:
+                    keep.np.count = task.np.count
+            else:
+                first[key] = k
+        live = [k for k in range(len(tasks)) if k not in alias]
+        for k in live:
+            task = tasks[k]
+            task.after = {alias.get(a, a) for a in task.after} - {k}
+            if task.pair is not None:
+                task.pair = alias.get(task.pair, task.pair)
+        paired = {tasks[k].pair for k in live if tasks[k].pair is not None}
+        for k in live:
+            task = tasks[k]
+            if task.kind == K.suppress and task.pair is None:
+                water = [j for j in live if tasks[j].kind == K.collect_water and j not in paired]
+                if water:
+                    task.pair = water[0]
+                    paired.add(water[0])
+        for k in live:
+            task = tasks[k]
+            if task.pair is not None:
+                task.after.discard(task.pair)
+                tasks[task.pair].after.discard(k)
+        for k in live:  # what follows one half of a pair follows both
+            task = tasks[k]
+            for a in list(task.after):
+                if tasks[a].pair is not None and tasks[a].pair != k:
+                    task.after.add(tasks[a].pair)
+        for k in live:
+            task = tasks[k]
+            task.after |= {alias.get(a, a) for a in task.ref_after} - {k}
+            if task.pair is not None:
+                task.after.discard(task.pair)
+        ids: dict[int, str] = {}
+        used: set[str] = set(self.existing_ids)
+        for k in live:
+            task = tasks[k]
+            base = re.sub(r"[^A-Za-z0-9_.\-]+", "_", f"{task.kind.value}_{task.np.cls}")[:80]
+            name, c = base, 1
+            while name in used:
+                c += 1
+                name = f"{base}_{c}"
+            used.add(name)
+            ids[k] = name
+        out = []
+        for k in live:
+            task = tasks[k]
+            caps = set(DEFAULT_CAPS[task.kind])
+            if task.kind == K.visit and task.np.cls == "person":
+                caps = {"camera", "indicator"}
+            if task.kind == K.scan and task.np.cls == "person":
+                caps = {"camera"}
+            if task.kind == K.inspect and task.np.cls == "debris":
+                caps = {"scanner"}
+            if task.caps:
+                caps = set(task.caps) | ({"indicator"} if task.kind == K.visit and task.np.cls == "person" else set())
+            out.append(TaskSpec(
+                id=ids[k], kind=task.kind, target_class=task.np.cls, qualifiers=list(task.np.qualifiers),
+                count=task.np.count, capabilities=sorted(caps), priority=task.priority, required=task.required,
+                after=sorted(ids[a] for a in task.after if a in ids), pair_with=ids.get(task.pair) if task.pair is not None
+                else None, standoff_m=task.standoff,
+            ))
+        return MissionSpec(tasks=out, avoid=list(dict.fromkeys(self.avoid)), return_home=self.home)
+
+
+def read(text: str, *, existing_ids=()) -> Reading:
+    """Tolerant reading of one instruction; raises :class:`GroundingError` only when no task can be identified."""
+    return TolerantReader(text, existing_ids).run()
