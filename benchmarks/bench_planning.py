@@ -95,12 +95,14 @@ def reference_routes(feas, vehicles, task_ids, penalties, seconds: float, shift_
 def planned_length(feas, routes: dict[str, list[str]]) -> tuple[float, float]:
     """(route length [m], makespan [s]) on the planning metric (grid paths before smoothing), as PyVRP sees it."""
     total = makespan = 0.0
+    model = feas.problem.energy_model
     for uav_id, order in routes.items():
         keys = [("start", uav_id), *(("task", t) for t in order), ("home", uav_id)]
-        length = sum(feas.distance(a, b) for a, b in zip(keys, keys[1:]))
+        legs = [feas.distance(a, b) for a, b in zip(keys, keys[1:])]
         uav = feas.problem.fleet.get(uav_id)
-        makespan = max(makespan, length / uav.speed_mps + sum(feas.problem.task(t).service_time_s for t in order))
-        total += length
+        duration = sum(float(model.travel_time(uav, leg)) for leg in legs)  # as the allocation's time dimension
+        makespan = max(makespan, duration + sum(feas.problem.task(t).service_time_s for t in order))
+        total += sum(legs)
     return total, makespan
 
 
@@ -141,7 +143,7 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
         row["ref_free_m"], row["ref_free_makespan_s"], row["ref_free_placed"] = reference_routes(
             feas, vehicles, free, penalties, seconds, None)
         row["ref_capped_m"], _, row["ref_capped_placed"] = reference_routes(
-            feas, vehicles, free, penalties, seconds, planned_length(feas, routes)[1])
+            feas, vehicles, free, penalties, seconds, planned_length(feas, routes)[1] + 0.1)
         row["ref_tasks"] = len(free)
     return row
 

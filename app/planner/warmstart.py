@@ -77,11 +77,12 @@ class PyvrpModel:
         depots = [pyvrp.Depot(location=i) for i in range(n_dep)]
         self.service_s = np.array([problem.task(t).service_time_s for t in task_ids])
         profiles: dict[tuple, int] = {}
-        matrices, durations, self.vehicle_types, self.speed = [], [], [], []
+        matrices, durations, self.vehicle_types, self.leg_s = [], [], [], []
         for v, uav in enumerate(vehicles):
             service = np.array([problem.energy_model.task_energy(uav, problem.task(t)) for t in task_ids])
             eligible = np.array([feas.feasible(uav.id, t) for t in task_ids], dtype=bool)
-            key = (uav.energy_per_m, uav.speed_mps, eligible.tobytes(), service.tobytes())
+            key = (uav.energy_per_m, uav.speed_mps, problem.energy_model.profile(uav), eligible.tobytes(),
+                   service.tobytes())
             if key not in profiles:
                 d = self.dist.copy()
                 d[n_dep:, :] += (service / uav.energy_per_m)[:, None]
@@ -92,7 +93,7 @@ class PyvrpModel:
                 np.fill_diagonal(d_int, 0)
                 profiles[key] = len(matrices)
                 matrices.append(np.minimum(d_int, BIG))
-                t = self.dist / uav.speed_mps
+                t = problem.energy_model.travel_time(uav, self.dist) + 0.0  # as OR-Tools' time dimension has it
                 t[n_dep:, :] += self.service_s[:, None]
                 t_int = np.where(np.isfinite(t), np.round(t * DS), BIG).astype(np.int64)
                 np.fill_diagonal(t_int, 0)
@@ -101,7 +102,7 @@ class PyvrpModel:
             self.vehicle_types.append(pyvrp.VehicleType(
                 num_available=1, start_depot=v, end_depot=n_veh + v, max_distance=max(int(budget * CM), 0),
                 profile=profiles[key], name=uav.id))
-            self.speed.append(uav.speed_mps)
+            self.leg_s.append(durations[profiles[key]])
         self.data = pyvrp.ProblemData(locations, clients, depots, self.vehicle_types, matrices, durations)
 
     def solve(self, *, iterations: int, seconds: float, seed: int, shift_s: float | None = None, initial=None):
@@ -129,7 +130,7 @@ class PyvrpModel:
             routes[self.vehicles[v].id] = [self.task_ids[c - self.n_dep] for c in clients]
             nodes[v] = [c - self.n_dep for c in clients]  # client indices, as pyvrp.Route takes them
             path = [v, *clients, len(self.vehicles) + v]
-            metres = float(sum(self.dist[a, b] for a, b in zip(path, path[1:])))
-            length += metres
-            makespan = max(makespan, metres / self.speed[v] + float(self.service_s[[c - self.n_dep for c in clients]].sum()))
+            length += float(sum(self.dist[a, b] for a, b in zip(path, path[1:])))
+            # legs out of a task carry its service time, as in PyVRP's duration matrix [ds]
+            makespan = max(makespan, float(sum(self.leg_s[v][a, b] for a, b in zip(path, path[1:]))) / DS)
         return routes, [nodes[v] for v in range(len(self.vehicles))], length, makespan
