@@ -4,7 +4,10 @@ Exact-structure score per split (CONVENTIONS.md: anchors normalised, optional ke
 case gives them), per domain and style, the failures (dev only), tracebacks (must be 0), p50/p95 latency
 per instruction; then unreadable.json: each must raise an error that names its bad words.
 
-    python -m app.cli bench language [--split dev|test] [--quiet]
+    python -m app.cli bench language [--split dev|test|all] [--file BANK.json [--held-out]] [--quiet]
+
+`--split all` scores dev and the (spent) test split together; `--file` scores any bank file in the same
+format. `--held-out` (implied for a file whose name contains "bank2") prints no failure list.
 """
 
 from __future__ import annotations
@@ -145,32 +148,41 @@ def _breakdown(results: list[dict[str, Any]], field: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--split", choices=("dev", "test"), default="dev")
+    parser.add_argument("--split", choices=("dev", "test", "all"), default="dev")
+    parser.add_argument("--file", help="score this bank file instead of a split")
+    parser.add_argument("--held-out", action="store_true", help="a held-out bank: no failure list")
     parser.add_argument("--quiet", action="store_true", help="no failure list")
     parser.add_argument("--json", help="write the per-case outcomes here")
     args = parser.parse_args(argv)
     interpreter = build_interpreter(Settings())
-    cases = json.loads((BANK / f"bank_{args.split}.json").read_text())["cases"]
+    if args.file:
+        cases = json.loads(Path(args.file).read_text())["cases"]
+        label = Path(args.file).name
+        held_out = args.held_out or "bank2" in label
+    else:
+        splits = ("dev", "test") if args.split == "all" else (args.split,)
+        cases = [c for s in splits for c in json.loads((BANK / f"bank_{s}.json").read_text())["cases"]]
+        label, held_out = f"split {args.split}", False
     scored = score_bank(interpreter, cases)
     results, latencies = scored["results"], scored["latencies"]
     counts = {k: sum(r["outcome"] == k for r in results) for k in ("ok", "wrong", "error", "traceback")}
     n = len(results)
-    print(f"language bank, split {args.split}, backend {Settings().interpreter_backend}: "
+    print(f"language bank, {label}, backend {Settings().interpreter_backend}: "
           f"{counts['ok']}/{n} exact ({100 * counts['ok'] / n:.1f} %), wrong {counts['wrong']}, "
           f"errors {counts['error']}, tracebacks {counts['traceback']}")
     print(f"latency per instruction: p50 {1000 * statistics.median(latencies):.1f} ms, "
           f"p95 {1000 * _percentile(latencies, 0.95):.1f} ms, max {1000 * max(latencies):.1f} ms")
     print(f"by style:  {_breakdown(results, 'style')}")
     print(f"by domain: {_breakdown(results, 'domain')}")
-    if args.split == "dev" and not args.quiet:
+    if not held_out and not args.quiet:
         print("\nfailures:")
         for r in results:
             if r["outcome"] != "ok":
                 print(f"- {r['case']['id']} [{r['outcome']}] {r['case']['text']}")
                 for line in r["detail"]:
                     print(f"    {line.strip()}")
-    elif args.split == "test":
-        print("(test split: failures are not listed, so that nobody tunes on them)")
+    elif held_out:
+        print("(held-out bank: failures are not listed, so that nobody tunes on them)")
     unreadable = score_unreadable(interpreter, json.loads((BANK / "unreadable.json").read_text())["cases"])
     named = sum(u["outcome"] == "named" for u in unreadable)
     refused = sum(u["outcome"] in ("named", "error") for u in unreadable)
