@@ -208,7 +208,7 @@ class PhraseReader:
     def words_of(self, sentence: str) -> list[str]:
         out = []
         for w in WORD_RE.findall(sentence.lower()):
-            known = w in self.t["vocab"] or w in _english() or not w.isalpha() or len(w) < 4
+            known = w in self.t["vocab"] or not w.isalpha() or len(w) < 4
             out.append(w if known else _correct(w, self.t["vocab"]))
         return out
 

@@ -96,21 +96,61 @@ def base_vocabulary() -> frozenset[str]:
 
 @lru_cache(maxsize=1)
 def english_words() -> frozenset[str]:
-    """An English word list (pyspellchecker's, offline): a word it knows is never 'corrected'."""
+    """An English word list (pyspellchecker's, offline): a word it knows is corrected only when it is a rare
+    variant of a common vocabulary word (:func:`_rare_variant`)."""
+    return frozenset(english_frequencies())
+
+
+@lru_cache(maxsize=1)
+def english_frequencies() -> dict[str, int]:
+    """pyspellchecker's English word counts (offline); empty without the package."""
     try:
         from spellchecker import SpellChecker
     except ImportError:  # pragma: no cover - the dependency is in the default install
-        return frozenset()
-    return frozenset(SpellChecker(distance=1).word_frequency.dictionary)
+        return {}
+    return dict(SpellChecker(distance=1).word_frequency.dictionary)
 
 
 @lru_cache(maxsize=4096)
+def _edits1(word: str) -> set[str]:
+    """Every string one deletion, transposition, replacement or insertion away from ``word``."""
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    splits = [(word[:i], word[i:]) for i in range(len(word) + 1)]
+    return ({a + b[1:] for a, b in splits if b} | {a + b[1] + b[0] + b[2:] for a, b in splits if len(b) > 1}
+            | {a + c + b[1:] for a, b in splits if b for c in letters} | {a + c + b for a, b in splits for c in letters})
+
+
+def _frequency(word: str) -> int:
+    return english_frequencies().get(word, 0)
+
+
+def _rare_variant(word: str, vocabulary: frozenset[str]) -> str | None:
+    """'forrest' -> 'forest', 'untill' -> 'until': a rare English word one doubled letter or one swap away
+    from a vocabulary word fifty times as common is that word misspelt (the commonest typos land on names)."""
+    freq = _frequency(word)
+    if freq >= 1000 or len(word) < 5:
+        return None
+    undoubled = {word[:i] + word[i + 1 :] for i in range(1, len(word)) if word[i] == word[i - 1]}
+    swapped = {word[:i] + word[i + 1] + word[i] + word[i + 2 :] for i in range(len(word) - 1)}
+    options = [w for w in undoubled | swapped if w in vocabulary and _frequency(w) >= 50 * max(freq, 1)]
+    return max(options, key=_frequency) if options else None
+
+
 def _correct(word: str, extra: frozenset[str]) -> str:
     """The vocabulary word a misspelt word most likely meant; the word itself when none is close
-    or when it is an English word ('silo' is not a misspelt 'solo')."""
-    if len(word) < 4 or not word.isalpha() or word in extra or word in base_vocabulary() or word in english_words():
+    or when it is an English word ('silo' is not a misspelt 'solo'), also in the plural ('tyres').
+    One edit away (Damerau) beats a looser match; among those the commonest English word wins."""
+    if len(word) < 4 or not word.isalpha() or word in extra or word in base_vocabulary():
         return word
     vocabulary = base_vocabulary() | extra
+    english = english_words()
+    if word in english:
+        return _rare_variant(word, vocabulary) or word
+    if word.endswith("s") and max(_frequency(word[:-1]), _frequency(word[:-2]) if word.endswith("es") else 0) >= 1000:
+        return word  # the plural of a common English word ('tyres')
+    near = [w for w in _edits1(word) if w in vocabulary]
+    if near:
+        return max(near, key=lambda w: (w[:1] == word[:1], _frequency(w), w))
     candidates = [w for w in vocabulary if abs(len(w) - len(word)) <= 2 and w[:1] == word[:1]]
     close = difflib.get_close_matches(word, candidates, n=1, cutoff=0.8)
     return close[0] if close else word
