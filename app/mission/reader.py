@@ -189,6 +189,8 @@ class TolerantReader(TaskReader):
                                        ("in", "this", "sequence"), ("in", "sequence",)} or tuple(w[i : i + 2]) == (
                                            "in", "sequence"):
                 flat = [k for g in groups for k in g]
+                for a, b in zip(flat, flat[1:], strict=False):
+                    self.tasks[b].after.add(a)
                 groups = [[k] for k in flat] + [[]]
                 i += 3
                 continue

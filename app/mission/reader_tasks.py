@@ -269,7 +269,7 @@ class TaskReader(PhraseReader):
         if not made:
             if what == "priority" and not prev:
                 self.carried_priority.append(pos)  # "Urgent: a cyclist has crashed. Find him ...": the next tasks
-            return [] if what == "optional" else list(prev)
+            return list(prev)  # "Only if you have time though.": the previous sentence's tasks
         starts = sorted({self.tasks[k].start for k in made})
         if what == "optional":
             later = [x for x in starts if x > pos]

@@ -109,7 +109,50 @@ class RulesInterpreter:
             if (glued - mine) or targetless or (sought and "person" in mine):
                 tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
+        if _SCOPED.search(text):
+            try:
+                spec = _with_scoped_marks(spec, read_tolerantly(text, existing_ids=existing_ids).spec)
+            except GroundingError:
+                pass
         return Reading(spec, [])
+
+
+#: marks whose scope crosses sentences or follows the list they apply to, which the strict grammar reads per
+#: clause: "Photograph X. Only if you have time.", "Inspect A and photograph B, in that order."
+_SCOPED = re.compile(r"\b(if (?:you|there|time|possible|battery)|time permitting|optional(?:ly)?|in (?:this|that) "
+                     r"(?:order|sequence)|in sequence)\b", re.IGNORECASE)
+
+
+def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec) -> MissionSpec:
+    """The strict reading with the tolerant reader's optional marks and order added, when both read the same
+    tasks (same kinds and classes); otherwise the strict reading unchanged."""
+    key = {t.id: (t.kind, t.target_class) for t in spec.tasks}
+    other = {(t.kind, t.target_class): t for t in tolerant.tasks}
+    if sorted(key.values(), key=str) != sorted(other, key=str) or len(other) != len(spec.tasks):
+        return spec
+    ids = {v: k for k, v in key.items()}
+    theirs = {t.id: (t.kind, t.target_class) for t in tolerant.tasks}
+    after = {t.id: set(t.after) for t in spec.tasks}
+
+    def reaches(a: str, b: str) -> bool:  # b is (transitively) after-required by a
+        seen, todo = set(), [a]
+        while todo:
+            x = todo.pop()
+            if x == b:
+                return True
+            if x not in seen:
+                seen.add(x)
+                todo.extend(after.get(x, ()))
+        return False
+
+    for t in spec.tasks:
+        for a in other[key[t.id]].after:
+            first = ids.get(theirs.get(a))
+            if first is not None and first not in (t.id, t.pair_with) and not reaches(first, t.id):
+                after[t.id].add(first)
+    tasks = [t.model_copy(update={"required": t.required and other[key[t.id]].required, "after": sorted(after[t.id])})
+             for t in spec.tasks]
+    return spec.model_copy(update={"tasks": tasks})
 
 
 class _InstructionReader:
