@@ -394,6 +394,15 @@ class PhraseReader:
         if not content:
             return None
         qualifiers = [self.QUAL[x] for x in content if x in self.QUAL]
+        if len(content) > 1 and content[-1] in {"one", "ones"}:  # "the broken ones": the class last spoken of
+            referent = self.referent("one")
+            if referent is not None:
+                qualifiers += [x for x in content[:-1] if x not in self.QUAL and x.endswith("ed")]
+                np = NP(cls=referent, words=content, count=count, qualifiers=qualifiers, known=True, raw=referent,
+                        end=j, possessive=possessive)
+                if post:
+                    self._post(w, np, j, end)
+                return np
         cls, known = self.resolve(content)
         if cls is None:
             return None
@@ -418,7 +427,7 @@ class PhraseReader:
         return np
 
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
-            "broken": "damaged", "destroyed": "damaged", "cracked": "damaged", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
+            "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
 
     def _skip_content(self, w, j, end):
