@@ -282,7 +282,7 @@ class TolerantReader(TaskReader):
             noun_kind = None
             if not m and self.noun_trigger(w, i):
                 noun_kind = V.TASK_NOUNS[x]
-            if not m and noun_kind is None and elliptic and groups and self.tasks and (
+            if not m and noun_kind is None and elliptic and groups and self.tasks and x not in V.FILLER_WORDS and (
                     self.tasks[-1].kind not in (K.deliver, K.pickup)):
                 np = self.np(w, i, n)
                 verb_like = np is not None and len(np.words) == 1 and not np.known and i + 1 < n and w[i + 1] in NOUNISH_NEXT

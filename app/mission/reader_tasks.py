@@ -164,6 +164,9 @@ class TaskReader(PhraseReader):
             return self.make(kind, [NP(cls="water")], s, g, vstart), j
         while i < n and w[i] in {"up", "out", "off", "down", "around", "round"}:
             i += 1
+        if i + 1 < n and w[i] in {"whether", "if", "that"} and kind in (K.inspect, K.scan, K.visit, K.photograph) and (
+                w[i + 1] in DETS or w[i + 1] in {"all", "every", "each", "any"}):
+            i += 1  # "check whether the smoke detectors ... are on": what is checked is its subject
         if i < n and w[i] == "for" and kind in (K.scan, K.inspect, K.patrol):  # "scan for survivors in the underpass"
             i += 1
             kind = K.scan
