@@ -20,7 +20,6 @@ from app.mission import reader_vocab as V
 from app.mission.reader_phrases import (
     CLAUSE_SUBJECTS,
     DEFAULT_CAPS,
-    IGNORABLE_VERBS,
     IMPERATIVE_OBJECT,
     NOT_STANDOFF,
     NOT_TASKS,
@@ -33,11 +32,12 @@ from app.mission.reader_phrases import (
     UNITS,
     VERB_LEAD,
     Reading,
-    _english,
     _match,
     _prepare,
+    ignorable_verb,
 )
 from app.mission.reader_tasks import TaskReader
+from app.mission.tokens import english_words as _english
 
 K = TaskKind
 
@@ -178,7 +178,8 @@ class TolerantReader(TaskReader):
                 fresh = clause_open = True
                 continue
             m = _match(w, i, t["seq"], 4)
-            if m and not (w[i] == "next" and i + 1 < n and w[i + 1] in {"door", "to"}):
+            if m and not (w[i] == "next" and ((i + 1 < n and w[i + 1] in {"door", "to"}) or (i and w[i - 1] in {
+                    "the", "for", "over"}))):  # "for the next half hour" is a duration, not a step
                 if groups[-1]:
                     groups.append([])
                 elliptic = True
@@ -311,7 +312,7 @@ class TolerantReader(TaskReader):
             fresh = False
             j = self._skip_phrase(w, i + 1, n)
             span = " ".join(w[i:j])
-            if x not in V.FILLER_WORDS and x not in self.t["vocab"] and x not in IGNORABLE_VERBS and (
+            if x not in V.FILLER_WORDS and x not in self.t["vocab"] and not ignorable_verb(x) and (
                     last_connector == "and" and j > i and (j == n or w[j] in STOP)) and self.tasks and x.isalpha() and (
                     x not in SYNONYMS and x.replace("_", " ") not in CLASS_PLANNING):
                 raise GroundingError(f"could not understand {span!r} (not a task I know) in {self.text.strip()!r}",
@@ -325,7 +326,7 @@ class TolerantReader(TaskReader):
         if not made and effect == before_effect:
             lead = [x for x in w if x not in V.FILLER_WORDS and x not in {",", "and", "then"}]
             if len(lead) >= 2 and lead[1] in IMPERATIVE_OBJECT and lead[0] not in self.t["vocab"] and lead[0].isalpha() and (
-                    lead[0] not in IGNORABLE_VERBS and lead[0] not in SYNONYMS and lead[0] not in _english()):
+                    not ignorable_verb(lead[0]) and lead[0] not in SYNONYMS and lead[0] not in _english()):
                 self.vague.append(" ".join(lead))  # "Frobnicate every glorp": an order whose action is unknown
         if made and self.carried:
             for k in made:

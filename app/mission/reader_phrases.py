@@ -17,7 +17,6 @@ from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS
 from app.mission.phrases import singular
 from app.mission.tokens import _correct
-from app.mission.tokens import english_words as _english
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -141,6 +140,23 @@ wait fly head go come use make pop hover beep light signal show track follow giv
 print film pass
 """
 IGNORABLE_VERBS = frozenset(_IGNORABLE_VERBS_WORDS.split())
+
+
+def verb_stems(word: str) -> set[str]:
+    """The stems an inflected verb may come from ('letting' -> let, 'reporting' -> report, 'noted' -> note)."""
+    out = {word}
+    for suffix in ("ing", "ed", "es", "s"):
+        if word.endswith(suffix) and len(word) > len(suffix) + 2:
+            stem = word[: -len(suffix)]
+            out |= {stem, stem + "e"}
+            if len(stem) > 2 and stem[-1] == stem[-2]:
+                out.add(stem[:-1])
+    return out
+
+
+def ignorable_verb(word: str) -> bool:
+    """A verb of reporting, holding or flying, in any form: it names no task and is no error."""
+    return bool(verb_stems(word) & IGNORABLE_VERBS)
 STANDOFF_NEXT = {"standoff", "stand", "distance", "away", "off", "from", "clear"}
 STANDOFF_PREV = {"from", "standoff", "least", "about", "approximately", "around", "roughly", "keep", "keeping",
                  "maintain", "safe", "of", "within"}
@@ -210,6 +226,10 @@ class PhraseReader:
         for w in WORD_RE.findall(sentence.lower()):
             known = w in self.t["vocab"] or not w.isalpha() or len(w) < 4
             out.append(w if known else _correct(w, self.t["vocab"]))
+        for k in range(len(out) - 2):  # "put it out", "pick them up": the particle joins its verb
+            if out[k + 1] in {"it", "them", "him", "her", "this", "that", "these", "those"} and out[k + 2] in {
+                    "out", "up", "off", "down"} and (out[k], out[k + 2]) in self.t["verbs"]:
+                out[k + 1], out[k + 2] = out[k + 2], out[k + 1]
         return out
 
     def resolve(self, content: list[str]) -> tuple[str | None, bool]:
