@@ -252,6 +252,11 @@ class PhraseReader:
             for phrase in (" ".join(sing[s:]), " ".join(words[s:])):
                 if phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS:
                     return normalise_label(phrase), True
+        head = sing[-1]
+        for cut in range(3, len(head) - 3):  # a closed compound: 'campfire' is a fire, 'sunroof' a roof
+            tail = head[cut:]
+            if tail in CLASS_PLANNING or (tail in SYNONYMS and tail not in V.NOT_COMPOUND_HEADS):
+                return normalise_label(tail), True
         keep = [w for w in sing if w.isalpha()][-3:]
         if not keep or any(w in V.PREPOSITIONS or w in {"and", "or", "then", "you", "we", "it"} for w in keep):
             return None, False

@@ -207,3 +207,5 @@ thanks thank cheers thx pls plz sorry ok okay alright team folks guys all everyo
 really mind possibly maybe perhaps like want need needs should must shall might may lads again quick favour
 """
 FILLER_WORDS = frozenset(_FILLER_WORDS_WORDS.split())
+#: synonyms too short or too general to name the class of a closed compound ending in them ('towpath', 'airway')
+NOT_COMPOUND_HEADS = frozenset({"path", "way", "lot", "bay", "dock", "kit", "bag", "man", "men", "car", "pad"})
