@@ -263,6 +263,8 @@ class PhraseReader:
         return "_".join(keep), False
 
     def referent(self, pronoun: str) -> str | None:
+        if pronoun in {"anyone", "someone", "anybody", "somebody", "everybody", "nobody", "whoever"}:
+            return "person"
         person = pronoun in {"him", "her", "them", "they", "each one", "each of them", "all of them", "everyone"}
         mentioned = {c for c, _ in self.mentions} | {t.np.cls for t in self.tasks}
         if (pronoun in {"him", "her", "each one", "each of them", "all of them", "everyone"} or (
@@ -396,6 +398,9 @@ class PhraseReader:
             if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and x not in CLASS_PLANNING and (
                     x.endswith("ed") or j + 1 >= end or w[j + 1] in V.PREPOSITIONS or w[j + 1] in STOP
                     or w[j + 1] in {"to", "and", "the"}):
+                break
+            if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and len(x) > 4 and self.resolve(content) == (
+                    "person", True):  # "anyone lying still", "hikers stranded by the flood": a reduced relative
                 break
             if content and self._trigger_at(w, j) and j + 1 < end and (w[j + 1] in NOUNISH_NEXT or w[j + 1].isdigit()):
                 break

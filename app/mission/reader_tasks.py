@@ -55,6 +55,8 @@ class TaskReader(PhraseReader):
             np = self.np(w, j, n)
             if np is None:
                 break
+            if self.avoid and np.end < n and w[np.end] in {"is", "are", "was", "were", "'s", "gets", "get", "has"}:
+                break  # "..., the wind is too strong up there": a reason with its own verb, not a zone
             if np.cls:
                 self.avoid.append(np.cls)
             j = max(np.end, j + 1)
