@@ -87,7 +87,14 @@ class TaskReader(PhraseReader):
         if not hits:
             return []
         last_sentence = max(self.tasks[k].sentence for k in hits)
-        return [k for k in hits if self.tasks[k].sentence == last_sentence]
+        found = [k for k in hits if self.tasks[k].sentence == last_sentence]
+        if {"him", "her"} & set(clause) and kinds == V.REFERENCE_VERBS.get("find"):
+            for k in found:  # "Sweep the allotments. If you find him, ...": the sweep was a search for him
+                task = self.tasks[k]
+                if task.kind == K.scan and task.np.cls != "person":
+                    place = task.np.raw or task.np.cls
+                    task.np = NP(cls="person", count=None, qualifiers=[*task.np.qualifiers, f"in:{place}"])
+        return found
 
     def clause_tasks(self, w, a, b, s, g) -> list[int]:
         """Tasks a time clause names that no earlier task is ("once you have mapped the vineyard, ..."):

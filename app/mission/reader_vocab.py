@@ -92,7 +92,7 @@ SEQUENCE_CONNECTORS = (
 )
 #: words opening a subordinate clause (time, condition, purpose): never a task of its own
 SUBORDINATORS = ("once", "when", "after", "before", "until", "till", "while", "as soon as", "whenever", "so that",
-                 "so", "because", "since", "as", "in case", "unless", "whilst", "as long as")
+                 "so", "because", "since", "as", "in case", "unless", "whilst", "as long as", "if", "provided")
 #: verbs of subordinate clauses that refer to earlier tasks ("once you find her", "once the fire is out")
 REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
     "find": (K.scan, K.visit), "spot": (K.scan, K.visit), "locate": (K.scan, K.visit), "found": (K.scan, K.visit),
