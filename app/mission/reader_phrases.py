@@ -16,7 +16,7 @@ from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS
 from app.mission.phrases import singular
-from app.mission.tokens import _correct
+from app.mission.tokens import _correct, english_frequencies
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -195,6 +195,15 @@ NOT_TASKS = frozenset(tuple(p.split()) for p in (
 DETS = {"the", "a", "an", "all", "every", "each", "any", "some", "both", "those", "these", "our", "their"}
 
 
+def _participle(word: str) -> bool:
+    """'capsized', 'blocked', 'stopped': an -ed form of a common English verb ('speed', 'shed' are not)."""
+    if not word.endswith("ed") or len(word) < 6:
+        return False
+    stems = {word[:-1], word[:-2]} | ({word[:-3]} if word[-3] == word[-4] else set())
+    freq = english_frequencies()
+    return any(len(x) >= 4 and freq.get(x, 0) >= 1000 for x in stems)
+
+
 def _first(w, words, lo, hi):
     for k in range(lo, hi):
         if w[k] in words:
@@ -258,6 +267,8 @@ class PhraseReader:
             if tail in CLASS_PLANNING or (tail in SYNONYMS and tail not in V.NOT_COMPOUND_HEADS):
                 return normalise_label(tail), True
         keep = [w for w in sing if w.isalpha()][-3:]
+        while len(keep) > 1 and _participle(keep[0]):
+            keep = keep[1:]  # "capsized kayaks", "blocked culverts": a participle says which ones, not what
         if not keep or any(w in V.PREPOSITIONS or w in {"and", "or", "then", "you", "we", "it"} for w in keep):
             return None, False
         return "_".join(keep), False
