@@ -244,6 +244,7 @@ def plan_semantic(
     timings.update(outcome.timings)
     timings["total_s"] = time.perf_counter() - t0
     outcome.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
+    outcome.plan.warnings.extend(fleet.capability_warnings())
     if grounded.discovered:
         semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *grounded.discovered]})
     feas = outcome.feasibility

@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from app.domain.fleet import UAV, Fleet
 from app.errors import InputError
-from app.services.pipeline import plan_scenario
-from tests.factories import settings
+from app.services.pipeline import plan_scenario, plan_semantic
+from tests.factories import MPP, SHAPE, settings, yard_fleet, yard_map, yard_spec
 
 SCENES = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -65,3 +66,17 @@ def test_structured_tasks_naming_objects_of_a_missing_map_fall_back_to_the_instr
     assert mission.notes and mission.notes[0] == mission.plan.warnings[0]
     perceived = {o.id for o in mission.semantic_map.objects}
     assert all(t.target.object_id is None or t.target.object_id in perceived for t in mission.tasks)
+
+
+def test_a_fleet_capability_no_task_asks_for_is_named_in_the_plan_warnings():
+    """A misspelt capability ('camra') is kept on the UAV and named, with a 'did you mean', in plan.warnings."""
+    base = yard_fleet()
+    odd = UAV(id="Odd_1", capabilities=["camra"], position=(8.0, 38.0), speed_mps=4.0, energy_per_m=0.003)
+    fleet = Fleet(reserve=base.reserve, uavs=[*base.uavs, odd])
+    mission = plan_semantic(name="yard", semantic_map=yard_map(), spec=yard_spec(), fleet=fleet, shape=SHAPE,
+                            meters_per_pixel=MPP, settings=settings())
+    named = [w for w in mission.plan.warnings if "camra" in w]
+    assert named and "Odd_1" in named[0] and "camera" in named[0]
+    assert not [w for w in plan_semantic(name="yard", semantic_map=yard_map(), spec=yard_spec(), fleet=base,
+                                         shape=SHAPE, meters_per_pixel=MPP, settings=settings()).plan.warnings
+                if "unknown capability" in w]
