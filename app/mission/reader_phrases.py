@@ -195,6 +195,10 @@ NOT_TASKS = frozenset(tuple(p.split()) for p in (
 DETS = {"the", "a", "an", "all", "every", "each", "any", "some", "both", "those", "these", "our", "their"}
 
 
+#: verbs whose first object may be the receiver ("bring her the kit")
+DATIVE_VERBS = frozenset({"bring", "take", "give", "hand", "deliver", "fetch", "get", "send", "drop"})
+
+
 def _participle(word: str) -> bool:
     """'capsized', 'blocked', 'stopped': an -ed form of a common English verb ('speed', 'shed' are not)."""
     if not word.endswith("ed") or len(word) < 6:
@@ -235,6 +239,15 @@ class PhraseReader:
         for w in WORD_RE.findall(sentence.lower()):
             known = w in self.t["vocab"] or not w.isalpha() or len(w) < 4
             out.append(w if known else _correct(w, self.t["vocab"]))
+        for k in range(len(out) - 3):  # "bring her the kit from the car": "bring the kit from the car to her"
+            if out[k] in DATIVE_VERBS and out[k + 1] in {"her", "him", "them", "us"} and out[k + 2] in DETS:
+                j = k + 2
+                while j < len(out) and out[j] not in STOP and out[j] not in {"and", "then", "please"}:
+                    j += 1
+                out[k + 1 : j] = [*out[k + 2 : j], "to", out[k + 1]]
+        for k in range(len(out) - 2):  # "take infrared pictures of": the instrument before its light verb
+            if out[k + 1] in V.INSTRUMENTS and _match([out[k], *out[k + 2 : k + 7]], 0, self.t["verbs"]) >= 2:
+                out[k], out[k + 1] = out[k + 1], out[k]
         for k in range(len(out) - 2):  # "put it out", "pick them up": the particle joins its verb
             if out[k + 1] in {"it", "them", "him", "her", "this", "that", "these", "those"} and out[k + 2] in {
                     "out", "up", "off", "down"} and (out[k], out[k + 2]) in self.t["verbs"]:
@@ -264,8 +277,9 @@ class PhraseReader:
         head = sing[-1]
         for cut in range(3, len(head) - 3):  # a closed compound: 'campfire' is a fire, 'sunroof' a roof
             tail = head[cut:]
-            if tail in CLASS_PLANNING or (tail in SYNONYMS and tail not in V.NOT_COMPOUND_HEADS):
-                return normalise_label(tail), True
+            cls = normalise_label(tail) if tail in CLASS_PLANNING or tail in SYNONYMS else None
+            if cls and tail not in V.NOT_COMPOUND_HEADS and CLASS_PLANNING.get(cls) != "free":
+                return cls, True  # open ground or water never: a 'breakwater' is not water
         keep = [w for w in sing if w.isalpha()][-3:]
         while len(keep) > 1 and _participle(keep[0]):
             keep = keep[1:]  # "capsized kayaks", "blocked culverts": a participle says which ones, not what

@@ -116,6 +116,7 @@ NO_RETURN_PHRASES = (
     "do not come back", "stay on scene", "stay over", "stay with", "remain over", "remain with", "keep station",
     "shut down", "recover to", "recover at", "land at", "land on", "land by", "land in", "land near", "touch down at",
     "park at", "wait at", "wait over", "wait above", "stay until", "remain until", "stand by",
+    "until relieved", "till relieved", "until you are relieved", "until further notice", "until told",
 )
 HOME_WORDS = frozenset({"home", "base", "launch", "start", "landing pad", "home pad", "the start", "takeoff",
                         "take off", "launch point", "where you started", "the launch point", "home base"})
@@ -158,7 +159,8 @@ cracked
 """
 DROP_MODIFIERS = frozenset(_DROP_MODIFIERS_WORDS.split())
 #: measure / part words: a phrase headed by them names the class of what they measure or belong to
-MEASURE_HEADS = frozenset({"row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
+MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length", "middle", "centre", "center",
+                           "row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
                            "arrays", "strip", "strips", "line", "lines", "area", "areas", "zone", "zones", "part",
                            "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top", "roof",
                            "number plate", "plate", "blades", "blade", "tyres", "tires", "leading edges",
