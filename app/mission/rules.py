@@ -109,23 +109,21 @@ class RulesInterpreter:
             if (glued - mine) or targetless or (sought and "person" in mine):
                 tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
-        if _SCOPED.search(text):
-            try:
-                spec = _with_scoped_marks(spec, read_tolerantly(text, existing_ids=existing_ids).spec)
-            except GroundingError:
-                pass
+        try:  # the strict grammar reads per clause; marks whose scope crosses clauses come from the tolerant one
+            spec = _with_scoped_marks(spec, read_tolerantly(text, existing_ids=existing_ids).spec, text)
+        except GroundingError:
+            pass
         return Reading(spec, [])
 
 
-#: marks whose scope crosses sentences or follows the list they apply to, which the strict grammar reads per
-#: clause: "Photograph X. Only if you have time.", "Inspect A and photograph B, in that order."
-_SCOPED = re.compile(r"\b(if (?:you|there|time|possible|battery)|time permitting|optional(?:ly)?|in (?:this|that) "
-                     r"(?:order|sequence)|in sequence)\b", re.IGNORECASE)
+#: an order over a list, stated after it: the strict grammar orders per clause
+_IN_ORDER = re.compile(r"\bin (?:this|that|the following) (?:order|sequence)\b|\bin sequence\b", re.IGNORECASE)
 
 
-def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec) -> MissionSpec:
-    """The strict reading with the tolerant reader's optional marks and order added, when both read the same
-    tasks (same kinds and classes); otherwise the strict reading unchanged."""
+def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> MissionSpec:
+    """The strict reading with the tolerant reader's optional marks, order, filter words and not-returns added
+    ("Photograph X. Only if you have time.", "A and B, in that order", "every car parked near the bank",
+    "patrol ... till relieved"), when both read the same tasks (kinds and classes); else the strict reading."""
     key = {t.id: (t.kind, t.target_class) for t in spec.tasks}
     other = {(t.kind, t.target_class): t for t in tolerant.tasks}
     if sorted(key.values(), key=str) != sorted(other, key=str) or len(other) != len(spec.tasks):
@@ -145,14 +143,18 @@ def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec) -> MissionSpec:
                 todo.extend(after.get(x, ()))
         return False
 
-    for t in spec.tasks:
+    for t in spec.tasks if _IN_ORDER.search(text) else ():
         for a in other[key[t.id]].after:
             first = ids.get(theirs.get(a))
             if first is not None and first not in (t.id, t.pair_with) and not reaches(first, t.id):
                 after[t.id].add(first)
-    tasks = [t.model_copy(update={"required": t.required and other[key[t.id]].required, "after": sorted(after[t.id])})
-             for t in spec.tasks]
-    return spec.model_copy(update={"tasks": tasks})
+    def qualifiers(t: TaskSpec) -> list[str]:  # filters the strict grammar passed over ("every car parked near")
+        extra = [q for q in other[key[t.id]].qualifiers if ":" not in q and q not in t.qualifiers]
+        return [*t.qualifiers, *extra]
+
+    tasks = [t.model_copy(update={"required": t.required and other[key[t.id]].required, "after": sorted(after[t.id]),
+                                  "qualifiers": qualifiers(t)}) for t in spec.tasks]
+    return spec.model_copy(update={"tasks": tasks, "return_home": spec.return_home and tolerant.return_home})
 
 
 class _InstructionReader:
