@@ -404,6 +404,12 @@ class PhraseReader:
                                    "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt",
                                    "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again"}:
                 break
+            if x == "of" and content and content[-1] in V.TASK_NOUNS:  # "plate imagery of all vehicles"
+                content = []
+                j += 1
+                while j < end and w[j] in DETS:
+                    j += 1
+                continue
             if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
                                                                       or content[-1] in {"bottle", "pair"})) and (
                     not (x in {"up", "down", "off"} and not content)):

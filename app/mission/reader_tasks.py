@@ -171,8 +171,9 @@ class TaskReader(PhraseReader):
                 np = self.np(w, j + 1, n)
                 j = np.end if np is not None else j + 1
             return self.make(kind, [NP(cls="water")], s, g, vstart), j
-        while i < n and w[i] in {"up", "out", "off", "down", "around", "round"}:
-            i += 1
+        while i < n and (w[i] in {"up", "out", "off", "down", "around", "round"} or (
+                w[i] in {"along", "across", "over", "through", "past", "alongside"} and kind in (K.patrol, K.scan))):
+            i += 1  # "patrol along the lake", "sweep across the field": the route is the object
         if i + 1 < n and w[i] in {"whether", "if", "that"} and kind in (K.inspect, K.scan, K.visit, K.photograph) and (
                 w[i + 1] in DETS or w[i + 1] in {"all", "every", "each", "any"}):
             i += 1  # "check whether the smoke detectors ... are on": what is checked is its subject

@@ -116,8 +116,9 @@ class RulesInterpreter:
         return Reading(spec, [])
 
 
-#: an order over a list, stated after it: the strict grammar orders per clause
-_IN_ORDER = re.compile(r"\bin (?:this|that|the following) (?:order|sequence)\b|\bin sequence\b", re.IGNORECASE)
+#: an order over a list stated after it, or a sentence opening with 'Then': the strict grammar orders per clause
+_IN_ORDER = re.compile(r"\bin (?:this|that|the following) (?:order|sequence)\b|\bin sequence\b|(?:^|[.!?;]\s*)(?:then|after "
+                       r"that|afterwards|once (?:that|this)(?: is|'s) (?:done|complete|finished)|next)\b", re.IGNORECASE)
 
 
 def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> MissionSpec:
