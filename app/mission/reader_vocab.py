@@ -134,6 +134,12 @@ AVOID_PHRASES = (
     "keep out of", "stay out of", "do not cross", "no flying over", "no fly over", "not over", "stay off",
     "do not approach", "keep your distance from", "keep a safe distance from", "keep distance from",
     "do not go into", "stay clear from", "steer well clear of", "do not fly",
+    # the systematic rest: a negation, a verb or noun of flying, entering or touching, and its preposition
+    *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
+        "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
+        "touch", "touching", "landing", "drone", "drones", "uav", "uavs")
+      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in")),
+    "do not touch", "no contact", "never touch",
 )
 #: leading motion / light verbs: adjuncts, never a task ("head over to the woods and look for them")
 MOTION_PHRASES = (
