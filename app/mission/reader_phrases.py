@@ -248,6 +248,14 @@ class PhraseReader:
         for k in range(len(out) - 2):  # "take infrared pictures of": the instrument before its light verb
             if out[k + 1] in V.INSTRUMENTS and _match([out[k], *out[k + 2 : k + 7]], 0, self.t["verbs"]) >= 2:
                 out[k], out[k + 1] = out[k + 1], out[k]
+        for k in range(len(out) - 1):  # "target is an adult male", "target PIW": the search is for that person
+            if out[k] in {"target", "subject", "casualty"} and (k == 0 or out[k - 1] in {",", ":", "the", "and"}):
+                j = k + 1 + (out[k + 1] in {"is", ":", "are"})
+                found = self.np(out, j, len(out), post=False) if j < len(out) else None
+                if found is not None and found.cls == "person":
+                    out[k:j] = ["search", "for"]
+                    if k and out[k - 1] == "the":
+                        out[k - 1] = ","
         for k in range(len(out) - 2):  # "put it out", "pick them up": the particle joins its verb
             if out[k + 1] in {"it", "them", "him", "her", "this", "that", "these", "those"} and out[k + 2] in {
                     "out", "up", "off", "down"} and (out[k], out[k + 2]) in self.t["verbs"]:
@@ -426,7 +434,7 @@ class PhraseReader:
                 while j < end and w[j] in DETS:
                     j += 1
                 continue
-            if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and x not in CLASS_PLANNING and (
+            if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and x not in CLASS_PLANNING and x not in V.ING_NOUNS and (
                     x.endswith("ed") or j + 1 >= end or w[j + 1] in V.PREPOSITIONS or w[j + 1] in STOP
                     or w[j + 1] in {"to", "and", "the"}):
                 break
@@ -437,8 +445,9 @@ class PhraseReader:
                 break
             if x.isdigit() or (len(x) == 1 and x.isalpha() and content):
                 break
-            if x in {"nearest", "closest"}:
-                break
+            if x in {"nearest", "closest"} or (content and x in {"km", "kilometre", "kilometres", "kilometer", "kilometers",
+                                                                 "mile", "miles", "chainage", "kp"}):
+                break  # "gas line km 10 to 25": a distance along it, not part of its name
             content.append(x)
             j += 1
         if content and singular(content[-1]) in PART_WORDS | {"crack", "damage", "leak"} and j < end and w[j] in {

@@ -244,6 +244,8 @@ class TaskReader(PhraseReader):
         if dest is None or dest.cls is None:
             return [], ce
         dest = NP(cls=dest.cls, count=dest.count, qualifiers=dest.qualifiers) if dest.pronoun else dest
+        if dest.cls == "fire":  # "drop (water) on the fire": suppression, not a delivery
+            return self.make(K.suppress, [dest], s, g, vstart), ce
         ids: list[int] = []
         pickup = None
         if source is not None and source.cls:

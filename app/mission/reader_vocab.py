@@ -206,7 +206,22 @@ SPATIAL = {"in": "in", "inside": "in", "within": "in", "on": "on", "atop": "on",
 NON_ANCHORS = frozenset({"side", "edge", "end", "sector", "level", "zone", "block", "part", "area", "corner",
                          "row", "bay", "lot", "plot", "grid", "square", "time", "night", "day", "morning",
                          "evening", "afternoon", "completion", "way", "moment", "minute", "battery", "standoff",
-                         "trouble", "distress", "danger", "difficulty", "difficulties", "general", "particular"})
+                         "trouble", "distress", "danger", "difficulty", "difficulties", "general", "particular",
+                         # times of day and calendar words: "at dawn" says when, not where
+                         "dawn", "dusk", "sunrise", "sunset", "noon", "midday", "midnight", "daybreak", "nightfall",
+                         "twilight", "first light", "last light", "tonight", "today", "tomorrow", "weekend",
+                         "hour", "hours", "week", "month", "shift", "lunchtime", "o'clock", "oclock", "once",
+                         "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "low tide",
+                         "high tide", "tide",
+                         # what a person wears: "a man in dark clothing" is no place
+                         "clothing", "clothes", "jacket", "coat", "shirt", "hoodie", "uniform", "vest", "jumper",
+                         "trousers", "jeans", "dress", "helmet", "wetsuit", "hat", "raincoat", "overalls"})
+#: nouns ending in -ing (never a participle that ends a noun phrase)
+ING_NOUNS = frozenset({"clothing", "ceiling", "railing", "railings", "housing", "crossing", "scaffolding", "flooring",
+                       "wiring", "piping", "fencing", "decking", "signage", "cladding", "siding", "roofing",
+                       "casing", "coupling", "bearing", "bearings", "fitting", "fittings", "mooring", "moorings",
+                       "opening", "openings", "painting", "planting", "clearing", "clearings", "landing", "parking",
+                       "building", "buildings", "lighting", "footing", "footings", "tubing", "grating"})
 PRONOUNS_PERSON = frozenset({"him", "her", "them", "they", "each one", "everyone", "each of them", "all of them"})
 PRONOUNS_THING = frozenset({"it", "its", "this", "that", "those", "these", "them", "one", "ones", "both", "there"})
 _FILLER_WORDS_WORDS = """
