@@ -157,6 +157,20 @@ SYNONYMS: dict[str, str] = {
         "dog", "cattle", "herd", "deer", "seal", "cow", "sheep", "horse", "bird", "livestock", "goat", "pig",
         "dairy herd", "stray dog", "calf", "fox", "wildlife",
     )},
+    # animals and vehicles as systematic groups (wild, farm, birds, sea; road, farm, site, emergency)
+    **{w: "animal" for w in (
+        "bear", "wolf", "boar", "wild boar", "elk", "moose", "badger", "otter", "hare", "rabbit", "squirrel", "bat",
+        "gull", "seagull", "heron", "swan", "goose", "geese", "duck", "eagle", "owl", "hawk", "crow", "pigeon",
+        "whale", "dolphin", "porpoise", "shark", "turtle", "flock", "lamb", "ewe", "bull", "ox", "oxen", "donkey",
+        "mule", "alpaca", "llama", "poultry", "chicken", "hen", "camel", "stag", "doe", "pony", "foal", "cattle herd",
+        "wildfowl", "seabird", "creature", "mammal", "reptile",
+    )},
+    **{w: "vehicle" for w in (
+        "tractor", "trailer", "forklift", "excavator", "dumper", "loader", "fire engine", "fire truck",
+        "police car", "patrol car", "squad car", "jeep", "suv", "pickup truck", "camper van", "caravan", "moped",
+        "scooter", "motorcycle", "lorry", "articulated lorry", "hgv", "tanker truck", "combine harvester",
+        "harvester", "atv", "golf cart", "tram", "train",
+    )},
     **{w: "vehicle" for w in ("taxi", "motorbike", "dump truck", "haul truck", "coach", "minibus", "limo",
                                "car transporter", "tanker", "digger", "bulldozer", "quad bike")},
     **{w: "building" for w in (

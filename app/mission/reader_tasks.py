@@ -49,6 +49,9 @@ class TaskReader(PhraseReader):
         return k
 
     def avoid_clause(self, w, j, n):
+        while j < n and w[j] in {"low", "too", "close", "directly", "right", "straight", "anywhere"} and j + 1 < n and (
+                w[j + 1] in V.PREPOSITIONS or w[j + 1] in {"low", "close"}):
+            j += 2 if w[j + 1] in V.PREPOSITIONS else 1  # "don't fly low over the campsite": the manner is no zone
         while j < n:
             while j < n and w[j] in {"the", "a", "an", ",", "and", "or", "any"}:
                 j += 1
