@@ -445,6 +445,9 @@ class PhraseReader:
                 break
             if x.isdigit() or (len(x) == 1 and x.isalpha() and content):
                 break
+            if x in {"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest"} and content and (
+                    j + 1 < end and w[j + 1] == "of"):
+                break  # "the forest north of the lake": a direction from an anchor
             if x in {"nearest", "closest"} or (content and x in {"km", "kilometre", "kilometres", "kilometer", "kilometers",
                                                                  "mile", "miles", "chainage", "kp"}):
                 break  # "gas line km 10 to 25": a distance along it, not part of its name
@@ -630,5 +633,9 @@ class PhraseReader:
         if n:
             if w[i] == "fly" and n == 1:
                 return 0, None
+            if n == 1 and w[i] in {"get", "grab", "take", "snap", "capture"} and any(
+                    w[q] in V.TASK_NOUNS and q + 1 < len(w) and w[q + 1] in {"of", "over"} for q in range(i + 1, min(
+                        len(w) - 1, i + 4))):
+                return 0, None  # "get roof images of every house": the task noun decides
             return n, self.t["verbs"][tuple(w[i : i + n])]
         return 0, None

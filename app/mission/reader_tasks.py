@@ -58,7 +58,8 @@ class TaskReader(PhraseReader):
             np = self.np(w, j, n)
             if np is None:
                 break
-            if self.avoid and np.end < n and w[np.end] in {"is", "are", "was", "were", "'s", "gets", "get", "has"}:
+            head_end = j + len(np.words) if np.words and w[j : j + len(np.words)] == np.words else np.end
+            if self.avoid and head_end < n and w[head_end] in {"is", "are", "was", "were", "'s", "gets", "get", "has"}:
                 break  # "..., the wind is too strong up there": a reason with its own verb, not a zone
             if np.cls:
                 self.avoid.append(np.cls)
@@ -125,6 +126,9 @@ class TaskReader(PhraseReader):
     def make(self, kind, objs, s, g, start) -> list[int]:
         ids = []
         for np in objs:
+            if np.pronoun in {"it", "this", "that", "them"} and kind == K.suppress and np.cls != "fire" and any(
+                    c == "fire" for c, _ in self.mentions):
+                np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
             if np.cls is None:
                 continue
             if np.person_for is not None and kind in (K.scan, K.inspect, K.patrol, K.visit, K.photograph):

@@ -201,7 +201,9 @@ PREPOSITIONS = frozenset({
 })
 SPATIAL = {"in": "in", "inside": "in", "within": "in", "on": "on", "atop": "on", "near": "near", "by": "near",
            "beside": "near", "at": "near", "next to": "near", "close to": "near", "around": "near",
-           "on top of": "on", "nearest": "near", "closest to": "near", "nearest to": "near"}
+           "on top of": "on", "nearest": "near", "closest to": "near", "nearest to": "near",
+           **{f"{d} of": "near" for d in ("north", "south", "east", "west", "northeast", "northwest", "southeast",
+                                          "southwest")}}
 #: anchors that only say where in a place, never a qualifier ("on the west side", "in sector 7")
 NON_ANCHORS = frozenset({"side", "edge", "end", "sector", "level", "zone", "block", "part", "area", "corner",
                          "row", "bay", "lot", "plot", "grid", "square", "time", "night", "day", "morning",

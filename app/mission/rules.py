@@ -97,6 +97,7 @@ class RulesInterpreter:
         targetless |= any(t.kind == TaskKind.collect_water and t.target_class not in (None, "water") for t in spec.tasks)
         targetless |= len(keys) != len(set(keys)) or any(  # two tasks of one kind and class; 'near:metre'
             q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
+        targetless |= any(_stray(q) for t in spec.tasks for q in t.qualifiers)  # 'the', 'him' as a filter
         sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
         if glued or targetless or sought:
             # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
@@ -114,6 +115,17 @@ class RulesInterpreter:
         except GroundingError:
             pass
         return Reading(spec, [])
+
+
+_FUNCTION_WORDS = frozenset({
+    "the", "a", "an", "is", "are", "was", "were", "be", "of", "to", "in", "on", "at", "by", "for", "from", "with",
+    "behind", "beside", "near", "over", "under", "him", "her", "them", "it", "its", "this", "that", "these", "those",
+    "you", "we", "they", "target", "north", "south", "east", "west", "and", "or", "then", "also"})
+
+
+def _stray(qualifier: str) -> bool:
+    """A filter word the strict grammar glued from stray words: a function word ('the', 'behind', 'him')."""
+    return ":" not in qualifier and qualifier in _FUNCTION_WORDS
 
 
 #: an order over a list stated after it, or a sentence opening with 'Then': the strict grammar orders per clause
@@ -155,7 +167,11 @@ def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> M
 
     tasks = [t.model_copy(update={"required": t.required and other[key[t.id]].required, "after": sorted(after[t.id]),
                                   "qualifiers": qualifiers(t)}) for t in spec.tasks]
-    return spec.model_copy(update={"tasks": tasks, "return_home": spec.return_home and tolerant.return_home})
+    reasons = {c for c in set(spec.avoid) - set(tolerant.avoid) if re.search(
+        rf"\b{re.escape(c.replace('_', ' '))}s?\s+(?:is|are|was|were|gets|get)\b", text, re.IGNORECASE)}
+    avoid = [c for c in spec.avoid if c not in reasons]  # "..., the current is strong there": a reason, no zone
+    return spec.model_copy(update={"tasks": tasks, "return_home": spec.return_home and tolerant.return_home,
+                                   "avoid": avoid})
 
 
 class _InstructionReader:
