@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
 
 from app.domain.grid import OccupancyGrid
@@ -74,6 +75,8 @@ def fine_approach(grid: OccupancyGrid, fine: OccupancyGrid, point: Point, radius
     cell; the one with the shortest such path (then nearest the target). None if there is none."""
     rows, cols = fine.shape
     res = fine.resolution_m
+    if not _connected_within(grid, fine, point, radius_m, reachable):
+        return None  # no fine path can exist: skip the window search, which would grow to the whole grid
     margin = radius_m + WINDOW_MARGIN_CELLS * grid.resolution_m
     r0, c0 = fine.cell_of(point)
     while True:
@@ -102,6 +105,28 @@ def fine_approach(grid: OccupancyGrid, fine: OccupancyGrid, point: Point, radius
         if whole:
             return None
         margin *= 2
+
+
+def _connected_within(grid: OccupancyGrid, fine: OccupancyGrid, point: Point, radius_m: float,
+                      reachable: np.ndarray) -> bool:
+    """Whether some free fine cell within ``radius_m`` of ``point`` shares a 4-connected component of the
+    fine grid with a fine cell of a reachable planning cell. The fine graph (:func:`grid_graph`) moves
+    diagonally only where both orthogonal neighbours are passable, so its components are exactly these."""
+    passable = fine.passable
+    labels, _ = ndimage.label(passable)
+    res = fine.resolution_m
+    r0, c0 = fine.cell_of(point)
+    span = int(math.ceil(radius_m / res)) + 1
+    rr, cc = np.mgrid[max(r0 - span, 0) : min(r0 + span + 1, fine.shape[0]),
+                      max(c0 - span, 0) : min(c0 + span + 1, fine.shape[1])]
+    near = passable[rr, cc] & (np.hypot((cc + 0.5) * res - point[0], (rr + 0.5) * res - point[1]) <= radius_m + 1e-9)
+    near_labels = np.unique(labels[rr, cc][near])
+    if near_labels.size == 0:
+        return False
+    f_rows = np.minimum((np.arange(fine.shape[0]) + 0.5) * res // grid.resolution_m, grid.shape[0] - 1).astype(int)
+    f_cols = np.minimum((np.arange(fine.shape[1]) + 0.5) * res // grid.resolution_m, grid.shape[1] - 1).astype(int)
+    goal = passable & reachable[np.ix_(f_rows, f_cols)]
+    return bool(np.isin(near_labels, labels[goal]).any())
 
 
 def _best_lead(window: OccupancyGrid, goal: np.ndarray, near: np.ndarray, uncertain_cost: float) -> tuple[list[tuple[int, int]], float] | None:
