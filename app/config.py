@@ -179,6 +179,11 @@ class Settings(BaseSettings):
     telemetry_period_s: float = Field(1.0, gt=0, description="Telemetry sample period [s, mission time].")
     execution_chunk_s: float = Field(5.0, gt=0, description="Mission time the supervisor lets pass between live-event checks [s].")
     replan_time_limit_s: float = Field(0.2, gt=0, description="Wall-time limit of one residual allocation [s].")
+    replan_stop: Literal["count", "time"] = Field(
+        "time",
+        description="What ends a residual allocation during a run: time = replan_time_limit_s (a live fleet waits "
+        "for it, so latency comes first); count = the solution limit (reproducible, but seconds at scale).",
+    )
     replan_metaheuristic: Literal["guided_local_search", "greedy_descent", "simulated_annealing", "tabu_search"] = (
         "greedy_descent"
     )

@@ -61,7 +61,7 @@ def resume(context: MissionContext, snapshot: dict[str, Any] | None, *, settings
                              "state": UAVState.operational if state.uavs[u.id].operational else UAVState.failed})
         for u in context.fleet.uavs]})
     res = residual_mission(tasks=context.tasks, fleet=context.fleet, state=state)
-    config = replace(context.planner, metaheuristic=settings.replan_metaheuristic,
+    config = replace(context.planner, metaheuristic=settings.replan_metaheuristic, stop=settings.replan_stop,
                      time_limit_s=settings.replan_time_limit_s)
     outcome, violations = plan_and_validate(
         fleet=res.fleet, tasks=res.tasks, grids=context.grids, config=config, completed=res.completed,

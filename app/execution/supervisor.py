@@ -203,7 +203,7 @@ class ExecutionSupervisor:
             res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
                                    forget_progress=forget, home_energy=home, in_service=committed)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
-        overrides = {"metaheuristic": self.settings.replan_metaheuristic,
+        overrides = {"metaheuristic": self.settings.replan_metaheuristic, "stop": self.settings.replan_stop,
                      "time_limit_s": self.settings.replan_time_limit_s}
         try:
             outcome, violations = plan_and_validate(
