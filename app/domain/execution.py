@@ -87,7 +87,27 @@ class TaskEvent:
     battery: float | None = None
 
 
-FleetMessage = Telemetry | TaskEvent
+class AlertKind(StrEnum):
+    """Runtime events a vehicle raises by itself (DESIGN.md event types)."""
+
+    uav_failure = "uav_failure"  # heartbeat or link lost
+    battery_update = "battery_update"  # below the configured level, or a sudden drop
+    uav_restore = "uav_restore"  # the link is back
+    return_home = "return_home"  # it returns or lands on its own (a failsafe)
+
+
+@dataclass(frozen=True)
+class VehicleAlert:
+    """A runtime event a real vehicle reported; the supervisor takes it like a posted event."""
+
+    kind: AlertKind
+    uav: str
+    t: float
+    battery: float | None = None
+    detail: str = ""
+
+
+FleetMessage = Telemetry | TaskEvent | VehicleAlert
 
 
 # --- the supervisor's state S_t --------------------------------------------------------------

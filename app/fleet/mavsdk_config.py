@@ -1,0 +1,59 @@
+"""How the MAVSDK backend reaches a fleet: per-UAV connection URL and system id, gate timeouts, event
+thresholds. Built by the service layer from settings and the execution request; no I/O here."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from app.domain.scenario import GeoReference
+from app.errors import InputError
+from app.fleet.mission_items import Ending, Flavour
+
+
+@dataclass(frozen=True)
+class VehicleLink:
+    """One vehicle: a MAVSDK connection URL (``udpin://0.0.0.0:14541``, ``tcpout://127.0.0.1:5770``, ...),
+    the MAVLink system id it must announce, and optionally the autopilot it must be."""
+
+    url: str
+    system_id: int
+    flavour: Flavour | None = None
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.system_id <= 255:
+            raise InputError(f"system id must be 1..255, got {self.system_id}", where="vehicles.system_id")
+        if "://" not in self.url:
+            raise InputError(f"connection URL {self.url!r} needs a scheme (udpin://, udpout://, tcpout://, ...)",
+                             where="vehicles.url")
+
+
+@dataclass(frozen=True)
+class MavsdkConfig:
+    """Everything the MAVSDK backend needs besides the fleet. Wall-clock timeouts [s]."""
+
+    vehicles: dict[str, VehicleLink]
+    georef: GeoReference
+    time_scale: float = 1.0  # mission seconds per wall second: the vehicles' own speed-up (SITL, simulator)
+    connect_timeout_s: float = 10.0  # gate "connected": the system id is heard on its URL
+    health_timeout_s: float = 60.0  # gate "health": armable, global position and home OK (EKF, GPS)
+    position_timeout_s: float = 10.0  # gate "global position": a valid position is streamed
+    home_timeout_s: float = 10.0  # gate "home": the home position is known
+    command_timeout_s: float = 6.0  # one command or mission transfer
+    takeoff_timeout_s: float = 20.0  # ArduPilot GUIDED take-off until airborne
+    link_timeout_s: float = 2.0  # no message for this long: the link is lost (uav_failure)
+    battery_low: float = 0.25
+    battery_drop: float = 0.08
+    telemetry_period_s: float = 1.0  # mission seconds between telemetry samples published
+    acceptance_m: float = 0.3
+    ending: Ending = "land"
+    workers: int = 0  # threads for blocking MAVSDK calls; 0 = 2 per vehicle + 4
+    stream_rates_hz: dict[str, float] = field(default_factory=lambda: {"position": 10.0, "battery": 2.0,
+                                                                        "landed_state": 2.0, "home": 0.5})
+
+    def __post_init__(self) -> None:
+        if self.time_scale <= 0:
+            raise InputError(f"time_scale must be > 0, got {self.time_scale}", where="mavsdk.time_scale")
+        ids = [v.system_id for v in self.vehicles.values()]
+        if len(set(ids)) != len(ids):
+            raise InputError(f"two vehicles share a system id ({sorted(ids)}): MAVSDK would merge them into one",
+                             where="mavsdk.vehicles")

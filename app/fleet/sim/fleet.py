@@ -1,0 +1,244 @@
+"""N simulated MAVLink vehicles in one process: each on its own loopback port, all driven by one thread.
+
+A vehicle serves UDP (the ground station connects with ``udpout://127.0.0.1:P``, the vehicle answers
+whoever sent last, the way PX4 SITL answers its GCS) or TCP (``tcpout://127.0.0.1:P``, the way
+ArduPilot SITL serves 5760+10N). Ports are bound to 0 so tests never collide. Fault injection:
+:meth:`SimFleet.stop_heartbeats` (the link goes silent), :meth:`SimFleet.drop_battery`,
+:meth:`SimFleet.refuse` (deny a command), :meth:`SimFleet.failsafe` (return or land by itself).
+"""
+
+from __future__ import annotations
+
+import logging
+import selectors
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any, Self
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from app.domain.fleet import UAV
+from app.errors import FleetError, NotFoundError
+from app.fleet.sim.autopilot import SimAutopilot, VehicleSpec
+
+log = logging.getLogger("agenticswarm.fleet.sim")
+TICK_S = 0.02  # wall period of the simulation loop [s]
+HEARTBEAT_PERIOD_S, STATUS_PERIOD_S, POSITION_PERIOD_S = 1.0, 0.5, 0.05  # wall periods [s]
+
+
+class _Writer:
+    """File-like sink pymavlink's encoder writes packed bytes to."""
+
+    def __init__(self, link: _Link) -> None:
+        self.link = link
+
+    def write(self, data: bytes) -> None:
+        self.link.send(data)
+
+
+@dataclass
+class _Link:
+    sock: socket.socket
+    tcp: bool
+    peer: tuple[str, int] | None = None
+    client: socket.socket | None = None
+    silent: bool = False
+
+    def send(self, data: bytes) -> None:
+        if self.silent:
+            return
+        try:
+            if self.tcp and self.client is not None:
+                self.client.sendall(data)
+            elif not self.tcp and self.peer is not None:
+                self.sock.sendto(data, self.peer)
+        except OSError:  # the ground station went away; a vehicle keeps flying regardless
+            if self.tcp:
+                self.client = None
+
+
+@dataclass
+class SimVehicle:
+    autopilot: SimAutopilot
+    link: _Link
+    codec: Any
+    url: str
+    heartbeats: bool = True
+    next_beat: float = 0.0
+    next_status: float = 0.0
+    next_position: float = 0.0
+    log: list[str] = field(default_factory=list)
+
+
+class SimFleet:
+    """Simulated vehicles for tests and the demo; a context manager that owns its thread and sockets."""
+
+    def __init__(self, specs: Iterable[VehicleSpec], *, speedup: float = 1.0,
+                 travel_energy: Callable[[UAV, float], float] | None = None) -> None:
+        if speedup <= 0:
+            raise FleetError(f"the simulator needs speedup > 0, got {speedup}")
+        self.speedup = speedup
+        energy = travel_energy or (lambda uav, metres: uav.energy_per_m * metres)
+        self._selector = selectors.DefaultSelector()
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self.vehicles: dict[str, SimVehicle] = {}
+        for spec in specs:
+            if spec.uav.id in self.vehicles:
+                raise FleetError(f"UAV {spec.uav.id!r} is simulated twice")
+            self.vehicles[spec.uav.id] = self._open(spec, energy)
+        self._thread = threading.Thread(target=self._run, name="mavlink-sim", daemon=True)
+
+    def _open(self, spec: VehicleSpec, energy: Callable[[UAV, float], float]) -> SimVehicle:
+        tcp = spec.flavour == "ardupilot"  # ArduPilot SITL serves TCP; PX4 SITL talks UDP
+        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM if tcp else socket.SOCK_DGRAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(("127.0.0.1", 0))
+        sock.setblocking(False)
+        if tcp:
+            sock.listen(1)
+        port = sock.getsockname()[1]
+        link = _Link(sock, tcp)
+        codec = mav.MAVLink(_Writer(link), srcSystem=spec.system_id, srcComponent=mav.MAV_COMP_ID_AUTOPILOT1)
+        codec.robust_parsing = True
+        autopilot = SimAutopilot(spec, send=codec.send, travel_energy=energy)
+        vehicle = SimVehicle(autopilot, link, codec, f"{'tcpout' if tcp else 'udpout'}://127.0.0.1:{port}")
+        self._selector.register(sock, selectors.EVENT_READ, (vehicle, "listen" if tcp else "udp"))
+        return vehicle
+
+    # --- lifecycle -----------------------------------------------------------------------------
+
+    def start(self) -> SimFleet:
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        """Stop the thread and close every socket (idempotent)."""
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(5.0)
+        for key in list(self._selector.get_map().values()):
+            self._selector.unregister(key.fileobj)
+        for v in self.vehicles.values():
+            if v.link.client is not None:
+                v.link.client.close()
+            v.link.sock.close()
+        self._selector.close()
+
+    def __enter__(self) -> Self:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def urls(self) -> dict[str, str]:
+        """Connection URL of every vehicle, for the ground station."""
+        return {uid: v.url for uid, v in self.vehicles.items()}
+
+    # --- fault injection ---------------------------------------------------------------------
+
+    def stop_heartbeats(self, uav_id: str, *, link: bool = True) -> None:
+        """Stop the heartbeat; with ``link`` (default) the whole link goes silent, as on a radio loss."""
+        with self._lock:
+            v = self._vehicle(uav_id)
+            v.heartbeats, v.link.silent = False, link
+
+    def resume_heartbeats(self, uav_id: str) -> None:
+        with self._lock:
+            v = self._vehicle(uav_id)
+            v.heartbeats, v.link.silent = True, False
+
+    def drop_battery(self, uav_id: str, battery: float) -> None:
+        """Set the state of charge (fraction) at once, as a failing cell does."""
+        with self._lock:
+            self._vehicle(uav_id).autopilot.battery = min(max(battery, 0.0), 1.0)
+
+    def refuse(self, uav_id: str, command: int, times: int = -1) -> None:
+        """Deny MAVLink ``command`` (a MAV_CMD id) the next ``times`` times (-1: always)."""
+        with self._lock:
+            self._vehicle(uav_id).autopilot.refused[command] = times
+
+    def failsafe(self, uav_id: str, action: str = "rtl") -> None:
+        """The vehicle returns home (``rtl``) or lands where it is (``land``) on its own."""
+        with self._lock:
+            ap = self._vehicle(uav_id).autopilot
+            (ap._cmd_land if action == "land" else ap._cmd_rtl)(None, ())
+
+    def state(self, uav_id: str) -> dict[str, Any]:
+        """Ground truth of one vehicle (tests): local east/north/up [m], battery, armed, behaviour, odometer."""
+        with self._lock:
+            ap = self._vehicle(uav_id).autopilot
+            return {"enu": tuple(ap.enu), "battery": ap.battery, "armed": ap.armed, "behaviour": ap.behaviour,
+                    "odometer_m": ap.odometer_m, "t": ap.t, "mission_items": len(ap.mission)}
+
+    def _vehicle(self, uav_id: str) -> SimVehicle:
+        try:
+            return self.vehicles[uav_id]
+        except KeyError:
+            raise NotFoundError(f"no simulated vehicle {uav_id!r} (have {sorted(self.vehicles)})") from None
+
+    # --- the loop ----------------------------------------------------------------------------
+
+    def _run(self) -> None:
+        last = time.monotonic()
+        while not self._stop.is_set():
+            for key, _ in self._selector.select(TICK_S):
+                vehicle, role = key.data
+                with self._lock:
+                    self._read(vehicle, role, key.fileobj)
+            now = time.monotonic()
+            dt, last = (now - last) * self.speedup, now
+            with self._lock:
+                for v in self.vehicles.values():
+                    try:
+                        v.autopilot.step(dt)
+                        self._stream(v, now)
+                    except Exception:  # a defect in one simulated vehicle must not silence the others
+                        log.exception("simulated vehicle %s failed a step", v.autopilot.spec.uav.id)
+
+    def _read(self, v: SimVehicle, role: str, sock: Any) -> None:
+        try:
+            if role == "listen":
+                client, _ = sock.accept()
+                client.setblocking(False)
+                if v.link.client is not None:
+                    self._selector.unregister(v.link.client)
+                    v.link.client.close()
+                v.link.client = client
+                self._selector.register(client, selectors.EVENT_READ, (v, "tcp"))
+                return
+            if role == "udp":
+                data, peer = sock.recvfrom(65536)
+                v.link.peer = peer
+            else:
+                data = sock.recv(65536)
+                if not data:
+                    self._selector.unregister(sock)
+                    sock.close()
+                    v.link.client = None
+                    return
+        except (BlockingIOError, ConnectionError):
+            return
+        if v.link.silent:
+            return  # a dead radio hears nothing either
+        try:
+            for msg in v.codec.parse_buffer(data) or []:
+                if msg.get_type() != "BAD_DATA":
+                    v.autopilot.receive(msg)
+        except Exception:
+            log.exception("simulated vehicle %s failed on a message", v.autopilot.spec.uav.id)
+
+    def _stream(self, v: SimVehicle, now: float) -> None:
+        if now >= v.next_beat:
+            v.next_beat = now + HEARTBEAT_PERIOD_S
+            if v.heartbeats:
+                v.autopilot.heartbeat()
+        if now >= v.next_status:
+            v.next_status = now + STATUS_PERIOD_S
+            v.autopilot.status()
+        if now >= v.next_position:
+            v.next_position = now + POSITION_PERIOD_S
+            v.autopilot.position()
