@@ -72,6 +72,7 @@ def test_battery_low_once_and_every_sudden_drop():
     assert tr.on_battery(2.0, 0.85) == []  # normal drain
     [drop] = tr.on_battery(3.0, 0.6)
     assert isinstance(drop, VehicleAlert) and drop.kind == AlertKind.battery_update and drop.battery == 0.6
+    assert tr.on_battery(3.2, 0.52) == [] and tr.on_battery(3.4, 0.44) == [] and tr.on_battery(3.6, 0.36) == []
     [low] = tr.on_battery(4.0, 0.29)
     assert low.kind == AlertKind.battery_update and "below" in low.detail
     assert tr.on_battery(5.0, 0.25) == []  # already reported low
