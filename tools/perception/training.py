@@ -1,0 +1,349 @@
+"""Offline training of the classical segmenter's pixel classifier on the project's renders.
+
+``python -m tools.perception.training`` renders every built-in layout under randomly drawn
+styles (palette, sun, exposure, texture scale, noise, blur, ground resolution) and random
+layouts (:data:`TRAIN_LAYOUT_SEEDS`) with the scene renderer's public API, samples labelled
+pixels from the truth polygons (plus background pixels near obstacles, where shadows fall, as
+hard negatives) and fits the
+:class:`~app.perception.mlp.PixelMLP` committed in ``data/pixel_mlp.npz``. Training styles use
+seeds from :data:`TRAIN_SEEDS`; held-out evaluation renders use :data:`HELDOUT_SEEDS`, never
+seen here, nor the held-out random layouts :data:`HELDOUT_LAYOUT_SEEDS`. Not imported by the service.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from app.domain.ontology import is_obstacle, normalise_label
+
+# the committed weights live in the service package, which loads them; training writes them there
+from app.perception.classical import CLASS_STATS, WEIGHTS
+from app.perception.features import pixel_features
+from app.perception.mlp import train_mlp
+
+BACKGROUND = "background"
+TRAIN_SEEDS = range(1000, 1024)
+HELDOUT_SEEDS = range(9000, 9003)
+#: random layouts (new arrangements, sizes, counts) under random styles, for training only
+TRAIN_LAYOUT_SEEDS = range(2000, 2080)
+#: random layouts for the held-out benchmark: never drawn in training
+HELDOUT_LAYOUT_SEEDS = range(9100, 9106)
+#: styles / random layouts for the region classifier: fresh renders (not the pixel MLP's, whose
+#: probabilities on its own training pixels are overconfident), never held-out seeds
+REGION_TRAIN_SEEDS = range(3000, 3010)
+REGION_TRAIN_LAYOUT_SEEDS = range(4000, 4060)
+#: background pixels closer than this to an obstacle are sampled as extra hard negatives (shadows, edges) [m]
+HARD_NEGATIVE_RING_M = 3.0
+
+
+def scene_layouts() -> list:
+    from tools.scenes.layouts import SCENE_NAMES
+
+    layouts = []
+    for name in SCENE_NAMES:
+        try:
+            layouts.append(importlib.import_module(f"tools.scenes.layouts.{name}").scene())
+        except ModuleNotFoundError:
+            continue  # a layout not written yet
+    return layouts
+
+
+def render_variant(defn, seed: int | None):
+    """(image, truth) of a scene definition: its committed look (seed None) or a random style."""
+    from tools.scenes import random_style, render
+
+    layout = defn.layout
+    if seed is None:
+        return render(layout, None, getattr(defn, "seed", 0))
+    rng = np.random.default_rng(seed)
+    mpp = layout.meters_per_pixel * float(rng.uniform(0.7, 1.5))
+    return render(layout, random_style(rng, indoor=layout.indoor, meters_per_pixel=mpp), seed)
+
+
+def random_variant(seed: int):
+    """(image, truth) of a random layout under a random style; even seeds outdoor, odd indoor."""
+    from tools.scenes import random_style, render
+    from tools.scenes.random_layout import random_layout
+
+    rng = np.random.default_rng(seed)
+    indoor = bool(seed % 2)
+    layout = random_layout(rng, indoor=indoor, objects=int(rng.integers(20, 45)))
+    return render(layout, random_style(rng, indoor=indoor, meters_per_pixel=layout.meters_per_pixel), seed)
+
+
+def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.ndarray:
+    """Class index per pixel from truth polygons; large regions first so objects on them win."""
+    out = np.zeros(shape, np.int32)
+    objs = sorted(truth["objects"], key=lambda o: -(o["bbox"][2] - o["bbox"][0]) * (o["bbox"][3] - o["bbox"][1]))
+    for obj in objs:
+        pts = np.round(np.asarray(obj["polygon"], np.float64) * 8).astype(np.int32)
+        mask = np.zeros(shape, np.uint8)
+        cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=3)
+        out[mask.astype(bool)] = classes.index(normalise_label(obj["label"]))
+    return out
+
+
+def hard_negative_mask(labels: np.ndarray, classes: list[str], ring_px: float) -> np.ndarray:
+    """Background pixels within ``ring_px`` of an obstacle: where shadows and soft edges fall."""
+    obstacle = np.array([k > 0 and is_obstacle(c)
+                         for k, c in enumerate(classes)])
+    occupied = obstacle[labels].astype(np.uint8)
+    radius = max(int(round(ring_px)), 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    return (cv2.dilate(occupied, kernel) > 0) & (labels == 0)
+
+
+def sample(features: np.ndarray, labels: np.ndarray, rng: np.random.Generator, per_class: int,
+           hard: np.ndarray | None = None):
+    """Up to ``per_class`` pixels per class, twice that of background, plus as many hard negatives."""
+    xs, ys = [], []
+    flat_f = features.reshape(-1, features.shape[-1])
+    flat_l = labels.ravel()
+    pools = [np.flatnonzero(flat_l == k) for k in np.unique(flat_l)]
+    if hard is not None and hard.any():
+        pools.append(np.flatnonzero(hard.ravel()))
+    for idx in pools:
+        k = flat_l[idx[0]]
+        take = rng.choice(idx, size=min(per_class * (2 if k == 0 else 1), idx.size), replace=False)
+        xs.append(flat_f[take])
+        ys.append(flat_l[take])
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def build_dataset(seeds, *, layout_seeds=(), per_class: int = 1000, include_committed: bool = True):
+    """Pixels of the built-in layouts (committed look + ``seeds`` styles) and of random layouts."""
+    layouts = scene_layouts()
+    classes = [BACKGROUND]
+    renders = []
+    for defn in layouts:
+        for seed in ([None] if include_committed else []) + list(seeds):
+            renders.append(render_variant(defn, seed))
+    renders += [random_variant(seed) for seed in layout_seeds]
+    for _, truth in renders:
+        for o in truth["objects"]:
+            label = normalise_label(o["label"])
+            if label not in classes:
+                classes.append(label)
+    rng = np.random.default_rng(0)
+    xs, ys = [], []
+    for image, truth in renders:
+        mpp = truth["meters_per_pixel"]
+        feats = pixel_features(image, mpp)
+        labels = label_map(truth, image.shape[:2], classes)
+        hard = hard_negative_mask(labels, classes, HARD_NEGATIVE_RING_M / mpp)
+        x, y = sample(feats, labels, rng, per_class, hard)
+        xs.append(x)
+        ys.append(y)
+    return np.concatenate(xs), np.concatenate(ys), classes
+
+
+def class_stats() -> dict[str, dict[str, float]]:
+    """Smallest and median footprint [m^2] per class over the built-in layouts' truth."""
+    areas: dict[str, list[float]] = {}
+    for defn in scene_layouts():
+        for item in defn.layout.items:
+            if not item.in_truth:
+                continue
+            pts = np.asarray(item.polygon, np.float64)
+            area = 0.5 * abs(np.dot(pts[:, 0], np.roll(pts[:, 1], 1)) - np.dot(pts[:, 1], np.roll(pts[:, 0], 1)))
+            areas.setdefault(normalise_label(item.label), []).append(float(area))
+    return {k: {"min_area_m2": round(min(v), 4), "median_area_m2": round(float(np.median(v)), 4)}
+            for k, v in sorted(areas.items())}
+
+
+def candidate_labels(cands, truth: dict, shape: tuple[int, int]) -> list[str]:
+    """What each candidate really is: the class of the reference it matches one to one (class-agnostic,
+    box IoU >= 0.5), else a fragment (mostly on reference obstacle cells) or clutter."""
+    from app.perception.evaluation import envelope, match, truth_map
+    from app.perception.instances import to_semantic_map
+    from app.perception.regions import CLUTTER, FRAGMENT
+
+    mpp = truth["meters_per_pixel"]
+    ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
+    pred = to_semantic_map(cands, shape=shape, meters_per_pixel=mpp)
+    # to_semantic_map sorts; keep the candidates' own order
+    order = sorted(range(len(cands)), key=lambda i: (cands[i].label, cands[i].y0, cands[i].x0))
+    boxes = np.array([o.bbox for o in pred.objects], np.float64).reshape(-1, 4)
+    t_boxes = np.array([o.bbox for o in ref.objects], np.float64).reshape(-1, 4)
+    t_labels = [o.label for o in ref.objects]
+    pairs = match(boxes, [o.label for o in pred.objects], t_boxes, t_labels, class_aware=False)
+    env = envelope(ref, shape=shape, meters_per_pixel=mpp)
+    labels = [""] * len(cands)
+    matched = dict(pairs)
+    for k, i in enumerate(order):
+        if k in matched:
+            labels[i] = t_labels[matched[k]]
+        else:
+            inst = cands[i]
+            x0, y0, x1, y1 = inst.bbox
+            share = env[y0:y1, x0:x1][inst.mask].mean()
+            labels[i] = FRAGMENT if share >= 0.5 else CLUTTER
+    return labels
+
+
+def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+    """(image, truth, inventory) of the region classifiers' training renders, the inventory as the
+    benchmark builds it."""
+    from app.perception.inventory import open_inventory
+
+    jobs = [(defn, s) for defn in scene_layouts() for s in seeds] + [(None, s) for s in layout_seeds]
+    for defn, seed in jobs:
+        if defn is None:
+            image, truth = random_variant(seed)
+            yield image, truth, open_inventory()
+        else:
+            image, truth = render_variant(defn, seed)
+            targets = [t["target_class"] for t in defn.tasks or [] if isinstance(t, dict) and t.get("target_class")]
+            yield image, truth, open_inventory(scene_profile=defn.scene_profile, instruction=defn.instruction,
+                                               targets=[normalise_label(t) for t in targets])
+
+
+def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+    """(features, labels, classes) of every audited candidate of the classical segmenter on fresh renders."""
+    from app.perception.classical import ClassicalSegmenter
+    from app.perception.regions import CLUTTER, FRAGMENT, region_features
+
+    seg = ClassicalSegmenter(region_weights=None)
+    pixel_classes = seg.model.classes[1:]
+    classes = [*pixel_classes, FRAGMENT, CLUTTER]
+    xs, ys = [], []
+    for image, truth, inventory in region_renders(seeds, layout_seeds):
+        mpp = truth["meters_per_pixel"]
+        cands, feats, probs, _, wmpp, scale = seg.candidates(image, mpp, inventory)
+        if not cands:
+            continue
+        for inst, label in zip(cands, candidate_labels(cands, truth, image.shape[:2])):
+            xs.append(region_features(inst, feats, probs[..., 1:], pixel_classes, meters_per_pixel=wmpp,
+                                      scale=scale))
+            ys.append(classes.index(label) if label in classes else classes.index(FRAGMENT))
+    return np.stack(xs), np.array(ys), classes
+
+
+#: a missed obstacle pixel costs this many spurious ones (false-free before occupancy IoU)
+LEFTOVER_MISS_COST = 10.0
+
+
+def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+    """(features, obstacle pixels, free pixels) of the leftover blobs (after the region classifier),
+    counted against the reference's obstacle cells."""
+    from app.perception.classical import ClassicalSegmenter
+    from app.perception.evaluation import envelope, truth_map
+    from app.perception.regions import tile_pieces
+
+    seg = ClassicalSegmenter(leftover_weights=None)
+    xs, obstacle_px, free_px = [], [], []
+    for image, truth, inventory in region_renders(seeds, layout_seeds):
+        mpp = truth["meters_per_pixel"]
+        shape = image.shape[:2]
+        cands, feats, probs, obstacle_prob, wmpp, scale = seg.candidates(image, mpp, inventory)
+        kept, _ = seg.classify_regions(cands, feats, probs, inventory, meters_per_pixel=wmpp, scale=scale)
+        comp, _stats, keep = seg.leftover_components(obstacle_prob, kept, mpp, scale, shape)
+        pieces, count = tile_pieces(comp, keep, mpp)
+        if not count:
+            continue
+        env = envelope(truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp),
+                       shape=shape, meters_per_pixel=mpp)
+        xs.append(seg.piece_inputs(pieces, count, comp, feats, probs, wmpp))
+        flat = pieces.ravel()
+        idx = np.flatnonzero(flat)
+        on = np.bincount(flat[idx] - 1, weights=env.ravel()[idx], minlength=count)
+        obstacle_px.append(on)
+        free_px.append(np.bincount(flat[idx] - 1, minlength=count) - on)
+    return np.concatenate(xs), np.concatenate(obstacle_px), np.concatenate(free_px)
+
+
+def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None) -> None:
+    """Fit and save the leftover classifier (``cache`` as in :func:`train_regions`): cost-sensitive, a
+    blob is an obstacle when dropping it would cost more (missed obstacle pixels x
+    :data:`LEFTOVER_MISS_COST`) than keeping it (spurious pixels), weighted by that cost difference."""
+    from app.perception.regions import LEFTOVER_CLASSES
+
+    if cache is not None and cache.is_file():
+        with np.load(cache) as data:
+            x, on, off = data["x"], data["on"], data["off"]
+    else:
+        x, on, off = build_leftover_dataset()
+        if cache is not None:
+            np.savez_compressed(cache, x=x, on=on, off=off)
+    finite = np.isfinite(x).all(axis=1)
+    x, on, off = x[finite], on[finite], off[finite]
+    miss, spurious = LEFTOVER_MISS_COST * on.astype(np.float64), off.astype(np.float64)
+    y = (miss >= spurious).astype(np.int64)
+    cost = np.abs(miss - spurious) + 1.0
+    cost = np.minimum(cost, np.quantile(cost, 0.99))
+    counts = np.bincount(y, minlength=2)
+    model = train_mlp(x, y, list(LEFTOVER_CLASSES), hidden=(32,), epochs=epochs, batch=1024, lr=3e-3,
+                      weight_decay=1e-4, sample_weight=(cost / cost.mean()).astype(np.float32))
+    pred = model.logits(x).argmax(axis=1)
+    print(f"{len(x)} leftover pieces ({int(counts[1])} obstacles), training accuracy {np.mean(pred == y):.3f}")
+    model.save(out)
+    print(f"wrote {out}")
+
+
+def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None) -> None:
+    """Fit and save the region classifier (``cache``: reuse / write the candidate features there)."""
+    from app.perception.regions import REGION_WEIGHTS
+
+    if cache is not None and cache.is_file():
+        with np.load(cache) as data:
+            x, y, classes = data["x"], data["y"], [str(c) for c in data["classes"]]
+    else:
+        x, y, classes = build_region_dataset()
+        if cache is not None:
+            np.savez_compressed(cache, x=x, y=y, classes=np.array(classes))
+    counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
+    weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
+    model = train_mlp(x, y, classes, hidden=(64,), epochs=epochs, batch=256, lr=3e-3, weight_decay=1e-4,
+                      class_weight=weight / weight.mean())
+    pred = model.logits(x).argmax(axis=1)
+    print(f"{len(x)} candidates, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
+    model.save(out if out is not None else REGION_WEIGHTS)
+    print(f"wrote {out}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=WEIGHTS)
+    parser.add_argument("--epochs", type=int, default=12)
+    parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
+    parser.add_argument("--regions-only", action="store_true", help="retrain the region classifier only")
+    parser.add_argument("--leftover-only", action="store_true", help="retrain the leftover classifier only")
+    parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
+    parser.add_argument("--leftover-cache", type=Path, default=None, help="leftover blob features cache (.npz)")
+    args = parser.parse_args(argv)
+    CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
+    if args.stats_only:
+        return 0
+    from app.perception.regions import LEFTOVER_WEIGHTS, REGION_WEIGHTS
+
+    if args.regions_only:
+        train_regions(REGION_WEIGHTS, cache=args.region_cache)
+        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
+        return 0
+    if args.leftover_only:
+        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
+        return 0
+    x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS)
+    counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
+    weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
+    model = train_mlp(x, y, classes, hidden=(64, 48), epochs=args.epochs, batch=2048, lr=4e-3,
+                      class_weight=weight / weight.mean())
+    pred = model.logits(x).argmax(axis=1)
+    print(f"{len(x)} pixels, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    model.save(args.out)
+    print(f"wrote {args.out}")
+    # the region classifier learns from the candidates of the new pixel model
+    train_regions(REGION_WEIGHTS, cache=args.region_cache)
+    train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
