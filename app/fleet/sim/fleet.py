@@ -20,6 +20,7 @@ from typing import Any, Self
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from app.domain.energy import LinearEnergyModel
 from app.domain.fleet import UAV
 from app.errors import FleetError, NotFoundError
 from app.fleet.sim.autopilot import SimAutopilot, VehicleSpec
@@ -81,7 +82,7 @@ class SimFleet:
         if speedup <= 0:
             raise FleetError(f"the simulator needs speedup > 0, got {speedup}")
         self.speedup = speedup
-        energy = travel_energy or (lambda uav, metres: uav.energy_per_m * metres)
+        energy = travel_energy or LinearEnergyModel().travel_energy  # the planner's own model (DESIGN.md)
         self._selector = selectors.DefaultSelector()
         self._lock = threading.Lock()
         self._stop = threading.Event()
