@@ -11,8 +11,20 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, SecretStr
+from pydantic import BaseModel, ConfigDict, Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class VehicleConnection(BaseModel):
+    """How the MAVSDK backend reaches one vehicle."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    url: str = Field(min_length=4, max_length=256, pattern=r"^[a-z]+://",
+                     description="MAVSDK connection URL: udpin://0.0.0.0:14541, udpout://host:port, tcpout://host:5770, "
+                     "serial:///dev/ttyUSB0:57600.")
+    system_id: int = Field(ge=1, le=255, description="MAVLink system id the vehicle announces (unique in the fleet).")
+    autopilot: Literal["px4", "ardupilot"] | None = Field(None, description="Expected autopilot; checked when given.")
 
 
 class Settings(BaseSettings):
@@ -113,6 +125,25 @@ class Settings(BaseSettings):
         "greedy_descent"
     )
     max_mission_time_s: float = Field(7_200.0, gt=0, description="A run stops at this mission time [s].")
+
+    # --- MAVSDK fleet backend ---------------------------------------------
+    mavsdk_vehicles: dict[str, VehicleConnection] = Field(
+        default_factory=dict, description='Per UAV id, e.g. {"BigDrone_1": {"url": "udpin://0.0.0.0:14541", '
+        '"system_id": 2}}; an execution request may give its own.')
+    mavsdk_sitl: Literal["none", "px4", "ardupilot"] = Field(
+        "none", description="UAVs with no configured connection: the i-th UAV of the fleet is SITL instance i "
+        "(px4: udpin://0.0.0.0:14540+i; ardupilot: tcpout://HOST:5760+10i), system id i+1.")
+    mavsdk_sitl_host: str = Field("127.0.0.1", description="Host of the ArduPilot SITL instances.")
+    mavsdk_connect_timeout_s: float = Field(10.0, gt=0, description="Gate 'connected': each vehicle heard [s].")
+    mavsdk_health_timeout_s: float = Field(
+        60.0, gt=0, description="Gate 'health': armable, global position and home OK (EKF and GPS) [s].")
+    mavsdk_command_timeout_s: float = Field(6.0, gt=0, description="One command or mission transfer [s].")
+    mavsdk_link_timeout_s: float = Field(
+        2.0, gt=0, description="No message from a vehicle for this long: uav_failure (link lost) [s].")
+    mavsdk_battery_low: float = Field(0.25, ge=0, le=1, description="A battery_update once below this fraction.")
+    mavsdk_battery_drop: float = Field(
+        0.08, gt=0, le=1, description="A battery_update when the charge falls this much between two samples.")
+    mavsdk_ending: Literal["land", "rtl"] = Field("land", description="Missions end with NAV_LAND at home, or RTL.")
 
     # --- perception --------------------------------------------------------
     perception_backend: Literal["classical", "sam3", "gdino_sam2"] = Field(

@@ -18,12 +18,13 @@ from collections.abc import Awaitable, Callable
 from dataclasses import asdict
 from typing import Any, TypeVar
 
-from app.config import Settings
+from app.config import Settings, VehicleConnection
 from app.domain.events import Event
-from app.domain.execution import ExecutionState, FleetMessage, TaskEvent, Telemetry
+from app.domain.execution import ExecutionState, FleetMessage, TaskEvent, Telemetry, VehicleAlert
 from app.domain.fleet import Fleet
 from app.domain.plan import Plan
-from app.errors import AgenticSwarmError, ConflictError, FleetError
+from app.domain.scenario import GeoReference
+from app.errors import AgenticSwarmError, ConflictError, FleetError, InputError
 from app.execution.broadcast import MissionChannel
 from app.execution.runtime_events import event_summary
 from app.execution.supervisor import ExecutionSupervisor, MissionContext
@@ -58,17 +59,29 @@ def task_event_json(event: TaskEvent) -> dict[str, Any]:
             "battery": None if event.battery is None else round(event.battery, 4)}
 
 
-def build_backend(name: str, fleet: Fleet, *, settings: Settings, speedup: float, start_s: float = 0.0):
-    """The fleet backend ``name`` names, its vehicles as ``fleet`` says; only the emulator is embedded."""
+def vehicle_alert_json(alert: VehicleAlert) -> dict[str, Any]:
+    return {"type": "vehicle", "kind": alert.kind.value, "uav": alert.uav, "t": round(alert.t, 3),
+            "battery": None if alert.battery is None else round(alert.battery, 4), "detail": alert.detail}
+
+
+def build_backend(name: str, fleet: Fleet, *, settings: Settings, speedup: float, start_s: float = 0.0,
+                  georef: GeoReference | None = None, vehicles: dict[str, VehicleConnection] | None = None):
+    """The fleet backend ``name`` names, its vehicles as ``fleet`` says. For ``mavsdk`` the speedup is the
+    vehicles' own time scale (1 for real vehicles and real-time SITL) and ``vehicles`` say how to reach them."""
     if name == "emulator":
         return MissionEmulator(fleet, step_s=settings.emulator_step_s,
                                telemetry_period_s=settings.telemetry_period_s, speedup=speedup, start_s=start_s)
     try:
-        from app.fleet.mavsdk_backend import build_mavsdk_backend  # type: ignore[import-not-found]
+        from app.fleet.mavsdk_backend import MavsdkBackend
+        from app.fleet.mavsdk_config import mavsdk_config
     except ImportError:
-        raise FleetError("the mavsdk backend is not installed in this service; use \"backend\": \"emulator\"",
-                         where="execution.backend") from None
-    return build_mavsdk_backend(fleet, settings=settings)  # pragma: no cover - needs SITL
+        raise FleetError("the mavsdk backend is not installed in this service (pip install 'mavsdk>=4.1,<5'); "
+                         "use \"backend\": \"emulator\"", where="execution.backend") from None
+    if speedup <= 0:
+        raise InputError("with the mavsdk backend, speedup is the vehicles' own time scale (1 for real vehicles "
+                         "and SITL at real time); 0 is not possible", where="execution.speedup")
+    config = mavsdk_config(settings, fleet=fleet, georef=georef, vehicles=vehicles, time_scale=speedup)
+    return MavsdkBackend(fleet, config, start_s=start_s)
 
 
 class MissionRun:
@@ -206,9 +219,20 @@ class MissionRun:
             self.wall_s = time.perf_counter() - started
             self._run_done = True
             ticker.cancel()
+            await self._close_backend()
             self._progress()
             self.finished.set()
             self._on_finish(report, error)
+
+    async def _close_backend(self) -> None:
+        """A backend holding connections (MAVSDK) releases them on the run's own loop."""
+        close = getattr(self.backend, "close", None)
+        if close is None:
+            return
+        try:
+            await asyncio.wait_for(close(), 15.0)
+        except Exception:  # the run is over either way; the report stands
+            log.exception("closing the fleet backend failed", extra={"mission_id": self.mission_id})
 
     async def _progress_ticker(self) -> None:
         last_save = time.monotonic()
@@ -255,6 +279,8 @@ class MissionRun:
                     return
                 self._delivery_pending = True
             self._to_server(self._deliver_telemetry)
+        elif isinstance(message, VehicleAlert):
+            self._to_server(self.channel.publish, vehicle_alert_json(message))
         else:
             self._to_server(self.channel.publish, task_event_json(message))
 

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.domain.checks import check_tasks, coupled_pairs
-from app.domain.events import Event, TaskCancel, TaskInsert
-from app.domain.execution import ExecutionState, TaskStatus
+from app.domain.events import EVENT_ADAPTER, Event, TaskCancel, TaskInsert
+from app.domain.execution import AlertKind, ExecutionState, TaskStatus, VehicleAlert
 from app.domain.fleet import Fleet
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.semantic import SemanticMap
@@ -27,6 +27,16 @@ class CheckedEvent:
     event: Event
     new_tasks: list[Task] = field(default_factory=list)  # task_insert: grounded leaves
     cancel: list[str] = field(default_factory=list)  # task_cancel: leaves to cancel (pairs included)
+    source: str = "request"  # "vehicle": raised by the vehicle itself (a fact, taken without checks)
+    detail: str = ""
+
+
+def vehicle_event(alert: VehicleAlert) -> CheckedEvent:
+    """A vehicle's own report as a runtime event: link loss, battery, link back, a failsafe return."""
+    fields: dict[str, Any] = {"type": alert.kind.value, "uav": alert.uav}
+    if alert.kind in (AlertKind.battery_update, AlertKind.uav_restore) and alert.battery is not None:
+        fields["battery"] = min(max(alert.battery, 0.0), 1.0)
+    return CheckedEvent(EVENT_ADAPTER.validate_python(fields), source="vehicle", detail=alert.detail)
 
 
 def interpret_insert(

@@ -20,11 +20,14 @@ from app.config import Settings
 from app.domain.energy import EnergyModel, LinearEnergyModel
 from app.domain.events import Event
 from app.domain.execution import (
+    AlertKind,
     ExecutionState,
+    FleetMessage,
     RouteUpload,
     TaskItem,
     TaskStatus,
     UAVExecution,
+    VehicleAlert,
     VehicleMode,
 )
 from app.domain.fleet import Fleet
@@ -33,7 +36,7 @@ from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import AgenticSwarmError, ConflictError
 from app.execution.report import ExecutionReport, RunRecorder, build_report
-from app.execution.runtime_events import CheckedEvent, check_event, event_summary
+from app.execution.runtime_events import CheckedEvent, check_event, event_summary, vehicle_event
 from app.execution.trace import ExecutionTrace
 from app.fleet.backend import FaultInjection, FleetBackend
 from app.mission.interpreter import MissionInterpreter
@@ -100,7 +103,9 @@ class ExecutionSupervisor:
         self.on_plan_installed = on_plan_installed
         self._live: asyncio.Queue[CheckedEvent] = asyncio.Queue()
         self._plans = 0
+        self._vehicle_failed: set[str] = set()  # UAVs a vehicle alert has failed (one failure per outage)
         backend.subscribe(self.trace.on_message)
+        backend.subscribe(self._on_vehicle_alert)
 
     @property
     def state(self) -> ExecutionState:
@@ -217,6 +222,22 @@ class ExecutionSupervisor:
         """A live event: validated now (raises, mission untouched), applied at the next step."""
         self._live.put_nowait(self.check(event))
 
+    def _on_vehicle_alert(self, message: FleetMessage) -> None:
+        """A real vehicle's own report joins the live events, the same path as a posted event."""
+        if not isinstance(message, VehicleAlert) or message.uav not in self.state.uavs:
+            return
+        if message.kind == AlertKind.uav_failure:
+            if message.uav in self._vehicle_failed or not self.state.uavs[message.uav].operational:
+                return
+            self._vehicle_failed.add(message.uav)
+        elif message.kind == AlertKind.uav_restore:
+            if message.uav not in self._vehicle_failed:
+                return
+            self._vehicle_failed.discard(message.uav)
+        elif not self.state.uavs[message.uav].operational:
+            return  # battery or a failsafe return of a vehicle already out of the mission
+        self._live.put_nowait(vehicle_event(message))
+
     async def apply(self, checked: CheckedEvent) -> None:
         t0 = time.perf_counter()
         event, state, backend = checked.event, self.state, self.backend
@@ -255,7 +276,8 @@ class ExecutionSupervisor:
             await backend.return_home(uav.id)  # no valid plan: fall back on the vehicle's own RTL
         latency = time.perf_counter() - t0
         self.record.latencies.append(round(latency, 4))
-        self.record.events.append({**event_summary(event), "applied_at_s": round(state.t, 3),
+        origin = {"source": checked.source, "detail": checked.detail} if checked.source != "request" else {}
+        self.record.events.append({**event_summary(event), **origin, "applied_at_s": round(state.t, 3),
                                    "installed": installed, "latency_s": round(latency, 4)})
 
     # --- running ---------------------------------------------------------------------------

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from app.config import Settings, VehicleConnection
+from app.domain.fleet import Fleet
 from app.domain.scenario import GeoReference
 from app.errors import InputError
 from app.fleet.mission_items import Ending, Flavour
@@ -57,3 +59,44 @@ class MavsdkConfig:
         if len(set(ids)) != len(ids):
             raise InputError(f"two vehicles share a system id ({sorted(ids)}): MAVSDK would merge them into one",
                              where="mavsdk.vehicles")
+
+
+def sitl_link(kind: str, index: int, host: str = "127.0.0.1") -> VehicleLink:
+    """The i-th SITL instance: PX4 listens for a GCS on UDP 14540+i, ArduPilot serves TCP 5760+10i."""
+    if kind == "px4":
+        return VehicleLink(f"udpin://0.0.0.0:{14540 + index}", index + 1, "px4")
+    return VehicleLink(f"tcpout://{host}:{5760 + 10 * index}", index + 1, "ardupilot")
+
+
+def mavsdk_config(
+    settings: Settings,
+    *,
+    fleet: Fleet,
+    georef: GeoReference | None,
+    vehicles: dict[str, VehicleConnection] | None = None,
+    time_scale: float = 1.0,
+) -> MavsdkConfig:
+    """The backend's configuration from settings; ``vehicles`` (from the execution request) take precedence
+    over ``mavsdk_vehicles``, and UAVs named by neither are SITL instances when ``mavsdk_sitl`` says so."""
+    if georef is None:
+        raise InputError("flying on MAVSDK needs the scene's georef {lat, lon, alt_m, heading_deg} (the image "
+                         "origin's pose), given when the mission was posted", where="georef")
+    given = {**settings.mavsdk_vehicles, **(vehicles or {})}
+    links: dict[str, VehicleLink] = {}
+    for index, uav in enumerate(fleet.uavs):
+        if uav.id in given:
+            c = given[uav.id]
+            links[uav.id] = VehicleLink(c.url, c.system_id, c.autopilot)
+        elif settings.mavsdk_sitl != "none":
+            links[uav.id] = sitl_link(settings.mavsdk_sitl, index, settings.mavsdk_sitl_host)
+    missing = [u.id for u in fleet.uavs if u.id not in links]
+    if missing:
+        raise InputError(f"no MAVSDK connection for UAV(s) {missing}: give \"vehicles\" {{uav: {{url, system_id}}}} "
+                         "in the request, AGENTICSWARM_MAVSDK_VEHICLES, or AGENTICSWARM_MAVSDK_SITL=px4|ardupilot",
+                         where="execution.vehicles")
+    return MavsdkConfig(
+        vehicles=links, georef=georef, time_scale=time_scale,
+        connect_timeout_s=settings.mavsdk_connect_timeout_s, health_timeout_s=settings.mavsdk_health_timeout_s,
+        command_timeout_s=settings.mavsdk_command_timeout_s, link_timeout_s=settings.mavsdk_link_timeout_s,
+        battery_low=settings.mavsdk_battery_low, battery_drop=settings.mavsdk_battery_drop,
+        telemetry_period_s=settings.telemetry_period_s, ending=settings.mavsdk_ending)

@@ -20,9 +20,14 @@ async def start_execution(
     mission_id: MissionId, service: ServiceDep,
     body: ExecutionCreate = Body(default_factory=ExecutionCreate, openapi_examples={
         "demo": {"summary": "emulator, 20x real time", "value": {"backend": "emulator", "speedup": 20}},
-        "fast": {"summary": "as fast as possible", "value": {"backend": "emulator", "speedup": 0}}}),
+        "fast": {"summary": "as fast as possible", "value": {"backend": "emulator", "speedup": 0}},
+        "px4_sitl": {"summary": "MAVSDK: two PX4 SITL instances at real time", "value": {
+            "backend": "mavsdk", "speedup": 1, "vehicles": {
+                "BigDrone_1": {"url": "udpin://0.0.0.0:14540", "system_id": 1, "autopilot": "px4"},
+                "SmallDrone_1": {"url": "udpin://0.0.0.0:14541", "system_id": 2, "autopilot": "px4"}}}}}),
 ) -> MissionSummaryRead:
-    return MissionSummaryRead.of(await service.start_execution(mission_id, backend=body.backend, speedup=body.speedup))
+    return MissionSummaryRead.of(await service.start_execution(mission_id, backend=body.backend, speedup=body.speedup,
+                                                               vehicles=body.vehicles))
 
 
 @router.post("/events", response_model=EventRead, summary="Apply one runtime event now and replan",

@@ -11,6 +11,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.config import VehicleConnection
 from app.domain.events import Event
 from app.domain.fleet import Fleet
 from app.domain.mission import MissionSpec, TaskSpec
@@ -63,7 +64,11 @@ class ExecutionCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     backend: Literal["emulator", "mavsdk"] = "emulator"
-    speedup: float = Field(20.0, ge=0, le=10_000, description="Simulated seconds per wall second; 0 = as fast as possible.")
+    speedup: float | None = Field(
+        None, ge=0, le=10_000, description="Mission seconds per wall second. Emulator: 0 = as fast as possible, "
+        "default 20. MAVSDK: the vehicles' own time scale (SITL speed-up), default 1.")
+    vehicles: dict[str, VehicleConnection] | None = Field(
+        None, description="MAVSDK only: per UAV id, its connection URL and system id (else the service's settings).")
 
 
 # --- responses --------------------------------------------------------------------------------

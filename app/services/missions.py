@@ -17,9 +17,10 @@ from typing import Any
 
 import anyio
 
-from app.config import Settings
+from app.config import Settings, VehicleConnection
 from app.domain.events import EVENT_ADAPTER, Event
 from app.domain.plan import Plan
+from app.domain.scenario import GeoReference
 from app.errors import AgenticSwarmError, ConflictError, NotFoundError
 from app.execution import resume as mission_resume
 from app.execution.broadcast import MissionChannel, Subscriber
@@ -102,15 +103,20 @@ class MissionService:
 
     # --- execution -------------------------------------------------------------------------
 
-    async def start_execution(self, mission_id: str, *, backend: str, speedup: float) -> MissionRecord:
-        """planned -> executing; the mission flies on ``backend`` at ``speedup`` (0 = as fast as possible)."""
+    async def start_execution(self, mission_id: str, *, backend: str, speedup: float | None = None,
+                              vehicles: dict[str, VehicleConnection] | None = None) -> MissionRecord:
+        """planned -> executing; the mission flies on ``backend`` at ``speedup`` (emulator: 0 = as fast as
+        possible, default 20; mavsdk: the vehicles' own time scale, default 1), reaching MAVSDK ``vehicles``
+        as given (else as settings say)."""
+        if speedup is None:
+            speedup = 20.0 if backend == "emulator" else 1.0
         record = self.store.get(mission_id)
         if record.status not in EXECUTABLE:
             raise ConflictError(f"mission {mission_id!r} is {record.status.value}; only a planned (or interrupted) "
                                 "mission can be executed (POST a new mission to fly it again)", where="mission.status")
         context, plan = await anyio.to_thread.run_sync(
             lambda: execution_context(record, settings=self.settings, interpreter=self.backends.interpreter), limiter=self._limiter)
-        vehicles, start_s, resumed = context.fleet, 0.0, None
+        fleet, start_s, resumed = context.fleet, 0.0, None
         events = [EVENT_ADAPTER.validate_python(e) for e in record.inputs.get("events", [])]
         if record.status == MissionStatus.interrupted:
             if backend != "emulator":
@@ -119,9 +125,11 @@ class MissionService:
             snapshot = (record.execution or {}).get("snapshot")
             resumed = await anyio.to_thread.run_sync(
                 lambda: mission_resume.resume(context, snapshot, settings=self.settings), limiter=self._limiter)
-            plan, vehicles, start_s = resumed.plan, resumed.vehicles, resumed.state.t
+            plan, fleet, start_s = resumed.plan, resumed.vehicles, resumed.state.t
             events = [e for e in events if (e.t or 0.0) > start_s]  # earlier ones were applied before the restart
-        fleet_backend = build_backend(backend, vehicles, settings=self.settings, speedup=speedup, start_s=start_s)
+        georef = GeoReference.model_validate(record.inputs["georef"]) if record.inputs.get("georef") else None
+        fleet_backend = build_backend(backend, fleet, settings=self.settings, speedup=speedup, start_s=start_s,
+                                      georef=georef, vehicles=vehicles)
         channel = self.channel(mission_id)
         run = MissionRun(mission_id=mission_id, context=context, plan=plan, backend=fleet_backend,
                          settings=self.settings, channel=channel, events=events, resumed=resumed,

@@ -73,11 +73,12 @@ async def test_report_before_execution_and_bad_execution_body(api, planned):
     for body in ({"backend": "px4"}, {"speedup": -1}, {"speedup": "fast"}):
         response = await api.post(f"/missions/{mid}/execution", json=body)
         assert response.status_code == 422, body
+    # MAVSDK without a way to reach the vehicles (no vehicles in the request or the settings): an actionable 422
     mavsdk = await api.post(f"/missions/{mid}/execution", json={"backend": "mavsdk"})
-    assert mavsdk.status_code in (202, 502)
-    if mavsdk.status_code == 502:
-        assert "emulator" in mavsdk.json()["detail"]
-        assert (await api.get(f"/missions/{mid}")).json()["status"] == "planned"
+    assert mavsdk.status_code == 422 and "no MAVSDK connection" in str(mavsdk.json()["detail"])
+    mavsdk = await api.post(f"/missions/{mid}/execution", json={"backend": "mavsdk", "speedup": 0})
+    assert mavsdk.status_code == 422
+    assert (await api.get(f"/missions/{mid}")).json()["status"] == "planned"
 
 
 async def test_many_missions_at_once(api):
