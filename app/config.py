@@ -140,7 +140,8 @@ class Settings(BaseSettings):
     mavsdk_command_timeout_s: float = Field(6.0, gt=0, description="One command or mission transfer [s].")
     mavsdk_link_timeout_s: float = Field(
         2.0, gt=0, description="No message from a vehicle for this long: uav_failure (link lost) [s].")
-    mavsdk_battery_low: float = Field(0.25, ge=0, le=1, description="A battery_update once below this fraction.")
+    mavsdk_battery_low: float = Field(
+        0.15, ge=0, le=1, description="A battery_update once below this fraction (an alarm: below a usual reserve).")
     mavsdk_battery_drop: float = Field(
         0.08, gt=0, le=1, description="A battery_update when the charge falls this much between two samples.")
     mavsdk_ending: Literal["land", "rtl"] = Field("land", description="Missions end with NAV_LAND at home, or RTL.")

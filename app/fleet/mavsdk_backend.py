@@ -20,7 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Self
 
-from mavsdk import MavsdkError
+from mavsdk import Autopilot, MavsdkError
 
 from app.domain.execution import FleetMessage, RouteUpload, Telemetry
 from app.domain.fleet import Fleet
@@ -33,6 +33,7 @@ from app.fleet.vehicle_tracker import MOVING, TrackerConfig, VehicleTracker
 
 log = logging.getLogger("agenticswarm.fleet.mavsdk")
 POLL_S = 0.05  # wall period of gates, the link watchdog and timers [s]
+GENERIC_GRACE_S = 2.0  # a system whose heartbeat names no known autopilot is accepted after this [s]
 _LOG_LEVELS = {0: logging.DEBUG, 1: logging.INFO, 2: logging.WARNING, 3: logging.ERROR}
 _mavsdk_log = logging.getLogger("mavsdk")
 
@@ -46,6 +47,10 @@ def _route_mavsdk_logs() -> None:
     mavsdk.log_subscribe(lambda level, message, file, line: (
         _mavsdk_log.log(_LOG_LEVELS.get(int(level), logging.INFO), "%s", message), True)[1])
     _route_mavsdk_logs.done = True  # type: ignore[attr-defined]
+
+
+class Unanswered(FleetError):
+    """A vehicle did not answer a command in time (as opposed to refusing it)."""
 
 
 @dataclass
@@ -159,11 +164,17 @@ class MavsdkBackend:
     async def _gate_connected(self) -> None:
         deadline = time.monotonic() + self.config.connect_timeout_s
         waiting = dict(self._crafts)
+        first_heard: dict[int, float] = {}
         while waiting:
             for system in await self._blocking(self._mavsdk.get_systems):
                 sid = system.get_system_id()
+                heard = first_heard.setdefault(sid, time.monotonic())
                 for uid, craft in list(waiting.items()):
-                    if craft.link.system_id == sid and system.has_autopilot():
+                    # A system appears on its first message; it reads GENERIC until a heartbeat names the
+                    # autopilot. An autopilot that stays GENERIC is taken as it is after GENERIC_GRACE_S.
+                    kind = system.autopilot_type()
+                    named = kind in (Autopilot.PX4, Autopilot.ARDUPILOT) or time.monotonic() - heard > GENERIC_GRACE_S
+                    if craft.link.system_id == sid and system.has_autopilot() and named:
                         craft.system = system
                         del waiting[uid]
             if waiting and time.monotonic() > deadline:
@@ -200,7 +211,6 @@ class MavsdkBackend:
 
     async def _attach(self, craft: _Craft) -> None:
         """Plugins and subscriptions of one vehicle; ArduPilot streams only what is asked for."""
-        from mavsdk import Autopilot
         from mavsdk.plugins.action import Action
         from mavsdk.plugins.mission_raw import MissionRaw
         from mavsdk.plugins.telemetry import Telemetry as TelemetryPlugin
@@ -305,10 +315,11 @@ class MavsdkBackend:
         try:
             return await asyncio.wait_for(self._blocking(fn, *args), timeout_s)
         except TimeoutError:
-            raise FleetError(f"UAV {craft.uid!r}: {what} got no answer within {timeout_s:g} s") from None
+            raise Unanswered(f"UAV {craft.uid!r}: {what} got no answer within {timeout_s:g} s") from None
         except MavsdkError as exc:  # ActionError, MissionRawError, ... carry .result (TIMEOUT, COMMAND_DENIED)
             result = getattr(getattr(exc, "result", None), "name", type(exc).__name__)
-            raise FleetError(f"UAV {craft.uid!r}: {what} failed ({result})") from None
+            kind = Unanswered if result in ("TIMEOUT", "NO_SYSTEM", "CONNECTION_ERROR") else FleetError
+            raise kind(f"UAV {craft.uid!r}: {what} failed ({result})") from None
 
     # --- FleetBackend ------------------------------------------------------------------------------
 
@@ -319,14 +330,30 @@ class MavsdkBackend:
         return self._start_s + (time.monotonic() - self._wall0) * self.config.time_scale
 
     async def upload(self, route: RouteUpload) -> None:
+        """Before :meth:`start` a failure raises. In flight a vehicle that cannot take its new route drops
+        out instead (a uav_failure alert: unreachable, or refusing), so one vehicle never stops the mission."""
         await self.connect()
         craft = self._craft(route.uav)
         tr = craft.tracker
-        if tr.failed:
-            raise FleetError(f"UAV {route.uav!r} is out of the mission ({tr.refused or 'link lost'}) "
-                             "and cannot take a route")
         if not route.waypoints:
             raise FleetError(f"route for {route.uav!r} has no waypoints")
+        if tr.failed:
+            if not self._running:
+                raise FleetError(f"UAV {route.uav!r} is out of the mission ({tr.refused or 'link lost'}) "
+                                 "and cannot take a route")
+            log.warning("route for an unreachable vehicle dropped", extra={"uav": route.uav})
+            return  # its failure is reported already; the replan that follows leaves it out
+        if not self._running:
+            return await self._install(craft, route)
+        try:
+            await self._install(craft, route)
+        except Unanswered as exc:
+            self._emit(tr.on_link(self.now_s, False, str(exc)))
+        except FleetError as exc:
+            self._emit(tr.on_refused(self.now_s, str(exc)))
+
+    async def _install(self, craft: _Craft, route: RouteUpload) -> None:
+        tr = craft.tracker
         if tr.self_return and not route.items:
             return  # already going home on its own failsafe: let it land
         airborne = self._running and tr.in_air

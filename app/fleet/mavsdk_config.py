@@ -43,7 +43,7 @@ class MavsdkConfig:
     command_timeout_s: float = 6.0  # one command or mission transfer
     takeoff_timeout_s: float = 20.0  # ArduPilot GUIDED take-off until airborne
     link_timeout_s: float = 2.0  # no message for this long: the link is lost (uav_failure)
-    battery_low: float = 0.25
+    battery_low: float = 0.15
     battery_drop: float = 0.08
     telemetry_period_s: float = 1.0  # mission seconds between telemetry samples published
     acceptance_m: float = 0.3

@@ -30,7 +30,7 @@ MOVING = (VehicleMode.flying, VehicleMode.serving, VehicleMode.waiting)
 
 @dataclass(frozen=True)
 class TrackerConfig:
-    battery_low: float = 0.25  # a battery_update is raised once below this fraction
+    battery_low: float = 0.15  # a battery_update is raised once below this fraction
     battery_drop: float = 0.08  # ... and whenever it falls this much between two samples
     arrival_m: float = 0.8  # a vehicle this close to its current waypoint is there [m]
 

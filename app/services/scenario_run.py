@@ -12,9 +12,11 @@ from pathlib import Path
 from typing import Any
 
 from app.config import Settings, get_settings
+from app.domain.events import Event
 from app.errors import InputError, PlanningError
 from app.execution.report import ExecutionReport
 from app.execution.supervisor import ABLATION_OVERRIDES, Ablation, ExecutionSupervisor, MissionContext
+from app.fleet.backend import FleetBackend
 from app.fleet.emulator import MissionEmulator
 from app.mission.grounding import ground_mission
 from app.perception.occupancy import semantic_to_grid
@@ -27,9 +29,10 @@ VARIANTS: tuple[str | None, ...] = (None, "capability", "path", "residual")
 
 async def execute_scenario(
     directory: str | Path, *, settings: Settings | None = None, ablation: Ablation | None = None,
-    speedup: float | None = None,
+    speedup: float | None = None, backend: FleetBackend | None = None, events: list[Event] | None = None,
 ) -> ExecutionReport:
-    """Plan, execute on the emulator with the scenario's scheduled events, and report."""
+    """Plan, execute with the scenario's scheduled events (or ``events``), and report: on the emulator, or
+    on ``backend`` (e.g. a MAVSDK backend; its owner closes it)."""
     settings = settings or get_settings()
     if ablation is not None and ablation not in ABLATION_OVERRIDES:
         raise InputError(f"unknown ablation {ablation!r} (choose from {sorted(ABLATION_OVERRIDES)})")
@@ -55,11 +58,12 @@ async def execute_scenario(
                              meters_per_pixel=scenario.meters_per_pixel, grids=grids, fleet=scenario.fleet,
                              tasks=list(grounded.tasks), planner=planner_config(settings),
                              interpreter=backends_for(settings).interpreter)
-    backend = MissionEmulator(scenario.fleet, step_s=settings.emulator_step_s,
-                              telemetry_period_s=settings.telemetry_period_s,
-                              speedup=settings.emulator_speedup if speedup is None else speedup)
+    backend = backend or MissionEmulator(scenario.fleet, step_s=settings.emulator_step_s,
+                                         telemetry_period_s=settings.telemetry_period_s,
+                                         speedup=settings.emulator_speedup if speedup is None else speedup)
     supervisor = ExecutionSupervisor(context, backend, settings=settings, ablation=ablation)
-    report = await supervisor.run(outcome.plan, fleet=scenario.fleet, tasks=grounded.tasks, events=scenario.events)
+    report = await supervisor.run(outcome.plan, fleet=scenario.fleet, tasks=grounded.tasks,
+                                  events=scenario.events if events is None else events)
     report.initial_plan_valid = not violations
     return report
 

@@ -229,25 +229,29 @@ def test_a_new_route_in_flight_replaces_the_mission(flavour):
     assert math.dist(snap["U0"].position, (2.0, 2.0)) < 1.0
 
 
-def test_every_call_is_bounded():
-    """A vehicle that goes silent mid-mission: commands to it fail fast with a FleetError, never hang."""
+def test_a_silent_vehicle_cannot_stall_a_replan():
+    """In flight, a route for a vehicle that has gone silent fails fast and drops that vehicle out (a
+    uav_failure alert) instead of raising: one vehicle never stops the mission."""
     fleet = yard_fleet(1)
 
     async def go():
         with sim_for(fleet) as sim:
             backend = backend_for(fleet, sim, command_timeout_s=1.0)
+            seen = Recorder()
+            backend.subscribe(seen)
             try:
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 15.0, "t"))
                 await backend.start()
                 sim.stop_heartbeats("U0")
                 t0 = time.monotonic()
-                with pytest.raises(FleetError, match="'U0'"):
-                    await backend.upload(out_and_back("U0", (2.0, 2.0), 5.0, "t2"))
-                return time.monotonic() - t0
+                await backend.upload(out_and_back("U0", (2.0, 2.0), 5.0, "t2"))
+                return time.monotonic() - t0, seen
             finally:
                 await backend.close()
 
-    assert run(go(), 30.0) < 5.0
+    took, seen = run(go(), 30.0)
+    assert took < 3.5
+    assert [(a.kind, a.uav) for _, a in seen.alerts] == [(AlertKind.uav_failure, "U0")]
 
 
 def test_hold_on_a_lost_vehicle_returns_at_once():

@@ -20,10 +20,13 @@ from typing import Any, Self
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from app.config import VehicleConnection
 from app.domain.energy import LinearEnergyModel
-from app.domain.fleet import UAV
+from app.domain.fleet import UAV, Fleet
+from app.domain.scenario import GeoReference
 from app.errors import FleetError, NotFoundError
-from app.fleet.sim.autopilot import SimAutopilot, VehicleSpec
+from app.fleet.georef import map_to_geodetic
+from app.fleet.sim.autopilot import Flavour, SimAutopilot, VehicleSpec
 
 log = logging.getLogger("agenticswarm.fleet.sim")
 TICK_S = 0.02  # wall period of the simulation loop [s]
@@ -92,6 +95,23 @@ class SimFleet:
                 raise FleetError(f"UAV {spec.uav.id!r} is simulated twice")
             self.vehicles[spec.uav.id] = self._open(spec, energy)
         self._thread = threading.Thread(target=self._run, name="mavlink-sim", daemon=True)
+
+    @classmethod
+    def for_fleet(cls, fleet: Fleet, georef: GeoReference, *, flavours: tuple[Flavour, ...] = ("px4",),
+                  speedup: float = 1.0, **spec: Any) -> SimFleet:
+        """One vehicle per operational UAV at its home (system ids 1..n in fleet order), flavours cycled."""
+        specs = []
+        for index, uav in enumerate(u for u in fleet.uavs if u.operational):
+            lat, lon, alt = map_to_geodetic(uav.home_point, georef)
+            home = GeoReference(lat=lat, lon=lon, alt_m=alt)
+            specs.append(VehicleSpec(uav, index + 1, home, flavours[index % len(flavours)], battery=uav.battery,
+                                     **spec))
+        return cls(specs, speedup=speedup)
+
+    def connections(self) -> dict[str, VehicleConnection]:
+        """What the MAVSDK backend needs to reach every vehicle (URL, system id, autopilot)."""
+        return {uid: VehicleConnection(url=v.url, system_id=v.autopilot.spec.system_id,
+                                       autopilot=v.autopilot.spec.flavour) for uid, v in self.vehicles.items()}
 
     def _open(self, spec: VehicleSpec, energy: Callable[[UAV, float], float]) -> SimVehicle:
         tcp = spec.flavour == "ardupilot"  # ArduPilot SITL serves TCP; PX4 SITL talks UDP
