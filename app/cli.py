@@ -40,7 +40,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from app.demo import run_demo
 
-    return run_demo(args.scenario, speedup=args.speedup, keep_serving=args.keep_serving)
+    return run_demo(args.scenario, speedup=args.speedup, keep_serving=args.keep_serving, backend=args.backend)
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
@@ -101,7 +101,9 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
 
     p = sub.add_parser("demo", help="start the service, post a built-in scene, fly it with its events, print the report")
     p.add_argument("scenario", nargs="?", default="warehouse", help="built-in scenario name (default: warehouse)")
-    p.add_argument("--speedup", type=float, default=50.0, help="simulated seconds per wall second (default 50)")
+    p.add_argument("--speedup", type=float, help="simulated seconds per wall second (default 50; mavsdk 10)")
+    p.add_argument("--backend", choices=("emulator", "mavsdk"), default="emulator",
+                   help="mavsdk: simulated MAVLink vehicles flown through MAVSDK (default: emulator)")
     p.add_argument("--keep-serving", action="store_true", help="leave the service running afterwards")
     handlers["demo"] = _cmd_demo
 

@@ -3,7 +3,9 @@
 Starts the HTTP service on a free loopback port, posts a built-in scene (image, the
 instruction in words, the fleet, the ready semantic map), flies it on the emulator while
 watching the WebSocket stream, injects the scenario's runtime events over HTTP at their
-mission times, prints the report and stops the service (or leaves it running).
+mission times, prints the report and stops the service (or leaves it running). With ``--backend mavsdk`` the
+scene flies on simulated MAVLink vehicles in this process (PX4 and ArduPilot flavours) that the service
+reaches through MAVSDK; the scene's failures and battery drops then happen to the vehicles themselves.
 """
 
 from __future__ import annotations
@@ -89,21 +91,68 @@ def _mission_request(loaded: LoadedScenario) -> tuple[dict, dict]:
     return data, files
 
 
-async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: float, out) -> dict:
+def hold_energy_rate(tasks: list[dict]) -> float:
+    """Battery fraction per second a simulated vehicle spends holding at a task: the scene's median
+    service energy over service time (the energy model's task energy, spread over the hold)."""
+    rates = sorted(t["service_energy"] / t["service_time_s"] for t in tasks if t.get("service_time_s"))
+    return rates[len(rates) // 2] if rates else 0.0
+
+
+def simulated_vehicles(loaded: LoadedScenario, tasks: list[dict], speedup: float):
+    """One simulated MAVLink vehicle per UAV of the scene, PX4 and ArduPilot flavours alternating."""
+    from app.fleet.sim import SimFleet
+
+    if loaded.scenario.georef is None:
+        raise AgenticSwarmError(f"scenario {loaded.scenario.name!r} has no georef: MAVSDK vehicles need one")
+    return SimFleet.for_fleet(loaded.scenario.fleet, loaded.scenario.georef, flavours=("px4", "ardupilot"),
+                              speedup=speedup, hold_energy_per_s=hold_energy_rate(tasks))
+
+
+def _mission_time(message: dict) -> float:
+    """Mission time [s] a stream message carries (telemetry frames carry it per UAV)."""
+    times = [message.get("t") or 0.0, *(u.get("t") or 0.0 for u in message.get("uavs", []))]
+    return max(t for t in times if isinstance(t, (int, float)))
+
+
+def _physical_fault(sim, event) -> str | None:
+    """On simulated vehicles a failure or a battery change is made to happen to the vehicle itself; the
+    backend then notices it (no posted event)."""
+    if sim is None or event.type not in ("uav_failure", "battery_update"):
+        return None
+    if event.type == "uav_failure":
+        sim.stop_heartbeats(event.uav)
+        return f"{event.uav}: heartbeat stopped (simulated radio loss)"
+    sim.drop_battery(event.uav, event.battery)
+    return f"{event.uav}: battery dropped to {event.battery:.2f} (simulated)"
+
+
+async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: float, out, sim=None) -> dict:
     import websockets
 
     events = sorted(loaded.scenario.events, key=lambda e: e.t or 0.0)
+    body: dict = {"backend": "emulator", "speedup": speedup}
+    if sim is not None:
+        body = {"backend": "mavsdk", "speedup": speedup,
+                "vehicles": {u: c.model_dump(mode="json") for u, c in sim.connections().items()}}
     async with httpx.AsyncClient(base_url=base, timeout=60) as http:
         ws_url = base.replace("http", "ws") + f"/missions/{mission_id}/stream"
         async with websockets.connect(ws_url, max_size=None) as ws:
             await ws.recv()  # the current state comes first
             started = time.monotonic()
-            reply = await http.post(f"/missions/{mission_id}/execution", json={"backend": "emulator", "speedup": speedup})
-            reply.raise_for_status()
-            print(f"flying on the emulator at {speedup:g}x; {len(events)} runtime events to inject", file=out)
+            reply = await http.post(f"/missions/{mission_id}/execution", json=body)
+            if reply.status_code != 202:
+                raise AgenticSwarmError(f"POST /execution answered {reply.status_code}: {reply.text[:300]}")
+            where = "the emulator" if sim is None else f"{len(sim.vehicles)} simulated MAVLink vehicles via MAVSDK"
+            print(f"flying on {where} at {speedup:g}x; {len(events)} runtime events to inject", file=out)
+            clock = 0.0  # on vehicles, mission time is what the service reports (it starts once they fly)
             while True:
-                mission_t = (time.monotonic() - started) * speedup
+                mission_t = (time.monotonic() - started) * speedup if sim is None else clock
                 while events and (events[0].t or 0.0) <= mission_t:
+                    fault = _physical_fault(sim, events[0])
+                    if fault:
+                        events.pop(0)
+                        print(f"  t={mission_t:6.1f}s {fault}", file=out)
+                        continue
                     event = events.pop(0).model_dump(mode="json", exclude_none=True, exclude={"t"})
                     answer = await http.post(f"/missions/{mission_id}/events", json=event)
                     outcome = answer.json().get("outcome", {}) if answer.status_code == 200 else {}
@@ -115,8 +164,16 @@ async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: floa
                 except TimeoutError:
                     continue
                 message = json.loads(raw)
+                clock = max(clock, _mission_time(message))
                 if message["type"] == "task" and message["kind"] == "done":
                     print(f"  t={message['t']:6.1f}s {message['uav']} done {message['task']}", file=out)
+                elif message["type"] == "vehicle":
+                    print(f"  t={message['t']:6.1f}s vehicle {message['uav']} reports {message['kind']} "
+                          f"({message['detail']})", file=out)
+                elif message["type"] == "event" and message["event"].get("source") == "vehicle":
+                    e = message["event"]
+                    print(f"  t={e['applied_at_s']:6.1f}s replanned after {e['type']} {e['uav']} in "
+                          f"{e['latency_s']:.3f} s", file=out)
                 elif message["type"] in ("completed", "aborted", "end"):
                     break
         report = await http.get(f"/missions/{mission_id}/report")
@@ -124,9 +181,12 @@ async def _fly(base: str, mission_id: str, loaded: LoadedScenario, speedup: floa
         return report.json()
 
 
-def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, out=None) -> int:
-    """Drive one built-in scene through the real service; returns a process exit status."""
+def run_demo(name: str, *, speedup: float | None = None, keep_serving: bool = False, out=None,
+             backend: str = "emulator") -> int:
+    """Drive one built-in scene through the real service, on the emulator or (``backend="mavsdk"``) on
+    simulated MAVLink vehicles the service reaches through MAVSDK; returns a process exit status."""
     out = out or sys.stdout  # looked up per call: a default bound at import would miss redirection
+    speedup = speedup or (50.0 if backend == "emulator" else 10.0)
     root = next((p for p in (Path.cwd() / "scenarios", Path(__file__).resolve().parent.parent / "scenarios")
                  if p.is_dir()), Path.cwd() / "scenarios")
     if not (root / name / "scenario.json").is_file():
@@ -150,7 +210,11 @@ def run_demo(name: str, *, speedup: float = 50.0, keep_serving: bool = False, ou
               f"{sum(1 for r in plan['routes'] if r['tasks'])} UAVs, makespan {plan['makespan_s']:.1f} s", file=out)
         for item in plan["deferred"]:
             print(f"  deferred {item['task']}: {item['reason']}", file=out)
-        report = asyncio.run(_fly(base, mission["id"], loaded, speedup, out))
+        if backend == "mavsdk":
+            with simulated_vehicles(loaded, mission["tasks"], speedup) as sim:
+                report = asyncio.run(_fly(base, mission["id"], loaded, speedup, out, sim))
+        else:
+            report = asyncio.run(_fly(base, mission["id"], loaded, speedup, out))
         print(f"GET /missions/{mission['id']}/report:", file=out)
         for label, fmt in REPORT_FIELDS:
             print(f"  {label:<26} {fmt(report)}", file=out)

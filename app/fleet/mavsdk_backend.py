@@ -70,6 +70,7 @@ class _Craft:
     health: Any = None
     home: Any = None
     route: RouteUpload | None = None
+    busy: asyncio.Lock = field(default_factory=asyncio.Lock)  # one mission transfer or command sequence at a time
 
 
 class MavsdkBackend:
@@ -273,7 +274,7 @@ class MavsdkBackend:
         elif kind == "armed":
             out += tr.on_landed(now, tr.in_air, bool(data))
         elif kind == "progress":
-            out += tr.on_progress(now, data.current)
+            out += tr.on_progress(now, data.current, data.total)
         elif kind == "link" and not data:
             out += tr.on_link(now, False, "MAVSDK reports the system disconnected (no heartbeat)")
         self._emit(out)
@@ -333,6 +334,7 @@ class MavsdkBackend:
         """Before :meth:`start` a failure raises. In flight a vehicle that cannot take its new route drops
         out instead (a uav_failure alert: unreachable, or refusing), so one vehicle never stops the mission."""
         await self.connect()
+        await asyncio.sleep(0)  # telemetry queued while the plan was computed is read first
         craft = self._craft(route.uav)
         tr = craft.tracker
         if not route.waypoints:
@@ -344,9 +346,11 @@ class MavsdkBackend:
             log.warning("route for an unreachable vehicle dropped", extra={"uav": route.uav})
             return  # its failure is reported already; the replan that follows leaves it out
         if not self._running:
-            return await self._install(craft, route)
+            async with craft.busy:
+                return await self._install(craft, route)
         try:
-            await self._install(craft, route)
+            async with craft.busy:
+                await self._install(craft, route)
         except Unanswered as exc:
             self._emit(tr.on_link(self.now_s, False, str(exc)))
         except FleetError as exc:
@@ -354,6 +358,8 @@ class MavsdkBackend:
 
     async def _install(self, craft: _Craft, route: RouteUpload) -> None:
         tr = craft.tracker
+        # The plan was made from a snapshot: a task this vehicle finished meanwhile is flown past, not again.
+        route = RouteUpload(route.uav, route.waypoints, tuple(i for i in route.items if i.task not in tr.done_here))
         if tr.self_return and not route.items:
             return  # already going home on its own failsafe: let it land
         airborne = self._running and tr.in_air
@@ -375,10 +381,14 @@ class MavsdkBackend:
         await self._command(craft, "mission upload", craft.mission.upload_mission, items)
         tr.install(layout, route.items, [(w[0], w[1]) for w in flown.waypoints])
         craft.route = flown
+        # The vehicle now reports the new mission from its first item: that is what puts the tracker in step
+        # (MAVSDK calls back on changes only, so its latest progress is read here as well).
+        await self._command(craft, "set current item", craft.mission.set_current_mission_item, layout.first_seq)
+        progress = await self._command(craft, "mission progress", craft.mission.mission_progress)
+        self._emit(tr.on_progress(self.now_s, progress.current, progress.total))
         if not self._running:
             return
         if airborne:
-            await self._command(craft, "set current item", craft.mission.set_current_mission_item, layout.first_seq)
             await self._command(craft, "mission start", craft.mission.start_mission)
             tr.launched()
         else:
@@ -389,12 +399,17 @@ class MavsdkBackend:
         self._wall0 = time.monotonic()
         self._running = True
         crafts = [c for c in self._crafts.values() if c.tracker.layout is not None and not c.tracker.failed]
-        results = await asyncio.gather(*(self._launch(c) for c in crafts), return_exceptions=True)
+        results = await asyncio.gather(*(self._locked_launch(c) for c in crafts), return_exceptions=True)
         failures = [(c, r) for c, r in zip(crafts, results) if isinstance(r, BaseException)]
         if crafts and len(failures) == len(crafts):
             raise FleetError("no vehicle could start: " + "; ".join(str(r) for _, r in failures))
         for craft, error in failures:  # the others fly; this one drops out and its work is replanned
             self._emit(craft.tracker.on_refused(self.now_s, str(error)))
+
+    async def _locked_launch(self, craft: _Craft) -> None:
+        async with craft.busy:
+            if not craft.tracker.launched_at:  # a replan may have launched it meanwhile
+                await self._launch(craft)
 
     async def _launch(self, craft: _Craft) -> None:
         """Arm and fly the uploaded mission: PX4 takes off from the mission's NAV_TAKEOFF; ArduPilot takes
@@ -421,14 +436,16 @@ class MavsdkBackend:
         craft.tracker.commanded("hold")
         if craft.tracker.failed or craft.action is None:
             return  # unreachable, or never started: nothing to command
-        await self._command(craft, "hold", craft.action.hold)
+        async with craft.busy:
+            await self._command(craft, "hold", craft.action.hold)
 
     async def return_home(self, uav_id: str) -> None:
         craft = self._craft(uav_id)
         if craft.tracker.failed or craft.action is None:
             return
         craft.tracker.commanded("rtl")
-        await self._command(craft, "return to launch", craft.action.return_to_launch)
+        async with craft.busy:
+            await self._command(craft, "return to launch", craft.action.return_to_launch)
 
     async def advance(self, until_s: float) -> float:
         """Wait on the wall clock while the vehicles fly; returns early on a runtime event so the

@@ -65,6 +65,7 @@ class VehicleTracker:
     expected: str = ""  # mode we commanded last: mission | hold | rtl
     launched_at: bool = False  # a mission was started (and the vehicle has not landed since)
     flew: bool = False  # seen in the air since the mission started
+    done_here: set[str] = field(default_factory=set)  # tasks this vehicle reported done (never flown twice)
     _low_alerted: bool = False
 
     def __post_init__(self) -> None:
@@ -89,7 +90,7 @@ class VehicleTracker:
 
     def launched(self) -> None:
         """The mission was started; the vehicle counts as landed again only once it has been seen flying."""
-        self.launched_at, self.expected, self.synced = True, "mission", True
+        self.launched_at, self.expected = True, "mission"
         self.current = self.layout.first_seq if self.layout else -1
         self.mode = VehicleMode.flying
 
@@ -118,9 +119,9 @@ class VehicleTracker:
         self.position, self.altitude_m = position, altitude_m
         return self._arrivals(t)
 
-    def on_progress(self, t: float, current: int) -> list[FleetMessage]:
-        if self.layout is None:
-            return []
+    def on_progress(self, t: float, current: int, total: int = 0) -> list[FleetMessage]:
+        if self.layout is None or (total and total != len(self.layout.items)):
+            return []  # no mission, or the previous one's count
         if not self.synced:
             if current > self.layout.first_seq:
                 return []  # the previous mission's numbering
@@ -216,6 +217,7 @@ class VehicleTracker:
             task.started = t
             out.append(TaskEvent(TaskEventKind.started, self.uav.id, t, task.item.task, self.position, self._battery()))
         out.append(TaskEvent(TaskEventKind.done, self.uav.id, t, task.item.task, self.position, self._battery()))
+        self.done_here.add(task.item.task)
         if self.mode in (VehicleMode.serving, VehicleMode.waiting):
             self.mode = VehicleMode.flying
         return out

@@ -16,6 +16,7 @@ def flying() -> VehicleTracker:
     tracker = VehicleTracker(UAV_A, TrackerConfig(battery_low=0.3, battery_drop=0.1))
     layout = route_items(ROUTE, georef=GEOREF, home=(0.0, 0.0), speed_mps=2.0, altitude_m=3.0)
     tracker.install(layout, ROUTE.items, [(0.0, 0.0), (10.0, 0.0), (0.0, 0.0)])
+    tracker.on_progress(0.1, layout.first_seq)  # the vehicle reports the new mission: in sync
     tracker.launched()
     tracker.on_landed(0.5, True, True)
     return tracker
@@ -101,6 +102,7 @@ def test_waiting_for_a_scheduled_start():
     route = RouteUpload("A", ROUTE.waypoints, (TaskItem("t1", 1, 4.0, 0.01, not_before_s=12.0),))
     tr.install(route_items(route, georef=GEOREF, home=(0.0, 0.0), speed_mps=2.0, altitude_m=3.0), route.items,
                [(0.0, 0.0), (10.0, 0.0), (0.0, 0.0)])
+    tr.on_progress(0.1, tr.layout.first_seq)
     tr.launched()
     tr.on_progress(1.0, tr.layout.task_seq["t1"])
     assert tr.on_position(6.0, (10.0, 0.0), 3.0) == [] and tr.mode == VehicleMode.waiting
