@@ -74,9 +74,12 @@ def stop_server(process: subprocess.Popen, *, grace_s: float = 10.0) -> None:
         process.wait(grace_s)
     except subprocess.TimeoutExpired:
         process.kill()
+        process.wait(grace_s)
+    if process.stderr is not None:
+        process.stderr.close()
 
 
-def _mission_request(loaded: LoadedScenario) -> tuple[dict, dict]:
+def mission_request(loaded: LoadedScenario) -> tuple[dict, dict]:
     scenario = loaded.scenario
     if loaded.image_path is None or not scenario.instruction:
         raise AgenticSwarmError(f"scenario {scenario.name!r} needs image.png and an instruction for the demo")
@@ -199,7 +202,7 @@ def run_demo(name: str, *, speedup: float | None = None, keep_serving: bool = Fa
     process = start_server(port, data_dir)
     try:
         print(f"service up at {base} (OpenAPI at {base}/docs), data in {data_dir}", file=out)
-        data, files = _mission_request(loaded)
+        data, files = mission_request(loaded)
         print(f"POST /missions: {loaded.scenario.name}: {loaded.scenario.instruction!r}", file=out)
         reply = httpx.post(f"{base}/missions", data=data, files=files, timeout=120)
         if reply.status_code != 201:
