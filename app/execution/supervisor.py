@@ -135,6 +135,7 @@ class ExecutionSupervisor:
             violations = self._plan_violations(plan, fleet=fleet, tasks=tasks)
         for v in violations:
             self.record.violation(v.kind, v.uav, v.task if v.kind != "collision" else f"plan{self._plans}", v.detail)
+        uploads = []
         for route in plan.routes:
             uav = fleet.get(route.uav)
             items = tuple(
@@ -142,7 +143,11 @@ class ExecutionSupervisor:
                          energy=self.model.task_energy(uav, by_id[e.task]), not_before_s=e.start_s)
                 for e in route.schedule
             )
-            await self.backend.upload(RouteUpload(route.uav, tuple(route.waypoints), items))
+            uploads.append(RouteUpload(route.uav, tuple(route.waypoints), items))
+        # all at once: on real vehicles each upload is a few round trips, and the survivors of an event
+        # should all be flying their new routes within one of them
+        await asyncio.gather(*(self.backend.upload(u) for u in uploads))
+        for route in plan.routes:
             view = self.state.uavs[route.uav]
             view.route, view.active_task = list(route.tasks), None
         for task_id, status in self.state.status.items():

@@ -143,7 +143,8 @@ def test_battery_drop_is_a_battery_update():
 
     seen = run(go(), 30.0)
     updates = [a for _, a in seen.alerts if a.kind == AlertKind.battery_update]
-    assert len(updates) == 1 and updates[0].uav == "U0" and updates[0].battery == pytest.approx(0.45, abs=0.03)
+    # BATTERY_STATUS streams at 2 Hz of wall time = 5 mission s at 10x: the reading may be up to 15 m of flight later
+    assert len(updates) == 1 and updates[0].uav == "U0" and 0.38 <= updates[0].battery <= 0.46
 
 
 def test_a_refused_arm_drops_that_vehicle_only():

@@ -229,10 +229,13 @@ class SimFleet:
                     self._selector.unregister(v.link.client)
                     v.link.client.close()
                 v.link.client = client
+                v.next_beat = v.next_status = 0.0  # a new ground station hears the vehicle at once
                 self._selector.register(client, selectors.EVENT_READ, (v, "tcp"))
                 return
             if role == "udp":
                 data, peer = sock.recvfrom(65536)
+                if v.link.peer is None:
+                    v.next_beat = v.next_status = 0.0  # a new ground station hears the vehicle at once
                 v.link.peer = peer
             else:
                 data = sock.recv(65536)
