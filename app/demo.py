@@ -22,9 +22,11 @@ from pathlib import Path
 
 import httpx
 
+from app.domain.scenario import GeoReference
 from app.errors import AgenticSwarmError
 from app.services.scenarios import LoadedScenario, load_scenario
 
+SITL_HOME = GeoReference(lat=47.397742, lon=8.545594, alt_m=488.0, heading_deg=0.0)
 REPORT_FIELDS = (
     ("tasks completed", lambda r: f"{r['tasks_completed']}/{r['tasks_total']}"),
     ("runtime events", lambda r: str(r["runtime_events"])),
@@ -196,6 +198,9 @@ def run_demo(name: str, *, speedup: float | None = None, keep_serving: bool = Fa
         available = sorted(p.name for p in root.iterdir() if (p / "scenario.json").is_file()) if root.is_dir() else []
         raise AgenticSwarmError(f"no built-in scenario {name!r}; available: {', '.join(available) or 'none'}")
     loaded = load_scenario(root / name)
+    if backend == "mavsdk" and loaded.scenario.georef is None:  # vehicles need one: PX4 SITL's default home
+        loaded.scenario.georef = SITL_HOME
+        print(f"{name} has no georef: its origin is put at PX4 SITL's default home", file=out)
     data_dir = Path(tempfile.mkdtemp(prefix="agenticswarm-demo-"))
     port = free_port()
     base = f"http://127.0.0.1:{port}"

@@ -4,6 +4,7 @@ import json
 
 import cv2
 import numpy as np
+import pytest
 
 from app.cli import main
 from tests.factories import MPP, SHAPE, yard_fleet, yard_map, yard_spec
@@ -73,6 +74,17 @@ def test_demo_starts_the_service_and_flies_a_built_in_scene_end_to_end(capsys):
     assert "service up at http://127.0.0.1:" in out
     assert "injected uav_failure PhotoDrone_1: replanned in" in out
     assert "tasks completed            6/6" in out and "constraint violations      0" in out
+    assert "operational UAVs home      2/2" in out
+
+
+@pytest.mark.slow
+def test_demo_flies_on_simulated_mavlink_vehicles(capsys):
+    """`demo --backend mavsdk`: the service reaches simulated PX4 / ArduPilot vehicles through MAVSDK; the
+    scene's failure happens to a vehicle (its heartbeat stops) and the service notices it by itself."""
+    assert main(["demo", "indoor_arena", "--backend", "mavsdk", "--speedup", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "simulated MAVLink vehicles via MAVSDK" in out and "heartbeat stopped" in out
+    assert "reports uav_failure" in out and "replanned after uav_failure" in out
     assert "operational UAVs home      2/2" in out
 
 

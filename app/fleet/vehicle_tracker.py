@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from app.domain.energy import EnergyModel, LinearEnergyModel
 from app.domain.execution import (
     AlertKind,
     FleetMessage,
@@ -31,7 +32,7 @@ MOVING = (VehicleMode.flying, VehicleMode.serving, VehicleMode.waiting)
 @dataclass(frozen=True)
 class TrackerConfig:
     battery_low: float = 0.15  # a battery_update is raised once below this fraction
-    battery_drop: float = 0.08  # ... and whenever it falls this much between two samples
+    battery_drop: float = 0.08  # ... and whenever it falls this much more than the flight since the last sample explains
     arrival_m: float = 0.8  # a vehicle this close to its current waypoint is there [m]
 
 
@@ -66,7 +67,9 @@ class VehicleTracker:
     launched_at: bool = False  # a mission was started (and the vehicle has not landed since)
     flew: bool = False  # seen in the air since the mission started
     done_here: set[str] = field(default_factory=set)  # tasks this vehicle reported done (never flown twice)
+    energy: EnergyModel = field(default_factory=LinearEnergyModel)
     _low_alerted: bool = False
+    _odometer_at_sample: float = 0.0
 
     def __post_init__(self) -> None:
         self.position = self.uav.position
@@ -136,7 +139,11 @@ class VehicleTracker:
         if math.isnan(battery):
             return []
         before, self.battery = self.battery, battery
-        dropped = not math.isnan(before) and before - battery >= self.config.battery_drop
+        # a drop beyond what the flight since the last sample explains (energy model, plus any service)
+        flown, self._odometer_at_sample = self.odometer_m - self._odometer_at_sample, self.odometer_m
+        serving = sum(t.item.energy for t in self.tasks if t.started is not None)
+        explained = self.energy.travel_energy(self.uav, flown) + serving
+        dropped = not math.isnan(before) and before - battery - explained >= self.config.battery_drop
         low = battery < self.config.battery_low and not self._low_alerted
         if not (dropped or low) or self.failed:
             return []
@@ -181,8 +188,13 @@ class VehicleTracker:
         return [VehicleAlert(AlertKind.uav_failure, self.uav.id, t, self._battery(), why)]
 
     def tick(self, t: float) -> list[FleetMessage]:
-        """Timers: a waiting task whose start has come, a service that ended where progress cannot say."""
+        """Timers: a waiting task whose start has come, a service that ended where progress cannot say, and
+        the end of a route that does not land (the vehicle hovers there: holding)."""
         out = self._arrivals(t)
+        lay = self.layout
+        if lay is not None and not lay.lands and not self.tasks and self.mode == VehicleMode.flying \
+                and self.current >= lay.waypoint_seq[-1] and math.dist(self.position, self.targets[-1]) <= 1.0:
+            self.mode = VehicleMode.holding
         head = self.tasks[0] if self.tasks else None
         if head is not None and head.started is not None and t >= head.started + head.item.service_s and (
                 len(self.tasks) > 1 and self.tasks[1].seq == head.seq
