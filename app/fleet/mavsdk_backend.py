@@ -22,6 +22,7 @@ from typing import Any, Self
 
 from mavsdk import Autopilot, MavsdkError
 
+from app.domain.energy import default_energy_model
 from app.domain.execution import FleetMessage, RouteUpload, Telemetry
 from app.domain.fleet import Fleet
 from app.errors import FleetError, NotFoundError
@@ -83,6 +84,7 @@ class MavsdkBackend:
                              where="execution.vehicles")
         self.config = config
         self.fleet = fleet
+        self._energy = default_energy_model()  # the planner's flight model: arrival estimates, corner radii
         tracking = TrackerConfig(battery_low=config.battery_low, battery_drop=config.battery_drop)
         self._crafts = {u.id: _Craft(u.id, config.vehicles[u.id], VehicleTracker(u, tracking)) for u in fleet.uavs}
         self._start_s = start_s
@@ -368,7 +370,8 @@ class MavsdkBackend:
         flown = RouteUpload(route.uav, (start, *route.waypoints[1:]), route.items)
         layout = route_items(flown, georef=self.config.georef, home=uav.home_point, speed_mps=uav.speed_mps,
                              altitude_m=uav.altitude_m, flavour=craft.flavour, airborne=airborne,
-                             start_s=self.now_s, acceptance_m=self.config.acceptance_m, ending=self.config.ending)
+                             start_s=self.now_s, acceptance_m=self.config.acceptance_m, ending=self.config.ending,
+                             profile=self._energy.profile(uav))
         if self._running and tr.unchanged(route.items, layout.lands):
             return  # same tasks in the same order: it keeps flying the mission it has
         from mavsdk.plugins.mission_raw import MissionItem

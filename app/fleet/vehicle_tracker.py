@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from app.domain.energy import EnergyModel, LinearEnergyModel
+from app.domain.energy import EnergyModel, default_energy_model
 from app.domain.execution import (
     AlertKind,
     FleetMessage,
@@ -67,7 +67,7 @@ class VehicleTracker:
     launched_at: bool = False  # a mission was started (and the vehicle has not landed since)
     flew: bool = False  # seen in the air since the mission started
     done_here: set[str] = field(default_factory=set)  # tasks this vehicle reported done (never flown twice)
-    energy: EnergyModel = field(default_factory=LinearEnergyModel)
+    energy: EnergyModel = field(default_factory=default_energy_model)
     _low_alerted: bool = False
     _odometer_at_sample: float = 0.0
 

@@ -21,7 +21,7 @@ from typing import Any, Self
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from app.config import VehicleConnection
-from app.domain.energy import LinearEnergyModel
+from app.domain.energy import default_energy_model
 from app.domain.fleet import UAV, Fleet
 from app.domain.scenario import GeoReference
 from app.errors import FleetError, NotFoundError
@@ -85,7 +85,7 @@ class SimFleet:
         if speedup <= 0:
             raise FleetError(f"the simulator needs speedup > 0, got {speedup}")
         self.speedup = speedup
-        energy = travel_energy or LinearEnergyModel().travel_energy  # the planner's own model (DESIGN.md)
+        energy = travel_energy or default_energy_model().travel_energy  # the planner's own model (DESIGN.md)
         self._selector = selectors.DefaultSelector()
         self._lock = threading.Lock()
         self._stop = threading.Event()
