@@ -79,8 +79,12 @@ class VehicleTracker:
         return self.lost or bool(self.refused)
 
     def telemetry(self, t: float) -> Telemetry:
+        """The latest sample; the battery, streamed more slowly than positions, is brought up to date by the
+        energy model over the distance flown since its sample (replans must not count on charge spent)."""
         battery = self.uav.battery if math.isnan(self.battery) else self.battery
-        return Telemetry(self.uav.id, t, self.position, round(battery, 4), self.mode, round(self.odometer_m, 3))
+        battery -= self.energy.travel_energy(self.uav, self.odometer_m - self._odometer_at_sample)
+        return Telemetry(self.uav.id, t, self.position, round(max(battery, 0.0), 4), self.mode,
+                         round(self.odometer_m, 3))
 
     # --- commands ------------------------------------------------------------------------------
 
