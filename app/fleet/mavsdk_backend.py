@@ -126,7 +126,11 @@ class MavsdkBackend:
         await self._gate_connected()
         await asyncio.gather(*(self._attach(c) for c in self._crafts.values()))
         self._watchdog = asyncio.ensure_future(self._watch())
-        await self._gates()
+        streams = asyncio.ensure_future(asyncio.gather(*(self._request_streams(c) for c in self._crafts.values())))
+        try:
+            await self._gates()  # while the streams are being asked for
+        finally:
+            await streams
 
     async def close(self) -> None:
         """Stop watching, end every subscription, wait for calls in flight, then destroy MAVSDK."""
@@ -197,12 +201,20 @@ class MavsdkBackend:
         for name, timeout, passed in gates:
             deadline = time.monotonic() + timeout
             while not all(passed(c) for c in self._crafts.values()):
+                # MAVSDK pushes health with each heartbeat (1 Hz); its getters have the newest state
+                await asyncio.gather(*(self._refresh_state(c) for c in self._crafts.values() if not passed(c)))
+                if all(passed(c) for c in self._crafts.values()):
+                    break
                 if time.monotonic() > deadline:
                     stuck = [c for c in self._crafts.values() if not passed(c)]
                     detail = "; ".join(f"UAV {c.uid!r} (system id {c.link.system_id}): {self._why(c, name)}"
                                        for c in stuck)
                     raise FleetError(f"gate {name!r} failed after {timeout:g} s: {detail}", where="execution.vehicles")
                 await asyncio.sleep(POLL_S)
+
+    async def _refresh_state(self, craft: _Craft) -> None:
+        craft.health = await self._blocking(craft.telemetry.health)
+        craft.home = await self._blocking(craft.telemetry.home)
 
     @staticmethod
     def _why(craft: _Craft, gate: str) -> str:
@@ -213,7 +225,7 @@ class MavsdkBackend:
         return "nothing received" if craft.last_seen == 0 else f"not reported yet (last flight mode {craft.tracker.flight_mode})"
 
     async def _attach(self, craft: _Craft) -> None:
-        """Plugins and subscriptions of one vehicle; ArduPilot streams only what is asked for."""
+        """Plugins and subscriptions of one vehicle."""
         from mavsdk.plugins.action import Action
         from mavsdk.plugins.mission_raw import MissionRaw
         from mavsdk.plugins.telemetry import Telemetry as TelemetryPlugin
@@ -233,9 +245,16 @@ class MavsdkBackend:
             craft.subscriptions.append((getattr(plugin, f"unsubscribe_{name}"), handle))
         handle = system.subscribe_is_connected(lambda connected, _ud, uid=uid: self._hop(uid, "link", connected))
         craft.subscriptions.append((system.unsubscribe_is_connected, handle))
-        if craft.flavour == "ardupilot":
-            await asyncio.gather(*(self._command(craft, f"rate {name}", getattr(tel, f"set_rate_{name}"), hz)
-                                   for name, hz in self.config.stream_rates_hz.items()), return_exceptions=True)
+
+    async def _request_streams(self, craft: _Craft) -> None:
+        """ArduPilot streams only what is asked for (without it health never reads OK); failures are logged."""
+        if craft.flavour != "ardupilot":
+            return
+        tel = craft.telemetry
+        results = await asyncio.gather(*(self._command(craft, f"rate {name}", getattr(tel, f"set_rate_{name}"), hz)
+                                         for name, hz in self.config.stream_rates_hz.items()), return_exceptions=True)
+        for error in (r for r in results if isinstance(r, Exception)):
+            log.warning("stream rate request failed", extra={"uav": craft.uid, "error": str(error)})
 
     def _callback(self, uid: str, kind: str) -> Callable[[Any, Any], None]:
         return lambda data, _user_data=None: self._hop(uid, kind, data)
