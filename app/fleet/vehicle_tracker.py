@@ -157,7 +157,8 @@ class VehicleTracker:
 
     def on_flight_mode(self, t: float, flight_mode: str) -> list[FleetMessage]:
         self.flight_mode = flight_mode
-        if flight_mode in SELF_RETURN_MODES and self.in_air and self.expected == "mission" and not self.self_return \
+        airborne = self.in_air or self.altitude_m > 0.3  # landed state streams slower than position
+        if flight_mode in SELF_RETURN_MODES and airborne and self.expected == "mission" and not self.self_return \
                 and not self.failed:
             self.self_return, self.tasks, self.expected = True, [], "rtl"
             self.mode = VehicleMode.flying

@@ -36,15 +36,15 @@ def home_of(uav: UAV) -> GeoReference:
     return GeoReference(lat=lat, lon=lon, alt_m=alt)
 
 
-def sim_for(fleet: Fleet, flavours: tuple[str, ...] = ("px4",), **spec: Any) -> SimFleet:
+def sim_for(fleet: Fleet, flavours: tuple[str, ...] = ("px4",), speedup: float = SPEEDUP, **spec: Any) -> SimFleet:
     """One simulated vehicle per UAV (system ids 1..n), flavours cycled over the fleet."""
     return SimFleet([VehicleSpec(u, i + 1, home_of(u), flavours[i % len(flavours)], **spec)  # type: ignore[arg-type]
-                     for i, u in enumerate(fleet.uavs)], speedup=SPEEDUP)
+                     for i, u in enumerate(fleet.uavs)], speedup=speedup)
 
 
 def backend_for(fleet: Fleet, sim: SimFleet, **config: Any) -> MavsdkBackend:
     links = {uid: VehicleLink(url, i + 1) for i, (uid, url) in enumerate(sim.urls().items())}
-    config.setdefault("time_scale", SPEEDUP)
+    config.setdefault("time_scale", sim.speedup)
     config.setdefault("connect_timeout_s", 5.0)
     config.setdefault("health_timeout_s", 5.0)
     return MavsdkBackend(fleet, MavsdkConfig(vehicles=links, georef=GEOREF, **config))

@@ -177,17 +177,18 @@ def test_a_refused_arm_drops_that_vehicle_only():
 
 
 def test_a_self_initiated_return_is_reported_and_lands_home():
+    """At 2x: the flight mode comes with the 1 Hz heartbeat, and a faster return would be over before it."""
     fleet = yard_fleet(1)
 
     async def go():
-        with sim_for(fleet, ("ardupilot",)) as sim:
+        with sim_for(fleet, ("ardupilot",), speedup=2.0) as sim:
             backend = backend_for(fleet, sim)
             seen = Recorder()
             backend.subscribe(seen)
             try:
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 15.0, "t"))
                 await backend.start()
-                await backend.advance(4.0)
+                await backend.advance(6.0)
                 sim.failsafe("U0", "rtl")
                 await fly_until_down(backend, 60.0)
                 return seen, backend.snapshot()
