@@ -41,7 +41,7 @@ from app.execution.trace import ExecutionTrace
 from app.fleet.backend import FaultInjection, FleetBackend
 from app.mission.interpreter import MissionInterpreter
 from app.planner.problem import PlannerConfig
-from app.planner.residual import affected_tasks, home_leg_energy, residual_mission
+from app.planner.residual import InService, affected_tasks, home_leg_energy, residual_mission
 from app.planner.session import Grids, plan_and_validate
 from app.planner.validator import validate_plan
 
@@ -104,6 +104,7 @@ class ExecutionSupervisor:
         self._live: asyncio.Queue[CheckedEvent] = asyncio.Queue()
         self._plans = 0
         self._vehicle_failed: set[str] = set()  # UAVs a vehicle alert has failed (one failure per outage)
+        self._services: dict[tuple[str, str], tuple[float, float]] = {}  # (UAV, task) -> uploaded service [s], energy
         backend.subscribe(self.trace.on_message)
         backend.subscribe(self._on_vehicle_alert)
 
@@ -126,10 +127,13 @@ class ExecutionSupervisor:
 
     # --- plans -----------------------------------------------------------------------------
 
-    async def install(self, plan: Plan, *, fleet: Fleet, tasks: list[Task], violations: list | None = None) -> None:
+    async def install(self, plan: Plan, *, fleet: Fleet, tasks: list[Task], violations: list | None = None,
+                      committed: Iterable[InService] = ()) -> None:
         """Upload every route; statuses and the state's route views follow the plan. ``violations``
-        are the plan's from a full validation; without them the plan is validated here."""
+        are the plan's from a full validation; without them the plan is validated here. A
+        ``committed`` service is finished first: its remainder heads its UAV's new route."""
         by_id = {t.id: t for t in tasks}
+        finishing = {c.uav: c for c in committed}
         self._plans += 1
         if violations is None:
             violations = self._plan_violations(plan, fleet=fleet, tasks=tasks)
@@ -143,16 +147,32 @@ class ExecutionSupervisor:
                          energy=self.model.task_energy(uav, by_id[e.task]), not_before_s=e.start_s)
                 for e in route.schedule
             )
+            self._services.update({(route.uav, i.task): (i.service_s, i.energy) for i in items})
+            view = self.state.uavs[route.uav]
+            view.route, view.active_task = list(route.tasks), None
+            if (c := finishing.get(route.uav)) is not None:
+                left_s = max(c.end_s - self.state.t, 0.0)
+                items = (TaskItem(task=c.task, waypoint=0, service_s=left_s, energy=c.energy_left,
+                                  not_before_s=self.state.t), *items)
+                view.active_task = c.task
             uploads.append(RouteUpload(route.uav, tuple(route.waypoints), items))
         # all at once: on real vehicles each upload is a few round trips, and the survivors of an event
         # should all be flying their new routes within one of them
         await asyncio.gather(*(self.backend.upload(u) for u in uploads))
-        for route in plan.routes:
-            view = self.state.uavs[route.uav]
-            view.route, view.active_task = list(route.tasks), None
+        for uav in fleet.uavs:
+            view = self.state.uavs[uav.id]
+            if view.operational and plan.route_of(uav.id) is None and self._plans > 1:
+                # no route in the new plan: the old one must not go on (a service it drops here and
+                # that is flown again later counts as repeated work)
+                await self.backend.hold(uav.id)
+                view.route, view.active_task = [], None
+                if not uav.operational:  # the residual mission found it cannot reach home: a forced landing
+                    view.operational = False
+                    self.record.notes.append(f"t={self.state.t:.1f}s {uav.id} lands where it is: out of the mission")
+        finishing_tasks = {c.task for c in finishing.values() if plan.route_of(c.uav) is not None}
         for task_id, status in self.state.status.items():
-            if status == TaskStatus.active:
-                self.state.status[task_id] = TaskStatus.pending  # service restarts on the new route
+            if status == TaskStatus.active and task_id not in finishing_tasks:
+                self.state.status[task_id] = TaskStatus.pending  # interrupted: served again from the start
         for d in plan.deferred:
             if self.state.status.get(d.task) == TaskStatus.pending:
                 self.state.status[d.task] = TaskStatus.deferred
@@ -178,8 +198,9 @@ class ExecutionSupervisor:
         forget = self.ablation == "residual"
         home = home_leg_energy(self._current_fleet(), grid=self.ctx.grids.planning, fine=self.ctx.grids.fine,
                                raw=self.ctx.grids.raw, config=config)
+        committed = [] if forget else self._in_service(home)
         res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                               forget_progress=forget, home_energy=home)
+                               forget_progress=forget, home_energy=home, in_service=committed)
         self.trace.on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
                                  and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
         recalled = {u for u, v in self.state.uavs.items() if v.recalled}
@@ -189,7 +210,7 @@ class ExecutionSupervisor:
             for view in homebound:
                 self.trace.payload_lost(view, how="returns home with")
             res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                                   forget_progress=forget, home_energy=home)
+                                   forget_progress=forget, home_energy=home, in_service=committed)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
         overrides = {"metaheuristic": self.settings.replan_metaheuristic,
                      "time_limit_s": self.settings.replan_time_limit_s}
@@ -197,7 +218,8 @@ class ExecutionSupervisor:
             outcome, violations = plan_and_validate(
                 fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, config=replace(config, **overrides),
                 completed=res.completed, previous_assignment=res.previous_assignment,
-                initial_routes=res.initial_routes, mission_time_s=res.mission_time_s)
+                initial_routes=res.initial_routes, mission_time_s=res.mission_time_s,
+                ready_s=res.ready_s, release_s=res.release_s)
         except (RuntimeError, AgenticSwarmError) as exc:  # e.g. cyclic waits once dependencies are ablated
             self.record.rejected.append(f"t={self.state.t:.1f}s {reason}: no plan ({exc})")
             return False
@@ -206,8 +228,27 @@ class ExecutionSupervisor:
             return False
         # plan_tasks validated with every check unless capabilities are ablated: count those, don't redo them
         await self.install(outcome.plan, fleet=res.fleet, tasks=res.tasks,
-                           violations=None if self.ablation == "capability" else violations)
+                           violations=None if self.ablation == "capability" else violations,
+                           committed=[c for c in committed if c.task in res.release_s])
         return True
+
+    def _in_service(self, home_energy: dict[str, float]) -> list[InService]:
+        """Services running now that the UAV can afford to finish and still fly home: a replan lets
+        them end rather than starting them again (one timeline, no silent repeated work)."""
+        out = []
+        for uav_id, view in self.state.uavs.items():
+            task, started = view.active_task, self.trace.started_at.get(view.active_task or "")
+            service = self._services.get((uav_id, task or ""))
+            if not view.operational or view.mode != VehicleMode.serving or started is None or service is None:
+                continue
+            service_s, energy = service
+            left_s = max(started + service_s - self.state.t, 0.0)
+            energy_left = energy * left_s / service_s if service_s > 0 else 0.0
+            if view.battery - energy_left < home_energy.get(uav_id, 0.0):
+                self.record.notes.append(f"t={self.state.t:.1f}s {uav_id} cannot afford to finish {task}: abandoned")
+                continue
+            out.append(InService(task=task, uav=uav_id, end_s=self.state.t + left_s, energy_left=energy_left))
+        return out
 
     def _current_fleet(self) -> Fleet:
         uavs = [u.model_copy(update={"position": self.state.uavs[u.id].position,
@@ -252,6 +293,7 @@ class ExecutionSupervisor:
             self.record.affected.update(affected_tasks(state, uav.id))
             self.record.disruptions.append(state.t)
         if event.type == "uav_failure":
+            self.trace.service_lost(uav.id)
             faults.inject_failure(uav.id) if faults else await backend.hold(uav.id)
             uav.operational, uav.route, uav.active_task = False, [], None
             self.trace.payload_lost(uav)
@@ -298,7 +340,13 @@ class ExecutionSupervisor:
                 await self.apply(self._live.get_nowait())
             now = self.backend.now_s
             if scheduled and (scheduled[0].t or 0.0) <= now + 1e-9:
-                await self.apply(self.check(scheduled.pop(0)))
+                event = scheduled.pop(0)
+                try:
+                    checked = self.check(event)
+                except AgenticSwarmError as exc:  # e.g. a task_insert whose words cannot be read: that event only
+                    self.reject(event, exc)
+                    continue
+                await self.apply(checked)
                 continue
             self._refresh()
             if not scheduled and self._quiescent():
@@ -309,6 +357,12 @@ class ExecutionSupervisor:
             target = min(scheduled[0].t if scheduled else math.inf, now + chunk)
             await self.backend.advance(target)
         return self.report()
+
+    def reject(self, event: Event, error: AgenticSwarmError) -> None:
+        """A scheduled event that cannot be applied is rejected as that event; the mission flies on."""
+        self.record.events.append({**event_summary(event), "applied_at_s": round(self.state.t, 3),
+                                   "installed": False, "rejected": str(error)})
+        self.record.notes.append(f"t={self.state.t:.1f}s {event.type} rejected: {error}")
 
     def _quiescent(self) -> bool:
         return all(not u.operational or u.mode in (VehicleMode.landed, VehicleMode.holding, VehicleMode.failed)
@@ -327,5 +381,6 @@ class ExecutionSupervisor:
 
     def report(self) -> ExecutionReport:
         self._refresh()
+        self.trace.flush()
         return build_report(name=self.ctx.name, variant=self.ablation or "full", tasks=self.ctx.tasks,
                             fleet=self.ctx.fleet, state=self.state, record=self.record, plan=self.plan)

@@ -8,6 +8,9 @@ serves it for its service time spending the task's energy, and lands at home. Mo
 is evaluated from the profile, so task times do not depend on the step; the step only sets how
 often the clock yields (and, in real-time mode, sleeps). ``speedup = 0`` runs as fast as possible
 (tests, benchmarks); ``speedup = 20`` flies 20 simulated seconds per wall second (demos).
+Waits are on the clock (the schedule's start times), not on other vehicles' reports. A route
+uploaded while a service runs replaces it, unless its first item is that service at waypoint 0:
+then the service goes on for the item's (remaining) time, without a second ``started``.
 """
 
 from __future__ import annotations
@@ -93,6 +96,7 @@ class MissionEmulator:
             raise FleetError(f"UAV {route.uav!r} has failed and cannot take a route")
         if len(route.waypoints) < 1:
             raise FleetError(f"route for {route.uav!r} has no waypoints")
+        serving = v.current if v.mode == VehicleMode.serving else None
         # The route was planned from a snapshot; fly from where the vehicle really is.
         v.waypoints = [v.position, *((w[0], w[1]) for w in route.waypoints[1:])]
         v.reached = 0
@@ -102,7 +106,12 @@ class MissionEmulator:
         v.leg = None
         if v.phase == "land":  # a new route while landing: climb back into the mission
             v.phase = None
-        if self._running:
+        if serving is not None and v.items and v.items[0].task == serving.task and v.items[0].waypoint == 0:
+            # The new route opens with the rest of the service in progress: go on serving, don't restart it.
+            v.current = v.items.pop(0)
+            v.service_left_s = v.current.service_s
+            v.mode = VehicleMode.serving
+        elif self._running:
             self._begin(v)
 
     async def start(self) -> None:
