@@ -5,7 +5,8 @@ One ``Mavsdk`` instance serves the whole fleet; each UAV has its own connection 
 id (:class:`~app.fleet.mavsdk_config.MavsdkConfig`). Blocking MAVSDK calls run on the backend's own
 thread pool (never the loop's default executor), each bounded by a timeout; MAVSDK callbacks only hop
 onto the loop with ``call_soon_threadsafe``. What the telemetry means (arrivals, services, landings,
-link loss, battery events, failsafe returns) is decided by :mod:`app.fleet.vehicle_tracker`.
+link loss, battery events, failsafe returns) is decided by :mod:`app.fleet.vehicle_tracker`; the readiness
+gates live in :mod:`app.fleet.mavsdk_readiness`.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from typing import Any, Self
 
 from mavsdk import Autopilot, MavsdkError
@@ -28,13 +28,12 @@ from app.domain.fleet import Fleet
 from app.errors import FleetError, NotFoundError
 from app.fleet.backend import Listener
 from app.fleet.georef import geodetic_to_map
-from app.fleet.mavsdk_config import MavsdkConfig, VehicleLink
+from app.fleet.mavsdk_config import MavsdkConfig
+from app.fleet.mavsdk_readiness import POLL_S, Craft, Unanswered, gate_connected, pass_gates
 from app.fleet.mission_items import route_items
 from app.fleet.vehicle_tracker import MOVING, TrackerConfig, VehicleTracker
 
 log = logging.getLogger("agenticswarm.fleet.mavsdk")
-POLL_S = 0.05  # wall period of gates, the link watchdog and timers [s]
-GENERIC_GRACE_S = 2.0  # a system whose heartbeat names no known autopilot is accepted after this [s]
 _LOG_LEVELS = {0: logging.DEBUG, 1: logging.INFO, 2: logging.WARNING, 3: logging.ERROR}
 _mavsdk_log = logging.getLogger("mavsdk")
 
@@ -50,30 +49,6 @@ def _route_mavsdk_logs() -> None:
     _route_mavsdk_logs.done = True  # type: ignore[attr-defined]
 
 
-class Unanswered(FleetError):
-    """A vehicle did not answer a command in time (as opposed to refusing it)."""
-
-
-@dataclass
-class _Craft:
-    """One vehicle: its link, MAVSDK handles and what its telemetry says."""
-
-    uid: str
-    link: VehicleLink
-    tracker: VehicleTracker
-    system: Any = None
-    flavour: str = "px4"
-    telemetry: Any = None
-    action: Any = None
-    mission: Any = None
-    subscriptions: list[tuple[Callable[[Any], None], Any]] = field(default_factory=list)
-    last_seen: float = 0.0  # wall clock of the last message [s]
-    health: Any = None
-    home: Any = None
-    route: RouteUpload | None = None
-    busy: asyncio.Lock = field(default_factory=asyncio.Lock)  # one mission transfer or command sequence at a time
-
-
 class MavsdkBackend:
     """Fleet backend over MAVSDK (see :class:`app.fleet.backend.FleetBackend`); ``await close()`` when done."""
 
@@ -86,7 +61,7 @@ class MavsdkBackend:
         self.fleet = fleet
         self._energy = default_energy_model()  # the planner's flight model: arrival estimates, corner radii
         tracking = TrackerConfig(battery_low=config.battery_low, battery_drop=config.battery_drop)
-        self._crafts = {u.id: _Craft(u.id, config.vehicles[u.id], VehicleTracker(u, tracking)) for u in fleet.uavs}
+        self._crafts = {u.id: Craft(u.id, config.vehicles[u.id], VehicleTracker(u, tracking)) for u in fleet.uavs}
         self._start_s = start_s
         self._wall0: float | None = None
         self._listeners: list[Listener] = []
@@ -123,12 +98,13 @@ class MavsdkBackend:
             except MavsdkError as exc:  # a URL MAVSDK cannot parse, a port it cannot bind
                 raise FleetError(f"UAV {craft.uid!r}: cannot open {craft.link.url!r} ({exc})",
                                  where="execution.vehicles") from None
-        await self._gate_connected()
+        await gate_connected(self._mavsdk, self._crafts.values(), timeout_s=self.config.connect_timeout_s,
+                             blocking=self._blocking)
         await asyncio.gather(*(self._attach(c) for c in self._crafts.values()))
         self._watchdog = asyncio.ensure_future(self._watch())
         streams = asyncio.ensure_future(asyncio.gather(*(self._request_streams(c) for c in self._crafts.values())))
         try:
-            await self._gates()  # while the streams are being asked for
+            await pass_gates(self._crafts.values(), self.config, blocking=self._blocking)  # while streams are asked for
         finally:
             await streams
 
@@ -168,63 +144,7 @@ class MavsdkBackend:
 
     # --- gates -----------------------------------------------------------------------------------
 
-    async def _gate_connected(self) -> None:
-        deadline = time.monotonic() + self.config.connect_timeout_s
-        waiting = dict(self._crafts)
-        first_heard: dict[int, float] = {}
-        while waiting:
-            for system in await self._blocking(self._mavsdk.get_systems):
-                sid = system.get_system_id()
-                heard = first_heard.setdefault(sid, time.monotonic())
-                for uid, craft in list(waiting.items()):
-                    # A system appears on its first message; it reads GENERIC until a heartbeat names the
-                    # autopilot. An autopilot that stays GENERIC is taken as it is after GENERIC_GRACE_S.
-                    kind = system.autopilot_type()
-                    named = kind in (Autopilot.PX4, Autopilot.ARDUPILOT) or time.monotonic() - heard > GENERIC_GRACE_S
-                    if craft.link.system_id == sid and system.has_autopilot() and named:
-                        craft.system = system
-                        del waiting[uid]
-            if waiting and time.monotonic() > deadline:
-                names = ", ".join(f"{u!r} (system id {c.link.system_id} on {c.link.url})" for u, c in waiting.items())
-                raise FleetError(f"gate 'connected' failed after {self.config.connect_timeout_s:g} s: no autopilot "
-                                 f"heard for UAV {names}", where="execution.vehicles")
-            await asyncio.sleep(POLL_S)
-
-    async def _gates(self) -> None:
-        gates: list[tuple[str, float, Callable[[_Craft], bool]]] = [
-            ("health", self.config.health_timeout_s, lambda c: c.health is not None and c.health.is_armable
-             and c.health.is_global_position_ok and c.health.is_home_position_ok),
-            ("global position", self.config.position_timeout_s, lambda c: not math.isnan(c.tracker.position[0])
-             and c.last_seen > 0),
-            ("home", self.config.home_timeout_s, lambda c: c.home is not None and not math.isnan(c.home.latitude_deg)),
-        ]
-        for name, timeout, passed in gates:
-            deadline = time.monotonic() + timeout
-            while not all(passed(c) for c in self._crafts.values()):
-                # MAVSDK pushes health with each heartbeat (1 Hz); its getters have the newest state
-                await asyncio.gather(*(self._refresh_state(c) for c in self._crafts.values() if not passed(c)))
-                if all(passed(c) for c in self._crafts.values()):
-                    break
-                if time.monotonic() > deadline:
-                    stuck = [c for c in self._crafts.values() if not passed(c)]
-                    detail = "; ".join(f"UAV {c.uid!r} (system id {c.link.system_id}): {self._why(c, name)}"
-                                       for c in stuck)
-                    raise FleetError(f"gate {name!r} failed after {timeout:g} s: {detail}", where="execution.vehicles")
-                await asyncio.sleep(POLL_S)
-
-    async def _refresh_state(self, craft: _Craft) -> None:
-        craft.health = await self._blocking(craft.telemetry.health)
-        craft.home = await self._blocking(craft.telemetry.home)
-
-    @staticmethod
-    def _why(craft: _Craft, gate: str) -> str:
-        h = craft.health
-        if gate == "health" and h is not None:
-            return (f"armable={h.is_armable}, global position ok={h.is_global_position_ok}, "
-                    f"home ok={h.is_home_position_ok}")
-        return "nothing received" if craft.last_seen == 0 else f"not reported yet (last flight mode {craft.tracker.flight_mode})"
-
-    async def _attach(self, craft: _Craft) -> None:
+    async def _attach(self, craft: Craft) -> None:
         """Plugins and subscriptions of one vehicle."""
         from mavsdk.plugins.action import Action
         from mavsdk.plugins.mission_raw import MissionRaw
@@ -246,7 +166,7 @@ class MavsdkBackend:
         handle = system.subscribe_is_connected(lambda connected, _ud, uid=uid: self._hop(uid, "link", connected))
         craft.subscriptions.append((system.unsubscribe_is_connected, handle))
 
-    async def _request_streams(self, craft: _Craft) -> None:
+    async def _request_streams(self, craft: Craft) -> None:
         """ArduPilot streams only what is asked for (without it health never reads OK); failures are logged."""
         if craft.flavour != "ardupilot":
             return
@@ -330,7 +250,7 @@ class MavsdkBackend:
         assert self._pool is not None
         return await asyncio.get_running_loop().run_in_executor(self._pool, fn, *args)
 
-    async def _command(self, craft: _Craft, what: str, fn: Callable[..., Any], *args: Any,
+    async def _command(self, craft: Craft, what: str, fn: Callable[..., Any], *args: Any,
                        timeout_s: float | None = None) -> Any:
         """One blocking MAVSDK call with a timeout; failures become a FleetError naming vehicle and command."""
         timeout_s = timeout_s or self.config.command_timeout_s
@@ -377,7 +297,7 @@ class MavsdkBackend:
         except FleetError as exc:
             self._emit(tr.on_refused(self.now_s, str(exc)))
 
-    async def _install(self, craft: _Craft, route: RouteUpload) -> None:
+    async def _install(self, craft: Craft, route: RouteUpload) -> None:
         tr = craft.tracker
         # The plan was made from a snapshot: a task this vehicle finished meanwhile is flown past, not again.
         route = RouteUpload(route.uav, route.waypoints, tuple(i for i in route.items if i.task not in tr.done_here))
@@ -428,12 +348,12 @@ class MavsdkBackend:
         for craft, error in failures:  # the others fly; this one drops out and its work is replanned
             self._emit(craft.tracker.on_refused(self.now_s, str(error)))
 
-    async def _locked_launch(self, craft: _Craft) -> None:
+    async def _locked_launch(self, craft: Craft) -> None:
         async with craft.busy:
             if not craft.tracker.launched_at:  # a replan may have launched it meanwhile
                 await self._launch(craft)
 
-    async def _launch(self, craft: _Craft) -> None:
+    async def _launch(self, craft: Craft) -> None:
         """Arm and fly the uploaded mission: PX4 takes off from the mission's NAV_TAKEOFF; ArduPilot takes
         off in GUIDED first (it will not take off in AUTO from the ground), then switches to AUTO."""
         if craft.flavour == "ardupilot":
@@ -493,7 +413,7 @@ class MavsdkBackend:
         now = self.now_s
         return {uid: c.tracker.telemetry(now) for uid, c in self._crafts.items()}
 
-    def _craft(self, uav_id: str) -> _Craft:
+    def _craft(self, uav_id: str) -> Craft:
         try:
             return self._crafts[uav_id]
         except KeyError:
