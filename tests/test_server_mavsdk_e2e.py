@@ -15,7 +15,7 @@ import pytest
 from app.demo import hold_energy_rate, mission_request, simulated_vehicles
 from app.services.scenarios import load_scenario
 from tests.fleet.mavlink_support import assert_released, resources
-from tests.routers.conftest import running_server
+from tests.routers.conftest import auth, running_server
 
 websockets = pytest.importorskip("websockets")
 pytestmark = [pytest.mark.anyio, pytest.mark.slow]
@@ -35,7 +35,7 @@ async def test_warehouse_over_http_on_mavlink_vehicles(tmp_path: Path):
     # the planner settings of the in-process warehouse test (tests/execution/test_mavsdk_mission.py)
     with running_server(tmp_path / "data", AGENTICSWARM_SOLVER_TIME_LIMIT_S="1.0",
                         AGENTICSWARM_SOLVER_DETERMINISTIC="true", AGENTICSWARM_PLANNING_CELL_M="0.4") as base:
-        async with httpx.AsyncClient(base_url=base, timeout=60) as http:
+        async with httpx.AsyncClient(base_url=base, timeout=60, headers=auth("operator")) as http:
             data, files = mission_request(loaded)
             mission = (await http.post("/missions", data=data, files=files)).json()
             mid = mission["id"]
@@ -43,7 +43,7 @@ async def test_warehouse_over_http_on_mavlink_vehicles(tmp_path: Path):
             with simulated_vehicles(loaded, mission["tasks"], SPEEDUP) as sim:
                 seen: dict[str, list] = {}
                 async with websockets.connect(base.replace("http", "ws") + f"/missions/{mid}/stream",
-                                              max_size=None) as ws:
+                                              max_size=None, additional_headers=auth("viewer")) as ws:
                     await ws.recv()
                     vehicles = {u: c.model_dump(mode="json") for u, c in sim.connections().items()}
                     reply = await http.post(f"/missions/{mid}/execution",
