@@ -102,6 +102,8 @@ def route_overhead(model: EnergyModel, uav: UAV, *, airborne: bool, lands: bool 
 def starts_airborne(uav: UAV, mission_time_s: float) -> bool:
     """A route planned after the mission started, from away from home, begins in the air; at mission
     start, or from home, the vehicle is on the ground and takes off first."""
+    if uav.airborne is not None:  # the fleet's state says so (a UAV restored where it came down is on the ground)
+        return uav.airborne
     home = uav.home_point
     return mission_time_s > 0 and (abs(uav.position[0] - home[0]) > 1e-3 or abs(uav.position[1] - home[1]) > 1e-3)
 

@@ -72,6 +72,9 @@ class UAV(BaseModel):
     altitude_m: float = Field(10.0, ge=0, le=500, description="Cruise altitude above the map [m].")
     payload_kg: float = Field(0.0, ge=0, description="Largest payload it can carry [kg].")
     reserve: float | None = Field(None, description="Protected return reserve; overrides the fleet's reserve.")
+    airborne: bool | None = Field(
+        None, description="In the air now (a replan knows it from the fleet's state); None: on the ground at mission "
+        "start or at home, in the air when away from home after the start.")
     state: UAVState = UAVState.operational
     # Flight model (app/domain/flight.py): unset fields take the multirotor defaults of flight.MULTIROTOR.
     firmware: Literal["px4", "ardupilot"] = Field("px4", description="Autopilot flavour its missions are written for.")

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 from app.domain.checks import coupled_pairs
 from app.domain.energy import route_overhead
-from app.domain.execution import ExecutionState, TaskStatus
+from app.domain.execution import ExecutionState, TaskStatus, VehicleMode
 from app.domain.fleet import Fleet, UAVState
 from app.domain.grid import OccupancyGrid
 from app.domain.tasks import Task
@@ -97,7 +97,8 @@ def residual_mission(
         now = state.uavs[uav.id]
         battery = now.battery - (busy[uav.id].energy_left if uav.id in busy else 0.0)
         update: dict = {"position": now.position, "battery": min(max(battery, 0.0), 1.0),
-                        "state": UAVState.operational if now.operational else UAVState.failed}
+                        "state": UAVState.operational if now.operational else UAVState.failed,
+                        "airborne": now.mode not in (VehicleMode.landed, VehicleMode.failed)}
         if now.operational and home_energy is not None and uav.id in home_energy:
             need = home_energy[uav.id]
             reserve = fleet.reserve_of(uav)
