@@ -26,6 +26,18 @@ class ConfiguredKey(BaseModel):
     own_missions: bool = Field(False, description="Only missions this principal created are visible to the key.")
 
 
+class VehicleConnection(BaseModel):
+    """How the MAVSDK backend reaches one vehicle."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    url: str = Field(min_length=4, max_length=256, pattern=r"^[a-z]+://",
+                     description="MAVSDK connection URL: udpin://0.0.0.0:14541, udpout://host:port, tcpout://host:5770, "
+                     "serial:///dev/ttyUSB0:57600.")
+    system_id: int = Field(ge=1, le=255, description="MAVLink system id the vehicle announces (unique in the fleet).")
+    autopilot: Literal["px4", "ardupilot"] | None = Field(None, description="Expected autopilot; checked when given.")
+
+
 class Settings(BaseSettings):
     """Service configuration; every field can be set as ``AGENTICSWARM_<NAME>``."""
 
@@ -131,7 +143,23 @@ class Settings(BaseSettings):
         ge=0,
         description="Up to this many tasks makespan is a global span cost; above it a tightened cap (search stalls).",
     )
-    solver_time_limit_s: float = Field(2.0, gt=0, description="Wall-time limit of one allocation [s].")
+    solver_stop: Literal["count", "time"] = Field(
+        "count",
+        description="What ends a search: count = solution and iteration limits below (same inputs, same plan); "
+        "time = solver_time_limit_s (results vary between runs).",
+    )
+    solver_solution_limit: int = Field(25, ge=1, description="OR-Tools solutions per search (solver_stop=count).")
+    solver_pyvrp_iterations: int = Field(
+        60, ge=1, description="PyVRP iterations per home group (solver_stop=count): the first solve and the last at the chosen "
+        "makespan cap get this many, each cap step in between a quarter."
+    )
+    solver_safety_time_limit_s: float = Field(
+        120.0, gt=0, description="Wall-time net behind the counts [s]; a search it ends defers work over_time_limit."
+    )
+    solver_group_tasks: int = Field(
+        150, ge=10, description="Large instances: tasks per group of nearby UAV homes routed together by PyVRP."
+    )
+    solver_time_limit_s: float = Field(2.0, gt=0, description="Wall-time limit of one allocation [s] (solver_stop=time).")
     solver_time_per_task_s: float = Field(
         0.01, ge=0, description="Small problems stop earlier: limit = min(solver_time_limit_s, 0.1 + this x tasks)."
     )
@@ -139,7 +167,10 @@ class Settings(BaseSettings):
         "guided_local_search"
     )
     solver_pyvrp_min_tasks: int = Field(
-        300, ge=0, description="From this many tasks PyVRP builds the first solution OR-Tools improves (0 = never)."
+        1,
+        ge=0,
+        description="From this many tasks PyVRP routes the free tasks by home group under a makespan cap tightened "
+        "step by step, and OR-Tools completes them under the full model (0 = never: OR-Tools with a makespan span cost).",
     )
     solver_pyvrp_share: float = Field(0.7, gt=0, lt=1, description="Share of the time limit PyVRP may use.")
     solver_deterministic: bool = Field(
@@ -160,10 +191,35 @@ class Settings(BaseSettings):
     telemetry_period_s: float = Field(1.0, gt=0, description="Telemetry sample period [s, mission time].")
     execution_chunk_s: float = Field(5.0, gt=0, description="Mission time the supervisor lets pass between live-event checks [s].")
     replan_time_limit_s: float = Field(0.2, gt=0, description="Wall-time limit of one residual allocation [s].")
+    replan_stop: Literal["count", "time"] = Field(
+        "time",
+        description="What ends a residual allocation during a run: time = replan_time_limit_s (a live fleet waits "
+        "for it, so latency comes first); count = the solution limit (reproducible, but seconds at scale).",
+    )
     replan_metaheuristic: Literal["guided_local_search", "greedy_descent", "simulated_annealing", "tabu_search"] = (
         "greedy_descent"
     )
     max_mission_time_s: float = Field(7_200.0, gt=0, description="A run stops at this mission time [s].")
+
+    # --- MAVSDK fleet backend ---------------------------------------------
+    mavsdk_vehicles: dict[str, VehicleConnection] = Field(
+        default_factory=dict, description='Per UAV id, e.g. {"BigDrone_1": {"url": "udpin://0.0.0.0:14541", '
+        '"system_id": 2}}; an execution request may give its own.')
+    mavsdk_sitl: Literal["none", "px4", "ardupilot"] = Field(
+        "none", description="UAVs with no configured connection: the i-th UAV of the fleet is SITL instance i "
+        "(px4: udpin://0.0.0.0:14540+i; ardupilot: tcpout://HOST:5760+10i), system id i+1.")
+    mavsdk_sitl_host: str = Field("127.0.0.1", description="Host of the ArduPilot SITL instances.")
+    mavsdk_connect_timeout_s: float = Field(10.0, gt=0, description="Gate 'connected': each vehicle heard [s].")
+    mavsdk_health_timeout_s: float = Field(
+        60.0, gt=0, description="Gate 'health': armable, global position and home OK (EKF and GPS) [s].")
+    mavsdk_command_timeout_s: float = Field(6.0, gt=0, description="One command or mission transfer [s].")
+    mavsdk_link_timeout_s: float = Field(
+        2.0, gt=0, description="No message from a vehicle for this long: uav_failure (link lost) [s].")
+    mavsdk_battery_low: float = Field(
+        0.15, ge=0, le=1, description="A battery_update once below this fraction (an alarm: below a usual reserve).")
+    mavsdk_battery_drop: float = Field(
+        0.08, gt=0, le=1, description="A battery_update when the charge falls this much between two samples.")
+    mavsdk_ending: Literal["land", "rtl"] = Field("land", description="Missions end with NAV_LAND at home, or RTL.")
 
     # --- perception --------------------------------------------------------
     perception_backend: Literal["classical", "sam3", "gdino_sam2"] = Field(
@@ -182,6 +238,15 @@ class Settings(BaseSettings):
     )
     perception_max_side_px: int = Field(
         1024, ge=64, description="The classical segmenter works at most at this image side [px]; masks come back full size."
+    )
+    perception_domain: Literal["auto", "render", "photo"] = Field(
+        "auto", description="Which pixel model of the classical segmenter reads an image: auto = the gate decides "
+        "(the project's renders -> render model, photographs and other styles -> photo model learned from real "
+        "imagery), render or photo force one."
+    )
+    perception_max_full_side_px: int = Field(
+        1536, ge=256, description="Images longer than this [px] are perceived on a downsampled copy (memory stays "
+        "bounded whatever the size); the plan says so in its warnings."
     )
 
     # --- mission interpreter ---------------------------------------------

@@ -123,6 +123,24 @@ SYNONYMS: dict[str, str] = {
         "rescuer", "ranger", "farmer", "pilot", "casualty", "evacuee", "occupant", "intruder", "trespasser",
         "shopper", "resident", "tourist", "skier", "camper", "attendee", "scout", "canoeist", "jogger", "angler", "lifeguard", "paramedic", "marshal", "steward", "volunteer", "protester", "marcher", "staff",
     )},
+    # people by role, sport and situation: a systematic group (as WordNet's person.n.01 hyponyms), not a bank's words
+    **{w: "person" for w in (
+        "porter", "caver", "potholer", "poacher", "hunter", "biker", "mountain biker", "motorcyclist", "rambler",
+        "trekker", "mountaineer", "snowboarder", "bather", "sunbather", "beachgoer", "snorkeller", "windsurfer",
+        "paddler", "rower", "fisher", "skipper", "mariner", "deckhand", "crew member", "crewman",
+        "security guard", "nurse", "doctor", "teacher", "pupil", "schoolchild", "labourer", "laborer",
+        "contractor", "inspector", "surveyor", "builder", "electrician", "miner", "logger", "forester",
+        "gamekeeper", "shepherd", "herder", "farmhand", "gardener", "groundskeeper", "caretaker", "janitor",
+        "cleaner", "commuter", "witness", "offender", "thief", "robber", "vandal", "fugitive", "escapee",
+        "prisoner", "inmate", "rioter", "looter", "demonstrator", "squatter", "refugee", "migrant", "villager",
+        "neighbour", "neighbor", "pensioner", "toddler", "baby", "infant", "youth", "supporter",
+        "participant", "competitor", "athlete", "referee", "guest", "customer", "employee",
+        "colleague", "team", "rescue team", "ground team", "search team", "crews", "police", "policeman",
+        "policewoman", "firefighters", "soldier", "instructor", "lifeguards", "bystander", "onlooker",
+        "pilgrim", "missing person", "persons", "teammate", "partygoer", "festivalgoer", "concertgoer",
+        "elderly man", "elderly woman", "mother", "father", "son", "daughter", "husband", "wife", "friend",
+        "stranger", "person in water", "piw", "mob", "group of people", "hikers", "swimmers",
+    )},
     **{w: "boat" for w in (
         "ship", "yacht", "kayak", "ferry", "dinghy", "canoe", "lifeboat", "vessel", "trawler", "tug", "tugboat",
         "barge", "container ship", "fishing boat", "sailboat", "speedboat", "jet ski", "dredger", "tanker ship",
@@ -138,6 +156,20 @@ SYNONYMS: dict[str, str] = {
     **{w: "animal" for w in (
         "dog", "cattle", "herd", "deer", "seal", "cow", "sheep", "horse", "bird", "livestock", "goat", "pig",
         "dairy herd", "stray dog", "calf", "fox", "wildlife",
+    )},
+    # animals and vehicles as systematic groups (wild, farm, birds, sea; road, farm, site, emergency)
+    **{w: "animal" for w in (
+        "bear", "wolf", "boar", "wild boar", "elk", "moose", "badger", "otter", "hare", "rabbit", "squirrel", "bat",
+        "gull", "seagull", "heron", "swan", "goose", "geese", "duck", "eagle", "owl", "hawk", "crow", "pigeon",
+        "whale", "dolphin", "porpoise", "shark", "turtle", "flock", "lamb", "ewe", "bull", "ox", "oxen", "donkey",
+        "mule", "alpaca", "llama", "poultry", "chicken", "hen", "camel", "stag", "doe", "pony", "foal", "cattle herd",
+        "wildfowl", "seabird", "creature", "mammal", "reptile",
+    )},
+    **{w: "vehicle" for w in (
+        "tractor", "trailer", "forklift", "excavator", "dumper", "loader", "fire engine", "fire truck",
+        "police car", "patrol car", "squad car", "jeep", "suv", "pickup truck", "camper van", "caravan", "moped",
+        "scooter", "motorcycle", "lorry", "articulated lorry", "hgv", "tanker truck", "combine harvester",
+        "harvester", "atv", "golf cart", "tram", "train",
     )},
     **{w: "vehicle" for w in ("taxi", "motorbike", "dump truck", "haul truck", "coach", "minibus", "limo",
                                "car transporter", "tanker", "digger", "bulldozer", "quad bike")},

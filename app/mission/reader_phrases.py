@@ -16,8 +16,7 @@ from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS
 from app.mission.phrases import singular
-from app.mission.tokens import _correct
-from app.mission.tokens import english_words as _english
+from app.mission.tokens import _correct, english_frequencies
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -141,6 +140,23 @@ wait fly head go come use make pop hover beep light signal show track follow giv
 print film pass
 """
 IGNORABLE_VERBS = frozenset(_IGNORABLE_VERBS_WORDS.split())
+
+
+def verb_stems(word: str) -> set[str]:
+    """The stems an inflected verb may come from ('letting' -> let, 'reporting' -> report, 'noted' -> note)."""
+    out = {word}
+    for suffix in ("ing", "ed", "es", "s"):
+        if word.endswith(suffix) and len(word) > len(suffix) + 2:
+            stem = word[: -len(suffix)]
+            out |= {stem, stem + "e"}
+            if len(stem) > 2 and stem[-1] == stem[-2]:
+                out.add(stem[:-1])
+    return out
+
+
+def ignorable_verb(word: str) -> bool:
+    """A verb of reporting, holding or flying, in any form: it names no task and is no error."""
+    return bool(verb_stems(word) & IGNORABLE_VERBS)
 STANDOFF_NEXT = {"standoff", "stand", "distance", "away", "off", "from", "clear"}
 STANDOFF_PREV = {"from", "standoff", "least", "about", "approximately", "around", "roughly", "keep", "keeping",
                  "maintain", "safe", "of", "within"}
@@ -179,6 +195,19 @@ NOT_TASKS = frozenset(tuple(p.split()) for p in (
 DETS = {"the", "a", "an", "all", "every", "each", "any", "some", "both", "those", "these", "our", "their"}
 
 
+#: verbs whose first object may be the receiver ("bring her the kit")
+DATIVE_VERBS = frozenset({"bring", "take", "give", "hand", "deliver", "fetch", "get", "send", "drop"})
+
+
+def _participle(word: str) -> bool:
+    """'capsized', 'blocked', 'stopped': an -ed form of a common English verb ('speed', 'shed' are not)."""
+    if not word.endswith("ed") or len(word) < 6:
+        return False
+    stems = {word[:-1], word[:-2]} | ({word[:-3]} if word[-3] == word[-4] else set())
+    freq = english_frequencies()
+    return any(len(x) >= 4 and freq.get(x, 0) >= 1000 for x in stems)
+
+
 def _first(w, words, lo, hi):
     for k in range(lo, hi):
         if w[k] in words:
@@ -208,8 +237,29 @@ class PhraseReader:
     def words_of(self, sentence: str) -> list[str]:
         out = []
         for w in WORD_RE.findall(sentence.lower()):
-            known = w in self.t["vocab"] or w in _english() or not w.isalpha() or len(w) < 4
+            known = w in self.t["vocab"] or not w.isalpha() or len(w) < 4
             out.append(w if known else _correct(w, self.t["vocab"]))
+        for k in range(len(out) - 3):  # "bring her the kit from the car": "bring the kit from the car to her"
+            if out[k] in DATIVE_VERBS and out[k + 1] in {"her", "him", "them", "us"} and out[k + 2] in DETS:
+                j = k + 2
+                while j < len(out) and out[j] not in STOP and out[j] not in {"and", "then", "please"}:
+                    j += 1
+                out[k + 1 : j] = [*out[k + 2 : j], "to", out[k + 1]]
+        for k in range(len(out) - 2):  # "take infrared pictures of": the instrument before its light verb
+            if out[k + 1] in V.INSTRUMENTS and _match([out[k], *out[k + 2 : k + 7]], 0, self.t["verbs"]) >= 2:
+                out[k], out[k + 1] = out[k + 1], out[k]
+        for k in range(len(out) - 1):  # "target is an adult male", "target PIW": the search is for that person
+            if out[k] in {"target", "subject", "casualty"} and (k == 0 or out[k - 1] in {",", ":", "the", "and"}):
+                j = k + 1 + (out[k + 1] in {"is", ":", "are"})
+                found = self.np(out, j, len(out), post=False) if j < len(out) else None
+                if found is not None and found.cls == "person":
+                    out[k:j] = ["search", "for"]
+                    if k and out[k - 1] == "the":
+                        out[k - 1] = ","
+        for k in range(len(out) - 2):  # "put it out", "pick them up": the particle joins its verb
+            if out[k + 1] in {"it", "them", "him", "her", "this", "that", "these", "those"} and out[k + 2] in {
+                    "out", "up", "off", "down"} and (out[k], out[k + 2]) in self.t["verbs"]:
+                out[k + 1], out[k + 2] = out[k + 2], out[k + 1]
         return out
 
     def resolve(self, content: list[str]) -> tuple[str | None, bool]:
@@ -232,12 +282,22 @@ class PhraseReader:
             for phrase in (" ".join(sing[s:]), " ".join(words[s:])):
                 if phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS:
                     return normalise_label(phrase), True
+        head = sing[-1]
+        for cut in range(3, len(head) - 3):  # a closed compound: 'campfire' is a fire, 'sunroof' a roof
+            tail = head[cut:]
+            cls = normalise_label(tail) if tail in CLASS_PLANNING or tail in SYNONYMS else None
+            if cls and tail not in V.NOT_COMPOUND_HEADS and CLASS_PLANNING.get(cls) != "free":
+                return cls, True  # open ground or water never: a 'breakwater' is not water
         keep = [w for w in sing if w.isalpha()][-3:]
+        while len(keep) > 1 and _participle(keep[0]):
+            keep = keep[1:]  # "capsized kayaks", "blocked culverts": a participle says which ones, not what
         if not keep or any(w in V.PREPOSITIONS or w in {"and", "or", "then", "you", "we", "it"} for w in keep):
             return None, False
         return "_".join(keep), False
 
     def referent(self, pronoun: str) -> str | None:
+        if pronoun in {"anyone", "someone", "anybody", "somebody", "everybody", "nobody", "whoever"}:
+            return "person"
         person = pronoun in {"him", "her", "them", "they", "each one", "each of them", "all of them", "everyone"}
         mentioned = {c for c, _ in self.mentions} | {t.np.cls for t in self.tasks}
         if (pronoun in {"him", "her", "each one", "each of them", "all of them", "everyone"} or (
@@ -352,6 +412,12 @@ class PhraseReader:
                                    "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt",
                                    "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again"}:
                 break
+            if x == "of" and content and content[-1] in V.TASK_NOUNS:  # "plate imagery of all vehicles"
+                content = []
+                j += 1
+                while j < end and w[j] in DETS:
+                    j += 1
+                continue
             if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
                                                                       or content[-1] in {"bottle", "pair"})) and (
                     not (x in {"up", "down", "off"} and not content)):
@@ -368,16 +434,23 @@ class PhraseReader:
                 while j < end and w[j] in DETS:
                     j += 1
                 continue
-            if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and x not in CLASS_PLANNING and (
+            if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and x not in CLASS_PLANNING and x not in V.ING_NOUNS and (
                     x.endswith("ed") or j + 1 >= end or w[j + 1] in V.PREPOSITIONS or w[j + 1] in STOP
                     or w[j + 1] in {"to", "and", "the"}):
+                break
+            if content and x.endswith(("ing", "ed")) and x not in SYNONYMS and len(x) > 4 and self.resolve(content) == (
+                    "person", True):  # "anyone lying still", "hikers stranded by the flood": a reduced relative
                 break
             if content and self._trigger_at(w, j) and j + 1 < end and (w[j + 1] in NOUNISH_NEXT or w[j + 1].isdigit()):
                 break
             if x.isdigit() or (len(x) == 1 and x.isalpha() and content):
                 break
-            if x in {"nearest", "closest"}:
-                break
+            if x in {"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest"} and content and (
+                    j + 1 < end and w[j + 1] == "of"):
+                break  # "the forest north of the lake": a direction from an anchor
+            if x in {"nearest", "closest"} or (content and x in {"km", "kilometre", "kilometres", "kilometer", "kilometers",
+                                                                 "mile", "miles", "chainage", "kp"}):
+                break  # "gas line km 10 to 25": a distance along it, not part of its name
             content.append(x)
             j += 1
         if content and singular(content[-1]) in PART_WORDS | {"crack", "damage", "leak"} and j < end and w[j] in {
@@ -394,6 +467,15 @@ class PhraseReader:
         if not content:
             return None
         qualifiers = [self.QUAL[x] for x in content if x in self.QUAL]
+        if len(content) > 1 and content[-1] in {"one", "ones"}:  # "the broken ones": the class last spoken of
+            referent = self.referent("one")
+            if referent is not None:
+                qualifiers += [x for x in content[:-1] if x not in self.QUAL and x.endswith("ed")]
+                np = NP(cls=referent, words=content, count=count, qualifiers=qualifiers, known=True, raw=referent,
+                        end=j, possessive=possessive)
+                if post:
+                    self._post(w, np, j, end)
+                return np
         cls, known = self.resolve(content)
         if cls is None:
             return None
@@ -418,7 +500,7 @@ class PhraseReader:
         return np
 
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
-            "broken": "damaged", "destroyed": "damaged", "cracked": "damaged", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
+            "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
 
     def _skip_content(self, w, j, end):
@@ -551,5 +633,9 @@ class PhraseReader:
         if n:
             if w[i] == "fly" and n == 1:
                 return 0, None
+            if n == 1 and w[i] in {"get", "grab", "take", "snap", "capture"} and any(
+                    w[q] in V.TASK_NOUNS and q + 1 < len(w) and w[q + 1] in {"of", "over"} for q in range(i + 1, min(
+                        len(w) - 1, i + 4))):
+                return 0, None  # "get roof images of every house": the task noun decides
             return n, self.t["verbs"][tuple(w[i : i + n])]
         return 0, None

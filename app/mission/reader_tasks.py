@@ -49,12 +49,18 @@ class TaskReader(PhraseReader):
         return k
 
     def avoid_clause(self, w, j, n):
+        while j < n and w[j] in {"low", "too", "close", "directly", "right", "straight", "anywhere"} and j + 1 < n and (
+                w[j + 1] in V.PREPOSITIONS or w[j + 1] in {"low", "close"}):
+            j += 2 if w[j + 1] in V.PREPOSITIONS else 1  # "don't fly low over the campsite": the manner is no zone
         while j < n:
             while j < n and w[j] in {"the", "a", "an", ",", "and", "or", "any"}:
                 j += 1
             np = self.np(w, j, n)
             if np is None:
                 break
+            head_end = j + len(np.words) if np.words and w[j : j + len(np.words)] == np.words else np.end
+            if self.avoid and head_end < n and w[head_end] in {"is", "are", "was", "were", "'s", "gets", "get", "has"}:
+                break  # "..., the wind is too strong up there": a reason with its own verb, not a zone
             if np.cls:
                 self.avoid.append(np.cls)
             j = max(np.end, j + 1)
@@ -85,7 +91,14 @@ class TaskReader(PhraseReader):
         if not hits:
             return []
         last_sentence = max(self.tasks[k].sentence for k in hits)
-        return [k for k in hits if self.tasks[k].sentence == last_sentence]
+        found = [k for k in hits if self.tasks[k].sentence == last_sentence]
+        if {"him", "her"} & set(clause) and kinds == V.REFERENCE_VERBS.get("find"):
+            for k in found:  # "Sweep the allotments. If you find him, ...": the sweep was a search for him
+                task = self.tasks[k]
+                if task.kind == K.scan and task.np.cls != "person":
+                    place = task.np.raw or task.np.cls
+                    task.np = NP(cls="person", count=None, qualifiers=[*task.np.qualifiers, f"in:{place}"])
+        return found
 
     def clause_tasks(self, w, a, b, s, g) -> list[int]:
         """Tasks a time clause names that no earlier task is ("once you have mapped the vineyard, ..."):
@@ -113,6 +126,9 @@ class TaskReader(PhraseReader):
     def make(self, kind, objs, s, g, start) -> list[int]:
         ids = []
         for np in objs:
+            if np.pronoun in {"it", "this", "that", "them"} and kind == K.suppress and np.cls != "fire" and any(
+                    c == "fire" for c, _ in self.mentions):
+                np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
             if np.cls is None:
                 continue
             if np.person_for is not None and kind in (K.scan, K.inspect, K.patrol, K.visit, K.photograph):
@@ -162,8 +178,12 @@ class TaskReader(PhraseReader):
                 np = self.np(w, j + 1, n)
                 j = np.end if np is not None else j + 1
             return self.make(kind, [NP(cls="water")], s, g, vstart), j
-        while i < n and w[i] in {"up", "out", "off", "down", "around", "round"}:
-            i += 1
+        while i < n and (w[i] in {"up", "out", "off", "down", "around", "round"} or (
+                w[i] in {"along", "across", "over", "through", "past", "alongside"} and kind in (K.patrol, K.scan))):
+            i += 1  # "patrol along the lake", "sweep across the field": the route is the object
+        if i + 1 < n and w[i] in {"whether", "if", "that"} and kind in (K.inspect, K.scan, K.visit, K.photograph) and (
+                w[i + 1] in DETS or w[i + 1] in {"all", "every", "each", "any"}):
+            i += 1  # "check whether the smoke detectors ... are on": what is checked is its subject
         if i < n and w[i] == "for" and kind in (K.scan, K.inspect, K.patrol):  # "scan for survivors in the underpass"
             i += 1
             kind = K.scan
@@ -231,6 +251,8 @@ class TaskReader(PhraseReader):
         if dest is None or dest.cls is None:
             return [], ce
         dest = NP(cls=dest.cls, count=dest.count, qualifiers=dest.qualifiers) if dest.pronoun else dest
+        if dest.cls == "fire":  # "drop (water) on the fire": suppression, not a delivery
+            return self.make(K.suppress, [dest], s, g, vstart), ce
         ids: list[int] = []
         pickup = None
         if source is not None and source.cls:
@@ -269,7 +291,7 @@ class TaskReader(PhraseReader):
         if not made:
             if what == "priority" and not prev:
                 self.carried_priority.append(pos)  # "Urgent: a cyclist has crashed. Find him ...": the next tasks
-            return [] if what == "optional" else list(prev)
+            return list(prev)  # "Only if you have time though.": the previous sentence's tasks
         starts = sorted({self.tasks[k].start for k in made})
         if what == "optional":
             later = [x for x in starts if x > pos]

@@ -92,7 +92,7 @@ SEQUENCE_CONNECTORS = (
 )
 #: words opening a subordinate clause (time, condition, purpose): never a task of its own
 SUBORDINATORS = ("once", "when", "after", "before", "until", "till", "while", "as soon as", "whenever", "so that",
-                 "so", "because", "since", "as", "in case", "unless", "whilst", "as long as")
+                 "so", "because", "since", "as", "in case", "unless", "whilst", "as long as", "if", "provided")
 #: verbs of subordinate clauses that refer to earlier tasks ("once you find her", "once the fire is out")
 REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
     "find": (K.scan, K.visit), "spot": (K.scan, K.visit), "locate": (K.scan, K.visit), "found": (K.scan, K.visit),
@@ -116,6 +116,7 @@ NO_RETURN_PHRASES = (
     "do not come back", "stay on scene", "stay over", "stay with", "remain over", "remain with", "keep station",
     "shut down", "recover to", "recover at", "land at", "land on", "land by", "land in", "land near", "touch down at",
     "park at", "wait at", "wait over", "wait above", "stay until", "remain until", "stand by",
+    "until relieved", "till relieved", "until you are relieved", "until further notice", "until told",
 )
 HOME_WORDS = frozenset({"home", "base", "launch", "start", "landing pad", "home pad", "the start", "takeoff",
                         "take off", "launch point", "where you started", "the launch point", "home base"})
@@ -133,6 +134,12 @@ AVOID_PHRASES = (
     "keep out of", "stay out of", "do not cross", "no flying over", "no fly over", "not over", "stay off",
     "do not approach", "keep your distance from", "keep a safe distance from", "keep distance from",
     "do not go into", "stay clear from", "steer well clear of", "do not fly",
+    # the systematic rest: a negation, a verb or noun of flying, entering or touching, and its preposition
+    *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
+        "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
+        "touch", "touching", "landing", "drone", "drones", "uav", "uavs")
+      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in")),
+    "do not touch", "no contact", "never touch",
 )
 #: leading motion / light verbs: adjuncts, never a task ("head over to the woods and look for them")
 MOTION_PHRASES = (
@@ -158,7 +165,8 @@ cracked
 """
 DROP_MODIFIERS = frozenset(_DROP_MODIFIERS_WORDS.split())
 #: measure / part words: a phrase headed by them names the class of what they measure or belong to
-MEASURE_HEADS = frozenset({"row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
+MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length", "middle", "centre", "center",
+                           "row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
                            "arrays", "strip", "strips", "line", "lines", "area", "areas", "zone", "zones", "part",
                            "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top", "roof",
                            "number plate", "plate", "blades", "blade", "tyres", "tires", "leading edges",
@@ -193,12 +201,29 @@ PREPOSITIONS = frozenset({
 })
 SPATIAL = {"in": "in", "inside": "in", "within": "in", "on": "on", "atop": "on", "near": "near", "by": "near",
            "beside": "near", "at": "near", "next to": "near", "close to": "near", "around": "near",
-           "on top of": "on", "nearest": "near", "closest to": "near", "nearest to": "near"}
+           "on top of": "on", "nearest": "near", "closest to": "near", "nearest to": "near",
+           **{f"{d} of": "near" for d in ("north", "south", "east", "west", "northeast", "northwest", "southeast",
+                                          "southwest")}}
 #: anchors that only say where in a place, never a qualifier ("on the west side", "in sector 7")
 NON_ANCHORS = frozenset({"side", "edge", "end", "sector", "level", "zone", "block", "part", "area", "corner",
                          "row", "bay", "lot", "plot", "grid", "square", "time", "night", "day", "morning",
                          "evening", "afternoon", "completion", "way", "moment", "minute", "battery", "standoff",
-                         "trouble", "distress", "danger", "difficulty", "difficulties", "general", "particular"})
+                         "trouble", "distress", "danger", "difficulty", "difficulties", "general", "particular",
+                         # times of day and calendar words: "at dawn" says when, not where
+                         "dawn", "dusk", "sunrise", "sunset", "noon", "midday", "midnight", "daybreak", "nightfall",
+                         "twilight", "first light", "last light", "tonight", "today", "tomorrow", "weekend",
+                         "hour", "hours", "week", "month", "shift", "lunchtime", "o'clock", "oclock", "once",
+                         "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "low tide",
+                         "high tide", "tide",
+                         # what a person wears: "a man in dark clothing" is no place
+                         "clothing", "clothes", "jacket", "coat", "shirt", "hoodie", "uniform", "vest", "jumper",
+                         "trousers", "jeans", "dress", "helmet", "wetsuit", "hat", "raincoat", "overalls"})
+#: nouns ending in -ing (never a participle that ends a noun phrase)
+ING_NOUNS = frozenset({"clothing", "ceiling", "railing", "railings", "housing", "crossing", "scaffolding", "flooring",
+                       "wiring", "piping", "fencing", "decking", "signage", "cladding", "siding", "roofing",
+                       "casing", "coupling", "bearing", "bearings", "fitting", "fittings", "mooring", "moorings",
+                       "opening", "openings", "painting", "planting", "clearing", "clearings", "landing", "parking",
+                       "building", "buildings", "lighting", "footing", "footings", "tubing", "grating"})
 PRONOUNS_PERSON = frozenset({"him", "her", "them", "they", "each one", "everyone", "each of them", "all of them"})
 PRONOUNS_THING = frozenset({"it", "its", "this", "that", "those", "these", "them", "one", "ones", "both", "there"})
 _FILLER_WORDS_WORDS = """
@@ -207,3 +232,5 @@ thanks thank cheers thx pls plz sorry ok okay alright team folks guys all everyo
 really mind possibly maybe perhaps like want need needs should must shall might may lads again quick favour
 """
 FILLER_WORDS = frozenset(_FILLER_WORDS_WORDS.split())
+#: synonyms too short or too general to name the class of a closed compound ending in them ('towpath', 'airway')
+NOT_COMPOUND_HEADS = frozenset({"path", "way", "lot", "bay", "dock", "kit", "bag", "man", "men", "car", "pad"})

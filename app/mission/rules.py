@@ -97,6 +97,7 @@ class RulesInterpreter:
         targetless |= any(t.kind == TaskKind.collect_water and t.target_class not in (None, "water") for t in spec.tasks)
         targetless |= len(keys) != len(set(keys)) or any(  # two tasks of one kind and class; 'near:metre'
             q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
+        targetless |= any(_stray(q) for t in spec.tasks for q in t.qualifiers)  # 'the', 'him' as a filter
         sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
         if glued or targetless or sought:
             # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
@@ -109,7 +110,68 @@ class RulesInterpreter:
             if (glued - mine) or targetless or (sought and "person" in mine):
                 tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
+        try:  # the strict grammar reads per clause; marks whose scope crosses clauses come from the tolerant one
+            spec = _with_scoped_marks(spec, read_tolerantly(text, existing_ids=existing_ids).spec, text)
+        except GroundingError:
+            pass
         return Reading(spec, [])
+
+
+_FUNCTION_WORDS = frozenset({
+    "the", "a", "an", "is", "are", "was", "were", "be", "of", "to", "in", "on", "at", "by", "for", "from", "with",
+    "behind", "beside", "near", "over", "under", "him", "her", "them", "it", "its", "this", "that", "these", "those",
+    "you", "we", "they", "target", "north", "south", "east", "west", "and", "or", "then", "also"})
+
+
+def _stray(qualifier: str) -> bool:
+    """A filter word the strict grammar glued from stray words: a function word ('the', 'behind', 'him')."""
+    return ":" not in qualifier and qualifier in _FUNCTION_WORDS
+
+
+#: an order over a list stated after it, or a sentence opening with 'Then': the strict grammar orders per clause
+_IN_ORDER = re.compile(r"\bin (?:this|that|the following) (?:order|sequence)\b|\bin sequence\b|(?:^|[.!?;]\s*)(?:then|after "
+                       r"that|afterwards|once (?:that|this)(?: is|'s) (?:done|complete|finished)|next)\b", re.IGNORECASE)
+
+
+def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> MissionSpec:
+    """The strict reading with the tolerant reader's optional marks, order, filter words and not-returns added
+    ("Photograph X. Only if you have time.", "A and B, in that order", "every car parked near the bank",
+    "patrol ... till relieved"), when both read the same tasks (kinds and classes); else the strict reading."""
+    key = {t.id: (t.kind, t.target_class) for t in spec.tasks}
+    other = {(t.kind, t.target_class): t for t in tolerant.tasks}
+    if sorted(key.values(), key=str) != sorted(other, key=str) or len(other) != len(spec.tasks):
+        return spec
+    ids = {v: k for k, v in key.items()}
+    theirs = {t.id: (t.kind, t.target_class) for t in tolerant.tasks}
+    after = {t.id: set(t.after) for t in spec.tasks}
+
+    def reaches(a: str, b: str) -> bool:  # b is (transitively) after-required by a
+        seen, todo = set(), [a]
+        while todo:
+            x = todo.pop()
+            if x == b:
+                return True
+            if x not in seen:
+                seen.add(x)
+                todo.extend(after.get(x, ()))
+        return False
+
+    for t in spec.tasks if _IN_ORDER.search(text) else ():
+        for a in other[key[t.id]].after:
+            first = ids.get(theirs.get(a))
+            if first is not None and first not in (t.id, t.pair_with) and not reaches(first, t.id):
+                after[t.id].add(first)
+    def qualifiers(t: TaskSpec) -> list[str]:  # filters the strict grammar passed over ("every car parked near")
+        extra = [q for q in other[key[t.id]].qualifiers if ":" not in q and q not in t.qualifiers]
+        return [*t.qualifiers, *extra]
+
+    tasks = [t.model_copy(update={"required": t.required and other[key[t.id]].required, "after": sorted(after[t.id]),
+                                  "qualifiers": qualifiers(t)}) for t in spec.tasks]
+    reasons = {c for c in set(spec.avoid) - set(tolerant.avoid) if re.search(
+        rf"\b{re.escape(c.replace('_', ' '))}s?\s+(?:is|are|was|were|gets|get)\b", text, re.IGNORECASE)}
+    avoid = [c for c in spec.avoid if c not in reasons]  # "..., the current is strong there": a reason, no zone
+    return spec.model_copy(update={"tasks": tasks, "return_home": spec.return_home and tolerant.return_home,
+                                   "avoid": avoid})
 
 
 class _InstructionReader:

@@ -24,6 +24,7 @@ from app.errors import InputError, PlanningError
 from app.mission.graph import build_mission_graph
 from app.mission.grounding import ground_mission
 from app.perception.occupancy import semantic_to_grid
+from app.perception.reduction import reduction_warning
 from app.planner.planner import PlanOutcome
 from app.planner.problem import PlannerConfig
 from app.planner.session import Grids, inflate_and_coarsen, plan_and_validate
@@ -48,6 +49,11 @@ def planner_config(settings: Settings, **overrides: Any) -> PlannerConfig:
         penalty_optional_per_priority=settings.penalty_optional_per_priority,
         max_route_duration_s=settings.max_route_duration_s,
         makespan_span_cost_max_tasks=settings.makespan_span_cost_max_tasks,
+        stop=settings.solver_stop,
+        solution_limit=settings.solver_solution_limit,
+        pyvrp_iterations=settings.solver_pyvrp_iterations,
+        safety_time_limit_s=settings.solver_safety_time_limit_s,
+        group_tasks=settings.solver_group_tasks,
         time_limit_s=settings.solver_time_limit_s,
         time_per_task_s=settings.solver_time_per_task_s,
         metaheuristic=settings.solver_metaheuristic,
@@ -241,9 +247,13 @@ def plan_semantic(
     if violations:
         raise PlanningError("the planned routes failed validation and were not returned: "
                             + "; ".join(str(v) for v in violations[:5]))
+    reduced = reduction_warning(semantic_map)
+    if reduced:  # the image was perceived downsampled to bound memory (issue 13)
+        outcome.plan.warnings.insert(0, reduced)
     timings.update(outcome.timings)
     timings["total_s"] = time.perf_counter() - t0
     outcome.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
+    outcome.plan.warnings.extend(fleet.capability_warnings())
     if grounded.discovered:
         semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *grounded.discovered]})
     feas = outcome.feasibility
