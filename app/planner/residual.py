@@ -97,8 +97,12 @@ def residual_mission(
         now = state.uavs[uav.id]
         battery = now.battery - (busy[uav.id].energy_left if uav.id in busy else 0.0)
         update: dict = {"position": now.position, "battery": min(max(battery, 0.0), 1.0),
-                        "state": UAVState.operational if now.operational else UAVState.failed,
-                        "airborne": now.mode not in (VehicleMode.landed, VehicleMode.failed)}
+                        "state": UAVState.operational if now.operational else UAVState.failed}
+        if now.mode in (VehicleMode.landed, VehicleMode.failed):
+            # on the ground wherever it is (restored where it came down): its route starts with a take-off.
+            # Otherwise the position decides; a UAV still climbing at home is planned with a whole take-off,
+            # later than it flies, never earlier (a successor elsewhere waits for the planned end).
+            update["airborne"] = False
         if now.operational and home_energy is not None and uav.id in home_energy:
             need = home_energy[uav.id]
             reserve = fleet.reserve_of(uav)
