@@ -9,8 +9,10 @@ The split is app/perception/data/real_split.json (fixed before tuning): ``--part
 scores Dubai tile 7 and the NEON tiles reserved for evaluation; ``--part dev`` the development
 parts. Dubai is read at 1.0 m/px (its GSD is not published), NEON at 0.1 m/px. The independent
 renderer's scenes (``DIR/*/image.png`` + ``truth.json`` + ``scenario.json``) are scored like Table I;
-they are never used in training; without ``--altrender`` tools/altrender draws them with the split's
-seed (7). Not part of the test run.
+they are never used in training; without ``--altrender`` tools/altrender draws them for each of the
+split's held-out seeds (``test_seeds``, 101-107, frozen before session 4 tuned anything; seed 7 is
+spent) and the figures are pooled over every scene of every seed (``--altrender-seeds`` overrides).
+Not part of the test run.
 """
 
 from __future__ import annotations
@@ -119,8 +121,23 @@ def render_altrender(seed: int) -> Path:
     return out
 
 
+def render_altrender_seeds(seeds) -> Path:
+    """The independent renderer's scenes for every seed, as ``DIR/seed<N>/<scene>/``."""
+    import shutil
+    import tempfile
+
+    out = Path(tempfile.mkdtemp(prefix="altrender_seeds_"))
+    for seed in seeds:
+        one = render_altrender(seed)
+        shutil.move(str(one), str(out / f"seed{seed}"))
+    return out
+
+
 def altrender(backend, out_dir: Path) -> dict | None:
-    scenes = sorted(p.parent for p in out_dir.glob("*/truth.json"))
+    """Table I scores, road and pad checks of every scene under ``out_dir`` (``*/truth.json`` or, for
+    several seeds, ``*/*/truth.json``)."""
+    scenes = sorted(p.parent for p in out_dir.glob("*/truth.json")) or \
+        sorted(p.parent for p in out_dir.glob("*/*/truth.json"))
     if not scenes:
         return None
     scores, extra = [], []
@@ -133,7 +150,8 @@ def altrender(backend, out_dir: Path) -> dict | None:
                               instruction=meta.get("instruction"))
         shape = image.shape[:2]
         ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
-        scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp, name=scene.name[:14]))
+        name = scene.name[:14] if scene.parent == out_dir else f"{scene.parent.name[4:]}/{scene.name[:9]}"
+        scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp, name=name))
         extra.append(road_and_pads(pred, truth, shape, mpp, meta))
     return {"scores": scores, "extra": extra}
 
@@ -170,6 +188,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--part", choices=("test", "dev"), default="test")
     parser.add_argument("--altrender", type=Path, default=ALTRENDER_OUT)
+    parser.add_argument("--altrender-seeds", type=int, nargs="*", default=None,
+                        help="altrender seeds to draw (default: the split's held-out test_seeds)")
     parser.add_argument("--skip-altrender", action="store_true")
     parser.add_argument("--skip-neon", action="store_true")
     parser.add_argument("--skip-dubai", action="store_true")
@@ -200,13 +220,22 @@ def main(argv: list[str] | None = None) -> int:
         if args.altrender is None:
             from app.perception.realdata import split
 
-            args.altrender = render_altrender(int(split()["altrender"]["test_seed"]))
+            seeds = args.altrender_seeds or [int(v) for v in split()["altrender"]["test_seeds"]]
+            args.altrender = render_altrender_seeds(seeds)
         a = altrender(backend, args.altrender)
         if a is None:
             print(f"independent renderer: no scenes in {args.altrender}")
         else:
             print(f"independent renderer ({args.altrender}, {len(a['scores'])} scenes; evaluation only)")
-            print(format_table(a["scores"], title="macro"))
+            if len(a["scores"]) <= 10:
+                print(format_table(a["scores"], title="macro"))
+            else:  # several seeds: one line per scene, then the pooled macro average
+                for sc, e in zip(a["scores"], a["extra"]):
+                    print(f"  {sc.name:<20} F1 {pct(sc.f1):>5}  occupancy IoU {pct(sc.occupancy_iou):>5}  false-free "
+                          f"{pct(sc.false_free):>5}  road flyable {pct(e['road_flyable']):>5}  homes "
+                          f"{sum(e['homes_flyable'])}/{len(e['homes_flyable'])}")
+                print("macro over every scene: " + ", ".join(
+                    f"{k} {pct(v)}" for k, v in macro_average(a["scores"]).items()))
             roads = [e["road_flyable"] for e in a["extra"] if not math.isnan(e["road_flyable"])]
             homes = [h for e in a["extra"] for h in e["homes_flyable"]]
             m = macro_average(a["scores"])

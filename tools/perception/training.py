@@ -27,6 +27,9 @@ from app.perception.classical import CLASS_STATS, WEIGHTS
 from app.perception.features import pixel_features
 from app.perception.mlp import train_mlp
 
+# heavily style-shifted renders (--style-shift): pixel model / region and leftover classifiers
+from tools.perception.style_shift import REGION_SHIFT_SEEDS, TRAIN_SHIFT_SEEDS
+
 BACKGROUND = "background"
 TRAIN_SEEDS = range(1000, 1024)
 HELDOUT_SEEDS = range(9000, 9003)
@@ -116,8 +119,11 @@ def sample(features: np.ndarray, labels: np.ndarray, rng: np.random.Generator, p
     return np.concatenate(xs), np.concatenate(ys)
 
 
-def build_dataset(seeds, *, layout_seeds=(), per_class: int = 1000, include_committed: bool = True):
-    """Pixels of the built-in layouts (committed look + ``seeds`` styles) and of random layouts."""
+def build_dataset(seeds, *, layout_seeds=(), shift_seeds=(), per_class: int = 1000, include_committed: bool = True):
+    """Pixels of the built-in layouts (committed look + ``seeds`` styles), of random layouts and of
+    heavily style-shifted random layouts (``shift_seeds``, :mod:`tools.perception.style_shift`)."""
+    from tools.perception.style_shift import shifted_variant
+
     layouts = scene_layouts()
     classes = [BACKGROUND]
     renders = []
@@ -125,6 +131,7 @@ def build_dataset(seeds, *, layout_seeds=(), per_class: int = 1000, include_comm
         for seed in ([None] if include_committed else []) + list(seeds):
             renders.append(render_variant(defn, seed))
     renders += [random_variant(seed) for seed in layout_seeds]
+    renders += [shifted_variant(seed) for seed in shift_seeds]
     for _, truth in renders:
         for o in truth["objects"]:
             label = normalise_label(o["label"])
@@ -187,14 +194,19 @@ def candidate_labels(cands, truth: dict, shape: tuple[int, int]) -> list[str]:
     return labels
 
 
-def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=()):
     """(image, truth, inventory) of the region classifiers' training renders, the inventory as the
-    benchmark builds it."""
+    benchmark builds it; ``shift_seeds`` are heavily style-shifted outdoor renders."""
     from app.perception.inventory import open_inventory
+    from tools.perception.style_shift import shifted_variant
 
     jobs = [(defn, s) for defn in scene_layouts() for s in seeds] + [(None, s) for s in layout_seeds]
+    jobs += [("shift", s) for s in shift_seeds]
     for defn, seed in jobs:
-        if defn is None:
+        if defn == "shift":
+            image, truth = shifted_variant(seed)
+            yield image, truth, open_inventory(scene_profile="outdoor aerial image")
+        elif defn is None:
             image, truth = random_variant(seed)
             yield image, truth, open_inventory()
         else:
@@ -204,7 +216,7 @@ def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SE
                                                targets=[normalise_label(t) for t in targets])
 
 
-def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=()):
     """(features, labels, classes) of every audited candidate of the classical segmenter on fresh renders."""
     from app.perception.classical import ClassicalSegmenter
     from app.perception.regions import CLUTTER, FRAGMENT, region_features
@@ -213,7 +225,7 @@ def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAY
     pixel_classes = seg.model.classes[1:]
     classes = [*pixel_classes, FRAGMENT, CLUTTER]
     xs, ys = [], []
-    for image, truth, inventory in region_renders(seeds, layout_seeds):
+    for image, truth, inventory in region_renders(seeds, layout_seeds, shift_seeds):
         mpp = truth["meters_per_pixel"]
         cands, feats, probs, _, wmpp, scale = seg.candidates(image, mpp, inventory)
         if not cands:
@@ -229,7 +241,7 @@ def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAY
 LEFTOVER_MISS_COST = 10.0
 
 
-def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS):
+def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=()):
     """(features, obstacle pixels, free pixels) of the leftover blobs (after the region classifier),
     counted against the reference's obstacle cells."""
     from app.perception.classical import ClassicalSegmenter
@@ -238,7 +250,7 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
 
     seg = ClassicalSegmenter(leftover_weights=None)
     xs, obstacle_px, free_px = [], [], []
-    for image, truth, inventory in region_renders(seeds, layout_seeds):
+    for image, truth, inventory in region_renders(seeds, layout_seeds, shift_seeds):
         mpp = truth["meters_per_pixel"]
         shape = image.shape[:2]
         cands, feats, probs, obstacle_prob, wmpp, scale = seg.candidates(image, mpp, inventory)
@@ -258,7 +270,7 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
     return np.concatenate(xs), np.concatenate(obstacle_px), np.concatenate(free_px)
 
 
-def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None) -> None:
+def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, shift_seeds=()) -> None:
     """Fit and save the leftover classifier (``cache`` as in :func:`train_regions`): cost-sensitive, a
     blob is an obstacle when dropping it would cost more (missed obstacle pixels x
     :data:`LEFTOVER_MISS_COST`) than keeping it (spurious pixels), weighted by that cost difference."""
@@ -268,7 +280,7 @@ def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None) ->
         with np.load(cache) as data:
             x, on, off = data["x"], data["on"], data["off"]
     else:
-        x, on, off = build_leftover_dataset()
+        x, on, off = build_leftover_dataset(shift_seeds=shift_seeds)
         if cache is not None:
             np.savez_compressed(cache, x=x, on=on, off=off)
     finite = np.isfinite(x).all(axis=1)
@@ -286,7 +298,7 @@ def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None) ->
     print(f"wrote {out}")
 
 
-def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None) -> None:
+def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shift_seeds=()) -> None:
     """Fit and save the region classifier (``cache``: reuse / write the candidate features there)."""
     from app.perception.regions import REGION_WEIGHTS
 
@@ -294,7 +306,7 @@ def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None) -> 
         with np.load(cache) as data:
             x, y, classes = data["x"], data["y"], [str(c) for c in data["classes"]]
     else:
-        x, y, classes = build_region_dataset()
+        x, y, classes = build_region_dataset(shift_seeds=shift_seeds)
         if cache is not None:
             np.savez_compressed(cache, x=x, y=y, classes=np.array(classes))
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
@@ -314,6 +326,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
     parser.add_argument("--regions-only", action="store_true", help="retrain the region classifier only")
     parser.add_argument("--leftover-only", action="store_true", help="retrain the leftover classifier only")
+    parser.add_argument("--style-shift", action="store_true",
+                        help="also train on heavily style-shifted renders (tools.perception.style_shift)")
     parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
     parser.add_argument("--leftover-cache", type=Path, default=None, help="leftover blob features cache (.npz)")
     args = parser.parse_args(argv)
@@ -322,14 +336,18 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from app.perception.regions import LEFTOVER_WEIGHTS, REGION_WEIGHTS
 
+    shift = REGION_SHIFT_SEEDS if args.style_shift else ()
     if args.regions_only:
-        train_regions(REGION_WEIGHTS, cache=args.region_cache)
-        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
+        train_regions(REGION_WEIGHTS, cache=args.region_cache, shift_seeds=shift)
+        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache, shift_seeds=shift)
         return 0
     if args.leftover_only:
-        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
+        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache, shift_seeds=shift)
         return 0
-    x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS)
+    # --style-shift: add the heavily style-shifted renders (not used for the committed weights; see the
+    # module docstring)
+    x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS,
+                                  shift_seeds=TRAIN_SHIFT_SEEDS if args.style_shift else ())
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
     weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
     model = train_mlp(x, y, classes, hidden=(64, 48), epochs=args.epochs, batch=2048, lr=4e-3,
@@ -340,8 +358,8 @@ def main(argv: list[str] | None = None) -> int:
     model.save(args.out)
     print(f"wrote {args.out}")
     # the region classifier learns from the candidates of the new pixel model
-    train_regions(REGION_WEIGHTS, cache=args.region_cache)
-    train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache)
+    train_regions(REGION_WEIGHTS, cache=args.region_cache, shift_seeds=shift)
+    train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache, shift_seeds=shift)
     return 0
 
 

@@ -1,0 +1,50 @@
+"""The heavy style shift of the project's own renderer (training and development data for the render-path
+model, issue 13): deterministic, resolutions in range, pads clear of obstacles, and never altrender."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from app.domain.ontology import is_obstacle
+from app.perception.realdata import split
+from tools.perception import style_shift
+from tools.perception.style_shift import DEV_SHIFT_SEEDS, REGION_SHIFT_SEEDS, TRAIN_SHIFT_SEEDS, shifted_variant
+
+
+def test_shifted_variant_is_deterministic_and_in_range():
+    a_img, a_truth = shifted_variant(TRAIN_SHIFT_SEEDS[0])
+    b_img, b_truth = shifted_variant(TRAIN_SHIFT_SEEDS[0])
+    assert np.array_equal(a_img, b_img)
+    assert json.dumps(a_truth) == json.dumps(b_truth)
+    assert 0.05 <= a_truth["meters_per_pixel"] <= 2.0
+    assert a_img.dtype == np.uint8 and a_img.shape[2] == 3 and 300 <= max(a_img.shape[:2]) <= 1000
+    assert a_truth["image_size"] == [a_img.shape[1], a_img.shape[0]]
+
+
+def test_resolutions_span_the_range():
+    rng_mpp = [style_shift.shifted_meters_per_pixel(np.random.default_rng(s)) for s in range(400)]
+    assert min(rng_mpp) < 0.07 and max(rng_mpp) > 1.5
+    assert all(0.05 <= m <= 2.0 for m in rng_mpp)
+
+
+def test_pads_are_clear_of_obstacle_boxes():
+    _img, truth = shifted_variant(DEV_SHIFT_SEEDS[1])
+    pads = [o["bbox"] for o in truth["objects"] if o["label"] == "landing_pad" and o["id"].startswith("landing_pad_net")]
+    assert pads
+    for pad in pads:
+        for o in truth["objects"]:
+            if not is_obstacle(o["label"]) or o["label"] == "road":
+                continue
+            b = o["bbox"]
+            overlap = not (pad[2] < b[0] or pad[0] > b[2] or pad[3] < b[1] or pad[1] > b[3])
+            # a random-layout pad may have been placed on an object by the base layout; ours never are
+            assert not overlap, (pad, o["label"], b)
+
+
+def test_seed_ranges_are_disjoint_and_the_altrender_test_is_frozen():
+    train, region, dev = set(TRAIN_SHIFT_SEEDS), set(REGION_SHIFT_SEEDS), set(DEV_SHIFT_SEEDS)
+    assert not (train & region) and not (train & dev) and not (region & dev)
+    alt = split()["altrender"]
+    assert alt["test_seeds"] == [101, 102, 103, 104, 105, 106, 107] and 7 in alt["spent_seeds"]
