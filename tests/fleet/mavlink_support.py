@@ -7,10 +7,11 @@ check: every such test must leave no thread, socket or file descriptor behind.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
 import threading
 import time
-from collections.abc import Coroutine
+from collections.abc import AsyncIterator, Coroutine
 from typing import Any
 
 from app.domain.execution import TaskEvent, Telemetry, VehicleAlert
@@ -77,6 +78,15 @@ async def fly_until_down(backend: MavsdkBackend, limit_s: float = 120.0) -> floa
         if all(t.mode.value in ("landed", "failed", "holding") for t in backend.snapshot().values()):
             break
     return backend.now_s
+
+
+@contextlib.asynccontextmanager
+async def closing(backend: MavsdkBackend) -> AsyncIterator[MavsdkBackend]:
+    """Close ``backend`` however the block ends (its links, MAVSDK servers and threads)."""
+    try:
+        yield backend
+    finally:
+        await backend.close()
 
 
 def run(coro: Coroutine[Any, Any, Any], timeout_s: float = 30.0) -> Any:

@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from app.domain.execution import AlertKind, RouteUpload, TaskItem, VehicleMode
 from app.errors import FleetError
 from app.fleet.backend import FleetBackend
-from tests.fleet.mavlink_support import Recorder, backend_for, fly_until_down, run, sim_for, yard_fleet
+from tests.fleet.mavlink_support import Recorder, backend_for, closing, fly_until_down, run, sim_for, yard_fleet
 
 pytestmark = pytest.mark.usefixtures("released")
 
@@ -37,14 +37,12 @@ def test_flies_a_route_on_three_vehicles_of_both_flavours():
             assert isinstance(backend, FleetBackend)
             seen = Recorder()
             backend.subscribe(seen)
-            try:
+            async with closing(backend):
                 for i, uav in enumerate(fleet.uavs):
                     await backend.upload(out_and_back(uav.id, uav.position, 6.0 + 2 * i, f"t{i}"))
                 await backend.start()
                 end = await fly_until_down(backend, 90.0)
                 return seen, backend.snapshot(), end, {u.id: sim.state(u.id) for u in fleet.uavs}
-            finally:
-                await backend.close()
 
     seen, snap, end, truth = run(go(), 40.0)
     for i, uav in enumerate(fleet.uavs):
@@ -70,10 +68,8 @@ def test_connected_gate_names_the_vehicle_that_never_answers():
             # U1 is expected with a system id nobody announces
             from app.fleet.mavsdk_config import VehicleLink
             backend._crafts["U1"].link = VehicleLink(urls["U1"], 42)
-            try:
+            async with closing(backend):
                 await backend.connect()
-            finally:
-                await backend.close()
 
     with pytest.raises(FleetError, match=r"gate 'connected'.*'U1' \(system id 42"):
         run(go(), 20.0)
@@ -86,10 +82,8 @@ def test_health_gate_times_out_with_what_is_not_ok():
     async def go():
         with sim_for(fleet, ("ardupilot",), boot_s=1e6) as sim:
             backend = backend_for(fleet, sim, health_timeout_s=1.0)
-            try:
+            async with closing(backend):
                 await backend.connect()
-            finally:
-                await backend.close()
 
     with pytest.raises(FleetError, match=r"gate 'health'.*'U0'.*armable=False"):
         run(go(), 20.0)
@@ -103,7 +97,7 @@ def test_heartbeat_loss_is_a_uav_failure_within_4_s():
             backend = backend_for(fleet, sim)
             seen = Recorder()
             backend.subscribe(seen)
-            try:
+            async with closing(backend):
                 for uav in fleet.uavs:
                     await backend.upload(out_and_back(uav.id, uav.position, 15.0, f"t{uav.id}"))
                 await backend.start()
@@ -113,8 +107,6 @@ def test_heartbeat_loss_is_a_uav_failure_within_4_s():
                 while not seen.alerts and time.monotonic() - stopped < 8.0:
                     await backend.advance(backend.now_s + 5.0)  # returns early on an event
                 return seen, stopped, backend.snapshot()
-            finally:
-                await backend.close()
 
     seen, stopped, snap = run(go(), 30.0)
     failures = [(wall, a) for wall, a in seen.alerts if a.kind == AlertKind.uav_failure]
@@ -131,15 +123,13 @@ def test_battery_drop_is_a_battery_update():
             backend = backend_for(fleet, sim)
             seen = Recorder()
             backend.subscribe(seen)
-            try:
+            async with closing(backend):
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 15.0, "t"))
                 await backend.start()
                 await backend.advance(3.0)
                 sim.drop_battery("U0", 0.45)
                 await backend.advance(backend.now_s + 30.0)
                 return seen
-            finally:
-                await backend.close()
 
     seen = run(go(), 30.0)
     updates = [a for _, a in seen.alerts if a.kind == AlertKind.battery_update]
@@ -159,14 +149,12 @@ def test_a_refused_arm_drops_that_vehicle_only():
             backend = backend_for(fleet, sim)
             seen = Recorder()
             backend.subscribe(seen)
-            try:
+            async with closing(backend):
                 for uav in fleet.uavs:
                     await backend.upload(out_and_back(uav.id, uav.position, 5.0, f"t{uav.id}"))
                 await backend.start()
                 await fly_until_down(backend, 60.0)
                 return seen, backend.snapshot()
-            finally:
-                await backend.close()
 
     seen, snap = run(go(("U1",)), 40.0)
     [(_, alert)] = seen.alerts
@@ -185,15 +173,13 @@ def test_a_self_initiated_return_is_reported_and_lands_home():
             backend = backend_for(fleet, sim)
             seen = Recorder()
             backend.subscribe(seen)
-            try:
+            async with closing(backend):
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 15.0, "t"))
                 await backend.start()
                 await backend.advance(6.0)
                 sim.failsafe("U0", "rtl")
                 await fly_until_down(backend, 60.0)
                 return seen, backend.snapshot()
-            finally:
-                await backend.close()
 
     seen, snap = run(go(), 30.0)
     assert [a.kind for _, a in seen.alerts] == [AlertKind.return_home]
@@ -211,7 +197,7 @@ def test_a_new_route_in_flight_replaces_the_mission(flavour):
             backend = backend_for(fleet, sim)
             seen = Recorder()
             backend.subscribe(seen)
-            try:
+            async with closing(backend):
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 20.0, "old"))
                 await backend.start()
                 await backend.advance(4.0)
@@ -222,8 +208,6 @@ def test_a_new_route_in_flight_replaces_the_mission(flavour):
                 swap = time.monotonic() - t0
                 await fly_until_down(backend, 80.0)
                 return seen, swap, backend.snapshot()
-            finally:
-                await backend.close()
 
     seen, swap, snap = run(go(), 40.0)
     assert seen.kinds("U0") == [("started", "new"), ("done", "new"), ("landed", None)]
@@ -241,15 +225,13 @@ def test_a_silent_vehicle_cannot_stall_a_replan():
             backend = backend_for(fleet, sim, command_timeout_s=1.0)
             seen = Recorder()
             backend.subscribe(seen)
-            try:
+            async with closing(backend):
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 15.0, "t"))
                 await backend.start()
                 sim.stop_heartbeats("U0")
                 t0 = time.monotonic()
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 5.0, "t2"))
                 return time.monotonic() - t0, seen
-            finally:
-                await backend.close()
 
     took, seen = run(go(), 30.0)
     assert took < 3.5
@@ -262,7 +244,7 @@ def test_hold_on_a_lost_vehicle_returns_at_once():
     async def go():
         with sim_for(fleet) as sim:
             backend = backend_for(fleet, sim)
-            try:
+            async with closing(backend):
                 await backend.upload(out_and_back("U0", (2.0, 2.0), 15.0, "t"))
                 await backend.start()
                 sim.stop_heartbeats("U0")
@@ -271,7 +253,5 @@ def test_hold_on_a_lost_vehicle_returns_at_once():
                 t0 = time.monotonic()
                 await asyncio.wait_for(backend.hold("U0"), 0.5)
                 return time.monotonic() - t0
-            finally:
-                await backend.close()
 
     assert run(go(), 30.0) < 0.5
