@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""Validate bank3_test.json against the structural rules of CONVENTIONS.md."""
+import collections
+import json
+import re
+import sys
+
+KINDS={"visit","inspect","photograph","scan","clean","pickup","deliver","suppress","collect_water","patrol"}
+CAPS={"camera","thermal_camera","scanner","indicator","payload","water_tank","cleaning_kit"}
+DOMAINS=["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "airport", "railway", "dam", "stadium", "zoo", "hospital", "ski", "pipeline", "refinery", "school", "marina", "quarry"]
+STYLES={"terse","plain","chatty","technical","multi"}
+CASE_KEYS={"id","domain","style","text","tasks","avoid","home"}
+TASK_KEYS={"task","caps","after","pair","count","qualifiers","priority","required","standoff_m"}
+PAIRS={("pickup","deliver"),("collect_water","suppress")}
+path=sys.argv[1] if len(sys.argv)>1 else "bank3_test.json"
+with open(path) as fh:
+    data=json.load(fh)
+errs=[]
+def E(cid,msg): errs.append(f"{cid}: {msg}")
+assert isinstance(data,dict) and set(data)=={"about","cases"}, "top level must be {about, cases}"
+cases=data["cases"]; ids=set(); texts=set()
+for c in cases:
+    cid=c.get("id","?")
+    if not CASE_KEYS<=set(c): E(cid,f"missing keys {CASE_KEYS-set(c)}")
+    if cid in ids: E(cid,"duplicate id")
+    ids.add(cid)
+    if c.get("domain") not in DOMAINS: E(cid,"bad domain")
+    if not cid.startswith(c.get("domain","")+"-"): E(cid,"id does not match domain")
+    if c.get("style") not in STYLES: E(cid,"bad style")
+    t=c.get("text","")
+    if not isinstance(t,str) or not t.strip(): E(cid,"empty text")
+    norm=" ".join(t.lower().split())
+    if norm in texts: E(cid,"duplicate text")
+    texts.add(norm)
+    if c.get("style")=="multi":
+        n=len([x for x in re.split(r"(?<=[.!?])\s+",t.strip()) if x])
+        if not 2<=n<=4: E(cid,f"multi with {n} sentences")
+    if not isinstance(c.get("home"),bool): E(cid,"home must be bool")
+    av=c.get("avoid")
+    if not isinstance(av,list) or any(not isinstance(a,str) or not re.fullmatch(r"[a-z][a-z0-9_]*",a) for a in av): E(cid,"bad avoid")
+    tasks=c.get("tasks")
+    if not isinstance(tasks,list) or not tasks: E(cid,"tasks empty"); continue
+    keys=[x.get("task") for x in tasks]
+    if len(set(keys))!=len(keys): E(cid,"duplicate task keys")
+    kset=set(keys); kmap={x.get("task"):x for x in tasks}
+    for x in tasks:
+        k=x.get("task","")
+        if set(x)-TASK_KEYS: E(cid,f"{k}: unknown keys {set(x)-TASK_KEYS}")
+        m=re.fullmatch(r"([a-z_]+):([a-z][a-z0-9_]*)",k or "")
+        if not m or m.group(1) not in KINDS: E(cid,f"bad task key {k!r}"); continue
+        caps=x.get("caps")
+        if not isinstance(caps,list) or not caps or any(cp not in CAPS for cp in caps) or len(set(caps))!=len(caps): E(cid,f"{k}: bad caps {caps}")
+        aft=x.get("after",[])
+        if "after" in x and (not isinstance(aft,list) or not aft): E(cid,f"{k}: after must be non-empty list")
+        for a in aft:
+            if a not in kset: E(cid,f"{k}: after refers to missing {a}")
+            if a==k: E(cid,f"{k}: after itself")
+        if "pair" in x:
+            p=x["pair"]
+            if p not in kset: E(cid,f"{k}: pair refers to missing {p}")
+            elif (p.split(":")[0],m.group(1)) not in PAIRS: E(cid,f"{k}: pair kinds {p}->{k} not a pickup/deliver or water/suppress pair")
+            if p in aft: E(cid,f"{k}: pair first task also listed in after")
+        if "count" in x and (not isinstance(x["count"],int) or isinstance(x["count"],bool) or x["count"]<1): E(cid,f"{k}: bad count")
+        if "priority" in x and (not isinstance(x["priority"],int) or not 0<=x["priority"]<=10): E(cid,f"{k}: bad priority")
+        if "required" in x and x["required"] is not False: E(cid,f"{k}: required only as false")
+        if "standoff_m" in x and (not isinstance(x["standoff_m"],(int,float)) or x["standoff_m"]<=0): E(cid,f"{k}: bad standoff")
+        if "qualifiers" in x:
+            q=x["qualifiers"]
+            if not isinstance(q,list) or not q or len(set(q))!=len(q) or any(not isinstance(s,str) or not s for s in q): E(cid,f"{k}: bad qualifiers")
+            for s in q:
+                if s.startswith("index:") and not re.fullmatch(r"index:\d+(-\d+)?",s): E(cid,f"{k}: bad index {s}")
+                if s.startswith("index:") and "-" in s and "count" in x: E(cid,f"{k}: range with count")
+    # cycle check over after+pair
+    dep={x["task"]:set(x.get("after",[]))|({x["pair"]} if "pair" in x else set()) for x in tasks if "task" in x}
+    seen={};
+    def dfs(n,stack=(),dep=dep):
+        if n in stack: return True
+        return any(dfs(m,stack+(n,)) for m in dep.get(n,()))
+    if any(dfs(n) for n in dep): E(cid,"order cycle")
+dc=collections.Counter(c["domain"] for c in cases); sc=collections.Counter(c["style"] for c in cases)
+N=len(cases)
+if N!=240: errs.append(f"expected 240 cases, got {N}")
+for d in DOMAINS:
+    if dc[d]!=10: errs.append(f"domain {d}: {dc[d]} cases, expected 10")
+if sc["chatty"]<0.25*N: errs.append("chatty < 25%")
+if sc["multi"]<0.20*N: errs.append("multi < 20%")
+print("cases",N); print("domains",dict(dc)); print("styles",dict(sc))
+print("tasks",sum(len(c["tasks"]) for c in cases),"home=false",sum(not c["home"] for c in cases),
+      "with avoid",sum(bool(c["avoid"]) for c in cases))
+kinds=collections.Counter(t["task"].split(":")[0] for c in cases for t in c["tasks"]); print("kinds",dict(kinds))
+for e in errs: print("ERROR",e)
+print("OK" if not errs else f"{len(errs)} errors"); sys.exit(1 if errs else 0)
