@@ -7,7 +7,7 @@ per instruction; then unreadable.json: each must raise an error that names its b
     python -m app.cli bench language [--split dev|test|all] [--file BANK.json [--held-out]] [--quiet]
 
 `--split all` scores dev and the (spent) test split together; `--file` scores any bank file in the same
-format. `--held-out` (implied for a file whose name contains "bank2") prints no failure list.
+format. `--held-out` (implied for a file whose name contains "bank2" or "bank3") prints no failure list.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ from app.mission.capabilities import infer_capabilities
 
 BANK = ROOT / "benchmarks" / "language"
 OPTIONAL_FIELDS = ("count", "priority", "required", "standoff_m")
+HELD_OUT_BANKS = ("bank2", "bank3")  # independent writers' banks: scored, never listed
 
 
 def task_key(task: TaskSpec) -> str:
@@ -158,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.file:
         cases = json.loads(Path(args.file).read_text())["cases"]
         label = Path(args.file).name
-        held_out = args.held_out or "bank2" in label
+        held_out = args.held_out or any(name in label for name in HELD_OUT_BANKS)
     else:
         splits = ("dev", "test") if args.split == "all" else (args.split,)
         cases = [c for s in splits for c in json.loads((BANK / f"bank_{s}.json").read_text())["cases"]]
