@@ -86,6 +86,20 @@ class Settings(BaseSettings):
         60.0, gt=0, description="Wall-clock limit of one planning request [s]; past it the request is a 503 and "
         "the work is told to stop (its result is discarded)."
     )
+    planning_workers: Literal["process", "thread"] = Field(
+        "process", description="Where POST /missions is planned: process = max_concurrent_plans worker processes "
+        "(the event loop never waits for a planner's GIL; a request past its deadline or whose client hung up has "
+        "its worker killed and replaced); thread = threads of the server process (tests, debugging)."
+    )
+    planning_nice: int = Field(
+        10, ge=0, le=19, description="Planning worker processes run this much nicer than the server (Linux nice "
+        "increment): on a busy machine the event loop (health checks, streams, 4xx answers) gets the CPU first; "
+        "0 = the same priority."
+    )
+    worker_start_method: Literal["forkserver", "spawn"] = Field(
+        "forkserver", description="How planning worker processes start: forkserver (planning modules imported "
+        "once, shared by the workers) or spawn (each worker imports them itself)."
+    )
     max_queued_plans: int = Field(
         4, ge=0, description="Planning requests that may wait for a slot; one more is a 429 with Retry-After."
     )

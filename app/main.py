@@ -157,6 +157,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         service = MissionService(store=store, files=MissionFiles(settings.data_dir), settings=settings,
                                  backends=build_backends(settings))
         interrupted = service.recover_after_restart()
+        await service.start()  # planning worker processes start in the background
         app.state.missions, app.state.settings, app.state.access = service, settings, access
         if not access.enabled:
             log.warning("no API key configured: authentication is OFF and only loopback clients are served; "

@@ -76,7 +76,9 @@ def _lower_priority() -> None:
 class WorkPool:
     """``workers`` threads and up to ``queue`` waiting requests; anything beyond is refused at once."""
 
-    def __init__(self, name: str, *, workers: int, queue: int, deadline_s: float, setting: str) -> None:
+    def __init__(self, name: str, *, workers: int, queue: int, deadline_s: float, setting: str,
+                 context: object = None) -> None:
+        self.context = context  # handed to run_job's jobs (a WorkerContext for planning)
         self.name, self.workers, self.queue, self.deadline_s, self.setting = name, workers, queue, deadline_s, setting
         self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"agenticswarm-{name}",
                                             initializer=_lower_priority)
@@ -131,6 +133,14 @@ class WorkPool:
             deadline.cancel()
             future.cancel()
             raise
+
+    async def start(self) -> None:
+        """Nothing to start: threads are made on demand (the same interface as the process pool)."""
+
+    async def run_job(self, job: Callable[..., T], *args: object, deadline_s: float | None = None) -> T:
+        """``job(context, deadline, *args)`` on a worker thread of this process, ``context`` being
+        :attr:`context` (what :class:`app.services.workers.ProcessPool` builds in each worker process)."""
+        return await self.run(lambda deadline: job(self.context, deadline, *args), deadline_s=deadline_s)
 
     def shutdown(self) -> None:
         """Tell all running work to stop and drop what is queued (never waits for a thread)."""

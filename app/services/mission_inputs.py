@@ -221,6 +221,15 @@ def plan_new_mission(mission_id: str, new: NewMission, *, settings: Settings, ba
                            updated_at=now, inputs=inputs, planned=document)
     return record, image_name, png.tobytes()
 
+
+def plan_job(context: Any, deadline: Deadline, mission_id: str, new: NewMission
+             ) -> tuple[MissionRecord, str, bytes]:
+    """:func:`plan_new_mission` as a planning-pool job (``context``: the worker's settings and backends);
+    module-level, so a worker process receives it by reference."""
+    return plan_new_mission(mission_id, new, settings=context.settings, backends=context.backends,
+                            deadline=deadline)
+
+
 def _spec(new: NewMission) -> MissionSpec | None:
     if new.spec is not None:
         return new.spec

@@ -28,7 +28,8 @@ from app.services import exports
 from app.services.admission import WorkPool
 from app.services.backends import Backends
 from app.services.images import overlay_png
-from app.services.mission_inputs import NewMission, check_bounds, check_event, execution_context, plan_new_mission
+from app.services.mission_inputs import NewMission, check_bounds, check_event, execution_context, plan_job
+from app.services.workers import ProcessPool, WorkerContext
 from app.storage.files import MissionFiles
 from app.storage.repository import EventRecord, MissionRecord, MissionRepository, MissionStatus, MissionSummary
 
@@ -36,6 +37,15 @@ __all__ = ["EventRecord", "MissionRecord", "MissionService", "MissionStatus", "M
 
 log = logging.getLogger("agenticswarm.missions")
 EXECUTABLE = frozenset({MissionStatus.planned, MissionStatus.interrupted})
+
+
+def planning_pool(settings: Settings, backends: Backends) -> ProcessPool | WorkPool:
+    """The planning pool the settings ask for: worker processes (the default) or threads of this process."""
+    size = dict(workers=settings.max_concurrent_plans, queue=settings.max_queued_plans,
+                deadline_s=settings.planning_deadline_s, setting="AGENTICSWARM_PLANNING_DEADLINE_S")
+    if settings.planning_workers == "process":
+        return ProcessPool("planning", **size, settings=settings, start_method=settings.worker_start_method)
+    return WorkPool("planning", **size, context=WorkerContext(settings=settings, backends=backends))
 
 
 class MissionService:
@@ -48,8 +58,7 @@ class MissionService:
         self.backends = backends
         self.runs: dict[str, MissionRun] = {}
         self.channels: dict[str, MissionChannel] = {}
-        self.planning = WorkPool("planning", workers=settings.max_concurrent_plans, queue=settings.max_queued_plans,
-                                 deadline_s=settings.planning_deadline_s, setting="AGENTICSWARM_PLANNING_DEADLINE_S")
+        self.planning = planning_pool(settings, backends)
         self.execution = WorkPool("execution", workers=settings.max_concurrent_executions,
                                   queue=4 * settings.max_concurrent_executions, deadline_s=settings.planning_deadline_s,
                                   setting="AGENTICSWARM_PLANNING_DEADLINE_S")
@@ -66,9 +75,7 @@ class MissionService:
         deadline; store only a valid mission, owned by ``owner`` (the principal that created it)."""
         check_bounds(new, settings=self.settings)  # before queueing: an oversized request never takes a slot
         mission_id = f"m-{uuid.uuid4().hex[:12]}"
-        record, image_name, occupancy = await self.planning.run(
-            lambda deadline: plan_new_mission(mission_id, new, settings=self.settings, backends=self.backends,
-                                              deadline=deadline))
+        record, image_name, occupancy = await self.planning.run_job(plan_job, mission_id, new)
         record.owner = owner
         try:
             if new.image is not None:
@@ -294,6 +301,10 @@ class MissionService:
                 "events": [e.outcome for e in self.store.events(mission_id)]}
 
     # --- service lifetime ------------------------------------------------------------------
+
+    async def start(self) -> None:
+        """Start the planning workers (off the event loop; requests that come first wait for them)."""
+        await self.planning.start()
 
     def recover_after_restart(self) -> list[str]:
         """Missions that were executing when the service stopped are marked interrupted (never lost)."""

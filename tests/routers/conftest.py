@@ -36,7 +36,8 @@ def anyio_backend() -> str:
 def service_settings(data_dir: Path, **overrides) -> Settings:
     """Fast, deterministic settings for API tests (short solver limits, small upload limit)."""
     values = dict(data_dir=data_dir, solver_time_limit_s=0.3, replan_time_limit_s=0.2, solver_deterministic=True,
-                  max_upload_bytes=2_000_000, log_json=True, log_level="WARNING", api_keys=API_KEYS)
+                  max_upload_bytes=2_000_000, log_json=True, log_level="WARNING", api_keys=API_KEYS,
+                  planning_workers="thread")  # in-process: tests may patch the pipeline; process mode has its own
     values.update(overrides)
     return Settings(**values)
 
