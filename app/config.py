@@ -36,6 +36,11 @@ class VehicleConnection(BaseModel):
                      "serial:///dev/ttyUSB0:57600.")
     system_id: int = Field(ge=1, le=255, description="MAVLink system id the vehicle announces (unique in the fleet).")
     autopilot: Literal["px4", "ardupilot"] | None = Field(None, description="Expected autopilot; checked when given.")
+    signing_key: SecretStr | None = Field(
+        None, min_length=1, max_length=256, description="MAVLink 2 message signing for this vehicle: 64 hex digits "
+        "(the 32-byte key) or a passphrase (its SHA-256 is the key, as MAVProxy's `signing setup`). The vehicle "
+        "must hold the same key; frames from it that are unsigned or signed otherwise are dropped. Never logged "
+        "(a secret, like llm_api_key); udpin/udpout/tcpout links only.")
 
 
 class Settings(BaseSettings):

@@ -31,6 +31,7 @@ from app.fleet.georef import geodetic_to_map
 from app.fleet.mavsdk_config import MavsdkConfig
 from app.fleet.mavsdk_readiness import POLL_S, Craft, Unanswered, gate_connected, pass_gates
 from app.fleet.mission_items import route_items
+from app.fleet.signing import SigningRelay
 from app.fleet.vehicle_tracker import MOVING, TrackerConfig, VehicleTracker
 
 log = logging.getLogger("agenticswarm.fleet.mavsdk")
@@ -74,6 +75,7 @@ class MavsdkBackend:
         self._running = False
         self._closed = False
         self._next_telemetry = 0.0
+        self._relays: list[SigningRelay] = []
 
     # --- lifecycle -------------------------------------------------------------------------------
 
@@ -93,8 +95,13 @@ class MavsdkBackend:
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="mavsdk-call")
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         for craft in self._crafts.values():
+            url = craft.link.url
+            if craft.link.signing_key is not None:  # MAVSDK cannot sign: a loopback relay signs for it
+                relay = SigningRelay(craft.link.url, craft.link.signing_key)
+                self._relays.append(relay.start())
+                url = relay.url
             try:
-                await self._blocking(self._mavsdk.add_any_connection_with_handle, craft.link.url)
+                await self._blocking(self._mavsdk.add_any_connection_with_handle, url)
             except MavsdkError as exc:  # a URL MAVSDK cannot parse, a port it cannot bind
                 raise FleetError(f"UAV {craft.uid!r}: cannot open {craft.link.url!r} ({exc})",
                                  where="execution.vehicles") from None
@@ -134,6 +141,9 @@ class MavsdkBackend:
         if self._mavsdk is not None:
             self._mavsdk.destroy()
             self._mavsdk = None
+        for relay in self._relays:
+            relay.close()
+        self._relays.clear()
 
     async def __aenter__(self) -> Self:
         await self.connect()

@@ -10,6 +10,7 @@ from app.domain.fleet import Fleet
 from app.domain.scenario import GeoReference
 from app.errors import InputError
 from app.fleet.mission_items import Ending, Flavour
+from app.fleet.signing import signing_key
 
 
 @dataclass(frozen=True)
@@ -20,6 +21,7 @@ class VehicleLink:
     url: str
     system_id: int
     flavour: Flavour | None = None
+    signing_key: bytes | None = field(default=None, repr=False)  # MAVLink 2 signing (app.fleet.signing)
 
     def __post_init__(self) -> None:
         if not 1 <= self.system_id <= 255:
@@ -86,7 +88,8 @@ def mavsdk_config(
     for index, uav in enumerate(fleet.uavs):
         if uav.id in given:
             c = given[uav.id]
-            links[uav.id] = VehicleLink(c.url, c.system_id, c.autopilot)
+            key = signing_key(c.signing_key.get_secret_value()) if c.signing_key is not None else None
+            links[uav.id] = VehicleLink(c.url, c.system_id, c.autopilot, key)
         elif settings.mavsdk_sitl != "none":
             links[uav.id] = sitl_link(settings.mavsdk_sitl, index, settings.mavsdk_sitl_host)
     missing = [u.id for u in fleet.uavs if u.id not in links]

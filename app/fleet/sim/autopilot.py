@@ -55,6 +55,7 @@ class VehicleSpec:
     hold_energy_per_s: float = 0.0  # battery fraction per second loitering at a mission hold (task service)
     boot_s: float = 0.3  # mission seconds until sensors are healthy (ArduPilot then resets to STABILIZE)
     failsafe_battery: float = 0.0  # below this fraction the vehicle returns home by itself (0: never)
+    signing_key: bytes | None = field(default=None, repr=False)  # MAVLink 2 signing: only signed frames obeyed
 
 
 @dataclass

@@ -26,6 +26,7 @@ from app.domain.fleet import UAV, Fleet
 from app.domain.scenario import GeoReference
 from app.errors import FleetError, NotFoundError
 from app.fleet.georef import map_to_geodetic
+from app.fleet.signing import enable_signing
 from app.fleet.sim.autopilot import Flavour, SimAutopilot, VehicleSpec
 
 log = logging.getLogger("agenticswarm.fleet.sim")
@@ -75,6 +76,7 @@ class SimVehicle:
     next_status: float = 0.0
     next_position: float = 0.0
     log: list[str] = field(default_factory=list)
+    rejected: int = 0  # frames refused: unparsable, or (signing) unsigned or signed with another key
 
 
 class SimFleet:
@@ -111,7 +113,10 @@ class SimFleet:
     def connections(self) -> dict[str, VehicleConnection]:
         """What the MAVSDK backend needs to reach every vehicle (URL, system id, autopilot)."""
         return {uid: VehicleConnection(url=v.url, system_id=v.autopilot.spec.system_id,
-                                       autopilot=v.autopilot.spec.flavour) for uid, v in self.vehicles.items()}
+                                       autopilot=v.autopilot.spec.flavour,
+                                       signing_key=(v.autopilot.spec.signing_key.hex()
+                                                    if v.autopilot.spec.signing_key else None))
+                for uid, v in self.vehicles.items()}
 
     def _open(self, spec: VehicleSpec, energy: Callable[[UAV, float], float]) -> SimVehicle:
         tcp = spec.flavour == "ardupilot"  # ArduPilot SITL serves TCP; PX4 SITL talks UDP
@@ -125,6 +130,8 @@ class SimFleet:
         link = _Link(sock, tcp)
         codec = mav.MAVLink(_Writer(link), srcSystem=spec.system_id, srcComponent=mav.MAV_COMP_ID_AUTOPILOT1)
         codec.robust_parsing = True
+        if spec.signing_key is not None:  # signs what it sends; unsigned or foreign-key frames parse as BAD_DATA
+            enable_signing(codec, spec.signing_key)
         autopilot = SimAutopilot(spec, send=codec.send, travel_energy=energy)
         vehicle = SimVehicle(autopilot, link, codec, f"{'tcpout' if tcp else 'udpout'}://127.0.0.1:{port}")
         self._selector.register(sock, selectors.EVENT_READ, (vehicle, "listen" if tcp else "udp"))
@@ -252,6 +259,8 @@ class SimFleet:
             for msg in v.codec.parse_buffer(data) or []:
                 if msg.get_type() != "BAD_DATA":
                     v.autopilot.receive(msg)
+                else:
+                    v.rejected += 1
         except Exception:
             log.exception("simulated vehicle %s failed on a message", v.autopilot.spec.uav.id)
 
