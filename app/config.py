@@ -80,6 +80,10 @@ class Settings(BaseSettings):
         description='Keys from the environment, JSON: [{"name": "ci", "role": "operator", "sha256": "<hex of '
         'sha256(token)>", "own_missions": false}]; `agenticswarm keys create` stores keys in the data directory.',
     )
+    api_docs: Literal["viewer", "public", "off"] = Field(
+        "viewer", description="/openapi.json, /docs and /redoc: viewer = need a key of any role when keys are "
+        "configured (without keys the service serves loopback clients only); public = open to anyone; off = 404."
+    )
     max_fleet_uavs: int = Field(64, ge=1, description="UAVs in one fleet.")
     max_map_objects: int = Field(2_000, ge=1, description="Objects in one semantic map.")
     max_polygon_points: int = Field(4_096, ge=3, description="Vertices of one object polygon.")

@@ -22,7 +22,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings
 from app.errors import AgenticSwarmError, InputError
-from app.routers import admin, execution, exports, health, missions, stream
+from app.routers import admin, docs, execution, exports, health, missions, stream
 from app.routers.middleware import AuditTrail, BrowserGuard
 from app.routers.schemas import MissionCreate
 from app.services.auth import AccessControl, is_loopback
@@ -175,6 +175,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app = FastAPI(
         title="AgenticSwarm", version="0.1.0", lifespan=lifespan,
+        docs_url=None, redoc_url=None, openapi_url=None,  # served by app.routers.docs under the api_docs policy
         description="Plans and flies missions for heterogeneous UAV teams: post a scene, a mission and a fleet; "
         "fly it on the emulator; inject events; stream telemetry; export QGroundControl plans and GeoJSON.",
     )
@@ -189,7 +190,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"],
                            allow_headers=["*"], expose_headers=["Retry-After", "X-Request-ID"])
     app.add_middleware(AuditTrail)
-    for module in (health, missions, execution, stream, exports, admin):
+    for module in (health, missions, execution, stream, exports, admin, docs):
         app.include_router(module.router)
 
     def openapi() -> dict[str, Any]:

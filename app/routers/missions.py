@@ -133,8 +133,9 @@ async def occupancy_image(mission_id: MissionId, service: ServiceDep, _: Viewer)
 
 @router.get("/{mission_id}/overlay.png", response_class=Response, responses=PNG,
             summary="The scene with objects, targets and the current routes")
-async def overlay_image(mission_id: MissionId, service: ServiceDep, _: Viewer) -> Response:
-    return Response(await service.image(mission_id, "overlay"), media_type="image/png")
+async def overlay_image(request: Request, mission_id: MissionId, service: ServiceDep, _: Viewer) -> Response:
+    # a render nobody waits for is stopped (in process mode its worker is killed and replaced)
+    return Response(await until_disconnected(request, service.image(mission_id, "overlay")), media_type="image/png")
 
 
 @router.post("/{mission_id}/abort", response_model=MissionSummaryRead, summary="Abort (planned, executing, interrupted)")

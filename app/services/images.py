@@ -108,3 +108,8 @@ def overlay_png(record: MissionRecord, background: bytes | None) -> bytes:
         cv2.drawMarker(canvas, to_px(task["target"]["position"]), (0, 0, 255), cv2.MARKER_CROSS, 8 * scale, scale)
     _, png = cv2.imencode(".png", canvas)
     return png.tobytes()
+
+
+def overlay_job(context: object, deadline: object, record: MissionRecord, background: bytes | None) -> bytes:
+    """:func:`overlay_png` as a rendering-pool job (module-level: a worker process receives it by reference)."""
+    return overlay_png(record, background)

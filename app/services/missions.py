@@ -27,7 +27,7 @@ from app.execution.runs import MissionRun, build_backend
 from app.services import exports
 from app.services.admission import WorkPool
 from app.services.backends import Backends
-from app.services.images import overlay_png
+from app.services.images import overlay_job
 from app.services.mission_inputs import NewMission, check_bounds, check_event, execution_context, plan_job
 from app.services.workers import ProcessPool, WorkerContext
 from app.storage.files import MissionFiles
@@ -48,6 +48,16 @@ def planning_pool(settings: Settings, backends: Backends) -> ProcessPool | WorkP
     return WorkPool("planning", **size, context=WorkerContext(settings=settings, backends=backends))
 
 
+def rendering_pool(settings: Settings) -> ProcessPool | WorkPool:
+    """overlay.png renders: processes of their own (no backends built in them) or threads, like planning."""
+    size = dict(workers=settings.max_concurrent_renders, queue=4 * settings.max_concurrent_renders,
+                deadline_s=settings.planning_deadline_s, setting="AGENTICSWARM_PLANNING_DEADLINE_S")
+    if settings.planning_workers == "process":
+        return ProcessPool("rendering", **size, settings=settings, start_method=settings.worker_start_method,
+                           with_backends=False)
+    return WorkPool("rendering", **size)
+
+
 class MissionService:
     """One per app (built in the lifespan); routers call exactly one method per request."""
 
@@ -62,9 +72,7 @@ class MissionService:
         self.execution = WorkPool("execution", workers=settings.max_concurrent_executions,
                                   queue=4 * settings.max_concurrent_executions, deadline_s=settings.planning_deadline_s,
                                   setting="AGENTICSWARM_PLANNING_DEADLINE_S")
-        self.rendering = WorkPool("rendering", workers=settings.max_concurrent_renders,
-                                  queue=4 * settings.max_concurrent_renders, deadline_s=settings.planning_deadline_s,
-                                  setting="AGENTICSWARM_PLANNING_DEADLINE_S")
+        self.rendering = rendering_pool(settings)
         self.stream_quota = StreamQuota(settings.stream_max_per_key)
         self._event_locks: dict[str, asyncio.Lock] = {}
 
@@ -115,11 +123,7 @@ class MissionService:
         if kind == "occupancy":
             return self.files.read(mission_id, "occupancy.png")
         name = record.inputs.get("image")
-
-        def render(_deadline: object) -> bytes:
-            return overlay_png(record, self.files.read(mission_id, name) if name else None)
-
-        return await self.rendering.run(render)
+        return await self.rendering.run_job(overlay_job, record, self.files.read(mission_id, name) if name else None)
 
     def export(self, mission_id: str, fmt: str, *, uav: str | None = None, firmware: str | None = None) -> dict[str, Any]:
         """The stored plan as a QGroundControl plan of ``uav`` (``qgc``, PX4 or ArduPilot flavour) or as GeoJSON."""
@@ -303,8 +307,9 @@ class MissionService:
     # --- service lifetime ------------------------------------------------------------------
 
     async def start(self) -> None:
-        """Start the planning workers (off the event loop; requests that come first wait for them)."""
+        """Start the planning and rendering workers (off the event loop; requests that come first wait)."""
         await self.planning.start()
+        await self.rendering.start()
 
     def recover_after_restart(self) -> list[str]:
         """Missions that were executing when the service stopped are marked interrupted (never lost)."""

@@ -42,7 +42,7 @@ from app.services.backends import Backends, build_backends
 T = TypeVar("T")
 log = logging.getLogger("agenticswarm.workers")
 #: modules the fork server imports once, so each new worker starts with them loaded (shared pages)
-PRELOAD = ["app.services.mission_inputs", "app.services.backends"]
+PRELOAD = ["app.services.mission_inputs", "app.services.backends", "app.services.images"]
 KILL_GRACE_S = 1.0
 
 
@@ -93,8 +93,9 @@ class _JsonLines(logging.Formatter):
 _STANDARD = set(logging.makeLogRecord({}).__dict__) | {"message", "asctime"}
 
 
-def worker_main(conn: Connection, settings: Settings) -> None:
-    """A worker's whole life: build the backends, then run one job per message until the pipe closes."""
+def worker_main(conn: Connection, settings: Settings, with_backends: bool = True) -> None:
+    """A worker's whole life: build the backends (if its jobs need them), then run one job per message until
+    the pipe closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C on the terminal is the server's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _die_with_parent()
@@ -107,7 +108,7 @@ def worker_main(conn: Connection, settings: Settings) -> None:
     root.handlers[:] = [handler]
     root.setLevel(settings.log_level.upper())
     root.propagate = False
-    context = WorkerContext(settings=settings, backends=build_backends(settings))
+    context = WorkerContext(settings=settings, backends=build_backends(settings) if with_backends else Backends())
     while True:
         try:
             job, args, seconds, setting = conn.recv()
@@ -157,9 +158,9 @@ class ProcessPool:
     """``workers`` processes and up to ``queue`` waiting requests; anything beyond is refused at once."""
 
     def __init__(self, name: str, *, workers: int, queue: int, deadline_s: float, setting: str,
-                 settings: Settings, start_method: str = "forkserver") -> None:
+                 settings: Settings, start_method: str = "forkserver", with_backends: bool = True) -> None:
         self.name, self.workers, self.queue, self.deadline_s, self.setting = name, workers, queue, deadline_s, setting
-        self._settings = settings
+        self._settings, self._with_backends = settings, with_backends
         self._context = multiprocessing.get_context(start_method)
         if start_method == "forkserver":
             self._context.set_forkserver_preload(PRELOAD)
@@ -187,7 +188,7 @@ class ProcessPool:
     def _spawn(self) -> _Worker:
         """Start one worker (blocks briefly: the fork server answers with the new pid)."""
         parent, child = self._context.Pipe(duplex=True)
-        process = self._context.Process(target=worker_main, args=(child, self._settings),
+        process = self._context.Process(target=worker_main, args=(child, self._settings, self._with_backends),
                                         name=f"agenticswarm-{self.name}-worker", daemon=True)
         process.start()
         child.close()

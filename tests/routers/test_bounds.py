@@ -177,15 +177,15 @@ async def test_a_full_planning_queue_is_429_and_execution_and_rendering_do_not_w
 
 
 async def test_overlay_renders_off_the_event_loop(tmp_path, monkeypatch):
-    from app.services import missions
+    from app.services import images
 
-    real = missions.overlay_png
+    real = images.overlay_png
 
     def slow_overlay(*args, **kwargs):
         time.sleep(0.8)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(missions, "overlay_png", slow_overlay)
+    monkeypatch.setattr(images, "overlay_png", slow_overlay)
     _app, lifespan, client = await start(service_settings(tmp_path / "data"))
     try:
         mid = (await client.post("/missions", json=yard_body())).json()["id"]

@@ -26,7 +26,7 @@ def test_no_operation_answers_500(tmp_path):
     with running_server(tmp_path / "data") as base:
         # Half the cases that name a mission get a real one, so execution and events are fuzzed past the 404.
         real_id = httpx.post(f"{base}/missions", json=yard_body(), timeout=30, headers=auth()).json()["id"]
-        schema = schemathesis.openapi.from_url(f"{base}/openapi.json")
+        schema = schemathesis.openapi.from_url(f"{base}/openapi.json", headers=auth("viewer"))  # api_docs=viewer
         operations = [result.ok() for result in schema.get_all_operations()]
         assert len(operations) >= 10
         for operation in operations:

@@ -166,3 +166,28 @@ def _alive(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
+
+
+async def test_the_service_plans_and_renders_in_worker_processes(tmp_path: Path) -> None:
+    """The default mode through the HTTP API: POST /missions is planned and overlay.png drawn in worker
+    processes (separate pools), and shutting the app down leaves none of them running."""
+    from tests.routers.conftest import service_settings, start, yard_body
+
+    app, lifespan, client = await start(service_settings(tmp_path / "data", planning_workers="process"))
+    service = app.state.missions
+    try:
+        created = await client.post("/missions", json=yard_body())
+        assert created.status_code == 201, created.text
+        overlay = await client.get(f"/missions/{created.json()['id']}/overlay.png")
+        assert overlay.status_code == 200 and overlay.content.startswith(b"\x89PNG")
+        ends = time.monotonic() + 10.0
+        while len(service.planning.pids + service.rendering.pids) < 4 and time.monotonic() < ends:
+            await asyncio.sleep(0.1)  # the second worker of each pool may still be starting
+        pids = service.planning.pids + service.rendering.pids
+        assert isinstance(service.planning, ProcessPool) and isinstance(service.rendering, ProcessPool)
+        assert len(pids) == 4 and os.getpid() not in pids  # 2 planners + 2 renderers (the defaults)
+    finally:
+        await client.aclose()
+        await lifespan.__aexit__(None, None, None)
+    await asyncio.sleep(0.2)
+    assert not any(_alive(pid) for pid in pids)
