@@ -3,10 +3,16 @@ real ``agenticswarm serve`` on loopback with authentication on.
 
 Reports, for each bad input, its status and latency (target: a 4xx within 1 s); for the normal missions,
 how many planned (a 429 is retried after its Retry-After, at most 20 times) and their latency; the
-server's peak RSS (``VmHWM`` of the server process; target <= 1 GB) and the /healthz latency sampled
-every 50 ms throughout (target p95 <= 100 ms). Bounded: a fixed number of requests, 180 s at most.
+server's peak memory (``VmHWM`` of the server process, and the peak over the server and its worker
+processes, sampled every 0.5 s: the sum of RSS, and of PSS, which counts the fork server's shared pages
+once; target <= 1 GB) and the /healthz latency sampled every 50 ms throughout (target p95 <= 100 ms); the
+CPU the server's process tree used (user + system), the machine's busy share and its load average, since
+the figures depend on what else runs. Bounded: a fixed number of requests, 180 s at most.
 
     python benchmarks/bench_security.py [--normal 20] [--sockets 300] [--json]
+
+The server takes its settings from the environment, e.g. ``AGENTICSWARM_PLANNING_WORKERS=thread`` for the
+in-process pools (the issue-16 baseline) or ``AGENTICSWARM_PLANNING_NICE=0``.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import argparse
 import asyncio
 import base64
 import json
+import os
 import statistics
 import sys
 import tempfile
@@ -148,10 +155,54 @@ async def idle_sockets(url: str, count: int, token: str) -> dict:
 
 
 def rss_kb(pid: int, field: str) -> int:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith(field + ":"):
-            return int(line.split()[1])
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    except OSError:  # the process ended between listing and reading
+        pass
     return 0
+
+
+def process_tree(pid: int) -> list[int]:
+    """``pid`` and all its descendants (the planning worker processes and their fork server)."""
+    tree, todo = [], [pid]
+    while todo:
+        current = todo.pop()
+        tree.append(current)
+        try:
+            for task in Path(f"/proc/{current}/task").iterdir():
+                todo.extend(int(c) for c in (task / "children").read_text().split())
+        except OSError:
+            pass
+    return tree
+
+
+def pss_kb(pid: int) -> int:
+    """Proportional set size: shared pages (the fork server's preloaded modules) counted once over the tree."""
+    try:
+        for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
+            if line.startswith("Pss:"):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
+def cpu_s(pid: int) -> float:
+    """User + system CPU of ``pid`` and its reaped children [s]."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return sum(int(v) for v in fields[11:15]) / os.sysconf("SC_CLK_TCK")
+
+
+def machine_busy() -> tuple[float, float]:
+    """(busy, total) jiffies of the whole machine, from /proc/stat."""
+    values = [int(v) for v in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
+    idle = values[3] + values[4]
+    return sum(values) - idle, sum(values)
 
 
 async def main_async(args: argparse.Namespace) -> dict:
@@ -169,15 +220,26 @@ async def main_async(args: argparse.Namespace) -> dict:
                 mission_id = (await http.post("/missions", json=yard(), headers=operator)).json()["id"]
                 health: list[float] = []
                 peak_rss = [0]
+                peak_tree = {"rss": 0, "pss": 0, "processes": 1}
                 done = threading.Event()
+
+                def measure_tree() -> None:
+                    tree = process_tree(process.pid)
+                    peak_tree["rss"] = max(peak_tree["rss"], sum(rss_kb(p, "VmRSS") for p in tree))
+                    peak_tree["pss"] = max(peak_tree["pss"], sum(pss_kb(p) for p in tree))
+                    peak_tree["processes"] = max(peak_tree["processes"], len(tree))
 
                 def probe() -> None:  # its own thread and connection: the load generator's loop does not delay it
                     with httpx.Client(base_url=base, timeout=10) as own:
+                        n = 0
                         while not done.is_set():
                             t0 = time.perf_counter()
                             own.get("/healthz")
                             health.append(time.perf_counter() - t0)
                             peak_rss[0] = max(peak_rss[0], rss_kb(process.pid, "VmRSS"))
+                            if n % 10 == 0:  # the tree every 0.5 s (smaps_rollup is not free)
+                                measure_tree()
+                            n += 1
                             time.sleep(0.05)
 
                 prober = threading.Thread(target=probe, daemon=True)
@@ -187,6 +249,9 @@ async def main_async(args: argparse.Namespace) -> dict:
                 idle = sorted(health)
                 health.clear()
                 started = time.perf_counter()
+                load_before = os.getloadavg()
+                cpu_before = sum(cpu_s(p) for p in process_tree(process.pid))
+                busy_before = machine_busy()
                 ws_url = base.replace("http", "ws") + f"/missions/{mission_id}/stream"
                 work = [*(send_bad(http, name, spec, tokens) for name, spec in bad.items()),
                         *(normal_mission(http, i, operator) for i in range(args.normal)),
@@ -194,6 +259,9 @@ async def main_async(args: argparse.Namespace) -> dict:
                         idle_sockets(ws_url, args.sockets, tokens["viewer"])]
                 results = await asyncio.wait_for(asyncio.gather(*work), TIME_LIMIT_S)
                 wall_s = time.perf_counter() - started
+                server_cpu_s = sum(cpu_s(p) for p in process_tree(process.pid)) - cpu_before
+                busy_after = machine_busy()
+                load_after = os.getloadavg()
                 done.set()
                 prober.join(15)
                 audit = (await http.get("/admin/audit?limit=1000",
@@ -220,6 +288,12 @@ async def main_async(args: argparse.Namespace) -> dict:
         "overlay_png": sorted({r.status_code for r in overlays}),
         "websockets": results[-1],
         "server_rss_peak_mb": round(max(vm_hwm, peak_rss[0]) / 1024, 1),
+        "server_tree_peak_mb": {"rss_sum": round(peak_tree["rss"] / 1024, 1),
+                                "pss_sum": round(peak_tree["pss"] / 1024, 1), "processes": peak_tree["processes"]},
+        "cpu": {"server_tree_user_sys_s": round(server_cpu_s, 1),
+                "machine_busy_share": round((busy_after[0] - busy_before[0])
+                                            / max(1, busy_after[1] - busy_before[1]), 3),
+                "loadavg_1min_before_after": [round(load_before[0], 2), round(load_after[0], 2)]},
         "healthz_ms": {"samples": len(latencies), "p50": round(1000 * statistics.median(latencies), 1),
                        "p95": round(1000 * latencies[int(0.95 * (len(latencies) - 1))], 1),
                        "max": round(1000 * latencies[-1], 1)},
@@ -246,8 +320,10 @@ def main() -> None:
     print(f"normal missions: {n['planned']}/{n['sent']} planned ({n['answered_429_then_retried']} retried after 429),"
           f" p50 {n['latency_p50_s']} s, max {n['latency_max_s']} s; overlay.png {result['overlay_png']}")
     print(f"websockets: {result['websockets']}")
-    print(f"server RSS peak {result['server_rss_peak_mb']} MB (target <= 1024); /healthz {result['healthz_ms']} "
+    print(f"server RSS peak {result['server_rss_peak_mb']} MB, with its worker processes "
+          f"{result['server_tree_peak_mb']} (target <= 1024); /healthz {result['healthz_ms']} "
           f"(target p95 <= 100 ms); idle before the load {result['healthz_idle_ms']}; wall {result['wall_s']} s")
+    print(f"cpu: {result['cpu']}")
 
 
 if __name__ == "__main__":
