@@ -216,7 +216,11 @@ async def main_async(args: argparse.Namespace) -> dict:
         base = f"http://127.0.0.1:{port}"
         operator = {"Authorization": f"Bearer {tokens['operator']}"}
         try:
-            async with httpx.AsyncClient(base_url=base, timeout=60) as http:
+            # Idle pooled connections expire before the server's keep-alive timeout (uvicorn: 5 s): a mission
+            # retried after its Retry-After must not reuse a connection the server is closing (an httpx ReadError,
+            # seen in 3 of ~20 runs, which ended the run).
+            limits = httpx.Limits(max_connections=400, max_keepalive_connections=50, keepalive_expiry=2.0)
+            async with httpx.AsyncClient(base_url=base, timeout=60, limits=limits) as http:
                 mission_id = (await http.post("/missions", json=yard(), headers=operator)).json()["id"]
                 health: list[float] = []
                 peak_rss = [0]
