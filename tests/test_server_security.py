@@ -1,6 +1,6 @@
 """Issue 16 against a real ``agenticswarm serve``: refused WebSockets see close code 1008 on the wire, a client
 that stops reading is closed by the ping timeout, a bind beyond loopback without a key refuses to start
-with one line, and SIGTERM exits within its grace bound."""
+with one line, and SIGTERM exits within its grace bound, planning worker processes included."""
 
 from __future__ import annotations
 
@@ -107,3 +107,64 @@ def test_a_cli_key_is_accepted_and_sigterm_drains_within_the_grace_bound(tmp_pat
     finally:
         if process.poll() is None:
             process.kill()
+
+
+def _descendants(pid: int) -> list[int]:
+    found, todo = [], [pid]
+    while todo:
+        for task in Path(f"/proc/{todo.pop()}/task").iterdir():
+            children = [int(c) for c in (task / "children").read_text().split()]
+            found.extend(children)
+            todo.extend(children)
+    return found
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+
+def test_sigterm_during_a_plan_stops_its_worker_processes_within_the_bound(tmp_path):
+    """The default server plans in worker processes; SIGTERM while one is planning (a 30 s solver limit)
+    ends the server and every process it started within the bound, and the plan is never stored."""
+    from app.storage.sqlite import open_repository
+
+    port = free_port()
+    process = start_server(port, tmp_path / "data", cwd=ROOT, env={
+        "AGENTICSWARM_API_KEYS": json.dumps(API_KEYS), "AGENTICSWARM_SHUTDOWN_GRACE_S": "2",
+        "AGENTICSWARM_SOLVER_STOP": "time", "AGENTICSWARM_SOLVER_TIME_LIMIT_S": "30",
+        "AGENTICSWARM_SOLVER_TIME_PER_TASK_S": "20", "AGENTICSWARM_SOLVER_PYVRP_MIN_TASKS": "0"})
+    base = f"http://127.0.0.1:{port}"
+    slow = subprocess.Popen([sys.executable, "-c", (
+        "import httpx, json, sys\n"
+        "try: httpx.post(sys.argv[1], json=json.loads(sys.argv[2]), headers=json.loads(sys.argv[3]), timeout=60)\n"
+        "except httpx.TransportError: pass"), f"{base}/missions", json.dumps(yard_body()), json.dumps(auth())])
+    try:
+        ends = time.monotonic() + 20
+        children: list[int] = []
+        while time.monotonic() < ends and len(children) < 5:  # the fork server, 2 planners, 2 renderers
+            time.sleep(0.2)
+            children = _descendants(process.pid)
+        assert len(children) >= 5, children
+        time.sleep(2.0)  # the plan is in its 30 s solver search by now
+        started = time.monotonic()
+        process.send_signal(signal.SIGTERM)
+        process.wait(30)
+        assert time.monotonic() - started < 8  # grace 2 s for the request + 2 s for the workers, with margin
+        while [p for p in children if _running(p)] and time.monotonic() - started < 8:
+            time.sleep(0.1)  # the fork server exits once the server's end of its pipe is closed
+        assert [p for p in children if _running(p)] == []  # 3.9 s after SIGTERM when measured
+        slow.wait(30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        if slow.poll() is None:
+            slow.kill()
+    store = open_repository(tmp_path / "data")
+    try:
+        assert store.list(limit=10) == []
+    finally:
+        store.close()
