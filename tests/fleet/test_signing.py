@@ -4,6 +4,7 @@ its key, and the MAVSDK backend reaches it through the signing relay."""
 from __future__ import annotations
 
 import socket
+import threading
 import time
 
 import pytest
@@ -82,10 +83,10 @@ def test_a_signed_vehicle_obeys_only_frames_signed_with_its_key(key, obeyed):
         assert acks == [] and state["armed"] is False and rejected >= 1
 
 
-def test_mavsdk_flies_a_signed_vehicle_through_the_relay_and_cannot_without_the_key(released):
+def test_mavsdk_flies_a_signed_vehicle_through_the_relay_and_cannot_without_the_key():
     """With the key the backend (MAVSDK, which cannot sign) passes every readiness gate (connected, health,
     position, home: two-way traffic) through
-    the relay, which signs its frames (and leaves no thread or socket behind); a relay holding another key hears nothing from the vehicle (every
+    the relay, which signs its frames (and whose thread ends with the backend); a relay holding another key hears nothing from the vehicle (every
     frame rejected) and the 'connected' gate fails."""
     fleet = yard_fleet(1)
 
@@ -103,7 +104,10 @@ def test_mavsdk_flies_a_signed_vehicle_through_the_relay_and_cannot_without_the_
             except FleetError as exc:
                 return str(exc), backend._relays[0].counts, None, sim.vehicles["U0"].rejected
             finally:
+                relays = list(backend._relays)
                 await backend.close()
+                assert len(relays) == 1 and not [t for t in threading.enumerate() if t.name == "mavlink-signing"]
+                assert relays[0]._gcs.sock.fileno() == -1 and relays[0]._vehicle.sock.fileno() == -1
 
     outcome, counts, _, vehicle_rejected = run(fly(KEY), 30.0)
     assert outcome == "connected"
