@@ -183,7 +183,8 @@ class ProcessPool:
     @property
     def pids(self) -> list[int]:
         """The worker processes' ids (for tests and the benchmark)."""
-        return [w.process.pid for w in self._all if w.process.pid is not None]
+        with self._lock:
+            return [w.process.pid for w in self._all if w.process.pid is not None]
 
     def _spawn(self) -> _Worker:
         """Start one worker (blocks briefly: the fork server answers with the new pid)."""
@@ -193,7 +194,8 @@ class ProcessPool:
         process.start()
         child.close()
         worker = _Worker(process, parent)
-        self._all.add(worker)
+        with self._lock:
+            self._all.add(worker)
         return worker
 
     async def start(self) -> None:
@@ -233,10 +235,11 @@ class ProcessPool:
             left = ends - time.monotonic()
             if left <= 0:
                 raise TimeoutError
-            worker.conn.send((job, args, left, self.setting))
-            busy = True
-            reply = await asyncio.wait_for(
-                asyncio.get_running_loop().run_in_executor(self._waiters, _receive, worker.conn), left)
+            busy = True  # from here a cancellation leaves the worker in an unknown state: it is replaced
+            # sending happens off the loop too: a large image, or a worker still building its backends, would
+            # otherwise block the loop until the worker reads
+            reply = await asyncio.wait_for(asyncio.get_running_loop().run_in_executor(
+                self._waiters, _exchange, worker.conn, (job, args, left, self.setting)), left)
             busy = False
         except TimeoutError:
             raise DeadlineExceeded(f"the {self.name} request took longer than its {seconds:g} s deadline "
@@ -281,7 +284,8 @@ class ProcessPool:
         """Kill ``worker`` and start another in its place, off the event loop."""
         def replace() -> None:
             _stop(worker)
-            self._all.discard(worker)
+            with self._lock:
+                self._all.discard(worker)
             if not self._closed:
                 fresh = self._spawn()
                 loop.call_soon_threadsafe(self._idle.put_nowait, fresh)
@@ -297,7 +301,8 @@ class ProcessPool:
         self._closed = True
         if self._starting is not None:
             self._starting.cancel()
-        workers = list(self._all)
+        with self._lock:
+            workers = list(self._all)
         for worker in workers:
             with contextlib.suppress(OSError, ValueError, AttributeError):
                 worker.process.terminate()
@@ -309,13 +314,15 @@ class ProcessPool:
                 worker.process.join(1.0)
             with contextlib.suppress(OSError):
                 worker.conn.close()
-        self._all.clear()
+        with self._lock:
+            self._all.clear()
         self._waiters.shutdown(wait=False, cancel_futures=True)
 
 
-def _receive(conn: Connection) -> tuple | None:
-    """One reply from a worker, or None when its process died (the pipe closed)."""
+def _exchange(conn: Connection, message: tuple) -> tuple | None:
+    """Send one job to a worker and wait for its reply; None when its process died (the pipe closed)."""
     try:
+        conn.send(message)
         return conn.recv()
     except (EOFError, OSError):
         return None
