@@ -36,6 +36,11 @@ class VehicleConnection(BaseModel):
                      "serial:///dev/ttyUSB0:57600.")
     system_id: int = Field(ge=1, le=255, description="MAVLink system id the vehicle announces (unique in the fleet).")
     autopilot: Literal["px4", "ardupilot"] | None = Field(None, description="Expected autopilot; checked when given.")
+    signing_key: SecretStr | None = Field(
+        None, min_length=1, max_length=256, description="MAVLink 2 message signing for this vehicle: 64 hex digits "
+        "(the 32-byte key) or a passphrase (its SHA-256 is the key, as MAVProxy's `signing setup`). The vehicle "
+        "must hold the same key; frames from it that are unsigned or signed otherwise are dropped. Never logged "
+        "(a secret, like llm_api_key); udpin/udpout/tcpout links only.")
 
 
 class Settings(BaseSettings):
@@ -75,6 +80,10 @@ class Settings(BaseSettings):
         description='Keys from the environment, JSON: [{"name": "ci", "role": "operator", "sha256": "<hex of '
         'sha256(token)>", "own_missions": false}]; `agenticswarm keys create` stores keys in the data directory.',
     )
+    api_docs: Literal["viewer", "public", "off"] = Field(
+        "viewer", description="/openapi.json, /docs and /redoc: viewer = need a key of any role when keys are "
+        "configured (without keys the service serves loopback clients only); public = open to anyone; off = 404."
+    )
     max_fleet_uavs: int = Field(64, ge=1, description="UAVs in one fleet.")
     max_map_objects: int = Field(2_000, ge=1, description="Objects in one semantic map.")
     max_polygon_points: int = Field(4_096, ge=3, description="Vertices of one object polygon.")
@@ -85,6 +94,20 @@ class Settings(BaseSettings):
     planning_deadline_s: float = Field(
         60.0, gt=0, description="Wall-clock limit of one planning request [s]; past it the request is a 503 and "
         "the work is told to stop (its result is discarded)."
+    )
+    planning_workers: Literal["process", "thread"] = Field(
+        "process", description="Where POST /missions is planned: process = max_concurrent_plans worker processes "
+        "(the event loop never waits for a planner's GIL; a request past its deadline or whose client hung up has "
+        "its worker killed and replaced); thread = threads of the server process (tests, debugging)."
+    )
+    planning_nice: int = Field(
+        10, ge=0, le=19, description="Planning worker processes run this much nicer than the server (Linux nice "
+        "increment): on a busy machine the event loop (health checks, streams, 4xx answers) gets the CPU first; "
+        "0 = the same priority."
+    )
+    worker_start_method: Literal["forkserver", "spawn"] = Field(
+        "forkserver", description="How planning worker processes start: forkserver (planning modules imported "
+        "once, shared by the workers) or spawn (each worker imports them itself)."
     )
     max_queued_plans: int = Field(
         4, ge=0, description="Planning requests that may wait for a slot; one more is a 429 with Retry-After."
