@@ -10,6 +10,7 @@ UAV-connected component. That fine path is the anchor's ``lead``.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -113,7 +114,7 @@ def _connected_within(grid: OccupancyGrid, fine: OccupancyGrid, point: Point, ra
     fine grid with a fine cell of a reachable planning cell. The fine graph (:func:`grid_graph`) moves
     diagonally only where both orthogonal neighbours are passable, so its components are exactly these."""
     passable = fine.passable
-    labels, _ = ndimage.label(passable)
+    labels, goal_labels = _fine_components(grid, fine, reachable)
     res = fine.resolution_m
     r0, c0 = fine.cell_of(point)
     span = int(math.ceil(radius_m / res)) + 1
@@ -123,10 +124,26 @@ def _connected_within(grid: OccupancyGrid, fine: OccupancyGrid, point: Point, ra
     near_labels = np.unique(labels[rr, cc][near])
     if near_labels.size == 0:
         return False
+    return bool(np.isin(near_labels, goal_labels).any())
+
+
+def _fine_components(grid: OccupancyGrid, fine: OccupancyGrid, reachable: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(component labels of the fine grid, labels that hold a fine cell of a reachable planning cell),
+    computed once per grid pair and ``reachable`` mask (a scene asks for hundreds of approaches)."""
+    key = (hashlib.blake2b(fine.cells.tobytes(), digest_size=16).digest(), fine.resolution_m, grid.shape,
+           grid.resolution_m, hashlib.blake2b(np.ascontiguousarray(reachable).tobytes(), digest_size=16).digest())
+    cached = fine.__dict__.get("_components")
+    if cached is not None and cached[0] == key:
+        return cached[1], cached[2]
+    passable = fine.passable
+    labels, _ = ndimage.label(passable)
+    res = fine.resolution_m
     f_rows = np.minimum((np.arange(fine.shape[0]) + 0.5) * res // grid.resolution_m, grid.shape[0] - 1).astype(int)
     f_cols = np.minimum((np.arange(fine.shape[1]) + 0.5) * res // grid.resolution_m, grid.shape[1] - 1).astype(int)
     goal = passable & reachable[np.ix_(f_rows, f_cols)]
-    return bool(np.isin(near_labels, labels[goal]).any())
+    goal_labels = np.unique(labels[goal])
+    object.__setattr__(fine, "_components", (key, labels, goal_labels))  # the grid is frozen; a cache is not its value
+    return labels, goal_labels
 
 
 def _best_lead(window: OccupancyGrid, goal: np.ndarray, near: np.ndarray, uncertain_cost: float) -> tuple[list[tuple[int, int]], float] | None:

@@ -28,6 +28,8 @@ STAGES = {
     "start_blocked": 1, "home_blocked": 1, "no_approach": 1, "no_path": 1,
     "insufficient_energy": 2, "pair_energy": 2, "over_time_limit": 3,
 }
+#: a limited sweep reaches this many times the (Euclidean) k-th neighbour distance
+SWEEP_MARGIN = 1.5
 STAGE_REASON = {0: DeferReason.no_capable_uav, 1: DeferReason.unreachable,
                 2: DeferReason.insufficient_energy, 3: DeferReason.over_time_limit}
 
@@ -152,11 +154,13 @@ def analyse(problem: PlanningProblem, config: PlannerConfig) -> Feasibility:
                **{("home", k): v for k, v in home.items()}}
     paths = None
     if source_keys and target_keys and not config.straight_line_costs:
+        task_anchors = [a for a in service.values() if a is not None]
+        hubs, limit = sweep_plan(grid, task_anchors, [start[u.id] for u in active] + [home[u.id] for u in active], config)
         paths = batched_paths(
             grid,
             np.array([anchors[k].cell for k in source_keys]),  # type: ignore[union-attr]
             np.array([anchors[k].cell for k in target_keys]),  # type: ignore[union-attr]
-            config.uncertain_cost,
+            config.uncertain_cost, hubs=hubs, limit_m=limit,
         )
     feas = Feasibility(
         problem, config, start, home, service, paths,
@@ -168,10 +172,39 @@ def analyse(problem: PlanningProblem, config: PlannerConfig) -> Feasibility:
     return feas
 
 
-def _pair_check(feas: Feasibility, uav_id: str, task: Task) -> str | None:
-    problem, config = feas.problem, feas.config
-    uav = problem.fleet.get(uav_id)
-    model = problem.energy_model
+def sweep_plan(grid, task_anchors: list[Anchor], fleet_anchors: list[Anchor | None],
+               config: PlannerConfig) -> tuple[np.ndarray, float]:
+    """(hub cells, sweep limit [m]) for :func:`batched_paths`. Up to ``sweep_full_max_tasks`` task
+    anchors every sweep is complete (no hubs, no limit). Beyond, a task's sweep stops at the grid
+    distance that holds about ``sweep_neighbours`` other tasks (from the Euclidean distance to the
+    k-th nearest, a lower bound of the grid distance, with a margin), so every short leg a good route
+    takes is exact; longer legs go via hubs: the UAVs' starts and homes and ``sweep_landmarks`` task
+    anchors spread by farthest-point sampling, each swept in full."""
+    n = len(task_anchors)
+    if n <= config.sweep_full_max_tasks or config.sweep_neighbours <= 0:
+        return np.zeros(0, dtype=np.int64), math.inf
+    xy = np.array([a.point for a in task_anchors], dtype=float)
+    k = min(config.sweep_neighbours, n - 1)
+    kth = np.empty(n)
+    for lo in range(0, n, 256):  # (256, n) blocks of the Euclidean distance matrix
+        d = np.hypot(xy[lo : lo + 256, None, 0] - xy[None, :, 0], xy[lo : lo + 256, None, 1] - xy[None, :, 1])
+        kth[lo : lo + 256] = np.partition(d, k, axis=1)[:, k]
+    limit = SWEEP_MARGIN * float(np.quantile(kth, 0.9))
+    chosen = [0]
+    gap = np.hypot(*(xy - xy[0]).T)
+    for _ in range(min(config.sweep_landmarks, n) - 1):
+        nxt = int(np.argmax(gap))
+        if gap[nxt] <= 0:
+            break
+        chosen.append(nxt)
+        gap = np.minimum(gap, np.hypot(*(xy - xy[nxt]).T))
+    cells = [task_anchors[i].cell for i in chosen] + [a.cell for a in fleet_anchors if a is not None]
+    return np.unique(np.array(cells, dtype=np.int64)), limit
+
+
+def _static_reason(feas: Feasibility, uav, task: Task) -> str | None:
+    """The checks of a UAV-task pair that need no distance (capability, payload, anchors)."""
+    config = feas.config
     if not uav.operational:
         return "uav_failed"
     if not config.ignore_capabilities:
@@ -179,31 +212,49 @@ def _pair_check(feas: Feasibility, uav_id: str, task: Task) -> str | None:
             return "no_capability"
         if task.payload_kg > uav.payload_kg + 1e-9:
             return "payload"
-    if task.uavs is not None and uav_id not in task.uavs:
+    if task.uavs is not None and uav.id not in task.uavs:
         return "not_allowed"
-    if feas.start[uav_id] is None:
+    if feas.start[uav.id] is None:
         return "start_blocked"
-    if feas.home[uav_id] is None:
+    if feas.home[uav.id] is None:
         return "home_blocked"
     if feas.service[task.id] is None:
         return "no_approach"
-    out = feas.distance(("start", uav_id), ("task", task.id))
-    back = feas.distance(("task", task.id), ("home", uav_id))
-    if not (math.isfinite(out) and math.isfinite(back)):
-        return "no_path"
-    left = uav.battery - (model.travel_energy(uav, out) + model.task_energy(uav, task) + model.travel_energy(uav, back))
-    if left < problem.fleet.reserve_of(uav) - 1e-12:
-        return "insufficient_energy"
-    duration = model.travel_time(uav, out) + task.service_time_s + model.travel_time(uav, back)
-    if duration > config.max_route_duration_s:
-        return "over_time_limit"
     return None
 
 
 def _pairwise(feas: Feasibility) -> None:
-    for task in feas.problem.tasks:
-        for uav in feas.problem.fleet.uavs:
-            feas.pair_reason[(uav.id, task.id)] = _pair_check(feas, uav.id, task)
+    """Every UAV-task pair: the static checks, then out-and-back path, energy and duration for all
+    tasks of a UAV at once (the flight model's travel time is evaluated on whole arrays)."""
+    problem, config = feas.problem, feas.config
+    model = problem.energy_model
+    tasks = problem.tasks
+    index, matrix = feas._anchor_distances
+    for uav in problem.fleet.uavs:
+        static = [_static_reason(feas, uav, t) for t in tasks]
+        open_ = [k for k, r in enumerate(static) if r is None]
+        if open_:
+            cols = np.array([index[("task", tasks[k].id)] for k in open_])
+            out = matrix[index[("start", uav.id)], cols]
+            back = matrix[cols, index[("home", uav.id)]]
+            service_e = np.array([model.task_energy(uav, tasks[k]) for k in open_], dtype=float)
+            service_t = np.array([tasks[k].service_time_s for k in open_], dtype=float)
+            finite = np.isfinite(out) & np.isfinite(back)
+            out_f, back_f = np.where(finite, out, 0.0), np.where(finite, back, 0.0)
+            left = uav.battery - (np.asarray(model.travel_energy(uav, out_f), dtype=float) + service_e
+                                  + np.asarray(model.travel_energy(uav, back_f), dtype=float))
+            duration = (np.asarray(model.travel_time(uav, out_f), dtype=float) + service_t
+                        + np.asarray(model.travel_time(uav, back_f), dtype=float))
+            reserve = problem.fleet.reserve_of(uav)
+            for i, k in enumerate(open_):
+                if not finite[i]:
+                    static[k] = "no_path"
+                elif left[i] < reserve - 1e-12:
+                    static[k] = "insufficient_energy"
+                elif duration[i] > config.max_route_duration_s:
+                    static[k] = "over_time_limit"
+        for task, reason in zip(tasks, static):
+            feas.pair_reason[(uav.id, task.id)] = reason
 
 
 def _couplings(feas: Feasibility) -> None:

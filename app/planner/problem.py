@@ -41,6 +41,9 @@ class PlannerConfig:
     deconfliction: str = "none"  # none | altitude_layers | separation_check
     altitude_layer_spacing_m: float = 2.0
     min_separation_m: float = 2.0
+    sweep_full_max_tasks: int = 300  # up to this many task anchors every path sweep is complete
+    sweep_neighbours: int = 60  # beyond it, a task's sweep reaches about this many other tasks (0 = complete)
+    sweep_landmarks: int = 64  # task anchors swept in full, through which longer legs go
     straight_line_costs: bool = False  # ablation: allocate on Euclidean distances
     ignore_capabilities: bool = False  # ablation: no capability / dependency reasoning
 

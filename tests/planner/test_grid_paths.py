@@ -90,3 +90,38 @@ def test_segment_supercover_counts_corner_neighbours():
     assert not grid.segment_free((0.0, 2.0), (2.0, 0.0))
     assert grid.segment_free((0.5, 2.5), (2.5, 2.5))
     assert grid.segment_free((0.5, 0.5), (0.5, 2.5))
+
+
+def test_limited_sweeps_are_exact_within_the_limit_and_real_paths_beyond():
+    """Large instances stop task sweeps at a limit and join farther pairs via fully swept hubs:
+    within the limit the cost is the shortest one; beyond it, the cost of a real path (never below
+    the shortest, exact when an end is a hub) that ``cells_path`` returns."""
+    rng = np.random.default_rng(3)
+    cells = (rng.random((40, 50)) < 0.25).astype(np.uint8) * OCCUPIED
+    grid = OccupancyGrid(cells, 0.5)
+    free = np.flatnonzero(grid.passable.ravel())
+    pts = rng.choice(free, 30, replace=False)
+    hubs = pts[:5]
+    full = batched_paths(grid, pts, pts)
+    limited = batched_paths(grid, pts, pts, hubs=hubs, limit_m=4.0)
+    checked_via = 0
+    for i in range(len(pts)):
+        for j in range(len(pts)):
+            exact, got = full.cost[i, j], limited.cost[i, j]
+            if math.isinf(exact):
+                assert math.isinf(got)
+                continue
+            if exact <= 4.0 or pts[i] in hubs or pts[j] in hubs:
+                assert got == pytest.approx(exact)
+            else:
+                assert got >= exact - 1e-9
+            path = limited.cells_path(i, int(pts[j]))
+            assert path[0] == pts[i] and path[-1] == pts[j]
+            length = 0.0
+            for a, b in zip(path, path[1:]):
+                (r0, c0), (r1, c1) = divmod(a, 50), divmod(b, 50)
+                assert max(abs(r0 - r1), abs(c0 - c1)) == 1 and grid.passable[r1, c1]
+                length += 0.5 * math.hypot(r1 - r0, c1 - c0)
+            assert length == pytest.approx(got)  # the cost is that path's length
+            checked_via += exact > 4.0
+    assert checked_via > 100

@@ -208,3 +208,36 @@ def test_validator_catches_a_schedule_faster_than_the_uav_can_fly():
     short.routes[0].schedule[0].end_s = short.routes[0].schedule[0].start_s + 1.0
     details = [v.detail for v in validate_plan(short, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw)]
     assert any("served 1.00 s of 3.00 s" in d for d in details)
+
+
+def test_limited_path_sweeps_plan_everything_and_only_lengthen_long_legs():
+    """Past ``sweep_full_max_tasks`` task sweeps stop at a limit and longer legs go via hubs: every
+    task is still placed, the plan validates, legs from a start or to a home are exact and no leg is
+    shorter than its true shortest path."""
+    from app.domain.grid import OCCUPIED, OccupancyGrid
+    from app.services.pipeline import build_grids
+
+    rng = np.random.default_rng(5)
+    cells = np.zeros((160, 160), np.uint8)
+    for _ in range(12):
+        r, c = rng.integers(20, 140, size=2)
+        cells[r : r + 14, c : c + 9] = OCCUPIED
+    s = settings()
+    grids = build_grids(OccupancyGrid(cells, 0.5), s)
+    free = np.argwhere(grids.planning.passable[10:, :]) + [10, 0]
+    picks = free[rng.choice(len(free), 40, replace=False)]
+    res = grids.planning.resolution_m
+    tasks = [point_task(f"t{k}", (c + 0.5) * res, (r + 0.5) * res, service_time_s=1.0) for k, (r, c) in enumerate(picks)]
+    fleet = Fleet(uavs=[UAV(id=f"U{i}", position=(10.0 + 25 * i, 2.0), energy_per_m=0.0005) for i in range(3)])
+    limited, violations = plan_tasks(name="t", fleet=fleet, tasks=tasks, grids=grids, settings=s,
+                                     config_overrides=dict(sweep_full_max_tasks=5, sweep_neighbours=4, sweep_landmarks=3))
+    assert violations == [] and not limited.plan.deferred
+    assert math.isfinite(limited.feasibility.paths.limit_m)
+    full = analyse(limited.feasibility.problem, dataclasses.replace(limited.feasibility.config, sweep_full_max_tasks=10**6))
+    assert math.isinf(full.paths.limit_m)
+    keys = [("task", t.id) for t in tasks] + [(kind, u.id) for u in fleet.uavs for kind in ("start", "home")]
+    got, exact = limited.feasibility.distance_matrix(keys), full.distance_matrix(keys)
+    assert (got >= exact - 1e-9).all() and (got > exact + 1e-6).any()
+    ends = np.array([k[0] != "task" for k in keys])
+    assert np.allclose(got[ends, :][:, ~ends], exact[ends, :][:, ~ends])
+    assert np.allclose(got[~ends, :][:, ends], exact[~ends, :][:, ends])
