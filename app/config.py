@@ -173,6 +173,11 @@ class Settings(BaseSettings):
         "step by step, and OR-Tools completes them under the full model (0 = never: OR-Tools with a makespan span cost).",
     )
     solver_pyvrp_share: float = Field(0.7, gt=0, lt=1, description="Share of the time limit PyVRP may use.")
+    planner_idle_uavs: Literal["objective", "makespan", "off"] = Field(
+        "objective",
+        description="A UAV idle in a first plan takes stretches of the longest route: objective = only where "
+        "route + w_m x makespan falls; makespan = wherever the makespan falls (more route); off = never.",
+    )
     solver_deterministic: bool = Field(
         False,
         description="Stop at the first local optimum (greedy descent) so equal inputs give equal plans.",

@@ -8,7 +8,8 @@ of ``--repeats`` runs (plans are deterministic, so only timings and memory vary)
 
 Columns: placed / placeable (tasks some UAV can fly alone), deferred by reason, route on the
 planning metric against two PyVRP references given the same wall time as the allocation
-(free: route only, no cap; capped: every route within our makespan), time to the first
+(free: route only, no cap; capped: every route within our makespan; and the objective route +
+w_m x makespan, planning metric, of the plan against the free reference's), time to the first
 complete plan (grids + feasibility + allocation + expansion + validation; wall time and, since
 the machine may be shared, the CPU time the plan itself used), peak RSS,
 makespan and UAVs used.
@@ -133,6 +134,7 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
         "plan_s": plan_s, "plan_cpu_s": cpu_s, "feasibility_s": outcome.timings["feasibility_s"],
         "allocation_s": alloc.build_s + alloc.solve_s, "seed_s": alloc.seed_s, "peak_rss_mb": rss_mb,
         "violations": len(violations), "timed_out": alloc.timed_out, "cap_steps": len(alloc.seed_steps),
+        "idle_moves": outcome.idle_moves,
     }
     if reference:
         config = planner_config(settings)
@@ -145,6 +147,11 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
         row["ref_capped_m"], _, row["ref_capped_placed"] = reference_routes(
             feas, vehicles, free, penalties, seconds, planned_length(feas, routes)[1] + 0.1)
         row["ref_tasks"] = len(free)
+        # the same objective on both sides, route + w_m x makespan on the planning metric: the route-only
+        # reference pays for its long makespan, as the plan pays for its short one
+        row["planned_makespan_s"] = planned_length(feas, routes)[1]
+        row["objective_m"] = row["route_m"] + config.weight_makespan * row["planned_makespan_s"]
+        row["ref_free_objective_m"] = row["ref_free_m"] + config.weight_makespan * row["ref_free_makespan_s"]
     return row
 
 
@@ -155,15 +162,18 @@ def _median(runs: list[dict], key: str) -> float:
 
 def table(rows: list[dict]) -> str:
     head = ("| UAVs / tasks | placed / placeable | deferred by reason | route m | vs PyVRP free | vs PyVRP capped "
-            "| first complete plan s (CPU s) | peak RSS MB | makespan s | UAVs used |")
-    lines = [head, "|" + "---|" * 10]
+            "| objective vs PyVRP free | first complete plan s wall (CPU) | peak RSS MB | makespan s | UAVs used |")
+    lines = [head, "|" + "---|" * 11]
     for r in rows:
         free = 100 * (r["route_m"] / r["ref_free_m"] - 1) if r.get("ref_free_m") else math.nan
         capped = 100 * (r["route_m"] / r["ref_capped_m"] - 1) if r.get("ref_capped_m") else math.nan
+        same = (100 * (r["objective_m"] / r["ref_free_objective_m"] - 1)
+                if r.get("ref_free_objective_m") and r.get("objective_m") else math.nan)
         deferred = ", ".join(f"{k} {v}" for k, v in sorted(r["deferred"].items())) or "none"
         lines.append(
             f"| {r['uavs']} / {r['tasks']} | {r['placed']} / {r['placeable']} ({100 * r['placed'] / max(r['placeable'], 1):.1f} %) "
-            f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {r['plan_s']:.1f} ({r['plan_cpu_s']:.1f}) "
+            f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {same:+.1f} % "
+            f"| {r['plan_s']:.1f} ({r['plan_cpu_s']:.1f}) "
             f"| {r['peak_rss_mb']:.0f} | {r['makespan_s']:.1f} | {r['uavs_used']} / {r['uavs']} |")
     return "\n".join(lines)
 
@@ -194,6 +204,7 @@ def main() -> None:
                for k, v in runs[0].items()}
         row["repeats"] = len(runs)
         row["plan_s_runs"] = [round(r["plan_s"], 2) for r in runs]
+        row["plan_cpu_s_runs"] = [round(r["plan_cpu_s"], 2) for r in runs]
         rows.append(row)
         print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}), flush=True)
     print()

@@ -18,6 +18,7 @@ from app.planner.deconfliction import deconflict
 from app.planner.feasibility import Feasibility, analyse
 from app.planner.insertion import insert_missing
 from app.planner.problem import PlannerConfig, PlanningProblem
+from app.planner.rebalance import use_idle_uavs
 from app.planner.routes import expand_routes
 
 
@@ -27,6 +28,7 @@ class PlanOutcome:
     feasibility: Feasibility
     allocation: Allocation
     timings: dict[str, float] = field(default_factory=dict)
+    idle_moves: int = 0  # stretches of the longest route moved to idle UAVs (rebalance.py)
 
 
 def repair_dependencies(problem: PlanningProblem, routes: dict[str, list[str]]) -> dict[str, str]:
@@ -115,6 +117,13 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
         routes = insert_missing(feas, routes, missing, config.max_route_duration_s,
                                 with_precedence=not config.ignore_capabilities)
         removed.update(repair_dependencies(problem, routes) if not config.ignore_capabilities else {})
+    idle_moves = 0
+    if routes and not problem.initial_routes and not problem.previous_assignment:
+        # a first plan: a UAV left at home takes work off the longest route where that pays (a replan
+        # keeps its owners: reassignment has its own cost there)
+        routes, idle_moves = use_idle_uavs(feas, routes, mode=config.idle_uavs, weight_makespan=config.weight_makespan,
+                                           weight_route=config.weight_route,
+                                           max_route_duration_s=config.max_route_duration_s)
 
     t1 = time.perf_counter()
     expanded = expand_routes(feas, routes, start_s=problem.mission_time_s)
@@ -164,4 +173,4 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
         objective_terms=terms, timings={k: round(v, 4) for k, v in timings.items()}, warnings=warnings,
         solver_status=allocation.status,
     )
-    return PlanOutcome(plan, feas, allocation, timings)
+    return PlanOutcome(plan, feas, allocation, timings, idle_moves)

@@ -59,6 +59,7 @@ def planner_config(settings: Settings, **overrides: Any) -> PlannerConfig:
         metaheuristic=settings.solver_metaheuristic,
         pyvrp_min_tasks=settings.solver_pyvrp_min_tasks,
         pyvrp_share=settings.solver_pyvrp_share,
+        idle_uavs=settings.planner_idle_uavs,
         deterministic=settings.solver_deterministic,
         deconfliction=settings.deconfliction,
         altitude_layer_spacing_m=settings.altitude_layer_spacing_m,
