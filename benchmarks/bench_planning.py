@@ -86,7 +86,7 @@ def reference_routes(feas, vehicles, task_ids, penalties, seconds: float, shift_
     from app.planner.warmstart import PyvrpModel
 
     model = PyvrpModel(feas, vehicles, task_ids, penalties)
-    result, _ = model.solve(iterations=10**9, seconds=seconds, seed=1, shift_s=shift_s)
+    result, _ = model.solve(iterations=10**9, seconds=seconds, seed=1, shift_s=shift_s, neighbours=None)  # PyVRP's defaults
     if not result.best.is_feasible():
         return math.nan, math.nan, 0
     routes, _, length, makespan = model.measure(result.best)

@@ -28,6 +28,9 @@ BIG = 10**9
 ENERGY_MARGIN = 0.002  # battery fraction: OR-Tools rounds each arc's energy; a route packed to the limit would not read back
 CAP_STEP = 0.12  # each cap is this much below the last makespan
 MAX_CAP_STEPS = 8
+#: granular neighbourhood of the seed's local search: 30 nearest clients instead of PyVRP's 50 cut an
+#: iteration's time by ~40 % at 100-200 clients with routes within ~1 % (route-only and capped)
+NEIGHBOURS = 30
 
 
 def available() -> bool:
@@ -105,9 +108,13 @@ class PyvrpModel:
             self.leg_s.append(durations[profiles[key]])
         self.data = pyvrp.ProblemData(locations, clients, depots, self.vehicle_types, matrices, durations)
 
-    def solve(self, *, iterations: int, seconds: float, seed: int, shift_s: float | None = None, initial=None):
-        """(PyVRP result, timed_out) under a cap ``shift_s`` on every route's duration [s]."""
+    def solve(self, *, iterations: int, seconds: float, seed: int, shift_s: float | None = None, initial=None,
+              neighbours: int | None = NEIGHBOURS):
+        """(PyVRP result, timed_out) under a cap ``shift_s`` on every route's duration [s]; ``neighbours``
+        per client in the local search's granular neighbourhood (None: PyVRP's default)."""
         import pyvrp
+        from pyvrp.search import NeighbourhoodParams
+        from pyvrp.solve import SolveParams
         from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
         data = self.data
@@ -116,7 +123,9 @@ class PyvrpModel:
         stop = MultipleCriteria([MaxIterations(max(iterations, 1)), MaxRuntime(max(seconds, 0.05))])
         if initial is not None:
             initial = pyvrp.Solution(data, [pyvrp.Route(data, r, v) for v, r in enumerate(initial) if r])
-        result = pyvrp.solve(data, stop=stop, seed=seed, display=False, collect_stats=False, initial_solution=initial)
+        params = SolveParams() if neighbours is None else SolveParams(neighbourhood=NeighbourhoodParams(num_neighbours=neighbours))
+        result = pyvrp.solve(data, stop=stop, seed=seed, display=False, collect_stats=False, initial_solution=initial,
+                             params=params)
         return result, result.num_iterations < iterations
 
     def measure(self, solution) -> tuple[dict[str, list[str]], list[list[int]], float, float]:
