@@ -24,6 +24,8 @@ from app.domain.execution import (
     ExecutionState,
     FleetMessage,
     RouteUpload,
+    TaskEvent,
+    TaskEventKind,
     TaskItem,
     TaskStatus,
     UAVExecution,
@@ -51,6 +53,8 @@ ABLATION_OVERRIDES: dict[str, dict[str, Any]] = {
     "path": {"straight_line_costs": True},
     "residual": {},
 }
+#: [m] a vehicle further than this from where it stood on the ground has left it (its take-off is over)
+GROUND_TOLERANCE_M = 1e-3
 PlanInstalled = Callable[[Plan, ExecutionState], None]
 
 
@@ -105,8 +109,12 @@ class ExecutionSupervisor:
         self._plans = 0
         self._vehicle_failed: set[str] = set()  # UAVs a vehicle alert has failed (one failure per outage)
         self._services: dict[tuple[str, str], tuple[float, float]] = {}  # (UAV, task) -> uploaded service [s], energy
+        # UAV -> where it last stood on the ground, until it is seen in the air (away from that point, or at
+        # a task): a vehicle reported ``flying`` there may still be climbing, and its take-off is not over
+        self._ground: dict[str, tuple[float, float]] = {}
         backend.subscribe(self.trace.on_message)
         backend.subscribe(self._on_vehicle_alert)
+        backend.subscribe(self._on_task_event)
 
     @property
     def state(self) -> ExecutionState:
@@ -199,8 +207,9 @@ class ExecutionSupervisor:
         home = home_leg_energy(self._current_fleet(), grid=self.ctx.grids.planning, fine=self.ctx.grids.fine,
                                raw=self.ctx.grids.raw, config=config)
         committed = [] if forget else self._in_service(home)
+        grounded = set(self._ground)
         res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                               forget_progress=forget, home_energy=home, in_service=committed)
+                               forget_progress=forget, home_energy=home, in_service=committed, grounded=grounded)
         self.trace.on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
                                  and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
         recalled = {u for u, v in self.state.uavs.items() if v.recalled}
@@ -210,7 +219,8 @@ class ExecutionSupervisor:
             for view in homebound:
                 self.trace.payload_lost(view, how="returns home with")
             res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                                   forget_progress=forget, home_energy=home, in_service=committed)
+                                   forget_progress=forget, home_energy=home, in_service=committed,
+                                   grounded=grounded)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
         overrides = {"metaheuristic": self.settings.replan_metaheuristic, "stop": self.settings.replan_stop,
                      "time_limit_s": self.settings.replan_time_limit_s}
@@ -283,6 +293,11 @@ class ExecutionSupervisor:
         elif not self.state.uavs[message.uav].operational:
             return  # battery or a failsafe return of a vehicle already out of the mission
         self._live.put_nowait(vehicle_event(message))
+
+    def _on_task_event(self, message: FleetMessage) -> None:
+        """A service started: its UAV has finished any take-off (see :meth:`_refresh`)."""
+        if isinstance(message, TaskEvent) and message.kind == TaskEventKind.started:
+            self._ground.pop(message.uav, None)
 
     async def apply(self, checked: CheckedEvent) -> None:
         t0 = time.perf_counter()
@@ -376,6 +391,11 @@ class ExecutionSupervisor:
             view.position, view.battery, view.mode, view.odometer_m = tel.position, tel.battery, tel.mode, tel.odometer_m
             if tel.mode == VehicleMode.failed:
                 view.operational = False
+            if tel.mode in (VehicleMode.landed, VehicleMode.failed):
+                self._ground[uav_id] = tel.position
+            elif uav_id in self._ground and (tel.mode in (VehicleMode.serving, VehicleMode.waiting)
+                                             or math.dist(tel.position, self._ground[uav_id]) > GROUND_TOLERANCE_M):
+                self._ground.pop(uav_id)
 
     # --- report ----------------------------------------------------------------------------
 

@@ -69,6 +69,7 @@ def residual_mission(
     forget_progress: bool = False,
     home_energy: dict[str, float] | None = None,
     in_service: Iterable[InService] = (),
+    grounded: Iterable[str] = (),
 ) -> ResidualMission:
     """The residual planning inputs at ``state.t``.
 
@@ -76,7 +77,9 @@ def residual_mission(
     (no reassignment reference, no warm start). ``home_energy`` (UAV -> battery fraction its
     shortest path home costs) lets a UAV that cannot keep its reserve return on it instead of
     making the whole residual problem infeasible. ``in_service`` are the services to finish
-    before the new routes start (ignored when progress is forgotten).
+    before the new routes start (ignored when progress is forgotten). ``grounded`` are UAVs that
+    have not been seen in the air since they last stood on the ground (a vehicle reported flying at
+    its landing spot may still be climbing): their routes start with a take-off, like a landed UAV's.
     """
     notes: list[str] = []
     done = set() if forget_progress else state.completed
@@ -91,6 +94,7 @@ def residual_mission(
     for s in committed.values():
         carrier.update({second: s.uav for second in _deliveries(tasks, [s.task])})
     busy = {s.uav: s for s in committed.values()}
+    on_ground = set(grounded)
 
     uavs = []
     for uav in fleet.uavs:
@@ -98,10 +102,10 @@ def residual_mission(
         battery = now.battery - (busy[uav.id].energy_left if uav.id in busy else 0.0)
         update: dict = {"position": now.position, "battery": min(max(battery, 0.0), 1.0),
                         "state": UAVState.operational if now.operational else UAVState.failed}
-        if now.mode in (VehicleMode.landed, VehicleMode.failed):
-            # on the ground wherever it is (restored where it came down): its route starts with a take-off.
-            # Otherwise the position decides; a UAV still climbing at home is planned with a whole take-off,
-            # later than it flies, never earlier (a successor elsewhere waits for the planned end).
+        if now.mode in (VehicleMode.landed, VehicleMode.failed) or uav.id in on_ground:
+            # on the ground wherever it is (restored where it came down), or still climbing from there: its
+            # route starts with a whole take-off, later than it flies, never earlier (a successor elsewhere
+            # waits for the planned end). Otherwise the position decides (at home: a take-off).
             update["airborne"] = False
         if now.operational and home_energy is not None and uav.id in home_energy:
             need = home_energy[uav.id]
