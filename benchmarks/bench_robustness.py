@@ -4,9 +4,11 @@ Every sequence picks a scene (a built-in scenario, the highway-crash scene of th
 open field with buildings, precedence and a pickup-delivery pair), plans it, and flies it at speedup 0
 with 1-5 random events (failures, battery drops, restores, structured insertions, cancellations,
 recalls). Per run it checks, independently of the supervisor (:mod:`app.execution.audit`): no
-constraint violation in the executed timeline or the report, no unreported repeated work, every task
-done, cancelled or deferred with a reason the final residual planner derived, every operational UAV
-home. Runs in parallel processes; solver limits come from settings (small by default here).
+constraint violation in the executed timeline or the report, every service started when the validated
+plan in force scheduled it (one timeline), no unreported repeated work, every task done, cancelled or
+deferred with a reason the final residual planner derived, no reachable task left undone (deferred
+only because a search's time limit ended), every operational UAV home. Runs in parallel processes;
+solver limits come from settings (small by default here).
 
     python -m app.cli bench robustness --sequences 1000 --seed 0 [--workers 2] [--json]
 """
@@ -250,22 +252,28 @@ class OperatorSupervisor(ExecutionSupervisor):
 
     async def apply(self, checked: CheckedEvent | None) -> None:
         if checked is not None:
+            cpu0 = time.process_time()
             await super().apply(checked)
+            # CPU time of the event's replan(s), next to the report's wall-time latency (shared cores)
+            self.__dict__.setdefault("cpu_s", []).append(round(time.process_time() - cpu0, 4))
 
 
 async def fly(scene: Scene, plan: Plan, events: list[Event], settings: Settings) -> tuple[ExecutionReport, list[str], int, Any]:
-    """Fly ``plan`` with ``events``; the report, the audit's violations and repeated work, the supervisor."""
+    """Fly ``plan`` with ``events``; the report, the audit's violations (timeline included) and repeated
+    work, the supervisor."""
     ctx = MissionContext(name=scene.name, semantic_map=scene.semantic_map, shape=scene.shape,
                          meters_per_pixel=scene.mpp, grids=scene.grids, fleet=scene.fleet, tasks=list(scene.tasks),
                          planner=planner_config(settings), interpreter=RulesInterpreter())
     backend = MissionEmulator(scene.fleet, step_s=settings.emulator_step_s, speedup=0.0)
     log = FlightLog()
     backend.subscribe(log)
-    supervisor = OperatorSupervisor(ctx, backend, settings=settings)
+    supervisor = OperatorSupervisor(ctx, backend, settings=settings, on_plan_installed=log.plan_installed)
     report = await supervisor.run(plan, fleet=scene.fleet, tasks=list(scene.tasks), events=events)
     audit = audit_run(log, tasks=ctx.tasks, fleet=scene.fleet, applied_events=report.events,
                       cancelled=supervisor.state.cancelled)
-    return report, audit.violations, audit.repeated_work, supervisor
+    # a service started off the validated schedule is a breach of the one timeline, with or without
+    # a constraint it happens to break
+    return report, [*audit.violations, *audit.timeline], audit.repeated_work, supervisor
 
 
 def pick_scene(rng: random.Random, settings: Settings, cache: dict[str, tuple[Scene, Plan]]) -> tuple[Scene, Plan]:
@@ -299,6 +307,11 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
     report, audit_violations, audit_repeats, supervisor = asyncio.run(fly(scene, plan, events, settings))
     not_derived = {t: why for t, why in report.unfinished.items() if why not in DERIVED}
     problems = [*report.violations, *audit_violations]
+    timeline = sum(v.startswith("timeline [") for v in audit_violations)
+    # reachable work left undone: only the search's time limit stood in its way (every other reason says
+    # the fleet cannot do it: no path, no capable UAV, not enough energy, a predecessor that cannot be done)
+    reachable_left = [t for t, why in report.unfinished.items() if why == DeferReason.over_time_limit.value]
+    problems += [f"reachable {t} not done: {DeferReason.over_time_limit.value}" for t in reachable_left]
     if audit_repeats > report.repeated_work:
         problems.append(f"unreported repeated work: audit {audit_repeats}, report {report.repeated_work}")
     # a service may start again only after the replan said it had to be abandoned (its UAV could not
@@ -313,33 +326,44 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
         problems.append(f"{not_home} operational UAV(s) not home")
     return {
         "seed": seed, "scene": scene.name, "events": [e.type for e in events],
-        "refused": len(getattr(supervisor, "refused", [])), "violations": len(report.violations) + len(audit_violations),
+        "applied": [e["type"] for e in report.events if e.get("installed") is not None and "rejected" not in e],
+        "refused": len(getattr(supervisor, "refused", [])),
+        "violations": len(report.violations) + len(audit_violations) - timeline, "timeline": timeline,
+        "reachable_not_done": len(reachable_left),
         "repeated": report.repeated_work, "unreported_repeats": max(audit_repeats - report.repeated_work, 0),
         "abandoned": abandoned,
         "unfinished_no_reason": len(not_derived), "deferred": sorted(report.unfinished.values()),
         "tasks": report.tasks_total, "done": report.tasks_completed,
-        "not_home": not_home, "latencies": report.replan_latency_s, "rejected": len(report.replans_rejected),
+        "not_home": not_home, "latencies": report.replan_latency_s,
+        "cpu_s": getattr(supervisor, "cpu_s", []), "rejected": len(report.replans_rejected),
         "wall_s": round(time.perf_counter() - t0, 3), "problems": problems,
     }
 
 
 def summarise(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
     latencies = [x for r in rows for x in r["latencies"]]
+    cpu = [x for r in rows for x in r["cpu_s"]]
     return {
         "sequences": len(rows), "events": sum(len(r["events"]) for r in rows),
         "events_refused": sum(r["refused"] for r in rows),
+        "events_applied_by_type": dict(sorted(Counter(x for r in rows for x in r["applied"]).items())),
+        "scenes": dict(sorted(Counter("random" if r["scene"].startswith("random_") else r["scene"] for r in rows).items())),
         "runs_with_problems": sum(1 for r in rows if r["problems"]),
         "constraint_violations": sum(r["violations"] for r in rows),
+        "timeline_divergences": sum(r["timeline"] for r in rows),
         "repeated_work": sum(r["repeated"] for r in rows),
         "unreported_repeated_work": sum(r["unreported_repeats"] for r in rows),
         "services_abandoned": sum(r["abandoned"] for r in rows),
         "tasks_done": f"{sum(r['done'] for r in rows)}/{sum(r['tasks'] for r in rows)} (cancelled excluded)",
         "unfinished_by_derived_reason": dict(sorted(Counter(x for r in rows for x in r["deferred"]).items())),
         "unfinished_without_derived_reason": sum(r["unfinished_no_reason"] for r in rows),
+        "reachable_not_done": sum(r["reachable_not_done"] for r in rows),
         "uavs_not_home": sum(r["not_home"] for r in rows),
         "replans_rejected": sum(r["rejected"] for r in rows),
         "replan_latency_median_s": round(statistics.median(latencies), 4) if latencies else None,
         "replan_latency_p95_s": round(sorted(latencies)[math.ceil(0.95 * len(latencies)) - 1], 4) if latencies else None,
+        "replan_cpu_median_s": round(statistics.median(cpu), 4) if cpu else None,
+        "replan_cpu_p95_s": round(sorted(cpu)[math.ceil(0.95 * len(cpu)) - 1], 4) if cpu else None,
         "wall_s": round(wall_s, 1),
     }
 

@@ -7,7 +7,11 @@ mission's tasks and fleet and the runtime events as applied, and reports every b
 precedence by actual start and end times, couplings (same UAV, in order, no drop-out between),
 capabilities and payload, no service by a failed UAV, battery never below 0 and no landing under
 the reserve unless an event took the reserve away, repeated work (a task served to the end twice,
-or a service started again after an interruption that was not a failure). The robustness benchmark
+or a service started again after an interruption that was not a failure). With the plans as they were
+installed (``FlightLog.plan_installed`` as the supervisor's ``on_plan_installed``) it also checks the
+one timeline: every service starts when the validated plan in force scheduled it, so what the
+validator checked is what was flown (a vehicle later than its schedule can make a successor that waits
+for the scheduled end start before the real one). The robustness benchmark
 (benchmarks/bench_robustness.py) and the execution tests run it after every run.
 """
 
@@ -21,6 +25,7 @@ from typing import Any
 from app.domain.checks import coupled_pairs
 from app.domain.execution import FleetMessage, TaskEvent, TaskEventKind, Telemetry
 from app.domain.fleet import Fleet
+from app.domain.plan import Plan
 from app.domain.tasks import Task
 
 TIME_EPS = 1e-3
@@ -34,6 +39,12 @@ class FlightLog:
 
     events: list[TaskEvent] = field(default_factory=list)
     min_battery: dict[str, float] = field(default_factory=dict)
+    # (number of task events heard before the plan was installed, (UAV, task) -> scheduled start [s])
+    installs: list[tuple[int, dict[tuple[str, str], float]]] = field(default_factory=list)
+
+    def plan_installed(self, plan: Plan, state: Any = None) -> None:
+        """The supervisor's ``on_plan_installed`` hook: the schedule every later service is held to."""
+        self.installs.append((len(self.events), {(r.uav, e.task): e.start_s for r in plan.routes for e in r.schedule}))
 
     def __call__(self, message: FleetMessage) -> None:
         if isinstance(message, TaskEvent):
@@ -57,6 +68,7 @@ class Audit:
     violations: list[str] = field(default_factory=list)
     repeated_work: int = 0
     services: list[Service] = field(default_factory=list)
+    timeline: list[str] = field(default_factory=list)  # services not started when the plan in force said
 
     def add(self, kind: str, who: str, detail: str) -> None:
         self.violations.append(f"{kind} [{who}]: {detail}")
@@ -79,12 +91,15 @@ def audit_run(
     injected = [(e["uav"], e["applied_at_s"]) for e in applied if e.get("type") == "uav_failure"]
     battery_hit = {e["uav"] for e in applied if e.get("type") in ("battery_update", "uav_restore")}
 
-    def restore_until(t: float) -> None:
-        while restores and restores[0][0] <= t + TIME_EPS:
-            down[restores.pop(0)[1]] = False
+    def restore_until(t: float, *, hold: str | None = None) -> None:
+        # a restore always follows its UAV's drop-out: one in the same instant as ``hold``'s failure
+        # message is that outage's restore and comes after it
+        for r in [r for r in restores if r[0] <= t + TIME_EPS and not (r[1] == hold and r[0] >= t - TIME_EPS)]:
+            restores.remove(r)
+            down[r[1]] = False
 
     for ev in sorted(log.events, key=lambda e: e.t):
-        restore_until(ev.t)
+        restore_until(ev.t, hold=ev.uav if ev.kind == TaskEventKind.failed else None)
         uav = fleet.get(ev.uav)
         if ev.kind == TaskEventKind.started and ev.task:
             if down[ev.uav]:
@@ -111,6 +126,7 @@ def audit_run(
             if (service := open_service.pop(ev.uav, None)) is not None:
                 service.lost = True
             down[ev.uav] = True
+            restore_until(ev.t)
             if not any(u == ev.uav and abs(t - ev.t) <= 2 * TIME_EPS for u, t in injected):
                 audit.add("energy", ev.uav, f"dropped out at {ev.t:.2f} s (battery {ev.battery or 0.0:.4f})")
         elif ev.kind == TaskEventKind.landed:
@@ -148,4 +164,24 @@ def audit_run(
                 audit.add("coupling", f"{s.uav}/{second}", f"{first} was not served by {s.uav} before it")
             elif any(max(mine) < t < s.start for t in failures[s.uav]):
                 audit.add("coupling", f"{s.uav}/{second}", f"{s.uav} dropped out between {first} and {second}")
+    audit.timeline = _timeline(log)
     return audit
+
+
+def _timeline(log: FlightLog) -> list[str]:
+    """Each service start against the plan installed last before it was heard (empty without plans)."""
+    out: list[str] = []
+    if not log.installs:
+        return out
+    k = 0
+    for index, ev in enumerate(log.events):
+        while k + 1 < len(log.installs) and log.installs[k + 1][0] <= index:
+            k += 1
+        if ev.kind != TaskEventKind.started or not ev.task:
+            continue
+        scheduled = log.installs[k][1].get((ev.uav, ev.task))
+        if scheduled is None:
+            out.append(f"timeline [{ev.uav}/{ev.task}]: started at {ev.t:.3f} s, not in the plan in force")
+        elif abs(ev.t - scheduled) > TIME_EPS:
+            out.append(f"timeline [{ev.uav}/{ev.task}]: started at {ev.t:.3f} s, scheduled at {scheduled:.3f} s")
+    return out
