@@ -33,7 +33,7 @@ from app.domain.execution import (
     VehicleMode,
 )
 from app.domain.fleet import Fleet
-from app.domain.plan import Plan
+from app.domain.plan import DeferReason, Plan
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import AgenticSwarmError, ConflictError
@@ -199,8 +199,13 @@ class ExecutionSupervisor:
                              max_route_duration_s=self.settings.max_route_duration_s,
                              default_standoff_m=self.settings.default_standoff_m)
 
-    async def replan(self, reason: str) -> bool:
-        """Residual replanning from the current state; installs the plan only if it validates."""
+    async def replan(self, reason: str, *, patient: bool = False) -> bool:
+        """Residual replanning from the current state; installs the plan only if it validates.
+
+        A replan stops on ``replan_time_limit_s`` (a live fleet waits for it). If that limit left
+        reachable work unplaced (deferred ``over_time_limit`` because the search was cut short), the
+        plan is installed and a second, ``patient`` replan follows at once with the planning
+        search's own stopping rule; it replaces the first if it validates."""
         self._refresh()
         config = replace(self.ctx.planner, **self.overrides)
         forget = self.ablation == "residual"
@@ -224,6 +229,8 @@ class ExecutionSupervisor:
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
         overrides = {"metaheuristic": self.settings.replan_metaheuristic, "stop": self.settings.replan_stop,
                      "time_limit_s": self.settings.replan_time_limit_s}
+        if patient:  # the planning search's stop and limits: no reachable task is left out for lack of time
+            overrides = {"metaheuristic": self.settings.replan_metaheuristic}
         try:
             outcome, violations = plan_and_validate(
                 fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, config=replace(config, **overrides),
@@ -240,6 +247,12 @@ class ExecutionSupervisor:
         await self.install(outcome.plan, fleet=res.fleet, tasks=res.tasks,
                            violations=None if self.ablation == "capability" else violations,
                            committed=[c for c in committed if c.task in res.release_s])
+        cut_short = [d.task for d in outcome.plan.deferred
+                     if outcome.allocation.timed_out and d.reason == DeferReason.over_time_limit]
+        if cut_short and not patient and self.settings.replan_stop == "time":
+            self.record.notes.append(f"t={self.state.t:.1f}s {reason}: the replan's time limit left {len(cut_short)} "
+                                     "task(s) unplaced; replanned with the planning search's stopping rule")
+            await self.replan(f"{reason} (patient)", patient=True)
         return True
 
     def _in_service(self, home_energy: dict[str, float]) -> list[InService]:
