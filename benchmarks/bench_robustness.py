@@ -10,7 +10,9 @@ deferred with a reason the final residual planner derived, no reachable task lef
 only because a search's time limit ended), every operational UAV home. Runs in parallel processes;
 solver limits come from settings (small by default here).
 
-    python -m app.cli bench robustness --sequences 1000 --seed 0 [--workers 2] [--json]
+    python -m app.cli bench robustness --sequences 1000 --seed 0 [--workers 2] [--json] [--rows runs.jsonl]
+
+``--seed s`` picks the block of sequence seeds s x 1,000,000 + k; run k of seed 0 is ``run_sequence(k)``.
 """
 
 from __future__ import annotations
@@ -368,14 +370,41 @@ def summarise(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
     }
 
 
-def run_many(sequences: int, seed: int, workers: int) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+#: ``--seed s`` runs the sequence seeds s x SEED_BLOCK + 0, 1, ...: different seeds never share a sequence
+#: (seed 0 is sequences 0, 1, ..., so ``run_sequence(529)`` is run 529 of ``--seed 0``)
+SEED_BLOCK = 1_000_000
+
+
+def sequence_seeds(sequences: int, seed: int) -> range:
+    start = seed * SEED_BLOCK
+    return range(start, start + sequences)
+
+
+def run_many(sequences: int, seed: int, workers: int, rows_path: Path | None = None,
+             ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """``sequences`` runs from ``seed``'s block; each row is appended to ``rows_path`` (JSON lines) as it
+    comes, so a run stopped early still has its figures (``summarise`` them)."""
     t0 = time.perf_counter()
-    seeds = range(seed, seed + sequences)
-    if workers <= 1:
-        rows = [run_sequence(s) for s in seeds]
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            rows = list(pool.map(run_sequence, seeds, chunksize=4))
+    seeds = sequence_seeds(sequences, seed)
+    rows: list[dict[str, Any]] = []
+    out = rows_path.open("w") if rows_path else None
+    try:
+        if workers <= 1:
+            results = map(run_sequence, seeds)
+            pool = None
+        else:
+            pool = ProcessPoolExecutor(max_workers=workers)
+            results = pool.map(run_sequence, seeds, chunksize=4)
+        for row in results:
+            rows.append(row)
+            if out:
+                out.write(json.dumps(row) + "\n")
+                out.flush()
+        if pool is not None:
+            pool.shutdown()
+    finally:
+        if out:
+            out.close()
     return rows, summarise(rows, time.perf_counter() - t0)
 
 
@@ -385,8 +414,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true", help="the summary and the failing runs as JSON")
+    parser.add_argument("--rows", type=Path, help="also write every run's figures to this file (JSON lines)")
     args = parser.parse_args(argv)
-    rows, summary = run_many(args.sequences, args.seed, args.workers)
+    rows, summary = run_many(args.sequences, args.seed, args.workers, args.rows)
     failing = [r for r in rows if r["problems"]]
     if args.json:
         print(json.dumps({"summary": summary, "failing": failing}, indent=1))
