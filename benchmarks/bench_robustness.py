@@ -320,6 +320,7 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
     # finish it and still get home); any other restart is the silent restart of the issue
     restarts = sum("counted as repeated work" in n for n in report.notes)
     abandoned = sum("cannot afford to finish" in n for n in report.notes)
+    patient = sum("replanned with the planning search's stopping rule" in n for n in report.notes)
     if restarts > abandoned:
         problems.append(f"{restarts - abandoned} service(s) restarted by a replan")
     problems += [f"unfinished {t}: {why} (no derived deferral)" for t, why in not_derived.items()]
@@ -333,7 +334,7 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
         "violations": len(report.violations) + len(audit_violations) - timeline, "timeline": timeline,
         "reachable_not_done": len(reachable_left),
         "repeated": report.repeated_work, "unreported_repeats": max(audit_repeats - report.repeated_work, 0),
-        "abandoned": abandoned,
+        "abandoned": abandoned, "patient_replans": patient,
         "unfinished_no_reason": len(not_derived), "deferred": sorted(report.unfinished.values()),
         "tasks": report.tasks_total, "done": report.tasks_completed,
         "not_home": not_home, "latencies": report.replan_latency_s,
@@ -356,6 +357,7 @@ def summarise(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "repeated_work": sum(r["repeated"] for r in rows),
         "unreported_repeated_work": sum(r["unreported_repeats"] for r in rows),
         "services_abandoned": sum(r["abandoned"] for r in rows),
+        "patient_replans": sum(r.get("patient_replans", 0) for r in rows),
         "tasks_done": f"{sum(r['done'] for r in rows)}/{sum(r['tasks'] for r in rows)} (cancelled excluded)",
         "unfinished_by_derived_reason": dict(sorted(Counter(x for r in rows for x in r["deferred"]).items())),
         "unfinished_without_derived_reason": sum(r["unfinished_no_reason"] for r in rows),

@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 from functools import cache
 
+import pytest
 from hypothesis import HealthCheck, given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
@@ -80,6 +81,7 @@ def event_sequences(draw):
     return [EVENT_ADAPTER.validate_python(e) for e in sorted(out, key=lambda e: e["t"])]
 
 
+@pytest.mark.slow
 @hsettings(max_examples=20, deadline=None, derandomize=True,
            suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(event_sequences())
