@@ -4,11 +4,15 @@ Every sequence picks a scene (a built-in scenario, the highway-crash scene of th
 open field with buildings, precedence and a pickup-delivery pair), plans it, and flies it at speedup 0
 with 1-5 random events (failures, battery drops, restores, structured insertions, cancellations,
 recalls). Per run it checks, independently of the supervisor (:mod:`app.execution.audit`): no
-constraint violation in the executed timeline or the report, no unreported repeated work, every task
-done, cancelled or deferred with a reason the final residual planner derived, every operational UAV
-home. Runs in parallel processes; solver limits come from settings (small by default here).
+constraint violation in the executed timeline or the report, every service started when the validated
+plan in force scheduled it (one timeline), no unreported repeated work, every task done, cancelled or
+deferred with a reason the final residual planner derived, no reachable task left undone (deferred
+only because a search's time limit ended), every operational UAV home. Runs in parallel processes;
+solver limits come from settings (small by default here).
 
-    python -m app.cli bench robustness --sequences 1000 --seed 0 [--workers 2] [--json]
+    python -m app.cli bench robustness --sequences 1000 --seed 0 [--workers 2] [--json] [--rows runs.jsonl]
+
+``--seed s`` picks the block of sequence seeds s x 1,000,000 + k; run k of seed 0 is ``run_sequence(k)``.
 """
 
 from __future__ import annotations
@@ -250,22 +254,28 @@ class OperatorSupervisor(ExecutionSupervisor):
 
     async def apply(self, checked: CheckedEvent | None) -> None:
         if checked is not None:
+            cpu0 = time.process_time()
             await super().apply(checked)
+            # CPU time of the event's replan(s), next to the report's wall-time latency (shared cores)
+            self.__dict__.setdefault("cpu_s", []).append(round(time.process_time() - cpu0, 4))
 
 
 async def fly(scene: Scene, plan: Plan, events: list[Event], settings: Settings) -> tuple[ExecutionReport, list[str], int, Any]:
-    """Fly ``plan`` with ``events``; the report, the audit's violations and repeated work, the supervisor."""
+    """Fly ``plan`` with ``events``; the report, the audit's violations (timeline included) and repeated
+    work, the supervisor."""
     ctx = MissionContext(name=scene.name, semantic_map=scene.semantic_map, shape=scene.shape,
                          meters_per_pixel=scene.mpp, grids=scene.grids, fleet=scene.fleet, tasks=list(scene.tasks),
                          planner=planner_config(settings), interpreter=RulesInterpreter())
     backend = MissionEmulator(scene.fleet, step_s=settings.emulator_step_s, speedup=0.0)
     log = FlightLog()
     backend.subscribe(log)
-    supervisor = OperatorSupervisor(ctx, backend, settings=settings)
+    supervisor = OperatorSupervisor(ctx, backend, settings=settings, on_plan_installed=log.plan_installed)
     report = await supervisor.run(plan, fleet=scene.fleet, tasks=list(scene.tasks), events=events)
     audit = audit_run(log, tasks=ctx.tasks, fleet=scene.fleet, applied_events=report.events,
                       cancelled=supervisor.state.cancelled)
-    return report, audit.violations, audit.repeated_work, supervisor
+    # a service started off the validated schedule is a breach of the one timeline, with or without
+    # a constraint it happens to break
+    return report, [*audit.violations, *audit.timeline], audit.repeated_work, supervisor
 
 
 def pick_scene(rng: random.Random, settings: Settings, cache: dict[str, tuple[Scene, Plan]]) -> tuple[Scene, Plan]:
@@ -299,12 +309,18 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
     report, audit_violations, audit_repeats, supervisor = asyncio.run(fly(scene, plan, events, settings))
     not_derived = {t: why for t, why in report.unfinished.items() if why not in DERIVED}
     problems = [*report.violations, *audit_violations]
+    timeline = sum(v.startswith("timeline [") for v in audit_violations)
+    # reachable work left undone: only the search's time limit stood in its way (every other reason says
+    # the fleet cannot do it: no path, no capable UAV, not enough energy, a predecessor that cannot be done)
+    reachable_left = [t for t, why in report.unfinished.items() if why == DeferReason.over_time_limit.value]
+    problems += [f"reachable {t} not done: {DeferReason.over_time_limit.value}" for t in reachable_left]
     if audit_repeats > report.repeated_work:
         problems.append(f"unreported repeated work: audit {audit_repeats}, report {report.repeated_work}")
     # a service may start again only after the replan said it had to be abandoned (its UAV could not
     # finish it and still get home); any other restart is the silent restart of the issue
     restarts = sum("counted as repeated work" in n for n in report.notes)
     abandoned = sum("cannot afford to finish" in n for n in report.notes)
+    patient = sum("replanned with the planning search's stopping rule" in n for n in report.notes)
     if restarts > abandoned:
         problems.append(f"{restarts - abandoned} service(s) restarted by a replan")
     problems += [f"unfinished {t}: {why} (no derived deferral)" for t, why in not_derived.items()]
@@ -313,45 +329,84 @@ def run_sequence(seed: int, settings: Settings | None = None) -> dict[str, Any]:
         problems.append(f"{not_home} operational UAV(s) not home")
     return {
         "seed": seed, "scene": scene.name, "events": [e.type for e in events],
-        "refused": len(getattr(supervisor, "refused", [])), "violations": len(report.violations) + len(audit_violations),
+        "applied": [e["type"] for e in report.events if e.get("installed") is not None and "rejected" not in e],
+        "refused": len(getattr(supervisor, "refused", [])),
+        "violations": len(report.violations) + len(audit_violations) - timeline, "timeline": timeline,
+        "reachable_not_done": len(reachable_left),
         "repeated": report.repeated_work, "unreported_repeats": max(audit_repeats - report.repeated_work, 0),
-        "abandoned": abandoned,
+        "abandoned": abandoned, "patient_replans": patient,
         "unfinished_no_reason": len(not_derived), "deferred": sorted(report.unfinished.values()),
         "tasks": report.tasks_total, "done": report.tasks_completed,
-        "not_home": not_home, "latencies": report.replan_latency_s, "rejected": len(report.replans_rejected),
+        "not_home": not_home, "latencies": report.replan_latency_s,
+        "cpu_s": getattr(supervisor, "cpu_s", []), "rejected": len(report.replans_rejected),
         "wall_s": round(time.perf_counter() - t0, 3), "problems": problems,
     }
 
 
 def summarise(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
     latencies = [x for r in rows for x in r["latencies"]]
+    cpu = [x for r in rows for x in r["cpu_s"]]
     return {
         "sequences": len(rows), "events": sum(len(r["events"]) for r in rows),
         "events_refused": sum(r["refused"] for r in rows),
+        "events_applied_by_type": dict(sorted(Counter(x for r in rows for x in r["applied"]).items())),
+        "scenes": dict(sorted(Counter("random" if r["scene"].startswith("random_") else r["scene"] for r in rows).items())),
         "runs_with_problems": sum(1 for r in rows if r["problems"]),
         "constraint_violations": sum(r["violations"] for r in rows),
+        "timeline_divergences": sum(r["timeline"] for r in rows),
         "repeated_work": sum(r["repeated"] for r in rows),
         "unreported_repeated_work": sum(r["unreported_repeats"] for r in rows),
         "services_abandoned": sum(r["abandoned"] for r in rows),
+        "patient_replans": sum(r.get("patient_replans", 0) for r in rows),
         "tasks_done": f"{sum(r['done'] for r in rows)}/{sum(r['tasks'] for r in rows)} (cancelled excluded)",
         "unfinished_by_derived_reason": dict(sorted(Counter(x for r in rows for x in r["deferred"]).items())),
         "unfinished_without_derived_reason": sum(r["unfinished_no_reason"] for r in rows),
+        "reachable_not_done": sum(r["reachable_not_done"] for r in rows),
         "uavs_not_home": sum(r["not_home"] for r in rows),
         "replans_rejected": sum(r["rejected"] for r in rows),
         "replan_latency_median_s": round(statistics.median(latencies), 4) if latencies else None,
         "replan_latency_p95_s": round(sorted(latencies)[math.ceil(0.95 * len(latencies)) - 1], 4) if latencies else None,
+        "replan_cpu_median_s": round(statistics.median(cpu), 4) if cpu else None,
+        "replan_cpu_p95_s": round(sorted(cpu)[math.ceil(0.95 * len(cpu)) - 1], 4) if cpu else None,
         "wall_s": round(wall_s, 1),
     }
 
 
-def run_many(sequences: int, seed: int, workers: int) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+#: ``--seed s`` runs the sequence seeds s x SEED_BLOCK + 0, 1, ...: different seeds never share a sequence
+#: (seed 0 is sequences 0, 1, ..., so ``run_sequence(529)`` is run 529 of ``--seed 0``)
+SEED_BLOCK = 1_000_000
+
+
+def sequence_seeds(sequences: int, seed: int) -> range:
+    start = seed * SEED_BLOCK
+    return range(start, start + sequences)
+
+
+def run_many(sequences: int, seed: int, workers: int, rows_path: Path | None = None,
+             ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """``sequences`` runs from ``seed``'s block; each row is appended to ``rows_path`` (JSON lines) as it
+    comes, so a run stopped early still has its figures (``summarise`` them)."""
     t0 = time.perf_counter()
-    seeds = range(seed, seed + sequences)
-    if workers <= 1:
-        rows = [run_sequence(s) for s in seeds]
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            rows = list(pool.map(run_sequence, seeds, chunksize=4))
+    seeds = sequence_seeds(sequences, seed)
+    rows: list[dict[str, Any]] = []
+    out = rows_path.open("w") if rows_path else None
+    try:
+        if workers <= 1:
+            results = map(run_sequence, seeds)
+            pool = None
+        else:
+            pool = ProcessPoolExecutor(max_workers=workers)
+            results = pool.map(run_sequence, seeds, chunksize=4)
+        for row in results:
+            rows.append(row)
+            if out:
+                out.write(json.dumps(row) + "\n")
+                out.flush()
+        if pool is not None:
+            pool.shutdown()
+    finally:
+        if out:
+            out.close()
     return rows, summarise(rows, time.perf_counter() - t0)
 
 
@@ -361,8 +416,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true", help="the summary and the failing runs as JSON")
+    parser.add_argument("--rows", type=Path, help="also write every run's figures to this file (JSON lines)")
     args = parser.parse_args(argv)
-    rows, summary = run_many(args.sequences, args.seed, args.workers)
+    rows, summary = run_many(args.sequences, args.seed, args.workers, args.rows)
     failing = [r for r in rows if r["problems"]]
     if args.json:
         print(json.dumps({"summary": summary, "failing": failing}, indent=1))
