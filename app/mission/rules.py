@@ -42,6 +42,7 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
+from app.mission.tidy import tidy
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
 #: "search the park for her": a search for people (CONVENTIONS.md: scan:person, the place a qualifier)
@@ -77,7 +78,14 @@ class RulesInterpreter:
     ) -> Reading:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
-        reporting them as ignored."""
+        reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
+        reading = self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
+        reading.spec = tidy(reading.spec)
+        return reading
+
+    def _read(
+        self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
+    ) -> Reading:
         try:
             spec = _InstructionReader(self, text, scene_classes, existing_ids).run()
         except GroundingError as strict:

@@ -1,0 +1,86 @@
+"""The last pass over an interpretation: class names made of stray words are cleaned, whichever reader made them.
+
+Both readers build an open class (CONVENTIONS.md: a thing outside the ontology stays its own snake_case class)
+from the words of a noun phrase. Three things that are not part of a thing's name can end up in it:
+
+- a word that is not a noun: an adverb ("inspect the crane closely"), a reflexive ("the met mast itself"),
+  an ordinal or sequence adverb ("both flood gates first"), a direction adverb ("kayaks downstream");
+- a plural inside the name after such a word was cut ("sluice_gates");
+- an aspect or activity noun as the head ("cliff face", "tunnel survey", "vegetation encroachment",
+  "car park levels", "helipad markings"): the thing is its owner, the modifier.
+
+Avoid zones get the same cleaning, and an avoid class that is no noun at all ("than", "closer", "thank") is
+dropped: "do not fly lower than 30 m" names no zone.
+"""
+
+from __future__ import annotations
+
+from app.domain.mission import MissionSpec
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.mission.phrases import singular
+from app.mission.tokens import english_words
+
+#: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
+NOT_NOUNS = frozenset({
+    "itself", "themselves", "himself", "herself", "first", "too", "also", "there", "here", "again", "again",
+    "downstream", "upstream", "nearby", "afterwards", "afterward", "now", "today", "tonight", "still", "only",
+    "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
+    "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
+    "as", "well", "then", "next", "asap", "urgently", "immediately",
+})
+
+#: heads that name an aspect, a part of the ground or an activity, not a thing: the modifier is the thing
+ASPECT_HEADS = frozenset({
+    "face", "faces", "survey", "surveys", "erosion", "encroachment", "level", "levels", "marking", "markings",
+    "model", "overview", "plot", "plots", "inspection", "mapping", "condition", "conditions", "footprint",
+    "extent", "perimeter", "outline", "profile", "health", "status",
+})
+
+
+def _adverb(word: str) -> bool:
+    """'closely', 'carefully': a word in -ly whose stem is an English word (not 'assembly', 'family')."""
+    if not word.endswith("ly") or len(word) < 5:
+        return False
+    words = english_words()
+    stem = word[:-2]
+    return stem in words or stem + "e" in words or (stem.endswith("i") and stem[:-1] + "y" in words)
+
+
+def _known(phrase: str) -> bool:
+    return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS
+
+
+def tidy_class(cls: str | None) -> str | None:
+    """The class name without the words that do not name the thing (module docstring); None when none is left."""
+    if not cls or cls in CLASS_PLANNING:
+        return cls
+    parts = cls.split("_")
+    cut = False
+    while parts and (parts[-1] in NOT_NOUNS or _adverb(parts[-1])):
+        parts, cut = parts[:-1], True
+    if not parts:
+        return None
+    if len(parts) > 1 and parts[-1] in ASPECT_HEADS:
+        parts, cut = parts[:-1], True
+    if not cut:
+        return cls
+    parts = [*parts[:-1], singular(parts[-1])]
+    phrase = " ".join(parts)
+    for s in range(len(parts)):  # the longest known tail names it ("car park" is a parking lot)
+        tail = " ".join(parts[s:])
+        if _known(tail):
+            return normalise_label(tail)
+    return "_".join(parts)
+
+
+def tidy(spec: MissionSpec) -> MissionSpec:
+    """``spec`` with its task classes and avoid zones cleaned (module docstring)."""
+    tasks = []
+    for task in spec.tasks:
+        cls = tidy_class(task.target_class)
+        tasks.append(task if cls == task.target_class or cls is None else task.model_copy(update={"target_class": cls}))
+    avoid = [a for a in (tidy_class(a) for a in spec.avoid) if a]
+    avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS))
+    if tasks == spec.tasks and avoid == spec.avoid:
+        return spec
+    return spec.model_copy(update={"tasks": tasks, "avoid": avoid})
