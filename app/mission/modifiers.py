@@ -57,6 +57,9 @@ def read_modifiers(unit: Unit, body: Sequence[Tok], default_standoff_m: float) -
             continue
         for table in (lexicon.PRIORITY, lexicon.OPTIONAL):
             n = match_phrase(words, k, table, 6)
+            if n and words[k] == "first" and n == 1 and (
+                    (k + 1 < len(words) and words[k + 1] == "aid") or (k and words[k - 1] in {"the", "a", "an"})):
+                n = 0  # "a first-aid kit", "the first row": a noun's modifier, not a priority
             if n and not any(used[k : k + n]):
                 value = table[tuple(words[k : k + n])]
                 if table is lexicon.PRIORITY:

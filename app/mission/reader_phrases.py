@@ -620,6 +620,8 @@ class PhraseReader:
         if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS):
             return False
         nxt = w[j + 1] if j + 1 < len(w) else None
+        if x in V.GERUND_NOUNS:  # "monitoring of junction 12" but "two teams are searching on foot"
+            return nxt == "of"
         return nxt in {"of", "over", "along", "on", "across", "around", ","} or nxt is None
 
     # ---------------------------------------------------------------- triggers

@@ -4,6 +4,8 @@ home and avoid phrases, and the modifiers a class name drops. Data only; multi-w
 
 from __future__ import annotations
 
+import re
+
 from app.domain.tasks import TaskKind
 
 K = TaskKind
@@ -66,6 +68,25 @@ TASK_NOUNS: dict[str, TaskKind] = {
     "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol, "isr": K.patrol, "surveillance": K.patrol,
     "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup,
 }
+
+
+def _gerund(verb: str) -> str:
+    """'monitor' -> 'monitoring', 'survey' -> 'surveying', 'scan' -> 'scanning', 'image' -> 'imaging'."""
+    if verb.endswith("e") and not verb.endswith("ee"):
+        return verb[:-1] + "ing"
+    syllables = len(re.findall(r"[aeiouy]+", verb))
+    if (syllables == 1 or verb.endswith("rol")) and verb[-1] not in "aeiouwxy" and verb[-2] in "aeiou" and (
+            verb[-3] not in "aeiou"):
+        return verb + verb[-1] + "ing"  # one short syllable, or a stressed last one: scanning, patrolling
+    return verb + "ing"
+
+
+#: the gerund of a one-word task verb is a task noun too ("continuous monitoring of junction 12", "filming of")
+GERUND_NOUNS: dict[str, TaskKind] = {g: kind for verb, kind in TASK_VERBS.items() if " " not in verb and kind in {
+    K.inspect, K.photograph, K.scan, K.patrol, K.clean} and (g := _gerund(verb)) not in TASK_NOUNS and g not in {
+    "reading", "recording", "covering", "looking", "checking", "observing", "circling"} and verb not in {
+    "lidar", "photo", "recon", "video", "image", "snap", "shoot", "capture"}}
+TASK_NOUNS.update(GERUND_NOUNS)  # a gerund is a task noun only before 'of' (reader_phrases.noun_trigger)
 #: a task noun right after these words is a noun phrase head, not a task ("the survey markers")
 NOUN_TASK_BLOCKERS = frozenset({"survey", "check", "run", "watch", "drop", "map", "capture", "visual", "search"})
 
@@ -75,7 +96,7 @@ INSTRUMENTS: dict[str, str] = {
     "flir": "thermal_camera", "heat": "thermal_camera",
     "lidar": "scanner", "laser": "scanner", "multispectral": "scanner", "ndvi": "scanner", "scanner": "scanner",
     "zoom": "camera", "camera": "camera", "video": "camera", "visual": "camera", "eo": "camera", "rgb": "camera",
-    "barcode": "camera", "optical": "camera",
+    "optical": "camera",
 }
 SENSING_KINDS = frozenset({K.visit, K.inspect, K.photograph, K.scan, K.patrol})
 

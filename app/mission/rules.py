@@ -12,6 +12,8 @@ from __future__ import annotations
 import re
 from collections.abc import Collection, Mapping, Sequence
 
+from pydantic import ValidationError
+
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
@@ -79,7 +81,12 @@ class RulesInterpreter:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
-        reading = self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
+        try:
+            reading = self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
+        except ValidationError as exc:  # a value the mission model refuses ("150 m standoff"): named, never a traceback
+            problem = "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']} (got {e.get('input')!r})"
+                                for e in exc.errors())
+            raise GroundingError(f"could not accept {text.strip()!r}: {problem}", where="instruction") from None
         reading.spec = tidy(reading.spec)
         return reading
 

@@ -98,6 +98,8 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
     for k, unit in enumerate(units):
         body = toks[unit.end : units[k + 1].start if k + 1 < len(units) else len(toks)]
         body, relation, subject, carry = strip_trailing(body)
+        if k + 1 == len(units):  # "Photograph the racks, low priority.": no next unit, the modifiers stay here
+            body, carry = [*body, *carry], []
         unit.body = [*unit.body, *body]
         if k + 1 < len(units):
             units[k + 1].relation = relation
