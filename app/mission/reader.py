@@ -257,6 +257,15 @@ class TolerantReader(TaskReader):
                 i = k
                 fresh = clause_open = True
                 continue
+            if tuple(w[i : i + 2]) in {("fly", "over"), ("fly", "across")}:
+                j = i + 2  # "fly over Elm Street and take a photo of ...": the way to the task, not a survey
+                while j < n and w[j] not in STOP and w[j] not in {"and", "then"} and not self._verb(w, j)[0]:
+                    j += 1
+                k = j + 1 + (j + 1 < n and w[j + 1] == "then")
+                if j < n and w[j] == "and" and k < n and (self._verb(w, k)[0] or self.noun_trigger(w, k)):
+                    i = j + 1
+                    fresh = clause_open = True
+                    continue
             m = _match(w, i, t["motion"], 6)
             if m and not self._verb(w, i)[0] or (m and w[i] in {"fly", "head", "go", "pop", "use", "using", "do"}):
                 j = i + m

@@ -208,6 +208,32 @@ def _participle(word: str) -> bool:
     return any(len(x) >= 4 and freq.get(x, 0) >= 1000 for x in stems)
 
 
+#: participles of irregular verbs that name a state ("stuck", "fallen"), and state adjectives a relative names
+IRREGULAR_STATES = frozenset({"stuck", "fallen", "sunk", "sunken", "frozen", "torn", "bent", "burnt", "broken",
+                              "caught", "stolen", "shaken", "split", "worn"})
+STATE_ADJECTIVES = frozenset({"intact", "dirty", "dusty", "loose", "open", "closed", "wet", "dry", "empty", "full",
+                              "hot", "warm", "cold", "unsafe", "unstable", "clear", "clean", "rusty", "faulty"})
+COPULAS = frozenset({"is", "are", "was", "were", "look", "looks", "seem", "seems", "appear", "appears", "remain",
+                     "remains", "got", "get", "have", "has", "been"})
+#: participles that say how an object was found or named, not which objects: no filter
+NOT_STATES = frozenset({"found", "seen", "spotted", "reported", "marked", "named", "listed", "shown", "left",
+                        "needed", "required", "mentioned", "called", "located", "positioned", "involved", "used",
+                        "concerned", "affected", "scheduled", "planned", "assigned", "designated", "based"})
+
+
+def _state(word: str) -> bool:
+    """A participle that says which objects ('stuck', 'anchored', 'capsized'); not one in NOT_STATES."""
+    if word in NOT_STATES or not word.isalpha():
+        return False
+    if word in IRREGULAR_STATES or _participle(word):
+        return True
+    if not word.endswith("ed") or len(word) < 5:  # 'oiled', 'mildewed': a rarer verb, a shorter stem
+        return False
+    freq = english_frequencies()
+    stems = {word[:-1], word[:-2]} | ({word[:-3]} if word[-3] == word[-4] else set())
+    return any(len(x) >= 3 and freq.get(x, 0) >= 100 for x in stems)
+
+
 def _first(w, words, lo, hi):
     for k in range(lo, hi):
         if w[k] in words:
@@ -467,6 +493,7 @@ class PhraseReader:
         if not content:
             return None
         qualifiers = [self.QUAL[x] for x in content if x in self.QUAL]
+        qualifiers += [x for x in content[:-1] if x not in self.QUAL and _state(x)]  # "the fallen tree", "oiled birds"
         if len(content) > 1 and content[-1] in {"one", "ones"}:  # "the broken ones": the class last spoken of
             referent = self.referent("one")
             if referent is not None:
@@ -556,10 +583,20 @@ class PhraseReader:
                     for q in clause:
                         if q in self.QUAL:
                             np.qualifiers.append(self.QUAL[q])
+                    # "the roofs that are still intact", "vines that look mildewed": a copula and a state
+                    k2 = 1 + (len(clause) > 1 and clause[1] in COPULAS)
+                    k2 += k2 < len(clause) and clause[k2] in {"still", "now", "all", "badly", "very", "clearly"}
+                    if k2 > 1 and k2 < len(clause) and clause[k2] not in self.QUAL and (
+                            _state(clause[k2]) or clause[k2] in STATE_ADJECTIVES):
+                        np.qualifiers.append(clause[k2])
                 j = k
                 continue
             if x in self.QUAL:
                 np.qualifiers.append(self.QUAL[x])
+                j += 1
+                continue
+            if j == np.end and _state(x) and x not in NOT_STATES:  # "every car stuck in the water": a reduced relative
+                np.qualifiers.append(x)
                 j += 1
                 continue
             if x == "for":

@@ -107,6 +107,14 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
             units[k + 1].body = carry
         elif subject:
             raise fail([t for t in toks if t.word == UAV_TOKEN][-1:], "no task for these UAVs")
+    # "fly over Elm Street and take a photo of every car": the flight is the way to the task, not a survey
+    for k in range(len(units) - 2, -1, -1):
+        if words[units[k].start : units[k].end] in (["fly", "over"], ["fly", "across"]) and (
+                units[k + 1].relation in (lexicon.AND, lexicon.SEQ)):
+            dropped = units.pop(k)
+            units[k].uav = [*dropped.uav, *units[k].uav]
+            if k == 0:
+                units[0].body = [*lead_carry, *units[0].body]
     # "After collecting water, suppress ..." / "Before suppressing ..., collect water"
     opening = tuple(t.word for t in lead if t.word != ",")
     if len(units) > 1 and units[1].relation == lexicon.AND:
