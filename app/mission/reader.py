@@ -201,7 +201,7 @@ class TolerantReader(TaskReader):
                 i = self.avoid_clause(w, i + m, n)
                 fresh = clause_open = True
                 continue
-            m = _match(w, i, t["no_return"], 4)
+            m = _match(w, i, t["no_return"], 6)
             if m and not (negated and w[i] in {"land", "hover", "hold", "stay", "touch", "park"}):
                 j = i + m
                 rest = w[j : j + 3]
@@ -225,7 +225,8 @@ class TolerantReader(TaskReader):
                 k = i + m
                 while k < n and w[k] != ",":
                     if k > i + m and (w[k] == "and" and k + 1 < n and (self._verb(w, k + 1)[0]
-                                                                     or _match(w, k + 1, t["avoid"], 6))):
+                                                                     or _match(w, k + 1, t["avoid"], 6)
+                                                                     or _match(w, k + 1, t["no_return"], 6))):
                         break
                     if k > i + m and (w[k] in {"please", "could", "can", "would"} or (
                             self._verb(w, k)[0] and w[k - 1] not in CLAUSE_SUBJECTS)):
@@ -262,7 +263,8 @@ class TolerantReader(TaskReader):
                 while j < n and w[j] not in STOP and w[j] not in {"and", "then"} and not self._verb(w, j)[0]:
                     j += 1
                 k = j + 1 + (j + 1 < n and w[j + 1] == "then")
-                if j < n and w[j] == "and" and k < n and (self._verb(w, k)[0] or self.noun_trigger(w, k)):
+                if j < n and w[j] == "and" and k < n and (self._verb(w, k)[0] or any(
+                        self.noun_trigger(w, q) for q in range(k, min(n, k + 4)))):
                     i = j + 1
                     fresh = clause_open = True
                     continue

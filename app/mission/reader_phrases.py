@@ -252,6 +252,7 @@ class PhraseReader:
         self.home = True
         self.warnings: list[str] = []
         self.mentions: list[tuple[str, bool]] = []  # (class, plural) in reading order
+        self.people_count: int | None = None  # "Three cavers are overdue ... search for them": how many they are
         self.existing_ids = set(existing_ids)
         self.unreadable: list[str] = []
         self.sentence_no = 0
@@ -356,6 +357,9 @@ class PhraseReader:
                     if np is not None and np.cls and not np.known:
                         self.mentions.append((np.cls, np.words[-1].endswith("s")))
         for i, w in enumerate(words):
+            if (w.isdigit() or w in NUMBER_WORDS) and w not in {"one", "single"} and i + 1 < len(words) and (
+                    self.resolve([words[i + 1]])[0] == "person") and not (i and words[i - 1] in {"of", "by"}):
+                self.people_count = int(w) if w.isdigit() else NUMBER_WORDS[w]
             for n in (2, 1):
                 phrase = " ".join(words[i : i + n])
                 if i + n <= len(words) and (phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS
@@ -420,6 +424,8 @@ class PhraseReader:
                 return NP(cls=None, pronoun=pro, end=i + 1)
             cls = self.referent(pro)
             j = i + len(pro.split())
+            if count is None and cls == "person" and pro in {"them", "they", "all of them", "each of them"}:
+                count = self.people_count  # "Two hikers are missing. Search the ridge for them": two
             np = NP(cls=cls, pronoun=pro, count=count, end=j)
             if pro in {"its", "their", "her", "his"}:
                 np.end = self._skip_content(w, j, end)

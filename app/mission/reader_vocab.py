@@ -138,6 +138,11 @@ NO_RETURN_PHRASES = (
     "shut down", "recover to", "recover at", "land at", "land on", "land by", "land in", "land near", "touch down at",
     "park at", "wait at", "wait over", "wait above", "stay until", "remain until", "stand by",
     "until relieved", "till relieved", "until you are relieved", "until further notice", "until told",
+    "park on", "park in", "park by", "park near", "settle on", "perch on",
+    *(f"{neg} {verb}" for neg in ("do not bother", "no need to", "there is no need to") for verb in (
+        "come back", "coming back", "return", "returning", "come home", "coming home", "fly back", "flying back")),
+    *(f"until {who} {say}" for who in ("we", "i", "someone", "control", "the team") for say in (
+        "say so", "says so", "tell you", "tells you", "call you back", "call you in", "stand you down", "recall you")),
 )
 HOME_WORDS = frozenset({"home", "base", "launch", "start", "landing pad", "home pad", "the start", "takeoff",
                         "take off", "launch point", "where you started", "the launch point", "home base"})
