@@ -218,7 +218,10 @@ COPULAS = frozenset({"is", "are", "was", "were", "look", "looks", "seem", "seems
 #: participles that say how an object was found or named, not which objects: no filter
 NOT_STATES = frozenset({"found", "seen", "spotted", "reported", "marked", "named", "listed", "shown", "left",
                         "needed", "required", "mentioned", "called", "located", "positioned", "involved", "used",
-                        "concerned", "affected", "scheduled", "planned", "assigned", "designated", "based"})
+                        "concerned", "affected", "scheduled", "planned", "assigned", "designated", "based",
+                        "gathered", "assembled", "situated", "placed", "stationed", "camped", "stored", "kept",
+                        "held", "waiting", "sheltered", "sheltering", "queued", "lined", "installed", "mounted",
+                        "fitted", "attached", "connected", "built", "owned", "operated", "run"})
 
 
 def _state(word: str) -> bool:

@@ -33,7 +33,14 @@ NOT_NOUNS = frozenset({
 ASPECT_HEADS = frozenset({
     "face", "faces", "survey", "surveys", "erosion", "encroachment", "level", "levels", "marking", "markings",
     "model", "overview", "plot", "plots", "inspection", "mapping", "condition", "conditions", "footprint",
-    "extent", "perimeter", "outline", "profile", "health", "status",
+    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage",
+})
+
+
+#: who runs a thing or what it serves, before its name: the thing is the same kind ("TV helicopter", "rescue boat")
+OPERATOR_MODIFIERS = frozenset({
+    "police", "rescue", "tv", "television", "news", "media", "press", "coastguard", "military", "army", "navy",
+    "private", "civilian", "council", "safety", "lifeboat", "ambulance",
 })
 
 
@@ -60,8 +67,10 @@ def tidy_class(cls: str | None) -> str | None:
         parts, cut = parts[:-1], True
     if not parts:
         return None
-    if len(parts) > 1 and parts[-1] in ASPECT_HEADS:
+    while len(parts) > 1 and parts[-1] in ASPECT_HEADS:  # "vegetation encroachment survey", "canopy height model"
         parts, cut = parts[:-1], True
+    if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
+        parts, cut = parts[1:], True
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]
