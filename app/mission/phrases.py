@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 from app.domain.ontology import normalise_label
 from app.mission import lexicon
+from app.mission.lexicon import ORDINALS
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -115,6 +116,9 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
             i += 1
         elif w in ("nearest", "closest", "nearby"):
             nearest, i = True, i + 1
+        elif w in ORDINALS and definite and i + 1 < n and words[i + 1] != "aid":
+            qualifiers.append(f"index:{ORDINALS[w]}")  # "the third row": one picked by its place (CONVENTIONS.md)
+            every, i = True, i + 1  # a selection: no count
         elif w in PARTITIVE_WORDS and i + 2 < n and words[i + 1] == "of":
             if w == "pair" and count is None:
                 count = 2

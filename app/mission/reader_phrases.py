@@ -14,7 +14,7 @@ from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
-from app.mission.lexicon import NUMBER_WORDS
+from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS
 from app.mission.phrases import singular
 from app.mission.tokens import _correct, english_frequencies
 
@@ -51,7 +51,10 @@ def _tables():
                          *V.NO_RETURN_PHRASES, *V.RETURN_PHRASES, *V.OPTIONAL_PHRASES, *V.PRIORITY_PHRASES,
                          *SYNONYMS, *CLASS_PLANNING, "station", "metres", "meters", "camera", "missing"]
              for w in re.findall(r"[a-z]+", p.replace("_", " "))}
-    return dict(verbs=verbs, past=frozenset(past), no_return=tup(V.NO_RETURN_PHRASES), ret=tup(V.RETURN_PHRASES),
+    participles = {form: head for phrase in V.TASK_VERBS if " " not in phrase for head in [phrase]
+                   for form in _inflect(head) if form != head and (form.endswith(("ed", "en")) or form in
+                                                                  V.IRREGULAR_PAST.get(head, ()))}
+    return dict(verbs=verbs, past=frozenset(past), participles=participles, no_return=tup(V.NO_RETURN_PHRASES), ret=tup(V.RETURN_PHRASES),
                 avoid=tup(V.AVOID_PHRASES), motion=tup(V.MOTION_PHRASES), subord=tup(V.SUBORDINATORS),
                 seq_open=tup(V.SEQUENCE_OPENERS), seq=tup(V.SEQUENCE_CONNECTORS), optional=tup(V.OPTIONAL_PHRASES),
                 priority={tuple(p.split()): v for p, v in V.PRIORITY_PHRASES.items()}, exceptions=tup(V.EXCEPTIONS),
@@ -84,6 +87,7 @@ def _prepare(text: str) -> str:
     t = re.sub(r"(\d)\s*(?:-|through|thru)\s*(\d)", r"\1 to \2", t)
     t = re.sub(r"(\d+(?:\.\d+)?)\s*(m|cm|km|ft)\b", r"\1 \2", t)
     t = re.sub(r"(\d)\s*%", r"\1 percent", t)
+    t = re.sub(r"\b(\d{1,2})(?:st|nd|rd|th)\b", lambda m: ORDINAL_NAMES.get(int(m.group(1)), m.group(1)), t)
     t = re.sub(r"\bbroken-down\b", "broken", t, flags=re.IGNORECASE)
     t = re.sub(r"(?<=[A-Za-z])[-/](?=[A-Za-z])", " ", t)
     return t
@@ -237,6 +241,13 @@ def _state(word: str) -> bool:
     return any(len(x) >= 3 and freq.get(x, 0) >= 100 for x in stems)
 
 
+#: verbs of wishing or causing that take an object and a passive participle ("wants the cows counted")
+WISH_VERBS = frozenset({"want", "wants", "wanted", "need", "needs", "needed", "like", "get", "gets", "have", "has",
+                        "prefer", "prefers", "require", "requires", "wish", "wishes"})
+PASSIVE_OBJECT_START = frozenset({"the", "a", "an", "all", "every", "each", "both", "it", "them", "those", "these",
+                                  "this", "that", "our", "my", "his", "her", "their", "some", "any"})
+
+
 def _first(w, words, lo, hi):
     for k in range(lo, hi):
         if w[k] in words:
@@ -264,6 +275,26 @@ class PhraseReader:
         self.carried = 0
 
     # ---------------------------------------------------------------- words
+    def _passives(self, out: list[str]) -> list[str]:
+        """A wish with a passive participle names the task: "the farmer wants the cows counted", "we need the roof
+        inspected", "have the fields mapped" read as "count the cows", "inspect the roof", "map the fields"."""
+        k, wished = 0, False
+        while k < len(out) - 2:
+            if out[k] in SENTENCE_END:
+                wished = False
+            if (out[k] in WISH_VERBS or (wished and out[k] in {"then", "and"})) and out[k + 1] in PASSIVE_OBJECT_START:
+                p = k + 1
+                while p < min(len(out), k + 10) and out[p] not in STOP and out[p] not in {"and", "then", "to", "so"}:
+                    base = self.t["participles"].get(out[p])
+                    if base and p > k + 1:  # the subject before the wish is no object: a clause starts at the verb
+                        keep = [out[k]] if out[k] in {"then", "and"} else [","]
+                        out = [*out[:k], *keep, base, *out[k + 1 : p], *out[p + 1 :]]
+                        wished = True
+                        break
+                    p += 1
+            k += 1
+        return out
+
     def words_of(self, sentence: str) -> list[str]:
         out = []
         for w in WORD_RE.findall(sentence.lower()):
@@ -275,6 +306,7 @@ class PhraseReader:
                 while j < len(out) and out[j] not in STOP and out[j] not in {"and", "then", "please"}:
                     j += 1
                 out[k + 1 : j] = [*out[k + 2 : j], "to", out[k + 1]]
+        out = self._passives(out)
         for k in range(len(out) - 2):  # "take infrared pictures of": the instrument before its light verb
             if out[k + 1] in V.INSTRUMENTS and _match([out[k], *out[k + 2 : k + 7]], 0, self.t["verbs"]) >= 2:
                 out[k], out[k + 1] = out[k + 1], out[k]
@@ -503,6 +535,8 @@ class PhraseReader:
             return None
         qualifiers = [self.QUAL[x] for x in content if x in self.QUAL]
         qualifiers += [x for x in content[:-1] if x not in self.QUAL and _state(x)]  # "the fallen tree", "oiled birds"
+        if len(content) > 1 and content[0] in ORDINALS and content[1] != "aid" and i and w[i - 1] == "the":
+            qualifiers.append(f"index:{ORDINALS[content[0]]}")  # "the second gantry crane": one picked by its place
         if len(content) > 1 and content[-1] in {"one", "ones"}:  # "the broken ones": the class last spoken of
             referent = self.referent("one")
             if referent is not None:

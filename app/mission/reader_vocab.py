@@ -36,7 +36,7 @@ TASK_VERBS: dict[str, TaskKind] = {
     "scan": K.scan, "survey": K.scan, "map": K.scan, "sweep": K.scan, "search": K.scan, "search for": K.scan,
     "look for": K.scan, "hunt for": K.scan, "comb": K.scan, "scout": K.scan, "lidar": K.scan, "overfly": K.scan,
     "reconnoitre": K.scan, "recon": K.scan, "explore": K.scan, "fly over": K.scan, "cover": K.scan,
-    "patrol": K.patrol, "monitor": K.patrol, "watch": K.patrol, "keep watch along": K.patrol,
+    "count": K.scan, "patrol": K.patrol, "monitor": K.patrol, "watch": K.patrol, "keep watch along": K.patrol,
     "keep watch over": K.patrol, "keep watch on": K.patrol, "keep an eye on": K.patrol, "overwatch": K.patrol,
     "guard": K.patrol, "circle": K.patrol, "observe": K.patrol,
     "clean": K.clean, "wash": K.clean, "wipe": K.clean, "scrub": K.clean, "clean up": K.clean, "rinse": K.clean,

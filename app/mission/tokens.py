@@ -12,6 +12,7 @@ from functools import lru_cache
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import lexicon
+from app.mission.lexicon import ORDINAL_NAMES
 from app.mission.phrases import MEASURE_WORDS
 from app.mission.uav_phrases import UAVPhrase
 
@@ -159,6 +160,7 @@ def _correct(word: str, extra: frozenset[str]) -> str:
 def tokenize(text: str, extra_vocabulary: frozenset[str] = frozenset()) -> list[Tok]:
     """Words (typos corrected), punctuation, and explicit map points '(146, 106)' as one token each."""
     toks = []
+    text = re.sub(r"\b(\d{1,2})(?:st|nd|rd|th)\b", lambda m: ORDINAL_NAMES.get(int(m.group(1)), m.group(1)), text)
     for m in POSITION_RE.finditer(text):
         if m.group("word") is None:
             x, y = (m.group("x1"), m.group("y1")) if m.group("x1") else (m.group("x2"), m.group("y2"))
