@@ -178,6 +178,20 @@ SYNONYMS: dict[str, str] = {
         "residence hall", "bungalow", "factory", "hangar", "hotel", "apartment", "cottage", "store",
         "supermarket", "station building", "clinic", "museum", "gym", "stadium building", "terminal",
     )},
+    # buildings by use (shops, services, halls): a systematic group, as WordNet's building.n.01 hyponyms
+    **{w: "building" for w in (
+        "bakery", "pharmacy", "chemist", "pub", "cafe", "restaurant", "hall", "sports hall", "town hall",
+        "village hall", "church hall", "community centre", "leisure centre", "sports centre", "post office",
+        "police station", "fire station", "dormitory", "dorm", "boathouse", "clubhouse", "pavilion", "mosque",
+        "temple", "synagogue", "cathedral", "courthouse", "prison", "nursing home", "care home", "kindergarten",
+        "nursery school", "college", "university building", "lecture hall", "workshop", "garage", "outbuilding",
+    )},
+    # groups named by a collective noun are their members; more people and PV words
+    **{w: "animal" for w in ("colony", "seal colony", "pod", "swarm", "herd of cattle", "gaggle", "brood")},
+    **{w: "person" for w in ("couple", "elderly couple", "winemaker", "vintner", "whoever", "anyone else",
+                             "everyone", "everybody", "group", "party", "search party", "hiking party")},
+    **{w: "solar_panel" for w in ("module", "pv module", "solar module", "pv modules", "solar modules",
+                                  "photovoltaic panel", "pv string")},
     "oak": "tree", "pine": "tree", "birch": "tree", "willow": "tree", "fencing": "fence", "fence line": "fence",
     "racking": "rack", "motorway": "road", "avenue": "road", "boulevard": "road", "carriageway": "road",
     "parking garage": "parking_lot", "lot": "parking_lot", "kit": "box", "sample": "box", "toolbox": "box",

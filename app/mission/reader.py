@@ -92,6 +92,7 @@ class TolerantReader(TaskReader):
                 k + 1 >= len(rest) or rest[k + 1] in STOP))) or self.noun_trigger(rest, k) for k in range(len(rest)))
             w = rest if has_trigger else [*head, ",", *rest]
         self.sentence_no = s
+        self.sentence_words[s] = w
         before_effect = (list(self.avoid), self.home)
         n = len(w)
         consumed = [False] * n
@@ -362,6 +363,12 @@ class TolerantReader(TaskReader):
                 self.tasks[k].required = False
         return made
 
+    def _source(self, task) -> str | None:
+        """The words (as read: lower case, typos corrected) the task came from: its clause up to its object."""
+        words = self.sentence_words.get(task.sentence, [])
+        span = words[task.start : task.end] if task.end > task.start else words[task.start :]
+        return _join(span)[:400] or None
+
     def spec(self) -> MissionSpec:
         tasks = self.tasks
         # one task per kind and class: later mentions merge into the first
@@ -439,9 +446,13 @@ class TolerantReader(TaskReader):
                 id=ids[k], kind=task.kind, target_class=task.np.cls, qualifiers=list(task.np.qualifiers),
                 count=task.np.count, capabilities=sorted(caps), priority=task.priority, required=task.required,
                 after=sorted(ids[a] for a in task.after if a in ids), pair_with=ids.get(task.pair) if task.pair is not None
-                else None, standoff_m=task.standoff,
+                else None, standoff_m=task.standoff, source=self._source(task),
             ))
         return MissionSpec(tasks=out, avoid=list(dict.fromkeys(self.avoid)), return_home=self.home)
+
+
+def _join(words: list[str]) -> str:
+    return re.sub(r" ([,;:])", r"\1", " ".join(words))
 
 
 def read(text: str, *, existing_ids=()) -> Reading:

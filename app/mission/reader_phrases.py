@@ -121,6 +121,7 @@ class Task:
     after: set[int] = field(default_factory=set)
     ref_after: set[int] = field(default_factory=set)  # "once the fire is out": that task only, not its pair
     pair: int | None = None
+    end: int = 0  # where its words end in the sentence (TaskSpec.source)
 
 
 class Reading:
@@ -270,6 +271,7 @@ class PhraseReader:
         self.existing_ids = set(existing_ids)
         self.unreadable: list[str] = []
         self.sentence_no = 0
+        self.sentence_words: dict[int, list[str]] = {}  # the words each sentence was read as (TaskSpec.source)
         self.vague: list[str] = []
         self.carried_priority: list[int] = []
         self.carried = 0

@@ -126,6 +126,7 @@ class TaskReader(PhraseReader):
     def make(self, kind, objs, s, g, start) -> list[int]:
         ids = []
         for np in objs:
+            end = np.end
             if np.pronoun in {"it", "this", "that", "them"} and kind == K.suppress and np.cls != "fire" and any(
                     c == "fire" for c, _ in self.mentions):
                 np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
@@ -138,7 +139,7 @@ class TaskReader(PhraseReader):
                     quals.append(f"in:{np.raw or np.cls}")
                 np = NP(cls="person", count=who.count, qualifiers=quals)
                 kind = K.scan if kind != K.visit else kind
-            self.tasks.append(Task(kind=kind, np=np, sentence=s, group=g, start=start))
+            self.tasks.append(Task(kind=kind, np=np, sentence=s, group=g, start=start, end=max(end, np.end)))
             ids.append(len(self.tasks) - 1)
         return ids
 
