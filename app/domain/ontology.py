@@ -186,6 +186,7 @@ SYNONYMS: dict[str, str] = {
         "temple", "synagogue", "cathedral", "courthouse", "prison", "nursing home", "care home", "kindergarten",
         "nursery school", "college", "university building", "lecture hall", "workshop", "garage", "outbuilding",
     )},
+    "smoke column": "smoke", "column of smoke": "smoke", "smoke columns": "smoke", "smoke plume": "smoke",
     # groups named by a collective noun are their members; more people and PV words
     **{w: "animal" for w in ("colony", "seal colony", "pod", "swarm", "herd of cattle", "gaggle", "brood")},
     **{w: "person" for w in ("couple", "elderly couple", "winemaker", "vintner", "whoever", "anyone else",

@@ -242,6 +242,8 @@ def _state(word: str) -> bool:
     return any(len(x) >= 3 and freq.get(x, 0) >= 100 for x in stems)
 
 
+#: a road named by its class letter and number (M4, A38, B1234, I95, US1, N7, E40)
+ROAD_CODE = re.compile(r"(?:[mabn]|us|i|e|sr|rt)\d{1,4}")
 #: verbs of wishing or causing that take an object and a passive participle ("wants the cows counted")
 WISH_VERBS = frozenset({"want", "wants", "wanted", "need", "needs", "needed", "like", "get", "gets", "have", "has",
                         "prefer", "prefers", "require", "requires", "wish", "wishes"})
@@ -334,6 +336,8 @@ class PhraseReader:
         sing = [*words[:-1], words[-1] if words[-1] in PLURALIA else singular(words[-1])]
         if sing[-1] in ONE_WORD:
             return ONE_WORD[sing[-1]], True
+        if len(sing) == 1 and ROAD_CODE.fullmatch(sing[0]):
+            return "road", True  # "the M4", "the A38", "I95": a road by its number
         for n in (3, 2):
             if len(sing) >= n:
                 tail = " ".join(sing[-n:])
@@ -368,7 +372,7 @@ class PhraseReader:
                 pronoun in {"them", "they"} and "person" in mentioned)) and (
                 "person" in mentioned or pronoun in {"him", "her"}):
             return "person"
-        if pronoun in {"it", "its", "this", "that", "one"}:
+        if pronoun in {"it", "its", "this", "that", "one", "ones"}:
             if self.tasks and self.tasks[-1].np.cls != "person" and self.tasks[-1].sentence >= self.sentence_no - 1:
                 return self.tasks[-1].np.cls
             solid = [c for c, _ in reversed(self.mentions) if c != "person" and CLASS_PLANNING.get(c) != "free"]
@@ -380,7 +384,7 @@ class PhraseReader:
             if pronoun in {"them", "they", "each of them", "all of them", "each one", "everyone"} and (
                     cls == "person" or plural):
                 return cls
-            if pronoun in {"it", "its", "this", "that", "one"} and cls != "person":
+            if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person":
                 return cls
         return "person" if person else None
 
@@ -454,7 +458,8 @@ class PhraseReader:
         # pronouns
         two = " ".join(w[i : i + 3]) if " ".join(w[i : i + 3]) in {"each of them", "all of them"} else None
         pro = two or (w[i] if w[i] in V.PRONOUNS_PERSON | V.PRONOUNS_THING | {"anything", "everything"} else None)
-        if pro in {"one", "ones"} and i + 1 < end and w[i + 1] not in STOP | V.PREPOSITIONS:
+        if pro in {"one", "ones"} and i + 1 < end and w[i + 1] not in STOP | V.PREPOSITIONS | {
+                "that", "which", "who", "you", "we", "with", "where"}:  # "the ones that are dirty": a pronoun
             pro = None
         if pro:
             if pro in {"anything", "everything"}:

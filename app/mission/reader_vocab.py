@@ -45,7 +45,7 @@ TASK_VERBS: dict[str, TaskKind] = {
     "deliver": K.deliver, "drop off": K.deliver, "drop": K.deliver, "bring": K.deliver, "take": K.deliver,
     "carry": K.deliver, "transport": K.deliver, "ferry": K.deliver, "airdrop": K.deliver, "give": K.deliver,
     "hand": K.deliver, "send": K.deliver, "supply": K.deliver, "lower": K.deliver, "fly": K.deliver,
-    "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "douse": K.suppress,
+    "suppress": K.suppress, "put out": K.suppress, "hit": K.suppress, "water bomb": K.suppress, "extinguish": K.suppress, "douse": K.suppress,
     "quench": K.suppress, "fight": K.suppress, "tackle": K.suppress, "spray": K.suppress, "dampen": K.suppress,
     "refill": K.collect_water, "fill up": K.collect_water, "collect water": K.collect_water,
     "draw water": K.collect_water, "get water": K.collect_water, "fetch water": K.collect_water,
@@ -197,7 +197,12 @@ MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length"
                            "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top", "roof",
                            "number plate", "plate", "blades", "blade", "tyres", "tires", "leading edges",
                            "leading edge", "base", "foot", "cracks", "crack", "damage", "condition", "state",
-                           "contents", "face", "facade", "windows"})
+                           "contents", "face", "facade", "windows",
+                           # collective nouns: "the queue of vehicles", "a pile of pallets" name their members
+                           "queue", "queues", "group", "groups", "herd", "herds", "flock", "flocks", "pod", "pods",
+                           "crowd", "crowds", "fleet", "convoy", "pile", "piles", "stack", "stacks", "cluster",
+                           "clusters", "bunch", "swarm", "cluster", "heap", "heaps", "set", "sets", "pair", "pairs",
+                           "load", "loads", "batch", "batches", "collection", "string", "strings"})
 #: two-word names whose head would otherwise map to another class ("valve house" is not a building)
 COMPOUNDS = {
     "valve house": "valve_house", "marker post": "marker_post", "lamp post": "lamp_post", "sign post": "sign_post",
