@@ -180,7 +180,7 @@ SYNONYMS: dict[str, str] = {
     )},
     # buildings by use (shops, services, halls): a systematic group, as WordNet's building.n.01 hyponyms
     **{w: "building" for w in (
-        "bakery", "pharmacy", "chemist", "pub", "cafe", "restaurant", "hall", "sports hall", "town hall",
+        "bakery", "pharmacy", "chemist", "pub", "cafe", "restaurant", "sports hall", "town hall",
         "village hall", "church hall", "community centre", "leisure centre", "sports centre", "post office",
         "police station", "fire station", "dormitory", "dorm", "boathouse", "clubhouse", "pavilion", "mosque",
         "temple", "synagogue", "cathedral", "courthouse", "prison", "nursing home", "care home", "kindergarten",

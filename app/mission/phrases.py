@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from app.domain.ontology import normalise_label
 from app.mission import lexicon
 from app.mission.lexicon import ORDINALS
+from app.mission.wordclass import noun_only, verb_only
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -189,6 +190,10 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
                 qualifiers.append(lexicon.QUALIFIER_WORDS[adj])
             elif adj in lexicon.MAP_ADJECTIVES or adj in lexicon.MANNER:
                 continue
+            elif adj.isalpha() and verb_only(adj):
+                raise Unparsed(offset + k, offset + k + 1, "a verb where a describing word should be")
+            elif adj.isalpha() and noun_only(adj):
+                continue  # "flood wall", "cargo containers": a noun modifier is part of the name, not a filter
             elif adj.isalpha():
                 qualifiers.append(adj)  # an attribute filter ("red cars"); grounding reports it if unknown
             else:

@@ -17,6 +17,7 @@ from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS
 from app.mission.phrases import singular
 from app.mission.tokens import _correct, english_frequencies
+from app.mission.wordclass import participle
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -205,17 +206,19 @@ DATIVE_VERBS = frozenset({"bring", "take", "give", "hand", "deliver", "fetch", "
 
 
 def _participle(word: str) -> bool:
-    """'capsized', 'blocked', 'stopped': an -ed form of a common English verb ('speed', 'shed' are not)."""
-    if not word.endswith("ed") or len(word) < 6:
+    """'capsized', 'blocked', 'stopped': a past form of a verb (lemminflect's tables, :mod:`.wordclass`); for a word
+    they lack, an -ed form of a common English word ('speed', 'shed' are not)."""
+    known = participle(word)
+    if known is not None:
+        return known and len(word) >= 5
+    if not word.endswith("ed") or len(word) < 5:
         return False
     stems = {word[:-1], word[:-2]} | ({word[:-3]} if word[-3] == word[-4] else set())
     freq = english_frequencies()
-    return any(len(x) >= 4 and freq.get(x, 0) >= 1000 for x in stems)
+    return any(len(x) >= 3 and freq.get(x, 0) >= 100 for x in stems)
 
 
-#: participles of irregular verbs that name a state ("stuck", "fallen"), and state adjectives a relative names
-IRREGULAR_STATES = frozenset({"stuck", "fallen", "sunk", "sunken", "frozen", "torn", "bent", "burnt", "broken",
-                              "caught", "stolen", "shaken", "split", "worn"})
+#: state adjectives a relative clause names ("the roofs that are still intact")
 STATE_ADJECTIVES = frozenset({"intact", "dirty", "dusty", "loose", "open", "closed", "wet", "dry", "empty", "full",
                               "hot", "warm", "cold", "unsafe", "unstable", "clear", "clean", "rusty", "faulty"})
 COPULAS = frozenset({"is", "are", "was", "were", "look", "looks", "seem", "seems", "appear", "appears", "remain",
@@ -231,15 +234,7 @@ NOT_STATES = frozenset({"found", "seen", "spotted", "reported", "marked", "named
 
 def _state(word: str) -> bool:
     """A participle that says which objects ('stuck', 'anchored', 'capsized'); not one in NOT_STATES."""
-    if word in NOT_STATES or not word.isalpha():
-        return False
-    if word in IRREGULAR_STATES or _participle(word):
-        return True
-    if not word.endswith("ed") or len(word) < 5:  # 'oiled', 'mildewed': a rarer verb, a shorter stem
-        return False
-    freq = english_frequencies()
-    stems = {word[:-1], word[:-2]} | ({word[:-3]} if word[-3] == word[-4] else set())
-    return any(len(x) >= 3 and freq.get(x, 0) >= 100 for x in stems)
+    return word not in NOT_STATES and word.isalpha() and _participle(word)
 
 
 #: a road named by its class letter and number (M4, A38, B1234, I95, US1, N7, E40)
@@ -330,7 +325,8 @@ class PhraseReader:
 
     def resolve(self, content: list[str]) -> tuple[str | None, bool]:
         """Class of a noun phrase's content words: (class, known to the ontology)."""
-        words = [w for w in content[:-1] if w not in V.DROP_MODIFIERS and not w.isdigit()] + list(content[-1:])
+        words = [w for w in content[:-1] if w not in V.DROP_MODIFIERS and w not in ORDINALS and not w.isdigit()
+                 ] + list(content[-1:])
         if not words:
             return None, False
         sing = [*words[:-1], words[-1] if words[-1] in PLURALIA else singular(words[-1])]
@@ -562,7 +558,7 @@ class PhraseReader:
             cls = ctx[0] if ctx else cls
         if "damaged" in qualifiers and cls == "building":
             cls, qualifiers = "damaged_structure", [q for q in qualifiers if q != "damaged"]
-        kept = [x for x in content if x not in V.DROP_MODIFIERS] or content[-1:]
+        kept = [x for x in content if x not in V.DROP_MODIFIERS and x not in ORDINALS] or content[-1:]
         np = NP(cls=cls, words=content, count=count, qualifiers=qualifiers, known=known,
                 raw="_".join([*kept[:-1], singular(kept[-1])]), possessive=possessive)
         j = self._index(w, j, end, np)

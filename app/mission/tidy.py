@@ -18,7 +18,7 @@ from __future__ import annotations
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.mission.phrases import singular
-from app.mission.tokens import english_words
+from app.mission.wordclass import adverb
 
 #: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
 NOT_NOUNS = frozenset({
@@ -44,15 +44,6 @@ OPERATOR_MODIFIERS = frozenset({
 })
 
 
-def _adverb(word: str) -> bool:
-    """'closely', 'carefully': a word in -ly whose stem is an English word (not 'assembly', 'family')."""
-    if not word.endswith("ly") or len(word) < 5:
-        return False
-    words = english_words()
-    stem = word[:-2]
-    return stem in words or stem + "e" in words or (stem.endswith("i") and stem[:-1] + "y" in words)
-
-
 def _known(phrase: str) -> bool:
     return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS
 
@@ -63,7 +54,7 @@ def tidy_class(cls: str | None) -> str | None:
         return cls
     parts = cls.split("_")
     cut = False
-    while parts and (parts[-1] in NOT_NOUNS or _adverb(parts[-1])):
+    while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
         parts, cut = parts[:-1], True
     if not parts:
         return None
