@@ -4,16 +4,18 @@ Exact-structure score per split (CONVENTIONS.md: anchors normalised, optional ke
 case gives them), per domain and style, the failures (dev only), tracebacks (must be 0), p50/p95 latency
 per instruction; then unreadable.json: each must raise an error that names its bad words.
 
-    python -m app.cli bench language [--split dev|test|all] [--file BANK.json [--held-out]] [--quiet]
+    python -m app.cli bench language [--split dev|test|all] [--file BANK.json [--held-out | --show-failures]] [--quiet]
 
 `--split all` scores dev and the (spent) test split together; `--file` scores any bank file in the same
-format. `--held-out` (implied for a file whose name contains "bank2") prints no failure list.
+format. `--held-out` prints no failure list. A spent bank file (bank2*) lists its failures only with
+`--show-failures`; a fresh held-out bank (a file named bank3* or later) never lists them, whatever the flags.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import sys
 import time
@@ -94,6 +96,11 @@ def problems(spec: MissionSpec, case: dict[str, Any]) -> list[str]:
     return found
 
 
+def fresh_held_out(name: str) -> bool:
+    """A bank file named bank3* or later is a fresh held-out bank: scored once, its failures never listed."""
+    return any(int(n) >= 3 for n in re.findall(r"bank(\d+)", name.lower()))
+
+
 def _percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))] if ordered else 0.0
@@ -151,6 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--split", choices=("dev", "test", "all"), default="dev")
     parser.add_argument("--file", help="score this bank file instead of a split")
     parser.add_argument("--held-out", action="store_true", help="a held-out bank: no failure list")
+    parser.add_argument("--show-failures", action="store_true",
+                        help="list the failures of a spent bank file (bank2*); never for bank3* or later")
     parser.add_argument("--quiet", action="store_true", help="no failure list")
     parser.add_argument("--json", help="write the per-case outcomes here")
     args = parser.parse_args(argv)
@@ -158,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.file:
         cases = json.loads(Path(args.file).read_text())["cases"]
         label = Path(args.file).name
-        held_out = args.held_out or "bank2" in label
+        held_out = args.held_out or fresh_held_out(label) or ("bank2" in label and not args.show_failures)
     else:
         splits = ("dev", "test") if args.split == "all" else (args.split,)
         cases = [c for s in splits for c in json.loads((BANK / f"bank_{s}.json").read_text())["cases"]]

@@ -146,3 +146,22 @@ def test_the_tolerant_reader_fills_the_source_of_each_task():
 ])
 def test_words_for_things_read_by_their_kind(text, keys):
     assert set(by_key(RULES.interpret(text))) == keys
+
+
+def test_a_fresh_held_out_bank_never_lists_its_failures(tmp_path, capsys):
+    """bench language: a bank3* file is held out whatever the flags; a spent bank2* file lists failures on request."""
+    import json
+
+    from benchmarks.bench_language import fresh_held_out, main
+
+    assert fresh_held_out("bank3_test.json") and fresh_held_out("/x/bank12.json")
+    assert not fresh_held_out("bank2_test.json") and not fresh_held_out("bank_dev.json")
+    case = {"id": "probe-1", "domain": "probe", "style": "plain", "text": "Inspect the pylon.",
+            "tasks": [{"task": "photograph:pylon", "caps": ["camera"]}], "home": True}
+    for name, listed in (("bank3_probe.json", False), ("bank2_probe.json", True)):
+        bank = tmp_path / name
+        bank.write_text(json.dumps({"cases": [case]}))
+        main(["--file", str(bank), "--show-failures"])
+        out = capsys.readouterr().out
+        assert ("probe-1 [wrong]" in out) is listed
+        assert "0/1 exact" in out
