@@ -81,6 +81,8 @@ def _match(words: list[str], i: int, phrases, longest: int = 7) -> int:
 def _prepare(text: str) -> str:
     t = text.replace("\u2019", "'").replace("\u2013", "-").replace("\u2014", ", ")
     t = re.sub(r"\b(it|there|that|what|who|here|where|he|she)'s\b", r"\1 is", t, flags=re.IGNORECASE)
+    t = re.sub(r"\b(could|can|would|will|if|thank|do|did|are|have|when) u\b", r"\1 you", t, flags=re.IGNORECASE)
+    t = re.sub(r"\bclose[- ]ups?\b", "closeups", t, flags=re.IGNORECASE)  # "get close-ups of": a task noun
     t = re.sub(r"\bcan't\b", "can not", t, flags=re.IGNORECASE)
     t = re.sub(r"\bwon't\b", "will not", t, flags=re.IGNORECASE)
     t = re.sub(r"n't\b", " not", t, flags=re.IGNORECASE)
@@ -438,6 +440,8 @@ class PhraseReader:
                        "our", "your", "my", "few", "several", "more", "other", "further", "possible", "potential"}:
                 every |= x in {"all", "every", "each", "any"}
                 i += 1
+            elif x in {"next", "following"} and i and w[i - 1] in {"the", "a"} and i + 1 < end and w[i + 1] not in STOP:
+                i += 1  # "the next tower": which one, not the next step
             elif x == "both" and (i + 1 >= end or w[i + 1] in STOP | V.PREPOSITIONS | {"and", "then"}):
                 return NP(cls=self.referent("them"), pronoun="both", count=2, end=i + 1)
             elif x == "both":
@@ -693,6 +697,8 @@ class PhraseReader:
         """Where a clause ends: punctuation, connectors, another task, a home/avoid/time phrase."""
         t = self.t
         x = w[j]
+        if x == "next" and j + 1 < len(w) and w[j + 1] == "to":
+            return False  # "the blaze next to the school": a place, not the next step
         return (x in STOP or x in {"and", "then", "or"} or self._trigger_at(w, j) or self.noun_trigger(w, j)
                 or bool(_match(w, j, t["subord"], 3) and x != "as") or bool(_match(w, j, t["avoid"], 5))
                 or bool(_match(w, j, t["seq"], 3)) or bool(_match(w, j, t["optional"], 4))
@@ -712,7 +718,8 @@ class PhraseReader:
         return bool(self._verb(w, i)[0])
 
     def _verb(self, w: list[str], i: int) -> tuple[int, TaskKind | None]:
-        if i and w[i - 1] in V.NOUN_CONTEXT:
+        if i and w[i - 1] in V.NOUN_CONTEXT and not (i >= 2 and w[i - 1] in {"that", "this"} and w[i - 2] in {
+                "after", "before", "following"}):  # "and after that photograph the roof": 'that' ends a connector
             return 0, None
         n = _match(w, i, self.t["verbs"])
         if n:

@@ -59,7 +59,8 @@ IRREGULAR_PAST = {"bring": ("brought",), "take": ("took", "taken"), "find": ("fo
 TASK_NOUNS: dict[str, TaskKind] = {
     "imagery": K.photograph, "images": K.photograph, "photos": K.photograph, "photo": K.photograph,
     "pictures": K.photograph, "picture": K.photograph, "photographs": K.photograph, "footage": K.photograph, "video": K.photograph,
-    "shots": K.photograph, "imaging": K.photograph, "photography": K.photograph, "capture": K.photograph,
+    "shots": K.photograph, "imaging": K.photograph, "closeups": K.photograph, "pics": K.photograph,
+    "snaps": K.photograph, "snapshots": K.photograph, "stills": K.photograph, "photography": K.photograph, "capture": K.photograph,
     "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect, "visual": K.inspect,
     "assessment": K.inspect, "examination": K.inspect,
     "survey": K.scan, "scan": K.scan, "sweep": K.scan, "search": K.scan, "mapping": K.scan, "map": K.scan,
@@ -194,7 +195,7 @@ DROP_MODIFIERS = frozenset(_DROP_MODIFIERS_WORDS.split())
 MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length", "middle", "centre", "center",
                            "row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
                            "arrays", "strip", "strips", "line", "lines", "area", "areas", "zone", "zones", "part",
-                           "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top", "roof",
+                           "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top",
                            "number plate", "plate", "blades", "blade", "tyres", "tires", "leading edges",
                            "leading edge", "base", "foot", "cracks", "crack", "damage", "condition", "state",
                            "contents", "face", "facade", "windows",
