@@ -236,7 +236,8 @@ class TolerantReader(TaskReader):
                 clause = w[i + m : k]
                 follows_task = any(self._verb(w, q)[0] for q in range(k + 1, min(n, k + 4))) or (
                     k + 1 < n and (w[k + 1] in V.FILLER_WORDS or w[k + 1] in V.TASK_NOUNS))
-                leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task)
+                leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task) or (
+                    k < n and bool(self._verb(w, k)[0]))  # "..., and once that is done map the car park"
                 refs = self.references(w[i], clause, groups, prev, s)
                 if not refs and w[i] in {"once", "after", "before", "when"}:
                     refs = self.clause_tasks(w, i + m, k, s, len(groups) - 1)  # "once you have mapped the vineyard"

@@ -493,7 +493,9 @@ class PhraseReader:
                     j += 1
                 continue
             if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
-                                                                      or content[-1] in {"bottle", "pair"})) and (
+                                                                      or content[-1] in {"bottle", "pair"}
+                                                                      or (content[-1] in {"roof", "roofs"}
+                                                                          and self._known_at(w, j + 1, end)))) and (
                     not (x in {"up", "down", "off"} and not content)):
                 break
             if x == "of" and content and content[-1] in {*V.TASK_NOUNS, "picture"}:
@@ -579,6 +581,14 @@ class PhraseReader:
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
             "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
+
+    def _known_at(self, w, j, end) -> bool:
+        """Does an ontology class start at ``j``? ("the roofs of all buildings" name buildings; "of units 4 to 9"
+        names no known owner, so the roofs stay roofs.)"""
+        mentions = list(self.mentions)
+        found = self.np(w, j, end, post=False) if j < end else None
+        self.mentions = mentions
+        return found is not None and found.known and found.pronoun is None
 
     def _skip_content(self, w, j, end):
         while j < end and w[j] not in STOP and w[j] not in V.PREPOSITIONS and w[j] not in {"and", "then", "or"}:
@@ -680,6 +690,8 @@ class PhraseReader:
                 continue
             if x in V.PREPOSITIONS:
                 sub = self.np(w, j + 1, end, post=False)
+                if x == "of" and sub is not None:  # "the roofs of units 4 to 9": the range selects the owners
+                    np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
                 j = sub.end if sub is not None and sub.end > j + 1 else j + 1
                 continue
             j += 1
