@@ -7,6 +7,8 @@ phrase here is all it takes to teach the interpreter a new way of saying somethi
 
 from __future__ import annotations
 
+import re
+
 from app.domain.tasks import TaskKind
 
 K = TaskKind
@@ -289,3 +291,24 @@ _ORDINAL_WORDS = ("first second third fourth fifth sixth seventh eighth ninth te
 #: "the third row" -> index:3 (CONVENTIONS.md: ordinal selections); "3rd" is read as "third"
 ORDINALS: dict[str, int] = {w: k for k, w in enumerate(_ORDINAL_WORDS, start=1)}
 ORDINAL_NAMES: dict[int, str] = {k: w for w, k in ORDINALS.items()}
+
+
+_TENS = {"twenty": 20, "thirty": 30, "forty": 40, "fifty": 50, "sixty": 60, "seventy": 70, "eighty": 80, "ninety": 90}
+_UNITS = {w: v for w, v in NUMBER_WORDS.items() if v < 20 and w not in {"both", "couple", "pair", "single"}}
+_MEASURE_NUMBER = re.compile(
+    r"\b(?:(" + "|".join(_TENS) + r")(?:[- ](" + "|".join(k for k, v in _UNITS.items() if v < 10) + r"))?|("
+    + "|".join(sorted(_UNITS, key=len, reverse=True)) + r")|(a hundred|one hundred|hundred))"
+    r"(?=\s*(?:m|metres?|meters?|ft|feet|foot|km|kilometres?|kilometers?|yards?)\b)", re.IGNORECASE)
+
+
+def measures_in_digits(text: str) -> str:
+    """'from at least twenty metres' -> 'from at least 20 metres': a number in words before a unit of length."""
+    def value(m: re.Match) -> str:
+        tens, unit, single, hundred = m.groups()
+        if hundred:
+            return "100"
+        if single:
+            return str(_UNITS[single.lower()])
+        return str(_TENS[tens.lower()] + (_UNITS[unit.lower()] if unit else 0))
+
+    return _MEASURE_NUMBER.sub(value, text)

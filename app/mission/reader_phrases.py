@@ -14,10 +14,10 @@ from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
-from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS
+from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
 from app.mission.phrases import singular
 from app.mission.tokens import _correct, english_frequencies
-from app.mission.wordclass import participle
+from app.mission.wordclass import adverb, participle
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -81,6 +81,7 @@ def _match(words: list[str], i: int, phrases, longest: int = 7) -> int:
 def _prepare(text: str) -> str:
     t = text.replace("\u2019", "'").replace("\u2013", "-").replace("\u2014", ", ")
     t = re.sub(r"\b(it|there|that|what|who|here|where|he|she)'s\b", r"\1 is", t, flags=re.IGNORECASE)
+    t = measures_in_digits(t)
     t = re.sub(r"\b(could|can|would|will|if|thank|do|did|are|have|when) u\b", r"\1 you", t, flags=re.IGNORECASE)
     t = re.sub(r"\bclose[- ]ups?\b", "closeups", t, flags=re.IGNORECASE)  # "get close-ups of": a task noun
     t = re.sub(r"\bcan't\b", "can not", t, flags=re.IGNORECASE)
@@ -239,6 +240,9 @@ def _state(word: str) -> bool:
     return word not in NOT_STATES and word.isalpha() and _participle(word)
 
 
+#: verbs that take a task noun as their object ("do a survey of", "carry out a sweep of", "run a check of")
+LIGHT_VERBS = frozenset({"do", "doing", "make", "run", "carry", "conduct", "perform", "complete", "undertake",
+                         "fly", "out", "get", "give", "quick"})
 #: a road named by its class letter and number (M4, A38, B1234, I95, US1, N7, E40)
 ROAD_CODE = re.compile(r"(?:[mabn]|us|i|e|sr|rt)\d{1,4}")
 #: verbs of wishing or causing that take an object and a passive participle ("wants the cows counted")
@@ -484,8 +488,10 @@ class PhraseReader:
                                    "has", "have", "will", "can", "could", "should", "would", "not", "do",
                                    "too", "there", "here", "though", "the", "a", "an", "also", "as",
                                    "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt",
-                                   "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again"}:
-                break
+                                   "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again",
+                                   "still", "inside", "outside", "anywhere", "somewhere", "everywhere", "already",
+                                   "yet"} or (content and adverb(x)):
+                break  # an adverb ends the noun phrase: "anyone still inside", "the crane closely"
             if x == "of" and content and content[-1] in V.TASK_NOUNS:  # "plate imagery of all vehicles"
                 content = []
                 j += 1
@@ -661,8 +667,8 @@ class PhraseReader:
                 continue
             if x == "for":
                 sub = self.np(w, j + 1, end) if j + 1 < end and w[j + 1] not in {"as"} else None
-                if sub is not None and sub.cls == "person" and not np.possessive:
-                    np.person_for = sub
+                if sub is not None and sub.cls in {"person", "animal"} and not np.possessive:
+                    np.person_for = sub  # "sweep the orchard for the goats": what is looked for
                     j = sub.end
                     continue
                 j = self._skip_phrase(w, j + 1, end)
@@ -718,9 +724,10 @@ class PhraseReader:
 
     def noun_trigger(self, w, j) -> bool:
         x = w[j]
-        if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS):
-            return False
         nxt = w[j + 1] if j + 1 < len(w) else None
+        if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS and not (
+                nxt == "of" and j >= 2 and w[j - 2] in LIGHT_VERBS)):  # "do a survey of", not "the survey markers"
+            return False
         if x in V.GERUND_NOUNS:  # "monitoring of junction 12" but "two teams are searching on foot"
             return nxt == "of"
         return nxt in {"of", "over", "along", "on", "across", "around", ","} or nxt is None

@@ -137,7 +137,7 @@ class TaskReader(PhraseReader):
                 quals = list(who.qualifiers)
                 if np.cls != "person" and not np.pronoun:
                     quals.append(f"in:{np.raw or np.cls}")
-                np = NP(cls="person", count=who.count, qualifiers=quals)
+                np = NP(cls=who.cls, count=who.count, qualifiers=quals)
                 kind = K.scan if kind != K.visit else kind
             self.tasks.append(Task(kind=kind, np=np, sentence=s, group=g, start=start, end=max(end, np.end)))
             ids.append(len(self.tasks) - 1)

@@ -114,6 +114,7 @@ SEQUENCE_CONNECTORS = (
 )
 #: words opening a subordinate clause (time, condition, purpose): never a task of its own
 SUBORDINATORS = ("once", "when", "after", "before", "until", "till", "while", "as soon as", "whenever", "so that",
+                 *(f"so {who}" for who in ("we", "i", "they", "you", "he", "she", "the", "our", "everyone", "people")),
                  "so", "because", "since", "as", "in case", "unless", "whilst", "as long as", "if", "provided")
 #: verbs of subordinate clauses that refer to earlier tasks ("once you find her", "once the fire is out")
 REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
@@ -151,6 +152,7 @@ RETURN_PHRASES = (
     "return to base", "return home", "return to launch", "return", "come back", "come home", "come straight back",
     "head home", "head back", "go home", "go back", "fly back", "fly home", "rtb", "rtl", "rth", "back to base",
     "come bak", "get back", "recover home", "land back", "home",
+    *(f"{verb} back" for verb in ("pop", "nip", "zip", "hop", "scoot", "make your way", "make it")),
 )
 AVOID_PHRASES = (
     "avoid", "keep away from", "stay away from", "keep clear of", "stay clear of", "keep well clear of",
