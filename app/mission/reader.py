@@ -78,6 +78,17 @@ class TolerantReader(TaskReader):
         self.warnings.extend(f"ignored {u!r}" for u in dict.fromkeys(self.unreadable))
         return Reading(self.spec(), self.warnings)
 
+    @staticmethod
+    def _ruled_out(w: list[str], i: int) -> bool:
+        """Is the verb at ``i`` negated within its clause? ("do not pick it up", "no need to open it or grab it",
+        "never photograph them"); 'and', 'then', 'but' and punctuation end the negation's scope."""
+        k = i - 1
+        while k >= 0 and k >= i - 7 and w[k] not in STOP and w[k] not in {"and", "then", "but", "once", "until"}:
+            if w[k] in {"not", "never", "without"} or (w[k] == "need" and k and w[k - 1] == "no"):
+                return True
+            k -= 1
+        return False
+
     def sentence(self, w: list[str], s: int, prev: list[int]) -> list[int]:
         t = self.t
         heading_optional = heading_priority = 0
@@ -280,10 +291,17 @@ class TolerantReader(TaskReader):
                 else:
                     while j < n and w[j] not in STOP and w[j] not in {"and", "then"} and not self._verb(w, j)[0]:
                         j += 1
+                    self.note_mentions(w[i + m : j], parse=True)  # "fly up to the quarry, search it": what 'it' is
                 i = j
                 fresh = clause_open = True
                 continue
             m, kind = self._verb(w, i)
+            if m and self._ruled_out(w, i):
+                j = self._skip_clause(w, i + m, n)  # "no need to grab it", "do not pick it up": not a task
+                self.warnings.append(f"ignored {' '.join(w[max(0, i - 3) : j])!r} (a task the text rules out)")
+                i = j
+                fresh = clause_open = True
+                continue
             if m and (tuple(w[i : i + m]) in t["past"] or not (fresh or w[i - 1] in VERB_LEAD or w[i - 1].endswith("ly")
                                                                  or w[i - 1] in V.INSTRUMENTS)):
                 m = 0
@@ -311,6 +329,11 @@ class TolerantReader(TaskReader):
                 start = i
                 if m:
                     ids, i = self.task(kind, w, clause_start, i + m, n, s, len(groups) - 1)
+                    if not ids and kind in V.SENSING_KINDS and groups[-1] and x not in V.INSTRUMENTS and (
+                            i >= n or w[i] in STOP | {
+                            "for", "so", "too", "as", "and", "then", "please", "if"}):
+                        last = self.tasks[groups[-1][-1]].np  # "check on it and take a few photos": of it
+                        ids = self.make(kind, [NP(cls=last.cls, end=i)], s, len(groups) - 1, clause_start)
                 else:
                     ids, i = self.noun_task(noun_kind, w, i, n, s, len(groups) - 1, clause_start)
                 self._place(ids, groups, pending_after, pending_before, seq_lead and len(groups) == 1, prev)

@@ -625,6 +625,10 @@ class PhraseReader:
             if self.boundary(w, j) and x not in {"except", "apart", "excluding"}:
                 break
             n = _match(w, j, self.t["exceptions"], 3)
+            if n and w[j] == "but" and j + 1 < end and (w[j + 1] in {"do", "not", "never", "please", "also", "then",
+                                                                      "keep", "stay", "avoid", "if"}
+                                                         or self._trigger_at(w, j + 1)):
+                break  # "inspect the fence but do not photograph ...": a new clause, not an exception
             if n:
                 k = j + n
                 adj = []
@@ -748,5 +752,11 @@ class PhraseReader:
                     w[q] in V.TASK_NOUNS and q + 1 < len(w) and w[q + 1] in {"of", "over"} for q in range(i + 1, min(
                         len(w) - 1, i + 4))):
                 return 0, None  # "get roof images of every house": the task noun decides
+            if n == 1 and w[i] in {"take", "get", "grab", "snap", "shoot"}:
+                for q in range(i + 1, min(len(w), i + 5)):  # "take a few photos for the vet": of the last object
+                    if w[q] in STOP or w[q] in V.PREPOSITIONS - {"of"}:
+                        break
+                    if V.TASK_NOUNS.get(w[q]) == K.photograph and (q + 1 >= len(w) or w[q + 1] not in {"of", "over"}):
+                        return q - i + 1, K.photograph
             return n, self.t["verbs"][tuple(w[i : i + n])]
         return 0, None

@@ -130,8 +130,8 @@ class TaskReader(PhraseReader):
             if np.pronoun in {"it", "this", "that", "them"} and kind == K.suppress and np.cls != "fire" and any(
                     c == "fire" for c, _ in self.mentions):
                 np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
-            if np.cls is None:
-                continue
+            if np.cls is None and np.person_for is None:
+                continue  # "search it for two climbers": who is sought names the task even if 'it' is unclear
             if np.person_for is not None and kind in (K.scan, K.inspect, K.patrol, K.visit, K.photograph):
                 who = np.person_for
                 quals = list(who.qualifiers)

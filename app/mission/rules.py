@@ -52,6 +52,16 @@ _SEEKS_PEOPLE = re.compile(
     r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(\w+\s+){0,3}?"
     r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
     r"walkers?|climbers?|sailors?|workers?|child|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
+_SEEKS_SOMETHING = re.compile(r"\b(?:search|scan|sweep|check|comb|look|hunt)\w*\b[^.;!?]*?\bfor\s+((?:[\w-]+\s+){0,3}[\w-]+)",
+                              re.IGNORECASE)
+
+
+def _seeks_animals(text: str) -> bool:
+    """"sweep the paddock for the missing ponies": a search whose object is animals (as for people)."""
+    return any(normalise_label(singular(word)) == "animal" for m in _SEEKS_SOMETHING.finditer(text)
+               for word in m.group(1).lower().split())
+
+
 _UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
@@ -114,6 +124,7 @@ class RulesInterpreter:
             q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
         targetless |= any(_stray(q) for t in spec.tasks for q in t.qualifiers)  # 'the', 'him' as a filter
         sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
+        sought |= _seeks_animals(text) and not any(t.target_class == "animal" for t in spec.tasks)
         if glued or targetless or sought:
             # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
             # for people as a search of the place: the tolerant reader is asked, and wins when it disagrees
@@ -122,7 +133,7 @@ class RulesInterpreter:
             except GroundingError:
                 return Reading(spec, [])
             mine = {t.target_class for t in tolerant.spec.tasks}
-            if (glued - mine) or targetless or (sought and "person" in mine):
+            if (glued - mine) or targetless or (sought and mine & {"person", "animal"}):
                 tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
         try:  # the strict grammar reads per clause; marks whose scope crosses clauses come from the tolerant one

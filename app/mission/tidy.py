@@ -33,7 +33,7 @@ NOT_NOUNS = frozenset({
 ASPECT_HEADS = frozenset({
     "face", "faces", "survey", "surveys", "erosion", "encroachment", "level", "levels", "marking", "markings",
     "model", "overview", "plot", "plots", "inspection", "mapping", "condition", "conditions", "footprint",
-    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage",
+    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage", "front", "flank", "flanks",
 })
 
 

@@ -165,3 +165,30 @@ def test_a_fresh_held_out_bank_never_lists_its_failures(tmp_path, capsys):
         out = capsys.readouterr().out
         assert ("probe-1 [wrong]" in out) is listed
         assert "0/1 exact" in out
+
+
+@pytest.mark.parametrize(("text", "keys"), [
+    ("Sweep the paddock for the missing ponies.", {"scan:animal"}),  # a search for animals is for them
+    ("Could you carry out a survey of the slag heap?", {"scan:slag_heap"}),  # a light verb and a task noun
+    ("Walk the dog? No. Check on it and take a few photos for the owner.", {"visit:animal", "photograph:animal"}),
+    ("Inspect the kiosk, and after that photograph the bandstand.", {"inspect:kiosk", "photograph:bandstand"}),
+    ("Scan the hall for anybody still inside.", {"scan:person"}),  # an adverb ends the noun phrase
+    ("Inspect the gate. No need to open it or pick it up.", {"inspect:gate"}),  # a task the text rules out
+])
+def test_clause_structure_reads_the_tasks_meant(text, keys):
+    assert set(by_key(RULES.interpret(text))) == keys
+
+
+def test_scoped_words_in_clauses():
+    spec = RULES.interpret("Photograph the weir from twenty-five metres so we can check the flow.")
+    assert by_key(spec)["photograph:weir"].standoff_m == 25
+    assert set(by_key(spec)) == {"photograph:weir"}  # a purpose clause is no task
+    spec = RULES.interpret("Inspect the hedge but do not photograph the walkers.")
+    assert by_key(spec)["inspect:vegetation"].qualifiers == []  # 'but do not' starts a clause, no exception
+    spec = RULES.interpret("Drop the kit to the ranger, and once that's done survey the moor.")
+    assert by_key(spec)["scan:vegetation"].after == [by_key(spec)["deliver:person"].id]
+    spec = RULES.interpret("Inspect the roofs of kiosks 2 to 4 and suppress the fire next to the barn.")
+    assert "index:2-4" in by_key(spec)["inspect:roof"].qualifiers
+    assert "near:barn" in by_key(spec)["suppress:fire"].qualifiers
+    spec = RULES.interpret("Climb up to the old mine, search it for a lost caver, then nip back to base.")
+    assert set(by_key(spec)) == {"scan:person"} and spec.return_home is True
