@@ -186,7 +186,11 @@ SYNONYMS: dict[str, str] = {
         "temple", "synagogue", "cathedral", "courthouse", "prison", "nursing home", "care home", "kindergarten",
         "nursery school", "college", "university building", "lecture hall", "workshop", "garage", "outbuilding",
     )},
-    "smoke column": "smoke", "column of smoke": "smoke", "smoke columns": "smoke", "smoke plume": "smoke",
+    **{w: "road" for w in ("bypass", "freeway", "expressway", "interstate", "autobahn", "tollway", "turnpike",
+                           "service road", "access road", "haul road", "farm track", "ringway")},
+    **{w: "vegetation" for w in ("planting", "new planting", "sapling", "saplings", "seedling", "seedlings",
+                                 "young trees", "regrowth", "coppice")},
+    "smoke column": "smoke", "column of smoke": "smoke", "smoke columns": "smoke",
     # groups named by a collective noun are their members; more people and PV words
     **{w: "animal" for w in ("colony", "seal colony", "pod", "swarm", "herd of cattle", "gaggle", "brood")},
     **{w: "person" for w in ("couple", "elderly couple", "winemaker", "vintner", "whoever", "anyone else",

@@ -286,8 +286,9 @@ AVOID_VERBS = AVOID_VERBS + tuple(tuple(p.split()) for p in (
 #: words that can never be an object's name
 CONNECTOR_WORDS = frozenset(w for phrase in CONNECTORS for w in phrase) | {"to", "from", "with", "should", "must"}
 
-_ORDINAL_WORDS = ("first second third fourth fifth sixth seventh eighth ninth tenth eleventh twelfth thirteenth "
-                  "fourteenth fifteenth sixteenth seventeenth eighteenth nineteenth twentieth").split()
+_ORDINAL_WORDS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth", "tenth",
+                  "eleventh", "twelfth", "thirteenth", "fourteenth", "fifteenth", "sixteenth", "seventeenth",
+                  "eighteenth", "nineteenth", "twentieth")
 #: "the third row" -> index:3 (CONVENTIONS.md: ordinal selections); "3rd" is read as "third"
 ORDINALS: dict[str, int] = {w: k for k, w in enumerate(_ORDINAL_WORDS, start=1)}
 ORDINAL_NAMES: dict[int, str] = {k: w for w, k in ORDINALS.items()}

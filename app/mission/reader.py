@@ -296,6 +296,13 @@ class TolerantReader(TaskReader):
                 fresh = clause_open = True
                 continue
             m, kind = self._verb(w, i)
+            if m and groups[-1] and w[i] in {"watch", "look", "looking", "watching"} and "for" in w[i + 1 : i + m + 2] and (
+                    self.tasks[groups[-1][-1]].kind == K.patrol):
+                j = self._skip_clause(w, i + m, n)  # "patrol the road and watch for embers": what the patrol looks for
+                self.warnings.append(f"ignored {' '.join(w[i:j])!r} (what the task before it looks for)")
+                i = j
+                fresh = clause_open = True
+                continue
             if m and self._ruled_out(w, i):
                 j = self._skip_clause(w, i + m, n)  # "no need to grab it", "do not pick it up": not a task
                 self.warnings.append(f"ignored {' '.join(w[max(0, i - 3) : j])!r} (a task the text rules out)")

@@ -271,6 +271,7 @@ class PhraseReader:
         self.warnings: list[str] = []
         self.mentions: list[tuple[str, bool]] = []  # (class, plural) in reading order
         self.people_count: int | None = None  # "Three cavers are overdue ... search for them": how many they are
+        self.selections: dict[str, list[str]] = {}  # class -> the range last said of it ("panels in rows 10 to 14")
         self.existing_ids = set(existing_ids)
         self.unreadable: list[str] = []
         self.sentence_no = 0
@@ -395,6 +396,12 @@ class PhraseReader:
         after an article ("We lost contact with the weather buoy. Find it ...")."""
         if parse:
             for i, w in enumerate(words):
+                if i == 0 and w not in {"the", "a", "an"} and w.isalpha():  # "Panels in rows 10 to 14 are filthy"
+                    before = list(self.mentions)
+                    np = self.np(words, 0, len(words))
+                    self.mentions = before
+                    if np is not None and np.cls and np.known and np.pronoun is None:
+                        self.mentions.append((np.cls, np.words[-1].endswith("s") if np.words else False))
                 if w in {"the", "a", "an"}:
                     np = self.np(words, i, len(words), post=False)
                     if np is not None and np.cls and not np.known:
@@ -473,6 +480,8 @@ class PhraseReader:
             if count is None and cls == "person" and pro in {"them", "they", "all of them", "each of them"}:
                 count = self.people_count  # "Two hikers are missing. Search the ridge for them": two
             np = NP(cls=cls, pronoun=pro, count=count, end=j)
+            if pro in {"them", "they", "it", "those", "these", "all of them", "each of them"}:
+                np.qualifiers.extend(self.selections.get(cls, []))  # "Panels in rows 10 to 14 ... Wash them"
             if pro in {"its", "their", "her", "his"}:
                 np.end = self._skip_content(w, j, end)
             if post:
@@ -581,6 +590,10 @@ class PhraseReader:
         np.end = j
         if post:
             self._post(w, np, j, end)
+        if content[0] == "same" and not any(q.startswith("index:") for q in np.qualifiers):
+            np.qualifiers.extend(self.selections.get(np.cls, []))  # "inspect the same rows": the range said before
+        if any(q.startswith("index:") for q in np.qualifiers):
+            self.selections[np.cls] = [q for q in np.qualifiers if q.startswith("index:")]
         self.mentions.append((cls, content[-1].endswith("s")))
         return np
 

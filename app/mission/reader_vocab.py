@@ -67,7 +67,7 @@ TASK_NOUNS: dict[str, TaskKind] = {
     "run": K.scan, "recon": K.scan, "reconnaissance": K.scan, "orthomosaic": K.scan, "mosaic": K.scan,
     "photogrammetry": K.scan, "thermography": K.inspect, "flyover": K.scan, "overflight": K.scan,
     "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol, "isr": K.patrol, "surveillance": K.patrol,
-    "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup,
+    "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup, "pass": K.scan, "passes": K.scan,
 }
 
 
@@ -190,7 +190,7 @@ rogue stray missing lost overdue injured stranded trapped parked dirty dusty dam
 destroyed burning reachable accessible individual separate different current existing visible suspicious
 dark black white red blue green yellow orange grey gray brown pink purple silver golden ground underground
 indoor outdoor public private wooden metal concrete tiny huge giant nearest closest adjacent surrounding
-cracked
+cracked same
 """
 DROP_MODIFIERS = frozenset(_DROP_MODIFIERS_WORDS.split())
 #: measure / part words: a phrase headed by them names the class of what they measure or belong to
@@ -204,7 +204,7 @@ MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length"
                            # collective nouns: "the queue of vehicles", "a pile of pallets" name their members
                            "queue", "queues", "group", "groups", "herd", "herds", "flock", "flocks", "pod", "pods",
                            "crowd", "crowds", "fleet", "convoy", "pile", "piles", "stack", "stacks", "cluster",
-                           "clusters", "bunch", "swarm", "cluster", "heap", "heaps", "set", "sets", "pair", "pairs",
+                           "clusters", "bunch", "swarm", "heap", "heaps", "set", "sets", "pair", "pairs",
                            "load", "loads", "batch", "batches", "collection", "string", "strings"})
 #: two-word names whose head would otherwise map to another class ("valve house" is not a building)
 COMPOUNDS = {

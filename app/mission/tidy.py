@@ -1,5 +1,7 @@
 """The last pass over an interpretation: class names made of stray words are cleaned, whichever reader made them.
 
+A filter every object of its class meets ("fires burning") is dropped too.
+
 Both readers build an open class (CONVENTIONS.md: a thing outside the ontology stays its own snake_case class)
 from the words of a noun phrase. Three things that are not part of a thing's name can end up in it:
 
@@ -22,7 +24,7 @@ from app.mission.wordclass import adverb
 
 #: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
 NOT_NOUNS = frozenset({
-    "itself", "themselves", "himself", "herself", "first", "too", "also", "there", "here", "again", "again",
+    "itself", "themselves", "himself", "herself", "first", "too", "also", "there", "here", "again",
     "downstream", "upstream", "nearby", "afterwards", "afterward", "now", "today", "tonight", "still", "only",
     "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
     "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
@@ -65,7 +67,6 @@ def tidy_class(cls: str | None) -> str | None:
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]
-    phrase = " ".join(parts)
     for s in range(len(parts)):  # the longest known tail names it ("car park" is a parking lot)
         tail = " ".join(parts[s:])
         if _known(tail):
@@ -73,12 +74,23 @@ def tidy_class(cls: str | None) -> str | None:
     return "_".join(parts)
 
 
+#: a filter that every object of the class meets says nothing: "the fires burning near the cabins"
+IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
+    "fire": frozenset({"burning", "ablaze", "flaming", "active"}),
+    "smoke": frozenset({"rising", "drifting"}),
+}
+
+
 def tidy(spec: MissionSpec) -> MissionSpec:
     """``spec`` with its task classes and avoid zones cleaned (module docstring)."""
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
-        tasks.append(task if cls == task.target_class or cls is None else task.model_copy(update={"target_class": cls}))
+        update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
+        implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
+        if implied & set(task.qualifiers):
+            update["qualifiers"] = [q for q in task.qualifiers if q not in implied]
+        tasks.append(task.model_copy(update=update) if update else task)
     avoid = [a for a in (tidy_class(a) for a in spec.avoid) if a]
     avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS))
     if tasks == spec.tasks and avoid == spec.avoid:

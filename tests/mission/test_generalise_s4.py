@@ -192,3 +192,18 @@ def test_scoped_words_in_clauses():
     assert "near:barn" in by_key(spec)["suppress:fire"].qualifiers
     spec = RULES.interpret("Climb up to the old mine, search it for a lost caver, then nip back to base.")
     assert set(by_key(spec)) == {"scan:person"} and spec.return_home is True
+
+
+def test_a_range_said_once_carries_to_the_pronoun_and_to_the_same_rows():
+    spec = RULES.interpret("Racks 2 to 6 are leaning. Photograph them. Then inspect the same racks with the thermal camera.")
+    assert all("index:2-6" in t.qualifiers for t in spec.tasks) and len(spec.tasks) == 2
+
+
+def test_what_a_patrol_watches_for_is_no_task_of_its_own():
+    spec = RULES.interpret("Patrol the towpath and watch for anglers straying onto the lock.")
+    assert set(by_key(spec)) == {"patrol:towpath"}
+
+
+def test_a_filter_every_object_meets_is_dropped():
+    spec = RULES.interpret("Fill up at the lake and hit the fires burning by the hut.")
+    assert by_key(spec)["suppress:fire"].qualifiers == ["near:hut"]
