@@ -129,8 +129,10 @@ class TolerantReader(TaskReader):
                 if nxt in NOT_STANDOFF or (before and before[-1] in NOT_STANDOFF):
                     consumed[k : k + 3] = [True] * min(3, n - k)
                     continue
+                sensor_at = len(before) >= 2 and before[-1] == "at" and (
+                    before[-2] in V.INSTRUMENTS or before[-2] in {"payload", "lens", "camera", "sensor"})
                 if nxt in STANDOFF_NEXT or (before and before[-1] in STANDOFF_PREV) or "distance" in before or (
-                        "standoff" in before):
+                        "standoff" in before) or sensor_at:  # "zoom payload at 15 m": the sensor's distance
                     marks.append((k, "standoff", float(x) * UNITS[w[k + 1]]))
                     a = k
                     while a > 0 and w[a - 1] in STANDOFF_PREV | {"a", "at", "distance", "of", "keep"}:

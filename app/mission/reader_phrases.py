@@ -146,7 +146,7 @@ DEFAULT_CAPS = {K.visit: {"camera"}, K.inspect: {"camera"}, K.photograph: {"came
 _IGNORABLE_VERBS_WORDS = """
 flash report shut alert notify tell send stream relay count confirm identify note log let keep stay remain
 wait fly head go come use make pop hover beep light signal show track follow give plan tag share upload
-print film pass
+print film pass flag highlight geotag timestamp annotate measure estimate quantify
 """
 IGNORABLE_VERBS = frozenset(_IGNORABLE_VERBS_WORDS.split())
 
