@@ -163,7 +163,7 @@ SYNONYMS: dict[str, str] = {
         "gull", "seagull", "heron", "swan", "goose", "geese", "duck", "eagle", "owl", "hawk", "crow", "pigeon",
         "whale", "dolphin", "porpoise", "shark", "turtle", "flock", "lamb", "ewe", "bull", "ox", "oxen", "donkey",
         "mule", "alpaca", "llama", "poultry", "chicken", "hen", "camel", "stag", "doe", "pony", "foal", "cattle herd",
-        "wildfowl", "seabird", "creature", "mammal", "reptile",
+        "wildfowl", "seabird", "creature", "mammal", "reptile", "pup", "cub", "chick", "puppy", "kitten", "fawn",
     )},
     **{w: "vehicle" for w in (
         "tractor", "trailer", "forklift", "excavator", "dumper", "loader", "fire engine", "fire truck",

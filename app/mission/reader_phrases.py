@@ -243,6 +243,8 @@ def _state(word: str) -> bool:
 #: verbs that take a task noun as their object ("do a survey of", "carry out a sweep of", "run a check of")
 LIGHT_VERBS = frozenset({"do", "doing", "make", "run", "carry", "conduct", "perform", "complete", "undertake",
                          "fly", "out", "get", "give", "quick"})
+#: an id written after a class word ("Transformer T3", "pump P12", "gate B2")
+ID_RE = re.compile(r"[a-z]{1,3}\d{1,4}")
 #: a road named by its class letter and number (M4, A38, B1234, I95, US1, N7, E40)
 ROAD_CODE = re.compile(r"(?:[mabn]|us|i|e|sr|rt)\d{1,4}")
 #: verbs of wishing or causing that take an object and a passive participle ("wants the cows counted")
@@ -271,6 +273,7 @@ class PhraseReader:
         self.warnings: list[str] = []
         self.mentions: list[tuple[str, bool]] = []  # (class, plural) in reading order
         self.people_count: int | None = None  # "Three cavers are overdue ... search for them": how many they are
+        self.ids: dict[str, str] = {}  # an id named with its class ("Transformer T3") -> that class
         self.selections: dict[str, list[str]] = {}  # class -> the range last said of it ("panels in rows 10 to 14")
         self.existing_ids = set(existing_ids)
         self.unreadable: list[str] = []
@@ -339,6 +342,8 @@ class PhraseReader:
         sing = [*words[:-1], words[-1] if words[-1] in PLURALIA else singular(words[-1])]
         if sing[-1] in ONE_WORD:
             return ONE_WORD[sing[-1]], True
+        if len(sing) == 1 and sing[0] in self.ids:
+            return self.ids[sing[0]], True  # "Transformer T3 is overheating. Inspect T3": the class it was named with
         if len(sing) == 1 and ROAD_CODE.fullmatch(sing[0]):
             return "road", True  # "the M4", "the A38", "I95": a road by its number
         for n in (3, 2):
@@ -394,7 +399,9 @@ class PhraseReader:
     def note_mentions(self, words: list[str], parse: bool = False) -> None:
         """Classes named in ``words``, for pronouns later; ``parse``: also the open classes of noun phrases
         after an article ("We lost contact with the weather buoy. Find it ...")."""
+        heads: list[tuple[str, bool]] = []  # heads of phrases with a place inside: more salient than the place
         if parse:
+            skip = 0
             for i, w in enumerate(words):
                 if i == 0 and w not in {"the", "a", "an"} and w.isalpha():  # "Panels in rows 10 to 14 are filthy"
                     before = list(self.mentions)
@@ -402,11 +409,22 @@ class PhraseReader:
                     self.mentions = before
                     if np is not None and np.cls and np.known and np.pronoun is None:
                         self.mentions.append((np.cls, np.words[-1].endswith("s") if np.words else False))
-                if w in {"the", "a", "an"}:
-                    np = self.np(words, i, len(words), post=False)
-                    if np is not None and np.cls and not np.known:
-                        self.mentions.append((np.cls, np.words[-1].endswith("s")))
+                if w in {"the", "a", "an"} and i >= skip:
+                    before = list(self.mentions)
+                    np = self.np(words, i, len(words))
+                    self.mentions = before
+                    if np is not None and np.cls and np.pronoun is None and np.words:
+                        mention = (np.cls, np.words[-1].endswith("s"))
+                        if not np.known:
+                            self.mentions.append(mention)
+                        if any(q.split(":")[0] in {"in", "on", "near"} for q in np.qualifiers):
+                            heads.append(mention)  # "a sagging power line near the old mill": 'it' is the line
+                            skip = np.end
         for i, w in enumerate(words):
+            if i and ID_RE.fullmatch(w):  # "Transformer T3 is overheating": T3 names a transformer from now on
+                cls, _ = self.resolve([words[i - 1]])
+                if cls and words[i - 1].isalpha():
+                    self.ids[w] = cls
             if (w.isdigit() or w in NUMBER_WORDS) and w not in {"one", "single"} and i + 1 < len(words) and (
                     self.resolve([words[i + 1]])[0] == "person") and not (i and words[i - 1] in {"of", "by"}):
                 self.people_count = int(w) if w.isdigit() else NUMBER_WORDS[w]
@@ -416,6 +434,7 @@ class PhraseReader:
                                             or singular(phrase) in SYNONYMS):
                     self.mentions.append((normalise_label(phrase), words[i + n - 1].endswith("s")))
                     break
+        self.mentions.extend(heads)
 
     # ---------------------------------------------------------------- noun phrases
     def np(self, w: list[str], i: int, end: int, post: bool = True) -> NP | None:
@@ -453,6 +472,9 @@ class PhraseReader:
                 i += 1
             elif x in {"next", "following"} and i and w[i - 1] in {"the", "a"} and i + 1 < end and w[i + 1] not in STOP:
                 i += 1  # "the next tower": which one, not the next step
+            elif x in {"nearest", "closest"} and i and w[i - 1] == "the" and i + 1 < end and (
+                    w[i + 1] not in STOP | V.PREPOSITIONS | {"to", "one"}):
+                i += 1  # "the nearest pylon": which one, said before its name
             elif x == "both" and (i + 1 >= end or w[i + 1] in STOP | V.PREPOSITIONS | {"and", "then"}):
                 return NP(cls=self.referent("them"), pronoun="both", count=2, end=i + 1)
             elif x == "both":

@@ -207,3 +207,13 @@ def test_what_a_patrol_watches_for_is_no_task_of_its_own():
 def test_a_filter_every_object_meets_is_dropped():
     spec = RULES.interpret("Fill up at the lake and hit the fires burning by the hut.")
     assert by_key(spec)["suppress:fire"].qualifiers == ["near:hut"]
+
+
+def test_an_id_named_with_its_class_keeps_that_class():
+    spec = RULES.interpret("Pump P7 is leaking. Inspect P7 with the thermal camera.")
+    assert set(by_key(spec)) == {"inspect:pump"}
+
+
+def test_the_head_of_a_phrase_is_more_salient_than_the_place_inside_it():
+    spec = RULES.interpret("There is a toppled mast near the old barn. Photograph it and inspect the nearest gate.")
+    assert set(by_key(spec)) == {"photograph:mast", "inspect:gate"}
