@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
+from app.mission.phrases import singular
 from app.mission.reader_phrases import (
     CLAUSE_BREAK,
     DETS,
@@ -180,7 +181,8 @@ class TaskReader(PhraseReader):
                 j = np.end if np is not None else j + 1
             return self.make(kind, [NP(cls="water")], s, g, vstart), j
         while i < n and (w[i] in {"up", "out", "off", "down", "around", "round"} or (
-                w[i] in {"along", "across", "over", "through", "past", "alongside"} and kind in (K.patrol, K.scan))):
+                w[i] in {"along", "across", "over", "through", "past", "alongside"} and kind in (K.patrol, K.scan)) or (
+                w[i] in {"along", "across", "through"} and kind == K.inspect and w[i - 1] in {"look", "looking"})):
             i += 1  # "patrol along the lake", "sweep across the field": the route is the object
         if i + 1 < n and w[i] in {"whether", "if", "that"} and kind in (K.inspect, K.scan, K.visit, K.photograph) and (
                 w[i + 1] in DETS or w[i + 1] in {"all", "every", "each", "any"}):
@@ -220,7 +222,15 @@ class TaskReader(PhraseReader):
                 return self.make(kind, objs, s, g, start), j
             return [], i + 1
         if before is not None and before.cls and (nxt is None or nxt in STOP):
-            return self.make(kind, [before], s, g, start), i + 1
+            k = i + 1
+            while k + 1 < n and w[k] == ",":  # "Cliff survey, sectors 3-6, lidar": a list item that selects
+                item = self.np(w, k + 1, n, post=False)
+                if item is None or not item.words or singular(item.words[-1]) not in V.NON_ANCHORS | V.MEASURE_HEADS | {
+                        "sector", "compartment"} or not any(q.startswith("index:") for q in item.qualifiers):
+                    break
+                before.qualifiers.extend(q for q in item.qualifiers if q.startswith("index:"))
+                k = item.end
+            return self.make(kind, [before], s, g, start), k
         return [], i + 1
 
     def deliver(self, w, vstart, i, n, s, g):

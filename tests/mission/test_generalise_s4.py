@@ -217,3 +217,10 @@ def test_an_id_named_with_its_class_keeps_that_class():
 def test_the_head_of_a_phrase_is_more_salient_than_the_place_inside_it():
     spec = RULES.interpret("There is a toppled mast near the old barn. Photograph it and inspect the nearest gate.")
     assert set(by_key(spec)) == {"photograph:mast", "inspect:gate"}
+
+
+def test_telegraphic_list_items_and_routes():
+    spec = RULES.interpret("Dune survey, sectors 2-5, lidar. RTB.")
+    assert "index:2-5" in by_key(spec)["scan:dune"].qualifiers
+    spec = RULES.interpret("Look along the canal for a missing swimmer.")
+    assert set(by_key(spec)) == {"scan:person"}
