@@ -253,7 +253,8 @@ class TolerantReader(TaskReader):
                     k < n and bool(self._verb(w, k)[0]))  # "..., and once that is done map the car park"
                 refs = self.references(w[i], clause, groups, prev, s)
                 if not refs and w[i] in {"once", "after", "before", "when"}:
-                    refs = self.clause_tasks(w, i + m, k, s, len(groups) - 1)  # "once you have mapped the vineyard"
+                    refs = self.clause_tasks(w, i + m, k, s, len(groups) - 1,  # "once you have mapped the vineyard"
+                                             carry=w[i] == "before" and not leading)
                 if refs:
                     if w[i] == "before":
                         if leading:

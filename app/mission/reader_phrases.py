@@ -518,10 +518,11 @@ class PhraseReader:
                                    "before", "after", "because", "please", "percent", "is", "are", "was", "were",
                                    "has", "have", "will", "can", "could", "should", "would", "not", "do",
                                    "too", "there", "here", "though", "the", "a", "an", "also", "as",
-                                   "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt",
+                                   "all", "every", "each", "any",
                                    "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again",
                                    "still", "inside", "outside", "anywhere", "somewhere", "everywhere", "already",
-                                   "yet"} or (content and adverb(x)):
+                                   "yet"} or (content and (adverb(x) or x in {"found", "seen", "stuck", "left",
+                                                                              "hurt"})):
                 break  # an adverb ends the noun phrase: "anyone still inside", "the crane closely"
             if x == "of" and content and content[-1] in V.TASK_NOUNS:  # "plate imagery of all vehicles"
                 content = []

@@ -101,12 +101,13 @@ class TaskReader(PhraseReader):
                     task.np = NP(cls="person", count=None, qualifiers=[*task.np.qualifiers, f"in:{place}"])
         return found
 
-    def clause_tasks(self, w, a, b, s, g) -> list[int]:
+    def clause_tasks(self, w, a, b, s, g, carry: bool = False) -> list[int]:
         """Tasks a time clause names that no earlier task is ("once you have mapped the vineyard, ..."):
-        drafted from the clause's own verb and object, so the main clause can be ordered after them."""
+        drafted from the clause's own verb and object, so the main clause can be ordered after them. ``carry``:
+        a pickup or delivery counts too ("photograph the tractor before you deliver the battery to it")."""
         for q in range(a, b):
             m, kind = self._verb(w, q)
-            if m and kind not in (K.pickup, K.deliver) and not (q > a and w[q - 1] in {"the", "a"}):
+            if m and (carry or kind not in (K.pickup, K.deliver)) and not (q > a and w[q - 1] in {"the", "a"}):
                 ids, _end = self.task(kind, w[:b], q, q + m, b, s, g)
                 return ids
         return []

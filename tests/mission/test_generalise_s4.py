@@ -224,3 +224,10 @@ def test_telegraphic_list_items_and_routes():
     assert "index:2-5" in by_key(spec)["scan:dune"].qualifiers
     spec = RULES.interpret("Look along the canal for a missing swimmer.")
     assert set(by_key(spec)) == {"scan:person"}
+
+
+def test_a_trailing_before_clause_names_new_work_after_the_main_clause():
+    spec = RULES.interpret("Photograph the stuck lorry on the verge before you deliver the spare wheel to it.")
+    keys = by_key(spec)
+    assert "stuck" in keys["photograph:vehicle"].qualifiers
+    assert keys["deliver:vehicle"].after == [keys["photograph:vehicle"].id]
