@@ -285,7 +285,8 @@ class TolerantReader(TaskReader):
                     fresh = clause_open = True
                     continue
             m = _match(w, i, t["motion"], 6)
-            if m and not self._verb(w, i)[0] or (m and w[i] in {"fly", "head", "go", "pop", "use", "using", "do"}):
+            if m and not self._verb(w, i)[0] or (m and w[i] in {"fly", "head", "go", "pop", "use", "using", "do",
+                                                                 "flying", "heading", "going", "popping"}):
                 j = i + m
                 if w[i] in {"use", "using"}:
                     j = self._skip_phrase(w, j, n)

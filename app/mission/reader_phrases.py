@@ -16,6 +16,7 @@ from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
 from app.mission.phrases import singular
+from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
 from app.mission.wordclass import adverb, participle
 
@@ -55,8 +56,11 @@ def _tables():
     participles = {form: head for phrase in V.TASK_VERBS if " " not in phrase for head in [phrase]
                    for form in _inflect(head) if form != head and (form.endswith(("ed", "en")) or form in
                                                                   V.IRREGULAR_PAST.get(head, ()))}
+    motion = {*V.MOTION_PHRASES, *(f"{gerund(head)} {rest}".strip() for phrase in V.MOTION_PHRASES
+                                   for head, _, rest in [phrase.partition(" ")]
+                                   if head in {"fly", "head", "go", "pop", "nip", "get", "move", "come"})}
     return dict(verbs=verbs, past=frozenset(past), participles=participles, no_return=tup(V.NO_RETURN_PHRASES), ret=tup(V.RETURN_PHRASES),
-                avoid=tup(V.AVOID_PHRASES), motion=tup(V.MOTION_PHRASES), subord=tup(V.SUBORDINATORS),
+                avoid=tup(V.AVOID_PHRASES), motion=tup(motion), subord=tup(V.SUBORDINATORS),
                 seq_open=tup(V.SEQUENCE_OPENERS), seq=tup(V.SEQUENCE_CONNECTORS), optional=tup(V.OPTIONAL_PHRASES),
                 priority={tuple(p.split()): v for p, v in V.PRIORITY_PHRASES.items()}, exceptions=tup(V.EXCEPTIONS),
                 spatial={tuple(p.split()): v for p, v in V.SPATIAL.items()}, vocab=frozenset(vocab))
@@ -733,6 +737,13 @@ class PhraseReader:
                                   or sub.cls == np.cls):
                     np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
                 j = max(sub.end, j + n)
+                continue
+            if x == "between":  # "the pipeline between the pumping station and the river crossing": its ends
+                sub = self.np(w, j + 1, end, post=False)
+                j = sub.end if sub is not None and sub.end > j + 1 else j + 1
+                if j + 1 < end and w[j] == "and" and not self._trigger_at(w, j + 1):
+                    other = self.np(w, j + 1, end, post=False)
+                    j = other.end if other is not None and other.end > j + 1 else j
                 continue
             if x in V.PREPOSITIONS:
                 sub = self.np(w, j + 1, end, post=False)

@@ -134,6 +134,9 @@ class TaskReader(PhraseReader):
                 np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
             if np.cls is None and np.person_for is None:
                 continue  # "search it for two climbers": who is sought names the task even if 'it' is unclear
+            if np.person_for is not None and kind == K.photograph and np.cls not in (None, "person"):
+                np = NP(cls=np.cls, count=np.count, qualifiers=np.qualifiers, raw=np.raw, words=np.words, end=np.end)
+                # "film the houses for the insurance people": who the pictures are for, not a search
             if np.person_for is not None and kind in (K.scan, K.inspect, K.patrol, K.visit, K.photograph):
                 who = np.person_for
                 quals = list(who.qualifiers)
@@ -238,7 +241,8 @@ class TaskReader(PhraseReader):
         while i < n and w[i] in {"off", "down", "up", "back", "over"}:
             i += 1
         ce = self._clause_end(w, i, n)
-        d = _first(w, {"to", "onto", "into", "towards", "toward"}, i, ce)
+        d = next((k for k in range(i, ce) if w[k] in {"to", "onto", "into", "towards", "toward"} and not (
+            0 < k < n - 1 and w[k - 1].isdigit() and w[k + 1].isdigit())), None)  # "grid 23 to 41" is a range
         f = _first(w, {"from"}, i, d if d is not None else ce)
         comma = _first(w, {","}, i, d if d is not None else ce)
         with_ = _first(w, {"with", "at", "on", "onto", "beside", "near"}, i, ce) if d is None else None

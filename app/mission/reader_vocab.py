@@ -71,7 +71,7 @@ TASK_NOUNS: dict[str, TaskKind] = {
 }
 
 
-def _gerund(verb: str) -> str:
+def gerund(verb: str) -> str:
     """'monitor' -> 'monitoring', 'survey' -> 'surveying', 'scan' -> 'scanning', 'image' -> 'imaging'."""
     if verb.endswith("e") and not verb.endswith("ee"):
         return verb[:-1] + "ing"
@@ -84,7 +84,7 @@ def _gerund(verb: str) -> str:
 
 #: the gerund of a one-word task verb is a task noun too ("continuous monitoring of junction 12", "filming of")
 GERUND_NOUNS: dict[str, TaskKind] = {g: kind for verb, kind in TASK_VERBS.items() if " " not in verb and kind in {
-    K.inspect, K.photograph, K.scan, K.patrol, K.clean} and (g := _gerund(verb)) not in TASK_NOUNS and g not in {
+    K.inspect, K.photograph, K.scan, K.patrol, K.clean} and (g := gerund(verb)) not in TASK_NOUNS and g not in {
     "reading", "recording", "covering", "looking", "checking", "observing", "circling"} and verb not in {
     "lidar", "photo", "recon", "video", "image", "snap", "shoot", "capture"}}
 TASK_NOUNS.update(GERUND_NOUNS)  # a gerund is a task noun only before 'of' (reader_phrases.noun_trigger)

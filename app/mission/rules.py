@@ -56,9 +56,10 @@ _SEEKS_SOMETHING = re.compile(r"\b(?:search|scan|sweep|check|comb|look|hunt)\w*\
                               re.IGNORECASE)
 
 
-def _seeks_animals(text: str) -> bool:
-    """"sweep the paddock for the missing ponies": a search whose object is animals (as for people)."""
-    return any(normalise_label(singular(word)) == "animal" for m in _SEEKS_SOMETHING.finditer(text)
+def _seeks(text: str, cls: str) -> bool:
+    """"sweep the paddock for the missing ponies", "search the woods for the boy": a search whose object is of the
+    ontology class ``cls`` (its whole vocabulary, not a word list)."""
+    return any(normalise_label(singular(word)) == cls for m in _SEEKS_SOMETHING.finditer(text)
                for word in m.group(1).lower().split())
 
 
@@ -123,8 +124,9 @@ class RulesInterpreter:
         targetless |= len(keys) != len(set(keys)) or any(  # two tasks of one kind and class; 'near:metre'
             q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
         targetless |= any(_stray(q) for t in spec.tasks for q in t.qualifiers)  # 'the', 'him' as a filter
-        sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
-        sought |= _seeks_animals(text) and not any(t.target_class == "animal" for t in spec.tasks)
+        sought = bool(_SEEKS_PEOPLE.search(text) or _seeks(text, "person")) and not any(
+            t.target_class == "person" for t in spec.tasks)
+        sought |= _seeks(text, "animal") and not any(t.target_class == "animal" for t in spec.tasks)
         if glued or targetless or sought:
             # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
             # for people as a search of the place: the tolerant reader is asked, and wins when it disagrees

@@ -109,8 +109,9 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
             raise fail([t for t in toks if t.word == UAV_TOKEN][-1:], "no task for these UAVs")
     # "fly over Elm Street and take a photo of every car": the flight is the way to the task, not a survey
     for k in range(len(units) - 2, -1, -1):
-        if words[units[k].start : units[k].end] in (["fly", "over"], ["fly", "across"]) and (
-                units[k + 1].relation in (lexicon.AND, lexicon.SEQ)):
+        if words[units[k].start : units[k].end] in (["fly", "over"], ["fly", "across"], ["fly", "to"], ["go", "to"],
+                                                    ["head", "to"], ["fly", "over", "to"]) and (
+                units[k + 1].relation in (lexicon.AND, lexicon.SEQ)) and units[k + 1].type == "task":
             dropped = units.pop(k)
             units[k].uav = [*dropped.uav, *units[k].uav]
             if k == 0:

@@ -231,3 +231,15 @@ def test_a_trailing_before_clause_names_new_work_after_the_main_clause():
     keys = by_key(spec)
     assert "stuck" in keys["photograph:vehicle"].qualifiers
     assert keys["deliver:vehicle"].after == [keys["photograph:vehicle"].id]
+
+
+@pytest.mark.parametrize(("text", "keys"), [
+    ("Refill at the lake, then drop on the fire at grid 12-30.", {"collect_water:water", "suppress:fire"}),  # a range
+    ("Could you try flying out to the lighthouse and checking the lamp?", {"inspect:lamp"}),  # motion, -ing form
+    ("Fly to the quarry and photograph the conveyor.", {"photograph:conveyor"}),
+    ("Inspect the fence between the stile and the gate with the zoom lens.", {"inspect:fence"}),  # its ends
+    ("Please film the chalets for the estate agents.", {"photograph:chalet"}),  # who the film is for
+    ("Comb the dunes for the lost toddler.", {"scan:person"}),  # people by the ontology's whole vocabulary
+])
+def test_routes_motion_and_beneficiaries(text, keys):
+    assert set(by_key(RULES.interpret(text))) == keys
