@@ -14,9 +14,11 @@ from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
-from app.mission.lexicon import NUMBER_WORDS
+from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
 from app.mission.phrases import singular
+from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
+from app.mission.wordclass import adverb, participle
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -51,8 +53,14 @@ def _tables():
                          *V.NO_RETURN_PHRASES, *V.RETURN_PHRASES, *V.OPTIONAL_PHRASES, *V.PRIORITY_PHRASES,
                          *SYNONYMS, *CLASS_PLANNING, "station", "metres", "meters", "camera", "missing"]
              for w in re.findall(r"[a-z]+", p.replace("_", " "))}
-    return dict(verbs=verbs, past=frozenset(past), no_return=tup(V.NO_RETURN_PHRASES), ret=tup(V.RETURN_PHRASES),
-                avoid=tup(V.AVOID_PHRASES), motion=tup(V.MOTION_PHRASES), subord=tup(V.SUBORDINATORS),
+    participles = {form: head for phrase in V.TASK_VERBS if " " not in phrase for head in [phrase]
+                   for form in _inflect(head) if form != head and (form.endswith(("ed", "en")) or form in
+                                                                  V.IRREGULAR_PAST.get(head, ()))}
+    motion = {*V.MOTION_PHRASES, *(f"{gerund(head)} {rest}".strip() for phrase in V.MOTION_PHRASES
+                                   for head, _, rest in [phrase.partition(" ")]
+                                   if head in {"fly", "head", "go", "pop", "nip", "get", "move", "come"})}
+    return dict(verbs=verbs, past=frozenset(past), participles=participles, no_return=tup(V.NO_RETURN_PHRASES), ret=tup(V.RETURN_PHRASES),
+                avoid=tup(V.AVOID_PHRASES), motion=tup(motion), subord=tup(V.SUBORDINATORS),
                 seq_open=tup(V.SEQUENCE_OPENERS), seq=tup(V.SEQUENCE_CONNECTORS), optional=tup(V.OPTIONAL_PHRASES),
                 priority={tuple(p.split()): v for p, v in V.PRIORITY_PHRASES.items()}, exceptions=tup(V.EXCEPTIONS),
                 spatial={tuple(p.split()): v for p, v in V.SPATIAL.items()}, vocab=frozenset(vocab))
@@ -77,6 +85,9 @@ def _match(words: list[str], i: int, phrases, longest: int = 7) -> int:
 def _prepare(text: str) -> str:
     t = text.replace("\u2019", "'").replace("\u2013", "-").replace("\u2014", ", ")
     t = re.sub(r"\b(it|there|that|what|who|here|where|he|she)'s\b", r"\1 is", t, flags=re.IGNORECASE)
+    t = measures_in_digits(t)
+    t = re.sub(r"\b(could|can|would|will|if|thank|do|did|are|have|when) u\b", r"\1 you", t, flags=re.IGNORECASE)
+    t = re.sub(r"\bclose[- ]ups?\b", "closeups", t, flags=re.IGNORECASE)  # "get close-ups of": a task noun
     t = re.sub(r"\bcan't\b", "can not", t, flags=re.IGNORECASE)
     t = re.sub(r"\bwon't\b", "will not", t, flags=re.IGNORECASE)
     t = re.sub(r"n't\b", " not", t, flags=re.IGNORECASE)
@@ -84,6 +95,7 @@ def _prepare(text: str) -> str:
     t = re.sub(r"(\d)\s*(?:-|through|thru)\s*(\d)", r"\1 to \2", t)
     t = re.sub(r"(\d+(?:\.\d+)?)\s*(m|cm|km|ft)\b", r"\1 \2", t)
     t = re.sub(r"(\d)\s*%", r"\1 percent", t)
+    t = re.sub(r"\b(\d{1,2})(?:st|nd|rd|th)\b", lambda m: ORDINAL_NAMES.get(int(m.group(1)), m.group(1)), t)
     t = re.sub(r"\bbroken-down\b", "broken", t, flags=re.IGNORECASE)
     t = re.sub(r"(?<=[A-Za-z])[-/](?=[A-Za-z])", " ", t)
     return t
@@ -117,6 +129,7 @@ class Task:
     after: set[int] = field(default_factory=set)
     ref_after: set[int] = field(default_factory=set)  # "once the fire is out": that task only, not its pair
     pair: int | None = None
+    end: int = 0  # where its words end in the sentence (TaskSpec.source)
 
 
 class Reading:
@@ -137,7 +150,7 @@ DEFAULT_CAPS = {K.visit: {"camera"}, K.inspect: {"camera"}, K.photograph: {"came
 _IGNORABLE_VERBS_WORDS = """
 flash report shut alert notify tell send stream relay count confirm identify note log let keep stay remain
 wait fly head go come use make pop hover beep light signal show track follow give plan tag share upload
-print film pass
+print film pass flag highlight geotag timestamp annotate measure estimate quantify
 """
 IGNORABLE_VERBS = frozenset(_IGNORABLE_VERBS_WORDS.split())
 
@@ -200,12 +213,49 @@ DATIVE_VERBS = frozenset({"bring", "take", "give", "hand", "deliver", "fetch", "
 
 
 def _participle(word: str) -> bool:
-    """'capsized', 'blocked', 'stopped': an -ed form of a common English verb ('speed', 'shed' are not)."""
-    if not word.endswith("ed") or len(word) < 6:
+    """'capsized', 'blocked', 'stopped': a past form of a verb (lemminflect's tables, :mod:`.wordclass`); for a word
+    they lack, an -ed form of a common English word ('speed', 'shed' are not)."""
+    known = participle(word)
+    if known is not None:
+        return known and len(word) >= 5
+    if not word.endswith("ed") or len(word) < 5:
         return False
     stems = {word[:-1], word[:-2]} | ({word[:-3]} if word[-3] == word[-4] else set())
     freq = english_frequencies()
-    return any(len(x) >= 4 and freq.get(x, 0) >= 1000 for x in stems)
+    return any(len(x) >= 3 and freq.get(x, 0) >= 100 for x in stems)
+
+
+#: state adjectives a relative clause names ("the roofs that are still intact")
+STATE_ADJECTIVES = frozenset({"intact", "dirty", "dusty", "loose", "open", "closed", "wet", "dry", "empty", "full",
+                              "hot", "warm", "cold", "unsafe", "unstable", "clear", "clean", "rusty", "faulty"})
+COPULAS = frozenset({"is", "are", "was", "were", "look", "looks", "seem", "seems", "appear", "appears", "remain",
+                     "remains", "got", "get", "have", "has", "been"})
+#: participles that say how an object was found or named, not which objects: no filter
+NOT_STATES = frozenset({"found", "seen", "spotted", "reported", "marked", "named", "listed", "shown", "left",
+                        "needed", "required", "mentioned", "called", "located", "positioned", "involved", "used",
+                        "concerned", "affected", "scheduled", "planned", "assigned", "designated", "based",
+                        "gathered", "assembled", "situated", "placed", "stationed", "camped", "stored", "kept",
+                        "held", "waiting", "sheltered", "sheltering", "queued", "lined", "installed", "mounted",
+                        "fitted", "attached", "connected", "built", "owned", "operated", "run"})
+
+
+def _state(word: str) -> bool:
+    """A participle that says which objects ('stuck', 'anchored', 'capsized'); not one in NOT_STATES."""
+    return word not in NOT_STATES and word.isalpha() and _participle(word)
+
+
+#: verbs that take a task noun as their object ("do a survey of", "carry out a sweep of", "run a check of")
+LIGHT_VERBS = frozenset({"do", "doing", "make", "run", "carry", "conduct", "perform", "complete", "undertake",
+                         "fly", "out", "get", "give", "quick"})
+#: an id written after a class word ("Transformer T3", "pump P12", "gate B2")
+ID_RE = re.compile(r"[a-z]{1,3}\d{1,4}")
+#: a road named by its class letter and number (M4, A38, B1234, I95, US1, N7, E40)
+ROAD_CODE = re.compile(r"(?:[mabn]|us|i|e|sr|rt)\d{1,4}")
+#: verbs of wishing or causing that take an object and a passive participle ("wants the cows counted")
+WISH_VERBS = frozenset({"want", "wants", "wanted", "need", "needs", "needed", "like", "get", "gets", "have", "has",
+                        "prefer", "prefers", "require", "requires", "wish", "wishes"})
+PASSIVE_OBJECT_START = frozenset({"the", "a", "an", "all", "every", "each", "both", "it", "them", "those", "these",
+                                  "this", "that", "our", "my", "his", "her", "their", "some", "any"})
 
 
 def _first(w, words, lo, hi):
@@ -226,14 +276,38 @@ class PhraseReader:
         self.home = True
         self.warnings: list[str] = []
         self.mentions: list[tuple[str, bool]] = []  # (class, plural) in reading order
+        self.people_count: int | None = None  # "Three cavers are overdue ... search for them": how many they are
+        self.ids: dict[str, str] = {}  # an id named with its class ("Transformer T3") -> that class
+        self.selections: dict[str, list[str]] = {}  # class -> the range last said of it ("panels in rows 10 to 14")
         self.existing_ids = set(existing_ids)
         self.unreadable: list[str] = []
         self.sentence_no = 0
+        self.sentence_words: dict[int, list[str]] = {}  # the words each sentence was read as (TaskSpec.source)
         self.vague: list[str] = []
         self.carried_priority: list[int] = []
         self.carried = 0
 
     # ---------------------------------------------------------------- words
+    def _passives(self, out: list[str]) -> list[str]:
+        """A wish with a passive participle names the task: "the farmer wants the cows counted", "we need the roof
+        inspected", "have the fields mapped" read as "count the cows", "inspect the roof", "map the fields"."""
+        k, wished = 0, False
+        while k < len(out) - 2:
+            if out[k] in SENTENCE_END:
+                wished = False
+            if (out[k] in WISH_VERBS or (wished and out[k] in {"then", "and"})) and out[k + 1] in PASSIVE_OBJECT_START:
+                p = k + 1
+                while p < min(len(out), k + 10) and out[p] not in STOP and out[p] not in {"and", "then", "to", "so"}:
+                    base = self.t["participles"].get(out[p])
+                    if base and p > k + 1:  # the subject before the wish is no object: a clause starts at the verb
+                        keep = [out[k]] if out[k] in {"then", "and"} else [","]
+                        out = [*out[:k], *keep, base, *out[k + 1 : p], *out[p + 1 :]]
+                        wished = True
+                        break
+                    p += 1
+            k += 1
+        return out
+
     def words_of(self, sentence: str) -> list[str]:
         out = []
         for w in WORD_RE.findall(sentence.lower()):
@@ -245,6 +319,7 @@ class PhraseReader:
                 while j < len(out) and out[j] not in STOP and out[j] not in {"and", "then", "please"}:
                     j += 1
                 out[k + 1 : j] = [*out[k + 2 : j], "to", out[k + 1]]
+        out = self._passives(out)
         for k in range(len(out) - 2):  # "take infrared pictures of": the instrument before its light verb
             if out[k + 1] in V.INSTRUMENTS and _match([out[k], *out[k + 2 : k + 7]], 0, self.t["verbs"]) >= 2:
                 out[k], out[k + 1] = out[k + 1], out[k]
@@ -264,12 +339,17 @@ class PhraseReader:
 
     def resolve(self, content: list[str]) -> tuple[str | None, bool]:
         """Class of a noun phrase's content words: (class, known to the ontology)."""
-        words = [w for w in content[:-1] if w not in V.DROP_MODIFIERS and not w.isdigit()] + list(content[-1:])
+        words = [w for w in content[:-1] if w not in V.DROP_MODIFIERS and w not in ORDINALS and not w.isdigit()
+                 ] + list(content[-1:])
         if not words:
             return None, False
         sing = [*words[:-1], words[-1] if words[-1] in PLURALIA else singular(words[-1])]
         if sing[-1] in ONE_WORD:
             return ONE_WORD[sing[-1]], True
+        if len(sing) == 1 and sing[0] in self.ids:
+            return self.ids[sing[0]], True  # "Transformer T3 is overheating. Inspect T3": the class it was named with
+        if len(sing) == 1 and ROAD_CODE.fullmatch(sing[0]):
+            return "road", True  # "the M4", "the A38", "I95": a road by its number
         for n in (3, 2):
             if len(sing) >= n:
                 tail = " ".join(sing[-n:])
@@ -304,7 +384,7 @@ class PhraseReader:
                 pronoun in {"them", "they"} and "person" in mentioned)) and (
                 "person" in mentioned or pronoun in {"him", "her"}):
             return "person"
-        if pronoun in {"it", "its", "this", "that", "one"}:
+        if pronoun in {"it", "its", "this", "that", "one", "ones"}:
             if self.tasks and self.tasks[-1].np.cls != "person" and self.tasks[-1].sentence >= self.sentence_no - 1:
                 return self.tasks[-1].np.cls
             solid = [c for c, _ in reversed(self.mentions) if c != "person" and CLASS_PLANNING.get(c) != "free"]
@@ -316,26 +396,49 @@ class PhraseReader:
             if pronoun in {"them", "they", "each of them", "all of them", "each one", "everyone"} and (
                     cls == "person" or plural):
                 return cls
-            if pronoun in {"it", "its", "this", "that", "one"} and cls != "person":
+            if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person":
                 return cls
         return "person" if person else None
 
     def note_mentions(self, words: list[str], parse: bool = False) -> None:
         """Classes named in ``words``, for pronouns later; ``parse``: also the open classes of noun phrases
         after an article ("We lost contact with the weather buoy. Find it ...")."""
+        heads: list[tuple[str, bool]] = []  # heads of phrases with a place inside: more salient than the place
         if parse:
+            skip = 0
             for i, w in enumerate(words):
-                if w in {"the", "a", "an"}:
-                    np = self.np(words, i, len(words), post=False)
-                    if np is not None and np.cls and not np.known:
-                        self.mentions.append((np.cls, np.words[-1].endswith("s")))
+                if i == 0 and w not in {"the", "a", "an"} and w.isalpha():  # "Panels in rows 10 to 14 are filthy"
+                    before = list(self.mentions)
+                    np = self.np(words, 0, len(words))
+                    self.mentions = before
+                    if np is not None and np.cls and np.known and np.pronoun is None:
+                        self.mentions.append((np.cls, np.words[-1].endswith("s") if np.words else False))
+                if w in {"the", "a", "an"} and i >= skip:
+                    before = list(self.mentions)
+                    np = self.np(words, i, len(words))
+                    self.mentions = before
+                    if np is not None and np.cls and np.pronoun is None and np.words:
+                        mention = (np.cls, np.words[-1].endswith("s"))
+                        if not np.known:
+                            self.mentions.append(mention)
+                        if any(q.split(":")[0] in {"in", "on", "near"} for q in np.qualifiers):
+                            heads.append(mention)  # "a sagging power line near the old mill": 'it' is the line
+                            skip = np.end
         for i, w in enumerate(words):
+            if i and ID_RE.fullmatch(w):  # "Transformer T3 is overheating": T3 names a transformer from now on
+                cls, _ = self.resolve([words[i - 1]])
+                if cls and words[i - 1].isalpha():
+                    self.ids[w] = cls
+            if (w.isdigit() or w in NUMBER_WORDS) and w not in {"one", "single"} and i + 1 < len(words) and (
+                    self.resolve([words[i + 1]])[0] == "person") and not (i and words[i - 1] in {"of", "by"}):
+                self.people_count = int(w) if w.isdigit() else NUMBER_WORDS[w]
             for n in (2, 1):
                 phrase = " ".join(words[i : i + n])
                 if i + n <= len(words) and (phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS
                                             or singular(phrase) in SYNONYMS):
                     self.mentions.append((normalise_label(phrase), words[i + n - 1].endswith("s")))
                     break
+        self.mentions.extend(heads)
 
     # ---------------------------------------------------------------- noun phrases
     def np(self, w: list[str], i: int, end: int, post: bool = True) -> NP | None:
@@ -371,6 +474,11 @@ class PhraseReader:
                        "our", "your", "my", "few", "several", "more", "other", "further", "possible", "potential"}:
                 every |= x in {"all", "every", "each", "any"}
                 i += 1
+            elif x in {"next", "following"} and i and w[i - 1] in {"the", "a"} and i + 1 < end and w[i + 1] not in STOP:
+                i += 1  # "the next tower": which one, not the next step
+            elif x in {"nearest", "closest"} and i and w[i - 1] == "the" and i + 1 < end and (
+                    w[i + 1] not in STOP | V.PREPOSITIONS | {"to", "one"}):
+                i += 1  # "the nearest pylon": which one, said before its name
             elif x == "both" and (i + 1 >= end or w[i + 1] in STOP | V.PREPOSITIONS | {"and", "then"}):
                 return NP(cls=self.referent("them"), pronoun="both", count=2, end=i + 1)
             elif x == "both":
@@ -387,14 +495,19 @@ class PhraseReader:
         # pronouns
         two = " ".join(w[i : i + 3]) if " ".join(w[i : i + 3]) in {"each of them", "all of them"} else None
         pro = two or (w[i] if w[i] in V.PRONOUNS_PERSON | V.PRONOUNS_THING | {"anything", "everything"} else None)
-        if pro in {"one", "ones"} and i + 1 < end and w[i + 1] not in STOP | V.PREPOSITIONS:
+        if pro in {"one", "ones"} and i + 1 < end and w[i + 1] not in STOP | V.PREPOSITIONS | {
+                "that", "which", "who", "you", "we", "with", "where"}:  # "the ones that are dirty": a pronoun
             pro = None
         if pro:
             if pro in {"anything", "everything"}:
                 return NP(cls=None, pronoun=pro, end=i + 1)
             cls = self.referent(pro)
             j = i + len(pro.split())
+            if count is None and cls == "person" and pro in {"them", "they", "all of them", "each of them"}:
+                count = self.people_count  # "Two hikers are missing. Search the ridge for them": two
             np = NP(cls=cls, pronoun=pro, count=count, end=j)
+            if pro in {"them", "they", "it", "those", "these", "all of them", "each of them"}:
+                np.qualifiers.extend(self.selections.get(cls, []))  # "Panels in rows 10 to 14 ... Wash them"
             if pro in {"its", "their", "her", "his"}:
                 np.end = self._skip_content(w, j, end)
             if post:
@@ -409,9 +522,12 @@ class PhraseReader:
                                    "before", "after", "because", "please", "percent", "is", "are", "was", "were",
                                    "has", "have", "will", "can", "could", "should", "would", "not", "do",
                                    "too", "there", "here", "though", "the", "a", "an", "also", "as",
-                                   "all", "every", "each", "any", "found", "seen", "stuck", "left", "hurt",
-                                   "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again"}:
-                break
+                                   "all", "every", "each", "any",
+                                   "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again",
+                                   "still", "inside", "outside", "anywhere", "somewhere", "everywhere", "already",
+                                   "yet"} or (content and (adverb(x) or x in {"found", "seen", "stuck", "left",
+                                                                              "hurt"})):
+                break  # an adverb ends the noun phrase: "anyone still inside", "the crane closely"
             if x == "of" and content and content[-1] in V.TASK_NOUNS:  # "plate imagery of all vehicles"
                 content = []
                 j += 1
@@ -419,7 +535,9 @@ class PhraseReader:
                     j += 1
                 continue
             if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
-                                                                      or content[-1] in {"bottle", "pair"})) and (
+                                                                      or content[-1] in {"bottle", "pair"}
+                                                                      or (content[-1] in {"roof", "roofs"}
+                                                                          and self._known_at(w, j + 1, end)))) and (
                     not (x in {"up", "down", "off"} and not content)):
                 break
             if x == "of" and content and content[-1] in {*V.TASK_NOUNS, "picture"}:
@@ -467,6 +585,9 @@ class PhraseReader:
         if not content:
             return None
         qualifiers = [self.QUAL[x] for x in content if x in self.QUAL]
+        qualifiers += [x for x in content[:-1] if x not in self.QUAL and _state(x)]  # "the fallen tree", "oiled birds"
+        if len(content) > 1 and content[0] in ORDINALS and content[1] != "aid" and i and w[i - 1] == "the":
+            qualifiers.append(f"index:{ORDINALS[content[0]]}")  # "the second gantry crane": one picked by its place
         if len(content) > 1 and content[-1] in {"one", "ones"}:  # "the broken ones": the class last spoken of
             referent = self.referent("one")
             if referent is not None:
@@ -485,7 +606,7 @@ class PhraseReader:
             cls = ctx[0] if ctx else cls
         if "damaged" in qualifiers and cls == "building":
             cls, qualifiers = "damaged_structure", [q for q in qualifiers if q != "damaged"]
-        kept = [x for x in content if x not in V.DROP_MODIFIERS] or content[-1:]
+        kept = [x for x in content if x not in V.DROP_MODIFIERS and x not in ORDINALS] or content[-1:]
         np = NP(cls=cls, words=content, count=count, qualifiers=qualifiers, known=known,
                 raw="_".join([*kept[:-1], singular(kept[-1])]), possessive=possessive)
         j = self._index(w, j, end, np)
@@ -496,12 +617,24 @@ class PhraseReader:
         np.end = j
         if post:
             self._post(w, np, j, end)
+        if content[0] == "same" and not any(q.startswith("index:") for q in np.qualifiers):
+            np.qualifiers.extend(self.selections.get(np.cls, []))  # "inspect the same rows": the range said before
+        if any(q.startswith("index:") for q in np.qualifiers):
+            self.selections[np.cls] = [q for q in np.qualifiers if q.startswith("index:")]
         self.mentions.append((cls, content[-1].endswith("s")))
         return np
 
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
             "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
+
+    def _known_at(self, w, j, end) -> bool:
+        """Does an ontology class start at ``j``? ("the roofs of all buildings" name buildings; "of units 4 to 9"
+        names no known owner, so the roofs stay roofs.)"""
+        mentions = list(self.mentions)
+        found = self.np(w, j, end, post=False) if j < end else None
+        self.mentions = mentions
+        return found is not None and found.known and found.pronoun is None
 
     def _skip_content(self, w, j, end):
         while j < end and w[j] not in STOP and w[j] not in V.PREPOSITIONS and w[j] not in {"and", "then", "or"}:
@@ -532,6 +665,10 @@ class PhraseReader:
             if self.boundary(w, j) and x not in {"except", "apart", "excluding"}:
                 break
             n = _match(w, j, self.t["exceptions"], 3)
+            if n and w[j] == "but" and j + 1 < end and (w[j + 1] in {"do", "not", "never", "please", "also", "then",
+                                                                      "keep", "stay", "avoid", "if"}
+                                                         or self._trigger_at(w, j + 1)):
+                break  # "inspect the fence but do not photograph ...": a new clause, not an exception
             if n:
                 k = j + n
                 adj = []
@@ -556,16 +693,26 @@ class PhraseReader:
                     for q in clause:
                         if q in self.QUAL:
                             np.qualifiers.append(self.QUAL[q])
+                    # "the roofs that are still intact", "vines that look mildewed": a copula and a state
+                    k2 = 1 + (len(clause) > 1 and clause[1] in COPULAS)
+                    k2 += k2 < len(clause) and clause[k2] in {"still", "now", "all", "badly", "very", "clearly"}
+                    if k2 > 1 and k2 < len(clause) and clause[k2] not in self.QUAL and (
+                            _state(clause[k2]) or clause[k2] in STATE_ADJECTIVES):
+                        np.qualifiers.append(clause[k2])
                 j = k
                 continue
             if x in self.QUAL:
                 np.qualifiers.append(self.QUAL[x])
                 j += 1
                 continue
+            if j == np.end and _state(x) and x not in NOT_STATES:  # "every car stuck in the water": a reduced relative
+                np.qualifiers.append(x)
+                j += 1
+                continue
             if x == "for":
                 sub = self.np(w, j + 1, end) if j + 1 < end and w[j + 1] not in {"as"} else None
-                if sub is not None and sub.cls == "person" and not np.possessive:
-                    np.person_for = sub
+                if sub is not None and sub.cls in {"person", "animal"} and not np.possessive:
+                    np.person_for = sub  # "sweep the orchard for the goats": what is looked for
                     j = sub.end
                     continue
                 j = self._skip_phrase(w, j + 1, end)
@@ -591,8 +738,17 @@ class PhraseReader:
                     np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
                 j = max(sub.end, j + n)
                 continue
+            if x == "between":  # "the pipeline between the pumping station and the river crossing": its ends
+                sub = self.np(w, j + 1, end, post=False)
+                j = sub.end if sub is not None and sub.end > j + 1 else j + 1
+                if j + 1 < end and w[j] == "and" and not self._trigger_at(w, j + 1):
+                    other = self.np(w, j + 1, end, post=False)
+                    j = other.end if other is not None and other.end > j + 1 else j
+                continue
             if x in V.PREPOSITIONS:
                 sub = self.np(w, j + 1, end, post=False)
+                if x == "of" and sub is not None:  # "the roofs of units 4 to 9": the range selects the owners
+                    np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
                 j = sub.end if sub is not None and sub.end > j + 1 else j + 1
                 continue
             j += 1
@@ -610,6 +766,8 @@ class PhraseReader:
         """Where a clause ends: punctuation, connectors, another task, a home/avoid/time phrase."""
         t = self.t
         x = w[j]
+        if x == "next" and j + 1 < len(w) and w[j + 1] == "to":
+            return False  # "the blaze next to the school": a place, not the next step
         return (x in STOP or x in {"and", "then", "or"} or self._trigger_at(w, j) or self.noun_trigger(w, j)
                 or bool(_match(w, j, t["subord"], 3) and x != "as") or bool(_match(w, j, t["avoid"], 5))
                 or bool(_match(w, j, t["seq"], 3)) or bool(_match(w, j, t["optional"], 4))
@@ -617,9 +775,12 @@ class PhraseReader:
 
     def noun_trigger(self, w, j) -> bool:
         x = w[j]
-        if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS):
-            return False
         nxt = w[j + 1] if j + 1 < len(w) else None
+        if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS and not (
+                nxt == "of" and j >= 2 and w[j - 2] in LIGHT_VERBS)):  # "do a survey of", not "the survey markers"
+            return False
+        if x in V.GERUND_NOUNS:  # "monitoring of junction 12" but "two teams are searching on foot"
+            return nxt == "of"
         return nxt in {"of", "over", "along", "on", "across", "around", ","} or nxt is None
 
     # ---------------------------------------------------------------- triggers
@@ -627,7 +788,8 @@ class PhraseReader:
         return bool(self._verb(w, i)[0])
 
     def _verb(self, w: list[str], i: int) -> tuple[int, TaskKind | None]:
-        if i and w[i - 1] in V.NOUN_CONTEXT:
+        if i and w[i - 1] in V.NOUN_CONTEXT and not (i >= 2 and w[i - 1] in {"that", "this"} and w[i - 2] in {
+                "after", "before", "following"}):  # "and after that photograph the roof": 'that' ends a connector
             return 0, None
         n = _match(w, i, self.t["verbs"])
         if n:
@@ -637,5 +799,11 @@ class PhraseReader:
                     w[q] in V.TASK_NOUNS and q + 1 < len(w) and w[q + 1] in {"of", "over"} for q in range(i + 1, min(
                         len(w) - 1, i + 4))):
                 return 0, None  # "get roof images of every house": the task noun decides
+            if n == 1 and w[i] in {"take", "get", "grab", "snap", "shoot"}:
+                for q in range(i + 1, min(len(w), i + 5)):  # "take a few photos for the vet": of the last object
+                    if w[q] in STOP or w[q] in V.PREPOSITIONS - {"of"}:
+                        break
+                    if V.TASK_NOUNS.get(w[q]) == K.photograph and (q + 1 >= len(w) or w[q + 1] not in {"of", "over"}):
+                        return q - i + 1, K.photograph
             return n, self.t["verbs"][tuple(w[i : i + n])]
         return 0, None

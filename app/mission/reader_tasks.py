@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
+from app.mission.phrases import singular
 from app.mission.reader_phrases import (
     CLAUSE_BREAK,
     DETS,
@@ -100,12 +101,13 @@ class TaskReader(PhraseReader):
                     task.np = NP(cls="person", count=None, qualifiers=[*task.np.qualifiers, f"in:{place}"])
         return found
 
-    def clause_tasks(self, w, a, b, s, g) -> list[int]:
+    def clause_tasks(self, w, a, b, s, g, carry: bool = False) -> list[int]:
         """Tasks a time clause names that no earlier task is ("once you have mapped the vineyard, ..."):
-        drafted from the clause's own verb and object, so the main clause can be ordered after them."""
+        drafted from the clause's own verb and object, so the main clause can be ordered after them. ``carry``:
+        a pickup or delivery counts too ("photograph the tractor before you deliver the battery to it")."""
         for q in range(a, b):
             m, kind = self._verb(w, q)
-            if m and kind not in (K.pickup, K.deliver) and not (q > a and w[q - 1] in {"the", "a"}):
+            if m and (carry or kind not in (K.pickup, K.deliver)) and not (q > a and w[q - 1] in {"the", "a"}):
                 ids, _end = self.task(kind, w[:b], q, q + m, b, s, g)
                 return ids
         return []
@@ -126,19 +128,23 @@ class TaskReader(PhraseReader):
     def make(self, kind, objs, s, g, start) -> list[int]:
         ids = []
         for np in objs:
+            end = np.end
             if np.pronoun in {"it", "this", "that", "them"} and kind == K.suppress and np.cls != "fire" and any(
                     c == "fire" for c, _ in self.mentions):
                 np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
-            if np.cls is None:
-                continue
+            if np.cls is None and np.person_for is None:
+                continue  # "search it for two climbers": who is sought names the task even if 'it' is unclear
+            if np.person_for is not None and kind == K.photograph and np.cls not in (None, "person"):
+                np = NP(cls=np.cls, count=np.count, qualifiers=np.qualifiers, raw=np.raw, words=np.words, end=np.end)
+                # "film the houses for the insurance people": who the pictures are for, not a search
             if np.person_for is not None and kind in (K.scan, K.inspect, K.patrol, K.visit, K.photograph):
                 who = np.person_for
                 quals = list(who.qualifiers)
                 if np.cls != "person" and not np.pronoun:
                     quals.append(f"in:{np.raw or np.cls}")
-                np = NP(cls="person", count=who.count, qualifiers=quals)
+                np = NP(cls=who.cls, count=who.count, qualifiers=quals)
                 kind = K.scan if kind != K.visit else kind
-            self.tasks.append(Task(kind=kind, np=np, sentence=s, group=g, start=start))
+            self.tasks.append(Task(kind=kind, np=np, sentence=s, group=g, start=start, end=max(end, np.end)))
             ids.append(len(self.tasks) - 1)
         return ids
 
@@ -179,7 +185,8 @@ class TaskReader(PhraseReader):
                 j = np.end if np is not None else j + 1
             return self.make(kind, [NP(cls="water")], s, g, vstart), j
         while i < n and (w[i] in {"up", "out", "off", "down", "around", "round"} or (
-                w[i] in {"along", "across", "over", "through", "past", "alongside"} and kind in (K.patrol, K.scan))):
+                w[i] in {"along", "across", "over", "through", "past", "alongside"} and kind in (K.patrol, K.scan)) or (
+                w[i] in {"along", "across", "through"} and kind == K.inspect and w[i - 1] in {"look", "looking"})):
             i += 1  # "patrol along the lake", "sweep across the field": the route is the object
         if i + 1 < n and w[i] in {"whether", "if", "that"} and kind in (K.inspect, K.scan, K.visit, K.photograph) and (
                 w[i + 1] in DETS or w[i + 1] in {"all", "every", "each", "any"}):
@@ -219,14 +226,23 @@ class TaskReader(PhraseReader):
                 return self.make(kind, objs, s, g, start), j
             return [], i + 1
         if before is not None and before.cls and (nxt is None or nxt in STOP):
-            return self.make(kind, [before], s, g, start), i + 1
+            k = i + 1
+            while k + 1 < n and w[k] == ",":  # "Cliff survey, sectors 3-6, lidar": a list item that selects
+                item = self.np(w, k + 1, n, post=False)
+                if item is None or not item.words or singular(item.words[-1]) not in V.NON_ANCHORS | V.MEASURE_HEADS | {
+                        "sector", "compartment"} or not any(q.startswith("index:") for q in item.qualifiers):
+                    break
+                before.qualifiers.extend(q for q in item.qualifiers if q.startswith("index:"))
+                k = item.end
+            return self.make(kind, [before], s, g, start), k
         return [], i + 1
 
     def deliver(self, w, vstart, i, n, s, g):
         while i < n and w[i] in {"off", "down", "up", "back", "over"}:
             i += 1
         ce = self._clause_end(w, i, n)
-        d = _first(w, {"to", "onto", "into", "towards", "toward"}, i, ce)
+        d = next((k for k in range(i, ce) if w[k] in {"to", "onto", "into", "towards", "toward"} and not (
+            0 < k < n - 1 and w[k - 1].isdigit() and w[k + 1].isdigit())), None)  # "grid 23 to 41" is a range
         f = _first(w, {"from"}, i, d if d is not None else ce)
         comma = _first(w, {","}, i, d if d is not None else ce)
         with_ = _first(w, {"with", "at", "on", "onto", "beside", "near"}, i, ce) if d is None else None

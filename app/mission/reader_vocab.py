@@ -4,6 +4,8 @@ home and avoid phrases, and the modifiers a class name drops. Data only; multi-w
 
 from __future__ import annotations
 
+import re
+
 from app.domain.tasks import TaskKind
 
 K = TaskKind
@@ -34,7 +36,7 @@ TASK_VERBS: dict[str, TaskKind] = {
     "scan": K.scan, "survey": K.scan, "map": K.scan, "sweep": K.scan, "search": K.scan, "search for": K.scan,
     "look for": K.scan, "hunt for": K.scan, "comb": K.scan, "scout": K.scan, "lidar": K.scan, "overfly": K.scan,
     "reconnoitre": K.scan, "recon": K.scan, "explore": K.scan, "fly over": K.scan, "cover": K.scan,
-    "patrol": K.patrol, "monitor": K.patrol, "watch": K.patrol, "keep watch along": K.patrol,
+    "count": K.scan, "patrol": K.patrol, "monitor": K.patrol, "watch": K.patrol, "keep watch along": K.patrol,
     "keep watch over": K.patrol, "keep watch on": K.patrol, "keep an eye on": K.patrol, "overwatch": K.patrol,
     "guard": K.patrol, "circle": K.patrol, "observe": K.patrol,
     "clean": K.clean, "wash": K.clean, "wipe": K.clean, "scrub": K.clean, "clean up": K.clean, "rinse": K.clean,
@@ -43,7 +45,7 @@ TASK_VERBS: dict[str, TaskKind] = {
     "deliver": K.deliver, "drop off": K.deliver, "drop": K.deliver, "bring": K.deliver, "take": K.deliver,
     "carry": K.deliver, "transport": K.deliver, "ferry": K.deliver, "airdrop": K.deliver, "give": K.deliver,
     "hand": K.deliver, "send": K.deliver, "supply": K.deliver, "lower": K.deliver, "fly": K.deliver,
-    "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "douse": K.suppress,
+    "suppress": K.suppress, "put out": K.suppress, "hit": K.suppress, "water bomb": K.suppress, "extinguish": K.suppress, "douse": K.suppress,
     "quench": K.suppress, "fight": K.suppress, "tackle": K.suppress, "spray": K.suppress, "dampen": K.suppress,
     "refill": K.collect_water, "fill up": K.collect_water, "collect water": K.collect_water,
     "draw water": K.collect_water, "get water": K.collect_water, "fetch water": K.collect_water,
@@ -57,15 +59,35 @@ IRREGULAR_PAST = {"bring": ("brought",), "take": ("took", "taken"), "find": ("fo
 TASK_NOUNS: dict[str, TaskKind] = {
     "imagery": K.photograph, "images": K.photograph, "photos": K.photograph, "photo": K.photograph,
     "pictures": K.photograph, "picture": K.photograph, "photographs": K.photograph, "footage": K.photograph, "video": K.photograph,
-    "shots": K.photograph, "imaging": K.photograph, "photography": K.photograph, "capture": K.photograph,
+    "shots": K.photograph, "imaging": K.photograph, "closeups": K.photograph, "pics": K.photograph,
+    "snaps": K.photograph, "snapshots": K.photograph, "stills": K.photograph, "photography": K.photograph, "capture": K.photograph,
     "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect, "visual": K.inspect,
     "assessment": K.inspect, "examination": K.inspect,
     "survey": K.scan, "scan": K.scan, "sweep": K.scan, "search": K.scan, "mapping": K.scan, "map": K.scan,
     "run": K.scan, "recon": K.scan, "reconnaissance": K.scan, "orthomosaic": K.scan, "mosaic": K.scan,
     "photogrammetry": K.scan, "thermography": K.inspect, "flyover": K.scan, "overflight": K.scan,
     "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol, "isr": K.patrol, "surveillance": K.patrol,
-    "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup,
+    "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup, "pass": K.scan, "passes": K.scan,
 }
+
+
+def gerund(verb: str) -> str:
+    """'monitor' -> 'monitoring', 'survey' -> 'surveying', 'scan' -> 'scanning', 'image' -> 'imaging'."""
+    if verb.endswith("e") and not verb.endswith("ee"):
+        return verb[:-1] + "ing"
+    syllables = len(re.findall(r"[aeiouy]+", verb))
+    if (syllables == 1 or verb.endswith("rol")) and verb[-1] not in "aeiouwxy" and verb[-2] in "aeiou" and (
+            verb[-3] not in "aeiou"):
+        return verb + verb[-1] + "ing"  # one short syllable, or a stressed last one: scanning, patrolling
+    return verb + "ing"
+
+
+#: the gerund of a one-word task verb is a task noun too ("continuous monitoring of junction 12", "filming of")
+GERUND_NOUNS: dict[str, TaskKind] = {g: kind for verb, kind in TASK_VERBS.items() if " " not in verb and kind in {
+    K.inspect, K.photograph, K.scan, K.patrol, K.clean} and (g := gerund(verb)) not in TASK_NOUNS and g not in {
+    "reading", "recording", "covering", "looking", "checking", "observing", "circling"} and verb not in {
+    "lidar", "photo", "recon", "video", "image", "snap", "shoot", "capture"}}
+TASK_NOUNS.update(GERUND_NOUNS)  # a gerund is a task noun only before 'of' (reader_phrases.noun_trigger)
 #: a task noun right after these words is a noun phrase head, not a task ("the survey markers")
 NOUN_TASK_BLOCKERS = frozenset({"survey", "check", "run", "watch", "drop", "map", "capture", "visual", "search"})
 
@@ -75,7 +97,7 @@ INSTRUMENTS: dict[str, str] = {
     "flir": "thermal_camera", "heat": "thermal_camera",
     "lidar": "scanner", "laser": "scanner", "multispectral": "scanner", "ndvi": "scanner", "scanner": "scanner",
     "zoom": "camera", "camera": "camera", "video": "camera", "visual": "camera", "eo": "camera", "rgb": "camera",
-    "barcode": "camera", "optical": "camera",
+    "optical": "camera",
 }
 SENSING_KINDS = frozenset({K.visit, K.inspect, K.photograph, K.scan, K.patrol})
 
@@ -92,6 +114,7 @@ SEQUENCE_CONNECTORS = (
 )
 #: words opening a subordinate clause (time, condition, purpose): never a task of its own
 SUBORDINATORS = ("once", "when", "after", "before", "until", "till", "while", "as soon as", "whenever", "so that",
+                 *(f"so {who}" for who in ("we", "i", "they", "you", "he", "she", "the", "our", "everyone", "people")),
                  "so", "because", "since", "as", "in case", "unless", "whilst", "as long as", "if", "provided")
 #: verbs of subordinate clauses that refer to earlier tasks ("once you find her", "once the fire is out")
 REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
@@ -117,6 +140,11 @@ NO_RETURN_PHRASES = (
     "shut down", "recover to", "recover at", "land at", "land on", "land by", "land in", "land near", "touch down at",
     "park at", "wait at", "wait over", "wait above", "stay until", "remain until", "stand by",
     "until relieved", "till relieved", "until you are relieved", "until further notice", "until told",
+    "park on", "park in", "park by", "park near", "settle on", "perch on",
+    *(f"{neg} {verb}" for neg in ("do not bother", "no need to", "there is no need to") for verb in (
+        "come back", "coming back", "return", "returning", "come home", "coming home", "fly back", "flying back")),
+    *(f"until {who} {say}" for who in ("we", "i", "someone", "control", "the team") for say in (
+        "say so", "says so", "tell you", "tells you", "call you back", "call you in", "stand you down", "recall you")),
 )
 HOME_WORDS = frozenset({"home", "base", "launch", "start", "landing pad", "home pad", "the start", "takeoff",
                         "take off", "launch point", "where you started", "the launch point", "home base"})
@@ -124,6 +152,7 @@ RETURN_PHRASES = (
     "return to base", "return home", "return to launch", "return", "come back", "come home", "come straight back",
     "head home", "head back", "go home", "go back", "fly back", "fly home", "rtb", "rtl", "rth", "back to base",
     "come bak", "get back", "recover home", "land back", "home",
+    *(f"{verb} back" for verb in ("pop", "nip", "zip", "hop", "scoot", "make your way", "make it")),
 )
 AVOID_PHRASES = (
     "avoid", "keep away from", "stay away from", "keep clear of", "stay clear of", "keep well clear of",
@@ -161,17 +190,22 @@ rogue stray missing lost overdue injured stranded trapped parked dirty dusty dam
 destroyed burning reachable accessible individual separate different current existing visible suspicious
 dark black white red blue green yellow orange grey gray brown pink purple silver golden ground underground
 indoor outdoor public private wooden metal concrete tiny huge giant nearest closest adjacent surrounding
-cracked
+cracked same
 """
 DROP_MODIFIERS = frozenset(_DROP_MODIFIERS_WORDS.split())
 #: measure / part words: a phrase headed by them names the class of what they measure or belong to
 MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length", "middle", "centre", "center",
                            "row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
                            "arrays", "strip", "strips", "line", "lines", "area", "areas", "zone", "zones", "part",
-                           "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top", "roof",
+                           "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top",
                            "number plate", "plate", "blades", "blade", "tyres", "tires", "leading edges",
                            "leading edge", "base", "foot", "cracks", "crack", "damage", "condition", "state",
-                           "contents", "face", "facade", "windows"})
+                           "contents", "face", "facade", "windows",
+                           # collective nouns: "the queue of vehicles", "a pile of pallets" name their members
+                           "queue", "queues", "group", "groups", "herd", "herds", "flock", "flocks", "pod", "pods",
+                           "crowd", "crowds", "fleet", "convoy", "pile", "piles", "stack", "stacks", "cluster",
+                           "clusters", "bunch", "swarm", "heap", "heaps", "set", "sets", "pair", "pairs",
+                           "load", "loads", "batch", "batches", "collection", "string", "strings"})
 #: two-word names whose head would otherwise map to another class ("valve house" is not a building)
 COMPOUNDS = {
     "valve house": "valve_house", "marker post": "marker_post", "lamp post": "lamp_post", "sign post": "sign_post",

@@ -12,6 +12,8 @@ from __future__ import annotations
 import re
 from collections.abc import Collection, Mapping, Sequence
 
+from pydantic import ValidationError
+
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
@@ -42,6 +44,7 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
+from app.mission.tidy import tidy
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
 #: "search the park for her": a search for people (CONVENTIONS.md: scan:person, the place a qualifier)
@@ -49,6 +52,17 @@ _SEEKS_PEOPLE = re.compile(
     r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(\w+\s+){0,3}?"
     r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
     r"walkers?|climbers?|sailors?|workers?|child|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
+_SEEKS_SOMETHING = re.compile(r"\b(?:search|scan|sweep|check|comb|look|hunt)\w*\b[^.;!?]*?\bfor\s+((?:[\w-]+\s+){0,3}[\w-]+)",
+                              re.IGNORECASE)
+
+
+def _seeks(text: str, cls: str) -> bool:
+    """"sweep the paddock for the missing ponies", "search the woods for the boy": a search whose object is of the
+    ontology class ``cls`` (its whole vocabulary, not a word list)."""
+    return any(normalise_label(singular(word)) == cls for m in _SEEKS_SOMETHING.finditer(text)
+               for word in m.group(1).lower().split())
+
+
 _UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
@@ -77,7 +91,19 @@ class RulesInterpreter:
     ) -> Reading:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
-        reporting them as ignored."""
+        reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
+        try:
+            reading = self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
+        except ValidationError as exc:  # a value the mission model refuses ("150 m standoff"): named, never a traceback
+            problem = "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']} (got {e.get('input')!r})"
+                                for e in exc.errors())
+            raise GroundingError(f"could not accept {text.strip()!r}: {problem}", where="instruction") from None
+        reading.spec = tidy(reading.spec)
+        return reading
+
+    def _read(
+        self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
+    ) -> Reading:
         try:
             spec = _InstructionReader(self, text, scene_classes, existing_ids).run()
         except GroundingError as strict:
@@ -98,7 +124,9 @@ class RulesInterpreter:
         targetless |= len(keys) != len(set(keys)) or any(  # two tasks of one kind and class; 'near:metre'
             q.split(":", 1)[-1] in _UNIT_ANCHORS for t in spec.tasks for q in t.qualifiers)
         targetless |= any(_stray(q) for t in spec.tasks for q in t.qualifiers)  # 'the', 'him' as a filter
-        sought = bool(_SEEKS_PEOPLE.search(text)) and not any(t.target_class == "person" for t in spec.tasks)
+        sought = bool(_SEEKS_PEOPLE.search(text) or _seeks(text, "person")) and not any(
+            t.target_class == "person" for t in spec.tasks)
+        sought |= _seeks(text, "animal") and not any(t.target_class == "animal" for t in spec.tasks)
         if glued or targetless or sought:
             # the strict grammar glued a class from stray words ("racks_apart"), lost a target, or read a search
             # for people as a search of the place: the tolerant reader is asked, and wins when it disagrees
@@ -107,7 +135,7 @@ class RulesInterpreter:
             except GroundingError:
                 return Reading(spec, [])
             mine = {t.target_class for t in tolerant.spec.tasks}
-            if (glued - mine) or targetless or (sought and "person" in mine):
+            if (glued - mine) or targetless or (sought and mine & {"person", "animal"}):
                 tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
         try:  # the strict grammar reads per clause; marks whose scope crosses clauses come from the tolerant one
