@@ -168,7 +168,7 @@ def road_and_pads(pred, truth: dict, shape, mpp: float, meta: dict) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--part", choices=("test", "dev"), default="test")
+    parser.add_argument("--part", choices=("test", "spent", "dev"), default="test")
     parser.add_argument("--altrender", type=Path, default=ALTRENDER_OUT)
     parser.add_argument("--skip-altrender", action="store_true")
     parser.add_argument("--skip-neon", action="store_true")

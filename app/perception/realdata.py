@@ -91,14 +91,22 @@ def dubai_labels(mask_rgb: np.ndarray) -> np.ndarray:
 
 
 def dubai_tiles(part: str, root: Path | None = None) -> Iterator[RealTile]:
-    """The Dubai images of the split's ``part`` (train, dev, test)."""
+    """The Dubai images of the split's ``part`` (train, dev, test, spent) that are on this machine."""
     cfg = split()["dubai"]
     root = (root or real_root()) / "dubai"
-    for tile in cfg[part]:
+    for tile in cfg.get(part, []):
+        if not (root / tile / "images").is_dir():
+            continue  # a reserved tile that is not on this machine (see missing_tiles)
         for img_path in sorted((root / tile / "images").glob("*.jpg")):
             mask_path = root / tile / "masks" / (img_path.stem + ".png")
             yield RealTile(f"{tile}/{img_path.stem}", read_rgb(img_path), cfg["meters_per_pixel"],
                            labels=dubai_labels(read_rgb(mask_path)))
+
+
+def missing_tiles(part: str, root: Path | None = None) -> list[str]:
+    """The Dubai tiles of the split's ``part`` that are not on this machine (reserved tiles are never fetched)."""
+    root = (root or real_root()) / "dubai"
+    return [t for t in split()["dubai"].get(part, []) if not (root / t / "images").is_dir()]
 
 
 def voc_boxes(path: Path) -> np.ndarray:
@@ -112,7 +120,7 @@ def neon_tiles(part: str, root: Path | None = None) -> Iterator[RealTile]:
     """The NEON images (column ranges) of the split's ``part``; crowns whose centre is in the range."""
     cfg = split()["neon"]
     root = root or neon_root()
-    for entry in cfg[part]:
+    for entry in cfg.get(part, []):
         path = root / entry["image"]
         image = read_rgb(path)
         boxes = voc_boxes(path.with_suffix(".xml"))
