@@ -91,13 +91,17 @@ def dubai_labels(mask_rgb: np.ndarray) -> np.ndarray:
 
 
 def dubai_tiles(part: str, root: Path | None = None) -> Iterator[RealTile]:
-    """The Dubai images of the split's ``part`` (train, dev, test, spent) that are on this machine."""
+    """The Dubai images of the split's ``part`` (train, dev, test, spent) that are on this machine; an entry is
+    a tile name or ``{"tile": name, "parts": [image numbers]}``."""
     cfg = split()["dubai"]
     root = (root or real_root()) / "dubai"
-    for tile in cfg.get(part, []):
+    for entry in cfg.get(part, []):
+        tile, parts = (entry, None) if isinstance(entry, str) else (entry["tile"], set(entry["parts"]))
         if not (root / tile / "images").is_dir():
             continue  # a reserved tile that is not on this machine (see missing_tiles)
         for img_path in sorted((root / tile / "images").glob("*.jpg")):
+            if parts is not None and int(img_path.stem.rsplit("_", 1)[-1]) not in parts:
+                continue
             mask_path = root / tile / "masks" / (img_path.stem + ".png")
             yield RealTile(f"{tile}/{img_path.stem}", read_rgb(img_path), cfg["meters_per_pixel"],
                            labels=dubai_labels(read_rgb(mask_path)))
@@ -106,7 +110,8 @@ def dubai_tiles(part: str, root: Path | None = None) -> Iterator[RealTile]:
 def missing_tiles(part: str, root: Path | None = None) -> list[str]:
     """The Dubai tiles of the split's ``part`` that are not on this machine (reserved tiles are never fetched)."""
     root = (root or real_root()) / "dubai"
-    return [t for t in split()["dubai"].get(part, []) if not (root / t / "images").is_dir()]
+    tiles = [t if isinstance(t, str) else t["tile"] for t in split()["dubai"].get(part, [])]
+    return [t for t in tiles if not (root / t / "images").is_dir()]
 
 
 def voc_boxes(path: Path) -> np.ndarray:
