@@ -2,9 +2,22 @@
 
 The default pixel classifier was fitted to the project's own renders and reads photographs inside out;
 the photo model (:mod:`app.perception.photo`) learned from real imagery. A tiny committed logistic
-model on global image statistics (flat areas, colour count, noise and gradient spectrum, saturation)
-says how much an image looks like one of the project's renders. Images it is not sure about go to the
-photo model: its outputs are calibrated and its unsure cells are uncertain, never free.
+model on global image statistics says how much an image looks like one of the project's renders.
+
+The gate errs to the photo side (a photograph read as a render is read inside out; a render read as a
+photo is only read coarsely, and the photo path's unsure cells are uncertain, never free):
+
+- its statistics are taken over several crops and the *least* render-like crop counts, so one flat
+  patch (water, a roof, a smooth field) does not make a photograph a render;
+- besides the statistics of the image as given, they include the image's *flatness signature*: the
+  project's renders are flat-shaded fills with a fine added grain, so nearly every 3x3 neighbourhood
+  is within a few grey levels and the colours collapse onto a small palette; a smooth or blurred
+  photograph has soft gradients instead (many neighbourhoods of moderate spread, many colours);
+- it is trained with photographs smoothed, blurred, compressed and reduced, which a user's camera or
+  tool may do, so smoothness alone never reads as a render;
+- the render path needs P(render) >= :data:`RENDER_THRESHOLD` (0.7), not a coin flip. The bar was set on
+  the gate's dev images: the held-out render styles and layouts (lowest 0.77) against the split's dev
+  photographs, degraded as in training (highest 0.009).
 """
 
 from __future__ import annotations
@@ -17,16 +30,15 @@ import numpy as np
 from app.perception.mlp import PixelMLP
 
 GATE_WEIGHTS = Path(__file__).with_name("data") / "photo_gate.npz"
-#: the image is read as one of the project's renders when the gate's render probability is at least this
-RENDER_THRESHOLD = 0.5
+#: the image is read as one of the project's renders only when the gate is this sure of it
+RENDER_THRESHOLD = 0.7
+#: side of a crop the statistics are taken on [px]
+CROP_PX = 256
 
 
-def gate_features(image_rgb: np.ndarray) -> np.ndarray:
-    """(12,) statistics of an image that tell a synthetic render from a photograph, independent of size."""
-    rows, cols = image_rgb.shape[:2]
-    side = min(rows, cols, 256)
-    r0, c0 = (rows - side) // 2, (cols - side) // 2
-    crop = image_rgb[r0 : r0 + side, c0 : c0 + side].astype(np.float32)
+def _crop_features(crop_rgb: np.ndarray) -> np.ndarray:
+    crop = crop_rgb.astype(np.float32)
+    side = crop.shape[0]
     grey = crop.mean(axis=2)
     local = cv2.blur(grey * grey, (3, 3)) - cv2.blur(grey, (3, 3)) ** 2
     std = np.sqrt(np.maximum(local, 0))
@@ -42,11 +54,43 @@ def gate_features(image_rgb: np.ndarray) -> np.ndarray:
     kurt = float(np.mean(lap**4) / (np.mean(lap**2) ** 2 + 1e-6))
     hist = np.bincount(codes.ravel(), minlength=32768).astype(np.float64) / codes.size
     entropy = float(-(hist[hist > 0] * np.log(hist[hist > 0])).sum())
+    # flatness signature: the grain removed (median 3x3), how flat is the picture, and how concentrated
+    # are its colours on a palette (share of pixels in the 16 most common coarse colours)
+    med = cv2.medianBlur(crop_rgb, 3).astype(np.float32)
+    mgrey = med.mean(axis=2)
+    mstd = np.sqrt(np.maximum(cv2.blur(mgrey * mgrey, (5, 5)) - cv2.blur(mgrey, (5, 5)) ** 2, 0))
+    coarse = (med // 32).astype(np.int32)
+    ccodes = coarse[..., 0] * 64 + coarse[..., 1] * 8 + coarse[..., 2]
+    chist = np.sort(np.bincount(ccodes.ravel(), minlength=512))[::-1] / ccodes.size
+    half = cv2.resize(grey, (max(side // 2, 2),) * 2, interpolation=cv2.INTER_AREA)
+    hstd = np.sqrt(np.maximum(cv2.blur(half * half, (3, 3)) - cv2.blur(half, (3, 3)) ** 2, 0))
     return np.array([
         np.mean(std < 0.5), np.mean(std < 2.0), np.mean(std < 5.0), unique, np.log1p(fine_energy),
         np.log(fine_energy + 1e-3) - np.log(coarse_energy), np.median(hsv[..., 1]), np.std(hsv[..., 1]),
         np.log1p(kurt), entropy / 10, np.mean(np.abs(np.diff(grey, axis=1)) == 0), np.std(grey) / 64,
+        np.mean(mstd < 1.0), np.mean(mstd < 3.0), np.mean((mstd >= 3.0) & (mstd < 12.0)), float(chist[:16].sum()),
+        float(chist[:4].sum()), np.mean(hstd < 2.0),
     ], np.float32)
+
+
+def crops(image_rgb: np.ndarray, side: int = CROP_PX) -> list[np.ndarray]:
+    """Up to five square crops of an image (centre and four quadrants' centres), deterministic."""
+    rows, cols = image_rgb.shape[:2]
+    side = max(min(rows, cols, side), 8)
+    centres = [(rows / 2, cols / 2)]
+    if rows >= 2 * side and cols >= 2 * side:
+        centres += [(rows * fy, cols * fx) for fy in (0.25, 0.75) for fx in (0.25, 0.75)]
+    out = []
+    for cy, cx in centres:
+        r0 = int(np.clip(round(cy - side / 2), 0, rows - side))
+        c0 = int(np.clip(round(cx - side / 2), 0, cols - side))
+        out.append(np.ascontiguousarray(image_rgb[r0 : r0 + side, c0 : c0 + side, :3]))
+    return out
+
+
+def gate_features(image_rgb: np.ndarray) -> np.ndarray:
+    """(n_crops, F) statistics that tell a synthetic render from a photograph, independent of size."""
+    return np.stack([_crop_features(c) for c in crops(image_rgb)])
 
 
 class Gate:
@@ -57,10 +101,11 @@ class Gate:
         self.threshold = threshold
 
     def render_probability(self, image_rgb: np.ndarray) -> float:
+        """The least render-like crop's P(render): one photographic crop makes the image a photo."""
         if self.model is None:
             return 0.0
-        p = self.model.probabilities(gate_features(image_rgb)[None, :])[0]
-        return float(p[self.model.classes.index("render")])
+        p = self.model.probabilities(gate_features(image_rgb))
+        return float(p[:, self.model.classes.index("render")].min())
 
     def is_render(self, image_rgb: np.ndarray) -> bool:
         return self.render_probability(image_rgb) >= self.threshold

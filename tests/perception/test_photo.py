@@ -35,13 +35,46 @@ def backend():
     return build_perception(Settings())
 
 
-@pytest.mark.parametrize("name", ["small_city", "warehouse"])
+@pytest.mark.parametrize("name", ["agriculture", "earthquake_office", "fire_outbreak", "indoor_arena", "small_city",
+                                  "warehouse"])
 def test_gate_reads_the_committed_renders_as_renders(name):
-    """The project's own scenes keep the render path (Table I unchanged by the photo model)."""
+    """The project's own scenes keep the render path (Table I unchanged by the photo model), with margin."""
     path = SCENARIOS / name / "image.png"
     if not path.is_file():
         pytest.skip("scenario not built")
-    assert Gate().is_render(read_rgb(path))
+    assert Gate().render_probability(read_rgb(path)) >= 0.95
+
+
+@needs_real
+@pytest.mark.parametrize("degrade", ["as_is", "gaussian", "bilateral", "reduced", "jpeg"])
+def test_gate_sends_a_smoothed_photograph_to_the_photo_path(degrade):
+    """The gate errs to the photo side: a real photograph stays a photograph when it is smoothed, reduced
+    and enlarged again, or compressed (a smooth photograph read as a render is read inside out). The tile
+    is a training tile: this guards the rule, the held-out figures are in the benchmark."""
+    image = read_rgb(REAL_TILE / "images" / "image_part_003.jpg")
+    if degrade == "gaussian":
+        image = cv2.GaussianBlur(image, (0, 0), 2.0)
+    elif degrade == "bilateral":
+        image = cv2.bilateralFilter(image, 7, 50, 5)
+    elif degrade == "reduced":
+        small = cv2.resize(image, None, fx=0.3, fy=0.3, interpolation=cv2.INTER_AREA)
+        image = cv2.resize(small, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_LINEAR)
+    elif degrade == "jpeg":
+        image = cv2.imdecode(cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 30])[1], cv2.IMREAD_COLOR)
+    assert not Gate().is_render(image)
+
+
+@needs_real
+def test_gate_takes_the_least_render_like_crop():
+    """One photographic quadrant makes a large image a photo, however render-like the rest is."""
+    gate = Gate()
+    render = read_rgb(SCENARIOS / "small_city" / "image.png")
+    photo = read_rgb(REAL_TILE / "images" / "image_part_003.jpg")
+    mixed = render.copy()
+    h, w = min(photo.shape[0], render.shape[0]) // 2, min(photo.shape[1], render.shape[1]) // 2
+    mixed[:h, :w] = photo[:h, :w]
+    assert gate.is_render(render)
+    assert not gate.is_render(mixed)
 
 
 def test_photo_path_never_leaves_an_unsure_cell_free():
