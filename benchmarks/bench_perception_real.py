@@ -6,8 +6,9 @@ and the independent renderer.
     python -m app.cli bench perception real          # the same, through bench_perception.py
 
 The split is app/perception/data/real_split.json (fixed before tuning): ``--part test`` (default)
-scores Dubai tile 7 and the NEON tiles reserved for evaluation; ``--part dev`` the development
-parts. Dubai is read at 1.0 m/px (its GSD is not published), NEON at 0.1 m/px. The independent
+scores the held-out Dubai tiles 8 and 6 where they are on this machine (they are reserved and never
+fetched); ``--part spent`` the former test parts (Dubai tile 7, NEON YELL 541000 and OSBS_029), scored
+once by issue 13 and so seen data; ``--part dev`` the development parts. Dubai is read at 1.0 m/px (its GSD is not published), NEON at 0.1 m/px. The independent
 renderer's scenes (``DIR/*/image.png`` + ``truth.json`` + ``scenario.json``) are scored like Table I;
 they are never used in training; without ``--altrender`` tools/altrender draws them with the split's
 seed (7). Not part of the test run.
@@ -31,7 +32,16 @@ import numpy as np
 from app.config import Settings
 from app.perception.evaluation import format_table, macro_average, score_scene, truth_map
 from app.perception.factory import build_perception
-from app.perception.realdata import DUBAI_CLASSES, dubai_tiles, neon_tiles, read_rgb, score_dubai, score_neon
+from app.perception.realdata import (
+    DUBAI_CLASSES,
+    dubai_tiles,
+    missing_tiles,
+    neon_tiles,
+    read_rgb,
+    score_dubai,
+    score_neon,
+    split,
+)
 from app.perception.scene import perceive_scene
 
 #: without --altrender, the independent renderer in tools/altrender draws its scenes with the split's seed
@@ -42,14 +52,22 @@ def pct(v: float) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:.1f}"
 
 
+def uses_photo(backend, image) -> bool:
+    """Whether the gate (or the forced domain) sends this image to the photo path."""
+    check = getattr(backend, "uses_photo_path", None)
+    return bool(check(image)) if check else False
+
+
 def dubai(backend, part: str) -> dict[str, float]:
-    rows, t0 = [], time.perf_counter()
+    rows, t0, photo = [], time.perf_counter(), 0
     for tile in dubai_tiles(part):
         pred = perceive_scene(backend, tile.image, meters_per_pixel=tile.meters_per_pixel,
                               scene_profile="outdoor satellite image")
         rows.append(score_dubai(pred, tile))
+        photo += int(uses_photo(backend, tile.image))
     out = {
         "images": len(rows),
+        "photo_path": photo,
         # pixel-pooled over the images (an image without buildings does not weigh in)
         "building_occupied": sum(r["building_occupied"] * r["n_building"] for r in rows if r["n_building"])
         / max(sum(r["n_building"] for r in rows), 1),
@@ -68,7 +86,7 @@ def neon(backend, part: str) -> dict[str, float]:
     for tile in neon_tiles(part):
         pred = perceive_scene(backend, tile.image, meters_per_pixel=tile.meters_per_pixel,
                               scene_profile="outdoor aerial forest")
-        rows.append(score_neon(pred, tile))
+        rows.append({**score_neon(pred, tile), "photo_path": uses_photo(backend, tile.image)})
         names.append(tile.name)
     n = sum(r["n_crowns"] for r in rows)
     return {
@@ -177,20 +195,31 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     backend = build_perception(Settings())
     print(f"Table I, imagery the project did not draw ({args.part} split, app/perception/data/real_split.json)")
-    if not args.skip_dubai:
+    if args.part == "spent":
+        print("  spent parts: former test parts, already scored once (issue 13); figures on seen data, not held out")
+    missing = missing_tiles(args.part)
+    if missing:
+        print(f"  Dubai {', '.join(missing)} ({args.part}): not on this machine (reserved tiles are never fetched); "
+              "place them under shared/data/real/dubai/ to score them")
+    if not args.skip_dubai and any(True for _ in dubai_tiles(args.part)):
         d = dubai(backend, args.part)
         print(f"Dubai {args.part} ({d['images']} images, 1.0 m/px): building pixels occupied "
               f"{pct(d['building_occupied'])} %, road+land flyable {pct(d['open_flyable'])} %, IoU "
-              + ", ".join(f"{n} {pct(d[f'iou_{n}'])}" for n in DUBAI_CLASSES[1:]) + f"  [{d['seconds']:.0f} s]")
-    if not args.skip_neon:
+              + ", ".join(f"{n} {pct(d[f'iou_{n}'])}" for n in DUBAI_CLASSES[1:]) + f"  [{d['seconds']:.0f} s; photo path {d['photo_path']}/{d['images']}]")
+    if not args.skip_neon and not split()["neon"].get(args.part):
+        print(f"NEON {args.part}: none (the deepforest wheel has no further annotated tile; see --part spent)")
+    elif not args.skip_neon:
         n = neon(backend, args.part)
         print(f"NEON {args.part} ({', '.join(n['tiles'])}; {n['crowns']} crowns, 0.1 m/px): crown centres occupied "
               f"{pct(n['centres_occupied'])} %, inside a tree/vegetation object {pct(n['centres_in_tree'])} %, "
               f"tile occupied {pct(n['occupied_share'])} % vs crowns {pct(n['crown_share'])} %")
         for name, r in zip(n["tiles"], n["per_tile"]):
             print(f"  {name}: centres occupied {pct(r['centres_occupied'])} %, in tree {pct(r['centres_in_tree'])} %, "
-                  f"occupied {pct(r['occupied_share'])} % vs crowns {pct(r['crown_share'])} %")
-    if not args.skip_calibration:
+                  f"occupied {pct(r['occupied_share'])} % vs crowns {pct(r['crown_share'])} %, "
+                  f"{'photo' if r['photo_path'] else 'render'} path")
+    if not args.skip_calibration and not any(True for _ in dubai_tiles(args.part)) and not split()["neon"].get(args.part):
+        print(f"calibration ({args.part}): no labelled images on this machine")
+    elif not args.skip_calibration:
         c = calibration(args.part)
         print(f"calibration of the photo model ({args.part}: {c['pixels']} pixels, balanced per class, Dubai + NEON): "
               f"ECE {100 * c['ece']:.1f} %; obstacle probability bin: pixels, mean predicted, observed obstacle share")
@@ -198,8 +227,6 @@ def main(argv: list[str] | None = None) -> int:
             print("  {}: {:>6} px  predicted {:.2f}  observed {:.2f}".format(*row))
     if not args.skip_altrender:
         if args.altrender is None:
-            from app.perception.realdata import split
-
             args.altrender = render_altrender(int(split()["altrender"]["test_seed"]))
         a = altrender(backend, args.altrender)
         if a is None:

@@ -28,13 +28,20 @@ PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
 #: the second stage: class probabilities of the first averaged over neighbourhoods in metres
 CONTEXT_WEIGHTS = Path(__file__).with_name("data") / "photo_context_mlp.npz"
 #: neighbourhoods [m] of the second stage (a built-up block, a crown, a street)
-CONTEXT_SCALES_M = (3.0, 10.0, 30.0)
+CONTEXT_SCALES_M = (3.0, 10.0, 30.0, 60.0)
+#: radii [m] of the block-level closing of the building probability (gardens and driveways between roofs)
+BLOCK_CLOSING_M = (4.0, 8.0)
 #: summed obstacle probability from which a cell is occupied / uncertain
 OCCUPIED_AT = 0.5
 UNCERTAIN_AT = 0.25
 #: an occupied blob smaller than this (or than 4 px) is no object of its own: it joins one ``obstacle``
 #: object of the small occupied blobs, which stays occupied [m^2]
 MIN_OBJECT_M2 = 2.0
+#: radius [m] of the block-level closing of occupied building cells (0: off; set on the dev parts: 0 / 4 / 8 / 10 / 15 m
+#: gave Dubai dev building occupied 71.5 / 75.2 / 79.7 / 81.0 / 83.6 %, road + land flyable 88.1 / 86.9 / 84.3 / 83.6 / 82.2 %)
+BLOCK_CLOSE_M = 10.0
+#: a cell this sure of road or water is never filled into a block
+BLOCK_FREE_SURE = 0.5
 #: a free region (road, water, vegetation) smaller than this (or than 16 px) is not reported [m^2]
 MIN_REGION_M2 = 100.0
 #: probability smoothing [m]
@@ -54,12 +61,15 @@ class PhotoSegmenter:
     name = "classical"
 
     def __init__(self, weights: Path = PHOTO_WEIGHTS, *, work_side: int = 768, occupied_at: float = OCCUPIED_AT,
-                 uncertain_at: float = UNCERTAIN_AT) -> None:
+                 uncertain_at: float = UNCERTAIN_AT, block_close_m: float | None = None,
+                 block_min_p: float | None = None) -> None:
         self.model = PixelMLP.load(weights)
         context = weights.with_name(CONTEXT_WEIGHTS.name)
         self.context = PixelMLP.load(context) if context.is_file() else None
         self.work_side = work_side
         self.occupied_at, self.uncertain_at = occupied_at, uncertain_at
+        self.block_close_m = BLOCK_CLOSE_M if block_close_m is None else block_close_m
+        self.block_min_p = uncertain_at if block_min_p is None else block_min_p
         self._last = None
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float):
@@ -104,6 +114,8 @@ class PhotoSegmenter:
         occ_idx = self._index(OCCUPIED_CLASSES)
         p_occ = probs[..., occ_idx].sum(axis=2)
         occupied = (p_occ >= self.occupied_at).astype(np.uint8)
+        if self.block_close_m > 0:
+            occupied |= self.block_fill(probs, occupied.astype(bool), mpp).astype(np.uint8)
         uncertain = (p_occ >= self.uncertain_at) & ~occupied.astype(bool)
         out: list[Instance] = []
         count, comp, stats, _ = cv2.connectedComponentsWithStats(occupied, connectivity=8)
@@ -139,6 +151,22 @@ class PhotoSegmenter:
             out.append(inst)
         return out
 
+    def block_fill(self, probs: np.ndarray, occupied: np.ndarray, mpp: float) -> np.ndarray:
+        """Cells between built-up cells that belong to their block: the occupied building cells closed
+        over :data:`BLOCK_CLOSE_M` (gardens, driveways and yards between roofs), where the cell is itself
+        unsure (obstacle probability at least the uncertain bar) and not confident road or water. Only
+        adds occupied cells (the safe side)."""
+        k = self.model.classes.index
+        p_b = probs[..., k("building")]
+        built = occupied & (p_b >= probs[..., k("tree")] + probs[..., k("obstacle")])
+        if not built.any():
+            return np.zeros_like(occupied)
+        disc = _disc(self.block_close_m, mpp)
+        closed = cv2.morphologyEx(built.astype(np.uint8), cv2.MORPH_CLOSE, disc).astype(bool)
+        p_occ = p_b + probs[..., k("tree")] + probs[..., k("obstacle")]
+        free_sure = (probs[..., k("road")] >= BLOCK_FREE_SURE) | (probs[..., k("water")] >= BLOCK_FREE_SURE)
+        return closed & ~occupied & (p_occ >= self.block_min_p) & ~free_sure
+
     def _full(self, label, local, x, y, score, mpp, shape, work_shape) -> Instance:
         """An instance at full resolution from a working-resolution crop at (x, y)."""
         rows, cols = shape
@@ -168,19 +196,31 @@ class PhotoSegmenter:
 
 
 def context_features(probs: np.ndarray, meters_per_pixel: float) -> np.ndarray:
-    """(rows, cols, K * (1 + scales) + 1) second-stage inputs: the first stage's class probabilities, their
-    means over :data:`CONTEXT_SCALES_M` and the largest obstacle probability within 3 m (a built-up block
-    is occupied as a whole; a crown is a blob, a lawn is not)."""
+    """(rows, cols, K * (1 + scales) + 5) second-stage inputs: the first stage's class probabilities, their
+    means over :data:`CONTEXT_SCALES_M`, the largest obstacle probability within 3 m (a crown is a blob,
+    a lawn is not) and the block-level cues: the building probability closed (dilated, then eroded) over
+    :data:`BLOCK_CLOSING_M` and its largest value within 8 m (a residential block, houses + gardens +
+    driveways, is built-up as a whole; a street between blocks is wider than the closing bridges), and
+    the largest road probability within 3 m (a street stays a street next to a block)."""
     rows, cols, k = probs.shape
-    out = np.empty((rows, cols, k * (1 + len(CONTEXT_SCALES_M)) + 1), np.float32)
+    out = np.empty((rows, cols, k * (1 + len(CONTEXT_SCALES_M)) + 5), np.float32)
     out[..., :k] = probs
     for j, size in enumerate(CONTEXT_SCALES_M):
         w = max(int(round(size / meters_per_pixel)), 1) | 1
         out[..., k * (j + 1) : k * (j + 2)] = cv2.blur(probs, (w, w), borderType=cv2.BORDER_REFLECT)
     occ = probs[..., 1] + probs[..., 5] + probs[..., 6]  # building, tree, obstacle (photo_training.PHOTO_CLASSES)
-    radius = max(int(round(3.0 / meters_per_pixel)), 1)
-    out[..., -1] = cv2.dilate(occ, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2))
+    out[..., -5] = cv2.dilate(occ, _disc(3.0, meters_per_pixel))
+    building = np.ascontiguousarray(probs[..., 1])
+    for j, radius in enumerate(BLOCK_CLOSING_M):
+        out[..., -4 + j] = cv2.erode(cv2.dilate(building, _disc(radius, meters_per_pixel)), _disc(radius, meters_per_pixel))
+    out[..., -2] = cv2.dilate(building, _disc(8.0, meters_per_pixel))
+    out[..., -1] = cv2.dilate(np.ascontiguousarray(probs[..., 2]), _disc(3.0, meters_per_pixel))
     return out
+
+
+def _disc(radius_m: float, meters_per_pixel: float) -> np.ndarray:
+    r = max(int(round(radius_m / meters_per_pixel)), 1)
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
 
 
 def with_planning(obj: SemanticObject) -> SemanticObject:

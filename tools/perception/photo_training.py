@@ -26,7 +26,7 @@ import numpy as np
 
 from app.domain.ontology import normalise_label
 from app.perception.features import photo_features
-from app.perception.gate import GATE_WEIGHTS, gate_features
+from app.perception.gate import GATE_WEIGHTS, RENDER_THRESHOLD, Gate, gate_features
 from app.perception.mlp import PixelMLP, train_mlp
 from app.perception.photo import CONTEXT_WEIGHTS, PHOTO_WEIGHTS, PhotoSegmenter, context_features
 from app.perception.realdata import DUBAI_CLASSES, crown_mask, dubai_tiles, neon_tiles
@@ -41,6 +41,8 @@ RENDER_FOLD = {
     **{c: "vegetation" for c in ("vegetation", "grass", "crop_field")},
     "tree": "tree", "water": "water", "soil": "open", "floor": "open",
 }
+#: NEON crop examples sample this many times the per-class pixels of one Dubai image (see neon_crops)
+NEON_BOOST = 4
 #: the working image side [px] at which the photo model sees an image (as the segmenter does)
 WORK_SIDE = 768
 
@@ -66,9 +68,22 @@ def jitter(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.clip(out * 255, 0, 255).astype(np.uint8)
 
 
-def real_examples(part: str, rng: np.random.Generator, *, scales=(1.0,), augment: bool = True):
+def neon_crops(part: str, rng: np.random.Generator, n_crops: int = 4):
+    """Extra NEON examples: random crops (half to all of the tile) at 0.1-0.4 m/px, jittered. The forest
+    tiles are few against the Dubai images and the renders; without these the photo model reads a
+    meadow and a crown alike at drone scale. The dev parts are never cropped (scored as they are)."""
+    for image, mpp, labels in real_examples(part, rng, dubai=False):
+        for _ in range(n_crops):
+            r, c = image.shape[:2]
+            h, w = int(r * rng.uniform(0.5, 1.0)), int(c * rng.uniform(0.5, 1.0))
+            y0, x0 = rng.integers(0, r - h + 1), rng.integers(0, c - w + 1)
+            yield (jitter(np.ascontiguousarray(image[y0 : y0 + h, x0 : x0 + w]), rng), mpp,
+                   np.ascontiguousarray(labels[y0 : y0 + h, x0 : x0 + w]))
+
+
+def real_examples(part: str, rng: np.random.Generator, *, scales=(1.0,), augment: bool = True, dubai: bool = True):
     """(image, m/px, label map over PHOTO_CLASSES with -1 = not sampled) of the split's real ``part``."""
-    for tile in dubai_tiles(part):
+    for tile in dubai_tiles(part) if dubai else ():
         fold = np.array([-1] + [PHOTO_CLASSES.index(DUBAI_FOLD[c]) for c in DUBAI_CLASSES[1:]])
         labels = fold[tile.labels].astype(np.int16)
         for s in scales:
@@ -154,11 +169,13 @@ def train_context(args, rng: np.random.Generator) -> None:
     seg = PhotoSegmenter()
     seg.context = None  # the first stage alone
     x, y = sample_context(real_examples("train", rng, scales=(1.0, 0.5)), seg, rng, args.per_class)
+    xn, yn = sample_context(neon_crops("train", rng), seg, rng, args.per_class * NEON_BOOST)
+    x, y = np.concatenate([x, xn]), np.concatenate([y, yn])
     xr, yr = sample_context(render_examples(n_styles=3, n_layouts=8), seg, rng, args.per_class // 3)
     x, y = np.concatenate([x, xr]), np.concatenate([y, yr])
     counts = np.bincount(y, minlength=len(PHOTO_CLASSES)).astype(np.float64)
     weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
-    model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=(32,), epochs=args.epochs, batch=1024, lr=3e-3,
+    model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=(48,), epochs=args.epochs, batch=1024, lr=3e-3,
                       weight_decay=1e-5, class_weight=weight / weight.mean())
     print(f"context stage: {len(y)} pixels, training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
     xd, yd = sample_context(real_examples("dev", rng, augment=False), seg, rng, args.per_class)
@@ -230,34 +247,87 @@ def obstacle_reliability(probs: np.ndarray, y: np.ndarray, bins=(0, 0.1, 0.2, 0.
     return rows
 
 
+def degrade_photo(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A photograph as a user's tool may hand it over: smoothed (Gaussian, bilateral, median), reduced and
+    enlarged again, JPEG-compressed or left as it is. It is still a photograph (the gate must say so)."""
+    kind = rng.integers(0, 6)
+    if kind == 0:
+        return image
+    if kind == 1:
+        return cv2.GaussianBlur(image, (0, 0), float(rng.uniform(0.7, 2.5)))
+    if kind == 2:
+        return cv2.bilateralFilter(image, 7, float(rng.uniform(20, 60)), float(rng.uniform(3, 7)))
+    if kind == 3:
+        return cv2.medianBlur(image, int(rng.choice([3, 5])))
+    if kind == 4:
+        f = float(rng.uniform(0.2, 0.5))
+        small = cv2.resize(image, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
+        return cv2.resize(small, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_LINEAR)
+    ok, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(rng.integers(25, 70))])
+    return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
+
+
+def degrade_render(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A render as it may reach the service: as drawn, JPEG-compressed (light) or reduced."""
+    kind = rng.integers(0, 3)
+    if kind == 0:
+        return image
+    if kind == 1:
+        ok, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(rng.integers(80, 95))])
+        return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
+    f = float(rng.uniform(0.6, 0.9))
+    return cv2.resize(image, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
+
+
+def gate_renders(seeds, layout_seeds) -> list[np.ndarray]:
+    from tools.perception.training import random_variant, render_variant, scene_layouts
+
+    out = [render_variant(d, s)[0] for d in scene_layouts() for s in seeds]
+    return out + [random_variant(s)[0] for s in layout_seeds]
+
+
+def gate_photos(part: str, rng: np.random.Generator, n_crops: int):
+    """Random crops (any size) of the split's real ``part``, at full and half scale, each degraded."""
+    for image, _mpp, _ in real_examples(part, rng, scales=(1.0, 0.5), augment=part == "train"):
+        for _ in range(n_crops):
+            r, c = image.shape[:2]
+            h, w = int(r * rng.uniform(0.3, 1.0)), int(c * rng.uniform(0.3, 1.0))
+            y0, x0 = rng.integers(0, r - h + 1), rng.integers(0, c - w + 1)
+            yield degrade_photo(np.ascontiguousarray(image[y0 : y0 + h, x0 : x0 + w]), rng)
+
+
 def train_gate(rng: np.random.Generator) -> PixelMLP:
-    """Logistic gate (render = 0, photograph = 1) on global image statistics."""
-    from tools.perception.training import TRAIN_LAYOUT_SEEDS, TRAIN_SEEDS, random_variant, render_variant, scene_layouts
+    """Logistic gate (render = 0, photograph = 1) on per-crop statistics; every crop is a sample. Renders:
+    the committed looks and training styles of the scene layouts, training random layouts; photographs:
+    the split's train parts, cropped and degraded (:func:`degrade_photo`). Checked on the held-out
+    render styles / layouts and the split's dev photographs (degraded too)."""
+    from tools.perception.training import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEEDS, TRAIN_LAYOUT_SEEDS, TRAIN_SEEDS
 
     xs, ys = [], []
-    for defn in scene_layouts():
-        for seed in [None, *TRAIN_SEEDS[:8]]:
-            image, _truth = render_variant(defn, seed)
-            xs.append(gate_features(image))
-            ys.append(0)
-    for seed in TRAIN_LAYOUT_SEEDS[:24]:
-        image, _ = random_variant(seed)
-        xs.append(gate_features(image))
-        ys.append(0)
-    for image, _mpp, _ in real_examples("train", rng, scales=(1.0, 0.5)):
-        for _ in range(3):  # crops: a photo comes at any size
-            r, c = image.shape[:2]
-            h, w = int(r * rng.uniform(0.4, 1.0)), int(c * rng.uniform(0.4, 1.0))
-            y0, x0 = rng.integers(0, r - h + 1), rng.integers(0, c - w + 1)
-            xs.append(gate_features(image[y0 : y0 + h, x0 : x0 + w]))
-            ys.append(1)
-    x, y = np.stack(xs), np.array(ys)
+    for image in gate_renders([None, *TRAIN_SEEDS[:10]], TRAIN_LAYOUT_SEEDS[:30]):
+        for variant in (image, degrade_render(image, rng)):
+            f = gate_features(variant)
+            xs.append(f)
+            ys.append(np.zeros(len(f), int))
+    for image in gate_photos("train", rng, 6):
+        f = gate_features(image)
+        xs.append(f)
+        ys.append(np.ones(len(f), int))
+    x, y = np.concatenate(xs), np.concatenate(ys)
     counts = np.bincount(y, minlength=2).astype(np.float64)
     weight = counts.sum() / counts
     model = train_mlp(x, y, ["render", "photo"], hidden=(8,), epochs=300, batch=64, lr=3e-3, weight_decay=1e-3,
                       class_weight=weight / weight.mean())
     acc = np.mean(model.logits(x).argmax(axis=1) == y)
-    print(f"gate: {len(y)} images ({int(counts[0])} renders, {int(counts[1])} photos), training accuracy {acc:.3f}")
+    print(f"gate: {len(y)} crops ({int(counts[0])} of renders, {int(counts[1])} of photos), training accuracy {acc:.3f}")
+    gate = Gate.__new__(Gate)
+    gate.model, gate.threshold = model, RENDER_THRESHOLD
+    renders = gate_renders(list(HELDOUT_SEEDS), list(HELDOUT_LAYOUT_SEEDS[::2]))
+    p_r = [gate.render_probability(im) for im in renders]
+    p_p = [gate.render_probability(im) for im in gate_photos("dev", rng, 4)]
+    print(f"gate dev: held-out renders P(render) min {min(p_r):.3f} ({sum(p >= RENDER_THRESHOLD for p in p_r)}/"
+          f"{len(p_r)} to the render path); dev photographs P(render) max {max(p_p):.3f} "
+          f"({sum(p >= RENDER_THRESHOLD for p in p_p)}/{len(p_p)} to the render path)")
     return model
 
 
@@ -286,6 +356,8 @@ def main(argv: list[str] | None = None) -> int:
             x, y, xr, yr, xd, yd = (data[k] for k in ("x", "y", "xr", "yr", "xd", "yd"))
     else:
         x, y = sample_pixels(real_examples("train", rng, scales=(1.0, 0.5)), rng, args.per_class)
+        xn, yn = sample_pixels(neon_crops("train", rng), rng, args.per_class * NEON_BOOST)
+        x, y = np.concatenate([x, xn]), np.concatenate([y, yn])
         xr, yr = sample_pixels(render_examples(), rng, args.per_class // 3)
         xd, yd = sample_pixels(real_examples("dev", rng, augment=False), rng, args.per_class)
         if args.cache is not None:
