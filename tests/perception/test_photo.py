@@ -131,3 +131,26 @@ def test_real_dubai_tile_end_to_end(backend):
     assert occupied[labels == 1].mean() >= 0.35
     assert (cells > 0)[labels == 1].mean() >= 0.85
     assert (~occupied)[np.isin(labels, (2, 3))].mean() >= 0.8
+
+
+def test_block_fill_only_adds_unsure_cells_off_the_road():
+    """The block stage closes the gaps between occupied roofs (a garden between houses), only adds occupied
+    cells, and never fills a cell that is sure of road, nor one that is confidently open."""
+    seg = PhotoSegmenter()
+    k = seg.model.classes.index
+    probs = np.zeros((60, 80, len(seg.model.classes)), np.float32)
+    probs[..., k("open")] = 1.0
+    for x0 in (10, 22):  # two roofs 4 px apart, a garden between them
+        probs[20:30, x0 : x0 + 8] = 0
+        probs[20:30, x0 : x0 + 8, k("building")] = 0.9
+        probs[20:30, x0 : x0 + 8, k("open")] = 0.1
+    probs[20:30, 18:22] = 0
+    probs[20:30, 18:20, k("building")], probs[20:30, 18:20, k("open")] = 0.35, 0.65  # unsure garden
+    probs[20:30, 20:22, k("road")], probs[20:30, 20:22, k("building")] = 0.6, 0.4  # a driveway sure of road
+    occupied = probs[..., [k("building"), k("tree"), k("obstacle")]].sum(axis=2) >= seg.occupied_at
+    seg.block_close_m = 3.0
+    fill = seg.block_fill(probs, occupied, 1.0)
+    assert fill[21:29, 18:20].all()  # the gap between the roofs (a disc closing rounds the corners)
+    assert not fill[20:30, 20:22].any()
+    assert not (fill & occupied).any()
+    assert not fill[:15].any() and not fill[35:].any()
