@@ -263,7 +263,7 @@ def degrade_photo(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         f = float(rng.uniform(0.2, 0.5))
         small = cv2.resize(image, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
         return cv2.resize(small, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_LINEAR)
-    ok, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(rng.integers(25, 70))])
+    _ok, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(rng.integers(25, 70))])
     return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
 
 
@@ -273,7 +273,7 @@ def degrade_render(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     if kind == 0:
         return image
     if kind == 1:
-        ok, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(rng.integers(80, 95))])
+        _ok, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(rng.integers(80, 95))])
         return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
     f = float(rng.uniform(0.6, 0.9))
     return cv2.resize(image, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
