@@ -119,8 +119,8 @@ def test_big_image_is_perceived_reduced(backend):
 @needs_real
 def test_real_dubai_tile_end_to_end(backend):
     """A real satellite photograph goes to the photo path; building pixels end occupied or uncertain (never
-    mostly free), most road and bare land stays flyable (measured on this training tile: 49 % of building
-    pixels occupied, 98 % occupied or uncertain, 96 % of road and land flyable)."""
+    mostly free), most road and bare land stays flyable (measured on this training tile: 90 % of building
+    pixels occupied, 99.6 % occupied or uncertain, 94 % of road and land flyable)."""
     image = read_rgb(REAL_TILE / "images" / "image_part_001.jpg")
     labels = dubai_labels(read_rgb(REAL_TILE / "masks" / "image_part_001.png"))
     assert backend.uses_photo_path(image)
@@ -128,8 +128,8 @@ def test_real_dubai_tile_end_to_end(backend):
     assert smap.objects and all(o.attributes.get("photo") for o in smap.objects)
     cells = semantic_to_grid(smap, shape=image.shape[:2], meters_per_pixel=1.0).cells
     occupied = cells >= OCCUPIED
-    assert occupied[labels == 1].mean() >= 0.35
-    assert (cells > 0)[labels == 1].mean() >= 0.85
+    assert occupied[labels == 1].mean() >= 0.7
+    assert (cells > 0)[labels == 1].mean() >= 0.9
     assert (~occupied)[np.isin(labels, (2, 3))].mean() >= 0.8
 
 
