@@ -24,6 +24,8 @@ from app.domain.execution import (
     ExecutionState,
     FleetMessage,
     RouteUpload,
+    TaskEvent,
+    TaskEventKind,
     TaskItem,
     TaskStatus,
     UAVExecution,
@@ -31,7 +33,7 @@ from app.domain.execution import (
     VehicleMode,
 )
 from app.domain.fleet import Fleet
-from app.domain.plan import Plan
+from app.domain.plan import DeferReason, Plan
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import AgenticSwarmError, ConflictError
@@ -51,6 +53,8 @@ ABLATION_OVERRIDES: dict[str, dict[str, Any]] = {
     "path": {"straight_line_costs": True},
     "residual": {},
 }
+#: [m] a vehicle further than this from where it stood on the ground has left it (its take-off is over)
+GROUND_TOLERANCE_M = 1e-3
 PlanInstalled = Callable[[Plan, ExecutionState], None]
 
 
@@ -105,8 +109,12 @@ class ExecutionSupervisor:
         self._plans = 0
         self._vehicle_failed: set[str] = set()  # UAVs a vehicle alert has failed (one failure per outage)
         self._services: dict[tuple[str, str], tuple[float, float]] = {}  # (UAV, task) -> uploaded service [s], energy
+        # UAV -> where it last stood on the ground, until it is seen in the air (away from that point, or at
+        # a task): a vehicle reported ``flying`` there may still be climbing, and its take-off is not over
+        self._ground: dict[str, tuple[float, float]] = {}
         backend.subscribe(self.trace.on_message)
         backend.subscribe(self._on_vehicle_alert)
+        backend.subscribe(self._on_task_event)
 
     @property
     def state(self) -> ExecutionState:
@@ -191,16 +199,22 @@ class ExecutionSupervisor:
                              max_route_duration_s=self.settings.max_route_duration_s,
                              default_standoff_m=self.settings.default_standoff_m)
 
-    async def replan(self, reason: str) -> bool:
-        """Residual replanning from the current state; installs the plan only if it validates."""
+    async def replan(self, reason: str, *, patient: bool = False) -> bool:
+        """Residual replanning from the current state; installs the plan only if it validates.
+
+        A replan stops on ``replan_time_limit_s`` (a live fleet waits for it). If that limit left
+        reachable work unplaced (deferred ``over_time_limit`` because the search was cut short), the
+        plan is installed and a second, ``patient`` replan follows at once with the planning
+        search's own stopping rule; it replaces the first if it validates."""
         self._refresh()
         config = replace(self.ctx.planner, **self.overrides)
         forget = self.ablation == "residual"
         home = home_leg_energy(self._current_fleet(), grid=self.ctx.grids.planning, fine=self.ctx.grids.fine,
                                raw=self.ctx.grids.raw, config=config)
         committed = [] if forget else self._in_service(home)
+        grounded = set(self._ground)
         res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                               forget_progress=forget, home_energy=home, in_service=committed)
+                               forget_progress=forget, home_energy=home, in_service=committed, grounded=grounded)
         self.trace.on_reserve = {u.id for u in res.fleet.uavs if u.reserve is not None
                                  and u.reserve < self.ctx.fleet.reserve_of(self.ctx.fleet.get(u.id))}
         recalled = {u for u, v in self.state.uavs.items() if v.recalled}
@@ -210,10 +224,13 @@ class ExecutionSupervisor:
             for view in homebound:
                 self.trace.payload_lost(view, how="returns home with")
             res = residual_mission(tasks=self.ctx.tasks, fleet=self.ctx.fleet, state=self.state,
-                                   forget_progress=forget, home_energy=home, in_service=committed)
+                                   forget_progress=forget, home_energy=home, in_service=committed,
+                                   grounded=grounded)
         self.record.notes.extend(f"t={self.state.t:.1f}s {n}" for n in res.notes)
         overrides = {"metaheuristic": self.settings.replan_metaheuristic, "stop": self.settings.replan_stop,
                      "time_limit_s": self.settings.replan_time_limit_s}
+        if patient:  # the planning search's stop and limits: no reachable task is left out for lack of time
+            overrides = {"metaheuristic": self.settings.replan_metaheuristic}
         try:
             outcome, violations = plan_and_validate(
                 fleet=res.fleet, tasks=res.tasks, grids=self.ctx.grids, config=replace(config, **overrides),
@@ -230,6 +247,12 @@ class ExecutionSupervisor:
         await self.install(outcome.plan, fleet=res.fleet, tasks=res.tasks,
                            violations=None if self.ablation == "capability" else violations,
                            committed=[c for c in committed if c.task in res.release_s])
+        cut_short = [d.task for d in outcome.plan.deferred
+                     if outcome.allocation.timed_out and d.reason == DeferReason.over_time_limit]
+        if cut_short and not patient and self.settings.replan_stop == "time":
+            self.record.notes.append(f"t={self.state.t:.1f}s {reason}: the replan's time limit left {len(cut_short)} "
+                                     "task(s) unplaced; replanned with the planning search's stopping rule")
+            await self.replan(f"{reason} (patient)", patient=True)
         return True
 
     def _in_service(self, home_energy: dict[str, float]) -> list[InService]:
@@ -283,6 +306,11 @@ class ExecutionSupervisor:
         elif not self.state.uavs[message.uav].operational:
             return  # battery or a failsafe return of a vehicle already out of the mission
         self._live.put_nowait(vehicle_event(message))
+
+    def _on_task_event(self, message: FleetMessage) -> None:
+        """A service started: its UAV has finished any take-off (see :meth:`_refresh`)."""
+        if isinstance(message, TaskEvent) and message.kind == TaskEventKind.started:
+            self._ground.pop(message.uav, None)
 
     async def apply(self, checked: CheckedEvent) -> None:
         t0 = time.perf_counter()
@@ -376,6 +404,11 @@ class ExecutionSupervisor:
             view.position, view.battery, view.mode, view.odometer_m = tel.position, tel.battery, tel.mode, tel.odometer_m
             if tel.mode == VehicleMode.failed:
                 view.operational = False
+            if tel.mode in (VehicleMode.landed, VehicleMode.failed):
+                self._ground[uav_id] = tel.position
+            elif uav_id in self._ground and (tel.mode in (VehicleMode.serving, VehicleMode.waiting)
+                                             or math.dist(tel.position, self._ground[uav_id]) > GROUND_TOLERANCE_M):
+                self._ground.pop(uav_id)
 
     # --- report ----------------------------------------------------------------------------
 

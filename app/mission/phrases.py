@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 from app.domain.ontology import normalise_label
 from app.mission import lexicon
+from app.mission.lexicon import ORDINALS
+from app.mission.wordclass import noun_only, verb_only
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -115,6 +117,9 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
             i += 1
         elif w in ("nearest", "closest", "nearby"):
             nearest, i = True, i + 1
+        elif w in ORDINALS and definite and i + 1 < n and words[i + 1] != "aid":
+            qualifiers.append(f"index:{ORDINALS[w]}")  # "the third row": one picked by its place (CONVENTIONS.md)
+            every, i = True, i + 1  # a selection: no count
         elif w in PARTITIVE_WORDS and i + 2 < n and words[i + 1] == "of":
             if w == "pair" and count is None:
                 count = 2
@@ -185,6 +190,10 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
                 qualifiers.append(lexicon.QUALIFIER_WORDS[adj])
             elif adj in lexicon.MAP_ADJECTIVES or adj in lexicon.MANNER:
                 continue
+            elif adj.isalpha() and verb_only(adj):
+                raise Unparsed(offset + k, offset + k + 1, "a verb where a describing word should be")
+            elif adj.isalpha() and noun_only(adj):
+                continue  # "flood wall", "cargo containers": a noun modifier is part of the name, not a filter
             elif adj.isalpha():
                 qualifiers.append(adj)  # an attribute filter ("red cars"); grounding reports it if unknown
             else:

@@ -78,6 +78,17 @@ class TolerantReader(TaskReader):
         self.warnings.extend(f"ignored {u!r}" for u in dict.fromkeys(self.unreadable))
         return Reading(self.spec(), self.warnings)
 
+    @staticmethod
+    def _ruled_out(w: list[str], i: int) -> bool:
+        """Is the verb at ``i`` negated within its clause? ("do not pick it up", "no need to open it or grab it",
+        "never photograph them"); 'and', 'then', 'but' and punctuation end the negation's scope."""
+        k = i - 1
+        while k >= 0 and k >= i - 7 and w[k] not in STOP and w[k] not in {"and", "then", "but", "once", "until"}:
+            if w[k] in {"not", "never", "without"} or (w[k] == "need" and k and w[k - 1] == "no"):
+                return True
+            k -= 1
+        return False
+
     def sentence(self, w: list[str], s: int, prev: list[int]) -> list[int]:
         t = self.t
         heading_optional = heading_priority = 0
@@ -92,6 +103,7 @@ class TolerantReader(TaskReader):
                 k + 1 >= len(rest) or rest[k + 1] in STOP))) or self.noun_trigger(rest, k) for k in range(len(rest)))
             w = rest if has_trigger else [*head, ",", *rest]
         self.sentence_no = s
+        self.sentence_words[s] = w
         before_effect = (list(self.avoid), self.home)
         n = len(w)
         consumed = [False] * n
@@ -117,8 +129,10 @@ class TolerantReader(TaskReader):
                 if nxt in NOT_STANDOFF or (before and before[-1] in NOT_STANDOFF):
                     consumed[k : k + 3] = [True] * min(3, n - k)
                     continue
+                sensor_at = len(before) >= 2 and before[-1] == "at" and (
+                    before[-2] in V.INSTRUMENTS or before[-2] in {"payload", "lens", "camera", "sensor"})
                 if nxt in STANDOFF_NEXT or (before and before[-1] in STANDOFF_PREV) or "distance" in before or (
-                        "standoff" in before):
+                        "standoff" in before) or sensor_at:  # "zoom payload at 15 m": the sensor's distance
                     marks.append((k, "standoff", float(x) * UNITS[w[k + 1]]))
                     a = k
                     while a > 0 and w[a - 1] in STANDOFF_PREV | {"a", "at", "distance", "of", "keep"}:
@@ -201,7 +215,7 @@ class TolerantReader(TaskReader):
                 i = self.avoid_clause(w, i + m, n)
                 fresh = clause_open = True
                 continue
-            m = _match(w, i, t["no_return"], 4)
+            m = _match(w, i, t["no_return"], 6)
             if m and not (negated and w[i] in {"land", "hover", "hold", "stay", "touch", "park"}):
                 j = i + m
                 rest = w[j : j + 3]
@@ -225,7 +239,8 @@ class TolerantReader(TaskReader):
                 k = i + m
                 while k < n and w[k] != ",":
                     if k > i + m and (w[k] == "and" and k + 1 < n and (self._verb(w, k + 1)[0]
-                                                                     or _match(w, k + 1, t["avoid"], 6))):
+                                                                     or _match(w, k + 1, t["avoid"], 6)
+                                                                     or _match(w, k + 1, t["no_return"], 6))):
                         break
                     if k > i + m and (w[k] in {"please", "could", "can", "would"} or (
                             self._verb(w, k)[0] and w[k - 1] not in CLAUSE_SUBJECTS)):
@@ -234,10 +249,12 @@ class TolerantReader(TaskReader):
                 clause = w[i + m : k]
                 follows_task = any(self._verb(w, q)[0] for q in range(k + 1, min(n, k + 4))) or (
                     k + 1 < n and (w[k + 1] in V.FILLER_WORDS or w[k + 1] in V.TASK_NOUNS))
-                leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task)
+                leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task) or (
+                    k < n and bool(self._verb(w, k)[0]))  # "..., and once that is done map the car park"
                 refs = self.references(w[i], clause, groups, prev, s)
                 if not refs and w[i] in {"once", "after", "before", "when"}:
-                    refs = self.clause_tasks(w, i + m, k, s, len(groups) - 1)  # "once you have mapped the vineyard"
+                    refs = self.clause_tasks(w, i + m, k, s, len(groups) - 1,  # "once you have mapped the vineyard"
+                                             carry=w[i] == "before" and not leading)
                 if refs:
                     if w[i] == "before":
                         if leading:
@@ -257,8 +274,19 @@ class TolerantReader(TaskReader):
                 i = k
                 fresh = clause_open = True
                 continue
+            if tuple(w[i : i + 2]) in {("fly", "over"), ("fly", "across")}:
+                j = i + 2  # "fly over Elm Street and take a photo of ...": the way to the task, not a survey
+                while j < n and w[j] not in STOP and w[j] not in {"and", "then"} and not self._verb(w, j)[0]:
+                    j += 1
+                k = j + 1 + (j + 1 < n and w[j + 1] == "then")
+                if j < n and w[j] == "and" and k < n and (self._verb(w, k)[0] or any(
+                        self.noun_trigger(w, q) for q in range(k, min(n, k + 4)))):
+                    i = j + 1
+                    fresh = clause_open = True
+                    continue
             m = _match(w, i, t["motion"], 6)
-            if m and not self._verb(w, i)[0] or (m and w[i] in {"fly", "head", "go", "pop", "use", "using", "do"}):
+            if m and not self._verb(w, i)[0] or (m and w[i] in {"fly", "head", "go", "pop", "use", "using", "do",
+                                                                 "flying", "heading", "going", "popping"}):
                 j = i + m
                 if w[i] in {"use", "using"}:
                     j = self._skip_phrase(w, j, n)
@@ -267,10 +295,24 @@ class TolerantReader(TaskReader):
                 else:
                     while j < n and w[j] not in STOP and w[j] not in {"and", "then"} and not self._verb(w, j)[0]:
                         j += 1
+                    self.note_mentions(w[i + m : j], parse=True)  # "fly up to the quarry, search it": what 'it' is
                 i = j
                 fresh = clause_open = True
                 continue
             m, kind = self._verb(w, i)
+            if m and groups[-1] and w[i] in {"watch", "look", "looking", "watching"} and "for" in w[i + 1 : i + m + 2] and (
+                    self.tasks[groups[-1][-1]].kind == K.patrol):
+                j = self._skip_clause(w, i + m, n)  # "patrol the road and watch for embers": what the patrol looks for
+                self.warnings.append(f"ignored {' '.join(w[i:j])!r} (what the task before it looks for)")
+                i = j
+                fresh = clause_open = True
+                continue
+            if m and self._ruled_out(w, i):
+                j = self._skip_clause(w, i + m, n)  # "no need to grab it", "do not pick it up": not a task
+                self.warnings.append(f"ignored {' '.join(w[max(0, i - 3) : j])!r} (a task the text rules out)")
+                i = j
+                fresh = clause_open = True
+                continue
             if m and (tuple(w[i : i + m]) in t["past"] or not (fresh or w[i - 1] in VERB_LEAD or w[i - 1].endswith("ly")
                                                                  or w[i - 1] in V.INSTRUMENTS)):
                 m = 0
@@ -298,6 +340,11 @@ class TolerantReader(TaskReader):
                 start = i
                 if m:
                     ids, i = self.task(kind, w, clause_start, i + m, n, s, len(groups) - 1)
+                    if not ids and kind in V.SENSING_KINDS and groups[-1] and x not in V.INSTRUMENTS and (
+                            i >= n or w[i] in STOP | {
+                            "for", "so", "too", "as", "and", "then", "please", "if"}):
+                        last = self.tasks[groups[-1][-1]].np  # "check on it and take a few photos": of it
+                        ids = self.make(kind, [NP(cls=last.cls, end=i)], s, len(groups) - 1, clause_start)
                 else:
                     ids, i = self.noun_task(noun_kind, w, i, n, s, len(groups) - 1, clause_start)
                 self._place(ids, groups, pending_after, pending_before, seq_lead and len(groups) == 1, prev)
@@ -350,6 +397,12 @@ class TolerantReader(TaskReader):
             if heading_optional:
                 self.tasks[k].required = False
         return made
+
+    def _source(self, task) -> str | None:
+        """The words (as read: lower case, typos corrected) the task came from: its clause up to its object."""
+        words = self.sentence_words.get(task.sentence, [])
+        span = words[task.start : task.end] if task.end > task.start else words[task.start :]
+        return _join(span)[:400] or None
 
     def spec(self) -> MissionSpec:
         tasks = self.tasks
@@ -428,9 +481,13 @@ class TolerantReader(TaskReader):
                 id=ids[k], kind=task.kind, target_class=task.np.cls, qualifiers=list(task.np.qualifiers),
                 count=task.np.count, capabilities=sorted(caps), priority=task.priority, required=task.required,
                 after=sorted(ids[a] for a in task.after if a in ids), pair_with=ids.get(task.pair) if task.pair is not None
-                else None, standoff_m=task.standoff,
+                else None, standoff_m=task.standoff, source=self._source(task),
             ))
         return MissionSpec(tasks=out, avoid=list(dict.fromkeys(self.avoid)), return_home=self.home)
+
+
+def _join(words: list[str]) -> str:
+    return re.sub(r" ([,;:])", r"\1", " ".join(words))
 
 
 def read(text: str, *, existing_ids=()) -> Reading:

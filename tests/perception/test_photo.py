@@ -35,13 +35,46 @@ def backend():
     return build_perception(Settings())
 
 
-@pytest.mark.parametrize("name", ["small_city", "warehouse"])
+@pytest.mark.parametrize("name", ["agriculture", "earthquake_office", "fire_outbreak", "indoor_arena", "small_city",
+                                  "warehouse"])
 def test_gate_reads_the_committed_renders_as_renders(name):
-    """The project's own scenes keep the render path (Table I unchanged by the photo model)."""
+    """The project's own scenes keep the render path (Table I unchanged by the photo model), with margin."""
     path = SCENARIOS / name / "image.png"
     if not path.is_file():
         pytest.skip("scenario not built")
-    assert Gate().is_render(read_rgb(path))
+    assert Gate().render_probability(read_rgb(path)) >= 0.95
+
+
+@needs_real
+@pytest.mark.parametrize("degrade", ["as_is", "gaussian", "bilateral", "reduced", "jpeg"])
+def test_gate_sends_a_smoothed_photograph_to_the_photo_path(degrade):
+    """The gate errs to the photo side: a real photograph stays a photograph when it is smoothed, reduced
+    and enlarged again, or compressed (a smooth photograph read as a render is read inside out). The tile
+    is a training tile: this guards the rule, the held-out figures are in the benchmark."""
+    image = read_rgb(REAL_TILE / "images" / "image_part_003.jpg")
+    if degrade == "gaussian":
+        image = cv2.GaussianBlur(image, (0, 0), 2.0)
+    elif degrade == "bilateral":
+        image = cv2.bilateralFilter(image, 7, 50, 5)
+    elif degrade == "reduced":
+        small = cv2.resize(image, None, fx=0.3, fy=0.3, interpolation=cv2.INTER_AREA)
+        image = cv2.resize(small, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_LINEAR)
+    elif degrade == "jpeg":
+        image = cv2.imdecode(cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 30])[1], cv2.IMREAD_COLOR)
+    assert not Gate().is_render(image)
+
+
+@needs_real
+def test_gate_takes_the_least_render_like_crop():
+    """One photographic quadrant makes a large image a photo, however render-like the rest is."""
+    gate = Gate()
+    render = read_rgb(SCENARIOS / "small_city" / "image.png")
+    photo = read_rgb(REAL_TILE / "images" / "image_part_003.jpg")
+    mixed = render.copy()
+    h, w = min(photo.shape[0], render.shape[0]) // 2, min(photo.shape[1], render.shape[1]) // 2
+    mixed[:h, :w] = photo[:h, :w]
+    assert gate.is_render(render)
+    assert not gate.is_render(mixed)
 
 
 def test_photo_path_never_leaves_an_unsure_cell_free():
@@ -86,8 +119,8 @@ def test_big_image_is_perceived_reduced(backend):
 @needs_real
 def test_real_dubai_tile_end_to_end(backend):
     """A real satellite photograph goes to the photo path; building pixels end occupied or uncertain (never
-    mostly free), most road and bare land stays flyable (measured on this training tile: 49 % of building
-    pixels occupied, 98 % occupied or uncertain, 96 % of road and land flyable)."""
+    mostly free), most road and bare land stays flyable (measured on this training tile: 90 % of building
+    pixels occupied, 99.6 % occupied or uncertain, 94 % of road and land flyable)."""
     image = read_rgb(REAL_TILE / "images" / "image_part_001.jpg")
     labels = dubai_labels(read_rgb(REAL_TILE / "masks" / "image_part_001.png"))
     assert backend.uses_photo_path(image)
@@ -95,6 +128,29 @@ def test_real_dubai_tile_end_to_end(backend):
     assert smap.objects and all(o.attributes.get("photo") for o in smap.objects)
     cells = semantic_to_grid(smap, shape=image.shape[:2], meters_per_pixel=1.0).cells
     occupied = cells >= OCCUPIED
-    assert occupied[labels == 1].mean() >= 0.35
-    assert (cells > 0)[labels == 1].mean() >= 0.85
+    assert occupied[labels == 1].mean() >= 0.7
+    assert (cells > 0)[labels == 1].mean() >= 0.9
     assert (~occupied)[np.isin(labels, (2, 3))].mean() >= 0.8
+
+
+def test_block_fill_only_adds_unsure_cells_off_the_road():
+    """The block stage closes the gaps between occupied roofs (a garden between houses), only adds occupied
+    cells, and never fills a cell that is sure of road, nor one that is confidently open."""
+    seg = PhotoSegmenter()
+    k = seg.model.classes.index
+    probs = np.zeros((60, 80, len(seg.model.classes)), np.float32)
+    probs[..., k("open")] = 1.0
+    for x0 in (10, 22):  # two roofs 4 px apart, a garden between them
+        probs[20:30, x0 : x0 + 8] = 0
+        probs[20:30, x0 : x0 + 8, k("building")] = 0.9
+        probs[20:30, x0 : x0 + 8, k("open")] = 0.1
+    probs[20:30, 18:22] = 0
+    probs[20:30, 18:20, k("building")], probs[20:30, 18:20, k("open")] = 0.35, 0.65  # unsure garden
+    probs[20:30, 20:22, k("road")], probs[20:30, 20:22, k("building")] = 0.6, 0.4  # a driveway sure of road
+    occupied = probs[..., [k("building"), k("tree"), k("obstacle")]].sum(axis=2) >= seg.occupied_at
+    seg.block_close_m = 3.0
+    fill = seg.block_fill(probs, occupied, 1.0)
+    assert fill[21:29, 18:20].all()  # the gap between the roofs (a disc closing rounds the corners)
+    assert not fill[20:30, 20:22].any()
+    assert not (fill & occupied).any()
+    assert not fill[:15].any() and not fill[35:].any()
