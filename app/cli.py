@@ -95,6 +95,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 BENCHMARKS = ("planning", "pyvrp", "replanning", "robustness", "perception", "api", "flight", "language")
+#: benchmarks that need something outside the default install (a local LLM server): by name only, not in `all`
+EXTERNAL_BENCHMARKS = ("language_llm",)
 
 
 def _checkout_root() -> Path:
@@ -184,7 +186,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     handlers["eval-perception"] = _cmd_eval_perception
 
     p = sub.add_parser("bench", help="run a benchmark from benchmarks/ (extra arguments go to it)")
-    p.add_argument("name", choices=[*BENCHMARKS, "all"], help="which benchmark")
+    p.add_argument("name", choices=[*BENCHMARKS, *EXTERNAL_BENCHMARKS, "all"], help="which benchmark")
     p.add_argument("extra", nargs=argparse.REMAINDER, help="arguments for the benchmark script, e.g. --repeats 3")
     handlers["bench"] = _cmd_bench
 

@@ -250,8 +250,10 @@ class Settings(BaseSettings):
     )
 
     # --- mission interpreter ---------------------------------------------
-    interpreter_backend: Literal["rules", "llm"] = Field(
-        "rules", description="rules = embedded deterministic parser; llm = an OpenAI-compatible chat endpoint."
+    interpreter_backend: Literal["rules", "llm", "hybrid"] = Field(
+        "rules", description="rules = embedded deterministic parser; llm = an OpenAI-compatible chat endpoint; "
+        "hybrid = the rules, and the endpoint only for the sentences they cannot place (its answer vetted by "
+        "the rules' vocabulary; when it fails, the rules' error stands)."
     )
     llm_base_url: str = Field(
         "http://127.0.0.1:8080/v1", description="OpenAI-compatible API root (OpenAI, vLLM, Ollama, llama.cpp server)."

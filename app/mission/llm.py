@@ -55,7 +55,24 @@ class LLMCall:
     error: str | None = None
 
 
-def system_prompt(scene_classes: Collection[str] | None, existing_ids: Sequence[str]) -> str:
+#: TaskSpec fields an interpreter never fills (UAV assignment, service and payload figures, provenance)
+_NOT_ASKED = ("uavs", "service_time_s", "service_energy", "payload_kg", "patch_size_m", "source")
+
+
+def answer_schema(max_tasks: int = 16) -> dict[str, Any]:
+    """The JSON schema sent as ``response_format``: :class:`MissionSpec` without the fields an interpreter never
+    fills, and at most ``max_tasks`` tasks (a grammar-constrained small model otherwise repeats one task until
+    the token limit). Answers are still validated against the full :class:`MissionSpec`."""
+    schema = MissionSpec.model_json_schema()
+    task = schema["$defs"]["TaskSpec"]
+    for name in _NOT_ASKED:
+        task["properties"].pop(name, None)
+    schema["properties"]["tasks"]["maxItems"] = max_tasks
+    return schema
+
+
+def system_prompt(scene_classes: Collection[str] | None, existing_ids: Sequence[str],
+                  context: str | None = None) -> str:
     capabilities = sorted({c for caps in CAPABILITY_TABLE.values() for c in caps})
     lines = [
         "You turn a UAV-team mission, written by an operator, into a JSON mission specification.",
@@ -77,6 +94,9 @@ def system_prompt(scene_classes: Collection[str] | None, existing_ids: Sequence[
         lines.append(f"Classes on this map: {', '.join(sorted(set(scene_classes)))}.")
     if existing_ids:
         lines.append(f"Task ids already in the mission (do not reuse; you may refer to them): {', '.join(existing_ids)}.")
+    if context:
+        lines.append(f"This text is one part of a longer mission whose other parts are already read ({context}): "
+                     "answer only for this part.")
     return "\n".join(lines)
 
 
@@ -118,6 +138,9 @@ def validate_answer(
     ids = [t.id for t in spec.tasks]
     if len(set(ids)) != len(ids):
         raise AnswerError("task ids must be unique")
+    reused = sorted(set(ids) & set(existing_ids))
+    if reused:
+        raise AnswerError(f"task ids already in the mission: {', '.join(reused)}; choose new ones")
     known = set(ids) | set(existing_ids)
     for task in spec.tasks:
         for ref in [*task.after, *([task.pair_with] if task.pair_with else [])]:
@@ -149,12 +172,14 @@ class LLMInterpreter:
         structured_output: bool = True,
         temperature: float = 0.0,
         max_tokens: int = 2048,
+        max_tasks: int = 16,
         capability_table: Mapping[tuple[str, str], Sequence[str]] | None = None,
         transport: httpx.BaseTransport | None = None,
     ) -> None:
         self.base_url, self.model, self.api_key = base_url.rstrip("/"), model, api_key
         self.timeout_s, self.max_retries = timeout_s, max_retries
         self.structured_output, self.temperature, self.max_tokens = structured_output, temperature, max_tokens
+        self.max_tasks = max_tasks
         self.capability_table = capability_table
         self.transport = transport
         self.calls: list[LLMCall] = []
@@ -181,11 +206,13 @@ class LLMInterpreter:
         }
 
     def interpret(
-        self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()
+        self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = (),
+        context: str | None = None,
     ) -> MissionSpec:
-        """Ask the model, validate, feed errors back; :class:`GroundingError` once the retries are spent."""
+        """Ask the model, validate, feed errors back; :class:`GroundingError` once the retries are spent.
+        ``context``: what the rest of the mission already holds, when ``text`` is one part of it (hybrid)."""
         messages = [
-            {"role": "system", "content": system_prompt(scene_classes, existing_ids)},
+            {"role": "system", "content": system_prompt(scene_classes, existing_ids, context)},
             {"role": "user", "content": text},
         ]
         structured = self.structured_output
@@ -198,7 +225,7 @@ class LLMInterpreter:
                                         "max_tokens": self.max_tokens}
                 if structured:
                     body["response_format"] = {"type": "json_schema", "json_schema": {
-                        "name": "mission_spec", "schema": MissionSpec.model_json_schema(), "strict": False}}
+                        "name": "mission_spec", "schema": answer_schema(self.max_tasks), "strict": False}}
                 else:
                     body["messages"] = [*messages[:-1], {**messages[-1], "content": messages[-1]["content"]
                                                          + "\n\nAnswer with the JSON object only."}]

@@ -85,6 +85,20 @@ class Backends:
         return self.perception.find(image, label, meters_per_pixel=meters_per_pixel)
 
 
+def interpreter_for(settings: Settings) -> MissionInterpreter:
+    """The interpreter the settings select (the composition root: ``hybrid`` joins the rules and the LLM here;
+    :func:`app.mission.build_interpreter` knows rules and llm only)."""
+    if settings.interpreter_backend == "hybrid":
+        from app.mission.capabilities import load_capability_table
+        from app.mission.hybrid import HybridInterpreter
+
+        table = load_capability_table(settings.capability_table_path) if settings.capability_table_path else None
+        return HybridInterpreter.from_settings(settings, capability_table=table)
+    from app.mission import build_interpreter
+
+    return build_interpreter(settings)
+
+
 def build_backends(settings: Settings) -> Backends:
     """Perception and interpreter from settings; a missing stage is reported, not fatal."""
     backends = Backends()
@@ -96,9 +110,7 @@ def build_backends(settings: Settings) -> Backends:
         backends.perception_error = f"{type(exc).__name__}: {exc}"
         log.warning("perception unavailable", extra={"reason": backends.perception_error})
     try:
-        from app.mission import build_interpreter  # type: ignore[attr-defined]
-
-        backends.interpreter = build_interpreter(settings)
+        backends.interpreter = interpreter_for(settings)
     except Exception as exc:  # noqa: BLE001
         try:
             from app.mission.rules import RulesInterpreter
