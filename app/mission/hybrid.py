@@ -1,10 +1,13 @@
 """The hybrid interpreter: the rules read what they can, the LLM only the sentences they cannot place.
 
 1. The rules (:class:`~app.mission.rules.RulesInterpreter`) read the whole instruction. When they
-   succeed, that is the answer and no model is asked.
+   succeed and ignored no task verb used as a request, that is the answer and no model is asked.
 2. When they refuse, the instruction is cut into sentences and read again sentence by sentence, each
    in the context of the sentences kept so far; a sentence whose addition makes the rules refuse is
-   set aside. The rules' reading of the kept sentences stands.
+   set aside. The rules' reading of the kept sentences stands. When they succeed but ignored a task
+   verb used as a request (an imperative, "should be photographed", "needs surveying"; not a report
+   such as "someone's sprayed graffiti"), the sentence holding it is set aside if it gives nothing
+   when read alone.
 3. Each sentence set aside goes alone to the LLM (:class:`~app.mission.llm.LLMInterpreter`), told which
    tasks the rest of the mission already has.
 4. What the LLM returns is vetted against the rules' vocabulary and the ontology (:func:`vet`): a task's
@@ -15,7 +18,8 @@
    warnings.
 5. A sentence the LLM could not read (unavailable, timed out, garbage, or nothing left after vetting)
    leaves the rules' error standing, with one clause saying why the model did not help; the model's own
-   message (which may carry the provider's internals) is logged, not shown.
+   message (which may carry the provider's internals) is logged, not shown. When the rules had read
+   the instruction, their reading stands with a warning naming the sentence left unread.
 """
 
 from __future__ import annotations
@@ -298,9 +302,43 @@ def vet(spec: MissionSpec, sentence: str, *, known: Sequence[TaskSpec] = (),
 _IGNORED = re.compile(r"""^ignored (['"])(.+)\1$""")
 
 
-def _has_trigger(words: Sequence[str]) -> bool:
+_BEFORE_ORDER = frozenset({"please", "kindly", "you", "then", "and", "to", "must", "should", "can", "could", "will",
+                           "would", "also", "now", "just", "first", "next", "finally"})
+_BEFORE_GERUND = frozenset({"needs", "need", "requires", "require", "wants", "want"})
+_BEFORE_PARTICIPLE = frozenset({"be", "been", "being", "get", "gets", "got"})
+
+
+@lru_cache(maxsize=1)
+def _verb_forms() -> dict[tuple[str, ...], str]:
+    """Inflected verb phrase -> its form: base | ing | past | s (only the verbs, not the task nouns)."""
+    out: dict[tuple[str, ...], str] = {}
+    for table in (lexicon.VERBS, vocab.TASK_VERBS):
+        for phrase in table:
+            head, *rest = phrase.split()
+            for form in _forms(head):
+                kind = ("base" if form == head else "ing" if form.endswith("ing")
+                        else "s" if form in {head + "s", head + "es", head[:-1] + "ies"} else "past")
+                out.setdefault((form, *rest), kind)
+    return out
+
+
+def _asks_for_a_task(words: Sequence[str], sentence: Sequence[str]) -> bool:
+    """True when ``words`` (an ignored span, inside ``sentence``) hold a task verb used as a request: an
+    imperative ("could you take those"), a passive ("should be photographed") or "needs surveying";
+    not a report ("someone's sprayed graffiti", "it's getting dark", "the gate guard says")."""
     words = _without_non_tasks(list(words))
-    return any(_contains(words, p) for phrases in kind_triggers().values() for p in phrases)
+    forms = _verb_forms()
+    for i in range(len(words)):
+        for n in range(4, 0, -1):
+            form = forms.get(tuple(words[i : i + n]))
+            if form is None:
+                continue
+            at = next((k for k in range(len(sentence)) if tuple(sentence[k : k + n]) == tuple(words[i : i + n])), -1)
+            before = sentence[at - 1] if at > 0 else None
+            if (form == "base" and (before is None or before in _BEFORE_ORDER)) or (
+                    form == "ing" and before in _BEFORE_GERUND) or (form == "past" and before in _BEFORE_PARTICIPLE):
+                return True
+    return False
 
 
 _WHY = {"timeout": "timed out", "transport_error": "could not be reached", "invalid_answer": "gave no valid answer",
@@ -445,13 +483,12 @@ class HybridInterpreter:
         """The rules read ``text`` but ignored words that carry a task's action ("ignored 'photographed'"): the
         sentences holding them that give no task, avoid zone or return of their own."""
         spans = [words_of(m.group(2)) for w in reading.warnings if (m := _IGNORED.match(w))]
-        actions = [span for span in spans if _has_trigger(span)]
-        if not actions:
+        if not spans:
             return []
         out = []
         for sentence in split_sentences(text):
             words = words_of(sentence)
-            if not any(_contains(words, span) for span in actions):
+            if not any(_contains(words, span) and _asks_for_a_task(span, words) for span in spans):
                 continue
             try:
                 alone = self.rules.read(sentence, scene_classes=scene_classes, existing_ids=existing_ids).spec

@@ -140,15 +140,15 @@ def test_unreachable_endpoint_leaves_the_rules_error():
 
 
 def test_token_accounting_over_sentences_and_retries(server):
-    wants = {"tasks": [{"id": "photograph_animal", "kind": "photograph", "target_class": "animal"}]}
+    wants = {"tasks": [{"id": "inspect_silo", "kind": "inspect", "target_class": "silo"}]}
     server.script = [
         (200, chat("not json", prompt=300, completion=7), 0),  # fed back, retried
         (200, chat(json.dumps(ROOF), prompt=340, completion=30), 0),
         (200, chat(json.dumps(wants), prompt=310, completion=28), 0),
     ]
     h = hybrid(server, max_retries=1)
-    spec = h.interpret(f"Inspect the bridge. {PASSIVE} Wants the cows photographed.")
-    assert keys(spec) == ["inspect:bridge", "photograph:animal", "photograph:roof"]
+    spec = h.interpret(f"Inspect the bridge. {PASSIVE} The silo must be inspected.")
+    assert keys(spec) == ["inspect:bridge", "inspect:silo", "photograph:roof"]
     usage = h.usage()
     assert (usage["calls"], usage["prompt_tokens"], usage["completion_tokens"], usage["total_tokens"]) == (
         3, 950, 65, 1015)
@@ -178,6 +178,11 @@ def test_an_open_class_is_kept_when_its_words_are_in_the_text():
     spec = MissionSpec(tasks=[TaskSpec(id="a", kind="inspect", target_class="wind_turbine")])
     assert [t.target_class for t in vet(spec, "The wind turbines need inspecting.").tasks] == ["wind_turbine"]
     assert vet(spec, "The pylons need inspecting.").tasks == []
+
+
+def test_reports_with_task_verbs_are_not_sent_to_the_model(server):
+    text = "Inspect the bridge. Someone's sprayed graffiti all over it. It's getting dark."
+    assert keys(hybrid(server).interpret(text)) == ["inspect:bridge"] and server.requests == []
 
 
 def test_split_sentences_keeps_decimals():
