@@ -37,6 +37,10 @@ EXAMPLE_ANSWER = {
 }
 
 
+#: response_format dialects, tried in this order until the server takes one
+_FORMATS = ("json_schema", "json_object", "text")
+
+
 class AnswerError(ValueError):
     """The model's answer is not a usable mission spec; the message is fed back to it."""
 
@@ -51,6 +55,7 @@ class LLMCall:
     completion_tokens: int = 0
     total_tokens: int = 0
     structured: bool = True
+    response_format: str = "json_schema"  # json_schema | json_object | text
     outcome: str = "ok"  # ok | invalid_answer | truncated | http_<status> | timeout | transport_error
     error: str | None = None
 
@@ -61,13 +66,16 @@ _NOT_ASKED = ("uavs", "service_time_s", "service_energy", "payload_kg", "patch_s
 
 def answer_schema(max_tasks: int = 16) -> dict[str, Any]:
     """The JSON schema sent as ``response_format``: :class:`MissionSpec` without the fields an interpreter never
-    fills, and at most ``max_tasks`` tasks (a grammar-constrained small model otherwise repeats one task until
-    the token limit). Answers are still validated against the full :class:`MissionSpec`."""
+    fills, with 1 to ``max_tasks`` tasks (a grammar-constrained small model otherwise answers ``{}`` or repeats
+    one task until the token limit) that each name a target class (which may be null).
+    Answers are still validated against the full :class:`MissionSpec`."""
     schema = MissionSpec.model_json_schema()
     task = schema["$defs"]["TaskSpec"]
     for name in _NOT_ASKED:
         task["properties"].pop(name, None)
-    schema["properties"]["tasks"]["maxItems"] = max_tasks
+    schema["properties"]["tasks"].update(minItems=1, maxItems=max_tasks)
+    schema["required"] = ["tasks"]  # else a grammar-constrained small model answers {} (measured: Gemma 3 270M)
+    task["required"] = sorted({*task.get("required", []), "id", "kind", "target_class"})
     return schema
 
 
@@ -180,6 +188,7 @@ class LLMInterpreter:
         self.timeout_s, self.max_retries = timeout_s, max_retries
         self.structured_output, self.temperature, self.max_tokens = structured_output, temperature, max_tokens
         self.max_tasks = max_tasks
+        self._format = _FORMATS[0] if structured_output else "text"
         self.capability_table = capability_table
         self.transport = transport
         self.calls: list[LLMCall] = []
@@ -215,22 +224,26 @@ class LLMInterpreter:
             {"role": "system", "content": system_prompt(scene_classes, existing_ids, context)},
             {"role": "user", "content": text},
         ]
-        structured = self.structured_output
         headers = {"Authorization": f"Bearer {self.api_key}"} if self.api_key else {}
         last_error = "no attempt made"
+        attempt = 0
         with httpx.Client(base_url=self.base_url, timeout=self.timeout_s, headers=headers,
                           transport=self.transport) as client:
-            for attempt in range(self.max_retries + 1):
+            while attempt <= self.max_retries:
+                fmt = self._format
                 body: dict[str, Any] = {"model": self.model, "messages": messages, "temperature": self.temperature,
                                         "max_tokens": self.max_tokens}
-                if structured:
+                if fmt == "json_schema":  # OpenAI, vLLM, llama.cpp's llama-server
                     body["response_format"] = {"type": "json_schema", "json_schema": {
                         "name": "mission_spec", "schema": answer_schema(self.max_tasks), "strict": False}}
+                elif fmt == "json_object":  # llama-cpp-python's server: a schema-constrained JSON object
+                    body["response_format"] = {"type": "json_object", "schema": answer_schema(self.max_tasks)}
                 else:
                     body["messages"] = [*messages[:-1], {**messages[-1], "content": messages[-1]["content"]
                                                          + "\n\nAnswer with the JSON object only."}]
-                call = LLMCall(attempt=attempt, latency_s=0.0, structured=structured)
+                call = LLMCall(attempt=attempt, latency_s=0.0, structured=fmt != "text", response_format=fmt)
                 self.calls.append(call)
+                attempt += 1
                 start = time.perf_counter()
                 try:
                     response = client.post("/chat/completions", json=body)
@@ -248,8 +261,14 @@ class LLMInterpreter:
                 if response.status_code >= 400:
                     call.outcome, call.error = f"http_{response.status_code}", response.text[:300]
                     last_error = f"HTTP {response.status_code}: {response.text[:200]}"
-                    if response.status_code in (400, 422) and structured:
-                        structured = False  # the server does not take response_format: JSON in text instead
+                    refused = response.status_code in (400, 422) or (
+                        response.status_code == 500 and "response_format" in response.text)  # llama-cpp-python
+                    if refused and fmt != "text":
+                        # the server does not take this response_format: the next one (json_object with a
+                        # schema, then JSON in the text), kept for later calls; a negotiation, not a retry.
+                        # llama-cpp-python 0.3.36 answers a json_schema request with a 500 naming the field.
+                        self._format = _FORMATS[_FORMATS.index(fmt) + 1]
+                        attempt -= 1
                         continue
                     if response.status_code in (401, 403, 404):
                         raise GroundingError(f"the language model endpoint refused the request: {last_error}",

@@ -73,11 +73,28 @@ def test_truncated_answer_is_retried(server):
 
 def test_server_without_response_format_gets_json_in_text(server):
     fenced = "Here you go:\n```json\n" + json.dumps(GOOD) + "\n```"
-    server.script = [(400, {"error": {"message": "response_format not supported"}}, 0), (200, chat(fenced), 0)]
-    llm = interpreter(server)
+    refused = (400, {"error": {"message": "response_format not supported"}}, 0)
+    server.script = [refused, refused, (200, chat(fenced), 0), (200, chat(json.dumps(GOOD)), 0)]
+    llm = interpreter(server, max_retries=0)  # the negotiation is not a retry
     assert len(llm.interpret("Collect water before suppressing the fires.").tasks) == 2
-    assert "response_format" not in server.requests[1]["body"]
-    assert [c.structured for c in llm.calls] == [True, False]
+    assert server.requests[1]["body"]["response_format"]["type"] == "json_object"  # llama-cpp-python's dialect
+    assert "properties" in server.requests[1]["body"]["response_format"]["schema"]
+    assert "response_format" not in server.requests[2]["body"]
+    assert [c.response_format for c in llm.calls] == ["json_schema", "json_object", "text"]
+    assert [c.structured for c in llm.calls] == [True, True, False]
+    llm.interpret("Collect water before suppressing the fires.")
+    assert "response_format" not in server.requests[3]["body"]  # the dialect that worked is kept
+
+
+def test_llama_cpp_python_dialect_is_schema_constrained(server):
+    server.script = [(500, {"error": {"message": "('body', 'response_format', 'type'): Input should be 'text' or "
+                                            "'json_object'"}}, 0),  # what llama-cpp-python 0.3.36 answers
+                     (200, chat(json.dumps(GOOD)), 0)]
+    llm = interpreter(server)
+    llm.interpret("Collect water before suppressing the fires.")
+    schema = server.requests[1]["body"]["response_format"]["schema"]
+    assert schema["properties"]["tasks"]["maxItems"] == 16
+    assert "uavs" not in schema["$defs"]["TaskSpec"]["properties"]  # an interpreter never assigns UAVs
 
 
 def test_server_errors_and_timeouts_are_retried_then_reported(server):
