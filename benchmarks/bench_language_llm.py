@@ -12,10 +12,11 @@ sample of ``benchmarks/language/bank_dev.json`` (and of ``unreadable.json``) thr
 - per instruction: latency p50 / p95; for hybrid, how often the model was asked and what the vetting kept.
 
 With a 270M model this measures the protocol (schema-constrained output, feedback and retries, the token
-cap, timeouts, accounting), not the quality of the reading.
+cap, timeouts, accounting), not the quality of the reading. The defaults (6 + 4 cases, 96 tokens) are what
+finished in 15 minutes on the shared 2-core machine (about 1-3 tokens/s under load).
 
     python benchmarks/bench_language_llm.py [--python /work/venv-llm/bin/python] [--model FILE.gguf]
-        [--cases 24] [--unreadable 8] [--max-tokens 256] [--timeout 90] [--retries 1]
+        [--cases 6] [--unreadable 4] [--max-tokens 96] [--timeout 90] [--retries 1]
         [--backends llm,hybrid] [--base-url URL] [--json OUT.json]
 
 ``--python`` (or ``AGENTICSWARM_BENCH_LLM_PYTHON``) is the venv's interpreter; ``--model`` (or
@@ -229,9 +230,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--python", default=os.environ.get("AGENTICSWARM_BENCH_LLM_PYTHON", DEFAULT_PYTHON))
     parser.add_argument("--model", default=os.environ.get("AGENTICSWARM_BENCH_LLM_MODEL"))
     parser.add_argument("--base-url", help="use this running server instead of starting one")
-    parser.add_argument("--cases", type=int, default=24, help="seeded sample of bank_dev.json")
-    parser.add_argument("--unreadable", type=int, default=8, help="seeded sample of unreadable.json")
-    parser.add_argument("--max-tokens", type=int, default=256, help="completion token cap per call")
+    parser.add_argument("--cases", type=int, default=6, help="seeded sample of bank_dev.json")
+    parser.add_argument("--unreadable", type=int, default=4, help="seeded sample of unreadable.json")
+    parser.add_argument("--max-tokens", type=int, default=96, help="completion token cap per call")
     parser.add_argument("--timeout", type=float, default=90.0, help="per HTTP call [s]")
     parser.add_argument("--retries", type=int, default=1)
     parser.add_argument("--n-ctx", type=int, default=4096)
