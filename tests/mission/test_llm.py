@@ -4,10 +4,7 @@ good, malformed, truncated and schema-violating answers, refusal of response_for
 from __future__ import annotations
 
 import json
-import threading
-import time
 from collections.abc import Iterator
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
 
@@ -15,61 +12,18 @@ from app.config import Settings
 from app.errors import GroundingError
 from app.mission import build_interpreter
 from app.mission.llm import LLMInterpreter, validate_answer
+from tests.mission.fake_llm import FakeServer, chat, serve
+
+
+@pytest.fixture
+def server() -> Iterator[FakeServer]:
+    yield from serve()
+
 
 GOOD = {"tasks": [
     {"id": "collect_water", "kind": "collect_water", "target_class": "water"},
     {"id": "suppress_fire", "kind": "suppress", "target_class": "fire", "pair_with": "collect_water"},
 ], "avoid": ["smoke"], "return_home": True}
-
-
-class FakeServer:
-    """Answers /v1/chat/completions from a script: each item is (status, body | callable, delay_s)."""
-
-    def __init__(self) -> None:
-        self.script: list[tuple[int, object, float]] = []
-        self.requests: list[dict] = []
-        server = self
-
-        class Handler(BaseHTTPRequestHandler):
-            def log_message(self, *args):  # keep test output quiet
-                pass
-
-            def do_POST(self):
-                body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
-                server.requests.append({"path": self.path, "body": body, "auth": self.headers.get("Authorization")})
-                status, answer, delay = server.script.pop(0) if server.script else (500, "script exhausted", 0)
-                time.sleep(delay)
-                payload = answer(body) if callable(answer) else answer
-                raw = payload if isinstance(payload, str) else json.dumps(payload)
-                try:
-                    self.send_response(status)
-                    self.send_header("Content-Type", "application/json")
-                    self.send_header("Content-Length", str(len(raw.encode())))
-                    self.end_headers()
-                    self.wfile.write(raw.encode())
-                except (BrokenPipeError, ConnectionResetError):
-                    pass
-
-        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/v1"
-        self.thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)
-        self.thread.start()
-
-    def close(self) -> None:
-        self.httpd.shutdown()
-        self.httpd.server_close()
-
-
-def chat(content: str, finish: str = "stop", prompt: int = 120, completion: int = 40) -> dict:
-    return {"choices": [{"message": {"role": "assistant", "content": content}, "finish_reason": finish}],
-            "usage": {"prompt_tokens": prompt, "completion_tokens": completion, "total_tokens": prompt + completion}}
-
-
-@pytest.fixture
-def server() -> Iterator[FakeServer]:
-    fake = FakeServer()
-    yield fake
-    fake.close()
 
 
 def interpreter(server: FakeServer, **kw) -> LLMInterpreter:
@@ -119,11 +73,28 @@ def test_truncated_answer_is_retried(server):
 
 def test_server_without_response_format_gets_json_in_text(server):
     fenced = "Here you go:\n```json\n" + json.dumps(GOOD) + "\n```"
-    server.script = [(400, {"error": {"message": "response_format not supported"}}, 0), (200, chat(fenced), 0)]
-    llm = interpreter(server)
+    refused = (400, {"error": {"message": "response_format not supported"}}, 0)
+    server.script = [refused, refused, (200, chat(fenced), 0), (200, chat(json.dumps(GOOD)), 0)]
+    llm = interpreter(server, max_retries=0)  # the negotiation is not a retry
     assert len(llm.interpret("Collect water before suppressing the fires.").tasks) == 2
-    assert "response_format" not in server.requests[1]["body"]
-    assert [c.structured for c in llm.calls] == [True, False]
+    assert server.requests[1]["body"]["response_format"]["type"] == "json_object"  # llama-cpp-python's dialect
+    assert "properties" in server.requests[1]["body"]["response_format"]["schema"]
+    assert "response_format" not in server.requests[2]["body"]
+    assert [c.response_format for c in llm.calls] == ["json_schema", "json_object", "text"]
+    assert [c.structured for c in llm.calls] == [True, True, False]
+    llm.interpret("Collect water before suppressing the fires.")
+    assert "response_format" not in server.requests[3]["body"]  # the dialect that worked is kept
+
+
+def test_llama_cpp_python_dialect_is_schema_constrained(server):
+    server.script = [(500, {"error": {"message": "('body', 'response_format', 'type'): Input should be 'text' or "
+                                            "'json_object'"}}, 0),  # what llama-cpp-python 0.3.36 answers
+                     (200, chat(json.dumps(GOOD)), 0)]
+    llm = interpreter(server)
+    llm.interpret("Collect water before suppressing the fires.")
+    schema = server.requests[1]["body"]["response_format"]["schema"]
+    assert schema["properties"]["tasks"]["maxItems"] == 16
+    assert "uavs" not in schema["$defs"]["TaskSpec"]["properties"]  # an interpreter never assigns UAVs
 
 
 def test_server_errors_and_timeouts_are_retried_then_reported(server):
