@@ -39,6 +39,10 @@ def build_interpreter(settings: Settings) -> MissionInterpreter:
         from app.mission.llm import LLMInterpreter
 
         return LLMInterpreter.from_settings(settings, capability_table=table)
+    if settings.interpreter_backend == "hybrid":
+        from app.mission.hybrid import HybridInterpreter
+
+        return HybridInterpreter.from_settings(settings, capability_table=table)
     from app.mission.rules import RulesInterpreter
 
     return RulesInterpreter(capability_table=table, default_standoff_m=settings.default_standoff_m)

@@ -86,14 +86,7 @@ class Backends:
 
 
 def interpreter_for(settings: Settings) -> MissionInterpreter:
-    """The interpreter the settings select (the composition root: ``hybrid`` joins the rules and the LLM here;
-    :func:`app.mission.build_interpreter` knows rules and llm only)."""
-    if settings.interpreter_backend == "hybrid":
-        from app.mission.capabilities import load_capability_table
-        from app.mission.hybrid import HybridInterpreter
-
-        table = load_capability_table(settings.capability_table_path) if settings.capability_table_path else None
-        return HybridInterpreter.from_settings(settings, capability_table=table)
+    """The interpreter the settings select: rules, llm or hybrid (rules first, the LLM for what they cannot place)."""
     from app.mission import build_interpreter
 
     return build_interpreter(settings)
