@@ -73,19 +73,15 @@ def _lower_priority() -> None:
         os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), WORKER_NICE)
 
 
-class WorkPool:
-    """``workers`` threads and up to ``queue`` waiting requests; anything beyond is refused at once."""
+class Admission:
+    """The admission count both pools share: ``workers`` running and up to ``queue`` waiting; one more is a 429
+    whose ``Retry-After`` comes from the recent mean duration."""
 
-    def __init__(self, name: str, *, workers: int, queue: int, deadline_s: float, setting: str,
-                 context: object = None) -> None:
-        self.context = context  # handed to run_job's jobs (a WorkerContext for planning)
-        self.name, self.workers, self.queue, self.deadline_s, self.setting = name, workers, queue, deadline_s, setting
-        self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"agenticswarm-{name}",
-                                            initializer=_lower_priority)
+    def __init__(self, name: str, workers: int, queue: int) -> None:
+        self.name, self.workers, self.queue = name, workers, queue
         self._in_flight = 0  # queued + running (running includes abandoned work that has not stopped yet)
         self._lock = threading.Lock()
         self._mean_s = 1.0
-        self._deadlines: set[Deadline] = set()
 
     @property
     def in_flight(self) -> int:
@@ -94,14 +90,37 @@ class WorkPool:
     def _retry_after(self) -> int:
         return max(1, math.ceil(self._mean_s * max(1, self._in_flight - self.workers + 1) / self.workers))
 
-    async def run(self, work: Callable[[Deadline], T], *, deadline_s: float | None = None) -> T:
-        """``work(deadline)`` on a worker thread; 429 when the queue is full, 503 past the deadline."""
+    def _admit(self) -> None:
+        """Count one more request in, or refuse it with a 429 when the queue is full."""
         with self._lock:
             if self._in_flight >= self.workers + self.queue:
                 raise Busy(f"the service is busy: {self._in_flight} {self.name} requests in progress or queued "
                            f"(limit {self.workers} running + {self.queue} queued); retry later",
                            retry_after_s=self._retry_after(), where=self.name)
             self._in_flight += 1
+
+    def _release(self, started: float) -> None:
+        """Count a request out; its duration joins the mean the next ``Retry-After`` is estimated from."""
+        with self._lock:
+            self._in_flight -= 1
+            self._mean_s = 0.8 * self._mean_s + 0.2 * (time.monotonic() - started)
+
+
+class WorkPool(Admission):
+    """``workers`` threads and up to ``queue`` waiting requests; anything beyond is refused at once."""
+
+    def __init__(self, name: str, *, workers: int, queue: int, deadline_s: float, setting: str,
+                 context: object = None) -> None:
+        super().__init__(name, workers, queue)
+        self.context = context  # handed to run_job's jobs (a WorkerContext for planning)
+        self.deadline_s, self.setting = deadline_s, setting
+        self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"agenticswarm-{name}",
+                                            initializer=_lower_priority)
+        self._deadlines: set[Deadline] = set()
+
+    async def run(self, work: Callable[[Deadline], T], *, deadline_s: float | None = None) -> T:
+        """``work(deadline)`` on a worker thread; 429 when the queue is full, 503 past the deadline."""
+        self._admit()
         deadline = Deadline(deadline_s or self.deadline_s, setting=self.setting)
         self._deadlines.add(deadline)
         started = time.monotonic()
@@ -111,9 +130,7 @@ class WorkPool:
             return work(deadline)
 
         def release(_future: object) -> None:
-            with self._lock:
-                self._in_flight -= 1
-                self._mean_s = 0.8 * self._mean_s + 0.2 * (time.monotonic() - started)
+            self._release(started)
             self._deadlines.discard(deadline)
 
         future = self._executor.submit(call)

@@ -21,11 +21,9 @@ import contextlib
 import ctypes
 import json
 import logging
-import math
 import multiprocessing
 import os
 import signal
-import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -36,7 +34,7 @@ from typing import Any, TypeVar
 from app import errors
 from app.config import Settings
 from app.errors import AgenticSwarmError
-from app.services.admission import Busy, Deadline, DeadlineExceeded
+from app.services.admission import Admission, Busy, Deadline, DeadlineExceeded
 from app.services.backends import Backends, build_backends
 
 T = TypeVar("T")
@@ -154,12 +152,13 @@ class _Worker:
         self.process, self.conn = process, conn
 
 
-class ProcessPool:
+class ProcessPool(Admission):
     """``workers`` processes and up to ``queue`` waiting requests; anything beyond is refused at once."""
 
     def __init__(self, name: str, *, workers: int, queue: int, deadline_s: float, setting: str,
                  settings: Settings, start_method: str = "forkserver", with_backends: bool = True) -> None:
-        self.name, self.workers, self.queue, self.deadline_s, self.setting = name, workers, queue, deadline_s, setting
+        super().__init__(name, workers, queue)
+        self.deadline_s, self.setting = deadline_s, setting
         self._settings, self._with_backends = settings, with_backends
         self._context = multiprocessing.get_context(start_method)
         if start_method == "forkserver":
@@ -169,16 +168,9 @@ class ProcessPool:
         self._waiters = ThreadPoolExecutor(max_workers=2 * workers, thread_name_prefix=f"agenticswarm-{name}-wait")
         self._idle: asyncio.Queue[_Worker] | None = None
         self._all: set[_Worker] = set()
-        self._in_flight = 0
-        self._lock = threading.Lock()
-        self._mean_s = 1.0
         self._closed = False
         self._starting: asyncio.Task | None = None
         self._background: set[asyncio.Future] = set()
-
-    @property
-    def in_flight(self) -> int:
-        return self._in_flight
 
     @property
     def pids(self) -> list[int]:
@@ -210,20 +202,12 @@ class ProcessPool:
                     self._idle.put_nowait(await asyncio.to_thread(self._spawn))
             self._starting = asyncio.ensure_future(start_all())
 
-    def _retry_after(self) -> int:
-        return max(1, math.ceil(self._mean_s * max(1, self._in_flight - self.workers + 1) / self.workers))
-
     async def run_job(self, job: Callable[..., T], *args: Any, deadline_s: float | None = None) -> T:
         """``job(context, deadline, *args)`` in a worker process; 429 when the queue is full, 503 past the
         deadline (the worker is killed and replaced), the worker killed as well when this call is cancelled."""
         if self._closed:
             raise Busy(f"the service is stopping: no new {self.name} work", retry_after_s=5, where=self.name)
-        with self._lock:
-            if self._in_flight >= self.workers + self.queue:
-                raise Busy(f"the service is busy: {self._in_flight} {self.name} requests in progress or queued "
-                           f"(limit {self.workers} running + {self.queue} queued); retry later",
-                           retry_after_s=self._retry_after(), where=self.name)
-            self._in_flight += 1
+        self._admit()
         await self.start()
         seconds = deadline_s or self.deadline_s
         ends = time.monotonic() + seconds
@@ -246,9 +230,7 @@ class ProcessPool:
                                    f"({self.setting}); its worker was stopped and nothing was stored",
                                    where="deadline") from None
         finally:
-            with self._lock:
-                self._in_flight -= 1
-                self._mean_s = 0.8 * self._mean_s + 0.2 * (time.monotonic() - started)
+            self._release(started)
             if worker is not None:
                 if busy or not worker.process.is_alive():
                     self._replace(worker)  # deadline, cancellation or a dead worker: stop it for good
