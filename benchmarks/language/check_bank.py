@@ -1,5 +1,8 @@
 #!/usr/bin/env python3
-"""Validate bank2_test.json against the structural rules of CONVENTIONS.md."""
+"""Validate an independent writer's bank (bank2_test.json, bank3_test.json) against the structural rules of
+CONVENTIONS.md: `python benchmarks/language/check_bank.py benchmarks/language/bank3_test.json`. The two writers'
+checkers differed only in their quotas (the domain list and the number of cases), which are chosen here by the
+bank's file name."""
 import collections
 import json
 import re
@@ -7,12 +10,16 @@ import sys
 
 KINDS={"visit","inspect","photograph","scan","clean","pickup","deliver","suppress","collect_water","patrol"}
 CAPS={"camera","thermal_camera","scanner","indicator","payload","water_tank","cleaning_kit"}
-DOMAINS=["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "vineyard", "utility", "windfarm", "forestry", "police", "event", "mining", "coast"]
+QUOTAS={  # bank -> (domains, 10 cases each; number of cases)
+    "bank2": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "vineyard", "utility", "windfarm", "forestry", "police", "event", "mining", "coast"], 200),
+    "bank3": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "airport", "railway", "dam", "stadium", "zoo", "hospital", "ski", "pipeline", "refinery", "school", "marina", "quarry"], 240),
+}
 STYLES={"terse","plain","chatty","technical","multi"}
 CASE_KEYS={"id","domain","style","text","tasks","avoid","home"}
 TASK_KEYS={"task","caps","after","pair","count","qualifiers","priority","required","standoff_m"}
 PAIRS={("pickup","deliver"),("collect_water","suppress")}
-path=sys.argv[1] if len(sys.argv)>1 else "bank2_test.json"
+path=sys.argv[1] if len(sys.argv)>1 else "bank3_test.json"
+DOMAINS,EXPECTED=next((q for name,q in QUOTAS.items() if name in path.rsplit("/",1)[-1]),QUOTAS["bank3"])
 with open(path) as fh:
     data=json.load(fh)
 errs=[]
@@ -79,7 +86,7 @@ for c in cases:
     if any(dfs(n) for n in dep): E(cid,"order cycle")
 dc=collections.Counter(c["domain"] for c in cases); sc=collections.Counter(c["style"] for c in cases)
 N=len(cases)
-if N!=200: errs.append(f"expected 200 cases, got {N}")
+if N!=EXPECTED: errs.append(f"expected {EXPECTED} cases, got {N}")
 for d in DOMAINS:
     if dc[d]!=10: errs.append(f"domain {d}: {dc[d]} cases, expected 10")
 if sc["chatty"]<0.25*N: errs.append("chatty < 25%")
