@@ -212,8 +212,8 @@ class KeyRead(BaseModel):
 
     @classmethod
     def of(cls, key: Any) -> KeyRead:
-        return cls(id=key.id, name=key.name, role=key.role, own_missions=key.own_missions, created_at=key.created_at,
-                   created_by=key.created_by, revoked_at=key.revoked_at)
+        """The stored key's public fields (never its salt or hash)."""
+        return cls.model_validate(key, from_attributes=True)
 
 
 class KeyCreated(KeyRead):
@@ -237,6 +237,4 @@ class AuditRead(BaseModel):
 
     @classmethod
     def of(cls, entry: Any) -> AuditRead:
-        return cls(seq=entry.seq, at=entry.at, request_id=entry.request_id, principal=entry.principal,
-                   key_id=entry.key_id, client=entry.client, method=entry.method, path=entry.path,
-                   mission_id=entry.mission_id, status=entry.status, duration_ms=entry.duration_ms)
+        return cls.model_validate(entry, from_attributes=True)
