@@ -129,20 +129,26 @@ def render_examples(n_styles: int = 6, n_layouts: int = 16):
         yield image, truth["meters_per_pixel"], fold[labels].astype(np.int16)
 
 
+def _take_per_class(feats: np.ndarray, lab: np.ndarray, rng: np.random.Generator, per_class: int,
+                    xs: list[np.ndarray], ys: list[np.ndarray]) -> None:
+    """Append up to ``per_class`` rows of ``feats`` (and their labels) drawn from each labelled class
+    (labels < 0 are unlabelled and skipped)."""
+    for k in np.unique(lab):
+        if k < 0:
+            continue
+        idx = np.flatnonzero(lab == k)
+        take = rng.choice(idx, size=min(per_class, idx.size), replace=False)
+        xs.append(feats[take])
+        ys.append(lab[take])
+
+
 def sample_pixels(examples, rng: np.random.Generator, per_class: int):
     xs, ys = [], []
     for image, mpp, labels in examples:
         work, wmpp, _ = working(image, mpp)
         lab = resize_labels(labels, work.shape[:2]).ravel()
         feats = photo_features(work, wmpp)
-        feats = feats.reshape(-1, feats.shape[-1])
-        for k in np.unique(lab):
-            if k < 0:
-                continue
-            idx = np.flatnonzero(lab == k)
-            take = rng.choice(idx, size=min(per_class, idx.size), replace=False)
-            xs.append(feats[take])
-            ys.append(lab[take])
+        _take_per_class(feats.reshape(-1, feats.shape[-1]), lab, rng, per_class, xs, ys)
     return np.concatenate(xs), np.concatenate(ys).astype(np.int64)
 
 
@@ -153,14 +159,7 @@ def sample_context(examples, seg: PhotoSegmenter, rng: np.random.Generator, per_
         probs, wmpp, _ = seg.probabilities(image, mpp)
         lab = resize_labels(labels, probs.shape[:2]).ravel()
         feats = context_features(probs, wmpp)
-        feats = feats.reshape(-1, feats.shape[-1])
-        for k in np.unique(lab):
-            if k < 0:
-                continue
-            idx = np.flatnonzero(lab == k)
-            take = rng.choice(idx, size=min(per_class, idx.size), replace=False)
-            xs.append(feats[take])
-            ys.append(lab[take])
+        _take_per_class(feats.reshape(-1, feats.shape[-1]), lab, rng, per_class, xs, ys)
     return np.concatenate(xs), np.concatenate(ys).astype(np.int64)
 
 
