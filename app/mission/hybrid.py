@@ -40,6 +40,7 @@ from app.mission import lexicon
 from app.mission import reader_vocab as vocab
 from app.mission.capabilities import infer_capabilities
 from app.mission.llm import LLMInterpreter
+from app.mission.phrases import singular
 from app.mission.reader_phrases import NOT_TASKS, Reading
 from app.mission.rules import RulesInterpreter
 from app.mission.tokens import english_words
@@ -110,16 +111,6 @@ def _without_non_tasks(words: list[str]) -> list[str]:
     return out
 
 
-def _singular(word: str) -> str:
-    if word.endswith("ies") and len(word) > 4:
-        return word[:-3] + "y"
-    if word.endswith(("ches", "shes", "sses", "xes")):
-        return word[:-2]
-    if word.endswith("s") and not word.endswith("ss") and len(word) > 3:
-        return word[:-1]
-    return word
-
-
 def _class_backed(cls: str, words: Sequence[str], scene: set[str]) -> bool:
     """True when a word (or two or three consecutive words) of the sentence names ``cls``."""
     if cls in scene:
@@ -138,7 +129,7 @@ def _open_class_backed(cls: str, words: Sequence[str], scene: set[str]) -> bool:
     """An unknown class ('wind_turbine') is kept when each of its words is an English word of the sentence."""
     if cls in scene:
         return True
-    present = set(words) | {_singular(w) for w in words}
+    present = set(words) | {singular(w) for w in words}
     english = english_words()
     parts = [p for p in cls.split("_") if p]
     return bool(parts) and all(p in present and (not english or p in english or p in lexicon_words()) for p in parts)
@@ -187,7 +178,7 @@ def _qualifier_backed(q: str, words: Sequence[str], scene: set[str]) -> bool:
     if rel == "index":
         return all(_number_backed(float(n), words) for n in re.findall(r"\d+", value)) and bool(re.search(r"\d", value))
     if rel == "not":
-        return all(p in words or p in {_singular(w) for w in words} for p in value.split("_") if p)
+        return all(p in words or p in {singular(w) for w in words} for p in value.split("_") if p)
     return all(p in words for p in words_of(value))
 
 
