@@ -8,7 +8,7 @@ per instruction; then unreadable.json: each must raise an error that names its b
 
 `--split all` scores dev and the (spent) test split together; `--file` scores any bank file in the same
 format. `--held-out` prints no failure list. A spent bank file (bank2*) lists its failures only with
-`--show-failures`; a fresh held-out bank (a file named bank3* or later) never lists them, whatever the flags.
+`--show-failures`; a fresh held-out bank (a file named bank4* or later) never lists them, whatever the flags.
 """
 
 from __future__ import annotations
@@ -96,9 +96,14 @@ def problems(spec: MissionSpec, case: dict[str, Any]) -> list[str]:
     return found
 
 
+# Banks numbered below this were scored as held out and are spent: development data now (their failures listed on
+# request). A bank numbered this or later is fresh until a session reports it.
+FIRST_FRESH_BANK = 4
+
+
 def fresh_held_out(name: str) -> bool:
-    """A bank file named bank3* or later is a fresh held-out bank: scored once, its failures never listed."""
-    return any(int(n) >= 3 for n in re.findall(r"bank(\d+)", name.lower()))
+    """A bank file named bank4* or later is a fresh held-out bank: scored once, its failures never listed."""
+    return any(int(n) >= FIRST_FRESH_BANK for n in re.findall(r"bank(\d+)", name.lower()))
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -159,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--file", help="score this bank file instead of a split")
     parser.add_argument("--held-out", action="store_true", help="a held-out bank: no failure list")
     parser.add_argument("--show-failures", action="store_true",
-                        help="list the failures of a spent bank file (bank2*); never for bank3* or later")
+                        help="list the failures of a spent bank file (bank2*, bank3*); never for a fresh one (bank4* or later)")
     parser.add_argument("--quiet", action="store_true", help="no failure list")
     parser.add_argument("--json", help="write the per-case outcomes here")
     args = parser.parse_args(argv)
@@ -167,7 +172,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.file:
         cases = json.loads(Path(args.file).read_text())["cases"]
         label = Path(args.file).name
-        held_out = args.held_out or fresh_held_out(label) or ("bank2" in label and not args.show_failures)
+        spent = bool(re.search(r"bank\d", label.lower()))
+        held_out = args.held_out or fresh_held_out(label) or (spent and not args.show_failures)
     else:
         splits = ("dev", "test") if args.split == "all" else (args.split,)
         cases = [c for s in splits for c in json.loads((BANK / f"bank_{s}.json").read_text())["cases"]]
