@@ -104,8 +104,9 @@ def neon(backend, part: str) -> dict[str, float]:
 
 def calibration(part: str, per_class: int = 3000) -> dict:
     """Calibration of the photo model's obstacle probability on the split's ``part`` (pixels sampled per
-    class as in training): ECE of the top class, and a reliability table of P(building | tree | obstacle)."""
-    from app.perception.photo import PhotoSegmenter
+    class as in training): ECE of the top class, and a reliability table of P(building | tree | obstacle),
+    with the isotonic map (fitted on the dev parts) and without it (the stages' temperatures only)."""
+    from app.perception.photo import OCCUPIED_CLASSES, PhotoSegmenter, calibrate_obstacle
     from tools.perception.photo_training import (
         expected_calibration_error,
         obstacle_reliability,
@@ -113,6 +114,7 @@ def calibration(part: str, per_class: int = 3000) -> dict:
     )
 
     seg = PhotoSegmenter()
+    knots, seg.calibration = seg.calibration, None
     rng = np.random.default_rng(1)
     ps, ys = [], []
     for image, mpp, labels in real_examples(part, rng, augment=False):
@@ -124,8 +126,18 @@ def calibration(part: str, per_class: int = 3000) -> dict:
             take = rng.choice(idx, size=min(per_class, idx.size), replace=False)
             ps.append(flat[take])
             ys.append(lab[take])
-    p, y = np.concatenate(ps), np.concatenate(ys)
-    return {"pixels": len(y), "ece": expected_calibration_error(p, y), "reliability": obstacle_reliability(p, y)}
+    raw, y = np.concatenate(ps), np.concatenate(ys)
+    out = {"pixels": len(y), "ece_raw": expected_calibration_error(raw, y), "reliability_raw": obstacle_reliability(raw, y)}
+    p = raw if knots is None else calibrate_obstacle(raw.copy()[:, None, :], *knots,
+                                                     seg._index(OCCUPIED_CLASSES))[:, 0, :]
+    out.update(ece=expected_calibration_error(p, y), reliability=obstacle_reliability(p, y), isotonic=knots is not None)
+    # the decision bands: how often a pixel left free / uncertain / occupied is an obstacle
+    occ = seg._index(OCCUPIED_CLASSES)
+    p_occ, truth = p[:, occ].sum(axis=1), np.isin(y, occ)
+    bands = {"free": p_occ < seg.uncertain_at, "uncertain": (p_occ >= seg.uncertain_at) & (p_occ < seg.occupied_at),
+             "occupied": p_occ >= seg.occupied_at}
+    out["bands"] = {k: (int(m.sum()), float(truth[m].mean()) if m.any() else float("nan")) for k, m in bands.items()}
+    return out
 
 
 def render_altrender(seed: int) -> Path:
@@ -242,9 +254,16 @@ def main(argv: list[str] | None = None) -> int:
     elif not args.skip_calibration:
         c = calibration(args.part)
         print(f"calibration of the photo model ({args.part}: {c['pixels']} pixels, balanced per class, Dubai + NEON): "
-              f"ECE {100 * c['ece']:.1f} %; obstacle probability bin: pixels, mean predicted, observed obstacle share")
+              f"ECE {100 * c['ece']:.1f} % (stage temperatures only: {100 * c['ece_raw']:.1f} %; isotonic map "
+              f"fitted on dev: {'on' if c['isotonic'] else 'absent'}); obstacle probability bin: pixels, mean "
+              "predicted, observed obstacle share (temperatures only: predicted, observed)")
+        raw = {row[0]: row for row in c["reliability_raw"]}
         for row in c["reliability"]:
-            print("  {}: {:>6} px  predicted {:.2f}  observed {:.2f}".format(*row))
+            r = raw.get(row[0])
+            tail = f"   (raw bin: {r[1]:>6} px  predicted {r[2]:.2f}  observed {r[3]:.2f})" if r else ""
+            print("  {}: {:>6} px  predicted {:.2f}  observed {:.2f}".format(*row) + tail)
+        print("  decision bands by the calibrated probability (before the block fill), obstacle share: " + ", ".join(
+            f"{k} {n} px, {pct(v)} % obstacles" for k, (n, v) in c["bands"].items()))
     if not args.skip_altrender:
         if args.altrender is None:
             seeds = args.altrender_seeds or [int(v) for v in split()["altrender"]["test_seeds"]]

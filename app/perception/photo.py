@@ -6,7 +6,12 @@ Per pixel, the obstacle probability is the sum over building, tree and small obs
 :data:`OCCUPIED_AT` is occupied; from :data:`UNCERTAIN_AT` up, or an occupied blob too small to be an
 object, the cell is *uncertain* (flown at a cost), never free. Occupied blobs become building / tree /
 obstacle objects by their summed class probability; confident road, water and vegetation become free
-objects. Probabilities are temperature-calibrated on the split's dev parts.
+objects.
+
+Three stages, each temperature-scaled on the split's dev parts: pixel features, the first stage's
+probabilities in context (neighbourhoods in metres), and a segment stage (the pixel's superpixel and
+its block: a residential block, houses + gardens + driveways, is built-up as a whole). The summed
+obstacle probability then goes through an isotonic map fitted on the dev parts (:data:`CALIBRATION`).
 """
 
 from __future__ import annotations
@@ -27,19 +32,42 @@ from app.perception.mlp import PixelMLP
 PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
 #: the second stage: class probabilities of the first averaged over neighbourhoods in metres
 CONTEXT_WEIGHTS = Path(__file__).with_name("data") / "photo_context_mlp.npz"
+#: the third stage: the second stage's probabilities with features of the pixel's superpixel and its block
+SEGMENT_WEIGHTS = Path(__file__).with_name("data") / "photo_segment_mlp.npz"
+#: isotonic map of the summed obstacle probability (knots), fitted on the split's dev parts after the stages'
+#: temperatures (:mod:`tools.perception.photo_training`); the decision bars below are on the mapped scale
+CALIBRATION = Path(__file__).with_name("data") / "photo_calibration.npz"
+#: seed spacing of the superpixels [m]: fine (a house with its garden; at least 4 px) and coarse (a piece
+#: of a block, bounded by the streets' edges)
+SEGMENT_M = 12.0
+SEGMENT_COARSE_M = 40.0
+#: block scales [m] of the segment stage's context (a residential block, a neighbourhood)
+SEGMENT_BLOCK_M = (30.0, 80.0)
+#: first-stage features the segment stage averages over a superpixel (photo_features names)
+SEGMENT_FEATURES = ("dark", "near_shadow", "coherence_obj", "coherence_wide", "std_wide", "exg", "L_robust_z",
+                    "exg_robust_z", "r_grey_world", "g_grey_world", "b_grey_world", "edge_density")
 #: neighbourhoods [m] of the second stage (a built-up block, a crown, a street)
 CONTEXT_SCALES_M = (3.0, 10.0, 30.0, 60.0)
 #: radii [m] of the block-level closing of the building probability (gardens and driveways between roofs)
 BLOCK_CLOSING_M = (4.0, 8.0)
-#: summed obstacle probability from which a cell is occupied / uncertain
-OCCUPIED_AT = 0.5
-UNCERTAIN_AT = 0.25
+#: summed obstacle probability (calibrated, :data:`CALIBRATION`) from which a cell is occupied / uncertain.
+#: Set on the dev parts (s5-photo sweep, block closing 15 m: occupied bar 0.36 / 0.38 / 0.40 gave Dubai
+#: building occupied 92.5 / 90.4 / 87.0 %, road + land flyable 77.1 / 80.8 / 84.3 %; NEON crown centres
+#: occupied 94.6 / 92.1 / 90.0 %, tile cover +25.3 / +18.1 / +11.5 points). A retrain that differed only in
+#: float rounding put the same point at the 0.40 bar: the operating point moves by about 2 points between
+#: retrains, so re-sweep after one. The uncertain bar: a calibrated 0.15 is an obstacle about one time in
+#: seven, too often to leave free.
+OCCUPIED_AT = 0.38
+UNCERTAIN_AT = 0.15
 #: an occupied blob smaller than this (or than 4 px) is no object of its own: it joins one ``obstacle``
 #: object of the small occupied blobs, which stays occupied [m^2]
 MIN_OBJECT_M2 = 2.0
-#: radius [m] of the block-level closing of occupied building cells (0: off; set on the dev parts: 0 / 4 / 8 / 10 / 15 m
-#: gave Dubai dev building occupied 71.5 / 75.2 / 79.7 / 81.0 / 83.6 %, road + land flyable 88.1 / 86.9 / 84.3 / 83.6 / 82.2 %)
-BLOCK_CLOSE_M = 10.0
+#: radius [m] of the block-level closing of occupied building cells (0: off). Set on the dev parts with the
+#: segment stage at the 0.38 bar: 15 / 20 m gave Dubai building occupied 90.4 / 92.0 %, road + land
+#: flyable 80.8 / 78.3 % (10 m, earlier model at the 0.40 bar: 2.2 points fewer building pixels than 15 m)
+BLOCK_CLOSE_M = 15.0
+#: a closed cell joins its block from this obstacle probability up (unsure, not confidently open)
+BLOCK_MIN_P = 0.25
 #: a cell this sure of road or water is never filled into a block
 BLOCK_FREE_SURE = 0.5
 #: a free region (road, water, vegetation) smaller than this (or than 16 px) is not reported [m^2]
@@ -66,10 +94,17 @@ class PhotoSegmenter:
         self.model = PixelMLP.load(weights)
         context = weights.with_name(CONTEXT_WEIGHTS.name)
         self.context = PixelMLP.load(context) if context.is_file() else None
+        segment = weights.with_name(SEGMENT_WEIGHTS.name)
+        self.segment = PixelMLP.load(segment) if segment.is_file() and self.context is not None else None
+        calibration = weights.with_name(CALIBRATION.name)
+        self.calibration = None
+        if calibration.is_file() and self.segment is not None:
+            with np.load(calibration) as data:
+                self.calibration = (data["x"].astype(np.float32), data["y"].astype(np.float32))
         self.work_side = work_side
         self.occupied_at, self.uncertain_at = occupied_at, uncertain_at
         self.block_close_m = BLOCK_CLOSE_M if block_close_m is None else block_close_m
-        self.block_min_p = uncertain_at if block_min_p is None else block_min_p
+        self.block_min_p = BLOCK_MIN_P if block_min_p is None else block_min_p
         self._last = None
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float):
@@ -92,18 +127,30 @@ class PhotoSegmenter:
             size = (max(int(round(cols / factor)), 1), max(int(round(rows / factor)), 1))
             work = cv2.resize(image_rgb, size, interpolation=cv2.INTER_AREA)
             mpp, scale = meters_per_pixel * cols / size[0], cols / size[0]
+        probs, kept = self.stages(work, mpp)
+        if self.segment is not None:
+            probs = segment_probabilities(self.segment, probs, segment_tables(work, probs, kept, mpp))
+        del kept
+        sigma = SMOOTH_M / mpp
+        if sigma >= 0.5:
+            probs = cv2.GaussianBlur(probs, (0, 0), sigma)
+        if self.calibration is not None:
+            probs = calibrate_obstacle(probs, *self.calibration, self._index(OCCUPIED_CLASSES))
+        return probs, mpp, scale
+
+    def stages(self, work: np.ndarray, mpp: float) -> tuple[np.ndarray, np.ndarray]:
+        """The first two stages on the working image: ((rows, cols, K) probabilities, (rows, cols, F) the
+        first-stage features the segment stage averages, :data:`SEGMENT_FEATURES`)."""
         feats = photo_features(work, mpp)
         r, c, n = feats.shape
         assert n == len(PHOTO_FEATURE_NAMES)
         probs = self.model.probabilities(feats.reshape(-1, n)).reshape(r, c, -1)
+        kept = np.ascontiguousarray(feats[..., [PHOTO_FEATURE_NAMES.index(f) for f in SEGMENT_FEATURES]])
         del feats
         if self.context is not None:
             ctx = context_features(probs, mpp)
             probs = self.context.probabilities(ctx.reshape(r * c, -1)).reshape(r, c, -1)
-        sigma = SMOOTH_M / mpp
-        if sigma >= 0.5:
-            probs = cv2.GaussianBlur(probs, (0, 0), sigma)
-        return probs, mpp, scale
+        return probs, kept
 
     def _index(self, names: Sequence[str]) -> list[int]:
         return [self.model.classes.index(c) for c in names]
@@ -154,7 +201,7 @@ class PhotoSegmenter:
     def block_fill(self, probs: np.ndarray, occupied: np.ndarray, mpp: float) -> np.ndarray:
         """Cells between built-up cells that belong to their block: the occupied building cells closed
         over :data:`BLOCK_CLOSE_M` (gardens, driveways and yards between roofs), where the cell is itself
-        unsure (obstacle probability at least the uncertain bar) and not confident road or water. Only
+        unsure (obstacle probability at least :data:`BLOCK_MIN_P`) and not confident road or water. Only
         adds occupied cells (the safe side)."""
         k = self.model.classes.index
         p_b = probs[..., k("building")]
@@ -216,6 +263,151 @@ def context_features(probs: np.ndarray, meters_per_pixel: float) -> np.ndarray:
     out[..., -2] = cv2.dilate(building, _disc(8.0, meters_per_pixel))
     out[..., -1] = cv2.dilate(np.ascontiguousarray(probs[..., 2]), _disc(3.0, meters_per_pixel))
     return out
+
+
+def calibrate_obstacle(probs: np.ndarray, knots_x: np.ndarray, knots_y: np.ndarray, occupied: Sequence[int]) -> np.ndarray:
+    """``probs`` with the summed obstacle probability p mapped through the isotonic knots (p -> q): the
+    obstacle classes scaled by q / p, the free ones by (1 - q) / (1 - p), so each pixel still sums to 1."""
+    occ = np.zeros(probs.shape[2], bool)
+    occ[list(occupied)] = True
+    p = probs[..., occ].sum(axis=2)
+    q = np.interp(p, knots_x, knots_y).astype(np.float32)
+    probs[..., occ] *= (q / np.maximum(p, 1e-6))[..., None]
+    probs[..., ~occ] *= ((1 - q) / np.maximum(1 - p, 1e-6))[..., None]
+    return probs
+
+
+def superpixels(image_rgb: np.ndarray, meters_per_pixel: float, size_m: float = SEGMENT_M) -> tuple[np.ndarray, int]:
+    """(rows, cols) superpixel index 0..n-1 and n: a watershed of the lightly smoothed image from seeds on a
+    grid of ``size_m`` (at least 4 px), so segment edges follow roof, road and garden edges."""
+    rows, cols = image_rgb.shape[:2]
+    step = max(size_m / meters_per_pixel, 4.0)
+    ys = np.arange(step / 2, rows, step).astype(int)
+    xs = np.arange(step / 2, cols, step).astype(int)
+    markers = np.zeros((rows, cols), np.int32)
+    markers[np.ix_(ys, xs)] = np.arange(1, ys.size * xs.size + 1, dtype=np.int32).reshape(ys.size, xs.size)
+    cv2.watershed(np.ascontiguousarray(cv2.GaussianBlur(image_rgb, (0, 0), 1.0)), markers)
+    edge = markers <= 0  # watershed lines take a neighbouring segment
+    if edge.any():
+        grown = cv2.dilate(np.where(edge, 0, markers).astype(np.float32), np.ones((3, 3), np.uint8))
+        markers[edge] = np.maximum(grown[edge], 1).astype(np.int32)
+    return markers - 1, ys.size * xs.size
+
+
+def segment_tables(image_rgb: np.ndarray, probs: np.ndarray, kept: np.ndarray, meters_per_pixel: float):
+    """(fine superpixel index, its (n, S) feature table, coarse superpixel index, its (m, C) table): the
+    segment stage's inputs besides the pixel's own probabilities, all in metres. Fine superpixel
+    (:func:`superpixels`): mean probabilities and the spread of its building and road probability; the
+    means of :data:`SEGMENT_FEATURES` (shadow and its adjacency, orientation coherence, texture,
+    greenness, colour under grey-world constancy, edge density) and the spread of its brightness;
+    rectilinear edges (gradient orientation folded to 90 degrees: roofs and plots are rectilinear, lawn
+    and sand are not) in the superpixel and over a block; gradient energy against the image's; block
+    context (open, building, road, water, vegetation probability, shadow and edge density averaged over
+    :data:`SEGMENT_BLOCK_M`); its area. Coarse superpixel (:data:`SEGMENT_COARSE_M`, a piece of a block
+    whose edges follow the streets): mean probabilities, building spread, shadow, edges, rectilinearity."""
+    labels, n = superpixels(image_rgb, meters_per_pixel)
+    coarse, nc = superpixels(image_rgb, meters_per_pixel, SEGMENT_COARSE_M)
+    grey = cv2.cvtColor(image_rgb, cv2.COLOR_RGB2GRAY).astype(np.float32) / 255.0
+    gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3)
+    mag = np.sqrt(gx * gx + gy * gy)
+    theta4 = 4 * np.arctan2(gy, gx)
+    c4, s4 = mag * np.cos(theta4), mag * np.sin(theta4)
+    dark = kept[..., SEGMENT_FEATURES.index("dark")]
+    edges = kept[..., SEGMENT_FEATURES.index("edge_density")]
+    w = max(int(round(SEGMENT_BLOCK_M[0] / meters_per_pixel)), 1) | 1
+    block_rect = np.hypot(cv2.blur(c4, (w, w)), cv2.blur(s4, (w, w))) / (cv2.blur(mag, (w, w)) + 1e-6)
+    k = probs.shape[2]
+    brightness = kept[..., SEGMENT_FEATURES.index("L_robust_z")]
+    # every per-pixel map a table needs, one column each; summed per superpixel in one sparse product
+    maps = [probs.reshape(-1, k), kept.reshape(-1, kept.shape[2])]
+    extra = [probs[..., 1] ** 2, probs[..., 2] ** 2, brightness**2, mag, c4, s4, block_rect]
+    for size in SEGMENT_BLOCK_M:
+        w = max(int(round(size / meters_per_pixel)), 1) | 1
+        blurred = cv2.blur(np.ascontiguousarray(probs[..., :5]), (w, w), borderType=cv2.BORDER_REFLECT)
+        maps.append(blurred.reshape(-1, 5))
+        extra += [cv2.blur(dark, (w, w), borderType=cv2.BORDER_REFLECT),
+                  cv2.blur(edges, (w, w), borderType=cv2.BORDER_REFLECT)]
+    columns = [m.shape[1] for m in maps] + [1] * len(extra)
+    stack = np.empty((labels.size, sum(columns)), np.float32)
+    at = 0
+    for block in [*maps, *(e.reshape(-1, 1) for e in extra)]:
+        stack[:, at : at + block.shape[1]] = block
+        at += block.shape[1]
+    # columns: probabilities (k) | SEGMENT_FEATURES | 5 blurred probabilities per block scale | the extra maps
+    i_kept, i_block = k, k + kept.shape[2]
+    i_extra = i_block + 5 * len(SEGMENT_BLOCK_M)
+    m = _segment_means(labels, n, stack)
+    count = np.bincount(labels.ravel(), minlength=n).astype(np.float32)
+    cols = [m[:, :k], _spread(m[:, 1], m[:, i_extra]), _spread(m[:, 2], m[:, i_extra + 1]), m[:, i_kept:i_block],
+            _spread(m[:, i_kept + SEGMENT_FEATURES.index("L_robust_z")], m[:, i_extra + 2]),
+            np.hypot(m[:, i_extra + 4], m[:, i_extra + 5]) / (m[:, i_extra + 3] + 1e-6), m[:, i_extra + 6],
+            m[:, i_extra + 3] / (float(np.median(mag[::4, ::4])) + 1e-3)]
+    for j in range(len(SEGMENT_BLOCK_M)):
+        cols += [m[:, i_block + 5 * j : i_block + 5 * j + 5], m[:, i_extra + 7 + 2 * j : i_extra + 9 + 2 * j]]
+    cols.append(np.log1p(count * meters_per_pixel**2))
+    table = np.column_stack(cols).astype(np.float32)
+    c = _segment_means(coarse, nc, stack)
+    ccols = [c[:, :5], _spread(c[:, 1], c[:, i_extra]), c[:, i_kept + SEGMENT_FEATURES.index("dark")],
+             c[:, i_kept + SEGMENT_FEATURES.index("edge_density")],
+             np.hypot(c[:, i_extra + 4], c[:, i_extra + 5]) / (c[:, i_extra + 3] + 1e-6)]
+    ctable = np.column_stack(ccols).astype(np.float32)
+    return labels, table, coarse, ctable
+
+
+def _segment_means(index: np.ndarray, n: int, stack: np.ndarray) -> np.ndarray:
+    """(n, F) mean of each column of ``stack`` (pixels x F) over each segment of ``index``."""
+    from scipy.sparse import csr_matrix
+
+    flat = index.ravel()
+    member = csr_matrix((np.ones(flat.size, np.float32), (flat, np.arange(flat.size))), shape=(n, flat.size))
+    count = np.bincount(flat, minlength=n).astype(np.float32)
+    return np.asarray(member @ stack) / np.maximum(count, 1)[:, None]
+
+
+def _spread(mean: np.ndarray, mean_sq: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.maximum(mean_sq - mean**2, 0))
+
+
+def segment_features(image_rgb: np.ndarray, probs: np.ndarray, kept: np.ndarray, meters_per_pixel: float) -> np.ndarray:
+    """(rows, cols, K + S + C) segment-stage inputs per pixel: its second-stage probabilities, then its
+    fine and coarse superpixel's tables (:func:`segment_tables`). Training reads these; inference
+    uses :func:`segment_probabilities`, which never writes them out."""
+    labels, table, coarse, ctable = segment_tables(image_rgb, probs, kept, meters_per_pixel)
+    k = probs.shape[2]
+    out = np.empty((*labels.shape, k + table.shape[1] + ctable.shape[1]), np.float32)
+    out[..., :k] = probs
+    out[..., k : k + table.shape[1]] = table[labels]
+    out[..., k + table.shape[1] :] = ctable[coarse]
+    return out
+
+
+def segment_probabilities(model: PixelMLP, probs: np.ndarray, tables, *, batch: int = 65_536) -> np.ndarray:
+    """``model`` on :func:`segment_features` without forming them: the first layer's share of a
+    superpixel's table is computed once per superpixel and gathered (the same result, a fraction of
+    the work)."""
+    labels, table, coarse, ctable = tables
+    r, c, k = probs.shape
+    w0 = (model.weights[0] / model.scale[:, None]).astype(np.float32)
+    b0 = (model.biases[0] - (model.mean / model.scale) @ model.weights[0]).astype(np.float32)
+    t = table.shape[1]
+    fine_h = table @ w0[k : k + t] + b0
+    coarse_h = ctable @ w0[k + t :]
+    flat, fine, crs = probs.reshape(-1, k), labels.ravel(), coarse.ravel()
+    out = np.empty((flat.shape[0], len(model.classes)), np.float32)
+    for s in range(0, flat.shape[0], batch):  # batches that stay in cache
+        h = flat[s : s + batch] @ w0[:k]
+        h += np.take(fine_h, fine[s : s + batch], axis=0)
+        h += np.take(coarse_h, crs[s : s + batch], axis=0)
+        for w, b in zip(model.weights[1:], model.biases[1:]):
+            np.maximum(h, 0, out=h)
+            h = h @ w
+            h += b
+        h -= h.max(axis=1, keepdims=True)
+        np.exp(h, out=h)
+        h /= h.sum(axis=1, keepdims=True)
+        out[s : s + batch] = h
+    return out.reshape(r, c, -1)
 
 
 def _disc(radius_m: float, meters_per_pixel: float) -> np.ndarray:

@@ -19,7 +19,14 @@ from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.factory import build_perception
 from app.perception.gate import Gate
 from app.perception.occupancy import semantic_to_grid
-from app.perception.photo import PhotoSegmenter
+from app.perception.photo import (
+    PhotoSegmenter,
+    calibrate_obstacle,
+    segment_features,
+    segment_probabilities,
+    segment_tables,
+    superpixels,
+)
 from app.perception.realdata import dubai_labels, read_rgb, real_root
 from app.perception.reduction import REDUCED_ATTRIBUTE, reduction_warning, restore_map
 from app.perception.scene import perceive_scene
@@ -133,6 +140,23 @@ def test_real_dubai_tile_end_to_end(backend):
     assert (~occupied)[np.isin(labels, (2, 3))].mean() >= 0.8
 
 
+@needs_real
+def test_residential_block_is_built_up_as_a_whole(backend):
+    """A residential block (houses, gardens and driveways labelled building as a whole) is occupied as a
+    whole by the segment stage, the streets and open land around it stay mostly flyable. Tile 4 part 8 is a
+    dev image (the decision bars were set on it): a regression guard, not a held-out figure (measured:
+    96 % of its building pixels occupied, 70 % of road and land flyable; the dev parts pooled: 90 % / 81 %)."""
+    tile = real_root() / "dubai" / "tile4"
+    if not (tile / "images" / "image_part_008.jpg").is_file():
+        pytest.skip("tile 4 not on this machine")
+    image = read_rgb(tile / "images" / "image_part_008.jpg")
+    labels = dubai_labels(read_rgb(tile / "masks" / "image_part_008.png"))
+    smap = perceive_scene(backend, image, meters_per_pixel=1.0, scene_profile="outdoor satellite image")
+    occupied = semantic_to_grid(smap, shape=image.shape[:2], meters_per_pixel=1.0).cells >= OCCUPIED
+    assert occupied[labels == 1].mean() >= 0.9
+    assert (~occupied)[np.isin(labels, (2, 3))].mean() >= 0.65
+
+
 def test_block_fill_only_adds_unsure_cells_off_the_road():
     """The block stage closes the gaps between occupied roofs (a garden between houses), only adds occupied
     cells, and never fills a cell that is sure of road, nor one that is confidently open."""
@@ -154,3 +178,73 @@ def test_block_fill_only_adds_unsure_cells_off_the_road():
     assert not fill[20:30, 20:22].any()
     assert not (fill & occupied).any()
     assert not fill[:15].any() and not fill[35:].any()
+
+
+def test_superpixels_cover_the_image_and_follow_an_edge():
+    """Every pixel belongs to one superpixel, the seeds are spaced in metres, and a superpixel does not
+    straddle a sharp roof edge (the segment stage's features are a roof's, not a roof's and its street's)."""
+    image = np.full((120, 160, 3), 60, np.uint8)
+    image[:, 83:] = 200  # the edge falls between two seeds of the 12 m grid (step 6 px at 2 m/px)
+    labels, n = superpixels(image, 2.0)
+    assert labels.shape == image.shape[:2] and labels.min() >= 0 and labels.max() < n
+    assert n == len(np.arange(3, 120, 6)) * len(np.arange(3, 160, 6))
+    straddle = [k for k in np.unique(labels) if 0.1 < (image[..., 0][labels == k] == 200).mean() < 0.9]
+    assert not straddle
+    coarse, nc = superpixels(image, 2.0, 40.0)
+    assert nc < n and coarse.max() < nc
+
+
+def test_segment_features_are_finite_and_in_metres():
+    """The segment stage's inputs: the pixel's probabilities first, then its superpixel's and block's
+    features, finite; the same scene at half the resolution gives the same superpixel count (metres)."""
+    seg = PhotoSegmenter()
+    rng = np.random.default_rng(5)
+    image = cv2.GaussianBlur((rng.random((160, 200, 3)) * 255).astype(np.uint8), (0, 0), 1.5)
+    probs, kept = seg.stages(image, 1.0)
+    feats = segment_features(image, probs, kept, 1.0)
+    assert feats.shape[:2] == image.shape[:2] and np.isfinite(feats).all()
+    assert np.allclose(feats[..., : probs.shape[2]], probs)
+    fast = segment_probabilities(seg.segment, probs, segment_tables(image, probs, kept, 1.0), batch=5000)
+    slow = seg.segment.probabilities(feats.reshape(-1, feats.shape[2])).reshape(fast.shape)
+    assert np.abs(fast - slow).max() < 1e-4  # the factored first layer is the same model
+    half = cv2.resize(image, (100, 80), interpolation=cv2.INTER_AREA)
+    assert superpixels(half, 2.0)[1] == superpixels(image, 1.0)[1]
+
+
+def test_obstacle_calibration_keeps_each_pixel_a_distribution():
+    """The isotonic map moves the summed obstacle probability onto its knots and the classes still sum to
+    one; a non-decreasing map keeps the order of two pixels (the decision bars stay meaningful)."""
+    rng = np.random.default_rng(2)
+    probs = rng.dirichlet(np.ones(7), size=(30, 40)).astype(np.float32)
+    occ = [1, 5, 6]
+    before = probs[..., occ].sum(axis=2)
+    kx = np.array([0.0, 0.5, 0.8, 1.0], np.float32)
+    ky = np.array([0.0, 0.4, 0.6, 0.9], np.float32)
+    out = calibrate_obstacle(probs.copy(), kx, ky, occ)
+    assert np.allclose(out.sum(axis=2), 1.0, atol=1e-5)
+    assert np.allclose(out[..., occ].sum(axis=2), np.interp(before, kx, ky), atol=1e-5)
+    order = np.argsort(before.ravel())
+    assert (np.diff(out[..., occ].sum(axis=2).ravel()[order]) >= -1e-6).all()
+
+
+def test_isotonic_fit_is_monotone_and_recovers_a_known_curve():
+    """Pool adjacent violators on noisy labels drawn from a known over-confident curve (observed = p^2):
+    the knots never decrease and lie near the curve."""
+    from tools.perception.photo_training import isotonic
+
+    rng = np.random.default_rng(4)
+    p = rng.random(40_000)
+    y = rng.random(40_000) < p**2
+    kx, ky = isotonic(p, y.astype(float))
+    assert kx[0] == 0.0 and kx[-1] == 1.0 and (np.diff(ky) >= 0).all()
+    inner = (kx > 0.1) & (kx < 0.9)
+    assert np.abs(ky[inner] - kx[inner] ** 2).max() < 0.08
+
+
+def test_shipped_calibration_is_monotone_and_loaded():
+    """The committed isotonic map (fitted on the dev parts) is non-decreasing on [0, 1] and the segmenter
+    applies it after its three stages."""
+    seg = PhotoSegmenter()
+    assert seg.segment is not None and seg.calibration is not None
+    kx, ky = seg.calibration
+    assert kx[0] == 0.0 and kx[-1] == 1.0 and (np.diff(kx) > 0).all() and (np.diff(ky) >= 0).all()

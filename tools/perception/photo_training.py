@@ -2,7 +2,10 @@
 learned from real imagery (the split's train parts) and from outdoor renders under training styles,
 calibrated by temperature on the split's dev parts, and the render / photograph gate.
 
-``python -m tools.perception.photo_training`` writes ``app/perception/data/photo_mlp.npz`` and ``photo_gate.npz``.
+``python -m tools.perception.photo_training`` writes ``app/perception/data/photo_mlp.npz``, ``photo_context_mlp.npz``,
+``photo_segment_mlp.npz``, ``photo_calibration.npz`` and ``photo_gate.npz``;
+``python -m tools.perception.photo_training --skip-gate --segment-only`` only the segment stage and the
+isotonic calibration, over the committed first two stages (how the committed segment stage was made).
 
 Label mapping, stated plainly:
 - Dubai: building -> building, road -> road, water -> water, land -> open; **vegetation -> vegetation**
@@ -28,7 +31,15 @@ from app.domain.ontology import normalise_label
 from app.perception.features import photo_features
 from app.perception.gate import GATE_WEIGHTS, RENDER_THRESHOLD, Gate, gate_features
 from app.perception.mlp import PixelMLP, train_mlp
-from app.perception.photo import CONTEXT_WEIGHTS, PHOTO_WEIGHTS, PhotoSegmenter, context_features
+from app.perception.photo import (
+    CALIBRATION,
+    CONTEXT_WEIGHTS,
+    PHOTO_WEIGHTS,
+    SEGMENT_WEIGHTS,
+    PhotoSegmenter,
+    context_features,
+    segment_features,
+)
 from app.perception.realdata import DUBAI_CLASSES, crown_mask, dubai_tiles, neon_tiles
 
 PHOTO_CLASSES = ("open", "building", "road", "water", "vegetation", "tree", "obstacle")
@@ -166,7 +177,7 @@ def sample_context(examples, seg: PhotoSegmenter, rng: np.random.Generator, per_
 def train_context(args, rng: np.random.Generator) -> None:
     """Fit, calibrate (dev temperature) and save the second stage over the first stage's probabilities."""
     seg = PhotoSegmenter()
-    seg.context = None  # the first stage alone
+    seg.context, seg.segment = None, None  # the first stage alone
     x, y = sample_context(real_examples("train", rng, scales=(1.0, 0.5)), seg, rng, args.per_class)
     xn, yn = sample_context(neon_crops("train", rng), seg, rng, args.per_class * NEON_BOOST)
     x, y = np.concatenate([x, xn]), np.concatenate([y, yn])
@@ -181,6 +192,95 @@ def train_context(args, rng: np.random.Generator) -> None:
     report(model, xd, yd)
     model.save(CONTEXT_WEIGHTS)
     print(f"wrote {CONTEXT_WEIGHTS}")
+
+
+def sample_segment(examples, seg: PhotoSegmenter, rng: np.random.Generator, per_class: int):
+    """Third-stage inputs (second-stage probabilities with their superpixel's and block's features) of
+    pixels sampled per class, on the working image as the segmenter sees it."""
+    xs, ys = [], []
+    for image, mpp, labels in examples:
+        work, wmpp, _ = working(image, mpp)
+        probs, kept = seg.stages(work, wmpp)
+        feats = segment_features(work, probs, kept, wmpp)
+        lab = resize_labels(labels, work.shape[:2]).ravel()
+        _take_per_class(feats.reshape(-1, feats.shape[-1]), lab, rng, per_class, xs, ys)
+    return np.concatenate(xs), np.concatenate(ys).astype(np.int64)
+
+
+def train_segment(args, rng: np.random.Generator) -> None:
+    """Fit, calibrate (dev temperature) and save the segment stage over the first two stages: the
+    residential blocks of the Dubai masks (houses + gardens + driveways labelled building as a whole) are
+    a property of a superpixel and its block, not of a pixel."""
+    seg = PhotoSegmenter()
+    seg.segment = None
+    x, y = sample_segment(real_examples("train", rng, scales=(1.0, 0.5)), seg, rng, args.per_class)
+    xn, yn = sample_segment(neon_crops("train", rng), seg, rng, args.per_class * NEON_BOOST)
+    xr, yr = sample_segment(render_examples(n_styles=3, n_layouts=8), seg, rng, args.per_class // 3)
+    x, y = np.concatenate([x, xn, xr]), np.concatenate([y, yn, yr])
+    counts = np.bincount(y, minlength=len(PHOTO_CLASSES)).astype(np.float64)
+    weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
+    model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=(args.segment_hidden,), epochs=args.segment_epochs, batch=1024,
+                      lr=3e-3, weight_decay=1e-5, class_weight=weight / weight.mean())
+    print(f"segment stage: {len(y)} pixels, training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
+    xd, yd = sample_segment(real_examples("dev", rng, augment=False), seg, rng, args.per_class)
+    model = report(model, xd, yd)
+    model.save(SEGMENT_WEIGHTS)
+    print(f"wrote {SEGMENT_WEIGHTS}")
+
+
+def isotonic(x: np.ndarray, y: np.ndarray, n_bins: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Knots (x, q) of the non-decreasing weighted least-squares fit of ``y`` on ``x`` (pool adjacent
+    violators over ``n_bins`` quantile bins of ``x``: knot = the bin's mean x), spanning [0, 1]."""
+    edges = np.unique(np.quantile(x, np.linspace(0, 1, n_bins + 1)))
+    idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+    w = np.bincount(idx, minlength=len(edges) - 1).astype(np.float64)
+    keep = w > 0
+    cx = (np.bincount(idx, weights=x, minlength=len(w)) / np.maximum(w, 1))[keep]
+    cy = (np.bincount(idx, weights=y.astype(np.float64), minlength=len(w)) / np.maximum(w, 1))[keep]
+    w = w[keep]
+    values, weights, xs = [], [], []
+    for xv, v, wv in zip(cx, cy, w):
+        values.append(v), weights.append(wv), xs.append([xv])
+        while len(values) > 1 and values[-2] > values[-1]:
+            tw = weights[-2] + weights[-1]
+            values[-2] = (values[-2] * weights[-2] + values[-1] * weights[-1]) / tw
+            weights[-2] = tw
+            xs[-2] += xs[-1]
+            values.pop(), weights.pop(), xs.pop()
+    kx = np.array([xv for block in xs for xv in block])
+    ky = np.array([v for v, block in zip(values, xs) for _ in block])
+    kx = np.concatenate([[0.0], kx, [1.0]])
+    ky = np.concatenate([[ky[0]], ky, [ky[-1]]])
+    kx, first = np.unique(kx, return_index=True)
+    return kx.astype(np.float32), np.maximum.accumulate(ky[first]).astype(np.float32)
+
+
+def obstacle_pixels(part: str, seg: PhotoSegmenter, rng: np.random.Generator, per_class: int):
+    """(summed obstacle probability, truth obstacle, class probabilities, class) of pixels of the split's
+    ``part`` sampled per class as in training, through the whole segmenter (its calibration off)."""
+    ps, ys = [], []
+    for image, mpp, labels in real_examples(part, rng, augment=False):
+        seg._last = None
+        probs, _, _ = seg.probabilities(image, mpp)
+        lab = resize_labels(labels, probs.shape[:2]).ravel()
+        _take_per_class(probs.reshape(-1, probs.shape[-1]), lab, rng, per_class, ps, ys)
+    p, y = np.concatenate(ps), np.concatenate(ys).astype(np.int64)
+    occ = [PHOTO_CLASSES.index(c) for c in ("building", "tree", "obstacle")]
+    return p[:, occ].sum(axis=1), np.isin(y, occ), p, y
+
+
+def train_calibration(args, rng: np.random.Generator) -> None:
+    """Isotonic map of the summed obstacle probability, fitted on the dev parts' pixels after all three
+    stages (each already temperature-scaled): the stages were over-confident above 0.7."""
+    seg = PhotoSegmenter()
+    seg.calibration = None
+    p, truth, probs, y = obstacle_pixels("dev", seg, rng, args.per_class)
+    kx, ky = isotonic(p, truth.astype(np.float64))
+    np.savez(CALIBRATION, x=kx, y=ky)
+    print(f"calibration: {len(p)} dev pixels, {len(kx)} knots; ECE before {expected_calibration_error(probs, y):.3f}")
+    for row in obstacle_reliability(probs, y):
+        print("  before {}: {} px, predicted {:.2f}, observed {:.2f}".format(*row))
+    print(f"wrote {CALIBRATION}")
 
 
 def report(model: PixelMLP, xd: np.ndarray, yd: np.ndarray) -> PixelMLP:
@@ -337,6 +437,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gate-only", action="store_true")
     parser.add_argument("--skip-gate", action="store_true")
     parser.add_argument("--context-only", action="store_true", help="retrain the second stage only")
+    parser.add_argument("--segment-only", action="store_true", help="retrain the third (segment) stage only")
+    parser.add_argument("--calibration-only", action="store_true", help="refit the isotonic calibration only")
+    parser.add_argument("--segment-hidden", type=int, default=48)
+    parser.add_argument("--segment-epochs", type=int, default=20)
     parser.add_argument("--cache", type=Path, default=None, help="sampled pixel features cache (.npz)")
     parser.add_argument("--hidden", type=int, nargs="+", default=[64, 48])
     parser.add_argument("--render-share", type=float, default=1 / 3, help="render pixels per class vs real")
@@ -349,6 +453,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.context_only:
         train_context(args, rng)
+        train_segment(args, rng)
+        train_calibration(args, rng)
+        return 0
+    if args.segment_only:
+        train_segment(args, rng)
+        train_calibration(args, rng)
+        return 0
+    if args.calibration_only:
+        train_calibration(args, rng)
         return 0
     if args.cache is not None and args.cache.is_file():
         with np.load(args.cache) as data:
@@ -374,6 +487,8 @@ def main(argv: list[str] | None = None) -> int:
     model.save(PHOTO_WEIGHTS)
     print(f"wrote {PHOTO_WEIGHTS}, {GATE_WEIGHTS}")
     train_context(args, rng)
+    train_segment(args, rng)
+    train_calibration(args, rng)
     return 0
 
 
