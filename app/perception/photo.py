@@ -284,6 +284,8 @@ def superpixels(image_rgb: np.ndarray, meters_per_pixel: float, size_m: float = 
     step = max(size_m / meters_per_pixel, 4.0)
     ys = np.arange(step / 2, rows, step).astype(int)
     xs = np.arange(step / 2, cols, step).astype(int)
+    ys = ys if ys.size else np.array([rows // 2])  # an image smaller than half a step: one superpixel
+    xs = xs if xs.size else np.array([cols // 2])
     markers = np.zeros((rows, cols), np.int32)
     markers[np.ix_(ys, xs)] = np.arange(1, ys.size * xs.size + 1, dtype=np.int32).reshape(ys.size, xs.size)
     cv2.watershed(np.ascontiguousarray(cv2.GaussianBlur(image_rgb, (0, 0), 1.0)), markers)

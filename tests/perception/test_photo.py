@@ -192,6 +192,8 @@ def test_superpixels_cover_the_image_and_follow_an_edge():
     assert not straddle
     coarse, nc = superpixels(image, 2.0, 40.0)
     assert nc < n and coarse.max() < nc
+    tiny, nt = superpixels(image[:5, :7], 2.0, 40.0)  # smaller than half a seed step: one superpixel
+    assert nt == 1 and (tiny == 0).all()
 
 
 def test_segment_features_are_finite_and_in_metres():
