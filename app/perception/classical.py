@@ -19,9 +19,12 @@ Large images are processed at ``max_side_px`` and masks are scaled back to full 
 than ``max_full_side_px`` are perceived on a reduced copy altogether (:mod:`app.perception.reduction`).
 
 Photographs and images from other renderers (issue 13): the gate (:mod:`app.perception.gate`) sends
-every image that does not look like one of the project's renders to the photo path
-(:mod:`app.perception.photo`), a calibrated model learned from real imagery whose unsure cells are
-uncertain, never free. ``domain`` forces one path ("render" or "photo"); "auto" lets the gate choose.
+photographs to the photo path (:mod:`app.perception.photo`), a calibrated model learned from real
+imagery whose unsure cells are uncertain, never free, and synthetic images that are not the project's
+renders (another renderer, another style) to this pipeline with its synthetic-imagery model set
+(``*_shift.npz``, trained with heavily style-shifted renders too). Large flat roofs the pixel model
+leaves free are added from their outline and cast shadow (:mod:`app.perception.roofs`).
+``domain`` forces one path ("render" or "photo"); "auto" lets the gate choose.
 """
 
 from __future__ import annotations
@@ -39,15 +42,18 @@ from app.errors import PerceptionError
 from app.perception.audit import AuditConfig, audit
 from app.perception.boundaries import refine_boundaries
 from app.perception.features import pixel_features
-from app.perception.gate import Gate
+from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
 from app.perception.reduction import reduce_image, restore_map
+from app.perception.roofs import roof_rectangles
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
+    LEFTOVER_SHIFT_WEIGHTS,
     LEFTOVER_WEIGHTS,
+    REGION_SHIFT_WEIGHTS,
     REGION_WEIGHTS,
     RegionClassifier,
     piece_features,
@@ -65,6 +71,9 @@ from app.perception.shapes import (
 )
 
 WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
+#: the synthetic-imagery model set (pixel model here, region / leftover in :mod:`app.perception.regions`):
+#: trained with heavily style-shifted renders too, read for images the gate calls synthetic but not ours
+SHIFT_WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp_shift.npz"
 CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
 #: an instance smaller than this share of its class's smallest training footprint is a fragment
 MIN_AREA_SHARE = 0.25
@@ -174,6 +183,7 @@ class ClassicalSegmenter:
         leftover_weights: Path | None = LEFTOVER_WEIGHTS,
         domain: str = "auto",
         max_full_side_px: int = 1536,
+        roof_cue: bool = True,
     ) -> None:
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m tools.perception.training)")
@@ -195,14 +205,36 @@ class ClassicalSegmenter:
             raise PerceptionError(f"unknown perception domain {domain!r}: use auto, render or photo")
         self.domain = domain
         self.max_full_side_px = max_full_side_px
+        self.roof_cue = roof_cue
         self.gate = Gate() if domain == "auto" else None
         self.photo = PhotoSegmenter() if domain != "render" and PHOTO_WEIGHTS.is_file() else None
+        # synthetic imagery that is not the project's renders: the same pipeline on the style-shift model set
+        self.synthetic = None
+        if domain == "auto" and weights == WEIGHTS and SHIFT_WEIGHTS.is_file():
+            self.synthetic = ClassicalSegmenter(
+                score_threshold=score_threshold, find_threshold=find_threshold, max_side_px=max_side_px,
+                weights=SHIFT_WEIGHTS, obstacle_bias=obstacle_bias,
+                region_weights=REGION_SHIFT_WEIGHTS if region_weights is not None else None,
+                leftover_weights=LEFTOVER_SHIFT_WEIGHTS if leftover_weights is not None else None,
+                domain="render", max_full_side_px=max_full_side_px, roof_cue=roof_cue)
+
+    def route(self, image_rgb: np.ndarray) -> str:
+        """Which model reads this image: the render model set (:data:`RENDER`), the synthetic-imagery
+        set (:data:`SYNTHETIC`) or the photo model (:data:`PHOTO`); forced by ``domain`` or chosen by the gate."""
+        if self.domain == "render" or (self.photo is None and self.synthetic is None):
+            return RENDER
+        if self.domain == "photo":
+            return PHOTO if self.photo is not None else RENDER
+        route = self.gate.route(image_rgb)
+        if route == SYNTHETIC and self.synthetic is None:
+            route = PHOTO  # without the synthetic set such images go where they went before
+        if route == PHOTO and self.photo is None:
+            route = RENDER
+        return route
 
     def uses_photo_path(self, image_rgb: np.ndarray) -> bool:
-        """True when the photo model reads this image (forced, or the gate does not see a render)."""
-        if self.photo is None or self.domain == "render":
-            return False
-        return self.domain == "photo" or not self.gate.is_render(image_rgb)
+        """True when the photo model reads this image (forced, or the gate sees neither kind of render)."""
+        return self.route(image_rgb) == PHOTO
 
     # --- stages -----------------------------------------------------------
     def _working(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float, float]:
@@ -422,8 +454,11 @@ class ClassicalSegmenter:
             smap = self.perceive(small, meters_per_pixel=mpp, classes=classes)
             return restore_map(smap, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel, factor=factor,
                                reduced_mpp=mpp)
-        if self.uses_photo_path(image_rgb):
+        route = self.route(image_rgb)
+        if route == PHOTO:
             return self.photo.perceive(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+        if route == SYNTHETIC:
+            return self.synthetic.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
         return self.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
@@ -436,7 +471,24 @@ class ClassicalSegmenter:
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
                               feats=feats, probs=probs, work_mpp=mpp)
         kept = refine_boundaries(kept, image_rgb, meters_per_pixel)
+        if self.roof_cue:  # after the snapping: a grey roof on grey concrete would be trimmed as surface
+            kept += self.roofs(image_rgb, meters_per_pixel, kept)
         return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
+
+    def roofs(self, image_rgb: np.ndarray, meters_per_pixel: float, kept: Sequence[Instance]) -> list[Instance]:
+        """Buildings the pixel path left free, found by their outline and cast shadow
+        (:mod:`app.perception.roofs`); they only add occupied cells."""
+        held = np.zeros(image_rgb.shape[:2], bool)
+        for inst in kept:
+            if is_obstacle(inst.label):
+                x0, y0, x1, y1 = inst.bbox
+                held[y0:y1, x0:x1] |= inst.mask
+        out = []
+        for mask in roof_rectangles(image_rgb, meters_per_pixel, held):
+            inst = Instance.from_full_mask("building", mask, 0.5, source=self.name)
+            inst.attributes["roof_cue"] = True
+            out.append(inst)
+        return out
 
     def find(self, image_rgb: np.ndarray, label: str, *, meters_per_pixel: float) -> list[SemanticObject]:
         small, mpp, factor = reduce_image(image_rgb, meters_per_pixel, self.max_full_side_px)
@@ -445,8 +497,11 @@ class ClassicalSegmenter:
                                 objects=self.find(small, label, meters_per_pixel=mpp))
             return restore_map(found, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel, factor=factor,
                                reduced_mpp=mpp).objects
-        if self.uses_photo_path(image_rgb):
+        route = self.route(image_rgb)
+        if route == PHOTO:
             return self.photo.find(image_rgb, label, meters_per_pixel=meters_per_pixel)
+        if route == SYNTHETIC:
+            return self.synthetic.find(image_rgb, label, meters_per_pixel=meters_per_pixel)
         label = normalise_label(label)
         if label not in self.model.classes:
             return []

@@ -18,6 +18,17 @@ photo is only read coarsely, and the photo path's unsure cells are uncertain, ne
 - the render path needs P(render) >= :data:`RENDER_THRESHOLD` (0.7), not a coin flip. The bar was set on
   the gate's dev images: the held-out render styles and layouts (lowest 0.77) against the split's dev
   photographs, degraded as in training (highest 0.009).
+
+An image below the render bar may still be synthetic: another renderer, another style (session 5).
+From P(render) >= :data:`SYNTHETIC_THRESHOLD` (0.1) up to the render bar it goes to the render path's
+*synthetic-imagery* model set (trained with style-shifted renders too, ``training.py --style-shift``),
+not to the photo model: on the style-shifted development renders (``tools/perception/style_shift.py``,
+seeds 7000-7015, never trained on) that model set reads every one of them better than the photo model
+does (figures in the session-5 note). The lower bar was set on dev images only: the split's dev
+photographs, degraded as in the gate's training, reach at most 0.037 on their least render-like crop
+(56 crops), whole dev photographs at most 0.001, so 0.1 keeps every photograph on the photo path; 13 of
+the 16 style-shifted dev renders reach it. (A second logistic gate trained for "synthetic vs photo" was
+tried and dropped: whole dev photographs reached P(synthetic) 0.40 against dev renders from 0.02.)
 """
 
 from __future__ import annotations
@@ -32,6 +43,10 @@ from app.perception.mlp import PixelMLP
 GATE_WEIGHTS = Path(__file__).with_name("data") / "photo_gate.npz"
 #: the image is read as one of the project's renders only when the gate is this sure of it
 RENDER_THRESHOLD = 0.7
+#: below the render bar but at least this render-like: synthetic imagery that is not the project's renders
+SYNTHETIC_THRESHOLD = 0.1
+#: the three routes of :meth:`Gate.route`
+RENDER, SYNTHETIC, PHOTO = "render", "synthetic", "photo"
 #: side of a crop the statistics are taken on [px]
 CROP_PX = 256
 
@@ -96,9 +111,11 @@ def gate_features(image_rgb: np.ndarray) -> np.ndarray:
 class Gate:
     """P(render) of an image from the committed gate model; every image is a photo without the model."""
 
-    def __init__(self, weights: Path = GATE_WEIGHTS, threshold: float = RENDER_THRESHOLD) -> None:
+    def __init__(self, weights: Path = GATE_WEIGHTS, threshold: float = RENDER_THRESHOLD,
+                 synthetic_threshold: float = SYNTHETIC_THRESHOLD) -> None:
         self.model = PixelMLP.load(weights) if weights.is_file() else None
         self.threshold = threshold
+        self.synthetic_threshold = synthetic_threshold
 
     def render_probability(self, image_rgb: np.ndarray) -> float:
         """The least render-like crop's P(render): one photographic crop makes the image a photo."""
@@ -109,3 +126,13 @@ class Gate:
 
     def is_render(self, image_rgb: np.ndarray) -> bool:
         return self.render_probability(image_rgb) >= self.threshold
+
+    def route(self, image_rgb: np.ndarray) -> str:
+        """:data:`RENDER` (one of the project's renders), :data:`SYNTHETIC` (synthetic, another look) or
+        :data:`PHOTO` (a photograph, or no gate model)."""
+        if self.model is None:
+            return PHOTO
+        p = self.render_probability(image_rgb)
+        if p >= self.threshold:
+            return RENDER
+        return SYNTHETIC if p >= self.synthetic_threshold else PHOTO

@@ -25,6 +25,9 @@ from app.perception.mlp import PixelMLP
 REGION_WEIGHTS = Path(__file__).with_name("data") / "region_mlp.npz"
 #: the leftover classifier: is a blob of confident obstacle pixels no instance explains a real obstacle?
 LEFTOVER_WEIGHTS = Path(__file__).with_name("data") / "leftover_mlp.npz"
+#: the synthetic-imagery model set's region / leftover classifiers (``training.py --style-shift``)
+REGION_SHIFT_WEIGHTS = Path(__file__).with_name("data") / "region_mlp_shift.npz"
+LEFTOVER_SHIFT_WEIGHTS = Path(__file__).with_name("data") / "leftover_mlp_shift.npz"
 LEFTOVER_CLASSES = ["_free", "obstacle"]
 FRAGMENT = "_fragment"
 CLUTTER = "_clutter"

@@ -216,12 +216,14 @@ def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SE
                                                targets=[normalise_label(t) for t in targets])
 
 
-def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=()):
-    """(features, labels, classes) of every audited candidate of the classical segmenter on fresh renders."""
+def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=(),
+                         pixel_weights: Path = WEIGHTS):
+    """(features, labels, classes) of every audited candidate of the classical segmenter (pixel model
+    ``pixel_weights``) on fresh renders."""
     from app.perception.classical import ClassicalSegmenter
     from app.perception.regions import CLUTTER, FRAGMENT, region_features
 
-    seg = ClassicalSegmenter(region_weights=None)
+    seg = ClassicalSegmenter(weights=pixel_weights, region_weights=None, domain="render")
     pixel_classes = seg.model.classes[1:]
     classes = [*pixel_classes, FRAGMENT, CLUTTER]
     xs, ys = [], []
@@ -241,14 +243,16 @@ def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAY
 LEFTOVER_MISS_COST = 10.0
 
 
-def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=()):
-    """(features, obstacle pixels, free pixels) of the leftover blobs (after the region classifier),
-    counted against the reference's obstacle cells."""
+def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=(),
+                           pixel_weights: Path = WEIGHTS, region_weights: Path | None = None):
+    """(features, obstacle pixels, free pixels) of the leftover blobs (after the region classifier
+    ``region_weights``, the committed one by default), counted against the reference's obstacle cells."""
     from app.perception.classical import ClassicalSegmenter
     from app.perception.evaluation import envelope, truth_map
-    from app.perception.regions import tile_pieces
+    from app.perception.regions import REGION_WEIGHTS, tile_pieces
 
-    seg = ClassicalSegmenter(leftover_weights=None)
+    seg = ClassicalSegmenter(weights=pixel_weights, region_weights=region_weights or REGION_WEIGHTS,
+                             leftover_weights=None, domain="render")
     xs, obstacle_px, free_px = [], [], []
     for image, truth, inventory in region_renders(seeds, layout_seeds, shift_seeds):
         mpp = truth["meters_per_pixel"]
@@ -270,7 +274,8 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
     return np.concatenate(xs), np.concatenate(obstacle_px), np.concatenate(free_px)
 
 
-def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, shift_seeds=()) -> None:
+def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, shift_seeds=(),
+                   pixel_weights: Path = WEIGHTS, region_weights: Path | None = None) -> None:
     """Fit and save the leftover classifier (``cache`` as in :func:`train_regions`): cost-sensitive, a
     blob is an obstacle when dropping it would cost more (missed obstacle pixels x
     :data:`LEFTOVER_MISS_COST`) than keeping it (spurious pixels), weighted by that cost difference."""
@@ -280,7 +285,8 @@ def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, sh
         with np.load(cache) as data:
             x, on, off = data["x"], data["on"], data["off"]
     else:
-        x, on, off = build_leftover_dataset(shift_seeds=shift_seeds)
+        x, on, off = build_leftover_dataset(shift_seeds=shift_seeds, pixel_weights=pixel_weights,
+                                            region_weights=region_weights)
         if cache is not None:
             np.savez_compressed(cache, x=x, on=on, off=off)
     finite = np.isfinite(x).all(axis=1)
@@ -298,7 +304,8 @@ def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, sh
     print(f"wrote {out}")
 
 
-def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shift_seeds=()) -> None:
+def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shift_seeds=(),
+                  pixel_weights: Path = WEIGHTS) -> None:
     """Fit and save the region classifier (``cache``: reuse / write the candidate features there)."""
     from app.perception.regions import REGION_WEIGHTS
 
@@ -306,7 +313,7 @@ def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shi
         with np.load(cache) as data:
             x, y, classes = data["x"], data["y"], [str(c) for c in data["classes"]]
     else:
-        x, y, classes = build_region_dataset(shift_seeds=shift_seeds)
+        x, y, classes = build_region_dataset(shift_seeds=shift_seeds, pixel_weights=pixel_weights)
         if cache is not None:
             np.savez_compressed(cache, x=x, y=y, classes=np.array(classes))
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
@@ -321,31 +328,43 @@ def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shi
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=WEIGHTS)
+    parser.add_argument("--out", type=Path, default=None,
+                        help="pixel model file (default: pixel_mlp.npz, or pixel_mlp_shift.npz with --style-shift)")
     parser.add_argument("--epochs", type=int, default=12)
     parser.add_argument("--stats-only", action="store_true", help="rewrite class_stats.json only")
     parser.add_argument("--regions-only", action="store_true", help="retrain the region classifier only")
     parser.add_argument("--leftover-only", action="store_true", help="retrain the leftover classifier only")
     parser.add_argument("--style-shift", action="store_true",
-                        help="also train on heavily style-shifted renders (tools.perception.style_shift)")
+                        help="the synthetic-imagery model set (*_shift.npz): also train on heavily style-shifted "
+                             "renders (tools.perception.style_shift)")
     parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
     parser.add_argument("--leftover-cache", type=Path, default=None, help="leftover blob features cache (.npz)")
     args = parser.parse_args(argv)
     CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
     if args.stats_only:
         return 0
-    from app.perception.regions import LEFTOVER_WEIGHTS, REGION_WEIGHTS
+    from app.perception.classical import SHIFT_WEIGHTS
+    from app.perception.regions import LEFTOVER_SHIFT_WEIGHTS, LEFTOVER_WEIGHTS, REGION_SHIFT_WEIGHTS, REGION_WEIGHTS
 
+    # --style-shift: the second model set, read for synthetic images that are not the project's renders
+    # (app.perception.gate); the committed render model set is left as it is
     shift = REGION_SHIFT_SEEDS if args.style_shift else ()
+    pixel_out = args.out or (SHIFT_WEIGHTS if args.style_shift else WEIGHTS)
+    region_out = REGION_SHIFT_WEIGHTS if args.style_shift else REGION_WEIGHTS
+    leftover_out = LEFTOVER_SHIFT_WEIGHTS if args.style_shift else LEFTOVER_WEIGHTS
+
+    def regions_and_leftover() -> None:
+        train_regions(region_out, cache=args.region_cache, shift_seeds=shift, pixel_weights=pixel_out)
+        train_leftover(leftover_out, cache=args.leftover_cache, shift_seeds=shift, pixel_weights=pixel_out,
+                       region_weights=region_out)
+
     if args.regions_only:
-        train_regions(REGION_WEIGHTS, cache=args.region_cache, shift_seeds=shift)
-        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache, shift_seeds=shift)
+        regions_and_leftover()
         return 0
     if args.leftover_only:
-        train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache, shift_seeds=shift)
+        train_leftover(leftover_out, cache=args.leftover_cache, shift_seeds=shift, pixel_weights=pixel_out,
+                       region_weights=region_out)
         return 0
-    # --style-shift: add the heavily style-shifted renders (not used for the committed weights; see the
-    # module docstring)
     x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS,
                                   shift_seeds=TRAIN_SHIFT_SEEDS if args.style_shift else ())
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
@@ -354,12 +373,11 @@ def main(argv: list[str] | None = None) -> int:
                       class_weight=weight / weight.mean())
     pred = model.logits(x).argmax(axis=1)
     print(f"{len(x)} pixels, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    model.save(args.out)
-    print(f"wrote {args.out}")
+    pixel_out.parent.mkdir(parents=True, exist_ok=True)
+    model.save(pixel_out)
+    print(f"wrote {pixel_out}")
     # the region classifier learns from the candidates of the new pixel model
-    train_regions(REGION_WEIGHTS, cache=args.region_cache, shift_seeds=shift)
-    train_leftover(LEFTOVER_WEIGHTS, cache=args.leftover_cache, shift_seeds=shift)
+    regions_and_leftover()
     return 0
 
 

@@ -1,0 +1,68 @@
+"""The gate's three routes (session 5, issue 13): the project's renders keep the committed render model
+set, synthetic images in another look go to the synthetic-imagery set (``*_shift.npz``), photographs to
+the photo model; photographs never reach either render model set."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from app.perception.classical import SHIFT_WEIGHTS, ClassicalSegmenter
+from app.perception.gate import PHOTO, RENDER, SYNTHETIC, SYNTHETIC_THRESHOLD, RENDER_THRESHOLD, Gate
+from app.perception.realdata import read_rgb, real_root
+from tools.perception.style_shift import shifted_variant
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+REAL_TILE = real_root() / "dubai" / "tile1"
+needs_real = pytest.mark.skipif(not (REAL_TILE / "images" / "image_part_001.jpg").is_file(),
+                                reason="real imagery (../shared/data/real) not beside this checkout")
+
+
+def test_thresholds_are_ordered():
+    assert 0 < SYNTHETIC_THRESHOLD < RENDER_THRESHOLD < 1
+
+
+@pytest.mark.parametrize("name", ["small_city", "warehouse"])
+def test_committed_renders_keep_the_render_route(name):
+    assert Gate().route(read_rgb(SCENARIOS / name / "image.png")) == RENDER
+
+
+def test_a_style_shifted_render_takes_the_synthetic_route():
+    """Dev seed 7001 (heavy style shift, never trained on): P(render) between the two bars."""
+    image, _truth = shifted_variant(7001)
+    gate = Gate()
+    p = gate.render_probability(image)
+    assert SYNTHETIC_THRESHOLD <= p < RENDER_THRESHOLD
+    assert gate.route(image) == SYNTHETIC
+
+
+@needs_real
+@pytest.mark.parametrize("degrade", ["none", "gaussian", "reduced", "jpeg"])
+def test_photographs_take_the_photo_route(degrade):
+    image = read_rgb(REAL_TILE / "images" / "image_part_002.jpg")
+    if degrade == "gaussian":
+        image = cv2.GaussianBlur(image, (0, 0), 2.0)
+    elif degrade == "reduced":
+        small = cv2.resize(image, None, fx=0.3, fy=0.3, interpolation=cv2.INTER_AREA)
+        image = cv2.resize(small, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_LINEAR)
+    elif degrade == "jpeg":
+        image = cv2.imdecode(cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 30])[1], cv2.IMREAD_COLOR)
+    assert Gate().route(image) == PHOTO
+
+
+@pytest.mark.skipif(not SHIFT_WEIGHTS.is_file(), reason="synthetic-imagery model set not committed")
+def test_the_segmenter_reads_synthetic_images_with_the_shift_model_set():
+    seg = ClassicalSegmenter()
+    assert seg.synthetic is not None and seg.synthetic.model is not seg.model
+    assert seg.synthetic.synthetic is None  # one level: the synthetic set never routes again
+    image, truth = shifted_variant(7001)
+    assert seg.route(image) == SYNTHETIC
+    assert seg.route(read_rgb(SCENARIOS / "small_city" / "image.png")) == RENDER
+    # forcing the render domain always uses the committed render set
+    assert ClassicalSegmenter(domain="render").route(image) == RENDER
+    smap = seg.perceive(image, meters_per_pixel=truth["meters_per_pixel"], classes=None)
+    assert smap.image_size == (image.shape[1], image.shape[0])
+    assert np.isfinite([o.score for o in smap.objects]).all()
