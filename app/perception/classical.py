@@ -47,7 +47,6 @@ from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
 from app.perception.reduction import reduce_image, restore_map
-from app.perception.roofs import roof_rectangles
 from app.perception.regions import (
     CLUTTER,
     FRAGMENT,
@@ -60,6 +59,7 @@ from app.perception.regions import (
     region_features,
     tile_pieces,
 )
+from app.perception.roofs import roof_rectangles
 from app.perception.shapes import (
     COLLINEAR_CLASSES,
     COMPACT_CLASSES,

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from app.perception.classical import SHIFT_WEIGHTS, ClassicalSegmenter
-from app.perception.gate import PHOTO, RENDER, SYNTHETIC, SYNTHETIC_THRESHOLD, RENDER_THRESHOLD, Gate
+from app.perception.gate import PHOTO, RENDER, RENDER_THRESHOLD, SYNTHETIC, SYNTHETIC_THRESHOLD, Gate
 from app.perception.realdata import read_rgb, real_root
 from tools.perception.style_shift import shifted_variant
 
