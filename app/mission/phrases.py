@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from app.domain.ontology import normalise_label
 from app.mission import lexicon
 from app.mission.lexicon import ORDINALS
-from app.mission.wordclass import noun_only, verb_only
+from app.mission.wordclass import noun_lemmas, noun_only, verb_only
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -68,14 +68,18 @@ def match_phrase(words: Sequence[str], i: int, phrases, max_len: int = 6) -> int
 
 
 def singular(word: str) -> str:
-    """'racks' -> 'rack', 'batteries' -> 'battery', 'boxes' -> 'box'; irregular plurals stay."""
+    """'racks' -> 'rack', 'calves' -> 'calf', 'nurses' -> 'nurse': the noun lemma from lemminflect's tables when
+    it knows the word, the spelling rules otherwise ('capsized'-like words it lacks); irregular plurals stay."""
     if not is_plural(word) or word in IRREGULAR_PLURALS:
         return word
     if word.endswith("ies"):
-        return word[:-3] + "y"
-    if word.endswith(("ses", "xes", "ches", "shes", "zes")):
-        return word[:-2]
-    return word[:-1]
+        guess = word[:-3] + "y"
+    elif word.endswith(("ses", "xes", "ches", "shes", "zes")):
+        guess = word[:-2]
+    else:
+        guess = word[:-1]
+    lemmas = noun_lemmas(word)
+    return guess if not lemmas or guess in lemmas else lemmas[0]
 
 
 def is_plural(word: str) -> bool:

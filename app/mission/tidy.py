@@ -19,8 +19,9 @@ from __future__ import annotations
 
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.mission import nouns
 from app.mission.phrases import singular
-from app.mission.wordclass import adverb
+from app.mission.wordclass import adverb, word_classes
 
 #: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
 NOT_NOUNS = frozenset({
@@ -50,6 +51,30 @@ def _known(phrase: str) -> bool:
     return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS
 
 
+def compound_head(parts: list[str]) -> list[str]:
+    """The words of an open compound class that name the thing. A compound WordNet lists as one noun keeps its
+    words ("water main", "jet bridge", "control tower"). Otherwise a modifier that names the place the head
+    stands in or on ("classroom window", "substation transformer", "rooftop chiller", "nursery playground")
+    says where it is, not what it is: the head alone names it. Any other modifier stays ("valve house",
+    "antenna mast", "sewer outfall"): the writers keep those."""
+    if len(parts) < 2 or not all(p.isalpha() for p in parts):
+        return parts
+    for s in range(len(parts) - 1):  # the longest lexicalised tail: "old boiler house" -> boiler house
+        if nouns.lexicalised(parts[s:]):
+            return parts[s:]
+    if not nouns.is_noun(singular(parts[-1])):
+        return parts
+    modifier = parts[:-1]
+    if not any(map(nouns.is_noun, modifier)) and all(
+            "ADJ" in word_classes(m) for m in modifier):  # "fresh slab": a description, not a kind
+        return [parts[-1]]
+    if nouns.lexicalised(modifier) or len(modifier) == 1:
+        where = nouns.place("_".join(modifier))
+    else:
+        where = nouns.place(modifier[-1])
+    return [parts[-1]] if where else parts
+
+
 def tidy_class(cls: str | None) -> str | None:
     """The class name without the words that do not name the thing (module docstring); None when none is left."""
     if not cls or cls in CLASS_PLANNING:
@@ -64,6 +89,13 @@ def tidy_class(cls: str | None) -> str | None:
         parts, cut = parts[:-1], True
     if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
         parts, cut = parts[1:], True
+    named = compound_head(parts)
+    if len(named) < len(parts):
+        parts, cut = named, True
+    if len(parts) == 1:  # "the nurses", "the calves", "camels": a kind of person, of animal
+        kind = nouns.kind_of(singular(parts[0]))
+        if kind:
+            return kind
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]

@@ -59,3 +59,11 @@ def adverb(word: str) -> bool:
     """A word the dictionary knows as an adverb and not as a noun ('closely', 'carefully')."""
     classes = word_classes(word)
     return "ADV" in classes and "NOUN" not in classes
+
+
+@lru_cache(maxsize=4096)
+def noun_lemmas(word: str) -> tuple[str, ...]:
+    """The singular nouns lemminflect's dictionary gives for ``word`` ('calves' -> ('calf',)); empty if unknown."""
+    from lemminflect import getAllLemmas
+
+    return tuple(getAllLemmas(word.lower(), upos="NOUN").get("NOUN", ()))

@@ -1,0 +1,79 @@
+"""Word meanings of English nouns from WordNet 3.0 (``data/nouns.tsv.gz``, built by ``data/build_nouns.py``).
+
+Two questions are asked of it, both about open classes (a thing the ontology does not name):
+
+- **Is a compound a name of its own?** WordNet lists the compounds that English has lexicalised: "water main",
+  "fire door", "jet bridge", "third rail", "control tower". A compound it does not list ("quarantine cage",
+  "classroom window", "compressor exhaust") is a head noun with a modifier that says where or whose it is.
+- **What kind of thing is a noun?** Each lemma keeps the lexicographer files of its senses, most frequent sense
+  first: a noun whose first sense is a person ("nurse", "trespasser") or an animal ("calf", "camel") is one.
+
+The table is 0.6 MB gzipped, shipped with the package and read once on first use (offline).
+"""
+
+from __future__ import annotations
+
+import gzip
+from functools import lru_cache
+from pathlib import Path
+
+TABLE = Path(__file__).with_name("data") / "nouns.tsv.gz"
+
+#: WordNet's lexicographer file numbers for nouns (the ones asked about here)
+ANIMAL, ARTIFACT, FOOD, GROUP, LOCATION, OBJECT, PERSON, PLANT, SUBSTANCE = (
+    "05", "06", "13", "14", "15", "17", "18", "20", "27")
+#: senses that name a concrete thing or place: a modifier in one of these says where or whose the head is
+CONCRETE = frozenset({ANIMAL, ARTIFACT, LOCATION, OBJECT, PERSON, PLANT})
+
+
+@lru_cache(maxsize=1)
+def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str]]:
+    rows: dict[str, tuple[str, ...]] = {}
+    places: set[str] = set()
+    with gzip.open(TABLE, "rt", encoding="utf-8") as fh:
+        for line in fh:
+            lemma, files, flags = line.rstrip("\n").split("\t")
+            rows[lemma] = tuple(files[i:i + 2] for i in range(0, len(files), 2))
+            if "p" in flags:
+                places.add(lemma)
+    return rows, frozenset(places)
+
+
+def _key(lemma: str) -> str:
+    return lemma.strip().lower().replace(" ", "_").replace("-", "_")
+
+
+def senses(lemma: str) -> tuple[str, ...]:
+    """The lexicographer files of ``lemma``'s noun senses, most frequent first (empty: WordNet has no such noun).
+    ``lemma`` is lower case with words joined by ``_`` or spaces."""
+    return _table()[0].get(_key(lemma), ())
+
+
+def place(lemma: str) -> bool:
+    """True when the noun's most frequent sense is a place a thing stands in or on: a building, a room, a
+    facility or a geographic area ("classroom", "nursery", "substation", "rooftop")."""
+    return _key(lemma) in _table()[1]
+
+
+def is_noun(lemma: str) -> bool:
+    return bool(senses(lemma))
+
+
+def lexicalised(words: list[str] | tuple[str, ...]) -> bool:
+    """True when WordNet lists the words as one noun ("water main", "jet bridge"), or written closed ("streetlight")."""
+    return len(words) > 1 and (is_noun("_".join(words)) or is_noun("".join(words)))
+
+
+def concrete(word: str) -> bool:
+    """True when one of the noun's senses is a concrete thing or place (an artifact, a location, an object, a
+    living thing): "classroom", "compressor", "stage", "bull"."""
+    return any(s in CONCRETE for s in senses(word))
+
+
+def kind_of(word: str) -> str | None:
+    """``person`` or ``animal`` when the noun's most frequent sense is one and no sense is a made thing
+    ("nurse", "calf", "camel"; not "crane", "conveyor" or "speaker", whose first sense is a person); else None."""
+    found = senses(word)
+    if not found or ARTIFACT in found:
+        return None
+    return {PERSON: "person", ANIMAL: "animal"}.get(found[0])
