@@ -44,6 +44,7 @@ from app.mission.phrases import singular
 from app.mission.reader_phrases import NOT_TASKS, Reading
 from app.mission.rules import RulesInterpreter
 from app.mission.tokens import english_words
+from app.mission.wordclass import verb_form_set, verb_inflections
 
 log = logging.getLogger("agenticswarm.missions")
 
@@ -66,14 +67,9 @@ def words_of(text: str) -> list[str]:
 
 
 def _forms(word: str) -> set[str]:
-    """A word and its regular inflections ('survey' -> surveys, surveyed, surveying, ...)."""
-    forms = {word, word + "s", word + "es", word + "ed", word + "d", word + "ing", word + word[-1] + "ing",
-             word + word[-1] + "ed"}
-    if word.endswith("e"):
-        forms.add(word[:-1] + "ing")
-    if word.endswith("y"):
-        forms |= {word[:-1] + "ies", word[:-1] + "ied"}
-    return forms | set(lexicon.IRREGULAR.get(word, ())) | set(vocab.IRREGULAR_PAST.get(word, ()))
+    """A verb (phrase) and its inflections from lemminflect's tables ('survey' -> surveys, surveyed, surveying;
+    'take' -> took, taken)."""
+    return verb_form_set(word)
 
 
 @lru_cache(maxsize=1)
@@ -306,10 +302,9 @@ def _verb_forms() -> dict[tuple[str, ...], str]:
     for table in (lexicon.VERBS, vocab.TASK_VERBS):
         for phrase in table:
             head, *rest = phrase.split()
-            for form in _forms(head):
-                kind = ("base" if form == head else "ing" if form.endswith("ing")
-                        else "s" if form in {head + "s", head + "es", head[:-1] + "ies"} else "past")
-                out.setdefault((form, *rest), kind)
+            for tag, forms in verb_inflections(head).items():
+                for form in forms:
+                    out.setdefault((form, *rest), "past" if tag == "ed" else tag)
     return out
 
 

@@ -61,12 +61,6 @@ VERBS: dict[str, TaskKind] = {
     "take water": K.collect_water, "draw water from": K.collect_water, "collect some water": K.collect_water,
 }
 
-IRREGULAR: dict[str, tuple[str, ...]] = {
-    "bring": ("brought",), "take": ("took", "taken"), "fight": ("fought",), "give": ("gave", "given"),
-    "get": ("got", "gotten"), "find": ("found",), "send": ("sent",), "shoot": ("shot",), "put": ("put",),
-    "go": ("went", "gone"), "hold": ("held",),
-}
-
 #: a light verb ("acquire", "carry out") + optional modifiers + one of these nouns acts as a verb
 NOMINALS: dict[str, TaskKind] = {
     "imagery": K.photograph, "images": K.photograph, "image": K.photograph, "pictures": K.photograph,

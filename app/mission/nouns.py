@@ -50,8 +50,8 @@ def senses(lemma: str) -> tuple[str, ...]:
 
 
 def place(lemma: str) -> bool:
-    """True when the noun's most frequent sense is a place a thing stands in or on: a building, a room, a
-    facility or a geographic area ("classroom", "nursery", "substation", "rooftop")."""
+    """True when the noun's most frequent sense is a built place a thing stands in or on: a building, a room or
+    a facility ("classroom", "nursery", "substation"; not open ground such as "field" or "town")."""
     return _key(lemma) in _table()[1]
 
 

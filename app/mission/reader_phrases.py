@@ -18,7 +18,7 @@ from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
-from app.mission.wordclass import adverb, participle
+from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -27,13 +27,11 @@ STOP = {",", ":"} | SENTENCE_END
 
 
 def _inflect(verb: str) -> set[str]:
-    forms = {verb, verb + "s", verb + "es", verb + "ed", verb + "d", verb + "ing", verb + verb[-1] + "ing",
-             verb + verb[-1] + "ed"}
-    if verb.endswith("e"):
-        forms |= {verb[:-1] + "ing"}
-    if verb.endswith("y"):
-        forms |= {verb[:-1] + "ies", verb[:-1] + "ied"}
-    return forms | set(V.IRREGULAR_PAST.get(verb, ()))
+    return verb_form_set(verb)
+
+
+def _past(verb: str) -> tuple[str, ...]:
+    return verb_inflections(verb)["ed"]
 
 
 @lru_cache(maxsize=1)
@@ -44,7 +42,7 @@ def _tables():
         head, *rest = phrase.split()
         for form in _inflect(head):
             verbs.setdefault((form, *rest), kind)
-            past_form = form.endswith(("ed", "s")) or form in V.IRREGULAR_PAST.get(head, ())
+            past_form = form in _past(head) or form in verb_inflections(head)["s"]
             if past_form and form != head and not form.endswith("ing"):
                 past.add((form, *rest))
     def tup(xs):
@@ -54,8 +52,7 @@ def _tables():
                          *SYNONYMS, *CLASS_PLANNING, "station", "metres", "meters", "camera", "missing"]
              for w in re.findall(r"[a-z]+", p.replace("_", " "))}
     participles = {form: head for phrase in V.TASK_VERBS if " " not in phrase for head in [phrase]
-                   for form in _inflect(head) if form != head and (form.endswith(("ed", "en")) or form in
-                                                                  V.IRREGULAR_PAST.get(head, ()))}
+                   for form in _past(head) if form != head}
     motion = {*V.MOTION_PHRASES, *(f"{gerund(head)} {rest}".strip() for phrase in V.MOTION_PHRASES
                                    for head, _, rest in [phrase.partition(" ")]
                                    if head in {"fly", "head", "go", "pop", "nip", "get", "move", "come"})}

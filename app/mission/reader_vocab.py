@@ -52,9 +52,6 @@ TASK_VERBS: dict[str, TaskKind] = {
     "scoop water": K.collect_water, "top up": K.collect_water, "refill water": K.collect_water,
     "fill": K.collect_water, "tank up": K.collect_water, "load water": K.collect_water,
 }
-IRREGULAR_PAST = {"bring": ("brought",), "take": ("took", "taken"), "find": ("found",), "get": ("got",),
-                  "shoot": ("shot",), "put": ("put",), "read": ("read",), "send": ("sent",), "give": ("gave",)}
-
 #: nouns that act as a task ("thermal imagery of ...", "lidar scan of ...") -> kind
 TASK_NOUNS: dict[str, TaskKind] = {
     "imagery": K.photograph, "images": K.photograph, "photos": K.photograph, "photo": K.photograph,

@@ -53,9 +53,10 @@ def _known(phrase: str) -> bool:
 
 def compound_head(parts: list[str]) -> list[str]:
     """The words of an open compound class that name the thing. A compound WordNet lists as one noun keeps its
-    words ("water main", "jet bridge", "control tower"). Otherwise a modifier that names the place the head
-    stands in or on ("classroom window", "substation transformer", "rooftop chiller", "nursery playground")
-    says where it is, not what it is: the head alone names it. Any other modifier stays ("valve house",
+    words ("water main", "jet bridge", "control tower"). Otherwise a modifier that names the built place the
+    head stands in or on (a building, room or facility in WordNet: "classroom window", "substation
+    transformer", "nursery playground") says where it is, not what it
+    is: the head alone names it. Any other modifier stays ("valve house",
     "antenna mast", "sewer outfall"): the writers keep those."""
     if len(parts) < 2 or not all(p.isalpha() for p in parts):
         return parts
@@ -68,11 +69,8 @@ def compound_head(parts: list[str]) -> list[str]:
     if not any(map(nouns.is_noun, modifier)) and all(
             "ADJ" in word_classes(m) for m in modifier):  # "fresh slab": a description, not a kind
         return [parts[-1]]
-    if nouns.lexicalised(modifier) or len(modifier) == 1:
-        where = nouns.place("_".join(modifier))
-    else:
-        where = nouns.place(modifier[-1])
-    return [parts[-1]] if where else parts
+    last = "_".join(modifier) if nouns.lexicalised(modifier) or len(modifier) == 1 else modifier[-1]
+    return [parts[-1]] if nouns.place(last) else parts
 
 
 def tidy_class(cls: str | None) -> str | None:

@@ -15,6 +15,7 @@ from app.mission import lexicon
 from app.mission.lexicon import ORDINAL_NAMES
 from app.mission.phrases import MEASURE_WORDS
 from app.mission.uav_phrases import UAVPhrase
+from app.mission.wordclass import verb_inflections
 
 _NUM = r"-?\d+(?:\.\d+)?"
 POSITION_RE = re.compile(
@@ -43,37 +44,14 @@ class Tok:
     position: tuple[float, float] | None = None
 
 
-def _inflections(verb: str) -> dict[str, str]:
-    """form -> word for a base verb ('scan' -> scans, scanning, scanned)."""
-    forms = {"base": verb}
-    double = len(verb) <= 4 and re.search(r"[^aeiou][aeiou][bcdfgklmnprstvz]$", verb) is not None
-    stem = verb + verb[-1] if double else verb
-    if verb.endswith("e") and not verb.endswith("ee"):
-        forms["ing"], forms["ed"] = verb[:-1] + "ing", verb + "d"
-    elif verb.endswith("y") and verb[-2:-1] not in "aeiou":
-        forms["ing"], forms["ed"] = verb + "ing", verb[:-1] + "ied"
-    else:
-        forms["ing"], forms["ed"] = stem + "ing", stem + "ed"
-    if verb.endswith(("s", "sh", "ch", "x", "z")):
-        forms["s"] = verb + "es"
-    elif verb.endswith("y") and verb[-2:-1] not in "aeiou":
-        forms["s"] = verb[:-1] + "ies"
-    else:
-        forms["s"] = verb + "s"
-    return forms
-
-
 @lru_cache(maxsize=1)
 def verb_forms() -> dict[tuple[str, ...], tuple[TaskKind, str]]:
     table: dict[tuple[str, ...], tuple[TaskKind, str]] = {}
     for phrase, kind in lexicon.VERBS.items():
         head, *rest = phrase.split()
-        variants = [(w, f) for f, w in _inflections(head).items()]
-        variants += [(w, "ed") for w in lexicon.IRREGULAR.get(head, ())]
-        if head == "patrol":
-            variants += [("patrolling", "ing"), ("patrolled", "ed")]
-        for word, form in variants:
-            table.setdefault((word, *rest), (kind, form))
+        for form, words in verb_inflections(head).items():  # lemminflect's tables (irregulars included)
+            for word in words:
+                table.setdefault((word, *rest), (kind, form))
     return table
 
 

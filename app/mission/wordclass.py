@@ -67,3 +67,24 @@ def noun_lemmas(word: str) -> tuple[str, ...]:
     from lemminflect import getAllLemmas
 
     return tuple(getAllLemmas(word.lower(), upos="NOUN").get("NOUN", ()))
+
+
+@lru_cache(maxsize=2048)
+def verb_inflections(verb: str) -> dict[str, tuple[str, ...]]:
+    """The inflections of a base verb from lemminflect's tables ('take' -> s: takes, ing: taking, ed: took, taken),
+    by its spelling rules for a verb it lacks ('lidar' -> lidars, lidaring, lidared). Keys: base, s, ing, ed
+    (past tense and past participle)."""
+    from lemminflect import getAllInflections, getAllInflectionsOOV
+
+    tags = getAllInflections(verb, upos="VERB") or getAllInflectionsOOV(verb, upos="VERB")
+
+    def of(*names: str) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(f for n in names for f in tags.get(n, ())))
+
+    return {"base": (verb,), "s": of("VBZ"), "ing": of("VBG"), "ed": of("VBD", "VBN")}
+
+
+def verb_form_set(phrase: str) -> set[str]:
+    """Every inflection of a verb phrase's head, the rest of the phrase kept ('collect water' -> collects water, ...)."""
+    head, _, rest = phrase.partition(" ")
+    return {f"{form} {rest}".strip() for forms in verb_inflections(head).values() for form in forms}

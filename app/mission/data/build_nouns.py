@@ -9,8 +9,8 @@ beside this file) permits copying with its notice.
 One line per English noun lemma of one to three words: the lemma (words joined by ``_``), a tab, the
 lexicographer files of its senses, most frequent sense first, as two-digit numbers without separators
 (``05`` noun.animal, ``06`` noun.artifact, ``15`` noun.location, ``18`` noun.person, ...), a tab, and ``p`` when
-its most frequent sense is a place something stands in or on: a hyponym of building.n.01, room.n.01,
-facility.n.01 or geographic_area.n.01, or a noun.location sense. Lemmas with digits are left out.
+its most frequent sense is a built place something stands in or on: a hyponym of building.n.01, room.n.01
+or facility.n.01. Lemmas with digits are left out.
 """
 
 from __future__ import annotations
@@ -19,9 +19,8 @@ import gzip
 import sys
 from pathlib import Path
 
-
-#: building.n.01, room.n.01, facility.n.01, geographic_area.n.01 (WordNet 3.0 offsets)
-PLACES = frozenset({"02913152", "04105893", "03315023", "08574314"})
+#: building.n.01, room.n.01, facility.n.01 (WordNet 3.0 offsets)
+PLACES = frozenset({"02913152", "04105893", "03315023"})
 
 
 def build(wordnet: Path, out: Path) -> int:
@@ -52,7 +51,7 @@ def build(wordnet: Path, out: Path) -> int:
             continue
         offsets = fields[6 + p_cnt: 6 + p_cnt + synset_cnt]
         files = list(dict.fromkeys(lexfile[o] for o in offsets))
-        place = "p" if files[0] == "15" or is_place(offsets[0], set()) else ""
+        place = "p" if is_place(offsets[0], set()) else ""
         rows.append(f"{lemma.replace('-', '_')}\t{''.join(files)}\t{place}")
     with out.open("wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", compresslevel=9, mtime=0) as fh:
         fh.write(("\n".join(rows) + "\n").encode())
