@@ -27,16 +27,19 @@ CONCRETE = frozenset({ANIMAL, ARTIFACT, LOCATION, OBJECT, PERSON, PLANT})
 
 
 @lru_cache(maxsize=1)
-def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str]]:
+def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str]]:
     rows: dict[str, tuple[str, ...]] = {}
     places: set[str] = set()
+    kinds: dict[str, str] = {}
     with gzip.open(TABLE, "rt", encoding="utf-8") as fh:
         for line in fh:
-            lemma, files, flags = line.rstrip("\n").split("\t")
+            lemma, files, flags, kind = line.rstrip("\n").split("\t")
             rows[lemma] = tuple(files[i:i + 2] for i in range(0, len(files), 2))
             if "p" in flags:
                 places.add(lemma)
-    return rows, frozenset(places)
+            if kind:
+                kinds[lemma] = kind
+    return rows, frozenset(places), kinds
 
 
 def _key(lemma: str) -> str:
@@ -70,10 +73,12 @@ def concrete(word: str) -> bool:
     return any(s in CONCRETE for s in senses(word))
 
 
-def kind_of(word: str) -> str | None:
-    """``person`` or ``animal`` when the noun's most frequent sense is one and no sense is a made thing
-    ("nurse", "calf", "camel"; not "crane", "conveyor" or "speaker", whose first sense is a person); else None."""
-    found = senses(word)
-    if not found or ARTIFACT in found:
+def kind_of(lemma: str) -> str | None:
+    """The ontology class CONVENTIONS.md defines by kind that the noun's most frequent sense (a named individual
+    skipped) falls under in WordNet's hypernyms: ``person`` ("nurse", "trespasser"), ``animal`` ("calf",
+    "lemur"), ``boat`` ("catamaran", "dinghy"), ``vehicle`` ("ambulance", "truck"); None otherwise. A person or
+    animal reading is not taken for a noun that is also a made thing ("conveyor", "speaker", "crane")."""
+    kind = _table()[2].get(_key(lemma))
+    if kind in ("person", "animal") and ARTIFACT in senses(lemma):
         return None
-    return {PERSON: "person", ANIMAL: "animal"}.get(found[0])
+    return kind

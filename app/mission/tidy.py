@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, word_classes
@@ -90,8 +91,9 @@ def tidy_class(cls: str | None) -> str | None:
     named = compound_head(parts)
     if len(named) < len(parts):
         parts, cut = named, True
-    if len(parts) == 1:  # "the nurses", "the calves", "camels": a kind of person, of animal
-        kind = nouns.kind_of(singular(parts[0]))
+    if all(p.isalpha() for p in parts):  # "the nurses", "camels", "the moored catamaran", "tanker truck"
+        head = [*parts[:-1], singular(parts[-1])]
+        kind = nouns.kind_of("_".join(head)) if nouns.lexicalised(head) else nouns.kind_of(head[-1])
         if kind:
             return kind
     if not cut:
@@ -111,11 +113,27 @@ IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
 }
 
 
+def _someone(cls: str) -> bool:
+    """A sense of the class's head noun is a person, before any sense that is a made thing or a place
+    ("operator", "driller", "fitter"; not "court" or "lab")."""
+    parts = [*cls.split("_")[:-1], singular(cls.split("_")[-1])]
+    if not all(p.isalpha() for p in parts):
+        return False
+    for sense in nouns.senses("_".join(parts)) if nouns.lexicalised(parts) else nouns.senses(parts[-1]):
+        if sense == nouns.PERSON:
+            return True
+        if sense in (nouns.ARTIFACT, nouns.LOCATION, nouns.OBJECT):
+            return False
+    return False
+
+
 def tidy(spec: MissionSpec) -> MissionSpec:
     """``spec`` with its task classes and avoid zones cleaned (module docstring)."""
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
+        if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
+            cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
         if implied & set(task.qualifiers):

@@ -21,11 +21,15 @@ from pathlib import Path
 
 #: building.n.01, room.n.01, facility.n.01 (WordNet 3.0 offsets)
 PLACES = frozenset({"02913152", "04105893", "03315023"})
+#: the ontology classes CONVENTIONS.md defines by kind ("people of any kind", "any boat, ship, yacht", "any car,
+#: truck, bus, van") and their WordNet 3.0 synsets: person.n.01, animal.n.01, vessel.n.02, motor_vehicle.n.01
+KINDS = {"person": "00007846", "animal": "00015388", "boat": "04530566", "vehicle": "03791235"}
 
 
 def build(wordnet: Path, out: Path) -> int:
     lexfile: dict[str, str] = {}
     hypernyms: dict[str, list[str]] = {}
+    instances: set[str] = set()  # senses that are one named thing ("Crane" the writer), not a kind
     for line in (wordnet / "data.noun").read_text(encoding="latin-1").splitlines():
         if line.startswith(" "):
             continue
@@ -35,6 +39,15 @@ def build(wordnet: Path, out: Path) -> int:
         pointers = [fields[k + 1 + 4 * j: k + 5 + 4 * j] for j in range(int(fields[k]))]
         lexfile[offset] = lex
         hypernyms[offset] = [o for sym, o, pos, _ in pointers if sym in ("@", "@i") and pos == "n"]
+        if not any(sym == "@" for sym, *_ in pointers) and any(sym == "@i" for sym, *_ in pointers):
+            instances.add(offset)
+
+    def above(offset: str, seen: set[str]) -> set[str]:
+        seen.add(offset)
+        for h in hypernyms[offset]:
+            if h not in seen:
+                above(h, seen)
+        return seen
 
     def is_place(offset: str, seen: set[str]) -> bool:
         if offset in PLACES:
@@ -52,7 +65,9 @@ def build(wordnet: Path, out: Path) -> int:
         offsets = fields[6 + p_cnt: 6 + p_cnt + synset_cnt]
         files = list(dict.fromkeys(lexfile[o] for o in offsets))
         place = "p" if is_place(offsets[0], set()) else ""
-        rows.append(f"{lemma.replace('-', '_')}\t{''.join(files)}\t{place}")
+        kinds = [o for o in offsets if o not in instances][:1]
+        kind = next((k for o in kinds for h in [above(o, set())] for k, top in KINDS.items() if top in h), "")
+        rows.append(f"{lemma.replace('-', '_')}\t{''.join(files)}\t{place}\t{kind}")
     with out.open("wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", compresslevel=9, mtime=0) as fh:
         fh.write(("\n".join(rows) + "\n").encode())
     return len(rows)
