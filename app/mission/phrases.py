@@ -7,6 +7,7 @@ understands and reports the rest as :class:`Unparsed`, so nothing is dropped sil
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -265,3 +266,29 @@ def _post_modifiers(
         else:
             raise Unparsed(offset + j, offset + n, "unexpected words after the object")
     phrase.qualifiers = list(dict.fromkeys(phrase.qualifiers))
+
+
+_POSSESSIVE = re.compile(r"\b([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+)(?=\s*(?:[.,;:!?)]|$|\s(?:with|from|on|in|at|near|by|"
+                         r"for|and|then|before|after|so|to|too|first|again|as|when|if|until|please)\b))")
+
+
+def drop_possessors(text: str) -> str:
+    """"the compressor's exhaust", "the bull's pen", "the beginners' slope": a possessor names whose the thing is,
+    not what it is, so only the head stays ("the exhaust"). Kept when the possessor is a person ("the hiker's last
+    position" is where the hiker is) or the head is no noun ("the wind's picking up", "the river's burst")."""
+    def head(m: re.Match) -> str:
+        owner, noun = m.group(1), m.group(2)
+        if not noun_only_or_noun(owner) or owner.lower() in lexicon.PRONOUNS or normalise_label(owner) == "person" \
+                or not noun_only_or_noun(noun):  # "there's time", "it's done": a contraction, no possessor
+            return m.group(0)
+        return noun
+
+    return _POSSESSIVE.sub(head, text.replace("\u2019", "'"))
+
+
+def noun_only_or_noun(word: str) -> bool:
+    """A noun that is not a verb's -ing or past form ('exhaust', 'pen', 'slope'; not 'picking', 'gone')."""
+    from app.mission.wordclass import word_classes
+
+    w = word.lower()
+    return "NOUN" in word_classes(w) and not w.endswith(("ing", "ed"))
