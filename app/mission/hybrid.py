@@ -43,23 +43,18 @@ from app.mission.llm import LLMInterpreter
 from app.mission.phrases import singular
 from app.mission.reader_phrases import NOT_TASKS, Reading
 from app.mission.rules import RulesInterpreter
+from app.mission.segmentation import sentence_texts
 from app.mission.tokens import english_words
 from app.mission.wordclass import verb_form_set, verb_inflections
 
 log = logging.getLogger("agenticswarm.missions")
 
 _WORD = re.compile(r"[a-z][a-z0-9']*|\d+(?:\.\d+)?")
-_SENTENCE_BREAK = re.compile(r"(?<=[.!?;])\s+|\n+")
 _ORDER_WORDS = frozenset({"then", "after", "afterwards", "before", "once", "when", "first", "next", "finally",
                           "later", "until", "following", "subsequently"})
 _PAIRS = {(TaskKind.deliver, TaskKind.pickup), (TaskKind.suppress, TaskKind.collect_water)}
 _PERSON_WORDS = frozenset({"anyone", "anybody", "someone", "somebody", "everyone", "everybody", "nobody",
                            "survivor", "survivors", "victim", "victims", "casualty", "casualties", "people"})
-
-
-def split_sentences(text: str) -> list[str]:
-    """Sentences (and ';'-clauses) of an instruction, punctuation kept; '10.5 m' is not cut."""
-    return [s.strip() for s in _SENTENCE_BREAK.split(text.strip()) if s.strip()]
 
 
 def words_of(text: str) -> list[str]:
@@ -454,7 +449,7 @@ class HybridInterpreter:
         kept: list[str] = []
         aside: list[str] = []
         base = Reading(MissionSpec(), [])
-        for sentence in split_sentences(text):
+        for sentence in sentence_texts(text):
             try:
                 base = self.rules.read(" ".join([*kept, sentence]), scene_classes=scene_classes,
                                        existing_ids=existing_ids)
@@ -472,7 +467,7 @@ class HybridInterpreter:
         if not spans:
             return []
         out = []
-        for sentence in split_sentences(text):
+        for sentence in sentence_texts(text):
             words = words_of(sentence)
             if not any(_contains(words, span) and _asks_for_a_task(span, words) for span in spans):
                 continue

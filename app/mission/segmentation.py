@@ -14,7 +14,7 @@ from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon
 from app.mission.phrases import match_phrase
-from app.mission.tokens import SENTENCE_END, UAV_TOKEN, Tok, verb_forms
+from app.mission.tokens import POSITION_RE, SENTENCE_END, UAV_TOKEN, Tok, verb_forms
 from app.mission.uav_phrases import UAVPhrase, find_uav_phrases
 
 Fail = Callable[[Sequence[Tok], str], GroundingError]
@@ -74,6 +74,20 @@ def split_sentences(toks: list[Tok]) -> list[list[Tok]]:
         else:
             sentences[-1].append(t)
     return [s for s in sentences if s]
+
+
+def sentence_texts(text: str) -> list[str]:
+    """The sentences of ``text`` as written (punctuation kept), cut exactly where :func:`split_sentences` cuts
+    the tokens: at a '.', ';', '!' or '?' token, so '10.5 m' is not cut. Used where the words must stay as the
+    operator wrote them (the hybrid interpreter reads and sends one sentence at a time)."""
+    out: list[str] = []
+    start = 0
+    for m in POSITION_RE.finditer(text):
+        if m.group("word") in SENTENCE_END:
+            out.append(text[start : m.end()].strip())
+            start = m.end()
+    out.append(text[start:].strip())
+    return [s for s in out if any(c.isalnum() for c in s)]
 
 
 def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:

@@ -13,9 +13,10 @@ from app.config import Settings
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.semantic import SemanticMap
 from app.errors import GroundingError
-from app.mission.hybrid import HybridInterpreter, split_sentences, vet
+from app.mission.hybrid import HybridInterpreter, vet
 from app.mission.llm import LLMInterpreter
 from app.mission.rules import RulesInterpreter
+from app.mission.segmentation import sentence_texts
 from app.services.backends import build_backends, interpreter_for
 from tests.mission.fake_llm import FakeServer, chat, serve
 
@@ -185,8 +186,8 @@ def test_reports_with_task_verbs_are_not_sent_to_the_model(server):
     assert keys(hybrid(server).interpret(text)) == ["inspect:bridge"] and server.requests == []
 
 
-def test_split_sentences_keeps_decimals():
-    assert split_sentences("Scan at 10.5 m. Then inspect; come home!") == ["Scan at 10.5 m.", "Then inspect;",
+def test_sentence_texts_keep_decimals():
+    assert sentence_texts("Scan at 10.5 m. Then inspect; come home!") == ["Scan at 10.5 m.", "Then inspect;",
                                                                            "come home!"]
 
 
