@@ -21,6 +21,8 @@ import sys
 import time
 import traceback
 from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,14 +41,9 @@ BANK = ROOT / "benchmarks" / "language"
 OPTIONAL_FIELDS = ("count", "priority", "required", "standoff_m")
 
 
-def task_key(task: TaskSpec) -> str:
-    """``kind:class`` with the class as the interpreter wrote it (CONVENTIONS.md names classes exactly:
-    ``inspect:valve_house`` is not ``inspect:building``); only anchors and avoid zones are normalised."""
-    if task.target_class is not None:
-        return f"{task.kind.value}:{task.target_class.strip().lower().replace(' ', '_')}"
-    if task.position is not None:
-        return f"{task.kind.value}:position"
-    return f"{task.kind.value}:{','.join(task.object_ids or [])}"
+def _bank_class(cls: str) -> str:
+    """CONVENTIONS.md names classes exactly (``inspect:valve_house`` is not ``inspect:building``)."""
+    return cls.strip().lower().replace(" ", "_")
 
 
 def normalise_qualifier(q: str) -> str:
@@ -57,11 +54,44 @@ def normalise_qualifier(q: str) -> str:
     return q.strip().lower()
 
 
-def problems(spec: MissionSpec, case: dict[str, Any]) -> list[str]:
-    """What differs between ``spec`` and the case's expected structure under CONVENTIONS.md (empty: exact)."""
+@dataclass(frozen=True)
+class Convention:
+    """How a spec is compared with an expected structure; the comparison itself (:func:`problems`) is one.
+
+    ``BANK_CONVENTION`` is CONVENTIONS.md's, for the language banks: classes exact, anchors and avoid zones normalised
+    (pond == water), a task with no capabilities given compared by the defaults of its kind. ``PARAPHRASE_CONVENTION`` is
+    the stricter one of the project's own paraphrase tests (``tests/mission``): classes normalised (their
+    expectations name ontology classes), capabilities as written, qualifiers and avoid zones exact lists."""
+
+    class_key: Callable[[str], str]
+    infer_caps: bool
+    qualifiers: Callable[[list[str]], list[str]]
+    avoid_got: Callable[[list[str]], list[str]]
+    avoid_want: Callable[[list[str]], list[str]]
+
+
+BANK_CONVENTION = Convention(class_key=_bank_class, infer_caps=True,
+                  qualifiers=lambda qs: sorted({normalise_qualifier(q) for q in qs}),
+                  avoid_got=lambda zs: sorted({normalise_label(z) for z in zs}),
+                  avoid_want=lambda zs: sorted({normalise_label(z) for z in zs}))
+PARAPHRASE_CONVENTION = Convention(class_key=normalise_label, infer_caps=False, qualifiers=sorted,
+                        avoid_got=lambda zs: sorted(normalise_label(z) for z in zs), avoid_want=sorted)
+
+
+def task_key(task: TaskSpec, convention: Convention = BANK_CONVENTION) -> str:
+    """``kind:class`` (the class as the convention names it; anchors and avoid zones are normalised apart)."""
+    if task.target_class is not None:
+        return f"{task.kind.value}:{convention.class_key(task.target_class)}"
+    if task.position is not None:
+        return f"{task.kind.value}:position"
+    return f"{task.kind.value}:{','.join(task.object_ids or [])}"
+
+
+def problems(spec: MissionSpec, case: dict[str, Any], convention: Convention = BANK_CONVENTION) -> list[str]:
+    """What differs between ``spec`` and the case's expected structure under ``convention`` (empty: exact)."""
     found: list[str] = []
-    keys = {t.id: task_key(t) for t in spec.tasks}
-    by_key = {task_key(t): t for t in spec.tasks}
+    keys = {t.id: task_key(t, convention) for t in spec.tasks}
+    by_key = {task_key(t, convention): t for t in spec.tasks}
     if len(by_key) != len(spec.tasks):
         found.append(f"two tasks with the same kind and class: {sorted(keys.values())}")
     expected = {t["task"]: t for t in case["tasks"]}
@@ -71,7 +101,9 @@ def problems(spec: MissionSpec, case: dict[str, Any]) -> list[str]:
         got = by_key.get(key)
         if got is None:
             continue
-        caps = got.capabilities if got.capabilities is not None else infer_capabilities(got.kind, got.target_class)
+        caps = got.capabilities
+        if caps is None:
+            caps = infer_capabilities(got.kind, got.target_class) if convention.infer_caps else []
         if sorted(caps) != sorted(want.get("caps", [])):
             found.append(f"{key}: caps {sorted(caps)} != {sorted(want.get('caps', []))}")
         after = sorted(keys.get(a, a) for a in got.after)
@@ -81,16 +113,15 @@ def problems(spec: MissionSpec, case: dict[str, Any]) -> list[str]:
         if pair != want.get("pair"):
             found.append(f"{key}: pair {pair} != {want.get('pair')}")
         if "qualifiers" in want:
-            mine = sorted({normalise_qualifier(q) for q in got.qualifiers})
-            theirs = sorted({normalise_qualifier(q) for q in want["qualifiers"]})
+            mine, theirs = convention.qualifiers(list(got.qualifiers)), convention.qualifiers(want["qualifiers"])
             if mine != theirs:
                 found.append(f"{key}: qualifiers {mine} != {theirs}")
         for name in OPTIONAL_FIELDS:
             if name in want and getattr(got, name) != want[name]:
                 found.append(f"{key}: {name} {getattr(got, name)} != {want[name]}")
-    avoid = sorted({normalise_label(a) for a in spec.avoid})
-    if avoid != sorted({normalise_label(a) for a in case.get("avoid", [])}):
-        found.append(f"avoid {avoid} != {sorted(case.get('avoid', []))}")
+    avoid, wanted = convention.avoid_got(list(spec.avoid)), convention.avoid_want(case.get("avoid", []))
+    if avoid != wanted:
+        found.append(f"avoid {avoid} != {wanted}")
     if spec.return_home != case.get("home", True):
         found.append(f"home {spec.return_home} != {case.get('home', True)}")
     return found

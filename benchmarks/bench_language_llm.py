@@ -61,6 +61,7 @@ DEFAULT_PYTHON = "/work/venv-llm/bin/python"
 def _bench_language():
     spec = importlib.util.spec_from_file_location("bench_language", ROOT / "benchmarks" / "bench_language.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("bench_language", module)  # its dataclasses look their module up while being defined
     spec.loader.exec_module(module)
     return module
 
