@@ -100,7 +100,11 @@ class RulesInterpreter:
             problem = "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']} (got {e.get('input')!r})"
                                 for e in exc.errors())
             raise GroundingError(f"could not accept {text.strip()!r}: {problem}", where="instruction") from None
-        reading.spec = tidy(reading.spec)
+        read = {t.id: t.target_class for t in reading.spec.tasks}
+        reading.spec = tidy(reading.spec, text)
+        kept = {t.id for t in reading.spec.tasks}
+        reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
+                                if tid not in kept)
         return reading
 
     def _read(

@@ -17,12 +17,14 @@ dropped: "do not fly lower than 30 m" names no zone.
 
 from __future__ import annotations
 
+import re
+
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission.phrases import singular
-from app.mission.wordclass import adverb, word_classes
+from app.mission.wordclass import adverb, verb_inflections, word_classes
 
 #: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
 NOT_NOUNS = frozenset({
@@ -127,8 +129,53 @@ def _someone(cls: str) -> bool:
     return False
 
 
-def tidy(spec: MissionSpec) -> MissionSpec:
-    """``spec`` with its task classes and avoid zones cleaned (module docstring)."""
+#: words before a verb that begins a clause: a coordinator, a subject, a modal, "to", "please"
+CLAUSE_OPENERS = frozenset({"and", "then", "to", "please", "you", "we", "i", "they", "can", "could", "will",
+                            "would", "must", "should", "also", "just", "pls", "thanks", "ll"})
+_TEXT_WORD = re.compile(r"[a-z]+|[^\sa-z0-9]")
+
+
+def _verb_not_object(cls: str, words: list[str]) -> bool:
+    """True when every use of the one-word open class ``cls`` in the text is a verb opening a clause ("Thanks for
+    the run", "monitoring says", "and wait there", "then swing by", "mark position"): the word lemminflect knows
+    as a verb and WordNet knows as no concrete thing or place, written bare (no determiner, number or task verb
+    before it) after a clause opener, punctuation, a one-word noun subject opening the clause, or at the start."""
+    if "_" in cls or "VERB" not in word_classes(cls) or nouns.kind_of(cls) or nouns.concrete(cls):
+        return False  # a thing or place a task can be about ("stage", "site", "railing") is read as one
+    forms = {f for fs in verb_inflections(cls).values() for f in fs} | {cls + "s"}
+    uses = [i for i, w in enumerate(words) if w in forms]
+    if not uses:
+        return False
+    for i in uses:
+        before = words[i - 1] if i else "."
+        subject = ("NOUN" in word_classes(before) and words[i] != cls  # "Quick favour: monitoring says"
+                   and (i < 2 or not words[i - 2].isalpha()))
+        if before.isalpha() and before not in CLAUSE_OPENERS and not subject:
+            return False  # "inspect silo", "the keep", "two passes", "the ore stockpiles": an object
+    return True
+
+
+def _without(spec: MissionSpec, drop: set[str]) -> MissionSpec:
+    tasks = [t.model_copy(update={"after": [a for a in t.after if a not in drop],
+                                  "pair_with": None if t.pair_with in drop else t.pair_with})
+             for t in spec.tasks if t.id not in drop]
+    return spec.model_copy(update={"tasks": tasks})
+
+
+def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
+    """``spec`` with its task classes and avoid zones cleaned (module docstring); with the ``text`` it was read
+    from, a task whose object is a verb that opens a clause is dropped when other tasks remain."""
+    spec = _tidy(spec)
+    if text and len(spec.tasks) > 1:
+        words = _TEXT_WORD.findall(text.lower().replace("\u2019", "'").replace("'", " "))
+        drop = {t.id for t in spec.tasks if t.target_class and t.target_class not in CLASS_PLANNING
+                and _verb_not_object(t.target_class, words)}
+        if drop and len(drop) < len(spec.tasks):
+            spec = _without(spec, drop)
+    return spec
+
+
+def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
