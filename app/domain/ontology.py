@@ -172,7 +172,7 @@ SYNONYMS: dict[str, str] = {
         "harvester", "atv", "golf cart", "tram", "train",
     )},
     **{w: "vehicle" for w in ("taxi", "motorbike", "dump truck", "haul truck", "coach", "minibus", "limo",
-                               "car transporter", "tanker", "digger", "bulldozer", "quad bike")},
+                               "car transporter", "digger", "bulldozer", "quad bike")},
     **{w: "building" for w in (
         "school", "hospital", "shop", "mall", "library", "church", "chapel", "farmhouse", "cabin",
         "residence hall", "bungalow", "factory", "hangar", "hotel", "apartment", "cottage", "store",

@@ -159,7 +159,7 @@ AVOID_PHRASES = (
     "do not go out over", "do not go over", "do not go near", "do not enter", "without flying over", "keep off",
     "keep out of", "stay out of", "do not cross", "no flying over", "no fly over", "not over", "stay off",
     "do not approach", "keep your distance from", "keep a safe distance from", "keep distance from",
-    "do not go into", "stay clear from", "steer well clear of", "do not fly",
+    "do not go into", "stay clear from", "steer well clear of", "do not fly", "no entry", "no go", "no-go",
     # the systematic rest: a negation, a verb or noun of flying, entering or touching, and its preposition
     *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
         "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
