@@ -23,6 +23,7 @@ from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import nouns
+from app.mission.capabilities import infer_capabilities
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, word_classes
 
@@ -33,6 +34,13 @@ NOT_NOUNS = frozenset({
     "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
     "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
     "as", "well", "then", "next", "asap", "urgently", "immediately",
+})
+
+#: the ICAO spelling alphabet: a letter that names one of several things ("taxiway Bravo" is taxiway B)
+SPELLING_ALPHABET = frozenset({
+    "alpha", "alfa", "bravo", "charlie", "delta", "echo", "foxtrot", "golf", "hotel", "india", "juliet", "juliett",
+    "kilo", "lima", "mike", "november", "oscar", "papa", "quebec", "romeo", "sierra", "tango", "uniform", "victor",
+    "whiskey", "whisky", "xray", "yankee", "zulu",
 })
 
 #: heads that name an aspect, a part of the ground or an activity, not a thing: the modifier is the thing
@@ -82,6 +90,8 @@ def tidy_class(cls: str | None) -> str | None:
         return cls
     parts = cls.split("_")
     cut = False
+    while len(parts) > 1 and parts[-1] in SPELLING_ALPHABET:  # "taxiway Bravo", "sector Charlie": a name, like "B"
+        parts, cut = parts[:-1], True
     while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
         parts, cut = parts[:-1], True
     if not parts:
@@ -95,9 +105,9 @@ def tidy_class(cls: str | None) -> str | None:
         parts, cut = named, True
     if all(p.isalpha() for p in parts):  # "the nurses", "camels", "the moored catamaran", "tanker truck"
         head = [*parts[:-1], singular(parts[-1])]
-        kind = nouns.kind_of("_".join(head)) if nouns.lexicalised(head) else nouns.kind_of(head[-1])
-        if kind:
-            return kind
+        kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])
+        if kind and (len(head) == 1 or nouns.lexicalised(head) or kind in ("boat", "vehicle")):
+            return kind  # a compound's head names a person or animal too rarely ("taxiway bravo") to take it
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]
@@ -182,6 +192,9 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
+        if update and task.capabilities is not None and sorted(task.capabilities) == sorted(
+                infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
+            update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
         if implied & set(task.qualifiers):
             update["qualifiers"] = [q for q in task.qualifiers if q not in implied]
