@@ -278,7 +278,7 @@ def drop_possessors(text: str) -> str:
     position" is where the hiker is) or the head is no noun ("the wind's picking up", "the river's burst")."""
     def head(m: re.Match) -> str:
         owner, noun = m.group(1), m.group(2)
-        if not noun_only_or_noun(owner) or owner.lower() in lexicon.PRONOUNS or normalise_label(owner) == "person" \
+        if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or normalise_label(owner) == "person" \
                 or not noun_only_or_noun(noun):  # "there's time", "it's done": a contraction, no possessor
             return m.group(0)
         return noun
@@ -286,9 +286,12 @@ def drop_possessors(text: str) -> str:
     return _POSSESSIVE.sub(head, text.replace("\u2019", "'"))
 
 
-def noun_only_or_noun(word: str) -> bool:
-    """A noun that is not a verb's -ing or past form ('exhaust', 'pen', 'slope'; not 'picking', 'gone')."""
+def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
+    """A noun that is not a verb's -ing or past form ('exhaust', 'pen', 'slope'; not 'picking', 'gone'): a noun
+    in lemminflect's tables, or in WordNet's too ('gangway') unless ``lexicon_only`` (WordNet also lists
+    'there' and 'it' as nouns)."""
+    from app.mission import nouns
     from app.mission.wordclass import word_classes
 
     w = word.lower()
-    return "NOUN" in word_classes(w) and not w.endswith(("ing", "ed"))
+    return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not w.endswith(("ing", "ed"))

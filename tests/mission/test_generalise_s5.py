@@ -1,0 +1,120 @@
+"""Session 5 mechanisms for unseen writers, each on sentences written for this file (none from a bank).
+
+Word meanings come from WordNet 3.0's noun table (app/mission/nouns.py); inflections and lemmas from
+lemminflect's tables (app/mission/wordclass.py).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from app.mission import hybrid, nouns
+from app.mission.phrases import drop_possessors, singular
+from app.mission.rules import RulesInterpreter
+from app.mission.segmentation import sentence_texts, split_sentences
+from app.mission.tidy import compound_head
+from app.mission.tokens import tokenize
+from app.mission.wordclass import verb_inflections
+
+RULES = RulesInterpreter()
+
+
+def keys(text: str) -> list[str]:
+    return sorted(f"{t.kind.value}:{t.target_class}" for t in RULES.interpret(text).tasks)
+
+
+@pytest.mark.parametrize("text, key", [
+    ("Inspect the fire door on level 2.", "inspect:fire_door"),  # WordNet lists it as one noun
+    ("Photograph the control tower.", "photograph:control_tower"),
+    ("Inspect the warehouse sprinklers.", "inspect:sprinkler"),  # a built place says where, not what
+    ("Inspect the classroom heaters.", "inspect:heater"),
+    ("Inspect the dormitory boiler.", "inspect:boiler"),
+    ("Photograph the hotel lobby chandelier.", "photograph:chandelier"),
+])
+def test_compounds_keep_a_lexicalised_name_and_drop_a_built_place(text, key):
+    assert keys(text) == [key]
+
+
+def test_compound_head_keeps_open_ground_and_other_modifiers():
+    assert compound_head(["field", "station"]) == ["field", "station"]  # open ground names a kind
+    assert compound_head(["antenna", "mast"]) == ["antenna", "mast"]
+    assert compound_head(["water", "main"]) == ["water", "main"]
+    assert compound_head(["hospital", "generator"]) == ["generator"]
+
+
+@pytest.mark.parametrize("text, key", [
+    ("Check on the lifeguard.", "visit:person"),
+    ("Check on the shepherd near the barn.", "visit:person"),
+    ("Photograph the wolves near the fence.", "photograph:animal"),
+    ("Photograph the minibus.", "photograph:vehicle"),
+    ("Inspect the tanker at the quay.", "inspect:boat"),  # a ship in WordNet
+    ("Photograph the tanker truck.", "photograph:vehicle"),
+    ("Take the toolkit to the crane operator.", "deliver:person"),  # a recipient that can be a person is one
+])
+def test_kinds_of_person_animal_boat_and_vehicle_come_from_wordnet(text, key):
+    assert keys(text) == [key]
+
+
+def test_a_made_thing_is_not_taken_for_a_person():
+    assert nouns.kind_of("conveyor") is None and nouns.kind_of("speaker") is None and nouns.kind_of("crane") is None
+    assert nouns.kind_of("nurse") == "person" and nouns.kind_of("calf") == "animal"
+
+
+def test_capabilities_follow_a_class_the_last_pass_changed():
+    task = RULES.interpret("Check on the lifeguard and mark where he is.").tasks[0]
+    assert task.target_class == "person" and sorted(task.capabilities) == ["camera", "indicator"]
+
+
+def test_singulars_come_from_the_lemma_tables():
+    assert [singular(w) for w in ("calves", "nurses", "houses", "hoses", "wolves", "racks")] == [
+        "calf", "nurse", "house", "hose", "wolf", "rack"]
+    assert keys("Inspect the hoses on the pump.") == ["inspect:hose"]
+
+
+def test_a_possessor_names_whose_not_what():
+    assert drop_possessors("Photograph the ferry's gangway.") == "Photograph the gangway."
+    assert drop_possessors("Avoid the generators' exhaust, then come back.") == "Avoid the exhaust, then come back."
+    assert drop_possessors("the hiker's last known position") == "the hiker's last known position"  # a person's
+    assert drop_possessors("there's time and it's done") == "there's time and it's done"  # contractions
+    assert drop_possessors("The wind's picking up.") == "The wind's picking up."
+    assert keys("Photograph the ferry's gangway.") == ["photograph:gangway"]
+
+
+def test_a_verb_read_as_an_object_is_dropped_and_named():
+    reading = RULES.read("Thanks for the last run! Check on the goat.")
+    assert [f"{t.kind.value}:{t.target_class}" for t in reading.spec.tasks] == ["visit:animal"]
+    assert any("'thank'" in w and "verb here" in w for w in reading.warnings)
+    assert keys("Cheers for yesterday! Inspect the mast and wait there.") == ["inspect:mast"]
+    assert keys("Inspect silo, then trough.") == ["inspect:silo", "inspect:trough"]  # bare nouns stay objects
+
+
+def test_a_spelling_alphabet_name_is_an_id():
+    assert keys("Photograph gantry Echo.") == ["photograph:gantry"]
+
+
+def test_no_entry_names_an_avoid_zone():
+    assert RULES.interpret("Map the depot. No entry: the paint store.").avoid
+
+
+def test_own_classes_that_every_writer_keeps():
+    assert keys("Inspect the bench above the pit.") == ["inspect:bench"]
+    assert keys("Photograph the cracked path by the pond.") == ["photograph:path"]
+
+
+def test_inflections_come_from_lemminflect_everywhere():
+    assert set(verb_inflections("take")["ed"]) == {"took", "taken"}
+    assert verb_inflections("patrol")["ing"] == ("patrolling",)
+    assert verb_inflections("lidar")["ed"] == ("lidared",)  # a verb the tables lack: their spelling rules
+    triggers = hybrid.kind_triggers()
+    assert ("brought",) in triggers[hybrid.TaskKind.deliver] and ("surveyed",) in triggers[hybrid.TaskKind.scan]
+
+
+@pytest.mark.parametrize("text", [
+    "Scan at 10.5 m. Then inspect; come home!",
+    "Survey the field (146, 106) then photograph it. Land at the pad!",
+    "Photograph rows 1-6... then RTB",
+])
+def test_one_definition_of_a_sentence(text):
+    by_tokens = [[t.orig for t in s] for s in split_sentences(tokenize(text))]
+    by_text = [[t.orig for t in tokenize(s) if t.word not in {".", ";", "!", "?"}] for s in sentence_texts(text)]
+    assert by_text == [s for s in by_tokens if any(any(c.isalnum() for c in w) for w in s)]
