@@ -33,7 +33,14 @@ NOT_NOUNS = frozenset({
     "downstream", "upstream", "nearby", "afterwards", "afterward", "now", "today", "tonight", "still", "only",
     "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
     "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
-    "as", "well", "then", "next", "asap", "urgently", "immediately",
+    "as", "well", "then", "next", "asap", "urgently", "immediately", "pls", "plz",
+})
+
+#: where a thing is among others of its kind, before its name: "the north ridge", "the lower paddock" (a closed class)
+PLACE_ADJECTIVES = frozenset({
+    "north", "south", "east", "west", "northern", "southern", "eastern", "western", "northeast", "northwest",
+    "southeast", "southwest", "upper", "lower", "top", "bottom", "inner", "outer", "far", "near", "left", "right",
+    "back", "front", "rear", "middle", "central", "main",
 })
 
 #: the ICAO spelling alphabet: a letter that names one of several things ("taxiway Bravo" is taxiway B)
@@ -100,6 +107,8 @@ def tidy_class(cls: str | None) -> str | None:
         parts, cut = parts[:-1], True
     if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
         parts, cut = parts[1:], True
+    while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):  # "north ridge"
+        parts, cut = parts[1:], True
     named = compound_head(parts)
     if len(named) < len(parts):
         parts, cut = named, True
@@ -123,6 +132,21 @@ IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
     "fire": frozenset({"burning", "ablaze", "flaming", "active"}),
     "smoke": frozenset({"rising", "drifting"}),
 }
+
+
+def _tidy_anchor(qualifier: str) -> str:
+    """'on:north_ridge' -> 'on:ridge', 'in:lower_paddock_pls' -> 'in:paddock': an anchor loses the words that
+    place it among its kind and stray words after it (CONVENTIONS.md: the anchor noun); its compound stays
+    ("in:industrial_estate")."""
+    rel, sep, anchor = qualifier.partition(":")
+    if not sep or rel not in {"in", "near", "on"} or "_" not in anchor:
+        return qualifier
+    parts = anchor.split("_")
+    while len(parts) > 1 and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
+        parts = parts[:-1]
+    while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):
+        parts = parts[1:]
+    return f"{rel}:{'_'.join(parts)}"
 
 
 def _someone(cls: str) -> bool:
@@ -196,8 +220,9 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
                 infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
             update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
-        if implied & set(task.qualifiers):
-            update["qualifiers"] = [q for q in task.qualifiers if q not in implied]
+        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied]
+        if qualifiers != list(task.qualifiers):
+            update["qualifiers"] = qualifiers
         tasks.append(task.model_copy(update=update) if update else task)
     avoid = [a for a in (tidy_class(a) for a in spec.avoid) if a]
     avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS))

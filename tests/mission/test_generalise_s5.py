@@ -118,3 +118,9 @@ def test_one_definition_of_a_sentence(text):
     by_tokens = [[t.orig for t in s] for s in split_sentences(tokenize(text))]
     by_text = [[t.orig for t in tokenize(s) if t.word not in {".", ";", "!", "?"}] for s in sentence_texts(text)]
     assert by_text == [s for s in by_tokens if any(any(c.isalnum() for c in w) for w in s)]
+
+
+def test_place_adjectives_leave_anchors_and_classes():
+    task = RULES.interpret("Deliver a flare to the walker on the west summit.").tasks[0]
+    assert "on:summit" in task.qualifiers
+    assert keys("Photograph the south culvert.") == ["photograph:culvert"]
