@@ -112,7 +112,7 @@ SYNONYMS: dict[str, str] = {
     "overpass": "bridge", "footbridge": "bridge", "flyover": "bridge", "viaduct": "bridge",
     "loading bay": "loading_dock", "dock": "loading_dock", "loading area": "loading_dock",
     "loading zone": "loading_dock", "support column": "pillar", "workbench": "table",
-    "benches": "table",
+
     # --- hyponyms operators use (issue 12; benchmarks/language/CONVENTIONS.md) ---
     **{w: "person" for w in (
         "hiker", "cyclist", "swimmer", "climber", "kayaker", "paddleboarder", "student", "steward", "passenger",

@@ -33,7 +33,8 @@ NOT_NOUNS = frozenset({
     "downstream", "upstream", "nearby", "afterwards", "afterward", "now", "today", "tonight", "still", "only",
     "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
     "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
-    "as", "well", "then", "next", "asap", "urgently", "immediately", "pls", "plz",
+    "as", "well", "then", "next", "asap", "urgently", "immediately", "pls", "plz", "this", "that", "these",
+    "those",
 })
 
 #: where a thing is among others of its kind, before its name: "the north ridge", "the lower paddock" (a closed class)
@@ -84,6 +85,9 @@ def compound_head(parts: list[str]) -> list[str]:
     if not nouns.is_noun(singular(parts[-1])):
         return parts
     modifier = parts[:-1]
+    if len(modifier) == 1 and len(modifier[0]) <= 3 and not word_classes(modifier[0]) and not nouns.is_noun(
+            modifier[0]):  # an abbreviation before a noun ("HV substation", "LV panel") says which kind: the noun
+        return [parts[-1]]
     if not any(map(nouns.is_noun, modifier)) and all(
             "ADJ" in word_classes(m) for m in modifier):  # "fresh slab": a description, not a kind
         return [parts[-1]]
@@ -151,11 +155,15 @@ def _tidy_anchor(qualifier: str) -> str:
 
 def _someone(cls: str) -> bool:
     """A sense of the class's head noun is a person, before any sense that is a made thing or a place
-    ("operator", "driller", "fitter"; not "court" or "lab")."""
+    ("operator", "fitter"; not "court" or "lab"), or an agent noun of a verb WordNet lacks ("driller")."""
     parts = [*cls.split("_")[:-1], singular(cls.split("_")[-1])]
     if not all(p.isalpha() for p in parts):
         return False
-    for sense in nouns.senses("_".join(parts)) if nouns.lexicalised(parts) else nouns.senses(parts[-1]):
+    head = parts[-1]
+    if not nouns.is_noun(head) and head.endswith("er") and any(  # an agent noun WordNet lacks: "driller"
+            "VERB" in word_classes(stem) for stem in (head[:-2], head[:-1], head[:-3])):
+        return True
+    for sense in nouns.senses("_".join(parts)) if nouns.lexicalised(parts) else nouns.senses(head):
         if sense == nouns.PERSON:
             return True
         if sense in (nouns.ARTIFACT, nouns.LOCATION, nouns.OBJECT):

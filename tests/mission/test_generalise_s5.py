@@ -124,3 +124,8 @@ def test_place_adjectives_leave_anchors_and_classes():
     task = RULES.interpret("Deliver a flare to the walker on the west summit.").tasks[0]
     assert "on:summit" in task.qualifiers
     assert keys("Photograph the south culvert.") == ["photograph:culvert"]
+
+
+def test_an_abbreviation_before_a_noun_and_a_trailing_demonstrative_leave_the_name():
+    assert RULES.interpret("Inspect the mast. Avoid the LV kiosk.").avoid == ["kiosk"]
+    assert keys("Take the spare bit to the driller at the pit.") == ["deliver:person"]  # an agent noun
