@@ -38,6 +38,7 @@ from app.mission.reader_phrases import (
 )
 from app.mission.reader_tasks import TaskReader
 from app.mission.tokens import english_words as _english
+from app.mission.wordclass import word_classes
 
 K = TaskKind
 
@@ -361,7 +362,8 @@ class TolerantReader(TaskReader):
             span = " ".join(w[i:j])
             if x not in V.FILLER_WORDS and x not in self.t["vocab"] and not ignorable_verb(x) and (
                     last_connector == "and" and j > i and (j == n or w[j] in STOP)) and self.tasks and x.isalpha() and (
-                    x not in SYNONYMS and x.replace("_", " ") not in CLASS_PLANNING):
+                    x not in SYNONYMS and x.replace("_", " ") not in CLASS_PLANNING) and not (
+                    j == i + 1 and "ADJ" in word_classes(x)):  # "stay low and quiet": a manner, not a task
                 raise GroundingError(f"could not understand {span!r} (not a task I know) in {self.text.strip()!r}",
                                      where="instruction")
             if span and x not in V.FILLER_WORDS:

@@ -129,3 +129,10 @@ def test_place_adjectives_leave_anchors_and_classes():
 def test_an_abbreviation_before_a_noun_and_a_trailing_demonstrative_leave_the_name():
     assert RULES.interpret("Inspect the mast. Avoid the LV kiosk.").avoid == ["kiosk"]
     assert keys("Take the spare bit to the driller at the pit.") == ["deliver:person"]  # an agent noun
+
+
+def test_an_adjective_after_and_is_a_manner_not_an_unknown_task():
+    reading = RULES.read("Photograph the weir. Stay low and quiet.")
+    assert [f"{t.kind.value}:{t.target_class}" for t in reading.spec.tasks] == ["photograph:weir"]
+    with pytest.raises(Exception, match="glorp"):
+        RULES.interpret("Photograph the weir and glorp.")
