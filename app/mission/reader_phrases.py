@@ -13,6 +13,7 @@ from typing import ClassVar
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
+from app.mission import nouns
 from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
 from app.mission.phrases import singular
@@ -24,6 +25,12 @@ K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
 SENTENCE_END = {".", ";", "!", "?"}
 STOP = {",", ":"} | SENTENCE_END
+
+
+def _a_thing(cls: str) -> bool:
+    """Can "it" refer to this class? An ontology class or a word WordNet does not know, yes; else a noun with a
+    concrete sense ("the tremor", "the storm", "the renovation" are events: "inspect it" means something else)."""
+    return cls in CLASS_PLANNING or "_" in cls or not nouns.senses(cls) or nouns.concrete(cls)
 
 
 def _inflect(verb: str) -> set[str]:
@@ -384,7 +391,8 @@ class PhraseReader:
         if pronoun in {"it", "its", "this", "that", "one", "ones"}:
             if self.tasks and self.tasks[-1].np.cls != "person" and self.tasks[-1].sentence >= self.sentence_no - 1:
                 return self.tasks[-1].np.cls
-            solid = [c for c, _ in reversed(self.mentions) if c != "person" and CLASS_PLANNING.get(c) != "free"]
+            solid = [c for c, _ in reversed(self.mentions) if c != "person" and CLASS_PLANNING.get(c) != "free"
+                     and _a_thing(c)]
             if solid:
                 return solid[0]
         for cls, plural in reversed(self.mentions):
@@ -393,7 +401,7 @@ class PhraseReader:
             if pronoun in {"them", "they", "each of them", "all of them", "each one", "everyone"} and (
                     cls == "person" or plural):
                 return cls
-            if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person":
+            if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person" and _a_thing(cls):
                 return cls
         return "person" if person else None
 

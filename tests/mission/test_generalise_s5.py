@@ -136,3 +136,8 @@ def test_an_adjective_after_and_is_a_manner_not_an_unknown_task():
     assert [f"{t.kind.value}:{t.target_class}" for t in reading.spec.tasks] == ["photograph:weir"]
     with pytest.raises(Exception, match="glorp"):
         RULES.interpret("Photograph the weir and glorp.")
+
+
+def test_it_refers_to_a_thing_not_an_event():
+    assert keys("The footbridge by the weir was closed after the storm. Inspect it for cracks.") == [
+        "inspect:bridge"]  # a footbridge is a bridge (closed compound)
