@@ -127,6 +127,15 @@ class TaskReader(PhraseReader):
 
     def make(self, kind, objs, s, g, start) -> list[int]:
         ids = []
+        sought = objs[-1].person_for if len(objs) > 1 else None
+        if sought is not None and kind in (K.scan, K.patrol, K.inspect) and all(
+                o.person_for is None and o.cls not in (None, "person") and not o.pronoun for o in objs[:-1]):
+            # "search the meadow and the playground for her": every place listed is where she is sought
+            places = [f"in:{o.raw or o.cls}" for o in objs[:-1]]
+            last = objs[-1]
+            objs = [NP(cls=last.cls, count=last.count, qualifiers=last.qualifiers, raw=last.raw, words=last.words,
+                       end=last.end, person_for=NP(cls=sought.cls, count=sought.count,
+                                                   qualifiers=[*sought.qualifiers, *places], end=sought.end))]
         for np in objs:
             end = np.end
             if np.pronoun in {"it", "this", "that", "them"} and kind == K.suppress and np.cls != "fire" and any(

@@ -141,3 +141,9 @@ def test_an_adjective_after_and_is_a_manner_not_an_unknown_task():
 def test_it_refers_to_a_thing_not_an_event():
     assert keys("The footbridge by the weir was closed after the storm. Inspect it for cracks.") == [
         "inspect:bridge"]  # a footbridge is a bridge (closed compound)
+
+
+def test_every_place_listed_before_for_someone_is_where_they_are_sought():
+    tasks = RULES.interpret("Search the meadow and the car park for the boy.").tasks
+    assert [(t.kind.value, t.target_class) for t in tasks] == [("scan", "person")]
+    assert {"in:meadow", "in:car_park"} <= set(tasks[0].qualifiers)
