@@ -273,6 +273,9 @@ class TaskReader(PhraseReader):
                 dest = None
         elif dest is None and with_ is not None:
             dest = self.np(w, with_ + 1, ce)
+        if dest is None and item is not None and item.cls not in (None, "person", "water", "fire") and (
+                any(c == "person" for c, _ in self.mentions) or any(x.np.cls == "person" for x in self.tasks)):
+            dest = NP(cls="person", end=ce)  # "A hiker is stuck on the ledge. Drop a radio.": to the one in need
         if dest is None or dest.cls is None:
             return [], ce
         dest = NP(cls=dest.cls, count=dest.count, qualifiers=dest.qualifiers) if dest.pronoun else dest

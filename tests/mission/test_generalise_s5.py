@@ -147,3 +147,7 @@ def test_every_place_listed_before_for_someone_is_where_they_are_sought():
     tasks = RULES.interpret("Search the meadow and the car park for the boy.").tasks
     assert [(t.kind.value, t.target_class) for t in tasks] == [("scan", "person")]
     assert {"in:meadow", "in:car_park"} <= set(tasks[0].qualifiers)
+
+
+def test_a_delivery_with_no_recipient_goes_to_the_person_in_need():
+    assert keys("A hiker is stuck on the ledge. Drop a radio.") == ["deliver:person"]
