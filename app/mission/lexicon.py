@@ -260,6 +260,7 @@ RETURN_PHRASES = tuple(tuple(p.split()) for p in (
     "return to the home positions", "return to their home positions", "return to your homes", "all return home",
     "come back to base", "come back to the base", "head back to the base", "fly home afterwards", "rth",
     "return home afterwards", "return to base afterwards", "land", "land safely", "and land",
+    "land where you took off", "land where you started", "land back where you took off",
 ))
 NO_RETURN_PHRASES = tuple(tuple(p.split()) for p in (
     "do not return", "don't return", "dont return", "no need to return", "do not return home", "don't return home",

@@ -22,7 +22,8 @@ MEASURE_WORDS = frozenset({
     "section", "sections", "patch", "patches", "line", "lines", "block", "blocks", "plot", "plots", "part", "parts",
     "region", "regions", "site", "sites", "location", "locations", "spot", "spots", "cluster", "clusters",
     "group", "groups", "target", "targets", "object", "objects", "instances", "instance", "plume", "plumes",
-    "contents", "content", "top", "tops", "surface", "surfaces",
+    "contents", "content", "top", "tops", "surface", "surfaces", "stretch", "stretches", "length", "lengths",
+    "portion", "portions", "segment", "segments", "span", "spans",
 })
 #: collective nouns before "of" that name a class ("every row of solar panels", "a stack of boxes"):
 #: the class is the target, the collective word drops; "pair" still counts two

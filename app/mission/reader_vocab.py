@@ -44,7 +44,7 @@ TASK_VERBS: dict[str, TaskKind] = {
     "pick": K.pickup, "get": K.pickup, "load": K.pickup,
     "deliver": K.deliver, "drop off": K.deliver, "drop": K.deliver, "bring": K.deliver, "take": K.deliver,
     "carry": K.deliver, "transport": K.deliver, "ferry": K.deliver, "airdrop": K.deliver, "give": K.deliver,
-    "hand": K.deliver, "send": K.deliver, "supply": K.deliver, "lower": K.deliver, "fly": K.deliver,
+    "hand": K.deliver, "send": K.deliver, "supply": K.deliver, "lower": K.deliver, "fly": K.deliver, "winch": K.deliver,
     "suppress": K.suppress, "put out": K.suppress, "hit": K.suppress, "water bomb": K.suppress, "extinguish": K.suppress, "douse": K.suppress,
     "quench": K.suppress, "fight": K.suppress, "tackle": K.suppress, "spray": K.suppress, "dampen": K.suppress,
     "refill": K.collect_water, "fill up": K.collect_water, "collect water": K.collect_water,
@@ -122,7 +122,8 @@ REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
 
 OPTIONAL_PHRASES = ("if possible", "if you can", "time permitting", "if there is time", "if there's time",
                     "if time permits", "optionally", "optional", "if you have time", "if there is enough battery",
-                    "if battery allows", "if you get the chance", "if you have the chance")
+                    "if battery allows", "if you get the chance", "if you have the chance", "if you got time",
+                    "if you have got time", "if you get time", "if you have a minute", "if you got a minute")
 PRIORITY_PHRASES: dict[str, int] = {
     "top priority": 9, "highest priority": 9, "as a priority": 7, "as a matter of priority": 7, "urgent": 8,
     "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "critical": 8, "high priority": 8,
@@ -148,7 +149,8 @@ HOME_WORDS = frozenset({"home", "base", "launch", "start", "landing pad", "home 
 RETURN_PHRASES = (
     "return to base", "return home", "return to launch", "return", "come back", "come home", "come straight back",
     "head home", "head back", "go home", "go back", "fly back", "fly home", "rtb", "rtl", "rth", "back to base",
-    "come bak", "get back", "recover home", "land back", "home",
+    "come bak", "get back", "recover home", "land back", "home", "land where you took off",
+    "land where you started", "back where you took off", "back to where you took off",
     *(f"{verb} back" for verb in ("pop", "nip", "zip", "hop", "scoot", "make your way", "make it")),
 )
 AVOID_PHRASES = (
@@ -160,6 +162,8 @@ AVOID_PHRASES = (
     "keep out of", "stay out of", "do not cross", "no flying over", "no fly over", "not over", "stay off",
     "do not approach", "keep your distance from", "keep a safe distance from", "keep distance from",
     "do not go into", "stay clear from", "steer well clear of", "do not fly", "no entry", "no go", "no-go",
+    "keep out of the way of", "stay out of the way of", "do not go anywhere near", "do not fly anywhere near",
+    "never go anywhere near", "stay well out of the way of",
     # the systematic rest: a negation, a verb or noun of flying, entering or touching, and its preposition
     *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
         "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",

@@ -151,3 +151,15 @@ def test_every_place_listed_before_for_someone_is_where_they_are_sought():
 
 def test_a_delivery_with_no_recipient_goes_to_the_person_in_need():
     assert keys("A hiker is stuck on the ledge. Drop a radio.") == ["deliver:person"]
+
+
+@pytest.mark.parametrize("text, check", [
+    ("If you got time, could you wash the skylights?", lambda s: s.tasks[0].required is False),
+    ("Map the orchard, then land where you took off.", lambda s: len(s.tasks) == 1 and s.return_home),
+    ("Inspect the pylons and keep out of the way of the tractor.", lambda s: s.avoid == ["vehicle"]),
+    ("Survey the quarry. Do not go anywhere near the fuel tanks.", lambda s: s.avoid == ["tank"]),
+    ("Winch a radio down to the climber.", lambda s: [t.kind.value for t in s.tasks] == ["deliver"]),
+    ("Scan that stretch of the canal.", lambda s: s.tasks[0].target_class == "water"),
+])
+def test_phrases_every_writer_uses(text, check):
+    assert check(RULES.interpret(text))
