@@ -307,8 +307,8 @@ class TaskReader(PhraseReader):
             return [], ce
         if item.cls == "water":
             return self.make(K.collect_water, [NP(cls="water")], s, g, vstart), ce
-        ids = self.make(K.pickup, [NP(cls="box", count=item.count)], s, g, vstart)
-        if d is not None:
+        ids = self.make(K.pickup, [NP(cls="box", count=item.count, qualifiers=list(item.qualifiers))], s, g, vstart)
+        if d is not None:  # "pick up the crates near the door": which crates stays with them
             dest = self.np(w, d + 1, ce)
             if dest is not None and dest.cls:
                 ids += self.make(K.deliver, [dest], s, g, vstart)

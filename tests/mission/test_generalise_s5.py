@@ -163,3 +163,8 @@ def test_a_delivery_with_no_recipient_goes_to_the_person_in_need():
 ])
 def test_phrases_every_writer_uses(text, check):
     assert check(RULES.interpret(text))
+
+
+def test_which_things_are_picked_up_stays_with_them():
+    task = RULES.interpret("Pick up the three sacks near the barn and drop them at the gate.").tasks[0]
+    assert task.kind.value == "pickup" and "near:barn" in task.qualifiers
