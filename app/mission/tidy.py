@@ -197,6 +197,17 @@ def _verb_not_object(cls: str, words: list[str]) -> bool:
     return True
 
 
+def _names(text: str) -> set[str]:
+    """Words written with a capital inside a sentence that no dictionary knows ("bring it to Maria"): a name,
+    lower-cased."""
+    out = set()
+    for m in re.finditer(r"(?<![.!?]\s)(?<!^)\b([A-Z][a-z]+)\b", text.strip()):
+        w = m.group(1).lower()
+        if not word_classes(w):  # lemminflect's tables have no proper names; WordNet has some ("maria")
+            out.add(w)
+    return out
+
+
 def _without(spec: MissionSpec, drop: set[str]) -> MissionSpec:
     tasks = [t.model_copy(update={"after": [a for a in t.after if a not in drop],
                                   "pair_with": None if t.pair_with in drop else t.pair_with})
@@ -205,13 +216,24 @@ def _without(spec: MissionSpec, drop: set[str]) -> MissionSpec:
 
 
 def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
-    """``spec`` with its task classes and avoid zones cleaned (module docstring); with the ``text`` it was read
-    from, a task whose object is a verb that opens a clause is dropped when other tasks remain."""
+    """``spec`` with its task classes and avoid zones cleaned (module docstring). With the ``text`` it was read
+    from: a delivery to a name ("to Maria") is to a person; a task whose object is a verb that opens a clause,
+    and a visit to "position" beside another visit ("check on the skier, mark position"), are dropped when other
+    tasks remain."""
     spec = _tidy(spec)
+    if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
+        names = _names(text)
+        spec = spec.model_copy(update={"tasks": [
+            t.model_copy(update={"target_class": "person", "capabilities": list(infer_capabilities(t.kind, "person"))
+                                 if t.capabilities == list(infer_capabilities(t.kind, t.target_class))
+                                 else t.capabilities})
+            if t.kind is TaskKind.deliver and t.target_class in names else t for t in spec.tasks]})
     if text and len(spec.tasks) > 1:
         words = _TEXT_WORD.findall(text.lower().replace("\u2019", "'").replace("'", " "))
+        visits = sum(t.kind is TaskKind.visit for t in spec.tasks)
         drop = {t.id for t in spec.tasks if t.target_class and t.target_class not in CLASS_PLANNING
-                and _verb_not_object(t.target_class, words)}
+                and (_verb_not_object(t.target_class, words) or (
+                    t.kind is TaskKind.visit and visits > 1 and t.target_class in {"position", "location"}))}
         if drop and len(drop) < len(spec.tasks):
             spec = _without(spec, drop)
     return spec

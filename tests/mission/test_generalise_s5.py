@@ -168,3 +168,8 @@ def test_phrases_every_writer_uses(text, check):
 def test_which_things_are_picked_up_stays_with_them():
     task = RULES.interpret("Pick up the three sacks near the barn and drop them at the gate.").tasks[0]
     assert task.kind.value == "pickup" and "near:barn" in task.qualifiers
+
+
+def test_a_delivery_to_a_name_is_to_a_person_and_mark_position_is_the_visit():
+    assert keys("Take the keys to Tomasz at the gate.") == ["deliver:person"]
+    assert keys("Check on the hurt cyclist by the bridge, mark position.") == ["visit:person"]
