@@ -102,7 +102,47 @@ def _prepare(text: str) -> str:
     t = re.sub(r"\b(\d{1,2})(?:st|nd|rd|th)\b", lambda m: ORDINAL_NAMES.get(int(m.group(1)), m.group(1)), t)
     t = re.sub(r"\bbroken-down\b", "broken", t, flags=re.IGNORECASE)
     t = re.sub(r"(?<=[A-Za-z])[-/](?=[A-Za-z])", " ", t)
-    return t
+    return _light_verbs(t)
+
+
+#: the verb a task noun's kind is asked with, for light-verb constructions ("give it a wash" -> "clean it")
+_KIND_VERB = {K.inspect: "inspect", K.photograph: "photograph", K.clean: "clean", K.scan: "survey",
+              K.patrol: "patrol", K.visit: "check on"}
+_NP = r"((?:the|that|those|these|this|our|all the|both)\s+(?:[a-z]+\s+){0,3}?[a-z]+|it|them)"
+
+
+def _light_verbs(t: str) -> str:
+    """Two light-verb constructions with a task noun, as the verb they stand for: "give the panels a thorough
+    inspection" -> "inspect the panels"; "the hedge by the car park needs a photo" -> "photograph the hedge by
+    the car park". The task noun comes from the tolerant reader's task tables (its kind's verb)."""
+    def verb(first: str, second: str | None) -> tuple[str, str] | None:
+        for noun, rest in ((first, second or ""), (second, "")):
+            kind = noun and (V.TASK_NOUNS.get(noun.lower()) or V.TASK_VERBS.get(noun.lower()))
+            if kind in _KIND_VERB:
+                return _KIND_VERB[kind], rest
+        return None
+
+    def give(m: re.Match) -> str:
+        found = verb(m.group(2), m.group(3))
+        return f"{found[0]} {m.group(1)} {found[1]}".rstrip() if found else m.group(0)
+
+    def needs(m: re.Match) -> str:
+        words = m.group(2).lower().split()[1:]
+        k = next((i for i, x in enumerate(words) if x in V.PREPOSITIONS), len(words))
+        head = singular(words[max(k - 1, 0)])  # "the hedge by the car park": the hedge
+        if normalise_label(head) == "person" or nouns.senses(head)[:1] in ((nouns.PERSON,), (nouns.GROUP,)):
+            return m.group(0)  # "the insurers need a record": who wants it, not what to photograph
+        found = verb(m.group(3), m.group(4))
+        return f"{m.group(1)}{found[0]} {m.group(2)} {found[1]}".rstrip() if found else m.group(0)
+
+    t = re.sub(_NP_GIVE, give, t)
+    return re.sub(_NP_NEEDS, needs, t)
+
+
+_NP_GIVE = re.compile(rf"\bgive\s+{_NP}\s+(?:there\s+|here\s+)?(?:a|an)\s+([a-z]+)(?:\s+([a-z]+))?\b",
+                      re.IGNORECASE)
+_NP_NEEDS = re.compile(r"(^|[.!?,;]\s*|\band\s+|\balso\s+)(the\s+(?:[a-z]+\s+){0,5}?[a-z]+)\s+needs?\s+"
+                       r"(?:a|an|some)\s+([a-z]+)(?:\s+([a-z]+))?\b", re.IGNORECASE)
 
 
 @dataclass

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
+from app.mission.lexicon import NUMBER_WORDS
 from app.mission.phrases import singular
 from app.mission.reader_phrases import (
     CLAUSE_BREAK,
@@ -217,7 +218,8 @@ class TaskReader(PhraseReader):
         a = i
         while a > 0 and w[a - 1] not in STOP and w[a - 1] not in {"and", "then"} and w[a - 1] not in V.INSTRUMENTS:
             a -= 1
-        before = self.np(w, a, i, post=False) if a < i and not any(x in V.TASK_NOUNS for x in w[a:i]) else None
+        before = self.np(w, a, i, post=False) if a < i and not any(x in V.TASK_NOUNS for x in w[a:i]) and not all(
+            x.isdigit() or x in NUMBER_WORDS for x in w[a:i]) else None  # "two passes" counts passes, names nothing
         if nxt in {"of", "over", "along", "on", "across", "around", "for"} or (nxt == "," and before is None):
             objs, j = self._objects(w, i + 2, n)
             if kind == K.scan and nxt == "," and objs:  # "Thermal search, rail yard, one suspect"

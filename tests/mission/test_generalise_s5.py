@@ -173,3 +173,17 @@ def test_which_things_are_picked_up_stays_with_them():
 def test_a_delivery_to_a_name_is_to_a_person_and_mark_position_is_the_visit():
     assert keys("Take the keys to Tomasz at the gate.") == ["deliver:person"]
     assert keys("Check on the hurt cyclist by the bridge, mark position.") == ["visit:person"]
+
+
+@pytest.mark.parametrize("text, key", [
+    ("Could you give the boat a quick wash?", "clean:boat"),
+    ("Please give the gantry a thorough inspection.", "inspect:gantry"),
+    ("The fence by the stables needs a photo.", "photograph:fence"),
+])
+def test_light_verb_constructions_with_a_task_noun(text, key):
+    assert keys(text) == [key]
+
+
+def test_who_needs_something_is_not_its_object_and_a_count_of_passes_names_nothing():
+    assert keys("Photograph the murals. The insurers need a record.") == ["photograph:mural"]
+    assert keys("Thermal scan of the paddock, two passes, then RTB.") == ["scan:crop_field"]
