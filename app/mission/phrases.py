@@ -296,3 +296,11 @@ def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
 
     w = word.lower()
     return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not w.endswith(("ing", "ed"))
+
+
+_TIME_PREFIX = re.compile(r"\b(?:pre|post|mid)-[a-z]+\s+", re.IGNORECASE)
+
+
+def drop_time_prefixes(text: str) -> str:
+    """"pre-match checks", "post-concert cleanup", "mid-shift": a pre-/post-/mid- word says when, never what."""
+    return _TIME_PREFIX.sub("", text)

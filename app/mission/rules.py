@@ -26,6 +26,7 @@ from app.mission.phrases import (
     NounPhrase,
     Unparsed,
     drop_possessors,
+    drop_time_prefixes,
     parse_np,
     singular,
 )
@@ -93,7 +94,7 @@ class RulesInterpreter:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
-        text = drop_possessors(text)
+        text = drop_time_prefixes(drop_possessors(text))
         try:
             reading = self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
         except ValidationError as exc:  # a value the mission model refuses ("150 m standoff"): named, never a traceback

@@ -187,3 +187,8 @@ def test_light_verb_constructions_with_a_task_noun(text, key):
 def test_who_needs_something_is_not_its_object_and_a_count_of_passes_names_nothing():
     assert keys("Photograph the murals. The insurers need a record.") == ["photograph:mural"]
     assert keys("Thermal scan of the paddock, two passes, then RTB.") == ["scan:crop_field"]
+
+
+def test_a_pre_or_post_word_says_when():
+    assert keys("Post-storm checks: inspect the weir, then photograph the sluice.") == [
+        "inspect:weir", "photograph:sluice"]
