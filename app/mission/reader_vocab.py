@@ -50,7 +50,8 @@ TASK_VERBS: dict[str, TaskKind] = {
     "refill": K.collect_water, "fill up": K.collect_water, "collect water": K.collect_water,
     "draw water": K.collect_water, "get water": K.collect_water, "fetch water": K.collect_water,
     "scoop water": K.collect_water, "top up": K.collect_water, "refill water": K.collect_water,
-    "fill": K.collect_water, "tank up": K.collect_water, "load water": K.collect_water,
+    "fill": K.collect_water, "tank up": K.collect_water, "load water": K.collect_water, "take water": K.collect_water,
+    "grab water": K.collect_water, "pick up water": K.collect_water,
 }
 #: nouns that act as a task ("thermal imagery of ...", "lidar scan of ...") -> kind
 TASK_NOUNS: dict[str, TaskKind] = {
@@ -94,7 +95,7 @@ INSTRUMENTS: dict[str, str] = {
     "flir": "thermal_camera", "heat": "thermal_camera",
     "lidar": "scanner", "laser": "scanner", "multispectral": "scanner", "ndvi": "scanner", "scanner": "scanner",
     "zoom": "camera", "camera": "camera", "video": "camera", "visual": "camera", "eo": "camera", "rgb": "camera",
-    "optical": "camera",
+    "optical": "camera", "cam": "camera", "camera's": "camera",
 }
 SENSING_KINDS = frozenset({K.visit, K.inspect, K.photograph, K.scan, K.patrol})
 

@@ -192,3 +192,9 @@ def test_who_needs_something_is_not_its_object_and_a_count_of_passes_names_nothi
 def test_a_pre_or_post_word_says_when():
     assert keys("Post-storm checks: inspect the weir, then photograph the sluice.") == [
         "inspect:weir", "photograph:sluice"]
+
+
+def test_telegraphic_items_water_camera_and_a_bare_distance():
+    assert RULES.interpret("Photograph the weir, zoom cam, 12 m, then RTB.").tasks[0].standoff_m == 12
+    spec = RULES.interpret("Take water from the reservoir and put out the fire by the hut.")
+    assert sorted(t.kind.value for t in spec.tasks) == ["collect_water", "suppress"]
