@@ -17,6 +17,7 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import reader_vocab as V
+from app.mission.phrases import MEASURE_WORDS
 from app.mission.reader_phrases import (
     CLAUSE_SUBJECTS,
     DEFAULT_CAPS,
@@ -358,6 +359,12 @@ class TolerantReader(TaskReader):
                 continue
             # a word no rule claims: an unknown verb opening a clause is unreadable, the rest only warned about
             fresh = False
+            if (i > 0 and w[i - 1] == "," and x in MEASURE_WORDS and self.tasks and i + 3 < n and w[i + 1].isdigit()
+                    and w[i + 2] == "to" and w[i + 3].isdigit()):  # "Inspect the damaged panels, rows 1 to 4 only"
+                self.tasks[-1].np.qualifiers.append(f"index:{w[i + 1]}-{w[i + 3]}")
+                self.tasks[-1].np.count = None
+                i += 4 + (i + 4 < n and w[i + 4] == "only")
+                continue
             j = self._skip_phrase(w, i + 1, n)
             span = " ".join(w[i:j])
             if x not in V.FILLER_WORDS and x not in self.t["vocab"] and not ignorable_verb(x) and (

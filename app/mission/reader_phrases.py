@@ -508,6 +508,11 @@ class PhraseReader:
                 i += 1
                 continue
             if tuple(w[i : i + 2]) == ("each", "one") and (i + 2 >= end or w[i + 2] not in {"of"}):
+                if i + 4 < end and w[i + 2] in {"that", "which"} and w[i + 3] in {"is", "are", "looks"} and (
+                        w[i + 4].endswith(("ing", "ed")) or w[i + 4] in self.QUAL):
+                    # "photograph each one that is drifting": the state picks which ones
+                    return NP(cls=self.referent("each one"), pronoun="each one", end=i + 5,
+                              qualifiers=[self.QUAL.get(w[i + 4], w[i + 4])])
                 return NP(cls=self.referent("each one"), pronoun="each one", end=i + 2)
             if tuple(w[i : i + 3]) in {("each", "of", "them"), ("all", "of", "them"), ("both", "of", "them")}:
                 return NP(cls=self.referent("each of them"), pronoun="each of them", end=i + 3)

@@ -198,3 +198,10 @@ def test_telegraphic_items_water_camera_and_a_bare_distance():
     assert RULES.interpret("Photograph the weir, zoom cam, 12 m, then RTB.").tasks[0].standoff_m == 12
     spec = RULES.interpret("Take water from the reservoir and put out the fire by the hut.")
     assert sorted(t.kind.value for t in spec.tasks) == ["collect_water", "suppress"]
+
+
+def test_each_one_that_is_and_a_trailing_range_item_select():
+    task = RULES.interpret("Kayaks are loose on the lake. Photograph each one that is drifting.").tasks[0]
+    assert task.target_class == "boat" and task.qualifiers == ["drifting"]
+    task = RULES.interpret("Clean the dusty panels with the brush kit, rows 3 to 7 only.").tasks[0]
+    assert "index:3-7" in task.qualifiers
