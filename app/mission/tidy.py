@@ -91,6 +91,9 @@ def compound_head(parts: list[str]) -> list[str]:
     if not any(map(nouns.is_noun, modifier)) and all(
             "ADJ" in word_classes(m) for m in modifier):  # "fresh slab": a description, not a kind
         return [parts[-1]]
+    if len(modifier) == 1 and modifier[0].endswith("ing") and "VERB" in word_classes(modifier[0]) and not (
+            nouns.is_noun(modifier[0])):  # "the shunting locomotive": what it is doing, not what it is
+        return [parts[-1]]  # ("running track", "lighting rig": an -ing noun names a kind, and stays)
     last = "_".join(modifier) if nouns.lexicalised(modifier) or len(modifier) == 1 else modifier[-1]
     return [parts[-1]] if nouns.place(last) else parts
 

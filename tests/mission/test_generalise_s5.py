@@ -205,3 +205,8 @@ def test_each_one_that_is_and_a_trailing_range_item_select():
     assert task.target_class == "boat" and task.qualifiers == ["drifting"]
     task = RULES.interpret("Clean the dusty panels with the brush kit, rows 3 to 7 only.").tasks[0]
     assert "index:3-7" in task.qualifiers
+
+
+def test_an_ing_modifier_that_is_no_noun_says_what_it_is_doing():
+    assert RULES.interpret("Map the yard and keep clear of the shunting engine.").avoid == ["engine"]
+    assert compound_head(["running", "track"]) == ["running", "track"]  # an -ing noun names a kind
