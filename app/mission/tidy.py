@@ -13,6 +13,11 @@ from the words of a noun phrase. Three things that are not part of a thing's nam
 
 Avoid zones get the same cleaning, and an avoid class that is no noun at all ("than", "closer", "thank") is
 dropped: "do not fly lower than 30 m" names no zone.
+
+Word meanings (WordNet 3.0, :mod:`.nouns`) settle three more things: which compounds keep their modifier
+(:func:`compound_head`), which open classes are a kind of person, animal, boat or vehicle, and which "objects"
+are really verbs opening a clause (dropped, and named in the reading's warnings). Anchors lose the words that
+place them among their kind ("the north ridge" is ``on:ridge``).
 """
 
 from __future__ import annotations
