@@ -102,6 +102,9 @@ def _prepare(text: str) -> str:
     t = re.sub(r"\b(\d{1,2})(?:st|nd|rd|th)\b", lambda m: ORDINAL_NAMES.get(int(m.group(1)), m.group(1)), t)
     t = re.sub(r"\bbroken-down\b", "broken", t, flags=re.IGNORECASE)
     t = re.sub(r"(?<=[A-Za-z])[-/](?=[A-Za-z])", " ", t)
+    t = re.sub(r"\bso\s+(?=(?:could|can|would|will|please|pls)\b)", "", t, flags=re.IGNORECASE)  # "so could you"
+    t = re.sub(r"\b(?:the|those|these)\s+([a-z]+(?:\s+[a-z]+)?s),\s+all\s+([a-z]+|\d+)\s+of\s+them\b",
+               r"the \2 \1", t, flags=re.IGNORECASE)  # "the spheres, all three of them": the three spheres
     # a bare distance as a list item of a telegraphic task ("Inspect the spillway, zoom cam, 10 m."): its standoff
     t = re.sub(r",\s*(\d+(?:\.\d+)?)\s*(?:m|metres|meters)\s*(?=[,.;!]|$)", r", from \1 m away", t)
     return _light_verbs(t)

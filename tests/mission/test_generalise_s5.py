@@ -210,3 +210,8 @@ def test_each_one_that_is_and_a_trailing_range_item_select():
 def test_an_ing_modifier_that_is_no_noun_says_what_it_is_doing():
     assert RULES.interpret("Map the yard and keep clear of the shunting engine.").avoid == ["engine"]
     assert compound_head(["running", "track"]) == ["running", "track"]  # an -ing noun names a kind
+
+
+def test_a_discourse_so_and_all_n_of_them():
+    assert keys("Race starts at 2, so could you film the marker buoys?") == ["photograph:marker_buoy"]
+    assert RULES.interpret("Could you inspect the silos, all four of them?").tasks[0].count == 4
