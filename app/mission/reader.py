@@ -318,6 +318,8 @@ class TolerantReader(TaskReader):
             if m and (tuple(w[i : i + m]) in t["past"] or not (fresh or w[i - 1] in VERB_LEAD or w[i - 1].endswith("ly")
                                                                  or w[i - 1] in V.INSTRUMENTS)):
                 m = 0
+            if m and i > 1 and w[i - 1] in V.INSTRUMENTS and w[i - 2] in {"a", "an", "the"} and x in V.TASK_NOUNS:
+                m = 0  # "the vets want a thermal check on the elephants": a task noun after its article
             if m and self.noun_trigger(w, i) and i + 1 < n and w[i + 1] in {",", "of"}:
                 m = 0  # "Lidar map, flooded farmland": the task noun
             if m and x in V.TASK_NOUNS and i + 1 < n and self.noun_trigger(w, i + 1):

@@ -215,3 +215,7 @@ def test_an_ing_modifier_that_is_no_noun_says_what_it_is_doing():
 def test_a_discourse_so_and_all_n_of_them():
     assert keys("Race starts at 2, so could you film the marker buoys?") == ["photograph:marker_buoy"]
     assert RULES.interpret("Could you inspect the silos, all four of them?").tasks[0].count == 4
+
+
+def test_a_task_noun_after_its_article_and_instrument_is_a_noun():
+    assert keys("The keepers want a thermal check on the giraffes.") == ["inspect:animal"]
