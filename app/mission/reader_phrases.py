@@ -525,6 +525,11 @@ class PhraseReader:
                 count, i = 12, i + 2
             elif tuple(w[i : i + 3]) in {("a", "couple", "of"), ("a", "pair", "of")}:
                 count, i = 2, i + 3
+            elif x == "all" and i + 1 < end and (w[i + 1].isdigit() or w[i + 1] in NUMBER_WORDS) and (
+                    i + 2 >= end or w[i + 2] in STOP | V.PREPOSITIONS | {"and", "then"}):
+                n_all = int(w[i + 1]) if w[i + 1].isdigit() else NUMBER_WORDS[w[i + 1]]
+                latest = next((c for c, plural in reversed(self.mentions) if plural), None)
+                return NP(cls=latest or self.referent("them"), pronoun="all", count=n_all, end=i + 2)  # "all four"
             elif x in {"the", "a", "an", "all", "every", "each", "any", "some", "of", "these", "those", "this",
                        "our", "your", "my", "few", "several", "more", "other", "further", "possible", "potential"}:
                 every |= x in {"all", "every", "each", "any"}

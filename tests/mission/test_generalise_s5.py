@@ -219,3 +219,8 @@ def test_a_discourse_so_and_all_n_of_them():
 
 def test_a_task_noun_after_its_article_and_instrument_is_a_noun():
     assert keys("The keepers want a thermal check on the giraffes.") == ["inspect:animal"]
+
+
+def test_all_n_refers_to_the_latest_plural_mention_with_its_count():
+    task = RULES.interpret("The three masts on the ridge lean after the storm. Photograph all three.").tasks[0]
+    assert (task.target_class, task.count) == ("mast", 3)
