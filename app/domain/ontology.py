@@ -53,7 +53,7 @@ SYNONYMS: dict[str, str] = {
     "desk": "table",
     "bush": "vegetation", "shrub": "vegetation", "hedge": "vegetation",
     "crop": "crop_field", "crops": "crop_field", "field": "crop_field", "farmland": "crop_field",
-    "street": "road", "asphalt": "road", "path": "road", "driveway": "road",
+    "street": "road", "asphalt": "road", "driveway": "road",
     "pond": "water", "lake": "water", "river": "water", "pool": "water", "reservoir": "water",
     "flame": "fire", "flames": "fire", "blaze": "fire", "wildfire": "fire",
     "crate": "box", "package": "box", "parcel": "box", "payload": "box", "battery": "box",
@@ -80,14 +80,14 @@ SYNONYMS: dict[str, str] = {
     "woods": "vegetation", "scrub": "vegetation", "garden": "vegetation",
     "wheat field": "crop_field", "corn field": "crop_field", "cornfield": "crop_field", "crop row": "crop_field",
     "crop rows": "crop_field", "farm field": "crop_field", "plantation": "vegetation",
-    "sidewalk": "road", "pavement": "road", "lane": "road", "highway": "road", "track": "road", "dirt road": "road",
+    "sidewalk": "road", "pavement": "road", "lane": "road", "highway": "road", "dirt road": "road",
     "canal": "water", "stream": "water", "creek": "water", "water tank": "tank", "water body": "water",
     "car park": "parking_lot", "parking": "parking_lot", "parking area": "parking_lot",
     "landing zone": "landing_pad", "launch pad": "landing_pad", "base": "landing_pad",
     "shipping container": "container",
     "ground": "soil", "dirt": "soil", "bare soil": "soil", "sand": "soil",
     "indoor floor": "floor", "concrete floor": "floor",
-    "partition": "wall", "barrier": "fence",
+    "partition": "wall",
     # --- mission language (issue 5): plurals the suffix rules miss, phrasings operators use ---
     "medical supplies": "box", "medical supply": "box", "medical kit": "box", "medical kits": "box",
     "medkit": "box", "medkits": "box", "first aid kit": "box", "first aid kits": "box", "aid kit": "box",
@@ -111,8 +111,8 @@ SYNONYMS: dict[str, str] = {
     "lorries": "vehicle", "parked cars": "vehicle", "pedestrians": "person", "workers": "person", "roadway": "road",
     "overpass": "bridge", "footbridge": "bridge", "flyover": "bridge", "viaduct": "bridge",
     "loading bay": "loading_dock", "dock": "loading_dock", "loading area": "loading_dock",
-    "loading zone": "loading_dock", "support column": "pillar", "workbench": "table", "bench": "table",
-    "benches": "table",
+    "loading zone": "loading_dock", "support column": "pillar", "workbench": "table",
+
     # --- hyponyms operators use (issue 12; benchmarks/language/CONVENTIONS.md) ---
     **{w: "person" for w in (
         "hiker", "cyclist", "swimmer", "climber", "kayaker", "paddleboarder", "student", "steward", "passenger",
@@ -172,7 +172,7 @@ SYNONYMS: dict[str, str] = {
         "harvester", "atv", "golf cart", "tram", "train",
     )},
     **{w: "vehicle" for w in ("taxi", "motorbike", "dump truck", "haul truck", "coach", "minibus", "limo",
-                               "car transporter", "tanker", "digger", "bulldozer", "quad bike")},
+                               "car transporter", "digger", "bulldozer", "quad bike")},
     **{w: "building" for w in (
         "school", "hospital", "shop", "mall", "library", "church", "chapel", "farmhouse", "cabin",
         "residence hall", "bungalow", "factory", "hangar", "hotel", "apartment", "cottage", "store",

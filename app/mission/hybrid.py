@@ -43,12 +43,13 @@ from app.mission.llm import LLMInterpreter
 from app.mission.phrases import singular
 from app.mission.reader_phrases import NOT_TASKS, Reading
 from app.mission.rules import RulesInterpreter
+from app.mission.segmentation import sentence_texts
 from app.mission.tokens import english_words
+from app.mission.wordclass import verb_form_set, verb_inflections
 
 log = logging.getLogger("agenticswarm.missions")
 
 _WORD = re.compile(r"[a-z][a-z0-9']*|\d+(?:\.\d+)?")
-_SENTENCE_BREAK = re.compile(r"(?<=[.!?;])\s+|\n+")
 _ORDER_WORDS = frozenset({"then", "after", "afterwards", "before", "once", "when", "first", "next", "finally",
                           "later", "until", "following", "subsequently"})
 _PAIRS = {(TaskKind.deliver, TaskKind.pickup), (TaskKind.suppress, TaskKind.collect_water)}
@@ -56,24 +57,14 @@ _PERSON_WORDS = frozenset({"anyone", "anybody", "someone", "somebody", "everyone
                            "survivor", "survivors", "victim", "victims", "casualty", "casualties", "people"})
 
 
-def split_sentences(text: str) -> list[str]:
-    """Sentences (and ';'-clauses) of an instruction, punctuation kept; '10.5 m' is not cut."""
-    return [s.strip() for s in _SENTENCE_BREAK.split(text.strip()) if s.strip()]
-
-
 def words_of(text: str) -> list[str]:
     return _WORD.findall(text.lower().replace("-", " ").replace("_", " "))
 
 
 def _forms(word: str) -> set[str]:
-    """A word and its regular inflections ('survey' -> surveys, surveyed, surveying, ...)."""
-    forms = {word, word + "s", word + "es", word + "ed", word + "d", word + "ing", word + word[-1] + "ing",
-             word + word[-1] + "ed"}
-    if word.endswith("e"):
-        forms.add(word[:-1] + "ing")
-    if word.endswith("y"):
-        forms |= {word[:-1] + "ies", word[:-1] + "ied"}
-    return forms | set(lexicon.IRREGULAR.get(word, ())) | set(vocab.IRREGULAR_PAST.get(word, ()))
+    """A verb (phrase) and its inflections from lemminflect's tables ('survey' -> surveys, surveyed, surveying;
+    'take' -> took, taken)."""
+    return verb_form_set(word)
 
 
 @lru_cache(maxsize=1)
@@ -306,10 +297,9 @@ def _verb_forms() -> dict[tuple[str, ...], str]:
     for table in (lexicon.VERBS, vocab.TASK_VERBS):
         for phrase in table:
             head, *rest = phrase.split()
-            for form in _forms(head):
-                kind = ("base" if form == head else "ing" if form.endswith("ing")
-                        else "s" if form in {head + "s", head + "es", head[:-1] + "ies"} else "past")
-                out.setdefault((form, *rest), kind)
+            for tag, forms in verb_inflections(head).items():
+                for form in forms:
+                    out.setdefault((form, *rest), "past" if tag == "ed" else tag)
     return out
 
 
@@ -459,7 +449,7 @@ class HybridInterpreter:
         kept: list[str] = []
         aside: list[str] = []
         base = Reading(MissionSpec(), [])
-        for sentence in split_sentences(text):
+        for sentence in sentence_texts(text):
             try:
                 base = self.rules.read(" ".join([*kept, sentence]), scene_classes=scene_classes,
                                        existing_ids=existing_ids)
@@ -477,7 +467,7 @@ class HybridInterpreter:
         if not spans:
             return []
         out = []
-        for sentence in split_sentences(text):
+        for sentence in sentence_texts(text):
             words = words_of(sentence)
             if not any(_contains(words, span) and _asks_for_a_task(span, words) for span in spans):
                 continue

@@ -7,13 +7,14 @@ understands and reports the rest as :class:`Unparsed`, so nothing is dropped sil
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from app.domain.ontology import normalise_label
 from app.mission import lexicon
 from app.mission.lexicon import ORDINALS
-from app.mission.wordclass import noun_only, verb_only
+from app.mission.wordclass import noun_lemmas, noun_only, verb_only
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -21,7 +22,8 @@ MEASURE_WORDS = frozenset({
     "section", "sections", "patch", "patches", "line", "lines", "block", "blocks", "plot", "plots", "part", "parts",
     "region", "regions", "site", "sites", "location", "locations", "spot", "spots", "cluster", "clusters",
     "group", "groups", "target", "targets", "object", "objects", "instances", "instance", "plume", "plumes",
-    "contents", "content", "top", "tops", "surface", "surfaces",
+    "contents", "content", "top", "tops", "surface", "surfaces", "stretch", "stretches", "length", "lengths",
+    "portion", "portions", "segment", "segments", "span", "spans",
 })
 #: collective nouns before "of" that name a class ("every row of solar panels", "a stack of boxes"):
 #: the class is the target, the collective word drops; "pair" still counts two
@@ -68,14 +70,18 @@ def match_phrase(words: Sequence[str], i: int, phrases, max_len: int = 6) -> int
 
 
 def singular(word: str) -> str:
-    """'racks' -> 'rack', 'batteries' -> 'battery', 'boxes' -> 'box'; irregular plurals stay."""
+    """'racks' -> 'rack', 'calves' -> 'calf', 'nurses' -> 'nurse': the noun lemma from lemminflect's tables when
+    it knows the word, the spelling rules otherwise ('capsized'-like words it lacks); irregular plurals stay."""
     if not is_plural(word) or word in IRREGULAR_PLURALS:
         return word
     if word.endswith("ies"):
-        return word[:-3] + "y"
-    if word.endswith(("ses", "xes", "ches", "shes", "zes")):
-        return word[:-2]
-    return word[:-1]
+        guess = word[:-3] + "y"
+    elif word.endswith(("ses", "xes", "ches", "shes", "zes")):
+        guess = word[:-2]
+    else:
+        guess = word[:-1]
+    lemmas = noun_lemmas(word)
+    return guess if not lemmas or guess in lemmas else lemmas[0]
 
 
 def is_plural(word: str) -> bool:
@@ -261,3 +267,40 @@ def _post_modifiers(
         else:
             raise Unparsed(offset + j, offset + n, "unexpected words after the object")
     phrase.qualifiers = list(dict.fromkeys(phrase.qualifiers))
+
+
+_POSSESSIVE = re.compile(r"\b([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+)(?=\s*(?:[.,;:!?)]|$|\s(?:with|from|on|in|at|near|by|"
+                         r"for|and|then|before|after|so|to|too|first|again|as|when|if|until|please)\b))")
+
+
+def drop_possessors(text: str) -> str:
+    """"the compressor's exhaust", "the bull's pen", "the beginners' slope": a possessor names whose the thing is,
+    not what it is, so only the head stays ("the exhaust"). Kept when the possessor is a person ("the hiker's last
+    position" is where the hiker is) or the head is no noun ("the wind's picking up", "the river's burst")."""
+    def head(m: re.Match) -> str:
+        owner, noun = m.group(1), m.group(2)
+        if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or normalise_label(owner) == "person" \
+                or not noun_only_or_noun(noun):  # "there's time", "it's done": a contraction, no possessor
+            return m.group(0)
+        return noun
+
+    return _POSSESSIVE.sub(head, text.replace("\u2019", "'"))
+
+
+def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
+    """A noun that is not a verb's -ing or past form ('exhaust', 'pen', 'slope'; not 'picking', 'gone'): a noun
+    in lemminflect's tables, or in WordNet's too ('gangway') unless ``lexicon_only`` (WordNet also lists
+    'there' and 'it' as nouns)."""
+    from app.mission import nouns
+    from app.mission.wordclass import word_classes
+
+    w = word.lower()
+    return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not w.endswith(("ing", "ed"))
+
+
+_TIME_PREFIX = re.compile(r"\b(?:pre|post|mid)-[a-z]+\s+", re.IGNORECASE)
+
+
+def drop_time_prefixes(text: str) -> str:
+    """"pre-match checks", "post-concert cleanup", "mid-shift": a pre-/post-/mid- word says when, never what."""
+    return _TIME_PREFIX.sub("", text)

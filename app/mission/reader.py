@@ -17,6 +17,7 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import reader_vocab as V
+from app.mission.phrases import MEASURE_WORDS
 from app.mission.reader_phrases import (
     CLAUSE_SUBJECTS,
     DEFAULT_CAPS,
@@ -38,6 +39,7 @@ from app.mission.reader_phrases import (
 )
 from app.mission.reader_tasks import TaskReader
 from app.mission.tokens import english_words as _english
+from app.mission.wordclass import word_classes
 
 K = TaskKind
 
@@ -316,6 +318,8 @@ class TolerantReader(TaskReader):
             if m and (tuple(w[i : i + m]) in t["past"] or not (fresh or w[i - 1] in VERB_LEAD or w[i - 1].endswith("ly")
                                                                  or w[i - 1] in V.INSTRUMENTS)):
                 m = 0
+            if m and i > 1 and w[i - 1] in V.INSTRUMENTS and w[i - 2] in {"a", "an", "the"} and x in V.TASK_NOUNS:
+                m = 0  # "the vets want a thermal check on the elephants": a task noun after its article
             if m and self.noun_trigger(w, i) and i + 1 < n and w[i + 1] in {",", "of"}:
                 m = 0  # "Lidar map, flooded farmland": the task noun
             if m and x in V.TASK_NOUNS and i + 1 < n and self.noun_trigger(w, i + 1):
@@ -357,11 +361,18 @@ class TolerantReader(TaskReader):
                 continue
             # a word no rule claims: an unknown verb opening a clause is unreadable, the rest only warned about
             fresh = False
+            if (i > 0 and w[i - 1] == "," and x in MEASURE_WORDS and self.tasks and i + 3 < n and w[i + 1].isdigit()
+                    and w[i + 2] == "to" and w[i + 3].isdigit()):  # "Inspect the damaged panels, rows 1 to 4 only"
+                self.tasks[-1].np.qualifiers.append(f"index:{w[i + 1]}-{w[i + 3]}")
+                self.tasks[-1].np.count = None
+                i += 4 + (i + 4 < n and w[i + 4] == "only")
+                continue
             j = self._skip_phrase(w, i + 1, n)
             span = " ".join(w[i:j])
             if x not in V.FILLER_WORDS and x not in self.t["vocab"] and not ignorable_verb(x) and (
                     last_connector == "and" and j > i and (j == n or w[j] in STOP)) and self.tasks and x.isalpha() and (
-                    x not in SYNONYMS and x.replace("_", " ") not in CLASS_PLANNING):
+                    x not in SYNONYMS and x.replace("_", " ") not in CLASS_PLANNING) and not (
+                    j == i + 1 and "ADJ" in word_classes(x)):  # "stay low and quiet": a manner, not a task
                 raise GroundingError(f"could not understand {span!r} (not a task I know) in {self.text.strip()!r}",
                                      where="instruction")
             if span and x not in V.FILLER_WORDS:

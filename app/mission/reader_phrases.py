@@ -13,12 +13,13 @@ from typing import ClassVar
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
+from app.mission import nouns
 from app.mission import reader_vocab as V
 from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
-from app.mission.wordclass import adverb, participle
+from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -26,14 +27,18 @@ SENTENCE_END = {".", ";", "!", "?"}
 STOP = {",", ":"} | SENTENCE_END
 
 
+def _a_thing(cls: str) -> bool:
+    """Can "it" refer to this class? An ontology class or a word WordNet does not know, yes; else a noun with a
+    concrete sense ("the tremor", "the storm", "the renovation" are events: "inspect it" means something else)."""
+    return cls in CLASS_PLANNING or "_" in cls or not nouns.senses(cls) or nouns.concrete(cls)
+
+
 def _inflect(verb: str) -> set[str]:
-    forms = {verb, verb + "s", verb + "es", verb + "ed", verb + "d", verb + "ing", verb + verb[-1] + "ing",
-             verb + verb[-1] + "ed"}
-    if verb.endswith("e"):
-        forms |= {verb[:-1] + "ing"}
-    if verb.endswith("y"):
-        forms |= {verb[:-1] + "ies", verb[:-1] + "ied"}
-    return forms | set(V.IRREGULAR_PAST.get(verb, ()))
+    return verb_form_set(verb)
+
+
+def _past(verb: str) -> tuple[str, ...]:
+    return verb_inflections(verb)["ed"]
 
 
 @lru_cache(maxsize=1)
@@ -44,7 +49,7 @@ def _tables():
         head, *rest = phrase.split()
         for form in _inflect(head):
             verbs.setdefault((form, *rest), kind)
-            past_form = form.endswith(("ed", "s")) or form in V.IRREGULAR_PAST.get(head, ())
+            past_form = form in _past(head) or form in verb_inflections(head)["s"]
             if past_form and form != head and not form.endswith("ing"):
                 past.add((form, *rest))
     def tup(xs):
@@ -54,8 +59,7 @@ def _tables():
                          *SYNONYMS, *CLASS_PLANNING, "station", "metres", "meters", "camera", "missing"]
              for w in re.findall(r"[a-z]+", p.replace("_", " "))}
     participles = {form: head for phrase in V.TASK_VERBS if " " not in phrase for head in [phrase]
-                   for form in _inflect(head) if form != head and (form.endswith(("ed", "en")) or form in
-                                                                  V.IRREGULAR_PAST.get(head, ()))}
+                   for form in _past(head) if form != head}
     motion = {*V.MOTION_PHRASES, *(f"{gerund(head)} {rest}".strip() for phrase in V.MOTION_PHRASES
                                    for head, _, rest in [phrase.partition(" ")]
                                    if head in {"fly", "head", "go", "pop", "nip", "get", "move", "come"})}
@@ -98,7 +102,52 @@ def _prepare(text: str) -> str:
     t = re.sub(r"\b(\d{1,2})(?:st|nd|rd|th)\b", lambda m: ORDINAL_NAMES.get(int(m.group(1)), m.group(1)), t)
     t = re.sub(r"\bbroken-down\b", "broken", t, flags=re.IGNORECASE)
     t = re.sub(r"(?<=[A-Za-z])[-/](?=[A-Za-z])", " ", t)
-    return t
+    t = re.sub(r"\bso\s+(?=(?:could|can|would|will|please|pls)\b)", "", t, flags=re.IGNORECASE)  # "so could you"
+    t = re.sub(r"\b(?:the|those|these)\s+([a-z]+(?:\s+[a-z]+)?s),\s+all\s+([a-z]+|\d+)\s+of\s+them\b",
+               r"the \2 \1", t, flags=re.IGNORECASE)  # "the spheres, all three of them": the three spheres
+    # a bare distance as a list item of a telegraphic task ("Inspect the spillway, zoom cam, 10 m."): its standoff
+    t = re.sub(r",\s*(\d+(?:\.\d+)?)\s*(?:m|metres|meters)\s*(?=[,.;!]|$)", r", from \1 m away", t)
+    return _light_verbs(t)
+
+
+#: the verb a task noun's kind is asked with, for light-verb constructions ("give it a wash" -> "clean it")
+_KIND_VERB = {K.inspect: "inspect", K.photograph: "photograph", K.clean: "clean", K.scan: "survey",
+              K.patrol: "patrol", K.visit: "check on"}
+_NP = r"((?:the|that|those|these|this|our|all the|both)\s+(?:[a-z]+\s+){0,3}?[a-z]+|it|them)"
+
+
+def _light_verbs(t: str) -> str:
+    """Two light-verb constructions with a task noun, as the verb they stand for: "give the panels a thorough
+    inspection" -> "inspect the panels"; "the hedge by the car park needs a photo" -> "photograph the hedge by
+    the car park". The task noun comes from the tolerant reader's task tables (its kind's verb)."""
+    def verb(first: str, second: str | None) -> tuple[str, str] | None:
+        for noun, rest in ((first, second or ""), (second, "")):
+            kind = noun and (V.TASK_NOUNS.get(noun.lower()) or V.TASK_VERBS.get(noun.lower()))
+            if kind in _KIND_VERB:
+                return _KIND_VERB[kind], rest
+        return None
+
+    def give(m: re.Match) -> str:
+        found = verb(m.group(2), m.group(3))
+        return f"{found[0]} {m.group(1)} {found[1]}".rstrip() if found else m.group(0)
+
+    def needs(m: re.Match) -> str:
+        words = m.group(2).lower().split()[1:]
+        k = next((i for i, x in enumerate(words) if x in V.PREPOSITIONS), len(words))
+        head = singular(words[max(k - 1, 0)])  # "the hedge by the car park": the hedge
+        if normalise_label(head) == "person" or nouns.senses(head)[:1] in ((nouns.PERSON,), (nouns.GROUP,)):
+            return m.group(0)  # "the insurers need a record": who wants it, not what to photograph
+        found = verb(m.group(3), m.group(4))
+        return f"{m.group(1)}{found[0]} {m.group(2)} {found[1]}".rstrip() if found else m.group(0)
+
+    t = re.sub(_NP_GIVE, give, t)
+    return re.sub(_NP_NEEDS, needs, t)
+
+
+_NP_GIVE = re.compile(rf"\bgive\s+{_NP}\s+(?:there\s+|here\s+)?(?:a|an)\s+([a-z]+)(?:\s+([a-z]+))?\b",
+                      re.IGNORECASE)
+_NP_NEEDS = re.compile(r"(^|[.!?,;]\s*|\band\s+|\balso\s+)(the\s+(?:[a-z]+\s+){0,5}?[a-z]+)\s+needs?\s+"
+                       r"(?:a|an|some)\s+([a-z]+)(?:\s+([a-z]+))?\b", re.IGNORECASE)
 
 
 @dataclass
@@ -387,7 +436,8 @@ class PhraseReader:
         if pronoun in {"it", "its", "this", "that", "one", "ones"}:
             if self.tasks and self.tasks[-1].np.cls != "person" and self.tasks[-1].sentence >= self.sentence_no - 1:
                 return self.tasks[-1].np.cls
-            solid = [c for c, _ in reversed(self.mentions) if c != "person" and CLASS_PLANNING.get(c) != "free"]
+            solid = [c for c, _ in reversed(self.mentions) if c != "person" and CLASS_PLANNING.get(c) != "free"
+                     and _a_thing(c)]
             if solid:
                 return solid[0]
         for cls, plural in reversed(self.mentions):
@@ -396,7 +446,7 @@ class PhraseReader:
             if pronoun in {"them", "they", "each of them", "all of them", "each one", "everyone"} and (
                     cls == "person" or plural):
                 return cls
-            if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person":
+            if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person" and _a_thing(cls):
                 return cls
         return "person" if person else None
 
@@ -461,6 +511,11 @@ class PhraseReader:
                 i += 1
                 continue
             if tuple(w[i : i + 2]) == ("each", "one") and (i + 2 >= end or w[i + 2] not in {"of"}):
+                if i + 4 < end and w[i + 2] in {"that", "which"} and w[i + 3] in {"is", "are", "looks"} and (
+                        w[i + 4].endswith(("ing", "ed")) or w[i + 4] in self.QUAL):
+                    # "photograph each one that is drifting": the state picks which ones
+                    return NP(cls=self.referent("each one"), pronoun="each one", end=i + 5,
+                              qualifiers=[self.QUAL.get(w[i + 4], w[i + 4])])
                 return NP(cls=self.referent("each one"), pronoun="each one", end=i + 2)
             if tuple(w[i : i + 3]) in {("each", "of", "them"), ("all", "of", "them"), ("both", "of", "them")}:
                 return NP(cls=self.referent("each of them"), pronoun="each of them", end=i + 3)
@@ -470,6 +525,11 @@ class PhraseReader:
                 count, i = 12, i + 2
             elif tuple(w[i : i + 3]) in {("a", "couple", "of"), ("a", "pair", "of")}:
                 count, i = 2, i + 3
+            elif x == "all" and i + 1 < end and (w[i + 1].isdigit() or w[i + 1] in NUMBER_WORDS) and (
+                    i + 2 >= end or w[i + 2] in STOP | V.PREPOSITIONS | {"and", "then"}):
+                n_all = int(w[i + 1]) if w[i + 1].isdigit() else NUMBER_WORDS[w[i + 1]]
+                latest = next((c for c, plural in reversed(self.mentions) if plural), None)
+                return NP(cls=latest or self.referent("them"), pronoun="all", count=n_all, end=i + 2)  # "all four"
             elif x in {"the", "a", "an", "all", "every", "each", "any", "some", "of", "these", "those", "this",
                        "our", "your", "my", "few", "several", "more", "other", "further", "possible", "potential"}:
                 every |= x in {"all", "every", "each", "any"}

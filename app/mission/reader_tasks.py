@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from app.domain.tasks import TaskKind
 from app.mission import reader_vocab as V
+from app.mission.lexicon import NUMBER_WORDS
 from app.mission.phrases import singular
 from app.mission.reader_phrases import (
     CLAUSE_BREAK,
@@ -127,6 +128,15 @@ class TaskReader(PhraseReader):
 
     def make(self, kind, objs, s, g, start) -> list[int]:
         ids = []
+        sought = objs[-1].person_for if len(objs) > 1 else None
+        if sought is not None and kind in (K.scan, K.patrol, K.inspect) and all(
+                o.person_for is None and o.cls not in (None, "person") and not o.pronoun for o in objs[:-1]):
+            # "search the meadow and the playground for her": every place listed is where she is sought
+            places = [f"in:{o.raw or o.cls}" for o in objs[:-1]]
+            last = objs[-1]
+            objs = [NP(cls=last.cls, count=last.count, qualifiers=last.qualifiers, raw=last.raw, words=last.words,
+                       end=last.end, person_for=NP(cls=sought.cls, count=sought.count,
+                                                   qualifiers=[*sought.qualifiers, *places], end=sought.end))]
         for np in objs:
             end = np.end
             if np.pronoun in {"it", "this", "that", "them"} and kind == K.suppress and np.cls != "fire" and any(
@@ -208,7 +218,8 @@ class TaskReader(PhraseReader):
         a = i
         while a > 0 and w[a - 1] not in STOP and w[a - 1] not in {"and", "then"} and w[a - 1] not in V.INSTRUMENTS:
             a -= 1
-        before = self.np(w, a, i, post=False) if a < i and not any(x in V.TASK_NOUNS for x in w[a:i]) else None
+        before = self.np(w, a, i, post=False) if a < i and not any(x in V.TASK_NOUNS for x in w[a:i]) and not all(
+            x.isdigit() or x in NUMBER_WORDS for x in w[a:i]) else None  # "two passes" counts passes, names nothing
         if nxt in {"of", "over", "along", "on", "across", "around", "for"} or (nxt == "," and before is None):
             objs, j = self._objects(w, i + 2, n)
             if kind == K.scan and nxt == "," and objs:  # "Thermal search, rail yard, one suspect"
@@ -264,6 +275,9 @@ class TaskReader(PhraseReader):
                 dest = None
         elif dest is None and with_ is not None:
             dest = self.np(w, with_ + 1, ce)
+        if dest is None and item is not None and item.cls not in (None, "person", "water", "fire") and (
+                any(c == "person" for c, _ in self.mentions) or any(x.np.cls == "person" for x in self.tasks)):
+            dest = NP(cls="person", end=ce)  # "A hiker is stuck on the ledge. Drop a radio.": to the one in need
         if dest is None or dest.cls is None:
             return [], ce
         dest = NP(cls=dest.cls, count=dest.count, qualifiers=dest.qualifiers) if dest.pronoun else dest
@@ -295,8 +309,8 @@ class TaskReader(PhraseReader):
             return [], ce
         if item.cls == "water":
             return self.make(K.collect_water, [NP(cls="water")], s, g, vstart), ce
-        ids = self.make(K.pickup, [NP(cls="box", count=item.count)], s, g, vstart)
-        if d is not None:
+        ids = self.make(K.pickup, [NP(cls="box", count=item.count, qualifiers=list(item.qualifiers))], s, g, vstart)
+        if d is not None:  # "pick up the crates near the door": which crates stays with them
             dest = self.np(w, d + 1, ce)
             if dest is not None and dest.cls:
                 ids += self.make(K.deliver, [dest], s, g, vstart)

@@ -25,6 +25,8 @@ from app.mission.phrases import (
     IRREGULAR_PLURALS,
     NounPhrase,
     Unparsed,
+    drop_possessors,
+    drop_time_prefixes,
     parse_np,
     singular,
 )
@@ -92,13 +94,18 @@ class RulesInterpreter:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
+        text = drop_time_prefixes(drop_possessors(text))
         try:
             reading = self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
         except ValidationError as exc:  # a value the mission model refuses ("150 m standoff"): named, never a traceback
             problem = "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']} (got {e.get('input')!r})"
                                 for e in exc.errors())
             raise GroundingError(f"could not accept {text.strip()!r}: {problem}", where="instruction") from None
-        reading.spec = tidy(reading.spec)
+        read = {t.id: t.target_class for t in reading.spec.tasks}
+        reading.spec = tidy(reading.spec, text)
+        kept = {t.id for t in reading.spec.tasks}
+        reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
+                                if tid not in kept)
         return reading
 
     def _read(

@@ -13,14 +13,24 @@ from the words of a noun phrase. Three things that are not part of a thing's nam
 
 Avoid zones get the same cleaning, and an avoid class that is no noun at all ("than", "closer", "thank") is
 dropped: "do not fly lower than 30 m" names no zone.
+
+Word meanings (WordNet 3.0, :mod:`.nouns`) settle three more things: which compounds keep their modifier
+(:func:`compound_head`), which open classes are a kind of person, animal, boat or vehicle, and which "objects"
+are really verbs opening a clause (dropped, and named in the reading's warnings). Anchors lose the words that
+place them among their kind ("the north ridge" is ``on:ridge``).
 """
 
 from __future__ import annotations
 
+import re
+
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.tasks import TaskKind
+from app.mission import nouns
+from app.mission.capabilities import infer_capabilities
 from app.mission.phrases import singular
-from app.mission.wordclass import adverb
+from app.mission.wordclass import adverb, verb_inflections, word_classes
 
 #: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
 NOT_NOUNS = frozenset({
@@ -28,7 +38,22 @@ NOT_NOUNS = frozenset({
     "downstream", "upstream", "nearby", "afterwards", "afterward", "now", "today", "tonight", "still", "only",
     "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
     "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
-    "as", "well", "then", "next", "asap", "urgently", "immediately",
+    "as", "well", "then", "next", "asap", "urgently", "immediately", "pls", "plz", "this", "that", "these",
+    "those",
+})
+
+#: where a thing is among others of its kind, before its name: "the north ridge", "the lower paddock" (a closed class)
+PLACE_ADJECTIVES = frozenset({
+    "north", "south", "east", "west", "northern", "southern", "eastern", "western", "northeast", "northwest",
+    "southeast", "southwest", "upper", "lower", "top", "bottom", "inner", "outer", "far", "near", "left", "right",
+    "back", "front", "rear", "middle", "central", "main",
+})
+
+#: the ICAO spelling alphabet: a letter that names one of several things ("taxiway Bravo" is taxiway B)
+SPELLING_ALPHABET = frozenset({
+    "alpha", "alfa", "bravo", "charlie", "delta", "echo", "foxtrot", "golf", "hotel", "india", "juliet", "juliett",
+    "kilo", "lima", "mike", "november", "oscar", "papa", "quebec", "romeo", "sierra", "tango", "uniform", "victor",
+    "whiskey", "whisky", "xray", "yankee", "zulu",
 })
 
 #: heads that name an aspect, a part of the ground or an activity, not a thing: the modifier is the thing
@@ -50,12 +75,42 @@ def _known(phrase: str) -> bool:
     return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS
 
 
+def compound_head(parts: list[str]) -> list[str]:
+    """The words of an open compound class that name the thing. A compound WordNet lists as one noun keeps its
+    words ("water main", "jet bridge", "control tower"). Otherwise a modifier that names the built place the
+    head stands in or on (a building, room or facility in WordNet: "classroom window", "substation
+    transformer", "nursery playground") says where it is, not what it
+    is: the head alone names it. Any other modifier stays ("valve house",
+    "antenna mast", "sewer outfall"): the writers keep those."""
+    if len(parts) < 2 or not all(p.isalpha() for p in parts):
+        return parts
+    for s in range(len(parts) - 1):  # the longest lexicalised tail: "old boiler house" -> boiler house
+        if nouns.lexicalised(parts[s:]):
+            return parts[s:]
+    if not nouns.is_noun(singular(parts[-1])):
+        return parts
+    modifier = parts[:-1]
+    if len(modifier) == 1 and len(modifier[0]) <= 3 and not word_classes(modifier[0]) and not nouns.is_noun(
+            modifier[0]):  # an abbreviation before a noun ("HV substation", "LV panel") says which kind: the noun
+        return [parts[-1]]
+    if not any(map(nouns.is_noun, modifier)) and all(
+            "ADJ" in word_classes(m) for m in modifier):  # "fresh slab": a description, not a kind
+        return [parts[-1]]
+    if len(modifier) == 1 and modifier[0].endswith("ing") and "VERB" in word_classes(modifier[0]) and not (
+            nouns.is_noun(modifier[0])):  # "the shunting locomotive": what it is doing, not what it is
+        return [parts[-1]]  # ("running track", "lighting rig": an -ing noun names a kind, and stays)
+    last = "_".join(modifier) if nouns.lexicalised(modifier) or len(modifier) == 1 else modifier[-1]
+    return [parts[-1]] if nouns.place(last) else parts
+
+
 def tidy_class(cls: str | None) -> str | None:
     """The class name without the words that do not name the thing (module docstring); None when none is left."""
     if not cls or cls in CLASS_PLANNING:
         return cls
     parts = cls.split("_")
     cut = False
+    while len(parts) > 1 and parts[-1] in SPELLING_ALPHABET:  # "taxiway Bravo", "sector Charlie": a name, like "B"
+        parts, cut = parts[:-1], True
     while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
         parts, cut = parts[:-1], True
     if not parts:
@@ -64,6 +119,16 @@ def tidy_class(cls: str | None) -> str | None:
         parts, cut = parts[:-1], True
     if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
         parts, cut = parts[1:], True
+    while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):  # "north ridge"
+        parts, cut = parts[1:], True
+    named = compound_head(parts)
+    if len(named) < len(parts):
+        parts, cut = named, True
+    if all(p.isalpha() for p in parts):  # "the nurses", "camels", "the moored catamaran", "tanker truck"
+        head = [*parts[:-1], singular(parts[-1])]
+        kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])
+        if kind and (len(head) == 1 or nouns.lexicalised(head) or kind in ("boat", "vehicle")):
+            return kind  # a compound's head names a person or animal too rarely ("taxiway bravo") to take it
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]
@@ -81,15 +146,121 @@ IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
 }
 
 
-def tidy(spec: MissionSpec) -> MissionSpec:
-    """``spec`` with its task classes and avoid zones cleaned (module docstring)."""
+def _tidy_anchor(qualifier: str) -> str:
+    """'on:north_ridge' -> 'on:ridge', 'in:lower_paddock_pls' -> 'in:paddock': an anchor loses the words that
+    place it among its kind and stray words after it (CONVENTIONS.md: the anchor noun); its compound stays
+    ("in:industrial_estate")."""
+    rel, sep, anchor = qualifier.partition(":")
+    if not sep or rel not in {"in", "near", "on"} or "_" not in anchor:
+        return qualifier
+    parts = anchor.split("_")
+    while len(parts) > 1 and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
+        parts = parts[:-1]
+    while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):
+        parts = parts[1:]
+    return f"{rel}:{'_'.join(parts)}"
+
+
+def _someone(cls: str) -> bool:
+    """A sense of the class's head noun is a person, before any sense that is a made thing or a place
+    ("operator", "fitter"; not "court" or "lab"), or an agent noun of a verb WordNet lacks ("driller")."""
+    parts = [*cls.split("_")[:-1], singular(cls.split("_")[-1])]
+    if not all(p.isalpha() for p in parts):
+        return False
+    head = parts[-1]
+    if not nouns.is_noun(head) and head.endswith("er") and any(  # an agent noun WordNet lacks: "driller"
+            "VERB" in word_classes(stem) for stem in (head[:-2], head[:-1], head[:-3])):
+        return True
+    for sense in nouns.senses("_".join(parts)) if nouns.lexicalised(parts) else nouns.senses(head):
+        if sense == nouns.PERSON:
+            return True
+        if sense in (nouns.ARTIFACT, nouns.LOCATION, nouns.OBJECT):
+            return False
+    return False
+
+
+#: words before a verb that begins a clause: a coordinator, a subject, a modal, "to", "please"
+CLAUSE_OPENERS = frozenset({"and", "then", "to", "please", "you", "we", "i", "they", "can", "could", "will",
+                            "would", "must", "should", "also", "just", "pls", "thanks", "ll"})
+_TEXT_WORD = re.compile(r"[a-z]+|[^\sa-z0-9]")
+
+
+def _verb_not_object(cls: str, words: list[str]) -> bool:
+    """True when every use of the one-word open class ``cls`` in the text is a verb opening a clause ("Thanks for
+    the run", "monitoring says", "and wait there", "then swing by", "mark position"): the word lemminflect knows
+    as a verb and WordNet knows as no concrete thing or place, written bare (no determiner, number or task verb
+    before it) after a clause opener, punctuation, a one-word noun subject opening the clause, or at the start."""
+    if "_" in cls or "VERB" not in word_classes(cls) or nouns.kind_of(cls) or nouns.concrete(cls):
+        return False  # a thing or place a task can be about ("stage", "site", "railing") is read as one
+    forms = {f for fs in verb_inflections(cls).values() for f in fs} | {cls + "s"}
+    uses = [i for i, w in enumerate(words) if w in forms]
+    if not uses:
+        return False
+    for i in uses:
+        before = words[i - 1] if i else "."
+        subject = ("NOUN" in word_classes(before) and words[i] != cls  # "Quick favour: monitoring says"
+                   and (i < 2 or not words[i - 2].isalpha()))
+        if before.isalpha() and before not in CLAUSE_OPENERS and not subject:
+            return False  # "inspect silo", "the keep", "two passes", "the ore stockpiles": an object
+    return True
+
+
+def _names(text: str) -> set[str]:
+    """Words written with a capital inside a sentence that no dictionary knows ("bring it to Maria"): a name,
+    lower-cased."""
+    out = set()
+    for m in re.finditer(r"(?<![.!?]\s)(?<!^)\b([A-Z][a-z]+)\b", text.strip()):
+        w = m.group(1).lower()
+        if not word_classes(w):  # lemminflect's tables have no proper names; WordNet has some ("maria")
+            out.add(w)
+    return out
+
+
+def _without(spec: MissionSpec, drop: set[str]) -> MissionSpec:
+    tasks = [t.model_copy(update={"after": [a for a in t.after if a not in drop],
+                                  "pair_with": None if t.pair_with in drop else t.pair_with})
+             for t in spec.tasks if t.id not in drop]
+    return spec.model_copy(update={"tasks": tasks})
+
+
+def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
+    """``spec`` with its task classes and avoid zones cleaned (module docstring). With the ``text`` it was read
+    from: a delivery to a name ("to Maria") is to a person; a task whose object is a verb that opens a clause,
+    and a visit to "position" beside another visit ("check on the skier, mark position"), are dropped when other
+    tasks remain."""
+    spec = _tidy(spec)
+    if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
+        names = _names(text)
+        spec = spec.model_copy(update={"tasks": [
+            t.model_copy(update={"target_class": "person", "capabilities": list(infer_capabilities(t.kind, "person"))
+                                 if t.capabilities == list(infer_capabilities(t.kind, t.target_class))
+                                 else t.capabilities})
+            if t.kind is TaskKind.deliver and t.target_class in names else t for t in spec.tasks]})
+    if text and len(spec.tasks) > 1:
+        words = _TEXT_WORD.findall(text.lower().replace("\u2019", "'").replace("'", " "))
+        visits = sum(t.kind is TaskKind.visit for t in spec.tasks)
+        drop = {t.id for t in spec.tasks if t.target_class and t.target_class not in CLASS_PLANNING
+                and (_verb_not_object(t.target_class, words) or (
+                    t.kind is TaskKind.visit and visits > 1 and t.target_class in {"position", "location"}))}
+        if drop and len(drop) < len(spec.tasks):
+            spec = _without(spec, drop)
+    return spec
+
+
+def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
+        if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
+            cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
+        if update and task.capabilities is not None and sorted(task.capabilities) == sorted(
+                infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
+            update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
-        if implied & set(task.qualifiers):
-            update["qualifiers"] = [q for q in task.qualifiers if q not in implied]
+        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied]
+        if qualifiers != list(task.qualifiers):
+            update["qualifiers"] = qualifiers
         tasks.append(task.model_copy(update=update) if update else task)
     avoid = [a for a in (tidy_class(a) for a in spec.avoid) if a]
     avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS))

@@ -59,3 +59,32 @@ def adverb(word: str) -> bool:
     """A word the dictionary knows as an adverb and not as a noun ('closely', 'carefully')."""
     classes = word_classes(word)
     return "ADV" in classes and "NOUN" not in classes
+
+
+@lru_cache(maxsize=4096)
+def noun_lemmas(word: str) -> tuple[str, ...]:
+    """The singular nouns lemminflect's dictionary gives for ``word`` ('calves' -> ('calf',)); empty if unknown."""
+    from lemminflect import getAllLemmas
+
+    return tuple(getAllLemmas(word.lower(), upos="NOUN").get("NOUN", ()))
+
+
+@lru_cache(maxsize=2048)
+def verb_inflections(verb: str) -> dict[str, tuple[str, ...]]:
+    """The inflections of a base verb from lemminflect's tables ('take' -> s: takes, ing: taking, ed: took, taken),
+    by its spelling rules for a verb it lacks ('lidar' -> lidars, lidaring, lidared). Keys: base, s, ing, ed
+    (past tense and past participle)."""
+    from lemminflect import getAllInflections, getAllInflectionsOOV
+
+    tags = getAllInflections(verb, upos="VERB") or getAllInflectionsOOV(verb, upos="VERB")
+
+    def of(*names: str) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(f for n in names for f in tags.get(n, ())))
+
+    return {"base": (verb,), "s": of("VBZ"), "ing": of("VBG"), "ed": of("VBD", "VBN")}
+
+
+def verb_form_set(phrase: str) -> set[str]:
+    """Every inflection of a verb phrase's head, the rest of the phrase kept ('collect water' -> collects water, ...)."""
+    head, _, rest = phrase.partition(" ")
+    return {f"{form} {rest}".strip() for forms in verb_inflections(head).values() for form in forms}
