@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Validate an independent writer's bank (bank2_test.json, bank3_test.json, bank4_test.json) against the structural rules of
+"""Validate an independent writer's bank (bank2_test.json ... bank5_test.json) against the structural rules of
 CONVENTIONS.md: `python benchmarks/language/check_bank.py benchmarks/language/bank3_test.json`. The two writers'
 checkers differed only in their quotas (the domain list and the number of cases), which are chosen here by the
 bank's file name."""
@@ -14,6 +14,7 @@ QUOTAS={  # bank -> (domains, 10 cases each; number of cases)
     "bank2": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "vineyard", "utility", "windfarm", "forestry", "police", "event", "mining", "coast"], 200),
     "bank3": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "airport", "railway", "dam", "stadium", "zoo", "hospital", "ski", "pipeline", "refinery", "school", "marina", "quarry"], 240),
     "bank4": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "forestry", "coast", "bridge", "shipyard", "theme_park", "wastewater", "ranch", "island", "greenhouse", "wetland", "archaeology", "landfill", "golf", "offshore", "telecom", "film_set", "festival"], 300),
+    "bank5": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "mining", "railway", "airport", "hospital", "stadium", "marina", "windfarm", "vineyard", "police", "event", "refinery", "school", "water_treatment", "nuclear", "mountain", "city_centre"], 300),
 }
 STYLES={"terse","plain","chatty","technical","multi"}
 CASE_KEYS={"id","domain","style","text","tasks","avoid","home"}
