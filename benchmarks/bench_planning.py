@@ -95,15 +95,19 @@ def reference_routes(feas, vehicles, task_ids, penalties, seconds: float, shift_
 
 def planned_length(feas, routes: dict[str, list[str]]) -> tuple[float, float]:
     """(route length [m], makespan [s]) on the planning metric (grid paths before smoothing), as PyVRP sees it."""
+    from app.planner.legtime import time_matrix
+
     total = makespan = 0.0
-    model = feas.problem.energy_model
     for uav_id, order in routes.items():
+        if not order:
+            continue  # an idle UAV stays on the ground
         keys = [("start", uav_id), *(("task", t) for t in order), ("home", uav_id)]
-        legs = [feas.distance(a, b) for a, b in zip(keys, keys[1:])]
-        uav = feas.problem.fleet.get(uav_id)
-        duration = sum(float(model.travel_time(uav, leg)) for leg in legs)  # as the allocation's time dimension
-        makespan = max(makespan, duration + sum(feas.problem.task(t).service_time_s for t in order))
-        total += sum(legs)
+        dist = feas.distance_matrix(keys)
+        legs = np.arange(len(keys) - 1)
+        # as the allocation's time dimension: flight-model legs with take-off and landing (legtime.py)
+        leg_s = time_matrix(feas, feas.problem.fleet.get(uav_id), keys, dist)[legs, legs + 1]
+        makespan = max(makespan, float(leg_s.sum()) + sum(feas.problem.task(t).service_time_s for t in order))
+        total += float(dist[legs, legs + 1].sum())
     return total, makespan
 
 
@@ -130,6 +134,7 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
         "uavs": n_uav, "tasks": len(tasks), "placeable": len(feas.plannable), "placed": len(placed),
         "deferred": dict(Counter(str(d.reason) for d in plan.deferred)),
         "route_m": planned_length(feas, routes)[0], "flown_m": plan.objective_terms["route_m"],
+        "planned_makespan_s": planned_length(feas, routes)[1],
         "makespan_s": plan.makespan_s - 0.0, "uavs_used": sum(1 for r in plan.routes if r.tasks),
         "plan_s": plan_s, "plan_cpu_s": cpu_s, "feasibility_s": outcome.timings["feasibility_s"],
         "allocation_s": alloc.build_s + alloc.solve_s, "seed_s": alloc.seed_s, "peak_rss_mb": rss_mb,
@@ -149,7 +154,6 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
         row["ref_tasks"] = len(free)
         # the same objective on both sides, route + w_m x makespan on the planning metric: the route-only
         # reference pays for its long makespan, as the plan pays for its short one
-        row["planned_makespan_s"] = planned_length(feas, routes)[1]
         row["objective_m"] = row["route_m"] + config.weight_makespan * row["planned_makespan_s"]
         row["ref_free_objective_m"] = row["ref_free_m"] + config.weight_makespan * row["ref_free_makespan_s"]
     return row
@@ -162,7 +166,8 @@ def _median(runs: list[dict], key: str) -> float:
 
 def table(rows: list[dict]) -> str:
     head = ("| UAVs / tasks | placed / placeable | deferred by reason | route m | vs PyVRP free | vs PyVRP capped "
-            "| objective vs PyVRP free | first complete plan s wall (CPU) | peak RSS MB | makespan s | UAVs used |")
+            "| objective vs PyVRP free | first complete plan s wall (CPU) | peak RSS MB | makespan s planned / flown "
+            "| UAVs used |")
     lines = [head, "|" + "---|" * 11]
     for r in rows:
         free = 100 * (r["route_m"] / r["ref_free_m"] - 1) if r.get("ref_free_m") else math.nan
@@ -174,7 +179,8 @@ def table(rows: list[dict]) -> str:
             f"| {r['uavs']} / {r['tasks']} | {r['placed']} / {r['placeable']} ({100 * r['placed'] / max(r['placeable'], 1):.1f} %) "
             f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {same:+.1f} % "
             f"| {r['plan_s']:.1f} ({r['plan_cpu_s']:.1f}) "
-            f"| {r['peak_rss_mb']:.0f} | {r['makespan_s']:.1f} | {r['uavs_used']} / {r['uavs']} |")
+            f"| {r['peak_rss_mb']:.0f} | {r['planned_makespan_s']:.1f} / {r['makespan_s']:.1f} "
+            f"({r['planned_makespan_s'] / r['makespan_s']:.2f}) | {r['uavs_used']} / {r['uavs']} |")
     return "\n".join(lines)
 
 

@@ -21,6 +21,7 @@ from app.domain.checks import coupled_pairs, precedence_edges
 from app.planner import decompose, warmstart
 from app.planner.feasibility import Feasibility
 from app.planner.insertion import insert_missing
+from app.planner.legtime import time_matrix
 from app.planner.problem import PlannerConfig
 
 CM = 100.0  # cost/distance units per metre
@@ -102,7 +103,8 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
             model = problem.energy_model
             service_energy = np.array([model.task_energy(uav, t) for t in tasks] + [0.0] * (2 * n_veh))
             energy = model.travel_energy(uav, dist) + service_energy[:, None]
-            duration = model.travel_time(uav, dist) + service_time[:, None]
+            # flown leg times: corners, take-off out of a start, landing into a home (legtime.py)
+            duration = time_matrix(feas, uav, keys, dist) + service_time[:, None]
             classes[key] = (routing.RegisterTransitMatrix(matrix(energy, MICRO)),
                             routing.RegisterTransitMatrix(matrix(duration, DS)))
         energy_cbs.append(classes[key][0])

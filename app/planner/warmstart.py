@@ -21,6 +21,7 @@ import numpy as np
 
 from app.domain.checks import coupled_pairs, precedence_edges
 from app.planner.feasibility import Feasibility
+from app.planner.legtime import time_matrix
 
 CM = 100
 DS = 10
@@ -96,7 +97,7 @@ class PyvrpModel:
                 np.fill_diagonal(d_int, 0)
                 profiles[key] = len(matrices)
                 matrices.append(np.minimum(d_int, BIG))
-                t = problem.energy_model.travel_time(uav, self.dist) + 0.0  # as OR-Tools' time dimension has it
+                t = time_matrix(feas, uav, keys, self.dist)  # as OR-Tools' time dimension has it
                 t[n_dep:, :] += self.service_s[:, None]
                 t_int = np.where(np.isfinite(t), np.round(t * DS), BIG).astype(np.int64)
                 np.fill_diagonal(t_int, 0)
