@@ -197,9 +197,9 @@ class Settings(BaseSettings):
     )
     solver_pyvrp_share: float = Field(0.7, gt=0, lt=1, description="Share of the time limit PyVRP may use.")
     planner_idle_uavs: Literal["objective", "makespan", "off"] = Field(
-        "objective",
-        description="A UAV idle in a first plan takes stretches of the longest route: objective = only where "
-        "route + w_m x makespan falls; makespan = wherever the makespan falls (more route); off = never.",
+        "makespan",
+        description="A UAV idle in a first plan takes stretches of the longest route: makespan = wherever the flown "
+        "makespan falls (more route); objective = only where route + w_m x makespan falls; off = never.",
     )
     solver_deterministic: bool = Field(
         False,

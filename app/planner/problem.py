@@ -41,7 +41,7 @@ class PlannerConfig:
     deconfliction: str = "none"  # none | altitude_layers | separation_check
     altitude_layer_spacing_m: float = 2.0
     min_separation_m: float = 2.0
-    idle_uavs: str = "objective"  # makespan | objective | off: what a UAV idle in a first plan takes work for (rebalance.py)
+    idle_uavs: str = "makespan"  # makespan | objective | off: what a UAV idle in a first plan takes work for (rebalance.py)
     sweep_full_max_tasks: int = 300  # up to this many task anchors every path sweep is complete
     sweep_neighbours: int = 60  # beyond it, a task's sweep reaches about this many other tasks (0 = complete)
     sweep_landmarks: int = 64  # task anchors swept in full, through which longer legs go

@@ -8,8 +8,11 @@ gives the lowest makespan moves there, if the longest route gets shorter by ``MI
 makespan does not grow and both routes keep their energy reserve and duration limit. With several
 routes near the makespan (a cap makes them so), one move barely lowers it; the sequence takes work off
 each in turn. ``mode`` picks the step the plan keeps (the start counts as one): ``makespan`` the
-shortest makespan (then the shortest route), ``objective`` the lowest route + w_m · makespan.
-Times are the allocation's: stop-to-stop legs on the planning metric plus take-off and landing.
+shortest makespan (then the shortest route; the default), ``objective`` the lowest route + w_m · makespan.
+Times are flown times: every leg of a route is timed on the smoothed polyline the UAV flies
+(:func:`app.planner.routes.flown_leg` through the flight model, corners included), plus take-off and
+landing; only a leg no route holds yet is ranked on the allocation's estimate (:mod:`app.planner.legtime`)
+and timed as flown once a move puts it in a route. So the makespan compared is the flown one.
 Only tasks in no precedence or coupling relation move (their timing across routes is the solver's).
 """
 
@@ -17,8 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.domain import flight
 from app.domain.energy import route_overhead, starts_airborne
 from app.planner.feasibility import Feasibility
+from app.planner.legtime import time_matrix
+from app.planner.routes import flown_leg
 from app.planner.warmstart import free_tasks
 
 ENERGY_MARGIN = 1e-4  # battery fraction, as cheapest insertion keeps
@@ -41,14 +47,31 @@ def use_idle_uavs(feas: Feasibility, routes: dict[str, list[str]], *, mode: str,
     keys = [("task", t) for t in task_ids] + [("start", u.id) for u in vehicles] + [("home", u.id) for u in vehicles]
     pos = {k: i for i, k in enumerate(keys)}
     dist = feas.distance_matrix(keys)
-    finite = np.where(np.isfinite(dist), dist, 0.0)
     by_profile: dict[tuple, np.ndarray] = {}
     leg_s: dict[str, np.ndarray] = {}
     for uav in vehicles:
         key = (uav.speed_mps, model.profile(uav))
         if key not in by_profile:
-            by_profile[key] = np.where(np.isfinite(dist), np.asarray(model.travel_time(uav, finite), dtype=float), np.inf)
+            # take-off and landing are the context's overhead
+            by_profile[key] = time_matrix(feas, uav, keys, dist, overheads=False)
         leg_s[uav.id] = by_profile[key]
+    flown: dict[tuple, set[tuple[int, int]]] = {k: set() for k in by_profile}
+
+    def fly(state: dict[str, list[str]]) -> None:
+        """Route legs of ``state`` timed as flown (the smoothed polyline through the flight model) in place
+        of the matrix estimate, so the makespan this pass compares is the flown one wherever it can be."""
+        for uav in vehicles:
+            key, nodes = (uav.speed_mps, model.profile(uav)), [("start", uav.id), *(("task", t) for t in state[uav.id]),
+                                                              ("home", uav.id)]
+            if not state[uav.id]:
+                continue
+            for a, b in zip(nodes, nodes[1:]):
+                ij = (pos[a], pos[b])
+                if ij not in flown[key]:
+                    by_profile[key][ij] = flight.leg_time(model.profile(uav), flown_leg(feas, a, b))
+                    flown[key].add(ij)
+
+    fly(routes)
     ctx = _Context(feas, dist, leg_s, np.array([problem.task(t).service_time_s for t in task_ids]),
                    {u.id: np.array([model.task_energy(u, problem.task(t)) for t in task_ids]) for u in vehicles},
                    {u.id: route_overhead(model, u, airborne=starts_airborne(u, problem.mission_time_s))[0] for u in vehicles},
@@ -73,6 +96,7 @@ def use_idle_uavs(feas: Feasibility, routes: dict[str, list[str]], *, mode: str,
         stretch = routes[donor][i:j]
         routes[donor] = routes[donor][:i] + routes[donor][j:]
         routes[receiver.id][at:at] = stretch[::-1] if reverse else stretch
+        fly(routes)
         now = score(routes)
         if now < best_score:
             best_routes, best_score, kept = {u: list(r) for u, r in routes.items()}, now, step

@@ -46,6 +46,16 @@ def leg_points(feas: Feasibility, a: tuple[str, str], b: tuple[str, str]) -> lis
     return _dedupe([*lead_a, *centres, *lead_b])
 
 
+def flown_leg(feas: Feasibility, a: tuple[str, str], b: tuple[str, str]) -> list[Point]:
+    """The smoothed polyline [m] the UAV flies from anchor ``a`` to ``b``, memoised on ``feas`` (anchors and
+    paths are fixed once built): the idle-UAV pass times route legs on it, and expansion reuses it."""
+    cache = feas.__dict__.setdefault("_flown_legs", {})
+    leg = cache.get((a, b))
+    if leg is None:
+        leg = cache[(a, b)] = smooth(leg_points(feas, a, b), feas.problem.fine)
+    return leg
+
+
 def _dedupe(points: Sequence[Point]) -> list[Point]:
     out: list[Point] = []
     for p in points:
@@ -99,7 +109,7 @@ def expand_routes(feas: Feasibility, routes: dict[str, list[str]], *, start_s: f
     legs: dict[str, list[list[Point]]] = {}
     for uav_id, order in routes.items():
         keys = [("start", uav_id), *(("task", t) for t in order), ("home", uav_id)]
-        legs[uav_id] = [smooth(leg_points(feas, a, b), problem.fine) for a, b in zip(keys, keys[1:])]
+        legs[uav_id] = [flown_leg(feas, a, b) for a, b in zip(keys, keys[1:])]
 
     schedule = compute_schedule(feas, routes, legs, start_s=start_s)
     out: list[Route] = []
