@@ -129,12 +129,16 @@ def _connected_within(grid: OccupancyGrid, fine: OccupancyGrid, point: Point, ra
 
 def _fine_components(grid: OccupancyGrid, fine: OccupancyGrid, reachable: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(component labels of the fine grid, labels that hold a fine cell of a reachable planning cell),
-    computed once per grid pair and ``reachable`` mask (a scene asks for hundreds of approaches)."""
-    key = (hashlib.blake2b(fine.cells.tobytes(), digest_size=16).digest(), fine.resolution_m, grid.shape,
-           grid.resolution_m, hashlib.blake2b(np.ascontiguousarray(reachable).tobytes(), digest_size=16).digest())
+    computed once per grid pair and ``reachable`` mask (a scene asks for hundreds of approaches).
+
+    The cache lives on ``fine``, whose cells are made read-only the first time (:func:`freeze_cells`): they
+    cannot change under it, so only the planning grid's shape and the (planning-sized) mask key it."""
+    key = (grid.shape, grid.resolution_m,
+           hashlib.blake2b(np.ascontiguousarray(reachable).tobytes(), digest_size=16).digest())
     cached = fine.__dict__.get("_components")
     if cached is not None and cached[0] == key:
         return cached[1], cached[2]
+    freeze_cells(fine)
     passable = fine.passable
     labels, _ = ndimage.label(passable)
     res = fine.resolution_m
@@ -144,6 +148,15 @@ def _fine_components(grid: OccupancyGrid, fine: OccupancyGrid, reachable: np.nda
     goal_labels = np.unique(labels[goal])
     object.__setattr__(fine, "_components", (key, labels, goal_labels))  # the grid is frozen; a cache is not its value
     return labels, goal_labels
+
+
+def freeze_cells(grid: OccupancyGrid) -> None:
+    """Make ``grid``'s cells read-only, so a cache kept on the (frozen) grid stays valid: a writable array
+    is swapped for a read-only copy once (no one holding the old array can change the grid's cells)."""
+    if grid.cells.flags.writeable or grid.cells.base is not None:
+        cells = np.array(grid.cells, copy=True)
+        cells.setflags(write=False)
+        object.__setattr__(grid, "cells", cells)  # the grid is frozen; its value is unchanged
 
 
 def _best_lead(window: OccupancyGrid, goal: np.ndarray, near: np.ndarray, uncertain_cost: float) -> tuple[list[tuple[int, int]], float] | None:
