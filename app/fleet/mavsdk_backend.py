@@ -64,7 +64,7 @@ class MavsdkBackend:
         tracking = TrackerConfig(battery_low=config.battery_low, battery_drop=config.battery_drop)
         self._crafts = {u.id: Craft(u.id, config.vehicles[u.id], VehicleTracker(u, tracking)) for u in fleet.uavs}
         self._start_s = start_s
-        self._wall0: float | None = None
+        self._clock0: float | None = None
         self._listeners: list[Listener] = []
         self._loop: asyncio.AbstractEventLoop | None = None
         self._pool: ThreadPoolExecutor | None = None
@@ -232,12 +232,17 @@ class MavsdkBackend:
 
     async def _watch(self) -> None:
         """Link watchdog, service timers and the periodic telemetry samples."""
+        watched = listening = time.monotonic()
         while True:
             await asyncio.sleep(POLL_S)
             now, wall = self.now_s, time.monotonic()
+            if wall - watched > self.config.link_timeout_s / 2:
+                listening = wall  # the loop itself was held up (a long computation): nothing was heard meanwhile
+            watched = wall
             out: list[FleetMessage] = []
             for craft in self._crafts.values():
-                silent = wall - craft.last_seen
+                # silence counts while the loop could hear: messages queued during a stall are read after it
+                silent = wall - max(craft.last_seen, listening)
                 if craft.last_seen and silent > self.config.link_timeout_s and not craft.tracker.lost:
                     out += craft.tracker.on_link(now, False, f"no message for {silent:.1f} s")
                 out += craft.tracker.tick(now)
@@ -277,9 +282,13 @@ class MavsdkBackend:
 
     @property
     def now_s(self) -> float:
-        if self._wall0 is None:
+        if self._clock0 is None:
             return self._start_s
-        return self._start_s + (time.monotonic() - self._wall0) * self.config.time_scale
+        return self._start_s + self._clock() - self._clock0
+
+    def _clock(self) -> float:
+        """Mission-scaled seconds: the vehicles' own clock if the config has one, else wall x time_scale."""
+        return self.config.clock() if self.config.clock is not None else time.monotonic() * self.config.time_scale
 
     async def upload(self, route: RouteUpload) -> None:
         """Before :meth:`start` a failure raises. In flight a vehicle that cannot take its new route drops
@@ -348,7 +357,7 @@ class MavsdkBackend:
 
     async def start(self) -> None:
         await self.connect()
-        self._wall0 = time.monotonic()
+        self._clock0 = self._clock()  # mission-scaled, so now_s = start + clock - this
         self._running = True
         crafts = [c for c in self._crafts.values() if c.tracker.layout is not None and not c.tracker.failed]
         results = await asyncio.gather(*(self._locked_launch(c) for c in crafts), return_exceptions=True)

@@ -3,6 +3,7 @@ thresholds. Built by the service layer from settings and the execution request; 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from app.config import Settings, VehicleConnection
@@ -38,6 +39,9 @@ class MavsdkConfig:
     vehicles: dict[str, VehicleLink]
     georef: GeoReference
     time_scale: float = 1.0  # mission seconds per wall second: the vehicles' own speed-up (SITL, simulator)
+    #: the vehicles' own clock [s] when the ground station can read it (a simulator: ``SimFleet.clock``);
+    #: None = the wall clock times ``time_scale``
+    clock: Callable[[], float] | None = None
     connect_timeout_s: float = 10.0  # gate "connected": the system id is heard on its URL
     health_timeout_s: float = 60.0  # gate "health": armable, global position and home OK (EKF, GPS)
     position_timeout_s: float = 10.0  # gate "global position": a valid position is streamed

@@ -1,16 +1,23 @@
 """A built-in scenario (warehouse) flown end to end on simulated MAVLink vehicles through the real MAVSDK
 client: one vehicle's heartbeat stops and another's battery drops mid-mission, both noticed by the backend
 itself (no posted event), replanned, and flown to the end. The scenario's own task insert is left out:
-this energy-tight fleet cannot absorb it on top of losing a vehicle (the emulator agrees)."""
+this energy-tight fleet cannot absorb it on top of losing a vehicle (the emulator agrees).
+
+Lock-step: the backend reads mission time from the simulator's clock, and the simulated world stands still
+while the ground station computes a replan. Otherwise every wall second a loaded machine spends planning is
+five seconds the vehicles fly on a plan made for where they were: at 0.6 s of extra planning time per
+replan a survivor landed under its reserve, at 1.5 s a task was lost (measured by slowing the planner)."""
 
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import math
 from pathlib import Path
 
 import pytest
 
+import app.execution.supervisor as supervisor_module
 from app.fleet.mavsdk_backend import MavsdkBackend
 from app.fleet.mavsdk_config import mavsdk_config
 from app.fleet.sim import SimFleet
@@ -40,16 +47,26 @@ async def faults(sim: SimFleet, backend: MavsdkBackend) -> None:
 
 
 @pytest.mark.slow
-def test_warehouse_on_mavlink_vehicles_with_a_heartbeat_loss_and_a_battery_drop(tmp_path):
+def test_warehouse_on_mavlink_vehicles_with_a_heartbeat_loss_and_a_battery_drop(tmp_path, monkeypatch):
     before = resources()
+    world: list[SimFleet] = []
+    plan_and_validate = supervisor_module.plan_and_validate
+
+    def lockstep(*args, **kwargs):  # the replan's search, with simulated time held still
+        with world[0].frozen():
+            return plan_and_validate(*args, **kwargs)
+
+    monkeypatch.setattr(supervisor_module, "plan_and_validate", lockstep)
     scenario = load_scenario(WAREHOUSE).scenario
     settings = make_settings()
 
     async def go():
         with SimFleet.for_fleet(scenario.fleet, scenario.georef, flavours=("px4", "ardupilot", "px4"),
                                 speedup=TIME_SCALE, hold_energy_per_s=HOLD_ENERGY_PER_S) as sim:
-            config = mavsdk_config(settings, fleet=scenario.fleet, georef=scenario.georef,
-                                   vehicles=sim.connections(), time_scale=TIME_SCALE)
+            world.append(sim)
+            config = dataclasses.replace(mavsdk_config(settings, fleet=scenario.fleet, georef=scenario.georef,
+                                                       vehicles=sim.connections(), time_scale=TIME_SCALE),
+                                         clock=sim.clock)
             backend = MavsdkBackend(scenario.fleet, config)
             injector = asyncio.ensure_future(faults(sim, backend))
             try:

@@ -14,7 +14,8 @@ import selectors
 import socket
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Self
 
@@ -97,6 +98,8 @@ class SimFleet:
                 raise FleetError(f"UAV {spec.uav.id!r} is simulated twice")
             self.vehicles[spec.uav.id] = self._open(spec, energy)
         self._thread = threading.Thread(target=self._run, name="mavlink-sim", daemon=True)
+        self._mission_s = 0.0  # simulated seconds flown so far (the vehicles' own clock)
+        self._frozen = 0  # while > 0 the vehicles stand still in time (they go on talking)
 
     @classmethod
     def for_fleet(cls, fleet: Fleet, georef: GeoReference, *, flavours: tuple[Flavour, ...] = ("px4",),
@@ -109,6 +112,26 @@ class SimFleet:
             specs.append(VehicleSpec(uav, index + 1, home, flavours[index % len(flavours)], battery=uav.battery,
                                      **spec))
         return cls(specs, speedup=speedup)
+
+    def clock(self) -> float:
+        """Simulated seconds elapsed [s]: ``speedup`` per wall second, except while :meth:`frozen`. A
+        backend that reads its mission time from here (``MavsdkConfig.clock``) keeps in step with the
+        vehicles whatever the wall clock does."""
+        with self._lock:
+            return self._mission_s
+
+    @contextmanager
+    def frozen(self) -> Iterator[None]:
+        """Simulated time stands still inside (nestable): the vehicles keep streaming and answering, but
+        neither move nor spend. A test holds the world still while the ground station computes, so how
+        long that takes on a loaded machine does not change what is flown (lock-step simulation)."""
+        with self._lock:
+            self._frozen += 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._frozen -= 1
 
     def connections(self) -> dict[str, VehicleConnection]:
         """What the MAVSDK backend needs to reach every vehicle (URL, system id, autopilot)."""
@@ -220,6 +243,9 @@ class SimFleet:
             now = time.monotonic()
             dt, last = (now - last) * self.speedup, now
             with self._lock:
+                if self._frozen:
+                    dt = 0.0
+                self._mission_s += dt
                 for v in self.vehicles.values():
                     try:
                         v.autopilot.step(dt)
