@@ -7,12 +7,13 @@ Each run is a subprocess, so peak memory (ru_maxrss) is per run; the table shows
 of ``--repeats`` runs (plans are deterministic, so only timings and memory vary).
 
 Columns: placed / placeable (tasks some UAV can fly alone), deferred by reason, route on the
-planning metric against two PyVRP references given the same wall time as the allocation
-(free: route only, no cap; capped: every route within our makespan; and the objective route +
+planning metric against PyVRP references given the same wall time as the allocation
+(free: route only, no cap; capped: every route within our makespan, on the planning metric; capped at
+flown: within our flown makespan, on the same metric; and the objective route +
 w_m x makespan, planning metric, of the plan against the free reference's), time to the first
 complete plan (grids + feasibility + allocation + expansion + validation; wall time and, since
 the machine may be shared, the CPU time the plan itself used), peak RSS,
-makespan and UAVs used.
+makespan planned (the allocation's leg times, app/planner/legtime.py) and flown (the validated plan), UAVs used.
 
     python benchmarks/bench_planning.py [--sizes 8x100 10x200 20x500 30x1000] [--repeats 3] [--scene city]
 """
@@ -151,6 +152,10 @@ def run_one(n_uav: int, n_task: int, seed: int, scene_name: str, reference: bool
             feas, vehicles, free, penalties, seconds, None)
         row["ref_capped_m"], _, row["ref_capped_placed"] = reference_routes(
             feas, vehicles, free, penalties, seconds, planned_length(feas, routes)[1] + 0.1)
+        # the same cap at the plan's flown makespan: the idle-UAV pass buys flown makespan that the
+        # planning metric's makespan (the cap above) does not show
+        row["ref_flown_capped_m"], _, row["ref_flown_capped_placed"] = reference_routes(
+            feas, vehicles, free, penalties, seconds, row["makespan_s"] + 0.1)
         row["ref_tasks"] = len(free)
         # the same objective on both sides, route + w_m x makespan on the planning metric: the route-only
         # reference pays for its long makespan, as the plan pays for its short one
@@ -166,18 +171,19 @@ def _median(runs: list[dict], key: str) -> float:
 
 def table(rows: list[dict]) -> str:
     head = ("| UAVs / tasks | placed / placeable | deferred by reason | route m | vs PyVRP free | vs PyVRP capped "
-            "| objective vs PyVRP free | first complete plan s wall (CPU) | peak RSS MB | makespan s planned / flown "
+            "| vs PyVRP capped at flown | objective vs PyVRP free | first complete plan s wall (CPU) | peak RSS MB | makespan s planned / flown "
             "| UAVs used |")
-    lines = [head, "|" + "---|" * 11]
+    lines = [head, "|" + "---|" * 12]
     for r in rows:
         free = 100 * (r["route_m"] / r["ref_free_m"] - 1) if r.get("ref_free_m") else math.nan
         capped = 100 * (r["route_m"] / r["ref_capped_m"] - 1) if r.get("ref_capped_m") else math.nan
+        at_flown = 100 * (r["route_m"] / r["ref_flown_capped_m"] - 1) if r.get("ref_flown_capped_m") else math.nan
         same = (100 * (r["objective_m"] / r["ref_free_objective_m"] - 1)
                 if r.get("ref_free_objective_m") and r.get("objective_m") else math.nan)
         deferred = ", ".join(f"{k} {v}" for k, v in sorted(r["deferred"].items())) or "none"
         lines.append(
             f"| {r['uavs']} / {r['tasks']} | {r['placed']} / {r['placeable']} ({100 * r['placed'] / max(r['placeable'], 1):.1f} %) "
-            f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {same:+.1f} % "
+            f"| {deferred} | {r['route_m']:.0f} | {free:+.1f} % | {capped:+.1f} % | {at_flown:+.1f} % | {same:+.1f} % "
             f"| {r['plan_s']:.1f} ({r['plan_cpu_s']:.1f}) "
             f"| {r['peak_rss_mb']:.0f} | {r['planned_makespan_s']:.1f} / {r['makespan_s']:.1f} "
             f"({r['planned_makespan_s'] / r['makespan_s']:.2f}) | {r['uavs_used']} / {r['uavs']} |")
