@@ -29,10 +29,21 @@ from app.domain.flight import FlightProfile
 N_LENGTH, N_TURN = 48, 32
 
 
-@lru_cache(maxsize=32)
+#: tables kept per process (13 KB each). A mission's replans find its UAVs' tables here: with 32, other
+#: missions' profiles evicted them (robustness bench: 8 % of replans rebuilt one, 0.15 s each, the p95)
+TABLE_CACHE = 1024
+
+
 def _table(profile: FlightProfile) -> tuple[float, np.ndarray]:
     """(saturation length [m], (N_LENGTH + 1, N_TURN + 1) leg times [s]) of the one-corner leg."""
-    vmax, a, j = profile.cruise_mps, profile.accel_mps2, profile.jerk_mps3
+    # a horizontal leg's time depends on these four only (flight.leg_moves on points at one altitude)
+    return _table_of(profile.cruise_mps, profile.accel_mps2, profile.jerk_mps3, profile.acceptance_m)
+
+
+@lru_cache(maxsize=TABLE_CACHE)
+def _table_of(vmax: float, a: float, j: float, acceptance_m: float) -> tuple[float, np.ndarray]:
+    profile = FlightProfile(vmax, 0.0, a, j, math.inf, math.inf, math.inf, 0.0, math.inf, acceptance_m,
+                            0.0, 0.0, 0.0, 0.0, 0.0)
     # from here on each half holds a full ramp up to cruise and a full ramp down to a stop
     saturated = 4.0 * flight.ramp_distance(0.0, vmax, a, j) + 1.0
     times = np.empty((N_LENGTH + 1, N_TURN + 1))
@@ -46,6 +57,7 @@ def _table(profile: FlightProfile) -> tuple[float, np.ndarray]:
             apex = (chord / 2, half * math.sin(turn / 2))
             points = [(0.0, 0.0), apex, (chord, 0.0)] if 0 < q and length > 0 else [(0.0, 0.0), (length, 0.0)]
             times[p, q] = flight.leg_time(profile, points)
+    times.flags.writeable = False  # shared by every caller
     return saturated, times
 
 

@@ -9,7 +9,7 @@ from app.config import Settings
 from app.domain import flight
 from app.domain.energy import FlightEnergyModel, LinearEnergyModel
 from app.domain.fleet import UAV
-from app.planner.legtime import leg_seconds, time_matrix
+from app.planner.legtime import TABLE_CACHE, _table, leg_seconds, time_matrix
 from app.planner.rebalance import use_idle_uavs
 from app.planner.routes import expand_routes
 from app.services.pipeline import build_grids, plan_tasks
@@ -38,6 +38,19 @@ def test_leg_times_are_the_flight_models_one_corner_legs():
     assert np.isinf(leg_seconds(profile, np.array([np.inf]), np.array([1.0]))[0])
     ideal = LinearEnergyModel().profile(UAV_)
     assert leg_seconds(ideal, 50.0, 10.0) == 5.0  # the idealised model has no corners
+
+
+def test_a_profiles_table_survives_other_missions_profiles():
+    # a replan must not rebuild its UAVs' table (0.15 s) because other missions' speeds evicted it
+    model = FlightEnergyModel()
+    mine = model.profile(UAV_)
+    table = _table(mine)
+    for k in range(40):  # more than the 32 the cache held before
+        _table(model.profile(UAV_.model_copy(update={"speed_mps": 1.0 + k / 100})))
+    assert TABLE_CACHE >= 1000 and _table(mine) is table
+    # altitude and the vertical phases do not enter a horizontal leg's time: one table for both
+    assert _table(model.profile(UAV_.model_copy(update={"altitude_m": 3.0 + UAV_.altitude_m}))) is table
+    assert not table[1].flags.writeable
 
 
 def _city(n_uav, n_task):
