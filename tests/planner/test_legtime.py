@@ -110,3 +110,46 @@ def test_idle_uavs_take_work_only_where_the_flown_makespan_falls():
                                  max_route_duration_s=3600.0)
     assert moves >= 1 and moved[ids[1]]
     assert flown_makespan(moved) < flown_makespan(merged) - 10.0
+
+
+def test_after_the_idle_uavs_relocations_shorten_the_route_but_not_the_flown_makespan(monkeypatch):
+    import app.planner.rebalance as rebalance
+    from app.planner.validator import validate_plan
+
+    outcome, fleet = _city(4, 40)
+    feas = outcome.feasibility
+    routes = {r.uav: list(r.tasks) for r in outcome.plan.routes}
+    ids = [u.id for u in fleet.uavs]
+    merged = {ids[0]: routes[ids[0]] + routes[ids[1]], ids[1]: [], ids[2]: routes[ids[2]], ids[3]: routes[ids[3]]}
+    kwargs = dict(mode="makespan", weight_makespan=20.0, weight_route=1.0, max_route_duration_s=3600.0)
+
+    def flown(state):
+        expanded = expand_routes(feas, state)
+        return max(r.start_s + r.duration_s for r in expanded), sum(r.distance_m for r in expanded), expanded
+
+    def planned_m(state):
+        total = 0.0
+        for u, order in state.items():
+            if order:
+                keys = [("start", u), *(("task", t) for t in order), ("home", u)]
+                d = feas.distance_matrix(keys)
+                total += float(sum(d[k, k + 1] for k in range(len(keys) - 1)))
+        return total
+
+    shortened, _ = use_idle_uavs(feas, merged, **kwargs)
+    with monkeypatch.context() as m:
+        m.setattr(rebalance, "shorten_routes", lambda ctx, r, vehicles, fly: r)
+        idle_only, _ = use_idle_uavs(feas, merged, **kwargs)
+    assert sorted(t for r in shortened.values() for t in r) == sorted(t for r in merged.values() for t in r)
+    assert planned_m(shortened) < planned_m(idle_only) - 1.0
+    span_short, _, expanded = flown(shortened)
+    assert span_short <= flown(idle_only)[0] + 1e-6
+    assert sum(1 for r in shortened.values() if r) == sum(1 for r in idle_only.values() if r)
+    # the independent validator passes the shortened plan (energy with reserve, capabilities, home)
+    from app.domain.plan import Plan
+
+    plan = Plan(routes=expanded, deferred=[], makespan_s=span_short, objective=0.0, objective_terms={},
+                timings={}, warnings=[], solver_status="test")
+    problem = feas.problem
+    assert validate_plan(plan, fleet=fleet, tasks=problem.tasks, fine=problem.fine, raw=problem.raw,
+                         max_route_duration_s=3600.0, energy_model=problem.energy_model) == []
