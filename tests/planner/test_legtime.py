@@ -113,7 +113,7 @@ def test_idle_uavs_take_work_only_where_the_flown_makespan_falls():
 
 
 def test_after_the_idle_uavs_relocations_shorten_the_route_but_not_the_flown_makespan(monkeypatch):
-    import app.planner.rebalance as rebalance
+    from app.planner import rebalance
     from app.planner.validator import validate_plan
 
     outcome, fleet = _city(4, 40)
