@@ -14,7 +14,7 @@ Times are flown times: every leg of a route is timed on the smoothed polyline th
 landing; only a leg no route holds yet is ranked on the allocation's estimate (:mod:`app.planner.legtime`)
 and timed as flown once a move puts it in a route. So the makespan compared is the flown one.
 Only tasks in no precedence or coupling relation move (their timing across routes is the solver's).
-After the moves in ``makespan`` mode, :func:`shorten_routes` wins back route: single tasks relocate to
+After the moves in ``makespan`` mode (also where no UAV is idle), :func:`shorten_routes` wins back route: single tasks relocate to
 their cheapest position wherever the total route falls and no route's flown end passes the makespan.
 """
 
@@ -44,7 +44,7 @@ def use_idle_uavs(feas: Feasibility, routes: dict[str, list[str]], *, mode: str,
     routes = {u: list(r) for u, r in routes.items()}
     vehicles = [problem.fleet.get(u) for u in routes]
     receivers = [u for u in vehicles if not routes[u.id]]
-    if mode == "off" or len(vehicles) < 2 or not receivers or not any(routes.values()):
+    if mode == "off" or len(vehicles) < 2 or not any(routes.values()) or (not receivers and mode != "makespan"):
         return routes, 0
     movable = set(free_tasks(feas))
     task_ids = sorted({t for r in routes.values() for t in r})
@@ -106,8 +106,9 @@ def use_idle_uavs(feas: Feasibility, routes: dict[str, list[str]], *, mode: str,
             best_routes, best_score, kept = {u: list(r) for u, r in routes.items()}, now, step
         elif step - kept >= PATIENCE_STEPS:
             break  # this many moves since the last better step: the rest of the sequence rarely pays
-    if kept and mode == "makespan":
-        # the moves spent route on makespan; win back what route they can without giving any back
+    if mode == "makespan":
+        # the moves spent route on makespan (and the allocation capped it on estimated leg times): win
+        # back what route the flown makespan allows, without giving any of it back
         fly(best_routes)
         best_routes = shorten_routes(ctx, best_routes, vehicles, fly)
     return best_routes, kept
