@@ -11,9 +11,11 @@ import statistics
 import sys
 from pathlib import Path
 
-from app.services.scenario_run import ablation_rows, format_table, run_scenario
-
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run as a script from the checkout: its `app` package
+    sys.path.insert(0, str(ROOT))
+
+from app.services.scenario_run import ablation_rows, format_table, run_scenario
 
 
 def main(argv: list[str] | None = None) -> int:

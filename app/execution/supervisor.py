@@ -42,6 +42,7 @@ from app.execution.runtime_events import CheckedEvent, check_event, event_summar
 from app.execution.trace import ExecutionTrace
 from app.fleet.backend import FaultInjection, FleetBackend
 from app.mission.interpreter import MissionInterpreter
+from app.planner import legtime
 from app.planner.problem import PlannerConfig
 from app.planner.residual import InService, affected_tasks, home_leg_energy, residual_mission
 from app.planner.session import Grids, plan_and_validate
@@ -360,6 +361,7 @@ class ExecutionSupervisor:
     async def run(self, plan: Plan, *, fleet: Fleet, tasks: list[Task], events: Iterable[Event] = ()) -> ExecutionReport:
         """Fly ``plan`` with the scheduled ``events`` (mission time ``t``) until every UAV is down."""
         await self.install(plan, fleet=fleet, tasks=tasks)
+        legtime.warm(self.model.profile(u) for u in fleet.uavs)  # before the first event, not inside its replan
         scheduled = sorted(events, key=lambda e: e.t or 0.0)
         await self.backend.start()
         chunk = max(self.settings.execution_chunk_s, self.settings.emulator_step_s)

@@ -52,8 +52,9 @@ def cells_within(grid: OccupancyGrid, point: Point, radius_m: float) -> list[tup
     rr, cc = np.mgrid[max(r0 - span, 0) : min(r0 + span + 1, rows), max(c0 - span, 0) : min(c0 + span + 1, cols)]
     d = np.hypot((cc + 0.5) * res - point[0], (rr + 0.5) * res - point[1])
     ok = (d <= radius_m + 1e-9) & grid.passable[rr, cc]
-    order = np.lexsort((cc[ok], rr[ok], d[ok]))
-    return [(int(rr[ok][i]), int(cc[ok][i])) for i in order]
+    rs, cs, ds = rr[ok], cc[ok], d[ok]
+    order = np.lexsort((cs, rs, ds))
+    return list(zip(rs[order].tolist(), cs[order].tolist()))
 
 
 def approach_anchor(grid: OccupancyGrid, fine: OccupancyGrid, point: Point, radius_m: float,

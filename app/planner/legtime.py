@@ -61,6 +61,15 @@ def _table_of(vmax: float, a: float, j: float, acceptance_m: float) -> tuple[flo
     return saturated, times
 
 
+def warm(profiles) -> None:
+    """Build the tables of these flight profiles now (about 0.15 s each, once per process). The service plans
+    a mission in a worker process but replans it in its own, so a mission about to fly builds them before
+    its first event instead of inside that event's replan."""
+    for profile in profiles:
+        if not (math.isinf(profile.accel_mps2) or math.isinf(profile.cruise_mps)):
+            _table(profile)
+
+
 def leg_seconds(profile: FlightProfile, length, chord):
     """Flight-model time [s] of legs of planned ``length`` [m] between ends ``chord`` [m] apart, flown
     as their one-corner equivalent (module doc); numpy arrays broadcast, inf stays inf."""

@@ -9,7 +9,7 @@ from app.config import Settings
 from app.domain import flight
 from app.domain.energy import FlightEnergyModel, LinearEnergyModel
 from app.domain.fleet import UAV
-from app.planner.legtime import TABLE_CACHE, _table, leg_seconds, time_matrix
+from app.planner.legtime import TABLE_CACHE, _table, _table_of, leg_seconds, time_matrix, warm
 from app.planner.rebalance import use_idle_uavs
 from app.planner.routes import expand_routes
 from app.services.pipeline import build_grids, plan_tasks
@@ -51,6 +51,19 @@ def test_a_profiles_table_survives_other_missions_profiles():
     # altitude and the vertical phases do not enter a horizontal leg's time: one table for both
     assert _table(model.profile(UAV_.model_copy(update={"altitude_m": 3.0 + UAV_.altitude_m}))) is table
     assert not table[1].flags.writeable
+
+
+def test_a_mission_about_to_fly_builds_its_tables_before_its_first_replan():
+    # the service plans in a worker process and replans in its own: warm() builds the tables there up front
+    model = FlightEnergyModel()
+    fresh = model.profile(UAV_.model_copy(update={"speed_mps": 7.77}))
+    ideal = LinearEnergyModel().profile(UAV_)
+    misses = _table_of.cache_info().misses
+    warm([fresh, ideal, fresh])
+    assert _table_of.cache_info().misses == misses + 1  # one build for the flight profile, none for the ideal one
+    hits = _table_of.cache_info().hits
+    leg_seconds(fresh, 80.0, 60.0)
+    assert _table_of.cache_info().hits == hits + 1
 
 
 def _city(n_uav, n_task):
