@@ -64,6 +64,8 @@ def speed(runs: int, size: int = 1000, photo: bool = False) -> None:
         image = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA)
     times = []
     for _ in range(runs):
+        # a new image each run: the photo path keeps the last image's probabilities for the targeted finds
+        image[0, 0, 0] = (int(image[0, 0, 0]) + 1) % 256
         start = time.perf_counter()
         smap = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile="small city")
         times.append(time.perf_counter() - start)
