@@ -10,7 +10,7 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from app.domain.fleet import Point2
-from app.domain.tasks import TaskKind
+from app.domain.tasks import MAX_STANDOFF_M, TaskKind
 
 
 class TaskSpec(BaseModel):
@@ -39,7 +39,7 @@ class TaskSpec(BaseModel):
     pair_with: str | None = Field(
         None, description="Spec id whose leaves the same UAV flies with this one's (that one first)."
     )
-    standoff_m: float | None = Field(None, ge=0, le=100)
+    standoff_m: float | None = Field(None, ge=0, le=MAX_STANDOFF_M)
     service_time_s: float | None = Field(None, ge=0, le=3600)
     service_energy: float | None = Field(None, ge=0, le=1)
     payload_kg: float = Field(0.0, ge=0)

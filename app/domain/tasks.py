@@ -14,6 +14,10 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from app.domain.fleet import Point2
 
+#: the widest approach radius a task may ask [m]: a fire front filmed from 200 m is a normal request; the planner's
+#: approach search (app/planner/approach.py) scales with the radius squared and stays within a second up to here
+MAX_STANDOFF_M = 300.0
+
 
 class TaskKind(StrEnum):
     visit = "visit"
@@ -60,7 +64,8 @@ class Task(BaseModel):
     service_energy: float = Field(0.0, ge=0, le=1, description="Task energy E_j, battery fraction.")
     after: list[str] = Field(default_factory=list, description="Tasks that must end before this starts.")
     pair: str | None = Field(None, description="Task the same UAV must also fly (coupling).")
-    standoff_m: float | None = Field(None, ge=0, le=100, description="Approach radius for obstacle targets [m].")
+    standoff_m: float | None = Field(None, ge=0, le=MAX_STANDOFF_M,
+                                     description="Approach radius for obstacle targets [m].")
     payload_kg: float = Field(0.0, ge=0, description="Payload this task needs carried [kg].")
     uavs: list[str] | None = Field(None, description="If set, only these UAVs may fly the task.")
     inserted: bool = Field(False, description="Added by a runtime event after the mission started.")

@@ -44,8 +44,11 @@ from app.mission.segmentation import (
     fold_uav_phrases,
     match_unit,
     split_sentences,
+    is_request,
+    sentence_texts,
     split_units,
 )
+from app.mission.telegraphic import as_imperative
 from app.mission.tidy import tidy
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
@@ -96,17 +99,78 @@ class RulesInterpreter:
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text = drop_time_prefixes(drop_possessors(text))
         try:
-            reading = self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
-        except ValidationError as exc:  # a value the mission model refuses ("150 m standoff"): named, never a traceback
-            problem = "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']} (got {e.get('input')!r})"
-                                for e in exc.errors())
-            raise GroundingError(f"could not accept {text.strip()!r}: {problem}", where="instruction") from None
+            reading = self._accepted(text, scene_classes, existing_ids)
+        except GroundingError as exc:
+            reading = self._without_context(text, exc, scene_classes, existing_ids)
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}
         reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
                                 if tid not in kept)
         return reading
+
+    def _accepted(self, text: str, scene_classes, existing_ids) -> Reading:
+        try:
+            return self._read(text, scene_classes=scene_classes, existing_ids=existing_ids)
+        except ValidationError as exc:  # a value the mission model refuses ("150 m standoff"): named, never a traceback
+            problem = "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']} (got {e.get('input')!r})"
+                                for e in exc.errors())
+            raise GroundingError(f"could not accept {text.strip()!r}: {problem}", where="instruction") from None
+
+    def _without_context(self, text: str, error: GroundingError, scene_classes, existing_ids) -> Reading:
+        """An instruction refused as a whole, read again without its context sentences: a sentence that has no
+        task reading and is no request ("The north vineyard is showing stress patches.", "Man overboard,
+        starboard side!", "Hey, facilities here.") says what the situation is, when another sentence holds the
+        tasks. It is reported as ignored words. A request that cannot be read ("could you wangle the
+        thingamajigs?") still refuses the instruction, as does an instruction with no readable sentence."""
+        kept, context, rewritten = [], [], []
+        sentences = sentence_texts(text)
+        for sentence in sentences:
+            parts = re.split(r"([,:])", sentence)  # clauses and the marks between them
+            while True:
+                rest = "".join(parts).strip()
+                try:
+                    self._accepted(rest, scene_classes, existing_ids)
+                    kept.append(rest)
+                    break
+                except GroundingError:
+                    alt = as_imperative(rest)  # "Lifejackets to the stranded family": a verbless task
+                    if alt is not None and alt != rest:
+                        try:
+                            self._accepted(alt, scene_classes, existing_ids)
+                            kept.append(alt)
+                            rewritten.append((rest, alt))
+                            break
+                        except GroundingError:
+                            pass
+                    if not is_request(rest):
+                        context.append(rest)
+                        break
+                    # "The heat-loss survey is overdue, so could you fly ...", "Wildfire op WF-22: (1) ...": the
+                    # opening clause or heading is context when the rest is the request
+                    if len(parts) < 3 or is_request(parts[0]) or not is_request("".join(parts[2:])):
+                        # the request that cannot be read refuses the instruction, its own words quoted
+                        raise (self._error(sentence, scene_classes, existing_ids, error) if len(sentences) > 1
+                               else error) from None
+                    context.append(parts[0].strip())
+                    parts = parts[2:]
+        if not kept or not (context or rewritten):
+            raise error
+        try:
+            reading = self._accepted(" ".join(kept), scene_classes, existing_ids)
+        except GroundingError as rest:  # the sentences that hold the tasks, read together, name their own words
+            raise rest from None
+        reading.warnings[:0] = [f"ignored {s.rstrip('.!?;').strip()!r} (context: no task in it)" for s in context] + [
+            f"read {a!r} as {b!r} (a task without a verb)" for a, b in rewritten]
+        return reading
+
+    def _error(self, request: str, scene_classes, existing_ids, error: GroundingError) -> GroundingError:
+        """The error of the one request that cannot be read, quoting its words, within the whole instruction."""
+        try:
+            self._accepted(request, scene_classes, existing_ids)
+        except GroundingError as own:
+            return own
+        return error
 
     def _read(
         self, text: str, *, scene_classes: Collection[str] | None = None, existing_ids: Sequence[str] = ()

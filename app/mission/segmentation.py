@@ -240,3 +240,59 @@ def strip_trailing(body: list[Tok]) -> tuple[list[Tok], str, list[UAVPhrase], li
     end += pending  # modifiers not introduced by a connector stay with this unit
     return body[:end], relation, subject, carry
 
+
+
+#: words that open a sentence without being its verb: greetings, interjections, discourse markers
+_OPENERS = frozenset({
+    "hey", "hi", "hiya", "hello", "morning", "evening", "afternoon", "good", "right", "ok", "okay", "so", "well",
+    "folks", "team", "guys", "everyone", "all", "yes", "yeah", "oh", "sorry", "and", "also", "then", "now", "first",
+    "next", "just", "quick", "one", "urgent", "update", ",", ":", "-", "!",
+})
+_SUBJECTS = frozenset({"i", "we", "he", "she", "they", "it", "there", "this", "that", "these", "those", "here", "you",
+                       "my", "our", "his", "her", "their", "its", "your", "what", "who", "nobody", "someone"})
+
+_CLAUSE_OPENERS = frozenset({"for", "with", "at", "in", "on", "to", "from", "by", "of", "about", "after", "before", "if",
+                             "when", "as", "since", "because", "once", "while", "until", "unless", "though", "but"})
+
+
+def is_request(sentence: str) -> bool:
+    """True when ``sentence`` reads as a request: its first word after greetings and politeness is a task verb,
+    a verb before its object, or a word no dictionary knows (it may be the action: "wangle the thingamajigs").
+    False for a statement (a subject first: "The north vineyard is showing stress", "a member's collapsed"), a
+    greeting or a label ("Hey, facilities here.", "Man overboard, starboard side!", "SAR TASKING SECTOR B3")."""
+    from app.mission.tokens import tokenize
+
+    toks = drop_fillers(tokenize(sentence))
+    clauses: list[list[Tok]] = [[]]
+    for t in toks:
+        if t.word == ",":
+            clauses.append([])
+        else:
+            clauses[-1].append(t)
+    return any(_opens_request(c) for c in clauses if c)
+
+
+def _opens_request(toks: list[Tok]) -> bool:
+    from app.mission.wordclass import word_classes
+
+    words = [t.word for t in toks]
+    i = 0
+    while i < len(words) and words[i] in _OPENERS:
+        i += 1
+    if i == len(words):
+        return False
+    if match_unit(words, i):
+        return True
+    w, nxt = words[i], words[i + 1] if i + 1 < len(words) else None
+    classes = word_classes(w)
+    if not classes and w in _CLAUSE_OPENERS:  # "sorry for the short notice", "if you see it": not the request
+        return False
+    if w in lexicon.DETERMINERS or w in _SUBJECTS or not w.isalpha() or toks[i].orig.isupper():
+        return False
+    if not classes:
+        return True
+    if "VERB" not in classes:
+        return False
+    if classes & {"NOUN", "ADJ", "PROPN"}:  # "Man overboard": a noun unless an object follows ("sort the whatsits")
+        return nxt in lexicon.DETERMINERS or nxt in {"it", "them", "him", "her", "everything", "all", "every", "each"}
+    return True

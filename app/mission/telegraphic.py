@@ -1,0 +1,114 @@
+"""Verbless telegraphic tasks, read as the imperative they abbreviate.
+
+Operators write tasks without a verb: "Lifejackets to the stranded family", "Parcel from mailroom to dorm C",
+"Pix of the crashed cars", "Weld seam insp on block 17", "Waterbird count, south lagoon", "Beach sweep for
+swimmers", "Thermal on strings 7 to 9". Each shape has one reading: a thing sent to a recipient is a delivery
+(with its pickup when a source is named), a task noun names the task and the words around it its object, an
+instrument on a thing is a scan with that instrument. Only the first clause of a sentence is rewritten, and
+only when it holds no task verb; the rest of the sentence (its items: "zoom cam", "100 m off", "asap") follows
+unchanged, for the readers to place or report.
+"""
+
+from __future__ import annotations
+
+import re
+
+#: task nouns (and their abbreviations) -> the verb whose task they name
+TASK_NOUNS: dict[str, str] = {
+    **dict.fromkeys(("pix", "pics", "pic", "photos", "photo", "pictures", "picture", "shot", "shots", "stills",
+                     "footage", "video", "imagery", "images", "image", "photographs", "snaps"), "photograph"),
+    **dict.fromkeys(("insp", "inspection", "inspections", "audit", "check", "checks", "assessment"),
+                    "inspect"),
+    **dict.fromkeys(("scan", "survey", "sweep", "search", "count", "census", "recon", "mapping", "map"), "scan"),
+    **dict.fromkeys(("patrol",), "patrol"),
+}
+#: "sweep" and "search" name what is sought after "for": a scan for it
+_SEEKING = frozenset({"sweep", "search", "scan", "recon"})
+#: instruments that, put on a thing, make a scan with them ("Thermal on strings 7 to 9")
+INSTRUMENTS: dict[str, str] = {
+    "thermal": "the thermal camera", "ir": "the thermal camera", "infrared": "the thermal camera",
+    "flir": "the thermal camera", "lidar": "the lidar", "multispectral": "the multispectral camera",
+    "zoom": "the zoom camera", "camera": "the camera", "cam": "the camera",
+}
+_WORD = r"[A-Za-z][\w'-]*"
+
+
+def _has_task_verb(clause: str) -> bool:
+    from app.mission.segmentation import match_unit
+    from app.mission.tokens import tokenize
+
+    from app.mission.lexicon import NOMINALS
+
+    words = [t.word for t in tokenize(clause)]
+    for i in range(len(words)):
+        unit = match_unit(words, i)
+        # a task noun after another word heads a noun phrase ("antenna audit", "dune sweep for walkers")
+        if unit and not (i and words[i] in TASK_NOUNS) and not (
+                unit.end - 1 > unit.start and words[unit.end - 1] in NOMINALS):
+            return True
+    return False
+
+
+def _np(words: str) -> str:
+    """A bare noun phrase with an article ("mailroom" -> "the mailroom"); one that has one keeps it."""
+    words = words.strip()
+    if re.match(r"(?i)(the|a|an|all|every|each|both|some|any|his|her|their|our|my|\d+|one|two|three|four|five)\b",
+                words):
+        return words
+    return f"the {words}"
+
+
+def as_imperative(sentence: str) -> str | None:
+    """The imperative a verbless telegraphic task abbreviates, or None when ``sentence`` is not one."""
+    text = sentence.strip()
+    end = re.search(r"[.!?;]+$", text)
+    mark = end.group(0) if end else ""
+    text = text[: len(text) - len(mark)].strip()
+    head, comma, rest = text.partition(",")
+    head = head.strip()
+    if not head or _has_task_verb(head):
+        return None
+    if head[:1].isupper() and head[1:2].islower():  # "Antenna audit": a capital for the sentence, not a name
+        head = head[0].lower() + head[1:]
+    tail = f"{comma}{rest}{mark}"
+    words = head.split()
+    # "Insp rollercoaster track": a task noun first is the verb
+    first = words[0].lower()
+    if first in TASK_NOUNS and len(words) > 1 and words[1].lower() not in ("of", "for", "on"):
+        return f"{TASK_NOUNS[first].capitalize()} {_np(' '.join(words[1:]))}{tail}"
+    # "Thermal on strings 7 to 9", "IR on the roof": a scan with the instrument
+    if len(words) > 2 and first in INSTRUMENTS and words[1].lower() in ("on", "of", "over"):
+        return f"Scan {_np(' '.join(words[2:]))} with {INSTRUMENTS[first]}{tail}"
+    # "<modifiers> <task noun> of/on <object>": "Pix of the crashed cars", "Tracking shot of the chase car"
+    for k, w in enumerate(words):
+        noun = w.lower()
+        if noun in TASK_NOUNS and k + 1 < len(words) and words[k + 1].lower() in ("of", "on", "at"):
+            if words[k + 1].lower() != "of" and any(m.lower() not in INSTRUMENTS for m in words[:k]):
+                break  # "Weld seam insp on block 17": the object comes first, "on" says where
+            instruments = [INSTRUMENTS[m.lower()] for m in words[:k] if m.lower() in INSTRUMENTS]
+            using = f" with {instruments[0]}" if instruments else ""
+            return f"{TASK_NOUNS[noun].capitalize()} {_np(' '.join(words[k + 2 :]))}{using}{tail}"
+    # "<object> <task noun> [for <sought>] [adjuncts]": "Weld seam insp on block 17", "Beach sweep for swimmers"
+    for k, w in enumerate(words):
+        noun = w.lower()
+        if noun in TASK_NOUNS and k > 0:
+            obj = [m for m in words[:k] if m.lower() not in INSTRUMENTS]
+            instruments = [INSTRUMENTS[m.lower()] for m in words[:k] if m.lower() in INSTRUMENTS]
+            after = " ".join(words[k + 1 :])
+            using = f" with {instruments[0]}" if instruments else ""
+            if not obj:
+                return None
+            if noun in _SEEKING and after.lower().startswith("for "):
+                return f"Search {_np(' '.join(obj))} {after}{using}{tail}"
+            if noun in ("count", "census"):
+                return f"Scan {_np(' '.join(obj))}{' ' + after if after else ''}{using}{tail}"
+            return f"{TASK_NOUNS[noun].capitalize()} {_np(' '.join(obj))}{' ' + after if after else ''}{using}{tail}"
+    # "Lifejackets to the stranded family", "Parcel from mailroom to dorm C reception": a delivery
+    m = re.fullmatch(rf"(?P<thing>{_WORD}(?:\s+{_WORD}){{0,4}}?)(?:\s+from\s+(?P<src>.+?))?\s+to\s+(?P<dst>.+)", head,
+                     re.IGNORECASE)
+    if m and not re.match(r"(?i)(from|to|for|with|in|on|at|by|and|then|so)\b", m.group("thing")):
+        thing, dst = _np(m.group("thing")), _np(m.group("dst"))
+        if m.group("src"):
+            return f"Pick up {thing} from {_np(m.group('src'))} and deliver it to {dst}{tail}"
+        return f"Deliver {thing} to {dst}{tail}"
+    return None
