@@ -42,10 +42,10 @@ from app.mission.segmentation import (
     Unit,
     drop_fillers,
     fold_uav_phrases,
-    match_unit,
-    split_sentences,
     is_request,
+    match_unit,
     sentence_texts,
+    split_sentences,
     split_units,
 )
 from app.mission.telegraphic import as_imperative

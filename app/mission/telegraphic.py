@@ -34,10 +34,9 @@ _WORD = r"[A-Za-z][\w'-]*"
 
 
 def _has_task_verb(clause: str) -> bool:
+    from app.mission.lexicon import NOMINALS
     from app.mission.segmentation import match_unit
     from app.mission.tokens import tokenize
-
-    from app.mission.lexicon import NOMINALS
 
     words = [t.word for t in tokenize(clause)]
     for i in range(len(words)):
