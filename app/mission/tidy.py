@@ -27,10 +27,10 @@ import re
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
-from app.mission import nouns
+from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
 from app.mission.phrases import singular
-from app.mission.wordclass import adverb, verb_inflections, word_classes
+from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
 #: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
 NOT_NOUNS = frozenset({
@@ -39,8 +39,16 @@ NOT_NOUNS = frozenset({
     "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
     "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
     "as", "well", "then", "next", "asap", "urgently", "immediately", "pls", "plz", "this", "that", "these",
-    "those",
+    "those", "tonite", "tomorrow", "overnight", "daily", "weekly", "morning", "afternoon", "evening", "tonight's",
 })
+
+#: instruments and capabilities: how a task is done, never part of the thing's name ("facade panels lidar")
+INSTRUMENT_WORDS = frozenset({
+    "lidar", "thermal", "ir", "infrared", "flir", "multispectral", "hyperspectral", "zoom", "eo", "rgb", "nir",
+    "optical", "uv", "cam", "camera", "cameras", "drone", "drones", "uav", "uavs",
+})
+#: heads that name the job, not the thing ("cluster lidar task")
+JOB_HEADS = frozenset({"task", "tasks", "job", "jobs", "mission", "missions", "run", "runs", "sortie", "pass", "passes"})
 
 #: where a thing is among others of its kind, before its name: "the north ridge", "the lower paddock" (a closed class)
 PLACE_ADJECTIVES = frozenset({
@@ -103,6 +111,39 @@ def compound_head(parts: list[str]) -> list[str]:
     return [parts[-1]] if nouns.place(last) else parts
 
 
+def _unglued(parts: list[str]) -> list[str]:
+    """A class name never holds a finite verb and what follows it ("committee wants promo"), an instrument ("facade
+    panels lidar", "grid eo ir"), a number word ("gondolas three"), the job's name ("cluster lidar task"), or words
+    after a plural head noun ("antennas sector", "load cells stage"): those qualify the task, they name nothing."""
+    if len(parts) < 2 or nouns.lexicalised(parts):
+        return parts
+    for k, p in enumerate(parts):
+        if k and verb_only(p) and not nouns.is_noun(p):  # "committee wants promo": a clause, the name ends before it
+            parts = parts[:k]
+            break
+    # an instrument anywhere but as the head ("security camera" is a camera), a number word after the head
+    kept = [p for k, p in enumerate(parts) if not (p in INSTRUMENT_WORDS and (k + 1 < len(parts) or p not in _DEVICES))]
+    while len(kept) > 1 and (kept[-1] in lexicon.NUMBER_WORDS or kept[-1] in JOB_HEADS):
+        kept = kept[:-1]
+    kept = kept or parts[-1:]
+    for k, p in enumerate(kept[:-1]):  # "antennas sector": the plural head ends the name
+        if singular(p) != p and p not in ATTRIBUTIVE_PLURALS and nouns.is_noun(singular(p)) and not nouns.is_noun(p) and (
+                not nouns.lexicalised(kept[k:k + 2])):
+            return kept[: k + 1]
+    return kept
+
+
+#: instruments that can be a thing themselves when they head the name ("the security camera")
+_DEVICES = frozenset({"camera", "cameras", "cam", "drone", "drones", "uav", "uavs"})
+#: plurals English uses as modifiers (a closed class): "sports hall", "tailings dam", "goods yard"
+ATTRIBUTIVE_PLURALS = frozenset({
+    "sports", "tailings", "goods", "arms", "sales", "customs", "savings", "parts", "works", "operations",
+    "communications", "electronics", "games", "arts", "clothes", "drinks", "weapons", "explosives", "chemicals",
+    "lifeboats", "visitors", "members", "staff", "students", "seniors", "infants", "girls", "boys", "mens", "womens",
+    "childrens", "waters", "roads", "rates", "systems", "logistics", "utilities", "services", "events", "records",
+})
+
+
 def tidy_class(cls: str | None) -> str | None:
     """The class name without the words that do not name the thing (module docstring); None when none is left."""
     if not cls or cls in CLASS_PLANNING:
@@ -117,6 +158,11 @@ def tidy_class(cls: str | None) -> str | None:
         return None
     while len(parts) > 1 and parts[-1] in ASPECT_HEADS:  # "vegetation encroachment survey", "canopy height model"
         parts, cut = parts[:-1], True
+    glued = _unglued(parts)
+    if glued != parts:
+        parts, cut = glued, True
+        if not parts:
+            return None
     if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
         parts, cut = parts[1:], True
     while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):  # "north ridge"

@@ -168,3 +168,28 @@ def test_the_planner_serves_a_wide_obstacle_from_a_wide_standoff(standoff):
     served = [t for r in outcome.plan.routes for t in r.tasks]
     assert served == ["film"]
     assert math.dist((20.0, 20.0), centre) > standoff  # the UAV really had to approach
+
+
+# -- 2: a class name is never glued from stray words
+
+@pytest.mark.parametrize("glued, name", [
+    ("roof_tiles_lidar", "roof_tile"),  # an instrument
+    ("chimney_thermal_ir", "chimney"),
+    ("kiosks_four", "kiosk"),  # a number word after the head
+    ("jetty_lights_tonite", "jetty_light"),  # a time word, then a plural head
+    ("pylons_corridor", "pylon"),  # words after a plural head noun
+    ("silo_lidar_task", "silo"),  # the job
+    ("marina_wants_aerials", "marina"),  # a finite verb: the name ends before it
+    ("security_camera", "security_camera"),  # a camera that heads the name is the thing
+    ("sports_hall", "sports_hall"),  # plurals English uses as modifiers stay
+    ("tailings_dam", "tailings_dam"),
+    ("water_main", "water_main"),
+])
+def test_a_class_name_holds_no_instrument_number_time_verb_or_words_after_a_plural_head(glued, name):
+    from app.mission.tidy import tidy_class
+
+    assert tidy_class(glued) == name
+
+
+def test_glued_words_leave_the_class_in_a_sentence():
+    assert keys("Scan the kiosks four, lidar.") == ["scan:kiosk"]
