@@ -304,3 +304,32 @@ _TIME_PREFIX = re.compile(r"\b(?:pre|post|mid)-[a-z]+\s+", re.IGNORECASE)
 def drop_time_prefixes(text: str) -> str:
     """"pre-match checks", "post-concert cleanup", "mid-shift": a pre-/post-/mid- word says when, never what."""
     return _TIME_PREFIX.sub("", text)
+
+
+#: adjuncts that say when, or in what state someone is: never an object or a place ("during the open day",
+#: "throughout the night", "swimmers in difficulty", "a walker in distress")
+_ADJUNCTS = re.compile(
+    r"\s*\b(?:(?:during|throughout|for the duration of|over the course of)\s+[^,.;:!?()]*?"
+    r"(?=\s*(?:[,.;:!?()]|\band\b|\bthen\b|\bbut\b|\bwith\b|\bso\b|$))"
+    r"|in (?:difficulty|difficulties|distress|trouble|danger|a bad way|need of help))",
+    re.IGNORECASE)
+
+
+#: a clause of two describing words at a sentence's end: a manner ("..., nice and slowly", "..., low and fast")
+_MANNER = re.compile(r",\s*([a-z]+)\s+and\s+([a-z]+)\s*(?=[.!?;]|$)", re.IGNORECASE)
+
+
+def _manner(m: re.Match[str]) -> bool:
+    from app.mission.wordclass import word_classes
+
+    return all(word_classes(w.lower()) & {"ADJ", "ADV"} for w in m.groups())
+
+
+def drop_adjuncts(text: str) -> tuple[str, list[str]]:
+    """``text`` without its adjuncts of time, state and manner, and the adjuncts dropped (for the warnings)."""
+    dropped = [m.group(0).strip() for m in _ADJUNCTS.finditer(text)]
+    text = _ADJUNCTS.sub("", text)
+    manners = [m for m in _MANNER.finditer(text) if _manner(m)]
+    for m in reversed(manners):
+        text = text[: m.start()] + text[m.end() :]
+    return text, dropped + [m.group(0).strip(", ") for m in manners]

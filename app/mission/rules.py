@@ -25,6 +25,7 @@ from app.mission.phrases import (
     IRREGULAR_PLURALS,
     NounPhrase,
     Unparsed,
+    drop_adjuncts,
     drop_possessors,
     drop_time_prefixes,
     parse_np,
@@ -101,7 +102,17 @@ class RulesInterpreter:
         try:
             reading = self._accepted(text, scene_classes, existing_ids)
         except GroundingError as exc:
-            reading = self._without_context(text, exc, scene_classes, existing_ids)
+            refusal = exc
+            bare, adjuncts = drop_adjuncts(text)  # "during the open day", "in difficulty": when, or in what state
+            reading = None
+            if adjuncts:
+                try:
+                    reading = self._accepted(bare, scene_classes, existing_ids)
+                except GroundingError as without:  # what is left to refuse names its own words
+                    refusal = without
+            if reading is None:
+                reading = self._without_context(bare, refusal, scene_classes, existing_ids)
+            reading.warnings[:0] = [f"ignored {a!r} (when, or a state: no object)" for a in adjuncts]
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}

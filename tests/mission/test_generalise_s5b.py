@@ -193,3 +193,27 @@ def test_a_class_name_holds_no_instrument_number_time_verb_or_words_after_a_plur
 
 def test_glued_words_leave_the_class_in_a_sentence():
     assert keys("Scan the kiosks four, lidar.") == ["scan:kiosk"]
+
+
+# -- 1d: adjuncts of time, state and manner are no objects
+
+@pytest.mark.parametrize("text, key, ignored", [
+    ("Patrol the tow path along the canal during the regatta, nice and slowly.", "patrol:tow_path", "during the regatta"),
+    ("Dune sweep for walkers in distress, top priority.", "scan:person", "in distress"),
+    ("Photograph the marquee throughout the ceremony, slow and steady.", "photograph:marquee",
+     "throughout the ceremony"),
+])
+def test_adjuncts_of_time_state_and_manner_are_ignored_words(text, key, ignored):
+    reading = RULES.read(text)
+    assert [f"{t.kind.value}:{t.target_class}" for t in reading.spec.tasks] == [key]
+    assert any(ignored in w for w in reading.warnings), reading.warnings
+
+
+def test_drop_adjuncts_keeps_the_rest_of_the_sentence():
+    from app.mission.phrases import drop_adjuncts
+
+    assert drop_adjuncts("Search the bay for kayakers in trouble, then return.") == (
+        "Search the bay for kayakers, then return.", ["in trouble"])
+    assert drop_adjuncts("Scan the car park during the match and photograph the gate.") == (
+        "Scan the car park and photograph the gate.", ["during the match"])
+    assert drop_adjuncts("Inspect the north and south walls.") == ("Inspect the north and south walls.", [])
