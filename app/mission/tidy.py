@@ -170,6 +170,10 @@ def tidy_class(cls: str | None) -> str | None:
     named = compound_head(parts)
     if len(named) < len(parts):
         parts, cut = named, True
+    if len(parts) > 2 and all(p.isalpha() for p in parts) and not nouns.lexicalised(parts) and not any(
+            p.endswith("ing") for p in parts[1:-1]):  # ("air handling unit": a gerund inside makes it one term)
+        # "clarifier scum baffle", "level staff gauge": a name of three words nobody lists is its last two
+        parts, cut = compound_head(parts[-2:]), True
     if all(p.isalpha() for p in parts):  # "the nurses", "camels", "the moored catamaran", "tanker truck"
         head = [*parts[:-1], singular(parts[-1])]
         kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])

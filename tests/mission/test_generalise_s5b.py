@@ -217,3 +217,15 @@ def test_drop_adjuncts_keeps_the_rest_of_the_sentence():
     assert drop_adjuncts("Scan the car park during the match and photograph the gate.") == (
         "Scan the car park and photograph the gate.", ["during the match"])
     assert drop_adjuncts("Inspect the north and south walls.") == ("Inspect the north and south walls.", [])
+
+
+@pytest.mark.parametrize("long, name", [
+    ("boiler_flue_damper", "flue_damper"),  # three words nobody lists: the last two
+    ("pump_house_valve_wheel", "valve_wheel"),
+    ("air_handling_unit", "air_handling_unit"),  # a gerund inside: one term
+    ("hot_air_balloon", "hot_air_balloon"),  # WordNet lists it
+])
+def test_a_long_compound_keeps_at_most_its_last_two_words(long, name):
+    from app.mission.tidy import tidy_class
+
+    assert tidy_class(long) == name
