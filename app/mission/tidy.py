@@ -72,6 +72,14 @@ ASPECT_HEADS = frozenset({
 })
 
 
+#: a region around or of a thing: the thing is what it names ("the wind farm exclusion zone", "campsite zones")
+REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "radius", "airspace", "envelope", "grid", "grids",
+                          "sector", "sectors", "section", "sections"})
+#: what kind of region ("swing radius", "exclusion zone"), before a region head
+REGION_MODIFIERS = frozenset({"exclusion", "safety", "swing", "danger", "hazard", "restricted", "radiation", "blast",
+                              "hook", "working", "work", "operating", "no-fly", "nofly", "keep-out", "security"})
+
+
 #: who runs a thing or what it serves, before its name: the thing is the same kind ("TV helicopter", "rescue boat")
 OPERATOR_MODIFIERS = frozenset({
     "police", "rescue", "tv", "television", "news", "media", "press", "coastguard", "military", "army", "navy",
@@ -158,6 +166,13 @@ def tidy_class(cls: str | None) -> str | None:
         return None
     while len(parts) > 1 and parts[-1] in ASPECT_HEADS:  # "vegetation encroachment survey", "canopy height model"
         parts, cut = parts[:-1], True
+    while len(parts) > 1 and parts[-1] in REGION_HEADS:  # "wind farm exclusion zone", "crane swing radius"
+        rest = parts[:-1]
+        while len(rest) > 1 and rest[-1] in REGION_MODIFIERS:
+            rest = rest[:-1]
+        if rest[-1] in REGION_MODIFIERS or not nouns.concrete(singular(rest[-1])):
+            break  # "play area", "picnic area", "exclusion zone": the region is the thing
+        parts, cut = rest, True
     glued = _unglued(parts)
     if glued != parts:
         parts, cut = glued, True

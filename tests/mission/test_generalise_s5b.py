@@ -229,3 +229,21 @@ def test_a_long_compound_keeps_at_most_its_last_two_words(long, name):
     from app.mission.tidy import tidy_class
 
     assert tidy_class(long) == name
+
+
+@pytest.mark.parametrize("region, name", [
+    ("pylon_exclusion_zone", "pylon"),  # the region around a thing: the thing
+    ("crane_swing_radius", "crane"),
+    ("substation_airspace", "substation"),
+    ("campsite_zones", "campsite"),
+    ("play_area", "play_area"),  # no concrete thing before it: the region is the thing
+    ("exclusion_zone", "exclusion_zone"),
+])
+def test_a_region_of_a_thing_names_the_thing(region, name):
+    from app.mission.tidy import tidy_class
+
+    assert tidy_class(region) == name
+
+
+def test_an_avoided_region_of_a_thing_avoids_the_thing():
+    assert RULES.interpret("Photograph the jetty. Avoid the pylon exclusion zone.").avoid == ["pylon"]
