@@ -111,6 +111,7 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
     units[0].body = list(lead_carry)
     for k, unit in enumerate(units):
         body = toks[unit.end : units[k + 1].start if k + 1 < len(units) else len(toks)]
+        body = _postposed_order(unit, body, k)
         body, relation, subject, carry = strip_trailing(body)
         if k + 1 == len(units):  # "Photograph the racks, low priority.": no next unit, the modifiers stay here
             body, carry = [*body, *carry], []
@@ -140,6 +141,25 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
     if opening[:1] in {("after",), ("once",), ("when",), ("having",), ("before",)}:
         lead_relation = lexicon.AND
     return units, lead_relation
+
+
+#: order words placed after the task they order: "photograph the skylight afterwards" is after the task before it
+_POSTPOSED = (("after", "that"), ("afterwards",), ("afterward",), ("later",), ("last",), ("lastly",), ("finally",))
+
+
+def _postposed_order(unit: Unit, body: list[Tok], k: int) -> list[Tok]:
+    """``body`` without an order word that ends it (before a comma or the next unit), which orders ``unit`` after
+    the unit before it (never the next unit)."""
+    end = len(body)
+    while end and body[end - 1].word == ",":
+        end -= 1
+    for phrase in _POSTPOSED:
+        n = len(phrase)
+        if k and end > n and tuple(t.word for t in body[end - n : end]) == phrase:
+            if unit.relation == lexicon.AND:
+                unit.relation = lexicon.SEQ
+            return body[: end - n] + body[end:]
+    return body
 
 
 def match_unit(words: list[str], i: int) -> Unit | None:

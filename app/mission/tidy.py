@@ -170,8 +170,9 @@ def tidy_class(cls: str | None) -> str | None:
         rest = parts[:-1]
         while len(rest) > 1 and rest[-1] in REGION_MODIFIERS:
             rest = rest[:-1]
-        if rest[-1] in REGION_MODIFIERS or not nouns.concrete(singular(rest[-1])):
-            break  # "play area", "picnic area", "exclusion zone": the region is the thing
+        if rest[-1] in REGION_MODIFIERS or not nouns.concrete(singular(rest[-1])) or rest[-1].endswith("ing") or (
+                nouns.lexicalised(parts[-2:])):
+            break  # "play area", "drop zone", "landing zone", "exclusion zone": the region is the thing
         parts, cut = rest, True
     glued = _unglued(parts)
     if glued != parts:

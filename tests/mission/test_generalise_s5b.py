@@ -238,6 +238,8 @@ def test_a_long_compound_keeps_at_most_its_last_two_words(long, name):
     ("campsite_zones", "campsite"),
     ("play_area", "play_area"),  # no concrete thing before it: the region is the thing
     ("exclusion_zone", "exclusion_zone"),
+    ("drop_zone", "drop_zone"),  # WordNet lists it: the zone is the thing
+    ("landing_zone", "landing_zone"),  # an activity before the region word
 ])
 def test_a_region_of_a_thing_names_the_thing(region, name):
     from app.mission.tidy import tidy_class
@@ -247,3 +249,15 @@ def test_a_region_of_a_thing_names_the_thing(region, name):
 
 def test_an_avoided_region_of_a_thing_avoids_the_thing():
     assert RULES.interpret("Photograph the jetty. Avoid the pylon exclusion zone.").avoid == ["pylon"]
+
+
+@pytest.mark.parametrize("text", [
+    "Inspect the pump and photograph the tank afterwards.",
+    "Inspect the pump and photograph the tank after that.",
+    "Inspect the pump and, finally, photograph the tank.",
+])
+def test_an_order_word_after_a_task_orders_it_after_the_task_before(text):
+    spec = RULES.interpret(text)
+    by_kind = {t.kind.value: t for t in spec.tasks}
+    assert by_kind["photograph"].after == [by_kind["inspect"].id]
+    assert by_kind["inspect"].after == []
