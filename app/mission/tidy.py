@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import re
 
-from app.domain.mission import MissionSpec
+from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
@@ -295,6 +295,8 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     and a visit to "position" beside another visit ("check on the skier, mark position"), are dropped when other
     tasks remain."""
     spec = _tidy(spec)
+    if text:
+        spec = _stay_over_the_found(spec, text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
         names = _names(text)
         spec = spec.model_copy(update={"tasks": [
@@ -311,6 +313,30 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
         if drop and len(drop) < len(spec.tasks):
             spec = _without(spec, drop)
     return spec
+
+
+#: staying with what a search finds: "if you find them, hover over them", "stay over him until the team arrives"
+_STAY_WITH = re.compile(r"\b(?:hover|stay|remain|hold|loiter|circle|orbit|wait)\s+(?:right\s+|directly\s+)?"
+                        r"(?:over|above|on|with|by|near)\s+(?:him|her|them|it)\b", re.IGNORECASE)
+
+
+def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:
+    """A search for people or animals followed by staying over what it finds ("search the bay for the kayakers
+    and, if you find them, hover over them") is that search and a visit of each one found, after the search."""
+    if not _STAY_WITH.search(text):
+        return spec
+    found = [t for t in spec.tasks if t.kind is TaskKind.scan and t.target_class in ("person", "animal")]
+    if len(found) != 1 or any(t.kind is TaskKind.visit and t.target_class == found[0].target_class
+                              for t in spec.tasks):
+        return spec
+    search = found[0]
+    ids = {t.id for t in spec.tasks}
+    vid = next(f"visit_{search.target_class}{'' if n == 0 else f'_{n}'}" for n in range(len(ids) + 1)
+               if f"visit_{search.target_class}{'' if n == 0 else f'_{n}'}" not in ids)
+    visit = TaskSpec(id=vid, kind=TaskKind.visit, target_class=search.target_class, after=[search.id],
+                     capabilities=list(infer_capabilities(TaskKind.visit, search.target_class)),
+                     priority=search.priority)
+    return spec.model_copy(update={"tasks": [*spec.tasks, visit]})
 
 
 def _tidy(spec: MissionSpec) -> MissionSpec:

@@ -261,3 +261,21 @@ def test_an_order_word_after_a_task_orders_it_after_the_task_before(text):
     by_kind = {t.kind.value: t for t in spec.tasks}
     assert by_kind["photograph"].after == [by_kind["inspect"].id]
     assert by_kind["inspect"].after == []
+
+
+@pytest.mark.parametrize("text, cls", [
+    ("Search the estuary for the paddleboarders and, if you find them, hover over them until help comes.", "person"),
+    ("Sweep the moor for the stray ewes and stay above them.", "animal"),
+])
+def test_staying_over_what_a_search_finds_is_a_visit_after_the_search(text, cls):
+    spec = RULES.interpret(text)
+    search = next(t for t in spec.tasks if t.kind.value == "scan")
+    visit = next(t for t in spec.tasks if t.kind.value == "visit")
+    assert search.target_class == visit.target_class == cls
+    assert visit.after == [search.id]
+    assert spec.return_home is False
+
+
+def test_staying_over_a_place_adds_no_visit():
+    spec = RULES.interpret("Search the car park for the boy and stay over the gate.")
+    assert [t.kind.value for t in spec.tasks] == ["scan"]
