@@ -266,7 +266,8 @@ def strip_trailing(body: list[Tok]) -> tuple[list[Tok], str, list[UAVPhrase], li
 _OPENERS = frozenset({
     "hey", "hi", "hiya", "hello", "morning", "evening", "afternoon", "good", "right", "ok", "okay", "so", "well",
     "folks", "team", "guys", "everyone", "all", "yes", "yeah", "oh", "sorry", "and", "also", "then", "now", "first",
-    "next", "just", "quick", "one", "urgent", "update", ",", ":", "-", "!",
+    "next", "just", "quick", "one", "urgent", "update", ",", ":", "-", "!", "ta", "cheers", "thanks", "thank",
+    "lovely", "great", "brilliant", "cool", "(", ")",
 })
 _SUBJECTS = frozenset({"i", "we", "he", "she", "they", "it", "there", "this", "that", "these", "those", "here", "you",
                        "my", "our", "his", "her", "their", "its", "your", "what", "who", "nobody", "someone"})
@@ -297,7 +298,8 @@ def _opens_request(toks: list[Tok]) -> bool:
 
     words = [t.word for t in toks]
     i = 0
-    while i < len(words) and words[i] in _OPENERS:
+    while i < len(words) and (words[i] in _OPENERS or (  # "(1) collect water", "(a) inspect": an item's number
+            words[i].isdigit() or len(words[i]) == 1) and i + 1 < len(words) and words[i + 1] == ")"):
         i += 1
     if i == len(words):
         return False

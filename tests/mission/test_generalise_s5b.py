@@ -73,6 +73,8 @@ def test_a_request_that_cannot_be_read_still_refuses_and_names_its_words(text, b
     ("Man down, north stairwell!", False),  # a noun: no object follows
     ("SECTOR 7 TASKING.", False),
     ("Sorry for the wait, a cow is loose.", False),
+    ("Ta very much.", False),  # thanks
+    ("(2) inspect the hatch", True),  # an item's number before its verb
 ])
 def test_a_request_opens_with_a_verb_a_statement_with_its_subject(sentence, asks):
     assert is_request(sentence) is asks
