@@ -50,7 +50,7 @@ from app.mission.segmentation import (
     split_units,
 )
 from app.mission.telegraphic import as_imperative
-from app.mission.tidy import tidy
+from app.mission.tidy import tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
 #: "search the park for her": a search for people (CONVENTIONS.md: scan:person, the place a qualifier)
@@ -99,11 +99,14 @@ class RulesInterpreter:
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text = drop_time_prefixes(drop_possessors(text))
+        tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
+        if not tasks_text:
+            tasks_text, orders = text, []
         try:
-            reading = self._accepted(text, scene_classes, existing_ids)
+            reading = self._accepted(tasks_text, scene_classes, existing_ids)
         except GroundingError as exc:
             refusal = exc
-            bare, adjuncts = drop_adjuncts(text)  # "during the open day", "in difficulty": when, or in what state
+            bare, adjuncts = drop_adjuncts(tasks_text)  # "during the open day", "in difficulty": when, or a state
             reading = None
             if adjuncts:
                 try:
@@ -113,6 +116,7 @@ class RulesInterpreter:
             if reading is None:
                 reading = self._without_context(bare, refusal, scene_classes, existing_ids)
             reading.warnings[:0] = [f"ignored {a!r} (when, or a state: no object)" for a in adjuncts]
+        reading.warnings.extend(f"read {o!r} as the order of the tasks" for o in orders)
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}

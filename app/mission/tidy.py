@@ -296,7 +296,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     tasks remain."""
     spec = _tidy(spec)
     if text:
-        spec = _stay_over_the_found(spec, text)
+        spec = _stated_order(_stay_over_the_found(spec, text), text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
         names = _names(text)
         spec = spec.model_copy(update={"tasks": [
@@ -318,6 +318,54 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
 #: staying with what a search finds: "if you find them, hover over them", "stay over him until the team arrives"
 _STAY_WITH = re.compile(r"\b(?:hover|stay|remain|hold|loiter|circle|orbit|wait)\s+(?:right\s+|directly\s+)?"
                         r"(?:over|above|on|with|by|near)\s+(?:him|her|them|it)\b", re.IGNORECASE)
+
+
+#: a work order's stated sequence of task kinds: "Order: scan > visit > deliver", "sequence: scan, then inspect"
+_ORDER_LIST = re.compile(r"\b(?:order|sequence)\s*:?\s*([a-z_]+(?:\s*(?:>|->|,\s*then|,|then)\s*[a-z_]+)+)",
+                         re.IGNORECASE)
+
+
+#: a sentence that is only such a sequence: no task in it ("Order: scan > visit > deliver.")
+_ORDER_SENTENCE = re.compile(r"(?:^|(?<=[.;!?]))\s*(?:order|sequence)\s*:\s*[a-z_]+(?:\s*(?:>|->|,\s*then|,|then)\s*"
+                             r"[a-z_]+)+\s*(?:[.;!?]|$)", re.IGNORECASE)
+
+
+def without_stated_order(text: str) -> tuple[str, list[str]]:
+    """``text`` without its sentences that only state the order of task kinds, and those sentences."""
+    found = [m.group(0).strip() for m in _ORDER_SENTENCE.finditer(text)]
+    return (_ORDER_SENTENCE.sub(" ", text).strip(), found) if found else (text, [])
+
+
+def _stated_order(spec: MissionSpec, text: str) -> MissionSpec:
+    """The tasks of each kind a stated sequence names run after those of the kind before it ("Order: scan >
+    visit > deliver"); a kind no task has, or a step that would close a cycle, adds nothing."""
+    m = _ORDER_LIST.search(text)
+    if not m:
+        return spec
+    words = [w for w in re.split(r"\s*(?:>|->|,|\bthen\b)\s*", m.group(1).lower()) if w and w != "first"]
+    kinds = {k.value for k in TaskKind}
+    steps = [[t for t in spec.tasks if t.kind.value == w] for w in words if w in kinds]
+    after = {t.id: list(t.after) for t in spec.tasks}
+
+    def before(a: str, b: str) -> bool:  # a is (transitively) after b
+        seen, todo = set(), [a]
+        while todo:
+            x = todo.pop()
+            if x == b:
+                return True
+            if x not in seen:
+                seen.add(x)
+                todo.extend(after.get(x, ()))
+        return False
+
+    for first, then in zip(steps, steps[1:]):
+        for t in then:
+            for f in first:
+                if f.id not in after[t.id] and not before(f.id, t.id) and t.pair_with != f.id and f.pair_with != t.id:
+                    after[t.id].append(f.id)
+    if all(after[t.id] == list(t.after) for t in spec.tasks):
+        return spec
+    return spec.model_copy(update={"tasks": [t.model_copy(update={"after": after[t.id]}) for t in spec.tasks]})
 
 
 def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:

@@ -281,3 +281,21 @@ def test_staying_over_what_a_search_finds_is_a_visit_after_the_search(text, cls)
 def test_staying_over_a_place_adds_no_visit():
     spec = RULES.interpret("Search the car park for the boy and stay over the gate.")
     assert [t.kind.value for t in spec.tasks] == ["scan"]
+
+
+@pytest.mark.parametrize("text", [
+    "Scan the yard, inspect the racks and deliver the crate to the desk. Order: scan > inspect > deliver.",
+    "Scan the yard; inspect the racks; deliver the crate to the desk; sequence: scan, inspect, then deliver.",
+])
+def test_a_stated_sequence_of_kinds_orders_their_tasks(text):
+    spec = RULES.interpret(text)
+    by_kind = {t.kind.value: t for t in spec.tasks}
+    assert by_kind["inspect"].after == [by_kind["scan"].id]
+    assert by_kind["deliver"].after == [by_kind["inspect"].id]
+
+
+def test_a_stated_sequence_never_closes_a_cycle():
+    spec = RULES.interpret("Photograph the gate, then inspect the fence. Order: inspect > photograph.")
+    by_kind = {t.kind.value: t for t in spec.tasks}
+    assert by_kind["inspect"].after == [by_kind["photograph"].id]
+    assert by_kind["photograph"].after == []
