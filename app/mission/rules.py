@@ -69,6 +69,8 @@ def _seeks(text: str, cls: str) -> bool:
                for word in m.group(1).lower().split())
 
 
+#: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
+_WHEN_WORDS = frozenset({"on", "upon", "when", "after", "once", "afterwards", "afterward", "then"})
 _UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
 POSITION_WORDS = frozenset({"the", "a", "position", "point", "location", "at", "to", "map", "coordinates"})
 
@@ -389,7 +391,7 @@ class _InstructionReader:
         rest, caps, uavs, in_order = mods.rest, mods.capabilities, mods.uavs, mods.in_order
         base = dict(priority=mods.priority, required=mods.required, standoff_m=mods.standoff_m)
         if unit.type == "return":
-            if rest:
+            if rest and not (rest[0].word in _WHEN_WORDS and len(rest) <= 5):  # "RTB on completion", "after drop"
                 raise self.fail(rest, "after 'return home'")
             return [], in_order
         if unit.type == "no_return":

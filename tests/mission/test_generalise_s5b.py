@@ -299,3 +299,14 @@ def test_a_stated_sequence_never_closes_a_cycle():
     by_kind = {t.kind.value: t for t in spec.tasks}
     assert by_kind["inspect"].after == [by_kind["photograph"].id]
     assert by_kind["photograph"].after == []
+
+
+@pytest.mark.parametrize("text", [
+    "Photograph the roof. RTB on completion.",
+    "Photograph the roof, then come home when done.",
+    "Inspect the mast and return after the last pass.",
+])
+def test_a_time_adjunct_after_a_return_is_no_error(text):
+    reading = RULES.read(text)
+    assert len(reading.spec.tasks) == 1 and reading.spec.return_home is True
+    assert not any("return home" in w for w in reading.warnings), reading.warnings
