@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import re
 
-from app.domain.mission import MissionSpec
+from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
 from app.domain.tasks import TaskKind
-from app.mission import nouns
+from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
 from app.mission.phrases import singular
-from app.mission.wordclass import adverb, verb_inflections, word_classes
+from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
 #: closed-class words that never end a thing's name (reflexives, sequence and place adverbs)
 NOT_NOUNS = frozenset({
@@ -39,8 +39,16 @@ NOT_NOUNS = frozenset({
     "please", "thanks", "thank", "than", "closer", "further", "farther", "lower", "higher", "later", "instead",
     "either", "anyway", "overhead", "above", "below", "outside", "inside", "around", "alongside", "ahead",
     "as", "well", "then", "next", "asap", "urgently", "immediately", "pls", "plz", "this", "that", "these",
-    "those",
+    "those", "tonite", "tomorrow", "overnight", "daily", "weekly", "morning", "afternoon", "evening", "tonight's",
 })
+
+#: instruments and capabilities: how a task is done, never part of the thing's name ("facade panels lidar")
+INSTRUMENT_WORDS = frozenset({
+    "lidar", "thermal", "ir", "infrared", "flir", "multispectral", "hyperspectral", "zoom", "eo", "rgb", "nir",
+    "optical", "uv", "cam", "camera", "cameras", "drone", "drones", "uav", "uavs",
+})
+#: heads that name the job, not the thing ("cluster lidar task")
+JOB_HEADS = frozenset({"task", "tasks", "job", "jobs", "mission", "missions", "run", "runs", "sortie", "pass", "passes"})
 
 #: where a thing is among others of its kind, before its name: "the north ridge", "the lower paddock" (a closed class)
 PLACE_ADJECTIVES = frozenset({
@@ -62,6 +70,14 @@ ASPECT_HEADS = frozenset({
     "model", "overview", "plot", "plots", "inspection", "mapping", "condition", "conditions", "footprint",
     "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage", "front", "flank", "flanks",
 })
+
+
+#: a region around or of a thing: the thing is what it names ("the wind farm exclusion zone", "campsite zones")
+REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "radius", "airspace", "envelope", "grid", "grids",
+                          "sector", "sectors", "section", "sections"})
+#: what kind of region ("swing radius", "exclusion zone"), before a region head
+REGION_MODIFIERS = frozenset({"exclusion", "safety", "swing", "danger", "hazard", "restricted", "radiation", "blast",
+                              "hook", "working", "work", "operating", "no-fly", "nofly", "keep-out", "security"})
 
 
 #: who runs a thing or what it serves, before its name: the thing is the same kind ("TV helicopter", "rescue boat")
@@ -103,6 +119,39 @@ def compound_head(parts: list[str]) -> list[str]:
     return [parts[-1]] if nouns.place(last) else parts
 
 
+def _unglued(parts: list[str]) -> list[str]:
+    """A class name never holds a finite verb and what follows it ("committee wants promo"), an instrument ("facade
+    panels lidar", "grid eo ir"), a number word ("gondolas three"), the job's name ("cluster lidar task"), or words
+    after a plural head noun ("antennas sector", "load cells stage"): those qualify the task, they name nothing."""
+    if len(parts) < 2 or nouns.lexicalised(parts):
+        return parts
+    for k, p in enumerate(parts):
+        if k and verb_only(p) and not nouns.is_noun(p):  # "committee wants promo": a clause, the name ends before it
+            parts = parts[:k]
+            break
+    # an instrument anywhere but as the head ("security camera" is a camera), a number word after the head
+    kept = [p for k, p in enumerate(parts) if not (p in INSTRUMENT_WORDS and (k + 1 < len(parts) or p not in _DEVICES))]
+    while len(kept) > 1 and (kept[-1] in lexicon.NUMBER_WORDS or kept[-1] in JOB_HEADS):
+        kept = kept[:-1]
+    kept = kept or parts[-1:]
+    for k, p in enumerate(kept[:-1]):  # "antennas sector": the plural head ends the name
+        if singular(p) != p and p not in ATTRIBUTIVE_PLURALS and nouns.is_noun(singular(p)) and not nouns.is_noun(p) and (
+                not nouns.lexicalised(kept[k:k + 2])):
+            return kept[: k + 1]
+    return kept
+
+
+#: instruments that can be a thing themselves when they head the name ("the security camera")
+_DEVICES = frozenset({"camera", "cameras", "cam", "drone", "drones", "uav", "uavs"})
+#: plurals English uses as modifiers (a closed class): "sports hall", "tailings dam", "goods yard"
+ATTRIBUTIVE_PLURALS = frozenset({
+    "sports", "tailings", "goods", "arms", "sales", "customs", "savings", "parts", "works", "operations",
+    "communications", "electronics", "games", "arts", "clothes", "drinks", "weapons", "explosives", "chemicals",
+    "lifeboats", "visitors", "members", "staff", "students", "seniors", "infants", "girls", "boys", "mens", "womens",
+    "childrens", "waters", "roads", "rates", "systems", "logistics", "utilities", "services", "events", "records",
+})
+
+
 def tidy_class(cls: str | None) -> str | None:
     """The class name without the words that do not name the thing (module docstring); None when none is left."""
     if not cls or cls in CLASS_PLANNING:
@@ -117,6 +166,19 @@ def tidy_class(cls: str | None) -> str | None:
         return None
     while len(parts) > 1 and parts[-1] in ASPECT_HEADS:  # "vegetation encroachment survey", "canopy height model"
         parts, cut = parts[:-1], True
+    while len(parts) > 1 and parts[-1] in REGION_HEADS:  # "wind farm exclusion zone", "crane swing radius"
+        rest = parts[:-1]
+        while len(rest) > 1 and rest[-1] in REGION_MODIFIERS:
+            rest = rest[:-1]
+        if rest[-1] in REGION_MODIFIERS or not nouns.concrete(singular(rest[-1])) or rest[-1].endswith("ing") or (
+                nouns.lexicalised(parts[-2:])):
+            break  # "play area", "drop zone", "landing zone", "exclusion zone": the region is the thing
+        parts, cut = rest, True
+    glued = _unglued(parts)
+    if glued != parts:
+        parts, cut = glued, True
+        if not parts:
+            return None
     if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
         parts, cut = parts[1:], True
     while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):  # "north ridge"
@@ -124,6 +186,10 @@ def tidy_class(cls: str | None) -> str | None:
     named = compound_head(parts)
     if len(named) < len(parts):
         parts, cut = named, True
+    if len(parts) > 2 and all(p.isalpha() for p in parts) and not nouns.lexicalised(parts) and not any(
+            p.endswith("ing") for p in parts[1:-1]):  # ("air handling unit": a gerund inside makes it one term)
+        # "clarifier scum baffle", "level staff gauge": a name of three words nobody lists is its last two
+        parts, cut = compound_head(parts[-2:]), True
     if all(p.isalpha() for p in parts):  # "the nurses", "camels", "the moored catamaran", "tanker truck"
         head = [*parts[:-1], singular(parts[-1])]
         kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])
@@ -229,6 +295,8 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     and a visit to "position" beside another visit ("check on the skier, mark position"), are dropped when other
     tasks remain."""
     spec = _tidy(spec)
+    if text:
+        spec = _stated_order(_stay_over_the_found(spec, text), text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
         names = _names(text)
         spec = spec.model_copy(update={"tasks": [
@@ -245,6 +313,78 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
         if drop and len(drop) < len(spec.tasks):
             spec = _without(spec, drop)
     return spec
+
+
+#: staying with what a search finds: "if you find them, hover over them", "stay over him until the team arrives"
+_STAY_WITH = re.compile(r"\b(?:hover|stay|remain|hold|loiter|circle|orbit|wait)\s+(?:right\s+|directly\s+)?"
+                        r"(?:over|above|on|with|by|near)\s+(?:him|her|them|it)\b", re.IGNORECASE)
+
+
+#: a work order's stated sequence of task kinds: "Order: scan > visit > deliver", "sequence: scan, then inspect"
+_ORDER_LIST = re.compile(r"\b(?:order|sequence)\s*:?\s*([a-z_]+(?:\s*(?:>|->|,\s*then|,|then)\s*[a-z_]+)+)",
+                         re.IGNORECASE)
+
+
+#: a sentence that is only such a sequence: no task in it ("Order: scan > visit > deliver.")
+_ORDER_SENTENCE = re.compile(r"(?:^|(?<=[.;!?]))\s*(?:order|sequence)\s*:\s*[a-z_]+(?:\s*(?:>|->|,\s*then|,|then)\s*"
+                             r"[a-z_]+)+\s*(?:[.;!?]|$)", re.IGNORECASE)
+
+
+def without_stated_order(text: str) -> tuple[str, list[str]]:
+    """``text`` without its sentences that only state the order of task kinds, and those sentences."""
+    found = [m.group(0).strip() for m in _ORDER_SENTENCE.finditer(text)]
+    return (_ORDER_SENTENCE.sub(" ", text).strip(), found) if found else (text, [])
+
+
+def _stated_order(spec: MissionSpec, text: str) -> MissionSpec:
+    """The tasks of each kind a stated sequence names run after those of the kind before it ("Order: scan >
+    visit > deliver"); a kind no task has, or a step that would close a cycle, adds nothing."""
+    m = _ORDER_LIST.search(text)
+    if not m:
+        return spec
+    words = [w for w in re.split(r"\s*(?:>|->|,|\bthen\b)\s*", m.group(1).lower()) if w and w != "first"]
+    kinds = {k.value for k in TaskKind}
+    steps = [[t for t in spec.tasks if t.kind.value == w] for w in words if w in kinds]
+    after = {t.id: list(t.after) for t in spec.tasks}
+
+    def before(a: str, b: str) -> bool:  # a is (transitively) after b
+        seen, todo = set(), [a]
+        while todo:
+            x = todo.pop()
+            if x == b:
+                return True
+            if x not in seen:
+                seen.add(x)
+                todo.extend(after.get(x, ()))
+        return False
+
+    for first, then in zip(steps, steps[1:]):
+        for t in then:
+            for f in first:
+                if f.id not in after[t.id] and not before(f.id, t.id) and t.pair_with != f.id and f.pair_with != t.id:
+                    after[t.id].append(f.id)
+    if all(after[t.id] == list(t.after) for t in spec.tasks):
+        return spec
+    return spec.model_copy(update={"tasks": [t.model_copy(update={"after": after[t.id]}) for t in spec.tasks]})
+
+
+def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:
+    """A search for people or animals followed by staying over what it finds ("search the bay for the kayakers
+    and, if you find them, hover over them") is that search and a visit of each one found, after the search."""
+    if not _STAY_WITH.search(text):
+        return spec
+    found = [t for t in spec.tasks if t.kind is TaskKind.scan and t.target_class in ("person", "animal")]
+    if len(found) != 1 or any(t.kind is TaskKind.visit and t.target_class == found[0].target_class
+                              for t in spec.tasks):
+        return spec
+    search = found[0]
+    ids = {t.id for t in spec.tasks}
+    vid = next(f"visit_{search.target_class}{'' if n == 0 else f'_{n}'}" for n in range(len(ids) + 1)
+               if f"visit_{search.target_class}{'' if n == 0 else f'_{n}'}" not in ids)
+    visit = TaskSpec(id=vid, kind=TaskKind.visit, target_class=search.target_class, after=[search.id],
+                     capabilities=list(infer_capabilities(TaskKind.visit, search.target_class)),
+                     priority=search.priority)
+    return spec.model_copy(update={"tasks": [*spec.tasks, visit]})
 
 
 def _tidy(spec: MissionSpec) -> MissionSpec:
