@@ -50,7 +50,7 @@ from app.mission.segmentation import (
     split_units,
 )
 from app.mission.telegraphic import as_imperative
-from app.mission.tidy import tidy, without_stated_order
+from app.mission.tidy import runs_after, tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
 #: "search the park for her": a search for people (CONVENTIONS.md: scan:person, the place a qualifier)
@@ -261,21 +261,10 @@ def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> M
     theirs = {t.id: (t.kind, t.target_class) for t in tolerant.tasks}
     after = {t.id: set(t.after) for t in spec.tasks}
 
-    def reaches(a: str, b: str) -> bool:  # b is (transitively) after-required by a
-        seen, todo = set(), [a]
-        while todo:
-            x = todo.pop()
-            if x == b:
-                return True
-            if x not in seen:
-                seen.add(x)
-                todo.extend(after.get(x, ()))
-        return False
-
     for t in spec.tasks if _IN_ORDER.search(text) else ():
         for a in other[key[t.id]].after:
             first = ids.get(theirs.get(a))
-            if first is not None and first not in (t.id, t.pair_with) and not reaches(first, t.id):
+            if first is not None and first not in (t.id, t.pair_with) and not runs_after(after, first, t.id):
                 after[t.id].add(first)
     def qualifiers(t: TaskSpec) -> list[str]:  # filters the strict grammar passed over ("every car parked near")
         extra = [q for q in other[key[t.id]].qualifiers if ":" not in q and q not in t.qualifiers]

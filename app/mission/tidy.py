@@ -336,6 +336,20 @@ def without_stated_order(text: str) -> tuple[str, list[str]]:
     return (_ORDER_SENTENCE.sub(" ", text).strip(), found) if found else (text, [])
 
 
+
+def runs_after(after: dict, a: str, b: str) -> bool:
+    """Whether task ``a`` runs (transitively) after task ``b``, ``after`` giving each task id the ids it runs
+    after: adding ``b`` after ``a`` would then close a cycle."""
+    seen, todo = set(), [a]
+    while todo:
+        x = todo.pop()
+        if x == b:
+            return True
+        if x not in seen:
+            seen.add(x)
+            todo.extend(after.get(x, ()))
+    return False
+
 def _stated_order(spec: MissionSpec, text: str) -> MissionSpec:
     """The tasks of each kind a stated sequence names run after those of the kind before it ("Order: scan >
     visit > deliver"); a kind no task has, or a step that would close a cycle, adds nothing."""
@@ -346,22 +360,10 @@ def _stated_order(spec: MissionSpec, text: str) -> MissionSpec:
     kinds = {k.value for k in TaskKind}
     steps = [[t for t in spec.tasks if t.kind.value == w] for w in words if w in kinds]
     after = {t.id: list(t.after) for t in spec.tasks}
-
-    def before(a: str, b: str) -> bool:  # a is (transitively) after b
-        seen, todo = set(), [a]
-        while todo:
-            x = todo.pop()
-            if x == b:
-                return True
-            if x not in seen:
-                seen.add(x)
-                todo.extend(after.get(x, ()))
-        return False
-
     for first, then in zip(steps, steps[1:]):
         for t in then:
             for f in first:
-                if f.id not in after[t.id] and not before(f.id, t.id) and t.pair_with != f.id and f.pair_with != t.id:
+                if f.id not in after[t.id] and not runs_after(after, f.id, t.id) and t.pair_with != f.id and f.pair_with != t.id:
                     after[t.id].append(f.id)
     if all(after[t.id] == list(t.after) for t in spec.tasks):
         return spec
