@@ -13,6 +13,10 @@ from __future__ import annotations
 
 import re
 
+from app.mission.lexicon import NOMINALS
+from app.mission.segmentation import match_unit
+from app.mission.tokens import tokenize
+
 #: task nouns (and their abbreviations) -> the verb whose task they name
 TASK_NOUNS: dict[str, str] = {
     **dict.fromkeys(("pix", "pics", "pic", "photos", "photo", "pictures", "picture", "shot", "shots", "stills",
@@ -34,10 +38,6 @@ _WORD = r"[A-Za-z][\w'-]*"
 
 
 def _has_task_verb(clause: str) -> bool:
-    from app.mission.lexicon import NOMINALS
-    from app.mission.segmentation import match_unit
-    from app.mission.tokens import tokenize
-
     words = [t.word for t in tokenize(clause)]
     for i in range(len(words)):
         unit = match_unit(words, i)

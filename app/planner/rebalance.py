@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from app.domain import flight
+from app.domain.checks import precedence_edges
 from app.domain.energy import route_overhead, starts_airborne
 from app.planner.feasibility import Feasibility
 from app.planner.legtime import time_matrix
@@ -388,8 +389,6 @@ def _begin(ctx: _Context, u: str) -> float:
 def _flown_ends(ctx: _Context, routes: dict[str, list[str]]) -> dict[str, float]:
     """Absolute end [s] of every flying route on the current leg times, precedence waits included (as
     :func:`app.planner.routes.compute_schedule` schedules them)."""
-    from app.domain.checks import precedence_edges
-
     problem = ctx.feas.problem
     planned = {t for r in routes.values() for t in r}
     preds: dict[str, list[str]] = {}
