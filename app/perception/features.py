@@ -9,8 +9,17 @@ comparable across ground resolutions; scene-relative terms keep them comparable 
 
 from __future__ import annotations
 
+import hashlib
+
 import cv2
 import numpy as np
+
+
+def image_digest(image_rgb: np.ndarray) -> tuple:
+    """A key for "the same image again": its shape and a 128-bit hash of its pixels (about 1 ms a megapixel).
+    Stages that keep their last image's result (the gate, the photo path's probabilities) compare it."""
+    return image_rgb.shape, hashlib.blake2b(np.ascontiguousarray(image_rgb).data, digest_size=16).digest()
+
 
 #: window sizes [m]: fine texture, object scale, context, wide context
 SCALES_M = (0.15, 0.6, 2.0, 6.0)

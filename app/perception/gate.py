@@ -38,6 +38,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.perception.features import image_digest
 from app.perception.mlp import PixelMLP
 
 GATE_WEIGHTS = Path(__file__).with_name("data") / "photo_gate.npz"
@@ -116,13 +117,21 @@ class Gate:
         self.model = PixelMLP.load(weights) if weights.is_file() else None
         self.threshold = threshold
         self.synthetic_threshold = synthetic_threshold
+        self._last: tuple | None = None
 
     def render_probability(self, image_rgb: np.ndarray) -> float:
-        """The least render-like crop's P(render): one photographic crop makes the image a photo."""
+        """The least render-like crop's P(render): one photographic crop makes the image a photo. The last
+        image's is kept: a perception and its targeted finds ask about the same image (~70 ms a call)."""
         if self.model is None:
             return 0.0
+        key = image_digest(image_rgb)
+        cached = self._last
+        if cached is not None and cached[0] == key:
+            return cached[1]
         p = self.model.probabilities(gate_features(image_rgb))
-        return float(p[:, self.model.classes.index("render")].min())
+        result = float(p[:, self.model.classes.index("render")].min())
+        self._last = (key, result)
+        return result
 
     def is_render(self, image_rgb: np.ndarray) -> bool:
         return self.render_probability(image_rgb) >= self.threshold

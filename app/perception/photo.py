@@ -16,7 +16,6 @@ obstacle probability then goes through an isotonic map fitted on the dev parts (
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -25,7 +24,7 @@ import numpy as np
 
 from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
-from app.perception.features import PHOTO_FEATURE_NAMES, photo_features
+from app.perception.features import PHOTO_FEATURE_NAMES, image_digest, photo_features
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 
@@ -110,8 +109,7 @@ class PhotoSegmenter:
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float):
         """((rows, cols, K) calibrated probabilities on the working image, working m/px, full/working scale);
         the last image's are kept, so the targeted finds after the generic pass cost nothing more."""
-        key = (image_rgb.shape, float(meters_per_pixel),
-               hashlib.blake2b(np.ascontiguousarray(image_rgb).data, digest_size=16).digest())
+        key = (image_digest(image_rgb), float(meters_per_pixel))
         cached = self._last
         if cached is not None and cached[0] == key:
             return cached[1]
