@@ -10,6 +10,7 @@ land left flyable (free or uncertain), and a per-class IoU of the semantic map r
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import xml.etree.ElementTree as ET
@@ -55,9 +56,15 @@ def real_root() -> Path:
     return next((c for c in candidates if c.is_dir()), candidates[0])
 
 
-def neon_root() -> Path:
-    """The unpacked ``deepforest/data`` folder (``AGENTICSWARM_NEON_DATA``, default /tmp/df/deepforest/data)."""
-    return Path(os.environ.get("AGENTICSWARM_NEON_DATA", "/tmp/df/deepforest/data"))
+def neon_root(wheel: str | None = None) -> Path:
+    """The unpacked ``deepforest/data`` folder of deepforest 2.1.0 (``AGENTICSWARM_NEON_DATA``, default
+    /tmp/df/deepforest/data), or of another wheel version such as ``deepforest-1.4.1``
+    (``AGENTICSWARM_NEON_DATA_1_4_1``, default /tmp/df-1.4.1/deepforest/data)."""
+    if wheel is None:
+        return Path(os.environ.get("AGENTICSWARM_NEON_DATA", "/tmp/df/deepforest/data"))
+    version = wheel.rsplit("-", 1)[-1]
+    return Path(os.environ.get("AGENTICSWARM_NEON_DATA_" + version.replace(".", "_"),
+                               f"/tmp/df-{version}/deepforest/data"))
 
 
 def split() -> dict:
@@ -121,14 +128,23 @@ def voc_boxes(path: Path) -> np.ndarray:
     return np.array(boxes, np.float64).reshape(-1, 4)
 
 
+def truth_boxes(path: Path) -> np.ndarray:
+    """Crown boxes (xyxy) of a deepforest ``*_truth.csv`` (columns image_path, xmin, xmax, ymin, ymax, label)."""
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    boxes = [[float(r[k]) for k in ("xmin", "ymin", "xmax", "ymax")] for r in rows]
+    return np.array(boxes, np.float64).reshape(-1, 4)
+
+
 def neon_tiles(part: str, root: Path | None = None) -> Iterator[RealTile]:
     """The NEON images (column ranges) of the split's ``part``; crowns whose centre is in the range."""
     cfg = split()["neon"]
-    root = root or neon_root()
     for entry in cfg.get(part, []):
-        path = root / entry["image"]
+        path = (root or neon_root(entry.get("wheel"))) / entry["image"]
+        if not path.is_file():
+            continue  # a tile of another wheel version that is not unpacked here (see neon_root)
         image = read_rgb(path)
-        boxes = voc_boxes(path.with_suffix(".xml"))
+        boxes = truth_boxes(path.with_name(entry["boxes"])) if "boxes" in entry else voc_boxes(path.with_suffix(".xml"))
         cols = image.shape[1]
         c0, c1 = (int(round(f * cols)) for f in entry["columns"])
         centre = (boxes[:, 0] + boxes[:, 2]) / 2

@@ -2,7 +2,10 @@
 """Validate an independent writer's bank (bank2_test.json ... bank5_test.json) against the structural rules of
 CONVENTIONS.md: `python benchmarks/language/check_bank.py benchmarks/language/bank3_test.json`. The two writers'
 checkers differed only in their quotas (the domain list and the number of cases), which are chosen here by the
-bank's file name."""
+bank's file name.
+
+From bank6 on, CONVENTIONS.md's compound rule is checked: a class that ends in a listed class's name
+(`parapet_wall`) is listed as a warning: use the listed class unless the compound names another kind of thing.""" 
 import collections
 import json
 import re
@@ -14,17 +17,37 @@ QUOTAS={  # bank -> (domains, 10 cases each; number of cases)
     "bank2": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "vineyard", "utility", "windfarm", "forestry", "police", "event", "mining", "coast"], 200),
     "bank3": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "airport", "railway", "dam", "stadium", "zoo", "hospital", "ski", "pipeline", "refinery", "school", "marina", "quarry"], 240),
     "bank4": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "forestry", "coast", "bridge", "shipyard", "theme_park", "wastewater", "ranch", "island", "greenhouse", "wetland", "archaeology", "landfill", "golf", "offshore", "telecom", "film_set", "festival"], 300),
+    "bank6": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "windfarm", "forestry", "railway", "airport", "hospital", "pipeline", "oil_gas", "military_range", "border", "livestock", "fishery", "university_lab", "cemetery", "theme_park", "ski", "desert"], 300),
     "bank5": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "mining", "railway", "airport", "hospital", "stadium", "marina", "windfarm", "vineyard", "police", "event", "refinery", "school", "water_treatment", "nuclear", "mountain", "city_centre"], 300),
 }
+#: CONVENTIONS.md's listed classes
+LISTED={"building","roof","wall","pillar","rack","table","tree","solar_panel","vehicle","debris","damaged_structure",
+        "shed","fence","container","tank","boat","fire","smoke","person","box","animal","uav","road","water",
+        "crop_field","vegetation","bridge","landing_pad","floor","parking_lot","grass","soil","helipad",
+        "loading_dock","pier"}
+#: listed classes a compound may end in and keep its modifier (a junction box is not a carried box)
+KEEP_COMPOUND={"box","table"}
+
+
+def listed_head(cls):
+    """The listed class a compound class ends in (``parapet_wall`` -> ``wall``), when the rule wants that one."""
+    if cls in LISTED:
+        return None
+    words=cls.split("_")
+    return next(("_".join(words[i:]) for i in range(1,len(words))
+                 if "_".join(words[i:]) in LISTED and "_".join(words[i:]) not in KEEP_COMPOUND),None)
+
+
 STYLES={"terse","plain","chatty","technical","multi"}
 CASE_KEYS={"id","domain","style","text","tasks","avoid","home"}
 TASK_KEYS={"task","caps","after","pair","count","qualifiers","priority","required","standoff_m"}
 PAIRS={("pickup","deliver"),("collect_water","suppress")}
 path=sys.argv[1] if len(sys.argv)>1 else "bank3_test.json"
+BANK=next((name for name in QUOTAS if name in path.rsplit("/",1)[-1]),"bank3")
 DOMAINS,EXPECTED=next((q for name,q in QUOTAS.items() if name in path.rsplit("/",1)[-1]),QUOTAS["bank3"])
 with open(path) as fh:
     data=json.load(fh)
-errs=[]
+errs=[]; warns=[]
 def E(cid,msg): errs.append(f"{cid}: {msg}")
 assert isinstance(data,dict) and set(data)=={"about","cases"}, "top level must be {about, cases}"
 cases=data["cases"]; ids=set(); texts=set()
@@ -57,6 +80,8 @@ for c in cases:
         if set(x)-TASK_KEYS: E(cid,f"{k}: unknown keys {set(x)-TASK_KEYS}")
         m=re.fullmatch(r"([a-z_]+):([a-z][a-z0-9_]*)",k or "")
         if not m or m.group(1) not in KINDS: E(cid,f"bad task key {k!r}"); continue
+        if int(BANK[4:])>=6 and listed_head(m.group(2)):
+            warns.append(f"{cid}: {k}: class {m.group(2)!r} ends in the listed class {listed_head(m.group(2))!r}; use that unless it names another kind of thing (CONVENTIONS.md, compound nouns)")
         caps=x.get("caps")
         if not isinstance(caps,list) or not caps or any(cp not in CAPS for cp in caps) or len(set(caps))!=len(caps): E(cid,f"{k}: bad caps {caps}")
         aft=x.get("after",[])
@@ -97,5 +122,6 @@ print("cases",N); print("domains",dict(dc)); print("styles",dict(sc))
 print("tasks",sum(len(c["tasks"]) for c in cases),"home=false",sum(not c["home"] for c in cases),
       "with avoid",sum(bool(c["avoid"]) for c in cases))
 kinds=collections.Counter(t["task"].split(":")[0] for c in cases for t in c["tasks"]); print("kinds",dict(kinds))
+for w in warns: print("WARNING",w)
 for e in errs: print("ERROR",e)
 print("OK" if not errs else f"{len(errs)} errors"); sys.exit(1 if errs else 0)
