@@ -14,21 +14,20 @@ Times are flown times: every leg of a route is timed on the smoothed polyline th
 landing; only a leg no route holds yet is ranked on the allocation's estimate (:mod:`app.planner.legtime`)
 and timed as flown once a move puts it in a route. So the makespan compared is the flown one.
 Only tasks in no precedence or coupling relation move (their timing across routes is the solver's).
-After the moves in ``makespan`` mode (also where no UAV is idle), :func:`shorten_routes` wins back route: single tasks relocate to
-their cheapest position wherever the total route falls and no route's flown end passes the makespan.
+After the moves in ``makespan`` mode (also where no UAV is idle), :func:`app.planner.relocation.shorten_routes`
+wins back route: single tasks relocate to their cheapest position wherever the total route falls and no
+route's flown end passes the makespan.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from app.domain import flight
-from app.domain.checks import precedence_edges
 from app.domain.energy import route_overhead, starts_airborne
 from app.planner.feasibility import Feasibility
 from app.planner.legtime import time_matrix
+from app.planner.relocation import shorten_routes
 from app.planner.routes import flown_leg
 from app.planner.warmstart import free_tasks
 
@@ -224,194 +223,3 @@ def _best_move(ctx: _Context, routes, spans, donor: str, receivers):
             if best is None or cand < best[0]:
                 best = (cand, uav, int(i[k]), int(j[k]), reverse, p)
     return best
-
-
-MAX_SWEEPS = 8  # relocation sweeps over all tasks at most
-MIN_SAVING_M = 0.5  # a relocation must shorten the total route by at least this [m]
-CAP_MARGIN_S = 0.05  # a route that takes a task ends this much before the makespan at least [s]
-
-
-def shorten_routes(ctx: _Context, routes: dict[str, list[str]], vehicles, fly) -> dict[str, list[str]]:
-    """``routes`` with single tasks relocated (within or between routes, to their cheapest position)
-    wherever the total route length falls and no route's flown end passes the plan's flown makespan.
-
-    Only a task the idle-UAV pass may move moves, and it goes in only after the last task of its new
-    route that has a precedence or coupling relation: no related task starts later, so no other route
-    waits longer and the makespan cannot grow through waits. A removal ahead of a related task may
-    lengthen that task's wait by what it saves, so the donor's end is then bounded by its old one.
-    Each candidate is ranked on the current leg times; the one kept is timed as flown (``fly``) and
-    undone if its flown time breaks the makespan or the duration limit. Deterministic: fixed sweeps
-    in task order, no clock."""
-    problem = ctx.feas.problem
-    model = ctx.model
-    routes = {u: list(r) for u, r in routes.items()}
-    ends = _flown_ends(ctx, routes)  # absolute end [s] of every flying route, waits included
-    if not ends:
-        return routes
-    # the schedule rounds every start and end up to the millisecond: a margin for the tasks added
-    cap = max(ends.values()) - CAP_MARGIN_S
-    waits = {u: ends[u] - _begin(ctx, u) - ctx.duration(u, r) for u, r in routes.items() if r}
-    hover = {u.id: model.profile(u).hover_energy_per_s for u in vehicles}
-    overhead_e = {u.id: route_overhead(model, u, airborne=starts_airborne(u, problem.mission_time_s))[1] for u in vehicles}
-    by_id = {u.id: u for u in vehicles}
-
-    def first_free(order: list[str]) -> int:
-        """Index after the last task of ``order`` that may not move: insertions go at or after it."""
-        fixed = [k for k, t in enumerate(order) if t not in ctx.movable]
-        return fixed[-1] + 1 if fixed else 0
-
-    ids = [u.id for u in vehicles]
-    cache: dict[str, tuple] = {}  # per route: (nodes, length [m], wait-free duration [s], service energy)
-
-    def stats(u: str) -> tuple:
-        if u not in cache:
-            n = ctx.nodes(u, routes[u])
-            cache[u] = (n, float(ctx.dist[n[:-1], n[1:]].sum()), ctx.duration(u, routes[u]),
-                        float(ctx.service_e[u][n[1:-1]].sum()))
-        return cache[u]
-
-    def fits(u: str, dur: float, length: float, serv_e: float, keeps_end: bool) -> tuple[bool, float, float]:
-        """(fits, end bound [s], waits bound [s]) of ``u`` on a route of wait-free ``dur``: its waits stay
-        (nothing related moved ahead of them), or (``keeps_end``) its old end holds and the waits
-        absorb the saving."""
-        end, wait = (ends[u], ends[u] - _begin(ctx, u) - dur) if keeps_end else (
-            _begin(ctx, u) + dur + waits.get(u, 0.0), waits.get(u, 0.0))
-        e = float(model.travel_energy(by_id[u], length)) + serv_e + overhead_e[u] + hover[u] * wait
-        ok = (dur - ctx.overhead[u] <= ctx.max_s - 1.0 and (keeps_end or end <= cap)
-              and e <= ctx.budget[u] + 1e-12)
-        return ok, end, wait
-
-    task_order = sorted(t for r in routes.values() for t in r if t in ctx.movable)
-    owner = {t: u for u, r in routes.items() for t in r}
-    col = {t: ctx.pos[("task", t)] for t in task_order}
-    allowed = np.array([[ctx.feas.feasible(b, t) for t in task_order] for b in ids], dtype=bool)
-    tcol = {t: k for k, t in enumerate(task_order)}
-
-    def legs() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(from, to, route index, position) of every leg a task may go into: legs after the route's
-        last related task, on routes that fly."""
-        us, vs, rs, ps = [], [], [], []
-        for r, b in enumerate(ids):
-            if not routes[b]:
-                continue  # an idle UAV stays idle (the idle-UAV pass decided who flies)
-            n, lo = stats(b)[0], first_free(routes[b])
-            us.append(n[lo:-1])
-            vs.append(n[lo + 1:])
-            rs.append(np.full(len(n) - 1 - lo, r))
-            ps.append(np.arange(lo, len(n) - 1))
-        return np.concatenate(us), np.concatenate(vs), np.concatenate(rs), np.concatenate(ps)
-
-    d = ctx.dist
-    for _ in range(MAX_SWEEPS):
-        improved = False
-        lu, lv, lr, lp = legs()
-        base_add = d[lu, lv]
-        for t in task_order:
-            a = owner[t]
-            k = routes[a].index(t)
-            if len(routes[a]) < 2:
-                continue  # no UAV stops flying here (the idle-UAV pass decided who flies)
-            na, len_a, dur_a, se_a = stats(a)
-            ti = col[t]
-            prev, nxt = na[k], na[k + 2]
-            la = ctx.leg_s[a]
-            saving = d[prev, ti] + d[ti, nxt] - d[prev, nxt]
-            if not saving >= MIN_SAVING_M:
-                continue
-            tail_a = k >= first_free(routes[a])  # no related task after it: the donor's end falls with it
-            reduced = routes[a][:k] + routes[a][k + 1:]
-            ra = ids.index(a)
-            add = d[lu, ti] + d[ti, lv] - base_add
-            own = lr == ra
-            # within its own route the legs next to it are gone and one joins its neighbours (below);
-            # past related tasks, their waits would hide the saving, so it moves only in its tail
-            ok = allowed[lr, tcol[t]] & (saving - add >= MIN_SAVING_M) & ~own
-            cand = []
-            hit = np.flatnonzero(ok)
-            if hit.size:
-                # the cheapest position on each receiving route
-                order_ = hit[np.lexsort((add[hit], lr[hit]))]
-                first = np.concatenate([[True], lr[order_][1:] != lr[order_][:-1]])
-                for h in order_[first]:
-                    cand.append((-(saving - float(add[h])), int(lr[h]), int(lp[h]), int(lu[h]), int(lv[h])))
-            if tail_a:
-                nb = ctx.nodes(a, reduced)
-                lo = first_free(reduced)
-                u, v = nb[lo:-1], nb[lo + 1:]
-                add_own = d[u, ti] + d[ti, v] - d[u, v]
-                add_own = np.where(np.isfinite(add_own), add_own, np.inf)
-                p = int(np.argmin(add_own))
-                if saving - add_own[p] >= MIN_SAVING_M:
-                    cand.append((-(saving - float(add_own[p])), ra, lo + p, int(u[p]), int(v[p])))
-            for _, r, at, u, v in sorted(cand):
-                b = ids[r]
-                lb = ctx.leg_s[b]
-                order = (reduced if b == a else routes[b])
-                order = order[:at] + [t] + order[at:]
-                for attempt in ("ranked", "flown"):
-                    if attempt == "flown":
-                        trial = {a: reduced, b: order}
-                        fly(trial)  # the new legs as flown, in place of their estimates
-                    cut_s = la[prev, ti] + la[ti, nxt] - la[prev, nxt] + ctx.service_s[ti]
-                    add_s = lb[u, ti] + lb[ti, v] - lb[u, v] + ctx.service_s[ti]
-                    gain_l = saving - (d[u, ti] + d[ti, v] - d[u, v])
-                    if b == a:
-                        ok_b, end_b, wait_b = fits(b, dur_a - cut_s + add_s, len_a - gain_l, se_a, False)
-                        ok_a, end_a, wait_a = ok_b, end_b, wait_b
-                    else:
-                        _, len_b, dur_b, se_b = stats(b)
-                        ok_b, end_b, wait_b = fits(b, dur_b + add_s, len_b + (d[u, ti] + d[ti, v] - d[u, v]),
-                                                   se_b + ctx.service_e[b][ti], False)
-                        ok_a, end_a, wait_a = fits(a, dur_a - cut_s, len_a - saving, se_a - ctx.service_e[a][ti],
-                                                   not tail_a)
-                    if not (ok_a and ok_b):
-                        break
-                else:
-                    routes[a], routes[b] = trial[a], trial[b]
-                    cache.pop(a, None)
-                    cache.pop(b, None)
-                    owner[t] = b
-                    ends[a], waits[a], ends[b], waits[b] = end_a, wait_a, end_b, wait_b
-                    improved = True
-                    lu, lv, lr, lp = legs()
-                    base_add = d[lu, lv]
-                    break
-        if not improved:
-            break
-    return routes
-
-
-def _begin(ctx: _Context, u: str) -> float:
-    problem = ctx.feas.problem
-    return problem.ready_s.get(u, problem.mission_time_s)
-
-
-def _flown_ends(ctx: _Context, routes: dict[str, list[str]]) -> dict[str, float]:
-    """Absolute end [s] of every flying route on the current leg times, precedence waits included (as
-    :func:`app.planner.routes.compute_schedule` schedules them)."""
-    problem = ctx.feas.problem
-    planned = {t for r in routes.values() for t in r}
-    preds: dict[str, list[str]] = {}
-    for before, after in precedence_edges(problem.tasks):
-        if before in planned and after in planned:
-            preds.setdefault(after, []).append(before)
-    takeoff = {u: ctx.overhead[u] - flight.landing_time(ctx.model.profile(problem.fleet.get(u))) for u in routes}
-    end: dict[str, float] = {}
-    out: dict[str, float] = {}
-    for _ in range(len(planned) + 2):
-        changed = False
-        for u, order in routes.items():
-            if not order:
-                continue
-            n = ctx.nodes(u, order)
-            legs = ctx.leg_s[u][n[:-1], n[1:]]
-            clock = _begin(ctx, u) + takeoff[u]
-            for k, t in enumerate(order):
-                start = max([clock + legs[k], *(end.get(p, -math.inf) for p in preds.get(t, []))])
-                finish = start + problem.task(t).service_time_s
-                changed |= end.get(t) != finish
-                end[t] = clock = finish
-            out[u] = clock + legs[-1] + ctx.overhead[u] - takeoff[u]
-        if not changed:
-            return out
-    return out
