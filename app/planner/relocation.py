@@ -9,15 +9,14 @@ the duration limit and the makespan, first on those times, then on the new legs 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from app.domain import flight
-from app.domain.checks import precedence_edges
 from app.domain.energy import route_overhead, starts_airborne
+from app.planner.routes import wait_inputs, wait_schedule
 
 if TYPE_CHECKING:
     from app.planner.rebalance import _Context
@@ -251,31 +250,17 @@ def _begin(ctx: _Context, u: str) -> float:
 
 
 def _flown_ends(ctx: _Context, routes: dict[str, list[str]]) -> dict[str, float]:
-    """Absolute end [s] of every flying route on the current leg times, precedence waits included (as
-    :func:`app.planner.routes.compute_schedule` schedules them)."""
-    problem = ctx.feas.problem
-    planned = {t for r in routes.values() for t in r}
-    preds: dict[str, list[str]] = {}
-    for before, after in precedence_edges(problem.tasks):
-        if before in planned and after in planned:
-            preds.setdefault(after, []).append(before)
-    takeoff = {u: ctx.overhead[u] - flight.landing_time(ctx.model.profile(problem.fleet.get(u))) for u in routes}
-    end: dict[str, float] = {}
-    out: dict[str, float] = {}
-    for _ in range(len(planned) + 2):
-        changed = False
-        for u, order in routes.items():
-            if not order:
-                continue
-            n = ctx.nodes(u, order)
-            legs = ctx.leg_s[u][n[:-1], n[1:]]
-            clock = _begin(ctx, u) + takeoff[u]
-            for k, t in enumerate(order):
-                start = max([clock + legs[k], *(end.get(p, -math.inf) for p in preds.get(t, []))])
-                finish = start + problem.task(t).service_time_s
-                changed |= end.get(t) != finish
-                end[t] = clock = finish
-            out[u] = clock + legs[-1] + ctx.overhead[u] - takeoff[u]
-        if not changed:
-            return out
-    return out
+    """Absolute end [s] of every flying route on the current leg times (the matrices, whose route legs
+    :func:`app.planner.rebalance.use_idle_uavs` has timed as flown), precedence waits included: the
+    plan's own schedule (:func:`app.planner.routes.wait_schedule`) on those leg times, without its
+    rounding to the millisecond (``CAP_MARGIN_S`` covers that). Computed once per run: a move keeps every
+    related task's start, so the ends it changes follow from its own route (``_Relocation.fits``)."""
+    flying = {u: order for u, order in routes.items() if order}
+    takeoff = {u: ctx.overhead[u] - flight.landing_time(ctx.model.profile(ctx.feas.problem.fleet.get(u))) for u in flying}
+    legs = {}
+    for u, order in flying.items():
+        n = ctx.nodes(u, order)
+        legs[u] = ctx.leg_s[u][n[:-1], n[1:]]
+    preds, released = wait_inputs(ctx.feas, flying)
+    times = wait_schedule(ctx.feas, flying, legs, {u: _begin(ctx, u) + takeoff[u] for u in flying}, preds, released)
+    return {u: times[order[-1]][2] + legs[u][-1] + ctx.overhead[u] - takeoff[u] for u, order in flying.items()}

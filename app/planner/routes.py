@@ -11,7 +11,7 @@ UAV finishing a service at replan time starts its route when that service ends.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from app.domain import flight
 from app.domain.checks import precedence_edges
@@ -159,6 +159,18 @@ def compute_schedule(
     has arrived and every planned or committed predecessor has ended (fixpoint over routes)."""
     problem = feas.problem
     model = problem.energy_model
+    preds, released = wait_inputs(feas, routes)
+    leg_s = {u: [flight.leg_time(model.profile(problem.fleet.get(u)), leg) for leg in legs[u][: len(order)]]
+             for u, order in routes.items()}
+    departs = {u: problem.ready_s.get(u, start_s) + _takeoff_s(model, problem.fleet.get(u), start_s) for u in routes}
+    times = wait_schedule(feas, routes, leg_s, departs, preds, released, round_up=_ms_up)
+    return {t: ScheduleEntry(task=t, arrival_s=round(arrival, 3), start_s=start, end_s=finish)
+            for t, (arrival, start, finish) in times.items()}
+
+
+def wait_inputs(feas: Feasibility, routes: dict[str, list[str]]) -> tuple[dict[str, list[str]], dict[str, list[float]]]:
+    """(planned predecessors, release times [s] of committed predecessors) of every planned task."""
+    problem = feas.problem
     planned = {t for order in routes.values() for t in order}
     preds: dict[str, list[str]] = {}
     # Without dependency reasoning (ablation) nobody waits: the validator counts what breaks.
@@ -167,31 +179,48 @@ def compute_schedule(
         if before in planned and after in planned:
             preds.setdefault(after, []).append(before)
     released = {t: [problem.release_s[p] for p in problem.task(t).after if p in problem.release_s] for t in planned}
+    return preds, released
+
+
+def wait_schedule(feas: Feasibility, routes: dict[str, list[str]], leg_s: dict[str, Sequence[float]],
+                  departs: dict[str, float], preds: dict[str, list[str]], released: dict[str, list[float]], *,
+                  round_up: Callable[[float], float] | None = None) -> dict[str, tuple[float, float, float]]:
+    """(arrival, start, end) [s, mission time] of every task of ``routes``, with precedence waits: route
+    ``u`` leaves at ``departs[u]`` and takes ``leg_s[u][k]`` into its k-th task; a task starts when its
+    UAV has arrived, its committed predecessors' ``released`` times have passed and its planned
+    predecessors ``preds`` have ended (a fixpoint over routes). ``round_up`` rounds every start and end
+    (the plan's schedule: up to the millisecond). One implementation for the plan's schedule
+    (:func:`compute_schedule`, on flown polylines) and the idle-UAV pass's flown ends
+    (:func:`app.planner.relocation._flown_ends`, on its leg-time matrices)."""
+    problem = feas.problem
+    planned = {t for order in routes.values() for t in order}
+    service = {t: problem.task(t).service_time_s for t in planned}
+    gated = {t for t in planned if released.get(t) or preds.get(t)}  # the tasks that may wait
     end: dict[str, float] = {}
-    entries: dict[str, ScheduleEntry] = {}
-    leg_s = {u: [flight.leg_time(model.profile(problem.fleet.get(u)), leg) for leg in legs[u][: len(order)]]
-             for u, order in routes.items()}
+    times: dict[str, tuple[float, float, float]] = {}
     for _ in range(len(planned) + 2):
         changed = False
         for uav_id, order in routes.items():
-            uav = problem.fleet.get(uav_id)
-            clock = problem.ready_s.get(uav_id, start_s) + _takeoff_s(model, uav, start_s)
+            clock = departs.get(uav_id, 0.0)
             for k, task_id in enumerate(order):
-                arrival = clock + leg_s[uav_id][k]
-                start = max([arrival, *released[task_id],
-                             *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, []))])
-                if not math.isfinite(start):
-                    start = arrival  # predecessor not reached yet in this sweep
-                start = _ms_up(start)  # the executor waits for start_s: never before it can really begin
-                finish = _ms_up(start + problem.task(task_id).service_time_s)
+                start = arrival = clock + leg_s[uav_id][k]
+                if task_id in gated:
+                    start = max([arrival, *released.get(task_id, ()),
+                                 *(end.get(p, math.inf if p in planned else 0.0) for p in preds.get(task_id, ()))])
+                    if not math.isfinite(start):
+                        start = arrival  # predecessor not reached yet in this sweep
+                if round_up is not None:
+                    start = round_up(start)  # the executor waits for start_s: never before it can really begin
+                finish = start + service[task_id]
+                if round_up is not None:
+                    finish = round_up(finish)
                 if end.get(task_id) != finish:
                     changed = True
                 end[task_id] = finish
-                entries[task_id] = ScheduleEntry(task=task_id, arrival_s=round(arrival, 3), start_s=start,
-                                                 end_s=finish)
+                times[task_id] = (arrival, start, finish)
                 clock = finish
         if not changed:
-            return entries
+            return times
     raise RuntimeError("precedence across routes does not settle: cyclic wait between UAVs")
 
 
