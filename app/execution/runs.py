@@ -65,10 +65,17 @@ def vehicle_alert_json(alert: VehicleAlert) -> dict[str, Any]:
 
 
 def build_backend(name: str, fleet: Fleet, *, settings: Settings, speedup: float, start_s: float = 0.0,
-                  georef: GeoReference | None = None, vehicles: dict[str, VehicleConnection] | None = None):
+                  georef: GeoReference | None = None, vehicles: dict[str, VehicleConnection] | None = None,
+                  clock: str = "wall"):
     """The fleet backend ``name`` names, its vehicles as ``fleet`` says. For ``mavsdk`` the speedup is the
-    vehicles' own time scale (1 for real vehicles and real-time SITL) and ``vehicles`` say how to reach them."""
+    vehicles' own time scale (1 for real vehicles and real-time SITL), ``vehicles`` say how to reach them
+    and ``clock`` where mission time comes from (``wall`` x speedup, or the ``vehicles``' own clock)."""
+    if clock not in ("wall", "vehicles"):
+        raise InputError(f"clock is 'wall' or 'vehicles', got {clock!r}", where="execution.clock")
     if name == "emulator":
+        if clock != "wall":
+            raise InputError("the emulator keeps its own mission time: clock 'vehicles' is for the mavsdk backend",
+                             where="execution.clock")
         return MissionEmulator(fleet, step_s=settings.emulator_step_s,
                                telemetry_period_s=settings.telemetry_period_s, speedup=speedup, start_s=start_s)
     try:
@@ -80,7 +87,8 @@ def build_backend(name: str, fleet: Fleet, *, settings: Settings, speedup: float
     if speedup <= 0:
         raise InputError("with the mavsdk backend, speedup is the vehicles' own time scale (1 for real vehicles "
                          "and SITL at real time); 0 is not possible", where="execution.speedup")
-    config = mavsdk_config(settings, fleet=fleet, georef=georef, vehicles=vehicles, time_scale=speedup)
+    config = mavsdk_config(settings, fleet=fleet, georef=georef, vehicles=vehicles, time_scale=speedup,
+                           vehicle_clock=clock == "vehicles")
     return MavsdkBackend(fleet, config, start_s=start_s)
 
 

@@ -173,6 +173,9 @@ class MavsdkBackend:
                                    ("mission_progress", craft.mission, "progress")):
             handle = getattr(plugin, f"subscribe_{name}")(self._callback(uid, kind))
             craft.subscriptions.append((getattr(plugin, f"unsubscribe_{name}"), handle))
+        if self.config.vehicle_clock and self.config.clock is None:
+            handle = tel.subscribe_raw_gps(self._callback(uid, "clock"))
+            craft.subscriptions.append((tel.unsubscribe_raw_gps, handle))
         handle = system.subscribe_is_connected(lambda connected, _ud, uid=uid: self._hop(uid, "link", connected))
         craft.subscriptions.append((system.unsubscribe_is_connected, handle))
 
@@ -216,6 +219,8 @@ class MavsdkBackend:
             out += tr.on_battery(now, data.remaining_percent / 100.0)
         elif kind == "flight_mode":
             out += tr.on_flight_mode(now, data.name)
+        elif kind == "clock":
+            craft.boot_s = max(craft.boot_s, data.timestamp_us / 1e6)
         elif kind == "health":
             craft.health = data
         elif kind == "home":
@@ -287,8 +292,13 @@ class MavsdkBackend:
         return self._start_s + self._clock() - self._clock0
 
     def _clock(self) -> float:
-        """Mission-scaled seconds: the vehicles' own clock if the config has one, else wall x time_scale."""
-        return self.config.clock() if self.config.clock is not None else time.monotonic() * self.config.time_scale
+        """Mission-scaled seconds: the vehicles' own clock if the config has one or reads it from their
+        telemetry (``vehicle_clock``), else wall x time_scale."""
+        if self.config.clock is not None:
+            return self.config.clock()
+        if self.config.vehicle_clock:
+            return max(c.boot_s for c in self._crafts.values())
+        return time.monotonic() * self.config.time_scale
 
     async def upload(self, route: RouteUpload) -> None:
         """Before :meth:`start` a failure raises. In flight a vehicle that cannot take its new route drops
@@ -357,6 +367,14 @@ class MavsdkBackend:
 
     async def start(self) -> None:
         await self.connect()
+        if self.config.vehicle_clock and self.config.clock is None:
+            deadline = time.monotonic() + self.config.position_timeout_s
+            while not any(c.boot_s for c in self._crafts.values()):  # mission time starts from their clock
+                if time.monotonic() > deadline:
+                    raise FleetError(f"no vehicle reported its time since boot (GPS_RAW_INT) within "
+                                     f"{self.config.position_timeout_s:g} s: the vehicles' clock cannot be read",
+                                     where="execution.clock")
+                await asyncio.sleep(POLL_S / 2)
         self._clock0 = self._clock()  # mission-scaled, so now_s = start + clock - this
         self._running = True
         crafts = [c for c in self._crafts.values() if c.tracker.layout is not None and not c.tracker.failed]

@@ -42,6 +42,10 @@ class MavsdkConfig:
     #: the vehicles' own clock [s] when the ground station can read it (a simulator: ``SimFleet.clock``);
     #: None = the wall clock times ``time_scale``
     clock: Callable[[], float] | None = None
+    #: mission time from the vehicles' own clocks instead (without ``clock``): the latest time since boot any
+    #: vehicle reports in GPS_RAW_INT. For vehicles started together (one simulator, SITL instances launched
+    #: at once) whose time may lag the wall clock or stand still; it advances in steps of that message.
+    vehicle_clock: bool = False
     connect_timeout_s: float = 10.0  # gate "connected": the system id is heard on its URL
     health_timeout_s: float = 60.0  # gate "health": armable, global position and home OK (EKF, GPS)
     position_timeout_s: float = 10.0  # gate "global position": a valid position is streamed
@@ -81,6 +85,7 @@ def mavsdk_config(
     georef: GeoReference | None,
     vehicles: dict[str, VehicleConnection] | None = None,
     time_scale: float = 1.0,
+    vehicle_clock: bool = False,
 ) -> MavsdkConfig:
     """The backend's configuration from settings; ``vehicles`` (from the execution request) take precedence
     over ``mavsdk_vehicles``, and UAVs named by neither are SITL instances when ``mavsdk_sitl`` says so."""
@@ -102,7 +107,7 @@ def mavsdk_config(
                          "in the request, AGENTICSWARM_MAVSDK_VEHICLES, or AGENTICSWARM_MAVSDK_SITL=px4|ardupilot",
                          where="execution.vehicles")
     return MavsdkConfig(
-        vehicles=links, georef=georef, time_scale=time_scale,
+        vehicles=links, georef=georef, time_scale=time_scale, vehicle_clock=vehicle_clock,
         connect_timeout_s=settings.mavsdk_connect_timeout_s, health_timeout_s=settings.mavsdk_health_timeout_s,
         command_timeout_s=settings.mavsdk_command_timeout_s, link_timeout_s=settings.mavsdk_link_timeout_s,
         battery_low=settings.mavsdk_battery_low, battery_drop=settings.mavsdk_battery_drop,

@@ -41,6 +41,7 @@ class Craft:
     mission: Any = None
     subscriptions: list[tuple[Callable[[Any], None], Any]] = field(default_factory=list)
     last_seen: float = 0.0  # wall clock of the last message [s]
+    boot_s: float = 0.0  # the vehicle's own time since boot, latest GPS_RAW_INT [s] (with MavsdkConfig.vehicle_clock)
     health: Any = None
     home: Any = None
     route: RouteUpload | None = None

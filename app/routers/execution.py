@@ -29,7 +29,7 @@ async def start_execution(
     # Cancelled with its client only while the context is rebuilt (every await comes before the mission's status
     # changes), so a start either happens whole or not at all.
     return MissionSummaryRead.of(await until_disconnected(request, service.start_execution(
-        mission_id, backend=body.backend, speedup=body.speedup, vehicles=body.vehicles)))
+        mission_id, backend=body.backend, speedup=body.speedup, vehicles=body.vehicles, clock=body.clock)))
 
 
 @router.post("/events", response_model=EventRead, summary="Apply one runtime event now and replan",

@@ -70,6 +70,10 @@ class ExecutionCreate(BaseModel):
         "default 20. MAVSDK: the vehicles' own time scale (SITL speed-up), default 1.")
     vehicles: dict[str, VehicleConnection] | None = Field(
         None, description="MAVSDK only: per UAV id, its connection URL and system id (else the service's settings).")
+    clock: Literal["wall", "vehicles"] = Field(
+        "wall", description="MAVSDK only: where mission time comes from. wall = the service's clock x speedup; "
+        "vehicles = the vehicles' own time since boot (GPS_RAW_INT), for vehicles started together whose time "
+        "may lag or stand still (a simulator, SITL under load).")
 
 
 # --- responses --------------------------------------------------------------------------------

@@ -135,10 +135,12 @@ class MissionService:
     # --- execution -------------------------------------------------------------------------
 
     async def start_execution(self, mission_id: str, *, backend: str, speedup: float | None = None,
-                              vehicles: dict[str, VehicleConnection] | None = None) -> MissionRecord:
+                              vehicles: dict[str, VehicleConnection] | None = None,
+                              clock: str = "wall") -> MissionRecord:
         """planned -> executing; the mission flies on ``backend`` at ``speedup`` (emulator: 0 = as fast as
         possible, default 20; mavsdk: the vehicles' own time scale, default 1), reaching MAVSDK ``vehicles``
-        as given (else as settings say)."""
+        as given (else as settings say), on mission time from ``clock`` (mavsdk: ``wall`` x speedup or the
+        ``vehicles``' own)."""
         if speedup is None:
             speedup = 20.0 if backend == "emulator" else 1.0
         record = self.store.get(mission_id)
@@ -160,7 +162,7 @@ class MissionService:
             events = [e for e in events if (e.t or 0.0) > start_s]  # earlier ones were applied before the restart
         georef = GeoReference.model_validate(record.inputs["georef"]) if record.inputs.get("georef") else None
         fleet_backend = build_backend(backend, fleet, settings=self.settings, speedup=speedup, start_s=start_s,
-                                      georef=georef, vehicles=vehicles)
+                                      georef=georef, vehicles=vehicles, clock=clock)
         channel = self.channel(mission_id)
         run = MissionRun(mission_id=mission_id, context=context, plan=plan, backend=fleet_backend,
                          settings=self.settings, channel=channel, events=events, resumed=resumed,

@@ -255,3 +255,53 @@ def test_hold_on_a_lost_vehicle_returns_at_once():
                 return time.monotonic() - t0
 
     assert run(go(), 30.0) < 0.5
+
+
+def test_a_timed_fault_happens_at_its_simulated_time_and_holds_the_world():
+    """``SimFleet.at``: the step that would pass t ends there, so the action sees exactly t; with ``hold``
+    simulated time then stands still (the vehicles keep talking) until ``release``."""
+    fleet = yard_fleet(1)
+    seen: list[float] = []
+
+    async def go():
+        with sim_for(fleet) as sim:
+            sim.at(1.5, lambda: seen.append(sim.state("U0")["t"]), hold=True)
+            while not seen:
+                await asyncio.sleep(0.01)
+            held = sim.clock()
+            await asyncio.sleep(0.3)  # 3 simulated seconds at 10x, were it running
+            still = sim.clock()
+            sim.release()
+            await asyncio.sleep(0.2)
+            return held, still, sim.clock()
+
+    held, still, later = run(go(), 10.0)
+    assert seen == [1.5] and held == 1.5 and still == 1.5
+    assert later > 1.5
+
+
+def test_mission_time_on_the_vehicles_clock_follows_them_when_they_stand_still():
+    """With ``vehicle_clock`` the backend's mission time is the vehicles' own (GPS_RAW_INT time since boot):
+    it stands still while the simulated world is held, whatever the wall clock does, and runs on after."""
+    fleet = yard_fleet(1)
+
+    async def go():
+        with sim_for(fleet) as sim:
+            backend = backend_for(fleet, sim, vehicle_clock=True)
+            async with closing(backend):
+                await backend.upload(out_and_back("U0", (2.0, 2.0), 15.0, "t"))
+                await backend.start()
+                zero = sim.clock() - backend.now_s
+                await backend.advance(2.0)
+                sim.hold()
+                await asyncio.sleep(0.1)  # the samples sent before the hold are read
+                held = backend.now_s
+                await asyncio.sleep(0.5)  # 5 mission s at 10x on the wall clock
+                still = backend.now_s
+                sim.release()
+                await backend.advance(held + 2.0)
+                return held, still, backend.now_s, sim.clock() - zero
+
+    held, still, later, simulated = run(go(), 30.0)
+    assert held >= 2.0 and still == held
+    assert later >= held + 2.0 and abs(later - simulated) < 0.6  # within one GPS_RAW_INT period (0.05 s wall)

@@ -70,7 +70,7 @@ async def test_abort_while_flying(api, planned):
 async def test_report_before_execution_and_bad_execution_body(api, planned):
     mid = planned["id"]
     assert (await api.get(f"/missions/{mid}/report")).status_code == 404
-    for body in ({"backend": "px4"}, {"speedup": -1}, {"speedup": "fast"}):
+    for body in ({"backend": "px4"}, {"speedup": -1}, {"speedup": "fast"}, {"clock": "gps"}):
         response = await api.post(f"/missions/{mid}/execution", json=body)
         assert response.status_code == 422, body
     # MAVSDK without a way to reach the vehicles (no vehicles in the request or the settings): an actionable 422
@@ -78,6 +78,9 @@ async def test_report_before_execution_and_bad_execution_body(api, planned):
     assert mavsdk.status_code == 422 and "no MAVSDK connection" in str(mavsdk.json()["detail"])
     mavsdk = await api.post(f"/missions/{mid}/execution", json={"backend": "mavsdk", "speedup": 0})
     assert mavsdk.status_code == 422
+    # the vehicles' clock is the MAVSDK backend's: the emulator keeps its own mission time
+    emulated = await api.post(f"/missions/{mid}/execution", json={"backend": "emulator", "clock": "vehicles"})
+    assert emulated.status_code == 422 and "clock" in str(emulated.json()["detail"])
     assert (await api.get(f"/missions/{mid}")).json()["status"] == "planned"
 
 

@@ -308,16 +308,13 @@ class SimAutopilot:
         self.send(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_QUADROTOR, autopilot, base, self.custom_mode, status, 3))
 
     def status(self) -> None:
-        """SYS_STATUS (health bits), GPS, battery and landed state: the 2 Hz group."""
+        """SYS_STATUS (health bits), battery and landed state: the 2 Hz group."""
         health = HEALTH_BITS if self.booted else 0
         percent = int(round(self.battery * 100))
         self.send(mav.MAVLink_sys_status_message(HEALTH_BITS, HEALTH_BITS, health, 0, 16_000, -1, percent,
                                                  0, 0, 0, 0, 0, 0))
         self.send(mav.MAVLink_battery_status_message(0, mav.MAV_BATTERY_FUNCTION_ALL, mav.MAV_BATTERY_TYPE_LIPO,
                                                      32767, [16_000] + [65535] * 9, -1, -1, -1, percent))
-        lat, lon, alt = self._geo(self.enu)
-        self.send(mav.MAVLink_gps_raw_int_message(int(self.t * 1e6), 3 if self.booted else 0, int(lat * 1e7),
-                                                  int(lon * 1e7), int(alt * 1000), 80, 100, 0, 0, 12))
         landed = (mav.MAV_LANDED_STATE_TAKEOFF if self.behaviour == "takeoff" else
                   mav.MAV_LANDED_STATE_LANDING if self.behaviour == "land" and self.in_air else
                   mav.MAV_LANDED_STATE_IN_AIR if self.in_air else mav.MAV_LANDED_STATE_ON_GROUND)
@@ -327,7 +324,11 @@ class SimAutopilot:
             self._home_position()
 
     def position(self) -> None:
+        """GLOBAL_POSITION_INT and GPS_RAW_INT: the fast group. GPS_RAW_INT's time since boot is the vehicle's
+        own clock, which a ground station can keep mission time on (``MavsdkConfig.vehicle_clock``)."""
         lat, lon, alt = self._geo(self.enu)
+        self.send(mav.MAVLink_gps_raw_int_message(int(self.t * 1e6), 3 if self.booted else 0, int(lat * 1e7),
+                                                  int(lon * 1e7), int(alt * 1000), 80, 100, 0, 0, 12))
         self.send(mav.MAVLink_global_position_int_message(int(self.t * 1000) & 0xFFFFFFFF, int(round(lat * 1e7)),
                                                           int(round(lon * 1e7)), int(alt * 1000),
                                                           int(self.enu[2] * 1000), 0, 0, 0, 65535))

@@ -4,7 +4,8 @@ A vehicle serves UDP (the ground station connects with ``udpout://127.0.0.1:P``,
 whoever sent last, the way PX4 SITL answers its GCS) or TCP (``tcpout://127.0.0.1:P``, the way
 ArduPilot SITL serves 5760+10N). Ports are bound to 0 so tests never collide. Fault injection:
 :meth:`SimFleet.stop_heartbeats` (the link goes silent), :meth:`SimFleet.drop_battery`,
-:meth:`SimFleet.refuse` (deny a command), :meth:`SimFleet.failsafe` (return or land by itself).
+:meth:`SimFleet.refuse` (deny a command), :meth:`SimFleet.failsafe` (return or land by itself), each at an exact
+simulated time with :meth:`SimFleet.at`.
 """
 
 from __future__ import annotations
@@ -100,6 +101,7 @@ class SimFleet:
         self._thread = threading.Thread(target=self._run, name="mavlink-sim", daemon=True)
         self._mission_s = 0.0  # simulated seconds flown so far (the vehicles' own clock)
         self._frozen = 0  # while > 0 the vehicles stand still in time (they go on talking)
+        self._timed: list[tuple[float, int, Callable[[], None], bool]] = []  # (t, order, action, hold), by t
 
     @classmethod
     def for_fleet(cls, fleet: Fleet, georef: GeoReference, *, flavours: tuple[Flavour, ...] = ("px4",),
@@ -125,13 +127,29 @@ class SimFleet:
         """Simulated time stands still inside (nestable): the vehicles keep streaming and answering, but
         neither move nor spend. A test holds the world still while the ground station computes, so how
         long that takes on a loaded machine does not change what is flown (lock-step simulation)."""
-        with self._lock:
-            self._frozen += 1
+        self.hold()
         try:
             yield
         finally:
-            with self._lock:
-                self._frozen -= 1
+            self.release()
+
+    def hold(self) -> None:
+        """Stop simulated time until as many :meth:`release` calls (see :meth:`frozen`)."""
+        with self._lock:
+            self._frozen += 1
+
+    def release(self) -> None:
+        with self._lock:
+            self._frozen = max(self._frozen - 1, 0)
+
+    def at(self, t: float, action: Callable[[], None], *, hold: bool = False) -> None:
+        """Run ``action`` in the simulator's thread when simulated time reaches ``t`` [s]: the step that would
+        pass ``t`` ends there, so the action happens at exactly ``t`` whatever the wall clock did. With
+        ``hold``, simulated time stands still from then on until :meth:`release` (a fault injected while a
+        ground station in another process notices it and replans)."""
+        with self._lock:
+            self._timed.append((t, len(self._timed), action, hold))
+            self._timed.sort(key=lambda e: (e[0], e[1]))
 
     def connections(self) -> dict[str, VehicleConnection]:
         """What the MAVSDK backend needs to reach every vehicle (URL, system id, autopilot)."""
@@ -242,9 +260,14 @@ class SimFleet:
                     self._read(vehicle, role, key.fileobj)
             now = time.monotonic()
             dt, last = (now - last) * self.speedup, now
+            due = None
             with self._lock:
                 if self._frozen:
                     dt = 0.0
+                if self._timed and self._mission_s + dt >= self._timed[0][0]:
+                    t, _, action, hold = self._timed.pop(0)
+                    dt, due = max(t - self._mission_s, 0.0), action
+                    self._frozen += hold
                 self._mission_s += dt
                 for v in self.vehicles.values():
                     try:
@@ -252,6 +275,11 @@ class SimFleet:
                         self._stream(v, now)
                     except Exception:  # a defect in one simulated vehicle must not silence the others
                         log.exception("simulated vehicle %s failed a step", v.autopilot.spec.uav.id)
+            if due is not None:
+                try:
+                    due()  # outside the lock: it may call the fault injections
+                except Exception:
+                    log.exception("timed action at t=%.3f s failed", self._mission_s)
 
     def _read(self, v: SimVehicle, role: str, sock: Any) -> None:
         try:
@@ -291,13 +319,16 @@ class SimFleet:
             log.exception("simulated vehicle %s failed on a message", v.autopilot.spec.uav.id)
 
     def _stream(self, v: SimVehicle, now: float) -> None:
-        if now >= v.next_beat:
+        beat, status = now >= v.next_beat, now >= v.next_status
+        if beat or status or now >= v.next_position:
+            # first, and with every other group: what follows is stamped with the vehicle's own time
+            # (GPS_RAW_INT), so a ground station on that clock dates a change to when it happened
+            v.next_position = now + POSITION_PERIOD_S
+            v.autopilot.position()
+        if beat:
             v.next_beat = now + HEARTBEAT_PERIOD_S
             if v.heartbeats:
                 v.autopilot.heartbeat()
-        if now >= v.next_status:
+        if status:
             v.next_status = now + STATUS_PERIOD_S
             v.autopilot.status()
-        if now >= v.next_position:
-            v.next_position = now + POSITION_PERIOD_S
-            v.autopilot.position()
