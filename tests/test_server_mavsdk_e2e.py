@@ -1,6 +1,12 @@
 """The warehouse over HTTP on simulated MAVLink vehicles: `agenticswarm serve` in a subprocess reaches the
 vehicles (simulated here, PX4 and ArduPilot flavours) through MAVSDK; the WebSocket shows their telemetry;
-one vehicle's heartbeat stops and another's battery drops, the service notices both by itself."""
+one vehicle's heartbeat stops and another's battery drops, the service notices both by itself.
+
+Lock-step, as the in-process warehouse test (tests/execution/test_mavsdk_mission.py) but across processes:
+the service keeps mission time on the vehicles' own clock (``"clock": "vehicles"``), each fault happens at
+an exact simulated time (``SimFleet.at``), and simulated time stands still from the fault until the stream
+shows the service's replan for it. How long the service takes to notice, plan and install on a loaded
+machine then changes nothing the vehicles fly."""
 
 from __future__ import annotations
 
@@ -21,6 +27,8 @@ websockets = pytest.importorskip("websockets")
 pytestmark = [pytest.mark.anyio, pytest.mark.slow]
 WAREHOUSE = Path(__file__).resolve().parent.parent / "scenarios" / "warehouse"
 SPEEDUP = 5.0
+LOST_AT_S, DROP_AT_S, DROP = 8.0, 40.0, 0.1  # SmallDrone_2 goes silent, BigDrone_1 loses charge [s, fraction]
+HANG_S = 300.0  # wall seconds without an answer that mean the service hangs (no speed is asserted)
 
 
 @pytest.fixture
@@ -32,34 +40,46 @@ async def test_warehouse_over_http_on_mavlink_vehicles(tmp_path: Path):
     before = resources()
     loaded = load_scenario(WAREHOUSE)
     loaded.scenario.events.clear()  # the faults below are the vehicles' own; the task insert is left out
-    # the planner settings of the in-process warehouse test (tests/execution/test_mavsdk_mission.py)
+    # the planner settings of the in-process warehouse test (tests/execution/test_mavsdk_mission.py); replans
+    # end on their solution count, not on wall time, so what they find does not depend on the load either;
+    # the timeouts (the planning deadline, the client's, the stream's) guard against a hang only: on a
+    # loaded machine planning the mission alone took more than the default 60 s
     with running_server(tmp_path / "data", AGENTICSWARM_SOLVER_TIME_LIMIT_S="1.0",
-                        AGENTICSWARM_SOLVER_DETERMINISTIC="true", AGENTICSWARM_PLANNING_CELL_M="0.4") as base:
-        async with httpx.AsyncClient(base_url=base, timeout=60, headers=auth("operator")) as http:
+                        AGENTICSWARM_SOLVER_DETERMINISTIC="true", AGENTICSWARM_PLANNING_CELL_M="0.4",
+                        AGENTICSWARM_REPLAN_STOP="count", AGENTICSWARM_PLANNING_DEADLINE_S=str(HANG_S)) as base:
+        async with httpx.AsyncClient(base_url=base, timeout=HANG_S, headers=auth("operator")) as http:
             data, files = mission_request(loaded)
-            mission = (await http.post("/missions", data=data, files=files)).json()
+            reply = await http.post("/missions", data=data, files=files)
+            assert reply.status_code == 201, reply.text
+            mission = reply.json()
             mid = mission["id"]
             assert hold_energy_rate(mission["tasks"]) == pytest.approx(0.001)
             with simulated_vehicles(loaded, mission["tasks"], SPEEDUP) as sim:
+                while sim.clock() < 1.0:  # booted (health, position, home), then held: the service starts its
+                    await asyncio.sleep(0.02)  # mission clock on this simulated instant, whenever that is
+                sim.hold()
+                zero = sim.clock()
+                # each fault at its simulated time, the world held still until the service has replanned
+                sim.at(zero + LOST_AT_S, lambda: sim.stop_heartbeats("SmallDrone_2"), hold=True)
+                sim.at(zero + DROP_AT_S, lambda: sim.drop_battery("BigDrone_1", sim.state("BigDrone_1")["battery"]
+                                                                  - DROP), hold=True)
+                started = False
                 seen: dict[str, list] = {}
                 async with websockets.connect(base.replace("http", "ws") + f"/missions/{mid}/stream",
                                               max_size=None, additional_headers=auth("viewer")) as ws:
                     await ws.recv()
                     vehicles = {u: c.model_dump(mode="json") for u, c in sim.connections().items()}
-                    reply = await http.post(f"/missions/{mid}/execution",
-                                            json={"backend": "mavsdk", "speedup": SPEEDUP, "vehicles": vehicles})
+                    reply = await http.post(f"/missions/{mid}/execution", json={
+                        "backend": "mavsdk", "speedup": SPEEDUP, "vehicles": vehicles, "clock": "vehicles"})
                     assert reply.status_code == 202, reply.text
-                    faults = {"lost": False, "drop": False}
                     while True:
-                        message = json.loads(await asyncio.wait_for(ws.recv(), 30))
+                        message = json.loads(await asyncio.wait_for(ws.recv(), HANG_S))
                         seen.setdefault(message["type"], []).append(message)
-                        t = max([u["t"] for u in message.get("uavs", [])] or [message.get("t") or 0.0])
-                        if t >= 8.0 and not faults["lost"]:
-                            faults["lost"] = True
-                            sim.stop_heartbeats("SmallDrone_2")
-                        if t >= 40.0 and not faults["drop"]:
-                            faults["drop"] = True
-                            sim.drop_battery("BigDrone_1", sim.state("BigDrone_1")["battery"] - 0.1)
+                        if message["type"] == "telemetry" and not started:
+                            started = True
+                            sim.release()  # the service's mission clock runs (it publishes telemetry): fly
+                        if message["type"] == "event" and message["event"].get("source") == "vehicle":
+                            sim.release()  # the fault's replan is in: the vehicles fly on
                         if message["type"] in ("completed", "aborted"):
                             break
                 truth = {u.id: sim.state(u.id) for u in loaded.scenario.fleet.uavs}
@@ -72,11 +92,13 @@ async def test_warehouse_over_http_on_mavlink_vehicles(tmp_path: Path):
     assert moved, "the WebSocket shows the vehicle's telemetry moving"
     alerts = [(m["kind"], m["uav"]) for m in seen["vehicle"]]
     assert alerts == [("uav_failure", "SmallDrone_2"), ("battery_update", "BigDrone_1")]
-    # The warehouse fleet is energy-tight: the strict "all recovered" figure is the in-process test's
-    # (tests/execution/test_mavsdk_mission.py). Over HTTP, on a loaded machine, a replan may instead defer
-    # one affected task for energy: accounted for, never lost.
-    lost = report["affected_tasks"] - report["affected_tasks_recovered"]
-    assert report["affected_tasks"] > 0 and lost <= 1, (report["unfinished"], report["events"])
+    # in lock-step each fault is noticed and replanned at the simulated time it happened, however loaded
+    # the machine: every affected task is recovered (before, a slow replan could defer one for energy)
+    applied = [(e["type"], e["applied_at_s"]) for e in report["events"]]
+    assert applied == [("uav_failure", pytest.approx(LOST_AT_S, abs=0.01)),
+                       ("battery_update", pytest.approx(DROP_AT_S, abs=0.01))], applied
+    assert report["affected_tasks"] > 0, report["events"]
+    assert report["affected_tasks_recovered"] == report["affected_tasks"], (report["unfinished"], report["events"])
     assert all(why in ("insufficient_energy", "unreachable") for why in report["unfinished"].values())
     assert report["operational_uavs"] == 2 and report["operational_uavs_home"] == 2
     assert report["repeated_work"] == 0 and report["constraint_violations"] == 0, report["violations"]
