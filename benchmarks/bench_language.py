@@ -127,6 +127,49 @@ def problems(spec: MissionSpec, case: dict[str, Any], convention: Convention = B
     return found
 
 
+def _two_readings(mine: str, theirs: str) -> bool:
+    """Whether two class names are the two readings of one compound noun: the whole compound and its head, or the
+    head's listed class ("inverter_cabinet" / "cabinet", "parapet_wall" / "wall", "school_bus" / "vehicle")."""
+    if mine == theirs:
+        return False
+    whole, head = (mine, theirs) if len(mine) > len(theirs) else (theirs, mine)
+    words = whole.split("_")
+    return len(words) > 1 and any("_".join(words[k:]) == head or normalise_label("_".join(words[k:])) == head
+                                  for k in range(1, len(words)))
+
+
+def compound_conflict(spec: MissionSpec, case: dict[str, Any]) -> bool:
+    """True when the case would be exact if each of the spec's classes that the case names otherwise were read the
+    other way of one compound noun (:func:`_two_readings`): a difference of naming convention (the older banks were
+    labelled before CONVENTIONS.md's compound rule), not of reading."""
+    wanted = {t["task"] for t in case["tasks"]}
+    got = {t.id: task_key(t) for t in spec.tasks}
+    spare = [k for k in wanted if k not in got.values()]
+    renamed = {}
+    for task in spec.tasks:
+        key = got[task.id]
+        if key in wanted or task.target_class is None:
+            continue
+        kind, cls = key.split(":", 1)
+        match = [k for k in spare if k.split(":", 1)[0] == kind and _two_readings(cls, k.split(":", 1)[1])]
+        if len(match) != 1:
+            return False
+        spare.remove(match[0])
+        renamed[task.id] = match[0].split(":", 1)[1]
+    avoid, wanted_avoid = list(spec.avoid), [_bank_class(a) for a in case.get("avoid", [])]
+    for k, zone in enumerate(avoid):
+        cls = _bank_class(zone)
+        if cls not in wanted_avoid:
+            match = [w for w in wanted_avoid if _two_readings(cls, w)]
+            if len(match) == 1:
+                avoid[k] = match[0]
+    if not renamed and avoid == list(spec.avoid):
+        return False
+    fixed = spec.model_copy(update={"avoid": avoid, "tasks": [
+        t.model_copy(update={"target_class": renamed[t.id]}) if t.id in renamed else t for t in spec.tasks]})
+    return not problems(fixed, case)
+
+
 # Banks numbered below this were scored as held out and are spent: development data now (their failures listed on
 # request). A bank numbered this or later is fresh until a session reports it.
 FIRST_FRESH_BANK = 6
@@ -152,6 +195,8 @@ def score_bank(interpreter, cases: list[dict[str, Any]]) -> dict[str, Any]:
             outcome, detail = "ok", problems(spec, case)
             if detail:
                 outcome = "wrong"
+                if compound_conflict(spec, case):
+                    detail = [*detail, "(only the compound-vs-head reading of a class differs)"]
         except (GroundingError, InputError) as exc:
             outcome, detail = "error", [str(exc)]
         except Exception:  # noqa: BLE001 - a traceback is what this benchmark counts
@@ -216,6 +261,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"language bank, {label}, backend {Settings().interpreter_backend}: "
           f"{counts['ok']}/{n} exact ({100 * counts['ok'] / n:.1f} %), wrong {counts['wrong']}, "
           f"errors {counts['error']}, tracebacks {counts['traceback']}")
+    naming = sum(r["outcome"] == "wrong" and r["detail"][-1].startswith("(only the compound") for r in results)
+    print(f"  beside it (a diagnostic, not a score): {naming} of the wrong ones differ only in reading a compound noun "
+          f"as the whole compound or its head (CONVENTIONS.md \"Compound nouns\"; the older banks were labelled before "
+          f"that rule)")
     print(f"latency per instruction: p50 {1000 * statistics.median(latencies):.1f} ms, "
           f"p95 {1000 * _percentile(latencies, 0.95):.1f} ms, max {1000 * max(latencies):.1f} ms")
     print(f"by style:  {_breakdown(results, 'style')}")

@@ -11,10 +11,11 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from app.domain.ontology import normalise_label
+from app.mission.naming import normalise_label
 from app.mission import lexicon
 from app.mission.lexicon import ORDINALS
-from app.mission.wordclass import noun_lemmas, noun_only, verb_only
+from app.mission import nouns
+from app.mission.wordclass import noun_lemmas, noun_only, verb_only, word_classes
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -97,6 +98,11 @@ def word_number(word: str) -> int | None:
     return lexicon.NUMBER_WORDS.get(word)
 
 
+#: words before "of" that name no thing of their own ("out of the way of the tractor", "the rest of the roofs")
+NOT_THINGS = frozenset({"way", "rest", "remainder", "kind", "type", "sort", "number", "amount", "each", "all", "some",
+                        "any", "most", "none", "one", "ones", "both", "either", "neither", "whole", "middle", "end"})
+
+
 def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset: int = 0) -> NounPhrase:
     """Parse ``[det|count|adjective]* head [spatial|relative|for ...]*``; raise :class:`Unparsed` otherwise."""
     i, n = 0, len(words)
@@ -177,6 +183,10 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
     if len(core) == 1 and core[0] in lexicon.PRONOUNS or tuple(core) == ("the", "same"):
         return NounPhrase(cls=None, raw=core[0], pronoun=True)
     body, plural = core, None
+    if "of" in body[1:-1] and known(" ".join(body)) is None:  # "the blades of turbine 7": X of Y names X
+        k = body.index("of")
+        if body[k - 1] not in MEASURE_WORDS and body[k - 1] not in PARTITIVE_WORDS and body[k - 1] not in NOT_THINGS:
+            body = body[:k]
     if len(body) > 1 and body[-1] in MEASURE_WORDS and known(" ".join(body)) is None and any(
         known(" ".join(body[s:-1])) for s in range(len(body) - 1)
     ):
@@ -198,8 +208,8 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
                 continue
             elif adj.isalpha() and verb_only(adj):
                 raise Unparsed(offset + k, offset + k + 1, "a verb where a describing word should be")
-            elif adj.isalpha() and noun_only(adj):
-                continue  # "flood wall", "cargo containers": a noun modifier is part of the name, not a filter
+            elif adj.isalpha() and (noun_only(adj) or (not word_classes(adj) and nouns.is_noun(adj))):
+                continue  # "flood wall", "parapet wall": a noun modifier is part of the name, not a filter
             elif adj.isalpha():
                 qualifiers.append(adj)  # an attribute filter ("red cars"); grounding reports it if unknown
             else:

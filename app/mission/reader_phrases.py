@@ -11,7 +11,8 @@ from functools import lru_cache
 from typing import ClassVar
 
 from app.domain.mission import MissionSpec
-from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
+from app.mission.naming import normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
@@ -238,10 +239,14 @@ DONE_WORDS = {"done", "finished", "complete", "completed", "through"}
 
 
 PLURALIA = frozenset({"fireworks", "roadworks", "works", "premises", "headquarters", "barracks", "stairs", "news"})
-PART_WORDS = frozenset({"blade", "edge", "leading", "plate", "tyre", "tire", "exterior", "surface", "crack",
-                        "window", "facade"})
+#: what is wrong with a thing, not a thing: "the crack in the wall" is about the wall. (A part is a thing of its
+#: own: CONVENTIONS.md, "X of Y names X": "the blades of turbine 7" are ``blade``.)
+DEFECT_WORDS = frozenset({"crack", "damage", "leak"})
+#: after "his", "its", "their": a part or place of the one spoken of ("photograph its number plate")
+OWN_PARTS = frozenset({"blade", "edge", "plate", "tyre", "tire", "exterior", "surface", "window", "facade", "position",
+                       "location", "spot", "number"})
 GENERIC_HEADS = frozenset({"system", "installation", "exterior", "assembly", "label", "interior"})
-ONE_WORD = {"westbound": "road", "eastbound": "road", "northbound": "road", "southbound": "road","turbine": "wind_turbine", "turbines": "wind_turbine", "wtg": "wind_turbine", "wtgs": "wind_turbine"}
+ONE_WORD = {"westbound": "road", "eastbound": "road", "northbound": "road", "southbound": "road", "wtg": "wind_turbine", "wtgs": "wind_turbine"}
 CLAUSE_BREAK = {"then", "and"}
 #: a sentence opening "<unknown word> the|every|all ..." is an order whose action is unknown
 IMPERATIVE_OBJECT = frozenset({"the", "a", "an", "every", "all", "each", "some", "any", "those", "these", "my", "our",
@@ -415,7 +420,7 @@ class PhraseReader:
         for cut in range(3, len(head) - 3):  # a closed compound: 'campfire' is a fire, 'sunroof' a roof
             tail = head[cut:]
             cls = normalise_label(tail) if tail in CLASS_PLANNING or tail in SYNONYMS else None
-            if cls and tail not in V.NOT_COMPOUND_HEADS and CLASS_PLANNING.get(cls) != "free":
+            if cls in CLASS_PLANNING and tail not in V.NOT_COMPOUND_HEADS and CLASS_PLANNING.get(cls) != "free":
                 return cls, True  # open ground or water never: a 'breakwater' is not water
         keep = [w for w in sing if w.isalpha()][-3:]
         while len(keep) > 1 and _participle(keep[0]):
@@ -503,7 +508,7 @@ class PhraseReader:
                 k = i + 1
                 while k < end and w[k] not in STOP and w[k] not in V.PREPOSITIONS and w[k] not in {"and", "then"}:
                     k += 1
-                if singular(w[k - 1]) in PART_WORDS | {"position", "location", "spot", "number", "plate"}:
+                if singular(w[k - 1]) in OWN_PARTS:
                     cls = self.referent(x)
                     np = NP(cls=cls, pronoun=x, end=k)
                     return np
@@ -595,9 +600,7 @@ class PhraseReader:
                     j += 1
                 continue
             if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
-                                                                      or content[-1] in {"bottle", "pair"}
-                                                                      or (content[-1] in {"roof", "roofs"}
-                                                                          and self._known_at(w, j + 1, end)))) and (
+                                                                      or content[-1] in {"bottle", "pair"})) and (
                     not (x in {"up", "down", "off"} and not content)):
                 break
             if x == "of" and content and content[-1] in {*V.TASK_NOUNS, "picture"}:
@@ -631,8 +634,7 @@ class PhraseReader:
                 break  # "gas line km 10 to 25": a distance along it, not part of its name
             content.append(x)
             j += 1
-        if content and singular(content[-1]) in PART_WORDS | {"crack", "damage", "leak"} and j < end and w[j] in {
-                "on", "in", "of", "at"}:
+        if content and singular(content[-1]) in DEFECT_WORDS and j < end and w[j] in {"on", "in", "of", "at"}:
             owner = self.np(w, j + 1, end, post=post)
             if owner is not None and owner.cls:
                 return owner

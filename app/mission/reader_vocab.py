@@ -200,9 +200,10 @@ MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length"
                            "row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
                            "arrays", "strip", "strips", "line", "lines", "area", "areas", "zone", "zones", "part",
                            "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top",
-                           "number plate", "plate", "blades", "blade", "tyres", "tires", "leading edges",
-                           "leading edge", "base", "foot", "cracks", "crack", "damage", "condition", "state",
-                           "contents", "face", "facade", "windows",
+                           "foot", "cracks", "crack", "damage", "condition", "state",
+                           "contents", "face",
+                           # (a part is a thing of its own, CONVENTIONS.md "X of Y names X": blade, base, plate,
+                           # tyre, facade, window are not here; an edge, side or top is where on the thing)
                            # collective nouns: "the queue of vehicles", "a pile of pallets" name their members
                            "queue", "queues", "group", "groups", "herd", "herds", "flock", "flocks", "pod", "pods",
                            "crowd", "crowds", "fleet", "convoy", "pile", "piles", "stack", "stacks", "cluster",

@@ -15,7 +15,8 @@ from collections.abc import Collection, Mapping, Sequence
 from pydantic import ValidationError
 
 from app.domain.mission import MissionSpec, TaskSpec
-from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
+from app.mission.naming import normalise_label
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon

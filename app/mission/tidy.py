@@ -25,7 +25,8 @@ from __future__ import annotations
 import re
 
 from app.domain.mission import MissionSpec, TaskSpec
-from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
+from app.mission.naming import normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
@@ -68,7 +69,7 @@ SPELLING_ALPHABET = frozenset({
 ASPECT_HEADS = frozenset({
     "face", "faces", "survey", "surveys", "erosion", "encroachment", "level", "levels", "marking", "markings",
     "model", "overview", "plot", "plots", "inspection", "mapping", "condition", "conditions", "footprint",
-    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage", "front", "flank", "flanks",
+    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage",
 })
 
 
@@ -92,12 +93,11 @@ def _known(phrase: str) -> bool:
 
 
 def compound_head(parts: list[str]) -> list[str]:
-    """The words of an open compound class that name the thing. A compound WordNet lists as one noun keeps its
-    words ("water main", "jet bridge", "control tower"). Otherwise a modifier that names the built place the
-    head stands in or on (a building, room or facility in WordNet: "classroom window", "substation
-    transformer", "nursery playground") says where it is, not what it
-    is: the head alone names it. Any other modifier stays ("valve house",
-    "antenna mast", "sewer outfall"): the writers keep those."""
+    """The words of an open compound class that name the thing (CONVENTIONS.md, "Compound nouns"): the whole
+    compound ("valve house", "classroom window", "substation transformer"), less what is no noun: a describing
+    word before a lexicalised tail ("old boiler house" -> boiler house), an adjective ("fresh slab"), an unknown
+    abbreviation ("HV substation"), an -ing verb that says what the thing is doing ("the shunting locomotive").
+    A head that is a listed class names it through the ontology (``tidy_class``'s known tail)."""
     if len(parts) < 2 or not all(p.isalpha() for p in parts):
         return parts
     for s in range(len(parts) - 1):  # the longest lexicalised tail: "old boiler house" -> boiler house
@@ -115,8 +115,7 @@ def compound_head(parts: list[str]) -> list[str]:
     if len(modifier) == 1 and modifier[0].endswith("ing") and "VERB" in word_classes(modifier[0]) and not (
             nouns.is_noun(modifier[0])):  # "the shunting locomotive": what it is doing, not what it is
         return [parts[-1]]  # ("running track", "lighting rig": an -ing noun names a kind, and stays)
-    last = "_".join(modifier) if nouns.lexicalised(modifier) or len(modifier) == 1 else modifier[-1]
-    return [parts[-1]] if nouns.place(last) else parts
+    return parts
 
 
 def _unglued(parts: list[str]) -> list[str]:
@@ -179,17 +178,11 @@ def tidy_class(cls: str | None) -> str | None:
         parts, cut = glued, True
         if not parts:
             return None
-    if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
-        parts, cut = parts[1:], True
     while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):  # "north ridge"
         parts, cut = parts[1:], True
     named = compound_head(parts)
     if len(named) < len(parts):
         parts, cut = named, True
-    if len(parts) > 2 and all(p.isalpha() for p in parts) and not nouns.lexicalised(parts) and not any(
-            p.endswith("ing") for p in parts[1:-1]):  # ("air handling unit": a gerund inside makes it one term)
-        # "clarifier scum baffle", "level staff gauge": a name of three words nobody lists is its last two
-        parts, cut = compound_head(parts[-2:]), True
     if all(p.isalpha() for p in parts):  # "the nurses", "camels", "the moored catamaran", "tanker truck"
         head = [*parts[:-1], singular(parts[-1])]
         kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])

@@ -21,7 +21,7 @@ def by_key(spec):
     # spelling: one Damerau edit, a rare variant of a common word, the plural of a common English word
     ("Extinguish the fiers behind the barn.", {"suppress:fire"}),
     ("Map the forrest north of the lake.", {"scan:vegetation"}),
-    ("Inspect the tyres on the parked trucks.", {"inspect:vehicle"}),
+    ("Inspect the tyres on the parked trucks.", {"inspect:tyre"}),  # a part is a thing (CONVENTIONS.md, session 6)
     # word groups: people, animals and vehicles by role; a closed compound names its last part
     ("Search the gorge for a missing potholer.", {"scan:person"}),
     ("Photograph the heron by the reservoir.", {"photograph:animal"}),

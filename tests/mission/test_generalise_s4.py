@@ -33,7 +33,7 @@ def test_the_word_class_lexicon_tells_nouns_adjectives_participles_and_adverbs()
     ("culvert_gates_first", "culvert_gate"),  # a sequence adverb; the plural left inside the name
     ("quarry_face", "quarry"),               # an aspect head: the owner is the thing
     ("hedge_encroachment_survey", "vegetation"),
-    ("news_helicopter", "helicopter"),        # who runs it does not change its kind
+    ("news_helicopter", "news_helicopter"),   # the whole compound (CONVENTIONS.md "Compound nouns", session 6)
     ("water_tower", "water_tower"),           # a lexical compound stays whole
 ])
 def test_class_names_lose_the_words_that_do_not_name_the_thing(raw, clean):

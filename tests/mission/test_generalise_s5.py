@@ -26,12 +26,12 @@ def keys(text: str) -> list[str]:
 @pytest.mark.parametrize("text, key", [
     ("Inspect the fire door on level 2.", "inspect:fire_door"),  # WordNet lists it as one noun
     ("Photograph the control tower.", "photograph:control_tower"),
-    ("Inspect the warehouse sprinklers.", "inspect:sprinkler"),  # a built place says where, not what
-    ("Inspect the classroom heaters.", "inspect:heater"),
-    ("Inspect the dormitory boiler.", "inspect:boiler"),
-    ("Photograph the hotel lobby chandelier.", "photograph:chandelier"),
+    ("Inspect the warehouse sprinklers.", "inspect:warehouse_sprinkler"),  # the whole compound (CONVENTIONS.md, s6)
+    ("Inspect the classroom heaters.", "inspect:classroom_heater"),
+    ("Inspect the dormitory boiler.", "inspect:dormitory_boiler"),
+    ("Photograph the hotel lobby chandelier.", "photograph:hotel_lobby_chandelier"),
 ])
-def test_compounds_keep_a_lexicalised_name_and_drop_a_built_place(text, key):
+def test_compounds_keep_their_whole_name(text, key):
     assert keys(text) == [key]
 
 
@@ -39,7 +39,7 @@ def test_compound_head_keeps_open_ground_and_other_modifiers():
     assert compound_head(["field", "station"]) == ["field", "station"]  # open ground names a kind
     assert compound_head(["antenna", "mast"]) == ["antenna", "mast"]
     assert compound_head(["water", "main"]) == ["water", "main"]
-    assert compound_head(["hospital", "generator"]) == ["generator"]
+    assert compound_head(["hospital", "generator"]) == ["hospital", "generator"]  # the whole compound (s6)
 
 
 @pytest.mark.parametrize("text, key", [
@@ -140,7 +140,7 @@ def test_an_adjective_after_and_is_a_manner_not_an_unknown_task():
 
 def test_it_refers_to_a_thing_not_an_event():
     assert keys("The footbridge by the weir was closed after the storm. Inspect it for cracks.") == [
-        "inspect:bridge"]  # a footbridge is a bridge (closed compound)
+        "inspect:footbridge"]  # a noun of its own (CONVENTIONS.md, families only; session 6)
 
 
 def test_every_place_listed_before_for_someone_is_where_they_are_sought():

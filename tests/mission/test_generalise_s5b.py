@@ -222,8 +222,8 @@ def test_drop_adjuncts_keeps_the_rest_of_the_sentence():
 
 
 @pytest.mark.parametrize("long, name", [
-    ("boiler_flue_damper", "flue_damper"),  # three words nobody lists: the last two
-    ("pump_house_valve_wheel", "valve_wheel"),
+    ("boiler_flue_damper", "boiler_flue_damper"),  # the whole compound (CONVENTIONS.md, session 6)
+    ("pump_house_valve_wheel", "pump_house_valve_wheel"),
     ("air_handling_unit", "air_handling_unit"),  # a gerund inside: one term
     ("hot_air_balloon", "hot_air_balloon"),  # WordNet lists it
 ])

@@ -1,0 +1,85 @@
+"""Class names as CONVENTIONS.md gives them: the ontology's synonyms, only through the families it lists.
+
+The ontology's :data:`~app.domain.ontology.SYNONYMS` serves every vocabulary that meets the map (detector labels,
+annotators, operators), and maps some nouns onto a listed class that only resembles them: a hut onto ``shed``, a
+post onto ``pillar``, a street onto ``road``. Grounding still compares labels through that table (a "hut" in an
+instruction finds a map object labelled ``shed``). An interpretation names the class as the operator's text does
+(CONVENTIONS.md, "Map a noun to a listed class only through the families"): a synonym is taken when its class is a
+family (people, animals, vehicles, boats, carried things, green, water, pier, buildings), or when the synonym is
+the listed class's own word in another spelling or abbreviation ("solar array", "PV", "car park", "rooftop",
+"rubble", which WordNet puts in the synset of debris). The entries below are the rest: nouns of their own.
+"""
+
+from __future__ import annotations
+
+import re
+
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
+from app.domain.ontology import normalise_label as ontology_label
+from app.mission.wordclass import noun_lemmas
+
+#: the classes CONVENTIONS.md reaches through a family of nouns (any synonym of them names them)
+FAMILY_CLASSES = frozenset({"person", "animal", "vehicle", "boat", "box", "vegetation", "crop_field", "grass",
+                            "water", "pier", "building", "damaged_structure"})
+
+#: ontology synonyms of a listed class that are another noun, not its word in another spelling: kept as written
+OWN_NOUNS = frozenset({
+    # kinds of road, bridge, shed, pillar, table, wall, tree, soil that only resemble the listed class
+    "street", "asphalt", "driveway", "sidewalk", "pavement", "lane", "highway", "roadway", "bypass", "freeway",
+    "expressway", "interstate", "autobahn", "tollway", "turnpike", "ringway", "motorway", "avenue", "boulevard",
+    "carriageway", "farm track",
+    "overpass", "footbridge", "flyover", "viaduct",
+    "barn", "hut", "post", "desk", "workbench", "partition",
+    "shelf", "storage shelf",
+    "conifer", "palm", "canopy", "tree canopy", "oak", "pine", "birch", "willow",
+    "ground", "dirt", "sand",
+    "base", "parking garage", "lot",
+    "fragment", "scrap", "wreck", "ruin", "ruins", "haze",
+})
+
+
+#: groups named by a collective noun are their members (CONVENTIONS.md, "Groups of people"; herds and flocks)
+GROUPS = {**{w: "person" for w in ("crowd", "family", "team", "crew", "gang", "queue", "audience", "congregation",
+                                   "squad", "platoon", "mob", "spectators", "party", "group", "couple")},
+          **{w: "animal" for w in ("herd", "flock", "pack", "pod", "swarm", "colony", "shoal", "school of fish")}}
+
+
+def _forms(key: str) -> list[str]:
+    """``key`` and its singular (lemminflect's noun lemma of its last word, then the spelling rules)."""
+    *rest, last = key.split(" ")
+    forms = [key, *(" ".join([*rest, lemma]) for lemma in noun_lemmas(last))]
+    if key.endswith("es"):
+        forms.append(key[:-2])
+    if key.endswith("s") and not key.endswith("ss"):
+        forms.append(key[:-1])
+    return forms
+
+
+def own_noun(label: str) -> str | None:
+    """The snake_case singular of ``label`` when it is one of :data:`OWN_NOUNS` (or ends in one after words that
+    do not name a listed class: "the old hut"); None otherwise."""
+    key = re.sub(r"[\s\-_]+", " ", label.strip().lower().strip(".,;:"))
+    key = re.sub(r"^(a|an|the) ", "", key).strip()
+    for form in _forms(key):
+        if form in OWN_NOUNS:
+            return form.replace(" ", "_")
+    return None
+
+
+def normalise_label(label: str) -> str:
+    """The ontology's :func:`~app.domain.ontology.normalise_label`, except that a noun of :data:`OWN_NOUNS`
+    (alone or heading the label) stays its own class: "hut" is ``hut``, "posts" ``post``, "school" ``building``."""
+    own = own_noun(label)
+    if own is not None:
+        return own
+    key = re.sub(r"[\s\-_]+", " ", label.strip().lower().strip(".,;:"))
+    for form in _forms(re.sub(r"^(a|an|the) ", "", key).strip()):
+        if form in GROUPS:
+            return GROUPS[form]
+    cls = ontology_label(label)
+    if cls in CLASS_PLANNING and cls not in FAMILY_CLASSES:
+        key = re.sub(r"[\s\-_]+", " ", label.strip().lower()).strip()
+        head = key.rsplit(" ", 1)[-1]
+        if " " in key and own_noun(head) is not None and key not in SYNONYMS:
+            return key.replace(" ", "_")  # "red hut": its head is a noun of its own, and so is the phrase
+    return cls

@@ -1,0 +1,69 @@
+"""Session 6: class names as CONVENTIONS.md settles them (families only, whole compounds, "X of Y" names X)."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.tasks import TaskKind
+from app.mission.naming import normalise_label
+from app.mission.rules import RulesInterpreter
+from benchmarks.bench_language import compound_conflict
+
+RULES = RulesInterpreter()
+
+
+def keys(text: str) -> list[str]:
+    return sorted(f"{t.kind.value}:{t.target_class}" for t in RULES.interpret(text).tasks)
+
+
+@pytest.mark.parametrize("label, cls", [
+    ("hut", "hut"), ("huts", "hut"), ("post", "post"), ("the street", "street"), ("shelves", "shelf"),
+    ("oak", "oak"), ("barn", "barn"),  # nouns outside the families stay their own class
+    ("hiker", "person"), ("lorry", "vehicle"), ("ferry", "boat"), ("crate", "box"), ("orchard", "vegetation"),
+    ("quay", "pier"), ("school", "building"),  # the families
+    ("gang", "person"), ("queues", "person"), ("crowd", "person"), ("flock", "animal"),  # groups are their members
+    ("car park", "parking_lot"), ("solar array", "solar_panel"), ("rubble", "debris"),  # the class's own word
+])
+def test_synonyms_only_through_the_families(label, cls):
+    assert normalise_label(label) == cls
+
+
+@pytest.mark.parametrize("text, key", [
+    ("Inspect the blades of turbine 7.", "inspect:blade"),  # X of Y names X
+    ("Photograph the roof of the school.", "photograph:roof"),
+    ("Inspect the base of the mast.", "inspect:base"),
+    ("Inspect the turbine blades.", "inspect:turbine_blade"),  # the whole compound
+    ("Film the fire front from 200 m.", "photograph:fire_front"),
+    ("Inspect the classroom windows.", "inspect:classroom_window"),
+    ("Inspect turbine 7.", "inspect:turbine"),  # an identifier is dropped
+    ("Check the hut by the gate.", "inspect:hut"),
+])
+def test_class_names_follow_the_compound_rule(text, key):
+    assert key in keys(text)
+
+
+def test_a_listed_head_names_the_class_and_drops_its_modifier():
+    spec = RULES.interpret("Inspect the parapet wall.")
+    assert [(t.target_class, t.qualifiers) for t in spec.tasks] == [("wall", [])]
+    assert keys("Photograph the palm trees.") == ["photograph:tree"]
+    assert keys("Inspect the storage tanks.") == ["inspect:tank"]
+
+
+def test_out_of_the_way_of_is_no_part_name():
+    spec = RULES.interpret("Inspect the pylons and keep out of the way of the tractor.")
+    assert "way" not in spec.avoid
+
+
+def _spec(cls: str, avoid: list[str] | None = None) -> MissionSpec:
+    return MissionSpec(tasks=[TaskSpec(id="t", kind=TaskKind.inspect, target_class=cls, capabilities=["camera"])],
+                       avoid=avoid or [])
+
+
+def test_the_bench_tells_a_compound_reading_from_a_reading_error():
+    case = {"tasks": [{"task": "inspect:cabinet", "caps": ["camera"]}], "avoid": [], "home": True}
+    assert compound_conflict(_spec("inverter_cabinet"), case)
+    assert not compound_conflict(_spec("cabinet_door"), case)  # another thing, not a reading of one compound
+    assert not compound_conflict(_spec("pylon"), case)
+    case = {"tasks": [{"task": "inspect:vehicle", "caps": ["camera"]}], "avoid": ["helicopter"], "home": True}
+    assert compound_conflict(_spec("school_bus", ["police_helicopter"]), case)
