@@ -188,6 +188,9 @@ def tidy_class(cls: str | None) -> str | None:
         kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])
         if kind and (len(head) == 1 or nouns.lexicalised(head) or kind in ("boat", "vehicle")):
             return kind  # a compound's head names a person or animal too rarely ("taxiway bravo") to take it
+    last = parts[-1]
+    if last.isalpha() and singular(last) != last and not nouns.is_noun(last) and nouns.is_noun(singular(last)):
+        cut = True  # CONVENTIONS.md: a class is singular ("blowers B1-B4" is blower, "settlement tanks" tank)
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]
@@ -287,7 +290,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     from: a delivery to a name ("to Maria") is to a person; a task whose object is a verb that opens a clause,
     and a visit to "position" beside another visit ("check on the skier, mark position"), are dropped when other
     tasks remain."""
-    spec = _tidy(spec)
+    spec = _pairs_share_priority(_tidy(spec))
     if text:
         spec = _stated_order(_stay_over_the_found(spec, text), text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
@@ -361,6 +364,20 @@ def _stated_order(spec: MissionSpec, text: str) -> MissionSpec:
     if all(after[t.id] == list(t.after) for t in spec.tasks):
         return spec
     return spec.model_copy(update={"tasks": [t.model_copy(update={"after": after[t.id]}) for t in spec.tasks]})
+
+
+def _pairs_share_priority(spec: MissionSpec) -> MissionSpec:
+    """A pickup and its delivery (or a water collection and its suppression) are one job flown by one UAV: "grab the
+    kit and carry it to the crew, urgent" makes both urgent. The pair takes the higher priority of the two."""
+    by_id = {t.id: t for t in spec.tasks}
+    level = {t.id: t.priority for t in spec.tasks}
+    for t in spec.tasks:
+        first = by_id.get(t.pair_with) if t.pair_with else None
+        if first is not None:
+            level[t.id] = level[first.id] = max(t.priority, first.priority)
+    if all(level[t.id] == t.priority for t in spec.tasks):
+        return spec
+    return spec.model_copy(update={"tasks": [t.model_copy(update={"priority": level[t.id]}) for t in spec.tasks]})
 
 
 def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:

@@ -67,3 +67,15 @@ def test_the_bench_tells_a_compound_reading_from_a_reading_error():
     assert not compound_conflict(_spec("pylon"), case)
     case = {"tasks": [{"task": "inspect:vehicle", "caps": ["camera"]}], "avoid": ["helicopter"], "home": True}
     assert compound_conflict(_spec("school_bus", ["police_helicopter"]), case)
+
+
+def test_a_class_is_singular_and_a_listed_head_names_it():
+    assert ("scan", "blower") in [(t.kind.value, t.target_class) for t in RULES.interpret(
+        "Thermal scan of blowers B1-B4.").tasks]
+    assert keys("Lidar survey of the settlement tanks ST1-ST4.") == ["scan:tank"]
+
+
+def test_a_pickup_and_its_delivery_share_the_priority():
+    spec = RULES.interpret("Fetch the insulin cooler from the pharmacy and bring it to the field hospital, "
+                           "top priority please.")
+    assert {t.kind.value: t.priority for t in spec.tasks} == {"pickup": 9, "deliver": 9}
