@@ -311,6 +311,17 @@ def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
 _TIME_PREFIX = re.compile(r"\b(?:pre|post|mid)-[a-z]+\s+", re.IGNORECASE)
 
 
+#: a range of identifiers that share their letters: "blowers B1-B4", "racks A01-A30", "columns C4 to C9"
+_ID_RANGE = re.compile(r"\b([A-Za-z]{1,3})0*(\d{1,4})\s*(?:-|\u2013|\bto\b|\bthrough\b|\bthru\b)\s*\1?0*(\d{1,4})\b",
+                       re.IGNORECASE)
+
+
+def spell_id_ranges(text: str) -> str:
+    """"blowers B1-B4" -> "blowers 1 to 4": a range of identifiers with one letter prefix selects by number
+    (CONVENTIONS.md ``index:1-4``), its letters name no class."""
+    return _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text)
+
+
 def drop_time_prefixes(text: str) -> str:
     """"pre-match checks", "post-concert cleanup", "mid-shift": a pre-/post-/mid- word says when, never what."""
     return _TIME_PREFIX.sub("", text)

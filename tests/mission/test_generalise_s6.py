@@ -79,3 +79,10 @@ def test_a_pickup_and_its_delivery_share_the_priority():
     spec = RULES.interpret("Fetch the insulin cooler from the pharmacy and bring it to the field hospital, "
                            "top priority please.")
     assert {t.kind.value: t.priority for t in spec.tasks} == {"pickup": 9, "deliver": 9}
+
+
+def test_a_range_of_identifiers_selects_by_number():
+    spec = RULES.interpret("Thermal scan of blowers B1-B4.")
+    assert [(t.target_class, t.qualifiers) for t in spec.tasks] == [("blower", ["index:1-4"])]
+    spec = RULES.interpret("Lidar scan racks A01-A30.")
+    assert [(t.target_class, t.qualifiers) for t in spec.tasks] == [("rack", ["index:1-30"])]
