@@ -160,13 +160,23 @@ MAP_ADJECTIVES = frozenset({
     "spotted", "listed", "marked", "recognised", "recognized", "individual", "different", "various", "separate",
     "distinct", "existing", "present", "current", "respective", "relevant", "other", "remaining", "given",
 })
+#: states and colours that say which objects (CONVENTIONS.md, "Other adjectives that filter which objects"); the
+#: ones CONVENTIONS.md renames (damaged, reachable) are mapped in QUALIFIER_WORDS
+FILTER_ADJECTIVES = frozenset({
+    "missing", "lost", "overdue", "injured", "hurt", "wounded", "unconscious", "unwell", "sick", "stranded",
+    "trapped", "stuck", "parked", "dirty", "dusty", "loose", "leaking", "queued", "flooded", "submerged", "fallen",
+    "abandoned", "capsized", "cracked", "burnt", "burned", "suspicious", "tangled", "stalled", "overturned",
+    "red", "blue", "green", "yellow", "orange", "white", "black", "grey", "gray", "brown", "silver",
+})
 #: adjectives that are filters and become qualifiers
 QUALIFIER_WORDS: dict[str, str] = {
     "reachable": "reachable", "accessible": "reachable", "reachable,": "reachable",
     "damaged": "damaged", "collapsed": "damaged", "destroyed": "damaged", "broken": "damaged",
     "burning": "burning", "injured": "injured", "stranded": "stranded", "trapped": "trapped",
-    "parked": "parked", "dirty": "dirty", "dusty": "dirty", "nearest": "nearest", "closest": "nearest",
+    "parked": "parked", "dirty": "dirty", "dusty": "dusty", "nearest": "nearest", "closest": "nearest",
     "nearby": "nearest",
+    # CONVENTIONS.md: other adjectives that filter which objects are qualifiers as the bare word
+    **{w: w for w in FILTER_ADJECTIVES},
 }
 #: (adjective, class) -> class it turns into
 QUALIFIED_CLASSES: dict[tuple[str, str], str] = {

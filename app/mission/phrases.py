@@ -197,6 +197,9 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
         cls = known(phrase)
         if cls is None:
             continue
+        while start + 1 < len(body) and body[start] in lexicon.QUALIFIER_WORDS and known(" ".join(body[start + 1:])) == cls:
+            start += 1  # "the injured person": a filter on a person, though the ontology lists the phrase
+            phrase = " ".join(body[start:])
         leading = body[:start]
         qualifiers = []
         for k, adj in enumerate(leading):

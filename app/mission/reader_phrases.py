@@ -16,7 +16,7 @@ from app.mission.naming import normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
-from app.mission.lexicon import NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
+from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
@@ -647,6 +647,7 @@ class PhraseReader:
         if not content:
             return None
         qualifiers = [self.QUAL[x] for x in content if x in self.QUAL]
+        qualifiers += [x for x in content[:-1] if x in FILTER_ADJECTIVES and x not in self.QUAL]  # "the red tote"
         qualifiers += [x for x in content[:-1] if x not in self.QUAL and _state(x)]  # "the fallen tree", "oiled birds"
         if len(content) > 1 and content[0] in ORDINALS and content[1] != "aid" and i and w[i - 1] == "the":
             qualifiers.append(f"index:{ORDINALS[content[0]]}")  # "the second gantry crane": one picked by its place
@@ -687,7 +688,7 @@ class PhraseReader:
         return np
 
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
-            "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dirty", "parked": "parked",
+            "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dusty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
 
     def _known_at(self, w, j, end) -> bool:

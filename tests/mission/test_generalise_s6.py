@@ -86,3 +86,13 @@ def test_a_range_of_identifiers_selects_by_number():
     assert [(t.target_class, t.qualifiers) for t in spec.tasks] == [("blower", ["index:1-4"])]
     spec = RULES.interpret("Lidar scan racks A01-A30.")
     assert [(t.target_class, t.qualifiers) for t in spec.tasks] == [("rack", ["index:1-30"])]
+
+
+@pytest.mark.parametrize("text, cls, qualifier", [
+    ("Fetch the red tote from bay 12.", "box", "red"),
+    ("Photograph any loose sheets.", "sheet", "loose"),
+    ("Clean the dusty light fittings.", "light_fitting", "dusty"),  # the bare word, not renamed
+    ("Photograph any leaking flanges.", "flange", "leaking"),
+])
+def test_a_filtering_adjective_is_a_qualifier(text, cls, qualifier):
+    assert any(t.target_class == cls and qualifier in t.qualifiers for t in RULES.interpret(text).tasks)
