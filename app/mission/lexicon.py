@@ -286,6 +286,7 @@ OBJECT_PREPS = frozenset({"of", "for", "on", "over", "to", "at", "across", "arou
 AVOID_VERBS = AVOID_VERBS + tuple(tuple(p.split()) for p in (
     "avoid flying over", "avoid flying through", "avoid flying near", "avoid flying into", "avoid entering",
     "avoid the area around", "avoid going near", "avoid going through", "stay clear from",
+    *(f"{neg} fly {prep}" for neg in ("do not", "don't", "dont", "never") for prep in ("under", "underneath", "beneath")),
 ))
 
 #: words that can never be an object's name

@@ -319,6 +319,14 @@ _ID_RANGE = re.compile(r"\b([A-Za-z]{1,3})0*(\d{1,4})\s*(?:-|\u2013|\bto\b|\bthr
                        re.IGNORECASE)
 
 
+_NO_APOSTROPHE = re.compile(r"\b(do|does|did|is|are|was|were|ca|could|should|would|have|has)nt\b", re.IGNORECASE)
+
+
+def restore_apostrophes(text: str) -> str:
+    """"Dont go near the drop tower" -> "Don't go near ...": a negation typed without its apostrophe."""
+    return _NO_APOSTROPHE.sub(lambda m: f"{m.group(1)}n't", text)
+
+
 def spell_id_ranges(text: str) -> str:
     """"blowers B1-B4" -> "blowers 1 to 4": a range of identifiers with one letter prefix selects by number
     (CONVENTIONS.md ``index:1-4``), its letters name no class."""

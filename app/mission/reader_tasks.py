@@ -51,18 +51,22 @@ class TaskReader(PhraseReader):
         return k
 
     def avoid_clause(self, w, j, n):
-        while j < n and w[j] in {"low", "too", "close", "directly", "right", "straight", "anywhere"} and j + 1 < n and (
+        while j < n and w[j] in {"low", "too", "close", "directly", "right", "straight", "anywhere", "flying", "going",
+                                 "getting"} and j + 1 < n and (
                 w[j + 1] in V.PREPOSITIONS or w[j + 1] in {"low", "close"}):
             j += 2 if w[j + 1] in V.PREPOSITIONS else 1  # "don't fly low over the campsite": the manner is no zone
         while j < n:
             while j < n and w[j] in {"the", "a", "an", ",", "and", "or", "any"}:
                 j += 1
+            if self.avoid and j < n and w[j] in {"it", "its", "they", "that", "this", "he", "she", "which"}:
+                break  # "the flare stack area, it's lit", "the cranes, they're working": the reason, not a zone
             np = self.np(w, j, n)
             if np is None:
                 break
             head_end = j + len(np.words) if np.words and w[j : j + len(np.words)] == np.words else np.end
-            if self.avoid and head_end < n and w[head_end] in {"is", "are", "was", "were", "'s", "gets", "get", "has"}:
-                break  # "..., the wind is too strong up there": a reason with its own verb, not a zone
+            if self.avoid and head_end < n and w[head_end] in {"is", "are", "was", "were", "'s", "gets", "get", "has",
+                                                               "will", "would", "can", "could", "may", "might", "must"}:
+                break  # "..., the wind is too strong up there", "people will be hitting": a reason, not a zone
             if np.cls:
                 self.avoid.append(np.cls)
             j = max(np.end, j + 1)

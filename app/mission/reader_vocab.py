@@ -169,8 +169,9 @@ AVOID_PHRASES = (
     *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
         "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
         "touch", "touching", "landing", "drone", "drones", "uav", "uavs")
-      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in")),
-    "do not touch", "no contact", "never touch",
+      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in",
+                   "under", "underneath", "beneath")),
+    "do not touch", "no contact", "never touch", "mind the", "watch out for", "look out for the",
 )
 #: leading motion / light verbs: adjuncts, never a task ("head over to the woods and look for them")
 MOTION_PHRASES = (

@@ -43,6 +43,9 @@ NOT_NOUNS = frozenset({
     "those", "tonite", "tomorrow", "overnight", "daily", "weekly", "morning", "afternoon", "evening", "tonight's",
 })
 
+#: words an avoid phrase can take for its object that name no zone: "don't fly back", "stay upwind", "the little ones"
+NOT_ZONES = frozenset({"back", "upwind", "downwind", "one", "ones"})
+
 #: instruments and capabilities: how a task is done, never part of the thing's name ("facade panels lidar")
 INSTRUMENT_WORDS = frozenset({
     "lidar", "thermal", "ir", "infrared", "flir", "multispectral", "hyperspectral", "zoom", "eo", "rgb", "nir",
@@ -415,7 +418,7 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             update["qualifiers"] = qualifiers
         tasks.append(task.model_copy(update=update) if update else task)
     avoid = [a for a in (tidy_class(a) for a in spec.avoid) if a]
-    avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS))
+    avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS and a not in NOT_ZONES))
     if tasks == spec.tasks and avoid == spec.avoid:
         return spec
     return spec.model_copy(update={"tasks": tasks, "avoid": avoid})

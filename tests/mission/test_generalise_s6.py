@@ -96,3 +96,15 @@ def test_a_range_of_identifiers_selects_by_number():
 ])
 def test_a_filtering_adjective_is_a_qualifier(text, cls, qualifier):
     assert any(t.target_class == cls and qualifier in t.qualifiers for t in RULES.interpret(text).tasks)
+
+
+@pytest.mark.parametrize("text, avoid", [
+    ("Photograph the slab. Stay out of the flare stack area, it's lit.", ["flare_stack"]),  # "it" gives the reason
+    ("Film the holes. Avoid the practice range, people will be hitting.", ["practice_range"]),
+    ("Film the boats. Don't fly back afterwards, land on the pontoon.", []),  # "back" is no zone
+    ("Inspect the mast. Dont go near the drop tower.", ["drop_tower"]),  # a negation typed without its apostrophe
+    ("Inspect the blades. Do not fly under the rotors.", ["rotor"]),
+    ("Scan the racks and mind the forklifts near the docks.", ["vehicle"]),
+])
+def test_avoid_zones_as_writers_state_them(text, avoid):
+    assert RULES.interpret(text).avoid == avoid
