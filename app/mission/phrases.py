@@ -319,6 +319,39 @@ _ID_RANGE = re.compile(r"\b([A-Za-z]{1,3})0*(\d{1,4})\s*(?:-|\u2013|\bto\b|\bthr
                        re.IGNORECASE)
 
 
+def _particle_pattern() -> re.Pattern:
+    from app.mission.wordclass import verb_inflections
+
+    pairs: dict[str, set[str]] = {}
+    for phrase in lexicon.VERBS:
+        words = phrase.split()
+        if len(words) == 2 and words[1] in {"out", "up", "off", "down"}:
+            forms = {words[0], *(f for fs in verb_inflections(words[0]).values() for f in fs)}
+            for form in forms:
+                pairs.setdefault(form, set()).add(words[1])
+    verbs = "|".join(sorted(pairs, key=len, reverse=True))
+    return re.compile(rf"\b({verbs})\s+((?:the|a|an|this|that|these|those|all|both|any|every|each)\s+"
+                      rf"(?:[a-z][\w-]*\s+){{0,2}}?[a-z][\w-]*)\s+(out|up|off|down)\b", re.IGNORECASE), pairs
+
+
+_PARTICLES: tuple | None = None
+
+
+def join_particles(text: str) -> str:
+    """"put the fire out" -> "put out the fire", "clean the gutters up" -> "clean up the gutters": the particle of a
+    phrasal task verb (lexicon.VERBS) after its object, moved back to its verb."""
+    global _PARTICLES
+    if _PARTICLES is None:
+        _PARTICLES = _particle_pattern()
+    pattern, pairs = _PARTICLES
+
+    def moved(m: re.Match) -> str:
+        if m.group(3).lower() not in pairs.get(m.group(1).lower(), ()):
+            return m.group(0)
+        return f"{m.group(1)} {m.group(3)} {m.group(2)}"
+    return pattern.sub(moved, text)
+
+
 _NO_APOSTROPHE = re.compile(r"\b(do|does|did|is|are|was|were|ca|could|should|would|have|has)nt\b", re.IGNORECASE)
 
 

@@ -28,6 +28,7 @@ from app.mission.phrases import (
     Unparsed,
     drop_adjuncts,
     drop_possessors,
+    join_particles,
     restore_apostrophes,
     spell_id_ranges,
     drop_time_prefixes,
@@ -103,7 +104,7 @@ class RulesInterpreter:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
-        text = drop_time_prefixes(drop_possessors(spell_id_ranges(restore_apostrophes(text))))
+        text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(restore_apostrophes(text)))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []

@@ -108,3 +108,9 @@ def test_a_filtering_adjective_is_a_qualifier(text, cls, qualifier):
 ])
 def test_avoid_zones_as_writers_state_them(text, avoid):
     assert RULES.interpret(text).avoid == avoid
+
+
+def test_a_particle_after_its_object_joins_its_verb():
+    spec = RULES.interpret("Fill up from the settlement pond and put the fire out.")
+    assert sorted(f"{t.kind.value}:{t.target_class}" for t in spec.tasks) == ["collect_water:water", "suppress:fire"]
+    assert keys("Pick the boxes up from the depot and drop them at the school.") == ["deliver:building", "pickup:box"]
