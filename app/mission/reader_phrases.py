@@ -629,6 +629,10 @@ class PhraseReader:
             if x in {"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest"} and content and (
                     j + 1 < end and w[j + 1] == "of"):
                 break  # "the forest north of the lake": a direction from an anchor
+            if content and x in {"it", "they", "he", "she", "we", "you", "i"} and j + 1 < end and (
+                    w[j + 1] in COPULAS or w[j + 1] in {"came", "come", "went", "go", "left", "dropped", "saw", "see",
+                                                         "found", "find", "spotted", "landed", "used", "'s", "'re"}):
+                break  # "the hedge it was in", "the van they came in": a relative clause without "that"
             if x in {"nearest", "closest"} or (content and x in {"km", "kilometre", "kilometres", "kilometer", "kilometers",
                                                                  "mile", "miles", "chainage", "kp"}):
                 break  # "gas line km 10 to 25": a distance along it, not part of its name

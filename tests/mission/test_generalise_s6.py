@@ -114,3 +114,9 @@ def test_a_particle_after_its_object_joins_its_verb():
     spec = RULES.interpret("Fill up from the settlement pond and put the fire out.")
     assert sorted(f"{t.kind.value}:{t.target_class}" for t in spec.tasks) == ["collect_water:water", "suppress:fire"]
     assert keys("Pick the boxes up from the depot and drop them at the school.") == ["deliver:building", "pickup:box"]
+
+
+def test_a_relative_clause_without_that_leaves_the_object():
+    spec = RULES.interpret("Put out the fire, then photograph the hedge it was in.")
+    assert keys("Put out the fire, then photograph the hedge it was in.") == ["photograph:vegetation", "suppress:fire"]
+    assert [t.after for t in spec.tasks if t.kind.value == "photograph"] == [["suppress_fire"]]
