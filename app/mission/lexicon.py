@@ -61,20 +61,30 @@ VERBS: dict[str, TaskKind] = {
     "take water": K.collect_water, "draw water from": K.collect_water, "collect some water": K.collect_water,
 }
 
-#: a light verb ("acquire", "carry out") + optional modifiers + one of these nouns acts as a verb
-NOMINALS: dict[str, TaskKind] = {
-    "imagery": K.photograph, "images": K.photograph, "image": K.photograph, "pictures": K.photograph,
-    "picture": K.photograph, "photos": K.photograph, "photo": K.photograph, "photographs": K.photograph,
-    "photography": K.photograph, "footage": K.photograph, "video": K.photograph, "shots": K.photograph,
-    "snapshots": K.photograph, "photograph": K.photograph,
-    "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect,
-    "assessment": K.inspect, "examination": K.inspect,
-    "survey": K.scan, "scan": K.scan, "scans": K.scan, "sweep": K.scan, "search": K.scan,
-    "reconnaissance": K.scan, "recon": K.scan, "coverage": K.scan, "mapping": K.scan,
-    "patrol": K.patrol, "patrols": K.patrol, "visit": K.visit, "visits": K.visit,
+#: task nouns: the one table of nouns that name a task ("thermal imagery of", "lidar scan of", "antenna audit", "pix
+#: of", "a quick look"), for every reader: the strict grammar's light-verb nouns (:data:`NOMINALS`, "acquire
+#: imagery of"), the tolerant reader's noun triggers (``reader_vocab.TASK_NOUNS``, which adds the gerunds of the task
+#: verbs) and the verbless telegraphic items (``telegraphic``)
+TASK_NOUNS: dict[str, TaskKind] = {
+    **dict.fromkeys((
+        "imagery", "images", "image", "pictures", "picture", "photos", "photo", "photographs", "photograph",
+        "photography", "footage", "video", "shots", "shot", "snapshots", "snaps", "stills", "pix", "pics", "pic",
+        "imaging", "closeups", "capture"), K.photograph),
+    **dict.fromkeys(("inspection", "inspections", "insp", "check", "checks", "assessment", "examination", "audit",
+                     "visual", "thermography"), K.inspect),
+    **dict.fromkeys(("survey", "scan", "scans", "sweep", "search", "reconnaissance", "recon", "coverage", "mapping",
+                     "map", "count", "census", "run", "orthomosaic", "mosaic", "photogrammetry", "flyover",
+                     "overflight", "pass", "passes"), K.scan),
+    **dict.fromkeys(("patrol", "patrols", "overwatch", "watch", "isr", "surveillance"), K.patrol),
+    "visit": K.visit, "visits": K.visit,
     "delivery": K.deliver, "deliveries": K.deliver, "transfer": K.deliver, "drop": K.deliver,
     "pickup": K.pickup, "pick-up": K.pickup, "cleaning": K.clean, "clean": K.clean, "wash": K.clean,
 }
+#: task nouns only a verbless item reads ("Cattle count, north paddock.", "Culvert insp"): a reading with a verb
+#: would take them for part of its object ("the cattle count")
+VERBLESS_ONLY = frozenset({"pix", "pic", "insp", "count", "census", "audit", "shot"})
+#: a light verb ("acquire", "carry out") + optional modifiers + a task noun acts as a verb
+NOMINALS: dict[str, TaskKind] = {w: kind for w, kind in TASK_NOUNS.items() if w not in VERBLESS_ONLY}
 LIGHT_VERBS = (
     "acquire", "capture", "take", "get", "collect", "gather", "obtain", "grab", "record", "conduct", "perform",
     "carry out", "do", "make", "run", "complete", "undertake", "execute", "provide", "fly", "produce", "shoot",
@@ -83,6 +93,19 @@ LIGHT_VERBS = (
 
 #: nominal modifiers allowed between a light verb and its noun ("number-plate imagery")
 NOMINAL_MODIFIERS_MAX = 4
+
+#: instrument words -> the sensing capability they name (replacing the kind's default): the one table, for the
+#: tolerant reader (``reader_vocab.INSTRUMENTS``), the verbless items ("Thermal on strings 7 to 9"), the words a class
+#: name never holds (``tidy``) and the UAV phrases (:data:`CAPABILITY_WORDS`)
+INSTRUMENTS: dict[str, str] = {
+    "hyperspectral": "scanner", "nir": "scanner",
+    "ir": "thermal_camera", "infrared": "thermal_camera", "infared": "thermal_camera", "thermal": "thermal_camera",
+    "flir": "thermal_camera", "heat": "thermal_camera",
+    "lidar": "scanner", "laser": "scanner", "multispectral": "scanner", "ndvi": "scanner", "scanner": "scanner",
+    "zoom": "camera", "camera": "camera", "video": "camera", "visual": "camera", "eo": "camera", "rgb": "camera",
+    "optical": "camera", "cam": "camera", "camera's": "camera",
+}
+
 
 #: word -> capabilities it names in a UAV phrase ("the camera-and-indicator UAVs")
 CAPABILITY_WORDS: dict[str, tuple[str, ...]] = {
@@ -99,6 +122,7 @@ CAPABILITY_WORDS: dict[str, tuple[str, ...]] = {
     "cleaning": ("cleaning_kit",), "cleaner": ("cleaning_kit",), "washing": ("cleaning_kit",),
     "thermal": ("thermal_camera",), "infrared": ("thermal_camera",), "ir": ("thermal_camera",),
 }
+CAPABILITY_WORDS = {**{w: (cap,) for w, cap in INSTRUMENTS.items()}, **CAPABILITY_WORDS}
 #: words allowed in a UAV phrase that name no capability
 UAV_PHRASE_NEUTRAL = frozenset({
     "the", "our", "a", "an", "all", "any", "available", "capable", "equipped", "small", "big", "large", "light",

@@ -7,6 +7,7 @@ from __future__ import annotations
 import re
 
 from app.domain.tasks import TaskKind
+from app.mission import lexicon
 
 K = TaskKind
 
@@ -54,19 +55,7 @@ TASK_VERBS: dict[str, TaskKind] = {
     "grab water": K.collect_water, "pick up water": K.collect_water,
 }
 #: nouns that act as a task ("thermal imagery of ...", "lidar scan of ...") -> kind
-TASK_NOUNS: dict[str, TaskKind] = {
-    "imagery": K.photograph, "images": K.photograph, "photos": K.photograph, "photo": K.photograph,
-    "pictures": K.photograph, "picture": K.photograph, "photographs": K.photograph, "footage": K.photograph, "video": K.photograph,
-    "shots": K.photograph, "imaging": K.photograph, "closeups": K.photograph, "pics": K.photograph,
-    "snaps": K.photograph, "snapshots": K.photograph, "stills": K.photograph, "photography": K.photograph, "capture": K.photograph,
-    "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect, "visual": K.inspect,
-    "assessment": K.inspect, "examination": K.inspect,
-    "survey": K.scan, "scan": K.scan, "sweep": K.scan, "search": K.scan, "mapping": K.scan, "map": K.scan,
-    "run": K.scan, "recon": K.scan, "reconnaissance": K.scan, "orthomosaic": K.scan, "mosaic": K.scan,
-    "photogrammetry": K.scan, "thermography": K.inspect, "flyover": K.scan, "overflight": K.scan,
-    "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol, "isr": K.patrol, "surveillance": K.patrol,
-    "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup, "pass": K.scan, "passes": K.scan,
-}
+TASK_NOUNS: dict[str, TaskKind] = dict(lexicon.NOMINALS)  # the one table (lexicon.TASK_NOUNS), and the gerunds below
 
 
 def gerund(verb: str) -> str:
@@ -90,13 +79,7 @@ TASK_NOUNS.update(GERUND_NOUNS)  # a gerund is a task noun only before 'of' (rea
 NOUN_TASK_BLOCKERS = frozenset({"survey", "check", "run", "watch", "drop", "map", "capture", "visual", "search"})
 
 #: instrument words -> the sensing capability they name (replacing the kind's default)
-INSTRUMENTS: dict[str, str] = {
-    "ir": "thermal_camera", "infrared": "thermal_camera", "infared": "thermal_camera", "thermal": "thermal_camera",
-    "flir": "thermal_camera", "heat": "thermal_camera",
-    "lidar": "scanner", "laser": "scanner", "multispectral": "scanner", "ndvi": "scanner", "scanner": "scanner",
-    "zoom": "camera", "camera": "camera", "video": "camera", "visual": "camera", "eo": "camera", "rgb": "camera",
-    "optical": "camera", "cam": "camera", "camera's": "camera",
-}
+INSTRUMENTS = lexicon.INSTRUMENTS  # the one table of instrument words (lexicon.py)
 SENSING_KINDS = frozenset({K.visit, K.inspect, K.photograph, K.scan, K.patrol})
 
 #: sentence openers that chain it after the previous sentence's tasks

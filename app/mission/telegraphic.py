@@ -14,26 +14,18 @@ from __future__ import annotations
 import re
 
 from app.mission.lexicon import NOMINALS
+from app.mission.lexicon import INSTRUMENTS as LEXICON_INSTRUMENTS
+from app.mission.lexicon import TASK_NOUNS as LEXICON_TASK_NOUNS
 from app.mission.segmentation import match_unit
 from app.mission.tokens import tokenize
 
 #: task nouns (and their abbreviations) -> the verb whose task they name
-TASK_NOUNS: dict[str, str] = {
-    **dict.fromkeys(("pix", "pics", "pic", "photos", "photo", "pictures", "picture", "shot", "shots", "stills",
-                     "footage", "video", "imagery", "images", "image", "photographs", "snaps"), "photograph"),
-    **dict.fromkeys(("insp", "inspection", "inspections", "audit", "check", "checks", "assessment"),
-                    "inspect"),
-    **dict.fromkeys(("scan", "survey", "sweep", "search", "count", "census", "recon", "mapping", "map"), "scan"),
-    **dict.fromkeys(("patrol",), "patrol"),
-}
+TASK_NOUNS: dict[str, str] = {w: kind.value for w, kind in LEXICON_TASK_NOUNS.items()}  # the one table
 #: "sweep" and "search" name what is sought after "for": a scan for it
 _SEEKING = frozenset({"sweep", "search", "scan", "recon"})
 #: instruments that, put on a thing, make a scan with them ("Thermal on strings 7 to 9")
-INSTRUMENTS: dict[str, str] = {
-    "thermal": "the thermal camera", "ir": "the thermal camera", "infrared": "the thermal camera",
-    "flir": "the thermal camera", "lidar": "the lidar", "multispectral": "the multispectral camera",
-    "zoom": "the zoom camera", "camera": "the camera", "cam": "the camera",
-}
+_SENSOR_NAMES = {"thermal_camera": "the thermal camera", "scanner": "the lidar", "camera": "the camera"}
+INSTRUMENTS: dict[str, str] = {w: _SENSOR_NAMES[cap] for w, cap in LEXICON_INSTRUMENTS.items()}  # the one table
 _WORD = r"[A-Za-z][\w'-]*"
 
 

@@ -47,10 +47,8 @@ NOT_NOUNS = frozenset({
 NOT_ZONES = frozenset({"back", "upwind", "downwind", "one", "ones"})
 
 #: instruments and capabilities: how a task is done, never part of the thing's name ("facade panels lidar")
-INSTRUMENT_WORDS = frozenset({
-    "lidar", "thermal", "ir", "infrared", "flir", "multispectral", "hyperspectral", "zoom", "eo", "rgb", "nir",
-    "optical", "uv", "cam", "camera", "cameras", "drone", "drones", "uav", "uavs",
-})
+INSTRUMENT_WORDS = frozenset({*lexicon.INSTRUMENTS, "uv", "cameras", "drone", "drones", "uav", "uavs"} - {
+    "heat", "laser", "video", "visual", "scanner"})  # these also name things: a heat pump, a laser level, a video wall
 #: heads that name the job, not the thing ("cluster lidar task")
 JOB_HEADS = frozenset({"task", "tasks", "job", "jobs", "mission", "missions", "run", "runs", "sortie", "pass", "passes"})
 
