@@ -352,6 +352,120 @@ def join_particles(text: str) -> str:
     return pattern.sub(moved, text)
 
 
+#: a work order's reference before its first colon or bar: "WF-07:", "AG-SURVEY 2024-07:", "PV-O&M WO 4471:",
+#: "USAR-12 |", "SAR tasking:" (capitals, digits and marks, or a capitalised word and "tasking")
+_WORK_ORDER_REF = re.compile(r"^\s*((?:[A-Z0-9][A-Z0-9&/#.-]*(?:\s+(?:[A-Z0-9][A-Za-z0-9&/#.-]*|run|job|task|op|"
+                             r"tasking|cycle|request|req))*|[A-Z][a-z]+(?:\s+[A-Za-z0-9-]+)?\s+tasking))\s*[:|]\s*")
+#: a short opening before a colon that names no task and holds a reference ("Wildfire op WF-22:") or is a note
+_HEAD = re.compile(r"^\s*([A-Za-z][^:|.!?]{0,38}?)\s*:\s+")
+_NOTE_HEADS = frozenset({"heads up", "fyi", "note", "nb", "update", "info", "ps", "reminder", "attention all",
+                         "attention"})
+#: a first sentence in capitals with no task in it
+_CAPS_SENTENCE = re.compile(r"^\s*([A-Z0-9][A-Z0-9 &/#-]{3,60})\.\s+")
+#: a parenthesis that only names instruments or a distance: "(lidar)", "(EO/IR, thermal)", "(zoom, 5 m standoff)"
+_BRACKETED = re.compile(r"\s*\(([^()]{1,40})\)")
+#: an ontology name or task kind written as code: "crop_field", "collect_water", "scan:person"
+_CODE_WORD = re.compile(r"\b([a-z]+)_([a-z]+)\b")
+_KIND_CLASS = re.compile(r"\b(visit|inspect|photograph|scan|clean|pickup|deliver|suppress|patrol):([a-z_]+)\b")
+#: a count written as a multiplier: "2x vaccine coolers", "1x PIW", "hotspot cluster x4"
+_TIMES = re.compile(r"\b(\d+)\s?x\b(?=\s+[A-Za-z])|\s+x\d+\b")
+
+
+#: a work order's label for one task at the start of its clause: "T1", "Task A:", "(1)", "(a)"
+_LABEL = r"(?:T\d{1,2}|[Tt]ask\s+[A-H1-9]|\(\d{1,2}\)|\([a-h]\))"
+_LABELLED = re.compile(rf"(?:^|(?<=[.;:,]))(\s*)({_LABEL})\s*:?\s+(?=[A-Za-z])")
+_LABEL_ORDER = re.compile(rf"\b(?:sequence|order)\s*:?\s*((?:{_LABEL})(?:\s*(?:>|->|,|then)\s*(?:{_LABEL}))+)"
+                          rf"|((?:{_LABEL}|\b[A-H]\b))\s+(after|before)\s+((?:{_LABEL}|\b[A-H]\b))", re.IGNORECASE)
+
+
+def _label_key(label: str) -> str:
+    return re.sub(r"^task\s+", "", label.strip().lower()).strip("()")
+
+
+def _kind_of_clause(clause: str) -> str | None:
+    """The task kind a work order's clause names first: a task verb or task noun ("thermal grid search" -> scan)."""
+    for word in re.findall(r"[a-z_]+", clause.lower().replace("-", " ")):
+        for kind_word in (word, word[:-1] if word.endswith("s") else word):
+            if kind_word in lexicon.VERBS:
+                return lexicon.VERBS[kind_word].value
+            if kind_word in lexicon.TASK_NOUNS:
+                return lexicon.TASK_NOUNS[kind_word].value
+            if kind_word == "collect_water":
+                return "collect_water"
+    return None
+
+
+def _labels(text: str) -> tuple[str, str | None]:
+    """Work-order labels: each task's label ("T1 thermal grid search", "Task B: thermal scan", "(2) suppress") is
+    dropped, and the order stated over labels ("Sequence T1>T2>T3", "B after A; C after B", "(a) before (b)")
+    becomes the order of the labelled tasks' kinds ("Order: scan > visit > deliver")."""
+    kinds: dict[str, str] = {}
+    for m in _LABELLED.finditer(text):
+        clause = re.split(r"[.;|]", text[m.end():], maxsplit=1)[0]
+        kind = _kind_of_clause(clause)
+        if kind:
+            kinds.setdefault(_label_key(m.group(2)), kind)
+    if len(kinds) < 2:
+        return text, None
+    chain: list[str] = []
+    for m in _LABEL_ORDER.finditer(text):
+        if m.group(1):
+            steps = [_label_key(s) for s in re.split(r"\s*(?:>|->|,|then)\s*", m.group(1)) if s.strip()]
+        else:
+            first, second = (m.group(4), m.group(2)) if m.group(3).lower() == "after" else (m.group(2), m.group(4))
+            steps = [_label_key(first), _label_key(second)]
+        if not all(s in kinds for s in steps):
+            continue
+        if chain and chain[-1] == steps[0]:
+            chain.extend(steps[1:])
+        elif not chain:
+            chain = steps
+        text = text.replace(m.group(0), " ")
+    text = _LABELLED.sub(lambda m: m.group(1), text)
+    text = re.sub(r"\s*[;,]\s*(?=[;,.])", "", text)
+    steps = [kinds[s] for s in chain]
+    steps = [k for i, k in enumerate(steps) if not i or k != steps[i - 1]]  # "scan > scan > deliver": by kind
+    order = " > ".join(steps) if len(steps) > 1 else None
+    return text, order
+
+
+def _instrument_bracket(b: re.Match) -> str:
+    words = re.findall(r"[a-z0-9]+", b.group(1).lower())
+    if any(w in lexicon.INSTRUMENTS for w in words) and all(
+            w in lexicon.INSTRUMENTS or w in {"m", "metres", "meters", "standoff", "cam"} or w.isdigit() for w in words):
+        return f" with {b.group(1).replace('/', ' and ')}"  # "(lidar)" -> "with lidar", "(EO/IR)" -> "with EO and IR"
+    return b.group(0)
+
+
+def work_order(text: str) -> tuple[str, list[str]]:
+    """A work order's notation in words: its reference ("WF-07:") dropped and returned, "|" a clause break,
+    "scan:person" and "crop_field" as words, "2x" as a count. Text without that notation comes back unchanged."""
+    dropped = []
+    m = _WORK_ORDER_REF.match(text) or _HEAD.match(text)
+    if m and (any(c.isdigit() or c in "-&/#" for c in m.group(1)) or m.group(1).lower().endswith("tasking")
+              or m.group(1).lower() in _NOTE_HEADS) and not _kind_of_clause(m.group(1)):
+        dropped.append(m.group(1).strip())
+        text = text[m.end():]
+    caps = _CAPS_SENTENCE.match(text)  # "SAR TASKING SECTOR B3.": a work order's title in capitals
+    if caps and not _kind_of_clause(caps.group(1)) and len(text) > caps.end():
+        dropped.append(caps.group(1).strip())
+        text = text[caps.end():]
+    text = text.replace(" | ", "; ").replace("|", ";")
+    text, order = _labels(text)
+    text = _BRACKETED.sub(_instrument_bracket, text)
+    text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:yes|y|true)\b", "return to base", text, flags=re.IGNORECASE)
+    text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:no|n|false)\b", "do not return", text, flags=re.IGNORECASE)
+    if order:
+        text = text.rstrip()
+        text = f"{text}{'' if text.endswith(('.', '!', '?', ';')) else '.'} Order: {order}."
+    text = _KIND_CLASS.sub(lambda k: "search for people" if k.group(0) == "scan:person" else
+                           f"{k.group(1)} the {k.group(2).replace('_', ' ')}", text)
+    text = _CODE_WORD.sub(lambda c: c.group(0) if c.group(0) == "collect_water" else f"{c.group(1)} {c.group(2)}", text)
+    text = text.replace("collect_water", "collect water")
+    text = _TIMES.sub(lambda t: t.group(1) if t.group(1) else "", text)
+    return text, dropped
+
+
 _NO_APOSTROPHE = re.compile(r"\b(do|does|did|is|are|was|were|ca|could|should|would|have|has)nt\b", re.IGNORECASE)
 
 

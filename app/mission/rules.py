@@ -29,6 +29,7 @@ from app.mission.phrases import (
     drop_adjuncts,
     drop_possessors,
     join_particles,
+    work_order,
     restore_apostrophes,
     spell_id_ranges,
     drop_time_prefixes,
@@ -104,6 +105,7 @@ class RulesInterpreter:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
+        text, references = work_order(text)
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(restore_apostrophes(text)))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
@@ -123,6 +125,7 @@ class RulesInterpreter:
                 reading = self._without_context(bare, refusal, scene_classes, existing_ids)
             reading.warnings[:0] = [f"ignored {a!r} (when, or a state: no object)" for a in adjuncts]
         reading.warnings.extend(f"read {o!r} as the order of the tasks" for o in orders)
+        reading.warnings[:0] = [f"ignored {r!r} (a work order's reference)" for r in references]
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}

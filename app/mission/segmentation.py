@@ -175,7 +175,8 @@ def match_unit(words: list[str], i: int) -> Unit | None:
             return Unit(kind, None, i, i + n)
     # light verb + modifiers + nominal: "acquire number-plate imagery", "perform an ordered payload transfer"
     n_light = match_phrase(words, i, {tuple(v.split()) for v in lexicon.LIGHT_VERBS}, 2)
-    elliptic = prev in (None, ",", "and", "then", "also", "plus") and words[i] not in lexicon.DETERMINERS
+    elliptic = prev in (None, ",", "and", "then", "also", "plus") and words[i] not in lexicon.DETERMINERS and (
+        words[i] not in lexicon.CONNECTOR_WORDS)  # ", then thermal inspection of": "then" connects, it is no modifier
     if (n_light or elliptic) and not nounish:
         first = i + n_light
         for k in range(first, min(first + lexicon.NOMINAL_MODIFIERS_MAX + 1, len(words))):

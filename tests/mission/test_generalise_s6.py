@@ -120,3 +120,27 @@ def test_a_relative_clause_without_that_leaves_the_object():
     spec = RULES.interpret("Put out the fire, then photograph the hedge it was in.")
     assert keys("Put out the fire, then photograph the hedge it was in.") == ["photograph:vegetation", "suppress:fire"]
     assert [t.after for t in spec.tasks if t.kind.value == "photograph"] == [["suppress_fire"]]
+
+
+def test_work_order_notation_is_read():
+    reading = RULES.read("Wildfire op WF-22: (1) collect_water at Lake Tahn intake, (2) suppress fire in sector D via "
+                         "bucket, same airframe as (1). Avoid smoke. RTB after drop.")
+    assert sorted(f"{t.kind.value}:{t.target_class}" for t in reading.spec.tasks) == [
+        "collect_water:water", "suppress:fire"]
+    assert any("WF-22" in w for w in reading.warnings)  # the reference is reported as ignored, not silently dropped
+    spec = RULES.interpret("BRG-INSP 2025-118: structure ID 4471; tasks: (a) inspect girders G1-G6 (zoom, 5 m "
+                           "standoff), (b) photograph bearings at abutment A1; (a) before (b); avoid traffic lanes; RTB.")
+    tasks = {t.kind.value: t for t in spec.tasks}
+    assert tasks["photograph"].after == [tasks["inspect"].id]  # the order stated over labels, by their kinds
+    spec = RULES.interpret("USAR-12 | Task A: scan the rubble (lidar) | Task B: deliver radios to the team | "
+                           "B after A | avoid: smoke, fire | home: no")
+    tasks = {t.kind.value: t for t in spec.tasks}
+    assert tasks["deliver"].after == [tasks["scan"].id] and tasks["scan"].capabilities == ["scanner"]
+    assert sorted(spec.avoid) == ["fire", "smoke"] and spec.return_home is False
+
+
+def test_then_before_a_nominal_task_orders_it():
+    spec = RULES.interpret("Lidar scan of both abutments, then thermal inspection of the penstock, then photograph "
+                           "the tailrace.")
+    after = {t.kind.value: t.after for t in spec.tasks}
+    assert after == {"scan": [], "inspect": ["scan_abutment"], "photograph": ["inspect_penstock"]}
