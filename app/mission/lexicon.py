@@ -255,6 +255,8 @@ OPTIONAL: dict[tuple[str, ...], bool] = {
         "if time permits": False, "time permitting": False, "optionally": False, "optional": False,
         "if there is time": False, "if there's time": False, "if energy allows": False, "if battery allows": False,
         "if feasible": False, "where feasible": False, "if you have time": False, "(optional)": False,
+        **{f"{conj} you {verb} {art} chance": False for conj in ("if", "when") for verb in (
+            "get", "have", "have got", "got") for art in ("a", "the")},
         "is optional": False, "this is optional": False, "not required": False, "nice to have": False,
         "mandatory": True, "required": True, "without fail": True, "no matter what": True, "is required": True,
         "this is required": True, "is mandatory": True,

@@ -404,6 +404,8 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
+        if task.kind is TaskKind.suppress and task.target_class is not None:
+            cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}

@@ -144,3 +144,13 @@ def test_then_before_a_nominal_task_orders_it():
                            "the tailrace.")
     after = {t.kind.value: t.after for t in spec.tasks}
     assert after == {"scan": [], "inspect": ["scan_abutment"], "photograph": ["inspect_penstock"]}
+
+
+def test_what_a_suppression_puts_out_is_a_fire():
+    assert keys("Put out whatever is burning there with the bucket.") == ["suppress:fire"]
+    assert "suppress:fire" in keys("Refill at the fire pond and put out the hot spot.")
+
+
+def test_if_you_get_a_chance_is_optional():
+    spec = RULES.interpret("Film the whole site, and if you get a chance photograph the new signage.")
+    assert {t.target_class: t.required for t in spec.tasks}.get("signage") is False
