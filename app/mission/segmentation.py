@@ -168,6 +168,8 @@ def match_unit(words: list[str], i: int) -> Unit | None:
     nounish = prev in lexicon.DETERMINERS or prev in lexicon.NUMBER_WORDS or (prev or "").isdigit() or (
         prev in lexicon.QUALIFIER_WORDS or prev in lexicon.MAP_ADJECTIVES
     )
+    if nounish and i >= 3 and words[i - 3 : i] == ["first", "of", "all"]:
+        nounish = False  # "First of all check the tower": the priority, then the verb
     for phrases, kind in ((lexicon.NO_RETURN_PHRASES, "no_return"), (lexicon.AVOID_VERBS, "avoid"),
                           (lexicon.RETURN_PHRASES, "return")):
         n = match_phrase(words, i, set(phrases), 8)
@@ -217,6 +219,8 @@ def connector(toks: Sequence[Tok], fail: Fail) -> tuple[str, list[UAVPhrase], li
             i += 1
             continue
         n = match_phrase(words, i, lexicon.CONNECTORS, 4)
+        if n and match_phrase(words, i, lexicon.PRIORITY, 6) > n:  # "first of all" is a priority, not "first"
+            n = 0
         if n:
             rel = lexicon.CONNECTORS[tuple(words[i : i + n])]
             relation = rel if rel != lexicon.AND else relation

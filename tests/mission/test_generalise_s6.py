@@ -154,3 +154,10 @@ def test_what_a_suppression_puts_out_is_a_fire():
 def test_if_you_get_a_chance_is_optional():
     spec = RULES.interpret("Film the whole site, and if you get a chance photograph the new signage.")
     assert {t.target_class: t.required for t in spec.tasks}.get("signage") is False
+
+
+@pytest.mark.parametrize("text", ["First of all, check the water tower.", "First of all check the water tower."])
+def test_first_of_all_is_a_priority_before_the_verb(text):
+    reading = RULES.read(text)
+    assert [(t.kind.value, t.target_class, t.priority) for t in reading.spec.tasks] == [("inspect", "water_tower", 5)]
+    assert not reading.warnings
