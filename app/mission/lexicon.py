@@ -59,6 +59,10 @@ VERBS: dict[str, TaskKind] = {
     "fill the tanks": K.collect_water, "fill up with water": K.collect_water, "refill with water": K.collect_water,
     "refill their tanks": K.collect_water, "refill its tank": K.collect_water, "tank up": K.collect_water,
     "take water": K.collect_water, "draw water from": K.collect_water, "collect some water": K.collect_water,
+    # the tolerant reader's one-word task verbs the strict grammar lacked (reader_vocab.TASK_VERBS)
+    **{w: V for w, V in (("read", K.inspect), ("record", K.photograph), ("capture", K.photograph),
+                         ("video", K.photograph), ("photo", K.photograph), ("lidar", K.scan), ("count", K.scan),
+                         ("rinse", K.clean), ("overwatch", K.patrol), ("winch", K.deliver), ("dampen", K.suppress))},
 }
 
 #: task nouns: the one table of nouns that name a task ("thermal imagery of", "lidar scan of", "antenna audit", "pix

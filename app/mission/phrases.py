@@ -15,7 +15,7 @@ from app.mission.naming import normalise_label
 from app.mission import lexicon
 from app.mission.lexicon import ORDINALS
 from app.mission import nouns
-from app.mission.wordclass import noun_lemmas, noun_only, verb_only, word_classes
+from app.mission.wordclass import noun_lemmas, noun_only, verb_lemmas, verb_only, word_classes
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -464,6 +464,20 @@ def work_order(text: str) -> tuple[str, list[str]]:
     text = text.replace("collect_water", "collect water")
     text = _TIMES.sub(lambda t: t.group(1) if t.group(1) else "", text)
     return text, dropped
+
+
+#: a request put as a question about a gerund: "would you mind reading", "do you mind checking", "how about filming"
+_GERUND_REQUEST = re.compile(r"\b(?:would|do|could|will)\s+you\s+mind\s+([a-z]+ing)\b|\bhow\s+about\s+([a-z]+ing)\b",
+                             re.IGNORECASE)
+
+
+def gerund_requests(text: str) -> str:
+    """"Would you mind reading the meters?" -> "read the meters?": the gerund of a polite request is its verb."""
+    def base(m: re.Match) -> str:
+        word = m.group(1) or m.group(2)
+        lemmas = verb_lemmas(word)
+        return lemmas[0] if lemmas else m.group(0)
+    return _GERUND_REQUEST.sub(base, text)
 
 
 _NO_APOSTROPHE = re.compile(r"\b(do|does|did|is|are|was|were|ca|could|should|would|have|has)nt\b", re.IGNORECASE)

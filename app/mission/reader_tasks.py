@@ -260,7 +260,7 @@ class TaskReader(PhraseReader):
             0 < k < n - 1 and w[k - 1].isdigit() and w[k + 1].isdigit())), None)  # "grid 23 to 41" is a range
         f = _first(w, {"from"}, i, d if d is not None else ce)
         comma = _first(w, {","}, i, d if d is not None else ce)
-        with_ = _first(w, {"with", "at", "on", "onto", "beside", "near"}, i, ce) if d is None else None
+        with_ = _first(w, {"with", "at", "on", "onto", "beside", "near", "in", "inside"}, i, ce) if d is None else None
         limit = min(x for x in (f, d, comma, with_, ce) if x is not None)
         item = self.np(w, i, limit, post=False) if i < limit else None
         dest = None

@@ -28,6 +28,7 @@ from app.mission.phrases import (
     Unparsed,
     drop_adjuncts,
     drop_possessors,
+    gerund_requests,
     join_particles,
     work_order,
     restore_apostrophes,
@@ -106,7 +107,8 @@ class RulesInterpreter:
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text, references = work_order(text)
-        text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(restore_apostrophes(text)))))
+        text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
+            restore_apostrophes(text))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []

@@ -265,6 +265,8 @@ def _verb_not_object(cls: str, words: list[str]) -> bool:
                    and (i < 2 or not words[i - 2].isalpha()))
         if before.isalpha() and before not in CLAUSE_OPENERS and not subject:
             return False  # "inspect silo", "the keep", "two passes", "the ore stockpiles": an object
+        if before == "to" and i >= 2 and words[i - 2] in {"it", "them", "him", "her", "this", "these", "those", "one"}:
+            return False  # "bring it to dispatch": "to" after the thing carried is a destination, not an infinitive
     return True
 
 

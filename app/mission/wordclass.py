@@ -62,6 +62,14 @@ def adverb(word: str) -> bool:
 
 
 @lru_cache(maxsize=4096)
+def verb_lemmas(word: str) -> tuple[str, ...]:
+    """The base verbs lemminflect's dictionary gives for ``word`` ('reading' -> ('read',)); empty if unknown."""
+    from lemminflect import getAllLemmas
+
+    return tuple(getAllLemmas(word.lower(), upos="VERB").get("VERB", ()))
+
+
+@lru_cache(maxsize=4096)
 def noun_lemmas(word: str) -> tuple[str, ...]:
     """The singular nouns lemminflect's dictionary gives for ``word`` ('calves' -> ('calf',)); empty if unknown."""
     from lemminflect import getAllLemmas

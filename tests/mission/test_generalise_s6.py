@@ -161,3 +161,10 @@ def test_first_of_all_is_a_priority_before_the_verb(text):
     reading = RULES.read(text)
     assert [(t.kind.value, t.target_class, t.priority) for t in reading.spec.tasks] == [("inspect", "water_tower", 5)]
     assert not reading.warnings
+
+
+def test_deliveries_as_writers_phrase_them():
+    assert keys("Pick up the kit and drop it in the bin.") == ["deliver:bin", "pickup:box"]
+    assert "deliver:dispatch" in keys("Grab the parcel and bring it to dispatch.")  # a destination, not a verb
+    assert keys("Would you mind reading the meters on the pump house?") == ["inspect:meter"]
+    assert "photograph:person" in keys("Patrol the shoreline and record any people in the water.")
