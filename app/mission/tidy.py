@@ -26,7 +26,7 @@ import re
 
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
-from app.mission.naming import normalise_label
+from app.mission.naming import GROUPS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
@@ -90,7 +90,8 @@ OPERATOR_MODIFIERS = frozenset({
 
 
 def _known(phrase: str) -> bool:
-    return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS
+    return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS or (
+        phrase in GROUPS or singular(phrase) in GROUPS)  # "the maintenance gang": a group of people
 
 
 def compound_head(parts: list[str]) -> list[str]:
@@ -192,6 +193,8 @@ def tidy_class(cls: str | None) -> str | None:
     last = parts[-1]
     if last.isalpha() and singular(last) != last and not nouns.is_noun(last) and nouns.is_noun(singular(last)):
         cut = True  # CONVENTIONS.md: a class is singular ("blowers B1-B4" is blower, "settlement tanks" tank)
+    if parts[-1].isalpha() and singular(parts[-1]) in GROUPS and not nouns.lexicalised(parts):
+        return GROUPS[singular(parts[-1])]  # "the maintenance gang", "the search team": a group of people is person
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]

@@ -168,3 +168,16 @@ def test_deliveries_as_writers_phrase_them():
     assert "deliver:dispatch" in keys("Grab the parcel and bring it to dispatch.")  # a destination, not a verb
     assert keys("Would you mind reading the meters on the pump house?") == ["inspect:meter"]
     assert "photograph:person" in keys("Patrol the shoreline and record any people in the water.")
+
+
+def test_a_group_of_people_named_by_a_compound_is_person():
+    assert keys("Deliver the tester to the maintenance gang at the junction.") == ["deliver:person"]
+
+
+@pytest.mark.parametrize("text, key", [
+    ("Inspect the underside of the roof over bay 6.", "inspect:roof"),  # where on the thing, not a thing
+    ("Inspect the collapsed stretch of path.", "inspect:path"),  # a measure word names what it measures
+    ("Patrol the perimeter fence segments 1-12.", "patrol:fence"),
+])
+def test_regions_and_measures_name_their_thing(text, key):
+    assert keys(text) == [key]
