@@ -429,12 +429,23 @@ def _labels(text: str) -> tuple[str, str | None]:
     return text, order
 
 
-def _instrument_bracket(b: re.Match) -> str:
-    words = re.findall(r"[a-z0-9]+", b.group(1).lower())
-    if any(w in lexicon.INSTRUMENTS for w in words) and all(
-            w in lexicon.INSTRUMENTS or w in {"m", "metres", "meters", "standoff", "cam"} or w.isdigit() for w in words):
-        return f" with {b.group(1).replace('/', ' and ')}"  # "(lidar)" -> "with lidar", "(EO/IR)" -> "with EO and IR"
-    return b.group(0)
+def _instrument_brackets(text: str) -> str:
+    """"NDVI scan (multispectral) fairways 1 to 18;" -> "NDVI scan fairways 1 to 18 with multispectral;": a
+    parenthesis naming only instruments (and a distance) moves to the end of its clause as "with ..."."""
+    start = 0
+    while (b := _BRACKETED.search(text, start)) is not None:
+        words = re.findall(r"[a-z0-9]+", b.group(1).lower())
+        if not (any(w in lexicon.INSTRUMENTS for w in words) and all(
+                w in lexicon.INSTRUMENTS or w in {"m", "metres", "meters", "standoff", "cam"} or w.isdigit()
+                for w in words)):
+            start = b.end()
+            continue
+        end = re.search(r"[;,.!?]|$", text[b.end():])
+        cut = b.end() + end.start()
+        inner = b.group(1).replace("/", " and ")
+        text = f"{text[:b.start()]}{text[b.end():cut]} with {inner}{text[cut:]}"
+        start = cut
+    return text
 
 
 def work_order(text: str) -> tuple[str, list[str]]:
@@ -452,7 +463,7 @@ def work_order(text: str) -> tuple[str, list[str]]:
         text = text[caps.end():]
     text = text.replace(" | ", "; ").replace("|", ";")
     text, order = _labels(text)
-    text = _BRACKETED.sub(_instrument_bracket, text)
+    text = _instrument_brackets(text)
     text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:yes|y|true)\b", "return to base", text, flags=re.IGNORECASE)
     text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:no|n|false)\b", "do not return", text, flags=re.IGNORECASE)
     if order:

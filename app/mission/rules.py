@@ -155,6 +155,9 @@ class RulesInterpreter:
             parts = re.split(r"([,:])", sentence)  # clauses and the marks between them
             while True:
                 rest = "".join(parts).strip()
+                if _only_return(rest):  # "RTB.", "Come home when done.": read with the sentences that hold the tasks
+                    kept.append(rest)
+                    break
                 try:
                     self._accepted(rest, scene_classes, existing_ids)
                     kept.append(rest)
@@ -256,6 +259,18 @@ def _stray(qualifier: str) -> bool:
 #: an order over a list stated after it, or a sentence opening with 'Then': the strict grammar orders per clause
 _IN_ORDER = re.compile(r"\bin (?:this|that|the following) (?:order|sequence)\b|\bin sequence\b|(?:^|[.!?;]\s*)(?:then|after "
                        r"that|afterwards|once (?:that|this)(?: is|'s) (?:done|complete|finished)|next)\b", re.IGNORECASE)
+
+
+def _only_return(sentence: str) -> bool:
+    """Whether a sentence says only to return or not to ("RTB.", "RTB on completion.", "No RTB.")."""
+    words = re.findall(r"[a-z']+", sentence.lower())
+    for phrases in (lexicon.RETURN_PHRASES, lexicon.NO_RETURN_PHRASES, ((("no", "rtb")),)):
+        for phrase in phrases:
+            n = len(phrase)
+            if tuple(words[:n]) == tuple(phrase) and (len(words) == n or (
+                    words[n] in _WHEN_WORDS and len(words) - n <= 5)):
+                return True
+    return False
 
 
 def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> MissionSpec:

@@ -181,3 +181,9 @@ def test_a_group_of_people_named_by_a_compound_is_person():
 ])
 def test_regions_and_measures_name_their_thing(text, key):
     assert keys(text) == [key]
+
+
+def test_a_return_sentence_is_read_with_the_tasks():
+    spec = RULES.interpret("GOLF-TURF 06: NDVI scan (multispectral) fairways F1-F18; RTB.")
+    assert [(t.kind.value, t.target_class, t.capabilities) for t in spec.tasks] == [("scan", "fairway", ["scanner"])]
+    assert spec.return_home is True
