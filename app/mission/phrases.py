@@ -491,6 +491,41 @@ def gerund_requests(text: str) -> str:
     return _GERUND_REQUEST.sub(base, text)
 
 
+#: an instrument used as the verb of a clause: "IR the substation transformers", "NDVI the Merlot block"
+_INSTRUMENT_VERB = re.compile(r"(^|[.;!?]\s+|,\s+(?:then\s+|and\s+)?|\b(?:then|and)\s+)([A-Za-z]+)\s+(?=(?:the|all|every|each|a|an|both)\b)")
+#: number words after a plural noun that list which ones: "filters three and four", "gondolas three to seven"
+_NUMBER_IDS = re.compile(r"\b([a-z]+s)\s+(" + "|".join(sorted((w for w in lexicon.NUMBER_WORDS if w not in {
+    "a", "an", "one", "both", "couple", "dozen", "several", "few", "pair", "single"} and w.isalpha()), key=len,
+    reverse=True)) + r")\s+(and|to|through|or|-)\s+([a-z]+)\b", re.IGNORECASE)
+
+
+def instrument_verbs(text: str) -> str:
+    """"IR the substation transformers" -> "scan the substation transformers with IR": an instrument word (one
+    table, lexicon.INSTRUMENTS) where the verb should be, before its object, is a scan with it."""
+    def verb(m: re.Match) -> str:
+        word = m.group(2)
+        if word.lower() not in lexicon.INSTRUMENTS or word.lower() in {"camera", "cam", "video", "visual", "scanner"}:
+            return m.group(0)
+        rest = text[m.end():]
+        end = re.search(r"\s*(?:[;,.!?]|\band\b|\bthen\b|$)", rest).start()
+        return f"{m.group(1)}scan {rest[:end]} with {word}\x00{end}\x00"
+    out = _INSTRUMENT_VERB.sub(verb, text)
+    while "\x00" in out:  # drop the object copied into the replacement from the text after it
+        head, n, tail = out.split("\x00", 2)
+        out = head + tail[int(n):]
+    return out
+
+
+def number_ids(text: str) -> str:
+    """"filters three and four" -> "filters 3 and 4": number words that list which ones are their numbers."""
+    def digits(m: re.Match) -> str:
+        second = lexicon.NUMBER_WORDS.get(m.group(4).lower())
+        if second is None:
+            return m.group(0)
+        return f"{m.group(1)} {lexicon.NUMBER_WORDS[m.group(2).lower()]} {m.group(3)} {second}"
+    return _NUMBER_IDS.sub(digits, text)
+
+
 _NO_APOSTROPHE = re.compile(r"\b(do|does|did|is|are|was|were|ca|could|should|would|have|has)nt\b", re.IGNORECASE)
 
 

@@ -29,7 +29,9 @@ from app.mission.phrases import (
     drop_adjuncts,
     drop_possessors,
     gerund_requests,
+    instrument_verbs,
     join_particles,
+    number_ids,
     work_order,
     restore_apostrophes,
     spell_id_ranges,
@@ -108,7 +110,7 @@ class RulesInterpreter:
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text, references = work_order(text)
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
-            restore_apostrophes(text))))))
+            number_ids(instrument_verbs(restore_apostrophes(text))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []

@@ -187,3 +187,15 @@ def test_a_return_sentence_is_read_with_the_tasks():
     spec = RULES.interpret("GOLF-TURF 06: NDVI scan (multispectral) fairways F1-F18; RTB.")
     assert [(t.kind.value, t.target_class, t.capabilities) for t in spec.tasks] == [("scan", "fairway", ["scanner"])]
     assert spec.return_home is True
+
+
+def test_an_instrument_as_the_verb_is_a_scan_with_it():
+    spec = RULES.interpret("IR the substation transformers.")
+    assert [(t.kind.value, t.capabilities) for t in spec.tasks] == [("scan", ["thermal_camera"])]
+    spec = RULES.interpret("Thermal the roof and photograph the gate.")
+    assert {t.kind.value: t.capabilities for t in spec.tasks} == {"scan": ["thermal_camera"], "photograph": ["camera"]}
+
+
+def test_number_words_that_list_which_ones_select_by_number():
+    spec = RULES.interpret("Take pictures of gondolas three to seven.")
+    assert [(t.target_class, t.qualifiers) for t in spec.tasks] == [("gondola", ["index:3-7"])]
