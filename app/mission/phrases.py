@@ -502,18 +502,16 @@ _NUMBER_IDS = re.compile(r"\b([a-z]+s)\s+(" + "|".join(sorted((w for w in lexico
 def instrument_verbs(text: str) -> str:
     """"IR the substation transformers" -> "scan the substation transformers with IR": an instrument word (one
     table, lexicon.INSTRUMENTS) where the verb should be, before its object, is a scan with it."""
-    def verb(m: re.Match) -> str:
+    out, start = [], 0
+    for m in _INSTRUMENT_VERB.finditer(text):
         word = m.group(2)
-        if word.lower() not in lexicon.INSTRUMENTS or word.lower() in {"camera", "cam", "video", "visual", "scanner"}:
-            return m.group(0)
-        rest = text[m.end():]
-        end = re.search(r"\s*(?:[;,.!?]|\band\b|\bthen\b|$)", rest).start()
-        return f"{m.group(1)}scan {rest[:end]} with {word}\x00{end}\x00"
-    out = _INSTRUMENT_VERB.sub(verb, text)
-    while "\x00" in out:  # drop the object copied into the replacement from the text after it
-        head, n, tail = out.split("\x00", 2)
-        out = head + tail[int(n):]
-    return out
+        if m.start() < start or word.lower() not in lexicon.INSTRUMENTS or word.lower() in {
+                "camera", "cam", "video", "visual", "scanner"}:
+            continue
+        end = m.end() + re.search(r"\s*(?:[;,.!?]|\band\b|\bthen\b|$)", text[m.end():]).start()
+        out.append(f"{text[start:m.start()]}{m.group(1)}scan {text[m.end():end]} with {word}")
+        start = end
+    return "".join(out) + text[start:]
 
 
 def number_ids(text: str) -> str:
