@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 
+from app.mission import nouns
 from app.mission.lexicon import NOMINALS
 from app.mission.lexicon import INSTRUMENTS as LEXICON_INSTRUMENTS
 from app.mission.lexicon import TASK_NOUNS as LEXICON_TASK_NOUNS
@@ -79,11 +80,24 @@ def as_imperative(sentence: str) -> str | None:
             instruments = [INSTRUMENTS[m.lower()] for m in words[:k] if m.lower() in INSTRUMENTS]
             using = f" with {instruments[0]}" if instruments else ""
             return f"{TASK_NOUNS[noun].capitalize()} {_np(' '.join(words[k + 2 :]))}{using}{tail}"
+    # "Vine rows 1-15, photos.", "Avalanche debris, IR sweep, asap.": the object first, the task as the next item
+    items = [i.strip() for i in rest.split(",")] if comma else []
+    if items and not any(w.lower() in TASK_NOUNS for w in words):
+        task = items[0].split()
+        if task and task[-1].lower() in TASK_NOUNS and all(m.lower() in INSTRUMENTS for m in task[:-1]):
+            instruments = [INSTRUMENTS[m.lower()] for m in task[:-1]]
+            using = f" with {instruments[0]}" if instruments else ""
+            more = "".join(f", {i}" for i in items[1:])
+            return f"{TASK_NOUNS[task[-1].lower()].capitalize()} {_np(head)}{using}{more}{mark}"
     # "<object> <task noun> [for <sought>] [adjuncts]": "Weld seam insp on block 17", "Beach sweep for swimmers"
     for k, w in enumerate(words):
         noun = w.lower()
         if noun in TASK_NOUNS and k > 0:
             obj = [m for m in words[:k] if m.lower() not in INSTRUMENTS]
+            if obj and len(obj) == 1 and not nouns.concrete(obj[0].lower()) and items and items[0] and not (
+                    items[0].split()[0].lower() in INSTRUMENTS or items[0].split()[0].lower() in TASK_NOUNS):
+                # "FOD sweep, runway 27L", "Volume survey, ROM stockpile": what is measured first, the thing next
+                obj, tail = items[0].split(), "".join(f", {i}" for i in items[1:]) + mark
             instruments = [INSTRUMENTS[m.lower()] for m in words[:k] if m.lower() in INSTRUMENTS]
             after = " ".join(words[k + 1 :])
             using = f" with {instruments[0]}" if instruments else ""

@@ -199,3 +199,12 @@ def test_an_instrument_as_the_verb_is_a_scan_with_it():
 def test_number_words_that_list_which_ones_select_by_number():
     spec = RULES.interpret("Take pictures of gondolas three to seven.")
     assert [(t.target_class, t.qualifiers) for t in spec.tasks] == [("gondola", ["index:3-7"])]
+
+
+@pytest.mark.parametrize("text, key, caps", [
+    ("Vine rows 1-15, photos.", "photograph:vegetation", ["camera"]),  # the object first, the task next
+    ("Aeration basins, thermal pass.", "scan:aeration_basin", ["thermal_camera"]),
+])
+def test_verbless_items_in_either_order(text, key, caps):
+    spec = RULES.interpret(text)
+    assert [(f"{t.kind.value}:{t.target_class}", t.capabilities) for t in spec.tasks] == [(key, caps)]
