@@ -44,6 +44,21 @@ from app.mission.wordclass import word_classes
 K = TaskKind
 
 
+#: order words put after the task: "Patrol the concourse afterwards." follows the sentence before
+_POSTPOSED = (("afterwards",), ("afterward",), ("after", "that"), ("after",), ("later",), ("next",))
+
+
+def _ends_in_order_word(w: list[str]) -> bool:
+    """A one-clause sentence that ends with an order word ("Photograph the roof afterwards, if possible."): its
+    task runs after the tasks of the sentence before."""
+    words = [x for x in w if x not in {".", "!", "?", ";"}]
+    while words and (words[-1] == "," or words[-1] in {"possible", "if", "you", "can", "please", "too", "as", "well"}):
+        words = words[:-1]
+    if any(x in {"and", "then", ","} for x in words):
+        return False
+    return any(tuple(words[-len(p):]) == p for p in _POSTPOSED if len(words) > len(p))
+
+
 class TolerantReader(TaskReader):
     """One reading of one instruction (see the module docstring)."""
 
@@ -153,7 +168,7 @@ class TolerantReader(TaskReader):
         while i < n and (w[i] in V.FILLER_WORDS or w[i] == ","):
             i += 1
         m = _match(w, i, t["seq_open"], 5)
-        seq_lead = bool(m)
+        seq_lead = bool(m) or _ends_in_order_word(w)
         if m:
             i += m
         elliptic = seq_lead

@@ -112,6 +112,10 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
     for k, unit in enumerate(units):
         body = toks[unit.end : units[k + 1].start if k + 1 < len(units) else len(toks)]
         body = _postposed_order(unit, body, k)
+        if len(units) == 1 and lead_relation == lexicon.AND:  # "Photograph the gate afterwards.": one task, after
+            ended = _postposed_order(Unit(unit.type, unit.kind, unit.start, unit.end), body, 1)  # the sentence before
+            if len(ended) < len(body):
+                body, lead_relation = ended, lexicon.SEQ
         body, relation, subject, carry = strip_trailing(body)
         if k + 1 == len(units):  # "Photograph the racks, low priority.": no next unit, the modifiers stay here
             body, carry = [*body, *carry], []

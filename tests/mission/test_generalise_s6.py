@@ -208,3 +208,13 @@ def test_number_words_that_list_which_ones_select_by_number():
 def test_verbless_items_in_either_order(text, key, caps):
     spec = RULES.interpret(text)
     assert [(f"{t.kind.value}:{t.target_class}", t.capabilities) for t in spec.tasks] == [(key, caps)]
+
+
+@pytest.mark.parametrize("text", [
+    "Inspect the heating pipes with the infrared camera. Photograph the boiler house roof afterwards, if possible.",
+    "Inspect the roof. Photograph the gate afterwards.",
+])
+def test_an_order_word_after_a_new_sentence_s_task_follows_the_sentence_before(text):
+    spec = RULES.interpret(text)
+    first, second = spec.tasks
+    assert first.after == [] and second.after == [first.id]
