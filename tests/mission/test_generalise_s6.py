@@ -218,3 +218,10 @@ def test_an_order_word_after_a_new_sentence_s_task_follows_the_sentence_before(t
     spec = RULES.interpret(text)
     first, second = spec.tasks
     assert first.after == [] and second.after == [first.id]
+
+
+def test_a_search_on_a_surface_is_on_it():
+    spec = RULES.interpret("Check the arts block roof for people with the infrared camera.")
+    assert [[q.split("_")[0] for q in t.qualifiers] for t in spec.tasks] == [["on:arts"]]  # the anchor as written
+    assert keys("Sweep the pier for anyone left behind.") == ["scan:person"]
+    assert RULES.interpret("Sweep the pier for anyone left behind.").tasks[0].qualifiers == ["on:pier"]
