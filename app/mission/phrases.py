@@ -524,6 +524,25 @@ def number_ids(text: str) -> str:
     return _NUMBER_IDS.sub(digits, text)
 
 
+#: a time clause after its main clause at a sentence's end: "Drop a lifebuoy next to him once he's found."
+_POSTPOSED_WHEN = re.compile(r"(?P<start>^|(?<=[.!?;])\s+)(?P<main>[A-Z][^.!?;]*?[a-z][^.!?;]*?),?\s+(?P<sub>(?:once|when|as soon as)"
+                             r"\s+(?:you|he|she|they|it|we)\b[^.!?;,]{0,40}?)(?P<end>[.!?;]|$)")
+
+
+def prepose_time_clauses(text: str) -> str:
+    """"Drop a lifebuoy next to him once he's found." -> "Once he's found, drop a lifebuoy next to him.": a time
+    clause that ends a sentence is read where the readers read one, before the clause it orders."""
+    def moved(m: re.Match) -> str:
+        main = m.group("main")
+        if re.search(r"\b(?:once|when|as soon as|until|till|and|then)\b", main, re.IGNORECASE):
+            return m.group(0)  # more than one clause before it: which one it orders is not clear
+        sub = m.group("sub")
+        if re.search(r"\b(?:done|finished|complete|completed|through|ready)\b", sub, re.IGNORECASE):
+            return m.group(0)  # "... when you're done": at the end, the readers read it where it is
+        return f"{m.group('start')}{sub[0].upper()}{sub[1:]}, {main[0].lower()}{main[1:]}{m.group('end')}"
+    return _POSTPOSED_WHEN.sub(moved, text)
+
+
 _NO_APOSTROPHE = re.compile(r"\b(do|does|did|is|are|was|were|ca|could|should|would|have|has)nt\b", re.IGNORECASE)
 
 

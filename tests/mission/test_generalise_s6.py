@@ -225,3 +225,9 @@ def test_a_search_on_a_surface_is_on_it():
     assert [[q.split("_")[0] for q in t.qualifiers] for t in spec.tasks] == [["on:arts"]]  # the anchor as written
     assert keys("Sweep the pier for anyone left behind.") == ["scan:person"]
     assert RULES.interpret("Sweep the pier for anyone left behind.").tasks[0].qualifiers == ["on:pier"]
+
+
+def test_a_time_clause_at_the_end_orders_its_clause():
+    spec = RULES.interpret("Search the water for the swimmer. Drop a lifebuoy to him once you find him.")
+    scan, drop = spec.tasks
+    assert (scan.kind.value, drop.kind.value) == ("scan", "deliver") and drop.after == [scan.id]
