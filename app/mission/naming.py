@@ -44,6 +44,22 @@ GROUPS = {**{w: "person" for w in ("crowd", "family", "team", "crew", "gang", "q
           **{w: "animal" for w in ("herd", "flock", "pack", "pod", "swarm", "colony", "shoal", "school of fish")}}
 
 
+#: listed classes whose word also names other things (CONVENTIONS.md, "Compound nouns": a junction box is no carried
+#: box, a water table no table, a jet bridge and a pipe rack other kinds of thing)
+AMBIGUOUS_HEADS = frozenset({"box", "table", "bridge", "rack"})
+
+
+def own_compound(words: list[str]) -> bool:
+    """Whether a compound headed by an ambiguous listed class's word is a noun of its own: WordNet lists it as one
+    noun ("water table", "jet bridge", "pipe rack", "signal box")."""
+    from app.mission import nouns
+
+    if len(words) < 2:
+        return False
+    head = words[-1] if words[-1] in AMBIGUOUS_HEADS else next(iter(noun_lemmas(words[-1])), words[-1])
+    return head in AMBIGUOUS_HEADS and nouns.lexicalised([words[-2], head])
+
+
 def _forms(key: str) -> list[str]:
     """``key`` and its singular (lemminflect's noun lemma of its last word, then the spelling rules)."""
     *rest, last = key.split(" ")
@@ -76,6 +92,8 @@ def normalise_label(label: str) -> str:
     for form in _forms(re.sub(r"^(a|an|the) ", "", key).strip()):
         if form in GROUPS:
             return GROUPS[form]
+        if own_compound(form.split()) and form not in SYNONYMS:
+            return form.replace(" ", "_")
     cls = ontology_label(label)
     if cls in CLASS_PLANNING and cls not in FAMILY_CLASSES:
         key = re.sub(r"[\s\-_]+", " ", label.strip().lower()).strip()

@@ -11,7 +11,7 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from app.mission.naming import normalise_label
+from app.mission.naming import normalise_label, own_compound
 from app.mission import lexicon
 from app.mission.lexicon import ORDINALS
 from app.mission import nouns
@@ -197,6 +197,8 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
         cls = known(phrase)
         if cls is None:
             continue
+        if start and own_compound([body[start - 1], body[start]] if start + 1 == len(body) else []):
+            break  # "the water table", "the jet bridge": a noun of its own, read as an open class below
         while start + 1 < len(body) and body[start] in lexicon.QUALIFIER_WORDS and known(" ".join(body[start + 1:])) == cls:
             start += 1  # "the injured person": a filter on a person, though the ontology lists the phrase
             phrase = " ".join(body[start:])

@@ -12,7 +12,7 @@ from typing import ClassVar
 
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
-from app.mission.naming import normalise_label
+from app.mission.naming import normalise_label, own_compound
 from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
@@ -412,6 +412,8 @@ class PhraseReader:
                 raw = " ".join(words[-n:])
                 if raw in V.COMPOUNDS:
                     return V.COMPOUNDS[raw], True
+        if own_compound(sing[-2:]):
+            return "_".join(sing[-2:]), False  # "the water table", "the jet bridge": a noun of its own
         for s in range(len(sing)):
             for phrase in (" ".join(sing[s:]), " ".join(words[s:])):
                 if phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS:

@@ -231,3 +231,13 @@ def test_a_time_clause_at_the_end_orders_its_clause():
     spec = RULES.interpret("Search the water for the swimmer. Drop a lifebuoy to him once you find him.")
     scan, drop = spec.tasks
     assert (scan.kind.value, drop.kind.value) == ("scan", "deliver") and drop.after == [scan.id]
+
+
+@pytest.mark.parametrize("text, key", [
+    ("Inspect the jet bridge at gate 7.", "inspect:jet_bridge"),  # a noun of its own WordNet lists
+    ("Patrol the pipe racks.", "patrol:pipe_rack"),
+    ("Map the water table.", "scan:water_table"),
+    ("Scan the storage racks.", "scan:rack"),  # a listed head names the class
+])
+def test_an_ambiguous_listed_head_keeps_a_listed_compound(text, key):
+    assert keys(text) == [key]
