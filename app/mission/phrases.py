@@ -11,10 +11,9 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from app.mission.naming import normalise_label, own_compound
-from app.mission import lexicon
+from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINALS
-from app.mission import nouns
+from app.mission.naming import normalise_label, own_compound
 from app.mission.wordclass import noun_lemmas, noun_only, verb_lemmas, verb_only, word_classes
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
@@ -387,7 +386,7 @@ def _label_key(label: str) -> str:
 def _kind_of_clause(clause: str) -> str | None:
     """The task kind a work order's clause names first: a task verb or task noun ("thermal grid search" -> scan)."""
     for word in re.findall(r"[a-z_]+", clause.lower().replace("-", " ")):
-        for kind_word in (word, word[:-1] if word.endswith("s") else word):
+        for kind_word in (word, word.removesuffix("s")):
             if kind_word in lexicon.VERBS:
                 return lexicon.VERBS[kind_word].value
             if kind_word in lexicon.TASK_NOUNS:

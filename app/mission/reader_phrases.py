@@ -12,11 +12,11 @@ from typing import ClassVar
 
 from app.domain.mission import MissionSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
-from app.mission.naming import normalise_label, own_compound
 from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
 from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
+from app.mission.naming import normalise_label, own_compound
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies

@@ -16,29 +16,29 @@ from pydantic import ValidationError
 
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
-from app.mission.naming import normalise_label
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon
 from app.mission.capabilities import infer_capabilities
 from app.mission.modifiers import object_segments, read_modifiers
+from app.mission.naming import normalise_label
 from app.mission.phrases import (
     IRREGULAR_PLURALS,
     NounPhrase,
     Unparsed,
     drop_adjuncts,
     drop_possessors,
+    drop_time_prefixes,
     gerund_requests,
     instrument_verbs,
     join_particles,
     number_ids,
-    prepose_time_clauses,
-    work_order,
-    restore_apostrophes,
-    spell_id_ranges,
-    drop_time_prefixes,
     parse_np,
+    prepose_time_clauses,
+    restore_apostrophes,
     singular,
+    spell_id_ranges,
+    work_order,
 )
 from app.mission.reader import Reading
 from app.mission.reader import read as read_tolerantly

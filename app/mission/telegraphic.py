@@ -14,8 +14,8 @@ from __future__ import annotations
 import re
 
 from app.mission import nouns
-from app.mission.lexicon import NOMINALS
 from app.mission.lexicon import INSTRUMENTS as LEXICON_INSTRUMENTS
+from app.mission.lexicon import NOMINALS
 from app.mission.lexicon import TASK_NOUNS as LEXICON_TASK_NOUNS
 from app.mission.segmentation import match_unit
 from app.mission.tokens import tokenize

@@ -26,10 +26,10 @@ import re
 
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
-from app.mission.naming import GROUPS, normalise_label
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
+from app.mission.naming import GROUPS, normalise_label
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
