@@ -59,22 +59,36 @@ VERBS: dict[str, TaskKind] = {
     "fill the tanks": K.collect_water, "fill up with water": K.collect_water, "refill with water": K.collect_water,
     "refill their tanks": K.collect_water, "refill its tank": K.collect_water, "tank up": K.collect_water,
     "take water": K.collect_water, "draw water from": K.collect_water, "collect some water": K.collect_water,
+    # the tolerant reader's one-word task verbs the strict grammar lacked (reader_vocab.TASK_VERBS)
+    **{w: V for w, V in (("read", K.inspect), ("record", K.photograph), ("capture", K.photograph),
+                         ("video", K.photograph), ("photo", K.photograph), ("lidar", K.scan), ("count", K.scan),
+                         ("rinse", K.clean), ("overwatch", K.patrol), ("winch", K.deliver), ("dampen", K.suppress))},
 }
 
-#: a light verb ("acquire", "carry out") + optional modifiers + one of these nouns acts as a verb
-NOMINALS: dict[str, TaskKind] = {
-    "imagery": K.photograph, "images": K.photograph, "image": K.photograph, "pictures": K.photograph,
-    "picture": K.photograph, "photos": K.photograph, "photo": K.photograph, "photographs": K.photograph,
-    "photography": K.photograph, "footage": K.photograph, "video": K.photograph, "shots": K.photograph,
-    "snapshots": K.photograph, "photograph": K.photograph,
-    "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect,
-    "assessment": K.inspect, "examination": K.inspect,
-    "survey": K.scan, "scan": K.scan, "scans": K.scan, "sweep": K.scan, "search": K.scan,
-    "reconnaissance": K.scan, "recon": K.scan, "coverage": K.scan, "mapping": K.scan,
-    "patrol": K.patrol, "patrols": K.patrol, "visit": K.visit, "visits": K.visit,
+#: task nouns: the one table of nouns that name a task ("thermal imagery of", "lidar scan of", "antenna audit", "pix
+#: of", "a quick look"), for every reader: the strict grammar's light-verb nouns (:data:`NOMINALS`, "acquire
+#: imagery of"), the tolerant reader's noun triggers (``reader_vocab.TASK_NOUNS``, which adds the gerunds of the task
+#: verbs) and the verbless telegraphic items (``telegraphic``)
+TASK_NOUNS: dict[str, TaskKind] = {
+    **dict.fromkeys((
+        "imagery", "images", "image", "pictures", "picture", "photos", "photo", "photographs", "photograph",
+        "photography", "footage", "video", "shots", "shot", "snapshots", "snaps", "stills", "pix", "pics", "pic",
+        "imaging", "closeups", "capture"), K.photograph),
+    **dict.fromkeys(("inspection", "inspections", "insp", "check", "checks", "assessment", "examination", "audit",
+                     "visual", "thermography"), K.inspect),
+    **dict.fromkeys(("survey", "scan", "scans", "sweep", "search", "reconnaissance", "recon", "coverage", "mapping",
+                     "map", "count", "census", "run", "orthomosaic", "mosaic", "photogrammetry", "flyover",
+                     "overflight", "pass", "passes"), K.scan),
+    **dict.fromkeys(("patrol", "patrols", "overwatch", "watch", "isr", "surveillance"), K.patrol),
+    "visit": K.visit, "visits": K.visit,
     "delivery": K.deliver, "deliveries": K.deliver, "transfer": K.deliver, "drop": K.deliver,
     "pickup": K.pickup, "pick-up": K.pickup, "cleaning": K.clean, "clean": K.clean, "wash": K.clean,
 }
+#: task nouns only a verbless item reads ("Cattle count, north paddock.", "Culvert insp"): a reading with a verb
+#: would take them for part of its object ("the cattle count")
+VERBLESS_ONLY = frozenset({"pix", "pic", "insp", "count", "census", "audit", "shot"})
+#: a light verb ("acquire", "carry out") + optional modifiers + a task noun acts as a verb
+NOMINALS: dict[str, TaskKind] = {w: kind for w, kind in TASK_NOUNS.items() if w not in VERBLESS_ONLY}
 LIGHT_VERBS = (
     "acquire", "capture", "take", "get", "collect", "gather", "obtain", "grab", "record", "conduct", "perform",
     "carry out", "do", "make", "run", "complete", "undertake", "execute", "provide", "fly", "produce", "shoot",
@@ -83,6 +97,19 @@ LIGHT_VERBS = (
 
 #: nominal modifiers allowed between a light verb and its noun ("number-plate imagery")
 NOMINAL_MODIFIERS_MAX = 4
+
+#: instrument words -> the sensing capability they name (replacing the kind's default): the one table, for the
+#: tolerant reader (``reader_vocab.INSTRUMENTS``), the verbless items ("Thermal on strings 7 to 9"), the words a class
+#: name never holds (``tidy``) and the UAV phrases (:data:`CAPABILITY_WORDS`)
+INSTRUMENTS: dict[str, str] = {
+    "hyperspectral": "scanner", "nir": "scanner",
+    "ir": "thermal_camera", "infrared": "thermal_camera", "infared": "thermal_camera", "thermal": "thermal_camera",
+    "flir": "thermal_camera", "heat": "thermal_camera",
+    "lidar": "scanner", "laser": "scanner", "multispectral": "scanner", "ndvi": "scanner", "scanner": "scanner",
+    "zoom": "camera", "camera": "camera", "video": "camera", "visual": "camera", "eo": "camera", "rgb": "camera",
+    "optical": "camera", "cam": "camera", "camera's": "camera",
+}
+
 
 #: word -> capabilities it names in a UAV phrase ("the camera-and-indicator UAVs")
 CAPABILITY_WORDS: dict[str, tuple[str, ...]] = {
@@ -99,6 +126,7 @@ CAPABILITY_WORDS: dict[str, tuple[str, ...]] = {
     "cleaning": ("cleaning_kit",), "cleaner": ("cleaning_kit",), "washing": ("cleaning_kit",),
     "thermal": ("thermal_camera",), "infrared": ("thermal_camera",), "ir": ("thermal_camera",),
 }
+CAPABILITY_WORDS = {**{w: (cap,) for w, cap in INSTRUMENTS.items()}, **CAPABILITY_WORDS}
 #: words allowed in a UAV phrase that name no capability
 UAV_PHRASE_NEUTRAL = frozenset({
     "the", "our", "a", "an", "all", "any", "available", "capable", "equipped", "small", "big", "large", "light",
@@ -160,13 +188,23 @@ MAP_ADJECTIVES = frozenset({
     "spotted", "listed", "marked", "recognised", "recognized", "individual", "different", "various", "separate",
     "distinct", "existing", "present", "current", "respective", "relevant", "other", "remaining", "given",
 })
+#: states and colours that say which objects (CONVENTIONS.md, "Other adjectives that filter which objects"); the
+#: ones CONVENTIONS.md renames (damaged, reachable) are mapped in QUALIFIER_WORDS
+FILTER_ADJECTIVES = frozenset({
+    "missing", "lost", "overdue", "injured", "hurt", "wounded", "unconscious", "unwell", "sick", "stranded",
+    "trapped", "stuck", "parked", "dirty", "dusty", "loose", "leaking", "queued", "flooded", "submerged", "fallen",
+    "abandoned", "capsized", "cracked", "burnt", "burned", "suspicious", "tangled", "stalled", "overturned",
+    "red", "blue", "green", "yellow", "orange", "white", "black", "grey", "gray", "brown", "silver",
+})
 #: adjectives that are filters and become qualifiers
 QUALIFIER_WORDS: dict[str, str] = {
     "reachable": "reachable", "accessible": "reachable", "reachable,": "reachable",
     "damaged": "damaged", "collapsed": "damaged", "destroyed": "damaged", "broken": "damaged",
     "burning": "burning", "injured": "injured", "stranded": "stranded", "trapped": "trapped",
-    "parked": "parked", "dirty": "dirty", "dusty": "dirty", "nearest": "nearest", "closest": "nearest",
+    "parked": "parked", "dirty": "dirty", "dusty": "dusty", "nearest": "nearest", "closest": "nearest",
     "nearby": "nearest",
+    # CONVENTIONS.md: other adjectives that filter which objects are qualifiers as the bare word
+    **{w: w for w in FILTER_ADJECTIVES},
 }
 #: (adjective, class) -> class it turns into
 QUALIFIED_CLASSES: dict[tuple[str, str], str] = {
@@ -221,6 +259,8 @@ OPTIONAL: dict[tuple[str, ...], bool] = {
         "if time permits": False, "time permitting": False, "optionally": False, "optional": False,
         "if there is time": False, "if there's time": False, "if energy allows": False, "if battery allows": False,
         "if feasible": False, "where feasible": False, "if you have time": False, "(optional)": False,
+        **{f"{conj} you {verb} {art} chance": False for conj in ("if", "when") for verb in (
+            "get", "have", "have got", "got") for art in ("a", "the")},
         "is optional": False, "this is optional": False, "not required": False, "nice to have": False,
         "mandatory": True, "required": True, "without fail": True, "no matter what": True, "is required": True,
         "this is required": True, "is mandatory": True,
@@ -276,6 +316,7 @@ OBJECT_PREPS = frozenset({"of", "for", "on", "over", "to", "at", "across", "arou
 AVOID_VERBS = AVOID_VERBS + tuple(tuple(p.split()) for p in (
     "avoid flying over", "avoid flying through", "avoid flying near", "avoid flying into", "avoid entering",
     "avoid the area around", "avoid going near", "avoid going through", "stay clear from",
+    *(f"{neg} fly {prep}" for neg in ("do not", "don't", "dont", "never") for prep in ("under", "underneath", "beneath")),
 ))
 
 #: words that can never be an object's name

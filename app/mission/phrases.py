@@ -11,10 +11,10 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from app.domain.ontology import normalise_label
-from app.mission import lexicon
+from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINALS
-from app.mission.wordclass import noun_lemmas, noun_only, verb_only
+from app.mission.naming import normalise_label, own_compound
+from app.mission.wordclass import noun_lemmas, noun_only, verb_lemmas, verb_only, word_classes
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -97,6 +97,11 @@ def word_number(word: str) -> int | None:
     return lexicon.NUMBER_WORDS.get(word)
 
 
+#: words before "of" that name no thing of their own ("out of the way of the tractor", "the rest of the roofs")
+NOT_THINGS = frozenset({"way", "rest", "remainder", "kind", "type", "sort", "number", "amount", "each", "all", "some",
+                        "any", "most", "none", "one", "ones", "both", "either", "neither", "whole", "middle", "end"})
+
+
 def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset: int = 0) -> NounPhrase:
     """Parse ``[det|count|adjective]* head [spatial|relative|for ...]*``; raise :class:`Unparsed` otherwise."""
     i, n = 0, len(words)
@@ -177,6 +182,10 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
     if len(core) == 1 and core[0] in lexicon.PRONOUNS or tuple(core) == ("the", "same"):
         return NounPhrase(cls=None, raw=core[0], pronoun=True)
     body, plural = core, None
+    if "of" in body[1:-1] and known(" ".join(body)) is None:  # "the blades of turbine 7": X of Y names X
+        k = body.index("of")
+        if body[k - 1] not in MEASURE_WORDS and body[k - 1] not in PARTITIVE_WORDS and body[k - 1] not in NOT_THINGS:
+            body = body[:k]
     if len(body) > 1 and body[-1] in MEASURE_WORDS and known(" ".join(body)) is None and any(
         known(" ".join(body[s:-1])) for s in range(len(body) - 1)
     ):
@@ -187,6 +196,11 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
         cls = known(phrase)
         if cls is None:
             continue
+        if start and own_compound([body[start - 1], body[start]] if start + 1 == len(body) else []):
+            break  # "the water table", "the jet bridge": a noun of its own, read as an open class below
+        while start + 1 < len(body) and body[start] in lexicon.QUALIFIER_WORDS and known(" ".join(body[start + 1:])) == cls:
+            start += 1  # "the injured person": a filter on a person, though the ontology lists the phrase
+            phrase = " ".join(body[start:])
         leading = body[:start]
         qualifiers = []
         for k, adj in enumerate(leading):
@@ -198,8 +212,8 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
                 continue
             elif adj.isalpha() and verb_only(adj):
                 raise Unparsed(offset + k, offset + k + 1, "a verb where a describing word should be")
-            elif adj.isalpha() and noun_only(adj):
-                continue  # "flood wall", "cargo containers": a noun modifier is part of the name, not a filter
+            elif adj.isalpha() and (noun_only(adj) or (not word_classes(adj) and nouns.is_noun(adj))):
+                continue  # "flood wall", "parapet wall": a noun modifier is part of the name, not a filter
             elif adj.isalpha():
                 qualifiers.append(adj)  # an attribute filter ("red cars"); grounding reports it if unknown
             else:
@@ -299,6 +313,249 @@ def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
 
 
 _TIME_PREFIX = re.compile(r"\b(?:pre|post|mid)-[a-z]+\s+", re.IGNORECASE)
+
+
+#: a range of identifiers that share their letters: "blowers B1-B4", "racks A01-A30", "columns C4 to C9"
+_ID_RANGE = re.compile(r"\b([A-Za-z]{1,3})0*(\d{1,4})\s*(?:-|\u2013|\bto\b|\bthrough\b|\bthru\b)\s*\1?0*(\d{1,4})\b",
+                       re.IGNORECASE)
+
+
+def _particle_pattern() -> re.Pattern:
+    from app.mission.wordclass import verb_inflections
+
+    pairs: dict[str, set[str]] = {}
+    for phrase in lexicon.VERBS:
+        words = phrase.split()
+        if len(words) == 2 and words[1] in {"out", "up", "off", "down"}:
+            forms = {words[0], *(f for fs in verb_inflections(words[0]).values() for f in fs)}
+            for form in forms:
+                pairs.setdefault(form, set()).add(words[1])
+    verbs = "|".join(sorted(pairs, key=len, reverse=True))
+    return re.compile(rf"\b({verbs})\s+((?:the|a|an|this|that|these|those|all|both|any|every|each)\s+"
+                      rf"(?:[a-z][\w-]*\s+){{0,2}}?[a-z][\w-]*)\s+(out|up|off|down)\b", re.IGNORECASE), pairs
+
+
+_PARTICLES: tuple | None = None
+
+
+def join_particles(text: str) -> str:
+    """"put the fire out" -> "put out the fire", "clean the gutters up" -> "clean up the gutters": the particle of a
+    phrasal task verb (lexicon.VERBS) after its object, moved back to its verb."""
+    global _PARTICLES
+    if _PARTICLES is None:
+        _PARTICLES = _particle_pattern()
+    pattern, pairs = _PARTICLES
+
+    def moved(m: re.Match) -> str:
+        if m.group(3).lower() not in pairs.get(m.group(1).lower(), ()):
+            return m.group(0)
+        return f"{m.group(1)} {m.group(3)} {m.group(2)}"
+    return pattern.sub(moved, text)
+
+
+#: a work order's reference before its first colon or bar: "WF-07:", "AG-SURVEY 2024-07:", "PV-O&M WO 4471:",
+#: "USAR-12 |", "SAR tasking:" (capitals, digits and marks, or a capitalised word and "tasking")
+_WORK_ORDER_REF = re.compile(r"^\s*((?:[A-Z0-9][A-Z0-9&/#.-]*(?:\s+(?:[A-Z0-9][A-Za-z0-9&/#.-]*|run|job|task|op|"
+                             r"tasking|cycle|request|req))*|[A-Z][a-z]+(?:\s+[A-Za-z0-9-]+)?\s+tasking))\s*[:|]\s*")
+#: a short opening before a colon that names no task and holds a reference ("Wildfire op WF-22:") or is a note
+_HEAD = re.compile(r"^\s*([A-Za-z][^:|.!?]{0,38}?)\s*:\s+")
+_NOTE_HEADS = frozenset({"heads up", "fyi", "note", "nb", "update", "info", "ps", "reminder", "attention all",
+                         "attention"})
+#: a first sentence in capitals with no task in it
+_CAPS_SENTENCE = re.compile(r"^\s*([A-Z0-9][A-Z0-9 &/#-]{3,60})\.\s+")
+#: a parenthesis that only names instruments or a distance: "(lidar)", "(EO/IR, thermal)", "(zoom, 5 m standoff)"
+_BRACKETED = re.compile(r"\s*\(([^()]{1,40})\)")
+#: an ontology name or task kind written as code: "crop_field", "collect_water", "scan:person"
+_CODE_WORD = re.compile(r"\b([a-z]+)_([a-z]+)\b")
+_KIND_CLASS = re.compile(r"\b(visit|inspect|photograph|scan|clean|pickup|deliver|suppress|patrol):([a-z_]+)\b")
+#: a count written as a multiplier: "2x vaccine coolers", "1x PIW", "hotspot cluster x4"
+_TIMES = re.compile(r"\b(\d+)\s?x\b(?=\s+[A-Za-z])|\s+x\d+\b")
+
+
+#: a work order's label for one task at the start of its clause: "T1", "Task A:", "(1)", "(a)"
+_LABEL = r"(?:T\d{1,2}|[Tt]ask\s+[A-H1-9]|\(\d{1,2}\)|\([a-h]\))"
+_LABELLED = re.compile(rf"(?:^|(?<=[.;:,]))(\s*)({_LABEL})\s*:?\s+(?=[A-Za-z])")
+_LABEL_ORDER = re.compile(rf"\b(?:sequence|order)\s*:?\s*((?:{_LABEL})(?:\s*(?:>|->|,|then)\s*(?:{_LABEL}))+)"
+                          rf"|((?:{_LABEL}|\b[A-H]\b))\s+(after|before)\s+((?:{_LABEL}|\b[A-H]\b))", re.IGNORECASE)
+
+
+def _label_key(label: str) -> str:
+    return re.sub(r"^task\s+", "", label.strip().lower()).strip("()")
+
+
+def _kind_of_clause(clause: str) -> str | None:
+    """The task kind a work order's clause names first: a task verb or task noun ("thermal grid search" -> scan)."""
+    for word in re.findall(r"[a-z_]+", clause.lower().replace("-", " ")):
+        for kind_word in (word, word.removesuffix("s")):
+            if kind_word in lexicon.VERBS:
+                return lexicon.VERBS[kind_word].value
+            if kind_word in lexicon.TASK_NOUNS:
+                return lexicon.TASK_NOUNS[kind_word].value
+            if kind_word == "collect_water":
+                return "collect_water"
+    return None
+
+
+def _labels(text: str) -> tuple[str, str | None]:
+    """Work-order labels: each task's label ("T1 thermal grid search", "Task B: thermal scan", "(2) suppress") is
+    dropped, and the order stated over labels ("Sequence T1>T2>T3", "B after A; C after B", "(a) before (b)")
+    becomes the order of the labelled tasks' kinds ("Order: scan > visit > deliver")."""
+    kinds: dict[str, str] = {}
+    for m in _LABELLED.finditer(text):
+        clause = re.split(r"[.;|]", text[m.end():], maxsplit=1)[0]
+        kind = _kind_of_clause(clause)
+        if kind:
+            kinds.setdefault(_label_key(m.group(2)), kind)
+    if len(kinds) < 2:
+        return text, None
+    chain: list[str] = []
+    for m in _LABEL_ORDER.finditer(text):
+        if m.group(1):
+            steps = [_label_key(s) for s in re.split(r"\s*(?:>|->|,|then)\s*", m.group(1)) if s.strip()]
+        else:
+            first, second = (m.group(4), m.group(2)) if m.group(3).lower() == "after" else (m.group(2), m.group(4))
+            steps = [_label_key(first), _label_key(second)]
+        if not all(s in kinds for s in steps):
+            continue
+        if chain and chain[-1] == steps[0]:
+            chain.extend(steps[1:])
+        elif not chain:
+            chain = steps
+        text = text.replace(m.group(0), " ")
+    text = _LABELLED.sub(lambda m: m.group(1), text)
+    text = re.sub(r"\s*[;,]\s*(?=[;,.])", "", text)
+    steps = [kinds[s] for s in chain]
+    steps = [k for i, k in enumerate(steps) if not i or k != steps[i - 1]]  # "scan > scan > deliver": by kind
+    order = " > ".join(steps) if len(steps) > 1 else None
+    return text, order
+
+
+def _instrument_brackets(text: str) -> str:
+    """"NDVI scan (multispectral) fairways 1 to 18;" -> "NDVI scan fairways 1 to 18 with multispectral;": a
+    parenthesis naming only instruments (and a distance) moves to the end of its clause as "with ..."."""
+    start = 0
+    while (b := _BRACKETED.search(text, start)) is not None:
+        words = re.findall(r"[a-z0-9]+", b.group(1).lower())
+        if not (any(w in lexicon.INSTRUMENTS for w in words) and all(
+                w in lexicon.INSTRUMENTS or w in {"m", "metres", "meters", "standoff", "cam"} or w.isdigit()
+                for w in words)):
+            start = b.end()
+            continue
+        end = re.search(r"[;,.!?]|$", text[b.end():])
+        cut = b.end() + end.start()
+        inner = b.group(1).replace("/", " and ")
+        text = f"{text[:b.start()]}{text[b.end():cut]} with {inner}{text[cut:]}"
+        start = cut
+    return text
+
+
+def work_order(text: str) -> tuple[str, list[str]]:
+    """A work order's notation in words: its reference ("WF-07:") dropped and returned, "|" a clause break,
+    "scan:person" and "crop_field" as words, "2x" as a count. Text without that notation comes back unchanged."""
+    dropped = []
+    m = _WORK_ORDER_REF.match(text) or _HEAD.match(text)
+    if m and (any(c.isdigit() or c in "-&/#" for c in m.group(1)) or m.group(1).lower().endswith("tasking")
+              or m.group(1).lower() in _NOTE_HEADS) and not _kind_of_clause(m.group(1)):
+        dropped.append(m.group(1).strip())
+        text = text[m.end():]
+    caps = _CAPS_SENTENCE.match(text)  # "SAR TASKING SECTOR B3.": a work order's title in capitals
+    if caps and not _kind_of_clause(caps.group(1)) and len(text) > caps.end():
+        dropped.append(caps.group(1).strip())
+        text = text[caps.end():]
+    text = text.replace(" | ", "; ").replace("|", ";")
+    text, order = _labels(text)
+    text = _instrument_brackets(text)
+    text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:yes|y|true)\b", "return to base", text, flags=re.IGNORECASE)
+    text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:no|n|false)\b", "do not return", text, flags=re.IGNORECASE)
+    if order:
+        text = text.rstrip()
+        text = f"{text}{'' if text.endswith(('.', '!', '?', ';')) else '.'} Order: {order}."
+    text = _KIND_CLASS.sub(lambda k: "search for people" if k.group(0) == "scan:person" else
+                           f"{k.group(1)} the {k.group(2).replace('_', ' ')}", text)
+    text = _CODE_WORD.sub(lambda c: c.group(0) if c.group(0) == "collect_water" else f"{c.group(1)} {c.group(2)}", text)
+    text = text.replace("collect_water", "collect water")
+    text = _TIMES.sub(lambda t: t.group(1) if t.group(1) else "", text)
+    return text, dropped
+
+
+#: a request put as a question about a gerund: "would you mind reading", "do you mind checking", "how about filming"
+_GERUND_REQUEST = re.compile(r"\b(?:would|do|could|will)\s+you\s+mind\s+([a-z]+ing)\b|\bhow\s+about\s+([a-z]+ing)\b",
+                             re.IGNORECASE)
+
+
+def gerund_requests(text: str) -> str:
+    """"Would you mind reading the meters?" -> "read the meters?": the gerund of a polite request is its verb."""
+    def base(m: re.Match) -> str:
+        word = m.group(1) or m.group(2)
+        lemmas = verb_lemmas(word)
+        return lemmas[0] if lemmas else m.group(0)
+    return _GERUND_REQUEST.sub(base, text)
+
+
+#: an instrument used as the verb of a clause: "IR the substation transformers", "NDVI the Merlot block"
+_INSTRUMENT_VERB = re.compile(r"(^|[.;!?]\s+|,\s+(?:then\s+|and\s+)?|\b(?:then|and)\s+)([A-Za-z]+)\s+(?=(?:the|all|every|each|a|an|both)\b)")
+#: number words after a plural noun that list which ones: "filters three and four", "gondolas three to seven"
+_NUMBER_IDS = re.compile(r"\b([a-z]+s)\s+(" + "|".join(sorted((w for w in lexicon.NUMBER_WORDS if w not in {
+    "a", "an", "one", "both", "couple", "dozen", "several", "few", "pair", "single"} and w.isalpha()), key=len,
+    reverse=True)) + r")\s+(and|to|through|or|-)\s+([a-z]+)\b", re.IGNORECASE)
+
+
+def instrument_verbs(text: str) -> str:
+    """"IR the substation transformers" -> "scan the substation transformers with IR": an instrument word (one
+    table, lexicon.INSTRUMENTS) where the verb should be, before its object, is a scan with it."""
+    out, start = [], 0
+    for m in _INSTRUMENT_VERB.finditer(text):
+        word = m.group(2)
+        if m.start() < start or word.lower() not in lexicon.INSTRUMENTS or word.lower() in {
+                "camera", "cam", "video", "visual", "scanner"}:
+            continue
+        end = m.end() + re.search(r"\s*(?:[;,.!?]|\band\b|\bthen\b|$)", text[m.end():]).start()
+        out.append(f"{text[start:m.start()]}{m.group(1)}scan {text[m.end():end]} with {word}")
+        start = end
+    return "".join(out) + text[start:]
+
+
+def number_ids(text: str) -> str:
+    """"filters three and four" -> "filters 3 and 4": number words that list which ones are their numbers."""
+    def digits(m: re.Match) -> str:
+        second = lexicon.NUMBER_WORDS.get(m.group(4).lower())
+        if second is None:
+            return m.group(0)
+        return f"{m.group(1)} {lexicon.NUMBER_WORDS[m.group(2).lower()]} {m.group(3)} {second}"
+    return _NUMBER_IDS.sub(digits, text)
+
+
+#: a time clause after its main clause at a sentence's end: "Drop a lifebuoy next to him once he's found."
+_POSTPOSED_WHEN = re.compile(r"(?P<start>^|(?<=[.!?;])\s+)(?P<main>[A-Z][^.!?;]*?[a-z][^.!?;]*?),?\s+(?P<sub>(?:once|when|as soon as)"
+                             r"\s+(?:you|he|she|they|it|we)\b[^.!?;,]{0,40}?)(?P<end>[.!?;]|$)")
+
+
+def prepose_time_clauses(text: str) -> str:
+    """"Drop a lifebuoy next to him once he's found." -> "Once he's found, drop a lifebuoy next to him.": a time
+    clause that ends a sentence is read where the readers read one, before the clause it orders."""
+    def moved(m: re.Match) -> str:
+        main = m.group("main")
+        if re.search(r"\b(?:once|when|as soon as|until|till|and|then)\b", main, re.IGNORECASE):
+            return m.group(0)  # more than one clause before it: which one it orders is not clear
+        sub = m.group("sub")
+        if re.search(r"\b(?:done|finished|complete|completed|through|ready)\b", sub, re.IGNORECASE):
+            return m.group(0)  # "... when you're done": at the end, the readers read it where it is
+        return f"{m.group('start')}{sub[0].upper()}{sub[1:]}, {main[0].lower()}{main[1:]}{m.group('end')}"
+    return _POSTPOSED_WHEN.sub(moved, text)
+
+
+_NO_APOSTROPHE = re.compile(r"\b(do|does|did|is|are|was|were|ca|could|should|would|have|has)nt\b", re.IGNORECASE)
+
+
+def restore_apostrophes(text: str) -> str:
+    """"Dont go near the drop tower" -> "Don't go near ...": a negation typed without its apostrophe."""
+    return _NO_APOSTROPHE.sub(lambda m: f"{m.group(1)}n't", text)
+
+
+def spell_id_ranges(text: str) -> str:
+    """"blowers B1-B4" -> "blowers 1 to 4": a range of identifiers with one letter prefix selects by number
+    (CONVENTIONS.md ``index:1-4``), its letters name no class."""
+    return _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text)
 
 
 def drop_time_prefixes(text: str) -> str:

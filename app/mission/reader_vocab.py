@@ -7,6 +7,7 @@ from __future__ import annotations
 import re
 
 from app.domain.tasks import TaskKind
+from app.mission import lexicon
 
 K = TaskKind
 
@@ -54,19 +55,7 @@ TASK_VERBS: dict[str, TaskKind] = {
     "grab water": K.collect_water, "pick up water": K.collect_water,
 }
 #: nouns that act as a task ("thermal imagery of ...", "lidar scan of ...") -> kind
-TASK_NOUNS: dict[str, TaskKind] = {
-    "imagery": K.photograph, "images": K.photograph, "photos": K.photograph, "photo": K.photograph,
-    "pictures": K.photograph, "picture": K.photograph, "photographs": K.photograph, "footage": K.photograph, "video": K.photograph,
-    "shots": K.photograph, "imaging": K.photograph, "closeups": K.photograph, "pics": K.photograph,
-    "snaps": K.photograph, "snapshots": K.photograph, "stills": K.photograph, "photography": K.photograph, "capture": K.photograph,
-    "inspection": K.inspect, "inspections": K.inspect, "check": K.inspect, "checks": K.inspect, "visual": K.inspect,
-    "assessment": K.inspect, "examination": K.inspect,
-    "survey": K.scan, "scan": K.scan, "sweep": K.scan, "search": K.scan, "mapping": K.scan, "map": K.scan,
-    "run": K.scan, "recon": K.scan, "reconnaissance": K.scan, "orthomosaic": K.scan, "mosaic": K.scan,
-    "photogrammetry": K.scan, "thermography": K.inspect, "flyover": K.scan, "overflight": K.scan,
-    "patrol": K.patrol, "overwatch": K.patrol, "watch": K.patrol, "isr": K.patrol, "surveillance": K.patrol,
-    "delivery": K.deliver, "drop": K.deliver, "pickup": K.pickup, "pass": K.scan, "passes": K.scan,
-}
+TASK_NOUNS: dict[str, TaskKind] = dict(lexicon.NOMINALS)  # the one table (lexicon.TASK_NOUNS), and the gerunds below
 
 
 def gerund(verb: str) -> str:
@@ -90,13 +79,7 @@ TASK_NOUNS.update(GERUND_NOUNS)  # a gerund is a task noun only before 'of' (rea
 NOUN_TASK_BLOCKERS = frozenset({"survey", "check", "run", "watch", "drop", "map", "capture", "visual", "search"})
 
 #: instrument words -> the sensing capability they name (replacing the kind's default)
-INSTRUMENTS: dict[str, str] = {
-    "ir": "thermal_camera", "infrared": "thermal_camera", "infared": "thermal_camera", "thermal": "thermal_camera",
-    "flir": "thermal_camera", "heat": "thermal_camera",
-    "lidar": "scanner", "laser": "scanner", "multispectral": "scanner", "ndvi": "scanner", "scanner": "scanner",
-    "zoom": "camera", "camera": "camera", "video": "camera", "visual": "camera", "eo": "camera", "rgb": "camera",
-    "optical": "camera", "cam": "camera", "camera's": "camera",
-}
+INSTRUMENTS = lexicon.INSTRUMENTS  # the one table of instrument words (lexicon.py)
 SENSING_KINDS = frozenset({K.visit, K.inspect, K.photograph, K.scan, K.patrol})
 
 #: sentence openers that chain it after the previous sentence's tasks
@@ -121,10 +104,14 @@ REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
     "suppressed": (K.suppress,),
 }
 
+#: "if you get a chance", "when you have the chance", "if you've got a chance": optional (both readers)
+CHANCE_PHRASES = tuple(f"{conj} you {verb} {art} chance" for conj in ("if", "when") for verb in (
+    "get", "have", "have got", "got", "'ve got") for art in ("a", "the"))
 OPTIONAL_PHRASES = ("if possible", "if you can", "time permitting", "if there is time", "if there's time",
                     "if time permits", "optionally", "optional", "if you have time", "if there is enough battery",
                     "if battery allows", "if you get the chance", "if you have the chance", "if you got time",
-                    "if you have got time", "if you get time", "if you have a minute", "if you got a minute")
+                    "if you have got time", "if you get time", "if you have a minute", "if you got a minute",
+                    *CHANCE_PHRASES)
 PRIORITY_PHRASES: dict[str, int] = {
     "top priority": 9, "highest priority": 9, "as a priority": 7, "as a matter of priority": 7, "urgent": 8,
     "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "critical": 8, "high priority": 8,
@@ -169,8 +156,9 @@ AVOID_PHRASES = (
     *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
         "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
         "touch", "touching", "landing", "drone", "drones", "uav", "uavs")
-      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in")),
-    "do not touch", "no contact", "never touch",
+      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in",
+                   "under", "underneath", "beneath")),
+    "do not touch", "no contact", "never touch", "mind the", "watch out for", "look out for the",
 )
 #: leading motion / light verbs: adjuncts, never a task ("head over to the woods and look for them")
 MOTION_PHRASES = (
@@ -199,10 +187,12 @@ DROP_MODIFIERS = frozenset(_DROP_MODIFIERS_WORDS.split())
 MEASURE_HEADS = frozenset({"rest", "remainder", "end", "ends", "whole", "length", "middle", "centre", "center",
                            "row", "rows", "block", "blocks", "section", "sections", "bay", "bays", "array",
                            "arrays", "strip", "strips", "line", "lines", "area", "areas", "zone", "zones", "part",
-                           "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top",
-                           "number plate", "plate", "blades", "blade", "tyres", "tires", "leading edges",
-                           "leading edge", "base", "foot", "cracks", "crack", "damage", "condition", "state",
-                           "contents", "face", "facade", "windows",
+                           "parts", "side", "sides", "edge", "edges", "exterior", "surface", "top", "back",
+                           "underside", "rear", "stretch", "stretches", "segment", "segments", "portion", "portions",
+                           "foot", "cracks", "crack", "damage", "condition", "state",
+                           "contents", "face",
+                           # (a part is a thing of its own, CONVENTIONS.md "X of Y names X": blade, base, plate,
+                           # tyre, facade, window are not here; an edge, side or top is where on the thing)
                            # collective nouns: "the queue of vehicles", "a pile of pallets" name their members
                            "queue", "queues", "group", "groups", "herd", "herds", "flock", "flocks", "pod", "pods",
                            "crowd", "crowds", "fleet", "convoy", "pile", "piles", "stack", "stacks", "cluster",

@@ -15,12 +15,13 @@ from collections.abc import Collection, Mapping, Sequence
 from pydantic import ValidationError
 
 from app.domain.mission import MissionSpec, TaskSpec
-from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon
 from app.mission.capabilities import infer_capabilities
 from app.mission.modifiers import object_segments, read_modifiers
+from app.mission.naming import normalise_label
 from app.mission.phrases import (
     IRREGULAR_PLURALS,
     NounPhrase,
@@ -28,8 +29,16 @@ from app.mission.phrases import (
     drop_adjuncts,
     drop_possessors,
     drop_time_prefixes,
+    gerund_requests,
+    instrument_verbs,
+    join_particles,
+    number_ids,
     parse_np,
+    prepose_time_clauses,
+    restore_apostrophes,
     singular,
+    spell_id_ranges,
+    work_order,
 )
 from app.mission.reader import Reading
 from app.mission.reader import read as read_tolerantly
@@ -100,7 +109,9 @@ class RulesInterpreter:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
-        text = drop_time_prefixes(drop_possessors(text))
+        text, references = work_order(text)
+        text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
+            number_ids(instrument_verbs(prepose_time_clauses(restore_apostrophes(text)))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []
@@ -119,6 +130,7 @@ class RulesInterpreter:
                 reading = self._without_context(bare, refusal, scene_classes, existing_ids)
             reading.warnings[:0] = [f"ignored {a!r} (when, or a state: no object)" for a in adjuncts]
         reading.warnings.extend(f"read {o!r} as the order of the tasks" for o in orders)
+        reading.warnings[:0] = [f"ignored {r!r} (a work order's reference)" for r in references]
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}
@@ -146,6 +158,9 @@ class RulesInterpreter:
             parts = re.split(r"([,:])", sentence)  # clauses and the marks between them
             while True:
                 rest = "".join(parts).strip()
+                if _only_return(rest):  # "RTB.", "Come home when done.": read with the sentences that hold the tasks
+                    kept.append(rest)
+                    break
                 try:
                     self._accepted(rest, scene_classes, existing_ids)
                     kept.append(rest)
@@ -247,6 +262,18 @@ def _stray(qualifier: str) -> bool:
 #: an order over a list stated after it, or a sentence opening with 'Then': the strict grammar orders per clause
 _IN_ORDER = re.compile(r"\bin (?:this|that|the following) (?:order|sequence)\b|\bin sequence\b|(?:^|[.!?;]\s*)(?:then|after "
                        r"that|afterwards|once (?:that|this)(?: is|'s) (?:done|complete|finished)|next)\b", re.IGNORECASE)
+
+
+def _only_return(sentence: str) -> bool:
+    """Whether a sentence says only to return or not to ("RTB.", "RTB on completion.", "No RTB.")."""
+    words = re.findall(r"[a-z']+", sentence.lower())
+    for phrases in (lexicon.RETURN_PHRASES, lexicon.NO_RETURN_PHRASES, ((("no", "rtb")),)):
+        for phrase in phrases:
+            n = len(phrase)
+            if tuple(words[:n]) == tuple(phrase) and (len(words) == n or (
+                    words[n] in _WHEN_WORDS and len(words) - n <= 5)):
+                return True
+    return False
 
 
 def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> MissionSpec:

@@ -112,6 +112,10 @@ def split_units(toks: list[Tok], fail: Fail) -> tuple[list[Unit], str]:
     for k, unit in enumerate(units):
         body = toks[unit.end : units[k + 1].start if k + 1 < len(units) else len(toks)]
         body = _postposed_order(unit, body, k)
+        if len(units) == 1 and lead_relation == lexicon.AND:  # "Photograph the gate afterwards.": one task, after
+            ended = _postposed_order(Unit(unit.type, unit.kind, unit.start, unit.end), body, 1)  # the sentence before
+            if len(ended) < len(body):
+                body, lead_relation = ended, lexicon.SEQ
         body, relation, subject, carry = strip_trailing(body)
         if k + 1 == len(units):  # "Photograph the racks, low priority.": no next unit, the modifiers stay here
             body, carry = [*body, *carry], []
@@ -168,6 +172,8 @@ def match_unit(words: list[str], i: int) -> Unit | None:
     nounish = prev in lexicon.DETERMINERS or prev in lexicon.NUMBER_WORDS or (prev or "").isdigit() or (
         prev in lexicon.QUALIFIER_WORDS or prev in lexicon.MAP_ADJECTIVES
     )
+    if nounish and i >= 3 and words[i - 3 : i] == ["first", "of", "all"]:
+        nounish = False  # "First of all check the tower": the priority, then the verb
     for phrases, kind in ((lexicon.NO_RETURN_PHRASES, "no_return"), (lexicon.AVOID_VERBS, "avoid"),
                           (lexicon.RETURN_PHRASES, "return")):
         n = match_phrase(words, i, set(phrases), 8)
@@ -175,7 +181,8 @@ def match_unit(words: list[str], i: int) -> Unit | None:
             return Unit(kind, None, i, i + n)
     # light verb + modifiers + nominal: "acquire number-plate imagery", "perform an ordered payload transfer"
     n_light = match_phrase(words, i, {tuple(v.split()) for v in lexicon.LIGHT_VERBS}, 2)
-    elliptic = prev in (None, ",", "and", "then", "also", "plus") and words[i] not in lexicon.DETERMINERS
+    elliptic = prev in (None, ",", "and", "then", "also", "plus") and words[i] not in lexicon.DETERMINERS and (
+        words[i] not in lexicon.CONNECTOR_WORDS)  # ", then thermal inspection of": "then" connects, it is no modifier
     if (n_light or elliptic) and not nounish:
         first = i + n_light
         for k in range(first, min(first + lexicon.NOMINAL_MODIFIERS_MAX + 1, len(words))):
@@ -216,6 +223,8 @@ def connector(toks: Sequence[Tok], fail: Fail) -> tuple[str, list[UAVPhrase], li
             i += 1
             continue
         n = match_phrase(words, i, lexicon.CONNECTORS, 4)
+        if n and match_phrase(words, i, lexicon.PRIORITY, 6) > n:  # "first of all" is a priority, not "first"
+            n = 0
         if n:
             rel = lexicon.CONNECTORS[tuple(words[i : i + n])]
             relation = rel if rel != lexicon.AND else relation

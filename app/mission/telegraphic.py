@@ -13,27 +13,20 @@ from __future__ import annotations
 
 import re
 
+from app.mission import nouns
+from app.mission.lexicon import INSTRUMENTS as LEXICON_INSTRUMENTS
 from app.mission.lexicon import NOMINALS
+from app.mission.lexicon import TASK_NOUNS as LEXICON_TASK_NOUNS
 from app.mission.segmentation import match_unit
 from app.mission.tokens import tokenize
 
 #: task nouns (and their abbreviations) -> the verb whose task they name
-TASK_NOUNS: dict[str, str] = {
-    **dict.fromkeys(("pix", "pics", "pic", "photos", "photo", "pictures", "picture", "shot", "shots", "stills",
-                     "footage", "video", "imagery", "images", "image", "photographs", "snaps"), "photograph"),
-    **dict.fromkeys(("insp", "inspection", "inspections", "audit", "check", "checks", "assessment"),
-                    "inspect"),
-    **dict.fromkeys(("scan", "survey", "sweep", "search", "count", "census", "recon", "mapping", "map"), "scan"),
-    **dict.fromkeys(("patrol",), "patrol"),
-}
+TASK_NOUNS: dict[str, str] = {w: kind.value for w, kind in LEXICON_TASK_NOUNS.items()}  # the one table
 #: "sweep" and "search" name what is sought after "for": a scan for it
 _SEEKING = frozenset({"sweep", "search", "scan", "recon"})
 #: instruments that, put on a thing, make a scan with them ("Thermal on strings 7 to 9")
-INSTRUMENTS: dict[str, str] = {
-    "thermal": "the thermal camera", "ir": "the thermal camera", "infrared": "the thermal camera",
-    "flir": "the thermal camera", "lidar": "the lidar", "multispectral": "the multispectral camera",
-    "zoom": "the zoom camera", "camera": "the camera", "cam": "the camera",
-}
+_SENSOR_NAMES = {"thermal_camera": "the thermal camera", "scanner": "the lidar", "camera": "the camera"}
+INSTRUMENTS: dict[str, str] = {w: _SENSOR_NAMES[cap] for w, cap in LEXICON_INSTRUMENTS.items()}  # the one table
 _WORD = r"[A-Za-z][\w'-]*"
 
 
@@ -87,11 +80,24 @@ def as_imperative(sentence: str) -> str | None:
             instruments = [INSTRUMENTS[m.lower()] for m in words[:k] if m.lower() in INSTRUMENTS]
             using = f" with {instruments[0]}" if instruments else ""
             return f"{TASK_NOUNS[noun].capitalize()} {_np(' '.join(words[k + 2 :]))}{using}{tail}"
+    # "Vine rows 1-15, photos.", "Avalanche debris, IR sweep, asap.": the object first, the task as the next item
+    items = [i.strip() for i in rest.split(",")] if comma else []
+    if items and not any(w.lower() in TASK_NOUNS for w in words):
+        task = items[0].split()
+        if task and task[-1].lower() in TASK_NOUNS and all(m.lower() in INSTRUMENTS for m in task[:-1]):
+            instruments = [INSTRUMENTS[m.lower()] for m in task[:-1]]
+            using = f" with {instruments[0]}" if instruments else ""
+            more = "".join(f", {i}" for i in items[1:])
+            return f"{TASK_NOUNS[task[-1].lower()].capitalize()} {_np(head)}{using}{more}{mark}"
     # "<object> <task noun> [for <sought>] [adjuncts]": "Weld seam insp on block 17", "Beach sweep for swimmers"
     for k, w in enumerate(words):
         noun = w.lower()
         if noun in TASK_NOUNS and k > 0:
             obj = [m for m in words[:k] if m.lower() not in INSTRUMENTS]
+            if obj and len(obj) == 1 and not nouns.concrete(obj[0].lower()) and items and items[0] and not (
+                    items[0].split()[0].lower() in INSTRUMENTS or items[0].split()[0].lower() in TASK_NOUNS):
+                # "FOD sweep, runway 27L", "Volume survey, ROM stockpile": what is measured first, the thing next
+                obj, tail = items[0].split(), "".join(f", {i}" for i in items[1:]) + mark
             instruments = [INSTRUMENTS[m.lower()] for m in words[:k] if m.lower() in INSTRUMENTS]
             after = " ".join(words[k + 1 :])
             using = f" with {instruments[0]}" if instruments else ""

@@ -25,10 +25,11 @@ from __future__ import annotations
 import re
 
 from app.domain.mission import MissionSpec, TaskSpec
-from app.domain.ontology import CLASS_PLANNING, SYNONYMS, normalise_label
+from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
+from app.mission.naming import GROUPS, normalise_label
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
@@ -42,11 +43,12 @@ NOT_NOUNS = frozenset({
     "those", "tonite", "tomorrow", "overnight", "daily", "weekly", "morning", "afternoon", "evening", "tonight's",
 })
 
+#: words an avoid phrase can take for its object that name no zone: "don't fly back", "stay upwind", "the little ones"
+NOT_ZONES = frozenset({"back", "upwind", "downwind", "one", "ones"})
+
 #: instruments and capabilities: how a task is done, never part of the thing's name ("facade panels lidar")
-INSTRUMENT_WORDS = frozenset({
-    "lidar", "thermal", "ir", "infrared", "flir", "multispectral", "hyperspectral", "zoom", "eo", "rgb", "nir",
-    "optical", "uv", "cam", "camera", "cameras", "drone", "drones", "uav", "uavs",
-})
+INSTRUMENT_WORDS = frozenset({*lexicon.INSTRUMENTS, "uv", "cameras", "drone", "drones", "uav", "uavs"} - {
+    "heat", "laser", "video", "visual", "scanner"})  # these also name things: a heat pump, a laser level, a video wall
 #: heads that name the job, not the thing ("cluster lidar task")
 JOB_HEADS = frozenset({"task", "tasks", "job", "jobs", "mission", "missions", "run", "runs", "sortie", "pass", "passes"})
 
@@ -68,7 +70,7 @@ SPELLING_ALPHABET = frozenset({
 ASPECT_HEADS = frozenset({
     "face", "faces", "survey", "surveys", "erosion", "encroachment", "level", "levels", "marking", "markings",
     "model", "overview", "plot", "plots", "inspection", "mapping", "condition", "conditions", "footprint",
-    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage", "front", "flank", "flanks",
+    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage",
 })
 
 
@@ -88,16 +90,16 @@ OPERATOR_MODIFIERS = frozenset({
 
 
 def _known(phrase: str) -> bool:
-    return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS
+    return phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS or singular(phrase) in SYNONYMS or (
+        phrase in GROUPS or singular(phrase) in GROUPS)  # "the maintenance gang": a group of people
 
 
 def compound_head(parts: list[str]) -> list[str]:
-    """The words of an open compound class that name the thing. A compound WordNet lists as one noun keeps its
-    words ("water main", "jet bridge", "control tower"). Otherwise a modifier that names the built place the
-    head stands in or on (a building, room or facility in WordNet: "classroom window", "substation
-    transformer", "nursery playground") says where it is, not what it
-    is: the head alone names it. Any other modifier stays ("valve house",
-    "antenna mast", "sewer outfall"): the writers keep those."""
+    """The words of an open compound class that name the thing (CONVENTIONS.md, "Compound nouns"): the whole
+    compound ("valve house", "classroom window", "substation transformer"), less what is no noun: a describing
+    word before a lexicalised tail ("old boiler house" -> boiler house), an adjective ("fresh slab"), an unknown
+    abbreviation ("HV substation"), an -ing verb that says what the thing is doing ("the shunting locomotive").
+    A head that is a listed class names it through the ontology (``tidy_class``'s known tail)."""
     if len(parts) < 2 or not all(p.isalpha() for p in parts):
         return parts
     for s in range(len(parts) - 1):  # the longest lexicalised tail: "old boiler house" -> boiler house
@@ -115,8 +117,7 @@ def compound_head(parts: list[str]) -> list[str]:
     if len(modifier) == 1 and modifier[0].endswith("ing") and "VERB" in word_classes(modifier[0]) and not (
             nouns.is_noun(modifier[0])):  # "the shunting locomotive": what it is doing, not what it is
         return [parts[-1]]  # ("running track", "lighting rig": an -ing noun names a kind, and stays)
-    last = "_".join(modifier) if nouns.lexicalised(modifier) or len(modifier) == 1 else modifier[-1]
-    return [parts[-1]] if nouns.place(last) else parts
+    return parts
 
 
 def _unglued(parts: list[str]) -> list[str]:
@@ -179,22 +180,21 @@ def tidy_class(cls: str | None) -> str | None:
         parts, cut = glued, True
         if not parts:
             return None
-    if len(parts) > 1 and parts[0] in OPERATOR_MODIFIERS:  # "the police helicopter" is a helicopter
-        parts, cut = parts[1:], True
     while len(parts) > 1 and parts[0] in PLACE_ADJECTIVES and not nouns.lexicalised(parts):  # "north ridge"
         parts, cut = parts[1:], True
     named = compound_head(parts)
     if len(named) < len(parts):
         parts, cut = named, True
-    if len(parts) > 2 and all(p.isalpha() for p in parts) and not nouns.lexicalised(parts) and not any(
-            p.endswith("ing") for p in parts[1:-1]):  # ("air handling unit": a gerund inside makes it one term)
-        # "clarifier scum baffle", "level staff gauge": a name of three words nobody lists is its last two
-        parts, cut = compound_head(parts[-2:]), True
     if all(p.isalpha() for p in parts):  # "the nurses", "camels", "the moored catamaran", "tanker truck"
         head = [*parts[:-1], singular(parts[-1])]
         kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])
         if kind and (len(head) == 1 or nouns.lexicalised(head) or kind in ("boat", "vehicle")):
             return kind  # a compound's head names a person or animal too rarely ("taxiway bravo") to take it
+    last = parts[-1]
+    if last.isalpha() and singular(last) != last and not nouns.is_noun(last) and nouns.is_noun(singular(last)):
+        cut = True  # CONVENTIONS.md: a class is singular ("blowers B1-B4" is blower, "settlement tanks" tank)
+    if parts[-1].isalpha() and singular(parts[-1]) in GROUPS and not nouns.lexicalised(parts):
+        return GROUPS[singular(parts[-1])]  # "the maintenance gang", "the search team": a group of people is person
     if not cut:
         return cls
     parts = [*parts[:-1], singular(parts[-1])]
@@ -212,13 +212,20 @@ IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
 }
 
 
+#: anchors people are on, not in: a surface or a ledge ("check the roof for anyone hiding" is on:roof)
+SURFACES = frozenset({"roof", "rooftop", "bridge", "pier", "quay", "jetty", "wharf", "pontoon", "ledge", "platform",
+                      "ridge", "track", "trail", "beach", "deck", "helipad", "landing_pad", "terrace", "balcony"})
+
+
 def _tidy_anchor(qualifier: str) -> str:
     """'on:north_ridge' -> 'on:ridge', 'in:lower_paddock_pls' -> 'in:paddock': an anchor loses the words that
     place it among its kind and stray words after it (CONVENTIONS.md: the anchor noun); its compound stays
     ("in:industrial_estate")."""
     rel, sep, anchor = qualifier.partition(":")
+    if rel == "in" and sep and (anchor.split("_")[-1] in SURFACES or normalise_label(anchor) in SURFACES):
+        rel = "on"
     if not sep or rel not in {"in", "near", "on"} or "_" not in anchor:
-        return qualifier
+        return f"{rel}:{anchor}" if sep else qualifier
     parts = anchor.split("_")
     while len(parts) > 1 and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
         parts = parts[:-1]
@@ -268,6 +275,8 @@ def _verb_not_object(cls: str, words: list[str]) -> bool:
                    and (i < 2 or not words[i - 2].isalpha()))
         if before.isalpha() and before not in CLAUSE_OPENERS and not subject:
             return False  # "inspect silo", "the keep", "two passes", "the ore stockpiles": an object
+        if before == "to" and i >= 2 and words[i - 2] in {"it", "them", "him", "her", "this", "these", "those", "one"}:
+            return False  # "bring it to dispatch": "to" after the thing carried is a destination, not an infinitive
     return True
 
 
@@ -294,7 +303,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     from: a delivery to a name ("to Maria") is to a person; a task whose object is a verb that opens a clause,
     and a visit to "position" beside another visit ("check on the skier, mark position"), are dropped when other
     tasks remain."""
-    spec = _tidy(spec)
+    spec = _pairs_share_priority(_tidy(spec))
     if text:
         spec = _stated_order(_stay_over_the_found(spec, text), text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
@@ -370,6 +379,20 @@ def _stated_order(spec: MissionSpec, text: str) -> MissionSpec:
     return spec.model_copy(update={"tasks": [t.model_copy(update={"after": after[t.id]}) for t in spec.tasks]})
 
 
+def _pairs_share_priority(spec: MissionSpec) -> MissionSpec:
+    """A pickup and its delivery (or a water collection and its suppression) are one job flown by one UAV: "grab the
+    kit and carry it to the crew, urgent" makes both urgent. The pair takes the higher priority of the two."""
+    by_id = {t.id: t for t in spec.tasks}
+    level = {t.id: t.priority for t in spec.tasks}
+    for t in spec.tasks:
+        first = by_id.get(t.pair_with) if t.pair_with else None
+        if first is not None:
+            level[t.id] = level[first.id] = max(t.priority, first.priority)
+    if all(level[t.id] == t.priority for t in spec.tasks):
+        return spec
+    return spec.model_copy(update={"tasks": [t.model_copy(update={"priority": level[t.id]}) for t in spec.tasks]})
+
+
 def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:
     """A search for people or animals followed by staying over what it finds ("search the bay for the kayakers
     and, if you find them, hover over them") is that search and a visit of each one found, after the search."""
@@ -393,6 +416,8 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
+        if task.kind is TaskKind.suppress and task.target_class is not None:
+            cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
@@ -405,7 +430,7 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             update["qualifiers"] = qualifiers
         tasks.append(task.model_copy(update=update) if update else task)
     avoid = [a for a in (tidy_class(a) for a in spec.avoid) if a]
-    avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS))
+    avoid = list(dict.fromkeys(a for a in avoid if a not in NOT_NOUNS and a not in NOT_ZONES))
     if tasks == spec.tasks and avoid == spec.avoid:
         return spec
     return spec.model_copy(update={"tasks": tasks, "avoid": avoid})
