@@ -29,6 +29,20 @@ photographs, degraded as in the gate's training, reach at most 0.037 on their le
 (56 crops), whole dev photographs at most 0.001, so 0.1 keeps every photograph on the photo path; 13 of
 the 16 style-shifted dev renders reach it. (A second logistic gate trained for "synthetic vs photo" was
 tried and dropped: whole dev photographs reached P(synthetic) 0.40 against dev renders from 0.02.)
+
+Session 6: a second gate, **synthetic vs photograph** (:class:`SyntheticGate`, ``synthetic_gate.npz``),
+sends an image to the synthetic route too when P(synthetic) >= :data:`SYNTHETIC_GATE_THRESHOLD` (0.7),
+even if P(render) is below 0.1. Images from another renderer have procedural textures, noise and a
+camera model, so they are not flat like the project's renders and P(render) called half of them
+photographs. The second gate is trained on the same crop statistics, with synthetic = the committed
+renders, style-shifted renders and style-shifted renders seen through "another renderer"
+(``tools/perception/style_shift.py``: hue rotation, channel permutation, procedural texture, vignetting,
+noise, blur, resolution change, JPEG), photograph = the split's train photographs, cropped and degraded.
+It is an average of five small MLPs (one alone varied from seed to seed by up to 0.4 on a dev photograph
+crop), and the least synthetic-like crop counts, as for P(render). Bar and design were chosen on dev
+only (``training.py --synthetic-gate`` prints the figures): the split's dev photographs, cropped and
+degraded, reach at most 0.52 (84 crops) and whole at most 0.011; 15 of the 16 style-shift dev renders
+(7000-7015) and 12 of the 16 broad dev renders (7100-7115) reach 0.7.
 """
 
 from __future__ import annotations
@@ -42,10 +56,13 @@ from app.perception.features import image_digest
 from app.perception.mlp import PixelMLP
 
 GATE_WEIGHTS = Path(__file__).with_name("data") / "photo_gate.npz"
+SYNTHETIC_GATE_WEIGHTS = Path(__file__).with_name("data") / "synthetic_gate.npz"
 #: the image is read as one of the project's renders only when the gate is this sure of it
 RENDER_THRESHOLD = 0.7
 #: below the render bar but at least this render-like: synthetic imagery that is not the project's renders
 SYNTHETIC_THRESHOLD = 0.1
+#: below the render bar, P(synthetic) of the synthetic-vs-photograph gate from which an image is synthetic
+SYNTHETIC_GATE_THRESHOLD = 0.7
 #: the three routes of :meth:`Gate.route`
 RENDER, SYNTHETIC, PHOTO = "render", "synthetic", "photo"
 #: side of a crop the statistics are taken on [px]
@@ -109,14 +126,55 @@ def gate_features(image_rgb: np.ndarray) -> np.ndarray:
     return np.stack([_crop_features(c) for c in crops(image_rgb)])
 
 
+def save_ensemble(models: list[PixelMLP], path: Path) -> None:
+    """Several :class:`PixelMLP` of the same classes in one ``.npz`` (keys prefixed ``m<k>_``)."""
+    arrays: dict[str, np.ndarray] = {"members": np.array(len(models)), "classes": np.array(models[0].classes)}
+    for k, m in enumerate(models):
+        arrays |= {f"m{k}_mean": m.mean, f"m{k}_scale": m.scale, f"m{k}_layers": np.array(len(m.weights))}
+        arrays |= {f"m{k}_w{j}": w for j, w in enumerate(m.weights)} | {f"m{k}_b{j}": b for j, b in enumerate(m.biases)}
+    np.savez_compressed(path, **arrays)
+
+
+def load_ensemble(path: Path) -> list[PixelMLP]:
+    with np.load(path) as data:
+        classes = [str(c) for c in data["classes"]]
+        out = []
+        for k in range(int(data["members"])):
+            n = int(data[f"m{k}_layers"])
+            out.append(PixelMLP(classes, data[f"m{k}_mean"].astype(np.float32), data[f"m{k}_scale"].astype(np.float32),
+                                [data[f"m{k}_w{j}"].astype(np.float32) for j in range(n)],
+                                [data[f"m{k}_b{j}"].astype(np.float32) for j in range(n)]))
+        return out
+
+
+class SyntheticGate:
+    """P(synthetic) against a photograph: the mean of an ensemble's probabilities on each crop, the least
+    synthetic-like crop counting (one photographic crop makes the image a photograph)."""
+
+    def __init__(self, weights: Path = SYNTHETIC_GATE_WEIGHTS) -> None:
+        self.models = load_ensemble(weights) if weights.is_file() else []
+
+    def probability_of(self, features: np.ndarray) -> float:
+        """From :func:`gate_features` (n_crops, F); 0 without the model."""
+        if not self.models:
+            return 0.0
+        k = self.models[0].classes.index("synthetic")
+        return float(np.mean([m.probabilities(features)[:, k] for m in self.models], axis=0).min())
+
+
 class Gate:
-    """P(render) of an image from the committed gate model; every image is a photo without the model."""
+    """P(render) of an image from the committed gate model; every image is a photo without the model.
+    Below the render bar, :class:`SyntheticGate` may still call the image synthetic."""
 
     def __init__(self, weights: Path = GATE_WEIGHTS, threshold: float = RENDER_THRESHOLD,
-                 synthetic_threshold: float = SYNTHETIC_THRESHOLD) -> None:
+                 synthetic_threshold: float = SYNTHETIC_THRESHOLD,
+                 synthetic_weights: Path | None = SYNTHETIC_GATE_WEIGHTS,
+                 synthetic_gate_threshold: float = SYNTHETIC_GATE_THRESHOLD) -> None:
         self.model = PixelMLP.load(weights) if weights.is_file() else None
         self.threshold = threshold
         self.synthetic_threshold = synthetic_threshold
+        self.synthetic_gate = SyntheticGate(synthetic_weights) if synthetic_weights is not None else None
+        self.synthetic_gate_threshold = synthetic_gate_threshold
         self._last: tuple | None = None
 
     def render_probability(self, image_rgb: np.ndarray) -> float:
@@ -128,10 +186,24 @@ class Gate:
         cached = self._last
         if cached is not None and cached[0] == key:
             return cached[1]
-        p = self.model.probabilities(gate_features(image_rgb))
-        result = float(p[:, self.model.classes.index("render")].min())
-        self._last = (key, result)
-        return result
+        self._probabilities(image_rgb, key)
+        return self._last[1]
+
+    def _probabilities(self, image_rgb: np.ndarray, key: str) -> None:
+        feats = gate_features(image_rgb)
+        p = self.model.probabilities(feats)
+        p_render = float(p[:, self.model.classes.index("render")].min())
+        p_synth = self.synthetic_gate.probability_of(feats) if self.synthetic_gate is not None else 0.0
+        self._last = (key, p_render, p_synth)
+
+    def synthetic_probability(self, image_rgb: np.ndarray) -> float:
+        """P(synthetic) of :class:`SyntheticGate` (0 without either model); kept with P(render)."""
+        if self.model is None:
+            return 0.0
+        key = image_digest(image_rgb)
+        if self._last is None or self._last[0] != key:
+            self._probabilities(image_rgb, key)
+        return self._last[2]
 
     def is_render(self, image_rgb: np.ndarray) -> bool:
         return self.render_probability(image_rgb) >= self.threshold
@@ -144,4 +216,6 @@ class Gate:
         p = self.render_probability(image_rgb)
         if p >= self.threshold:
             return RENDER
-        return SYNTHETIC if p >= self.synthetic_threshold else PHOTO
+        if p >= self.synthetic_threshold or self.synthetic_probability(image_rgb) >= self.synthetic_gate_threshold:
+            return SYNTHETIC
+        return PHOTO

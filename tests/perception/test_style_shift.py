@@ -50,3 +50,31 @@ def test_seed_ranges_are_disjoint_and_the_altrender_test_is_frozen():
     assert alt["test_seeds"] == [301, 302, 303, 304, 305, 306, 307]
     assert {7, 101, 102, 103, 104, 105, 106, 107, 201, 202, 203, 204, 205, 206, 207} <= set(alt["spent_seeds"])
     assert not set(alt["test_seeds"]) & set(alt["spent_seeds"])
+
+
+def test_broad_variant_keeps_the_geometry_and_is_deterministic():
+    """Session 6: another renderer's look over the same layout; the truth is the shifted variant's."""
+    from tools.perception.style_shift import DEV_BROAD_SEEDS, GATE_BROAD_SEEDS, broad_variant
+
+    seed = DEV_BROAD_SEEDS[0]
+    image, truth = broad_variant(seed)
+    again, _ = broad_variant(seed)
+    plain, plain_truth = shifted_variant(seed)
+    assert np.array_equal(image, again)
+    assert json.dumps(truth) == json.dumps(plain_truth)
+    assert image.shape == plain.shape and not np.array_equal(image, plain)
+    used = set(TRAIN_SHIFT_SEEDS) | set(REGION_SHIFT_SEEDS) | set(DEV_SHIFT_SEEDS)
+    assert not set(GATE_BROAD_SEEDS) & (used | set(DEV_BROAD_SEEDS)) and not set(DEV_BROAD_SEEDS) & used
+
+
+def test_dev_scenes_carry_one_uav_home_per_pad(tmp_path):
+    (scene,) = style_shift.write_dev(tmp_path, seeds=[DEV_SHIFT_SEEDS[1]])
+    truth = json.loads((scene / "truth.json").read_text())
+    uavs = json.loads((scene / "scenario.json").read_text())["fleet"]["uavs"]
+    pads = [o for o in truth["objects"] if o["label"] == "landing_pad"]
+    assert len(uavs) == len(pads) > 0
+    mpp = truth["meters_per_pixel"]
+    for uav, pad in zip(uavs, pads):
+        x0, y0, x1, y1 = pad["bbox"]
+        col, row = uav["home"][0] / mpp, uav["home"][1] / mpp
+        assert x0 - 1 <= col <= x1 + 1 and y0 - 1 <= row <= y1 + 1

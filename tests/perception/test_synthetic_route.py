@@ -11,7 +11,16 @@ import numpy as np
 import pytest
 
 from app.perception.classical import SHIFT_WEIGHTS, ClassicalSegmenter
-from app.perception.gate import PHOTO, RENDER, RENDER_THRESHOLD, SYNTHETIC, SYNTHETIC_THRESHOLD, Gate
+from app.perception.gate import (
+    PHOTO,
+    RENDER,
+    RENDER_THRESHOLD,
+    SYNTHETIC,
+    SYNTHETIC_GATE_THRESHOLD,
+    SYNTHETIC_GATE_WEIGHTS,
+    SYNTHETIC_THRESHOLD,
+    Gate,
+)
 from app.perception.realdata import read_rgb, real_root
 from tools.perception.style_shift import shifted_variant
 
@@ -23,6 +32,22 @@ needs_real = pytest.mark.skipif(not (REAL_TILE / "images" / "image_part_001.jpg"
 
 def test_thresholds_are_ordered():
     assert 0 < SYNTHETIC_THRESHOLD < RENDER_THRESHOLD < 1
+    assert 0.5 < SYNTHETIC_GATE_THRESHOLD < 1
+
+
+def test_the_synthetic_gate_sends_another_look_to_the_synthetic_route():
+    """Session 6: broad dev seed 7103 (another renderer's look, never trained on) reads as a photograph to
+    P(render) (< 0.1); the synthetic-vs-photograph gate calls it synthetic."""
+    from tools.perception.style_shift import broad_variant
+
+    assert SYNTHETIC_GATE_WEIGHTS.is_file()
+    image, _truth = broad_variant(7103)
+    gate = Gate()
+    assert gate.render_probability(image) < SYNTHETIC_THRESHOLD
+    assert gate.synthetic_probability(image) >= SYNTHETIC_GATE_THRESHOLD
+    assert gate.route(image) == SYNTHETIC
+    # without the second gate it went to the photo model, as in session 5
+    assert Gate(synthetic_weights=None).route(image) == PHOTO
 
 
 @pytest.mark.parametrize("name", ["small_city", "warehouse"])
@@ -50,7 +75,9 @@ def test_photographs_take_the_photo_route(degrade):
         image = cv2.resize(small, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_LINEAR)
     elif degrade == "jpeg":
         image = cv2.imdecode(cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 30])[1], cv2.IMREAD_COLOR)
-    assert Gate().route(image) == PHOTO
+    gate = Gate()
+    assert gate.route(image) == PHOTO
+    assert gate.synthetic_probability(image) < SYNTHETIC_GATE_THRESHOLD
 
 
 @pytest.mark.skipif(not SHIFT_WEIGHTS.is_file(), reason="synthetic-imagery model set not committed")

@@ -36,6 +36,10 @@ import numpy as np
 TRAIN_SHIFT_SEEDS = range(5000, 5090)
 REGION_SHIFT_SEEDS = range(6000, 6040)
 DEV_SHIFT_SEEDS = range(7000, 7016)
+#: session 6: "another renderer" looks on top of the shift (:func:`other_renderer`): the synthetic gate's
+#: training renders, and a second development set (never trained on)
+GATE_BROAD_SEEDS = range(5100, 5160)
+DEV_BROAD_SEEDS = range(7100, 7116)
 
 GROUNDS = ("grass", "grass", "soil", "sand", "concrete", "asphalt")
 
@@ -220,17 +224,94 @@ def shifted_variant(seed: int) -> tuple[np.ndarray, dict]:
     return camera(image, rng), truth
 
 
-def write_dev(out: Path, seeds=DEV_SHIFT_SEEDS) -> list[Path]:
-    """The development scenes as scenario directories (image.png, truth.json, scenario.json)."""
+def fractal_noise(shape: tuple[int, int], rng: np.random.Generator, octaves: int = 4) -> np.ndarray:
+    """Multi-octave value noise in [-1, 1] of ``shape`` (rows, cols), from a coarse random grid upwards."""
+    rows, cols = shape
+    out = np.zeros(shape, np.float32)
+    amp, total = 1.0, 0.0
+    for k in range(octaves):
+        cells = 2 ** (k + 2)
+        grid = rng.uniform(-1, 1, (cells + 1, cells + 1)).astype(np.float32)
+        out += amp * cv2.resize(grid, (cols, rows), interpolation=cv2.INTER_CUBIC)
+        total += amp
+        amp *= 0.55
+    return np.clip(out / total, -1, 1)
+
+
+def other_renderer(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A render as another renderer might have drawn it: a global hue rotation or a channel permutation
+    (another palette), multi-octave texture multiplied over the fills (procedural textures instead of
+    flat ones), vignetting, gamma, optical blur, luminance and chroma noise, a resolution change and a
+    JPEG round trip. Applied after :func:`shifted_variant`'s camera; the truth is unchanged (geometry is
+    kept: a resolution change is undone before returning)."""
+    rows, cols = image.shape[:2]
+    img = image.astype(np.float32) / 255.0
+    if rng.random() < 0.5:
+        hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
+        hsv[..., 0] = (hsv[..., 0] + float(rng.uniform(-60, 60))) % 360.0
+        hsv[..., 1] = np.clip(hsv[..., 1] * float(rng.uniform(0.6, 1.3)), 0, 1)
+        img = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
+    elif rng.random() < 0.3:
+        img = img[..., rng.permutation(3)]
+    if rng.random() < 0.8:
+        texture = fractal_noise((rows, cols), rng, int(rng.integers(3, 6)))
+        fine = cv2.GaussianBlur(rng.normal(0, 1, (rows, cols)).astype(np.float32), (0, 0), float(rng.uniform(0.5, 1.5)))
+        fine /= fine.std() + 1e-6
+        img = img * (1 + float(rng.uniform(0.03, 0.2)) * texture[..., None]
+                     + float(rng.uniform(0.0, 0.12)) * fine[..., None])
+    if rng.random() < 0.6:
+        yy, xx = np.mgrid[0:rows, 0:cols].astype(np.float32)
+        r2 = ((yy - rows / 2) / (rows / 2)) ** 2 + ((xx - cols / 2) / (cols / 2)) ** 2
+        img = img * (1 - float(rng.uniform(0.05, 0.35)) * r2 / 2)[..., None]
+    img = np.clip(img, 0, 1) ** float(rng.uniform(0.75, 1.35))
+    if rng.random() < 0.3:
+        img = cv2.GaussianBlur(img, (0, 0), float(rng.uniform(0.5, 1.5)))
+    img = img + rng.normal(0, float(rng.uniform(0.0, 0.03)), (rows, cols, 1)).astype(np.float32)
+    img = img + rng.normal(0, float(rng.uniform(0.0, 0.015)), img.shape).astype(np.float32)
+    out = np.clip(img * 255 + 0.5, 0, 255).astype(np.uint8)
+    if rng.random() < 0.4:
+        f = float(rng.uniform(0.4, 0.8))
+        small = cv2.resize(out, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
+        out = cv2.resize(small, (cols, rows), interpolation=cv2.INTER_LINEAR)
+    if rng.random() < 0.85:
+        _ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out, cv2.COLOR_RGB2BGR),
+                               [cv2.IMWRITE_JPEG_QUALITY, int(rng.integers(40, 93))])
+        out = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    return out
+
+
+def broad_variant(seed: int) -> tuple[np.ndarray, dict]:
+    """(image, truth): :func:`shifted_variant` of ``seed`` seen through :func:`other_renderer`."""
+    image, truth = shifted_variant(seed)
+    return other_renderer(image, np.random.default_rng(seed + 1_000_003)), truth
+
+
+def pad_homes(truth: dict) -> list[dict]:
+    """One UAV homed at the centre of each landing pad of ``truth`` (metres), as a scenario's fleet would
+    stand on them; the development scenes' ``scenario.json`` carries them (session 6)."""
+    mpp = float(truth["meters_per_pixel"])  # polygon vertices are pixel centres: (c + 0.5) * mpp metres
+    uavs = []
+    for obj in truth["objects"]:
+        if obj["label"] == "landing_pad":
+            x, y = obj.get("centroid") or (np.asarray(obj["polygon"], float).mean(axis=0) + 0.5) * mpp
+            home = [round(float(x), 3), round(float(y), 3)]
+            uavs.append({"id": f"uav{len(uavs) + 1}", "home": home, "position": home})
+    return uavs
+
+
+def write_dev(out: Path, seeds=DEV_SHIFT_SEEDS, broad: bool = False) -> list[Path]:
+    """The development scenes as scenario directories (image.png, truth.json, scenario.json); ``broad``:
+    :func:`broad_variant` (seeds :data:`DEV_BROAD_SEEDS`)."""
     dirs = []
     for seed in seeds:
-        image, truth = shifted_variant(seed)
-        d = out / f"shift_{seed}"
+        image, truth = broad_variant(seed) if broad else shifted_variant(seed)
+        d = out / f"{'broad' if broad else 'shift'}_{seed}"
         d.mkdir(parents=True, exist_ok=True)
         cv2.imwrite(str(d / "image.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
         (d / "truth.json").write_text(json.dumps(truth))
         (d / "scenario.json").write_text(json.dumps({"meters_per_pixel": truth["meters_per_pixel"],
-                                                     "scene_profile": "outdoor aerial image"}))
+                                                     "scene_profile": "outdoor aerial image",
+                                                     "fleet": {"uavs": pad_homes(truth)}}))
         dirs.append(d)
     return dirs
 
@@ -238,8 +319,9 @@ def write_dev(out: Path, seeds=DEV_SHIFT_SEEDS) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--broad", action="store_true", help="the broad development set (DEV_BROAD_SEEDS)")
     args = parser.parse_args(argv)
-    for d in write_dev(args.out):
+    for d in (write_dev(args.out, DEV_BROAD_SEEDS, broad=True) if args.broad else write_dev(args.out)):
         print(d)
     return 0
 

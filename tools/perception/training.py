@@ -119,11 +119,22 @@ def sample(features: np.ndarray, labels: np.ndarray, rng: np.random.Generator, p
     return np.concatenate(xs), np.concatenate(ys)
 
 
+#: session 6: every second style-shift training render is also seen through another renderer's look
+#: (``style_shift.other_renderer``): a broader style randomisation for the synthetic-imagery model set
+BROAD_SHIFT = False
+
+
+def shift_render(seed: int):
+    """(image, truth) of a style-shift training seed: :func:`~tools.perception.style_shift.broad_variant` for
+    odd seeds when :data:`BROAD_SHIFT`, else :func:`~tools.perception.style_shift.shifted_variant`."""
+    from tools.perception.style_shift import broad_variant, shifted_variant
+
+    return broad_variant(seed) if BROAD_SHIFT and seed % 2 else shifted_variant(seed)
+
+
 def build_dataset(seeds, *, layout_seeds=(), shift_seeds=(), per_class: int = 1000, include_committed: bool = True):
     """Pixels of the built-in layouts (committed look + ``seeds`` styles), of random layouts and of
     heavily style-shifted random layouts (``shift_seeds``, :mod:`tools.perception.style_shift`)."""
-    from tools.perception.style_shift import shifted_variant
-
     layouts = scene_layouts()
     classes = [BACKGROUND]
     renders = []
@@ -131,7 +142,7 @@ def build_dataset(seeds, *, layout_seeds=(), shift_seeds=(), per_class: int = 10
         for seed in ([None] if include_committed else []) + list(seeds):
             renders.append(render_variant(defn, seed))
     renders += [random_variant(seed) for seed in layout_seeds]
-    renders += [shifted_variant(seed) for seed in shift_seeds]
+    renders += [shift_render(seed) for seed in shift_seeds]
     for _, truth in renders:
         for o in truth["objects"]:
             label = normalise_label(o["label"])
@@ -198,13 +209,12 @@ def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SE
     """(image, truth, inventory) of the region classifiers' training renders, the inventory as the
     benchmark builds it; ``shift_seeds`` are heavily style-shifted outdoor renders."""
     from app.perception.inventory import open_inventory
-    from tools.perception.style_shift import shifted_variant
 
     jobs = [(defn, s) for defn in scene_layouts() for s in seeds] + [(None, s) for s in layout_seeds]
     jobs += [("shift", s) for s in shift_seeds]
     for defn, seed in jobs:
         if defn == "shift":
-            image, truth = shifted_variant(seed)
+            image, truth = shift_render(seed)
             yield image, truth, open_inventory(scene_profile="outdoor aerial image")
         elif defn is None:
             image, truth = random_variant(seed)
@@ -326,6 +336,55 @@ def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shi
     print(f"wrote {out}")
 
 
+def synthetic_gate_renders() -> list[np.ndarray]:
+    """The synthetic side of the synthetic-vs-photograph gate: style-shifted renders, the same seen through
+    another renderer's look, the committed looks and training styles, training random layouts."""
+    from tools.perception.style_shift import GATE_BROAD_SEEDS, broad_variant, shifted_variant
+
+    out = [shifted_variant(seed)[0] for seed in list(TRAIN_SHIFT_SEEDS)[:40]]
+    out += [broad_variant(seed)[0] for seed in GATE_BROAD_SEEDS]
+    out += [render_variant(d, s)[0] for d in scene_layouts() for s in [None, *TRAIN_SEEDS[:3]]]
+    return out + [random_variant(s)[0] for s in TRAIN_LAYOUT_SEEDS[:15]]
+
+
+def train_synthetic_gate(out: Path, members: int = 5) -> list:
+    """The synthetic-vs-photograph gate (``app.perception.gate.SyntheticGate``): ``members`` small MLPs
+    (seeds 0..members-1) on the render gate's crop statistics; synthetic = :func:`synthetic_gate_renders`,
+    photograph = the split's train photographs, cropped and degraded as for the render gate
+    (``tools.perception.photo_training.gate_photos``). Prints the dev check: the split's dev photographs
+    (cropped and degraded, and whole) and the style-shift dev sets (7000-7015, 7100-7115)."""
+    from app.perception.gate import SYNTHETIC_GATE_THRESHOLD, SyntheticGate, gate_features, save_ensemble
+    from tools.perception.photo_training import gate_photos, real_examples
+    from tools.perception.style_shift import DEV_BROAD_SEEDS, DEV_SHIFT_SEEDS, broad_variant, shifted_variant
+
+    synth = [gate_features(im) for im in synthetic_gate_renders()]
+    photos = [gate_features(im) for im in gate_photos("train", np.random.default_rng(1), 6)]
+    x = np.concatenate(synth + photos)
+    y = np.concatenate([np.zeros(len(f), int) for f in synth] + [np.ones(len(f), int) for f in photos])
+    counts = np.bincount(y, minlength=2).astype(np.float64)
+    weight = counts.sum() / counts
+    models = [train_mlp(x, y, ["synthetic", "photo"], hidden=(8,), epochs=300, batch=64, lr=3e-3, weight_decay=1e-3,
+                        class_weight=weight / weight.mean(), seed=k) for k in range(members)]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_ensemble(models, out)
+    print(f"synthetic gate: {len(y)} crops ({int(counts[0])} synthetic, {int(counts[1])} photographs); wrote {out}")
+    gate = SyntheticGate(out)
+    checks = {
+        "dev photographs, cropped and degraded": [gate.probability_of(gate_features(im))
+                                                  for im in gate_photos("dev", np.random.default_rng(2), 6)],
+        "dev photographs, whole": [gate.probability_of(gate_features(im)) for im, _m, _l in
+                                   real_examples("dev", np.random.default_rng(3), scales=(1.0, 0.5), augment=False)],
+        "style-shift dev renders 7000-7015": [gate.probability_of(gate_features(shifted_variant(s)[0]))
+                                              for s in DEV_SHIFT_SEEDS],
+        "broad dev renders 7100-7115": [gate.probability_of(gate_features(broad_variant(s)[0])) for s in DEV_BROAD_SEEDS],
+    }
+    for name, p in checks.items():
+        p = np.asarray(p)
+        print(f"  {name}: {len(p)}, P(synthetic) min {p.min():.3f} max {p.max():.3f}, "
+              f">= {SYNTHETIC_GATE_THRESHOLD}: {int((p >= SYNTHETIC_GATE_THRESHOLD).sum())}")
+    return models
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=None,
@@ -337,9 +396,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--style-shift", action="store_true",
                         help="the synthetic-imagery model set (*_shift.npz): also train on heavily style-shifted "
                              "renders (tools.perception.style_shift)")
+    parser.add_argument("--synthetic-gate", action="store_true",
+                        help="train only the synthetic-vs-photograph gate (synthetic_gate.npz)")
     parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
     parser.add_argument("--leftover-cache", type=Path, default=None, help="leftover blob features cache (.npz)")
     args = parser.parse_args(argv)
+    if args.synthetic_gate:
+        from app.perception.gate import SYNTHETIC_GATE_WEIGHTS
+
+        train_synthetic_gate(args.out or SYNTHETIC_GATE_WEIGHTS)
+        return 0
     CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
     if args.stats_only:
         return 0
