@@ -163,9 +163,10 @@ def render_altrender_seeds(seeds) -> Path:
     return out
 
 
-def altrender(backend, out_dir: Path) -> dict | None:
+def altrender(backend, out_dir: Path, homes: bool = True) -> dict | None:
     """Table I scores, road and pad checks of every scene under ``out_dir`` (``*/truth.json`` or, for
-    several seeds, ``*/*/truth.json``)."""
+    several seeds, ``*/*/truth.json``); ``homes``: perception is told where the scenario's UAVs stand, as
+    ``agenticswarm plan DIR`` and the service tell it."""
     scenes = sorted(p.parent for p in out_dir.glob("*/truth.json")) or \
         sorted(p.parent for p in out_dir.glob("*/*/truth.json"))
     if not scenes:
@@ -176,13 +177,16 @@ def altrender(backend, out_dir: Path) -> dict | None:
         truth = json.loads((scene / "truth.json").read_text())
         image = read_rgb(scene / "image.png")
         mpp = float(truth.get("meters_per_pixel") or meta.get("meters_per_pixel"))
+        uav_homes = [u.get("home") or u.get("position") for u in meta.get("fleet", {}).get("uavs", [])] if homes else []
         pred = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile=meta.get("scene_profile"),
-                              instruction=meta.get("instruction"))
+                              instruction=meta.get("instruction"), homes=[h for h in uav_homes if h])
         shape = image.shape[:2]
         ref = truth_map(truth, image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
         name = scene.name[:14] if scene.parent == out_dir else f"{scene.parent.name[4:]}/{scene.name[:9]}"
         scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp, name=name))
         extra.append(road_and_pads(pred, truth, shape, mpp, meta))
+        route = getattr(backend, "route", None)
+        extra[-1]["route"] = route(image) if route else "?"  # which model set read it (the gate's choice)
     return {"scores": scores, "extra": extra}
 
 
@@ -221,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--altrender-seeds", type=int, nargs="*", default=None,
                         help="altrender seeds to draw (default: the split's held-out test_seeds)")
     parser.add_argument("--skip-altrender", action="store_true")
+    parser.add_argument("--no-homes", action="store_true",
+                        help="perceive the independent renderer's scenes without their UAV homes")
     parser.add_argument("--skip-neon", action="store_true")
     parser.add_argument("--skip-dubai", action="store_true")
     parser.add_argument("--skip-calibration", action="store_true")
@@ -268,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.altrender is None:
             seeds = args.altrender_seeds or [int(v) for v in split()["altrender"]["test_seeds"]]
             args.altrender = render_altrender_seeds(seeds)
-        a = altrender(backend, args.altrender)
+        a = altrender(backend, args.altrender, homes=not args.no_homes)
         if a is None:
             print(f"independent renderer: no scenes in {args.altrender}")
         else:
@@ -279,7 +285,14 @@ def main(argv: list[str] | None = None) -> int:
                 for sc, e in zip(a["scores"], a["extra"]):
                     print(f"  {sc.name:<20} F1 {pct(sc.f1):>5}  occupancy IoU {pct(sc.occupancy_iou):>5}  false-free "
                           f"{pct(sc.false_free):>5}  road flyable {pct(e['road_flyable']):>5}  homes "
-                          f"{sum(e['homes_flyable'])}/{len(e['homes_flyable'])}")
+                          f"{sum(e['homes_flyable'])}/{len(e['homes_flyable'])}  {e['route']}")
+                for route in sorted({e["route"] for e in a["extra"]}):
+                    part = [(sc, e) for sc, e in zip(a["scores"], a["extra"]) if e["route"] == route]
+                    pm = macro_average([sc for sc, _ in part])
+                    pr = [e["road_flyable"] for _, e in part if not math.isnan(e["road_flyable"])]
+                    ph = [h for _, e in part for h in e["homes_flyable"]]
+                    print(f"  route {route}: {len(part)} scenes, F1 {pct(pm['f1'])}, false-free {pct(pm['false_free'])}, "
+                          f"roads {pct(float(np.mean(pr)) if pr else float('nan'))}, pads {sum(ph)}/{len(ph)}")
                 print("macro over every scene: " + ", ".join(
                     f"{k} {pct(v)}" for k, v in macro_average(a["scores"]).items()))
             roads = [e["road_flyable"] for e in a["extra"] if not math.isnan(e["road_flyable"])]

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+import cv2
 import numpy as np
 
 from app.domain.grid import CODE_OF, OccupancyGrid
-from app.domain.masks import object_mask
+from app.domain.masks import encode_rle, object_mask
 from app.domain.ontology import Planning, normalise_label, planning_of
 from app.domain.semantic import SemanticMap, SemanticObject
 
@@ -47,3 +48,61 @@ def semantic_to_grid(
         mask = object_mask(obj, shape)
         cells[mask] = np.maximum(cells[mask], code)
     return OccupancyGrid(cells, meters_per_pixel)
+
+
+#: radius [m] around a UAV's home (stated by the scenario) read as its pad: the UAV stands there, so the pad
+#: under it is open ground. The project's own pads are 2.5 m squares and more; a 2 m radius is a 4 m pad.
+HOME_PAD_RADIUS_M = 2.0
+#: an occupied piece is cleared from a home pad only when all of it lies within this distance [m] of the
+#: home: something pad-sized (the pad's own paint read as debris or an obstacle), never a building, a vehicle
+#: or a wall reaching onto the pad
+HOME_PAD_REACH_M = 4.0
+HOME_PAD = "home_pad"
+
+
+def with_home_pads(
+    semantic_map: SemanticMap, homes: Iterable[tuple[float, float]], *, shape: tuple[int, int], meters_per_pixel: float
+) -> SemanticMap:
+    """The map with each UAV home's pad (a disc of :data:`HOME_PAD_RADIUS_M` at the home, metres in the map
+    frame) known free: an **occupied** object's connected piece that touches the disc is cut out of the disc
+    only if the whole piece lies within :data:`HOME_PAD_REACH_M` of the home (the object is marked
+    ``attributes["home_pad"]``; one cut to nothing is dropped). Larger pieces (anything reaching onto the pad
+    from outside), no-fly and uncertain objects and targeted finds are left as they are: this never frees an
+    obstacle bigger than a pad. No object is added: the pad is the scenario's statement, not a detection."""
+    rows, cols = shape
+    yy, xx = np.mgrid[0:rows, 0:cols]
+    objects = list(semantic_map.objects)
+    for k, (hx, hy) in enumerate(homes):
+        cx, cy = hx / meters_per_pixel - 0.5, hy / meters_per_pixel - 0.5
+        if not (0 <= cx < cols and 0 <= cy < rows):
+            continue
+        r_px = HOME_PAD_RADIUS_M / meters_per_pixel
+        reach_px = HOME_PAD_REACH_M / meters_per_pixel
+        dist = np.hypot(xx - cx, yy - cy)
+        disc = dist <= r_px
+        if not disc.any():
+            disc[int(round(np.clip(cy, 0, rows - 1))), int(round(np.clip(cx, 0, cols - 1)))] = True
+        for i, obj in enumerate(objects):
+            if obj.attributes.get("targeted") is True or planning_semantics(obj) is not Planning.occupied:
+                continue
+            x0, y0, x1, y1 = obj.bbox
+            if x1 < cx - r_px - 1 or x0 > cx + r_px + 1 or y1 < cy - r_px - 1 or y0 > cy + r_px + 1:
+                continue
+            mask = object_mask(obj, shape)
+            if not (mask & disc).any():
+                continue
+            _n, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+            cut = np.zeros(shape, bool)
+            for label in np.unique(comp[mask & disc]):
+                piece = comp == label
+                if dist[piece].max() <= reach_px:
+                    cut |= piece & disc
+            if cut.any():
+                kept = mask & ~cut
+                if not kept.any():
+                    objects[i] = None
+                    continue
+                objects[i] = obj.model_copy(update={"mask_rle": encode_rle(kept), "polygon": None,
+                                                    "attributes": {**obj.attributes, HOME_PAD: True}})
+        objects = [o for o in objects if o is not None]
+    return semantic_map.model_copy(update={"objects": objects})

@@ -17,6 +17,7 @@ from app.domain.ontology import CLASS_PLANNING, normalise_label
 from app.domain.semantic import SemanticMap
 from app.errors import PerceptionError
 from app.perception.inventory import mission_nouns, open_inventory
+from app.perception.occupancy import with_home_pads
 from app.perception.protocol import PerceptionBackend
 
 TARGETED = "targeted"
@@ -43,12 +44,18 @@ def perceive_scene(
     instruction: str | None = None,
     targets: Iterable[str] = (),
     targeted_grounding: bool = True,
+    homes: Iterable[tuple[float, float]] = (),
 ) -> SemanticMap:
-    """Audited semantic map of the observation; ``targets`` are classes the structured mission names."""
+    """Audited semantic map of the observation; ``targets`` are classes the structured mission names.
+    ``homes`` [m]: where the scenario's UAVs stand; each one's pad is known open ground
+    (:func:`app.perception.occupancy.with_home_pads`: pad-sized occupied pieces only, never a larger obstacle)."""
     image = check_image(image_rgb)
     targets = [normalise_label(t) for t in targets if t]
     classes = open_inventory(scene_profile=scene_profile, instruction=instruction, targets=targets)
     semantic_map = backend.perceive(image, meters_per_pixel=meters_per_pixel, classes=classes)
+    homes = [(float(h[0]), float(h[1])) for h in homes]
+    if homes:
+        semantic_map = with_home_pads(semantic_map, homes, shape=image.shape[:2], meters_per_pixel=meters_per_pixel)
     if not targeted_grounding:
         return semantic_map
 

@@ -33,7 +33,8 @@ class Backends:
     interpreter_error: str = ""
 
     def perceive(self, image: np.ndarray | None, *, meters_per_pixel: float, instruction: str | None,
-                 scene_profile: str | None, spec: MissionSpec | None) -> SemanticMap:
+                 scene_profile: str | None, spec: MissionSpec | None,
+                 homes: list[tuple[float, float]] | None = None) -> SemanticMap:
         if image is None:
             raise InputError("no scene: send an 'image' (multipart file or image_base64) or a ready 'semantic_map'",
                              where="image")
@@ -45,7 +46,8 @@ class Backends:
         targets = [t.target_class for t in (spec.tasks if spec else []) if t.target_class]
         try:
             return perceive_scene(self.perception, image, meters_per_pixel=meters_per_pixel,
-                                  scene_profile=scene_profile, instruction=instruction, targets=targets)
+                                  scene_profile=scene_profile, instruction=instruction, targets=targets,
+                                  homes=homes or ())
         except AgenticSwarmError:
             raise
         except Exception as exc:  # a backend defect must not look like a bad request, nor be an opaque 500

@@ -189,7 +189,8 @@ def plan_new_mission(mission_id: str, new: NewMission, *, settings: Settings, ba
     spec = _spec(new)
     if semantic_map is None:
         semantic_map = backends.perceive(image, meters_per_pixel=mpp, instruction=new.instruction,
-                                         scene_profile=new.scene_profile, spec=spec)
+                                         scene_profile=new.scene_profile, spec=spec,
+                                         homes=[tuple(u.home_point) for u in new.fleet.uavs])
         check_semantic_map(semantic_map, settings=settings, where="perception")
         check("perception")
     if spec is None:

@@ -188,6 +188,7 @@ def scene_semantic_map(loaded: LoadedScenario, settings: Settings | None = None)
     return backends_for(settings or get_settings()).perceive(
         loaded.load_image(), meters_per_pixel=scenario.meters_per_pixel, instruction=scenario.instruction,
         scene_profile=scenario.scene_profile, spec=spec,
+        homes=[tuple(u.home_point) for u in scenario.fleet.uavs],  # each UAV stands on its pad
     )
 
 
