@@ -70,39 +70,43 @@ def with_home_pads(
     from outside), no-fly and uncertain objects and targeted finds are left as they are: this never frees an
     obstacle bigger than a pad. No object is added: the pad is the scenario's statement, not a detection."""
     rows, cols = shape
-    yy, xx = np.mgrid[0:rows, 0:cols]
     objects = list(semantic_map.objects)
-    for k, (hx, hy) in enumerate(homes):
+    r_px = HOME_PAD_RADIUS_M / meters_per_pixel
+    reach_px = HOME_PAD_REACH_M / meters_per_pixel
+    for hx, hy in homes:
         cx, cy = hx / meters_per_pixel - 0.5, hy / meters_per_pixel - 0.5
         if not (0 <= cx < cols and 0 <= cy < rows):
             continue
-        r_px = HOME_PAD_RADIUS_M / meters_per_pixel
-        reach_px = HOME_PAD_REACH_M / meters_per_pixel
+        # a window one pixel wider than the reach: a piece touching its edge reaches beyond (conservative)
+        r0, r1 = max(int(cy - reach_px) - 1, 0), min(int(cy + reach_px) + 2, rows)
+        c0, c1 = max(int(cx - reach_px) - 1, 0), min(int(cx + reach_px) + 2, cols)
+        yy, xx = np.mgrid[r0:r1, c0:c1]
         dist = np.hypot(xx - cx, yy - cy)
         disc = dist <= r_px
         if not disc.any():
-            disc[int(round(np.clip(cy, 0, rows - 1))), int(round(np.clip(cx, 0, cols - 1)))] = True
+            disc[int(np.clip(round(cy), r0, r1 - 1)) - r0, int(np.clip(round(cx), c0, c1 - 1)) - c0] = True
+        edge = np.zeros(disc.shape, bool)
+        edge[0, :] = edge[-1, :] = edge[:, 0] = edge[:, -1] = True
         for i, obj in enumerate(objects):
-            if obj.attributes.get("targeted") is True or planning_semantics(obj) is not Planning.occupied:
+            if obj is None or obj.attributes.get("targeted") is True or planning_semantics(obj) is not Planning.occupied:
                 continue
             x0, y0, x1, y1 = obj.bbox
             if x1 < cx - r_px - 1 or x0 > cx + r_px + 1 or y1 < cy - r_px - 1 or y0 > cy + r_px + 1:
                 continue
             mask = object_mask(obj, shape)
-            if not (mask & disc).any():
+            window = mask[r0:r1, c0:c1]
+            if not (window & disc).any():
                 continue
-            _n, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
-            cut = np.zeros(shape, bool)
-            for label in np.unique(comp[mask & disc]):
+            _n, comp = cv2.connectedComponents(window.astype(np.uint8), connectivity=8)
+            cut = np.zeros(disc.shape, bool)
+            for label in np.unique(comp[window & disc]):
                 piece = comp == label
-                if dist[piece].max() <= reach_px:
+                if not (piece & edge).any() and dist[piece].max() <= reach_px:
                     cut |= piece & disc
             if cut.any():
-                kept = mask & ~cut
-                if not kept.any():
-                    objects[i] = None
-                    continue
-                objects[i] = obj.model_copy(update={"mask_rle": encode_rle(kept), "polygon": None,
-                                                    "attributes": {**obj.attributes, HOME_PAD: True}})
-        objects = [o for o in objects if o is not None]
+                kept = mask.copy()
+                kept[r0:r1, c0:c1] &= ~cut
+                objects[i] = None if not kept.any() else obj.model_copy(
+                    update={"mask_rle": encode_rle(kept), "polygon": None, "attributes": {**obj.attributes, HOME_PAD: True}})
+    objects = [o for o in objects if o is not None]
     return semantic_map.model_copy(update={"objects": objects})
