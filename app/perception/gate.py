@@ -183,7 +183,7 @@ class Gate:
         if self.model is None:
             return 0.0
         key = image_digest(image_rgb)
-        cached = self._last
+        cached = getattr(self, "_last", None)  # tools/perception/photo_training.py builds a Gate by __new__
         if cached is not None and cached[0] == key:
             return cached[1]
         self._probabilities(image_rgb, key)
@@ -193,7 +193,8 @@ class Gate:
         feats = gate_features(image_rgb)
         p = self.model.probabilities(feats)
         p_render = float(p[:, self.model.classes.index("render")].min())
-        p_synth = self.synthetic_gate.probability_of(feats) if self.synthetic_gate is not None else 0.0
+        second = getattr(self, "synthetic_gate", None)
+        p_synth = second.probability_of(feats) if second is not None else 0.0
         self._last = (key, p_render, p_synth)
 
     def synthetic_probability(self, image_rgb: np.ndarray) -> float:
@@ -201,7 +202,7 @@ class Gate:
         if self.model is None:
             return 0.0
         key = image_digest(image_rgb)
-        if self._last is None or self._last[0] != key:
+        if getattr(self, "_last", None) is None or self._last[0] != key:
             self._probabilities(image_rgb, key)
         return self._last[2]
 
