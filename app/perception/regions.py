@@ -131,6 +131,10 @@ def tile_pieces(comp: np.ndarray, keep: np.ndarray, meters_per_pixel: float) -> 
     return pieces, int(inverse.max()) + 1
 
 
+#: columns of the piece features summed at once (memory, not results: the sums are the same)
+PIECE_COLUMNS = 8
+
+
 def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.ndarray, probs: np.ndarray,
                    *, meters_per_pixel: float) -> np.ndarray:
     """(count, D) features of the pieces, all at once on the working image: size and shape of the
@@ -142,18 +146,24 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
     n = np.maximum(np.bincount(lab, minlength=count), 1).astype(np.float64)
     values = np.concatenate([feats.reshape(-1, feats.shape[-1])[idx], probs.reshape(-1, probs.shape[-1])[idx]], 1)
 
-    def per_piece(v: np.ndarray, labels: np.ndarray, norm: np.ndarray) -> np.ndarray:
-        """Per-label sums of the rows of ``v`` (sorted segments, one reduceat), divided by ``norm``."""
+    def per_piece(v: np.ndarray, labels: np.ndarray, norm: np.ndarray, square: bool = False) -> np.ndarray:
+        """Per-label sums of the rows of ``v`` (or of their squares; sorted segments, reduceat), divided by
+        ``norm``. Taken a few columns at a time in float64: the same sums, a fraction of the memory (a busy
+        1000x1000 image has a million leftover pixels)."""
         out = np.zeros((count, v.shape[1]))
         if len(labels):
             order = np.argsort(labels, kind="stable")
             sorted_labels = labels[order]
             starts = np.flatnonzero(np.r_[True, sorted_labels[1:] != sorted_labels[:-1]])
-            out[sorted_labels[starts]] = np.add.reduceat(v[order].astype(np.float64), starts, axis=0)
+            for c in range(0, v.shape[1], PIECE_COLUMNS):
+                block = v[order, c : c + PIECE_COLUMNS].astype(np.float64)
+                if square:
+                    block **= 2
+                out[sorted_labels[starts], c : c + PIECE_COLUMNS] = np.add.reduceat(block, starts, axis=0)
         return out / norm[:, None]
 
     mean = per_piece(values, lab, n)
-    std = np.sqrt(np.maximum(per_piece(values.astype(np.float64) ** 2, lab, n) - mean**2, 0))
+    std = np.sqrt(np.maximum(per_piece(values, lab, n, square=True) - mean**2, 0))
     n_px = np.bincount(lab, minlength=count).astype(np.float64)
     # context ring: pixels just outside the leftover, given to the largest neighbouring piece label
     ring_px = max(int(round(RING_M / meters_per_pixel)), 1)
