@@ -93,3 +93,39 @@ def test_perceive_scene_passes_the_homes():
     plain = perceive_scene(Backend(), image, meters_per_pixel=MPP)
     told = perceive_scene(Backend(), image, meters_per_pixel=MPP, homes=[HOME])
     assert _grid(plain)[100, 100] == OCCUPIED and _grid(told)[100, 100] == FREE
+
+
+def test_plan_dir_perceives_with_the_fleet_homes(tmp_path, monkeypatch):
+    """`agenticswarm plan DIR` (pipeline.scene_semantic_map) hands the scenario's UAV homes to perception."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from app.services import pipeline
+    from app.services.backends import Backends
+    from app.services.scenarios import load_scenario
+
+    src = Path(__file__).resolve().parents[2] / "scenarios" / "small_city"
+    for name in ("image.png", "scenario.json"):
+        shutil.copy(src / name, tmp_path / name)
+    scenario = json.loads((tmp_path / "scenario.json").read_text())
+    mpp = scenario["meters_per_pixel"]
+    hx, hy = scenario["fleet"]["uavs"][0].get("home") or scenario["fleet"]["uavs"][0]["position"]
+    col, row = int(hx / mpp), int(hy / mpp)
+
+    class Backend:
+        name = "stub-test"
+
+        def perceive(self, image, *, meters_per_pixel, classes):
+            shape = image.shape[:2]
+            mark = np.zeros(shape, bool)
+            mark[row - 2 : row + 3, col - 2 : col + 3] = True  # 1.25 m of "debris" on the first home's pad
+            return SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=meters_per_pixel,
+                               objects=[_obj("d", "debris", mark)])
+
+        def find(self, image, label, *, meters_per_pixel):
+            return []
+
+    monkeypatch.setattr(pipeline, "backends_for", lambda _settings: Backends(perception=Backend()))
+    smap = pipeline.scene_semantic_map(load_scenario(tmp_path))
+    assert not [o for o in smap.objects if o.id == "d"]
