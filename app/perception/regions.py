@@ -144,26 +144,35 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
     idx = np.flatnonzero(flat)
     lab = flat[idx] - 1
     n = np.maximum(np.bincount(lab, minlength=count), 1).astype(np.float64)
-    values = np.concatenate([feats.reshape(-1, feats.shape[-1])[idx], probs.reshape(-1, probs.shape[-1])[idx]], 1)
+    feats_flat, probs_flat = feats.reshape(-1, feats.shape[-1]), probs.reshape(-1, probs.shape[-1])
 
-    def per_piece(v: np.ndarray, labels: np.ndarray, norm: np.ndarray, square: bool = False) -> np.ndarray:
-        """Per-label sums of the rows of ``v`` (or of their squares; sorted segments, reduceat), divided by
-        ``norm``. Taken a few columns at a time in float64: the same sums, a fraction of the memory (a busy
-        1000x1000 image has a million leftover pixels)."""
-        out = np.zeros((count, v.shape[1]))
+    def per_piece(pixels: np.ndarray, labels: np.ndarray, norm: np.ndarray, square: bool = False):
+        """Per-label means (and, with ``square``, means of the squares) of the feature and probability rows
+        of ``pixels``: sums over label-sorted segments (stable sort, reduceat), a few columns at a time in
+        float64 (a busy 1000x1000 image has a million leftover pixels). The rows are gathered once, in
+        sorted order, and the squares reuse each block: the same sums as one pass per statistic."""
+        width = feats_flat.shape[1] + probs_flat.shape[1]
+        out = np.zeros((count, width))
+        out_sq = np.zeros((count, width)) if square else None
         if len(labels):
             order = np.argsort(labels, kind="stable")
             sorted_labels = labels[order]
             starts = np.flatnonzero(np.r_[True, sorted_labels[1:] != sorted_labels[:-1]])
-            for c in range(0, v.shape[1], PIECE_COLUMNS):
-                block = v[order, c : c + PIECE_COLUMNS].astype(np.float64)
+            rows_at = sorted_labels[starts]
+            sorted_pixels = pixels[order]
+            v = np.concatenate([feats_flat[sorted_pixels], probs_flat[sorted_pixels]], 1)
+            for c in range(0, width, PIECE_COLUMNS):
+                block = v[:, c : c + PIECE_COLUMNS].astype(np.float64)
+                out[rows_at, c : c + PIECE_COLUMNS] = np.add.reduceat(block, starts, axis=0)
                 if square:
                     block **= 2
-                out[sorted_labels[starts], c : c + PIECE_COLUMNS] = np.add.reduceat(block, starts, axis=0)
+                    out_sq[rows_at, c : c + PIECE_COLUMNS] = np.add.reduceat(block, starts, axis=0)
+        if square:
+            return out / norm[:, None], out_sq / norm[:, None]
         return out / norm[:, None]
 
-    mean = per_piece(values, lab, n)
-    std = np.sqrt(np.maximum(per_piece(values, lab, n, square=True) - mean**2, 0))
+    mean, mean_sq = per_piece(idx, lab, n, square=True)
+    std = np.sqrt(np.maximum(mean_sq - mean**2, 0))
     n_px = np.bincount(lab, minlength=count).astype(np.float64)
     # context ring: pixels just outside the leftover, given to the largest neighbouring piece label
     ring_px = max(int(round(RING_M / meters_per_pixel)), 1)
@@ -172,9 +181,7 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
     ring_idx = np.flatnonzero((near > 0) & (flat == 0))
     ring_lab = near[ring_idx] - 1
     ring_n = np.bincount(ring_lab, minlength=count).astype(np.float64)
-    ring_values = np.concatenate([feats.reshape(-1, feats.shape[-1])[ring_idx],
-                                  probs.reshape(-1, probs.shape[-1])[ring_idx]], 1)
-    ring = per_piece(ring_values, ring_lab, np.maximum(ring_n, 1))
+    ring = per_piece(ring_idx, ring_lab, np.maximum(ring_n, 1))
     ring = np.where(ring_n[:, None] > 0, ring, mean)
     # geometry of the piece (box of its pixels) and of its blob
     ys, xs = np.divmod(idx, pieces.shape[1])
