@@ -343,7 +343,10 @@ class ClassicalSegmenter:
             return probs, obstacle, feats
         return (probs, obstacle) if with_obstacle else probs
 
-    def _components(self, mask: np.ndarray, prob: np.ndarray, label: str, scale: float, full_shape) -> list[Instance]:
+    def _components(self, mask: np.ndarray, prob: np.ndarray, label: str, scale: float, full_shape,
+                    min_area_px: float = 0.0) -> list[Instance]:
+        """Instances of the connected components of ``mask``; with ``min_area_px`` (full size) a component
+        whose box is smaller is skipped before its holes are filled (its mask could not reach that area)."""
         count, comp, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
         out = []
         rows, cols = full_shape
@@ -351,6 +354,12 @@ class ClassicalSegmenter:
             x, y, w, h, area = stats[c]
             if area < 4:
                 continue
+            if min_area_px > 0:
+                box = (w * h if scale == 1.0 else
+                       (min(int(round((x + w) * scale)), cols) - int(round(x * scale)))
+                       * (min(int(round((y + h) * scale)), rows) - int(round(y * scale))))
+                if box < min_area_px:
+                    continue
             local = comp[y : y + h, x : x + w] == c
             if label not in LINEAR_CLASSES:
                 local = fill_holes(local)
@@ -393,7 +402,7 @@ class ClassicalSegmenter:
                 parts = [mask]
             min_px = self.min_area_m2.get(label, 0.0) / mpp**2
             for part in parts:
-                found = self._components(part, probs[..., k], label, scale, image_rgb.shape[:2])
+                found = self._components(part, probs[..., k], label, scale, image_rgb.shape[:2], min_px * scale**2)
                 out += [i for i in found if i.area >= min_px * scale**2]
         return out
 
