@@ -6,10 +6,59 @@ few-kB ``.npz``; inference is two matrix products per pixel batch.
 
 from __future__ import annotations
 
+import ctypes
+import glob
+import os
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+
+def _openblas():
+    """(get, set) of the thread count of numpy's bundled OpenBLAS, or None (another BLAS, no wheel library)."""
+    libs = glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs", "libscipy_openblas*"))
+    for path in libs:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for get, set_ in (("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+                          ("openblas_get_num_threads", "openblas_set_num_threads")):
+            if hasattr(lib, get) and hasattr(lib, set_):
+                return getattr(lib, get), getattr(lib, set_)
+    return None
+
+
+_BLAS = _openblas()
+_BLAS_LOCK = threading.Lock()
+_BLAS_STATE = {"depth": 0, "saved": 0}
+
+
+@contextmanager
+def single_thread_blas():
+    """Matrix products on one BLAS thread while inside (restored on leaving; nested and concurrent uses
+    restore once, when the last one leaves). The pixel MLP's products are thin (34 -> 64 -> 48 -> 26 a
+    pixel): two OpenBLAS threads spend about twice the CPU for them, and their sums depend on the thread
+    count, so one thread also makes the probabilities the same on every machine."""
+    if _BLAS is None:
+        yield
+        return
+    get, set_ = _BLAS
+    with _BLAS_LOCK:
+        if _BLAS_STATE["depth"] == 0:
+            _BLAS_STATE["saved"] = int(get())
+            set_(1)
+        _BLAS_STATE["depth"] += 1
+    try:
+        yield
+    finally:
+        with _BLAS_LOCK:
+            _BLAS_STATE["depth"] -= 1
+            if _BLAS_STATE["depth"] == 0:
+                set_(_BLAS_STATE["saved"])
 
 
 @dataclass
@@ -37,6 +86,12 @@ class PixelMLP:
         b0 = (self.biases[0] - (self.mean / self.scale) @ self.weights[0]).astype(np.float32)
         layers = [(w0, b0), *zip(self.weights[1:], self.biases[1:])]
         out = np.empty((features.shape[0], len(self.classes)), np.float32)
+        with single_thread_blas():
+            self._forward(features, layers, out, batch)
+        return out
+
+    @staticmethod
+    def _forward(features: np.ndarray, layers, out: np.ndarray, batch: int) -> None:
         for s in range(0, features.shape[0], batch):
             h = features[s : s + batch]
             for k, (w, b) in enumerate(layers):
@@ -48,7 +103,6 @@ class PixelMLP:
             np.exp(h, out=h)
             h /= h.sum(axis=1, keepdims=True)
             out[s : s + batch] = h
-        return out
 
     def save(self, path: Path) -> None:
         arrays = {f"w{k}": w for k, w in enumerate(self.weights)} | {f"b{k}": b for k, b in enumerate(self.biases)}

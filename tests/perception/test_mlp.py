@@ -1,0 +1,59 @@
+"""The MLP's matrix products run on one BLAS thread and leave the caller's thread count as it was."""
+
+import threading
+
+import numpy as np
+
+from app.perception import mlp
+from app.perception.mlp import PixelMLP, single_thread_blas
+
+
+def _model(seed: int = 0) -> PixelMLP:
+    rng = np.random.default_rng(seed)
+    sizes = [6, 16, 8, 3]
+    return PixelMLP(["a", "b", "c"], rng.normal(size=6).astype(np.float32), (rng.random(6) + 0.5).astype(np.float32),
+                    [rng.normal(size=(p, q)).astype(np.float32) for p, q in zip(sizes[:-1], sizes[1:])],
+                    [rng.normal(size=q).astype(np.float32) for q in sizes[1:]])
+
+
+def test_probabilities_match_the_plain_logits_softmax():
+    model = _model()
+    x = np.random.default_rng(1).normal(size=(5000, 6)).astype(np.float32)
+    logits = model.logits(x).astype(np.float64)
+    expected = np.exp(logits - logits.max(1, keepdims=True))
+    expected /= expected.sum(1, keepdims=True)
+    got = model.probabilities(x, batch=1024)
+    assert got.shape == (5000, 3)
+    np.testing.assert_allclose(got, expected, atol=1e-5)
+
+
+def test_single_thread_blas_restores_the_thread_count_after_nested_and_concurrent_use():
+    if mlp._BLAS is None:  # another BLAS: the context is a no-op
+        with single_thread_blas():
+            pass
+        return
+    get, _set = mlp._BLAS
+    before = int(get())
+    with single_thread_blas():
+        assert int(get()) == 1
+        with single_thread_blas():
+            assert int(get()) == 1
+        assert int(get()) == 1
+    assert int(get()) == before
+
+    barrier = threading.Barrier(2)
+    inside = []
+
+    def work():
+        with single_thread_blas():
+            barrier.wait()
+            inside.append(int(get()))
+            barrier.wait()
+
+    threads = [threading.Thread(target=work) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert inside == [1, 1]
+    assert int(get()) == before
