@@ -6,13 +6,12 @@ and the independent renderer.
     python -m app.cli bench perception real          # the same, through bench_perception.py
 
 The split is app/perception/data/real_split.json (fixed before tuning): ``--part test`` (default)
-scores the held-out Dubai tiles 8 and 6 where they are on this machine (they are reserved and never
-fetched); ``--part spent`` the former test parts (Dubai tile 7, NEON YELL 541000 and OSBS_029), scored
+scores the held-out NEON tile (SJER 477 from deepforest 1.4.1's wheel, frozen by session 6's lead) and the
+held-out Dubai tiles 8 and 6 where they are on this machine (they are reserved and never fetched); ``--part spent`` the former test parts (Dubai tile 7, NEON YELL 541000 and OSBS_029), scored
 once by issue 13 and so seen data; ``--part dev`` the development parts. Dubai is read at 1.0 m/px (its GSD is not published), NEON at 0.1 m/px. The independent
 renderer's scenes (``DIR/*/image.png`` + ``truth.json`` + ``scenario.json``) are scored like Table I;
 they are never used in training; without ``--altrender`` tools/altrender draws them for each of the
-split's held-out seeds (``test_seeds``, 101-107, frozen before session 4 tuned anything; seed 7 is
-spent) and the figures are pooled over every scene of every seed (``--altrender-seeds`` overrides).
+split's held-out seeds (``test_seeds``; the earlier seeds are ``spent_seeds``) and the figures are pooled over every scene of every seed (``--altrender-seeds`` overrides).
 Not part of the test run.
 """
 
@@ -102,18 +101,25 @@ def neon(backend, part: str) -> dict[str, float]:
     }
 
 
-def calibration(part: str, per_class: int = 3000) -> dict:
+def photo_segmenter(weights: Path | None):
+    """The photo route's segmenter: the committed model, or the one in ``weights`` (a training ``--out`` dir)."""
+    from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
+
+    return PhotoSegmenter() if weights is None else PhotoSegmenter(weights / PHOTO_WEIGHTS.name)
+
+
+def calibration(part: str, per_class: int = 3000, weights: Path | None = None) -> dict:
     """Calibration of the photo model's obstacle probability on the split's ``part`` (pixels sampled per
     class as in training): ECE of the top class, and a reliability table of P(building | tree | obstacle),
     with the isotonic map (fitted on the dev parts) and without it (the stages' temperatures only)."""
-    from app.perception.photo import OCCUPIED_CLASSES, PhotoSegmenter, calibrate_obstacle
+    from app.perception.photo import OCCUPIED_CLASSES, calibrate_obstacle
     from tools.perception.photo_training import (
         expected_calibration_error,
         obstacle_reliability,
         real_examples,
     )
 
-    seg = PhotoSegmenter()
+    seg = photo_segmenter(weights)
     knots, seg.calibration = seg.calibration, None
     rng = np.random.default_rng(1)
     ps, ys = [], []
@@ -224,8 +230,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-neon", action="store_true")
     parser.add_argument("--skip-dubai", action="store_true")
     parser.add_argument("--skip-calibration", action="store_true")
+    parser.add_argument("--photo-weights", type=Path, default=None,
+                        help="score the photo model in this directory (a photo_training --out) instead of the committed one")
     args = parser.parse_args(argv)
     backend = build_perception(Settings())
+    if args.photo_weights is not None:
+        backend.photo = photo_segmenter(args.photo_weights)
+        print(f"photo model: {args.photo_weights}")
     print(f"Table I, imagery the project did not draw ({args.part} split, app/perception/data/real_split.json)")
     if args.part == "spent":
         print("  spent parts: former test parts, already scored once (issue 13); figures on seen data, not held out")
@@ -240,6 +251,10 @@ def main(argv: list[str] | None = None) -> int:
               + ", ".join(f"{n} {pct(d[f'iou_{n}'])}" for n in DUBAI_CLASSES[1:]) + f"  [{d['seconds']:.0f} s; photo path {d['photo_path']}/{d['images']}]")
     if not args.skip_neon and not split()["neon"].get(args.part):
         print(f"NEON {args.part}: none (the deepforest wheel has no further annotated tile; see --part spent)")
+    elif not args.skip_neon and not any(True for _ in neon_tiles(args.part)):
+        print(f"NEON {args.part}: its tiles are not unpacked here (" + ", ".join(
+            f"{e['image']} from {e.get('wheel', 'deepforest-2.1.0')}" for e in split()["neon"][args.part])
+              + "): pip download --no-deps deepforest==VERSION and unzip it under /tmp/df-VERSION (see realdata.neon_root)")
     elif not args.skip_neon:
         n = neon(backend, args.part)
         print(f"NEON {args.part} ({', '.join(n['tiles'])}; {n['crowns']} crowns, 0.1 m/px): crown centres occupied "
@@ -252,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_calibration and not any(True for _ in dubai_tiles(args.part)) and not split()["neon"].get(args.part):
         print(f"calibration ({args.part}): no labelled images on this machine")
     elif not args.skip_calibration:
-        c = calibration(args.part)
+        c = calibration(args.part, weights=args.photo_weights)
         print(f"calibration of the photo model ({args.part}: {c['pixels']} pixels, balanced per class, Dubai + NEON): "
               f"ECE {100 * c['ece']:.1f} % (stage temperatures only: {100 * c['ece_raw']:.1f} %; isotonic map "
               f"fitted on dev: {'on' if c['isotonic'] else 'absent'}); obstacle probability bin: pixels, mean "

@@ -97,13 +97,15 @@ def dubai_labels(mask_rgb: np.ndarray) -> np.ndarray:
     return out
 
 
-def dubai_tiles(part: str, root: Path | None = None) -> Iterator[RealTile]:
-    """The Dubai images of the split's ``part`` (train, dev, test, spent) that are on this machine; an entry is
-    a tile name or ``{"tile": name, "parts": [image numbers]}``."""
+def dubai_tiles(part: str, root: Path | None = None, skip=()) -> Iterator[RealTile]:
+    """The Dubai images of the split's ``part`` (train, dev, test, spent) that are on this machine, less the
+    tiles named in ``skip`` (never read); an entry is a tile name or ``{"tile": name, "parts": [image numbers]}``."""
     cfg = split()["dubai"]
     root = (root or real_root()) / "dubai"
     for entry in cfg.get(part, []):
         tile, parts = (entry, None) if isinstance(entry, str) else (entry["tile"], set(entry["parts"]))
+        if tile in skip:
+            continue
         if not (root / tile / "images").is_dir():
             continue  # a reserved tile that is not on this machine (see missing_tiles)
         for img_path in sorted((root / tile / "images").glob("*.jpg")):
@@ -138,21 +140,67 @@ def truth_boxes(path: Path) -> np.ndarray:
 
 def neon_tiles(part: str, root: Path | None = None) -> Iterator[RealTile]:
     """The NEON images (column ranges) of the split's ``part``; crowns whose centre is in the range."""
+    for entry in split()["neon"].get(part, []):
+        yield from _neon_entry(entry, root)
+
+
+def _neon_entry(entry: dict, root: Path | None = None) -> Iterator[RealTile]:
+    """The one NEON image (column range) of a split entry, if its wheel is unpacked here."""
+    path = (root or neon_root(entry.get("wheel"))) / entry["image"]
+    if not path.is_file():
+        return  # a tile of another wheel version that is not unpacked here (see neon_root)
+    image = read_rgb(path)
+    boxes = truth_boxes(path.with_name(entry["boxes"])) if "boxes" in entry else voc_boxes(path.with_suffix(".xml"))
+    cols = image.shape[1]
+    c0, c1 = (int(round(f * cols)) for f in entry["columns"])
+    centre = (boxes[:, 0] + boxes[:, 2]) / 2
+    keep = (centre >= c0) & (centre < c1)
+    crowns = boxes[keep] - [c0, 0, c0, 0]
+    crowns[:, [0, 2]] = np.clip(crowns[:, [0, 2]], 0, c1 - c0)
+    name = f"{path.stem}[{entry['columns'][0]:.1f}:{entry['columns'][1]:.1f}]"
+    yield RealTile(name, np.ascontiguousarray(image[:, c0:c1]), split()["neon"]["meters_per_pixel"], crowns=crowns)
+
+
+#: the split's parts that make the model-selection pool (leave-one-tile-out); test and spent stay out
+POOL_PARTS = ("train", "dev")
+
+
+def tile_group(tile: RealTile) -> str:
+    """The tile a real image belongs to: the Dubai tile (``tile4``) or the NEON image's stem (``SOAP_061``)."""
+    return tile.name.split("/", 1)[0] if "/" in tile.name else tile.name.split("[", 1)[0]
+
+
+def pool_tiles(exclude=(), root: Path | None = None) -> Iterator[tuple[str, RealTile]]:
+    """(group, image) of the split's train and dev parts pooled (:data:`POOL_PARTS`), for leave-one-tile-out
+    model selection: every Dubai image of a pooled tile once, and each NEON image whole (its train and dev
+    column ranges joined when they meet). Groups named in ``exclude`` (a tile or a NEON stem) are left out.
+    The test and spent parts are never read."""
+    seen = set()
+    for part in POOL_PARTS:
+        for tile in dubai_tiles(part, root, skip=exclude):
+            group = tile_group(tile)
+            if tile.name not in seen:
+                seen.add(tile.name)
+                yield group, tile
     cfg = split()["neon"]
-    for entry in cfg.get(part, []):
-        path = (root or neon_root(entry.get("wheel"))) / entry["image"]
-        if not path.is_file():
-            continue  # a tile of another wheel version that is not unpacked here (see neon_root)
-        image = read_rgb(path)
-        boxes = truth_boxes(path.with_name(entry["boxes"])) if "boxes" in entry else voc_boxes(path.with_suffix(".xml"))
-        cols = image.shape[1]
-        c0, c1 = (int(round(f * cols)) for f in entry["columns"])
-        centre = (boxes[:, 0] + boxes[:, 2]) / 2
-        keep = (centre >= c0) & (centre < c1)
-        crowns = boxes[keep] - [c0, 0, c0, 0]
-        crowns[:, [0, 2]] = np.clip(crowns[:, [0, 2]], 0, c1 - c0)
-        name = f"{path.stem[:24]}[{entry['columns'][0]:.1f}:{entry['columns'][1]:.1f}]"
-        yield RealTile(name, np.ascontiguousarray(image[:, c0:c1]), cfg["meters_per_pixel"], crowns=crowns)
+    ranges: dict[str, list] = {}
+    for part in POOL_PARTS:
+        for entry in cfg.get(part, []):
+            ranges.setdefault(entry["image"], []).append(entry)
+    for image, entries in ranges.items():
+        spans = sorted(tuple(e["columns"]) for e in entries)
+        joined = [list(spans[0])]
+        for lo, hi in spans[1:]:
+            if lo <= joined[-1][1] + 1e-9:
+                joined[-1][1] = max(joined[-1][1], hi)
+            else:
+                joined.append([lo, hi])
+        if Path(image).stem in exclude:
+            continue
+        entry = {k: v for k, v in entries[0].items() if k != "columns"}
+        for span in joined:
+            for tile in _neon_entry({**entry, "columns": span}, root):
+                yield tile_group(tile), tile
 
 
 def crown_mask(crowns: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

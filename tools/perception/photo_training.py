@@ -5,7 +5,13 @@ calibrated by temperature on the split's dev parts, and the render / photograph 
 ``python -m tools.perception.photo_training`` writes ``app/perception/data/photo_mlp.npz``, ``photo_context_mlp.npz``,
 ``photo_segment_mlp.npz``, ``photo_calibration.npz`` and ``photo_gate.npz``;
 ``python -m tools.perception.photo_training --skip-gate --segment-only`` only the segment stage and the
-isotonic calibration, over the committed first two stages (how the committed segment stage was made).
+isotonic calibration, over the committed first two stages.
+
+``--pool`` trains on the split's train and dev parts pooled (Dubai tiles 1-4, the NEON images YELL 528000 and
+SOAP_061 whole), less ``--hold-out`` groups; with no dev part left, each stage's temperature is fitted on
+held-back training pixels and the isotonic map on the out-of-fold pixels of leave-one-tile-out folds
+(``--folds``, trained by :mod:`tools.perception.photo_loto`). ``--gsd-jitter`` adds Dubai examples resized
+with their stated m/px kept (:data:`MISSTATED_SCALES`). ``--out DIR`` writes the files elsewhere.
 
 Label mapping, stated plainly:
 - Dubai: building -> building, road -> road, water -> water, land -> open; **vegetation -> vegetation**
@@ -16,7 +22,7 @@ Label mapping, stated plainly:
   the corners of crown boxes) -> open. Pixels in a crown box but outside its ellipse are not sampled.
 - Renders (outdoor layouts, :data:`tools.perception.training.TRAIN_SEEDS` styles and
   ``TRAIN_LAYOUT_SEEDS`` random layouts only): ontology classes folded as :data:`RENDER_FOLD`.
-Never reads the split's test parts nor the independent renderer. Not imported by the service.
+Never reads the split's test or spent parts nor the independent renderer. Not imported by the service.
 """
 
 from __future__ import annotations
@@ -40,7 +46,7 @@ from app.perception.photo import (
     context_features,
     segment_features,
 )
-from app.perception.realdata import DUBAI_CLASSES, crown_mask, dubai_tiles, neon_tiles
+from app.perception.realdata import DUBAI_CLASSES, crown_mask, dubai_tiles, neon_tiles, pool_tiles
 
 PHOTO_CLASSES = ("open", "building", "road", "water", "vegetation", "tree", "obstacle")
 DUBAI_FOLD = {"building": "building", "land": "open", "road": "road", "vegetation": "vegetation", "water": "water"}
@@ -56,6 +62,28 @@ RENDER_FOLD = {
 NEON_BOOST = 4
 #: the working image side [px] at which the photo model sees an image (as the segmenter does)
 WORK_SIDE = 768
+#: Dubai examples are also drawn resized by these factors with the stated 1.0 m/px kept (``--gsd-jitter``):
+#: the tiles' real GSD is not published and differs per tile (0.8-2 m/px), so a user's stated scale is a
+#: guess; the model learns not to read object size against it too literally
+MISSTATED_SCALES = (0.65, 1.5)
+
+
+class Pool(tuple):
+    """The split's train and dev parts pooled, less the held-out groups (leave-one-tile-out)."""
+
+    def __new__(cls, hold_out=()):
+        return super().__new__(cls, ("pool", tuple(hold_out)))
+
+    @property
+    def hold_out(self) -> tuple[str, ...]:
+        return self[1]
+
+
+def _tiles(part, dubai: bool):
+    """The Dubai (``dubai``) or NEON images of a split part name or a :class:`Pool`."""
+    if isinstance(part, Pool):
+        return (t for _g, t in pool_tiles(part.hold_out) if (t.labels is not None) == dubai)
+    return dubai_tiles(part) if dubai else neon_tiles(part)
 
 
 def working(image: np.ndarray, mpp: float, side: int = WORK_SIDE) -> tuple[np.ndarray, float, float]:
@@ -79,7 +107,7 @@ def jitter(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.clip(out * 255, 0, 255).astype(np.uint8)
 
 
-def neon_crops(part: str, rng: np.random.Generator, n_crops: int = 4):
+def neon_crops(part, rng: np.random.Generator, n_crops: int = 4):
     """Extra NEON examples: random crops (half to all of the tile) at 0.1-0.4 m/px, jittered. The forest
     tiles are few against the Dubai images and the renders; without these the photo model reads a
     meadow and a crown alike at drone scale. The dev parts are never cropped (scored as they are)."""
@@ -92,14 +120,19 @@ def neon_crops(part: str, rng: np.random.Generator, n_crops: int = 4):
                    np.ascontiguousarray(labels[y0 : y0 + h, x0 : x0 + w]))
 
 
-def real_examples(part: str, rng: np.random.Generator, *, scales=(1.0,), augment: bool = True, dubai: bool = True):
-    """(image, m/px, label map over PHOTO_CLASSES with -1 = not sampled) of the split's real ``part``."""
-    for tile in dubai_tiles(part) if dubai else ():
+def real_examples(part, rng: np.random.Generator, *, scales=(1.0,), augment: bool = True, dubai: bool = True,
+                  misstated=()):
+    """(image, m/px, label map over PHOTO_CLASSES with -1 = not sampled) of the split's real ``part`` (a part
+    name or a :class:`Pool`); Dubai images also resized by each of ``misstated`` with their m/px kept."""
+    for tile in _tiles(part, True) if dubai else ():
         fold = np.array([-1] + [PHOTO_CLASSES.index(DUBAI_FOLD[c]) for c in DUBAI_CLASSES[1:]])
         labels = fold[tile.labels].astype(np.int16)
         for s in scales:
             yield scaled(tile.image, tile.meters_per_pixel, labels, s, rng, augment)
-    for tile in neon_tiles(part):
+        for s in misstated:
+            image, _mpp, lab = scaled(tile.image, tile.meters_per_pixel, labels, s, rng, augment)
+            yield image, tile.meters_per_pixel, lab
+    for tile in _tiles(part, False):
         shape = tile.image.shape[:2]
         labels = np.zeros(shape, np.int16)
         boxes = np.zeros(shape, bool)
@@ -176,10 +209,12 @@ def sample_context(examples, seg: PhotoSegmenter, rng: np.random.Generator, per_
 
 def train_context(args, rng: np.random.Generator) -> None:
     """Fit, calibrate (dev temperature) and save the second stage over the first stage's probabilities."""
-    seg = PhotoSegmenter()
+    seg = PhotoSegmenter(out_path(args, PHOTO_WEIGHTS))
     seg.context, seg.segment = None, None  # the first stage alone
-    x, y = sample_context(real_examples("train", rng, scales=(1.0, 0.5)), seg, rng, args.per_class)
-    xn, yn = sample_context(neon_crops("train", rng), seg, rng, args.per_class * NEON_BOOST)
+    train, _dev = parts(args)
+    x, y = sample_context(real_examples(train, rng, scales=(1.0, 0.5), misstated=args.misstated), seg, rng,
+                          args.per_class)
+    xn, yn = sample_context(neon_crops(train, rng), seg, rng, args.per_class * NEON_BOOST)
     x, y = np.concatenate([x, xn]), np.concatenate([y, yn])
     xr, yr = sample_context(render_examples(n_styles=3, n_layouts=8), seg, rng, args.per_class // 3)
     x, y = np.concatenate([x, xr]), np.concatenate([y, yr])
@@ -188,10 +223,11 @@ def train_context(args, rng: np.random.Generator) -> None:
     model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=(48,), epochs=args.epochs, batch=1024, lr=3e-3,
                       weight_decay=1e-5, class_weight=weight / weight.mean())
     print(f"context stage: {len(y)} pixels, training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
-    xd, yd = sample_context(real_examples("dev", rng, augment=False), seg, rng, args.per_class)
+    xd, yd = (sample_context(real_examples(_dev, rng, augment=False), seg, rng, args.per_class) if _dev is not None
+              else held_back(x, y, rng))
     report(model, xd, yd)
-    model.save(CONTEXT_WEIGHTS)
-    print(f"wrote {CONTEXT_WEIGHTS}")
+    model.save(out_path(args, CONTEXT_WEIGHTS))
+    print(f"wrote {out_path(args, CONTEXT_WEIGHTS)}")
 
 
 def sample_segment(examples, seg: PhotoSegmenter, rng: np.random.Generator, per_class: int):
@@ -211,10 +247,12 @@ def train_segment(args, rng: np.random.Generator) -> None:
     """Fit, calibrate (dev temperature) and save the segment stage over the first two stages: the
     residential blocks of the Dubai masks (houses + gardens + driveways labelled building as a whole) are
     a property of a superpixel and its block, not of a pixel."""
-    seg = PhotoSegmenter()
+    seg = PhotoSegmenter(out_path(args, PHOTO_WEIGHTS))
     seg.segment = None
-    x, y = sample_segment(real_examples("train", rng, scales=(1.0, 0.5)), seg, rng, args.per_class)
-    xn, yn = sample_segment(neon_crops("train", rng), seg, rng, args.per_class * NEON_BOOST)
+    train, _dev = parts(args)
+    x, y = sample_segment(real_examples(train, rng, scales=(1.0, 0.5), misstated=args.misstated), seg, rng,
+                          args.per_class)
+    xn, yn = sample_segment(neon_crops(train, rng), seg, rng, args.per_class * NEON_BOOST)
     xr, yr = sample_segment(render_examples(n_styles=3, n_layouts=8), seg, rng, args.per_class // 3)
     x, y = np.concatenate([x, xn, xr]), np.concatenate([y, yn, yr])
     counts = np.bincount(y, minlength=len(PHOTO_CLASSES)).astype(np.float64)
@@ -222,10 +260,11 @@ def train_segment(args, rng: np.random.Generator) -> None:
     model = train_mlp(x, y, list(PHOTO_CLASSES), hidden=(args.segment_hidden,), epochs=args.segment_epochs, batch=1024,
                       lr=3e-3, weight_decay=1e-5, class_weight=weight / weight.mean())
     print(f"segment stage: {len(y)} pixels, training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
-    xd, yd = sample_segment(real_examples("dev", rng, augment=False), seg, rng, args.per_class)
+    xd, yd = (sample_segment(real_examples(_dev, rng, augment=False), seg, rng, args.per_class) if _dev is not None
+              else held_back(x, y, rng))
     model = report(model, xd, yd)
-    model.save(SEGMENT_WEIGHTS)
-    print(f"wrote {SEGMENT_WEIGHTS}")
+    model.save(out_path(args, SEGMENT_WEIGHTS))
+    print(f"wrote {out_path(args, SEGMENT_WEIGHTS)}")
 
 
 def isotonic(x: np.ndarray, y: np.ndarray, n_bins: int = 40) -> tuple[np.ndarray, np.ndarray]:
@@ -255,7 +294,7 @@ def isotonic(x: np.ndarray, y: np.ndarray, n_bins: int = 40) -> tuple[np.ndarray
     return kx.astype(np.float32), np.maximum.accumulate(ky[first]).astype(np.float32)
 
 
-def obstacle_pixels(part: str, seg: PhotoSegmenter, rng: np.random.Generator, per_class: int):
+def obstacle_pixels(part, seg: PhotoSegmenter, rng: np.random.Generator, per_class: int):
     """(summed obstacle probability, truth obstacle, class probabilities, class) of pixels of the split's
     ``part`` sampled per class as in training, through the whole segmenter (its calibration off)."""
     ps, ys = [], []
@@ -272,15 +311,43 @@ def obstacle_pixels(part: str, seg: PhotoSegmenter, rng: np.random.Generator, pe
 def train_calibration(args, rng: np.random.Generator) -> None:
     """Isotonic map of the summed obstacle probability, fitted on the dev parts' pixels after all three
     stages (each already temperature-scaled): the stages were over-confident above 0.7."""
-    seg = PhotoSegmenter()
-    seg.calibration = None
-    p, truth, probs, y = obstacle_pixels("dev", seg, rng, args.per_class)
+    if args.pool:
+        # out of fold: each leave-one-tile-out model on the tiles it did not see (tools.perception.photo_loto)
+        from tools.perception.photo_loto import out_of_fold_pixels
+
+        p, truth, probs, y = out_of_fold_pixels(args.folds)
+        where = f"out-of-fold pixels of {len(args.folds)} leave-one-tile-out folds"
+    else:
+        seg = PhotoSegmenter(out_path(args, PHOTO_WEIGHTS))
+        seg.calibration = None
+        p, truth, probs, y = obstacle_pixels("dev", seg, rng, args.per_class)
+        where = "dev pixels"
     kx, ky = isotonic(p, truth.astype(np.float64))
-    np.savez(CALIBRATION, x=kx, y=ky)
-    print(f"calibration: {len(p)} dev pixels, {len(kx)} knots; ECE before {expected_calibration_error(probs, y):.3f}")
+    np.savez(out_path(args, CALIBRATION), x=kx, y=ky)
+    print(f"calibration: {len(p)} {where}, {len(kx)} knots; ECE before {expected_calibration_error(probs, y):.3f}")
     for row in obstacle_reliability(probs, y):
         print("  before {}: {} px, predicted {:.2f}, observed {:.2f}".format(*row))
-    print(f"wrote {CALIBRATION}")
+    print(f"wrote {out_path(args, CALIBRATION)}")
+
+
+def parts(args):
+    """(training examples' part, dev part or None): the split's train and dev parts, or with ``--pool`` the
+    pooled train + dev parts less ``--hold-out`` and no dev part (its temperatures are then fitted on
+    held-back training pixels, :func:`held_back`, and its calibration out of fold)."""
+    if args.pool:
+        return Pool(args.hold_out), None
+    return "train", "dev"
+
+
+def held_back(x: np.ndarray, y: np.ndarray, rng: np.random.Generator, n: int = 40_000):
+    """A random sample of training rows, to fit a stage's temperature when no dev part is kept apart."""
+    take = rng.choice(len(y), size=min(n, len(y)), replace=False)
+    return x[take], y[take]
+
+
+def out_path(args, default: Path) -> Path:
+    """Where a model file is written (and read by the next stage): ``--out`` or app/perception/data."""
+    return default if args.out is None else args.out / default.name
 
 
 def report(model: PixelMLP, xd: np.ndarray, yd: np.ndarray) -> PixelMLP:
@@ -444,7 +511,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cache", type=Path, default=None, help="sampled pixel features cache (.npz)")
     parser.add_argument("--hidden", type=int, nargs="+", default=[64, 48])
     parser.add_argument("--render-share", type=float, default=1 / 3, help="render pixels per class vs real")
+    parser.add_argument("--pool", action="store_true",
+                        help="train on the split's train + dev parts pooled (less --hold-out); calibration out of fold")
+    parser.add_argument("--hold-out", nargs="*", default=[], help="pooled groups left out (tile4, SOAP_061, ...)")
+    parser.add_argument("--folds", type=Path, nargs="*", default=[],
+                        help="leave-one-tile-out fold directories whose out-of-fold pixels fit the calibration")
+    parser.add_argument("--no-calibration", action="store_true", help="train the stages only (a fold)")
+    parser.add_argument("--gsd-jitter", action="store_true",
+                        help=f"Dubai examples also resized by {MISSTATED_SCALES} with the stated m/px kept")
+    parser.add_argument("--out", type=Path, default=None, help="directory for the model files (default: the app's)")
     args = parser.parse_args(argv)
+    args.misstated = MISSTATED_SCALES if args.gsd_jitter else ()
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        for f in (PHOTO_WEIGHTS, CONTEXT_WEIGHTS, SEGMENT_WEIGHTS):  # a stage-only run reads the committed rest
+            if not (args.out / f.name).is_file():
+                (args.out / f.name).write_bytes(f.read_bytes())
+    if args.pool and not args.no_calibration and not args.folds and not args.gate_only:
+        parser.error("--pool fits its calibration out of fold: give --folds DIR... or --no-calibration")
+    calibrate = (lambda: None) if args.no_calibration else (lambda: train_calibration(args, rng))
     rng = np.random.default_rng(0)
     if not args.skip_gate:
         gate = train_gate(rng)
@@ -454,24 +539,26 @@ def main(argv: list[str] | None = None) -> int:
     if args.context_only:
         train_context(args, rng)
         train_segment(args, rng)
-        train_calibration(args, rng)
+        calibrate()
         return 0
     if args.segment_only:
         train_segment(args, rng)
-        train_calibration(args, rng)
+        calibrate()
         return 0
     if args.calibration_only:
-        train_calibration(args, rng)
+        calibrate()
         return 0
     if args.cache is not None and args.cache.is_file():
         with np.load(args.cache) as data:
             x, y, xr, yr, xd, yd = (data[k] for k in ("x", "y", "xr", "yr", "xd", "yd"))
     else:
-        x, y = sample_pixels(real_examples("train", rng, scales=(1.0, 0.5)), rng, args.per_class)
-        xn, yn = sample_pixels(neon_crops("train", rng), rng, args.per_class * NEON_BOOST)
+        train, dev = parts(args)
+        x, y = sample_pixels(real_examples(train, rng, scales=(1.0, 0.5), misstated=args.misstated), rng,
+                             args.per_class)
+        xn, yn = sample_pixels(neon_crops(train, rng), rng, args.per_class * NEON_BOOST)
         x, y = np.concatenate([x, xn]), np.concatenate([y, yn])
         xr, yr = sample_pixels(render_examples(), rng, args.per_class // 3)
-        xd, yd = sample_pixels(real_examples("dev", rng, augment=False), rng, args.per_class)
+        xd, yd = sample_pixels(real_examples(dev, rng, augment=False), rng, args.per_class) if dev else held_back(x, y, rng)
         if args.cache is not None:
             np.savez(args.cache, x=x, y=y, xr=xr, yr=yr, xd=xd, yd=yd)
     keep = rng.random(len(yr)) < min(args.render_share * 3, 1.0)
@@ -484,11 +571,11 @@ def main(argv: list[str] | None = None) -> int:
                       weight_decay=1e-5, class_weight=weight / weight.mean())
     print(f"training accuracy {np.mean(model.logits(x).argmax(axis=1) == y):.3f}")
     model = report(model, xd, yd)
-    model.save(PHOTO_WEIGHTS)
-    print(f"wrote {PHOTO_WEIGHTS}, {GATE_WEIGHTS}")
+    model.save(out_path(args, PHOTO_WEIGHTS))
+    print(f"wrote {out_path(args, PHOTO_WEIGHTS)}")
     train_context(args, rng)
     train_segment(args, rng)
-    train_calibration(args, rng)
+    calibrate()
     return 0
 
 
