@@ -87,7 +87,7 @@ def test_out_of_fold_pixels_pool_the_folds_caches(tmp_path):
         np.savez(d / "oof.npz", probs=probs, y=np.array([0, PHOTO_CLASSES.index("tree"), 2]))
         folds.append(d)
     p, truth, probs, y = out_of_fold_pixels(folds)
-    assert len(p) == 6 and np.allclose(p, 3 / k)
+    assert len(p) == 6 and np.allclose(p, 3 / k) and probs.shape == (6, k) and y.tolist() == [0, 5, 2] * 2
     assert truth.tolist() == [False, True, False] * 2
 
 

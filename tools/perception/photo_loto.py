@@ -18,6 +18,12 @@ calibration (ECE, reliability) out of fold. The split's test and spent parts are
 
 from __future__ import annotations
 
+import os
+
+# one BLAS thread: the small matrix products of the MLP training run 30x slower with two threads on a loaded
+# two-core machine (measured: 65 ms against 2 ms of CPU a batch); set before numpy is first imported
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import itertools
 import json

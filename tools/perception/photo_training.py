@@ -27,6 +27,12 @@ Never reads the split's test or spent parts nor the independent renderer. Not im
 
 from __future__ import annotations
 
+import os
+
+# one BLAS thread: the small matrix products of the MLP training run 30x slower with two threads on a loaded
+# two-core machine (measured: 65 ms against 2 ms of CPU a batch); set before numpy is first imported
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 from pathlib import Path
 
