@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import os
 
-# one BLAS thread: the small matrix products of the MLP training run 30x slower with two threads on a loaded
-# two-core machine (measured: 65 ms against 2 ms of CPU a batch); set before numpy is first imported
+# one BLAS thread for the folds (inherited by their training processes): the MLP's small matrix products run
+# 30x slower with two threads on a loaded two-core machine (65 ms against 2 ms of CPU a batch, measured). The
+# weights' bytes depend on the thread count; the folds are never committed
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse

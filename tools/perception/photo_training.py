@@ -13,6 +13,11 @@ held-back training pixels and the isotonic map on the out-of-fold pixels of leav
 (``--folds``, trained by :mod:`tools.perception.photo_loto`). ``--gsd-jitter`` adds Dubai examples resized
 with their stated m/px kept (:data:`MISSTATED_SCALES`). ``--out DIR`` writes the files elsewhere.
 
+BLAS threads: on a loaded two-core machine ``OPENBLAS_NUM_THREADS=1`` makes the MLP training about 30 times
+faster (65 ms against 2 ms of CPU a batch, measured), but the float rounding, and so the weights' bytes, depend
+on the thread count: the committed weights were trained with the default (two threads on this machine), so
+reproduce them without it. :mod:`tools.perception.photo_loto` sets one thread for its folds.
+
 Label mapping, stated plainly:
 - Dubai: building -> building, road -> road, water -> water, land -> open; **vegetation -> vegetation**
   although it holds lawn and trees alike (the masks do not separate them). The photo model therefore
@@ -26,12 +31,6 @@ Never reads the split's test or spent parts nor the independent renderer. Not im
 """
 
 from __future__ import annotations
-
-import os
-
-# one BLAS thread: the small matrix products of the MLP training run 30x slower with two threads on a loaded
-# two-core machine (measured: 65 ms against 2 ms of CPU a batch); set before numpy is first imported
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 from pathlib import Path
