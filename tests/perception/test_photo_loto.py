@@ -109,9 +109,18 @@ def test_bench_scores_the_neon_test_part_from_its_wheel_folder(tmp_path, monkeyp
     crowns on sand, listed in a ``*_truth.csv`` as deepforest writes it."""
     import cv2
 
+    import copy
+
+    import app.perception.realdata as realdata
+    import benchmarks.bench_perception_real as bench
     from benchmarks.bench_perception_real import main
 
-    entry = split()["neon"]["test"][0]
+    # the tile that was session 6's test part (spent since it was scored); its entry names its wheel and truth csv
+    entry = next(e for e in split()["neon"]["test"] + split()["neon"]["spent"] if "wheel" in e)
+    patched = copy.deepcopy(split())
+    patched["neon"]["test"] = [entry]
+    monkeypatch.setattr(realdata, "split", lambda: patched)
+    monkeypatch.setattr(bench, "split", lambda: patched)
     rng = np.random.default_rng(1)
     image = np.clip(rng.normal(175, 12, (160, 160, 3)), 0, 255).astype(np.uint8)
     rows = ["image_path,xmin,xmax,ymin,ymax,label"]
