@@ -77,9 +77,24 @@ def own_noun(label: str) -> str | None:
     key = re.sub(r"[\s\-_]+", " ", label.strip().lower().strip(".,;:"))
     key = re.sub(r"^(a|an|the) ", "", key).strip()
     for form in _forms(key):
-        if form in OWN_NOUNS:
+        if form in OWN_NOUNS and not kind_of_its_class(form):
             return form.replace(" ", "_")
     return None
+
+
+#: CONVENTIONS.md's own examples of a kind of a listed class that WordNet files elsewhere (its "lane" is a path)
+CONVENTION_KINDS = {"lane": "road"}
+
+
+def kind_of_its_class(noun: str) -> bool:
+    """True when the ontology's class for ``noun`` is one WordNet's hypernyms put one of its senses under
+    (CONVENTIONS.md: "a street, lane or motorway is a road; a footbridge or viaduct a bridge; an oak or palm a
+    tree"): then the synonym is taken. A noun that only resembles its class ("hut" shed, "post" pillar, "shelf"
+    rack, "canopy" tree) stays its own."""
+    from app.mission import nouns
+
+    cls = ontology_label(noun)
+    return CONVENTION_KINDS.get(noun) == cls or cls in nouns.listed_kinds(noun.replace(" ", "_"))
 
 
 def normalise_label(label: str) -> str:

@@ -7,6 +7,8 @@ Two questions are asked of it, both about open classes (a thing the ontology doe
   "classroom window", "compressor exhaust") is a head noun with a modifier that says where or whose it is.
 - **What kind of thing is a noun?** Each lemma keeps the lexicographer files of its senses, most frequent sense
   first: a noun whose first sense is a person ("nurse", "trespasser") or an animal ("calf", "camel") is one.
+  It also keeps the listed classes its senses are kinds of in WordNet's hypernyms ("motorway" a road, "oak" a
+  tree, "viaduct" a bridge), for CONVENTIONS.md's "a kind of a listed class is that class".
 
 The table is 0.6 MB gzipped, shipped with the package and read once on first use (offline).
 """
@@ -27,19 +29,26 @@ CONCRETE = frozenset({ANIMAL, ARTIFACT, LOCATION, OBJECT, PERSON, PLANT})
 
 
 @lru_cache(maxsize=1)
-def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str]]:
+def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str], dict[str, str],
+                      dict[str, frozenset[str]]]:
     rows: dict[str, tuple[str, ...]] = {}
     places: set[str] = set()
     kinds: dict[str, str] = {}
+    first_listed: dict[str, str] = {}
+    any_listed: dict[str, frozenset[str]] = {}
     with gzip.open(TABLE, "rt", encoding="utf-8") as fh:
         for line in fh:
-            lemma, files, flags, kind = line.rstrip("\n").split("\t")
+            lemma, files, flags, kind, first, listed = line.rstrip("\n").split("\t")
             rows[lemma] = tuple(files[i:i + 2] for i in range(0, len(files), 2))
             if "p" in flags:
                 places.add(lemma)
             if kind:
                 kinds[lemma] = kind
-    return rows, frozenset(places), kinds
+            if first:
+                first_listed[lemma] = first
+            if listed:
+                any_listed[lemma] = frozenset(listed.split(","))
+    return rows, frozenset(places), kinds, first_listed, any_listed
 
 
 def _key(lemma: str) -> str:
@@ -82,3 +91,16 @@ def kind_of(lemma: str) -> str | None:
     if kind in ("person", "animal") and ARTIFACT in senses(lemma):
         return None
     return kind
+
+
+def listed_kind(lemma: str) -> str | None:
+    """The listed class (CONVENTIONS.md, "a *kind of* a listed class") the noun's most frequent sense falls under
+    in WordNet's hypernyms: ``road`` ("motorway", "avenue"), ``bridge`` ("footbridge", "viaduct"), ``tree``
+    ("oak"), ``fence``, ``wall``, ``shed``, ``roof``, ``tank``; None for the class's own word and for a noun
+    that only resembles one ("hut", "post", "mast", "shelf")."""
+    return _table()[3].get(_key(lemma))
+
+
+def listed_kinds(lemma: str) -> frozenset[str]:
+    """The listed classes any of the noun's senses falls under ("palm": first a hand's, then a ``tree``)."""
+    return _table()[4].get(_key(lemma), frozenset())

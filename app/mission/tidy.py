@@ -190,6 +190,12 @@ def tidy_class(cls: str | None) -> str | None:
         kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])
         if kind and (len(head) == 1 or nouns.lexicalised(head) or kind in ("boat", "vehicle")):
             return kind  # a compound's head names a person or animal too rarely ("taxiway bravo") to take it
+        # a kind of a listed class (CONVENTIONS.md: "a motorway is a road, a viaduct a bridge"): the head noun's,
+        # when the ontology does not already name it ("hedge" is vegetation, though WordNet files it under
+        # fences). A compound English lists as one noun keeps its name ("water tower", though WordNet's is a tank)
+        listed = nouns.listed_kind(head[-1])
+        if listed and (len(head) == 1 or not nouns.lexicalised(head)) and not _known(head[-1]):
+            return listed
     last = parts[-1]
     if last.isalpha() and singular(last) != last and not nouns.is_noun(last) and nouns.is_noun(singular(last)):
         cut = True  # CONVENTIONS.md: a class is singular ("blowers B1-B4" is blower, "settlement tanks" tank)

@@ -140,7 +140,7 @@ def test_an_adjective_after_and_is_a_manner_not_an_unknown_task():
 
 def test_it_refers_to_a_thing_not_an_event():
     assert keys("The footbridge by the weir was closed after the storm. Inspect it for cracks.") == [
-        "inspect:footbridge"]  # a noun of its own (CONVENTIONS.md, families only; session 6)
+        "inspect:bridge"]  # a kind of bridge (CONVENTIONS.md, session 6 clarification)
 
 
 def test_every_place_listed_before_for_someone_is_where_they_are_sought():

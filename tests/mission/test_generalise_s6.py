@@ -18,8 +18,9 @@ def keys(text: str) -> list[str]:
 
 
 @pytest.mark.parametrize("label, cls", [
-    ("hut", "hut"), ("huts", "hut"), ("post", "post"), ("the street", "street"), ("shelves", "shelf"),
-    ("oak", "oak"), ("barn", "barn"),  # nouns outside the families stay their own class
+    ("hut", "hut"), ("huts", "hut"), ("post", "post"), ("shelves", "shelf"),
+    ("barn", "barn"),  # nouns outside the families that only resemble a listed class stay their own class
+    ("the street", "road"), ("oak", "tree"),  # kinds of a listed class are it (session 6)
     ("hiker", "person"), ("lorry", "vehicle"), ("ferry", "boat"), ("crate", "box"), ("orchard", "vegetation"),
     ("quay", "pier"), ("school", "building"),  # the families
     ("gang", "person"), ("queues", "person"), ("crowd", "person"), ("flock", "animal"),  # groups are their members
@@ -156,10 +157,10 @@ def test_if_you_get_a_chance_is_optional():
     assert {t.target_class: t.required for t in spec.tasks}.get("signage") is False
 
 
-@pytest.mark.parametrize("text", ["First of all, check the water tower.", "First of all check the water tower."])
+@pytest.mark.parametrize("text", ["First of all, check the silo.", "First of all check the silo."])
 def test_first_of_all_is_a_priority_before_the_verb(text):
     reading = RULES.read(text)
-    assert [(t.kind.value, t.target_class, t.priority) for t in reading.spec.tasks] == [("inspect", "water_tower", 5)]
+    assert [(t.kind.value, t.target_class, t.priority) for t in reading.spec.tasks] == [("inspect", "silo", 5)]
     assert not reading.warnings
 
 

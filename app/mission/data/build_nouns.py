@@ -10,7 +10,9 @@ One line per English noun lemma of one to three words: the lemma (words joined b
 lexicographer files of its senses, most frequent sense first, as two-digit numbers without separators
 (``05`` noun.animal, ``06`` noun.artifact, ``15`` noun.location, ``18`` noun.person, ...), a tab, and ``p`` when
 its most frequent sense is a built place something stands in or on: a hyponym of building.n.01, room.n.01
-or facility.n.01. Lemmas with digits are left out.
+or facility.n.01, a tab, the class of :data:`KINDS` its most frequent sense falls under, a tab, the class of
+:data:`LISTED_KINDS` its most frequent sense falls under, a tab, and those any of its senses falls under (comma
+separated). Lemmas with digits are left out.
 """
 
 from __future__ import annotations
@@ -24,6 +26,12 @@ PLACES = frozenset({"02913152", "04105893", "03315023"})
 #: the ontology classes CONVENTIONS.md defines by kind ("people of any kind", "any boat, ship, yacht", "any car,
 #: truck, bus, van") and their WordNet 3.0 synsets: person.n.01, animal.n.01, vessel.n.02, motor_vehicle.n.01
 KINDS = {"person": "00007846", "animal": "00015388", "boat": "04530566", "vehicle": "03791235"}
+#: listed classes a noun may be a kind of (CONVENTIONS.md, session 6: "a street is a road, an oak a tree"), and
+#: their WordNet 3.0 synsets: road.n.01, bridge.n.01, tree.n.01, fence.n.01, wall.n.01, shed.n.01, roof.n.01,
+#: tank.n.02 (storage tank). Left out: classes whose synset covers things the class does not (container.n.01 is
+#: any bag or bottle, grass.n.01 holds wheat), and the ambiguous heads (rack, table).
+LISTED_KINDS = {"road": "04096066", "bridge": "02898711", "tree": "13104059", "fence": "03327234",
+                "wall": "04546855", "shed": "04187547", "roof": "04105068", "tank": "04388743"}
 
 
 def build(wordnet: Path, out: Path) -> int:
@@ -67,7 +75,13 @@ def build(wordnet: Path, out: Path) -> int:
         place = "p" if is_place(offsets[0], set()) else ""
         kinds = [o for o in offsets if o not in instances][:1]
         kind = next((k for o in kinds for h in [above(o, set())] for k, top in KINDS.items() if top in h), "")
-        rows.append(f"{lemma.replace('-', '_')}\t{''.join(files)}\t{place}\t{kind}")
+        # the listed class the most frequent sense is a kind of, and those any sense is (a synset is not its own
+        # kind: "road" is no kind of road; "palm" is first a hand's, then a tree)
+        first = next((k for o in kinds for h in [above(o, set()) - {o}] for k, top in LISTED_KINDS.items()
+                      if top in h), "")
+        listed = sorted({k for o in offsets if o not in instances for h in [above(o, set()) - {o}]
+                         for k, top in LISTED_KINDS.items() if top in h})
+        rows.append(f"{lemma.replace('-', '_')}\t{''.join(files)}\t{place}\t{kind}\t{first}\t{','.join(listed)}")
     with out.open("wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", compresslevel=9, mtime=0) as fh:
         fh.write(("\n".join(rows) + "\n").encode())
     return len(rows)
