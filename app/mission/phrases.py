@@ -375,8 +375,18 @@ _TIMES = re.compile(r"\b(\d+)\s?x\b(?=\s+[A-Za-z])|\s+x\d+\b")
 #: a work order's label for one task at the start of its clause: "T1", "Task A:", "(1)", "(a)"
 _LABEL = r"(?:T\d{1,2}|[Tt]ask\s+[A-H1-9]|\(\d{1,2}\)|\([a-h]\))"
 _LABELLED = re.compile(rf"(?:^|(?<=[.;:,]))(\s*)({_LABEL})\s*:?\s+(?=[A-Za-z])")
-_LABEL_ORDER = re.compile(rf"\b(?:sequence|order)\s*:?\s*((?:{_LABEL})(?:\s*(?:>|->|,|then)\s*(?:{_LABEL}))+)"
+_LABEL_ORDER = re.compile(rf"\b(?:sequence|seq|order)\s*:?\s*((?:{_LABEL})(?:\s*(?:>|->|,|then)\s*(?:{_LABEL}))+)"
                           rf"|((?:{_LABEL}|\b[A-H]\b))\s+(after|before)\s+((?:{_LABEL}|\b[A-H]\b))", re.IGNORECASE)
+
+
+#: a reference in capitals (words of capitals, digits and marks) right before the first task label, no colon:
+#: "SOL-PM T1 ...", "RAIL WO-882 T1 ...", "O&G T1 ..."
+_REF_BEFORE_LABEL = re.compile(rf"^\s*([A-Z][A-Z0-9&/#.-]*(?:\s+[A-Z0-9][A-Z0-9&/#.-]*){{0,3}})\s+(?:/\s+)?(?=(?:{_LABEL})\s)")
+
+
+#: a work order's note that its tasks have no order: "no seq", "no sequence", "T3 independent"
+_NO_ORDER = re.compile(rf"(?:[;,]\s*|\b)(?:no\s+seq(?:uence)?|(?:{_LABEL})\s+independent)\b(?=\s*(?:[;,.]|$))",
+                       re.IGNORECASE)
 
 
 def _label_key(label: str) -> str:
@@ -401,12 +411,14 @@ def _labels(text: str) -> tuple[str, str | None]:
     dropped, and the order stated over labels ("Sequence T1>T2>T3", "B after A; C after B", "(a) before (b)")
     becomes the order of the labelled tasks' kinds ("Order: scan > visit > deliver")."""
     kinds: dict[str, str] = {}
+    labels = 0
     for m in _LABELLED.finditer(text):
+        labels += 1
         clause = re.split(r"[.;|]", text[m.end():], maxsplit=1)[0]
         kind = _kind_of_clause(clause)
         if kind:
             kinds.setdefault(_label_key(m.group(2)), kind)
-    if len(kinds) < 2:
+    if labels < 2:
         return text, None
     chain: list[str] = []
     for m in _LABEL_ORDER.finditer(text):
@@ -416,6 +428,8 @@ def _labels(text: str) -> tuple[str, str | None]:
             first, second = (m.group(4), m.group(2)) if m.group(3).lower() == "after" else (m.group(2), m.group(4))
             steps = [_label_key(first), _label_key(second)]
         if not all(s in kinds for s in steps):
+            if all(_label_key(s) for s in steps) and m.group(1):  # "seq T1>T2" over a task of no known kind
+                text = text.replace(m.group(0), " ")
             continue
         if chain and chain[-1] == steps[0]:
             chain.extend(steps[1:])
@@ -456,13 +470,23 @@ def work_order(text: str) -> tuple[str, list[str]]:
     m = _WORK_ORDER_REF.match(text) or _HEAD.match(text)
     if m and (any(c.isdigit() or c in "-&/#" for c in m.group(1)) or m.group(1).lower().endswith("tasking")
               or m.group(1).lower() in _NOTE_HEADS) and not _kind_of_clause(m.group(1)):
-        dropped.append(m.group(1).strip())
-        text = text[m.end():]
+        reference, label = m.group(1).strip(), re.search(rf"\s({_LABEL})$", m.group(1).strip())
+        if label:  # "EQ-RESP T1: lidar survey ...": the first task's label ends the reference
+            reference = reference[:label.start()].strip()
+        dropped.append(reference)
+        text = f"{label.group(1)} {text[m.end():]}" if label else text[m.end():]
+    ref = _REF_BEFORE_LABEL.match(text)  # "SOL-PM T1 IR inspect ...": a reference in capitals, then the first label
+    if not dropped and ref and not _kind_of_clause(ref.group(1)):
+        dropped.append(ref.group(1).strip())
+        text = text[ref.end():]
     caps = _CAPS_SENTENCE.match(text)  # "SAR TASKING SECTOR B3.": a work order's title in capitals
     if caps and not _kind_of_clause(caps.group(1)) and len(text) > caps.end():
         dropped.append(caps.group(1).strip())
         text = text[caps.end():]
     text = text.replace(" | ", "; ").replace("|", ";")
+    if re.search(rf"(?:^|\s/\s)(?:{_LABEL})\s", text):
+        text = text.replace(" / ", "; ")  # "FLD-3 / T1 scan ... / T2 deliver ...": a slash between labelled tasks
+    text = _NO_ORDER.sub("", text)
     text, order = _labels(text)
     text = _instrument_brackets(text)
     text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:yes|y|true)\b", "return to base", text, flags=re.IGNORECASE)
@@ -509,8 +533,31 @@ def instrument_verbs(text: str) -> str:
         if m.start() < start or word.lower() not in lexicon.INSTRUMENTS or word.lower() in {
                 "camera", "cam", "video", "visual", "scanner"}:
             continue
+        after = re.match(r"\s*([A-Za-z]+)", text[m.end():])
+        if after and (after.group(1).lower() in lexicon.VERBS or after.group(1).lower() in lexicon.TASK_NOUNS):
+            continue  # "lidar scan atrium", "IR insp flare tip": the instrument before its task's own word
         end = m.end() + re.search(r"\s*(?:[;,.!?]|\band\b|\bthen\b|$)", text[m.end():]).start()
         out.append(f"{text[start:m.start()]}{m.group(1)}scan {text[m.end():end]} with {word}")
+        start = end
+    return "".join(out) + text[start:]
+
+
+_CLAUSE_WORDS = re.compile(r"(^|[.;!?]\s+|,\s+(?:then\s+|and\s+)?|\b(?:then|and)\s+)([A-Za-z]+)\s+([A-Za-z]+)\b(?=\s+[A-Za-z0-9])")
+
+
+def instrument_first(text: str) -> str:
+    """"lidar scan tank bund;" -> "scan tank bund with lidar;": an instrument word (lexicon.INSTRUMENTS) opening a
+    clause before the task's own verb or noun is said with the task, not taken for the verb: only instruments
+    that are also task verbs ("lidar", "photo", "video") are moved, before an object; "thermal pass" and "Lidar
+    scan, lawns." stay verbless items."""
+    out, start = [], 0
+    for m in _CLAUSE_WORDS.finditer(text):
+        word, task = m.group(2), m.group(3).lower()
+        if m.start() < start or word.lower() not in lexicon.INSTRUMENTS or word.lower() not in lexicon.VERBS or not (
+                task in lexicon.VERBS or task in lexicon.TASK_NOUNS) or task in lexicon.INSTRUMENTS:
+            continue
+        end = m.end() + re.search(r"\s*(?:[;,.!?]|\band\b|\bthen\b|$)", text[m.end():]).start()
+        out.append(f"{text[start:m.start()]}{m.group(1)}{m.group(3)}{text[m.end():end]} with {word}")
         start = end
     return "".join(out) + text[start:]
 

@@ -1,0 +1,47 @@
+"""Session 6, second round: work-order notation a seventh style of writer uses (labels after a bare reference)."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.mission.phrases import instrument_first, work_order
+from app.mission.rules import RulesInterpreter
+
+RULES = RulesInterpreter()
+
+
+def keys(text: str) -> list[str]:
+    return sorted(f"{t.kind.value}:{t.target_class}" for t in RULES.interpret(text).tasks)
+
+
+def test_a_reference_in_capitals_before_the_first_label_is_dropped():
+    text, dropped = work_order("ZZ-OPS T1 inspect the mast; T2 photo the gate; seq T1>T2.")
+    assert dropped == ["ZZ-OPS"]
+    assert "T1" not in text and "Order: inspect > photograph." in text
+
+
+def test_a_label_inside_the_reference_before_its_colon_is_the_first_label():
+    text, dropped = work_order("XR-9 T1: scan the yard; T2: inspect the shed; seq T1>T2.")
+    assert dropped == ["XR-9"] and "Order: scan > inspect." in text
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("QQ T1 IR inspect the north mast; T2 photo exhaust fans; seq T1>T2.",
+     ["inspect:mast", "photograph:exhaust_fan"]),
+    ("QQ-1 / T1 scan sector C for persons / T2 photo the gate / no RTB.", ["photograph:gate", "scan:person"]),
+    ("QQ T1 lidar survey plots A-D; T2 photo silo exterior; no seq; RTB.", ["photograph:silo", "scan:plot"]),
+])
+def test_every_labelled_task_is_read(text, expected):
+    assert keys(text) == expected
+
+
+def test_an_order_over_a_task_of_no_known_kind_is_dropped_not_refused():
+    spec = RULES.interpret("QQ: T1 inspect the mast; T2 IR nacelle; seq T1>T2.")
+    assert [t.kind.value for t in spec.tasks] == ["inspect"]
+
+
+def test_an_instrument_that_is_also_a_verb_goes_with_the_task_word_after_it():
+    assert instrument_first("lidar scan stockpiles; inspect hoist.") == "scan stockpiles with lidar; inspect hoist."
+    assert instrument_first("Lidar scan, lawns.") == "Lidar scan, lawns."  # a verbless item
+    assert instrument_first("thermal pass over the basins") == "thermal pass over the basins"  # not a verb
+
