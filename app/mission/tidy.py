@@ -278,7 +278,8 @@ def _verb_not_object(cls: str, words: list[str]) -> bool:
     for i in uses:
         before = words[i - 1] if i else "."
         subject = ("NOUN" in word_classes(before) and words[i] != cls  # "Quick favour: monitoring says"
-                   and (i < 2 or not words[i - 2].isalpha()))
+                   and (i < 2 or not words[i - 2].isalpha())
+                   and before not in lexicon.VERBS)  # "scan stockpiles;": a task verb and its object
         if before.isalpha() and before not in CLAUSE_OPENERS and not subject:
             return False  # "inspect silo", "the keep", "two passes", "the ore stockpiles": an object
         if before == "to" and i >= 2 and words[i - 2] in {"it", "them", "him", "her", "this", "these", "those", "one"}:

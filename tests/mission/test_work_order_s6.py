@@ -45,3 +45,8 @@ def test_an_instrument_that_is_also_a_verb_goes_with_the_task_word_after_it():
     assert instrument_first("Lidar scan, lawns.") == "Lidar scan, lawns."  # a verbless item
     assert instrument_first("thermal pass over the basins") == "thermal pass over the basins"  # not a verb
 
+
+
+@pytest.mark.parametrize("text", ["scan stockpiles; inspect hoist.", "Scan stockpiles and inspect the hoist."])
+def test_a_task_verb_before_a_bare_plural_is_no_subject(text):
+    assert keys(text) == ["inspect:hoist", "scan:stockpile"]  # not "stockpiles" as the verb of "scan"
