@@ -230,7 +230,7 @@ def score_unreadable(interpreter, cases: list[dict[str, Any]]) -> list[dict[str,
 def _breakdown(results: list[dict[str, Any]], field: str) -> str:
     groups: dict[str, list[bool]] = defaultdict(list)
     for r in results:
-        groups[r["case"][field]].append(r["outcome"] == "ok")
+        groups[str(r["case"].get(field, "none"))].append(r["outcome"] == "ok")  # unreadable.json has no style
     return "  ".join(f"{name} {sum(v)}/{len(v)}" for name, v in sorted(groups.items()))
 
 
