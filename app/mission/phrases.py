@@ -384,6 +384,11 @@ _LABEL_ORDER = re.compile(rf"\b(?:sequence|seq|order)\s*:?\s*((?:{_LABEL})(?:\s*
 _REF_BEFORE_LABEL = re.compile(rf"^\s*([A-Z][A-Z0-9&/#.-]*(?:\s+[A-Z0-9][A-Z0-9&/#.-]*){{0,3}})\s+(?:/\s+)?(?=(?:{_LABEL})\s)")
 
 
+#: work-order verbs: "photo-doc(ument)" is a photograph, "spot-inspect"/"spot-check" the verb after "spot-"
+_PHOTO_DOC = re.compile(r"\bphoto[- ]?doc(?:ument)?\b", re.IGNORECASE)
+_SPOT_VERB = re.compile(r"\bspot-(inspect|check|scan|photograph|clean)\b", re.IGNORECASE)
+#: a chainage (a position along a railway, road or pipeline): "ch 12.4-12.9 km", "ch 12.6", "CH 3+200"
+_CHAINAGE = re.compile(r"\s+ch\.?\s*\d+(?:[.+]\d+)?(?:\s*-\s*\d+(?:[.+]\d+)?)?(?:\s*km)?\b", re.IGNORECASE)
 #: a work order's note that its tasks have no order: "no seq", "no sequence", "T3 independent"
 _NO_ORDER = re.compile(rf"(?:[;,]\s*|\b)(?:no\s+seq(?:uence)?|(?:{_LABEL})\s+independent)\b(?=\s*(?:[;,.]|$))",
                        re.IGNORECASE)
@@ -484,6 +489,9 @@ def work_order(text: str) -> tuple[str, list[str]]:
         dropped.append(caps.group(1).strip())
         text = text[caps.end():]
     text = text.replace(" | ", "; ").replace("|", ";")
+    text = _PHOTO_DOC.sub("photograph", text)  # "photo-doc LP separator", "photo-document the gate"
+    text = _SPOT_VERB.sub(lambda v: v.group(1), text)  # "spot-inspect flagged rows", "spot-check the valves"
+    text = _CHAINAGE.sub("", text)  # "embankment ch 12.4-12.9 km": a position along the line, not the thing's name
     if re.search(rf"(?:^|\s/\s)(?:{_LABEL})\s", text):
         text = text.replace(" / ", "; ")  # "FLD-3 / T1 scan ... / T2 deliver ...": a slash between labelled tasks
     text = _NO_ORDER.sub("", text)

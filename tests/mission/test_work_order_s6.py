@@ -50,3 +50,13 @@ def test_an_instrument_that_is_also_a_verb_goes_with_the_task_word_after_it():
 @pytest.mark.parametrize("text", ["scan stockpiles; inspect hoist.", "Scan stockpiles and inspect the hoist."])
 def test_a_task_verb_before_a_bare_plural_is_no_subject(text):
     assert keys(text) == ["inspect:hoist", "scan:stockpile"]  # not "stockpiles" as the verb of "scan"
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("QQ T1 lidar survey cutting ch 3.1-3.4 km; T2 photo culvert ch 3.2; seq T1>T2.",
+     ["photograph:culvert", "scan:cutting"]),  # a chainage is a position, not part of the name
+    ("QQ: T1 photo-doc the north gate; T2 spot-inspect the valves; seq T1>T2.",
+     ["inspect:valve", "photograph:gate"]),
+])
+def test_work_order_verbs_and_chainages(text, expected):
+    assert keys(text) == expected
