@@ -190,6 +190,12 @@ def tidy_class(cls: str | None) -> str | None:
         kind = nouns.kind_of("_".join(head)) if len(head) == 1 or nouns.lexicalised(head) else nouns.kind_of(head[-1])
         if kind and (len(head) == 1 or nouns.lexicalised(head) or kind in ("boat", "vehicle")):
             return kind  # a compound's head names a person or animal too rarely ("taxiway bravo") to take it
+        # a kind of a listed class (CONVENTIONS.md: "a motorway is a road, a viaduct a bridge"): the head noun's,
+        # when the ontology does not already name it ("hedge" is vegetation, though WordNet files it under
+        # fences). A compound English lists as one noun keeps its name ("water tower", though WordNet's is a tank)
+        listed = nouns.listed_kind(head[-1])
+        if listed and (len(head) == 1 or not nouns.lexicalised(head)) and not _known(head[-1]):
+            return listed
     last = parts[-1]
     if last.isalpha() and singular(last) != last and not nouns.is_noun(last) and nouns.is_noun(singular(last)):
         cut = True  # CONVENTIONS.md: a class is singular ("blowers B1-B4" is blower, "settlement tanks" tank)
@@ -272,7 +278,8 @@ def _verb_not_object(cls: str, words: list[str]) -> bool:
     for i in uses:
         before = words[i - 1] if i else "."
         subject = ("NOUN" in word_classes(before) and words[i] != cls  # "Quick favour: monitoring says"
-                   and (i < 2 or not words[i - 2].isalpha()))
+                   and (i < 2 or not words[i - 2].isalpha())
+                   and before not in lexicon.VERBS)  # "scan stockpiles;": a task verb and its object
         if before.isalpha() and before not in CLAUSE_OPENERS and not subject:
             return False  # "inspect silo", "the keep", "two passes", "the ore stockpiles": an object
         if before == "to" and i >= 2 and words[i - 2] in {"it", "them", "him", "her", "this", "these", "those", "one"}:
