@@ -107,12 +107,12 @@ def test_bench_scores_the_neon_test_part_from_its_wheel_folder(tmp_path, monkeyp
     """The lead's end-of-session command (``--part test``) reads the NEON test tile from its wheel's folder and
     scores it. Run on a drawn stand-in under the test tile's file names (never the real tile): dark round
     crowns on sand, listed in a ``*_truth.csv`` as deepforest writes it."""
-    import cv2
-
     import copy
 
-    import app.perception.realdata as realdata
+    import cv2
+
     import benchmarks.bench_perception_real as bench
+    from app.perception import realdata
     from benchmarks.bench_perception_real import main
 
     # the tile that was session 6's test part (spent since it was scored); its entry names its wheel and truth csv
