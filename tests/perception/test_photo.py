@@ -12,6 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from real_tiles import REAL_TILE, needs_real
 
 from app.config import Settings
 from app.domain.grid import OCCUPIED
@@ -32,9 +33,6 @@ from app.perception.reduction import REDUCED_ATTRIBUTE, reduction_warning, resto
 from app.perception.scene import perceive_scene
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-REAL_TILE = real_root() / "dubai" / "tile1"
-needs_real = pytest.mark.skipif(not (REAL_TILE / "images" / "image_part_001.jpg").is_file(),
-                                reason="real imagery (../shared/data/real) not beside this checkout")
 
 
 @pytest.fixture(scope="module")

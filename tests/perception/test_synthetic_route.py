@@ -9,6 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from real_tiles import REAL_TILE, needs_real
 
 from app.perception.classical import SHIFT_WEIGHTS, ClassicalSegmenter
 from app.perception.gate import (
@@ -21,13 +22,10 @@ from app.perception.gate import (
     SYNTHETIC_THRESHOLD,
     Gate,
 )
-from app.perception.realdata import read_rgb, real_root
+from app.perception.realdata import read_rgb
 from tools.perception.style_shift import shifted_variant
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-REAL_TILE = real_root() / "dubai" / "tile1"
-needs_real = pytest.mark.skipif(not (REAL_TILE / "images" / "image_part_001.jpg").is_file(),
-                                reason="real imagery (../shared/data/real) not beside this checkout")
 
 
 def test_thresholds_are_ordered():
