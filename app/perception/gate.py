@@ -169,8 +169,9 @@ class Gate:
     def __init__(self, weights: Path = GATE_WEIGHTS, threshold: float = RENDER_THRESHOLD,
                  synthetic_threshold: float = SYNTHETIC_THRESHOLD,
                  synthetic_weights: Path | None = SYNTHETIC_GATE_WEIGHTS,
-                 synthetic_gate_threshold: float = SYNTHETIC_GATE_THRESHOLD) -> None:
-        self.model = PixelMLP.load(weights) if weights.is_file() else None
+                 synthetic_gate_threshold: float = SYNTHETIC_GATE_THRESHOLD, model: PixelMLP | None = None) -> None:
+        """``model``: a gate model in memory (a training run's), used instead of ``weights``."""
+        self.model = model if model is not None else PixelMLP.load(weights) if weights.is_file() else None
         self.threshold = threshold
         self.synthetic_threshold = synthetic_threshold
         self.synthetic_gate = SyntheticGate(synthetic_weights) if synthetic_weights is not None else None
@@ -183,7 +184,7 @@ class Gate:
         if self.model is None:
             return 0.0
         key = image_digest(image_rgb)
-        cached = getattr(self, "_last", None)  # tools/perception/photo_training.py builds a Gate by __new__
+        cached = self._last
         if cached is not None and cached[0] == key:
             return cached[1]
         self._probabilities(image_rgb, key)
@@ -193,8 +194,7 @@ class Gate:
         feats = gate_features(image_rgb)
         p = self.model.probabilities(feats)
         p_render = float(p[:, self.model.classes.index("render")].min())
-        second = getattr(self, "synthetic_gate", None)
-        p_synth = second.probability_of(feats) if second is not None else 0.0
+        p_synth = self.synthetic_gate.probability_of(feats) if self.synthetic_gate is not None else 0.0
         self._last = (key, p_render, p_synth)
 
     def synthetic_probability(self, image_rgb: np.ndarray) -> float:
@@ -202,7 +202,7 @@ class Gate:
         if self.model is None:
             return 0.0
         key = image_digest(image_rgb)
-        if getattr(self, "_last", None) is None or self._last[0] != key:
+        if self._last is None or self._last[0] != key:
             self._probabilities(image_rgb, key)
         return self._last[2]
 

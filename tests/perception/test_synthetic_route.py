@@ -48,6 +48,18 @@ def test_the_synthetic_gate_sends_another_look_to_the_synthetic_route():
     assert Gate(synthetic_weights=None).route(image) == PHOTO
 
 
+def test_a_gate_built_on_a_model_in_memory_reads_as_the_committed_one(tmp_path):
+    """photo_training.train_gate checks a freshly trained gate model before it is saved: Gate(model=...) needs
+    no weights file and keeps its last image's probabilities like any gate."""
+    from app.perception.gate import GATE_WEIGHTS
+    from app.perception.mlp import PixelMLP
+
+    image = read_rgb(SCENARIOS / "warehouse" / "image.png")
+    gate = Gate(tmp_path / "absent.npz", model=PixelMLP.load(GATE_WEIGHTS), synthetic_weights=None)
+    assert gate.render_probability(image) == Gate(synthetic_weights=None).render_probability(image)
+    assert gate.route(image) == RENDER and gate.synthetic_probability(image) == 0.0
+
+
 @pytest.mark.parametrize("name", ["small_city", "warehouse"])
 def test_committed_renders_keep_the_render_route(name):
     assert Gate().route(read_rgb(SCENARIOS / name / "image.png")) == RENDER

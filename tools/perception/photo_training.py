@@ -491,8 +491,7 @@ def train_gate(rng: np.random.Generator) -> PixelMLP:
                       class_weight=weight / weight.mean())
     acc = np.mean(model.logits(x).argmax(axis=1) == y)
     print(f"gate: {len(y)} crops ({int(counts[0])} of renders, {int(counts[1])} of photos), training accuracy {acc:.3f}")
-    gate = Gate.__new__(Gate)
-    gate.model, gate.threshold = model, RENDER_THRESHOLD
+    gate = Gate(model=model, synthetic_weights=None)
     renders = gate_renders(list(HELDOUT_SEEDS), list(HELDOUT_LAYOUT_SEEDS[::2]))
     p_r = [gate.render_probability(im) for im in renders]
     p_p = [gate.render_probability(im) for im in gate_photos("dev", rng, 4)]
