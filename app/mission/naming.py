@@ -16,6 +16,7 @@ import re
 
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.ontology import normalise_label as ontology_label
+from app.mission import nouns
 from app.mission.wordclass import noun_lemmas
 
 #: the classes CONVENTIONS.md reaches through a family of nouns (any synonym of them names them)
@@ -52,12 +53,16 @@ AMBIGUOUS_HEADS = frozenset({"box", "table", "bridge", "rack"})
 def own_compound(words: list[str]) -> bool:
     """Whether a compound headed by an ambiguous listed class's word is a noun of its own: WordNet lists it as one
     noun ("water table", "jet bridge", "pipe rack", "signal box")."""
-    from app.mission import nouns
-
     if len(words) < 2:
         return False
     head = words[-1] if words[-1] in AMBIGUOUS_HEADS else next(iter(noun_lemmas(words[-1])), words[-1])
     return head in AMBIGUOUS_HEADS and nouns.lexicalised([words[-2], head])
+
+
+def _key(label: str) -> str:
+    """``label`` lower case, words joined by single spaces, without end punctuation or a leading article."""
+    key = re.sub(r"[\s\-_]+", " ", label.strip().lower().strip(".,;:"))
+    return re.sub(r"^(a|an|the) ", "", key).strip()
 
 
 def _forms(key: str) -> list[str]:
@@ -74,9 +79,7 @@ def _forms(key: str) -> list[str]:
 def own_noun(label: str) -> str | None:
     """The snake_case singular of ``label`` when it is one of :data:`OWN_NOUNS` (or ends in one after words that
     do not name a listed class: "the old hut"); None otherwise."""
-    key = re.sub(r"[\s\-_]+", " ", label.strip().lower().strip(".,;:"))
-    key = re.sub(r"^(a|an|the) ", "", key).strip()
-    for form in _forms(key):
+    for form in _forms(_key(label)):
         if form in OWN_NOUNS and not kind_of_its_class(form):
             return form.replace(" ", "_")
     return None
@@ -91,8 +94,6 @@ def kind_of_its_class(noun: str) -> bool:
     (CONVENTIONS.md: "a street, lane or motorway is a road; a footbridge or viaduct a bridge; an oak or palm a
     tree"): then the synonym is taken. A noun that only resembles its class ("hut" shed, "post" pillar, "shelf"
     rack, "canopy" tree) stays its own."""
-    from app.mission import nouns
-
     cls = ontology_label(noun)
     return CONVENTION_KINDS.get(noun) == cls or cls in nouns.listed_kinds(noun.replace(" ", "_"))
 
@@ -103,8 +104,7 @@ def normalise_label(label: str) -> str:
     own = own_noun(label)
     if own is not None:
         return own
-    key = re.sub(r"[\s\-_]+", " ", label.strip().lower().strip(".,;:"))
-    for form in _forms(re.sub(r"^(a|an|the) ", "", key).strip()):
+    for form in _forms(_key(label)):
         if form in GROUPS:
             return GROUPS[form]
         if own_compound(form.split()) and form not in SYNONYMS:
