@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINALS
 from app.mission.naming import normalise_label, own_compound
-from app.mission.wordclass import noun_lemmas, noun_only, verb_lemmas, verb_only, word_classes
+from app.mission.wordclass import noun_lemmas, noun_only, verb_inflections, verb_lemmas, verb_only, word_classes
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -305,9 +305,6 @@ def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
     """A noun that is not a verb's -ing or past form ('exhaust', 'pen', 'slope'; not 'picking', 'gone'): a noun
     in lemminflect's tables, or in WordNet's too ('gangway') unless ``lexicon_only`` (WordNet also lists
     'there' and 'it' as nouns)."""
-    from app.mission import nouns
-    from app.mission.wordclass import word_classes
-
     w = word.lower()
     return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not w.endswith(("ing", "ed"))
 
@@ -321,8 +318,6 @@ _ID_RANGE = re.compile(r"\b([A-Za-z]{1,3})0*(\d{1,4})\s*(?:-|\u2013|\bto\b|\bthr
 
 
 def _particle_pattern() -> re.Pattern:
-    from app.mission.wordclass import verb_inflections
-
     pairs: dict[str, set[str]] = {}
     for phrase in lexicon.VERBS:
         words = phrase.split()
@@ -632,8 +627,6 @@ _MANNER = re.compile(r",\s*([a-z]+)\s+and\s+([a-z]+)\s*(?=[.!?;]|$)", re.IGNOREC
 
 
 def _manner(m: re.Match[str]) -> bool:
-    from app.mission.wordclass import word_classes
-
     return all(word_classes(w.lower()) & {"ADJ", "ADV"} for w in m.groups())
 
 

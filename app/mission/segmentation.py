@@ -14,8 +14,9 @@ from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon
 from app.mission.phrases import match_phrase
-from app.mission.tokens import POSITION_RE, SENTENCE_END, UAV_TOKEN, Tok, verb_forms
+from app.mission.tokens import POSITION_RE, SENTENCE_END, UAV_TOKEN, Tok, tokenize, verb_forms
 from app.mission.uav_phrases import UAVPhrase, find_uav_phrases
+from app.mission.wordclass import word_classes
 
 Fail = Callable[[Sequence[Tok], str], GroundingError]
 
@@ -290,8 +291,6 @@ def is_request(sentence: str) -> bool:
     a verb before its object, or a word no dictionary knows (it may be the action: "wangle the thingamajigs").
     False for a statement (a subject first: "The north vineyard is showing stress", "a member's collapsed"), a
     greeting or a label ("Hey, facilities here.", "Man overboard, starboard side!", "SAR TASKING SECTOR B3")."""
-    from app.mission.tokens import tokenize
-
     toks = drop_fillers(tokenize(sentence))
     clauses: list[list[Tok]] = [[]]
     for t in toks:
@@ -303,8 +302,6 @@ def is_request(sentence: str) -> bool:
 
 
 def _opens_request(toks: list[Tok]) -> bool:
-    from app.mission.wordclass import word_classes
-
     words = [t.word for t in toks]
     i = 0
     while i < len(words) and (words[i] in _OPENERS or (  # "(1) collect water", "(a) inspect": an item's number
