@@ -116,7 +116,7 @@ def test_bench_scores_the_neon_test_part_from_its_wheel_folder(tmp_path, monkeyp
     from benchmarks.bench_perception_real import main
 
     # the tile that was session 6's test part (spent since it was scored); its entry names its wheel and truth csv
-    entry = next(e for e in split()["neon"]["test"] + split()["neon"]["spent"] if "wheel" in e)
+    entry = next(e for e in split()["neon"]["test"] + split()["neon"]["spent"] if "boxes" in e)
     patched = copy.deepcopy(split())
     patched["neon"]["test"] = [entry]
     monkeypatch.setattr(realdata, "split", lambda: patched)
