@@ -46,6 +46,7 @@ from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
+from app.perception.pretrained import CUE_BARS, CUE_ROUTES, HEAD_WEIGHTS, PretrainedHead
 from app.perception.reduction import reduce_image, restore_map
 from app.perception.regions import (
     CLUTTER,
@@ -184,7 +185,10 @@ class ClassicalSegmenter:
         domain: str = "auto",
         max_full_side_px: int = 1536,
         roof_cue: bool = True,
+        pretrained_cue: bool | None = None,
     ) -> None:
+        """``pretrained_cue``: fuse :mod:`app.perception.pretrained`'s obstacle cue into the routes of
+        :data:`~app.perception.pretrained.CUE_ROUTES` (None: on for the gated default, ``domain="auto"``)."""
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m tools.perception.training)")
         self.model = PixelMLP.load(weights)
@@ -206,6 +210,9 @@ class ClassicalSegmenter:
         self.domain = domain
         self.max_full_side_px = max_full_side_px
         self.roof_cue = roof_cue
+        if pretrained_cue is None:
+            pretrained_cue = domain == "auto" and weights == WEIGHTS
+        self.cue = PretrainedHead() if pretrained_cue and HEAD_WEIGHTS.is_file() else None
         self.gate = Gate() if domain == "auto" else None
         self.photo = PhotoSegmenter() if domain != "render" and PHOTO_WEIGHTS.is_file() else None
         # synthetic imagery that is not the project's renders: the same pipeline on the style-shift model set
@@ -465,10 +472,15 @@ class ClassicalSegmenter:
                                reduced_mpp=mpp)
         route = self.route(image_rgb)
         if route == PHOTO:
-            return self.photo.perceive(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
-        if route == SYNTHETIC:
-            return self.synthetic.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
-        return self.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+            smap = self.photo.perceive(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+        elif route == SYNTHETIC:
+            smap = self.synthetic.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+        else:
+            smap = self.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+        if self.cue is not None and route in CUE_ROUTES:
+            occupied_at, uncertain_at = CUE_BARS[route]
+            smap = self.cue.fuse(smap, image_rgb, meters_per_pixel, occupied_at=occupied_at, uncertain_at=uncertain_at)
+        return smap
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
         """The render path: the pipeline of the module docstring."""

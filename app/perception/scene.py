@@ -18,6 +18,7 @@ from app.domain.semantic import SemanticMap
 from app.errors import PerceptionError
 from app.perception.inventory import mission_nouns, open_inventory
 from app.perception.occupancy import with_home_pads
+from app.perception.pretrained import clear_cue_at_homes
 from app.perception.protocol import PerceptionBackend
 
 TARGETED = "targeted"
@@ -55,6 +56,7 @@ def perceive_scene(
     semantic_map = backend.perceive(image, meters_per_pixel=meters_per_pixel, classes=classes)
     homes = [(float(h[0]), float(h[1])) for h in homes]
     if homes:
+        semantic_map = clear_cue_at_homes(semantic_map, homes, shape=image.shape[:2], meters_per_pixel=meters_per_pixel)
         semantic_map = with_home_pads(semantic_map, homes, shape=image.shape[:2], meters_per_pixel=meters_per_pixel)
     if not targeted_grounding:
         return semantic_map
