@@ -9,10 +9,18 @@ default install gains no dependency: no torch, no onnxruntime, no GPU.
 :class:`PretrainedFeatures` resamples the image to a fixed ground resolution (:data:`WORK_MPP` metres per
 pixel, coarser only when the image covers so much ground that the work image would pass
 :data:`MAX_WORK_PIXELS`), runs the network in tiles, and returns one feature vector per stride-8 cell
-(:data:`CELL_M` = 8 x the work resolution): the 40 stride-8 channels and the 112 stride-16 channels
+(8 x the work resolution, 2 m at 0.25 m/px): the 40 stride-8 channels and the 112 stride-16 channels
 sampled bilinearly onto the stride-8 grid. :class:`PretrainedHead` is a small numpy MLP on these
-(``pretrained_head.npz``, trained by ``python -m tools.perception.pretrained_training``) giving per-cell
-probabilities of the class groups :data:`GROUPS`.
+(``pretrained_head.npz``, trained by ``python -m tools.perception.pretrained_training`` on the project's
+style-shifted renders and the real split's train tiles) giving per-cell probabilities of the class groups
+:data:`GROUPS`.
+
+The default (:class:`app.perception.classical.ClassicalSegmenter`) fuses it into each gate route's map as a
+safety cue (:func:`fuse`, bars :data:`CUE_BARS`): where the route's map leaves the ground passable and the
+cue's P(obstacle) reaches the route's occupied bar, the cells become an occupied ``obstacle`` (or a ``tree``
+where trees dominate); from the uncertain bar they become uncertain. It only ever adds obstacles or
+uncertainty; it never frees a cell. At a stated UAV home the cue's own cells are cut
+(:func:`clear_cue_at_homes`), so a home is never less flyable than with the route alone.
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ HEAD_WEIGHTS = DATA / "pretrained_head.npz"
 #: work ground resolution [m/px]: every image is resampled to it before the network (GSD invariance)
 WORK_MPP = 0.25
 #: a work image larger than this is made coarser instead (a wide-area image: the cell grows)
-MAX_WORK_PIXELS = 1_200_000
+MAX_WORK_PIXELS = 640_000
 #: the network's tile side [px] and the context margin around each tile [px] (multiples of 16)
 TILE_PX = 768
 MARGIN_PX = 64
@@ -132,13 +140,14 @@ class PretrainedHead:
         rows, cols, n = feats.shape
         return self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1), cell_m
 
-    def fuse(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, **bars):
+    def fuse(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, occupied_only: bool = False,
+             **bars):
         """The route's map with the cue fused in (:func:`fuse`): obstacles and uncertainty added, nothing freed."""
         probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
         shape = image_rgb.shape[:2]
         p_obs = upsample_cells(probs[..., self.obstacle].sum(axis=2), cell_m, meters_per_pixel, shape)
         p_tree = upsample_cells(probs[..., self.model.classes.index("tree")], cell_m, meters_per_pixel, shape)
-        return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, **bars)
+        return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, occupied_only=occupied_only, **bars)
 
     def obstacle_map(self, image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
         """(rows, cols) P(obstacle) at the image's own resolution (cells resampled bilinearly)."""
@@ -159,15 +168,19 @@ def upsample_cells(cells: np.ndarray, cell_m: float, meters_per_pixel: float, sh
 #: the cue's default decision bars on P(obstacle) (:func:`fuse`): occupied from, uncertain from
 CUE_OCCUPIED_AT = 0.7
 CUE_UNCERTAIN_AT = 0.5
-#: the bars per gate route (chosen on development data only, ``tools/perception/pretrained_eval.py``): the
-#: synthetic route (other renderers, other styles) takes the cue at 0.6; the photo route at 0.8, because on
-#: the real dev tiles a lower bar takes road and bare land (Dubai) and ground beside crowns (NEON)
-CUE_BARS = {"synthetic": (0.6, 0.4), "photo": (0.8, 0.6)}
+#: the bars per gate route (occupied from, uncertain from; None: occupied cells only, no tree objects and no
+#: uncertain band), chosen on development data (``tools/perception/pretrained_eval.py``), the render bar also
+#: against the built-in Table I's 2-point guard:
+#: - synthetic (other renderers, other styles): 0.6 / 0.4;
+#: - photo: 0.8 / 0.6; lower bars take road and bare land on the real dev tiles (Dubai) and ground beside
+#:   crowns (NEON);
+#: - render (the project's own look, Table I): occupied cells only, from 0.9; lower bars cost Table I's
+#:   occupancy IoU more than 2 points (agriculture's fields), tree objects and the uncertain band its precision.
+CUE_BARS = {"synthetic": (0.6, 0.4), "photo": (0.8, 0.6), "render": (0.95, None)}
 #: a cue region smaller than this is dropped [m^2] (one cell is 4 m^2 at the work resolution)
 CUE_MIN_M2 = 6.0
 CUE_LABEL = "obstacle"
-#: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`); not the
-#: render route: on the project's own look (Table I) the route is better alone and the cue cost F1 and IoU
+#: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
 CUE_ROUTES = tuple(CUE_BARS)
 CUE = "pretrained_cue"
 
@@ -214,9 +227,13 @@ def cue_objects(p_obstacle: np.ndarray, p_tree: np.ndarray | None, passable: np.
     return out
 
 
-def fuse(semantic_map, p_obstacle: np.ndarray, p_tree: np.ndarray | None, meters_per_pixel: float, **bars):
+def fuse(semantic_map, p_obstacle: np.ndarray, p_tree: np.ndarray | None, meters_per_pixel: float,
+         occupied_only: bool = False, **bars):
     """The route's semantic map with the cue's objects added (:func:`cue_objects`) where its Phi leaves
-    the ground passable; ids ``cue_<label>_<n>``. Nothing of the route's map is removed or freed."""
+    the ground passable; ids ``cue_<label>_<n>``. Nothing of the route's map is removed or freed.
+    ``occupied_only``: one occupied ``obstacle`` object, no tree objects and no uncertain band."""
+    if occupied_only:
+        p_tree, bars = None, {**bars, "uncertain_at": 2.0}
     from app.domain.grid import OCCUPIED
     from app.perception.instances import to_semantic_map
     from app.perception.occupancy import semantic_to_grid

@@ -136,3 +136,44 @@ def test_head_training_is_reproducible(tmp_path):
         m.save(paths[-1])
     a, b = PixelMLP.load(paths[0]), PixelMLP.load(paths[1])
     assert all(np.array_equal(u, v) for u, v in zip(a.weights, b.weights))
+
+
+@pytest.fixture(scope="module")
+def segmenters():
+    from app.perception.classical import ClassicalSegmenter
+
+    return ClassicalSegmenter(), ClassicalSegmenter(pretrained_cue=False)
+
+
+def test_the_default_fuses_the_cue_and_never_frees(segmenters):
+    from app.perception.pretrained import CUE
+    from app.perception.scene import perceive_scene
+
+    with_cue, without = segmenters
+    assert with_cue.cue is not None and without.cue is None
+    for domain_image, mpp in ((_scene(300, seed=1), 0.1), (_scene(300, seed=2), 0.4)):
+        a = perceive_scene(with_cue, domain_image, meters_per_pixel=mpp)
+        b = perceive_scene(without, domain_image, meters_per_pixel=mpp)
+        shape = domain_image.shape[:2]
+        ca = semantic_to_grid(a, shape=shape, meters_per_pixel=mpp).cells
+        cb = semantic_to_grid(b, shape=shape, meters_per_pixel=mpp).cells
+        assert (ca >= cb).all()  # the cue only adds obstacles or uncertainty
+        assert {o.id for o in b.objects} <= {o.id for o in a.objects}
+        assert all(o.id.startswith("cue_") for o in a.objects if o.attributes.get(CUE) is True)
+
+
+def test_cue_objects_are_cut_at_a_stated_home():
+    from app.perception.occupancy import HOME_PAD_REACH_M
+    from app.perception.pretrained import CUE, clear_cue_at_homes
+
+    mpp, shape = 0.2, (100, 100)
+    p = np.zeros(shape, np.float32)
+    p[20:80, 20:80] = 0.95
+    fused = fuse(SemanticMap(image_size=(100, 100), meters_per_pixel=mpp, objects=[]), p, None, mpp)
+    home = (10.0, 10.0)  # metres: pixel (50, 50), the block's centre
+    cleared = clear_cue_at_homes(fused, [home], shape=shape, meters_per_pixel=mpp)
+    cells = semantic_to_grid(cleared, shape=shape, meters_per_pixel=mpp).cells
+    r = int(HOME_PAD_REACH_M / mpp)
+    assert cells[50, 50] == 0 and cells[50, 50 - r + 2] == 0
+    assert (cells[20:25, 20:25] >= OCCUPIED).all()  # the rest of the block stays
+    assert all(o.attributes.get(CUE) for o in cleared.objects)

@@ -109,7 +109,8 @@ def head_maps(head, item: dict, shape: tuple[int, int]):
 
 def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: bool = True,
           routes: tuple[str, ...] = ("render", "synthetic", "photo")) -> None:
-    """``routes``: the gate's routes the cue is fused into (the others keep the default's map)."""
+    """``routes``: the gate's routes the ``bars`` variants fuse the cue into (the others keep the default's
+    map); the ``shipped`` variant uses :data:`~app.perception.pretrained.CUE_BARS` on every route it names."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from bench_perception_real import road_and_pads
 
@@ -159,8 +160,15 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
             for name, bar in variants:
                 if bar == "routes":  # the shipped configuration: CUE_BARS per route
                     bar = CUE_BARS.get(it["route"])
-                fused = pred if bar is None or it["route"] not in routes else fuse(
-                    pred, p_obs, p_tree if trees else None, it["mpp"], occupied_at=bar[0], uncertain_at=bar[1])
+                elif it["route"] not in routes:
+                    bar = None
+                if bar is None:
+                    fused = pred
+                elif bar[1] is None:  # occupied cells only (the render route)
+                    fused = fuse(pred, p_obs, None, it["mpp"], occupied_only=True, occupied_at=bar[0])
+                else:
+                    fused = fuse(pred, p_obs, p_tree if trees else None, it["mpp"], occupied_at=bar[0],
+                                 uncertain_at=bar[1])
                 if kind in ("shift", "broad"):
                     # perceive_scene applies the home pads after the backend, so after the cue too
                     homes = [u.get("home") for u in meta.get("fleet", {}).get("uavs", []) if u.get("home")]
@@ -207,7 +215,7 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
         if cell_stats:
             po = np.concatenate([a for a, _ in cell_stats])
             pf = np.concatenate([b for _, b in cell_stats])
-            for bar in sorted({b for pair in [*bars, *CUE_BARS.values()] for b in pair}):
+            for bar in sorted({b for pair in [*bars, *CUE_BARS.values()] for b in pair if b is not None}):
                 print(f"  head alone, cells: obstacle cells at P >= {bar:.2f}: {100 * (po >= bar).mean():5.1f} %  "
                       f"free cells below: {100 * (pf < bar).mean():5.1f} %  ({len(po)} / {len(pf)} cells)")
         cpu_d = np.mean([it["cpu_default"] for it in group])
