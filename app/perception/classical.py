@@ -479,11 +479,13 @@ class ClassicalSegmenter:
             smap = self.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
         if self.cue is not None and route in CUE_ROUTES:
             occupied_at, uncertain_at = CUE_BARS[route]
+            marks = {"photo": True} if route == PHOTO else None  # the photo path marks every object it reads
             if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band
-                smap = self.cue.fuse(smap, image_rgb, meters_per_pixel, occupied_only=True, occupied_at=occupied_at)
+                smap = self.cue.fuse(smap, image_rgb, meters_per_pixel, occupied_only=True, occupied_at=occupied_at,
+                                     attributes=marks)
             else:
                 smap = self.cue.fuse(smap, image_rgb, meters_per_pixel, occupied_at=occupied_at,
-                                     uncertain_at=uncertain_at)
+                                     uncertain_at=uncertain_at, attributes=marks)
         return smap
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:

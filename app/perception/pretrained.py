@@ -141,13 +141,14 @@ class PretrainedHead:
         return self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1), cell_m
 
     def fuse(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, occupied_only: bool = False,
-             **bars):
+             attributes: dict | None = None, **bars):
         """The route's map with the cue fused in (:func:`fuse`): obstacles and uncertainty added, nothing freed."""
         probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
         shape = image_rgb.shape[:2]
         p_obs = upsample_cells(probs[..., self.obstacle].sum(axis=2), cell_m, meters_per_pixel, shape)
         p_tree = upsample_cells(probs[..., self.model.classes.index("tree")], cell_m, meters_per_pixel, shape)
-        return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, occupied_only=occupied_only, **bars)
+        return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, occupied_only=occupied_only, attributes=attributes,
+                    **bars)
 
     def obstacle_map(self, image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
         """(rows, cols) P(obstacle) at the image's own resolution (cells resampled bilinearly)."""
@@ -228,10 +229,11 @@ def cue_objects(p_obstacle: np.ndarray, p_tree: np.ndarray | None, passable: np.
 
 
 def fuse(semantic_map, p_obstacle: np.ndarray, p_tree: np.ndarray | None, meters_per_pixel: float,
-         occupied_only: bool = False, **bars):
+         occupied_only: bool = False, attributes: dict | None = None, **bars):
     """The route's semantic map with the cue's objects added (:func:`cue_objects`) where its Phi leaves
     the ground passable; ids ``cue_<label>_<n>``. Nothing of the route's map is removed or freed.
-    ``occupied_only``: one occupied ``obstacle`` object, no tree objects and no uncertain band."""
+    ``occupied_only``: one occupied ``obstacle`` object, no tree objects and no uncertain band; ``attributes``
+    are added to every cue object (the route's marks, such as ``photo``)."""
     if occupied_only:
         p_tree, bars = None, {**bars, "uncertain_at": 2.0}
     from app.domain.grid import OCCUPIED
@@ -246,6 +248,8 @@ def fuse(semantic_map, p_obstacle: np.ndarray, p_tree: np.ndarray | None, meters
     added = to_semantic_map(insts, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix="cue_").objects
     added = [o.model_copy(update={"planning": o.attributes.pop("planning")}) if "planning" in o.attributes else o
              for o in added]
+    if attributes:
+        added = [o.model_copy(update={"attributes": {**o.attributes, **attributes}}) for o in added]
     return semantic_map.model_copy(update={"objects": [*semantic_map.objects, *added]})
 
 

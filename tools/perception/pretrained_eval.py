@@ -133,6 +133,7 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
               + ", ".join(f"{r} {sum(it['route'] == r for it in group)}" for r in ("render", "synthetic", "photo")))
         rows = {name: [] for name, _ in variants}
         cell_stats = []
+        confusion = np.zeros((len(head.classes), len(head.classes)), np.int64)
         for it in group:
             pred = it["pred"]
             if kind in ("shift", "broad"):
@@ -157,6 +158,9 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                 is_obs = np.isin(lab, obs_idx)
                 valid = lab != 255
                 cell_stats.append((pc[valid & is_obs], pc[valid & ~is_obs]))
+                pred_group = head.probabilities(it["feats"].astype(np.float32).reshape(-1, it["feats"].shape[2])).argmax(axis=1)
+                confusion += np.bincount(lab[valid] * len(head.classes) + pred_group[valid],
+                                         minlength=len(head.classes) ** 2).reshape(len(head.classes), -1)
             for name, bar in variants:
                 if bar == "routes":  # the shipped configuration: CUE_BARS per route
                     bar = CUE_BARS.get(it["route"])
@@ -218,6 +222,12 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
             for bar in sorted({b for pair in [*bars, *CUE_BARS.values()] for b in pair if b is not None}):
                 print(f"  head alone, cells: obstacle cells at P >= {bar:.2f}: {100 * (po >= bar).mean():5.1f} %  "
                       f"free cells below: {100 * (pf < bar).mean():5.1f} %  ({len(po)} / {len(pf)} cells)")
+        if confusion.sum():
+            recall = np.diag(confusion) / np.maximum(confusion.sum(axis=1), 1)
+            precision = np.diag(confusion) / np.maximum(confusion.sum(axis=0), 1)
+            print("  head alone, class groups per cell (recall / precision / cells): " + ", ".join(
+                f"{c} {100 * r:.0f}/{100 * p:.0f}/{n}" for c, r, p, n in
+                zip(head.classes, recall, precision, confusion.sum(axis=1)) if n))
         cpu_d = np.mean([it["cpu_default"] for it in group])
         cpu_c = np.mean([it["cpu_cue"] for it in group])
         print(f"  CPU per image: default {cpu_d:.2f} s, cue features {cpu_c:.2f} s")
