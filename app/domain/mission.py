@@ -52,6 +52,11 @@ class TaskSpec(BaseModel):
     item: str | None = Field(
         None, max_length=96, description="What is carried or imaged ('medical supplies', 'number plate'); informative."
     )
+    item_count: int | None = Field(
+        None, ge=1, le=10_000,
+        description=("How many of the carried thing a delivery takes, when the words say ('two boxes'). A delivery paired "
+                     "with no pickup is loaded at a matching map object by grounding, or at home when the map has none."),
+    )
     source: str | None = Field(None, max_length=400, description="The words of the instruction this item came from.")
 
     @field_validator("capabilities")

@@ -20,12 +20,12 @@ import numpy as np
 from app.domain.fleet import Fleet
 from app.domain.masks import object_mask
 from app.domain.mission import MissionSpec, TaskSpec
-from app.domain.ontology import Planning, normalise_label, planning_of
+from app.domain.ontology import CLASS_PLANNING, Planning, normalise_label, planning_of
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.domain.tasks import Task, TaskKind, TaskTarget
 from app.errors import GroundingError
 from app.mission.capabilities import infer_capabilities, service_defaults
-from app.mission.selection import select
+from app.mission.selection import Selection, by_class_and_name, name_matches, select
 
 AREA_KINDS = frozenset({TaskKind.scan, TaskKind.patrol})
 DEFAULT_PATCH_M = 10.0
@@ -49,6 +49,8 @@ class GroundingResult:
     standoff_hints: dict[str, tuple[float, float]] = field(default_factory=dict)
     #: what grounding decided that a person may want to know (filters it could not apply, ...)
     notes: list[str] = field(default_factory=list)
+    #: pickups grounding added for deliveries whose words named no source (:func:`draft_pickups`)
+    drafted: list[TaskSpec] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -111,6 +113,8 @@ def _targets(
     _check_object_ids(spec, semantic_map)
     chosen = select(spec, semantic_map, meters_per_pixel=mpp, near_m=near_m,
                     position_of=lambda o: object_position(o, mpp))
+    if not chosen.objects and spec.kind == TaskKind.pickup:
+        chosen = _at_the_source(spec, semantic_map, fleet, mpp)
     if notes is not None:
         notes.extend(chosen.notes)
     targets: list[_Target] = []
@@ -132,6 +136,24 @@ def _targets(
             targets.sort(key=lambda t: (math.hypot(t.position[0] - cx, t.position[1] - cy), t.key))
         targets = targets[: spec.count]
     return targets
+
+
+def _at_the_source(spec: TaskSpec, semantic_map: SemanticMap, fleet: Fleet, mpp: float) -> Selection:
+    """A pickup of a thing the map does not show, at a place the words name ("the stakes from the site office": a
+    box near the office): flown at that place, the one called so or else the one nearest the fleet."""
+    cx, cy = _fleet_centre(fleet)
+    for qualifier in spec.qualifiers:
+        relation, _, anchor = qualifier.partition(":")
+        if not anchor or relation not in ("near", "at", "in", "on"):
+            continue
+        places = by_class_and_name(semantic_map, anchor, anchor)
+        if places:
+            place = min(places, key=lambda o: (math.hypot(object_position(o, mpp)[0] - cx,
+                                                          object_position(o, mpp)[1] - cy), o.id))
+            what = spec.name or spec.target_class or "the load"
+            note = f"{spec.id}: no {what!r} on the map: picked up at {place.id!r} ('{qualifier}')"
+            return Selection([place], notes=[note])
+    return Selection([])
 
 
 def _couple(first: list[_Target], second: list[_Target]) -> tuple[list[_Target], list[_Target]]:
@@ -158,6 +180,64 @@ def _standoff_hint(target: _Target, standoff_m: float, toward: tuple[float, floa
     return (round(target.position[0] + dx / norm * reach, 3), round(target.position[1] + dy / norm * reach, 3))
 
 
+def carried_class(item: str | None) -> str | None:
+    """The ontology class of what a delivery carries, when it is a thing one can pick up: a carried thing ('medical
+    supplies', 'battery' -> box), a drone or an animal, or a thing outside the ontology ('radio'); never a person, a
+    place or a region."""
+    if not item or not item.strip():
+        return None
+    cls = normalise_label(item)
+    if cls in CLASS_PLANNING and (CLASS_PLANNING[cls] != Planning.uncertain or cls == "person"):
+        return None
+    return cls
+
+
+def draft_pickups(spec: MissionSpec, semantic_map: SemanticMap, existing_ids: Sequence[str] = ()
+                  ) -> tuple[MissionSpec, list[TaskSpec], list[str]]:
+    """A delivery the words gave no source for (CONVENTIONS.md, session 7: no pickup paired) takes its load from the
+    map: a pickup is drafted at the objects of the carried thing's class (those carrying its name, when any do), paired
+    with the delivery and sharing its priority, order, capabilities and UAVs. With no such object on the map the
+    delivery stays alone: the payload is loaded at home. Returns the spec with the pickups, the drafted pickups and a
+    note for each delivery. A spec that lists a pickup no delivery pairs with is taken as written."""
+    paired = {t.pair_with for t in spec.tasks if t.pair_with}
+    if any(t.kind == TaskKind.pickup and t.id not in paired for t in spec.tasks):
+        return spec, [], []
+    used = {t.id for t in spec.tasks} | set(existing_ids)
+    tasks, drafted, notes = list(spec.tasks), [], []
+    for k, item in enumerate(spec.tasks):
+        if item.kind != TaskKind.deliver or item.pair_with is not None:
+            continue
+        cls = carried_class(item.item)
+        if cls is None:
+            continue
+        own = set(item.object_ids or ())
+        sources = [o for o in semantic_map.objects if normalise_label(o.label) == cls and o.id not in own]
+        sources = [o for o in sources if name_matches(o, item.item or "")] or sources
+        if not sources:
+            notes.append(f"{item.id}: no {item.item!r} on the map and no source stated: it is loaded at home")
+            continue
+        base = f"pickup_{cls}"[:80]
+        pid, c = base, 1
+        while pid in used:
+            c += 1
+            pid = f"{base}_{c}"
+        used.add(pid)
+        pickup = TaskSpec(id=pid, kind=TaskKind.pickup, object_ids=[o.id for o in sources],
+                          count=item.item_count if (item.item_count or 0) > 1 else None,
+                          capabilities=item.capabilities, priority=item.priority, required=item.required,
+                          after=list(item.after), payload_kg=item.payload_kg, uavs=item.uavs, item=item.item,
+                          source=item.source)
+        drafted.append(pickup)
+        tasks[k] = item.model_copy(update={"pair_with": pid})
+        tasks.append(pickup)
+        shown = ", ".join(o.id for o in sources[:5]) + (" ..." if len(sources) > 5 else "")
+        notes.append(f"{item.id}: no source stated for {item.item!r}: picked up at the map's {cls} ({shown}), "
+                     f"as {pid!r}")
+    if not drafted:
+        return spec, [], notes
+    return spec.model_copy(update={"tasks": tasks}), drafted, notes
+
+
 def ground_mission(
     spec: MissionSpec,
     semantic_map: SemanticMap,
@@ -181,7 +261,8 @@ def ground_mission(
             if ref not in spec_ids and ref not in existing_ids:
                 raise GroundingError(f"refers to unknown mission task {ref!r}", where=f"tasks[{item.id}]")
 
-    result = GroundingResult(tasks=[])
+    spec, drafted, drafting_notes = draft_pickups(spec, semantic_map, existing_ids)
+    result = GroundingResult(tasks=[], notes=drafting_notes, drafted=drafted)
     working = semantic_map
 
     def targets_of(item: TaskSpec) -> list[_Target]:
@@ -208,6 +289,7 @@ def ground_mission(
 
     # Pairs one to one: a single side is replicated; unequal sides meet their nearest.
     seconds = [s for s in spec.tasks if s.pair_with and s.pair_with in targets]
+    nearest_sources = {d.id for d in drafted if d.count is None}  # one each, from the nearest (no count stated)
     unpaired: set[str] = set()
     for item in seconds:
         first, second = targets[item.pair_with], targets[item.id]
@@ -215,6 +297,11 @@ def ground_mission(
             result.notes.append(f"{item.id}: its pair {item.pair_with!r} has no target, so it is not grounded")
             result.missing.append((item.id, f"a target for {item.pair_with!r}"))
             unpaired.add(item.id)
+            continue
+        if item.pair_with in nearest_sources and len(first) > 1:
+            # a load taken from the map: each delivery from the source nearest to it
+            targets[item.pair_with] = [min(first, key=lambda f, t=t: (math.hypot(
+                f.position[0] - t.position[0], f.position[1] - t.position[1]), f.key)) for t in second]
             continue
         targets[item.pair_with], targets[item.id] = _couple(first, second)
     for item_id in unpaired:

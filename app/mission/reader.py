@@ -508,8 +508,17 @@ class TolerantReader(TaskReader):
                 count=task.np.count, capabilities=sorted(caps), priority=task.priority, required=task.required,
                 after=sorted(ids[a] for a in task.after if a in ids), pair_with=ids.get(task.pair) if task.pair is not None
                 else None, standoff_m=task.standoff, source=self._source(task),
+                item=_item_text(task.item), item_count=task.item.count if task.item is not None else None,
             ))
         return MissionSpec(tasks=out, avoid=list(dict.fromkeys(self.avoid)), return_home=self.home)
+
+
+def _item_text(item: NP | None) -> str | None:
+    """What a delivery carries, in the words written ("medical supplies"), for the spec's informative ``item``."""
+    if item is None:
+        return None
+    text = " ".join(w for w in item.words if w not in {"the", "a", "an", "some", "any"}) or item.raw.replace("_", " ")
+    return text[:96] or None
 
 
 def _join(words: list[str]) -> str:

@@ -180,6 +180,7 @@ class Task:
     ref_after: set[int] = field(default_factory=set)  # "once the fire is out": that task only, not its pair
     pair: int | None = None
     end: int = 0  # where its words end in the sentence (TaskSpec.source)
+    item: NP | None = None  # what a delivery carries, as written (grounding loads it from the map or at home)
 
 
 class Reading:

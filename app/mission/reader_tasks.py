@@ -298,6 +298,8 @@ class TaskReader(PhraseReader):
             pickup = free[-1] if free else None
         ids += self.make(K.deliver, [dest], s, g, vstart)
         self.tasks[ids[-1]].pair = pickup
+        if item is not None and item.cls is not None and not item.pronoun:
+            self.tasks[ids[-1]].item = item
         return ids, ce
 
     def pickup(self, w, vstart, i, n, s, g):

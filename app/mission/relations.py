@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 from app.domain.tasks import TaskKind
 from app.mission import lexicon
-from app.mission.phrases import NounPhrase
+from app.mission.phrases import NounPhrase, singular
 
 #: the kinds whose leaves open a same-UAV pair, and the kind they pair with
 PAIRS = {TaskKind.suppress: TaskKind.collect_water, TaskKind.deliver: TaskKind.pickup}
@@ -62,9 +62,19 @@ def order_by_connectors(drafts: list[Draft], entries: list[tuple[str, list[int],
             for later in group["succs"]:
                 drafts[later].after.add(d)
 
+def _anchor(phrase: NounPhrase) -> str:
+    """The source as written ("near:site_office"): grounding finds the object called so among its class."""
+    raw = phrase.raw if phrase.raw and phrase.raw != "position" else phrase.cls
+    words = raw.split("_")
+    return "_".join([*words[:-1], singular(words[-1])])
+
+
 def pair_up(drafts: list[Draft], pickable: Callable[[NounPhrase], bool]) -> None:
-    """Each delivery pairs with a pickup (drafting one when the item is on the map or a source is named),
-    each suppression with a water collection; the pair orders its halves, so precedence between them goes."""
+    """Each delivery pairs with a pickup the words state (drafting one only where they name a source: "from the
+    depot"), each suppression with a water collection; the pair orders its halves, so precedence between them goes.
+    A delivery whose words name no source stays a delivery alone (CONVENTIONS.md, session 7): grounding, which
+    knows the map, takes the load from a matching object there or has it loaded at home
+    (:func:`app.mission.grounding.draft_pickups`)."""
     for k, d in enumerate(drafts):
         first_kind = PAIRS.get(d.kind)
         if first_kind is None:
@@ -76,19 +86,16 @@ def pair_up(drafts: list[Draft], pickable: Callable[[NounPhrase], bool]) -> None
             mine = None
             if candidates:
                 mine = min(candidates, key=lambda j: abs(j - k))
-            elif item_np is not None and not item_np.pronoun and pickable(item_np):
-                phrase = NounPhrase(cls=item_np.cls, raw=item_np.raw, count=item_np.count,
-                                qualifiers=list(item_np.qualifiers))
-                if d.source_phrase is not None and d.source_phrase.cls:
-                    phrase.qualifiers.append(f"near:{d.source_phrase.cls}")
+            elif d.source_phrase is not None and d.source_phrase.cls:
+                # "the hard hats from the container": the carried thing (a box unless it is a listed class that can be
+                # carried, a drone), near the source; grounding takes the source itself when the map lacks the thing
+                named = item_np is not None and not item_np.pronoun and item_np.cls is not None
+                phrase = NounPhrase(cls=item_np.cls if named and pickable(item_np) else "box",
+                                    raw=item_np.raw if named else "box", count=item_np.count if named else None,
+                                    qualifiers=[*(item_np.qualifiers if named else []), f"near:{_anchor(d.source_phrase)}"])
                 drafts.append(Draft(kind=TaskKind.pickup, phrase=phrase, unit=d.unit, capabilities=set(d.capabilities),
                                     uavs=list(d.uavs), priority=d.priority, required=d.required, text=d.text,
                                     after=set(d.after)))
-                mine = len(drafts) - 1
-            elif d.source_phrase is not None and d.source_phrase.cls:
-                drafts.append(Draft(kind=TaskKind.pickup, phrase=d.source_phrase, unit=d.unit, item=d.item,
-                                    capabilities=set(d.capabilities), uavs=list(d.uavs), priority=d.priority,
-                                    required=d.required, text=d.text, after=set(d.after)))
                 mine = len(drafts) - 1
             if mine is None:
                 continue

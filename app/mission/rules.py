@@ -507,7 +507,7 @@ class _InstructionReader:
             return False
         if self.scene is not None:
             return phrase.cls in self.scene
-        return phrase.cls in {"box"}
+        return phrase.cls in {"box", "uav", "animal"}  # carried things of a listed class; any other is a box
 
     # -- output
     def _spec(self) -> MissionSpec:
@@ -540,6 +540,7 @@ class _InstructionReader:
                 count=phrase.count if phrase else None, capabilities=sorted(caps), priority=d.priority, required=d.required,
                 after=sorted(self.drafts[a].id for a in d.after), pair_with=self.drafts[d.pair_with].id
                 if d.pair_with is not None else None, standoff_m=d.standoff_m, uavs=d.uavs or None,
-                item=d.item, name=name, source=d.text[:400] or None,
+                item=d.item, item_count=d.np_item.count if d.kind == TaskKind.deliver and d.np_item is not None
+                and not d.np_item.pronoun else None, name=name, source=d.text[:400] or None,
             ))
         return MissionSpec(tasks=tasks, avoid=list(dict.fromkeys(self.avoid)), return_home=self.return_home)
