@@ -20,7 +20,7 @@ from app.mission.naming import normalise_label, own_compound
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
-from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections
+from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections, word_classes
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -149,6 +149,23 @@ _NP_GIVE = re.compile(rf"\bgive\s+{_NP}\s+(?:there\s+|here\s+)?(?:a|an)\s+([a-z]
                       re.IGNORECASE)
 _NP_NEEDS = re.compile(r"(^|[.!?,;]\s*|\band\s+|\balso\s+)(the\s+(?:[a-z]+\s+){0,5}?[a-z]+)\s+needs?\s+"
                        r"(?:a|an|some)\s+([a-z]+)(?:\s+([a-z]+))?\b", re.IGNORECASE)
+
+
+#: what may follow a noun that heads its phrase ("the bull got out", "a ewe is stuck", "sheep in the storm")
+_AFTER_A_HEAD = frozenset({"is", "are", "was", "were", "has", "have", "had", "got", "gets", "get", "and", "or", "but",
+                           "that", "who", "which", "whose", "there", "here", "since", "again", "still", "too"})
+
+
+def _heads_a_phrase(words: list[str], k: int) -> bool:
+    """Whether the noun ending before ``k`` heads its phrase, rather than modifying the next noun ("the bird
+    droppings", "the Eagle lift" name no animal)."""
+    if k >= len(words) or not words[k].isalpha():
+        return True
+    nxt = words[k]
+    if nxt in _AFTER_A_HEAD or nxt in V.PREPOSITIONS:
+        return True
+    classes = word_classes(nxt)
+    return bool(classes) and "NOUN" not in classes
 
 
 @dataclass
@@ -331,6 +348,7 @@ class PhraseReader:
         self.home = True
         self.warnings: list[str] = []
         self.mentions: list[tuple[str, bool]] = []  # (class, plural) in reading order
+        self.alive: list[str] = []  # people and animals named as the head of a phrase, in reading order (pronouns)
         self.people_count: int | None = None  # "Three cavers are overdue ... search for them": how many they are
         self.ids: dict[str, str] = {}  # an id named with its class ("Transformer T3") -> that class
         self.selections: dict[str, list[str]] = {}  # class -> the range last said of it ("panels in rows 10 to 14")
@@ -437,6 +455,10 @@ class PhraseReader:
             return "person"
         person = pronoun in {"him", "her", "them", "they", "each one", "each of them", "all of them", "everyone"}
         mentioned = {c for c, _ in self.mentions} | {t.np.cls for t in self.tasks}
+        if person and pronoun != "everyone" and self.alive and self.alive[-1] == "animal":
+            # "A ewe is stuck in the ditch. Visit her.", "One of the bulls got out ... search the woods for him": a
+            # personal pronoun names the last living thing mentioned, which may be an animal
+            return "animal"
         if (pronoun in {"him", "her", "each one", "each of them", "all of them", "everyone"} or (
                 pronoun in {"them", "they"} and "person" in mentioned)) and (
                 "person" in mentioned or pronoun in {"him", "her"}):
@@ -494,7 +516,10 @@ class PhraseReader:
                 phrase = " ".join(words[i : i + n])
                 if i + n <= len(words) and (phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS
                                             or singular(phrase) in SYNONYMS):
-                    self.mentions.append((normalise_label(phrase), words[i + n - 1].endswith("s")))
+                    cls = normalise_label(phrase)
+                    self.mentions.append((cls, words[i + n - 1].endswith("s")))
+                    if cls == "person" or (cls == "animal" and _heads_a_phrase(words, i + n)):
+                        self.alive.append(cls)
                     break
         self.mentions.extend(heads)
 
