@@ -320,6 +320,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
                                  if t.capabilities == list(infer_capabilities(t.kind, t.target_class))
                                  else t.capabilities})
             if t.kind is TaskKind.deliver and t.target_class in names else t for t in spec.tasks]})
+    spec = _range_selections(spec, text)
     if text and len(spec.tasks) > 1:
         words = _TEXT_WORD.findall(text.lower().replace("\u2019", "'").replace("'", " "))
         visits = sum(t.kind is TaskKind.visit for t in spec.tasks)
@@ -329,6 +330,47 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
         if drop and len(drop) < len(spec.tasks):
             spec = _without(spec, drop)
     return spec
+
+
+#: a numbered range of the things or places a task names: "racks 10 to 14", "in aisles 1-8", "towers 40-55",
+#: "columns C4 to C9", "rows R20-R35" (a letter prefix names no class); not a measure, a time or a chainage
+_RANGE = re.compile(r"\b(?P<noun>[a-z]{3,})\s+(?:no\.?\s*|#)?[a-z]?(?P<a>\d{1,4})\s*(?:to|through|thru|-|\u2013)\s*"
+                    r"[a-z]?(?P<b>\d{1,4})\b(?!\s*(?:%|m\b|km|mm|cm|ft|feet|metres|meters|kv|v\b|am\b|pm\b|h\b|hours?|"
+                    r"min|minutes|percent|kg|t\b|tonnes|:))", re.IGNORECASE)
+_NOT_SELECTING = frozenset({"from", "between", "km", "kp", "chainage", "mile", "miles", "metres", "meters", "feet",
+                            "hours", "minutes", "grid", "pages", "page", "minute", "hour", "days", "weeks", "years",
+                            "aged", "ages"})
+
+
+def _ranges(text: str) -> list[re.Match[str]]:
+    return [m for m in _RANGE.finditer(text) if m.group("noun").lower() not in _NOT_SELECTING
+            and int(m.group("a")) < int(m.group("b"))]
+
+
+def _names_class(noun: str, cls: str) -> bool:
+    """Whether a plural noun of a range names the task's class ("tanks 1 to 8", "fields 3-6", "beds 1 to 6")."""
+    one = singular(noun.lower())
+    return one == cls or cls.endswith(f"_{one}") or normalise_label(one) == cls
+
+
+def _range_selections(spec: MissionSpec, text: str | None = None) -> MissionSpec:
+    """A task whose words select a numbered range of what it names or where it is ("inspect the roofs of units 4 to
+    9", "scan the racks in aisles 10 to 14") selects by index (CONVENTIONS.md ``index:4-9``), when its reader kept
+    no selection; so does a task whose class a range elsewhere in the text names ("The hatchery tanks need a check.
+    Inspect tanks 1 to 8."). A range selection has no count."""
+    tasks = []
+    elsewhere = _ranges(text) if text else []
+    for t in spec.tasks:
+        if not any(q.startswith("index:") for q in t.qualifiers) and t.position is None:
+            found = _ranges(t.source) if t.source else []
+            if not found and t.target_class:
+                found = [m for m in elsewhere if _names_class(m.group("noun"), t.target_class)]
+            if len(found) == 1:
+                a, b = int(found[0].group("a")), int(found[0].group("b"))
+                count = None if t.count == b - a + 1 else t.count
+                t = t.model_copy(update={"qualifiers": [*t.qualifiers, f"index:{a}-{b}"], "count": count})
+        tasks.append(t)
+    return spec.model_copy(update={"tasks": tasks})
 
 
 #: staying with what a search finds: "if you find them, hover over them", "stay over him until the team arrives"

@@ -29,3 +29,26 @@ def test_a_personal_pronoun_names_the_animal_last_mentioned(text, want):
 ])
 def test_an_animal_word_that_only_modifies_another_noun_is_no_referent(text, want):
     assert keys(text) == want
+
+
+def quals(text: str) -> dict[str, list[str]]:
+    return {f"{t.kind.value}:{t.target_class}": t.qualifiers for t in RULES.interpret(text).tasks}
+
+
+@pytest.mark.parametrize("text, key, index", [
+    ("Photograph the doors of garages 3 to 6.", "photograph:door", "index:3-6"),
+    ("Clean the skylights in bays 2-5.", "clean:skylight", "index:2-5"),
+    ("Check the pumps at wells W1 to W4 for leaks.", "inspect:pump", "index:1-4"),
+    ("The cooling towers need a look. Inspect towers 2 to 3 with the thermal camera.", "inspect:tower", "index:2-3"),
+])
+def test_a_numbered_range_of_the_things_or_their_places_selects_by_index(text, key, index):
+    assert index in quals(text)[key]
+
+
+@pytest.mark.parametrize("text", [
+    "Patrol the fence from 2 to 4 pm.",
+    "Inspect the pylon from 10 to 20 m away.",
+    "Survey the canal between km 3 and 5.",
+])
+def test_a_time_or_a_measure_is_no_selection(text):
+    assert not any(q.startswith("index:") for qs in quals(text).values() for q in qs)
