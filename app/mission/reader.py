@@ -432,6 +432,11 @@ class TolerantReader(TaskReader):
 
     def spec(self) -> MissionSpec:
         tasks = self.tasks
+        for task in tasks:  # "scan the road for fallen trees, then look at any fallen tree": the thing has its own
+            searched = task.np.searched  # task, so the scan is of the place searched
+            if searched is not None and any(t is not task and t.np.cls == task.np.cls and not t.np.pronoun
+                                            for t in tasks):  # ("..., photograph it" is the thing found)
+                task.np = searched
         # one task per kind and class: later mentions merge into the first
         first: dict[tuple, int] = {}
         alias: dict[int, int] = {}

@@ -168,6 +168,31 @@ def _heads_a_phrase(words: list[str], k: int) -> bool:
     return bool(classes) and "NOUN" not in classes
 
 
+def _a_sought_thing(np: NP) -> bool:
+    """What a search looks for, when it is a thing one can find rather than a condition of the place searched: a
+    thing mentioned before ("Search the marsh for it", the drone), a listed class that is no region or place
+    (debris, a vehicle, damaged buildings), or a made object (a knife, a weather balloon). Cracks, leaks, weeds,
+    damage or an oil sheen are what an area is surveyed *for*: the area stays the task's object."""
+    cls = np.cls
+    if cls is None or cls in {"person", "animal"}:
+        return False
+    if np.pronoun:
+        return np.pronoun in {"it", "them", "one"} and (CLASS_PLANNING.get(cls) or "occupied") != "free" and (
+            cls in CLASS_PLANNING or _a_made_thing(cls))
+    if cls in CLASS_PLANNING:
+        return CLASS_PLANNING[cls] not in ("free", "no_fly")
+    return _a_made_thing(cls)
+
+
+def _a_made_thing(cls: str) -> bool:
+    """Whether a class's head noun first means a made object (WordNet: an artifact): knife, balloon, phone; not
+    what the task itself makes ("for the new grave map", "for the insurance survey": a purpose)."""
+    head = cls.split("_")[-1]
+    if head in V.TASK_NOUNS or singular(head) in V.TASK_NOUNS:
+        return False
+    return nouns.senses(cls)[:1] == (nouns.ARTIFACT,) or nouns.senses(head)[:1] == (nouns.ARTIFACT,)
+
+
 @dataclass
 class NP:
     cls: str | None
@@ -175,6 +200,8 @@ class NP:
     count: int | None = None
     qualifiers: list[str] = field(default_factory=list)
     person_for: NP | None = None  # "search the park for her": who is looked for
+    sought: NP | None = None  # "sweep the runway for debris", "search the marsh for it": a thing looked for
+    searched: NP | None = None  # the place a scan for a sought thing searches (the scan's object before)
     pronoun: str | None = None
     known: bool = True
     end: int = 0
@@ -808,6 +835,10 @@ class PhraseReader:
                 sub = self.np(w, j + 1, end) if j + 1 < end and w[j + 1] not in {"as"} else None
                 if sub is not None and sub.cls in {"person", "animal"} and not np.possessive:
                     np.person_for = sub  # "sweep the orchard for the goats": what is looked for
+                    j = sub.end
+                    continue
+                if sub is not None and not np.possessive and _a_sought_thing(sub):
+                    np.sought = sub  # "search the allotments for the knife": a scan finds it (make() decides)
                     j = sub.end
                     continue
                 j = self._skip_phrase(w, j + 1, end)

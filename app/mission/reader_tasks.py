@@ -148,6 +148,13 @@ class TaskReader(PhraseReader):
                 np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
             if np.cls is None and np.person_for is None:
                 continue  # "search it for two climbers": who is sought names the task even if 'it' is unclear
+            if np.sought is not None and np.person_for is None and kind == K.scan:
+                thing = np.sought  # "sweep runway 27 for debris": the debris is scanned for, on the runway
+                place = [f"in:{np.raw or np.cls}"] if np.cls and not np.pronoun and np.cls != thing.cls else []
+                np = NP(cls=thing.cls, count=thing.count, qualifiers=[*thing.qualifiers, *place], raw=thing.raw,
+                        words=thing.words, end=max(np.end, thing.end), pronoun=thing.pronoun,
+                        searched=NP(cls=np.cls, words=np.words, count=np.count, qualifiers=np.qualifiers, raw=np.raw,
+                                    end=np.end, pronoun=np.pronoun, known=np.known))
             if np.person_for is not None and kind == K.photograph and np.cls not in (None, "person"):
                 np = NP(cls=np.cls, count=np.count, qualifiers=np.qualifiers, raw=np.raw, words=np.words, end=np.end)
                 # "film the houses for the insurance people": who the pictures are for, not a search

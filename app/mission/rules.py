@@ -243,10 +243,13 @@ class RulesInterpreter:
                 tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
         try:  # the strict grammar reads per clause; marks whose scope crosses clauses come from the tolerant one
-            spec = _with_scoped_marks(spec, read_tolerantly(text, existing_ids=existing_ids).spec, text)
+            tolerant = read_tolerantly(text, existing_ids=existing_ids)
         except GroundingError:
-            pass
-        return Reading(spec, [])
+            return Reading(spec, [])
+        if _SEEKS_SOMETHING.search(text) and _finds_what_is_sought(spec, tolerant.spec):
+            tolerant.warnings.insert(0, "read tolerantly: a search for a thing scans for the thing, not the place")
+            return tolerant
+        return Reading(_with_scoped_marks(spec, tolerant.spec, text), [])
 
 
 _FUNCTION_WORDS = frozenset({
@@ -275,6 +278,20 @@ def _only_return(sentence: str) -> bool:
                     words[n] in _WHEN_WORDS and len(words) - n <= 5)):
                 return True
     return False
+
+
+def _finds_what_is_sought(strict: MissionSpec, tolerant: MissionSpec) -> bool:
+    """Whether the two readings differ only in what a search scans: the strict grammar the place ("sweep runway 27
+    for debris": scan:runway), the tolerant reader the thing looked for in it (scan:debris, in:runway)."""
+    mine = {(t.kind, t.target_class) for t in strict.tasks}
+    theirs = {(t.kind, t.target_class) for t in tolerant.tasks}
+    if len(strict.tasks) != len(tolerant.tasks) or len(mine - theirs) != 1:
+        return False
+    (lost,), (found,) = mine - theirs, theirs - mine
+    # a thing another task of the instruction serves ("scan the road for fallen trees, then look at any fallen
+    # tree"): the scan is of the place, the thing has its own task
+    served = sum(t.target_class == found[1] for t in tolerant.tasks) > 1
+    return lost[0] == found[0] == TaskKind.scan and found[1] not in (None, "person", "animal") and not served
 
 
 def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> MissionSpec:
