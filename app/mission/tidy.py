@@ -312,7 +312,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     tasks remain."""
     spec = _pairs_share_priority(_tidy(spec))
     if text:
-        spec = _stated_order(_stay_over_the_found(spec, text), text)
+        spec = _source_said_after(_stated_order(_stay_over_the_found(spec, text), text), text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
         names = _names(text)
         spec = spec.model_copy(update={"tasks": [
@@ -440,6 +440,48 @@ def _pairs_share_priority(spec: MissionSpec) -> MissionSpec:
     if all(level[t.id] == t.priority for t in spec.tasks):
         return spec
     return spec.model_copy(update={"tasks": [t.model_copy(update={"priority": level[t.id]}) for t in spec.tasks]})
+
+
+#: where a delivered thing is, said after the delivery: "they're in the library", "It's in the warehouse on dock 2",
+#: "they've been prepped and are waiting at the pharmacy hatch" (CONVENTIONS.md: a stated source makes a pickup)
+_SOURCE_SAID = re.compile(
+    r"(?:^|[.!?;,]\s*|\band\s+)(?P<pro>it|they|these|those)\s*(?:['\u2019](?:s|re)|\s+(?:is|are|was|were)|['\u2019]ve\s+been|"
+    r"\s+(?:have|has)\s+been)\s+(?:[a-z]+\s+and\s+(?:are|is)\s+)?(?:(?:all|still|already|now)\s+)?"
+    r"(?:(?:waiting|sitting|stored|kept|left|packed|ready|stacked)\s+)?(?:in|at|inside)\s+(?:the\s+|our\s+|my\s+)?"
+    r"(?P<place>[a-z][a-z\-]*(?:\s+[a-z][a-z\-]*){0,2}?)(?=\s*(?:[,.;:!?]|$|\b(?:by|on|near|at|next|behind|in)\b))",
+    re.IGNORECASE)
+
+
+def _source_said_after(spec: MissionSpec, text: str) -> MissionSpec:
+    """A delivery whose item's place is said in a later clause ("drop the exam papers at the office? they're in the
+    library") picks it up there: a pickup of the carried thing (a box) near that place, paired with the delivery.
+    "it" is the thing carried; "they" only when the thing is plural and the receivers are not a plural of people."""
+    alone = [t for t in spec.tasks if t.kind is TaskKind.deliver and t.pair_with is None and t.item]
+    if len(alone) != 1 or any(t.kind is TaskKind.pickup for t in spec.tasks):
+        return spec
+    delivery = alone[0]
+    said = [m for m in _SOURCE_SAID.finditer(text) if m.start() > text.lower().find(delivery.item.split()[0].lower())]
+    if len(said) != 1:
+        return spec
+    m = said[0]
+    if m.group("pro").lower() != "it":
+        plural_item = delivery.item.split()[-1].lower().endswith("s")
+        to = re.search(r"\bto\s+(?:the\s+|a\s+|his\s+|her\s+|their\s+)?(?:[a-z]+\s+)?([a-z]+)\b", delivery.source or "",
+                       re.IGNORECASE)
+        if not plural_item or (delivery.target_class in ("person", "animal") and to and to.group(1).endswith("s")):
+            return spec
+    words = [w for w in m.group("place").lower().split() if w not in {"the", "a"}]
+    if not words or normalise_label(" ".join(words)) in ("person", "animal"):
+        return spec
+    place = "_".join([*words[:-1], singular(words[-1])])
+    ids = {t.id for t in spec.tasks}
+    pid = next(f"pickup_box{'' if n == 0 else f'_{n + 1}'}" for n in range(len(ids) + 1)
+               if f"pickup_box{'' if n == 0 else f'_{n + 1}'}" not in ids)
+    pickup = TaskSpec(id=pid, kind=TaskKind.pickup, target_class="box", qualifiers=[f"near:{place}"],
+                      capabilities=delivery.capabilities, priority=delivery.priority, required=delivery.required,
+                      after=list(delivery.after), uavs=delivery.uavs, item=delivery.item, source=m.group(0).strip(" ,.;")[:400])
+    tasks = [t.model_copy(update={"pair_with": pid}) if t.id == delivery.id else t for t in spec.tasks]
+    return spec.model_copy(update={"tasks": [*tasks, pickup]})
 
 
 def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:

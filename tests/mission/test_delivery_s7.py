@@ -197,3 +197,24 @@ def test_an_inserted_delivery_with_nothing_to_pick_up_flies_alone():
     assert report.inserted_tasks == report.inserted_tasks_completed == 1
     assert report.tasks_completed == report.tasks_total == 8
     assert report.constraint_violations == 0
+
+
+@pytest.mark.parametrize("text, near", [
+    ("Please take the spare fuses to the stage manager. They're in the tool shed.", "near:tool_shed"),
+    ("Could you drop the key at the gatehouse? It's in the site office, top drawer.", "near:site_office"),
+    ("We need the samples taken to the lab; they've been bagged and are waiting at the field tent.", "near:field_tent"),
+])
+def test_a_source_said_in_a_later_clause_makes_the_pickup(text, near):
+    found = kinds(RULES.interpret(text))
+    pickup = found["pickup:box"]
+    assert pickup.qualifiers == [near]
+    (delivery,) = [t for t in found.values() if t.kind == TaskKind.deliver]
+    assert delivery.pair_with == pickup.id
+
+
+@pytest.mark.parametrize("text", [
+    "Drop blankets to the hikers. They're at the summit.",  # 'they' are the hikers
+    "Deliver the radio to the crew. The wind is strong at the ridge.",  # no pronoun for the thing
+])
+def test_where_the_receivers_are_is_no_source(text):
+    assert not any(t.kind == TaskKind.pickup for t in RULES.interpret(text).tasks)
