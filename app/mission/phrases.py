@@ -368,10 +368,17 @@ _TIMES = re.compile(r"\b(\d+)\s?x\b(?=\s+[A-Za-z])|\s+x\d+\b")
 
 
 #: a work order's label for one task at the start of its clause: "T1", "Task A:", "(1)", "(a)"
-_LABEL = r"(?:T\d{1,2}|[Tt]ask\s+[A-H1-9]|\(\d{1,2}\)|\([a-h]\))"
+_LABEL = r"(?:T\d{1,2}|[Tt](?:ask|ASK)\s+[A-H1-9]|\(\d{1,2}\)|\([a-h]\))"
 _LABELLED = re.compile(rf"(?:^|(?<=[.;:,]))(\s*)({_LABEL})\s*:?\s+(?=[A-Za-z])")
-_LABEL_ORDER = re.compile(rf"\b(?:sequence|seq|order)\s*:?\s*((?:{_LABEL})(?:\s*(?:>|->|,|then)\s*(?:{_LABEL}))+)"
+_LABEL_ORDER = re.compile(rf"(?:\b(?:sequence|seq|order)\s*:?\s*|(?:^|(?<=[;,.]))\s*)"
+                          rf"((?:{_LABEL})(?:\s*(?:>|->)\s*(?:{_LABEL}))+|(?<=seq )(?:{_LABEL})(?:\s*,\s*(?:{_LABEL}))+)"
                           rf"|((?:{_LABEL}|\b[A-H]\b))\s+(after|before)\s+((?:{_LABEL}|\b[A-H]\b))", re.IGNORECASE)
+#: an order over a work order's unlabelled clauses by their place: "SCAN CROP ROWS 3-8; PHOTO ORCHARD; SEQ 1>2"
+_CLAUSE_ORDER = re.compile(r"(?:^|(?<=[;,.]))\s*(?:sequence|seq|order)\s*:?\s*(\d(?:\s*(?:>|->)\s*\d)+)\s*(?=[;,.]|$)",
+                           re.IGNORECASE)
+#: a work order's abbreviated verb opening a labelled clause: "T1 INSP BLADES", "T1 IR INSP F-201 FURNACE TUBES"
+_LABELLED_ABBREVIATION = re.compile(r"(?<![A-Za-z])((?:T\d{1,2}|[Tt](?:ask|ASK)\s+[A-H1-9])\s*:?\s+(?:(?:IR|EO|MS|thermal)\s+)?)"
+                                    r"insp\b\.?", re.IGNORECASE)
 
 
 #: a reference in capitals (words of capitals, digits and marks) right before the first task label, no colon:
@@ -444,6 +451,27 @@ def _labels(text: str) -> tuple[str, str | None]:
     return text, order
 
 
+def _numbered_clauses(text: str) -> str:
+    """"SCAN CROP ROWS 3-8 MS; PHOTO ORCHARD; SEQ 1>2": an order stated over clauses by number, in a work order whose
+    tasks carry no labels, labels its clauses T1, T2, ... so that the order binds the tasks they name."""
+    m = _CLAUSE_ORDER.search(text)
+    if m is None or _LABELLED.search(text):
+        return text
+    head, tail = text[:m.start()], text[m.end():]
+    clauses = head.split(";")
+    numbered, n = [], 0
+    for clause in clauses:
+        if clause.strip() and _kind_of_clause(clause):
+            n += 1
+            lead = clause[: len(clause) - len(clause.lstrip())]
+            clause = f"{lead}T{n} {clause.lstrip()}"
+        numbered.append(clause)
+    if n < 2:
+        return text
+    order = re.sub(r"(\d)", r"T\1", m.group(1))
+    return f"{';'.join(numbered)}; SEQ {order}{tail}"
+
+
 def _instrument_brackets(text: str) -> str:
     """"NDVI scan (multispectral) fairways 1 to 18;" -> "NDVI scan fairways 1 to 18 with multispectral;": a
     parenthesis naming only instruments (and a distance) moves to the end of its clause as "with ..."."""
@@ -490,6 +518,8 @@ def work_order(text: str) -> tuple[str, list[str]]:
     if re.search(rf"(?:^|\s/\s)(?:{_LABEL})\s", text):
         text = text.replace(" / ", "; ")  # "FLD-3 / T1 scan ... / T2 deliver ...": a slash between labelled tasks
     text = _NO_ORDER.sub("", text)
+    text = _LABELLED_ABBREVIATION.sub(lambda a: f"{a.group(1)}inspect", text)
+    text = _numbered_clauses(text)
     text, order = _labels(text)
     text = _instrument_brackets(text)
     text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:yes|y|true)\b", "return to base", text, flags=re.IGNORECASE)

@@ -60,3 +60,32 @@ def test_a_task_verb_before_a_bare_plural_is_no_subject(text):
 ])
 def test_work_order_verbs_and_chainages(text, expected):
     assert keys(text) == expected
+
+
+# -- session 7 (tests/mission/test_generalise_s7.py has the other session-7 rules) --
+
+def _after(text: str) -> dict[str, list[str]]:
+    from app.mission.rules import RulesInterpreter
+    spec = RulesInterpreter().interpret(text)
+    key = {t.id: f"{t.kind.value}:{t.target_class}" for t in spec.tasks}
+    return {key[t.id]: sorted(key[a] for a in t.after) for t in spec.tasks}
+
+
+def test_a_bare_label_chain_orders_the_labelled_tasks():
+    got = _after("SITE-7: T1 PATROL THE FENCE; T2 PHOTO THE WINDSOCK; T1>T2")
+    assert got["photograph:windsock"] == ["patrol:fence"]
+
+
+def test_an_order_by_number_over_unlabelled_clauses():
+    got = _after("JOB 12: SCAN THE ORCHARD; PHOTO THE WINDSOCK; SEQ 1>2")
+    assert got["photograph:windsock"] == ["scan:vegetation"]
+
+
+def test_labels_in_capitals_and_their_order():
+    got = _after("TASK A: INSPECT THE SILO; TASK B: PHOTO THE BARN; B AFTER A")
+    assert got["photograph:barn"] == ["inspect:silo"]
+
+
+def test_an_abbreviated_verb_opens_a_labelled_clause():
+    got = _after("PLANT-3: T1 INSP BOILER FLUES; T2 PHOTO CHIMNEY; SEQ T1>T2")
+    assert got["photograph:chimney"] == ["inspect:boiler_flue"]
