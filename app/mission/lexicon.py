@@ -349,3 +349,12 @@ def measures_in_digits(text: str) -> str:
         return str(_TENS[tens.lower()] + (_UNITS[unit.lower()] if unit else 0))
 
     return _MEASURE_NUMBER.sub(value, text)
+
+
+#: the abbreviations of work orders and radio notation for things on the map, read as the words they shorten:
+#: "PATROL HWY 12", "SCAN TWY B", "AVOID RWY 27", "REACTOR BLDG", "INSPECT XFMR T3", "Compressor Stn 2", "Kings Rd"
+ABBREVIATIONS = {
+    "hwy": "highway", "twy": "taxiway", "twys": "taxiways", "rwy": "runway", "rwys": "runways", "bldg": "building",
+    "bldgs": "buildings", "xfmr": "transformer", "xfmrs": "transformers", "stn": "station", "rd": "road",
+    "ave": "avenue", "whse": "warehouse", "twr": "tower", "pwr": "power",
+}

@@ -376,6 +376,12 @@ _LABEL_ORDER = re.compile(rf"(?:\b(?:sequence|seq|order)\s*:?\s*|(?:^|(?<=[;,.])
 #: an order over a work order's unlabelled clauses by their place: "SCAN CROP ROWS 3-8; PHOTO ORCHARD; SEQ 1>2"
 _CLAUSE_ORDER = re.compile(r"(?:^|(?<=[;,.]))\s*(?:sequence|seq|order)\s*:?\s*(\d(?:\s*(?:>|->)\s*\d)+)\s*(?=[;,.]|$)",
                            re.IGNORECASE)
+_ABBREVIATION = re.compile(r"\b(?:" + "|".join(sorted(lexicon.ABBREVIATIONS, key=len, reverse=True)) + r")\b(?!['.-])",
+                           re.IGNORECASE)
+_GLUED_METRES = re.compile(r"\b(\d+(?:\.\d+)?)M\b")
+#: a search for people written as code before its place: "SCAN PERSON SECTOR B3", "search persons zone 4"
+_SEARCH_CODE = re.compile(r"\b(scan|search|sweep)\s+(?:persons?|people)\s+(?!for\b|in\b|on\b|at\b|and\b|with\b)(?=[A-Za-z])",
+                          re.IGNORECASE)
 #: a work order's abbreviated verb opening a labelled clause: "T1 INSP BLADES", "T1 IR INSP F-201 FURNACE TUBES"
 _LABELLED_ABBREVIATION = re.compile(r"(?<![A-Za-z])((?:T\d{1,2}|[Tt](?:ask|ASK)\s+[A-H1-9])\s*:?\s+(?:(?:IR|EO|MS|thermal)\s+)?)"
                                     r"insp\b\.?", re.IGNORECASE)
@@ -518,6 +524,9 @@ def work_order(text: str) -> tuple[str, list[str]]:
     if re.search(rf"(?:^|\s/\s)(?:{_LABEL})\s", text):
         text = text.replace(" / ", "; ")  # "FLD-3 / T1 scan ... / T2 deliver ...": a slash between labelled tasks
     text = _NO_ORDER.sub("", text)
+    text = _ABBREVIATION.sub(lambda a: lexicon.ABBREVIATIONS[a.group(0).lower()], text)
+    text = _GLUED_METRES.sub(r"\1 m", text)  # "STANDOFF 5M", "15M"
+    text = _SEARCH_CODE.sub(lambda c: f"{c.group(1)} for people in ", text)  # "SCAN PERSON SECTOR B3"
     text = _LABELLED_ABBREVIATION.sub(lambda a: f"{a.group(1)}inspect", text)
     text = _numbered_clauses(text)
     text, order = _labels(text)

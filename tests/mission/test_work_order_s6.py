@@ -89,3 +89,22 @@ def test_labels_in_capitals_and_their_order():
 def test_an_abbreviated_verb_opens_a_labelled_clause():
     got = _after("PLANT-3: T1 INSP BOILER FLUES; T2 PHOTO CHIMNEY; SEQ T1>T2")
     assert got["photograph:chimney"] == ["inspect:boiler_flue"]
+
+
+def test_work_order_abbreviations_are_the_words_they_shorten():
+    from app.mission.rules import RulesInterpreter
+    spec = RulesInterpreter().interpret("OPS-4: T1 PATROL HWY 9; T2 INSPECT XFMR BANK; AVOID RWY 18; RTB")
+    assert {f"{t.kind.value}:{t.target_class}" for t in spec.tasks} == {"patrol:road", "inspect:transformer_bank"}
+    assert spec.avoid == ["runway"]
+
+
+def test_a_search_for_people_written_as_code_before_its_place():
+    from app.mission.rules import RulesInterpreter
+    spec = RulesInterpreter().interpret("T1 SCAN PERSON ZONE 4 IR; T2 PHOTO THE WINDSOCK; RTB")
+    assert {f"{t.kind.value}:{t.target_class}" for t in spec.tasks} == {"scan:person", "photograph:windsock"}
+
+
+def test_metres_glued_to_the_number_in_capitals():
+    from app.mission.rules import RulesInterpreter
+    (task,) = RulesInterpreter().interpret("INSPECT THE MAST FROM 12M").tasks
+    assert task.standoff_m == 12
