@@ -318,11 +318,14 @@ class TaskReader(PhraseReader):
         comma = _first(w, {","}, i, d if d is not None else ce)
         limit = min(x for x in (f, d, comma, ce) if x is not None)
         item = self.np(w, i, limit) if i < limit else None
+        if item is not None and item.cls is None and item.pronoun in {"it", "them", "one", "ones"}:
+            item = NP(cls="box", pronoun=item.pronoun, end=item.end)  # "can you fetch it and drop it at the office"
         if item is None or item.cls is None:
             return [], ce
         if item.cls == "water":
             return self.make(K.collect_water, [NP(cls="water")], s, g, vstart), ce
-        ids = self.make(K.pickup, [NP(cls="box", count=item.count, qualifiers=list(item.qualifiers))], s, g, vstart)
+        carried = "uav" if item.cls == "uav" else "box"  # CONVENTIONS.md: a carried thing is a box; a drone is a uav
+        ids = self.make(K.pickup, [NP(cls=carried, count=item.count, qualifiers=list(item.qualifiers))], s, g, vstart)
         if d is not None:  # "pick up the crates near the door": which crates stays with them
             dest = self.np(w, d + 1, ce)
             if dest is not None and dest.cls:

@@ -218,3 +218,14 @@ def test_a_source_said_in_a_later_clause_makes_the_pickup(text, near):
 ])
 def test_where_the_receivers_are_is_no_source(text):
     assert not any(t.kind == TaskKind.pickup for t in RULES.interpret(text).tasks)
+
+
+@pytest.mark.parametrize("text", [
+    "can you fetch it and drop it at the office",
+    "A kite came down on the stand roof. Could you grab one of the pieces and bring it to the gate?",
+])
+def test_a_pickup_of_a_pronoun_is_a_pickup_of_the_carried_thing(text):
+    found = kinds(RULES.interpret(text))
+    assert "pickup:box" in found
+    (delivery,) = [t for t in found.values() if t.kind == TaskKind.deliver]
+    assert delivery.pair_with == found["pickup:box"].id
