@@ -327,6 +327,9 @@ def _participle(word: str) -> bool:
 #: state adjectives a relative clause names ("the roofs that are still intact")
 STATE_ADJECTIVES = frozenset({"intact", "dirty", "dusty", "loose", "open", "closed", "wet", "dry", "empty", "full",
                               "hot", "warm", "cold", "unsafe", "unstable", "clear", "clean", "rusty", "faulty"})
+#: what follows "look" when it is a task verb ("look at", "look closely at", "look for"), not a copula ("looks dented")
+_LOOK_PARTICLES = frozenset({"at", "over", "for", "into", "in", "around", "round", "closely", "carefully", "out",
+                             "along", "through", "under", "inside", "behind", "after", "across", "up", "down"})
 COPULAS = frozenset({"is", "are", "was", "were", "look", "looks", "seem", "seems", "appear", "appears", "remain",
                      "remains", "got", "get", "have", "has", "been"})
 #: participles that say how an object was found or named, not which objects: no filter
@@ -526,7 +529,7 @@ class PhraseReader:
                     self.mentions = before
                     if np is not None and np.cls and np.pronoun is None and np.words:
                         mention = (np.cls, np.words[-1].endswith("s"))
-                        if not np.known:
+                        if not np.known or np.cls not in CLASS_PLANNING:  # "The silo looks unstable. Photograph it."
                             self.mentions.append(mention)
                         if any(q.split(":")[0] in {"in", "on", "near"} for q in np.qualifiers):
                             heads.append(mention)  # "a sagging power line near the old mill": 'it' is the line
@@ -645,7 +648,7 @@ class PhraseReader:
                                    "all", "every", "each", "any",
                                    "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again",
                                    "still", "inside", "outside", "anywhere", "somewhere", "everywhere", "already",
-                                   "yet"} or (content and (adverb(x) or x in {"found", "seen", "stuck", "left",
+                                   "yet", "looks", "seems", "appears", "remains"} or (content and (adverb(x) or x in {"found", "seen", "stuck", "left",
                                                                               "hurt"})):
                 break  # an adverb ends the noun phrase: "anyone still inside", "the crane closely"
             if x == "of" and content and content[-1] in V.TASK_NOUNS:  # "plate imagery of all vehicles"
@@ -921,6 +924,8 @@ class PhraseReader:
         if n:
             if w[i] == "fly" and n == 1:
                 return 0, None
+            if n == 1 and w[i] in COPULAS and (i + 1 >= len(w) or w[i + 1] not in _LOOK_PARTICLES):
+                return 0, None  # "the bell tower looks unstable", "a container looks dented": a copula, no task
             if n == 1 and w[i] in {"get", "grab", "take", "snap", "capture"} and any(
                     w[q] in V.TASK_NOUNS and q + 1 < len(w) and w[q + 1] in {"of", "over"} for q in range(i + 1, min(
                         len(w) - 1, i + 4))):

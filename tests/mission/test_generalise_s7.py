@@ -71,3 +71,17 @@ def test_a_search_for_a_thing_scans_for_the_thing(text, want):
 ])
 def test_a_condition_a_purpose_or_a_thing_with_its_own_task_keeps_the_place(text, want):
     assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("The silo is unstable. Photograph it.", {"photograph:silo"}),
+    ("The water tower looks rusty. Inspect it closely.", {"inspect:water_tower"}),
+])
+def test_a_thing_a_statement_names_is_what_a_later_pronoun_means(text, want):
+    assert keys(text) == want
+
+
+def test_looks_with_an_adjective_is_no_task():
+    """'the mast looks bent' is a statement, 'look at the mast' a task."""
+    assert keys("The mast looks bent near the top, so please photograph the mast.") == {"photograph:mast"}
+    assert keys("Look at the mast.") == {"inspect:mast"}
