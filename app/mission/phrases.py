@@ -647,6 +647,19 @@ def spell_id_ranges(text: str) -> str:
     return _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text)
 
 
+#: a greeting that opens a sentence: "Morning, could you ...", "Good afternoon all! ...", "G'day. ..."
+_GREETING = re.compile(r"(?:(?<=^)|(?<=[.!?]\s))\s*(?:good\s+)?(?:morning|afternoon|evening|hello|hiya|howdy|g['\u2019]?day|"
+                       r"greetings)(?:\s+(?:all|team|folks|guys|everyone|crew|mate|there|lads|again))?\s*[,!.:;\-]+\s*",
+                       re.IGNORECASE)
+
+
+def drop_greetings(text: str) -> str:
+    """"Morning, could you do the stockpile survey?" -> "could you do the stockpile survey?": a greeting that opens a
+    sentence is no part of the task (the fillers drop "hi" and "hey" wherever they are; "morning" names a time
+    elsewhere, so only an opening one followed by a mark goes)."""
+    return _GREETING.sub("", text)
+
+
 def drop_time_prefixes(text: str) -> str:
     """"pre-match checks", "post-concert cleanup", "mid-shift": a pre-/post-/mid- word says when, never what."""
     return _TIME_PREFIX.sub("", text)

@@ -85,3 +85,14 @@ def test_looks_with_an_adjective_is_no_task():
     """'the mast looks bent' is a statement, 'look at the mast' a task."""
     assert keys("The mast looks bent near the top, so please photograph the mast.") == {"photograph:mast"}
     assert keys("Look at the mast.") == {"inspect:mast"}
+
+
+@pytest.mark.parametrize("text", ["Morning, could you photograph the mast?", "Good afternoon all! Photograph the mast.",
+                                  "G'day. Photograph the mast please."])
+def test_an_opening_greeting_is_no_part_of_the_task(text):
+    assert keys(text) == {"photograph:mast"}
+
+
+def test_a_time_word_elsewhere_stays():
+    (task,) = RULES.interpret("Photograph the mast in the morning light.").tasks
+    assert task.target_class == "mast"
