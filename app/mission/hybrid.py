@@ -71,11 +71,10 @@ def _forms(word: str) -> set[str]:
 def kind_triggers() -> dict[TaskKind, frozenset[tuple[str, ...]]]:
     """Per task kind, the word sequences the rules take as that kind's action (verbs inflected, task nouns)."""
     out: dict[TaskKind, set[tuple[str, ...]]] = {k: set() for k in TaskKind}
-    for table in (lexicon.VERBS, vocab.TASK_VERBS):
-        for phrase, kind in table.items():
-            head, *rest = phrase.split()
-            for form in _forms(head):
-                out[kind].add((form, *rest))
+    for phrase, kind in lexicon.VERBS.items():  # the one table of task verbs (both readers' words)
+        head, *rest = phrase.split()
+        for form in _forms(head):
+            out[kind].add((form, *rest))
     for table in (lexicon.NOMINALS, vocab.TASK_NOUNS):
         for noun, kind in table.items():
             out[kind].add(tuple(noun.replace("-", " ").split()))
@@ -294,12 +293,11 @@ _BEFORE_PARTICIPLE = frozenset({"be", "been", "being", "get", "gets", "got"})
 def _verb_forms() -> dict[tuple[str, ...], str]:
     """Inflected verb phrase -> its form: base | ing | past | s (only the verbs, not the task nouns)."""
     out: dict[tuple[str, ...], str] = {}
-    for table in (lexicon.VERBS, vocab.TASK_VERBS):
-        for phrase in table:
-            head, *rest = phrase.split()
-            for tag, forms in verb_inflections(head).items():
-                for form in forms:
-                    out.setdefault((form, *rest), "past" if tag == "ed" else tag)
+    for phrase in lexicon.VERBS:
+        head, *rest = phrase.split()
+        for tag, forms in verb_inflections(head).items():
+            for form in forms:
+                out.setdefault((form, *rest), "past" if tag == "ed" else tag)
     return out
 
 

@@ -13,7 +13,9 @@ from app.domain.tasks import TaskKind
 
 K = TaskKind
 
-#: base verb phrase -> task kind (inflections are generated; irregular forms are listed)
+#: task verbs: the one table of verb phrases (base form) -> task kind, for both readers (inflections are generated;
+#: irregular forms are listed): the strict grammar reads all of it, the tolerant reader (``reader_vocab.TASK_VERBS``)
+#: all but :data:`STRICT_ONLY_VERBS`
 VERBS: dict[str, TaskKind] = {
     # visit
     "visit": K.visit, "check on": K.visit, "fly to": K.visit, "go to": K.visit, "head to": K.visit,
@@ -22,22 +24,36 @@ VERBS: dict[str, TaskKind] = {
     "go and see": K.visit, "check up on": K.visit, "look in on": K.visit, "mark": K.visit,
     # inspect
     "inspect": K.inspect, "check": K.inspect, "examine": K.inspect, "assess": K.inspect, "evaluate": K.inspect,
-    "look at": K.inspect, "look over": K.inspect, "take a look at": K.inspect, "have a look at": K.inspect,
-    "investigate": K.inspect, "audit": K.inspect, "review": K.inspect, "check out": K.inspect,
+    "look at": K.inspect, "look over": K.inspect, "investigate": K.inspect, "audit": K.inspect, "review": K.inspect,
+    "check out": K.inspect, "read": K.inspect, "look closely at": K.inspect, "look": K.inspect,
+    **{f"{verb} a {adj}look {prep}": K.inspect for verb in ("take", "have", "get") for adj in (
+        "", "quick ", "close ", "closer ", "good ", "careful ", "proper ", "detailed ") for prep in ("at", "over")},
     # photograph
     "photograph": K.photograph, "image": K.photograph, "take pictures of": K.photograph,
     "take photos of": K.photograph, "take photographs of": K.photograph, "take images of": K.photograph,
     "take a picture of": K.photograph, "take a photo of": K.photograph, "snap": K.photograph,
     "capture images of": K.photograph, "film": K.photograph, "picture": K.photograph, "shoot": K.photograph,
+    "record": K.photograph, "capture": K.photograph, "video": K.photograph, "photo": K.photograph,
+    "take some photos of": K.photograph, "take some pictures of": K.photograph, "take a few photos of": K.photograph,
+    "take a couple of photos of": K.photograph, "take some shots of": K.photograph, "get some shots of": K.photograph,
+    "get photos of": K.photograph, "get pictures of": K.photograph, "get some photos of": K.photograph,
+    "snap some photos of": K.photograph, "snap photos of": K.photograph, "take close up photos of": K.photograph,
+    "take a few careful photos of": K.photograph, "take some aerial photos of": K.photograph,
+    "take aerial photos of": K.photograph, "take some thermal pictures of": K.photograph,
+    "take thermal photos of": K.photograph, "take thermal pictures of": K.photograph,
+    "take thermal images of": K.photograph,
     # scan
     "scan": K.scan, "survey": K.scan, "reconnoitre": K.scan, "reconnoiter": K.scan, "search": K.scan,
-    "search for": K.scan, "look for": K.scan, "map": K.scan, "sweep": K.scan, "fly over": K.scan, "overfly": K.scan, "cover": K.scan,
-    "explore": K.scan, "scout": K.scan, "recon": K.scan, "hunt for": K.scan, "comb": K.scan,
+    "search for": K.scan, "look for": K.scan, "map": K.scan, "sweep": K.scan, "fly over": K.scan, "overfly": K.scan,
+    "cover": K.scan, "explore": K.scan, "scout": K.scan, "recon": K.scan, "hunt for": K.scan, "comb": K.scan,
+    "lidar": K.scan, "count": K.scan,
     # patrol
     "patrol": K.patrol, "monitor": K.patrol, "guard": K.patrol, "circle": K.patrol, "watch": K.patrol,
-    "keep watch over": K.patrol, "keep an eye on": K.patrol, "observe": K.patrol,
+    "keep watch over": K.patrol, "keep an eye on": K.patrol, "observe": K.patrol, "overwatch": K.patrol,
+    "keep watch along": K.patrol, "keep watch on": K.patrol,
     # clean
     "clean": K.clean, "wash": K.clean, "wipe": K.clean, "dust": K.clean, "scrub": K.clean, "clean up": K.clean,
+    "rinse": K.clean,
     # pickup
     "pick up": K.pickup, "collect": K.pickup, "fetch": K.pickup, "grab": K.pickup, "retrieve": K.pickup,
     "get": K.pickup, "lift": K.pickup, "load": K.pickup, "pick": K.pickup,
@@ -45,25 +61,28 @@ VERBS: dict[str, TaskKind] = {
     "deliver": K.deliver, "drop off": K.deliver, "bring": K.deliver, "transfer": K.deliver, "carry": K.deliver,
     "transport": K.deliver, "take": K.deliver, "drop": K.deliver, "supply": K.deliver, "give": K.deliver,
     "hand": K.deliver, "distribute": K.deliver, "ferry": K.deliver, "move": K.deliver, "airdrop": K.deliver,
-    "send": K.deliver, "provide": K.deliver, "drop supplies to": K.deliver,
+    "send": K.deliver, "provide": K.deliver, "drop supplies to": K.deliver, "winch": K.deliver, "lower": K.deliver,
+    "fly": K.deliver,
     # suppress
-    "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "fight": K.suppress,
-    "douse": K.suppress, "quench": K.suppress, "spray": K.suppress, "tackle": K.suppress, "combat": K.suppress,
+    "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "fight": K.suppress, "douse": K.suppress,
+    "quench": K.suppress, "spray": K.suppress, "tackle": K.suppress, "combat": K.suppress, "dampen": K.suppress,
+    "hit": K.suppress, "water bomb": K.suppress,
     # collect water
     "refill": K.collect_water, "collect water": K.collect_water, "fill up": K.collect_water,
     "get water": K.collect_water, "draw water": K.collect_water, "load water": K.collect_water,
     "fetch water": K.collect_water, "scoop water": K.collect_water, "take on water": K.collect_water,
     "gather water": K.collect_water, "pick up water": K.collect_water, "refill water": K.collect_water,
     "refill the water tank": K.collect_water, "refill the water tanks": K.collect_water,
-    "refill water tanks": K.collect_water, "fill the water tanks": K.collect_water,
-    "fill the tanks": K.collect_water, "fill up with water": K.collect_water, "refill with water": K.collect_water,
+    "refill water tanks": K.collect_water, "fill the water tanks": K.collect_water, "fill the tanks": K.collect_water,
+    "fill up with water": K.collect_water, "refill with water": K.collect_water,
     "refill their tanks": K.collect_water, "refill its tank": K.collect_water, "tank up": K.collect_water,
     "take water": K.collect_water, "draw water from": K.collect_water, "collect some water": K.collect_water,
-    # the tolerant reader's one-word task verbs the strict grammar lacked (reader_vocab.TASK_VERBS)
-    **{w: V for w, V in (("read", K.inspect), ("record", K.photograph), ("capture", K.photograph),
-                         ("video", K.photograph), ("photo", K.photograph), ("lidar", K.scan), ("count", K.scan),
-                         ("rinse", K.clean), ("overwatch", K.patrol), ("winch", K.deliver), ("dampen", K.suppress))},
+    "top up": K.collect_water, "fill": K.collect_water, "grab water": K.collect_water,
 }
+#: verbs the tolerant reader does not take as a task verb: words more often a noun before another noun ("dust
+#: storm", "dust readings", "lift hill section"), which the tolerant reader, skipping what it cannot place, would
+#: take for the action; the strict grammar, which must account for every word, reads "dust the panels"
+STRICT_ONLY_VERBS = frozenset({"dust", "lift"})
 
 #: task nouns: the one table of nouns that name a task ("thermal imagery of", "lidar scan of", "antenna audit", "pix
 #: of", "a quick look"), for every reader: the strict grammar's light-verb nouns (:data:`NOMINALS`, "acquire
