@@ -271,20 +271,23 @@ PRIORITY: dict[tuple[str, ...], int] = {
         "high": 8, "emergency": 9, "sos": 10, "mayday": 10, "alert": 8,
     }.items()
 }
-#: optionality phrases -> required flag
-OPTIONAL: dict[tuple[str, ...], bool] = {
-    tuple(p.split()): v for p, v in {
-        "if possible": False, "if you can": False, "where possible": False, "when possible": False,
-        "if time permits": False, "time permitting": False, "optionally": False, "optional": False,
-        "if there is time": False, "if there's time": False, "if energy allows": False, "if battery allows": False,
-        "if feasible": False, "where feasible": False, "if you have time": False, "(optional)": False,
-        **{f"{conj} you {verb} {art} chance": False for conj in ("if", "when") for verb in (
-            "get", "have", "have got", "got") for art in ("a", "the")},
-        "is optional": False, "this is optional": False, "not required": False, "nice to have": False,
-        "mandatory": True, "required": True, "without fail": True, "no matter what": True, "is required": True,
-        "this is required": True, "is mandatory": True,
-    }.items()
+#: "if you get a chance", "when you have the chance", "if you've got a chance": optional
+CHANCE_PHRASES = tuple(f"{conj} you {verb} {art} chance" for conj in ("if", "when") for verb in (
+    "get", "have", "have got", "got", "'ve got") for art in ("a", "the"))
+#: optionality phrases -> required flag: the one table for both readers (the tolerant reader reads the optional ones,
+#: ``reader_vocab.OPTIONAL_PHRASES``)
+OPTIONAL_PHRASES: dict[str, bool] = {
+    "if possible": False, "if you can": False, "where possible": False, "when possible": False,
+    "if time permits": False, "time permitting": False, "optionally": False, "optional": False,
+    "if there is time": False, "if there's time": False, "if energy allows": False, "if battery allows": False,
+    "if there is enough battery": False, "if feasible": False, "where feasible": False, "if you have time": False,
+    "if you got time": False, "if you have got time": False, "if you get time": False, "if you have a minute": False,
+    "if you got a minute": False, "(optional)": False, **dict.fromkeys(CHANCE_PHRASES, False),
+    "is optional": False, "this is optional": False, "not required": False, "nice to have": False,
+    "mandatory": True, "required": True, "without fail": True, "no matter what": True, "is required": True,
+    "this is required": True, "is mandatory": True,
 }
+OPTIONAL: dict[tuple[str, ...], bool] = {tuple(p.split()): v for p, v in OPTIONAL_PHRASES.items()}
 #: "in order" phrases: chain the units of the sentence
 IN_ORDER = tuple(tuple(p.split()) for p in (
     "in order", "in this order", "in that order", "in sequence", "sequentially", "one after another",

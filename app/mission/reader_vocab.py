@@ -63,14 +63,8 @@ REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
     "suppressed": (K.suppress,),
 }
 
-#: "if you get a chance", "when you have the chance", "if you've got a chance": optional (both readers)
-CHANCE_PHRASES = tuple(f"{conj} you {verb} {art} chance" for conj in ("if", "when") for verb in (
-    "get", "have", "have got", "got", "'ve got") for art in ("a", "the"))
-OPTIONAL_PHRASES = ("if possible", "if you can", "time permitting", "if there is time", "if there's time",
-                    "if time permits", "optionally", "optional", "if you have time", "if there is enough battery",
-                    "if battery allows", "if you get the chance", "if you have the chance", "if you got time",
-                    "if you have got time", "if you get time", "if you have a minute", "if you got a minute",
-                    *CHANCE_PHRASES)
+#: optionality phrases: the one table's optional ones (lexicon.OPTIONAL_PHRASES)
+OPTIONAL_PHRASES = tuple(p for p, required in lexicon.OPTIONAL_PHRASES.items() if not required)
 PRIORITY_PHRASES: dict[str, int] = {
     "top priority": 9, "highest priority": 9, "as a priority": 7, "as a matter of priority": 7, "urgent": 8,
     "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "critical": 8, "high priority": 8,
