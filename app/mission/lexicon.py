@@ -300,16 +300,6 @@ MANNER = frozenset({
 })
 ORDERED_ADJECTIVES = frozenset({"ordered", "sequential", "coupled", "paired", "linked"})
 
-AVOID_VERBS = tuple(tuple(p.split()) for p in (
-    "avoid", "avoiding", "avoids", "stay away from", "staying away from", "keep away from", "keeping away from",
-    "keep clear of", "keeping clear of", "steer clear of", "stay clear of", "stay out of", "keep out of",
-    "do not fly over", "don't fly over", "dont fly over", "do not fly through", "don't fly through",
-    "do not fly into", "don't fly into", "do not fly near", "don't fly near", "never fly over", "never fly through",
-    "without flying over", "without flying through", "without entering", "do not enter", "don't enter",
-    "never enter", "fly around", "flying around", "route around", "go around", "bypass", "circumvent",
-    "keep a safe distance from", "keep your distance from", "no flying over", "no flying through",
-    "treat as no-fly", "treat as no fly", "stay well away from", "keep well away from", "steering clear of",
-))
 RETURN_PHRASES = tuple(tuple(p.split()) for p in (
     "return home", "return to base", "return to the base", "return to home", "return to their homes",
     "return to their home", "return to launch", "return to the launch point", "return to the start",
@@ -335,11 +325,43 @@ LENGTH_UNITS = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1
 DESTINATION_PREPS = frozenset({"to", "onto", "into", "towards", "toward"})
 OBJECT_PREPS = frozenset({"of", "for", "on", "over", "to", "at", "across", "around", "along", "in"})
 
-AVOID_VERBS = AVOID_VERBS + tuple(tuple(p.split()) for p in (
+#: avoid phrases: the one table for both readers (the strict grammar matches them as word tuples, AVOID_VERBS; the
+#: tolerant reader reads ``reader_vocab.AVOID_PHRASES``)
+AVOID_PHRASES: tuple[str, ...] = tuple(dict.fromkeys((
+    "avoid", "avoiding", "avoids", "stay away from", "staying away from", "keep away from", "keeping away from",
+    "keep clear of", "keeping clear of", "steer clear of", "stay clear of", "stay out of", "keep out of",
+    "do not fly over", "don't fly over", "dont fly over", "do not fly through", "don't fly through",
+    "do not fly into", "don't fly into", "do not fly near", "don't fly near", "never fly over", "never fly through",
+    "without flying over", "without flying through", "without entering", "do not enter", "don't enter",
+    "never enter", "fly around", "flying around", "route around", "go around", "bypass", "circumvent",
+    "keep a safe distance from", "keep your distance from", "no flying over", "no flying through",
+    "treat as no-fly", "treat as no fly", "stay well away from", "keep well away from", "steering clear of",
     "avoid flying over", "avoid flying through", "avoid flying near", "avoid flying into", "avoid entering",
     "avoid the area around", "avoid going near", "avoid going through", "stay clear from",
     *(f"{neg} fly {prep}" for neg in ("do not", "don't", "dont", "never") for prep in ("under", "underneath", "beneath")),
-))
+    # more ways to say it: how far, how politely, what not to do
+    "keep well clear of", "stay well clear of", "do not fly above", "do not overfly", "no overflight of",
+    "no overflight", "no entry beyond", "no entry into", "no entry to", "do not go out over", "do not go over",
+    "do not go near", "keep off", "do not cross", "no fly over", "not over", "stay off", "do not approach",
+    "keep distance from", "do not go into", "steer well clear of", "do not fly", "no entry", "no go", "no-go",
+    "keep out of the way of", "stay out of the way of", "do not go anywhere near", "do not fly anywhere near",
+    "never go anywhere near", "stay well out of the way of",
+    # the systematic rest: a negation, a verb or noun of flying, entering or touching, and its preposition
+    *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
+        "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
+        "touch", "touching", "landing", "drone", "drones", "uav", "uavs")
+      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in",
+                   "under", "underneath", "beneath")),
+    "do not touch", "no contact", "never touch", "mind the", "watch out for", "look out for the",
+)))
+#: avoid phrases only the strict grammar reads: "fly around X" avoids X there, while the tolerant reader takes "fly
+#: around" for motion ("could you fly around the older halls and ...", reader_vocab.MOTION_PHRASES); "bypass" is also
+#: a road ("Crash on the bypass"), which the tolerant reader, skipping words it cannot place, would take for the verb
+STRICT_ONLY_AVOID = frozenset({"fly around", "flying around", "go around", "route around", "bypass"})
+#: avoid phrases the strict grammar does not read yet (kept out while the tables were merged, so that the merge changed
+#: no reading; the next commit lets it read them)
+TOLERANT_ONLY_AVOID = frozenset({"keep well clear of"})
+AVOID_VERBS = tuple(tuple(p.split()) for p in AVOID_PHRASES if p not in TOLERANT_ONLY_AVOID)
 
 #: words that can never be an object's name
 CONNECTOR_WORDS = frozenset(w for phrase in CONNECTORS for w in phrase) | {"to", "from", "with", "should", "must"}

@@ -94,25 +94,8 @@ RETURN_PHRASES = (
     "land where you started", "back where you took off", "back to where you took off",
     *(f"{verb} back" for verb in ("pop", "nip", "zip", "hop", "scoot", "make your way", "make it")),
 )
-AVOID_PHRASES = (
-    "avoid", "keep away from", "stay away from", "keep clear of", "stay clear of", "keep well clear of",
-    "stay well clear of", "keep well away from", "stay well away from", "steer clear of", "do not fly over",
-    "do not fly near", "do not fly into", "do not fly through", "do not fly above", "do not overfly",
-    "never fly over", "no overflight of", "no overflight", "no entry beyond", "no entry into", "no entry to",
-    "do not go out over", "do not go over", "do not go near", "do not enter", "without flying over", "keep off",
-    "keep out of", "stay out of", "do not cross", "no flying over", "no fly over", "not over", "stay off",
-    "do not approach", "keep your distance from", "keep a safe distance from", "keep distance from",
-    "do not go into", "stay clear from", "steer well clear of", "do not fly", "no entry", "no go", "no-go",
-    "keep out of the way of", "stay out of the way of", "do not go anywhere near", "do not fly anywhere near",
-    "never go anywhere near", "stay well out of the way of",
-    # the systematic rest: a negation, a verb or noun of flying, entering or touching, and its preposition
-    *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
-        "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
-        "touch", "touching", "landing", "drone", "drones", "uav", "uavs")
-      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in",
-                   "under", "underneath", "beneath")),
-    "do not touch", "no contact", "never touch", "mind the", "watch out for", "look out for the",
-)
+#: avoid phrases: the one table (lexicon.AVOID_PHRASES), less those only the strict grammar reads
+AVOID_PHRASES = tuple(p for p in lexicon.AVOID_PHRASES if p not in lexicon.STRICT_ONLY_AVOID)
 #: leading motion / light verbs: adjuncts, never a task ("head over to the woods and look for them")
 MOTION_PHRASES = (
     "fly round", "fly around", "fly along", "fly to", "fly over to", "head over to", "head over", "head to",
