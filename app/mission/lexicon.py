@@ -358,10 +358,7 @@ AVOID_PHRASES: tuple[str, ...] = tuple(dict.fromkeys((
 #: around" for motion ("could you fly around the older halls and ...", reader_vocab.MOTION_PHRASES); "bypass" is also
 #: a road ("Crash on the bypass"), which the tolerant reader, skipping words it cannot place, would take for the verb
 STRICT_ONLY_AVOID = frozenset({"fly around", "flying around", "go around", "route around", "bypass"})
-#: avoid phrases the strict grammar does not read yet (kept out while the tables were merged, so that the merge changed
-#: no reading; the next commit lets it read them)
-TOLERANT_ONLY_AVOID = frozenset({"keep well clear of"})
-AVOID_VERBS = tuple(tuple(p.split()) for p in AVOID_PHRASES if p not in TOLERANT_ONLY_AVOID)
+AVOID_VERBS = tuple(tuple(p.split()) for p in AVOID_PHRASES)
 
 #: words that can never be an object's name
 CONNECTOR_WORDS = frozenset(w for phrase in CONNECTORS for w in phrase) | {"to", "from", "with", "should", "must"}

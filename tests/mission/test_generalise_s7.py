@@ -96,3 +96,20 @@ def test_an_opening_greeting_is_no_part_of_the_task(text):
 def test_a_time_word_elsewhere_stays():
     (task,) = RULES.interpret("Photograph the mast in the morning light.").tasks
     assert task.target_class == "mast"
+
+
+def test_the_strict_grammar_reads_the_merged_avoid_phrases():
+    """'keep well clear of' was only the tolerant reader's; with one table the strict grammar reads it too."""
+    spec = RULES.interpret("Photograph the mast. Keep well clear of the crane.")
+    assert spec.avoid == ["crane"] and keys("Photograph the mast. Keep well clear of the crane.") == {"photograph:mast"}
+
+
+def test_one_table_each_for_verbs_avoid_and_optional_phrases():
+    from app.mission import lexicon
+    from app.mission import reader_vocab as V
+    assert set(V.TASK_VERBS) == set(lexicon.VERBS) - lexicon.STRICT_ONLY_VERBS
+    assert all(V.TASK_VERBS[p] == lexicon.VERBS[p] for p in V.TASK_VERBS)
+    assert set(V.AVOID_PHRASES) == set(lexicon.AVOID_PHRASES) - lexicon.STRICT_ONLY_AVOID
+    assert {" ".join(p) for p in lexicon.AVOID_VERBS} == set(lexicon.AVOID_PHRASES)
+    assert set(V.OPTIONAL_PHRASES) == {p for p, required in lexicon.OPTIONAL_PHRASES.items() if not required}
+    assert {" ".join(p) for p in lexicon.OPTIONAL} == set(lexicon.OPTIONAL_PHRASES)
