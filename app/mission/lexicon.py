@@ -263,7 +263,7 @@ MASS_NOUNS = frozenset({
 #: priority phrases -> priority level
 PRIORITY: dict[tuple[str, ...], int] = {
     tuple(p.split()): v for p, v in {
-        "urgent": 8, "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "with high priority": 8,
+        "urgent": 8, "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "as soon as you can": 8, "with high priority": 8,
         "high priority": 8, "high-priority": 8, "top priority": 9, "as a priority": 7, "as a matter of priority": 7,
         "critical": 8, "critically": 8, "with priority": 7, "priority": 7, "first": 5, "first of all": 5,
         "before anything else": 6, "right away": 8, "quickly": 3, "most importantly": 7, "importantly": 5,

@@ -653,6 +653,16 @@ _GREETING = re.compile(r"(?:(?<=^)|(?<=[.!?]\s))\s*(?:good\s+)?(?:morning|aftern
                        re.IGNORECASE)
 
 
+#: "now" that ends a sentence, or is one, says when: at once ("Rescue tube to surfer by the rocks, now!", "IR search
+#: now.", "Life jackets to people on the church roof. Now.")
+_NOW = re.compile(r"(?:[.!?]\s+now\s*[.!]+|(?:,\s*|\s+)(?:right\s+)?now\s*(?=[.!]|$))", re.IGNORECASE)
+
+
+def urgent_now(text: str) -> str:
+    """A sentence-final "now" is urgency (CONVENTIONS.md: urgent, immediately -> priority 8): read as "urgently"."""
+    return _NOW.sub(lambda m: ", urgently." if m.group(0)[0] in ".!?" else ", urgently", text)
+
+
 def drop_greetings(text: str) -> str:
     """"Morning, could you do the stockpile survey?" -> "could you do the stockpile survey?": a greeting that opens a
     sentence is no part of the task (the fillers drop "hi" and "hey" wherever they are; "morning" names a time

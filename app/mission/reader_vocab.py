@@ -67,7 +67,7 @@ REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
 OPTIONAL_PHRASES = tuple(p for p, required in lexicon.OPTIONAL_PHRASES.items() if not required)
 PRIORITY_PHRASES: dict[str, int] = {
     "top priority": 9, "highest priority": 9, "as a priority": 7, "as a matter of priority": 7, "urgent": 8,
-    "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "critical": 8, "high priority": 8,
+    "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "as soon as you can": 8, "critical": 8, "high priority": 8,
     "right away": 8, "straight away": 8, "low priority": 1, "no rush": 1, "first of all": 5,
 }
 

@@ -40,6 +40,7 @@ from app.mission.phrases import (
     restore_apostrophes,
     singular,
     spell_id_ranges,
+    urgent_now,
     work_order,
 )
 from app.mission.reader import Reading
@@ -113,8 +114,8 @@ class RulesInterpreter:
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text, references = work_order(text)
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
-            number_ids(instrument_verbs(instrument_first(prepose_time_clauses(drop_greetings(restore_apostrophes(
-                text)))))))))))
+            number_ids(instrument_verbs(instrument_first(prepose_time_clauses(drop_greetings(urgent_now(
+                restore_apostrophes(text))))))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []

@@ -320,7 +320,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
                                  if t.capabilities == list(infer_capabilities(t.kind, t.target_class))
                                  else t.capabilities})
             if t.kind is TaskKind.deliver and t.target_class in names else t for t in spec.tasks]})
-    spec = _range_selections(spec, text)
+    spec = _stated_instruments(_range_selections(spec, text))
     if text and len(spec.tasks) > 1:
         words = _TEXT_WORD.findall(text.lower().replace("\u2019", "'").replace("'", " "))
         visits = sum(t.kind is TaskKind.visit for t in spec.tasks)
@@ -340,6 +340,31 @@ _RANGE = re.compile(r"\b(?P<noun>[a-z]{3,})\s+(?:no\.?\s*|#)?[a-z]?(?P<a>\d{1,4}
 _NOT_SELECTING = frozenset({"from", "between", "km", "kp", "chainage", "mile", "miles", "metres", "meters", "feet",
                             "hours", "minutes", "grid", "pages", "page", "minute", "hour", "days", "weeks", "years",
                             "aged", "ages"})
+
+
+#: an instrument the words of a task name: "with the thermal camera", "using lidar", "with the IR camera"
+_WITH_INSTRUMENT = re.compile(r"\b(?:with|using)\s+(?:the|a|an|its|their|our|your)?\s*([a-z]+(?:[\s-][a-z]+){0,2})",
+                              re.IGNORECASE)
+_SENSING = frozenset({TaskKind.visit, TaskKind.inspect, TaskKind.photograph, TaskKind.scan, TaskKind.patrol})
+
+
+def _stated_instruments(spec: MissionSpec) -> MissionSpec:
+    """A sensing task whose own words name an instrument ("check the chimney of the boiler house with the thermal
+    camera") needs it, when its reader passed over the phrase and left the kind's default: CONVENTIONS.md, the
+    instrument replaces the default sensing capability (a visit to people keeps its indicator)."""
+    tasks = []
+    for t in spec.tasks:
+        default = sorted(infer_capabilities(t.kind, t.target_class))
+        if t.kind in _SENSING and t.source and t.capabilities is not None and sorted(t.capabilities) == default:
+            named = {lexicon.INSTRUMENTS[w] for m in _WITH_INSTRUMENT.finditer(t.source)
+                     for w in re.split(r"[\s-]", m.group(1).lower()) if w in lexicon.INSTRUMENTS}
+            if len(named) > 1:
+                named.discard("camera")  # "the thermal camera", "the IR camera": the kind of camera names it
+            if len(named) == 1 and not named <= set(default):
+                caps = (set(default) - {"camera", "scanner"}) | named
+                t = t.model_copy(update={"capabilities": sorted(caps)})
+        tasks.append(t)
+    return spec.model_copy(update={"tasks": tasks})
 
 
 def _ranges(text: str) -> list[re.Match[str]]:

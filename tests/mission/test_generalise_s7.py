@@ -113,3 +113,21 @@ def test_one_table_each_for_verbs_avoid_and_optional_phrases():
     assert {" ".join(p) for p in lexicon.AVOID_VERBS} == set(lexicon.AVOID_PHRASES)
     assert set(V.OPTIONAL_PHRASES) == {p for p, required in lexicon.OPTIONAL_PHRASES.items() if not required}
     assert {" ".join(p) for p in lexicon.OPTIONAL} == set(lexicon.OPTIONAL_PHRASES)
+
+
+@pytest.mark.parametrize("text, caps", [
+    ("Inspect the flue of the old boiler house with the thermal camera and photograph the roof.", ["thermal_camera"]),
+    ("Survey the wheat for rust with the multispectral camera tomorrow.", ["scanner"]),
+])
+def test_an_instrument_a_reader_passed_over_is_still_needed(text, caps):
+    assert RULES.interpret(text).tasks[0].capabilities == caps
+
+
+@pytest.mark.parametrize("text", ["Lifebuoy to the swimmer by the pier, now!", "Photograph the mast. Now.",
+                                  "Inspect the roof as soon as you can."])
+def test_now_at_a_sentence_end_and_as_soon_as_you_can_are_urgent(text):
+    assert {t.priority for t in RULES.interpret(text).tasks} == {8}
+
+
+def test_now_elsewhere_is_no_priority():
+    assert {t.priority for t in RULES.interpret("Now photograph the mast.").tasks} == {0}
