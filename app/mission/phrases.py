@@ -653,6 +653,30 @@ _GREETING = re.compile(r"(?:(?<=^)|(?<=[.!?]\s))\s*(?:good\s+)?(?:morning|aftern
                        re.IGNORECASE)
 
 
+#: a distance said otherwise than "from 20 m (away)": "from a good 20 metres out", "from no closer than 50 m", "a metre
+#: and a half away", "half a metre"
+_UNIT = r"(?:m|metres?|meters?)"
+_DISTANCE_FILLER = re.compile(rf"\bfrom\s+(?:a\s+good|no\s+closer\s+than|no\s+less\s+than|not\s+less\s+than)\s+(\d+(?:\.\d+)?)\s*"
+                              rf"({_UNIT})\b(?:\s+(?:out|off|back))?", re.IGNORECASE)
+_NO_CLOSER = re.compile(rf"\b(?:no|never)\s+closer\s+than\s+(\d+(?:\.\d+)?)\s*({_UNIT})\b", re.IGNORECASE)
+_AND_A_HALF = re.compile(rf"\b(?:an?|one|(\d+))\s+({_UNIT})\s+and\s+a\s+half\b|\b(\d+)\s+and\s+a\s+half\s+({_UNIT})\b|"
+                         rf"\bhalf\s+an?\s+({_UNIT})\b", re.IGNORECASE)
+
+
+def spell_distances(text: str) -> str:
+    """"from a good 20 metres out" -> "from 20 metres away", "no closer than 50 m" -> "from 50 m away", "a metre and
+    a half" -> "1.5 metres": the distances both readers take for a standoff (CONVENTIONS.md)."""
+    def half(m: re.Match) -> str:
+        if m.group(2):
+            return f"{float(m.group(1) or 1) + 0.5:g} {m.group(2)}"
+        if m.group(4):
+            return f"{float(m.group(3)) + 0.5:g} {m.group(4)}"
+        return f"0.5 {m.group(5)}"
+    text = _AND_A_HALF.sub(half, text)
+    text = _DISTANCE_FILLER.sub(lambda m: f"from {m.group(1)} {m.group(2)} away", text)
+    return _NO_CLOSER.sub(lambda m: f"from {m.group(1)} {m.group(2)} away", text)
+
+
 #: "now" that ends a sentence, or is one, says when: at once ("Rescue tube to surfer by the rocks, now!", "IR search
 #: now.", "Life jackets to people on the church roof. Now.")
 _NOW = re.compile(r"(?:[.!?]\s+now\s*[.!]+|(?:,\s*|\s+)(?:right\s+)?now\s*(?=[.!]|$))", re.IGNORECASE)

@@ -39,6 +39,7 @@ from app.mission.phrases import (
     prepose_time_clauses,
     restore_apostrophes,
     singular,
+    spell_distances,
     spell_id_ranges,
     urgent_now,
     work_order,
@@ -115,7 +116,7 @@ class RulesInterpreter:
         text, references = work_order(text)
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
             number_ids(instrument_verbs(instrument_first(prepose_time_clauses(drop_greetings(urgent_now(
-                restore_apostrophes(text))))))))))))
+                spell_distances(restore_apostrophes(text)))))))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []

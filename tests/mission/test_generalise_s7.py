@@ -131,3 +131,13 @@ def test_now_at_a_sentence_end_and_as_soon_as_you_can_are_urgent(text):
 
 def test_now_elsewhere_is_no_priority():
     assert {t.priority for t in RULES.interpret("Now photograph the mast.").tasks} == {0}
+
+
+@pytest.mark.parametrize("text, metres", [
+    ("Inspect the mast from a good 30 metres out.", 30), ("Photograph the nest from no closer than 40 m.", 40),
+    ("Inspect the gauge from about a metre and a half away.", 1.5), ("Photograph the valve from 2 and a half metres.", 2.5),
+    ("Inspect the sensor from half a metre.", 0.5),
+])
+def test_distances_said_otherwise_are_standoffs(text, metres):
+    (task,) = RULES.interpret(text).tasks
+    assert task.standoff_m == metres
