@@ -528,6 +528,29 @@ def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:
     return spec.model_copy(update={"tasks": [*spec.tasks, visit]})
 
 
+#: degree words that describe no state of the thing ("the worst patches", "the full site"): dropped, no filter
+_DEGREE = frozenset({"worst", "best", "full", "whole", "entire", "main", "most", "least", "very", "overall"})
+
+
+def _describing_word_off(cls: str | None) -> tuple[str | None, str | None]:
+    """A compound whose first word describes rather than names ("worst_patch", "leaning_headstone", "dry_patch",
+    "starting_buoy": no noun sense in the word tables) is the rest; a state it names is a filter (CONVENTIONS.md:
+    "a modifier that filters is a qualifier"), a degree word is dropped. A compound English lists as one noun keeps
+    its words ("open pit" stays)."""
+    if not cls or cls in CLASS_PLANNING or "_" not in cls:
+        return cls, None
+    first, *rest = cls.split("_")
+    classes = word_classes(first)
+    if not first.isalpha() or "NOUN" in classes or nouns.lexicalised(cls.split("_")[:2]):
+        return cls, None
+    adjective = "ADJ" in classes  # "dry", "worst", "dead"
+    participle = classes == {"VERB"} and first.endswith(("ing", "ed")) and nouns.senses(first)[:1] not in (
+        (nouns.ARTIFACT,), (nouns.LOCATION,))  # "leaning", "starting", "parked"; not "mooring" (a made thing)
+    if not (adjective or participle):
+        return cls, None  # "log boom", "met mast": a noun the word tables file as a verb
+    return "_".join(rest), (None if first in _DEGREE or first.endswith("est") else first)
+
+
 def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
@@ -536,12 +559,14 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
+        cls, said = _describing_word_off(cls)
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
         if update and task.capabilities is not None and sorted(task.capabilities) == sorted(
                 infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
             update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
         qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied]
+        qualifiers += [said] if said and said not in qualifiers else []
         if qualifiers != list(task.qualifiers):
             update["qualifiers"] = qualifiers
         tasks.append(task.model_copy(update=update) if update else task)

@@ -141,3 +141,15 @@ def test_now_elsewhere_is_no_priority():
 def test_distances_said_otherwise_are_standoffs(text, metres):
     (task,) = RULES.interpret(text).tasks
     assert task.standoff_m == metres
+
+
+@pytest.mark.parametrize("text, cls, qualifiers", [
+    ("Photograph the leaning gravestones by the gate.", "gravestone", ["leaning", "near:gate"]),
+    ("Map the dry patches in the lawn.", "patch", ["dry", "in:lawn"]),
+    ("Photograph the worst gullies.", "gully", []),
+    ("Inspect the log boom.", "log_boom", []),  # a noun the word tables file as a verb keeps its place
+    ("Inspect the mooring bollards.", "mooring_bollard", []),
+])
+def test_a_describing_first_word_is_no_part_of_the_class(text, cls, qualifiers):
+    (task,) = RULES.interpret(text).tasks
+    assert (task.target_class, sorted(task.qualifiers)) == (cls, sorted(qualifiers))
