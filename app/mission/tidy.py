@@ -320,7 +320,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
                                  if t.capabilities == list(infer_capabilities(t.kind, t.target_class))
                                  else t.capabilities})
             if t.kind is TaskKind.deliver and t.target_class in names else t for t in spec.tasks]})
-    spec = _stated_instruments(_range_selections(spec, text))
+    spec = _which_ones(_stated_instruments(_range_selections(spec, text)))
     if text and len(spec.tasks) > 1:
         words = _TEXT_WORD.findall(text.lower().replace("\u2019", "'").replace("'", " "))
         visits = sum(t.kind is TaskKind.visit for t in spec.tasks)
@@ -363,6 +363,26 @@ def _stated_instruments(spec: MissionSpec) -> MissionSpec:
             if len(named) == 1 and not named <= set(default):
                 caps = (set(default) - {"camera", "scanner"}) | named
                 t = t.model_copy(update={"capabilities": sorted(caps)})
+        tasks.append(t)
+    return spec.model_copy(update={"tasks": tasks})
+
+
+#: which of them a task is about, said after a pronoun: "photograph any that are leaking", "the ones that are empty"
+_WHICH_ONES = re.compile(r"\b(?:any|those|the\s+ones|ones|all)\s+(?:that|which)\s+(?:are|is|were|was|look|looks|seem|seem"
+                         r"s|appear)\s+(?:still\s+|badly\s+|now\s+)?([a-z]+)\b", re.IGNORECASE)
+
+
+def _which_ones(spec: MissionSpec) -> MissionSpec:
+    """"Check the troughs and photograph any that are empty": the state said of "any" filters that task's objects (a
+    qualifier, CONVENTIONS.md), when it is a describing word (an adjective or a participle, no noun) and the task's
+    reader kept no such filter."""
+    tasks = []
+    for t in spec.tasks:
+        m = _WHICH_ONES.search(t.source or "")
+        word = m.group(1).lower() if m else None
+        if word and word not in t.qualifiers and not any(":" not in q for q in t.qualifiers) and (
+                "NOUN" not in word_classes(word) or "ADJ" in word_classes(word)) and word_classes(word) & {"ADJ", "VERB"}:
+            t = t.model_copy(update={"qualifiers": [*t.qualifiers, word]})
         tasks.append(t)
     return spec.model_copy(update={"tasks": tasks})
 

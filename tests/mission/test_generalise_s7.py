@@ -153,3 +153,15 @@ def test_distances_said_otherwise_are_standoffs(text, metres):
 def test_a_describing_first_word_is_no_part_of_the_class(text, cls, qualifiers):
     (task,) = RULES.interpret(text).tasks
     assert (task.target_class, sorted(task.qualifiers)) == (cls, sorted(qualifiers))
+
+
+@pytest.mark.parametrize("text, key, state", [
+    ("Check the culverts and photograph any that are blocked.", "photograph:culvert", "blocked"),
+    ("Look at the hydrants, then photograph those that are leaking.", "photograph:hydrant", "leaking"),
+])
+def test_the_state_said_of_any_filters_that_task(text, key, state):
+    assert state in quals(text)[key]
+
+
+def test_a_place_said_of_any_is_no_state():
+    assert quals("Inspect the pylons and photograph any that are in the water.")["photograph:pylon"] == ["in:water"]
