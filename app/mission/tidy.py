@@ -548,6 +548,16 @@ def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:
     return spec.model_copy(update={"tasks": [*spec.tasks, visit]})
 
 
+def _how(qualifier: str) -> bool:
+    """'near:scanning_them' (from "count the seals by scanning them"): "by" and a task verb's gerund say how, not where."""
+    rel, sep, anchor = qualifier.partition(":")
+    first, *rest = anchor.split("_")
+    if rest and rest[0] not in {"them", "it", "him", "her", "each", "every", "all", "both", "the", "with"}:
+        return False  # "near:loading_dock": a noun compound
+    return bool(sep) and rel == "near" and first.endswith("ing") and any(
+        first in verb_inflections(v.split()[0]).get("ing", ()) for v in lexicon.VERBS if " " not in v)
+
+
 #: degree words that describe no state of the thing ("the worst patches", "the full site"): dropped, no filter
 _DEGREE = frozenset({"worst", "best", "full", "whole", "entire", "main", "most", "least", "very", "overall"})
 
@@ -585,7 +595,7 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
                 infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
             update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
-        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied]
+        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied and not _how(q)]
         qualifiers += [said] if said and said not in qualifiers else []
         if qualifiers != list(task.qualifiers):
             update["qualifiers"] = qualifiers

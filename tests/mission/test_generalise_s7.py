@@ -165,3 +165,8 @@ def test_the_state_said_of_any_filters_that_task(text, key, state):
 
 def test_a_place_said_of_any_is_no_state():
     assert quals("Inspect the pylons and photograph any that are in the water.")["photograph:pylon"] == ["in:water"]
+
+
+def test_by_and_a_gerund_says_how_not_where():
+    assert quals("Count the boats in the marina by photographing them.") == {"scan:boat": ["in:marina"]}
+    assert "near:loading_dock" in quals("Photograph the damaged racks near the loading bay.")["photograph:rack"]
