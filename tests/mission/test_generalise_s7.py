@@ -169,4 +169,4 @@ def test_a_place_said_of_any_is_no_state():
 
 def test_by_and_a_gerund_says_how_not_where():
     assert quals("Count the boats in the marina by photographing them.") == {"scan:boat": ["in:marina"]}
-    assert "near:loading_dock" in quals("Photograph the damaged racks near the loading bay.")["photograph:rack"]
+    assert "near:loading_bay" in quals("Photograph the damaged racks near the loading bay.")["photograph:rack"]
