@@ -255,9 +255,10 @@ class TolerantReader(TaskReader):
             if m and not (w[i] in {"after", "before"} and i + 1 < n and w[i + 1] in {"that", "this", "which"}):
                 k = i + m
                 while k < n and w[k] != ",":
-                    if k > i + m and (w[k] == "and" and k + 1 < n and (self._verb(w, k + 1)[0]
-                                                                     or _match(w, k + 1, t["avoid"], 6)
-                                                                     or _match(w, k + 1, t["no_return"], 6))):
+                    q = k + 1 + (k + 2 < n and w[k + 1] in {"then", "also"})  # "until 6 pm and then land at the depot"
+                    if k > i + m and (w[k] == "and" and q < n and (self._verb(w, q)[0]
+                                                                 or _match(w, q, t["avoid"], 6)
+                                                                 or _match(w, q, t["no_return"], 6))):
                         break
                     if k > i + m and (w[k] in {"please", "could", "can", "would"} or (
                             self._verb(w, k)[0] and w[k - 1] not in CLAUSE_SUBJECTS)):

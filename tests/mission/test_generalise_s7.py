@@ -170,3 +170,9 @@ def test_a_place_said_of_any_is_no_state():
 def test_by_and_a_gerund_says_how_not_where():
     assert quals("Count the boats in the marina by photographing them.") == {"scan:boat": ["in:marina"]}
     assert "near:loading_bay" in quals("Photograph the damaged racks near the loading bay.")["photograph:rack"]
+
+
+def test_a_time_clause_ends_at_and_then_a_verb():
+    spec = RULES.interpret("Patrol the canal path until noon and then land at the boathouse.")
+    assert keys("Patrol the canal path until noon and then land at the boathouse.") == {"patrol:canal_path"}
+    assert spec.return_home is False
