@@ -236,7 +236,10 @@ class TolerantReader(TaskReader):
             if m and not (negated and w[i] in {"land", "hover", "hold", "stay", "touch", "park"}):
                 j = i + m
                 rest = w[j : j + 3]
-                homeish = any(h in rest for h in ("home", "base", "launch", "start", "takeoff"))
+                at = next((q for q, x in enumerate(rest) if x in ("home", "base", "launch", "start", "takeoff")), None)
+                # "land at the base", "land at our home pad"; not "land at the field base" (another base)
+                homeish = at is not None and all(x in {"the", "our", "your", "its", "their", "my", "home", "launch", "a"}
+                                                 for x in rest[:at])
                 holds_a_thing = w[i] == "hold" and j < n and w[j] in {"the", "a"} and "position" not in w[j : j + 3]
                 if (not homeish or w[i] in {"stay", "hold", "hover", "remain", "loiter"} or "not" in w[i : i + m]) and (
                         not holds_a_thing):

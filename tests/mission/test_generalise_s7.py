@@ -176,3 +176,12 @@ def test_a_time_clause_ends_at_and_then_a_verb():
     spec = RULES.interpret("Patrol the canal path until noon and then land at the boathouse.")
     assert keys("Patrol the canal path until noon and then land at the boathouse.") == {"patrol:canal_path"}
     assert spec.return_home is False
+
+
+@pytest.mark.parametrize("text, home", [
+    ("Inspect the mast. Land at the forward base when done.", False),
+    ("Inspect the mast and land at the base.", True),
+    ("Inspect the mast and land back at base.", True),
+])
+def test_another_base_is_not_home(text, home):
+    assert RULES.interpret(text).return_home is home
