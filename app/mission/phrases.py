@@ -647,6 +647,22 @@ def spell_id_ranges(text: str) -> str:
     return _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text)
 
 
+#: a street corner named by its two streets: "at Main and 5th", "at Elm St and 3rd Avenue": where the thing is, named
+#: by names the map does not carry
+_CORNER = re.compile(r"\s+(?:at|on)\s+(?:the\s+corner\s+of\s+)?(?:[A-Z][a-z]+|\d+(?:st|nd|rd|th))(?:\s+(?:St|Street|Rd|Road|"
+                     r"Ave|Avenue))?\s+(?:and|&)\s+(?:[A-Z][a-z]+|\d+(?:st|nd|rd|th))(?:\s+(?:St|Street|Rd|Road|Ave|"
+                     r"Avenue))?\b")
+
+
+def street_corners(text: str) -> tuple[str, list[str]]:
+    """"Film the junction at Main and 5th" -> "Film the junction", and the corner ("at Main and 5th"): a place named
+    by two street names is where the object is, not an object or an anchor the map has (reported as ignored)."""
+    def street(m: re.Match) -> bool:  # one of the two is plainly a street: an ordinal or a street word
+        return bool(re.search(r"\d(?:st|nd|rd|th)\b|\b(?:St|Street|Rd|Road|Ave|Avenue)\b", m.group(0)))
+    found = [m.group(0).strip() for m in _CORNER.finditer(text) if street(m)]
+    return _CORNER.sub(lambda m: "" if street(m) else m.group(0), text), found
+
+
 #: a greeting that opens a sentence: "Morning, could you ...", "Good afternoon all! ...", "G'day. ..."
 _GREETING = re.compile(r"(?:(?<=^)|(?<=[.!?]\s))\s*(?:good\s+)?(?:morning|afternoon|evening|hello|hiya|howdy|g['\u2019]?day|"
                        r"greetings)(?:\s+(?:all|team|folks|guys|everyone|crew|mate|there|lads|again))?\s*[,!.:;\-]+\s*",

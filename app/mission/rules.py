@@ -41,6 +41,7 @@ from app.mission.phrases import (
     singular,
     spell_distances,
     spell_id_ranges,
+    street_corners,
     urgent_now,
     work_order,
 )
@@ -114,6 +115,7 @@ class RulesInterpreter:
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text, references = work_order(text)
+        text, corners = street_corners(text)
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
             number_ids(instrument_verbs(instrument_first(prepose_time_clauses(drop_greetings(urgent_now(
                 spell_distances(restore_apostrophes(text)))))))))))))
@@ -135,7 +137,8 @@ class RulesInterpreter:
                 reading = self._without_context(bare, refusal, scene_classes, existing_ids)
             reading.warnings[:0] = [f"ignored {a!r} (when, or a state: no object)" for a in adjuncts]
         reading.warnings.extend(f"read {o!r} as the order of the tasks" for o in orders)
-        reading.warnings[:0] = [f"ignored {r!r} (a work order's reference)" for r in references]
+        reading.warnings[:0] = [f"ignored {r!r} (a work order's reference)" for r in references] + [
+            f"ignored {c!r} (a street corner: where, not what)" for c in corners]
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}

@@ -185,3 +185,12 @@ def test_a_time_clause_ends_at_and_then_a_verb():
 ])
 def test_another_base_is_not_home(text, home):
     assert RULES.interpret(text).return_home is home
+
+
+def test_a_street_corner_is_where_not_what():
+    reading = RULES.read("Photograph the crossing at Oak and 7th.")
+    assert {f"{t.kind.value}:{t.target_class}" for t in reading.spec.tasks} == {"photograph:crossing"}
+    assert reading.spec.tasks[0].qualifiers == []
+    assert any("Oak and 7th" in w for w in reading.warnings)
+    from app.mission.phrases import street_corners
+    assert street_corners("Patrol the fence on Monday and Tuesday.")[1] == []  # two names, neither a street
