@@ -287,13 +287,19 @@ _POSSESSIVE = re.compile(r"\b([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+)(?=\s*(?:[.,;:!?)
                          r"for|and|then|before|after|so|to|too|first|again|as|when|if|until|please)\b))")
 
 
+#: what a person's possessive names that is the person's place, not a thing of theirs
+_WHERE_SOMEONE_IS = frozenset({"position", "location", "whereabouts", "spot", "side", "aid"})
+
+
 def drop_possessors(text: str) -> str:
     """"the compressor's exhaust", "the bull's pen", "the beginners' slope": a possessor names whose the thing is,
-    not what it is, so only the head stays ("the exhaust"). Kept when the possessor is a person ("the hiker's last
-    position" is where the hiker is) or the head is no noun ("the wind's picking up", "the river's burst")."""
+    not what it is, so only the head stays ("the exhaust", "the surveyor's prism" -> "the prism"). Kept when a person's
+    possessive names where the person is ("the hiker's position") or the head is no noun ("the wind's picking up",
+    "the river's burst")."""
     def head(m: re.Match) -> str:
         owner, noun = m.group(1), m.group(2)
-        if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or normalise_label(owner) == "person" \
+        person = normalise_label(owner) == "person" and noun.lower() in _WHERE_SOMEONE_IS  # "the hiker's position"
+        if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or person \
                 or not noun_only_or_noun(noun):  # "there's time", "it's done": a contraction, no possessor
             return m.group(0)
         return noun

@@ -194,3 +194,9 @@ def test_a_street_corner_is_where_not_what():
     assert any("Oak and 7th" in w for w in reading.warnings)
     from app.mission.phrases import street_corners
     assert street_corners("Patrol the fence on Monday and Tuesday.")[1] == []  # two names, neither a street
+
+
+def test_a_persons_thing_is_the_thing_and_a_persons_position_stays():
+    assert keys("Bring the rigger's wrench from the van to the landing pad.") == {"pickup:box", "deliver:landing_pad"}
+    from app.mission.phrases import drop_possessors
+    assert drop_possessors("Fly to the hiker's position.") == "Fly to the hiker's position."
