@@ -709,11 +709,31 @@ def urgent_now(text: str) -> str:
     return _NOW.sub(lambda m: ", urgently." if m.group(0)[0] in ".!?" else ", urgently", text)
 
 
-def drop_greetings(text: str) -> str:
-    """"Morning, could you do the stockpile survey?" -> "could you do the stockpile survey?": a greeting that opens a
-    sentence is no part of the task (the fillers drop "hi" and "hey" wherever they are; "morning" names a time
-    elsewhere, so only an opening one followed by a mark goes)."""
-    return _GREETING.sub("", text)
+#: who is writing, at a sentence's start: "Tower here, ...", "Hi, ops here.", "Estates here.", "It's the museum."
+_SENDER = re.compile(r"(?:(?<=^)|(?<=[.!?]\s))\s*(?:(?:hi|hey|hello)\s*[,!]?\s*)?(?:[A-Za-z&]+\s+){0,2}?[A-Za-z&]+\s+here"
+                     r"(?:\s+again)?\s*[,!.:;\-]+\s*", re.IGNORECASE)
+
+
+def drop_greetings(text: str) -> tuple[str, list[str]]:
+    """"Morning, could you do the stockpile survey?" -> "could you do the stockpile survey?": a greeting or the
+    writer's name ("Tower here, ...", "Facilities here.") that opens a sentence is no part of the task (the fillers
+    drop "hi" and "hey" wherever they are; "morning" names a time elsewhere, so only an opening one followed by a
+    mark goes). Returns the text and the writers' names dropped ("security desk here"), for the warnings."""
+    senders: list[str] = []
+
+    def sender(m: re.Match) -> str:
+        words = re.findall(r"[a-z&']+", m.group(0).lower())[:-1]
+        words = [w for w in words if w not in {"hi", "hey", "hello", "again"}]
+        if not words or any(w in _NOT_A_SENDER or w in lexicon.VERBS or verb_only(w) for w in words):
+            return m.group(0)  # "Photograph everything here.", "Stay here.", "The crew is here,": no one signing
+        senders.append(f"{' '.join(words)} here")
+        return ""
+    return _SENDER.sub(sender, _GREETING.sub("", text)), senders
+
+
+_NOT_A_SENDER = frozenset({"is", "are", "was", "were", "be", "been", "stay", "wait", "hover", "hold", "remain", "come",
+                           "land", "everything", "everyone", "all", "it", "them", "me", "us", "you", "we", "i", "they",
+                           "there", "over", "out", "up", "down", "right", "just", "still", "from", "get"})
 
 
 def drop_time_prefixes(text: str) -> str:

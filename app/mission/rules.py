@@ -116,9 +116,9 @@ class RulesInterpreter:
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text, references = work_order(text)
         text, corners = street_corners(text)
+        text, senders = drop_greetings(urgent_now(spell_distances(restore_apostrophes(text))))
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
-            number_ids(instrument_verbs(instrument_first(prepose_time_clauses(drop_greetings(urgent_now(
-                spell_distances(restore_apostrophes(text)))))))))))))
+            number_ids(instrument_verbs(instrument_first(prepose_time_clauses(text)))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []
@@ -138,7 +138,8 @@ class RulesInterpreter:
             reading.warnings[:0] = [f"ignored {a!r} (when, or a state: no object)" for a in adjuncts]
         reading.warnings.extend(f"read {o!r} as the order of the tasks" for o in orders)
         reading.warnings[:0] = [f"ignored {r!r} (a work order's reference)" for r in references] + [
-            f"ignored {c!r} (a street corner: where, not what)" for c in corners]
+            f"ignored {c!r} (a street corner: where, not what)" for c in corners] + [
+            f"ignored {w!r} (who is writing: context)" for w in senders]
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}

@@ -200,3 +200,15 @@ def test_a_persons_thing_is_the_thing_and_a_persons_position_stays():
     assert keys("Bring the rigger's wrench from the van to the landing pad.") == {"pickup:box", "deliver:landing_pad"}
     from app.mission.phrases import drop_possessors
     assert drop_possessors("Fly to the hiker's position.") == "Fly to the hiker's position."
+
+
+@pytest.mark.parametrize("text", ["Hi, ops here. Photograph the mast.", "Tower here, photograph the mast please.",
+                                  "Estates here. Photograph the mast."])
+def test_the_writers_name_opening_a_sentence_is_no_part_of_the_task(text):
+    assert keys(text) == {"photograph:mast"}
+
+
+def test_here_after_a_verb_or_a_subject_stays():
+    from app.mission.phrases import drop_greetings
+    for text in ("Stay here.", "Photograph everything here.", "The crew is here, photograph them."):
+        assert drop_greetings(text) == (text, [])
