@@ -699,6 +699,17 @@ def spell_distances(text: str) -> str:
     return _NO_CLOSER.sub(lambda m: f"from {m.group(1)} {m.group(2)} away", text)
 
 
+#: a look with no object before a task on a pronoun: "take a close look and photograph it", "have a look and film them"
+_LOOK_AND = re.compile(r"\b(?:take|have|get)\s+a\s+(?:(?:close|closer|quick|good|careful|proper|detailed)\s+)?look\s+"
+                       r"and\s+(?:then\s+)?([a-z]+)\s+(it|them)\b", re.IGNORECASE)
+
+
+def look_and_task(text: str) -> str:
+    """"take a close look and photograph it" -> "inspect it and photograph it": the look is an inspection of what the
+    task after it names (CONVENTIONS.md: inspect = look at closely)."""
+    return _LOOK_AND.sub(lambda m: f"inspect {m.group(2)} and {m.group(1)} {m.group(2)}", text)
+
+
 #: "now" that ends a sentence, or is one, says when: at once ("Rescue tube to surfer by the rocks, now!", "IR search
 #: now.", "Life jackets to people on the church roof. Now.")
 _NOW = re.compile(r"(?:[.!?]\s+now\s*[.!]+|(?:,\s*|\s+)(?:right\s+)?now\s*(?=[.!]|$))", re.IGNORECASE)

@@ -212,3 +212,8 @@ def test_here_after_a_verb_or_a_subject_stays():
     from app.mission.phrases import drop_greetings
     for text in ("Stay here.", "Photograph everything here.", "The crew is here, photograph them."):
         assert drop_greetings(text) == (text, [])
+
+
+def test_a_look_before_a_task_on_a_pronoun_inspects_the_same_thing():
+    assert keys("The old chimney is leaning. Could you take a close look and photograph it?") == {
+        "inspect:chimney", "photograph:chimney"}
