@@ -13,7 +13,9 @@ from app.domain.tasks import TaskKind
 
 K = TaskKind
 
-#: base verb phrase -> task kind (inflections are generated; irregular forms are listed)
+#: task verbs: the one table of verb phrases (base form) -> task kind, for both readers (inflections are generated;
+#: irregular forms are listed): the strict grammar reads all of it, the tolerant reader (``reader_vocab.TASK_VERBS``)
+#: all but :data:`STRICT_ONLY_VERBS`
 VERBS: dict[str, TaskKind] = {
     # visit
     "visit": K.visit, "check on": K.visit, "fly to": K.visit, "go to": K.visit, "head to": K.visit,
@@ -22,22 +24,36 @@ VERBS: dict[str, TaskKind] = {
     "go and see": K.visit, "check up on": K.visit, "look in on": K.visit, "mark": K.visit,
     # inspect
     "inspect": K.inspect, "check": K.inspect, "examine": K.inspect, "assess": K.inspect, "evaluate": K.inspect,
-    "look at": K.inspect, "look over": K.inspect, "take a look at": K.inspect, "have a look at": K.inspect,
-    "investigate": K.inspect, "audit": K.inspect, "review": K.inspect, "check out": K.inspect,
+    "look at": K.inspect, "look over": K.inspect, "investigate": K.inspect, "audit": K.inspect, "review": K.inspect,
+    "check out": K.inspect, "read": K.inspect, "look closely at": K.inspect, "look": K.inspect,
+    **{f"{verb} a {adj}look {prep}": K.inspect for verb in ("take", "have", "get") for adj in (
+        "", "quick ", "close ", "closer ", "good ", "careful ", "proper ", "detailed ") for prep in ("at", "over")},
     # photograph
     "photograph": K.photograph, "image": K.photograph, "take pictures of": K.photograph,
     "take photos of": K.photograph, "take photographs of": K.photograph, "take images of": K.photograph,
     "take a picture of": K.photograph, "take a photo of": K.photograph, "snap": K.photograph,
     "capture images of": K.photograph, "film": K.photograph, "picture": K.photograph, "shoot": K.photograph,
+    "record": K.photograph, "capture": K.photograph, "video": K.photograph, "photo": K.photograph,
+    "take some photos of": K.photograph, "take some pictures of": K.photograph, "take a few photos of": K.photograph,
+    "take a couple of photos of": K.photograph, "take some shots of": K.photograph, "get some shots of": K.photograph,
+    "get photos of": K.photograph, "get pictures of": K.photograph, "get some photos of": K.photograph,
+    "snap some photos of": K.photograph, "snap photos of": K.photograph, "take close up photos of": K.photograph,
+    "take a few careful photos of": K.photograph, "take some aerial photos of": K.photograph,
+    "take aerial photos of": K.photograph, "take some thermal pictures of": K.photograph,
+    "take thermal photos of": K.photograph, "take thermal pictures of": K.photograph,
+    "take thermal images of": K.photograph,
     # scan
     "scan": K.scan, "survey": K.scan, "reconnoitre": K.scan, "reconnoiter": K.scan, "search": K.scan,
-    "search for": K.scan, "look for": K.scan, "map": K.scan, "sweep": K.scan, "fly over": K.scan, "overfly": K.scan, "cover": K.scan,
-    "explore": K.scan, "scout": K.scan, "recon": K.scan, "hunt for": K.scan, "comb": K.scan,
+    "search for": K.scan, "look for": K.scan, "map": K.scan, "sweep": K.scan, "fly over": K.scan, "overfly": K.scan,
+    "cover": K.scan, "explore": K.scan, "scout": K.scan, "recon": K.scan, "hunt for": K.scan, "comb": K.scan,
+    "lidar": K.scan, "count": K.scan,
     # patrol
     "patrol": K.patrol, "monitor": K.patrol, "guard": K.patrol, "circle": K.patrol, "watch": K.patrol,
-    "keep watch over": K.patrol, "keep an eye on": K.patrol, "observe": K.patrol,
+    "keep watch over": K.patrol, "keep an eye on": K.patrol, "observe": K.patrol, "overwatch": K.patrol,
+    "keep watch along": K.patrol, "keep watch on": K.patrol,
     # clean
     "clean": K.clean, "wash": K.clean, "wipe": K.clean, "dust": K.clean, "scrub": K.clean, "clean up": K.clean,
+    "rinse": K.clean,
     # pickup
     "pick up": K.pickup, "collect": K.pickup, "fetch": K.pickup, "grab": K.pickup, "retrieve": K.pickup,
     "get": K.pickup, "lift": K.pickup, "load": K.pickup, "pick": K.pickup,
@@ -45,25 +61,28 @@ VERBS: dict[str, TaskKind] = {
     "deliver": K.deliver, "drop off": K.deliver, "bring": K.deliver, "transfer": K.deliver, "carry": K.deliver,
     "transport": K.deliver, "take": K.deliver, "drop": K.deliver, "supply": K.deliver, "give": K.deliver,
     "hand": K.deliver, "distribute": K.deliver, "ferry": K.deliver, "move": K.deliver, "airdrop": K.deliver,
-    "send": K.deliver, "provide": K.deliver, "drop supplies to": K.deliver,
+    "send": K.deliver, "provide": K.deliver, "drop supplies to": K.deliver, "winch": K.deliver, "lower": K.deliver,
+    "fly": K.deliver,
     # suppress
-    "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "fight": K.suppress,
-    "douse": K.suppress, "quench": K.suppress, "spray": K.suppress, "tackle": K.suppress, "combat": K.suppress,
+    "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "fight": K.suppress, "douse": K.suppress,
+    "quench": K.suppress, "spray": K.suppress, "tackle": K.suppress, "combat": K.suppress, "dampen": K.suppress,
+    "hit": K.suppress, "water bomb": K.suppress,
     # collect water
     "refill": K.collect_water, "collect water": K.collect_water, "fill up": K.collect_water,
     "get water": K.collect_water, "draw water": K.collect_water, "load water": K.collect_water,
     "fetch water": K.collect_water, "scoop water": K.collect_water, "take on water": K.collect_water,
     "gather water": K.collect_water, "pick up water": K.collect_water, "refill water": K.collect_water,
     "refill the water tank": K.collect_water, "refill the water tanks": K.collect_water,
-    "refill water tanks": K.collect_water, "fill the water tanks": K.collect_water,
-    "fill the tanks": K.collect_water, "fill up with water": K.collect_water, "refill with water": K.collect_water,
+    "refill water tanks": K.collect_water, "fill the water tanks": K.collect_water, "fill the tanks": K.collect_water,
+    "fill up with water": K.collect_water, "refill with water": K.collect_water,
     "refill their tanks": K.collect_water, "refill its tank": K.collect_water, "tank up": K.collect_water,
     "take water": K.collect_water, "draw water from": K.collect_water, "collect some water": K.collect_water,
-    # the tolerant reader's one-word task verbs the strict grammar lacked (reader_vocab.TASK_VERBS)
-    **{w: V for w, V in (("read", K.inspect), ("record", K.photograph), ("capture", K.photograph),
-                         ("video", K.photograph), ("photo", K.photograph), ("lidar", K.scan), ("count", K.scan),
-                         ("rinse", K.clean), ("overwatch", K.patrol), ("winch", K.deliver), ("dampen", K.suppress))},
+    "top up": K.collect_water, "fill": K.collect_water, "grab water": K.collect_water,
 }
+#: verbs the tolerant reader does not take as a task verb: words more often a noun before another noun ("dust
+#: storm", "dust readings", "lift hill section"), which the tolerant reader, skipping what it cannot place, would
+#: take for the action; the strict grammar, which must account for every word, reads "dust the panels"
+STRICT_ONLY_VERBS = frozenset({"dust", "lift"})
 
 #: task nouns: the one table of nouns that name a task ("thermal imagery of", "lidar scan of", "antenna audit", "pix
 #: of", "a quick look"), for every reader: the strict grammar's light-verb nouns (:data:`NOMINALS`, "acquire
@@ -244,7 +263,7 @@ MASS_NOUNS = frozenset({
 #: priority phrases -> priority level
 PRIORITY: dict[tuple[str, ...], int] = {
     tuple(p.split()): v for p, v in {
-        "urgent": 8, "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "with high priority": 8,
+        "urgent": 8, "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "as soon as you can": 8, "with high priority": 8,
         "high priority": 8, "high-priority": 8, "top priority": 9, "as a priority": 7, "as a matter of priority": 7,
         "critical": 8, "critically": 8, "with priority": 7, "priority": 7, "first": 5, "first of all": 5,
         "before anything else": 6, "right away": 8, "quickly": 3, "most importantly": 7, "importantly": 5,
@@ -252,20 +271,23 @@ PRIORITY: dict[tuple[str, ...], int] = {
         "high": 8, "emergency": 9, "sos": 10, "mayday": 10, "alert": 8,
     }.items()
 }
-#: optionality phrases -> required flag
-OPTIONAL: dict[tuple[str, ...], bool] = {
-    tuple(p.split()): v for p, v in {
-        "if possible": False, "if you can": False, "where possible": False, "when possible": False,
-        "if time permits": False, "time permitting": False, "optionally": False, "optional": False,
-        "if there is time": False, "if there's time": False, "if energy allows": False, "if battery allows": False,
-        "if feasible": False, "where feasible": False, "if you have time": False, "(optional)": False,
-        **{f"{conj} you {verb} {art} chance": False for conj in ("if", "when") for verb in (
-            "get", "have", "have got", "got") for art in ("a", "the")},
-        "is optional": False, "this is optional": False, "not required": False, "nice to have": False,
-        "mandatory": True, "required": True, "without fail": True, "no matter what": True, "is required": True,
-        "this is required": True, "is mandatory": True,
-    }.items()
+#: "if you get a chance", "when you have the chance", "if you've got a chance": optional
+CHANCE_PHRASES = tuple(f"{conj} you {verb} {art} chance" for conj in ("if", "when") for verb in (
+    "get", "have", "have got", "got", "'ve got") for art in ("a", "the"))
+#: optionality phrases -> required flag: the one table for both readers (the tolerant reader reads the optional ones,
+#: ``reader_vocab.OPTIONAL_PHRASES``)
+OPTIONAL_PHRASES: dict[str, bool] = {
+    "if possible": False, "if you can": False, "where possible": False, "when possible": False,
+    "if time permits": False, "time permitting": False, "optionally": False, "optional": False,
+    "if there is time": False, "if there's time": False, "if energy allows": False, "if battery allows": False,
+    "if there is enough battery": False, "if feasible": False, "where feasible": False, "if you have time": False,
+    "if you got time": False, "if you have got time": False, "if you get time": False, "if you have a minute": False,
+    "if you got a minute": False, "(optional)": False, **dict.fromkeys(CHANCE_PHRASES, False),
+    "is optional": False, "this is optional": False, "not required": False, "nice to have": False,
+    "mandatory": True, "required": True, "without fail": True, "no matter what": True, "is required": True,
+    "this is required": True, "is mandatory": True,
 }
+OPTIONAL: dict[tuple[str, ...], bool] = {tuple(p.split()): v for p, v in OPTIONAL_PHRASES.items()}
 #: "in order" phrases: chain the units of the sentence
 IN_ORDER = tuple(tuple(p.split()) for p in (
     "in order", "in this order", "in that order", "in sequence", "sequentially", "one after another",
@@ -278,16 +300,6 @@ MANNER = frozenset({
 })
 ORDERED_ADJECTIVES = frozenset({"ordered", "sequential", "coupled", "paired", "linked"})
 
-AVOID_VERBS = tuple(tuple(p.split()) for p in (
-    "avoid", "avoiding", "avoids", "stay away from", "staying away from", "keep away from", "keeping away from",
-    "keep clear of", "keeping clear of", "steer clear of", "stay clear of", "stay out of", "keep out of",
-    "do not fly over", "don't fly over", "dont fly over", "do not fly through", "don't fly through",
-    "do not fly into", "don't fly into", "do not fly near", "don't fly near", "never fly over", "never fly through",
-    "without flying over", "without flying through", "without entering", "do not enter", "don't enter",
-    "never enter", "fly around", "flying around", "route around", "go around", "bypass", "circumvent",
-    "keep a safe distance from", "keep your distance from", "no flying over", "no flying through",
-    "treat as no-fly", "treat as no fly", "stay well away from", "keep well away from", "steering clear of",
-))
 RETURN_PHRASES = tuple(tuple(p.split()) for p in (
     "return home", "return to base", "return to the base", "return to home", "return to their homes",
     "return to their home", "return to launch", "return to the launch point", "return to the start",
@@ -313,11 +325,40 @@ LENGTH_UNITS = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1
 DESTINATION_PREPS = frozenset({"to", "onto", "into", "towards", "toward"})
 OBJECT_PREPS = frozenset({"of", "for", "on", "over", "to", "at", "across", "around", "along", "in"})
 
-AVOID_VERBS = AVOID_VERBS + tuple(tuple(p.split()) for p in (
+#: avoid phrases: the one table for both readers (the strict grammar matches them as word tuples, AVOID_VERBS; the
+#: tolerant reader reads ``reader_vocab.AVOID_PHRASES``)
+AVOID_PHRASES: tuple[str, ...] = tuple(dict.fromkeys((
+    "avoid", "avoiding", "avoids", "stay away from", "staying away from", "keep away from", "keeping away from",
+    "keep clear of", "keeping clear of", "steer clear of", "stay clear of", "stay out of", "keep out of",
+    "do not fly over", "don't fly over", "dont fly over", "do not fly through", "don't fly through",
+    "do not fly into", "don't fly into", "do not fly near", "don't fly near", "never fly over", "never fly through",
+    "without flying over", "without flying through", "without entering", "do not enter", "don't enter",
+    "never enter", "fly around", "flying around", "route around", "go around", "bypass", "circumvent",
+    "keep a safe distance from", "keep your distance from", "no flying over", "no flying through",
+    "treat as no-fly", "treat as no fly", "stay well away from", "keep well away from", "steering clear of",
     "avoid flying over", "avoid flying through", "avoid flying near", "avoid flying into", "avoid entering",
     "avoid the area around", "avoid going near", "avoid going through", "stay clear from",
     *(f"{neg} fly {prep}" for neg in ("do not", "don't", "dont", "never") for prep in ("under", "underneath", "beneath")),
-))
+    # more ways to say it: how far, how politely, what not to do
+    "keep well clear of", "stay well clear of", "do not fly above", "do not overfly", "no overflight of",
+    "no overflight", "no entry beyond", "no entry into", "no entry to", "do not go out over", "do not go over",
+    "do not go near", "keep off", "do not cross", "no fly over", "not over", "stay off", "do not approach",
+    "keep distance from", "do not go into", "steer well clear of", "do not fly", "no entry", "no go", "no-go",
+    "keep out of the way of", "stay out of the way of", "do not go anywhere near", "do not fly anywhere near",
+    "never go anywhere near", "stay well out of the way of",
+    # the systematic rest: a negation, a verb or noun of flying, entering or touching, and its preposition
+    *(f"{neg} {act} {prep}" for neg in ("no", "do not", "never") for act in (
+        "fly", "flying", "flight", "flights", "overflight", "entry", "entering", "enter", "go", "going", "contact",
+        "touch", "touching", "landing", "drone", "drones", "uav", "uavs")
+      for prep in ("over", "into", "near", "above", "through", "with", "beyond", "to", "across", "within", "in",
+                   "under", "underneath", "beneath")),
+    "do not touch", "no contact", "never touch", "mind the", "watch out for", "look out for the",
+)))
+#: avoid phrases only the strict grammar reads: "fly around X" avoids X there, while the tolerant reader takes "fly
+#: around" for motion ("could you fly around the older halls and ...", reader_vocab.MOTION_PHRASES); "bypass" is also
+#: a road ("Crash on the bypass"), which the tolerant reader, skipping words it cannot place, would take for the verb
+STRICT_ONLY_AVOID = frozenset({"fly around", "flying around", "go around", "route around", "bypass"})
+AVOID_VERBS = tuple(tuple(p.split()) for p in AVOID_PHRASES)
 
 #: words that can never be an object's name
 CONNECTOR_WORDS = frozenset(w for phrase in CONNECTORS for w in phrase) | {"to", "from", "with", "should", "must"}
@@ -349,3 +390,12 @@ def measures_in_digits(text: str) -> str:
         return str(_TENS[tens.lower()] + (_UNITS[unit.lower()] if unit else 0))
 
     return _MEASURE_NUMBER.sub(value, text)
+
+
+#: the abbreviations of work orders and radio notation for things on the map, read as the words they shorten:
+#: "PATROL HWY 12", "SCAN TWY B", "AVOID RWY 27", "REACTOR BLDG", "INSPECT XFMR T3", "Compressor Stn 2", "Kings Rd"
+ABBREVIATIONS = {
+    "hwy": "highway", "twy": "taxiway", "twys": "taxiways", "rwy": "runway", "rwys": "runways", "bldg": "building",
+    "bldgs": "buildings", "xfmr": "transformer", "xfmrs": "transformers", "stn": "station", "rd": "road",
+    "ave": "avenue", "whse": "warehouse", "twr": "tower", "pwr": "power",
+}

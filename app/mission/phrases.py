@@ -287,13 +287,19 @@ _POSSESSIVE = re.compile(r"\b([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+)(?=\s*(?:[.,;:!?)
                          r"for|and|then|before|after|so|to|too|first|again|as|when|if|until|please)\b))")
 
 
+#: what a person's possessive names that is the person's place, not a thing of theirs
+_WHERE_SOMEONE_IS = frozenset({"position", "location", "whereabouts", "spot", "side", "aid"})
+
+
 def drop_possessors(text: str) -> str:
     """"the compressor's exhaust", "the bull's pen", "the beginners' slope": a possessor names whose the thing is,
-    not what it is, so only the head stays ("the exhaust"). Kept when the possessor is a person ("the hiker's last
-    position" is where the hiker is) or the head is no noun ("the wind's picking up", "the river's burst")."""
+    not what it is, so only the head stays ("the exhaust", "the surveyor's prism" -> "the prism"). Kept when a person's
+    possessive names where the person is ("the hiker's position") or the head is no noun ("the wind's picking up",
+    "the river's burst")."""
     def head(m: re.Match) -> str:
         owner, noun = m.group(1), m.group(2)
-        if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or normalise_label(owner) == "person" \
+        person = normalise_label(owner) == "person" and noun.lower() in _WHERE_SOMEONE_IS  # "the hiker's position"
+        if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or person \
                 or not noun_only_or_noun(noun):  # "there's time", "it's done": a contraction, no possessor
             return m.group(0)
         return noun
@@ -368,10 +374,23 @@ _TIMES = re.compile(r"\b(\d+)\s?x\b(?=\s+[A-Za-z])|\s+x\d+\b")
 
 
 #: a work order's label for one task at the start of its clause: "T1", "Task A:", "(1)", "(a)"
-_LABEL = r"(?:T\d{1,2}|[Tt]ask\s+[A-H1-9]|\(\d{1,2}\)|\([a-h]\))"
+_LABEL = r"(?:T\d{1,2}|[Tt](?:ask|ASK)\s+[A-H1-9]|\(\d{1,2}\)|\([a-h]\))"
 _LABELLED = re.compile(rf"(?:^|(?<=[.;:,]))(\s*)({_LABEL})\s*:?\s+(?=[A-Za-z])")
-_LABEL_ORDER = re.compile(rf"\b(?:sequence|seq|order)\s*:?\s*((?:{_LABEL})(?:\s*(?:>|->|,|then)\s*(?:{_LABEL}))+)"
+_LABEL_ORDER = re.compile(rf"(?:\b(?:sequence|seq|order)\s*:?\s*|(?:^|(?<=[;,.]))\s*)"
+                          rf"((?:{_LABEL})(?:\s*(?:>|->)\s*(?:{_LABEL}))+|(?<=seq )(?:{_LABEL})(?:\s*,\s*(?:{_LABEL}))+)"
                           rf"|((?:{_LABEL}|\b[A-H]\b))\s+(after|before)\s+((?:{_LABEL}|\b[A-H]\b))", re.IGNORECASE)
+#: an order over a work order's unlabelled clauses by their place: "SCAN CROP ROWS 3-8; PHOTO ORCHARD; SEQ 1>2"
+_CLAUSE_ORDER = re.compile(r"(?:^|(?<=[;,.]))\s*(?:sequence|seq|order)\s*:?\s*(\d(?:\s*(?:>|->)\s*\d)+)\s*(?=[;,.]|$)",
+                           re.IGNORECASE)
+_ABBREVIATION = re.compile(r"\b(?:" + "|".join(sorted(lexicon.ABBREVIATIONS, key=len, reverse=True)) + r")\b(?!['.-])",
+                           re.IGNORECASE)
+_GLUED_METRES = re.compile(r"\b(\d+(?:\.\d+)?)M\b")
+#: a search for people written as code before its place: "SCAN PERSON SECTOR B3", "search persons zone 4"
+_SEARCH_CODE = re.compile(r"\b(scan|search|sweep)\s+(?:persons?|people)\s+(?!for\b|in\b|on\b|at\b|and\b|with\b)(?=[A-Za-z])",
+                          re.IGNORECASE)
+#: a work order's abbreviated verb opening a labelled clause: "T1 INSP BLADES", "T1 IR INSP F-201 FURNACE TUBES"
+_LABELLED_ABBREVIATION = re.compile(r"(?<![A-Za-z])((?:T\d{1,2}|[Tt](?:ask|ASK)\s+[A-H1-9])\s*:?\s+(?:(?:IR|EO|MS|thermal)\s+)?)"
+                                    r"insp\b\.?", re.IGNORECASE)
 
 
 #: a reference in capitals (words of capitals, digits and marks) right before the first task label, no colon:
@@ -444,6 +463,27 @@ def _labels(text: str) -> tuple[str, str | None]:
     return text, order
 
 
+def _numbered_clauses(text: str) -> str:
+    """"SCAN CROP ROWS 3-8 MS; PHOTO ORCHARD; SEQ 1>2": an order stated over clauses by number, in a work order whose
+    tasks carry no labels, labels its clauses T1, T2, ... so that the order binds the tasks they name."""
+    m = _CLAUSE_ORDER.search(text)
+    if m is None or _LABELLED.search(text):
+        return text
+    head, tail = text[:m.start()], text[m.end():]
+    clauses = head.split(";")
+    numbered, n = [], 0
+    for clause in clauses:
+        if clause.strip() and _kind_of_clause(clause):
+            n += 1
+            lead = clause[: len(clause) - len(clause.lstrip())]
+            clause = f"{lead}T{n} {clause.lstrip()}"
+        numbered.append(clause)
+    if n < 2:
+        return text
+    order = re.sub(r"(\d)", r"T\1", m.group(1))
+    return f"{';'.join(numbered)}; SEQ {order}{tail}"
+
+
 def _instrument_brackets(text: str) -> str:
     """"NDVI scan (multispectral) fairways 1 to 18;" -> "NDVI scan fairways 1 to 18 with multispectral;": a
     parenthesis naming only instruments (and a distance) moves to the end of its clause as "with ..."."""
@@ -490,6 +530,11 @@ def work_order(text: str) -> tuple[str, list[str]]:
     if re.search(rf"(?:^|\s/\s)(?:{_LABEL})\s", text):
         text = text.replace(" / ", "; ")  # "FLD-3 / T1 scan ... / T2 deliver ...": a slash between labelled tasks
     text = _NO_ORDER.sub("", text)
+    text = _ABBREVIATION.sub(lambda a: lexicon.ABBREVIATIONS[a.group(0).lower()], text)
+    text = _GLUED_METRES.sub(r"\1 m", text)  # "STANDOFF 5M", "15M"
+    text = _SEARCH_CODE.sub(lambda c: f"{c.group(1)} for people in ", text)  # "SCAN PERSON SECTOR B3"
+    text = _LABELLED_ABBREVIATION.sub(lambda a: f"{a.group(1)}inspect", text)
+    text = _numbered_clauses(text)
     text, order = _labels(text)
     text = _instrument_brackets(text)
     text = re.sub(r"\b(?:home|rtb|return)\s*:\s*(?:yes|y|true)\b", "return to base", text, flags=re.IGNORECASE)
@@ -606,6 +651,100 @@ def spell_id_ranges(text: str) -> str:
     """"blowers B1-B4" -> "blowers 1 to 4": a range of identifiers with one letter prefix selects by number
     (CONVENTIONS.md ``index:1-4``), its letters name no class."""
     return _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text)
+
+
+#: a street corner named by its two streets: "at Main and 5th", "at Elm St and 3rd Avenue": where the thing is, named
+#: by names the map does not carry
+_CORNER = re.compile(r"\s+(?:at|on)\s+(?:the\s+corner\s+of\s+)?(?:[A-Z][a-z]+|\d+(?:st|nd|rd|th))(?:\s+(?:St|Street|Rd|Road|"
+                     r"Ave|Avenue))?\s+(?:and|&)\s+(?:[A-Z][a-z]+|\d+(?:st|nd|rd|th))(?:\s+(?:St|Street|Rd|Road|Ave|"
+                     r"Avenue))?\b")
+
+
+def street_corners(text: str) -> tuple[str, list[str]]:
+    """"Film the junction at Main and 5th" -> "Film the junction", and the corner ("at Main and 5th"): a place named
+    by two street names is where the object is, not an object or an anchor the map has (reported as ignored)."""
+    def street(m: re.Match) -> bool:  # one of the two is plainly a street: an ordinal or a street word
+        return bool(re.search(r"\d(?:st|nd|rd|th)\b|\b(?:St|Street|Rd|Road|Ave|Avenue)\b", m.group(0)))
+    found = [m.group(0).strip() for m in _CORNER.finditer(text) if street(m)]
+    return _CORNER.sub(lambda m: "" if street(m) else m.group(0), text), found
+
+
+#: a greeting that opens a sentence: "Morning, could you ...", "Good afternoon all! ...", "G'day. ..."
+_GREETING = re.compile(r"(?:(?<=^)|(?<=[.!?]\s))\s*(?:good\s+)?(?:morning|afternoon|evening|hello|hiya|howdy|g['\u2019]?day|"
+                       r"greetings)(?:\s+(?:all|team|folks|guys|everyone|crew|mate|there|lads|again))?\s*[,!.:;\-]+\s*",
+                       re.IGNORECASE)
+
+
+#: a distance said otherwise than "from 20 m (away)": "from a good 20 metres out", "from no closer than 50 m", "a metre
+#: and a half away", "half a metre"
+_UNIT = r"(?:m|metres?|meters?)"
+_DISTANCE_FILLER = re.compile(rf"\bfrom\s+(?:a\s+good|no\s+closer\s+than|no\s+less\s+than|not\s+less\s+than)\s+(\d+(?:\.\d+)?)\s*"
+                              rf"({_UNIT})\b(?:\s+(?:out|off|back))?", re.IGNORECASE)
+_NO_CLOSER = re.compile(rf"\b(?:no|never)\s+closer\s+than\s+(\d+(?:\.\d+)?)\s*({_UNIT})\b", re.IGNORECASE)
+_AND_A_HALF = re.compile(rf"\b(?:an?|one|(\d+))\s+({_UNIT})\s+and\s+a\s+half\b|\b(\d+)\s+and\s+a\s+half\s+({_UNIT})\b|"
+                         rf"\bhalf\s+an?\s+({_UNIT})\b", re.IGNORECASE)
+
+
+def spell_distances(text: str) -> str:
+    """"from a good 20 metres out" -> "from 20 metres away", "no closer than 50 m" -> "from 50 m away", "a metre and
+    a half" -> "1.5 metres": the distances both readers take for a standoff (CONVENTIONS.md)."""
+    def half(m: re.Match) -> str:
+        if m.group(2):
+            return f"{float(m.group(1) or 1) + 0.5:g} {m.group(2)}"
+        if m.group(4):
+            return f"{float(m.group(3)) + 0.5:g} {m.group(4)}"
+        return f"0.5 {m.group(5)}"
+    text = _AND_A_HALF.sub(half, text)
+    text = _DISTANCE_FILLER.sub(lambda m: f"from {m.group(1)} {m.group(2)} away", text)
+    return _NO_CLOSER.sub(lambda m: f"from {m.group(1)} {m.group(2)} away", text)
+
+
+#: a look with no object before a task on a pronoun: "take a close look and photograph it", "have a look and film them"
+_LOOK_AND = re.compile(r"\b(?:take|have|get)\s+a\s+(?:(?:close|closer|quick|good|careful|proper|detailed)\s+)?look\s+"
+                       r"and\s+(?:then\s+)?([a-z]+)\s+(it|them)\b", re.IGNORECASE)
+
+
+def look_and_task(text: str) -> str:
+    """"take a close look and photograph it" -> "inspect it and photograph it": the look is an inspection of what the
+    task after it names (CONVENTIONS.md: inspect = look at closely)."""
+    return _LOOK_AND.sub(lambda m: f"inspect {m.group(2)} and {m.group(1)} {m.group(2)}", text)
+
+
+#: "now" that ends a sentence, or is one, says when: at once ("Rescue tube to surfer by the rocks, now!", "IR search
+#: now.", "Life jackets to people on the church roof. Now.")
+_NOW = re.compile(r"(?:[.!?]\s+now\s*[.!]+|(?:,\s*|\s+)(?:right\s+)?now\s*(?=[.!]|$))", re.IGNORECASE)
+
+
+def urgent_now(text: str) -> str:
+    """A sentence-final "now" is urgency (CONVENTIONS.md: urgent, immediately -> priority 8): read as "urgently"."""
+    return _NOW.sub(lambda m: ", urgently." if m.group(0)[0] in ".!?" else ", urgently", text)
+
+
+#: who is writing, at a sentence's start: "Tower here, ...", "Hi, ops here.", "Estates here.", "It's the museum."
+_SENDER = re.compile(r"(?:(?<=^)|(?<=[.!?]\s))\s*(?:(?:hi|hey|hello)\s*[,!]?\s*)?(?:[A-Za-z&]+\s+){0,2}?[A-Za-z&]+\s+here"
+                     r"(?:\s+again)?\s*[,!.:;\-]+\s*", re.IGNORECASE)
+
+
+def drop_greetings(text: str) -> tuple[str, list[str]]:
+    """"Morning, could you do the stockpile survey?" -> "could you do the stockpile survey?": a greeting or the
+    writer's name ("Tower here, ...", "Facilities here.") that opens a sentence is no part of the task (the fillers
+    drop "hi" and "hey" wherever they are; "morning" names a time elsewhere, so only an opening one followed by a
+    mark goes). Returns the text and the writers' names dropped ("security desk here"), for the warnings."""
+    senders: list[str] = []
+
+    def sender(m: re.Match) -> str:
+        words = re.findall(r"[a-z&']+", m.group(0).lower())[:-1]
+        words = [w for w in words if w not in {"hi", "hey", "hello", "again"}]
+        if not words or any(w in _NOT_A_SENDER or w in lexicon.VERBS or verb_only(w) for w in words):
+            return m.group(0)  # "Photograph everything here.", "Stay here.", "The crew is here,": no one signing
+        senders.append(f"{' '.join(words)} here")
+        return ""
+    return _SENDER.sub(sender, _GREETING.sub("", text)), senders
+
+
+_NOT_A_SENDER = frozenset({"is", "are", "was", "were", "be", "been", "stay", "wait", "hover", "hold", "remain", "come",
+                           "land", "everything", "everyone", "all", "it", "them", "me", "us", "you", "we", "i", "they",
+                           "there", "over", "out", "up", "down", "right", "just", "still", "from", "get"})
 
 
 def drop_time_prefixes(text: str) -> str:

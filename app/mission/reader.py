@@ -236,7 +236,10 @@ class TolerantReader(TaskReader):
             if m and not (negated and w[i] in {"land", "hover", "hold", "stay", "touch", "park"}):
                 j = i + m
                 rest = w[j : j + 3]
-                homeish = any(h in rest for h in ("home", "base", "launch", "start", "takeoff"))
+                at = next((q for q, x in enumerate(rest) if x in ("home", "base", "launch", "start", "takeoff")), None)
+                # "land at the base", "land at our home pad"; not "land at the field base" (another base)
+                homeish = at is not None and all(x in {"the", "our", "your", "its", "their", "my", "home", "launch", "a"}
+                                                 for x in rest[:at])
                 holds_a_thing = w[i] == "hold" and j < n and w[j] in {"the", "a"} and "position" not in w[j : j + 3]
                 if (not homeish or w[i] in {"stay", "hold", "hover", "remain", "loiter"} or "not" in w[i : i + m]) and (
                         not holds_a_thing):
@@ -255,9 +258,10 @@ class TolerantReader(TaskReader):
             if m and not (w[i] in {"after", "before"} and i + 1 < n and w[i + 1] in {"that", "this", "which"}):
                 k = i + m
                 while k < n and w[k] != ",":
-                    if k > i + m and (w[k] == "and" and k + 1 < n and (self._verb(w, k + 1)[0]
-                                                                     or _match(w, k + 1, t["avoid"], 6)
-                                                                     or _match(w, k + 1, t["no_return"], 6))):
+                    q = k + 1 + (k + 2 < n and w[k + 1] in {"then", "also"})  # "until 6 pm and then land at the depot"
+                    if k > i + m and (w[k] == "and" and q < n and (self._verb(w, q)[0]
+                                                                 or _match(w, q, t["avoid"], 6)
+                                                                 or _match(w, q, t["no_return"], 6))):
                         break
                     if k > i + m and (w[k] in {"please", "could", "can", "would"} or (
                             self._verb(w, k)[0] and w[k - 1] not in CLAUSE_SUBJECTS)):
@@ -432,6 +436,11 @@ class TolerantReader(TaskReader):
 
     def spec(self) -> MissionSpec:
         tasks = self.tasks
+        for task in tasks:  # "scan the road for fallen trees, then look at any fallen tree": the thing has its own
+            searched = task.np.searched  # task, so the scan is of the place searched
+            if searched is not None and any(t is not task and t.np.cls == task.np.cls and not t.np.pronoun
+                                            for t in tasks):  # ("..., photograph it" is the thing found)
+                task.np = searched
         # one task per kind and class: later mentions merge into the first
         first: dict[tuple, int] = {}
         alias: dict[int, int] = {}
@@ -508,8 +517,17 @@ class TolerantReader(TaskReader):
                 count=task.np.count, capabilities=sorted(caps), priority=task.priority, required=task.required,
                 after=sorted(ids[a] for a in task.after if a in ids), pair_with=ids.get(task.pair) if task.pair is not None
                 else None, standoff_m=task.standoff, source=self._source(task),
+                item=_item_text(task.item), item_count=task.item.count if task.item is not None else None,
             ))
         return MissionSpec(tasks=out, avoid=list(dict.fromkeys(self.avoid)), return_home=self.home)
+
+
+def _item_text(item: NP | None) -> str | None:
+    """What a delivery carries, in the words written ("medical supplies"), for the spec's informative ``item``."""
+    if item is None:
+        return None
+    text = " ".join(w for w in item.words if w not in {"the", "a", "an", "some", "any"}) or item.raw.replace("_", " ")
+    return text[:96] or None
 
 
 def _join(words: list[str]) -> str:

@@ -20,7 +20,7 @@ from app.mission.naming import normalise_label, own_compound
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
-from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections
+from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections, word_classes
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -151,6 +151,48 @@ _NP_NEEDS = re.compile(r"(^|[.!?,;]\s*|\band\s+|\balso\s+)(the\s+(?:[a-z]+\s+){0
                        r"(?:a|an|some)\s+([a-z]+)(?:\s+([a-z]+))?\b", re.IGNORECASE)
 
 
+#: what may follow a noun that heads its phrase ("the bull got out", "a ewe is stuck", "sheep in the storm")
+_AFTER_A_HEAD = frozenset({"is", "are", "was", "were", "has", "have", "had", "got", "gets", "get", "and", "or", "but",
+                           "that", "who", "which", "whose", "there", "here", "since", "again", "still", "too"})
+
+
+def _heads_a_phrase(words: list[str], k: int) -> bool:
+    """Whether the noun ending before ``k`` heads its phrase, rather than modifying the next noun ("the bird
+    droppings", "the Eagle lift" name no animal)."""
+    if k >= len(words) or not words[k].isalpha():
+        return True
+    nxt = words[k]
+    if nxt in _AFTER_A_HEAD or nxt in V.PREPOSITIONS:
+        return True
+    classes = word_classes(nxt)
+    return bool(classes) and "NOUN" not in classes
+
+
+def _a_sought_thing(np: NP) -> bool:
+    """What a search looks for, when it is a thing one can find rather than a condition of the place searched: a
+    thing mentioned before ("Search the marsh for it", the drone), a listed class that is no region or place
+    (debris, a vehicle, damaged buildings), or a made object (a knife, a weather balloon). Cracks, leaks, weeds,
+    damage or an oil sheen are what an area is surveyed *for*: the area stays the task's object."""
+    cls = np.cls
+    if cls is None or cls in {"person", "animal"}:
+        return False
+    if np.pronoun:
+        return np.pronoun in {"it", "them", "one"} and (CLASS_PLANNING.get(cls) or "occupied") != "free" and (
+            cls in CLASS_PLANNING or _a_made_thing(cls))
+    if cls in CLASS_PLANNING:
+        return CLASS_PLANNING[cls] not in ("free", "no_fly")
+    return _a_made_thing(cls)
+
+
+def _a_made_thing(cls: str) -> bool:
+    """Whether a class's head noun first means a made object (WordNet: an artifact): knife, balloon, phone; not
+    what the task itself makes ("for the new grave map", "for the insurance survey": a purpose)."""
+    head = cls.split("_")[-1]
+    if head in V.TASK_NOUNS or singular(head) in V.TASK_NOUNS:
+        return False
+    return nouns.senses(cls)[:1] == (nouns.ARTIFACT,) or nouns.senses(head)[:1] == (nouns.ARTIFACT,)
+
+
 @dataclass
 class NP:
     cls: str | None
@@ -158,6 +200,8 @@ class NP:
     count: int | None = None
     qualifiers: list[str] = field(default_factory=list)
     person_for: NP | None = None  # "search the park for her": who is looked for
+    sought: NP | None = None  # "sweep the runway for debris", "search the marsh for it": a thing looked for
+    searched: NP | None = None  # the place a scan for a sought thing searches (the scan's object before)
     pronoun: str | None = None
     known: bool = True
     end: int = 0
@@ -180,6 +224,7 @@ class Task:
     ref_after: set[int] = field(default_factory=set)  # "once the fire is out": that task only, not its pair
     pair: int | None = None
     end: int = 0  # where its words end in the sentence (TaskSpec.source)
+    item: NP | None = None  # what a delivery carries, as written (grounding loads it from the map or at home)
 
 
 class Reading:
@@ -282,6 +327,9 @@ def _participle(word: str) -> bool:
 #: state adjectives a relative clause names ("the roofs that are still intact")
 STATE_ADJECTIVES = frozenset({"intact", "dirty", "dusty", "loose", "open", "closed", "wet", "dry", "empty", "full",
                               "hot", "warm", "cold", "unsafe", "unstable", "clear", "clean", "rusty", "faulty"})
+#: what follows "look" when it is a task verb ("look at", "look closely at", "look for"), not a copula ("looks dented")
+_LOOK_PARTICLES = frozenset({"at", "over", "for", "into", "in", "around", "round", "closely", "carefully", "out",
+                             "along", "through", "under", "inside", "behind", "after", "across", "up", "down"})
 COPULAS = frozenset({"is", "are", "was", "were", "look", "looks", "seem", "seems", "appear", "appears", "remain",
                      "remains", "got", "get", "have", "has", "been"})
 #: participles that say how an object was found or named, not which objects: no filter
@@ -330,6 +378,7 @@ class PhraseReader:
         self.home = True
         self.warnings: list[str] = []
         self.mentions: list[tuple[str, bool]] = []  # (class, plural) in reading order
+        self.alive: list[str] = []  # people and animals named as the head of a phrase, in reading order (pronouns)
         self.people_count: int | None = None  # "Three cavers are overdue ... search for them": how many they are
         self.ids: dict[str, str] = {}  # an id named with its class ("Transformer T3") -> that class
         self.selections: dict[str, list[str]] = {}  # class -> the range last said of it ("panels in rows 10 to 14")
@@ -436,6 +485,10 @@ class PhraseReader:
             return "person"
         person = pronoun in {"him", "her", "them", "they", "each one", "each of them", "all of them", "everyone"}
         mentioned = {c for c, _ in self.mentions} | {t.np.cls for t in self.tasks}
+        if person and pronoun != "everyone" and self.alive and self.alive[-1] == "animal":
+            # "A ewe is stuck in the ditch. Visit her.", "One of the bulls got out ... search the woods for him": a
+            # personal pronoun names the last living thing mentioned, which may be an animal
+            return "animal"
         if (pronoun in {"him", "her", "each one", "each of them", "all of them", "everyone"} or (
                 pronoun in {"them", "they"} and "person" in mentioned)) and (
                 "person" in mentioned or pronoun in {"him", "her"}):
@@ -476,7 +529,7 @@ class PhraseReader:
                     self.mentions = before
                     if np is not None and np.cls and np.pronoun is None and np.words:
                         mention = (np.cls, np.words[-1].endswith("s"))
-                        if not np.known:
+                        if not np.known or np.cls not in CLASS_PLANNING:  # "The silo looks unstable. Photograph it."
                             self.mentions.append(mention)
                         if any(q.split(":")[0] in {"in", "on", "near"} for q in np.qualifiers):
                             heads.append(mention)  # "a sagging power line near the old mill": 'it' is the line
@@ -493,7 +546,10 @@ class PhraseReader:
                 phrase = " ".join(words[i : i + n])
                 if i + n <= len(words) and (phrase.replace(" ", "_") in CLASS_PLANNING or phrase in SYNONYMS
                                             or singular(phrase) in SYNONYMS):
-                    self.mentions.append((normalise_label(phrase), words[i + n - 1].endswith("s")))
+                    cls = normalise_label(phrase)
+                    self.mentions.append((cls, words[i + n - 1].endswith("s")))
+                    if cls == "person" or (cls == "animal" and _heads_a_phrase(words, i + n)):
+                        self.alive.append(cls)
                     break
         self.mentions.extend(heads)
 
@@ -592,7 +648,7 @@ class PhraseReader:
                                    "all", "every", "each", "any",
                                    "nearby", "overnight", "today", "tonight", "tomorrow", "now", "again",
                                    "still", "inside", "outside", "anywhere", "somewhere", "everywhere", "already",
-                                   "yet"} or (content and (adverb(x) or x in {"found", "seen", "stuck", "left",
+                                   "yet", "looks", "seems", "appears", "remains"} or (content and (adverb(x) or x in {"found", "seen", "stuck", "left",
                                                                               "hurt"})):
                 break  # an adverb ends the noun phrase: "anyone still inside", "the crane closely"
             if x == "of" and content and content[-1] in V.TASK_NOUNS:  # "plate imagery of all vehicles"
@@ -784,6 +840,10 @@ class PhraseReader:
                     np.person_for = sub  # "sweep the orchard for the goats": what is looked for
                     j = sub.end
                     continue
+                if sub is not None and not np.possessive and _a_sought_thing(sub):
+                    np.sought = sub  # "search the allotments for the knife": a scan finds it (make() decides)
+                    j = sub.end
+                    continue
                 j = self._skip_phrase(w, j + 1, end)
                 while j + 1 < end and w[j] == "and" and not self._trigger_at(w, j + 1) and w[j + 1] not in V.NOUN_CONTEXT:
                     j = self._skip_phrase(w, j + 1, end)
@@ -864,6 +924,8 @@ class PhraseReader:
         if n:
             if w[i] == "fly" and n == 1:
                 return 0, None
+            if n == 1 and w[i] in COPULAS and (i + 1 >= len(w) or w[i + 1] not in _LOOK_PARTICLES):
+                return 0, None  # "the bell tower looks unstable", "a container looks dented": a copula, no task
             if n == 1 and w[i] in {"get", "grab", "take", "snap", "capture"} and any(
                     w[q] in V.TASK_NOUNS and q + 1 < len(w) and w[q + 1] in {"of", "over"} for q in range(i + 1, min(
                         len(w) - 1, i + 4))):

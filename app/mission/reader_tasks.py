@@ -148,6 +148,13 @@ class TaskReader(PhraseReader):
                 np = NP(cls="fire", pronoun=np.pronoun, end=np.end)  # "a fire by the shed. Put it out.": what burns
             if np.cls is None and np.person_for is None:
                 continue  # "search it for two climbers": who is sought names the task even if 'it' is unclear
+            if np.sought is not None and np.person_for is None and kind == K.scan:
+                thing = np.sought  # "sweep runway 27 for debris": the debris is scanned for, on the runway
+                place = [f"in:{np.raw or np.cls}"] if np.cls and not np.pronoun and np.cls != thing.cls else []
+                np = NP(cls=thing.cls, count=thing.count, qualifiers=[*thing.qualifiers, *place], raw=thing.raw,
+                        words=thing.words, end=max(np.end, thing.end), pronoun=thing.pronoun,
+                        searched=NP(cls=np.cls, words=np.words, count=np.count, qualifiers=np.qualifiers, raw=np.raw,
+                                    end=np.end, pronoun=np.pronoun, known=np.known))
             if np.person_for is not None and kind == K.photograph and np.cls not in (None, "person"):
                 np = NP(cls=np.cls, count=np.count, qualifiers=np.qualifiers, raw=np.raw, words=np.words, end=np.end)
                 # "film the houses for the insurance people": who the pictures are for, not a search
@@ -298,6 +305,8 @@ class TaskReader(PhraseReader):
             pickup = free[-1] if free else None
         ids += self.make(K.deliver, [dest], s, g, vstart)
         self.tasks[ids[-1]].pair = pickup
+        if item is not None and item.cls is not None and not item.pronoun:
+            self.tasks[ids[-1]].item = item
         return ids, ce
 
     def pickup(self, w, vstart, i, n, s, g):
@@ -309,11 +318,14 @@ class TaskReader(PhraseReader):
         comma = _first(w, {","}, i, d if d is not None else ce)
         limit = min(x for x in (f, d, comma, ce) if x is not None)
         item = self.np(w, i, limit) if i < limit else None
+        if item is not None and item.cls is None and item.pronoun in {"it", "them", "one", "ones"}:
+            item = NP(cls="box", pronoun=item.pronoun, end=item.end)  # "can you fetch it and drop it at the office"
         if item is None or item.cls is None:
             return [], ce
         if item.cls == "water":
             return self.make(K.collect_water, [NP(cls="water")], s, g, vstart), ce
-        ids = self.make(K.pickup, [NP(cls="box", count=item.count, qualifiers=list(item.qualifiers))], s, g, vstart)
+        carried = "uav" if item.cls == "uav" else "box"  # CONVENTIONS.md: a carried thing is a box; a drone is a uav
+        ids = self.make(K.pickup, [NP(cls=carried, count=item.count, qualifiers=list(item.qualifiers))], s, g, vstart)
         if d is not None:  # "pick up the crates near the door": which crates stays with them
             dest = self.np(w, d + 1, ce)
             if dest is not None and dest.cls:

@@ -27,18 +27,23 @@ from app.mission.phrases import (
     NounPhrase,
     Unparsed,
     drop_adjuncts,
+    drop_greetings,
     drop_possessors,
     drop_time_prefixes,
     gerund_requests,
     instrument_first,
     instrument_verbs,
     join_particles,
+    look_and_task,
     number_ids,
     parse_np,
     prepose_time_clauses,
     restore_apostrophes,
     singular,
+    spell_distances,
     spell_id_ranges,
+    street_corners,
+    urgent_now,
     work_order,
 )
 from app.mission.reader import Reading
@@ -111,8 +116,10 @@ class RulesInterpreter:
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text, references = work_order(text)
+        text, corners = street_corners(text)
+        text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
-            number_ids(instrument_verbs(instrument_first(prepose_time_clauses(restore_apostrophes(text))))))))))
+            number_ids(instrument_verbs(instrument_first(prepose_time_clauses(text)))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task
         if not tasks_text:
             tasks_text, orders = text, []
@@ -131,7 +138,9 @@ class RulesInterpreter:
                 reading = self._without_context(bare, refusal, scene_classes, existing_ids)
             reading.warnings[:0] = [f"ignored {a!r} (when, or a state: no object)" for a in adjuncts]
         reading.warnings.extend(f"read {o!r} as the order of the tasks" for o in orders)
-        reading.warnings[:0] = [f"ignored {r!r} (a work order's reference)" for r in references]
+        reading.warnings[:0] = [f"ignored {r!r} (a work order's reference)" for r in references] + [
+            f"ignored {c!r} (a street corner: where, not what)" for c in corners] + [
+            f"ignored {w!r} (who is writing: context)" for w in senders]
         read = {t.id: t.target_class for t in reading.spec.tasks}
         reading.spec = tidy(reading.spec, text)
         kept = {t.id for t in reading.spec.tasks}
@@ -243,10 +252,13 @@ class RulesInterpreter:
                 tolerant.warnings.insert(0, "read tolerantly: the strict grammar's reading looked wrong")
                 return tolerant
         try:  # the strict grammar reads per clause; marks whose scope crosses clauses come from the tolerant one
-            spec = _with_scoped_marks(spec, read_tolerantly(text, existing_ids=existing_ids).spec, text)
+            tolerant = read_tolerantly(text, existing_ids=existing_ids)
         except GroundingError:
-            pass
-        return Reading(spec, [])
+            return Reading(spec, [])
+        if _SEEKS_SOMETHING.search(text) and _finds_what_is_sought(spec, tolerant.spec):
+            tolerant.warnings.insert(0, "read tolerantly: a search for a thing scans for the thing, not the place")
+            return tolerant
+        return Reading(_with_scoped_marks(spec, tolerant.spec, text), [])
 
 
 _FUNCTION_WORDS = frozenset({
@@ -275,6 +287,20 @@ def _only_return(sentence: str) -> bool:
                     words[n] in _WHEN_WORDS and len(words) - n <= 5)):
                 return True
     return False
+
+
+def _finds_what_is_sought(strict: MissionSpec, tolerant: MissionSpec) -> bool:
+    """Whether the two readings differ only in what a search scans: the strict grammar the place ("sweep runway 27
+    for debris": scan:runway), the tolerant reader the thing looked for in it (scan:debris, in:runway)."""
+    mine = {(t.kind, t.target_class) for t in strict.tasks}
+    theirs = {(t.kind, t.target_class) for t in tolerant.tasks}
+    if len(strict.tasks) != len(tolerant.tasks) or len(mine - theirs) != 1:
+        return False
+    (lost,), (found,) = mine - theirs, theirs - mine
+    # a thing another task of the instruction serves ("scan the road for fallen trees, then look at any fallen
+    # tree"): the scan is of the place, the thing has its own task
+    served = sum(t.target_class == found[1] for t in tolerant.tasks) > 1
+    return lost[0] == found[0] == TaskKind.scan and found[1] not in (None, "person", "animal") and not served
 
 
 def _with_scoped_marks(spec: MissionSpec, tolerant: MissionSpec, text: str) -> MissionSpec:
@@ -507,7 +533,7 @@ class _InstructionReader:
             return False
         if self.scene is not None:
             return phrase.cls in self.scene
-        return phrase.cls in {"box"}
+        return phrase.cls in {"box", "uav", "animal"}  # carried things of a listed class; any other is a box
 
     # -- output
     def _spec(self) -> MissionSpec:
@@ -540,6 +566,7 @@ class _InstructionReader:
                 count=phrase.count if phrase else None, capabilities=sorted(caps), priority=d.priority, required=d.required,
                 after=sorted(self.drafts[a].id for a in d.after), pair_with=self.drafts[d.pair_with].id
                 if d.pair_with is not None else None, standoff_m=d.standoff_m, uavs=d.uavs or None,
-                item=d.item, name=name, source=d.text[:400] or None,
+                item=d.item, item_count=d.np_item.count if d.kind == TaskKind.deliver and d.np_item is not None
+                and not d.np_item.pronoun else None, name=name, source=d.text[:400] or None,
             ))
         return MissionSpec(tasks=tasks, avoid=list(dict.fromkeys(self.avoid)), return_home=self.return_home)

@@ -312,7 +312,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     tasks remain."""
     spec = _pairs_share_priority(_tidy(spec))
     if text:
-        spec = _stated_order(_stay_over_the_found(spec, text), text)
+        spec = _source_said_after(_stated_order(_stay_over_the_found(spec, text), text), text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
         names = _names(text)
         spec = spec.model_copy(update={"tasks": [
@@ -320,6 +320,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
                                  if t.capabilities == list(infer_capabilities(t.kind, t.target_class))
                                  else t.capabilities})
             if t.kind is TaskKind.deliver and t.target_class in names else t for t in spec.tasks]})
+    spec = _which_ones(_stated_instruments(_range_selections(spec, text)))
     if text and len(spec.tasks) > 1:
         words = _TEXT_WORD.findall(text.lower().replace("\u2019", "'").replace("'", " "))
         visits = sum(t.kind is TaskKind.visit for t in spec.tasks)
@@ -329,6 +330,92 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
         if drop and len(drop) < len(spec.tasks):
             spec = _without(spec, drop)
     return spec
+
+
+#: a numbered range of the things or places a task names: "racks 10 to 14", "in aisles 1-8", "towers 40-55",
+#: "columns C4 to C9", "rows R20-R35" (a letter prefix names no class); not a measure, a time or a chainage
+_RANGE = re.compile(r"\b(?P<noun>[a-z]{3,})\s+(?:no\.?\s*|#)?[a-z]?(?P<a>\d{1,4})\s*(?:to|through|thru|-|\u2013)\s*"
+                    r"[a-z]?(?P<b>\d{1,4})\b(?!\s*(?:%|m\b|km|mm|cm|ft|feet|metres|meters|kv|v\b|am\b|pm\b|h\b|hours?|"
+                    r"min|minutes|percent|kg|t\b|tonnes|:))", re.IGNORECASE)
+_NOT_SELECTING = frozenset({"from", "between", "km", "kp", "chainage", "mile", "miles", "metres", "meters", "feet",
+                            "hours", "minutes", "grid", "pages", "page", "minute", "hour", "days", "weeks", "years",
+                            "aged", "ages"})
+
+
+#: an instrument the words of a task name: "with the thermal camera", "using lidar", "with the IR camera"
+_WITH_INSTRUMENT = re.compile(r"\b(?:with|using)\s+(?:the|a|an|its|their|our|your)?\s*([a-z]+(?:[\s-][a-z]+){0,2})",
+                              re.IGNORECASE)
+_SENSING = frozenset({TaskKind.visit, TaskKind.inspect, TaskKind.photograph, TaskKind.scan, TaskKind.patrol})
+
+
+def _stated_instruments(spec: MissionSpec) -> MissionSpec:
+    """A sensing task whose own words name an instrument ("check the chimney of the boiler house with the thermal
+    camera") needs it, when its reader passed over the phrase and left the kind's default: CONVENTIONS.md, the
+    instrument replaces the default sensing capability (a visit to people keeps its indicator)."""
+    tasks = []
+    for t in spec.tasks:
+        default = sorted(infer_capabilities(t.kind, t.target_class))
+        if t.kind in _SENSING and t.source and t.capabilities is not None and sorted(t.capabilities) == default:
+            named = {lexicon.INSTRUMENTS[w] for m in _WITH_INSTRUMENT.finditer(t.source)
+                     for w in re.split(r"[\s-]", m.group(1).lower()) if w in lexicon.INSTRUMENTS}
+            if len(named) > 1:
+                named.discard("camera")  # "the thermal camera", "the IR camera": the kind of camera names it
+            if len(named) == 1 and not named <= set(default):
+                caps = (set(default) - {"camera", "scanner"}) | named
+                t = t.model_copy(update={"capabilities": sorted(caps)})
+        tasks.append(t)
+    return spec.model_copy(update={"tasks": tasks})
+
+
+#: which of them a task is about, said after a pronoun: "photograph any that are leaking", "the ones that are empty"
+_WHICH_ONES = re.compile(r"\b(?:any|those|the\s+ones|ones|all)\s+(?:that|which)\s+(?:are|is|were|was|look|looks|seem|seem"
+                         r"s|appear)\s+(?:still\s+|badly\s+|now\s+)?([a-z]+)\b", re.IGNORECASE)
+
+
+def _which_ones(spec: MissionSpec) -> MissionSpec:
+    """"Check the troughs and photograph any that are empty": the state said of "any" filters that task's objects (a
+    qualifier, CONVENTIONS.md), when it is a describing word (an adjective or a participle, no noun) and the task's
+    reader kept no such filter."""
+    tasks = []
+    for t in spec.tasks:
+        m = _WHICH_ONES.search(t.source or "")
+        word = m.group(1).lower() if m else None
+        if word and word not in t.qualifiers and not any(":" not in q for q in t.qualifiers) and (
+                "NOUN" not in word_classes(word) or "ADJ" in word_classes(word)) and word_classes(word) & {"ADJ", "VERB"}:
+            t = t.model_copy(update={"qualifiers": [*t.qualifiers, word]})
+        tasks.append(t)
+    return spec.model_copy(update={"tasks": tasks})
+
+
+def _ranges(text: str) -> list[re.Match[str]]:
+    return [m for m in _RANGE.finditer(text) if m.group("noun").lower() not in _NOT_SELECTING
+            and int(m.group("a")) < int(m.group("b"))]
+
+
+def _names_class(noun: str, cls: str) -> bool:
+    """Whether a plural noun of a range names the task's class ("tanks 1 to 8", "fields 3-6", "beds 1 to 6")."""
+    one = singular(noun.lower())
+    return one == cls or cls.endswith(f"_{one}") or normalise_label(one) == cls
+
+
+def _range_selections(spec: MissionSpec, text: str | None = None) -> MissionSpec:
+    """A task whose words select a numbered range of what it names or where it is ("inspect the roofs of units 4 to
+    9", "scan the racks in aisles 10 to 14") selects by index (CONVENTIONS.md ``index:4-9``), when its reader kept
+    no selection; so does a task whose class a range elsewhere in the text names ("The hatchery tanks need a check.
+    Inspect tanks 1 to 8."). A range selection has no count."""
+    tasks = []
+    elsewhere = _ranges(text) if text else []
+    for t in spec.tasks:
+        if not any(q.startswith("index:") for q in t.qualifiers) and t.position is None:
+            found = _ranges(t.source) if t.source else []
+            if not found and t.target_class:
+                found = [m for m in elsewhere if _names_class(m.group("noun"), t.target_class)]
+            if len(found) == 1:
+                a, b = int(found[0].group("a")), int(found[0].group("b"))
+                count = None if t.count == b - a + 1 else t.count
+                t = t.model_copy(update={"qualifiers": [*t.qualifiers, f"index:{a}-{b}"], "count": count})
+        tasks.append(t)
+    return spec.model_copy(update={"tasks": tasks})
 
 
 #: staying with what a search finds: "if you find them, hover over them", "stay over him until the team arrives"
@@ -400,6 +487,48 @@ def _pairs_share_priority(spec: MissionSpec) -> MissionSpec:
     return spec.model_copy(update={"tasks": [t.model_copy(update={"priority": level[t.id]}) for t in spec.tasks]})
 
 
+#: where a delivered thing is, said after the delivery: "they're in the library", "It's in the warehouse on dock 2",
+#: "they've been prepped and are waiting at the pharmacy hatch" (CONVENTIONS.md: a stated source makes a pickup)
+_SOURCE_SAID = re.compile(
+    r"(?:^|[.!?;,]\s*|\band\s+)(?P<pro>it|they|these|those)\s*(?:['\u2019](?:s|re)|\s+(?:is|are|was|were)|['\u2019]ve\s+been|"
+    r"\s+(?:have|has)\s+been)\s+(?:[a-z]+\s+and\s+(?:are|is)\s+)?(?:(?:all|still|already|now)\s+)?"
+    r"(?:(?:waiting|sitting|stored|kept|left|packed|ready|stacked)\s+)?(?:in|at|inside)\s+(?:the\s+|our\s+|my\s+)?"
+    r"(?P<place>[a-z][a-z\-]*(?:\s+[a-z][a-z\-]*){0,2}?)(?=\s*(?:[,.;:!?]|$|\b(?:by|on|near|at|next|behind|in)\b))",
+    re.IGNORECASE)
+
+
+def _source_said_after(spec: MissionSpec, text: str) -> MissionSpec:
+    """A delivery whose item's place is said in a later clause ("drop the exam papers at the office? they're in the
+    library") picks it up there: a pickup of the carried thing (a box) near that place, paired with the delivery.
+    "it" is the thing carried; "they" only when the thing is plural and the receivers are not a plural of people."""
+    alone = [t for t in spec.tasks if t.kind is TaskKind.deliver and t.pair_with is None and t.item]
+    if len(alone) != 1 or any(t.kind is TaskKind.pickup for t in spec.tasks):
+        return spec
+    delivery = alone[0]
+    said = [m for m in _SOURCE_SAID.finditer(text) if m.start() > text.lower().find(delivery.item.split()[0].lower())]
+    if len(said) != 1:
+        return spec
+    m = said[0]
+    if m.group("pro").lower() != "it":
+        plural_item = delivery.item.split()[-1].lower().endswith("s")
+        to = re.search(r"\bto\s+(?:the\s+|a\s+|his\s+|her\s+|their\s+)?(?:[a-z]+\s+)?([a-z]+)\b", delivery.source or "",
+                       re.IGNORECASE)
+        if not plural_item or (delivery.target_class in ("person", "animal") and to and to.group(1).endswith("s")):
+            return spec
+    words = [w for w in m.group("place").lower().split() if w not in {"the", "a"}]
+    if not words or normalise_label(" ".join(words)) in ("person", "animal"):
+        return spec
+    place = "_".join([*words[:-1], singular(words[-1])])
+    ids = {t.id for t in spec.tasks}
+    pid = next(f"pickup_box{'' if n == 0 else f'_{n + 1}'}" for n in range(len(ids) + 1)
+               if f"pickup_box{'' if n == 0 else f'_{n + 1}'}" not in ids)
+    pickup = TaskSpec(id=pid, kind=TaskKind.pickup, target_class="box", qualifiers=[f"near:{place}"],
+                      capabilities=delivery.capabilities, priority=delivery.priority, required=delivery.required,
+                      after=list(delivery.after), uavs=delivery.uavs, item=delivery.item, source=m.group(0).strip(" ,.;")[:400])
+    tasks = [t.model_copy(update={"pair_with": pid}) if t.id == delivery.id else t for t in spec.tasks]
+    return spec.model_copy(update={"tasks": [*tasks, pickup]})
+
+
 def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:
     """A search for people or animals followed by staying over what it finds ("search the bay for the kayakers
     and, if you find them, hover over them") is that search and a visit of each one found, after the search."""
@@ -419,6 +548,39 @@ def _stay_over_the_found(spec: MissionSpec, text: str) -> MissionSpec:
     return spec.model_copy(update={"tasks": [*spec.tasks, visit]})
 
 
+def _how(qualifier: str) -> bool:
+    """'near:scanning_them' (from "count the seals by scanning them"): "by" and a task verb's gerund say how, not where."""
+    rel, sep, anchor = qualifier.partition(":")
+    first, *rest = anchor.split("_")
+    if rest and rest[0] not in {"them", "it", "him", "her", "each", "every", "all", "both", "the", "with"}:
+        return False  # "near:loading_dock": a noun compound
+    return bool(sep) and rel == "near" and first.endswith("ing") and any(
+        first in verb_inflections(v.split()[0]).get("ing", ()) for v in lexicon.VERBS if " " not in v)
+
+
+#: degree words that describe no state of the thing ("the worst patches", "the full site"): dropped, no filter
+_DEGREE = frozenset({"worst", "best", "full", "whole", "entire", "main", "most", "least", "very", "overall"})
+
+
+def _describing_word_off(cls: str | None) -> tuple[str | None, str | None]:
+    """A compound whose first word describes rather than names ("worst_patch", "leaning_headstone", "dry_patch",
+    "starting_buoy": no noun sense in the word tables) is the rest; a state it names is a filter (CONVENTIONS.md:
+    "a modifier that filters is a qualifier"), a degree word is dropped. A compound English lists as one noun keeps
+    its words ("open pit" stays)."""
+    if not cls or cls in CLASS_PLANNING or "_" not in cls:
+        return cls, None
+    first, *rest = cls.split("_")
+    classes = word_classes(first)
+    if not first.isalpha() or "NOUN" in classes or nouns.lexicalised(cls.split("_")[:2]):
+        return cls, None
+    adjective = "ADJ" in classes  # "dry", "worst", "dead"
+    participle = classes == {"VERB"} and first.endswith(("ing", "ed")) and nouns.senses(first)[:1] not in (
+        (nouns.ARTIFACT,), (nouns.LOCATION,))  # "leaning", "starting", "parked"; not "mooring" (a made thing)
+    if not (adjective or participle):
+        return cls, None  # "log boom", "met mast": a noun the word tables file as a verb
+    return "_".join(rest), (None if first in _DEGREE or first.endswith("est") else first)
+
+
 def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
@@ -427,12 +589,14 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
+        cls, said = _describing_word_off(cls)
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
         if update and task.capabilities is not None and sorted(task.capabilities) == sorted(
                 infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
             update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
-        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied]
+        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied and not _how(q)]
+        qualifiers += [said] if said and said not in qualifiers else []
         if qualifiers != list(task.qualifiers):
             update["qualifiers"] = qualifiers
         tasks.append(task.model_copy(update=update) if update else task)
