@@ -6,9 +6,13 @@ and the independent renderer.
     python -m app.cli bench perception real          # the same, through bench_perception.py
 
 The split is app/perception/data/real_split.json (fixed before tuning): ``--part test`` (default)
-scores the held-out NEON tile (SJER 477 from deepforest 1.4.1's wheel, frozen by session 6's lead) and the
-held-out Dubai tiles 8 and 6 where they are on this machine (they are reserved and never fetched); ``--part spent`` the former test parts (Dubai tile 7, NEON YELL 541000 and OSBS_029), scored
-once by issue 13 and so seen data; ``--part dev`` the development parts. Dubai is read at 1.0 m/px (its GSD is not published), NEON at 0.1 m/px. The independent
+scores the held-out NEON tile (australia.tif with its shapefile's hand-drawn crown polygon, from deepforest
+1.4.1's wheel, frozen by session 7's lead) and the held-out Dubai tiles 8 and 6 where they are on this
+machine (they are reserved and never fetched); ``--part spent`` the former test parts (Dubai tile 7, NEON YELL
+541000, OSBS_029 and SJER 477), scored once each and so seen data; ``--part dev`` the development parts.
+Dubai is read at 1.0 m/px (its GSD is not published), the NEON png tiles at 0.1 m/px, a GeoTIFF at its own
+ground resolution (its georeferencing tags). A tile whose crowns come from a shapefile may hold trees nobody
+drew: its cover is reported beside the drawn crowns' cover, not judged against them. The independent
 renderer's scenes (``DIR/*/image.png`` + ``truth.json`` + ``scenario.json``) are scored like Table I;
 they are never used in training; without ``--altrender`` tools/altrender draws them for each of the
 split's held-out seeds (``test_seeds``; the earlier seeds are ``spent_seeds``) and the figures are pooled over every scene of every seed (``--altrender-seeds`` overrides).
@@ -87,7 +91,8 @@ def neon(backend, part: str) -> dict[str, float]:
     for tile in neon_tiles(part):
         pred = perceive_scene(backend, tile.image, meters_per_pixel=tile.meters_per_pixel,
                               scene_profile="outdoor aerial forest")
-        rows.append({**score_neon(pred, tile), "photo_path": uses_photo(backend, tile.image)})
+        rows.append({**score_neon(pred, tile), "photo_path": uses_photo(backend, tile.image),
+                     "mpp": tile.meters_per_pixel, "drawn": tile.crown_polygons is not None})
         names.append(tile.name)
     n = sum(r["n_crowns"] for r in rows)
     return {
@@ -263,13 +268,16 @@ def main(argv: list[str] | None = None) -> int:
               + "): pip download --no-deps deepforest==VERSION and unzip it under /tmp/df-VERSION (see realdata.neon_root)")
     elif not args.skip_neon:
         n = neon(backend, args.part)
-        print(f"NEON {args.part} ({', '.join(n['tiles'])}; {n['crowns']} crowns, 0.1 m/px): crown centres occupied "
-              f"{pct(n['centres_occupied'])} %, inside a tree/vegetation object {pct(n['centres_in_tree'])} %, "
+        mpps = sorted({f"{r['mpp']:.2f}" for r in n["per_tile"]})
+        print(f"NEON {args.part} ({', '.join(n['tiles'])}; {n['crowns']} crowns, {'/'.join(mpps)} m/px): crown centres "
+              f"occupied {pct(n['centres_occupied'])} %, inside a tree/vegetation object {pct(n['centres_in_tree'])} %, "
               f"tile occupied {pct(n['occupied_share'])} % vs crowns {pct(n['crown_share'])} %")
         for name, r in zip(n["tiles"], n["per_tile"]):
-            print(f"  {name}: centres occupied {pct(r['centres_occupied'])} %, in tree {pct(r['centres_in_tree'])} %, "
-                  f"occupied {pct(r['occupied_share'])} % vs crowns {pct(r['crown_share'])} %, "
-                  f"{'photo' if r['photo_path'] else 'render'} path")
+            cover = (f"occupied {pct(r['occupied_share'])} % vs crowns {pct(r['crown_share'])} %"
+                     + (" (reported, not judged: the drawn crowns may not be every tree on the tile)" if r["drawn"] else ""))
+            print(f"  {name} ({r['n_crowns']} crowns, {r['mpp']:.3f} m/px): centres occupied {pct(r['centres_occupied'])} %, "
+                  f"in tree {pct(r['centres_in_tree'])} %, drawn crown pixels occupied "
+                  f"{pct(r['crown_pixels_occupied'])} %, {cover}, {'photo' if r['photo_path'] else 'render'} path")
     if not args.skip_calibration and not any(True for _ in dubai_tiles(args.part)) and not split()["neon"].get(args.part):
         print(f"calibration ({args.part}): no labelled images on this machine")
     elif not args.skip_calibration:
@@ -285,6 +293,9 @@ def main(argv: list[str] | None = None) -> int:
             print("  {}: {:>6} px  predicted {:.2f}  observed {:.2f}".format(*row) + tail)
         print("  decision bands by the calibrated probability (before the block fill), obstacle share: " + ", ".join(
             f"{k} {n} px, {pct(v)} % obstacles" for k, (n, v) in c["bands"].items()))
+        if any("shapes" in e for e in split()["neon"].get(args.part, [])):
+            print("  (a tile with crowns from a shapefile counts every pixel outside the drawn crowns as open ground: "
+                  "a tree nobody drew counts as open ground, so an obstacle predicted on it counts as a false alarm)")
     if not args.skip_altrender:
         if args.altrender is None:
             seeds = args.altrender_seeds or [int(v) for v in split()["altrender"]["test_seeds"]]

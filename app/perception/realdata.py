@@ -2,7 +2,9 @@
 tree-crown tiles, read by the fixed split in ``data/real_split.json``, and the scores on them.
 
 Dubai masks are colour-coded (building, land, road, vegetation, water, unlabeled); NEON crowns are
-Pascal VOC boxes. Scores follow the issue's targets: on NEON the share of crown centres that Phi
+Pascal VOC boxes or deepforest ``*_truth.csv`` boxes, or hand-drawn polygons in an ESRI shapefile over a
+GeoTIFF (read here with no GIS library: the .shp/.dbf records and the GeoTIFF's georeferencing tags, so that
+the polygons land on the image's pixels at the image's own ground resolution). Scores follow the issue's targets: on NEON the share of crown centres that Phi
 leaves occupied and that fall inside a predicted tree / vegetation object, and the occupied share of
 the tile against the crowns' cover; on Dubai the share of building pixels occupied, of road and bare
 land left flyable (free or uncertain), and a per-class IoU of the semantic map read as land cover.
@@ -13,6 +15,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import struct
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -73,13 +76,16 @@ def split() -> dict:
 
 @dataclass
 class RealTile:
-    """One real image with its reference: a Dubai label map or NEON crown boxes (pixels, xyxy)."""
+    """One real image with its reference: a Dubai label map or NEON crown boxes (pixels, xyxy); crowns drawn
+    as polygons (a shapefile's) also keep their rings (``crown_polygons``: per crown, a list of (n, 2) arrays
+    of pixel x, y with pixel k covering [k, k + 1)), and ``crowns`` holds their bounding boxes."""
 
     name: str
     image: np.ndarray
     meters_per_pixel: float
     labels: np.ndarray | None = None
     crowns: np.ndarray | None = None
+    crown_polygons: list[list[np.ndarray]] | None = None
 
 
 def read_rgb(path: Path) -> np.ndarray:
@@ -149,6 +155,9 @@ def _neon_entry(entry: dict, root: Path | None = None) -> Iterator[RealTile]:
     path = (root or neon_root(entry.get("wheel"))) / entry["image"]
     if not path.is_file():
         return  # a tile of another wheel version that is not unpacked here (see neon_root)
+    if "shapes" in entry:
+        yield _shapes_entry(entry, path)
+        return
     image = read_rgb(path)
     boxes = truth_boxes(path.with_name(entry["boxes"])) if "boxes" in entry else voc_boxes(path.with_suffix(".xml"))
     cols = image.shape[1]
@@ -159,6 +168,272 @@ def _neon_entry(entry: dict, root: Path | None = None) -> Iterator[RealTile]:
     crowns[:, [0, 2]] = np.clip(crowns[:, [0, 2]], 0, c1 - c0)
     name = f"{path.stem}[{entry['columns'][0]:.1f}:{entry['columns'][1]:.1f}]"
     yield RealTile(name, np.ascontiguousarray(image[:, c0:c1]), split()["neon"]["meters_per_pixel"], crowns=crowns)
+
+
+def _shapes_entry(entry: dict, path: Path) -> RealTile:
+    """A GeoTIFF with crown polygons in a shapefile beside it (``entry["shapes"]``): the polygons labelled a
+    tree mapped to pixels by the GeoTIFF's georeferencing, at the GeoTIFF's own metres per pixel (not the
+    split's NEON 0.1 m). A crown is kept when its centre (:func:`polygon_centre`) lies in the column range."""
+    image = read_geotiff_rgb(path)
+    geo = geotiff_georef(path)
+    shp = path.with_name(entry["shapes"])
+    crs = shapefile_crs(shp)
+    rings = [r for r, rec in read_shapefile(shp) if _is_tree(rec)]
+    if crs is not None and geo.crs is not None and not crs.equals(geo.crs):
+        from pyproj import Transformer
+
+        to_image = Transformer.from_crs(crs, geo.crs, always_xy=True)
+        rings = [[np.column_stack(to_image.transform(r[:, 0], r[:, 1])) for r in rr] for rr in rings]
+    pixel = [[geo.to_pixel(r) for r in rr] for rr in rings]
+    rows, cols = image.shape[:2]
+    c0, c1 = (int(round(f * cols)) for f in entry.get("columns", (0.0, 1.0)))
+    kept = []
+    for rr in pixel:
+        cx, cy = polygon_centre(rr)
+        if c0 <= cx < c1 and 0 <= cy < rows:
+            kept.append([r - [c0, 0] for r in rr])
+    if rings and not kept:
+        raise ValueError(f"none of the {len(rings)} crown polygons of {shp.name} falls on {path.name}: "
+                         "check the GeoTIFF's georeferencing and the shapefile's .prj")
+    boxes = np.array([[min(r[:, 0].min() for r in rr), min(r[:, 1].min() for r in rr),
+                       max(r[:, 0].max() for r in rr), max(r[:, 1].max() for r in rr)] for rr in kept],
+                     np.float64).reshape(-1, 4)
+    boxes[:, [0, 2]] = np.clip(boxes[:, [0, 2]], 0, c1 - c0)
+    boxes[:, [1, 3]] = np.clip(boxes[:, [1, 3]], 0, rows)
+    name = f"{path.stem}[{entry.get('columns', (0.0, 1.0))[0]:.1f}:{entry.get('columns', (0.0, 1.0))[1]:.1f}]"
+    return RealTile(name, np.ascontiguousarray(image[:, c0:c1]), geo.meters_per_pixel, crowns=boxes,
+                    crown_polygons=kept)
+
+
+def _is_tree(record: dict) -> bool:
+    """A shapefile record that labels a tree crown: its ``label`` field (any case) says tree; a file without
+    a ``label`` field labels trees only."""
+    label = next((v for k, v in record.items() if k.lower() == "label"), None)
+    return label is None or str(label).strip().lower() == "tree"
+
+
+# --- GeoTIFF georeferencing (TIFF tags 33550 ModelPixelScale, 33922 ModelTiepoint, 34264
+# ModelTransformation, 34735 GeoKeyDirectory), read from the file's first image directory
+TIFF_TYPES = {1: "B", 2: "c", 3: "H", 4: "I", 5: "II", 6: "b", 7: "B", 8: "h", 9: "i", 10: "ii", 11: "f", 12: "d",
+              16: "Q", 17: "q", 18: "Q"}
+
+
+def tiff_tags(path: Path) -> dict[int, tuple]:
+    """Every tag of a TIFF's (classic or BigTIFF) first image directory: tag -> tuple of values (ASCII as one
+    str, rationals as (numerator, denominator) pairs flattened)."""
+    with path.open("rb") as fh:
+        data = fh.read()
+    order = {b"II": "<", b"MM": ">"}.get(data[:2])
+    if order is None:
+        raise ValueError(f"{path.name} is not a TIFF")
+    magic = struct.unpack(order + "H", data[2:4])[0]
+    big = magic == 43
+    if magic not in (42, 43):
+        raise ValueError(f"{path.name} is not a TIFF (magic {magic})")
+    offset = struct.unpack(order + ("Q", "I")[not big], data[(8, 4)[not big]:(16, 8)[not big]])[0]
+    count_fmt, entry_size, inline = ("Q", 20, 8) if big else ("H", 12, 4)
+    n = struct.unpack(order + count_fmt, data[offset:offset + struct.calcsize(count_fmt)])[0]
+    tags = {}
+    pos = offset + struct.calcsize(count_fmt)
+    for _ in range(n):
+        tag, typ = struct.unpack(order + "HH", data[pos:pos + 4])
+        count = struct.unpack(order + ("Q", "I")[not big], data[pos + 4:pos + 4 + (8, 4)[not big]])[0]
+        fmt = TIFF_TYPES.get(typ)
+        if fmt is not None:
+            size = struct.calcsize(order + fmt) * count
+            start = pos + 4 + (8, 4)[not big]
+            if size > inline:
+                start = struct.unpack(order + ("Q", "I")[not big], data[start:start + (8, 4)[not big]])[0]
+            raw = data[start:start + size]
+            values = struct.unpack(order + fmt * count, raw)
+            tags[tag] = (raw.rstrip(b"\0").decode("latin-1"),) if typ == 2 else values
+        pos += entry_size
+    return tags
+
+
+@dataclass
+class GeoRef:
+    """The map from a GeoTIFF's model (map) coordinates to its pixels, its ground metres per pixel and its
+    coordinate reference system (a pyproj CRS, or None when the file names none by EPSG code)."""
+
+    to_model: np.ndarray  # 2 x 3: (x, y) model = to_model @ (col, row, 1), pixel corners convention
+    meters_per_pixel: float
+    crs: object | None
+
+    def to_pixel(self, xy: np.ndarray) -> np.ndarray:
+        """(n, 2) model x, y -> (n, 2) pixel column, row (pixel k covers [k, k + 1))."""
+        a, t = self.to_model[:, :2], self.to_model[:, 2]
+        return (np.asarray(xy, np.float64) - t) @ np.linalg.inv(a).T
+
+
+def geotiff_georef(path: Path) -> GeoRef:
+    """The georeferencing of a GeoTIFF: ModelTransformation, else ModelPixelScale with the first
+    ModelTiepoint; PixelIsPoint rasters (GeoKey 1025 = 2) are shifted half a pixel; the ground resolution in
+    metres from the projected CRS's linear unit or, for a geographic CRS, along the geodesic at the image
+    centre."""
+    tags = tiff_tags(path)
+    if 34264 in tags:
+        m = np.array(tags[34264], np.float64).reshape(4, 4)
+        to_model = np.array([[m[0, 0], m[0, 1], m[0, 3]], [m[1, 0], m[1, 1], m[1, 3]]])
+    elif 33550 in tags and 33922 in tags:
+        sx, sy = tags[33550][:2]
+        i, j, _k, x, y, _z = tags[33922][:6]
+        to_model = np.array([[sx, 0.0, x - i * sx], [0.0, -sy, y + j * sy]])
+    else:
+        raise ValueError(f"{path.name} has no GeoTIFF georeferencing (ModelPixelScale/ModelTiepoint tags)")
+    keys = geo_keys(tags)
+    if keys.get(1025) == 2:  # PixelIsPoint: the model point is a pixel's centre
+        to_model[:, 2] -= to_model[:, :2] @ [0.5, 0.5]
+    crs = _geotiff_crs(keys)
+    width, height = tags[256][0], tags[257][0]
+    centre = to_model @ [width / 2, height / 2, 1.0]
+    step_x, step_y = to_model[:, 0], to_model[:, 1]
+    if crs is not None and crs.is_geographic:
+        from pyproj import Geod
+
+        geod = Geod(ellps="WGS84")
+        dx = geod.inv(*centre, *(centre + step_x))[2]
+        dy = geod.inv(*centre, *(centre + step_y))[2]
+    else:
+        unit = crs.axis_info[0].unit_conversion_factor if crs is not None and crs.axis_info else 1.0
+        dx, dy = np.hypot(*step_x) * unit, np.hypot(*step_y) * unit
+    return GeoRef(to_model, float(np.sqrt(dx * dy)), crs)
+
+
+def geo_keys(tags: dict[int, tuple]) -> dict[int, object]:
+    """The GeoKeyDirectory's keys whose values are inline shorts or point into the double / ASCII tags."""
+    raw = tags.get(34735)
+    if not raw:
+        return {}
+    out = {}
+    for k in range(raw[3]):
+        key, where, count, value = raw[4 + 4 * k: 8 + 4 * k]
+        if where == 0:
+            out[key] = value
+        elif where == 34736 and where in tags:
+            out[key] = tags[where][value:value + count]
+        elif where == 34737 and where in tags:
+            out[key] = tags[where][0][value:value + count].rstrip("|")
+    return out
+
+
+def _geotiff_crs(keys: dict[int, object]):
+    """The CRS named by EPSG code in the GeoKeys (ProjectedCSType 3072, else GeographicType 2048), or None."""
+    from pyproj import CRS
+
+    for key in (3072, 2048):
+        code = keys.get(key)
+        if isinstance(code, int) and 1024 <= code < 32767:
+            return CRS.from_epsg(code)
+    return None
+
+
+def read_geotiff_rgb(path: Path) -> np.ndarray:
+    """The GeoTIFF's first three bands as 8-bit RGB (a single band as grey); deeper samples are scaled so that
+    their 99.5th percentile is 255."""
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # libtiff warns of every GeoTIFF tag
+    try:
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    finally:
+        cv2.utils.logging.setLogLevel(level)
+    if image is None:
+        raise FileNotFoundError(path)
+    if image.ndim == 2:
+        image = np.repeat(image[..., None], 3, axis=2)
+    else:
+        image = cv2.cvtColor(np.ascontiguousarray(image[..., :3]), cv2.COLOR_BGR2RGB)
+    if image.dtype != np.uint8:
+        top = float(np.percentile(image, 99.5)) or 1.0
+        image = np.clip(image.astype(np.float64) * (255.0 / top), 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(image)
+
+
+# --- ESRI shapefile: polygons (.shp) and their attribute records (.dbf); the .prj names the CRS
+def read_shapefile(path: Path) -> list[tuple[list[np.ndarray], dict]]:
+    """(rings, record) of every polygon of a shapefile (shape types Polygon, PolygonZ, PolygonM; null shapes
+    and shapes whose .dbf record is marked deleted skipped): rings as (n, 2) arrays of map x, y; the record
+    from the .dbf beside it (empty without one)."""
+    data = path.read_bytes()
+    if len(data) < 100 or struct.unpack(">i", data[:4])[0] != 9994:
+        raise ValueError(f"{path.name} is not an ESRI shapefile")
+    dbf = path.with_suffix(".dbf")
+    records = dbf_records(dbf) if dbf.is_file() else []
+    out, pos, n = [], 100, 0
+    while pos + 8 <= len(data):
+        length = struct.unpack(">i", data[pos + 4:pos + 8])[0] * 2
+        content = data[pos + 8:pos + 8 + length]
+        pos += 8 + length
+        record = records[n] if n < len(records) else {}
+        n += 1
+        shape_type = struct.unpack("<i", content[:4])[0]
+        if shape_type == 0 or record is None:
+            continue
+        if shape_type not in (5, 15, 25):
+            raise ValueError(f"{path.name}: shape type {shape_type} is not a polygon")
+        n_parts, n_points = struct.unpack("<ii", content[36:44])
+        parts = list(struct.unpack(f"<{n_parts}i", content[44:44 + 4 * n_parts])) + [n_points]
+        start = 44 + 4 * n_parts
+        xy = np.frombuffer(content[start:start + 16 * n_points], "<f8").reshape(-1, 2)
+        out.append(([xy[a:b].copy() for a, b in zip(parts[:-1], parts[1:]) if b - a >= 3], record))
+    return out
+
+
+def dbf_records(path: Path) -> list[dict | None]:
+    """The records of a dBASE III table (a shapefile's .dbf): field name -> text (stripped), numbers as
+    float; a deleted record is None, kept in place so that record k still matches shape k."""
+    data = path.read_bytes()
+    n, header, size = struct.unpack("<IHH", data[4:12])
+    fields, pos = [], 32
+    while pos < header - 1 and data[pos] != 0x0D:
+        name = data[pos:pos + 11].split(b"\0", 1)[0].decode("latin-1")
+        fields.append((name, chr(data[pos + 11]), data[pos + 16]))
+        pos += 32
+    out = []
+    for k in range(n):
+        row = data[header + k * size:header + (k + 1) * size]
+        if row[:1] == b"*":
+            out.append(None)
+            continue
+        rec, at = {}, 1
+        for name, kind, width in fields:
+            text = row[at:at + width].decode("latin-1").strip()
+            at += width
+            if kind in "NF" and text:
+                try:
+                    rec[name] = float(text)
+                    continue
+                except ValueError:
+                    pass
+            rec[name] = text
+        out.append(rec)
+    return out
+
+
+def shapefile_crs(path: Path):
+    """The CRS of a shapefile's .prj (ESRI WKT), or None without one."""
+    prj = path.with_suffix(".prj")
+    if not prj.is_file():
+        return None
+    from pyproj import CRS
+
+    return CRS.from_wkt(prj.read_text(errors="replace"))
+
+
+def polygon_centre(rings: list[np.ndarray]) -> tuple[float, float]:
+    """A crown polygon's centre: the area centroid of its rings (holes, wound the other way, subtract)."""
+    area, cx, cy = 0.0, 0.0, 0.0
+    for r in rings:
+        x, y = r[:, 0], r[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        cross = x * yn - xn * y
+        area += cross.sum() / 2
+        cx += ((x + xn) * cross).sum() / 6
+        cy += ((y + yn) * cross).sum() / 6
+    if abs(area) < 1e-12:
+        pts = np.concatenate(rings)
+        return float(pts[:, 0].mean()), float(pts[:, 1].mean())
+    return cx / area, cy / area
 
 
 #: the split's parts that make the model-selection pool (leave-one-tile-out); test and spent stay out
@@ -213,6 +488,31 @@ def crown_mask(crowns: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return out.astype(bool)
 
 
+def tile_crown_mask(tile: RealTile, shape: tuple[int, int] | None = None) -> np.ndarray:
+    """The crowns of a NEON tile as pixels: the drawn polygons filled, else the ellipses in the boxes."""
+    shape = shape or tile.image.shape[:2]
+    if tile.crown_polygons is None:
+        return crown_mask(tile.crowns, shape)
+    out = np.zeros(shape, np.uint8)
+    for rings in tile.crown_polygons:
+        # pixel centres sit at k + 0.5; cv2 draws at integer centres, with 4 bits of sub-pixel precision
+        pts = [np.round((r - 0.5) * 16).astype(np.int32) for r in rings]
+        cv2.fillPoly(out, pts, 1, lineType=cv2.LINE_8, shift=4)
+    return out.astype(bool)
+
+
+def crown_centres(tile: RealTile, shape: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(columns, rows) of the crowns' centre pixels: a box's middle, or a polygon's centroid."""
+    shape = shape or tile.image.shape[:2]
+    if tile.crown_polygons is None:
+        cx = ((tile.crowns[:, 0] + tile.crowns[:, 2]) / 2).astype(int)
+        cy = ((tile.crowns[:, 1] + tile.crowns[:, 3]) / 2).astype(int)
+    else:
+        centres = np.array([polygon_centre(r) for r in tile.crown_polygons], np.float64).reshape(-1, 2)
+        cx, cy = np.floor(centres[:, 0]).astype(int), np.floor(centres[:, 1]).astype(int)
+    return np.clip(cx, 0, shape[1] - 1), np.clip(cy, 0, shape[0] - 1)
+
+
 def landcover(pred: SemanticMap, shape: tuple[int, int]) -> np.ndarray:
     """The semantic map read as Dubai land cover (index map, land where no object is)."""
     grid_occupied = semantic_to_grid(pred, shape=shape, meters_per_pixel=pred.meters_per_pixel or 1.0).cells
@@ -261,9 +561,8 @@ def score_neon(pred: SemanticMap, tile: RealTile) -> dict[str, float]:
     for obj in pred.objects:
         if obj.attributes.get("targeted") is not True and normalise_label(obj.label) in ("tree", "vegetation"):
             green |= object_mask(obj, shape)
-    cx = np.clip(((tile.crowns[:, 0] + tile.crowns[:, 2]) / 2).astype(int), 0, shape[1] - 1)
-    cy = np.clip(((tile.crowns[:, 1] + tile.crowns[:, 3]) / 2).astype(int), 0, shape[0] - 1)
-    crowns = crown_mask(tile.crowns, shape)
+    cx, cy = crown_centres(tile, shape)
+    crowns = tile_crown_mask(tile, shape)
     return {
         "n_crowns": len(cx),
         "centres_occupied": float(occupied[cy, cx].mean()) if len(cx) else float("nan"),

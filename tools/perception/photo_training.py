@@ -23,8 +23,9 @@ Label mapping, stated plainly:
   although it holds lawn and trees alike (the masks do not separate them). The photo model therefore
   learns "vegetation" as *green cover that may hold trees*; the segmenter plans it uncertain (flown at a
   cost) unless the tree probability, learned from NEON crowns and rendered trees only, settles it.
-- NEON: the ellipse inscribed in each crown box -> tree; the rest of the tile (sand, grass, shadows,
-  the corners of crown boxes) -> open. Pixels in a crown box but outside its ellipse are not sampled.
+- NEON: the ellipse inscribed in each crown box (or a crown's drawn polygon) -> tree; the rest of the tile
+  (sand, grass, shadows, the corners of crown boxes) -> open. Pixels in a crown box but outside its crown are
+  not sampled.
 - Renders (outdoor layouts, :data:`tools.perception.training.TRAIN_SEEDS` styles and
   ``TRAIN_LAYOUT_SEEDS`` random layouts only): ontology classes folded as :data:`RENDER_FOLD`.
 Never reads the split's test or spent parts nor the independent renderer. Not imported by the service.
@@ -51,7 +52,7 @@ from app.perception.photo import (
     context_features,
     segment_features,
 )
-from app.perception.realdata import DUBAI_CLASSES, crown_mask, dubai_tiles, neon_tiles, pool_tiles
+from app.perception.realdata import DUBAI_CLASSES, dubai_tiles, neon_tiles, pool_tiles, tile_crown_mask
 
 PHOTO_CLASSES = ("open", "building", "road", "water", "vegetation", "tree", "obstacle")
 DUBAI_FOLD = {"building": "building", "land": "open", "road": "road", "vegetation": "vegetation", "water": "water"}
@@ -144,7 +145,7 @@ def real_examples(part, rng: np.random.Generator, *, scales=(1.0,), augment: boo
         for x0, y0, x1, y1 in tile.crowns.astype(int):
             boxes[y0:y1, x0:x1] = True
         labels[boxes] = -1
-        labels[crown_mask(tile.crowns, shape)] = PHOTO_CLASSES.index("tree")
+        labels[tile_crown_mask(tile, shape)] = PHOTO_CLASSES.index("tree")
         for s in (*scales, 0.5, 0.25):
             yield scaled(tile.image, tile.meters_per_pixel, labels, s, rng, augment)
 
