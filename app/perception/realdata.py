@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import json
+import mmap
 import os
 import struct
 import xml.etree.ElementTree as ET
@@ -221,34 +222,34 @@ TIFF_TYPES = {1: "B", 2: "c", 3: "H", 4: "I", 5: "II", 6: "b", 7: "B", 8: "h", 9
 def tiff_tags(path: Path) -> dict[int, tuple]:
     """Every tag of a TIFF's (classic or BigTIFF) first image directory: tag -> tuple of values (ASCII as one
     str, rationals as (numerator, denominator) pairs flattened)."""
-    with path.open("rb") as fh:
-        data = fh.read()
-    order = {b"II": "<", b"MM": ">"}.get(data[:2])
-    if order is None:
-        raise ValueError(f"{path.name} is not a TIFF")
-    magic = struct.unpack(order + "H", data[2:4])[0]
-    big = magic == 43
-    if magic not in (42, 43):
-        raise ValueError(f"{path.name} is not a TIFF (magic {magic})")
-    offset = struct.unpack(order + ("Q", "I")[not big], data[(8, 4)[not big]:(16, 8)[not big]])[0]
-    count_fmt, entry_size, inline = ("Q", 20, 8) if big else ("H", 12, 4)
-    n = struct.unpack(order + count_fmt, data[offset:offset + struct.calcsize(count_fmt)])[0]
-    tags = {}
-    pos = offset + struct.calcsize(count_fmt)
-    for _ in range(n):
-        tag, typ = struct.unpack(order + "HH", data[pos:pos + 4])
-        count = struct.unpack(order + ("Q", "I")[not big], data[pos + 4:pos + 4 + (8, 4)[not big]])[0]
-        fmt = TIFF_TYPES.get(typ)
-        if fmt is not None:
-            size = struct.calcsize(order + fmt) * count
-            start = pos + 4 + (8, 4)[not big]
-            if size > inline:
-                start = struct.unpack(order + ("Q", "I")[not big], data[start:start + (8, 4)[not big]])[0]
-            raw = data[start:start + size]
-            values = struct.unpack(order + fmt * count, raw)
-            tags[tag] = (raw.rstrip(b"\0").decode("latin-1"),) if typ == 2 else values
-        pos += entry_size
-    return tags
+    with path.open("rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
+        # mapped, not read: only the header and the directory's pages are touched, whatever the image's size
+        order = {b"II": "<", b"MM": ">"}.get(data[:2])
+        if order is None:
+            raise ValueError(f"{path.name} is not a TIFF")
+        magic = struct.unpack(order + "H", data[2:4])[0]
+        big = magic == 43
+        if magic not in (42, 43):
+            raise ValueError(f"{path.name} is not a TIFF (magic {magic})")
+        offset = struct.unpack(order + ("Q", "I")[not big], data[(8, 4)[not big]:(16, 8)[not big]])[0]
+        count_fmt, entry_size, inline = ("Q", 20, 8) if big else ("H", 12, 4)
+        n = struct.unpack(order + count_fmt, data[offset:offset + struct.calcsize(count_fmt)])[0]
+        tags = {}
+        pos = offset + struct.calcsize(count_fmt)
+        for _ in range(n):
+            tag, typ = struct.unpack(order + "HH", data[pos:pos + 4])
+            count = struct.unpack(order + ("Q", "I")[not big], data[pos + 4:pos + 4 + (8, 4)[not big]])[0]
+            fmt = TIFF_TYPES.get(typ)
+            if fmt is not None:
+                size = struct.calcsize(order + fmt) * count
+                start = pos + 4 + (8, 4)[not big]
+                if size > inline:
+                    start = struct.unpack(order + ("Q", "I")[not big], data[start:start + (8, 4)[not big]])[0]
+                raw = data[start:start + size]
+                values = struct.unpack(order + fmt * count, raw)
+                tags[tag] = (raw.rstrip(b"\0").decode("latin-1"),) if typ == 2 else values
+            pos += entry_size
+        return tags
 
 
 @dataclass
