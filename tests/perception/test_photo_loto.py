@@ -134,3 +134,30 @@ def test_bench_scores_the_neon_test_part_from_its_wheel_folder(tmp_path, monkeyp
     out = capsys.readouterr().out
     assert "NEON test (2018_SJER_3_252000_4107000_image_477[0.0:1.0]; 3 crowns" in out
     assert "calibration of the photo model (test:" in out
+
+
+def test_pale_crowns_recolour_the_crowns_only_and_leave_the_crops_as_they_were(monkeypatch):
+    """``--pale-crowns`` makes half of the NEON crops' crowns grey and bright (texture kept), touches no ground
+    pixel, and draws from its own generator: the crops, their labels and the ground pixels are those of a run
+    without it."""
+    import tools.perception.photo_training as pt
+
+    rng = np.random.default_rng(3)
+    image = np.clip(rng.normal(120, 15, (120, 160, 3)), 0, 255).astype(np.uint8)
+    image[..., 1] += 20  # green ground
+    labels = np.zeros((120, 160), np.int16)
+    labels[30:70, 40:90] = PHOTO_CLASSES.index("tree")
+    image[30:70, 40:90] = (30, 60, 30)  # a dark crown
+    monkeypatch.setattr(pt, "real_examples", lambda part, rng, dubai=True: iter([(image, 0.1, labels)]))
+    plain = list(pt.neon_crops("train", np.random.default_rng(0), n_crops=8))
+    pale = list(pt.neon_crops("train", np.random.default_rng(0), n_crops=8, pale=np.random.default_rng(5)))
+    changed = 0
+    for (a, mpp_a, la), (b, mpp_b, lb) in zip(plain, pale):
+        assert mpp_a == mpp_b and np.array_equal(la, lb) and a.shape == b.shape
+        tree = la == PHOTO_CLASSES.index("tree")
+        assert np.array_equal(a[~tree], b[~tree])
+        if not np.array_equal(a[tree], b[tree]):
+            changed += 1
+            assert b[tree].mean() > a[tree].mean() + 60  # bright
+            assert np.ptp(b[tree].reshape(-1, 3).mean(axis=0)) < 20  # grey: channels close
+    assert 0 < changed < len(plain)

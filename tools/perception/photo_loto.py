@@ -1,7 +1,7 @@
 """Leave-one-tile-out model selection for the photo route (issue 13): choices are made on figures of tiles
 the model did not see, not on one dev part.
 
-    python -m tools.perception.photo_loto train DIR [--gsd-jitter] [--jobs 2]   # one model set per fold
+    python -m tools.perception.photo_loto train DIR [--gsd-jitter] [--pale-crowns] [--jobs 2]   # a model set per fold
     python -m tools.perception.photo_loto score DIR                              # out-of-fold figures, bar sweep
 
 The pool is the split's train + dev parts (:func:`app.perception.realdata.pool_tiles`): Dubai tiles 1-4 and
@@ -192,10 +192,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("root", type=Path)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--gsd-jitter", action="store_true")
+    parser.add_argument("--pale-crowns", action="store_true")
     parser.add_argument("--fold", type=int, action="append", help="train only this fold (repeatable)")
     args = parser.parse_args(argv)
     if args.command == "train":
-        train(args.root, ["--gsd-jitter"] if args.gsd_jitter else [], args.jobs, args.fold)
+        extra = ["--gsd-jitter"] * args.gsd_jitter + ["--pale-crowns"] * args.pale_crowns
+        train(args.root, extra, args.jobs, args.fold)
     else:
         score(args.root)
     return 0
