@@ -338,6 +338,8 @@ def read_geotiff_rgb(path: Path) -> np.ndarray:
         image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     finally:
         cv2.utils.logging.setLogLevel(level)
+    if image is None and path.is_file():
+        image = _pillow_read(path)
     if image is None:
         raise FileNotFoundError(path)
     if image.ndim == 2:
@@ -348,6 +350,18 @@ def read_geotiff_rgb(path: Path) -> np.ndarray:
         top = float(np.percentile(image, 99.5)) or 1.0
         image = np.clip(image.astype(np.float64) * (255.0 / top), 0, 255).astype(np.uint8)
     return np.ascontiguousarray(image)
+
+
+def _pillow_read(path: Path) -> np.ndarray | None:
+    """A TIFF OpenCV's libtiff cannot decode, through Pillow where it is installed (it is not a dependency),
+    as BGR like cv2; else a clear error."""
+    try:
+        from PIL import Image
+    except ImportError:
+        raise ValueError(f"OpenCV cannot decode {path.name} (and Pillow is not installed to try)") from None
+    with Image.open(path) as im:
+        array = np.asarray(im.convert("RGB") if im.mode not in ("RGB", "I;16", "I", "F") else im)
+    return cv2.cvtColor(array, cv2.COLOR_RGB2BGR) if array.ndim == 3 else array
 
 
 # --- ESRI shapefile: polygons (.shp) and their attribute records (.dbf); the .prj names the CRS
