@@ -284,7 +284,8 @@ def main(argv: list[str] | None = None) -> int:
         c = calibration(args.part, weights=args.photo_weights)
         print(f"calibration of the photo model ({args.part}: {c['pixels']} pixels, balanced per class, Dubai + NEON): "
               f"ECE {100 * c['ece']:.1f} % (stage temperatures only: {100 * c['ece_raw']:.1f} %; isotonic map "
-              f"fitted on dev: {'on' if c['isotonic'] else 'absent'}); obstacle probability bin: pixels, mean "
+              f"{'fitted on dev' if args.photo_weights is None else 'shipped with ' + str(args.photo_weights)}: "
+              f"{'on' if c['isotonic'] else 'absent'}); obstacle probability bin: pixels, mean "
               "predicted, observed obstacle share (temperatures only: predicted, observed)")
         raw = {row[0]: row for row in c["reliability_raw"]}
         for row in c["reliability"]:

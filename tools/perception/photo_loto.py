@@ -192,11 +192,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("root", type=Path)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--gsd-jitter", action="store_true")
-    parser.add_argument("--pale-crowns", action="store_true")
+    parser.add_argument("--pale-crowns", type=float, nargs="?", const=0.5, default=None, metavar="SHARE")
     parser.add_argument("--fold", type=int, action="append", help="train only this fold (repeatable)")
     args = parser.parse_args(argv)
     if args.command == "train":
-        extra = ["--gsd-jitter"] * args.gsd_jitter + ["--pale-crowns"] * args.pale_crowns
+        extra = ["--gsd-jitter"] * args.gsd_jitter + (["--pale-crowns", str(args.pale_crowns)] if args.pale_crowns else [])
         train(args.root, extra, args.jobs, args.fold)
     else:
         score(args.root)

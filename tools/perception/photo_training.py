@@ -113,11 +113,12 @@ def jitter(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.clip(out * 255, 0, 255).astype(np.uint8)
 
 
-def neon_crops(part, rng: np.random.Generator, n_crops: int = 4, pale: np.random.Generator | None = None):
+def neon_crops(part, rng: np.random.Generator, n_crops: int = 4, pale: np.random.Generator | None = None,
+               pale_share: float = 0.5):
     """Extra NEON examples: random crops (half to all of the tile) at 0.1-0.4 m/px, jittered. The forest
     tiles are few against the Dubai images and the renders; without these the photo model reads a
     meadow and a crown alike at drone scale. The dev parts are never cropped (scored as they are). With
-    ``pale`` (``--pale-crowns``), :data:`PALE_SHARE` of the crops have their crowns made pale
+    ``pale`` (``--pale-crowns SHARE``), ``pale_share`` of the crops have their crowns made pale
     (:func:`pale_crowns`), drawn from that generator so that ``rng``'s draws are the same as without."""
     for image, mpp, labels in real_examples(part, rng, dubai=False):
         for _ in range(n_crops):
@@ -126,13 +127,9 @@ def neon_crops(part, rng: np.random.Generator, n_crops: int = 4, pale: np.random
             y0, x0 = rng.integers(0, r - h + 1), rng.integers(0, c - w + 1)
             crop = jitter(np.ascontiguousarray(image[y0 : y0 + h, x0 : x0 + w]), rng)
             lab = np.ascontiguousarray(labels[y0 : y0 + h, x0 : x0 + w])
-            if pale is not None and pale.random() < PALE_SHARE:
+            if pale is not None and pale.random() < pale_share:
                 crop = pale_crowns(crop, lab, pale)
             yield crop, mpp, lab
-
-
-#: the share of NEON crops whose crowns are made pale with ``--pale-crowns``
-PALE_SHARE = 0.5
 
 
 def pale_crowns(image: np.ndarray, labels: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -243,7 +240,7 @@ def train_context(args, rng: np.random.Generator) -> None:
     train, _dev = parts(args)
     x, y = sample_context(real_examples(train, rng, scales=(1.0, 0.5), misstated=args.misstated), seg, rng,
                           args.per_class)
-    xn, yn = sample_context(neon_crops(train, rng, pale=pale_rng(args, 2)), seg, rng, args.per_class * NEON_BOOST)
+    xn, yn = sample_context(neon_crops(train, rng, **pale_args(args, 2)), seg, rng, args.per_class * NEON_BOOST)
     x, y = np.concatenate([x, xn]), np.concatenate([y, yn])
     xr, yr = sample_context(render_examples(n_styles=3, n_layouts=8), seg, rng, args.per_class // 3)
     x, y = np.concatenate([x, xr]), np.concatenate([y, yr])
@@ -281,7 +278,7 @@ def train_segment(args, rng: np.random.Generator) -> None:
     train, _dev = parts(args)
     x, y = sample_segment(real_examples(train, rng, scales=(1.0, 0.5), misstated=args.misstated), seg, rng,
                           args.per_class)
-    xn, yn = sample_segment(neon_crops(train, rng, pale=pale_rng(args, 3)), seg, rng, args.per_class * NEON_BOOST)
+    xn, yn = sample_segment(neon_crops(train, rng, **pale_args(args, 3)), seg, rng, args.per_class * NEON_BOOST)
     xr, yr = sample_segment(render_examples(n_styles=3, n_layouts=8), seg, rng, args.per_class // 3)
     x, y = np.concatenate([x, xn, xr]), np.concatenate([y, yn, yr])
     counts = np.bincount(y, minlength=len(PHOTO_CLASSES)).astype(np.float64)
@@ -374,9 +371,11 @@ def held_back(x: np.ndarray, y: np.ndarray, rng: np.random.Generator, n: int = 4
     return x[take], y[take]
 
 
-def pale_rng(args, stage: int) -> np.random.Generator | None:
-    """The generator of a stage's pale crowns (``--pale-crowns``; its own stream per stage), or None."""
-    return np.random.default_rng(1000 + stage) if getattr(args, "pale_crowns", False) else None
+def pale_args(args, stage: int) -> dict:
+    """:func:`neon_crops`' pale-crown arguments for a stage (``--pale-crowns SHARE``: a generator of its own
+    per stage and the share), or none."""
+    share = getattr(args, "pale_crowns", None)
+    return {} if not share else {"pale": np.random.default_rng(1000 + stage), "pale_share": share}
 
 
 def out_path(args, default: Path) -> Path:
@@ -553,8 +552,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gsd-jitter", action="store_true",
                         help=f"Dubai examples also resized by {MISSTATED_SCALES} with the stated m/px kept")
     parser.add_argument("--out", type=Path, default=None, help="directory for the model files (default: the app's)")
-    parser.add_argument("--pale-crowns", action="store_true",
-                        help=f"{PALE_SHARE:.0%} of the NEON training crops with their crowns made pale (pale_crowns)")
+    parser.add_argument("--pale-crowns", type=float, nargs="?", const=0.5, default=None, metavar="SHARE",
+                        help="this share (0.5 without one) of the NEON training crops with their crowns made pale")
     args = parser.parse_args(argv)
     args.misstated = MISSTATED_SCALES if args.gsd_jitter else ()
     if args.out is not None:
@@ -590,7 +589,7 @@ def main(argv: list[str] | None = None) -> int:
         train, dev = parts(args)
         x, y = sample_pixels(real_examples(train, rng, scales=(1.0, 0.5), misstated=args.misstated), rng,
                              args.per_class)
-        xn, yn = sample_pixels(neon_crops(train, rng, pale=pale_rng(args, 1)), rng, args.per_class * NEON_BOOST)
+        xn, yn = sample_pixels(neon_crops(train, rng, **pale_args(args, 1)), rng, args.per_class * NEON_BOOST)
         x, y = np.concatenate([x, xn]), np.concatenate([y, yn])
         xr, yr = sample_pixels(render_examples(), rng, args.per_class // 3)
         xd, yd = sample_pixels(real_examples(dev, rng, augment=False), rng, args.per_class) if dev else held_back(x, y, rng)
