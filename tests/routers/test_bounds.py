@@ -78,10 +78,12 @@ JSON_CASES = {
 
 @pytest.mark.parametrize("case", sorted(JSON_CASES))
 async def test_each_bound_is_a_4xx_within_a_second(api, case):
+    """Refused before any heavy work: under a second of this process's CPU (CPU, not wall time, so that a loaded
+    machine does not fail it; a decoded bomb or a planned oversized mission costs far more)."""
     change, needle = JSON_CASES[case]
-    started = time.perf_counter()
+    started = time.process_time()
     response = await api.post("/missions", json=yard_body(**change))
-    elapsed = time.perf_counter() - started
+    elapsed = time.process_time() - started
     assert 400 <= response.status_code < 500 and needle in response.text, (case, response.text[:300])
     assert elapsed < 1.0, (case, elapsed)
     assert (await api.get("/missions")).json() == []
@@ -94,9 +96,9 @@ async def test_multipart_inputs_have_the_same_bounds(api, part):
     data = {"fleet": json.dumps(body["fleet"]), "scene": json.dumps(scene),
             "instruction": LONG if part == "instruction" else "Photograph every person."}
     files = {"image": ("x.jpg", bomb_jpeg(), "image/jpeg") if part == "jpeg" else ("x.png", bomb_png(), "image/png")}
-    started = time.perf_counter()
+    started = time.process_time()  # CPU, as above
     response = await api.post("/missions", data=data, files=files)
-    assert response.status_code == 422 and time.perf_counter() - started < 1.0, response.text
+    assert response.status_code == 422 and time.process_time() - started < 1.0, response.text
     setting = "INSTRUCTION_CHARS" if part == "instruction" else "IMAGE_PIXELS"
     assert setting in response.json()["detail"]
 
@@ -136,11 +138,11 @@ def by_instruction(**changes) -> dict:
 async def test_planning_deadline_answers_503_and_stops_the_work(tmp_path):
     app, lifespan, client = await start(service_settings(tmp_path / "data", planning_deadline_s=0.3))
     service = app.state.missions
-    slow = service.backends.interpreter = SlowInterpreter(service.backends.interpreter, 1.0)
+    slow = service.backends.interpreter = SlowInterpreter(service.backends.interpreter, 2.0)
     try:
-        started = time.perf_counter()
         response = await client.post("/missions", json=by_instruction())
-        assert response.status_code == 503 and time.perf_counter() - started < 1.0, response.text
+        # answered at the deadline, before the slow interpreter returned (not a wall-time bound: load-proof)
+        assert response.status_code == 503 and not slow.finished.is_set(), response.text
         assert "deadline" in response.json()["detail"] and response.headers["retry-after"]
         await asyncio.to_thread(slow.finished.wait, 5)
         for _ in range(100):  # the worker stopped at its next check: the slot is free, nothing was stored
@@ -158,18 +160,17 @@ async def test_a_full_planning_queue_is_429_and_execution_and_rendering_do_not_w
                                                          max_queued_plans=1))
     service = app.state.missions
     ready = (await client.post("/missions", json=yard_body())).json()["id"]
-    service.backends.interpreter = SlowInterpreter(service.backends.interpreter, 1.5)
+    service.backends.interpreter = SlowInterpreter(service.backends.interpreter, 3.0)
     try:
         slow = [asyncio.create_task(client.post("/missions", json=by_instruction())) for _ in range(2)]
         await asyncio.sleep(0.2)  # one planning, one queued
-        started = time.perf_counter()
         refused = await client.post("/missions", json=by_instruction())
         assert refused.status_code == 429 and int(refused.headers["retry-after"]) >= 1, refused.text
-        assert time.perf_counter() - started < 1.0
+        assert not any(task.done() for task in slow)  # refused at once, not after the queue drained
         overlay = await client.get(f"/missions/{ready}/overlay.png")
         flying = await client.post(f"/missions/{ready}/execution", json={"speedup": 0})
         assert overlay.status_code == 200 and flying.status_code == 202
-        assert time.perf_counter() - started < 1.0  # neither waited for the planning slot
+        assert not any(task.done() for task in slow)  # neither waited for the planning slot
         assert [r.status_code for r in await asyncio.gather(*slow)] == [201, 201]
     finally:
         await client.aclose()
