@@ -38,10 +38,28 @@ def east_north_to_map(east: float, north: float, heading_deg: float) -> tuple[fl
     return east * math.cos(h) - north * math.sin(h), -east * math.sin(h) - north * math.cos(h)
 
 
+#: WGS84 semi-major axis [m] and first eccentricity squared
+_A, _E2 = 6378137.0, 6.69437999014e-3
+#: within this distance of the origin [m] the plane is its first-order expansion: PROJ's aeqd snaps a point
+#: closer than 1e-10 rad (about 0.64 mm) to the centre itself, and the expansion's error here is ~1e-11 m
+_NEAR_ORIGIN_M = 0.01
+
+
+def _radii(lat: float) -> tuple[float, float]:
+    """Meridian and prime-vertical radii of curvature [m] at ``lat`` [deg]."""
+    w = 1.0 - _E2 * math.sin(math.radians(lat)) ** 2
+    return _A * (1.0 - _E2) / w ** 1.5, _A / math.sqrt(w)
+
+
 def map_to_geodetic(point: tuple[float, ...], ref: GeoReference) -> tuple[float, float, float]:
     """(lat [deg], lon [deg], alt AMSL [m]) of a map point (x, y[, z]) [m]; z is height above the map."""
     east, north = map_to_east_north(point[0], point[1], ref.heading_deg)
-    lon, lat = _tangent_plane(ref.lat, ref.lon).transform(east, north, direction="INVERSE")
+    if math.hypot(east, north) < _NEAR_ORIGIN_M:
+        meridian, prime = _radii(ref.lat)
+        lat = ref.lat + math.degrees(north / meridian)
+        lon = ref.lon + math.degrees(east / (prime * math.cos(math.radians(ref.lat))))
+    else:
+        lon, lat = _tangent_plane(ref.lat, ref.lon).transform(east, north, direction="INVERSE")
     z = point[2] if len(point) > 2 else 0.0
     return lat, lon, ref.alt_m + z
 
@@ -49,5 +67,9 @@ def map_to_geodetic(point: tuple[float, ...], ref: GeoReference) -> tuple[float,
 def geodetic_to_map(lat: float, lon: float, ref: GeoReference, alt_m: float | None = None) -> tuple[float, float, float]:
     """Map point (x, y, z) [m] of a WGS84 position; z is height above the map (0 without ``alt_m``)."""
     east, north = _tangent_plane(ref.lat, ref.lon).transform(lon, lat)
+    if math.hypot(east, north) < _NEAR_ORIGIN_M:  # the same expansion as map_to_geodetic's near the origin
+        meridian, prime = _radii(ref.lat)
+        north = math.radians(lat - ref.lat) * meridian
+        east = math.radians((lon - ref.lon + 180.0) % 360.0 - 180.0) * prime * math.cos(math.radians(ref.lat))
     x, y = east_north_to_map(east, north, ref.heading_deg)
     return x, y, (alt_m - ref.alt_m) if alt_m is not None else 0.0

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from pyproj import Geod
 
@@ -74,8 +74,19 @@ def test_distances_between_map_points_are_true_at_scene_scale():
 @settings(max_examples=60, deadline=None)
 @given(x=st.floats(-5000, 5000), y=st.floats(-5000, 5000), heading=st.floats(-360, 360),
        lat=st.floats(-80, 80), lon=st.floats(-179, 179))
+@example(x=0.0, y=0.0004, heading=0.0, lat=0.0, lon=0.0)  # PROJ's aeqd snaps it to the centre (0.4 mm lost)
 def test_round_trip(x, y, heading, lat, lon):
     """Property: geodetic_to_map inverts map_to_geodetic to well under a millimetre."""
     ref = GeoReference(lat=lat, lon=lon, alt_m=100.0, heading_deg=heading)
     back = geodetic_to_map(*map_to_geodetic((x, y, 3.0), ref)[:2], ref, alt_m=103.0)
     assert back == pytest.approx((x, y, 3.0), abs=1e-4)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.0004, 0.003, 0.0099, 0.0101, 0.05])
+def test_points_at_the_origin_keep_their_millimetres(offset):
+    """Within a centimetre of the origin the plane is its first-order expansion (PROJ's aeqd returns the centre
+    itself for points closer than ~0.64 mm); on either side of the switch the round trip and the distance hold."""
+    ref = GeoReference(lat=0.0, lon=0.0, alt_m=100.0, heading_deg=0.0)
+    lat, lon, _ = map_to_geodetic((offset, offset, 0.0), ref)
+    assert geodetic_to_map(lat, lon, ref)[:2] == pytest.approx((offset, offset), abs=1e-6)
+    assert WGS84.inv(0.0, 0.0, lon, lat)[2] == pytest.approx(math.hypot(offset, offset), abs=1e-6)
