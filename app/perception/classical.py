@@ -46,7 +46,7 @@ from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
-from app.perception.pretrained import CUE_BARS, CUE_ROUTES, HEAD_WEIGHTS, PretrainedHead
+from app.perception.pretrained import CUE_ROUTES, HEAD_WEIGHTS, PretrainedHead
 from app.perception.reduction import reduce_image, restore_map
 from app.perception.regions import (
     CLUTTER,
@@ -478,14 +478,8 @@ class ClassicalSegmenter:
         else:
             smap = self.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
         if self.cue is not None and route in CUE_ROUTES:
-            occupied_at, uncertain_at = CUE_BARS[route]
             marks = {"photo": True} if route == PHOTO else None  # the photo path marks every object it reads
-            if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band
-                smap = self.cue.fuse(smap, image_rgb, meters_per_pixel, occupied_only=True, occupied_at=occupied_at,
-                                     attributes=marks)
-            else:
-                smap = self.cue.fuse(smap, image_rgb, meters_per_pixel, occupied_at=occupied_at,
-                                     uncertain_at=uncertain_at, attributes=marks)
+            smap = self.cue.fuse_route(smap, image_rgb, meters_per_pixel, route, attributes=marks)
         return smap
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:

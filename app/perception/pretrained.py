@@ -19,7 +19,10 @@ The default (:class:`app.perception.classical.ClassicalSegmenter`) fuses it into
 safety cue (:func:`fuse`, bars :data:`CUE_BARS`): where the route's map leaves the ground passable and the
 cue's P(obstacle) reaches the route's occupied bar, the cells become an occupied ``obstacle`` (or a ``tree``
 where trees dominate); from the uncertain bar they become uncertain. It only ever adds obstacles or
-uncertainty; it never frees a cell. At a stated UAV home the cue's own cells are cut
+uncertainty; it never frees a cell. On the render route the bars depend on whether the image looks like
+the project's own render (:func:`render_route_key`): where the route's map and the cue disagree over an
+outdoor image (:func:`route_cue_agreement` below :data:`TRUST_CORR`), the gate has sent another look there,
+and the cue fuses at the synthetic route's bars. At a stated UAV home the cue's own cells are cut
 (:func:`clear_cue_at_homes`), so a home is never less flyable than with the route alone.
 """
 
@@ -150,6 +153,27 @@ class PretrainedHead:
         return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, occupied_only=occupied_only, attributes=attributes,
                     **bars)
 
+    def fuse_route(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, route: str,
+                   attributes: dict | None = None):
+        """The gate route's map with the cue fused in at that route's :data:`CUE_BARS`; on the render route
+        the bars of :func:`render_route_key` (an image that disagrees with the cue is taken for another look).
+        Every cue object carries ``attributes["cue_route"]``, the key of the bars used."""
+        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
+        shape = image_rgb.shape[:2]
+        p_cells = probs[..., self.obstacle].sum(axis=2)
+        key = route
+        if route == "render":
+            key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape)
+        occupied_at, uncertain_at = CUE_BARS[key]
+        p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)
+        marks = {**(attributes or {}), "cue_route": key}
+        if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band
+            return fuse(semantic_map, p_obs, None, meters_per_pixel, occupied_only=True, occupied_at=occupied_at,
+                        attributes=marks)
+        p_tree = upsample_cells(probs[..., self.model.classes.index("tree")], cell_m, meters_per_pixel, shape)
+        return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, occupied_at=occupied_at, uncertain_at=uncertain_at,
+                    attributes=marks)
+
     def obstacle_map(self, image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
         """(rows, cols) P(obstacle) at the image's own resolution (cells resampled bilinearly)."""
         probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
@@ -175,14 +199,59 @@ CUE_UNCERTAIN_AT = 0.5
 #: - synthetic (other renderers, other styles): 0.6 / 0.4;
 #: - photo: 0.8 / 0.6; lower bars take road and bare land on the real dev tiles (Dubai) and ground beside
 #:   crowns (NEON);
-#: - render (the project's own look, Table I): occupied cells only, from 0.9; lower bars cost Table I's
+#: - render (the project's own look, Table I): occupied cells only, from 0.95; lower bars cost Table I's
 #:   occupancy IoU more than 2 points (agriculture's fields), tree objects and the uncertain band its precision.
+#: - render_other (a render-route image that disagrees with the cue, :func:`render_route_key`): the synthetic
+#:   route's bars, the route for other looks.
 CUE_BARS = {"synthetic": (0.6, 0.4), "photo": (0.8, 0.6), "render": (0.95, None)}
+CUE_BARS["render_other"] = CUE_BARS["synthetic"]
+#: a render-route image whose map and the cue's P(obstacle) correlate less than this per cue cell, and whose
+#: map holds no indoor-only object, is taken for another look the gate misrouted: the cue fuses there at the
+#: ``render_other`` bars (:func:`render_route_key`). The project's outdoor renders correlate 0.57-0.84
+#: (Table I's 15 outdoor images) and 0.76-0.87 (10 fresh renders, seeds 9700-9701 and 9800-9807, checked
+#: once after this bar was set); 10 of the 13 development images of other looks the gate sends to the
+#: render route correlate 0.39 or less (one 0.81; two hold an indoor-only label)
+TRUST_CORR = 0.5
+#: labels only an indoor scene's map holds (the head was trained outdoors: indoors its disagreement with the
+#: route says nothing about the look, so indoor maps keep the render bars)
+INDOOR_ONLY_LABELS = frozenset({"rack", "pillar", "wall", "table", "floor"})
 #: a cue region smaller than this is dropped [m^2] (one cell is 4 m^2 at the work resolution)
 CUE_MIN_M2 = 6.0
+
+
+def route_cue_agreement(semantic_map, p_cells: np.ndarray, cell_m: float, meters_per_pixel: float,
+                        shape: tuple[int, int]) -> float:
+    """Correlation, per cue cell, of the route map's occupied share with the cue's P(obstacle) (``p_cells``,
+    the cell grid). On the project's own renders the two agree; on another look the route leaves free over
+    large areas what the cue sees as obstacles. 0.0 when either is constant."""
+    from app.domain.grid import OCCUPIED
+    from app.perception.occupancy import semantic_to_grid
+
+    occ = (semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells >= OCCUPIED)
+    rows, cols = p_cells.shape
+    f = cell_m / meters_per_pixel
+    full = np.zeros((max(int(round(rows * f)), 1), max(int(round(cols * f)), 1)), np.float32)
+    h, w = min(full.shape[0], occ.shape[0]), min(full.shape[1], occ.shape[1])
+    full[:h, :w] = occ[:h, :w]
+    share = cv2.resize(full, (cols, rows), interpolation=cv2.INTER_AREA).ravel()
+    p = p_cells.astype(np.float32).ravel()
+    if share.std() < 1e-6 or p.std() < 1e-6:
+        return 0.0
+    return float(np.corrcoef(share, p)[0, 1])
+
+
+def render_route_key(semantic_map, p_cells: np.ndarray, cell_m: float, meters_per_pixel: float,
+                     shape: tuple[int, int]) -> str:
+    """``"render"`` for a render-route image that looks like the project's own render, ``"render_other"`` when
+    its outdoor map disagrees with the cue (:func:`route_cue_agreement` below :data:`TRUST_CORR`): the key of
+    :data:`CUE_BARS` the cue uses on it."""
+    if any(o.label in INDOOR_ONLY_LABELS for o in semantic_map.objects):
+        return "render"
+    corr = route_cue_agreement(semantic_map, p_cells, cell_m, meters_per_pixel, shape)
+    return "render_other" if corr < TRUST_CORR else "render"
 CUE_LABEL = "obstacle"
 #: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
-CUE_ROUTES = tuple(CUE_BARS)
+CUE_ROUTES = ("synthetic", "photo", "render")
 CUE = "pretrained_cue"
 
 

@@ -107,10 +107,26 @@ def head_maps(head, item: dict, shape: tuple[int, int]):
     return p_obs, p_tree
 
 
+TABLE1_KINDS = ("builtin", "heldout", "layouts")  # Table I's sets (tools/perception/pretrained_trust.py collect)
+
+
+def cell_obstacle(head, item: dict) -> np.ndarray:
+    """The head's P(obstacle) on the item's cell grid."""
+    feats = item["feats"].astype(np.float32)
+    rows, cols, n = feats.shape
+    probs = head.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1)
+    obstacle = np.array([c in ("tree", "building", "vehicle", "other_obstacle") for c in head.classes])
+    return probs[..., obstacle].sum(axis=2)
+
+
 def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: bool = True,
-          routes: tuple[str, ...] = ("render", "synthetic", "photo")) -> None:
+          routes: tuple[str, ...] = ("render", "synthetic", "photo"), trust: bool = False,
+          extra: tuple[Path, ...] = ()) -> None:
     """``routes``: the gate's routes the ``bars`` variants fuse the cue into (the others keep the default's
-    map); the ``shipped`` variant uses :data:`~app.perception.pretrained.CUE_BARS` on every route it names."""
+    map); the ``shipped`` variant uses :data:`~app.perception.pretrained.CUE_BARS` on every route it names.
+    ``trust``: a render-route image the cue disagrees with is keyed ``render_other``
+    (:func:`~app.perception.pretrained.render_route_key`), as the default does; ``extra``: more caches (Table I's,
+    from ``tools/perception/pretrained_trust.py collect``)."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from bench_perception_real import road_and_pads
 
@@ -119,13 +135,14 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
     from app.perception.evaluation import macro_average, score_scene, truth_map
     from app.perception.mlp import PixelMLP
     from app.perception.occupancy import semantic_to_grid, with_home_pads
-    from app.perception.pretrained import CUE_BARS, clear_cue_at_homes, fuse
+    from app.perception.pretrained import CUE_BARS, clear_cue_at_homes, fuse, render_route_key
     from tools.perception.pretrained_training import cell_labels, truth_groups
 
     head = PixelMLP.load(head_path)
     variants = [("default", None), *((f"cue {o:.2f}/{u:.2f}", (o, u)) for o, u in bars), ("shipped", "routes")]
-    items = [pickle.loads(p.read_bytes()) for p in sorted(cache.glob("*.pkl"))]
-    for kind in ("shift", "broad", "dubai", "neon"):
+    items = [pickle.loads(p.read_bytes()) for c in (cache, *extra) for p in sorted(c.glob("*.pkl"))]
+
+    for kind in ("shift", "broad", "dubai", "neon", *TABLE1_KINDS):
         group = [it for it in items if it["kind"] == kind]
         if not group:
             continue
@@ -145,11 +162,18 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                 ref = truth_map(truth, image_size=(cols_, rows_), meters_per_pixel=it["mpp"])
                 groups = truth_groups(truth, shape)
                 cell_lab = cell_labels(groups, it["feats"].shape[:2])
+            elif kind in TABLE1_KINDS:
+                shape = tuple(it["shape"])
+                ref = truth_map(it["truth"], image_size=(shape[1], shape[0]), meters_per_pixel=it["mpp"])
+                cell_lab = None
             else:
                 tile = it["tile"]
                 shape = tile.image.shape[:2]
                 cell_lab = None
             p_obs, p_tree = head_maps(head, it, shape)
+            route = it["route"]
+            if trust and route == "render":
+                route = render_route_key(pred, cell_obstacle(head, it), it["cell_m"], it["mpp"], shape)
             if cell_lab is not None:
                 pc = head.probabilities(it["feats"].astype(np.float32).reshape(-1, it["feats"].shape[2]))
                 obs_idx = [head.classes.index(c) for c in ("tree", "building", "vehicle", "other_obstacle")]
@@ -163,8 +187,8 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                                          minlength=len(head.classes) ** 2).reshape(len(head.classes), -1)
             for name, bar in variants:
                 if bar == "routes":  # the shipped configuration: CUE_BARS per route
-                    bar = CUE_BARS.get(it["route"])
-                elif it["route"] not in routes:
+                    bar = CUE_BARS.get(route)
+                elif route not in routes:
                     bar = None
                 if bar is None:
                     fused = pred
@@ -179,7 +203,10 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                     fused = clear_cue_at_homes(fused, homes, shape=shape, meters_per_pixel=it["mpp"])
                     fused = with_home_pads(fused, homes, shape=shape, meters_per_pixel=it["mpp"])
                     sc = score_scene(fused, ref, shape=shape, meters_per_pixel=it["mpp"], name=scene.name)
-                    rows[name].append((sc, road_and_pads(fused, truth, shape, it["mpp"], meta), it["route"]))
+                    rows[name].append((sc, road_and_pads(fused, truth, shape, it["mpp"], meta), route))
+                elif kind in TABLE1_KINDS:
+                    sc = score_scene(fused, ref, shape=shape, meters_per_pixel=it["mpp"], name=it["name"])
+                    rows[name].append((sc, {"road_flyable": math.nan, "homes_flyable": []}, route))
                 elif kind == "dubai":
                     rows[name].append(realdata.score_dubai(fused, tile))
                 else:
@@ -191,15 +218,15 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
             if name == "shipped":
                 print(f"  shipped = the routes' bars {CUE_BARS}, the other routes as the default")
             r = rows[name]
-            if kind in ("shift", "broad"):
-                for route in ("all", "render", "synthetic", "photo"):
+            if kind in ("shift", "broad", *TABLE1_KINDS):
+                for route in ("all", "render", "render_other", "synthetic", "photo"):
                     sub = [x for x in r if route in ("all", x[2])]
                     if not sub:
                         continue
                     m = macro_average([s for s, _, _ in sub])
                     roads = [e["road_flyable"] for _, e, _ in sub if not math.isnan(e["road_flyable"])]
                     pads = [h for _, e, _ in sub for h in e["homes_flyable"]]
-                    print(f"  {name:<16} {route:<9} F1 {100 * m['f1']:5.1f}  IoU {100 * m['occupancy_iou']:5.1f}  "
+                    print(f"  {name:<16} {route:<12} {len(sub):2d} F1 {100 * m['f1']:5.1f}  IoU {100 * m['occupancy_iou']:5.1f}  "
                           f"false-free {100 * m['false_free']:5.1f}  roads {100 * np.mean(roads) if roads else math.nan:5.1f}"
                           f"  pads {sum(pads)}/{len(pads)}")
             elif kind == "dubai":
@@ -244,6 +271,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--head", type=Path, default=HEAD_WEIGHTS)
     ap.add_argument("--routes", default="render,synthetic,photo", help="routes the cue is fused into")
     ap.add_argument("--no-trees", action="store_true", help="the cue adds no tree objects, only obstacle cells")
+    ap.add_argument("--trust", action="store_true", help="key render-route images by the route / cue agreement")
+    ap.add_argument("--extra", type=Path, nargs="*", default=[], help="more caches scored alongside")
     args = ap.parse_args(argv)
     if args.command == "collect":
         collect(args.cache)
@@ -251,7 +280,8 @@ def main(argv: list[str] | None = None) -> int:
         refresh_features(args.cache)
     else:
         bars = [tuple(float(v) for v in b.split(":")) for b in args.bars]
-        score(args.cache, bars, args.head, trees=not args.no_trees, routes=tuple(args.routes.split(",")))
+        score(args.cache, bars, args.head, trees=not args.no_trees, routes=tuple(args.routes.split(",")),
+              trust=args.trust, extra=tuple(args.extra))
     return 0
 
 
