@@ -260,17 +260,27 @@ MASS_NOUNS = frozenset({
     "floor", "road", "equipment", "supplies", "area", "terrain", "ground", "parking_lot", "forest", "woodland",
 })
 
-#: priority phrases -> priority level
-PRIORITY: dict[tuple[str, ...], int] = {
-    tuple(p.split()): v for p, v in {
-        "urgent": 8, "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "as soon as you can": 8, "with high priority": 8,
-        "high priority": 8, "high-priority": 8, "top priority": 9, "as a priority": 7, "as a matter of priority": 7,
-        "critical": 8, "critically": 8, "with priority": 7, "priority": 7, "first": 5, "first of all": 5,
-        "before anything else": 6, "right away": 8, "quickly": 3, "most importantly": 7, "importantly": 5,
-        "with low priority": 1, "low priority": 1, "low-priority": 1, "last": 0, "at the end": 0,
-        "high": 8, "emergency": 9, "sos": 10, "mayday": 10, "alert": 8,
-    }.items()
+#: priority phrases -> priority level: the one table for both readers (the strict grammar reads all of it as word
+#: tuples, PRIORITY; the tolerant reader, ``reader_vocab.PRIORITY_PHRASES``, all but :data:`STRICT_ONLY_PRIORITY`)
+PRIORITY_PHRASES: dict[str, int] = {
+    "urgent": 8, "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "as soon as you can": 8,
+    "with high priority": 8, "high priority": 8, "high-priority": 8, "top priority": 9, "highest priority": 9,
+    "as a priority": 7, "as a matter of priority": 7, "critical": 8, "critically": 8, "with priority": 7,
+    "priority": 7, "first": 5, "first of all": 5, "before anything else": 6, "right away": 8, "straight away": 8,
+    "quickly": 3, "most importantly": 7, "importantly": 5, "with low priority": 1, "low priority": 1,
+    "low-priority": 1, "no rush": 1, "last": 0, "at the end": 0, "high": 8, "emergency": 9, "sos": 10, "mayday": 10,
+    "alert": 8,
 }
+#: priority phrases only the strict grammar reads (it reads a priority at a clause's edge; the tolerant reader reads one
+#: anywhere in a clause, where these words are more often something else; each measured on every bank, s7-tables):
+#: "high", "first", "last", "at the end", "emergency", "alert" are part of a noun phrase or say where or when ("from
+#: high up", "high ground", "the first aid kit", "the first row", "last night", "at the end of pier 3", "the
+#: emergency exit", "a stowaway alert"; with them bank_dev vineyard-010 and bank4 flood-07 were lost); a bare
+#: "priority" would set 7 over the level said after it ("priority 8", "priority high", "Priority is low"); "quickly"
+#: is a manner ("thanks for getting up so quickly", "fly to her quickly")
+STRICT_ONLY_PRIORITY: frozenset[str] = frozenset({
+    "high", "first", "last", "at the end", "emergency", "alert", "priority", "quickly"})
+PRIORITY: dict[tuple[str, ...], int] = {tuple(p.split()): v for p, v in PRIORITY_PHRASES.items()}
 #: "if you get a chance", "when you have the chance", "if you've got a chance": optional
 CHANCE_PHRASES = tuple(f"{conj} you {verb} {art} chance" for conj in ("if", "when") for verb in (
     "get", "have", "have got", "got", "'ve got") for art in ("a", "the"))
@@ -300,7 +310,10 @@ MANNER = frozenset({
 })
 ORDERED_ADJECTIVES = frozenset({"ordered", "sequential", "coupled", "paired", "linked"})
 
-RETURN_PHRASES = tuple(tuple(p.split()) for p in (
+#: return phrases: the one table for both readers (the strict grammar matches them as word tuples, RETURN_PHRASES,
+#: all but :data:`TOLERANT_ONLY_RETURN`; the tolerant reader, ``reader_vocab.RETURN_PHRASES``, all but
+#: :data:`STRICT_ONLY_RETURN`)
+RETURN_TABLE: tuple[str, ...] = (
     "return home", "return to base", "return to the base", "return to home", "return to their homes",
     "return to their home", "return to launch", "return to the launch point", "return to the start",
     "return to the landing pads", "return to the landing pad", "return to their landing pads", "return",
@@ -313,11 +326,41 @@ RETURN_PHRASES = tuple(tuple(p.split()) for p in (
     "come back to base", "come back to the base", "head back to the base", "fly home afterwards", "rth",
     "return home afterwards", "return to base afterwards", "land", "land safely", "and land",
     "land where you took off", "land where you started", "land back where you took off",
-))
-NO_RETURN_PHRASES = tuple(tuple(p.split()) for p in (
-    "do not return", "don't return", "dont return", "no need to return", "do not return home", "don't return home",
+    # the tolerant reader's own
+    "come straight back", "rtl", "come bak", "get back", "recover home", "land back", "home",
+    "back where you took off", "back to where you took off",
+    *(f"{verb} back" for verb in ("pop", "nip", "zip", "hop", "scoot", "make your way", "make it")),
+)
+#: no-return phrases: the one table for both readers, derived as the return phrases
+NO_RETURN_TABLE: tuple[str, ...] = (
+    "do not return", "don't return", "dont return", "do not return home", "don't return home",
     "stay on station", "stay airborne", "no return", "without returning",
-))
+    # the tolerant reader's own
+    "stay overhead", "stay above", "stay up", "stay out there", "stay aloft", "stay there", "remain on station",
+    "remain overhead", "remain airborne", "hold position", "hold station", "hold", "hover", "loiter", "orbit",
+    "no rtb", "do not rtb", "do not come back", "stay on scene", "stay over", "stay with", "remain over",
+    "remain with", "keep station", "shut down", "recover to", "recover at", "land at", "land on", "land by",
+    "land in", "land near", "touch down at", "park at", "wait at", "wait over", "wait above", "stay until",
+    "remain until", "stand by", "until relieved", "till relieved", "until you are relieved", "until further notice",
+    "until told", "park on", "park in", "park by", "park near", "settle on", "perch on",
+    *(f"{neg} {verb}" for neg in ("do not bother", "no need to", "there is no need to") for verb in (
+        "come back", "coming back", "return", "returning", "come home", "coming home", "fly back", "flying back")),
+    *(f"until {who} {say}" for who in ("we", "i", "someone", "control", "the team") for say in (
+        "say so", "says so", "tell you", "tells you", "call you back", "call you in", "stand you down", "recall you")),
+)
+#: return phrases only the strict grammar reads: a bare "land" (the tolerant reader's clause checks look at return
+#: phrases of up to 3 words, and with "land" it ends a clause at "then land where you took off": bank3 dam-002 +1,
+#: held back so that merging the tables changes no reading)
+STRICT_ONLY_RETURN: frozenset[str] = frozenset({"land"})
+#: return / no-return phrases only the tolerant reader reads: the strict grammar matches them before task verbs and
+#: cuts a clause there, where they are a task or part of one: "hold overhead", "Hover over the crash site" (bank5
+#: mountain-10 refused), "stay over him until ...", "stay there until the helicopter arrives", "then land on the
+#: pilot station helipad" (a landing elsewhere; bank_dev port-013 lost a qualifier), "... to the post office on the
+#: hill and come straight back" (bank4 island-03 read as a pickup); a bare "home" is a noun ("hasn't come home")
+TOLERANT_ONLY_RETURN: frozenset[str] = frozenset({
+    "hold", "hover", "stay over", "stay there", "land on", "come straight back", "home"})
+RETURN_PHRASES = tuple(tuple(p.split()) for p in RETURN_TABLE if p not in TOLERANT_ONLY_RETURN)
+NO_RETURN_PHRASES = tuple(tuple(p.split()) for p in NO_RETURN_TABLE if p not in TOLERANT_ONLY_RETURN)
 STANDOFF_WORDS = frozenset({"standoff", "stand-off", "distance", "afar", "away"})
 LENGTH_UNITS = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0, "ft": 0.3048, "feet": 0.3048}
 

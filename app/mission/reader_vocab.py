@@ -65,35 +65,15 @@ REFERENCE_VERBS: dict[str, tuple[TaskKind, ...]] = {
 
 #: optionality phrases: the one table's optional ones (lexicon.OPTIONAL_PHRASES)
 OPTIONAL_PHRASES = tuple(p for p, required in lexicon.OPTIONAL_PHRASES.items() if not required)
-PRIORITY_PHRASES: dict[str, int] = {
-    "top priority": 9, "highest priority": 9, "as a priority": 7, "as a matter of priority": 7, "urgent": 8,
-    "urgently": 8, "immediately": 8, "asap": 8, "as soon as possible": 8, "as soon as you can": 8, "critical": 8, "high priority": 8,
-    "right away": 8, "straight away": 8, "low priority": 1, "no rush": 1, "first of all": 5,
-}
-
-NO_RETURN_PHRASES = (
-    "stay on station", "stay overhead", "stay above", "stay up", "stay out there", "stay airborne", "stay aloft",
-    "stay there", "remain on station", "remain overhead", "remain airborne", "hold position", "hold station",
-    "hold", "hover", "loiter", "orbit", "no rtb", "do not rtb", "do not return", "no return", "no need to return",
-    "do not come back", "stay on scene", "stay over", "stay with", "remain over", "remain with", "keep station",
-    "shut down", "recover to", "recover at", "land at", "land on", "land by", "land in", "land near", "touch down at",
-    "park at", "wait at", "wait over", "wait above", "stay until", "remain until", "stand by",
-    "until relieved", "till relieved", "until you are relieved", "until further notice", "until told",
-    "park on", "park in", "park by", "park near", "settle on", "perch on",
-    *(f"{neg} {verb}" for neg in ("do not bother", "no need to", "there is no need to") for verb in (
-        "come back", "coming back", "return", "returning", "come home", "coming home", "fly back", "flying back")),
-    *(f"until {who} {say}" for who in ("we", "i", "someone", "control", "the team") for say in (
-        "say so", "says so", "tell you", "tells you", "call you back", "call you in", "stand you down", "recall you")),
-)
+#: priority phrases: the one table (lexicon.PRIORITY_PHRASES), less those only the strict grammar reads
+PRIORITY_PHRASES: dict[str, int] = {p: v for p, v in lexicon.PRIORITY_PHRASES.items()
+                                    if p not in lexicon.STRICT_ONLY_PRIORITY}
+#: no-return and return phrases: the one tables (lexicon.NO_RETURN_TABLE, RETURN_TABLE), less those only the strict
+#: grammar reads
+NO_RETURN_PHRASES = tuple(p for p in lexicon.NO_RETURN_TABLE if p not in lexicon.STRICT_ONLY_RETURN)
 HOME_WORDS = frozenset({"home", "base", "launch", "start", "landing pad", "home pad", "the start", "takeoff",
                         "take off", "launch point", "where you started", "the launch point", "home base"})
-RETURN_PHRASES = (
-    "return to base", "return home", "return to launch", "return", "come back", "come home", "come straight back",
-    "head home", "head back", "go home", "go back", "fly back", "fly home", "rtb", "rtl", "rth", "back to base",
-    "come bak", "get back", "recover home", "land back", "home", "land where you took off",
-    "land where you started", "back where you took off", "back to where you took off",
-    *(f"{verb} back" for verb in ("pop", "nip", "zip", "hop", "scoot", "make your way", "make it")),
-)
+RETURN_PHRASES = tuple(p for p in lexicon.RETURN_TABLE if p not in lexicon.STRICT_ONLY_RETURN)
 #: avoid phrases: the one table (lexicon.AVOID_PHRASES), less those only the strict grammar reads
 AVOID_PHRASES = tuple(p for p in lexicon.AVOID_PHRASES if p not in lexicon.STRICT_ONLY_AVOID)
 #: leading motion / light verbs: adjuncts, never a task ("head over to the woods and look for them")
