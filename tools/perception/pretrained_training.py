@@ -55,14 +55,9 @@ def group_of(label: str) -> str:
 
 def truth_groups(truth: dict, shape: tuple[int, int]) -> np.ndarray:
     """Group index per pixel from a render's truth polygons (large objects first, so objects on them win)."""
-    out = np.zeros(shape, np.uint8)
-    objs = sorted(truth["objects"], key=lambda o: -(o["bbox"][2] - o["bbox"][0]) * (o["bbox"][3] - o["bbox"][1]))
-    for obj in objs:
-        pts = np.round(np.asarray(obj["polygon"], np.float64) * 8).astype(np.int32)
-        mask = np.zeros(shape, np.uint8)
-        cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=3)
-        out[mask.astype(bool)] = GROUPS.index(group_of(obj["label"]))
-    return out
+    from tools.perception.training import paint_truth
+
+    return paint_truth(truth, shape, lambda label: GROUPS.index(group_of(label)), np.uint8)
 
 
 def cell_fractions_of(groups: np.ndarray, cell_shape: tuple[int, int]) -> np.ndarray:

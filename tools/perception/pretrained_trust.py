@@ -39,31 +39,31 @@ FRESH_LAYOUT_SEEDS = range(9800, 9808)
 OURS = ("builtin", "heldout", "layouts", "fresh")
 
 
-def _fresh_images():
-    """(kind, name, image, truth, perceive_scene kwargs) of :data:`FRESH_SEEDS` and :data:`FRESH_LAYOUT_SEEDS`."""
+def _render_images(style_kind: str, style_seeds, layout_kind: str, layout_seeds):
+    """(kind, name, image, truth, perceive_scene kwargs) of the six layouts under ``style_seeds`` and of the random
+    layouts ``layout_seeds``, the way Table I draws them."""
     from tools.perception.training import random_variant, render_variant, scene_layouts
 
     for defn in scene_layouts():
-        for seed in FRESH_SEEDS:
+        for seed in style_seeds:
             image, truth = render_variant(defn, seed)
             targets = [t["target_class"] for t in defn.tasks or [] if isinstance(t, dict) and t.get("target_class")]
-            yield "fresh", f"{defn.layout.name}@{seed}", image, truth, dict(
+            yield style_kind, f"{defn.layout.name}@{seed}", image, truth, dict(
                 scene_profile=defn.scene_profile, instruction=defn.instruction, targets=targets)
-    for seed in FRESH_LAYOUT_SEEDS:
+    for seed in layout_seeds:
         image, truth = random_variant(seed)
-        yield "fresh", f"{'indoor' if seed % 2 else 'outdoor'}@{seed}", image, truth, {}
+        yield layout_kind, f"{'indoor' if seed % 2 else 'outdoor'}@{seed}", image, truth, {}
+
+
+def _fresh_images():
+    """(kind, name, image, truth, perceive_scene kwargs) of :data:`FRESH_SEEDS` and :data:`FRESH_LAYOUT_SEEDS`."""
+    yield from _render_images("fresh", FRESH_SEEDS, "fresh", FRESH_LAYOUT_SEEDS)
 
 
 def _table1_images():
     """(kind, name, image, truth, perceive_scene kwargs) of Table I's three sets."""
     from app.perception import realdata
-    from tools.perception.training import (
-        HELDOUT_LAYOUT_SEEDS,
-        HELDOUT_SEEDS,
-        random_variant,
-        render_variant,
-        scene_layouts,
-    )
+    from tools.perception.training import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEEDS
 
     for scene in sorted((ROOT / "scenarios").glob("*/truth.json")):
         d = scene.parent
@@ -73,15 +73,7 @@ def _table1_images():
         targets = [t["target_class"] for t in meta.get("tasks") or [] if isinstance(t, dict) and t.get("target_class")]
         yield "builtin", d.name, realdata.read_rgb(d / "image.png"), truth, dict(
             scene_profile=meta.get("scene_profile"), instruction=meta.get("instruction"), targets=targets)
-    for defn in scene_layouts():
-        for seed in HELDOUT_SEEDS:
-            image, truth = render_variant(defn, seed)
-            targets = [t["target_class"] for t in defn.tasks or [] if isinstance(t, dict) and t.get("target_class")]
-            yield "heldout", f"{defn.layout.name}@{seed}", image, truth, dict(
-                scene_profile=defn.scene_profile, instruction=defn.instruction, targets=targets)
-    for seed in HELDOUT_LAYOUT_SEEDS:
-        image, truth = random_variant(seed)
-        yield "layouts", f"{'indoor' if seed % 2 else 'outdoor'}@{seed}", image, truth, {}
+    yield from _render_images("heldout", HELDOUT_SEEDS, "layouts", HELDOUT_LAYOUT_SEEDS)
 
 
 def collect(cache: Path, fresh: bool = False) -> None:

@@ -80,16 +80,21 @@ def random_variant(seed: int):
     return render(layout, random_style(rng, indoor=indoor, meters_per_pixel=layout.meters_per_pixel), seed)
 
 
-def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.ndarray:
-    """Class index per pixel from truth polygons; large regions first so objects on them win."""
-    out = np.zeros(shape, np.int32)
+def paint_truth(truth: dict, shape: tuple[int, int], index_of, dtype=np.int32) -> np.ndarray:
+    """``index_of(label)`` per pixel from truth polygons; large regions first so objects on them win."""
+    out = np.zeros(shape, dtype)
     objs = sorted(truth["objects"], key=lambda o: -(o["bbox"][2] - o["bbox"][0]) * (o["bbox"][3] - o["bbox"][1]))
     for obj in objs:
         pts = np.round(np.asarray(obj["polygon"], np.float64) * 8).astype(np.int32)
         mask = np.zeros(shape, np.uint8)
         cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=3)
-        out[mask.astype(bool)] = classes.index(normalise_label(obj["label"]))
+        out[mask.astype(bool)] = index_of(obj["label"])
     return out
+
+
+def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.ndarray:
+    """Class index per pixel from truth polygons; large regions first so objects on them win."""
+    return paint_truth(truth, shape, lambda label: classes.index(normalise_label(label)))
 
 
 def hard_negative_mask(labels: np.ndarray, classes: list[str], ring_px: float) -> np.ndarray:
