@@ -95,14 +95,18 @@ def refresh_features(cache: Path) -> None:
         path.write_bytes(pickle.dumps(it))
 
 
-def head_maps(head, item: dict, shape: tuple[int, int]):
+def head_maps(head, item: dict, shape: tuple[int, int], road_veto: bool = False):
+    """``road_veto``: P(obstacle) is 0 on a cell where P(road) is at least P(obstacle) (a diagnosis variant)."""
     from app.perception.pretrained import upsample_cells
 
     feats = item["feats"].astype(np.float32)
     rows, cols, n = feats.shape
     probs = head.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1)
     obstacle = np.array([c in ("tree", "building", "vehicle", "other_obstacle") for c in head.classes])
-    p_obs = upsample_cells(probs[..., obstacle].sum(axis=2), item["cell_m"], item["mpp"], shape)
+    p_cells = probs[..., obstacle].sum(axis=2)
+    if road_veto:
+        p_cells = np.where(probs[..., head.classes.index("road")] >= p_cells, 0.0, p_cells)
+    p_obs = upsample_cells(p_cells, item["cell_m"], item["mpp"], shape)
     p_tree = upsample_cells(probs[..., head.classes.index("tree")], item["cell_m"], item["mpp"], shape)
     return p_obs, p_tree
 
@@ -121,7 +125,7 @@ def cell_obstacle(head, item: dict) -> np.ndarray:
 
 def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: bool = True,
           routes: tuple[str, ...] = ("render", "synthetic", "photo"), trust: bool = False,
-          extra: tuple[Path, ...] = ()) -> None:
+          extra: tuple[Path, ...] = (), road_veto: bool = False, map_road_veto: bool = False) -> None:
     """``routes``: the gate's routes the ``bars`` variants fuse the cue into (the others keep the default's
     map); the ``shipped`` variant uses :data:`~app.perception.pretrained.CUE_BARS` on every route it names.
     ``trust``: a render-route image the cue disagrees with is keyed ``render_other``
@@ -170,7 +174,15 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                 tile = it["tile"]
                 shape = tile.image.shape[:2]
                 cell_lab = None
-            p_obs, p_tree = head_maps(head, it, shape)
+            p_obs, p_tree = head_maps(head, it, shape, road_veto=road_veto)
+            if map_road_veto:  # the cue adds nothing on the route map's own road objects
+                from app.domain.masks import object_mask
+
+                on_road = np.zeros(shape, bool)
+                for o in pred.objects:
+                    if o.label in ("road", "parking_lot"):
+                        on_road |= object_mask(o, shape)
+                p_obs = np.where(on_road, 0.0, p_obs).astype(np.float32)
             route = it["route"]
             if trust and route == "render":
                 route = render_route_key(pred, cell_obstacle(head, it), it["cell_m"], it["mpp"], shape)
@@ -272,6 +284,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--routes", default="render,synthetic,photo", help="routes the cue is fused into")
     ap.add_argument("--no-trees", action="store_true", help="the cue adds no tree objects, only obstacle cells")
     ap.add_argument("--trust", action="store_true", help="key render-route images by the route / cue agreement")
+    ap.add_argument("--road-veto", action="store_true",
+                    help="the cue adds nothing on a cell where the head's P(road) is at least its P(obstacle)")
+    ap.add_argument("--map-road-veto", action="store_true",
+                    help="the cue adds nothing on the route map's road and parking-lot objects")
     ap.add_argument("--extra", type=Path, nargs="*", default=[], help="more caches scored alongside")
     args = ap.parse_args(argv)
     if args.command == "collect":
@@ -281,7 +297,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         bars = [tuple(float(v) for v in b.split(":")) for b in args.bars]
         score(args.cache, bars, args.head, trees=not args.no_trees, routes=tuple(args.routes.split(",")),
-              trust=args.trust, extra=tuple(args.extra))
+              trust=args.trust, extra=tuple(args.extra), road_veto=args.road_veto,
+              map_road_veto=args.map_road_veto)
     return 0
 
 
