@@ -35,7 +35,7 @@ import cv2
 import numpy as np
 
 from app.config import Settings
-from app.perception.evaluation import format_table, macro_average, score_scene, truth_map
+from app.perception.evaluation import envelope, format_table, macro_average, score_scene, truth_map
 from app.perception.factory import build_perception
 from app.perception.realdata import (
     DUBAI_CLASSES,
@@ -202,7 +202,11 @@ def altrender(backend, out_dir: Path, homes: bool = True) -> dict | None:
 
 
 def road_and_pads(pred, truth: dict, shape, mpp: float, meta: dict) -> dict:
-    """Share of reference road pixels Phi(prediction) leaves flyable; whether every home pad is flyable."""
+    """Share of the reference's open road Phi(prediction) leaves flyable; whether every home pad is flyable.
+
+    ``road_flyable`` counts road and parking-lot pixels that are free in the reference (the road under a car, a
+    bridge's building or a smoke plume is an obstacle there, and marking it occupied is right); ``road_flyable_all``
+    counts every road pixel, as sessions 4-7 reported it."""
     from app.domain.grid import OCCUPIED
     from app.domain.masks import object_mask
     from app.perception.occupancy import semantic_to_grid
@@ -225,7 +229,9 @@ def road_and_pads(pred, truth: dict, shape, mpp: float, meta: dict) -> dict:
                 home_ok.append(bool(cells[row, col] < OCCUPIED))
     for pad in pads:
         home_ok.append(bool((cells[pad] < OCCUPIED).mean() >= 0.9))
-    return {"road_flyable": float((cells[road] < OCCUPIED).mean()) if road.any() else float("nan"),
+    open_road = road & ~envelope(ref, shape=shape, meters_per_pixel=mpp)
+    return {"road_flyable": float((cells[open_road] < OCCUPIED).mean()) if open_road.any() else float("nan"),
+            "road_flyable_all": float((cells[road] < OCCUPIED).mean()) if road.any() else float("nan"),
             "homes_flyable": home_ok}
 
 
@@ -323,11 +329,13 @@ def main(argv: list[str] | None = None) -> int:
                 print("macro over every scene: " + ", ".join(
                     f"{k} {pct(v)}" for k, v in macro_average(a["scores"]).items()))
             roads = [e["road_flyable"] for e in a["extra"] if not math.isnan(e["road_flyable"])]
+            every = [e["road_flyable_all"] for e in a["extra"] if not math.isnan(e["road_flyable_all"])]
             homes = [h for e in a["extra"] for h in e["homes_flyable"]]
             m = macro_average(a["scores"])
             print(f"mean F1 {pct(m['f1'])} %, false-free {pct(m['false_free'])} %, road pixels flyable "
-                  f"{pct(float(np.mean(roads)) if roads else float('nan'))} %, home pads flyable "
-                  f"{sum(homes)}/{len(homes)}")
+                  f"{pct(float(np.mean(roads)) if roads else float('nan'))} % of open road "
+                  f"({pct(float(np.mean(every)) if every else float('nan'))} % of every road pixel, as sessions 4-7 "
+                  f"counted), home pads flyable {sum(homes)}/{len(homes)}")
     return 0
 
 
