@@ -143,36 +143,29 @@ class PretrainedHead:
         rows, cols, n = feats.shape
         return self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1), cell_m
 
-    def fuse(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, occupied_only: bool = False,
-             attributes: dict | None = None, **bars):
-        """The route's map with the cue fused in (:func:`fuse`): obstacles and uncertainty added, nothing freed."""
-        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
-        shape = image_rgb.shape[:2]
-        p_obs = upsample_cells(probs[..., self.obstacle].sum(axis=2), cell_m, meters_per_pixel, shape)
-        p_tree = upsample_cells(probs[..., self.model.classes.index("tree")], cell_m, meters_per_pixel, shape)
-        return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, occupied_only=occupied_only, attributes=attributes,
-                    **bars)
-
     def fuse_route(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, route: str,
                    attributes: dict | None = None):
         """The gate route's map with the cue fused in at that route's :data:`CUE_BARS`; on the render route
         the bars of :func:`render_route_key` (an image that disagrees with the cue is taken for another look).
         Every cue object carries ``attributes["cue_route"]``, the key of the bars used."""
+        from app.perception.occupancy import semantic_to_grid
+
         probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
         shape = image_rgb.shape[:2]
+        cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
         p_cells = probs[..., self.obstacle].sum(axis=2)
         key = route
         if route == "render":
-            key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape)
+            key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape, cells=cells)
         occupied_at, uncertain_at = CUE_BARS[key]
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)
         marks = {**(attributes or {}), "cue_route": key}
         if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band
             return fuse(semantic_map, p_obs, None, meters_per_pixel, occupied_only=True, occupied_at=occupied_at,
-                        attributes=marks)
+                        attributes=marks, cells=cells)
         p_tree = upsample_cells(probs[..., self.model.classes.index("tree")], cell_m, meters_per_pixel, shape)
         return fuse(semantic_map, p_obs, p_tree, meters_per_pixel, occupied_at=occupied_at, uncertain_at=uncertain_at,
-                    attributes=marks)
+                    attributes=marks, cells=cells)
 
     def obstacle_map(self, image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
         """(rows, cols) P(obstacle) at the image's own resolution (cells resampled bilinearly)."""
@@ -217,17 +210,24 @@ TRUST_CORR = 0.5
 INDOOR_ONLY_LABELS = frozenset({"rack", "pillar", "wall", "table", "floor"})
 #: a cue region smaller than this is dropped [m^2] (one cell is 4 m^2 at the work resolution)
 CUE_MIN_M2 = 6.0
+CUE_LABEL = "obstacle"
+#: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
+CUE_ROUTES = ("synthetic", "photo", "render")
+CUE = "pretrained_cue"
 
 
 def route_cue_agreement(semantic_map, p_cells: np.ndarray, cell_m: float, meters_per_pixel: float,
-                        shape: tuple[int, int]) -> float:
+                        shape: tuple[int, int], cells: np.ndarray | None = None) -> float:
     """Correlation, per cue cell, of the route map's occupied share with the cue's P(obstacle) (``p_cells``,
     the cell grid). On the project's own renders the two agree; on another look the route leaves free over
-    large areas what the cue sees as obstacles. 0.0 when either is constant."""
+    large areas what the cue sees as obstacles. 0.0 when either is constant. ``cells``: the map's Phi, when the
+    caller has it already."""
     from app.domain.grid import OCCUPIED
     from app.perception.occupancy import semantic_to_grid
 
-    occ = (semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells >= OCCUPIED)
+    if cells is None:
+        cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
+    occ = cells >= OCCUPIED
     rows, cols = p_cells.shape
     f = cell_m / meters_per_pixel
     full = np.zeros((max(int(round(rows * f)), 1), max(int(round(cols * f)), 1)), np.float32)
@@ -241,18 +241,14 @@ def route_cue_agreement(semantic_map, p_cells: np.ndarray, cell_m: float, meters
 
 
 def render_route_key(semantic_map, p_cells: np.ndarray, cell_m: float, meters_per_pixel: float,
-                     shape: tuple[int, int]) -> str:
+                     shape: tuple[int, int], cells: np.ndarray | None = None) -> str:
     """``"render"`` for a render-route image that looks like the project's own render, ``"render_other"`` when
     its outdoor map disagrees with the cue (:func:`route_cue_agreement` below :data:`TRUST_CORR`): the key of
     :data:`CUE_BARS` the cue uses on it."""
     if any(o.label in INDOOR_ONLY_LABELS for o in semantic_map.objects):
         return "render"
-    corr = route_cue_agreement(semantic_map, p_cells, cell_m, meters_per_pixel, shape)
+    corr = route_cue_agreement(semantic_map, p_cells, cell_m, meters_per_pixel, shape, cells=cells)
     return "render_other" if corr < TRUST_CORR else "render"
-CUE_LABEL = "obstacle"
-#: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
-CUE_ROUTES = ("synthetic", "photo", "render")
-CUE = "pretrained_cue"
 
 
 def cue_objects(p_obstacle: np.ndarray, p_tree: np.ndarray | None, passable: np.ndarray, meters_per_pixel: float, *,
@@ -298,11 +294,12 @@ def cue_objects(p_obstacle: np.ndarray, p_tree: np.ndarray | None, passable: np.
 
 
 def fuse(semantic_map, p_obstacle: np.ndarray, p_tree: np.ndarray | None, meters_per_pixel: float,
-         occupied_only: bool = False, attributes: dict | None = None, **bars):
+         occupied_only: bool = False, attributes: dict | None = None, cells: np.ndarray | None = None, **bars):
     """The route's semantic map with the cue's objects added (:func:`cue_objects`) where its Phi leaves
     the ground passable; ids ``cue_<label>_<n>``. Nothing of the route's map is removed or freed.
     ``occupied_only``: one occupied ``obstacle`` object, no tree objects and no uncertain band; ``attributes``
-    are added to every cue object (the route's marks, such as ``photo``)."""
+    are added to every cue object (the route's marks, such as ``photo``); ``cells``: the map's Phi, when the
+    caller has it already."""
     if occupied_only:
         p_tree, bars = None, {**bars, "uncertain_at": 2.0}
     from app.domain.grid import OCCUPIED
@@ -310,7 +307,8 @@ def fuse(semantic_map, p_obstacle: np.ndarray, p_tree: np.ndarray | None, meters
     from app.perception.occupancy import semantic_to_grid
 
     shape = p_obstacle.shape
-    cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
+    if cells is None:
+        cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
     insts = cue_objects(p_obstacle, p_tree, cells < OCCUPIED, meters_per_pixel, **bars)
     if not insts:
         return semantic_map
@@ -334,10 +332,16 @@ def clear_cue_at_homes(semantic_map, homes, *, shape: tuple[int, int], meters_pe
     if not homes or not any(o.attributes.get(CUE) is True for o in semantic_map.objects):
         return semantic_map
     rows, cols = shape
-    yy, xx = np.mgrid[0:rows, 0:cols]
+    reach_px = HOME_PAD_REACH_M / meters_per_pixel
     near = np.zeros(shape, bool)
-    for hx, hy in homes:
-        near |= np.hypot(xx + 0.5 - hx / meters_per_pixel, yy + 0.5 - hy / meters_per_pixel) <= HOME_PAD_REACH_M / meters_per_pixel
+    for hx, hy in homes:  # each disc drawn in its own window, not over the whole image
+        cx, cy = hx / meters_per_pixel, hy / meters_per_pixel
+        r0, r1 = max(int(cy - reach_px) - 1, 0), min(int(cy + reach_px) + 2, rows)
+        c0, c1 = max(int(cx - reach_px) - 1, 0), min(int(cx + reach_px) + 2, cols)
+        if r0 >= r1 or c0 >= c1:
+            continue
+        yy, xx = np.mgrid[r0:r1, c0:c1]
+        near[r0:r1, c0:c1] |= np.hypot(xx + 0.5 - cx, yy + 0.5 - cy) <= reach_px
     objects = []
     for obj in semantic_map.objects:
         if obj.attributes.get(CUE) is True:
