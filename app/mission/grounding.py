@@ -25,7 +25,7 @@ from app.domain.semantic import SemanticMap, SemanticObject
 from app.domain.tasks import Task, TaskKind, TaskTarget
 from app.errors import GroundingError
 from app.mission.capabilities import infer_capabilities, service_defaults
-from app.mission.selection import Selection, by_class_and_name, name_matches, select
+from app.mission.selection import Selection, by_class_and_name, name_matches, nearest_first, select
 
 AREA_KINDS = frozenset({TaskKind.scan, TaskKind.patrol})
 DEFAULT_PATCH_M = 10.0
@@ -148,8 +148,8 @@ def _at_the_source(spec: TaskSpec, semantic_map: SemanticMap, fleet: Fleet, mpp:
             continue
         places = by_class_and_name(semantic_map, anchor, anchor)
         if places:
-            place = min(places, key=lambda o: (math.hypot(object_position(o, mpp)[0] - cx,
-                                                          object_position(o, mpp)[1] - cy), o.id))
+            first = nearest_first([(o.id, object_position(o, mpp)) for o in places], (cx, cy))[0]
+            place = next(o for o in places if o.id == first)
             what = spec.name or spec.target_class or "the load"
             note = f"{spec.id}: no {what!r} on the map: picked up at {place.id!r} ('{qualifier}')"
             return Selection([place], notes=[note])
@@ -166,10 +166,12 @@ def _couple(first: list[_Target], second: list[_Target]) -> tuple[list[_Target],
     if len(second) == 1:
         return first, [second[0]] * len(first)
 
-    def nearest(t: _Target) -> _Target:
-        return min(first, key=lambda f: (math.hypot(f.position[0] - t.position[0], f.position[1] - t.position[1]), f.key))
+    return [_nearest(first, t) for t in second], second
 
-    return [nearest(t) for t in second], second
+
+def _nearest(candidates: list[_Target], t: _Target) -> _Target:
+    """The candidate nearest to ``t``, ties by key."""
+    return min(candidates, key=lambda f: (math.hypot(f.position[0] - t.position[0], f.position[1] - t.position[1]), f.key))
 
 
 def _standoff_hint(target: _Target, standoff_m: float, toward: tuple[float, float]) -> tuple[float, float]:
@@ -300,8 +302,7 @@ def ground_mission(
             continue
         if item.pair_with in nearest_sources and len(first) > 1:
             # a load taken from the map: each delivery from the source nearest to it
-            targets[item.pair_with] = [min(first, key=lambda f, t=t: (math.hypot(
-                f.position[0] - t.position[0], f.position[1] - t.position[1]), f.key)) for t in second]
+            targets[item.pair_with] = [_nearest(first, t) for t in second]
             continue
         targets[item.pair_with], targets[item.id] = _couple(first, second)
     for item_id in unpaired:
