@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
-from pyproj import Transformer
+from pyproj import Geod, Transformer
 
 from app.domain.scenario import GeoReference
 
@@ -38,8 +38,9 @@ def east_north_to_map(east: float, north: float, heading_deg: float) -> tuple[fl
     return east * math.cos(h) - north * math.sin(h), -east * math.sin(h) - north * math.cos(h)
 
 
-#: WGS84 semi-major axis [m] and first eccentricity squared
-_A, _E2 = 6378137.0, 6.69437999014e-3
+#: WGS84 semi-major axis [m] and first eccentricity squared, as PROJ has them
+_WGS84 = Geod(ellps="WGS84")
+_A, _E2 = _WGS84.a, _WGS84.es
 #: within this distance of the origin [m] the plane is its first-order expansion: PROJ's aeqd snaps a point
 #: closer than 1e-10 rad (about 0.64 mm) to the centre itself, and the expansion's error here is ~1e-11 m
 _NEAR_ORIGIN_M = 0.01
