@@ -280,8 +280,10 @@ def superpixels(image_rgb: np.ndarray, meters_per_pixel: float, size_m: float = 
     grid of ``size_m`` (at least 4 px), so segment edges follow roof, road and garden edges."""
     rows, cols = image_rgb.shape[:2]
     step = max(size_m / meters_per_pixel, 4.0)
+    # arange's float steps can overshoot its stop by a rounding error: a seed on row ``rows`` is dropped
     ys = np.arange(step / 2, rows, step).astype(int)
     xs = np.arange(step / 2, cols, step).astype(int)
+    ys, xs = ys[ys < rows], xs[xs < cols]
     ys = ys if ys.size else np.array([rows // 2])  # an image smaller than half a step: one superpixel
     xs = xs if xs.size else np.array([cols // 2])
     markers = np.zeros((rows, cols), np.int32)
