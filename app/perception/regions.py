@@ -131,8 +131,57 @@ def tile_pieces(comp: np.ndarray, keep: np.ndarray, meters_per_pixel: float) -> 
     return pieces, int(inverse.max()) + 1
 
 
-#: columns of the piece features summed at once (memory, not results: the sums are the same)
-PIECE_COLUMNS = 8
+#: segments longer than this are summed by ``np.add.reduceat`` itself (few, long: its per-segment cost is small)
+SHORT_SEGMENT = 128
+
+
+def _pairwise(block: np.ndarray) -> np.ndarray:
+    """(S, C) sums over axis 1 of ``block`` (S, n, C), n <= 128, exactly as numpy's pairwise summation adds
+    each of them (the inner loop of ``np.add.reduce``): fewer than 8 terms one after the other, otherwise
+    eight running sums over strides of 8, added as a tree, then the rest one after the other."""
+    n = block.shape[1]
+    if n < 8:
+        res = np.zeros((block.shape[0], block.shape[2]))
+        for i in range(n):
+            res += block[:, i]
+        return res
+    r = block[:, :8].copy()
+    end = n - n % 8
+    for i in range(8, end, 8):
+        r += block[:, i : i + 8]
+    res = ((r[:, 0] + r[:, 1]) + (r[:, 2] + r[:, 3])) + ((r[:, 4] + r[:, 5]) + (r[:, 6] + r[:, 7]))
+    for i in range(end, n):
+        res += block[:, i]
+    return res
+
+
+def segment_sums(source: np.ndarray, rows: np.ndarray, starts: np.ndarray, square: bool = False):
+    """Sums in float64 of ``source[rows]`` (``source`` (M, C)) over the segments of ``rows`` beginning at
+    ``starts`` (increasing, non-empty, covering every row), and with ``square`` the sums of their squares:
+    ``np.add.reduceat(source[rows].astype(np.float64), starts, axis=0)`` bit for bit, computed for all the
+    segments of one length at once instead of one segment at a time (50 000 one-metre pieces of 16 pixels
+    cost reduceat 0.4 us each and column). Reduceat adds a segment as its first row plus the pairwise sum
+    of the others (:func:`_pairwise`); segments longer than :data:`SHORT_SEGMENT` go to reduceat itself."""
+    lengths = np.diff(np.append(starts, len(rows)))
+    out = np.empty((len(starts), source.shape[1]))
+    out_sq = np.empty_like(out) if square else None
+    long = np.flatnonzero(lengths > SHORT_SEGMENT)
+    if len(long):
+        at = np.concatenate([np.arange(starts[k], starts[k] + lengths[k]) for k in long])
+        block = source[rows[at]].astype(np.float64)
+        first = np.r_[0, np.cumsum(lengths[long])[:-1]]
+        out[long] = np.add.reduceat(block, first, axis=0)
+        if square:
+            block **= 2
+            out_sq[long] = np.add.reduceat(block, first, axis=0)
+    for length in np.unique(lengths[lengths <= SHORT_SEGMENT]):
+        sel = np.flatnonzero(lengths == length)
+        block = source[rows[starts[sel][:, None] + np.arange(length)]].astype(np.float64)  # (S, length, C)
+        out[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+        if square:
+            block **= 2
+            out_sq[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+    return (out, out_sq) if square else out
 
 
 def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.ndarray, probs: np.ndarray,
@@ -148,9 +197,10 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
 
     def per_piece(pixels: np.ndarray, labels: np.ndarray, norm: np.ndarray, square: bool = False):
         """Per-label means (and, with ``square``, means of the squares) of the feature and probability rows
-        of ``pixels``: sums over label-sorted segments (stable sort, reduceat), a few columns at a time in
-        float64 (a busy 1000x1000 image has a million leftover pixels). The rows are gathered once, in
-        sorted order, and the squares reuse each block: the same sums as one pass per statistic."""
+        of ``pixels``: sums over label-sorted segments (stable sort, :func:`segment_sums`: reduceat's sums),
+        a few columns at a time in float64 (a busy 1000x1000 image has a million leftover pixels). The rows
+        are gathered once per source, in sorted order, and the squares reuse each block: the same sums as
+        one pass per statistic."""
         width = feats_flat.shape[1] + probs_flat.shape[1]
         out = np.zeros((count, width))
         out_sq = np.zeros((count, width)) if square else None
@@ -160,13 +210,14 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
             starts = np.flatnonzero(np.r_[True, sorted_labels[1:] != sorted_labels[:-1]])
             rows_at = sorted_labels[starts]
             sorted_pixels = pixels[order]
-            v = np.concatenate([feats_flat[sorted_pixels], probs_flat[sorted_pixels]], 1)
-            for c in range(0, width, PIECE_COLUMNS):
-                block = v[:, c : c + PIECE_COLUMNS].astype(np.float64)
-                out[rows_at, c : c + PIECE_COLUMNS] = np.add.reduceat(block, starts, axis=0)
+            at = 0
+            for source in (feats_flat, probs_flat):
+                cols = slice(at, at + source.shape[1])
                 if square:
-                    block **= 2
-                    out_sq[rows_at, c : c + PIECE_COLUMNS] = np.add.reduceat(block, starts, axis=0)
+                    out[rows_at, cols], out_sq[rows_at, cols] = segment_sums(source, sorted_pixels, starts, True)
+                else:
+                    out[rows_at, cols] = segment_sums(source, sorted_pixels, starts)
+                at += source.shape[1]
         if square:
             return out / norm[:, None], out_sq / norm[:, None]
         return out / norm[:, None]
