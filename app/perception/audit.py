@@ -106,23 +106,31 @@ def merge_fragments(instances: Sequence[Instance], *, meters_per_pixel: float) -
 
 
 def drop_duplicates(instances: Sequence[Instance], *, duplicate_overlap: float) -> list[Instance]:
-    """Of two object instances covering mostly the same pixels keep the more confident; regions may nest."""
+    """Of two object instances covering mostly the same pixels keep the more confident; regions may nest.
+    The kept instances whose boxes meet the candidate's (of its kind, object or region) are found with one
+    array comparison, and only those are overlapped, in the order they were kept."""
     order = sorted(range(len(instances)), key=lambda i: -instances[i].score)
-    kept: list[Instance] = []
+    boxes = np.array([inst.bbox for inst in instances], np.int64).reshape(-1, 4)
+    region = np.array([inst.label in REGION_CLASSES for inst in instances], bool)
+    areas = [inst.area for inst in instances]
+    kept = np.empty(len(instances), np.int64)
+    n_kept = 0
     for i in order:
         cand = instances[i]
+        held = kept[:n_kept]
+        b = boxes[held]
+        x0, y0, x1, y1 = boxes[i]
+        near = held[(region[held] == region[i]) & (x0 < b[:, 2]) & (b[:, 0] < x1) & (y0 < b[:, 3]) & (b[:, 1] < y1)]
         duplicate = False
-        for other in kept:
-            nested_region = (cand.label in REGION_CLASSES) != (other.label in REGION_CLASSES)
-            if nested_region or not _boxes_near(cand, other, 0):
-                continue
-            shared = overlap(cand, other)
-            if shared and shared >= duplicate_overlap * min(cand.area, other.area):
+        for j in near:
+            shared = overlap(cand, instances[j])
+            if shared and shared >= duplicate_overlap * min(areas[i], areas[j]):
                 duplicate = True
                 break
         if not duplicate:
-            kept.append(cand)
-    return kept
+            kept[n_kept] = i
+            n_kept += 1
+    return [instances[i] for i in kept[:n_kept]]
 
 
 def audit(

@@ -39,3 +39,51 @@ def test_superpixel_seeds_stay_inside_the_image():
     assert labels.min() >= 0 and labels.max() < n
     seeds_down = np.arange(step / 2, 1194, step).astype(int).size - 1  # the seed row off the image is dropped
     assert n == seeds_down * np.arange(step / 2, 40, step).astype(int).size
+
+
+def _drop_duplicates_pairwise(instances, *, duplicate_overlap):
+    """The audit's duplicate rule as it was written before session 8: every kept instance checked in turn."""
+    from app.perception.audit import REGION_CLASSES
+    from app.perception.instances import overlap
+
+    order = sorted(range(len(instances)), key=lambda i: -instances[i].score)
+    kept = []
+    for i in order:
+        cand = instances[i]
+        duplicate = False
+        for other in kept:
+            if (cand.label in REGION_CLASSES) != (other.label in REGION_CLASSES):
+                continue
+            ax0, ay0, ax1, ay1 = cand.bbox
+            bx0, by0, bx1, by1 = other.bbox
+            if not (ax0 < bx1 and bx0 < ax1 and ay0 < by1 and by0 < ay1):
+                continue
+            shared = overlap(cand, other)
+            if shared and shared >= duplicate_overlap * min(cand.area, other.area):
+                duplicate = True
+                break
+        if not duplicate:
+            kept.append(cand)
+    return kept
+
+
+def test_drop_duplicates_keeps_what_the_pairwise_rule_kept():
+    """Crowded random instances (objects and regions, nested, touching, repeated scores): the same instances
+    kept, in the same order."""
+    from app.perception.audit import drop_duplicates
+    from app.perception.instances import Instance
+
+    rng = np.random.default_rng(3)
+    labels = ["vehicle", "person", "building", "road", "grass", "smoke", "debris"]
+    for _trial in range(20):
+        instances = []
+        for _ in range(int(rng.integers(0, 120))):
+            h, w = (int(v) for v in rng.integers(1, 30, 2))
+            mask = rng.random((h, w)) < rng.uniform(0.3, 1.0)
+            mask[h // 2, w // 2] = True
+            instances.append(Instance(str(rng.choice(labels)), mask, int(rng.integers(0, 80)), int(rng.integers(0, 80)),
+                                      float(rng.choice([0.5, 0.7, rng.random()]))))
+        for share in (0.3, 0.6):
+            fast = drop_duplicates(instances, duplicate_overlap=share)
+            slow = _drop_duplicates_pairwise(instances, duplicate_overlap=share)
+            assert [id(i) for i in fast] == [id(i) for i in slow]
