@@ -97,17 +97,20 @@ def encode_crop_rle(inst: Instance, shape: tuple[int, int]) -> MaskRLE:
     row_idx, col_idx = np.nonzero(np.diff(padded, axis=1))  # alternating run starts / ends, row-major
     flat = (row_idx + inst.y0) * cols + col_idx + inst.x0
     boundaries = np.concatenate(([0], flat, [rows * cols]))
-    counts: list[int] = []
-    join = False  # a zero-length run (one row's run touching the next row's) joins its neighbours
-    for run in np.diff(boundaries).tolist():
-        if run == 0 and counts:
-            join = True
-        elif join:
-            counts[-1] += run
-            join = False
-        else:
-            counts.append(run)
-    return MaskRLE(size=(rows, cols), counts=[int(c) for c in counts])
+    runs = np.diff(boundaries)
+    # a zero-length run (one row's run touching the next row's) joins its neighbours; a trailing one is dropped
+    zero = np.flatnonzero(runs[1:] == 0) + 1
+    if zero.size == 0:
+        return MaskRLE(size=(rows, cols), counts=runs.tolist())
+    new_run = np.ones(runs.size, bool)
+    new_run[zero] = False
+    new_run[zero[zero + 1 < runs.size] + 1] = False
+    keep = np.ones(runs.size, bool)
+    keep[zero] = False
+    group = np.cumsum(new_run[keep]) - 1
+    counts = np.zeros(int(group[-1]) + 1, np.int64) if group.size else np.zeros(0, np.int64)
+    np.add.at(counts, group, runs[keep])
+    return MaskRLE(size=(rows, cols), counts=counts.tolist())
 
 
 def to_semantic_map(

@@ -87,3 +87,41 @@ def test_drop_duplicates_keeps_what_the_pairwise_rule_kept():
             fast = drop_duplicates(instances, duplicate_overlap=share)
             slow = _drop_duplicates_pairwise(instances, duplicate_overlap=share)
             assert [id(i) for i in fast] == [id(i) for i in slow]
+
+
+def _rle_counts_loop(inst, shape):
+    """The run lengths as encode_crop_rle computed them before session 8 (a Python loop over the runs)."""
+    rows, cols = shape
+    padded = np.zeros((inst.mask.shape[0], inst.mask.shape[1] + 2), dtype=np.int8)
+    padded[:, 1:-1] = inst.mask
+    row_idx, col_idx = np.nonzero(np.diff(padded, axis=1))
+    flat = (row_idx + inst.y0) * cols + col_idx + inst.x0
+    counts, join = [], False
+    for run in np.diff(np.concatenate(([0], flat, [rows * cols]))).tolist():
+        if run == 0 and counts:
+            join = True
+        elif join:
+            counts[-1] += run
+            join = False
+        else:
+            counts.append(run)
+    return counts
+
+
+def test_run_lengths_are_the_loops_and_decode_to_the_mask():
+    """Masks touching every border, full rows that join across row ends, the whole image, an empty crop."""
+    from app.domain.masks import decode_rle
+    from app.perception.instances import Instance, encode_crop_rle
+
+    rng = np.random.default_rng(5)
+    shape = (23, 17)
+    cases = [Instance("x", np.ones(shape, bool), 0, 0, 1.0), Instance("x", np.zeros((3, 4), bool), 2, 2, 1.0)]
+    for _ in range(300):
+        h, w = int(rng.integers(1, shape[0] + 1)), int(rng.integers(1, shape[1] + 1))
+        mask = rng.random((h, w)) < rng.choice([0.1, 0.5, 0.95])
+        mask[rng.random(h) < 0.3] = True  # full rows: runs that end at the row end and go on in the next row
+        cases.append(Instance("x", mask, int(rng.integers(0, shape[1] - w + 1)), int(rng.integers(0, shape[0] - h + 1)), 1.0))
+    for inst in cases:
+        rle = encode_crop_rle(inst, shape)
+        assert rle.counts == _rle_counts_loop(inst, shape)
+        assert np.array_equal(decode_rle(rle), inst.full_mask(shape))
