@@ -39,8 +39,16 @@ def _box(img: np.ndarray, size_px: float) -> np.ndarray:
     return cv2.blur(img, (k, k), borderType=cv2.BORDER_REFLECT)
 
 
-def pixel_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
-    """(rows, cols, F) float32 features, F = len(FEATURE_NAMES)."""
+def _interleave(planes: list[np.ndarray]) -> np.ndarray:
+    """(rows, cols, len(planes)) float32 from 2-D planes: one cv2.merge, not a strided write per plane
+    (34 planes: 0.04 s against 0.24 s at a megapixel). The values are the planes' cast to float32, as an
+    assignment into a float32 array casts them."""
+    return cv2.merge([np.ascontiguousarray(p, dtype=np.float32) for p in planes])
+
+
+def _pixel_planes(image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[list[np.ndarray], dict]:
+    """The planes of :func:`pixel_features` in :data:`FEATURE_NAMES` order, and the intermediates
+    :func:`photo_features` reads again (rgb, L, its Sobel gradients, ExG)."""
     rgb = image_rgb.astype(np.float32) / 255.0
     total = rgb.sum(axis=2, keepdims=True) + 1e-3
     chroma = rgb / total
@@ -60,10 +68,11 @@ def pixel_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
     dist_bg = np.sqrt(((L - med_L) / 2) ** 2 + dA**2 + dB**2)
 
     px = [s / meters_per_pixel for s in SCALES_M]
+    LL = L * L
     mean_f = _box(L, px[0])
-    std_fine = np.sqrt(np.maximum(_box(L * L, px[0]) - mean_f**2, 0))
+    std_fine = np.sqrt(np.maximum(_box(LL, px[0]) - mean_f**2, 0))
     mean_o = _box(L, px[1])
-    std_obj = np.sqrt(np.maximum(_box(L * L, px[1]) - mean_o**2, 0))
+    std_obj = np.sqrt(np.maximum(_box(LL, px[1]) - mean_o**2, 0))
     gx = cv2.Sobel(L, cv2.CV_32F, 1, 0, ksize=3)
     gy = cv2.Sobel(L, cv2.CV_32F, 0, 1, ksize=3)
     grad = np.sqrt(gx * gx + gy * gy)
@@ -73,20 +82,22 @@ def pixel_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
     r_ctx, g_ctx = _box(r, px[2]), _box(g, px[2])
     blue_red = b - r
     exg = 2 * g - r - b
-    feats = [
+    planes = [
         r, g, b, L, A, B, sat, val, np.cos(hue) * sat, np.sin(hue) * sat, exg, 1.4 * r - g,
         L / med_L, dA, dB, dist_bg,
         std_fine * 5, std_obj * 5, _box(grad, px[0]), _box(grad, px[1]),
-        L_ctx / med_L, _box(dA, px[2]), _box(dB, px[2]), (L - _box(L, px[2])) / med_L,
+        L_ctx / med_L, _box(dA, px[2]), _box(dB, px[2]), (L - L_ctx) / med_L,
         _box(sat, px[1]), _box(edges, px[1]),
         L / (L_ctx + 0.02), np.sqrt((r - r_ctx) ** 2 + (g - g_ctx) ** 2) * 5, (blue_red - _box(blue_red, px[2])) * 5,
-        np.sqrt(np.maximum(_box(L * L, px[2]) - L_ctx**2, 0)) * 5, _box(grad, px[2]), _box(exg, px[2]),
+        np.sqrt(np.maximum(_box(LL, px[2]) - L_ctx**2, 0)) * 5, _box(grad, px[2]), _box(exg, px[2]),
         _box(L, px[3]) / med_L, _box(dist_bg, px[1]),
     ]
-    out = np.empty((*L.shape, len(feats)), np.float32)
-    for k, f in enumerate(feats):
-        out[..., k] = f
-    return out
+    return planes, {"rgb": rgb, "L": L, "LL": LL, "gx": gx, "gy": gy, "exg": exg}
+
+
+def pixel_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
+    """(rows, cols, F) float32 features, F = len(FEATURE_NAMES)."""
+    return _interleave(_pixel_planes(image_rgb, meters_per_pixel)[0])
 
 
 #: window sizes [m] of the photograph cues: local contrast, shadow neighbourhood, structure
@@ -106,29 +117,30 @@ def photo_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
     pixel and whether one lies next to it: an elevated object casts one), the coherence of gradient
     orientation (rectilinear roofs and linear roads are coherent, canopy and lawn are not) and wide
     context of greenness and texture (canopy against lawn)."""
-    base = pixel_features(image_rgb, meters_per_pixel)
-    rgb = image_rgb.astype(np.float32) / 255.0
-    L = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)[..., 0] / 100.0
+    planes, shared = _pixel_planes(image_rgb, meters_per_pixel)
+    # the same rgb, L (CIELAB of the same image) and gradients as pixel_features', computed there once
+    rgb, L, LL, gx, gy = shared["rgb"], shared["L"], shared["LL"], shared["gx"], shared["gy"]
     px = [s / meters_per_pixel for s in PHOTO_SCALES_M]
     extra = []
+    means, squares = [], []
     for size in px[:2]:
         mean = _box(L, size)
-        std = np.sqrt(np.maximum(_box(L * L, size) - mean**2, 0))
+        square = _box(LL, size)
+        std = np.sqrt(np.maximum(square - mean**2, 0))
         extra.append((L - mean) / (std + 0.03))
+        means.append(mean)
+        squares.append(square)
     # shadow: darker than the wide surroundings (a soft score, not a threshold), chroma kept
     wide = _box(L, px[2]) + 1e-3
     dark = np.clip((0.75 * wide - L) / wide, 0, 1)
     radius = max(int(round(2.0 / meters_per_pixel)), 1)
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
     extra += [dark, _box(dark, px[0]), _box(dark, px[1]), cv2.dilate(dark, kernel)]
-    gx = cv2.Sobel(L, cv2.CV_32F, 1, 0, ksize=3)
-    gy = cv2.Sobel(L, cv2.CV_32F, 0, 1, ksize=3)
     for size in px[:2]:
         jxx, jyy, jxy = _box(gx * gx, size), _box(gy * gy, size), _box(gx * gy, size)
         extra.append(np.sqrt((jxx - jyy) ** 2 + 4 * jxy**2) / (jxx + jyy + 1e-4))
-    exg = base[..., FEATURE_NAMES.index("exg")]
-    mean_w = _box(L, px[1])
-    extra += [_box(exg, px[2]), np.sqrt(np.maximum(_box(L * L, px[1]) - mean_w**2, 0)) * 5,
+    exg = np.ascontiguousarray(planes[FEATURE_NAMES.index("exg")], dtype=np.float32)
+    extra += [_box(exg, px[2]), np.sqrt(np.maximum(squares[1] - means[1]**2, 0)) * 5,
               _box(np.clip(exg, 0, None) * (dark > 0.2), px[0]) * 5]
     # colour constancy: grey-world chromaticity and image-robust z-scores (camera / season / tile changes)
     step = max(1, int(np.sqrt(L.size / 40_000)))
@@ -138,9 +150,5 @@ def photo_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
     for f in (L, exg):
         lo, mid, hi = np.percentile(f[::step, ::step], (25, 50, 75))
         extra.append((f - mid) / (hi - lo + 0.02))
-    out = np.empty((*L.shape, base.shape[2] + len(extra)), np.float32)
-    out[..., : base.shape[2]] = base
-    del base
-    for k, f in enumerate(extra):
-        out[..., len(FEATURE_NAMES) + k] = f
-    return out
+    del shared, grey
+    return _interleave(planes + extra)

@@ -125,3 +125,21 @@ def test_run_lengths_are_the_loops_and_decode_to_the_mask():
         rle = encode_crop_rle(inst, shape)
         assert rle.counts == _rle_counts_loop(inst, shape)
         assert np.array_equal(decode_rle(rle), inst.full_mask(shape))
+
+
+def test_feature_planes_are_interleaved_as_an_assignment_would():
+    """One cv2.merge gives what a float32 assignment per plane gave (float64 planes rounded the same way);
+    the photo features begin with the pixel features, bit for bit (they share their planes now)."""
+    from app.perception.features import FEATURE_NAMES, _interleave, photo_features, pixel_features
+
+    rng = np.random.default_rng(2)
+    planes = [rng.random((37, 29)), rng.random((37, 29), dtype=np.float32), rng.random((37, 58))[:, ::2]]
+    out = np.empty((37, 29, 3), np.float32)
+    for k, p in enumerate(planes):
+        out[..., k] = p
+    assert _interleave(planes).tobytes() == out.tobytes()
+    image = rng.integers(0, 256, (90, 70, 3), dtype=np.uint8)
+    image[20:50, 10:40] = (40, 160, 60)
+    pixel, photo = pixel_features(image, 0.1), photo_features(image, 0.1)
+    assert pixel.shape == (90, 70, len(FEATURE_NAMES)) and pixel.dtype == np.float32
+    assert photo[..., : len(FEATURE_NAMES)].tobytes() == pixel.tobytes()
