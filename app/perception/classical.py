@@ -43,7 +43,7 @@ from app.perception.audit import AuditConfig, audit
 from app.perception.boundaries import refine_boundaries
 from app.perception.features import pixel_features
 from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
-from app.perception.instances import Instance, to_semantic_map
+from app.perception.instances import Instance, to_semantic_map, zero_padded
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
 from app.perception.pretrained import CUE_ROUTES, HEAD_WEIGHTS, PretrainedHead
@@ -147,7 +147,7 @@ def split_road_network(inst: Instance, meters_per_pixel: float) -> list[Instance
 
 def fill_holes(mask: np.ndarray) -> np.ndarray:
     """The mask with enclosed holes filled (chimneys, skylights, dark roof details)."""
-    padded = np.pad(mask.astype(np.uint8), 1)
+    padded = zero_padded(mask, 1)
     flood = padded.copy()
     cv2.floodFill(flood, None, (0, 0), 1)
     return (padded | (1 - flood))[1:-1, 1:-1].astype(mask.dtype)

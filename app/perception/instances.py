@@ -63,6 +63,15 @@ class Instance:
         return float(cols.mean() + self.x0 + 0.5), float(rows.mean() + self.y0 + 0.5)
 
 
+def zero_padded(mask: np.ndarray, width: int, dtype=np.uint8) -> np.ndarray:
+    """``np.pad(mask, width)`` as ``dtype`` (zeros around it), without np.pad's per-call overhead (about 100 us:
+    it is called once per candidate component)."""
+    rows, cols = mask.shape
+    out = np.zeros((rows + 2 * width, cols + 2 * width), dtype)
+    out[width : width + rows, width : width + cols] = mask
+    return out
+
+
 def union(a: Instance, b: Instance, *, score: float | None = None) -> Instance:
     """One instance covering both masks, labelled as ``a``."""
     ax0, ay0, ax1, ay1 = a.bbox

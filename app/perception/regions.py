@@ -19,7 +19,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.perception.instances import Instance
+from app.perception.instances import Instance, zero_padded
 from app.perception.mlp import PixelMLP
 
 REGION_WEIGHTS = Path(__file__).with_name("data") / "region_mlp.npz"
@@ -61,7 +61,7 @@ def geometry(mask: np.ndarray, mpp: float) -> np.ndarray:
     long_side, short_side = max(w, h, 1.0), max(min(w, h), 1.0)
     hull = cv2.contourArea(cv2.convexHull(pts)) if len(pts) >= 3 else area
     perimeter = sum(cv2.arcLength(c, True) for c in contours) + 1.0
-    dist = cv2.distanceTransform(np.pad(m8, 1), cv2.DIST_L2, 3)[1:-1, 1:-1]
+    dist = cv2.distanceTransform(zero_padded(m8, 1), cv2.DIST_L2, 3)[1:-1, 1:-1]
     thickness = float(dist[mask].mean()) if area else 0.0
     return np.array([
         np.log(area * mpp**2 + 1e-3), np.log(long_side * mpp), np.log(short_side * mpp), short_side / long_side,

@@ -24,6 +24,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from app.perception.instances import zero_padded
+
 #: the cue works at this ground resolution (or the image's own when coarser) [m/px]
 ROOF_MPP = 0.4
 #: smoothing before the edges [m]
@@ -62,7 +64,7 @@ def _working(image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray
 
 
 def _fill_holes(mask: np.ndarray) -> np.ndarray:
-    padded = np.pad(mask.astype(np.uint8), 1)
+    padded = zero_padded(mask, 1)
     flood = padded.copy()
     cv2.floodFill(flood, None, (0, 0), 1)
     return (padded | (1 - flood))[1:-1, 1:-1].astype(bool)

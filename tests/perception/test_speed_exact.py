@@ -143,3 +143,14 @@ def test_feature_planes_are_interleaved_as_an_assignment_would():
     pixel, photo = pixel_features(image, 0.1), photo_features(image, 0.1)
     assert pixel.shape == (90, 70, len(FEATURE_NAMES)) and pixel.dtype == np.float32
     assert photo[..., : len(FEATURE_NAMES)].tobytes() == pixel.tobytes()
+
+
+def test_zero_padded_is_np_pad():
+    from app.perception.instances import zero_padded
+
+    rng = np.random.default_rng(4)
+    for mask in (rng.random((13, 7)) < 0.5, (rng.random((5, 9)) < 0.5).astype(np.uint8) * 255, np.ones((1, 1), bool)):
+        for width in (1, 3):
+            expected = np.pad(mask.astype(np.uint8), width)
+            got = zero_padded(mask, width)
+            assert got.dtype == expected.dtype and np.array_equal(got, expected)
