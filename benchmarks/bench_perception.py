@@ -1,10 +1,14 @@
 """Perception benchmark: speed and peak memory at 1000x1000, and Table I on held-out renders.
 
-    python benchmarks/bench_perception.py speed [--runs 5]     # median wall time, peak RSS
+    python benchmarks/bench_perception.py speed [--runs 5] [--routes synthetic render photo]   # per route
     python benchmarks/bench_perception.py heldout [--seeds 9000 9001 9002]
     python benchmarks/bench_perception.py layouts [--seeds 9100 ... 9105]   # held-out random layouts
     python benchmarks/bench_perception.py real [--part test|dev]   # real Dubai / NEON, independent renderer
-    python benchmarks/bench_perception.py speed --size 6000   # a 6000x6000 photograph (reduced, bounded memory)
+    python benchmarks/bench_perception.py speed --size 6000   # 6000x6000 mosaics (reduced, bounded memory)
+
+``speed`` times one perception per route (synthetic, render, photo; ``--photo``: the photo route only), each
+route in a process of its own: median wall and CPU seconds (user + sys of the process: on a loaded machine
+the CPU time is the figure to compare) and the process's peak RSS.
 
 Held-out renders draw every built-in layout under random styles (palette, sun, exposure,
 texture scale, noise, blur, ground resolution 0.7-1.5x) from seeds the classifier never saw
@@ -18,8 +22,11 @@ layouts from other seeds); even seeds are outdoor, odd indoor, and the inventory
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -42,36 +49,87 @@ from tools.perception.training import (
     scene_layouts,
 )
 
+#: the image each route is timed on (:func:`speed_image`): the committed small city (render route), a busy
+#: broad-look development render (synthetic route: the style-shift renderer seen through "another renderer",
+#: seed 7103 of ``tools.perception.style_shift.DEV_BROAD_SEEDS``, the busiest of the dev set) and a real Dubai
+#: tile (photo route, from ../shared/data/real)
+SPEED_ROUTES = ("synthetic", "render", "photo")
 
-def speed(runs: int, size: int = 1000, photo: bool = False) -> None:
-    """Median time and peak RSS of one perception at ``size`` x ``size``: the committed small city (render
-    path) or, with ``photo``, a real Dubai tile (photo path) when ../shared/data/real is there."""
-    backend = build_perception(Settings())
-    source = ROOT / "scenarios" / "small_city" / "image.png"
-    mpp = 0.25 * 1120 / size
-    if photo:
+
+def speed_image(route: str, size: int) -> tuple[np.ndarray, float]:
+    """(RGB image of ``size`` x ``size``, m/px) that the default sends to ``route``. Smaller sources are mirrored
+    into a mosaic (a big image with native detail, not an upsample) when ``size`` is larger than they are."""
+    if route == "photo":
         from app.perception.realdata import real_root
 
         source = real_root() / "dubai" / "tile4" / "images" / "image_part_001.jpg"
-        mpp = 1.0 * 1099 / size
-    image = cv2.cvtColor(cv2.imread(str(source)), cv2.COLOR_BGR2RGB)
-    if size > max(image.shape[:2]):
-        # a big photograph with native detail: the image mirrored into a mosaic, not upsampled
-        reps = (-(-size // image.shape[0]), -(-size // image.shape[1]), 1)
-        image = np.ascontiguousarray(np.tile(image, reps)[:size, :size])
-        mpp = 1.0 if photo else 0.25
+        if not source.is_file():
+            raise FileNotFoundError(f"{source} (the real data of ../shared/data/real)")
+        image, mpp = cv2.cvtColor(cv2.imread(str(source)), cv2.COLOR_BGR2RGB), 1.0
+    elif route == "synthetic":
+        from tools.perception.style_shift import broad_variant
+
+        image, truth = broad_variant(7103)
+        mpp = float(truth["meters_per_pixel"])
     else:
-        image = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA)
-    times = []
+        image = cv2.cvtColor(cv2.imread(str(ROOT / "scenarios" / "small_city" / "image.png")), cv2.COLOR_BGR2RGB)
+        mpp = 0.25
+    if size > max(image.shape[:2]):
+        reps = (-(-size // image.shape[0]), -(-size // image.shape[1]), 1)
+        return np.ascontiguousarray(np.tile(image, reps)[:size, :size]), mpp
+    # resized to a square (as before session 8: a non-square source is stretched); m/px of its long side
+    mpp *= max(image.shape[:2]) / size
+    return cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA), mpp
+
+
+def _cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def speed_route(route: str, runs: int, size: int) -> dict:
+    """One route timed in this process: median wall and CPU (user + sys of the process, every thread) seconds
+    per perception, and the process's peak RSS. A warm-up on a 256-px crop first (the network's first forward
+    allocates; a service has done it before its first request)."""
+    backend = build_perception(Settings())
+    image, mpp = speed_image(route, size)
+    taken = backend.route(image) if hasattr(backend, "route") else "?"
+    perceive_scene(backend, np.ascontiguousarray(image[:256, :256]), meters_per_pixel=mpp, scene_profile="small city")
+    walls, cpus = [], []
+    smap = None
     for _ in range(runs):
-        # a new image each run: the photo path keeps the last image's probabilities for the targeted finds
+        # a new image each run: the gate and the photo path keep the last image's results for the targeted finds
         image[0, 0, 0] = (int(image[0, 0, 0]) + 1) % 256
-        start = time.perf_counter()
+        wall, cpu = time.perf_counter(), _cpu_seconds()
         smap = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile="small city")
-        times.append(time.perf_counter() - start)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"{size}x{size} ({'photo' if photo else 'render'}), {runs} runs: median {statistics.median(times):.2f} s (min {min(times):.2f}, "
-          f"max {max(times):.2f}), {len(smap.objects)} objects, peak RSS {peak_mb:.0f} MB")
+        cpus.append(_cpu_seconds() - cpu)
+        walls.append(time.perf_counter() - wall)
+    return {"route": route, "taken": taken, "size": size, "mpp": mpp, "runs": runs,
+            "wall": statistics.median(walls), "wall_min": min(walls), "wall_max": max(walls),
+            "cpu": statistics.median(cpus), "cpu_min": min(cpus), "cpu_max": max(cpus),
+            "objects": len(smap.objects), "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+            "load": os.getloadavg()[0]}
+
+
+def speed(runs: int, size: int = 1000, routes=SPEED_ROUTES) -> list[dict]:
+    """Each route in a process of its own (so that each peak RSS is that route's), one line per route."""
+    results = []
+    for route in routes:
+        cmd = [sys.executable, str(Path(__file__).resolve()), "speed-one", route, "--runs", str(runs), "--size", str(size)]
+        done = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=str(ROOT))
+        lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+        if done.returncode != 0 or not lines:
+            tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+            print(f"{size}x{size} {route}: not measured ({tail})")
+            continue
+        r = json.loads(lines[-1])
+        results.append(r)
+        note = "" if r["taken"] == route else f" (the gate sent it to {r['taken']})"
+        print(f"{size}x{size} {route:9s}{note}: {runs} runs, median wall {r['wall']:.2f} s (min {r['wall_min']:.2f}, "
+              f"max {r['wall_max']:.2f}), median CPU {r['cpu']:.2f} s user+sys (min {r['cpu_min']:.2f}, "
+              f"max {r['cpu_max']:.2f}), peak RSS {r['peak_mb']:.0f} MB, {r['objects']} objects, "
+              f"{r['mpp']:.3f} m/px, load {r['load']:.1f}", flush=True)
+    return results
 
 
 def heldout(seeds: list[int]) -> None:
@@ -114,7 +172,12 @@ def main() -> int:
     p = sub.add_parser("speed")
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--size", type=int, default=1000)
-    p.add_argument("--photo", action="store_true", help="a real photograph (photo path) instead of a render")
+    p.add_argument("--photo", action="store_true", help="the photo route only (a real photograph)")
+    p.add_argument("--routes", nargs="+", choices=SPEED_ROUTES, default=list(SPEED_ROUTES))
+    p = sub.add_parser("speed-one", help="one route in this process (what speed runs per route)")
+    p.add_argument("route", choices=SPEED_ROUTES)
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--size", type=int, default=1000)
     sub.add_parser("real", add_help=False, help="bench_perception_real.py: real imagery, independent renderer")
     p = sub.add_parser("heldout")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS))
@@ -124,7 +187,9 @@ def main() -> int:
     if rest and args.what != "real":
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     if args.what == "speed":
-        speed(args.runs, args.size, args.photo)
+        speed(args.runs, args.size, ["photo"] if args.photo else args.routes)
+    elif args.what == "speed-one":
+        print(json.dumps(speed_route(args.route, args.runs, args.size)))
     elif args.what == "real":
         from bench_perception_real import main as real_main
 

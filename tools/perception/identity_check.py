@@ -1,0 +1,153 @@
+"""Are the default's maps unchanged? Fingerprints of the semantic map and its occupancy grid (Phi) on a fixed
+set of development images, on every route, to compare two versions of the code (session 8, issue 13's speed
+work: a speed-up must leave every map bit for bit as it was, or be measured as a change).
+
+    python -m tools.perception.identity_check record OUT.json [--quick]   # on this checkout
+    python -m tools.perception.identity_check compare BEFORE.json AFTER.json   # exit 1 on any difference
+
+The images (development data only; nothing held out):
+
+* three built-in scenes (small_city, agriculture, warehouse) at their own size, each forced through every
+  route of the default (render, synthetic, photo: the gate's choice replaced, the rest of the pipeline,
+  the pretrained cue included, as the default runs it);
+* style-shifted dev renders (``tools.perception.style_shift``: shift 7000-7002, broad 7103 and 7106, resized
+  to 1000 px as the speed benchmark does), on the gate's own route;
+* real dev tiles (the split's Dubai dev part, tile 4 parts 7 and 8, from ../shared/data/real), on the gate's
+  own route, when present.
+
+Each entry records the route, sha256 of ``SemanticMap.model_dump_json()`` and of Phi's cells, the object count
+and the occupied share, and the CPU seconds of the call (information only; never compared).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import resource
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+BUILTIN = ("small_city", "agriculture", "warehouse")
+ROUTES = ("render", "synthetic", "photo")
+SHIFT_SEEDS = (7000, 7001, 7002)
+BROAD_SEEDS = (7103, 7106)
+DUBAI_DEV = ("tile4/image_part_007.jpg", "tile4/image_part_008.jpg")
+
+
+def _cpu() -> float:
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    return u.ru_utime + u.ru_stime
+
+
+def images(quick: bool = False):
+    """(name, RGB image, m/px, forced route or None) of the check set; ``quick``: one of each kind."""
+    from app.perception.realdata import read_rgb, real_root
+
+    for name in BUILTIN[:1] if quick else BUILTIN:
+        scene = ROOT / "scenarios" / name
+        mpp = float(json.loads((scene / "scenario.json").read_text())["meters_per_pixel"])
+        image = read_rgb(scene / "image.png")
+        for route in ROUTES:
+            yield f"{name}@{route}", image, mpp, route
+    from tools.perception.style_shift import broad_variant, shifted_variant
+
+    drawn = [(f"shift_{s}", shifted_variant, s) for s in SHIFT_SEEDS[:1] if quick] if quick else \
+        [(f"shift_{s}", shifted_variant, s) for s in SHIFT_SEEDS]
+    drawn += [(f"broad_{s}", broad_variant, s) for s in (BROAD_SEEDS[:1] if quick else BROAD_SEEDS)]
+    for name, draw, seed in drawn:
+        image, truth = draw(seed)
+        f = 1000 / max(image.shape[:2])
+        mpp = float(truth["meters_per_pixel"]) / f
+        image = cv2.resize(image, (1000, 1000), interpolation=cv2.INTER_AREA if f < 1 else cv2.INTER_LINEAR)
+        yield name, image, mpp, None
+    for rel in DUBAI_DEV[:1] if quick else DUBAI_DEV:
+        path = real_root() / "dubai" / rel.split("/")[0] / "images" / rel.split("/")[1]
+        if path.is_file():
+            yield f"dubai_{rel.replace('/', '_')}", read_rgb(path), 1.0, None
+
+
+def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None) -> dict:
+    from app.perception.occupancy import semantic_to_grid
+    from app.perception.scene import perceive_scene
+
+    gate_route = backend.route
+    if route is not None:
+        backend.route = lambda _image: route
+    try:
+        taken = backend.route(image)
+        cpu = _cpu()
+        smap = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile="outdoor aerial image")
+        cpu = _cpu() - cpu
+    finally:
+        backend.route = gate_route
+    cells = semantic_to_grid(smap, shape=image.shape[:2], meters_per_pixel=mpp).cells
+    return {
+        "route": taken,
+        "map_sha256": hashlib.sha256(smap.model_dump_json().encode()).hexdigest(),
+        "grid_sha256": hashlib.sha256(np.ascontiguousarray(cells).tobytes()).hexdigest(),
+        "objects": len(smap.objects),
+        "occupied_share": round(float((cells >= 2).mean()), 6),
+        "cpu_s": round(cpu, 2),
+    }
+
+
+def record(out: Path, quick: bool = False) -> dict:
+    from app.config import Settings
+    from app.perception.factory import build_perception
+
+    backend = build_perception(Settings())
+    result = {}
+    for name, image, mpp, route in images(quick):
+        result[name] = fingerprint(backend, image, mpp, route)
+        r = result[name]
+        print(f"{name:32s} {r['route']:9s} objects {r['objects']:4d} occupied {r['occupied_share']:.4f} "
+              f"map {r['map_sha256'][:12]} grid {r['grid_sha256'][:12]} cpu {r['cpu_s']:.2f} s", flush=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def compare(before: dict, after: dict) -> list[str]:
+    """The differences (an empty list: the same maps and grids everywhere both were recorded)."""
+    problems = []
+    for name in sorted(set(before) | set(after)):
+        if name not in before or name not in after:
+            problems.append(f"{name}: only in {'after' if name in after else 'before'}")
+            continue
+        a, b = before[name], after[name]
+        for key in ("route", "map_sha256", "grid_sha256"):
+            if a[key] != b[key]:
+                problems.append(f"{name}: {key} differs ({a[key][:16]} -> {b[key][:16]}; objects {a['objects']} -> "
+                                f"{b['objects']}, occupied {a['occupied_share']} -> {b['occupied_share']})")
+    return problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="what", required=True)
+    p = sub.add_parser("record")
+    p.add_argument("out", type=Path)
+    p.add_argument("--quick", action="store_true", help="one image of each kind")
+    p = sub.add_parser("compare")
+    p.add_argument("before", type=Path)
+    p.add_argument("after", type=Path)
+    args = parser.parse_args(argv)
+    if args.what == "record":
+        record(args.out, args.quick)
+        return 0
+    problems = compare(json.loads(args.before.read_text()), json.loads(args.after.read_text()))
+    before = json.loads(args.before.read_text())
+    print("\n".join(problems) if problems else f"identical: {len(before)} maps and grids")
+    cpu_b = sum(v["cpu_s"] for v in before.values())
+    cpu_a = sum(v["cpu_s"] for v in json.loads(args.after.read_text()).values())
+    print(f"CPU of the perceptions (information, load-dependent): {cpu_b:.1f} s -> {cpu_a:.1f} s")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    raise SystemExit(main())
