@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 from enum import StrEnum
+from functools import lru_cache
 
 
 class Planning(StrEnum):
@@ -204,8 +205,10 @@ SYNONYMS: dict[str, str] = {
 }
 
 
+@lru_cache(maxsize=4096)
 def normalise_label(label: str) -> str:
-    """Map a free-form label to an ontology class; unknown labels come back cleaned, unchanged."""
+    """Map a free-form label to an ontology class; unknown labels come back cleaned, unchanged. Memoised: a
+    pure function of the string, called for every candidate instance (about 60 us a call)."""
     key = re.sub(r"[\s\-]+", " ", label.strip().lower().strip(".,;:"))
     key = re.sub(r"[_ ]\d+$", "", key)  # "tree_3", "tree 3" -> "tree"
     key = re.sub(r"^(a|an|the) ", "", key).replace("_", " ").strip()
