@@ -136,7 +136,7 @@ SHORT_SEGMENT = 128
 
 
 def _pairwise(block: np.ndarray) -> np.ndarray:
-    """(S, C) sums over axis 1 of ``block`` (S, n, C), n <= 128, exactly as numpy's pairwise summation adds
+    """(S, C) float64 sums over axis 1 of ``block`` (S, n, C), n <= 128, exactly as numpy's pairwise summation adds
     each of them (the inner loop of ``np.add.reduce``): fewer than 8 terms one after the other, otherwise
     eight running sums over strides of 8, added as a tree, then the rest one after the other."""
     n = block.shape[1]
@@ -145,7 +145,7 @@ def _pairwise(block: np.ndarray) -> np.ndarray:
         for i in range(n):
             res += block[:, i]
         return res
-    r = block[:, :8].copy()
+    r = block[:, :8].astype(np.float64)  # float32 rows are added exactly as their float64 values
     end = n - n % 8
     for i in range(8, end, 8):
         r += block[:, i : i + 8]
@@ -176,10 +176,10 @@ def segment_sums(source: np.ndarray, rows: np.ndarray, starts: np.ndarray, squar
             out_sq[long] = np.add.reduceat(block, first, axis=0)
     for length in np.unique(lengths[lengths <= SHORT_SEGMENT]):
         sel = np.flatnonzero(lengths == length)
-        block = source[rows[starts[sel][:, None] + np.arange(length)]].astype(np.float64)  # (S, length, C)
+        block = source[rows[starts[sel][:, None] + np.arange(length)]]  # (S, length, C), added in float64
         out[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
         if square:
-            block **= 2
+            block = np.square(block, dtype=np.float64)  # the float64 values squared, as before
             out_sq[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
     return (out, out_sq) if square else out
 
