@@ -155,20 +155,20 @@ def _pairwise(block: np.ndarray) -> np.ndarray:
     return res
 
 
-def segment_sums(source: np.ndarray, rows: np.ndarray, starts: np.ndarray, square: bool = False):
-    """Sums in float64 of ``source[rows]`` (``source`` (M, C)) over the segments of ``rows`` beginning at
-    ``starts`` (increasing, non-empty, covering every row), and with ``square`` the sums of their squares:
-    ``np.add.reduceat(source[rows].astype(np.float64), starts, axis=0)`` bit for bit, computed for all the
-    segments of one length at once instead of one segment at a time (50 000 one-metre pieces of 16 pixels
-    cost reduceat 0.4 us each and column). Reduceat adds a segment as its first row plus the pairwise sum
-    of the others (:func:`_pairwise`); segments longer than :data:`SHORT_SEGMENT` go to reduceat itself."""
-    lengths = np.diff(np.append(starts, len(rows)))
-    out = np.empty((len(starts), source.shape[1]))
+def segment_sums(values: np.ndarray, starts: np.ndarray, square: bool = False):
+    """Sums in float64 of the rows of ``values`` (N, C) over the segments beginning at ``starts`` (increasing,
+    non-empty, covering every row), and with ``square`` the sums of their squares:
+    ``np.add.reduceat(values.astype(np.float64), starts, axis=0)`` bit for bit, computed for all the segments
+    of one length at once instead of one segment at a time (50 000 one-metre pieces of 16 pixels cost reduceat
+    0.4 us each and column). Reduceat adds a segment as its first row plus the pairwise sum of the others
+    (:func:`_pairwise`); segments longer than :data:`SHORT_SEGMENT` go to reduceat itself."""
+    lengths = np.diff(np.append(starts, len(values)))
+    out = np.empty((len(starts), values.shape[1]))
     out_sq = np.empty_like(out) if square else None
     long = np.flatnonzero(lengths > SHORT_SEGMENT)
     if len(long):
         at = np.concatenate([np.arange(starts[k], starts[k] + lengths[k]) for k in long])
-        block = source[rows[at]].astype(np.float64)
+        block = values[at].astype(np.float64)
         first = np.r_[0, np.cumsum(lengths[long])[:-1]]
         out[long] = np.add.reduceat(block, first, axis=0)
         if square:
@@ -176,7 +176,7 @@ def segment_sums(source: np.ndarray, rows: np.ndarray, starts: np.ndarray, squar
             out_sq[long] = np.add.reduceat(block, first, axis=0)
     for length in np.unique(lengths[lengths <= SHORT_SEGMENT]):
         sel = np.flatnonzero(lengths == length)
-        block = source[rows[starts[sel][:, None] + np.arange(length)]]  # (S, length, C), added in float64
+        block = values[starts[sel][:, None] + np.arange(length)]  # (S, length, C), added in float64
         out[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
         if square:
             block = np.square(block, dtype=np.float64)  # the float64 values squared, as before
@@ -213,11 +213,13 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
             at = 0
             for source in (feats_flat, probs_flat):
                 cols = slice(at, at + source.shape[1])
+                v = source[sorted_pixels]  # gathered once, in segment order
                 if square:
-                    out[rows_at, cols], out_sq[rows_at, cols] = segment_sums(source, sorted_pixels, starts, True)
+                    out[rows_at, cols], out_sq[rows_at, cols] = segment_sums(v, starts, True)
                 else:
-                    out[rows_at, cols] = segment_sums(source, sorted_pixels, starts)
+                    out[rows_at, cols] = segment_sums(v, starts)
                 at += source.shape[1]
+                del v
         if square:
             return out / norm[:, None], out_sq / norm[:, None]
         return out / norm[:, None]

@@ -10,7 +10,7 @@ from app.perception.regions import SHORT_SEGMENT, segment_sums
 
 def test_segment_sums_are_reduceats_sums_bit_for_bit():
     """Short segments (every length up to the reduceat fallback, the pieces' case) and long ones, values over
-    twelve orders of magnitude, rows gathered in any order: the same float64 sums and sums of squares."""
+    twelve orders of magnitude, float32 or float64 rows: the same float64 sums and sums of squares."""
     rng = np.random.default_rng(8)
     for trial in range(12):
         top = SHORT_SEGMENT + 40 if trial % 3 else 9000
@@ -20,11 +20,12 @@ def test_segment_sums_are_reduceats_sums_bit_for_bit():
         n = int(lengths.sum())
         source = (rng.standard_normal((n + 30, 6)) * 10 ** rng.uniform(-6, 6, (n + 30, 6))).astype(np.float32)
         rows = rng.permutation(n + 30)[:n]
-        sums, squares = segment_sums(source, rows, starts, square=True)
+        sums, squares = segment_sums(source[rows], starts, square=True)
         values = source[rows].astype(np.float64)
         assert np.array_equal(sums, np.add.reduceat(values, starts, axis=0))
         assert np.array_equal(squares, np.add.reduceat(values**2, starts, axis=0))
-        assert np.array_equal(segment_sums(source, rows, starts), sums)
+        assert np.array_equal(segment_sums(source[rows], starts), sums)
+        assert np.array_equal(segment_sums(values, starts), sums)  # float64 rows too
 
 
 def test_superpixel_seeds_stay_inside_the_image():
