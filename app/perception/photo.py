@@ -26,7 +26,7 @@ from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.features import PHOTO_FEATURE_NAMES, image_digest, photo_features
 from app.perception.instances import Instance, to_semantic_map
-from app.perception.mlp import PixelMLP
+from app.perception.mlp import PixelMLP, single_thread_blas
 
 PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
 #: the second stage: class probabilities of the first averaged over neighbourhoods in metres
@@ -387,7 +387,14 @@ def segment_features(image_rgb: np.ndarray, probs: np.ndarray, kept: np.ndarray,
 def segment_probabilities(model: PixelMLP, probs: np.ndarray, tables, *, batch: int = 65_536) -> np.ndarray:
     """``model`` on :func:`segment_features` without forming them: the first layer's share of a
     superpixel's table is computed once per superpixel and gathered (the same result, a fraction of
-    the work)."""
+    the work). On one BLAS thread, as every other MLP of the default (:func:`~app.perception.mlp.single_thread_blas`):
+    two threads spent 0.47 s of CPU here against 0.17 s for one on a loaded two-core machine, and the sums
+    no longer depend on the machine's thread count (they move by up to 6e-7 against two threads)."""
+    with single_thread_blas():
+        return _segment_probabilities(model, probs, tables, batch)
+
+
+def _segment_probabilities(model: PixelMLP, probs: np.ndarray, tables, batch: int) -> np.ndarray:
     labels, table, coarse, ctable = tables
     r, c, k = probs.shape
     w0 = (model.weights[0] / model.scale[:, None]).astype(np.float32)
