@@ -101,8 +101,7 @@ class PixelMLP:
                     np.maximum(h, 0, out=h)
             h -= h.max(axis=1, keepdims=True)
             np.exp(h, out=h)
-            h /= h.sum(axis=1, keepdims=True)
-            out[s : s + batch] = h
+            np.divide(h, h.sum(axis=1, keepdims=True), out=out[s : s + batch])  # straight into the output
 
     def save(self, path: Path) -> None:
         arrays = {f"w{k}": w for k, w in enumerate(self.weights)} | {f"b{k}": b for k, b in enumerate(self.biases)}
