@@ -2,8 +2,11 @@
 set of development images, on every route, to compare two versions of the code (session 8, issue 13's speed
 work: a speed-up must leave every map bit for bit as it was, or be measured as a change).
 
-    python -m tools.perception.identity_check record OUT.json [--quick]   # on this checkout
-    python -m tools.perception.identity_check compare BEFORE.json AFTER.json   # exit 1 on any difference
+    python -m tools.perception.identity_check record OUT.json [--quick] [--grids DIR]   # on this checkout
+    python -m tools.perception.identity_check compare BEFORE.json AFTER.json [--grids DIR_BEFORE DIR_AFTER]
+
+``compare`` exits 1 on any difference; with the grids saved by ``record --grids`` it also counts, per
+differing image, the cells that went from occupied (or no-fly) to free or uncertain and back.
 
 The images (development data only; nothing held out):
 
@@ -71,7 +74,7 @@ def images(quick: bool = False):
             yield f"dubai_{rel.replace('/', '_')}", read_rgb(path), 1.0, None
 
 
-def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None) -> dict:
+def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None, grid_path: Path | None = None) -> dict:
     from app.perception.occupancy import semantic_to_grid
     from app.perception.scene import perceive_scene
 
@@ -86,6 +89,8 @@ def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None) -> di
     finally:
         backend.route = gate_route
     cells = semantic_to_grid(smap, shape=image.shape[:2], meters_per_pixel=mpp).cells
+    if grid_path is not None:
+        np.savez_compressed(grid_path, cells=cells)
     return {
         "route": taken,
         "map_sha256": hashlib.sha256(smap.model_dump_json().encode()).hexdigest(),
@@ -96,14 +101,16 @@ def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None) -> di
     }
 
 
-def record(out: Path, quick: bool = False) -> dict:
+def record(out: Path, quick: bool = False, grids: Path | None = None) -> dict:
     from app.config import Settings
     from app.perception.factory import build_perception
 
     backend = build_perception(Settings())
     result = {}
+    if grids is not None:
+        grids.mkdir(parents=True, exist_ok=True)
     for name, image, mpp, route in images(quick):
-        result[name] = fingerprint(backend, image, mpp, route)
+        result[name] = fingerprint(backend, image, mpp, route, None if grids is None else grids / f"{name}.npz")
         r = result[name]
         print(f"{name:32s} {r['route']:9s} objects {r['objects']:4d} occupied {r['occupied_share']:.4f} "
               f"map {r['map_sha256'][:12]} grid {r['grid_sha256'][:12]} cpu {r['cpu_s']:.2f} s", flush=True)
@@ -111,7 +118,17 @@ def record(out: Path, quick: bool = False) -> dict:
     return result
 
 
-def compare(before: dict, after: dict) -> list[str]:
+def flips(before: Path, after: Path) -> str:
+    """Cells that changed between two saved grids: occupied (or no-fly) to passable, and back."""
+    from app.domain.grid import OCCUPIED
+
+    a, b = (np.load(p)["cells"] for p in (before, after))
+    lost = int(((a >= OCCUPIED) & (b < OCCUPIED)).sum())
+    gained = int(((a < OCCUPIED) & (b >= OCCUPIED)).sum())
+    return f"{lost} cells obstacle -> passable, {gained} passable -> obstacle, {int((a != b).sum())} changed of {a.size}"
+
+
+def compare(before: dict, after: dict, grids: tuple[Path, Path] | None = None) -> list[str]:
     """The differences (an empty list: the same maps and grids everywhere both were recorded)."""
     problems = []
     for name in sorted(set(before) | set(after)):
@@ -123,6 +140,10 @@ def compare(before: dict, after: dict) -> list[str]:
             if a[key] != b[key]:
                 problems.append(f"{name}: {key} differs ({a[key][:16]} -> {b[key][:16]}; objects {a['objects']} -> "
                                 f"{b['objects']}, occupied {a['occupied_share']} -> {b['occupied_share']})")
+        if grids is not None and a["grid_sha256"] != b["grid_sha256"]:
+            paths = [g / f"{name}.npz" for g in grids]
+            if all(p.is_file() for p in paths):
+                problems.append(f"{name}: {flips(*paths)}")
     return problems
 
 
@@ -132,14 +153,17 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("record")
     p.add_argument("out", type=Path)
     p.add_argument("--quick", action="store_true", help="one image of each kind")
+    p.add_argument("--grids", type=Path, help="save each grid here (for compare --grids)")
     p = sub.add_parser("compare")
     p.add_argument("before", type=Path)
     p.add_argument("after", type=Path)
+    p.add_argument("--grids", type=Path, nargs=2, help="the two records' grid folders")
     args = parser.parse_args(argv)
     if args.what == "record":
-        record(args.out, args.quick)
+        record(args.out, args.quick, args.grids)
         return 0
-    problems = compare(json.loads(args.before.read_text()), json.loads(args.after.read_text()))
+    problems = compare(json.loads(args.before.read_text()), json.loads(args.after.read_text()),
+                       tuple(args.grids) if args.grids else None)
     before = json.loads(args.before.read_text())
     print("\n".join(problems) if problems else f"identical: {len(before)} maps and grids")
     cpu_b = sum(v["cpu_s"] for v in before.values())

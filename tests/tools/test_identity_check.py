@@ -1,0 +1,33 @@
+"""The identity check's comparison: a changed map or grid is reported, with the cells that lost an obstacle."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tools.perception.identity_check import compare, flips
+
+
+def _entry(map_sha: str, grid_sha: str) -> dict:
+    return {"route": "render", "map_sha256": map_sha, "grid_sha256": grid_sha, "objects": 3, "occupied_share": 0.1,
+            "cpu_s": 1.0}
+
+
+def test_compare_reports_every_difference_and_nothing_else(tmp_path):
+    before = {"a": _entry("m1", "g1"), "b": _entry("m2", "g2"), "gone": _entry("m3", "g3")}
+    after = {"a": _entry("m1", "g1"), "b": _entry("m2x", "g2x"), "new": _entry("m4", "g4")}
+    problems = compare(before, after)
+    assert any(p.startswith("b: map_sha256") for p in problems) and any(p.startswith("b: grid_sha256") for p in problems)
+    assert "gone: only in before" in problems and "new: only in after" in problems
+    assert not any(p.startswith("a:") for p in problems)
+    assert compare(before, before) == []
+    grid_a, grid_b = np.zeros((4, 5), np.uint8), np.zeros((4, 5), np.uint8)
+    grid_a[0, :3] = 2  # three occupied cells: two become free, one uncertain; one free cell becomes no-fly
+    grid_b[0, 2] = 1
+    grid_b[3, 4] = 3
+    for folder, grid in (("before", grid_a), ("after", grid_b)):
+        (tmp_path / folder).mkdir()
+        np.savez_compressed(tmp_path / folder / "b.npz", cells=grid)
+    assert flips(tmp_path / "before" / "b.npz", tmp_path / "after" / "b.npz") == \
+        "3 cells obstacle -> passable, 1 passable -> obstacle, 4 changed of 20"
+    problems = compare(before, after, (tmp_path / "before", tmp_path / "after"))
+    assert "b: 3 cells obstacle -> passable, 1 passable -> obstacle, 4 changed of 20" in problems
