@@ -133,6 +133,8 @@ def tile_pieces(comp: np.ndarray, keep: np.ndarray, meters_per_pixel: float) -> 
 
 #: segments longer than this are summed by ``np.add.reduceat`` itself (few, long: its per-segment cost is small)
 SHORT_SEGMENT = 128
+#: rows of one segment length summed at once (memory: 131 072 rows x 34 columns is 36 MB in float64)
+GROUP_ROWS = 131_072
 
 
 def _pairwise(block: np.ndarray) -> np.ndarray:
@@ -175,12 +177,15 @@ def segment_sums(values: np.ndarray, starts: np.ndarray, square: bool = False):
             block **= 2
             out_sq[long] = np.add.reduceat(block, first, axis=0)
     for length in np.unique(lengths[lengths <= SHORT_SEGMENT]):
-        sel = np.flatnonzero(lengths == length)
-        block = values[starts[sel][:, None] + np.arange(length)]  # (S, length, C), added in float64
-        out[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
-        if square:
-            block = np.square(block, dtype=np.float64)  # the float64 values squared, as before
-            out_sq[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+        same = np.flatnonzero(lengths == length)
+        step = max(GROUP_ROWS // int(length), 1)  # memory: a group's rows in float64, a bounded number at a time
+        for at in range(0, len(same), step):
+            sel = same[at : at + step]
+            block = values[starts[sel][:, None] + np.arange(length)]  # (S, length, C), added in float64
+            out[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+            if square:
+                block = np.square(block, dtype=np.float64)  # the float64 values squared, as before
+                out_sq[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
     return (out, out_sq) if square else out
 
 

@@ -26,6 +26,18 @@ def test_segment_sums_are_reduceats_sums_bit_for_bit():
         assert np.array_equal(squares, np.add.reduceat(values**2, starts, axis=0))
         assert np.array_equal(segment_sums(source[rows], starts), sums)
         assert np.array_equal(segment_sums(values, starts), sums)  # float64 rows too
+    from app.perception import regions
+
+    lengths = np.repeat([1, 3, 16, 40], 50)  # groups summed a few segments at a time: the same sums
+    starts = np.r_[0, np.cumsum(lengths)[:-1]]
+    values = rng.standard_normal((int(lengths.sum()), 4))
+    whole = segment_sums(values, starts, square=True)
+    saved, regions.GROUP_ROWS = regions.GROUP_ROWS, 50
+    try:
+        chunked = segment_sums(values, starts, square=True)
+    finally:
+        regions.GROUP_ROWS = saved
+    assert all(np.array_equal(a, b) for a, b in zip(whole, chunked))
 
 
 def test_superpixel_seeds_stay_inside_the_image():
