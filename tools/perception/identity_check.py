@@ -20,6 +20,11 @@ The images (development data only; nothing held out):
 
 Each entry records the route, sha256 of ``SemanticMap.model_dump_json()`` and of Phi's cells, the object count
 and the occupied share, and the CPU seconds of the call (information only; never compared).
+
+Compare records of the same image set in the same order (both full or both ``--quick``): a map depends on the
+perceptions before it in the process, because GrabCut (:mod:`app.perception.boundaries`) draws its k-means
+start from OpenCV's global random state (found in session 8: the same image perceived twice in one process
+gives two maps; with ``cv2.setRNGSeed`` fixed before each they are the same).
 """
 
 from __future__ import annotations
