@@ -26,7 +26,7 @@ from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.features import PHOTO_FEATURE_NAMES, image_digest, photo_features
 from app.perception.instances import Instance, to_semantic_map
-from app.perception.mlp import PixelMLP
+from app.perception.mlp import PixelMLP, single_thread_blas
 
 PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
 #: the second stage: class probabilities of the first averaged over neighbourhoods in metres
@@ -280,8 +280,10 @@ def superpixels(image_rgb: np.ndarray, meters_per_pixel: float, size_m: float = 
     grid of ``size_m`` (at least 4 px), so segment edges follow roof, road and garden edges."""
     rows, cols = image_rgb.shape[:2]
     step = max(size_m / meters_per_pixel, 4.0)
+    # arange's float steps can overshoot its stop by a rounding error: a seed on row ``rows`` is dropped
     ys = np.arange(step / 2, rows, step).astype(int)
     xs = np.arange(step / 2, cols, step).astype(int)
+    ys, xs = ys[ys < rows], xs[xs < cols]
     ys = ys if ys.size else np.array([rows // 2])  # an image smaller than half a step: one superpixel
     xs = xs if xs.size else np.array([cols // 2])
     markers = np.zeros((rows, cols), np.int32)
@@ -385,7 +387,14 @@ def segment_features(image_rgb: np.ndarray, probs: np.ndarray, kept: np.ndarray,
 def segment_probabilities(model: PixelMLP, probs: np.ndarray, tables, *, batch: int = 65_536) -> np.ndarray:
     """``model`` on :func:`segment_features` without forming them: the first layer's share of a
     superpixel's table is computed once per superpixel and gathered (the same result, a fraction of
-    the work)."""
+    the work). On one BLAS thread, as every other MLP of the default (:func:`~app.perception.mlp.single_thread_blas`):
+    two threads spent 0.47 s of CPU here against 0.17 s for one on a loaded two-core machine, and the sums
+    no longer depend on the machine's thread count (they move by up to 6e-7 against two threads)."""
+    with single_thread_blas():
+        return _segment_probabilities(model, probs, tables, batch)
+
+
+def _segment_probabilities(model: PixelMLP, probs: np.ndarray, tables, batch: int) -> np.ndarray:
     labels, table, coarse, ctable = tables
     r, c, k = probs.shape
     w0 = (model.weights[0] / model.scale[:, None]).astype(np.float32)
