@@ -54,6 +54,8 @@ SPARSE_BOX = 8
 TILE_PX = 64
 #: GrabCut iterations (colour-model re-estimation and graph cut)
 ITERATIONS = 1
+#: OpenCV's seed before each GrabCut (0 is its fresh state, 0xffffffff: a process's first cut is as it was)
+GRABCUT_SEED = 0
 #: a snap that keeps less than this share of the mask is distrusted (the mask is kept as it was)
 MIN_KEPT = 0.3
 #: classes whose masks are not snapped: internal structure (panel cells, thin lines) the colour
@@ -115,6 +117,15 @@ def tiles(inst: Instance, tile_px: int) -> list[Instance]:
     return out
 
 
+def _grab_cut(*args) -> None:
+    """``cv2.grabCut`` as a function of its inputs alone: its colour models start from k-means, which draws from
+    OpenCV's per-thread random state, so without a fixed seed the same image perceived twice in one process (or
+    in two request threads) gave different masks (s8-speed: 116 cells of small_city, 40 of them obstacle to
+    passable). Seeded before every call, a cut no longer depends on the cuts before it."""
+    cv2.setRNGSeed(GRABCUT_SEED)
+    cv2.grabCut(*args)
+
+
 def band_labels(mask: np.ndarray, band_px: int) -> np.ndarray:
     """GrabCut's initial labels from a mask: certain core, probable mask, probable ring, certain rest."""
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1,) * 2)
@@ -133,7 +144,7 @@ def learn_models(image_bgr: np.ndarray, inst: Instance, band_px: int, context_px
     labels = band_labels(mask, max(int(round(band_px / factor)), 1))
     models = np.zeros((1, 65)), np.zeros((1, 65))
     try:
-        cv2.grabCut(crop, labels, None, models[0], models[1], 0, cv2.GC_INIT_WITH_MASK)
+        _grab_cut(crop, labels, None, models[0], models[1], 0, cv2.GC_INIT_WITH_MASK)
     except cv2.error:
         return None
     return models
@@ -186,14 +197,14 @@ def cut(crop_bgr: np.ndarray, mask: np.ndarray, band_px: int, *, reduce: bool = 
         labels[fixed] = cv2.GC_FGD  # the rest of the instance, cut in crops of its own
     if models is not None:
         try:  # colour models learnt beforehand: one graph cut with them frozen
-            cv2.grabCut(crop_bgr, labels, None, models[0].copy(), models[1].copy(), 1, cv2.GC_EVAL_FREEZE_MODEL)
+            _grab_cut(crop_bgr, labels, None, models[0].copy(), models[1].copy(), 1, cv2.GC_EVAL_FREEZE_MODEL)
         except cv2.error:
             return None
         return (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
     if not (labels == cv2.GC_BGD).any():
         return None  # no certain background in reach: nothing to learn the surface from
     try:
-        cv2.grabCut(crop_bgr, labels, None, np.zeros((1, 65)), np.zeros((1, 65)), ITERATIONS, cv2.GC_INIT_WITH_MASK)
+        _grab_cut(crop_bgr, labels, None, np.zeros((1, 65)), np.zeros((1, 65)), ITERATIONS, cv2.GC_INIT_WITH_MASK)
     except cv2.error:
         return None  # a degenerate colour model (too few distinct pixels)
     return (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)

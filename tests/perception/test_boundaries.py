@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
-from app.perception.boundaries import BAND_M, pile_hull, refine_boundaries, tiles
+from app.perception.boundaries import BAND_M, band_labels, cut, pile_hull, refine_boundaries, tiles
 from app.perception.instances import Instance
 
 MPP = 0.02  # indoor resolution: the band is 7 px
@@ -124,3 +125,23 @@ def test_a_large_mask_is_cut_at_a_reduced_scale_with_the_same_result():
     (snapped,) = refine_boundaries([haloed], image, MPP)
     mask = snapped.full_mask(image.shape[:2])
     assert mask[truth].all() and _iou(mask, truth) > 0.98
+
+
+def test_a_cut_is_a_function_of_its_inputs_not_of_opencvs_random_state():
+    """GrabCut's colour models start from k-means on OpenCV's per-thread random state: the raw call gives other
+    masks after other draws (checked here, so that the test has teeth); ``cut`` seeds it first and does not."""
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 255, (80, 80, 3)).astype(np.uint8)
+    image[20:60, 20:60] = (image[20:60, 20:60] // 2 + 100).astype(np.uint8)
+    mask = np.zeros((80, 80), np.uint8)
+    mask[22:58, 18:62] = 1
+    raw, seeded = [], []
+    for draw in (1, 2, 3):
+        cv2.setRNGSeed(draw)
+        labels = band_labels(mask, 4)
+        cv2.grabCut(image, labels, None, np.zeros((1, 65)), np.zeros((1, 65)), 1, cv2.GC_INIT_WITH_MASK)
+        raw.append(labels.copy())
+        cv2.setRNGSeed(draw)
+        seeded.append(cut(image, mask, 4))
+    assert any((r != raw[0]).any() for r in raw[1:])
+    assert all((s == seeded[0]).all() for s in seeded[1:])
