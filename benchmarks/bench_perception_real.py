@@ -196,6 +196,7 @@ def altrender(backend, out_dir: Path, homes: bool = True) -> dict | None:
         name = scene.name[:14] if scene.parent == out_dir else f"{scene.parent.name[4:]}/{scene.name[:9]}"
         scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp, name=name))
         extra.append(road_and_pads(pred, truth, shape, mpp, meta))
+        extra[-1]["bands"] = decision_bands(pred, ref, shape, mpp)
         route = getattr(backend, "route", None)
         extra[-1]["route"] = route(image) if route else "?"  # which model set read it (the gate's choice)
     return {"scores": scores, "extra": extra}
@@ -233,6 +234,31 @@ def road_and_pads(pred, truth: dict, shape, mpp: float, meta: dict) -> dict:
     return {"road_flyable": float((cells[open_road] < OCCUPIED).mean()) if open_road.any() else float("nan"),
             "road_flyable_all": float((cells[road] < OCCUPIED).mean()) if road.any() else float("nan"),
             "homes_flyable": home_ok}
+
+
+def decision_bands(pred, ref, shape: tuple[int, int], mpp: float) -> np.ndarray:
+    """(3, 2) per state of Phi(prediction) (free, uncertain, occupied or no-fly): cells, and of those the cells
+    inside the reference's occupancy envelope (``evaluation.envelope``)."""
+    from app.domain.grid import OCCUPIED, UNCERTAIN
+    from app.perception.evaluation import envelope
+    from app.perception.occupancy import semantic_to_grid
+
+    cells = semantic_to_grid(pred, shape=shape, meters_per_pixel=mpp).cells
+    env = envelope(ref, shape=shape, meters_per_pixel=mpp)
+    out = np.zeros((3, 2), np.int64)
+    for k, m in enumerate((cells < UNCERTAIN, cells == UNCERTAIN, cells >= OCCUPIED)):
+        out[k] = m.sum(), (m & env).sum()
+    return out
+
+
+def band_line(b: np.ndarray) -> str:
+    """The decision bands' calibration: per state, its share of the cells and the share of it that is an obstacle
+    in the reference; and where the reference's obstacles went (left free / uncertain / occupied)."""
+    total, obstacles = b[:, 0].sum(), b[:, 1].sum()
+    parts = [f"{n} {100 * b[k, 0] / max(total, 1):4.1f} % of cells, {100 * b[k, 1] / max(b[k, 0], 1):4.1f} % obstacles"
+             for k, n in enumerate(("free", "uncertain", "occupied"))]
+    return "; ".join(parts) + (f"  | obstacles left free {100 * b[0, 1] / max(obstacles, 1):4.1f} %, uncertain "
+                               f"{100 * b[1, 1] / max(obstacles, 1):4.1f} %")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -326,12 +352,15 @@ def main(argv: list[str] | None = None) -> int:
                     ph = [h for _, e in part for h in e["homes_flyable"]]
                     print(f"  route {route}: {len(part)} scenes, F1 {pct(pm['f1'])}, false-free {pct(pm['false_free'])}, "
                           f"roads {pct(float(np.mean(pr)) if pr else float('nan'))}, pads {sum(ph)}/{len(ph)}")
+                    print(f"    decision bands (pixels pooled): {band_line(np.sum([e['bands'] for _, e in part], axis=0))}")
                 print("macro over every scene: " + ", ".join(
                     f"{k} {pct(v)}" for k, v in macro_average(a["scores"]).items()))
             roads = [e["road_flyable"] for e in a["extra"] if not math.isnan(e["road_flyable"])]
             every = [e["road_flyable_all"] for e in a["extra"] if not math.isnan(e["road_flyable_all"])]
             homes = [h for e in a["extra"] for h in e["homes_flyable"]]
             m = macro_average(a["scores"])
+            print("decision bands over every scene (pixels pooled; false-free counts free and uncertain alike): "
+                  + band_line(np.sum([e["bands"] for e in a["extra"]], axis=0)))
             print(f"mean F1 {pct(m['f1'])} %, false-free {pct(m['false_free'])} %, road pixels flyable "
                   f"{pct(float(np.mean(roads)) if roads else float('nan'))} % of open road "
                   f"({pct(float(np.mean(every)) if every else float('nan'))} % of every road pixel, as sessions 4-7 "

@@ -46,7 +46,7 @@ from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
-from app.perception.pretrained import CUE_ROUTES, HEAD_WEIGHTS, PretrainedHead
+from app.perception.pretrained import CUE_ROUTES, HEAD_WEIGHTS, REROUTE_UNFAMILIAR, PretrainedHead
 from app.perception.reduction import reduce_image, restore_map
 from app.perception.regions import (
     CLUTTER,
@@ -225,14 +225,20 @@ class ClassicalSegmenter:
                 leftover_weights=LEFTOVER_SHIFT_WEIGHTS if leftover_weights is not None else None,
                 domain="render", max_full_side_px=max_full_side_px, roof_cue=roof_cue)
 
-    def route(self, image_rgb: np.ndarray) -> str:
+    def route(self, image_rgb: np.ndarray, meters_per_pixel: float | None = None) -> str:
         """Which model reads this image: the render model set (:data:`RENDER`), the synthetic-imagery
-        set (:data:`SYNTHETIC`) or the photo model (:data:`PHOTO`); forced by ``domain`` or chosen by the gate."""
+        set (:data:`SYNTHETIC`) or the photo model (:data:`PHOTO`); forced by ``domain`` or chosen by the gate.
+        A photo-route image the cue finds unfamiliar to the photographs goes to the synthetic set
+        (:data:`~app.perception.pretrained.REROUTE_UNFAMILIAR`); without ``meters_per_pixel`` that is known
+        only for the image perceived last."""
         if self.domain == "render" or (self.photo is None and self.synthetic is None):
             return RENDER
         if self.domain == "photo":
             return PHOTO if self.photo is not None else RENDER
         route = self.gate.route(image_rgb)
+        if route == PHOTO and self.cue is not None and self.synthetic is not None:
+            t = self.cue.photo_unfamiliarity(image_rgb, meters_per_pixel)
+            route = SYNTHETIC if t is not None and t >= REROUTE_UNFAMILIAR else PHOTO
         if route == SYNTHETIC and self.synthetic is None:
             route = PHOTO  # without the synthetic set such images go where they went before
         if route == PHOTO and self.photo is None:
@@ -470,7 +476,7 @@ class ClassicalSegmenter:
             smap = self.perceive(small, meters_per_pixel=mpp, classes=classes)
             return restore_map(smap, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel, factor=factor,
                                reduced_mpp=mpp)
-        route = self.route(image_rgb)
+        route = self.route(image_rgb, meters_per_pixel)
         if route == PHOTO:
             smap = self.photo.perceive(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
         elif route == SYNTHETIC:
@@ -518,7 +524,7 @@ class ClassicalSegmenter:
                                 objects=self.find(small, label, meters_per_pixel=mpp))
             return restore_map(found, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel, factor=factor,
                                reduced_mpp=mpp).objects
-        route = self.route(image_rgb)
+        route = self.route(image_rgb, meters_per_pixel)
         if route == PHOTO:
             return self.photo.find(image_rgb, label, meters_per_pixel=meters_per_pixel)
         if route == SYNTHETIC:

@@ -33,6 +33,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.perception.familiarity import FAMILIARITY_DATA, Familiarity, photo_unfamiliarity
+from app.perception.features import image_digest
 from app.perception.mlp import PixelMLP
 
 DATA = Path(__file__).with_name("data")
@@ -132,16 +134,42 @@ def cell_fractions(labels: np.ndarray, n_classes: int, cell_shape: tuple[int, in
 class PretrainedHead:
     """Per-cell class-group probabilities from :class:`PretrainedFeatures` and the committed head."""
 
-    def __init__(self, weights: Path = HEAD_WEIGHTS, onnx_path: Path = ONNX_PATH) -> None:
+    def __init__(self, weights: Path = HEAD_WEIGHTS, onnx_path: Path = ONNX_PATH,
+                 familiarity: Path | None = FAMILIARITY_DATA) -> None:
+        """``familiarity``: the references of :mod:`app.perception.familiarity` (None or absent: every image
+        counts as familiar, the bars are :data:`CUE_BARS` as they are)."""
         self.model = PixelMLP.load(weights)
         self.features = PretrainedFeatures(onnx_path)
         self.obstacle = np.array([c in OBSTACLE_GROUPS for c in self.model.classes])
+        self.familiarity = Familiarity(familiarity) if familiarity is not None and familiarity.is_file() else None
+        self._last: tuple | None = None  # ((image key, m/px), image key, features, probabilities, cell size, unfamiliarity)
+
+    def _cells(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple:
+        """(features, probabilities, cell size, photo-route unfamiliarity) of the image, kept for the last image:
+        the route's choice (:meth:`photo_unfamiliarity`) and the fusion read the same cells."""
+        digest = image_digest(image_rgb)
+        key = (digest, float(meters_per_pixel))
+        if self._last is not None and self._last[0] == key:
+            return self._last[2:]
+        feats, cell_m = self.features.cells(image_rgb, meters_per_pixel)
+        rows, cols, n = feats.shape
+        probs = self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1)
+        t = photo_unfamiliarity(self.familiarity.distances(feats)) if self.familiarity is not None else 0.0
+        self._last = (key, digest, feats, probs, cell_m, t)
+        return feats, probs, cell_m, t
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float]:
         """((R, C, K) group probabilities, cell size [m])."""
-        feats, cell_m = self.features.cells(image_rgb, meters_per_pixel)
-        rows, cols, n = feats.shape
-        return self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1), cell_m
+        _feats, probs, cell_m, _t = self._cells(image_rgb, meters_per_pixel)
+        return probs, cell_m
+
+    def photo_unfamiliarity(self, image_rgb: np.ndarray, meters_per_pixel: float | None = None) -> float | None:
+        """:func:`app.perception.familiarity.photo_unfamiliarity` of the image (0 without the references).
+        Without ``meters_per_pixel`` the value of the last image perceived, if this is that image, else None."""
+        if meters_per_pixel is None:
+            last = self._last
+            return last[5] if last is not None and last[1] == image_digest(image_rgb) else None
+        return self._cells(image_rgb, meters_per_pixel)[3]
 
     def fuse_route(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, route: str,
                    attributes: dict | None = None):
@@ -151,15 +179,18 @@ class PretrainedHead:
         from app.perception.occupancy import semantic_to_grid
 
         probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
+        unfamiliar = self.photo_unfamiliarity(image_rgb, meters_per_pixel) if route == "photo" else 0.0
         shape = image_rgb.shape[:2]
         cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
         p_cells = probs[..., self.obstacle].sum(axis=2)
         key = route
         if route == "render":
             key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape, cells=cells)
-        occupied_at, uncertain_at = CUE_BARS[key]
+        occupied_at, uncertain_at = route_bars(key, unfamiliar)
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)
         marks = {**(attributes or {}), "cue_route": key}
+        if route == "photo":
+            marks["cue_unfamiliarity"] = round(unfamiliar, 3)
         if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band
             return fuse(semantic_map, p_obs, None, meters_per_pixel, occupied_only=True, occupied_at=occupied_at,
                         attributes=marks, cells=cells)
@@ -198,6 +229,13 @@ CUE_UNCERTAIN_AT = 0.5
 #:   route's bars, the route for other looks.
 CUE_BARS = {"synthetic": (0.6, 0.4), "photo": (0.8, 0.6), "render": (0.95, None)}
 CUE_BARS["render_other"] = CUE_BARS["synthetic"]
+#: the bars for other looks: an image the photo route finds unfamiliar (:mod:`app.perception.familiarity`)
+#: has its bars moved towards these, continuously, with its unfamiliarity
+OTHER_LOOK_BARS = CUE_BARS["synthetic"]
+#: a photo-route image at least this unfamiliar is read by the synthetic route instead
+#: (:meth:`PretrainedHead.photo_unfamiliarity`, ``ClassicalSegmenter.route``): it looks like synthetic
+#: imagery, and the photo model was trained on photographs only
+REROUTE_UNFAMILIAR = 0.5
 #: a render-route image whose map and the cue's P(obstacle) correlate less than this per cue cell, and whose
 #: map holds no indoor-only object, is taken for another look the gate misrouted: the cue fuses there at the
 #: ``render_other`` bars (:func:`render_route_key`). The project's outdoor renders correlate 0.57-0.84
@@ -214,6 +252,37 @@ CUE_LABEL = "obstacle"
 #: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
 CUE_ROUTES = ("synthetic", "photo", "render")
 CUE = "pretrained_cue"
+
+
+def route_bars(key: str, unfamiliarity: float = 0.0) -> tuple[float, float | None]:
+    """(occupied from, uncertain from) of :data:`CUE_BARS` for ``key``, moved linearly towards
+    :data:`OTHER_LOOK_BARS` by ``unfamiliarity`` in [0, 1] (the render route's occupied-only bars are kept).
+    Lower bars only add occupied and uncertain cells: a less familiar image is never left freer."""
+    occupied_at, uncertain_at = CUE_BARS[key]
+    t = min(max(float(unfamiliarity), 0.0), 1.0)
+    if uncertain_at is None or t == 0.0:
+        return occupied_at, uncertain_at
+    occ, unc = OTHER_LOOK_BARS
+    return min(occupied_at, occupied_at + t * (occ - occupied_at)), min(uncertain_at, uncertain_at + t * (unc - uncertain_at))
+
+
+#: the bins of :func:`reliability` (P(obstacle))
+RELIABILITY_BINS = (0.0, 0.1, 0.2, 0.4, 0.6, 0.8, 0.9, 1.0)
+
+
+def reliability(p_obstacle: np.ndarray, is_obstacle: np.ndarray, bins=RELIABILITY_BINS) -> tuple[list, float]:
+    """Calibration of a probability of "obstacle" against what is there: ([(bin, n, mean predicted, observed
+    obstacle share)], expected calibration error over those bins, weighted by their counts)."""
+    p = np.asarray(p_obstacle, np.float64).ravel()
+    y = np.asarray(is_obstacle, bool).ravel()
+    rows, ece = [], 0.0
+    for lo, hi in zip(bins[:-1], bins[1:]):
+        sel = (p >= lo) & ((p < hi) if hi < bins[-1] else (p <= hi))
+        if sel.any():
+            pred, seen = float(p[sel].mean()), float(y[sel].mean())
+            rows.append((f"{lo:.1f}-{hi:.1f}", int(sel.sum()), pred, seen))
+            ece += sel.sum() / max(p.size, 1) * abs(pred - seen)
+    return rows, float(ece)
 
 
 def route_cue_agreement(semantic_map, p_cells: np.ndarray, cell_m: float, meters_per_pixel: float,

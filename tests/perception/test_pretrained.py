@@ -153,7 +153,12 @@ def test_the_default_fuses_the_cue_and_never_frees(segmenters):
     assert with_cue.cue is not None and without.cue is None
     for domain_image, mpp in ((_scene(300, seed=1), 0.1), (_scene(300, seed=2), 0.4)):
         a = perceive_scene(with_cue, domain_image, meters_per_pixel=mpp)
+        # the same route's map without the cue (the cue's unfamiliarity may send a photo-route image to the
+        # synthetic route: the invariant is that the cue never frees a cell of the map of the route that reads it)
+        route = with_cue.route(domain_image, mpp)
+        without.route = lambda _image, _mpp=None, route=route: route
         b = perceive_scene(without, domain_image, meters_per_pixel=mpp)
+        del without.route
         shape = domain_image.shape[:2]
         ca = semantic_to_grid(a, shape=shape, meters_per_pixel=mpp).cells
         cb = semantic_to_grid(b, shape=shape, meters_per_pixel=mpp).cells

@@ -2,6 +2,8 @@
 
     python -m tools.perception.pretrained_eval collect CACHE     # the default's maps + cell features, once
     python -m tools.perception.pretrained_eval score CACHE [--bars OCC:UNC ...] [--head PATH]
+    python -m tools.perception.pretrained_eval synthetic CACHE --reroute OUT   # photo-route images, synthetic route
+    python -m tools.perception.pretrained_eval score CACHE --trust --familiarity --reroute OUT   # as the default
 
 Development data only: style-shift dev seeds (``DEV_SHIFT_SEEDS`` 7000-7015), the broad dev seeds
 (``DEV_BROAD_SEEDS`` 7100-7115), the real split's dev part (Dubai tile 4 parts 7-9, the NEON dev columns).
@@ -95,6 +97,43 @@ def refresh_features(cache: Path) -> None:
         path.write_bytes(pickle.dumps(it))
 
 
+def synthetic_readings(cache: Path, out: Path, routes: tuple[str, ...] = ("photo",)) -> None:
+    """For ``score --reroute OUT``: every image of ``cache`` on one of ``routes`` read by the synthetic route instead
+    (its model set, without the cue; with the scene's UAV homes, as ``collect``), one file of the same name."""
+    from app.perception import realdata
+    from app.perception.classical import ClassicalSegmenter
+    from app.perception.scene import perceive_scene
+
+    synthetic = ClassicalSegmenter(pretrained_cue=False).synthetic
+
+    class _Synthetic:
+        name = "synthetic"
+
+        def perceive(self, image, *, meters_per_pixel, classes):
+            return synthetic.perceive_render(image, meters_per_pixel=meters_per_pixel, classes=classes)
+
+        def find(self, image, label, *, meters_per_pixel):
+            return synthetic.find(image, label, meters_per_pixel=meters_per_pixel)
+
+    out.mkdir(parents=True, exist_ok=True)
+    for path in sorted(cache.glob("*.pkl")):
+        it = pickle.loads(path.read_bytes())
+        if it["route"] not in routes or (out / path.name).is_file():
+            continue
+        if "scene" in it:
+            meta = json.loads((Path(it["scene"]) / "scenario.json").read_text())
+            image = realdata.read_rgb(Path(it["scene"]) / "image.png")
+            homes = [u.get("home") for u in meta.get("fleet", {}).get("uavs", []) if u.get("home")]
+            profile = meta.get("scene_profile")
+        else:
+            image, homes = it["tile"].image, []
+            profile = "outdoor satellite image" if it["kind"] == "dubai" else "outdoor aerial forest"
+        it["pred"] = perceive_scene(_Synthetic(), image, meters_per_pixel=it["mpp"], scene_profile=profile, homes=homes)
+        it["route"] = "synthetic"
+        (out / path.name).write_bytes(pickle.dumps(it))
+        print("synthetic reading", path.name, flush=True)
+
+
 def head_maps(head, item: dict, shape: tuple[int, int], road_veto: bool = False):
     """``road_veto``: P(obstacle) is 0 on a cell where P(road) is at least P(obstacle) (a diagnosis variant)."""
     from app.perception.pretrained import upsample_cells
@@ -125,26 +164,42 @@ def cell_obstacle(head, item: dict) -> np.ndarray:
 
 def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: bool = True,
           routes: tuple[str, ...] = ("render", "synthetic", "photo"), trust: bool = False,
-          extra: tuple[Path, ...] = (), road_veto: bool = False, map_road_veto: bool = False) -> None:
+          extra: tuple[Path, ...] = (), road_veto: bool = False, map_road_veto: bool = False,
+          familiarity: bool = False, reroute: Path | None = None) -> None:
     """``routes``: the gate's routes the ``bars`` variants fuse the cue into (the others keep the default's
     map); the ``shipped`` variant uses :data:`~app.perception.pretrained.CUE_BARS` on every route it names.
     ``trust``: a render-route image the cue disagrees with is keyed ``render_other``
     (:func:`~app.perception.pretrained.render_route_key`), as the default does; ``extra``: more caches (Table I's,
     from ``tools/perception/pretrained_trust.py collect``)."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_perception_real import road_and_pads
+    from bench_perception_real import band_line, decision_bands, road_and_pads
 
     from app.domain.grid import OCCUPIED
     from app.perception import realdata
     from app.perception.evaluation import macro_average, score_scene, truth_map
+    from app.perception.familiarity import Familiarity, photo_unfamiliarity
     from app.perception.mlp import PixelMLP
     from app.perception.occupancy import semantic_to_grid, with_home_pads
-    from app.perception.pretrained import CUE_BARS, clear_cue_at_homes, fuse, render_route_key
+    from app.perception.pretrained import (
+        CUE_BARS,
+        REROUTE_UNFAMILIAR,
+        clear_cue_at_homes,
+        fuse,
+        reliability,
+        render_route_key,
+        route_bars,
+    )
     from tools.perception.pretrained_training import cell_labels, truth_groups
 
     head = PixelMLP.load(head_path)
     variants = [("default", None), *((f"cue {o:.2f}/{u:.2f}", (o, u)) for o, u in bars), ("shipped", "routes")]
-    items = [pickle.loads(p.read_bytes()) for c in (cache, *extra) for p in sorted(c.glob("*.pkl"))]
+    paths = [p for c in (cache, *extra) for p in sorted(c.glob("*.pkl"))]
+    items = [pickle.loads(p.read_bytes()) for p in paths]
+    for p, it in zip(paths, items):
+        it["file"] = p.name
+    fam = Familiarity() if familiarity else None
+    # the synthetic route's reading of the same images (a cache of ``collect --synthetic``), for the reroute
+    alt = {p.name: p for p in reroute.glob("*.pkl")} if reroute is not None else {}
 
     for kind in ("shift", "broad", "dubai", "neon", *TABLE1_KINDS):
         group = [it for it in items if it["kind"] == kind]
@@ -153,6 +208,7 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
         print(f"== {kind}: {len(group)} images; routes "
               + ", ".join(f"{r} {sum(it['route'] == r for it in group)}" for r in ("render", "synthetic", "photo")))
         rows = {name: [] for name, _ in variants}
+        bands = {name: [] for name, _ in variants}
         cell_stats = []
         confusion = np.zeros((len(head.classes), len(head.classes)), np.int64)
         for it in group:
@@ -186,6 +242,12 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
             route = it["route"]
             if trust and route == "render":
                 route = render_route_key(pred, cell_obstacle(head, it), it["cell_m"], it["mpp"], shape)
+            unfamiliar = photo_unfamiliarity(fam.distances(it["feats"].astype(np.float32))) if fam else 0.0
+            shipped_pred, shipped_route = pred, route
+            if route == "photo" and unfamiliar >= REROUTE_UNFAMILIAR and fam is not None:
+                if it["file"] not in alt:
+                    raise SystemExit(f"{it['file']}: unfamiliar to the photo route, but not in --reroute's cache")
+                shipped_pred, shipped_route = pickle.loads(alt[it["file"]].read_bytes())["pred"], "synthetic"
             if cell_lab is not None:
                 pc = head.probabilities(it["feats"].astype(np.float32).reshape(-1, it["feats"].shape[2]))
                 obs_idx = [head.classes.index(c) for c in ("tree", "building", "vehicle", "other_obstacle")]
@@ -198,8 +260,10 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                 confusion += np.bincount(lab[valid] * len(head.classes) + pred_group[valid],
                                          minlength=len(head.classes) ** 2).reshape(len(head.classes), -1)
             for name, bar in variants:
-                if bar == "routes":  # the shipped configuration: CUE_BARS per route
-                    bar = CUE_BARS.get(route)
+                pred, route_v = it["pred"], route
+                if bar == "routes":  # the shipped configuration: CUE_BARS per route, moved by the unfamiliarity
+                    pred, route_v = shipped_pred, shipped_route
+                    bar = route_bars(route_v, unfamiliar if route_v == "photo" else 0.0) if route_v in CUE_BARS else None
                 elif route not in routes:
                     bar = None
                 if bar is None:
@@ -215,10 +279,12 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                     fused = clear_cue_at_homes(fused, homes, shape=shape, meters_per_pixel=it["mpp"])
                     fused = with_home_pads(fused, homes, shape=shape, meters_per_pixel=it["mpp"])
                     sc = score_scene(fused, ref, shape=shape, meters_per_pixel=it["mpp"], name=scene.name)
-                    rows[name].append((sc, road_and_pads(fused, truth, shape, it["mpp"], meta), route))
+                    rows[name].append((sc, road_and_pads(fused, truth, shape, it["mpp"], meta), route_v))
+                    bands[name].append(decision_bands(fused, ref, shape, it["mpp"]))
                 elif kind in TABLE1_KINDS:
                     sc = score_scene(fused, ref, shape=shape, meters_per_pixel=it["mpp"], name=it["name"])
-                    rows[name].append((sc, {"road_flyable": math.nan, "homes_flyable": []}, route))
+                    rows[name].append((sc, {"road_flyable": math.nan, "homes_flyable": []}, route_v))
+                    bands[name].append(decision_bands(fused, ref, shape, it["mpp"]))
                 elif kind == "dubai":
                     rows[name].append(realdata.score_dubai(fused, tile))
                 else:
@@ -241,6 +307,8 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
                     print(f"  {name:<16} {route:<12} {len(sub):2d} F1 {100 * m['f1']:5.1f}  IoU {100 * m['occupancy_iou']:5.1f}  "
                           f"false-free {100 * m['false_free']:5.1f}  roads {100 * np.mean(roads) if roads else math.nan:5.1f}"
                           f"  pads {sum(pads)}/{len(pads)}")
+                b = np.sum(bands[name], axis=0)
+                print(f"  {name:<16} bands: " + band_line(b))
             elif kind == "dubai":
                 nb = sum(x["n_building"] for x in r)
                 no = sum(x["n_open"] for x in r)
@@ -258,6 +326,9 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
         if cell_stats:
             po = np.concatenate([a for a, _ in cell_stats])
             pf = np.concatenate([b for _, b in cell_stats])
+            rel, ece = reliability(np.concatenate([po, pf]), np.r_[np.ones(len(po), bool), np.zeros(len(pf), bool)])
+            print(f"  head alone, calibration of P(obstacle) per pure cell: ECE {100 * ece:.1f} %; bin: cells, "
+                  "predicted, observed: " + ", ".join(f"{b} {n} {pr:.2f} {ob:.2f}" for b, n, pr, ob in rel))
             for bar in sorted({b for pair in [*bars, *CUE_BARS.values()] for b in pair if b is not None}):
                 print(f"  head alone, cells: obstacle cells at P >= {bar:.2f}: {100 * (po >= bar).mean():5.1f} %  "
                       f"free cells below: {100 * (pf < bar).mean():5.1f} %  ({len(po)} / {len(pf)} cells)")
@@ -276,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
     from app.perception.pretrained import CUE_OCCUPIED_AT, CUE_UNCERTAIN_AT, HEAD_WEIGHTS
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("command", choices=("collect", "features", "score"))
+    ap.add_argument("command", choices=("collect", "features", "synthetic", "score"))
     ap.add_argument("cache", type=Path)
     ap.add_argument("--bars", nargs="*", default=[f"{CUE_OCCUPIED_AT}:{CUE_UNCERTAIN_AT}"],
                     help="OCCUPIED:UNCERTAIN pairs of P(obstacle) bars")
@@ -289,16 +360,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--map-road-veto", action="store_true",
                     help="the cue adds nothing on the route map's road and parking-lot objects")
     ap.add_argument("--extra", type=Path, nargs="*", default=[], help="more caches scored alongside")
+    ap.add_argument("--familiarity", action="store_true",
+                    help="shipped: the photo route's bars moved by the image's unfamiliarity, as the default does")
+    ap.add_argument("--reroute", type=Path, default=None,
+                    help="with --familiarity: the cache of `synthetic` (the synthetic route's readings), for the "
+                         "photo-route images the default reroutes; `synthetic CACHE --reroute OUT` writes it")
     args = ap.parse_args(argv)
     if args.command == "collect":
         collect(args.cache)
     elif args.command == "features":
         refresh_features(args.cache)
+    elif args.command == "synthetic":
+        if args.reroute is None:
+            ap.error("synthetic needs --reroute OUT")
+        synthetic_readings(args.cache, args.reroute)
     else:
         bars = [tuple(float(v) for v in b.split(":")) for b in args.bars]
         score(args.cache, bars, args.head, trees=not args.no_trees, routes=tuple(args.routes.split(",")),
               trust=args.trust, extra=tuple(args.extra), road_veto=args.road_veto,
-              map_road_veto=args.map_road_veto)
+              map_road_veto=args.map_road_veto, familiarity=args.familiarity, reroute=args.reroute)
     return 0
 
 
