@@ -220,14 +220,19 @@ CUE_UNCERTAIN_AT = 0.5
 #: the bars per gate route (occupied from, uncertain from; None: occupied cells only, no tree objects and no
 #: uncertain band), chosen on development data (``tools/perception/pretrained_eval.py``), the render bar also
 #: against the built-in Table I's 2-point guard:
-#: - synthetic (other renderers, other styles): 0.6 / 0.4;
+#: - synthetic (other renderers, other styles): 0.5 / 0.3 (session 8; 0.6 / 0.4 before). The head is
+#:   conservative on other looks: on the style-shift and broad dev sets, pure cells at P 0.4-0.6 are obstacles
+#:   24-31 % of the time, at 0.2-0.4 11-17 % (``pretrained_eval score``'s calibration line), so a cell at 0.5
+#:   is one the default cannot tell from open ground. On those dev sets, with the photo reroute, 0.6 / 0.4 ->
+#:   0.5 / 0.3 takes false-free 17.9 -> 14.6 % and 16.8 -> 14.0 % at -0.8 / -1.2 points of open road flyable,
+#:   pads and F1 unchanged (lower bars go on trading about 1.5 points of false-free for 0.6-1 point of road);
 #: - photo: 0.8 / 0.6; lower bars take road and bare land on the real dev tiles (Dubai) and ground beside
 #:   crowns (NEON);
 #: - render (the project's own look, Table I): occupied cells only, from 0.95; lower bars cost Table I's
 #:   occupancy IoU more than 2 points (agriculture's fields), tree objects and the uncertain band its precision.
 #: - render_other (a render-route image that disagrees with the cue, :func:`render_route_key`): the synthetic
 #:   route's bars, the route for other looks.
-CUE_BARS = {"synthetic": (0.6, 0.4), "photo": (0.8, 0.6), "render": (0.95, None)}
+CUE_BARS = {"synthetic": (0.5, 0.3), "photo": (0.8, 0.6), "render": (0.95, None)}
 CUE_BARS["render_other"] = CUE_BARS["synthetic"]
 #: the bars for other looks: an image the photo route finds unfamiliar (:mod:`app.perception.familiarity`)
 #: has its bars moved towards these, continuously, with its unfamiliarity
