@@ -162,6 +162,28 @@ def cell_obstacle(head, item: dict) -> np.ndarray:
     return probs[..., obstacle].sum(axis=2)
 
 
+def _logit(p: np.ndarray) -> np.ndarray:
+    p = np.clip(np.asarray(p, np.float64), 1e-4, 1 - 1e-4)
+    return np.log(p / (1 - p))
+
+
+def platt_fit(p: np.ndarray, y: np.ndarray, steps: int = 50) -> tuple[float, float]:
+    """(a, b) of sigmoid(a * logit(p) + b) fitted to ``y`` by Newton's method on the log loss."""
+    x, t = _logit(p), np.asarray(y, np.float64)
+    w = np.zeros(2)
+    design = np.stack([x, np.ones_like(x)], axis=1)
+    for _ in range(steps):
+        q = 1 / (1 + np.exp(-(design @ w)))
+        grad = design.T @ (q - t)
+        hess = design.T @ (design * (q * (1 - q))[:, None]) + 1e-6 * np.eye(2)
+        w -= np.linalg.solve(hess, grad)
+    return float(w[0]), float(w[1])
+
+
+def platt_apply(p: np.ndarray, a: float, b: float) -> np.ndarray:
+    return 1 / (1 + np.exp(-(a * _logit(p) + b)))
+
+
 def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: bool = True,
           routes: tuple[str, ...] = ("render", "synthetic", "photo"), trust: bool = False,
           extra: tuple[Path, ...] = (), road_veto: bool = False, map_road_veto: bool = False,
@@ -201,6 +223,7 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
     # the synthetic route's reading of the same images (a cache of ``collect --synthetic``), for the reroute
     alt = {p.name: p for p in reroute.glob("*.pkl")} if reroute is not None else {}
 
+    pooled_cells: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # per set: (P(obstacle), is obstacle) of pure cells
     for kind in ("shift", "broad", "dubai", "neon", *TABLE1_KINDS):
         group = [it for it in items if it["kind"] == kind]
         if not group:
@@ -326,7 +349,8 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
         if cell_stats:
             po = np.concatenate([a for a, _ in cell_stats])
             pf = np.concatenate([b for _, b in cell_stats])
-            rel, ece = reliability(np.concatenate([po, pf]), np.r_[np.ones(len(po), bool), np.zeros(len(pf), bool)])
+            pooled_cells[kind] = (np.concatenate([po, pf]), np.r_[np.ones(len(po), bool), np.zeros(len(pf), bool)])
+            rel, ece = reliability(*pooled_cells[kind])
             print(f"  head alone, calibration of P(obstacle) per pure cell: ECE {100 * ece:.1f} %; bin: cells, "
                   "predicted, observed: " + ", ".join(f"{b} {n} {pr:.2f} {ob:.2f}" for b, n, pr, ob in rel))
             for bar in sorted({b for pair in [*bars, *CUE_BARS.values()] for b in pair if b is not None}):
@@ -338,6 +362,13 @@ def score(cache: Path, bars: list[tuple[float, float]], head_path: Path, trees: 
             print("  head alone, class groups per cell (recall / precision / cells): " + ", ".join(
                 f"{c} {100 * r:.0f}/{100 * p:.0f}/{n}" for c, r, p, n in
                 zip(head.classes, recall, precision, confusion.sum(axis=1)) if n))
+        if kind == "broad" and {"shift", "broad"} <= set(pooled_cells):
+            # how far a two-parameter recalibration (Platt, on the logit) fitted on one dev set carries to the other
+            for fit_on, check_on in (("shift", "broad"), ("broad", "shift")):
+                a, b = platt_fit(*pooled_cells[fit_on])
+                _rel, ece = reliability(platt_apply(pooled_cells[check_on][0], a, b), pooled_cells[check_on][1])
+                print(f"  head alone, P(obstacle) recalibrated on {fit_on} (logit x {a:.2f} {b:+.2f}), ECE on "
+                      f"{check_on}: {100 * ece:.1f} %")
         cpu_d = np.mean([it["cpu_default"] for it in group])
         cpu_c = np.mean([it["cpu_cue"] for it in group])
         print(f"  CPU per image: default {cpu_d:.2f} s, cue features {cpu_c:.2f} s")
