@@ -24,6 +24,13 @@ the project's own render (:func:`render_route_key`): where the route's map and t
 outdoor image (:func:`route_cue_agreement` below :data:`TRUST_CORR`), the gate has sent another look there,
 and the cue fuses at the synthetic route's bars. At a stated UAV home the cue's own cells are cut
 (:func:`clear_cue_at_homes`), so a home is never less flyable than with the route alone.
+
+Safety when unsure (session 8): the cue's features also say how familiar an image looks to the photo route
+(:mod:`app.perception.familiarity`: the distance of its feature statistics from the real photographs the head
+was trained on, against the distance from the synthetic families). The photo route's bars move towards the
+bars for other looks (:data:`OTHER_LOOK_BARS`) continuously with that unfamiliarity (:func:`route_bars`), and
+from :data:`REROUTE_UNFAMILIAR` on the image is read by the synthetic route instead
+(``ClassicalSegmenter.route``). :func:`reliability` is the calibration the benchmarks report.
 """
 
 from __future__ import annotations
