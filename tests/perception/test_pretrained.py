@@ -152,11 +152,15 @@ def test_the_default_fuses_the_cue_and_never_frees(segmenters):
     with_cue, without = segmenters
     assert with_cue.cue is not None and without.cue is None
     for domain_image, mpp in ((_scene(300, seed=1), 0.1), (_scene(300, seed=2), 0.4)):
+        # the render pipeline's boundary refinement (cv2.grabCut) draws from OpenCV's global RNG: both maps
+        # start from the same RNG state, or a few boundary pixels differ whatever the cue does
+        cv2.setRNGSeed(0)
         a = perceive_scene(with_cue, domain_image, meters_per_pixel=mpp)
         # the same route's map without the cue (the cue's unfamiliarity may send a photo-route image to the
         # synthetic route: the invariant is that the cue never frees a cell of the map of the route that reads it)
         route = with_cue.route(domain_image, mpp)
         without.route = lambda _image, _mpp=None, route=route: route
+        cv2.setRNGSeed(0)
         b = perceive_scene(without, domain_image, meters_per_pixel=mpp)
         del without.route
         shape = domain_image.shape[:2]
