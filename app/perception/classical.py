@@ -41,6 +41,7 @@ from app.domain.semantic import SemanticMap, SemanticObject
 from app.errors import PerceptionError
 from app.perception.audit import AuditConfig, audit
 from app.perception.boundaries import refine_boundaries
+from app.perception.cue_objects import add_route_objects
 from app.perception.features import pixel_features
 from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map
@@ -480,6 +481,7 @@ class ClassicalSegmenter:
         if self.cue is not None and route in CUE_ROUTES:
             marks = {"photo": True} if route == PHOTO else None  # the photo path marks every object it reads
             smap = self.cue.fuse_route(smap, image_rgb, meters_per_pixel, route, attributes=marks)
+            smap = add_route_objects(smap, self.cue, image_rgb, meters_per_pixel, route, attributes=marks)
         return smap
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:

@@ -136,12 +136,19 @@ class PretrainedHead:
         self.model = PixelMLP.load(weights)
         self.features = PretrainedFeatures(onnx_path)
         self.obstacle = np.array([c in OBSTACLE_GROUPS for c in self.model.classes])
+        self._last = None  # (image key, the probabilities of that image): see probabilities
 
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float]:
-        """((R, C, K) group probabilities, cell size [m])."""
+        """((R, C, K) group probabilities, cell size [m]); the last image's are kept, so that a second reader
+        of the same image (:mod:`app.perception.cue_objects`) does not run the network again."""
+        key = (image_rgb.shape, float(meters_per_pixel), hash(np.ascontiguousarray(image_rgb).tobytes()))
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
         feats, cell_m = self.features.cells(image_rgb, meters_per_pixel)
         rows, cols, n = feats.shape
-        return self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1), cell_m
+        out = self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1), cell_m
+        self._last = (key, out)
+        return out
 
     def fuse_route(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, route: str,
                    attributes: dict | None = None):
