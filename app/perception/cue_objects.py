@@ -55,6 +55,7 @@ HELD_SHARE = 0.3
 #: stays under this over all of its pixels, is demoted (:func:`demote_unsupported`): the cue sees no such
 #: object there, so the map keeps its cells occupied but stops naming the class
 DEMOTE_BELOW = 0.3
+DEMOTED_LABEL = "obstacle"
 #: the cue routes whose other-look bars make objects (the project's own renders keep their objects)
 OBJECT_KEYS = ("synthetic", "photo", "render_other")
 #: a building region rougher than this (:func:`roughness`: median Sobel magnitude of the lightness at
@@ -186,12 +187,9 @@ def held_by_objects(semantic_map, shape: tuple[int, int]) -> np.ndarray:
 def demote_unsupported(semantic_map, probs: np.ndarray, groups: Sequence[str], cell_m: float,
                        meters_per_pixel: float):
     """The map with the route's objects of a group's class that the group does not support (its probability
-    under :data:`DEMOTE_BELOW` over every pixel of the object) taken out of the object list and their pixels
-    kept as one class-less ``obstacle`` object per planning semantics: Phi is the same cell for cell (each
-    object's planning is kept), but grounding no longer finds a vehicle, a tree or a building the evidence
-    does not support. The demoted classes are counted in the new object's attributes."""
-    from app.domain.masks import encode_rle
-    from app.domain.semantic import SemanticObject
+    under :data:`DEMOTE_BELOW` over every pixel of the object) relabelled as class-less ``obstacle`` objects:
+    the same id, mask and planning (Phi is the same cell for cell), ``attributes["demoted_from"]`` the class
+    the route read; grounding no longer finds a vehicle, a tree or a building the evidence does not support."""
     from app.perception.occupancy import planning_semantics
     from app.perception.pretrained import upsample_cells
 
@@ -199,38 +197,23 @@ def demote_unsupported(semantic_map, probs: np.ndarray, groups: Sequence[str], c
     shape = (rows, cols)
     by_class = {c: g for g, c in GROUP_CLASS.items() if g in groups}
     up: dict[str, np.ndarray] = {}
-    kept, demoted = [], {}
+    out, changed = [], False
     for obj in semantic_map.objects:
         label = normalise_label(obj.label)
         if label not in by_class or obj.source in (CUE, SOURCE) or obj.attributes.get("targeted") is True:
-            kept.append(obj)
+            out.append(obj)
             continue
         mask = object_mask(obj, shape)
-        if not mask.any():
-            kept.append(obj)
-            continue
         g = by_class[label]
         if g not in up:
             up[g] = upsample_cells(probs[..., list(groups).index(g)], cell_m, meters_per_pixel, shape)
-        if float(up[g][mask].max()) >= DEMOTE_BELOW:
-            kept.append(obj)
+        if not mask.any() or float(up[g][mask].max()) >= DEMOTE_BELOW:
+            out.append(obj)
             continue
-        plan = planning_semantics(obj).value
-        union, counts = demoted.setdefault(plan, [np.zeros(shape, bool), {}])
-        union |= mask
-        counts[label] = counts.get(label, 0) + 1
-    if not demoted:
-        return semantic_map
-    for k, (plan, (union, counts)) in enumerate(sorted(demoted.items())):
-        ys, xs = np.nonzero(union)
-        kept.append(SemanticObject(
-            id=f"cue_obj_demoted_{k + 1}", label="obstacle",
-            bbox=(float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1)),
-            mask_rle=encode_rle(union),
-            centroid=(round((xs.mean() + 0.5) * meters_per_pixel, 3), round((ys.mean() + 0.5) * meters_per_pixel, 3)),
-            score=0.5, source=SOURCE, planning=plan,
-            attributes={"demoted": ",".join(f"{c}:{n}" for c, n in sorted(counts.items()))}))
-    return semantic_map.model_copy(update={"objects": kept})
+        out.append(obj.model_copy(update={"label": DEMOTED_LABEL, "planning": planning_semantics(obj).value,
+                                          "attributes": {**obj.attributes, "demoted_from": label}}))
+        changed = True
+    return semantic_map.model_copy(update={"objects": out}) if changed else semantic_map
 
 
 def add_group_objects(semantic_map, probs: np.ndarray, groups: Sequence[str], cell_m: float, *,
