@@ -92,15 +92,13 @@ def split_crowns(mask: np.ndarray, meters_per_pixel: float) -> list[np.ndarray]:
     r = max(int(round(TREE_SPLIT_M / meters_per_pixel)), 1)
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
     peaks = (dist >= cv2.dilate(dist, kernel)) & (dist >= 0.5 * r) & mask
-    count, markers = cv2.connectedComponents(peaks.astype(np.uint8), connectivity=8)
+    count, _markers = cv2.connectedComponents(peaks.astype(np.uint8), connectivity=8)
     if count <= 2:
         return [mask]
-    # watershed on the inverted distance, seeded at the peaks, confined to the region
-    relief = cv2.normalize(-dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
-    markers = markers.astype(np.int32)
-    markers[~mask] = count  # one marker for everything outside
-    cv2.watershed(cv2.cvtColor(relief, cv2.COLOR_GRAY2BGR), markers)
-    return [(markers == c) & mask for c in range(1, count) if ((markers == c) & mask).any()]
+    # each pixel goes to its nearest peak (the peaks are the zero pixels, one label per connected peak)
+    _d, nearest = cv2.distanceTransformWithLabels((~peaks).astype(np.uint8), cv2.DIST_L2, 5,
+                                                  labelType=cv2.DIST_LABEL_CCOMP)
+    return [piece for piece in ((nearest == k) & mask for k in np.unique(nearest[peaks])) if piece.any()]
 
 
 def rectangular(piece: np.ndarray, label: str) -> bool:
