@@ -35,7 +35,14 @@ import cv2
 import numpy as np
 
 from app.config import Settings
-from app.perception.evaluation import envelope, format_table, macro_average, score_scene, truth_map
+from app.perception.evaluation import (
+    envelope,
+    format_table,
+    macro_average,
+    named_detection_rates,
+    score_scene,
+    truth_map,
+)
 from app.perception.factory import build_perception
 from app.perception.realdata import (
     DUBAI_CLASSES,
@@ -196,6 +203,7 @@ def altrender(backend, out_dir: Path, homes: bool = True) -> dict | None:
         name = scene.name[:14] if scene.parent == out_dir else f"{scene.parent.name[4:]}/{scene.name[:9]}"
         scores.append(score_scene(pred, ref, shape=shape, meters_per_pixel=mpp, name=name))
         extra.append(road_and_pads(pred, truth, shape, mpp, meta))
+        extra[-1]["named"] = named_detection_rates(pred, ref)
         route = getattr(backend, "route", None)
         extra[-1]["route"] = route(image) if route else "?"  # which model set read it (the gate's choice)
     return {"scores": scores, "extra": extra}
@@ -332,6 +340,10 @@ def main(argv: list[str] | None = None) -> int:
             every = [e["road_flyable_all"] for e in a["extra"] if not math.isnan(e["road_flyable_all"])]
             homes = [h for e in a["extra"] for h in e["homes_flyable"]]
             m = macro_average(a["scores"])
+            named = {k: float(np.nanmean([e["named"][k] for e in a["extra"]])) for k in ("precision", "recall", "f1")}
+            print(f"mean precision {pct(m['precision'])} %, recall {pct(m['recall'])} %; over the predictions that name "
+                  f"an ontology class (a class-less obstacle region names no object; not Table I's metric): precision "
+                  f"{pct(named['precision'])} %, recall {pct(named['recall'])} %, F1 {pct(named['f1'])} %")
             print(f"mean F1 {pct(m['f1'])} %, false-free {pct(m['false_free'])} %, road pixels flyable "
                   f"{pct(float(np.mean(roads)) if roads else float('nan'))} % of open road "
                   f"({pct(float(np.mean(every)) if every else float('nan'))} % of every road pixel, as sessions 4-7 "

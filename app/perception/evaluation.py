@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from app.domain.grid import OCCUPIED
-from app.domain.ontology import MISSION_CRITICAL, normalise_label
+from app.domain.ontology import CLASS_PLANNING, MISSION_CRITICAL, normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.occupancy import semantic_to_grid
 
@@ -189,6 +189,23 @@ def score_scene(
         false_free=(truth_cells - inter) / truth_cells if truth_cells else 0.0,
         per_class=per_class,
     )
+
+
+def named_detection_rates(prediction: SemanticMap, truth: SemanticMap) -> dict[str, float]:
+    """Precision, recall and F1 of one scene over the predictions that name an ontology class (matched as
+    :func:`score_scene` does). A class-less region (the pretrained cue's ``obstacle``, an object demoted for
+    want of evidence) holds cells for the planner but names no object for grounding; :func:`score_scene`
+    counts it as a false detection, this figure leaves it out. A secondary figure, beside Table I's."""
+    named = [o for o in prediction.objects if normalise_label(o.label) in CLASS_PLANNING]
+    p_labels = [normalise_label(o.label) for o in named]
+    t_labels = [normalise_label(o.label) for o in truth.objects]
+    p_boxes = np.array([o.bbox for o in named], dtype=np.float64).reshape(-1, 4)
+    t_boxes = np.array([o.bbox for o in truth.objects], dtype=np.float64).reshape(-1, 4)
+    tp = len(match(p_boxes, p_labels, t_boxes, t_labels))
+    precision = tp / len(named) if named else (1.0 if not t_labels else 0.0)
+    recall = tp / len(t_labels) if t_labels else math.nan
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else 0.0
+    return {"precision": precision, "recall": recall, "f1": f1}
 
 
 def macro_average(scores: Sequence[SceneScores]) -> dict[str, float]:

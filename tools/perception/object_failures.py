@@ -76,6 +76,22 @@ def load(cache: Path) -> list[dict]:
     return [pickle.loads(p.read_bytes()) for p in sorted(cache.glob("*.pkl"))]
 
 
+def without_group_objects(pred):
+    """A map as the default made it before :mod:`app.perception.cue_objects` (a cache collected with the hook
+    in place): its objects taken out, the demoted ones given their class back."""
+    from app.perception.cue_objects import SOURCE
+
+    objects = []
+    for o in pred.objects:
+        if o.source == SOURCE:
+            continue
+        if o.attributes.get("demoted_from"):
+            attrs = {k: v for k, v in o.attributes.items() if k != "demoted_from"}
+            o = o.model_copy(update={"label": o.attributes["demoted_from"], "planning": None, "attributes": attrs})
+        objects.append(o)
+    return pred.model_copy(update={"objects": objects})
+
+
 def kinds(pred, ref, shape, mpp) -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
     """([(reference class, kind)], [(prediction class, kind)]) of one scene (module docstring)."""
     from app.domain.grid import OCCUPIED
@@ -197,7 +213,7 @@ def count(cache: Path, by_class: bool = False, objects: bool = False) -> None:
     per_route: dict[str, list] = {}
     for r in rows:
         shape, mpp = tuple(r["shape"]), r["mpp"]
-        pred = SemanticMap.model_validate(r["pred"])
+        pred = without_group_objects(SemanticMap.model_validate(r["pred"]))
         if objects:
             pred = with_group_objects(pred, r)
         ref = truth_map(r["truth"], image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
