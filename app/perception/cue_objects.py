@@ -111,9 +111,10 @@ def rectangular(piece: np.ndarray, label: str) -> bool:
 
 
 def roughness_map(image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float]:
-    """(the Sobel magnitude of the image's lightness at :data:`ROUGH_MPP` metres per pixel, that image's scale
-    relative to the input): a roof is planar at that scale, rubble, crowns and crops are not."""
-    f = meters_per_pixel / ROUGH_MPP
+    """(the Sobel magnitude of the image's lightness at :data:`ROUGH_MPP` metres per pixel, or at the image's
+    own resolution when it is coarser (it is never upsampled), that image's scale relative to the input): a
+    roof is planar at that scale, rubble, crowns and crops are not."""
+    f = min(meters_per_pixel / ROUGH_MPP, 1.0)
     size = (max(int(round(image_rgb.shape[1] * f)), 1), max(int(round(image_rgb.shape[0] * f)), 1))
     small = cv2.resize(np.ascontiguousarray(image_rgb[..., :3]), size,
                        interpolation=cv2.INTER_AREA if f < 1 else cv2.INTER_LINEAR)
