@@ -127,3 +127,21 @@ def test_added_objects_only_add_obstacles_and_skip_our_own_renders():
     assert all(o.id.startswith("cue_") for o in out.objects if o.attributes.get(co.CUE) is True)
     # the project's own renders (trusted render route) keep the route's map as it is
     assert co.add_group_objects(smap, p, GROUPS, CELL_M, meters_per_pixel=MPP, key="render") is smap
+
+
+def test_the_class_named_figure_leaves_class_less_regions_out():
+    from app.domain.semantic import SemanticObject
+    from app.perception.evaluation import named_detection_rates, score_scene
+
+    def obj(i, label, box):
+        return SemanticObject(id=f"o{i}", label=label, bbox=box)
+
+    truth = SemanticMap(image_size=(100, 100), meters_per_pixel=0.5,
+                        objects=[obj(0, "vehicle", (10, 10, 20, 20)), obj(1, "tree", (50, 50, 70, 70))])
+    pred = SemanticMap(image_size=(100, 100), meters_per_pixel=0.5,
+                       objects=[obj(0, "vehicle", (10, 10, 20, 21)), obj(1, co.DEMOTED_LABEL, (80, 80, 90, 90))])
+    named = named_detection_rates(pred, truth)
+    table = score_scene(pred, truth, shape=(100, 100), meters_per_pixel=0.5)
+    assert table.precision == 0.5 and named["precision"] == 1.0  # Table I counts the class-less region
+    assert named["recall"] == table.recall == 0.5
+    assert abs(named["f1"] - 2 / 3) < 1e-9
