@@ -16,6 +16,7 @@ from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
+from app.mission import lexicon
 from app.mission import reader_vocab as V
 from app.mission.phrases import MEASURE_WORDS
 from app.mission.reader_phrases import (
@@ -52,6 +53,13 @@ def _ends_in_order_word(w: list[str]) -> bool:
     """A one-clause sentence that ends with an order word ("Photograph the roof afterwards, if possible."): its
     task runs after the tasks of the sentence before."""
     words = [x for x in w if x not in {".", "!", "?", ";"}]
+    for phrase in sorted((tuple(p.split()) for p in lexicon.OPTIONAL_PHRASES), key=len, reverse=True):
+        # "Time permitting, film the crane afterwards.": an optional mark is no clause of its own
+        n = len(phrase)
+        words = next((words[:k] + words[k + n:] for k in range(len(words) - n + 1) if tuple(words[k:k + n]) == phrase),
+                     words)
+    while words and words[0] == ",":
+        words = words[1:]
     while words and (words[-1] == "," or words[-1] in {"possible", "if", "you", "can", "please", "too", "as", "well"}):
         words = words[:-1]
     if any(x in {"and", "then", ","} for x in words):
