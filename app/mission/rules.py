@@ -65,7 +65,7 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
-from app.mission.telegraphic import as_imperative
+from app.mission.telegraphic import as_imperative, elliptical_tasks
 from app.mission.tidy import runs_after, tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
@@ -120,6 +120,7 @@ class RulesInterpreter:
         if card is not None:  # a work order laid out one task to a line
             return self._read_card(card, scene_classes, existing_ids)
         text, references = work_order(text)
+        text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
         text, corners = street_corners(text)
         text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(

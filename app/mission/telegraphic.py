@@ -117,3 +117,31 @@ def as_imperative(sentence: str) -> str | None:
             return f"Pick up {thing} from {_np(m.group('src'))} and deliver it to {dst}{tail}"
         return f"Deliver {thing} to {dst}{tail}"
     return None
+
+
+#: task nouns that may stand for their task in an elliptical clause ("Then a quick look at the mast."): the one table,
+#: less those that as often name other things ("a run of pipes", "a pass over", "a drop of oil", "the watch")
+_ELLIPTICAL_NOUNS: dict[str, str] = {
+    **{w: kind for w, kind in TASK_NOUNS.items() if kind not in {"deliver", "pickup", "visit", "clean"}
+       and w not in {"run", "pass", "passes", "capture", "watch", "visual", "map", "mapping", "coverage", "drop"}},
+    "look": "inspect", "peek": "inspect", "close-up": "photograph", "close-ups": "photograph"}
+_ELLIPSIS = re.compile(
+    r"(?P<lead>(?:^|(?<=[.;!?])\s+|,\s*|\b(?:and|then|plus|also)\s+))"
+    r"(?P<conn>(?:(?:oh|and|then|also|plus|finally|lastly|after that|afterwards|if possible|if you can|time permitting|"
+    r"if there's time|if there is time|if you have time|while you're (?:up )?there)\s*,?\s+)*)"
+    r"(?P<det>(?:a|an|some|one|another|a few|a couple of)\s+)(?P<adj>(?:[A-Za-z-]+\s+){0,2}?)"
+    r"(?P<noun>[A-Za-z-]+)\s+(?:of|at|on|over)\s+(?=[A-Za-z0-9])", re.IGNORECASE)
+
+
+def elliptical_tasks(text: str) -> str:
+    """"Then a quick look at the anemometer.", "And, if possible, a few photos of the pole.", "Oh, and time
+    permitting a pic of the guy wires.": a clause that is only a task noun and its object, after a clause break or
+    a connector, is the task ("Then inspect the anemometer."). Not when a verb comes before it in its clause (then
+    it is that verb's object), nor when an instrument is among its adjectives (the readers place those)."""
+    def task(m: re.Match) -> str:
+        kind = _ELLIPTICAL_NOUNS.get(m.group("noun").lower())
+        adjectives = m.group("adj").lower().split()
+        if kind is None or any(a in LEXICON_INSTRUMENTS or a in TASK_NOUNS for a in adjectives):
+            return m.group(0)
+        return f"{m.group('lead')}{m.group('conn')}{kind} "
+    return _ELLIPSIS.sub(task, text)

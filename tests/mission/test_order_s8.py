@@ -22,3 +22,21 @@ def test_an_optional_mark_does_not_hide_a_postposed_order_word():
 def test_a_new_sentence_without_order_words_stays_unordered():
     tasks = _tasks("Bring the box to the boat. Time permitting, film the new crane.")
     assert tasks["photograph"].after == []
+
+
+def test_an_elliptical_clause_of_a_task_noun_is_that_task():
+    for text, kinds in (("Photograph the pumps. Then a quick look at the chimney.", {"photograph", "inspect"}),
+                        ("Inspect the bridge and, if possible, a few photos of the culvert.", {"inspect", "photograph"}),
+                        ("Carry the radio to the hut. Oh, and time permitting a pic of the mast.",
+                         {"deliver", "photograph"})):
+        assert set(_tasks(text)) == kinds, text
+    tasks = _tasks("Photograph the pumps. Then a quick look at the chimney.")
+    assert tasks["inspect"].target_class == "chimney" and tasks["inspect"].after == [tasks["photograph"].id]
+    assert tasks["inspect"].required is True
+
+
+def test_a_task_noun_after_its_verb_is_left_to_the_verb():
+    from app.mission.telegraphic import elliptical_tasks
+    for text in ("Take a quick look at the mast.", "Bring a map of the site to the office.",
+                 "A quick thermal scan of the roof would be great."):
+        assert elliptical_tasks(text) == text
