@@ -71,7 +71,7 @@ class TaskReader(PhraseReader):
                 self.avoid.append(np.cls)
             j = max(np.end, j + 1)
             q = j
-            while q < n and w[q] in {"and", "or", ",", "please", "also", "then"}:
+            while q < n and w[q] in {"and", "or", ",", "please", "also", "then", "just", "simply", "kindly"}:
                 q += 1
             if not (q > j and q < n and not self._verb(w, q)[0] and not _match(w, q, self.t["ret"], 3)
                     and not _match(w, q, self.t["no_return"], 3) and not _match(w, q, self.t["avoid"], 5)

@@ -85,6 +85,8 @@ def _seeks(text: str, cls: str) -> bool:
                for word in m.group(1).lower().split())
 
 
+#: a discourse "so" (or "and so", "but so") that opens the request after its context
+_DISCOURSE_SO = re.compile(r"^\s*(?:(?:and|but)\s+)?so\b\s*,?\s*", re.IGNORECASE)
 #: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
 _WHEN_WORDS = frozenset({"on", "upon", "when", "after", "once", "afterwards", "afterward", "then"})
 _UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
@@ -266,6 +268,8 @@ class RulesInterpreter:
                                else error) from None
                     context.append(parts[0].strip())
                     parts = parts[2:]
+                    # "The ice detection is flaky, so could you inspect ...": "so" joined the context to the request
+                    parts[0] = _DISCOURSE_SO.sub("", parts[0], count=1)
         if not kept or not (context or rewritten):
             raise error
         try:

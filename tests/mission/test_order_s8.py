@@ -40,3 +40,12 @@ def test_a_task_noun_after_its_verb_is_left_to_the_verb():
     for text in ("Take a quick look at the mast.", "Bring a map of the site to the office.",
                  "A quick thermal scan of the roof would be great."):
         assert elliptical_tasks(text) == text
+
+
+def test_context_joined_to_the_request_by_so_is_context():
+    reading = RULES.read("The heater on the north barn keeps tripping, so could you inspect its flue from 10 metres?")
+    assert [t.kind.value for t in reading.spec.tasks] == ["inspect"]
+    assert any("heater" in w for w in reading.warnings)  # the context is reported as ignored words
+    reading = RULES.read("Gusts over 40 knots on the ridge today, so please keep away from the masts, and just "
+                         "photograph the car park.")
+    assert [t.kind.value for t in reading.spec.tasks] == ["photograph"] and reading.spec.avoid
