@@ -85,6 +85,9 @@ def _seeks(text: str, cls: str) -> bool:
                for word in m.group(1).lower().split())
 
 
+#: an avoid verb as a participle after the task it goes with: "..., keeping well away from the barge"
+_AVOID_GERUND = re.compile(r",?\s*\b(keeping|staying|steering)\b(?=\s+(?:well\s+|right\s+|safely\s+)?(?:out\s+of|away\s+from|"
+                           r"clear\s+of|clear\b|back\s+from)\b)", re.IGNORECASE)
 #: a discourse "so" (or "and so", "but so") that opens the request after its context
 _DISCOURSE_SO = re.compile(r"^\s*(?:(?:and|but)\s+)?so\b\s*,?\s*", re.IGNORECASE)
 #: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
@@ -123,6 +126,7 @@ class RulesInterpreter:
             return self._read_card(card, scene_classes, existing_ids)
         text, references = work_order(text)
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
+        text = _AVOID_GERUND.sub(lambda g: f", and {g.group(1)[:-3]}", text)  # ", keeping out of the smoke"
         text, corners = street_corners(text)
         text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(

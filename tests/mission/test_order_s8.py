@@ -49,3 +49,18 @@ def test_context_joined_to_the_request_by_so_is_context():
     reading = RULES.read("Gusts over 40 knots on the ridge today, so please keep away from the masts, and just "
                          "photograph the car park.")
     assert [t.kind.value for t in reading.spec.tasks] == ["photograph"] and reading.spec.avoid
+
+
+def test_an_avoid_list_ends_at_a_distance():
+    assert RULES.interpret("Stay out of the steam and keep 20 m off. Inspect the boiler.").avoid == ["steam"]
+    assert RULES.interpret("Keep out of the dust and stand off 40 metres. Photograph the crusher.").avoid == ["dust"]
+    spec = RULES.interpret("The forwarder is in block 2 today. Please keep away from it. Map the clearing.")
+    assert spec.avoid == ["forwarder"]  # unchanged: the thing "it" names
+    spec = RULES.interpret("Roofers are on the barn today. Do not fly over them. Photograph the silo.")
+    assert spec.avoid == ["person"]
+
+
+def test_an_avoid_verb_as_a_participle_is_an_avoid_zone():
+    spec = RULES.interpret("Patrol the quay until midnight, keeping well away from the fuel barge.")
+    assert spec.avoid == ["boat"] and [t.kind.value for t in spec.tasks] == ["patrol"]
+    assert RULES.interpret("Inspect the fence line, staying clear of the cattle.").avoid == ["animal"]
