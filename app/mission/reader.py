@@ -138,8 +138,9 @@ class TolerantReader(TaskReader):
             if consumed[k]:
                 continue
             m = _match(w, k, t["priority"], 5)
-            if m and not (w[k : k + m] == ["first", "of", "all"] and has_seq):
-                marks.append((k, "priority", t["priority"][tuple(w[k : k + m])]))
+            if m:  # "first of all A, then B": the order, not a priority (CONVENTIONS.md), but no words of a task
+                if not (w[k : k + m] == ["first", "of", "all"] and has_seq):
+                    marks.append((k, "priority", t["priority"][tuple(w[k : k + m])]))
                 consumed[k : k + m] = [True] * m
                 continue
             m = _match(w, k, t["optional"], 5)

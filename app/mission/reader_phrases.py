@@ -918,7 +918,8 @@ class PhraseReader:
 
     def _verb(self, w: list[str], i: int) -> tuple[int, TaskKind | None]:
         if i and w[i - 1] in V.NOUN_CONTEXT and not (i >= 2 and w[i - 1] in {"that", "this"} and w[i - 2] in {
-                "after", "before", "following"}):  # "and after that photograph the roof": 'that' ends a connector
+                "after", "before", "following"}) and w[max(0, i - 3) : i] != [  # "and after that photograph the roof"
+                "first", "of", "all"]:  # "first of all inspect the roof": 'all' ends the opener, no determiner
             return 0, None
         n = _match(w, i, self.t["verbs"])
         if n:

@@ -64,3 +64,11 @@ def test_an_avoid_verb_as_a_participle_is_an_avoid_zone():
     spec = RULES.interpret("Patrol the quay until midnight, keeping well away from the fuel barge.")
     assert spec.avoid == ["boat"] and [t.kind.value for t in spec.tasks] == ["patrol"]
     assert RULES.interpret("Inspect the fence line, staying clear of the cattle.").avoid == ["animal"]
+
+
+def test_first_of_all_before_a_verb_keeps_the_task():
+    tasks = _tasks("The gutters overflowed, so first of all inspect the downpipes, and then photograph the wall.")
+    assert set(tasks) == {"inspect", "photograph"}
+    assert tasks["photograph"].after == [tasks["inspect"].id]  # "first A, then B": the order, not a priority
+    spec = RULES.interpret("First of all check the pump for leaks, and read the pressure gauge on its side.")
+    assert [(t.target_class, t.priority) for t in spec.tasks] == [("pump", 5), ("pressure_gauge", 0)]
