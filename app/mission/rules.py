@@ -88,6 +88,76 @@ def _seeks(text: str, cls: str) -> bool:
 #: an avoid verb as a participle after the task it goes with: "..., keeping well away from the barge"
 _AVOID_GERUND = re.compile(r",?\s*\b(keeping|staying|steering)\b(?=\s+(?:well\s+|right\s+|safely\s+)?(?:out\s+of|away\s+from|"
                            r"clear\s+of|clear\b|back\s+from)\b)", re.IGNORECASE)
+#: someone's wish that names a task by its noun: "customs would like pictures of the ramp", "the bird survey people
+#: want footage of the gannets", "We need aerial shots of the new wing" (not "we need you to ...": that is the request)
+_WISH = re.compile(r"\b(?:wants?|would\s+(?:like|love)|'d\s+(?:like|love)|needs?|asked\s+for|are\s+asking\s+for|"
+                   r"requested|is\s+after|are\s+after)\b(?!\s+(?:you|someone|somebody|one\s+of\s+you|a\s+drone|us)\b)",
+                   re.IGNORECASE)
+_REQUEST = re.compile(r"\b(?:could|can|would|will)\s+(?:you|u|one\s+of\s+you|someone|somebody)\b|\bplease\b|^\s*pls\b",
+                      re.IGNORECASE)
+_PRONOUN_OBJECT = re.compile(r"^\s*\S+(?:\s+\S+){0,4}?\s+(?:them|it|both|these|those|each\s+of\s+them|all\s+of\s+them)\b",
+                             re.IGNORECASE)
+
+
+def _wish_sentence(task: TaskSpec, sentences: list[str]) -> int | None:
+    """The index of the sentence a task was read from, when that sentence is a wish and no request; else None."""
+    if not task.source:
+        return None
+    head = re.findall(r"[a-z0-9]+", task.source.lower())[:4]
+    if not head:
+        return None
+    where = re.compile(r"\b" + r"\W+".join(map(re.escape, head)) + r"\b")
+    for k, sentence in enumerate(sentences):
+        m = where.search(sentence.lower())
+        if m:
+            before = f"{sentence[: m.start()]} {task.source}"
+            return k if _WISH.search(before) and not _REQUEST.search(sentence) else None
+    return None
+
+
+def _wishes_as_context(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
+    """"The bird survey people want footage of the gannets. Can you film them from 50 m?": a wish that names a task
+    by its noun, in a sentence that is no request, followed by a request for a task of the same kind, is the reason
+    for the request, not a second task. When the request names its object by a pronoun ("film them", "take pictures
+    of both"), the wish names what the request means: the wish's tasks stay, with the request's instrument, standoff,
+    priority and order, and the request's own task goes. Otherwise the wish's task goes."""
+    sentences = sentence_texts(text)
+    where = {t.id: _wish_sentence(t, sentences) for t in spec.tasks}
+    drop: set[str] = set()
+    replace: dict[str, list[str]] = {}
+    update: dict[str, dict] = {}
+    for k, request in enumerate(spec.tasks):
+        if where[request.id] is not None or not request.source:
+            continue
+        wishes = [t for t in spec.tasks[:k] if where[t.id] is not None and t.kind == request.kind and t.id not in drop]
+        if not wishes:
+            continue
+        if _PRONOUN_OBJECT.match(request.source):
+            drop.add(request.id)
+            replace[request.id] = [w.id for w in wishes]
+            for w in wishes:
+                update[w.id] = {"standoff_m": request.standoff_m if request.standoff_m is not None else w.standoff_m,
+                                "capabilities": request.capabilities, "priority": max(w.priority, request.priority),
+                                "required": request.required and w.required,
+                                "after": sorted(set(w.after) | set(request.after))}
+        else:
+            for w in wishes:
+                drop.add(w.id)
+                replace[w.id] = [request.id]
+    if not drop:
+        return spec, []
+    tasks = []
+    for t in spec.tasks:
+        if t.id in drop:
+            continue
+        t = t.model_copy(update=update.get(t.id, {}))
+        after = list(dict.fromkeys(r for a in t.after for r in replace.get(a, [a]) if r != t.id))
+        pair = t.pair_with if t.pair_with not in drop else None
+        tasks.append(t.model_copy(update={"after": after, "pair_with": pair}))
+    words = [t.source or t.id for t in spec.tasks if t.id in drop]
+    return spec.model_copy(update={"tasks": tasks}), words
+
+
 #: a discourse "so" (or "and so", "but so") that opens the request after its context
 _DISCOURSE_SO = re.compile(r"^\s*(?:(?:and|but)\s+)?so\b\s*,?\s*", re.IGNORECASE)
 #: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
@@ -157,6 +227,8 @@ class RulesInterpreter:
         kept = {t.id for t in reading.spec.tasks}
         reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
                                 if tid not in kept)
+        reading.spec, wished = _wishes_as_context(reading.spec, text)
+        reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)
         return reading
 
     def _read_card(self, card: Card, scene_classes, existing_ids) -> Reading:

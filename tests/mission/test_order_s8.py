@@ -72,3 +72,16 @@ def test_first_of_all_before_a_verb_keeps_the_task():
     assert tasks["photograph"].after == [tasks["inspect"].id]  # "first A, then B": the order, not a priority
     spec = RULES.interpret("First of all check the pump for leaks, and read the pressure gauge on its side.")
     assert [(t.target_class, t.priority) for t in spec.tasks] == [("pump", 5), ("pressure_gauge", 0)]
+
+
+def test_a_wish_followed_by_a_request_of_the_same_kind_is_its_reason():
+    spec = RULES.interpret("The insurers would like photos of the flooded garage. Could you photograph the garage doors?")
+    assert [(t.kind.value, t.target_class) for t in spec.tasks] == [("photograph", "garage_door")]
+    # the request names its object by a pronoun: the wish says what it is, the request how
+    spec = RULES.interpret("The ecologists want footage of the seals on the sandbank. Can you film them from 60 m?")
+    assert [(t.kind.value, t.target_class, t.standoff_m) for t in spec.tasks] == [("photograph", "animal", 60)]
+    # a wish that is the whole request stays the task
+    spec = RULES.interpret("The estates team wants a few photos of the chapel roof, and if you can, a look at the spire.")
+    assert sorted(t.kind.value for t in spec.tasks) == ["inspect", "photograph"]
+    # "we need you to ..." is the request itself
+    assert len(RULES.interpret("We need you to photograph the bridge. Then inspect the pier.").tasks) == 2
