@@ -277,7 +277,11 @@ class TolerantReader(TaskReader):
                         break
                     k += 1
                 clause = w[i + m : k]
-                follows_task = any(self._verb(w, q)[0] for q in range(k + 1, min(n, k + 4))) or (
+                way = _match(w, k + 1, t["motion"], 6) if k + 1 < n else 0  # ", fly down and mark her": the way first
+                if not way and k + 2 < n and w[k + 1] in {"fly", "head", "go", "move", "get", "pop", "come"} and w[
+                        k + 2] in {"down", "over", "up", "in", "out", "across", "there", "back", "low", "closer", "lower"}:
+                    way = 2
+                follows_task = any(self._verb(w, q)[0] for q in range(k + 1, min(n, k + 4 + way))) or (
                     k + 1 < n and (w[k + 1] in V.FILLER_WORDS or w[k + 1] in V.TASK_NOUNS))
                 leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task) or (
                     k < n and bool(self._verb(w, k)[0]))  # "..., and once that is done map the car park"
