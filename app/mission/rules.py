@@ -158,6 +158,26 @@ def _wishes_as_context(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[
     return spec.model_copy(update={"tasks": tasks}), words
 
 
+#: a time clause at the end of a sentence of several clauses: it orders the last one ("..., and drop the collar to the
+#: herder when you find them", "IR sweep of the gorge, winch him a radio when found")
+_LAST_CLAUSE_WHEN = re.compile(
+    r"(?P<head>(?:^|(?<=[.!?;]))[^.!?;]*?(?:,\s*(?:and\s+|then\s+|and\s+then\s+)?|\s(?:and|then)\s+))"
+    r"(?P<last>(?!(?:once|when|as|if|the|a|an)\b)[a-z][^.!?;,]*?),?\s+"
+    r"(?P<sub>(?:once|when|as\s+soon\s+as)\s+(?:(?:you|he|she|they|it|we)\b[^.!?;,]{0,40}?|(?:found|located|spotted|"
+    r"reached|sighted)\b))(?P<end>\s*(?:[.!?;]|$))", re.IGNORECASE)
+
+
+def _time_clause_into_last_clause(text: str) -> str:
+    """"Search the moor for the ponies, and drop the hay to the farmer when you find them." -> "..., and when you
+    find them, drop the hay to the farmer.": a time clause that ends a sentence of several clauses orders its own
+    clause, the last one (phrases.prepose_time_clauses moves it when the sentence has one clause)."""
+    def moved(m: re.Match) -> str:
+        if re.search(r"\b(?:done|finished|complete|completed|through|ready)\b", m.group("sub"), re.IGNORECASE):
+            return m.group(0)  # "... when you're done": the end of the flight, read where it is
+        return f"{m.group('head')}{m.group('sub')}, {m.group('last')}{m.group('end')}"
+    return _LAST_CLAUSE_WHEN.sub(moved, text)
+
+
 #: a discourse "so" (or "and so", "but so") that opens the request after its context
 _DISCOURSE_SO = re.compile(r"^\s*(?:(?:and|but)\s+)?so\b\s*,?\s*", re.IGNORECASE)
 #: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
@@ -196,6 +216,7 @@ class RulesInterpreter:
             return self._read_card(card, scene_classes, existing_ids)
         text, references = work_order(text)
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
+        text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
         text = _AVOID_GERUND.sub(lambda g: f", and {g.group(1)[:-3]}", text)  # ", keeping out of the smoke"
         text, corners = street_corners(text)
         text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))

@@ -85,3 +85,17 @@ def test_a_wish_followed_by_a_request_of_the_same_kind_is_its_reason():
     assert sorted(t.kind.value for t in spec.tasks) == ["inspect", "photograph"]
     # "we need you to ..." is the request itself
     assert len(RULES.interpret("We need you to photograph the bridge. Then inspect the pier.").tasks) == 2
+
+
+def test_once_you_find_her_orders_the_task_after_the_way_to_it():
+    tasks = _tasks("Search the paddock for the lost girl and, once you find her, fly down and mark her with the strobe.")
+    assert tasks["visit"].after == [tasks["scan"].id]
+
+
+def test_a_time_clause_at_the_end_orders_the_last_clause():
+    tasks = _tasks("Search the moor for the ponies and drop the hay to the farmer when you find them.")
+    assert tasks["deliver"].after == [tasks["scan"].id]
+    tasks = _tasks("Thermal sweep of the quarry for the boy, winch him a radio when found.")
+    assert tasks["deliver"].after == [tasks["scan"].id]
+    spec = RULES.interpret("Photograph the roof and return home when you are done.")
+    assert spec.return_home is True and len(spec.tasks) == 1
