@@ -58,7 +58,7 @@ def _ends_in_order_word(w: list[str]) -> bool:
         n = len(phrase)
         words = next((words[:k] + words[k + n:] for k in range(len(words) - n + 1) if tuple(words[k:k + n]) == phrase),
                      words)
-    while words and words[0] == ",":
+    while words and words[0] in {",", "and", "also", "oh"}:  # "And if you can, deliver the valve afterwards."
         words = words[1:]
     while words and (words[-1] == "," or words[-1] in {"possible", "if", "you", "can", "please", "too", "as", "well"}):
         words = words[:-1]

@@ -99,3 +99,8 @@ def test_a_time_clause_at_the_end_orders_the_last_clause():
     assert tasks["deliver"].after == [tasks["scan"].id]
     spec = RULES.interpret("Photograph the roof and return home when you are done.")
     assert spec.return_home is True and len(spec.tasks) == 1
+
+
+def test_a_sentence_opening_with_and_still_takes_its_postposed_order_word():
+    tasks = _tasks("Photograph the tanker at gate 2. And if you can, deliver the valve to the fitters afterwards.")
+    assert tasks["deliver"].after == [tasks["photograph"].id] and tasks["deliver"].required is False
