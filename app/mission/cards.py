@@ -56,6 +56,8 @@ _OPTIONAL_NOTE = re.compile(r"^\s*\(?\s*(?:optional|if\s+(?:time|possible|able)|
 #: a parenthesis that is a note on the task, said as a clause of it: a priority, an optional mark, a standoff
 _NOTE_BRACKET = re.compile(r"\s*\(([^()]*\b(?:priority|urgent|asap|optional|if time|if possible|standoff|"
                            r"\d+\s?m)\b[^()]*)\)\s*,?", re.IGNORECASE)
+#: a range of ids written before the noun it selects: "PATROL J13-J15 carriageway", "INSPECT 3-6 bays"
+_RANGE_FIRST = re.compile(r"^(\s*[A-Za-z]+\s+)([A-Z]{0,2}\d{1,4}\s*(?:-|–|to)\s*[A-Z]{0,2}\d{1,4})\s+([a-z][a-z-]*\b)")
 #: "hotspots x4", "missing walkers x2": a count written after the things
 _MULTIPLIER = re.compile(r"\s+[x×](\d{1,3})\b")
 _NP_STOP = frozenset({"for", "of", "to", "at", "in", "on", "with", "from", "the", "a", "an", "and", "by", "near"})
@@ -209,6 +211,8 @@ def _item_text(body: str) -> tuple[str, list[str], bool]:
     body = re.sub(r"\bsame\s+(?=[a-z])", "the ", body, flags=re.IGNORECASE)  # "to same persons"
     body = _NOTE_BRACKET.sub(lambda b: f", {b.group(1)},", body)  # "(top priority)", "(standoff 8m)", "(optional)"
     body = _dash_object(body)
+    body = _RANGE_FIRST.sub(r"\1\3 \2", body)  # "PATROL J13-J15 carriageway": the range selects, the noun names
+    body = re.sub(r"\b(\d+(?:\.\d+)?)m\b", r"\1 m", body)  # "standoff 8m", "30m"
     body = _sought(body)
     body = _multiplier(body)
     body = re.sub(r"\s+\+\s+", " and ", body)  # "VISIT + MARK located persons"

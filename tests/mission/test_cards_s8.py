@@ -72,3 +72,10 @@ def test_an_item_that_cannot_be_read_refuses_naming_its_words():
     with pytest.raises(GroundingError) as err:
         _spec("1. photograph the tower\n2. frobnicate the glorps")
     assert "frobnicate" in str(err.value).lower()
+
+
+def test_a_range_before_its_noun_and_glued_metres():
+    spec = _spec("> PATROL: B4-B9 hedgerow until dusk\n> INSPECT: stile S2 (standoff 6m)\n> AVOID: cattle")
+    tasks = _by_kind(spec)
+    assert tasks["patrol"].target_class == "vegetation" and "index:4-9" in tasks["patrol"].qualifiers  # a hedgerow
+    assert tasks["inspect"].standoff_m == 6 and spec.avoid == ["animal"]
