@@ -178,6 +178,55 @@ def _time_clause_into_last_clause(text: str) -> str:
     return _LAST_CLAUSE_WHEN.sub(moved, text)
 
 
+#: "find / locate / track down X": a search for X (CONVENTIONS.md: a visit finds and marks) unless the sentence marks,
+#: stays over or checks on what is found
+_FINDING = re.compile(r"\b(?:find|locate|track\s+down|search\s+out)\b", re.IGNORECASE)
+_MARKING = re.compile(r"\b(?:mark\w*|hover\w*|stay\w*\s+(?:over|above|overhead|with|on)|hold\w*\s+(?:over|above|overhead)|"
+                      r"overhead|circl\w+|orbit\w*|strobe|beacon|indicator|flash\w*|check\w*\s+on|keep\w*\s+(?:the|a|an)\s+"
+                      r"(?:camera|eye)\s+on|watch\s+over)\b", re.IGNORECASE)
+
+
+def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
+    """"Could you find her with the thermal camera, then drop the splint kit to her?", "Find survivors in the rubble,
+    thermal.": finding is searching (a scan for what is sought), not the visit that marks it; "find and mark the
+    cyclist", "find the swan and hover over it", "find the cow and check on her" stay visits."""
+    sentences = sentence_texts(text)
+    rename: dict[str, str] = {}
+    taken = {t.id for t in spec.tasks}
+    for task in spec.tasks:
+        if task.kind != TaskKind.visit or not task.source:
+            continue
+        head = re.findall(r"[a-z0-9]+", task.source.lower())[:3]
+        where = re.compile(r"\b" + r"\W+".join(map(re.escape, head)) + r"\b") if head else None
+        m = next(((x, hit) for x in sentences if where and (hit := where.search(x.lower()))), None)
+        if m is None or _MARKING.search(m[0]):
+            continue
+        window = f"{m[0][: m[1].start()][-30:]} {task.source}"  # the strict grammar's source starts at the object
+        found = _FINDING.search(window)
+        if found is None or re.search(r"\b(?:mark|hover|check\s+on|visit)\b", window[found.end():], re.IGNORECASE):
+            continue
+        new = task.id.replace("visit", "scan", 1) if task.id.startswith("visit") else f"scan_{task.id}"
+        while new in taken:
+            new += "_2"
+        taken.add(new)
+        rename[task.id] = new
+    if not rename:
+        return spec
+    tasks = []
+    for task in spec.tasks:
+        update: dict = {"after": [rename.get(a, a) for a in task.after]}
+        if task.pair_with in rename:
+            update["pair_with"] = rename[task.pair_with]
+        if task.id in rename:
+            caps = [c for c in (task.capabilities or []) if c != "indicator"]  # an instrument named stays
+            if sorted(task.capabilities or []) == infer_capabilities(TaskKind.visit, task.target_class):
+                caps = []  # the visit's defaults: the search's defaults instead
+            update |= {"id": rename[task.id], "kind": TaskKind.scan,
+                       "capabilities": caps or infer_capabilities(TaskKind.scan, task.target_class)}
+        tasks.append(task.model_copy(update=update))
+    return spec.model_copy(update={"tasks": tasks})
+
+
 #: a discourse "so" (or "and so", "but so") that opens the request after its context
 _DISCOURSE_SO = re.compile(r"^\s*(?:(?:and|but)\s+)?so\b\s*,?\s*", re.IGNORECASE)
 #: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
@@ -248,6 +297,7 @@ class RulesInterpreter:
         kept = {t.id for t in reading.spec.tasks}
         reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
                                 if tid not in kept)
+        reading.spec = _finding_is_searching(reading.spec, text)
         reading.spec, wished = _wishes_as_context(reading.spec, text)
         reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)
         return reading

@@ -104,3 +104,14 @@ def test_a_time_clause_at_the_end_orders_the_last_clause():
 def test_a_sentence_opening_with_and_still_takes_its_postposed_order_word():
     tasks = _tasks("Photograph the tanker at gate 2. And if you can, deliver the valve to the fitters afterwards.")
     assert tasks["deliver"].after == [tasks["photograph"].id] and tasks["deliver"].required is False
+
+
+def test_finding_is_a_search_unless_what_is_found_is_marked():
+    tasks = _tasks("A climber fell below the north face. Could you find him with the thermal camera, then drop a radio "
+                   "to him?")
+    assert set(tasks) == {"scan", "deliver"} and tasks["scan"].target_class == "person"
+    assert tasks["scan"].capabilities == ["thermal_camera"] and tasks["deliver"].after == [tasks["scan"].id]
+    assert RULES.interpret("Find the goats on the hill.").tasks[0].capabilities == ["scanner"]  # a search's defaults
+    for text in ("Find and mark the injured rider.", "Find the stranded ewe and hover over it.",
+                 "Find the lost boy and mark him with the strobe."):
+        assert [t.kind.value for t in RULES.interpret(text).tasks] == ["visit"], text
