@@ -227,6 +227,9 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
     return spec.model_copy(update={"tasks": tasks})
 
 
+#: an order word after the last clause of a sentence: "..., and if possible map the slope with the lidar afterwards?"
+_POSTPOSED_AFTER = re.compile(r"(?P<join>,\s*and|\band)\s+(?P<body>(?:(?!\b(?:and|then)\b)[^.!?;,])+?)\s+(?:afterwards|afterward|"
+                              r"after\s+that)(?=\s*[.!?;]|\s*$)", re.IGNORECASE)
 #: a discourse "so" (or "and so", "but so") that opens the request after its context
 _DISCOURSE_SO = re.compile(r"^\s*(?:(?:and|but)\s+)?so\b\s*,?\s*", re.IGNORECASE)
 #: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
@@ -266,6 +269,7 @@ class RulesInterpreter:
         text, references = work_order(text)
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
         text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
+        text = _POSTPOSED_AFTER.sub(r"\g<join> then \g<body>", text)  # "A and B, and map C afterwards" -> "and then map C"
         text = _AVOID_GERUND.sub(lambda g: f", and {g.group(1)[:-3]}", text)  # ", keeping out of the smoke"
         text, corners = street_corners(text)
         text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))

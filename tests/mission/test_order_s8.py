@@ -115,3 +115,11 @@ def test_finding_is_a_search_unless_what_is_found_is_marked():
     for text in ("Find and mark the injured rider.", "Find the stranded ewe and hover over it.",
                  "Find the lost boy and mark him with the strobe."):
         assert [t.kind.value for t in RULES.interpret(text).tasks] == ["visit"], text
+
+
+def test_an_order_word_after_the_last_clause_follows_every_task_before_it():
+    tasks = {t.target_class: t for t in RULES.interpret(
+        "Could you inspect the collapsed wall and the broken gate next to it, and if possible map the spoil heap with the "
+        "lidar afterwards?").tasks}
+    assert set(tasks["spoil_heap"].after) == {tasks["wall"].id, tasks["gate"].id}
+    assert tasks["spoil_heap"].required is False
