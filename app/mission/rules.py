@@ -227,6 +227,10 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
     return spec.model_copy(update={"tasks": tasks})
 
 
+#: a task verb with a modifier joined by a hyphen, where a verb goes: "grid-search the forest", "winch-deliver the pack"
+_HYPHEN_VERB = re.compile(r"(?P<lead>(?:^|[.!?;:,]\s+|\b(?:you|u|please|pls|to|and|then|can|could|will|would|must|should|"
+                          r"also|just|now|first)\s+))[A-Za-z]+-(?P<verb>search|scan|survey|sweep|inspect|check|map|"
+                          r"photograph|patrol|film|clean|deliver|drop)\b(?!-)", re.IGNORECASE)
 #: an order word after the last clause of a sentence: "..., and if possible map the slope with the lidar afterwards?"
 _POSTPOSED_AFTER = re.compile(r"(?P<join>,\s*and|\band)\s+(?P<body>(?:(?!\b(?:and|then)\b)[^.!?;,])+?)\s+(?:afterwards|afterward|"
                               r"after\s+that)(?=\s*[.!?;]|\s*$)", re.IGNORECASE)
@@ -269,6 +273,7 @@ class RulesInterpreter:
         text, references = work_order(text)
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
         text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
+        text = _HYPHEN_VERB.sub(r"\g<lead>\g<verb>", text)  # "could one of you grid-search the forest": the verb is its head
         text = _POSTPOSED_AFTER.sub(r"\g<join> then \g<body>", text)  # "A and B, and map C afterwards" -> "and then map C"
         text = _AVOID_GERUND.sub(lambda g: f", and {g.group(1)[:-3]}", text)  # ", keeping out of the smoke"
         text, corners = street_corners(text)

@@ -123,3 +123,10 @@ def test_an_order_word_after_the_last_clause_follows_every_task_before_it():
         "lidar afterwards?").tasks}
     assert set(tasks["spoil_heap"].after) == {tasks["wall"].id, tasks["gate"].id}
     assert tasks["spoil_heap"].required is False
+
+
+def test_a_hyphenated_task_verb_is_its_verb():
+    spec = RULES.interpret("A walker is overdue. Could one of you grid-search the moor with infrared?")
+    assert [(t.kind.value, t.capabilities) for t in spec.tasks] == [("scan", ["thermal_camera"])]
+    spec = RULES.interpret("Clean the self-cleaning panels on row 3.")
+    assert [t.kind.value for t in spec.tasks] == ["clean"]
