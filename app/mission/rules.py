@@ -393,7 +393,7 @@ class RulesInterpreter:
         kept, context, rewritten = [], [], []
         sentences = sentence_texts(text)
         for sentence in sentences:
-            parts = re.split(r"([,:])", sentence)  # clauses and the marks between them
+            parts = re.split(r"([,:]|\s[-–—]\s)", sentence)  # clauses and the marks between them (a dash too)
             while True:
                 rest = "".join(parts).strip()
                 if _only_return(rest):  # "RTB.", "Come home when done.": read with the sentences that hold the tasks

@@ -130,3 +130,9 @@ def test_a_hyphenated_task_verb_is_its_verb():
     assert [(t.kind.value, t.capabilities) for t in spec.tasks] == [("scan", ["thermal_camera"])]
     spec = RULES.interpret("Clean the self-cleaning panels on row 3.")
     assert [t.kind.value for t in spec.tasks] == ["clean"]
+
+
+def test_a_dash_joins_context_to_the_request_like_a_comma():
+    reading = RULES.read("ok so the gusts have picked up - can you guys monitor the fire break along the farm track "
+                         "continuously, thermal please, and keep well away from the smoke to the east?")
+    assert [t.kind.value for t in reading.spec.tasks] == ["patrol"] and reading.spec.avoid == ["smoke"]
