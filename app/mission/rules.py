@@ -18,7 +18,7 @@ from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
-from app.mission import lexicon
+from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
 from app.mission.cards import Card, task_card
 from app.mission.modifiers import object_segments, read_modifiers
@@ -192,6 +192,7 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
     cyclist", "find the swan and hover over it", "find the cow and check on her" stay visits."""
     sentences = sentence_texts(text)
     rename: dict[str, str] = {}
+    kinds: dict[str, TaskKind] = {}
     taken = {t.id for t in spec.tasks}
     for task in spec.tasks:
         if task.kind != TaskKind.visit or not task.source:
@@ -199,17 +200,25 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
         head = re.findall(r"[a-z0-9]+", task.source.lower())[:3]
         where = re.compile(r"\b" + r"\W+".join(map(re.escape, head)) + r"\b") if head else None
         m = next(((x, hit) for x in sentences if where and (hit := where.search(x.lower()))), None)
-        if m is None or _MARKING.search(m[0]):
+        if m is None:
             continue
         window = f"{m[0][: m[1].start()][-30:]} {task.source}"  # the strict grammar's source starts at the object
         found = _FINDING.search(window)
-        if found is None or re.search(r"\b(?:mark|hover|check\s+on|visit)\b", window[found.end():], re.IGNORECASE):
+        living = any(normalise_label(singular(w)) in {"person", "animal"} or nouns.kind_of(singular(w)) in {
+            "person", "animal"} or nouns.senses(singular(w))[:1] == (nouns.GROUP,) for w in (task.target_class or "").split("_"))
+        if re.search(r"\bcheck(?:ing)?\s+on\b", window, re.IGNORECASE) and not living:
+            kind = TaskKind.inspect  # "IR check on the transformer": the state of a thing, no one to visit
+        elif found is None or _MARKING.search(m[0]) or re.search(r"\b(?:mark|hover|check\s+on|visit)\b",
+                                                                   window[found.end():], re.IGNORECASE):
             continue
-        new = task.id.replace("visit", "scan", 1) if task.id.startswith("visit") else f"scan_{task.id}"
+        else:
+            kind = TaskKind.scan
+        new = task.id.replace("visit", kind.value, 1) if task.id.startswith("visit") else f"{kind.value}_{task.id}"
         while new in taken:
             new += "_2"
         taken.add(new)
         rename[task.id] = new
+        kinds[task.id] = kind
     if not rename:
         return spec
     tasks = []
@@ -220,9 +229,9 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
         if task.id in rename:
             caps = [c for c in (task.capabilities or []) if c != "indicator"]  # an instrument named stays
             if sorted(task.capabilities or []) == infer_capabilities(TaskKind.visit, task.target_class):
-                caps = []  # the visit's defaults: the search's defaults instead
-            update |= {"id": rename[task.id], "kind": TaskKind.scan,
-                       "capabilities": caps or infer_capabilities(TaskKind.scan, task.target_class)}
+                caps = []  # the visit's defaults: the new kind's defaults instead
+            update |= {"id": rename[task.id], "kind": kinds[task.id],
+                       "capabilities": caps or infer_capabilities(kinds[task.id], task.target_class)}
         tasks.append(task.model_copy(update=update))
     return spec.model_copy(update={"tasks": tasks})
 

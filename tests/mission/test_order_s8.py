@@ -136,3 +136,10 @@ def test_a_dash_joins_context_to_the_request_like_a_comma():
     reading = RULES.read("ok so the gusts have picked up - can you guys monitor the fire break along the farm track "
                          "continuously, thermal please, and keep well away from the smoke to the east?")
     assert [t.kind.value for t in reading.spec.tasks] == ["patrol"] and reading.spec.avoid == ["smoke"]
+
+
+def test_checking_on_a_thing_is_an_inspection_on_someone_a_visit():
+    spec = RULES.interpret("IR check on the pump at Mill Lane station.")
+    assert [(t.kind.value, t.capabilities) for t in spec.tasks] == [("inspect", ["thermal_camera"])]
+    assert [t.kind.value for t in RULES.interpret("Check on the shepherd stuck on the ridge.").tasks] == ["visit"]
+    assert [t.kind.value for t in RULES.interpret("Check on the heifer in the barn.").tasks] == ["visit"]
