@@ -73,8 +73,8 @@ class TaskReader(PhraseReader):
             q = j
             while q < n and w[q] in {"and", "or", ",", "please", "also", "then", "just", "simply", "kindly"}:
                 q += 1
-            if q > j and q < n and w[q] in {"keep", "stand", "stay", "hold", "remain", "maintain"}:
-                break  # "Stay out of any gas plume and keep 20 m off": a distance, no further zone
+            if q > j and q < n and w[q] in {"keep", "stand", "stay", "hold", "remain", "maintain", "but", "though"}:
+                break  # "Stay out of any gas plume and keep 20 m off": a distance; "..., but could you ...": a request
             if not (q > j and q < n and not self._verb(w, q)[0] and not _match(w, q, self.t["ret"], 3)
                     and not _match(w, q, self.t["no_return"], 3) and not _match(w, q, self.t["avoid"], 5)
                     and "then" not in w[j:q]):

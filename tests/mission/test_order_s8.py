@@ -143,3 +143,11 @@ def test_checking_on_a_thing_is_an_inspection_on_someone_a_visit():
     assert [(t.kind.value, t.capabilities) for t in spec.tasks] == [("inspect", ["thermal_camera"])]
     assert [t.kind.value for t in RULES.interpret("Check on the shepherd stuck on the ridge.").tasks] == ["visit"]
     assert [t.kind.value for t in RULES.interpret("Check on the heifer in the barn.").tasks] == ["visit"]
+
+
+def test_but_ends_an_avoid_list_and_opens_the_request():
+    spec = RULES.interpret("Keep well clear of the fire and smoke, but could you film the loading bay from 30 metres? "
+                           "Then check the hydrant next to it.")
+    tasks = {t.kind.value: t for t in spec.tasks}
+    assert set(tasks) == {"photograph", "inspect"} and tasks["photograph"].standoff_m == 30
+    assert sorted(spec.avoid) == ["fire", "smoke"]
