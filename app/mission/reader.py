@@ -16,6 +16,7 @@ from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
+from app.mission import lexicon
 from app.mission import reader_vocab as V
 from app.mission.phrases import MEASURE_WORDS
 from app.mission.reader_phrases import (
@@ -52,6 +53,13 @@ def _ends_in_order_word(w: list[str]) -> bool:
     """A one-clause sentence that ends with an order word ("Photograph the roof afterwards, if possible."): its
     task runs after the tasks of the sentence before."""
     words = [x for x in w if x not in {".", "!", "?", ";"}]
+    for phrase in sorted((tuple(p.split()) for p in lexicon.OPTIONAL_PHRASES), key=len, reverse=True):
+        # "Time permitting, film the crane afterwards.": an optional mark is no clause of its own
+        n = len(phrase)
+        words = next((words[:k] + words[k + n:] for k in range(len(words) - n + 1) if tuple(words[k:k + n]) == phrase),
+                     words)
+    while words and words[0] in {",", "and", "also", "oh"}:  # "And if you can, deliver the valve afterwards."
+        words = words[1:]
     while words and (words[-1] == "," or words[-1] in {"possible", "if", "you", "can", "please", "too", "as", "well"}):
         words = words[:-1]
     if any(x in {"and", "then", ","} for x in words):
@@ -130,8 +138,9 @@ class TolerantReader(TaskReader):
             if consumed[k]:
                 continue
             m = _match(w, k, t["priority"], 5)
-            if m and not (w[k : k + m] == ["first", "of", "all"] and has_seq):
-                marks.append((k, "priority", t["priority"][tuple(w[k : k + m])]))
+            if m:  # "first of all A, then B": the order, not a priority (CONVENTIONS.md), but no words of a task
+                if not (w[k : k + m] == ["first", "of", "all"] and has_seq):
+                    marks.append((k, "priority", t["priority"][tuple(w[k : k + m])]))
                 consumed[k : k + m] = [True] * m
                 continue
             m = _match(w, k, t["optional"], 5)
@@ -268,7 +277,11 @@ class TolerantReader(TaskReader):
                         break
                     k += 1
                 clause = w[i + m : k]
-                follows_task = any(self._verb(w, q)[0] for q in range(k + 1, min(n, k + 4))) or (
+                way = _match(w, k + 1, t["motion"], 6) if k + 1 < n else 0  # ", fly down and mark her": the way first
+                if not way and k + 2 < n and w[k + 1] in {"fly", "head", "go", "move", "get", "pop", "come"} and w[
+                        k + 2] in {"down", "over", "up", "in", "out", "across", "there", "back", "low", "closer", "lower"}:
+                    way = 2
+                follows_task = any(self._verb(w, q)[0] for q in range(k + 1, min(n, k + 4 + way))) or (
                     k + 1 < n and (w[k + 1] in V.FILLER_WORDS or w[k + 1] in V.TASK_NOUNS))
                 leading = (not groups[-1] and not any(groups)) or (k < n and w[k] == "," and follows_task) or (
                     k < n and bool(self._verb(w, k)[0]))  # "..., and once that is done map the car park"

@@ -18,8 +18,9 @@ from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.errors import GroundingError
-from app.mission import lexicon
+from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
+from app.mission.cards import Card, task_card
 from app.mission.modifiers import object_segments, read_modifiers
 from app.mission.naming import normalise_label
 from app.mission.phrases import (
@@ -64,7 +65,7 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
-from app.mission.telegraphic import as_imperative
+from app.mission.telegraphic import as_imperative, elliptical_tasks
 from app.mission.tidy import runs_after, tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
@@ -84,6 +85,166 @@ def _seeks(text: str, cls: str) -> bool:
                for word in m.group(1).lower().split())
 
 
+#: an avoid verb as a participle after the task it goes with: "..., keeping well away from the barge"
+_AVOID_GERUND = re.compile(r",?\s*\b(keeping|staying|steering)\b(?=\s+(?:well\s+|right\s+|safely\s+)?(?:out\s+of|away\s+from|"
+                           r"clear\s+of|clear\b|back\s+from)\b)", re.IGNORECASE)
+#: someone's wish that names a task by its noun: "customs would like pictures of the ramp", "the bird survey people
+#: want footage of the gannets", "We need aerial shots of the new wing" (not "we need you to ...": that is the request)
+_WISH = re.compile(r"\b(?:wants?|would\s+(?:like|love)|'d\s+(?:like|love)|needs?|asked\s+for|are\s+asking\s+for|"
+                   r"requested|is\s+after|are\s+after)\b(?!\s+(?:you|someone|somebody|one\s+of\s+you|a\s+drone|us)\b)",
+                   re.IGNORECASE)
+_REQUEST = re.compile(r"\b(?:could|can|would|will)\s+(?:you|u|one\s+of\s+you|someone|somebody)\b|\bplease\b|^\s*pls\b",
+                      re.IGNORECASE)
+_PRONOUN_OBJECT = re.compile(r"^\s*\S+(?:\s+\S+){0,4}?\s+(?:them|it|both|these|those|each\s+of\s+them|all\s+of\s+them)\b",
+                             re.IGNORECASE)
+
+
+def _wish_sentence(task: TaskSpec, sentences: list[str]) -> int | None:
+    """The index of the sentence a task was read from, when that sentence is a wish and no request; else None."""
+    if not task.source:
+        return None
+    head = re.findall(r"[a-z0-9]+", task.source.lower())[:4]
+    if not head:
+        return None
+    where = re.compile(r"\b" + r"\W+".join(map(re.escape, head)) + r"\b")
+    for k, sentence in enumerate(sentences):
+        m = where.search(sentence.lower())
+        if m:
+            before = f"{sentence[: m.start()]} {task.source}"
+            return k if _WISH.search(before) and not _REQUEST.search(sentence) else None
+    return None
+
+
+def _wishes_as_context(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
+    """"The bird survey people want footage of the gannets. Can you film them from 50 m?": a wish that names a task
+    by its noun, in a sentence that is no request, followed by a request for a task of the same kind, is the reason
+    for the request, not a second task. When the request names its object by a pronoun ("film them", "take pictures
+    of both"), the wish names what the request means: the wish's tasks stay, with the request's instrument, standoff,
+    priority and order, and the request's own task goes. Otherwise the wish's task goes."""
+    sentences = sentence_texts(text)
+    where = {t.id: _wish_sentence(t, sentences) for t in spec.tasks}
+    drop: set[str] = set()
+    replace: dict[str, list[str]] = {}
+    update: dict[str, dict] = {}
+    for k, request in enumerate(spec.tasks):
+        if where[request.id] is not None or not request.source:
+            continue
+        wishes = [t for t in spec.tasks[:k] if where[t.id] is not None and t.kind == request.kind and t.id not in drop]
+        if not wishes:
+            continue
+        if _PRONOUN_OBJECT.match(request.source):
+            drop.add(request.id)
+            replace[request.id] = [w.id for w in wishes]
+            for w in wishes:
+                update[w.id] = {"standoff_m": request.standoff_m if request.standoff_m is not None else w.standoff_m,
+                                "capabilities": request.capabilities, "priority": max(w.priority, request.priority),
+                                "required": request.required and w.required,
+                                "after": sorted(set(w.after) | set(request.after))}
+        else:
+            for w in wishes:
+                drop.add(w.id)
+                replace[w.id] = [request.id]
+    if not drop:
+        return spec, []
+    tasks = []
+    for t in spec.tasks:
+        if t.id in drop:
+            continue
+        t = t.model_copy(update=update.get(t.id, {}))
+        after = list(dict.fromkeys(r for a in t.after for r in replace.get(a, [a]) if r != t.id))
+        pair = t.pair_with if t.pair_with not in drop else None
+        tasks.append(t.model_copy(update={"after": after, "pair_with": pair}))
+    words = [t.source or t.id for t in spec.tasks if t.id in drop]
+    return spec.model_copy(update={"tasks": tasks}), words
+
+
+#: a time clause at the end of a sentence of several clauses: it orders the last one ("..., and drop the collar to the
+#: herder when you find them", "IR sweep of the gorge, winch him a radio when found")
+_LAST_CLAUSE_WHEN = re.compile(
+    r"(?P<head>(?:^|(?<=[.!?;]))[^.!?;]*?(?:,\s*(?:and\s+|then\s+|and\s+then\s+)?|\s(?:and|then)\s+))"
+    r"(?P<last>(?!(?:once|when|as|if|the|a|an)\b)[a-z][^.!?;,]*?),?\s+"
+    r"(?P<sub>(?:once|when|as\s+soon\s+as)\s+(?:(?:you|he|she|they|it|we)\b[^.!?;,]{0,40}?|(?:found|located|spotted|"
+    r"reached|sighted)\b))(?P<end>\s*(?:[.!?;]|$))", re.IGNORECASE)
+
+
+def _time_clause_into_last_clause(text: str) -> str:
+    """"Search the moor for the ponies, and drop the hay to the farmer when you find them." -> "..., and when you
+    find them, drop the hay to the farmer.": a time clause that ends a sentence of several clauses orders its own
+    clause, the last one (phrases.prepose_time_clauses moves it when the sentence has one clause)."""
+    def moved(m: re.Match) -> str:
+        if re.search(r"\b(?:done|finished|complete|completed|through|ready)\b", m.group("sub"), re.IGNORECASE):
+            return m.group(0)  # "... when you're done": the end of the flight, read where it is
+        return f"{m.group('head')}{m.group('sub')}, {m.group('last')}{m.group('end')}"
+    return _LAST_CLAUSE_WHEN.sub(moved, text)
+
+
+#: "find / locate / track down X": a search for X (CONVENTIONS.md: a visit finds and marks) unless the sentence marks,
+#: stays over or checks on what is found
+_FINDING = re.compile(r"\b(?:find|locate|track\s+down|search\s+out)\b", re.IGNORECASE)
+_MARKING = re.compile(r"\b(?:mark\w*|hover\w*|stay\w*\s+(?:over|above|overhead|with|on)|hold\w*\s+(?:over|above|overhead)|"
+                      r"overhead|circl\w+|orbit\w*|strobe|beacon|indicator|flash\w*|check\w*\s+on|keep\w*\s+(?:the|a|an)\s+"
+                      r"(?:camera|eye)\s+on|watch\s+over)\b", re.IGNORECASE)
+
+
+def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
+    """"Could you find her with the thermal camera, then drop the splint kit to her?", "Find survivors in the rubble,
+    thermal.": finding is searching (a scan for what is sought), not the visit that marks it; "find and mark the
+    cyclist", "find the swan and hover over it", "find the cow and check on her" stay visits."""
+    sentences = sentence_texts(text)
+    rename: dict[str, str] = {}
+    kinds: dict[str, TaskKind] = {}
+    taken = {t.id for t in spec.tasks}
+    for task in spec.tasks:
+        if task.kind != TaskKind.visit or not task.source:
+            continue
+        head = re.findall(r"[a-z0-9]+", task.source.lower())[:3]
+        where = re.compile(r"\b" + r"\W+".join(map(re.escape, head)) + r"\b") if head else None
+        m = next(((x, hit) for x in sentences if where and (hit := where.search(x.lower()))), None)
+        if m is None:
+            continue
+        window = f"{m[0][: m[1].start()][-30:]} {task.source}"  # the strict grammar's source starts at the object
+        found = _FINDING.search(window)
+        living = any(normalise_label(singular(w)) in {"person", "animal"} or nouns.kind_of(singular(w)) in {
+            "person", "animal"} or nouns.senses(singular(w))[:1] == (nouns.GROUP,) for w in (task.target_class or "").split("_"))
+        if re.search(r"\bcheck(?:ing)?\s+on\b", window, re.IGNORECASE) and not living:
+            kind = TaskKind.inspect  # "IR check on the transformer": the state of a thing, no one to visit
+        elif found is None or _MARKING.search(m[0]) or re.search(r"\b(?:mark|hover|check\s+on|visit)\b",
+                                                                   window[found.end():], re.IGNORECASE):
+            continue
+        else:
+            kind = TaskKind.scan
+        new = task.id.replace("visit", kind.value, 1) if task.id.startswith("visit") else f"{kind.value}_{task.id}"
+        while new in taken:
+            new += "_2"
+        taken.add(new)
+        rename[task.id] = new
+        kinds[task.id] = kind
+    if not rename:
+        return spec
+    tasks = []
+    for task in spec.tasks:
+        update: dict = {"after": [rename.get(a, a) for a in task.after]}
+        if task.pair_with in rename:
+            update["pair_with"] = rename[task.pair_with]
+        if task.id in rename:
+            caps = [c for c in (task.capabilities or []) if c != "indicator"]  # an instrument named stays
+            if sorted(task.capabilities or []) == infer_capabilities(TaskKind.visit, task.target_class):
+                caps = []  # the visit's defaults: the new kind's defaults instead
+            update |= {"id": rename[task.id], "kind": kinds[task.id],
+                       "capabilities": caps or infer_capabilities(kinds[task.id], task.target_class)}
+        tasks.append(task.model_copy(update=update))
+    return spec.model_copy(update={"tasks": tasks})
+
+
+#: a task verb with a modifier joined by a hyphen, where a verb goes: "grid-search the forest", "winch-deliver the pack"
+_HYPHEN_VERB = re.compile(r"(?P<lead>(?:^|[.!?;:,]\s+|\b(?:you|u|please|pls|to|and|then|can|could|will|would|must|should|"
+                          r"also|just|now|first)\s+))[A-Za-z]+-(?P<verb>search|scan|survey|sweep|inspect|check|map|"
+                          r"photograph|patrol|film|clean|deliver|drop)\b(?!-)", re.IGNORECASE)
+#: an order word after the last clause of a sentence: "..., and if possible map the slope with the lidar afterwards?"
+_POSTPOSED_AFTER = re.compile(r"(?P<join>,\s*and|\band)\s+(?P<body>(?:(?!\b(?:and|then)\b)[^.!?;,])+?)\s+(?:afterwards|afterward|"
+                              r"after\s+that)(?=\s*[.!?;]|\s*$)", re.IGNORECASE)
+#: a discourse "so" (or "and so", "but so") that opens the request after its context
+_DISCOURSE_SO = re.compile(r"^\s*(?:(?:and|but)\s+)?so\b\s*,?\s*", re.IGNORECASE)
 #: words that open a time adjunct after a return: "RTB on completion", "return when done", "come home after the drop"
 _WHEN_WORDS = frozenset({"on", "upon", "when", "after", "once", "afterwards", "afterward", "then"})
 _UNIT_ANCHORS = frozenset({"metre", "meter", "m", "metres", "meters", "feet", "foot", "ft", "yard", "yards"})
@@ -115,7 +276,15 @@ class RulesInterpreter:
         """The spec and the interpretation's warnings (words ignored). The strict grammar first (every word
         accounted for); what it refuses, the tolerant reader (:mod:`.reader`) reads, keeping adjuncts or
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
+        card = task_card(text)
+        if card is not None:  # a work order laid out one task to a line
+            return self._read_card(card, scene_classes, existing_ids)
         text, references = work_order(text)
+        text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
+        text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
+        text = _HYPHEN_VERB.sub(r"\g<lead>\g<verb>", text)  # "could one of you grid-search the forest": the verb is its head
+        text = _POSTPOSED_AFTER.sub(r"\g<join> then \g<body>", text)  # "A and B, and map C afterwards" -> "and then map C"
+        text = _AVOID_GERUND.sub(lambda g: f", and {g.group(1)[:-3]}", text)  # ", keeping out of the smoke"
         text, corners = street_corners(text)
         text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
@@ -146,7 +315,75 @@ class RulesInterpreter:
         kept = {t.id for t in reading.spec.tasks}
         reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
                                 if tid not in kept)
+        reading.spec = _finding_is_searching(reading.spec, text)
+        reading.spec, wished = _wishes_as_context(reading.spec, text)
+        reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)
         return reading
+
+    def _read_card(self, card: Card, scene_classes, existing_ids) -> Reading:
+        """A task card: each item read alone, as the sentence it abbreviates (an item's words never bind another
+        item's: "inspect hook block" after "scan stockpiles" is the hook block), then the order between items set
+        from their labels ("after 1", "found in [2]"): an item starts unordered unless it names the item it follows,
+        and a task after a pair follows both. A load and its use in the items that follow pair as in prose (a
+        pickup with the next delivery, water with the next suppression). The notes that are no item (avoid zones,
+        the end of the flight) are read with the items."""
+        warnings = [f"ignored {r!r} (a work order's reference)" for r in card.references]
+        warnings.append(f"read a task card of {len(card.items)} items, one task to a line")
+        tasks: list[TaskSpec] = []
+        of_item: list[list[str]] = []
+        taken = set(existing_ids)
+        for item in card.items:
+            alone = self.read(item.text, scene_classes=scene_classes, existing_ids=existing_ids)
+            warnings.extend(alone.warnings)
+            rename: dict[str, str] = {}
+            for task in alone.spec.tasks:
+                new, n = task.id, 2
+                while new in taken:
+                    new, n = f"{task.id}_{n}", n + 1
+                rename[task.id] = new
+                taken.add(new)
+            for task in alone.spec.tasks:
+                tasks.append(task.model_copy(update={
+                    "id": rename[task.id], "after": [rename.get(a, a) for a in task.after],
+                    "pair_with": rename.get(task.pair_with, task.pair_with) if task.pair_with else None}))
+            of_item.append([rename[t.id] for t in alone.spec.tasks])
+        by_id = {t.id: t for t in tasks}
+        update: dict[str, dict] = {}
+        partner = {t.id: t.pair_with for t in tasks if t.pair_with} | {t.pair_with: t.id for t in tasks if t.pair_with}
+        loads = {TaskKind.deliver: TaskKind.pickup, TaskKind.suppress: TaskKind.collect_water}
+        for k in range(len(card.items)):
+            for tid in of_item[k]:
+                load = loads.get(by_id[tid].kind)
+                if load is None or tid in partner or any(by_id[f].kind == load for f in of_item[k]):
+                    continue
+                before = [f for ids in of_item[:k] for f in ids if by_id[f].kind == load and f not in partner]
+                if before:
+                    update.setdefault(tid, {})["pair_with"] = before[-1]
+                    partner[tid], partner[before[-1]] = before[-1], tid
+        for k, item in enumerate(card.items):
+            follows: list[str] = []
+            for ref in item.refs:
+                earlier = card.resolve(ref)
+                if earlier is None or earlier is item:
+                    continue
+                for tid in of_item[earlier.ordinal - 1]:
+                    follows += [tid] + ([partner[tid]] if tid in partner else [])
+            for tid in of_item[k]:
+                after = list(dict.fromkeys(by_id[tid].after + [f for f in follows if f not in of_item[k]]))
+                if after != by_id[tid].after:
+                    update.setdefault(tid, {})["after"] = after
+        tasks = [t.model_copy(update=update[t.id]) if t.id in update else t for t in tasks]
+        avoid, home = [], True
+        notes = [s for s in (card.sentences()[len(card.items):])]
+        if notes:
+            for text in (" ".join(card.sentences()), " ".join([card.sentences()[0], *notes])):
+                try:
+                    whole = self.read(text, scene_classes=scene_classes, existing_ids=existing_ids).spec
+                except GroundingError:
+                    continue
+                avoid, home = list(whole.avoid), whole.return_home
+                break
+        return Reading(MissionSpec(tasks=tasks, avoid=avoid, return_home=home), warnings)
 
     def _accepted(self, text: str, scene_classes, existing_ids) -> Reading:
         try:
@@ -165,7 +402,7 @@ class RulesInterpreter:
         kept, context, rewritten = [], [], []
         sentences = sentence_texts(text)
         for sentence in sentences:
-            parts = re.split(r"([,:])", sentence)  # clauses and the marks between them
+            parts = re.split(r"([,:]|\s[-–—]\s)", sentence)  # clauses and the marks between them (a dash too)
             while True:
                 rest = "".join(parts).strip()
                 if _only_return(rest):  # "RTB.", "Come home when done.": read with the sentences that hold the tasks
@@ -196,6 +433,8 @@ class RulesInterpreter:
                                else error) from None
                     context.append(parts[0].strip())
                     parts = parts[2:]
+                    # "The ice detection is flaky, so could you inspect ...": "so" joined the context to the request
+                    parts[0] = _DISCOURSE_SO.sub("", parts[0], count=1)
         if not kept or not (context or rewritten):
             raise error
         try:
