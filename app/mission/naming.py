@@ -17,7 +17,7 @@ import re
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.ontology import normalise_label as ontology_label
 from app.mission import nouns
-from app.mission.wordclass import noun_lemmas
+from app.mission.wordclass import noun_lemmas, word_classes
 
 #: the classes CONVENTIONS.md reaches through a family of nouns (any synonym of them names them)
 FAMILY_CLASSES = frozenset({"person", "animal", "vehicle", "boat", "box", "vegetation", "crop_field", "grass",
@@ -51,12 +51,55 @@ AMBIGUOUS_HEADS = frozenset({"box", "table", "bridge", "rack"})
 
 
 def own_compound(words: list[str]) -> bool:
-    """Whether a compound headed by an ambiguous listed class's word is a noun of its own: WordNet lists it as one
-    noun ("water table", "jet bridge", "pipe rack", "signal box")."""
+    """Whether a two-word compound is a noun of its own rather than its head's listed class: a compound headed by an
+    ambiguous listed class's word that WordNet lists as one noun ("water table", "jet bridge", "pipe rack", "signal
+    box"), or a noun modifier before a head that only *resembles* a listed class (:func:`resembling_head`: "valve
+    panel", "trellis post", "fuel dock", "gas plume")."""
     if len(words) < 2:
         return False
     head = words[-1] if words[-1] in AMBIGUOUS_HEADS else next(iter(noun_lemmas(words[-1])), words[-1])
-    return head in AMBIGUOUS_HEADS and nouns.lexicalised([words[-2], head])
+    if head in AMBIGUOUS_HEADS and nouns.lexicalised([words[-2], head]):
+        return True
+    return resembling_head(words[-2], words[-1])
+
+
+def _noun_modifier(word: str) -> bool:
+    """A word before a noun that names a thing or a material, not a quality: lemminflect knows it as a noun and not
+    as an adjective ("valve", "trellis", "glass", "fuel"), or as both when WordNet's first sense is a substance
+    ("concrete"; not "red", "north", "hot", "dirty")."""
+    from app.mission.tidy import PLACE_ADJECTIVES  # tidy imports this module: asked at call time
+
+    classes = word_classes(word)
+    if not word.isalpha() or word in PLACE_ADJECTIVES or "NOUN" not in classes:
+        return False
+    return "ADJ" not in classes or nouns.senses(word)[:1] == (nouns.SUBSTANCE,)
+
+
+def resembling_head(modifier: str, head: str) -> bool:
+    """CONVENTIONS.md, "Compound nouns": the class is the whole compound unless its head is a listed class or a
+    member of a listed family. A head that the ontology maps onto a listed class only as a synonym that resembles
+    it (a "panel" is not a solar panel, a "post" no pillar, a "dock" no loading dock, a "plume" not always smoke)
+    is neither, so after a noun modifier the compound names its own thing: "valve panel" is ``valve_panel``,
+    "trellis post" ``trellis_post``. Not for a family's member ("school bus" is a vehicle), a kind WordNet files
+    under the class ("access lane" is a road), the class's own word spelled otherwise ("rooftop", "racking"), or a
+    compound the ontology lists itself ("support column", "smoke plume")."""
+    lemma = head if head in SYNONYMS else next((f for f in (*noun_lemmas(head), singular_key(head)) if f in SYNONYMS),
+                                               None)
+    if lemma is None or " " in lemma or lemma.replace(" ", "_") in CLASS_PLANNING:
+        return False
+    cls = SYNONYMS[lemma]
+    if cls in FAMILY_CLASSES or any(f"{modifier} {h}" in SYNONYMS for h in (head, lemma)):
+        return False
+    if cls in lemma or lemma in cls.split("_")[:-1]:  # the class's word: "rooftop", "racking", "parking", "solar"
+        return False
+    return not kind_of_its_class(lemma) and _noun_modifier(modifier)
+
+
+def singular_key(word: str) -> str:
+    """``word`` less a plural ending by the spelling rules ("posts" -> post, "boxes" -> box)."""
+    if word.endswith("es") and word[:-2] in SYNONYMS:
+        return word[:-2]
+    return word[:-1] if word.endswith("s") and not word.endswith("ss") else word
 
 
 def _key(label: str) -> str:
@@ -108,7 +151,8 @@ def normalise_label(label: str) -> str:
         if form in GROUPS:
             return GROUPS[form]
         if own_compound(form.split()) and form not in SYNONYMS:
-            return form.replace(" ", "_")
+            *rest, last = form.split()
+            return "_".join([*rest, next(iter(noun_lemmas(last)), last)])  # singular: "shop shelves" -> shop_shelf
     cls = ontology_label(label)
     if cls in CLASS_PLANNING and cls not in FAMILY_CLASSES:
         key = re.sub(r"[\s\-_]+", " ", label.strip().lower()).strip()
@@ -116,3 +160,21 @@ def normalise_label(label: str) -> str:
         if " " in key and own_noun(head) is not None and key not in SYNONYMS:
             return key.replace(" ", "_")  # "red hut": its head is a noun of its own, and so is the phrase
     return cls
+
+
+def adverbial(word: str) -> bool:
+    """A word that opens an adverbial with the adverb after it ("straight away", "right now", "first thing", "high
+    up"): lemminflect knows it as an adverb and an adjective, and WordNet's first noun sense (if any) is no made
+    thing, place or object ("home", "well", "upstairs" name things and stay)."""
+    classes = word_classes(word)
+    if not word.isalpha() or not {"ADV", "ADJ"} <= classes:
+        return False
+    return nouns.senses(word)[:1] not in ((nouns.ARTIFACT,), (nouns.LOCATION,), (nouns.OBJECT,))
+
+
+def opens_adverbial(word: str) -> bool:
+    """An :func:`adverbial` word that opens one of the lexicon's priority phrases ("straight away", "right now"): left
+    at the end of a class name when a reader took the phrase's last word alone, it is no part of the thing's name."""
+    from app.mission import lexicon
+
+    return adverbial(word) and any(p.startswith(f"{word} ") for p in lexicon.PRIORITY_PHRASES)

@@ -1,0 +1,42 @@
+"""Session 8 class naming, coordination and qualifiers, each on sentences of my own (not bank sentences)."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.mission.naming import normalise_label, own_compound, resembling_head
+from app.mission.rules import RulesInterpreter
+
+RULES = RulesInterpreter()
+
+
+def keys(text: str) -> set[str]:
+    return {f"{t.kind.value}:{t.target_class}" for t in RULES.interpret(text).tasks}
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Photograph the meter panel in the plant room.", {"photograph:meter_panel"}),
+    ("Inspect the gate posts along the drive.", {"inspect:gate_post"}),
+    ("Check the ferry dock for damage.", {"inspect:ferry_dock"}),
+    ("Photograph the steel columns in the barn.", {"photograph:steel_column"}),
+])
+def test_a_noun_before_a_head_that_only_resembles_a_listed_class_keeps_the_compound(text, want):
+    assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Clean the grimy panels on the barn.", {"clean:solar_panel"}),  # a quality, not a kind
+    ("Inspect the PV modules.", {"inspect:solar_panel"}),  # the ontology lists the compound
+    ("Photograph the service lane.", {"photograph:road"}),  # a lane is a kind of road
+    ("Inspect the rooftop.", {"inspect:roof"}),  # the listed class's own word
+    ("Photograph the school bus.", {"photograph:vehicle"}),  # a family's member
+])
+def test_the_listed_class_stays_where_the_head_is_it_or_its_kind(text, want):
+    assert keys(text) == want
+
+
+def test_resembling_head_asks_the_word_classes_not_a_phrase_list():
+    assert resembling_head("meter", "panel") and own_compound(["gate", "posts"])
+    assert not resembling_head("grimy", "panel") and not resembling_head("north", "panel")
+    assert not resembling_head("support", "column")  # "support column" is the ontology's own compound
+    assert normalise_label("library shelves") == "library_shelf"
