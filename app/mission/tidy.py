@@ -29,7 +29,7 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
-from app.mission.naming import GROUPS, normalise_label
+from app.mission.naming import GROUPS, adverbial, normalise_label, opens_adverbial
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
@@ -162,6 +162,10 @@ def tidy_class(cls: str | None) -> str | None:
     while len(parts) > 1 and parts[-1] in SPELLING_ALPHABET:  # "taxiway Bravo", "sector Charlie": a name, like "B"
         parts, cut = parts[:-1], True
     while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
+        parts, cut = parts[:-1], True
+        while len(parts) > 1 and adverbial(parts[-1]):  # "straight away", "right now": the adverbial is one
+            parts = parts[:-1]
+    while len(parts) > 1 and opens_adverbial(parts[-1]):  # "tower straight" (a reader took "away" as a priority)
         parts, cut = parts[:-1], True
     if not parts:
         return None

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from app.mission.naming import normalise_label, own_compound, resembling_head
+from app.mission.naming import adverbial, normalise_label, own_compound, resembling_head
 from app.mission.rules import RulesInterpreter
+from app.mission.tidy import tidy_class
 
 RULES = RulesInterpreter()
 
@@ -40,3 +41,18 @@ def test_resembling_head_asks_the_word_classes_not_a_phrase_list():
     assert not resembling_head("grimy", "panel") and not resembling_head("north", "panel")
     assert not resembling_head("support", "column")  # "support column" is the ontology's own compound
     assert normalise_label("library shelves") == "library_shelf"
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Photograph the water tower straight away.", {"photograph:water_tower"}),
+    ("Inspect the chimney right now.", {"inspect:chimney"}),
+])
+def test_an_adverbial_is_no_part_of_the_class(text, want):
+    assert keys(text) == want
+
+
+def test_adverbial_words_are_told_from_nouns_that_name_things():
+    assert adverbial("straight") and adverbial("right")
+    assert not adverbial("home") and not adverbial("well") and not adverbial("tower")
+    assert tidy_class("silo_straight") == "silo"
+    assert tidy_class("warning_light") == "warning_light"
