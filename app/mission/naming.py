@@ -178,3 +178,26 @@ def opens_adverbial(word: str) -> bool:
     from app.mission import lexicon
 
     return adverbial(word) and any(p.startswith(f"{word} ") for p in lexicon.PRIORITY_PHRASES)
+
+
+#: WordNet's noun files of what a search is *for* when it is a purpose, not a thing found: a report, a record, a
+#: volume, an inventory, evidence, a date ("survey the tip for volume", "scan the racks for inventory")
+PURPOSE_FILES = frozenset({"09", "10", "21", "23", "28"})  # cognition, communication, possession, quantity, time
+
+
+def sought_class(cls: str) -> bool:
+    """Whether ``cls`` after "scan / search / sweep X for ..." names what the scan is of (CONVENTIONS.md, session 7
+    ruling: "scan the gantry for hot spots" is ``scan:hotspot``, "sweep the bay for oil sheen" ``scan:oil_sheen``,
+    "search the verges for encroachments" ``scan:encroachment``; the place is ``in:X``): any class but open ground,
+    what the task itself makes ("for the grave map": a task noun) or a purpose (:data:`PURPOSE_FILES`)."""
+    from app.mission import reader_vocab
+
+    if cls in CLASS_PLANNING:
+        return CLASS_PLANNING[cls] != "free"
+    head = cls.split("_")[-1]
+    if head in reader_vocab.TASK_NOUNS or head.rstrip("s") in reader_vocab.TASK_NOUNS:
+        return False
+    if nouns.kind_of(head) in ("person", "animal") or nouns.senses(head)[:1] == (nouns.PERSON,):  # "for the client"
+        return False
+    first = (nouns.senses(cls) or nouns.senses(head))[:1]
+    return not (first and first[0] in PURPOSE_FILES)

@@ -57,6 +57,7 @@ def test_a_time_or_a_measure_is_no_selection(text):
 @pytest.mark.parametrize("text, want", [
     ("Comb the car park for the stolen van.", {"scan:vehicle"}),
     ("Search the beach for the lost rucksack.", {"scan:rucksack"}),
+    ("Survey the car park for potholes.", {"scan:pothole"}),  # a condition too (session 7 ruling, s8-names)
     ("Our survey drone crashed in the reeds. Search the reeds for it and photograph it.",
      {"scan:uav", "photograph:uav"}),
 ])
@@ -65,11 +66,10 @@ def test_a_search_for_a_thing_scans_for_the_thing(text, want):
 
 
 @pytest.mark.parametrize("text, want", [
-    ("Survey the car park for potholes.", {"scan:parking_lot"}),  # a condition of the place
     ("Scan the quarry floor with lidar for the volume survey.", {"scan:floor"}),  # a purpose (a listed head names the class)
     ("Scan the track for fallen branches, then inspect every fallen branch.", {"scan:track", "inspect:branch"}),
 ])
-def test_a_condition_a_purpose_or_a_thing_with_its_own_task_keeps_the_place(text, want):
+def test_a_purpose_or_a_thing_with_its_own_task_keeps_the_place(text, want):
     assert keys(text) == want
 
 

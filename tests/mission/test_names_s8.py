@@ -56,3 +56,27 @@ def test_adverbial_words_are_told_from_nouns_that_name_things():
     assert not adverbial("home") and not adverbial("well") and not adverbial("tower")
     assert tidy_class("silo_straight") == "silo"
     assert tidy_class("warning_light") == "warning_light"
+
+
+def quals(text: str) -> dict[str, list[str]]:
+    return {f"{t.kind.value}:{t.target_class}": sorted(t.qualifiers) for t in RULES.interpret(text).tasks}
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Sweep the slipway for diesel sheen.", {"scan:diesel_sheen": ["in:slipway"]}),
+    ("Scan the quay wall for cracks.", {"scan:crack": ["in:quay_wall"]}),
+    ("Search the scrubland for unexploded shells.", {"scan:unexploded_shell": ["in:scrubland"]}),
+    ("Survey the hop garden for blight with the multispectral camera.", {"scan:blight": ["in:hop_garden"]}),
+])
+def test_scan_x_for_y_names_y_with_x_as_its_place(text, want):
+    """CONVENTIONS.md, session 7 ruling: the class is what is searched for, whatever it is; the place is in:X."""
+    assert quals(text) == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Survey the tip with the lidar for volume.", {"scan:tip"}),  # a quantity: what the survey is for
+    ("Map the quarry for the client.", {"scan:quarry"}),  # whom it is for
+    ("Inspect the quay wall for cracks.", {"inspect:wall"}),  # the ruling is about scans
+])
+def test_a_purpose_or_an_inspection_keeps_the_place(text, want):
+    assert keys(text) == want
