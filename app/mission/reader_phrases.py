@@ -16,7 +16,7 @@ from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
 from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
-from app.mission.naming import normalise_label, own_compound
+from app.mission.naming import normalise_label, own_compound, sought_class
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
@@ -169,19 +169,16 @@ def _heads_a_phrase(words: list[str], k: int) -> bool:
 
 
 def _a_sought_thing(np: NP) -> bool:
-    """What a search looks for, when it is a thing one can find rather than a condition of the place searched: a
-    thing mentioned before ("Search the marsh for it", the drone), a listed class that is no region or place
-    (debris, a vehicle, damaged buildings), or a made object (a knife, a weather balloon). Cracks, leaks, weeds,
-    damage or an oil sheen are what an area is surveyed *for*: the area stays the task's object."""
+    """What a search looks for (CONVENTIONS.md, session 7 ruling: "scan X for Y" is ``scan:Y`` with ``in:X``, whatever
+    Y is: a thing, a substance or a condition; :func:`naming.sought_class`); a pronoun only for a thing mentioned
+    before ("Search the marsh for it", the drone)."""
     cls = np.cls
     if cls is None or cls in {"person", "animal"}:
         return False
     if np.pronoun:
         return np.pronoun in {"it", "them", "one"} and (CLASS_PLANNING.get(cls) or "occupied") != "free" and (
             cls in CLASS_PLANNING or _a_made_thing(cls))
-    if cls in CLASS_PLANNING:
-        return CLASS_PLANNING[cls] not in ("free", "no_fly")
-    return _a_made_thing(cls)
+    return sought_class(cls)
 
 
 def _a_made_thing(cls: str) -> bool:
