@@ -73,7 +73,7 @@ _SEEKS_PEOPLE = re.compile(
     r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(\w+\s+){0,3}?"
     r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
     r"walkers?|climbers?|sailors?|workers?|child|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
-_SEEKS_SOMETHING = re.compile(r"\b(?:search|scan|sweep|check|comb|look|hunt)\w*\b[^.;!?]*?\bfor\s+((?:[\w-]+\s+){0,3}[\w-]+)",
+_SEEKS_SOMETHING = re.compile(r"\b(?:search|scan|sweep|survey|map|check|comb|look|hunt)\w*\b[^.;!?]*?\bfor\s+((?:[\w-]+\s+){0,3}[\w-]+)",
                               re.IGNORECASE)
 
 
