@@ -201,3 +201,35 @@ def sought_class(cls: str) -> bool:
         return False
     first = (nouns.senses(cls) or nouns.senses(head))[:1]
     return not (first and first[0] in PURPOSE_FILES)
+
+
+def region_compound(parts: list[str]) -> list[str]:
+    """The words of a class that ends in a region word (area, zone, site, sector), CONVENTIONS.md's session-7
+    ruling: after a listed class the region word is dropped ("the fire area" is ``fire``, "the smoke zone"
+    ``smoke``, "the car park area" ``parking_lot``); after anything else the compound stays whole ("the blasting
+    zone" is ``blasting_zone``, "the fireworks launch site" ``fireworks_launch_site``), less place and describing
+    words before it ("the north sector" is ``sector``). A compound WordNet lists ("building site", "landing zone")
+    is whole too."""
+    from app.mission.tidy import PLACE_ADJECTIVES, REGION_MODIFIERS
+
+    rest = parts[:-1]
+    if nouns.lexicalised(parts[-2:]):
+        return parts
+    while len(rest) > 1 and rest[-1] in REGION_MODIFIERS:  # "the tree exclusion zone": the kind of region
+        rest = rest[:-1]
+    for s in range(len(rest)):  # the longest tail of the modifier that names a listed class
+        tail = " ".join(rest[s:])
+        cls = normalise_label(tail)
+        if cls in CLASS_PLANNING and (tail.replace(" ", "_") in CLASS_PLANNING or _key(tail) in SYNONYMS or any(
+                f in SYNONYMS or f.replace(" ", "_") in CLASS_PLANNING for f in _forms(_key(tail)))):
+            return rest[s:]
+    k = 0
+    while k < len(parts) - 1 and (parts[k] in PLACE_ADJECTIVES or _describes(parts[k])):
+        k += 1
+    return parts[k:]
+
+
+def _describes(word: str) -> bool:
+    """A pure describing word (an adjective lemminflect does not know as a noun or verb): "active", "large"."""
+    classes = word_classes(word)
+    return "ADJ" in classes and not classes & {"NOUN", "VERB"}

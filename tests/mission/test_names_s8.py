@@ -80,3 +80,23 @@ def test_scan_x_for_y_names_y_with_x_as_its_place(text, want):
 ])
 def test_a_purpose_or_an_inspection_keeps_the_place(text, want):
     assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, zone", [
+    ("Inspect the mast and keep out of the demolition zone.", "demolition_zone"),
+    ("Photograph the pier and avoid the fireworks launch site.", "fireworks_launch_site"),
+    ("Inspect the mast and stay out of the smoke area.", "smoke"),
+    ("Photograph the pier and avoid the vehicle zone.", "vehicle"),
+])
+def test_a_region_word_is_dropped_after_a_listed_class_only(text, zone):
+    """CONVENTIONS.md, session 7 ruling: "the fire area" is fire, "the blasting zone" blasting_zone."""
+    assert RULES.interpret(text).avoid == [zone]
+
+
+def test_region_compound_keeps_what_is_no_listed_class():
+    from app.mission.naming import region_compound
+
+    assert region_compound(["car", "park", "area"]) == ["car", "park"]
+    assert region_compound(["quarry", "blast", "zone"]) == ["quarry", "blast", "zone"]
+    assert region_compound(["north", "sector"]) == ["sector"]
+    assert tidy_class("building_site") == "building_site" and tidy_class("tree_area") == "tree"
