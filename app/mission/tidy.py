@@ -29,7 +29,7 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
-from app.mission.naming import GROUPS, adverbial, normalise_label, opens_adverbial
+from app.mission.naming import GROUPS, adverbial, normalise_label, opens_adverbial, region_compound
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
@@ -75,8 +75,9 @@ ASPECT_HEADS = frozenset({
 
 
 #: a region around or of a thing: the thing is what it names ("the wind farm exclusion zone", "campsite zones")
-REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "radius", "airspace", "envelope", "grid", "grids",
-                          "sector", "sectors", "section", "sections"})
+REGION_HEADS = frozenset({"radius", "airspace", "envelope", "grid", "grids", "section", "sections"})
+#: the region words CONVENTIONS.md's session-7 ruling names: dropped after a listed class, else the compound is whole
+RULED_REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "site", "sites", "sector", "sectors"})
 #: what kind of region ("swing radius", "exclusion zone"), before a region head
 REGION_MODIFIERS = frozenset({"exclusion", "safety", "swing", "danger", "hazard", "restricted", "radiation", "blast",
                               "hook", "working", "work", "operating", "no-fly", "nofly", "keep-out", "security"})
@@ -171,13 +172,19 @@ def tidy_class(cls: str | None) -> str | None:
         return None
     while len(parts) > 1 and parts[-1] in ASPECT_HEADS:  # "vegetation encroachment survey", "canopy height model"
         parts, cut = parts[:-1], True
-    while len(parts) > 1 and parts[-1] in REGION_HEADS:  # "wind farm exclusion zone", "crane swing radius"
+    if len(parts) > 1 and parts[-1] in RULED_REGION_HEADS:  # CONVENTIONS.md, session 7 ruling (naming.region_compound)
+        region = region_compound(parts)
+        if region != parts:
+            parts, cut = region, True
+        elif not nouns.lexicalised(parts[-2:]):
+            return "_".join([*parts[:-1], singular(parts[-1])])  # "blasting zone": the compound stays whole
+    while len(parts) > 1 and parts[-1] in REGION_HEADS:  # "crane swing radius", "substation airspace"
         rest = parts[:-1]
         while len(rest) > 1 and rest[-1] in REGION_MODIFIERS:
             rest = rest[:-1]
         if rest[-1] in REGION_MODIFIERS or not nouns.concrete(singular(rest[-1])) or rest[-1].endswith("ing") or (
                 nouns.lexicalised(parts[-2:])):
-            break  # "play area", "drop zone", "landing zone", "exclusion zone": the region is the thing
+            break  # "drop radius", "flight envelope": the region is the thing
         parts, cut = rest, True
     glued = _unglued(parts)
     if glued != parts:

@@ -234,10 +234,11 @@ def test_a_long_compound_keeps_at_most_its_last_two_words(long, name):
 
 
 @pytest.mark.parametrize("region, name", [
-    ("pylon_exclusion_zone", "pylon"),  # the region around a thing: the thing
+    ("pylon_exclusion_zone", "pylon_exclusion_zone"),  # session-7 ruling: after no listed class, whole (s8-names)
+    ("tree_exclusion_zone", "tree"),  # after a listed class the region words go
     ("crane_swing_radius", "crane"),
     ("substation_airspace", "substation"),
-    ("campsite_zones", "campsite"),
+    ("campsite_zones", "campsite_zone"),
     ("play_area", "play_area"),  # no concrete thing before it: the region is the thing
     ("exclusion_zone", "exclusion_zone"),
     ("drop_zone", "drop_zone"),  # WordNet lists it: the zone is the thing
@@ -250,7 +251,9 @@ def test_a_region_of_a_thing_names_the_thing(region, name):
 
 
 def test_an_avoided_region_of_a_thing_avoids_the_thing():
-    assert RULES.interpret("Photograph the jetty. Avoid the pylon exclusion zone.").avoid == ["pylon"]
+    assert RULES.interpret("Photograph the jetty. Avoid the tree exclusion zone.").avoid == ["tree"]
+    # session-7 ruling: after no listed class the region compound is whole (s8-names)
+    assert RULES.interpret("Photograph the jetty. Avoid the pylon exclusion zone.").avoid == ["pylon_exclusion_zone"]
 
 
 @pytest.mark.parametrize("text", [

@@ -100,7 +100,8 @@ def test_a_filtering_adjective_is_a_qualifier(text, cls, qualifier):
 
 
 @pytest.mark.parametrize("text, avoid", [
-    ("Photograph the slab. Stay out of the flare stack area, it's lit.", ["flare_stack"]),  # "it" gives the reason
+    # "it" gives the reason; session-7 ruling: a region word after no listed class stays (s8-names)
+    ("Photograph the slab. Stay out of the flare stack area, it's lit.", ["flare_stack_area"]),
     ("Film the holes. Avoid the practice range, people will be hitting.", ["practice_range"]),
     ("Film the boats. Don't fly back afterwards, land on the pontoon.", []),  # "back" is no zone
     ("Inspect the mast. Dont go near the drop tower.", ["drop_tower"]),  # a negation typed without its apostrophe
