@@ -233,3 +233,12 @@ def _describes(word: str) -> bool:
     """A pure describing word (an adjective lemminflect does not know as a noun or verb): "active", "large"."""
     classes = word_classes(word)
     return "ADJ" in classes and not classes & {"NOUN", "VERB"}
+
+
+def names_a_part(words: list[str]) -> bool:
+    """Whether a phrase ending in a measure or region word (edge, face, side, top; reader_vocab.MEASURE_HEADS) names
+    a thing of its own: English lists the compound as one noun ("leading edge", "coal face"), so "the leading edges of
+    the blades" are ``leading_edge`` (CONVENTIONS.md: "X of Y names X"), while "the edges of the roof" are the roof."""
+    from app.mission.phrases import singular
+
+    return len(words) > 1 and nouns.lexicalised([*words[-2:-1], singular(words[-1])])
