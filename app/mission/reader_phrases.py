@@ -16,7 +16,7 @@ from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
 from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
-from app.mission.naming import normalise_label, own_compound, sought_class
+from app.mission.naming import names_a_part, normalise_label, own_compound, sought_class
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
@@ -654,8 +654,9 @@ class PhraseReader:
                 while j < end and w[j] in DETS:
                     j += 1
                 continue
-            if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
-                                                                      or content[-1] in {"bottle", "pair"})) and (
+            if x in V.PREPOSITIONS and not (x in {"of"} and content and (
+                    (content[-1] in V.MEASURE_HEADS and not names_a_part(content))
+                    or content[-1] in {"bottle", "pair"})) and (
                     not (x in {"up", "down", "off"} and not content)):
                 break
             if x == "of" and content and content[-1] in {*V.TASK_NOUNS, "picture"}:
@@ -698,7 +699,7 @@ class PhraseReader:
             if owner is not None and owner.cls:
                 return owner
         numbered = j < end and w[j].isdigit()
-        if content and content[-1] in V.MEASURE_HEADS and len(content) > 1 and (
+        if content and content[-1] in V.MEASURE_HEADS and len(content) > 1 and not names_a_part(content) and (
                 numbered or self.resolve(content[:-1])[1]):
             content = content[:-1]
         if len(content) > 1 and singular(content[-1]) in GENERIC_HEADS:
@@ -732,7 +733,8 @@ class PhraseReader:
         np = NP(cls=cls, words=content, count=count, qualifiers=qualifiers, known=known,
                 raw="_".join([*kept[:-1], singular(kept[-1])]), possessive=possessive)
         j = self._index(w, j, end, np)
-        if singular(content[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"} and j + 1 < end and w[j] == "of":
+        if singular(content[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"} and j + 1 < end and w[j] == "of" and (
+                not names_a_part(content)):
             owner = self.np(w, j + 1, end, post=False)  # "rows 3 to 8 of the orchard"
             if owner is not None and owner.cls:
                 np.cls, np.raw, np.known, j = owner.cls, owner.raw, owner.known, owner.end

@@ -100,3 +100,12 @@ def test_region_compound_keeps_what_is_no_listed_class():
     assert region_compound(["quarry", "blast", "zone"]) == ["quarry", "blast", "zone"]
     assert region_compound(["north", "sector"]) == ["sector"]
     assert tidy_class("building_site") == "building_site" and tidy_class("tree_area") == "tree"
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Photograph the leading edges of the rotor blades.", {"photograph:leading_edge"}),  # WordNet lists it
+    ("Inspect the edges of the flat roof.", {"inspect:roof"}),  # an edge is where on the roof
+    ("Check the mooring lines of the ferry.", {"inspect:mooring_line"}),
+])
+def test_a_measure_word_in_a_listed_compound_names_a_thing_of_its_own(text, want):
+    assert keys(text) == want
