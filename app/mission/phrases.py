@@ -283,10 +283,14 @@ def _post_modifiers(
     phrase.qualifiers = list(dict.fromkeys(phrase.qualifiers))
 
 
-_POSSESSIVE = re.compile(r"\b([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+)(?=\s*(?:[.,;:!?)]|$|\s(?:with|from|on|in|at|near|by|"
-                         r"for|and|then|before|after|so|to|too|first|again|as|when|if|until|please)\b))")
+_AFTER_THE_THING = (r"(?:with|from|on|in|at|near|by|for|and|then|before|after|so|to|too|first|again|as|when|if|until|"
+                    r"please)\b")
+#: a possessive before a head of one or two words that ends its phrase ("the clock tower's stonework and ...")
+_POSSESSIVE = re.compile(r"\b((?:[A-Za-z]+\s+){0,2}?)([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+(?:\s+(?!" + _AFTER_THE_THING
+                         + r")[A-Za-z]+)?)(?=\s*(?:[.,;:!?)]|$|\s" + _AFTER_THE_THING + "))")
 
 
+_TIME = "28"  # WordNet's noun.time file
 #: what a person's possessive names that is the person's place, not a thing of theirs
 _WHERE_SOMEONE_IS = frozenset({"position", "location", "whereabouts", "spot", "side", "aid"})
 
@@ -297,14 +301,30 @@ def drop_possessors(text: str) -> str:
     possessive names where the person is ("the hiker's position") or the head is no noun ("the wind's picking up",
     "the river's burst")."""
     def head(m: re.Match) -> str:
-        owner, noun = m.group(1), m.group(2)
-        person = normalise_label(owner) == "person" and noun.lower() in _WHERE_SOMEONE_IS  # "the hiker's position"
+        before, owner, noun = m.group(1), m.group(2), m.group(3)
+        last = noun.split()[-1]
+        person = normalise_label(owner) == "person" and last.lower() in _WHERE_SOMEONE_IS  # "the hiker's position"
         if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or person \
-                or not noun_only_or_noun(noun):  # "there's time", "it's done": a contraction, no possessor
-            return m.group(0)
-        return noun
+                or not noun_only_or_noun(last) or not all(map(noun_only_or_noun, noun.split())) or (
+                nouns.senses(owner.lower())[:1] == (_TIME,)):  # "last night's storm": when, not whose
+            return m.group(0)  # "there's time", "it's done": a contraction, no possessor
+        return owners_modifiers_off(before, owner) + noun
 
     return _POSSESSIVE.sub(head, text.replace("\u2019", "'"))
+
+
+def owners_modifiers_off(before: str, owner: str) -> str:
+    """The words before a possessor less those that belong to it: "the clock tower's stonework" is the stonework,
+    "the northern string's blades" the blades. A person's phrase keeps them ("the crane operator's cab" is the crane
+    cab: a person is no thing's kind); a task verb, an article or a number is never the owner's."""
+    words = before.split()
+    if normalise_label(owner) == "person" or nouns.PERSON in nouns.senses(owner.lower())[:2]:
+        return before
+    while words and words[-1].isalpha() and words[-1].lower() not in lexicon.DETERMINERS and (
+            words[-1].lower() not in lexicon.VERBS) and (noun_only_or_noun(words[-1]) or "ADJ" in word_classes(
+                words[-1].lower())):
+        words.pop()
+    return " ".join(words) + (" " if words else "")
 
 
 def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
@@ -312,7 +332,8 @@ def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
     in lemminflect's tables, or in WordNet's too ('gangway') unless ``lexicon_only`` (WordNet also lists
     'there' and 'it' as nouns)."""
     w = word.lower()
-    return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not w.endswith(("ing", "ed"))
+    return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not (
+        w.endswith(("ing", "ed")) and any(lemma != w for lemma in verb_lemmas(w)))  # "string", "shed" are nouns
 
 
 _TIME_PREFIX = re.compile(r"\b(?:pre|post|mid)-[a-z]+\s+", re.IGNORECASE)

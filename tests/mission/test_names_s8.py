@@ -109,3 +109,20 @@ def test_region_compound_keeps_what_is_no_listed_class():
 ])
 def test_a_measure_word_in_a_listed_compound_names_a_thing_of_its_own(text, want):
     assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Inspect the water tower's ladder and photograph the fence.", {"inspect:ladder", "photograph:fence"}),
+    ("Photograph the old mill's drive shafts.", {"photograph:drive_shaft"}),
+    ("Check the pump house's roof vents, 5 m standoff.", {"inspect:roof_vent"}),
+])
+def test_a_possessor_of_several_words_is_dropped_whole(text, want):
+    """"X Y's Z" names Z (a possessor says whose), also when the possessor or the thing is a compound."""
+    assert keys(text) == want
+
+
+def test_a_time_or_a_person_possessor_is_not_cut_as_a_thing():
+    from app.mission.phrases import drop_possessors
+
+    assert drop_possessors("Inspect it after last night's hail storm.") == "Inspect it after last night's hail storm."
+    assert drop_possessors("Take it to the crane operator's cab.") == "Take it to the crane cab."
