@@ -14,7 +14,15 @@ from dataclasses import dataclass, field
 from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINALS
 from app.mission.naming import normalise_label, own_compound
-from app.mission.wordclass import noun_lemmas, noun_only, verb_inflections, verb_lemmas, verb_only, word_classes
+from app.mission.wordclass import (
+    noun_lemmas,
+    noun_only,
+    verb_form_set,
+    verb_inflections,
+    verb_lemmas,
+    verb_only,
+    word_classes,
+)
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -729,6 +737,23 @@ def look_and_task(text: str) -> str:
     """"take a close look and photograph it" -> "inspect it and photograph it": the look is an inspection of what the
     task after it names (CONVENTIONS.md: inspect = look at closely)."""
     return _LOOK_AND.sub(lambda m: f"inspect {m.group(2)} and {m.group(1)} {m.group(2)}", text)
+
+
+def _clean_verbs() -> str:
+    forms = {f for phrase, kind in lexicon.VERBS.items() if " " not in phrase and str(kind).endswith("clean")
+             for f in verb_form_set(phrase)}
+    return "|".join(sorted(forms, key=len, reverse=True))
+
+
+_CLEAN_OFF = re.compile(r"\b(" + _clean_verbs() + r")\s+(?:the\s+|any\s+|all\s+(?:the\s+)?|some\s+)?(?:[a-z'-]+\s+){1,3}?"
+                        r"off\s+(?=(?:the|its|their|them|it|those|these|each|every|all|both|that|this|his|her|our)\b)",
+                        re.IGNORECASE)
+
+
+def clean_off(text: str) -> str:
+    """"clean the moss off the war memorial" -> "clean the war memorial": what is cleaned is the thing the dirt comes
+    off (CONVENTIONS.md: clean = clean, wash); the dirt only says why."""
+    return _CLEAN_OFF.sub(lambda m: f"{m.group(1)} ", text)
 
 
 #: "now" that ends a sentence, or is one, says when: at once ("Rescue tube to surfer by the rocks, now!", "IR search

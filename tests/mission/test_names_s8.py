@@ -126,3 +126,4 @@ def test_a_time_or_a_person_possessor_is_not_cut_as_a_thing():
 
     assert drop_possessors("Inspect it after last night's hail storm.") == "Inspect it after last night's hail storm."
     assert drop_possessors("Take it to the crane operator's cab.") == "Take it to the crane cab."
+
