@@ -26,6 +26,7 @@ from app.mission.phrases import (
     IRREGULAR_PLURALS,
     NounPhrase,
     Unparsed,
+    clean_off,
     drop_adjuncts,
     drop_greetings,
     drop_possessors,
@@ -117,7 +118,7 @@ class RulesInterpreter:
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         text, references = work_order(text)
         text, corners = street_corners(text)
-        text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))
+        text, senders = drop_greetings(look_and_task(clean_off(urgent_now(spell_distances(restore_apostrophes(text))))))
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
             number_ids(instrument_verbs(instrument_first(prepose_time_clauses(text)))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task

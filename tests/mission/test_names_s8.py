@@ -127,3 +127,11 @@ def test_a_time_or_a_person_possessor_is_not_cut_as_a_thing():
     assert drop_possessors("Inspect it after last night's hail storm.") == "Inspect it after last night's hail storm."
     assert drop_possessors("Take it to the crane operator's cab.") == "Take it to the crane cab."
 
+
+@pytest.mark.parametrize("text, want", [
+    ("Clean the lichen off the sundial.", {"clean:sundial"}),
+    ("Please wash the salt off the beacon lenses.", {"clean:beacon_lens"}),
+    ("Scrub the droppings off the weather vane.", {"clean:weather_vane"}),
+])
+def test_what_is_cleaned_is_what_the_dirt_comes_off(text, want):
+    assert keys(text) == want
