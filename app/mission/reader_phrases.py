@@ -802,6 +802,13 @@ class PhraseReader:
                     k += 1
                 if k < end and w[k] in {"one", "ones"}:
                     k += 1
+                    said = k  # "except the ones that are cracked", "but the one that's been decommissioned"
+                    if said < end and w[said] in {"that", "which", "that's", "thats", "which's"}:
+                        said += 1
+                        while said < end and w[said] in COPULAS | {"being", "already", "now", "still", "s"}:
+                            said += 1
+                        if said < end and (_state(w[said]) or w[said] in STATE_ADJECTIVES) and not adj:
+                            adj, k = [w[said]], said + 1
                 if adj:
                     np.qualifiers.append(f"not:{adj[-1] if len(adj) == 1 else '_'.join(adj)}")
                 j = k

@@ -135,3 +135,12 @@ def test_a_time_or_a_person_possessor_is_not_cut_as_a_thing():
 ])
 def test_what_is_cleaned_is_what_the_dirt_comes_off(text, want):
     assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, key, qualifier", [
+    ("Clean the skylights on the depot, except the ones that are broken.", "clean:skylight", "not:broken"),
+    ("Inspect the wells except the one that's been capped.", "inspect:well", "not:capped"),
+])
+def test_an_exception_said_by_a_relative_clause_is_a_not_qualifier(text, key, qualifier):
+    assert qualifier in quals(text)[key]
+
