@@ -242,3 +242,15 @@ def names_a_part(words: list[str]) -> bool:
     from app.mission.phrases import singular
 
     return len(words) > 1 and nouns.lexicalised([*words[-2:-1], singular(words[-1])])
+
+
+def no_filter_word(qualifier: str) -> bool:
+    """A bare qualifier that can say nothing about which objects: a word lemminflect knows, but as none of adjective,
+    verb (participles: "leaning", "burnt") or noun ("reefer"), or an auxiliary: a modal or an adverb glued on ("the leaning pole
+    would be brilliant" gave ``would``)."""
+    if ":" in qualifier or not qualifier.isalpha():
+        return False
+    classes = word_classes(qualifier)
+    if "AUX" in classes:  # lemminflect files "would" under the verb "will" too
+        return not classes & {"ADJ", "NOUN"}
+    return bool(classes) and not classes & {"ADJ", "VERB", "NOUN"}
