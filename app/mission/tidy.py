@@ -29,7 +29,14 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
-from app.mission.naming import GROUPS, adverbial, normalise_label, opens_adverbial, region_compound
+from app.mission.naming import (
+    GROUPS,
+    adverbial,
+    no_filter_word,
+    normalise_label,
+    opens_adverbial,
+    region_compound,
+)
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
@@ -606,7 +613,8 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
                 infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
             update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
-        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied and not _how(q)]
+        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied and not _how(q)
+                      and not no_filter_word(q)]
         qualifiers += [said] if said and said not in qualifiers else []
         if qualifiers != list(task.qualifiers):
             update["qualifiers"] = qualifiers

@@ -144,3 +144,11 @@ def test_what_is_cleaned_is_what_the_dirt_comes_off(text, want):
 def test_an_exception_said_by_a_relative_clause_is_a_not_qualifier(text, key, qualifier):
     assert qualifier in quals(text)[key]
 
+
+def test_a_modal_or_an_adverb_is_no_filter():
+    from app.mission.naming import no_filter_word
+
+    assert quals("A photo of the leaning mast would be great.") == {"photograph:mast": ["leaning"]}
+    assert no_filter_word("would") and no_filter_word("too")
+    assert not any(map(no_filter_word, ("burnt", "lost", "leaning", "reefer", "in:yard")))
+
