@@ -676,10 +676,21 @@ def restore_apostrophes(text: str) -> str:
     return _NO_APOSTROPHE.sub(lambda m: f"{m.group(1)}n't", text)
 
 
+_SMALL_NUMBERS = "|".join(w for w, n in lexicon.NUMBER_WORDS.items() if w not in {"both", "couple", "pair", "dozen", "single"})
+#: a range of numbers in words after a plural noun: "rows one to ten", "bays three through six"
+_WORD_RANGE = re.compile(r"\b([a-z]{3,}s)\s+(" + _SMALL_NUMBERS + r")\s+(to|through|thru)\s+(" + _SMALL_NUMBERS + r")\b",
+                         re.IGNORECASE)
+
+
+def _digits(m: re.Match) -> str:
+    a, b = lexicon.NUMBER_WORDS[m.group(2).lower()], lexicon.NUMBER_WORDS[m.group(4).lower()]
+    return f"{m.group(1)} {a} to {b}" if a < b else m.group(0)
+
+
 def spell_id_ranges(text: str) -> str:
     """"blowers B1-B4" -> "blowers 1 to 4": a range of identifiers with one letter prefix selects by number
-    (CONVENTIONS.md ``index:1-4``), its letters name no class."""
-    return _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text)
+    (CONVENTIONS.md ``index:1-4``), its letters name no class; so does a range in words ("rows one to ten")."""
+    return _WORD_RANGE.sub(_digits, _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text))
 
 
 #: a street corner named by its two streets: "at Main and 5th", "at Elm St and 3rd Avenue": where the thing is, named

@@ -152,3 +152,6 @@ def test_a_modal_or_an_adverb_is_no_filter():
     assert no_filter_word("would") and no_filter_word("too")
     assert not any(map(no_filter_word, ("burnt", "lost", "leaning", "reefer", "in:yard")))
 
+
+def test_a_range_in_words_selects_by_index():
+    assert quals("Photograph the cracked tiles in bays two to seven.") == {"photograph:tile": ["cracked", "index:2-7"]}
