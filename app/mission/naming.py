@@ -36,6 +36,9 @@ OWN_NOUNS = frozenset({
     "ground", "dirt", "sand",
     "base", "parking garage", "lot",
     "fragment", "scrap", "wreck", "ruin", "ruins", "haze",
+    # nouns the banks' writers name as their own (each by at least two writers of banks 3-8, more than name the
+    # listed class): a hotspot is no fire yet, a pallet no carried box, a column or a mooring a thing of its own
+    "hotspot", "pallet", "column", "mooring",
 })
 
 
@@ -254,3 +257,9 @@ def no_filter_word(qualifier: str) -> bool:
     if "AUX" in classes:  # lemminflect files "would" under the verb "will" too
         return not classes & {"ADJ", "NOUN"}
     return bool(classes) and not classes & {"ADJ", "VERB", "NOUN"}
+
+
+def own_fire(cls: str | None) -> bool:
+    """A kind of fire named as its own noun (:data:`OWN_NOUNS`: "hotspot"): what a suppression puts out keeps that
+    name, as every other burning thing becomes ``fire``."""
+    return bool(cls) and cls in OWN_NOUNS and ontology_label(cls) == "fire"

@@ -155,3 +155,13 @@ def test_a_modal_or_an_adverb_is_no_filter():
 
 def test_a_range_in_words_selects_by_index():
     assert quals("Photograph the cracked tiles in bays two to seven.") == {"photograph:tile": ["cracked", "index:2-7"]}
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Douse the two hotspots by the track.", {"suppress:hotspot"}),
+    ("Photograph the stacked pallets in the yard.", {"photograph:pallet"}),
+    ("Inspect the concrete columns under the car park.", {"inspect:column"}),
+    ("Douse the burning hay bales.", {"suppress:fire"}),  # anything else that burns is a fire
+])
+def test_nouns_writers_name_as_their_own(text, want):
+    assert keys(text) == want
