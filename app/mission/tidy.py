@@ -35,6 +35,7 @@ from app.mission.naming import (
     no_filter_word,
     normalise_label,
     opens_adverbial,
+    own_fire,
     region_compound,
 )
 from app.mission.phrases import singular
@@ -603,7 +604,7 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
-        if task.kind is TaskKind.suppress and task.target_class is not None:
+        if task.kind is TaskKind.suppress and task.target_class is not None and not own_fire(cls):
             cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
