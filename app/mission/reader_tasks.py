@@ -176,8 +176,10 @@ class TaskReader(PhraseReader):
             return [], i
         objs, j = [np], np.end
         first_det = i < n and w[i] in DETS
-        while j + 1 < n and (w[j] in {"and", "or"} or (w[j] == "," and w[j + 1] in DETS)):
-            k = j + 1
+        while j + 1 < n and (w[j] in {"and", "or"} or (w[j] == "," and w[j + 1] in DETS | {"and", "or"})):
+            k = j + 2 if w[j] == "," and w[j + 1] in {"and", "or"} else j + 1  # "the roof, and the jet bridges too"
+            if k + 1 < n and w[k] in {"also", "then"} and w[k + 1] in DETS:
+                k += 1  # "every extinguisher and also the emergency lights"
             if (self._verb(w, k)[0] or _match(w, k, t["avoid"], 6) or _match(w, k, t["ret"], 3)
                     or _match(w, k, t["no_return"], 3) or _match(w, k, t["subord"], 3) or _match(w, k, t["seq"], 3)
                     or _match(w, k, t["optional"], 4) or _match(w, k, t["priority"], 4) or _match(w, k, t["motion"], 4)

@@ -165,3 +165,12 @@ def test_a_range_in_words_selects_by_index():
 ])
 def test_nouns_writers_name_as_their_own(text, want):
     assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Take photos of the station roof for the council, and the footbridge ramps too.",
+     {"photograph:roof", "photograph:footbridge_ramp"}),
+    ("Inspect every hydrant on the estate and also the pump house.", {"inspect:hydrant", "inspect:building"}),
+])
+def test_a_second_object_after_a_comma_and_or_and_also_is_kept(text, want):
+    assert keys(text) == want
