@@ -263,3 +263,20 @@ def own_fire(cls: str | None) -> bool:
     """A kind of fire named as its own noun (:data:`OWN_NOUNS`: "hotspot"): what a suppression puts out keeps that
     name, as every other burning thing becomes ``fire``."""
     return bool(cls) and cls in OWN_NOUNS and ontology_label(cls) == "fire"
+
+
+_BOX_COMPOUND = re.compile(r"\b([a-z]+)\s+box(?:es)?\b")
+
+
+def fixed_box(source: str | None) -> str | None:
+    """CONVENTIONS.md, "Compound nouns": a "box" that is not a carried thing keeps its compound ("junction box" is
+    ``junction_box``). A box a task inspects, photographs, cleans or scans rather than carries is a fixture: "the
+    combiner boxes next to them" is ``combiner_box``. The class from the task's words (``TaskSpec.source``) when a
+    noun modifier stands before "box"; None otherwise (a bare box, "the red box")."""
+    from app.mission import lexicon
+
+    found = [m.group(1) for m in _BOX_COMPOUND.finditer((source or "").lower())]
+    if len(found) != 1:
+        return None
+    unknown = not word_classes(found[0]) and found[0] not in lexicon.DETERMINERS and len(found[0]) > 3  # "combiner"
+    return f"{found[0]}_box" if _noun_modifier(found[0]) or unknown else None
