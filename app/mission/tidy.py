@@ -32,6 +32,7 @@ from app.mission.capabilities import infer_capabilities
 from app.mission.naming import (
     GROUPS,
     adverbial,
+    fixed_box,
     no_filter_word,
     normalise_label,
     opens_adverbial,
@@ -608,6 +609,10 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
+        named = set()
+        if cls == "box" and task.kind not in (TaskKind.pickup, TaskKind.deliver) and fixed_box(task.source):
+            cls = fixed_box(task.source)  # "photograph the combiner boxes": a fixture, not a carried box
+            named = set(cls.split("_")[:-1])  # its modifier is no filter any more
         cls, said = _describing_word_off(cls)
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
         if update and task.capabilities is not None and sorted(task.capabilities) == sorted(
@@ -615,7 +620,7 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
         qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied and not _how(q)
-                      and not no_filter_word(q)]
+                      and not no_filter_word(q) and q not in named]
         qualifiers += [said] if said and said not in qualifiers else []
         if qualifiers != list(task.qualifiers):
             update["qualifiers"] = qualifiers

@@ -174,3 +174,13 @@ def test_nouns_writers_name_as_their_own(text, want):
 ])
 def test_a_second_object_after_a_comma_and_or_and_also_is_kept(text, want):
     assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("Photograph the fuse boxes in the plant room.", {"photograph:fuse_box"}),
+    ("Inspect the boxes on the dock.", {"inspect:box"}),
+    ("Pick up the sample box from the lab and bring it to the van.", {"pickup:box", "deliver:vehicle"}),
+])
+def test_a_box_a_task_does_not_carry_keeps_its_compound(text, want):
+    """CONVENTIONS.md: a box that is not a carried thing keeps its compound ("junction box")."""
+    assert keys(text) == want
