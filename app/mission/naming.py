@@ -280,3 +280,13 @@ def fixed_box(source: str | None) -> str | None:
         return None
     unknown = not word_classes(found[0]) and found[0] not in lexicon.DETERMINERS and len(found[0]) > 3  # "combiner"
     return f"{found[0]}_box" if _noun_modifier(found[0]) or unknown else None
+
+
+#: words that name someone without naming a class: "if anyone capsizes, drop them a float"
+SOMEONE = frozenset({"anyone", "anybody", "someone", "somebody", "everyone", "everybody", "nobody", "whoever"})
+
+
+def names_someone(words: list[str]) -> bool:
+    """Whether the words name a person or a group of people anywhere ("a scout group", "anyone", "the crew"), so that
+    "them" may mean people even though no phrase was read as ``person``."""
+    return any(w in SOMEONE or w in GROUPS or nouns.kind_of(w) == "person" for w in words if w.isalpha())
