@@ -16,7 +16,7 @@ from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
 from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
-from app.mission.naming import names_a_part, normalise_label, own_compound, sought_class
+from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
@@ -505,6 +505,9 @@ class PhraseReader:
                 return cls
             if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person" and _a_thing(cls):
                 return cls
+        if pronoun in {"them", "they"} and self.mentions and not any(c in {"person", "animal"} for c, _ in self.mentions) \
+                and not names_someone([w for s, ws in self.sentence_words.items() if s <= self.sentence_no for w in ws]):
+            return self.mentions[-1][0]  # "Rows 12 to 20 of the corn look patchy. Photograph them.": no one was named
         return "person" if person else None
 
     def note_mentions(self, words: list[str], parse: bool = False) -> None:

@@ -184,3 +184,12 @@ def test_a_second_object_after_a_comma_and_or_and_also_is_kept(text, want):
 def test_a_box_a_task_does_not_carry_keeps_its_compound(text, want):
     """CONVENTIONS.md: a box that is not a carried thing keeps its compound ("junction box")."""
     assert keys(text) == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("The barley by the river looks flattened. Photograph them from above.", {"photograph:crop_field"}),
+    ("A scout group is overdue. Search the moor for them.", {"scan:person"}),  # a group of people
+    ("Watch the start line, and if anyone capsizes, drop them a float.", {"patrol:start_line", "deliver:person"}),
+])
+def test_them_names_people_only_when_the_words_name_someone(text, want):
+    assert keys(text) == want
