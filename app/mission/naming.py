@@ -290,3 +290,15 @@ def names_someone(words: list[str]) -> bool:
     """Whether the words name a person or a group of people anywhere ("a scout group", "anyone", "the crew"), so that
     "them" may mean people even though no phrase was read as ``person``."""
     return any(w in SOMEONE or w in GROUPS or nouns.kind_of(w) == "person" for w in words if w.isalpha())
+
+
+def control_word(word: str) -> bool:
+    """A word of the lexicon's tables that says how a task is flown, not what it is of: a one-word optional, return or
+    priority phrase that is no noun ("optional", "rtb", "urgent") or a standoff word ("standoff"). Left at the end of a
+    class by a work order ("PHOTO rockfall (optional)", "INSPECT flare tip standoff 60 m"), it is no part of the name."""
+    from app.mission import lexicon
+
+    if word in lexicon.STANDOFF_WORDS - {"distance"}:
+        return True
+    tables = (lexicon.OPTIONAL_PHRASES, lexicon.RETURN_TABLE, lexicon.PRIORITY_PHRASES)
+    return any(word in t for t in tables) and "NOUN" not in word_classes(word)
