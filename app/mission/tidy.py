@@ -32,6 +32,7 @@ from app.mission.capabilities import infer_capabilities
 from app.mission.naming import (
     GROUPS,
     adverbial,
+    control_word,
     fixed_box,
     no_filter_word,
     normalise_label,
@@ -160,6 +161,7 @@ ATTRIBUTIVE_PLURALS = frozenset({
     "communications", "electronics", "games", "arts", "clothes", "drinks", "weapons", "explosives", "chemicals",
     "lifeboats", "visitors", "members", "staff", "students", "seniors", "infants", "girls", "boys", "mens", "womens",
     "childrens", "waters", "roads", "rates", "systems", "logistics", "utilities", "services", "events", "records",
+    "returns", "arrivals", "departures",
 })
 
 
@@ -171,7 +173,7 @@ def tidy_class(cls: str | None) -> str | None:
     cut = False
     while len(parts) > 1 and parts[-1] in SPELLING_ALPHABET:  # "taxiway Bravo", "sector Charlie": a name, like "B"
         parts, cut = parts[:-1], True
-    while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
+    while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1]) or (len(parts) > 1 and control_word(parts[-1]))):
         parts, cut = parts[:-1], True
         while len(parts) > 1 and adverbial(parts[-1]):  # "straight away", "right now": the adverbial is one
             parts = parts[:-1]
@@ -609,10 +611,9 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
-        named = set()
         if cls == "box" and task.kind not in (TaskKind.pickup, TaskKind.deliver) and fixed_box(task.source):
             cls = fixed_box(task.source)  # "photograph the combiner boxes": a fixture, not a carried box
-            named = set(cls.split("_")[:-1])  # its modifier is no filter any more
+        named = set((cls or "").split("_")[:-1])  # a word of the class's name is no filter ("returns desk")
         cls, said = _describing_word_off(cls)
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
         if update and task.capabilities is not None and sorted(task.capabilities) == sorted(

@@ -193,3 +193,14 @@ def test_a_box_a_task_does_not_carry_keeps_its_compound(text, want):
 ])
 def test_them_names_people_only_when_the_words_name_someone(text, want):
     assert keys(text) == want
+
+
+def test_a_work_order_control_word_is_no_part_of_a_class():
+    from app.mission.naming import control_word
+
+    assert tidy_class("rockslide_optional") == "rockslide" and tidy_class("mast_head_standoff") == "mast_head"
+    assert control_word("rtb") and not control_word("home") and not control_word("priority")
+
+
+def test_a_plural_english_uses_as_a_modifier_stays_and_is_no_filter():
+    assert quals("Take the parcel to the arrivals desk.") == {"deliver:arrivals_desk": []}
