@@ -17,7 +17,7 @@ import re
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.ontology import normalise_label as ontology_label
 from app.mission import nouns
-from app.mission.wordclass import noun_lemmas
+from app.mission.wordclass import noun_lemmas, word_classes
 
 #: the classes CONVENTIONS.md reaches through a family of nouns (any synonym of them names them)
 FAMILY_CLASSES = frozenset({"person", "animal", "vehicle", "boat", "box", "vegetation", "crop_field", "grass",
@@ -36,6 +36,9 @@ OWN_NOUNS = frozenset({
     "ground", "dirt", "sand",
     "base", "parking garage", "lot",
     "fragment", "scrap", "wreck", "ruin", "ruins", "haze",
+    # nouns the banks' writers name as their own (each by at least two writers of banks 3-8, more than name the
+    # listed class): a hotspot is no fire yet, a pallet no carried box, a column or a mooring a thing of its own
+    "hotspot", "pallet", "column", "mooring",
 })
 
 
@@ -51,12 +54,55 @@ AMBIGUOUS_HEADS = frozenset({"box", "table", "bridge", "rack"})
 
 
 def own_compound(words: list[str]) -> bool:
-    """Whether a compound headed by an ambiguous listed class's word is a noun of its own: WordNet lists it as one
-    noun ("water table", "jet bridge", "pipe rack", "signal box")."""
+    """Whether a two-word compound is a noun of its own rather than its head's listed class: a compound headed by an
+    ambiguous listed class's word that WordNet lists as one noun ("water table", "jet bridge", "pipe rack", "signal
+    box"), or a noun modifier before a head that only *resembles* a listed class (:func:`resembling_head`: "valve
+    panel", "trellis post", "fuel dock", "gas plume")."""
     if len(words) < 2:
         return False
     head = words[-1] if words[-1] in AMBIGUOUS_HEADS else next(iter(noun_lemmas(words[-1])), words[-1])
-    return head in AMBIGUOUS_HEADS and nouns.lexicalised([words[-2], head])
+    if head in AMBIGUOUS_HEADS and nouns.lexicalised([words[-2], head]):
+        return True
+    return resembling_head(words[-2], words[-1])
+
+
+def _noun_modifier(word: str) -> bool:
+    """A word before a noun that names a thing or a material, not a quality: lemminflect knows it as a noun and not
+    as an adjective ("valve", "trellis", "glass", "fuel"), or as both when WordNet's first sense is a substance
+    ("concrete"; not "red", "north", "hot", "dirty")."""
+    from app.mission.tidy import PLACE_ADJECTIVES  # tidy imports this module: asked at call time
+
+    classes = word_classes(word)
+    if not word.isalpha() or word in PLACE_ADJECTIVES or "NOUN" not in classes:
+        return False
+    return "ADJ" not in classes or nouns.senses(word)[:1] == (nouns.SUBSTANCE,)
+
+
+def resembling_head(modifier: str, head: str) -> bool:
+    """CONVENTIONS.md, "Compound nouns": the class is the whole compound unless its head is a listed class or a
+    member of a listed family. A head that the ontology maps onto a listed class only as a synonym that resembles
+    it (a "panel" is not a solar panel, a "post" no pillar, a "dock" no loading dock, a "plume" not always smoke)
+    is neither, so after a noun modifier the compound names its own thing: "valve panel" is ``valve_panel``,
+    "trellis post" ``trellis_post``. Not for a family's member ("school bus" is a vehicle), a kind WordNet files
+    under the class ("access lane" is a road), the class's own word spelled otherwise ("rooftop", "racking"), or a
+    compound the ontology lists itself ("support column", "smoke plume")."""
+    lemma = head if head in SYNONYMS else next((f for f in (*noun_lemmas(head), singular_key(head)) if f in SYNONYMS),
+                                               None)
+    if lemma is None or " " in lemma or lemma.replace(" ", "_") in CLASS_PLANNING:
+        return False
+    cls = SYNONYMS[lemma]
+    if cls in FAMILY_CLASSES or any(f"{modifier} {h}" in SYNONYMS for h in (head, lemma)):
+        return False
+    if cls in lemma or lemma in cls.split("_")[:-1]:  # the class's word: "rooftop", "racking", "parking", "solar"
+        return False
+    return not kind_of_its_class(lemma) and _noun_modifier(modifier)
+
+
+def singular_key(word: str) -> str:
+    """``word`` less a plural ending by the spelling rules ("posts" -> post, "boxes" -> box)."""
+    if word.endswith("es") and word[:-2] in SYNONYMS:
+        return word[:-2]
+    return word[:-1] if word.endswith("s") and not word.endswith("ss") else word
 
 
 def _key(label: str) -> str:
@@ -108,7 +154,8 @@ def normalise_label(label: str) -> str:
         if form in GROUPS:
             return GROUPS[form]
         if own_compound(form.split()) and form not in SYNONYMS:
-            return form.replace(" ", "_")
+            *rest, last = form.split()
+            return "_".join([*rest, next(iter(noun_lemmas(last)), last)])  # singular: "shop shelves" -> shop_shelf
     cls = ontology_label(label)
     if cls in CLASS_PLANNING and cls not in FAMILY_CLASSES:
         key = re.sub(r"[\s\-_]+", " ", label.strip().lower()).strip()
@@ -116,3 +163,142 @@ def normalise_label(label: str) -> str:
         if " " in key and own_noun(head) is not None and key not in SYNONYMS:
             return key.replace(" ", "_")  # "red hut": its head is a noun of its own, and so is the phrase
     return cls
+
+
+def adverbial(word: str) -> bool:
+    """A word that opens an adverbial with the adverb after it ("straight away", "right now", "first thing", "high
+    up"): lemminflect knows it as an adverb and an adjective, and WordNet's first noun sense (if any) is no made
+    thing, place or object ("home", "well", "upstairs" name things and stay)."""
+    classes = word_classes(word)
+    if not word.isalpha() or not {"ADV", "ADJ"} <= classes:
+        return False
+    return nouns.senses(word)[:1] not in ((nouns.ARTIFACT,), (nouns.LOCATION,), (nouns.OBJECT,))
+
+
+def opens_adverbial(word: str) -> bool:
+    """An :func:`adverbial` word that opens one of the lexicon's priority phrases ("straight away", "right now"): left
+    at the end of a class name when a reader took the phrase's last word alone, it is no part of the thing's name."""
+    from app.mission import lexicon
+
+    return adverbial(word) and any(p.startswith(f"{word} ") for p in lexicon.PRIORITY_PHRASES)
+
+
+#: WordNet's noun files of what a search is *for* when it is a purpose, not a thing found: a report, a record, a
+#: volume, an inventory, evidence, a date ("survey the tip for volume", "scan the racks for inventory")
+PURPOSE_FILES = frozenset({"09", "10", "21", "23", "28"})  # cognition, communication, possession, quantity, time
+
+
+def sought_class(cls: str) -> bool:
+    """Whether ``cls`` after "scan / search / sweep X for ..." names what the scan is of (CONVENTIONS.md, session 7
+    ruling: "scan the gantry for hot spots" is ``scan:hotspot``, "sweep the bay for oil sheen" ``scan:oil_sheen``,
+    "search the verges for encroachments" ``scan:encroachment``; the place is ``in:X``): any class but open ground,
+    what the task itself makes ("for the grave map": a task noun) or a purpose (:data:`PURPOSE_FILES`)."""
+    from app.mission import reader_vocab
+
+    if cls in CLASS_PLANNING:
+        return CLASS_PLANNING[cls] != "free"
+    head = cls.split("_")[-1]
+    if head in reader_vocab.TASK_NOUNS or head.rstrip("s") in reader_vocab.TASK_NOUNS:
+        return False
+    if nouns.kind_of(head) in ("person", "animal") or nouns.senses(head)[:1] == (nouns.PERSON,):  # "for the client"
+        return False
+    first = (nouns.senses(cls) or nouns.senses(head))[:1]
+    return not (first and first[0] in PURPOSE_FILES)
+
+
+def region_compound(parts: list[str]) -> list[str]:
+    """The words of a class that ends in a region word (area, zone, site, sector), CONVENTIONS.md's session-7
+    ruling: after a listed class the region word is dropped ("the fire area" is ``fire``, "the smoke zone"
+    ``smoke``, "the car park area" ``parking_lot``); after anything else the compound stays whole ("the blasting
+    zone" is ``blasting_zone``, "the fireworks launch site" ``fireworks_launch_site``), less place and describing
+    words before it ("the north sector" is ``sector``). A compound WordNet lists ("building site", "landing zone")
+    is whole too."""
+    from app.mission.tidy import PLACE_ADJECTIVES, REGION_MODIFIERS
+
+    rest = parts[:-1]
+    if nouns.lexicalised(parts[-2:]):
+        return parts
+    while len(rest) > 1 and rest[-1] in REGION_MODIFIERS:  # "the tree exclusion zone": the kind of region
+        rest = rest[:-1]
+    for s in range(len(rest)):  # the longest tail of the modifier that names a listed class
+        tail = " ".join(rest[s:])
+        cls = normalise_label(tail)
+        if cls in CLASS_PLANNING and (tail.replace(" ", "_") in CLASS_PLANNING or _key(tail) in SYNONYMS or any(
+                f in SYNONYMS or f.replace(" ", "_") in CLASS_PLANNING for f in _forms(_key(tail)))):
+            return rest[s:]
+    k = 0
+    while k < len(parts) - 1 and (parts[k] in PLACE_ADJECTIVES or _describes(parts[k])):
+        k += 1
+    return parts[k:]
+
+
+def _describes(word: str) -> bool:
+    """A pure describing word (an adjective lemminflect does not know as a noun or verb): "active", "large"."""
+    classes = word_classes(word)
+    return "ADJ" in classes and not classes & {"NOUN", "VERB"}
+
+
+def names_a_part(words: list[str]) -> bool:
+    """Whether a phrase ending in a measure or region word (edge, face, side, top; reader_vocab.MEASURE_HEADS) names
+    a thing of its own: English lists the compound as one noun ("leading edge", "coal face"), so "the leading edges of
+    the blades" are ``leading_edge`` (CONVENTIONS.md: "X of Y names X"), while "the edges of the roof" are the roof."""
+    from app.mission.phrases import singular
+
+    return len(words) > 1 and nouns.lexicalised([*words[-2:-1], singular(words[-1])])
+
+
+def no_filter_word(qualifier: str) -> bool:
+    """A bare qualifier that can say nothing about which objects: a word lemminflect knows, but as none of adjective,
+    verb (participles: "leaning", "burnt") or noun ("reefer"), or an auxiliary: a modal or an adverb glued on ("the leaning pole
+    would be brilliant" gave ``would``)."""
+    if ":" in qualifier or not qualifier.isalpha():
+        return False
+    classes = word_classes(qualifier)
+    if "AUX" in classes:  # lemminflect files "would" under the verb "will" too
+        return not classes & {"ADJ", "NOUN"}
+    return bool(classes) and not classes & {"ADJ", "VERB", "NOUN"}
+
+
+def own_fire(cls: str | None) -> bool:
+    """A kind of fire named as its own noun (:data:`OWN_NOUNS`: "hotspot"): what a suppression puts out keeps that
+    name, as every other burning thing becomes ``fire``."""
+    return bool(cls) and cls in OWN_NOUNS and ontology_label(cls) == "fire"
+
+
+_BOX_COMPOUND = re.compile(r"\b([a-z]+)\s+box(?:es)?\b")
+
+
+def fixed_box(source: str | None) -> str | None:
+    """CONVENTIONS.md, "Compound nouns": a "box" that is not a carried thing keeps its compound ("junction box" is
+    ``junction_box``). A box a task inspects, photographs, cleans or scans rather than carries is a fixture: "the
+    combiner boxes next to them" is ``combiner_box``. The class from the task's words (``TaskSpec.source``) when a
+    noun modifier stands before "box"; None otherwise (a bare box, "the red box")."""
+    from app.mission import lexicon
+
+    found = [m.group(1) for m in _BOX_COMPOUND.finditer((source or "").lower())]
+    if len(found) != 1:
+        return None
+    unknown = not word_classes(found[0]) and found[0] not in lexicon.DETERMINERS and len(found[0]) > 3  # "combiner"
+    return f"{found[0]}_box" if _noun_modifier(found[0]) or unknown else None
+
+
+#: words that name someone without naming a class: "if anyone capsizes, drop them a float"
+SOMEONE = frozenset({"anyone", "anybody", "someone", "somebody", "everyone", "everybody", "nobody", "whoever"})
+
+
+def names_someone(words: list[str]) -> bool:
+    """Whether the words name a person or a group of people anywhere ("a scout group", "anyone", "the crew"), so that
+    "them" may mean people even though no phrase was read as ``person``."""
+    return any(w in SOMEONE or w in GROUPS or nouns.kind_of(w) == "person" for w in words if w.isalpha())
+
+
+def control_word(word: str) -> bool:
+    """A word of the lexicon's tables that says how a task is flown, not what it is of: a one-word optional, return or
+    priority phrase that is no noun ("optional", "rtb", "urgent") or a standoff word ("standoff"). Left at the end of a
+    class by a work order ("PHOTO rockfall (optional)", "INSPECT flare tip standoff 60 m"), it is no part of the name."""
+    from app.mission import lexicon
+
+    if word in lexicon.STANDOFF_WORDS - {"distance"}:
+        return True
+    tables = (lexicon.OPTIONAL_PHRASES, lexicon.RETURN_TABLE, lexicon.PRIORITY_PHRASES)
+    return any(word in t for t in tables) and "NOUN" not in word_classes(word)

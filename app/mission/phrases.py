@@ -14,7 +14,15 @@ from dataclasses import dataclass, field
 from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINALS
 from app.mission.naming import normalise_label, own_compound
-from app.mission.wordclass import noun_lemmas, noun_only, verb_inflections, verb_lemmas, verb_only, word_classes
+from app.mission.wordclass import (
+    noun_lemmas,
+    noun_only,
+    verb_form_set,
+    verb_inflections,
+    verb_lemmas,
+    verb_only,
+    word_classes,
+)
 
 #: head nouns that measure a class rather than name one ("solar-panel rows", "crop-field area")
 MEASURE_WORDS = frozenset({
@@ -283,10 +291,14 @@ def _post_modifiers(
     phrase.qualifiers = list(dict.fromkeys(phrase.qualifiers))
 
 
-_POSSESSIVE = re.compile(r"\b([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+)(?=\s*(?:[.,;:!?)]|$|\s(?:with|from|on|in|at|near|by|"
-                         r"for|and|then|before|after|so|to|too|first|again|as|when|if|until|please)\b))")
+_AFTER_THE_THING = (r"(?:with|from|on|in|at|near|by|for|and|then|before|after|so|to|too|first|again|as|when|if|until|"
+                    r"please)\b")
+#: a possessive before a head of one or two words that ends its phrase ("the clock tower's stonework and ...")
+_POSSESSIVE = re.compile(r"\b((?:[A-Za-z]+\s+){0,2}?)([A-Za-z]+)(?:'s|s')\s+([A-Za-z]+(?:\s+(?!" + _AFTER_THE_THING
+                         + r")[A-Za-z]+)?)(?=\s*(?:[.,;:!?)]|$|\s" + _AFTER_THE_THING + "))")
 
 
+_TIME = "28"  # WordNet's noun.time file
 #: what a person's possessive names that is the person's place, not a thing of theirs
 _WHERE_SOMEONE_IS = frozenset({"position", "location", "whereabouts", "spot", "side", "aid"})
 
@@ -297,14 +309,30 @@ def drop_possessors(text: str) -> str:
     possessive names where the person is ("the hiker's position") or the head is no noun ("the wind's picking up",
     "the river's burst")."""
     def head(m: re.Match) -> str:
-        owner, noun = m.group(1), m.group(2)
-        person = normalise_label(owner) == "person" and noun.lower() in _WHERE_SOMEONE_IS  # "the hiker's position"
+        before, owner, noun = m.group(1), m.group(2), m.group(3)
+        last = noun.split()[-1]
+        person = normalise_label(owner) == "person" and last.lower() in _WHERE_SOMEONE_IS  # "the hiker's position"
         if not noun_only_or_noun(owner, lexicon_only=True) or owner.lower() in lexicon.PRONOUNS or person \
-                or not noun_only_or_noun(noun):  # "there's time", "it's done": a contraction, no possessor
-            return m.group(0)
-        return noun
+                or not noun_only_or_noun(last) or not all(map(noun_only_or_noun, noun.split())) or (
+                nouns.senses(owner.lower())[:1] == (_TIME,)):  # "last night's storm": when, not whose
+            return m.group(0)  # "there's time", "it's done": a contraction, no possessor
+        return owners_modifiers_off(before, owner) + noun
 
     return _POSSESSIVE.sub(head, text.replace("\u2019", "'"))
+
+
+def owners_modifiers_off(before: str, owner: str) -> str:
+    """The words before a possessor less those that belong to it: "the clock tower's stonework" is the stonework,
+    "the northern string's blades" the blades. A person's phrase keeps them ("the crane operator's cab" is the crane
+    cab: a person is no thing's kind); a task verb, an article or a number is never the owner's."""
+    words = before.split()
+    if normalise_label(owner) == "person" or nouns.PERSON in nouns.senses(owner.lower())[:2]:
+        return before
+    while words and words[-1].isalpha() and words[-1].lower() not in lexicon.DETERMINERS and (
+            words[-1].lower() not in lexicon.VERBS) and (noun_only_or_noun(words[-1]) or "ADJ" in word_classes(
+                words[-1].lower())):
+        words.pop()
+    return " ".join(words) + (" " if words else "")
 
 
 def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
@@ -312,7 +340,8 @@ def noun_only_or_noun(word: str, *, lexicon_only: bool = False) -> bool:
     in lemminflect's tables, or in WordNet's too ('gangway') unless ``lexicon_only`` (WordNet also lists
     'there' and 'it' as nouns)."""
     w = word.lower()
-    return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not w.endswith(("ing", "ed"))
+    return ("NOUN" in word_classes(w) or (not lexicon_only and nouns.is_noun(w))) and not (
+        w.endswith(("ing", "ed")) and any(lemma != w for lemma in verb_lemmas(w)))  # "string", "shed" are nouns
 
 
 _TIME_PREFIX = re.compile(r"\b(?:pre|post|mid)-[a-z]+\s+", re.IGNORECASE)
@@ -647,10 +676,21 @@ def restore_apostrophes(text: str) -> str:
     return _NO_APOSTROPHE.sub(lambda m: f"{m.group(1)}n't", text)
 
 
+_SMALL_NUMBERS = "|".join(w for w, n in lexicon.NUMBER_WORDS.items() if w not in {"both", "couple", "pair", "dozen", "single"})
+#: a range of numbers in words after a plural noun: "rows one to ten", "bays three through six"
+_WORD_RANGE = re.compile(r"\b([a-z]{3,}s)\s+(" + _SMALL_NUMBERS + r")\s+(to|through|thru)\s+(" + _SMALL_NUMBERS + r")\b",
+                         re.IGNORECASE)
+
+
+def _digits(m: re.Match) -> str:
+    a, b = lexicon.NUMBER_WORDS[m.group(2).lower()], lexicon.NUMBER_WORDS[m.group(4).lower()]
+    return f"{m.group(1)} {a} to {b}" if a < b else m.group(0)
+
+
 def spell_id_ranges(text: str) -> str:
     """"blowers B1-B4" -> "blowers 1 to 4": a range of identifiers with one letter prefix selects by number
-    (CONVENTIONS.md ``index:1-4``), its letters name no class."""
-    return _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text)
+    (CONVENTIONS.md ``index:1-4``), its letters name no class; so does a range in words ("rows one to ten")."""
+    return _WORD_RANGE.sub(_digits, _ID_RANGE.sub(lambda m: f"{int(m.group(2))} to {int(m.group(3))}", text))
 
 
 #: a street corner named by its two streets: "at Main and 5th", "at Elm St and 3rd Avenue": where the thing is, named
@@ -708,6 +748,23 @@ def look_and_task(text: str) -> str:
     """"take a close look and photograph it" -> "inspect it and photograph it": the look is an inspection of what the
     task after it names (CONVENTIONS.md: inspect = look at closely)."""
     return _LOOK_AND.sub(lambda m: f"inspect {m.group(2)} and {m.group(1)} {m.group(2)}", text)
+
+
+def _clean_verbs() -> str:
+    forms = {f for phrase, kind in lexicon.VERBS.items() if " " not in phrase and str(kind).endswith("clean")
+             for f in verb_form_set(phrase)}
+    return "|".join(sorted(forms, key=len, reverse=True))
+
+
+_CLEAN_OFF = re.compile(r"\b(" + _clean_verbs() + r")\s+(?:the\s+|any\s+|all\s+(?:the\s+)?|some\s+)?(?:[a-z'-]+\s+){1,3}?"
+                        r"off\s+(?=(?:the|its|their|them|it|those|these|each|every|all|both|that|this|his|her|our)\b)",
+                        re.IGNORECASE)
+
+
+def clean_off(text: str) -> str:
+    """"clean the moss off the war memorial" -> "clean the war memorial": what is cleaned is the thing the dirt comes
+    off (CONVENTIONS.md: clean = clean, wash); the dirt only says why."""
+    return _CLEAN_OFF.sub(lambda m: f"{m.group(1)} ", text)
 
 
 #: "now" that ends a sentence, or is one, says when: at once ("Rescue tube to surfer by the rocks, now!", "IR search

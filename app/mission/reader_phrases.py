@@ -16,7 +16,7 @@ from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
 from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
-from app.mission.naming import normalise_label, own_compound
+from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
@@ -169,19 +169,16 @@ def _heads_a_phrase(words: list[str], k: int) -> bool:
 
 
 def _a_sought_thing(np: NP) -> bool:
-    """What a search looks for, when it is a thing one can find rather than a condition of the place searched: a
-    thing mentioned before ("Search the marsh for it", the drone), a listed class that is no region or place
-    (debris, a vehicle, damaged buildings), or a made object (a knife, a weather balloon). Cracks, leaks, weeds,
-    damage or an oil sheen are what an area is surveyed *for*: the area stays the task's object."""
+    """What a search looks for (CONVENTIONS.md, session 7 ruling: "scan X for Y" is ``scan:Y`` with ``in:X``, whatever
+    Y is: a thing, a substance or a condition; :func:`naming.sought_class`); a pronoun only for a thing mentioned
+    before ("Search the marsh for it", the drone)."""
     cls = np.cls
     if cls is None or cls in {"person", "animal"}:
         return False
     if np.pronoun:
         return np.pronoun in {"it", "them", "one"} and (CLASS_PLANNING.get(cls) or "occupied") != "free" and (
             cls in CLASS_PLANNING or _a_made_thing(cls))
-    if cls in CLASS_PLANNING:
-        return CLASS_PLANNING[cls] not in ("free", "no_fly")
-    return _a_made_thing(cls)
+    return sought_class(cls)
 
 
 def _a_made_thing(cls: str) -> bool:
@@ -508,6 +505,9 @@ class PhraseReader:
                 return cls
             if pronoun in {"it", "its", "this", "that", "one", "ones"} and cls != "person" and _a_thing(cls):
                 return cls
+        if pronoun in {"them", "they"} and self.mentions and not any(c in {"person", "animal"} for c, _ in self.mentions) \
+                and not names_someone([w for s, ws in self.sentence_words.items() if s <= self.sentence_no for w in ws]):
+            return self.mentions[-1][0]  # "Rows 12 to 20 of the corn look patchy. Photograph them.": no one was named
         return "person" if person else None
 
     def note_mentions(self, words: list[str], parse: bool = False) -> None:
@@ -657,8 +657,9 @@ class PhraseReader:
                 while j < end and w[j] in DETS:
                     j += 1
                 continue
-            if x in V.PREPOSITIONS and not (x in {"of"} and content and (content[-1] in V.MEASURE_HEADS
-                                                                      or content[-1] in {"bottle", "pair"})) and (
+            if x in V.PREPOSITIONS and not (x in {"of"} and content and (
+                    (content[-1] in V.MEASURE_HEADS and not names_a_part(content))
+                    or content[-1] in {"bottle", "pair"})) and (
                     not (x in {"up", "down", "off"} and not content)):
                 break
             if x == "of" and content and content[-1] in {*V.TASK_NOUNS, "picture"}:
@@ -701,7 +702,7 @@ class PhraseReader:
             if owner is not None and owner.cls:
                 return owner
         numbered = j < end and w[j].isdigit()
-        if content and content[-1] in V.MEASURE_HEADS and len(content) > 1 and (
+        if content and content[-1] in V.MEASURE_HEADS and len(content) > 1 and not names_a_part(content) and (
                 numbered or self.resolve(content[:-1])[1]):
             content = content[:-1]
         if len(content) > 1 and singular(content[-1]) in GENERIC_HEADS:
@@ -735,7 +736,8 @@ class PhraseReader:
         np = NP(cls=cls, words=content, count=count, qualifiers=qualifiers, known=known,
                 raw="_".join([*kept[:-1], singular(kept[-1])]), possessive=possessive)
         j = self._index(w, j, end, np)
-        if singular(content[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"} and j + 1 < end and w[j] == "of":
+        if singular(content[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"} and j + 1 < end and w[j] == "of" and (
+                not names_a_part(content)):
             owner = self.np(w, j + 1, end, post=False)  # "rows 3 to 8 of the orchard"
             if owner is not None and owner.cls:
                 np.cls, np.raw, np.known, j = owner.cls, owner.raw, owner.known, owner.end
@@ -803,6 +805,13 @@ class PhraseReader:
                     k += 1
                 if k < end and w[k] in {"one", "ones"}:
                     k += 1
+                    said = k  # "except the ones that are cracked", "but the one that's been decommissioned"
+                    if said < end and w[said] in {"that", "which", "that's", "thats", "which's"}:
+                        said += 1
+                        while said < end and w[said] in COPULAS | {"being", "already", "now", "still", "s"}:
+                            said += 1
+                        if said < end and (_state(w[said]) or w[said] in STATE_ADJECTIVES) and not adj:
+                            adj, k = [w[said]], said + 1
                 if adj:
                     np.qualifiers.append(f"not:{adj[-1] if len(adj) == 1 else '_'.join(adj)}")
                 j = k

@@ -27,6 +27,7 @@ from app.mission.phrases import (
     IRREGULAR_PLURALS,
     NounPhrase,
     Unparsed,
+    clean_off,
     drop_adjuncts,
     drop_greetings,
     drop_possessors,
@@ -74,7 +75,7 @@ _SEEKS_PEOPLE = re.compile(
     r"\b(search|scan|sweep|check|comb|look)\w*\b[^.;!?]*?\bfor\s+(\w+\s+){0,3}?"
     r"(survivors?|people|persons?|anyone|anybody|someone|him|her|them|victims?|casualties|swimmers?|hikers?|"
     r"walkers?|climbers?|sailors?|workers?|child|children|kids?|teenagers?|suspects?|trapped)\b", re.IGNORECASE)
-_SEEKS_SOMETHING = re.compile(r"\b(?:search|scan|sweep|check|comb|look|hunt)\w*\b[^.;!?]*?\bfor\s+((?:[\w-]+\s+){0,3}[\w-]+)",
+_SEEKS_SOMETHING = re.compile(r"\b(?:search|scan|sweep|survey|map|check|comb|look|hunt)\w*\b[^.;!?]*?\bfor\s+((?:[\w-]+\s+){0,3}[\w-]+)",
                               re.IGNORECASE)
 
 
@@ -286,7 +287,7 @@ class RulesInterpreter:
         text = _POSTPOSED_AFTER.sub(r"\g<join> then \g<body>", text)  # "A and B, and map C afterwards" -> "and then map C"
         text = _AVOID_GERUND.sub(lambda g: f", and {g.group(1)[:-3]}", text)  # ", keeping out of the smoke"
         text, corners = street_corners(text)
-        text, senders = drop_greetings(look_and_task(urgent_now(spell_distances(restore_apostrophes(text)))))
+        text, senders = drop_greetings(look_and_task(clean_off(urgent_now(spell_distances(restore_apostrophes(text))))))
         text = drop_time_prefixes(drop_possessors(join_particles(spell_id_ranges(gerund_requests(
             number_ids(instrument_verbs(instrument_first(prepose_time_clauses(text)))))))))
         tasks_text, orders = without_stated_order(text)  # "Order: scan > visit > deliver." holds no task

@@ -29,7 +29,17 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
-from app.mission.naming import GROUPS, normalise_label
+from app.mission.naming import (
+    GROUPS,
+    adverbial,
+    control_word,
+    fixed_box,
+    no_filter_word,
+    normalise_label,
+    opens_adverbial,
+    own_fire,
+    region_compound,
+)
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
 
@@ -75,8 +85,9 @@ ASPECT_HEADS = frozenset({
 
 
 #: a region around or of a thing: the thing is what it names ("the wind farm exclusion zone", "campsite zones")
-REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "radius", "airspace", "envelope", "grid", "grids",
-                          "sector", "sectors", "section", "sections"})
+REGION_HEADS = frozenset({"radius", "airspace", "envelope", "grid", "grids", "section", "sections"})
+#: the region words CONVENTIONS.md's session-7 ruling names: dropped after a listed class, else the compound is whole
+RULED_REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "site", "sites", "sector", "sectors"})
 #: what kind of region ("swing radius", "exclusion zone"), before a region head
 REGION_MODIFIERS = frozenset({"exclusion", "safety", "swing", "danger", "hazard", "restricted", "radiation", "blast",
                               "hook", "working", "work", "operating", "no-fly", "nofly", "keep-out", "security"})
@@ -150,6 +161,7 @@ ATTRIBUTIVE_PLURALS = frozenset({
     "communications", "electronics", "games", "arts", "clothes", "drinks", "weapons", "explosives", "chemicals",
     "lifeboats", "visitors", "members", "staff", "students", "seniors", "infants", "girls", "boys", "mens", "womens",
     "childrens", "waters", "roads", "rates", "systems", "logistics", "utilities", "services", "events", "records",
+    "returns", "arrivals", "departures",
 })
 
 
@@ -161,19 +173,29 @@ def tidy_class(cls: str | None) -> str | None:
     cut = False
     while len(parts) > 1 and parts[-1] in SPELLING_ALPHABET:  # "taxiway Bravo", "sector Charlie": a name, like "B"
         parts, cut = parts[:-1], True
-    while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
+    while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1]) or (len(parts) > 1 and control_word(parts[-1]))):
+        parts, cut = parts[:-1], True
+        while len(parts) > 1 and adverbial(parts[-1]):  # "straight away", "right now": the adverbial is one
+            parts = parts[:-1]
+    while len(parts) > 1 and opens_adverbial(parts[-1]):  # "tower straight" (a reader took "away" as a priority)
         parts, cut = parts[:-1], True
     if not parts:
         return None
     while len(parts) > 1 and parts[-1] in ASPECT_HEADS:  # "vegetation encroachment survey", "canopy height model"
         parts, cut = parts[:-1], True
-    while len(parts) > 1 and parts[-1] in REGION_HEADS:  # "wind farm exclusion zone", "crane swing radius"
+    if len(parts) > 1 and parts[-1] in RULED_REGION_HEADS:  # CONVENTIONS.md, session 7 ruling (naming.region_compound)
+        region = region_compound(parts)
+        if region != parts:
+            parts, cut = region, True
+        elif not nouns.lexicalised(parts[-2:]):
+            return "_".join([*parts[:-1], singular(parts[-1])])  # "blasting zone": the compound stays whole
+    while len(parts) > 1 and parts[-1] in REGION_HEADS:  # "crane swing radius", "substation airspace"
         rest = parts[:-1]
         while len(rest) > 1 and rest[-1] in REGION_MODIFIERS:
             rest = rest[:-1]
         if rest[-1] in REGION_MODIFIERS or not nouns.concrete(singular(rest[-1])) or rest[-1].endswith("ing") or (
                 nouns.lexicalised(parts[-2:])):
-            break  # "play area", "drop zone", "landing zone", "exclusion zone": the region is the thing
+            break  # "drop radius", "flight envelope": the region is the thing
         parts, cut = rest, True
     glued = _unglued(parts)
     if glued != parts:
@@ -585,17 +607,21 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
     tasks = []
     for task in spec.tasks:
         cls = tidy_class(task.target_class)
-        if task.kind is TaskKind.suppress and task.target_class is not None:
+        if task.kind is TaskKind.suppress and task.target_class is not None and not own_fire(cls):
             cls = "fire"  # what a suppression puts out is a fire, whatever burns ("douse the burning wreck")
         if task.kind is TaskKind.deliver and cls and cls not in CLASS_PLANNING and _someone(cls):
             cls = "person"  # "deliver the battery to the lift operator": a recipient that can be a person is one
+        if cls == "box" and task.kind not in (TaskKind.pickup, TaskKind.deliver) and fixed_box(task.source):
+            cls = fixed_box(task.source)  # "photograph the combiner boxes": a fixture, not a carried box
+        named = set((cls or "").split("_")[:-1])  # a word of the class's name is no filter ("returns desk")
         cls, said = _describing_word_off(cls)
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
         if update and task.capabilities is not None and sorted(task.capabilities) == sorted(
                 infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's
             update["capabilities"] = list(infer_capabilities(task.kind, cls))
         implied = IMPLIED_QUALIFIERS.get(cls or "", frozenset())
-        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied and not _how(q)]
+        qualifiers = [q for q in map(_tidy_anchor, task.qualifiers) if q not in implied and not _how(q)
+                      and not no_filter_word(q) and q not in named]
         qualifiers += [said] if said and said not in qualifiers else []
         if qualifiers != list(task.qualifiers):
             update["qualifiers"] = qualifiers
