@@ -287,9 +287,10 @@ SOMEONE = frozenset({"anyone", "anybody", "someone", "somebody", "everyone", "ev
 
 
 def names_someone(words: list[str]) -> bool:
-    """Whether the words name a person or a group of people anywhere ("a scout group", "anyone", "the crew"), so that
+    """Whether the words name a person or a group of people anywhere ("a scout group", "anyone", "the crew", "roofers"), so that
     "them" may mean people even though no phrase was read as ``person``."""
-    return any(w in SOMEONE or w in GROUPS or nouns.kind_of(w) == "person" for w in words if w.isalpha())
+    return any(w in SOMEONE or w in GROUPS or any(nouns.kind_of(n) == "person" for n in (w, *noun_lemmas(w)))
+               for w in words if w.isalpha())  # "roofers": the plural of a person noun
 
 
 def control_word(word: str) -> bool:
