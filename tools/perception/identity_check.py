@@ -85,9 +85,9 @@ def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None, grid_
 
     gate_route = backend.route
     if route is not None:
-        backend.route = lambda _image: route
+        backend.route = lambda _image, _meters_per_pixel=None: route
     try:
-        taken = backend.route(image)
+        taken = backend.route(image, mpp)
         cpu = _cpu()
         smap = perceive_scene(backend, image, meters_per_pixel=mpp, scene_profile="outdoor aerial image")
         cpu = _cpu() - cpu
