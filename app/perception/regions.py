@@ -91,9 +91,10 @@ def region_features(inst: Instance, feats: np.ndarray, probs: np.ndarray, classe
     onehot = np.zeros(len(classes), np.float32)
     if inst.label in classes:
         onehot[list(classes).index(inst.label)] = 1
+    f_mean = f_in.mean(axis=0)  # once (the ring contrast used to compute it a second time)
     return np.concatenate([
         geometry(mask, meters_per_pixel), [inst.score, np.log(float(inst.attributes.get("fragments", 1)))],
-        f_in.mean(axis=0), f_in.std(axis=0), f_ring.mean(axis=0) - f_in.mean(axis=0),
+        f_mean, f_in.std(axis=0), f_ring.mean(axis=0) - f_mean,
         p_in.mean(axis=0), p_ring.mean(axis=0), onehot,
     ]).astype(np.float32)
 
