@@ -31,3 +31,19 @@ def test_compare_reports_every_difference_and_nothing_else(tmp_path):
         "3 cells obstacle -> passable, 1 passable -> obstacle, 4 changed of 20"
     problems = compare(before, after, (tmp_path / "before", tmp_path / "after"))
     assert "b: 3 cells obstacle -> passable, 1 passable -> obstacle, 4 changed of 20" in problems
+
+
+def test_fingerprint_forces_the_route_through_the_segmenter():
+    """A forced route replaces the gate's choice for the perception and is restored after (the segmenter calls
+    ``route(image, meters_per_pixel)``: the tool raised TypeError when it replaced it by a one-argument lambda)."""
+    from app.config import Settings
+    from app.perception.factory import build_perception
+    from tools.perception.identity_check import fingerprint
+
+    backend = build_perception(Settings())
+    gate_route = backend.route
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 255, (96, 128, 3), dtype=np.uint8)
+    entry = fingerprint(backend, image, 0.25, "render")
+    assert entry["route"] == "render" and len(entry["map_sha256"]) == 64
+    assert backend.route == gate_route
