@@ -33,6 +33,7 @@ if str(ROOT) not in sys.path:  # run as a script from the checkout: its `app` pa
 from app.config import Settings
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import normalise_label
+from app.domain.tasks import TaskKind
 from app.errors import GroundingError, InputError
 from app.mission import build_interpreter
 from app.mission.capabilities import infer_capabilities
@@ -87,6 +88,16 @@ def task_key(task: TaskSpec, convention: Convention = BANK_CONVENTION) -> str:
     return f"{task.kind.value}:{','.join(task.object_ids or [])}"
 
 
+def stated_count(task: TaskSpec) -> int | None:
+    """The count a bank label states for ``task`` (CONVENTIONS.md). For a delivery it is the number of things
+    delivered, the spec's ``item_count`` ("deliver two boxes to the pad" is 2; its ``count`` is how many pads the task
+    keeps, 1); a single thing to each of several recipients ("a kit to the two climbers", "a bag to each of them") is
+    one thing a recipient, so the recipients' ``count``. Every other task's count is its ``count``."""
+    if task.kind == TaskKind.deliver and (task.item_count or 0) > 1:
+        return task.item_count
+    return task.count
+
+
 def problems(spec: MissionSpec, case: dict[str, Any], convention: Convention = BANK_CONVENTION) -> list[str]:
     """What differs between ``spec`` and the case's expected structure under ``convention`` (empty: exact)."""
     found: list[str] = []
@@ -117,8 +128,9 @@ def problems(spec: MissionSpec, case: dict[str, Any], convention: Convention = B
             if mine != theirs:
                 found.append(f"{key}: qualifiers {mine} != {theirs}")
         for name in OPTIONAL_FIELDS:
-            if name in want and getattr(got, name) != want[name]:
-                found.append(f"{key}: {name} {getattr(got, name)} != {want[name]}")
+            value = stated_count(got) if name == "count" else getattr(got, name)
+            if name in want and value != want[name]:
+                found.append(f"{key}: {name} {value} != {want[name]}")
     avoid, wanted = convention.avoid_got(list(spec.avoid)), convention.avoid_want(case.get("avoid", []))
     if avoid != wanted:
         found.append(f"avoid {avoid} != {wanted}")
