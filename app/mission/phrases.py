@@ -89,6 +89,8 @@ def singular(word: str) -> str:
     else:
         guess = word[:-1]
     lemmas = noun_lemmas(word)
+    if lemmas == (word,) and nouns.is_noun(guess):
+        return guess  # a plural the tables keep as its own lemma whose singular is a noun too: 'moorings' -> mooring
     return guess if not lemmas or guess in lemmas else lemmas[0]
 
 

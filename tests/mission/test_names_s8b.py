@@ -1,0 +1,21 @@
+"""Class names of session 8b (issue 12): plural leftovers and spelling variants of one word. Sentences of my own."""
+
+import pytest
+
+from app.mission.phrases import singular
+from app.mission.rules import RulesInterpreter
+
+
+def _classes(text: str) -> list[tuple[str, str | None]]:
+    return [(t.kind.value, t.target_class) for t in RulesInterpreter().interpret(text).tasks]
+
+
+def test_a_plural_the_tables_keep_as_a_lemma_is_made_singular() -> None:
+    assert singular("moorings") == "mooring"
+    assert singular("racks") == "rack"
+    assert _classes("Check the moorings along the east pontoon.") == [("inspect", "mooring")]
+
+
+@pytest.mark.parametrize("word", ["debris", "gas", "glass"])
+def test_words_that_only_end_in_s_stay(word: str) -> None:
+    assert singular(word) == word
