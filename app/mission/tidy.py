@@ -31,6 +31,7 @@ from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
 from app.mission.naming import (
     GROUPS,
+    OWN_NOUNS,
     adverbial,
     control_word,
     fixed_box,
@@ -105,6 +106,27 @@ def _known(phrase: str) -> bool:
         phrase in GROUPS or singular(phrase) in GROUPS)  # "the maintenance gang": a group of people
 
 
+def closed_compound(parts: list[str]) -> list[str]:
+    """``parts`` with two neighbours joined when together they spell a one-word noun the project lists (an ontology
+    class or synonym, or a noun kept as its own class): "hot spot" and "hot-spot" are the hotspot of CONVENTIONS.md's
+    example, "roof top" a rooftop. A closed form nobody lists ("lamp post", "sluice gate") stays as written: the
+    writers keep those open."""
+    out = list(parts)
+    k = 0
+    while k + 1 < len(out):
+        first, second = out[k], out[k + 1]
+        word = first + second
+        if first.isalpha() and second.isalpha() and len(first) > 1 and len(second) > 1 and (
+                _one_listed_word(word) or _one_listed_word(first + singular(second))):
+            out[k:k + 2] = [word]
+        k += 1
+    return out
+
+
+def _one_listed_word(word: str) -> bool:
+    return word in CLASS_PLANNING or word in SYNONYMS or word in OWN_NOUNS
+
+
 def compound_head(parts: list[str]) -> list[str]:
     """The words of an open compound class that name the thing (CONVENTIONS.md, "Compound nouns"): the whole
     compound ("valve house", "classroom window", "substation transformer"), less what is no noun: a describing
@@ -171,6 +193,9 @@ def tidy_class(cls: str | None) -> str | None:
         return cls
     parts = cls.split("_")
     cut = False
+    joined = closed_compound(parts)
+    if joined != parts:  # "hot spots", "hot-spot": CONVENTIONS.md's own example is scan:hotspot
+        parts, cut = joined, True
     while len(parts) > 1 and parts[-1] in SPELLING_ALPHABET:  # "taxiway Bravo", "sector Charlie": a name, like "B"
         parts, cut = parts[:-1], True
     while parts and (parts[-1] in NOT_NOUNS or adverb(parts[-1]) or (len(parts) > 1 and control_word(parts[-1]))):

@@ -150,7 +150,11 @@ def test_then_before_a_nominal_task_orders_it():
 
 def test_what_a_suppression_puts_out_is_a_fire():
     assert keys("Put out whatever is burning there with the bucket.") == ["suppress:fire"]
-    assert "suppress:fire" in keys("Refill at the fire pond and put out the hot spot.")
+    assert "suppress:fire" in keys("Refill at the fire pond and put out the blaze.")
+    # "hot spot" is the one word "hotspot" (CONVENTIONS.md's scan:hotspot), which s8-names keeps as its own class
+    # for a suppression too (writers 6 and 8: suppress:hotspot); writer 4's "put out the hot spot" (suppress:fire)
+    # predates both rulings
+    assert "suppress:hotspot" in keys("Refill at the fire pond and put out the hot spot.")
 
 
 def test_if_you_get_a_chance_is_optional():

@@ -19,3 +19,14 @@ def test_a_plural_the_tables_keep_as_a_lemma_is_made_singular() -> None:
 @pytest.mark.parametrize("word", ["debris", "gas", "glass"])
 def test_words_that_only_end_in_s_stay(word: str) -> None:
     assert singular(word) == word
+
+
+@pytest.mark.parametrize("text", ["Sweep the loading bay for hot spots.", "Sweep the loading bay for hot-spots.",
+                                  "Sweep the loading bay for hotspots."])
+def test_an_open_or_hyphenated_spelling_of_a_listed_one_word_noun_is_that_noun(text: str) -> None:
+    assert _classes(text) == [("scan", "hotspot")]
+
+
+def test_a_closed_form_nobody_lists_stays_open() -> None:
+    assert _classes("Photograph the lamp post by the gate.") == [("photograph", "lamp_post")]
+    assert _classes("Inspect the sluice gate.") == [("inspect", "sluice_gate")]
