@@ -15,12 +15,27 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
-from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
+from app.mission.lexicon import (
+    FILTER_ADJECTIVES,
+    MANNER,
+    MAP_ADJECTIVES,
+    NUMBER_WORDS,
+    ORDINAL_NAMES,
+    ORDINALS,
+    measures_in_digits,
+)
 from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
-from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections, word_classes
+from app.mission.wordclass import (
+    adverb,
+    can_describe,
+    participle,
+    verb_form_set,
+    verb_inflections,
+    word_classes,
+)
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -726,6 +741,7 @@ class PhraseReader:
         cls, known = self.resolve(content)
         if cls is None:
             return None
+        qualifiers += self._filter_adjectives(content, cls, known, qualifiers)
         if cls in {"row", "block", "section", "bay", "array", "strip"} or singular(content[-1]) in {
                 "row", "block", "section", "bay"}:
             ctx = [c for c, _ in reversed(self.mentions) if c not in {"person"}]
@@ -754,6 +770,17 @@ class PhraseReader:
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
             "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dusty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
+
+    def _filter_adjectives(self, content: list[str], cls: str, known: bool, have: list[str]) -> list[str]:
+        """The describing words before a listed class's head that name no part of it ("the dead trees", "the tallest
+        mast"): filters, as the strict reader (:mod:`.phrases`) takes them (CONVENTIONS.md: "red", "dirty" as the
+        bare word). Only when the head alone names the class, so no word of a compound is taken."""
+        if not known or len(content) < 2 or self.resolve(content[-1:])[0] != cls:
+            return []
+        return [x for x in content[:-1] if x.isalpha() and x not in have and x not in self.QUAL and x not in DETS
+                and x not in ORDINALS and x not in NUMBER_WORDS and x not in V.DROP_MODIFIERS
+                and x not in MAP_ADJECTIVES and x not in MANNER and can_describe(x)
+                and "ADJ" in word_classes(x) and "NOUN" not in word_classes(x)]  # "bay", "pilot" name kinds
 
     def _known_at(self, w, j, end) -> bool:
         """Does an ontology class start at ``j``? ("the roofs of all buildings" name buildings; "of units 4 to 9"

@@ -30,3 +30,19 @@ def test_an_open_or_hyphenated_spelling_of_a_listed_one_word_noun_is_that_noun(t
 def test_a_closed_form_nobody_lists_stays_open() -> None:
     assert _classes("Photograph the lamp post by the gate.") == [("photograph", "lamp_post")]
     assert _classes("Inspect the sluice gate.") == [("inspect", "sluice_gate")]
+
+
+def _tolerant(text: str) -> list[tuple[str | None, list[str]]]:
+    from app.mission.reader import read
+    return [(t.target_class, sorted(t.qualifiers)) for t in read(text).spec.tasks]
+
+
+def test_the_tolerant_reader_keeps_a_describing_word_before_a_listed_head() -> None:
+    assert _tolerant("Photograph the dead trees by the gate.") == [("tree", ["dead", "near:gate"])]
+    # the strict reader already did; a sentence the strict grammar cannot read falls to the tolerant reader
+    spec = RulesInterpreter().interpret("Survey plots 2 to 4. Photograph the dead hedges if there is time.")
+    assert [sorted(t.qualifiers) for t in spec.tasks if t.kind.value == "photograph"] == [["dead"]]
+
+
+def test_a_word_that_is_a_noun_too_names_a_kind_not_a_filter() -> None:
+    assert _tolerant("Photograph the pilot boat.") == [("boat", [])]
