@@ -316,6 +316,10 @@ NOT_TASKS = frozenset(tuple(p.split()) for p in (
 
 
 
+#: prepositions of place: "into the desert wash", "near the car wash" name where, not a task
+_PLACE_PREPOSITIONS = frozenset({"into", "near", "at", "by", "in", "on", "from", "past", "behind", "beside", "outside",
+                                 "inside", "towards", "toward", "around", "beyond", "opposite"})
+
 DETS = {"the", "a", "an", "all", "every", "each", "any", "some", "both", "those", "these", "our", "their"}
 
 
@@ -944,6 +948,9 @@ class PhraseReader:
         if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS and not (
                 nxt == "of" and j >= 2 and w[j - 2] in LIGHT_VERBS)):  # "do a survey of", not "the survey markers"
             return False
+        if j >= 3 and w[j - 2] in {"the", "a", "an"} and w[j - 3] in _PLACE_PREPOSITIONS and w[j - 1].isalpha() and (
+                nouns.is_noun(w[j - 1])) and "ADJ" not in word_classes(w[j - 1]):
+            return False  # "heading into the desert wash", "parked near the car wash": a place a preposition names
         if x in V.GERUND_NOUNS:  # "monitoring of junction 12" but "two teams are searching on foot"
             return nxt == "of"
         return nxt in {"of", "over", "along", "on", "across", "around", ","} or nxt is None

@@ -238,6 +238,11 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
 
 
 #: a task verb with a modifier joined by a hyphen, where a verb goes: "grid-search the forest", "winch-deliver the pack"
+#: a dash between a statement and a request: the request is a sentence of its own, so that its pronouns find
+#: their referent in the statement as they would after a full stop ("A student's drone is stuck in the oak - could
+#: you have a look at it")
+_DASH_REQUEST = re.compile(r"\s[-\u2013\u2014]\s+(?=(?:(?:so|and|but|ok|okay)\s+)?(?:(?:could|can|would|will)\s+"
+                           r"(?:you|u|one\s+of\s+you|someone|somebody)\b|please\b|pls\b))", re.IGNORECASE)
 _HYPHEN_VERB = re.compile(r"(?P<lead>(?:^|[.!?;:,]\s+|\b(?:you|u|please|pls|to|and|then|can|could|will|would|must|should|"
                           r"also|just|now|first)\s+))[A-Za-z]+-(?P<verb>search|scan|survey|sweep|inspect|check|map|"
                           r"photograph|patrol|film|clean|deliver|drop)\b(?!-)", re.IGNORECASE)
@@ -281,6 +286,7 @@ class RulesInterpreter:
         if card is not None:  # a work order laid out one task to a line
             return self._read_card(card, scene_classes, existing_ids)
         text, references = work_order(text)
+        text = _DASH_REQUEST.sub(". ", text)  # "the snow fence is buckling - can you look at it": two sentences
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
         text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
         text = _HYPHEN_VERB.sub(r"\g<lead>\g<verb>", text)  # "could one of you grid-search the forest": the verb is its head
