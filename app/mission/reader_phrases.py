@@ -899,9 +899,10 @@ class PhraseReader:
                     rel = V.SPATIAL[" ".join(w[j : j + n])]
                     if x not in {"nearest", "closest"}:
                         np.qualifiers.append(f"{rel}:{sub.raw or sub.cls}")
-                if any(q.startswith("index:") for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
+                if any(q.startswith("index:") and "-" in q for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
                         ("in:", "on:", "near:")) and np.qualifiers[-1].endswith(sub.raw or "\0"):
-                    np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not
+                    np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not; one numbered
+                    # anchor is a place ("the containers on berth 3" on:berth, "insulators on pole 41" on:pole)
                 if sub.words and (singular(sub.words[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"}
                                   or sub.cls == np.cls):
                     np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))

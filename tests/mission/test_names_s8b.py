@@ -46,3 +46,12 @@ def test_the_tolerant_reader_keeps_a_describing_word_before_a_listed_head() -> N
 
 def test_a_word_that_is_a_noun_too_names_a_kind_not_a_filter() -> None:
     assert _tolerant("Photograph the pilot boat.") == [("boat", [])]
+
+
+def test_one_numbered_anchor_is_a_place_a_range_selects() -> None:
+    spec = RulesInterpreter().interpret("Photograph the dented containers on berth 3.")
+    assert [sorted(t.qualifiers) for t in spec.tasks] == [["dented", "on:berth"]]
+    spec = RulesInterpreter().interpret("Check the insulators on pole 41.")
+    assert [t.qualifiers for t in spec.tasks] == [["on:pole"]]
+    spec = RulesInterpreter().interpret("Inspect the labels in racks 1 to 8.")
+    assert [t.qualifiers for t in spec.tasks] == [["index:1-8"]]
