@@ -15,12 +15,27 @@ from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
 from app.mission import nouns
 from app.mission import reader_vocab as V
-from app.mission.lexicon import FILTER_ADJECTIVES, NUMBER_WORDS, ORDINAL_NAMES, ORDINALS, measures_in_digits
+from app.mission.lexicon import (
+    FILTER_ADJECTIVES,
+    MANNER,
+    MAP_ADJECTIVES,
+    NUMBER_WORDS,
+    ORDINAL_NAMES,
+    ORDINALS,
+    measures_in_digits,
+)
 from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
-from app.mission.wordclass import adverb, participle, verb_form_set, verb_inflections, word_classes
+from app.mission.wordclass import (
+    adverb,
+    can_describe,
+    participle,
+    verb_form_set,
+    verb_inflections,
+    word_classes,
+)
 
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
@@ -300,6 +315,10 @@ NOT_TASKS = frozenset(tuple(p.split()) for p in (
 ))
 
 
+
+#: prepositions of place: "into the desert wash", "near the car wash" name where, not a task
+_PLACE_PREPOSITIONS = frozenset({"into", "near", "at", "by", "in", "on", "from", "past", "behind", "beside", "outside",
+                                 "inside", "towards", "toward", "around", "beyond", "opposite"})
 
 DETS = {"the", "a", "an", "all", "every", "each", "any", "some", "both", "those", "these", "our", "their"}
 
@@ -726,6 +745,7 @@ class PhraseReader:
         cls, known = self.resolve(content)
         if cls is None:
             return None
+        qualifiers += self._filter_adjectives(content, cls, known, qualifiers)
         if cls in {"row", "block", "section", "bay", "array", "strip"} or singular(content[-1]) in {
                 "row", "block", "section", "bay"}:
             ctx = [c for c, _ in reversed(self.mentions) if c not in {"person"}]
@@ -754,6 +774,17 @@ class PhraseReader:
     QUAL: ClassVar[dict[str, str]] = {"reachable": "reachable", "accessible": "reachable", "damaged": "damaged", "collapsed": "damaged",
             "broken": "damaged", "destroyed": "damaged", "cracked": "cracked", "dirty": "dirty", "dusty": "dusty", "parked": "parked",
             "trapped": "trapped", "stranded": "stranded", "injured": "injured", "burning": "burning"}
+
+    def _filter_adjectives(self, content: list[str], cls: str, known: bool, have: list[str]) -> list[str]:
+        """The describing words before a listed class's head that name no part of it ("the dead trees", "the tallest
+        mast"): filters, as the strict reader (:mod:`.phrases`) takes them (CONVENTIONS.md: "red", "dirty" as the
+        bare word). Only when the head alone names the class, so no word of a compound is taken."""
+        if not known or len(content) < 2 or self.resolve(content[-1:])[0] != cls:
+            return []
+        return [x for x in content[:-1] if x.isalpha() and x not in have and x not in self.QUAL and x not in DETS
+                and x not in ORDINALS and x not in NUMBER_WORDS and x not in V.DROP_MODIFIERS
+                and x not in MAP_ADJECTIVES and x not in MANNER and can_describe(x)
+                and "ADJ" in word_classes(x) and "NOUN" not in word_classes(x)]  # "bay", "pilot" name kinds
 
     def _known_at(self, w, j, end) -> bool:
         """Does an ontology class start at ``j``? ("the roofs of all buildings" name buildings; "of units 4 to 9"
@@ -868,9 +899,10 @@ class PhraseReader:
                     rel = V.SPATIAL[" ".join(w[j : j + n])]
                     if x not in {"nearest", "closest"}:
                         np.qualifiers.append(f"{rel}:{sub.raw or sub.cls}")
-                if any(q.startswith("index:") for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
+                if any(q.startswith("index:") and "-" in q for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
                         ("in:", "on:", "near:")) and np.qualifiers[-1].endswith(sub.raw or "\0"):
-                    np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not
+                    np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not; one numbered
+                    # anchor is a place ("the containers on berth 3" on:berth, "insulators on pole 41" on:pole)
                 if sub.words and (singular(sub.words[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"}
                                   or sub.cls == np.cls):
                     np.qualifiers.extend(q for q in sub.qualifiers if q.startswith("index:"))
@@ -917,6 +949,9 @@ class PhraseReader:
         if x not in V.TASK_NOUNS or (j and w[j - 1] in V.NOUN_CONTEXT and x in V.NOUN_TASK_BLOCKERS and not (
                 nxt == "of" and j >= 2 and w[j - 2] in LIGHT_VERBS)):  # "do a survey of", not "the survey markers"
             return False
+        if j >= 3 and w[j - 2] in {"the", "a", "an"} and w[j - 3] in _PLACE_PREPOSITIONS and w[j - 1].isalpha() and (
+                nouns.is_noun(w[j - 1])) and "ADJ" not in word_classes(w[j - 1]):
+            return False  # "heading into the desert wash", "parked near the car wash": a place a preposition names
         if x in V.GERUND_NOUNS:  # "monitoring of junction 12" but "two teams are searching on foot"
             return nxt == "of"
         return nxt in {"of", "over", "along", "on", "across", "around", ","} or nxt is None
