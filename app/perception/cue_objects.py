@@ -34,6 +34,9 @@ import numpy as np
 
 from app.domain.masks import object_mask
 from app.domain.ontology import is_obstacle, normalise_label
+from app.perception.instances import Instance, to_semantic_map
+from app.perception.occupancy import planning_semantics
+from app.perception.pretrained import CUE, OBSTACLE_GROUPS, render_route_key, upsample_cells
 
 #: the cue's groups that name one ontology class, and that class
 GROUP_CLASS = {"building": "building", "tree": "tree", "vehicle": "vehicle"}
@@ -43,9 +46,7 @@ GROUP_BARS = {"building": 0.5, "tree": 0.7, "vehicle": 0.6}
 #: surface of that look (a wood, a car park)
 MIN_M2 = {"building": 80.0, "tree": 6.0, "vehicle": 5.0}
 MAX_M2 = {"building": 6000.0, "tree": 300.0, "vehicle": 60.0}
-#: the share of its minimum-area rectangle a region fills at least (buildings and vehicles are rectangular
-#: from above; a crown is round, so trees have no bar), and the longest side over the shortest at most
-MIN_RECT_FILL = {"building": 0.0, "tree": 0.0, "vehicle": 0.0}
+#: the longest side of a region's minimum-area rectangle over its shortest, at most
 MAX_ELONGATION = {"building": 8.0, "tree": 3.0, "vehicle": 5.0}
 #: a tree region is split at distance-transform peaks at least this far apart [m] (a crown's radius)
 TREE_SPLIT_M = 2.0
@@ -64,14 +65,11 @@ OBJECT_KEYS = ("synthetic", "photo", "render_other")
 ROUGH_MPP = 0.25
 MAX_ROUGHNESS = {"building": 25.0}
 SOURCE = "cue_objects"
-CUE = "pretrained_cue"
 
 
 def group_pixels(probs: np.ndarray, groups: Sequence[str], cell_m: float, meters_per_pixel: float,
                  shape: tuple[int, int]) -> dict[str, np.ndarray]:
     """{group: (rows, cols) bool} pixels where that group is confident (:data:`GROUP_BARS`) and dominant."""
-    from app.perception.pretrained import upsample_cells
-
     wanted = [g for g in GROUP_CLASS if g in groups]
     if not wanted:
         return {}
@@ -101,13 +99,12 @@ def split_crowns(mask: np.ndarray, meters_per_pixel: float) -> list[np.ndarray]:
     return [piece for piece in ((nearest == k) & mask for k in np.unique(nearest[peaks])) if piece.any()]
 
 
-def rectangular(piece: np.ndarray, label: str) -> bool:
-    """Whether a region's outline is the shape its class has from above (:data:`MIN_RECT_FILL`,
-    :data:`MAX_ELONGATION`)."""
+def compact(piece: np.ndarray, label: str) -> bool:
+    """Whether a region is no more elongated than its class is from above (:data:`MAX_ELONGATION`)."""
     pts = cv2.findNonZero(piece.astype(np.uint8))
     (_c, (w, h), _a) = cv2.minAreaRect(pts)
     w, h = max(w, 1.0), max(h, 1.0)
-    return piece.sum() >= MIN_RECT_FILL[label] * w * h and max(w, h) <= MAX_ELONGATION[label] * min(w, h)
+    return max(w, h) <= MAX_ELONGATION[label] * min(w, h)
 
 
 def roughness_map(image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float]:
@@ -134,8 +131,6 @@ def roughness(rough: np.ndarray, f: float, full: np.ndarray) -> float:
 def group_objects(probs: np.ndarray, groups: Sequence[str], cell_m: float, held: np.ndarray,
                   meters_per_pixel: float, image_rgb: np.ndarray | None = None) -> list:
     """Instances of :data:`GROUP_CLASS` from the groups' confident regions outside ``held`` (module docstring)."""
-    from app.perception.instances import Instance
-
     shape = held.shape
     px_m2 = meters_per_pixel**2
     rough = roughness_map(image_rgb, meters_per_pixel) if image_rgb is not None else None
@@ -154,7 +149,7 @@ def group_objects(probs: np.ndarray, groups: Sequence[str], cell_m: float, held:
                 a = piece.sum() * px_m2
                 if a < MIN_M2[label] or a > MAX_M2[label]:
                     continue
-                if held[y : y + h, x : x + w][piece].mean() >= HELD_SHARE or not rectangular(piece, label):
+                if held[y : y + h, x : x + w][piece].mean() >= HELD_SHARE or not compact(piece, label):
                     continue
                 full = np.zeros(shape, bool)
                 full[y : y + h, x : x + w] = piece
@@ -189,9 +184,6 @@ def demote_unsupported(semantic_map, probs: np.ndarray, groups: Sequence[str], c
     under :data:`DEMOTE_BELOW` over every pixel of the object) relabelled as class-less ``obstacle`` objects:
     the same id, mask and planning (Phi is the same cell for cell), ``attributes["demoted_from"]`` the class
     the route read; grounding no longer finds a vehicle, a tree or a building the evidence does not support."""
-    from app.perception.occupancy import planning_semantics
-    from app.perception.pretrained import upsample_cells
-
     cols, rows = semantic_map.image_size
     shape = (rows, cols)
     by_class = {c: g for g, c in GROUP_CLASS.items() if g in groups}
@@ -219,8 +211,6 @@ def add_group_objects(semantic_map, probs: np.ndarray, groups: Sequence[str], ce
                       meters_per_pixel: float, key: str, image_rgb: np.ndarray | None = None):
     """``semantic_map`` with :func:`group_objects` added when ``key`` (the cue's bars, see
     :data:`app.perception.pretrained.CUE_BARS`) is one of :data:`OBJECT_KEYS`; ids ``cue_obj_<label>_<n>``."""
-    from app.perception.instances import to_semantic_map
-
     if key not in OBJECT_KEYS or probs is None:
         return semantic_map
     if DEMOTE_BELOW > 0:
@@ -242,8 +232,6 @@ def add_route_objects(semantic_map, head, image_rgb: np.ndarray, meters_per_pixe
     probabilities` from the fusion), the bars key the fusion used (its objects' ``cue_route``, or
     :func:`~app.perception.pretrained.render_route_key` when it added none), then :func:`add_group_objects`;
     ``attributes`` are added to every new object (the route's marks, such as ``photo``)."""
-    from app.perception.pretrained import OBSTACLE_GROUPS, render_route_key
-
     probs, cell_m = head.probabilities(image_rgb, meters_per_pixel)
     groups = list(head.model.classes)
     key = route
