@@ -51,8 +51,9 @@ _SAME_UAV = re.compile(r"[,;]?\s*\b(?:same|one|single)\s+(?:a/c|ac|aircraft|dron
                        r"vehicle|ship)(?:\s+as\s+\S+)?", re.IGNORECASE)
 #: "same berths", "same section", "same zone": the place of the item before, said again
 _SAME_PLACE = re.compile(r"[,;]\s*same\s+[A-Za-z]+\b(?:\s+[A-Za-z]+\b)?(?=\s*[,;)]|\s*$)", re.IGNORECASE)
-_OPTIONAL_NOTE = re.compile(r"^\s*\(?\s*(?:optional|if\s+(?:time|possible|able)|time\s+permitting|nice\s+to\s+have|"
-                            r"low\s+priority)\s*\)?\s*$", re.IGNORECASE)
+#: a column note that makes the task optional: one of the lexicon's optional phrases, or a card's shorthand
+_OPTIONAL_NOTES = frozenset(p.strip("()") for p, required in lexicon.OPTIONAL_PHRASES.items() if not required) | {
+    "if time", "if able", "low priority"}
 #: a parenthesis that is a note on the task, said as a clause of it: a priority, an optional mark, a standoff
 _NOTE_BRACKET = re.compile(r"\s*\(([^()]*\b(?:priority|urgent|asap|optional|if time|if possible|standoff|"
                            r"\d+\s?m)\b[^()]*)\)\s*,?", re.IGNORECASE)
@@ -168,7 +169,7 @@ def _columns(body: str) -> str:
 
 def _note(note: str) -> str:
     words = re.findall(r"[a-z0-9]+", note.lower())
-    if _OPTIONAL_NOTE.match(note):
+    if " ".join(note.lower().strip().strip("()").split()) in _OPTIONAL_NOTES:
         return "if time permits"
     if words and all(w in lexicon.INSTRUMENTS or w in {"cam", "and"} for w in words):
         return f"with {note}"
