@@ -100,20 +100,24 @@ _PRONOUN_OBJECT = re.compile(r"^\s*\S+(?:\s+\S+){0,4}?\s+(?:them|it|both|these|t
                              re.IGNORECASE)
 
 
-def _wish_sentence(task: TaskSpec, sentences: list[str]) -> int | None:
-    """The index of the sentence a task was read from, when that sentence is a wish and no request; else None."""
-    if not task.source:
-        return None
-    head = re.findall(r"[a-z0-9]+", task.source.lower())[:4]
+def _source_in(source: str | None, sentences: list[str], words: int) -> tuple[int, re.Match] | None:
+    """(index, match) of the first sentence holding the first ``words`` words of a task's ``source`` (the words it
+    was read from), matched in lower case; None without a source or a sentence holding it."""
+    head = re.findall(r"[a-z0-9]+", (source or "").lower())[:words]
     if not head:
         return None
     where = re.compile(r"\b" + r"\W+".join(map(re.escape, head)) + r"\b")
-    for k, sentence in enumerate(sentences):
-        m = where.search(sentence.lower())
-        if m:
-            before = f"{sentence[: m.start()]} {task.source}"
-            return k if _WISH.search(before) and not _REQUEST.search(sentence) else None
-    return None
+    return next(((k, m) for k, sentence in enumerate(sentences) if (m := where.search(sentence.lower()))), None)
+
+
+def _wish_sentence(task: TaskSpec, sentences: list[str]) -> int | None:
+    """The index of the sentence a task was read from, when that sentence is a wish and no request; else None."""
+    hit = _source_in(task.source, sentences, 4)
+    if hit is None:
+        return None
+    k, m = hit
+    before = f"{sentences[k][: m.start()]} {task.source}"
+    return k if _WISH.search(before) and not _REQUEST.search(sentences[k]) else None
 
 
 def _wishes_as_context(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
@@ -198,11 +202,10 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
     for task in spec.tasks:
         if task.kind != TaskKind.visit or not task.source:
             continue
-        head = re.findall(r"[a-z0-9]+", task.source.lower())[:3]
-        where = re.compile(r"\b" + r"\W+".join(map(re.escape, head)) + r"\b") if head else None
-        m = next(((x, hit) for x in sentences if where and (hit := where.search(x.lower()))), None)
-        if m is None:
+        hit = _source_in(task.source, sentences, 3)
+        if hit is None:
             continue
+        m = (sentences[hit[0]], hit[1])
         window = f"{m[0][: m[1].start()][-30:]} {task.source}"  # the strict grammar's source starts at the object
         found = _FINDING.search(window)
         living = any(normalise_label(singular(w)) in {"person", "animal"} or nouns.kind_of(singular(w)) in {
