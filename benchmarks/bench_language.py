@@ -98,11 +98,31 @@ def stated_count(task: TaskSpec) -> int | None:
     return task.count
 
 
+def precedence(direct: dict[str, set[str]]) -> dict[str, set[str]]:
+    """Every task each task must follow, directly or through others, from its direct predecessors (its ``after``
+    and the first task of its ``pair``). Two labellings with the same precedence mean the same order: "A, then
+    pick up X and deliver it" may list A on both members of the pair or on the pickup alone (CONVENTIONS.md,
+    session 9)."""
+    def reach(key: str, seen: set[str]) -> set[str]:
+        for before in direct.get(key, ()):
+            if before not in seen:
+                seen.add(before)
+                reach(before, seen)
+        return seen
+    return {key: reach(key, set()) - {key} for key in direct}
+
+
 def problems(spec: MissionSpec, case: dict[str, Any], convention: Convention = BANK_CONVENTION) -> list[str]:
-    """What differs between ``spec`` and the case's expected structure under ``convention`` (empty: exact)."""
+    """What differs between ``spec`` and the case's expected structure under ``convention`` (empty: exact).
+    Order is compared as precedence (:func:`precedence`), the other fields as stated."""
     found: list[str] = []
     keys = {t.id: task_key(t, convention) for t in spec.tasks}
     by_key = {task_key(t, convention): t for t in spec.tasks}
+    got_order = precedence({key: {keys.get(a, a) for a in t.after} | ({keys[t.pair_with]} if t.pair_with in keys
+                                                                        else set())
+                            for key, t in by_key.items()})
+    want_order = precedence({t["task"]: set(t.get("after", [])) | ({t["pair"]} if t.get("pair") else set())
+                             for t in case["tasks"]})
     if len(by_key) != len(spec.tasks):
         found.append(f"two tasks with the same kind and class: {sorted(keys.values())}")
     expected = {t["task"]: t for t in case["tasks"]}
@@ -118,7 +138,7 @@ def problems(spec: MissionSpec, case: dict[str, Any], convention: Convention = B
         if sorted(caps) != sorted(want.get("caps", [])):
             found.append(f"{key}: caps {sorted(caps)} != {sorted(want.get('caps', []))}")
         after = sorted(keys.get(a, a) for a in got.after)
-        if after != sorted(want.get("after", [])):
+        if got_order.get(key, set()) != want_order.get(key, set()):
             found.append(f"{key}: after {after} != {sorted(want.get('after', []))}")
         pair = keys.get(got.pair_with) if got.pair_with else None
         if pair != want.get("pair"):

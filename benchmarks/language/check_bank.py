@@ -23,6 +23,7 @@ QUOTAS={  # bank -> (domains, 10 cases each; number of cases)
     "bank9": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "windfarm", "forestry", "railway", "airport", "hospital", "marina", "ski", "zoo", "dam", "stadium", "mining", "quarry", "festival", "golf", "refinery", "telecom"], 300),
     "bank10": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "windfarm", "forestry", "railway", "airport", "hospital", "marina", "shipyard", "greenhouse", "theme_park", "livestock", "cemetery", "nuclear", "school", "pipeline", "desert", "island"], 300),
     "bank11": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "windfarm", "forestry", "railway", "airport", "hospital", "marina", "vineyard", "mining", "offshore", "bridge", "wetland", "landfill", "telecom", "event", "police", "ranch"], 300),
+    "bank12": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "windfarm", "forestry", "railway", "airport", "hospital", "marina", "refinery", "ski", "dam", "zoo", "greenhouse", "festival", "shipyard", "pipeline", "school", "border"], 300),
     "bank5": (["sar", "wildfire", "flood", "earthquake", "agriculture", "solar", "warehouse", "port", "construction", "traffic", "campus", "indoor", "utility", "coast", "mining", "railway", "airport", "hospital", "stadium", "marina", "windfarm", "vineyard", "police", "event", "refinery", "school", "water_treatment", "nuclear", "mountain", "city_centre"], 300),
 }
 #: CONVENTIONS.md's listed classes
@@ -103,9 +104,12 @@ for c in cases:
         if "priority" in x and (not isinstance(x["priority"],int) or not 0<=x["priority"]<=10): E(cid,f"{k}: bad priority")
         if "required" in x and x["required"] is not False: E(cid,f"{k}: required only as false")
         if "standoff_m" in x and (not isinstance(x["standoff_m"],(int,float)) or x["standoff_m"]<=0): E(cid,f"{k}: bad standoff")
+        # from bank12 on every task states its whole qualifier set, [] when none (CONVENTIONS.md, session 9)
+        whole_set=int(BANK[4:])>=12
+        if whole_set and "qualifiers" not in x: E(cid,f"{k}: qualifiers missing (give [] when the words state none)")
         if "qualifiers" in x:
             q=x["qualifiers"]
-            if not isinstance(q,list) or not q or len(set(q))!=len(q) or any(not isinstance(s,str) or not s for s in q): E(cid,f"{k}: bad qualifiers")
+            if not isinstance(q,list) or (not q and not whole_set) or len(set(q))!=len(q) or any(not isinstance(s,str) or not s for s in q): E(cid,f"{k}: bad qualifiers")
             for s in q:
                 if s.startswith("index:") and not re.fullmatch(r"index:\d+(-\d+)?",s): E(cid,f"{k}: bad index {s}")
                 if s.startswith("index:") and "-" in s and "count" in x: E(cid,f"{k}: range with count")
