@@ -104,8 +104,9 @@ for c in cases:
         if "priority" in x and (not isinstance(x["priority"],int) or not 0<=x["priority"]<=10): E(cid,f"{k}: bad priority")
         if "required" in x and x["required"] is not False: E(cid,f"{k}: required only as false")
         if "standoff_m" in x and (not isinstance(x["standoff_m"],(int,float)) or x["standoff_m"]<=0): E(cid,f"{k}: bad standoff")
-        # from bank12 on every task states its whole qualifier set, [] when none (CONVENTIONS.md, session 9)
-        whole_set=int(BANK[4:])>=12
+        # from bank12 on, and in a relabelling under the session-9 rulings (bankNc), every task states its whole
+        # qualifier set, [] when none (CONVENTIONS.md, session 9)
+        whole_set=int(BANK[4:])>=12 or re.search(r"bank\d+c_",path.rsplit("/",1)[-1]) is not None
         if whole_set and "qualifiers" not in x: E(cid,f"{k}: qualifiers missing (give [] when the words state none)")
         if "qualifiers" in x:
             q=x["qualifiers"]
