@@ -22,7 +22,9 @@ def test_a_bank_agrees_with_itself():
 
 
 @pytest.mark.parametrize(("edit", "field"), [
-    (lambda c: c["tasks"][2].update(after=["deliver:pier"]), "after"),
+    # only the pickup before the photograph: a different precedence (after the delivery alone would be the same
+    # order, the delivery following its pickup through the pair: CONVENTIONS.md, session 9)
+    (lambda c: c["tasks"][2].update(after=["pickup:shed"]), "after"),
     (lambda c: c["tasks"][2].update(task="inspect:pier", caps=["camera"]), "tasks"),
     (lambda c: c.update(avoid=["road"]), "avoid"),
     (lambda c: c.update(home=False), "home"),
