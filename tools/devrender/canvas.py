@@ -106,13 +106,16 @@ def rect(cx: float, cy: float, length: float, width: float, angle: float = 0.0) 
     return np.stack([cx + c * loc[:, 0] - s * loc[:, 1], cy + s * loc[:, 0] + c * loc[:, 1]], axis=1)
 
 
+_HARMONICS = np.array([2.0, 3.0, 5.0])
+
+
 def blob(rng: np.random.Generator, cx: float, cy: float, r: float, rough: float = 0.3, n: int = 18,
          aspect: float = 1.0, angle: float = 0.0) -> np.ndarray:
     """A star-shaped irregular outline (smooth random radius); aspect stretches it along ``angle``."""
     t = np.linspace(0, 2 * math.pi, n, endpoint=False)
-    rad = np.ones(n)
-    for k in (2, 3, 5):
-        rad += rough / k * rng.normal() * np.cos(k * t + rng.uniform(0, 2 * math.pi))
+    k = _HARMONICS
+    amp, phase = rng.normal(size=3), rng.uniform(0, 2 * math.pi, 3)
+    rad = 1.0 + (rough * amp / k) @ np.cos(k[:, None] * t[None, :] + phase[:, None])
     rad = np.clip(rad, 0.35, 1.8) * r
     x, y = rad * np.cos(t) * aspect, rad * np.sin(t)
     c, s = math.cos(angle), math.sin(angle)
@@ -175,7 +178,7 @@ def mask_polygons(mask: np.ndarray, mpp: float, min_area_px: float = 20.0) -> li
 
 def polygon_area(p: np.ndarray) -> float:
     x, y = p[:, 0], p[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    return 0.5 * abs(float(x[:-1] @ y[1:] - y[:-1] @ x[1:] + x[-1] * y[0] - y[-1] * x[0]))
 
 
 @dataclass
@@ -186,6 +189,7 @@ class Canvas:
     rng: np.random.Generator
     objects: list[Obj] = field(default_factory=list)
     reserved: list[tuple[float, float, float]] = field(default_factory=list)  # (x, y, radius) metres: pad sites
+    n_pads: int = 3
 
     def __post_init__(self) -> None:
         self.mat = np.zeros((self.height, self.width), np.uint8)
@@ -208,13 +212,15 @@ class Canvas:
 
     def visible(self, pts_m: np.ndarray, margin_m: float = 0.0) -> bool:
         p = np.asarray(pts_m)
-        return bool(p[:, 0].max() >= -margin_m and p[:, 1].max() >= -margin_m
-                    and p[:, 0].min() <= self.ext[0] + margin_m and p[:, 1].min() <= self.ext[1] + margin_m)
+        (x0, y0), (x1, y1) = p.min(axis=0), p.max(axis=0)
+        return bool(x1 >= -margin_m and y1 >= -margin_m and x0 <= self.ext[0] + margin_m
+                    and y0 <= self.ext[1] + margin_m)
 
     def hits_reserved(self, pts_m: np.ndarray) -> bool:
+        if not self.reserved:
+            return False
         p = np.asarray(pts_m)
-        x0, y0 = p.min(axis=0)
-        x1, y1 = p.max(axis=0)
+        (x0, y0), (x1, y1) = p.min(axis=0), p.max(axis=0)
         contour = None
         for rx, ry, rr in self.reserved:
             dx = max(x0 - rx, 0, rx - x1)
@@ -230,10 +236,11 @@ class Canvas:
 
     def roi(self, pts_m: np.ndarray, pad_px: int = 1) -> tuple[int, int, int, int] | None:
         p = self.to_px(pts_m)
-        c0 = max(int(math.floor(p[:, 0].min())) - pad_px, 0)
-        r0 = max(int(math.floor(p[:, 1].min())) - pad_px, 0)
-        c1 = min(int(math.ceil(p[:, 0].max())) + pad_px, self.width)
-        r1 = min(int(math.ceil(p[:, 1].max())) + pad_px, self.height)
+        (x0, y0), (x1, y1) = p.min(axis=0), p.max(axis=0)
+        c0 = max(int(math.floor(x0)) - pad_px, 0)
+        r0 = max(int(math.floor(y0)) - pad_px, 0)
+        c1 = min(int(math.ceil(x1)) + pad_px, self.width)
+        r1 = min(int(math.ceil(y1)) + pad_px, self.height)
         if c1 <= c0 or r1 <= r0:
             return None
         return r0, r1, c0, c1
@@ -253,6 +260,16 @@ class Canvas:
         u = xs[None, :] * c + ys[:, None] * s
         v = -xs[None, :] * s + ys[:, None] * c
         return u, v
+
+    def ground_clear(self, pts_m: np.ndarray, below: float = 0.3) -> bool:
+        """True when nothing taller than ``below`` metres stands inside the polygon (where a trunk, a person
+        or a parked truck may go)."""
+        box = self.roi(pts_m, 0)
+        if box is None:
+            return False
+        r0, r1, c0, c1 = box
+        m = self.mask(pts_m, box)
+        return not bool((self.h[r0:r1, c0:c1][m] >= below).any())
 
     # ------------------------------------------------------------------ drawing
     def record(self, label: str, pts_m: np.ndarray, height_m: float = 0.0) -> None:
@@ -398,7 +415,7 @@ class Canvas:
               label: str | None = "tree", rough: float = 0.25) -> bool:
         """A tree crown: an irregular spheroid whose top is ``height`` above ground (overlapping crowns merge
         by height, as a canopy does)."""
-        outline = blob(self.rng, cx, cy, r, rough, 14)
+        outline = blob(self.rng, cx, cy, r, rough, 14 if r > 4 * self.mpp else 8)
         if not self.visible(outline) or self.hits_reserved(outline):
             return False
         box = self.roi(outline)
@@ -477,7 +494,10 @@ class Canvas:
         return True
 
     def person(self, cx: float, cy: float, tint) -> bool:
-        """A person seen from above: a ~0.5 m blob 1.7 m tall (its long thin shadow is what shows at drone GSD)."""
+        """A person seen from above: a ~0.5 m blob 1.7 m tall (its long thin shadow is what shows at drone GSD),
+        standing on open ground only."""
+        if not self.ground_clear(rect(cx, cy, 0.7, 0.7)):
+            return False
         return self.disk_thing(cx, cy, 0.28, 1.7, "cloth", "person", tint)
 
     def smoke_plume(self, cx: float, cy: float, wind: float, length: float, width: float, density: float) -> bool:

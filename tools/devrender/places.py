@@ -59,6 +59,22 @@ def boat_hull(x: float, y: float, length: float, beam: float, ang: float) -> np.
     return np.stack([x + c * loc[:, 0] - s * loc[:, 1], y + s * loc[:, 0] + c * loc[:, 1]], axis=1)
 
 
+def boat(cv: Canvas, x: float, y: float, length: float, ang: float) -> bool:
+    """A boat: a hull (mostly white, sometimes navy or wood) with a lighter cabin or a dark cockpit on deck."""
+    rng = cv.rng
+    beam = length * rng.uniform(0.3, 0.4)
+    hull_rgb = [(0.93, 0.93, 0.92), (0.93, 0.93, 0.92), (0.90, 0.91, 0.93), (0.12, 0.16, 0.30), (0.55, 0.40, 0.25)][
+        int(rng.integers(0, 5))]
+    if not cv.box_thing(boat_hull(x, y, length, beam, ang), rng.uniform(1.0, 2.5), "paint", "boat", _tint(hull_rgb),
+                        None, 0.3, axes=(x, y, length, beam, ang)):
+        return False
+    d = np.array([math.cos(ang), math.sin(ang)])
+    c = np.array([x, y]) - d * length * rng.uniform(0.0, 0.15)
+    deck = rect(c[0], c[1], length * rng.uniform(0.3, 0.45), beam * 0.6, ang)
+    cv.fill(deck, "paint" if rng.random() < 0.6 else "glass", None, 2.6, _tint((0.97, 0.97, 0.96)), blocking=False)
+    return True
+
+
 def park_row(cv: Canvas, start, ang: float, n: int, gap: float, car_ang: float, fill: float = 0.75,
              kinds=("car",)) -> int:
     """A row of ``n`` stalls ``gap`` m apart from ``start`` along ``ang``; each taken with probability fill."""
@@ -83,6 +99,8 @@ def tree(cv: Canvas, look: Look, x: float, y: float, r: float | None = None, con
          label: str | None = "tree") -> bool:
     rng = cv.rng
     r = r or float(rng.uniform(1.8, 4.5))
+    if label is not None and not cv.ground_clear(rect(x, y, 1.0, 1.0)):
+        return False  # no trunk through a roof or a car
     if conifer:
         return cv.crown(x, y, r * 0.7, r * rng.uniform(3.5, 5.0), "conifer", tree_tint(rng, look) * 0.5, label, 0.12)
     return cv.crown(x, y, r, r * rng.uniform(1.8, 3.0), "crown", tree_tint(rng, look), label)
@@ -138,9 +156,12 @@ def wiggle(rng, p0, p1, n: int, amp: float) -> np.ndarray:
     return p0 + d * t + nrm * off[:, None]
 
 
-def reserve_pads(cv: Canvas, n: int, avoid: Callable[[float, float], bool] | None = None) -> None:
-    """Pick ``n`` pad sites away from the border and from each other (and, if given, where avoid() is False)."""
+def reserve_pads(cv: Canvas, avoid: Callable[[float, float, float], bool] | None = None) -> None:
+    """Pick the canvas's ``n_pads`` pad sites away from the border and from each other (and, if given, where
+    avoid() is False). Layouts call it before drawing obstacles; a second call (a mixer's second place) keeps
+    the sites already chosen."""
     w, h = cv.ext
+    n = cv.n_pads
     rr = pad_size(cv.mpp, min(w, h)) * 0.75 + clearance(cv.mpp, min(w, h))
     for attempt in range(900):
         if len(cv.reserved) >= n or (attempt >= 600 and len(cv.reserved) >= 2):
@@ -148,7 +169,7 @@ def reserve_pads(cv: Canvas, n: int, avoid: Callable[[float, float], bool] | Non
         x, y = cv.rng.uniform(rr, w - rr), cv.rng.uniform(rr, h - rr)
         if any(math.hypot(x - a, y - b) < 2 * rr + 0.5 for a, b, _ in cv.reserved):
             continue
-        if avoid is not None and avoid(x, y):
+        if avoid is not None and avoid(x, y, rr):
             continue
         cv.reserved.append((x, y, rr))
 
@@ -232,6 +253,7 @@ def house(cv: Canvas, fr: Frame, cu: float, cv_: float, length: float, width: fl
 
 
 def suburb(cv: Canvas, rng, look: Look, snow: bool = False) -> dict:
+    reserve_pads(cv)
     ground = "snow" if snow else ("grass_dry" if look.season == "summer" and rng.random() < 0.3 else "lawn")
     cv.ground("grass", ground)
     fr, blocks, us, vs, half = _grid(cv, (70, 130), (45, 65), 11)
@@ -299,6 +321,7 @@ def suburb(cv: Canvas, rng, look: Look, snow: bool = False) -> dict:
 
 
 def city(cv: Canvas, rng, look: Look) -> dict:
+    reserve_pads(cv)
     cv.ground("road", "asphalt")
     fr, blocks, us, vs, half = _grid(cv, (60, 130), (50, 110), 16)
     _streets(cv, fr, us, vs, half, 12.0, "asphalt", "concrete")
@@ -359,6 +382,7 @@ def city(cv: Canvas, rng, look: Look) -> dict:
 
 
 def industrial(cv: Canvas, rng, look: Look) -> dict:
+    reserve_pads(cv)
     cv.ground("soil", str(rng.choice(["gravel", "soil_dry", "concrete"])))
     fr, blocks, us, vs, half = _grid(cv, (110, 220), (90, 170), 18)
     _streets(cv, fr, us, vs, half, 10.0, "asphalt", None)
@@ -407,6 +431,7 @@ def industrial(cv: Canvas, rng, look: Look) -> dict:
 
 
 def farmland(cv: Canvas, rng, look: Look) -> dict:
+    reserve_pads(cv)
     cv.ground("grass", "grass" if look.season != "winter" else "grass_dry")
     w, h = cv.ext
     fr, blocks, us, vs, half = _grid(cv, (120, 400), (90, 300), 6)
@@ -455,6 +480,10 @@ def farmland(cv: Canvas, rng, look: Look) -> dict:
 def forest(cv: Canvas, rng, look: Look) -> dict:
     w, h = cv.ext
     cv.ground("vegetation", "forest_floor")
+    river = wiggle(rng, (rng.uniform(0, w), -20), (rng.uniform(0, w), h + 20), 60, 0.25 * w)
+    rw = rng.uniform(6, 25)
+    slack = rw / 2 + 8 + float(np.linalg.norm(river[1] - river[0]))
+    reserve_pads(cv, lambda x, y, rr: float(np.min(np.hypot(river[:, 0] - x, river[:, 1] - y))) < slack + rr)
     n_clear = int(rng.integers(1, 4) * max(1.0, w * h / 250000))
     clearings = [(rng.uniform(0, w), rng.uniform(0, h), rng.uniform(10, 40)) for _ in range(n_clear)]
     for x, y, rr in cv.reserved:
@@ -468,13 +497,12 @@ def forest(cv: Canvas, rng, look: Look) -> dict:
         keep &= (xs - cx) ** 2 + (ys - cy) ** 2 > r * r
     for x, y in zip(xs[keep], ys[keep]):
         tree(cv, look, float(x), float(y), float(rng.uniform(2.0, 4.0)), rng.random() < conif, label=None)
-    river = wiggle(rng, (rng.uniform(0, w), -20), (rng.uniform(0, w), h + 20), 60, 0.25 * w)
-    rw = rng.uniform(6, 25)
     cv.fill(ribbon(river, rw + 8), "sand_wet", "soil", 0.0, blocking=False)
     cv.fill(ribbon(river, rw), "water", "water", 0.0)
     for cx, cy, r in clearings:
         c = blob(rng, cx, cy, r, 0.25)
-        cv.fill(c, "grass" if look.season != "winter" else "snow_trodden", "grass", 0.0, blocking=False)
+        cv.fill(c, str(rng.choice(["grass_dry", "scrub", "grass"])) if look.season != "winter" else "snow_trodden",
+                "grass", 0.0, blocking=False)
         if rng.random() < 0.4 and r > 20:
             cv.building(rect(cx + r * 0.3, cy, 8, 6, rng.uniform(0, math.pi)), 3.0, "gable", "roof_metal", "shed")
         people(cv, cx, cy, int(rng.integers(0, 4)), r * 0.3)
@@ -491,13 +519,12 @@ def coast(cv: Canvas, rng, look: Look) -> dict:
     cv.ground("soil", "sand")
     shore_x = rng.uniform(0.4, 0.6) * w
     shore = wiggle(rng, (shore_x, -50), (shore_x, h + 50), 40, 0.08 * w)
+    reserve_pads(cv, lambda x, y, rr: x > float(np.interp(y, shore[:, 1], shore[:, 0])) - 14 - rr - 0.1 * w)
     sea = np.concatenate([shore, [[w + 50, h + 50], [w + 50, -50]]])
     land = np.concatenate([shore, [[-50, h + 50], [-50, -50]]])
     cv.fill(np.concatenate([shore + [-12, 0], [[w + 50, h + 50], [w + 50, -50]]]), "sand_wet", "soil", 0.0,
-            blocking=False)
-    cv.fill(sea, "water_shallow", "water", 0.0, blocking=False)
-    cv.fill(np.concatenate([shore + [25, 0], [[w + 50, h + 50], [w + 50, -50]]]), "water", "water", 0.0,
-            blocking=False)
+            blocking=True)
+    cv.fill(sea, "water", "water", 0.0)
     # promenade, hotels and the town behind the beach
     prom = shore + [-rng.uniform(40, 70), 0]
     road(cv, prom, 9.0, "asphalt", True, kerb="paving")
@@ -524,29 +551,27 @@ def coast(cv: Canvas, rng, look: Look) -> dict:
     mx = float(np.interp(my, shore[:, 1], shore[:, 0]))
     cv.fill(rect(mx + 40, my - 60, 90, 6), "concrete", "pier", 0.0, blocking=False)  # breakwater
     for k in range(int(rng.integers(2, 6))):
-        py = my + k * 22
+        py = my + k * 26
         length = rng.uniform(30, 70)
         cv.fill(rect(mx + length / 2, py, length, 2.5), "wood", "pier", 0.3, blocking=False)
         for side in (-1, 1):
             for j in range(int(length // 5)):
                 if rng.random() < 0.6:
-                    bl = rng.uniform(6, 14)
+                    bl = rng.uniform(5, 10)
                     bx, by = mx + 4 + j * 5, py + side * (bl / 2 + 1.5)
                     ang = math.pi / 2 + (math.pi if side < 0 else 0.0)
-                    cv.box_thing(boat_hull(bx, by, bl, bl * 0.34, ang), rng.uniform(1.0, 3.0), "paint", "boat",
-                                 _tint((0.93, 0.93, 0.92)), None, 0.3, axes=(bx, by, bl, bl * 0.34, ang))
+                    boat(cv, bx, by, bl, ang)
     for _ in range(int(rng.integers(1, 6))):
         y = rng.uniform(0, h)
         x = float(np.interp(y, shore[:, 1], shore[:, 0])) + rng.uniform(60, 300)
         bl = rng.uniform(5, 12)
-        ang = rng.uniform(0, 2 * math.pi)
-        cv.box_thing(boat_hull(x, y, bl, bl * 0.35, ang), 1.5, "paint", "boat", _tint((0.9, 0.9, 0.9)), None, 0.4,
-                     axes=(x, y, bl, bl * 0.35, ang))
+        boat(cv, x, y, bl, rng.uniform(0, 2 * math.pi))
     _ = land
     return {"targets": ["person", "boat", "water"], "profile": "coast"}
 
 
 def desert(cv: Canvas, rng, look: Look) -> dict:
+    reserve_pads(cv)
     w, h = cv.ext
     cv.ground("soil", "desert")
     cv.stripes(np.array([[0, 0], [w, 0], [w, h], [0, h]]), rng.uniform(0, math.pi), rng.uniform(3, 8), 0.04)
@@ -636,9 +661,12 @@ def disaster(cv: Canvas, rng, look: Look) -> dict:
     for _ in range(int(rng.integers(3, 12))):
         x, y = rng.uniform(0, w), rng.uniform(0, h)
         people(cv, x, y, int(rng.integers(1, 5)), 3)
-    for _ in range(int(rng.integers(1, 4))):
-        x, y = rng.uniform(0, w), rng.uniform(0, h)
-        vehicle(cv, x, y, rng.uniform(0, math.pi), "truck", _tint((0.8, 0.1, 0.08)))
+    for _ in range(int(rng.integers(1, 4))):  # fire engines where there is room on the ground
+        for _try in range(20):
+            x, y, a = rng.uniform(0, w), rng.uniform(0, h), rng.uniform(0, math.pi)
+            if cv.ground_clear(rect(x, y, 11.5, 3.5, a)):
+                vehicle(cv, x, y, a, "truck", _tint((0.8, 0.1, 0.08)))
+                break
     return {"targets": ["person", "damaged_structure", "fire", "debris"], "profile": "disaster area",
             "avoid": ["smoke", "fire"]}
 

@@ -135,9 +135,20 @@ def compose(cv: Canvas, look: Look, rng: np.random.Generator) -> np.ndarray:
     img = img * (direct + sky) / norm
 
     water = np.isin(mat, [MAT["water"], MAT["water_shallow"], MAT["water_murky"], MAT["pool"]])
-    if water.any():  # sky reflection and glitter on water
-        glint = np.clip(noise_field(rng, hh, ww, 0.4 / mpp) - 1.6, 0, None) * (0.25 if not look.overcast else 0.05)
-        img[water] += (0.04 + glint[water])[:, None]
+    if water.any():  # depth from the shore (shallow, lighter water near it), waves, sky reflection, glitter
+        natural = water & (mat != MAT["pool"])
+        if natural.any():
+            depth = cv2.distanceTransform(natural.astype(np.uint8), cv2.DIST_L2, 5) * mpp
+            deep = np.exp(-depth / rng.uniform(6.0, 25.0))[..., None]
+            shallow = pal[MAT["water_shallow"]] * 1.15 + 0.04 * tex[..., None]
+            img = np.where(natural[..., None], img * (1 - 0.8 * deep) + shallow * 0.8 * deep, img)
+        wave_dir = rng.uniform(0, math.pi)
+        yy, xx = np.mgrid[0:hh, 0:ww].astype(np.float32) * np.float32(mpp)
+        waves = np.sin((xx * math.cos(wave_dir) + yy * math.sin(wave_dir)) * (2 * math.pi / rng.uniform(2.0, 6.0))
+                       + 2.0 * noise_field(rng, hh, ww, 8.0 / mpp))
+        ripple = 0.03 * waves * min(1.0, 1.5 / mpp) * (0.3 if look.overcast else 1.0)
+        glint = np.clip(noise_field(rng, hh, ww, 0.3 / mpp) + 0.6 * waves - 2.0, 0, None) * 0.12
+        img[water] += (0.03 + ripple[water] + glint[water])[:, None]
 
     fire = mat == MAT["fire"]
     if fire.any():
@@ -190,11 +201,14 @@ def camera(img: np.ndarray, look: Look, mpp: float, rng: np.random.Generator) ->
         img = img + rng.uniform(0.3, 0.9) * (img - soft)  # pan-sharpening overshoot
         for ch, (dx, dy) in ((0, rng.uniform(-0.4, 0.4, 2)), (2, rng.uniform(-0.4, 0.4, 2))):
             img[..., ch] = _shift(np.ascontiguousarray(img[..., ch]), float(dx), float(dy), 0.3)
+    grey = img.mean(axis=2, keepdims=True)
+    sat = rng.uniform(0.6, 0.9) if look.platform == "satellite" else rng.uniform(0.8, 1.05)
+    img = grey + (img - grey) * sat
     img = np.clip(img, 0, None)
     img = img / (1.0 + 0.18 * img)  # soft highlight roll-off
     img = np.clip(img * 1.12, 0, 1) ** rng.uniform(0.9, 1.08)
-    shot = rng.uniform(0.004, 0.02) if look.platform == "drone" else rng.uniform(0.002, 0.008)
-    read = rng.uniform(0.003, 0.01)
+    shot = rng.uniform(0.0001, 0.0008) if look.platform == "drone" else rng.uniform(0.00005, 0.0003)
+    read = rng.uniform(0.002, 0.008)
     sigma = np.sqrt(shot * img + read * read)
     img = img + sigma * rng.standard_normal(img.shape, dtype=np.float32)
     out = np.clip(img * 255.0 + 0.5, 0, 255).astype(np.uint8)
@@ -208,17 +222,17 @@ def truth_objects(cv: Canvas) -> list[dict]:
     """The drawn objects in pixels, clipped to the image, in drawing order (later ones lie on top)."""
     out, counts = [], {}
     for ob in cv.objects:
-        poly = clip_polygon(cv.to_px(ob.polygon), cv.width, cv.height)
+        poly = cv.to_px(ob.polygon)
+        if poly.min() < 0 or poly[:, 0].max() > cv.width or poly[:, 1].max() > cv.height:
+            poly = clip_polygon(poly, cv.width, cv.height)
         if len(poly) < 3 or polygon_area(poly) < 0.5:
             continue
         n = counts.get(ob.label, 0) + 1
         counts[ob.label] = n
-        x0, y0 = poly.min(axis=0)
-        x1, y1 = poly.max(axis=0)
+        poly = np.round(poly, 2)
+        lo, hi = poly.min(axis=0).tolist(), poly.max(axis=0).tolist()
         out.append({
-            "id": f"{ob.label}_{n}", "label": ob.label,
-            "bbox": [round(float(x0), 2), round(float(y0), 2), round(float(x1), 2), round(float(y1), 2)],
-            "polygon": [[round(float(x), 2), round(float(y), 2)] for x, y in poly],
+            "id": f"{ob.label}_{n}", "label": ob.label, "bbox": lo + hi, "polygon": poly.tolist(),
             "planning": planning_of(ob.label), "height_m": round(ob.height_m, 2),
         })
     return out

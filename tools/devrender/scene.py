@@ -8,7 +8,7 @@ import zlib
 import numpy as np
 
 from tools.devrender.canvas import Canvas
-from tools.devrender.places import APRON, PLACES, draw_pads, reserve_pads
+from tools.devrender.places import APRON, PLACES, draw_pads
 from tools.devrender.render import Look, camera, compose, truth_objects
 
 MPP_RANGE = (0.05, 2.0)
@@ -51,9 +51,7 @@ def generate(place: str, seed: int, mpp: float | None = None, size: int = 1000,
         mpp = float(math.exp(rng.uniform(math.log(MPP_RANGE[0]), math.log(MPP_RANGE[1]))))
     mpp = round(float(mpp), 4)
     look = Look.draw(rng, mpp, "winter" if place == "winter" else None)
-    cv = Canvas(int(size), int(height or size), mpp, rng)
-    n_uav = int(rng.integers(2, 6))
-    reserve_pads(cv, n_uav)
+    cv = Canvas(int(size), int(height or size), mpp, rng, n_pads=int(rng.integers(2, 6)))
     info = PLACES[place](cv, rng, look)
     pads = draw_pads(cv, *APRON[place])
     img = camera(compose(cv, look, rng), look, mpp, rng)
