@@ -30,9 +30,9 @@ MATERIALS: dict[str, tuple[tuple[float, float, float], tuple[float, ...], float]
     "soil": ((0.46, 0.37, 0.28), (0.08, 0.07, 0.08, 0.08, 0.05), 0.02),
     "soil_dry": ((0.66, 0.57, 0.45), (0.06, 0.05, 0.07, 0.07, 0.05), 0.02),
     "ploughed": ((0.40, 0.31, 0.23), (0.10, 0.08, 0.05, 0.06, 0.04), 0.02),
-    "grass": ((0.31, 0.43, 0.20), (0.07, 0.07, 0.09, 0.08, 0.06), 0.05),
+    "grass": ((0.31, 0.43, 0.20), (0.12, 0.09, 0.09, 0.08, 0.06), 0.06),
     "grass_dry": ((0.55, 0.54, 0.34), (0.07, 0.07, 0.09, 0.08, 0.06), 0.05),
-    "lawn": ((0.30, 0.47, 0.20), (0.04, 0.03, 0.05, 0.04, 0.02), 0.03),
+    "lawn": ((0.30, 0.47, 0.20), (0.10, 0.05, 0.05, 0.04, 0.02), 0.04),
     "crop": ((0.38, 0.50, 0.22), (0.05, 0.06, 0.06, 0.06, 0.05), 0.04),
     "crop_ripe": ((0.74, 0.64, 0.38), (0.05, 0.05, 0.05, 0.05, 0.05), 0.03),
     "forest_floor": ((0.22, 0.26, 0.15), (0.10, 0.08, 0.08, 0.06, 0.04), 0.03),
@@ -334,6 +334,20 @@ class Canvas:
         r0, r1, c0, c1 = box
         self.detail[r0:r1, c0:c1][m] *= wave[m]
 
+    def radial(self, cx: float, cy: float, r: float, spokes: int, amp: float) -> None:
+        """Radial light and dark spokes inside a disk (a conifer's branches from above)."""
+        outline = blob(self.rng, cx, cy, r, 0.0, 12)
+        box = self.roi(outline)
+        if box is None:
+            return
+        m = self.mask(outline, box) & (self.mat[box[0]:box[1], box[2]:box[3]] == MAT["conifer"])
+        u, v = self.local_coords(box, (cx, cy), 0.0)
+        ang = np.arctan2(v, u) + float(self.rng.uniform(0, math.pi))
+        rad = np.sqrt(u * u + v * v) / r
+        wave = (1.0 + amp * np.cos(spokes * ang + 4.0 * rad) * np.clip(rad * 2.0, 0, 1)).astype(np.float32)
+        r0, r1, c0, c1 = box
+        self.detail[r0:r1, c0:c1][m] *= wave[m]
+
     def line_paint(self, pts_m, width_m: float, rgb=(0.92, 0.92, 0.90), alpha: float = 0.9,
                    dash_m: float | None = None) -> None:
         """Road or pad marking: a painted (optionally dashed) line; thinner than a pixel it fades, as it would."""
@@ -465,9 +479,10 @@ class Canvas:
         self.h[r0:r1, c0:c1][m] = z[m]
         sub_t[m] = np.asarray(tint if tint is not None else (0, 0, 0), np.float32)
         self.detail[r0:r1, c0:c1][m] = 1.0
-        if cabin:
-            glass = m & (u > length * (0.5 - cabin) * 0.9) & (u < length * 0.18) & (np.abs(v) < width * 0.42)
-            win = glass & ((u > length * 0.02) | (u < length * (0.5 - cabin) * 0.9 + length * 0.12))
+        if cabin:  # windscreen ahead of the roof, rear window behind it (front is +u)
+            front = (u > length * (0.5 - cabin - 0.12)) & (u < length * (0.5 - cabin))
+            rear = (u > -length * 0.36) & (u < -length * 0.26) if cabin > 0.15 else np.zeros_like(front)
+            win = m & (front | rear) & (np.abs(v) < width * 0.40)
             self.mat[r0:r1, c0:c1][win] = MAT["glass"]
             sub_t[win] = 0.0
         self.record(label, c, height)
@@ -518,7 +533,7 @@ class Canvas:
         t = np.clip(u / length, 0, 1)
         half = width * (0.3 + 0.7 * t) / 2
         across = np.clip(1 - (v / np.maximum(half, 1e-3)) ** 2, 0, 1)
-        op = density * across * (1 - 0.7 * t) * m
+        op = density * np.sqrt(across) * (1 - 0.6 * t) * np.minimum(1.0, u / max(width * 0.15, 1e-3) + 0.3) * m
         r0, r1, c0, c1 = box
         self.smoke[r0:r1, c0:c1] = np.maximum(self.smoke[r0:r1, c0:c1], op.astype(np.float32))
         self.record("smoke", poly)

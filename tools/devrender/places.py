@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import cv2
 import numpy as np
 
 from tools.devrender.canvas import MAT, Canvas, Frame, Obj, blob, mask_polygons, rect, ribbon
@@ -34,9 +35,9 @@ def car_tint(rng) -> np.ndarray:
     return _tint(c)
 
 
-VEHICLES = {  # kind -> (length, width, height, cabin fraction)
-    "car": (4.5, 1.8, 1.5, 0.22), "van": (5.4, 2.1, 2.2, 0.12), "pickup": (5.3, 1.95, 1.8, 0.16),
-    "truck": (10.5, 2.5, 3.6, 0.08), "bus": (12.0, 2.55, 3.1, 0.0), "tractor": (4.0, 2.2, 2.8, 0.12),
+VEHICLES = {  # kind -> (length, width, height, bonnet fraction: windscreen starts this far behind the front)
+    "car": (4.5, 1.8, 1.5, 0.22), "van": (5.4, 2.1, 2.2, 0.08), "pickup": (5.3, 1.95, 1.8, 0.2),
+    "truck": (10.5, 2.5, 3.6, 0.02), "bus": (12.0, 2.55, 3.1, 0.0), "tractor": (4.0, 2.2, 2.8, 0.3),
 }
 
 
@@ -75,6 +76,33 @@ def boat(cv: Canvas, x: float, y: float, length: float, ang: float) -> bool:
     return True
 
 
+def spill(rng, footprint: np.ndarray, reach: float) -> np.ndarray:
+    """A collapsed building's rubble outline: its footprint's edges pushed out irregularly by up to ``reach``."""
+    pts = []
+    c = footprint.mean(axis=0)
+    for a, b in zip(footprint, np.roll(footprint, -1, axis=0)):
+        for t in np.linspace(0, 1, 5, endpoint=False):
+            p = a + (b - a) * t
+            d = p - c
+            pts.append(p + d / max(float(np.linalg.norm(d)), 1e-6) * reach * rng.uniform(0.0, 1.0))
+    return np.array(pts)
+
+
+def fire(cv: Canvas, x: float, y: float, r: float) -> bool:
+    """A fire: a cluster of flame tongues on charred ground; one truth object (their hull) for the burning area."""
+    rng = cv.rng
+    tongues = [blob(rng, x + rng.normal(0, r * 0.45), y + rng.normal(0, r * 0.45), rng.uniform(0.3, 0.6) * r, 0.7, 12,
+                    rng.uniform(1.0, 2.2), rng.uniform(0, math.pi)) for _ in range(int(rng.integers(3, 9)))]
+    hull = cv2.convexHull(np.concatenate(tongues).astype(np.float32)).reshape(-1, 2).astype(np.float64)
+    if not cv.visible(hull) or cv.hits_reserved(hull):
+        return False
+    cv.fill(blob(rng, x, y, r * 1.3, 0.4), "ash", None, None, blocking=False, only=GROUND)
+    for t in tongues:
+        cv.fill(t, "fire", None, 0.3, blocking=False)
+    cv.record("fire", hull, 0.3)
+    return True
+
+
 def park_row(cv: Canvas, start, ang: float, n: int, gap: float, car_ang: float, fill: float = 0.75,
              kinds=("car",)) -> int:
     """A row of ``n`` stalls ``gap`` m apart from ``start`` along ``ang``; each taken with probability fill."""
@@ -102,7 +130,10 @@ def tree(cv: Canvas, look: Look, x: float, y: float, r: float | None = None, con
     if label is not None and not cv.ground_clear(rect(x, y, 1.0, 1.0)):
         return False  # no trunk through a roof or a car
     if conifer:
-        return cv.crown(x, y, r * 0.7, r * rng.uniform(3.5, 5.0), "conifer", tree_tint(rng, look) * 0.5, label, 0.12)
+        ok = cv.crown(x, y, r * 0.7, r * rng.uniform(3.5, 5.0), "conifer", tree_tint(rng, look) * 0.5, label, 0.12)
+        if ok and r * 0.7 / cv.mpp > 6:  # branch whorls seen from above
+            cv.radial(x, y, r * 0.7, int(rng.integers(7, 12)), 0.12)
+        return ok
     return cv.crown(x, y, r, r * rng.uniform(1.8, 3.0), "crown", tree_tint(rng, look), label)
 
 
@@ -634,8 +665,8 @@ def disaster(cv: Canvas, rng, look: Look) -> dict:
         if ob.label != "building" or rng.random() > 0.45:
             continue
         c = ob.polygon.mean(axis=0)
-        size = float(np.sqrt(max(1.0, np.ptp(ob.polygon[:, 0]) * np.ptp(ob.polygon[:, 1]))))
-        outline = blob(rng, c[0], c[1], size * 0.6, 0.5, 16)
+        size = float(min(np.linalg.norm(ob.polygon[1] - ob.polygon[0]), np.linalg.norm(ob.polygon[3] - ob.polygon[0])))
+        outline = spill(rng, ob.polygon, size * rng.uniform(0.1, 0.35))
         if cv.fill(outline, "rubble", "damaged_structure", float(rng.uniform(0.8, 3.0))):
             n_dmg += 1
             for _ in range(int(rng.integers(1, 4))):  # a surviving roof slab, tilted
@@ -654,10 +685,14 @@ def disaster(cv: Canvas, rng, look: Look) -> dict:
         scorch = blob(rng, x, y, rng.uniform(4, 18), 0.5)
         if cv.fill(scorch, "ash", None, None, blocking=False, only=GROUND):
             cv.objects.insert(1, Obj("soil", scorch))  # burnt ground lies under everything standing on it
-            fx, fy = x + rng.normal(0, 2), y + rng.normal(0, 2)
-            if cv.fill(blob(rng, fx, fy, rng.uniform(1.5, 6), 0.6, 14), "fire", "fire", 0.3):
-                cv.smoke_plume(fx, fy, wind + rng.normal(0, 0.15), rng.uniform(30, 120), rng.uniform(10, 35),
-                               rng.uniform(0.5, 0.9))
+        fx, fy = x + rng.normal(0, 2), y + rng.normal(0, 2)
+        if fire(cv, fx, fy, rng.uniform(1.0, 5.0)):
+            length = min(rng.uniform(30, 120), 0.7 * max(w, h))
+            for _try in range(4):  # a shorter plume when a long one would drift over a pad
+                if cv.smoke_plume(fx, fy, wind + rng.normal(0, 0.15), length, max(4.0, length * rng.uniform(
+                        0.2, 0.4)), rng.uniform(0.55, 0.9)):
+                    break
+                length *= 0.6
     for _ in range(int(rng.integers(3, 12))):
         x, y = rng.uniform(0, w), rng.uniform(0, h)
         people(cv, x, y, int(rng.integers(1, 5)), 3)

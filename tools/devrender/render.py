@@ -139,8 +139,9 @@ def compose(cv: Canvas, look: Look, rng: np.random.Generator) -> np.ndarray:
         natural = water & (mat != MAT["pool"])
         if natural.any():
             depth = cv2.distanceTransform(natural.astype(np.uint8), cv2.DIST_L2, 5) * mpp
-            deep = np.exp(-depth / rng.uniform(6.0, 25.0))[..., None]
-            shallow = pal[MAT["water_shallow"]] * 1.15 + 0.04 * tex[..., None]
+            deep = np.exp(-depth / rng.uniform(3.0, 15.0))[..., None]
+            bed = pal[MAT[str(rng.choice(["sand_wet", "water_shallow", "mud"]))]]
+            shallow = (pal[MAT["water"]] * 0.45 + bed * 0.55) + 0.04 * tex[..., None]
             img = np.where(natural[..., None], img * (1 - 0.8 * deep) + shallow * 0.8 * deep, img)
         wave_dir = rng.uniform(0, math.pi)
         yy, xx = np.mgrid[0:hh, 0:ww].astype(np.float32) * np.float32(mpp)
@@ -161,10 +162,10 @@ def compose(cv: Canvas, look: Look, rng: np.random.Generator) -> np.ndarray:
         img += glow[..., None] * np.array([0.45, 0.20, 0.03], np.float32)
 
     if cv.smoke.any():
-        puffs = np.clip(0.65 + 0.35 * noise_field(rng, hh, ww, 4.0 / mpp) + 0.15 * noise_field(rng, hh, ww, 1.0 / mpp),
-                        0, 1.2)
-        alpha = np.clip(cv2.GaussianBlur(cv.smoke, (0, 0), max(1.0, 1.5 / mpp)) * puffs, 0, 0.92)
-        grey = 0.55 + 0.12 * noise_field(rng, hh, ww, 6.0 / mpp)
+        puffs = np.clip(0.8 + 0.3 * noise_field(rng, hh, ww, 4.0 / mpp) + 0.12 * noise_field(rng, hh, ww, 1.0 / mpp),
+                        0, 1.3)
+        alpha = np.clip(cv2.GaussianBlur(cv.smoke, (0, 0), max(1.0, 1.5 / mpp)) * puffs * 1.25, 0, 0.95)
+        grey = rng.uniform(0.3, 0.8) + 0.1 * noise_field(rng, hh, ww, 6.0 / mpp)
         smoke_rgb = grey[..., None] * np.array([0.95, 0.93, 0.90], np.float32)
         img = img * (1 - alpha[..., None]) + smoke_rgb * alpha[..., None]
     return img
