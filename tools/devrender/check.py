@@ -22,6 +22,7 @@ import numpy as np
 from app.domain.fleet import normalise_capability
 from app.domain.ontology import CLASS_PLANNING, normalise_label
 from app.domain.scenario import Scenario
+from app.errors import InputError
 from app.services.scenarios import load_scenario
 from tools.devrender.places import PLACES, clearance, pad_size
 from tools.devrender.render import write_scene
@@ -121,7 +122,10 @@ def main(argv: list[str] | None = None) -> int:
                 img, scenario, truth = generate(place, a.seed + k, mpp, a.size)
                 cpu.append(time.process_time() - t0)
                 d = write_scene(Path(tmp) / "a", f"{place}_{mpp}", img, scenario, truth)
-                problems = check_scene(d)
+                try:
+                    problems = check_scene(d)
+                except InputError as exc:  # a scene that does not load is a finding, not the end of the check
+                    problems = [f"{type(exc).__name__}: {exc}"]
                 again = write_scene(Path(tmp) / "b", f"{place}_{mpp}", *generate(place, a.seed + k, mpp, a.size))
                 if digest(d) != digest(again):
                     problems.append("same seed, different bytes")

@@ -194,14 +194,14 @@ def reserve_pads(cv: Canvas, avoid: Callable[[float, float, float], bool] | None
     w, h = cv.ext
     n = cv.n_pads
     rr = pad_size(cv.mpp, min(w, h)) * 0.75 + clearance(cv.mpp, min(w, h))
-    for attempt in range(900):
+    for attempt in range(1000):
         if len(cv.reserved) >= n or (attempt >= 600 and len(cv.reserved) >= 2):
             break
         x, y = cv.rng.uniform(rr, w - rr), cv.rng.uniform(rr, h - rr)
         if any(math.hypot(x - a, y - b) < 2 * rr + 0.5 for a, b, _ in cv.reserved):
             continue
-        if avoid is not None and avoid(x, y, rr):
-            continue
+        if avoid is not None and avoid(x, y, rr) and attempt < 700:
+            continue  # late on, a site anywhere: the water that would cover it is then left out
         cv.reserved.append((x, y, rr))
 
 
