@@ -82,6 +82,7 @@ class Obj:
     label: str
     polygon: np.ndarray  # (n, 2) metres
     height_m: float = 0.0
+    stand: bool = False  # a forest stand: one polygon for many crowns and the gaps between them
 
 
 @dataclass
@@ -272,20 +273,28 @@ class Canvas:
         return not bool((self.h[r0:r1, c0:c1][m] >= below).any())
 
     # ------------------------------------------------------------------ drawing
-    def record(self, label: str, pts_m: np.ndarray, height_m: float = 0.0) -> None:
+    def record(self, label: str, pts_m: np.ndarray, height_m: float = 0.0, stand: bool = False) -> None:
         assert label in CLASS_PLANNING, label
-        self.objects.append(Obj(label, np.asarray(pts_m, dtype=np.float64), height_m))
+        self.objects.append(Obj(label, np.asarray(pts_m, dtype=np.float64), height_m, stand))
 
     def ground(self, label: str, material: str) -> None:
         """The whole image as one free region (later drawings lie on top of it)."""
         self.mat[:] = MAT[material]
+        self.h[:] = 0.0
+        self.tint[:] = 0.0
+        self.detail[:] = 1.0
+        self.paint[:] = 0.0
+        self.smoke[:] = 0.0
         w, h = self.ext
         self.record(label, np.array([[0, 0], [w, 0], [w, h], [0, h]], dtype=np.float64))
 
     def fill(self, pts_m, material: str, label: str | None = None, height: float | None = 0.0,
-             tint=None, blocking: bool | None = None, record: bool = True, only: tuple[str, ...] | None = None) -> bool:
+             tint=None, blocking: bool | None = None, record: bool = True, only: tuple[str, ...] | None = None,
+             force: bool = False) -> bool:
         """Fill a polygon with a material (and a constant height); record it as a truth object when labelled.
-        Obstacles (and water) that would touch a reserved pad site are skipped: False."""
+        Obstacles (and water) that would touch a reserved pad site are skipped: False. A ground-level free
+        region (a drive, a lawn, a pool's paving) paints around what already stands there, never over it,
+        unless ``force`` (a clearing cut through canopy that no truth object describes)."""
         pts_m = np.asarray(pts_m, dtype=np.float64)
         if not self.visible(pts_m):
             return False
@@ -300,6 +309,9 @@ class Canvas:
         r0, r1, c0, c1 = box
         if only is not None:  # paint only over these materials, on the ground
             m &= np.isin(self.mat[r0:r1, c0:c1], [MAT[n] for n in only]) & (self.h[r0:r1, c0:c1] < 0.05)
+        elif not force and height is not None and height < 0.25 and (
+                label is None or CLASS_PLANNING[label] == Planning.free):
+            m &= self.h[r0:r1, c0:c1] < 0.25
         if not m.any() and label is None:
             return False
         self.mat[r0:r1, c0:c1][m] = MAT[material]

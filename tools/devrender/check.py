@@ -51,8 +51,10 @@ def check_scene(directory: Path) -> list[str]:
         return ["no truth objects"]
     covered = np.zeros((h, w), bool)
     obstacle = np.zeros((h, w), bool)
+    top = np.full((h, w), -1, np.int32)  # index of the topmost object at each pixel
+    masks = {}
     pads = []
-    for ob in objects:
+    for k, ob in enumerate(objects):
         label, poly = ob["label"], np.asarray(ob["polygon"], dtype=np.float64)
         if normalise_label(label) != label or label not in CLASS_PLANNING:
             problems.append(f"{ob['id']}: {label!r} is not an ontology class")
@@ -69,10 +71,17 @@ def check_scene(directory: Path) -> list[str]:
             problems.append(f"{ob['id']}: bbox {ob['bbox']} outside the image")
         m = _fill((h, w), poly)
         covered |= m
+        top[m] = k
         if ob["planning"] in OBSTACLE:
             obstacle |= m
+            masks[k] = m
         if label == "landing_pad":
             pads.append(poly.mean(axis=0) * mpp)
+    free_top = np.array([o["planning"] not in OBSTACLE for o in objects] + [True])
+    for k, m in masks.items():  # an obstacle hidden by a later free object would read as two things
+        area = int(m.sum())
+        if area >= 4 and (free_top[top[m]]).mean() > 0.5:
+            problems.append(f"{objects[k]['id']}: more than half of it lies under later free objects")
     if not covered.all():
         problems.append(f"{int((~covered).sum())} pixels have no truth object")
     uavs = scenario.fleet.uavs
@@ -101,6 +110,30 @@ def check_scene(directory: Path) -> list[str]:
     return problems
 
 
+def agreement(cv, truth: dict) -> tuple[float, float]:
+    """How well the layered truth matches what was drawn: (share of pixels with something standing, >= 0.25 m,
+    that the truth calls an obstacle; share of pixels the truth calls a standing obstacle that have something
+    standing; 1.0 when they disagree on under half a percent of the image). Left out: smoke and fire (no height), free things with a height (hedges, piers) and forest
+    stands (one polygon for crowns and the gaps between them)."""
+    h, w = cv.height, cv.width
+    kind = np.zeros((h, w), np.uint8)  # 0 free, 1 obstacle, 2 left out
+    for ob in truth["objects"]:
+        m = _fill((h, w), ob["polygon"])
+        if ob["label"] in ("smoke", "fire") or ob.get("stand"):
+            kind[m] = 2
+        elif ob["planning"] in OBSTACLE:
+            kind[m] = 1
+        else:
+            kind[m] = 2 if ob.get("height_m", 0) >= 0.25 else 0
+    standing = (cv.h >= 0.25) & (kind != 2)
+    obstacle = kind == 1
+    both = int((standing & obstacle).sum())
+    slack = 0.005 * h * w  # a disagreement smaller than half a percent of the image is outline rounding
+    recall = 1.0 if standing.sum() - both <= slack else both / standing.sum()
+    precision = 1.0 if obstacle.sum() - both <= slack else both / obstacle.sum()
+    return float(recall), float(precision)
+
+
 def digest(directory: Path) -> str:
     sha = hashlib.sha256()
     for name in ("image.png", "scenario.json", "truth.json"):
@@ -119,8 +152,10 @@ def main(argv: list[str] | None = None) -> int:
         for k, place in enumerate(PLACES):
             for mpp in (0.08, 0.6):
                 t0 = time.process_time()
-                img, scenario, truth = generate(place, a.seed + k, mpp, a.size)
+                drawn: list = []
+                img, scenario, truth = generate(place, a.seed + k, mpp, a.size, keep=drawn)
                 cpu.append(time.process_time() - t0)
+                recall, precision = agreement(drawn[0], truth)
                 d = write_scene(Path(tmp) / "a", f"{place}_{mpp}", img, scenario, truth)
                 try:
                     problems = check_scene(d)
@@ -129,8 +164,12 @@ def main(argv: list[str] | None = None) -> int:
                 again = write_scene(Path(tmp) / "b", f"{place}_{mpp}", *generate(place, a.seed + k, mpp, a.size))
                 if digest(d) != digest(again):
                     problems.append("same seed, different bytes")
+                if min(recall, precision) < 0.9:
+                    problems.append(f"truth and drawing disagree: {recall:.3f} of standing pixels are obstacles "
+                                    f"in the truth, {precision:.3f} of obstacle pixels stand")
                 status = "ok" if not problems else "FAIL"
-                print(f"{place:11s} {mpp:5.2f} m/px {len(truth['objects']):5d} objects  {status}")
+                print(f"{place:11s} {mpp:5.2f} m/px {len(truth['objects']):5d} objects  standing/obstacle agreement "
+                      f"{recall:.3f} {precision:.3f}  {status}")
                 for p in problems[:8]:
                     print(f"    {p}")
                 failures += bool(problems)

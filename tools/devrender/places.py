@@ -221,9 +221,9 @@ def draw_pads(cv: Canvas, apron: str, apron_label: str) -> list[tuple[float, flo
     out = []
     size = pad_size(cv.mpp, min(cv.ext))
     for x, y, rr in cv.reserved:
-        cv.fill(blob(cv.rng, x, y, rr, 0.0, 20), apron, apron_label, 0.0, blocking=False)
+        cv.fill(blob(cv.rng, x, y, rr, 0.0, 20), apron, apron_label, 0.0, blocking=False, force=True)
         sq = rect(x, y, size, size, cv.rng.uniform(0, math.pi / 2) * (cv.rng.random() < 0.5))
-        cv.fill(sq, "concrete", "landing_pad", 0.0, blocking=False)
+        cv.fill(sq, "concrete", "landing_pad", 0.0, blocking=False, force=True)
         t = np.linspace(0, 2 * math.pi, 25)
         cv.line_paint(np.stack([x + size * 0.36 * np.cos(t), y + size * 0.36 * np.sin(t)], 1), size * 0.05,
                       (0.95, 0.85, 0.15), 0.95)
@@ -333,8 +333,9 @@ def suburb(cv: Canvas, rng, look: Look, snow: bool = False) -> dict:
                     p = fr([[rng.uniform(u + 1, u + lw - 1), rng.uniform(min(back, street_side), max(back, vb if row
                                                                                                    == 0 else va))]])[0]
                     tree(cv, look, p[0], p[1], conifer=snow and rng.random() < 0.6)
-                if rng.random() < (0.12 if snow else 0.4):  # a hedge on the lot line
-                    cv.fill(fr(ribbon([[u, va + setback], [u, vb - 1]], 0.9)), "hedge", "vegetation", 1.3)
+                hedge = fr(ribbon([[u, va + setback], [u, vb - 1]], 0.9))
+                if rng.random() < (0.12 if snow else 0.4) and cv.ground_clear(hedge):  # a hedge on the lot line
+                    cv.fill(hedge, "hedge", "vegetation", 1.3)
                 if rng.random() < 0.1:
                     sc = fr(rect(u + lw - 2.5, (vb if row == 0 else va) - 2.5 * (1 if row == 0 else -1), 3.0, 2.4))
                     cv.building(sc, 2.2, "gable", "roof_metal" if not snow else "roof_snow", "shed")
@@ -528,20 +529,20 @@ def forest(cv: Canvas, rng, look: Look) -> dict:
         keep &= (xs - cx) ** 2 + (ys - cy) ** 2 > r * r
     for x, y in zip(xs[keep], ys[keep]):
         tree(cv, look, float(x), float(y), float(rng.uniform(2.0, 4.0)), rng.random() < conif, label=None)
-    cv.fill(ribbon(river, rw + 8), "sand_wet", "soil", 0.0, blocking=False)
-    cv.fill(ribbon(river, rw), "water", "water", 0.0)
+    cv.fill(ribbon(river, rw + 8), "sand_wet", "soil", 0.0, blocking=False, force=True)
+    cv.fill(ribbon(river, rw), "water", "water", 0.0, force=True)
+    track = wiggle(rng, (-20, rng.uniform(0, h)), (w + 20, rng.uniform(0, h)), 40, 0.2 * h)
+    road(cv, track, 4.0, "gravel", False)
     for cx, cy, r in clearings:
         c = blob(rng, cx, cy, r, 0.25)
         cv.fill(c, str(rng.choice(["grass_dry", "scrub", "grass"])) if look.season != "winter" else "snow_trodden",
-                "grass", 0.0, blocking=False)
+                "grass", 0.0, blocking=False, force=True)
         if rng.random() < 0.4 and r > 20:
             cv.building(rect(cx + r * 0.3, cy, 8, 6, rng.uniform(0, math.pi)), 3.0, "gable", "roof_metal", "shed")
         people(cv, cx, cy, int(rng.integers(0, 4)), r * 0.3)
-    track = wiggle(rng, (-20, rng.uniform(0, h)), (w + 20, rng.uniform(0, h)), 40, 0.2 * h)
-    road(cv, track, 4.0, "gravel", False)
     stand = np.isin(cv.mat, [MAT["forest_floor"], MAT["crown"], MAT["conifer"], MAT["bare_tree"]])
     for poly in mask_polygons(stand, cv.mpp, min_area_px=30):
-        cv.record("tree", poly, 20.0)  # the stand: crowns and the gaps between them; clearings, river cut out
+        cv.record("tree", poly, 20.0, stand=True)  # the stand: crowns and the gaps between them; clearings, river cut out
     return {"targets": ["person", "water", "tree"], "profile": "forest"}
 
 
@@ -646,7 +647,10 @@ def winter(cv: Canvas, rng, look: Look) -> dict:
     for _ in range(max(1, int(w * h / 200000))):
         cx, cy = rng.uniform(0, w), rng.uniform(0, h)
         r = rng.uniform(12, 40)
-        cv.fill(blob(rng, cx, cy, r + 6, 0.2), "snow_trodden", "grass", 0.0, blocking=False)
+        ring = blob(rng, cx, cy, r + 6, 0.2)
+        if not cv.ground_clear(ring):
+            continue  # a pond only where nothing stands
+        cv.fill(ring, "snow_trodden", "grass", 0.0, blocking=False)
         if cv.fill(blob(rng, cx, cy, r, 0.2), "ice", "water", 0.0):
             people(cv, cx, cy, int(rng.integers(2, 12)), r * 0.4)
     info["targets"] = ["person", "building", "vehicle"]

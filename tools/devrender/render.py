@@ -17,6 +17,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.domain.ontology import CLASS_PLANNING, Planning
 from tools.devrender.canvas import MAT, MATERIALS, NOISE_SCALES_M, Canvas, clip_polygon, planning_of, polygon_area
 
 VEGETATION = ("grass", "lawn", "crop", "forest_floor", "crown", "hedge", "scrub", "conifer")
@@ -220,9 +221,13 @@ def camera(img: np.ndarray, look: Look, mpp: float, rng: np.random.Generator) ->
 
 
 def truth_objects(cv: Canvas) -> list[dict]:
-    """The drawn objects in pixels, clipped to the image, in drawing order (later ones lie on top)."""
+    """The drawn objects in pixels, clipped to the image, layered: later ones lie on top."""
     out, counts = [], {}
-    for ob in cv.objects:
+    # free regions first, then what stands on them: a ground-level free fill never paints over something
+    # standing (Canvas.fill), so this order reads the same as the drawing order, pixel for pixel
+    ordered = [o for o in cv.objects if CLASS_PLANNING[o.label] == Planning.free] + \
+        [o for o in cv.objects if CLASS_PLANNING[o.label] != Planning.free]
+    for ob in ordered:
         poly = cv.to_px(ob.polygon)
         if poly.min() < 0 or poly[:, 0].max() > cv.width or poly[:, 1].max() > cv.height:
             poly = clip_polygon(poly, cv.width, cv.height)
@@ -235,6 +240,7 @@ def truth_objects(cv: Canvas) -> list[dict]:
         out.append({
             "id": f"{ob.label}_{n}", "label": ob.label, "bbox": lo + hi, "polygon": poly.tolist(),
             "planning": planning_of(ob.label), "height_m": round(ob.height_m, 2),
+            **({"stand": True} if ob.stand else {}),
         })
     return out
 

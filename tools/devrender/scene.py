@@ -42,8 +42,9 @@ def _instruction(rng: np.random.Generator, info: dict, caps: set[str]) -> str:
 
 
 def generate(place: str, seed: int, mpp: float | None = None, size: int = 1000,
-             height: int | None = None) -> tuple[np.ndarray, dict, dict]:
-    """Render place ``place`` with ``seed``: (RGB uint8 image, scenario dict, truth dict). Deterministic."""
+             height: int | None = None, keep: list | None = None) -> tuple[np.ndarray, dict, dict]:
+    """Render place ``place`` with ``seed``: (RGB uint8 image, scenario dict, truth dict). Deterministic.
+    ``keep``, when given, receives the drawn canvas (for checks that compare truth with what was drawn)."""
     if place not in PLACES:
         raise ValueError(f"unknown place {place!r}; one of {', '.join(PLACES)}")
     rng = _seed(place, seed)
@@ -56,6 +57,8 @@ def generate(place: str, seed: int, mpp: float | None = None, size: int = 1000,
     pads = draw_pads(cv, *APRON[place])
     img = camera(compose(cv, look, rng), look, mpp, rng)
     truth = {"objects": truth_objects(cv)}
+    if keep is not None:
+        keep.append(cv)
 
     ext = max(cv.ext)
     tallest = float(cv.h.max())
