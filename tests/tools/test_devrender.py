@@ -11,8 +11,9 @@ from app.domain.ontology import CLASS_PLANNING
 from app.domain.scenario import Scenario
 from tools.devrender.__main__ import main
 from tools.devrender.canvas import clip_polygon, mask_polygons
-from tools.devrender.check import check_scene, digest
+from tools.devrender.check import agreement, check_scene, digest
 from tools.devrender.render import cast_shadows
+from tools.devrender.scene import generate
 
 
 @pytest.mark.parametrize(("scene", "seed", "mpp"), [("disaster", 3, 0.1), ("suburb", 5, 0.5)])
@@ -27,6 +28,10 @@ def test_scene_loads_truth_is_sound_and_pads_are_clear(tmp_path, scene, seed, mp
     labels = {o["label"] for o in truth}
     assert "landing_pad" in labels and labels <= set(CLASS_PLANNING)
     assert all(o["planning"] == CLASS_PLANNING[o["label"]].value for o in truth)
+    drawn: list = []
+    generate(scene, seed, mpp, 160, keep=drawn)
+    recall, precision = agreement(drawn[0], truth={"objects": truth})
+    assert recall >= 0.9 and precision >= 0.9  # what stands in the drawing is an obstacle in the truth, and back
     first = digest(d)
     main(["--out", str(tmp_path / "again"), "--scene", scene, "--seed", str(seed), "--mpp", str(mpp), "--size", "160"])
     assert digest(tmp_path / "again" / f"{scene}_{seed}") == first

@@ -191,6 +191,7 @@ class Canvas:
     objects: list[Obj] = field(default_factory=list)
     reserved: list[tuple[float, float, float]] = field(default_factory=list)  # (x, y, radius) metres: pad sites
     n_pads: int = 3
+    pads_reserved: bool = False
 
     def __post_init__(self) -> None:
         self.mat = np.zeros((self.height, self.width), np.uint8)
@@ -369,7 +370,6 @@ class Canvas:
             return
         a = alpha * min(1.0, wpx)
         th = max(1, int(round(wpx)))
-        layer = np.zeros((self.height, self.width), np.uint8)
         segs = []
         if dash_m:
             for a0, b0 in zip(p[:-1], p[1:]):
@@ -382,14 +382,20 @@ class Canvas:
             segs = list(zip(p[:-1], p[1:]))
         if not segs:
             return
-        lines = [self._cv(np.array([s0, s1])) for s0, s1 in segs]
+        box = self.roi(p, th + 2)
+        if box is None:
+            return
+        r0, r1, c0, c1 = box
+        layer = np.zeros((r1 - r0, c1 - c0), np.uint8)
+        lines = [self._cv(np.array([s0, s1]), (c0, r0)) for s0, s1 in segs]
         cv2.polylines(layer, lines, False, 255, thickness=th, lineType=cv2.LINE_AA, shift=SHIFT)
         m = layer > 0
         if not m.any():
             return
         val = layer[m].astype(np.float32) / 255.0 * a
-        self.paint[m] = np.maximum(self.paint[m], val)
-        self.paint_rgb[m] = np.asarray(rgb, np.float32)
+        sub = self.paint[r0:r1, c0:c1]
+        sub[m] = np.maximum(sub[m], val)
+        self.paint_rgb[r0:r1, c0:c1][m] = np.asarray(rgb, np.float32)
 
     # ------------------------------------------------------------------ things with a shape
     def building(self, corners_m: np.ndarray, height: float, roof: str, material: str, label: str = "building",

@@ -191,6 +191,9 @@ def reserve_pads(cv: Canvas, avoid: Callable[[float, float, float], bool] | None
     """Pick the canvas's ``n_pads`` pad sites away from the border and from each other (and, if given, where
     avoid() is False). Layouts call it before drawing obstacles; a second call (a mixer's second place) keeps
     the sites already chosen."""
+    if cv.pads_reserved:
+        return  # sites are chosen once, before anything is drawn around them
+    cv.pads_reserved = True
     w, h = cv.ext
     n = cv.n_pads
     rr = pad_size(cv.mpp, min(w, h)) * 0.75 + clearance(cv.mpp, min(w, h))
@@ -269,6 +272,18 @@ def _streets(cv: Canvas, fr: Frame, us, vs, half: float, width: float, material=
 
 def _inside(cv: Canvas, pts) -> bool:
     return cv.visible(np.asarray(pts), margin_m=5.0)
+
+
+def roof_tone(rng) -> np.ndarray:
+    """A flat roof's own tone: membranes from white to near black, some beige or green-grey."""
+    kind = rng.random()
+    if kind < 0.2:
+        return np.full(3, rng.uniform(0.12, 0.25))  # white membrane
+    if kind < 0.35:
+        return np.full(3, -rng.uniform(0.1, 0.3))  # dark
+    if kind < 0.5:
+        return np.array([0.06, 0.03, -0.04]) * rng.uniform(0.5, 1.5)  # beige
+    return np.array([rng.normal(0, 0.04)] * 3) + rng.normal(0, 0.015, 3)
 
 
 def house(cv: Canvas, fr: Frame, cu: float, cv_: float, length: float, width: float, ang: float, snow: bool = False,
@@ -389,15 +404,16 @@ def city(cv: Canvas, rng, look: Look) -> dict:
                     seg = min(rng.uniform(12, 35), u1 - u)
                     c = fr(rect(u + seg / 2, vv, seg, depth))
                     cv.building(c, float(rng.uniform(9, 40)), "flat", str(rng.choice(
-                        ["roof_flat", "roof_bitumen", "roof_metal", "roof_flat", "roof_tile"])), "building",
-                        np.array([rng.normal(0, 0.04)] * 3))
+                        ["roof_flat", "roof_bitumen", "roof_metal", "roof_flat", "roof_tile", "gravel"])), "building",
+                        roof_tone(rng))
                     if rng.random() < 0.12:
                         cv.fill(fr(rect(u + seg / 2, vv, seg * 0.6, depth * 0.5)), "solar", "solar_panel", None)
                     u += seg
             else:
                 uu = u0 + depth / 2 if side == 2 else u1 - depth / 2
                 c = fr(rect(uu, (v0 + v1) / 2, depth, v1 - v0 - 2 * depth))
-                cv.building(c, float(rng.uniform(9, 30)), "flat", "roof_flat", "building")
+                cv.building(c, float(rng.uniform(9, 30)), "flat", str(rng.choice(["roof_flat", "roof_bitumen"])),
+                            "building", roof_tone(rng))
         inner = fr(rect((u0 + u1) / 2, (v0 + v1) / 2, max(u1 - u0 - 2 * depth, 1), max(v1 - v0 - 2 * depth, 1)))
         cv.fill(inner, str(rng.choice(["lawn", "paving", "concrete"])), "grass", 0.0)
         c = inner.mean(axis=0)

@@ -178,6 +178,16 @@ def camera(img: np.ndarray, look: Look, mpp: float, rng: np.random.Generator) ->
     if look.platform == "satellite":  # path radiance: a bluish veil, stronger over a long slant path
         haze = rng.uniform(0.03, 0.14)
         img = img * (1 - haze) + haze * np.array([0.62, 0.70, 0.82], np.float32)
+    if rng.random() < (0.12 if look.platform == "satellite" else 0.04) and not look.overcast:
+        # broken cumulus somewhere up-sun: their shadows (soft, 30-50% darker), sometimes a thin veil as well
+        scale = rng.uniform(150, 600) / mpp
+        cloud = noise_field(rng, hh, ww, scale) + 0.4 * noise_field(rng, hh, ww, scale / 4)
+        cover = np.clip((cloud - rng.uniform(0.6, 1.4)) * 2.0, 0, 1)
+        img = img * (1.0 - rng.uniform(0.3, 0.5) * cover)[..., None]
+        if rng.random() < 0.5:
+            veil = np.clip((_shift(cloud, float(rng.uniform(-40, 40)), float(rng.uniform(-40, 40))) - 1.2), 0, 1)
+            veil *= rng.uniform(0.15, 0.35)
+            img = img * (1 - veil[..., None]) + veil[..., None] * 0.9
     wb = rng.uniform(0.92, 1.08, 3).astype(np.float32)
     wb /= wb.mean()
     if look.season == "winter":
