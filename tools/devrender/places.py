@@ -224,7 +224,8 @@ def draw_pads(cv: Canvas, apron: str, apron_label: str) -> list[tuple[float, flo
     out = []
     size = pad_size(cv.mpp, min(cv.ext))
     for x, y, rr in cv.reserved:
-        cv.fill(blob(cv.rng, x, y, rr, 0.0, 20), apron, apron_label, 0.0, blocking=False, force=True)
+        if cv.rng.random() < 0.3:  # sometimes a gravel or concrete apron; mostly the pad sits on the ground
+            cv.fill(blob(cv.rng, x, y, size * 0.95, 0.05, 20), apron, apron_label, 0.0, blocking=False, force=True)
         sq = rect(x, y, size, size, cv.rng.uniform(0, math.pi / 2) * (cv.rng.random() < 0.5))
         cv.fill(sq, "concrete", "landing_pad", 0.0, blocking=False, force=True)
         t = np.linspace(0, 2 * math.pi, 25)
@@ -797,7 +798,7 @@ PLACES: dict[str, Callable[..., dict]] = {
     "suburb": suburb, "city": city, "industrial": industrial, "farmland": farmland, "forest": forest,
     "coast": coast, "desert": desert, "winter": winter, "disaster": disaster, "mixer": mixer,
 }
-APRON = {"suburb": ("lawn", "grass"), "city": ("concrete", "parking_lot"), "industrial": ("concrete", "parking_lot"),
-         "farmland": ("grass", "grass"), "forest": ("grass", "grass"), "coast": ("sand", "soil"),
-         "desert": ("soil_dry", "soil"), "winter": ("snow_trodden", "grass"), "disaster": ("gravel", "soil"),
-         "mixer": ("gravel", "soil")}
+APRON = {"suburb": ("paving", "parking_lot"), "city": ("concrete", "parking_lot"),
+         "industrial": ("concrete", "parking_lot"), "farmland": ("gravel", "soil"), "forest": ("gravel", "soil"),
+         "coast": ("concrete", "parking_lot"), "desert": ("soil_dry", "soil"), "winter": ("snow_trodden", "grass"),
+         "disaster": ("gravel", "soil"), "mixer": ("gravel", "soil")}
