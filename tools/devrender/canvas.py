@@ -469,6 +469,44 @@ class Canvas:
             self.record(label, outline, height)
         return True
 
+    def canopy(self, xs: np.ndarray, ys: np.ndarray, rs: np.ndarray, hs: np.ndarray, conifer: np.ndarray,
+               tints: np.ndarray) -> None:
+        """Many crowns at once (a forest): each pixel belongs to its nearest crown centre (a distance transform
+        with labels), so packed crowns meet along natural seams and gaps open where centres are sparse; the
+        crown surface is a spheroid cap with a lobed outline, conifers with branch whorls. Not recorded: the
+        caller records the stand."""
+        if len(xs) == 0:
+            return
+        pad = int(math.ceil(float(rs.max()) / self.mpp)) + 2
+        hh, ww = self.height + 2 * pad, self.width + 2 * pad
+        cols = np.clip((xs / self.mpp).astype(np.int64) + pad, 0, ww - 1)
+        rows = np.clip((ys / self.mpp).astype(np.int64) + pad, 0, hh - 1)
+        seeds = np.ones((hh, ww), np.uint8)
+        seeds[rows, cols] = 0
+        dist, lab = cv2.distanceTransformWithLabels(seeds, cv2.DIST_L2, cv2.DIST_MASK_PRECISE,
+                                                    labelType=cv2.DIST_LABEL_PIXEL)
+        lut = np.zeros(int(lab.max()) + 1, np.int64)
+        lut[lab[rows, cols]] = np.arange(len(xs))
+        inner = (slice(pad, pad + self.height), slice(pad, pad + self.width))
+        idx = lut[lab[inner]]
+        d = dist[inner] * self.mpp
+        yy, xx = np.mgrid[0:self.height, 0:self.width].astype(np.float32)
+        ang = np.arctan2((yy + 0.5) * self.mpp - ys[idx], (xx + 0.5) * self.mpp - xs[idx])
+        phase = (np.arange(len(xs)) * 2.399) % (2 * math.pi)
+        r = rs[idx] * (1.0 + 0.14 * np.cos(3 * ang + phase[idx]) + 0.07 * np.cos(5 * ang + 2 * phase[idx]))
+        inside = d < r
+        q = np.clip(1.0 - (d / r) ** 2, 0, 1)
+        depth = np.minimum(rs[idx], hs[idx] * 0.6)
+        z = (hs[idx] - depth + depth * np.sqrt(q)).astype(np.float32)
+        upd = inside & (z > self.h)
+        self.h[upd] = z[upd]
+        con = conifer[idx]
+        self.mat[upd] = np.where(con[upd], MAT["conifer"], MAT["crown"]).astype(np.uint8)
+        self.tint[upd] = tints[idx[upd]].astype(np.float32)
+        whorl = 1.0 + 0.12 * np.cos(9 * ang + 4.0 * d / np.maximum(r, 1e-3)) * np.clip(d / np.maximum(r, 1e-3) * 2, 0,
+                                                                                     1)
+        self.detail[upd] = np.where(con[upd] & (r[upd] / self.mpp > 6), whorl[upd], 1.0).astype(np.float32)
+
     def box_thing(self, corners_m: np.ndarray, height: float, material: str, label: str, tint=None,
                   cabin: float | None = None, rounded: float = 0.25,
                   axes: tuple[float, float, float, float, float] | None = None) -> bool:

@@ -155,6 +155,10 @@ def tree_row(cv: Canvas, look: Look, p0, p1, spacing: float, r: float, jitter: f
 
 
 def people(cv: Canvas, cx: float, cy: float, n: int, spread: float) -> None:
+    """``n`` people around (cx, cy); none coarser than 0.6 m/px, where a person is under a pixel and not in the
+    truth either."""
+    if cv.mpp > 0.6:
+        return
     for _ in range(n):
         p = cv.rng.normal(0, spread, 2)
         cv.person(cx + p[0], cy + p[1], _tint(CLOTHES[int(cv.rng.integers(0, len(CLOTHES)))]))
@@ -544,16 +548,20 @@ def forest(cv: Canvas, rng, look: Look) -> dict:
     keep = np.ones(n, bool)
     for cx, cy, r in clearings:
         keep &= (xs - cx) ** 2 + (ys - cy) ** 2 > r * r
-    for x, y in zip(xs[keep], ys[keep]):
-        tree(cv, look, float(x), float(y), float(rng.uniform(2.0, 4.0)), rng.random() < conif, label=None)
+    xs, ys = xs[keep], ys[keep]
+    con = rng.random(len(xs)) < conif
+    rs = rng.uniform(2.0, 4.0, len(xs)) * np.where(con, 0.7, 1.0)
+    hs = rs * np.where(con, rng.uniform(5.0, 7.0, len(xs)), rng.uniform(1.8, 3.0, len(xs)))
+    tints = np.array([tree_tint(rng, look) * (0.5 if c else 1.0) for c in con]).reshape(-1, 3)
+    cv.canopy(xs, ys, rs, hs, con, tints)
     cv.fill(ribbon(river, rw + 8), "sand_wet", "soil", 0.0, blocking=False, force=True)
     cv.fill(ribbon(river, rw), "water", "water", 0.0, force=True)
     track = wiggle(rng, (-20, rng.uniform(0, h)), (w + 20, rng.uniform(0, h)), 40, 0.2 * h)
     road(cv, track, 4.0, "gravel", False)
+    clearing_mat = str(rng.choice(["grass_dry", "scrub", "grass"])) if look.season != "winter" else "snow_trodden"
     for cx, cy, r in clearings:
         c = blob(rng, cx, cy, r, 0.25)
-        cv.fill(c, str(rng.choice(["grass_dry", "scrub", "grass"])) if look.season != "winter" else "snow_trodden",
-                "grass", 0.0, blocking=False, force=True)
+        cv.fill(c, clearing_mat, "grass", 0.0, blocking=False, force=True)
         if rng.random() < 0.4 and r > 20:
             cv.building(rect(cx + r * 0.3, cy, 8, 6, rng.uniform(0, math.pi)), 3.0, "gable", "roof_metal", "shed")
         people(cv, cx, cy, int(rng.integers(0, 4)), r * 0.3)
