@@ -96,15 +96,15 @@ class Frame:
     def __call__(self, pts) -> np.ndarray:
         p = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
         c, s = math.cos(self.theta), math.sin(self.theta)
-        return np.stack([self.cx + c * p[:, 0] - s * p[:, 1], self.cy + s * p[:, 0] + c * p[:, 1]], axis=1)
+        return p @ np.array([[c, s], [-s, c]]) + np.array([self.cx, self.cy])
 
 
 def rect(cx: float, cy: float, length: float, width: float, angle: float = 0.0) -> np.ndarray:
     """Corners of a rectangle centred at (cx, cy), ``length`` along ``angle`` (radians), ``width`` across."""
     c, s = math.cos(angle), math.sin(angle)
     hl, hw = length / 2, width / 2
-    loc = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
-    return np.stack([cx + c * loc[:, 0] - s * loc[:, 1], cy + s * loc[:, 0] + c * loc[:, 1]], axis=1)
+    return np.array([[cx - c * hl + s * hw, cy - s * hl - c * hw], [cx + c * hl + s * hw, cy + s * hl - c * hw],
+                     [cx + c * hl - s * hw, cy + s * hl + c * hw], [cx - c * hl - s * hw, cy - s * hl + c * hw]])
 
 
 _HARMONICS = np.array([2.0, 3.0, 5.0])
@@ -192,6 +192,8 @@ class Canvas:
     reserved: list[tuple[float, float, float]] = field(default_factory=list)  # (x, y, radius) metres: pad sites
     n_pads: int = 3
     pads_reserved: bool = False
+    pending_trees: list = field(default_factory=list)  # (x, y, r, h, conifer): drawn by flush_trees
+    pending_tints: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.mat = np.zeros((self.height, self.width), np.uint8)
@@ -469,8 +471,32 @@ class Canvas:
             self.record(label, outline, height)
         return True
 
+    def flush_trees(self) -> None:
+        """Draw the trees queued by places.tree() at once (Canvas.canopy) and record each: a trunk needs open
+        ground under it (nothing standing at its centre) and room from every pad site."""
+        if not self.pending_trees:
+            return
+        a = np.array(self.pending_trees, dtype=np.float64).reshape(-1, 5)
+        tints = np.array(self.pending_tints, dtype=np.float64).reshape(-1, 3)
+        self.pending_trees, self.pending_tints = [], []
+        xs, ys, rs, hs, con = a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4] > 0.5
+        ok = (xs + rs >= 0) & (ys + rs >= 0) & (xs - rs <= self.ext[0]) & (ys - rs <= self.ext[1])
+        ci = np.clip((xs / self.mpp).astype(np.int64), 0, self.width - 1)
+        ri = np.clip((ys / self.mpp).astype(np.int64), 0, self.height - 1)
+        inside = (xs >= 0) & (ys >= 0) & (xs < self.ext[0]) & (ys < self.ext[1])
+        ok &= ~inside | (self.h[ri, ci] < 0.25)
+        for rx, ry, rr in self.reserved:
+            ok &= np.hypot(xs - rx, ys - ry) > rr + rs * 1.25
+        xs, ys, rs, hs, con, tints = xs[ok], ys[ok], rs[ok], hs[ok], con[ok], tints[ok]
+        phases = self.rng.uniform(0, 2 * math.pi, len(xs))
+        self.canopy(xs, ys, rs, hs, con, tints, phases)
+        t = np.linspace(0, 2 * math.pi, 12, endpoint=False)
+        for x, y, r, h, ph in zip(xs, ys, rs, hs, phases):
+            rad = r * (1.0 + 0.14 * np.cos(3 * t + ph) + 0.07 * np.cos(5 * t + 2 * ph))
+            self.record("tree", np.stack([x + rad * np.cos(t), y + rad * np.sin(t)], 1), float(h))
+
     def canopy(self, xs: np.ndarray, ys: np.ndarray, rs: np.ndarray, hs: np.ndarray, conifer: np.ndarray,
-               tints: np.ndarray) -> None:
+               tints: np.ndarray, phases: np.ndarray | None = None) -> None:
         """Many crowns at once (a forest): each pixel belongs to its nearest crown centre (a distance transform
         with labels), so packed crowns meet along natural seams and gaps open where centres are sparse; the
         crown surface is a spheroid cap with a lobed outline, conifers with branch whorls. Not recorded: the
@@ -492,7 +518,7 @@ class Canvas:
         d = dist[inner] * self.mpp
         yy, xx = np.mgrid[0:self.height, 0:self.width].astype(np.float32)
         ang = np.arctan2((yy + 0.5) * self.mpp - ys[idx], (xx + 0.5) * self.mpp - xs[idx])
-        phase = (np.arange(len(xs)) * 2.399) % (2 * math.pi)
+        phase = phases if phases is not None else (np.arange(len(xs)) * 2.399) % (2 * math.pi)
         r = rs[idx] * (1.0 + 0.14 * np.cos(3 * ang + phase[idx]) + 0.07 * np.cos(5 * ang + 2 * phase[idx]))
         inside = d < r
         q = np.clip(1.0 - (d / r) ** 2, 0, 1)

@@ -123,25 +123,23 @@ def tree_tint(rng, look: Look) -> np.ndarray:
     return np.array([rng.normal(0, 0.025), rng.normal(0, 0.035), rng.normal(0, 0.02)])
 
 
-def tree(cv: Canvas, look: Look, x: float, y: float, r: float | None = None, conifer: bool = False,
-         label: str | None = "tree") -> bool:
+def tree(cv: Canvas, look: Look, x: float, y: float, r: float | None = None, conifer: bool = False) -> bool:
+    """Queue a tree (drawn with all the others by Canvas.flush_trees, where its trunk has open ground)."""
     rng = cv.rng
     r = r or float(rng.uniform(1.8, 4.5))
-    if label is not None and not cv.ground_clear(rect(x, y, 1.0, 1.0)):
-        return False  # no trunk through a roof or a car
     if conifer:
-        ok = cv.crown(x, y, r * 0.7, r * rng.uniform(3.5, 5.0), "conifer", tree_tint(rng, look) * 0.5, label, 0.12)
-        if ok and r * 0.7 / cv.mpp > 6:  # branch whorls seen from above
-            cv.radial(x, y, r * 0.7, int(rng.integers(7, 12)), 0.12)
-        return ok
-    return cv.crown(x, y, r, r * rng.uniform(1.8, 3.0), "crown", tree_tint(rng, look), label)
+        cv.pending_trees.append((x, y, r * 0.7, r * rng.uniform(3.5, 5.0), 1.0))
+        cv.pending_tints.append(tree_tint(rng, look) * 0.5)
+    else:
+        cv.pending_trees.append((x, y, r, r * rng.uniform(1.8, 3.0), 0.0))
+        cv.pending_tints.append(tree_tint(rng, look))
+    return True
 
 
-def tree_cluster(cv: Canvas, look: Look, cx: float, cy: float, n: int, spread: float, conifer: float = 0.0,
-                 label: str | None = "tree") -> None:
+def tree_cluster(cv: Canvas, look: Look, cx: float, cy: float, n: int, spread: float, conifer: float = 0.0) -> None:
     for _ in range(n):
         p = cv.rng.normal(0, spread, 2)
-        tree(cv, look, cx + p[0], cy + p[1], conifer=cv.rng.random() < conifer, label=label)
+        tree(cv, look, cx + p[0], cy + p[1], conifer=cv.rng.random() < conifer)
 
 
 def tree_row(cv: Canvas, look: Look, p0, p1, spacing: float, r: float, jitter: float = 0.3,
@@ -686,6 +684,7 @@ def winter(cv: Canvas, rng, look: Look) -> dict:
 def disaster(cv: Canvas, rng, look: Look) -> dict:
     base = suburb if rng.random() < 0.6 else city
     base(cv, rng, look)
+    cv.flush_trees()
     w, h = cv.ext
     wind = rng.uniform(0, 2 * math.pi)
     # damage: turn buildings into collapsed structures, strew debris, light fires
@@ -740,11 +739,13 @@ def mixer(cv: Canvas, rng, look: Look) -> dict:
     names = [n for n in PLACES if n not in ("mixer", "disaster")]
     first, second = rng.choice(names, 2, replace=False)
     info = PLACES[str(first)](cv, rng, look)
+    cv.flush_trees()
     w, h = cv.ext
     keep_mat, keep_h, keep_t = cv.mat.copy(), cv.h.copy(), cv.tint.copy()
     keep_d, keep_p, keep_s = cv.detail.copy(), cv.paint.copy(), cv.smoke.copy()
     n_before = len(cv.objects)
     info2 = PLACES[str(second)](cv, rng, look)
+    cv.flush_trees()
     # the second place only inside a half-plane through the image: the first stays on the other side
     ang = rng.uniform(0, 2 * math.pi)
     nx, ny = math.cos(ang), math.sin(ang)

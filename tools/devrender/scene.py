@@ -54,6 +54,7 @@ def generate(place: str, seed: int, mpp: float | None = None, size: int = 1000,
     look = Look.draw(rng, mpp, "winter" if place == "winter" else None)
     cv = Canvas(int(size), int(height or size), mpp, rng, n_pads=int(rng.integers(2, 6)))
     info = PLACES[place](cv, rng, look)
+    cv.flush_trees()
     pads = draw_pads(cv, *APRON[place])
     img = camera(compose(cv, look, rng), look, mpp, rng)
     truth = {"objects": truth_objects(cv)}
