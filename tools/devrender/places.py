@@ -418,7 +418,8 @@ def city(cv: Canvas, rng, look: Look) -> dict:
                 cv.building(c, float(rng.uniform(9, 30)), "flat", str(rng.choice(["roof_flat", "roof_bitumen"])),
                             "building", roof_tone(rng))
         inner = fr(rect((u0 + u1) / 2, (v0 + v1) / 2, max(u1 - u0 - 2 * depth, 1), max(v1 - v0 - 2 * depth, 1)))
-        cv.fill(inner, str(rng.choice(["lawn", "paving", "concrete"])), "grass", 0.0)
+        court = str(rng.choice(["lawn", "paving", "concrete", "paving", "gravel"]))
+        cv.fill(inner, court, "grass" if court == "lawn" else "road", 0.0)  # a paved court is walkway
         c = inner.mean(axis=0)
         tree_cluster(cv, look, c[0], c[1], int(rng.integers(0, 4)), 4.0)
         for vside in (v0 - 3.5, v1 + 3.5):
@@ -559,7 +560,7 @@ def forest(cv: Canvas, rng, look: Look) -> dict:
     clearing_mat = str(rng.choice(["grass_dry", "scrub", "grass"])) if look.season != "winter" else "snow_trodden"
     for cx, cy, r in clearings:
         c = blob(rng, cx, cy, r, 0.25)
-        cv.fill(c, clearing_mat, "grass", 0.0, blocking=False, force=True)
+        cv.fill(c, clearing_mat, "vegetation" if clearing_mat == "scrub" else "grass", 0.0, blocking=False, force=True)
         if rng.random() < 0.4 and r > 20:
             cv.building(rect(cx + r * 0.3, cy, 8, 6, rng.uniform(0, math.pi)), 3.0, "gable", "roof_metal", "shed")
         people(cv, cx, cy, int(rng.integers(0, 4)), r * 0.3)
