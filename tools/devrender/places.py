@@ -479,7 +479,7 @@ def industrial(cv: Canvas, rng, look: Look) -> dict:
                 if cv.fill(c, "solar", "solar_panel", 1.2):
                     cv.stripes(c, fr.theta, 1.0, 0.12, 0.92)
         people(cv, *fr([[wc[0], dock_v + 2]])[0], int(rng.integers(0, 5)), 6)
-    return {"targets": ["container", "vehicle", "tank", "building"], "profile": "industrial"}
+    return {"targets": ["container", "vehicle", "tank", "building"], "profile": "industrial estate"}
 
 
 def farmland(cv: Canvas, rng, look: Look) -> dict:
@@ -771,7 +771,7 @@ def mixer(cv: Canvas, rng, look: Look) -> dict:
             out.append(ob)
     cv.objects[:] = out
     info["targets"] = list(dict.fromkeys(info["targets"][:2] + info2["targets"][:2]))
-    info["profile"] = f"{info['profile']} next to {info2['profile']}"
+    info["profile"] = f"{info['profile']} next to a {info2['profile']}"
     return info
 
 

@@ -16,25 +16,39 @@ CAPABILITIES = ("camera", "thermal_camera", "payload", "water")
 GEO = {"suburb": (51.5, -0.3), "city": (48.85, 2.35), "industrial": (53.5, 10.0), "farmland": (52.2, 5.5),
        "forest": (61.0, 25.0), "coast": (43.5, 16.4), "desert": (24.4, 54.6), "winter": (46.8, 10.3),
        "disaster": (37.6, 36.9), "mixer": (45.0, 7.7)}
-PLURAL = {"person": "people", "debris": "debris", "water": "water areas", "damaged_structure": "damaged structures",
-          "crop_field": "crop fields", "boat": "boats", "tree": "trees", "fire": "fires", "animal": "animals",
-          "vehicle": "vehicles", "building": "buildings", "container": "containers", "tank": "tanks"}
+#: class -> (singular, plural) as an operator would say them
+NOUNS = {"person": ("person", "people"), "debris": ("debris pile", "debris"), "water": ("pond", "water areas"),
+         "damaged_structure": ("damaged building", "damaged buildings"), "crop_field": ("crop field", "crop fields"),
+         "boat": ("boat", "boats"), "tree": ("tree", "trees"), "fire": ("fire", "fires"),
+         "animal": ("animal", "animals"), "vehicle": ("vehicle", "vehicles"), "building": ("building", "buildings"),
+         "container": ("container", "containers"), "tank": ("tank", "tanks"), "solar_panel": ("solar panel",
+                                                                                             "solar panels")}
+ASK_ABOUT = ("person", "damaged_structure", "fire", "vehicle", "boat", "animal", "container", "tank", "debris",
+             "crop_field", "building", "solar_panel", "water", "tree")
 
 
 def _seed(place: str, seed: int) -> np.random.Generator:
     return np.random.default_rng([int(seed), zlib.crc32(place.encode())])
 
 
-def _instruction(rng: np.random.Generator, info: dict, caps: set[str]) -> str:
-    t = [PLURAL.get(x, x.replace("_", " ") + "s") for x in info["targets"]]
+def _instruction(rng: np.random.Generator, info: dict, caps: set[str], present: set[str]) -> str:
+    """A mission sentence about two classes the scene really shows (the place's own first, if present)."""
+    wanted = [c for c in info["targets"] if c in present] + [c for c in ASK_ABOUT if c in present]
+    wanted = list(dict.fromkeys(wanted))[:2] or ["building"]
+    if len(wanted) == 1:
+        wanted.append("water" if "water" in present and wanted[0] != "water" else wanted[0])
+    (one, many), (_, many2) = NOUNS[wanted[0]], NOUNS[wanted[1]]
     where = info["profile"]
-    sensor = "thermal cameras" if "thermal_camera" in caps and "people" in t[:2] else "cameras"
+    prep = "on" if where.startswith("coast") else "in"
+    sensor = "thermal cameras" if "thermal_camera" in caps and "person" in wanted else "cameras"
     forms = [
-        f"Search the {where} for {t[0]} with {sensor} and return home.",
-        (f"Inspect every {t[0][:-1] if t[0].endswith('s') and t[0] != 'debris' else t[0]} in the {where}, "
-         f"then survey the {t[1]}, and come back to the pads."),
-        f"Find all {t[0]} and {t[1]} in this {where} using {sensor}; return home when done.",
+        f"Search the {where} for {many} with {sensor} and return home.",
+        f"Inspect every {one} {prep} the {where}, then survey the {many2}, and come back to the pads.",
+        f"Find all {many} and {many2} {prep} this {where} using {sensor}; return home when done.",
     ]
+    if wanted[0] == wanted[1]:
+        forms = forms[:2]
+        forms[1] = f"Inspect every {one} {prep} the {where} and come back to the pads."
     sentence = forms[int(rng.integers(0, len(forms)))]
     if info.get("avoid"):
         sentence = sentence[:-1] + f", keeping clear of the {' and '.join(info['avoid'])}."
@@ -79,7 +93,7 @@ def generate(place: str, seed: int, mpp: float | None = None, size: int = 1000,
         "meters_per_pixel": mpp,
         "georef": {"lat": round(lat + float(rng.uniform(-0.5, 0.5)), 6),
                    "lon": round(lon + float(rng.uniform(-0.5, 0.5)), 6), "alt_m": 0.0, "heading_deg": 0.0},
-        "instruction": _instruction(rng, info, caps_all),
+        "instruction": _instruction(rng, info, caps_all, {o["label"] for o in truth["objects"]}),
         "scene_profile": f"{info['profile']}, {look.season}, {look.platform} view (devrender)",
         "fleet": {"reserve": 0.2, "uavs": uavs},
         "avoid": list(info.get("avoid", [])),
