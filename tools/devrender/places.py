@@ -573,12 +573,13 @@ def forest(cv: Canvas, rng, look: Look) -> dict:
 def coast(cv: Canvas, rng, look: Look) -> dict:
     w, h = cv.ext
     cv.ground("soil", "sand")
-    shore_x = rng.uniform(0.4, 0.6) * w
+    shore_x = rng.uniform(0.4, 0.6) * w if w > 120 else rng.uniform(0.55, 0.7) * w
     shore = wiggle(rng, (shore_x, -50), (shore_x, h + 50), 40, 0.08 * w)
-    reserve_pads(cv, lambda x, y, rr: x > float(np.interp(y, shore[:, 1], shore[:, 0])) - 14 - rr - 0.1 * w)
+    wet = min(12.0, 0.1 * w)  # the wet-sand band; narrower in a small (drone) scene
+    reserve_pads(cv, lambda x, y, rr: x > float(np.interp(y, shore[:, 1], shore[:, 0])) - wet - 2 - rr - 0.05 * w)
     sea = np.concatenate([shore, [[w + 50, h + 50], [w + 50, -50]]])
     land = np.concatenate([shore, [[-50, h + 50], [-50, -50]]])
-    cv.fill(np.concatenate([shore + [-12, 0], [[w + 50, h + 50], [w + 50, -50]]]), "sand_wet", "soil", 0.0,
+    cv.fill(np.concatenate([shore + [-wet, 0], [[w + 50, h + 50], [w + 50, -50]]]), "sand_wet", "soil", 0.0,
             blocking=True)
     cv.fill(sea, "water", "water", 0.0)
     # promenade, hotels and the town behind the beach
@@ -605,11 +606,12 @@ def coast(cv: Canvas, rng, look: Look) -> dict:
     # marina: piers with boats
     my = rng.uniform(0.2, 0.8) * h
     mx = float(np.interp(my, shore[:, 1], shore[:, 0]))
-    cv.fill(rect(mx + 40, my - 60, 90, 6), "concrete", "pier", 0.0, blocking=False)  # breakwater
+    cv.fill(rect(mx + 40, my - 60, 90, 6), "concrete", "pier", 0.0, blocking=True)  # breakwater
     for k in range(int(rng.integers(2, 6))):
         py = my + k * 26
         length = rng.uniform(30, 70)
-        cv.fill(rect(mx + length / 2, py, length, 2.5), "wood", "pier", 0.3, blocking=False)
+        if not cv.fill(rect(mx + length / 2, py, length, 2.5), "wood", "pier", 0.3, blocking=True):
+            continue  # no pier across a pad, and no boats moored to a pier that is not there
         for side in (-1, 1):
             for j in range(int(length // 5)):
                 if rng.random() < 0.6:
