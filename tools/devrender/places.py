@@ -265,12 +265,12 @@ def _grid(cv: Canvas, block_u: tuple[float, float], block_v: tuple[float, float]
 
 def _streets(cv: Canvas, fr: Frame, us, vs, half: float, width: float, material="asphalt", kerb="concrete",
              marked=True):
-    for a, b in us:
-        u = b + width / 2 + (width * 0.0)
-        road(cv, fr([[u + 0.0 * a, -half], [u, half]]), width, material, marked, kerb=kerb)
-    for c, d in vs:
+    for _, b in us:
+        u = b + width / 2
+        road(cv, fr([[u, -half], [u, half]]), width, material, marked, kerb=kerb)
+    for _, d in vs:
         v = d + width / 2
-        road(cv, fr([[-half, v + 0.0 * c], [half, v]]), width, material, marked, kerb=kerb)
+        road(cv, fr([[-half, v], [half, v]]), width, material, marked, kerb=kerb)
 
 
 def _inside(cv: Canvas, pts) -> bool:
@@ -363,9 +363,9 @@ def suburb(cv: Canvas, rng, look: Look, snow: bool = False) -> dict:
         # street trees and kerbside cars
         if rng.random() < 0.5:
             tree_row(cv, look, fr([[u0 + 4, v0 - 1.5]])[0], fr([[u1 - 4, v0 - 1.5]])[0], 12, 2.5, conifer=snow)
-        for vside, sgn in ((v0 - 2.6, 1), (v1 + 2.6, -1)):
+        for vside in (v0 - 2.6, v1 + 2.6):
             if rng.random() < 0.4:
-                park_row(cv, fr([[u0 + 3, vside + 0 * sgn]])[0], fr.theta, int((u1 - u0 - 6) // 6.5), 6.5,
+                park_row(cv, fr([[u0 + 3, vside]])[0], fr.theta, int((u1 - u0 - 6) // 6.5), 6.5,
                          fr.theta, 0.3)
     return {"targets": ["building", "water" if n_pool else "vehicle", "person"], "profile": "suburb"}
 
@@ -578,7 +578,6 @@ def coast(cv: Canvas, rng, look: Look) -> dict:
     wet = min(12.0, 0.1 * w)  # the wet-sand band; narrower in a small (drone) scene
     reserve_pads(cv, lambda x, y, rr: x > float(np.interp(y, shore[:, 1], shore[:, 0])) - wet - 2 - rr - 0.05 * w)
     sea = np.concatenate([shore, [[w + 50, h + 50], [w + 50, -50]]])
-    land = np.concatenate([shore, [[-50, h + 50], [-50, -50]]])
     cv.fill(np.concatenate([shore + [-wet, 0], [[w + 50, h + 50], [w + 50, -50]]]), "sand_wet", "soil", 0.0,
             blocking=True)
     cv.fill(sea, "water", "water", 0.0)
@@ -624,7 +623,6 @@ def coast(cv: Canvas, rng, look: Look) -> dict:
         x = float(np.interp(y, shore[:, 1], shore[:, 0])) + rng.uniform(60, 300)
         bl = rng.uniform(5, 12)
         boat(cv, x, y, bl, rng.uniform(0, 2 * math.pi))
-    _ = land
     return {"targets": ["person", "boat", "water"], "profile": "coast"}
 
 
