@@ -14,6 +14,7 @@ class DeferReason(StrEnum):
     dependency_unmet = "dependency_unmet"
     over_time_limit = "over_time_limit"
     dropped_optional = "dropped_optional"
+    payload_capacity = "payload_capacity"  # every capable UAV's payload bay is full where the task could go
 
 
 class ScheduleEntry(BaseModel):

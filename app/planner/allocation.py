@@ -3,7 +3,8 @@
 Each operational UAV starts where it is and ends at its own home. Dimensions:
 energy (per-UAV transit, capacity battery − reserve, the leg home included, so every
 whole route keeps its reserve), time (service times, waiting allowed, maximum route
-duration, makespan) and, when replanning, reassignments. Disjunction penalties make
+duration, makespan), when replanning, reassignments, and the load on board when tasks carry one
+(the payload bay, app/domain/load.py). Disjunction penalties make
 required work strongly preferred and drop optional work first, priority-weighted.
 Integer units: centimetres, deciseconds, micro-battery.
 """
@@ -18,6 +19,7 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from app.domain.checks import coupled_pairs, precedence_edges
+from app.domain.load import LOAD_KINDS, bay, load_transits
 from app.planner import decompose, warmstart
 from app.planner.feasibility import Feasibility
 from app.planner.insertion import insert_missing
@@ -134,6 +136,7 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
             for v in range(n_veh):
                 time_dim.SetQuadraticCostSoftSpanUpperBoundForVehicle(pywrapcp.BoundCost(0, 1), v)
 
+    _add_load_dimension(routing, feas, vehicles, tasks, n)
     index_of = {t: manager.NodeToIndex(i) for i, t in enumerate(task_ids)}
     penalties = {t.id: drop_penalty(t.required, t.priority, config) for t in tasks}
     edges = [] if config.ignore_capabilities else [
@@ -246,6 +249,28 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
     dropped = [t for t in task_ids if t not in planned]
     return Allocation(routes, dropped, solution.ObjectiveValue() / CM, status, solve_s, build_s, warm, timed_out,
                       seed_s, seed_steps)
+
+
+def _add_load_dimension(routing, feas: Feasibility, vehicles: list, tasks: list, n_nodes: int) -> None:
+    """The payload bay as a capacity (app/domain/load.py): + at a pickup, - at its delivery, a delivery with no
+    pickup on the route on board from the start (the start's load is free within the bay). Only when some task
+    carries a load, so instances without deliveries keep their model."""
+    if not any(t.kind in LOAD_KINDS for t in tasks):
+        return
+    ids = {t.id for t in tasks}
+    partner = {}
+    for first, second in coupled_pairs(feas.problem.tasks):
+        if first in ids and second in ids:
+            partner[first], partner[second] = second, first
+    callbacks: dict[tuple, int] = {}
+    per_vehicle = []
+    for uav in vehicles:
+        transits = load_transits(uav, tasks, partner)
+        key = tuple(transits)
+        if key not in callbacks:
+            callbacks[key] = routing.RegisterUnaryTransitVector(transits + [0] * (n_nodes - len(tasks)))
+        per_vehicle.append(callbacks[key])
+    routing.AddDimensionWithVehicleTransitAndCapacity(per_vehicle, 0, [bay(u) for u in vehicles], False, "load")
 
 
 def search_limit_s(config: PlannerConfig, n_tasks: int) -> float:

@@ -3,7 +3,7 @@
 A residual warm start holds the previous routes; work orphaned by a failed or recalled
 UAV is not in them, and greedy descent under a short limit often leaves it out. Inserting
 it first (each task, or coupled pair as one block, where it adds least distance while the
-route keeps its energy reserve and duration limit) hands the solver a complete solution
+route keeps its energy reserve, duration limit and payload bay) hands the solver a complete solution
 to improve. Tasks in a precedence relation are left to the solver: placing them needs the
 timing across routes that only its time dimension sees.
 """
@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.domain.checks import coupled_pairs, precedence_edges
+from app.domain.load import LOAD_KINDS, over_capacity
 from app.planner.feasibility import Feasibility
 
 ENERGY_MARGIN = 1e-4  # battery fraction
@@ -42,6 +43,7 @@ def insert_missing(
     dist = feas.distance_matrix(keys)
     first_of = {b: a for a, b in coupled_pairs(problem.tasks)}
     second_of = {a: b for a, b in coupled_pairs(problem.tasks)}
+    partner = {**first_of, **second_of}
     # explicit 'after' relations only: a coupling's order is kept by inserting it as one block
     after_edges = precedence_edges(problem.tasks, pairs=[])
     related = {t for edge in after_edges for t in edge}
@@ -81,6 +83,7 @@ def insert_missing(
         if any(p not in planned and p not in problem.completed for b in block for p in preds.get(b, ())):
             continue
         block_tasks = [problem.task(b) for b in block]
+        carries = any(t.kind in LOAD_KINDS for t in block_tasks)
         block_nodes = [pos[("task", b)] for b in block]
         inner = float(sum(dist[a, b] for a, b in zip(block_nodes, block_nodes[1:])))
         best: tuple[float, str, int] | None = None
@@ -115,6 +118,9 @@ def insert_missing(
                     break  # sorted by added length: later positions cost more energy
                 if duration + model.travel_time(uav, extra) + service_t > max_route_duration_s - 1.0:
                     break
+                if carries and over_capacity(uav, [problem.task(t) for t in routes[uav.id][:k] + block
+                                                   + routes[uav.id][k:]], partner) is not None:
+                    continue  # the bay is full there: a later, dearer position may still fit
                 if best is None or extra < best[0]:
                     best = (extra, uav.id, int(k))
                 break

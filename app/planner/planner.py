@@ -1,4 +1,4 @@
-"""The planning pipeline: feasibility -> allocation -> repair -> expansion -> deferred reasons.
+"""The planning pipeline: feasibility -> allocation -> repair -> payload bays -> expansion -> deferred reasons.
 
 ``plan_mission`` never raises for an infeasible instance: it returns the maximum feasible
 partial plan with a reason for every task left out. The caller validates the plan
@@ -12,7 +12,9 @@ import time
 from dataclasses import dataclass, field
 
 from app.domain.checks import coupled_pairs, precedence_edges
+from app.domain.load import LOAD_KINDS, over_capacity
 from app.domain.plan import DeferReason, Deferred, Plan
+from app.domain.tasks import TaskKind
 from app.planner.allocation import Allocation, allocate
 from app.planner.deconfliction import deconflict
 from app.planner.feasibility import Feasibility, analyse
@@ -55,6 +57,46 @@ def repair_dependencies(problem: PlanningProblem, routes: dict[str, list[str]]) 
             routes[uav_id] = [t for t in route if t not in drop]
 
 
+def fit_payload_bays(problem: PlanningProblem, routes: dict[str, list[str]]) -> dict[str, str]:
+    """Remove, route by route, the load that overfills a UAV's payload bay (app/domain/load.py), a coupling's two
+    halves together, until every route fits. The allocation's load dimension and cheapest insertion keep bays
+    already; this is the guarantee behind them (a lone pickup before a delivery loaded at home is the case the
+    dimension's free start load cannot see). Returns removed task -> why."""
+    partner = {}
+    for first, second in coupled_pairs(problem.tasks):
+        partner[first], partner[second] = second, first
+    removed: dict[str, str] = {}
+    for uav_id, route in routes.items():
+        uav = problem.fleet.get(uav_id)
+        while route and (k := over_capacity(uav, [problem.task(t) for t in route], partner)) is not None:
+            order = [problem.task(t) for t in route]
+            if k < 0:  # overfull at take-off: the last delivery carried from home goes
+                before = {t: i for i, t in enumerate(route)}
+                victim = next(t.id for t in reversed(order) if t.kind == TaskKind.deliver
+                              and before.get(partner.get(t.id, ""), len(route)) > before[t.id])
+            else:  # the latest load taken on up to the overfull point
+                victim = next(t.id for t in reversed(order[: k + 1]) if t.kind in LOAD_KINDS)
+            drop = {victim, partner.get(victim, victim)}
+            for t in drop:
+                removed[t] = f"{uav_id}'s payload bay is full there"
+            route[:] = [t for t in route if t not in drop]
+    return removed
+
+
+def _fits_somewhere(problem: PlanningProblem, uav, route: list[str], task_id: str,
+                    pairs: list[tuple[str, str]]) -> bool:
+    """Whether ``task_id`` (with its coupling's other half next to it, in the coupling's order) fits ``uav``'s bay
+    anywhere in ``route``."""
+    partner = {a: b for a, b in pairs} | {b: a for a, b in pairs}
+    block = [task_id]
+    for first, second in pairs:
+        if task_id in (first, second) and partner[task_id] not in route:
+            block = [first, second]
+            break
+    return any(over_capacity(uav, [problem.task(t) for t in route[:k] + block + route[k:]], partner) is None
+               for k in range(len(route) + 1))
+
+
 def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str,
                    timed_out: bool) -> tuple[DeferReason, str]:
     """Why a plannable task is not in any route, from the routes' remaining budgets and whether the
@@ -66,6 +108,12 @@ def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str
     model = problem.energy_model
     energy_blocked = time_blocked = 0
     candidates = feas.feasible_uavs(task_id)
+    if task.kind in LOAD_KINDS and candidates:
+        pairs = coupled_pairs(problem.tasks)
+        if not any(_fits_somewhere(problem, problem.fleet.get(u), routes.get(u, []), task_id, pairs)
+                   for u in candidates):
+            return DeferReason.payload_capacity, ("every capable UAV's payload bay is full on its route (a route is one "
+                                                  "trip: a load taken at home is not topped up mid-mission)")
     for uav_id in candidates:
         uav = problem.fleet.get(uav_id)
         keys = [("start", uav_id), *(("task", t) for t in routes.get(uav_id, [])), ("home", uav_id)]
@@ -125,6 +173,10 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
                                            weight_route=config.weight_route,
                                            max_route_duration_s=config.max_route_duration_s)
 
+    bay_removed = fit_payload_bays(problem, routes) if not config.ignore_capabilities else {}
+    if bay_removed:
+        removed.update(repair_dependencies(problem, routes))
+
     t1 = time.perf_counter()
     expanded = expand_routes(feas, routes, start_s=problem.mission_time_s)
     warnings: list[str] = []
@@ -142,7 +194,9 @@ def plan_mission(problem: PlanningProblem, config: PlannerConfig) -> PlanOutcome
     for task_id in feas.plannable:
         if task_id in planned:
             continue
-        if task_id in removed:
+        if task_id in bay_removed:
+            deferred.append(Deferred(task=task_id, reason=DeferReason.payload_capacity, detail=bay_removed[task_id]))
+        elif task_id in removed:
             deferred.append(Deferred(task=task_id, reason=DeferReason.dependency_unmet,
                                      detail=f"needs {removed[task_id]}, which was not planned"))
         else:

@@ -2,7 +2,8 @@
 grids, sharing no bookkeeping with the allocator.
 
 Checks: every segment obstacle-free on the inflated grid (escape legs from a start or
-home inside the margin on the uninflated grid), capabilities and payload, energy with the
+home inside the margin on the uninflated grid), capabilities and payload, the load on board within
+the payload bay (app/domain/load.py's rule, counted here on its own), energy with the
 reserve over the whole flight-model timeline (take-off, legs, hover while waiting, landing),
 precedence by time, arrivals and route durations the vehicle can fly (app.domain.flight),
 couplings (same UAV, in order), failed UAVs idle, each task at most once and actually
@@ -25,8 +26,9 @@ from app.domain.checks import coupled_pairs
 from app.domain.energy import EnergyModel, default_energy_model, route_overhead, starts_airborne
 from app.domain.fleet import Fleet
 from app.domain.grid import UNCERTAIN, OccupancyGrid
+from app.domain.load import bay, unit_load
 from app.domain.plan import Plan
-from app.domain.tasks import Task
+from app.domain.tasks import Task, TaskKind
 
 TOLERANCE_M = 1e-3
 TIME_EPS = 1e-3
@@ -81,6 +83,7 @@ def validate_plan(
     done_end = completed_end_s or {}
     out: list[Violation] = []
     where: dict[str, tuple[str, int]] = {}
+    first_of = {second: first for first, second in coupled_pairs(tasks)}
     end_of: dict[str, float] = {}
     start_of: dict[str, float] = {}
     for route in plan.routes:
@@ -150,6 +153,8 @@ def validate_plan(
             out.append(Violation("schedule", uav.id, None, "schedule order differs from task order"))
         else:
             out.extend(_timing(route, uav, model, by_id, airborne=airborne, lands=lands, flies=flies))
+        if check_capabilities:
+            out.extend(_payload_bay(uav, [by_id[t] for t in route.tasks if t in by_id], first_of))
         reserve = fleet.reserve_of(uav)
         if uav.battery - spent < reserve - 1e-9:
             out.append(Violation("energy", uav.id, None,
@@ -183,6 +188,37 @@ def validate_plan(
             out.append(Violation("coupling", a[0], second, f"{first} on {a[0]} but {second} on {b[0]}"))
         elif a[1] > b[1]:
             out.append(Violation("coupling", a[0], second, f"{second} is flown before {first}"))
+    return out
+
+
+def _payload_bay(uav, order: list[Task], first_of: dict[str, str]) -> list[Violation]:
+    """The load on board never above the UAV's bay (app/domain/load.py's units): a delivery whose pickup this
+    route does not fly before it is on board from take-off; a pickup adds its load until its delivery."""
+    position = {t.id: k for k, t in enumerate(order)}
+    by_id = {t.id: t for t in order}
+    carried = {}  # task whose load is on board -> its weight in bay units
+    for task in order:
+        first = first_of.get(task.id)
+        if task.kind == TaskKind.deliver and (first is None or position.get(first, len(order)) > position[task.id]):
+            carried[task.id] = unit_load(uav, task)
+    second_of = {f: t for t, f in first_of.items()}
+    cap = bay(uav)
+    out = []
+    if sum(carried.values()) > cap:
+        out.append(Violation("payload_bay", uav.id, None, f"takes off with {sum(carried.values())} of {cap} bay units"))
+    for task in order:
+        if task.kind == TaskKind.pickup:
+            second = second_of.get(task.id)
+            second = second if second in by_id else None
+            weight = unit_load(uav, task)
+            if second is not None:
+                weight = max(weight, unit_load(uav, by_id[second]))
+            carried[second or task.id] = weight
+            if sum(carried.values()) > cap:
+                out.append(Violation("payload_bay", uav.id, task.id,
+                                     f"carries {sum(carried.values())} of {cap} bay units after it"))
+        elif task.kind == TaskKind.deliver:
+            carried.pop(task.id, None)
     return out
 
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.domain.checks import coupled_pairs, precedence_edges
+from app.domain.load import LOAD_KINDS
 from app.planner.feasibility import Feasibility
 from app.planner.legtime import time_matrix
 
@@ -43,10 +44,12 @@ def available() -> bool:
 
 
 def free_tasks(feas: Feasibility) -> list[str]:
-    """Plannable tasks in no coupling and no precedence relation."""
+    """Plannable tasks in no coupling and no precedence relation that carry no load (a delivery loaded at home
+    fills a payload bay PyVRP does not model; the allocation's load dimension places it)."""
     problem = feas.problem
     related = {t for edge in precedence_edges(problem.tasks) for t in edge}
     related |= {t for pair in coupled_pairs(problem.tasks) for t in pair}
+    related |= {t.id for t in problem.tasks if t.kind in LOAD_KINDS}
     return [t for t in feas.plannable if t not in related]
 
 

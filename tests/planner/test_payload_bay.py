@@ -1,0 +1,99 @@
+"""The payload bay (app/domain/load.py): the planner never loads a UAV beyond it, the independent validator rejects
+a plan that does (issue 12, session 9)."""
+
+from __future__ import annotations
+
+from app.domain.fleet import UAV, Fleet
+from app.domain.load import bay, over_capacity, unit_load
+from app.domain.plan import DeferReason, Plan, Route
+from app.planner.planner import fit_payload_bays
+from app.planner.problem import PlanningProblem
+from app.planner.validator import validate_plan
+from app.services.pipeline import plan_tasks
+from tests.factories import open_grids, point_task, settings
+
+
+def carrier(payload_kg: float = 0.0, uid: str = "C", x: float = 2.0) -> UAV:
+    return UAV(id=uid, capabilities=["payload"], position=(x, 2.0), speed_mps=4.0, energy_per_m=0.002,
+               payload_kg=payload_kg)
+
+
+def pair(k: int, weight: float = 0.0, src=(10.0, 10.0), dst=(30.0, 30.0)):
+    pick = point_task(f"p{k}", *src, kind="pickup", capabilities=["payload"], payload_kg=weight)
+    drop = point_task(f"d{k}", *dst, kind="deliver", capabilities=["payload"], payload_kg=weight, pair=f"p{k}")
+    return [pick, drop]
+
+
+def test_a_unit_of_unknown_weight_fills_the_bay():
+    uav = carrier(2.0)
+    (pick, _drop) = pair(0)
+    assert unit_load(uav, pick) == bay(uav) == 2000
+    (light, _) = pair(1, weight=0.5)
+    assert unit_load(uav, light) == 500
+    assert unit_load(carrier(0.0), light) == bay(carrier(0.0)) == 1  # a UAV stating no capacity: one a trip
+    assert unit_load(uav, point_task("look", 5, 5)) == 0
+
+
+def test_the_route_load_counts_home_loads_and_pairs():
+    uav = carrier(2.0)
+    tasks = {t.id: t for t in [*pair(0, 1.0), *pair(1, 1.0), *pair(2, 1.0)]}
+    partner = {f"p{k}": f"d{k}" for k in range(3)} | {f"d{k}": f"p{k}" for k in range(3)}
+    order = lambda ids: [tasks[i] for i in ids]
+    assert over_capacity(uav, order(["p0", "p1", "d0", "d1"]), partner) is None  # 2 kg in a 2 kg bay
+    assert over_capacity(uav, order(["p0", "p1", "p2", "d0"]), partner) == 2  # the third kilogram
+    # deliveries whose pickups this route does not fly are on board from take-off
+    assert over_capacity(uav, order(["d0", "d1", "d2"]), {}) == -1
+
+
+def test_the_validator_rejects_an_overfull_bay():
+    """Two units of unknown weight on board at once: a payload_bay violation; one after the other: valid."""
+    s = settings()
+    fleet = Fleet(uavs=[carrier(2.0)])
+    tasks = [*pair(0), *pair(1)]
+    outcome, violations = plan_tasks(name="bay", fleet=fleet, tasks=tasks, grids=open_grids(s=s), settings=s)
+    assert violations == []
+    (route,) = outcome.plan.routes
+    for k in range(0, 4, 2):  # the planner flies each pickup straight to its delivery
+        assert outcome.plan.routes[0].tasks[k].startswith("p") and route.tasks[k + 1] == "d" + route.tasks[k][1:]
+    bad = route.model_copy(update={"tasks": ["p0", "p1", "d0", "d1"]})
+    found = _bay_violations(bad, fleet, tasks, s)
+    assert found and all(v.uav == "C" for v in found)
+
+
+def _bay_violations(route: Route, fleet, tasks, s):
+    grids = open_grids(s=s)
+    return [v for v in validate_plan(Plan(routes=[route]), fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw)
+            if v.kind == "payload_bay"]
+
+
+def test_the_validator_rejects_two_home_loads_of_unknown_weight():
+    s = settings()
+    fleet = Fleet(uavs=[carrier(2.0)])
+    drops = [point_task(f"d{k}", 20 + k, 20, kind="deliver", capabilities=["payload"]) for k in range(2)]
+    outcome, violations = plan_tasks(name="home", fleet=fleet, tasks=drops, grids=open_grids(s=s), settings=s)
+    assert violations == []
+    assert len(outcome.plan.assignment()) == 1  # one a route: nothing reloads it at home mid-mission
+    assert [d.reason for d in outcome.plan.deferred] == [DeferReason.payload_capacity]
+    route = outcome.plan.routes[0]
+    both = route.model_copy(update={"tasks": ["d0", "d1"]})
+    assert _bay_violations(both, fleet, drops, s)
+
+
+def test_known_weights_share_a_trip():
+    """Half-kilogram units in a 2 kg bay: the planner may carry several at once and stays valid."""
+    s = settings()
+    fleet = Fleet(uavs=[carrier(2.0)])
+    tasks = [t for k in range(4) for t in pair(k, 0.5)]
+    outcome, violations = plan_tasks(name="light", fleet=fleet, tasks=tasks, grids=open_grids(s=s), settings=s)
+    assert violations == [] and not outcome.plan.deferred
+
+
+def test_fit_payload_bays_removes_an_overload_with_its_pair():
+    s = settings()
+    grids = open_grids(s=s)
+    fleet = Fleet(uavs=[carrier(2.0)])
+    tasks = [*pair(0), *pair(1), point_task("d9", 5, 30, kind="deliver", capabilities=["payload"])]
+    problem = PlanningProblem(fleet=fleet, tasks=tasks, grid=grids.planning, fine=grids.fine, raw=grids.raw)
+    routes = {"C": ["p0", "p1", "d9", "d0", "d1"]}  # d9 is on board from take-off: no room for either pair
+    removed = fit_payload_bays(problem, routes)
+    assert routes["C"] == ["d9"] and set(removed) == {"p0", "d0", "p1", "d1"}
