@@ -30,6 +30,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"{sum(1 for r in plan.routes if r.tasks)} UAVs, {len(plan.deferred)} deferred, makespan {plan.makespan_s:.1f} s "
             f"-> {Path(args.out) / 'plan.json'}"
         )
+        for delivery in mission.deliveries:
+            print(f"delivery {delivery['line']}")
         for warning in plan.warnings:
             print(f"warning: {warning}", file=sys.stderr)
     else:

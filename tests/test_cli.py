@@ -46,6 +46,30 @@ def test_plan_writes_plan_semantic_and_occupancy(tmp_path, capsys, monkeypatch):
     get_settings.cache_clear()
 
 
+def test_plan_flies_five_sandbags_as_five_and_says_so(tmp_path, capsys, monkeypatch):
+    """Issue 12: `agenticswarm plan` on 'Deliver five sandbags to the pond.' plans five units and prints the count."""
+    monkeypatch.setenv("AGENTICSWARM_SOLVER_DETERMINISTIC", "true")
+    monkeypatch.setenv("AGENTICSWARM_SOLVER_TIME_LIMIT_S", "1")
+    from app.config import get_settings
+
+    get_settings.cache_clear()
+    scene = tmp_path / "pond"
+    scene.mkdir()
+    fleet = yard_fleet().model_dump(mode="json")
+    fleet["uavs"][2]["energy_per_m"] = 0.001  # Heavy_1, the one payload UAV: five trips on one battery
+    scenario = {"name": "pond", "meters_per_pixel": MPP, "instruction": "Deliver five sandbags to the pond.",
+                "fleet": fleet}
+    (scene / "scenario.json").write_text(json.dumps(scenario))
+    (scene / "semantic.json").write_text(yard_map().model_dump_json())
+    assert main(["plan", str(scene), "--out", str(tmp_path / "out")]) == 0
+    plan = json.loads((tmp_path / "out" / "plan.json").read_text())
+    drops = [t["id"] for t in plan["tasks"] if t["kind"] == "deliver"]
+    planned = {t for r in plan["plan"]["routes"] for t in r["tasks"]}
+    assert len(drops) == 5 and set(drops) <= planned and plan["validation"]["violations"] == []
+    assert "delivery deliver_water: 5 of 5 sandbags to pond" in capsys.readouterr().out
+    get_settings.cache_clear()
+
+
 def test_plan_rejects_a_bad_fleet_with_one_line(tmp_path, capsys):
     scene = _write_yard(tmp_path / "bad")
     data = json.loads((scene / "scenario.json").read_text())

@@ -7,17 +7,25 @@ one (a single first leaf is replicated per second leaf: one water collection per
 sources, each second leaf gets its nearest). Names and qualifiers narrow the matches (selection.py);
 an entity the map lacks is reported in ``missing`` and, when a ``find_entity`` hook is given, looked
 for by targeted grounding first. Standoff tasks get an approach hint toward the fleet.
+
+A delivery of several things (``item_count`` n > 1: "five sandbags to the levee") is flown as n units, each a
+pickup/delivery pair: the units go round the destinations, each takes its load from a source of its own where the
+map has enough (the nearest to its destination first; a source the map shows fewer of is taken to hold several),
+and with no source on the map from the home pad nearest its destination (a depot: each trip loads there). How many
+units a UAV carries at once is the planner's payload bay (app/domain/load.py). The units expanded are capped by
+what the fleet can carry in one mission and by ``max_leaves``; the cut is said in ``notes`` and ``deliveries``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from app.domain.fleet import Fleet
+from app.domain.fleet import UAV, Fleet
+from app.domain.load import bay, unit_load
 from app.domain.masks import object_mask
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING, Planning, normalise_label, planning_of
@@ -25,12 +33,16 @@ from app.domain.semantic import SemanticMap, SemanticObject
 from app.domain.tasks import Task, TaskKind, TaskTarget
 from app.errors import GroundingError
 from app.mission.capabilities import infer_capabilities, service_defaults
+from app.mission.phrases import singular, word_number
 from app.mission.selection import Selection, by_class_and_name, name_matches, nearest_first, select
 
 AREA_KINDS = frozenset({TaskKind.scan, TaskKind.patrol})
 DEFAULT_PATCH_M = 10.0
 MIN_PATCH_COVER = 0.2
 DEFAULT_NEAR_M = 10.0
+#: units a mission's deliveries expand into at most when no leaf budget is given (two leaves each: the default
+#: AGENTICSWARM_MAX_LEAF_TASKS of 300; a task_insert during a run is grounded with no budget of its own)
+MAX_UNITS = 150
 
 #: targeted grounding: a label -> objects perception found for it (the perception protocol's call)
 FindEntity = Callable[[str], Sequence[SemanticObject]]
@@ -51,6 +63,21 @@ class GroundingResult:
     notes: list[str] = field(default_factory=list)
     #: pickups grounding added for deliveries whose words named no source (:func:`draft_pickups`)
     drafted: list[TaskSpec] = field(default_factory=list)
+    #: each delivery of several things: what was asked and which units were expanded (:func:`delivery_lines`)
+    deliveries: list[Delivery] = field(default_factory=list)
+
+
+@dataclass
+class Delivery:
+    """A delivery of ``asked`` things flown as units: ``leaves`` are the delivery leaves of the units expanded (their
+    pickups are paired with them); ``cut`` says why fewer than asked were expanded."""
+
+    spec: str
+    item: str
+    destination: str
+    asked: int
+    leaves: list[str] = field(default_factory=list)
+    cut: str | None = None
 
 
 @dataclass(frozen=True)
@@ -188,7 +215,11 @@ def carried_class(item: str | None) -> str | None:
     place or a region."""
     if not item or not item.strip():
         return None
-    cls = normalise_label(item)
+    said = _said(item)  # 'five sandbags' is a sandbag: the number is the delivery's item_count
+    cls = normalise_label(said)
+    if cls not in CLASS_PLANNING:
+        words = said.split()
+        cls = normalise_label(" ".join([*words[:-1], singular(words[-1].lower())]))
     if cls in CLASS_PLANNING and (CLASS_PLANNING[cls] != Planning.uncertain or cls == "person"):
         return None
     return cls
@@ -216,7 +247,8 @@ def draft_pickups(spec: MissionSpec, semantic_map: SemanticMap, existing_ids: Se
         sources = [o for o in semantic_map.objects if normalise_label(o.label) == cls and o.id not in own]
         sources = [o for o in sources if name_matches(o, item.item or "")] or sources
         if not sources:
-            notes.append(f"{item.id}: no {item.item!r} on the map and no source stated: it is loaded at home")
+            home = ("each trip loads at a home pad" if (item.item_count or 0) > 1 else "it is loaded at home")
+            notes.append(f"{item.id}: no {item.item!r} on the map and no source stated: {home}")
             continue
         base = f"pickup_{cls}"[:80]
         pid, c = base, 1
@@ -225,7 +257,7 @@ def draft_pickups(spec: MissionSpec, semantic_map: SemanticMap, existing_ids: Se
             pid = f"{base}_{c}"
         used.add(pid)
         pickup = TaskSpec(id=pid, kind=TaskKind.pickup, object_ids=[o.id for o in sources],
-                          count=item.item_count if (item.item_count or 0) > 1 else None,
+                          count=None,  # several things: each unit takes its own source (ground_mission)
                           capabilities=item.capabilities, priority=item.priority, required=item.required,
                           after=list(item.after), payload_kg=item.payload_kg, uavs=item.uavs, item=item.item,
                           source=item.source)
@@ -240,6 +272,180 @@ def draft_pickups(spec: MissionSpec, semantic_map: SemanticMap, existing_ids: Se
     return spec.model_copy(update={"tasks": tasks}), drafted, notes
 
 
+def _said(item: str | None) -> str:
+    """What a delivery carries, without the number the words gave ('five sandbags' -> 'sandbags')."""
+    words = (item or "").split()
+    if len(words) > 1 and word_number(words[0].lower()) is not None:
+        words = words[1:]
+    if len(words) > 2 and words[0].lower() in ("a", "an") and words[1].lower() in ("couple", "few", "dozen", "pair") \
+            and words[2].lower() == "of":
+        words = words[3:]
+    return " ".join(words) or "loads"
+
+
+def _capable(fleet: Fleet, item: TaskSpec, caps: Iterable[str]) -> list[UAV]:
+    """Operational UAVs that may fly a unit of ``item``: allowed, with the capabilities and the payload it needs."""
+    need = set(caps)
+    return [u for u in fleet.uavs if u.operational and (item.uavs is None or u.id in item.uavs)
+            and need <= set(u.capabilities) and item.payload_kg <= u.payload_kg + 1e-9]
+
+
+def _probe(item: TaskSpec) -> Task:
+    return Task(id="unit", kind=TaskKind.deliver, target=TaskTarget(position=(0.0, 0.0)), payload_kg=item.payload_kg)
+
+
+def _home_pads(uavs: Sequence[UAV]) -> list[_Target]:
+    """The home pads of ``uavs``, one per place: where a load 'loaded at home' is taken on each trip."""
+    pads: dict[tuple[float, float], _Target] = {}
+    for uav in uavs:
+        x, y = uav.home_point
+        pads.setdefault((round(x, 2), round(y, 2)), _Target(f"home_{uav.id}", (float(x), float(y)), None, None, None))
+    return list(pads.values())
+
+
+def _fleet_units(uavs: Sequence[UAV], fleet: Fleet, item: TaskSpec, dests: Sequence[_Target],
+                 sources: Sequence[_Target]) -> tuple[int | None, str]:
+    """An upper bound on the units ``uavs`` can fly in one mission (None: no bound), and how it was reckoned: per UAV
+    the units a trip carries (its bay over a unit's load) times the trips its battery above the reserve allows, a
+    trip costing at least the two services' energy and the straight way from the nearest source to the nearest
+    destination and back (never less than it costs, so the bound never cuts a unit that could fly)."""
+    probe = _probe(item)
+    d_min = min(math.hypot(a.position[0] - b.position[0], a.position[1] - b.position[1]) for a in dests for b in sources)
+    service = sum(spec_energy if spec_energy is not None else service_defaults(kind)[1]
+                  for kind, spec_energy in ((TaskKind.pickup, None), (TaskKind.deliver, item.service_energy)))
+    total, per_trip = 0, []
+    for uav in uavs:
+        carry = max(bay(uav) // max(unit_load(uav, probe), 1), 1)
+        per_trip.append(carry)
+        cycle = service + 2 * d_min * uav.energy_per_m
+        if cycle <= 0:
+            return None, ""
+        left = uav.battery - fleet.reserve_of(uav)
+        total += carry * (math.floor(left / cycle) + 1 if left > 0 else 0)
+    carries = f"{min(per_trip)}" if min(per_trip) == max(per_trip) else f"{min(per_trip)}-{max(per_trip)}"
+    return total, (f"the fleet can carry at most {total} in one mission ({len(uavs)} capable UAV{'s' if len(uavs) > 1 else ''}, {carries} a trip, "
+                   f"the trips their batteries allow)")
+
+
+def _spread(dests: Sequence[_Target], n: int) -> list[_Target]:
+    """``n`` units over the destinations in turn (the first ones get one more when n does not divide), numbered
+    u1..un: each unit is a target of its own."""
+    k = len(dests)
+    shares = [n // k + (1 if i < n % k else 0) for i in range(k)]
+    units, u = [], 0
+    for dest, share in zip(dests, shares):
+        for _ in range(share):
+            u += 1
+            units.append(replace(dest, key=f"{dest.key}.u{u}"))
+    return units
+
+
+def _unit_sources(sources: Sequence[_Target], units: Sequence[_Target], *, distinct: bool = True
+                  ) -> tuple[list[_Target], int]:
+    """Each unit's source: one of its own while the map has enough, the nearest to its destination first, then
+    the nearest again (a source shown fewer times than asked is taken to hold several); not ``distinct`` (home
+    pads, which hold the whole load): always the nearest. Keys follow the units' numbers. Returns the sources and
+    how many units took a source again."""
+    free, out, again = (list(sources) if distinct else []), [], 0
+    for unit in units:
+        src = _nearest(free or list(sources), unit)
+        if free:
+            free.remove(src)
+        else:
+            again += 1
+        out.append(replace(src, key=f"{src.key}.{unit.key.rsplit('.', 1)[-1]}"))
+    return out, again
+
+
+def _expand_units(spec: MissionSpec, targets: dict[str, list[_Target]], fleet: Fleet, result: GroundingResult,
+                  max_leaves: int | None, used: set[str],
+                  capability_table: Mapping[tuple[str, str], Sequence[str]] | None) -> tuple[MissionSpec, set[str]]:
+    """Deliveries of several things as units (module doc): rewrites ``targets`` of each such delivery and its pickup
+    (drafting a pickup at the home pads when the load has no source on the map). Returns the spec with those pickups
+    and the ids whose targets are already paired unit to unit."""
+    several = [d for d in spec.tasks if d.kind == TaskKind.deliver and (d.item_count or 0) > 1 and targets[d.id]]
+    if not several:
+        return spec, set()
+    by_id = {t.id: t for t in spec.tasks}
+    own = {d.id for d in several} | {d.pair_with for d in several if d.pair_with}
+    others = sum(len(targets[t.id]) for t in spec.tasks if t.id not in own)
+    budget = MAX_UNITS if max_leaves is None else max((max_leaves - others) // 2, 0)
+    tasks, handled = list(spec.tasks), set()
+    for d in several:
+        n, dests = int(d.item_count or 1), targets[d.id]
+        pickup = by_id.get(d.pair_with) if d.pair_with else None
+        caps = d.capabilities if d.capabilities is not None else infer_capabilities(d.kind, dests[0].label or d.target_class,
+                                                                                   capability_table)
+        uavs = _capable(fleet, d, caps)
+        if pickup is not None:
+            sources = targets[pickup.id]
+            if not sources:
+                continue  # the pairing says its pickup found nothing
+        elif uavs:
+            sources = _home_pads(uavs)
+        else:
+            continue  # no UAV can fly it: one leaf a destination, deferred with its reason by the planner
+        bound, how = _fleet_units(uavs, fleet, d, dests, sources) if uavs else (0, "no capable UAV")
+        limit = min(n, budget if bound is None else min(bound, budget))
+        cut = None
+        if limit < n:
+            cut = how if bound is not None and bound <= budget else (
+                f"the mission's leaf budget ({max_leaves} leaf tasks) leaves room for {budget}" if max_leaves is not None
+                else f"at most {MAX_UNITS} units are expanded in one mission")
+            result.notes.append(f"{d.id}: {limit} of {n} {_said(d.item)} expanded into units: {cut}")
+        budget -= limit
+        units = _spread(dests, limit) if limit else []
+        stated = pickup is not None
+        if pickup is None:
+            base = f"load_{d.id}"[:90]
+            pid, c = base, 1
+            while pid in used:
+                c += 1
+                pid = f"{base}_{c}"
+            used.add(pid)
+            pickup = TaskSpec(id=pid, kind=TaskKind.pickup, capabilities=d.capabilities, priority=d.priority,
+                              required=d.required, after=list(d.after), payload_kg=d.payload_kg, uavs=d.uavs,
+                              item=d.item, source=d.source)
+            tasks.append(pickup)
+            tasks[tasks.index(by_id[d.id])] = d.model_copy(update={"pair_with": pid})
+            result.drafted.append(pickup)
+            pads = ", ".join(t.key for t in sources[:5]) + (" ..." if len(sources) > 5 else "")
+            result.notes.append(f"{d.id}: {_said(d.item)} are loaded at the home pad nearest each destination "
+                                f"({pads}), one trip after another, as {pid!r}")
+        picks, again = _unit_sources(sources, units, distinct=stated)
+        if again and stated:
+            result.notes.append(f"{d.id}: {again} of {len(units)} units are taken again at a source already used (the "
+                                f"map shows {len(sources)} for {_said(d.item)!r}; a source is taken to hold several)")
+        targets[d.id], targets[pickup.id] = units, picks
+        handled |= {d.id, pickup.id}
+        where = d.name or d.target_class or ",".join(d.object_ids or []) or "the point"
+        result.deliveries.append(Delivery(d.id, _said(d.item), where, n, cut=cut))
+    return spec.model_copy(update={"tasks": tasks}), handled
+
+
+def delivery_lines(deliveries: Sequence[Delivery], plan, done: Iterable[str] = ()) -> list[dict]:
+    """Per delivery of several things: how many of those asked the plan flies, and why the others are not
+    ("deliver_levee: 5 of 5 sandbags to levee"). ``done``: units already delivered (a replan keeps them)."""
+    planned = {t for r in plan.routes for t in r.tasks} | set(done)
+    reason = {d.task: d.reason.value for d in plan.deferred}
+    out = []
+    for d in deliveries:
+        flown = [leaf for leaf in d.leaves if leaf in planned]
+        left = [leaf for leaf in d.leaves if leaf not in planned]
+        line = f"{d.spec}: {len(flown)} of {d.asked} {d.item} to {d.destination}"
+        why = []
+        if left:
+            counts: dict[str, int] = {}
+            for leaf in left:
+                counts[reason.get(leaf, "not planned")] = counts.get(reason.get(leaf, "not planned"), 0) + 1
+            why.append(f"{len(left)} deferred (" + ", ".join(f"{r}: {c}" for r, c in counts.items()) + ")")
+        if len(d.leaves) < d.asked:
+            why.append(f"{d.asked - len(d.leaves)} not expanded ({d.cut})")
+        out.append({"task": d.spec, "item": d.item, "to": d.destination, "asked": d.asked, "expanded": len(d.leaves),
+                    "planned": len(flown), "unplanned": left, "line": line + ("; " + "; ".join(why) if why else "")})
+    return out
+
+
 def ground_mission(
     spec: MissionSpec,
     semantic_map: SemanticMap,
@@ -251,11 +457,13 @@ def ground_mission(
     find_entity: FindEntity | None = None,
     near_m: float = DEFAULT_NEAR_M,
     capability_table: Mapping[tuple[str, str], Sequence[str]] | None = None,
+    max_leaves: int | None = None,
 ) -> GroundingResult:
     """Expand every spec item into leaf tasks; relations are mapped leaf to leaf.
 
     ``find_entity(label)`` is targeted grounding: asked for each entity the map lacks, its objects
     join the map for this mission (``discovered``). ``near_m`` [m] bounds 'near:' qualifiers.
+    ``max_leaves`` bounds the leaves deliveries of several things expand into (module doc).
     """
     spec_ids = {s.id for s in spec.tasks}
     for item in spec.tasks:
@@ -289,8 +497,11 @@ def ground_mission(
             found = len({t.object_id for t in targets[item.id]})
             result.missing.append((item.id, f"{item.count - found} more {item.name or what} ({item.count} asked)"))
 
+    used = {t.id for t in spec.tasks} | set(existing_ids)
+    spec, units = _expand_units(spec, targets, fleet, result, max_leaves, used, capability_table)
+
     # Pairs one to one: a single side is replicated; unequal sides meet their nearest.
-    seconds = [s for s in spec.tasks if s.pair_with and s.pair_with in targets]
+    seconds = [s for s in spec.tasks if s.pair_with and s.pair_with in targets and s.id not in units]
     nearest_sources = {d.id for d in drafted if d.count is None}  # one each, from the nearest (no count stated)
     unpaired: set[str] = set()
     for item in seconds:
@@ -314,6 +525,8 @@ def ground_mission(
 
     for item in spec.tasks:
         result.leaves[item.id] = [leaf_id(item.id, k, t) for k, t in enumerate(targets[item.id])]
+    for delivery in result.deliveries:
+        delivery.leaves = list(result.leaves[delivery.spec])
 
     centre = _fleet_centre(fleet)
     for item in spec.tasks:

@@ -154,7 +154,7 @@ def check_leaf_tasks(spec: MissionSpec, semantic_map: SemanticMap, *, fleet: Fle
     from app.mission.grounding import ground_mission
 
     grounded = ground_mission(spec, semantic_map, fleet=fleet, shape=shape, meters_per_pixel=meters_per_pixel,
-                              near_m=settings.grounding_near_m)
+                              near_m=settings.grounding_near_m, max_leaves=settings.max_leaf_tasks)
     if len(grounded.tasks) > settings.max_leaf_tasks:
         raise _over("leaf tasks after grounding the mission on the map", len(grounded.tasks),
                     settings.max_leaf_tasks, "AGENTICSWARM_MAX_LEAF_TASKS", "tasks")

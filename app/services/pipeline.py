@@ -22,7 +22,7 @@ from app.domain.semantic import SemanticMap
 from app.domain.tasks import Task
 from app.errors import InputError, PlanningError
 from app.mission.graph import build_mission_graph
-from app.mission.grounding import ground_mission
+from app.mission.grounding import delivery_lines, ground_mission
 from app.perception.occupancy import semantic_to_grid
 from app.perception.reduction import reduction_warning
 from app.planner.planner import PlanOutcome
@@ -93,6 +93,8 @@ class PlannedMission:
     missing: list[tuple[str, str]] = field(default_factory=list)
     graph: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    #: each delivery of several things: asked, expanded, planned, and a line saying so (grounding.delivery_lines)
+    deliveries: list[dict[str, Any]] = field(default_factory=list)
     georef: GeoReference | None = None  # the scene's geodetic pose: exports read it from plan.json
 
     def to_json(self) -> dict[str, Any]:
@@ -109,7 +111,8 @@ class PlannedMission:
                 "planning_resolution_m": self.grids.planning.resolution_m,
             },
             "graph": self.graph,
-            "grounding": {"missing": [{"task": t, "entity": e} for t, e in self.missing], "notes": self.notes},
+            "grounding": {"missing": [{"task": t, "entity": e} for t, e in self.missing], "notes": self.notes,
+                          "deliveries": self.deliveries},
             "validation": {"violations": [str(v) for v in self.violations]},
             "timings": {k: round(v, 4) for k, v in self.timings.items()},
             # what exports need besides the plan (agenticswarm export --plan plan.json): never a re-plan
@@ -243,7 +246,8 @@ def plan_semantic(
     timings = {"occupancy_s": time.perf_counter() - t_grid}
     t_ground = time.perf_counter()
     grounded = ground_mission(spec, semantic_map, fleet=fleet, shape=shape, meters_per_pixel=meters_per_pixel,
-                              find_entity=find_entity, near_m=settings.grounding_near_m)
+                              find_entity=find_entity, near_m=settings.grounding_near_m,
+                              max_leaves=settings.max_leaf_tasks)
     timings["grounding_s"] = time.perf_counter() - t_ground
     outcome, violations = plan_tasks(name=name, fleet=fleet, tasks=grounded.tasks, grids=grids, settings=settings)
     if violations:
@@ -256,6 +260,9 @@ def plan_semantic(
     timings["total_s"] = time.perf_counter() - t0
     outcome.plan.timings.update({k: round(v, 4) for k, v in timings.items()})
     outcome.plan.warnings.extend(fleet.capability_warnings())
+    deliveries = delivery_lines(grounded.deliveries, outcome.plan)
+    # a delivery of several things the plan does not carry in full says so, and which units and why
+    outcome.plan.warnings.extend(d["line"] for d in deliveries if d["planned"] < d["asked"])
     if grounded.discovered:
         semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *grounded.discovered]})
     feas = outcome.feasibility
@@ -264,7 +271,7 @@ def plan_semantic(
     return PlannedMission(
         name=name, semantic_map=semantic_map, mission=spec, tasks=grounded.tasks, fleet=fleet, grids=grids,
         plan=outcome.plan, outcome=outcome, violations=violations, meters_per_pixel=meters_per_pixel,
-        timings=timings, missing=grounded.missing, graph=graph.to_json(), notes=grounded.notes,
+        timings=timings, missing=grounded.missing, graph=graph.to_json(), notes=grounded.notes, deliveries=deliveries,
     )
 
 

@@ -44,7 +44,7 @@ async def execute_scenario(
                            avoid=spec.avoid)
     grids = build_grids(raw, settings)
     grounded = ground_mission(spec, semantic_map, fleet=scenario.fleet, shape=loaded.grid_shape,
-                              meters_per_pixel=scenario.meters_per_pixel)
+                              meters_per_pixel=scenario.meters_per_pixel, max_leaves=settings.max_leaf_tasks)
     overrides = dict(ABLATION_OVERRIDES.get(ablation or "", {}))
     try:
         outcome, violations = plan_tasks(name=scenario.name, fleet=scenario.fleet, tasks=grounded.tasks, grids=grids,

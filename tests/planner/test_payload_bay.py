@@ -1,16 +1,24 @@
 """The payload bay (app/domain/load.py): the planner never loads a UAV beyond it, the independent validator rejects
-a plan that does (issue 12, session 9)."""
+a plan that does, and a delivery of several things is planned as that many units (issue 12, session 9)."""
 
 from __future__ import annotations
 
+from hypothesis import HealthCheck, given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
+
 from app.domain.fleet import UAV, Fleet
 from app.domain.load import bay, over_capacity, unit_load
+from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.plan import DeferReason, Plan, Route
+from app.domain.semantic import SemanticMap
+from app.domain.tasks import TaskKind
+from app.mission.grounding import delivery_lines, ground_mission
 from app.planner.planner import fit_payload_bays
 from app.planner.problem import PlanningProblem
 from app.planner.validator import validate_plan
-from app.services.pipeline import plan_tasks
-from tests.factories import open_grids, point_task, settings
+from app.services.pipeline import plan_semantic, plan_tasks
+from tests.factories import MPP, SHAPE, box, open_grids, point_task, settings
 
 
 def carrier(payload_kg: float = 0.0, uid: str = "C", x: float = 2.0) -> UAV:
@@ -97,3 +105,56 @@ def test_fit_payload_bays_removes_an_overload_with_its_pair():
     routes = {"C": ["p0", "p1", "d9", "d0", "d1"]}  # d9 is on board from take-off: no room for either pair
     removed = fit_payload_bays(problem, routes)
     assert routes["C"] == ["d9"] and set(removed) == {"p0", "d0", "p1", "d1"}
+
+
+def sandbag_scene(n_uav: int, payload_kg: float):
+    semantic = SemanticMap(image_size=(SHAPE[1], SHAPE[0]), meters_per_pixel=MPP,
+                           objects=[box("levee_1", "levee", 40, 20, 44, 24)])
+    fleet = Fleet(reserve=0.2, uavs=[carrier(payload_kg, f"U{k}", 2.0 + 2 * k) for k in range(n_uav)])
+    return semantic, fleet
+
+
+def test_five_sandbags_are_planned_as_five():
+    semantic, fleet = sandbag_scene(2, 2.0)
+    spec = MissionSpec(tasks=[TaskSpec(id="sandbags", kind="deliver", target_class="levee", item="five sandbags",
+                                       item_count=5)])
+    mission = plan_semantic(name="levee", semantic_map=semantic, spec=spec, fleet=fleet, shape=SHAPE,
+                            meters_per_pixel=MPP, settings=settings())
+    assert mission.violations == []
+    planned = [t for t in mission.plan.assignment() if t.startswith("sandbags.")]
+    assert len(planned) == 5
+    (line,) = mission.deliveries
+    assert line["line"] == "sandbags: 5 of 5 sandbags to levee" and mission.to_json()["grounding"]["deliveries"]
+
+
+@hsettings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(count=st.integers(1, 40), n_uav=st.integers(1, 3), bay_kg=st.sampled_from([0.0, 1.0, 2.0, 5.0]),
+       unit_kg=st.sampled_from([0.0, 0.4, 1.0, 2.0]), battery=st.floats(0.4, 1.0), sources=st.integers(0, 3))
+def test_every_plan_of_a_delivery_of_several_things_passes_the_validator(count, n_uav, bay_kg, unit_kg, battery,
+                                                                         sources):
+    """Random counts and fleets: every plan validates, every unit expanded is planned or deferred with a reason,
+    and the delivery line counts what the routes carry."""
+    semantic, fleet = sandbag_scene(n_uav, bay_kg)
+    fleet = fleet.model_copy(update={"uavs": [u.model_copy(update={"battery": battery}) for u in fleet.uavs]})
+    bags = [box(f"bag_{k}", "sandbag", 10 + 8 * k, 30, 11 + 8 * k, 31) for k in range(sources)]
+    semantic = semantic.model_copy(update={"objects": [*semantic.objects, *bags]})
+    spec = MissionSpec(tasks=[TaskSpec(id="bags", kind="deliver", target_class="levee", item="sandbags",
+                                       item_count=count, payload_kg=unit_kg)])
+    s = settings(solver_time_limit_s=0.5)
+    grounded = ground_mission(spec, semantic, fleet=fleet, shape=SHAPE, meters_per_pixel=MPP,
+                              max_leaves=s.max_leaf_tasks)
+    outcome, violations = plan_tasks(name="prop", fleet=fleet, tasks=grounded.tasks, grids=_GRIDS, settings=s)
+    assert violations == []
+    planned = outcome.plan.assignment()
+    deferred = {d.task for d in outcome.plan.deferred}
+    assert all((t.id in planned) != (t.id in deferred) for t in grounded.tasks)
+    for t in grounded.tasks:  # a unit is flown whole: both halves of each pair, on one UAV
+        if t.kind == TaskKind.deliver and t.pair:
+            assert (t.id in planned) == (t.pair in planned)
+    if grounded.deliveries:
+        (line,) = delivery_lines(grounded.deliveries, outcome.plan)
+        assert line["planned"] == sum(1 for t in grounded.deliveries[0].leaves if t in planned) <= count
+        assert line["expanded"] <= count
+
+
+_GRIDS = open_grids(width_m=60.0, height_m=40.0, s=settings())

@@ -123,3 +123,26 @@ async def test_healthz_and_openapi(api):
     assert create["application/json"]["examples"]
     assert "MissionCreate" in schema["components"]["schemas"]
     assert (await api.get("/docs")).status_code == 200
+
+
+async def test_a_delivery_of_five_things_is_planned_as_five(api):
+    """Issue 12: 'five sandbags' reach the building as five units (one a trip for a bay of unknown weight) and the
+    response counts them; a count past what the fleet can carry is cut, and said."""
+    fleet = {"reserve": 0.2, "uavs": [{"id": f"Lift_{k}", "capabilities": ["payload"], "position": [2.0 + 2 * k, 38.0],
+                                       "battery": 1.0, "speed_mps": 4.0, "energy_per_m": 0.003, "payload_kg": 2.0}
+                                      for k in range(2)]}
+    body = yard_body(tasks=None, fleet=fleet, instruction="Deliver five sandbags to the building.")
+    response = await api.post("/missions", json=body)
+    assert response.status_code == 201, response.text
+    planned = response.json()
+    drops = [t["id"] for t in planned["tasks"] if t["kind"] == "deliver"]
+    assert len(drops) == 5 and all(t in {x for r in planned["plan"]["routes"] for x in r["tasks"]} for t in drops)
+    (line,) = planned["grounding"]["deliveries"]
+    assert line["line"].endswith("5 of 5 sandbags to building") and line["planned"] == 5
+
+    huge = await api.post("/missions", json=yard_body(tasks=None, fleet=fleet,
+                                                      instruction="Deliver 9000 sandbags to the building."))
+    assert huge.status_code == 201, huge.text
+    (line,) = huge.json()["grounding"]["deliveries"]
+    assert line["asked"] == 9000 and 0 < line["expanded"] < 9000 and "not expanded" in line["line"]
+    assert any("of 9000 sandbags" in w for w in huge.json()["plan"]["warnings"])

@@ -1,0 +1,51 @@
+"""Issue 12, session 9: a delivery of several things flown on the emulator. Units delivered before a replan stay
+delivered (never flown again), a unit whose load is on board stays with its carrier, and every replan validates."""
+
+from __future__ import annotations
+
+import asyncio
+
+from app.domain.events import EVENT_ADAPTER
+from app.domain.execution import TaskStatus
+from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.semantic import SemanticMap
+from app.domain.tasks import TaskKind
+from app.mission.grounding import ground_mission
+from tests.execution.factories import field_fleet, make_run
+from tests.factories import box
+
+
+def unit_tasks(n: int = 4):
+    """n units to a drop point 28 m from the payload UAV C, loaded at the home pads (no source on the map)."""
+    semantic = SemanticMap(image_size=(200, 200), meters_per_pixel=0.2, objects=[box("drop", "landing_pad", 28, 20, 30, 22)])
+    spec = MissionSpec(tasks=[TaskSpec(id="kits", kind="deliver", object_ids=["drop"], item="kits", item_count=n)])
+    grounded = ground_mission(spec, semantic, fleet=field_fleet(), shape=(200, 200), meters_per_pixel=0.2)
+    assert len([t for t in grounded.tasks if t.kind == TaskKind.deliver]) == n
+    return grounded.tasks
+
+
+def ev(**kw):
+    return EVENT_ADAPTER.validate_python(kw)
+
+
+def test_units_delivered_before_a_replan_stay_delivered():
+    """A battery update on the carrier mid-run: the replanned routes hold none of the units already delivered, and
+    each unit is delivered once, by the one UAV with a payload bay."""
+    tasks = unit_tasks()
+    drops = [t.id for t in tasks if t.kind == TaskKind.deliver]
+    installed: list[tuple[set[str], set[str]]] = []  # (units delivered, units in the routes) per installed plan
+
+    def on_plan(plan, state) -> None:
+        delivered = {d for d in drops if state.status.get(d) == TaskStatus.done}
+        installed.append((delivered, {t for r in plan.routes for t in r.tasks}))
+
+    supervisor, coro = make_run([ev(type="battery_update", uav="C", battery=0.9, t=60.0)], tasks=tasks,
+                                on_plan_installed=on_plan)
+    report = asyncio.run(coro)
+    assert len(installed) >= 2  # the initial plan and the replan
+    delivered, routed = installed[-1]
+    assert delivered and not delivered & routed  # some were delivered before the replan, and are not flown again
+    assert all(supervisor.state.status[d] == TaskStatus.done for d in drops)
+    assert {supervisor.state.done_by[d] for d in drops} == {"C"}
+    assert report.repeated_work == 0 and report.constraint_violations == 0 and not report.replans_rejected
+    assert report.tasks_completed == report.tasks_total == len(tasks)
