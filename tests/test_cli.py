@@ -47,7 +47,8 @@ def test_plan_writes_plan_semantic_and_occupancy(tmp_path, capsys, monkeypatch):
 
 
 def test_plan_flies_five_sandbags_as_five_and_says_so(tmp_path, capsys, monkeypatch):
-    """Issue 12: `agenticswarm plan` on 'Deliver five sandbags to the pond.' plans five units and prints the count."""
+    """Issue 12: `agenticswarm plan` on 'Deliver five sandbags to the pond.' plans five units and prints the count;
+    `agenticswarm run` flies them and reports five delivered."""
     monkeypatch.setenv("AGENTICSWARM_SOLVER_DETERMINISTIC", "true")
     monkeypatch.setenv("AGENTICSWARM_SOLVER_TIME_LIMIT_S", "1")
     from app.config import get_settings
@@ -67,6 +68,8 @@ def test_plan_flies_five_sandbags_as_five_and_says_so(tmp_path, capsys, monkeypa
     planned = {t for r in plan["plan"]["routes"] for t in r["tasks"]}
     assert len(drops) == 5 and set(drops) <= planned and plan["validation"]["violations"] == []
     assert "delivery deliver_water: 5 of 5 sandbags to pond" in capsys.readouterr().out
+    assert main(["run", str(scene), "--speedup", "0"]) == 0  # and flown: the run report counts what was delivered
+    assert "delivered deliver_water: 5 of 5 sandbags to pond" in capsys.readouterr().out
     get_settings.cache_clear()
 
 

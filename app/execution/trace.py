@@ -1,6 +1,6 @@
 """S_t as the fleet reports it: services started and done, landings and drop-outs, each checked
-against the mission's constraints as it is flown (capability, payload, precedence, coupling,
-landing on the reserve). Precedence is judged by times, whatever order the vehicles report in;
+against the mission's constraints as it is flown (capability, payload, the payload bay at each pickup,
+precedence, coupling, landing on the reserve). Precedence is judged by times, whatever order the vehicles report in;
 a service started again after a replan interrupted it is repeated work.
 
 The execution supervisor (:mod:`app.execution.supervisor`) owns one :class:`ExecutionTrace` and
@@ -21,7 +21,8 @@ from app.domain.execution import (
     UAVExecution,
 )
 from app.domain.fleet import Fleet
-from app.domain.tasks import Task
+from app.domain.load import bay, unit_load
+from app.domain.tasks import Task, TaskKind
 from app.execution.report import RunRecorder
 
 TIME_EPS = 1e-3  # [s] the schedule's resolution
@@ -136,6 +137,11 @@ class ExecutionTrace:
             self.record.violation("capability", uav_id, task_id, f"served without {missing}")
         if task.payload_kg > uav.payload_kg + 1e-9:
             self.record.violation("payload", uav_id, task_id, f"needs {task.payload_kg} kg")
+        if task.kind == TaskKind.pickup:  # the loads picked up and not yet delivered, and this one, fit the bay
+            on_board = unit_load(uav, task) + sum(unit_load(uav, self._by_id[p])
+                                                  for p in self.state.uavs[uav_id].carrying if p in self._by_id)
+            if on_board > bay(uav):
+                self.record.violation("payload_bay", uav_id, task_id, f"{on_board} of {bay(uav)} bay units on board")
         for pred in task.after:
             if self.state.status.get(pred) == TaskStatus.cancelled:
                 continue

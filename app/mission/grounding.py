@@ -423,11 +423,13 @@ def _expand_units(spec: MissionSpec, targets: dict[str, list[_Target]], fleet: F
     return spec.model_copy(update={"tasks": tasks}), handled
 
 
-def delivery_lines(deliveries: Sequence[Delivery], plan, done: Iterable[str] = ()) -> list[dict]:
+def delivery_lines(deliveries: Sequence[Delivery], plan, done: Iterable[str] = (),
+                   reasons: Mapping[str, str] | None = None) -> list[dict]:
     """Per delivery of several things: how many of those asked the plan flies, and why the others are not
-    ("deliver_levee: 5 of 5 sandbags to levee"). ``done``: units already delivered (a replan keeps them)."""
+    ("deliver_levee: 5 of 5 sandbags to levee"). ``done``: units already delivered (a replan keeps them);
+    ``reasons``: why a unit is not (a run's unfinished statuses), over the plan's deferral reasons."""
     planned = {t for r in plan.routes for t in r.tasks} | set(done)
-    reason = {d.task: d.reason.value for d in plan.deferred}
+    reason = {d.task: d.reason.value for d in plan.deferred} | dict(reasons or {})
     out = []
     for d in deliveries:
         flown = [leaf for leaf in d.leaves if leaf in planned]

@@ -13,12 +13,13 @@ from typing import Any
 
 from app.config import Settings, get_settings
 from app.domain.events import Event
+from app.domain.plan import Plan
 from app.errors import InputError, PlanningError
 from app.execution.report import ExecutionReport
 from app.execution.supervisor import ABLATION_OVERRIDES, Ablation, ExecutionSupervisor, MissionContext
 from app.fleet.backend import FleetBackend
 from app.fleet.emulator import MissionEmulator
-from app.mission.grounding import ground_mission
+from app.mission.grounding import delivery_lines, ground_mission
 from app.perception.occupancy import semantic_to_grid
 from app.services.backends import backends_for
 from app.services.pipeline import build_grids, plan_tasks, planner_config, scene_mission, scene_semantic_map
@@ -65,6 +66,9 @@ async def execute_scenario(
     report = await supervisor.run(outcome.plan, fleet=scenario.fleet, tasks=grounded.tasks,
                                   events=scenario.events if events is None else events)
     report.initial_plan_valid = not violations
+    # a delivery of several things: how many of those asked were delivered, and what became of the others
+    for line in delivery_lines(grounded.deliveries, Plan(), done=supervisor.state.completed, reasons=report.unfinished):
+        report.notes.append(f"delivered {line['line']}")
     return report
 
 

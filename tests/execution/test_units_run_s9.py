@@ -6,12 +6,14 @@ from __future__ import annotations
 import asyncio
 
 from app.domain.events import EVENT_ADAPTER
-from app.domain.execution import TaskStatus
+from app.domain.execution import ExecutionState, TaskEvent, TaskEventKind, TaskStatus, UAVExecution
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import TaskKind
+from app.execution.report import RunRecorder
+from app.execution.trace import ExecutionTrace
 from app.mission.grounding import ground_mission
-from tests.execution.factories import field_fleet, make_run
+from tests.execution.factories import field_fleet, make_run, point
 from tests.factories import box
 
 
@@ -49,3 +51,26 @@ def test_units_delivered_before_a_replan_stay_delivered():
     assert {supervisor.state.done_by[d] for d in drops} == {"C"}
     assert report.repeated_work == 0 and report.constraint_violations == 0 and not report.replans_rejected
     assert report.tasks_completed == report.tasks_total == len(tasks)
+
+
+def test_the_trace_flags_a_second_load_in_a_full_bay():
+    """As flown: a second pickup of unknown weight before the first is delivered overfills the bay; after the
+    delivery the same pickup is fine."""
+    fleet = field_fleet()
+    tasks = [point("p0", 5, 5, kind="pickup", capabilities=["payload"]),
+             point("d0", 9, 9, kind="deliver", capabilities=["payload"], pair="p0"),
+             point("p1", 6, 6, kind="pickup", capabilities=["payload"]),
+             point("d1", 9, 9, kind="deliver", capabilities=["payload"], pair="p1")]
+
+    def fly(order: list[str]) -> list[str]:
+        state = ExecutionState(uavs={u.id: UAVExecution(u.id, u.position, u.battery) for u in fleet.uavs},
+                               status={t.id: TaskStatus.pending for t in tasks})
+        record = RunRecorder()
+        trace = ExecutionTrace(fleet=fleet, tasks=tasks, state=state, record=record)
+        for k, task in enumerate(order):
+            trace.on_message(TaskEvent(TaskEventKind.started, "C", 2.0 * k, task))
+            trace.on_message(TaskEvent(TaskEventKind.done, "C", 2.0 * k + 1, task))
+        return [key[0] for key in record.violations]
+
+    assert fly(["p0", "p1", "d0", "d1"]) == ["payload_bay"]
+    assert fly(["p0", "d0", "p1", "d1"]) == []
