@@ -94,3 +94,36 @@ def over_capacity(uav: UAV, order: Sequence[Task], partner: Mapping[str, str]) -
     if start > cap:
         return -1
     return next((k for k, load in enumerate(loads) if load > cap), None)
+
+
+class BayProfile:
+    """The load on board along one route, for asking cheaply where a block of tasks fits its bay: ``levels[k]`` is
+    the load before the route's k-th task (``levels[0]`` at take-off, ``levels[-1]`` after the last)."""
+
+    def __init__(self, uav: UAV, order: Sequence[Task], partner: Mapping[str, str]) -> None:
+        self.uav, self.cap = uav, bay(uav)
+        start, loads = route_loads(uav, order, partner)
+        self.levels = [start, *loads]
+        self.prefix_max = list(self.levels)
+        for k in range(1, len(self.levels)):
+            self.prefix_max[k] = max(self.prefix_max[k - 1], self.levels[k])
+        self.suffix_max = list(self.levels)
+        for k in range(len(self.levels) - 2, -1, -1):
+            self.suffix_max[k] = max(self.suffix_max[k + 1], self.levels[k])
+
+    def fits(self, block: Sequence[Task], k: int, partner: Mapping[str, str]) -> bool:
+        """Whether ``block`` (a coupled pickup and delivery in order, or one task) inserted before the route's
+        k-th task keeps the bay: a pair adds its load between its halves only, a delivery carried from take-off
+        adds it up to k, a pickup from k on."""
+        if not any(t.kind in LOAD_KINDS for t in block):
+            return self.prefix_max[-1] <= self.cap
+        if len(block) == 2 and block[0].kind == TaskKind.pickup and partner.get(block[0].id) == block[1].id:
+            return self.levels[k] + pair_load(self.uav, block[0], block[1]) <= self.cap and self.prefix_max[-1] <= self.cap
+        (task,) = [t for t in block if t.kind in LOAD_KINDS][:1]
+        w = unit_load(self.uav, task)
+        if task.kind == TaskKind.deliver:
+            return self.prefix_max[k] + w <= self.cap and self.suffix_max[k] <= self.cap
+        return self.suffix_max[k] + w <= self.cap and self.prefix_max[k] <= self.cap
+
+    def fits_anywhere(self, block: Sequence[Task], partner: Mapping[str, str]) -> bool:
+        return any(self.fits(block, k, partner) for k in range(len(self.levels)))

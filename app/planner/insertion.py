@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.domain.checks import coupled_pairs, precedence_edges
-from app.domain.load import LOAD_KINDS, over_capacity
+from app.domain.load import LOAD_KINDS, BayProfile
 from app.planner.feasibility import Feasibility
 
 ENERGY_MARGIN = 1e-4  # battery fraction
@@ -98,6 +98,7 @@ def insert_missing(
 
             nodes = route_nodes(uav.id)
             _length, energy, duration = route_cost(uav.id, nodes)
+            profile = BayProfile(uav, [problem.task(t) for t in routes[uav.id]], partner) if carries else None
             budget = uav.battery - problem.fleet.reserve_of(uav) - ENERGY_MARGIN  # arc energies round in the solver
             service_e = sum(model.task_energy(uav, t) for t in block_tasks)
             service_t = sum(t.service_time_s for t in block_tasks)
@@ -118,8 +119,7 @@ def insert_missing(
                     break  # sorted by added length: later positions cost more energy
                 if duration + model.travel_time(uav, extra) + service_t > max_route_duration_s - 1.0:
                     break
-                if carries and over_capacity(uav, [problem.task(t) for t in routes[uav.id][:k] + block
-                                                   + routes[uav.id][k:]], partner) is not None:
+                if profile is not None and not profile.fits(block_tasks, int(k), partner):
                     continue  # the bay is full there: a later, dearer position may still fit
                 if best is None or extra < best[0]:
                     best = (extra, uav.id, int(k))

@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 from app.domain.checks import coupled_pairs, precedence_edges
-from app.domain.load import LOAD_KINDS, over_capacity
+from app.domain.load import LOAD_KINDS, BayProfile, over_capacity
 from app.domain.plan import DeferReason, Deferred, Plan
 from app.domain.tasks import TaskKind
 from app.planner.allocation import Allocation, allocate
@@ -84,17 +84,16 @@ def fit_payload_bays(problem: PlanningProblem, routes: dict[str, list[str]]) -> 
 
 
 def _fits_somewhere(problem: PlanningProblem, uav, route: list[str], task_id: str,
-                    pairs: list[tuple[str, str]]) -> bool:
+                    pairs: list[tuple[str, str]], partner: dict[str, str]) -> bool:
     """Whether ``task_id`` (with its coupling's other half next to it, in the coupling's order) fits ``uav``'s bay
     anywhere in ``route``."""
-    partner = {a: b for a, b in pairs} | {b: a for a, b in pairs}
     block = [task_id]
     for first, second in pairs:
         if task_id in (first, second) and partner[task_id] not in route:
             block = [first, second]
             break
-    return any(over_capacity(uav, [problem.task(t) for t in route[:k] + block + route[k:]], partner) is None
-               for k in range(len(route) + 1))
+    profile = BayProfile(uav, [problem.task(t) for t in route], partner)
+    return profile.fits_anywhere([problem.task(t) for t in block], partner)
 
 
 def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str,
@@ -110,7 +109,9 @@ def dropped_reason(feas: Feasibility, routes: dict[str, list[str]], task_id: str
     candidates = feas.feasible_uavs(task_id)
     if task.kind in LOAD_KINDS and candidates:
         pairs = coupled_pairs(problem.tasks)
-        if not any(_fits_somewhere(problem, problem.fleet.get(u), routes.get(u, []), task_id, pairs)
+        partner = {a: b for a, b in pairs} | {b: a for a, b in pairs}
+        mine = [p for p in pairs if task_id in p]
+        if not any(_fits_somewhere(problem, problem.fleet.get(u), routes.get(u, []), task_id, mine, partner)
                    for u in candidates):
             return DeferReason.payload_capacity, ("every capable UAV's payload bay is full on its route (a route is one "
                                                   "trip: a load taken at home is not topped up mid-mission)")

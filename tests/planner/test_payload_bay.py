@@ -3,12 +3,14 @@ a plan that does, and a delivery of several things is planned as that many units
 
 from __future__ import annotations
 
+import random
+
 from hypothesis import HealthCheck, given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
 from app.domain.fleet import UAV, Fleet
-from app.domain.load import bay, over_capacity, unit_load
+from app.domain.load import BayProfile, bay, over_capacity, unit_load
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.plan import DeferReason, Plan, Route
 from app.domain.semantic import SemanticMap
@@ -158,3 +160,34 @@ def test_every_plan_of_a_delivery_of_several_things_passes_the_validator(count, 
 
 
 _GRIDS = open_grids(width_m=60.0, height_m=40.0, s=settings())
+
+
+@hsettings(max_examples=200, deadline=None)
+@given(weights=st.lists(st.sampled_from([0.0, 0.5, 1.0, 1.5]), min_size=1, max_size=6),
+       home=st.lists(st.sampled_from([0.0, 0.5, 1.0]), max_size=3), bay_kg=st.sampled_from([0.0, 1.0, 2.0, 3.0]),
+       seed=st.integers(0, 10**6), new_weight=st.sampled_from([0.0, 0.5, 1.0]), lone=st.booleans())
+def test_the_bay_profile_agrees_with_flying_the_route(weights, home, bay_kg, seed, new_weight, lone):
+    """Where a block fits (BayProfile, O(1) a position) is where the route with it inserted never overfills."""
+    rng = random.Random(seed)
+    uav = carrier(bay_kg)
+    tasks = [t for k, w in enumerate(weights) for t in pair(k, w)]
+    tasks += [point_task(f"h{k}", 5, 5, kind="deliver", payload_kg=w) for k, w in enumerate(home)]
+    partner = {f"p{k}": f"d{k}" for k in range(len(weights))} | {f"d{k}": f"p{k}" for k in range(len(weights))}
+    order = [f"h{k}" for k in range(len(home))]
+    for k in range(len(weights)):  # each pair's halves in order, anywhere
+        i = rng.randint(0, len(order))
+        order.insert(i, f"p{k}")
+        order.insert(rng.randint(i + 1, len(order)), f"d{k}")
+    by_id = {t.id: t for t in tasks}
+    new = pair(99, new_weight)
+    if lone:
+        block = [new[1].model_copy(update={"pair": None})]
+        block_partner = partner
+    else:
+        block = new
+        block_partner = partner | {"p99": "d99", "d99": "p99"}
+    route = [by_id[t] for t in order]
+    profile = BayProfile(uav, route, block_partner)
+    for k in range(len(order) + 1):
+        flown = over_capacity(uav, route[:k] + block + route[k:], block_partner) is None
+        assert profile.fits(block, k, block_partner) == flown, (order, k)
