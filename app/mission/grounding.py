@@ -9,9 +9,10 @@ an entity the map lacks is reported in ``missing`` and, when a ``find_entity`` h
 for by targeted grounding first. Standoff tasks get an approach hint toward the fleet.
 
 A delivery of several things (``item_count`` n > 1: "five sandbags to the levee") is flown as n units, each a
-pickup/delivery pair: the units go round the destinations, each takes its load from a source of its own where the
-map has enough (the nearest to its destination first; a source the map shows fewer of is taken to hold several),
-and with no source on the map from the home pad nearest its destination (a depot: each trip loads there). How many
+pickup/delivery pair: the units go round the destinations, each takes its load from a thing of the carried class
+the map shows, one of its own (the nearest to its destination first), and past what the map shows, or with no
+source on the map, from the home pad nearest its destination (a depot: each trip loads there); a source the words
+state (a pickup paired with the delivery) is taken to hold several. How many
 units a UAV carries at once is the planner's payload bay (app/domain/load.py). The units expanded are capped by
 what the fleet can carry in one mission and by ``max_leaves``; the cut is said in ``notes`` and ``deliveries``.
 """
@@ -367,6 +368,7 @@ def _expand_units(spec: MissionSpec, targets: dict[str, list[_Target]], fleet: F
     if not several:
         return spec, set()
     by_id = {t.id: t for t in spec.tasks}
+    drafted = {p.id for p in result.drafted}
     own = {d.id for d in several} | {d.pair_with for d in several if d.pair_with}
     others = sum(len(targets[t.id]) for t in spec.tasks if t.id not in own)
     budget = MAX_UNITS if max_leaves is None else max((max_leaves - others) // 2, 0)
@@ -385,7 +387,8 @@ def _expand_units(spec: MissionSpec, targets: dict[str, list[_Target]], fleet: F
             sources = _home_pads(uavs)
         else:
             continue  # no UAV can fly it: one leaf a destination, deferred with its reason by the planner
-        bound, how = _fleet_units(uavs, fleet, d, dests, sources) if uavs else (0, "no capable UAV")
+        reach = [*sources, *(_home_pads(uavs) if pickup is not None and pickup.id in drafted else [])]
+        bound, how = _fleet_units(uavs, fleet, d, dests, reach) if uavs else (0, "no capable UAV")
         limit = min(n, budget if bound is None else min(bound, budget))
         cut = None
         if limit < n:
@@ -412,10 +415,18 @@ def _expand_units(spec: MissionSpec, targets: dict[str, list[_Target]], fleet: F
             pads = ", ".join(t.key for t in sources[:5]) + (" ..." if len(sources) > 5 else "")
             result.notes.append(f"{d.id}: {_said(d.item)} are loaded at the home pad nearest each destination "
                                 f"({pads}), one trip after another, as {pid!r}")
-        picks, again = _unit_sources(sources, units, distinct=stated)
-        if again and stated:
-            result.notes.append(f"{d.id}: {again} of {len(units)} units are taken again at a source already used (the "
-                                f"map shows {len(sources)} for {_said(d.item)!r}; a source is taken to hold several)")
+        if stated and pickup.id in drafted and len(sources) < len(units) and uavs:
+            # the map's things of the carried class are one a unit: the rest is loaded at the home pads
+            pads = _home_pads(uavs)
+            picks = _unit_sources(sources, units[: len(sources)])[0] + _unit_sources(pads, units[len(sources):],
+                                                                                     distinct=False)[0]
+            result.notes.append(f"{d.id}: the map shows {len(sources)} {_said(d.item)} for {len(units)} units: "
+                                f"{len(units) - len(sources)} are loaded at the home pad nearest their destination")
+        else:
+            picks, again = _unit_sources(sources, units, distinct=stated)
+            if again and stated:
+                result.notes.append(f"{d.id}: {again} of {len(units)} units are taken again at a source already used "
+                                    f"(the words name {len(sources)}; a stated source is taken to hold several)")
         targets[d.id], targets[pickup.id] = units, picks
         handled |= {d.id, pickup.id}
         where = d.name or d.target_class or ",".join(d.object_ids or []) or "the point"
@@ -442,7 +453,7 @@ def delivery_lines(deliveries: Sequence[Delivery], plan, done: Iterable[str] = (
                 counts[reason.get(leaf, "not planned")] = counts.get(reason.get(leaf, "not planned"), 0) + 1
             why.append(f"{len(left)} deferred (" + ", ".join(f"{r}: {c}" for r, c in counts.items()) + ")")
         if len(d.leaves) < d.asked:
-            why.append(f"{d.asked - len(d.leaves)} not expanded ({d.cut})")
+            why.append(f"{d.asked - len(d.leaves)} not expanded: {d.cut}")
         out.append({"task": d.spec, "item": d.item, "to": d.destination, "asked": d.asked, "expanded": len(d.leaves),
                     "planned": len(flown), "unplanned": left, "line": line + ("; " + "; ".join(why) if why else "")})
     return out
@@ -491,16 +502,17 @@ def ground_mission(
                 result.discovered.extend(found)
                 working = working.model_copy(update={"objects": [*working.objects, *found]})
                 targets[item.id] = targets_of(item)
+    used = {t.id for t in spec.tasks} | set(existing_ids)
+    spec, units = _expand_units(spec, targets, fleet, result, max_leaves, used, capability_table)
     for item in spec.tasks:
         what = item.target_class or ",".join(item.object_ids or []) or "a position"
-        if not targets[item.id]:
+        if not targets[item.id] and item.id not in units:
             result.missing.append((item.id, item.name or what))
+        elif item.id in units:
+            continue  # a unit's source may serve several (noted), its destinations were counted as asked
         elif item.count is not None and len({t.object_id for t in targets[item.id]}) < item.count:
             found = len({t.object_id for t in targets[item.id]})
             result.missing.append((item.id, f"{item.count - found} more {item.name or what} ({item.count} asked)"))
-
-    used = {t.id for t in spec.tasks} | set(existing_ids)
-    spec, units = _expand_units(spec, targets, fleet, result, max_leaves, used, capability_table)
 
     # Pairs one to one: a single side is replicated; unequal sides meet their nearest.
     seconds = [s for s in spec.tasks if s.pair_with and s.pair_with in targets and s.id not in units]

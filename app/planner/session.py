@@ -67,6 +67,6 @@ def plan_and_validate(
         outcome.plan, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw, completed=problem.completed,
         completed_end_s=problem.release_s, ready_s=problem.ready_s,
         max_route_duration_s=config.max_route_duration_s, default_standoff_m=config.default_standoff_m,
-        check_capabilities=not config.ignore_capabilities, energy_model=model,
+        check_capabilities=not config.ignore_capabilities, energy_model=model, accounted=True,
     )
     return outcome, violations

@@ -7,7 +7,8 @@ the payload bay (app/domain/load.py's rule, counted here on its own), energy wit
 reserve over the whole flight-model timeline (take-off, legs, hover while waiting, landing),
 precedence by time, arrivals and route durations the vehicle can fly (app.domain.flight),
 couplings (same UAV, in order), failed UAVs idle, each task at most once and actually
-visited, routes end at home, route duration within its limit. On a replan the timeline is the
+visited, routes end at home, route duration within its limit, and (``accounted``) every task planned or
+deferred with a reason, never dropped in silence. On a replan the timeline is the
 one the fleet flies: a UAV finishing a service starts its route no earlier than that service
 ends (``ready_s``), and work after a completed or still-running task starts no earlier than it
 ends (``completed_end_s``).
@@ -74,8 +75,10 @@ def validate_plan(
     energy_model: EnergyModel | None = None,
     check_capabilities: bool = True,
     default_standoff_m: float = 2.0,
+    accounted: bool = False,
 ) -> list[Violation]:
-    """Every violation of the plan; an empty list means the plan is safe to fly."""
+    """Every violation of the plan; an empty list means the plan is safe to fly. ``accounted``: every task not
+    completed is also either in a route or deferred (a plan of the whole mission, as the planner returns it)."""
     model = energy_model or default_energy_model()
     tasks = list(tasks)
     by_id = {t.id: t for t in tasks}
@@ -175,6 +178,15 @@ def validate_plan(
                 out.append(Violation("precedence", uav_id, task_id, f"predecessor {pred} is neither done nor planned"))
             elif end_of.get(pred, math.inf) > start_of.get(task_id, -math.inf) + TIME_EPS:
                 out.append(Violation("precedence", uav_id, task_id, f"starts before {pred} ends"))
+    if accounted:  # nothing asked is dropped in silence: a unit of a delivery is flown or deferred with a reason
+        deferred = {d.task for d in plan.deferred}
+        for task in tasks:
+            if task.id in done:
+                continue
+            if task.id not in where and task.id not in deferred:
+                out.append(Violation("unaccounted", None, task.id, "neither planned nor deferred with a reason"))
+            elif task.id in where and task.id in deferred:
+                out.append(Violation("unaccounted", where[task.id][0], task.id, "both planned and deferred"))
     for first, second in coupled_pairs(tasks):
         a, b = where.get(first), where.get(second)
         if a is None and b is None:

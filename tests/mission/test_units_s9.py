@@ -49,13 +49,14 @@ def test_five_sandbags_to_the_levee_are_five_units_loaded_at_home():
 FLEET_HOME = (1.0, 1.0)
 
 
-def test_units_take_sources_of_their_own_then_share_the_nearest():
-    """Two bags on the map for five units: the two nearest first, then the nearest again, said in a note."""
+def test_units_past_what_the_map_shows_are_loaded_at_home():
+    """Two bags on the map for five units: one unit each from the two bags, the other three from the home pad."""
     spec = MissionSpec(tasks=[TaskSpec(id="d", kind="deliver", object_ids=["levee_1"], item="sandbags", item_count=5)])
     result = ground(spec, levee_map(n_bags=2))
     sources = Counter(p.target.object_id for p in pickups(result).values())
-    assert sum(sources.values()) == 5 and set(sources) == {"bag_0", "bag_1"}
-    assert any("taken again" in n for n in result.notes)
+    assert sources == {"bag_0": 1, "bag_1": 1, None: 3}
+    assert sum(p.target.position == FLEET_HOME for p in pickups(result).values()) == 3
+    assert any("loaded at the home pad" in n for n in result.notes)
 
 
 def test_enough_sources_give_each_unit_its_own():
@@ -88,8 +89,15 @@ def test_a_stated_pickup_supplies_the_units():
         TaskSpec(id="d", kind="deliver", object_ids=["office_drop"], pair_with="p", item="crates", item_count=3)])
     result = ground(spec)
     picks = pickups(result)
-    assert len(picks) == 3 and {p.target.object_id for p in picks.values()} == {"dock"}
+    assert len(picks) == 3 and {p.target.object_id for p in picks.values()} == {"dock"}  # a stated place holds several
     assert {d.pair for d in deliveries(result)} == set(picks)
+    assert any("taken again" in n for n in result.notes)
+
+
+def test_a_stated_pickup_count_still_selects_that_many_things():
+    """'Pick up five boxes ...' names things on the map: three boxes there, two reported missing (as before)."""
+    result = ground(RULES.interpret("Pick up five boxes and deliver them to the landing pad."), tiny_map())
+    assert len(pickups(result)) == 3 and ("pickup_box", "2 more box (5 asked)") in result.missing
 
 
 def test_a_huge_count_is_capped_by_what_the_fleet_can_carry():

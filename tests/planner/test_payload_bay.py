@@ -191,3 +191,17 @@ def test_the_bay_profile_agrees_with_flying_the_route(weights, home, bay_kg, see
     for k in range(len(order) + 1):
         flown = over_capacity(uav, route[:k] + block + route[k:], block_partner) is None
         assert profile.fits(block, k, block_partner) == flown, (order, k)
+
+
+def test_a_unit_dropped_in_silence_is_a_violation():
+    """The validator (as plan_and_validate runs it) rejects a plan that neither flies nor defers a unit."""
+    s = settings()
+    fleet = Fleet(uavs=[carrier(2.0)])
+    tasks = [*pair(0), *pair(1)]
+    outcome, violations = plan_tasks(name="all", fleet=fleet, tasks=tasks, grids=open_grids(s=s), settings=s)
+    assert violations == []
+    (route,) = outcome.plan.routes
+    grids = open_grids(s=s)
+    short = outcome.plan.model_copy(update={"routes": [route.model_copy(update={"tasks": route.tasks[:2]})]})
+    found = validate_plan(short, fleet=fleet, tasks=tasks, fine=grids.fine, raw=grids.raw, accounted=True)
+    assert sorted(v.task for v in found if v.kind == "unaccounted") == sorted(route.tasks[2:])
