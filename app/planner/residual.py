@@ -3,8 +3,9 @@
 ``residual_mission`` turns the execution state into the inputs of an ordinary planning call:
 T^R = T \\ (T^C ∪ T^X), UAVs starting where they are with the battery they have, completed
 work kept as ``completed`` (so precedence on it is satisfied), relations pruned of cancelled
-work, a delivery whose pickup is done pinned to the UAV carrying the payload, recalled UAVs
-given no work, and the installed plan as reassignment reference and warm start.
+work, a delivery whose pickup is done (or loaded at home, once its UAV has taken off) pinned to
+the UAV carrying the payload, recalled UAVs given no work, and the installed plan as reassignment
+reference and warm start.
 
 A service running when the replan lands is not restarted: it is committed. The task counts as
 completed at the time its service will end (``release_s``), its UAV is busy until then
@@ -24,7 +25,7 @@ from app.domain.energy import route_overhead
 from app.domain.execution import ExecutionState, TaskStatus, VehicleMode
 from app.domain.fleet import Fleet, UAVState
 from app.domain.grid import OccupancyGrid
-from app.domain.tasks import Task
+from app.domain.tasks import Task, TaskKind
 from app.planner.feasibility import analyse
 from app.planner.problem import PlannerConfig, PlanningProblem
 
@@ -93,6 +94,14 @@ def residual_mission(
     }
     for s in committed.values():
         carrier.update({second: s.uav for second in _deliveries(tasks, [s.task])})
+    if not forget_progress:
+        # a delivery loaded at home (no pickup) is on board the UAV that took off with it: it stays there
+        paired = {t for pair in coupled_pairs(tasks) for t in pair}
+        for task in tasks:
+            owner = state.assignment.get(task.id)
+            if (task.kind == TaskKind.deliver and task.id not in paired and task.id in keep and owner is not None
+                    and state.uavs[owner].operational and state.uavs[owner].mode != VehicleMode.landed):
+                carrier.setdefault(task.id, owner)
     busy = {s.uav: s for s in committed.values()}
     on_ground = set(grounded)
 

@@ -6,13 +6,14 @@ from __future__ import annotations
 import asyncio
 
 from app.domain.events import EVENT_ADAPTER
-from app.domain.execution import ExecutionState, TaskEvent, TaskEventKind, TaskStatus, UAVExecution
+from app.domain.execution import ExecutionState, TaskEvent, TaskEventKind, TaskStatus, UAVExecution, VehicleMode
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.semantic import SemanticMap
 from app.domain.tasks import TaskKind
 from app.execution.report import RunRecorder
 from app.execution.trace import ExecutionTrace
 from app.mission.grounding import ground_mission
+from app.planner.residual import residual_mission
 from tests.execution.factories import field_fleet, make_run, point
 from tests.factories import box
 
@@ -74,3 +75,24 @@ def test_the_trace_flags_a_second_load_in_a_full_bay():
 
     assert fly(["p0", "p1", "d0", "d1"]) == ["payload_bay"]
     assert fly(["p0", "d0", "p1", "d1"]) == []
+
+
+def test_a_load_from_home_stays_with_the_uav_that_took_off_with_it():
+    """Residual replanning: a delivery loaded at home is pinned to its airborne UAV; on the ground at home (or
+    with its UAV down) any UAV with a bay may take it."""
+    fleet = field_fleet()
+    fleet = fleet.model_copy(update={"uavs": [*fleet.uavs, fleet.uavs[2].model_copy(update={"id": "D",
+                                                                                            "position": (8.0, 2.0)})]})
+    drop = point("drop", 30, 30, kind="deliver", capabilities=["payload"])
+
+    def allowed(mode: VehicleMode, operational: bool = True):
+        state = ExecutionState(uavs={u.id: UAVExecution(u.id, u.position, u.battery, operational=operational or u.id != "C",
+                                                        mode=mode if u.id == "C" else VehicleMode.landed)
+                                     for u in fleet.uavs},
+                               status={"drop": TaskStatus.pending}, assignment={"drop": "C"})
+        (task,) = residual_mission(tasks=[drop], fleet=fleet, state=state).tasks
+        return task.uavs
+
+    assert allowed(VehicleMode.flying) == ["C"]
+    assert allowed(VehicleMode.landed) is None
+    assert "C" not in allowed(VehicleMode.failed, operational=False)
