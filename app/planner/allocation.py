@@ -136,7 +136,8 @@ def allocate(feas: Feasibility, config: PlannerConfig) -> Allocation:
             for v in range(n_veh):
                 time_dim.SetQuadraticCostSoftSpanUpperBoundForVehicle(pywrapcp.BoundCost(0, 1), v)
 
-    _add_load_dimension(routing, feas, vehicles, tasks, n)
+    if not config.ignore_capabilities:  # the capability ablation drops couplings, and the bay with them
+        _add_load_dimension(routing, feas, vehicles, tasks, n)
     index_of = {t: manager.NodeToIndex(i) for i, t in enumerate(task_ids)}
     penalties = {t.id: drop_penalty(t.required, t.priority, config) for t in tasks}
     edges = [] if config.ignore_capabilities else [
