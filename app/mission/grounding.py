@@ -34,7 +34,7 @@ from app.domain.semantic import SemanticMap, SemanticObject
 from app.domain.tasks import Task, TaskKind, TaskTarget
 from app.errors import GroundingError
 from app.mission.capabilities import infer_capabilities, service_defaults
-from app.mission.phrases import singular, word_number
+from app.mission.lexicon import NUMBER_WORDS
 from app.mission.selection import Selection, by_class_and_name, name_matches, nearest_first, select
 
 AREA_KINDS = frozenset({TaskKind.scan, TaskKind.patrol})
@@ -219,6 +219,8 @@ def carried_class(item: str | None) -> str | None:
     said = _said(item)  # 'five sandbags' is a sandbag: the number is the delivery's item_count
     cls = normalise_label(said)
     if cls not in CLASS_PLANNING:
+        from app.mission.phrases import singular  # lemma tables: loaded only for a name outside the ontology
+
         words = said.split()
         cls = normalise_label(" ".join([*words[:-1], singular(words[-1].lower())]))
     if cls in CLASS_PLANNING and (CLASS_PLANNING[cls] != Planning.uncertain or cls == "person"):
@@ -276,7 +278,7 @@ def draft_pickups(spec: MissionSpec, semantic_map: SemanticMap, existing_ids: Se
 def _said(item: str | None) -> str:
     """What a delivery carries, without the number the words gave ('five sandbags' -> 'sandbags')."""
     words = (item or "").split()
-    if len(words) > 1 and word_number(words[0].lower()) is not None:
+    if len(words) > 1 and (words[0].isdigit() or words[0].lower() in NUMBER_WORDS):
         words = words[1:]
     if len(words) > 2 and words[0].lower() in ("a", "an") and words[1].lower() in ("couple", "few", "dozen", "pair") \
             and words[2].lower() == "of":
