@@ -2,11 +2,13 @@
 grids, sharing no bookkeeping with the allocator.
 
 Checks: every segment obstacle-free on the inflated grid (escape legs from a start or
-home inside the margin on the uninflated grid), capabilities and payload, energy with the
+home inside the margin on the uninflated grid), capabilities and payload, the load on board within
+the payload bay (app/domain/load.py's rule, counted here on its own), energy with the
 reserve over the whole flight-model timeline (take-off, legs, hover while waiting, landing),
 precedence by time, arrivals and route durations the vehicle can fly (app.domain.flight),
 couplings (same UAV, in order), failed UAVs idle, each task at most once and actually
-visited, routes end at home, route duration within its limit. On a replan the timeline is the
+visited, routes end at home, route duration within its limit, and (``accounted``) every task planned or
+deferred with a reason, never dropped in silence. On a replan the timeline is the
 one the fleet flies: a UAV finishing a service starts its route no earlier than that service
 ends (``ready_s``), and work after a completed or still-running task starts no earlier than it
 ends (``completed_end_s``).
@@ -25,8 +27,9 @@ from app.domain.checks import coupled_pairs
 from app.domain.energy import EnergyModel, default_energy_model, route_overhead, starts_airborne
 from app.domain.fleet import Fleet
 from app.domain.grid import UNCERTAIN, OccupancyGrid
+from app.domain.load import bay, unit_load
 from app.domain.plan import Plan
-from app.domain.tasks import Task
+from app.domain.tasks import Task, TaskKind
 
 TOLERANCE_M = 1e-3
 TIME_EPS = 1e-3
@@ -72,8 +75,10 @@ def validate_plan(
     energy_model: EnergyModel | None = None,
     check_capabilities: bool = True,
     default_standoff_m: float = 2.0,
+    accounted: bool = False,
 ) -> list[Violation]:
-    """Every violation of the plan; an empty list means the plan is safe to fly."""
+    """Every violation of the plan; an empty list means the plan is safe to fly. ``accounted``: every task not
+    completed is also either in a route or deferred (a plan of the whole mission, as the planner returns it)."""
     model = energy_model or default_energy_model()
     tasks = list(tasks)
     by_id = {t.id: t for t in tasks}
@@ -81,6 +86,7 @@ def validate_plan(
     done_end = completed_end_s or {}
     out: list[Violation] = []
     where: dict[str, tuple[str, int]] = {}
+    first_of = {second: first for first, second in coupled_pairs(tasks)}
     end_of: dict[str, float] = {}
     start_of: dict[str, float] = {}
     for route in plan.routes:
@@ -150,6 +156,8 @@ def validate_plan(
             out.append(Violation("schedule", uav.id, None, "schedule order differs from task order"))
         else:
             out.extend(_timing(route, uav, model, by_id, airborne=airborne, lands=lands, flies=flies))
+        if check_capabilities:
+            out.extend(_payload_bay(uav, [by_id[t] for t in route.tasks if t in by_id], first_of))
         reserve = fleet.reserve_of(uav)
         if uav.battery - spent < reserve - 1e-9:
             out.append(Violation("energy", uav.id, None,
@@ -170,6 +178,15 @@ def validate_plan(
                 out.append(Violation("precedence", uav_id, task_id, f"predecessor {pred} is neither done nor planned"))
             elif end_of.get(pred, math.inf) > start_of.get(task_id, -math.inf) + TIME_EPS:
                 out.append(Violation("precedence", uav_id, task_id, f"starts before {pred} ends"))
+    if accounted:  # nothing asked is dropped in silence: a unit of a delivery is flown or deferred with a reason
+        deferred = {d.task for d in plan.deferred}
+        for task in tasks:
+            if task.id in done:
+                continue
+            if task.id not in where and task.id not in deferred:
+                out.append(Violation("unaccounted", None, task.id, "neither planned nor deferred with a reason"))
+            elif task.id in where and task.id in deferred:
+                out.append(Violation("unaccounted", where[task.id][0], task.id, "both planned and deferred"))
     for first, second in coupled_pairs(tasks):
         a, b = where.get(first), where.get(second)
         if a is None and b is None:
@@ -183,6 +200,37 @@ def validate_plan(
             out.append(Violation("coupling", a[0], second, f"{first} on {a[0]} but {second} on {b[0]}"))
         elif a[1] > b[1]:
             out.append(Violation("coupling", a[0], second, f"{second} is flown before {first}"))
+    return out
+
+
+def _payload_bay(uav, order: list[Task], first_of: dict[str, str]) -> list[Violation]:
+    """The load on board never above the UAV's bay (app/domain/load.py's units): a delivery whose pickup this
+    route does not fly before it is on board from take-off; a pickup adds its load until its delivery."""
+    position = {t.id: k for k, t in enumerate(order)}
+    by_id = {t.id: t for t in order}
+    carried = {}  # task whose load is on board -> its weight in bay units
+    for task in order:
+        first = first_of.get(task.id)
+        if task.kind == TaskKind.deliver and (first is None or position.get(first, len(order)) > position[task.id]):
+            carried[task.id] = unit_load(uav, task)
+    second_of = {f: t for t, f in first_of.items()}
+    cap = bay(uav)
+    out = []
+    if sum(carried.values()) > cap:
+        out.append(Violation("payload_bay", uav.id, None, f"takes off with {sum(carried.values())} of {cap} bay units"))
+    for task in order:
+        if task.kind == TaskKind.pickup:
+            second = second_of.get(task.id)
+            second = second if second in by_id else None
+            weight = unit_load(uav, task)
+            if second is not None:
+                weight = max(weight, unit_load(uav, by_id[second]))
+            carried[second or task.id] = weight
+            if sum(carried.values()) > cap:
+                out.append(Violation("payload_bay", uav.id, task.id,
+                                     f"carries {sum(carried.values())} of {cap} bay units after it"))
+        elif task.kind == TaskKind.deliver:
+            carried.pop(task.id, None)
     return out
 
 
