@@ -43,6 +43,7 @@ import numpy as np
 from app.perception.familiarity import FAMILIARITY_DATA, Familiarity, photo_unfamiliarity
 from app.perception.features import image_digest
 from app.perception.mlp import PixelMLP
+from app.perception.shadows import adjust_obstacle_probability, cast_shadows, clear_ground_shadows
 
 DATA = Path(__file__).with_name("data")
 ONNX_PATH = DATA / "efficientnet_lite0_s16.onnx"
@@ -196,6 +197,17 @@ class PretrainedHead:
         occupied_at, uncertain_at = route_bars(key, unfamiliar)
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)
         marks = {**(attributes or {}), "cue_route": key}
+        if SHADOW_CUE and uncertain_at is not None:  # height from cast shadows (app.perception.shadows)
+            found = cast_shadows(image_rgb, meters_per_pixel)
+            p_raw = p_obs
+            p_obs, moved = adjust_obstacle_probability(p_obs, found, occupied_at, uncertain_at)
+            if route in SHADOW_CLEAR_ROUTES:  # where the cue itself (before the shadow cue) sees no obstacle
+                semantic_map, moved["cleared"] = clear_ground_shadows(
+                    semantic_map, found, p_raw, uncertain_at, shape=shape, meters_per_pixel=meters_per_pixel)
+                if moved["cleared"]:
+                    cells = None  # Phi of the cleared map
+            if any(moved.values()):
+                marks["shadow_moved_px"] = moved
         if route == "photo":
             marks["cue_unfamiliarity"] = round(unfamiliar, 3)
         if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band
@@ -261,6 +273,13 @@ INDOOR_ONLY_LABELS = frozenset({"rack", "pillar", "wall", "table", "floor"})
 #: a cue region smaller than this is dropped [m^2] (one cell is 4 m^2 at the work resolution)
 CUE_MIN_M2 = 6.0
 CUE_LABEL = "obstacle"
+#: fuse :mod:`app.perception.shadows` (height from cast shadows) into the cue's unsure band: caster pixels
+#: there become occupied, ground-shadow pixels free (``fuse_route``); on the routes of SHADOW_CLEAR_ROUTES
+#: cast shadows on open ground are also cut out of the route's own tree / vegetation / class-less objects
+#: where the cue's P(obstacle) is below its uncertain bar. Photographs only: on the style-shifted renders
+#: the shadow detector also takes dark paint and asphalt for shadow (s9-shadow's note)
+SHADOW_CUE = True
+SHADOW_CLEAR_ROUTES = ("photo",)
 #: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
 CUE_ROUTES = ("synthetic", "photo", "render")
 CUE = "pretrained_cue"
