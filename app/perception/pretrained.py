@@ -200,8 +200,9 @@ class PretrainedHead:
         if SHADOW_CUE and uncertain_at is not None:  # height from cast shadows (app.perception.shadows)
             found = cast_shadows(image_rgb, meters_per_pixel)
             p_raw = p_obs
-            p_obs, moved = adjust_obstacle_probability(p_obs, found, occupied_at, uncertain_at)
-            if route in SHADOW_CLEAR_ROUTES:  # where the cue itself (before the shadow cue) sees no obstacle
+            ground = route in SHADOW_GROUND_ROUTES
+            p_obs, moved = adjust_obstacle_probability(p_obs, found, occupied_at, uncertain_at, lower=ground)
+            if ground:  # where the cue itself (before the shadow cue) sees no obstacle
                 semantic_map, moved["cleared"] = clear_ground_shadows(
                     semantic_map, found, p_raw, uncertain_at, shape=shape, meters_per_pixel=meters_per_pixel)
                 if moved["cleared"]:
@@ -273,13 +274,14 @@ INDOOR_ONLY_LABELS = frozenset({"rack", "pillar", "wall", "table", "floor"})
 #: a cue region smaller than this is dropped [m^2] (one cell is 4 m^2 at the work resolution)
 CUE_MIN_M2 = 6.0
 CUE_LABEL = "obstacle"
-#: fuse :mod:`app.perception.shadows` (height from cast shadows) into the cue's unsure band: caster pixels
-#: there become occupied, ground-shadow pixels free (``fuse_route``); on the routes of SHADOW_CLEAR_ROUTES
-#: cast shadows on open ground are also cut out of the route's own tree / vegetation / class-less objects
-#: where the cue's P(obstacle) is below its uncertain bar. Photographs only: on the style-shifted renders
-#: the shadow detector also takes dark paint and asphalt for shadow (s9-shadow's note)
+#: fuse :mod:`app.perception.shadows` (height from cast shadows) into the cue (``fuse_route``): in its unsure
+#: band caster pixels become occupied on every route with such a band; on the routes of SHADOW_GROUND_ROUTES
+#: ground-shadow pixels in the band become free, and cast shadows on open ground are cut out of the route's own
+#: tree / vegetation / class-less objects where the cue's P(obstacle) is below its uncertain bar. Those free
+#: cells, so photographs only: on the style-shifted development renders the shadow detector takes dark paint
+#: and asphalt for shadow (precision 0.01-0.94, median about 0.1), on real photographs at 0.1 m it does not
 SHADOW_CUE = True
-SHADOW_CLEAR_ROUTES = ("photo",)
+SHADOW_GROUND_ROUTES = ("photo",)
 #: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
 CUE_ROUTES = ("synthetic", "photo", "render")
 CUE = "pretrained_cue"

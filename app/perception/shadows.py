@@ -1,34 +1,38 @@
 """Height from cast shadows (issue 13): an elevated object casts a shadow, and the shadow's sun side says
 which neighbour is tall.
 
-The cue reads three things that survive a change of camera, season, palette and renderer:
+The cue reads three things meant to survive a change of camera, season, palette and renderer:
 
-* **cast shadows** (:func:`shadow_mask`): pixels much darker than their surround (:data:`SHADOW_RATIO` of
-  the luminance blurred over :data:`SURROUND_M`) whose chromaticity is kept while the luminance drops, up to
-  the image's own shadow tint (skylight makes a photograph's shadows bluer; a render's may keep the colour):
-  a shadow is neither more saturated nor yellower than its surround by more than that tint. A dark green
-  crown on sand, a red roof or a dark car on pale ground change colour and are not shadows;
-* **the sun direction** (:func:`sun_direction`), one per image: where a shadow ends on its *anti-sun* side,
-  the same ground continues lit (its chromaticity matches the shadowed pixel's, the luminance rises by the
-  shadow's factor); on its *sun* side the shadow meets the object that casts it, which is another surface.
-  For each of :data:`N_DIRECTIONS` directions the share of shadow edges crossed in that direction that
-  continue the same ground is counted; the sun lies where that share is low and the opposite one high.
-  The margin between the two is the direction's confidence; below :data:`MIN_CONFIDENCE` (or with too few
-  edges) the image has no sun direction and no caster is marked;
-* **casters and ground shadows** (:func:`cast_shadows`): a shadow component whose sun-side edge is a contact
-  (not the same ground) and whose anti-sun edges continue lit ground is a cast shadow lying on the ground;
-  the band of :data:`CASTER_M` beyond its contact edge, towards the sun, is the caster: an elevated object.
+* **cast shadows** (:func:`shadow_mask`): pixels darker than :data:`SHADOW_RATIO` of their surround (the lit
+  ground nearby: colour averaged over :data:`SURROUND_M`, dark pixels left out, so a wide shadow is still darker
+  than it) whose chromaticity is kept while the luminance drops (a render's shadow) or shifted by the image's
+  own skylight tint (bluer, less red: a photograph's shadow), and which are not more saturated than the
+  surround beyond that tint. A dark green crown on sand or dark red paint changes colour and is no shadow; a
+  dark region longer than :data:`MAX_SHADOW_M` (a road network, a lake) is a dark surface;
+* **the sun direction** (:func:`sun_direction`), one per image: where a shadow meets the object that casts
+  it, the pixel beyond the edge is another surface (a larger luminance step and colour change); its far edge
+  continues the same ground, lit. For each of :data:`N_DIRECTIONS` directions the median step and the median
+  colour change over the shadow edges facing it are compared with the opposite direction's; the sun is where
+  both margins together peak, and the peak is the confidence;
+* **casters and ground shadows** (:func:`cast_shadows`): a shadow component whose sun edge is the stronger
+  step (by :data:`CAST_MARGIN`) is a cast shadow; :data:`CASTER_M` beyond its contact edge, towards the sun, is
+  the caster (an elevated object); the shadow from :data:`GROUND_CLEAR_M` off the caster is open ground.
 
-:func:`adjust_obstacle_probability` is how the default uses it (``PretrainedHead.fuse_route``): in the learned
-cue's unsure band only (P(obstacle) from the route's uncertain bar up to its occupied bar), caster pixels are
-raised to the occupied bar (obstacle evidence) and ground-shadow pixels lowered below the uncertain bar
-(shadowed open ground is not an obstacle for being dark). A pixel the cue is confident about (at or above the
-occupied bar, or below the uncertain bar) is never moved, and the route's own map is never touched: the cue
-only adds objects where the route leaves the ground passable. The counts moved are returned.
+The default uses it in one place, ``PretrainedHead.fuse_route`` (:mod:`app.perception.pretrained`,
+``SHADOW_CUE``): :func:`adjust_obstacle_probability` moves the learned cue's unsure band only (P(obstacle) from
+the route's uncertain bar up to its occupied bar): caster pixels up to the occupied bar (obstacle evidence) and,
+on photographs, ground-shadow pixels below the uncertain bar; :func:`clear_ground_shadows` cuts cast shadows on
+open ground out of a photograph's tree / vegetation / class-less objects where the learned cue's P is below its
+uncertain bar (shadowed ground is not an obstacle for being dark). A pixel the learned cue puts at or above its
+occupied bar is never freed, a mission-critical object never cut, and the render route's occupied-only bars
+have no unsure band, so the project's own look is untouched. The counts moved are reported on the objects.
 
-Bars were set on the project's own renders (sun direction and exact shadows known), the real split's train
-and dev tiles, never on the independent renderer. The cue works at :data:`WORK_MPP` (or the image's own
-resolution when coarser), so it costs a few tens of milliseconds at 1000 x 1000.
+Limits, measured: the sun direction is right when the shadow mask is (on the style-shifted development renders
+with their exact shadows it is within 45 degrees on every image it answers), but on those renders the detector
+also takes dark paint and asphalt for shadow, so only photographs free cells with it; coarser than
+:data:`MAX_MPP` a house's shadow is a pixel or two and the cue reads nothing. Bars were set on the project's own
+renders, the real split's train and dev tiles and drawn test scenes, never on the independent renderer. About
+0.25 s CPU at 1000 x 1000 (:data:`WORK_MPP`).
 """
 
 from __future__ import annotations
@@ -70,8 +74,8 @@ PENUMBRA_M = 0.3
 FACING = 0.7
 #: the number of sun directions tried (the circle in equal steps)
 N_DIRECTIONS = 24
-#: a sun direction needs this many facing edge crossings in every direction and this margin between the
-#: median luminance step of its edges and of the opposite ones (log units)
+#: a sun direction needs this many facing edge crossings in every direction, and this confidence (the peak of
+#: :func:`sun_direction`'s score: 1 when the step and the colour cue both peak there at full strength)
 MIN_CROSSINGS = 40
 MIN_CONFIDENCE = 0.5
 #: a shadow component is a cast shadow when it has at least this many edge pixels on each side [px]
@@ -352,12 +356,12 @@ def cast_shadows(image_rgb: np.ndarray, meters_per_pixel: float) -> Shadows:
 
 
 def adjust_obstacle_probability(p_obstacle: np.ndarray, shadows: Shadows, occupied_at: float,
-                                uncertain_at: float | None) -> tuple[np.ndarray, dict]:
+                                uncertain_at: float | None, *, lower: bool = True) -> tuple[np.ndarray, dict]:
     """(the learned cue's P(obstacle) with the shadow cue applied in its unsure band, the pixels moved).
 
     Only pixels with ``uncertain_at <= P < occupied_at`` move: a caster pixel to ``occupied_at`` (occupied),
-    a ground-shadow pixel just below ``uncertain_at`` (free). Without an uncertain band (``uncertain_at``
-    None: the render route's occupied-only bars) nothing moves."""
+    and with ``lower`` a ground-shadow pixel just below ``uncertain_at`` (free). Without an uncertain band
+    (``uncertain_at`` None: the render route's occupied-only bars) nothing moves."""
     moved = {"raised": 0, "lowered": 0}
     if uncertain_at is None or shadows.sun is None:
         return p_obstacle, moved
@@ -366,11 +370,11 @@ def adjust_obstacle_probability(p_obstacle: np.ndarray, shadows: Shadows, occupi
     if not unsure.any():
         return p_obstacle, moved
     raise_ = unsure & shadows.at(shape, "caster")
-    lower = unsure & shadows.at(shape, "ground") & ~raise_
+    down = unsure & shadows.at(shape, "ground") & ~raise_ if lower else np.zeros(shape, bool)
     out = p_obstacle.copy()
     out[raise_] = occupied_at
-    out[lower] = np.nextafter(np.float32(uncertain_at), np.float32(0.0))
-    moved["raised"], moved["lowered"] = int(raise_.sum()), int(lower.sum())
+    out[down] = np.nextafter(np.float32(uncertain_at), np.float32(0.0))
+    moved["raised"], moved["lowered"] = int(raise_.sum()), int(down.sum())
     return out, moved
 
 

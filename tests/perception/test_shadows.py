@@ -106,6 +106,9 @@ def test_only_the_unsure_band_moves():
     assert np.all(out[unsure & ground & ~caster] < uncertain_at)
     assert moved == {"raised": int((unsure & caster).sum()), "lowered": int((unsure & ground & ~caster).sum())}
     assert moved["raised"] > 0 and moved["lowered"] > 0
+    # without lowering (the routes where the detector is not trusted to free cells) nothing goes down
+    raised_only, counts = shadows.adjust_obstacle_probability(p, found, occupied_at, uncertain_at, lower=False)
+    assert np.all(raised_only >= p) and counts == {"raised": moved["raised"], "lowered": 0}
     # the render route's occupied-only bars have no unsure band: nothing moves
     same, none = shadows.adjust_obstacle_probability(p, found, 0.95, None)
     assert same is p and none == {"raised": 0, "lowered": 0}
@@ -176,3 +179,22 @@ def test_ground_shadows_are_cut_from_a_crown_that_spills_into_them_but_never_a_p
     same, none = shadows.clear_ground_shadows(route_map, found, np.full(shape, 0.6, np.float32), 0.6,
                                               shape=shape, meters_per_pixel=MPP)
     assert none == 0 and same is route_map
+
+
+def test_on_a_real_tile_the_ground_shadows_lie_beside_the_crowns():
+    """NEON's development tile (YELL, 0.1 m/px, from the deepforest wheel; skipped where it is not unpacked):
+    a sun direction is found, and the shadows it calls open ground fall on annotated crowns far less often than
+    the crowns cover the tile."""
+    from app.perception.realdata import crown_mask, neon_tiles
+
+    tiles = [t for t in neon_tiles("dev") if t.name.startswith("2019_YELL")]
+    if not tiles:
+        pytest.skip("the deepforest wheel's NEON tiles are not unpacked here")
+    tile = tiles[0]
+    found = shadows.cast_shadows(tile.image, tile.meters_per_pixel)
+    assert found.sun is not None
+    shape = tile.image.shape[:2]
+    crowns = crown_mask(tile.crowns, shape)
+    ground = found.at(shape, "ground")
+    assert ground.mean() > 0.02
+    assert crowns[ground].mean() < 0.5 * crowns.mean()
