@@ -43,6 +43,7 @@ import numpy as np
 from app.perception.familiarity import FAMILIARITY_DATA, Familiarity, photo_unfamiliarity
 from app.perception.features import image_digest
 from app.perception.mlp import PixelMLP
+from app.perception.shadows import adjust_obstacle_probability, cast_shadows, clear_ground_shadows
 
 DATA = Path(__file__).with_name("data")
 ONNX_PATH = DATA / "efficientnet_lite0_s16.onnx"
@@ -196,6 +197,18 @@ class PretrainedHead:
         occupied_at, uncertain_at = route_bars(key, unfamiliar)
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)
         marks = {**(attributes or {}), "cue_route": key}
+        if SHADOW_CUE and uncertain_at is not None:  # height from cast shadows (app.perception.shadows)
+            found = cast_shadows(image_rgb, meters_per_pixel)
+            p_raw = p_obs
+            ground = route in SHADOW_GROUND_ROUTES
+            p_obs, moved = adjust_obstacle_probability(p_obs, found, occupied_at, uncertain_at, lower=ground)
+            if ground:  # where the cue itself (before the shadow cue) sees no obstacle
+                semantic_map, moved["cleared"] = clear_ground_shadows(
+                    semantic_map, found, p_raw, uncertain_at, shape=shape, meters_per_pixel=meters_per_pixel)
+                if moved["cleared"]:
+                    cells = None  # Phi of the cleared map
+            if any(moved.values()):
+                marks["shadow_moved_px"] = moved
         if route == "photo":
             marks["cue_unfamiliarity"] = round(unfamiliar, 3)
         if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band
@@ -261,6 +274,14 @@ INDOOR_ONLY_LABELS = frozenset({"rack", "pillar", "wall", "table", "floor"})
 #: a cue region smaller than this is dropped [m^2] (one cell is 4 m^2 at the work resolution)
 CUE_MIN_M2 = 6.0
 CUE_LABEL = "obstacle"
+#: fuse :mod:`app.perception.shadows` (height from cast shadows) into the cue (``fuse_route``): in its unsure
+#: band caster pixels become occupied on every route with such a band; on the routes of SHADOW_GROUND_ROUTES
+#: ground-shadow pixels in the band become free, and cast shadows on open ground are cut out of the route's own
+#: tree / vegetation / class-less objects where the cue's P(obstacle) is below its uncertain bar. Those free
+#: cells, so photographs only: on the style-shifted development renders the shadow detector takes dark paint
+#: and asphalt for shadow (precision 0.01-0.94, median about 0.1), on real photographs at 0.1 m it does not
+SHADOW_CUE = True
+SHADOW_GROUND_ROUTES = ("photo",)
 #: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
 CUE_ROUTES = ("synthetic", "photo", "render")
 CUE = "pretrained_cue"
