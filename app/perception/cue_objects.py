@@ -36,6 +36,8 @@ from app.domain.masks import object_mask
 from app.domain.ontology import is_obstacle, normalise_label
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.occupancy import planning_semantics
+from app.perception.pixel_objects import SOURCE as PIXEL_SOURCE
+from app.perception.pixel_objects import rectangles
 from app.perception.pretrained import CUE, OBSTACLE_GROUPS, render_route_key, upsample_cells
 
 #: the cue's groups that name one ontology class, and that class
@@ -191,7 +193,7 @@ def demote_unsupported(semantic_map, probs: np.ndarray, groups: Sequence[str], c
     out, changed = [], False
     for obj in semantic_map.objects:
         label = normalise_label(obj.label)
-        if label not in by_class or obj.source in (CUE, SOURCE) or obj.attributes.get("targeted") is True:
+        if label not in by_class or obj.source in (CUE, SOURCE, PIXEL_SOURCE) or obj.attributes.get("targeted") is True:
             out.append(obj)
             continue
         mask = object_mask(obj, shape)
@@ -207,10 +209,26 @@ def demote_unsupported(semantic_map, probs: np.ndarray, groups: Sequence[str], c
     return semantic_map.model_copy(update={"objects": out}) if changed else semantic_map
 
 
+def pixel_instances(image_rgb: np.ndarray, meters_per_pixel: float, held: np.ndarray) -> list:
+    """Vehicles, containers and solar rows found at the image's own resolution
+    (:func:`app.perception.pixel_objects.rectangles`) outside ``held`` (:data:`HELD_SHARE` of their pixels),
+    with the cue's mark (so the cut at stated homes applies to them too)."""
+    out = []
+    for det in rectangles(image_rgb, meters_per_pixel):
+        if det.mask.shape != held.shape or held[det.mask].mean() >= HELD_SHARE:
+            continue
+        inst = det.instance()
+        inst.attributes[CUE] = True
+        out.append(inst)
+    return out
+
+
 def add_group_objects(semantic_map, probs: np.ndarray, groups: Sequence[str], cell_m: float, *,
                       meters_per_pixel: float, key: str, image_rgb: np.ndarray | None = None):
     """``semantic_map`` with :func:`group_objects` added when ``key`` (the cue's bars, see
-    :data:`app.perception.pretrained.CUE_BARS`) is one of :data:`OBJECT_KEYS`; ids ``cue_obj_<label>_<n>``."""
+    :data:`app.perception.pretrained.CUE_BARS`) is one of :data:`OBJECT_KEYS`; ids ``cue_obj_<label>_<n>``;
+    then, with the image, :func:`pixel_instances` where no object (the route's or a group's) is already,
+    ids ``px_obj_<label>_<n>``."""
     if key not in OBJECT_KEYS or probs is None:
         return semantic_map
     if DEMOTE_BELOW > 0:
@@ -219,10 +237,15 @@ def add_group_objects(semantic_map, probs: np.ndarray, groups: Sequence[str], ce
     shape = (rows, cols)
     insts = group_objects(probs, list(groups), cell_m, held_by_objects(semantic_map, shape), meters_per_pixel,
                           image_rgb=image_rgb)
-    if not insts:
-        return semantic_map
-    added = to_semantic_map(insts, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix="cue_obj_").objects
-    return semantic_map.model_copy(update={"objects": [*semantic_map.objects, *added]})
+    if insts:
+        added = to_semantic_map(insts, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix="cue_obj_").objects
+        semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *added]})
+    if image_rgb is not None and image_rgb.shape[:2] == shape:
+        pix = pixel_instances(image_rgb, meters_per_pixel, held_by_objects(semantic_map, shape))
+        if pix:
+            added = to_semantic_map(pix, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix="px_obj_").objects
+            semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *added]})
+    return semantic_map
 
 
 def add_route_objects(semantic_map, head, image_rgb: np.ndarray, meters_per_pixel: float, route: str,
@@ -246,6 +269,7 @@ def add_route_objects(semantic_map, head, image_rgb: np.ndarray, meters_per_pixe
                             image_rgb=image_rgb)
     if attributes and out is not semantic_map:
         out = out.model_copy(update={"objects": [
-            o.model_copy(update={"attributes": {**o.attributes, **attributes}}) if o.source == SOURCE else o
+            o.model_copy(update={"attributes": {**o.attributes, **attributes}}) if o.source in (SOURCE, PIXEL_SOURCE)
+            else o
             for o in out.objects]})
     return out

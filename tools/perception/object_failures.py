@@ -80,10 +80,11 @@ def without_group_objects(pred):
     """A map as the default made it before :mod:`app.perception.cue_objects` (a cache collected with the hook
     in place): its objects taken out, the demoted ones given their class back."""
     from app.perception.cue_objects import SOURCE
+    from app.perception.pixel_objects import SOURCE as PIXEL_SOURCE
 
     objects = []
     for o in pred.objects:
-        if o.source == SOURCE:
+        if o.source in (SOURCE, PIXEL_SOURCE):
             continue
         if o.attributes.get("demoted_from"):
             attrs = {k: v for k, v in o.attributes.items() if k != "demoted_from"}
@@ -219,7 +220,7 @@ def count(cache: Path, by_class: bool = False, objects: bool = False) -> None:
         ref = truth_map(r["truth"], image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
         rk, pk = kinds(pred, ref, shape, mpp)
         for o, (lab, kind) in zip(pred.objects, pk):
-            if o.source == "cue_objects":
+            if o.source in ("cue_objects", "pixel_objects"):
                 added[(lab, kind)] += 1
         ref_all.update(k for _, k in rk)
         pred_all.update(k for _, k in pk)

@@ -1,0 +1,140 @@
+"""Objects at pixel scale (app.perception.pixel_objects) and their place in the cue's hook (cue_objects)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from app.domain.grid import OCCUPIED
+from app.domain.semantic import SemanticMap
+from app.perception import cue_objects as co
+from app.perception import pixel_objects as po
+from app.perception.occupancy import semantic_to_grid
+
+MPP = 0.2
+GROUPS = ["ground", "road", "water", "low_vegetation", "tree", "building", "vehicle", "other_obstacle"]
+
+
+def _ground(shape, colour=(150, 140, 120), seed=0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    img = np.empty((*shape, 3), np.float32)
+    img[:] = colour
+    img += rng.normal(0, 3, img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def _rotated_rect(img, centre, size_m, angle, colour, mpp=MPP):
+    w, h = size_m[0] / mpp, size_m[1] / mpp
+    pts = cv2.boxPoints(((centre[0], centre[1]), (w, h), angle)).astype(np.int32)
+    cv2.fillPoly(img, [pts], colour)
+    return pts
+
+
+def _boxes(dets):
+    out = []
+    for d in dets:
+        ys, xs = np.nonzero(d.mask)
+        out.append((xs.min(), ys.min(), xs.max() + 1, ys.max() + 1))
+    return out
+
+
+def test_a_car_a_container_and_a_solar_row_are_found_at_their_sizes_in_metres():
+    img = _ground((400, 500))
+    car = _rotated_rect(img, (100, 100), (4.5, 1.9), 30, (200, 30, 30))
+    box = _rotated_rect(img, (300, 100), (12.2, 2.44), 0, (40, 120, 200))
+    row = _rotated_rect(img, (250, 300), (40.0, 3.0), 0, (30, 40, 90))
+    found = po.rectangles(img, MPP)
+    labels = sorted(d.label for d in found)
+    assert labels == ["container", "solar_panel", "vehicle"]
+    for det in found:
+        ref = {"vehicle": car, "container": box, "solar_panel": row}[det.label]
+        x0, y0, x1, y1 = _boxes([det])[0]
+        rx0, ry0 = ref.min(axis=0)
+        rx1, ry1 = ref.max(axis=0) + 1
+        inter = max(0, min(x1, rx1) - max(x0, rx0)) * max(0, min(y1, ry1) - max(y0, ry0))
+        union = (x1 - x0) * (y1 - y0) + (rx1 - rx0) * (ry1 - ry0) - inter
+        assert inter / union >= 0.7, det.label
+        assert 0.5 < det.score <= 1.0
+
+
+def test_sizes_decide_the_class_and_a_light_long_strip_is_no_solar_row():
+    assert po.rect_class(4.5, 1.9, np.array([200, 30, 30]), 120) == "vehicle"
+    assert po.rect_class(12.2, 2.4, np.array([200, 30, 30]), 120) == "container"
+    assert po.rect_class(40.0, 3.0, np.array([30, 40, 90]), 50) == "solar_panel"
+    assert po.rect_class(40.0, 3.0, np.array([220, 220, 220]), 230) is None  # a white lane marking, a kerb
+    assert po.rect_class(1.0, 0.5, np.array([30, 40, 90]), 50) is None
+    assert po.rect_class(30.0, 20.0, np.array([30, 40, 90]), 50) is None  # a roof
+
+
+def test_scale_in_metres_the_same_car_at_two_ground_resolutions():
+    for mpp in (0.1, 0.3):
+        img = _ground((int(40 / mpp), int(40 / mpp)))
+        _rotated_rect(img, (20 / mpp, 20 / mpp), (4.5, 1.9), 10, (30, 30, 200), mpp=mpp)
+        assert [d.label for d in po.rectangles(img, mpp)] == ["vehicle"], mpp
+
+
+def _orchard(shape, spacing_m=(3.0, 6.0), r_m=1.3, jitter=0.0, seed=0, mpp=0.4):
+    rng = np.random.default_rng(seed)
+    img = _ground(shape, colour=(110, 150, 80), seed=seed)
+    centres = []
+    for y in np.arange(4, shape[0] * mpp - 4, spacing_m[1]):
+        for x in np.arange(4, shape[1] * mpp - 4, spacing_m[0]):
+            cx, cy = (x + rng.uniform(-jitter, jitter)) / mpp, (y + rng.uniform(-jitter, jitter)) / mpp
+            cv2.circle(img, (int(cx), int(cy)), int(round(r_m / mpp)), (40, 90, 30), -1)
+            centres.append((cx, cy))
+    return img, np.array(centres)
+
+
+def test_crowns_of_an_orchard_are_found_one_each_and_stand_in_planted_rows():
+    mpp = 0.4
+    img, centres = _orchard((250, 250), mpp=mpp)
+    dets = po.orchard_crowns(img, mpp)
+    assert len(dets) >= 0.8 * len(centres)
+    hit = 0
+    for x0, y0, x1, y1 in _boxes(dets):
+        d = np.hypot(centres[:, 0] - (x0 + x1) / 2, centres[:, 1] - (y0 + y1) / 2)
+        hit += bool(d.min() <= 1.5)
+    assert hit >= 0.9 * len(dets)
+    assert all(d.label == "tree" and d.evidence["planted"] == 1.0 for d in dets)
+
+
+def test_rows_are_periodic_scattered_points_are_not():
+    rng = np.random.default_rng(3)
+    xs, ys = np.meshgrid(np.arange(0, 36, 3.0), np.arange(0, 36, 6.0))
+    lattice = np.c_[xs.ravel(), ys.ravel()] + rng.normal(0, 0.2, (xs.size, 2))
+    theta, spacing, strength = po.row_spacing(lattice)
+    assert strength > 0 and abs(spacing - 6.0) <= 0.5
+    assert abs(np.sin(theta)) < 0.2  # rows run along x
+    scattered = rng.uniform(0, 36, (72, 2))
+    assert po.row_spacing(scattered)[2] == 0.0
+    assert not po.planted(scattered).any()
+    assert po.planted(lattice).all()
+
+
+def test_a_lone_dark_green_blob_is_no_orchard():
+    img = _ground((200, 200), colour=(180, 170, 140))
+    cv2.circle(img, (100, 100), 8, (40, 90, 30), -1)
+    assert len(po.crowns(img, 0.4)) == 1
+    assert po.orchard_crowns(img, 0.4) == []
+
+
+def test_the_hook_adds_pixel_objects_only_as_occupied_cells_and_not_on_the_projects_renders():
+    shape = (300, 300)
+    img = _ground(shape)
+    _rotated_rect(img, (150, 150), (4.5, 1.9), 0, (200, 30, 30))
+    probs = np.zeros((30, 30, len(GROUPS)), np.float32)
+    probs[..., 0] = 1.0
+    empty = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=MPP, objects=[])
+    out = co.add_group_objects(empty, probs, GROUPS, 2.0, meters_per_pixel=MPP, key="synthetic", image_rgb=img)
+    assert [o.label for o in out.objects] == ["vehicle"]
+    obj = out.objects[0]
+    assert obj.id.startswith("px_obj_") and obj.source == po.SOURCE and obj.attributes[co.CUE] is True
+    before = semantic_to_grid(empty, shape=shape, meters_per_pixel=MPP).cells
+    after = semantic_to_grid(out, shape=shape, meters_per_pixel=MPP).cells
+    assert (after >= before).all() and (after >= OCCUPIED).sum() > 0
+    # the project's own renders keep their objects: nothing added
+    same = co.add_group_objects(empty, probs, GROUPS, 2.0, meters_per_pixel=MPP, key="render", image_rgb=img)
+    assert same.objects == []
+    # where the map already names an object, the rectangle is left to it
+    again = co.add_group_objects(out, probs, GROUPS, 2.0, meters_per_pixel=MPP, key="synthetic", image_rgb=img)
+    assert len(again.objects) == 1
