@@ -1,26 +1,30 @@
-"""Objects at the image's own resolution for imagery unlike the project's renders (issue 13): tree crowns
-from blobs in metres, and vehicles, containers and solar rows from colour-homogeneous rectangles.
+"""Objects at the image's own resolution for imagery unlike the project's renders (issue 13): vehicles,
+containers and solar rows from colour-homogeneous rectangles; tree crowns from blobs in metres, and a test
+of planted rows.
 
-The pretrained cue reads 2 m cells; an orchard crown of 2.7 m, a car of 4 m or a solar row 4 m wide is one or
-two of its cells, so :mod:`app.perception.cue_objects` cannot place such an object to a box IoU of 0.5. This
-module looks at the pixels, with every size in metres (so that 0.05-0.6 m/px all work):
+The pretrained cue reads 2 m cells; a car of 4 m, a container 2.4 m wide or a solar row 4 m wide is one or two
+of its cells, so :mod:`app.perception.cue_objects` cannot place such an object to a box IoU of 0.5. This module
+looks at the pixels, with every size in metres (so that 0.05-0.6 m/px all work):
 
-- **Crowns** (:func:`crowns`): a crown from above is a lobed blob darker than the ground around it (its core
-  shadowed by its own foliage). The image's lightness is read at :func:`work_mpp` and filtered by a
-  scale-normalised Laplacian of Gaussian at radii :data:`CROWN_RADII_M`; a local maximum over position and
-  scale whose response (in lightness units: the blob's darkness against its ring) is at least
-  :data:`CROWN_CONTRAST`, whose core is vegetation-coloured (:func:`vegetation_index`) and whose ring is not
-  much darker than the core (a crown, not a hole in a dark wood) is one crown; its box is the disc of the
-  scale's radius. Overlapping detections keep the strongest (non-maximum suppression on the discs).
-- **Rectangles** (:func:`rectangles`): maximally stable extremal regions of the lightness (homogeneous, brighter
-  or darker than their surroundings), kept when their oriented minimum-area rectangle is filled
-  (:data:`RECT_FILL`) and its sides in metres fit a class (:data:`RECT_CLASSES`: vehicle, container,
-  solar row); a solar row must be dark and bluish as well.
+- **Rectangles** (:func:`rectangles`, wired into the default by :func:`app.perception.cue_objects.
+  pixel_instances`): maximally stable extremal regions of the lightness at :data:`RECT_MPP` (homogeneous,
+  brighter or darker than their surroundings), kept when their oriented minimum-area rectangle is filled
+  (:data:`RECT_FILL`) and its sides in metres fit a class (:func:`rect_class`, :data:`RECT_CLASSES`: vehicle,
+  container, solar row; a solar row must also be dark and bluish); overlapping ones keep the fuller.
+- **Crowns** (:func:`crowns`): crown pixels are vegetation-coloured, darker than the ground within
+  :data:`CROWN_BG_M` and greener than it (a cast shadow is darker but greyer, so the box is the foliage's, not
+  the foliage's and its shadow's); a scale-normalised Laplacian of Gaussian of that mask at radii
+  :data:`CROWN_RADII_M` gives one blob per crown (the strongest first, each taking the centres within its
+  radius), none inside a component thicker than any crown (:data:`CROWN_MAX_CORE_M`: a wood, a lawn patch).
+- **Planted rows** (:func:`row_spacing`, :func:`planted`, :func:`orchard_crowns`): crown centres in a window
+  whose offsets across their dominant direction autocorrelate at a row spacing (and twice it) more strongly
+  than any of :data:`ROW_NULL_DRAWS` uniform draws of as many points do.
 
-Each detection has a confidence (:attr:`Detection.score`, a logistic of its contrast margin) and becomes an
-:class:`~app.perception.instances.Instance`. The objects are occupied (their classes are obstacles), so they
-only ever add obstacle cells; :mod:`app.perception.cue_objects` adds them to the map of the other-look routes
-and leaves the route's own object there where one already names the place.
+Crowns are **not** in the default: on the development renders a crown-sized dark green blob is a tree about one
+time in twenty, and the row test still fires on some lawns (both measured, see the branch note). Each
+detection's score (:attr:`Detection.score`) is a logistic of its evidence margin (fill, blob strength): an
+ordering, not a calibrated probability. The objects are occupied (their classes are obstacles), so they only
+ever add obstacle cells.
 """
 
 from __future__ import annotations
