@@ -155,6 +155,10 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
     while j < n and not lx_spatial(words, j) and words[j] not in RELATIVE_STARTS and words[j] != "for":
         j += 1
     core = list(words[i:j])
+    core, selected = _identifier_off(core)
+    if selected:
+        qualifiers.append(selected)
+        every = True  # a selection by number: no count ("turbine 7", "racks 3 to 5")
     for p in range(len(core) - 2):  # "every reachable row of (the) solar panels": the collective word drops
         if core[p] in PARTITIVE_WORDS and core[p + 1] == "of":
             every |= is_plural(core[p])
@@ -180,6 +184,25 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
     if phrase.cls is None and not phrase.pronoun:
         raise Unparsed(offset, offset + n, "no object")
     return phrase
+
+
+def _is_identifier(word: str) -> bool:
+    """'7', '41', 'p14', '7b': a number or a short letters-and-digits id that names one thing of its kind."""
+    return word.isdigit() or (word.isalnum() and any(c.isdigit() for c in word) and len(word) <= 5)
+
+
+def _identifier_off(core: list[str]) -> tuple[list[str], str | None]:
+    """"turbine 7" -> (turbine, index:7), "racks 3 to 5" -> (racks, index:3-5), "pylon p14" -> (pylon, index:p14):
+    a noun then its number or id names the noun's class; the number selects which (CONVENTIONS.md: the class is
+    written "without articles, numbers, adjectives or identifiers"; ranges and selections are ``index:``)."""
+    n = len(core)
+    if n >= 4 and core[-2] in {"to", "through", "thru"} and core[-1].isdigit() and core[-3].isdigit() \
+            and core[-4].isalpha() and int(core[-3]) < int(core[-1]):
+        return core[:-3], f"index:{core[-3]}-{core[-1]}"
+    if n >= 2 and _is_identifier(core[-1]) and core[-2].isalpha() and core[-2] not in lexicon.DETERMINERS \
+            and word_number(core[-2]) is None:
+        return core[:-1], f"index:{core[-1]}"
+    return core, None
 
 
 def lx_spatial(words: Sequence[str], j: int) -> int:
@@ -249,6 +272,10 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
     raise Unparsed(offset, offset + len(core), "not an object I know")
 
 
+#: anchors whose number picks the things in them ("the panels in row 4" index:4), as the tolerant reader reads them
+SELECTING_ANCHORS = frozenset({"row", "block", "section", "bay"})
+
+
 def _post_modifiers(
     words: Sequence[str], j: int, phrase: NounPhrase, known: Callable[[str], str | None], offset: int
 ) -> None:
@@ -263,8 +290,14 @@ def _post_modifiers(
             anchor = parse_np(words[j + span : k], known, offset=offset + j + span)
             if anchor.cls is None:
                 raise Unparsed(offset + j, offset + k, "no anchor object")
+            selection = [q for q in anchor.qualifiers if q.startswith("index:")]
+            head = anchor.raw.split("_")[-1]
+            if selection and (head in SELECTING_ANCHORS or anchor.cls == phrase.cls):
+                phrase.qualifiers.extend(selection)  # "the panels in rows 4 to 9", "in row 4": the row selects
             if relation == "on" and anchor.cls == "fire":
                 phrase.qualifiers.append("burning")
+            elif any("-" in q for q in selection) or (selection and head in SELECTING_ANCHORS):
+                pass  # "labels in racks 1-8", "the panels in row 4": the number selects, the place does not
             else:
                 words = anchor.raw.split("_")
                 phrase.qualifiers.append(f"{relation}:{'_'.join([*words[:-1], singular(words[-1])])}")

@@ -1,0 +1,38 @@
+"""Session 9 (issue 12): a noun then its number or id, read by the strict grammar. Sentences of my own."""
+
+import pytest
+
+from app.mission.rules import RulesInterpreter
+
+
+def _strict(text: str) -> list[tuple[str, str | None, list[str], int | None]]:
+    reading = RulesInterpreter().read(text)
+    assert not any(w.startswith("read tolerantly") for w in reading.warnings), reading.warnings
+    return [(t.kind.value, t.target_class, sorted(t.qualifiers), t.count) for t in reading.spec.tasks]
+
+
+@pytest.mark.parametrize(("text", "task"), [
+    ("Inspect compartment 3.", ("inspect", "compartment", ["index:3"], None)),
+    ("Photograph generator 12 and come back.", ("photograph", "generator", ["index:12"], None)),
+    ("Check pylon P14.", ("inspect", "pylon", ["index:p14"], None)),
+    ("Inspect hatches 3 to 5.", ("inspect", "hatch", ["index:3-5"], None)),
+])
+def test_an_unlisted_noun_with_its_number_is_that_class_selected_by_the_number(text, task) -> None:
+    assert _strict(text) == [task]
+
+
+def test_one_numbered_anchor_is_a_place() -> None:
+    assert _strict("Photograph the cracked insulators on pole 41.") == [
+        ("photograph", "insulator", ["cracked", "on:pole"], None)]
+
+
+@pytest.mark.parametrize(("text", "qualifiers"), [
+    ("Clean the dirty panels in rows 4 to 9.", ["dirty", "index:4-9"]),
+    ("Clean the panels in row 3.", ["index:3"]),
+])
+def test_a_numbered_row_selects_the_things_in_it(text, qualifiers) -> None:
+    assert _strict(text) == [("clean", "solar_panel", qualifiers, None)]
+
+
+def test_a_range_of_anchors_selects_and_names_no_place() -> None:
+    assert _strict("Inspect the jet bridges at gates 4 to 7.") == [("inspect", "jet_bridge", ["index:4-7"], None)]
