@@ -86,7 +86,7 @@ def resembling_head(modifier: str, head: str) -> bool:
     "trellis post" ``trellis_post``. Not for a family's member ("school bus" is a vehicle), a kind WordNet files
     under the class ("access lane" is a road), the class's own word spelled otherwise ("rooftop", "racking"), or a
     compound the ontology lists itself ("support column", "smoke plume")."""
-    lemma = head if head in SYNONYMS else next((f for f in (*noun_lemmas(head), singular_key(head)) if f in SYNONYMS),
+    lemma = head if head in SYNONYMS else next((f for f in (*noun_lemmas(head), singular(head)) if f in SYNONYMS),
                                                None)
     if lemma is None or " " in lemma or lemma.replace(" ", "_") in CLASS_PLANNING:
         return False
@@ -98,11 +98,31 @@ def resembling_head(modifier: str, head: str) -> bool:
     return not kind_of_its_class(lemma) and _noun_modifier(modifier)
 
 
-def singular_key(word: str) -> str:
-    """``word`` less a plural ending by the spelling rules ("posts" -> post, "boxes" -> box)."""
-    if word.endswith("es") and word[:-2] in SYNONYMS:
-        return word[:-2]
-    return word[:-1] if word.endswith("s") and not word.endswith("ss") else word
+IRREGULAR_PLURALS = frozenset({"people", "men", "women", "children", "shelves", "casualties", "batteries"})
+NOT_PLURAL = frozenset({"debris", "bus", "gas", "species", "series", "grass", "glass", "campus", "status", "access"})
+
+
+def singular(word: str) -> str:
+    """'racks' -> 'rack', 'calves' -> 'calf', 'nurses' -> 'nurse': the noun lemma from lemminflect's tables when
+    it knows the word, the spelling rules otherwise ('capsized'-like words it lacks); irregular plurals stay."""
+    if not is_plural(word) or word in IRREGULAR_PLURALS:
+        return word
+    if word.endswith("ies"):
+        guess = word[:-3] + "y"
+    elif word.endswith(("ses", "xes", "ches", "shes", "zes")):
+        guess = word[:-2]
+    else:
+        guess = word[:-1]
+    lemmas = noun_lemmas(word)
+    if lemmas == (word,) and nouns.is_noun(guess):
+        return guess  # a plural the tables keep as its own lemma whose singular is a noun too: 'moorings' -> mooring
+    return guess if not lemmas or guess in lemmas else lemmas[0]
+
+
+def is_plural(word: str) -> bool:
+    if word in IRREGULAR_PLURALS:
+        return True
+    return word.endswith("s") and not word.endswith("ss") and word not in NOT_PLURAL and len(word) > 3
 
 
 def _key(label: str) -> str:
@@ -112,14 +132,10 @@ def _key(label: str) -> str:
 
 
 def _forms(key: str) -> list[str]:
-    """``key`` and its singular (lemminflect's noun lemma of its last word, then the spelling rules)."""
+    """``key``, then with its last word's noun lemmas (lemminflect) and its :func:`singular`."""
     *rest, last = key.split(" ")
-    forms = [key, *(" ".join([*rest, lemma]) for lemma in noun_lemmas(last))]
-    if key.endswith("es"):
-        forms.append(key[:-2])
-    if key.endswith("s") and not key.endswith("ss"):
-        forms.append(key[:-1])
-    return forms
+    forms = [key, *(" ".join([*rest, lemma]) for lemma in (*noun_lemmas(last), singular(last)))]
+    return list(dict.fromkeys(forms))
 
 
 def own_noun(label: str) -> str | None:
@@ -242,8 +258,6 @@ def names_a_part(words: list[str]) -> bool:
     """Whether a phrase ending in a measure or region word (edge, face, side, top; reader_vocab.MEASURE_HEADS) names
     a thing of its own: English lists the compound as one noun ("leading edge", "coal face"), so "the leading edges of
     the blades" are ``leading_edge`` (CONVENTIONS.md: "X of Y names X"), while "the edges of the roof" are the roof."""
-    from app.mission.phrases import singular
-
     return len(words) > 1 and nouns.lexicalised([*words[-2:-1], singular(words[-1])])
 
 

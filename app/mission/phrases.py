@@ -13,9 +13,14 @@ from dataclasses import dataclass, field
 
 from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINALS
-from app.mission.naming import normalise_label, own_compound
+from app.mission.naming import (  # the one singular (re-exported: the readers import it from here)
+    IRREGULAR_PLURALS,
+    is_plural,
+    normalise_label,
+    own_compound,
+    singular,
+)
 from app.mission.wordclass import (
-    noun_lemmas,
     noun_only,
     verb_form_set,
     verb_inflections,
@@ -40,8 +45,6 @@ PARTITIVE_WORDS = MEASURE_WORDS | frozenset({
     "batch", "batches", "collection", "collections", "bank", "banks", "crowd", "crowds", "cluster", "clusters",
     "range", "ranges", "string", "strings", "column", "columns", "fleet", "series", "tier", "tiers", "bay", "bays",
 })
-IRREGULAR_PLURALS = frozenset({"people", "men", "women", "children", "shelves", "casualties", "batteries"})
-NOT_PLURAL = frozenset({"debris", "bus", "gas", "species", "series", "grass", "glass", "campus", "status", "access"})
 RELATIVE_STARTS = frozenset({"that", "which", "who", "where", "if", "when", "you", "we", "they"})
 RELATIVE_WORDS = frozenset({"are", "is", "were", "was", "still", "currently", "be", "can", "could", "we", "you", "been",
                             "get", "they", "safely", "actually"})
@@ -75,29 +78,6 @@ def match_phrase(words: Sequence[str], i: int, phrases, max_len: int = 6) -> int
         if tuple(words[i : i + n]) in phrases:
             return n
     return 0
-
-
-def singular(word: str) -> str:
-    """'racks' -> 'rack', 'calves' -> 'calf', 'nurses' -> 'nurse': the noun lemma from lemminflect's tables when
-    it knows the word, the spelling rules otherwise ('capsized'-like words it lacks); irregular plurals stay."""
-    if not is_plural(word) or word in IRREGULAR_PLURALS:
-        return word
-    if word.endswith("ies"):
-        guess = word[:-3] + "y"
-    elif word.endswith(("ses", "xes", "ches", "shes", "zes")):
-        guess = word[:-2]
-    else:
-        guess = word[:-1]
-    lemmas = noun_lemmas(word)
-    if lemmas == (word,) and nouns.is_noun(guess):
-        return guess  # a plural the tables keep as its own lemma whose singular is a noun too: 'moorings' -> mooring
-    return guess if not lemmas or guess in lemmas else lemmas[0]
-
-
-def is_plural(word: str) -> bool:
-    if word in IRREGULAR_PLURALS:
-        return True
-    return word.endswith("s") and not word.endswith("ss") and word not in NOT_PLURAL and len(word) > 3
 
 
 def word_number(word: str) -> int | None:

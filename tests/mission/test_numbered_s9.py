@@ -36,3 +36,12 @@ def test_a_numbered_row_selects_the_things_in_it(text, qualifiers) -> None:
 
 def test_a_range_of_anchors_selects_and_names_no_place() -> None:
     assert _strict("Inspect the jet bridges at gates 4 to 7.") == [("inspect", "jet_bridge", ["index:4-7"], None)]
+
+
+@pytest.mark.parametrize(("word", "one"), [("posts", "post"), ("boxes", "box"), ("buses", "bus"), ("calves", "calf"),
+                                           ("moorings", "mooring"), ("gas", "gas"), ("shelves", "shelves")])
+def test_one_singular_for_the_readers_and_the_class_names(word: str, one: str) -> None:
+    from app.mission import naming, phrases
+
+    assert phrases.singular is naming.singular
+    assert naming.singular(word) == one
