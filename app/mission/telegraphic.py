@@ -16,6 +16,7 @@ import re
 from app.mission import nouns
 from app.mission.lexicon import INSTRUMENTS as LEXICON_INSTRUMENTS
 from app.mission.lexicon import NOMINALS
+from app.mission.lexicon import OPTIONAL_PHRASES as LEXICON_OPTIONAL
 from app.mission.lexicon import TASK_NOUNS as LEXICON_TASK_NOUNS
 from app.mission.segmentation import match_unit
 from app.mission.tokens import tokenize
@@ -125,10 +126,13 @@ _ELLIPTICAL_NOUNS: dict[str, str] = {
     **{w: kind for w, kind in TASK_NOUNS.items() if kind not in {"deliver", "pickup", "visit", "clean"}
        and w not in {"run", "pass", "passes", "capture", "watch", "visual", "map", "mapping", "coverage", "drop"}},
     "look": "inspect", "peek": "inspect", "close-up": "photograph", "close-ups": "photograph"}
+#: what may open an elliptical clause: connectors, and the optional phrases of the one table (lexicon.OPTIONAL_PHRASES)
+_CONNECTORS = ("oh", "and", "then", "also", "plus", "finally", "lastly", "after that", "afterwards",
+               "while you're there", "while you're up there",
+               *(p for p, required in LEXICON_OPTIONAL.items() if not required and p[0].isalpha()))
 _ELLIPSIS = re.compile(
     r"(?P<lead>(?:^|(?<=[.;!?])\s+|,\s*|\b(?:and|then|plus|also)\s+))"
-    r"(?P<conn>(?:(?:oh|and|then|also|plus|finally|lastly|after that|afterwards|if possible|if you can|time permitting|"
-    r"if there's time|if there is time|if you have time|while you're (?:up )?there)\s*,?\s+)*)"
+    r"(?P<conn>(?:(?:" + "|".join(re.escape(c) for c in sorted(_CONNECTORS, key=len, reverse=True)) + r")\s*,?\s+)*)"
     r"(?P<det>(?:a|an|some|one|another|a few|a couple of)\s+)(?P<adj>(?:[A-Za-z-]+\s+){0,2}?)"
     r"(?P<noun>[A-Za-z-]+)\s+(?:of|at|on|over)\s+(?=[A-Za-z0-9])", re.IGNORECASE)
 

@@ -45,3 +45,12 @@ def test_one_singular_for_the_readers_and_the_class_names(word: str, one: str) -
 
     assert phrases.singular is naming.singular
     assert naming.singular(word) == one
+
+
+@pytest.mark.parametrize("text", ["Inspect the mast. If you get a chance, a quick look at the guy wires.",
+                                  "Inspect the mast. Where feasible, a quick look at the guy wires.",
+                                  "Inspect the mast. If you can, a quick look at the guy wires."])
+def test_any_optional_phrase_of_the_table_may_open_an_elliptical_task(text: str) -> None:
+    tasks = RulesInterpreter().interpret(text).tasks
+    assert [(t.kind.value, t.target_class, t.required) for t in tasks] == [
+        ("inspect", "mast", True), ("inspect", "guy_wire", False)]
