@@ -48,10 +48,11 @@ def _bank_class(cls: str) -> str:
 
 
 def normalise_qualifier(q: str) -> str:
-    """'near:pond' == 'near:water': the anchor of a spatial qualifier is compared as its ontology class."""
+    """'near:pond' == 'near:water': the anchor of a spatial qualifier is compared as its ontology class; the reader's
+    'at:' (grounding reads it as in or beside the place) is the bank's 'in:' (CONVENTIONS.md, session 9)."""
     rel, sep, anchor = q.partition(":")
-    if sep and rel in {"in", "near", "on"}:
-        return f"{rel}:{normalise_label(anchor)}"
+    if sep and rel in {"in", "near", "on", "at"}:
+        return f"{'in' if rel == 'at' else rel}:{normalise_label(anchor)}"
     return q.strip().lower()
 
 

@@ -162,7 +162,7 @@ def _qualifier_backed(q: str, words: Sequence[str], scene: set[str]) -> bool:
         if rel == "reachable":
             return any(w.startswith("reach") for w in words)
         return rel.lower() in words
-    if rel in {"near", "on", "in"}:
+    if rel in {"near", "on", "in", "at"}:
         anchor = normalise_label(value)
         return _class_backed(anchor, words, scene) or _open_class_backed(anchor, words, scene)
     if rel == "index":

@@ -231,13 +231,24 @@ QUALIFIED_CLASSES: dict[tuple[str, str], str] = {
     ("damaged", "structure"): "damaged_structure",
 }
 #: preposition -> spatial relation of a qualifier ("near:water")
-SPATIAL: dict[tuple[str, ...], str] = {
-    ("near",): "near", ("by",): "near", ("next", "to"): "near", ("close", "to"): "near", ("beside",): "near",
-    ("around",): "near", ("at",): "near", ("from",): "near", ("nearest", "to"): "near", ("closest", "to"): "near",
-    ("adjacent", "to"): "near", ("alongside",): "near", ("by", "the", "side", "of"): "near", ("along",): "near",
-    ("on",): "on", ("on", "top", "of"): "on", ("atop",): "on", ("over",): "on", ("across",): "on",
-    ("in",): "in", ("inside",): "in", ("within",): "in", ("in", "the", "middle", "of"): "in",
+#: where a task's objects are, by the preposition (CONVENTIONS.md, session 9 ruling): the one table for both readers
+#: (the tolerant reader's ``reader_vocab.SPATIAL`` is this one with its words joined)
+SPATIAL_RULING: dict[str, tuple[str, ...]] = {
+    "in": ("in", "inside", "within", "across", "throughout", "in the middle of"),
+    # "at the barn": the bank writes it ``in:`` (so does the scorer); grounding reads ``at:`` as in or beside the place
+    "at": ("at",),
+    "on": ("on", "on top of", "onto", "along", "atop"),
+    "near": ("near", "by", "next to", "beside", "close to", "outside", "behind", "in front of", "under", "below",
+             "beneath", "above", "over", "opposite", "alongside", "around", "round", "adjacent to", "by the side of",
+             "nearest to", "closest to",
+             *(f"{d} of" for d in ("north", "south", "east", "west", "northeast", "northwest", "southeast",
+                                    "southwest"))),
 }
+SPATIAL: dict[tuple[str, ...], str] = {tuple(p.split()): rel for rel, ps in SPATIAL_RULING.items() for p in ps}
+#: the strict grammar also parses "from X" after an object ("water from the pond", "from 25 m"): the passes after it
+#: read the source or the distance from that qualifier; the tolerant reader takes neither as a place
+STRICT_SPATIAL: dict[tuple[str, ...], str] = {**SPATIAL, ("from",): "near"}
+
 
 #: object determiners and quantifiers; value is the count they imply (None: all, 0: singular cue)
 DETERMINERS: dict[str, int | None] = {

@@ -186,7 +186,7 @@ def _identifier_off(core: list[str]) -> tuple[list[str], str | None]:
 
 
 def lx_spatial(words: Sequence[str], j: int) -> int:
-    return match_phrase(words, j, lexicon.SPATIAL, 4)
+    return match_phrase(words, j, lexicon.STRICT_SPATIAL, 4)
 
 
 def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> NounPhrase:
@@ -263,7 +263,7 @@ def _post_modifiers(
     while j < n:
         span = lx_spatial(words, j)
         if span:
-            relation = lexicon.SPATIAL[tuple(words[j : j + span])]
+            relation = lexicon.STRICT_SPATIAL[tuple(words[j : j + span])]
             k = j + span
             while k < n and not lx_spatial(words, k) and words[k] not in RELATIVE_STARTS:
                 k += 1

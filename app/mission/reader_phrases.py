@@ -550,7 +550,7 @@ class PhraseReader:
                         mention = (np.cls, np.words[-1].endswith("s"))
                         if not np.known or np.cls not in CLASS_PLANNING:  # "The silo looks unstable. Photograph it."
                             self.mentions.append(mention)
-                        if any(q.split(":")[0] in {"in", "on", "near"} for q in np.qualifiers):
+                        if any(q.split(":")[0] in {"in", "on", "near", "at"} for q in np.qualifiers):
                             heads.append(mention)  # "a sagging power line near the old mill": 'it' is the line
                             skip = np.end
         for i, w in enumerate(words):
@@ -900,7 +900,7 @@ class PhraseReader:
                     if x not in {"nearest", "closest"}:
                         np.qualifiers.append(f"{rel}:{sub.raw or sub.cls}")
                 if any(q.startswith("index:") and "-" in q for q in sub.qualifiers) and np.qualifiers and np.qualifiers[-1].startswith(
-                        ("in:", "on:", "near:")) and np.qualifiers[-1].endswith(sub.raw or "\0"):
+                        ("in:", "on:", "near:", "at:")) and np.qualifiers[-1].endswith(sub.raw or "\0"):
                     np.qualifiers.pop()  # "labels in racks 1-8": the range selects, the place does not; one numbered
                     # anchor is a place ("the containers on berth 3" on:berth, "insulators on pole 41" on:pole)
                 if sub.words and (singular(sub.words[-1]) in V.MEASURE_HEADS | {"row", "block", "section", "bay"}

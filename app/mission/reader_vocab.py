@@ -141,11 +141,7 @@ PREPOSITIONS = frozenset({
     "close", "round", "underneath", "opposite", "atop", "up", "down", "apart", "bar", "upon", "nearest", "closest",
     "among", "amongst", "like", "without", "during", "per", "about",
 })
-SPATIAL = {"in": "in", "inside": "in", "within": "in", "on": "on", "atop": "on", "near": "near", "by": "near",
-           "beside": "near", "at": "near", "next to": "near", "close to": "near", "around": "near",
-           "on top of": "on", "nearest": "near", "closest to": "near", "nearest to": "near",
-           **{f"{d} of": "near" for d in ("north", "south", "east", "west", "northeast", "northwest", "southeast",
-                                          "southwest")}}
+SPATIAL = {" ".join(p): rel for p, rel in lexicon.SPATIAL.items()} | {"nearest": "near"}  # the one table
 #: anchors that only say where in a place, never a qualifier ("on the west side", "in sector 7")
 NON_ANCHORS = frozenset({"side", "edge", "end", "sector", "level", "zone", "block", "part", "area", "corner",
                          "row", "bay", "lot", "plot", "grid", "square", "time", "night", "day", "morning",

@@ -277,7 +277,7 @@ def _tidy_anchor(qualifier: str) -> str:
     rel, sep, anchor = qualifier.partition(":")
     if rel == "in" and sep and (anchor.split("_")[-1] in SURFACES or normalise_label(anchor) in SURFACES):
         rel = "on"
-    if not sep or rel not in {"in", "near", "on"} or "_" not in anchor:
+    if not sep or rel not in {"in", "near", "on", "at"} or "_" not in anchor:
         return f"{rel}:{anchor}" if sep else qualifier
     parts = anchor.split("_")
     while len(parts) > 1 and (parts[-1] in NOT_NOUNS or adverb(parts[-1])):
@@ -352,6 +352,31 @@ def _without(spec: MissionSpec, drop: set[str]) -> MissionSpec:
     return spec.model_copy(update={"tasks": tasks})
 
 
+#: street-name abbreviations: the common noun a named place ends in ("Elm St" is a street)
+_STREET_WORDS = {"st": "street", "rd": "road", "ave": "avenue", "ln": "lane", "dr": "drive", "blvd": "boulevard"}
+
+
+def _named_places(spec: MissionSpec, text: str) -> MissionSpec:
+    """"along Elm St" ``on:street``, "on Mill Lane" ``on:lane``, "at Ketch Point" ``in:point``: a named place is
+    anchored by the common noun its name ends in (CONVENTIONS.md, session 9): the anchor's words before its last are
+    written capitalised in the text, not at a sentence's start."""
+    def anchor(q: str) -> str:
+        rel, sep, name = q.partition(":")
+        words = name.split("_")
+        if not sep or rel not in {"in", "on", "near", "at"} or len(words) < 2 or not all(w.isalpha() for w in words) or (
+                nouns.lexicalised(words)):  # "the Ferris wheel": one noun, no name
+            return q
+        said = r"\s+".join(re.escape(w) for w in words)
+        for m in re.finditer(rf"(?<![.!?]\s)(?<!^)\b{said}\b", text, re.IGNORECASE):
+            if all(w[:1].isupper() for w in m.group(0).split()[:-1]) and not m.group(0).isupper():
+                last = words[-1].lower()
+                return f"{rel}:{_STREET_WORDS.get(last, last)}"
+        return q
+    tasks = [t.model_copy(update={"qualifiers": list(dict.fromkeys(map(anchor, t.qualifiers)))})
+             if any(anchor(q) != q for q in t.qualifiers) else t for t in spec.tasks]
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
 def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     """``spec`` with its task classes and avoid zones cleaned (module docstring). With the ``text`` it was read
     from: a delivery to a name ("to Maria") is to a person; a task whose object is a verb that opens a clause,
@@ -359,6 +384,7 @@ def tidy(spec: MissionSpec, text: str | None = None) -> MissionSpec:
     tasks remain."""
     spec = _pairs_share_priority(_tidy(spec))
     if text:
+        spec = _named_places(spec, text)
         spec = _source_said_after(_stated_order(_stay_over_the_found(spec, text), text), text)
     if text and any(t.kind is TaskKind.deliver for t in spec.tasks):
         names = _names(text)

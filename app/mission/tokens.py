@@ -62,7 +62,7 @@ def base_vocabulary() -> frozenset[str]:
                *lexicon.QUALIFIER_WORDS, *lexicon.DETERMINERS, *lexicon.NUMBER_WORDS, *lexicon.PRONOUNS, *lexicon.MASS_NOUNS, *lexicon.MANNER,
                *lexicon.STANDOFF_WORDS, *lexicon.LENGTH_UNITS, *MEASURE_WORDS, *lexicon.UAV_PHRASE_NEUTRAL, *lexicon.UAV_PHRASE_LEAD,
                *lexicon.ORDERED_ADJECTIVES, *lexicon.POLITE_MODALS]
-    for group in (lexicon.CONNECTORS, lexicon.FILLERS, lexicon.POLITE_SUBJECTS, lexicon.SPATIAL, lexicon.PRIORITY, lexicon.OPTIONAL, lexicon.IN_ORDER, lexicon.AVOID_VERBS,
+    for group in (lexicon.CONNECTORS, lexicon.FILLERS, lexicon.POLITE_SUBJECTS, lexicon.STRICT_SPATIAL, lexicon.PRIORITY, lexicon.OPTIONAL, lexicon.IN_ORDER, lexicon.AVOID_VERBS,
                   lexicon.RETURN_PHRASES, lexicon.NO_RETURN_PHRASES, verb_forms()):
         phrases.extend(" ".join(p) for p in group)
     for name in [*CLASS_PLANNING, *SYNONYMS]:

@@ -1,4 +1,4 @@
-"""Session 9 (issue 12): a noun then its number or id, read by the strict grammar. Sentences of my own."""
+"""Session 9 (issue 12): numbered nouns, one singular, optional phrases from the table, the session-9 qualifier ruling. Sentences of my own."""
 
 import pytest
 
@@ -54,3 +54,30 @@ def test_any_optional_phrase_of_the_table_may_open_an_elliptical_task(text: str)
     tasks = RulesInterpreter().interpret(text).tasks
     assert [(t.kind.value, t.target_class, t.required) for t in tasks] == [
         ("inspect", "mast", True), ("inspect", "guy_wire", False)]
+
+
+def _qualifiers(text: str) -> list[list[str]]:
+    return [sorted(t.qualifiers) for t in RulesInterpreter().interpret(text).tasks]
+
+
+@pytest.mark.parametrize(("text", "qualifier"), [
+    ("Photograph the kayaks along the jetty.", "on:jetty"),
+    ("Inspect the cracked pillars under the overpass.", "near:overpass"),
+    ("Clean the dusty light fittings above the staircase.", "near:staircase"),
+    ("Photograph the vans behind the depot.", "near:depot"),
+    ("Photograph the vans at the depot.", "at:depot"),
+    ("Photograph the vans inside the depot.", "in:depot"),
+])
+def test_a_place_is_qualified_by_its_preposition_as_the_session_9_ruling_says(text: str, qualifier: str) -> None:
+    assert qualifier in _qualifiers(text)[0]
+
+
+def test_the_bench_reads_at_as_the_banks_in() -> None:
+    from benchmarks.bench_language import normalise_qualifier
+
+    assert normalise_qualifier("at:barn") == normalise_qualifier("in:barn")
+
+
+def test_a_named_place_is_anchored_by_the_common_noun_its_name_ends_in() -> None:
+    assert _qualifiers("Mark the people waiting on roofs along Elm St.") == [["on:roof", "on:street"]]
+    assert _qualifiers("Inspect the bolts on the Ferris wheel.") == [["on:ferris_wheel"]]
