@@ -90,6 +90,8 @@ def object_segments(toks: Sequence[Tok]) -> list[tuple[str, list[Tok]]]:
     relation, current, i = lexicon.AND, [], 0
     while i < len(toks):
         n = match_phrase(words, i, lexicon.CONNECTORS, 4)
+        if n and match_phrase(words, i, lexicon.STRICT_SPATIAL, 4) > n:  # "next to the barn": a place, not "next"
+            n = 0
         if n and words[i : i + n] != ["first"] and current:
             segments.append((relation, current))
             rel = lexicon.CONNECTORS[tuple(words[i : i + n])]

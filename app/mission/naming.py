@@ -30,7 +30,7 @@ OWN_NOUNS = frozenset({
     "expressway", "interstate", "autobahn", "tollway", "turnpike", "ringway", "motorway", "avenue", "boulevard",
     "carriageway", "farm track",
     "overpass", "footbridge", "flyover", "viaduct",
-    "barn", "hut", "post", "desk", "workbench", "partition",
+    "post", "desk", "workbench", "partition",
     "shelf", "storage shelf",
     "conifer", "palm", "canopy", "tree canopy", "oak", "pine", "birch", "willow",
     "ground", "dirt", "sand",
@@ -160,9 +160,34 @@ def kind_of_its_class(noun: str) -> bool:
     return CONVENTION_KINDS.get(noun) == cls or cls in nouns.listed_kinds(noun.replace(" ", "_"))
 
 
+#: CONVENTIONS.md (session 9): "a building named by its type or use is ``building``", its own list (WordNet's kinds
+#: of building.n.01 besides, :func:`building_type`); a room or part inside one keeps its name. Not "station" alone:
+#: a field, packing or charging station is no building (the ontology names the fire and police stations)
+BUILDING_TYPES = frozenset({
+    "office", "site office", "care home", "home", "house", "bungalow", "barn", "cabin", "hut", "lodge", "lab",
+    "laboratory", "clinic", "church", "chapel", "garage", "hangar", "depot", "terminal", "factory",
+    "pump house", "pavilion", "museum", "library", "student union",
+})
+
+
+def building_type(key: str) -> bool:
+    """A building named by its type or use: one of :data:`BUILDING_TYPES`, or a one-word noun whose commonest WordNet
+    sense is a kind of building ("bungalow", "gatehouse"); never a listed class of its own ("shed") or a noun the
+    ontology files under another class."""
+    if key in BUILDING_TYPES:  # the ruling's own words, over the ontology's ("hut" was a shed)
+        return True
+    if key.replace(" ", "_") in CLASS_PLANNING or SYNONYMS.get(key, "building") != "building":
+        return False
+    return " " not in key and nouns.building(key)  # one word; a compound keeps its name ("ranger hut", "field
+    # station": the map may hold it by that name)
+
+
 def normalise_label(label: str) -> str:
     """The ontology's :func:`~app.domain.ontology.normalise_label`, except that a noun of :data:`OWN_NOUNS`
-    (alone or heading the label) stays its own class: "hut" is ``hut``, "posts" ``post``, "school" ``building``."""
+    (alone or heading the label) stays its own class ("posts" ``post``, "school" ``building``), and a building named
+    by its type is ``building`` (:func:`building_type`: "hut", "lodge", "lab")."""
+    if any(building_type(form) for form in _forms(_key(label))):
+        return "building"
     own = own_noun(label)
     if own is not None:
         return own

@@ -30,9 +30,10 @@ CONCRETE = frozenset({ANIMAL, ARTIFACT, LOCATION, OBJECT, PERSON, PLANT})
 
 @lru_cache(maxsize=1)
 def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str], dict[str, str],
-                      dict[str, frozenset[str]]]:
+                      dict[str, frozenset[str]], frozenset[str]]:
     rows: dict[str, tuple[str, ...]] = {}
     places: set[str] = set()
+    buildings: set[str] = set()
     kinds: dict[str, str] = {}
     first_listed: dict[str, str] = {}
     any_listed: dict[str, frozenset[str]] = {}
@@ -42,13 +43,15 @@ def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str]
             rows[lemma] = tuple(files[i:i + 2] for i in range(0, len(files), 2))
             if "p" in flags:
                 places.add(lemma)
+            if "b" in flags:
+                buildings.add(lemma)
             if kind:
                 kinds[lemma] = kind
             if first:
                 first_listed[lemma] = first
             if listed:
                 any_listed[lemma] = frozenset(listed.split(","))
-    return rows, frozenset(places), kinds, first_listed, any_listed
+    return rows, frozenset(places), kinds, first_listed, any_listed, frozenset(buildings)
 
 
 def _key(lemma: str) -> str:
@@ -65,6 +68,12 @@ def place(lemma: str) -> bool:
     """True when the noun's most frequent sense is a built place a thing stands in or on: a building, a room or
     a facility ("classroom", "nursery", "substation"; not open ground such as "field" or "town")."""
     return _key(lemma) in _table()[1]
+
+
+def building(lemma: str) -> bool:
+    """True when the noun's most frequent sense is a kind of building (WordNet's building.n.01: "barn", "bungalow",
+    "pump house", "gatehouse"; not "tower" or "shelter", which are structures)."""
+    return _key(lemma) in _table()[5]
 
 
 def is_noun(lemma: str) -> bool:

@@ -238,7 +238,8 @@ def test_a_trailing_before_clause_names_new_work_after_the_main_clause():
     ("Could you try flying out to the lighthouse and checking the lamp?", {"inspect:lamp"}),  # motion, -ing form
     ("Fly to the quarry and photograph the conveyor.", {"photograph:conveyor"}),
     ("Inspect the fence between the stile and the gate with the zoom lens.", {"inspect:fence"}),  # its ends
-    ("Please film the chalets for the estate agents.", {"photograph:chalet"}),  # who the film is for
+    ("Please film the chalets for the estate agents.", {"photograph:building"}),  # who the film is for (a chalet is a
+    # building: CONVENTIONS.md session 9)
     ("Comb the dunes for the lost toddler.", {"scan:person"}),  # people by the ontology's whole vocabulary
 ])
 def test_routes_motion_and_beneficiaries(text, keys):

@@ -18,8 +18,9 @@ def keys(text: str) -> list[str]:
 
 
 @pytest.mark.parametrize("label, cls", [
-    ("hut", "hut"), ("huts", "hut"), ("post", "post"), ("shelves", "shelf"),
-    ("barn", "barn"),  # nouns outside the families that only resemble a listed class stay their own class
+    ("hut", "building"), ("huts", "building"), ("post", "post"), ("shelves", "shelf"),
+    ("barn", "building"),  # nouns outside the families that only resemble a listed class stay their own class; a hut
+    # or a barn is a building (CONVENTIONS.md, session 9 ruling, which replaces "a hut is hut")
     ("the street", "road"), ("oak", "tree"),  # kinds of a listed class are it (session 6)
     ("hiker", "person"), ("lorry", "vehicle"), ("ferry", "boat"), ("crate", "box"), ("orchard", "vegetation"),
     ("quay", "pier"), ("school", "building"),  # the families
@@ -38,7 +39,7 @@ def test_synonyms_only_through_the_families(label, cls):
     ("Film the fire front from 200 m.", "photograph:fire_front"),
     ("Inspect the classroom windows.", "inspect:classroom_window"),
     ("Inspect turbine 7.", "inspect:turbine"),  # an identifier is dropped
-    ("Check the hut by the gate.", "inspect:hut"),
+    ("Check the hut by the gate.", "inspect:building"),
 ])
 def test_class_names_follow_the_compound_rule(text, key):
     assert key in keys(text)

@@ -36,7 +36,7 @@ def test_any_sense_counts_for_a_synonym_the_ontology_proposes():
 @pytest.mark.parametrize("label, cls", [
     ("street", "road"), ("streets", "road"), ("the motorway", "road"), ("lane", "road"), ("highway", "road"),
     ("footbridge", "bridge"), ("viaduct", "bridge"), ("oaks", "tree"), ("palm", "tree"), ("pine", "tree"),
-    ("hut", "hut"), ("post", "post"), ("shelf", "shelf"), ("canopy", "canopy"), ("hedge", "vegetation"),
+    ("hut", "building"), ("post", "post"), ("shelf", "shelf"), ("canopy", "canopy"), ("hedge", "vegetation"),
 ])
 def test_ontology_synonyms_are_taken_when_they_are_kinds(label, cls):
     assert normalise_label(label) == cls
@@ -47,7 +47,7 @@ def test_ontology_synonyms_are_taken_when_they_are_kinds(label, cls):
     ("Inspect the old viaduct.", "inspect:bridge"),
     ("Photograph the oak trees by the church.", "photograph:tree"),
     ("Inspect the septic tank behind the farmhouse.", "inspect:tank"),
-    ("Check the hut by the gate.", "inspect:hut"),
+    ("Check the hut by the gate.", "inspect:building"),  # session 9: a hut is a building
     ("Inspect the mast.", "inspect:mast"),
 ])
 def test_instructions_name_kinds_by_their_listed_class(text, key):

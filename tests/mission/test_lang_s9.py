@@ -81,3 +81,24 @@ def test_the_bench_reads_at_as_the_banks_in() -> None:
 def test_a_named_place_is_anchored_by_the_common_noun_its_name_ends_in() -> None:
     assert _qualifiers("Mark the people waiting on roofs along Elm St.") == [["on:roof", "on:street"]]
     assert _qualifiers("Inspect the bolts on the Ferris wheel.") == [["on:ferris_wheel"]]
+
+
+def _classes(text: str) -> list[str | None]:
+    return [t.target_class for t in RulesInterpreter().interpret(text).tasks]
+
+
+@pytest.mark.parametrize("noun", ["hut", "barn", "lodge", "lab", "depot", "bungalow", "gatehouse", "cowshed"])
+def test_a_building_named_by_its_type_is_a_building(noun: str) -> None:
+    assert _classes(f"Photograph the {noun}.") == ["building"]
+
+
+@pytest.mark.parametrize(("text", "cls"), [("Photograph the shed.", "shed"), ("Inspect the church tower.", "church_tower"),
+                                           ("Inspect the plant room.", "plant_room"),
+                                           ("Photograph the vulture aviary.", "vulture_aviary")])
+def test_a_listed_class_a_structure_a_room_or_a_compound_keeps_its_name(text: str, cls: str) -> None:
+    assert _classes(text) == [cls]
+
+
+def test_next_to_is_a_place_not_the_next_task() -> None:
+    tasks = RulesInterpreter().interpret("Inspect the two feed bins next to the barn.").tasks
+    assert [(t.kind.value, t.target_class, t.qualifiers) for t in tasks] == [("inspect", "feed_bin", ["near:barn"])]

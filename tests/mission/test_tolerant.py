@@ -42,7 +42,8 @@ def test_a_new_sentence_does_not_inherit_then():
     tasks = by_key(spec)
     names = keys(spec)
     assert [names[a] for a in tasks["deliver:person"].after] == ["scan:person"]
-    assert tasks["photograph:barn"].after == [] and tasks["photograph:barn"].count == 2  # a barn is its own class
+    done = tasks["photograph:damaged_structure"]  # a damaged barn: a barn is a building (session 9)
+    assert done.after == [] and done.count == 2
 
 
 def test_once_the_fire_is_out_refers_to_the_suppression():
@@ -51,7 +52,7 @@ def test_once_the_fire_is_out_refers_to_the_suppression():
     tasks = by_key(spec)
     names = keys(spec)
     assert names[tasks["suppress:fire"].pair_with] == "collect_water:water"
-    assert [names[a] for a in tasks["photograph:barn"].after] == ["suppress:fire"]
+    assert [names[a] for a in tasks["photograph:building"].after] == ["suppress:fire"]
 
 
 def test_exceptions_ranges_and_hyponyms():

@@ -83,7 +83,7 @@ def test_an_order_by_number_over_unlabelled_clauses():
 
 def test_labels_in_capitals_and_their_order():
     got = _after("TASK A: INSPECT THE SILO; TASK B: PHOTO THE BARN; B AFTER A")
-    assert got["photograph:barn"] == ["inspect:silo"]
+    assert got["photograph:building"] == ["inspect:silo"]  # a barn is a building (CONVENTIONS.md, session 9)
 
 
 def test_an_abbreviated_verb_opens_a_labelled_clause():

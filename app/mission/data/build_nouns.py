@@ -10,7 +10,7 @@ One line per English noun lemma of one to three words: the lemma (words joined b
 lexicographer files of its senses, most frequent sense first, as two-digit numbers without separators
 (``05`` noun.animal, ``06`` noun.artifact, ``15`` noun.location, ``18`` noun.person, ...), a tab, and ``p`` when
 its most frequent sense is a built place something stands in or on: a hyponym of building.n.01, room.n.01
-or facility.n.01, a tab, the class of :data:`KINDS` its most frequent sense falls under, a tab, the class of
+or facility.n.01, then ``b`` when it is a hyponym of building.n.01 itself, a tab, the class of :data:`KINDS` its most frequent sense falls under, a tab, the class of
 :data:`LISTED_KINDS` its most frequent sense falls under, a tab, and those any of its senses falls under (comma
 separated). Lemmas with digits are left out.
 """
@@ -23,6 +23,8 @@ from pathlib import Path
 
 #: building.n.01, room.n.01, facility.n.01 (WordNet 3.0 offsets)
 PLACES = frozenset({"02913152", "04105893", "03315023"})
+#: building.n.01: CONVENTIONS.md (session 9): "a building named by its type or use is ``building``"
+BUILDING = "02913152"
 #: the ontology classes CONVENTIONS.md defines by kind ("people of any kind", "any boat, ship, yacht", "any car,
 #: truck, bus, van") and their WordNet 3.0 synsets: person.n.01, animal.n.01, vessel.n.02, motor_vehicle.n.01
 KINDS = {"person": "00007846", "animal": "00015388", "boat": "04530566", "vehicle": "03791235"}
@@ -72,7 +74,8 @@ def build(wordnet: Path, out: Path) -> int:
             continue
         offsets = fields[6 + p_cnt: 6 + p_cnt + synset_cnt]
         files = list(dict.fromkeys(lexfile[o] for o in offsets))
-        place = "p" if is_place(offsets[0], set()) else ""
+        building = offsets[0] != BUILDING and BUILDING in above(offsets[0], set())
+        place = ("p" if is_place(offsets[0], set()) else "") + ("b" if building else "")
         kinds = [o for o in offsets if o not in instances][:1]
         kind = next((k for o in kinds for h in [above(o, set())] for k, top in KINDS.items() if top in h), "")
         # the listed class the most frequent sense is a kind of, and those any sense is (a synset is not its own
