@@ -182,12 +182,44 @@ def building_type(key: str) -> bool:
     # station": the map may hold it by that name)
 
 
+#: CONVENTIONS.md (session 9): a small portable thing is ``box`` whatever the task does with it, FOD, rubble, wreckage
+#: and litter are ``debris``, golf greens, fairways, lawns and sports pitches ``grass`` (the ruling's own words)
+RULED_CLASSES = {
+    **dict.fromkeys(("radio", "key", "keys", "ball", "phone", "bag", "suitcase", "tablet", "sample"), "box"),
+    **dict.fromkeys(("fod", "rubble", "wreckage", "litter"), "debris"),
+    **dict.fromkeys(("green", "golf green", "fairway", "lawn", "sports pitch", "football pitch", "playing field"),
+                    "grass"),  # not "pitch" alone (a roof's pitch)
+}
+#: a stand, block, belt, row or line of trees, vines or bushes is ``vegetation``; rows or strips of crops ``crop_field``
+_STAND_WORDS = frozenset({"stand", "block", "belt", "row", "line", "strip"})
+_WOODY = frozenset({"vine", "vineyard", "bush", "shrub", "hedge", "orchard", "tree", "forest", "wood", "woodland"})
+
+
+def ruled_class(key: str) -> str | None:
+    """The class a session-9 ruling names for ``key`` (singular, words spaced): :data:`RULED_CLASSES`, or a stand of
+    trees ("pine stand", "spruce block", "vineyard row" ``vegetation``) and a row of crops ("tomato row"
+    ``crop_field``): a plant word (WordNet) before a stand word."""
+    if key in RULED_CLASSES:
+        return RULED_CLASSES[key]
+    words = key.split()
+    if len(words) == 2 and words[1] in _STAND_WORDS and words[0].isalpha():
+        plant = words[0] in _WOODY or "tree" in nouns.listed_kinds(words[0]) or SYNONYMS.get(words[0]) == "vegetation"
+        if plant:
+            return "vegetation"
+        if nouns.senses(words[0])[:1] in (("20",), ("13",)) and SYNONYMS.get(words[0]) in (None, "crop_field"):
+            return "crop_field"  # "tomato rows", "bean strips": WordNet's plant or food noun first
+    return None
+
+
 def normalise_label(label: str) -> str:
     """The ontology's :func:`~app.domain.ontology.normalise_label`, except that a noun of :data:`OWN_NOUNS`
     (alone or heading the label) stays its own class ("posts" ``post``, "school" ``building``), and a building named
     by its type is ``building`` (:func:`building_type`: "hut", "lodge", "lab")."""
-    if any(building_type(form) for form in _forms(_key(label))):
-        return "building"
+    for form in _forms(_key(label)):
+        if building_type(form):
+            return "building"
+        if ruled_class(form):
+            return ruled_class(form)
     own = own_noun(label)
     if own is not None:
         return own

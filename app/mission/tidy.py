@@ -40,6 +40,7 @@ from app.mission.naming import (
     opens_adverbial,
     own_fire,
     region_compound,
+    ruled_class,
 )
 from app.mission.phrases import singular
 from app.mission.wordclass import adverb, verb_inflections, verb_only, word_classes
@@ -666,6 +667,9 @@ def _tidy(spec: MissionSpec) -> MissionSpec:
             cls = fixed_box(task.source)  # "photograph the combiner boxes": a fixture, not a carried box
         named = set((cls or "").split("_")[:-1])  # a word of the class's name is no filter ("returns desk")
         cls, said = _describing_word_off(cls)
+        if cls and cls not in CLASS_PLANNING:  # CONVENTIONS.md session 9: portable things, debris, greens, stands
+            parts = cls.split("_")
+            cls = ruled_class(" ".join([*parts[:-1], singular(parts[-1])])) or cls
         update: dict = {} if cls == task.target_class or cls is None else {"target_class": cls}
         if update and task.capabilities is not None and sorted(task.capabilities) == sorted(
                 infer_capabilities(task.kind, task.target_class)):  # the defaults of the old class: the new one's

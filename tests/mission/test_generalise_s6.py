@@ -192,7 +192,7 @@ def test_regions_and_measures_name_their_thing(text, key):
 
 def test_a_return_sentence_is_read_with_the_tasks():
     spec = RULES.interpret("GOLF-TURF 06: NDVI scan (multispectral) fairways F1-F18; RTB.")
-    assert [(t.kind.value, t.target_class, t.capabilities) for t in spec.tasks] == [("scan", "fairway", ["scanner"])]
+    assert [(t.kind.value, t.target_class, t.capabilities) for t in spec.tasks] == [("scan", "grass", ["scanner"])]  # fairways are grass (session 9)
     assert spec.return_home is True
 
 

@@ -102,3 +102,13 @@ def test_a_listed_class_a_structure_a_room_or_a_compound_keeps_its_name(text: st
 def test_next_to_is_a_place_not_the_next_task() -> None:
     tasks = RulesInterpreter().interpret("Inspect the two feed bins next to the barn.").tasks
     assert [(t.kind.value, t.target_class, t.qualifiers) for t in tasks] == [("inspect", "feed_bin", ["near:barn"])]
+
+
+@pytest.mark.parametrize(("text", "cls"), [
+    ("Photograph the radio.", "box"), ("Find the keys.", "box"), ("Scan the runway for FOD.", "debris"),
+    ("Survey the pine stands.", "vegetation"), ("Scan the spruce block.", "vegetation"),
+    ("Photograph the tomato rows.", "crop_field"), ("Scan the golf greens.", "grass"), ("Inspect the fairways.", "grass"),
+    ("Photograph the pitch of the roof.", "pitch"),
+])
+def test_the_session_9_class_rulings(text: str, cls: str) -> None:
+    assert _classes(text) == [cls]
