@@ -22,7 +22,8 @@ def test_a_bank_agrees_with_itself():
 
 
 @pytest.mark.parametrize(("edit", "field"), [
-    (lambda c: c["tasks"][2].update(after=["deliver:pier"]), "after"),
+    # the scorer compares order as precedence through pair (session 9), so after deliver:pier alone is no difference
+    (lambda c: c["tasks"][2].pop("after"), "after"),
     (lambda c: c["tasks"][2].update(task="inspect:pier", caps=["camera"]), "tasks"),
     (lambda c: c.update(avoid=["road"]), "avoid"),
     (lambda c: c.update(home=False), "home"),
