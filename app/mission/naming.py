@@ -30,7 +30,7 @@ OWN_NOUNS = frozenset({
     "expressway", "interstate", "autobahn", "tollway", "turnpike", "ringway", "motorway", "avenue", "boulevard",
     "carriageway", "farm track",
     "overpass", "footbridge", "flyover", "viaduct",
-    "barn", "hut", "post", "desk", "workbench", "partition",
+    "post", "desk", "workbench", "partition",
     "shelf", "storage shelf",
     "conifer", "palm", "canopy", "tree canopy", "oak", "pine", "birch", "willow",
     "ground", "dirt", "sand",
@@ -86,7 +86,7 @@ def resembling_head(modifier: str, head: str) -> bool:
     "trellis post" ``trellis_post``. Not for a family's member ("school bus" is a vehicle), a kind WordNet files
     under the class ("access lane" is a road), the class's own word spelled otherwise ("rooftop", "racking"), or a
     compound the ontology lists itself ("support column", "smoke plume")."""
-    lemma = head if head in SYNONYMS else next((f for f in (*noun_lemmas(head), singular_key(head)) if f in SYNONYMS),
+    lemma = head if head in SYNONYMS else next((f for f in (*noun_lemmas(head), singular(head)) if f in SYNONYMS),
                                                None)
     if lemma is None or " " in lemma or lemma.replace(" ", "_") in CLASS_PLANNING:
         return False
@@ -98,11 +98,31 @@ def resembling_head(modifier: str, head: str) -> bool:
     return not kind_of_its_class(lemma) and _noun_modifier(modifier)
 
 
-def singular_key(word: str) -> str:
-    """``word`` less a plural ending by the spelling rules ("posts" -> post, "boxes" -> box)."""
-    if word.endswith("es") and word[:-2] in SYNONYMS:
-        return word[:-2]
-    return word[:-1] if word.endswith("s") and not word.endswith("ss") else word
+IRREGULAR_PLURALS = frozenset({"people", "men", "women", "children", "shelves", "casualties", "batteries"})
+NOT_PLURAL = frozenset({"debris", "bus", "gas", "species", "series", "grass", "glass", "campus", "status", "access"})
+
+
+def singular(word: str) -> str:
+    """'racks' -> 'rack', 'calves' -> 'calf', 'nurses' -> 'nurse': the noun lemma from lemminflect's tables when
+    it knows the word, the spelling rules otherwise ('capsized'-like words it lacks); irregular plurals stay."""
+    if not is_plural(word) or word in IRREGULAR_PLURALS:
+        return word
+    if word.endswith("ies"):
+        guess = word[:-3] + "y"
+    elif word.endswith(("ses", "xes", "ches", "shes", "zes")):
+        guess = word[:-2]
+    else:
+        guess = word[:-1]
+    lemmas = noun_lemmas(word)
+    if lemmas == (word,) and nouns.is_noun(guess):
+        return guess  # a plural the tables keep as its own lemma whose singular is a noun too: 'moorings' -> mooring
+    return guess if not lemmas or guess in lemmas else lemmas[0]
+
+
+def is_plural(word: str) -> bool:
+    if word in IRREGULAR_PLURALS:
+        return True
+    return word.endswith("s") and not word.endswith("ss") and word not in NOT_PLURAL and len(word) > 3
 
 
 def _key(label: str) -> str:
@@ -112,14 +132,10 @@ def _key(label: str) -> str:
 
 
 def _forms(key: str) -> list[str]:
-    """``key`` and its singular (lemminflect's noun lemma of its last word, then the spelling rules)."""
+    """``key``, then with its last word's noun lemmas (lemminflect) and its :func:`singular`."""
     *rest, last = key.split(" ")
-    forms = [key, *(" ".join([*rest, lemma]) for lemma in noun_lemmas(last))]
-    if key.endswith("es"):
-        forms.append(key[:-2])
-    if key.endswith("s") and not key.endswith("ss"):
-        forms.append(key[:-1])
-    return forms
+    forms = [key, *(" ".join([*rest, lemma]) for lemma in (*noun_lemmas(last), singular(last)))]
+    return list(dict.fromkeys(forms))
 
 
 def own_noun(label: str) -> str | None:
@@ -144,9 +160,66 @@ def kind_of_its_class(noun: str) -> bool:
     return CONVENTION_KINDS.get(noun) == cls or cls in nouns.listed_kinds(noun.replace(" ", "_"))
 
 
+#: CONVENTIONS.md (session 9): "a building named by its type or use is ``building``", its own list (WordNet's kinds
+#: of building.n.01 besides, :func:`building_type`); a room or part inside one keeps its name. Not "station" alone:
+#: a field, packing or charging station is no building (the ontology names the fire and police stations)
+BUILDING_TYPES = frozenset({
+    "office", "site office", "care home", "home", "house", "bungalow", "barn", "cabin", "hut", "lodge", "lab",
+    "laboratory", "clinic", "church", "chapel", "garage", "hangar", "depot", "terminal", "factory",
+    "pump house", "pavilion", "museum", "library", "student union",
+})
+
+
+def building_type(key: str) -> bool:
+    """A building named by its type or use: one of :data:`BUILDING_TYPES`, or a one-word noun whose commonest WordNet
+    sense is a kind of building ("bungalow", "gatehouse"); never a listed class of its own ("shed") or a noun the
+    ontology files under another class."""
+    if key in BUILDING_TYPES:  # the ruling's own words, over the ontology's ("hut" was a shed)
+        return True
+    if key.replace(" ", "_") in CLASS_PLANNING or SYNONYMS.get(key, "building") != "building":
+        return False
+    return " " not in key and nouns.building(key)  # one word; a compound keeps its name ("ranger hut", "field
+    # station": the map may hold it by that name)
+
+
+#: CONVENTIONS.md (session 9): a small portable thing is ``box`` whatever the task does with it, FOD, rubble, wreckage
+#: and litter are ``debris``, golf greens, fairways, lawns and sports pitches ``grass`` (the ruling's own words)
+RULED_CLASSES = {
+    **dict.fromkeys(("radio", "key", "keys", "ball", "phone", "bag", "suitcase", "tablet", "sample"), "box"),
+    **dict.fromkeys(("fod", "rubble", "wreckage", "litter"), "debris"),
+    **dict.fromkeys(("green", "golf green", "fairway", "lawn", "sports pitch", "football pitch", "playing field"),
+                    "grass"),  # not "pitch" alone (a roof's pitch)
+}
+#: a stand, block, belt, row or line of trees, vines or bushes is ``vegetation``; rows or strips of crops ``crop_field``
+_STAND_WORDS = frozenset({"stand", "block", "belt", "row", "line", "strip"})
+_WOODY = frozenset({"vine", "vineyard", "bush", "shrub", "hedge", "orchard", "tree", "forest", "wood", "woodland"})
+
+
+def ruled_class(key: str) -> str | None:
+    """The class a session-9 ruling names for ``key`` (singular, words spaced): :data:`RULED_CLASSES`, or a stand of
+    trees ("pine stand", "spruce block", "vineyard row" ``vegetation``) and a row of crops ("tomato row"
+    ``crop_field``): a plant word (WordNet) before a stand word."""
+    if key in RULED_CLASSES:
+        return RULED_CLASSES[key]
+    words = key.split()
+    if len(words) == 2 and words[1] in _STAND_WORDS and words[0].isalpha():
+        plant = words[0] in _WOODY or "tree" in nouns.listed_kinds(words[0]) or SYNONYMS.get(words[0]) == "vegetation"
+        if plant:
+            return "vegetation"
+        if nouns.senses(words[0])[:1] in (("20",), ("13",)) and SYNONYMS.get(words[0]) in (None, "crop_field"):
+            return "crop_field"  # "tomato rows", "bean strips": WordNet's plant or food noun first
+    return None
+
+
 def normalise_label(label: str) -> str:
     """The ontology's :func:`~app.domain.ontology.normalise_label`, except that a noun of :data:`OWN_NOUNS`
-    (alone or heading the label) stays its own class: "hut" is ``hut``, "posts" ``post``, "school" ``building``."""
+    (alone or heading the label) stays its own class ("posts" ``post``, "school" ``building``), and a building named
+    by its type is ``building`` (:func:`building_type`: "hut", "lodge", "lab")."""
+    for form in _forms(_key(label)):
+        if building_type(form):
+            return "building"
+        if ruled_class(form):
+            return ruled_class(form)
     own = own_noun(label)
     if own is not None:
         return own
@@ -242,8 +315,6 @@ def names_a_part(words: list[str]) -> bool:
     """Whether a phrase ending in a measure or region word (edge, face, side, top; reader_vocab.MEASURE_HEADS) names
     a thing of its own: English lists the compound as one noun ("leading edge", "coal face"), so "the leading edges of
     the blades" are ``leading_edge`` (CONVENTIONS.md: "X of Y names X"), while "the edges of the roof" are the roof."""
-    from app.mission.phrases import singular
-
     return len(words) > 1 and nouns.lexicalised([*words[-2:-1], singular(words[-1])])
 
 

@@ -13,9 +13,14 @@ from dataclasses import dataclass, field
 
 from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINALS
-from app.mission.naming import normalise_label, own_compound
+from app.mission.naming import (  # the one singular (re-exported: the readers import it from here)
+    IRREGULAR_PLURALS,
+    is_plural,
+    normalise_label,
+    own_compound,
+    singular,
+)
 from app.mission.wordclass import (
-    noun_lemmas,
     noun_only,
     verb_form_set,
     verb_inflections,
@@ -40,8 +45,6 @@ PARTITIVE_WORDS = MEASURE_WORDS | frozenset({
     "batch", "batches", "collection", "collections", "bank", "banks", "crowd", "crowds", "cluster", "clusters",
     "range", "ranges", "string", "strings", "column", "columns", "fleet", "series", "tier", "tiers", "bay", "bays",
 })
-IRREGULAR_PLURALS = frozenset({"people", "men", "women", "children", "shelves", "casualties", "batteries"})
-NOT_PLURAL = frozenset({"debris", "bus", "gas", "species", "series", "grass", "glass", "campus", "status", "access"})
 RELATIVE_STARTS = frozenset({"that", "which", "who", "where", "if", "when", "you", "we", "they"})
 RELATIVE_WORDS = frozenset({"are", "is", "were", "was", "still", "currently", "be", "can", "could", "we", "you", "been",
                             "get", "they", "safely", "actually"})
@@ -75,29 +78,6 @@ def match_phrase(words: Sequence[str], i: int, phrases, max_len: int = 6) -> int
         if tuple(words[i : i + n]) in phrases:
             return n
     return 0
-
-
-def singular(word: str) -> str:
-    """'racks' -> 'rack', 'calves' -> 'calf', 'nurses' -> 'nurse': the noun lemma from lemminflect's tables when
-    it knows the word, the spelling rules otherwise ('capsized'-like words it lacks); irregular plurals stay."""
-    if not is_plural(word) or word in IRREGULAR_PLURALS:
-        return word
-    if word.endswith("ies"):
-        guess = word[:-3] + "y"
-    elif word.endswith(("ses", "xes", "ches", "shes", "zes")):
-        guess = word[:-2]
-    else:
-        guess = word[:-1]
-    lemmas = noun_lemmas(word)
-    if lemmas == (word,) and nouns.is_noun(guess):
-        return guess  # a plural the tables keep as its own lemma whose singular is a noun too: 'moorings' -> mooring
-    return guess if not lemmas or guess in lemmas else lemmas[0]
-
-
-def is_plural(word: str) -> bool:
-    if word in IRREGULAR_PLURALS:
-        return True
-    return word.endswith("s") and not word.endswith("ss") and word not in NOT_PLURAL and len(word) > 3
 
 
 def word_number(word: str) -> int | None:
@@ -155,6 +135,10 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
     while j < n and not lx_spatial(words, j) and words[j] not in RELATIVE_STARTS and words[j] != "for":
         j += 1
     core = list(words[i:j])
+    core, selected = _identifier_off(core)
+    if selected:
+        qualifiers.append(selected)
+        every = True  # a selection by number: no count ("turbine 7", "racks 3 to 5")
     for p in range(len(core) - 2):  # "every reachable row of (the) solar panels": the collective word drops
         if core[p] in PARTITIVE_WORDS and core[p + 1] == "of":
             every |= is_plural(core[p])
@@ -182,8 +166,27 @@ def parse_np(words: Sequence[str], known: Callable[[str], str | None], *, offset
     return phrase
 
 
+def _is_identifier(word: str) -> bool:
+    """'7', '41', 'p14', '7b': a number or a short letters-and-digits id that names one thing of its kind."""
+    return word.isdigit() or (word.isalnum() and any(c.isdigit() for c in word) and len(word) <= 5)
+
+
+def _identifier_off(core: list[str]) -> tuple[list[str], str | None]:
+    """"turbine 7" -> (turbine, index:7), "racks 3 to 5" -> (racks, index:3-5), "pylon p14" -> (pylon, index:p14):
+    a noun then its number or id names the noun's class; the number selects which (CONVENTIONS.md: the class is
+    written "without articles, numbers, adjectives or identifiers"; ranges and selections are ``index:``)."""
+    n = len(core)
+    if n >= 4 and core[-2] in {"to", "through", "thru"} and core[-1].isdigit() and core[-3].isdigit() \
+            and core[-4].isalpha() and int(core[-3]) < int(core[-1]):
+        return core[:-3], f"index:{core[-3]}-{core[-1]}"
+    if n >= 2 and _is_identifier(core[-1]) and core[-2].isalpha() and core[-2] not in lexicon.DETERMINERS \
+            and word_number(core[-2]) is None:
+        return core[:-1], f"index:{core[-1]}"
+    return core, None
+
+
 def lx_spatial(words: Sequence[str], j: int) -> int:
-    return match_phrase(words, j, lexicon.SPATIAL, 4)
+    return match_phrase(words, j, lexicon.STRICT_SPATIAL, 4)
 
 
 def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> NounPhrase:
@@ -249,6 +252,10 @@ def _head(core: list[str], known: Callable[[str], str | None], offset: int) -> N
     raise Unparsed(offset, offset + len(core), "not an object I know")
 
 
+#: anchors whose number picks the things in them ("the panels in row 4" index:4), as the tolerant reader reads them
+SELECTING_ANCHORS = frozenset({"row", "block", "section", "bay"})
+
+
 def _post_modifiers(
     words: Sequence[str], j: int, phrase: NounPhrase, known: Callable[[str], str | None], offset: int
 ) -> None:
@@ -256,15 +263,21 @@ def _post_modifiers(
     while j < n:
         span = lx_spatial(words, j)
         if span:
-            relation = lexicon.SPATIAL[tuple(words[j : j + span])]
+            relation = lexicon.STRICT_SPATIAL[tuple(words[j : j + span])]
             k = j + span
             while k < n and not lx_spatial(words, k) and words[k] not in RELATIVE_STARTS:
                 k += 1
             anchor = parse_np(words[j + span : k], known, offset=offset + j + span)
             if anchor.cls is None:
                 raise Unparsed(offset + j, offset + k, "no anchor object")
+            selection = [q for q in anchor.qualifiers if q.startswith("index:")]
+            head = anchor.raw.split("_")[-1]
+            if selection and (head in SELECTING_ANCHORS or anchor.cls == phrase.cls):
+                phrase.qualifiers.extend(selection)  # "the panels in rows 4 to 9", "in row 4": the row selects
             if relation == "on" and anchor.cls == "fire":
                 phrase.qualifiers.append("burning")
+            elif any("-" in q for q in selection) or (selection and head in SELECTING_ANCHORS):
+                pass  # "labels in racks 1-8", "the panels in row 4": the number selects, the place does not
             else:
                 words = anchor.raw.split("_")
                 phrase.qualifiers.append(f"{relation}:{'_'.join([*words[:-1], singular(words[-1])])}")
