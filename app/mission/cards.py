@@ -16,24 +16,26 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 from app.mission import lexicon
 from app.mission.naming import normalise_label
 from app.mission.phrases import singular
+from app.mission.tokens import english_frequencies
 
 #: a label opening an item line: "1)", "1.", "(1)", "[1]", "#1", "A.", "A:", "T1", "Task A:", "ITEM 1", "STEP 2",
 #: "PHASE 3:", "01 |", a bullet ("-", ">", "*", "•") and a checkbox "[ ]" before any of them
 _LABEL = re.compile(
-    r"^\s*(?:[-*•>]\s+|\[\s?\]\s*)?"
+    r"^\s*(?:(?:-+>|>>|[-*•>])\s*(?=\S)|\[\s?\]\s*)?"
     r"(?:\[(?P<br>\w{1,3})\]|\((?P<pa>\w{1,3})\)|#\s?(?P<ha>\d{1,3})"
     r"|(?P<wd>item|step|task|phase|job|no\.?|line|stage|op)\s*(?P<wn>[A-Za-z]?\d{1,3}\b|(?<=\s)[A-Za-z]\b)"
-    r"|(?P<tn>T\d{1,2})\b|(?P<nu>\d{1,3})(?:[.)]|\b)|(?P<le>[A-Ha-h])[.):])"
+    r"|(?P<tn>T-?\d{1,2})\b|(?P<nu>\d{1,3})(?:[.)]|\b)|(?P<le>[A-Ha-h])[.):]|(?P<lc>(?-i:[A-H]))(?=\s{2,}\S))"
     r"\s*[:.)|-]?\s*", re.IGNORECASE)
-_BULLET = re.compile(r"^\s*(?:[-*•>]|\[\s?\])\s+")
+_BULLET = re.compile(r"^\s*(?:-+>|>>|[-*•>]|\[\s?\])\s+")
 #: "KEY: value" lines that say what to avoid or how the flight ends
 _AVOID_KEY = re.compile(r"^\s*(?:no[- ]?fly(?:\s+zones?)?|nfz|avoid(?:ance)?|keep[- ]out|exclusions?|hazards?|"
                         r"restrictions?|constraints?)\s*[:=-]\s*", re.IGNORECASE)
-_END_KEY = re.compile(r"^\s*(?:return|rtb|rth|end|finish|recovery|recover|home|on completion|after completion|"
+_END_KEY = re.compile(r"^\s*(?:return|ret|rtn|rtb|rth|end|finish|recovery|recover|home|on completion|after completion|"
                       r"completion)\s*[:=-]\s*", re.IGNORECASE)
 _NONE = re.compile(r"^\s*(?:none|nil|n/?a|-)\s*[.;]?\s*", re.IGNORECASE)
 _YES = re.compile(r"^\s*(?:yes|y|true|base|home(?:\s+\w+)?|dock|launch(?:\s+\w+)?|pad|on completion)\s*[.;]?\s*$",
@@ -41,7 +43,7 @@ _YES = re.compile(r"^\s*(?:yes|y|true|base|home(?:\s+\w+)?|dock|launch(?:\s+\w+)
 #: an order between items by label, with its brackets: "(after 1)", "after item 1", "after #1", "after T2",
 #: "after 1 & 2", "after phase 1", "after step 2", "after A", "after visit"
 _REF = r"(?:(?:item|step|task|phase|job|line|stage|no\.?)\s*)?(?:#\s?|\[)?(?:[A-Za-z]?\d{1,3}|[A-Za-z]{1,10})\]?"
-_AFTER = re.compile(rf"[,;]?\s*\(?\s*\b(?:only\s+)?after\s+(?P<refs>{_REF}(?:\s*(?:&|and|,|\+|/)\s*{_REF})*)"
+_AFTER = re.compile(rf"[,;]?\s*\(?\s*\b(?:only\s+)?after(?:\s*[:=]\s*|\s+)(?P<refs>{_REF}(?:\s*(?:&|and|,|\+|/)\s*{_REF})*)"
                     rf"(?=\s*[),;]|\s*$)\s*\)?", re.IGNORECASE)
 #: "found in [1]", "located in 2", "from [1]": the things an earlier item found, so this item comes after it
 _FOUND_IN = re.compile(r"\s*\b(?:found|located|identified|flagged|seen|detected)\s+(?:in|by|during)\s+"
@@ -61,15 +63,130 @@ _NOTE_BRACKET = re.compile(r"\s*\(([^()]*\b(?:priority|urgent|asap|optional|if t
 _RANGE_FIRST = re.compile(r"^(\s*[A-Za-z]+\s+)([A-Z]{0,2}\d{1,4}\s*(?:-|–|to)\s*[A-Z]{0,2}\d{1,4})\s+([a-z][a-z-]*\b)")
 #: "hotspots x4", "missing walkers x2": a count written after the things
 _MULTIPLIER = re.compile(r"\s+[x×](\d{1,3})\b")
+#: what separates the items of a work order written on one line: " | ", " // ", " :: ", " >> ", " / ", "} ; {"
+_SEGMENT = re.compile(r"\s+(?:\||//|::|>>|/)\s+|(?<=\})\s*;\s*(?=\{)")
 _NP_STOP = frozenset({"for", "of", "to", "at", "in", "on", "with", "from", "the", "a", "an", "and", "by", "near"})
 _TASK_WORDS = frozenset(lexicon.VERBS) | frozenset(lexicon.TASK_NOUNS)
 
 
+#: priority words of a card's column -> level (a number is its own level): "PRI HIGH", "prio=URGENT", "low prio"
+_LEVELS = {"top": 9, "highest": 9, "max": 9, "critical": 9, "high": 8, "hi": 8, "urgent": 8, "asap": 8,
+           "immediate": 8, "med": 5, "medium": 5, "normal": 5, "routine": 3, "low": 1, "lo": 1}
+_LEVEL = r"(?:\d{1,2}|top|highest|max|critical|high|hi|urgent|asap|immediate|med|medium|normal|routine|low|lo)\b"
+_PRIORITY_FIELD = re.compile(
+    rf"(?:[,;(\[]\s*|\s|^)(?:(?:pri|prio|priority)\s*[:=]?\s*(?P<a>{_LEVEL})|(?P<b>{_LEVEL})\s*[-]?\s*(?:pri|prio|priority)\b"
+    rf"|\(\s*(?P<c>top|urgent|high|asap)\s*\)|(?<![\w-])(?P<d>urgent|asap|URGENT|ASAP)\b)\s*[)\]]?", re.IGNORECASE)
+#: an optional mark: "(opt)", "opt.", "opt:", "[optional]", "(if time)", "nice to have"
+_OPTIONAL_FIELD = re.compile(
+    r"(?:[,;(\[]\s*|\s|^)(?:opt\.?|optional|if\s+time(?:\s+permits)?|if\s+able|nice\s+to\s+have|time\s+permitting)"
+    r"(?=\s*[:,;)\]]|\s*$)\s*[)\]:]?", re.IGNORECASE)
+#: a standoff column: "standoff 15m", "dist: 12 m", "@ 10m", "20 m off", "r=25 m", a bare "20m"
+_STANDOFF_FIELD = re.compile(
+    r"(?:[,;(\[]\s*|\s|^)(?:(?:stand-?off|dist(?:ance)?|min(?:imum)?\s+dist(?:ance)?|r|range)\s*[:=]?\s*|@\s*|at\s+)?"
+    r"(?P<m>\d{1,3}(?:\.\d)?)\s?m\b(?:\s+(?:off|min|away|standoff))?(?=\s*[,;)\]]|\s*$)\s*[)\]]?", re.IGNORECASE)
+_STANDOFF_LEAD = re.compile(r"(?:stand-?off|dist|distance|range|r\s*=|@|\bat\b|\boff\b|\bmin\b|\baway\b)", re.IGNORECASE)
+#: an order note in words other than "after": "dep 01", "dep=T1", "dep t1,t2", "(#1 first)", "from STEP 1", "of 1"
+_DEP_FIELD = re.compile(rf"[,;]?\s*\(?\s*\b(?:dep(?:ends)?(?:\s+on)?|req(?:uires)?|following)\s*[:=]?\s*"
+                        rf"(?P<refs>{_REF}(?:\s*(?:&|and|,|\+|/)\s*{_REF})*)(?=\s*[),;]|\s*$)\s*\)?", re.IGNORECASE)
+_FIRST_FIELD = re.compile(r"\(\s*(?P<refs>#?\s?\w{1,3})\s+first\s*\)", re.IGNORECASE)
+_FROM_FIELD = re.compile(r"\s+\b(?:from|of|in)\s+(?P<refs>(?:step|item|task|#)\s*\w{1,3}|\[\w{1,3}\]|\d{1,2})"
+                         r"(?=\s*[),;]|\s*$)", re.IGNORECASE)
+#: "tgt=person", "area: bay", "{op: photograph, tgt: vehicle}": a field named by its key
+_KEYED = re.compile(r"(?:(?<=[\s,;{(])|^)(?P<k>[A-Za-z]{2,8})\s*(?:=|:(?=\s))\s*(?P<v>[^,;=|{}]+?)"
+                    r"(?=\s*[,;}|]|\s+[A-Za-z]{2,8}\s*(?:=|:\s)|\s*$)")
+_KEY_ROLES = {"op": "verb", "action": "verb", "task": "verb", "do": "verb",
+              "tgt": "object", "target": "object", "targets": "object", "obj": "object", "object": "object",
+              "what": "object", "item": "object",
+              "area": "place", "loc": "place", "location": "place", "zone": "place", "site": "place",
+              "where": "place", "sector": "place", "at": "place",
+              "sens": "sensor", "sensor": "sensor", "sensors": "sensor", "cam": "sensor", "camera": "sensor",
+              "filter": "state", "state": "state", "cond": "state", "kit": "drop", "payload": "drop",
+              "note": "note", "notes": "note", "after": "ref", "dep": "ref", "deps": "ref", "depends": "ref"}
+#: sensors as writers shorten them
+_SENSOR_WORDS = {"ms": "multispectral", "multispec": "multispectral", "msi": "multispectral", "eo": "camera",
+                 "rgb": "camera", "cam": "camera", "lidar": "lidar", "flir": "thermal", "ir": "thermal"}
+
+
+def _sensor(value: str) -> str | None:
+    words = re.findall(r"[a-z]+", value.lower())
+    if not words or not all(w in lexicon.INSTRUMENTS or w in _SENSOR_WORDS or w in {"and", "cam", "sensor"}
+                            for w in words):
+        return None
+    return " and ".join(_SENSOR_WORDS.get(w, w) for w in words if w not in {"and", "sensor"})
+
+
+@dataclass
+class _Notes:
+    priority: int | None = None
+    optional: bool = False
+    standoff: float | None = None
+    refs: list[str] = field(default_factory=list)
+
+
+def _level(word: str) -> int:
+    return min(10, int(word)) if word.isdigit() else _LEVELS[word.lower()]
+
+
+def _fields(body: str) -> tuple[str, _Notes]:
+    """The notes a card's columns give, taken out of the item's words: a priority, an optional mark, a standoff,
+    an order by label in words other than "after"; "key=value" fields put back as the words they name ("SCAN
+    tgt=person area=scree_slope sens=FLIR" -> "SCAN person in scree_slope with thermal")."""
+    notes = _Notes()
+    levels: list[int] = []
+
+    def priority(m: re.Match) -> str:
+        levels.append(_level(next(g for g in m.groups() if g)))
+        return " "
+
+    body = _PRIORITY_FIELD.sub(priority, body)
+    if levels:
+        notes.priority = max(levels)
+    body, n = _OPTIONAL_FIELD.subn(" ", body)
+    notes.optional = n > 0
+
+    def standoff(m: re.Match) -> str:
+        bare = not _STANDOFF_LEAD.search(m.group(0))
+        if bare and not re.match(r"\s*[,;(\[]|\s*$", m.group(0)):  # "km 12.0-14.5", "a 30 m mast": no column
+            return m.group(0)
+        notes.standoff = float(m.group("m"))
+        return " "
+
+    body = _STANDOFF_FIELD.sub(standoff, body)
+    for pattern in (_DEP_FIELD, _FIRST_FIELD, _FROM_FIELD):
+        for m in pattern.finditer(body):
+            notes.refs.extend(r for r in re.split(r"\s*(?:&|and|,|\+|/)\s*", m.group("refs")) if r.strip())
+        body = pattern.sub(" ", body)
+    keyed = {role: [] for role in ("verb", "object", "place", "sensor", "state", "note")}
+
+    def key(m: re.Match) -> str:
+        role = _KEY_ROLES.get(m.group("k").lower())
+        if role is None:
+            return m.group(0)
+        if role == "ref":
+            notes.refs.extend(r for r in re.split(r"\s*(?:&|and|,|\+|/)\s*", m.group("v").strip()) if r)
+        elif role != "drop":
+            keyed[role].append(m.group("v").strip())
+        return " "
+
+    if re.search(r"\w=\w|[{]", body) or len(_KEYED.findall(body)) >= 2:
+        body = _KEYED.sub(key, re.sub(r"[{}]", " ", body))
+        head = " ".join(keyed["verb"]) or ""
+        words = [head, body.strip(" ,;")] if head else [body.strip(" ,;")]
+        words += [" ".join(keyed["state"] + keyed["object"])]
+        words += [f"in {p}" for p in keyed["place"]]
+        sensors = [_sensor(v) or v for v in keyed["sensor"]]
+        if sensors:
+            words.append(f"with {' and '.join(sensors)}")
+        body = " ".join(w for w in words if w.strip()) + "".join(f", {n}" for n in keyed["note"])
+    body = re.sub(r"\s*,(?:\s*,)+", ",", re.sub(r"\(\s*\)|\[\s*\]", " ", body))
+    return re.sub(r"\s{2,}", " ", body).strip(" ,;"), notes
+
+
 def _key(label: str) -> str:
     """"#01", "[1]", "item 1", "T1" -> one spelling of the label: "1", "t1"; a letter in lower case."""
-    label = re.sub(r"^(?:item|step|task|phase|job|line|stage|no\.?)\s*", "", label.strip().strip("#[]() "),
+    label = re.sub(r"^(?:item|step|task|phase|job|line|stage|op|no\.?)\s*", "", label.strip().strip("#[]() "),
                    flags=re.IGNORECASE)
-    label = label.lower().strip("#[]() ")
+    label = label.lower().strip("#[]() ").replace("-", "")  # "T-1" is "t1"
     return label.lstrip("0") or label
 
 
@@ -82,6 +199,13 @@ class Item:
     text: str
     refs: list[str] = field(default_factory=list)
     same_uav: bool = False
+    #: the line as written (named when it cannot be read), readings to try when ``text`` cannot be read (its words
+    #: without its notes), and the notes the layout gives: a priority level, an optional mark, a standoff [m]
+    source: str = ""
+    fallbacks: list[str] = field(default_factory=list)
+    priority: int | None = None
+    optional: bool = False
+    standoff: float | None = None
 
 
 @dataclass
@@ -106,6 +230,11 @@ class Card:
         if ref.isdigit() and all(i.label is None or not _key(i.label).isdigit() for i in self.items):
             n = int(ref)
             return self.items[n - 1] if 0 < n <= len(self.items) else None
+        kind = _kind(ref)
+        if kind is not None and not ref.isdigit():  # "(after delivery)": the item of that kind
+            of_kind = [i for i in self.items if _kind(i.text) == kind]
+            if len(of_kind) == 1:
+                return of_kind[0]
         for item in self.items:
             first = re.findall(r"[a-z]+", item.text.lower())
             if any(w == ref or w.startswith(ref) and len(ref) >= 4 for w in first[:3]):
@@ -140,7 +269,16 @@ def _sentence(text: str) -> str:
 
 def _task_word(word: str) -> bool:
     w = word.lower().strip(":,.()-")
-    return w in _TASK_WORDS or w.removesuffix("s") in _TASK_WORDS or w == "photo"
+    return w in _TASK_WORDS or w.removesuffix("s") in _TASK_WORDS or w == "photo" or _shortened(w) is not None
+
+
+def _shortened(word: str) -> str | None:
+    """The one task verb a writer's shortening stands for ("deliv" -> "deliver", "inspec" -> "inspect"): a word
+    of three to eight letters that is no English word and begins exactly one single-word task verb."""
+    if not 3 <= len(word) <= 8 or not word.isalpha() or word in _TASK_WORDS or word in _english():
+        return None
+    longer = [v for v in _ONE_WORD_VERBS if v.startswith(word)]
+    return longer[0] if len(longer) == 1 else None
 
 
 def _opens_task(text: str) -> bool:
@@ -192,10 +330,47 @@ def _dash_object(body: str) -> str:
     return f"{head}{joint}{body[m.end():]}"
 
 
-def _item_text(body: str) -> tuple[str, list[str], bool]:
-    """The item's words as a sentence, the labels it comes after, and whether it says "the same UAV"."""
+@lru_cache(maxsize=1)
+def _english() -> frozenset[str]:
+    return frozenset(english_frequencies())
+
+
+#: a sensor written before the task word, said after the item's words once its notes are read
+_LATER_SENSOR = "\x1fwith "
+
+#: single-word task verbs, for a verb a writer shortened ("insp", "deliv", "photog")
+_ONE_WORD_VERBS = sorted(v for v in lexicon.VERBS if " " not in v)
+
+
+def _verb_form(body: str) -> str:
+    """The task word of an item as the readers know it: "map(high_street)" -> "map high_street", "scan:rack" ->
+    "scan rack", "deliv box" -> "deliver box" (a shortening of one task verb only), "IR ventilation shaft" ->
+    "inspect ventilation shaft with thermal" (an instrument where the verb goes: an inspection with it)."""
+    body = re.sub(r"^\s*([A-Za-z]+)\(([^()]*)\)", r"\1 \2", body)
+    m = re.match(r"^\s*([A-Za-z]+):(?=[A-Za-z])", body)
+    if m and _task_word(m.group(1)):
+        body = f"{m.group(1)} {body[m.end():]}"
+    m = re.match(r"^\s*([A-Za-z]{3,8})\.?(?=\s|:|$)", body)
+    if m and _shortened(m.group(1).lower()):  # "deliv box" (but "sea wall" is no verb: an English word)
+        return _shortened(m.group(1).lower()) + body[m.end():]
+    m = re.match(r"^\s*([A-Za-z]+)\b", body)
+    if m and _sensor(m.group(1)) and not _task_word(m.group(1)) and not _opens_task(body[m.end():]):
+        return f"inspect {body[m.end():].strip()} with {_sensor(m.group(1))}"
+    m = re.match(r"^\s*([A-Za-z]+)\s+(?=([A-Za-z]+)\b)", body)
+    if m and _sensor(m.group(1)) and not _task_word(m.group(1)) and _task_word(m.group(2)):
+        return f"{body[m.end():]} {_LATER_SENSOR}{_sensor(m.group(1))}"  # "IR scan of the tubes": with the sensor
+    return body
+
+
+def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
+    """The item's words as a sentence, the labels it comes after, whether it says "the same UAV", and the notes
+    its columns give (priority, optional, standoff)."""
     refs: list[str] = []
     body = body.replace("->", " to ").replace("→", " to ").replace(" @ ", " at ").replace("@", " at ")
+    body = _verb_form(re.sub(r"^\s*\{(.*)\}\s*$", r"\1", body))  # "{op: scan, tgt: road}": a record of fields
+    body, _, sensor = body.partition(_LATER_SENSOR)
+    body, notes = _fields(body)
+    refs.extend(notes.refs)
     body = re.sub(r"^\s*task\s*:\s*", "", body, flags=re.IGNORECASE)  # "- task: survey ..."
     same_uav = bool(_SAME_UAV.search(body))
     body = _SAME_UAV.sub("", body)
@@ -205,6 +380,7 @@ def _item_text(body: str) -> tuple[str, list[str], bool]:
         for m in pattern.finditer(body):
             refs.extend(r for r in re.split(r"\s*(?:&|and|,|\+|/)\s*", m.group("refs")) if r.strip())
         body = pattern.sub("", body)
+    body = re.sub(r"\[\s*\]|\[(?![^\[\]]*\])", "", body)  # what is left of "[after 01]"
     body = re.sub(r"(?<=\w)\(s\)", "s", body)  # "person(s)"
     body = re.sub(r"^\s*pick-?up\b", "pick up", body, flags=re.IGNORECASE)  # "PICKUP: sample crate"
     body = _columns(body)
@@ -212,14 +388,39 @@ def _item_text(body: str) -> tuple[str, list[str], bool]:
     body = re.sub(r"\bsame\s+(?=[a-z])", "the ", body, flags=re.IGNORECASE)  # "to same persons"
     body = _NOTE_BRACKET.sub(lambda b: f", {b.group(1)},", body)  # "(top priority)", "(standoff 8m)", "(optional)"
     body = _dash_object(body)
+    body = _without_codes(body)
     body = _RANGE_FIRST.sub(r"\1\3 \2", body)  # "PATROL J13-J15 carriageway": the range selects, the noun names
     body = re.sub(r"\b(\d+(?:\.\d+)?)m\b", r"\1 m", body)  # "standoff 8m", "30m"
     body = _sought(body)
     body = _multiplier(body)
     body = re.sub(r"\s+\+\s+", " and ", body)  # "VISIT + MARK located persons"
     body = re.sub(r",\s*(?:optional|if time)\s*(?=[,;]|$)", ", if time permits", body, flags=re.IGNORECASE)
+    if sensor:
+        body = f"{body.strip(' ,;')} with {sensor}"
     body = re.sub(r"\s{2,}", " ", body).strip(" ,;")
-    return body, refs, same_uav
+    return body, refs, same_uav, notes
+
+
+#: an asset code after the noun it names ("pipe bridge PB-3", "valve V-22", "inverter #2") or a shortened place word
+#: with its number ("formwork lvl 3", "canopy cpt 3-9", "windows bldg 12"): which one, or where; never the class
+_CODE = re.compile(r"(?<=[\w)]\s)(?:[A-Z]{1,3}-\d{1,4}[A-Z]?|#\d{1,4})\b|(?<=[\w),]\s)(?P<w>[A-Za-z]{2,5})\.?\s?\d[\d.]*"
+                   r"(?:\s*(?:-|–|\.\.)\s*\d[\d.]*)?\b")
+
+
+def _without_codes(body: str) -> str:
+    """The item's words without asset codes and shortened place words with a number (:data:`_CODE`); the task
+    word and the word after it are kept whatever they are."""
+    words = body.split()
+    keep_to = len(" ".join(words[:2])) if len(words) > 2 else len(body)
+
+    def drop(m: re.Match) -> str:
+        w = m.group("w")
+        if m.start() < keep_to or w is not None and (w.lower() in _english() or _task_word(w) or _sensor(w)
+                                                     or w.lower() in lexicon.ABBREVIATIONS and w.lower() != "bldg"):
+            return m.group(0)
+        return ""
+
+    return re.sub(r"\s*,\s*(?=,|$)", "", _CODE.sub(drop, body))
 
 
 def _multiplier(body: str) -> str:
@@ -242,20 +443,41 @@ def _people(words: str) -> bool:
     return any(normalise_label(singular(w)) == "person" for w in re.findall(r"[a-z]+", words.lower()))
 
 
+#: what a search finds rather than where it looks: a defect or a heat source named in a note of the search
+_DEFECTS = frozenset({"hotspot", "hot", "leak", "crack", "dent", "fire", "smoke", "spill"})
+
+
+def _defect(words: str) -> bool:
+    """"hot joints", "hot spots", "leaks", "cracks": a note naming defects (or a state of them) sought."""
+    found = re.findall(r"[a-z]+", words.lower())
+    return 0 < len(found) <= 3 and any(singular(w) in _DEFECTS for w in found)
+
+
 def _sought(body: str) -> str:
     """"SCAN quarry basin - target: persons, trapped", "scan (thermal) - Lower Marsh district, persons stranded",
     "THERMAL SCAN, Coire Dubh - missing walkers x2": in a search, a note after the place that names people is what
     is sought: "scan quarry basin for persons trapped"."""
-    if _kind(body) != "scan" or re.search(r"\bfor\b", body, re.IGNORECASE):
+    if _kind(body) != "scan":
         return body
+    if re.search(r"\bfor\b", body, re.IGNORECASE):
+        m = re.match(r"^([^,]+?)((?:,[^,]*?)+),\s*(for\s+[^,]+)(.*)$", body)  # "SCAN hull, vessel, lidar, for dents"
+        return f"{m.group(1)} {m.group(3)}{m.group(2)}{m.group(4)}" if m and " for " not in m.group(1) else body
     parts = re.split(r"\s+-\s+|\s*,\s*|\s*\btargets?\s*:\s*", body)
+    sensors: list[str] = []
+    sought_here = _people
+    if not any(_people(p) or _defect(p) for p in parts[1:]):  # "pipe bridge (hot spots)": defects in brackets
+        parts = re.split(r"\s+-\s+|\s*,\s*|\s*\((?=[^()]*\))|\)\s*", body)
+        sensors = [p for p in parts[1:] if _sensor(p)]  # "(lidar)" is no place
+        parts = [parts[0], *(p for p in parts[1:] if not _sensor(p))]
+        sought_here = _defect
     for k, part in enumerate(parts[1:], 1):
-        if _people(part):
+        if sought_here(part) or _defect(part):
             rest = [p for p in parts[k + 1:] if p.strip()]
             sought = " ".join([part, *rest]) if all(len(p.split()) == 1 for p in rest) else part
             place = [p for p in parts[:k] if p.strip()]
             tail = [p for p in rest if p not in sought.split()]
-            return ", ".join([f"{' '.join(place)} for {sought}", *tail])
+            with_ = f" with {' and '.join(_sensor(x) for x in sensors)}" if sensors else ""
+            return ", ".join([f"{' '.join(place)} for {sought}{with_}", *tail])
     return body
 
 
@@ -286,37 +508,147 @@ def _tail_line(line: str) -> str | None:
         rest = line[m.end():].strip()
         if not rest or _YES.match(rest):
             return "Return to base"
-        if re.match(r"^\s*(?:no|n|false)\s*\.?\s*$", rest, re.IGNORECASE):
+        if re.match(r"^\s*(?:no|n|false)\s*\.?\s*$", rest, re.IGNORECASE) or _STAYS.search(rest):
             return "Do not return"
         return rest
+    if _STAYS.search(line):
+        return "Do not return"
     return line
+
+
+#: a line that stays with the aircraft where it ends: "hold at pad after op3 (no RTB)", "STAY ON STATION",
+#: "end: dock at charging pad", "then HOLD over bay, no RTB"
+_STAYS = re.compile(r"^\s*(?:then\s+)?(?:hold|stay|remain|loiter|land|dock|park|wait)\b(?!.*\b(?:base|home|launch)\b)"
+                    r"|\b(?:no|do not|don't|dont)\s+(?:rtb|rth|return)\b", re.IGNORECASE)
+#: a line that only gives every item (or the items it names) a priority or a standoff: "PRI: low",
+#: "prio: 1,2 urgent", "T3 low prio", "distance: 25 m min"
+_CARD_PRIORITY = re.compile(rf"^\s*(?:(?:pri|prio|priority)\s*[:=]?\s*(?P<labels>(?:{_LBL}\s*(?:,|&|and)?\s*)*)"
+                            rf"(?P<level>{_LEVEL})|(?P<one>{_LBL})\s+(?P<lvl>{_LEVEL})\s*(?:pri|prio|priority)?)"
+                            rf"\s*\.?\s*$", re.IGNORECASE)
+_CARD_STANDOFF = re.compile(r"^\s*(?:dist(?:ance)?|stand-?off|min(?:imum)?\s+dist(?:ance)?|range)\s*[:=]?\s*"
+                            r"(?P<m>\d{1,3}(?:\.\d)?)\s?m\b(?:\s*(?:min(?:imum)?|off|away))?\s*\.?\s*$", re.IGNORECASE)
+#: a line that orders every item as listed ("all sequential", "ORDER: 1,2,3 sequential", "order strict") or none
+_ALL_IN_ORDER = re.compile(r"^\s*(?:(?:seq(?:uence)?|order)\s*[:=]?\s*(?:[\w,> ]*\s)?(?:strict|sequential|in order|"
+                           r"as listed)|all\s+(?:sequential|in order)|sequential)\b", re.IGNORECASE)
+_NO_ORDER = re.compile(r"^\s*(?:no\s+(?:order|sequence)|(?:order|seq(?:uence)?)\s*[:=]\s*(?:none|any|free))\s*\.?\s*$",
+                       re.IGNORECASE)
+
+
+def _card_note(line: str, card_notes: dict) -> bool:
+    """A line that states a priority, a standoff or an order for the card's items: kept in ``card_notes``."""
+    m = _CARD_PRIORITY.match(line)
+    if m and (m.group("level") or m.group("lvl")):
+        level = _level(m.group("level") or m.group("lvl"))
+        labels = re.findall(r"\w+", m.group("labels") or m.group("one") or "")
+        card_notes.setdefault("priority", []).append((labels, level))
+        return True
+    m = _CARD_STANDOFF.match(line)
+    if m:
+        card_notes["standoff"] = float(m.group("m"))
+        return True
+    if _ALL_IN_ORDER.match(line):
+        card_notes["in_order"] = True
+        return True
+    return bool(_NO_ORDER.match(line))
+
+
+#: a table's header words -> the role of the column under them
+_HEADER_ROLES = {"#": "label", "no": "label", "nr": "label", "id": "label", "seq": "label", "step": "label",
+                 "ref": "label", "line": "label", "item": "item", "op": "verb", "ops": "verb", "action": "verb",
+                 "task": "task", "tasks": "task", "activity": "task", "work": "task", "job": "task",
+                 "obj": "object", "object": "object", "target": "object", "tgt": "object", "what": "object",
+                 "asset": "object", "where": "place", "loc": "place", "location": "place", "area": "place",
+                 "zone": "place", "site": "place", "sensor": "sensor", "sens": "sensor", "payload": "sensor",
+                 "note": "note", "notes": "note", "remarks": "note", "remark": "note", "comment": "note",
+                 "comments": "note", "dep": "note", "after": "note", "order": "note", "prio": "priority",
+                 "pri": "priority", "priority": "priority"}
+
+
+def _cells(line: str, starts: list[int] | None) -> list[str]:
+    """A table row's cells: between "|", else at the header's column starts (a boundary moved to the blank
+    before it when a word runs over), else between runs of two or more spaces."""
+    if "|" in line:
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        return cells
+    if starts is None:
+        return [c.strip() for c in re.split(r"\s{2,}", line.strip())]
+    cuts = []
+    for start in starts[1:]:
+        cut = start
+        while 0 < cut < len(line) and not line[cut - 1].isspace():
+            cut -= 1
+        cuts.append(cut)
+    bounds = [0, *cuts, len(line)]
+    return [line[a:b].strip() for a, b in zip(bounds, bounds[1:])]
+
+
+def _table(raw: list[str]) -> tuple[list[str], list[str]]:
+    """A work order laid out as a table under a header row ("TASK  OBJ  WHERE  NOTE", "| # | op | target |
+    notes |", "PRIO  TASK"): each row written again as a labelled item line, its cells in the roles the header
+    names ("1) scan rack in aisles 1-3, with lidar"). The header row is returned as a reference."""
+    for h, line in enumerate(raw):
+        cells = [c for c in _cells(line, None) if c]
+        roles = [_HEADER_ROLES.get(c.lower().strip(":.")) for c in cells]
+        if len(cells) >= 2 and all(roles) and {"verb", "task", "item", "object"} & set(roles):
+            break
+    else:
+        return raw, []
+    roles = list(roles)
+    if "object" in roles or "verb" in roles:
+        roles = ["verb" if r == "task" and "verb" not in roles else r for r in roles]
+        roles = ["label" if r == "item" else r for r in roles]
+    roles = ["task" if r in ("item", "task") else r for r in roles]
+    starts = None if "|" in line else [m.start() for m in re.finditer(r"(?:(?<=\s)|^)\S", line)]
+    out = raw[:h]
+    for row in raw[h + 1:]:
+        cells = _cells(row, starts)
+        if "|" not in row and starts is not None and len(re.split(r"\s{2,}", row.strip())) < 2 or len(cells) < 2:
+            out.append(row)  # the lines after the table: RTB, NFZ, ...
+            continue
+        cell = {}
+        for role, value in zip(roles, cells):
+            if value and not re.fullmatch(r"[-–—.]+", value):
+                cell.setdefault(role, []).append(value)
+        words = " ".join(cell.get("verb", []) + cell.get("task", []) + cell.get("object", []))
+        words += "".join(f" in {p}" for p in cell.get("place", []))
+        words += "".join(f", with {_sensor(x) or x}" for x in cell.get("sensor", []))
+        words += "".join(f", {n}" for n in cell.get("note", []))
+        words += "".join(f", prio {p}" for p in cell.get("priority", []))
+        label = cell.get("label", [None])[0]
+        out.append(f"{label}) {words}" if label and re.fullmatch(r"#?\w{1,3}", label) else f"- {words}")
+    return out, [line.strip()]
 
 
 def task_card(text: str) -> Card | None:
     """The items of a work order laid out one to a line (or one to a " | " segment behind labels), or None when
     the text is not laid out so. At least two lines must be items with a task word."""
-    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    lines, header = _table([ln.rstrip() for ln in text.splitlines() if ln.strip()])
+    lines = [ln.strip() for ln in lines]
     if len(lines) < 2:
-        segments = [s.strip() for s in re.split(r"\s+\|\s+", text) if s.strip()]
-        labelled = [s for s in segments if _LABEL.match(s) and not _BULLET.match(s) and _opens_task(_LABEL.sub("", s, 1))]
+        segments = [s.strip() for s in _SEGMENT.split(text) if s and s.strip()]
+        labelled = [s for s in segments if _LABEL.match(s) and not _BULLET.match(s) and _opens_task(_LABEL.sub("", s, 1))
+                    or re.match(r"^\s*\{\s*(?:op|action|task)\s*:", s, re.IGNORECASE)]
         if len(labelled) < 2:
             return None
         lines = segments
     items: list[Item] = []
     tail: list[str] = []
-    references: list[str] = []
+    references: list[str] = list(header)
     marked = 0
     orders: list[tuple[str, str]] = []
+    card_notes: dict = {}
     for k, line in enumerate(lines):
         stated = _stated_order(line)
         if stated and items:
             orders.extend(stated)
             continue
+        if items and _card_note(_BULLET.sub("", line, 1), card_notes):
+            continue
         m = _LABEL.match(line)
         label = None
         body = line
         if m and (m.end() < len(line)):
-            label = next((m.group(g) for g in ("br", "pa", "ha", "wn", "tn", "nu", "le") if m.group(g)), None)
+            label = next((m.group(g) for g in ("br", "pa", "ha", "wn", "tn", "nu", "le", "lc") if m.group(g)), None)
             body = line[m.end():]
         elif _BULLET.match(line):
             body = _BULLET.sub("", line, 1)
@@ -335,12 +667,26 @@ def task_card(text: str) -> Card | None:
         if not items and not m and not _BULLET.match(line) and k == 0 and len(lines) > 2 and re.search(r"\d", line):
             references.append(line)  # "SAR TASKING 44-B" may hold a task word ("TASKING") but is the title
             continue
-        words, refs, same = _item_text(body)
-        items.append(Item(label if m else None, len(items) + 1, words, refs, same))
-        marked += bool(m or _BULLET.match(line))
+        words, refs, same, notes = _item_text(body)
+        head = re.split(r"\s*[,;(\[]\s*|\s+-\s+", words)[0].strip()
+        items.append(Item(label if m else None, len(items) + 1, words, refs, same, source=line,
+                          fallbacks=[head] if head and head != words else [], priority=notes.priority,
+                          optional=notes.optional, standoff=notes.standoff))
+        marked += bool(m or _BULLET.match(line) or line.lstrip().startswith("{"))
     if len(items) < 2 or marked < 2:  # lines of prose are sentences, not a card
         return None
     card = Card(items, tail, references)
+    if card_notes.get("in_order"):
+        orders.extend((a.label or str(a.ordinal), b.label or str(b.ordinal)) for a, b in zip(items, items[1:])
+                      if not b.refs)
+    for labels, level in card_notes.get("priority", []):
+        named = [card.resolve(x) for x in labels] if labels else items
+        for item in named:
+            if item is not None and item.priority is None:
+                item.priority = level
+    if "standoff" in card_notes:
+        for item in items:
+            item.standoff = item.standoff if item.standoff is not None else card_notes["standoff"]
     for first, second in orders:
         later = card.resolve(second)
         if later is not None and card.resolve(first) is not None:

@@ -20,7 +20,8 @@ from app.domain.tasks import TaskKind
 from app.errors import GroundingError
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
-from app.mission.cards import Card, task_card
+from app.mission.card_reading import read_card
+from app.mission.cards import task_card
 from app.mission.modifiers import object_segments, read_modifiers
 from app.mission.naming import normalise_label
 from app.mission.phrases import (
@@ -287,7 +288,7 @@ class RulesInterpreter:
         reporting them as ignored. Either way class names are cleaned last (:mod:`.tidy`)."""
         card = task_card(text)
         if card is not None:  # a work order laid out one task to a line
-            return self._read_card(card, scene_classes, existing_ids)
+            return read_card(self.read, card, scene_classes, existing_ids)
         text, references = work_order(text)
         text = _DASH_REQUEST.sub(". ", text)  # "the snow fence is buckling - can you look at it": two sentences
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
@@ -329,71 +330,6 @@ class RulesInterpreter:
         reading.spec, wished = _wishes_as_context(reading.spec, text)
         reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)
         return reading
-
-    def _read_card(self, card: Card, scene_classes, existing_ids) -> Reading:
-        """A task card: each item read alone, as the sentence it abbreviates (an item's words never bind another
-        item's: "inspect hook block" after "scan stockpiles" is the hook block), then the order between items set
-        from their labels ("after 1", "found in [2]"): an item starts unordered unless it names the item it follows,
-        and a task after a pair follows both. A load and its use in the items that follow pair as in prose (a
-        pickup with the next delivery, water with the next suppression). The notes that are no item (avoid zones,
-        the end of the flight) are read with the items."""
-        warnings = [f"ignored {r!r} (a work order's reference)" for r in card.references]
-        warnings.append(f"read a task card of {len(card.items)} items, one task to a line")
-        tasks: list[TaskSpec] = []
-        of_item: list[list[str]] = []
-        taken = set(existing_ids)
-        for item in card.items:
-            alone = self.read(item.text, scene_classes=scene_classes, existing_ids=existing_ids)
-            warnings.extend(alone.warnings)
-            rename: dict[str, str] = {}
-            for task in alone.spec.tasks:
-                new, n = task.id, 2
-                while new in taken:
-                    new, n = f"{task.id}_{n}", n + 1
-                rename[task.id] = new
-                taken.add(new)
-            for task in alone.spec.tasks:
-                tasks.append(task.model_copy(update={
-                    "id": rename[task.id], "after": [rename.get(a, a) for a in task.after],
-                    "pair_with": rename.get(task.pair_with, task.pair_with) if task.pair_with else None}))
-            of_item.append([rename[t.id] for t in alone.spec.tasks])
-        by_id = {t.id: t for t in tasks}
-        update: dict[str, dict] = {}
-        partner = {t.id: t.pair_with for t in tasks if t.pair_with} | {t.pair_with: t.id for t in tasks if t.pair_with}
-        loads = {TaskKind.deliver: TaskKind.pickup, TaskKind.suppress: TaskKind.collect_water}
-        for k in range(len(card.items)):
-            for tid in of_item[k]:
-                load = loads.get(by_id[tid].kind)
-                if load is None or tid in partner or any(by_id[f].kind == load for f in of_item[k]):
-                    continue
-                before = [f for ids in of_item[:k] for f in ids if by_id[f].kind == load and f not in partner]
-                if before:
-                    update.setdefault(tid, {})["pair_with"] = before[-1]
-                    partner[tid], partner[before[-1]] = before[-1], tid
-        for k, item in enumerate(card.items):
-            follows: list[str] = []
-            for ref in item.refs:
-                earlier = card.resolve(ref)
-                if earlier is None or earlier is item:
-                    continue
-                for tid in of_item[earlier.ordinal - 1]:
-                    follows += [tid] + ([partner[tid]] if tid in partner else [])
-            for tid in of_item[k]:
-                after = list(dict.fromkeys(by_id[tid].after + [f for f in follows if f not in of_item[k]]))
-                if after != by_id[tid].after:
-                    update.setdefault(tid, {})["after"] = after
-        tasks = [t.model_copy(update=update[t.id]) if t.id in update else t for t in tasks]
-        avoid, home = [], True
-        notes = [s for s in (card.sentences()[len(card.items):])]
-        if notes:
-            for text in (" ".join(card.sentences()), " ".join([card.sentences()[0], *notes])):
-                try:
-                    whole = self.read(text, scene_classes=scene_classes, existing_ids=existing_ids).spec
-                except GroundingError:
-                    continue
-                avoid, home = list(whole.avoid), whole.return_home
-                break
-        return Reading(MissionSpec(tasks=tasks, avoid=avoid, return_home=home), warnings)
 
     def _accepted(self, text: str, scene_classes, existing_ids) -> Reading:
         try:
