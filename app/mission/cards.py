@@ -367,6 +367,10 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     its columns give (priority, optional, standoff)."""
     refs: list[str] = []
     body = body.replace("->", " to ").replace("→", " to ").replace(" @ ", " at ").replace("@", " at ")
+    m = re.match(r"^\s*([a-z]+(?:_[a-z]+)+)\b", body, re.IGNORECASE)  # "collect_water @ the lake": a task kind's name
+    if m and m.group(1).lower().replace("_", " ") in lexicon.VERBS:
+        body = m.group(1).replace("_", " ") + body[m.end():]
+    body = re.sub(r"\s*\(\s*[x×](\d{1,3})\s*\)", r" x\1", body)  # "culvert headwalls (x2)"
     body = _verb_form(re.sub(r"^\s*\{(.*)\}\s*$", r"\1", body))  # "{op: scan, tgt: road}": a record of fields
     body, _, sensor = body.partition(_LATER_SENSOR)
     body, notes = _fields(body)
@@ -460,6 +464,9 @@ def _sought(body: str) -> str:
     if _kind(body) != "scan":
         return body
     if re.search(r"\bfor\b", body, re.IGNORECASE):
+        body = re.sub(r"(\bfor\s+[^,()\[\]]+?)\s*[(\[]([^()\[\]]+)[)\]]\s*(?=[,;]|$)",  # "for cracks [lidar]": the
+                      lambda b: f"{b.group(1)} with {_sensor(b.group(2))}" if _sensor(b.group(2)) else b.group(0),
+                      body)  # sensor, not what is sought
         m = re.match(r"^([^,]+?)((?:,[^,]*?)+),\s*(for\s+[^,]+)(.*)$", body)  # "SCAN hull, vessel, lidar, for dents"
         return f"{m.group(1)} {m.group(3)}{m.group(2)}{m.group(4)}" if m and " for " not in m.group(1) else body
     parts = re.split(r"\s+-\s+|\s*,\s*|\s*\btargets?\s*:\s*", body)
@@ -657,6 +664,13 @@ def task_card(text: str) -> Card | None:
             if note:
                 tail.append(note)
             continue
+        key = re.match(r"^\s*([A-Za-z]{2,8})\s*:\s", body)
+        if not items and key and not _task_word(key.group(1)) and not m and not _opens_task(body[key.end():]):
+            references.append(line)  # "LOC: science park", "asset: tower line TL-4": the order's context
+            continue
+        first = re.match(r"^\s*([A-Za-z]+)\b", body)
+        if m and first and _sensor(first.group(1)) and not _opens_task(body):
+            body = _verb_form(body)  # "B  IR  ventilation shaft exhaust": an inspection with the sensor
         if not _opens_task(re.sub(r"^\s*task\s*:\s*", "", body, flags=re.IGNORECASE)) or (
                 "|" in body and not any(_opens_task(c) and len(c.split()) <= 3 for c in body.split("|"))):
             if not items and not m and not _BULLET.match(line) or "|" in body:
