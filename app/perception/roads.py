@@ -227,9 +227,10 @@ def road_mask(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
     if not strips.any():
         return np.zeros((rows, cols), bool)
     strips = grow_along(work, edges, strips, mpp).astype(np.uint8) if GROW_COLOUR > 0 else strips.astype(np.uint8)
-    r = max(int(round(MARKING_M / 2 / mpp)), 1)
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-    road = cv2.morphologyEx(strips, cv2.MORPH_CLOSE, disc)
+    r = int(MARKING_M / 2 / mpp)  # rounded down: a car (1.8 m) is never a gap this closes
+    road = strips
+    if r >= 1:
+        road = cv2.morphologyEx(strips, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2))
     m = max(int(round(MARGIN_M / mpp)), 1)
     road = cv2.erode(road, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1, 2 * m + 1)))
     if road.shape != (rows, cols):
