@@ -64,6 +64,10 @@ MAX_WIDTH_CV = 0.35
 #: a road is at least this long [m] and this many widths long
 MIN_LENGTH_M = 30.0
 MIN_ELONGATION = 8.0
+#: a strip with this many parallel strips (within ROW_ANGLE_DEG) across ROW_PROBE_M [m] either side is a row
+ROW_COUNT = 4
+ROW_ANGLE_DEG = 12.0
+ROW_PROBE_M = 30.0
 #: gaps narrower than this inside a road are its markings (closed) [m]
 MARKING_M = 1.0
 #: pixels this close to a hole inside a road, or to its border, stay as they were [m]
@@ -212,6 +216,36 @@ def grow_along(work: np.ndarray, edges: np.ndarray, strips: np.ndarray, mpp: flo
     return grown | strips
 
 
+def without_rows(road: np.ndarray, mpp: float) -> np.ndarray:
+    """``road`` without the fields of parallel rows (the gaps of a solar array, an orchard, a crop field, a car
+    park's bays): a strip with :data:`ROW_COUNT` or more parallel strips, each with other surface between (wider
+    than a marking: lanes split by markings were closed into one road before), within :data:`ROW_PROBE_M` across
+    it is a row, not a road."""
+    count, comp, stats, centroids = cv2.connectedComponentsWithStats(road.astype(np.uint8), connectivity=8)
+    if count <= ROW_COUNT:
+        return road
+    angle = np.zeros(count)
+    for c in range(1, count):
+        x, y, w, h, _area = stats[c]
+        ys, xs = np.nonzero(comp[y : y + h, x : x + w] == c)
+        (_, _), (a, b), theta = cv2.minAreaRect(np.stack([xs, ys], axis=1).astype(np.float32))
+        angle[c] = np.radians(theta if a >= b else theta + 90.0)  # the long side's direction
+    rows_, cols_ = road.shape
+    steps = np.arange(-ROW_PROBE_M, ROW_PROBE_M + mpp, mpp) / mpp
+    row = np.zeros(count, bool)
+    for c in range(1, count):
+        nx, ny = -np.sin(angle[c]), np.cos(angle[c])
+        px = np.round(centroids[c, 0] + steps * nx).astype(int)
+        py = np.round(centroids[c, 1] + steps * ny).astype(int)
+        inside = (px >= 0) & (px < cols_) & (py >= 0) & (py < rows_)
+        hit = np.unique(comp[py[inside], px[inside]])
+        hit = hit[hit > 0]
+        diff = np.abs((angle[hit] - angle[c] + np.pi / 2) % np.pi - np.pi / 2)
+        if (diff <= np.radians(ROW_ANGLE_DEG)).sum() >= ROW_COUNT:
+            row[c] = True
+    return road & ~row[comp] if row.any() else road
+
+
 def road_mask(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
     """(rows, cols) pixels the image's geometry shows to be road surface (module docstring), at full size."""
     rows, cols = image_rgb.shape[:2]
@@ -226,11 +260,15 @@ def road_mask(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
     strips = strip_regions(edges, mpp)
     if not strips.any():
         return np.zeros((rows, cols), bool)
+    strips = without_rows(strips, mpp)  # before growing: the gaps of a row field join up as they grow
+    if not strips.any():
+        return np.zeros((rows, cols), bool)
     strips = grow_along(work, edges, strips, mpp).astype(np.uint8) if GROW_COLOUR > 0 else strips.astype(np.uint8)
     r = int(MARKING_M / 2 / mpp)  # rounded down: a car (1.8 m) is never a gap this closes
     road = strips
     if r >= 1:
         road = cv2.morphologyEx(strips, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2))
+    road = without_rows(road > 0, mpp).astype(np.uint8)
     m = max(int(round(MARGIN_M / mpp)), 1)
     road = cv2.erode(road, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1, 2 * m + 1)))
     if road.shape != (rows, cols):
