@@ -14,19 +14,25 @@ to the image's own gradient spread); the edge-free regions are candidate surface
 * long: its length (area / width) reaches :data:`MIN_LENGTH_M` and :data:`MIN_ELONGATION` widths. Lanes
   split by their markings are strips of their own; crossings join them into a network.
 
-The chosen strips are closed over their own markings (gaps narrower than :data:`MARKING_M`), and what stays
-open inside them (a car, a person, a box: anything bounded by its own edges and wider than a marking) is a
-hole with a margin (:data:`MARGIN_M`) around it: never road.
+A field of parallel rows (the gaps of a solar array, an orchard, a car park's bays) is not a road
+(:func:`without_rows`, :data:`ROW_COUNT`). The strips then grow over the edge-free surface of their own colour
+and smoothness (:func:`grow_along`: junctions, stretches whose outline is broken), wide patches cut out
+(:data:`BLOB_WIDTH`). They are closed over their own markings (gaps narrower than :data:`MARKING_M`), and what
+stays open inside them (a car, a person, a box: anything bounded by its own edges and wider than a marking) is
+a hole with a margin (:data:`MARGIN_M`) around it: never road.
 
-**Pads** (:func:`pad_region`): at each UAV home the scenario states, the smallest closed, compact outline
-around the home (a painted square or disc of :data:`PAD_SIDE_M` side) is the pad.
+**Pads** (:func:`pad_region`): at each UAV home the scenario states, the patch that stands out from the ground
+ring around it (holes filled: an outlined pad, its H, the UAV on it), pad-sized (:data:`PAD_SIDE_M`), compact
+and within :data:`PAD_REACH_M` of the home, is the pad.
 
-:func:`free_roads_and_pads` applies both to a semantic map: only the class-less obstacle objects of the default
-(the leftover ``obstacle`` and the pretrained cue's own objects, :data:`CUTTABLE`) are cut, and only on those
-pixels. A named object (a vehicle, a building, smoke) is never cut, nor a compact piece of a class-less one
-that lies inside a road (:data:`COMPACT_PIECE_M2`: small compact blobs on a road are cars, not road). Cut
-objects carry ``attributes["road_cue"]`` or ``["pad_cue"]``, and a found pad becomes a free ``landing_pad``
-object marked ``pad_cue`` unless the map already has one there.
+:func:`free_roads_and_pads` applies both to a semantic map. A road cuts only the class-less obstacle objects of
+the default (the leftover ``obstacle`` and the pretrained cue's own objects, :func:`cuttable`), never a named
+object (a vehicle, a building, smoke), nor a compact piece of a class-less one that lies on the road
+(:data:`COMPACT_PIECE_M2`: small compact blobs on a road are cars, not road), nor a cell whose pretrained
+P(obstacle) reaches :data:`SURE_OBSTACLE`. A pad cuts any occupied object inside it (never a no-fly one, such
+as fire or smoke), except cells from :data:`PAD_SURE_OBSTACLE` on. Cut objects carry ``attributes["road_cue"]``
+or ``["pad_cue"]``, and a found pad becomes a free ``landing_pad`` object marked ``pad_cue`` unless the map
+already has one there. :func:`with_roads_and_pads` is the hook in :func:`app.perception.scene.perceive_scene`.
 """
 
 from __future__ import annotations
