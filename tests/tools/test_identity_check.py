@@ -47,3 +47,33 @@ def test_fingerprint_forces_the_route_through_the_segmenter():
     entry = fingerprint(backend, image, 0.25, "render")
     assert entry["route"] == "render" and len(entry["map_sha256"]) == 64
     assert backend.route == gate_route
+
+
+def test_only_adds_passes_a_change_that_adds_obstacles_and_fails_one_that_frees_a_cell(tmp_path, capsys):
+    """``compare --only-adds``: exit 0 when every changed grid only gained obstacles, 1 when a cell went from
+    obstacle to passable or from uncertain to free; the totals line sums the images."""
+    import json
+
+    from tools.perception.identity_check import main
+
+    base = np.zeros((4, 5), np.uint8)
+    base[0, :2] = 2
+    base[1, 0] = 1
+    grids = {"added": base.copy(), "lost": base.copy(), "freed": base.copy()}
+    grids["added"][2, :3] = 2  # three cells gain an obstacle, nothing is lost
+    grids["lost"][0, 0] = 0
+    grids["freed"][1, 0] = 0
+    for case, after in grids.items():
+        for folder, grid, sha in (("before", base, "g0"), ("after", after, "g1")):
+            (tmp_path / case / folder).mkdir(parents=True)
+            np.savez_compressed(tmp_path / case / folder / "x.npz", cells=grid)
+            (tmp_path / case / f"{folder}.json").write_text(json.dumps({"x": _entry("m" + sha, sha)}))
+    codes = {}
+    for case in grids:
+        d = tmp_path / case
+        codes[case] = main(["compare", str(d / "before.json"), str(d / "after.json"), "--grids", str(d / "before"),
+                            str(d / "after"), "--only-adds"])
+        out = capsys.readouterr().out
+        if case == "added":
+            assert "in all (1 images with a changed grid of 1): 0 cells obstacle -> passable, 3 passable -> obstacle" in out
+    assert codes == {"added": 0, "lost": 1, "freed": 1}

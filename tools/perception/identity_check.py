@@ -2,11 +2,15 @@
 set of development images, on every route, to compare two versions of the code (session 8, issue 13's speed
 work: a speed-up must leave every map bit for bit as it was, or be measured as a change).
 
-    python -m tools.perception.identity_check record OUT.json [--quick] [--grids DIR]   # on this checkout
+    python -m tools.perception.identity_check record OUT.json [--quick | --many] [--grids DIR]   # on this checkout
     python -m tools.perception.identity_check compare BEFORE.json AFTER.json [--grids DIR_BEFORE DIR_AFTER]
+        [--only-adds]
 
 ``compare`` exits 1 on any difference; with the grids saved by ``record --grids`` it also counts, per
-differing image, the cells that went from occupied (or no-fly) to free or uncertain and back.
+differing image and in total, the cells that went from occupied (or no-fly) to passable (free or uncertain),
+from passable to occupied, and from uncertain to free. With ``--only-adds`` (and the grids) a change that only
+adds obstacles passes (exit 0): no cell went from obstacle to passable or from uncertain to free anywhere
+(session 9: a cheaper step may only add obstacles to the exact map, never remove one).
 
 The images (development data only; nothing held out):
 
@@ -16,15 +20,16 @@ The images (development data only; nothing held out):
 * style-shifted dev renders (``tools.perception.style_shift``: shift 7000-7002, broad 7103 and 7106, resized
   to 1000 px as the speed benchmark does), on the gate's own route;
 * real dev tiles (the split's Dubai dev part, tile 4 parts 7 and 8, from ../shared/data/real), on the gate's
-  own route, when present.
+  own route, when present;
+* with ``--many`` (session 9) also the other built-in scenes on every route and every style-shift dev render
+  (``DEV_SHIFT_SEEDS`` 7000-7015 and ``DEV_BROAD_SEEDS`` 7100-7115) at 1000 px: 52 perceptions.
 
 Each entry records the route, sha256 of ``SemanticMap.model_dump_json()`` and of Phi's cells, the object count
 and the occupied share, and the CPU seconds of the call (information only; never compared).
 
-Compare records of the same image set in the same order (both full or both ``--quick``): a map depends on the
-perceptions before it in the process, because GrabCut (:mod:`app.perception.boundaries`) draws its k-means
-start from OpenCV's global random state (found in session 8: the same image perceived twice in one process
-gives two maps; with ``cv2.setRNGSeed`` fixed before each they are the same).
+Compare records of the same image set in the same order (both full, both ``--quick`` or both ``--many``). Since
+the lead's fix of session 8 (GrabCut seeded before every call, :mod:`app.perception.boundaries`) a map no longer
+depends on the perceptions before it in the process; the same order is kept all the same.
 """
 
 from __future__ import annotations
@@ -52,8 +57,38 @@ def _cpu() -> float:
     return u.ru_utime + u.ru_stime
 
 
-def images(quick: bool = False):
-    """(name, RGB image, m/px, forced route or None) of the check set; ``quick``: one of each kind."""
+def images(quick: bool = False, many: bool = False):
+    """(name, RGB image, m/px, forced route or None) of the check set; ``quick``: one of each kind; ``many``: the
+    set, then every other built-in scene and style-shift dev render (the same order as before for the first 16)."""
+    from app.perception.realdata import read_rgb
+
+    yield from _images(quick)
+    if not many or quick:
+        return
+    from tools.perception.style_shift import DEV_BROAD_SEEDS, DEV_SHIFT_SEEDS, broad_variant, shifted_variant
+
+    for name in sorted(p.name for p in (ROOT / "scenarios").iterdir() if (p / "image.png").is_file()):
+        if name not in BUILTIN:
+            scene = ROOT / "scenarios" / name
+            mpp = float(json.loads((scene / "scenario.json").read_text())["meters_per_pixel"])
+            image = read_rgb(scene / "image.png")
+            for route in ROUTES:
+                yield f"{name}@{route}", image, mpp, route
+    drawn = [(f"shift_{s}", shifted_variant, s) for s in DEV_SHIFT_SEEDS if s not in SHIFT_SEEDS]
+    drawn += [(f"broad_{s}", broad_variant, s) for s in DEV_BROAD_SEEDS if s not in BROAD_SEEDS]
+    for name, draw, seed in drawn:
+        yield (name, *_drawn(draw, seed), None)
+
+
+def _drawn(draw, seed: int) -> tuple[np.ndarray, float]:
+    """A style-shift dev render resized to 1000 px (as the speed benchmark does) and its m/px."""
+    image, truth = draw(seed)
+    f = 1000 / max(image.shape[:2])
+    mpp = float(truth["meters_per_pixel"]) / f
+    return cv2.resize(image, (1000, 1000), interpolation=cv2.INTER_AREA if f < 1 else cv2.INTER_LINEAR), mpp
+
+
+def _images(quick: bool):
     from app.perception.realdata import read_rgb, real_root
 
     for name in BUILTIN[:1] if quick else BUILTIN:
@@ -68,11 +103,7 @@ def images(quick: bool = False):
         [(f"shift_{s}", shifted_variant, s) for s in SHIFT_SEEDS]
     drawn += [(f"broad_{s}", broad_variant, s) for s in (BROAD_SEEDS[:1] if quick else BROAD_SEEDS)]
     for name, draw, seed in drawn:
-        image, truth = draw(seed)
-        f = 1000 / max(image.shape[:2])
-        mpp = float(truth["meters_per_pixel"]) / f
-        image = cv2.resize(image, (1000, 1000), interpolation=cv2.INTER_AREA if f < 1 else cv2.INTER_LINEAR)
-        yield name, image, mpp, None
+        yield (name, *_drawn(draw, seed), None)
     for rel in DUBAI_DEV[:1] if quick else DUBAI_DEV:
         path = real_root() / "dubai" / rel.split("/")[0] / "images" / rel.split("/")[1]
         if path.is_file():
@@ -106,7 +137,7 @@ def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None, grid_
     }
 
 
-def record(out: Path, quick: bool = False, grids: Path | None = None) -> dict:
+def record(out: Path, quick: bool = False, grids: Path | None = None, many: bool = False) -> dict:
     from app.config import Settings
     from app.perception.factory import build_perception
 
@@ -114,7 +145,7 @@ def record(out: Path, quick: bool = False, grids: Path | None = None) -> dict:
     result = {}
     if grids is not None:
         grids.mkdir(parents=True, exist_ok=True)
-    for name, image, mpp, route in images(quick):
+    for name, image, mpp, route in images(quick, many):
         result[name] = fingerprint(backend, image, mpp, route, None if grids is None else grids / f"{name}.npz")
         r = result[name]
         print(f"{name:32s} {r['route']:9s} objects {r['objects']:4d} occupied {r['occupied_share']:.4f} "
@@ -123,18 +154,29 @@ def record(out: Path, quick: bool = False, grids: Path | None = None) -> dict:
     return result
 
 
-def flips(before: Path, after: Path) -> str:
-    """Cells that changed between two saved grids: occupied (or no-fly) to passable, and back."""
-    from app.domain.grid import OCCUPIED
+def flip_counts(before: Path, after: Path) -> dict:
+    """Cells that changed between two saved grids: ``lost`` occupied (or no-fly) to passable (free or
+    uncertain), ``gained`` passable to occupied or no-fly, ``freed`` uncertain to free, ``changed`` any, ``cells``."""
+    from app.domain.grid import OCCUPIED, UNCERTAIN
 
     a, b = (np.load(p)["cells"] for p in (before, after))
-    lost = int(((a >= OCCUPIED) & (b < OCCUPIED)).sum())
-    gained = int(((a < OCCUPIED) & (b >= OCCUPIED)).sum())
-    return f"{lost} cells obstacle -> passable, {gained} passable -> obstacle, {int((a != b).sum())} changed of {a.size}"
+    return {"lost": int(((a >= OCCUPIED) & (b < OCCUPIED)).sum()), "gained": int(((a < OCCUPIED) & (b >= OCCUPIED)).sum()),
+            "freed": int(((a == UNCERTAIN) & (b < UNCERTAIN)).sum()), "changed": int((a != b).sum()), "cells": a.size}
 
 
-def compare(before: dict, after: dict, grids: tuple[Path, Path] | None = None) -> list[str]:
-    """The differences (an empty list: the same maps and grids everywhere both were recorded)."""
+def _flip_text(n: dict) -> str:
+    text = f"{n['lost']} cells obstacle -> passable, {n['gained']} passable -> obstacle, {n['changed']} changed of {n['cells']}"
+    return text + (f", {n['freed']} uncertain -> free" if n.get("freed") else "")
+
+
+def flips(before: Path, after: Path) -> str:
+    """Cells that changed between two saved grids: occupied (or no-fly) to passable, and back."""
+    return _flip_text(flip_counts(before, after))
+
+
+def compare(before: dict, after: dict, grids: tuple[Path, Path] | None = None, totals: dict | None = None) -> list[str]:
+    """The differences (an empty list: the same maps and grids everywhere both were recorded); with ``totals``
+    (a dict) the cell counts of :func:`flip_counts` summed over the images, and ``images`` changed."""
     problems = []
     for name in sorted(set(before) | set(after)):
         if name not in before or name not in after:
@@ -148,7 +190,14 @@ def compare(before: dict, after: dict, grids: tuple[Path, Path] | None = None) -
         if grids is not None and a["grid_sha256"] != b["grid_sha256"]:
             paths = [g / f"{name}.npz" for g in grids]
             if all(p.is_file() for p in paths):
-                problems.append(f"{name}: {flips(*paths)}")
+                n = flip_counts(*paths)
+                problems.append(f"{name}: {_flip_text(n)}")
+                if totals is not None:
+                    for key in ("lost", "gained", "freed", "changed", "cells"):
+                        totals[key] = totals.get(key, 0) + n[key]
+                    totals["images"] = totals.get("images", 0) + 1
+            elif totals is not None:
+                totals["unknown"] = totals.get("unknown", 0) + 1
     return problems
 
 
@@ -158,22 +207,32 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("record")
     p.add_argument("out", type=Path)
     p.add_argument("--quick", action="store_true", help="one image of each kind")
+    p.add_argument("--many", action="store_true", help="also every other built-in scene and style-shift dev render")
     p.add_argument("--grids", type=Path, help="save each grid here (for compare --grids)")
     p = sub.add_parser("compare")
     p.add_argument("before", type=Path)
     p.add_argument("after", type=Path)
     p.add_argument("--grids", type=Path, nargs=2, help="the two records' grid folders")
+    p.add_argument("--only-adds", action="store_true",
+                   help="pass when every change only adds obstacles (needs --grids)")
     args = parser.parse_args(argv)
     if args.what == "record":
-        record(args.out, args.quick, args.grids)
+        record(args.out, args.quick, args.grids, args.many)
         return 0
-    problems = compare(json.loads(args.before.read_text()), json.loads(args.after.read_text()),
-                       tuple(args.grids) if args.grids else None)
-    before = json.loads(args.before.read_text())
+    before, after = (json.loads(p.read_text()) for p in (args.before, args.after))
+    totals: dict = {}
+    problems = compare(before, after, tuple(args.grids) if args.grids else None, totals)
     print("\n".join(problems) if problems else f"identical: {len(before)} maps and grids")
+    if totals:
+        print(f"in all ({totals.get('images', 0)} images with a changed grid of {len(before)}): {_flip_text(totals)}")
     cpu_b = sum(v["cpu_s"] for v in before.values())
-    cpu_a = sum(v["cpu_s"] for v in json.loads(args.after.read_text()).values())
+    cpu_a = sum(v["cpu_s"] for v in after.values())
     print(f"CPU of the perceptions (information, load-dependent): {cpu_b:.1f} s -> {cpu_a:.1f} s")
+    if args.only_adds:
+        only_adds = (set(before) == set(after) and all(before[k]["route"] == after[k]["route"] for k in before)
+                     and not totals.get("unknown") and not totals.get("lost") and not totals.get("freed"))
+        print("only adds obstacles: " + ("yes" if only_adds else "NO"))
+        return 0 if only_adds else 1
     return 1 if problems else 0
 
 
