@@ -5,10 +5,13 @@
     python benchmarks/bench_perception.py layouts [--seeds 9100 ... 9105]   # held-out random layouts
     python benchmarks/bench_perception.py real [--part test|dev]   # real Dubai / NEON, independent renderer
     python benchmarks/bench_perception.py speed --size 6000   # 6000x6000 mosaics (reduced, bounded memory)
+    python benchmarks/bench_perception.py speed --base DIR [--rounds 2]   # paired with another checkout
 
 ``speed`` times one perception per route (synthetic, render, photo; ``--photo``: the photo route only), each
 route in a process of its own: median wall and CPU seconds (user + sys of the process: on a loaded machine
-the CPU time is the figure to compare) and the process's peak RSS.
+the CPU time is the figure to compare) and the process's peak RSS. ``--base DIR`` pairs this checkout with
+another one (e.g. a ``git archive`` of main) in the same run: route by route, the two alternate (base first in
+odd rounds, this checkout first in even ones), and a summary gives each one's median over all its runs.
 
 Held-out renders draw every built-in layout under random styles (palette, sun, exposure,
 texture scale, noise, blur, ground resolution 0.7-1.5x) from seeds the classifier never saw
@@ -108,28 +111,56 @@ def speed_route(route: str, runs: int, size: int) -> dict:
             "wall": statistics.median(walls), "wall_min": min(walls), "wall_max": max(walls),
             "cpu": statistics.median(cpus), "cpu_min": min(cpus), "cpu_max": max(cpus),
             "objects": len(smap.objects), "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "load": os.getloadavg()[0]}
+            "load": os.getloadavg()[0], "cpus": cpus}
 
 
-def speed(runs: int, size: int = 1000, routes=SPEED_ROUTES) -> list[dict]:
-    """Each route in a process of its own (so that each peak RSS is that route's), one line per route."""
+def speed(runs: int, size: int = 1000, routes=SPEED_ROUTES, root: Path = ROOT, label: str = "") -> list[dict]:
+    """Each route in a process of its own (so that each peak RSS is that route's), one line per route; ``root``:
+    the checkout whose bench and code run (``label`` heads its lines)."""
     results = []
     for route in routes:
-        cmd = [sys.executable, str(Path(__file__).resolve()), "speed-one", route, "--runs", str(runs), "--size", str(size)]
-        done = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=str(ROOT))
+        cmd = [sys.executable, str(root / "benchmarks" / "bench_perception.py"), "speed-one", route, "--runs", str(runs),
+               "--size", str(size)]
+        done = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=str(root))
         lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
         if done.returncode != 0 or not lines:
             tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
-            print(f"{size}x{size} {route}: not measured ({tail})")
+            print(f"{label}{size}x{size} {route}: not measured ({tail})")
             continue
         r = json.loads(lines[-1])
         results.append(r)
         note = "" if r["taken"] == route else f" (the gate sent it to {r['taken']})"
-        print(f"{size}x{size} {route:9s}{note}: {runs} runs, median wall {r['wall']:.2f} s (min {r['wall_min']:.2f}, "
+        print(f"{label}{size}x{size} {route:9s}{note}: {runs} runs, median wall {r['wall']:.2f} s (min {r['wall_min']:.2f}, "
               f"max {r['wall_max']:.2f}), median CPU {r['cpu']:.2f} s user+sys (min {r['cpu_min']:.2f}, "
               f"max {r['cpu_max']:.2f}), peak RSS {r['peak_mb']:.0f} MB, {r['objects']} objects, "
               f"{r['mpp']:.3f} m/px, load {r['load']:.1f}", flush=True)
     return results
+
+
+def paired(base: Path, runs: int, size: int, routes, rounds: int) -> dict:
+    """This checkout and ``base`` timed in the same run, alternating route by route; per route and checkout the
+    median CPU over all runs (a base whose bench reports only medians counts each median once) and peak RSS."""
+    pooled: dict = {}
+    for k in range(rounds):
+        for route in routes:
+            order = [("base", base), ("this", ROOT)] if k % 2 == 0 else [("this", ROOT), ("base", base)]
+            for name, root in order:
+                for r in speed(runs, size, [route], root=root, label=f"[{name} round {k + 1}] "):
+                    entry = pooled.setdefault((route, name), {"cpus": [], "peak_mb": 0.0, "loads": []})
+                    entry["cpus"] += r.get("cpus", [r["cpu"]])
+                    entry["peak_mb"] = max(entry["peak_mb"], r["peak_mb"])
+                    entry["loads"].append(r["load"])
+    print(f"paired {size}x{size}: base {base} against this checkout {ROOT}")
+    for route in routes:
+        cells = []
+        for name in ("base", "this"):
+            e = pooled.get((route, name))
+            cells.append("not measured" if e is None else
+                         f"median CPU {statistics.median(e['cpus']):.2f} s over {len(e['cpus'])} runs "
+                         f"(min {min(e['cpus']):.2f}), peak RSS {e['peak_mb']:.0f} MB, load "
+                         f"{min(e['loads']):.1f}-{max(e['loads']):.1f}")
+        print(f"  {route:9s} base: {cells[0]}; this: {cells[1]}")
+    return pooled
 
 
 def heldout(seeds: list[int]) -> None:
@@ -174,6 +205,8 @@ def main() -> int:
     p.add_argument("--size", type=int, default=1000)
     p.add_argument("--photo", action="store_true", help="the photo route only (a real photograph)")
     p.add_argument("--routes", nargs="+", choices=SPEED_ROUTES, default=list(SPEED_ROUTES))
+    p.add_argument("--base", type=Path, help="another checkout to time in the same run, alternating with this one")
+    p.add_argument("--rounds", type=int, default=2, help="with --base: rounds of base/this per route")
     p = sub.add_parser("speed-one", help="one route in this process (what speed runs per route)")
     p.add_argument("route", choices=SPEED_ROUTES)
     p.add_argument("--runs", type=int, default=5)
@@ -187,7 +220,13 @@ def main() -> int:
     if rest and args.what != "real":
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     if args.what == "speed":
-        speed(args.runs, args.size, ["photo"] if args.photo else args.routes)
+        routes = ["photo"] if args.photo else args.routes
+        if args.base is not None:
+            if not (args.base / "benchmarks" / "bench_perception.py").is_file():
+                parser.error(f"--base {args.base}: no benchmarks/bench_perception.py there")
+            paired(args.base.resolve(), args.runs, args.size, routes, args.rounds)
+        else:
+            speed(args.runs, args.size, routes)
     elif args.what == "speed-one":
         print(json.dumps(speed_route(args.route, args.runs, args.size)))
     elif args.what == "real":
