@@ -20,7 +20,11 @@ fragments' outline, so its mask becomes its convex hull instead (:func:`pile_hul
 
 A scattered mask (the leftover ``obstacle``: hundreds of blobs over the whole image) learns its
 colour models once and is cut in small crops, clusters of nearby parts and tiles of sparse ones,
-with those models frozen; large crops are cut at a reduced scale. About 0.5 s per 1000x1000 image.
+with those models frozen; large crops are cut at a reduced scale. A large crop whose band is too narrow for that
+(a pixel or two: a sprawling leftover at 0.2-0.3 m/px, the whole image) is not cut but bounded
+(:func:`frozen_cut_bounds`, session 9): the pixels GrabCut's energy proves to lie on the background leave the
+mask, every other pixel of the band's reach stays occupied. So the bound only adds obstacle pixels to what the
+cut would give, never removes one; it costs ~0.2 s where the cut cost ~0.65 s (a 1000x1000 crop).
 
 Measured, built-in scenes / held-out styles / held-out layouts (``bench_perception.py``), before ->
 after: occupancy IoU 69.8 -> 75.7 / 62.8 -> 68.2 / 65.0 -> 68.9, false-free 4.7 -> 4.7 /
@@ -58,6 +62,15 @@ ITERATIONS = 1
 GRABCUT_SEED = 0
 #: a snap that keeps less than this share of the mask is distrusted (the mask is kept as it was)
 MIN_KEPT = 0.3
+#: GrabCut's constants (OpenCV grabcut.cpp): the smoothness weight and the certain pixels' terminal weight
+GC_GAMMA = 50.0
+GC_LAMBDA = 9 * GC_GAMMA
+#: a frozen-model cut of a crop over this many pixels that cannot be reduced (its band is a pixel or two) is
+#: bounded, not cut (:func:`frozen_cut_bounds`): the cut of such a crop costs ~0.6 us a pixel, most of them certain
+BOUND_PX = MAX_CUT_PX
+#: the energy margin by which a pixel's side must be forced before :func:`frozen_cut_bounds` counts it as proven
+#: (GrabCut's energies are O(1-1000) in doubles; the margin is far above their rounding)
+BOUND_TOL = 1e-4
 #: classes whose masks are not snapped: internal structure (panel cells, thin lines) the colour
 #: models would cut apart
 UNSNAPPED = frozenset({"solar_panel", "fence"})
@@ -210,25 +223,162 @@ def cut(crop_bgr: np.ndarray, mask: np.ndarray, band_px: int, *, reduce: bool = 
     return (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
 
 
+def _gmm_cost(model: np.ndarray, colours: np.ndarray) -> np.ndarray | None:
+    """-log of a GrabCut colour model's density at each colour (OpenCV's GMM: 5 components of weight, mean and
+    covariance in a (1, 65) array, densities without the (2 pi)^-3/2 both models share); None where OpenCV would
+    refuse the model (a component of non-positive determinant)."""
+    m = np.asarray(model, np.float64).ravel()
+    coefs, means, covs = m[:5], m[5:20].reshape(5, 3), m[20:65].reshape(5, 3, 3)
+    density = np.zeros(colours.shape[1])
+    for c in np.flatnonzero(coefs > 0):
+        det = float(np.linalg.det(covs[c]))
+        if det <= np.finfo(np.float64).eps:
+            return None
+        inv = np.linalg.inv(covs[c])
+        d0, d1, d2 = (colours[k] - means[c, k] for k in range(3))
+        # the quadratic form term by term (a (n, 3) @ (3, 3) product is slower than this on one core)
+        q = (inv[0, 0] * d0 + (inv[0, 1] + inv[1, 0]) * d1 + (inv[0, 2] + inv[2, 0]) * d2) * d0
+        q += (inv[1, 1] * d1 + (inv[1, 2] + inv[2, 1]) * d2) * d1
+        q += inv[2, 2] * d2 * d2
+        q *= -0.5
+        np.exp(q, out=q)
+        density += coefs[c] / np.sqrt(det) * q
+    with np.errstate(divide="ignore"):
+        return -np.log(density)
+
+
+#: GrabCut's 8 neighbour links: (row step, column step, straight)
+_NEIGHBOURS = ((0, -1, True), (0, 1, True), (-1, 0, True), (1, 0, True),
+               (-1, -1, False), (1, 1, False), (-1, 1, False), (1, -1, False))
+
+
+def frozen_cut_bounds(crop_bgr: np.ndarray, labels: np.ndarray, models) -> tuple[np.ndarray, np.ndarray] | None:
+    """(surely, maybe): pixels that one frozen-model GrabCut (``GC_EVAL_FREEZE_MODEL``, one iteration) of ``crop_bgr``
+    from ``labels`` is proven to give the foreground, and those it may give it (``surely`` plus the undecided);
+    without running the cut. None where the cut would raise.
+
+    The cut minimises E = sum_p D_p(l_p) + sum_pq w_pq [l_p != l_q] over its probable pixels (OpenCV's energy,
+    rebuilt here: D = -log of the frozen colour models, certain pixels a terminal weight lambda = 450, n-links
+    w_pq = gamma exp(-beta |z_p - z_q|^2) over 8 neighbours, gamma / sqrt 2 on diagonals, beta from the whole crop).
+    Flipping a single pixel p changes E by D_p(fg) - D_p(bg) + sum of w_pq over neighbours on the background -
+    the sum over those on the foreground. When that change is positive (negative) by more than the links to the
+    undecided neighbours can turn, every minimum has p on the background (foreground): otherwise flipping p would
+    lower E. Decided pixels then bound their neighbours, until nothing more is decided. Certain pixels are decided
+    from the start (lambda exceeds their 8 links, at most gamma (4 + 2 sqrt 2)). So the cut's foreground lies
+    between the two bounds, whatever minimum it returns; the tests check it against ``cv2.grabCut``."""
+    rows, cols = labels.shape
+    im = crop_bgr
+    total = 0.0  # OpenCV's calcBeta over the whole crop: squared colour steps to the left, up-left, up, up-right
+    for a, b in ((im[:, 1:], im[:, :-1]), (im[1:, 1:], im[:-1, :-1]), (im[1:], im[:-1]), (im[1:, :-1], im[:-1, 1:])):
+        total += cv2.norm(np.ascontiguousarray(a), np.ascontiguousarray(b), cv2.NORM_L2SQR)  # integers: exact
+    beta = 0.0 if total == 0 else 1.0 / (2 * total / (4 * cols * rows - 3 * cols - 3 * rows + 2))
+    z = crop_bgr.astype(np.int32)
+    # the crop framed by one pixel that is no pixel (state 3), so every neighbour index exists
+    width = cols + 2
+    state = np.full((rows + 2, width), 3, np.int8)
+    state[1:-1, 1:-1] = np.where(labels == cv2.GC_BGD, 0, np.where(labels == cv2.GC_FGD, 1, 2))
+    state = state.ravel()
+    idx = np.flatnonzero(state == 2)
+    colour = np.zeros((3, rows + 2, width), np.int32)
+    colour[:, 1:-1, 1:-1] = np.moveaxis(z, 2, 0)
+    colour = colour.reshape(3, -1)
+    own = colour[:, idx]
+    # the colour models at each distinct colour once (a band has a tenth as many colours as pixels)
+    distinct, which = np.unique((own[0] << 16) | (own[1] << 8) | own[2], return_inverse=True)
+    planes = np.stack([distinct >> 16, (distinct >> 8) & 255, distinct & 255]).astype(np.float64)
+    fg_cost, bg_cost = _gmm_cost(models[1], planes), _gmm_cost(models[0], planes)
+    if fg_cost is None or bg_cost is None:
+        return None
+    with np.errstate(invalid="ignore"):
+        unary = (fg_cost - bg_cost)[which]  # NaN (both models zero) is never decided
+    offsets = np.array([dr * width + dc for dr, dc, _ in _NEIGHBOURS])
+    neighbours = idx[None, :] + offsets[:, None]
+    diagonal = GC_GAMMA / float(np.sqrt(np.float32(2.0)))  # OpenCV: gamma / std::sqrt(2.0f)
+    step = np.zeros((8, len(idx)), np.int32)
+    for j in range(3):
+        d = colour[j][neighbours] - own[j]
+        step += d * d
+    # exp(-beta d^2) of every squared step d^2 (an integer up to 3 * 255^2) once, then looked up
+    table = np.exp(-beta * np.arange(int(step.max()) + 1, dtype=np.float64))
+    weights = table[step]
+    weights[:4] *= GC_GAMMA
+    weights[4:] *= diagonal
+    # per undecided pixel: the energy change of putting it on the foreground, counting its decided neighbours
+    # (a background neighbour's link is paid on the foreground, a foreground one's on the background), and the
+    # links to undecided neighbours, which may turn that change either way
+    s = state[neighbours]
+    change = unary + np.where(s == 0, weights, 0.0).sum(axis=0) - np.where(s == 1, weights, 0.0).sum(axis=0)
+    free = np.where(s == 2, weights, 0.0).sum(axis=0)
+    del s
+    position = np.full(state.size, -1, np.int64)
+    position[idx] = np.arange(len(idx))
+    active = np.arange(len(idx))
+    open_ = np.ones(len(idx), bool)
+    while len(active):
+        to_bg = change[active] - free[active] > BOUND_TOL
+        to_fg = change[active] + free[active] < -BOUND_TOL
+        decided = to_bg | to_fg
+        if not decided.any():
+            break
+        bg, fg = active[to_bg], active[to_fg]
+        state[idx[bg]], state[idx[fg]] = 0, 1
+        open_[bg], open_[fg] = False, False
+        # each decided pixel's links now count on its side for its undecided neighbours (links are symmetric)
+        done = active[decided]
+        sign = np.where(to_bg[decided], 1.0, -1.0)
+        near = position[neighbours[:, done]]
+        w = weights[:, done]
+        hit = (near >= 0) & open_[np.maximum(near, 0)]
+        near, w, signed = near[hit], w[hit], (w * sign)[hit]
+        active, at = np.unique(near, return_inverse=True)
+        change[active] += np.bincount(at, weights=signed, minlength=len(active))
+        free[active] -= np.bincount(at, weights=w, minlength=len(active))
+    state = state.reshape(rows + 2, width)[1:-1, 1:-1]
+    surely = state == 1
+    return surely, surely | (state == 2)
+
+
+def cut_bounds(crop_bgr: np.ndarray, mask: np.ndarray, band_px: int, *, models=None,
+               fixed: np.ndarray | None = None, bound: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+    """(surely, maybe) foreground of :func:`cut`: both its result, except, with ``bound``, for a frozen-model cut
+    of a crop over :data:`BOUND_PX` that cannot be reduced, which is bounded (:func:`frozen_cut_bounds`)."""
+    rows, cols = mask.shape
+    big = bound and rows * cols > BOUND_PX and band_px < np.sqrt(rows * cols / MAX_CUT_PX)
+    if models is None or not big:
+        fg = cut(crop_bgr, mask, band_px, models=models, fixed=fixed)
+        return None if fg is None else (fg, fg)
+    labels = band_labels(mask, band_px)
+    if fixed is not None:
+        labels[fixed] = cv2.GC_FGD
+    return frozen_cut_bounds(crop_bgr, labels, models)
+
+
 def snap(inst: Instance, image_bgr: np.ndarray, removable: np.ndarray, band_px: int, context_px: int = 0,
-         models=None, whole: np.ndarray | None = None) -> Instance:
+         models=None, whole: np.ndarray | None = None, *, bound: bool = False, extras: list | None = None) -> Instance:
     """The instance with its boundary re-segmented by GrabCut within ``band_px`` of where it was;
     only ``removable`` pixels may leave the mask; colour models see ``context_px`` around it, or are
     the given ``models``. ``whole`` (full image) is the mask this instance is a piece of: the other
-    pieces stay foreground."""
+    pieces stay foreground. ``bound``: a big frozen cut may be bounded (:func:`cut_bounds`); then the pixels
+    the result holds that the cut itself might not are appended to ``extras`` as (x0, y0, mask)."""
     crop, mask, (cx0, cy0) = padded_crop(image_bgr, inst, max(3 * band_px + 2, 0 if models else context_px))
     fixed = None
     if whole is not None:
         fixed = whole[cy0 : cy0 + mask.shape[0], cx0 : cx0 + mask.shape[1]] & (mask == 0)
-    new = cut(crop, mask, band_px, models=models, fixed=fixed)
-    if new is None:
+    bounds = cut_bounds(crop, mask, band_px, models=models, fixed=fixed, bound=bound)
+    if bounds is None:
         return inst
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1,) * 2)
     core, reach = cv2.erode(mask, kernel) > 0, cv2.dilate(mask, kernel) > 0
     rows, cols = mask.shape
-    new = (new & reach) | core | ((mask > 0) & ~removable[cy0 : cy0 + rows, cx0 : cx0 + cols])
+    kept = core | ((mask > 0) & ~removable[cy0 : cy0 + rows, cx0 : cx0 + cols])
+    low, new = ((b & reach) | kept for b in bounds)
     if new.sum() < MIN_KEPT * inst.area:
-        return inst
+        return inst  # (the cut's own result would be smaller still)
+    if low.sum() < MIN_KEPT * inst.area:
+        new |= mask > 0  # a bounded cut that may have fallen under the bar: the mask it would have kept as well
+        low &= mask > 0  # (what the cut's result holds either way)
+    if extras is not None and bounds[0] is not bounds[1] and (new & ~low).any():
+        extras.append((cx0, cy0, new & ~low))
     full_rows, full_cols = np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0))
     r0, r1, c0, c1 = full_rows[0], full_rows[-1] + 1, full_cols[0], full_cols[-1] + 1
     return Instance(inst.label, np.ascontiguousarray(new[r0:r1, c0:c1]), cx0 + int(c0), cy0 + int(r0), inst.score,
@@ -255,9 +405,12 @@ def pile_hull(inst: Instance) -> Instance:
                     {**inst.attributes, "hull": True})
 
 
-def refine_boundaries(instances: Sequence[Instance], image_rgb: np.ndarray, meters_per_pixel: float) -> list[Instance]:
+def refine_boundaries(instances: Sequence[Instance], image_rgb: np.ndarray, meters_per_pixel: float, *,
+                      bound: bool = False, extras: np.ndarray | None = None) -> list[Instance]:
     """Obstacle instances snapped to the image's edges (piles filled to their hull); others unchanged.
-    Masks are at full image resolution, as ``image_rgb``."""
+    Masks are at full image resolution, as ``image_rgb``. ``bound``: a big frozen cut that cannot be reduced is
+    bounded instead (:func:`frozen_cut_bounds`: only ever more obstacle pixels than the cut); ``extras`` (a
+    full-size bool array) then gets True where a result may hold more than the cut would have."""
     obstacles = [k for k, inst in enumerate(instances) if is_obstacle(inst.label)]
     if not obstacles:
         return list(instances)
@@ -290,8 +443,11 @@ def refine_boundaries(instances: Sequence[Instance], image_rgb: np.ndarray, mete
             if models is not None:
                 whole = inst.full_mask(shape)
                 pieces = [piece for part in parts for piece in tiles(part, TILE_PX)]
-                out[k] = merge(inst, [snap(piece, image_bgr, removable, band_px, models=models, whole=whole)
-                                      for piece in pieces])
+                added: list = []
+                out[k] = merge(inst, [snap(piece, image_bgr, removable, band_px, models=models, whole=whole,
+                                           bound=bound, extras=added) for piece in pieces])
+                for x0, y0, extra in added if extras is not None else ():
+                    extras[y0 : y0 + extra.shape[0], x0 : x0 + extra.shape[1]] |= extra
     return out
 
 

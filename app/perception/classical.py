@@ -168,6 +168,22 @@ def split_linear(mask: np.ndarray, length_px: int) -> list[np.ndarray]:
     return [horizontal, vertical, rest]
 
 
+def passable_side(semantic_map: SemanticMap, extras: np.ndarray, meters_per_pixel: float) -> np.ndarray:
+    """Phi of a render-path map whose leftover was bounded (``extras``: pixels it may hold beyond the cut's own
+    result), as the cue's fusion should read it: the roof-cue buildings left out and the extras free. Every cell
+    the exact cut's map leaves passable is passable here too (the roofs depend on what the leftover holds, the
+    extras may be the cut's background), so the cue adds at least the objects it would have added to that map:
+    its blobs are cleaned within the passable cells, and a smaller passable area could lose a blob."""
+    from app.domain.grid import FREE
+    from app.perception.occupancy import semantic_to_grid
+
+    objects = [o for o in semantic_map.objects if not o.attributes.get("roof_cue")]
+    cells = semantic_to_grid(semantic_map.model_copy(update={"objects": objects}), shape=extras.shape,
+                             meters_per_pixel=meters_per_pixel).cells
+    cells[extras] = FREE
+    return cells
+
+
 class ClassicalSegmenter:
     """Pixel classifier + connected components + audit; deterministic, CPU only."""
 
@@ -187,9 +203,13 @@ class ClassicalSegmenter:
         max_full_side_px: int = 1536,
         roof_cue: bool = True,
         pretrained_cue: bool | None = None,
+        bound_cuts: bool = False,
     ) -> None:
         """``pretrained_cue``: fuse :mod:`app.perception.pretrained`'s obstacle cue into the routes of
-        :data:`~app.perception.pretrained.CUE_ROUTES` (None: on for the gated default, ``domain="auto"``)."""
+        :data:`~app.perception.pretrained.CUE_ROUTES` (None: on for the gated default, ``domain="auto"``).
+        ``bound_cuts``: a big frozen GrabCut of the leftover is bounded, not cut
+        (:func:`~app.perception.boundaries.frozen_cut_bounds`: more obstacle pixels, never fewer; on for the
+        synthetic-imagery set, whose busy images are where that cut cost ~0.65 s)."""
         if not weights.is_file():
             raise PerceptionError(f"classical segmenter weights missing: {weights} (run python -m tools.perception.training)")
         self.model = PixelMLP.load(weights)
@@ -211,6 +231,7 @@ class ClassicalSegmenter:
         self.domain = domain
         self.max_full_side_px = max_full_side_px
         self.roof_cue = roof_cue
+        self.bound_cuts = bound_cuts
         if pretrained_cue is None:
             pretrained_cue = domain == "auto" and weights == WEIGHTS
         self.cue = PretrainedHead() if pretrained_cue and HEAD_WEIGHTS.is_file() else None
@@ -224,7 +245,7 @@ class ClassicalSegmenter:
                 weights=SHIFT_WEIGHTS, obstacle_bias=obstacle_bias,
                 region_weights=REGION_SHIFT_WEIGHTS if region_weights is not None else None,
                 leftover_weights=LEFTOVER_SHIFT_WEIGHTS if leftover_weights is not None else None,
-                domain="render", max_full_side_px=max_full_side_px, roof_cue=roof_cue)
+                domain="render", max_full_side_px=max_full_side_px, roof_cue=roof_cue, bound_cuts=True)
 
     def route(self, image_rgb: np.ndarray, meters_per_pixel: float | None = None) -> str:
         """Which model reads this image: the render model set (:data:`RENDER`), the synthetic-imagery
@@ -478,20 +499,27 @@ class ClassicalSegmenter:
             return restore_map(smap, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel, factor=factor,
                                reduced_mpp=mpp)
         route = self.route(image_rgb, meters_per_pixel)
+        extras = None
         if route == PHOTO:
             smap = self.photo.perceive(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
         elif route == SYNTHETIC:
-            smap = self.synthetic.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+            smap, extras = self.synthetic.render_map(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
         else:
-            smap = self.perceive_render(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
+            smap, extras = self.render_map(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)
         if self.cue is not None and route in CUE_ROUTES:
             marks = {"photo": True} if route == PHOTO else None  # the photo path marks every object it reads
-            smap = self.cue.fuse_route(smap, image_rgb, meters_per_pixel, route, attributes=marks)
+            smap = self.cue.fuse_route(smap, image_rgb, meters_per_pixel, route, attributes=marks,
+                                       cells=None if extras is None else passable_side(smap, extras, meters_per_pixel))
             smap = add_route_objects(smap, self.cue, image_rgb, meters_per_pixel, route, attributes=marks)
         return smap
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
         """The render path: the pipeline of the module docstring."""
+        return self.render_map(image_rgb, meters_per_pixel=meters_per_pixel, classes=classes)[0]
+
+    def render_map(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]):
+        """(the render path's map, None or the full-size pixels a bounded cut may hold beyond the cut's own
+        result: see :func:`passable_side`)."""
         kept, feats, probs, obstacle_prob, mpp, scale = self.candidates(image_rgb, meters_per_pixel, classes)
         kept, folded = self.classify_regions(kept, feats, probs, classes, meters_per_pixel=mpp, scale=scale)
         if any(inst.label in RECTANGULAR_CLASSES for inst in kept):
@@ -499,19 +527,26 @@ class ClassicalSegmenter:
             kept = [complete_rectangle(inst, lab) for inst in kept]
         kept += self.leftover(obstacle_prob, kept, meters_per_pixel, scale, image_rgb.shape[:2], folded,
                               feats=feats, probs=probs, work_mpp=mpp)
-        kept = refine_boundaries(kept, image_rgb, meters_per_pixel)
+        extras = np.zeros(image_rgb.shape[:2], bool) if self.bound_cuts else None
+        kept = refine_boundaries(kept, image_rgb, meters_per_pixel, bound=self.bound_cuts, extras=extras)
+        if extras is not None and not extras.any():
+            extras = None
         if self.roof_cue:  # after the snapping: a grey roof on grey concrete would be trimmed as surface
-            kept += self.roofs(image_rgb, meters_per_pixel, kept)
-        return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel)
+            kept += self.roofs(image_rgb, meters_per_pixel, kept, released=extras)
+        return to_semantic_map(kept, shape=image_rgb.shape[:2], meters_per_pixel=meters_per_pixel), extras
 
-    def roofs(self, image_rgb: np.ndarray, meters_per_pixel: float, kept: Sequence[Instance]) -> list[Instance]:
+    def roofs(self, image_rgb: np.ndarray, meters_per_pixel: float, kept: Sequence[Instance],
+              released: np.ndarray | None = None) -> list[Instance]:
         """Buildings the pixel path left free, found by their outline and cast shadow
-        (:mod:`app.perception.roofs`); they only add occupied cells."""
+        (:mod:`app.perception.roofs`); they only add occupied cells. ``released``: pixels not counted as held
+        (a bounded cut's extras: the roofs are those the cut's own result would have let through, or more)."""
         held = np.zeros(image_rgb.shape[:2], bool)
         for inst in kept:
             if is_obstacle(inst.label):
                 x0, y0, x1, y1 = inst.bbox
                 held[y0:y1, x0:x1] |= inst.mask
+        if released is not None:
+            held &= ~released
         out = []
         for mask in roof_rectangles(image_rgb, meters_per_pixel, held):
             inst = Instance.from_full_mask("building", mask, 0.5, source=self.name)

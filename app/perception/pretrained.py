@@ -179,16 +179,18 @@ class PretrainedHead:
         return self._cells(image_rgb, meters_per_pixel)[3]
 
     def fuse_route(self, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float, route: str,
-                   attributes: dict | None = None):
+                   attributes: dict | None = None, cells: np.ndarray | None = None):
         """The gate route's map with the cue fused in at that route's :data:`CUE_BARS`; on the render route
         the bars of :func:`render_route_key` (an image that disagrees with the cue is taken for another look).
-        Every cue object carries ``attributes["cue_route"]``, the key of the bars used."""
+        Every cue object carries ``attributes["cue_route"]``, the key of the bars used. ``cells``: the Phi the
+        cue reads the passable ground from, when not the map's own (:func:`app.perception.classical.passable_side`)."""
         from app.perception.occupancy import semantic_to_grid
 
         probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
         unfamiliar = self.photo_unfamiliarity(image_rgb, meters_per_pixel) if route == "photo" else 0.0
         shape = image_rgb.shape[:2]
-        cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
+        if cells is None:
+            cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
         p_cells = probs[..., self.obstacle].sum(axis=2)
         key = route
         if route == "render":
