@@ -173,7 +173,9 @@ def passable_side(semantic_map: SemanticMap, extras: np.ndarray, meters_per_pixe
     result), as the cue's fusion should read it: the roof-cue buildings left out and the extras free. Every cell
     the exact cut's map leaves passable is passable here too (the roofs depend on what the leftover holds, the
     extras may be the cut's background), so the cue adds at least the objects it would have added to that map:
-    its blobs are cleaned within the passable cells, and a smaller passable area could lose a blob."""
+    its blobs are cleaned within the passable cells, and a smaller passable area could lose a blob. For the same
+    reason the cue's group objects (:func:`~app.perception.cue_objects.add_route_objects`, which skips a blob the
+    map's named obstacles mostly hold) are given the map without those roofs (:meth:`ClassicalSegmenter.perceive`)."""
     from app.domain.grid import FREE
     from app.perception.occupancy import semantic_to_grid
 
@@ -510,7 +512,13 @@ class ClassicalSegmenter:
             marks = {"photo": True} if route == PHOTO else None  # the photo path marks every object it reads
             smap = self.cue.fuse_route(smap, image_rgb, meters_per_pixel, route, attributes=marks,
                                        cells=None if extras is None else passable_side(smap, extras, meters_per_pixel))
-            smap = add_route_objects(smap, self.cue, image_rgb, meters_per_pixel, route, attributes=marks)
+            if extras is None:
+                smap = add_route_objects(smap, self.cue, image_rgb, meters_per_pixel, route, attributes=marks)
+            else:  # a bounded cut's roofs (see passable_side) are not counted as held by the group objects
+                roofs = [o for o in smap.objects if o.attributes.get("roof_cue")]
+                rest = smap.model_copy(update={"objects": [o for o in smap.objects if not o.attributes.get("roof_cue")]})
+                smap = add_route_objects(rest, self.cue, image_rgb, meters_per_pixel, route, attributes=marks)
+                smap = smap.model_copy(update={"objects": [*smap.objects, *roofs]})
         return smap
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:

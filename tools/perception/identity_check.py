@@ -137,7 +137,8 @@ def fingerprint(backend, image: np.ndarray, mpp: float, route: str | None, grid_
     }
 
 
-def record(out: Path, quick: bool = False, grids: Path | None = None, many: bool = False) -> dict:
+def record(out: Path, quick: bool = False, grids: Path | None = None, many: bool = False,
+           names: list[str] | None = None) -> dict:
     from app.config import Settings
     from app.perception.factory import build_perception
 
@@ -146,6 +147,8 @@ def record(out: Path, quick: bool = False, grids: Path | None = None, many: bool
     if grids is not None:
         grids.mkdir(parents=True, exist_ok=True)
     for name, image, mpp, route in images(quick, many):
+        if names is not None and name not in names:
+            continue
         result[name] = fingerprint(backend, image, mpp, route, None if grids is None else grids / f"{name}.npz")
         r = result[name]
         print(f"{name:32s} {r['route']:9s} objects {r['objects']:4d} occupied {r['occupied_share']:.4f} "
@@ -209,6 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="one image of each kind")
     p.add_argument("--many", action="store_true", help="also every other built-in scene and style-shift dev render")
     p.add_argument("--grids", type=Path, help="save each grid here (for compare --grids)")
+    p.add_argument("--names", nargs="+", help="only these images of the set (a re-check of the ones that changed)")
     p = sub.add_parser("compare")
     p.add_argument("before", type=Path)
     p.add_argument("after", type=Path)
@@ -217,9 +221,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="pass when every change only adds obstacles (needs --grids)")
     args = parser.parse_args(argv)
     if args.what == "record":
-        record(args.out, args.quick, args.grids, args.many)
+        record(args.out, args.quick, args.grids, args.many, args.names)
         return 0
     before, after = (json.loads(p.read_text()) for p in (args.before, args.after))
+    if set(after) < set(before):  # a re-check of some images: the others are compared where both have them
+        before = {k: v for k, v in before.items() if k in after}
     totals: dict = {}
     problems = compare(before, after, tuple(args.grids) if args.grids else None, totals)
     print("\n".join(problems) if problems else f"identical: {len(before)} maps and grids")
