@@ -86,3 +86,26 @@ def test_a_bounded_leftover_keeps_every_pixel_the_cut_keeps(monkeypatch):
     assert a.sum() < reach.sum() and (a != b).any()
     # the extras cover every pixel the bounded result holds beyond the cut's, and only pixels it holds
     assert not ((a & ~b) & ~extras).any() and not (extras & ~a).any()
+
+
+def test_the_cue_reads_a_bounded_map_with_its_extras_and_roof_buildings_passable():
+    """passable_side: every cell the cut's own map could leave passable is passable for the cue (the extras, and
+    the roof cue's buildings, which depend on what the leftover holds); every other object still holds its cells."""
+    from app.domain.grid import OCCUPIED
+    from app.perception.classical import passable_side
+    from app.perception.instances import to_semantic_map
+
+    shape = (40, 50)
+    leftover, roof, car = (np.zeros(shape, bool) for _ in range(3))
+    leftover[5:20, 5:30] = True
+    roof[25:35, 30:45] = True
+    car[25:30, 5:10] = True
+    insts = [Instance.from_full_mask("obstacle", leftover, 0.4), Instance.from_full_mask("building", roof, 0.5),
+             Instance.from_full_mask("vehicle", car, 0.9)]
+    insts[1].attributes["roof_cue"] = True
+    smap = to_semantic_map(insts, shape=shape, meters_per_pixel=0.25)
+    extras = np.zeros(shape, bool)
+    extras[5:8, 5:30] = True  # the bound's undecided rim of the leftover
+    cells = passable_side(smap, extras, 0.25)
+    assert (cells[extras] < OCCUPIED).all() and (cells[roof] < OCCUPIED).all()
+    assert (cells[leftover & ~extras] >= OCCUPIED).all() and (cells[car] >= OCCUPIED).all()
