@@ -47,7 +47,7 @@ from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map, zero_padded
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
-from app.perception.pretrained import CUE_ROUTES, HEAD_WEIGHTS, REROUTE_UNFAMILIAR, PretrainedHead
+from app.perception.pretrained import CUE, CUE_ROUTES, HEAD_WEIGHTS, REROUTE_UNFAMILIAR, PretrainedHead
 from app.perception.reduction import reduce_image, restore_map
 from app.perception.regions import (
     CLUTTER,
@@ -175,7 +175,8 @@ def passable_side(semantic_map: SemanticMap, extras: np.ndarray, meters_per_pixe
     extras may be the cut's background), so the cue adds at least the objects it would have added to that map:
     its blobs are cleaned within the passable cells, and a smaller passable area could lose a blob. For the same
     reason the cue's group objects (:func:`~app.perception.cue_objects.add_route_objects`, which skips a blob the
-    map's named obstacles mostly hold) are given the map without those roofs (:meth:`ClassicalSegmenter.perceive`)."""
+    map's named obstacles mostly hold) are given the map without those roofs and without the cue's own objects,
+    which grow with this passable side (:meth:`ClassicalSegmenter.perceive`)."""
     from app.domain.grid import FREE
     from app.perception.occupancy import semantic_to_grid
 
@@ -514,11 +515,11 @@ class ClassicalSegmenter:
                                        cells=None if extras is None else passable_side(smap, extras, meters_per_pixel))
             if extras is None:
                 smap = add_route_objects(smap, self.cue, image_rgb, meters_per_pixel, route, attributes=marks)
-            else:  # a bounded cut's roofs (see passable_side) are not counted as held by the group objects
-                roofs = [o for o in smap.objects if o.attributes.get("roof_cue")]
-                rest = smap.model_copy(update={"objects": [o for o in smap.objects if not o.attributes.get("roof_cue")]})
+            else:  # a bounded cut's roofs and the cue's own objects (see passable_side) are not counted as held
+                aside = [o for o in smap.objects if o.attributes.get("roof_cue") or o.attributes.get(CUE) is True]
+                rest = smap.model_copy(update={"objects": [o for o in smap.objects if o not in aside]})
                 smap = add_route_objects(rest, self.cue, image_rgb, meters_per_pixel, route, attributes=marks)
-                smap = smap.model_copy(update={"objects": [*smap.objects, *roofs]})
+                smap = smap.model_copy(update={"objects": [*smap.objects, *aside]})
         return smap
 
     def perceive_render(self, image_rgb: np.ndarray, *, meters_per_pixel: float, classes: Sequence[str]) -> SemanticMap:
