@@ -228,6 +228,16 @@ def carried_class(item: str | None) -> str | None:
     return cls
 
 
+def _fresh_id(base: str, used: set[str]) -> str:
+    """``base``, or ``base_2``, ``base_3`` ... the first that ``used`` does not hold; it is added to ``used``."""
+    pid, c = base, 1
+    while pid in used:
+        c += 1
+        pid = f"{base}_{c}"
+    used.add(pid)
+    return pid
+
+
 def draft_pickups(spec: MissionSpec, semantic_map: SemanticMap, existing_ids: Sequence[str] = ()
                   ) -> tuple[MissionSpec, list[TaskSpec], list[str]]:
     """A delivery the words gave no source for (CONVENTIONS.md, session 7: no pickup paired) takes its load from the
@@ -253,12 +263,7 @@ def draft_pickups(spec: MissionSpec, semantic_map: SemanticMap, existing_ids: Se
             home = ("each trip loads at a home pad" if (item.item_count or 0) > 1 else "it is loaded at home")
             notes.append(f"{item.id}: no {item.item!r} on the map and no source stated: {home}")
             continue
-        base = f"pickup_{cls}"[:80]
-        pid, c = base, 1
-        while pid in used:
-            c += 1
-            pid = f"{base}_{c}"
-        used.add(pid)
+        pid = _fresh_id(f"pickup_{cls}"[:80], used)
         pickup = TaskSpec(id=pid, kind=TaskKind.pickup, object_ids=[o.id for o in sources],
                           count=None,  # several things: each unit takes its own source (ground_mission)
                           capabilities=item.capabilities, priority=item.priority, required=item.required,
@@ -402,12 +407,7 @@ def _expand_units(spec: MissionSpec, targets: dict[str, list[_Target]], fleet: F
         units = _spread(dests, limit) if limit else []
         stated = pickup is not None
         if pickup is None:
-            base = f"load_{d.id}"[:90]
-            pid, c = base, 1
-            while pid in used:
-                c += 1
-                pid = f"{base}_{c}"
-            used.add(pid)
+            pid = _fresh_id(f"load_{d.id}"[:90], used)
             pickup = TaskSpec(id=pid, kind=TaskKind.pickup, capabilities=d.capabilities, priority=d.priority,
                               required=d.required, after=list(d.after), payload_kg=d.payload_kg, uavs=d.uavs,
                               item=d.item, source=d.source)

@@ -400,17 +400,25 @@ class Canvas:
         self.paint_rgb[r0:r1, c0:c1][m] = np.asarray(rgb, np.float32)
 
     # ------------------------------------------------------------------ things with a shape
+    def _footprint(self, c: np.ndarray):
+        """Where a standing thing with corners ``c`` [m] goes: its pixel box and mask there, or None when it is
+        out of view, over a reserved area (a pad's clearance) or has no pixels."""
+        if not self.visible(c) or self.hits_reserved(c):
+            return None
+        box = self.roi(c)
+        if box is None:
+            return None
+        return box, self.mask(c, box)
+
     def building(self, corners_m: np.ndarray, height: float, roof: str, material: str, label: str = "building",
                  tint=None, pitch_deg: float = 30.0) -> bool:
         """A building: footprint rectangle (4 corners, first edge along the ridge), walls ``height`` high,
         roof flat (with parapet and rooftop units), gable (ridge along the first edge) or hip."""
         c = np.asarray(corners_m, dtype=np.float64)
-        if not self.visible(c) or self.hits_reserved(c):
+        placed = self._footprint(c)
+        if placed is None:
             return False
-        box = self.roi(c)
-        if box is None:
-            return False
-        m = self.mask(c, box)
+        box, m = placed
         centre = c.mean(axis=0)
         e1, e2 = c[1] - c[0], c[3] - c[0]
         length, width = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
@@ -539,12 +547,10 @@ class Canvas:
         """A vehicle, container, boat hull or tank: a low box with rounded top edges; ``cabin`` (fraction of
         the length) draws a darker windscreen band and a roof, as cars look from above."""
         c = np.asarray(corners_m, dtype=np.float64)
-        if not self.visible(c) or self.hits_reserved(c):
+        placed = self._footprint(c)
+        if placed is None:
             return False
-        box = self.roi(c)
-        if box is None:
-            return False
-        m = self.mask(c, box)
+        box, m = placed
         if axes is None:
             centre = c.mean(axis=0)
             e1, e2 = c[1] - c[0], c[3] - c[0]
