@@ -183,6 +183,18 @@ def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:
     return (grown > 0) & (open_ > 0)
 
 
+def _colour_distance(colours: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(pixels - centre, axis=-1)`` for ``colours`` = the pixels' channels as rows (3, n): the
+    same float32 operations in the same order (the square of each channel's difference, summed from the first
+    channel on, its square root), bit for bit, without numpy's slow reduction over a length-3 axis."""
+    diff = colours[0] - centre[0]
+    total = diff * diff
+    for ch in range(1, colours.shape[0]):
+        diff = colours[ch] - centre[ch]
+        total += diff * diff
+    return np.sqrt(total)
+
+
 def grow_along(work: np.ndarray, edges: np.ndarray, strips: np.ndarray, mpp: float) -> np.ndarray:
     """The strips grown over the edge-free surface of their own colour (junctions, stretches whose outline
     is broken): pixels within :data:`GROW_COLOUR` spreads of a strip's median L*a*b* colour, connected to
@@ -191,23 +203,29 @@ def grow_along(work: np.ndarray, edges: np.ndarray, strips: np.ndarray, mpp: flo
     img = cv2.GaussianBlur(work, (0, 0), sigma) if sigma >= 0.3 else work
     lab = cv2.cvtColor(img.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
     _count, comp, stats, _ = cv2.connectedComponentsWithStats(strips.astype(np.uint8), connectivity=8)
-    similar = np.zeros(strips.shape, bool)
-    for c in np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:GROW_SEEDS] + 1:
-        x, y, w, h, _area = stats[c]
-        px = lab[y : y + h, x : x + w][comp[y : y + h, x : x + w] == c]
-        centre = np.median(px, axis=0)
-        spread = max(float(np.median(np.linalg.norm(px - centre, axis=1))), GROW_MIN_SPREAD)
-        similar |= np.linalg.norm(lab - centre, axis=2) <= GROW_COLOUR * spread
-    # and as smooth as the road: rubble, gravel and mottled roofs of the road's grey are rougher
+    # as smooth as the road (rubble, gravel and mottled roofs of the road's grey are rougher) and off the edges:
+    # found first, so the colour distances are taken only there (the same float32 arithmetic pixel by pixel)
     light = lab[..., 0]
     k = max(int(round(TEXTURE_M / mpp)) | 1, 3)
     mean = cv2.blur(light, (k, k))
     rough = np.sqrt(np.maximum(cv2.blur(light * light, (k, k)) - mean * mean, 0.0))
     smooth_road = float(np.median(rough[strips]))
-    similar &= ~edges & (rough <= max(GROW_ROUGH * smooth_road, smooth_road + 1.0))
+    smooth = ~edges & (rough <= max(GROW_ROUGH * smooth_road, smooth_road + 1.0))
+    colours = np.ascontiguousarray(lab[smooth].T)  # channel by channel: the same sums as a norm over axis 2
+    near = np.zeros(colours.shape[1], bool)
+    for c in np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:GROW_SEEDS] + 1:
+        x, y, w, h, _area = stats[c]
+        px = lab[y : y + h, x : x + w][comp[y : y + h, x : x + w] == c]
+        centre = np.median(px, axis=0)
+        spread = max(float(np.median(np.linalg.norm(px - centre, axis=1))), GROW_MIN_SPREAD)
+        near |= _colour_distance(colours, centre) <= GROW_COLOUR * spread
+    similar = np.zeros(strips.shape, bool)
+    similar[smooth] = near
     _count, comp = cv2.connectedComponents(similar.astype(np.uint8), connectivity=4)
-    touched = np.unique(comp[strips & similar])
-    grown = np.isin(comp, touched[touched > 0]) | strips
+    touched = np.zeros(_count, bool)
+    touched[comp[strips & similar]] = True
+    touched[0] = False
+    grown = touched[comp] | strips
     # the strips' own half-width bounds the growth: no wide patch (a yard, a roof of the road's grey)
     dist_s = cv2.distanceTransform(strips.astype(np.uint8), cv2.DIST_L2, 3)
     ridge = strips & (dist_s >= cv2.dilate(dist_s, np.ones((3, 3), np.uint8))) & (dist_s >= 1)

@@ -209,3 +209,16 @@ def test_a_backend_without_the_cue_keeps_its_map():
         cue = None
 
     assert roads.with_roads_and_pads(NoCue(), smap, image, 0.25, []) is smap
+
+
+def test_colour_distance_is_numpys_norm_bit_for_bit():
+    """The growth's colour distance (channels as rows, session 9b's speed-up) is ``np.linalg.norm`` over the
+    colour axis exactly: every float32 equal bit for bit, on L*a*b*-like values and on tiny and huge ones."""
+    rng = np.random.default_rng(3)
+    for scale in (1e-3, 1.0, 60.0, 1e4):
+        lab = (rng.standard_normal((300, 400, 3)) * scale).astype(np.float32)
+        centre = np.median(lab.reshape(-1, 3)[:500], axis=0)
+        want = np.linalg.norm(lab - centre, axis=2)
+        got = roads._colour_distance(np.ascontiguousarray(lab.reshape(-1, 3).T), centre).reshape(want.shape)
+        assert got.dtype == want.dtype == np.float32
+        assert np.array_equal(got.view(np.uint32), want.view(np.uint32))
