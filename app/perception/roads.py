@@ -116,6 +116,20 @@ def work_scale(shape: tuple[int, int], meters_per_pixel: float) -> float:
     return max(WORK_MPP, float(meters_per_pixel), max(rows, cols) * float(meters_per_pixel) / MAX_WORK_SIDE)
 
 
+def _median_gradient(grad: np.ndarray, *, exact_integers: bool) -> float:
+    """``float(np.median(grad))``. For a uint8 channel's 3x3 Sobel magnitudes (|gx| + |gy|: whole numbers
+    0-2040, exact in float32) it is read off their histogram: the same value (the middle one, or the mean of
+    the two middle ones, exact in float32), without sorting a million floats."""
+    if not exact_integers or grad.size == 0:
+        return float(np.median(grad))
+    counts = np.bincount(grad.astype(np.int32).ravel())
+    below = np.cumsum(counts)
+    n = grad.size
+    lo = int(np.searchsorted(below, (n - 1) // 2, side="right"))
+    hi = int(np.searchsorted(below, n // 2, side="right"))
+    return (lo + hi) / 2.0
+
+
 def edge_map(image_rgb: np.ndarray, mpp: float) -> np.ndarray:
     """Edges of a (working) image: Canny on each smoothed L*a*b* channel, bars relative to its gradient spread."""
     sigma = SMOOTH_M / mpp
@@ -128,10 +142,26 @@ def edge_map(image_rgb: np.ndarray, mpp: float) -> np.ndarray:
         ch = lab[..., k]
         gx = cv2.Sobel(ch, cv2.CV_32F, 1, 0, ksize=3)
         gy = cv2.Sobel(ch, cv2.CV_32F, 0, 1, ksize=3)
-        med = float(np.median(np.abs(gx) + np.abs(gy)))
+        med = _median_gradient(np.abs(gx) + np.abs(gy), exact_integers=lab.dtype == np.uint8)
         lo, hi = max(EDGE_LOW * med, EDGE_FLOOR[0]), max(EDGE_HIGH * med, EDGE_FLOOR[1])
         edges |= cv2.Canny(ch, lo, hi, L2gradient=False)
     return edges > 0
+
+
+def _dilate_disc(mask: np.ndarray, radius: int) -> np.ndarray:
+    """``cv2.dilate(mask, ellipse of side 2 radius + 1)`` as uint8, computed only over the mask's bounding box
+    grown by ``radius``: nothing farther from a set pixel can be reached, and the zeros cut off beyond that box
+    add nothing to a maximum (as the default border does not), so the result is the same pixel for pixel."""
+    src = mask.astype(np.uint8)
+    out = np.zeros_like(src)
+    ys, xs = np.nonzero(src)
+    if len(ys) == 0:
+        return out
+    y0, y1 = max(int(ys.min()) - radius, 0), min(int(ys.max()) + radius + 1, src.shape[0])
+    x0, x1 = max(int(xs.min()) - radius, 0), min(int(xs.max()) + radius + 1, src.shape[1])
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    out[y0:y1, x0:x1] = cv2.dilate(np.ascontiguousarray(src[y0:y1, x0:x1]), kernel)
+    return out
 
 
 def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:
@@ -179,7 +209,7 @@ def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:
     grown = cv2.dilate(chosen, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)))
     if blob.any():
         b = int(np.ceil(BLOB_WIDTH * med.max())) + 1
-        grown[cv2.dilate(blob.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * b + 1, 2 * b + 1))) > 0] = 0
+        grown[_dilate_disc(blob, b) > 0] = 0
     return (grown > 0) & (open_ > 0)
 
 
@@ -236,7 +266,7 @@ def grow_along(work: np.ndarray, edges: np.ndarray, strips: np.ndarray, mpp: flo
     blob = grown & (dist_g > BLOB_WIDTH * half + 1)
     if blob.any():
         b = int(np.ceil(BLOB_WIDTH * half)) + 2
-        grown &= cv2.dilate(blob.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * b + 1,) * 2)) == 0
+        grown &= _dilate_disc(blob, b) == 0
     return grown | strips
 
 

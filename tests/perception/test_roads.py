@@ -222,3 +222,30 @@ def test_colour_distance_is_numpys_norm_bit_for_bit():
         got = roads._colour_distance(np.ascontiguousarray(lab.reshape(-1, 3).T), centre).reshape(want.shape)
         assert got.dtype == want.dtype == np.float32
         assert np.array_equal(got.view(np.uint32), want.view(np.uint32))
+
+
+def test_median_gradient_is_numpys_median():
+    """The edge bars' median gradient read off a histogram (uint8 channels) is ``np.median`` exactly, odd and
+    even pixel counts, flat and busy channels; other dtypes go through ``np.median`` itself."""
+    rng = np.random.default_rng(5)
+    for k in range(60):
+        h, w = (int(v) for v in rng.integers(1, 50, 2))
+        ch = rng.integers(0, 256, (h, w)).astype(np.uint8) if k % 2 else (rng.integers(0, 3, (h, w)) * 90).astype(np.uint8)
+        grad = np.abs(cv2.Sobel(ch, cv2.CV_32F, 1, 0, ksize=3)) + np.abs(cv2.Sobel(ch, cv2.CV_32F, 0, 1, ksize=3))
+        assert roads._median_gradient(grad, exact_integers=True) == float(np.median(grad))
+    odd = rng.random((7, 9)).astype(np.float32)
+    assert roads._median_gradient(odd, exact_integers=False) == float(np.median(odd))
+
+
+def test_dilate_disc_is_cv2_dilate():
+    """The disc dilation over the mask's grown bounding box equals ``cv2.dilate`` over the whole image, pixel for
+    pixel: sparse blobs, blobs at the border, an empty mask, a radius larger than the image."""
+    rng = np.random.default_rng(9)
+    for radius in (1, 4, 17, 90):
+        for density in (0.0, 0.0005, 0.02):
+            mask = rng.random((120, 150)) < density
+            mask[rng.integers(0, 120), 149] = density > 0  # one on the border
+            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+            want = cv2.dilate(mask.astype(np.uint8), kernel)
+            got = roads._dilate_disc(mask, radius)
+            assert got.dtype == np.uint8 and np.array_equal(got, want), (radius, density)
