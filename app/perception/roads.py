@@ -149,19 +149,60 @@ def edge_map(image_rgb: np.ndarray, mpp: float) -> np.ndarray:
 
 
 def _dilate_disc(mask: np.ndarray, radius: int) -> np.ndarray:
-    """``cv2.dilate(mask, ellipse of side 2 radius + 1)`` as uint8, computed only over the mask's bounding box
-    grown by ``radius``: nothing farther from a set pixel can be reached, and the zeros cut off beyond that box
-    add nothing to a maximum (as the default border does not), so the result is the same pixel for pixel."""
+    """``cv2.dilate(mask, ellipse of side 2 radius + 1)`` as uint8, computed only over each piece's bounding box
+    grown by ``radius`` (the pieces' boxes, or one box round them all when that is less work): nothing farther
+    from a set pixel can be reached, a dilation of a union is the union of the dilations, and the zeros cut off
+    beyond a box add nothing to a maximum (as the default border does not): the same pixels as over the image.
+    A few scattered pixels in wide boxes (a hundredth of the boxes' area or less) are stamped (:func:`_stamp`)."""
     src = mask.astype(np.uint8)
     out = np.zeros_like(src)
-    ys, xs = np.nonzero(src)
-    if len(ys) == 0:
+    count, _comp, stats, _ = cv2.connectedComponentsWithStats(src, connectivity=8)
+    if count <= 1:
         return out
-    y0, y1 = max(int(ys.min()) - radius, 0), min(int(ys.max()) + radius + 1, src.shape[0])
-    x0, x1 = max(int(xs.min()) - radius, 0), min(int(xs.max()) + radius + 1, src.shape[1])
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-    out[y0:y1, x0:x1] = cv2.dilate(np.ascontiguousarray(src[y0:y1, x0:x1]), kernel)
+    rows, cols = src.shape
+    x0 = np.maximum(stats[1:, cv2.CC_STAT_LEFT] - radius, 0)
+    y0 = np.maximum(stats[1:, cv2.CC_STAT_TOP] - radius, 0)
+    x1 = np.minimum(stats[1:, cv2.CC_STAT_LEFT] + stats[1:, cv2.CC_STAT_WIDTH] + radius, cols)
+    y1 = np.minimum(stats[1:, cv2.CC_STAT_TOP] + stats[1:, cv2.CC_STAT_HEIGHT] + radius, rows)
+    boxes = list(zip(y0.tolist(), y1.tolist(), x0.tolist(), x1.tolist()))
+    whole = (min(y0), max(y1), min(x0), max(x1))
+    if sum((b - a) * (d - c) for a, b, c, d in boxes) >= (whole[1] - whole[0]) * (whole[3] - whole[2]):
+        boxes = [whole]
+    if int(stats[1:, cv2.CC_STAT_AREA].sum()) * 100 < sum((b - a) * (d - c) for a, b, c, d in boxes):
+        return _stamp(src, kernel, radius)  # a few scattered pixels in wide boxes: cheaper to stamp the kernel
+    for a, b, c, d in boxes:
+        np.maximum(out[a:b, c:d], cv2.dilate(np.ascontiguousarray(src[a:b, c:d]), kernel), out=out[a:b, c:d])
     return out
+
+
+def _stamp(src: np.ndarray, kernel: np.ndarray, anchor: int) -> np.ndarray:
+    """``cv2.dilate(src, kernel)`` (anchor at the centre) by stamping the kernel's rows, each a run of columns,
+    at every set pixel: cv2's dst(p) = max over kernel cells k of src(p + k - anchor), so a set pixel s reaches
+    p = s - (k - anchor). The runs are summed as +1/-1 at their ends and accumulated along each image row."""
+    rows, cols = src.shape
+    ys, xs = np.nonzero(src)
+    out_y, starts, ends = [], [], []
+    for i in range(kernel.shape[0]):
+        on = np.flatnonzero(kernel[i])
+        if len(on) == 0:
+            continue
+        if on[-1] - on[0] + 1 != len(on):  # not one run (never for an ellipse): each cell as its own run
+            runs = [(j, j) for j in on]
+        else:
+            runs = [(int(on[0]), int(on[-1]))]
+        for lo, hi in runs:
+            out_y.append(ys - (i - anchor))
+            starts.append(np.maximum(xs - (hi - anchor), 0))
+            ends.append(np.minimum(xs - (lo - anchor), cols - 1) + 1)
+    y = np.concatenate(out_y)
+    a = np.concatenate(starts)
+    b = np.concatenate(ends)
+    inside = (y >= 0) & (y < rows) & (a < b)
+    y, a, b = y[inside], a[inside], b[inside]
+    width = cols + 1
+    diff = np.bincount(y * width + a, minlength=rows * width) - np.bincount(y * width + b, minlength=rows * width)
+    return (np.cumsum(diff.reshape(rows, width), axis=1)[:, :cols] > 0).astype(np.uint8)
 
 
 def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:

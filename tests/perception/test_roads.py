@@ -249,3 +249,5 @@ def test_dilate_disc_is_cv2_dilate():
             want = cv2.dilate(mask.astype(np.uint8), kernel)
             got = roads._dilate_disc(mask, radius)
             assert got.dtype == np.uint8 and np.array_equal(got, want), (radius, density)
+            stamped = roads._stamp(mask.astype(np.uint8), kernel, radius)  # both paths, whichever is cheaper
+            assert np.array_equal(stamped, want), (radius, density)
