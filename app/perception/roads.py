@@ -327,17 +327,21 @@ def without_rows(road: np.ndarray, mpp: float) -> np.ndarray:
         angle[c] = np.radians(theta if a >= b else theta + 90.0)  # the long side's direction
     rows_, cols_ = road.shape
     steps = np.arange(-ROW_PROBE_M, ROW_PROBE_M + mpp, mpp) / mpp
-    row = np.zeros(count, bool)
-    for c in range(1, count):
-        nx, ny = -np.sin(angle[c]), np.cos(angle[c])
-        px = np.round(centroids[c, 0] + steps * nx).astype(int)
-        py = np.round(centroids[c, 1] + steps * ny).astype(int)
-        inside = (px >= 0) & (px < cols_) & (py >= 0) & (py < rows_)
-        hit = np.unique(comp[py[inside], px[inside]])
-        hit = hit[hit > 0]
-        diff = np.abs((angle[hit] - angle[c] + np.pi / 2) % np.pi - np.pi / 2)
-        if (diff <= np.radians(ROW_ANGLE_DEG)).sum() >= ROW_COUNT:
-            row[c] = True
+    # every strip's probe across it at once (the same float64 arithmetic element by element; the sines one by
+    # one, as numpy's scalar path takes them): the distinct strips each probe meets, and how many are parallel
+    normal = np.array([(-np.sin(angle[c]), np.cos(angle[c])) for c in range(1, count)])
+    px = np.round(centroids[1:, 0, None] + steps[None, :] * normal[:, 0, None]).astype(int)
+    py = np.round(centroids[1:, 1, None] + steps[None, :] * normal[:, 1, None]).astype(int)
+    inside = (px >= 0) & (px < cols_) & (py >= 0) & (py < rows_)
+    probe = np.broadcast_to(np.arange(1, count)[:, None], px.shape)[inside]
+    hit = comp[py[inside], px[inside]]
+    pairs = np.unique(probe.astype(np.int64) * count + hit)
+    probe, hit = pairs // count, pairs % count
+    probe, hit = probe[hit > 0], hit[hit > 0]
+    diff = np.abs((angle[hit] - angle[probe] + np.pi / 2) % np.pi - np.pi / 2)
+    parallel = np.bincount(probe[diff <= np.radians(ROW_ANGLE_DEG)], minlength=count)
+    row = parallel >= ROW_COUNT
+    row[0] = False
     return road & ~row[comp] if row.any() else road
 
 
