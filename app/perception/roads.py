@@ -116,6 +116,20 @@ def work_scale(shape: tuple[int, int], meters_per_pixel: float) -> float:
     return max(WORK_MPP, float(meters_per_pixel), max(rows, cols) * float(meters_per_pixel) / MAX_WORK_SIDE)
 
 
+def _median_gradient(grad: np.ndarray, *, exact_integers: bool) -> float:
+    """``float(np.median(grad))``. For a uint8 channel's 3x3 Sobel magnitudes (|gx| + |gy|: whole numbers
+    0-2040, exact in float32) it is read off their histogram: the same value (the middle one, or the mean of
+    the two middle ones, exact in float32), without sorting a million floats."""
+    if not exact_integers or grad.size == 0:
+        return float(np.median(grad))
+    counts = np.bincount(grad.astype(np.int32).ravel())
+    below = np.cumsum(counts)
+    n = grad.size
+    lo = int(np.searchsorted(below, (n - 1) // 2, side="right"))
+    hi = int(np.searchsorted(below, n // 2, side="right"))
+    return (lo + hi) / 2.0
+
+
 def edge_map(image_rgb: np.ndarray, mpp: float) -> np.ndarray:
     """Edges of a (working) image: Canny on each smoothed L*a*b* channel, bars relative to its gradient spread."""
     sigma = SMOOTH_M / mpp
@@ -128,10 +142,67 @@ def edge_map(image_rgb: np.ndarray, mpp: float) -> np.ndarray:
         ch = lab[..., k]
         gx = cv2.Sobel(ch, cv2.CV_32F, 1, 0, ksize=3)
         gy = cv2.Sobel(ch, cv2.CV_32F, 0, 1, ksize=3)
-        med = float(np.median(np.abs(gx) + np.abs(gy)))
+        med = _median_gradient(np.abs(gx) + np.abs(gy), exact_integers=lab.dtype == np.uint8)
         lo, hi = max(EDGE_LOW * med, EDGE_FLOOR[0]), max(EDGE_HIGH * med, EDGE_FLOOR[1])
         edges |= cv2.Canny(ch, lo, hi, L2gradient=False)
     return edges > 0
+
+
+def _dilate_disc(mask: np.ndarray, radius: int) -> np.ndarray:
+    """``cv2.dilate(mask, ellipse of side 2 radius + 1)`` as uint8, computed only over each piece's bounding box
+    grown by ``radius`` (the pieces' boxes, or one box round them all when that is less work): nothing farther
+    from a set pixel can be reached, a dilation of a union is the union of the dilations, and the zeros cut off
+    beyond a box add nothing to a maximum (as the default border does not): the same pixels as over the image.
+    A few scattered pixels in wide boxes (a hundredth of the boxes' area or less) are stamped (:func:`_stamp`)."""
+    src = mask.astype(np.uint8)
+    out = np.zeros_like(src)
+    count, _comp, stats, _ = cv2.connectedComponentsWithStats(src, connectivity=8)
+    if count <= 1:
+        return out
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    rows, cols = src.shape
+    x0 = np.maximum(stats[1:, cv2.CC_STAT_LEFT] - radius, 0)
+    y0 = np.maximum(stats[1:, cv2.CC_STAT_TOP] - radius, 0)
+    x1 = np.minimum(stats[1:, cv2.CC_STAT_LEFT] + stats[1:, cv2.CC_STAT_WIDTH] + radius, cols)
+    y1 = np.minimum(stats[1:, cv2.CC_STAT_TOP] + stats[1:, cv2.CC_STAT_HEIGHT] + radius, rows)
+    boxes = list(zip(y0.tolist(), y1.tolist(), x0.tolist(), x1.tolist()))
+    whole = (min(y0), max(y1), min(x0), max(x1))
+    if sum((b - a) * (d - c) for a, b, c, d in boxes) >= (whole[1] - whole[0]) * (whole[3] - whole[2]):
+        boxes = [whole]
+    if int(stats[1:, cv2.CC_STAT_AREA].sum()) * 100 < sum((b - a) * (d - c) for a, b, c, d in boxes):
+        return _stamp(src, kernel, radius)  # a few scattered pixels in wide boxes: cheaper to stamp the kernel
+    for a, b, c, d in boxes:
+        np.maximum(out[a:b, c:d], cv2.dilate(np.ascontiguousarray(src[a:b, c:d]), kernel), out=out[a:b, c:d])
+    return out
+
+
+def _stamp(src: np.ndarray, kernel: np.ndarray, anchor: int) -> np.ndarray:
+    """``cv2.dilate(src, kernel)`` (anchor at the centre) by stamping the kernel's rows, each a run of columns,
+    at every set pixel: cv2's dst(p) = max over kernel cells k of src(p + k - anchor), so a set pixel s reaches
+    p = s - (k - anchor). The runs are summed as +1/-1 at their ends and accumulated along each image row."""
+    rows, cols = src.shape
+    ys, xs = np.nonzero(src)
+    out_y, starts, ends = [], [], []
+    for i in range(kernel.shape[0]):
+        on = np.flatnonzero(kernel[i])
+        if len(on) == 0:
+            continue
+        if on[-1] - on[0] + 1 != len(on):  # not one run (never for an ellipse): each cell as its own run
+            runs = [(j, j) for j in on]
+        else:
+            runs = [(int(on[0]), int(on[-1]))]
+        for lo, hi in runs:
+            out_y.append(ys - (i - anchor))
+            starts.append(np.maximum(xs - (hi - anchor), 0))
+            ends.append(np.minimum(xs - (lo - anchor), cols - 1) + 1)
+    y = np.concatenate(out_y)
+    a = np.concatenate(starts)
+    b = np.concatenate(ends)
+    inside = (y >= 0) & (y < rows) & (a < b)
+    y, a, b = y[inside], a[inside], b[inside]
+    width = cols + 1
+    diff = np.bincount(y * width + a, minlength=rows * width) - np.bincount(y * width + b, minlength=rows * width)
+    return (np.cumsum(diff.reshape(rows, width), axis=1)[:, :cols] > 0).astype(np.uint8)
 
 
 def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:
@@ -179,8 +250,20 @@ def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:
     grown = cv2.dilate(chosen, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)))
     if blob.any():
         b = int(np.ceil(BLOB_WIDTH * med.max())) + 1
-        grown[cv2.dilate(blob.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * b + 1, 2 * b + 1))) > 0] = 0
+        grown[_dilate_disc(blob, b) > 0] = 0
     return (grown > 0) & (open_ > 0)
+
+
+def _colour_distance(colours: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(pixels - centre, axis=-1)`` for ``colours`` = the pixels' channels as rows (3, n): the
+    same float32 operations in the same order (the square of each channel's difference, summed from the first
+    channel on, its square root), bit for bit, without numpy's slow reduction over a length-3 axis."""
+    diff = colours[0] - centre[0]
+    total = diff * diff
+    for ch in range(1, colours.shape[0]):
+        diff = colours[ch] - centre[ch]
+        total += diff * diff
+    return np.sqrt(total)
 
 
 def grow_along(work: np.ndarray, edges: np.ndarray, strips: np.ndarray, mpp: float) -> np.ndarray:
@@ -191,23 +274,29 @@ def grow_along(work: np.ndarray, edges: np.ndarray, strips: np.ndarray, mpp: flo
     img = cv2.GaussianBlur(work, (0, 0), sigma) if sigma >= 0.3 else work
     lab = cv2.cvtColor(img.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
     _count, comp, stats, _ = cv2.connectedComponentsWithStats(strips.astype(np.uint8), connectivity=8)
-    similar = np.zeros(strips.shape, bool)
-    for c in np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:GROW_SEEDS] + 1:
-        x, y, w, h, _area = stats[c]
-        px = lab[y : y + h, x : x + w][comp[y : y + h, x : x + w] == c]
-        centre = np.median(px, axis=0)
-        spread = max(float(np.median(np.linalg.norm(px - centre, axis=1))), GROW_MIN_SPREAD)
-        similar |= np.linalg.norm(lab - centre, axis=2) <= GROW_COLOUR * spread
-    # and as smooth as the road: rubble, gravel and mottled roofs of the road's grey are rougher
+    # as smooth as the road (rubble, gravel and mottled roofs of the road's grey are rougher) and off the edges:
+    # found first, so the colour distances are taken only there (the same float32 arithmetic pixel by pixel)
     light = lab[..., 0]
     k = max(int(round(TEXTURE_M / mpp)) | 1, 3)
     mean = cv2.blur(light, (k, k))
     rough = np.sqrt(np.maximum(cv2.blur(light * light, (k, k)) - mean * mean, 0.0))
     smooth_road = float(np.median(rough[strips]))
-    similar &= ~edges & (rough <= max(GROW_ROUGH * smooth_road, smooth_road + 1.0))
+    smooth = ~edges & (rough <= max(GROW_ROUGH * smooth_road, smooth_road + 1.0))
+    colours = np.ascontiguousarray(lab[smooth].T)  # channel by channel: the same sums as a norm over axis 2
+    near = np.zeros(colours.shape[1], bool)
+    for c in np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:GROW_SEEDS] + 1:
+        x, y, w, h, _area = stats[c]
+        px = lab[y : y + h, x : x + w][comp[y : y + h, x : x + w] == c]
+        centre = np.median(px, axis=0)
+        spread = max(float(np.median(np.linalg.norm(px - centre, axis=1))), GROW_MIN_SPREAD)
+        near |= _colour_distance(colours, centre) <= GROW_COLOUR * spread
+    similar = np.zeros(strips.shape, bool)
+    similar[smooth] = near
     _count, comp = cv2.connectedComponents(similar.astype(np.uint8), connectivity=4)
-    touched = np.unique(comp[strips & similar])
-    grown = np.isin(comp, touched[touched > 0]) | strips
+    touched = np.zeros(_count, bool)
+    touched[comp[strips & similar]] = True
+    touched[0] = False
+    grown = touched[comp] | strips
     # the strips' own half-width bounds the growth: no wide patch (a yard, a roof of the road's grey)
     dist_s = cv2.distanceTransform(strips.astype(np.uint8), cv2.DIST_L2, 3)
     ridge = strips & (dist_s >= cv2.dilate(dist_s, np.ones((3, 3), np.uint8))) & (dist_s >= 1)
@@ -218,7 +307,7 @@ def grow_along(work: np.ndarray, edges: np.ndarray, strips: np.ndarray, mpp: flo
     blob = grown & (dist_g > BLOB_WIDTH * half + 1)
     if blob.any():
         b = int(np.ceil(BLOB_WIDTH * half)) + 2
-        grown &= cv2.dilate(blob.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * b + 1,) * 2)) == 0
+        grown &= _dilate_disc(blob, b) == 0
     return grown | strips
 
 
@@ -238,17 +327,21 @@ def without_rows(road: np.ndarray, mpp: float) -> np.ndarray:
         angle[c] = np.radians(theta if a >= b else theta + 90.0)  # the long side's direction
     rows_, cols_ = road.shape
     steps = np.arange(-ROW_PROBE_M, ROW_PROBE_M + mpp, mpp) / mpp
-    row = np.zeros(count, bool)
-    for c in range(1, count):
-        nx, ny = -np.sin(angle[c]), np.cos(angle[c])
-        px = np.round(centroids[c, 0] + steps * nx).astype(int)
-        py = np.round(centroids[c, 1] + steps * ny).astype(int)
-        inside = (px >= 0) & (px < cols_) & (py >= 0) & (py < rows_)
-        hit = np.unique(comp[py[inside], px[inside]])
-        hit = hit[hit > 0]
-        diff = np.abs((angle[hit] - angle[c] + np.pi / 2) % np.pi - np.pi / 2)
-        if (diff <= np.radians(ROW_ANGLE_DEG)).sum() >= ROW_COUNT:
-            row[c] = True
+    # every strip's probe across it at once (the same float64 arithmetic element by element; the sines one by
+    # one, as numpy's scalar path takes them): the distinct strips each probe meets, and how many are parallel
+    normal = np.array([(-np.sin(angle[c]), np.cos(angle[c])) for c in range(1, count)])
+    px = np.round(centroids[1:, 0, None] + steps[None, :] * normal[:, 0, None]).astype(int)
+    py = np.round(centroids[1:, 1, None] + steps[None, :] * normal[:, 1, None]).astype(int)
+    inside = (px >= 0) & (px < cols_) & (py >= 0) & (py < rows_)
+    probe = np.broadcast_to(np.arange(1, count)[:, None], px.shape)[inside]
+    hit = comp[py[inside], px[inside]]
+    pairs = np.unique(probe.astype(np.int64) * count + hit)
+    probe, hit = pairs // count, pairs % count
+    probe, hit = probe[hit > 0], hit[hit > 0]
+    diff = np.abs((angle[hit] - angle[probe] + np.pi / 2) % np.pi - np.pi / 2)
+    parallel = np.bincount(probe[diff <= np.radians(ROW_ANGLE_DEG)], minlength=count)
+    row = parallel >= ROW_COUNT
+    row[0] = False
     return road & ~row[comp] if row.any() else road
 
 
