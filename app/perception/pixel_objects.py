@@ -77,6 +77,10 @@ RECT_CLASSES = (
 RECT_FILL = 0.8
 #: rectangles are read at this ground resolution when the image is finer [m/px]
 RECT_MPP = 0.15
+#: rectangles are not looked for in images coarser than this [m/px]: there a car is under 9 x 4 px and its short
+#: side under 4 px, too few for a filled oriented rectangle to mean anything (on a 1 m/px satellite tile the search
+#: took 0.95 s and found 170 "rectangles" in the texture of roofs and yards)
+RECT_MAX_INPUT_MPP = 0.5
 #: the largest region the rectangle search considers [m^2] and MSER's stability step (lightness levels)
 RECT_MAX_M2 = 400.0
 RECT_DELTA = 5
@@ -283,7 +287,10 @@ def rect_class(long_m: float, short_m: float, mean_rgb: np.ndarray, light: float
 
 
 def rectangles(image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
-    """Vehicles, containers and solar rows (module docstring), masks on the input image's pixels."""
+    """Vehicles, containers and solar rows (module docstring), masks on the input image's pixels; none in an image
+    coarser than :data:`RECT_MAX_INPUT_MPP`."""
+    if meters_per_pixel > RECT_MAX_INPUT_MPP:
+        return []
     mpp = work_mpp(meters_per_pixel, RECT_MPP)
     small = resized(image_rgb, meters_per_pixel, mpp)
     light = cv2.cvtColor(small, cv2.COLOR_RGB2LAB)[..., 0]

@@ -73,6 +73,18 @@ def test_scale_in_metres_the_same_car_at_two_ground_resolutions():
         assert [d.label for d in po.rectangles(img, mpp)] == ["vehicle"], mpp
 
 
+def test_no_rectangles_in_an_image_too_coarse_to_resolve_them():
+    """At 1 m/px a container is 12 x 2.4 px: too few pixels for a filled oriented rectangle to mean anything."""
+    mpp = 1.0
+    img = _ground((200, 200))
+    _rotated_rect(img, (100, 100), (12.0, 2.6), 0, (200, 60, 40), mpp=mpp)
+    assert po.rectangles(img, mpp) == []
+    fine = _ground((int(40 / po.RECT_MAX_INPUT_MPP), int(40 / po.RECT_MAX_INPUT_MPP)))
+    _rotated_rect(fine, (fine.shape[1] / 2, fine.shape[0] / 2), (12.0, 2.6), 0, (200, 60, 40),
+                  mpp=po.RECT_MAX_INPUT_MPP)
+    assert [d.label for d in po.rectangles(fine, po.RECT_MAX_INPUT_MPP)] == ["container"]
+
+
 def _orchard(shape, spacing_m=(3.0, 6.0), r_m=1.3, jitter=0.0, seed=0, mpp=0.4):
     rng = np.random.default_rng(seed)
     img = _ground(shape, colour=(110, 150, 80), seed=seed)
