@@ -401,8 +401,8 @@ class Canvas:
 
     # ------------------------------------------------------------------ things with a shape
     def _footprint(self, c: np.ndarray):
-        """Where a standing thing with corners ``c`` [m] goes: its pixel box and mask there, or None when it is
-        out of view, over a reserved area (a pad's clearance) or has no pixels."""
+        """Where a drawn thing with outline ``c`` [m] goes: its pixel box and mask there, or None when it is out of
+        view, over a reserved area (a pad's clearance) or has no pixels."""
         if not self.visible(c) or self.hits_reserved(c):
             return None
         box = self.roi(c)
@@ -458,12 +458,10 @@ class Canvas:
         """A tree crown: an irregular spheroid whose top is ``height`` above ground (overlapping crowns merge
         by height, as a canopy does)."""
         outline = blob(self.rng, cx, cy, r, rough, 14 if r > 4 * self.mpp else 8)
-        if not self.visible(outline) or self.hits_reserved(outline):
+        placed = self._footprint(outline)
+        if placed is None:
             return False
-        box = self.roi(outline)
-        if box is None:
-            return False
-        m = self.mask(outline, box)
+        box, m = placed
         u, v = self.local_coords(box, (cx, cy), 0.0)
         d2 = np.clip(1.0 - (u * u + v * v) / (r * r * 1.3), 0.0, 1.0)
         depth = min(r, height * 0.6)
@@ -579,12 +577,10 @@ class Canvas:
     def disk_thing(self, cx: float, cy: float, r: float, height: float, material: str, label: str,
                    tint=None, dome: bool = True) -> bool:
         outline = blob(self.rng, cx, cy, r, 0.0, 16)
-        if not self.visible(outline) or self.hits_reserved(outline):
+        placed = self._footprint(outline)
+        if placed is None:
             return False
-        box = self.roi(outline)
-        if box is None:
-            return False
-        m = self.mask(outline, box)
+        box, m = placed
         u, v = self.local_coords(box, (cx, cy), 0.0)
         d2 = np.clip(1 - (u * u + v * v) / (r * r), 0, 1)
         z = (height * (0.85 + 0.15 * np.sqrt(d2)) if dome else np.full_like(u, height)).astype(np.float32)
@@ -611,12 +607,10 @@ class Canvas:
         spine = np.array([cx, cy]) + np.outer(ts * length, d)
         widths = width * (0.3 + 0.7 * ts)
         poly = np.concatenate([spine + n * widths[:, None] / 2, (spine - n * widths[:, None] / 2)[::-1]])
-        if not self.visible(poly) or self.hits_reserved(poly):
+        placed = self._footprint(poly)
+        if placed is None:
             return False
-        box = self.roi(poly)
-        if box is None:
-            return False
-        m = self.mask(poly, box)
+        box, m = placed
         u, v = self.local_coords(box, (cx, cy), wind)
         t = np.clip(u / length, 0, 1)
         half = width * (0.3 + 0.7 * t) / 2
