@@ -22,6 +22,7 @@ from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
 from app.mission.card_reading import read_card
 from app.mission.cards import task_card
+from app.mission.follow_ups import found_order, stay_visits
 from app.mission.modifiers import object_segments, read_modifiers
 from app.mission.naming import normalise_label
 from app.mission.phrases import (
@@ -327,6 +328,9 @@ class RulesInterpreter:
         reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
                                 if tid not in kept)
         reading.spec = _finding_is_searching(reading.spec, text)
+        reading.spec, stays = stay_visits(reading.spec, text)
+        reading.spec = found_order(reading.spec, text)
+        reading.warnings.extend(stays)
         reading.spec, wished = _wishes_as_context(reading.spec, text)
         reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)
         return reading

@@ -62,7 +62,9 @@ def test_dative_delivery_and_condition_on_the_search():
     assert set(tasks) == {"visit:person", "pickup:box", "deliver:person"}
     assert tasks["deliver:person"].pair_with == tasks["pickup:box"].id
     tasks = by_key(RULES.interpret("Sweep the reed beds with the thermal camera. If you spot him, hover overhead."))
-    assert set(tasks) == {"scan:person"}
+    # session-9 ruling: staying with what a search finds is a visit, after the search
+    assert set(tasks) == {"scan:person", "visit:person"}
+    assert tasks["visit:person"].after == [tasks["scan:person"].id]
 
 
 def test_filler_greetings_and_reasons_do_not_make_it_fail():

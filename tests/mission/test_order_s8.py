@@ -112,9 +112,11 @@ def test_finding_is_a_search_unless_what_is_found_is_marked():
     assert set(tasks) == {"scan", "deliver"} and tasks["scan"].target_class == "person"
     assert tasks["scan"].capabilities == ["thermal_camera"] and tasks["deliver"].after == [tasks["scan"].id]
     assert RULES.interpret("Find the goats on the hill.").tasks[0].capabilities == ["scanner"]  # a search's defaults
-    for text in ("Find and mark the injured rider.", "Find the stranded ewe and hover over it.",
-                 "Find the lost boy and mark him with the strobe."):
-        assert [t.kind.value for t in RULES.interpret(text).tasks] == ["visit"], text
+    assert [t.kind.value for t in RULES.interpret("Find and mark the injured rider.").tasks] == ["visit"]
+    # session-9 ruling: "find X and do Y to it" is scan:X and the Y task after it (staying with it, marking it: a visit)
+    for text in ("Find the stranded ewe and hover over it.", "Find the lost boy and mark him with the strobe."):
+        found = {t.kind.value: t for t in RULES.interpret(text).tasks}
+        assert set(found) == {"scan", "visit"} and found["visit"].after == [found["scan"].id], text
 
 
 def test_an_order_word_after_the_last_clause_follows_every_task_before_it():

@@ -1,0 +1,259 @@
+"""Tasks on what another task finds or reaches: staying with it, and work on the things a search turns up.
+
+Two shapes the readers' grammars do not give as structure (CONVENTIONS.md, session-9 rulings, "Tasks and order"):
+
+- **Staying with something is a task**: "hover over the hut until they radio back", "then stay over them until the
+  lifeboat arrives", "find the drone and hover over it", "if you find one, stay overhead", "shadow it till the
+  police get there" are a ``visit`` of that thing. The readers take these words as "do not come home" only; the
+  staying words are kept for that, and a visit is added. Its object is the phrase after the preposition, read like
+  any task's object; a pronoun, "overhead" or "there" is the thing the clauses before it name.
+- **A task on what another task finds comes after it**, without an order word: "photograph any erosion you find",
+  "drop a life ring to each one you find", "if you spot him, drop him a radio", "mark him when found". The task
+  that finds is the nearest search (or inspection) before it.
+
+A visit added for a found thing runs after the task that finds it; one said with an order word ("then", "after
+that", "afterwards") runs after the clauses before it, as any task would ("A, then B"; a sentence that opens with
+"Then" follows every task of the sentence before). "find X and stay over it" is a search for X and the visit
+(the ruling "find X and do Y to it is scan:X and the Y task after it"), where the readers make the finding itself
+the visit.
+"""
+
+from __future__ import annotations
+
+import re
+
+from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.tasks import TaskKind
+from app.mission.capabilities import infer_capabilities
+
+#: staying with a thing: a staying verb and where (the object follows, or a pronoun, or "overhead" / "there")
+_STAY = re.compile(
+    r"\b(?P<verb>hover(?:s|ed|ing)?|stay(?:s|ed|ing)?|remain(?:s|ed|ing)?|loiter(?:s|ed|ing)?|circl(?:e|es|ed|ing)|"
+    r"orbit(?:s|ed|ing)?|hold(?:s|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead))|"
+    r"wait(?:s|ed|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead)))"
+    r"\s+(?:right\s+|directly\s+|well\s+|just\s+|close\s+)?"
+    r"(?P<prep>overhead|over|above|by|near|beside|next\s+to|close\s+to|with|on\s+top\s+of|on|around|there)\b",
+    re.IGNORECASE)
+#: "shadow it till the police get there", "mark it for the patrol": a pronoun object of a visiting verb
+_PRONOUN_VISIT = re.compile(r"\b(?P<verb>shadow(?:s|ing)?|mark(?:s|ing)?)\s+(?P<pro>him|her|them|it)\b(?!\s+(?:as|with\s+a\s+"
+                            r"(?:pin|waypoint)))", re.IGNORECASE)
+_PRONOUNS = frozenset({"him", "her", "them", "it", "one", "ones", "those", "these", "each", "all"})
+#: where the object of a staying phrase ends
+_OBJECT_END = re.compile(r"\s*(?:[,.;:!?()]|\b(?:until|till|til|so|and|while|then|for|in\s+case|as|unless|when|if|"
+                         r"once|whilst|to|at\s+\d|with\s+the|afterwards|afterward|after|before|please|pls)\b|$)",
+                         re.IGNORECASE)
+#: words before a task that make it follow the clauses before it
+_THEN_BEFORE = re.compile(r"(?:\bthen|\bafter\s+(?:that|this|which)|\bafterwards?|\bnext|\bonce\s+(?:that|this|it)(?:'s|\s+is)"
+                          r"\s+done|\bwhen\s+(?:that|this|you)(?:'s|\s+is|'re|\s+are)\s+(?:done|finished))\W*$",
+                          re.IGNORECASE)
+_THEN_AFTER = re.compile(r"^[^.;!?]{0,80}?\b(?:afterwards?|after\s+that)\b", re.IGNORECASE)
+_SENTENCE_OPEN = re.compile(r"^\W*(?:and\s+)?(?:then|after\s+that|afterwards?|once\s+(?:that|this)(?:'s|\s+is)\s+done|"
+                            r"once\s+done|when\s+done|next|finally)\b", re.IGNORECASE)
+#: what a task works on was found by another: "any you find", "each one you spot", "the footings it flags"
+_FOUND_IN = re.compile(r"\b(?:you|u|we|it|they|the\s+(?:scan|survey|search|sweep|drone|uav))\s+(?:find|spot|locate|see|"
+                       r"detect|flag|flags|identify|come\s+across|turn\s+up)\b|\b(?:when|if|once)\s+(?:found|spotted|"
+                       r"located|detected)\b|\b(?:found|spotted|flagged|detected)\s+(?:there|by|during|in\s+the\s+(?:scan|"
+                       r"survey|search|sweep))\b", re.IGNORECASE)
+_FOUND_BEFORE = re.compile(r"\b(?:if|when|once|whenever|as\s+soon\s+as)\s+(?:you|u|we)\s+(?:find|spot|locate|see|detect|"
+                           r"sight)\s+(?:him|her|them|it|one|any|some|anyone|anybody|something|the\s+\w+|a\s+\w+)\b"
+                           r"[^.;!?]*$", re.IGNORECASE)
+#: tasks that find things (a visit only when it is a finding: "find the dog")
+_FINDERS = (TaskKind.scan, TaskKind.inspect, TaskKind.patrol)
+_FINDING = re.compile(r"^\W*(?:find|locate|track\s+down|look\s+for|search\s+out|search\s+for|hunt\s+for)\b", re.IGNORECASE)
+
+
+def _sentence_starts(text: str) -> list[int]:
+    return [0, *(m.end() for m in re.finditer(r"[.!?;]+\s+|\n+", text))]
+
+
+def _sentence_of(starts: list[int], pos: int) -> int:
+    return max(k for k, s in enumerate(starts) if s <= pos)
+
+
+def _position(text: str, task: TaskSpec) -> int | None:
+    if not task.source:
+        return None
+    low, src = text.lower(), task.source.lower().strip()
+    at = low.find(src)
+    words = src.split()
+    if at < 0 and len(words) >= 3:
+        at = low.find(" ".join(words[:3]))
+    if at < 0 and words:  # a source the readers wrote again ("drop him a radio" -> "drop a radio to him"): its verb
+        m = re.search(rf"\b{re.escape(words[0])}\b", low)
+        at = m.start() if m else -1
+    return at if at >= 0 else None
+
+
+def _precedes(after: dict[str, set[str]], a: str, b: str) -> bool:
+    """Whether ``a`` already runs (directly or through others) after ``b``."""
+    seen, todo = set(), [a]
+    while todo:
+        x = todo.pop()
+        if x == b:
+            return True
+        if x not in seen:
+            seen.add(x)
+            todo.extend(after.get(x, ()))
+    return False
+
+
+def _new_id(base: str, taken: set[str]) -> str:
+    new, n = base, 2
+    while new in taken:
+        new, n = f"{base}_{n}", n + 1
+    taken.add(new)
+    return new
+
+
+def _referent(tasks: list[tuple[int, TaskSpec]], pos: int, pronoun: str) -> TaskSpec | None:
+    """The thing a pronoun (or "overhead", "there") after ``pos`` points back at: the object of the nearest task
+    before it; "him", "her", "them" prefer people and animals."""
+    before = [t for p, t in tasks if p < pos and t.target_class]
+    if not before:
+        return None
+    if pronoun in {"him", "her", "them", "overhead", "there"}:
+        living = [t for t in before if t.target_class in ("person", "animal")]
+        if living and (pronoun != "them" or living[-1] is before[-1] or before[-1].kind is TaskKind.deliver):
+            return living[-1]
+    if pronoun in {"him", "her"}:
+        return None
+    return before[-1]
+
+
+def _stays(text: str) -> list[tuple[int, str]]:
+    """(position, pronoun / "overhead" / "there") of every staying phrase whose object points back at a thing."""
+    found = []
+    for m in _STAY.finditer(text):
+        prep = m.group("prep").lower()
+        if prep in {"overhead", "there"}:
+            found.append((m.start(), prep))
+            continue
+        rest = text[m.end():]
+        end = _OBJECT_END.search(rest)
+        words = rest[: end.start() if end else len(rest)].split()
+        if len(words) == 1 and words[0].lower() in _PRONOUNS:
+            found.append((m.start(), words[0].lower()))
+    for m in _PRONOUN_VISIT.finditer(text):
+        if not any(abs(p - m.start()) < 3 for p, _ in found):
+            found.append((m.start(), m.group("pro").lower()))
+    return sorted(found)
+
+
+def _ordered_after(text: str, starts: list[int], tasks: list[tuple[int, TaskSpec]], pos: int) -> list[str]:
+    """The tasks a task said at ``pos`` follows by its order words: the clauses before it in its sentence ("A, then
+    B"), or every task of the sentence before when its sentence opens with "Then" / "After that"."""
+    k = _sentence_of(starts, pos)
+    head = text[starts[k]:pos]
+    tail = text[pos:starts[k + 1] if k + 1 < len(starts) else len(text)]
+    if _SENTENCE_OPEN.match(head) and not re.search(r"\b(?:and|,)\s", head.strip()[4:] if head else ""):
+        prev = [t.id for p, t in tasks if k > 0 and _sentence_of(starts, p) == k - 1]
+        same = [t.id for p, t in tasks if starts[k] <= p < pos]
+        return prev + same
+    if _THEN_BEFORE.search(head) or _THEN_AFTER.match(tail):
+        same = [t.id for p, t in tasks if starts[k] <= p < pos]
+        if same:
+            return same
+        if _THEN_AFTER.match(tail) and k > 0:
+            return [t.id for p, t in tasks if _sentence_of(starts, p) == k - 1]
+    return []
+
+
+def stay_visits(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
+    """``spec`` with a visit for each staying phrase of ``text`` (module doc), and what was read so."""
+    if not (_STAY.search(text) or _PRONOUN_VISIT.search(text)) or not spec.tasks:
+        return spec, []
+    tasks = list(spec.tasks)
+    starts = _sentence_starts(text)
+    placed = sorted(((p, t) for t in tasks if (p := _position(text, t)) is not None), key=lambda x: x[0])
+    if not placed:
+        return spec, []
+    taken = {t.id for t in tasks}
+    notes: list[str] = []
+    for pos, pronoun in _stays(text):
+        found_by: TaskSpec | None = None
+        later: str | None = None
+        ref = _referent(placed, pos, pronoun)
+        if ref is None:
+            continue
+        cls = ref.target_class
+        if ref.kind is TaskKind.scan or (ref.kind is TaskKind.visit and _FINDING.match(ref.source or "")):
+            found_by = ref  # staying with what a search finds
+        elif not (ref.kind is TaskKind.deliver and cls in ("person", "animal")):
+            continue  # "inspect the ceiling and keep hovering there": where the UAV waits, not a thing to visit
+        same = [t for t in tasks if t.kind is TaskKind.visit and t.target_class == cls]
+        if same and not (found_by is not None and found_by is same[0] and len(same) == 1):
+            # already a visit of it ("check on her and stay with her"): the staying phrase's order words order it
+            extra = [a for a in _ordered_after(text, starts, placed, pos) if a != same[-1].id and a not in same[-1].after]
+            order = {t.id: set(t.after) | ({t.pair_with} if t.pair_with else set()) for t in tasks}
+            extra = [a for a in extra if not _precedes(order, a, same[-1].id)]
+            if extra:
+                tasks = [t.model_copy(update={"after": [*t.after, *extra]}) if t is same[-1] else t for t in tasks]
+                placed = [(p, next(x for x in tasks if x.id == t.id)) for p, t in placed]
+            continue
+        if found_by is not None and found_by.kind is TaskKind.visit:
+            # "find the drone and hover over it": the finding is the search, the staying the visit after it
+            scan_id = _new_id(found_by.id.replace("visit", "scan", 1) if found_by.id.startswith("visit") else
+                              f"scan_{found_by.id}", taken)
+            caps = [c for c in (found_by.capabilities or []) if c != "indicator"]
+            if sorted(found_by.capabilities or []) == sorted(infer_capabilities(TaskKind.visit, cls)):
+                caps = []
+            scan = found_by.model_copy(update={"id": scan_id, "kind": TaskKind.scan,
+                                                "capabilities": caps or infer_capabilities(TaskKind.scan, cls)})
+            taken.discard(found_by.id)
+            later = _new_id(f"visit_{cls}", taken)  # what followed the finding follows the visit
+            tasks = [t.model_copy(update={"after": [later if a == found_by.id else a for a in t.after],
+                                          "pair_with": scan_id if t.pair_with == found_by.id else t.pair_with})
+                     if t.id != found_by.id else scan for t in tasks]
+            placed = [(p, scan if t.id == found_by.id else next(x for x in tasks if x.id == t.id)) for p, t in placed]
+            found_by = scan
+        after = _ordered_after(text, starts, placed, pos)
+        if found_by is not None and found_by.id not in after:
+            after.append(found_by.id)
+        vid = later if later is not None else _new_id(f"visit_{cls}", taken)
+        visit_task = TaskSpec(id=vid, kind=TaskKind.visit, target_class=cls,
+                              capabilities=list(infer_capabilities(TaskKind.visit, cls)), after=list(dict.fromkeys(after)),
+                              priority=found_by.priority if found_by is not None else 0,
+                              source=text[pos:pos + 80].split(".")[0].strip().lower())
+        tasks.append(visit_task)
+        placed = sorted([*placed, (pos, visit_task)], key=lambda x: x[0])
+        notes.append(f"read {visit_task.source!r} as a visit of {cls} (staying with it)")
+    if tasks == list(spec.tasks):
+        return spec, []
+    return spec.model_copy(update={"tasks": tasks}), notes
+
+
+def found_order(spec: MissionSpec, text: str) -> MissionSpec:
+    """A task on what another task finds ("photograph any breach you find", "if you spot him, drop a radio") runs
+    after the nearest search or inspection before it (module doc); for a pair, its first member does."""
+    starts = _sentence_starts(text)
+    placed = sorted(((p, t) for t in spec.tasks if (p := _position(text, t)) is not None), key=lambda x: x[0])
+    if len(placed) < 2:
+        return spec
+    after = {t.id: set(t.after) | ({t.pair_with} if t.pair_with else set()) for t in spec.tasks}
+    add: dict[str, str] = {}
+    for k, (pos, task) in enumerate(placed):
+        if task.kind in (TaskKind.scan,) or k == 0:
+            continue
+        end = placed[k + 1][0] if k + 1 < len(placed) else len(text)
+        sentence = _sentence_of(starts, pos)
+        stop = starts[sentence + 1] if sentence + 1 < len(starts) else len(text)
+        own = text[pos:min(end, stop)]
+        lead = text[starts[sentence]:pos]
+        if not (_FOUND_IN.search(own) or _FOUND_BEFORE.search(lead)):
+            continue
+        finders = [t for p, t in placed[:k] if t.kind in _FINDERS or (t.kind is TaskKind.visit and
+                                                                       _FINDING.match(t.source or ""))]
+        if not finders:
+            continue
+        finder = finders[-1]
+        target = task
+        if task.pair_with:
+            target = next((t for t in spec.tasks if t.id == task.pair_with), task)
+        if finder.id == target.id or _precedes(after, target.id, finder.id) or _precedes(after, finder.id, target.id):
+            continue
+        add[target.id] = finder.id
+        after[target.id].add(finder.id)
+    if not add:
+        return spec
+    return spec.model_copy(update={"tasks": [t.model_copy(update={"after": [*t.after, add[t.id]]}) if t.id in add
+                                             else t for t in spec.tasks]})
