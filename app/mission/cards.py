@@ -29,8 +29,10 @@ _LABEL = re.compile(
     r"^\s*(?:(?:-+>|>>|[-*•>])\s*(?=\S)|\[\s?\]\s*)?"
     r"(?:\[(?P<br>\w{1,3})\]|\((?P<pa>\w{1,3})\)|#\s?(?P<ha>\d{1,3})"
     r"|(?P<wd>item|step|task|phase|job|no\.?|line|stage|op)\s*(?P<wn>[A-Za-z]?\d{1,3}\b|(?<=\s)[A-Za-z]\b)"
-    r"|(?P<tn>T-?\d{1,2})\b|(?P<nu>\d{1,3})(?:[.)]|\b)|(?P<le>[A-Ha-h])[.):]|(?P<lc>(?-i:[A-H]))(?=\s{2,}\S))"
-    r"\s*[:.)|-]?\s*", re.IGNORECASE)
+    r"|(?P<tn>T-?\d{1,2})\b|(?P<nu>\d{1,3})(?:[.)]|\b)|(?P<le>[A-Ha-h])[.):]|(?P<lc>(?-i:[A-H]))(?=\s{2,}\S)"
+    # any other code a writer numbers items with: "SEQ 1", "op.10", "Q1.", "F1", "A1", "OBJ-1", "OBJ A:", "ACTION 2 :="
+    r"|(?P<gn>(?-i:[A-Za-z]{1,6})(?:\s|\.|-)?\d{1,3}(?-i:[a-z])?|(?-i:[A-Z]{2,6})\s(?-i:[A-Z]))(?=\s*[:.)|=-]|\s))"
+    r"\s*:?=?\s*[:.)|-]?\s*", re.IGNORECASE)
 _BULLET = re.compile(r"^\s*(?:-+>|>>|[-*•>]|\[\s?\])\s+")
 #: "KEY: value" lines that say what to avoid or how the flight ends
 _AVOID_KEY = re.compile(r"^\s*(?:no[- ]?fly(?:\s+zones?)?|nfz|avoid(?:ance)?|keep[- ]out|exclusions?|hazards?|"
@@ -42,7 +44,8 @@ _YES = re.compile(r"^\s*(?:yes|y|true|base|home(?:\s+\w+)?|dock|launch(?:\s+\w+)
                   re.IGNORECASE)
 #: an order between items by label, with its brackets: "(after 1)", "after item 1", "after #1", "after T2",
 #: "after 1 & 2", "after phase 1", "after step 2", "after A", "after visit"
-_REF = r"(?:(?:item|step|task|phase|job|line|stage|no\.?)\s*)?(?:#\s?|\[)?(?:[A-Za-z]?\d{1,3}|[A-Za-z]{1,10})\]?"
+_REF = (r"(?:(?:item|step|task|phase|job|line|stage|no\.?)\s*|[A-Za-z]{2,6}(?:\s|\.|-)(?=\d|[A-Z]\b))?(?:#\s?|\[)?"
+        r"(?:[A-Za-z]{0,4}\d{1,3}|[A-Za-z]{1,10})\]?")
 _AFTER = re.compile(rf"[,;]?\s*\(?\s*\b(?:only\s+)?after(?:\s*[:=]\s*|\s+)(?P<refs>{_REF}(?:\s*(?:&|and|,|\+|/)\s*{_REF})*)"
                     rf"(?=\s*[),;]|\s*$)\s*\)?", re.IGNORECASE)
 #: "found in [1]", "located in 2", "from [1]": the things an earlier item found, so this item comes after it
@@ -61,6 +64,8 @@ _NOTE_BRACKET = re.compile(r"\s*\(([^()]*\b(?:priority|urgent|asap|optional|if t
                            r"\d+\s?m)\b[^()]*)\)\s*,?", re.IGNORECASE)
 #: a range of ids written before the noun it selects: "PATROL J13-J15 carriageway", "INSPECT 3-6 bays"
 _RANGE_FIRST = re.compile(r"^(\s*[A-Za-z]+\s+)([A-Z]{0,2}\d{1,4}\s*(?:-|–|to)\s*[A-Z]{0,2}\d{1,4})\s+([a-z][a-z-]*\b)")
+#: a time window in a column: "19:00-21:00", "0600-0800", "06:00 to 08:00 hrs"
+_TIME_WINDOW = re.compile(r"[,;]?\s*\b\d{1,2}:?\d{2}\s*(?:-|–|to)\s*\d{1,2}:?\d{2}(?:\s*(?:hrs|h|hours))?\b", re.IGNORECASE)
 #: "hotspots x4", "missing walkers x2": a count written after the things
 _MULTIPLIER = re.compile(r"\s+[x×](\d{1,3})\b")
 #: what separates the items of a work order written on one line: " | ", " // ", " :: ", " >> ", " / ", "} ; {"
@@ -186,6 +191,7 @@ def _key(label: str) -> str:
     """"#01", "[1]", "item 1", "T1" -> one spelling of the label: "1", "t1"; a letter in lower case."""
     label = re.sub(r"^(?:item|step|task|phase|job|line|stage|op|no\.?)\s*", "", label.strip().strip("#[]() "),
                    flags=re.IGNORECASE)
+    label = re.sub(r"^[A-Za-z]{2,6}(?:\s+|\.|-)(?=\w)", "", label)  # "SEQ 1", "op.10", "OBJ-1", "OBJ A": the code
     label = label.lower().strip("#[]() ").replace("-", "")  # "T-1" is "t1"
     return label.lstrip("0") or label
 
@@ -242,6 +248,9 @@ class Card:
         return None
 
 
+#: the things an earlier item found, named by its label: "OBJ A contacts", "T1 finds", "[1] hits"
+_FINDS_OF = re.compile(rf"(?<=\s)(?P<ref>{_REF})\s+(?P<w>contacts?|finds?|hits?|detections?|targets?|positions?|locations?)\b",
+                       re.IGNORECASE)
 #: a line that states an order over labels: "B after A", "(a) before (b)", "seq T1>T2>T3", "Order: 1 > 3", "T1>T2"
 _LBL = r"(?:\(?[A-Za-z]?\d{1,2}\)?|\(?[A-Ha-h]\)?|(?:task|item|step)\s+\w{1,3})"
 _PAIR_ORDER = re.compile(rf"^\s*({_LBL})\s+(after|before)\s+({_LBL})\s*[.;]?\s*$", re.IGNORECASE)
@@ -278,7 +287,17 @@ def _shortened(word: str) -> str | None:
     if not 3 <= len(word) <= 8 or not word.isalpha() or word in _TASK_WORDS or word in _english():
         return None
     longer = [v for v in _ONE_WORD_VERBS if v.startswith(word)]
-    return longer[0] if len(longer) == 1 else None
+    if longer:  # "deliv", "phot" (photo, photograph): the verbs it begins, of one task kind
+        return longer[0] if len({lexicon.VERBS[v] for v in longer}) == 1 else None
+    # a shortening by its consonants ("DLVR", "INSP", "PHOT", "SRVY", "PTRL"): its letters in order in the verbs of
+    # exactly one task kind, from the first letter
+    kept = [v for v in _ONE_WORD_VERBS if len(word) >= 4 and v[0] == word[0] and _in_order(word, v)]
+    return kept[0] if kept and len({lexicon.VERBS[v] for v in kept}) == 1 else None
+
+
+def _in_order(letters: str, word: str) -> bool:
+    rest = iter(word)
+    return all(c in rest for c in letters)
 
 
 def _opens_task(text: str) -> bool:
@@ -371,6 +390,10 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     if m and m.group(1).lower().replace("_", " ") in lexicon.VERBS:
         body = m.group(1).replace("_", " ") + body[m.end():]
     body = re.sub(r"\s*\(\s*[x×](\d{1,3})\s*\)", r" x\1", body)  # "culvert headwalls (x2)"
+    body = _TIME_WINDOW.sub(" ", body)  # "19:00-21:00", "0600-0800 hrs": when, not what
+    body = re.sub(r"(?:(?<=,)|(?<=\s{2}))\s*([A-Za-z][A-Za-z ]{0,20}?)\s*(?=,|$)",  # "..., IR, ...": a sensor field
+                  lambda f: f" with {_sensor(f.group(1))}" if _sensor(f.group(1)) and not _task_word(f.group(1))
+                  else f.group(0), body)
     body = _verb_form(re.sub(r"^\s*\{(.*)\}\s*$", r"\1", body))  # "{op: scan, tgt: road}": a record of fields
     body, _, sensor = body.partition(_LATER_SENSOR)
     body, notes = _fields(body)
@@ -424,7 +447,8 @@ def _without_codes(body: str) -> str:
             return m.group(0)
         return ""
 
-    return re.sub(r"\s*,\s*(?=,|$)", "", _CODE.sub(drop, body))
+    body = re.sub(r"\s*,\s*(?=,|$)", "", _CODE.sub(drop, body))
+    return re.sub(r"\s+(?:at|on|in|near|by|of|from|to)\s*(?=,|;|$)", "", body)  # "to the crew at TP-35": the code gone
 
 
 def _multiplier(body: str) -> str:
@@ -515,7 +539,7 @@ def _tail_line(line: str) -> str | None:
         rest = line[m.end():].strip()
         if not rest or _YES.match(rest):
             return "Return to base"
-        if re.match(r"^\s*(?:no|n|false)\s*\.?\s*$", rest, re.IGNORECASE) or _STAYS.search(rest):
+        if re.match(r"^\s*(?:no|n|false|negative|neg|nil)\b", rest, re.IGNORECASE) or _STAYS.search(rest):
             return "Do not return"
         return rest
     if _STAYS.search(line):
@@ -655,7 +679,7 @@ def task_card(text: str) -> Card | None:
         label = None
         body = line
         if m and (m.end() < len(line)):
-            label = next((m.group(g) for g in ("br", "pa", "ha", "wn", "tn", "nu", "le", "lc") if m.group(g)), None)
+            label = next((m.group(g) for g in ("br", "pa", "ha", "wn", "tn", "nu", "le", "lc", "gn") if m.group(g)), None)
             body = line[m.end():]
         elif _BULLET.match(line):
             body = _BULLET.sub("", line, 1)
@@ -690,6 +714,13 @@ def task_card(text: str) -> Card | None:
     if len(items) < 2 or marked < 2:  # lines of prose are sentences, not a card
         return None
     card = Card(items, tail, references)
+    for item in items:  # "DROP liferaft -> OBJ A contacts", "med kit to OBJ1 finds": what an earlier item found
+        m = _FINDS_OF.search(item.source)
+        earlier = card.resolve(m.group("ref")) if m else None
+        if earlier is not None and earlier is not item and _people(earlier.text):
+            said = re.compile(rf"(?:\b{re.escape(m.group('ref'))}\s+)?\b{re.escape(m.group('w'))}\b", re.IGNORECASE)
+            item.text = said.sub("the persons", item.text, count=1)
+            item.refs.append(m.group("ref"))
     if card_notes.get("in_order"):
         orders.extend((a.label or str(a.ordinal), b.label or str(b.ordinal)) for a, b in zip(items, items[1:])
                       if not b.refs)
