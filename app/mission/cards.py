@@ -36,7 +36,7 @@ _LABEL = re.compile(
 _BULLET = re.compile(r"^\s*(?:-+>|>>|[-*•>]|\[\s?\])\s+")
 #: "KEY: value" lines that say what to avoid or how the flight ends
 _AVOID_KEY = re.compile(r"^\s*(?:no[- ]?fly(?:\s+zones?)?|nfz|avoid(?:ance)?|keep[- ]out|exclusions?|hazards?|"
-                        r"restrictions?|constraints?)\s*[:=-]\s*", re.IGNORECASE)
+                        r"restrictions?|constraints?)\s*[:=-]\s*|^\s*(?:nfz|no[- ]fly)\s+(?=\w)", re.IGNORECASE)
 _END_KEY = re.compile(r"^\s*(?:return|ret|rtn|rtb|rth|end|finish|recovery|recover|home|on completion|after completion|"
                       r"completion)\s*[:=-]\s*", re.IGNORECASE)
 _NONE = re.compile(r"^\s*(?:none|nil|n/?a|-)\s*[.;]?\s*", re.IGNORECASE)
@@ -106,7 +106,8 @@ _KEY_ROLES = {"op": "verb", "action": "verb", "task": "verb", "do": "verb",
               "where": "place", "sector": "place", "at": "place",
               "sens": "sensor", "sensor": "sensor", "sensors": "sensor", "cam": "sensor", "camera": "sensor",
               "filter": "state", "state": "state", "cond": "state", "kit": "drop", "payload": "drop",
-              "note": "note", "notes": "note", "after": "ref", "dep": "ref", "deps": "ref", "depends": "ref"}
+              "note": "note", "notes": "note", "after": "ref", "dep": "ref", "deps": "ref", "depends": "ref",
+              "find": "sought", "seek": "sought", "for": "sought", "look": "sought"}
 #: sensors as writers shorten them
 _SENSOR_WORDS = {"ms": "multispectral", "multispec": "multispectral", "msi": "multispectral", "eo": "camera",
                  "rgb": "camera", "cam": "camera", "lidar": "lidar", "flir": "thermal", "ir": "thermal"}
@@ -161,7 +162,7 @@ def _fields(body: str) -> tuple[str, _Notes]:
         for m in pattern.finditer(body):
             notes.refs.extend(r for r in re.split(r"\s*(?:&|and|,|\+|/)\s*", m.group("refs")) if r.strip())
         body = pattern.sub(" ", body)
-    keyed = {role: [] for role in ("verb", "object", "place", "sensor", "state", "note")}
+    keyed = {role: [] for role in ("verb", "object", "place", "sensor", "state", "note", "sought")}
 
     def key(m: re.Match) -> str:
         role = _KEY_ROLES.get(m.group("k").lower())
@@ -176,9 +177,14 @@ def _fields(body: str) -> tuple[str, _Notes]:
     if re.search(r"\w=\w|[{]", body) or len(_KEYED.findall(body)) >= 2:
         body = _KEYED.sub(key, re.sub(r"[{}]", " ", body))
         head = " ".join(keyed["verb"]) or ""
-        words = [head, body.strip(" ,;")] if head else [body.strip(" ,;")]
+        rest = body.strip(" ,;")
+        if keyed["object"] and not keyed["sought"] and _kind(head or rest) == "scan" and len(
+                re.findall(r"[A-Za-z]+", rest)) > (0 if head else 1):
+            keyed["sought"], keyed["object"] = keyed["object"], []  # "thermal survey: yard, target=hot joints"
+        words = [head, rest] if head else [rest]
         words += [" ".join(keyed["state"] + keyed["object"])]
         words += [f"in {p}" for p in keyed["place"]]
+        words += [f"for {' '.join(keyed['sought'])}"] if keyed["sought"] else []
         sensors = [_sensor(v) or v for v in keyed["sensor"]]
         if sensors:
             words.append(f"with {' and '.join(sensors)}")
@@ -391,6 +397,9 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
         body = m.group(1).replace("_", " ") + body[m.end():]
     body = re.sub(r"\s*\(\s*[x×](\d{1,3})\s*\)", r" x\1", body)  # "culvert headwalls (x2)"
     body = _TIME_WINDOW.sub(" ", body)  # "19:00-21:00", "0600-0800 hrs": when, not what
+    inner = re.search(r"\s*\(([A-Za-z ]{2,20})\)(?=\s+for\s)", body)  # "scan deck soffit (lidar) for spalling"
+    if inner and _sensor(inner.group(1)):
+        body = f"{body[:inner.start()]}{body[inner.end():]} with {_sensor(inner.group(1))}"
     body = re.sub(r"(?:(?<=,)|(?<=\s{2}))\s*([A-Za-z][A-Za-z ]{0,20}?)\s*(?=,|$)",  # "..., IR, ...": a sensor field
                   lambda f: f" with {_sensor(f.group(1))}" if _sensor(f.group(1)) and not _task_word(f.group(1))
                   else f.group(0), body)
@@ -557,7 +566,8 @@ _CARD_PRIORITY = re.compile(rf"^\s*(?:(?:pri|prio|priority)\s*[:=]?\s*(?P<labels
                             rf"(?P<level>{_LEVEL})|(?P<one>{_LBL})\s+(?P<lvl>{_LEVEL})\s*(?:pri|prio|priority)?)"
                             rf"\s*\.?\s*$", re.IGNORECASE)
 _CARD_STANDOFF = re.compile(r"^\s*(?:dist(?:ance)?|stand-?off|min(?:imum)?\s+dist(?:ance)?|range)\s*[:=]?\s*"
-                            r"(?P<m>\d{1,3}(?:\.\d)?)\s?m\b(?:\s*(?:min(?:imum)?|off|away))?\s*\.?\s*$", re.IGNORECASE)
+                            r"(?P<m>\d{1,3}(?:\.\d)?)\s?m\b(?:\s*(?:min(?:imum)?|off|away))?(?:\s*(?:all|every|each)(?:\s+items?)?)?"
+                            r"\s*\.?\s*$", re.IGNORECASE)
 #: a line that orders every item as listed ("all sequential", "ORDER: 1,2,3 sequential", "order strict") or none
 _ALL_IN_ORDER = re.compile(r"^\s*(?:(?:seq(?:uence)?|order)\s*[:=]?\s*(?:[\w,> ]*\s)?(?:strict|sequential|in order|"
                            r"as listed)|all\s+(?:sequential|in order)|sequential)\b", re.IGNORECASE)
@@ -649,19 +659,68 @@ def _table(raw: list[str]) -> tuple[list[str], list[str]]:
         out.append(f"{label}) {words}" if label and re.fullmatch(r"#?\w{1,3}", label) else f"- {words}")
     return out, [line.strip()]
 
+#: a label inside a one-line work order: " (2) photograph ...", " [THEN] photo ...", " [NFZ] busbars"
+_INLINE_LABEL = re.compile(r"\s+(?=\((?:\d{1,2}|[a-hA-H]|i{1,3}|iv|v)\)\s|\[[A-Za-z-]{2,8}\]\s)")
+#: "THEN PHOTO nacelle": the item follows the one before
+_THEN = re.compile(r"^\s*(?:then|and\s+then|next|after\s+that)\b\s*[:,-]?\s*", re.IGNORECASE)
+#: a segment that is a field of the item before it: "sensor: zoom", "standoff: 20 m", "qual=dry", "optional"
+_ITEM_FIELD = re.compile(r"^\s*(?:(?:sensor|sens|cam|camera|payload|kit|standoff|stand-off|dist|distance|range|qual|filter|"
+                         r"state|cond|pri|prio|priority)\s*[:=]|(?:opt|optional|if time|urgent|asap)\s*$)", re.IGNORECASE)
+
+
+def _field_of_item(segment: str) -> bool:
+    return bool(_ITEM_FIELD.match(segment)) and not re.search(r"\ball\b|\(\s*\w+\s*\)\s*$", segment, re.IGNORECASE)
+
+
+def _fields_to_items(segments: list[str]) -> list[str]:
+    """A one-line work order's segments, each field that belongs to the item before it ("| INSP tower | sensor: zoom |
+    standoff: 20 m |") joined to that item as a column of it."""
+    out: list[str] = []
+    for segment in segments:
+        if out and _field_of_item(segment) and _opens_task(_THEN.sub("", _LABEL.sub("", out[-1], 1), 1)):
+            out[-1] = f"{out[-1]}, {segment}"
+        else:
+            out.append(segment)
+    return out
+
+
+def _bracket_key(segment: str) -> str:
+    """"[NFZ] busbars" -> "NFZ: busbars", "[THEN] photo ..." -> "then photo ...", "[OBJ] thermal survey" -> the item."""
+    m = re.match(r"^\s*\[([A-Za-z-]{2,8})\]\s*", segment)
+    if not m:
+        return segment
+    word, rest = m.group(1), segment[m.end():]
+    if _AVOID_KEY.match(f"{word}:") or _END_KEY.match(f"{word}:"):
+        return f"{word}: {rest}"
+    if _THEN.match(word):
+        return f"then {rest}"
+    return f"- {rest}" if _opens_task(rest) else segment
+
 
 def task_card(text: str) -> Card | None:
     """The items of a work order laid out one to a line (or one to a " | " segment behind labels), or None when
     the text is not laid out so. At least two lines must be items with a task word."""
     lines, header = _table([ln.rstrip() for ln in text.splitlines() if ln.strip()])
     lines = [ln.strip() for ln in lines]
+    one_line = False
     if len(lines) < 2:
         segments = [s.strip() for s in _SEGMENT.split(text) if s and s.strip()]
+        if len(segments) < 3:  # "(1) scan beach ... (2) photograph ... (3) 1->2", "[OBJ] ... [THEN] ... [NFZ] ...": labels
+            inline = [p.strip() for s in _INLINE_LABEL.split(text) for p in re.split(r";\s+", s) if p.strip()]
+            if len([s for s in inline if _INLINE_LABEL.match(" " + s)]) >= 2:
+                segments = inline
+        segments = [_bracket_key(s) for s in segments]
+        title = re.match(r"^([^:|]{2,30}?):\s+(?=\S)", segments[0]) if segments else None
+        if title and (_LABEL.match(segments[0][title.end():]) or _opens_task(segments[0][title.end():])):
+            segments[:1] = [title.group(1), segments[0][title.end():]]  # "PORT/TC/0907: OBJ1 scan quay apron ..."
         labelled = [s for s in segments if _LABEL.match(s) and not _BULLET.match(s) and _opens_task(_LABEL.sub("", s, 1))
                     or re.match(r"^\s*\{\s*(?:op|action|task)\s*:", s, re.IGNORECASE)]
-        if len(labelled) < 2:
+        tasky = [s for s in segments[1:] if _opens_task(_THEN.sub("", s, 1)) and not _AVOID_KEY.match(s)
+                 and not _END_KEY.match(s) and not _field_of_item(s)]
+        if len(labelled) < 2 and len(tasky) < 2:
             return None
-        lines = segments
+        lines = _fields_to_items(segments)
+        one_line = len(labelled) < 2
     items: list[Item] = []
     tail: list[str] = []
     references: list[str] = list(header)
@@ -669,7 +728,7 @@ def task_card(text: str) -> Card | None:
     orders: list[tuple[str, str]] = []
     card_notes: dict = {}
     for k, line in enumerate(lines):
-        stated = _stated_order(line)
+        stated = _stated_order(line) or _stated_order(_LABEL.sub("", line, 1))
         if stated and items:
             orders.extend(stated)
             continue
@@ -705,12 +764,17 @@ def task_card(text: str) -> Card | None:
         if not items and not m and not _BULLET.match(line) and k == 0 and len(lines) > 2 and re.search(r"\d", line):
             references.append(line)  # "SAR TASKING 44-B" may hold a task word ("TASKING") but is the title
             continue
+        then = _THEN.match(body)
+        if then and items:  # "| THEN PHOTO nacelle |": after the item before
+            body = body[then.end():]
         words, refs, same, notes = _item_text(body)
+        if then and items and not refs:
+            refs = [items[-1].label or str(items[-1].ordinal)]
         head = re.split(r"\s*[,;(\[]\s*|\s+-\s+", words)[0].strip()
         items.append(Item(label if m else None, len(items) + 1, words, refs, same, source=line,
                           fallbacks=[head] if head and head != words else [], priority=notes.priority,
                           optional=notes.optional, standoff=notes.standoff))
-        marked += bool(m or _BULLET.match(line) or line.lstrip().startswith("{"))
+        marked += bool(m or _BULLET.match(line) or line.lstrip().startswith("{") or one_line)
     if len(items) < 2 or marked < 2:  # lines of prose are sentences, not a card
         return None
     card = Card(items, tail, references)
