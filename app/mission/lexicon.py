@@ -28,6 +28,9 @@ VERBS: dict[str, TaskKind] = {
     "check out": K.inspect, "read": K.inspect, "look closely at": K.inspect, "look": K.inspect,
     **{f"{verb} a {adj}look {prep}": K.inspect for verb in ("take", "have", "get") for adj in (
         "", "quick ", "close ", "closer ", "good ", "careful ", "proper ", "detailed ") for prep in ("at", "over")},
+    **{f"{verb} a {adj}{noun} at": K.inspect for verb in ("take", "have", "get") for adj in ("", "quick ", "good ")
+       for noun in ("peek", "squiz", "gander", "peep")},  # what new writers write (bank8, bank12: "have a peek at")
+    "peek at": K.inspect, "eyeball": K.inspect,
     # photograph
     "photograph": K.photograph, "image": K.photograph, "take pictures of": K.photograph,
     "take photos of": K.photograph, "take photographs of": K.photograph, "take images of": K.photograph,
@@ -42,6 +45,8 @@ VERBS: dict[str, TaskKind] = {
     "take aerial photos of": K.photograph, "take some thermal pictures of": K.photograph,
     "take thermal photos of": K.photograph, "take thermal pictures of": K.photograph,
     "take thermal images of": K.photograph,
+    **{f"{verb} {what} of": K.photograph for verb in ("take", "grab", "get") for what in (
+        "a snap", "some snaps", "a shot", "a quick shot", "some footage", "footage", "a photo", "some pics", "a pic")},
     # scan
     "scan": K.scan, "survey": K.scan, "reconnoitre": K.scan, "reconnoiter": K.scan, "search": K.scan,
     "search for": K.scan, "look for": K.scan, "map": K.scan, "sweep": K.scan, "fly over": K.scan, "overfly": K.scan,

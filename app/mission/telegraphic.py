@@ -18,6 +18,7 @@ from app.mission.lexicon import INSTRUMENTS as LEXICON_INSTRUMENTS
 from app.mission.lexicon import NOMINALS
 from app.mission.lexicon import OPTIONAL_PHRASES as LEXICON_OPTIONAL
 from app.mission.lexicon import TASK_NOUNS as LEXICON_TASK_NOUNS
+from app.mission.lexicon import VERBS as LEXICON_VERBS
 from app.mission.segmentation import match_unit
 from app.mission.tokens import tokenize
 
@@ -149,3 +150,31 @@ def elliptical_tasks(text: str) -> str:
             return m.group(0)
         return f"{m.group('lead')}{m.group('conn')}{kind} "
     return _ELLIPSIS.sub(task, text)
+
+
+#: a request said in the passive: "The evacuation route must be checked too.", "All hatches should be photographed."
+_PASSIVE = re.compile(r"(?P<lead>(?:^|(?<=[.!?;])\s+))(?P<np>(?:the|all|every|both|these|those|this|that|our|each)\s+"
+                      r"[^.;!?,]{1,60}?)\s+(?:must|should|needs?\s+to|has\s+to|have\s+to|ought\s+to|will\s+need\s+to)"
+                      r"\s+(?:also\s+)?be\s+(?:also\s+)?(?P<pp>[a-z]+ed|swept|shot)\b(?P<rest>[^.;!?]*)", re.IGNORECASE)
+_IRREGULAR_PARTICIPLES = {"swept": "sweep", "shot": "shoot"}
+
+
+def _base_verb(participle: str) -> str | None:
+    """The task verb a past participle is of ("checked" -> "check", "mapped" -> "map", "surveyed" -> "survey")."""
+    word = participle.lower()
+    for base in (_IRREGULAR_PARTICIPLES.get(word), word[:-2], word[:-1], word[:-3]):
+        if base and base in LEXICON_VERBS:
+            return base
+    return None
+
+
+def passive_requests(text: str) -> str:
+    """"The evacuation route must be checked too." -> "Check the evacuation route too.": a modal passive whose
+    participle is a task verb's, at the start of a sentence, is the request it words."""
+    def active(m: re.Match) -> str:
+        verb = _base_verb(m.group("pp"))
+        if verb is None:
+            return m.group(0)
+        np = m.group("np")
+        return f"{m.group('lead')}{verb.capitalize()} {np[0].lower()}{np[1:]}{m.group('rest')}"
+    return _PASSIVE.sub(active, text)

@@ -1,0 +1,32 @@
+"""Tasks the readers lost: light verbs new writers use ("have a peek at", "take a snap of") and requests said in
+the passive ("the gatehouse must be checked too"). Every text here is written for this test, none is from a
+bank."""
+
+from __future__ import annotations
+
+from app.mission.rules import RulesInterpreter
+from app.mission.telegraphic import passive_requests
+
+
+def _keys(text: str) -> set[str]:
+    return {f"{t.kind.value}:{t.target_class}" for t in RulesInterpreter().read(text).spec.tasks}
+
+
+def _kinds(text: str) -> list[str]:
+    return [t.kind.value for t in RulesInterpreter().read(text).spec.tasks]
+
+
+def test_peeks_and_snaps_are_inspections_and_photographs():
+    assert _keys("Map the allotments with the lidar and then have a quick peek at the greenhouse roof.") == {
+        "scan:allotment", "inspect:roof"}
+    assert _kinds("Could you read the gas meter, and if possible take a snap of the boiler house?") == [
+        "inspect", "photograph"]
+    assert _keys("Please peek at the drain covers behind the cafe.") == {"inspect:drain_cover"}
+
+
+def test_a_modal_passive_is_the_request_it_words():
+    assert passive_requests("Map the quarry. The haul road must be checked too.") == (
+        "Map the quarry. Check the haul road too.")
+    assert passive_requests("The slipway should also be photographed.") == "Photograph the slipway."
+    assert passive_requests("The road must be closed.") == "The road must be closed."  # no task verb: unchanged
+    assert _kinds("Survey the quarry floor. The haul road must be checked too.") == ["scan", "inspect"]
