@@ -194,11 +194,7 @@ def stay_visits(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
             # "find the drone and hover over it": the finding is the search, the staying the visit after it
             scan_id = _new_id(found_by.id.replace("visit", "scan", 1) if found_by.id.startswith("visit") else
                               f"scan_{found_by.id}", taken)
-            caps = [c for c in (found_by.capabilities or []) if c != "indicator"]
-            if sorted(found_by.capabilities or []) == sorted(infer_capabilities(TaskKind.visit, cls)):
-                caps = []
-            scan = found_by.model_copy(update={"id": scan_id, "kind": TaskKind.scan,
-                                                "capabilities": caps or infer_capabilities(TaskKind.scan, cls)})
+            scan = _as_search(found_by, scan_id)
             taken.discard(found_by.id)
             later = _new_id(f"visit_{cls}", taken)  # what followed the finding follows the visit
             tasks = [t.model_copy(update={"after": [later if a == found_by.id else a for a in t.after],
@@ -222,6 +218,25 @@ def stay_visits(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
     return spec.model_copy(update={"tasks": tasks}), notes
 
 
+#: a pronoun right after the task verb naming again what a search before it found: "find the hiker and drop her a
+#: kit", "find the bag and pick it up", "find the post and photo it" (not "photograph the houses next to it")
+_AGAIN = re.compile(r"^\W*[a-z]+(?:\s+(?:up|down|off|over|out|back))?\s+(?P<pro>him|her|them|it)\b(?!\s*(?:'s|is|was)\b)",
+                    re.IGNORECASE)
+
+
+def _named_again(own: str, before: list[TaskSpec]) -> TaskSpec | None:
+    """The search of the same sentence whose find ``own`` (a task's words) names again by a pronoun object."""
+    m = _AGAIN.search(own)
+    if m is None:
+        return None
+    living = m.group("pro").lower() in {"him", "her"}
+    found = [t for t in before if (t.kind is TaskKind.scan or (t.kind is TaskKind.visit and _FINDING.match(t.source or "")))
+             and (t.target_class in ("person", "animal")) == living]
+    if not found and m.group("pro").lower() == "them":
+        found = [t for t in before if t.kind is TaskKind.scan]
+    return found[-1] if found else None
+
+
 def found_order(spec: MissionSpec, text: str) -> MissionSpec:
     """A task on what another task finds ("photograph any breach you find", "if you spot him, drop a radio") runs
     after the nearest search or inspection before it (module doc); for a pair, its first member does."""
@@ -239,13 +254,14 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
         stop = starts[sentence + 1] if sentence + 1 < len(starts) else len(text)
         own = text[pos:min(end, stop)]
         lead = text[starts[sentence]:pos]
-        if not (_FOUND_IN.search(own) or _FOUND_BEFORE.search(lead)):
-            continue
         finders = [t for p, t in placed[:k] if t.kind in _FINDERS or (t.kind is TaskKind.visit and
                                                                        _FINDING.match(t.source or ""))]
-        if not finders:
+        if _FOUND_IN.search(own) or _FOUND_BEFORE.search(lead):
+            finder = finders[-1] if finders else None
+        else:  # "find the hiker and drop her a kit", "find the bag and pick it up"
+            finder = _named_again(own, [t for p, t in placed[:k] if p >= starts[sentence]])
+        if finder is None:
             continue
-        finder = finders[-1]
         target = task
         if task.pair_with:
             target = next((t for t in spec.tasks if t.id == task.pair_with), task)
@@ -255,5 +271,26 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
         after[target.id].add(finder.id)
     if not add:
         return spec
-    return spec.model_copy(update={"tasks": [t.model_copy(update={"after": [*t.after, add[t.id]]}) if t.id in add
-                                             else t for t in spec.tasks]})
+    tasks = [t.model_copy(update={"after": [*t.after, add[t.id]]}) if t.id in add else t for t in spec.tasks]
+    by_id = {t.id: t for t in tasks}
+    for finder_id in set(add.values()):  # "find the post and photo it": the finding is a search (session-9 ruling)
+        finder = by_id[finder_id]
+        if finder.kind is TaskKind.visit and _FINDING.match(finder.source or ""):
+            taken = {t.id for t in tasks} - {finder.id}
+            scan_id = _new_id(finder.id.replace("visit", "scan", 1) if finder.id.startswith("visit") else
+                              f"scan_{finder.id}", taken)
+            scan = _as_search(finder, scan_id)
+            tasks = [scan if t.id == finder.id else t.model_copy(update={
+                "after": [scan_id if a == finder.id else a for a in t.after],
+                "pair_with": scan_id if t.pair_with == finder.id else t.pair_with}) for t in tasks]
+    return spec.model_copy(update={"tasks": tasks})
+
+
+def _as_search(found_by: TaskSpec, new_id: str) -> TaskSpec:
+    """A finding read as a visit, as the search it is: an instrument named stays, the visit's defaults go."""
+    cls = found_by.target_class
+    caps = [c for c in (found_by.capabilities or []) if c != "indicator"]
+    if sorted(found_by.capabilities or []) == sorted(infer_capabilities(TaskKind.visit, cls)):
+        caps = []
+    return found_by.model_copy(update={"id": new_id, "kind": TaskKind.scan,
+                                       "capabilities": caps or infer_capabilities(TaskKind.scan, cls)})

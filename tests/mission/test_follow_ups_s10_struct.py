@@ -75,3 +75,18 @@ def test_hovering_where_the_uav_waits_is_no_visit():
 def test_staying_with_no_task_before_it_adds_nothing_and_never_fails():
     spec = _spec("Photograph the weir. Stay with it.")
     assert [t.kind for t in spec.tasks] == [TaskKind.photograph]
+
+
+def test_find_it_and_do_something_to_it_is_a_search_then_the_task():
+    spec = _spec("Can you find the dropped toolbag by the pylon and photo it?")
+    keys = _key(spec)
+    scan = next(k for k in keys if k.startswith("scan:"))
+    photo = next(k for k in keys if k.startswith("photograph:"))
+    assert _after(spec, photo) == [scan]
+    spec = _spec("Search the heath for the lost orienteer and drop her a foil blanket.")
+    assert _after(spec, "deliver:person") == ["scan:person"]
+
+
+def test_a_pronoun_that_anchors_a_place_orders_nothing():
+    spec = _spec("Map the fire front with the thermal camera and photograph the sheds closest to it.")
+    assert all(not t.after for t in spec.tasks)
