@@ -230,10 +230,11 @@ def _named_again(own: str, before: list[TaskSpec]) -> TaskSpec | None:
     if m is None:
         return None
     living = m.group("pro").lower() in {"him", "her"}
-    found = [t for t in before if (t.kind is TaskKind.scan or (t.kind is TaskKind.visit and _FINDING.match(t.source or "")))
-             and (t.target_class in ("person", "animal")) == living]
+    seeks = [t for t in before if _FINDING.match(t.source or "") or (t.kind is TaskKind.scan and re.search(
+        r"\bfor\b", t.source or "", re.IGNORECASE))]  # a search for something, not "map the posts and inspect them"
+    found = [t for t in seeks if (t.target_class in ("person", "animal")) == living]
     if not found and m.group("pro").lower() == "them":
-        found = [t for t in before if t.kind is TaskKind.scan]
+        found = seeks
     return found[-1] if found else None
 
 

@@ -68,7 +68,7 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
-from app.mission.telegraphic import as_imperative, elliptical_tasks, passive_requests
+from app.mission.telegraphic import as_imperative, each_as_them, elliptical_tasks, passive_requests
 from app.mission.tidy import runs_after, tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
@@ -294,6 +294,7 @@ class RulesInterpreter:
         text = _DASH_REQUEST.sub(". ", text)  # "the snow fence is buckling - can you look at it": two sentences
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
         text = passive_requests(text)  # "The evacuation route must be checked too.": the request it words
+        text = each_as_them(text)  # "take a few photos of each": of the things named before
         text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
         text = _HYPHEN_VERB.sub(r"\g<lead>\g<verb>", text)  # "could one of you grid-search the forest": the verb is its head
         text = _POSTPOSED_AFTER.sub(r"\g<join> then \g<body>", text)  # "A and B, and map C afterwards" -> "and then map C"

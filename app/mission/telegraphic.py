@@ -178,3 +178,15 @@ def passive_requests(text: str) -> str:
         np = m.group("np")
         return f"{m.group('lead')}{verb.capitalize()} {np[0].lower()}{np[1:]}{m.group('rest')}"
     return _PASSIVE.sub(active, text)
+
+
+#: "take a few photos of each", "photograph each one, then ...": "each" standing for the things named before it
+_EACH_ALONE = re.compile(r"\b(?P<pre>of|to|for|" + "|".join(sorted((re.escape(v) for v in LEXICON_VERBS if " " not in v),
+                                                              key=len, reverse=True)) + r")\s+each(?:\s+one)?"
+                         r"(?=\s*(?:[,.;!?)]|$|\band\b|\bthen\b|\bwith\b|\bif\b|\bplease\b))", re.IGNORECASE)
+
+
+def each_as_them(text: str) -> str:
+    """"assess the damaged structures and take a few photos of each" -> "... photos of them": a bare "each" after
+    a task verb or "of" / "to" is the pronoun of the things before it, which the readers resolve."""
+    return _EACH_ALONE.sub(lambda m: f"{m.group('pre')} them", text)

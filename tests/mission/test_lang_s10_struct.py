@@ -30,3 +30,12 @@ def test_a_modal_passive_is_the_request_it_words():
     assert passive_requests("The slipway should also be photographed.") == "Photograph the slipway."
     assert passive_requests("The road must be closed.") == "The road must be closed."  # no task verb: unchanged
     assert _kinds("Survey the quarry floor. The haul road must be checked too.") == ["scan", "inspect"]
+
+
+def test_a_bare_each_stands_for_the_things_named_before_it():
+    from app.mission.telegraphic import each_as_them
+    assert each_as_them("Inspect the gates and take a few photos of each.") == (
+        "Inspect the gates and take a few photos of them.")
+    assert each_as_them("Photograph each one from 10 m.") == "Photograph each one from 10 m."  # a standoff follows
+    assert _kinds("Check the flood barriers along the quay and take some photos of each, thanks") == [
+        "inspect", "photograph"]
