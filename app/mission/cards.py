@@ -397,6 +397,8 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
         body = m.group(1).replace("_", " ") + body[m.end():]
     body = re.sub(r"\s*\(\s*[x×](\d{1,3})\s*\)", r" x\1", body)  # "culvert headwalls (x2)"
     body = _TIME_WINDOW.sub(" ", body)  # "19:00-21:00", "0600-0800 hrs": when, not what
+    body = re.sub(r"^(\s*[A-Za-z]+)\s+(?:tgt|target|obj|object)\s*:\s*", r"\1 ", body, flags=re.IGNORECASE)  # "SUPPRESS tgt: X"
+    body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]\s*", "collect water at ", body, flags=re.IGNORECASE)
     inner = re.search(r"\s*\(([A-Za-z ]{2,20})\)(?=\s+for\s)", body)  # "scan deck soffit (lidar) for spalling"
     if inner and _sensor(inner.group(1)):
         body = f"{body[:inner.start()]}{body[inner.end():]} with {_sensor(inner.group(1))}"
@@ -429,7 +431,7 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     body = re.sub(r"\b(\d+(?:\.\d+)?)m\b", r"\1 m", body)  # "standoff 8m", "30m"
     body = _sought(body)
     body = _multiplier(body)
-    body = re.sub(r"\s+\+\s+", " and ", body)  # "VISIT + MARK located persons"
+    body = re.sub(r"\s+\+\s+|(?<=[A-Za-z])\+(?=[A-Za-z])", " and ", body)  # "VISIT + MARK located persons", "visit+mark"
     body = re.sub(r",\s*(?:optional|if time)\s*(?=[,;]|$)", ", if time permits", body, flags=re.IGNORECASE)
     if sensor:
         body = f"{body.strip(' ,;')} with {sensor}"
@@ -663,21 +665,35 @@ def _table(raw: list[str]) -> tuple[list[str], list[str]]:
 _INLINE_LABEL = re.compile(r"\s+(?=\((?:\d{1,2}|[a-hA-H]|i{1,3}|iv|v)\)\s|\[[A-Za-z-]{2,8}\]\s)")
 #: "THEN PHOTO nacelle": the item follows the one before
 _THEN = re.compile(r"^\s*(?:then|and\s+then|next|after\s+that)\b\s*[:,-]?\s*", re.IGNORECASE)
+#: a line that opens with a task word in capitals ("SCAN surface emissions, cap zone B", "OBJ: survivor search",
+#: "THEN: visit+mark each"): one task to a line, as a label would mark it
+_CAPS_TASK = re.compile(r"^\s*(?:(?-i:[A-Z]{2,10})\s*:\s*)?(?P<w>(?-i:[A-Z]{3,12}))\b(?!\s*:)")
 #: a segment that is a field of the item before it: "sensor: zoom", "standoff: 20 m", "qual=dry", "optional"
 _ITEM_FIELD = re.compile(r"^\s*(?:(?:sensor|sens|cam|camera|payload|kit|standoff|stand-off|dist|distance|range|qual|filter|"
                          r"state|cond|pri|prio|priority)\s*[:=]|(?:opt|optional|if time|urgent|asap)\s*$)", re.IGNORECASE)
+
+
+def _caps_task(line: str) -> bool:
+    key = re.match(r"^\s*(?:obj|objective|task|then)\s*:\s*(?=\S)", line, re.IGNORECASE)
+    if key:
+        return _opens_task(line[key.end():])
+    m = _CAPS_TASK.match(line)
+    return bool(m) and _task_word(m.group("w"))
 
 
 def _field_of_item(segment: str) -> bool:
     return bool(_ITEM_FIELD.match(segment)) and not re.search(r"\ball\b|\(\s*\w+\s*\)\s*$", segment, re.IGNORECASE)
 
 
-def _fields_to_items(segments: list[str]) -> list[str]:
-    """A one-line work order's segments, each field that belongs to the item before it ("| INSP tower | sensor: zoom |
-    standoff: 20 m |") joined to that item as a column of it."""
+def _fields_to_items(segments: list[str], lines: bool = False) -> list[str]:
+    """A work order's segments (or ``lines``), each field that belongs to the item before it ("| INSP tower | sensor:
+    zoom | standoff: 20 m |") joined to that item as a column of it. On lines, a priority or standoff line stays
+    card-wide ("distance: 25 m min" under the last item)."""
     out: list[str] = []
     for segment in segments:
-        if out and _field_of_item(segment) and _opens_task(_THEN.sub("", _LABEL.sub("", out[-1], 1), 1)):
+        if lines and (_CARD_STANDOFF.match(segment) or _CARD_PRIORITY.match(segment)):
+            out.append(segment)
+        elif out and _field_of_item(segment) and _opens_task(_THEN.sub("", _LABEL.sub("", out[-1], 1), 1)):
             out[-1] = f"{out[-1]}, {segment}"
         else:
             out.append(segment)
@@ -702,6 +718,9 @@ def task_card(text: str) -> Card | None:
     the text is not laid out so. At least two lines must be items with a task word."""
     lines, header = _table([ln.rstrip() for ln in text.splitlines() if ln.strip()])
     lines = [ln.strip() for ln in lines]
+    if len(lines) >= 2:  # "SENSOR: IR" under an item is a field of it; "RTB on completion. No-fly: smoke." two notes
+        lines = _fields_to_items([p.strip() for ln in lines for p in (
+            re.split(r"(?<=[a-z])\.\s+(?=[A-Z])", ln) if not _LABEL.match(ln) else [ln]) if p.strip()], lines=True)
     one_line = False
     if len(lines) < 2:
         segments = [s.strip() for s in _SEGMENT.split(text) if s and s.strip()]
@@ -742,6 +761,7 @@ def task_card(text: str) -> Card | None:
             body = line[m.end():]
         elif _BULLET.match(line):
             body = _BULLET.sub("", line, 1)
+        body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]\s*", "collect water at ", body, flags=re.IGNORECASE)
         if _AVOID_KEY.match(body) or _END_KEY.match(body):
             note = _tail_line(body)
             if note:
@@ -764,6 +784,7 @@ def task_card(text: str) -> Card | None:
         if not items and not m and not _BULLET.match(line) and k == 0 and len(lines) > 2 and re.search(r"\d", line):
             references.append(line)  # "SAR TASKING 44-B" may hold a task word ("TASKING") but is the title
             continue
+        body = re.sub(r"^\s*(?:obj|objective|task|job|op)\s*:\s*", "", body, flags=re.IGNORECASE)  # "OBJ: survivor search"
         then = _THEN.match(body)
         if then and items:  # "| THEN PHOTO nacelle |": after the item before
             body = body[then.end():]
@@ -774,10 +795,15 @@ def task_card(text: str) -> Card | None:
         items.append(Item(label if m else None, len(items) + 1, words, refs, same, source=line,
                           fallbacks=[head] if head and head != words else [], priority=notes.priority,
                           optional=notes.optional, standoff=notes.standoff))
-        marked += bool(m or _BULLET.match(line) or line.lstrip().startswith("{") or one_line)
+        marked += bool(m or _BULLET.match(line) or line.lstrip().startswith("{") or one_line or _caps_task(line))
     if len(items) < 2 or marked < 2:  # lines of prose are sentences, not a card
         return None
     card = Card(items, tail, references)
+    for k, item in enumerate(items):  # "THEN: visit+mark each", "drop beacon to each": the people the search before found
+        if k and _people(items[k - 1].text) and _kind(items[k - 1].text) == "scan" and re.search(
+                r"\b(?:each|them|all|contacts|finds)\s*$", item.text, re.IGNORECASE):
+            item.text = re.sub(r"\b(?:each|them|all|contacts|finds)\s*$", "each person", item.text, flags=re.IGNORECASE)
+            item.refs.append(items[k - 1].label or str(items[k - 1].ordinal))
     for item in items:  # "DROP liferaft -> OBJ A contacts", "med kit to OBJ1 finds": what an earlier item found
         m = _FINDS_OF.search(item.source)
         earlier = card.resolve(m.group("ref")) if m else None

@@ -78,3 +78,31 @@ def test_a_time_window_and_a_sensor_column_are_notes_not_words_of_the_place():
 
 def test_prose_with_pipes_but_one_task_is_no_card():
     assert task_card("Please inspect the gate | thanks | cheers") is None
+
+
+def test_lines_opening_with_a_task_word_in_capitals_are_a_card_without_labels():
+    spec = _spec("SITE NOTE 12\nSCAN roof membrane, block C, thermal\nPHOTO wet patches, after SCAN\nAVOID smoke\nRTB")
+    tasks = _by_kind(spec)
+    assert set(tasks) == {"scan", "photograph"} and tasks["photograph"].after == [tasks["scan"].id]
+    assert spec.avoid == ["smoke"]
+
+
+def test_keyed_lines_a_sensor_line_and_then_each_of_the_found():
+    spec = _spec("CARD 5\nOBJ: casualty search, zone=car park\nSENSOR: IR\nTHEN: visit+mark each\nNO-FLY: smoke")
+    tasks = _by_kind(spec)
+    assert tasks["scan"].target_class == "person" and "thermal_camera" in (tasks["scan"].capabilities or [])
+    assert tasks["visit"].target_class == "person" and tasks["visit"].after == [tasks["scan"].id]
+    assert spec.avoid == ["smoke"]
+
+
+def test_a_water_source_line_pairs_with_the_suppression_and_a_note_line_holds_two_notes():
+    spec = _spec("FIRE CARD 3\n[1] WATER   src: Mill Pond\n[2] SUPPRESS tgt: fire in sector 4\n"
+                 "RTB on completion. No-fly: smoke.")
+    tasks = _by_kind(spec)
+    assert tasks["suppress"].pair_with == tasks["collect_water"].id
+    assert spec.avoid == ["smoke"] and spec.return_home is True
+
+
+def test_a_card_wide_distance_line_under_the_last_item_stays_card_wide():
+    spec = _spec("ORDER 8\n  step A - scan the chimneys\n  step B - photo the flue caps, after A\ndistance: 15 m min")
+    assert all(t.standoff_m == 15 for t in spec.tasks)
