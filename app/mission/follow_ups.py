@@ -295,3 +295,30 @@ def _as_search(found_by: TaskSpec, new_id: str) -> TaskSpec:
         caps = []
     return found_by.model_copy(update={"id": new_id, "kind": TaskKind.scan,
                                        "capabilities": caps or infer_capabilities(TaskKind.scan, cls)})
+
+
+#: not coming back, said anywhere (also inside a clause the readers drop as context: "It has to stay open tonight,
+#: so don't come back until the sheriff calls it", "..., and don't come home until the morning shift takes over?")
+_NO_RETURN = re.compile(r"\b(?:don'?t|do\s+not|dont|no\s+need\s+to|never)\s+(?:come|fly|head|go)\s+(?:back|home)\b|"
+                        r"\b(?:don'?t|do\s+not|dont)\s+(?:return|rtb)\b|\bno\s+(?:rtb|return)\b|"
+                        r"\b(?:stay|remain|wait|hold)\s+(?:on|at)\s+the\s+[a-z]+(?:\s+[a-z]+)?\s+(?:afterwards?|after)\b|"
+                        r"\bwait\s+overhead\b", re.IGNORECASE)
+#: coming back said after staying: "hover over it till the tech walks out to it, then come home"
+_THEN_HOME = re.compile(r"\b(?:then|and\s+then|and)\s+(?:come|fly|head|go)\s+(?:straight\s+)?(?:back|home)\b|"
+                        r"\bthen\s+(?:return|rtb)\b", re.IGNORECASE)
+_STAYING = re.compile(r"\b(?:hover|stay|remain|hold|loiter|wait|orbit|circle)\w*\b", re.IGNORECASE)
+
+
+def home_words(spec: MissionSpec, text: str) -> MissionSpec:
+    """The end of the flight as the words say it where the readers lost it: a "don't come back" in a clause read as
+    context, "stay on the pad afterwards", "wait overhead" (no return); "..., then come home" after staying (return:
+    the last word on it wins)."""
+    home = spec.return_home
+    no = list(_NO_RETURN.finditer(text))
+    back = [m for m in _THEN_HOME.finditer(text) if not re.search(r"\b(?:don'?t|not|no|never)\s*$", text[:m.start()])]
+    last_stay = max((m.end() for m in _STAYING.finditer(text)), default=-1)
+    if home and no and not any(m.start() > no[-1].end() for m in back):
+        home = False
+    elif not home and back and back[-1].start() > last_stay >= 0 and not any(m.start() > back[-1].start() for m in no):
+        home = True
+    return spec if home == spec.return_home else spec.model_copy(update={"return_home": home})

@@ -22,7 +22,7 @@ from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
 from app.mission.card_reading import read_card
 from app.mission.cards import task_card
-from app.mission.follow_ups import found_order, stay_visits
+from app.mission.follow_ups import found_order, home_words, stay_visits
 from app.mission.modifiers import object_segments, read_modifiers
 from app.mission.naming import normalise_label
 from app.mission.phrases import (
@@ -332,6 +332,7 @@ class RulesInterpreter:
         reading.spec = _finding_is_searching(reading.spec, text)
         reading.spec, stays = stay_visits(reading.spec, text)
         reading.spec = found_order(reading.spec, text)
+        reading.spec = home_words(reading.spec, text)
         reading.warnings.extend(stays)
         reading.spec, wished = _wishes_as_context(reading.spec, text)
         reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)

@@ -90,3 +90,13 @@ def test_find_it_and_do_something_to_it_is_a_search_then_the_task():
 def test_a_pronoun_that_anchors_a_place_orders_nothing():
     spec = _spec("Map the fire front with the thermal camera and photograph the sheds closest to it.")
     assert all(not t.after for t in spec.tasks)
+
+
+def test_the_end_of_the_flight_as_the_last_words_on_it_say():
+    assert _spec("Patrol the coast road. It must stay clear tonight, so don't come back until the police call it."
+                 ).return_home is False
+    assert _spec("Inspect the mast. Then photograph the dish. Stay on the roof afterwards, we need you later."
+                 ).return_home is False
+    assert _spec("Find the lost phone near the bandstand and hover over it till the owner walks over, then come home."
+                 ).return_home is True
+    assert _spec("Inspect the mast and don't come back, then photograph the dish.").return_home is False
