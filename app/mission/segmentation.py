@@ -278,6 +278,9 @@ _OPENERS = frozenset({
     "folks", "team", "guys", "everyone", "all", "yes", "yeah", "oh", "sorry", "and", "also", "then", "now", "first",
     "next", "just", "quick", "one", "urgent", "update", ",", ":", "-", "!", "ta", "cheers", "thanks", "thank",
     "lovely", "great", "brilliant", "cool", "(", ")",
+    # interjections new writers open with ("ugh, starlings are back", "lol the otters ...", "omg ...", "jk")
+    "ugh", "lol", "omg", "jk", "argh", "ah", "um", "erm", "hmm", "phew", "wow", "yikes", "oops", "heya", "sheesh",
+    "welp", "btw", "fyi", "haha", "lmao",
 })
 _SUBJECTS = frozenset({"i", "we", "he", "she", "they", "it", "there", "this", "that", "these", "those", "here", "you",
                        "my", "our", "his", "her", "their", "its", "your", "what", "who", "nobody", "someone"})
@@ -317,8 +320,10 @@ def _opens_request(toks: list[Tok]) -> bool:
         return False
     if w in lexicon.DETERMINERS or w in _SUBJECTS or not w.isalpha() or toks[i].orig.isupper():
         return False
-    if not classes:
-        return True
+    if not classes:  # a word no dictionary knows is the action before its object ("wangle the thingamajigs"), not
+        # before an adverb or a verb ("aftershock just hit": a statement)
+        return nxt is None or nxt in lexicon.DETERMINERS or nxt in {"it", "them", "him", "her", "all", "every", "each"} or (
+            not word_classes(nxt) & {"ADV", "VERB", "AUX"})
     if "VERB" not in classes:
         return False
     if classes & {"NOUN", "ADJ", "PROPN"}:  # "Man overboard": a noun unless an object follows ("sort the whatsits")

@@ -39,3 +39,11 @@ def test_a_bare_each_stands_for_the_things_named_before_it():
     assert each_as_them("Photograph each one from 10 m.") == "Photograph each one from 10 m."  # a standoff follows
     assert _kinds("Check the flood barriers along the quay and take some photos of each, thanks") == [
         "inspect", "photograph"]
+
+
+def test_an_opening_interjection_or_a_statement_with_an_unknown_noun_is_context_not_a_refusal():
+    from app.mission.segmentation import is_request
+    assert not is_request("ugh, the gulls are back.") and not is_request("Hi team, landslip just hit.")
+    assert not is_request("lol the goats have eaten the fence again.")
+    assert is_request("wangle the thingamajigs")  # an unknown word before its object may be the action
+    assert _kinds("omg the van got stuck lol. can u photograph the gate at the depot? ta") == ["photograph"]
