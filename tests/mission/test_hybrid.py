@@ -26,7 +26,9 @@ def server() -> Iterator[FakeServer]:
     yield from serve()
 
 
-PASSIVE = "The roof of the depot should be photographed."  # the rules refuse this construction
+# the rules refuse this construction (a modal passive, "The roof of the depot should be photographed.", is read by
+# the rules since session 10; "is to be" is not)
+PASSIVE = "The roof of the depot is to be photographed."
 ROOF = {"tasks": [{"id": "photograph_roof", "kind": "photograph", "target_class": "roof"}], "avoid": [],
         "return_home": True}
 
@@ -148,7 +150,7 @@ def test_token_accounting_over_sentences_and_retries(server):
         (200, chat(json.dumps(wants), prompt=310, completion=28), 0),
     ]
     h = hybrid(server, max_retries=1)
-    spec = h.interpret(f"Inspect the bridge. {PASSIVE} The silo must be inspected.")
+    spec = h.interpret(f"Inspect the bridge. {PASSIVE} The silo is to be inspected.")
     assert keys(spec) == ["inspect:bridge", "inspect:silo", "photograph:roof"]
     usage = h.usage()
     assert (usage["calls"], usage["prompt_tokens"], usage["completion_tokens"], usage["total_tokens"]) == (
