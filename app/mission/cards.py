@@ -29,12 +29,14 @@ _LABEL = re.compile(
     r"^\s*(?:(?:-+>|>>|[-*•>])\s*(?=\S)|\[\s?\]\s*)?"
     r"(?:\[(?P<br>\w{1,3})\]|\((?P<pa>\w{1,3})\)|#\s?(?P<ha>\d{1,3})"
     r"|(?P<wd>item|step|task|phase|job|no\.?|line|stage|op)\s*(?P<wn>[A-Za-z]?\d{1,3}\b|(?<=\s)[A-Za-z]\b)"
-    r"|(?P<tn>T-?\d{1,2})\b|(?P<nu>\d{1,3})(?:[.)]|\b)|(?P<le>[A-Ha-h])[.):]|(?P<lc>(?-i:[A-H]))(?=\s{2,}\S))"
-    r"\s*[:.)|-]?\s*", re.IGNORECASE)
+    r"|(?P<tn>T-?\d{1,2})\b|(?P<nu>\d{1,3})(?:[.)]|\b)|(?P<le>[A-Ha-h])[.):]|(?P<lc>(?-i:[A-H]))(?=\s{2,}\S)"
+    # any other code a writer numbers items with: "SEQ 1", "op.10", "Q1.", "F1", "A1", "OBJ-1", "OBJ A:", "ACTION 2 :="
+    r"|(?P<gn>(?-i:[A-Za-z]{1,6})(?:\s|\.|-)?\d{1,3}(?-i:[a-z])?|(?-i:[A-Z]{2,6})\s(?-i:[A-Z]))(?=\s*[:.)|=-]|\s))"
+    r"\s*:?=?\s*[:.)|-]?\s*", re.IGNORECASE)
 _BULLET = re.compile(r"^\s*(?:-+>|>>|[-*•>]|\[\s?\])\s+")
 #: "KEY: value" lines that say what to avoid or how the flight ends
 _AVOID_KEY = re.compile(r"^\s*(?:no[- ]?fly(?:\s+zones?)?|nfz|avoid(?:ance)?|keep[- ]out|exclusions?|hazards?|"
-                        r"restrictions?|constraints?)\s*[:=-]\s*", re.IGNORECASE)
+                        r"restrictions?|constraints?)\s*[:=-]\s*|^\s*(?:nfz|no[- ]fly)\s+(?=\w)", re.IGNORECASE)
 _END_KEY = re.compile(r"^\s*(?:return|ret|rtn|rtb|rth|end|finish|recovery|recover|home|on completion|after completion|"
                       r"completion)\s*[:=-]\s*", re.IGNORECASE)
 _NONE = re.compile(r"^\s*(?:none|nil|n/?a|-)\s*[.;]?\s*", re.IGNORECASE)
@@ -42,7 +44,8 @@ _YES = re.compile(r"^\s*(?:yes|y|true|base|home(?:\s+\w+)?|dock|launch(?:\s+\w+)
                   re.IGNORECASE)
 #: an order between items by label, with its brackets: "(after 1)", "after item 1", "after #1", "after T2",
 #: "after 1 & 2", "after phase 1", "after step 2", "after A", "after visit"
-_REF = r"(?:(?:item|step|task|phase|job|line|stage|no\.?)\s*)?(?:#\s?|\[)?(?:[A-Za-z]?\d{1,3}|[A-Za-z]{1,10})\]?"
+_REF = (r"(?:(?:item|step|task|phase|job|line|stage|no\.?)\s*|[A-Za-z]{2,6}(?:\s|\.|-)(?=\d|[A-Z]\b))?(?:#\s?|\[)?"
+        r"(?:[A-Za-z]{0,4}\d{1,3}|[A-Za-z]{1,10})\]?")
 _AFTER = re.compile(rf"[,;]?\s*\(?\s*\b(?:only\s+)?after(?:\s*[:=]\s*|\s+)(?P<refs>{_REF}(?:\s*(?:&|and|,|\+|/)\s*{_REF})*)"
                     rf"(?=\s*[),;]|\s*$)\s*\)?", re.IGNORECASE)
 #: "found in [1]", "located in 2", "from [1]": the things an earlier item found, so this item comes after it
@@ -61,6 +64,8 @@ _NOTE_BRACKET = re.compile(r"\s*\(([^()]*\b(?:priority|urgent|asap|optional|if t
                            r"\d+\s?m)\b[^()]*)\)\s*,?", re.IGNORECASE)
 #: a range of ids written before the noun it selects: "PATROL J13-J15 carriageway", "INSPECT 3-6 bays"
 _RANGE_FIRST = re.compile(r"^(\s*[A-Za-z]+\s+)([A-Z]{0,2}\d{1,4}\s*(?:-|–|to)\s*[A-Z]{0,2}\d{1,4})\s+([a-z][a-z-]*\b)")
+#: a time window in a column: "19:00-21:00", "0600-0800", "06:00 to 08:00 hrs"
+_TIME_WINDOW = re.compile(r"[,;]?\s*\b\d{1,2}:?\d{2}\s*(?:-|–|to)\s*\d{1,2}:?\d{2}(?:\s*(?:hrs|h|hours))?\b", re.IGNORECASE)
 #: "hotspots x4", "missing walkers x2": a count written after the things
 _MULTIPLIER = re.compile(r"\s+[x×](\d{1,3})\b")
 #: what separates the items of a work order written on one line: " | ", " // ", " :: ", " >> ", " / ", "} ; {"
@@ -101,7 +106,8 @@ _KEY_ROLES = {"op": "verb", "action": "verb", "task": "verb", "do": "verb",
               "where": "place", "sector": "place", "at": "place",
               "sens": "sensor", "sensor": "sensor", "sensors": "sensor", "cam": "sensor", "camera": "sensor",
               "filter": "state", "state": "state", "cond": "state", "kit": "drop", "payload": "drop",
-              "note": "note", "notes": "note", "after": "ref", "dep": "ref", "deps": "ref", "depends": "ref"}
+              "note": "note", "notes": "note", "after": "ref", "dep": "ref", "deps": "ref", "depends": "ref",
+              "find": "sought", "seek": "sought", "for": "sought", "look": "sought"}
 #: sensors as writers shorten them
 _SENSOR_WORDS = {"ms": "multispectral", "multispec": "multispectral", "msi": "multispectral", "eo": "camera",
                  "rgb": "camera", "cam": "camera", "lidar": "lidar", "flir": "thermal", "ir": "thermal"}
@@ -156,7 +162,7 @@ def _fields(body: str) -> tuple[str, _Notes]:
         for m in pattern.finditer(body):
             notes.refs.extend(r for r in re.split(r"\s*(?:&|and|,|\+|/)\s*", m.group("refs")) if r.strip())
         body = pattern.sub(" ", body)
-    keyed = {role: [] for role in ("verb", "object", "place", "sensor", "state", "note")}
+    keyed = {role: [] for role in ("verb", "object", "place", "sensor", "state", "note", "sought")}
 
     def key(m: re.Match) -> str:
         role = _KEY_ROLES.get(m.group("k").lower())
@@ -171,9 +177,14 @@ def _fields(body: str) -> tuple[str, _Notes]:
     if re.search(r"\w=\w|[{]", body) or len(_KEYED.findall(body)) >= 2:
         body = _KEYED.sub(key, re.sub(r"[{}]", " ", body))
         head = " ".join(keyed["verb"]) or ""
-        words = [head, body.strip(" ,;")] if head else [body.strip(" ,;")]
+        rest = body.strip(" ,;")
+        if keyed["object"] and not keyed["sought"] and _kind(head or rest) == "scan" and len(
+                re.findall(r"[A-Za-z]+", rest)) > (0 if head else 1):
+            keyed["sought"], keyed["object"] = keyed["object"], []  # "thermal survey: yard, target=hot joints"
+        words = [head, rest] if head else [rest]
         words += [" ".join(keyed["state"] + keyed["object"])]
         words += [f"in {p}" for p in keyed["place"]]
+        words += [f"for {' '.join(keyed['sought'])}"] if keyed["sought"] else []
         sensors = [_sensor(v) or v for v in keyed["sensor"]]
         if sensors:
             words.append(f"with {' and '.join(sensors)}")
@@ -186,6 +197,7 @@ def _key(label: str) -> str:
     """"#01", "[1]", "item 1", "T1" -> one spelling of the label: "1", "t1"; a letter in lower case."""
     label = re.sub(r"^(?:item|step|task|phase|job|line|stage|op|no\.?)\s*", "", label.strip().strip("#[]() "),
                    flags=re.IGNORECASE)
+    label = re.sub(r"^[A-Za-z]{2,6}(?:\s+|\.|-)(?=\w)", "", label)  # "SEQ 1", "op.10", "OBJ-1", "OBJ A": the code
     label = label.lower().strip("#[]() ").replace("-", "")  # "T-1" is "t1"
     return label.lstrip("0") or label
 
@@ -242,6 +254,9 @@ class Card:
         return None
 
 
+#: the things an earlier item found, named by its label: "OBJ A contacts", "T1 finds", "[1] hits"
+_FINDS_OF = re.compile(rf"(?<=\s)(?P<ref>{_REF})\s+(?P<w>contacts?|finds?|hits?|detections?|targets?|positions?|locations?)\b",
+                       re.IGNORECASE)
 #: a line that states an order over labels: "B after A", "(a) before (b)", "seq T1>T2>T3", "Order: 1 > 3", "T1>T2"
 _LBL = r"(?:\(?[A-Za-z]?\d{1,2}\)?|\(?[A-Ha-h]\)?|(?:task|item|step)\s+\w{1,3})"
 _PAIR_ORDER = re.compile(rf"^\s*({_LBL})\s+(after|before)\s+({_LBL})\s*[.;]?\s*$", re.IGNORECASE)
@@ -278,7 +293,17 @@ def _shortened(word: str) -> str | None:
     if not 3 <= len(word) <= 8 or not word.isalpha() or word in _TASK_WORDS or word in _english():
         return None
     longer = [v for v in _ONE_WORD_VERBS if v.startswith(word)]
-    return longer[0] if len(longer) == 1 else None
+    if longer:  # "deliv", "phot" (photo, photograph): the verbs it begins, of one task kind
+        return longer[0] if len({lexicon.VERBS[v] for v in longer}) == 1 else None
+    # a shortening by its consonants ("DLVR", "INSP", "PHOT", "SRVY", "PTRL"): its letters in order in the verbs of
+    # exactly one task kind, from the first letter
+    kept = [v for v in _ONE_WORD_VERBS if len(word) >= 4 and v[0] == word[0] and _in_order(word, v)]
+    return kept[0] if kept and len({lexicon.VERBS[v] for v in kept}) == 1 else None
+
+
+def _in_order(letters: str, word: str) -> bool:
+    rest = iter(word)
+    return all(c in rest for c in letters)
 
 
 def _opens_task(text: str) -> bool:
@@ -371,6 +396,15 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     if m and m.group(1).lower().replace("_", " ") in lexicon.VERBS:
         body = m.group(1).replace("_", " ") + body[m.end():]
     body = re.sub(r"\s*\(\s*[x×](\d{1,3})\s*\)", r" x\1", body)  # "culvert headwalls (x2)"
+    body = _TIME_WINDOW.sub(" ", body)  # "19:00-21:00", "0600-0800 hrs": when, not what
+    body = re.sub(r"^(\s*[A-Za-z]+)\s+(?:tgt|target|obj|object)\s*:\s*", r"\1 ", body, flags=re.IGNORECASE)  # "SUPPRESS tgt: X"
+    body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]\s*", "collect water at ", body, flags=re.IGNORECASE)
+    inner = re.search(r"\s*\(([A-Za-z ]{2,20})\)(?=\s+for\s)", body)  # "scan deck soffit (lidar) for spalling"
+    if inner and _sensor(inner.group(1)):
+        body = f"{body[:inner.start()]}{body[inner.end():]} with {_sensor(inner.group(1))}"
+    body = re.sub(r"(?:(?<=,)|(?<=\s{2}))\s*([A-Za-z][A-Za-z ]{0,20}?)\s*(?=,|$)",  # "..., IR, ...": a sensor field
+                  lambda f: f" with {_sensor(f.group(1))}" if _sensor(f.group(1)) and not _task_word(f.group(1))
+                  else f.group(0), body)
     body = _verb_form(re.sub(r"^\s*\{(.*)\}\s*$", r"\1", body))  # "{op: scan, tgt: road}": a record of fields
     body, _, sensor = body.partition(_LATER_SENSOR)
     body, notes = _fields(body)
@@ -397,7 +431,7 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     body = re.sub(r"\b(\d+(?:\.\d+)?)m\b", r"\1 m", body)  # "standoff 8m", "30m"
     body = _sought(body)
     body = _multiplier(body)
-    body = re.sub(r"\s+\+\s+", " and ", body)  # "VISIT + MARK located persons"
+    body = re.sub(r"\s+\+\s+|(?<=[A-Za-z])\+(?=[A-Za-z])", " and ", body)  # "VISIT + MARK located persons", "visit+mark"
     body = re.sub(r",\s*(?:optional|if time)\s*(?=[,;]|$)", ", if time permits", body, flags=re.IGNORECASE)
     if sensor:
         body = f"{body.strip(' ,;')} with {sensor}"
@@ -424,7 +458,8 @@ def _without_codes(body: str) -> str:
             return m.group(0)
         return ""
 
-    return re.sub(r"\s*,\s*(?=,|$)", "", _CODE.sub(drop, body))
+    body = re.sub(r"\s*,\s*(?=,|$)", "", _CODE.sub(drop, body))
+    return re.sub(r"\s+(?:at|on|in|near|by|of|from|to)\s*(?=,|;|$)", "", body)  # "to the crew at TP-35": the code gone
 
 
 def _multiplier(body: str) -> str:
@@ -515,7 +550,7 @@ def _tail_line(line: str) -> str | None:
         rest = line[m.end():].strip()
         if not rest or _YES.match(rest):
             return "Return to base"
-        if re.match(r"^\s*(?:no|n|false)\s*\.?\s*$", rest, re.IGNORECASE) or _STAYS.search(rest):
+        if re.match(r"^\s*(?:no|n|false|negative|neg|nil)\b", rest, re.IGNORECASE) or _STAYS.search(rest):
             return "Do not return"
         return rest
     if _STAYS.search(line):
@@ -533,7 +568,8 @@ _CARD_PRIORITY = re.compile(rf"^\s*(?:(?:pri|prio|priority)\s*[:=]?\s*(?P<labels
                             rf"(?P<level>{_LEVEL})|(?P<one>{_LBL})\s+(?P<lvl>{_LEVEL})\s*(?:pri|prio|priority)?)"
                             rf"\s*\.?\s*$", re.IGNORECASE)
 _CARD_STANDOFF = re.compile(r"^\s*(?:dist(?:ance)?|stand-?off|min(?:imum)?\s+dist(?:ance)?|range)\s*[:=]?\s*"
-                            r"(?P<m>\d{1,3}(?:\.\d)?)\s?m\b(?:\s*(?:min(?:imum)?|off|away))?\s*\.?\s*$", re.IGNORECASE)
+                            r"(?P<m>\d{1,3}(?:\.\d)?)\s?m\b(?:\s*(?:min(?:imum)?|off|away))?(?:\s*(?:all|every|each)(?:\s+items?)?)?"
+                            r"\s*\.?\s*$", re.IGNORECASE)
 #: a line that orders every item as listed ("all sequential", "ORDER: 1,2,3 sequential", "order strict") or none
 _ALL_IN_ORDER = re.compile(r"^\s*(?:(?:seq(?:uence)?|order)\s*[:=]?\s*(?:[\w,> ]*\s)?(?:strict|sequential|in order|"
                            r"as listed)|all\s+(?:sequential|in order)|sequential)\b", re.IGNORECASE)
@@ -625,19 +661,85 @@ def _table(raw: list[str]) -> tuple[list[str], list[str]]:
         out.append(f"{label}) {words}" if label and re.fullmatch(r"#?\w{1,3}", label) else f"- {words}")
     return out, [line.strip()]
 
+#: a label inside a one-line work order: " (2) photograph ...", " [THEN] photo ...", " [NFZ] busbars"
+_INLINE_LABEL = re.compile(r"\s+(?=\((?:\d{1,2}|[a-hA-H]|i{1,3}|iv|v)\)\s|\[[A-Za-z-]{2,8}\]\s)")
+#: "THEN PHOTO nacelle": the item follows the one before
+_THEN = re.compile(r"^\s*(?:then|and\s+then|next|after\s+that)\b\s*[:,-]?\s*", re.IGNORECASE)
+#: a line that opens with a task word in capitals ("SCAN surface emissions, cap zone B", "OBJ: survivor search",
+#: "THEN: visit+mark each"): one task to a line, as a label would mark it
+_CAPS_TASK = re.compile(r"^\s*(?:(?-i:[A-Z]{2,10})\s*:\s*)?(?P<w>(?-i:[A-Z]{3,12}))\b(?!\s*:)")
+#: a segment that is a field of the item before it: "sensor: zoom", "standoff: 20 m", "qual=dry", "optional"
+_ITEM_FIELD = re.compile(r"^\s*(?:(?:sensor|sens|cam|camera|payload|kit|standoff|stand-off|dist|distance|range|qual|filter|"
+                         r"state|cond|pri|prio|priority)\s*[:=]|(?:opt|optional|if time|urgent|asap)\s*$)", re.IGNORECASE)
+
+
+def _caps_task(line: str) -> bool:
+    key = re.match(r"^\s*(?:obj|objective|task|then)\s*:\s*(?=\S)", line, re.IGNORECASE)
+    if key:
+        return _opens_task(line[key.end():])
+    m = _CAPS_TASK.match(line)
+    return bool(m) and _task_word(m.group("w"))
+
+
+def _field_of_item(segment: str) -> bool:
+    return bool(_ITEM_FIELD.match(segment)) and not re.search(r"\ball\b|\(\s*\w+\s*\)\s*$", segment, re.IGNORECASE)
+
+
+def _fields_to_items(segments: list[str], lines: bool = False) -> list[str]:
+    """A work order's segments (or ``lines``), each field that belongs to the item before it ("| INSP tower | sensor:
+    zoom | standoff: 20 m |") joined to that item as a column of it. On lines, a priority or standoff line stays
+    card-wide ("distance: 25 m min" under the last item)."""
+    out: list[str] = []
+    for segment in segments:
+        if lines and (_CARD_STANDOFF.match(segment) or _CARD_PRIORITY.match(segment)):
+            out.append(segment)
+        elif out and _field_of_item(segment) and _opens_task(_THEN.sub("", _LABEL.sub("", out[-1], 1), 1)):
+            out[-1] = f"{out[-1]}, {segment}"
+        else:
+            out.append(segment)
+    return out
+
+
+def _bracket_key(segment: str) -> str:
+    """"[NFZ] busbars" -> "NFZ: busbars", "[THEN] photo ..." -> "then photo ...", "[OBJ] thermal survey" -> the item."""
+    m = re.match(r"^\s*\[([A-Za-z-]{2,8})\]\s*", segment)
+    if not m:
+        return segment
+    word, rest = m.group(1), segment[m.end():]
+    if _AVOID_KEY.match(f"{word}:") or _END_KEY.match(f"{word}:"):
+        return f"{word}: {rest}"
+    if _THEN.match(word):
+        return f"then {rest}"
+    return f"- {rest}" if _opens_task(rest) else segment
+
 
 def task_card(text: str) -> Card | None:
     """The items of a work order laid out one to a line (or one to a " | " segment behind labels), or None when
     the text is not laid out so. At least two lines must be items with a task word."""
     lines, header = _table([ln.rstrip() for ln in text.splitlines() if ln.strip()])
     lines = [ln.strip() for ln in lines]
+    if len(lines) >= 2:  # "SENSOR: IR" under an item is a field of it; "RTB on completion. No-fly: smoke." two notes
+        lines = _fields_to_items([p.strip() for ln in lines for p in (
+            re.split(r"(?<=[a-z])\.\s+(?=[A-Z])", ln) if not _LABEL.match(ln) else [ln]) if p.strip()], lines=True)
+    one_line = False
     if len(lines) < 2:
         segments = [s.strip() for s in _SEGMENT.split(text) if s and s.strip()]
+        if len(segments) < 3:  # "(1) scan beach ... (2) photograph ... (3) 1->2", "[OBJ] ... [THEN] ... [NFZ] ...": labels
+            inline = [p.strip() for s in _INLINE_LABEL.split(text) for p in re.split(r";\s+", s) if p.strip()]
+            if len([s for s in inline if _INLINE_LABEL.match(" " + s)]) >= 2:
+                segments = inline
+        segments = [_bracket_key(s) for s in segments]
+        title = re.match(r"^([^:|]{2,30}?):\s+(?=\S)", segments[0]) if segments else None
+        if title and (_LABEL.match(segments[0][title.end():]) or _opens_task(segments[0][title.end():])):
+            segments[:1] = [title.group(1), segments[0][title.end():]]  # "PORT/TC/0907: OBJ1 scan quay apron ..."
         labelled = [s for s in segments if _LABEL.match(s) and not _BULLET.match(s) and _opens_task(_LABEL.sub("", s, 1))
                     or re.match(r"^\s*\{\s*(?:op|action|task)\s*:", s, re.IGNORECASE)]
-        if len(labelled) < 2:
+        tasky = [s for s in segments[1:] if _opens_task(_THEN.sub("", s, 1)) and not _AVOID_KEY.match(s)
+                 and not _END_KEY.match(s) and not _field_of_item(s)]
+        if len(labelled) < 2 and len(tasky) < 2:
             return None
-        lines = segments
+        lines = _fields_to_items(segments)
+        one_line = len(labelled) < 2
     items: list[Item] = []
     tail: list[str] = []
     references: list[str] = list(header)
@@ -645,7 +747,7 @@ def task_card(text: str) -> Card | None:
     orders: list[tuple[str, str]] = []
     card_notes: dict = {}
     for k, line in enumerate(lines):
-        stated = _stated_order(line)
+        stated = _stated_order(line) or _stated_order(_LABEL.sub("", line, 1))
         if stated and items:
             orders.extend(stated)
             continue
@@ -655,10 +757,11 @@ def task_card(text: str) -> Card | None:
         label = None
         body = line
         if m and (m.end() < len(line)):
-            label = next((m.group(g) for g in ("br", "pa", "ha", "wn", "tn", "nu", "le", "lc") if m.group(g)), None)
+            label = next((m.group(g) for g in ("br", "pa", "ha", "wn", "tn", "nu", "le", "lc", "gn") if m.group(g)), None)
             body = line[m.end():]
         elif _BULLET.match(line):
             body = _BULLET.sub("", line, 1)
+        body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]\s*", "collect water at ", body, flags=re.IGNORECASE)
         if _AVOID_KEY.match(body) or _END_KEY.match(body):
             note = _tail_line(body)
             if note:
@@ -681,15 +784,33 @@ def task_card(text: str) -> Card | None:
         if not items and not m and not _BULLET.match(line) and k == 0 and len(lines) > 2 and re.search(r"\d", line):
             references.append(line)  # "SAR TASKING 44-B" may hold a task word ("TASKING") but is the title
             continue
+        body = re.sub(r"^\s*(?:obj|objective|task|job|op)\s*:\s*", "", body, flags=re.IGNORECASE)  # "OBJ: survivor search"
+        then = _THEN.match(body)
+        if then and items:  # "| THEN PHOTO nacelle |": after the item before
+            body = body[then.end():]
         words, refs, same, notes = _item_text(body)
+        if then and items and not refs:
+            refs = [items[-1].label or str(items[-1].ordinal)]
         head = re.split(r"\s*[,;(\[]\s*|\s+-\s+", words)[0].strip()
         items.append(Item(label if m else None, len(items) + 1, words, refs, same, source=line,
                           fallbacks=[head] if head and head != words else [], priority=notes.priority,
                           optional=notes.optional, standoff=notes.standoff))
-        marked += bool(m or _BULLET.match(line) or line.lstrip().startswith("{"))
+        marked += bool(m or _BULLET.match(line) or line.lstrip().startswith("{") or one_line or _caps_task(line))
     if len(items) < 2 or marked < 2:  # lines of prose are sentences, not a card
         return None
     card = Card(items, tail, references)
+    for k, item in enumerate(items):  # "THEN: visit+mark each", "drop beacon to each": the people the search before found
+        if k and _people(items[k - 1].text) and _kind(items[k - 1].text) == "scan" and re.search(
+                r"\b(?:each|them|all|contacts|finds)\s*$", item.text, re.IGNORECASE):
+            item.text = re.sub(r"\b(?:each|them|all|contacts|finds)\s*$", "each person", item.text, flags=re.IGNORECASE)
+            item.refs.append(items[k - 1].label or str(items[k - 1].ordinal))
+    for item in items:  # "DROP liferaft -> OBJ A contacts", "med kit to OBJ1 finds": what an earlier item found
+        m = _FINDS_OF.search(item.source)
+        earlier = card.resolve(m.group("ref")) if m else None
+        if earlier is not None and earlier is not item and _people(earlier.text):
+            said = re.compile(rf"(?:\b{re.escape(m.group('ref'))}\s+)?\b{re.escape(m.group('w'))}\b", re.IGNORECASE)
+            item.text = said.sub("the persons", item.text, count=1)
+            item.refs.append(m.group("ref"))
     if card_notes.get("in_order"):
         orders.extend((a.label or str(a.ordinal), b.label or str(b.ordinal)) for a, b in zip(items, items[1:])
                       if not b.refs)

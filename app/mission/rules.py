@@ -22,6 +22,7 @@ from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
 from app.mission.card_reading import read_card
 from app.mission.cards import task_card
+from app.mission.follow_ups import found_order, home_words, stay_visits
 from app.mission.modifiers import object_segments, read_modifiers
 from app.mission.naming import normalise_label
 from app.mission.phrases import (
@@ -67,7 +68,7 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
-from app.mission.telegraphic import as_imperative, elliptical_tasks
+from app.mission.telegraphic import as_imperative, each_as_them, elliptical_tasks, passive_requests
 from app.mission.tidy import runs_after, tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
 
@@ -292,6 +293,8 @@ class RulesInterpreter:
         text, references = work_order(text)
         text = _DASH_REQUEST.sub(". ", text)  # "the snow fence is buckling - can you look at it": two sentences
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
+        text = passive_requests(text)  # "The evacuation route must be checked too.": the request it words
+        text = each_as_them(text)  # "take a few photos of each": of the things named before
         text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
         text = _HYPHEN_VERB.sub(r"\g<lead>\g<verb>", text)  # "could one of you grid-search the forest": the verb is its head
         text = _POSTPOSED_AFTER.sub(r"\g<join> then \g<body>", text)  # "A and B, and map C afterwards" -> "and then map C"
@@ -327,6 +330,10 @@ class RulesInterpreter:
         reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
                                 if tid not in kept)
         reading.spec = _finding_is_searching(reading.spec, text)
+        reading.spec, stays = stay_visits(reading.spec, text)
+        reading.spec = found_order(reading.spec, text)
+        reading.spec = home_words(reading.spec, text)
+        reading.warnings.extend(stays)
         reading.spec, wished = _wishes_as_context(reading.spec, text)
         reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)
         return reading
