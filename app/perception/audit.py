@@ -21,6 +21,7 @@ import numpy as np
 
 from app.domain.ontology import CLASS_PLANNING, Planning, normalise_label
 from app.perception.instances import Instance, overlap, union, zero_padded
+from app.perception.kernels import disc
 
 #: classes that are regions rather than countable objects: they may contain other objects
 REGION_CLASSES = frozenset(c for c, p in CLASS_PLANNING.items() if p is Planning.free) | {"smoke"}
@@ -53,7 +54,7 @@ def _dilated(inst: Instance, radius_px: int) -> Instance:
     if radius_px <= 0:
         return inst
     padded = zero_padded(inst.mask, radius_px)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius_px + 1, 2 * radius_px + 1))
+    kernel = disc(radius_px)
     grown = cv2.dilate(padded, kernel).astype(bool)
     return Instance(inst.label, grown, inst.x0 - radius_px, inst.y0 - radius_px, inst.score)
 

@@ -40,6 +40,7 @@ import numpy as np
 
 from app.domain.ontology import is_obstacle
 from app.perception.instances import Instance
+from app.perception.kernels import disc, radius_px
 
 #: the most a boundary moves, in or out [m]
 BAND_M = 0.15
@@ -96,7 +97,7 @@ def clusters(inst: Instance, gap_px: int) -> list[Instance]:
     """The instance's mask as groups of its connected parts that lie within ``gap_px`` of each other
     (a scattered leftover becomes many small crops instead of one image-sized one)."""
     mask = inst.mask.astype(np.uint8)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * gap_px + 1,) * 2)
+    kernel = disc(gap_px)
     count, groups, stats, _ = cv2.connectedComponentsWithStats(cv2.dilate(mask, kernel), connectivity=8)
     if count <= 2:
         return [inst]
@@ -141,7 +142,7 @@ def _grab_cut(*args) -> None:
 
 def band_labels(mask: np.ndarray, band_px: int) -> np.ndarray:
     """GrabCut's initial labels from a mask: certain core, probable mask, probable ring, certain rest."""
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1,) * 2)
+    kernel = disc(band_px)
     labels = np.full(mask.shape, cv2.GC_BGD, np.uint8)
     labels[cv2.dilate(mask, kernel) > 0] = cv2.GC_PR_BGD
     labels[mask > 0] = cv2.GC_PR_FGD
@@ -367,7 +368,7 @@ def snap(inst: Instance, image_bgr: np.ndarray, removable: np.ndarray, band_px: 
     bounds = cut_bounds(crop, mask, band_px, models=models, fixed=fixed, bound=bound)
     if bounds is None:
         return inst
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1,) * 2)
+    kernel = disc(band_px)
     core, reach = cv2.erode(mask, kernel) > 0, cv2.dilate(mask, kernel) > 0
     rows, cols = mask.shape
     kept = core | ((mask > 0) & ~removable[cy0 : cy0 + rows, cx0 : cx0 + cols])
@@ -387,9 +388,9 @@ def snap(inst: Instance, image_bgr: np.ndarray, removable: np.ndarray, band_px: 
 
 def grow(inst: Instance, margin_m: float, meters_per_pixel: float, shape: tuple[int, int]) -> Instance:
     """The instance's mask dilated by ``margin_m`` (a disc), clipped to the image of ``shape``."""
-    margin_px = max(int(round(margin_m / meters_per_pixel)), 1)
+    margin_px = radius_px(margin_m, meters_per_pixel)
     mask, (cx0, cy0) = padded_mask(inst, margin_px, shape)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * margin_px + 1,) * 2)
+    kernel = disc(margin_px)
     return Instance(inst.label, cv2.dilate(mask, kernel) > 0, cx0, cy0, inst.score, inst.source,
                     {**inst.attributes, "margin_m": margin_m})
 

@@ -45,6 +45,7 @@ from app.perception.cue_objects import add_route_objects
 from app.perception.features import pixel_features
 from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map, zero_padded
+from app.perception.kernels import disc, radius_px
 from app.perception.mlp import PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
 from app.perception.pretrained import CUE, CUE_ROUTES, HEAD_WEIGHTS, REROUTE_UNFAMILIAR, PretrainedHead
@@ -326,9 +327,9 @@ class ClassicalSegmenter:
             if is_obstacle(inst.label):
                 x0, y0, x1, y1 = inst.bbox
                 mask[y0:y1, x0:x1][inst.mask] = 0
-        radius = int(round(LEFTOVER_OPEN_M / meters_per_pixel))
+        radius = radius_px(LEFTOVER_OPEN_M, meters_per_pixel, minimum=0)
         if radius:
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+            kernel = disc(radius)
             mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
         count, comp, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * meters_per_pixel**2 < LEFTOVER_MIN_M2)
@@ -430,9 +431,9 @@ class ClassicalSegmenter:
             # opening scaled to the class's size: removes shadow-edge slivers thinner than the class can be
             radius_m = SPECKLE_M if label in LINEAR_CLASSES else min(max(
                 0.2 * float(np.sqrt(self.min_area_m2.get(label, 0.0) / MIN_AREA_SHARE)), SPECKLE_M), 0.25)
-            radius = int(round(radius_m / mpp))
+            radius = radius_px(radius_m, mpp, minimum=0)
             if radius:
-                kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+                kernel = disc(radius)
                 mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
             if label in LINEAR_CLASSES:
                 parts = split_linear(mask, int(round(LINEAR_CLASSES[label] / mpp)))

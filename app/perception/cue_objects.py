@@ -35,6 +35,7 @@ import numpy as np
 from app.domain.masks import object_mask
 from app.domain.ontology import is_obstacle, normalise_label
 from app.perception.instances import Instance, to_semantic_map
+from app.perception.kernels import disc
 from app.perception.occupancy import planning_semantics
 from app.perception.pixel_objects import SOURCE as PIXEL_SOURCE
 from app.perception.pixel_objects import rectangles
@@ -90,7 +91,7 @@ def split_crowns(mask: np.ndarray, meters_per_pixel: float) -> list[np.ndarray]:
     """The region cut into crowns at distance-transform peaks at least :data:`TREE_SPLIT_M` apart."""
     dist = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5)
     r = max(int(round(TREE_SPLIT_M / meters_per_pixel)), 1)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    kernel = disc(r)
     peaks = (dist >= cv2.dilate(dist, kernel)) & (dist >= 0.5 * r) & mask
     count, _markers = cv2.connectedComponents(peaks.astype(np.uint8), connectivity=8)
     if count <= 2:

@@ -14,6 +14,8 @@ import hashlib
 import cv2
 import numpy as np
 
+from app.perception.kernels import disc_m
+
 
 def image_digest(image_rgb: np.ndarray) -> tuple:
     """A key for "the same image again": its shape and a 128-bit hash of its pixels (about 1 ms a megapixel).
@@ -133,8 +135,7 @@ def photo_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
     # shadow: darker than the wide surroundings (a soft score, not a threshold), chroma kept
     wide = _box(L, px[2]) + 1e-3
     dark = np.clip((0.75 * wide - L) / wide, 0, 1)
-    radius = max(int(round(2.0 / meters_per_pixel)), 1)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    kernel = disc_m(2.0, meters_per_pixel)
     extra += [dark, _box(dark, px[0]), _box(dark, px[1]), cv2.dilate(dark, kernel)]
     for size in px[:2]:
         jxx, jyy, jxy = _box(gx * gx, size), _box(gy * gy, size), _box(gx * gy, size)

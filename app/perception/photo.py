@@ -26,6 +26,7 @@ from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
 from app.perception.features import PHOTO_FEATURE_NAMES, image_digest, photo_features
 from app.perception.instances import Instance, to_semantic_map
+from app.perception.kernels import disc_m
 from app.perception.mlp import PixelMLP, single_thread_blas
 
 PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
@@ -206,7 +207,7 @@ class PhotoSegmenter:
         built = occupied & (p_b >= probs[..., k("tree")] + probs[..., k("obstacle")])
         if not built.any():
             return np.zeros_like(occupied)
-        disc = _disc(self.block_close_m, mpp)
+        disc = disc_m(self.block_close_m, mpp)
         closed = cv2.morphologyEx(built.astype(np.uint8), cv2.MORPH_CLOSE, disc).astype(bool)
         p_occ = p_b + probs[..., k("tree")] + probs[..., k("obstacle")]
         free_sure = (probs[..., k("road")] >= BLOCK_FREE_SURE) | (probs[..., k("water")] >= BLOCK_FREE_SURE)
@@ -254,12 +255,12 @@ def context_features(probs: np.ndarray, meters_per_pixel: float) -> np.ndarray:
         w = max(int(round(size / meters_per_pixel)), 1) | 1
         out[..., k * (j + 1) : k * (j + 2)] = cv2.blur(probs, (w, w), borderType=cv2.BORDER_REFLECT)
     occ = probs[..., 1] + probs[..., 5] + probs[..., 6]  # building, tree, obstacle (photo_training.PHOTO_CLASSES)
-    out[..., -5] = cv2.dilate(occ, _disc(3.0, meters_per_pixel))
+    out[..., -5] = cv2.dilate(occ, disc_m(3.0, meters_per_pixel))
     building = np.ascontiguousarray(probs[..., 1])
     for j, radius in enumerate(BLOCK_CLOSING_M):
-        out[..., -4 + j] = cv2.erode(cv2.dilate(building, _disc(radius, meters_per_pixel)), _disc(radius, meters_per_pixel))
-    out[..., -2] = cv2.dilate(building, _disc(8.0, meters_per_pixel))
-    out[..., -1] = cv2.dilate(np.ascontiguousarray(probs[..., 2]), _disc(3.0, meters_per_pixel))
+        out[..., -4 + j] = cv2.erode(cv2.dilate(building, disc_m(radius, meters_per_pixel)), disc_m(radius, meters_per_pixel))
+    out[..., -2] = cv2.dilate(building, disc_m(8.0, meters_per_pixel))
+    out[..., -1] = cv2.dilate(np.ascontiguousarray(probs[..., 2]), disc_m(3.0, meters_per_pixel))
     return out
 
 
@@ -417,11 +418,6 @@ def _segment_probabilities(model: PixelMLP, probs: np.ndarray, tables, batch: in
         h /= h.sum(axis=1, keepdims=True)
         out[s : s + batch] = h
     return out.reshape(r, c, -1)
-
-
-def _disc(radius_m: float, meters_per_pixel: float) -> np.ndarray:
-    r = max(int(round(radius_m / meters_per_pixel)), 1)
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
 
 
 def with_planning(obj: SemanticObject) -> SemanticObject:

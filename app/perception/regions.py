@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from app.perception.instances import Instance, zero_padded
+from app.perception.kernels import disc, radius_px
 from app.perception.mlp import PixelMLP
 
 REGION_WEIGHTS = Path(__file__).with_name("data") / "region_mlp.npz"
@@ -76,12 +77,12 @@ def region_features(inst: Instance, feats: np.ndarray, probs: np.ndarray, classe
     and class probabilities, ``meters_per_pixel`` the working resolution, ``scale`` full/working."""
     rows, cols = probs.shape[:2]
     sr, sc, mask = _working_crop(inst, scale, (rows, cols))
-    ring_px = max(int(round(RING_M / meters_per_pixel)), 1)
+    ring_px = radius_px(RING_M, meters_per_pixel)
     r0, r1 = max(sr.start - ring_px, 0), min(sr.stop + ring_px, rows)
     c0, c1 = max(sc.start - ring_px, 0), min(sc.stop + ring_px, cols)
     big = np.zeros((r1 - r0, c1 - c0), np.uint8)
     big[sr.start - r0 : sr.stop - r0, sc.start - c0 : sc.stop - c0] = mask
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ring_px + 1,) * 2)
+    kernel = disc(ring_px)
     ring = (cv2.dilate(big, kernel) > 0) & (big == 0)
     inside = big > 0
     f_crop, p_crop = feats[r0:r1, c0:c1], probs[r0:r1, c0:c1]
@@ -234,8 +235,8 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
     std = np.sqrt(np.maximum(mean_sq - mean**2, 0))
     n_px = np.bincount(lab, minlength=count).astype(np.float64)
     # context ring: pixels just outside the leftover, given to the largest neighbouring piece label
-    ring_px = max(int(round(RING_M / meters_per_pixel)), 1)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ring_px + 1,) * 2)
+    ring_px = radius_px(RING_M, meters_per_pixel)
+    kernel = disc(ring_px)
     near = cv2.dilate(pieces.astype(np.float32), kernel).astype(np.int64).ravel()
     ring_idx = np.flatnonzero((near > 0) & (flat == 0))
     ring_lab = near[ring_idx] - 1

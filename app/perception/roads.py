@@ -42,6 +42,8 @@ from collections.abc import Iterable
 import cv2
 import numpy as np
 
+from app.perception.kernels import disc, disc_m
+
 #: working ground resolution [m/px]: finer images are reduced to it (a lane marking becomes a faint line)
 WORK_MPP = 0.25
 #: a working image is made coarser rather than pass this side [px]
@@ -159,7 +161,7 @@ def _dilate_disc(mask: np.ndarray, radius: int) -> np.ndarray:
     count, _comp, stats, _ = cv2.connectedComponentsWithStats(src, connectivity=8)
     if count <= 1:
         return out
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    kernel = disc(radius)
     rows, cols = src.shape
     x0 = np.maximum(stats[1:, cv2.CC_STAT_LEFT] - radius, 0)
     y0 = np.maximum(stats[1:, cv2.CC_STAT_TOP] - radius, 0)
@@ -247,7 +249,7 @@ def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:
     blob = (chosen > 0) & (dist > bar)
     chosen[blob] = 0
     k = int(np.ceil(core_px)) + 1
-    grown = cv2.dilate(chosen, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)))
+    grown = cv2.dilate(chosen, disc(k))
     if blob.any():
         b = int(np.ceil(BLOB_WIDTH * med.max())) + 1
         grown[_dilate_disc(blob, b) > 0] = 0
@@ -366,10 +368,9 @@ def road_mask(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
     r = int(MARKING_M / 2 / mpp)  # rounded down: a car (1.8 m) is never a gap this closes
     road = strips
     if r >= 1:
-        road = cv2.morphologyEx(strips, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2))
+        road = cv2.morphologyEx(strips, cv2.MORPH_CLOSE, disc(r))
     road = without_rows(road > 0, mpp).astype(np.uint8)
-    m = max(int(round(MARGIN_M / mpp)), 1)
-    road = cv2.erode(road, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1, 2 * m + 1)))
+    road = cv2.erode(road, disc_m(MARGIN_M, mpp))
     if road.shape != (rows, cols):
         road = cv2.resize(road, (cols, rows), interpolation=cv2.INTER_NEAREST)
     return road > 0
@@ -437,8 +438,7 @@ def pad_region(image_rgb: np.ndarray, meters_per_pixel: float, home: tuple[float
             break
     else:
         return None
-    rim = max(int(round(PAD_RIM_M / mpp)), 1)  # the blurred rim is paint too
-    piece = cv2.dilate(piece.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rim + 1,) * 2)) > 0
+    piece = cv2.dilate(piece.astype(np.uint8), disc_m(PAD_RIM_M, mpp)) > 0  # the blurred rim is paint too
     mask = np.zeros((rows, cols), bool)
     mask[r0:r1, c0:c1] = piece
     return mask

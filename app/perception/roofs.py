@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 
 from app.perception.instances import zero_padded
+from app.perception.kernels import disc, radius_px
 
 #: the cue works at this ground resolution (or the image's own when coarser) [m/px]
 ROOF_MPP = 0.4
@@ -98,10 +99,10 @@ def roof_rectangles(image_rgb: np.ndarray, meters_per_pixel: float, held: np.nda
     edges = np.sqrt(grad) > EDGE_GRAD
     # opened: a region joined to another through a gap in a faint outline, or with a road running off
     # it, comes apart at the neck (components of the eroded interior, each dilated back)
-    neck = max(int(round(NECK_M / wmpp)), 1)
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * neck + 1,) * 2)
+    neck = radius_px(NECK_M, wmpp)
+    neck_disc = disc(neck)
     free = (~edges).astype(np.uint8)
-    interior = cv2.erode(free, disc)
+    interior = cv2.erode(free, neck_disc)
     count, comp, stats, _ = cv2.connectedComponentsWithStats(interior, connectivity=4)
     L = lab[..., 0]
     total = rgb.sum(axis=2) + 1e-3
@@ -120,7 +121,7 @@ def roof_rectangles(image_rgb: np.ndarray, meters_per_pixel: float, held: np.nda
             continue
         x0, y0 = max(x - neck, 0), max(y - neck, 0)
         x1, y1 = min(x + w + neck, comp.shape[1]), min(y + h + neck, comp.shape[0])
-        local = cv2.dilate((comp[y0:y1, x0:x1] == c).astype(np.uint8), disc) & free[y0:y1, x0:x1]
+        local = cv2.dilate((comp[y0:y1, x0:x1] == c).astype(np.uint8), neck_disc) & free[y0:y1, x0:x1]
         local = _fill_holes(local)
         x, y, h, w = x0, y0, y1 - y0, x1 - x0
         ys, xs = np.nonzero(local)
