@@ -34,6 +34,7 @@ import numpy as np
 
 from app.domain.masks import object_mask
 from app.domain.ontology import is_obstacle, normalise_label
+from app.perception.cues import OBJECTS, Fusion, run_cues
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.kernels import disc
 from app.perception.occupancy import planning_semantics
@@ -241,12 +242,7 @@ def add_group_objects(semantic_map, probs: np.ndarray, groups: Sequence[str], ce
     if insts:
         added = to_semantic_map(insts, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix="cue_obj_").objects
         semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *added]})
-    if image_rgb is not None and image_rgb.shape[:2] == shape:
-        pix = pixel_instances(image_rgb, meters_per_pixel, held_by_objects(semantic_map, shape))
-        if pix:
-            added = to_semantic_map(pix, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix="px_obj_").objects
-            semantic_map = semantic_map.model_copy(update={"objects": [*semantic_map.objects, *added]})
-    return semantic_map
+    return run_cues(OBJECTS, Fusion(semantic_map, image_rgb, meters_per_pixel)).semantic_map  # app.perception.cues
 
 
 def add_route_objects(semantic_map, head, image_rgb: np.ndarray, meters_per_pixel: float, route: str,

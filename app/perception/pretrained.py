@@ -40,10 +40,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.perception.cues import PROBABILITY, Fusion, run_cues
 from app.perception.familiarity import FAMILIARITY_DATA, Familiarity, photo_unfamiliarity
 from app.perception.features import image_digest
 from app.perception.mlp import PixelMLP
-from app.perception.shadows import adjust_obstacle_probability, cast_shadows, clear_ground_shadows
 
 DATA = Path(__file__).with_name("data")
 ONNX_PATH = DATA / "efficientnet_lite0_s16.onnx"
@@ -199,18 +199,9 @@ class PretrainedHead:
         occupied_at, uncertain_at = route_bars(key, unfamiliar)
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)
         marks = {**(attributes or {}), "cue_route": key}
-        if SHADOW_CUE and uncertain_at is not None:  # height from cast shadows (app.perception.shadows)
-            found = cast_shadows(image_rgb, meters_per_pixel)
-            p_raw = p_obs
-            ground = route in SHADOW_GROUND_ROUTES
-            p_obs, moved = adjust_obstacle_probability(p_obs, found, occupied_at, uncertain_at, lower=ground)
-            if ground:  # where the cue itself (before the shadow cue) sees no obstacle
-                semantic_map, moved["cleared"] = clear_ground_shadows(
-                    semantic_map, found, p_raw, uncertain_at, shape=shape, meters_per_pixel=meters_per_pixel)
-                if moved["cleared"]:
-                    cells = None  # Phi of the cleared map
-            if any(moved.values()):
-                marks["shadow_moved_px"] = moved
+        cue = run_cues(PROBABILITY, Fusion(semantic_map, image_rgb, meters_per_pixel, route, p_obs,  # app.perception.cues
+                                           (occupied_at, uncertain_at), cells, marks))
+        semantic_map, p_obs, cells = cue.semantic_map, cue.p_obstacle, cue.cells
         if route == "photo":
             marks["cue_unfamiliarity"] = round(unfamiliar, 3)
         if uncertain_at is None:  # occupied cells only: no tree objects, no uncertain band

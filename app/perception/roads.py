@@ -32,7 +32,8 @@ object (a vehicle, a building, smoke), nor a compact piece of a class-less one t
 P(obstacle) reaches :data:`SURE_OBSTACLE`. A pad cuts any occupied object inside it (never a no-fly one, such
 as fire or smoke), except cells from :data:`PAD_SURE_OBSTACLE` on. Cut objects carry ``attributes["road_cue"]``
 or ``["pad_cue"]``, and a found pad becomes a free ``landing_pad`` object marked ``pad_cue`` unless the map
-already has one there. :func:`with_roads_and_pads` is the hook in :func:`app.perception.scene.perceive_scene`.
+already has one there. :func:`with_roads_and_pads` is the road cue of :mod:`app.perception.cues` (its
+``MAP`` stage, in :func:`app.perception.scene.perceive_scene`).
 """
 
 from __future__ import annotations

@@ -16,11 +16,11 @@ import numpy as np
 from app.domain.ontology import CLASS_PLANNING, normalise_label
 from app.domain.semantic import SemanticMap
 from app.errors import PerceptionError
+from app.perception.cues import MAP, Fusion, run_cues
 from app.perception.inventory import mission_nouns, open_inventory
 from app.perception.occupancy import with_home_pads
 from app.perception.pretrained import clear_cue_at_homes
 from app.perception.protocol import PerceptionBackend
-from app.perception.roads import with_roads_and_pads
 
 TARGETED = "targeted"
 
@@ -59,7 +59,7 @@ def perceive_scene(
     if homes:
         semantic_map = clear_cue_at_homes(semantic_map, homes, shape=image.shape[:2], meters_per_pixel=meters_per_pixel)
         semantic_map = with_home_pads(semantic_map, homes, shape=image.shape[:2], meters_per_pixel=meters_per_pixel)
-    semantic_map = with_roads_and_pads(backend, semantic_map, image, meters_per_pixel, homes)
+    semantic_map = run_cues(MAP, Fusion(semantic_map, image, meters_per_pixel, backend=backend, homes=homes)).semantic_map
     if not targeted_grounding:
         return semantic_map
 

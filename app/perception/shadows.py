@@ -18,8 +18,8 @@ The cue reads three things meant to survive a change of camera, season, palette 
   step (by :data:`CAST_MARGIN`) is a cast shadow; :data:`CASTER_M` beyond its contact edge, towards the sun, is
   the caster (an elevated object); the shadow from :data:`GROUND_CLEAR_M` off the caster is open ground.
 
-The default uses it in one place, ``PretrainedHead.fuse_route`` (:mod:`app.perception.pretrained`,
-``SHADOW_CUE``): :func:`adjust_obstacle_probability` moves the learned cue's unsure band only (P(obstacle) from
+The default uses it in one place, the shadow cue of :mod:`app.perception.cues` (its ``PROBABILITY`` stage in
+``PretrainedHead.fuse_route``; on with :data:`app.perception.pretrained.SHADOW_CUE`): :func:`adjust_obstacle_probability` moves the learned cue's unsure band only (P(obstacle) from
 the route's uncertain bar up to its occupied bar): caster pixels up to the occupied bar (obstacle evidence) and,
 on photographs, ground-shadow pixels below the uncertain bar; :func:`clear_ground_shadows` cuts cast shadows on
 open ground out of a photograph's tree / vegetation / class-less objects where the learned cue's P is below its
