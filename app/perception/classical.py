@@ -42,7 +42,7 @@ from app.errors import PerceptionError
 from app.perception.audit import AuditConfig, audit
 from app.perception.boundaries import refine_boundaries
 from app.perception.cue_objects import add_route_objects
-from app.perception.features import pixel_features
+from app.perception.features import channel_sum, pixel_features
 from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map, zero_padded
 from app.perception.kernels import disc, radius_px
@@ -366,7 +366,7 @@ class ClassicalSegmenter:
         sigma = SMOOTH_M / meters_per_pixel
         if sigma >= 0.5:
             probs = cv2.GaussianBlur(probs, (0, 0), sigma)
-        obstacle = probs[..., self._obstacle_index(None)].sum(axis=2) if with_obstacle else None
+        obstacle = channel_sum(probs, self._obstacle_index(None)) if with_obstacle else None
         allowed = np.ones(len(self.model.classes), bool)
         if classes is not None:
             wanted = {normalise_label(c) for c in classes}

@@ -36,6 +36,23 @@ FEATURE_NAMES = (
 )
 
 
+def channel_sum(stack: np.ndarray, channels) -> np.ndarray:
+    """``stack[..., channels].sum(axis=-1)`` bit for bit, without gathering the channels (session 10: 0.1 s of a
+    megapixel's 14 obstacle classes). ``channels``: a boolean mask or indices. numpy lays the channels a fancy
+    index on the last axis picks out plane by plane, so its sum adds them one after the other, in the order
+    picked; so does this, over views of the planes."""
+    picked = np.asarray(channels)
+    picked = np.flatnonzero(picked) if picked.dtype == bool else picked.ravel()
+    if len(picked) == 0:
+        return np.zeros(stack.shape[:-1], stack.dtype)
+    if len(picked) == 1:
+        return stack[..., picked[0]].copy()
+    total = stack[..., picked[0]] + stack[..., picked[1]]
+    for k in picked[2:]:
+        total += stack[..., k]
+    return total
+
+
 def _box(img: np.ndarray, size_px: float) -> np.ndarray:
     k = max(int(round(size_px)), 1) | 1
     return cv2.blur(img, (k, k), borderType=cv2.BORDER_REFLECT)
@@ -113,7 +130,14 @@ PHOTO_FEATURE_NAMES = (*FEATURE_NAMES,
 
 
 def photo_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
-    """(rows, cols, F) features for photographs and unfamiliar renderers: :func:`pixel_features` plus
+    """(rows, cols, F) float32 features, F = len(PHOTO_FEATURE_NAMES): :func:`photo_planes` interleaved."""
+    return _interleave(photo_planes(image_rgb, meters_per_pixel))
+
+
+def photo_planes(image_rgb: np.ndarray, meters_per_pixel: float) -> list[np.ndarray]:
+    """The planes of :func:`photo_features` in :data:`PHOTO_FEATURE_NAMES` order (a caller that wants a few
+    of them interleaved too takes them from here, not by indexing the interleaved array: session 10):
+    :func:`pixel_features`' planes plus
     cues that survive a change of camera and style, all over windows in metres: brightness under local
     contrast normalisation, cast-shadow evidence (a dark, slightly blue patch; its density around a
     pixel and whether one lies next to it: an elevated object casts one), the coherence of gradient
@@ -152,4 +176,4 @@ def photo_features(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray
         lo, mid, hi = np.percentile(f[::step, ::step], (25, 50, 75))
         extra.append((f - mid) / (hi - lo + 0.02))
     del shared, grey
-    return _interleave(planes + extra)
+    return planes + extra

@@ -24,7 +24,7 @@ import numpy as np
 
 from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
-from app.perception.features import PHOTO_FEATURE_NAMES, image_digest, photo_features
+from app.perception.features import PHOTO_FEATURE_NAMES, _interleave, channel_sum, image_digest, photo_planes
 from app.perception.instances import Instance, to_semantic_map
 from app.perception.kernels import disc_m
 from app.perception.mlp import PixelMLP, single_thread_blas
@@ -140,12 +140,14 @@ class PhotoSegmenter:
     def stages(self, work: np.ndarray, mpp: float) -> tuple[np.ndarray, np.ndarray]:
         """The first two stages on the working image: ((rows, cols, K) probabilities, (rows, cols, F) the
         first-stage features the segment stage averages, :data:`SEGMENT_FEATURES`)."""
-        feats = photo_features(work, mpp)
+        planes = photo_planes(work, mpp)
+        feats = _interleave(planes)
         r, c, n = feats.shape
         assert n == len(PHOTO_FEATURE_NAMES)
         probs = self.model.probabilities(feats.reshape(-1, n)).reshape(r, c, -1)
-        kept = np.ascontiguousarray(feats[..., [PHOTO_FEATURE_NAMES.index(f) for f in SEGMENT_FEATURES]])
-        del feats
+        del feats  # the segment stage's planes interleaved on their own: the same float32 values
+        kept = _interleave([planes[PHOTO_FEATURE_NAMES.index(f)] for f in SEGMENT_FEATURES])
+        del planes
         if self.context is not None:
             ctx = context_features(probs, mpp)
             probs = self.context.probabilities(ctx.reshape(r * c, -1)).reshape(r, c, -1)
@@ -158,7 +160,7 @@ class PhotoSegmenter:
         probs, mpp, _ = self.probabilities(image_rgb, meters_per_pixel)
         shape = image_rgb.shape[:2]
         occ_idx = self._index(OCCUPIED_CLASSES)
-        p_occ = probs[..., occ_idx].sum(axis=2)
+        p_occ = channel_sum(probs, occ_idx)
         occupied = (p_occ >= self.occupied_at).astype(np.uint8)
         if self.block_close_m > 0:
             occupied |= self.block_fill(probs, occupied.astype(bool), mpp).astype(np.uint8)
@@ -269,10 +271,11 @@ def calibrate_obstacle(probs: np.ndarray, knots_x: np.ndarray, knots_y: np.ndarr
     obstacle classes scaled by q / p, the free ones by (1 - q) / (1 - p), so each pixel still sums to 1."""
     occ = np.zeros(probs.shape[2], bool)
     occ[list(occupied)] = True
-    p = probs[..., occ].sum(axis=2)
+    p = channel_sum(probs, occ)
     q = np.interp(p, knots_x, knots_y).astype(np.float32)
-    probs[..., occ] *= (q / np.maximum(p, 1e-6))[..., None]
-    probs[..., ~occ] *= ((1 - q) / np.maximum(1 - p, 1e-6))[..., None]
+    up, down = q / np.maximum(p, 1e-6), (1 - q) / np.maximum(1 - p, 1e-6)
+    for k in range(probs.shape[2]):  # plane by plane in place: the products of the masked multiply, no gather
+        probs[..., k] *= up if occ[k] else down
     return probs
 
 

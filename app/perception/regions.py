@@ -139,24 +139,45 @@ SHORT_SEGMENT = 128
 GROUP_ROWS = 131_072
 
 
-def _pairwise(block: np.ndarray) -> np.ndarray:
-    """(S, C) float64 sums over axis 1 of ``block`` (S, n, C), n <= 128, exactly as numpy's pairwise summation adds
-    each of them (the inner loop of ``np.add.reduce``): fewer than 8 terms one after the other, otherwise
-    eight running sums over strides of 8, added as a tree, then the rest one after the other."""
+def _pairwise(block: np.ndarray, square: bool = False):
+    """((S, C) float64 sums over axis 1 of ``block`` (S, n, C), n <= 128, and with ``square`` the sums of the
+    squares of the float64 values, else None), exactly as numpy's pairwise summation adds each of them (the
+    inner loop of ``np.add.reduce``): fewer than 8 terms one after the other, otherwise eight running sums over
+    strides of 8, added as a tree, then the rest one after the other. The squares are taken term by term as the
+    terms are added (session 10: one pass over the block, no float64 copy of it squared)."""
     n = block.shape[1]
     if n < 8:
         res = np.zeros((block.shape[0], block.shape[2]))
+        res_sq = np.zeros_like(res) if square else None
         for i in range(n):
-            res += block[:, i]
-        return res
-    r = block[:, :8].astype(np.float64)  # float32 rows are added exactly as their float64 values
+            x = block[:, i].astype(np.float64)  # float32 rows are added exactly as their float64 values
+            res += x
+            if square:
+                x *= x
+                res_sq += x
+        return res, res_sq
+    r = block[:, :8].astype(np.float64)
+    r_sq = r * r if square else None
     end = n - n % 8
     for i in range(8, end, 8):
-        r += block[:, i : i + 8]
-    res = ((r[:, 0] + r[:, 1]) + (r[:, 2] + r[:, 3])) + ((r[:, 4] + r[:, 5]) + (r[:, 6] + r[:, 7]))
+        x = block[:, i : i + 8].astype(np.float64)
+        r += x
+        if square:
+            x *= x
+            r_sq += x
+
+    def tree(r):
+        return ((r[:, 0] + r[:, 1]) + (r[:, 2] + r[:, 3])) + ((r[:, 4] + r[:, 5]) + (r[:, 6] + r[:, 7]))
+
+    res = tree(r)
+    res_sq = tree(r_sq) if square else None
     for i in range(end, n):
-        res += block[:, i]
-    return res
+        x = block[:, i].astype(np.float64)
+        res += x
+        if square:
+            x *= x
+            res_sq += x
+    return res, res_sq
 
 
 def segment_sums(values: np.ndarray, starts: np.ndarray, square: bool = False):
@@ -184,10 +205,16 @@ def segment_sums(values: np.ndarray, starts: np.ndarray, square: bool = False):
         for at in range(0, len(same), step):
             sel = same[at : at + step]
             block = values[starts[sel][:, None] + np.arange(length)]  # (S, length, C), added in float64
-            out[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+            first = block[:, 0].astype(np.float64)
+            if length == 1:
+                out[sel] = first
+                if square:
+                    out_sq[sel] = first * first
+                continue
+            rest, rest_sq = _pairwise(block[:, 1:], square)
+            out[sel] = first + rest
             if square:
-                block = np.square(block, dtype=np.float64)  # the float64 values squared, as before
-                out_sq[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+                out_sq[sel] = first * first + rest_sq  # the float64 values squared, as before
     return (out, out_sq) if square else out
 
 

@@ -167,3 +167,38 @@ def test_zero_padded_is_np_pad():
             expected = np.pad(mask.astype(np.uint8), width)
             got = zero_padded(mask, width)
             assert got.dtype == expected.dtype and np.array_equal(got, expected)
+
+
+def test_channel_sum_is_the_fancy_index_sum_bit_for_bit():
+    """Session 10: :func:`channel_sum` against the expression it replaced, masks and index lists, on the
+    shapes the default sums (a megapixel's 26 classes, the photo route's 7, one cue cell grid's 8)."""
+    from app.perception.features import channel_sum
+
+    rng = np.random.default_rng(10)
+    for shape, picks in [((300, 280, 26), 14), ((257, 301, 7), 3), ((40, 50, 8), 4), ((30, 20, 5), 1)]:
+        stack = (rng.random(shape, dtype=np.float32) * 10 ** rng.uniform(-4, 1, shape)).astype(np.float32)
+        mask = np.zeros(shape[2], bool)
+        mask[rng.choice(shape[2], picks, replace=False)] = True
+        assert np.array_equal(channel_sum(stack, mask), stack[..., mask].sum(axis=2))
+        order = list(rng.permutation(np.flatnonzero(mask)))
+        assert np.array_equal(channel_sum(stack, order), stack[..., order].sum(axis=2))
+    assert np.array_equal(channel_sum(stack, np.zeros(5, bool)), np.zeros((30, 20), np.float32))
+
+
+def test_calibration_plane_by_plane_is_the_masked_multiply():
+    """Session 10: ``calibrate_obstacle`` scales plane by plane; the same products as the masked in-place multiply."""
+    from app.perception.photo import calibrate_obstacle
+
+    rng = np.random.default_rng(11)
+    probs = rng.random((120, 130, 7), dtype=np.float32)
+    probs /= probs.sum(axis=2, keepdims=True)
+    knots_x, knots_y = np.linspace(0, 1, 9), np.sqrt(np.linspace(0, 1, 9))
+    occupied = [1, 5, 6]
+    occ = np.zeros(7, bool)
+    occ[occupied] = True
+    before = probs.copy()
+    p = before[..., occ].sum(axis=2)
+    q = np.interp(p, knots_x, knots_y).astype(np.float32)
+    before[..., occ] *= (q / np.maximum(p, 1e-6))[..., None]
+    before[..., ~occ] *= ((1 - q) / np.maximum(1 - p, 1e-6))[..., None]
+    assert np.array_equal(calibrate_obstacle(probs, knots_x, knots_y, occupied), before)
