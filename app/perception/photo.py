@@ -142,12 +142,16 @@ class PhotoSegmenter:
         first-stage features the segment stage averages, :data:`SEGMENT_FEATURES`)."""
         planes = photo_planes(work, mpp)
         feats = _interleave(planes)
+        # the segment stage's planes, interleaved on their own after the MLP (the same float32 values as a
+        # gather from feats, a tenth of the time); the other planes go now, so the peak memory is as before
+        segment = [planes[PHOTO_FEATURE_NAMES.index(f)] for f in SEGMENT_FEATURES]
+        del planes
         r, c, n = feats.shape
         assert n == len(PHOTO_FEATURE_NAMES)
         probs = self.model.probabilities(feats.reshape(-1, n)).reshape(r, c, -1)
-        del feats  # the segment stage's planes interleaved on their own: the same float32 values
-        kept = _interleave([planes[PHOTO_FEATURE_NAMES.index(f)] for f in SEGMENT_FEATURES])
-        del planes
+        del feats
+        kept = _interleave(segment)
+        del segment
         if self.context is not None:
             ctx = context_features(probs, mpp)
             probs = self.context.probabilities(ctx.reshape(r * c, -1)).reshape(r, c, -1)
