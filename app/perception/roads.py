@@ -502,16 +502,24 @@ def free_roads_and_pads(semantic_map, image_rgb: np.ndarray, meters_per_pixel: f
     if p_obstacle is not None:
         road &= p_obstacle < SURE_OBSTACLE
         pad_any &= p_obstacle < PAD_SURE_OBSTACLE
-    if road.any() or pad_any.any():
+    road_any, pads_any = bool(road.any()), bool(pad_any.any())
+    if road_any or pads_any:
         for i, obj in enumerate(objects):
-            on_pad = pad_any.any() and obj.attributes.get("targeted") is not True \
+            on_pad = pads_any and obj.attributes.get("targeted") is not True \
                 and planning_semantics(obj) is Planning.occupied
-            if not (on_pad or (i in targets and road.any())):
+            if not (on_pad or (i in targets and road_any)):
                 continue
-            mask = object_mask(obj, shape)
-            cut_road = _keep_compact_pieces(mask, road, mpp) & mask if i in targets and road.any() else None
-            cut_pad = mask & pad_any if on_pad else None
-            cut = np.zeros(shape, bool)
+            full = object_mask(obj, shape)
+            # within the mask's box (session 10): its pieces and cuts lie inside it, so the same cut as over the
+            # image; at 6000x6000 each object's full-size steps cost 0.3-0.5 s
+            rows_in, cols_in = np.flatnonzero(full.any(axis=1)), np.flatnonzero(full.any(axis=0))
+            if not rows_in.size:
+                continue
+            box = (slice(int(rows_in[0]), int(rows_in[-1]) + 1), slice(int(cols_in[0]), int(cols_in[-1]) + 1))
+            mask = full[box]
+            cut_road = _keep_compact_pieces(mask, road[box], mpp) & mask if i in targets and road_any else None
+            cut_pad = mask & pad_any[box] if on_pad else None
+            cut = np.zeros(mask.shape, bool)
             marks = {**obj.attributes}
             if cut_road is not None and cut_road.any():
                 cut |= cut_road
@@ -521,9 +529,9 @@ def free_roads_and_pads(semantic_map, image_rgb: np.ndarray, meters_per_pixel: f
                 marks[PAD_CUE] = True
             if not cut.any():
                 continue
-            kept = mask & ~cut
-            objects[i] = None if not kept.any() else obj.model_copy(
-                update={"mask_rle": encode_rle(kept), "polygon": None, "attributes": marks})
+            full[box] &= ~cut  # the kept pixels
+            objects[i] = None if not full.any() else obj.model_copy(
+                update={"mask_rle": encode_rle(full), "polygon": None, "attributes": marks})
         objects = [o for o in objects if o is not None]
     if pads:
         from app.domain.semantic import SemanticObject
