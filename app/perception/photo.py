@@ -24,8 +24,9 @@ import numpy as np
 
 from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticMap, SemanticObject
-from app.perception.features import PHOTO_FEATURE_NAMES, image_digest, photo_features
+from app.perception.features import PHOTO_FEATURE_NAMES, _interleave, channel_sum, image_digest, photo_planes
 from app.perception.instances import Instance, to_semantic_map
+from app.perception.kernels import disc_m
 from app.perception.mlp import PixelMLP, single_thread_blas
 
 PHOTO_WEIGHTS = Path(__file__).with_name("data") / "photo_mlp.npz"
@@ -139,12 +140,18 @@ class PhotoSegmenter:
     def stages(self, work: np.ndarray, mpp: float) -> tuple[np.ndarray, np.ndarray]:
         """The first two stages on the working image: ((rows, cols, K) probabilities, (rows, cols, F) the
         first-stage features the segment stage averages, :data:`SEGMENT_FEATURES`)."""
-        feats = photo_features(work, mpp)
+        planes = photo_planes(work, mpp)
+        feats = _interleave(planes)
+        # the segment stage's planes, interleaved on their own after the MLP (the same float32 values as a
+        # gather from feats, a tenth of the time); the other planes go now, so the peak memory is as before
+        segment = [planes[PHOTO_FEATURE_NAMES.index(f)] for f in SEGMENT_FEATURES]
+        del planes
         r, c, n = feats.shape
         assert n == len(PHOTO_FEATURE_NAMES)
         probs = self.model.probabilities(feats.reshape(-1, n)).reshape(r, c, -1)
-        kept = np.ascontiguousarray(feats[..., [PHOTO_FEATURE_NAMES.index(f) for f in SEGMENT_FEATURES]])
         del feats
+        kept = _interleave(segment)
+        del segment
         if self.context is not None:
             ctx = context_features(probs, mpp)
             probs = self.context.probabilities(ctx.reshape(r * c, -1)).reshape(r, c, -1)
@@ -157,7 +164,7 @@ class PhotoSegmenter:
         probs, mpp, _ = self.probabilities(image_rgb, meters_per_pixel)
         shape = image_rgb.shape[:2]
         occ_idx = self._index(OCCUPIED_CLASSES)
-        p_occ = probs[..., occ_idx].sum(axis=2)
+        p_occ = channel_sum(probs, occ_idx)
         occupied = (p_occ >= self.occupied_at).astype(np.uint8)
         if self.block_close_m > 0:
             occupied |= self.block_fill(probs, occupied.astype(bool), mpp).astype(np.uint8)
@@ -206,7 +213,7 @@ class PhotoSegmenter:
         built = occupied & (p_b >= probs[..., k("tree")] + probs[..., k("obstacle")])
         if not built.any():
             return np.zeros_like(occupied)
-        disc = _disc(self.block_close_m, mpp)
+        disc = disc_m(self.block_close_m, mpp)
         closed = cv2.morphologyEx(built.astype(np.uint8), cv2.MORPH_CLOSE, disc).astype(bool)
         p_occ = p_b + probs[..., k("tree")] + probs[..., k("obstacle")]
         free_sure = (probs[..., k("road")] >= BLOCK_FREE_SURE) | (probs[..., k("water")] >= BLOCK_FREE_SURE)
@@ -254,12 +261,12 @@ def context_features(probs: np.ndarray, meters_per_pixel: float) -> np.ndarray:
         w = max(int(round(size / meters_per_pixel)), 1) | 1
         out[..., k * (j + 1) : k * (j + 2)] = cv2.blur(probs, (w, w), borderType=cv2.BORDER_REFLECT)
     occ = probs[..., 1] + probs[..., 5] + probs[..., 6]  # building, tree, obstacle (photo_training.PHOTO_CLASSES)
-    out[..., -5] = cv2.dilate(occ, _disc(3.0, meters_per_pixel))
+    out[..., -5] = cv2.dilate(occ, disc_m(3.0, meters_per_pixel))
     building = np.ascontiguousarray(probs[..., 1])
     for j, radius in enumerate(BLOCK_CLOSING_M):
-        out[..., -4 + j] = cv2.erode(cv2.dilate(building, _disc(radius, meters_per_pixel)), _disc(radius, meters_per_pixel))
-    out[..., -2] = cv2.dilate(building, _disc(8.0, meters_per_pixel))
-    out[..., -1] = cv2.dilate(np.ascontiguousarray(probs[..., 2]), _disc(3.0, meters_per_pixel))
+        out[..., -4 + j] = cv2.erode(cv2.dilate(building, disc_m(radius, meters_per_pixel)), disc_m(radius, meters_per_pixel))
+    out[..., -2] = cv2.dilate(building, disc_m(8.0, meters_per_pixel))
+    out[..., -1] = cv2.dilate(np.ascontiguousarray(probs[..., 2]), disc_m(3.0, meters_per_pixel))
     return out
 
 
@@ -268,10 +275,11 @@ def calibrate_obstacle(probs: np.ndarray, knots_x: np.ndarray, knots_y: np.ndarr
     obstacle classes scaled by q / p, the free ones by (1 - q) / (1 - p), so each pixel still sums to 1."""
     occ = np.zeros(probs.shape[2], bool)
     occ[list(occupied)] = True
-    p = probs[..., occ].sum(axis=2)
+    p = channel_sum(probs, occ)
     q = np.interp(p, knots_x, knots_y).astype(np.float32)
-    probs[..., occ] *= (q / np.maximum(p, 1e-6))[..., None]
-    probs[..., ~occ] *= ((1 - q) / np.maximum(1 - p, 1e-6))[..., None]
+    up, down = q / np.maximum(p, 1e-6), (1 - q) / np.maximum(1 - p, 1e-6)
+    for k in range(probs.shape[2]):  # plane by plane in place: the products of the masked multiply, no gather
+        probs[..., k] *= up if occ[k] else down
     return probs
 
 
@@ -417,11 +425,6 @@ def _segment_probabilities(model: PixelMLP, probs: np.ndarray, tables, batch: in
         h /= h.sum(axis=1, keepdims=True)
         out[s : s + batch] = h
     return out.reshape(r, c, -1)
-
-
-def _disc(radius_m: float, meters_per_pixel: float) -> np.ndarray:
-    r = max(int(round(radius_m / meters_per_pixel)), 1)
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
 
 
 def with_planning(obj: SemanticObject) -> SemanticObject:

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from app.perception.instances import Instance, zero_padded
+from app.perception.kernels import disc, radius_px
 from app.perception.mlp import PixelMLP
 
 REGION_WEIGHTS = Path(__file__).with_name("data") / "region_mlp.npz"
@@ -76,12 +77,12 @@ def region_features(inst: Instance, feats: np.ndarray, probs: np.ndarray, classe
     and class probabilities, ``meters_per_pixel`` the working resolution, ``scale`` full/working."""
     rows, cols = probs.shape[:2]
     sr, sc, mask = _working_crop(inst, scale, (rows, cols))
-    ring_px = max(int(round(RING_M / meters_per_pixel)), 1)
+    ring_px = radius_px(RING_M, meters_per_pixel)
     r0, r1 = max(sr.start - ring_px, 0), min(sr.stop + ring_px, rows)
     c0, c1 = max(sc.start - ring_px, 0), min(sc.stop + ring_px, cols)
     big = np.zeros((r1 - r0, c1 - c0), np.uint8)
     big[sr.start - r0 : sr.stop - r0, sc.start - c0 : sc.stop - c0] = mask
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ring_px + 1,) * 2)
+    kernel = disc(ring_px)
     ring = (cv2.dilate(big, kernel) > 0) & (big == 0)
     inside = big > 0
     f_crop, p_crop = feats[r0:r1, c0:c1], probs[r0:r1, c0:c1]
@@ -138,24 +139,45 @@ SHORT_SEGMENT = 128
 GROUP_ROWS = 131_072
 
 
-def _pairwise(block: np.ndarray) -> np.ndarray:
-    """(S, C) float64 sums over axis 1 of ``block`` (S, n, C), n <= 128, exactly as numpy's pairwise summation adds
-    each of them (the inner loop of ``np.add.reduce``): fewer than 8 terms one after the other, otherwise
-    eight running sums over strides of 8, added as a tree, then the rest one after the other."""
+def _pairwise(block: np.ndarray, square: bool = False):
+    """((S, C) float64 sums over axis 1 of ``block`` (S, n, C), n <= 128, and with ``square`` the sums of the
+    squares of the float64 values, else None), exactly as numpy's pairwise summation adds each of them (the
+    inner loop of ``np.add.reduce``): fewer than 8 terms one after the other, otherwise eight running sums over
+    strides of 8, added as a tree, then the rest one after the other. The squares are taken term by term as the
+    terms are added (session 10: one pass over the block, no float64 copy of it squared)."""
     n = block.shape[1]
     if n < 8:
         res = np.zeros((block.shape[0], block.shape[2]))
+        res_sq = np.zeros_like(res) if square else None
         for i in range(n):
-            res += block[:, i]
-        return res
-    r = block[:, :8].astype(np.float64)  # float32 rows are added exactly as their float64 values
+            x = block[:, i].astype(np.float64)  # float32 rows are added exactly as their float64 values
+            res += x
+            if square:
+                x *= x
+                res_sq += x
+        return res, res_sq
+    r = block[:, :8].astype(np.float64)
+    r_sq = r * r if square else None
     end = n - n % 8
     for i in range(8, end, 8):
-        r += block[:, i : i + 8]
-    res = ((r[:, 0] + r[:, 1]) + (r[:, 2] + r[:, 3])) + ((r[:, 4] + r[:, 5]) + (r[:, 6] + r[:, 7]))
+        x = block[:, i : i + 8].astype(np.float64)
+        r += x
+        if square:
+            x *= x
+            r_sq += x
+
+    def tree(r):
+        return ((r[:, 0] + r[:, 1]) + (r[:, 2] + r[:, 3])) + ((r[:, 4] + r[:, 5]) + (r[:, 6] + r[:, 7]))
+
+    res = tree(r)
+    res_sq = tree(r_sq) if square else None
     for i in range(end, n):
-        res += block[:, i]
-    return res
+        x = block[:, i].astype(np.float64)
+        res += x
+        if square:
+            x *= x
+            res_sq += x
+    return res, res_sq
 
 
 def segment_sums(values: np.ndarray, starts: np.ndarray, square: bool = False):
@@ -183,10 +205,16 @@ def segment_sums(values: np.ndarray, starts: np.ndarray, square: bool = False):
         for at in range(0, len(same), step):
             sel = same[at : at + step]
             block = values[starts[sel][:, None] + np.arange(length)]  # (S, length, C), added in float64
-            out[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+            first = block[:, 0].astype(np.float64)
+            if length == 1:
+                out[sel] = first
+                if square:
+                    out_sq[sel] = first * first
+                continue
+            rest, rest_sq = _pairwise(block[:, 1:], square)
+            out[sel] = first + rest
             if square:
-                block = np.square(block, dtype=np.float64)  # the float64 values squared, as before
-                out_sq[sel] = block[:, 0] if length == 1 else block[:, 0] + _pairwise(block[:, 1:])
+                out_sq[sel] = first * first + rest_sq  # the float64 values squared, as before
     return (out, out_sq) if square else out
 
 
@@ -234,8 +262,8 @@ def piece_features(pieces: np.ndarray, count: int, comp: np.ndarray, feats: np.n
     std = np.sqrt(np.maximum(mean_sq - mean**2, 0))
     n_px = np.bincount(lab, minlength=count).astype(np.float64)
     # context ring: pixels just outside the leftover, given to the largest neighbouring piece label
-    ring_px = max(int(round(RING_M / meters_per_pixel)), 1)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ring_px + 1,) * 2)
+    ring_px = radius_px(RING_M, meters_per_pixel)
+    kernel = disc(ring_px)
     near = cv2.dilate(pieces.astype(np.float32), kernel).astype(np.int64).ravel()
     ring_idx = np.flatnonzero((near > 0) & (flat == 0))
     ring_lab = near[ring_idx] - 1

@@ -32,7 +32,8 @@ object (a vehicle, a building, smoke), nor a compact piece of a class-less one t
 P(obstacle) reaches :data:`SURE_OBSTACLE`. A pad cuts any occupied object inside it (never a no-fly one, such
 as fire or smoke), except cells from :data:`PAD_SURE_OBSTACLE` on. Cut objects carry ``attributes["road_cue"]``
 or ``["pad_cue"]``, and a found pad becomes a free ``landing_pad`` object marked ``pad_cue`` unless the map
-already has one there. :func:`with_roads_and_pads` is the hook in :func:`app.perception.scene.perceive_scene`.
+already has one there. :func:`with_roads_and_pads` is the road cue of :mod:`app.perception.cues` (its
+``MAP`` stage, in :func:`app.perception.scene.perceive_scene`).
 """
 
 from __future__ import annotations
@@ -41,6 +42,8 @@ from collections.abc import Iterable
 
 import cv2
 import numpy as np
+
+from app.perception.kernels import disc, disc_m
 
 #: working ground resolution [m/px]: finer images are reduced to it (a lane marking becomes a faint line)
 WORK_MPP = 0.25
@@ -159,7 +162,7 @@ def _dilate_disc(mask: np.ndarray, radius: int) -> np.ndarray:
     count, _comp, stats, _ = cv2.connectedComponentsWithStats(src, connectivity=8)
     if count <= 1:
         return out
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    kernel = disc(radius)
     rows, cols = src.shape
     x0 = np.maximum(stats[1:, cv2.CC_STAT_LEFT] - radius, 0)
     y0 = np.maximum(stats[1:, cv2.CC_STAT_TOP] - radius, 0)
@@ -247,7 +250,7 @@ def strip_regions(edges: np.ndarray, mpp: float) -> np.ndarray:
     blob = (chosen > 0) & (dist > bar)
     chosen[blob] = 0
     k = int(np.ceil(core_px)) + 1
-    grown = cv2.dilate(chosen, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)))
+    grown = cv2.dilate(chosen, disc(k))
     if blob.any():
         b = int(np.ceil(BLOB_WIDTH * med.max())) + 1
         grown[_dilate_disc(blob, b) > 0] = 0
@@ -366,10 +369,9 @@ def road_mask(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
     r = int(MARKING_M / 2 / mpp)  # rounded down: a car (1.8 m) is never a gap this closes
     road = strips
     if r >= 1:
-        road = cv2.morphologyEx(strips, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2))
+        road = cv2.morphologyEx(strips, cv2.MORPH_CLOSE, disc(r))
     road = without_rows(road > 0, mpp).astype(np.uint8)
-    m = max(int(round(MARGIN_M / mpp)), 1)
-    road = cv2.erode(road, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1, 2 * m + 1)))
+    road = cv2.erode(road, disc_m(MARGIN_M, mpp))
     if road.shape != (rows, cols):
         road = cv2.resize(road, (cols, rows), interpolation=cv2.INTER_NEAREST)
     return road > 0
@@ -437,8 +439,7 @@ def pad_region(image_rgb: np.ndarray, meters_per_pixel: float, home: tuple[float
             break
     else:
         return None
-    rim = max(int(round(PAD_RIM_M / mpp)), 1)  # the blurred rim is paint too
-    piece = cv2.dilate(piece.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rim + 1,) * 2)) > 0
+    piece = cv2.dilate(piece.astype(np.uint8), disc_m(PAD_RIM_M, mpp)) > 0  # the blurred rim is paint too
     mask = np.zeros((rows, cols), bool)
     mask[r0:r1, c0:c1] = piece
     return mask
@@ -501,16 +502,24 @@ def free_roads_and_pads(semantic_map, image_rgb: np.ndarray, meters_per_pixel: f
     if p_obstacle is not None:
         road &= p_obstacle < SURE_OBSTACLE
         pad_any &= p_obstacle < PAD_SURE_OBSTACLE
-    if road.any() or pad_any.any():
+    road_any, pads_any = bool(road.any()), bool(pad_any.any())
+    if road_any or pads_any:
         for i, obj in enumerate(objects):
-            on_pad = pad_any.any() and obj.attributes.get("targeted") is not True \
+            on_pad = pads_any and obj.attributes.get("targeted") is not True \
                 and planning_semantics(obj) is Planning.occupied
-            if not (on_pad or (i in targets and road.any())):
+            if not (on_pad or (i in targets and road_any)):
                 continue
-            mask = object_mask(obj, shape)
-            cut_road = _keep_compact_pieces(mask, road, mpp) & mask if i in targets and road.any() else None
-            cut_pad = mask & pad_any if on_pad else None
-            cut = np.zeros(shape, bool)
+            full = object_mask(obj, shape)
+            # within the mask's box (session 10): its pieces and cuts lie inside it, so the same cut as over the
+            # image; at 6000x6000 each object's full-size steps cost 0.3-0.5 s
+            rows_in, cols_in = np.flatnonzero(full.any(axis=1)), np.flatnonzero(full.any(axis=0))
+            if not rows_in.size:
+                continue
+            box = (slice(int(rows_in[0]), int(rows_in[-1]) + 1), slice(int(cols_in[0]), int(cols_in[-1]) + 1))
+            mask = full[box]
+            cut_road = _keep_compact_pieces(mask, road[box], mpp) & mask if i in targets and road_any else None
+            cut_pad = mask & pad_any[box] if on_pad else None
+            cut = np.zeros(mask.shape, bool)
             marks = {**obj.attributes}
             if cut_road is not None and cut_road.any():
                 cut |= cut_road
@@ -520,9 +529,9 @@ def free_roads_and_pads(semantic_map, image_rgb: np.ndarray, meters_per_pixel: f
                 marks[PAD_CUE] = True
             if not cut.any():
                 continue
-            kept = mask & ~cut
-            objects[i] = None if not kept.any() else obj.model_copy(
-                update={"mask_rle": encode_rle(kept), "polygon": None, "attributes": marks})
+            full[box] &= ~cut  # the kept pixels
+            objects[i] = None if not full.any() else obj.model_copy(
+                update={"mask_rle": encode_rle(full), "polygon": None, "attributes": marks})
         objects = [o for o in objects if o is not None]
     if pads:
         from app.domain.semantic import SemanticObject
