@@ -214,6 +214,8 @@ FILTER_ADJECTIVES = frozenset({
     "trapped", "stuck", "parked", "dirty", "dusty", "loose", "leaking", "queued", "flooded", "submerged", "fallen",
     "abandoned", "capsized", "cracked", "burnt", "burned", "suspicious", "tangled", "stalled", "overturned",
     "red", "blue", "green", "yellow", "orange", "white", "black", "grey", "gray", "brown", "silver",
+    # the session-9 ruling's states the list lacked (CONVENTIONS.md), and its example "temporary signals"
+    "unburnt", "leaning", "open", "waiting", "soiled", "hot", "wet", "empty", "new", "temporary",
 })
 #: adjectives that are filters and become qualifiers
 QUALIFIER_WORDS: dict[str, str] = {

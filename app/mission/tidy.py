@@ -263,6 +263,7 @@ def tidy_class(cls: str | None) -> str | None:
 IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
     "fire": frozenset({"burning", "ablaze", "flaming", "active"}),
     "smoke": frozenset({"rising", "drifting"}),
+    "hotspot": frozenset({"hot"}),  # "hot spots" is the one fixed term (CONVENTIONS.md, session 9): its "hot" says nothing
 }
 
 
