@@ -49,6 +49,7 @@ from app.mission.phrases import (
     urgent_now,
     work_order,
 )
+from app.mission.places import state_places
 from app.mission.reader import Reading
 from app.mission.reader import read as read_tolerantly
 from app.mission.relations import (
@@ -322,7 +323,7 @@ class RulesInterpreter:
             f"ignored {c!r} (a street corner: where, not what)" for c in corners] + [
             f"ignored {w!r} (who is writing: context)" for w in senders]
         read = {t.id: t.target_class for t in reading.spec.tasks}
-        reading.spec = tidy(reading.spec, text)
+        reading.spec = state_places(tidy(reading.spec, text), text)
         kept = {t.id for t in reading.spec.tasks}
         reading.warnings.extend(f"ignored {cls!r} (a verb here, not a thing to task)" for tid, cls in read.items()
                                 if tid not in kept)

@@ -156,8 +156,14 @@ def _postposed_order(unit: Unit, body: list[Tok], k: int) -> list[Tok]:
     """``body`` without an order word that ends it (before a comma or the next unit), which orders ``unit`` after
     the unit before it (never the next unit)."""
     end = len(body)
-    while end and body[end - 1].word == ",":
-        end -= 1
+    while True:  # "film the crane afterwards, time permitting": an optional mark after the order word hides nothing
+        while end and body[end - 1].word == ",":
+            end -= 1
+        marked = next((len(p) for p in lexicon.OPTIONAL if end > len(p)
+                       and tuple(t.word for t in body[end - len(p) : end]) == p), 0)
+        if not marked:
+            break
+        end -= marked
     for phrase in _POSTPOSED:
         n = len(phrase)
         if k and end > n and tuple(t.word for t in body[end - n : end]) == phrase:

@@ -44,10 +44,10 @@ def test_the_interpretation_does_not_depend_on_the_scene():
     assert RULES.interpret(text) == RULES.interpret(text, scene_classes=["box", "landing_pad"])
 
 
-@pytest.mark.parametrize("text, near", [
-    ("Carry the survey stakes from the site office to the crew at the north corner.", "near:office"),
-    ("Bring the hard hats from the container to the gate.", "near:container"),
-    ("Deliver the box from the loading dock to the pad.", "near:loading_dock"),
+@pytest.mark.parametrize("text, near", [  # "from X": at the place (CONVENTIONS.md session 9: the bank's in:)
+    ("Carry the survey stakes from the site office to the crew at the north corner.", "at:office"),
+    ("Bring the hard hats from the container to the gate.", "at:container"),
+    ("Deliver the box from the loading dock to the pad.", "at:loading_dock"),
 ])
 def test_a_stated_source_makes_a_pickup_of_the_carried_thing_there(text, near):
     spec = RULES.interpret(text)

@@ -1,0 +1,177 @@
+"""Places the readers leave out of a task's qualifiers, written as CONVENTIONS.md's session-9 rulings state them.
+
+Run on a finished spec with the words it was read from (after :func:`app.mission.tidy.tidy`):
+
+- **where a load or water is taken from**: "fetch the battery from the pump house", "pick up the pump at the fire
+  station", "fill up at the dip tank", "draw water from the lake by the lodge" give the pickup or the water collection
+  the place (ruling: ``in:`` for "from, the place a pickup's load is taken from"). It is written ``at:`` as every
+  pickup source is: grounding reads ``at:`` as in or beside the place and takes the place itself when the map lacks
+  the thing; the bench compares ``at:`` as the bank's ``in:``. A ``near:`` a reader wrote for the same words becomes
+  that ``at:``.
+- **a place named by a pronoun**: "inspect the culvert under it", "photograph the valve next to it", "the loose boards
+  on it" are placed at what the pronoun points back to (ruling: "next to them" ``near:<their class>``): the task read
+  just before, or, when "it" does not agree with that task's plural object, the place that task is in.
+
+Both add only what the task lacks; neither removes a place a reader found.
+"""
+
+from __future__ import annotations
+
+import re
+
+from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.tasks import TaskKind
+from app.mission import lexicon
+from app.mission.naming import is_plural, singular
+from app.mission.tidy import PLACE_ADJECTIVES
+from app.mission.wordclass import word_classes
+
+_SPATIAL_RELATIONS = ("in", "near", "on", "at")
+_DETERMINERS = r"(?:the|a|an|our|his|her|their|its|your|my|this|that)\s+"
+#: words that end the place's noun phrase ("from the rescue van up to the climber", "from dock 3, deliver ...")
+_PHRASE_ENDS = frozenset({
+    "to", "and", "then", "or", "up", "down", "over", "back", "out", "off", "across", "for", "so", "with", "by", "near",
+    "in", "on", "at", "into", "onto", "before", "after", "if", "when", "while", "please", "first", "each", "every",
+    "again", "now", "asap", "too", "as", "until", "till", "once", "next", "behind", "beside", "under", "above", "it",
+    "them", "there", "here", "where", "which", "that", "who", "is", "are", "was", "were", "same", "ta", "thanks",
+    "cheers", "pls", "thx", "drawing", "time", "from",
+})
+_WORD = re.compile(r"[A-Za-z][A-Za-z'\-]*|\d+|[^\sA-Za-z\d]")
+#: the verbs that take a load or water
+_TAKE = re.compile(r"\b(?:pick(?:s|ed|ing)?\b(?:\s+\w+){0,4}?\s+up|fetch\w*|grab\w*|collect\w*|retriev\w*|get|take|took|"
+                   r"bring|carry|transfer\w*|move|fill\w*|refill\w*|draw\w*|top\w*\s+up|pickup)\b",
+                   re.IGNORECASE)
+#: "from X" anywhere in the clause; "at X", "out of X" only before the clause goes on to where the load goes
+_FROM = re.compile(r"\bfrom\s+(?:" + _DETERMINERS + r")?", re.IGNORECASE)
+_AT = re.compile(r"\b(?:at|out\s+of|@)\s*(?:" + _DETERMINERS + r")?", re.IGNORECASE)
+_SENTENCE_END = re.compile(r"[.;!?]")
+_CLAUSE_ON = re.compile(r"\b(?:to|into|onto|and|then|deliver\w*|drop\w*)\b|[,;.!?]", re.IGNORECASE)
+
+
+def _taken_from(words: str) -> str:
+    """The words after "from" (or "at" before the clause goes on) that follow the task's verb."""
+    verb = _TAKE.search(words)
+    start = verb.end() if verb else 0
+    rest = words[start:]
+    clause = rest[: m.start()] if (m := _SENTENCE_END.search(rest)) else rest
+    found = _FROM.search(clause)
+    if found is None:
+        near = clause[: m.start()] if (m := _CLAUSE_ON.search(clause)) else clause
+        found = _AT.search(near)
+    return clause[found.end():] if found else ""
+
+
+def _place_words(words: list[str]) -> list[str]:
+    """The head noun phrase at the start of ``words``: up to three words that can be nouns or describe one, ending at
+    a function word, a number, a mark or a verb-only word."""
+    out: list[str] = []
+    for k, w in enumerate(words):
+        low = w.lower().removesuffix("'s").removesuffix("'")
+        if not low.isalpha() or low in _PHRASE_ENDS or len(out) == 3:
+            break
+        classes = word_classes(low)
+        nxt = words[k + 1].lower() if k + 1 < len(words) else ""
+        if classes and not classes & {"NOUN", "ADJ", "PROPN"} and not w[:1].isupper() and not (
+                nxt not in _PHRASE_ENDS and "NOUN" in word_classes(nxt)):  # "the charging room": a verb form before a noun
+            break
+        out.append(w)
+    return out
+
+
+def _anchor(words: list[str]) -> str | None:
+    """The anchor of a place's words, named as CONVENTIONS.md names anchors: singular snake_case, the words that only
+    place it among its kind off ("the north yard" ``yard``), a name off its common noun ("Elm Park care home"
+    ``care_home``)."""
+    if not words:
+        return None
+    lowered = [w.lower().removesuffix("'s").removesuffix("'") for w in words]
+    named = [i for i, w in enumerate(words[:-1]) if w[:1].isupper()]
+    if named and named == list(range(len(named))) and not all(w[:1].isupper() for w in words):
+        lowered = lowered[len(named):]  # "Elm Park care home": the name's words before the common noun
+    elif len(lowered) > 1 and all(w[:1].isupper() for w in words):
+        lowered = lowered[-1:]  # "Harbour Road": the common noun a name ends in
+    while len(lowered) > 1 and lowered[0] in PLACE_ADJECTIVES:
+        lowered = lowered[1:]
+    lowered[-1] = singular(lowered[-1])
+    return "_".join(lowered)
+
+
+def _spatial(task: TaskSpec) -> list[str]:
+    return [q for q in task.qualifiers if q.partition(":")[0] in _SPATIAL_RELATIONS]
+
+
+def _with_source(task: TaskSpec, text: str) -> TaskSpec:
+    """A pickup or water collection placed where its words say the load or water is taken from."""
+    anchor = _anchor(_place_words(_WORD.findall(_taken_from(task.source or text))))
+    if anchor is None and task.kind is TaskKind.collect_water and task.name:
+        anchor = task.name  # "draw water from the mill pond": the strict grammar's object is the water's place
+    if anchor is None:
+        return task
+    if task.kind is TaskKind.collect_water and anchor == "water":
+        anchor = "water"
+    spatial = _spatial(task)
+    same = [q for q in spatial if q.partition(":")[2] in (anchor, anchor.split("_")[-1])
+            or q.partition(":")[2].startswith(f"{anchor}_")]  # "near:rescue_van_up": the reader's stray word after it
+    if same:
+        qualifiers = [(f"at:{anchor}" if q.partition(":")[2].startswith(f"{anchor}_") else f"at:{q.partition(':')[2]}")
+                      if q in same and q.startswith("near:") else q for q in task.qualifiers]
+    elif any(q.startswith("at:") for q in spatial) or (task.kind is TaskKind.pickup and spatial):
+        return task  # a reader placed it already (a pickup "at" one place, "from" another: the reader's stays)
+    else:
+        qualifiers = [*task.qualifiers, f"at:{anchor}"]
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": list(dict.fromkeys(qualifiers))})
+
+
+#: "<a noun> under it", "... next to them": a spatial preposition before a pronoun
+_PRONOUN_PLACE = re.compile(
+    r"\b(?P<noun>[a-z][a-z\-]*)\s+(?P<prep>" + "|".join(sorted(
+        (re.escape(p) for ps in lexicon.SPATIAL_RULING.values() for p in ps), key=len, reverse=True))
+    + r")\s+(?P<pro>it|them)\b(?!\s*(?:is|are|was|were|'s))", re.IGNORECASE)
+_RELATION_OF = {p: ("in" if rel == "at" else rel) for rel, ps in lexicon.SPATIAL_RULING.items() for p in ps}
+
+
+def _class_said_plural(task: TaskSpec) -> bool:
+    """Whether the task's words name its object in the plural ("the fallen trees": "it" cannot point back at them)."""
+    if not task.target_class or not task.source:
+        return False
+    head = (task.name or task.target_class).split("_")[-1]
+    words = [w.lower() for w in _WORD.findall(task.source)]
+    if any(is_plural(w) and singular(w) == head for w in words) and head not in words:
+        return True
+    # the noun before the first place ("the fallen hedges along the farm track": a class of another name, vegetation)
+    first = next((k for k, w in enumerate(words) if k and (w,) in lexicon.SPATIAL), None)
+    return first is not None and words[first - 1].isalpha() and is_plural(words[first - 1])
+
+
+def _pronoun_places(spec: MissionSpec) -> MissionSpec:
+    tasks = list(spec.tasks)
+    for k, task in enumerate(tasks):
+        if k == 0 or not task.source or not task.target_class:
+            continue
+        m = next((m for m in _PRONOUN_PLACE.finditer(task.source) if singular(m.group("noun").lower()) ==
+                  task.target_class.split("_")[-1] or m.group("noun").lower() in task.target_class.split("_")), None)
+        if m is None:
+            continue
+        before = next((t for t in reversed(tasks[:k]) if t.target_class and t.target_class != task.target_class), None)
+        if before is None:
+            continue
+        anchor = before.target_class
+        if m.group("pro").lower() == "it" and _class_said_plural(before):
+            places = _spatial(before)
+            if not places:
+                continue
+            anchor = places[-1].partition(":")[2]
+        relation = _RELATION_OF.get(m.group("prep").lower(), "near")
+        qualifier = f"{relation}:{anchor}"
+        if any(q.partition(":")[2] == anchor for q in _spatial(task)):
+            continue
+        tasks[k] = task.model_copy(update={"qualifiers": [*task.qualifiers, qualifier]})
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
+def state_places(spec: MissionSpec, text: str) -> MissionSpec:
+    """``spec`` with the places above added (module docstring)."""
+    tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
+    if tasks != spec.tasks:
+        spec = spec.model_copy(update={"tasks": tasks})
+    return _pronoun_places(spec)

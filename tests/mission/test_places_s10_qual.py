@@ -1,0 +1,77 @@
+"""Places and states as CONVENTIONS.md's session-9 rulings write them (session 10). Every sentence is written for
+this test; none is from a bank."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.domain.tasks import TaskKind
+from app.mission.rules import RulesInterpreter
+from benchmarks.bench_language import normalise_qualifier
+
+RULES = RulesInterpreter()
+
+
+def _by_kind(text: str):
+    return {t.kind: t for t in RULES.interpret(text).tasks}
+
+
+def _compared(qualifiers) -> set[str]:
+    return {normalise_qualifier(q) for q in qualifiers}
+
+
+@pytest.mark.parametrize("text, place", [
+    ("Could you grab the spare drill from the tool store and drop it at the east gate?", "in:tool_store"),
+    ("Fetch the charger from the plant room and bring it to the platform.", "in:plant_room"),
+    ("Pick up the flask at the guard hut, then carry it to the quarry face.", "in:guard_hut"),
+    ("Take the blanket from the patrol van up to the walker on the moor.", "in:vehicle"),
+])
+def test_a_pickup_is_placed_where_its_load_is_taken_from(text, place):
+    pickup = _by_kind(text)[TaskKind.pickup]
+    assert normalise_qualifier(place) in _compared(pickup.qualifiers)  # anchors compared as the bench does
+    assert any(q.startswith("at:") for q in pickup.qualifiers)  # grounding reads at: as in or beside the place
+
+
+def test_a_pickup_without_a_stated_place_gets_none():
+    pickup = _by_kind("Pick up the crate and drop it at the pad.")[TaskKind.pickup]
+    assert pickup.qualifiers == []
+
+
+@pytest.mark.parametrize("text, place", [
+    ("Refill at the quarry lake, then douse the fire by the pylon.", "in:water"),
+    ("Draw water from the mill pond and put out the fire on the heath.", "in:water"),
+])
+def test_a_water_collection_is_placed_where_the_water_is_drawn(text, place):
+    assert place in _compared(_by_kind(text)[TaskKind.collect_water].qualifiers)
+
+
+@pytest.mark.parametrize("text, kind, place", [
+    ("Inspect the footbridge and photograph the drain pipe under it.", TaskKind.photograph, "near:bridge"),
+    ("Photograph the pylon and inspect the insulators on it.", TaskKind.inspect, "on:pylon"),
+    # "it" cannot be the plural hedges: the place they are along
+    ("Photograph the fallen hedges along the farm track and inspect the gate next to it.", TaskKind.inspect,
+     "near:farm_track"),
+])
+def test_a_place_named_by_a_pronoun_is_what_it_points_back_to(text, kind, place):
+    assert normalise_qualifier(place) in _compared(_by_kind(text)[kind].qualifiers)
+
+
+@pytest.mark.parametrize("text, state", [
+    ("Photograph the leaning chimney on the mill.", "leaning"),
+    ("Inspect the temporary barriers by the stage.", "temporary"),
+    ("Survey the new culverts along the bypass.", "new"),
+])
+def test_the_rulings_state_words_are_qualifiers(text, state):
+    (task,) = RULES.interpret(text).tasks
+    assert state in task.qualifiers
+
+
+def test_hot_spots_are_one_term_not_a_hot_filter():
+    (task,) = RULES.interpret("Scan the roof of the depot for hot spots.").tasks
+    assert task.target_class == "hotspot" and "hot" not in task.qualifiers
+
+
+def test_an_optional_mark_after_a_postposed_order_word_keeps_the_order():
+    tasks = _by_kind("Inspect the mast. Photograph the old crane afterwards, if possible.")
+    assert tasks[TaskKind.photograph].after == [tasks[TaskKind.inspect].id]
+    assert tasks[TaskKind.photograph].required is False
