@@ -22,7 +22,7 @@ import re
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.tasks import TaskKind
 from app.mission import lexicon
-from app.mission.naming import is_plural, singular
+from app.mission.naming import is_plural, normalise_label, singular
 from app.mission.tidy import PLACE_ADJECTIVES
 from app.mission.wordclass import word_classes
 
@@ -169,9 +169,78 @@ def _pronoun_places(spec: MissionSpec) -> MissionSpec:
     return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
 
 
+_PREPOSITIONS = "|".join(sorted((re.escape(p) for ps in lexicon.SPATIAL_RULING.values() for p in ps), key=len,
+                               reverse=True))
+_REL = {p: rel for rel, ps in lexicon.SPATIAL_RULING.items() for p in ps}
+_ID = r"(?:no\.?\s*|#)?(?:[a-z]{1,2}-?\d{1,4}[a-z]?|\d{1,4}[a-z]?|[b-hj-z])"  # 12, 4b, c4, p-14, b (not "a", "i")
+#: "in aisle 11", "on towers 5-8", "at bay 12", "in block B", "on levels 2 to 4": a numbered place
+_NUMBERED = re.compile(r"\b(?P<prep>" + _PREPOSITIONS + r")\s+(?:the\s+)?(?P<noun>[a-z][a-z\-]*)\s+(?P<a>" + _ID
+                       + r")(?:\s*(?:to|through|thru|-|\u2013)\s*(?P<b>" + _ID + r"))?(?![\w'\-])", re.IGNORECASE)
+#: "the blades of turbine 5": the owner is whose, not where (CONVENTIONS.md: the "of Y" is no qualifier)
+_OF_NUMBERED = re.compile(r"\bof\s+(?:the\s+)?(?P<noun>[a-z][a-z\-]*)\s+(?P<a>" + _ID + r")(?![\w'\-]|\s*(?:to|-|\u2013)\s*\d)",
+                          re.IGNORECASE)
+_NOT_PLACES = frozenset({"metre", "meter", "m", "km", "foot", "feet", "minute", "hour", "second", "time", "o",
+                         "am", "pm", "degree", "percent", "per", "number", "no", "least", "most", "about", "around",
+                         "approximately", "roughly", "height", "altitude", "priority"})
+
+
+def _head_said(task: TaskSpec) -> str:
+    return (task.name or task.target_class or "").split("_")[-1]
+
+
+def _owner(tasks: list[TaskSpec], k: int, at: int) -> bool:
+    """Whether the place at ``at`` in task ``k``'s words is its own: no other task read from the same words names its
+    object between the task's object and the place."""
+    task = tasks[k]
+    words = task.source or ""
+    sharing = [t for t in tasks if t.source == words]
+    if len(sharing) == 1:
+        return True
+    def last_mention(t: TaskSpec) -> int:
+        head = _head_said(t)
+        spots = [m.start() for m in re.finditer(r"\b([a-z]+)\b", words[:at].lower()) if singular(m.group(1)) == head]
+        return spots[-1] if spots else -1
+    mine = last_mention(task)
+    return mine >= 0 and all(last_mention(t) <= mine for t in sharing if t is not task)
+
+
+def _numbered_places(spec: MissionSpec) -> MissionSpec:
+    """A numbered place is the noun alone, a range of places adds the range (CONVENTIONS.md, session 9: "in aisle 11"
+    ``in:aisle``, "aisles 4-9" ``in:aisle`` + ``index:4-9``); a number that only says whose ("the blades of turbine
+    5") selects nothing."""
+    tasks = list(spec.tasks)
+    for k, task in enumerate(tasks):
+        if not task.source or task.position is not None or task.kind is TaskKind.pickup:
+            continue  # a pickup's place is where its load is taken from (above), not the delivery's places
+        qualifiers = list(task.qualifiers)
+        for m in _NUMBERED.finditer(task.source):
+            noun = singular(m.group("noun"))
+            if noun in _NOT_PLACES or "NOUN" not in word_classes(noun) or not _owner(tasks, k, m.start()):
+                continue
+            if noun == _head_said(task) or task.target_class in (noun, normalise_label(noun)):
+                continue  # "inspect the racks in racks 3-5": the task's own things, selected
+            a, b = m.group("a").lower(), (m.group("b") or "").lower()
+            rel = _REL[m.group("prep").lower()]
+            if not any(q.partition(":")[0] in _SPATIAL_RELATIONS and q.partition(":")[2].split("_")[-1] == noun
+                       for q in qualifiers):
+                qualifiers.append(f"{rel}:{noun}")
+            if b:
+                if not any(q.startswith("index:") for q in qualifiers):
+                    qualifiers.append(f"index:{a}-{b}")
+            else:
+                qualifiers = [q for q in qualifiers if q != f"index:{a}"]
+        for m in _OF_NUMBERED.finditer(task.source):
+            noun = singular(m.group("noun"))
+            if noun != _head_said(task) and _owner(tasks, k, m.start()):
+                qualifiers = [q for q in qualifiers if q != f"index:{m.group('a').lower()}"]
+        if qualifiers != task.qualifiers:
+            tasks[k] = task.model_copy(update={"qualifiers": list(dict.fromkeys(qualifiers))})
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring)."""
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
-    return _pronoun_places(spec)
+    return _numbered_places(_pronoun_places(spec))

@@ -26,16 +26,16 @@ def test_one_numbered_anchor_is_a_place() -> None:
         ("photograph", "insulator", ["cracked", "on:pole"], None)]
 
 
-@pytest.mark.parametrize(("text", "qualifiers"), [
-    ("Clean the dirty panels in rows 4 to 9.", ["dirty", "index:4-9"]),
-    ("Clean the panels in row 3.", ["index:3"]),
+@pytest.mark.parametrize(("text", "qualifiers"), [  # CONVENTIONS.md session 9: "in aisle 11" in:aisle, "aisles 4-9" adds the range
+    ("Clean the dirty panels in rows 4 to 9.", ["dirty", "in:row", "index:4-9"]),
+    ("Clean the panels in row 3.", ["in:row"]),
 ])
-def test_a_numbered_row_selects_the_things_in_it(text, qualifiers) -> None:
+def test_a_numbered_row_is_a_place_and_a_range_of_rows_selects(text, qualifiers) -> None:
     assert _strict(text) == [("clean", "solar_panel", qualifiers, None)]
 
 
-def test_a_range_of_anchors_selects_and_names_no_place() -> None:
-    assert _strict("Inspect the jet bridges at gates 4 to 7.") == [("inspect", "jet_bridge", ["index:4-7"], None)]
+def test_a_range_of_anchors_selects_and_names_the_place() -> None:
+    assert _strict("Inspect the jet bridges at gates 4 to 7.") == [("inspect", "jet_bridge", ["at:gate", "index:4-7"], None)]
 
 
 @pytest.mark.parametrize(("word", "one"), [("posts", "post"), ("boxes", "box"), ("buses", "bus"), ("calves", "calf"),

@@ -154,7 +154,8 @@ def test_a_modal_or_an_adverb_is_no_filter():
 
 
 def test_a_range_in_words_selects_by_index():
-    assert quals("Photograph the cracked tiles in bays two to seven.") == {"photograph:tile": ["cracked", "index:2-7"]}
+    # CONVENTIONS.md session 9: a range of places names the place and adds the range
+    assert quals("Photograph the cracked tiles in bays two to seven.") == {"photograph:tile": ["cracked", "in:bay", "index:2-7"]}
 
 
 @pytest.mark.parametrize("text, want", [

@@ -53,5 +53,5 @@ def test_one_numbered_anchor_is_a_place_a_range_selects() -> None:
     assert [sorted(t.qualifiers) for t in spec.tasks] == [["dented", "on:berth"]]
     spec = RulesInterpreter().interpret("Check the insulators on pole 41.")
     assert [t.qualifiers for t in spec.tasks] == [["on:pole"]]
-    spec = RulesInterpreter().interpret("Inspect the labels in racks 1 to 8.")
-    assert [t.qualifiers for t in spec.tasks] == [["index:1-8"]]
+    spec = RulesInterpreter().interpret("Inspect the labels in racks 1 to 8.")  # session 9: the place, and the range
+    assert [sorted(t.qualifiers) for t in spec.tasks] == [["in:rack", "index:1-8"]]

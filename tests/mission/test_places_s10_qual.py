@@ -75,3 +75,19 @@ def test_an_optional_mark_after_a_postposed_order_word_keeps_the_order():
     tasks = _by_kind("Inspect the mast. Photograph the old crane afterwards, if possible.")
     assert tasks[TaskKind.photograph].after == [tasks[TaskKind.inspect].id]
     assert tasks[TaskKind.photograph].required is False
+
+
+@pytest.mark.parametrize("text, wanted, unwanted", [
+    ("Photograph the fuse boxes in hangar 6.", {"in:hangar"}, {"index:6"}),  # a numbered place is the noun alone
+    ("Inspect the lamps on masts 3 to 7.", {"on:mast", "index:3-7"}, set()),  # a range of places adds the range
+    ("Check the vents in block D for dust.", {"in:block"}, set()),
+    ("Film the rotor of turbine 4.", set(), {"index:4"}),  # "of turbine 4" says whose, not which
+])
+def test_a_numbered_place_is_its_noun_and_a_range_adds_the_range(text, wanted, unwanted):
+    (task,) = RULES.interpret(text).tasks
+    assert wanted <= set(task.qualifiers) and not unwanted & set(task.qualifiers)
+
+
+def test_a_delivery_place_is_not_the_pickup_place():
+    tasks = _by_kind("Carry the toolbox from the workshop to the fitter in bay 3.")
+    assert not any(q.endswith(":bay") for q in tasks[TaskKind.pickup].qualifiers)
