@@ -267,18 +267,11 @@ IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
 }
 
 
-#: anchors people are on, not in: a surface or a ledge ("check the roof for anyone hiding" is on:roof)
-SURFACES = frozenset({"roof", "rooftop", "bridge", "pier", "quay", "jetty", "wharf", "pontoon", "ledge", "platform",
-                      "ridge", "track", "trail", "beach", "deck", "helipad", "landing_pad", "terrace", "balcony"})
-
-
 def _tidy_anchor(qualifier: str) -> str:
     """'on:north_ridge' -> 'on:ridge', 'in:lower_paddock_pls' -> 'in:paddock': an anchor loses the words that
     place it among its kind and stray words after it (CONVENTIONS.md: the anchor noun); its compound stays
     ("in:industrial_estate")."""
     rel, sep, anchor = qualifier.partition(":")
-    if rel == "in" and sep and (anchor.split("_")[-1] in SURFACES or normalise_label(anchor) in SURFACES):
-        rel = "on"
     if not sep or rel not in {"in", "near", "on", "at"} or "_" not in anchor:
         return f"{rel}:{anchor}" if sep else qualifier
     parts = anchor.split("_")

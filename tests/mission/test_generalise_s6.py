@@ -227,11 +227,13 @@ def test_an_order_word_after_a_new_sentence_s_task_follows_the_sentence_before(t
     assert first.after == [] and second.after == [first.id]
 
 
-def test_a_search_on_a_surface_is_on_it():
+def test_a_search_of_a_surface_is_in_it():
+    # CONVENTIONS.md session 9: "scan / search / sweep X for Y" is scan:Y with in:X, a surface too (this test asserted
+    # on:X before the ruling)
     spec = RULES.interpret("Check the arts block roof for people with the infrared camera.")
-    assert [[q.split("_")[0] for q in t.qualifiers] for t in spec.tasks] == [["on:arts"]]  # the anchor as written
+    assert [[q.split("_")[0] for q in t.qualifiers] for t in spec.tasks] == [["in:arts"]]  # the anchor as written
     assert keys("Sweep the pier for anyone left behind.") == ["scan:person"]
-    assert RULES.interpret("Sweep the pier for anyone left behind.").tasks[0].qualifiers == ["on:pier"]
+    assert RULES.interpret("Sweep the pier for anyone left behind.").tasks[0].qualifiers == ["in:pier"]
 
 
 def test_a_time_clause_at_the_end_orders_its_clause():
