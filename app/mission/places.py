@@ -21,12 +21,13 @@ import re
 
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.tasks import TaskKind
-from app.mission import lexicon
+from app.mission import lexicon, nouns
 from app.mission.naming import is_plural, normalise_label, singular
-from app.mission.tidy import PLACE_ADJECTIVES
+from app.mission.tidy import IMPLIED_QUALIFIERS, PLACE_ADJECTIVES, _named_places
 from app.mission.wordclass import word_classes
 
 _SPATIAL_RELATIONS = ("in", "near", "on", "at")
+_TIME = "28"  # WordNet's noun.time file: "at dawn", "by nightfall" say when
 _DETERMINERS = r"(?:the|a|an|our|his|her|their|its|your|my|this|that)\s+"
 #: words that end the place's noun phrase ("from the rescue van up to the climber", "from dock 3, deliver ...")
 _PHRASE_ENDS = frozenset({
@@ -238,9 +239,102 @@ def _numbered_places(spec: MissionSpec) -> MissionSpec:
     return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
 
 
+_PLACE_PHRASE = re.compile(r"\b(?P<prep>" + _PREPOSITIONS + r")\s+(?:" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)",
+                           re.IGNORECASE)
+#: "could you grab it", "picking it up", "fetch them": a pickup of a thing described before
+_TAKE_IT = re.compile(r"\b(?:grab|fetch|collect|retriev|pick|get|take|bring)\w*\s+(?:it|them)\b", re.IGNORECASE)
+
+
+def _places_in(words: str) -> list[tuple[str, str]]:
+    """(relation, anchor) of every spatial phrase in ``words``, in order."""
+    out = []
+    for m in _PLACE_PHRASE.finditer(words):
+        anchor = _anchor(_place_words(_WORD.findall(m.group("rest"))))
+        if not anchor or anchor in _NOT_PLACES or "NOUN" not in word_classes(anchor.split("_")[-1]):
+            continue
+        first = anchor.split("_")[0]
+        if nouns.senses(anchor.split("_")[-1])[:1] == (_TIME,) or (
+                first.endswith("ing") and "VERB" in word_classes(first) and "_" not in anchor):
+            continue  # "at dawn" says when, "by scanning them" how
+        out.append((_REL[m.group("prep").lower()], anchor))
+    return out
+
+
+def _described_place(task: TaskSpec, text: str) -> TaskSpec:
+    """A pickup of "it" with no place, where the thing was described before ("somebody left a tablet on top of rack
+    22. Could you grab it"): the place it was described at (ruling: every place gets its qualifier)."""
+    if _spatial(task):
+        return task
+    took = _TAKE_IT.search(text)
+    if took is None:
+        return task
+    before = text[: took.start()]
+    ends = [m.end() for m in _SENTENCE_END.finditer(before.rstrip(" .;!?"))]
+    context = before[ends[-2] if len(ends) > 1 else 0:]  # the sentence before and the one it is in
+    places = _places_in(context)
+    if not places:
+        return task
+    rel, anchor = places[-1]
+    return task.model_copy(update={"qualifiers": [*task.qualifiers, f"{rel}:{anchor}"]})
+
+
+def _mentions(task: TaskSpec, words: list[str]) -> list[int]:
+    """Where the task's object is named in its words (its noun as written, or a noun of its class)."""
+    head = _head_said(task)
+    return [k for k, w in enumerate(words) if w.isalpha() and (
+        singular(w) == head or (task.target_class and normalise_label(singular(w)) == task.target_class))]
+
+
+def _states_after(task: TaskSpec) -> TaskSpec:
+    """A state after the noun ("the lorries waiting at the gate", "the vehicles queued on the slip road"): a filter,
+    before or after the noun (ruling)."""
+    if not task.source or not task.target_class:
+        return task
+    words = [w.lower() for w in _WORD.findall(task.source)]
+    found = []
+    for k in _mentions(task, words):
+        if k + 2 < len(words) and words[k + 1] in lexicon.QUALIFIER_WORDS and (words[k + 2],) in lexicon.SPATIAL:
+            found.append(lexicon.QUALIFIER_WORDS[words[k + 1]])
+    implied = IMPLIED_QUALIFIERS.get(task.target_class, frozenset())  # "the fires burning near the cabins"
+    new = [q for q in dict.fromkeys(found) if q not in task.qualifiers and q not in implied]
+    return task.model_copy(update={"qualifiers": [*task.qualifiers, *new]}) if new else task
+
+
+def _chained_places(task: TaskSpec) -> TaskSpec:
+    """A place's own place ("the racks in the server room", "the pine stands north of the lake", "the levee along
+    Mill Road"): one qualifier each when there are several (ruling)."""
+    if not task.source:
+        return task
+    words_text = task.source
+    qualifiers = list(task.qualifiers)
+    seen = {q.partition(":")[2].split("_")[-1] for q in _spatial(task)}
+    work = _spatial(task)
+    while work and len(qualifiers) < len(task.qualifiers) + 3:
+        q = work.pop(0)
+        anchor = q.partition(":")[2]
+        last = anchor.split("_")[-1]
+        forms = {last} | {w.lower() for w in _WORD.findall(words_text) if w.isalpha() and (
+            singular(w.lower()) == last or normalise_label(singular(w.lower())) == normalise_label(anchor))}
+        for form in forms:
+            for m in re.finditer(rf"\b{re.escape(form)}s?\s+(?=(?:{_PREPOSITIONS})\s)", words_text, re.IGNORECASE):
+                places = _places_in(words_text[m.end():])
+                if not places:
+                    continue
+                rel, other = places[0]
+                if other.split("_")[-1] in seen or other == task.target_class or not words_text[m.end():].lower(
+                        ).startswith(tuple(p for p in _REL if _REL[p] == rel)):
+                    continue
+                seen.add(other.split("_")[-1])
+                qualifiers.append(f"{rel}:{other}")
+                work.append(qualifiers[-1])  # and that place's own place
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring)."""
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
+    tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
+    tasks = [_chained_places(_states_after(t)) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
-    return _numbered_places(_pronoun_places(spec))
+    return _named_places(_numbered_places(_pronoun_places(spec)), text)  # the new anchors' names, as tidy's

@@ -91,3 +91,29 @@ def test_a_numbered_place_is_its_noun_and_a_range_adds_the_range(text, wanted, u
 def test_a_delivery_place_is_not_the_pickup_place():
     tasks = _by_kind("Carry the toolbox from the workshop to the fitter in bay 3.")
     assert not any(q.endswith(":bay") for q in tasks[TaskKind.pickup].qualifiers)
+
+
+def test_a_pickup_of_a_thing_described_before_is_placed_where_it_was_described():
+    tasks = _by_kind("Someone left a torch on top of locker 9. Could you fetch it and bring it to the office?")
+    assert "on:locker" in tasks[TaskKind.pickup].qualifiers
+
+
+def test_a_state_after_the_noun_is_a_filter():
+    (task,) = RULES.interpret("Photograph the vans parked on the verge.").tasks
+    assert "parked" in task.qualifiers
+    (task,) = RULES.interpret("Inspect the two coaches waiting by the depot gate.").tasks
+    assert "waiting" in task.qualifiers
+
+
+@pytest.mark.parametrize("text, places", [
+    ("Scan the lockers in the plant room on the second floor for leaks.", {"in:locker", "in:plant_room", "on:floor"}),
+    ("Search the dunes north of the lighthouse for the missing dog.", {"in:dune", "near:lighthouse"}),
+])
+def test_a_place_of_a_place_is_one_more_qualifier(text, places):
+    (task,) = RULES.interpret(text).tasks
+    assert places <= {normalise_qualifier(q) for q in task.qualifiers} | set(task.qualifiers)
+
+
+def test_a_time_or_a_manner_is_no_place():
+    (task,) = RULES.interpret("Photograph the herd in the far paddock at dawn.").tasks
+    assert not any(q.endswith(":dawn") for q in task.qualifiers)
