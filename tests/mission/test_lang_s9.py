@@ -79,7 +79,8 @@ def test_the_bench_reads_at_as_the_banks_in() -> None:
 
 
 def test_a_named_place_is_anchored_by_the_common_noun_its_name_ends_in() -> None:
-    assert _qualifiers("Mark the people waiting on roofs along Elm St.") == [["on:roof", "on:street"]]
+    # "waiting" is a state of the ruling (a filter, before or after the noun)
+    assert _qualifiers("Mark the people waiting on roofs along Elm St.") == [["on:roof", "on:street", "waiting"]]
     assert _qualifiers("Inspect the bolts on the Ferris wheel.") == [["on:ferris_wheel"]]
 
 
