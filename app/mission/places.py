@@ -20,10 +20,11 @@ from __future__ import annotations
 import re
 
 from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.ontology import CLASS_PLANNING
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
-from app.mission.naming import is_plural, normalise_label, singular
-from app.mission.tidy import IMPLIED_QUALIFIERS, PLACE_ADJECTIVES, _named_places
+from app.mission.naming import is_plural, normalise_label, ruled_class, singular
+from app.mission.tidy import IMPLIED_QUALIFIERS, PLACE_ADJECTIVES, _named_places, tidy_class
 from app.mission.wordclass import word_classes
 
 _SPATIAL_RELATIONS = ("in", "near", "on", "at")
@@ -35,7 +36,7 @@ _PHRASE_ENDS = frozenset({
     "in", "on", "at", "into", "onto", "before", "after", "if", "when", "while", "please", "first", "each", "every",
     "again", "now", "asap", "too", "as", "until", "till", "once", "next", "behind", "beside", "under", "above", "it",
     "them", "there", "here", "where", "which", "that", "who", "is", "are", "was", "were", "same", "ta", "thanks",
-    "cheers", "pls", "thx", "drawing", "time", "from",
+    "cheers", "pls", "thx", "drawing", "time", "from", "of", "about", "during", "like", "because", "but",
 })
 _WORD = re.compile(r"[A-Za-z][A-Za-z'\-]*|\d+|[^\sA-Za-z\d]")
 #: the verbs that take a load or water
@@ -63,12 +64,12 @@ def _taken_from(words: str) -> str:
 
 
 def _place_words(words: list[str]) -> list[str]:
-    """The head noun phrase at the start of ``words``: up to three words that can be nouns or describe one, ending at
+    """The head noun phrase at the start of ``words``: up to four words that can be nouns or describe one, ending at
     a function word, a number, a mark or a verb-only word."""
     out: list[str] = []
     for k, w in enumerate(words):
         low = w.lower().removesuffix("'s").removesuffix("'")
-        if not low.isalpha() or low in _PHRASE_ENDS or len(out) == 3:
+        if not low.isalpha() or low in _PHRASE_ENDS or len(out) == 4:
             break
         classes = word_classes(low)
         nxt = words[k + 1].lower() if k + 1 < len(words) else ""
@@ -222,6 +223,11 @@ def _numbered_places(spec: MissionSpec) -> MissionSpec:
                 continue  # "inspect the racks in racks 3-5": the task's own things, selected
             a, b = m.group("a").lower(), (m.group("b") or "").lower()
             rel = _REL[m.group("prep").lower()]
+            after = _place_words(_WORD.findall(task.source[m.end():]))
+            if not b and after and "NOUN" in word_classes(after[0].lower()):
+                # "on the level 6 slab": the number names which level, the slab is the place
+                qualifiers = [q for q in qualifiers if q != f"{rel}:{noun}" and q != f"index:{a}"]
+                noun = _anchor(after) or noun
             if not any(q.partition(":")[0] in _SPATIAL_RELATIONS and q.partition(":")[2].split("_")[-1] == noun
                        for q in qualifiers):
                 qualifiers.append(f"{rel}:{noun}")
@@ -243,6 +249,11 @@ _PLACE_PHRASE = re.compile(r"\b(?P<prep>" + _PREPOSITIONS + r")\s+(?:" + _DETERM
                            re.IGNORECASE)
 #: "could you grab it", "picking it up", "fetch them": a pickup of a thing described before
 _TAKE_IT = re.compile(r"\b(?:grab|fetch|collect|retriev|pick|get|take|bring)\w*\s+(?:it|them)\b", re.IGNORECASE)
+
+
+#: a thing described where it is: "somebody left a tablet on ...", "a parcel is waiting at ...", "it fell off ..."
+_PLACED = re.compile(r"\b(?:left|dropped|fell|lies|lying|sits|sitting|is|are|was|were|been|stands|standing|waiting|"
+                     r"stored|kept|put|placed|lost|forgot|forgotten)\b", re.IGNORECASE)
 
 
 def _places_in(words: str) -> list[tuple[str, str]]:
@@ -271,7 +282,8 @@ def _described_place(task: TaskSpec, text: str) -> TaskSpec:
     before = text[: took.start()]
     ends = [m.end() for m in _SENTENCE_END.finditer(before.rstrip(" .;!?"))]
     context = before[ends[-2] if len(ends) > 1 else 0:]  # the sentence before and the one it is in
-    places = _places_in(context)
+    placed = _PLACED.search(context)
+    places = _places_in(context[placed.end():]) if placed else []
     if not places:
         return task
     rel, anchor = places[-1]
@@ -330,6 +342,40 @@ def _chained_places(task: TaskSpec) -> TaskSpec:
     return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
 
 
+def _clean_anchor(qualifier: str, text: str) -> str | None:
+    """An anchor as the ruling names it: stray words after its noun off ("seafront_until_sunset"), a name off its
+    common noun ("Elm Park care home" ``care_home``), a compound whose tail is a listed class's own words that class
+    ("the basement car park" ``parking_lot``), a ruled class its class ("the lawn" ``grass``); None for a word that names no place ("at least")."""
+    rel, _, anchor = qualifier.partition(":")
+    words = anchor.split("_")
+    cut = next((k for k, w in enumerate(words) if k and w in _PHRASE_ENDS), len(words))
+    words = words[:cut]
+    if "_".join(words) in _NOT_PLACES:
+        return None
+    if len(words) > 1 and not nouns.lexicalised(words):  # "the Ferris wheel": one noun, no name
+        said = re.search(r"\b" + r"[\s\-]+".join(re.escape(w) + r"\w*" for w in words) + r"\b", text, re.IGNORECASE)
+        if said:
+            written = re.split(r"[\s\-]+", said.group(0))
+            capitals = next((k for k, w in enumerate(written) if not w[:1].isupper()), len(written))
+            if 0 < capitals < len(written) and said.start() > 0:
+                words = words[capitals:]  # the name's words before the common noun
+    joined = "_".join(words)
+    listed = tidy_class(joined)
+    if len(words) > 1 and listed != joined and listed in CLASS_PLANNING and any(
+            normalise_label("_".join(words[k:])) == listed for k in range(len(words))):
+        joined = listed  # "basement car park": its tail is a listed class's own words
+    return f"{rel}:{ruled_class(' '.join(joined.split('_'))) or joined}"  # "the pine stands" vegetation, "the lawn" grass
+
+
+def _clean_anchors(spec: MissionSpec, text: str) -> MissionSpec:
+    tasks = []
+    for t in spec.tasks:
+        qualifiers = [_clean_anchor(q, text) if q.partition(":")[0] in _SPATIAL_RELATIONS else q for q in t.qualifiers]
+        qualifiers = list(dict.fromkeys(q for q in qualifiers if q))
+        tasks.append(t if qualifiers == t.qualifiers else t.model_copy(update={"qualifiers": qualifiers}))
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring)."""
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
@@ -337,4 +383,4 @@ def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     tasks = [_chained_places(_states_after(t)) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
-    return _named_places(_numbered_places(_pronoun_places(spec)), text)  # the new anchors' names, as tidy's
+    return _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)

@@ -145,7 +145,7 @@ def test_distances_said_otherwise_are_standoffs(text, metres):
 
 @pytest.mark.parametrize("text, cls, qualifiers", [
     ("Photograph the leaning gravestones by the gate.", "gravestone", ["leaning", "near:gate"]),
-    ("Map the dry patches in the lawn.", "patch", ["dry", "in:lawn"]),
+    ("Map the dry patches in the lawn.", "patch", ["dry", "in:grass"]),  # session-9 ruling: a lawn is grass, anchors too
     ("Photograph the worst gullies.", "gully", []),
     ("Inspect the log boom.", "log_boom", []),  # a noun the word tables file as a verb keeps its place
     ("Inspect the mooring bollards.", "mooring_bollard", []),

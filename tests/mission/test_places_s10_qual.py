@@ -117,3 +117,15 @@ def test_a_place_of_a_place_is_one_more_qualifier(text, places):
 def test_a_time_or_a_manner_is_no_place():
     (task,) = RULES.interpret("Photograph the herd in the far paddock at dawn.").tasks
     assert not any(q.endswith(":dawn") for q in task.qualifiers)
+
+
+@pytest.mark.parametrize("text, place, stray", [
+    ("Photograph the dented gutters at Holm Lea nursing home.", "at:nursing_home", "holm"),  # a name off its noun
+    ("Inspect the anchors on the level 4 deck.", "on:deck", "level"),  # the number says which level: the deck is the place
+    ("Patrol the fence along the towpath until dusk.", "on:towpath", "until"),
+    ("Photograph the seals on the sandbar from at least 40 metres.", "on:sandbar", "least"),
+    ("Inspect the barriers in the underground car park.", "in:parking_lot", "underground"),
+])
+def test_an_anchor_is_its_common_noun(text, place, stray):
+    qualifiers = [q for t in RULES.interpret(text).tasks for q in t.qualifiers]
+    assert normalise_qualifier(place) in _compared(qualifiers) and not any(stray in q for q in qualifiers)
