@@ -217,6 +217,11 @@ FILTER_ADJECTIVES = frozenset({
     # the session-9 ruling's states the list lacked (CONVENTIONS.md), and its example "temporary signals"
     "unburnt", "leaning", "open", "waiting", "soiled", "hot", "wet", "empty", "new", "temporary",
 })
+#: the states CONVENTIONS.md's session-9 ruling lists by name (a first word of a class that is one is a filter)
+RULED_STATES = frozenset({
+    "damaged", "cracked", "burnt", "unburnt", "flooded", "submerged", "trapped", "missing", "lost", "stuck", "stranded",
+    "injured", "leaning", "fallen", "loose", "open", "parked", "waiting", "soiled", "dirty", "hot", "wet", "empty", "new",
+})
 #: adjectives that are filters and become qualifiers
 QUALIFIER_WORDS: dict[str, str] = {
     "reachable": "reachable", "accessible": "reachable", "reachable,": "reachable",

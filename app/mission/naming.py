@@ -374,3 +374,27 @@ def control_word(word: str) -> bool:
         return True
     tables = (lexicon.OPTIONAL_PHRASES, lexicon.RETURN_TABLE, lexicon.PRIORITY_PHRASES)
     return any(word in t for t in tables) and "NOUN" not in word_classes(word)
+
+
+#: the materials CONVENTIONS.md's session-9 ruling names ("material (steel, glass, bronze)"); a wider test (a first word
+#: whose commonest WordNet sense is a substance) was measured and lost 29 spent cases for 10 ("packing station",
+#: "frost fan", "trash screen", "slurry lagoon cover" name kinds)
+RULED_MATERIALS = frozenset({"steel", "glass", "bronze"})
+
+
+def material_or_state_off(cls: str | None, states: frozenset[str]) -> tuple[str | None, str | None]:
+    """CONVENTIONS.md (session 9): "adjectives and materials are never part of a class (a filtering one is a
+    qualifier)": "glass_balustrade" is ``balustrade``, "bronze_door" ``door`` (a material the ruling names);
+    "wet_insulation" is ``insulation`` with ``wet``, "open_door" ``door`` with ``open`` (a state the ruling lists,
+    given in ``states``). Returns (class, qualifier or None); the class unchanged when neither applies or the pair is a
+    noun of its own ("open pit", "glass house")."""
+    if not cls or "_" not in cls or cls in CLASS_PLANNING:
+        return cls, None
+    first, *rest = cls.split("_")
+    if nouns.lexicalised(cls.split("_")[:2]):
+        return cls, None
+    if first in states:
+        return "_".join(rest), first
+    if first in RULED_MATERIALS:
+        return "_".join(rest), None
+    return cls, None

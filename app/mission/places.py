@@ -23,7 +23,8 @@ from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.ontology import CLASS_PLANNING
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
-from app.mission.naming import is_plural, normalise_label, ruled_class, singular
+from app.mission.capabilities import infer_capabilities
+from app.mission.naming import is_plural, material_or_state_off, normalise_label, ruled_class, singular
 from app.mission.tidy import IMPLIED_QUALIFIERS, PLACE_ADJECTIVES, _named_places, tidy_class
 from app.mission.wordclass import word_classes
 
@@ -376,8 +377,26 @@ def _clean_anchors(spec: MissionSpec, text: str) -> MissionSpec:
     return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
 
 
+def _classes_without_materials(spec: MissionSpec) -> MissionSpec:
+    """Classes without a material or a ruled state as their first word (:func:`naming.material_or_state_off`)."""
+    tasks = []
+    for t in spec.tasks:
+        cls, state = material_or_state_off(t.target_class, lexicon.RULED_STATES)
+        if cls == t.target_class:
+            tasks.append(t)
+            continue
+        update: dict = {"target_class": cls}
+        if state and state not in t.qualifiers:
+            update["qualifiers"] = [*t.qualifiers, state]
+        if t.capabilities is not None and sorted(t.capabilities) == sorted(infer_capabilities(t.kind, t.target_class)):
+            update["capabilities"] = list(infer_capabilities(t.kind, cls))
+        tasks.append(t.model_copy(update=update))
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
-    """``spec`` with the places above added (module docstring)."""
+    """``spec`` with the places above added (module docstring), its classes without materials or states."""
+    spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
     tasks = [_chained_places(_states_after(t)) for t in tasks]

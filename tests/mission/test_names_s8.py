@@ -19,7 +19,7 @@ def keys(text: str) -> set[str]:
     ("Photograph the meter panel in the plant room.", {"photograph:meter_panel"}),
     ("Inspect the gate posts along the drive.", {"inspect:gate_post"}),
     ("Check the ferry dock for damage.", {"inspect:ferry_dock"}),
-    ("Photograph the steel columns in the barn.", {"photograph:steel_column"}),
+    ("Photograph the steel columns in the barn.", {"photograph:column"}),  # session-9 ruling: a material is no part of it
 ])
 def test_a_noun_before_a_head_that_only_resembles_a_listed_class_keeps_the_compound(text, want):
     assert keys(text) == want

@@ -129,3 +129,13 @@ def test_a_time_or_a_manner_is_no_place():
 def test_an_anchor_is_its_common_noun(text, place, stray):
     qualifiers = [q for t in RULES.interpret(text).tasks for q in t.qualifiers]
     assert normalise_qualifier(place) in _compared(qualifiers) and not any(stray in q for q in qualifiers)
+
+
+@pytest.mark.parametrize("text, cls, state", [
+    ("Clean the glass canopy over the entrance.", "canopy", None),  # a material the ruling names is no part of a class
+    ("Inspect the bronze statue in the square.", "statue", None),
+    ("Photograph the wet plaster in the stairwell.", "plaster", "wet"),  # a ruled state is a filter
+])
+def test_materials_and_states_are_no_part_of_a_class(text, cls, state):
+    (task,) = RULES.interpret(text).tasks
+    assert task.target_class == cls and (state is None or state in task.qualifiers)
