@@ -394,12 +394,42 @@ def _classes_without_materials(spec: MissionSpec) -> MissionSpec:
     return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
 
 
+_BETWEEN = re.compile(r"\b(?P<word>[a-z][a-z\-]*)\s+between\s+(?:the\s+two\s+|both\s+|" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)",
+                      re.IGNORECASE)
+
+
+def _between_places(task: TaskSpec) -> TaskSpec:
+    """"the dunes between the car park and the estuary", "the grass between the taxiways": ``near:`` each end
+    (ruling: "between" is ``near:``), when the word before "between" is the task's object or one of its places."""
+    if not task.source or not task.target_class:
+        return task
+    own = {_head_said(task), task.target_class} | {q.partition(":")[2].split("_")[-1] for q in _spatial(task)}
+    qualifiers = list(task.qualifiers)
+    for m in _BETWEEN.finditer(task.source):
+        word = singular(m.group("word").lower())
+        if word not in own and normalise_label(word) not in own and not _mentions(task, [word]):
+            continue
+        rest = _WORD.findall(m.group("rest"))
+        first = _place_words(rest)
+        ends = [_anchor(first)]
+        k = len(first)
+        if k < len(rest) and rest[k].lower() == "and":
+            after = rest[k + 1:]
+            if after and after[0].lower() in {"the", "a", "an", "our", "their"}:
+                after = after[1:]
+            ends.append(_anchor(_place_words(after)))
+        for anchor in ends:
+            if anchor and anchor not in _NOT_PLACES and f"near:{anchor}" not in qualifiers:
+                qualifiers.append(f"near:{anchor}")
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring), its classes without materials or states."""
     spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
-    tasks = [_chained_places(_states_after(t)) for t in tasks]
+    tasks = [_between_places(_chained_places(_states_after(t))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
     return _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)

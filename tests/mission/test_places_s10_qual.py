@@ -139,3 +139,8 @@ def test_an_anchor_is_its_common_noun(text, place, stray):
 def test_materials_and_states_are_no_part_of_a_class(text, cls, state):
     (task,) = RULES.interpret(text).tasks
     assert task.target_class == cls and (state is None or state in task.qualifiers)
+
+
+def test_between_is_near_each_end():
+    (task,) = RULES.interpret("Survey the hedge between the barn and the pond.").tasks
+    assert {normalise_qualifier("near:barn"), normalise_qualifier("near:pond")} <= _compared(task.qualifiers)
