@@ -263,12 +263,8 @@ def tidy_class(cls: str | None) -> str | None:
 IMPLIED_QUALIFIERS: dict[str, frozenset[str]] = {
     "fire": frozenset({"burning", "ablaze", "flaming", "active"}),
     "smoke": frozenset({"rising", "drifting"}),
+    "hotspot": frozenset({"hot"}),  # "hot spots" is the one fixed term (CONVENTIONS.md, session 9): its "hot" says nothing
 }
-
-
-#: anchors people are on, not in: a surface or a ledge ("check the roof for anyone hiding" is on:roof)
-SURFACES = frozenset({"roof", "rooftop", "bridge", "pier", "quay", "jetty", "wharf", "pontoon", "ledge", "platform",
-                      "ridge", "track", "trail", "beach", "deck", "helipad", "landing_pad", "terrace", "balcony"})
 
 
 def _tidy_anchor(qualifier: str) -> str:
@@ -276,8 +272,6 @@ def _tidy_anchor(qualifier: str) -> str:
     place it among its kind and stray words after it (CONVENTIONS.md: the anchor noun); its compound stays
     ("in:industrial_estate")."""
     rel, sep, anchor = qualifier.partition(":")
-    if rel == "in" and sep and (anchor.split("_")[-1] in SURFACES or normalise_label(anchor) in SURFACES):
-        rel = "on"
     if not sep or rel not in {"in", "near", "on", "at"} or "_" not in anchor:
         return f"{rel}:{anchor}" if sep else qualifier
     parts = anchor.split("_")

@@ -1,0 +1,435 @@
+"""Places the readers leave out of a task's qualifiers, written as CONVENTIONS.md's session-9 rulings state them.
+
+Run on a finished spec with the words it was read from (after :func:`app.mission.tidy.tidy`):
+
+- **where a load or water is taken from**: "fetch the battery from the pump house", "pick up the pump at the fire
+  station", "fill up at the dip tank", "draw water from the lake by the lodge" give the pickup or the water collection
+  the place (ruling: ``in:`` for "from, the place a pickup's load is taken from"). It is written ``at:`` as every
+  pickup source is: grounding reads ``at:`` as in or beside the place and takes the place itself when the map lacks
+  the thing; the bench compares ``at:`` as the bank's ``in:``. A ``near:`` a reader wrote for the same words becomes
+  that ``at:``.
+- **a place named by a pronoun**: "inspect the culvert under it", "photograph the valve next to it", "the loose boards
+  on it" are placed at what the pronoun points back to (ruling: "next to them" ``near:<their class>``): the task read
+  just before, or, when "it" does not agree with that task's plural object, the place that task is in.
+
+Both add only what the task lacks; neither removes a place a reader found.
+"""
+
+from __future__ import annotations
+
+import re
+
+from app.domain.mission import MissionSpec, TaskSpec
+from app.domain.ontology import CLASS_PLANNING
+from app.domain.tasks import TaskKind
+from app.mission import lexicon, nouns
+from app.mission.capabilities import infer_capabilities
+from app.mission.naming import is_plural, material_or_state_off, normalise_label, ruled_class, singular
+from app.mission.tidy import IMPLIED_QUALIFIERS, PLACE_ADJECTIVES, _named_places, tidy_class
+from app.mission.wordclass import word_classes
+
+_SPATIAL_RELATIONS = ("in", "near", "on", "at")
+_TIME = "28"  # WordNet's noun.time file: "at dawn", "by nightfall" say when
+_DETERMINERS = r"(?:the|a|an|our|his|her|their|its|your|my|this|that)\s+"
+#: words that end the place's noun phrase ("from the rescue van up to the climber", "from dock 3, deliver ...")
+_PHRASE_ENDS = frozenset({
+    "to", "and", "then", "or", "up", "down", "over", "back", "out", "off", "across", "for", "so", "with", "by", "near",
+    "in", "on", "at", "into", "onto", "before", "after", "if", "when", "while", "please", "first", "each", "every",
+    "again", "now", "asap", "too", "as", "until", "till", "once", "next", "behind", "beside", "under", "above", "it",
+    "them", "there", "here", "where", "which", "that", "who", "is", "are", "was", "were", "same", "ta", "thanks",
+    "cheers", "pls", "thx", "drawing", "time", "from", "of", "about", "during", "like", "because", "but",
+})
+_WORD = re.compile(r"[A-Za-z][A-Za-z'\-]*|\d+|[^\sA-Za-z\d]")
+#: the verbs that take a load or water
+_TAKE = re.compile(r"\b(?:pick(?:s|ed|ing)?\b(?:\s+\w+){0,4}?\s+up|fetch\w*|grab\w*|collect\w*|retriev\w*|get|take|took|"
+                   r"bring|carry|transfer\w*|move|fill\w*|refill\w*|draw\w*|top\w*\s+up|pickup)\b",
+                   re.IGNORECASE)
+#: "from X" anywhere in the clause; "at X", "out of X" only before the clause goes on to where the load goes
+_FROM = re.compile(r"\bfrom\s+(?:" + _DETERMINERS + r")?", re.IGNORECASE)
+_AT = re.compile(r"\b(?:at|out\s+of|@)\s*(?:" + _DETERMINERS + r")?", re.IGNORECASE)
+_SENTENCE_END = re.compile(r"[.;!?]")
+_CLAUSE_ON = re.compile(r"\b(?:to|into|onto|and|then|deliver\w*|drop\w*)\b|[,;.!?]", re.IGNORECASE)
+
+
+def _taken_from(words: str) -> str:
+    """The words after "from" (or "at" before the clause goes on) that follow the task's verb."""
+    verb = _TAKE.search(words)
+    start = verb.end() if verb else 0
+    rest = words[start:]
+    clause = rest[: m.start()] if (m := _SENTENCE_END.search(rest)) else rest
+    found = _FROM.search(clause)
+    if found is None:
+        near = clause[: m.start()] if (m := _CLAUSE_ON.search(clause)) else clause
+        found = _AT.search(near)
+    return clause[found.end():] if found else ""
+
+
+def _place_words(words: list[str]) -> list[str]:
+    """The head noun phrase at the start of ``words``: up to four words that can be nouns or describe one, ending at
+    a function word, a number, a mark or a verb-only word."""
+    out: list[str] = []
+    for k, w in enumerate(words):
+        low = w.lower().removesuffix("'s").removesuffix("'")
+        if not low.isalpha() or low in _PHRASE_ENDS or len(out) == 4:
+            break
+        classes = word_classes(low)
+        nxt = words[k + 1].lower() if k + 1 < len(words) else ""
+        if classes and not classes & {"NOUN", "ADJ", "PROPN"} and not w[:1].isupper() and not (
+                nxt not in _PHRASE_ENDS and "NOUN" in word_classes(nxt)):  # "the charging room": a verb form before a noun
+            break
+        out.append(w)
+    return out
+
+
+def _anchor(words: list[str]) -> str | None:
+    """The anchor of a place's words, named as CONVENTIONS.md names anchors: singular snake_case, the words that only
+    place it among its kind off ("the north yard" ``yard``), a name off its common noun ("Elm Park care home"
+    ``care_home``)."""
+    if not words:
+        return None
+    lowered = [w.lower().removesuffix("'s").removesuffix("'") for w in words]
+    named = [i for i, w in enumerate(words[:-1]) if w[:1].isupper()]
+    if named and named == list(range(len(named))) and not all(w[:1].isupper() for w in words):
+        lowered = lowered[len(named):]  # "Elm Park care home": the name's words before the common noun
+    elif len(lowered) > 1 and all(w[:1].isupper() for w in words):
+        lowered = lowered[-1:]  # "Harbour Road": the common noun a name ends in
+    while len(lowered) > 1 and lowered[0] in PLACE_ADJECTIVES:
+        lowered = lowered[1:]
+    lowered[-1] = singular(lowered[-1])
+    return "_".join(lowered)
+
+
+def _spatial(task: TaskSpec) -> list[str]:
+    return [q for q in task.qualifiers if q.partition(":")[0] in _SPATIAL_RELATIONS]
+
+
+def _with_source(task: TaskSpec, text: str) -> TaskSpec:
+    """A pickup or water collection placed where its words say the load or water is taken from."""
+    anchor = _anchor(_place_words(_WORD.findall(_taken_from(task.source or text))))
+    if anchor is None and task.kind is TaskKind.collect_water and task.name:
+        anchor = task.name  # "draw water from the mill pond": the strict grammar's object is the water's place
+    if anchor is None:
+        return task
+    if task.kind is TaskKind.collect_water and anchor == "water":
+        anchor = "water"
+    spatial = _spatial(task)
+    same = [q for q in spatial if q.partition(":")[2] in (anchor, anchor.split("_")[-1])
+            or q.partition(":")[2].startswith(f"{anchor}_")]  # "near:rescue_van_up": the reader's stray word after it
+    if same:
+        qualifiers = [(f"at:{anchor}" if q.partition(":")[2].startswith(f"{anchor}_") else f"at:{q.partition(':')[2]}")
+                      if q in same and q.startswith("near:") else q for q in task.qualifiers]
+    elif any(q.startswith("at:") for q in spatial) or (task.kind is TaskKind.pickup and spatial):
+        return task  # a reader placed it already (a pickup "at" one place, "from" another: the reader's stays)
+    else:
+        qualifiers = [*task.qualifiers, f"at:{anchor}"]
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": list(dict.fromkeys(qualifiers))})
+
+
+#: "<a noun> under it", "... next to them": a spatial preposition before a pronoun
+_PRONOUN_PLACE = re.compile(
+    r"\b(?P<noun>[a-z][a-z\-]*)\s+(?P<prep>" + "|".join(sorted(
+        (re.escape(p) for ps in lexicon.SPATIAL_RULING.values() for p in ps), key=len, reverse=True))
+    + r")\s+(?P<pro>it|them)\b(?!\s*(?:is|are|was|were|'s))", re.IGNORECASE)
+_RELATION_OF = {p: ("in" if rel == "at" else rel) for rel, ps in lexicon.SPATIAL_RULING.items() for p in ps}
+
+
+def _class_said_plural(task: TaskSpec) -> bool:
+    """Whether the task's words name its object in the plural ("the fallen trees": "it" cannot point back at them)."""
+    if not task.target_class or not task.source:
+        return False
+    head = (task.name or task.target_class).split("_")[-1]
+    words = [w.lower() for w in _WORD.findall(task.source)]
+    if any(is_plural(w) and singular(w) == head for w in words) and head not in words:
+        return True
+    # the noun before the first place ("the fallen hedges along the farm track": a class of another name, vegetation)
+    first = next((k for k, w in enumerate(words) if k and (w,) in lexicon.SPATIAL), None)
+    return first is not None and words[first - 1].isalpha() and is_plural(words[first - 1])
+
+
+def _pronoun_places(spec: MissionSpec) -> MissionSpec:
+    tasks = list(spec.tasks)
+    for k, task in enumerate(tasks):
+        if k == 0 or not task.source or not task.target_class:
+            continue
+        m = next((m for m in _PRONOUN_PLACE.finditer(task.source) if singular(m.group("noun").lower()) ==
+                  task.target_class.split("_")[-1] or m.group("noun").lower() in task.target_class.split("_")), None)
+        if m is None:
+            continue
+        before = next((t for t in reversed(tasks[:k]) if t.target_class and t.target_class != task.target_class), None)
+        if before is None:
+            continue
+        anchor = before.target_class
+        if m.group("pro").lower() == "it" and _class_said_plural(before):
+            places = _spatial(before)
+            if not places:
+                continue
+            anchor = places[-1].partition(":")[2]
+        relation = _RELATION_OF.get(m.group("prep").lower(), "near")
+        qualifier = f"{relation}:{anchor}"
+        if any(q.partition(":")[2] == anchor for q in _spatial(task)):
+            continue
+        tasks[k] = task.model_copy(update={"qualifiers": [*task.qualifiers, qualifier]})
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
+_PREPOSITIONS = "|".join(sorted((re.escape(p) for ps in lexicon.SPATIAL_RULING.values() for p in ps), key=len,
+                               reverse=True))
+_REL = {p: rel for rel, ps in lexicon.SPATIAL_RULING.items() for p in ps}
+_ID = r"(?:no\.?\s*|#)?(?:[a-z]{1,2}-?\d{1,4}[a-z]?|\d{1,4}[a-z]?|[b-hj-z])"  # 12, 4b, c4, p-14, b (not "a", "i")
+#: "in aisle 11", "on towers 5-8", "at bay 12", "in block B", "on levels 2 to 4": a numbered place
+_NUMBERED = re.compile(r"\b(?P<prep>" + _PREPOSITIONS + r")\s+(?:the\s+)?(?P<noun>[a-z][a-z\-]*)\s+(?P<a>" + _ID
+                       + r")(?:\s*(?:to|through|thru|-|\u2013)\s*(?P<b>" + _ID + r"))?(?![\w'\-])", re.IGNORECASE)
+#: "the blades of turbine 5": the owner is whose, not where (CONVENTIONS.md: the "of Y" is no qualifier)
+_OF_NUMBERED = re.compile(r"\bof\s+(?:the\s+)?(?P<noun>[a-z][a-z\-]*)\s+(?P<a>" + _ID + r")(?![\w'\-]|\s*(?:to|-|\u2013)\s*\d)",
+                          re.IGNORECASE)
+_NOT_PLACES = frozenset({"metre", "meter", "m", "km", "foot", "feet", "minute", "hour", "second", "time", "o",
+                         "am", "pm", "degree", "percent", "per", "number", "no", "least", "most", "about", "around",
+                         "approximately", "roughly", "height", "altitude", "priority"})
+
+
+def _head_said(task: TaskSpec) -> str:
+    return (task.name or task.target_class or "").split("_")[-1]
+
+
+def _owner(tasks: list[TaskSpec], k: int, at: int) -> bool:
+    """Whether the place at ``at`` in task ``k``'s words is its own: no other task read from the same words names its
+    object between the task's object and the place."""
+    task = tasks[k]
+    words = task.source or ""
+    sharing = [t for t in tasks if t.source == words]
+    if len(sharing) == 1:
+        return True
+    def last_mention(t: TaskSpec) -> int:
+        head = _head_said(t)
+        spots = [m.start() for m in re.finditer(r"\b([a-z]+)\b", words[:at].lower()) if singular(m.group(1)) == head]
+        return spots[-1] if spots else -1
+    mine = last_mention(task)
+    return mine >= 0 and all(last_mention(t) <= mine for t in sharing if t is not task)
+
+
+def _numbered_places(spec: MissionSpec) -> MissionSpec:
+    """A numbered place is the noun alone, a range of places adds the range (CONVENTIONS.md, session 9: "in aisle 11"
+    ``in:aisle``, "aisles 4-9" ``in:aisle`` + ``index:4-9``); a number that only says whose ("the blades of turbine
+    5") selects nothing."""
+    tasks = list(spec.tasks)
+    for k, task in enumerate(tasks):
+        if not task.source or task.position is not None or task.kind is TaskKind.pickup:
+            continue  # a pickup's place is where its load is taken from (above), not the delivery's places
+        qualifiers = list(task.qualifiers)
+        for m in _NUMBERED.finditer(task.source):
+            noun = singular(m.group("noun"))
+            if noun in _NOT_PLACES or "NOUN" not in word_classes(noun) or not _owner(tasks, k, m.start()):
+                continue
+            if noun == _head_said(task) or task.target_class in (noun, normalise_label(noun)):
+                continue  # "inspect the racks in racks 3-5": the task's own things, selected
+            a, b = m.group("a").lower(), (m.group("b") or "").lower()
+            rel = _REL[m.group("prep").lower()]
+            after = _place_words(_WORD.findall(task.source[m.end():]))
+            if not b and after and "NOUN" in word_classes(after[0].lower()):
+                # "on the level 6 slab": the number names which level, the slab is the place
+                qualifiers = [q for q in qualifiers if q != f"{rel}:{noun}" and q != f"index:{a}"]
+                noun = _anchor(after) or noun
+            if not any(q.partition(":")[0] in _SPATIAL_RELATIONS and q.partition(":")[2].split("_")[-1] == noun
+                       for q in qualifiers):
+                qualifiers.append(f"{rel}:{noun}")
+            if b:
+                if not any(q.startswith("index:") for q in qualifiers):
+                    qualifiers.append(f"index:{a}-{b}")
+            else:
+                qualifiers = [q for q in qualifiers if q != f"index:{a}"]
+        for m in _OF_NUMBERED.finditer(task.source):
+            noun = singular(m.group("noun"))
+            if noun != _head_said(task) and _owner(tasks, k, m.start()):
+                qualifiers = [q for q in qualifiers if q != f"index:{m.group('a').lower()}"]
+        if qualifiers != task.qualifiers:
+            tasks[k] = task.model_copy(update={"qualifiers": list(dict.fromkeys(qualifiers))})
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
+_PLACE_PHRASE = re.compile(r"\b(?P<prep>" + _PREPOSITIONS + r")\s+(?:" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)",
+                           re.IGNORECASE)
+#: "could you grab it", "picking it up", "fetch them": a pickup of a thing described before
+_TAKE_IT = re.compile(r"\b(?:grab|fetch|collect|retriev|pick|get|take|bring)\w*\s+(?:it|them)\b", re.IGNORECASE)
+
+
+#: a thing described where it is: "somebody left a tablet on ...", "a parcel is waiting at ...", "it fell off ..."
+_PLACED = re.compile(r"\b(?:left|dropped|fell|lies|lying|sits|sitting|is|are|was|were|been|stands|standing|waiting|"
+                     r"stored|kept|put|placed|lost|forgot|forgotten)\b", re.IGNORECASE)
+
+
+def _places_in(words: str) -> list[tuple[str, str]]:
+    """(relation, anchor) of every spatial phrase in ``words``, in order."""
+    out = []
+    for m in _PLACE_PHRASE.finditer(words):
+        anchor = _anchor(_place_words(_WORD.findall(m.group("rest"))))
+        if not anchor or anchor in _NOT_PLACES or "NOUN" not in word_classes(anchor.split("_")[-1]):
+            continue
+        first = anchor.split("_")[0]
+        if nouns.senses(anchor.split("_")[-1])[:1] == (_TIME,) or (
+                first.endswith("ing") and "VERB" in word_classes(first) and "_" not in anchor):
+            continue  # "at dawn" says when, "by scanning them" how
+        out.append((_REL[m.group("prep").lower()], anchor))
+    return out
+
+
+def _described_place(task: TaskSpec, text: str) -> TaskSpec:
+    """A pickup of "it" with no place, where the thing was described before ("somebody left a tablet on top of rack
+    22. Could you grab it"): the place it was described at (ruling: every place gets its qualifier)."""
+    if _spatial(task):
+        return task
+    took = _TAKE_IT.search(text)
+    if took is None:
+        return task
+    before = text[: took.start()]
+    ends = [m.end() for m in _SENTENCE_END.finditer(before.rstrip(" .;!?"))]
+    context = before[ends[-2] if len(ends) > 1 else 0:]  # the sentence before and the one it is in
+    placed = _PLACED.search(context)
+    places = _places_in(context[placed.end():]) if placed else []
+    if not places:
+        return task
+    rel, anchor = places[-1]
+    return task.model_copy(update={"qualifiers": [*task.qualifiers, f"{rel}:{anchor}"]})
+
+
+def _mentions(task: TaskSpec, words: list[str]) -> list[int]:
+    """Where the task's object is named in its words (its noun as written, or a noun of its class)."""
+    head = _head_said(task)
+    return [k for k, w in enumerate(words) if w.isalpha() and (
+        singular(w) == head or (task.target_class and normalise_label(singular(w)) == task.target_class))]
+
+
+def _states_after(task: TaskSpec) -> TaskSpec:
+    """A state after the noun ("the lorries waiting at the gate", "the vehicles queued on the slip road"): a filter,
+    before or after the noun (ruling)."""
+    if not task.source or not task.target_class:
+        return task
+    words = [w.lower() for w in _WORD.findall(task.source)]
+    found = []
+    for k in _mentions(task, words):
+        if k + 2 < len(words) and words[k + 1] in lexicon.QUALIFIER_WORDS and (words[k + 2],) in lexicon.SPATIAL:
+            found.append(lexicon.QUALIFIER_WORDS[words[k + 1]])
+    implied = IMPLIED_QUALIFIERS.get(task.target_class, frozenset())  # "the fires burning near the cabins"
+    new = [q for q in dict.fromkeys(found) if q not in task.qualifiers and q not in implied]
+    return task.model_copy(update={"qualifiers": [*task.qualifiers, *new]}) if new else task
+
+
+def _chained_places(task: TaskSpec) -> TaskSpec:
+    """A place's own place ("the racks in the server room", "the pine stands north of the lake", "the levee along
+    Mill Road"): one qualifier each when there are several (ruling)."""
+    if not task.source:
+        return task
+    words_text = task.source
+    qualifiers = list(task.qualifiers)
+    seen = {q.partition(":")[2].split("_")[-1] for q in _spatial(task)}
+    work = _spatial(task)
+    while work and len(qualifiers) < len(task.qualifiers) + 3:
+        q = work.pop(0)
+        anchor = q.partition(":")[2]
+        last = anchor.split("_")[-1]
+        forms = {last} | {w.lower() for w in _WORD.findall(words_text) if w.isalpha() and (
+            singular(w.lower()) == last or normalise_label(singular(w.lower())) == normalise_label(anchor))}
+        for form in forms:
+            for m in re.finditer(rf"\b{re.escape(form)}s?\s+(?=(?:{_PREPOSITIONS})\s)", words_text, re.IGNORECASE):
+                places = _places_in(words_text[m.end():])
+                if not places:
+                    continue
+                rel, other = places[0]
+                if other.split("_")[-1] in seen or other == task.target_class or not words_text[m.end():].lower(
+                        ).startswith(tuple(p for p in _REL if _REL[p] == rel)):
+                    continue
+                seen.add(other.split("_")[-1])
+                qualifiers.append(f"{rel}:{other}")
+                work.append(qualifiers[-1])  # and that place's own place
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
+def _clean_anchor(qualifier: str, text: str) -> str | None:
+    """An anchor as the ruling names it: stray words after its noun off ("seafront_until_sunset"), a name off its
+    common noun ("Elm Park care home" ``care_home``), a compound whose tail is a listed class's own words that class
+    ("the basement car park" ``parking_lot``), a ruled class its class ("the lawn" ``grass``); None for a word that names no place ("at least")."""
+    rel, _, anchor = qualifier.partition(":")
+    words = anchor.split("_")
+    cut = next((k for k, w in enumerate(words) if k and w in _PHRASE_ENDS), len(words))
+    words = words[:cut]
+    if "_".join(words) in _NOT_PLACES:
+        return None
+    if len(words) > 1 and not nouns.lexicalised(words):  # "the Ferris wheel": one noun, no name
+        said = re.search(r"\b" + r"[\s\-]+".join(re.escape(w) + r"\w*" for w in words) + r"\b", text, re.IGNORECASE)
+        if said:
+            written = re.split(r"[\s\-]+", said.group(0))
+            capitals = next((k for k, w in enumerate(written) if not w[:1].isupper()), len(written))
+            if 0 < capitals < len(written) and said.start() > 0:
+                words = words[capitals:]  # the name's words before the common noun
+    joined = "_".join(words)
+    listed = tidy_class(joined)
+    if len(words) > 1 and listed != joined and listed in CLASS_PLANNING and any(
+            normalise_label("_".join(words[k:])) == listed for k in range(len(words))):
+        joined = listed  # "basement car park": its tail is a listed class's own words
+    return f"{rel}:{ruled_class(' '.join(joined.split('_'))) or joined}"  # "the pine stands" vegetation, "the lawn" grass
+
+
+def _clean_anchors(spec: MissionSpec, text: str) -> MissionSpec:
+    tasks = []
+    for t in spec.tasks:
+        qualifiers = [_clean_anchor(q, text) if q.partition(":")[0] in _SPATIAL_RELATIONS else q for q in t.qualifiers]
+        qualifiers = list(dict.fromkeys(q for q in qualifiers if q))
+        tasks.append(t if qualifiers == t.qualifiers else t.model_copy(update={"qualifiers": qualifiers}))
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
+def _classes_without_materials(spec: MissionSpec) -> MissionSpec:
+    """Classes without a material or a ruled state as their first word (:func:`naming.material_or_state_off`)."""
+    tasks = []
+    for t in spec.tasks:
+        cls, state = material_or_state_off(t.target_class, lexicon.RULED_STATES)
+        if cls == t.target_class:
+            tasks.append(t)
+            continue
+        update: dict = {"target_class": cls}
+        if state and state not in t.qualifiers:
+            update["qualifiers"] = [*t.qualifiers, state]
+        if t.capabilities is not None and sorted(t.capabilities) == sorted(infer_capabilities(t.kind, t.target_class)):
+            update["capabilities"] = list(infer_capabilities(t.kind, cls))
+        tasks.append(t.model_copy(update=update))
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
+_BETWEEN = re.compile(r"\b(?P<word>[a-z][a-z\-]*)\s+between\s+(?:the\s+two\s+|both\s+|" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)",
+                      re.IGNORECASE)
+
+
+def _between_places(task: TaskSpec) -> TaskSpec:
+    """"the dunes between the car park and the estuary", "the grass between the taxiways": ``near:`` each end
+    (ruling: "between" is ``near:``), when the word before "between" is the task's object or one of its places."""
+    if not task.source or not task.target_class:
+        return task
+    own = {_head_said(task), task.target_class} | {q.partition(":")[2].split("_")[-1] for q in _spatial(task)}
+    qualifiers = list(task.qualifiers)
+    for m in _BETWEEN.finditer(task.source):
+        word = singular(m.group("word").lower())
+        if word not in own and normalise_label(word) not in own and not _mentions(task, [word]):
+            continue
+        rest = _WORD.findall(m.group("rest"))
+        first = _place_words(rest)
+        ends = [_anchor(first)]
+        k = len(first)
+        if k < len(rest) and rest[k].lower() == "and":
+            after = rest[k + 1:]
+            if after and after[0].lower() in {"the", "a", "an", "our", "their"}:
+                after = after[1:]
+            ends.append(_anchor(_place_words(after)))
+        for anchor in ends:
+            if anchor and anchor not in _NOT_PLACES and f"near:{anchor}" not in qualifiers:
+                qualifiers.append(f"near:{anchor}")
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
+def state_places(spec: MissionSpec, text: str) -> MissionSpec:
+    """``spec`` with the places above added (module docstring), its classes without materials or states."""
+    spec = _classes_without_materials(spec)
+    tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
+    tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
+    tasks = [_between_places(_chained_places(_states_after(t))) for t in tasks]
+    if tasks != spec.tasks:
+        spec = spec.model_copy(update={"tasks": tasks})
+    return _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)
