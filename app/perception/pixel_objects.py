@@ -20,8 +20,11 @@ looks at the pixels, with every size in metres (so that 0.05-0.6 m/px all work):
   whose offsets across their dominant direction autocorrelate at a row spacing (and twice it) more strongly
   than any of :data:`ROW_NULL_DRAWS` uniform draws of as many points do.
 
-Crowns are **not** in the default: on the development renders a crown-sized dark green blob is a tree about one
-time in twenty, and the row test still fires on some lawns (both measured, see the branch note). Each
+Crowns as such are **not** in the default: on the development renders a crown-sized dark green blob is a tree
+about one time in twenty, and the row test still fires on some lawns (both measured, see the branch notes).
+**Lone trees** (:func:`lone_crowns`) are: a crown of 2.5 m radius or more, clearly darker than the ground
+around it, in an image where such crowns are sparse (session 10, measured on the devrender dev split: about
+half of them are trees there, against 4 % of all blobs). Each
 detection's score (:attr:`Detection.score`) is a logistic of its evidence margin (fill, blob strength): an
 ordering, not a calibrated probability. The objects are occupied (their classes are obstacles), so they only
 ever add obstacle cells.
@@ -57,6 +60,11 @@ CROWN_EXCLUDE = 1.0
 CROWN_MIN_M2 = 1.5
 #: a crown's core is darker than the ground 1.3-2 radii around it by at least this (:func:`ring_contrast`)
 CROWN_RING_CONTRAST = 0.0
+#: lone trees (:func:`lone_crowns`): crown radius at least this [m], ring contrast at least this (0-255), and at
+#: most this many such crowns per 1000 m^2 of image (denser, they are texture)
+LONE_CROWN_MIN_R_M = 2.5
+LONE_CROWN_CONTRAST = 20.0
+LONE_CROWN_MAX_DENSITY = 1.0
 #: the thickest a crown's component may be (its distance transform's maximum) [m]
 CROWN_MAX_CORE_M = 6.0
 #: planted rows: windows of this side [m], with at least this many crowns, whose offsets across the rows'
@@ -152,15 +160,17 @@ def crown_mask(small: np.ndarray, mpp: float) -> np.ndarray:
     return cv2.GaussianBlur(m, (0, 0), max(0.25 / mpp, 0.5))
 
 
-def crowns(image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
-    """Tree crowns (module docstring), masks on the input image's pixels."""
+def crown_candidates(image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[list, float]:
+    """(candidates, working m/px): the blobs of :func:`crowns` before their masks are drawn, each
+    (score, radius [m], ring contrast, crop of crown pixels at the working resolution, its corner (row, col),
+    blob strength)."""
     mpp = work_mpp(meters_per_pixel, CROWN_MPP)
     small = resized(image_rgb, meters_per_pixel, mpp)
     m = crown_mask(small, mpp)
     radii = [r / mpp for r in CROWN_RADII_M]
     keep = [k for k, r in enumerate(radii) if r / np.sqrt(2) >= 0.9 and r < min(m.shape) / 4]
     if not keep or m.max() <= 0:
-        return []
+        return [], mpp
     radii = [radii[k] for k in keep]
     radii_m = [CROWN_RADII_M[k] for k in keep]
     resp = -log_stack(m, [r / np.sqrt(2) for r in radii])  # bright blobs of the mask positive
@@ -171,7 +181,7 @@ def crowns(image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
     peaks = (resp >= nb) & (resp >= CROWN_BLOB)
     ks, ys, xs = np.nonzero(peaks)
     if ks.size == 0:
-        return []
+        return [], mpp
     rows, cols = m.shape
     taken = np.zeros((rows, cols), bool)
     binary = m >= 0.5
@@ -183,9 +193,7 @@ def crowns(image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
     core = np.zeros(count, np.float32)
     np.maximum.at(core, comp.ravel(), dt.ravel())
     thick = core * mpp > CROWN_MAX_CORE_M
-    f = mpp / meters_per_pixel  # input pixels per working pixel
-    shape = image_rgb.shape[:2]
-    dets = []
+    out = []
     for idx in np.argsort(-resp[ks, ys, xs]):
         k, y, x = int(ks[idx]), int(ys[idx]), int(xs[idx])
         if taken[y, x] or thick[comp[y, x]]:
@@ -202,13 +210,39 @@ def crowns(image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
         contrast = ring_contrast(light, (x, y), r)
         if contrast < CROWN_RING_CONTRAST:
             continue
-        full = _upsampled(piece, (y0, x0), f, shape)
-        if full is None:
-            continue
-        score = float(1.0 / (1.0 + np.exp(-(float(resp[k, y, x]) - CROWN_BLOB) / 0.08)))
-        dets.append(Detection("tree", full, score, {"crown_blob": float(resp[k, y, x]), "crown_r_m": radii_m[k],
-                                                    "crown_contrast": contrast}))
+        blob = float(resp[k, y, x])
+        score = float(1.0 / (1.0 + np.exp(-(blob - CROWN_BLOB) / 0.08)))
+        out.append((score, radii_m[k], contrast, piece, (y0, x0), blob))
+    return out, mpp
+
+
+def _crown_detections(cands: list, mpp: float, image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
+    f = mpp / meters_per_pixel  # input pixels per working pixel
+    dets = []
+    for score, r_m, contrast, piece, corner, blob in cands:
+        full = _upsampled(piece, corner, f, image_rgb.shape[:2])
+        if full is not None:
+            dets.append(Detection("tree", full, score, {"crown_blob": blob, "crown_r_m": r_m, "crown_contrast": contrast}))
     return dets
+
+
+def crowns(image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
+    """Tree crowns (module docstring), masks on the input image's pixels."""
+    cands, mpp = crown_candidates(image_rgb, meters_per_pixel)
+    return _crown_detections(cands, mpp, image_rgb, meters_per_pixel)
+
+
+def lone_crowns(image_rgb: np.ndarray, meters_per_pixel: float) -> list[Detection]:
+    """The crowns of :func:`crowns` a lone tree makes (wired into the default on other looks): a radius of at
+    least :data:`LONE_CROWN_MIN_R_M`, darker than the ground around it by :data:`LONE_CROWN_CONTRAST`, and
+    only in an image where such blobs are sparse (at most :data:`LONE_CROWN_MAX_DENSITY` per 1000 m^2: a
+    denser field of them is canopy, crop or lawn texture, not trees one by one)."""
+    cands, mpp = crown_candidates(image_rgb, meters_per_pixel)  # every scale: a shrub's blob is a shrub's
+    cands = [c for c in cands if c[1] >= LONE_CROWN_MIN_R_M and c[2] >= LONE_CROWN_CONTRAST]
+    area_m2 = image_rgb.shape[0] * image_rgb.shape[1] * meters_per_pixel**2
+    if not cands or len(cands) > LONE_CROWN_MAX_DENSITY * area_m2 / 1000.0:
+        return []
+    return _crown_detections(cands, mpp, image_rgb, meters_per_pixel)
 
 
 def ring_contrast(light: np.ndarray, centre: tuple[int, int], r: float) -> float:

@@ -150,3 +150,53 @@ def test_the_hook_adds_pixel_objects_only_as_occupied_cells_and_not_on_the_proje
     # where the map already names an object, the rectangle is left to it
     again = co.add_group_objects(out, probs, GROUPS, 2.0, meters_per_pixel=MPP, key="synthetic", image_rgb=img)
     assert len(again.objects) == 1
+
+
+def test_a_lone_tree_is_found_but_not_a_shrub_nor_a_dense_field_of_blobs():
+    mpp = 0.4
+    img = _ground((200, 200), colour=(180, 170, 140))
+    cv2.circle(img, (100, 90), 8, (40, 90, 30), -1)  # a crown 6.4 m across
+    found = po.lone_crowns(img, mpp)
+    assert [d.label for d in found] == ["tree"]
+    x0, y0, x1, y1 = _boxes(found)[0]
+    assert abs((x0 + x1) / 2 - 100) <= 2 and abs((y0 + y1) / 2 - 90) <= 2
+    assert found[0].evidence["crown_r_m"] >= po.LONE_CROWN_MIN_R_M
+    shrub = _ground((200, 200), colour=(180, 170, 140))
+    cv2.circle(shrub, (100, 90), 3, (40, 90, 30), -1)  # 2.4 m across: the blob finder sees it, the lone-tree rule not
+    assert len(po.crowns(shrub, mpp)) == 1 and po.lone_crowns(shrub, mpp) == []
+    # tree-sized blobs 7 m apart over the whole image (17 per 1000 m^2) are a texture, not trees one by one
+    field, centres = _orchard((250, 250), spacing_m=(7.0, 7.0), r_m=2.8, mpp=mpp)
+    assert len(centres) > po.LONE_CROWN_MAX_DENSITY * (250 * mpp) ** 2 / 1000
+    assert po.lone_crowns(field, mpp) == []
+
+
+def test_the_hook_adds_a_lone_tree_as_an_occupied_object():
+    shape = (200, 200)
+    img = _ground(shape, colour=(180, 170, 140))
+    cv2.circle(img, (100, 90), 8, (40, 90, 30), -1)
+    probs = np.zeros((40, 40, len(GROUPS)), np.float32)
+    probs[..., 0] = 1.0
+    empty = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=0.4, objects=[])
+    out = co.add_group_objects(empty, probs, GROUPS, 2.0, meters_per_pixel=0.4, key="photo", image_rgb=img)
+    assert [o.label for o in out.objects] == ["tree"]
+    cells = semantic_to_grid(out, shape=shape, meters_per_pixel=0.4).cells
+    assert cells[90, 100] >= OCCUPIED
+    assert co.add_group_objects(empty, probs, GROUPS, 2.0, meters_per_pixel=0.4, key="render", image_rgb=img).objects == []
+
+
+def test_a_crop_field_smaller_than_a_plot_names_no_field_and_no_cell_changes():
+    from app.domain.semantic import SemanticObject
+
+    def field(oid, side_px):
+        return SemanticObject(id=oid, label="crop_field", bbox=(0.0, 0.0, float(side_px), float(side_px)), source="classical")
+
+    mpp = 0.5
+    shape = (200, 200)
+    car = SemanticObject(id="car", label="vehicle", bbox=(10.0, 10.0, 19.0, 14.0), source="classical")
+    smap = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=mpp,
+                       objects=[field("patch", 8), field("field", 100), car])  # 16 m^2 and 2500 m^2
+    out = co.drop_implausible_regions(smap, mpp)
+    assert [o.id for o in out.objects] == ["field", "car"]
+    before = semantic_to_grid(smap, shape=shape, meters_per_pixel=mpp).cells
+    after = semantic_to_grid(out, shape=shape, meters_per_pixel=mpp).cells
+    assert (before == after).all()

@@ -76,6 +76,20 @@ def load(cache: Path) -> list[dict]:
     return [pickle.loads(p.read_bytes()) for p in sorted(cache.glob("*.pkl"))]
 
 
+def cached_map(r: dict):
+    """The cached map as a :class:`~app.domain.semantic.SemanticMap`. An attribute whose value is a dict (the
+    cue's ``shadow_moved_px``, {"raised": n, "lowered": n}) is not a valid attribute value and would not
+    validate: it is flattened to ``<name>_<key>`` entries."""
+    from app.domain.semantic import SemanticMap
+
+    raw = r["pred"]
+    for o in raw.get("objects", []):
+        attrs = o.get("attributes") or {}
+        for k in [k for k, v in attrs.items() if isinstance(v, dict)]:
+            attrs.update({f"{k}_{kk}": vv for kk, vv in attrs.pop(k).items()})
+    return SemanticMap.model_validate(raw)
+
+
 def without_group_objects(pred):
     """A map as the default made it before :mod:`app.perception.cue_objects` (a cache collected with the hook
     in place): its objects taken out, the demoted ones given their class back."""
@@ -205,7 +219,6 @@ def with_group_objects(pred, r: dict, image: bool = True):
 
 
 def count(cache: Path, by_class: bool = False, objects: bool = False) -> None:
-    from app.domain.semantic import SemanticMap
     from app.perception.evaluation import macro_average, score_scene, truth_map
 
     rows = load(cache)
@@ -214,7 +227,7 @@ def count(cache: Path, by_class: bool = False, objects: bool = False) -> None:
     per_route: dict[str, list] = {}
     for r in rows:
         shape, mpp = tuple(r["shape"]), r["mpp"]
-        pred = without_group_objects(SemanticMap.model_validate(r["pred"]))
+        pred = without_group_objects(cached_map(r))
         if objects:
             pred = with_group_objects(pred, r)
         ref = truth_map(r["truth"], image_size=(shape[1], shape[0]), meters_per_pixel=mpp)
