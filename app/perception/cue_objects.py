@@ -66,11 +66,6 @@ OBJECT_KEYS = ("synthetic", "photo", "render_other")
 #: ontology names apart and the group cannot; such a region makes no object
 ROUGH_MPP = 0.25
 MAX_ROUGHNESS = {"building": 25.0}
-#: free-ground classes below this box area [m^2] name no object of the class on another look: a crop field
-#: is a field (hectares; a smallholder's plot is still 500 m^2 and more), not a 20 m^2 patch of striped texture.
-#: Such a region is dropped from the object list (:func:`drop_implausible_regions`); it is free ground, so
-#: Phi is the same cell for cell
-MIN_FREE_REGION_M2 = {"crop_field": 500.0}
 #: lone tree crowns at pixel scale (:func:`app.perception.pixel_objects.lone_crowns`) are added too
 PIXEL_CROWNS = True
 SOURCE = "cue_objects"
@@ -216,22 +211,6 @@ def demote_unsupported(semantic_map, probs: np.ndarray, groups: Sequence[str], c
     return semantic_map.model_copy(update={"objects": out}) if changed else semantic_map
 
 
-def drop_implausible_regions(semantic_map, meters_per_pixel: float):
-    """The map without free-ground objects smaller than their class can be (:data:`MIN_FREE_REGION_M2`, box
-    area in square metres). Only free objects go (their cells are free with or without them): no cell changes."""
-    px_m2 = meters_per_pixel**2
-    keep = []
-    for obj in semantic_map.objects:
-        label = normalise_label(obj.label)
-        floor = MIN_FREE_REGION_M2.get(label)
-        if floor is not None and planning_semantics(obj).value == "free" and obj.attributes.get("targeted") is not True:
-            x0, y0, x1, y1 = obj.bbox
-            if (x1 - x0) * (y1 - y0) * px_m2 < floor:
-                continue
-        keep.append(obj)
-    return semantic_map if len(keep) == len(semantic_map.objects) else semantic_map.model_copy(update={"objects": keep})
-
-
 def pixel_instances(image_rgb: np.ndarray, meters_per_pixel: float, held: np.ndarray) -> list:
     """Vehicles, containers and solar rows found at the image's own resolution
     (:func:`app.perception.pixel_objects.rectangles`) outside ``held`` (:data:`HELD_SHARE` of their pixels),
@@ -259,7 +238,6 @@ def add_group_objects(semantic_map, probs: np.ndarray, groups: Sequence[str], ce
         return semantic_map
     if DEMOTE_BELOW > 0:
         semantic_map = demote_unsupported(semantic_map, probs, groups, cell_m, meters_per_pixel)
-    semantic_map = drop_implausible_regions(semantic_map, meters_per_pixel)
     cols, rows = semantic_map.image_size
     shape = (rows, cols)
     insts = group_objects(probs, list(groups), cell_m, held_by_objects(semantic_map, shape), meters_per_pixel,

@@ -183,20 +183,3 @@ def test_the_hook_adds_a_lone_tree_as_an_occupied_object():
     assert cells[90, 100] >= OCCUPIED
     assert co.add_group_objects(empty, probs, GROUPS, 2.0, meters_per_pixel=0.4, key="render", image_rgb=img).objects == []
 
-
-def test_a_crop_field_smaller_than_a_plot_names_no_field_and_no_cell_changes():
-    from app.domain.semantic import SemanticObject
-
-    def field(oid, side_px):
-        return SemanticObject(id=oid, label="crop_field", bbox=(0.0, 0.0, float(side_px), float(side_px)), source="classical")
-
-    mpp = 0.5
-    shape = (200, 200)
-    car = SemanticObject(id="car", label="vehicle", bbox=(10.0, 10.0, 19.0, 14.0), source="classical")
-    smap = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=mpp,
-                       objects=[field("patch", 8), field("field", 100), car])  # 16 m^2 and 2500 m^2
-    out = co.drop_implausible_regions(smap, mpp)
-    assert [o.id for o in out.objects] == ["field", "car"]
-    before = semantic_to_grid(smap, shape=shape, meters_per_pixel=mpp).cells
-    after = semantic_to_grid(out, shape=shape, meters_per_pixel=mpp).cells
-    assert (before == after).all()

@@ -168,7 +168,9 @@ def test_the_default_fuses_the_cue_and_never_frees(segmenters):
         cb = semantic_to_grid(b, shape=shape, meters_per_pixel=mpp).cells
         assert (ca >= cb).all()  # the cue only adds obstacles or uncertainty
         assert {o.id for o in b.objects} <= {o.id for o in a.objects}
-        assert all(o.id.startswith("cue_") for o in a.objects if o.attributes.get(CUE) is True)
+        # the cue's objects: its fused regions and group objects (cue_*), and the pixel-scale objects its hook adds
+        # with its mark (px_obj_*: rectangles, lone crowns)
+        assert all(o.id.startswith(("cue_", "px_obj_")) for o in a.objects if o.attributes.get(CUE) is True)
 
 
 def test_cue_objects_are_cut_at_a_stated_home():
