@@ -39,7 +39,7 @@ from app.perception.instances import Instance, to_semantic_map
 from app.perception.kernels import disc
 from app.perception.occupancy import planning_semantics
 from app.perception.pixel_objects import SOURCE as PIXEL_SOURCE
-from app.perception.pixel_objects import rectangles
+from app.perception.pixel_objects import lone_crowns, rectangles
 from app.perception.pretrained import CUE, OBSTACLE_GROUPS, render_route_key, upsample_cells
 
 #: the cue's groups that name one ontology class, and that class
@@ -68,6 +68,8 @@ OBJECT_KEYS = ("synthetic", "photo", "render_other")
 #: ontology names apart and the group cannot; such a region makes no object
 ROUGH_MPP = 0.25
 MAX_ROUGHNESS = {"building": 25.0}
+#: lone tree crowns at pixel scale (:func:`app.perception.pixel_objects.lone_crowns`) are added too
+PIXEL_CROWNS = True
 SOURCE = "cue_objects"
 
 
@@ -216,7 +218,10 @@ def pixel_instances(image_rgb: np.ndarray, meters_per_pixel: float, held: np.nda
     (:func:`app.perception.pixel_objects.rectangles`) outside ``held`` (:data:`HELD_SHARE` of their pixels),
     with the cue's mark (so the cut at stated homes applies to them too)."""
     out = []
-    for det in rectangles(image_rgb, meters_per_pixel):
+    dets = rectangles(image_rgb, meters_per_pixel)
+    if PIXEL_CROWNS:
+        dets += lone_crowns(image_rgb, meters_per_pixel)
+    for det in dets:
         if det.mask.shape != held.shape or held[det.mask].mean() >= HELD_SHARE:
             continue
         inst = det.instance()
