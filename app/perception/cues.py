@@ -56,7 +56,8 @@ class Fusion:
 def shadow_cue(f: Fusion) -> None:
     """Height from cast shadows (:mod:`app.perception.shadows`) in the learned cue's unsure band: casters up,
     on :data:`~app.perception.pretrained.SHADOW_GROUND_ROUTES` ground shadows down and cut out of the route's
-    own objects; the moved pixels in ``marks["shadow_moved_px"]``. Off with
+    own objects; the moved pixels in ``marks["shadow_raised_px"]``, ``["shadow_lowered_px"]`` and
+    ``["shadow_cleared_px"]`` (numbers: an object's attribute holds no dict). Off with
     :data:`~app.perception.pretrained.SHADOW_CUE` or without an unsure band."""
     from app.perception import pretrained
 
@@ -74,7 +75,7 @@ def shadow_cue(f: Fusion) -> None:
         if moved["cleared"]:
             f.cells = None  # Phi of the cleared map
     if any(moved.values()):
-        f.marks["shadow_moved_px"] = moved
+        f.marks.update({f"shadow_{kind}_px": int(n) for kind, n in moved.items()})
 
 
 def pixel_object_cue(f: Fusion) -> None:

@@ -139,10 +139,14 @@ def test_the_fusion_hook_never_frees_the_routes_map(head, monkeypatch):
     after = semantic_to_grid(with_cue, shape=shape, meters_per_pixel=MPP).cells >= OCCUPIED
     confident = before & (p >= occ_at)
     assert after[confident].all()
-    marks = [o.attributes.get("shadow_moved_px") for o in with_cue.objects if o.attributes.get(pretrained.CUE)]
+    marks = [{k: v for k, v in o.attributes.items() if k.startswith("shadow_")}
+             for o in with_cue.objects if o.attributes.get(pretrained.CUE)]
     assert all(m == marks[0] for m in marks)
     if marks and marks[0]:
-        assert set(marks[0]) == {"raised", "lowered"}
+        assert set(marks[0]) <= {"shadow_raised_px", "shadow_lowered_px", "shadow_cleared_px"}
+        assert all(isinstance(v, int) for v in marks[0].values())
+    # the fused map is a valid map: it saves and loads back (session 10: the counts were a dict attribute)
+    assert SemanticMap.model_validate(with_cue.model_dump(mode="json")) == with_cue
 
 
 def _object(label: str, mask: np.ndarray, oid: str):

@@ -77,9 +77,9 @@ def load(cache: Path) -> list[dict]:
 
 
 def cached_map(r: dict):
-    """The cached map as a :class:`~app.domain.semantic.SemanticMap`. An attribute whose value is a dict (the
-    cue's ``shadow_moved_px``, {"raised": n, "lowered": n}) is not a valid attribute value and would not
-    validate: it is flattened to ``<name>_<key>`` entries."""
+    """The cached map as a :class:`~app.domain.semantic.SemanticMap`. In a cache collected before the lead's fix of
+    session 10 the cue's shadow counts are one dict attribute (``shadow_moved_px``), which is not a valid
+    attribute value: it is flattened to ``<name>_<key>`` entries (the default now writes numbers)."""
     from app.domain.semantic import SemanticMap
 
     raw = r["pred"]
