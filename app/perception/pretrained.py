@@ -31,6 +31,16 @@ was trained on, against the distance from the synthetic families). The photo rou
 bars for other looks (:data:`OTHER_LOOK_BARS`) continuously with that unfamiliarity (:func:`route_bars`), and
 from :data:`REROUTE_UNFAMILIAR` on the image is read by the synthetic route instead
 (``ClassicalSegmenter.route``). :func:`reliability` is the calibration the benchmarks report.
+
+Two heads (session 10): ``pretrained_head.npz`` as before (the project's renders and the real train tiles), and
+``pretrained_head_other.npz``, trained on the same data plus the third renderer's training scenes
+(``tools/devrender``, development data; ``pretrained_training train CACHE --head other``). Other looks read the
+second: the synthetic route, a render-route image the first head calls another look (``render_other``), and the
+photo route by the image's unfamiliarity ``t`` (:func:`other_look_weight`: the first head alone for an image as
+familiar as the real photographs, ``t`` = 0, the second alone from :data:`OTHER_HEAD_FULL_AT`). The project's
+own look (the render route, Table I) and a photograph the first head was fitted for are read as before (with the
+second head on the render route Table I's occupancy IoU fell 75.1 -> 72.0). On the third renderer's dev scenes
+(never trained on) the second head takes false-free from 26.5 to about 14 % (figures in the session-10 note).
 """
 
 from __future__ import annotations
@@ -48,6 +58,11 @@ from app.perception.shadows import adjust_obstacle_probability, cast_shadows, cl
 DATA = Path(__file__).with_name("data")
 ONNX_PATH = DATA / "efficientnet_lite0_s16.onnx"
 HEAD_WEIGHTS = DATA / "pretrained_head.npz"
+#: the head for other looks (trained with the third renderer's scenes too): see the module docstring
+HEAD_OTHER_WEIGHTS = DATA / "pretrained_head_other.npz"
+#: photo route: the other-look head's weight rises linearly with the image's unfamiliarity, to 1 from here (a
+#: continuity ramp, not tuned: any image the familiarity score does not call a photograph, t > 0, is another look)
+OTHER_HEAD_FULL_AT = 0.1
 #: work ground resolution [m/px]: every image is resampled to it before the network (GSD invariance)
 WORK_MPP = 0.25
 #: a work image larger than this is made coarser instead (a wide-area image: the cell grows)
@@ -143,33 +158,52 @@ class PretrainedHead:
     """Per-cell class-group probabilities from :class:`PretrainedFeatures` and the committed head."""
 
     def __init__(self, weights: Path = HEAD_WEIGHTS, onnx_path: Path = ONNX_PATH,
-                 familiarity: Path | None = FAMILIARITY_DATA) -> None:
+                 familiarity: Path | None = FAMILIARITY_DATA, other_weights: Path | None = HEAD_OTHER_WEIGHTS) -> None:
         """``familiarity``: the references of :mod:`app.perception.familiarity` (None or absent: every image
-        counts as familiar, the bars are :data:`CUE_BARS` as they are)."""
+        counts as familiar, the bars are :data:`CUE_BARS` as they are); ``other_weights``: the head for other
+        looks (None or absent: ``weights`` reads every image)."""
         self.model = PixelMLP.load(weights)
+        self.other = PixelMLP.load(other_weights) if other_weights is not None and other_weights.is_file() else None
+        if self.other is not None and list(self.other.classes) != list(self.model.classes):
+            raise ValueError("the two heads must tell the same groups apart")
         self.features = PretrainedFeatures(onnx_path)
         self.obstacle = np.array([c in OBSTACLE_GROUPS for c in self.model.classes])
         self.familiarity = Familiarity(familiarity) if familiarity is not None and familiarity.is_file() else None
-        self._last: tuple | None = None  # ((image key, m/px), image key, features, probabilities, cell size, unfamiliarity)
+        # ((image key, m/px), image key, features, (first head's, other head's probabilities), cell size, unfamiliarity)
+        self._last: tuple | None = None
+        self._route: tuple[str, str] | None = None  # (image key, gate route) of the last fused image
 
     def _cells(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple:
-        """(features, probabilities, cell size, photo-route unfamiliarity) of the image, kept for the last image:
-        the route's choice (:meth:`photo_unfamiliarity`) and the fusion read the same cells."""
+        """(features, (both heads' probabilities), cell size, photo-route unfamiliarity) of the image, kept for the
+        last image: the route's choice (:meth:`photo_unfamiliarity`) and the fusion read the same cells."""
         digest = image_digest(image_rgb)
         key = (digest, float(meters_per_pixel))
         if self._last is not None and self._last[0] == key:
             return self._last[2:]
         feats, cell_m = self.features.cells(image_rgb, meters_per_pixel)
         rows, cols, n = feats.shape
-        probs = self.model.probabilities(feats.reshape(-1, n)).reshape(rows, cols, -1)
+        flat = feats.reshape(-1, n)
+        probs = self.model.probabilities(flat).reshape(rows, cols, -1)
+        other = self.other.probabilities(flat).reshape(rows, cols, -1) if self.other is not None else probs
         t = photo_unfamiliarity(self.familiarity.distances(feats)) if self.familiarity is not None else 0.0
-        self._last = (key, digest, feats, probs, cell_m, t)
-        return feats, probs, cell_m, t
+        self._last = (key, digest, feats, (probs, other), cell_m, t)
+        return feats, (probs, other), cell_m, t
 
-    def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple[np.ndarray, float]:
-        """((R, C, K) group probabilities, cell size [m])."""
-        _feats, probs, cell_m, _t = self._cells(image_rgb, meters_per_pixel)
-        return probs, cell_m
+    def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float,
+                      route: str | None = None) -> tuple[np.ndarray, float]:
+        """((R, C, K) group probabilities, cell size [m]) for the gate ``route`` (None: the route this image was
+        last fused on, :meth:`fuse_route`; the photo route's weighting if it was not): the two heads mixed by
+        :func:`other_look_weight`."""
+        _feats, (first, other), cell_m, t = self._cells(image_rgb, meters_per_pixel)
+        if route is None:
+            last = self._route
+            route = last[1] if last is not None and last[0] == image_digest(image_rgb) else "photo"
+        w = other_look_weight(route, t)
+        if w <= 0.0 or other is first:
+            return first, cell_m
+        if w >= 1.0:
+            return other, cell_m
+        return ((1.0 - w) * first + w * other).astype(first.dtype), cell_m
 
     def photo_unfamiliarity(self, image_rgb: np.ndarray, meters_per_pixel: float | None = None) -> float | None:
         """:func:`app.perception.familiarity.photo_unfamiliarity` of the image (0 without the references).
@@ -187,15 +221,20 @@ class PretrainedHead:
         cue reads the passable ground from, when not the map's own (:func:`app.perception.classical.passable_side`)."""
         from app.perception.occupancy import semantic_to_grid
 
-        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
+        self._route = (image_digest(image_rgb), route)
+        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel, route)
         unfamiliar = self.photo_unfamiliarity(image_rgb, meters_per_pixel) if route == "photo" else 0.0
         shape = image_rgb.shape[:2]
         if cells is None:
             cells = semantic_to_grid(semantic_map, shape=shape, meters_per_pixel=meters_per_pixel).cells
         p_cells = probs[..., self.obstacle].sum(axis=2)
         key = route
-        if route == "render":
+        if route == "render":  # keyed by the first head (the project's look is what it was fitted on)
             key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape, cells=cells)
+            if key == "render_other" and self.other is not None:  # another look the gate misrouted
+                self._route = (self._route[0], key)
+                probs, cell_m = self.probabilities(image_rgb, meters_per_pixel, key)
+                p_cells = probs[..., self.obstacle].sum(axis=2)
         occupied_at, uncertain_at = route_bars(key, unfamiliar)
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)
         marks = {**(attributes or {}), "cue_route": key}
@@ -287,6 +326,20 @@ SHADOW_GROUND_ROUTES = ("photo",)
 #: the gate's routes the cue is fused into (:class:`app.perception.classical.ClassicalSegmenter`)
 CUE_ROUTES = ("synthetic", "photo", "render")
 CUE = "pretrained_cue"
+
+
+def other_look_weight(route: str, unfamiliarity: float) -> float:
+    """The other-look head's weight in [0, 1] (:class:`PretrainedHead`) for a gate route or the render route's
+    bars key: 1 on the synthetic route and for ``render_other`` (a render-route image that disagrees with the first
+    head, :func:`render_route_key`), 0 on the render route (the project's own look, Table I, which the first head
+    was fitted on); on the photo route 0 for an image as familiar as the real photographs (``unfamiliarity`` 0),
+    rising linearly to 1 at :data:`OTHER_HEAD_FULL_AT`. A photograph the first head was fitted for is read by that
+    head alone."""
+    if route == "render":
+        return 0.0
+    if route != "photo":
+        return 1.0
+    return float(min(max(float(unfamiliarity) / OTHER_HEAD_FULL_AT, 0.0), 1.0))
 
 
 def route_bars(key: str, unfamiliarity: float = 0.0) -> tuple[float, float | None]:

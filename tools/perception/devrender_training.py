@@ -61,3 +61,47 @@ def paint_layered(truth: dict, shape: tuple[int, int], index_of, dtype=np.int32)
         cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=3)
         out[mask.astype(bool)] = index_of(obj["label"])
     return out
+
+
+def head_check(scene_root, heads: dict, bars=(0.3, 0.5, 0.8)) -> dict:
+    """Per head (name -> weights path): over the pure cells (``pretrained_training.labels_of``) of the devrender
+    scenes under ``scene_root`` (``*/image.png`` + ``truth.json`` + ``scenario.json``): group accuracy, and per
+    bar the share of obstacle cells at P(obstacle) >= bar and of free cells below it."""
+    import json
+    from pathlib import Path
+
+    from app.perception.mlp import PixelMLP
+    from app.perception.pretrained import OBSTACLE_GROUPS, PretrainedFeatures
+    from app.perception.realdata import read_rgb
+    from tools.perception.pretrained_training import IGNORE, cell_fractions_of, devrender_groups, labels_of
+
+    ext = PretrainedFeatures()
+    models = {name: PixelMLP.load(Path(path)) for name, path in heads.items()}
+    feats_all, labels_all = [], []
+    for scene in sorted(p.parent for p in Path(scene_root).glob("*/truth.json")):
+        truth = json.loads((scene / "truth.json").read_text())
+        mpp = float(json.loads((scene / "scenario.json").read_text())["meters_per_pixel"])
+        image = read_rgb(scene / "image.png")
+        feats, _cell = ext.cells(image, mpp)
+        lab = labels_of(cell_fractions_of(devrender_groups(truth, image.shape[:2]), feats.shape[:2])).ravel()
+        keep = lab != IGNORE
+        feats_all.append(feats.reshape(-1, feats.shape[-1])[keep])
+        labels_all.append(lab[keep])
+    x, y = np.concatenate(feats_all), np.concatenate(labels_all)
+    out = {}
+    for name, model in models.items():
+        p = model.probabilities(x)
+        obstacle = np.array([g in OBSTACLE_GROUPS for g in model.classes])
+        p_obs, is_obs = p[:, obstacle].sum(axis=1), obstacle[y]
+        out[name] = {"cells": int(len(y)), "accuracy": float((p.argmax(axis=1) == y).mean()),
+                     **{f"obstacle_at_{b}": float((p_obs[is_obs] >= b).mean()) for b in bars},
+                     **{f"free_below_{b}": float((p_obs[~is_obs] < b).mean()) for b in bars}}
+    return out
+
+
+if __name__ == "__main__":  # python -m tools.perception.devrender_training SCENES NAME=HEAD.npz ...
+    import sys
+
+    result = head_check(sys.argv[1], dict(a.split("=", 1) for a in sys.argv[2:]))
+    for head_name, row in result.items():
+        print(head_name, " ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()))

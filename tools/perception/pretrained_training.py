@@ -2,6 +2,7 @@
 
     python -m tools.perception.pretrained_training build CACHE     # cell features + labels of the training data
     python -m tools.perception.pretrained_training train CACHE     # writes app/perception/data/pretrained_head.npz
+    python -m tools.perception.pretrained_training train CACHE --head other   # ... pretrained_head_other.npz
 
 Training data (development and held-out data never enter):
 - the project's renders with style shift: ``style_shift.TRAIN_SHIFT_SEEDS`` (5000-5089), every odd seed seen
@@ -9,7 +10,12 @@ Training data (development and held-out data never enter):
   (6000-6039) the same way;
 - the project's own look: ``training.TRAIN_SEEDS`` (built-in layouts, random styles) and the first 40 of
   ``training.TRAIN_LAYOUT_SEEDS`` (random layouts);
-- the real split's *train* part (``realdata.dubai_tiles("train")``, ``realdata.neon_tiles("train")``).
+- the real split's *train* part (``realdata.dubai_tiles("train")``, ``realdata.neon_tiles("train")``);
+- session 10: the third renderer's training seeds :data:`DEVRENDER_SEEDS` (``tools/devrender``, development data;
+  the split is :mod:`tools.perception.devrender_training`'s, its dev seeds never enter), cache files
+  ``devrender<seed>.npz``; their truth is layered, so it is painted in list order. Only the other-look head
+  (``--head other``, ``pretrained_head_other.npz``) learns from them; the first head (``--head photo``, the
+  default) leaves them out, so it is the same bytes as before they entered the cache.
 
 Labels are the class groups of :data:`app.perception.pretrained.GROUPS`, one per stride-8 cell: the group
 covering most of the cell, if it covers at least :data:`PURE` of it (mixed cells are left out). Dubai's
@@ -29,13 +35,22 @@ import numpy as np
 
 from app.domain.ontology import is_obstacle, normalise_label
 from app.perception.mlp import train_mlp
-from app.perception.pretrained import GROUPS, HEAD_WEIGHTS, OBSTACLE_GROUPS, PretrainedFeatures, cell_fractions
+from app.perception.pretrained import (
+    GROUPS,
+    HEAD_OTHER_WEIGHTS,
+    HEAD_WEIGHTS,
+    OBSTACLE_GROUPS,
+    PretrainedFeatures,
+    cell_fractions,
+)
 
 #: a cell is a training example when one group covers at least this share of it ...
 PURE = 0.6
 #: ... or an obstacle example (its largest obstacle group) when obstacles cover at least this share
 OBSTACLE_SHARE = 0.35
 IGNORE = 255
+#: the third renderer's seeds the head learns from (session 10; a subset of devrender_training.TRAIN_SEEDS)
+DEVRENDER_SEEDS = range(100)
 GROUP_OF = {
     "road": "road", "parking_lot": "road", "bridge": "road", "water": "water", "vegetation": "low_vegetation",
     "crop_field": "low_vegetation", "grass": "ground", "soil": "ground", "floor": "ground",
@@ -89,6 +104,21 @@ def cell_labels(groups: np.ndarray, cell_shape: tuple[int, int]) -> np.ndarray:
     return labels_of(cell_fractions_of(groups, cell_shape))
 
 
+def devrender_groups(truth: dict, shape: tuple[int, int]) -> np.ndarray:
+    """Group index per pixel from a devrender truth (layered: painted in list order, later on top)."""
+    from tools.perception.devrender_training import paint_layered
+
+    return paint_layered(truth, shape, lambda label: GROUPS.index(group_of(label)), np.uint8)
+
+
+def devrender_sources(seeds=None):
+    """(name, callable -> (image, truth)) of the third renderer's training scenes."""
+    from tools.perception.devrender_training import devrender_scene
+
+    for seed in DEVRENDER_SEEDS if seeds is None else seeds:
+        yield f"devrender{seed}", (lambda s=seed: devrender_scene(s)[::2])
+
+
 def render_sources():
     """(name, callable -> (image, truth)) of the training renders."""
     from tools.perception.style_shift import REGION_SHIFT_SEEDS, TRAIN_SHIFT_SEEDS, broad_variant, shifted_variant
@@ -133,6 +163,15 @@ def build(cache: Path) -> None:
         frac = cell_fractions_of(truth_groups(truth, image.shape[:2]), feats.shape[:2])
         np.savez_compressed(path, x=feats.astype(np.float16), frac=frac.astype(np.float16), real=False)
         print(name, feats.shape, flush=True)
+    for name, make in devrender_sources():
+        path = cache / f"{name}.npz"
+        if path.is_file():
+            continue
+        image, truth = make()
+        feats, _cell = extractor.cells(image, float(truth["meters_per_pixel"]))
+        frac = cell_fractions_of(devrender_groups(truth, image.shape[:2]), feats.shape[:2])
+        np.savez_compressed(path, x=feats.astype(np.float16), frac=frac.astype(np.float16), real=False)
+        print(name, feats.shape, flush=True)
     for name, image, mpp, groups in real_sources():
         path = cache / f"real_{name.replace('/', '_')}.npz"
         if path.is_file():
@@ -148,10 +187,13 @@ PER_CLASS_PER_FILE = 400
 REAL_WEIGHT = 3.0
 
 
-def dataset(cache: Path, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def dataset(cache: Path, seed: int = 0, devrender: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(cells, groups, weights) of the cache's files; the third renderer's only with ``devrender``."""
     rng = np.random.default_rng(seed)
     xs, ys, ws = [], [], []
     for path in sorted(cache.glob("*.npz")):
+        if path.stem.startswith("devrender") and not devrender:
+            continue
         with np.load(path) as d:
             x, y, real = d["x"].reshape(-1, d["x"].shape[-1]), labels_of(d["frac"]).ravel(), bool(d["real"])
         per = PER_CLASS_PER_FILE * (8 if real else 1)
@@ -165,10 +207,10 @@ def dataset(cache: Path, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndar
     return np.concatenate(xs), np.concatenate(ys), np.concatenate(ws)
 
 
-def train(cache: Path, out: Path = HEAD_WEIGHTS, epochs: int = 30) -> None:
+def train(cache: Path, out: Path = HEAD_WEIGHTS, epochs: int = 30, devrender: bool = False) -> None:
     from app.perception.mlp import single_thread_blas
 
-    x, y, w = dataset(cache)
+    x, y, w = dataset(cache, devrender=devrender)
     counts = np.bincount(y, minlength=len(GROUPS)).astype(np.float64)
     cw = np.where(counts > 0, counts.sum() / (len(GROUPS) * np.maximum(counts, 1)), 0.0) ** 0.5
     print("examples per group", dict(zip(GROUPS, counts.astype(int).tolist())), flush=True)
@@ -183,13 +225,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("command", choices=("build", "train"))
     ap.add_argument("cache", type=Path)
-    ap.add_argument("--out", type=Path, default=HEAD_WEIGHTS)
+    ap.add_argument("--head", choices=("photo", "other"), default="photo",
+                    help="photo: the first head (no devrender scenes); other: the other-look head (with them)")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="default: pretrained_head.npz, or pretrained_head_other.npz with --head other")
     ap.add_argument("--epochs", type=int, default=30)
     args = ap.parse_args(argv)
     if args.command == "build":
         build(args.cache)
     else:
-        train(args.cache, args.out, args.epochs)
+        other = args.head == "other"
+        out = args.out or (HEAD_OTHER_WEIGHTS if other else HEAD_WEIGHTS)
+        train(args.cache, out, args.epochs, devrender=other)
     return 0
 
 

@@ -1,0 +1,78 @@
+"""Training on the third renderer (tools/devrender, development data): the frozen split, the layered truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tools.perception import devrender_training as dt
+from tools.perception.pretrained_training import DEVRENDER_SEEDS as HEAD_SEEDS
+
+
+def test_split_is_frozen_and_training_never_sees_a_dev_seed():
+    assert (dt.TRAIN_SEEDS.start, dt.TRAIN_SEEDS.stop) == (0, 600)
+    assert (dt.DEV_SEEDS.start, dt.DEV_SEEDS.stop) == (10000, 10060)
+    assert set(HEAD_SEEDS) <= set(dt.TRAIN_SEEDS)
+    assert not set(HEAD_SEEDS) & set(dt.DEV_SEEDS)
+    with pytest.raises(ValueError, match="development seed"):
+        dt.devrender_scene(dt.DEV_SEEDS[0])
+
+
+def test_place_matches_the_cli_pick():
+    from tools.devrender.__main__ import jobs
+
+    assert [dt.place_of(s) for s in range(20)] == [p for p, _ in jobs("random", 0, 20)]
+
+
+def test_layered_truth_is_painted_in_list_order():
+    truth = {"objects": [
+        {"label": "grass", "polygon": [[0, 0], [8, 0], [8, 8], [0, 8]]},
+        {"label": "building", "polygon": [[2, 2], [6, 2], [6, 6], [2, 6]]},
+        {"label": "road", "polygon": [[0, 0], [1, 0], [1, 8], [0, 8]]},  # a later, smaller region on top
+    ]}
+    names = ["grass", "building", "road"]
+    out = dt.paint_layered(truth, (8, 8), names.index)
+    assert out[4, 4] == 1 and out[4, 0] == 2 and out[7, 7] == 0
+    assert set(np.unique(out[3:6, 3:6])) == {1}
+
+
+def test_training_scene_is_deterministic_and_labelled():
+    a_img, _a_scn, a_truth = dt.devrender_scene(5, size=96)
+    b_img, _b_scn, b_truth = dt.devrender_scene(5, size=96)
+    assert np.array_equal(a_img, b_img) and a_truth == b_truth
+    assert 0.05 <= a_truth["meters_per_pixel"] <= 2.0
+    labels = dt.paint_layered(a_truth, a_img.shape[:2], lambda _label: 1)
+    assert labels.min() == 1  # the layered truth covers every pixel
+
+
+def test_other_look_weight_keeps_photographs_on_the_first_head():
+    from app.perception.pretrained import OTHER_HEAD_FULL_AT, other_look_weight
+
+    assert other_look_weight("photo", 0.0) == 0.0  # a familiar photograph: the first head alone
+    assert other_look_weight("photo", OTHER_HEAD_FULL_AT / 2) == pytest.approx(0.5)
+    assert other_look_weight("photo", 1.0) == 1.0
+    assert other_look_weight("synthetic", 0.0) == other_look_weight("render_other", 0.0) == 1.0
+    assert other_look_weight("render", 1.0) == 0.0  # the project's own look: the first head
+
+
+def test_the_head_mixes_by_route_and_remembers_the_fused_route():
+    from app.perception import pretrained
+
+    rng = np.random.default_rng(4)
+    image = rng.integers(0, 255, (96, 96, 3), dtype=np.uint8)
+    both = pretrained.PretrainedHead()
+    first = pretrained.PretrainedHead(other_weights=None)
+    assert both.other is not None and first.other is None
+    p_first, _ = first.probabilities(image, 0.2, "synthetic")  # without the second head: the first everywhere
+    p_photo, _ = both.probabilities(image, 0.2, "photo")
+    p_other, _ = both.probabilities(image, 0.2, "synthetic")
+    t = both.photo_unfamiliarity(image, 0.2)
+    w = pretrained.other_look_weight("photo", t)
+    assert np.allclose(p_photo, (1 - w) * p_first + w * p_other, atol=1e-5)
+    assert not np.allclose(p_other, p_first)
+    # roads and the cue's objects ask without a route: the route this image was fused on
+    from app.domain.semantic import SemanticMap
+
+    empty = SemanticMap(image_size=(96, 96), meters_per_pixel=0.2, objects=[])
+    both.fuse_route(empty, image, 0.2, "synthetic")
+    assert np.array_equal(both.probabilities(image, 0.2)[0], p_other)
