@@ -221,8 +221,8 @@ class PretrainedHead:
         cue reads the passable ground from, when not the map's own (:func:`app.perception.classical.passable_side`)."""
         from app.perception.occupancy import semantic_to_grid
 
-        self._route = (image_digest(image_rgb), route)
-        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel, route)
+        self._route = (image_digest(image_rgb), route)  # probabilities() of this image now read this route's head
+        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
         unfamiliar = self.photo_unfamiliarity(image_rgb, meters_per_pixel) if route == "photo" else 0.0
         shape = image_rgb.shape[:2]
         if cells is None:
@@ -233,7 +233,7 @@ class PretrainedHead:
             key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape, cells=cells)
             if key == "render_other" and self.other is not None:  # another look the gate misrouted
                 self._route = (self._route[0], key)
-                probs, cell_m = self.probabilities(image_rgb, meters_per_pixel, key)
+                probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
                 p_cells = probs[..., self.obstacle].sum(axis=2)
         occupied_at, uncertain_at = route_bars(key, unfamiliar)
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)

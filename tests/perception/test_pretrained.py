@@ -168,7 +168,8 @@ def test_the_default_fuses_the_cue_and_never_frees(segmenters):
         cb = semantic_to_grid(b, shape=shape, meters_per_pixel=mpp).cells
         assert (ca >= cb).all()  # the cue only adds obstacles or uncertainty
         assert {o.id for o in b.objects} <= {o.id for o in a.objects}
-        assert all(o.id.startswith("cue_") for o in a.objects if o.attributes.get(CUE) is True)
+        # the cue's own objects, and the rectangles cue_objects.pixel_instances finds beside them (``px_obj_``)
+        assert all(o.id.startswith(("cue_", "px_obj_")) for o in a.objects if o.attributes.get(CUE) is True)
 
 
 def test_cue_objects_are_cut_at_a_stated_home():
