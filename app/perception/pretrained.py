@@ -171,7 +171,9 @@ class PretrainedHead:
         self.familiarity = Familiarity(familiarity) if familiarity is not None and familiarity.is_file() else None
         # ((image key, m/px), image key, features, (first head's, other head's probabilities), cell size, unfamiliarity)
         self._last: tuple | None = None
-        self._route: tuple[str, str] | None = None  # (image key, gate route) of the last fused image
+        # image key -> gate route (or render_other) of the last fused images: a request thread's later questions
+        # about its image read that route's head even if another thread fused another image meanwhile
+        self._routes: dict[str, str] = {}
 
     def _cells(self, image_rgb: np.ndarray, meters_per_pixel: float) -> tuple:
         """(features, (both heads' probabilities), cell size, photo-route unfamiliarity) of the image, kept for the
@@ -189,6 +191,13 @@ class PretrainedHead:
         self._last = (key, digest, feats, (probs, other), cell_m, t)
         return feats, (probs, other), cell_m, t
 
+    def _remember(self, digest: str, route: str, keep: int = 16) -> None:
+        """Remember the route an image was fused on (the last ``keep`` images)."""
+        routes = dict(self._routes)
+        routes.pop(digest, None)
+        routes[digest] = route
+        self._routes = dict(list(routes.items())[-keep:])
+
     def probabilities(self, image_rgb: np.ndarray, meters_per_pixel: float,
                       route: str | None = None) -> tuple[np.ndarray, float]:
         """((R, C, K) group probabilities, cell size [m]) for the gate ``route`` (None: the route this image was
@@ -196,8 +205,7 @@ class PretrainedHead:
         :func:`other_look_weight`."""
         _feats, (first, other), cell_m, t = self._cells(image_rgb, meters_per_pixel)
         if route is None:
-            last = self._route
-            route = last[1] if last is not None and last[0] == image_digest(image_rgb) else "photo"
+            route = self._routes.get(image_digest(image_rgb), "photo")
         w = other_look_weight(route, t)
         if w <= 0.0 or other is first:
             return first, cell_m
@@ -221,7 +229,8 @@ class PretrainedHead:
         cue reads the passable ground from, when not the map's own (:func:`app.perception.classical.passable_side`)."""
         from app.perception.occupancy import semantic_to_grid
 
-        self._route = (image_digest(image_rgb), route)  # probabilities() of this image now read this route's head
+        digest = image_digest(image_rgb)
+        self._remember(digest, route)  # probabilities() of this image now read this route's head
         probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
         unfamiliar = self.photo_unfamiliarity(image_rgb, meters_per_pixel) if route == "photo" else 0.0
         shape = image_rgb.shape[:2]
@@ -232,7 +241,7 @@ class PretrainedHead:
         if route == "render":  # keyed by the first head (the project's look is what it was fitted on)
             key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape, cells=cells)
             if key == "render_other" and self.other is not None:  # another look the gate misrouted
-                self._route = (self._route[0], key)
+                self._remember(digest, key)
                 probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
                 p_cells = probs[..., self.obstacle].sum(axis=2)
         occupied_at, uncertain_at = route_bars(key, unfamiliar)

@@ -76,3 +76,7 @@ def test_the_head_mixes_by_route_and_remembers_the_fused_route():
     empty = SemanticMap(image_size=(96, 96), meters_per_pixel=0.2, objects=[])
     both.fuse_route(empty, image, 0.2, "synthetic")
     assert np.array_equal(both.probabilities(image, 0.2)[0], p_other)
+    # another image fused meanwhile (another request thread) does not change which head this image reads
+    image_b = rng.integers(0, 255, (96, 96, 3), dtype=np.uint8)
+    both.fuse_route(empty, image_b, 0.2, "render")
+    assert np.array_equal(both.probabilities(image, 0.2)[0], p_other)
