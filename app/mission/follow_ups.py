@@ -25,6 +25,7 @@ import re
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.tasks import TaskKind
 from app.mission.capabilities import infer_capabilities
+from app.mission.tidy import runs_after
 
 #: staying with a thing: a staying verb and where (the object follows, or a pronoun, or "overhead" / "there")
 _STAY = re.compile(
@@ -82,19 +83,6 @@ def _position(text: str, task: TaskSpec) -> int | None:
         m = re.search(rf"\b{re.escape(words[0])}\b", low)
         at = m.start() if m else -1
     return at if at >= 0 else None
-
-
-def _precedes(after: dict[str, set[str]], a: str, b: str) -> bool:
-    """Whether ``a`` already runs (directly or through others) after ``b``."""
-    seen, todo = set(), [a]
-    while todo:
-        x = todo.pop()
-        if x == b:
-            return True
-        if x not in seen:
-            seen.add(x)
-            todo.extend(after.get(x, ()))
-    return False
 
 
 def _new_id(base: str, taken: set[str]) -> str:
@@ -185,7 +173,7 @@ def stay_visits(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
             # already a visit of it ("check on her and stay with her"): the staying phrase's order words order it
             extra = [a for a in _ordered_after(text, starts, placed, pos) if a != same[-1].id and a not in same[-1].after]
             order = {t.id: set(t.after) | ({t.pair_with} if t.pair_with else set()) for t in tasks}
-            extra = [a for a in extra if not _precedes(order, a, same[-1].id)]
+            extra = [a for a in extra if not runs_after(order, a, same[-1].id)]
             if extra:
                 tasks = [t.model_copy(update={"after": [*t.after, *extra]}) if t is same[-1] else t for t in tasks]
                 placed = [(p, next(x for x in tasks if x.id == t.id)) for p, t in placed]
@@ -266,7 +254,7 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
         target = task
         if task.pair_with:
             target = next((t for t in spec.tasks if t.id == task.pair_with), task)
-        if finder.id == target.id or _precedes(after, target.id, finder.id) or _precedes(after, finder.id, target.id):
+        if finder.id == target.id or runs_after(after, target.id, finder.id) or runs_after(after, finder.id, target.id):
             continue
         add[target.id] = finder.id
         after[target.id].add(finder.id)

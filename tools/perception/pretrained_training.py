@@ -154,24 +154,17 @@ def real_sources():
 def build(cache: Path) -> None:
     cache.mkdir(parents=True, exist_ok=True)
     extractor = PretrainedFeatures()
-    for name, make in render_sources():
-        path = cache / f"{name}.npz"
-        if path.is_file():
-            continue
-        image, truth = make()
-        feats, _cell = extractor.cells(image, float(truth["meters_per_pixel"]))
-        frac = cell_fractions_of(truth_groups(truth, image.shape[:2]), feats.shape[:2])
-        np.savez_compressed(path, x=feats.astype(np.float16), frac=frac.astype(np.float16), real=False)
-        print(name, feats.shape, flush=True)
-    for name, make in devrender_sources():
-        path = cache / f"{name}.npz"
-        if path.is_file():
-            continue
-        image, truth = make()
-        feats, _cell = extractor.cells(image, float(truth["meters_per_pixel"]))
-        frac = cell_fractions_of(devrender_groups(truth, image.shape[:2]), feats.shape[:2])
-        np.savez_compressed(path, x=feats.astype(np.float16), frac=frac.astype(np.float16), real=False)
-        print(name, feats.shape, flush=True)
+    # the project's renders (truth painted large objects first), then devrender's (layered truth, in list order)
+    for sources, painter in ((render_sources(), truth_groups), (devrender_sources(), devrender_groups)):
+        for name, make in sources:
+            path = cache / f"{name}.npz"
+            if path.is_file():
+                continue
+            image, truth = make()
+            feats, _cell = extractor.cells(image, float(truth["meters_per_pixel"]))
+            frac = cell_fractions_of(painter(truth, image.shape[:2]), feats.shape[:2])
+            np.savez_compressed(path, x=feats.astype(np.float16), frac=frac.astype(np.float16), real=False)
+            print(name, feats.shape, flush=True)
     for name, image, mpp, groups in real_sources():
         path = cache / f"real_{name.replace('/', '_')}.npz"
         if path.is_file():
