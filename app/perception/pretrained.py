@@ -40,7 +40,7 @@ photo route by the image's unfamiliarity ``t`` (:func:`other_look_weight`: the f
 familiar as the real photographs, ``t`` = 0, the second alone from :data:`OTHER_HEAD_FULL_AT`). The project's
 own look (the render route, Table I) and a photograph the first head was fitted for are read as before (with the
 second head on the render route Table I's occupancy IoU fell 75.1 -> 72.0). On the third renderer's dev scenes
-(never trained on) the second head takes false-free from 26.5 to about 14 % (figures in the session-10 note).
+(never trained on) the second head, read as above, takes false-free from 26.5 to 16.3 % (session-10 note).
 """
 
 from __future__ import annotations
@@ -230,8 +230,8 @@ class PretrainedHead:
         from app.perception.occupancy import semantic_to_grid
 
         digest = image_digest(image_rgb)
-        self._remember(digest, route)  # probabilities() of this image now read this route's head
-        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
+        self._remember(digest, route)  # later probabilities() of this image (roads, cue objects) read this route's head
+        probs, cell_m = self.probabilities(image_rgb, meters_per_pixel, route)
         unfamiliar = self.photo_unfamiliarity(image_rgb, meters_per_pixel) if route == "photo" else 0.0
         shape = image_rgb.shape[:2]
         if cells is None:
@@ -242,7 +242,7 @@ class PretrainedHead:
             key = render_route_key(semantic_map, p_cells, cell_m, meters_per_pixel, shape, cells=cells)
             if key == "render_other" and self.other is not None:  # another look the gate misrouted
                 self._remember(digest, key)
-                probs, cell_m = self.probabilities(image_rgb, meters_per_pixel)
+                probs, cell_m = self.probabilities(image_rgb, meters_per_pixel, key)
                 p_cells = probs[..., self.obstacle].sum(axis=2)
         occupied_at, uncertain_at = route_bars(key, unfamiliar)
         p_obs = upsample_cells(p_cells, cell_m, meters_per_pixel, shape)

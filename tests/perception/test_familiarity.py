@@ -157,7 +157,7 @@ def test_unfamiliarity_never_frees_a_cell_on_the_photo_route(head, monkeypatch):
     probs = np.zeros((20, 20, len(head.model.classes)), np.float32)
     probs[..., obstacle] = p
     probs[..., head.model.classes.index("ground")] = 1 - p
-    monkeypatch.setattr(head, "probabilities", lambda _img, _mpp: (probs, 2.0))
+    monkeypatch.setattr(head, "probabilities", lambda _img, _mpp, _route=None: (probs, 2.0))
     empty = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=mpp, objects=[])
     previous, first = np.zeros(shape, np.int8), None
     for t in (0.0, 0.3, 0.49):

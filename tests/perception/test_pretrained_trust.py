@@ -71,7 +71,7 @@ def _fused(head, monkeypatch, smap, p_cells):
     """``head.fuse_route`` on the render route with the head's cell probabilities replaced by ``p_cells``."""
     obstacle = int(np.flatnonzero(head.obstacle)[0])
 
-    def fake(_image, _mpp):
+    def fake(_image, _mpp, _route=None):
         probs = np.zeros((*p_cells.shape, len(head.model.classes)), np.float32)
         probs[..., obstacle] = p_cells
         probs[..., head.model.classes.index("ground")] = 1 - p_cells
