@@ -31,9 +31,10 @@ from app.mission.tidy import runs_after
 _STAY = re.compile(
     r"\b(?P<verb>hover(?:s|ed|ing)?|stay(?:s|ed|ing)?|remain(?:s|ed|ing)?|loiter(?:s|ed|ing)?|circl(?:e|es|ed|ing)|"
     r"orbit(?:s|ed|ing)?|hold(?:s|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead))|"
-    r"wait(?:s|ed|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead)))"
+    r"wait(?:s|ed|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead|with|nearby|close\s+by)))"
     r"\s+(?:right\s+|directly\s+|well\s+|just\s+|close\s+)?"
-    r"(?P<prep>overhead|over|above|by|near|beside|next\s+to|close\s+to|with|on\s+top\s+of|on|around|there)\b",
+    r"(?P<prep>overhead|nearby|over|above|by|near|beside|next\s+to|close\s+to|with|on\s+top\s+of|on|"
+    r"around|there)\b",
     re.IGNORECASE)
 #: "shadow it till the police get there", "mark it for the patrol": a pronoun object of a visiting verb
 _PRONOUN_VISIT = re.compile(r"\b(?P<verb>shadow(?:s|ing)?|mark(?:s|ing)?)\s+(?P<pro>him|her|them|it)\b(?!\s+(?:as|with\s+a\s+"
@@ -82,6 +83,9 @@ def _position(text: str, task: TaskSpec) -> int | None:
     if at < 0 and words:  # a source the readers wrote again ("drop him a radio" -> "drop a radio to him"): its verb
         m = re.search(rf"\b{re.escape(words[0])}\b", low)
         at = m.start() if m else -1
+    if at < 0:  # or its nouns ("radio drop to the climbers" -> "deliver the radio to the climbers")
+        hits = [m.start() for w in words[1:] if len(w) > 3 and (m := re.search(rf"\b{re.escape(w)}\b", low))]
+        at = min(hits) if hits else -1
     return at if at >= 0 else None
 
 
@@ -113,12 +117,15 @@ def _stays(text: str) -> list[tuple[int, str]]:
     found = []
     for m in _STAY.finditer(text):
         prep = m.group("prep").lower()
-        if prep in {"overhead", "there"}:
-            found.append((m.start(), prep))
+        if prep in {"overhead", "there", "nearby", "close by"}:
+            found.append((m.start(), "there" if prep == "there" else "overhead"))
             continue
         rest = text[m.end():]
         end = _OBJECT_END.search(rest)
         words = rest[: end.start() if end else len(rest)].split()
+        if not words and prep == "by":  # "hover close by until they arrive": overhead
+            found.append((m.start(), "overhead"))
+            continue
         if len(words) == 1 and words[0].lower() in _PRONOUNS:
             found.append((m.start(), words[0].lower()))
     for m in _PRONOUN_VISIT.finditer(text):
@@ -235,6 +242,7 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
         return spec
     after = {t.id: set(t.after) | ({t.pair_with} if t.pair_with else set()) for t in spec.tasks}
     add: dict[str, str] = {}
+    found_class: dict[str, str] = {}
     for k, (pos, task) in enumerate(placed):
         if task.kind in (TaskKind.scan,) or k == 0:
             continue
@@ -254,13 +262,16 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
         target = task
         if task.pair_with:
             target = next((t for t in spec.tasks if t.id == task.pair_with), task)
+        if _EACH_FOUND.match(own) and finder.kind is TaskKind.scan and finder.target_class != task.target_class:
+            found_class[task.id] = finder.target_class  # "photograph each one you find": what the search sought
         if finder.id == target.id or runs_after(after, target.id, finder.id) or runs_after(after, finder.id, target.id):
             continue
         add[target.id] = finder.id
         after[target.id].add(finder.id)
-    if not add:
+    if not add and not found_class:
         return spec
     tasks = [t.model_copy(update={"after": [*t.after, add[t.id]]}) if t.id in add else t for t in spec.tasks]
+    tasks = [_of_class(t, found_class[t.id]) if t.id in found_class else t for t in tasks]
     by_id = {t.id: t for t in tasks}
     for finder_id in set(add.values()):  # "find the post and photo it": the finding is a search (session-9 ruling)
         finder = by_id[finder_id]
@@ -273,6 +284,19 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
                 "after": [scan_id if a == finder.id else a for a in t.after],
                 "pair_with": scan_id if t.pair_with == finder.id else t.pair_with}) for t in tasks]
     return spec.model_copy(update={"tasks": tasks})
+
+
+#: a task whose object is only the finds: "photograph every one you find", "pick up every one you spot"
+_EACH_FOUND = re.compile(r"^\W*(?:[a-z]+\s+){1,4}?(?:each|every)\s+one\s+(?:you|u|we)\s+(?:find|spot|see|locate|detect|come\s+"
+                         r"across|turn\s+up)\b", re.IGNORECASE)
+
+
+def _of_class(task: TaskSpec, cls: str) -> TaskSpec:
+    """``task`` on ``cls`` (the finds of a search), with no qualifier of its own; its default capabilities follow."""
+    caps = list(task.capabilities or [])
+    if sorted(caps) == sorted(infer_capabilities(task.kind, task.target_class)):
+        caps = list(infer_capabilities(task.kind, cls))
+    return task.model_copy(update={"target_class": cls, "qualifiers": [], "capabilities": caps})
 
 
 def _as_search(found_by: TaskSpec, new_id: str) -> TaskSpec:
@@ -292,7 +316,7 @@ _NO_RETURN = re.compile(r"\b(?:don'?t|do\s+not|dont|no\s+need\s+to|never)\s+(?:c
                         r"\b(?:stay|remain|wait|hold)\s+(?:on|at)\s+the\s+[a-z]+(?:\s+[a-z]+)?\s+(?:afterwards?|after)\b|"
                         r"\bwait\s+overhead\b", re.IGNORECASE)
 #: coming back said after staying: "hover over it till the tech walks out to it, then come home"
-_THEN_HOME = re.compile(r"\b(?:then|and\s+then|and)\s+(?:come|fly|head|go)\s+(?:straight\s+)?(?:back|home)\b|"
+_THEN_HOME = re.compile(r"\b(?:then|and\s+then|and|(?:and\s+)?after\s+that,?|afterwards,?)\s+(?:come|fly|head|go)\s+(?:straight\s+)?(?:back|home)\b|"
                         r"\bthen\s+(?:return|rtb)\b", re.IGNORECASE)
 _STAYING = re.compile(r"\b(?:hover|stay|remain|hold|loiter|wait|orbit|circle)\w*\b", re.IGNORECASE)
 

@@ -69,6 +69,7 @@ from app.mission.segmentation import (
     split_sentences,
     split_units,
 )
+from app.mission.stays import any_found_as_each, stays_as_visits, until_home
 from app.mission.telegraphic import as_imperative, each_as_them, elliptical_tasks, passive_requests
 from app.mission.tidy import runs_after, tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
@@ -292,6 +293,8 @@ class RulesInterpreter:
         if card is not None:  # a work order laid out one task to a line
             return read_card(self.read, card, scene_classes, existing_ids)
         text, references = work_order(text)
+        stated = text
+        text = any_found_as_each(stays_as_visits(text))  # "hover over the stuck van": a visit; "photograph any you find"
         text = _DASH_REQUEST.sub(". ", text)  # "the snow fence is buckling - can you look at it": two sentences
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
         text = passive_requests(text)  # "The evacuation route must be checked too.": the request it words
@@ -333,7 +336,7 @@ class RulesInterpreter:
         reading.spec = _finding_is_searching(reading.spec, text)
         reading.spec, stays = stay_visits(reading.spec, text)
         reading.spec = found_order(reading.spec, text)
-        reading.spec = home_words(reading.spec, text)
+        reading.spec = until_home(home_words(reading.spec, text), stated)  # "stay with him until ...": no return
         reading.warnings.extend(stays)
         reading.spec, wished = _wishes_as_context(reading.spec, text)
         reading.warnings.extend(f"read {w!r} as context: the request after it asks for the same" for w in wished)

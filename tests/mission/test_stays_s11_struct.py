@@ -1,0 +1,75 @@
+"""A stay with a thing is a visit of it, a stay at a place no task; a stay "until" something with no return after it
+is ``home`` false; "photograph anything you find" works on the search's finds (CONVENTIONS.md, session-9 and
+session-11 rulings). Every text here is written for this test, none is from a bank."""
+
+from __future__ import annotations
+
+from app.mission.rules import RulesInterpreter
+
+
+def _spec(text: str):
+    return RulesInterpreter().read(text).spec
+
+
+def _key(spec):
+    return {f"{t.kind.value}:{t.target_class}": t for t in spec.tasks}
+
+
+def _after(spec, key):
+    ids = {t.id: f"{t.kind.value}:{t.target_class}" for t in spec.tasks}
+    return sorted(ids[a] for a in _key(spec)[key].after)
+
+
+def test_a_stay_over_a_thing_alone_is_a_visit_of_it_not_a_refusal():
+    spec = _spec("Morning, could you hover over the broken-down tractor by the cattle grid until the mechanic turns up?")
+    assert set(_key(spec)) == {"visit:vehicle"}
+    assert spec.return_home is False
+
+
+def test_a_stay_at_a_place_is_no_task_but_keeps_the_drone_out():
+    spec = _spec("Photograph the flooded car park. Then hover beside the ticket office until the warden arrives.")
+    assert set(_key(spec)) == {"photograph:parking_lot"}
+    assert spec.return_home is False
+
+
+def test_a_return_after_the_stay_brings_it_home():
+    spec = _spec("Inspect the boat ramp for damage. Then hover beside the flagpole until the tide turns, and after "
+                 "that come home.")
+    assert set(_key(spec)) == {"inspect:boat_ramp"} or len(spec.tasks) == 1
+    assert spec.return_home is True
+
+
+def test_staying_with_the_searched_for_herd_is_a_visit_after_the_search():
+    spec = _spec("Search the moor for the escaped ponies and then circle above the herd till the farmer gets there.")
+    assert set(_key(spec)) == {"scan:animal", "visit:animal"}
+    assert _after(spec, "visit:animal") == ["scan:animal"]
+    assert spec.return_home is False
+
+
+def test_staying_where_a_delivery_went_is_no_new_visit():
+    spec = _spec("Take the sample kit to the research boat at the jetty. Then hover over the research boat until "
+                 "they wave.")
+    assert "visit:boat" not in _key(spec)
+
+
+def test_hold_overhead_and_wait_with_him_after_a_delivery_to_people():
+    spec = _spec("flare drop to the stuck kayakers under the cliff, then hold overhead")
+    assert set(_key(spec)) == {"deliver:person", "visit:person"}
+    assert _after(spec, "visit:person") == ["deliver:person"]
+    spec = _spec("Deliver the spare battery to the surveyor at the trig point. Then wait with him until he is done.")
+    assert set(_key(spec)) == {"deliver:person", "visit:person"}
+    assert spec.return_home is False
+
+
+def test_hold_on_station_is_no_return():
+    assert _spec("patrol the car park fence till midnight then hold on station").return_home is False
+
+
+def test_anything_you_find_is_what_the_search_sought():
+    spec = _spec("Sweep the beach for stray drums with the zoom camera, and photograph anything you find.")
+    assert set(_key(spec)) == {"scan:drum", "photograph:drum"}
+    assert _after(spec, "photograph:drum") == ["scan:drum"]
+    assert _key(spec)["photograph:drum"].qualifiers == []
+    spec = _spec("Could you scan the runway for loose debris and pick up any you spot?")
+    assert set(_key(spec)) == {"scan:debris", "pickup:debris"}
+    assert _after(spec, "pickup:debris") == ["scan:debris"]
