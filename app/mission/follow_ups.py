@@ -112,6 +112,28 @@ def _referent(tasks: list[tuple[int, TaskSpec]], pos: int, pronoun: str) -> Task
     return before[-1]
 
 
+#: what a condition says was seen: "if you see anyone", "if you spot any dogs", "when you find the calf"
+_SPOTTED = re.compile(r"\b(?:if|when|once|whenever|as\s+soon\s+as)\s+(?:you|u|we)\s+(?:find|spot|see|locate|detect|sight)"
+                      r"\s+(?P<what>anyone|anybody|someone|somebody|people|(?:any|a|an|the|some)\s+[a-z]+)\b",
+                      re.IGNORECASE)
+
+
+def _spotted(lead: str) -> str | None:
+    """The class of what a condition before a stay says was seen, when it names a thing one stays with."""
+    from app.mission.naming import normalise_label
+    m = None
+    for m in _SPOTTED.finditer(lead):
+        pass
+    if m is None:
+        return None
+    what = re.sub(r"^(?:any|a|an|the|some)\s+", "", m.group("what"), flags=re.IGNORECASE)
+    try:
+        cls = normalise_label(what)
+    except (ValueError, KeyError):
+        return None
+    return cls if cls in {"person", "animal", "vehicle", "boat", "uav", "box"} else None
+
+
 def _stays(text: str) -> list[tuple[int, str]]:
     """(position, pronoun / "overhead" / "there") of every staying phrase whose object points back at a thing."""
     found = []
@@ -168,10 +190,18 @@ def stay_visits(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
         found_by: TaskSpec | None = None
         later: str | None = None
         ref = _referent(placed, pos, pronoun)
+        seen = _spotted(text[starts[_sentence_of(starts, pos)]:pos])
+        if seen is not None and ref is not None and ref.target_class != seen:
+            # "patrol the fence ... if you see anyone, hover over them": what the patrol (a finder) turns up
+            finder = next((t for p, t in reversed(placed) if p < pos and t.kind in _FINDERS), None)
+            if finder is not None:
+                ref = finder.model_copy(update={"target_class": seen})
         if ref is None:
             continue
         cls = ref.target_class
-        if ref.kind is TaskKind.scan or (ref.kind is TaskKind.visit and _FINDING.match(ref.source or "")):
+        if ref.kind in _FINDERS and seen == cls and ref.id in {t.id for t in tasks}:
+            found_by = next(t for t in tasks if t.id == ref.id)
+        elif ref.kind is TaskKind.scan or (ref.kind is TaskKind.visit and _FINDING.match(ref.source or "")):
             found_by = ref  # staying with what a search finds
         elif not (ref.kind is TaskKind.deliver and cls in ("person", "animal")):
             continue  # "inspect the ceiling and keep hovering there": where the UAV waits, not a thing to visit

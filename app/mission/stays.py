@@ -31,7 +31,8 @@ _STAY_PREP = (r"(?:over|above|by|near|beside|next\s+to|close\s+to|with|on\s+top\
 #: a staying phrase with a noun object: "hover over the stuck van", "stay with the casualty"
 _STAY_NOUN = re.compile(
     rf"\b(?P<verb>{_STAY_VERB})\s+(?:right\s+|directly\s+|just\s+|close\s+)?(?P<prep>{_STAY_PREP})\s+"
-    r"(?P<np>(?:the|that|this|those|these|a|an|any|each|every|all)\s+[^,.;:!?()]+)", re.IGNORECASE)
+    r"(?P<np>(?:(?:the|that|this|those|these|a|an|any|each|every|all)\s+|(?:anyone|anybody|everyone|everybody)\b)"
+    r"[^,.;:!?()]*)", re.IGNORECASE)
 #: where a stay's object ends (a place of it, a time, the next clause)
 _NP_END = re.compile(r"\s+(?:on|in|at|by|near|behind|under|inside|off|beside|next|until|till|til|so|and|while|then|for|"
                      r"as|unless|when|if|once|whilst|to|with|from|after|before|please|pls|up|round|around|between)\b",
@@ -63,10 +64,17 @@ def _stayed_with(np: str, before: str) -> str | None:
     return cls if cls in _WITH_THINGS else None
 
 
+_ANYONE = re.compile(r"(?:anyone|anybody|everyone|everybody)(?:\s+(?:that\s+|who\s+)?(?:you|u|we)\s+(?:find|spot|see|"
+                     r"locate))?\b", re.IGNORECASE)
+
+
 def stays_as_visits(text: str) -> str:
     """``text`` with each stay with a thing worded as a visit of it ("hover over the stuck van until ..." ->
     "visit the stuck van until ..."); a stay at a place is left as it is (module doc)."""
     def visit(m: re.Match[str]) -> str:
+        anyone = _ANYONE.match(m.group("np"))
+        if anyone:  # "hover over anyone you find": over them, the people the search before finds
+            return f"{m.group('verb')} {m.group('prep')} them{m.group('np')[anyone.end():]}"
         if _stayed_with(m.group("np"), text[:m.start()]) is None:
             return m.group(0)
         return f"visit {m.group('np')}"

@@ -73,3 +73,17 @@ def test_anything_you_find_is_what_the_search_sought():
     spec = _spec("Could you scan the runway for loose debris and pick up any you spot?")
     assert set(_key(spec)) == {"scan:debris", "pickup:debris"}
     assert _after(spec, "pickup:debris") == ["scan:debris"]
+
+
+def test_staying_with_what_a_patrol_turns_up_is_a_visit_after_the_patrol():
+    spec = _spec("Patrol the reservoir fence after dark. If you see anyone, hover over them until the warden arrives.")
+    assert set(_key(spec)) == {"patrol:fence", "visit:person"}
+    assert _after(spec, "visit:person") == ["patrol:fence"]
+    assert spec.return_home is False
+
+
+def test_hover_over_anyone_you_find_is_a_visit_of_the_search_finds():
+    spec = _spec("Sweep the car park for anyone sleeping rough with the thermal camera, then hover over anyone you find "
+                 "until the outreach van gets there.")
+    assert set(_key(spec)) == {"scan:person", "visit:person"}
+    assert _after(spec, "visit:person") == ["scan:person"]
