@@ -260,7 +260,7 @@ _FINDS_OF = re.compile(rf"(?<=\s)(?P<ref>{_REF})\s+(?P<w>contacts?|finds?|hits?|
 #: a line that states an order over labels: "B after A", "(a) before (b)", "seq T1>T2>T3", "Order: 1 > 3", "T1>T2"
 _LBL = r"(?:\(?[A-Za-z]?\d{1,2}\)?|\(?[A-Ha-h]\)?|(?:task|item|step)\s+\w{1,3})"
 _PAIR_ORDER = re.compile(rf"^\s*({_LBL})\s+(after|before)\s+({_LBL})\s*[.;]?\s*$", re.IGNORECASE)
-_CHAIN_ORDER = re.compile(rf"^\s*(?:(?:seq(?:uence)?|order)\s*:?\s*)?({_LBL}(?:\s*(?:>|->|,|then)\s*{_LBL})+)\s*[.;]?\s*$",
+_CHAIN_ORDER = re.compile(rf"^\s*(?:(?:seq(?:uence)?|order)\s*:?\s*)?({_LBL}(?:\s*(?:>|->|,|then|-)\s*{_LBL})+)\s*[.;]?\s*$",
                           re.IGNORECASE)
 
 
@@ -272,7 +272,7 @@ def _stated_order(line: str) -> list[tuple[str, str]] | None:
         return [(first.strip("() "), second.strip("() "))]
     m = _CHAIN_ORDER.match(line)
     if m:
-        steps = [x.strip("() ") for x in re.split(r"\s*(?:>|->|,|then)\s*", m.group(1)) if x.strip()]
+        steps = [x.strip("() ") for x in re.split(r"\s*(?:>|->|,|then|-)\s*", m.group(1)) if x.strip()]
         return list(zip(steps, steps[1:]))
     return None
 
@@ -387,6 +387,9 @@ def _verb_form(body: str) -> str:
     return body
 
 
+_PAIRED = re.compile(rf"\s*\(?\s*\bpair(?:s|ed)?\s*(?:w/|with|w)\s*(?P<ref>{_REF})\s*\)?", re.IGNORECASE)
+
+
 def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     """The item's words as a sentence, the labels it comes after, whether it says "the same UAV", and the notes
     its columns give (priority, optional, standoff)."""
@@ -398,7 +401,8 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     body = re.sub(r"\s*\(\s*[x×](\d{1,3})\s*\)", r" x\1", body)  # "culvert headwalls (x2)"
     body = _TIME_WINDOW.sub(" ", body)  # "19:00-21:00", "0600-0800 hrs": when, not what
     body = re.sub(r"^(\s*[A-Za-z]+)\s+(?:tgt|target|obj|object)\s*:\s*", r"\1 ", body, flags=re.IGNORECASE)  # "SUPPRESS tgt: X"
-    body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]\s*", "collect water at ", body, flags=re.IGNORECASE)
+    body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]?\s*", "collect water at ", body, flags=re.IGNORECASE)
+    body = re.sub(r"^\s*(deliver|drop|bring|take)\s*[:=]\s*(?!.*(?:\bto\b|->|→))", r"\1 to ", body, flags=re.IGNORECASE)
     inner = re.search(r"\s*\(([A-Za-z ]{2,20})\)(?=\s+for\s)", body)  # "scan deck soffit (lidar) for spalling"
     if inner and _sensor(inner.group(1)):
         body = f"{body[:inner.start()]}{body[inner.end():]} with {_sensor(inner.group(1))}"
@@ -410,7 +414,11 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     body, notes = _fields(body)
     refs.extend(notes.refs)
     body = re.sub(r"^\s*task\s*:\s*", "", body, flags=re.IGNORECASE)  # "- task: survey ..."
-    same_uav = bool(_SAME_UAV.search(body))
+    paired = _PAIRED.search(body)  # "(pairs w/ 1)", "(pair with 1)": the same UAV, after that item
+    if paired:
+        refs.append(paired.group("ref"))
+        body = body[:paired.start()] + body[paired.end():]
+    same_uav = bool(_SAME_UAV.search(body)) or bool(paired)
     body = _SAME_UAV.sub("", body)
     body = re.sub(r"\(\s*[,;]?\s*", "(", body)
     body = re.sub(r"\(\s*\)|\((?![^()]*\))", "", body)  # what is left of "(same drone)", an unclosed "("
@@ -670,7 +678,14 @@ _THEN = re.compile(r"^\s*(?:then|and\s+then|next|after\s+that)\b\s*[:,-]?\s*", r
 _CAPS_TASK = re.compile(r"^\s*(?:(?-i:[A-Z]{2,10})\s*:\s*)?(?P<w>(?-i:[A-Z]{3,12}))\b(?!\s*:)")
 #: a segment that is a field of the item before it: "sensor: zoom", "standoff: 20 m", "qual=dry", "optional"
 _ITEM_FIELD = re.compile(r"^\s*(?:(?:sensor|sens|cam|camera|payload|kit|standoff|stand-off|dist|distance|range|qual|filter|"
-                         r"state|cond|pri|prio|priority)\s*[:=]|(?:opt|optional|if time|urgent|asap)\s*$)", re.IGNORECASE)
+                         r"state|cond|pri|prio|priority)\s*[:=]|(?-i:SENSOR|SENS|PAYLOAD)\s+(?=[A-Za-z]+\s*$)|(?:opt|optional|if time|urgent|asap)\s*$)", re.IGNORECASE)
+
+
+#: a field name before an item's task: "ITEM inspect ...", "scope = inspect ...", "then = photograph ...", "do: ..."
+_KEY_LEAD = re.compile(r"^\s*(item|scope|work|action|act|do|then)\s*(?:[:=]\s*|\s+(?=[A-Za-z]))", re.IGNORECASE)
+#: "on contact: drop flare", "if found: mark": a task on what the item before found
+_ON_FIND = re.compile(r"^\s*(?:on|upon|if|when|once)\s+(?:contact|found|find|finding|sighting|detection|located|spotted)"
+                      r"\s*[:,-]?\s*", re.IGNORECASE)
 
 
 def _caps_task(line: str) -> bool:
@@ -713,6 +728,37 @@ def _bracket_key(segment: str) -> str:
     return f"- {rest}" if _opens_task(rest) else segment
 
 
+#: "<1>", "<2>": an inline label in angle brackets
+_ANGLE_LABEL = re.compile(r"\s*<(\w{1,3})>\s*")
+#: a mark standing alone between words ("~", "*", ">", ".", "--", "->", "::", "•"): a one-line order's separator when
+#: repeated; "; " before a label ("op1: ...; op2: ...") cuts an order too
+_MARK = re.compile(r"(?<=\s)([^\w\s(),'\"&+-]{1,3}|--|->|—|–)(?=\s)")
+_LABELLED_SEMICOLON = re.compile(r";\s+(?=(?:[A-Za-z]{1,6}\s?)?\d{1,2}\s*[:.)]|\(?[a-hA-H][:.)]\s|\[\w{1,3}\]\s)")
+
+
+#: marks that point from one item to the next: items cut at them are done in that order
+_ARROWS = frozenset({"->", "=>", ">", ">>", "→"})
+
+
+def _repeated_marks(text: str) -> list[str] | None:
+    """A one-line order cut at the mark its writer repeats between items (the most frequent mark standing alone,
+    at least twice), and at "; " before a label; None when no mark repeats. Which mark it is comes from the line
+    itself, not from a list of notations."""
+    counts: dict[str, int] = {}
+    for m in _MARK.finditer(text):
+        counts[m.group(1)] = counts.get(m.group(1), 0) + 1
+    if counts:
+        mark, n = max(counts.items(), key=lambda kv: kv[1])
+        if n >= 2:
+            parts = re.split(rf"\s+{re.escape(mark)}\s+", text)
+            out = [p.strip() for part in parts for p in _LABELLED_SEMICOLON.split(part) if p.strip()]
+            if sum(len(p.split()) >= 2 for p in out) < 3:  # "Order: scan > visit > deliver.": marks inside a line
+                return None
+            return [*out, "sequential"] if mark in _ARROWS else out
+    parts = [p.strip(" {}") for p in _LABELLED_SEMICOLON.split(text) if p.strip(" {}")]
+    return parts if len(parts) >= 2 else None
+
+
 def task_card(text: str) -> Card | None:
     """The items of a work order laid out one to a line (or one to a " | " segment behind labels), or None when
     the text is not laid out so. At least two lines must be items with a task word."""
@@ -723,7 +769,16 @@ def task_card(text: str) -> Card | None:
             re.split(r"(?<=[a-z])\.\s+(?=[A-Z])", ln) if not _LABEL.match(ln) else [ln]) if p.strip()], lines=True)
     one_line = False
     if len(lines) < 2:
+        text = _ANGLE_LABEL.sub(r" (\1) ", text)  # "<1> IR inspect ... <2> clean ...": inline labels
         segments = [s.strip() for s in _SEGMENT.split(text) if s and s.strip()]
+        if len(segments) < 3:  # "A ~ B ~ C", "A * B * C", "A . B . C", "A -- B | C": any mark a writer repeats
+            segments = _repeated_marks(text) or segments
+        elif len(re.findall(r"\s>>\s", text)) >= len(segments) - 1:  # "A >> B >> C": in that order
+            segments = [*segments, "sequential"]
+        if segments:  # "PV-TC/11 -- ITEM 1: IR survey": the title before a mark, then the first item
+            lead = re.match(r"^(\S[^|]{1,30}?)\s+(?:--|—|–|~|\*|::|>>|>|/)\s+(?=\S)", segments[0])
+            if lead and _LABEL.match(segments[0][lead.end():]) and _opens_task(_LABEL.sub("", segments[0][lead.end():], 1)):
+                segments[:1] = [lead.group(1), segments[0][lead.end():]]
         if len(segments) < 3:  # "(1) scan beach ... (2) photograph ... (3) 1->2", "[OBJ] ... [THEN] ... [NFZ] ...": labels
             inline = [p.strip() for s in _INLINE_LABEL.split(text) for p in re.split(r";\s+", s) if p.strip()]
             if len([s for s in inline if _INLINE_LABEL.match(" " + s)]) >= 2:
@@ -761,7 +816,13 @@ def task_card(text: str) -> Card | None:
             body = line[m.end():]
         elif _BULLET.match(line):
             body = _BULLET.sub("", line, 1)
-        body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]\s*", "collect water at ", body, flags=re.IGNORECASE)
+        body = re.sub(r"^\s*water\s+(?:src|source|from)\s*[:=]?\s*", "collect water at ", body, flags=re.IGNORECASE)
+        keyed = _KEY_LEAD.match(body)
+        if keyed and _opens_task(body[keyed.end():]):  # "ITEM inspect ...", "scope = inspect ...", "then = photo ..."
+            body = ("then " if keyed.group(1).lower() == "then" else "") + body[keyed.end():]
+        lead_after = re.match(rf"^\s*after\s+(?P<refs>{_REF}(?:\s*(?:&|and|,|\+|/)\s*{_REF})*)\s*:\s*", body, re.IGNORECASE)
+        if lead_after and _opens_task(body[lead_after.end():]):  # "T3 after T1+T2: photograph ...": the order first
+            body = f"{body[lead_after.end():]}, after {lead_after.group('refs')}"
         if _AVOID_KEY.match(body) or _END_KEY.match(body):
             note = _tail_line(body)
             if note:
@@ -785,12 +846,16 @@ def task_card(text: str) -> Card | None:
             references.append(line)  # "SAR TASKING 44-B" may hold a task word ("TASKING") but is the title
             continue
         body = re.sub(r"^\s*(?:obj|objective|task|job|op)\s*:\s*", "", body, flags=re.IGNORECASE)  # "OBJ: survivor search"
-        then = _THEN.match(body)
-        if then and items:  # "| THEN PHOTO nacelle |": after the item before
+        then = _THEN.match(body) or _ON_FIND.match(body)
+        if then and items:  # "| THEN PHOTO nacelle |", "on contact: drop flare": after the item before
             body = body[then.end():]
+            if _ON_FIND.match(then.group(0)) and _people(items[-1].text) and _kind(body) == "deliver" and not re.search(
+                    r"\b(?:to|->|→)\b", body):
+                body = f"{body} to each person"  # what the search before found: its people
         words, refs, same, notes = _item_text(body)
-        if then and items and not refs:
-            refs = [items[-1].label or str(items[-1].ordinal)]
+        if (then or re.search(r"\b(?:found|located|flagged|spotted)\b(?!\s+(?:in|by|during|at|on)\b)", body,
+                              re.IGNORECASE)) and items and not refs:
+            refs = [items[-1].label or str(items[-1].ordinal)]  # "photograph fallen headstones found"
         head = re.split(r"\s*[,;(\[]\s*|\s+-\s+", words)[0].strip()
         items.append(Item(label if m else None, len(items) + 1, words, refs, same, source=line,
                           fallbacks=[head] if head and head != words else [], priority=notes.priority,
