@@ -24,6 +24,7 @@ import re
 
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.tasks import TaskKind
+from app.mission import lexicon
 from app.mission.capabilities import infer_capabilities
 from app.mission.tidy import runs_after
 
@@ -57,8 +58,16 @@ _FOUND_IN = re.compile(r"\b(?:you|u|we|it|they|the\s+(?:scan|survey|search|sweep
                        r"located|detected)\b|\b(?:found|spotted|flagged|detected)\s+(?:there|by|during|in\s+the\s+(?:scan|"
                        r"survey|search|sweep))\b", re.IGNORECASE)
 _FOUND_BEFORE = re.compile(r"\b(?:if|when|once|whenever|as\s+soon\s+as)\s+(?:you|u|we)\s+(?:find|spot|locate|see|detect|"
-                           r"sight)\s+(?:him|her|them|it|one|any|some|anyone|anybody|something|the\s+\w+|a\s+\w+)\b"
-                           r"[^.;!?]*$", re.IGNORECASE)
+                           r"sight)\s+(?:him|her|them|it|one|any|some|anyone|anybody|something|people|the\s+\w+|a\s+\w+|"
+                           r"(?!time\b)[a-z]+s)\b[^.;!?]*$|"
+                           # "if it's damaged, photograph it", "if there are any, photograph them": what the task
+                           # before it turns up
+                           r"\bif\s+(?:it|they|its|their|any|there\s+(?:is|are)\s+any|so)\b(?:'s|'re)?[^.;!?]{0,40},?\s*$",
+                           re.IGNORECASE)
+#: the state a condition names: "if it's damaged", "if its door is open", "if they look wet"
+_STATE_IF = re.compile(r"\bif\s+(?:it|they|its\s+\w+|their\s+\w+|the\s+\w+)(?:'s|'re|\s+is|\s+are|\s+looks?|\s+seems?)\s+"
+                       r"(?:at\s+all\s+|badly\s+|still\s+)?(?P<w>" + "|".join(sorted(
+                           lexicon.RULED_STATES | {"collapsed", "broken", "destroyed"})) + r")\b", re.IGNORECASE)
 #: tasks that find things (a visit only when it is a finding: "find the dog")
 _FINDERS = (TaskKind.scan, TaskKind.inspect, TaskKind.patrol)
 _FINDING = re.compile(r"^\W*(?:find|locate|track\s+down|look\s+for|search\s+out|search\s+for|hunt\s+for)\b", re.IGNORECASE)
@@ -273,6 +282,7 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
     after = {t.id: set(t.after) | ({t.pair_with} if t.pair_with else set()) for t in spec.tasks}
     add: dict[str, str] = {}
     found_class: dict[str, str] = {}
+    states: dict[str, str] = {}
     for k, (pos, task) in enumerate(placed):
         if task.kind in (TaskKind.scan,) or k == 0:
             continue
@@ -285,6 +295,10 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
                                                                        _FINDING.match(t.source or ""))]
         if _FOUND_IN.search(own) or _FOUND_BEFORE.search(lead):
             finder = finders[-1] if finders else None
+            state = _STATE_IF.search(lead)
+            if finder is not None and state and not task.qualifiers:  # "if it's damaged, photograph it": those
+                word = state.group("w").lower()
+                states[task.id] = lexicon.QUALIFIER_WORDS.get(word, word)
         else:  # "find the hiker and drop her a kit", "find the bag and pick it up"
             finder = _named_again(own, [t for p, t in placed[:k] if p >= starts[sentence]])
         if finder is None:
@@ -298,9 +312,10 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
             continue
         add[target.id] = finder.id
         after[target.id].add(finder.id)
-    if not add and not found_class:
+    if not add and not found_class and not states:
         return spec
     tasks = [t.model_copy(update={"after": [*t.after, add[t.id]]}) if t.id in add else t for t in spec.tasks]
+    tasks = [t.model_copy(update={"qualifiers": [states[t.id]]}) if t.id in states else t for t in tasks]
     tasks = [_of_class(t, found_class[t.id]) if t.id in found_class else t for t in tasks]
     by_id = {t.id: t for t in tasks}
     for finder_id in set(add.values()):  # "find the post and photo it": the finding is a search (session-9 ruling)

@@ -87,3 +87,12 @@ def test_hover_over_anyone_you_find_is_a_visit_of_the_search_finds():
                  "until the outreach van gets there.")
     assert set(_key(spec)) == {"scan:person", "visit:person"}
     assert _after(spec, "visit:person") == ["scan:person"]
+
+
+def test_a_condition_on_what_an_inspection_shows_orders_and_filters_the_task():
+    spec = _spec("Could you look closely at the weather vane on the church roof, and if it's broken, photograph it?")
+    tasks = _key(spec)
+    assert len(tasks) == 2
+    photo = next(t for k, t in tasks.items() if k.startswith("photograph:"))
+    assert photo.qualifiers == ["damaged"]
+    assert photo.after == [next(t.id for k, t in tasks.items() if k.startswith("inspect:"))]
