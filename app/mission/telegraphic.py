@@ -190,3 +190,17 @@ def each_as_them(text: str) -> str:
     """"assess the damaged structures and take a few photos of each" -> "... photos of them": a bare "each" after
     a task verb or "of" / "to" is the pronoun of the things before it, which the readers resolve."""
     return _EACH_ALONE.sub(lambda m: f"{m.group('pre')} them", text)
+
+
+#: a search whose place comes first: "search under the panels for nests", "scan beneath the pier for the diver"
+_PLACE_FIRST = re.compile(r"\b(?P<verb>search|scan|sweep|survey|check|look|hunt)\s+(?P<prep>under(?:neath)?|beneath|below|"
+                          r"behind|inside|among|amongst|between|around)\s+(?P<place>(?:the|a|an|all|any|each|every|those|"
+                          r"these)\s+[^,.;:!?]{1,50}?)\s+for\s+(?P<sought>[^,.;:!?]{1,50}?)(?=\s*(?:[,.;:!?]|$|\band\b|"
+                          r"\bthen\b|\bwith\b|\busing\b))", re.IGNORECASE)
+
+
+def place_first_searches(text: str) -> str:
+    """"scan under the solar arrays for nests" -> "scan for nests under the solar arrays": the place of a search
+    said before what it seeks is moved after it, where the readers read it as the search's place."""
+    return _PLACE_FIRST.sub(lambda m: f"{m.group('verb')} for {m.group('sought')} {m.group('prep')} {m.group('place')}",
+                            text)

@@ -96,3 +96,10 @@ def test_a_condition_on_what_an_inspection_shows_orders_and_filters_the_task():
     photo = next(t for k, t in tasks.items() if k.startswith("photograph:"))
     assert photo.qualifiers == ["damaged"]
     assert photo.after == [next(t.id for k, t in tasks.items() if k.startswith("inspect:"))]
+
+
+def test_a_search_whose_place_comes_first_is_read_not_refused():
+    spec = _spec("Please search beneath the jetty for the missing swimmer with the thermal camera.")
+    tasks = _key(spec)
+    assert set(tasks) == {"scan:person"}
+    assert "near:jetty" in tasks["scan:person"].qualifiers
