@@ -31,6 +31,8 @@ VERBS: dict[str, TaskKind] = {
     **{f"{verb} a {adj}{noun} at": K.inspect for verb in ("take", "have", "get") for adj in ("", "quick ", "good ")
        for noun in ("peek", "squiz", "gander", "peep")},  # what new writers write (bank8, bank12: "have a peek at")
     "peek at": K.inspect, "eyeball": K.inspect,
+    **{f"{verb} a {adj}{noun} {prep}": K.scan for verb in ("have", "do", "take") for adj in ("", "quick ", "good ")
+       for noun in ("search", "scan", "sweep") for prep in ("of", "round", "around", "across")},  # bank13: "have a search of"
     # photograph
     "photograph": K.photograph, "image": K.photograph, "take pictures of": K.photograph,
     "take photos of": K.photograph, "take photographs of": K.photograph, "take images of": K.photograph,
@@ -71,7 +73,7 @@ VERBS: dict[str, TaskKind] = {
     # suppress
     "suppress": K.suppress, "put out": K.suppress, "extinguish": K.suppress, "fight": K.suppress, "douse": K.suppress,
     "quench": K.suppress, "spray": K.suppress, "tackle": K.suppress, "combat": K.suppress, "dampen": K.suppress,
-    "hit": K.suppress, "water bomb": K.suppress,
+    "hit": K.suppress, "water bomb": K.suppress, "knock down": K.suppress,
     # collect water
     "refill": K.collect_water, "collect water": K.collect_water, "fill up": K.collect_water,
     "get water": K.collect_water, "draw water": K.collect_water, "load water": K.collect_water,

@@ -76,6 +76,7 @@ from app.mission.telegraphic import (
     elliptical_tasks,
     passive_requests,
     place_first_searches,
+    written_numbers,
 )
 from app.mission.tidy import runs_after, tidy, without_stated_order
 from app.mission.tokens import POSITION_TOKEN, Tok, tokenize
@@ -303,7 +304,7 @@ class RulesInterpreter:
         text = any_found_as_each(stays_as_visits(text))  # "hover over the stuck van": a visit; "photograph any you find"
         text = _DASH_REQUEST.sub(". ", text)  # "the snow fence is buckling - can you look at it": two sentences
         text = elliptical_tasks(text)  # "Then a quick look at the mast.": the task the noun names
-        text = passive_requests(place_first_searches(text))  # "... must be checked too."; "search under X for Y"
+        text = passive_requests(place_first_searches(written_numbers(text)))  # "must be checked"; "search under X for Y"
         text = each_as_them(text)  # "take a few photos of each": of the things named before
         text = _time_clause_into_last_clause(text)  # "search X, and drop a radio to him when you find him"
         text = _HYPHEN_VERB.sub(r"\g<lead>\g<verb>", text)  # "could one of you grid-search the forest": the verb is its head

@@ -291,6 +291,8 @@ _OPENERS = frozenset({
 _SUBJECTS = frozenset({"i", "we", "he", "she", "they", "it", "there", "this", "that", "these", "those", "here", "you",
                        "my", "our", "his", "her", "their", "its", "your", "what", "who", "nobody", "someone"})
 
+#: words that open no request though no dictionary knows them as anything else
+_NO_ACTION = frozenset({"asap", "pls", "plz", "thx", "ty", "ta", "cheers", "thanks", "urgent", "urgently"})
 _CLAUSE_OPENERS = frozenset({"for", "with", "at", "in", "on", "to", "from", "by", "of", "about", "after", "before", "if",
                              "when", "as", "since", "because", "once", "while", "until", "unless", "though", "but"})
 
@@ -326,6 +328,8 @@ def _opens_request(toks: list[Tok]) -> bool:
         return False
     if w in lexicon.DETERMINERS or w in _SUBJECTS or not w.isalpha() or toks[i].orig.isupper():
         return False
+    if w in _NO_ACTION or (not classes and nxt is None and i > 0 and words[i - 1] in _OPENERS):
+        return False  # "asap pls", "cheers": politeness and urgency; "Hi ops!": who is addressed
     if not classes:  # a word no dictionary knows is the action before its object ("wangle the thingamajigs"), not
         # before an adverb or a verb ("aftershock just hit": a statement)
         return nxt is None or nxt in lexicon.DETERMINERS or nxt in {"it", "them", "him", "her", "all", "every", "each"} or (

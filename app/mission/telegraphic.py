@@ -84,13 +84,15 @@ def as_imperative(sentence: str) -> str | None:
             return f"{TASK_NOUNS[noun].capitalize()} {_np(' '.join(words[k + 2 :]))}{using}{tail}"
     # "Vine rows 1-15, photos.", "Avalanche debris, IR sweep, asap.": the object first, the task as the next item
     items = [i.strip() for i in rest.split(",")] if comma else []
+    # "Underside of the deck, spans 2-4, photos": the task as the last item
     if items and not any(w.lower() in TASK_NOUNS for w in words):
-        task = items[0].split()
-        if task and task[-1].lower() in TASK_NOUNS and all(m.lower() in INSTRUMENTS for m in task[:-1]):
-            instruments = [INSTRUMENTS[m.lower()] for m in task[:-1]]
-            using = f" with {instruments[0]}" if instruments else ""
-            more = "".join(f", {i}" for i in items[1:])
-            return f"{TASK_NOUNS[task[-1].lower()].capitalize()} {_np(head)}{using}{more}{mark}"
+        for j in (0, *range(len(items) - 1, 0, -1)):
+            task = items[j].split()
+            if task and task[-1].lower() in TASK_NOUNS and all(m.lower() in INSTRUMENTS for m in task[:-1]):
+                instruments = [INSTRUMENTS[m.lower()] for m in task[:-1]]
+                using = f" with {instruments[0]}" if instruments else ""
+                more = "".join(f", {i}" for k, i in enumerate(items) if k != j)
+                return f"{TASK_NOUNS[task[-1].lower()].capitalize()} {_np(head)}{using}{more}{mark}"
     # "<object> <task noun> [for <sought>] [adjuncts]": "Weld seam insp on block 17", "Beach sweep for swimmers"
     for k, w in enumerate(words):
         noun = w.lower()
@@ -204,3 +206,15 @@ def place_first_searches(text: str) -> str:
     said before what it seeks is moved after it, where the readers read it as the search's place."""
     return _PLACE_FIRST.sub(lambda m: f"{m.group('verb')} for {m.group('sought')} {m.group('prep')} {m.group('place')}",
                             text)
+
+
+#: "no. 14" (a number, not a sentence end), "till the 14:10 passes" (a train or bus by its time, not a clause end)
+_NUMBER_ABBREVIATION = re.compile(r"\b(?P<no>no)\.\s*(?=\d)", re.IGNORECASE)
+_TIMED_THING = re.compile(r"\b(?P<lead>(?:till|until|til)\s+the)\s+(?P<h>\d{1,2}):(?P<m>\d{2})\b", re.IGNORECASE)
+
+
+def written_numbers(text: str) -> str:
+    """"the roof of no. 14" -> "the roof of number 14"; "till the 14:10 passes" -> "till the 1410 passes": the
+    marks inside them are not where a sentence or a clause ends."""
+    text = _NUMBER_ABBREVIATION.sub("number ", text)
+    return _TIMED_THING.sub(lambda m: f"{m.group('lead')} {m.group('h')}{m.group('m')}", text)
