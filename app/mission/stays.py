@@ -106,11 +106,17 @@ def until_home(spec: MissionSpec, text: str) -> MissionSpec:
     return spec
 
 
-#: the finds of a search, said without a noun: "anything you find", "any you spot", "any that you see"
-_ANY_FOUND = re.compile(r"\b(?:any(?:thing)?|any\s+of\s+them|anything\s+else)\s+(?:that\s+)?(?P<who>you|u|we)\s+"
+#: the finds of a search, said without a noun: "anything you find", "any you spot", "any that you see", "each one you
+#: find" (which the readers read as a second search)
+_ANY_FOUND = re.compile(r"\b(?:any(?:thing)?|any\s+of\s+them|anything\s+else|each(?:\s+one|\s+of\s+them)?)\s+(?:that\s+)?"
+                        r"(?P<who>you|u|we)\s+"
                         r"(?P<verb>find|spot|see|locate|detect|come\s+across|turn\s+up)\b", re.IGNORECASE)
 
 
 def any_found_as_each(text: str) -> str:
     """"photograph anything you find" -> "photograph every one you find" (module doc)."""
-    return _ANY_FOUND.sub(lambda m: f"every one {m.group('who')} {m.group('verb')}", text)
+    def every(m: re.Match[str]) -> str:
+        if m.group(0).lower().startswith("each") and re.search(r"\bto\s+$", text[:m.start()], re.IGNORECASE):
+            return m.group(0)  # "drop a life jacket to each one you find": the readers' delivery to the finds
+        return f"every one {m.group('who')} {m.group('verb')}"
+    return _ANY_FOUND.sub(every, text)

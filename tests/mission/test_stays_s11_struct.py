@@ -103,3 +103,11 @@ def test_a_search_whose_place_comes_first_is_read_not_refused():
     tasks = _key(spec)
     assert set(tasks) == {"scan:person"}
     assert "near:jetty" in tasks["scan:person"].qualifiers
+
+
+def test_each_one_you_find_is_one_search_and_the_task_on_its_finds():
+    spec = _spec("Survey the vineyard for broken posts and photograph each one you find.")
+    assert set(_key(spec)) == {"scan:post", "photograph:post"}
+    assert _after(spec, "photograph:post") == ["scan:post"]
+    spec = _spec("Search the marsh for the stranded walkers, then drop a radio to each one you find.")
+    assert set(_key(spec)) == {"scan:person", "deliver:person"}
