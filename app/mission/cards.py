@@ -414,11 +414,13 @@ def _item_text(body: str) -> tuple[str, list[str], bool, _Notes]:
     body, notes = _fields(body)
     refs.extend(notes.refs)
     body = re.sub(r"^\s*task\s*:\s*", "", body, flags=re.IGNORECASE)  # "- task: survey ..."
-    paired = _PAIRED.search(body)  # "(pairs w/ 1)", "(pair with 1)": the same UAV, after that item
+    paired = _PAIRED.search(body)  # "(pairs w/ 1)", "(pair with 1)": after that item
     if paired:
         refs.append(paired.group("ref"))
         body = body[:paired.start()] + body[paired.end():]
-    same_uav = bool(_SAME_UAV.search(body)) or bool(paired)
+        # "seed bag to tractor, Field 12": a numbered place in the column after the destination is where it is
+        body = re.sub(r"(\bto\s+[^,]+),\s+((?-i:[A-Z])[a-z]+\s+\d{1,3})\s*$", r"\1 in \2", body)
+    same_uav = bool(_SAME_UAV.search(body))  # a pair by label is ordered by its label; the readers pair the kinds
     body = _SAME_UAV.sub("", body)
     body = re.sub(r"\(\s*[,;]?\s*", "(", body)
     body = re.sub(r"\(\s*\)|\((?![^()]*\))", "", body)  # what is left of "(same drone)", an unclosed "("

@@ -82,7 +82,9 @@ def stays_as_visits(text: str) -> str:
 
 
 #: a stay that lasts until something: the staying verb, then "until" / "till" in the same sentence
-_UNTIL_STAY = re.compile(rf"\b{_STAY_VERB}\b[^.;!?]*?\b(?:until|till|til)\b(?P<rest>[^.;!?]*)", re.IGNORECASE)
+_UNTIL_STAY = re.compile(r"\b(?:(?:hover|stay|remain|loiter|circle|orbit|hold|wait)(?:s|ed)?|keep\s+(?:hovering|circling|"
+                         r"orbiting))\b(?:(?!\bthen\b)[^.;!?,])*?\b(?:until|till|til)\b(?P<rest>[^.;!?]*)",
+                         re.IGNORECASE)
 #: not coming back, by staying words the readers do not read as such
 _STAY_PUT = re.compile(r"\b(?:hold|stay|remain|wait)\s+(?:on\s+station|there|put|in\s+place|where\s+you\s+are)\b(?!\s+"
                        r"(?:for|a\s+(?:moment|minute|sec))\b)(?P<rest>[^.;!?]*)", re.IGNORECASE)

@@ -111,3 +111,9 @@ def test_each_one_you_find_is_one_search_and_the_task_on_its_finds():
     assert _after(spec, "photograph:post") == ["scan:post"]
     spec = _spec("Search the marsh for the stranded walkers, then drop a radio to each one you find.")
     assert set(_key(spec)) == {"scan:person", "deliver:person"}
+
+
+def test_until_that_belongs_to_another_task_says_nothing_of_the_return():
+    spec = _spec("Check on the hikers sitting at the trailhead, then patrol the track until the ranger arrives.")
+    assert spec.return_home is True
+    assert _spec("Keep watch along the promenade till sunset.").return_home is True
