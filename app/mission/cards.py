@@ -738,6 +738,8 @@ _MARK = re.compile(r"(?<=\s)([^\w\s(),'\"&+-]{1,3}|--|->|—|–)(?=\s)")
 _LABELLED_SEMICOLON = re.compile(r";\s+(?=(?:[A-Za-z]{1,6}\s?)?\d{1,2}\s*[:.)]|\(?[a-hA-H][:.)]\s|\[\w{1,3}\]\s)")
 
 
+#: a one-word segment that ends the flight ("... ~ RTB")
+_END_WORD = re.compile(r"^\s*(?:rtb|rth|rtl|home|return|land)\s*[.!]?\s*$", re.IGNORECASE)
 #: marks that point from one item to the next: items cut at them are done in that order
 _ARROWS = frozenset({"->", "=>", ">", ">>", "→"})
 
@@ -754,8 +756,8 @@ def _repeated_marks(text: str) -> list[str] | None:
         if n >= 2:
             parts = re.split(rf"\s+{re.escape(mark)}\s+", text)
             out = [p.strip() for part in parts for p in _LABELLED_SEMICOLON.split(part) if p.strip()]
-            if sum(len(p.split()) >= 2 for p in out) < 3:  # "Order: scan > visit > deliver.": marks inside a line
-                return None
+            if sum(len(p.split()) >= 2 or bool(_END_WORD.match(p)) for p in out) < 3:
+                return None  # "Order: scan > visit > deliver.": marks inside a line
             return [*out, "sequential"] if mark in _ARROWS else out
     parts = [p.strip(" {}") for p in _LABELLED_SEMICOLON.split(text) if p.strip(" {}")]
     return parts if len(parts) >= 2 else None

@@ -64,6 +64,9 @@ def _stayed_with(np: str, before: str) -> str | None:
     return cls if cls in _WITH_THINGS else None
 
 
+_STAY_PUT_WORDS = re.compile(r"\bstay\s+put\b", re.IGNORECASE)
+_CHARGE_AFTER_RETURN = re.compile(r"\b(?P<back>(?:come|fly|head|go)\s+(?:straight\s+)?back|return(?:\s+to\s+base)?|rtb)"
+                                  r"\s+and\s+(?:re)?(?:charge|fuel)(?:\s+up)?\b", re.IGNORECASE)
 _ANYONE = re.compile(r"(?:anyone|anybody|everyone|everybody)(?:\s+(?:that\s+|who\s+)?(?:you|u|we)\s+(?:find|spot|see|"
                      r"locate))?\b", re.IGNORECASE)
 
@@ -78,6 +81,8 @@ def stays_as_visits(text: str) -> str:
         if _stayed_with(m.group("np"), text[:m.start()]) is None:
             return m.group(0)
         return f"visit {m.group('np')}"
+    text = _STAY_PUT_WORDS.sub("stay there", text)  # "mark them and stay put": staying with them, no class "stay_put"
+    text = _CHARGE_AFTER_RETURN.sub(lambda m: m.group("back"), text)  # "come back and charge up": the end, no task
     return _STAY_NOUN.sub(visit, text)
 
 

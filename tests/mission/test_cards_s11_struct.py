@@ -59,3 +59,10 @@ def test_a_pair_said_by_label_and_a_sequence_with_dashes():
 def test_marks_inside_one_sentence_are_no_card():
     assert task_card("Survey the estate for flood damage, then photograph the worst houses. Order: survey > photo > "
                      "report. RTB.") is None
+
+
+def test_arrows_between_bracketed_task_words_order_the_items():
+    spec = _spec("RD-OPS#7: [inspect] expansion joints on the flyover (lidar) -> [photo] the drainage gullies -> RTB")
+    assert len(spec.tasks) == 2
+    photo = next(t for t in spec.tasks if t.kind.value == "photograph")
+    assert photo.after == [next(t.id for t in spec.tasks if t.kind.value == "inspect")]

@@ -117,3 +117,12 @@ def test_until_that_belongs_to_another_task_says_nothing_of_the_return():
     spec = _spec("Check on the hikers sitting at the trailhead, then patrol the track until the ranger arrives.")
     assert spec.return_home is True
     assert _spec("Keep watch along the promenade till sunset.").return_home is True
+
+
+def test_stay_put_and_charging_after_the_return_are_no_tasks():
+    spec = _spec("Inspect the shelf brackets in aisle 3, and if you see any loose, mark them and stay put until the "
+                 "fitter comes.")
+    assert {k.split(":")[0] for k in _key(spec)} == {"inspect", "visit"}
+    assert spec.return_home is False
+    spec = _spec("Photograph the collapsed wall on the canal path. Then come back and charge up.")
+    assert len(spec.tasks) == 1 and spec.return_home is True
