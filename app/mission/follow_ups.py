@@ -24,6 +24,7 @@ import re
 
 from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.tasks import TaskKind
+from app.mission import lexicon
 from app.mission.capabilities import infer_capabilities
 from app.mission.tidy import runs_after
 
@@ -31,9 +32,10 @@ from app.mission.tidy import runs_after
 _STAY = re.compile(
     r"\b(?P<verb>hover(?:s|ed|ing)?|stay(?:s|ed|ing)?|remain(?:s|ed|ing)?|loiter(?:s|ed|ing)?|circl(?:e|es|ed|ing)|"
     r"orbit(?:s|ed|ing)?|hold(?:s|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead))|"
-    r"wait(?:s|ed|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead)))"
+    r"wait(?:s|ed|ing)?(?=\s+(?:right\s+|directly\s+)?(?:over|above|overhead|with|nearby|close\s+by)))"
     r"\s+(?:right\s+|directly\s+|well\s+|just\s+|close\s+)?"
-    r"(?P<prep>overhead|over|above|by|near|beside|next\s+to|close\s+to|with|on\s+top\s+of|on|around|there)\b",
+    r"(?P<prep>overhead|nearby|over|above|by|near|beside|next\s+to|close\s+to|with|on\s+top\s+of|on|"
+    r"around|there)\b",
     re.IGNORECASE)
 #: "shadow it till the police get there", "mark it for the patrol": a pronoun object of a visiting verb
 _PRONOUN_VISIT = re.compile(r"\b(?P<verb>shadow(?:s|ing)?|mark(?:s|ing)?)\s+(?P<pro>him|her|them|it)\b(?!\s+(?:as|with\s+a\s+"
@@ -56,8 +58,16 @@ _FOUND_IN = re.compile(r"\b(?:you|u|we|it|they|the\s+(?:scan|survey|search|sweep
                        r"located|detected)\b|\b(?:found|spotted|flagged|detected)\s+(?:there|by|during|in\s+the\s+(?:scan|"
                        r"survey|search|sweep))\b", re.IGNORECASE)
 _FOUND_BEFORE = re.compile(r"\b(?:if|when|once|whenever|as\s+soon\s+as)\s+(?:you|u|we)\s+(?:find|spot|locate|see|detect|"
-                           r"sight)\s+(?:him|her|them|it|one|any|some|anyone|anybody|something|the\s+\w+|a\s+\w+)\b"
-                           r"[^.;!?]*$", re.IGNORECASE)
+                           r"sight)\s+(?:him|her|them|it|one|any|some|anyone|anybody|something|people|the\s+\w+|a\s+\w+|"
+                           r"(?!time\b)[a-z]+s)\b[^.;!?]*$|"
+                           # "if it's damaged, photograph it", "if there are any, photograph them": what the task
+                           # before it turns up
+                           r"\bif\s+(?:it|they|its|their|any|there\s+(?:is|are)\s+any|so)\b(?:'s|'re)?[^.;!?]{0,40},?\s*$",
+                           re.IGNORECASE)
+#: the state a condition names: "if it's damaged", "if its door is open", "if they look wet"
+_STATE_IF = re.compile(r"\bif\s+(?:it|they|its\s+\w+|their\s+\w+|the\s+\w+)(?:'s|'re|\s+is|\s+are|\s+looks?|\s+seems?)\s+"
+                       r"(?:at\s+all\s+|badly\s+|still\s+)?(?P<w>" + "|".join(sorted(
+                           lexicon.RULED_STATES | {"collapsed", "broken", "destroyed"})) + r")\b", re.IGNORECASE)
 #: tasks that find things (a visit only when it is a finding: "find the dog")
 _FINDERS = (TaskKind.scan, TaskKind.inspect, TaskKind.patrol)
 _FINDING = re.compile(r"^\W*(?:find|locate|track\s+down|look\s+for|search\s+out|search\s+for|hunt\s+for)\b", re.IGNORECASE)
@@ -82,6 +92,9 @@ def _position(text: str, task: TaskSpec) -> int | None:
     if at < 0 and words:  # a source the readers wrote again ("drop him a radio" -> "drop a radio to him"): its verb
         m = re.search(rf"\b{re.escape(words[0])}\b", low)
         at = m.start() if m else -1
+    if at < 0:  # or its nouns ("radio drop to the climbers" -> "deliver the radio to the climbers")
+        hits = [m.start() for w in words[1:] if len(w) > 3 and (m := re.search(rf"\b{re.escape(w)}\b", low))]
+        at = min(hits) if hits else -1
     return at if at >= 0 else None
 
 
@@ -108,17 +121,42 @@ def _referent(tasks: list[tuple[int, TaskSpec]], pos: int, pronoun: str) -> Task
     return before[-1]
 
 
+#: what a condition says was seen: "if you see anyone", "if you spot any dogs", "when you find the calf"
+_SPOTTED = re.compile(r"\b(?:if|when|once|whenever|as\s+soon\s+as)\s+(?:you|u|we)\s+(?:find|spot|see|locate|detect|sight)"
+                      r"\s+(?P<what>anyone|anybody|someone|somebody|people|(?:any|a|an|the|some)\s+[a-z]+)\b",
+                      re.IGNORECASE)
+
+
+def _spotted(lead: str) -> str | None:
+    """The class of what a condition before a stay says was seen, when it names a thing one stays with."""
+    from app.mission.naming import normalise_label
+    m = None
+    for m in _SPOTTED.finditer(lead):
+        pass
+    if m is None:
+        return None
+    what = re.sub(r"^(?:any|a|an|the|some)\s+", "", m.group("what"), flags=re.IGNORECASE)
+    try:
+        cls = normalise_label(what)
+    except (ValueError, KeyError):
+        return None
+    return cls if cls in {"person", "animal", "vehicle", "boat", "uav", "box"} else None
+
+
 def _stays(text: str) -> list[tuple[int, str]]:
     """(position, pronoun / "overhead" / "there") of every staying phrase whose object points back at a thing."""
     found = []
     for m in _STAY.finditer(text):
         prep = m.group("prep").lower()
-        if prep in {"overhead", "there"}:
-            found.append((m.start(), prep))
+        if prep in {"overhead", "there", "nearby", "close by"}:
+            found.append((m.start(), "there" if prep == "there" else "overhead"))
             continue
         rest = text[m.end():]
         end = _OBJECT_END.search(rest)
         words = rest[: end.start() if end else len(rest)].split()
+        if not words and prep == "by":  # "hover close by until they arrive": overhead
+            found.append((m.start(), "overhead"))
+            continue
         if len(words) == 1 and words[0].lower() in _PRONOUNS:
             found.append((m.start(), words[0].lower()))
     for m in _PRONOUN_VISIT.finditer(text):
@@ -161,10 +199,18 @@ def stay_visits(spec: MissionSpec, text: str) -> tuple[MissionSpec, list[str]]:
         found_by: TaskSpec | None = None
         later: str | None = None
         ref = _referent(placed, pos, pronoun)
+        seen = _spotted(text[starts[_sentence_of(starts, pos)]:pos])
+        if seen is not None and ref is not None and ref.target_class != seen:
+            # "patrol the fence ... if you see anyone, hover over them": what the patrol (a finder) turns up
+            finder = next((t for p, t in reversed(placed) if p < pos and t.kind in _FINDERS), None)
+            if finder is not None:
+                ref = finder.model_copy(update={"target_class": seen})
         if ref is None:
             continue
         cls = ref.target_class
-        if ref.kind is TaskKind.scan or (ref.kind is TaskKind.visit and _FINDING.match(ref.source or "")):
+        if ref.kind in _FINDERS and seen == cls and ref.id in {t.id for t in tasks}:
+            found_by = next(t for t in tasks if t.id == ref.id)
+        elif ref.kind is TaskKind.scan or (ref.kind is TaskKind.visit and _FINDING.match(ref.source or "")):
             found_by = ref  # staying with what a search finds
         elif not (ref.kind is TaskKind.deliver and cls in ("person", "animal")):
             continue  # "inspect the ceiling and keep hovering there": where the UAV waits, not a thing to visit
@@ -235,6 +281,8 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
         return spec
     after = {t.id: set(t.after) | ({t.pair_with} if t.pair_with else set()) for t in spec.tasks}
     add: dict[str, str] = {}
+    found_class: dict[str, str] = {}
+    states: dict[str, str] = {}
     for k, (pos, task) in enumerate(placed):
         if task.kind in (TaskKind.scan,) or k == 0:
             continue
@@ -247,6 +295,10 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
                                                                        _FINDING.match(t.source or ""))]
         if _FOUND_IN.search(own) or _FOUND_BEFORE.search(lead):
             finder = finders[-1] if finders else None
+            state = _STATE_IF.search(lead)
+            if finder is not None and state and not task.qualifiers:  # "if it's damaged, photograph it": those
+                word = state.group("w").lower()
+                states[task.id] = lexicon.QUALIFIER_WORDS.get(word, word)
         else:  # "find the hiker and drop her a kit", "find the bag and pick it up"
             finder = _named_again(own, [t for p, t in placed[:k] if p >= starts[sentence]])
         if finder is None:
@@ -254,13 +306,17 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
         target = task
         if task.pair_with:
             target = next((t for t in spec.tasks if t.id == task.pair_with), task)
+        if _EACH_FOUND.match(own) and finder.kind is TaskKind.scan and finder.target_class != task.target_class:
+            found_class[task.id] = finder.target_class  # "photograph each one you find": what the search sought
         if finder.id == target.id or runs_after(after, target.id, finder.id) or runs_after(after, finder.id, target.id):
             continue
         add[target.id] = finder.id
         after[target.id].add(finder.id)
-    if not add:
+    if not add and not found_class and not states:
         return spec
     tasks = [t.model_copy(update={"after": [*t.after, add[t.id]]}) if t.id in add else t for t in spec.tasks]
+    tasks = [t.model_copy(update={"qualifiers": [states[t.id]]}) if t.id in states else t for t in tasks]
+    tasks = [_of_class(t, found_class[t.id]) if t.id in found_class else t for t in tasks]
     by_id = {t.id: t for t in tasks}
     for finder_id in set(add.values()):  # "find the post and photo it": the finding is a search (session-9 ruling)
         finder = by_id[finder_id]
@@ -273,6 +329,19 @@ def found_order(spec: MissionSpec, text: str) -> MissionSpec:
                 "after": [scan_id if a == finder.id else a for a in t.after],
                 "pair_with": scan_id if t.pair_with == finder.id else t.pair_with}) for t in tasks]
     return spec.model_copy(update={"tasks": tasks})
+
+
+#: a task whose object is only the finds: "photograph every one you find", "pick up every one you spot"
+_EACH_FOUND = re.compile(r"^\W*(?:[a-z]+\s+){1,4}?(?:each|every)\s+one\s+(?:you|u|we)\s+(?:find|spot|see|locate|detect|come\s+"
+                         r"across|turn\s+up)\b", re.IGNORECASE)
+
+
+def _of_class(task: TaskSpec, cls: str) -> TaskSpec:
+    """``task`` on ``cls`` (the finds of a search), with no qualifier of its own; its default capabilities follow."""
+    caps = list(task.capabilities or [])
+    if sorted(caps) == sorted(infer_capabilities(task.kind, task.target_class)):
+        caps = list(infer_capabilities(task.kind, cls))
+    return task.model_copy(update={"target_class": cls, "qualifiers": [], "capabilities": caps})
 
 
 def _as_search(found_by: TaskSpec, new_id: str) -> TaskSpec:
@@ -292,7 +361,7 @@ _NO_RETURN = re.compile(r"\b(?:don'?t|do\s+not|dont|no\s+need\s+to|never)\s+(?:c
                         r"\b(?:stay|remain|wait|hold)\s+(?:on|at)\s+the\s+[a-z]+(?:\s+[a-z]+)?\s+(?:afterwards?|after)\b|"
                         r"\bwait\s+overhead\b", re.IGNORECASE)
 #: coming back said after staying: "hover over it till the tech walks out to it, then come home"
-_THEN_HOME = re.compile(r"\b(?:then|and\s+then|and)\s+(?:come|fly|head|go)\s+(?:straight\s+)?(?:back|home)\b|"
+_THEN_HOME = re.compile(r"\b(?:then|and\s+then|and|(?:and\s+)?after\s+that,?|afterwards,?)\s+(?:come|fly|head|go)\s+(?:straight\s+)?(?:back|home)\b|"
                         r"\bthen\s+(?:return|rtb)\b", re.IGNORECASE)
 _STAYING = re.compile(r"\b(?:hover|stay|remain|hold|loiter|wait|orbit|circle)\w*\b", re.IGNORECASE)
 
