@@ -80,3 +80,34 @@ def test_the_head_mixes_by_route_and_remembers_the_fused_route():
     image_b = rng.integers(0, 255, (96, 96, 3), dtype=np.uint8)
     both.fuse_route(empty, image_b, 0.2, "render")
     assert np.array_equal(both.probabilities(image, 0.2)[0], p_other)
+
+
+def test_the_synthetic_set_trains_on_training_seeds_only_with_planning_kept():
+    from app.domain.ontology import planning_of
+    from tools.perception import training
+
+    for seeds in (training.DEVRENDER_PIXEL_SEEDS, training.DEVRENDER_REGION_SEEDS):
+        assert set(seeds) <= set(dt.TRAIN_SEEDS) and not set(seeds) & set(dt.DEV_SEEDS)
+    assert not set(training.DEVRENDER_PIXEL_SEEDS) & set(training.DEVRENDER_REGION_SEEDS)
+    # a devrender label the pixel model has no class for keeps its planning semantics (Phi of the map unchanged)
+    for label, pixel_class in training.DEVRENDER_PIXEL_CLASS.items():
+        if pixel_class != training.BACKGROUND:
+            assert planning_of(pixel_class) == planning_of(label), label
+        else:
+            assert planning_of(label).value == "free", label
+    assert training.devrender_pixel_label("shipping container") == "shed"
+    assert training.devrender_pixel_label("Boats") == "vehicle"
+    assert training.devrender_pixel_label("building") == "building"
+
+
+def test_devrender_pixels_join_the_dataset_after_the_renders_and_are_reproducible():
+    from tools.perception import training
+
+    x, y, classes = training.build_dataset([], include_committed=False, per_class=50, devrender_seeds=[5])
+    x2, y2, classes2 = training.build_dataset([], include_committed=False, per_class=50, devrender_seeds=[5])
+    assert classes == classes2 and np.array_equal(x, x2) and np.array_equal(y, y2)
+    assert classes[0] == training.BACKGROUND
+    assert not {"grass", "soil", "container", "tank", "boat", "animal", "pier"} & set(classes)
+    assert x.shape == (len(y), 34) and np.isfinite(x).all() and set(np.unique(y)) == set(range(len(classes)))
+    with pytest.raises(ValueError, match="development seed"):
+        training.build_dataset([], include_committed=False, devrender_seeds=[dt.DEV_SEEDS[0]])

@@ -8,6 +8,14 @@ hard negatives) and fits the
 :class:`~app.perception.mlp.PixelMLP` committed in ``data/pixel_mlp.npz``. Training styles use
 seeds from :data:`TRAIN_SEEDS`; held-out evaluation renders use :data:`HELDOUT_SEEDS`, never
 seen here, nor the held-out random layouts :data:`HELDOUT_LAYOUT_SEEDS`. Not imported by the service.
+
+Session 11: ``--style-shift --devrender`` also trains the synthetic-imagery model set on the third renderer
+(``tools/devrender``, development data; split frozen in :mod:`tools.perception.devrender_training`): the pixel
+model on :data:`DEVRENDER_PIXEL_SEEDS`, the region and leftover classifiers on :data:`DEVRENDER_REGION_SEEDS`
+(other scenes, as their render seeds are), never on the devrender dev seeds. Devrender labels the pixel model
+has no class for take the trained class of the same planning semantics (:data:`DEVRENDER_PIXEL_CLASS`).
+``--pixel-cache`` keeps the pixel dataset, so a rerun from the caches gives the same bytes (every fit runs on
+one BLAS thread).
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ from app.domain.ontology import is_obstacle, normalise_label
 # the committed weights live in the service package, which loads them; training writes them there
 from app.perception.classical import CLASS_STATS, WEIGHTS
 from app.perception.features import pixel_features
-from app.perception.mlp import train_mlp
+from app.perception.mlp import single_thread_blas, train_mlp
 
 # heavily style-shifted renders (--style-shift): pixel model / region and leftover classifiers
 from tools.perception.style_shift import REGION_SHIFT_SEEDS, TRAIN_SHIFT_SEEDS
@@ -41,6 +49,18 @@ HELDOUT_LAYOUT_SEEDS = range(9100, 9106)
 #: probabilities on its own training pixels are overconfident), never held-out seeds
 REGION_TRAIN_SEEDS = range(3000, 3010)
 REGION_TRAIN_LAYOUT_SEEDS = range(4000, 4060)
+#: third-renderer training scenes (``--devrender``; only from ``devrender_training.TRAIN_SEEDS``, 0-599): the
+#: pixel model's, and the region / leftover classifiers' (disjoint: the region classifier sees the pixel model on
+#: scenes it was not fitted to); 640 px crops (``devrender_training.TRAIN_SIZE``)
+DEVRENDER_PIXEL_SEEDS = range(200)
+DEVRENDER_REGION_SEEDS = range(300, 360)
+#: devrender truth labels the pixel model has no class for -> the trained class of the same planning semantics
+#: (the map's Phi is unchanged by it): bare ground is background; a shipping container or a tank is a small
+#: occupied structure (``shed``); a boat an occupied vehicle; an animal an uncertain living thing (``person``);
+#: a pier a free deck over water (``bridge``). Adding them as classes would change the region and leftover
+#: classifiers' inputs for no planning gain; the object list cannot name them (it could not before either).
+DEVRENDER_PIXEL_CLASS = {"grass": BACKGROUND, "soil": BACKGROUND, "container": "shed", "tank": "shed",
+                         "boat": "vehicle", "animal": "person", "pier": "bridge"}
 #: background pixels closer than this to an obstacle are sampled as extra hard negatives (shadows, edges) [m]
 HARD_NEGATIVE_RING_M = 3.0
 
@@ -97,6 +117,19 @@ def label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.nda
     return paint_truth(truth, shape, lambda label: classes.index(normalise_label(label)))
 
 
+def devrender_pixel_label(label: str) -> str:
+    """A devrender truth label as a pixel-model class (:data:`DEVRENDER_PIXEL_CLASS`)."""
+    label = normalise_label(label)
+    return DEVRENDER_PIXEL_CLASS.get(label, label)
+
+
+def devrender_label_map(truth: dict, shape: tuple[int, int], classes: list[str]) -> np.ndarray:
+    """Class index per pixel from a layered (devrender) truth: polygons in list order, later on top."""
+    from tools.perception.devrender_training import paint_layered
+
+    return paint_layered(truth, shape, lambda label: classes.index(devrender_pixel_label(label)))
+
+
 def hard_negative_mask(labels: np.ndarray, classes: list[str], ring_px: float) -> np.ndarray:
     """Background pixels within ``ring_px`` of an obstacle: where shadows and soft edges fall."""
     obstacle = np.array([k > 0 and is_obstacle(c)
@@ -137,9 +170,23 @@ def shift_render(seed: int):
     return broad_variant(seed) if BROAD_SHIFT and seed % 2 else shifted_variant(seed)
 
 
-def build_dataset(seeds, *, layout_seeds=(), shift_seeds=(), per_class: int = 1000, include_committed: bool = True):
-    """Pixels of the built-in layouts (committed look + ``seeds`` styles), of random layouts and of
-    heavily style-shifted random layouts (``shift_seeds``, :mod:`tools.perception.style_shift`)."""
+def devrender_render(seed: int):
+    """(image, truth, scenario) of a third-renderer training seed
+    (:func:`tools.perception.devrender_training.devrender_scene`, which refuses the dev seeds)."""
+    from tools.perception.devrender_training import devrender_scene
+
+    image, scenario, truth = devrender_scene(seed)
+    return image, truth, scenario
+
+
+def build_dataset(seeds, *, layout_seeds=(), shift_seeds=(), per_class: int = 1000, include_committed: bool = True,
+                  devrender_seeds=()):
+    """Pixels of the built-in layouts (committed look + ``seeds`` styles), of random layouts, of
+    heavily style-shifted random layouts (``shift_seeds``, :mod:`tools.perception.style_shift`) and of the third
+    renderer's scenes (``devrender_seeds``: layered truth painted in list order, labels by
+    :func:`devrender_pixel_label`). The project's renders come first and are sampled as before the devrender
+    scenes were added (same classes in the same order, the same random stream); devrender classes the renders
+    lack would be appended (with :data:`DEVRENDER_PIXEL_CLASS` there are none)."""
     layouts = scene_layouts()
     classes = [BACKGROUND]
     renders = []
@@ -155,14 +202,23 @@ def build_dataset(seeds, *, layout_seeds=(), shift_seeds=(), per_class: int = 10
                 classes.append(label)
     rng = np.random.default_rng(0)
     xs, ys = [], []
-    for image, truth in renders:
-        mpp = truth["meters_per_pixel"]
+
+    def add(image, labels, mpp):
         feats = pixel_features(image, mpp)
-        labels = label_map(truth, image.shape[:2], classes)
         hard = hard_negative_mask(labels, classes, HARD_NEGATIVE_RING_M / mpp)
         x, y = sample(feats, labels, rng, per_class, hard)
         xs.append(x)
         ys.append(y)
+
+    for image, truth in renders:
+        add(image, label_map(truth, image.shape[:2], classes), truth["meters_per_pixel"])
+    for seed in devrender_seeds:  # one at a time: a scene's pixels are sampled before the next is drawn
+        image, truth, _scenario = devrender_render(seed)
+        for o in truth["objects"]:
+            label = devrender_pixel_label(o["label"])
+            if label not in classes:
+                classes.append(label)
+        add(image, devrender_label_map(truth, image.shape[:2], classes), truth["meters_per_pixel"])
     return np.concatenate(xs), np.concatenate(ys), classes
 
 
@@ -210,15 +266,22 @@ def candidate_labels(cands, truth: dict, shape: tuple[int, int]) -> list[str]:
     return labels
 
 
-def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=()):
+def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=(),
+                   devrender_seeds=()):
     """(image, truth, inventory) of the region classifiers' training renders, the inventory as the
-    benchmark builds it; ``shift_seeds`` are heavily style-shifted outdoor renders."""
+    benchmark builds it; ``shift_seeds`` are heavily style-shifted outdoor renders, ``devrender_seeds`` third-renderer
+    scenes (inventory from their scenario's profile and instruction, as the benchmark reads them)."""
     from app.perception.inventory import open_inventory
 
     jobs = [(defn, s) for defn in scene_layouts() for s in seeds] + [(None, s) for s in layout_seeds]
     jobs += [("shift", s) for s in shift_seeds]
+    jobs += [("devrender", s) for s in devrender_seeds]
     for defn, seed in jobs:
-        if defn == "shift":
+        if defn == "devrender":
+            image, truth, scenario = devrender_render(seed)
+            yield image, truth, open_inventory(scene_profile=scenario.get("scene_profile"),
+                                               instruction=scenario.get("instruction"))
+        elif defn == "shift":
             image, truth = shift_render(seed)
             yield image, truth, open_inventory(scene_profile="outdoor aerial image")
         elif defn is None:
@@ -232,9 +295,11 @@ def region_renders(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SE
 
 
 def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=(),
-                         pixel_weights: Path = WEIGHTS):
+                         pixel_weights: Path = WEIGHTS, devrender_seeds=()):
     """(features, labels, classes) of every audited candidate of the classical segmenter (pixel model
-    ``pixel_weights``) on fresh renders."""
+    ``pixel_weights``) on fresh renders; a candidate matching a devrender object the pixel model has no class
+    for is labelled with that object's pixel class (:func:`devrender_pixel_label`; a no-op on the project's
+    renders, whose labels are all pixel classes)."""
     from app.perception.classical import ClassicalSegmenter
     from app.perception.regions import CLUTTER, FRAGMENT, region_features
 
@@ -242,12 +307,13 @@ def build_region_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAY
     pixel_classes = seg.model.classes[1:]
     classes = [*pixel_classes, FRAGMENT, CLUTTER]
     xs, ys = [], []
-    for image, truth, inventory in region_renders(seeds, layout_seeds, shift_seeds):
+    for image, truth, inventory in region_renders(seeds, layout_seeds, shift_seeds, devrender_seeds):
         mpp = truth["meters_per_pixel"]
         cands, feats, probs, _, wmpp, scale = seg.candidates(image, mpp, inventory)
         if not cands:
             continue
         for inst, label in zip(cands, candidate_labels(cands, truth, image.shape[:2])):
+            label = devrender_pixel_label(label) if label not in (FRAGMENT, CLUTTER) else label
             xs.append(region_features(inst, feats, probs[..., 1:], pixel_classes, meters_per_pixel=wmpp,
                                       scale=scale))
             ys.append(classes.index(label) if label in classes else classes.index(FRAGMENT))
@@ -259,7 +325,7 @@ LEFTOVER_MISS_COST = 10.0
 
 
 def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_LAYOUT_SEEDS, shift_seeds=(),
-                           pixel_weights: Path = WEIGHTS, region_weights: Path | None = None):
+                           pixel_weights: Path = WEIGHTS, region_weights: Path | None = None, devrender_seeds=()):
     """(features, obstacle pixels, free pixels) of the leftover blobs (after the region classifier
     ``region_weights``, the committed one by default), counted against the reference's obstacle cells."""
     from app.perception.classical import ClassicalSegmenter
@@ -269,7 +335,7 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
     seg = ClassicalSegmenter(weights=pixel_weights, region_weights=region_weights or REGION_WEIGHTS,
                              leftover_weights=None, domain="render")
     xs, obstacle_px, free_px = [], [], []
-    for image, truth, inventory in region_renders(seeds, layout_seeds, shift_seeds):
+    for image, truth, inventory in region_renders(seeds, layout_seeds, shift_seeds, devrender_seeds):
         mpp = truth["meters_per_pixel"]
         shape = image.shape[:2]
         cands, feats, probs, obstacle_prob, wmpp, scale = seg.candidates(image, mpp, inventory)
@@ -290,7 +356,7 @@ def build_leftover_dataset(seeds=REGION_TRAIN_SEEDS, layout_seeds=REGION_TRAIN_L
 
 
 def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, shift_seeds=(),
-                   pixel_weights: Path = WEIGHTS, region_weights: Path | None = None) -> None:
+                   pixel_weights: Path = WEIGHTS, region_weights: Path | None = None, devrender_seeds=()) -> None:
     """Fit and save the leftover classifier (``cache`` as in :func:`train_regions`): cost-sensitive, a
     blob is an obstacle when dropping it would cost more (missed obstacle pixels x
     :data:`LEFTOVER_MISS_COST`) than keeping it (spurious pixels), weighted by that cost difference."""
@@ -301,7 +367,7 @@ def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, sh
             x, on, off = data["x"], data["on"], data["off"]
     else:
         x, on, off = build_leftover_dataset(shift_seeds=shift_seeds, pixel_weights=pixel_weights,
-                                            region_weights=region_weights)
+                                            region_weights=region_weights, devrender_seeds=devrender_seeds)
         if cache is not None:
             np.savez_compressed(cache, x=x, on=on, off=off)
     finite = np.isfinite(x).all(axis=1)
@@ -311,8 +377,9 @@ def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, sh
     cost = np.abs(miss - spurious) + 1.0
     cost = np.minimum(cost, np.quantile(cost, 0.99))
     counts = np.bincount(y, minlength=2)
-    model = train_mlp(x, y, list(LEFTOVER_CLASSES), hidden=(32,), epochs=epochs, batch=1024, lr=3e-3,
-                      weight_decay=1e-4, sample_weight=(cost / cost.mean()).astype(np.float32))
+    with single_thread_blas():
+        model = train_mlp(x, y, list(LEFTOVER_CLASSES), hidden=(32,), epochs=epochs, batch=1024, lr=3e-3,
+                          weight_decay=1e-4, sample_weight=(cost / cost.mean()).astype(np.float32))
     pred = model.logits(x).argmax(axis=1)
     print(f"{len(x)} leftover pieces ({int(counts[1])} obstacles), training accuracy {np.mean(pred == y):.3f}")
     model.save(out)
@@ -320,7 +387,7 @@ def train_leftover(out: Path, *, epochs: int = 20, cache: Path | None = None, sh
 
 
 def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shift_seeds=(),
-                  pixel_weights: Path = WEIGHTS) -> None:
+                  pixel_weights: Path = WEIGHTS, devrender_seeds=()) -> None:
     """Fit and save the region classifier (``cache``: reuse / write the candidate features there)."""
     from app.perception.regions import REGION_WEIGHTS
 
@@ -328,13 +395,15 @@ def train_regions(out: Path, *, epochs: int = 60, cache: Path | None = None, shi
         with np.load(cache) as data:
             x, y, classes = data["x"], data["y"], [str(c) for c in data["classes"]]
     else:
-        x, y, classes = build_region_dataset(shift_seeds=shift_seeds, pixel_weights=pixel_weights)
+        x, y, classes = build_region_dataset(shift_seeds=shift_seeds, pixel_weights=pixel_weights,
+                                             devrender_seeds=devrender_seeds)
         if cache is not None:
             np.savez_compressed(cache, x=x, y=y, classes=np.array(classes))
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
     weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
-    model = train_mlp(x, y, classes, hidden=(64,), epochs=epochs, batch=256, lr=3e-3, weight_decay=1e-4,
-                      class_weight=weight / weight.mean())
+    with single_thread_blas():
+        model = train_mlp(x, y, classes, hidden=(64,), epochs=epochs, batch=256, lr=3e-3, weight_decay=1e-4,
+                          class_weight=weight / weight.mean())
     pred = model.logits(x).argmax(axis=1)
     print(f"{len(x)} candidates, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
     model.save(out if out is not None else REGION_WEIGHTS)
@@ -403,6 +472,11 @@ def main(argv: list[str] | None = None) -> int:
                              "renders (tools.perception.style_shift)")
     parser.add_argument("--synthetic-gate", action="store_true",
                         help="train only the synthetic-vs-photograph gate (synthetic_gate.npz)")
+    parser.add_argument("--devrender", action="store_true",
+                        help="with --style-shift: also train on third-renderer scenes (DEVRENDER_PIXEL_SEEDS, "
+                             "DEVRENDER_REGION_SEEDS)")
+    parser.add_argument("--pixel-only", action="store_true", help="train the pixel model only")
+    parser.add_argument("--pixel-cache", type=Path, default=None, help="pixel dataset cache (.npz)")
     parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
     parser.add_argument("--leftover-cache", type=Path, default=None, help="leftover blob features cache (.npz)")
     args = parser.parse_args(argv)
@@ -419,34 +493,48 @@ def main(argv: list[str] | None = None) -> int:
 
     # --style-shift: the second model set, read for synthetic images that are not the project's renders
     # (app.perception.gate); the committed render model set is left as it is
+    if args.devrender and not args.style_shift:
+        parser.error("--devrender trains the synthetic-imagery set: give --style-shift too")
     shift = REGION_SHIFT_SEEDS if args.style_shift else ()
+    devrender = DEVRENDER_REGION_SEEDS if args.devrender else ()
     pixel_out = args.out or (SHIFT_WEIGHTS if args.style_shift else WEIGHTS)
     region_out = REGION_SHIFT_WEIGHTS if args.style_shift else REGION_WEIGHTS
     leftover_out = LEFTOVER_SHIFT_WEIGHTS if args.style_shift else LEFTOVER_WEIGHTS
 
     def regions_and_leftover() -> None:
-        train_regions(region_out, cache=args.region_cache, shift_seeds=shift, pixel_weights=pixel_out)
+        train_regions(region_out, cache=args.region_cache, shift_seeds=shift, pixel_weights=pixel_out,
+                      devrender_seeds=devrender)
         train_leftover(leftover_out, cache=args.leftover_cache, shift_seeds=shift, pixel_weights=pixel_out,
-                       region_weights=region_out)
+                       region_weights=region_out, devrender_seeds=devrender)
 
     if args.regions_only:
         regions_and_leftover()
         return 0
     if args.leftover_only:
         train_leftover(leftover_out, cache=args.leftover_cache, shift_seeds=shift, pixel_weights=pixel_out,
-                       region_weights=region_out)
+                       region_weights=region_out, devrender_seeds=devrender)
         return 0
-    x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS,
-                                  shift_seeds=TRAIN_SHIFT_SEEDS if args.style_shift else ())
+    if args.pixel_cache is not None and args.pixel_cache.is_file():
+        with np.load(args.pixel_cache) as data:
+            x, y, classes = data["x"], data["y"], [str(c) for c in data["classes"]]
+    else:
+        x, y, classes = build_dataset(TRAIN_SEEDS, layout_seeds=TRAIN_LAYOUT_SEEDS,
+                                      shift_seeds=TRAIN_SHIFT_SEEDS if args.style_shift else (),
+                                      devrender_seeds=DEVRENDER_PIXEL_SEEDS if args.devrender else ())
+        if args.pixel_cache is not None:
+            np.savez_compressed(args.pixel_cache, x=x, y=y, classes=np.array(classes))
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
     weight = (counts.sum() / np.maximum(counts, 1)) ** 0.5
-    model = train_mlp(x, y, classes, hidden=(64, 48), epochs=args.epochs, batch=2048, lr=4e-3,
-                      class_weight=weight / weight.mean())
+    with single_thread_blas():
+        model = train_mlp(x, y, classes, hidden=(64, 48), epochs=args.epochs, batch=2048, lr=4e-3,
+                          class_weight=weight / weight.mean())
     pred = model.logits(x).argmax(axis=1)
     print(f"{len(x)} pixels, {len(classes)} classes, training accuracy {np.mean(pred == y):.3f}")
     pixel_out.parent.mkdir(parents=True, exist_ok=True)
     model.save(pixel_out)
     print(f"wrote {pixel_out}")
+    if args.pixel_only:
+        return 0
     # the region classifier learns from the candidates of the new pixel model
     regions_and_leftover()
     return 0
