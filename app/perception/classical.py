@@ -46,7 +46,7 @@ from app.perception.features import channel_sum, pixel_features
 from app.perception.gate import PHOTO, RENDER, SYNTHETIC, Gate
 from app.perception.instances import Instance, to_semantic_map, zero_padded
 from app.perception.kernels import disc, radius_px
-from app.perception.mlp import PixelMLP
+from app.perception.mlp import ObstacleMaxMLP, PixelMLP
 from app.perception.photo import PHOTO_WEIGHTS, PhotoSegmenter
 from app.perception.pretrained import CUE, CUE_ROUTES, HEAD_WEIGHTS, REROUTE_UNFAMILIAR, PretrainedHead
 from app.perception.reduction import reduce_image, restore_map
@@ -77,6 +77,9 @@ WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp.npz"
 #: the synthetic-imagery model set (pixel model here, region / leftover in :mod:`app.perception.regions`):
 #: trained with heavily style-shifted renders too, read for images the gate calls synthetic but not ours
 SHIFT_WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp_shift.npz"
+#: the synthetic set's second pixel model, trained with the third renderer too (``training.py --style-shift
+#: --devrender``), read with the first by :class:`~app.perception.mlp.ObstacleMaxMLP` (obstacles at the larger)
+SHIFT_DEVRENDER_WEIGHTS = Path(__file__).with_name("data") / "pixel_mlp_shift_devrender.npz"
 CLASS_STATS = Path(__file__).with_name("data") / "class_stats.json"
 #: an instance smaller than this share of its class's smallest training footprint is a fragment
 MIN_AREA_SHARE = 0.25
@@ -250,6 +253,10 @@ class ClassicalSegmenter:
                 region_weights=REGION_SHIFT_WEIGHTS if region_weights is not None else None,
                 leftover_weights=LEFTOVER_SHIFT_WEIGHTS if leftover_weights is not None else None,
                 domain="render", max_full_side_px=max_full_side_px, roof_cue=roof_cue, bound_cuts=True)
+            if SHIFT_DEVRENDER_WEIGHTS.is_file():
+                model = self.synthetic.model
+                self.synthetic.model = ObstacleMaxMLP(model, PixelMLP.load(SHIFT_DEVRENDER_WEIGHTS), np.array(
+                    [k > 0 and is_obstacle(c) for k, c in enumerate(model.classes)]))
 
     def route(self, image_rgb: np.ndarray, meters_per_pixel: float | None = None) -> str:
         """Which model reads this image: the render model set (:data:`RENDER`), the synthetic-imagery

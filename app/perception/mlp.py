@@ -118,6 +118,34 @@ class PixelMLP:
                        [data[f"b{k}"].astype(np.float32) for k in range(n)])
 
 
+@dataclass
+class ObstacleMaxMLP:
+    """Two pixel models over the same classes read as one: the free classes from ``learned`` (a model trained on
+    more looks), every obstacle class at the larger of the two models' probabilities, renormalised. So where
+    either model sees an obstacle the pixel keeps that obstacle probability: the added training can turn
+    uncertain ground into its free class, but a roof the first model held is not given up because the second
+    calls it road (issue 13, session 11: the synthetic route's pixel model with the third renderer)."""
+
+    base: PixelMLP
+    learned: PixelMLP
+    obstacle: np.ndarray  # (K,) bool: the obstacle classes (background excluded)
+
+    def __post_init__(self) -> None:
+        if self.base.classes != self.learned.classes or len(self.obstacle) != len(self.base.classes):
+            raise ValueError("ObstacleMaxMLP: both models must have the same classes, in the same order")
+
+    @property
+    def classes(self) -> list[str]:
+        return self.base.classes
+
+    def probabilities(self, features: np.ndarray, *, batch: int = 131_072) -> np.ndarray:
+        out = self.learned.probabilities(features, batch=batch)
+        base = self.base.probabilities(features, batch=batch)
+        out[:, self.obstacle] = np.maximum(out[:, self.obstacle], base[:, self.obstacle])
+        out /= out.sum(axis=1, keepdims=True)
+        return out
+
+
 def train_mlp(
     x: np.ndarray, y: np.ndarray, classes: list[str], *, hidden: tuple[int, ...] = (48, 48), epochs: int = 25,
     batch: int = 1024, lr: float = 3e-3, weight_decay: float = 1e-5, class_weight: np.ndarray | None = None,

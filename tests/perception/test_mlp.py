@@ -57,3 +57,28 @@ def test_single_thread_blas_restores_the_thread_count_after_nested_and_concurren
         t.join()
     assert inside == [1, 1]
     assert int(get()) == before
+
+
+def test_obstacle_max_keeps_every_obstacle_probability_of_either_model():
+    base, learned = _model(0), _model(3)
+    obstacle = np.array([False, True, False])  # "b" is the obstacle class
+    both = mlp.ObstacleMaxMLP(base, learned, obstacle)
+    x = np.random.default_rng(2).normal(size=(4000, 6)).astype(np.float32)
+    p, pa, pb = both.probabilities(x), base.probabilities(x), learned.probabilities(x)
+    np.testing.assert_allclose(p.sum(axis=1), 1.0, atol=1e-5)
+    assert both.classes == base.classes
+    # the obstacle share is never below the learned model's, nor below the base model's when they agree on the
+    # free classes' mix; the free classes keep the learned model's proportions
+    assert (p[:, 1] >= pb[:, 1] - 1e-6).all()
+    free_p, free_b = p[:, [0, 2]], pb[:, [0, 2]]
+    np.testing.assert_allclose(free_p / free_p.sum(axis=1, keepdims=True) * free_b.sum(axis=1, keepdims=True),
+                               free_b, atol=1e-5)
+    where_base = pa[:, 1] > pb[:, 1]
+    expected = pa[where_base, 1] / (pa[where_base, 1] + pb[where_base][:, [0, 2]].sum(axis=1))
+    np.testing.assert_allclose(p[where_base, 1], expected, atol=1e-5)
+    try:
+        mlp.ObstacleMaxMLP(base, PixelMLP(["a", "c", "b"], base.mean, base.scale, base.weights, base.biases), obstacle)
+    except ValueError:
+        pass
+    else:
+        raise AssertionError("models with other class orders must be refused")

@@ -103,3 +103,19 @@ def test_the_segmenter_reads_synthetic_images_with_the_shift_model_set():
     smap = seg.perceive(image, meters_per_pixel=truth["meters_per_pixel"], classes=None)
     assert smap.image_size == (image.shape[1], image.shape[0])
     assert np.isfinite([o.score for o in smap.objects]).all()
+
+
+@pytest.mark.skipif(not SHIFT_WEIGHTS.is_file(), reason="synthetic-imagery model set not committed")
+def test_the_synthetic_set_reads_its_devrender_pixel_model_with_every_obstacle_kept():
+    from app.domain.ontology import is_obstacle
+    from app.perception.classical import SHIFT_DEVRENDER_WEIGHTS
+    from app.perception.mlp import ObstacleMaxMLP, PixelMLP
+
+    seg = ClassicalSegmenter()
+    assert isinstance(seg.model, PixelMLP)  # the render route (Table I) reads the committed render model alone
+    if not SHIFT_DEVRENDER_WEIGHTS.is_file():
+        assert isinstance(seg.synthetic.model, PixelMLP)
+        return
+    model = seg.synthetic.model
+    assert isinstance(model, ObstacleMaxMLP) and model.classes == PixelMLP.load(SHIFT_WEIGHTS).classes
+    assert [bool(o) for o in model.obstacle] == [k > 0 and is_obstacle(c) for k, c in enumerate(model.classes)]

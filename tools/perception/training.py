@@ -9,13 +9,15 @@ hard negatives) and fits the
 seeds from :data:`TRAIN_SEEDS`; held-out evaluation renders use :data:`HELDOUT_SEEDS`, never
 seen here, nor the held-out random layouts :data:`HELDOUT_LAYOUT_SEEDS`. Not imported by the service.
 
-Session 11: ``--style-shift --devrender`` also trains the synthetic-imagery model set on the third renderer
-(``tools/devrender``, development data; split frozen in :mod:`tools.perception.devrender_training`): the pixel
-model on :data:`DEVRENDER_PIXEL_SEEDS`, the region and leftover classifiers on :data:`DEVRENDER_REGION_SEEDS`
-(other scenes, as their render seeds are), never on the devrender dev seeds. Devrender labels the pixel model
-has no class for take the trained class of the same planning semantics (:data:`DEVRENDER_PIXEL_CLASS`).
-``--pixel-cache`` keeps the pixel dataset, so a rerun from the caches gives the same bytes (every fit runs on
-one BLAS thread).
+Session 11: ``--style-shift --devrender`` trains the synthetic-imagery set's second pixel model
+(``pixel_mlp_shift_devrender.npz``) on the style-shift data plus third-renderer scenes (``tools/devrender``,
+development data; split frozen in :mod:`tools.perception.devrender_training`): :data:`DEVRENDER_PIXEL_SEEDS`,
+never a devrender dev seed. The synthetic route reads it with the first (:class:`~app.perception.mlp.ObstacleMaxMLP`:
+obstacle classes at the larger of the two). Devrender labels the pixel model has no class for take the trained
+class of the same planning semantics (:data:`DEVRENDER_PIXEL_CLASS`). The region / leftover datasets take
+devrender scenes too (``devrender_seeds``, :data:`DEVRENDER_REGION_SEEDS`), but those classifiers were not
+retrained with them (no CPU in session 11). ``--pixel-cache`` keeps the pixel dataset, so a rerun from the cache
+gives the same bytes (every fit runs on one BLAS thread).
 """
 
 from __future__ import annotations
@@ -473,8 +475,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--synthetic-gate", action="store_true",
                         help="train only the synthetic-vs-photograph gate (synthetic_gate.npz)")
     parser.add_argument("--devrender", action="store_true",
-                        help="with --style-shift: also train on third-renderer scenes (DEVRENDER_PIXEL_SEEDS, "
-                             "DEVRENDER_REGION_SEEDS)")
+                        help="with --style-shift: the synthetic set's second pixel model, also trained on "
+                             "third-renderer scenes (DEVRENDER_PIXEL_SEEDS): pixel_mlp_shift_devrender.npz only")
     parser.add_argument("--pixel-only", action="store_true", help="train the pixel model only")
     parser.add_argument("--pixel-cache", type=Path, default=None, help="pixel dataset cache (.npz)")
     parser.add_argument("--region-cache", type=Path, default=None, help="candidate features cache (.npz)")
@@ -488,16 +490,20 @@ def main(argv: list[str] | None = None) -> int:
     CLASS_STATS.write_text(json.dumps(class_stats(), indent=1) + "\n")
     if args.stats_only:
         return 0
-    from app.perception.classical import SHIFT_WEIGHTS
+    from app.perception.classical import SHIFT_DEVRENDER_WEIGHTS, SHIFT_WEIGHTS
     from app.perception.regions import LEFTOVER_SHIFT_WEIGHTS, LEFTOVER_WEIGHTS, REGION_SHIFT_WEIGHTS, REGION_WEIGHTS
 
     # --style-shift: the second model set, read for synthetic images that are not the project's renders
     # (app.perception.gate); the committed render model set is left as it is
     if args.devrender and not args.style_shift:
         parser.error("--devrender trains the synthetic-imagery set: give --style-shift too")
+    if args.devrender and (args.regions_only or args.leftover_only):
+        parser.error("--devrender trains the second pixel model only (the route reads it with the first, "
+                     "app.perception.mlp.ObstacleMaxMLP); its region / leftover half was not trained")
     shift = REGION_SHIFT_SEEDS if args.style_shift else ()
     devrender = DEVRENDER_REGION_SEEDS if args.devrender else ()
-    pixel_out = args.out or (SHIFT_WEIGHTS if args.style_shift else WEIGHTS)
+    pixel_out = args.out or (SHIFT_DEVRENDER_WEIGHTS if args.devrender else SHIFT_WEIGHTS if args.style_shift
+                             else WEIGHTS)
     region_out = REGION_SHIFT_WEIGHTS if args.style_shift else REGION_WEIGHTS
     leftover_out = LEFTOVER_SHIFT_WEIGHTS if args.style_shift else LEFTOVER_WEIGHTS
 
@@ -533,7 +539,7 @@ def main(argv: list[str] | None = None) -> int:
     pixel_out.parent.mkdir(parents=True, exist_ok=True)
     model.save(pixel_out)
     print(f"wrote {pixel_out}")
-    if args.pixel_only:
+    if args.pixel_only or args.devrender:
         return 0
     # the region classifier learns from the candidates of the new pixel model
     regions_and_leftover()
