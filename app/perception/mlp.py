@@ -131,6 +131,7 @@ class ObstacleMaxMLP:
     obstacle: np.ndarray  # (K,) bool: the obstacle classes (background excluded)
 
     def __post_init__(self) -> None:
+        self.obstacle = np.asarray(self.obstacle, bool)
         if self.base.classes != self.learned.classes or len(self.obstacle) != len(self.base.classes):
             raise ValueError("ObstacleMaxMLP: both models must have the same classes, in the same order")
 
@@ -141,7 +142,7 @@ class ObstacleMaxMLP:
     def probabilities(self, features: np.ndarray, *, batch: int = 131_072) -> np.ndarray:
         out = self.learned.probabilities(features, batch=batch)
         base = self.base.probabilities(features, batch=batch)
-        out[:, self.obstacle] = np.maximum(out[:, self.obstacle], base[:, self.obstacle])
+        np.maximum(out, base, out=out, where=self.obstacle[None, :])  # in place: no gathered column copies
         out /= out.sum(axis=1, keepdims=True)
         return out
 
