@@ -17,6 +17,7 @@ from app.domain.ontology import CLASS_PLANNING, normalise_label
 from app.domain.semantic import SemanticMap
 from app.errors import PerceptionError
 from app.perception.cues import MAP, Fusion, run_cues
+from app.perception.grid_objects import name_held_objects
 from app.perception.inventory import mission_nouns, open_inventory
 from app.perception.occupancy import with_home_pads
 from app.perception.pretrained import clear_cue_at_homes
@@ -61,7 +62,7 @@ def perceive_scene(
         semantic_map = with_home_pads(semantic_map, homes, shape=image.shape[:2], meters_per_pixel=meters_per_pixel)
     semantic_map = run_cues(MAP, Fusion(semantic_map, image, meters_per_pixel, backend=backend, homes=homes)).semantic_map
     if not targeted_grounding:
-        return semantic_map
+        return name_held_objects(backend, semantic_map, image, meters_per_pixel)
 
     named = [c for c in dict.fromkeys([*mission_nouns(instruction), *targets]) if c in CLASS_PLANNING]
     kept = {normalise_label(o.label) for o in semantic_map.objects}
@@ -77,4 +78,5 @@ def perceive_scene(
                 new_id = f"found_{obj.id}_{k}"
             taken.add(new_id)
             objects.append(obj.model_copy(update={"id": new_id, "attributes": {**obj.attributes, TARGETED: True}}))
-    return semantic_map.model_copy(update={"objects": objects})
+    # the objects the grid holds but the list does not name, on other looks (app.perception.grid_objects)
+    return name_held_objects(backend, semantic_map.model_copy(update={"objects": objects}), image, meters_per_pixel)

@@ -1,0 +1,261 @@
+"""Objects the occupancy grid already holds but the object list does not name (issue 13, session 11).
+
+On imagery of another look the learned cue (:mod:`app.perception.pretrained`) holds most obstacles as one
+class-less ``obstacle`` object: every occupied cell it adds is one region, so the map is safe for the planner
+but names nothing, and an object detection score counts every building, car and tree under it as missed (on
+the devrender development split most missed objects are of that kind: "missed, held" in
+:mod:`tools.perception.object_failures`). :func:`name_grid` cuts such a region into its connected pieces (in
+metres: a piece is split where it narrows, :data:`NECK_M`), sizes each piece in metres, and names the pieces
+whose size, shape, colour and learned group probabilities fit one class (:func:`piece_class`: a building's
+footprint, a car's or a container's rectangle, a tree crown); the rest stays a class-less ``obstacle``.
+
+Every named piece keeps the planning of the region it was cut from (its ``planning`` set to that region's), and
+the pieces and the rest together are exactly the region's pixels: Phi of the map is unchanged, cell for cell,
+so naming never frees a cell and never makes one more severe. Only class-less regions are cut (a named object's
+class could be one the mission avoids, and renaming it could relax its no-fly). It runs on the maps of other
+looks only (maps carrying the cue's ``cue_route`` mark of :data:`app.perception.cue_objects.OBJECT_KEYS`), not
+on the project's own renders, whose objects Table I measures.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from app.domain.masks import object_mask
+from app.domain.ontology import normalise_label
+from app.domain.semantic import SemanticObject
+from app.perception.instances import Instance, to_semantic_map
+from app.perception.occupancy import planning_semantics
+
+SOURCE = "grid_objects"
+#: the class-less label the cue and the routes give an obstacle they cannot name
+CLASSLESS = "obstacle"
+#: a region is cut where it is narrower than this [m] (a morphological opening of this width separates
+#: touching footprints joined by a thin bridge of cells)
+NECK_M = 3.0
+
+
+@dataclass
+class Piece:
+    """One connected piece of a class-less region, measured in metres."""
+
+    mask: np.ndarray  # bool crop
+    x0: int
+    y0: int
+    area_m2: float
+    long_m: float
+    short_m: float
+    fill: float  # area / its minimum-area rectangle's area
+    green: float  # mean excess green of the image inside
+    light: float  # mean lightness (0-255)
+    groups: dict[str, float]  # mean learned group probabilities inside (empty without them)
+
+
+def measure(mask: np.ndarray, x0: int, y0: int, meters_per_pixel: float, image_rgb: np.ndarray | None,
+            group_maps: dict[str, np.ndarray]) -> Piece:
+    pts = cv2.findNonZero(mask.astype(np.uint8))
+    (_c, (w, h), _a) = cv2.minAreaRect(pts)
+    w, h = max(w, 1.0), max(h, 1.0)
+    area = float(mask.sum())
+    rows, cols = mask.shape
+    green = light = 0.0
+    if image_rgb is not None:
+        crop = image_rgb[y0:y0 + rows, x0:x0 + cols, :3][mask].astype(np.float32)
+        s = np.maximum(crop.sum(axis=1), 150.0)
+        green = float(np.mean((2 * crop[:, 1] - crop[:, 0] - crop[:, 2]) / s))
+        light = float(crop.mean())
+    groups = {g: float(m[y0:y0 + rows, x0:x0 + cols][mask].mean()) for g, m in group_maps.items()}
+    return Piece(mask, x0, y0, area * meters_per_pixel**2, max(w, h) * meters_per_pixel,
+                 min(w, h) * meters_per_pixel, area / (w * h), green, light, groups)
+
+
+#: (class, (min, max) long side [m], (min, max) short side [m], (min, max) area [m^2], min fill): the
+#: physical sizes a piece of each class has from above; the first that fits names the piece. Only a
+#: building's footprint (a house or a shed to a hall) is named: on the devrender development split a piece of
+#: the cue's 2 m cells cut to a car's or a container's rectangle was such an object about one time in a hundred,
+#: a crown-sized green piece a tree one time in twenty or thirty (session 11 note), against one in eight for
+#: buildings; the pixel-scale finders (:mod:`app.perception.pixel_objects`) name those classes instead
+SIZES = (("building", (6.0, 120.0), (4.0, 80.0), (30.0, 4000.0), 0.55),)
+#: a building piece is not green (mean excess green of the image inside at most this)
+BUILDING_MAX_GREEN = 0.05
+#: nor a piece where the learned tree group leads the building group by more than this
+BUILDING_TREE_MARGIN = 0.2
+
+
+def piece_class(p: Piece) -> str | None:
+    """The class a piece's size, shape, colour and group probabilities fit (:data:`SIZES`), or None."""
+    g = p.groups
+    for label, (l0, l1), (s0, s1), (a0, a1), fill in SIZES:
+        if not (l0 <= p.long_m <= l1 and s0 <= p.short_m <= s1 and a0 <= p.area_m2 <= a1 and p.fill >= fill):
+            continue
+        if label == "building" and (p.green > BUILDING_MAX_GREEN
+                                    or g.get("tree", 0.0) > g.get("building", 0.0) + BUILDING_TREE_MARGIN):
+            continue
+        return label
+    return None
+
+
+def pieces_of(mask: np.ndarray, meters_per_pixel: float) -> list[tuple[np.ndarray, int, int]]:
+    """The region's pieces: its connected components after an opening of :data:`NECK_M` (cropped masks and
+    their corners); the pixels the opening takes off are not in any piece."""
+    r = int(round(0.5 * NECK_M / meters_per_pixel))
+    core = mask
+    if r >= 1:
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        core = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k) > 0
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(core.astype(np.uint8), connectivity=8)
+    out = []
+    for c in range(1, n):
+        x, y, w, h = (int(v) for v in stats[c, :4])
+        out.append((comp[y:y + h, x:x + w] == c, x, y))
+    return out
+
+
+def regrown(crop: np.ndarray, x0: int, y0: int, free: np.ndarray, meters_per_pixel: float):
+    """The piece given back the rim the opening of :func:`pieces_of` took off (the region's pixels within the
+    opening's radius of it that no other piece has taken, ``free``), as (crop, x0, y0)."""
+    r = int(round(0.5 * NECK_M / meters_per_pixel))
+    if r < 1:
+        return crop, x0, y0
+    rows, cols = free.shape
+    a0, b0 = max(y0 - r, 0), max(x0 - r, 0)
+    a1, b1 = min(y0 + crop.shape[0] + r, rows), min(x0 + crop.shape[1] + r, cols)
+    win = np.zeros((a1 - a0, b1 - b0), np.uint8)
+    win[y0 - a0:y0 - a0 + crop.shape[0], x0 - b0:x0 - b0 + crop.shape[1]] = crop
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    grown = (cv2.dilate(win, k) > 0) & free[a0:a1, b0:b1]
+    grown[y0 - a0:y0 - a0 + crop.shape[0], x0 - b0:x0 - b0 + crop.shape[1]] |= crop
+    ys, xs = np.nonzero(grown)
+    return grown[ys.min():ys.max() + 1, xs.min():xs.max() + 1], b0 + int(xs.min()), a0 + int(ys.min())
+
+
+def other_look(semantic_map, keys: Sequence[str]) -> bool:
+    """Whether the map's cue objects carry one of ``keys`` as their ``cue_route`` mark."""
+    return any(o.attributes.get("cue_route") in keys for o in semantic_map.objects)
+
+
+def name_grid(semantic_map, image_rgb: np.ndarray | None, meters_per_pixel: float,
+              probs: np.ndarray | None = None, groups: Sequence[str] | None = None, cell_m: float | None = None):
+    """``semantic_map`` with its class-less occupied regions cut into named pieces (module docstring); ids
+    ``grid_<label>_<n>``; Phi unchanged."""
+    from app.perception.pretrained import upsample_cells
+
+    cols, rows = semantic_map.image_size
+    shape = (rows, cols)
+    group_maps: dict[str, np.ndarray] = {}
+    if probs is not None and groups is not None and cell_m:
+        for g in ("building", "tree"):
+            if g in groups:
+                group_maps[g] = upsample_cells(probs[..., list(groups).index(g)], cell_m, meters_per_pixel, shape)
+    image = image_rgb if image_rgb is not None and image_rgb.shape[:2] == shape else None
+    objects, changed = [], False
+    for obj in semantic_map.objects:
+        if (normalise_label(obj.label) != CLASSLESS or obj.attributes.get("targeted") is True
+                or planning_semantics(obj).value != "occupied"):
+            objects.append(obj)
+            continue
+        mask = object_mask(obj, shape)
+        named, rest = [], mask.copy()
+        for crop, x0, y0 in pieces_of(mask, meters_per_pixel):
+            label = piece_class(measure(crop, x0, y0, meters_per_pixel, image, group_maps))
+            if label is None:
+                continue
+            crop, x0, y0 = regrown(crop, x0, y0, rest, meters_per_pixel)
+            inst = Instance(label, crop, x0, y0, float(obj.score if obj.score is not None else 0.5), source=SOURCE,
+                            attributes={k: v for k, v in obj.attributes.items() if isinstance(v, (str, float, int, bool))})
+            inst.attributes["named_from"] = obj.id
+            named.append(inst)
+            rest[y0:y0 + crop.shape[0], x0:x0 + crop.shape[1]] &= ~crop
+        if not named:
+            objects.append(obj)
+            continue
+        changed = True
+        new = to_semantic_map(named, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix=f"{obj.id}_").objects
+        objects.extend(o.model_copy(update={"planning": obj.planning or planning_semantics(obj).value}) for o in new)
+        if rest.any():
+            from app.domain.masks import encode_rle
+
+            ys, xs = np.nonzero(rest.any(axis=1))[0], np.nonzero(rest.any(axis=0))[0]
+            box = (float(xs[0]), float(ys[0]), float(xs[-1] + 1), float(ys[-1] + 1))
+            objects.append(obj.model_copy(update={"mask_rle": encode_rle(rest), "polygon": None, "bbox": box}))
+    if FRAGMENTS:
+        objects, dropped = without_fragments(objects, shape, meters_per_pixel)
+        changed |= dropped
+    return semantic_map.model_copy(update={"objects": objects}) if changed else semantic_map
+
+
+#: fragments of a class smaller than the class ever is from above [m^2] (a crop field, a pond, a wood); a
+#: free one names nothing and is left out (Phi is the same without it: free ground is the grid's default)
+FREE_MIN_M2 = {"crop_field": 400.0, "vegetation": 20.0, "grass": 50.0, "soil": 50.0, "water": 10.0}
+#: occupied fragments smaller than their class [m^2] (a crown under a square metre, a building of 10) are
+#: pooled into one class-less obstacle (the same cells, one prediction instead of hundreds)
+OCCUPIED_MIN_M2 = {"tree": 3.0, "building": 12.0, "vehicle": 2.5}
+FRAGMENTS = True
+
+
+def without_fragments(objects: list, shape: tuple[int, int], meters_per_pixel: float) -> tuple[list, bool]:
+    """``objects`` without free fragments (:data:`FREE_MIN_M2`) and with occupied ones (:data:`OCCUPIED_MIN_M2`)
+    pooled into one class-less ``obstacle`` (``grid_fragments``); whether anything changed."""
+    from app.domain.masks import encode_rle
+
+    px_m2 = meters_per_pixel**2
+    kept, pooled, changed = [], np.zeros(shape, bool), False
+    for o in objects:
+        label = normalise_label(o.label)
+        if label not in FREE_MIN_M2 and label not in OCCUPIED_MIN_M2:
+            kept.append(o)
+            continue
+        targeted = o.attributes.get("targeted") is True  # a targeted find is not in Phi: whatever its planning
+        plan = "free" if targeted else planning_semantics(o).value
+        small_free = plan == "free" and label in (FREE_MIN_M2 if not targeted else {**FREE_MIN_M2, **OCCUPIED_MIN_M2})
+        small_occ = plan == "occupied" and label in OCCUPIED_MIN_M2
+        if not (small_free or small_occ):
+            kept.append(o)
+            continue
+        x0, y0, x1, y1 = o.bbox
+        floor = {**OCCUPIED_MIN_M2, **FREE_MIN_M2}[label] if small_free else OCCUPIED_MIN_M2[label]
+        if (x1 - x0) * (y1 - y0) * px_m2 >= floor:
+            mask = None
+        else:
+            mask = object_mask(o, shape)
+        if mask is None:
+            kept.append(o)
+            continue
+        if mask.sum() * px_m2 >= floor:
+            kept.append(o)
+            continue
+        changed = True
+        if small_occ:
+            pooled |= mask
+    if pooled.any():
+        ys, xs = np.nonzero(pooled.any(axis=1))[0], np.nonzero(pooled.any(axis=0))[0]
+        kept.append(SemanticObject(id="grid_fragments", label=CLASSLESS, planning="occupied", source=SOURCE,
+                                   bbox=(float(xs[0]), float(ys[0]), float(xs[-1] + 1), float(ys[-1] + 1)),
+                                   mask_rle=encode_rle(pooled), attributes={"fragments": True}))
+    return kept, changed
+
+
+#: the cue keys of other looks (:data:`app.perception.cue_objects.OBJECT_KEYS`), whose maps are named
+OTHER_LOOK_KEYS = ("synthetic", "photo", "render_other")
+#: images larger than this [pixels] are left as they are (the learned cue read them reduced; reading its
+#: groups again at full size would cost more memory than the 6000 x 6000 bound allows)
+MAX_PIXELS = 4_000_000
+
+
+def name_held_objects(backend, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float):
+    """The hook at the end of :func:`app.perception.scene.perceive_scene` (after targeted grounding):
+    :func:`name_grid` with the learned cue's group probabilities of this image, on maps of another look
+    (:func:`other_look`) no larger than :data:`MAX_PIXELS`; other maps are returned as they are."""
+    rows, cols = image_rgb.shape[:2]
+    if rows * cols > MAX_PIXELS or not other_look(semantic_map, OTHER_LOOK_KEYS):
+        return semantic_map
+    cue = getattr(backend, "cue", None)
+    probs = groups = cell_m = None
+    if cue is not None:
+        probs, cell_m = cue.probabilities(image_rgb, meters_per_pixel)
+        groups = list(cue.model.classes)
+    return name_grid(semantic_map, image_rgb, meters_per_pixel, probs, groups, cell_m)
