@@ -115,24 +115,6 @@ def pieces_of(mask: np.ndarray, meters_per_pixel: float) -> list[tuple[np.ndarra
     return out
 
 
-def regrown(crop: np.ndarray, x0: int, y0: int, free: np.ndarray, meters_per_pixel: float):
-    """The piece given back the rim the opening of :func:`pieces_of` took off (the region's pixels within the
-    opening's radius of it that no other piece has taken, ``free``), as (crop, x0, y0)."""
-    r = int(round(0.5 * NECK_M / meters_per_pixel))
-    if r < 1:
-        return crop, x0, y0
-    rows, cols = free.shape
-    a0, b0 = max(y0 - r, 0), max(x0 - r, 0)
-    a1, b1 = min(y0 + crop.shape[0] + r, rows), min(x0 + crop.shape[1] + r, cols)
-    win = np.zeros((a1 - a0, b1 - b0), np.uint8)
-    win[y0 - a0:y0 - a0 + crop.shape[0], x0 - b0:x0 - b0 + crop.shape[1]] = crop
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-    grown = (cv2.dilate(win, k) > 0) & free[a0:a1, b0:b1]
-    grown[y0 - a0:y0 - a0 + crop.shape[0], x0 - b0:x0 - b0 + crop.shape[1]] |= crop
-    ys, xs = np.nonzero(grown)
-    return grown[ys.min():ys.max() + 1, xs.min():xs.max() + 1], b0 + int(xs.min()), a0 + int(ys.min())
-
-
 def other_look(semantic_map, keys: Sequence[str]) -> bool:
     """Whether the map's cue objects carry one of ``keys`` as their ``cue_route`` mark."""
     return any(o.attributes.get("cue_route") in keys for o in semantic_map.objects)
@@ -164,7 +146,6 @@ def name_grid(semantic_map, image_rgb: np.ndarray | None, meters_per_pixel: floa
             label = piece_class(measure(crop, x0, y0, meters_per_pixel, image, group_maps))
             if label is None:
                 continue
-            crop, x0, y0 = regrown(crop, x0, y0, rest, meters_per_pixel)
             inst = Instance(label, crop, x0, y0, float(obj.score if obj.score is not None else 0.5), source=SOURCE,
                             attributes={k: v for k, v in obj.attributes.items() if isinstance(v, (str, float, int, bool))})
             inst.attributes["named_from"] = obj.id

@@ -41,11 +41,11 @@ def test_a_footprint_in_a_classless_region_is_named_and_phi_is_unchanged():
     after = name_grid(before, image, MPP)
     buildings = [o for o in after.objects if o.label == "building"]
     assert len(buildings) == 1
-    assert buildings[0].bbox == (20.0, 20.0, 44.0, 50.0)
+    assert buildings[0].bbox == (20.0, 20.0, 44.0, 50.0)  # the opening keeps a rectangle's sides
     assert buildings[0].id.startswith("cue_obstacle_1_") and buildings[0].attributes["pretrained_cue"] is True
-    # the strip and the speck stay class-less, and no cell changes
+    # the strip, the speck and the roof's rounded-off corners stay class-less, and no cell changes
     rest = [o for o in after.objects if o.label == "obstacle"]
-    assert len(rest) == 1 and rest[0].bbox[1] >= 120
+    assert len(rest) == 1 and rest[0].bbox == (20.0, 20.0, 160.0, 152.0)
     assert (_cells(after) == _cells(before)).all()
 
 
