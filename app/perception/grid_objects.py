@@ -6,8 +6,10 @@ but names nothing, and an object detection score counts every building, car and 
 the devrender development split most missed objects are of that kind: "missed, held" in
 :mod:`tools.perception.object_failures`). :func:`name_grid` cuts such a region into its connected pieces (in
 metres: a piece is split where it narrows, :data:`NECK_M`), sizes each piece in metres, and names the pieces
-whose size, shape, colour and learned group probabilities fit one class (:func:`piece_class`: a building's
-footprint, a car's or a container's rectangle, a tree crown); the rest stays a class-less ``obstacle``.
+whose size, shape, colour and learned group probabilities fit a class (:func:`piece_class`: a building's
+footprint; cars, containers and crowns were measured and left out, see :data:`SIZES`); the rest stays a
+class-less ``obstacle``. Fragments smaller than their class ever is are dropped when free (targeted finds
+too: neither is in Phi) and pooled into one class-less obstacle when occupied (:func:`without_fragments`).
 
 Every named piece keeps the planning of the region it was cut from (its ``planning`` set to that region's), and
 the pieces and the rest together are exactly the region's pixels: Phi of the map is unchanged, cell for cell,
