@@ -58,7 +58,7 @@ def own_compound(words: list[str]) -> bool:
     ambiguous listed class's word that WordNet lists as one noun ("water table", "jet bridge", "pipe rack", "signal
     box"), or a noun modifier before a head that only *resembles* a listed class (:func:`resembling_head`: "valve
     panel", "trellis post", "fuel dock", "gas plume")."""
-    if len(words) < 2:
+    if len(words) < 2 or used_building(words):  # "patrol hut": a building by its use, not a noun of its own
         return False
     head = words[-1] if words[-1] in AMBIGUOUS_HEADS else next(iter(noun_lemmas(words[-1])), words[-1])
     if head in AMBIGUOUS_HEADS and nouns.lexicalised([words[-2], head]):
@@ -178,8 +178,30 @@ def building_type(key: str) -> bool:
         return True
     if key.replace(" ", "_") in CLASS_PLANNING or SYNONYMS.get(key, "building") != "building":
         return False
-    return " " not in key and nouns.building(key)  # one word; a compound keeps its name ("ranger hut", "field
-    # station": the map may hold it by that name)
+    if " " in key:
+        return used_building(key.split())
+    return nouns.building(key)
+
+
+def used_building(words: list[str]) -> bool:
+    """A building named by its use in a compound (CONVENTIONS.md, session 9: "named by its type or use"): one of the
+    ruling's one-word types after a noun that says what or who it is for ("vet lab", "ranger hut", "patrol hut",
+    "beach huts", "porters' lodge", "elephant house"). Not a compound English lists as one noun of another kind
+    (WordNet: "doll house" is a toy), not after a word that is no noun (a describing word comes off first: "wooden
+    hut" is a hut), and not a type word that also names a machine's part after a machine
+    ("crane cabin", "lift cabin"). Only the ruling's own words: the WordNet kinds of building after a modifier
+    ("pumping station", "vulture aviary") keep their compound, as the banks name them."""
+    if len(words) < 2 or not all(w.isalpha() for w in words):
+        return False
+    head = singular(words[-1])
+    if head not in BUILDING_TYPES or " " in head:
+        return False
+    if nouns.lexicalised([*words[:-1], head]):
+        return nouns.building("_".join([*words[:-1], head]))
+    modifier = words[-2].rstrip("s") if words[-2].endswith("s") and not nouns.is_noun(words[-2]) else words[-2]
+    if not nouns.is_noun(modifier):
+        return False
+    return not (head == "cabin" and nouns.senses(modifier)[:1] == (nouns.ARTIFACT,))
 
 
 #: CONVENTIONS.md (session 9): a small portable thing is ``box`` whatever the task does with it, FOD, rubble, wreckage

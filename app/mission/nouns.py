@@ -22,8 +22,8 @@ from pathlib import Path
 TABLE = Path(__file__).with_name("data") / "nouns.tsv.gz"
 
 #: WordNet's lexicographer file numbers for nouns (the ones asked about here)
-ANIMAL, ARTIFACT, FOOD, GROUP, LOCATION, OBJECT, PERSON, PLANT, SUBSTANCE = (
-    "05", "06", "13", "14", "15", "17", "18", "20", "27")
+ANIMAL, ARTIFACT, FOOD, GROUP, LOCATION, OBJECT, PERSON, PLANT, PROCESS, SUBSTANCE = (
+    "05", "06", "13", "14", "15", "17", "18", "20", "22", "27")
 #: senses that name a concrete thing or place: a modifier in one of these says where or whose the head is
 CONCRETE = frozenset({ANIMAL, ARTIFACT, LOCATION, OBJECT, PERSON, PLANT})
 

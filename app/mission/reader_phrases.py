@@ -24,7 +24,7 @@ from app.mission.lexicon import (
     ORDINALS,
     measures_in_digits,
 )
-from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class
+from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class, used_building
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
@@ -494,6 +494,8 @@ class PhraseReader:
             keep = keep[1:]  # "capsized kayaks", "blocked culverts": a participle says which ones, not what
         if not keep or any(w in V.PREPOSITIONS or w in {"and", "or", "then", "you", "we", "it"} for w in keep):
             return None, False
+        if used_building(keep[-2:]):
+            return "building", True  # "the vet lab": a building by its use (naming.used_building)
         return "_".join(keep), False
 
     def referent(self, pronoun: str) -> str | None:

@@ -80,16 +80,19 @@ SPELLING_ALPHABET = frozenset({
 
 #: heads that name an aspect, a part of the ground or an activity, not a thing: the modifier is the thing
 ASPECT_HEADS = frozenset({
-    "face", "faces", "survey", "surveys", "erosion", "encroachment", "level", "levels", "marking", "markings",
+    "survey", "surveys", "encroachment", "level", "levels", "marking", "markings",
     "model", "overview", "plot", "plots", "inspection", "mapping", "condition", "conditions", "footprint",
-    "extent", "perimeter", "outline", "profile", "health", "status", "height", "heights", "coverage",
+    "extent", "outline", "profile", "health", "status", "height", "heights", "coverage",
 })
 
 
 #: a region around or of a thing: the thing is what it names ("the wind farm exclusion zone", "campsite zones")
 REGION_HEADS = frozenset({"radius", "airspace", "envelope", "grid", "grids", "section", "sections"})
 #: the region words CONVENTIONS.md's session-7 ruling names: dropped after a listed class, else the compound is whole
-RULED_REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "site", "sites", "sector", "sectors"})
+RULED_REGION_HEADS = frozenset({"zone", "zones", "area", "areas", "site", "sites", "sector", "sectors",
+                                # a part or aspect of a thing, by the same rule (session 9: a noun that names a kind
+                                # stays in the compound): "quarry face", "crusher perimeter", "leading edge erosion"
+                                "face", "faces", "perimeter", "erosion"})
 #: what kind of region ("swing radius", "exclusion zone"), before a region head
 REGION_MODIFIERS = frozenset({"exclusion", "safety", "swing", "danger", "hazard", "restricted", "radiation", "blast",
                               "hook", "working", "work", "operating", "no-fly", "nofly", "keep-out", "security"})
@@ -165,7 +168,8 @@ def _unglued(parts: list[str]) -> list[str]:
             parts = parts[:k]
             break
     # an instrument anywhere but as the head ("security camera" is a camera), a number word after the head
-    kept = [p for k, p in enumerate(parts) if not (p in INSTRUMENT_WORDS and (k + 1 < len(parts) or p not in _DEVICES))]
+    kept = [p for k, p in enumerate(parts) if not (p in INSTRUMENT_WORDS and (k + 1 < len(parts) or p not in _DEVICES))
+            or (k == 0 and p in _DEVICES and nouns.is_noun(singular(parts[-1])))]  # "camera housing": a camera's part
     while len(kept) > 1 and (kept[-1] in lexicon.NUMBER_WORDS or kept[-1] in JOB_HEADS):
         kept = kept[:-1]
     kept = kept or parts[-1:]
@@ -643,7 +647,8 @@ def _describing_word_off(cls: str | None) -> tuple[str | None, str | None]:
         return cls, None
     adjective = "ADJ" in classes  # "dry", "worst", "dead"
     participle = classes == {"VERB"} and first.endswith(("ing", "ed")) and nouns.senses(first)[:1] not in (
-        (nouns.ARTIFACT,), (nouns.LOCATION,))  # "leaning", "starting", "parked"; not "mooring" (a made thing)
+        (nouns.ARTIFACT,), (nouns.LOCATION,), (nouns.PROCESS,))  # "leaning", "starting", "parked"; not "mooring"
+    # (a made thing) or "cooling" (a process: a cooling fin is a kind of fin)
     if not (adjective or participle):
         return cls, None  # "log boom", "met mast": a noun the word tables file as a verb
     return "_".join(rest), (None if first in _DEGREE or first.endswith("est") else first)

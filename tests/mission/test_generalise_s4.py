@@ -31,7 +31,7 @@ def test_the_word_class_lexicon_tells_nouns_adjectives_participles_and_adverbs()
     ("pylon_slowly", "pylon"),              # an adverb glued to the name
     ("weather_mast_itself", "weather_mast"),  # a reflexive
     ("culvert_gates_first", "culvert_gate"),  # a sequence adverb; the plural left inside the name
-    ("quarry_face", "quarry"),               # an aspect head: the owner is the thing
+    ("quarry_face", "quarry_face"),          # session 9 ruling: a noun that names a kind stays in the compound (was: quarry)
     ("hedge_encroachment_survey", "vegetation"),
     ("news_helicopter", "news_helicopter"),   # the whole compound (CONVENTIONS.md "Compound nouns", session 6)
     ("water_tower", "water_tower"),           # a lexical compound stays whole

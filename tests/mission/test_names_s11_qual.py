@@ -1,0 +1,44 @@
+"""Session 11 (s11-qual): class names and anchors as a new writer states them. My own sentences, none from a bank."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.config import Settings
+from app.mission import build_interpreter, nouns
+from app.mission.naming import normalise_label, used_building
+from app.mission.tidy import tidy_class
+
+
+def _tasks(text: str) -> dict[str, tuple[str | None, list[str]]]:
+    spec = build_interpreter(Settings()).interpret(text)
+    return {t.kind.value: (t.target_class, sorted(t.qualifiers)) for t in spec.tasks}
+
+
+def test_a_named_individual_is_no_sense_of_the_common_noun():
+    assert nouns.senses("ford")[:1] == (nouns.OBJECT,)  # not "Ford" the carmaker
+    assert _tasks("Drop a warning light to the ford.")["deliver"][0] == "ford"
+    assert _tasks("Drop a thermos to the night warden.")["deliver"][0] == "person"  # a person's noun stays one
+
+
+@pytest.mark.parametrize("words, building", [
+    (["vet", "lab"], True), (["ranger", "hut"], True), (["beach", "huts"], True), (["elephant", "house"], True),
+    (["crane", "cabin"], False), (["pumping", "station"], False), (["doll", "house"], False),
+])
+def test_a_building_named_by_its_use_in_a_compound(words, building):
+    assert used_building(words) is building
+
+
+def test_a_delivery_to_a_building_by_its_use():
+    assert _tasks("Take the spare battery to the survey hut.")["deliver"][0] == "building"
+    assert _tasks("Fetch the swab kit from the store and fly it to the vet lab.")["deliver"][0] == "building"
+    assert normalise_label("ferry office") == "building"
+
+
+@pytest.mark.parametrize("raw, clean", [
+    ("cliff_face", "cliff_face"), ("bund_perimeter", "bund_perimeter"), ("tip_erosion", "tip_erosion"),
+    ("car_park_perimeter", "parking_lot"),  # after a listed class the part word comes off (session 7's region rule)
+    ("camera_housing", "camera_housing"), ("cooling_fins", "cooling_fin"),
+])
+def test_a_part_or_aspect_word_stays_in_the_compound_unless_after_a_listed_class(raw, clean):
+    assert tidy_class(raw) == clean
