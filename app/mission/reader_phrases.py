@@ -40,6 +40,7 @@ from app.mission.wordclass import (
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
 SENTENCE_END = {".", ";", "!", "?"}
+_SAID_WORD = re.compile(WORD_RE.pattern, re.IGNORECASE)  # the words as written: a capital says a name
 STOP = {",", ":"} | SENTENCE_END
 
 
@@ -429,9 +430,11 @@ class PhraseReader:
 
     def words_of(self, sentence: str) -> list[str]:
         out = []
-        for w in WORD_RE.findall(sentence.lower()):
+        for said in _SAID_WORD.findall(sentence):
+            w = said.lower()
             known = w in self.t["vocab"] or not w.isalpha() or len(w) < 4
-            out.append(w if known else _correct(w, self.t["vocab"]))
+            named = out and said[:1].isupper() and said[1:].islower() and out[-1] not in SENTENCE_END  # "Ridgeway"
+            out.append(w if known or named else _correct(w, self.t["vocab"]))
         for k in range(len(out) - 3):  # "bring her the kit from the car": "bring the kit from the car to her"
             if out[k] in DATIVE_VERBS and out[k + 1] in {"her", "him", "them", "us"} and out[k + 2] in DETS:
                 j = k + 2

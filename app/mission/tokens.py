@@ -11,11 +11,14 @@ from functools import lru_cache
 
 from app.domain.ontology import CLASS_PLANNING, SYNONYMS
 from app.domain.tasks import TaskKind
-from app.mission import lexicon
+from app.mission import lexicon, nouns
 from app.mission.lexicon import ORDINAL_NAMES
 from app.mission.phrases import MEASURE_WORDS
 from app.mission.uav_phrases import UAVPhrase
 from app.mission.wordclass import verb_inflections
+
+#: tokens after which a capitalised word opens a sentence rather than naming something
+_SENTENCE_ENDS = frozenset({".", "!", "?", ":", ";", "\n"})
 
 _NUM = r"-?\d+(?:\.\d+)?"
 POSITION_RE = re.compile(
@@ -123,7 +126,7 @@ def _correct(word: str, extra: frozenset[str]) -> str:
         return word
     vocabulary = base_vocabulary() | extra
     english = english_words()
-    if word in english:
+    if word in english or (len(word) > 4 and nouns.is_noun(word)):  # WordNet's nouns are words too ("groyne")
         return _rare_variant(word, vocabulary) or word
     if word.endswith("s") and max(_frequency(word[:-1]), _frequency(word[:-2]) if word.endswith("es") else 0) >= 1000:
         return word  # the plural of a common English word ('tyres')
@@ -149,5 +152,7 @@ def tokenize(text: str, extra_vocabulary: frozenset[str] = frozenset()) -> list[
         word = orig.lower().replace("\u2019", "'")
         if word in {"(", ")"}:
             word = ","
-        toks.append(Tok(_correct(word, extra_vocabulary), orig))
+        named = orig[:1].isupper() and orig[1:].islower() and toks and toks[-1].word not in _SENTENCE_ENDS
+        toks.append(Tok(word if named else _correct(word, extra_vocabulary), orig))  # a name inside a sentence
+        # ("the Ridgeway path", "Crewe North junction") is no misspelt word
     return toks

@@ -42,3 +42,12 @@ def test_a_delivery_to_a_building_by_its_use():
 ])
 def test_a_part_or_aspect_word_stays_in_the_compound_unless_after_a_listed_class(raw, clean):
     assert tidy_class(raw) == clean
+
+
+def test_a_name_inside_a_sentence_and_a_wordnet_noun_are_no_typos():
+    from app.mission.tokens import _correct, tokenize
+
+    assert _correct("groyne", frozenset()) == "groyne"  # WordNet's noun, not a misspelt "gone"
+    assert _correct("camra", frozenset()) == "camera"  # a typo is still mended
+    words = [t.word for t in tokenize("Fly along the Ridgeway path. Camra on.")]
+    assert "ridgeway" in words and "camera" in words  # a capital inside a sentence says a name; at its start not
