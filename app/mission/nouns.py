@@ -30,10 +30,11 @@ CONCRETE = frozenset({ANIMAL, ARTIFACT, LOCATION, OBJECT, PERSON, PLANT})
 
 @lru_cache(maxsize=1)
 def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str], dict[str, str],
-                      dict[str, frozenset[str]], frozenset[str]]:
+                      dict[str, frozenset[str]], frozenset[str], frozenset[str]]:
     rows: dict[str, tuple[str, ...]] = {}
     places: set[str] = set()
     buildings: set[str] = set()
+    names: set[str] = set()
     kinds: dict[str, str] = {}
     first_listed: dict[str, str] = {}
     any_listed: dict[str, frozenset[str]] = {}
@@ -45,13 +46,15 @@ def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str]
                 places.add(lemma)
             if "b" in flags:
                 buildings.add(lemma)
+            if "n" in flags:
+                names.add(lemma)
             if kind:
                 kinds[lemma] = kind
             if first:
                 first_listed[lemma] = first
             if listed:
                 any_listed[lemma] = frozenset(listed.split(","))
-    return rows, frozenset(places), kinds, first_listed, any_listed, frozenset(buildings)
+    return rows, frozenset(places), kinds, first_listed, any_listed, frozenset(buildings), frozenset(names)
 
 
 def _key(lemma: str) -> str:
@@ -81,8 +84,15 @@ def is_noun(lemma: str) -> bool:
 
 
 def lexicalised(words: list[str] | tuple[str, ...]) -> bool:
-    """True when WordNet lists the words as one noun ("water main", "jet bridge"), or written closed ("streetlight")."""
-    return len(words) > 1 and (is_noun("_".join(words)) or is_noun("".join(words)))
+    """True when WordNet lists the words as one noun ("water main", "jet bridge"), or written closed ("streetlight");
+    not a proper name (:func:`named`: "Beacon Hill" is a hill with a name)."""
+    return len(words) > 1 and ((is_noun("_".join(words)) and not named("_".join(words))) or is_noun("".join(words)))
+
+
+def named(lemma: str) -> bool:
+    """True when every WordNet sense of the noun is one named individual (a proper name: "Beacon Hill", "Lake
+    Tahoe"), none a kind of thing."""
+    return _key(lemma) in _table()[6]
 
 
 def concrete(word: str) -> bool:

@@ -343,6 +343,10 @@ def _chained_places(task: TaskSpec) -> TaskSpec:
     return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
 
 
+#: between the words of an anchor as read, the words of a name a reader left out ("Crewe North junction")
+_NAME_GAP = r"[\s\-]+(?:(?-i:[A-Z][a-z]*)[\s\-]+)*"
+
+
 def _clean_anchor(qualifier: str, text: str) -> str | None:
     """An anchor as the ruling names it: stray words after its noun off ("seafront_until_sunset"), a name off its
     common noun ("Elm Park care home" ``care_home``), a compound whose tail is a listed class's own words that class
@@ -354,12 +358,19 @@ def _clean_anchor(qualifier: str, text: str) -> str | None:
     if "_".join(words) in _NOT_PLACES:
         return None
     if len(words) > 1 and not nouns.lexicalised(words):  # "the Ferris wheel": one noun, no name
-        said = re.search(r"\b" + r"[\s\-]+".join(re.escape(w) + r"\w*" for w in words) + r"\b", text, re.IGNORECASE)
+        said = re.search(r"\b" + _NAME_GAP.join(re.escape(w) + r"\w*" for w in words) + r"\b", text, re.IGNORECASE)
         if said:
             written = re.split(r"[\s\-]+", said.group(0))
             capitals = next((k for k, w in enumerate(written) if not w[:1].isupper()), len(written))
             if 0 < capitals < len(written) and said.start() > 0:
-                words = words[capitals:]  # the name's words before the common noun
+                words = [w.lower() for w in written[capitals:]]  # the name's words before the common noun
+                words[-1] = singular(words[-1])  # ("Crewe North junction": a word of the name the reader dropped)
+            elif capitals == len(written) and said.start() > 0 and not said.group(0).isupper() and (
+                    nouns.is_noun(singular(words[-1]))) and not text[:said.start()].rstrip().endswith((".", "!", "?")):
+                words = words[-1:]  # "on Beacon Hill", "at North Harbour": the common noun the name ends in
+    elif len(words) == 1 and not nouns.is_noun(words[0]) and not word_classes(words[0]) and re.search(
+            rf"(?<![.!?]\s)(?<!^)\b(?-i:[A-Z]){re.escape(words[0][1:])}\b", text, re.IGNORECASE):
+        return None  # "the level crossing at Fenby": a bare name is no anchor (as a bare code or number)
     joined = "_".join(words)
     listed = tidy_class(joined)
     if len(words) > 1 and listed != joined and listed in CLASS_PLANNING and any(
@@ -424,12 +435,39 @@ def _between_places(task: TaskSpec) -> TaskSpec:
     return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
 
 
+#: a part of a place named before it: "at the bottom of the pit", "at the far end of the runway", "on the edge of the
+#: quarry". The place is the anchor (the session-9 banks: ``in:pit``, ``in:runway``); a base stays its own ("X of Y
+#: names X": "near the base of turbine 4" is ``near:base``)
+_PART_OF_PLACE = re.compile(r"\b(?P<prep>" + _PREPOSITIONS + r")\s+the\s+(?:(?:far|very|near|northern|southern|"
+                            r"eastern|western|north|south|east|west|upper|lower)\s+)?(?P<part>bottom|end|top|foot|edge|"
+                            r"side|middle|centre|center)\s+of\s+(?:" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)", re.IGNORECASE)
+
+
+def _parts_of_places(task: TaskSpec) -> TaskSpec:
+    """"at the bottom of the pit" ``in:pit`` (not ``in:bottom``), "at the end of D pontoon" ``in:pontoon``: the place
+    whose part the words name is the anchor, in place of the part a reader took, or added when the task has no
+    anchor of it ("on top of the module" is the ruling's own "on top of", not a part)."""
+    qualifiers = list(task.qualifiers)
+    for m in _PART_OF_PLACE.finditer(task.source or ""):
+        anchor = _anchor(_place_words(_WORD.findall(m.group("rest"))))
+        if not anchor or anchor in _NOT_PLACES or not nouns.is_noun(anchor.split("_")[-1]):
+            continue
+        rel, part = _REL[m.group("prep").lower()], m.group("part").lower()
+        took = [q for q in qualifiers if q.partition(":")[0] in _SPATIAL_RELATIONS and q.partition(":")[2] == part]
+        if took:
+            qualifiers = [f"{q.partition(':')[0]}:{anchor}" if q in took else q for q in qualifiers]
+        elif not any(q.partition(":")[2].split("_")[-1] == anchor.split("_")[-1] for q in qualifiers):
+            qualifiers.append(f"{rel}:{anchor}")
+    qualifiers = list(dict.fromkeys(qualifiers))
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring), its classes without materials or states."""
     spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
-    tasks = [_between_places(_chained_places(_states_after(t))) for t in tasks]
+    tasks = [_parts_of_places(_between_places(_chained_places(_states_after(t)))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
     return _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)

@@ -51,3 +51,20 @@ def test_a_name_inside_a_sentence_and_a_wordnet_noun_are_no_typos():
     assert _correct("camra", frozenset()) == "camera"  # a typo is still mended
     words = [t.word for t in tokenize("Fly along the Ridgeway path. Camra on.")]
     assert "ridgeway" in words and "camera" in words  # a capital inside a sentence says a name; at its start not
+
+
+@pytest.mark.parametrize("text, kind, qualifier", [
+    ("Photograph the sheep at the bottom of the gully.", "photograph", "at:gully"),
+    ("Drop the flask to the walkers at the far end of the causeway.", "deliver", "at:causeway"),
+    ("Inspect the mast on Windy Knoll.", "inspect", "on:knoll"),  # a named place: the common noun it ends in
+    ("Inspect the signal at Hexley West junction.", "inspect", "at:junction"),
+    ("Inspect the lamp at the base of the mast.", "inspect", "at:base"),  # "X of Y names X": a base stays
+])
+def test_the_place_a_part_or_a_name_belongs_to_is_the_anchor(text, kind, qualifier):
+    assert qualifier in _tasks(text)[kind][1]
+
+
+def test_a_bare_name_is_no_anchor_and_a_proper_name_no_compound():
+    assert _tasks("Photograph the footbridge at Wexcombe, 20 m off.")["photograph"][1] == []
+    assert nouns.named("beacon hill") and not nouns.lexicalised(["beacon", "hill"])
+    assert nouns.lexicalised(["water", "main"])

@@ -11,7 +11,8 @@ lexicographer files of its senses, most frequent sense first (a named individual
 left out unless the lemma has no other), as two-digit numbers without separators
 (``05`` noun.animal, ``06`` noun.artifact, ``15`` noun.location, ``18`` noun.person, ...), a tab, and ``p`` when
 its most frequent sense is a built place something stands in or on: a hyponym of building.n.01, room.n.01
-or facility.n.01, then ``b`` when it is a hyponym of building.n.01 itself, a tab, the class of :data:`KINDS` its most frequent sense falls under, a tab, the class of
+or facility.n.01, then ``b`` when it is a hyponym of building.n.01 itself, then ``n`` when every sense is a named individual (a
+proper name: "Beacon Hill"), a tab, the class of :data:`KINDS` its most frequent sense falls under, a tab, the class of
 :data:`LISTED_KINDS` its most frequent sense falls under, a tab, and those any of its senses falls under (comma
 separated). Lemmas with digits are left out.
 """
@@ -77,7 +78,8 @@ def build(wordnet: Path, out: Path) -> int:
         kinds_of = [o for o in offsets if o not in instances] or offsets  # a named individual ("Ford", "Lodge")
         files = list(dict.fromkeys(lexfile[o] for o in kinds_of))  # is no sense of the common noun, unless the only one
         building = offsets[0] != BUILDING and BUILDING in above(offsets[0], set())
-        place = ("p" if is_place(offsets[0], set()) else "") + ("b" if building else "")
+        place = ("p" if is_place(offsets[0], set()) else "") + ("b" if building else "") + (
+            "n" if all(o in instances for o in offsets) else "")  # only named individuals: "Beacon Hill", "Ford"
         kinds = [o for o in offsets if o not in instances][:1]
         kind = next((k for o in kinds for h in [above(o, set())] for k, top in KINDS.items() if top in h), "")
         # the listed class the most frequent sense is a kind of, and those any sense is (a synset is not its own
