@@ -462,12 +462,39 @@ def _parts_of_places(task: TaskSpec) -> TaskSpec:
     return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
 
 
+#: "sweep round the transformers", "search around the valve house": around a thing is near it (CONVENTIONS.md,
+#: session 9: ``near:`` for "around / round (a thing)"), though "scan X for Y" reads X as the place searched
+_AROUND = re.compile(r"\b(?:a)?round\s+(?:" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)", re.IGNORECASE)
+
+
+def _around_places(task: TaskSpec) -> TaskSpec:
+    """A place the words put the task *around* is ``near:`` it: an ``in:`` / ``at:`` a reader gave it becomes
+    ``near:``; the place is added when the task lacks it and it is no object of the task ("the water around the
+    slipway": ``in:water`` stays, ``near:slipway`` joins it)."""
+    qualifiers = list(task.qualifiers)
+    for m in _AROUND.finditer(task.source or ""):
+        anchor = _anchor(_place_words(_WORD.findall(m.group("rest"))))
+        last = anchor.split("_")[-1] if anchor else ""
+        if not anchor or anchor in _NOT_PLACES or not ("NOUN" in word_classes(last) or nouns.is_noun(last)) or (
+                nouns.senses(last)[:1] == (_TIME,)):
+            continue  # "around noon", "all year round"
+        head = anchor.split("_")[-1]
+        same = [q for q in qualifiers if q.partition(":")[0] in _SPATIAL_RELATIONS and (
+            q.partition(":")[2].split("_")[-1] == head or normalise_label(q.partition(":")[2]) == normalise_label(anchor))]
+        if same:
+            qualifiers = [f"near:{q.partition(':')[2]}" if q in same else q for q in qualifiers]
+        elif task.target_class not in (anchor, normalise_label(anchor)) and head != _head_said(task):
+            qualifiers.append(f"near:{anchor}")
+    qualifiers = list(dict.fromkeys(qualifiers))
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring), its classes without materials or states."""
     spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
-    tasks = [_parts_of_places(_between_places(_chained_places(_states_after(t)))) for t in tasks]
+    tasks = [_around_places(_parts_of_places(_between_places(_chained_places(_states_after(t))))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
     return _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)

@@ -68,3 +68,9 @@ def test_a_bare_name_is_no_anchor_and_a_proper_name_no_compound():
     assert _tasks("Photograph the footbridge at Wexcombe, 20 m off.")["photograph"][1] == []
     assert nouns.named("beacon hill") and not nouns.lexicalised(["beacon", "hill"])
     assert nouns.lexicalised(["water", "main"])
+
+
+def test_around_a_thing_is_near_it():
+    assert _tasks("Sweep round the generators for hot spots with the IR camera.")["scan"][1] == ["near:generator"]
+    assert _tasks("Scan the lake around the boathouse for swimmers.")["scan"][1] == ["in:lake", "near:boathouse"]
+    assert _tasks("Patrol the fence all year round.")["patrol"][1] == []
