@@ -489,11 +489,30 @@ def _around_places(task: TaskSpec) -> TaskSpec:
     return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
 
 
+def _numbered_object(task: TaskSpec) -> TaskSpec:
+    """CONVENTIONS.md (session 9): "turbine 7" is ``turbine``, a numbered thing or place the noun alone; only a range
+    ("turbines 3-6" ``index:3-6``) or an ordinal ("the third row" ``index:3``) selects. A reader's ``index:7`` for a
+    number written after a noun ("transformer 2", "block valve 9") goes; one an ordinal word gave stays."""
+    single = [q for q in task.qualifiers if re.fullmatch(r"index:[a-z]{0,2}-?\d+[a-z]?", q)]
+    if not single:
+        return task
+    words = (task.source or "").lower()
+    said = re.findall(r"[a-z]+", words)
+    ordinal = {q for q in single if q.partition(":")[2].isdigit() and lexicon.ORDINAL_NAMES.get(
+        int(q.partition(":")[2])) in said}
+    drop = {q for q in single if q not in ordinal and re.search(
+        r"\b[a-z]{2,}\s+(?:no\.?\s*|#)?" + re.escape(q.partition(":")[2]) + r"\b", words)}
+    if not drop:
+        return task
+    return task.model_copy(update={"qualifiers": [q for q in task.qualifiers if q not in drop]})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring), its classes without materials or states."""
     spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
+    tasks = [_numbered_object(t) for t in tasks]
     tasks = [_around_places(_parts_of_places(_between_places(_chained_places(_states_after(t))))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})

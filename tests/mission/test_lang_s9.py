@@ -12,9 +12,10 @@ def _strict(text: str) -> list[tuple[str, str | None, list[str], int | None]]:
 
 
 @pytest.mark.parametrize(("text", "task"), [
-    ("Inspect compartment 3.", ("inspect", "compartment", ["index:3"], None)),
-    ("Photograph generator 12 and come back.", ("photograph", "generator", ["index:12"], None)),
-    ("Check pylon P14.", ("inspect", "pylon", ["index:p14"], None)),
+    # session 9 ruling ("turbine 7" is turbine; only a range or an ordinal selects): the number adds no index
+    ("Inspect compartment 3.", ("inspect", "compartment", [], None)),
+    ("Photograph generator 12 and come back.", ("photograph", "generator", [], None)),
+    ("Check pylon P14.", ("inspect", "pylon", [], None)),
     ("Inspect hatches 3 to 5.", ("inspect", "hatch", ["index:3-5"], None)),
 ])
 def test_an_unlisted_noun_with_its_number_is_that_class_selected_by_the_number(text, task) -> None:

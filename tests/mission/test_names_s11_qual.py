@@ -74,3 +74,9 @@ def test_around_a_thing_is_near_it():
     assert _tasks("Sweep round the generators for hot spots with the IR camera.")["scan"][1] == ["near:generator"]
     assert _tasks("Scan the lake around the boathouse for swimmers.")["scan"][1] == ["in:lake", "near:boathouse"]
     assert _tasks("Patrol the fence all year round.")["patrol"][1] == []
+
+
+def test_a_number_after_a_noun_names_the_thing_and_selects_nothing():
+    assert _tasks("Inspect pump 3 with the zoom lens.")["inspect"][1] == []
+    assert "index:3" in _tasks("Photograph the third row of vines.")["photograph"][1]  # an ordinal selects
+    assert "index:3-6" in _tasks("Inspect towers 3 to 6.")["inspect"][1]  # and so does a range
