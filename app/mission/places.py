@@ -24,9 +24,9 @@ from app.domain.ontology import CLASS_PLANNING
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
-from app.mission.naming import is_plural, material_or_state_off, normalise_label, ruled_class, singular
+from app.mission.naming import GROUPS, is_plural, material_or_state_off, normalise_label, ruled_class, singular
 from app.mission.tidy import IMPLIED_QUALIFIERS, PLACE_ADJECTIVES, _named_places, tidy_class
-from app.mission.wordclass import word_classes
+from app.mission.wordclass import verb_lemmas, verb_participle, word_classes
 
 _SPATIAL_RELATIONS = ("in", "near", "on", "at")
 _TIME = "28"  # WordNet's noun.time file: "at dawn", "by nightfall" say when
@@ -306,11 +306,86 @@ def _states_after(task: TaskSpec) -> TaskSpec:
     words = [w.lower() for w in _WORD.findall(task.source)]
     found = []
     for k in _mentions(task, words):
-        if k + 2 < len(words) and words[k + 1] in lexicon.QUALIFIER_WORDS and (words[k + 2],) in lexicon.SPATIAL:
+        if k + 2 < len(words) and words[k + 1] in lexicon.QUALIFIER_WORDS and any(
+                tuple(words[k + 2:k + 2 + len(p)]) == p for p in lexicon.SPATIAL):  # "waiting next to the breakwater"
             found.append(lexicon.QUALIFIER_WORDS[words[k + 1]])
     implied = IMPLIED_QUALIFIERS.get(task.target_class, frozenset())  # "the fires burning near the cabins"
     new = [q for q in dict.fromkeys(found) if q not in task.qualifiers and q not in implied]
     return task.model_copy(update={"qualifiers": [*task.qualifiers, *new]}) if new else task
+
+
+#: describing words the session-9 ruling says are no qualifier (size, age, importance, quantity), and words that place a
+#: thing among others or say how it is counted ("the surrounding fields", "the nearest hydrant", "a spare radio")
+NOT_STATES = frozenset({
+    "big", "small", "large", "little", "tiny", "huge", "massive", "tall", "short", "long", "high", "low", "wide",
+    "narrow", "deep", "shallow", "heavy", "light", "old", "young", "ancient", "main", "major", "minor", "key",
+    "important", "primary", "principal", "whole", "entire", "full", "single", "double", "individual", "extra",
+    "additional", "further", "certain", "usual", "regular", "general", "common", "public", "local", "central",
+    "spare", "quick", "possible", "potential", "actual", "real", "same", "nearest", "closest", "nearby", "far",
+    "adjacent", "surrounding", "neighbouring", "neighboring", "adjoining", "following", "upper", "lower", "inner",
+    "outer", "lone", "only", "first", "last", "next", "previous", "latest", "various", "overall",
+    "underground", "overhead", "outdoor", "indoor", "external", "internal", "front", "rear", "back", "top", "bottom",
+    "upstream", "downstream", "uphill", "downhill", "inland", "offshore", "onshore", "coastal", "seaward", "landward",
+    # materials (the ruling: "material (steel, glass, bronze)")
+    "wooden", "timber", "metal", "metallic", "plastic", "concrete", "brick", "stone", "iron", "steel", "glass",
+    "bronze", "copper", "aluminium", "aluminum", "rubber", "wire", "canvas",
+})
+
+
+def _stated_state(word: str, task: TaskSpec, head: str) -> bool:
+    """A word right before the task's noun that says which of them (CONVENTIONS.md, session 9: "a state or condition
+    that says which objects is a bare-word qualifier ... as written"): a participle ("drifting", "struggling", "split")
+    or an adjective English does not also use as a noun ("dead", "sunken", "rusty"), not one of :data:`NOT_STATES`,
+    a place or map word, a word of the class's own name, or the first word of a compound English lists ("running
+    track")."""
+    if not word.isalpha() or word in NOT_STATES or word in PLACE_ADJECTIVES or word in lexicon.MAP_ADJECTIVES or (
+            word in lexicon.DETERMINERS or word in lexicon.NUMBER_WORDS or word in lexicon.ORDINALS):
+        return False
+    if word in (task.target_class or "").split("_") or word in (task.name or "").split("_") or nouns.lexicalised(
+            [word, head]) or word.endswith("est"):
+        return False
+    classes = word_classes(word)
+    if verb_participle(word) and word.endswith("ing"):  # "the drifting kayak", "the struggling swimmer": what a
+        # person, animal, boat or vehicle is doing; before a made thing or a group it says what it is for ("tagging
+        # kit", "shelving rack", "pumping crew")
+        return "NOUN" not in classes and task.target_class in ("person", "animal", "boat", "vehicle") and (
+            singular(head) not in GROUPS)
+    if verb_participle(word):
+        return "ADJ" in classes or "NOUN" not in classes  # "split", "blown"; not "building", "housing"
+    return classes == {"ADJ"} or classes == {"ADJ", "ADV"}  # "sunken", "rusty", "dead"
+
+
+def _states_before(task: TaskSpec) -> TaskSpec:
+    """A state written before the task's noun that the readers dropped with the describing words ("the drifting kayak",
+    "any sunken graves", "the rusty plates"): the bare word (ruling)."""
+    if not task.source or not task.target_class or task.target_class in CLASS_PLANNING and task.kind in (
+            TaskKind.suppress, TaskKind.collect_water):
+        return task
+    words = [w.lower() for w in _WORD.findall(task.source)]
+    found = []
+    for k in _mentions(task, words):
+        if k and _stated_state(words[k - 1], task, words[k]):
+            found.append(words[k - 1])
+    implied = IMPLIED_QUALIFIERS.get(task.target_class, frozenset())
+    new = [lexicon.QUALIFIER_WORDS.get(q, q) for q in dict.fromkeys(found)]
+    new = [q for q in new if q not in task.qualifiers and q not in implied]
+    kept = [q for q in task.qualifiers if not _names_a_thing(q)]
+    return task.model_copy(update={"qualifiers": [*kept, *new]}) if new or kept != task.qualifiers else task
+
+
+#: WordNet's files of a noun that names a thing or stuff (a noun modifier, not a state): "seed bag", "feed tanks"
+_THING_FILES = frozenset({nouns.ANIMAL, nouns.ARTIFACT, nouns.FOOD, nouns.OBJECT, nouns.PLANT, nouns.SUBSTANCE})
+
+
+def _names_a_thing(qualifier: str) -> bool:
+    """A bare qualifier that is a noun modifier a reader took for a filter ("the seed bag" ``seed``, "the feed tanks"
+    ``feed``, "spares crate" ``spares``): no state of the ruling's, no participle, and a noun whose commonest WordNet
+    sense is a thing or stuff."""
+    if ":" in qualifier or not qualifier.isalpha() or qualifier in lexicon.QUALIFIER_WORDS or (
+            qualifier in lexicon.RULED_STATES or (verb_participle(qualifier) and qualifier not in verb_lemmas(qualifier))):
+        return False  # ("feed" is a verb of its own, not the past of "fee")
+    return any(nouns.senses(w)[:1] and nouns.senses(w)[0] in _THING_FILES for w in dict.fromkeys(
+        (qualifier, singular(qualifier))))
 
 
 def _chained_places(task: TaskSpec) -> TaskSpec:
@@ -512,7 +587,7 @@ def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
-    tasks = [_numbered_object(t) for t in tasks]
+    tasks = [_states_before(_numbered_object(t)) for t in tasks]
     tasks = [_around_places(_parts_of_places(_between_places(_chained_places(_states_after(t))))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})

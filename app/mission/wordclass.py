@@ -96,3 +96,16 @@ def verb_form_set(phrase: str) -> set[str]:
     """Every inflection of a verb phrase's head, the rest of the phrase kept ('collect water' -> collects water, ...)."""
     head, _, rest = phrase.partition(" ")
     return {f"{form} {rest}".strip() for forms in verb_inflections(head).values() for form in forms}
+
+
+@lru_cache(maxsize=4096)
+def verb_participle(word: str) -> bool:
+    """Whether ``word`` is a verb's participle in lemminflect's tables: its -ing form or its past participle
+    ('drifting', 'sunken' is no verb form but 'split', 'blown', 'lost', 'capsized' are)."""
+    from lemminflect import getAllInflections
+
+    for lemma in verb_lemmas(word):
+        tags = getAllInflections(lemma, upos="VERB")
+        if word in tags.get("VBG", ()) or word in tags.get("VBN", ()):
+            return True
+    return False

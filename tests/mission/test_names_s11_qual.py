@@ -80,3 +80,24 @@ def test_a_number_after_a_noun_names_the_thing_and_selects_nothing():
     assert _tasks("Inspect pump 3 with the zoom lens.")["inspect"][1] == []
     assert "index:3" in _tasks("Photograph the third row of vines.")["photograph"][1]  # an ordinal selects
     assert "index:3-6" in _tasks("Inspect towers 3 to 6.")["inspect"][1]  # and so does a range
+
+
+@pytest.mark.parametrize("text, kind, state", [
+    ("Drop a float to the struggling paddler by the weir.", "deliver", "struggling"),
+    ("Find the drifting dinghy in the estuary.", "scan", "drifting"),
+    ("Photograph any rusty bollards on the quay.", "photograph", "rusty"),
+    ("Inspect the sunken kerbs on the ramp.", "inspect", "sunken"),
+    ("Deliver the flask to the barge waiting next to the lock.", "deliver", "waiting"),  # after the noun
+])
+def test_a_state_written_with_the_noun_is_a_qualifier(text, kind, state):
+    assert state in _tasks(text)[kind][1]
+
+
+@pytest.mark.parametrize("text, kind, word", [
+    ("Pick up the tagging kit from the barn.", "pickup", "tagging"),  # what the kit is for
+    ("Photograph the wooden poles on the lane.", "photograph", "wooden"),  # a material
+    ("Inspect the feed tanks by the shed.", "inspect", "feed"),  # a noun modifier
+    ("Photograph the big crane.", "photograph", "big"),  # a size
+])
+def test_what_says_no_state_is_no_qualifier(text, kind, word):
+    assert word not in _tasks(text)[kind][1]
