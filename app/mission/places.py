@@ -325,6 +325,7 @@ NOT_STATES = frozenset({
     "adjacent", "surrounding", "neighbouring", "neighboring", "adjoining", "following", "upper", "lower", "inner",
     "outer", "lone", "only", "first", "last", "next", "previous", "latest", "various", "overall",
     "underground", "overhead", "outdoor", "indoor", "external", "internal", "front", "rear", "back", "top", "bottom",
+    "worst", "best", "worse", "better", "least", "most", "very",
     "upstream", "downstream", "uphill", "downhill", "inland", "offshore", "onshore", "coastal", "seaward", "landward",
     # materials (the ruling: "material (steel, glass, bronze)")
     "wooden", "timber", "metal", "metallic", "plastic", "concrete", "brick", "stone", "iron", "steel", "glass",
