@@ -583,6 +583,69 @@ def _numbered_object(task: TaskSpec) -> TaskSpec:
     return task.model_copy(update={"qualifiers": [q for q in task.qualifiers if q not in drop]})
 
 
+_SEARCH_FOR_PRONOUN = re.compile(r"\b(?:search|sweep|scan|comb|check|look|hunt)\w*\b[^.;!?]*?\bfor\s+(?P<pro>it|her|him)\b",
+                                 re.IGNORECASE)
+_INTRODUCED = re.compile(r"\b(?:a|an|one\s+of\s+the|their|his|her|its|our|my|some)\s+(?P<np>[a-z][a-z\-]*(?:\s+[a-z][a-z\-]*)?)",
+                         re.IGNORECASE)
+
+
+def _referent_class(context: str, pronoun: str) -> str | None:
+    """The class of the thing a context sentence introduced ("A drone has been sighted ...", "a fox has got into the
+    shed", "one of the heifers got through"), which "search X for it / her" then seeks: the first noun introduced
+    with an article or a possessive that can be what the pronoun is (it: a made thing or an animal; her, him: a
+    person or an animal), never a place."""
+    for m in _INTRODUCED.finditer(context):
+        words = m.group("np").lower().split()
+        for np in ([words[-1]] if len(words) == 1 else [" ".join(words), words[0]]):
+            head = singular(np.split()[-1])
+            senses = nouns.senses(head)[:3]
+            if not senses or nouns.place(head) or senses[0] == nouns.LOCATION:
+                continue
+            wanted = (nouns.ARTIFACT, nouns.ANIMAL) if pronoun == "it" else (nouns.PERSON, nouns.ANIMAL)
+            kind = nouns.kind_of(head)
+            if not set(senses) & set(wanted) and kind not in ("animal", "person"):
+                continue
+            if pronoun == "it" and kind == "person":
+                continue
+            listed = normalise_label(head)
+            cls = listed if listed in CLASS_PLANNING else (
+                tidy_class(normalise_label(" ".join([*np.split()[:-1], head]))) or head)  # "survey drone": a uav
+            return ruled_class(cls.replace("_", " ")) or cls
+    return None
+
+
+def _searched_for_what_came_before(spec: MissionSpec, text: str) -> MissionSpec:
+    """"A drone has been sighted near the terminal. Search the grass north of it for it": the search is for the thing
+    the sentence before introduced (CONVENTIONS.md, session 7: "scan X for Y" is ``scan:Y``), where the readers took
+    the place or a wrong referent; a visit of the same class after it ("if you find it, stay with it") follows."""
+    tasks = list(spec.tasks)
+    for k, task in enumerate(tasks):
+        if task.kind is not TaskKind.scan or not task.source:
+            continue
+        at = text.lower().find(task.source.lower()[:40])
+        if at <= 0:
+            continue
+        sentence = text[at:]
+        sentence = sentence[: m.start()] if (m := _SENTENCE_END.search(sentence)) else sentence
+        sought = _SEARCH_FOR_PRONOUN.search(sentence)
+        if sought is None:
+            continue
+        new = _referent_class(text[:at], sought.group("pro").lower())
+        old = task.target_class
+        if not new or new == old:
+            continue
+        qualifiers = list(task.qualifiers)
+        if old and not _spatial(task) and old not in ("person", "animal"):
+            qualifiers.append(f"in:{old}")  # the place searched ("search the shed for it")
+        tasks[k] = task.model_copy(update={"target_class": new, "qualifiers": qualifiers, "capabilities": list(
+            infer_capabilities(task.kind, new)) if sorted(task.capabilities) == sorted(infer_capabilities(task.kind, old))
+            else task.capabilities})
+        for j in range(k + 1, len(tasks)):
+            if tasks[j].kind is TaskKind.visit and tasks[j].target_class == old:
+                tasks[j] = tasks[j].model_copy(update={"target_class": new})
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring), its classes without materials or states."""
     spec = _classes_without_materials(spec)
@@ -592,4 +655,5 @@ def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     tasks = [_around_places(_parts_of_places(_between_places(_chained_places(_states_after(t))))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
-    return _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)
+    spec = _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)
+    return _searched_for_what_came_before(spec, text)

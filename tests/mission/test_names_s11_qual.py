@@ -101,3 +101,10 @@ def test_a_state_written_with_the_noun_is_a_qualifier(text, kind, state):
 ])
 def test_what_says_no_state_is_no_qualifier(text, kind, word):
     assert word not in _tasks(text)[kind][1]
+
+
+def test_a_search_for_it_seeks_what_the_sentence_before_introduced():
+    tasks = _tasks("A kite has come down near the chapel. Search the lawn by the chapel for it, and if you find it, "
+                   "hover over it.")
+    assert tasks["scan"][0] == "kite" and tasks["visit"][0] == "kite"
+    assert _tasks("A badger got into the boiler room. Search the boiler room for it.")["scan"][0] == "animal"
