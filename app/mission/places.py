@@ -646,12 +646,47 @@ def _searched_for_what_came_before(spec: MissionSpec, text: str) -> MissionSpec:
     return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
 
 
+_RECIPIENT = re.compile(r"\bto\s+(?:the\s+|a\s+|an\s+)?(?:(?P<mod>[a-z]+)\s+)?(?P<noun>[a-z]+)\b(?:\s+(?P<after>[a-z0-9]+))?",
+                        re.IGNORECASE)
+#: a state only a thing has: "the sprayer parked at the gate"
+_THING_STATES = frozenset({"parked", "moored", "berthed", "docked", "installed", "mounted", "fitted"})
+
+
+def _thing_recipient(task: TaskSpec) -> TaskSpec:
+    """A delivery read as to a person because WordNet's first sense of the destination's noun is one ("sprayer",
+    "monitor", "ward"), where the words say it is a thing or a place the noun also names: a number or code after it
+    ("to ward 6"), a state only a thing has ("the sprayer parked at the north gate"), or a modifier naming stuff
+    before it ("the dust monitor"). The class is the noun as said."""
+    if task.kind is not TaskKind.deliver or task.target_class != "person" or not task.source:
+        return task
+    found = list(_RECIPIENT.finditer(task.source))
+    if not found:
+        return task
+    m = found[-1]
+    noun, mod, after = singular(m.group("noun").lower()), (m.group("mod") or "").lower(), (m.group("after") or "").lower()
+    if mod and not nouns.is_noun(noun):  # "to the sprayer parked at ...": the noun is the word before
+        noun, mod, after = singular(mod), "", m.group("noun").lower()
+    senses = nouns.senses(noun)
+    if not senses or senses[0] != nouns.PERSON or not {nouns.ARTIFACT, nouns.LOCATION} & set(senses):
+        return task
+    numbered = bool(re.fullmatch(r"[a-z]{0,2}\d+[a-z]?", after))
+    stuff = bool(mod) and nouns.senses(mod)[:1] == (nouns.SUBSTANCE,) and not noun.endswith("er")  # not an agent
+    # noun, which names someone after what they work with ("steel fixer", "gas fitter")
+    if not (numbered or after in _THING_STATES or stuff):
+        return task
+    cls = f"{mod}_{noun}" if stuff else noun
+    update: dict = {"target_class": cls}
+    if sorted(task.capabilities) == sorted(infer_capabilities(task.kind, "person")):
+        update["capabilities"] = list(infer_capabilities(task.kind, cls))
+    return task.model_copy(update=update)
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring), its classes without materials or states."""
     spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
-    tasks = [_states_before(_numbered_object(t)) for t in tasks]
+    tasks = [_thing_recipient(_states_before(_numbered_object(t))) for t in tasks]
     tasks = [_around_places(_parts_of_places(_between_places(_chained_places(_states_after(t))))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})

@@ -108,3 +108,17 @@ def test_a_search_for_it_seeks_what_the_sentence_before_introduced():
                    "hover over it.")
     assert tasks["scan"][0] == "kite" and tasks["visit"][0] == "kite"
     assert _tasks("A badger got into the boiler room. Search the boiler room for it.")["scan"][0] == "animal"
+
+
+@pytest.mark.parametrize("text, cls", [
+    ("Take the spare nozzle to the sprayer parked by the barn.", "sprayer"),  # a state only a thing has
+    ("Fetch the swabs from the store and take them to ward 4.", "ward"),  # a number after it
+    ("Deliver the filter to the dust monitor on the fence.", "dust_monitor"),  # stuff before it
+    ("Deliver the battery to the lift operator.", "person"),  # a person's noun stays one
+])
+def test_a_delivery_to_a_noun_whose_first_sense_is_a_person_when_the_words_say_a_thing(text, cls):
+    assert _tasks(text)["deliver"][0] == cls
+
+
+def test_an_agent_noun_after_stuff_is_still_someone():
+    assert _tasks("Deliver the spare gloves to the steel fixer on level 2.")["deliver"][0] == "person"
