@@ -22,18 +22,19 @@ from pathlib import Path
 TABLE = Path(__file__).with_name("data") / "nouns.tsv.gz"
 
 #: WordNet's lexicographer file numbers for nouns (the ones asked about here)
-ANIMAL, ARTIFACT, FOOD, GROUP, LOCATION, OBJECT, PERSON, PLANT, SUBSTANCE = (
-    "05", "06", "13", "14", "15", "17", "18", "20", "27")
+ANIMAL, ARTIFACT, FOOD, GROUP, LOCATION, OBJECT, PERSON, PLANT, PROCESS, SUBSTANCE = (
+    "05", "06", "13", "14", "15", "17", "18", "20", "22", "27")
 #: senses that name a concrete thing or place: a modifier in one of these says where or whose the head is
 CONCRETE = frozenset({ANIMAL, ARTIFACT, LOCATION, OBJECT, PERSON, PLANT})
 
 
 @lru_cache(maxsize=1)
 def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str], dict[str, str],
-                      dict[str, frozenset[str]], frozenset[str]]:
+                      dict[str, frozenset[str]], frozenset[str], frozenset[str]]:
     rows: dict[str, tuple[str, ...]] = {}
     places: set[str] = set()
     buildings: set[str] = set()
+    names: set[str] = set()
     kinds: dict[str, str] = {}
     first_listed: dict[str, str] = {}
     any_listed: dict[str, frozenset[str]] = {}
@@ -45,13 +46,15 @@ def _table() -> tuple[dict[str, tuple[str, ...]], frozenset[str], dict[str, str]
                 places.add(lemma)
             if "b" in flags:
                 buildings.add(lemma)
+            if "n" in flags:
+                names.add(lemma)
             if kind:
                 kinds[lemma] = kind
             if first:
                 first_listed[lemma] = first
             if listed:
                 any_listed[lemma] = frozenset(listed.split(","))
-    return rows, frozenset(places), kinds, first_listed, any_listed, frozenset(buildings)
+    return rows, frozenset(places), kinds, first_listed, any_listed, frozenset(buildings), frozenset(names)
 
 
 def _key(lemma: str) -> str:
@@ -81,8 +84,15 @@ def is_noun(lemma: str) -> bool:
 
 
 def lexicalised(words: list[str] | tuple[str, ...]) -> bool:
-    """True when WordNet lists the words as one noun ("water main", "jet bridge"), or written closed ("streetlight")."""
-    return len(words) > 1 and (is_noun("_".join(words)) or is_noun("".join(words)))
+    """True when WordNet lists the words as one noun ("water main", "jet bridge"), or written closed ("streetlight");
+    not a proper name (:func:`named`: "Beacon Hill" is a hill with a name)."""
+    return len(words) > 1 and ((is_noun("_".join(words)) and not named("_".join(words))) or is_noun("".join(words)))
+
+
+def named(lemma: str) -> bool:
+    """True when every WordNet sense of the noun is one named individual (a proper name: "Beacon Hill", "Lake
+    Tahoe"), none a kind of thing."""
+    return _key(lemma) in _table()[6]
 
 
 def concrete(word: str) -> bool:

@@ -24,9 +24,9 @@ from app.domain.ontology import CLASS_PLANNING
 from app.domain.tasks import TaskKind
 from app.mission import lexicon, nouns
 from app.mission.capabilities import infer_capabilities
-from app.mission.naming import is_plural, material_or_state_off, normalise_label, ruled_class, singular
+from app.mission.naming import GROUPS, is_plural, material_or_state_off, normalise_label, ruled_class, singular
 from app.mission.tidy import IMPLIED_QUALIFIERS, PLACE_ADJECTIVES, _named_places, tidy_class
-from app.mission.wordclass import word_classes
+from app.mission.wordclass import verb_lemmas, verb_participle, word_classes
 
 _SPATIAL_RELATIONS = ("in", "near", "on", "at")
 _TIME = "28"  # WordNet's noun.time file: "at dawn", "by nightfall" say when
@@ -306,11 +306,87 @@ def _states_after(task: TaskSpec) -> TaskSpec:
     words = [w.lower() for w in _WORD.findall(task.source)]
     found = []
     for k in _mentions(task, words):
-        if k + 2 < len(words) and words[k + 1] in lexicon.QUALIFIER_WORDS and (words[k + 2],) in lexicon.SPATIAL:
+        if k + 2 < len(words) and words[k + 1] in lexicon.QUALIFIER_WORDS and any(
+                tuple(words[k + 2:k + 2 + len(p)]) == p for p in lexicon.SPATIAL):  # "waiting next to the breakwater"
             found.append(lexicon.QUALIFIER_WORDS[words[k + 1]])
     implied = IMPLIED_QUALIFIERS.get(task.target_class, frozenset())  # "the fires burning near the cabins"
     new = [q for q in dict.fromkeys(found) if q not in task.qualifiers and q not in implied]
     return task.model_copy(update={"qualifiers": [*task.qualifiers, *new]}) if new else task
+
+
+#: describing words the session-9 ruling says are no qualifier (size, age, importance, quantity), and words that place a
+#: thing among others or say how it is counted ("the surrounding fields", "the nearest hydrant", "a spare radio")
+NOT_STATES = frozenset({
+    "big", "small", "large", "little", "tiny", "huge", "massive", "tall", "short", "long", "high", "low", "wide",
+    "narrow", "deep", "shallow", "heavy", "light", "old", "young", "ancient", "main", "major", "minor", "key",
+    "important", "primary", "principal", "whole", "entire", "full", "single", "double", "individual", "extra",
+    "additional", "further", "certain", "usual", "regular", "general", "common", "public", "local", "central",
+    "spare", "quick", "possible", "potential", "actual", "real", "same", "nearest", "closest", "nearby", "far",
+    "adjacent", "surrounding", "neighbouring", "neighboring", "adjoining", "following", "upper", "lower", "inner",
+    "outer", "lone", "only", "first", "last", "next", "previous", "latest", "various", "overall",
+    "underground", "overhead", "outdoor", "indoor", "external", "internal", "front", "rear", "back", "top", "bottom",
+    "worst", "best", "worse", "better", "least", "most", "very",
+    "upstream", "downstream", "uphill", "downhill", "inland", "offshore", "onshore", "coastal", "seaward", "landward",
+    # materials (the ruling: "material (steel, glass, bronze)")
+    "wooden", "timber", "metal", "metallic", "plastic", "concrete", "brick", "stone", "iron", "steel", "glass",
+    "bronze", "copper", "aluminium", "aluminum", "rubber", "wire", "canvas",
+})
+
+
+def _stated_state(word: str, task: TaskSpec, head: str) -> bool:
+    """A word right before the task's noun that says which of them (CONVENTIONS.md, session 9: "a state or condition
+    that says which objects is a bare-word qualifier ... as written"): a participle ("drifting", "struggling", "split")
+    or an adjective English does not also use as a noun ("dead", "sunken", "rusty"), not one of :data:`NOT_STATES`,
+    a place or map word, a word of the class's own name, or the first word of a compound English lists ("running
+    track")."""
+    if not word.isalpha() or word in NOT_STATES or word in PLACE_ADJECTIVES or word in lexicon.MAP_ADJECTIVES or (
+            word in lexicon.DETERMINERS or word in lexicon.NUMBER_WORDS or word in lexicon.ORDINALS):
+        return False
+    if word in (task.target_class or "").split("_") or word in (task.name or "").split("_") or nouns.lexicalised(
+            [word, head]) or word.endswith("est"):
+        return False
+    classes = word_classes(word)
+    if verb_participle(word) and word.endswith("ing"):  # "the drifting kayak", "the struggling swimmer": what a
+        # person, animal, boat or vehicle is doing; before a made thing or a group it says what it is for ("tagging
+        # kit", "shelving rack", "pumping crew")
+        return "NOUN" not in classes and task.target_class in ("person", "animal", "boat", "vehicle") and (
+            singular(head) not in GROUPS)
+    if verb_participle(word):
+        return "ADJ" in classes or "NOUN" not in classes  # "split", "blown"; not "building", "housing"
+    return classes == {"ADJ"} or classes == {"ADJ", "ADV"}  # "sunken", "rusty", "dead"
+
+
+def _states_before(task: TaskSpec) -> TaskSpec:
+    """A state written before the task's noun that the readers dropped with the describing words ("the drifting kayak",
+    "any sunken graves", "the rusty plates"): the bare word (ruling)."""
+    if not task.source or not task.target_class or task.target_class in CLASS_PLANNING and task.kind in (
+            TaskKind.suppress, TaskKind.collect_water):
+        return task
+    words = [w.lower() for w in _WORD.findall(task.source)]
+    found = []
+    for k in _mentions(task, words):
+        if k and _stated_state(words[k - 1], task, words[k]):
+            found.append(words[k - 1])
+    implied = IMPLIED_QUALIFIERS.get(task.target_class, frozenset())
+    new = [lexicon.QUALIFIER_WORDS.get(q, q) for q in dict.fromkeys(found)]
+    new = [q for q in new if q not in task.qualifiers and q not in implied]
+    kept = [q for q in task.qualifiers if not _names_a_thing(q)]
+    return task.model_copy(update={"qualifiers": [*kept, *new]}) if new or kept != task.qualifiers else task
+
+
+#: WordNet's files of a noun that names a thing or stuff (a noun modifier, not a state): "seed bag", "feed tanks"
+_THING_FILES = frozenset({nouns.ANIMAL, nouns.ARTIFACT, nouns.FOOD, nouns.OBJECT, nouns.PLANT, nouns.SUBSTANCE})
+
+
+def _names_a_thing(qualifier: str) -> bool:
+    """A bare qualifier that is a noun modifier a reader took for a filter ("the seed bag" ``seed``, "the feed tanks"
+    ``feed``, "spares crate" ``spares``): no state of the ruling's, no participle, and a noun whose commonest WordNet
+    sense is a thing or stuff."""
+    if ":" in qualifier or not qualifier.isalpha() or qualifier in lexicon.QUALIFIER_WORDS or (
+            qualifier in lexicon.RULED_STATES or (verb_participle(qualifier) and qualifier not in verb_lemmas(qualifier))):
+        return False  # ("feed" is a verb of its own, not the past of "fee")
+    return any(nouns.senses(w)[:1] and nouns.senses(w)[0] in _THING_FILES for w in dict.fromkeys(
+        (qualifier, singular(qualifier))))
 
 
 def _chained_places(task: TaskSpec) -> TaskSpec:
@@ -343,6 +419,10 @@ def _chained_places(task: TaskSpec) -> TaskSpec:
     return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
 
 
+#: between the words of an anchor as read, the words of a name a reader left out ("Crewe North junction")
+_NAME_GAP = r"[\s\-]+(?:(?-i:[A-Z][a-z]*)[\s\-]+)*"
+
+
 def _clean_anchor(qualifier: str, text: str) -> str | None:
     """An anchor as the ruling names it: stray words after its noun off ("seafront_until_sunset"), a name off its
     common noun ("Elm Park care home" ``care_home``), a compound whose tail is a listed class's own words that class
@@ -354,12 +434,19 @@ def _clean_anchor(qualifier: str, text: str) -> str | None:
     if "_".join(words) in _NOT_PLACES:
         return None
     if len(words) > 1 and not nouns.lexicalised(words):  # "the Ferris wheel": one noun, no name
-        said = re.search(r"\b" + r"[\s\-]+".join(re.escape(w) + r"\w*" for w in words) + r"\b", text, re.IGNORECASE)
+        said = re.search(r"\b" + _NAME_GAP.join(re.escape(w) + r"\w*" for w in words) + r"\b", text, re.IGNORECASE)
         if said:
             written = re.split(r"[\s\-]+", said.group(0))
             capitals = next((k for k, w in enumerate(written) if not w[:1].isupper()), len(written))
             if 0 < capitals < len(written) and said.start() > 0:
-                words = words[capitals:]  # the name's words before the common noun
+                words = [w.lower() for w in written[capitals:]]  # the name's words before the common noun
+                words[-1] = singular(words[-1])  # ("Crewe North junction": a word of the name the reader dropped)
+            elif capitals == len(written) and said.start() > 0 and not said.group(0).isupper() and (
+                    nouns.is_noun(singular(words[-1]))) and not text[:said.start()].rstrip().endswith((".", "!", "?")):
+                words = words[-1:]  # "on Beacon Hill", "at North Harbour": the common noun the name ends in
+    elif len(words) == 1 and not nouns.is_noun(words[0]) and not word_classes(words[0]) and re.search(
+            rf"(?<![.!?]\s)(?<!^)\b(?-i:[A-Z]){re.escape(words[0][1:])}\b", text, re.IGNORECASE):
+        return None  # "the level crossing at Fenby": a bare name is no anchor (as a bare code or number)
     joined = "_".join(words)
     listed = tidy_class(joined)
     if len(words) > 1 and listed != joined and listed in CLASS_PLANNING and any(
@@ -424,12 +511,184 @@ def _between_places(task: TaskSpec) -> TaskSpec:
     return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
 
 
+#: a part of a place named before it: "at the bottom of the pit", "at the far end of the runway", "on the edge of the
+#: quarry". The place is the anchor (the session-9 banks: ``in:pit``, ``in:runway``); a base stays its own ("X of Y
+#: names X": "near the base of turbine 4" is ``near:base``)
+_PART_OF_PLACE = re.compile(r"\b(?P<prep>" + _PREPOSITIONS + r")\s+the\s+(?:(?:far|very|near|northern|southern|"
+                            r"eastern|western|north|south|east|west|upper|lower)\s+)?(?P<part>bottom|end|top|foot|edge|"
+                            r"side|middle|centre|center)\s+of\s+(?:" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)", re.IGNORECASE)
+
+
+def _parts_of_places(task: TaskSpec) -> TaskSpec:
+    """"at the bottom of the pit" ``in:pit`` (not ``in:bottom``), "at the end of D pontoon" ``in:pontoon``: the place
+    whose part the words name is the anchor, in place of the part a reader took, or added when the task has no
+    anchor of it ("on top of the module" is the ruling's own "on top of", not a part)."""
+    qualifiers = list(task.qualifiers)
+    for m in _PART_OF_PLACE.finditer(task.source or ""):
+        anchor = _anchor(_place_words(_WORD.findall(m.group("rest"))))
+        if not anchor or anchor in _NOT_PLACES or not nouns.is_noun(anchor.split("_")[-1]):
+            continue
+        rel, part = _REL[m.group("prep").lower()], m.group("part").lower()
+        took = [q for q in qualifiers if q.partition(":")[0] in _SPATIAL_RELATIONS and q.partition(":")[2] == part]
+        if took:
+            qualifiers = [f"{q.partition(':')[0]}:{anchor}" if q in took else q for q in qualifiers]
+        elif not any(q.partition(":")[2].split("_")[-1] == anchor.split("_")[-1] for q in qualifiers):
+            qualifiers.append(f"{rel}:{anchor}")
+    qualifiers = list(dict.fromkeys(qualifiers))
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
+#: "sweep round the transformers", "search around the valve house": around a thing is near it (CONVENTIONS.md,
+#: session 9: ``near:`` for "around / round (a thing)"), though "scan X for Y" reads X as the place searched
+_AROUND = re.compile(r"\b(?:a)?round\s+(?:" + _DETERMINERS + r")?(?P<rest>[^.;!?]*)", re.IGNORECASE)
+
+
+def _around_places(task: TaskSpec) -> TaskSpec:
+    """A place the words put the task *around* is ``near:`` it: an ``in:`` / ``at:`` a reader gave it becomes
+    ``near:``; the place is added when the task lacks it and it is no object of the task ("the water around the
+    slipway": ``in:water`` stays, ``near:slipway`` joins it)."""
+    qualifiers = list(task.qualifiers)
+    for m in _AROUND.finditer(task.source or ""):
+        anchor = _anchor(_place_words(_WORD.findall(m.group("rest"))))
+        last = anchor.split("_")[-1] if anchor else ""
+        if not anchor or anchor in _NOT_PLACES or not ("NOUN" in word_classes(last) or nouns.is_noun(last)) or (
+                nouns.senses(last)[:1] == (_TIME,)):
+            continue  # "around noon", "all year round"
+        head = anchor.split("_")[-1]
+        same = [q for q in qualifiers if q.partition(":")[0] in _SPATIAL_RELATIONS and (
+            q.partition(":")[2].split("_")[-1] == head or normalise_label(q.partition(":")[2]) == normalise_label(anchor))]
+        if same:
+            qualifiers = [f"near:{q.partition(':')[2]}" if q in same else q for q in qualifiers]
+        elif task.target_class not in (anchor, normalise_label(anchor)) and head != _head_said(task):
+            qualifiers.append(f"near:{anchor}")
+    qualifiers = list(dict.fromkeys(qualifiers))
+    return task if qualifiers == task.qualifiers else task.model_copy(update={"qualifiers": qualifiers})
+
+
+def _numbered_object(task: TaskSpec) -> TaskSpec:
+    """CONVENTIONS.md (session 9): "turbine 7" is ``turbine``, a numbered thing or place the noun alone; only a range
+    ("turbines 3-6" ``index:3-6``) or an ordinal ("the third row" ``index:3``) selects. A reader's ``index:7`` for a
+    number written after a noun ("transformer 2", "block valve 9") goes; one an ordinal word gave stays."""
+    single = [q for q in task.qualifiers if re.fullmatch(r"index:[a-z]{0,2}-?\d+[a-z]?", q)]
+    if not single:
+        return task
+    words = (task.source or "").lower()
+    said = re.findall(r"[a-z]+", words)
+    ordinal = {q for q in single if q.partition(":")[2].isdigit() and lexicon.ORDINAL_NAMES.get(
+        int(q.partition(":")[2])) in said}
+    drop = {q for q in single if q not in ordinal and re.search(
+        r"\b[a-z]{2,}\s+(?:no\.?\s*|#)?" + re.escape(q.partition(":")[2]) + r"\b", words)}
+    if not drop:
+        return task
+    return task.model_copy(update={"qualifiers": [q for q in task.qualifiers if q not in drop]})
+
+
+_SEARCH_FOR_PRONOUN = re.compile(r"\b(?:search|sweep|scan|comb|check|look|hunt)\w*\b[^.;!?]*?\bfor\s+(?P<pro>it|her|him)\b",
+                                 re.IGNORECASE)
+_INTRODUCED = re.compile(r"\b(?:a|an|one\s+of\s+the|their|his|her|its|our|my|some)\s+(?P<np>[a-z][a-z\-]*(?:\s+[a-z][a-z\-]*)?)",
+                         re.IGNORECASE)
+
+
+def _referent_class(context: str, pronoun: str) -> str | None:
+    """The class of the thing a context sentence introduced ("A drone has been sighted ...", "a fox has got into the
+    shed", "one of the heifers got through"), which "search X for it / her" then seeks: the first noun introduced
+    with an article or a possessive that can be what the pronoun is (it: a made thing or an animal; her, him: a
+    person or an animal), never a place."""
+    for m in _INTRODUCED.finditer(context):
+        words = m.group("np").lower().split()
+        for np in ([words[-1]] if len(words) == 1 else [" ".join(words), words[0]]):
+            head = singular(np.split()[-1])
+            senses = nouns.senses(head)[:3]
+            if not senses or nouns.place(head) or senses[0] == nouns.LOCATION:
+                continue
+            wanted = (nouns.ARTIFACT, nouns.ANIMAL) if pronoun == "it" else (nouns.PERSON, nouns.ANIMAL)
+            kind = nouns.kind_of(head)
+            if not set(senses) & set(wanted) and kind not in ("animal", "person"):
+                continue
+            if pronoun == "it" and kind == "person":
+                continue
+            listed = normalise_label(head)
+            cls = listed if listed in CLASS_PLANNING else (
+                tidy_class(normalise_label(" ".join([*np.split()[:-1], head]))) or head)  # "survey drone": a uav
+            return ruled_class(cls.replace("_", " ")) or cls
+    return None
+
+
+def _searched_for_what_came_before(spec: MissionSpec, text: str) -> MissionSpec:
+    """"A drone has been sighted near the terminal. Search the grass north of it for it": the search is for the thing
+    the sentence before introduced (CONVENTIONS.md, session 7: "scan X for Y" is ``scan:Y``), where the readers took
+    the place or a wrong referent; a visit of the same class after it ("if you find it, stay with it") follows."""
+    tasks = list(spec.tasks)
+    for k, task in enumerate(tasks):
+        if task.kind is not TaskKind.scan or not task.source:
+            continue
+        at = text.lower().find(task.source.lower()[:40])
+        if at <= 0:
+            continue
+        sentence = text[at:]
+        sentence = sentence[: m.start()] if (m := _SENTENCE_END.search(sentence)) else sentence
+        sought = _SEARCH_FOR_PRONOUN.search(sentence)
+        if sought is None:
+            continue
+        new = _referent_class(text[:at], sought.group("pro").lower())
+        old = task.target_class
+        if not new or new == old:
+            continue
+        qualifiers = list(task.qualifiers)
+        if old and not _spatial(task) and old not in ("person", "animal"):
+            qualifiers.append(f"in:{old}")  # the place searched ("search the shed for it")
+        tasks[k] = task.model_copy(update={"target_class": new, "qualifiers": qualifiers, "capabilities": list(
+            infer_capabilities(task.kind, new)) if sorted(task.capabilities) == sorted(infer_capabilities(task.kind, old))
+            else task.capabilities})
+        for j in range(k + 1, len(tasks)):
+            if tasks[j].kind is TaskKind.visit and tasks[j].target_class == old:
+                tasks[j] = tasks[j].model_copy(update={"target_class": new})
+    return spec if tasks == spec.tasks else spec.model_copy(update={"tasks": tasks})
+
+
+_RECIPIENT = re.compile(r"\bto\s+(?:the\s+|a\s+|an\s+)?(?:(?P<mod>[a-z]+)\s+)?(?P<noun>[a-z]+)\b(?:\s+(?P<after>[a-z0-9]+))?",
+                        re.IGNORECASE)
+#: a state only a thing has: "the sprayer parked at the gate"
+_THING_STATES = frozenset({"parked", "moored", "berthed", "docked", "installed", "mounted", "fitted"})
+
+
+def _thing_recipient(task: TaskSpec) -> TaskSpec:
+    """A delivery read as to a person because WordNet's first sense of the destination's noun is one ("sprayer",
+    "monitor", "ward"), where the words say it is a thing or a place the noun also names: a number or code after it
+    ("to ward 6"), a state only a thing has ("the sprayer parked at the north gate"), or a modifier naming stuff
+    before it ("the dust monitor"). The class is the noun as said."""
+    if task.kind is not TaskKind.deliver or task.target_class != "person" or not task.source:
+        return task
+    found = list(_RECIPIENT.finditer(task.source))
+    if not found:
+        return task
+    m = found[-1]
+    noun, mod, after = singular(m.group("noun").lower()), (m.group("mod") or "").lower(), (m.group("after") or "").lower()
+    if mod and not nouns.is_noun(noun):  # "to the sprayer parked at ...": the noun is the word before
+        noun, mod, after = singular(mod), "", m.group("noun").lower()
+    senses = nouns.senses(noun)
+    if not senses or senses[0] != nouns.PERSON or not {nouns.ARTIFACT, nouns.LOCATION} & set(senses):
+        return task
+    numbered = bool(re.fullmatch(r"[a-z]{0,2}\d+[a-z]?", after))
+    stuff = bool(mod) and nouns.senses(mod)[:1] == (nouns.SUBSTANCE,) and not noun.endswith("er")  # not an agent
+    # noun, which names someone after what they work with ("steel fixer", "gas fitter")
+    if not (numbered or after in _THING_STATES or stuff):
+        return task
+    cls = f"{mod}_{noun}" if stuff else noun
+    update: dict = {"target_class": cls}
+    if sorted(task.capabilities) == sorted(infer_capabilities(task.kind, "person")):
+        update["capabilities"] = list(infer_capabilities(task.kind, cls))
+    return task.model_copy(update=update)
+
+
 def state_places(spec: MissionSpec, text: str) -> MissionSpec:
     """``spec`` with the places above added (module docstring), its classes without materials or states."""
     spec = _classes_without_materials(spec)
     tasks = [_with_source(t, text) if t.kind in (TaskKind.pickup, TaskKind.collect_water) else t for t in spec.tasks]
     tasks = [_described_place(t, text) if t.kind is TaskKind.pickup else t for t in tasks]
-    tasks = [_between_places(_chained_places(_states_after(t))) for t in tasks]
+    tasks = [_thing_recipient(_states_before(_numbered_object(t))) for t in tasks]
+    tasks = [_around_places(_parts_of_places(_between_places(_chained_places(_states_after(t))))) for t in tasks]
     if tasks != spec.tasks:
         spec = spec.model_copy(update={"tasks": tasks})
-    return _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)
+    spec = _clean_anchors(_named_places(_numbered_places(_pronoun_places(spec)), text), text)
+    return _searched_for_what_came_before(spec, text)

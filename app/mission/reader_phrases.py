@@ -24,7 +24,7 @@ from app.mission.lexicon import (
     ORDINALS,
     measures_in_digits,
 )
-from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class
+from app.mission.naming import names_a_part, names_someone, normalise_label, own_compound, sought_class, used_building
 from app.mission.phrases import singular
 from app.mission.reader_vocab import gerund
 from app.mission.tokens import _correct, english_frequencies
@@ -40,6 +40,7 @@ from app.mission.wordclass import (
 K = TaskKind
 WORD_RE = re.compile(r"\d+(?:\.\d+)?|[a-z][a-z0-9_]*|[,;.!?:]")
 SENTENCE_END = {".", ";", "!", "?"}
+_SAID_WORD = re.compile(WORD_RE.pattern, re.IGNORECASE)  # the words as written: a capital says a name
 STOP = {",", ":"} | SENTENCE_END
 
 
@@ -429,9 +430,11 @@ class PhraseReader:
 
     def words_of(self, sentence: str) -> list[str]:
         out = []
-        for w in WORD_RE.findall(sentence.lower()):
+        for said in _SAID_WORD.findall(sentence):
+            w = said.lower()
             known = w in self.t["vocab"] or not w.isalpha() or len(w) < 4
-            out.append(w if known else _correct(w, self.t["vocab"]))
+            named = out and said[:1].isupper() and said[1:].islower() and out[-1] not in SENTENCE_END  # "Ridgeway"
+            out.append(w if known or named else _correct(w, self.t["vocab"]))
         for k in range(len(out) - 3):  # "bring her the kit from the car": "bring the kit from the car to her"
             if out[k] in DATIVE_VERBS and out[k + 1] in {"her", "him", "them", "us"} and out[k + 2] in DETS:
                 j = k + 2
@@ -494,6 +497,8 @@ class PhraseReader:
             keep = keep[1:]  # "capsized kayaks", "blocked culverts": a participle says which ones, not what
         if not keep or any(w in V.PREPOSITIONS or w in {"and", "or", "then", "you", "we", "it"} for w in keep):
             return None, False
+        if used_building(keep[-2:]):
+            return "building", True  # "the vet lab": a building by its use (naming.used_building)
         return "_".join(keep), False
 
     def referent(self, pronoun: str) -> str | None:
