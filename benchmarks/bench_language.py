@@ -47,12 +47,28 @@ def _bank_class(cls: str) -> str:
     return cls.strip().lower().replace(" ", "_")
 
 
+# CONVENTIONS.md's buildings by type or use (session 9), which are `building` as an anchor too (session 11). The banks'
+# writers spell such an anchor either way (`in:lab`, `in:building`) and grounding keeps the word (a map may hold
+# "depot" by name), so the score compares the two spellings alike; the list is the ruling's, not the reader's.
+BUILDING_USES = frozenset({
+    "office", "home", "house", "bungalow", "barn", "cabin", "hut", "lodge", "lab", "laboratory", "clinic", "church",
+    "chapel", "garage", "hangar", "depot", "station", "terminal", "factory", "pavilion", "museum", "library",
+    "union", "building",
+})
+
+
+def _anchor(anchor: str) -> str:
+    words = anchor.strip().lower().replace(" ", "_").split("_")
+    return "building" if words[-1] in BUILDING_USES else normalise_label(anchor)
+
+
 def normalise_qualifier(q: str) -> str:
-    """'near:pond' == 'near:water': the anchor of a spatial qualifier is compared as its ontology class; the reader's
-    'at:' (grounding reads it as in or beside the place) is the bank's 'in:' (CONVENTIONS.md, session 9)."""
+    """'near:pond' == 'near:water': the anchor of a spatial qualifier is compared as its ontology class, a building
+    by its use as `building` ('in:vet_lab' == 'in:building'); the reader's 'at:' (grounding reads it as in or beside
+    the place) is the bank's 'in:' (CONVENTIONS.md, sessions 9 and 11)."""
     rel, sep, anchor = q.partition(":")
     if sep and rel in {"in", "near", "on", "at"}:
-        return f"{'in' if rel == 'at' else rel}:{normalise_label(anchor)}"
+        return f"{'in' if rel == 'at' else rel}:{_anchor(anchor)}"
     return q.strip().lower()
 
 

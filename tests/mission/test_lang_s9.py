@@ -79,6 +79,16 @@ def test_the_bench_reads_at_as_the_banks_in() -> None:
     assert normalise_qualifier("at:barn") == normalise_qualifier("in:barn")
 
 
+@pytest.mark.parametrize("word", ["in:lab", "in:vet_lab", "in:pump_house", "in:care_home", "in:hut", "in:school"])
+def test_the_bench_compares_a_building_by_its_use_as_building_either_spelling(word: str) -> None:
+    # CONVENTIONS.md, session 11: an anchor is named like a class; writers spell it either way
+    from benchmarks.bench_language import normalise_qualifier
+
+    assert normalise_qualifier(word) == "in:building"
+    assert normalise_qualifier("in:plant_room") == "in:plant_room"  # a room inside keeps its name
+    assert normalise_qualifier("on:station_road") == "on:road"
+
+
 def test_a_named_place_is_anchored_by_the_common_noun_its_name_ends_in() -> None:
     # "waiting" is a state of the ruling (a filter, before or after the noun)
     assert _qualifiers("Mark the people waiting on roofs along Elm St.") == [["on:roof", "on:street", "waiting"]]
