@@ -25,6 +25,12 @@ a hole with a margin (:data:`MARGIN_M`) around it: never road.
 ring around it (holes filled: an outlined pad, its H, the UAV on it), pad-sized (:data:`PAD_SIDE_M`), compact
 and within :data:`PAD_REACH_M` of the home, is the pad.
 
+**The learned cue's road group** (session 11): a cell whose P(road) from the pretrained head (the head the fusion
+read for this image) reaches :data:`HEAD_ROAD_AT` is road surface too, under the same rules below; on the third
+renderer's roads (paved yards, streets full of the leftover's speckle) the strips find a tenth of the road and the
+head most of it. **Larger pads** (session 11): where no drone-sized pad is found at a home, the ring, size and
+reach are scaled up (:data:`PAD_SCALES`, up to :data:`PAD_MAX_SIDE_M`: a helipad at satellite resolution).
+
 :func:`free_roads_and_pads` applies both to a semantic map. A road cuts only the class-less obstacle objects of
 the default (the leftover ``obstacle`` and the pretrained cue's own objects, :func:`cuttable`), never a named
 object (a vehicle, a building, smoke), nor a compact piece of a class-less one that lies on the road
@@ -99,6 +105,12 @@ PAD_CONTRAST = 12.0
 PAD_CONTRAST_STEPS = (1.0, 1.4, 2.0, 2.8, 4.0)
 PAD_CENTRE_M = 0.6
 PAD_SMOOTH_M = 0.12
+#: larger pads (a helipad): the ring, size and reach times these, tried in turn where no smaller pad is found,
+#: up to pads of PAD_MAX_SIDE_M [m]; a larger-scale pad covers at least PAD_MIN_PX pixels (1: drone pads only)
+PAD_SCALES: tuple[float, ...] = (1.0, 2.0, 4.0, 8.0)
+PAD_SCALE_STEP = 2.0
+PAD_MAX_SIDE_M = 30.0
+PAD_MIN_PX = 16
 #: the found pad is grown by its blurred rim [m]
 PAD_RIM_M = 0.2
 #: the pretrained cue's P(obstacle) from which a cell is an obstacle the cue is sure of enough: never freed. The
@@ -111,6 +123,11 @@ SURE_OBSTACLE = 0.5
 PAD_SURE_OBSTACLE = 0.9
 ROAD_CUE = "road_cue"
 PAD_CUE = "pad_cue"
+#: the learned cue's road group: a cell whose P(road) reaches this is road surface to the road rule as well as the
+#: geometric strips (None: geometry only)
+HEAD_ROAD_AT: float | None = 0.9
+#: a compact piece on a road smaller than this [m^2] is no car (a car is 6-10 m^2): freed with the road
+CAR_MIN_M2 = 0.0
 
 
 def work_scale(shape: tuple[int, int], meters_per_pixel: float) -> float:
@@ -377,13 +394,15 @@ def road_mask(image_rgb: np.ndarray, meters_per_pixel: float) -> np.ndarray:
     return road > 0
 
 
-def _pad_piece(stands_out: np.ndarray, dist_m: np.ndarray, mpp: float) -> np.ndarray | None:
-    """The pad-like piece of ``stands_out`` (a crop's pixels unlike the ground) at the home, or None."""
-    mask = (stands_out & (dist_m <= PAD_REACH_M)).astype(np.uint8)
+def _pad_piece(stands_out: np.ndarray, dist_m: np.ndarray, mpp: float, k: float = 1.0) -> np.ndarray | None:
+    """The pad-like piece of ``stands_out`` (a crop's pixels unlike the ground) at the home, or None; ``k``: the
+    scale (:data:`PAD_SCALES`) the pad's size, reach and centre bounds are multiplied by."""
+    reach, centre = PAD_REACH_M * k, PAD_CENTRE_M if k == 1.0 else max(PAD_CENTRE_M * k, 1.5 * mpp)
+    mask = (stands_out & (dist_m <= reach)).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
     mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))  # thin joins to the ground
     count, comp = cv2.connectedComponents(mask, connectivity=8)
-    near = mask.astype(bool) & (dist_m <= PAD_CENTRE_M)
+    near = mask.astype(bool) & (dist_m <= centre)
     if count <= 1 or not near.any():
         return None
     labels = np.unique(comp[near])
@@ -393,7 +412,11 @@ def _pad_piece(stands_out: np.ndarray, dist_m: np.ndarray, mpp: float) -> np.nda
     cv2.floodFill(flood, None, (0, 0), 1)
     piece = piece | (flood[1:-1, 1:-1] == 0)
     area = piece.sum() * mpp**2
-    if not PAD_SIDE_M[0] ** 2 <= area <= PAD_SIDE_M[1] ** 2 or dist_m[piece].max() >= PAD_REACH_M - mpp:
+    low = PAD_SIDE_M[0] if k == 1.0 else PAD_SIDE_M[1] * k / PAD_SCALE_STEP  # a larger scale: only larger pads
+    high = PAD_SIDE_M[1] if k == 1.0 else min(PAD_SIDE_M[1] * k, PAD_MAX_SIDE_M)
+    if not low**2 <= area <= high**2 or dist_m[piece].max() >= reach - mpp:
+        return None
+    if k > 1.0 and piece.sum() < PAD_MIN_PX:
         return None
     ys, xs = np.nonzero(piece)
     (_, _), (w, h), _ = cv2.minAreaRect(np.stack([xs, ys], axis=1).astype(np.float32))
@@ -408,13 +431,25 @@ def pad_region(image_rgb: np.ndarray, meters_per_pixel: float, home: tuple[float
     that stands out from it (L*a*b* distance beyond :data:`PAD_CONTRAST` and the ring's own spread) around the
     home, holes filled (a marking on a pad of the ground's colour outlines it). It must be pad-sized
     (:data:`PAD_SIDE_M`), compact (:data:`PAD_FILL` of its minimum-area rectangle) and reach no further than
-    :data:`PAD_REACH_M` from the home."""
+    :data:`PAD_REACH_M` from the home. Where no drone pad is found, the larger pads of :data:`PAD_SCALES` (a
+    helipad is 15-30 m) are tried with the ring, the size and the reach scaled alike."""
+    for k in PAD_SCALES:
+        found = _pad_region_at(image_rgb, meters_per_pixel, home, k)
+        if found is not None:
+            return found
+    return None
+
+
+def _pad_region_at(image_rgb: np.ndarray, meters_per_pixel: float, home: tuple[float, float],
+                   k: float) -> np.ndarray | None:
+    """:func:`pad_region` at one scale ``k``."""
     rows, cols = image_rgb.shape[:2]
     mpp = float(meters_per_pixel)
     cx, cy = home[0] / mpp - 0.5, home[1] / mpp - 0.5
     if not (0 <= cx < cols and 0 <= cy < rows):
         return None
-    half = int(np.ceil(PAD_RING_M[1] / mpp)) + 1
+    ring_m = (PAD_RING_M[0] * k, PAD_RING_M[1] * k)
+    half = int(np.ceil(ring_m[1] / mpp)) + 1
     r0, r1 = max(int(round(cy)) - half, 0), min(int(round(cy)) + half + 1, rows)
     c0, c1 = max(int(round(cx)) - half, 0), min(int(round(cx)) + half + 1, cols)
     crop = np.ascontiguousarray(image_rgb[r0:r1, c0:c1, :3])
@@ -426,7 +461,7 @@ def pad_region(image_rgb: np.ndarray, meters_per_pixel: float, home: tuple[float
     lab = cv2.cvtColor(crop.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
     yy, xx = np.mgrid[r0:r1, c0:c1]
     dist_m = np.hypot(xx - cx, yy - cy) * mpp
-    ring = (dist_m >= PAD_RING_M[0]) & (dist_m <= PAD_RING_M[1])
+    ring = (dist_m >= ring_m[0]) & (dist_m <= ring_m[1])
     if ring.sum() < 8:
         return None
     ground = np.median(lab[ring], axis=0)
@@ -434,7 +469,7 @@ def pad_region(image_rgb: np.ndarray, meters_per_pixel: float, home: tuple[float
     spread = float(np.median(diff[ring]))
     base = max(PAD_CONTRAST, 2.0 * spread)
     for step in PAD_CONTRAST_STEPS:  # the lowest contrast at which the patch around the home is a bounded pad
-        piece = _pad_piece(diff > base * step, dist_m, mpp)
+        piece = _pad_piece(diff > base * step, dist_m, mpp, k)
         if piece is not None:
             break
     else:
@@ -458,7 +493,8 @@ def _keep_compact_pieces(mask: np.ndarray, road: np.ndarray, mpp: float) -> np.n
     if count <= 1:
         return road
     out = road.copy()
-    small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * mpp**2 <= COMPACT_PIECE_M2)
+    area_m2 = stats[:, cv2.CC_STAT_AREA] * mpp**2
+    small = np.flatnonzero((area_m2 <= COMPACT_PIECE_M2) & (area_m2 >= CAR_MIN_M2))
     for c in small:
         if c == 0:
             continue
@@ -472,7 +508,8 @@ def _keep_compact_pieces(mask: np.ndarray, road: np.ndarray, mpp: float) -> np.n
 
 
 def free_roads_and_pads(semantic_map, image_rgb: np.ndarray, meters_per_pixel: float,
-                        homes: Iterable[tuple[float, float]] = (), *, p_obstacle: np.ndarray | None = None):
+                        homes: Iterable[tuple[float, float]] = (), *, p_obstacle: np.ndarray | None = None,
+                        p_road: np.ndarray | None = None):
     """The map with its class-less obstacles (:func:`cuttable`) cut where the image's geometry shows a road
     (:func:`road_mask`) or a pad under a stated home (:func:`pad_region`); ``p_obstacle``: the learned cue's
     full-size P(obstacle): a road never frees a cell from :data:`SURE_OBSTACLE` on, a pad none from
@@ -491,6 +528,8 @@ def free_roads_and_pads(semantic_map, image_rgb: np.ndarray, meters_per_pixel: f
     if not targets and not homes:
         return semantic_map
     road = road_mask(image_rgb, mpp) if targets else np.zeros(shape, bool)
+    if targets and p_road is not None and HEAD_ROAD_AT is not None:
+        road |= p_road >= HEAD_ROAD_AT
     pads = []
     for home in homes:
         pad = pad_region(image_rgb, mpp, home)
@@ -564,5 +603,11 @@ def with_roads_and_pads(backend, semantic_map, image_rgb: np.ndarray, meters_per
         return semantic_map
     if not any(cuttable(o) for o in semantic_map.objects) and not homes:
         return semantic_map
+    p_road = None
+    if HEAD_ROAD_AT is not None and hasattr(head, "probabilities"):  # the head's road group, as the fusion read it
+        from app.perception.pretrained import GROUPS, upsample_cells
+
+        probs, cell_m = head.probabilities(image_rgb, meters_per_pixel)
+        p_road = upsample_cells(probs[..., GROUPS.index("road")], cell_m, meters_per_pixel, image_rgb.shape[:2])
     return free_roads_and_pads(semantic_map, image_rgb, meters_per_pixel, homes,
-                               p_obstacle=head.obstacle_map(image_rgb, meters_per_pixel))
+                               p_obstacle=head.obstacle_map(image_rgb, meters_per_pixel), p_road=p_road)

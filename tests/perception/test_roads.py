@@ -251,3 +251,62 @@ def test_dilate_disc_is_cv2_dilate():
             assert got.dtype == np.uint8 and np.array_equal(got, want), (radius, density)
             stamped = roads._stamp(mask.astype(np.uint8), kernel, radius)  # both paths, whichever is cheaper
             assert np.array_equal(stamped, want), (radius, density)
+
+
+def test_the_heads_road_group_frees_a_leftover_where_it_is_sure_but_never_a_car_a_named_object_or_elsewhere(monkeypatch):
+    monkeypatch.setattr(roads, "HEAD_ROAD_AT", 0.8)
+    mpp = 0.25
+    shape = (200, 240)
+    image = _ground(shape, seed=3).clip(0, 255).astype(np.uint8)  # no strip geometry: only the head says road
+    band = np.zeros(shape, bool)
+    band[80:120, :] = True  # 10 m wide
+    spill = np.zeros(shape, bool)
+    spill[60:140, :] = True
+    car = np.zeros(shape, bool)
+    car[95:102, 100:118] = True  # 1.75 x 4.5 m on the road, inside the leftover
+    truck = np.zeros(shape, bool)
+    truck[85:95, 160:200] = True
+    smap = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=mpp,
+                       objects=[_obj("obstacle_1", "obstacle", spill & ~car, leftover=True),
+                                _obj("obstacle_2", "obstacle", car, leftover=True),
+                                _obj("vehicle_1", "vehicle", truck)])
+    p_road = np.where(band, 0.9, 0.1).astype(np.float32)
+    p_obs = np.where(band, 0.05, 0.6).astype(np.float32)
+    out = roads.free_roads_and_pads(smap, image, mpp, p_obstacle=p_obs, p_road=p_road)
+    occ = _occupied(out, shape)
+    assert occ[band & ~car & ~truck].mean() <= 0.05  # the road is won back
+    assert occ[car].all() and occ[truck].all()  # a car-sized piece and a named object stay
+    assert occ[spill & ~band].all()  # nothing beyond the head's road
+    assert not (occ & ~_occupied(smap, shape)).any()
+    # the learned cue's sure cells are never freed, whatever the road group says
+    sure = roads.free_roads_and_pads(smap, image, mpp, p_obstacle=np.full(shape, roads.SURE_OBSTACLE, np.float32),
+                                     p_road=p_road)
+    assert _occupied(sure, shape)[band].all()
+    # off (None): geometry only, and this ground has none
+    monkeypatch.setattr(roads, "HEAD_ROAD_AT", None)
+    assert _occupied(roads.free_roads_and_pads(smap, image, mpp, p_obstacle=p_obs, p_road=p_road), shape)[band].all()
+
+
+def test_a_helipad_sized_pad_at_a_home_is_found_at_a_larger_scale_and_cut_out_of_a_leftover():
+    mpp = 1.0
+    shape = (120, 120)
+    image = _ground(shape, seed=7)
+    pad = np.zeros(shape, bool)
+    pad[53:67, 53:67] = True  # a 14 m pad (14 px)
+    image[pad] = (205, 205, 200)
+    image[58:62, 57:63] = (235, 200, 40)
+    image = image.clip(0, 255).astype(np.uint8)
+    home = (60.0, 60.0)
+    assert roads.pad_region(image, mpp, home) is not None  # the larger scales are tried by default
+    found = roads.pad_region(image, mpp, home)
+    assert found[pad].mean() >= 0.9 and found.sum() <= 2.0 * pad.sum()
+    plain = _ground(shape, seed=7).clip(0, 255).astype(np.uint8)
+    assert roads.pad_region(plain, mpp, home) is None
+    blob = np.zeros(shape, bool)
+    blob[30:90, 30:90] = True  # 60 x 60 m: far larger than the home-pad rule clears
+    smap = SemanticMap(image_size=(shape[1], shape[0]), meters_per_pixel=mpp,
+                       objects=[_obj("obstacle_1", "obstacle", blob, leftover=True)])
+    out = roads.free_roads_and_pads(smap, image, mpp, [home], p_obstacle=np.zeros(shape, np.float32))
+    occ = _occupied(out, shape)
+    assert not occ[pad].any()
+    assert occ[blob & ~cv2.dilate(found.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)].all()
