@@ -594,6 +594,16 @@ def free_roads_and_pads(semantic_map, image_rgb: np.ndarray, meters_per_pixel: f
     return semantic_map.model_copy(update={"objects": objects})
 
 
+def head_road_applies(route: str, semantic_map) -> bool:
+    """Whether the head's road group (:data:`HEAD_ROAD_AT`) is read for an image on gate ``route``: on other looks
+    only. On the render route it is read only where the fusion took the image for another look (a cue object
+    keyed ``render_other``): the project's own renders keep the geometric strips alone (on Table I's built-in six
+    the road group freed reference obstacles: false-free 4.1 -> 5.4 %)."""
+    if route != "render":
+        return True
+    return any(o.attributes.get("cue_route") == "render_other" for o in semantic_map.objects)
+
+
 def with_roads_and_pads(backend, semantic_map, image_rgb: np.ndarray, meters_per_pixel: float,
                         homes: Iterable[tuple[float, float]] = ()):
     """:func:`free_roads_and_pads` for a backend's map (the hook in :func:`app.perception.scene.perceive_scene`):
@@ -604,7 +614,8 @@ def with_roads_and_pads(backend, semantic_map, image_rgb: np.ndarray, meters_per
     if not any(cuttable(o) for o in semantic_map.objects) and not homes:
         return semantic_map
     p_road = None
-    if HEAD_ROAD_AT is not None and hasattr(head, "probabilities"):  # the head's road group, as the fusion read it
+    route = backend.route(image_rgb, meters_per_pixel) if hasattr(backend, "route") else ""
+    if HEAD_ROAD_AT is not None and hasattr(head, "probabilities") and head_road_applies(route, semantic_map):
         from app.perception.pretrained import GROUPS, upsample_cells
 
         probs, cell_m = head.probabilities(image_rgb, meters_per_pixel)

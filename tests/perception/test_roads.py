@@ -310,3 +310,15 @@ def test_a_helipad_sized_pad_at_a_home_is_found_at_a_larger_scale_and_cut_out_of
     occ = _occupied(out, shape)
     assert not occ[pad].any()
     assert occ[blob & ~cv2.dilate(found.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)].all()
+
+
+def test_the_heads_road_group_is_read_on_other_looks_only():
+    m = np.ones((4, 4), bool)
+    own = SemanticMap(image_size=(4, 4), meters_per_pixel=1.0,
+                      objects=[_obj("a", "obstacle", m, pretrained_cue=True, cue_route="render")])
+    other = SemanticMap(image_size=(4, 4), meters_per_pixel=1.0,
+                        objects=[_obj("a", "obstacle", m, pretrained_cue=True, cue_route="render_other")])
+    assert not roads.head_road_applies("render", own)
+    assert not roads.head_road_applies("render", SemanticMap(image_size=(4, 4), meters_per_pixel=1.0, objects=[]))
+    assert roads.head_road_applies("render", other)
+    assert roads.head_road_applies("synthetic", own) and roads.head_road_applies("photo", own)
