@@ -25,10 +25,10 @@ a hole with a margin (:data:`MARGIN_M`) around it: never road.
 ring around it (holes filled: an outlined pad, its H, the UAV on it), pad-sized (:data:`PAD_SIDE_M`), compact
 and within :data:`PAD_REACH_M` of the home, is the pad.
 
-**The learned cue's road group** (session 11): a cell whose P(road) from the pretrained head (the head the fusion
-read for this image) reaches :data:`HEAD_ROAD_AT` is road surface too, under the same rules below; on the third
-renderer's roads (paved yards, streets full of the leftover's speckle) the strips find a tenth of the road and the
-head most of it. **Larger pads** (session 11): where no drone-sized pad is found at a home, the ring, size and
+**The learned cue's road group** (session 11, off by default): a cell whose P(road) from the pretrained head (the
+head the fusion read for this image) reaches :data:`HEAD_ROAD_AT` is road surface too, under the same rules below;
+on the third renderer's roads (paved yards, streets full of the leftover's speckle) the strips find a tenth of the
+road. It is off because it freed a few reference obstacles on the dev scenes. **Larger pads** (session 11): where no drone-sized pad is found at a home, the ring, size and
 reach are scaled up (:data:`PAD_SCALES`, up to :data:`PAD_MAX_SIDE_M`: a helipad at satellite resolution).
 
 :func:`free_roads_and_pads` applies both to a semantic map. A road cuts only the class-less obstacle objects of
@@ -124,8 +124,10 @@ PAD_SURE_OBSTACLE = 0.9
 ROAD_CUE = "road_cue"
 PAD_CUE = "pad_cue"
 #: the learned cue's road group: a cell whose P(road) reaches this is road surface to the road rule as well as the
-#: geometric strips (None: geometry only)
-HEAD_ROAD_AT: float | None = 0.9
+#: geometric strips (None: geometry only). Off: at 0.9 it won 1.6 points of open road on the third renderer's
+#: synthetic-route dev scenes (62.2 -> 63.8 %) but raised false-free on 6 of 29 (7.49 -> 7.50 %, session-11
+#: note), and a road rule may not free a true obstacle
+HEAD_ROAD_AT: float | None = None
 #: a compact piece on a road smaller than this [m^2] is no car (a car is 6-10 m^2): freed with the road
 CAR_MIN_M2 = 0.0
 
@@ -614,8 +616,8 @@ def with_roads_and_pads(backend, semantic_map, image_rgb: np.ndarray, meters_per
     if not any(cuttable(o) for o in semantic_map.objects) and not homes:
         return semantic_map
     p_road = None
-    route = backend.route(image_rgb, meters_per_pixel) if hasattr(backend, "route") else ""
-    if HEAD_ROAD_AT is not None and hasattr(head, "probabilities") and head_road_applies(route, semantic_map):
+    if HEAD_ROAD_AT is not None and hasattr(head, "probabilities") and head_road_applies(
+            backend.route(image_rgb, meters_per_pixel) if hasattr(backend, "route") else "", semantic_map):
         from app.perception.pretrained import GROUPS, upsample_cells
 
         probs, cell_m = head.probabilities(image_rgb, meters_per_pixel)
