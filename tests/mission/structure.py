@@ -27,3 +27,21 @@ def problems(spec: MissionSpec, case: dict[str, Any]) -> list[str]:
 
 def load_cases(name: str) -> list[dict[str, Any]]:
     return json.loads((DATA / name).read_text())["cases"]
+
+
+def read_spec(text: str) -> MissionSpec:
+    """The default reader's spec for ``text`` (``RulesInterpreter().read``: refuses only an unreadable request)."""
+    from app.mission.rules import RulesInterpreter
+
+    return RulesInterpreter().read(text).spec
+
+
+def tasks_by_key(spec: MissionSpec) -> dict[str, Any]:
+    """The spec's tasks by ``kind:class``."""
+    return {f"{t.kind.value}:{t.target_class}": t for t in spec.tasks}
+
+
+def after_keys(spec: MissionSpec, key: str) -> list[str]:
+    """The ``kind:class`` keys the task ``key`` waits for, sorted."""
+    ids = {t.id: f"{t.kind.value}:{t.target_class}" for t in spec.tasks}
+    return sorted(ids[a] for a in tasks_by_key(spec)[key].after)

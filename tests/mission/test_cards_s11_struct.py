@@ -4,20 +4,9 @@ Every text here is written for this test, none is from a bank."""
 from __future__ import annotations
 
 from app.mission.cards import task_card
-from app.mission.rules import RulesInterpreter
+from tests.mission.structure import after_keys, read_spec, tasks_by_key
 
-
-def _spec(text: str):
-    return RulesInterpreter().read(text).spec
-
-
-def _key(spec):
-    return {f"{t.kind.value}:{t.target_class}": t for t in spec.tasks}
-
-
-def _after(spec, key):
-    ids = {t.id: f"{t.kind.value}:{t.target_class}" for t in spec.tasks}
-    return sorted(ids[a] for a in _key(spec)[key].after)
+_spec, _key, _after = read_spec, tasks_by_key, after_keys
 
 
 def test_a_repeated_tilde_cuts_the_order_and_on_contact_follows_the_search():

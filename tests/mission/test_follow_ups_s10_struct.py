@@ -5,20 +5,9 @@ bank."""
 from __future__ import annotations
 
 from app.domain.tasks import TaskKind
-from app.mission.rules import RulesInterpreter
+from tests.mission.structure import after_keys, read_spec, tasks_by_key
 
-
-def _spec(text: str):
-    return RulesInterpreter().read(text).spec
-
-
-def _key(spec):
-    return {f"{t.kind.value}:{t.target_class}": t for t in spec.tasks}
-
-
-def _after(spec, key):
-    ids = {t.id: f"{t.kind.value}:{t.target_class}" for t in spec.tasks}
-    return sorted(ids[a] for a in _key(spec)[key].after)
+_spec, _key, _after = read_spec, tasks_by_key, after_keys
 
 
 def test_find_and_hover_over_it_is_a_search_then_a_visit():
