@@ -251,12 +251,12 @@ def _finding_is_searching(spec: MissionSpec, text: str) -> MissionSpec:
     return spec.model_copy(update={"tasks": tasks})
 
 
-#: a task verb with a modifier joined by a hyphen, where a verb goes: "grid-search the forest", "winch-deliver the pack"
 #: a dash between a statement and a request: the request is a sentence of its own, so that its pronouns find
 #: their referent in the statement as they would after a full stop ("A student's drone is stuck in the oak - could
 #: you have a look at it")
 _DASH_REQUEST = re.compile(r"\s[-\u2013\u2014]\s+(?=(?:(?:so|and|but|ok|okay)\s+)?(?:(?:could|can|would|will)\s+"
                            r"(?:you|u|one\s+of\s+you|someone|somebody)\b|please\b|pls\b))", re.IGNORECASE)
+#: a task verb with a modifier joined by a hyphen, where a verb goes: "grid-search the forest", "winch-deliver the pack"
 _HYPHEN_VERB = re.compile(r"(?P<lead>(?:^|[.!?;:,]\s+|\b(?:you|u|please|pls|to|and|then|can|could|will|would|must|should|"
                           r"also|just|now|first)\s+))[A-Za-z]+-(?P<verb>search|scan|survey|sweep|inspect|check|map|"
                           r"photograph|patrol|film|clean|deliver|drop)\b(?!-)", re.IGNORECASE)
