@@ -75,7 +75,7 @@ def shadow_cue(f: Fusion) -> None:
         if moved["cleared"]:
             f.cells = None  # Phi of the cleared map
     if any(moved.values()):
-        f.marks.update({f"shadow_{kind}_px": int(n) for kind, n in moved.items()})
+        f.marks.update({f"shadow_{kind}_px": float(n) for kind, n in moved.items()})
 
 
 def pixel_object_cue(f: Fusion) -> None:

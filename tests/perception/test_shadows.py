@@ -144,7 +144,8 @@ def test_the_fusion_hook_never_frees_the_routes_map(head, monkeypatch):
     assert all(m == marks[0] for m in marks)
     if marks and marks[0]:
         assert set(marks[0]) <= {"shadow_raised_px", "shadow_lowered_px", "shadow_cleared_px"}
-        assert all(isinstance(v, int) for v in marks[0].values())
+        # counts, as floats: an attribute is str | float | bool, and an int there warns when the map is saved
+        assert all(isinstance(v, float) and v == int(v) >= 0 for v in marks[0].values())
     # the fused map is a valid map: it saves and loads back (session 10: the counts were a dict attribute)
     assert SemanticMap.model_validate(with_cue.model_dump(mode="json")) == with_cue
 
