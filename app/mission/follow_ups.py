@@ -26,6 +26,7 @@ from app.domain.mission import MissionSpec, TaskSpec
 from app.domain.tasks import TaskKind
 from app.mission import lexicon
 from app.mission.capabilities import infer_capabilities
+from app.mission.stays import thing_stayed_with
 from app.mission.tidy import runs_after
 
 #: staying with a thing: a staying verb and where (the object follows, or a pronoun, or "overhead" / "there")
@@ -129,18 +130,10 @@ _SPOTTED = re.compile(r"\b(?:if|when|once|whenever|as\s+soon\s+as)\s+(?:you|u|we
 
 def _spotted(lead: str) -> str | None:
     """The class of what a condition before a stay says was seen, when it names a thing one stays with."""
-    from app.mission.naming import normalise_label
-    m = None
-    for m in _SPOTTED.finditer(lead):
-        pass
-    if m is None:
+    seen = [m.group("what") for m in _SPOTTED.finditer(lead)]
+    if not seen:
         return None
-    what = re.sub(r"^(?:any|a|an|the|some)\s+", "", m.group("what"), flags=re.IGNORECASE)
-    try:
-        cls = normalise_label(what)
-    except (ValueError, KeyError):
-        return None
-    return cls if cls in {"person", "animal", "vehicle", "boat", "uav", "box"} else None
+    return thing_stayed_with(re.sub(r"^(?:any|a|an|the|some)\s+", "", seen[-1], flags=re.IGNORECASE))
 
 
 def _stays(text: str) -> list[tuple[int, str]]:

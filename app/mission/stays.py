@@ -57,9 +57,15 @@ def _stayed_with(np: str, before: str) -> str | None:
     if any(_DESTINATION.search(before[:m.start()]) for m in re.finditer(rf"\b{re.escape(last)}\b", before,
                                                                          re.IGNORECASE)):
         return None
+    return thing_stayed_with(head)
+
+
+def thing_stayed_with(phrase: str) -> str | None:
+    """The class ``phrase`` names when it is a thing one stays with (:data:`_WITH_THINGS`), else None (a place, or a
+    phrase the namer cannot name)."""
     try:
-        cls = normalise_label(head)
-    except (ValueError, KeyError):  # a phrase the namer cannot name: not a thing to stay with
+        cls = normalise_label(phrase)
+    except (ValueError, KeyError):
         return None
     return cls if cls in _WITH_THINGS else None
 
