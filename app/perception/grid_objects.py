@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from app.domain.masks import object_mask
+from app.domain.masks import encode_rle, object_mask
 from app.domain.ontology import normalise_label
 from app.domain.semantic import SemanticObject
 from app.perception.instances import Instance, to_semantic_map
@@ -117,6 +117,12 @@ def pieces_of(mask: np.ndarray, meters_per_pixel: float) -> list[tuple[np.ndarra
     return out
 
 
+def _box(mask: np.ndarray) -> tuple[float, float, float, float]:
+    """[x0, y0, x1, y1] of a non-empty full-size mask, exclusive upper corner."""
+    ys, xs = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    return float(xs[0]), float(ys[0]), float(xs[-1] + 1), float(ys[-1] + 1)
+
+
 def other_look(semantic_map, keys: Sequence[str]) -> bool:
     """Whether the map's cue objects carry one of ``keys`` as their ``cue_route`` mark."""
     return any(o.attributes.get("cue_route") in keys for o in semantic_map.objects)
@@ -160,11 +166,7 @@ def name_grid(semantic_map, image_rgb: np.ndarray | None, meters_per_pixel: floa
         new = to_semantic_map(named, shape=shape, meters_per_pixel=meters_per_pixel, id_prefix=f"{obj.id}_").objects
         objects.extend(o.model_copy(update={"planning": obj.planning or planning_semantics(obj).value}) for o in new)
         if rest.any():
-            from app.domain.masks import encode_rle
-
-            ys, xs = np.nonzero(rest.any(axis=1))[0], np.nonzero(rest.any(axis=0))[0]
-            box = (float(xs[0]), float(ys[0]), float(xs[-1] + 1), float(ys[-1] + 1))
-            objects.append(obj.model_copy(update={"mask_rle": encode_rle(rest), "polygon": None, "bbox": box}))
+            objects.append(obj.model_copy(update={"mask_rle": encode_rle(rest), "polygon": None, "bbox": _box(rest)}))
     if FRAGMENTS:
         objects, dropped = without_fragments(objects, shape, meters_per_pixel)
         changed |= dropped
@@ -183,8 +185,6 @@ FRAGMENTS = True
 def without_fragments(objects: list, shape: tuple[int, int], meters_per_pixel: float) -> tuple[list, bool]:
     """``objects`` without free fragments (:data:`FREE_MIN_M2`) and with occupied ones (:data:`OCCUPIED_MIN_M2`)
     pooled into one class-less ``obstacle`` (``grid_fragments``); whether anything changed."""
-    from app.domain.masks import encode_rle
-
     px_m2 = meters_per_pixel**2
     kept, pooled, changed = [], np.zeros(shape, bool), False
     for o in objects:
@@ -201,13 +201,10 @@ def without_fragments(objects: list, shape: tuple[int, int], meters_per_pixel: f
             continue
         x0, y0, x1, y1 = o.bbox
         floor = {**OCCUPIED_MIN_M2, **FREE_MIN_M2}[label] if small_free else OCCUPIED_MIN_M2[label]
-        if (x1 - x0) * (y1 - y0) * px_m2 >= floor:
-            mask = None
-        else:
-            mask = object_mask(o, shape)
-        if mask is None:
+        if (x1 - x0) * (y1 - y0) * px_m2 >= floor:  # its box already as large as the floor: its mask may be too
             kept.append(o)
             continue
+        mask = object_mask(o, shape)
         if mask.sum() * px_m2 >= floor:
             kept.append(o)
             continue
@@ -215,9 +212,8 @@ def without_fragments(objects: list, shape: tuple[int, int], meters_per_pixel: f
         if small_occ:
             pooled |= mask
     if pooled.any():
-        ys, xs = np.nonzero(pooled.any(axis=1))[0], np.nonzero(pooled.any(axis=0))[0]
         kept.append(SemanticObject(id="grid_fragments", label=CLASSLESS, planning="occupied", source=SOURCE,
-                                   bbox=(float(xs[0]), float(ys[0]), float(xs[-1] + 1), float(ys[-1] + 1)),
+                                   bbox=_box(pooled),
                                    mask_rle=encode_rle(pooled), attributes={"fragments": True}))
     return kept, changed
 
