@@ -128,8 +128,6 @@ PAD_CUE = "pad_cue"
 #: synthetic-route dev scenes (62.2 -> 63.8 %) but raised false-free on 6 of 29 (7.49 -> 7.50 %, session-11
 #: note), and a road rule may not free a true obstacle
 HEAD_ROAD_AT: float | None = None
-#: a compact piece on a road smaller than this [m^2] is no car (a car is 6-10 m^2): freed with the road
-CAR_MIN_M2 = 0.0
 
 
 def work_scale(shape: tuple[int, int], meters_per_pixel: float) -> float:
@@ -495,8 +493,7 @@ def _keep_compact_pieces(mask: np.ndarray, road: np.ndarray, mpp: float) -> np.n
     if count <= 1:
         return road
     out = road.copy()
-    area_m2 = stats[:, cv2.CC_STAT_AREA] * mpp**2
-    small = np.flatnonzero((area_m2 <= COMPACT_PIECE_M2) & (area_m2 >= CAR_MIN_M2))
+    small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * mpp**2 <= COMPACT_PIECE_M2)
     for c in small:
         if c == 0:
             continue
